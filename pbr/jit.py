@@ -1,0 +1,54 @@
+"""The Dr.Jit array types pbr computes with, for the active backend.
+
+Modules refer to types through this module (``jt.Float``, ``jt.Array3f``...), never by
+importing ``drjit.llvm`` directly, so that ``set_backend('cuda')`` switches every
+module at once. Scenes hold arrays of the backend that was active when they were
+loaded: set the backend first.
+
+``Spectrum`` is the type of radiometric quantities (RGB now; a spectral mode
+would rebind it).
+"""
+from __future__ import annotations
+
+import importlib
+
+import drjit as dr
+
+BACKENDS = ("llvm", "cuda")
+
+backend: str = ""
+Float = UInt32 = Int32 = Bool = Float64 = UInt64 = None
+Array2f = Array3f = Array4f = Array2u = Array3u = Array2i = Array3i = Array4u = None
+Matrix3f = Matrix4f = TensorXf = TensorXu = PCG32 = Texture2f = Texture1f = None
+Spectrum = None
+Color3f = None
+
+
+def set_backend(name: str = "llvm") -> None:
+    """Select Dr.Jit's 'llvm' (CPU) or 'cuda' (GPU) backend for all of pbr."""
+    global backend, Float, UInt32, Int32, Bool, Float64, UInt64
+    global Array2f, Array3f, Array4f, Array2u, Array3u, Array2i, Array3i, Array4u
+    global Matrix3f, Matrix4f, TensorXf, TensorXu, PCG32, Texture2f, Texture1f, Spectrum, Color3f
+    if name not in BACKENDS:
+        raise ValueError(f"unknown backend {name!r}: expected one of {', '.join(BACKENDS)}")
+    if name == "cuda" and not dr.has_backend(dr.JitBackend.CUDA):
+        raise RuntimeError("backend 'cuda' requested, but Dr.Jit finds no CUDA device/driver")
+    if name == "llvm" and not dr.has_backend(dr.JitBackend.LLVM):
+        from . import _llvm
+        raise RuntimeError("Dr.Jit's LLVM backend did not initialise. " + _llvm.FIX)
+    m = importlib.import_module(f"drjit.{name}.ad")
+    backend = name
+    Float, UInt32, Int32, Bool = m.Float, m.UInt32, m.Int32, m.Bool
+    Float64, UInt64 = m.Float64, m.UInt64
+    Array2f, Array3f, Array4f = m.Array2f, m.Array3f, m.Array4f
+    Array2u, Array3u, Array4u = m.Array2u, m.Array3u, m.Array4u
+    Array2i, Array3i = m.Array2i, m.Array3i
+    Matrix3f, Matrix4f = m.Matrix3f, m.Matrix4f
+    TensorXf, TensorXu = m.TensorXf, m.TensorXu
+    PCG32 = m.PCG32
+    Texture1f, Texture2f = m.Texture1f, m.Texture2f
+    Spectrum = Color3f = m.Array3f
+
+
+def jit_backend() -> "dr.JitBackend":
+    return dr.JitBackend.CUDA if backend == "cuda" else dr.JitBackend.LLVM

@@ -19,3 +19,28 @@ jit.set_backend(_os.environ.get("PBR_BACKEND", "llvm"))
 def set_backend(name: str) -> None:
     """Use Dr.Jit's 'llvm' (CPU, default) or 'cuda' backend. Load scenes after calling this."""
     jit.set_backend(name)
+
+
+def load_file(path, **params):
+    """Load a Mitsuba 3 XML scene; ``params`` override its <default> values ($name substitution)."""
+    from .scene.loader import load_file as _load
+    return _load(path, **params)
+
+
+def load_dict(d):
+    """Load a scene from the dictionary form that mi.load_dict takes."""
+    from .scene.loader import load_dict as _load
+    return _load(d)
+
+
+def render(scene, spp=None, seed=0, **kwargs):
+    """Render a loaded scene; returns a pbr.Image (channels R, G, B for radiance integrators)."""
+    from .render import render as _render
+    return _render(scene, spp=spp, seed=seed, **kwargs)
+
+
+def __getattr__(name):
+    if name == "Image":
+        from .image import Image
+        return Image
+    raise AttributeError(f"module 'pbr' has no attribute {name!r}")

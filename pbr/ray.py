@@ -36,9 +36,8 @@ def spawn_ray(p, n, d) -> Ray:
 
 
 def spawn_ray_to(p, n, target) -> Ray:
-    """Shadow ray from surface point p towards point ``target``, stopping just short of it.
-
-    The direction is not normalised: t runs over (0, 1 - SHADOW_EPSILON).
-    """
+    """Shadow ray from surface point p towards point ``target``, stopping just short of it."""
     o = offset_origin(p, n, target - p)
-    return Ray(o, target - o, jt.Float(1.0 - SHADOW_EPSILON))
+    d = target - o
+    dist = dr.norm(d)
+    return Ray(o, d / dist, dist * (1.0 - SHADOW_EPSILON))

@@ -1,0 +1,97 @@
+"""BSDF interface, in the local shading frame (n = +z), with Mitsuba's conventions.
+
+``eval`` returns f(wi, wo)·|cos θo| (the cosine is folded in, as in Mitsuba), ``sample``
+returns the sampled direction with its weight f·|cos θo|/pdf. ``si.wi`` is the local
+direction towards the previous vertex.
+"""
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+
+import drjit as dr
+
+from .. import jit as jt
+
+
+class BSDFFlags(enum.IntFlag):
+    Empty = 0
+    Null = 1 << 0
+    DiffuseReflection = 1 << 1
+    DiffuseTransmission = 1 << 2
+    GlossyReflection = 1 << 3
+    GlossyTransmission = 1 << 4
+    DeltaReflection = 1 << 5
+    DeltaTransmission = 1 << 6
+    Anisotropic = 1 << 7
+    SpatiallyVarying = 1 << 8
+    NonSymmetric = 1 << 9
+    FrontSide = 1 << 10
+    BackSide = 1 << 11
+
+    Reflection = DiffuseReflection | GlossyReflection | DeltaReflection
+    Transmission = DiffuseTransmission | GlossyTransmission | DeltaTransmission | Null
+    Diffuse = DiffuseReflection | DiffuseTransmission
+    Glossy = GlossyReflection | GlossyTransmission
+    Smooth = Diffuse | Glossy
+    Delta = Null | DeltaReflection | DeltaTransmission
+    All = Diffuse | Glossy | Delta
+
+
+def has_flag(flags, f) -> object:
+    """Per-lane test of a flag in a jt.UInt32 (or Python int) flag word."""
+    if isinstance(flags, int):
+        return (flags & int(f)) != 0
+    return (flags & jt.UInt32(int(f))) != 0
+
+
+class TransportMode(enum.IntEnum):
+    Radiance = 0    # paths traced from the sensor (adjoint of importance)
+    Importance = 1  # paths traced from the emitters
+
+
+@dataclass
+class BSDFContext:
+    mode: TransportMode = TransportMode.Radiance
+    type_mask: int = int(BSDFFlags.All)   # lobes that may be sampled/evaluated
+
+
+@dataclass
+class BSDFSample:
+    wo: object             # jt.Array3f, local
+    pdf: object            # jt.Float (solid angle; for delta lobes the discrete probability)
+    eta: object            # jt.Float, relative IOR along the sampled direction (1 for reflection)
+    sampled_type: object   # jt.UInt32, BSDFFlags of the sampled lobe
+    sampled_component: object  # jt.UInt32
+
+
+def empty_sample(n=1) -> BSDFSample:
+    return BSDFSample(dr.zeros(jt.Array3f, n), dr.zeros(jt.Float, n), dr.full(jt.Float, 1.0, n),
+                      dr.zeros(jt.UInt32, n), dr.zeros(jt.UInt32, n))
+
+
+class BSDF:
+    #: Union of the lobes' flags (a Python int; per-lane flags come from the scene's table).
+    flags: int = 0
+    id: str | None = None
+
+    def sample(self, ctx: BSDFContext, si, sample1, sample2, active=True):
+        """-> (BSDFSample, weight f·|cos θo|/pdf as jt.Spectrum)."""
+        raise NotImplementedError
+
+    def eval(self, ctx: BSDFContext, si, wo, active=True):
+        """f(si.wi, wo)·|cos θo| as jt.Spectrum."""
+        raise NotImplementedError
+
+    def pdf(self, ctx: BSDFContext, si, wo, active=True):
+        raise NotImplementedError
+
+    def eval_pdf(self, ctx: BSDFContext, si, wo, active=True):
+        return self.eval(ctx, si, wo, active), self.pdf(ctx, si, wo, active)
+
+    def albedo(self, si, active=True):
+        """Diffuse-like reflectance for the 'albedo' AOV (0 where undefined)."""
+        return dr.zeros(jt.Spectrum, dr.width(si.p))
+
+    def __repr__(self):
+        return f"{type(self).__name__}(id={self.id!r})"

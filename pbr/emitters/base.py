@@ -1,0 +1,50 @@
+"""Emitter interface, in Mitsuba's terms: sample a direction from a reference point, evaluate, pdf."""
+from __future__ import annotations
+
+import enum
+
+import drjit as dr
+
+from .. import jit as jt
+
+
+class EmitterFlags(enum.IntFlag):
+    Empty = 0
+    DeltaPosition = 1 << 0
+    DeltaDirection = 1 << 1
+    Infinite = 1 << 2
+    Surface = 1 << 3
+    SpatiallyVarying = 1 << 4
+    Delta = DeltaPosition | DeltaDirection
+
+
+class Emitter:
+    flags: int = 0
+    is_area: bool = False        # attached to a shape (set_shape is called)
+    sampling_weight: float = 1.0
+    index: int = -1              # position in scene.emitters, set by the scene
+    id: str | None = None
+
+    def _read_common(self, props):
+        self.id = props.id
+        self.sampling_weight = props.get_float("sampling_weight", 1.0, min=0.0)
+
+    def is_environment(self) -> bool:
+        return bool(self.flags & EmitterFlags.Infinite) and not bool(self.flags & EmitterFlags.Delta)
+
+    def set_scene(self, scene) -> None:
+        """Called once the scene is built (bounds are known)."""
+
+    def sample_direction(self, it, sample, active=True):
+        """-> (DirectionSample, radiance/pdf as jt.Spectrum), unoccluded."""
+        raise NotImplementedError
+
+    def pdf_direction(self, it, ds, active=True):
+        raise NotImplementedError
+
+    def eval(self, si, active=True):
+        """Radiance leaving the emitter towards si.wi (world direction -ray.d on a miss)."""
+        raise NotImplementedError
+
+    def __repr__(self):
+        return f"{type(self).__name__}(id={self.id!r})"

@@ -1,0 +1,48 @@
+"""Uniform environment: radiance L arrives from every direction; sampled uniformly on the sphere."""
+from __future__ import annotations
+
+import math
+
+import drjit as dr
+import numpy as np
+
+from .. import jit as jt
+from .. import warp
+from ..interaction import DirectionSample
+from ..registry import register
+from .base import Emitter, EmitterFlags
+
+
+@register("emitter", "constant")
+class ConstantEmitter(Emitter):
+    flags = int(EmitterFlags.Infinite)
+
+    def __init__(self, props):
+        self._read_common(props)
+        self.radiance = props.get_texture("radiance", 1.0)
+        if not self.radiance.is_constant:
+            props.error("constant emitter radiance must be a constant (rgb, spectrum or float)")
+        if (self.radiance.value < 0).any():
+            props.error(f"radiance {self.radiance.value.tolist()} is negative")
+        self.bsphere = (np.zeros(3), 1.0)
+
+    def set_scene(self, scene) -> None:
+        self.bsphere = scene.bounding_sphere()
+
+    def eval(self, si, active=True):
+        return jt.Spectrum(dr.select(active, self.radiance.eval(si, active), 0.0))
+
+    def sample_direction(self, it, sample, active=True):
+        """d uniform on S²; the point sits at twice the bounding radius so shadow rays cross the scene."""
+        c, r = self.bsphere
+        d = warp.square_to_uniform_sphere(sample)
+        center = jt.Array3f(*[float(x) for x in c])
+        radius = dr.maximum(jt.Float(r), dr.norm(it.p - center))
+        dist = 2.0 * radius
+        pdf = dr.full(jt.Float, 1.0 / (4.0 * math.pi), dr.width(d))
+        ds = DirectionSample(dr.fma(d, dist, it.p), -d, d, dist, pdf, dr.zeros(jt.Bool, dr.width(d)),
+                             dr.full(jt.UInt32, self.index, dr.width(d)))
+        return ds, jt.Spectrum(self.radiance.eval(None, active) * (4.0 * math.pi))
+
+    def pdf_direction(self, it, ds, active=True):
+        return dr.select(active, 1.0 / (4.0 * math.pi), 0.0)

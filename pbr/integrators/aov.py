@@ -1,0 +1,74 @@
+"""Arbitrary output variables (Mitsuba's `aov`): depth, position, normals, uv, albedo, indices."""
+from __future__ import annotations
+
+import drjit as dr
+
+from .. import jit as jt
+from ..registry import register
+from .base import Integrator
+
+# AOV type -> channel suffixes
+AOV_TYPES = {
+    "depth": ("T",), "position": ("X", "Y", "Z"), "geo_normal": ("X", "Y", "Z"),
+    "sh_normal": ("X", "Y", "Z"), "uv": ("U", "V"), "albedo": ("R", "G", "B"),
+    "shape_index": ("I",), "prim_index": ("I",),
+}
+
+
+@register("integrator", "aov")
+class AOVIntegrator(Integrator):
+    def __init__(self, props):
+        self.id = props.id
+        spec = props.get_string("aovs")
+        self.aovs = []
+        for item in (s.strip() for s in spec.split(",") if s.strip()):
+            if ":" not in item:
+                props.error(f"aovs entry {item!r} must be 'name:type'")
+            name, kind = (x.strip() for x in item.split(":", 1))
+            if kind not in AOV_TYPES:
+                props.error(f"unknown AOV type {kind!r} in {item!r}; expected one of {', '.join(AOV_TYPES)}")
+            self.aovs.append((name, kind))
+        self.nested = props.get_objects("integrator")
+
+    def channels(self):
+        out = []
+        for k, integ in enumerate(self.nested):
+            out += integ.channels() if k == 0 else [f"nested{k}.{c}" for c in integ.channels()]
+        for name, kind in self.aovs:
+            out += [f"{name}.{s}" for s in AOV_TYPES[kind]]
+        return out
+
+    def sample(self, scene, rng, ray, active=True):
+        if not self.nested:
+            n = dr.width(ray.o)
+            return dr.zeros(jt.Spectrum, n), dr.full(jt.Bool, True, n)
+        return self.nested[0].sample(scene, rng, ray, active)
+
+    def sample_channels(self, scene, rng, ray, weight, active=True):
+        out = []
+        for integ in self.nested:
+            out += integ.sample_channels(scene, rng, ray, weight, active)
+        si = scene.ray_intersect(ray, active)
+        valid = si.is_valid()
+
+        def v3(v):
+            return [dr.select(valid, c, 0.0) for c in (v.x, v.y, v.z)]
+
+        for _, kind in self.aovs:
+            if kind == "depth":
+                out.append(dr.select(valid, si.t, 0.0))
+            elif kind == "position":
+                out += v3(si.p)
+            elif kind == "geo_normal":
+                out += v3(si.n)
+            elif kind == "sh_normal":
+                out += v3(si.sh_frame.n)
+            elif kind == "uv":
+                out += [dr.select(valid, si.uv.x, 0.0), dr.select(valid, si.uv.y, 0.0)]
+            elif kind == "albedo":
+                out += v3(scene.bsdf_albedo(si, valid))
+            elif kind == "shape_index":
+                out.append(dr.select(valid, jt.Float(si.shape), 0.0))
+            elif kind == "prim_index":
+                out.append(dr.select(valid, jt.Float(si.prim), 0.0))
+        return out

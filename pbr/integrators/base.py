@@ -1,0 +1,64 @@
+"""Integrator interface: estimate what one camera ray sees, as a list of film channels."""
+from __future__ import annotations
+
+import drjit as dr
+
+from .. import jit as jt
+from ..interaction import INVALID
+
+
+def next_1d(rng, active=True):
+    return rng.next_float32(active) if active is not True else rng.next_float32()
+
+
+def next_2d(rng, active=True):
+    return jt.Array2f(next_1d(rng, active), next_1d(rng, active))
+
+
+def mis_weight(pdf_a, pdf_b):
+    """Power heuristic (β = 2): pa² / (pa² + pb²), 0 where undefined."""
+    a2, b2 = dr.square(pdf_a), dr.square(pdf_b)
+    w = a2 / (a2 + b2)
+    return dr.select(dr.isfinite(w), w, 0.0)
+
+
+class Integrator:
+    hide_emitters: bool = False
+
+    def _read_common(self, props):
+        self.id = props.id
+        self.hide_emitters = props.get_bool("hide_emitters", False)
+
+    def channels(self) -> list[str]:
+        """Names of the film channels that sample_channels returns."""
+        return ["R", "G", "B"]
+
+    def sample(self, scene, rng, ray, active=True):
+        """-> (radiance jt.Spectrum, valid jt.Bool) along ``ray``."""
+        raise NotImplementedError
+
+    def sample_channels(self, scene, rng, ray, weight, active=True) -> list:
+        L, _ = self.sample(scene, rng, ray, active)
+        L = L * weight
+        return [L.x, L.y, L.z]
+
+    def __repr__(self):
+        return f"{type(self).__name__}({', '.join(f'{k}={v!r}' for k, v in vars(self).items() if not k.startswith('_'))})"
+
+
+def skip_area_emitters(scene, ray, active):
+    """First surface along ray that carries no area emitter (for hide_emitters)."""
+    si = scene.ray_intersect(ray, active)
+    if not any(s.emitter is not None for s in scene.shapes):
+        return si
+
+    def cond(si, ray, active):
+        return active & si.is_valid() & (scene.emitter_index(si) != INVALID)
+
+    def body(si, ray, active):
+        ray = si.spawn_ray(ray.d)
+        si = scene.ray_intersect(ray, True)
+        return si, ray, active
+
+    si, ray, active = dr.while_loop((si, ray, jt.Bool(active)), cond, body, label="skip_area_emitters")
+    return si

@@ -1,0 +1,108 @@
+"""Unidirectional path tracer with next-event estimation and MIS, as Mitsuba's `path`."""
+from __future__ import annotations
+
+import drjit as dr
+
+from .. import jit as jt
+from ..bsdfs.base import BSDFFlags, has_flag
+from ..interaction import DirectionSample, Interaction
+from ..registry import register
+from .base import Integrator, mis_weight, next_1d, next_2d, skip_area_emitters
+
+UNBOUNDED = 0xFFFFFFFF
+
+
+def depth_limit(props, name="max_depth"):
+    d = props.get_int(name, -1, min=-1)
+    return UNBOUNDED if d < 0 else d
+
+
+def hit_direction_sample(scene, si, prev, emitter):
+    """The emitter point that BSDF sampling reached, as if emitter sampling had produced it."""
+    d = si.p - prev.p
+    dist = dr.norm(d)
+    valid = si.is_valid()
+    d = dr.select(valid, d / dist, -si.wi)          # on a miss, si.wi is the world direction
+    dist = dr.select(valid, dist, dr.inf)
+    n = dr.width(dist)
+    return DirectionSample(si.p, si.sh_frame.n, d, dist, dr.zeros(jt.Float, n), dr.zeros(jt.Bool, n), emitter)
+
+
+@register("integrator", "path")
+class PathIntegrator(Integrator):
+    def __init__(self, props):
+        self._read_common(props)
+        self.max_depth = depth_limit(props)
+        self.rr_depth = props.get_int("rr_depth", 5, min=1)
+
+    def sample(self, scene, rng, ray, active=True):
+        n = dr.width(ray.o)
+        if self.max_depth == 0:
+            return dr.zeros(jt.Spectrum, n), dr.zeros(jt.Bool, n)
+        active = jt.Bool(active) | dr.zeros(jt.Bool, n)
+        if self.hide_emitters:
+            si = skip_area_emitters(scene, ray, active)
+        else:
+            si = scene.ray_intersect(ray, active)
+        state = (
+            si,
+            rng,
+            dr.full(jt.Spectrum, 1.0, n),          # β: path throughput
+            dr.zeros(jt.Spectrum, n),              # L: radiance so far
+            dr.full(jt.Float, 1.0, n),             # η: product of relative IORs (for Russian roulette)
+            dr.zeros(jt.UInt32, n),                # depth
+            Interaction(dr.zeros(jt.Array3f, n), dr.zeros(jt.Array3f, n)),   # previous vertex
+            dr.full(jt.Float, 1.0, n),             # pdf of the BSDF sample that led here
+            dr.full(jt.Bool, True, n),             # ...and whether it was a delta lobe
+            active,
+        )
+
+        def cond(si, rng, beta, L, eta, depth, prev, prev_pdf, prev_delta, active):
+            return active
+
+        def body(si, rng, beta, L, eta, depth, prev, prev_pdf, prev_delta, active):
+            # Emission at the vertex, MIS-weighted against emitter sampling from the previous vertex
+            em_idx = scene.emitter_index(si)
+            if self.hide_emitters:
+                em_idx = dr.select(depth == 0, 0xFFFFFFFF, em_idx)
+            ds = hit_direction_sample(scene, si, prev, em_idx)
+            em_pdf = dr.select(prev_delta, 0.0, scene.pdf_emitter_direction(prev, ds, ~prev_delta))
+            Le = scene.eval_emitter(em_idx, si, prev_pdf > 0)
+            L = dr.fma(beta, Le * mis_weight(prev_pdf, em_pdf), L)
+
+            # Continue from a surface while the depth allows
+            active_next = (depth + 1 < self.max_depth) & si.is_valid()
+            flags = scene.bsdf_flags(si)
+
+            # Next-event estimation: one emitter sample, weighted against BSDF sampling
+            active_em = active_next & has_flag(flags, BSDFFlags.Smooth)
+            ds, em_w = scene.sample_emitter_direction(si.interaction(), next_2d(rng), active_em)
+            active_em &= ds.pdf != 0
+            wo = si.to_local(ds.d)
+            f_em, pdf_bsdf = scene.bsdf_eval_pdf(si, wo, active_em)
+            mis_em = dr.select(ds.delta, 1.0, mis_weight(ds.pdf, pdf_bsdf))
+            L = dr.select(active_em, dr.fma(beta, f_em * em_w * mis_em, L), L)
+
+            # BSDF sampling picks the continuation
+            bs, bsdf_w = scene.bsdf_sample(si, next_1d(rng), next_2d(rng), active_next)
+            ray = si.spawn_ray(si.to_world(bs.wo))
+            beta = beta * bsdf_w
+            eta = eta * bs.eta
+            prev = si.interaction()
+            prev_pdf = bs.pdf
+            prev_delta = has_flag(bs.sampled_type, BSDFFlags.Delta)
+            depth = dr.select(si.is_valid(), depth + 1, depth)
+
+            # Russian roulette: survive with q = min(max β · η², 0.95), reweight by 1/q
+            beta_max = dr.max(beta)
+            q = dr.minimum(beta_max * dr.square(eta), 0.95)
+            rr_active = depth >= self.rr_depth
+            rr_continue = next_1d(rng) < q
+            beta = dr.select(rr_active, beta / q, beta)
+            active = active_next & (~rr_active | rr_continue) & (beta_max != 0)
+
+            si = scene.ray_intersect(ray, active)
+            return si, rng, beta, L, eta, depth, prev, prev_pdf, prev_delta, active
+
+        si, rng, beta, L, *_ = dr.while_loop(state, cond, body, label="path")
+        return L, dr.full(jt.Bool, True, n)

@@ -1,0 +1,74 @@
+"""Interactions: where a ray meets a surface, and what samplers and BSDFs need to know there."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import drjit as dr
+
+from . import jit as jt
+from .frame import Frame
+from .ray import spawn_ray, spawn_ray_to
+
+INVALID = 0xFFFFFFFF  # index of "no shape / no emitter / no BSDF"
+
+
+@dataclass
+class Interaction:
+    """A point with its geometric normal (enough for emitter sampling and MIS pdfs)."""
+    p: object   # jt.Array3f
+    n: object   # jt.Array3f, geometric normal (0 for points in the medium or at the sensor)
+
+    def spawn_ray(self, d):
+        return spawn_ray(self.p, self.n, d)
+
+    def spawn_ray_to(self, target):
+        return spawn_ray_to(self.p, self.n, target)
+
+
+@dataclass
+class SurfaceInteraction:
+    t: object          # jt.Float, ray distance (inf on a miss)
+    p: object          # jt.Array3f
+    n: object          # jt.Array3f, geometric normal (flipped with flip_normals)
+    sh_frame: Frame    # shading frame, n = interpolated normal
+    uv: object         # jt.Array2f
+    dp_du: object      # jt.Array3f
+    wi: object         # jt.Array3f, direction towards the ray origin, in the shading frame
+    shape: object      # jt.UInt32, scene shape index (INVALID on a miss)
+    prim: object       # jt.UInt32, primitive index within the shape
+
+    def is_valid(self):
+        return self.shape != INVALID
+
+    def to_local(self, v):
+        return self.sh_frame.to_local(v)
+
+    def to_world(self, v):
+        return self.sh_frame.to_world(v)
+
+    def interaction(self) -> Interaction:
+        return Interaction(jt.Array3f(self.p), jt.Array3f(self.n))
+
+    def spawn_ray(self, d):
+        return spawn_ray(self.p, self.n, d)
+
+    def spawn_ray_to(self, target):
+        return spawn_ray_to(self.p, self.n, target)
+
+
+@dataclass
+class DirectionSample:
+    """A point sampled on an emitter as seen from a reference point (Mitsuba's DirectionSample3f)."""
+    p: object       # jt.Array3f, point on the emitter (far away for infinite emitters)
+    n: object       # jt.Array3f, emitter surface normal at p
+    d: object       # jt.Array3f, unit direction from the reference point to p
+    dist: object    # jt.Float, distance to p
+    pdf: object     # jt.Float, solid-angle density (or discrete probability for delta emitters)
+    delta: object   # jt.Bool
+    emitter: object  # jt.UInt32, scene emitter index
+
+
+def zero_direction_sample(n: int = 1) -> DirectionSample:
+    z3 = dr.zeros(jt.Array3f, n)
+    return DirectionSample(z3, jt.Array3f(z3), jt.Array3f(z3), dr.zeros(jt.Float, n),
+                           dr.zeros(jt.Float, n), dr.zeros(jt.Bool, n), dr.full(jt.UInt32, INVALID, n))

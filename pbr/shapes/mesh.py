@@ -1,0 +1,166 @@
+"""Triangle meshes: obj, ply, and Mitsuba's rectangle and cube, all as world-space triangle lists."""
+from __future__ import annotations
+
+import drjit as dr
+import numpy as np
+
+from .. import jit as jt
+from .. import warp
+from ..distribution import DiscreteDistribution
+from ..registry import register
+from .base import PositionSample, Shape
+
+
+def vertex_normals(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Angle-weighted vertex normals (Thürmer & Wüthrich 1998), as Mitsuba computes missing ones."""
+    p = positions.astype(np.float64)
+    v = [p[faces[:, k]] for k in range(3)]
+    n = np.cross(v[1] - v[0], v[2] - v[0])
+    length = np.linalg.norm(n, axis=1)
+    ok = length > 0
+    n[ok] /= length[ok, None]
+    out = np.zeros_like(p)
+    for k in range(3):
+        a = v[(k + 1) % 3] - v[k]
+        b = v[(k + 2) % 3] - v[k]
+        a /= np.maximum(np.linalg.norm(a, axis=1, keepdims=True), 1e-30)
+        b /= np.maximum(np.linalg.norm(b, axis=1, keepdims=True), 1e-30)
+        angle = np.arccos(np.clip((a * b).sum(1), -1.0, 1.0))
+        np.add.at(out, faces[ok, k], n[ok] * angle[ok, None])
+    length = np.linalg.norm(out, axis=1)
+    good = length > 0
+    out[good] /= length[good, None]
+    out[~good] = (1.0, 0.0, 0.0)   # vertex only on degenerate faces: any unit normal
+    return out.astype(np.float32)
+
+
+class Mesh(Shape):
+    """World-space triangle mesh. Subclasses provide the MeshData; the scene intersects the triangles."""
+    kind = "mesh"
+
+    def _init_mesh(self, props, data, allow_face_normals=True):
+        self._read_common(props)
+        to_world = props.get_transform("to_world")
+        face_normals = props.get_bool("face_normals", False) if allow_face_normals else False
+        pos = np.asarray(data.positions, dtype=np.float64)
+        faces = np.asarray(data.faces, dtype=np.uint32).reshape(-1, 3)
+        if faces.size and faces.max() >= len(pos):
+            props.error(f"face index {int(faces.max())} out of range for {len(pos)} vertices")
+        if not np.all(np.isfinite(pos)):
+            props.error("mesh has non-finite vertex positions")
+        self.positions = to_world.apply_point(pos).astype(np.float32) if len(pos) else pos.astype(np.float32)
+        self.faces = faces
+        normals = None
+        if not face_normals:
+            if data.normals is not None:
+                normals = to_world.apply_normal(np.asarray(data.normals, np.float64))
+                length = np.linalg.norm(normals, axis=1, keepdims=True)
+                normals = (normals / np.where(length > 0, length, 1.0)).astype(np.float32)
+            elif len(faces):
+                normals = vertex_normals(self.positions, faces)
+        self.normals = normals
+        self.uvs = None if data.uvs is None else np.asarray(data.uvs, dtype=np.float32)
+        self.name = getattr(data, "name", props.location)
+        self._build_sampling()
+
+    def _build_sampling(self):
+        p = self.positions.astype(np.float64)
+        f = self.faces
+        if len(f) == 0:
+            self.area = 0.0
+            return
+        cross = np.cross(p[f[:, 1]] - p[f[:, 0]], p[f[:, 2]] - p[f[:, 0]])
+        tri_area = 0.5 * np.linalg.norm(cross, axis=1)
+        self.area = float(tri_area.sum())
+        self._area_distr = None
+        self._tri_area = tri_area
+
+    def _device_arrays(self):
+        """Per-mesh jt arrays used by area sampling (built on first use)."""
+        if getattr(self, "_jt_pos", None) is None:
+            self._jt_pos = jt.Array3f(*[jt.Float(self.positions[:, k].copy()) for k in range(3)])
+            self._jt_faces = jt.UInt32(self.faces.reshape(-1).astype(np.uint32))
+            if self.normals is not None:
+                self._jt_n = jt.Array3f(*[jt.Float(self.normals[:, k].copy()) for k in range(3)])
+            if self.uvs is not None:
+                self._jt_uv = jt.Array2f(jt.Float(self.uvs[:, 0].copy()), jt.Float(self.uvs[:, 1].copy()))
+            self._area_distr = DiscreteDistribution(self._tri_area, f"triangle areas of {self.name}")
+
+    def surface_area(self) -> float:
+        return self.area
+
+    def bbox(self):
+        return self.positions.min(0).astype(np.float64), self.positions.max(0).astype(np.float64)
+
+    def sample_position(self, sample, active=True) -> PositionSample:
+        """Triangle by area (reusing sample.y), then uniform on the triangle: p_A = 1/A."""
+        self._device_arrays()
+        face, sy, _ = self._area_distr.sample_reuse(sample.y, active)
+        i0 = dr.gather(jt.UInt32, self._jt_faces, face * 3 + 0, active)
+        i1 = dr.gather(jt.UInt32, self._jt_faces, face * 3 + 1, active)
+        i2 = dr.gather(jt.UInt32, self._jt_faces, face * 3 + 2, active)
+        p0 = dr.gather(jt.Array3f, self._jt_pos, i0, active)
+        p1 = dr.gather(jt.Array3f, self._jt_pos, i1, active)
+        p2 = dr.gather(jt.Array3f, self._jt_pos, i2, active)
+        b = warp.square_to_uniform_triangle(jt.Array2f(sample.x, sy))
+        e0, e1 = p1 - p0, p2 - p0
+        p = dr.fma(e0, b.x, dr.fma(e1, b.y, p0))
+        b0 = 1.0 - b.x - b.y
+        if self.uvs is not None:
+            uv = (dr.gather(jt.Array2f, self._jt_uv, i0, active) * b0
+                  + dr.gather(jt.Array2f, self._jt_uv, i1, active) * b.x
+                  + dr.gather(jt.Array2f, self._jt_uv, i2, active) * b.y)
+        else:
+            uv = jt.Array2f(b)
+        if self.normals is not None:
+            n = (dr.gather(jt.Array3f, self._jt_n, i0, active) * b0
+                 + dr.gather(jt.Array3f, self._jt_n, i1, active) * b.x
+                 + dr.gather(jt.Array3f, self._jt_n, i2, active) * b.y)
+        else:
+            n = dr.cross(e0, e1)
+        n = dr.normalize(n)
+        if self.flip_normals:
+            n = -n
+        return PositionSample(p, n, uv, dr.full(jt.Float, 1.0 / self.area, dr.width(p)))
+
+
+def _load_meshdata(props, reader):
+    path = props.get_path("filename")
+    try:
+        return reader(path)
+    except FileNotFoundError as e:
+        props.error(f"mesh file not found: {path} ({e})")
+
+
+@register("shape", "obj")
+class OBJ(Mesh):
+    def __init__(self, props):
+        from ..io.obj import read_obj
+        data = _load_meshdata(props, read_obj)
+        if not props.get_bool("flip_tex_coords", True) and data.uvs is not None:
+            data.uvs = np.column_stack([data.uvs[:, 0], 1.0 - data.uvs[:, 1]]).astype(np.float32)
+        self._init_mesh(props, data)
+
+
+@register("shape", "ply")
+class PLY(Mesh):
+    def __init__(self, props):
+        from ..io.ply import read_ply
+        data = _load_meshdata(props, read_ply)
+        self._init_mesh(props, data)
+
+
+@register("shape", "rectangle")
+class Rectangle(Mesh):
+    """[-1,1]² at z = 0 with normal +z, mapped by to_world (two triangles: exact, and area sampling is uniform)."""
+    def __init__(self, props):
+        from ..io.generate import rectangle
+        self._init_mesh(props, rectangle(), allow_face_normals=False)
+
+
+@register("shape", "cube")
+class Cube(Mesh):
+    """[-1,1]³ with per-face normals and uvs, as Mitsuba's cube."""
+    def __init__(self, props):
+        from ..io.generate import cube
+        self._init_mesh(props, cube(), allow_face_normals=False)

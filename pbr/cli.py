@@ -1,0 +1,101 @@
+"""Command line: pbr render | compare | reference | figure | bench."""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+
+def _parse_defines(items):
+    params = {}
+    for item in items or []:
+        if "=" not in item:
+            raise SystemExit(f"pbr: error: -D expects name=value, got {item!r}")
+        k, v = item.split("=", 1)
+        params[k.strip()] = v
+    return params
+
+
+def cmd_render(args) -> int:
+    import pbr
+    from pbr.errors import SceneError
+    pbr.set_backend(args.backend)
+    out = args.output or os.path.splitext(os.path.basename(args.scene))[0] + ".exr"
+    if not out.lower().endswith(".exr"):
+        print(f"pbr: error: output {out!r} must end in .exr (use --png for a PNG beside it)", file=sys.stderr)
+        return 2
+    try:
+        t0 = time.perf_counter()
+        scene = pbr.load_file(args.scene, **_parse_defines(args.define))
+        t1 = time.perf_counter()
+        img = pbr.render(scene, spp=args.spp, seed=args.seed, progress=not args.quiet)
+    except (SceneError, FileNotFoundError, ValueError) as e:
+        print(f"pbr: error: {e}", file=sys.stderr)
+        return 2
+    from pbr.render import render as _r
+    stats = _r.last_stats
+    img.write(out)
+    written = [out]
+    if args.png:
+        png = os.path.splitext(out)[0] + ".png"
+        img.rgb().write(png) if img.channels[:3] == ("R", "G", "B") else img.write(png)
+        written.append(png)
+    if not args.quiet:
+        print(f"loaded in {t1 - t0:.2f} s, rendered {stats.samples / 1e6:.1f} M samples in {stats.seconds:.2f} s "
+              f"({stats.samples_per_second / 1e6:.2f} M samples/s) -> {', '.join(written)}")
+    return 0
+
+
+def cmd_compare(args) -> int:
+    import pbr  # noqa: F401
+    from pbr.compare import main_compare
+    return main_compare(args.rest)
+
+
+def cmd_reference(args) -> int:
+    import pbr  # noqa: F401
+    from pbr.reference import main_reference
+    return main_reference(args.rest)
+
+
+def cmd_figure(args) -> int:
+    import pbr  # noqa: F401
+    from pbr.figure import main_figure
+    return main_figure(args.rest)
+
+
+def cmd_bench(args) -> int:
+    import pbr  # noqa: F401
+    from benchmarks.__main__ import main as bench_main
+    return bench_main(args.rest)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="pbr", description="pbr: a physically based renderer in Dr.Jit")
+    sub = ap.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("render", help="render a Mitsuba-format XML scene to EXR")
+    r.add_argument("scene")
+    r.add_argument("-o", "--output", help="output .exr (default: <scene name>.exr)")
+    r.add_argument("--spp", type=int, help="samples per pixel (default: the scene's sampler)")
+    r.add_argument("--seed", type=int, default=0)
+    r.add_argument("-D", "--define", action="append", metavar="NAME=VALUE", help="override a <default> parameter")
+    r.add_argument("--backend", choices=("llvm", "cuda"), default="llvm")
+    r.add_argument("--png", action="store_true", help="also write an sRGB PNG beside the EXR")
+    r.add_argument("-q", "--quiet", action="store_true")
+    r.set_defaults(func=cmd_render)
+    for name, fn, helptext in (("compare", cmd_compare, "compare an image with a reference (Z-test)"),
+                               ("reference", cmd_reference, "regenerate Mitsuba references"),
+                               ("figure", cmd_figure, "side-by-side pbr | Mitsuba | error figure"),
+                               ("bench", cmd_bench, "benchmarks against Mitsuba")):
+        p = sub.add_parser(name, help=helptext, add_help=False)
+        p.add_argument("rest", nargs=argparse.REMAINDER)
+        p.set_defaults(func=fn)
+    args = ap.parse_args(argv)
+    if args.command == "render" and args.spp is not None and args.spp <= 0:
+        ap.error(f"--spp must be positive, got {args.spp}")
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

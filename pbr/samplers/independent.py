@@ -1,0 +1,50 @@
+"""Independent sampler: uniform random numbers from one PCG32 stream per lane and pass."""
+from __future__ import annotations
+
+import drjit as dr
+
+from .. import jit as jt
+from ..registry import register
+
+_MASK64 = (1 << 64) - 1
+
+
+def mix64(z):
+    """SplitMix64's finaliser (Steele, Lea, Flood 2014): a bijection of 64-bit integers that
+    scatters nearby inputs across the whole range. For Python ints and jt.UInt64 arrays."""
+    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & _MASK64
+    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & _MASK64
+    return z ^ (z >> 31)
+
+
+@register("sampler", "independent")
+class IndependentSampler:
+    """``sample_count`` samples per pixel; ``seed`` selects the random sequence."""
+
+    def __init__(self, props):
+        self.id = props.id
+        self.sample_count = props.get_int("sample_count", 4, min=1)
+        self.seed = props.get_int("seed", 0, min=0, max=2 ** 32 - 1)
+
+    @staticmethod
+    def rng(n_lanes: int, seed: int, pass_index: int):
+        """A jt.PCG32 of ``n_lanes`` generators for render pass ``pass_index``.
+
+        Lane i uses stream (increment) i, so lanes never share a sequence. It starts at state
+        mix64(mix64(seed·2^32 + pass) + i): for a given lane a bijection of (seed, pass), so
+        passes and seeds never start a lane at the same point of its sequence, and hashed per
+        lane, so the offset between two passes' states differs from lane to lane (a common
+        offset correlates the outputs).
+        """
+        for name, value in (("seed", seed), ("pass_index", pass_index)):
+            if not 0 <= value < 2 ** 32:
+                raise ValueError(f"{name} must be in [0, 2^32), got {value}")
+        if not 0 < n_lanes <= 2 ** 32:
+            raise ValueError(f"n_lanes must be in [1, 2^32], got {n_lanes}")
+        lane = dr.arange(jt.UInt64, n_lanes)
+        rng = jt.PCG32(n_lanes)
+        rng.seed(initstate=mix64(mix64((seed << 32) | pass_index) + lane), initseq=lane)
+        return rng
+
+    def __repr__(self):
+        return f"IndependentSampler(sample_count={self.sample_count}, seed={self.seed})"

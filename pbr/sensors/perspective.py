@@ -1,0 +1,130 @@
+"""Perspective pinhole camera, with Mitsuba 3's parameters and conventions.
+
+Camera space is the frame (left, up, dir) = (+x, +y, +z) of ``to_world``. A point s on the
+whole film ([0,1]², x right, y down) maps to the direction
+
+    d ∝ ( tan(fov_x/2)·(1 - 2 s.x),  tan(fov_x/2)/aspect·(1 - 2 s.y),  1 ),  aspect = W/H,
+
+and the ray starts where d crosses the near plane z = near_clip and ends at z = far_clip.
+"""
+from __future__ import annotations
+
+import math
+import re
+
+import drjit as dr
+import numpy as np
+
+from .. import jit as jt
+from ..ray import Ray
+from ..registry import register
+from .base import Sensor
+
+FOV_AXES = ("x", "y", "diagonal", "smaller", "larger")
+FILM_DIAGONAL_35MM = math.hypot(36.0, 24.0)  # mm
+_FLOAT = re.compile(r"[ \t]*[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?[ \t]*")
+
+
+def parse_focal_length(props, text: str) -> float:
+    """'50mm' or '50' → 50.0 (millimetres of 35 mm film)."""
+    number = text[:-2] if text.endswith("mm") else text
+    if not _FLOAT.fullmatch(number):
+        props.error(f"focal_length {text!r} is not of the form '<x>mm' with a number <x>")
+    value = float(number)
+    if not (value > 0 and math.isfinite(value)):
+        props.error(f"focal_length {text!r} must be positive")
+    return value
+
+
+def horizontal_fov(props, aspect: float) -> float:
+    """The x field of view in degrees from ``fov``/``fov_axis`` or ``focal_length``."""
+    fov = props.get_float("fov", None)
+    focal_length = props.get_string("focal_length", None)
+    if fov is not None and focal_length is not None:
+        props.error("give either 'fov' or 'focal_length', not both")
+    if fov is not None:
+        if not 0.0 < fov < 180.0:
+            props.error(f"fov {fov} must lie strictly between 0 and 180 degrees")
+        axis = props.get_string("fov_axis", "x").lower()   # Mitsuba ignores case
+        if axis not in FOV_AXES:
+            props.error(f"fov_axis {axis!r} must be one of {', '.join(FOV_AXES)}")
+        if axis == "smaller":
+            axis = "y" if aspect > 1 else "x"
+        elif axis == "larger":
+            axis = "x" if aspect > 1 else "y"
+    else:
+        # 35 mm equivalent: the focal length gives the fov of the 36×24 mm film's diagonal.
+        f = parse_focal_length(props, focal_length if focal_length is not None else "50mm")
+        fov = 2.0 * math.degrees(math.atan(FILM_DIAGONAL_35MM / (2.0 * f)))
+        axis = "diagonal"
+
+    half_tan = math.tan(math.radians(0.5 * fov))
+    if axis == "x":
+        x_half_tan = half_tan
+    elif axis == "y":
+        x_half_tan = half_tan * aspect
+    else:  # diagonal: tan_x² + (tan_x/aspect)² = tan_diag²
+        x_half_tan = half_tan / math.sqrt(1.0 + 1.0 / aspect ** 2)
+    x_fov = 2.0 * math.degrees(math.atan(x_half_tan))
+    if not 0.0 < x_fov < 180.0:
+        props.error(f"the horizontal field of view {x_fov} must lie strictly between 0 and 180 degrees")
+    return x_fov
+
+
+@register("sensor", "perspective")
+class PerspectiveCamera(Sensor):
+
+    def __init__(self, props):
+        super().__init__(props)
+        self.near_clip = props.get_float("near_clip", 1e-2)
+        self.far_clip = props.get_float("far_clip", 1e4)
+        if not (self.near_clip > 0 and math.isfinite(self.near_clip)):
+            props.error(f"near_clip {self.near_clip} must be a positive finite number")
+        if not (self.far_clip > self.near_clip and math.isfinite(self.far_clip)):
+            props.error(f"far_clip {self.far_clip} must be finite and greater than "
+                        f"near_clip {self.near_clip}")
+        # Read as Mitsuba's ProjectiveCamera does; a pinhole has no focal plane.
+        props.get_float("focus_distance", self.far_clip)
+
+        (w, h), (cw, ch) = self.film.full_size, self.film.size
+        self.aspect = w / h
+        self.x_fov = horizontal_fov(props, self.aspect)
+        self.principal_point_offset = (props.get_float("principal_point_offset_x", 0.0),
+                                       props.get_float("principal_point_offset_y", 0.0))
+        if not all(math.isfinite(v) for v in self.principal_point_offset):
+            props.error(f"principal point offset {self.principal_point_offset} is not finite")
+
+        m = self.to_world_matrix
+        if not np.all(np.isfinite(m)):
+            props.error(f"to_world {m.tolist()} is not finite")
+        rot = m[:3, :3]
+        if np.abs(rot @ rot.T - np.eye(3)).max() > 1e-3:
+            props.error("to_world must be a rotation and translation: scale factors are not "
+                        f"allowed (linear part {rot.tolist()})")
+        self._rotation = rot.tolist()
+        self._origin = m[:3, 3].tolist()
+
+        # film_pos (relative to the crop) → s on the whole film, shifted by the principal point.
+        (ox, oy), (px, py) = self.film.crop_offset, self.principal_point_offset
+        self._film_scale = (cw / w, ch / h)
+        self._film_offset = (ox / w + px, oy / h + py)
+        self._tan_x = math.tan(math.radians(0.5 * self.x_fov))
+        self._tan_y = self._tan_x / self.aspect
+
+    def sample_ray(self, film_pos, aperture_sample=None, active=True):
+        sx = dr.fma(film_pos.x, self._film_scale[0], self._film_offset[0])
+        sy = dr.fma(film_pos.y, self._film_scale[1], self._film_offset[1])
+        local = dr.normalize(jt.Array3f(self._tan_x * (1.0 - 2.0 * sx),
+                                        self._tan_y * (1.0 - 2.0 * sy), 1.0))
+        r = self._rotation
+        d = jt.Array3f(*(r[i][0] * local.x + r[i][1] * local.y + r[i][2] * local.z
+                         for i in range(3)))
+        # Distances along d to the clip planes z = near and z = far.
+        inv_z = 1.0 / local.z
+        near_t, far_t = self.near_clip * inv_z, self.far_clip * inv_z
+        o = dr.fma(d, near_t, jt.Array3f(*self._origin))
+        return Ray(o, d, far_t - near_t), jt.Spectrum(1.0)
+
+    def __repr__(self):
+        return (f"PerspectiveCamera(x_fov={self.x_fov:.6g}, near_clip={self.near_clip}, "
+                f"far_clip={self.far_clip}, film={self.film!r}, sampler={self.sampler!r})")

@@ -1,0 +1,410 @@
+"""Mitsuba reference renders of the scenes in ``reference_scenes/``.
+
+A scene is a folder ``reference_scenes/<name>/`` holding ``scene.xml`` (Mitsuba 3 XML) and,
+optionally, ``settings.json``. :func:`generate` renders it with Mitsuba (``llvm_ad_rgb``), its
+integrator wrapped in Mitsuba's ``moment`` integrator, and writes beside it:
+
+* ``reference.exr``     -- mean radiance, linear Rec.709 RGB (channels R, G, B);
+* ``reference_var.exr`` -- per-sample variance of the radiance in CIE XYZ (channels X, Y, Z);
+* ``meta.json``         -- how it was made (Mitsuba version, variant, spp, seed, time, ...).
+
+These are what Mitsuba's own ``src/render/tests/test_renders.py`` makes for its Z-test: the
+moment AOVs hold, per pixel, m1 = E[XYZ] and m2 = E[XYZ^2]; the reference is m1 converted to
+RGB and the variance is m2 - m1^2 in XYZ. Mitsuba stores that XYZ variance re-encoded as RGB
+and converts it back on reading; we store it as XYZ directly (Mitsuba's reader gives the same
+array, without the round trip), clamped at 0 where float rounding makes m2 - m1^2 negative.
+
+``settings.json`` (all keys optional)::
+
+    {"spp": 16384,                        samples per pixel of the reference
+     "description": "...",
+     "analytic": {"rgb": [r, g, b],        every pixel's exact expected value
+                  "derivation": "..."},
+     "zero_region": [x0, y0, x1, y1],     pixels (half-open box) that must be exactly 0
+     "nonzero_region": [x0, y0, x1, y1]}  pixels that must all be > 0
+
+Rendering never touches pbr's own renderer; this module imports Mitsuba only to generate.
+"""
+from __future__ import annotations
+
+import argparse
+import datetime
+import hashlib
+import json
+import math
+import re
+import time
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Sequence
+
+import numpy as np
+
+REFERENCE_SCENES = Path(__file__).resolve().parent.parent / "reference_scenes"
+VARIANT = "llvm_ad_rgb"
+MIN_SPP = 16384                 # fewest samples per pixel a committed reference may have
+PASS_SAMPLES = 1 << 24          # camera samples per render pass: bounds Mitsuba's wavefront memory
+
+SCENE_FILE = "scene.xml"
+SETTINGS_FILE = "settings.json"
+MEAN_FILE = "reference.exr"
+VAR_FILE = "reference_var.exr"
+META_FILE = "meta.json"
+
+# Linear Rec.709 RGB -> CIE XYZ (D65), the matrix Mitsuba's srgb_to_xyz() and Bitmap use.
+RGB_TO_XYZ = np.array([[0.412453, 0.357580, 0.180423],
+                       [0.212671, 0.715160, 0.072169],
+                       [0.019334, 0.119193, 0.950227]])
+
+_NESTED = "nested"              # name of the moment integrator's child: its AOVs are nested.X, ...
+
+
+class ReferenceError(ValueError):
+    """A scene folder, its settings or its reference files are malformed."""
+
+
+# ---------------------------------------------------------------------------------------------
+# Scene folders and their settings
+# ---------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Region:
+    """Half-open pixel box [x0, x1) x [y0, y1]; x is the column, y the row (0 = top)."""
+    x0: int
+    y0: int
+    x1: int
+    y1: int
+
+    def slices(self) -> tuple[slice, slice]:
+        """Index an (height, width, ...) image: ``img[region.slices()]``."""
+        return slice(self.y0, self.y1), slice(self.x0, self.x1)
+
+
+@dataclass(frozen=True)
+class Analytic:
+    """The exact value every pixel converges to."""
+    rgb: tuple[float, float, float]
+    derivation: str
+
+
+@dataclass(frozen=True)
+class Settings:
+    spp: int = MIN_SPP
+    description: str = ""
+    analytic: Analytic | None = None
+    zero_region: Region | None = None
+    nonzero_region: Region | None = None
+
+
+def scene_names(root: Path = REFERENCE_SCENES) -> list[str]:
+    """Names of the scene folders under ``root`` (those holding a scene.xml), sorted."""
+    return sorted(p.parent.name for p in Path(root).glob(f"*/{SCENE_FILE}"))
+
+
+def scene_dir(name: str, root: Path = REFERENCE_SCENES) -> Path:
+    """The folder of scene ``name``; a clear error when there is none."""
+    path = Path(root) / name
+    if not (path / SCENE_FILE).is_file():
+        raise ReferenceError(f"no scene '{name}': {path / SCENE_FILE} does not exist "
+                             f"(scenes: {', '.join(scene_names(root))})")
+    return path
+
+
+def load_settings(scene_dir: Path | str) -> Settings:
+    """Read ``settings.json`` of a scene folder (defaults where the file or a key is absent)."""
+    path = Path(scene_dir) / SETTINGS_FILE
+    if not path.exists():
+        return Settings()
+    try:
+        raw = json.loads(path.read_text())
+    except json.JSONDecodeError as e:
+        raise ReferenceError(f"{path}: invalid JSON: {e}") from None
+    if not isinstance(raw, dict):
+        raise ReferenceError(f"{path}: expected a JSON object, got {type(raw).__name__}")
+    known = {"spp", "description", "analytic", "zero_region", "nonzero_region"}
+    unknown = set(raw) - known
+    if unknown:
+        raise ReferenceError(f"{path}: unknown key(s) {sorted(unknown)}; known: {sorted(known)}")
+
+    spp = raw.get("spp", MIN_SPP)
+    if not isinstance(spp, int) or isinstance(spp, bool) or spp < 1:
+        raise ReferenceError(f"{path}: 'spp' must be a positive integer, got {spp!r}")
+    description = raw.get("description", "")
+    if not isinstance(description, str):
+        raise ReferenceError(f"{path}: 'description' must be a string, got {description!r}")
+    return Settings(spp=spp, description=description,
+                    analytic=_parse_analytic(path, raw.get("analytic")),
+                    zero_region=_parse_region(path, "zero_region", raw.get("zero_region")),
+                    nonzero_region=_parse_region(path, "nonzero_region", raw.get("nonzero_region")))
+
+
+def _parse_analytic(path: Path, raw) -> Analytic | None:
+    if raw is None:
+        return None
+    if not isinstance(raw, dict) or set(raw) != {"rgb", "derivation"}:
+        raise ReferenceError(f"{path}: 'analytic' must be {{\"rgb\": [r, g, b], "
+                             f"\"derivation\": \"...\"}}, got {raw!r}")
+    rgb = raw["rgb"]
+    if (not isinstance(rgb, list) or len(rgb) != 3
+            or not all(isinstance(c, (int, float)) and math.isfinite(c) for c in rgb)):
+        raise ReferenceError(f"{path}: 'analytic.rgb' must be three finite numbers, got {rgb!r}")
+    return Analytic(rgb=tuple(float(c) for c in rgb), derivation=str(raw["derivation"]))
+
+
+def _parse_region(path: Path, key: str, raw) -> Region | None:
+    if raw is None:
+        return None
+    if (not isinstance(raw, list) or len(raw) != 4
+            or not all(isinstance(v, int) and not isinstance(v, bool) and v >= 0 for v in raw)
+            or raw[0] >= raw[2] or raw[1] >= raw[3]):
+        raise ReferenceError(f"{path}: '{key}' must be [x0, y0, x1, y1], non-negative "
+                             f"integers with x0 < x1 and y0 < y1, got {raw!r}")
+    return Region(*raw)
+
+
+# ---------------------------------------------------------------------------------------------
+# What a reference depends on
+# ---------------------------------------------------------------------------------------------
+
+def input_files(scene_dir: Path | str) -> list[Path]:
+    """scene.xml, every XML file it includes and every file any of them names (meshes, ...).
+
+    Includes resolve against the including file's folder; other file names against the scene
+    folder, as Mitsuba's file resolver does.
+    """
+    scene_dir = Path(scene_dir)
+    found: list[Path] = []
+
+    def visit(xml_path: Path) -> None:
+        if xml_path in found:
+            return
+        found.append(xml_path)
+        try:
+            root = ET.parse(xml_path).getroot()
+        except ET.ParseError as e:
+            raise ReferenceError(f"{xml_path}: {e}") from None
+        for elem in root.iter():
+            if elem.tag == "include":
+                visit(_existing(xml_path.parent / elem.get("filename", ""), xml_path, elem))
+            elif elem.tag == "string" and elem.get("name") == "filename":
+                data = _existing(scene_dir / elem.get("value", ""), xml_path, elem)
+                if data not in found:
+                    found.append(data)
+
+    visit(_existing(scene_dir / SCENE_FILE, None, None))
+    return found
+
+
+def _existing(path: Path, xml_path: Path | None, elem: ET.Element | None) -> Path:
+    path = path.resolve()
+    if not path.is_file():
+        where = f"{xml_path}: <{elem.tag} {elem.attrib}>: " if xml_path is not None else ""
+        raise ReferenceError(f"{where}file {path} does not exist")
+    return path
+
+
+def input_digest(scene_dir: Path | str) -> str:
+    """SHA-256 over the contents of :func:`input_files`: changes whenever the scene does."""
+    h = hashlib.sha256()
+    for path in input_files(scene_dir):
+        h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    return h.hexdigest()
+
+
+# ---------------------------------------------------------------------------------------------
+# Generating a reference with Mitsuba
+# ---------------------------------------------------------------------------------------------
+
+def pass_spp(spp: int, pixels: int, pass_samples: int | None = None) -> int:
+    """Largest divisor of ``spp`` whose pass of ``pixels * divisor`` samples fits the budget
+    (``pass_samples``, default :data:`PASS_SAMPLES`)."""
+    budget = PASS_SAMPLES if pass_samples is None else pass_samples
+    d = max(1, min(spp, budget // pixels))
+    while spp % d:
+        d -= 1
+    return d
+
+
+def has_reference(scene_dir: Path | str) -> bool:
+    """Whether all three reference files exist."""
+    return all((Path(scene_dir) / f).is_file() for f in (MEAN_FILE, VAR_FILE, META_FILE))
+
+
+def generate(scene_dir: Path | str, spp: int | None = None, seed: int = 0, force: bool = False,
+             log: Callable[[str], None] | None = None) -> dict:
+    """Render the reference of a scene folder with Mitsuba and write its files; returns meta.
+
+    ``spp`` defaults to the scene's settings. An existing reference is kept (and its meta
+    returned) unless ``force``. The samples are taken in equal passes of
+    :func:`pass_spp` samples per pixel, pass ``i`` seeded ``seed * passes + i``; with a box
+    filter each pass's per-pixel moments are means over the same number of samples, so the
+    passes' moments average to those of one render of ``spp`` samples.
+    """
+    scene_dir = Path(scene_dir)
+    scene_xml = scene_dir / SCENE_FILE
+    if not scene_xml.is_file():
+        raise ReferenceError(f"{scene_xml} does not exist")
+    settings = load_settings(scene_dir)
+    spp = settings.spp if spp is None else spp
+    if not isinstance(spp, int) or spp < 1:
+        raise ReferenceError(f"{scene_dir}: spp must be a positive integer, got {spp!r}")
+    if not force and has_reference(scene_dir):
+        return read_meta(scene_dir)
+    log = log or (lambda message: None)
+
+    mi = _mitsuba()
+    scene = mi.load_file(str(scene_xml))
+    nested = scene.integrator()
+    moment = mi.load_dict({"type": "moment", _NESTED: nested})
+    film = scene.sensors()[0].film()
+    width, height = (int(v) for v in film.size())
+    per_pass = pass_spp(spp, width * height)
+    passes = spp // per_pass
+
+    m1 = np.zeros((height, width, 3))
+    m2 = np.zeros((height, width, 3))
+    start = time.perf_counter()
+    for i in range(passes):
+        moment.render(scene, seed=seed * passes + i, spp=per_pass, develop=False)
+        layers = dict(film.bitmap(raw=False).split())
+        m1 += np.array(layers[_NESTED], dtype=np.float64)
+        m2 += np.array(layers["m2_" + _NESTED], dtype=np.float64)
+        log(f"{scene_dir.name}: pass {i + 1}/{passes} ({per_pass} spp), "
+            f"{time.perf_counter() - start:.1f} s")
+    seconds = time.perf_counter() - start
+    m1 /= passes
+    m2 /= passes
+    var = np.maximum(m2 - m1 * m1, 0.0)
+
+    xyz = mi.Bitmap.PixelFormat.XYZ
+    mean_bitmap = mi.Bitmap(m1.astype(np.float32), xyz)
+    mean_bitmap = mean_bitmap.convert(mi.Bitmap.PixelFormat.RGB, mi.Struct.Type.Float32, False)
+    mean_bitmap.write(str(scene_dir / MEAN_FILE))
+    mi.Bitmap(var.astype(np.float32), xyz).write(str(scene_dir / VAR_FILE))
+
+    meta = {
+        "mitsuba_version": mi.__version__,
+        "variant": VARIANT,
+        "integrator": f"moment({_one_line(str(nested))})",
+        "spp": spp,
+        "pass_spp": per_pass,
+        "seed": seed,
+        "seconds": round(seconds, 2),
+        "width": width,
+        "height": height,
+        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "input_sha256": input_digest(scene_dir),
+        "mean": f"{MEAN_FILE}: mean radiance, linear Rec.709 RGB",
+        "variance": f"{VAR_FILE}: per-sample variance of CIE XYZ radiance",
+    }
+    if settings.analytic is not None:
+        meta["analytic"] = {"rgb": list(settings.analytic.rgb),
+                            "derivation": settings.analytic.derivation}
+    (scene_dir / META_FILE).write_text(json.dumps(meta, indent=2) + "\n")
+    return meta
+
+
+def _mitsuba():
+    import mitsuba as mi  # pbr's package init has already chosen a working libLLVM
+    mi.set_variant(VARIANT)
+    return mi
+
+
+def _one_line(text: str) -> str:
+    return re.sub(r"\s*\n\s*", " ", text).replace("[ ", "[").replace(" ]", "]").strip()
+
+
+# ---------------------------------------------------------------------------------------------
+# Reading a reference (numpy + OpenEXR only)
+# ---------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Reference:
+    """A scene's reference: images are (height, width, 3) float64 arrays."""
+    mean_rgb: np.ndarray
+    mean_xyz: np.ndarray
+    var_xyz: np.ndarray     # per-sample variance: the variance of a mean of n samples is var / n
+    meta: dict
+
+
+def read_meta(scene_dir: Path | str) -> dict:
+    path = Path(scene_dir) / META_FILE
+    try:
+        return json.loads(path.read_text())
+    except FileNotFoundError:
+        raise ReferenceError(f"{path} does not exist: run `pbr reference --scene "
+                             f"{Path(scene_dir).name}`") from None
+    except json.JSONDecodeError as e:
+        raise ReferenceError(f"{path}: invalid JSON: {e}") from None
+
+
+def rgb_to_xyz(rgb: np.ndarray) -> np.ndarray:
+    """Linear Rec.709 RGB -> CIE XYZ over the last axis, as Mitsuba converts."""
+    return np.asarray(rgb, dtype=np.float64) @ RGB_TO_XYZ.T
+
+
+def read_exr(path: Path | str, channels: str) -> np.ndarray:
+    """The named one-letter channels of an EXR file as an (height, width, len) float64 array."""
+    import OpenEXR
+    path = Path(path)
+    if not path.is_file():
+        raise ReferenceError(f"{path} does not exist")
+    with OpenEXR.File(str(path), separate_channels=True) as f:
+        stored = f.channels()
+        missing = [c for c in channels if c not in stored]
+        if missing:
+            raise ReferenceError(f"{path}: channel(s) {missing} missing; it has {sorted(stored)}")
+        return np.stack([np.asarray(stored[c].pixels, dtype=np.float64) for c in channels], -1)
+
+
+def load_reference(scene_dir: Path | str) -> Reference:
+    """Read a scene's reference files (no Mitsuba needed)."""
+    scene_dir = Path(scene_dir)
+    mean_rgb = read_exr(scene_dir / MEAN_FILE, "RGB")
+    var_xyz = read_exr(scene_dir / VAR_FILE, "XYZ")
+    if mean_rgb.shape != var_xyz.shape:
+        raise ReferenceError(f"{scene_dir}: {MEAN_FILE} is {mean_rgb.shape[:2]} but "
+                             f"{VAR_FILE} is {var_xyz.shape[:2]}")
+    return Reference(mean_rgb=mean_rgb, mean_xyz=rgb_to_xyz(mean_rgb), var_xyz=var_xyz,
+                     meta=read_meta(scene_dir))
+
+
+# ---------------------------------------------------------------------------------------------
+# `pbr reference`
+# ---------------------------------------------------------------------------------------------
+
+def main_reference(argv: Sequence[str] | None = None) -> int:
+    """``pbr reference [--scene NAME] [--spp N] [--force]``: (re)generate Mitsuba references."""
+    parser = argparse.ArgumentParser(
+        prog="pbr reference",
+        description="Render Mitsuba references (mean + per-sample variance) of the scenes in "
+                    f"{REFERENCE_SCENES}. Existing references are kept unless --force.")
+    parser.add_argument("--scene", metavar="NAME", help="only this scene (a folder name)")
+    parser.add_argument("--spp", type=int, metavar="N",
+                        help=f"samples per pixel (default: the scene's settings.json, else {MIN_SPP})")
+    parser.add_argument("--seed", type=int, default=0, help="base seed (default 0)")
+    parser.add_argument("--force", action="store_true", help="re-render existing references")
+    parser.add_argument("--root", type=Path, default=REFERENCE_SCENES, help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.spp is not None and args.spp < 1:
+        parser.error(f"--spp must be a positive integer, got {args.spp}")
+
+    try:
+        names = [args.scene] if args.scene else scene_names(args.root)
+        dirs = [scene_dir(name, args.root) for name in names]
+        for d in dirs:
+            kept = not args.force and has_reference(d)
+            meta = generate(d, spp=args.spp, seed=args.seed, force=args.force,
+                            log=lambda message: print(message, flush=True))
+            state = "kept" if kept else f"rendered in {meta['seconds']} s"
+            print(f"{d.name}: {meta['width']}x{meta['height']}, {meta['spp']} spp, {state}",
+                  flush=True)
+    except ReferenceError as e:
+        print(f"pbr reference: error: {e}", flush=True)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main_reference())

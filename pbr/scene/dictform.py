@@ -1,0 +1,188 @@
+"""``mitsuba.load_dict``-style scene dicts → SceneNode trees (see properties.py).
+
+As in Mitsuba (src/core/python/parser.cpp): a key's value is a parameter, or a plugin
+dict ``{'type': ..., ...}`` whose id is its ``'id'`` or else its key; every object is also
+reachable by its key path ('box.bsdf') for ``{'type': 'ref', 'id': ...}``.
+``{'type': 'rgb' | 'spectrum', ...}`` are parameters of the enclosing object, and
+``{'type': 'resources', 'path': ...}`` at the top adds a folder for file lookups.
+"""
+from __future__ import annotations
+
+import numbers
+import os
+
+import numpy as np
+
+from .. import registry
+from ..errors import SceneError
+from . import spectrum as spectra
+from .properties import Document, Entry, SceneNode, resolve_references
+from .transform import Transform
+
+
+def read_dict(d: dict) -> SceneNode:
+    """The root SceneNode of a scene dict, all references resolved."""
+    if not isinstance(d, dict):
+        raise SceneError(f"a scene dict must be a dict, got {type(d).__name__}", "dict")
+    doc = Document(source="dict", root_dir=os.getcwd())
+    root = _node(d, doc, key_path="dict", id_path="", parent=None)
+    root.is_root = True
+    resolve_references(doc)
+    return root
+
+
+def _where(key_path: str, key: str) -> str:
+    return f"{key_path}[{key!r}]"
+
+
+def _node(d: dict, doc: Document, key_path: str, id_path: str, parent: SceneNode | None) -> SceneNode:
+    plugin_type = d.get("type", "scene" if parent is None else None)
+    if not isinstance(plugin_type, str):
+        raise SceneError(f"a plugin dict needs a 'type' string, got {plugin_type!r}", key_path)
+    found = registry.lookup(plugin_type)
+    if found is None:
+        if plugin_type in spectra.SPECTRAL_ONLY:
+            raise SceneError(f"plugin '{plugin_type}': {spectra.SPECTRAL_ONLY[plugin_type]}", key_path)
+        import difflib
+        close = difflib.get_close_matches(plugin_type, registry.names(), n=3, cutoff=0.5)
+        hint = f"; did you mean {', '.join(repr(c) for c in close)}?" if close else ""
+        raise SceneError(f"unknown plugin type '{plugin_type}'{hint}", key_path)
+    category, cls = found
+    explicit_id = d.get("id")
+    if explicit_id is not None and not isinstance(explicit_id, str):
+        raise SceneError(f"'id' must be a string, got {explicit_id!r}", key_path)
+    element = f"{category} '{plugin_type}'"
+    node = SceneNode(category=category, plugin_type=plugin_type, cls=cls, element=element,
+                     location=f"{key_path} ({element})", document=doc,
+                     id=explicit_id if explicit_id is not None else (id_path.rsplit(".", 1)[-1] or None),
+                     scene_dir=doc.root_dir)
+    for name in filter(None, (explicit_id, id_path)):
+        other = doc.ids.setdefault(name, node)
+        if other is not node:
+            raise SceneError(f"duplicate id '{name}' (first at {other.location})", key_path)
+    doc.nodes.append(node)
+
+    for key, value in d.items():
+        if key in ("type", "id"):
+            continue
+        where = _where(key_path, key)
+        if not isinstance(key, str):
+            raise SceneError(f"dict keys must be strings, got {key!r}", where)
+        if "." in key:
+            raise SceneError(f"key '{key}' contains '.', which separates the parts of object paths; "
+                             f"use '_'", where)
+        child_path = f"{id_path}.{key}" if id_path else key
+        if isinstance(value, dict):
+            _child_dict(node, key, value, doc, where, child_path)
+        else:
+            node.add(key, _value(key, value, doc, where))
+    return node
+
+
+def _child_dict(node: SceneNode, key: str, value: dict, doc: Document, where: str, child_path: str) -> None:
+    kind = value.get("type")
+    if kind == "ref":
+        _only_keys(value, ("type", "id"), where)
+        if not isinstance(value.get("id"), str):
+            raise SceneError(f"a ref needs an 'id' string, got {value.get('id')!r}", where)
+        node.add(key, Entry("ref", value["id"], where))
+    elif kind == "rgb":
+        _only_keys(value, ("type", "value"), where, required=("value",))
+        rgb = _number_array(value["value"], where, "rgb value")
+        if rgb.size not in (1, 3):
+            raise SceneError(f"an rgb value needs 1 or 3 numbers, got {value['value']!r}", where)
+        node.add(key, Entry("rgb", np.repeat(rgb, 3) if rgb.size == 1 else rgb, where))
+    elif kind == "spectrum":
+        node.add(key, Entry("spectrum", _spectrum(value, doc, where), where))
+    elif kind == "resources":
+        if node is not doc.nodes[0]:
+            raise SceneError("'resources' can only be declared at the top of the scene dict", where)
+        _only_keys(value, ("type", "path"), where, required=("path",))
+        folder = os.path.abspath(os.fspath(value["path"]))
+        if not os.path.isdir(folder):
+            raise SceneError(f"folder '{value['path']}' not found", where)
+        doc.add_search_path(folder)
+    else:
+        child = _node(value, doc, where, child_path, node)
+        node.add(key, Entry("object", child, where))
+
+
+def _value(key: str, value, doc: Document, where: str) -> Entry:
+    """A plain dict value as a parameter entry."""
+    if isinstance(value, (bool, np.bool_)):
+        return Entry("boolean", bool(value), where)
+    if isinstance(value, numbers.Integral):
+        return Entry("integer", int(value), where)
+    if isinstance(value, numbers.Real):
+        return Entry("float", float(value), where)
+    if isinstance(value, (str, os.PathLike)):
+        return Entry("string", os.fspath(value), where)
+    if hasattr(value, "plugin_category"):             # an already built pbr plugin object
+        node = SceneNode(category=value.plugin_category, plugin_type=value.plugin_name, cls=None,
+                         element=f"{value.plugin_category} '{value.plugin_name}'",
+                         location=f"{where} (a {type(value).__name__} object)", document=doc,
+                         id=key, instance=value)
+        return Entry("object", node, where)
+    if isinstance(value, Transform) or _is_mitsuba_transform(value):
+        return Entry("transform", _transform(value, where), where)
+    if type(value).__name__.startswith("ScalarColor3"):     # mi.ScalarColor3f/d
+        return Entry("rgb", _number_array(value, where, "color"), where)
+    try:
+        a = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise SceneError(f"cannot use a {type(value).__name__} ({value!r}) as a scene parameter", where) from None
+    if a.shape == (4, 4):
+        return Entry("transform", _transform(a, where), where)
+    if a.shape == (3,):
+        return Entry("vector", a, where)
+    raise SceneError(f"cannot use a value of shape {a.shape} as a scene parameter "
+                     f"(expected 3 numbers or a 4×4 matrix): {value!r}", where)
+
+
+def _is_mitsuba_transform(value) -> bool:
+    return "Transform" in type(value).__name__ and hasattr(value, "matrix")
+
+
+def _transform(value, where: str) -> Transform:
+    try:
+        return Transform.from_matrix(value)
+    except ValueError as e:
+        raise SceneError(str(e), where) from None
+
+
+def _number_array(value, where: str, what: str) -> np.ndarray:
+    try:
+        return np.array(value, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        raise SceneError(f"{what} {value!r} is not a number or a sequence of numbers", where) from None
+
+
+def _spectrum(value: dict, doc: Document, where: str) -> spectra.Spectrum:
+    keys = set(value) - {"type"}
+    if len(keys) != 1 or not keys <= {"value", "filename"}:
+        raise SceneError(f"a spectrum dict needs exactly one of 'value' or 'filename', got {sorted(keys)}", where)
+    try:
+        if "filename" in value:
+            path = doc.resolve(os.fspath(value["filename"]), doc.root_dir)
+            if path is None:
+                raise SceneError(f"spectrum file '{value['filename']}' not found (searched "
+                                 f"{doc.search_list(doc.root_dir)} and Mitsuba's package folder)", where)
+            return spectra.read_spd(path)
+        v = value["value"]
+        if isinstance(v, numbers.Real) and not isinstance(v, bool):
+            return spectra.uniform(float(v))
+        return spectra.from_pairs(v)
+    except SceneError:
+        raise
+    except (TypeError, ValueError) as e:
+        raise SceneError(f"bad spectrum {value.get('value', value.get('filename'))!r}: {e}", where) from None
+
+
+def _only_keys(value: dict, allowed: tuple[str, ...], where: str, required: tuple[str, ...] = ()) -> None:
+    for k in value:
+        if k not in allowed:
+            raise SceneError(f"unexpected key '{k}' in a '{value.get('type')}' dict "
+                             f"(allowed: {', '.join(allowed)})", where)
+    for k in required:
+        if k not in value:
+            raise SceneError(f"a '{value.get('type')}' dict needs the key '{k}'", where)

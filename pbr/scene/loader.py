@@ -1,0 +1,63 @@
+"""Loading a scene: parse (XML or dict) into SceneNodes, then instantiate plugins.
+
+Objects are built children first, on demand: a plugin's constructor queries a child and
+gets it instantiated then; the result is cached on the node, so a ``<ref>`` used twice
+yields the same object. After the root, every object nobody queried (declarations kept
+for refs) is built too, so that its parameters are checked, as Mitsuba builds them all.
+"""
+from __future__ import annotations
+
+import os
+
+from ..errors import SceneError
+from .properties import Properties, SceneNode
+
+
+def instantiate(node: SceneNode):
+    """The plugin object of ``node`` (built once). Unknown parameters are an error."""
+    if node.instance is not None:
+        return node.instance
+    if node.building:
+        raise SceneError("circular reference: the object needs itself", node.location)
+    props = Properties(node)
+    node.building = True
+    try:
+        obj = node.cls(props)
+    except SceneError:
+        raise
+    except (ValueError, OSError) as e:          # bad input a plugin did not phrase itself
+        raise SceneError(f"{type(e).__name__}: {e}", node.location) from e
+    finally:
+        node.building = False
+    unused = props.unused()
+    if unused:
+        raise SceneError("; ".join(_describe_unused(node, name) for name in unused), node.location)
+    node.instance = obj
+    return obj
+
+
+def _describe_unused(node: SceneNode, name: str) -> str:
+    e = node.entries[name]
+    if e.kind == "object" and not e.named:
+        return f"unused child {e.value.category} at {e.value.location}"
+    return f"unknown parameter '{name}' (given at {e.location})"
+
+
+def load_file(path: str | os.PathLike, **params):
+    """Load a Mitsuba 3 XML scene; ``params`` override its ``<default>``s ($name)."""
+    from .xml import read_file
+    return _build(read_file(os.fspath(path), {k: str(v) for k, v in params.items()}))
+
+
+def load_dict(d: dict):
+    """Load a scene given in ``mitsuba.load_dict`` form."""
+    from .dictform import read_dict
+    return _build(read_dict(d))
+
+
+def _build(root: SceneNode):
+    obj = instantiate(root)
+    for node in root.document.nodes:
+        if node.instance is None:
+            instantiate(node)
+    return obj

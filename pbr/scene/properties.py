@@ -1,0 +1,391 @@
+"""The parsed scene tree (SceneNode, Entry) and Properties, the view of one node that a
+plugin's constructor reads its parameters through.
+
+The XML and dict readers build the same tree: one SceneNode per plugin object, holding
+its parameters as named Entries. A child object is an Entry of kind "object" whose value
+is the child's node; objects are instantiated lazily, on the first query, once per node.
+"""
+from __future__ import annotations
+
+import difflib
+import importlib.util
+import math
+import os
+import warnings
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..errors import SceneError
+from . import spectrum as spectra
+from .transform import Transform
+
+
+class _Required:
+    def __repr__(self):
+        return "REQUIRED"
+
+
+#: Default meaning "the scene must give this parameter".
+REQUIRED = _Required()
+
+#: Human-readable entry kinds, for type errors.
+KIND_NAMES = {"float": "float", "integer": "integer", "boolean": "boolean", "string": "string",
+              "vector": "point/vector", "rgb": "rgb", "spectrum": "spectrum",
+              "transform": "transform", "object": "object", "ref": "reference"}
+
+#: Mitsuba's spectrum plugins are textures: either category satisfies the other.
+_TEXTURE_LIKE = ("texture", "spectrum")
+
+
+def same_category(a: str, b: str) -> bool:
+    return a == b or (a in _TEXTURE_LIKE and b in _TEXTURE_LIKE)
+
+
+@dataclass(eq=False)
+class Entry:
+    """One parameter of a node, as written in the scene."""
+    kind: str                  # a key of KIND_NAMES
+    value: Any                 # float | int | bool | str | (3,) array | Spectrum | Transform | SceneNode | ref id
+    location: str              # where it is written: "f.xml:13: <float name=...>" or "dict['a']['x']"
+    named: bool = True         # False for an XML child object or <ref> given without name=
+    queried: bool = False
+
+
+@dataclass(eq=False)
+class Document:
+    """What the nodes of one load share: ids, resource folders, the top-level folder."""
+    source: str                                # the scene file, or "dict"
+    root_dir: str                              # its folder (cwd for dicts)
+    ids: dict[str, "SceneNode"] = field(default_factory=dict)
+    search_paths: list[str] = field(default_factory=list)   # <path> folders, newest first
+    nodes: list["SceneNode"] = field(default_factory=list)  # every node, in document order
+
+    def add_search_path(self, folder: str) -> None:
+        self.search_paths.insert(0, folder)
+
+    def resolve(self, filename: str, base_dir: str, *, base_first: bool = False) -> str | None:
+        """Existing file ``filename`` names, or None. Relative names are looked up as
+        Mitsuba's FileResolver does: in the <path> folders (newest first), the folder of
+        the file that names it, the scene's folder, and Mitsuba's package folder (which
+        holds data/ior/*.spd). An <include> looks in its own folder first."""
+        filename = os.path.expanduser(filename)
+        if os.path.isabs(filename):
+            return filename if os.path.exists(filename) else None
+        folders = [*self.search_paths, base_dir, self.root_dir]
+        if base_first:
+            folders.insert(0, base_dir)
+        mitsuba_dir = _mitsuba_package_dir()
+        if mitsuba_dir:
+            folders.append(mitsuba_dir)
+        for folder in folders:
+            candidate = os.path.join(folder, filename)
+            if os.path.exists(candidate):
+                return os.path.normpath(candidate)
+        return None
+
+    def search_list(self, base_dir: str) -> str:
+        return ", ".join(dict.fromkeys([*self.search_paths, base_dir, self.root_dir]))
+
+
+def _mitsuba_package_dir() -> str | None:
+    """Folder of the installed ``mitsuba`` package, found without importing it."""
+    spec = importlib.util.find_spec("mitsuba")
+    if spec is None or not spec.submodule_search_locations:
+        return None
+    return list(spec.submodule_search_locations)[0]
+
+
+@dataclass(eq=False)
+class SceneNode:
+    """One plugin object of the scene, not yet (or already) instantiated."""
+    category: str              # registry category: 'bsdf', 'shape', ...
+    plugin_type: str           # plugin name: 'diffuse', ...
+    cls: type | None           # the registered class (None: ``instance`` given directly)
+    element: str               # short description: '<bsdf type="diffuse" id="red">' / "bsdf 'diffuse'"
+    location: str              # file:line and element, or dict key path
+    document: Document
+    id: str | None = None
+    scene_dir: str = "."
+    is_root: bool = False
+    entries: dict[str, Entry] = field(default_factory=dict)
+    instance: Any = None
+    building: bool = False     # set while its constructor runs (catches cycles)
+
+    def add(self, name: str, entry: Entry) -> None:
+        if name in self.entries:
+            raise SceneError(f"parameter '{name}' given twice (first at {self.entries[name].location})",
+                             entry.location)
+        self.entries[name] = entry
+
+    def children(self) -> list["SceneNode"]:
+        return [e.value for e in self.entries.values() if e.kind == "object"]
+
+
+def resolve_references(document: Document) -> None:
+    """Replace every ref entry by the node it names; reject unknown ids and cycles."""
+    for node in document.nodes:
+        for entry in node.entries.values():
+            if entry.kind != "ref":
+                continue
+            target = document.ids.get(entry.value)
+            if target is None:
+                close = difflib.get_close_matches(entry.value, list(document.ids), n=3)
+                hint = f"; did you mean {', '.join(repr(c) for c in close)}?" if close else ""
+                raise SceneError(f"reference to unknown id '{entry.value}'{hint}", entry.location)
+            entry.kind, entry.value = "object", target
+    state: dict[int, int] = {}                 # id(node) -> 1 visiting, 2 done
+
+    def visit(node: SceneNode, path: list[SceneNode]) -> None:
+        mark = state.get(id(node))
+        if mark == 2:
+            return
+        if mark == 1:
+            cycle = path[path.index(node):] + [node]
+            raise SceneError("circular reference: " + " -> ".join(n.id or n.element for n in cycle),
+                             node.location)
+        state[id(node)] = 1
+        for child in node.children():
+            visit(child, path + [node])
+        state[id(node)] = 2
+
+    for node in document.nodes:
+        visit(node, [])
+
+
+def _finite_array(value, n: int) -> np.ndarray | None:
+    a = np.asarray(value, dtype=np.float64).reshape(-1)
+    if a.size == 1 and n == 3:
+        a = np.repeat(a, 3)
+    return a if a.size == n else None
+
+
+class Properties:
+    """The parameters of one scene object, as its plugin's constructor sees them.
+
+    Every getter takes the parameter name and a default (``REQUIRED``: the scene must
+    give it); a value of the wrong type, out of range or not finite raises SceneError
+    naming the file/line (or dict key), the element and the value. After the
+    constructor returns, the loader rejects every parameter it never queried.
+    """
+
+    def __init__(self, node: SceneNode):
+        self._node = node
+
+    # -- identity -------------------------------------------------------------------------
+
+    @property
+    def plugin_type(self) -> str:
+        return self._node.plugin_type
+
+    @property
+    def category(self) -> str:
+        return self._node.category
+
+    @property
+    def id(self) -> str | None:
+        return self._node.id
+
+    @property
+    def location(self) -> str:
+        return self._node.location
+
+    @property
+    def scene_dir(self) -> str:
+        return self._node.scene_dir
+
+    def has(self, name: str) -> bool:
+        return name in self._node.entries
+
+    def error(self, msg: str):
+        raise SceneError(msg, self.location)
+
+    def unused(self) -> list[str]:
+        """Parameters and child objects the plugin never queried. Objects at the top of
+        a scene are never unused: like Mitsuba's scene, the root takes any object (most
+        are declarations for refs); the loader still builds and checks each one."""
+        return [name for name, e in self._node.entries.items()
+                if not e.queried and not (self._node.is_root and e.kind == "object")]
+
+    # -- scalars ------------------------------------------------------------------------
+
+    def get_float(self, name: str, default=REQUIRED, *, min: float | None = None,
+                  max: float | None = None, min_exclusive: bool = False) -> float:
+        e = self._entry(name, ("float", "integer"), default)
+        if e is None:
+            return float(default)
+        v = float(e.value)
+        if not math.isfinite(v):
+            self._fail(e, f"'{name}' must be a finite number, got {v}")
+        if min is not None and (v <= min if min_exclusive else v < min):
+            self._fail(e, f"'{name}' must be {'>' if min_exclusive else '>='} {min}, got {v}")
+        if max is not None and v > max:
+            self._fail(e, f"'{name}' must be <= {max}, got {v}")
+        return self._use(e, v)
+
+    def get_int(self, name: str, default=REQUIRED, *, min: int | None = None,
+                max: int | None = None) -> int:
+        e = self._entry(name, ("integer",), default)
+        if e is None:
+            return int(default)
+        v = int(e.value)
+        if min is not None and v < min:
+            self._fail(e, f"'{name}' must be >= {min}, got {v}")
+        if max is not None and v > max:
+            self._fail(e, f"'{name}' must be <= {max}, got {v}")
+        return self._use(e, v)
+
+    def get_bool(self, name: str, default=REQUIRED) -> bool:
+        e = self._entry(name, ("boolean",), default)
+        return bool(default) if e is None else self._use(e, bool(e.value))
+
+    def get_string(self, name: str, default=REQUIRED, *, choices=None) -> str:
+        e = self._entry(name, ("string",), default)
+        if e is None:
+            return default
+        if choices is not None and e.value not in choices:
+            close = difflib.get_close_matches(e.value, list(choices), n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            self._fail(e, f"'{name}' must be one of {', '.join(map(repr, choices))}, "
+                          f"got '{e.value}'{hint}")
+        return self._use(e, e.value)
+
+    # -- geometry ---------------------------------------------------------------------------
+
+    def get_point(self, name: str, default=REQUIRED) -> np.ndarray:
+        return self._get_vec3(name, default)
+
+    def get_vector(self, name: str, default=REQUIRED) -> np.ndarray:
+        return self._get_vec3(name, default)
+
+    def get_transform(self, name: str, default: Transform | None = None) -> Transform:
+        """The named transform; identity when absent (and no default is given)."""
+        e = self._entry(name, ("transform",), None)
+        if e is None:
+            return Transform() if default is None else Transform.from_matrix(default)
+        return self._use(e, Transform.from_matrix(e.value))
+
+    # -- colours and textures -------------------------------------------------------------
+
+    def get_color(self, name: str, default=REQUIRED, *, emissive: bool | None = None,
+                  unbounded: bool = False) -> np.ndarray:
+        """(3,) linear sRGB from an rgb, a spectrum (converted as Mitsuba's RGB variants
+        do) or a float (broadcast). ``emissive`` (default: this is an emitter) selects
+        the illuminant conversion of spectra; a non-emissive, bounded colour (a
+        reflectance) must lie in [0, 1], as Mitsuba requires. Pass ``unbounded=True``
+        for quantities such as an index of refraction."""
+        e = self._entry(name, ("rgb", "float", "integer", "spectrum"), default)
+        if e is None:
+            return self._default_color(name, default)
+        if emissive is None:
+            emissive = self.category == "emitter"
+        if e.kind == "spectrum":
+            rgb, clamped = spectra.to_srgb(e.value, emissive=emissive, unbounded=unbounded)
+            if clamped:
+                warnings.warn(f"{e.location}: spectrum of '{name}' is out of gamut; "
+                              f"clamped to {rgb.tolist()} (as Mitsuba does)", stacklevel=2)
+        else:
+            rgb = _finite_array(e.value, 3)
+        if not np.all(np.isfinite(rgb)):
+            self._fail(e, f"'{name}' must be finite, got {rgb.tolist()}")
+        if e.kind == "rgb" and not (emissive or unbounded) and np.any((rgb < 0) | (rgb > 1)):
+            self._fail(e, f"reflectance '{name}' = {rgb.tolist()} must lie in [0, 1]")
+        return self._use(e, rgb)
+
+    def get_texture(self, name: str, default=REQUIRED, *, emissive: bool | None = None,
+                    unbounded: bool = False):
+        """A texture plugin given as a child or ref, or a ConstantTexture made from an
+        rgb / spectrum / float (see get_color). ``default``: a float, a 3-sequence, a
+        texture, or None."""
+        from ..textures.constant import ConstantTexture
+        e = self._node.entries.get(name)
+        if e is not None and e.kind == "object":
+            return self._use(e, self._instance(e, ("texture",)))
+        if e is None:
+            if default is REQUIRED:
+                self.error(f"missing required parameter '{name}' (texture, rgb, spectrum or float)")
+            if default is None or not isinstance(default, (int, float, list, tuple, np.ndarray)):
+                return default
+            return ConstantTexture(self._default_color(name, default))
+        return ConstantTexture(self.get_color(name, REQUIRED, emissive=emissive, unbounded=unbounded))
+
+    # -- child objects ----------------------------------------------------------------------
+
+    def get_object(self, name: str, category: str | None = None, default=REQUIRED):
+        """The plugin object given as the named child (XML name=, dict key)."""
+        e = self._entry(name, ("object",), default)
+        if e is None:
+            return default
+        return self._use(e, self._instance(e, (category,) if category else None))
+
+    def get_objects(self, category: str) -> list:
+        """Every child object of ``category``, named or not, in document order (XML:
+        nested objects and <ref>s; dict: values that are plugin dicts or refs)."""
+        out = []
+        for e in self._node.entries.values():
+            if e.kind == "object" and same_category(e.value.category, category):
+                out.append(self._use(e, self._instance(e, None)))
+        return out
+
+    # -- files ------------------------------------------------------------------------------
+
+    def get_path(self, name: str) -> str:
+        """The existing file a string parameter names (see Document.resolve)."""
+        e = self._entry(name, ("string",), REQUIRED)
+        path = self._node.document.resolve(e.value, self._node.scene_dir)
+        if path is None:
+            self._fail(e, f"file '{e.value}' not found (searched {self._node.document.search_list(self._node.scene_dir)})")
+        return self._use(e, path)
+
+    # -- helpers ------------------------------------------------------------------------------
+
+    def _entry(self, name: str, kinds: tuple[str, ...], default) -> Entry | None:
+        e = self._node.entries.get(name)
+        wanted = "rgb, spectrum or float" if "rgb" in kinds else " or ".join(KIND_NAMES[k] for k in kinds)
+        if e is None:
+            if default is REQUIRED:
+                self.error(f"missing required parameter '{name}' ({wanted})")
+            return None
+        if e.kind not in kinds:
+            got = KIND_NAMES[e.kind]
+            if e.kind == "object":
+                got = f"{e.value.category} '{e.value.plugin_type}'"
+            self._fail(e, f"'{name}' has the wrong type: expected {wanted}, got {got}")
+        return e
+
+    def _get_vec3(self, name: str, default) -> np.ndarray:
+        e = self._entry(name, ("vector",), default)
+        if e is None:
+            v = _finite_array(default, 3)
+            if v is None:
+                raise ValueError(f"default of '{name}' must have 3 components, got {default!r}")
+            return v
+        v = np.array(e.value, dtype=np.float64)
+        if not np.all(np.isfinite(v)):
+            self._fail(e, f"'{name}' must be finite, got {v.tolist()}")
+        return self._use(e, v)
+
+    def _default_color(self, name: str, default) -> np.ndarray:
+        v = _finite_array(default, 3)
+        if v is None:
+            raise ValueError(f"default of '{name}' must be a float or 3 values, got {default!r}")
+        return v
+
+    def _instance(self, e: Entry, categories: tuple[str, ...] | None):
+        from .loader import instantiate
+        node: SceneNode = e.value
+        if categories and not any(same_category(node.category, c) for c in categories):
+            self._fail(e, f"expected a {' or '.join(categories)}, got {node.category} '{node.plugin_type}'")
+        return instantiate(node)
+
+    def _fail(self, e: Entry, msg: str):
+        raise SceneError(msg, f"{e.location} in {self._node.element}")
+
+    @staticmethod
+    def _use(e: Entry, value):
+        e.queried = True
+        return value
+
+    def __repr__(self) -> str:
+        return f"Properties({self.location}, {sorted(self._node.entries)})"

@@ -1,0 +1,328 @@
+"""Images: a float32 (H, W, C) array with channel names, and its file formats.
+
+EXR (float32, any channels, names kept: 'R', 'nested.R', 'm2_nested.R'...) through the
+OpenEXR module; PNG/JPEG through Pillow; Radiance .hdr (RGBE) with a reader of our own.
+PNG output is linear RGB encoded with the sRGB transfer function. Writes are atomic
+(temporary file, then rename) and refuse non-finite pixels.
+"""
+from __future__ import annotations
+
+import io
+import os
+from pathlib import Path
+
+import numpy as np
+
+from pbr.io import atomic_output, scene_error
+
+_DEFAULT_CHANNELS = {1: ("Y",), 2: ("Y", "A"), 3: ("R", "G", "B"), 4: ("R", "G", "B", "A")}
+
+
+class Image:
+    """A float32 (H, W, C) image; `channels` names the C channels (default by C: Y, YA, RGB, RGBA)."""
+
+    def __init__(self, array, channels=None):
+        a = np.asarray(array, dtype=np.float32)
+        if a.ndim == 2:
+            a = a[:, :, None]
+        if a.ndim != 3:
+            raise ValueError(f"an image needs a (H, W) or (H, W, C) array, got shape {a.shape}")
+        if channels is None:
+            if a.shape[2] not in _DEFAULT_CHANNELS:
+                raise ValueError(f"an image with {a.shape[2]} channels needs channel names")
+            channels = _DEFAULT_CHANNELS[a.shape[2]]
+        channels = tuple(channels)
+        if len(channels) != a.shape[2]:
+            raise ValueError(f"{len(channels)} channel names {channels} for an array with {a.shape[2]} channels")
+        if len(set(channels)) != len(channels):
+            raise ValueError(f"duplicate channel names in {channels}")
+        self.array: np.ndarray = np.ascontiguousarray(a)
+        self.channels: tuple[str, ...] = channels
+
+    @property
+    def height(self) -> int:
+        return self.array.shape[0]
+
+    @property
+    def width(self) -> int:
+        return self.array.shape[1]
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        return self.array.shape
+
+    def __array__(self, dtype=None, copy=None):
+        if copy is False and dtype is not None and np.dtype(dtype) != self.array.dtype:
+            raise ValueError("converting an Image to another dtype needs a copy")
+        a = self.array if dtype is None else self.array.astype(dtype, copy=False)
+        return a.copy() if copy else a
+
+    def numpy(self) -> np.ndarray:
+        """The (H, W, C) float32 array itself (not a copy)."""
+        return self.array
+
+    def channel(self, name: str) -> Image:
+        """The single channel `name` as an (H, W, 1) image."""
+        return Image(self.array[:, :, [self._index(name)]], (name,))
+
+    def rgb(self, layer: str = "") -> Image:
+        """Channels R, G, B (of `layer`, e.g. 'nested' for 'nested.R' ...) as an RGB image."""
+        prefix = f"{layer}." if layer else ""
+        return Image(self.array[:, :, [self._index(prefix + c) for c in "RGB"]], ("R", "G", "B"))
+
+    def write(self, path) -> None:
+        """Write as .exr (float32, all channels) or .png (sRGB, 8 bit), chosen by extension."""
+        suffix = Path(path).suffix.lower()
+        if suffix == ".exr":
+            write_exr(path, self)
+        elif suffix == ".png":
+            write_png(path, self)
+        else:
+            raise ValueError(f"{os.fspath(path)}: cannot write images as {suffix!r} (use .exr or .png)")
+
+    def _repr_png_(self) -> bytes | None:
+        """The notebook view: RGB(A), or a single channel as grey, clamped and sRGB encoded."""
+        if {"R", "G", "B"} <= set(self.channels):
+            names = ("R", "G", "B", "A") if "A" in self.channels else ("R", "G", "B")
+            view = Image(self.array[:, :, [self._index(c) for c in names]], names)
+        elif len(self.channels) == 1:
+            view = Image(self.array, ("Y",))
+        else:
+            return None   # no natural picture of these channels; IPython falls back to repr()
+        return _png_bytes("<notebook view>", view)
+
+    def __repr__(self) -> str:
+        bad = _count_bad_pixels(self.array)
+        extra = f", {bad} non-finite pixels" if bad else ""
+        return f"Image({self.height}x{self.width}, channels={' '.join(self.channels)}{extra})"
+
+    def _index(self, name: str) -> int:
+        if name not in self.channels:
+            raise ValueError(f"image has no channel {name!r}; channels: {', '.join(self.channels)}")
+        return self.channels.index(name)
+
+
+# --------------------------------------------------------------------------- sRGB
+
+def to_srgb(linear) -> np.ndarray:
+    """sRGB encoding (IEC 61966-2-1): 12.92 L for L <= 0.0031308, else 1.055 L^(1/2.4) - 0.055."""
+    x = np.asarray(linear, dtype=np.float64)
+    return np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.abs(x) ** (1 / 2.4) - 0.055)
+
+
+def from_srgb(encoded) -> np.ndarray:
+    """sRGB decoding, the inverse of to_srgb: V / 12.92 for V <= 0.04045, else ((V + 0.055) / 1.055)^2.4."""
+    v = np.asarray(encoded, dtype=np.float64)
+    return np.where(v <= 0.04045, v / 12.92, ((np.abs(v) + 0.055) / 1.055) ** 2.4)
+
+
+# -------------------------------------------------------------------------- writing
+
+def _as_image(image_or_array, channels=None) -> Image:
+    if isinstance(image_or_array, Image):
+        return image_or_array if channels is None else Image(image_or_array.array, channels)
+    return Image(image_or_array, channels)
+
+
+def _count_bad_pixels(a: np.ndarray) -> int:
+    return int((~np.isfinite(a)).any(axis=2).sum())
+
+
+def _check_finite(path, image: Image) -> None:
+    bad = _count_bad_pixels(image.array)
+    if bad:
+        raise ValueError(f"{os.fspath(path)}: refusing to write an image with {bad} pixels "
+                         f"containing NaN or infinity")
+
+
+def write_exr(path, image_or_array, channels=None) -> None:
+    """Write float32 OpenEXR (ZIP compressed), one channel per name."""
+    import OpenEXR
+
+    image = _as_image(image_or_array, channels)
+    _check_finite(path, image)
+    header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
+    planes = {name: np.ascontiguousarray(image.array[:, :, k]) for k, name in enumerate(image.channels)}
+    with atomic_output(path) as tmp:
+        with OpenEXR.File(header, planes) as f:
+            f.write(str(tmp))
+
+
+def write_png(path, image_or_array) -> None:
+    """Write an 8-bit PNG: colour (R, G, B or Y) clamped to [0, 1] and sRGB encoded, alpha linear."""
+    image = _as_image(image_or_array)
+    data = _png_bytes(path, image)
+    with atomic_output(path) as tmp:
+        Path(tmp).write_bytes(data)
+
+
+def _png_bytes(path, image: Image) -> bytes:
+    from PIL import Image as PILImage
+
+    modes = {("Y",): "L", ("Y", "A"): "LA", ("R", "G", "B"): "RGB", ("R", "G", "B", "A"): "RGBA"}
+    if image.channels not in modes:
+        raise ValueError(f"{os.fspath(path)}: PNG needs channels Y, YA, RGB or RGBA, got "
+                         f"{' '.join(image.channels)} (use Image.rgb() to select)")
+    _check_finite(path, image)
+    values = np.clip(image.array.astype(np.float64), 0.0, 1.0)
+    colour = slice(0, 3) if image.channels[0] == "R" else slice(0, 1)
+    values[:, :, colour] = to_srgb(values[:, :, colour])
+    pixels = np.round(values * 255.0).astype(np.uint8)
+    buffer = io.BytesIO()
+    PILImage.fromarray(pixels[:, :, 0] if pixels.shape[2] == 1 else pixels, modes[image.channels]).save(
+        buffer, format="PNG")
+    return buffer.getvalue()
+
+
+# -------------------------------------------------------------------------- reading
+
+def read_image(path) -> Image:
+    """Read .exr (read_exr), .hdr (read_hdr), or .png/.jpg/.jpeg/.bmp/.tga via Pillow.
+
+    8-bit (and 16-bit grey) files become floats in [0, 1] as stored: no sRGB decoding
+    (see from_srgb).
+    """
+    suffix = Path(path).suffix.lower()
+    if suffix == ".exr":
+        return read_exr(path)
+    if suffix in (".hdr", ".rgbe", ".pic"):
+        return read_hdr(path)
+    if suffix in (".png", ".jpg", ".jpeg", ".bmp", ".tga"):
+        return _read_pillow(path)
+    raise scene_error(f"{os.fspath(path)}: unknown image format {suffix!r}")
+
+
+def _read_pillow(path) -> Image:
+    from PIL import Image as PILImage, UnidentifiedImageError
+
+    name = os.fspath(path)
+    try:
+        with PILImage.open(name) as im:
+            im.load()
+            if im.mode in ("I;16", "I;16B", "I;16L"):
+                return Image(np.asarray(im, dtype=np.float32) / 65535.0, ("Y",))
+            if im.mode not in ("L", "LA", "RGB", "RGBA"):
+                has_alpha = "A" in im.getbands() or "transparency" in im.info
+                im = im.convert("RGBA" if has_alpha else "RGB")
+            mode = im.mode
+            pixels = np.asarray(im)
+    except (OSError, UnidentifiedImageError) as e:
+        raise scene_error(f"{name}: cannot read image: {e}") from None
+    channels = {"L": ("Y",), "LA": ("Y", "A"), "RGB": ("R", "G", "B"), "RGBA": ("R", "G", "B", "A")}[mode]
+    return Image(pixels.astype(np.float32) / 255.0, channels)
+
+
+def read_exr(path) -> Image:
+    """Read a single-part OpenEXR file as float32, keeping every channel and its name.
+
+    Channels are ordered as Mitsuba orders them: the unnamed layer first, then layers by
+    name; within a layer R, G, B, A, then the rest by name.
+    """
+    import OpenEXR
+
+    name = os.fspath(path)
+    if not os.path.isfile(name):
+        raise scene_error(f"{name}: image file not found")
+    try:
+        with OpenEXR.File(name, separate_channels=True) as f:
+            if len(f.parts) != 1:
+                raise scene_error(f"{name}: multi-part EXR files ({len(f.parts)} parts) are not supported")
+            planes = {c: ch.pixels for c, ch in f.channels().items()}
+            sampling = {c: (ch.xSampling, ch.ySampling) for c, ch in f.channels().items()}
+    except (RuntimeError, OSError) as e:   # what OpenEXR raises for unreadable files
+        raise scene_error(f"{name}: cannot read EXR file: {e}") from None
+    subsampled = [c for c, s in sampling.items() if s != (1, 1)]
+    if subsampled:
+        raise scene_error(f"{name}: subsampled EXR channels are not supported: {', '.join(subsampled)}")
+    names = sorted(planes, key=_channel_order)
+    return Image(np.stack([planes[c].astype(np.float32) for c in names], axis=-1), names)
+
+
+def _channel_order(name: str):
+    layer, _, channel = name.rpartition(".")
+    rank = "RGBA".index(channel) if channel in ("R", "G", "B", "A") else 4
+    return (layer != "", layer, rank, channel)
+
+
+def read_hdr(path) -> Image:
+    """Read a Radiance RGBE (.hdr) image: flat or run-length encoded scanlines, '-Y H +X W' order.
+
+    A pixel (r, g, b, e) with e > 0 is (r, g, b) * 2^(e - 136), divided by the header's
+    EXPOSURE; this is Mitsuba's decoding (Radiance itself adds 0.5 to r, g, b).
+    FORMAT=32-bit_rle_xyze files give channels X, Y, Z.
+    """
+    name = os.fspath(path)
+    try:
+        data = Path(name).read_bytes()
+    except OSError as e:
+        raise scene_error(f"{name}: cannot read image: {e.strerror}") from None
+    if not data.startswith(b"#?"):
+        raise scene_error(f"{name}: not a Radiance file (it does not start with '#?')")
+    pos, channels, exposure = 0, None, 1.0
+    while True:   # header lines, up to an empty line
+        end = data.find(b"\n", pos)
+        if end < 0:
+            raise scene_error(f"{name}: truncated Radiance header")
+        line = data[pos:end].decode("latin-1").strip()
+        pos = end + 1
+        if not line:
+            break
+        if line.startswith("FORMAT="):
+            formats = {"32-bit_rle_rgbe": ("R", "G", "B"), "32-bit_rle_xyze": ("X", "Y", "Z")}
+            channels = formats.get(line[7:])
+            if channels is None:
+                raise scene_error(f"{name}: unknown Radiance format {line!r}")
+        elif line.startswith("EXPOSURE="):
+            exposure *= float(line[9:])
+    end = data.find(b"\n", pos)
+    words = data[pos:end].decode("latin-1").split()
+    if len(words) != 4 or words[0] != "-Y" or words[2] != "+X" or not (words[1] + words[3]).isdigit():
+        raise scene_error(f"{name}: unsupported Radiance resolution line {' '.join(words)!r} "
+                          f"(only '-Y <height> +X <width>')")
+    if channels is None:
+        raise scene_error(f"{name}: Radiance header has no FORMAT line")
+    height, width = int(words[1]), int(words[3])
+    rgbe = _decode_rgbe_scanlines(name, data, end + 1, height, width)
+    scale = np.where(rgbe[:, :, 3] > 0, np.ldexp(1.0, rgbe[:, :, 3].astype(np.int32) - 136), 0.0) / exposure
+    return Image(rgbe[:, :, :3] * scale[:, :, None], channels)
+
+
+def _decode_rgbe_scanlines(name: str, data: bytes, pos: int, height: int, width: int) -> np.ndarray:
+    """(H, W, 4) uint8 RGBE pixels. A run-length scanline starts 2, 2, width >> 8, width & 255
+    and stores each of the 4 components as runs (count > 128: count - 128 copies of one byte)
+    and literals (count <= 128 bytes)."""
+    out = np.empty((height, width, 4), dtype=np.uint8)
+    rle_possible = 8 <= width < 0x8000
+    for y in range(height):
+        head = data[pos:pos + 4]
+        if not (rle_possible and len(head) == 4 and head[0] == 2 and head[1] == 2 and not head[2] & 0x80):
+            flat = data[pos:pos + 4 * width]
+            if len(flat) < 4 * width:
+                raise scene_error(f"{name}: file ends in scanline {y} of {height} (truncated?)")
+            out[y] = np.frombuffer(flat, np.uint8).reshape(width, 4)
+            pos += 4 * width
+            continue
+        if (head[2] << 8 | head[3]) != width:
+            raise scene_error(f"{name}: scanline {y} has width {head[2] << 8 | head[3]}, expected {width}")
+        pos += 4
+        line = bytearray(4 * width)
+        for k in range(4):
+            x, stop = k * width, (k + 1) * width
+            while x < stop:
+                if pos >= len(data):
+                    raise scene_error(f"{name}: file ends in scanline {y} of {height} (truncated?)")
+                count = data[pos]
+                if count > 128:
+                    count -= 128
+                    if x + count > stop or pos + 1 >= len(data):
+                        raise scene_error(f"{name}: bad run-length data in scanline {y}")
+                    line[x:x + count] = data[pos + 1:pos + 2] * count
+                    pos += 2
+                else:
+                    if count == 0 or x + count > stop or pos + 1 + count > len(data):
+                        raise scene_error(f"{name}: bad run-length data in scanline {y}")
+                    line[x:x + count] = data[pos + 1:pos + 1 + count]
+                    pos += 1 + count
+                x += count
+        out[y] = np.frombuffer(bytes(line), np.uint8).reshape(4, width).T
+    return out

@@ -1,0 +1,129 @@
+"""MeshData: an indexed triangle mesh as plain numpy arrays, as mesh readers return it.
+
+Readers (OBJ, PLY) and generators produce MeshData; shapes upload it to Dr.Jit.
+Vertex attributes are per vertex: a vertex is one unique (position, uv, normal)
+combination, as in Mitsuba.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import scene_error
+
+
+@dataclass
+class MeshData:
+    positions: np.ndarray          # (V, 3) float32
+    faces: np.ndarray              # (F, 3) uint32 vertex indices, counter-clockwise = front
+    normals: np.ndarray | None     # (V, 3) float32 unit vectors, or None
+    uvs: np.ndarray | None         # (V, 2) float32, or None
+    name: str                      # where the mesh came from, for messages
+
+    @property
+    def vertex_count(self) -> int:
+        return len(self.positions)
+
+    @property
+    def face_count(self) -> int:
+        return len(self.faces)
+
+    def validate(self) -> MeshData:
+        """Check shapes, dtypes, index range and finiteness; raise naming the first bad element."""
+        def check_array(label, a, width, dtype, rows):
+            if not isinstance(a, np.ndarray) or a.dtype != dtype or a.ndim != 2 or a.shape[1] != width:
+                got = f"{a.dtype} array of shape {a.shape}" if isinstance(a, np.ndarray) else type(a).__name__
+                raise scene_error(f"{self.name}: {label} must be a ({rows}, {width}) {np.dtype(dtype)} array, got {got}")
+            if rows == "V" and len(a) != len(self.positions):
+                raise scene_error(f"{self.name}: {label} has {len(a)} rows but there are "
+                                 f"{len(self.positions)} vertices")
+
+        check_array("positions", self.positions, 3, np.float32, "V")
+        check_array("faces", self.faces, 3, np.uint32, "F")
+        for label, a, width in (("normals", self.normals, 3), ("uvs", self.uvs, 2)):
+            if a is not None:
+                check_array(label, a, width, np.float32, "V")
+        for label, a in (("position", self.positions), ("normal", self.normals), ("uv", self.uvs)):
+            if a is None:
+                continue
+            bad = ~np.isfinite(a).all(axis=1)
+            if bad.any():
+                i = int(np.argmax(bad))
+                raise scene_error(f"{self.name}: vertex {i} has a non-finite {label} {a[i].tolist()} "
+                                 f"({int(bad.sum())} such vertices)")
+        if self.faces.size and self.faces.max() >= len(self.positions):
+            f = int(np.argmax((self.faces >= len(self.positions)).any(axis=1)))
+            raise scene_error(f"{self.name}: face {f} refers to vertex {self.faces[f].max()}, but the "
+                             f"mesh has {len(self.positions)} vertices {self.faces[f].tolist()}")
+        if self.normals is not None:
+            length = np.linalg.norm(self.normals.astype(np.float64), axis=1)
+            bad = np.abs(length - 1.0) > 1e-3
+            if bad.any():
+                i = int(np.argmax(bad))
+                raise scene_error(f"{self.name}: vertex {i} has normal {self.normals[i].tolist()} "
+                                 f"of length {length[i]:.6g}, expected a unit vector")
+        return self
+
+
+def normalize_normals(normals: np.ndarray, name: str, where=lambda i: f"vertex {i}") -> np.ndarray:
+    """Scale each row to unit length (Mitsuba normalizes file normals); a zero normal is an error.
+
+    Computed in float64, so the float32 result is the correctly rounded unit vector.
+    """
+    n = np.asarray(normals, dtype=np.float64)
+    length = np.sqrt(np.einsum("ij,ij->i", n, n))
+    bad = ~(length > 0) | ~np.isfinite(length)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise scene_error(f"{name}: {where(i)} has normal {n[i].tolist()}, which cannot be normalized "
+                          f"({int(bad.sum())} such normals)")
+    return (n / length[:, None]).astype(np.float32)
+
+
+def angle_weighted_normals(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Vertex normals as Mitsuba computes them for meshes without normals.
+
+    n_v = normalize(sum over faces f at v of angle_f(v) * n_f) (Thuermer & Wuethrich 1998),
+    with n_f the unit face normal; zero-area faces contribute nothing. A vertex with no
+    non-degenerate face gets (1, 0, 0), as in Mitsuba: only zero-area triangles (which rays
+    never hit) use it, so the value is never shaded.
+    """
+    p = positions.astype(np.float64)
+    v = p[faces.astype(np.int64)]                                   # (F, 3 corners, 3)
+    n = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
+    length = np.linalg.norm(n, axis=1)
+    valid = length > 0
+    n[valid] /= length[valid, None]
+    n[~valid] = 0.0
+    normals = np.zeros_like(p)
+    for corner in range(3):
+        d0 = v[:, (corner + 1) % 3] - v[:, corner]
+        d1 = v[:, (corner + 2) % 3] - v[:, corner]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            cos = np.einsum("ij,ij->i", d0, d1) / (np.linalg.norm(d0, axis=1) * np.linalg.norm(d1, axis=1))
+        angle = np.arccos(np.clip(np.nan_to_num(cos), -1.0, 1.0))   # only used where valid
+        for axis in range(3):
+            normals[:, axis] += np.bincount(faces[:, corner], weights=n[:, axis] * angle,
+                                            minlength=len(p))
+    length = np.linalg.norm(normals, axis=1)
+    normals[length > 0] /= length[length > 0, None]
+    normals[~(length > 0)] = (1.0, 0.0, 0.0)
+    return normals.astype(np.float32)
+
+
+def fan_triangulate(corners: np.ndarray, sizes: np.ndarray) -> np.ndarray:
+    """Triangles (c_0, c_k, c_k+1), k = 1 .. n-2, of each polygon, as (F, 3) uint32.
+
+    `corners` holds the polygons' vertex indices back to back, `sizes` their corner
+    counts (each >= 3).
+    """
+    sizes = np.asarray(sizes, dtype=np.int64)
+    if (sizes == 3).all():
+        return corners.reshape(-1, 3).astype(np.uint32)
+    first = np.cumsum(sizes) - sizes                # offset of each polygon's c_0
+    n_tris = sizes - 2
+    poly = np.repeat(np.arange(len(sizes)), n_tris)
+    k = 1 + np.arange(n_tris.sum()) - np.repeat(np.cumsum(n_tris) - n_tris, n_tris)
+    c0 = first[poly]
+    return np.stack([corners[c0], corners[c0 + k], corners[c0 + k + 1]], axis=1).astype(np.uint32)

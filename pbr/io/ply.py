@@ -1,0 +1,362 @@
+"""Stanford PLY meshes: read_ply (ascii, binary little/big endian) and write_ply.
+
+Semantics follow Mitsuba's `ply` shape: vertex properties x y z, optional nx ny nz
+(normalized on load) and texture coordinates named u v, texture_u texture_v or s t
+(in that order of preference, not flipped). Faces come from the `vertex_index` or
+`vertex_indices` list of the `face` element; unlike Mitsuba, polygons of any size are
+accepted and fan-triangulated. Other elements and properties are read past and ignored.
+
+Bodies are decoded with numpy in bulk: a binary element whose lists all have the same
+length (the usual triangle mesh) is one structured-dtype view of the file.
+"""
+from __future__ import annotations
+
+import os
+import struct
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import atomic_output, scene_error
+from .meshdata import MeshData, fan_triangulate, normalize_normals
+
+# PLY scalar type names (old and new spellings) -> numpy type codes
+_TYPES = {"char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1",
+          "short": "i2", "int16": "i2", "ushort": "u2", "uint16": "u2",
+          "int": "i4", "int32": "i4", "uint": "u4", "uint32": "u4",
+          "float": "f4", "float32": "f4", "double": "f8", "float64": "f8"}
+
+_UV_NAMES = (("u", "v"), ("texture_u", "texture_v"), ("s", "t"))
+_VERTEX_ATTRIBUTES = {"x", "y", "z", "nx", "ny", "nz"} | {n for uv in _UV_NAMES for n in uv}
+_FORMATS = {"ascii": None, "binary_little_endian": "<", "binary_big_endian": ">"}
+
+
+@dataclass
+class _Property:
+    name: str
+    type: str                  # numpy type code of the value(s)
+    count_type: str | None     # numpy type code of the list length; None for a scalar
+
+
+@dataclass
+class _Element:
+    name: str
+    count: int
+    properties: list[_Property]
+
+
+@dataclass
+class _List:
+    """A list property read for all records: record i holds values[offsets[i]:offsets[i] + sizes[i]]."""
+    sizes: np.ndarray
+    values: np.ndarray
+
+
+def read_ply(path) -> MeshData:
+    """Load a PLY file as a triangle mesh (see the module docstring for the conventions)."""
+    name = os.fspath(path)
+    try:
+        with open(name, "rb") as f:
+            data = f.read()
+    except OSError as e:
+        raise scene_error(f"{name}: cannot read PLY file: {e.strerror}") from None
+
+    order, elements, body_start = _parse_header(name, data)
+    if order is None:
+        records = _read_ascii(name, data, body_start, elements)
+    else:
+        records = _read_binary(name, data, body_start, elements, order)
+    return _to_mesh(name, records)
+
+
+def _parse_header(name: str, data: bytes):
+    """Returns (byte order '<'/'>', or None for ascii; elements; offset of the body)."""
+    if not data.startswith((b"ply\n", b"ply\r\n")):
+        raise scene_error(f"{name}: not a PLY file (it does not start with 'ply')")
+    end = data.find(b"\nend_header") + 1
+    if end == 0:
+        raise scene_error(f"{name}: PLY header has no 'end_header' line (truncated?)")
+    body_start = data.index(b"\n", end) + 1 if b"\n" in data[end:] else len(data)
+    fmt, elements = "", []
+    for lineno, line in enumerate(data[:end].decode("latin-1").splitlines()[1:], 2):
+        words = line.split()
+        if not words or words[0] in ("comment", "obj_info"):
+            continue
+        where = f"{name}: header line {lineno} {line.strip()!r}"
+        if words[0] == "format":
+            if len(words) != 3 or words[1] not in _FORMATS:
+                raise scene_error(f"{where}: unknown format, expected one of {', '.join(_FORMATS)}")
+            fmt = words[1]
+        elif words[0] == "element":
+            if len(words) != 3 or not words[2].isdigit():
+                raise scene_error(f"{where}: expected 'element <name> <count>'")
+            elements.append(_Element(words[1], int(words[2]), []))
+        elif words[0] == "property":
+            if not elements:
+                raise scene_error(f"{where}: property before any element")
+            if len(words) == 3 and words[1] in _TYPES:
+                prop = _Property(words[2], _TYPES[words[1]], None)
+            elif len(words) == 5 and words[1] == "list" and words[2] in _TYPES and words[3] in _TYPES:
+                if _TYPES[words[2]][0] == "f":
+                    raise scene_error(f"{where}: a list length must have an integer type")
+                prop = _Property(words[4], _TYPES[words[3]], _TYPES[words[2]])
+            else:
+                raise scene_error(f"{where}: expected 'property <type> <name>' or "
+                                  f"'property list <count type> <type> <name>', types: {', '.join(_TYPES)}")
+            elements[-1].properties.append(prop)
+        else:
+            raise scene_error(f"{where}: unknown header keyword {words[0]!r}")
+    if not fmt:
+        raise scene_error(f"{name}: PLY header has no 'format' line")
+    return _FORMATS[fmt], elements, body_start
+
+
+# ---------------------------------------------------------------------------- binary
+
+def _read_binary(name: str, data: bytes, offset: int, elements: list[_Element], order: str):
+    """Decode every element: {element: {property: array or _List}}."""
+    records = {}
+    for el in elements:
+        records[el.name], offset = _read_binary_element(name, data, offset, el, order)
+    if offset != len(data):
+        raise scene_error(f"{name}: {len(data) - offset} bytes of trailing content after the last element")
+    return records
+
+
+def _read_binary_element(name, data, offset, el: _Element, order):
+    # Fast path: lists as long as in the first record, everywhere. One structured view.
+    sizes = _first_record_list_sizes(data, offset, el, order)
+    if sizes is not None:
+        fields = []
+        for p in el.properties:
+            if p.count_type is None:
+                fields.append((p.name, order + p.type))
+            else:
+                fields.append((p.name + ".count", order + p.count_type))
+                fields.append((p.name, order + p.type, (sizes[p.name],)))
+        dtype = np.dtype(fields)
+        if not sizes and offset + el.count * dtype.itemsize > len(data):
+            raise scene_error(f"{name}: file ends inside {el.name} {(len(data) - offset) // dtype.itemsize} "
+                              f"of {el.count} (truncated?)")
+        if offset + el.count * dtype.itemsize <= len(data):
+            rec = np.frombuffer(data, dtype=dtype, count=el.count, offset=offset)
+            lists = [p for p in el.properties if p.count_type is not None]
+            if all((rec[p.name + ".count"] == sizes[p.name]).all() for p in lists):
+                out = {p.name: rec[p.name] if p.count_type is None else
+                       _List(np.full(el.count, sizes[p.name], np.int64), rec[p.name].reshape(-1))
+                       for p in el.properties}
+                return out, offset + el.count * dtype.itemsize
+    # General path: lists of varying length, walked record by record.
+    return _read_binary_records(name, data, offset, el, order)
+
+
+def _first_record_list_sizes(data, offset, el, order) -> dict[str, int] | None:
+    """Lengths of the first record's lists (empty dict without lists); None if unreadable."""
+    sizes = {}
+    if el.count == 0:
+        return {p.name: 0 for p in el.properties if p.count_type is not None}
+    for p in el.properties:
+        if p.count_type is not None:
+            ct = np.dtype(order + p.count_type)
+            if offset + ct.itemsize > len(data):
+                return None
+            sizes[p.name] = int(np.frombuffer(data, ct, 1, offset)[0])
+            offset += ct.itemsize + sizes[p.name] * np.dtype(p.type).itemsize
+        else:
+            offset += np.dtype(p.type).itemsize
+    return sizes
+
+
+def _read_binary_records(name, data, offset, el: _Element, order):
+    codes = {"i1": "b", "u1": "B", "i2": "h", "u2": "H", "i4": "i", "u4": "I", "f4": "f", "f8": "d"}
+    values = {p.name: [] for p in el.properties}
+    sizes = {p.name: np.empty(el.count, np.int64) for p in el.properties if p.count_type is not None}
+    i = 0
+    try:
+        for i in range(el.count):
+            for p in el.properties:
+                if p.count_type is None:
+                    fmt = order + codes[p.type]
+                    values[p.name].append(struct.unpack_from(fmt, data, offset)[0])
+                else:
+                    fmt = order + codes[p.count_type]
+                    n = struct.unpack_from(fmt, data, offset)[0]
+                    offset += struct.calcsize(fmt)
+                    fmt = f"{order}{n}{codes[p.type]}"
+                    values[p.name].extend(struct.unpack_from(fmt, data, offset))
+                    sizes[p.name][i] = n
+                offset += struct.calcsize(fmt)
+    except struct.error:
+        raise scene_error(f"{name}: file ends inside {el.name} {i} of {el.count} (truncated?)") from None
+    out = {}
+    for p in el.properties:
+        v = np.array(values[p.name], dtype=p.type)
+        out[p.name] = v if p.count_type is None else _List(sizes[p.name], v)
+    return out, offset
+
+
+# ----------------------------------------------------------------------------- ascii
+
+def _read_ascii(name: str, data: bytes, offset: int, elements: list[_Element]):
+    """Decode every element, one record per line: {element: {property: array or _List}}."""
+    header_lines = data[:offset].count(b"\n")
+    lines = data[offset:].decode("latin-1").splitlines()
+    records, pos = {}, 0
+    for el in elements:
+        block = lines[pos:pos + el.count]
+        if len(block) < el.count:
+            raise scene_error(f"{name}: file ends at {el.name} {len(block)} of {el.count} (truncated?)")
+        records[el.name] = _read_ascii_element(name, block, el, header_lines + pos + 1)
+        pos += el.count
+    for i, line in enumerate(lines[pos:], header_lines + pos + 1):
+        if line.strip():
+            raise scene_error(f"{name}:{i}: trailing content after the last element: {line.strip()[:40]!r}")
+    return records
+
+
+def _read_ascii_element(name, block: list[str], el: _Element, first_line: int):
+    """Parse `block` (one line per record); `first_line` is the file line number of block[0]."""
+    if el.count == 0:
+        return {p.name: np.zeros(0, p.type) if p.count_type is None else
+                _List(np.zeros(0, np.int64), np.zeros(0, p.type)) for p in el.properties}
+    # Fast path: every line laid out like the first. One parse of all numbers.
+    first = block[0].split()
+    layout = _ascii_layout(first, el)
+    if layout is not None:
+        width = layout[-1][2]
+        try:
+            numbers = np.array(" ".join(block).split(), dtype=np.float64)
+        except ValueError:
+            numbers = None
+        if numbers is not None and len(numbers) == width * el.count:
+            table = numbers.reshape(el.count, width)
+            if all((table[:, start - 1] == stop - start).all() for p, start, stop in layout if p.count_type):
+                return {p.name: _cast(name, table[:, start], p, el, first_line) if p.count_type is None else
+                        _List(np.full(el.count, stop - start, np.int64),
+                              _cast(name, table[:, start:stop].reshape(-1), p, el, first_line))
+                        for p, start, stop in layout}
+    # General path: line by line, with the line number in any error.
+    values = {p.name: [] for p in el.properties}
+    sizes = {p.name: np.empty(el.count, np.int64) for p in el.properties if p.count_type is not None}
+    for i, line in enumerate(block):
+        words = line.split()
+        layout = _ascii_layout(words, el)
+        if layout is None or layout[-1][2] != len(words):
+            raise scene_error(f"{name}:{first_line + i}: {el.name} {i} does not match the header's "
+                              f"properties ({', '.join(p.name for p in el.properties)}): {line.strip()!r}")
+        try:
+            numbers = np.array(words, dtype=np.float64)
+        except ValueError:
+            raise scene_error(f"{name}:{first_line + i}: {el.name} {i} is not all numbers: {line.strip()!r}") from None
+        for p, start, stop in layout:
+            values[p.name].append(numbers[start:stop])
+            if p.count_type is not None:
+                sizes[p.name][i] = stop - start
+    return {p.name: _cast(name, np.concatenate(values[p.name]), p, el, first_line) if p.count_type is None else
+            _List(sizes[p.name], _cast(name, np.concatenate(values[p.name]), p, el, first_line))
+            for p in el.properties}
+
+
+def _ascii_layout(words: list[str], el: _Element):
+    """[(property, first column, end column)] for a line of `words`; None if it is too short."""
+    layout, col = [], 0
+    for p in el.properties:
+        if p.count_type is None:
+            layout.append((p, col, col + 1))
+            col += 1
+        else:
+            if col >= len(words) or not words[col].isdigit():
+                return None
+            n = int(words[col])
+            layout.append((p, col + 1, col + 1 + n))
+            col += 1 + n
+    return layout if col <= len(words) else None
+
+
+def _cast(name, values: np.ndarray, p: _Property, el: _Element, first_line: int) -> np.ndarray:
+    """Numbers parsed as float64 -> the property's type; integers must be whole and in range."""
+    if p.type[0] == "f":
+        return values.astype(p.type)
+    info = np.iinfo(p.type)
+    bad = (values != np.round(values)) | (values < info.min) | (values > info.max)
+    if bad.any():
+        raise scene_error(f"{name}: {el.name} property {p.name!r} has value {values[np.argmax(bad)]!r}, "
+                          f"not a valid {p.type} (ascii body from line {first_line})")
+    return values.astype(p.type)
+
+
+# ------------------------------------------------------------------- records -> mesh
+
+def _to_mesh(name: str, records: dict) -> MeshData:
+    vertex = records.get("vertex")
+    if vertex is None:
+        raise scene_error(f"{name}: PLY file has no 'vertex' element")
+    missing = [c for c in "xyz" if c not in vertex]
+    if missing:
+        raise scene_error(f"{name}: vertex element lacks properties {', '.join(missing)}")
+    lists = [k for k, v in vertex.items() if isinstance(v, _List) and k in _VERTEX_ATTRIBUTES]
+    if lists:
+        raise scene_error(f"{name}: vertex property {lists[0]!r} is a list, expected a scalar")
+    positions = np.stack([vertex[c] for c in "xyz"], axis=1).astype(np.float32)
+    count = len(positions)
+
+    normals = None
+    if all(c in vertex for c in ("nx", "ny", "nz")):
+        normals = normalize_normals(np.stack([vertex[c] for c in ("nx", "ny", "nz")], axis=1),
+                                    name, lambda i: f"vertex {i}")
+    uvs = None
+    for u, v in _UV_NAMES:
+        if u in vertex and v in vertex:
+            uvs = np.stack([vertex[u], vertex[v]], axis=1).astype(np.float32)
+            break
+
+    face = records.get("face")
+    if face is None:
+        raise scene_error(f"{name}: PLY file has no 'face' element (not a mesh)")
+    key = next((k for k in ("vertex_index", "vertex_indices") if k in face), None)
+    if key is None or not isinstance(face[key], _List):
+        raise scene_error(f"{name}: face element has no 'vertex_index'/'vertex_indices' list property")
+    polygons: _List = face[key]
+    small = polygons.sizes < 3
+    if small.any():
+        f = int(np.argmax(small))
+        raise scene_error(f"{name}: face {f} has {polygons.sizes[f]} vertices, at least 3 are needed")
+    indices = polygons.values.astype(np.int64)
+    bad = (indices < 0) | (indices >= count)
+    if bad.any():
+        c = int(np.argmax(bad))
+        f = int(np.searchsorted(np.cumsum(polygons.sizes), c, side="right"))
+        raise scene_error(f"{name}: face {f} refers to vertex {indices[c]}, but the file has {count} vertices")
+    faces = fan_triangulate(indices, polygons.sizes)
+    return MeshData(positions=positions, faces=faces, normals=normals, uvs=uvs, name=name).validate()
+
+
+# --------------------------------------------------------------------------- writing
+
+def write_ply(path, mesh: MeshData) -> None:
+    """Write `mesh` as binary little-endian PLY (float32 attributes, uint32 indices)."""
+    mesh.validate()
+    fields = [("x", "<f4"), ("y", "<f4"), ("z", "<f4")]
+    if mesh.normals is not None:
+        fields += [("nx", "<f4"), ("ny", "<f4"), ("nz", "<f4")]
+    if mesh.uvs is not None:
+        fields += [("u", "<f4"), ("v", "<f4")]
+    vertex = np.empty(mesh.vertex_count, dtype=np.dtype(fields))
+    for k, c in enumerate("xyz"):
+        vertex[c] = mesh.positions[:, k]
+    if mesh.normals is not None:
+        for k, c in enumerate(("nx", "ny", "nz")):
+            vertex[c] = mesh.normals[:, k]
+    if mesh.uvs is not None:
+        vertex["u"], vertex["v"] = mesh.uvs[:, 0], mesh.uvs[:, 1]
+    face = np.empty(mesh.face_count, dtype=np.dtype([("n", "u1"), ("i", "<u4", (3,))]))
+    face["n"], face["i"] = 3, mesh.faces
+
+    header = ["ply", "format binary_little_endian 1.0", "comment written by pbr",
+              f"element vertex {mesh.vertex_count}"]
+    header += [f"property float {c}" for c, _ in fields]
+    header += [f"element face {mesh.face_count}", "property list uchar uint vertex_indices", "end_header\n"]
+    with atomic_output(path) as tmp, open(tmp, "wb") as f:
+        f.write("\n".join(header).encode("ascii"))
+        f.write(vertex.tobytes())
+        f.write(face.tobytes())

@@ -6,61 +6,12 @@ import mitsuba as mi
 import numpy as np
 import pytest
 
+import pbr
 from pbr import jit as jt
-from pbr.film import HDRFilm, BoxFilter
+from pbr.errors import SceneError
 from pbr.samplers import IndependentSampler
-from pbr.sensors import PerspectiveCamera
 
 mi.set_variant("llvm_ad_rgb")
-
-
-class FakeTransform:
-    def __init__(self, matrix):
-        self.matrix = np.asarray(matrix, dtype=np.float64)
-
-
-class FakeProps:
-    """Dict-backed stand-in for pbr.scene.properties.Properties; records the queried names."""
-
-    def __init__(self, plugin, params=None, children=()):
-        self.values, self.children = dict(params or {}), list(children)
-        self.queried, self.id, self.location = set(), "", f"<{plugin}>"
-
-    def _get(self, name, default):
-        self.queried.add(name)
-        return self.values.get(name, default)
-
-    def get_float(self, name, default, **_):
-        v = self._get(name, default)
-        return None if v is None else float(v)
-
-    def get_int(self, name, default, *, min=None, max=None):
-        v = self._get(name, default)
-        if (min is not None and v < min) or (max is not None and v > max):
-            self.error(f"{name} {v} out of range")
-        return int(v)
-
-    def get_bool(self, name, default):
-        return bool(self._get(name, default))
-
-    def get_string(self, name, default, **_):
-        return self._get(name, default)
-
-    def get_transform(self, name):
-        return FakeTransform(self._get(name, np.eye(4)))
-
-    def get_objects(self, category):
-        return [c for c in self.children if c.plugin_category == category]
-
-    def error(self, msg):
-        raise ValueError(f"{self.location}: {msg}")
-
-
-def build(cls, plugin, params=None, children=()):
-    props = FakeProps(plugin, params, children)
-    obj = cls(props)
-    assert set(props.values) <= props.queried, "a supported parameter was not queried"
-    return obj
 
 
 def look_at(origin, target, up):
@@ -68,15 +19,9 @@ def look_at(origin, target, up):
 
 
 def cameras(params, film):
-    """The same perspective sensor in pbr and in Mitsuba. ``params['to_world']`` is a
-    Mitsuba transform (its matrix goes to pbr)."""
-    ours_params = dict(params)
-    if "to_world" in params:
-        ours_params["to_world"] = np.array(params["to_world"].matrix)
-    ours_film = build(HDRFilm, "hdrfilm", film, [build(BoxFilter, "box")])
-    ours = build(PerspectiveCamera, "perspective", ours_params, [ours_film])
-    theirs = mi.load_dict({"type": "perspective", **params, "film": {"type": "hdrfilm", **film}})
-    return ours, theirs
+    """The same perspective sensor dict loaded in pbr and in Mitsuba."""
+    d = {"type": "perspective", **params, "film": {"type": "hdrfilm", **film}}
+    return pbr.load_dict(d), mi.load_dict(d)
 
 
 def film_positions():
@@ -157,8 +102,7 @@ def test_image_axes():
 
 
 def test_defaults_match_mitsuba():
-    ours = build(PerspectiveCamera, "perspective")
-    theirs = mi.load_dict({"type": "perspective"})
+    ours, theirs = pbr.load_dict({"type": "perspective"}), mi.load_dict({"type": "perspective"})
     assert ours.film.full_size == tuple(theirs.film().size()) == (768, 576)
     assert type(ours.film.rfilter).plugin_name == "gaussian"
     assert ours.sampler.sample_count == theirs.sampler().sample_count() == 4
@@ -168,33 +112,41 @@ def test_defaults_match_mitsuba():
 
 
 @pytest.mark.parametrize("params, message", [
-    ({"fov": 0.0}, "fov 0.0"),
-    ({"fov": 180.0}, "fov 180.0"),
-    ({"fov": -10.0}, "fov -10.0"),
-    ({"fov": float("nan")}, "fov nan"),
-    ({"fov": 30.0, "fov_axis": "z"}, "'z'"),
+    ({"fov": 0.0}, "fov 0.0 must lie"),
+    ({"fov": 180.0}, "fov 180.0 must lie"),
+    ({"fov": -10.0}, "fov -10.0 must lie"),
+    ({"fov": float("nan")}, "'fov' must be a finite number, got nan"),   # Mitsuba: accepted
+    ({"fov": 30.0, "fov_axis": "z"}, "fov_axis 'z'"),
     ({"fov": 30.0, "focal_length": "50mm"}, "not both"),
-    ({"focal_length": "wide"}, "'wide'"),
-    ({"focal_length": "0mm"}, "'0mm'"),
-    ({"focal_length": "-35mm"}, "'-35mm'"),
-    ({"near_clip": 0.0}, "near_clip 0.0"),
-    ({"near_clip": -1.0}, "near_clip -1.0"),
-    ({"near_clip": float("nan")}, "near_clip nan"),
-    ({"near_clip": 2.0, "far_clip": 2.0}, "far_clip 2.0"),
-    ({"far_clip": float("inf")}, "far_clip inf"),
-    ({"principal_point_offset_x": float("nan")}, "principal point"),
-    ({"to_world": np.diag([2.0, 2.0, 2.0, 1.0])}, "scale"),
+    ({"focal_length": "wide"}, "focal_length 'wide'"),
+    ({"focal_length": "0mm"}, "focal_length '0mm'"),
+    ({"focal_length": "-35mm"}, "focal_length '-35mm'"),
+    ({"near_clip": 0.0}, "'near_clip' must be > 0.0, got 0.0"),
+    ({"near_clip": -1.0}, "'near_clip' must be > 0.0, got -1.0"),
+    ({"near_clip": 2.0, "far_clip": 2.0}, "far_clip 2.0 must be greater than near_clip 2.0"),
+    ({"far_clip": float("inf")}, "'far_clip' must be a finite number, got inf"),   # Mitsuba: accepted
+    ({"to_world": mi.ScalarTransform4f().scale(2.0)}, "scale factors are not allowed"),
     ({"shutter_open": 1.0, "shutter_close": 0.5}, "shutter_open"),
+    ({"fov": 30.0, "focus_dist": 3.0}, "unknown parameter 'focus_dist'"),
 ])
 def test_bad_parameters_are_errors_naming_the_value(params, message):
-    with pytest.raises(ValueError, match=message):
-        build(PerspectiveCamera, "perspective", params)
+    d = {"type": "perspective", **params}
+    with pytest.raises(SceneError, match=message):
+        pbr.load_dict(d)
+    if "finite" not in message:     # Mitsuba accepts a NaN fov and an infinite far clip
+        with pytest.raises(RuntimeError):
+            mi.load_dict(d)
 
 
-def test_one_film_and_sampler():
-    films = [build(HDRFilm, "hdrfilm"), build(HDRFilm, "hdrfilm")]
-    with pytest.raises(ValueError, match="one film"):
-        build(PerspectiveCamera, "perspective", {}, films)
+def test_fov_axis_is_only_read_with_fov():
+    # As in Mitsuba, fov_axis means nothing next to focal_length: an unused parameter.
+    with pytest.raises(SceneError, match="unknown parameter 'fov_axis'"):
+        pbr.load_dict({"type": "perspective", "focal_length": "35mm", "fov_axis": "y"})
+
+
+def test_one_film():
+    with pytest.raises(SceneError, match="one film"):
+        pbr.load_dict({"type": "perspective", "a": {"type": "hdrfilm"}, "b": {"type": "hdrfilm"}})
 
 
 # ---------------------------------------------------------------------------- sampler
@@ -208,12 +160,12 @@ def draws(seed, pass_index, count=2):
 
 
 def test_sampler_parameters():
-    s = build(IndependentSampler, "independent", {"sample_count": 16, "seed": 3})
+    s = pbr.load_dict({"type": "independent", "sample_count": 16, "seed": 3})
     assert (s.sample_count, s.seed) == (16, 3)
-    d = build(IndependentSampler, "independent")
+    d = pbr.load_dict({"type": "independent"})
     assert (d.sample_count, d.seed) == (mi.load_dict({"type": "independent"}).sample_count(), 0)
-    with pytest.raises(ValueError):
-        build(IndependentSampler, "independent", {"sample_count": 0})
+    with pytest.raises(SceneError, match="'sample_count' must be >= 1, got 0"):
+        pbr.load_dict({"type": "independent", "sample_count": 0})
 
 
 def test_streams_are_uniform_and_decorrelated():

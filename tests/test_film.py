@@ -5,66 +5,32 @@ import mitsuba as mi
 import numpy as np
 import pytest
 
+import pbr
 from pbr import jit as jt
-from pbr.film import BoxFilter, GaussianFilter, HDRFilm, TentFilter
+from pbr.errors import SceneError
+from pbr.film import GaussianFilter
 from pbr.film.rfilter import _EXP_HALF_MINIMAX
 
 mi.set_variant("llvm_ad_rgb")
 
 
-class FakeProps:
-    """Dict-backed stand-in for pbr.scene.properties.Properties; records the queried names."""
-
-    def __init__(self, plugin, params=None, children=()):
-        self.values, self.children = dict(params or {}), list(children)
-        self.queried, self.id, self.location = set(), "", f"<{plugin}>"
-
-    def _get(self, name, default):
-        self.queried.add(name)
-        return self.values.get(name, default)
-
-    def get_float(self, name, default, **_):
-        v = self._get(name, default)
-        return None if v is None else float(v)
-
-    def get_int(self, name, default, *, min=None, max=None):
-        v = self._get(name, default)
-        if (min is not None and v < min) or (max is not None and v > max):
-            self.error(f"{name} {v} out of range")
-        return int(v)
-
-    def get_bool(self, name, default):
-        return bool(self._get(name, default))
-
-    def get_string(self, name, default, **_):
-        return self._get(name, default)
-
-    def get_objects(self, category):
-        return [c for c in self.children if c.plugin_category == category]
-
-    def error(self, msg):
-        raise ValueError(f"{self.location}: {msg}")
+def load(d):
+    """The same plugin dict in pbr and in Mitsuba."""
+    return pbr.load_dict(d), mi.load_dict(d)
 
 
-def build(cls, plugin, params=None, children=()):
-    props = FakeProps(plugin, params, children)
-    obj = cls(props)
-    assert set(props.values) <= props.queried, "a supported parameter was not queried"
-    return obj
-
-
-FILTERS = {  # id: (pbr constructor, Mitsuba dict)
-    "box": (lambda: build(BoxFilter, "box"), {"type": "box"}),
-    "tent": (lambda: build(TentFilter, "tent"), {"type": "tent"}),
-    "tent_r1.7": (lambda: build(TentFilter, "tent", {"radius": 1.7}), {"type": "tent", "radius": 1.7}),
-    "gaussian": (lambda: build(GaussianFilter, "gaussian"), {"type": "gaussian"}),
-    "gaussian_s0.3": (lambda: build(GaussianFilter, "gaussian", {"stddev": 0.3}),
-                      {"type": "gaussian", "stddev": 0.3}),
+FILTERS = {
+    "box": {"type": "box"},
+    "tent": {"type": "tent"},
+    "tent_r1.7": {"type": "tent", "radius": 1.7},
+    "gaussian": {"type": "gaussian"},
+    "gaussian_s0.3": {"type": "gaussian", "stddev": 0.3},
 }
 
 
-def make_film(rfilter, width, height, **params):
-    return build(HDRFilm, "hdrfilm", {"width": width, "height": height, **params}, [rfilter])
+def make_film(rfilter: dict, width, height, **params):
+    return pbr.load_dict({"type": "hdrfilm", "width": width, "height": height, "rfilter": rfilter,
+                          **params})
 
 
 def random_samples(rng, n, width, height, margin=1.5):
@@ -73,10 +39,10 @@ def random_samples(rng, n, width, height, margin=1.5):
     return pos.astype(np.float32), rng.uniform(0.0, 1.0, (n, 3)).astype(np.float32)
 
 
-def pbr_develop(film, pos, vals, n_passes=1):
+def pbr_develop(film, pos, vals, n_passes=1, coalesce=False):
     film.prepare(vals.shape[1])
     for p, v in zip(np.array_split(pos, n_passes), np.array_split(vals, n_passes)):
-        film.put(jt.Array2f(p[:, 0], p[:, 1]), [jt.Float(c) for c in v.T])
+        film.put(jt.Array2f(p[:, 0], p[:, 1]), [jt.Float(c) for c in v.T], coalesce=coalesce)
         dr.eval()
     return film.develop()
 
@@ -95,8 +61,7 @@ def mitsuba_develop(mi_filter, width, height, pos, vals):
 
 @pytest.mark.parametrize("name", FILTERS)
 def test_filter_eval_matches_mitsuba(name):
-    make, mi_dict = FILTERS[name]
-    f, g = make(), mi.load_dict(mi_dict)
+    f, g = load(FILTERS[name])
     assert f.radius == pytest.approx(g.radius(), rel=1e-7)
     assert f.border_size == g.border_size()
     assert f.is_box == g.is_box_filter()
@@ -104,7 +69,7 @@ def test_filter_eval_matches_mitsuba(name):
     ours, theirs = f.eval(jt.Float(x)).numpy(), np.array(g.eval(mi.Float(x)))
     # Mitsuba sums its Gaussian polynomial in powers of x² in float32, whose terms cancel:
     # its values carry up to 1.4e-5 of rounding error. The others agree to float32 rounding.
-    atol = 2e-5 if mi_dict["type"] == "gaussian" else 1e-6
+    atol = 2e-5 if FILTERS[name]["type"] == "gaussian" else 1e-6
     np.testing.assert_allclose(ours, theirs, atol=atol)
 
 
@@ -124,7 +89,7 @@ def test_gaussian_polynomial_is_the_minimax_fit():
 @pytest.mark.parametrize("stddev", [0.5, 0.3, 1.1])
 def test_gaussian_is_the_shifted_fit(stddev):
     """w(x) = q(x²/σ²) - q(16) for |x| < 4σ, else 0."""
-    f = build(GaussianFilter, "gaussian", {"stddev": stddev})
+    f = pbr.load_dict({"type": "gaussian", "stddev": stddev})
     x = np.linspace(-1.2 * f.radius, 1.2 * f.radius, 3001, dtype=np.float32)
     w = f.eval(jt.Float(x)).numpy()
     t = (x.astype(np.float64) / stddev) ** 2
@@ -138,21 +103,36 @@ def test_gaussian_is_the_shifted_fit(stddev):
 
 @pytest.mark.parametrize("name", FILTERS)
 def test_splats_match_mitsuba_imageblock(name):
-    make, mi_dict = FILTERS[name]
     width, height = 13, 9
     pos, vals = random_samples(np.random.default_rng(1), 3000, width, height)
-    ours = pbr_develop(make_film(make(), width, height), pos, vals)
-    theirs, theirs_w = mitsuba_develop(mi.load_dict(mi_dict), width, height, pos, vals)
-    if mi_dict["type"] != "box":
+    ours = pbr_develop(make_film(FILTERS[name], width, height), pos, vals)
+    theirs, theirs_w = mitsuba_develop(mi.load_dict(FILTERS[name]), width, height, pos, vals)
+    if FILTERS[name]["type"] != "box":
         assert (theirs_w > 0).all()
     # float32 sums of ~100 weighted samples per pixel, added in a different order.
     np.testing.assert_allclose(ours, theirs, atol=1e-5)
 
 
+@pytest.mark.parametrize("name", ["tent_r1.7", "gaussian"])
+def test_coalesced_splats_give_the_same_image(name):
+    width, height, spp = 10, 7, 8
+    rng = np.random.default_rng(5)
+    pixel = np.repeat(np.stack(np.meshgrid(np.arange(width), np.arange(height)), -1).reshape(-1, 2),
+                      spp, axis=0)       # consecutive lanes: samples of one pixel
+    pos = (pixel + rng.uniform(0, 1, pixel.shape)).astype(np.float32)
+    vals = rng.uniform(0, 1, (len(pos), 3)).astype(np.float32)
+    plain = make_film(FILTERS[name], width, height)
+    merged = make_film(FILTERS[name], width, height)
+    image = pbr_develop(plain, pos, vals)
+    np.testing.assert_allclose(pbr_develop(merged, pos, vals, coalesce=True), image,
+                               rtol=1e-6, atol=1e-7)   # only summation order differs
+    np.testing.assert_allclose(merged.weights(), plain.weights(), rtol=1e-6)
+
+
 def test_box_filter_is_plain_per_pixel_mean():
     width, height = 7, 5
     pos, vals = random_samples(np.random.default_rng(2), 2000, width, height, margin=0.5)
-    film = make_film(build(BoxFilter, "box"), width, height)
+    film = make_film(FILTERS["box"], width, height)
     image = pbr_develop(film, pos, vals)
     px = np.floor(pos).astype(int)
     inside = (px[:, 0] >= 0) & (px[:, 0] < width) & (px[:, 1] >= 0) & (px[:, 1] < height)
@@ -165,7 +145,7 @@ def test_box_filter_is_plain_per_pixel_mean():
 
 
 def test_unsampled_pixels_develop_to_zero():
-    film = make_film(build(GaussianFilter, "gaussian"), 16, 16)
+    film = make_film(FILTERS["gaussian"], 16, 16)
     image = pbr_develop(film, np.array([[2.5, 2.5]], np.float32), np.ones((1, 3), np.float32))
     assert image[2, 2, 0] == pytest.approx(1.0)
     assert image[10, 10].tolist() == [0, 0, 0] and film.weights()[10, 10] == 0
@@ -175,8 +155,8 @@ def test_unsampled_pixels_develop_to_zero():
 def test_multi_pass_equals_single_pass(name):
     width, height = 11, 8
     pos, vals = random_samples(np.random.default_rng(3), 3000, width, height)
-    one = pbr_develop(make_film(FILTERS[name][0](), width, height), pos, vals, n_passes=1)
-    three = pbr_develop(make_film(FILTERS[name][0](), width, height), pos, vals, n_passes=3)
+    one = pbr_develop(make_film(FILTERS[name], width, height), pos, vals, n_passes=1)
+    three = pbr_develop(make_film(FILTERS[name], width, height), pos, vals, n_passes=3)
     np.testing.assert_allclose(three, one, rtol=1e-6, atol=1e-7)   # only summation order differs
 
 
@@ -188,14 +168,14 @@ def test_nonfinite_samples_are_counted_and_dropped():
     bad_vals, bad_pos = vals.copy(), pos.copy()
     bad_vals[3, 0], bad_vals[100, 2], bad_vals[512, 1] = np.nan, np.inf, -np.inf
     bad_pos[999, 1] = np.nan
-    film = make_film(build(GaussianFilter, "gaussian"), width, height)
+    film = make_film(FILTERS["gaussian"], width, height)
     film.prepare(3)
     film.put(jt.Array2f(bad_pos[:, 0], bad_pos[:, 1]), [jt.Float(c) for c in bad_vals.T],
              active=jt.Bool(np.arange(len(pos)) != 7))   # an inactive lane is not counted
     assert film.nonfinite_count == 4
     image = film.develop()
     assert np.isfinite(image).all()
-    clean = pbr_develop(make_film(build(GaussianFilter, "gaussian"), width, height),
+    clean = pbr_develop(make_film(FILTERS["gaussian"], width, height),
                         pos[~bad & (np.arange(len(pos)) != 7)], vals[~bad & (np.arange(len(pos)) != 7)])
     np.testing.assert_allclose(image, clean, atol=1e-6)
     film.prepare(3)
@@ -203,7 +183,7 @@ def test_nonfinite_samples_are_counted_and_dropped():
 
 
 def test_defaults_match_mitsuba():
-    film, theirs = build(HDRFilm, "hdrfilm"), mi.load_dict({"type": "hdrfilm"})
+    film, theirs = load({"type": "hdrfilm"})
     assert film.full_size == tuple(theirs.size()) and film.size == tuple(theirs.crop_size())
     assert film.crop_offset == tuple(theirs.crop_offset())
     assert film.sample_border == theirs.sample_border() is False
@@ -213,7 +193,7 @@ def test_defaults_match_mitsuba():
 
 
 def test_crop_window_and_formats_are_recorded():
-    film = make_film(build(TentFilter, "tent"), 40, 30, crop_offset_x=5, crop_offset_y=7,
+    film = make_film(FILTERS["tent"], 40, 30, crop_offset_x=5, crop_offset_y=7,
                      crop_width=20, crop_height=11, pixel_format="RGBA",
                      component_format="float32", sample_border=True)
     assert film.size == (20, 11) and film.crop_offset == (5, 7) and film.full_size == (40, 30)
@@ -230,22 +210,32 @@ def test_crop_window_and_formats_are_recorded():
     ({"file_format": "png"}, "'png'"),
 ])
 def test_bad_film_parameters_are_errors(params, message):
-    with pytest.raises(ValueError, match=message):
-        make_film(build(BoxFilter, "box"), 40, 30, **params)
+    d = {"type": "hdrfilm", "width": 40, "height": 30, **params}
+    with pytest.raises(SceneError, match=message):
+        pbr.load_dict(d)
+    with pytest.raises(RuntimeError):       # Mitsuba rejects them too
+        mi.load_dict(d)
 
 
-@pytest.mark.parametrize("cls, params, message", [
-    (TentFilter, {"radius": 0.0}, "radius"),
-    (TentFilter, {"radius": float("nan")}, "nan"),
-    (GaussianFilter, {"stddev": -1.0}, "-1.0"),
+def test_empty_film_is_an_error():
+    # Mitsuba accepts a 0-pixel film (and renders nothing); pbr says so instead.
+    with pytest.raises(SceneError, match="'height' must be >= 1, got 0"):
+        pbr.load_dict({"type": "hdrfilm", "height": 0})
+
+
+@pytest.mark.parametrize("params, message", [
+    ({"type": "tent", "radius": 0.0}, "'radius' must be > 0.0, got 0.0"),
+    ({"type": "tent", "radius": float("nan")}, "'radius' must be a finite number, got nan"),
+    ({"type": "gaussian", "stddev": -1.0}, "'stddev' must be > 0.0, got -1.0"),
+    ({"type": "box", "radius": 2.0}, "unknown parameter 'radius'"),
 ])
-def test_bad_filter_parameters_are_errors(cls, params, message):
-    with pytest.raises(ValueError, match=message):
-        build(cls, cls.plugin_name, params)
+def test_bad_filter_parameters_are_errors(params, message):
+    with pytest.raises(SceneError, match=message):
+        pbr.load_dict(params)
 
 
 def test_put_checks_channel_count():
-    film = make_film(build(BoxFilter, "box"), 4, 4)
+    film = make_film(FILTERS["box"], 4, 4)
     film.prepare(3)
     with pytest.raises(ValueError, match="3 channels"):
         film.put(jt.Array2f(0.5, 0.5), [jt.Float(1.0)])

@@ -13,11 +13,17 @@ import numpy as np
 
 from .. import jit as jt
 from ..registry import register
-from .rfilter import GaussianFilter, PluginDefaults, ReconstructionFilter
+from .rfilter import ReconstructionFilter
 
 PIXEL_FORMATS = ("rgb", "rgba", "luminance", "luminance_alpha", "xyz", "xyza")
 COMPONENT_FORMATS = ("float16", "float32", "uint32")
 FILE_FORMATS = ("openexr", "exr", "rgbe", "pfm")
+
+
+def _default(plugin_type: str):
+    """The plugin built with no parameters, as Mitsuba builds a film's default filter."""
+    from ..scene import load_dict
+    return load_dict({"type": plugin_type})
 
 
 def _choice(props, name: str, default: str, choices: tuple) -> str:
@@ -60,8 +66,7 @@ class HDRFilm:
         filters = props.get_objects("rfilter")
         if len(filters) > 1:
             props.error(f"a film takes one reconstruction filter, got {len(filters)}")
-        self.rfilter: ReconstructionFilter = (
-            filters[0] if filters else GaussianFilter(PluginDefaults("gaussian")))
+        self.rfilter: ReconstructionFilter = filters[0] if filters else _default("gaussian")
 
         self.channels = 0
         self._accum = None
@@ -91,14 +96,17 @@ class HDRFilm:
         self._accum = dr.zeros(jt.Float, n)
         self._nonfinite = dr.zeros(jt.UInt32, 1)
 
-    def put(self, pos, values: list, active=True) -> None:
+    def put(self, pos, values: list, active=True, coalesce: bool = False) -> None:
         """Splat one wavefront of samples: ``pos`` (jt.Array2f) in crop pixel units, one
         jt.Float per channel. Samples with a NaN or infinite value or position are counted
-        (``nonfinite_count``) and dropped.
+        (``nonfinite_count``) and dropped. The scatters run at the next dr.eval().
 
-        The scatters are queued; they run with the next evaluation (dr.eval()).
         With a box filter pass integer pixel positions, as Mitsuba does: pixel + u for u
         close to 1 rounds to the next pixel in float32 once the pixel index is large.
+
+        ``coalesce``: for wavefronts whose consecutive lanes are samples of the same pixel
+        (Mitsuba does this from 4 samples per pixel per pass). Every sample of a pixel then
+        visits the same footprint, so Dr.Jit can merge their atomic adds; the image is the same.
         """
         if self._accum is None:
             raise RuntimeError("HDRFilm.put() before prepare()")
@@ -114,25 +122,28 @@ class HDRFilm:
 
         if self.rfilter.is_box:
             # Each sample lands on the one pixel that contains it, with weight 1.
-            p = jt.Array2i(dr.floor(pos))
-            self._splat(p, values, None, active)
+            self._splat(jt.Array2i(dr.floor(pos)), values, None, active)
             return
 
-        # Pixels whose centres lie within the radius: ceil(p - 1/2 - r) <= i <= floor(p - 1/2 + r).
         r = self.rfilter.radius
-        w, h = self.size
-        lo = jt.Array2i(dr.ceil(pos - (0.5 + r)))
-        hi = jt.Array2i(dr.floor(pos + (r - 0.5)))
-        lo = jt.Array2i(dr.select(lo.x > 0, lo.x, 0), dr.select(lo.y > 0, lo.y, 0))
-        hi = jt.Array2i(dr.select(hi.x < w - 1, hi.x, w - 1), dr.select(hi.y < h - 1, hi.y, h - 1))
-        # At most ceil(2r) pixels per axis; loop over that many and mask the rest.
-        n = math.ceil(2.0 * r)
-        weights_x = [self.rfilter.eval(jt.Float(lo.x + k) + 0.5 - pos.x) for k in range(n)]
-        weights_y = [self.rfilter.eval(jt.Float(lo.y + k) + 0.5 - pos.y) for k in range(n)]
-        for ky in range(n):
-            for kx in range(n):
-                p = jt.Array2i(lo.x + kx, lo.y + ky)
-                inside = active & (p.x <= hi.x) & (p.y <= hi.y)
+        if coalesce:
+            # ceil(r - 1/2) pixels either side of the sample's own pixel hold every pixel
+            # centre within r; the filter is zero on the others.
+            n = math.ceil(r - 0.5)
+            first, last, count = jt.Array2i(dr.floor(pos)) - n, None, 2 * n + 1
+        else:
+            # Exactly the pixels whose centres lie within r: ceil(p - 1/2 - r) .. floor(p - 1/2 + r),
+            # at most ceil(2r) per axis.
+            first = jt.Array2i(dr.ceil(pos - (0.5 + r)))
+            last = jt.Array2i(dr.floor(pos + (r - 0.5)))
+            count = math.ceil(2.0 * r)
+        # w = f(i + 1/2 - p.x)·f(j + 1/2 - p.y)
+        weights_x = [self.rfilter.eval(jt.Float(first.x + k) + (0.5 - pos.x)) for k in range(count)]
+        weights_y = [self.rfilter.eval(jt.Float(first.y + k) + (0.5 - pos.y)) for k in range(count)]
+        for ky in range(count):
+            for kx in range(count):
+                p = jt.Array2i(first.x + kx, first.y + ky)
+                inside = active if last is None else active & (p.x <= last.x) & (p.y <= last.y)
                 self._splat(p, values, weights_x[kx] * weights_y[ky], inside)
 
     def _splat(self, p, values, weight, active) -> None:
@@ -144,7 +155,7 @@ class HDRFilm:
         for c, v in enumerate(values):
             dr.scatter_reduce(dr.ReduceOp.Add, self._accum, v if weight is None else v * weight,
                               base + c, active)
-        dr.scatter_reduce(dr.ReduceOp.Add, self._accum, 1.0 if weight is None else weight,
+        dr.scatter_reduce(dr.ReduceOp.Add, self._accum, jt.Float(1.0) if weight is None else weight,
                           base + self.channels, active)
 
     # ------------------------------------------------------------------ results

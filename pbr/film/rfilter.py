@@ -1,7 +1,7 @@
 """Reconstruction filters: the 1D kernel w(x) the film splats a sample with, as w(dx)·w(dy).
 
-x is the offset from the sample position to a pixel centre, in pixels. A filter is zero
-for |x| >= radius, so a sample touches the pixels whose centres lie within ``radius``.
+x is the offset from the sample position to a pixel centre, in pixels. A filter vanishes
+beyond ``radius``, so a sample touches the pixels whose centres lie within it.
 """
 from __future__ import annotations
 
@@ -15,27 +15,6 @@ from ..ray import RAY_EPSILON
 from ..registry import register
 
 
-class PluginDefaults:
-    """Stands in for Properties when a plugin builds a default child (Mitsuba's
-    ``Properties("gaussian")``): it holds no parameters, so every query returns its default."""
-
-    def __init__(self, plugin_name: str):
-        self.plugin_name = plugin_name
-        self.id = ""
-        self.location = f"default {plugin_name}"
-
-    def _default(self, name, default, **_):
-        return default
-
-    get_float = get_int = get_bool = get_string = _default
-
-    def get_objects(self, category=None) -> list:
-        return []
-
-    def error(self, msg: str):
-        raise ValueError(f"{self.location}: {msg}")
-
-
 class ReconstructionFilter:
     radius: float
 
@@ -45,21 +24,14 @@ class ReconstructionFilter:
 
     @property
     def is_box(self) -> bool:
-        # Mitsuba's test (ReconstructionFilter::is_box_filter): a 1/2-pixel radius means
-        # box, and the film then adds each sample to the one pixel it falls in.
+        # Mitsuba's test (ReconstructionFilter::is_box_filter): any filter of radius 1/2 is
+        # taken for the box, and the film adds each sample to the one pixel it falls in.
         return self.radius == 0.5
 
     @property
     def border_size(self) -> int:
         """Pixels outside the image whose samples still reach it: ceil(r - 1/2), less a margin."""
         return math.ceil(self.radius - 0.5 - 2.0 * RAY_EPSILON)
-
-
-def _positive_float(props, name: str, default: float) -> float:
-    value = props.get_float(name, default)
-    if not (value > 0 and math.isfinite(value)):
-        props.error(f"'{name}' must be a positive finite number, got {value}")
-    return value
 
 
 @register("rfilter", "box")
@@ -81,7 +53,7 @@ class TentFilter(ReconstructionFilter):
 
     def __init__(self, props):
         self.id = props.id
-        self.radius = _positive_float(props, "radius", 1.0)
+        self.radius = props.get_float("radius", 1.0, min=0.0, min_exclusive=True)
 
     def eval(self, x):
         w = 1.0 - dr.abs(x) * (1.0 / self.radius)
@@ -111,7 +83,7 @@ class GaussianFilter(ReconstructionFilter):
 
     def __init__(self, props):
         self.id = props.id
-        self.stddev = _positive_float(props, "stddev", 0.5)
+        self.stddev = props.get_float("stddev", 0.5, min=0.0, min_exclusive=True)
         self.radius = 4.0 * self.stddev
 
     def eval(self, x):

@@ -1,12 +1,9 @@
 """Sensor interface: turns a position on the film into a camera ray."""
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from ..film import HDRFilm
-from ..film.rfilter import PluginDefaults
 from ..samplers import IndependentSampler
 
 
@@ -24,18 +21,20 @@ class Sensor:
         # Read as Mitsuba does; pbr renders static scenes, so the shutter interval has no effect.
         shutter_open = props.get_float("shutter_open", 0.0)
         shutter_close = props.get_float("shutter_close", 0.0)
-        if not (math.isfinite(shutter_open) and math.isfinite(shutter_close)
-                and shutter_open <= shutter_close):
+        if shutter_open > shutter_close:
             props.error(f"shutter_open ({shutter_open}) must not exceed shutter_close ({shutter_close})")
-        self.film = self._child(props, "film", HDRFilm)
-        self.sampler = self._child(props, "sampler", IndependentSampler)
+        self.film = self._child(props, "film", {"type": "hdrfilm"})
+        self.sampler = self._child(props, "sampler", {"type": "independent", "sample_count": 4})
 
     @staticmethod
-    def _child(props, category: str, default_cls):
+    def _child(props, category: str, default: dict):
         children = props.get_objects(category)
         if len(children) > 1:
             props.error(f"a sensor takes one {category}, got {len(children)}")
-        return children[0] if children else default_cls(PluginDefaults(default_cls.plugin_name))
+        if children:
+            return children[0]
+        from ..scene import load_dict
+        return load_dict(default)
 
     @property
     def to_world_matrix(self) -> np.ndarray:
@@ -43,5 +42,6 @@ class Sensor:
 
     def sample_ray(self, film_pos, aperture_sample=None, active=True):
         """(Ray, weight) through ``film_pos`` (jt.Array2f in [0,1]², x right, y down, relative
-        to the crop window). The ray has unit direction and ends at the far clip plane."""
+        to the crop window). The ray has unit direction and ends at the far clip plane;
+        the weight is 1 (an RGB pinhole)."""
         raise NotImplementedError

@@ -31,18 +31,17 @@ def parse_focal_length(props, text: str) -> float:
     if not _FLOAT.fullmatch(number):
         props.error(f"focal_length {text!r} is not of the form '<x>mm' with a number <x>")
     value = float(number)
-    if not (value > 0 and math.isfinite(value)):
+    if not (0 < value < math.inf):
         props.error(f"focal_length {text!r} must be positive")
     return value
 
 
 def horizontal_fov(props, aspect: float) -> float:
     """The x field of view in degrees from ``fov``/``fov_axis`` or ``focal_length``."""
-    fov = props.get_float("fov", None)
-    focal_length = props.get_string("focal_length", None)
-    if fov is not None and focal_length is not None:
+    if props.has("fov") and props.has("focal_length"):
         props.error("give either 'fov' or 'focal_length', not both")
-    if fov is not None:
+    if props.has("fov"):
+        fov = props.get_float("fov")
         if not 0.0 < fov < 180.0:
             props.error(f"fov {fov} must lie strictly between 0 and 180 degrees")
         axis = props.get_string("fov_axis", "x").lower()   # Mitsuba ignores case
@@ -54,7 +53,7 @@ def horizontal_fov(props, aspect: float) -> float:
             axis = "x" if aspect > 1 else "y"
     else:
         # 35 mm equivalent: the focal length gives the fov of the 36×24 mm film's diagonal.
-        f = parse_focal_length(props, focal_length if focal_length is not None else "50mm")
+        f = parse_focal_length(props, props.get_string("focal_length", "50mm"))
         fov = 2.0 * math.degrees(math.atan(FILM_DIAGONAL_35MM / (2.0 * f)))
         axis = "diagonal"
 
@@ -76,13 +75,10 @@ class PerspectiveCamera(Sensor):
 
     def __init__(self, props):
         super().__init__(props)
-        self.near_clip = props.get_float("near_clip", 1e-2)
+        self.near_clip = props.get_float("near_clip", 1e-2, min=0.0, min_exclusive=True)
         self.far_clip = props.get_float("far_clip", 1e4)
-        if not (self.near_clip > 0 and math.isfinite(self.near_clip)):
-            props.error(f"near_clip {self.near_clip} must be a positive finite number")
-        if not (self.far_clip > self.near_clip and math.isfinite(self.far_clip)):
-            props.error(f"far_clip {self.far_clip} must be finite and greater than "
-                        f"near_clip {self.near_clip}")
+        if not self.far_clip > self.near_clip:
+            props.error(f"far_clip {self.far_clip} must be greater than near_clip {self.near_clip}")
         # Read as Mitsuba's ProjectiveCamera does; a pinhole has no focal plane.
         props.get_float("focus_distance", self.far_clip)
 
@@ -91,12 +87,8 @@ class PerspectiveCamera(Sensor):
         self.x_fov = horizontal_fov(props, self.aspect)
         self.principal_point_offset = (props.get_float("principal_point_offset_x", 0.0),
                                        props.get_float("principal_point_offset_y", 0.0))
-        if not all(math.isfinite(v) for v in self.principal_point_offset):
-            props.error(f"principal point offset {self.principal_point_offset} is not finite")
 
         m = self.to_world_matrix
-        if not np.all(np.isfinite(m)):
-            props.error(f"to_world {m.tolist()} is not finite")
         rot = m[:3, :3]
         if np.abs(rot @ rot.T - np.eye(3)).max() > 1e-3:
             props.error("to_world must be a rotation and translation: scale factors are not "
@@ -116,6 +108,7 @@ class PerspectiveCamera(Sensor):
         sy = dr.fma(film_pos.y, self._film_scale[1], self._film_offset[1])
         local = dr.normalize(jt.Array3f(self._tan_x * (1.0 - 2.0 * sx),
                                         self._tan_y * (1.0 - 2.0 * sy), 1.0))
+        # Rotated as Mitsuba does (not renormalised): unit up to to_world's 1e-3 tolerance.
         r = self._rotation
         d = jt.Array3f(*(r[i][0] * local.x + r[i][1] * local.y + r[i][2] * local.z
                          for i in range(3)))

@@ -92,9 +92,10 @@ class Document:
 def _mitsuba_package_dir() -> str | None:
     """Folder of the installed ``mitsuba`` package, found without importing it."""
     spec = importlib.util.find_spec("mitsuba")
-    if spec is None or not spec.submodule_search_locations:
+    # the package's __init__.py, or (once imported) its alias extension: both in its folder
+    if spec is None or not spec.origin:
         return None
-    return list(spec.submodule_search_locations)[0]
+    return os.path.dirname(spec.origin)
 
 
 @dataclass(eq=False)

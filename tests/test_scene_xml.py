@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from pbr import registry
-from pbr.scene import Properties, SceneError, Transform, load_file
+from pbr.scene import Properties, SceneError, Transform, instantiate_default, load_file
 from pbr.scene import spectrum as spectra
 from pbr.textures.constant import ConstantTexture
 
@@ -240,6 +240,13 @@ def test_unreferenced_declarations_are_built_and_checked(dummy_plugins, tmp_path
     msg = load_error(bad)
     assert "bad.xml:2" in msg and '<bsdf type="diffuse" id="spare">' in msg
     assert "unknown parameter 'reflectanse'" in msg and 'value="0.3"' in msg
+
+
+def test_instantiate_default(dummy_plugins):
+    film = instantiate_default("film", "hdrfilm")
+    assert film.values == {"width": 768, "height": 576, "pixel_format": "rgb"}
+    with pytest.raises(SceneError, match="no sensor plugin 'hdrfilm'"):
+        instantiate_default("sensor", "hdrfilm")
 
 
 # -- bad scenes -----------------------------------------------------------------------------

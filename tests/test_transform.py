@@ -98,7 +98,7 @@ def test_queries():
     np.testing.assert_array_equal(CASES["lookat"][0].translation, [1, 2, 3])
     j = CASES["composition"][0].to_jit()
     assert isinstance(j, jt.Matrix4f)
-    np.testing.assert_allclose(np.array(j).reshape(4, 4), CASES["composition"][0].matrix,
+    np.testing.assert_allclose(Transform.from_matrix(j).matrix, CASES["composition"][0].matrix,
                                rtol=1e-7, atol=0)   # float32 rounding
 
 

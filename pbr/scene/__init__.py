@@ -2,8 +2,8 @@
 from __future__ import annotations
 
 from ..errors import SceneError
-from .loader import instantiate, load_dict, load_file
+from .loader import instantiate, instantiate_default, load_dict, load_file
 from .properties import REQUIRED, Properties
 from .transform import Transform
 
-__all__ = ["load_file", "load_dict", "instantiate", "Properties", "REQUIRED", "Transform", "SceneError"]
+__all__ = ["load_file", "load_dict", "instantiate", "instantiate_default", "Properties", "REQUIRED", "Transform", "SceneError"]

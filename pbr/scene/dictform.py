@@ -8,6 +8,7 @@ reachable by its key path ('box.bsdf') for ``{'type': 'ref', 'id': ...}``.
 """
 from __future__ import annotations
 
+import difflib
 import numbers
 import os
 
@@ -43,7 +44,6 @@ def _node(d: dict, doc: Document, key_path: str, id_path: str, parent: SceneNode
     if found is None:
         if plugin_type in spectra.SPECTRAL_ONLY:
             raise SceneError(f"plugin '{plugin_type}': {spectra.SPECTRAL_ONLY[plugin_type]}", key_path)
-        import difflib
         close = difflib.get_close_matches(plugin_type, registry.names(), n=3, cutoff=0.5)
         hint = f"; did you mean {', '.join(repr(c) for c in close)}?" if close else ""
         raise SceneError(f"unknown plugin type '{plugin_type}'{hint}", key_path)

@@ -9,8 +9,9 @@ from __future__ import annotations
 
 import os
 
+from .. import registry
 from ..errors import SceneError
-from .properties import Properties, SceneNode
+from .properties import Document, Properties, SceneNode, same_category
 
 
 def instantiate(node: SceneNode):
@@ -41,6 +42,18 @@ def _describe_unused(node: SceneNode, name: str) -> str:
     if e.kind == "object" and not e.named:
         return f"unused child {e.value.category} at {e.value.location}"
     return f"unknown parameter '{name}' (given at {e.location})"
+
+
+def instantiate_default(category: str, plugin_type: str):
+    """The plugin built with no parameters (Mitsuba's ``create_object(Properties(name))``),
+    e.g. the perspective sensor a scene without sensors gets."""
+    found = registry.lookup(plugin_type)
+    if found is None or not same_category(found[0], category):
+        raise SceneError(f"no {category} plugin '{plugin_type}' is registered", f"default {category}")
+    element = f"{category} '{plugin_type}'"
+    node = SceneNode(category=found[0], plugin_type=plugin_type, cls=found[1], element=element,
+                     location=f"default {element}", document=Document(source="default", root_dir=os.getcwd()))
+    return instantiate(node)
 
 
 def load_file(path: str | os.PathLike, **params):

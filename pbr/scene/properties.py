@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import registry
 from ..errors import SceneError
 from . import spectrum as spectra
 from .transform import Transform
@@ -155,7 +156,8 @@ def resolve_references(document: Document) -> None:
         visit(node, [])
 
 
-def _finite_array(value, n: int) -> np.ndarray | None:
+def _as_array(value, n: int) -> np.ndarray | None:
+    """``value`` as n floats (a single one broadcast to 3), or None if it has another size."""
     a = np.asarray(value, dtype=np.float64).reshape(-1)
     if a.size == 1 and n == 3:
         a = np.repeat(a, 3)
@@ -287,7 +289,7 @@ class Properties:
                 warnings.warn(f"{e.location}: spectrum of '{name}' is out of gamut; "
                               f"clamped to {rgb.tolist()} (as Mitsuba does)", stacklevel=2)
         else:
-            rgb = _finite_array(e.value, 3)
+            rgb = _as_array(e.value, 3)
         if not np.all(np.isfinite(rgb)):
             self._fail(e, f"'{name}' must be finite, got {rgb.tolist()}")
         if e.kind == "rgb" and not (emissive or unbounded) and np.any((rgb < 0) | (rgb > 1)):
@@ -323,6 +325,8 @@ class Properties:
     def get_objects(self, category: str) -> list:
         """Every child object of ``category``, named or not, in document order (XML:
         nested objects and <ref>s; dict: values that are plugin dicts or refs)."""
+        if category not in registry.CATEGORIES:
+            raise ValueError(f"unknown plugin category {category!r}")
         out = []
         for e in self._node.entries.values():
             if e.kind == "object" and same_category(e.value.category, category):
@@ -358,7 +362,7 @@ class Properties:
     def _get_vec3(self, name: str, default) -> np.ndarray:
         e = self._entry(name, ("vector",), default)
         if e is None:
-            v = _finite_array(default, 3)
+            v = _as_array(default, 3)
             if v is None:
                 raise ValueError(f"default of '{name}' must have 3 components, got {default!r}")
             return v
@@ -368,7 +372,7 @@ class Properties:
         return self._use(e, v)
 
     def _default_color(self, name: str, default) -> np.ndarray:
-        v = _finite_array(default, 3)
+        v = _as_array(default, 3)
         if v is None:
             raise ValueError(f"default of '{name}' must be a float or 3 values, got {default!r}")
         return v

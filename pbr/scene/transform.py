@@ -118,6 +118,8 @@ class Transform:
         if hasattr(m, "matrix") and not isinstance(m, np.ndarray):
             m = m.matrix
         a = np.array(m, dtype=np.float64)
+        if a.shape == (4, 4, 1):               # a width-1 Dr.Jit Matrix4f
+            a = a[..., 0]
         if a.shape != (4, 4):
             raise ValueError(f"a transform matrix must be 4×4, got shape {a.shape}")
         if not np.all(np.isfinite(a)):

@@ -253,8 +253,7 @@ class _Reader:
             _check_attrs(el, required=("name",))
             kind, value = "transform", self._transform(el)
         else:
-            if tag not in ("point", "vector"):
-                _no_children(el)
+            _no_children(el)
             if tag in ("float", "integer", "boolean", "string"):
                 _check_attrs(el, required=("name", "value"))
             if tag == "float":
@@ -269,7 +268,6 @@ class _Reader:
             elif tag == "string":
                 kind, value = "string", a["value"]
             elif tag in ("point", "vector"):
-                _no_children(el)
                 _check_attrs(el, required=("name",), optional=("value", "x", "y", "z"))
                 if "value" not in a and not all(k in a for k in "xyz"):
                     raise SceneError(f"<{tag}> needs value=\"x y z\" or all of x, y, z", el.location)

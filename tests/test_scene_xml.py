@@ -130,6 +130,7 @@ def test_every_property_kind_and_child(dummy_plugins):
     # a named child is reachable by name, and get_objects lists every bsdf child in order
     child = kinds["child"]
     assert type(child).name == "diffuse"
+    np.testing.assert_array_equal(child.values["reflectance"].value, [0.5, 0.5, 0.5])   # the default
     assert [type(b).name for b in ch["shape"][2].children["bsdf"]] == ["diffuse", "twosided"]
     assert ch["shape"][2].children["bsdf"][0] is child
 

@@ -152,6 +152,13 @@ def test_xml_spectrum_matches_mitsuba(color_plugins, tmp_path, name):
         close_to_mitsuba(ours[key], np.array(params[f"{key}.value"], dtype=np.float64))
 
 
+def test_out_of_gamut_warns_with_location(color_plugins):
+    spec = {"type": "spectrum", "value": SPECTRA["blue_out_of_gamut"]}
+    with pytest.warns(UserWarning, match=r"dict\['reflectance'\]: .*out of gamut.*clamped"):
+        bsdf = load_dict({"type": "diffuse", "reflectance": spec})
+    assert bsdf.rgb["reflectance"].min() == 0 and bsdf.rgb["reflectance"].max() == 1
+
+
 def test_blackbody_rejected_like_mitsuba_rgb(color_plugins, tmp_path):
     path = tmp_path / "bb.xml"
     path.write_text('<emitter version="3.0.0" type="point">\n'

@@ -285,18 +285,16 @@ class _Reader:
         a = el.attrs
         if ("value" in a) == ("filename" in a):
             raise SceneError("<spectrum> needs either value= or filename= (not both)", el.location)
-        try:
-            if "value" in a:
-                return spectra.parse(a["value"])
-            path = self.doc.resolve(a["filename"], os.path.dirname(el.file))
+        folder = os.path.dirname(el.file)
+        path = None
+        if "filename" in a:
+            path = self.doc.resolve(a["filename"], folder)
             if path is None:
                 raise SceneError(f"spectrum file '{a['filename']}' not found (searched "
-                                 f"{self.doc.search_list(os.path.dirname(el.file))} and Mitsuba's "
-                                 f"package folder)", el.location)
-            return spectra.read_spd(path)
+                                 f"{self.doc.search_list(folder)} and Mitsuba's package folder)", el.location)
+        try:
+            return spectra.read_spd(path) if path else spectra.parse(a["value"])
         except ValueError as e:
-            if isinstance(e, SceneError):
-                raise
             raise SceneError(str(e), el.location) from None
 
     def _transform(self, el: Element) -> Transform:

@@ -74,27 +74,31 @@ def render(scene, spp: int | None = None, seed: int = 0, sensor: int = 0, progre
     seed = int(seed) if seed is not None else int(getattr(cam.sampler, "seed", 0))
     film = cam.film
     width, height = film.size
+    (ox, oy), (sw, sh) = film.sample_window()     # crop, grown by the filter border if sample_border
+    box = film.rfilter.is_box
     channels = integ.channels()
     film.prepare(len(channels))
-    passes = plan_passes(width * height, spp, max_lanes)
+    passes = plan_passes(sw * sh, spp, max_lanes)
     if progress is None:
         progress = len(passes) > 4 and os.environ.get("PBR_PROGRESS", "1") != "0"
     bar = None
     if progress:
         from tqdm import tqdm
-        bar = tqdm(total=width * height * spp, unit="spl", unit_scale=True, desc="render", leave=False)
+        bar = tqdm(total=sw * sh * spp, unit="spl", unit_scale=True, desc="render", leave=False)
     t0 = time.perf_counter()
     for p in passes:
         n = p.pixel_count * p.spp
         idx = dr.arange(jt.UInt32, n)
         pixel = p.pixel_start + idx // p.spp
-        y = pixel // width
-        x = pixel - y * width
+        row = pixel // sw
+        x = jt.Float(pixel - row * sw) + ox
+        y = jt.Float(row) + oy
         rng = cam.sampler.rng(n, seed, p.index)
-        pos = jt.Array2f(jt.Float(x) + rng.next_float32(), jt.Float(y) + rng.next_float32())
+        pos = jt.Array2f(x + rng.next_float32(), y + rng.next_float32())
         ray, weight = cam.sample_ray(jt.Array2f(pos.x / width, pos.y / height))
         values = integ.sample_channels(scene, rng, ray, weight, True)
-        film.put(pos, values)
+        # a box filter only needs the pixel: integer positions avoid x + u rounding into the next pixel
+        film.put(jt.Array2f(x, y) if box else pos, values, coalesce=p.spp >= 4)
         dr.eval()
         if bar is not None:
             bar.update(n)
@@ -105,7 +109,7 @@ def render(scene, spp: int | None = None, seed: int = 0, sensor: int = 0, progre
     nonfinite = int(getattr(film, "nonfinite_count", 0))
     if nonfinite:
         warnings.warn(f"{nonfinite} non-finite sample values were dropped from the film", RuntimeWarning)
-    render.last_stats = RenderStats(seconds, width * height * spp, len(passes), nonfinite)
+    render.last_stats = RenderStats(seconds, sw * sh * spp, len(passes), nonfinite)
     img = Image(film.develop(), tuple(channels))
     img.spp = spp
     return img

@@ -1,9 +1,18 @@
-"""Imports every module that registers a plugin (see pbr.registry)."""
-from .scene import scene  # noqa: F401
-from .shapes import mesh, sphere, disk  # noqa: F401
-from .bsdfs import diffuse, twosided  # noqa: F401
-from .emitters import area, constant  # noqa: F401
-from .sensors import perspective  # noqa: F401
-from .film import hdrfilm, rfilter  # noqa: F401
-from .samplers import independent  # noqa: F401
-from .integrators import path, direct, moment, aov  # noqa: F401
+"""Imports every module of the plugin packages, so that their @register decorators run.
+
+A new plugin is a new module in one of these packages; nothing else needs editing.
+"""
+import importlib
+import pkgutil
+
+PACKAGES = ("scene", "shapes", "bsdfs", "emitters", "textures", "sensors", "film", "samplers", "integrators")
+
+
+def _import_all():
+    for pkg_name in PACKAGES:
+        pkg = importlib.import_module(f"{__package__}.{pkg_name}")
+        for info in pkgutil.iter_modules(pkg.__path__):
+            importlib.import_module(f"{pkg.__name__}.{info.name}")
+
+
+_import_all()

@@ -4,12 +4,19 @@ from __future__ import annotations
 from ..registry import register
 from .base import Integrator
 
+# Linear sRGB (D65) -> CIE XYZ, the matrix of Mitsuba's Bitmap conversion.
+RGB_TO_XYZ = ((0.412453, 0.357580, 0.180423),
+              (0.212671, 0.715160, 0.072169),
+              (0.019334, 0.119193, 0.950227))
+
 
 @register("integrator", "moment")
 class MomentIntegrator(Integrator):
-    """Channels: the nested integrator's, then 'm2.<channel>' with the mean of squared samples.
+    """Channels: the nested integrator's, then the mean of each squared sample.
 
-    With the box filter, per-sample variance = m2 − mean² per pixel.
+    Colour (R, G, B) is squared in CIE XYZ, as Mitsuba's moment integrator does, giving
+    channels m2.X, m2.Y, m2.Z; other channels c give m2.c. With the box filter the
+    per-sample variance of a pixel is m2 − mean² (after converting the mean to XYZ).
     """
 
     def __init__(self, props):
@@ -19,8 +26,20 @@ class MomentIntegrator(Integrator):
             props.error(f"moment takes exactly one nested integrator, got {len(nested)}")
         self.nested = nested[0]
 
+    @classmethod
+    def wrap(cls, nested) -> "MomentIntegrator":
+        """A moment integrator around an already constructed integrator."""
+        self = cls.__new__(cls)
+        self.id, self.nested = None, nested
+        return self
+
+    def _rgb_first(self) -> bool:
+        return self.nested.channels()[:3] == ["R", "G", "B"]
+
     def channels(self):
         c = self.nested.channels()
+        if self._rgb_first():
+            return c + ["m2.X", "m2.Y", "m2.Z"] + [f"m2.{x}" for x in c[3:]]
         return c + [f"m2.{x}" for x in c]
 
     def sample(self, scene, rng, ray, active=True):
@@ -28,4 +47,7 @@ class MomentIntegrator(Integrator):
 
     def sample_channels(self, scene, rng, ray, weight, active=True):
         v = self.nested.sample_channels(scene, rng, ray, weight, active)
+        if self._rgb_first():
+            xyz = [m[0] * v[0] + m[1] * v[1] + m[2] * v[2] for m in RGB_TO_XYZ]
+            return v + [x * x for x in xyz] + [x * x for x in v[3:]]
         return v + [x * x for x in v]

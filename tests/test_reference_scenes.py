@@ -1,0 +1,87 @@
+"""Every reference scene, rendered by pbr, against Mitsuba's reference: Mitsuba's per-pixel
+Z-test and the block-mean test (pbr.compare). The power tests show that the suite can fail."""
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import pbr
+from pbr.compare import compare, write_diagnostics
+from pbr.integrators.moment import RGB_TO_XYZ, MomentIntegrator
+from pbr.reference import REFERENCE_SCENES, load_reference, scene_names
+
+ARTIFACTS = Path(__file__).parent / "_artifacts"
+DEFAULT_TEST_SPP = 64
+
+
+def spp_for(name):
+    settings = json.loads((REFERENCE_SCENES / name / "settings.json").read_text()) \
+        if (REFERENCE_SCENES / name / "settings.json").exists() else {}
+    return int(settings.get("test_spp", DEFAULT_TEST_SPP))
+
+
+def render_with_variance(scene, spp, seed, integrator=None):
+    """pbr's mean RGB image and its own per-sample XYZ variance (moment integrator)."""
+    moment = MomentIntegrator.wrap(integrator or scene.integrator)
+    img = np.asarray(pbr.render(scene, spp=spp, seed=seed, integrator=moment), dtype=np.float64)
+    mean, m2 = img[..., :3], img[..., 3:6]
+    mean_xyz = mean @ np.array(RGB_TO_XYZ).T
+    return mean, np.maximum(m2 - mean_xyz ** 2, 0.0), img
+
+
+def check(name, mean, spp, var, label=""):
+    result = compare(mean, spp, REFERENCE_SCENES / name, image_var=var)
+    if not result.passed:
+        write_diagnostics(result, ARTIFACTS / (name + label))
+    return result
+
+
+SCENES = [n for n in scene_names() if (REFERENCE_SCENES / n / "reference.exr").exists()]
+
+
+@pytest.mark.parametrize("name", SCENES)
+def test_matches_mitsuba(name):
+    scene = pbr.load_file(str(REFERENCE_SCENES / name / "scene.xml"))
+    spp = spp_for(name)
+    mean, var, raw = render_with_variance(scene, spp, seed=7)
+    assert np.all(np.isfinite(raw)), f"{name}: non-finite pixels"
+    result = check(name, mean, spp, var)
+    print(result)
+    assert result.passed, str(result)
+
+
+# ----------------------------------------------------------------- power of the tests
+@pytest.fixture(scope="module")
+def cbox():
+    scene = pbr.load_file(str(REFERENCE_SCENES / "cbox" / "scene.xml"))
+    spp = spp_for("cbox")
+    mean, var, _ = render_with_variance(scene, spp, seed=11)
+    return scene, spp, mean, var
+
+
+def test_power_scaled_by_1_percent_fails(cbox):
+    _, spp, mean, var = cbox
+    assert check("cbox", mean, spp, var).passed
+    result = check("cbox", mean * 1.01, spp, var * 1.01 ** 2, "_scaled")
+    assert not result.passed, "a 1 % brighter image must fail"
+
+
+def test_power_one_bounce_fewer_fails():
+    """cbox_depth3's image (max_depth 3) must not pass as the unbounded cbox's reference... and
+    the max_depth 2 render must fail against max_depth 3."""
+    scene = pbr.load_file(str(REFERENCE_SCENES / "cbox_depth2" / "scene.xml"))
+    spp = spp_for("cbox_depth3")
+    mean, var, _ = render_with_variance(scene, spp, seed=3)
+    assert not check("cbox_depth3", mean, spp, var, "_one_bounce_fewer").passed
+
+
+def test_power_dropped_mis_weights_fail(monkeypatch):
+    """Without MIS weights, emission is counted by both strategies: the image must fail."""
+    import pbr.integrators.path as path
+    monkeypatch.setattr(path, "mis_weight", lambda a, b: 1.0 + 0.0 * a)
+    name = "sphere_small_light" if "sphere_small_light" in SCENES else "cbox"
+    scene = pbr.load_file(str(REFERENCE_SCENES / name / "scene.xml"))
+    spp = spp_for(name)
+    mean, var, _ = render_with_variance(scene, spp, seed=5)
+    assert not check(name, mean, spp, var, "_no_mis").passed

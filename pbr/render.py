@@ -95,7 +95,8 @@ def render(scene, spp: int | None = None, seed: int = 0, sensor: int = 0, progre
         y = jt.Float(row) + oy
         rng = cam.sampler.rng(n, seed, p.index)
         pos = jt.Array2f(x + rng.next_float32(), y + rng.next_float32())
-        ray, weight = cam.sample_ray(jt.Array2f(pos.x / width, pos.y / height))
+        aperture = jt.Array2f(rng.next_float32(), rng.next_float32())
+        ray, weight = cam.sample_ray(jt.Array2f(pos.x / width, pos.y / height), aperture)
         values = integ.sample_channels(scene, rng, ray, weight, True)
         # a box filter only needs the pixel: integer positions avoid x + u rounding into the next pixel
         film.put(jt.Array2f(x, y) if box else pos, values, coalesce=p.spp >= 4)

@@ -2,8 +2,6 @@
 Bitmap, colour-science's sRGB functions and Pillow."""
 from __future__ import annotations
 
-import io
-
 import numpy as np
 import pytest
 from PIL import Image as PILImage

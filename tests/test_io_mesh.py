@@ -193,7 +193,7 @@ def ply_file(fmt: str, props: list[tuple[str, str]], rows: np.ndarray, polygons:
     """A PLY file written independently of pbr's writer (struct for binary, str for ascii)."""
     codes = {"char": "b", "uchar": "B", "short": "h", "ushort": "H", "int": "i", "uint": "I",
              "float": "f", "double": "d", "int32": "i", "float32": "f", "uint8": "B"}
-    header = [f"ply", f"format {fmt} 1.0", "comment test file", f"element vertex {len(rows)}"]
+    header = ["ply", f"format {fmt} 1.0", "comment test file", f"element vertex {len(rows)}"]
     header += [f"property {t} {n}" for n, t in props]
     if extra_element:   # an element between vertex and face, to be skipped
         header += ["element material 2", "property float shininess", "property list uchar uchar name"]

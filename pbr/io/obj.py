@@ -180,7 +180,7 @@ def _pad_corner(name: str, token: str, rows: _Lines, lineno=None) -> str:
     """'v', 'v/vt', 'v//vn', 'v/vt/vn' -> 'v/vt/vn' with 0 for a missing index; errors name the line."""
     fields = token.split("/")
     if 1 <= len(fields) <= 3 and fields[0] and fields[-1] and all(
-            f == "" or f.lstrip("-").isdigit() for f in fields):
+            f == "" or re.fullmatch(r"-?\d+", f) for f in fields):
         return "/".join(f or "0" for f in fields + ["0"] * (3 - len(fields)))
     if lineno is None:      # locate the line for the message
         lineno = next(n for b, n in zip(rows.bodies, rows.numbers) if token in b.split())
@@ -190,25 +190,24 @@ def _pad_corner(name: str, token: str, rows: _Lines, lineno=None) -> str:
 def write_obj(path, mesh: MeshData) -> None:
     """Write `mesh` as OBJ, with vt flipped so that read_obj returns the same uvs."""
     mesh.validate()
-    fmt = "%.9g"  # 9 significant digits round-trip float32 exactly
+    x = "%.9g"  # 9 significant digits round-trip float32 exactly
     # Attributes are per vertex, so a corner uses the same index for v, vt and vn.
     corner = {(False, False): "%d", (True, False): "%d/%d", (False, True): "%d//%d",
               (True, True): "%d/%d/%d"}[mesh.uvs is not None, mesh.normals is not None]
     with atomic_output(path) as tmp, open(tmp, "w") as f:
         f.write(f"# {mesh.vertex_count} vertices, {mesh.face_count} triangles\n")
-        f.writelines(_rows("v", mesh.positions, fmt))
+        f.writelines(_lines(f"v {x} {x} {x}\n", mesh.positions))
         if mesh.uvs is not None:
             flipped = np.stack([mesh.uvs[:, 0], np.float32(1) - mesh.uvs[:, 1]], axis=1)
-            f.writelines(_rows("vt", flipped, fmt))
+            f.writelines(_lines(f"vt {x} {x}\n", flipped))
         if mesh.normals is not None:
-            f.writelines(_rows("vn", mesh.normals, fmt))
+            f.writelines(_lines(f"vn {x} {x} {x}\n", mesh.normals))
         indices = np.repeat(mesh.faces.astype(np.int64) + 1, corner.count("%"), axis=1)
-        f.writelines(_rows("f", indices, " ".join([corner] * 3), fields=1))
+        f.writelines(_lines(f"f {corner} {corner} {corner}\n", indices))
 
 
-def _rows(keyword: str, a: np.ndarray, fmt: str, fields: int | None = None, chunk: int = 65536):
-    """Lines 'keyword <fmt> ...' for the rows of `a` (`fmt` repeated per column unless fields=1)."""
-    line = keyword + (" " + fmt) * (fields or a.shape[1]) + "\n"
-    for start in range(0, len(a), chunk):
-        rows = a[start:start + chunk]
-        yield (line * len(rows)) % tuple(rows.ravel().tolist())
+def _lines(template: str, rows: np.ndarray, chunk: int = 65536):
+    """`template % row` for each row, formatted a chunk of rows at a time."""
+    for start in range(0, len(rows), chunk):
+        block = rows[start:start + chunk]
+        yield (template * len(block)) % tuple(block.ravel().tolist())

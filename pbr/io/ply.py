@@ -47,7 +47,7 @@ class _Element:
 
 @dataclass
 class _List:
-    """A list property read for all records: record i holds values[offsets[i]:offsets[i] + sizes[i]]."""
+    """A list property of all records: their lists back to back in `values`, lengths in `sizes`."""
     sizes: np.ndarray
     values: np.ndarray
 
@@ -103,6 +103,8 @@ def _parse_header(name: str, data: bytes):
             else:
                 raise scene_error(f"{where}: expected 'property <type> <name>' or "
                                   f"'property list <count type> <type> <name>', types: {', '.join(_TYPES)}")
+            if any(q.name == prop.name for q in elements[-1].properties):
+                raise scene_error(f"{where}: element {elements[-1].name!r} already has a property {prop.name!r}")
             elements[-1].properties.append(prop)
         else:
             raise scene_error(f"{where}: unknown header keyword {words[0]!r}")
@@ -181,6 +183,8 @@ def _read_binary_records(name, data, offset, el: _Element, order):
                 else:
                     fmt = order + codes[p.count_type]
                     n = struct.unpack_from(fmt, data, offset)[0]
+                    if n < 0:
+                        raise scene_error(f"{name}: {el.name} {i} has a list {p.name!r} of length {n}")
                     offset += struct.calcsize(fmt)
                     fmt = f"{order}{n}{codes[p.type]}"
                     values[p.name].extend(struct.unpack_from(fmt, data, offset))
@@ -220,12 +224,10 @@ def _read_ascii_element(name, block: list[str], el: _Element, first_line: int):
         return {p.name: np.zeros(0, p.type) if p.count_type is None else
                 _List(np.zeros(0, np.int64), np.zeros(0, p.type)) for p in el.properties}
     # Fast path: every line laid out like the first. One parse of all numbers.
-    first = block[0].split()
-    layout = _ascii_layout(first, el)
+    layout, width = _ascii_layout(block[0].split(), el)
     if layout is not None:
-        width = layout[-1][2]
         try:
-            numbers = np.array(" ".join(block).split(), dtype=np.float64)
+            numbers = np.fromstring(" ".join(block), dtype=np.float64, sep=" ")
         except ValueError:
             numbers = None
         if numbers is not None and len(numbers) == width * el.count:
@@ -240,8 +242,8 @@ def _read_ascii_element(name, block: list[str], el: _Element, first_line: int):
     sizes = {p.name: np.empty(el.count, np.int64) for p in el.properties if p.count_type is not None}
     for i, line in enumerate(block):
         words = line.split()
-        layout = _ascii_layout(words, el)
-        if layout is None or layout[-1][2] != len(words):
+        layout, width = _ascii_layout(words, el)
+        if layout is None or width != len(words):
             raise scene_error(f"{name}:{first_line + i}: {el.name} {i} does not match the header's "
                               f"properties ({', '.join(p.name for p in el.properties)}): {line.strip()!r}")
         try:
@@ -258,7 +260,8 @@ def _read_ascii_element(name, block: list[str], el: _Element, first_line: int):
 
 
 def _ascii_layout(words: list[str], el: _Element):
-    """[(property, first column, end column)] for a line of `words`; None if it is too short."""
+    """([(property, first column, end column)], columns used) for a line of `words`;
+    (None, 0) if the line is too short for its list lengths."""
     layout, col = [], 0
     for p in el.properties:
         if p.count_type is None:
@@ -266,11 +269,11 @@ def _ascii_layout(words: list[str], el: _Element):
             col += 1
         else:
             if col >= len(words) or not words[col].isdigit():
-                return None
+                return None, 0
             n = int(words[col])
             layout.append((p, col + 1, col + 1 + n))
             col += 1 + n
-    return layout if col <= len(words) else None
+    return (layout, col) if col <= len(words) else (None, 0)
 
 
 def _cast(name, values: np.ndarray, p: _Property, el: _Element, first_line: int) -> np.ndarray:

@@ -27,6 +27,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Sequence
@@ -378,7 +379,7 @@ def main_compare(argv: Sequence[str] | None = None) -> int:
         result = compare(rgb, spp, args.reference_dir, image_var=var, blocks=tuple(args.blocks),
                          flip=not args.no_flip)
     except (ValueError, FileNotFoundError) as e:  # ReferenceError is a ValueError
-        print(f"pbr compare: error: {e}")
+        print(f"pbr compare: error: {e}", file=sys.stderr)
         return 2
     print(result)
     if result.passed:

@@ -200,7 +200,7 @@ def test_cli(cbox, tmp_path, capsys):
     nospp = tmp_path / "nospp.exr"
     write_image(nospp, draw(cbox, 256, seed=5))
     assert main_compare([str(nospp), str(CBOX)]) == 2
-    assert "pbr_spp" in capsys.readouterr().out
+    assert "pbr_spp" in capsys.readouterr().err
     assert main_compare([str(nospp), str(CBOX), "--spp", "256", "--no-flip"]) == 0
 
 

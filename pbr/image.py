@@ -189,7 +189,7 @@ def read_image(path) -> Image:
         return read_hdr(path)
     if suffix in (".png", ".jpg", ".jpeg", ".bmp", ".tga"):
         return _read_pillow(path)
-    raise scene_error(f"{os.fspath(path)}: unknown image format {suffix!r}")
+    raise scene_error(f"{os.fspath(path)}", f"unknown image format {suffix!r}")
 
 
 def _read_pillow(path) -> Image:
@@ -207,7 +207,7 @@ def _read_pillow(path) -> Image:
             mode = im.mode
             pixels = np.asarray(im)
     except (OSError, UnidentifiedImageError) as e:
-        raise scene_error(f"{name}: cannot read image: {e}") from None
+        raise scene_error(name, f"cannot read image: {e}") from None
     channels = {"L": ("Y",), "LA": ("Y", "A"), "RGB": ("R", "G", "B"), "RGBA": ("R", "G", "B", "A")}[mode]
     return Image(pixels.astype(np.float32) / 255.0, channels)
 
@@ -222,18 +222,18 @@ def read_exr(path) -> Image:
 
     name = os.fspath(path)
     if not os.path.isfile(name):
-        raise scene_error(f"{name}: image file not found")
+        raise scene_error(name, "image file not found")
     try:
         with OpenEXR.File(name, separate_channels=True) as f:
             if len(f.parts) != 1:
-                raise scene_error(f"{name}: multi-part EXR files ({len(f.parts)} parts) are not supported")
+                raise scene_error(name, f"multi-part EXR files ({len(f.parts)} parts) are not supported")
             planes = {c: ch.pixels for c, ch in f.channels().items()}
             sampling = {c: (ch.xSampling, ch.ySampling) for c, ch in f.channels().items()}
     except (RuntimeError, OSError) as e:   # what OpenEXR raises for unreadable files
-        raise scene_error(f"{name}: cannot read EXR file: {e}") from None
+        raise scene_error(name, f"cannot read EXR file: {e}") from None
     subsampled = [c for c, s in sampling.items() if s != (1, 1)]
     if subsampled:
-        raise scene_error(f"{name}: subsampled EXR channels are not supported: {', '.join(subsampled)}")
+        raise scene_error(name, f"subsampled EXR channels are not supported: {', '.join(subsampled)}")
     names = sorted(planes, key=_channel_order)
     return Image(np.stack([planes[c].astype(np.float32) for c in names], axis=-1), names)
 
@@ -255,14 +255,14 @@ def read_hdr(path) -> Image:
     try:
         data = Path(name).read_bytes()
     except OSError as e:
-        raise scene_error(f"{name}: cannot read image: {e.strerror}") from None
+        raise scene_error(name, f"cannot read image: {e.strerror}") from None
     if not data.startswith(b"#?"):
-        raise scene_error(f"{name}: not a Radiance file (it does not start with '#?')")
+        raise scene_error(name, "not a Radiance file (it does not start with '#?')")
     pos, channels, exposure = 0, None, 1.0
     while True:   # header lines, up to an empty line
         end = data.find(b"\n", pos)
         if end < 0:
-            raise scene_error(f"{name}: truncated Radiance header")
+            raise scene_error(name, "truncated Radiance header")
         line = data[pos:end].decode("latin-1").strip()
         pos = end + 1
         if not line:
@@ -271,16 +271,16 @@ def read_hdr(path) -> Image:
             formats = {"32-bit_rle_rgbe": ("R", "G", "B"), "32-bit_rle_xyze": ("X", "Y", "Z")}
             channels = formats.get(line[7:])
             if channels is None:
-                raise scene_error(f"{name}: unknown Radiance format {line!r}")
+                raise scene_error(name, f"unknown Radiance format {line!r}")
         elif line.startswith("EXPOSURE="):
             exposure *= float(line[9:])
     end = data.find(b"\n", pos)
     words = data[pos:end].decode("latin-1").split()
     if len(words) != 4 or words[0] != "-Y" or words[2] != "+X" or not (words[1] + words[3]).isdigit():
-        raise scene_error(f"{name}: unsupported Radiance resolution line {' '.join(words)!r} "
-                          f"(only '-Y <height> +X <width>')")
+        raise scene_error(name, f"unsupported Radiance resolution line {' '.join(words)!r} "
+                                f"(only '-Y <height> +X <width>')")
     if channels is None:
-        raise scene_error(f"{name}: Radiance header has no FORMAT line")
+        raise scene_error(name, "Radiance header has no FORMAT line")
     height, width = int(words[1]), int(words[3])
     rgbe = _decode_rgbe_scanlines(name, data, end + 1, height, width)
     scale = np.where(rgbe[:, :, 3] > 0, np.ldexp(1.0, rgbe[:, :, 3].astype(np.int32) - 136), 0.0) / exposure
@@ -298,29 +298,29 @@ def _decode_rgbe_scanlines(name: str, data: bytes, pos: int, height: int, width:
         if not (rle_possible and len(head) == 4 and head[0] == 2 and head[1] == 2 and not head[2] & 0x80):
             flat = data[pos:pos + 4 * width]
             if len(flat) < 4 * width:
-                raise scene_error(f"{name}: file ends in scanline {y} of {height} (truncated?)")
+                raise scene_error(name, f"file ends in scanline {y} of {height} (truncated?)")
             out[y] = np.frombuffer(flat, np.uint8).reshape(width, 4)
             pos += 4 * width
             continue
         if (head[2] << 8 | head[3]) != width:
-            raise scene_error(f"{name}: scanline {y} has width {head[2] << 8 | head[3]}, expected {width}")
+            raise scene_error(name, f"scanline {y} has width {head[2] << 8 | head[3]}, expected {width}")
         pos += 4
         line = bytearray(4 * width)
         for k in range(4):
             x, stop = k * width, (k + 1) * width
             while x < stop:
                 if pos >= len(data):
-                    raise scene_error(f"{name}: file ends in scanline {y} of {height} (truncated?)")
+                    raise scene_error(name, f"file ends in scanline {y} of {height} (truncated?)")
                 count = data[pos]
                 if count > 128:
                     count -= 128
                     if x + count > stop or pos + 1 >= len(data):
-                        raise scene_error(f"{name}: bad run-length data in scanline {y}")
+                        raise scene_error(name, f"bad run-length data in scanline {y}")
                     line[x:x + count] = data[pos + 1:pos + 2] * count
                     pos += 2
                 else:
                     if count == 0 or x + count > stop or pos + 1 + count > len(data):
-                        raise scene_error(f"{name}: bad run-length data in scanline {y}")
+                        raise scene_error(name, f"bad run-length data in scanline {y}")
                     line[x:x + count] = data[pos + 1:pos + 1 + count]
                     pos += 1 + count
                 x += count

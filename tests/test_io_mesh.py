@@ -446,3 +446,13 @@ def test_displaced_grid_and_mitsuba_vertex_normals(mi, tmp_path):
     write_ply(tmp_path / "g.ply", a)
     assert_same_as_mitsuba(read_ply(tmp_path / "g.ply"), mitsuba_mesh(mi, tmp_path / "g.ply"),
                            normals_from_file=False)
+
+
+def test_errors_are_scene_errors_with_location(tmp_path):
+    errors = pytest.importorskip("pbr.errors")
+    path = tmp_path / "bad.obj"
+    path.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n")
+    with pytest.raises(errors.SceneError) as info:
+        read_obj(path)
+    assert info.value.location == f"{path}:4"
+    assert info.value.detail == "reference to invalid vertex 9 (the file defines 3)"

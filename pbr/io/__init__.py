@@ -10,13 +10,14 @@ import os
 from pathlib import Path
 
 
-def scene_error(message: str) -> ValueError:
-    """The exception for bad input files: pbr.errors.SceneError where it exists, else ValueError."""
+def scene_error(location: str, detail: str) -> ValueError:
+    """The exception for a bad input file: pbr.errors.SceneError(detail, location), or a
+    ValueError where that module does not exist. `location` is 'file' or 'file:line'."""
     try:
         from pbr.errors import SceneError
     except ImportError:
-        return ValueError(message)
-    return SceneError(message)
+        return ValueError(f"{location}: {detail}")
+    return SceneError(detail, location)
 
 
 @contextlib.contextmanager
@@ -50,4 +51,4 @@ def read_mesh(path) -> MeshData:
         return read_obj(path)
     if suffix == ".ply":
         return read_ply(path)
-    raise scene_error(f"{os.fspath(path)}: unknown mesh format {suffix!r} (expected .obj or .ply)")
+    raise scene_error(f"{os.fspath(path)}", f"unknown mesh format {suffix!r} (expected .obj or .ply)")

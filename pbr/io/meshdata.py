@@ -34,11 +34,11 @@ class MeshData:
         def check_array(label, a, width, dtype, rows):
             if not isinstance(a, np.ndarray) or a.dtype != dtype or a.ndim != 2 or a.shape[1] != width:
                 got = f"{a.dtype} array of shape {a.shape}" if isinstance(a, np.ndarray) else type(a).__name__
-                raise scene_error(f"{self.name}: {label} must be a ({rows}, {width}) {np.dtype(dtype)} array, "
-                                  f"got {got}")
+                raise scene_error(self.name, f"{label} must be a ({rows}, {width}) {np.dtype(dtype)} array, "
+                                             f"got {got}")
             if rows == "V" and len(a) != len(self.positions):
-                raise scene_error(f"{self.name}: {label} has {len(a)} rows but there are "
-                                  f"{len(self.positions)} vertices")
+                raise scene_error(self.name, f"{label} has {len(a)} rows but there are "
+                                             f"{len(self.positions)} vertices")
 
         check_array("positions", self.positions, 3, np.float32, "V")
         check_array("faces", self.faces, 3, np.uint32, "F")
@@ -51,19 +51,19 @@ class MeshData:
             bad = ~np.isfinite(a).all(axis=1)
             if bad.any():
                 i = int(np.argmax(bad))
-                raise scene_error(f"{self.name}: vertex {i} has a non-finite {label} {a[i].tolist()} "
-                                  f"({int(bad.sum())} such vertices)")
+                raise scene_error(self.name, f"vertex {i} has a non-finite {label} {a[i].tolist()} "
+                                             f"({int(bad.sum())} such vertices)")
         if self.faces.size and self.faces.max() >= len(self.positions):
             f = int(np.argmax((self.faces >= len(self.positions)).any(axis=1)))
-            raise scene_error(f"{self.name}: face {f} refers to vertex {self.faces[f].max()}, but the "
-                              f"mesh has {len(self.positions)} vertices {self.faces[f].tolist()}")
+            raise scene_error(self.name, f"face {f} refers to vertex {self.faces[f].max()}, but the "
+                                         f"mesh has {len(self.positions)} vertices {self.faces[f].tolist()}")
         if self.normals is not None:
             length = np.linalg.norm(self.normals.astype(np.float64), axis=1)
             bad = np.abs(length - 1.0) > 1e-3
             if bad.any():
                 i = int(np.argmax(bad))
-                raise scene_error(f"{self.name}: vertex {i} has normal {self.normals[i].tolist()} "
-                                  f"of length {length[i]:.6g}, expected a unit vector")
+                raise scene_error(self.name, f"vertex {i} has normal {self.normals[i].tolist()} "
+                                             f"of length {length[i]:.6g}, expected a unit vector")
         return self
 
 
@@ -77,8 +77,8 @@ def normalize_normals(normals: np.ndarray, name: str, where=lambda i: f"vertex {
     bad = ~(length > 0) | ~np.isfinite(length)
     if bad.any():
         i = int(np.argmax(bad))
-        raise scene_error(f"{name}: {where(i)} has normal {n[i].tolist()}, which cannot be normalized "
-                          f"({int(bad.sum())} such normals)")
+        raise scene_error(name, f"{where(i)} has normal {n[i].tolist()}, which cannot be normalized "
+                                f"({int(bad.sum())} such normals)")
     return (n / length[:, None]).astype(np.float32)
 
 

@@ -33,7 +33,7 @@ def read_obj(path) -> MeshData:
         with open(name, "rb") as f:
             text = f.read().decode("utf-8", errors="replace")
     except OSError as e:
-        raise scene_error(f"{name}: cannot read OBJ file: {e.strerror}") from None
+        raise scene_error(name, f"cannot read OBJ file: {e.strerror}") from None
 
     # Sort lines by keyword. Bulk string operations keep a 1 M-face file to a few seconds.
     text = text.replace("\t", " ")
@@ -54,11 +54,11 @@ def read_obj(path) -> MeshData:
         bad = ~np.isfinite(a).all(axis=1)
         if bad.any():
             i = int(np.argmax(bad))
-            raise scene_error(f"{name}:{r.numbers[i]}: non-finite {label} {a[i].tolist()}")
+            raise scene_error(f"{name}:{r.numbers[i]}", f"non-finite {label} {a[i].tolist()}")
 
     corners, sizes = _parse_faces(name, rows["f"])
     if not len(sizes):
-        raise scene_error(f"{name}: OBJ file has no faces")
+        raise scene_error(name, "OBJ file has no faces")
     corner_lines = np.repeat(rows["f"].numbers, sizes)
 
     # Resolve indices to 0-based: i > 0 counts from the start, i < 0 back from the
@@ -76,15 +76,15 @@ def read_obj(path) -> MeshData:
         bad = (idx != 0) & ((resolved[:, k] < 0) | (resolved[:, k] >= count))
         if bad.any():
             c = int(np.argmax(bad))
-            raise scene_error(f"{name}:{corner_lines[c]}: reference to invalid {label} {idx[c]} "
-                              f"(the file defines {count})")
+            raise scene_error(f"{name}:{corner_lines[c]}", f"reference to invalid {label} {idx[c]} "
+                                                           f"(the file defines {count})")
 
     for k, label in ((1, "texture coordinate"), (2, "normal")):
         has = resolved[:, k] >= 0
         if has.any() and not has.all():
             c = int(np.argmax(~has))
-            raise scene_error(f"{name}:{corner_lines[c]}: face corner without a {label} index, "
-                              f"while other corners have one")
+            raise scene_error(f"{name}:{corner_lines[c]}", f"face corner without a {label} index, "
+                                                           f"while other corners have one")
 
     corner_vertex, triples = _number_unique_triples(resolved)
     uvs = vn = None
@@ -129,8 +129,8 @@ def _parse_numbers(name: str, keyword: str, rows: _Lines, width: int) -> np.ndar
     counts = np.array([len(b.split()) for b in rows.bodies], dtype=np.int64)
     if (counts < width).any():
         i = int(np.argmax(counts < width))
-        raise scene_error(f"{name}:{rows.numbers[i]}: '{keyword}' needs {width} numbers, "
-                          f"got {rows.bodies[i].strip()!r}")
+        raise scene_error(f"{name}:{rows.numbers[i]}", f"'{keyword}' needs {width} numbers, "
+                                                       f"got {rows.bodies[i].strip()!r}")
     bodies = rows.bodies if (counts == width).all() else [" ".join(b.split()[:width]) for b in rows.bodies]
     try:
         return np.fromstring(" ".join(bodies), dtype=np.float64, sep=" ").reshape(-1, width).astype(np.float32)
@@ -139,7 +139,8 @@ def _parse_numbers(name: str, keyword: str, rows: _Lines, width: int) -> np.ndar
             try:
                 np.fromstring(body, dtype=np.float64, sep=" ")
             except ValueError:
-                raise scene_error(f"{name}:{lineno}: cannot parse '{keyword} {body.strip()}' as numbers") from None
+                raise scene_error(f"{name}:{lineno}",
+                                  f"cannot parse '{keyword} {body.strip()}' as numbers") from None
         raise
 
 
@@ -148,8 +149,8 @@ def _parse_faces(name: str, rows: _Lines):
     sizes = np.array([len(b.split()) for b in rows.bodies], dtype=np.int64)
     if (sizes < 3).any():
         i = int(np.argmax(sizes < 3))
-        raise scene_error(f"{name}:{rows.numbers[i]}: a face needs at least 3 corners, "
-                          f"got 'f {rows.bodies[i].strip()}'")
+        raise scene_error(f"{name}:{rows.numbers[i]}", f"a face needs at least 3 corners, "
+                                                       f"got 'f {rows.bodies[i].strip()}'")
     joined = " ".join(rows.bodies)
     n_corners = int(sizes.sum())
     tokens = joined.split()
@@ -166,13 +167,13 @@ def _parse_faces(name: str, rows: _Lines):
         for body, lineno in zip(rows.bodies, rows.numbers):
             for token in body.split():
                 _pad_corner(name, token, rows, lineno)
-        raise scene_error(f"{name}: cannot parse the faces")
+        raise scene_error(name, "cannot parse the faces")
     corners = np.zeros((n_corners, 3), dtype=np.int64)
     corners[:, :fields] = numbers.reshape(-1, fields)
     if (corners[:, 0] == 0).any():
         c = int(np.argmax(corners[:, 0] == 0))
-        raise scene_error(f"{name}:{np.repeat(rows.numbers, sizes)[c]}: a face corner has vertex index 0 "
-                          f"(OBJ indices start at 1)")
+        line = np.repeat(rows.numbers, sizes)[c]
+        raise scene_error(f"{name}:{line}", "a face corner has vertex index 0 (OBJ indices start at 1)")
     return corners, sizes
 
 
@@ -184,7 +185,7 @@ def _pad_corner(name: str, token: str, rows: _Lines, lineno=None) -> str:
         return "/".join(f or "0" for f in fields + ["0"] * (3 - len(fields)))
     if lineno is None:      # locate the line for the message
         lineno = next(n for b, n in zip(rows.bodies, rows.numbers) if token in b.split())
-    raise scene_error(f"{name}:{lineno}: cannot parse face corner {token!r}")
+    raise scene_error(f"{name}:{lineno}", f"cannot parse face corner {token!r}")
 
 
 def write_obj(path, mesh: MeshData) -> None:

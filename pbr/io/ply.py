@@ -59,7 +59,7 @@ def read_ply(path) -> MeshData:
         with open(name, "rb") as f:
             data = f.read()
     except OSError as e:
-        raise scene_error(f"{name}: cannot read PLY file: {e.strerror}") from None
+        raise scene_error(name, f"cannot read PLY file: {e.strerror}") from None
 
     order, elements, body_start = _parse_header(name, data)
     if order is None:
@@ -72,10 +72,10 @@ def read_ply(path) -> MeshData:
 def _parse_header(name: str, data: bytes):
     """Returns (byte order '<'/'>', or None for ascii; elements; offset of the body)."""
     if not data.startswith((b"ply\n", b"ply\r\n")):
-        raise scene_error(f"{name}: not a PLY file (it does not start with 'ply')")
+        raise scene_error(name, "not a PLY file (it does not start with 'ply')")
     end = data.find(b"\nend_header") + 1
     if end == 0:
-        raise scene_error(f"{name}: PLY header has no 'end_header' line (truncated?)")
+        raise scene_error(name, "PLY header has no 'end_header' line (truncated?)")
     body_start = data.index(b"\n", end) + 1 if b"\n" in data[end:] else len(data)
     fmt, elements = "", []
     for lineno, line in enumerate(data[:end].decode("latin-1").splitlines()[1:], 2):
@@ -85,31 +85,31 @@ def _parse_header(name: str, data: bytes):
         where = f"{name}: header line {lineno} {line.strip()!r}"
         if words[0] == "format":
             if len(words) != 3 or words[1] not in _FORMATS:
-                raise scene_error(f"{where}: unknown format, expected one of {', '.join(_FORMATS)}")
+                raise scene_error(where, f"unknown format, expected one of {', '.join(_FORMATS)}")
             fmt = words[1]
         elif words[0] == "element":
             if len(words) != 3 or not words[2].isdigit():
-                raise scene_error(f"{where}: expected 'element <name> <count>'")
+                raise scene_error(where, "expected 'element <name> <count>'")
             elements.append(_Element(words[1], int(words[2]), []))
         elif words[0] == "property":
             if not elements:
-                raise scene_error(f"{where}: property before any element")
+                raise scene_error(where, "property before any element")
             if len(words) == 3 and words[1] in _TYPES:
                 prop = _Property(words[2], _TYPES[words[1]], None)
             elif len(words) == 5 and words[1] == "list" and words[2] in _TYPES and words[3] in _TYPES:
                 if _TYPES[words[2]][0] == "f":
-                    raise scene_error(f"{where}: a list length must have an integer type")
+                    raise scene_error(where, "a list length must have an integer type")
                 prop = _Property(words[4], _TYPES[words[3]], _TYPES[words[2]])
             else:
-                raise scene_error(f"{where}: expected 'property <type> <name>' or "
-                                  f"'property list <count type> <type> <name>', types: {', '.join(_TYPES)}")
+                raise scene_error(where, "expected 'property <type> <name>' or 'property list <count type> "
+                                         f"<type> <name>', types: {', '.join(_TYPES)}")
             if any(q.name == prop.name for q in elements[-1].properties):
-                raise scene_error(f"{where}: element {elements[-1].name!r} already has a property {prop.name!r}")
+                raise scene_error(where, f"element {elements[-1].name!r} already has a property {prop.name!r}")
             elements[-1].properties.append(prop)
         else:
-            raise scene_error(f"{where}: unknown header keyword {words[0]!r}")
+            raise scene_error(where, f"unknown header keyword {words[0]!r}")
     if not fmt:
-        raise scene_error(f"{name}: PLY header has no 'format' line")
+        raise scene_error(name, "PLY header has no 'format' line")
     return _FORMATS[fmt], elements, body_start
 
 
@@ -121,7 +121,7 @@ def _read_binary(name: str, data: bytes, offset: int, elements: list[_Element], 
     for el in elements:
         records[el.name], offset = _read_binary_element(name, data, offset, el, order)
     if offset != len(data):
-        raise scene_error(f"{name}: {len(data) - offset} bytes of trailing content after the last element")
+        raise scene_error(name, f"{len(data) - offset} bytes of trailing content after the last element")
     return records
 
 
@@ -138,8 +138,8 @@ def _read_binary_element(name, data, offset, el: _Element, order):
                 fields.append((p.name, order + p.type, (sizes[p.name],)))
         dtype = np.dtype(fields)
         if not sizes and offset + el.count * dtype.itemsize > len(data):
-            raise scene_error(f"{name}: file ends inside {el.name} {(len(data) - offset) // dtype.itemsize} "
-                              f"of {el.count} (truncated?)")
+            raise scene_error(name, f"file ends inside {el.name} {(len(data) - offset) // dtype.itemsize} "
+                                    f"of {el.count} (truncated?)")
         if offset + el.count * dtype.itemsize <= len(data):
             rec = np.frombuffer(data, dtype=dtype, count=el.count, offset=offset)
             lists = [p for p in el.properties if p.count_type is not None]
@@ -184,14 +184,14 @@ def _read_binary_records(name, data, offset, el: _Element, order):
                     fmt = order + codes[p.count_type]
                     n = struct.unpack_from(fmt, data, offset)[0]
                     if n < 0:
-                        raise scene_error(f"{name}: {el.name} {i} has a list {p.name!r} of length {n}")
+                        raise scene_error(name, f"{el.name} {i} has a list {p.name!r} of length {n}")
                     offset += struct.calcsize(fmt)
                     fmt = f"{order}{n}{codes[p.type]}"
                     values[p.name].extend(struct.unpack_from(fmt, data, offset))
                     sizes[p.name][i] = n
                 offset += struct.calcsize(fmt)
     except struct.error:
-        raise scene_error(f"{name}: file ends inside {el.name} {i} of {el.count} (truncated?)") from None
+        raise scene_error(name, f"file ends inside {el.name} {i} of {el.count} (truncated?)") from None
     out = {}
     for p in el.properties:
         v = np.array(values[p.name], dtype=p.type)
@@ -209,12 +209,12 @@ def _read_ascii(name: str, data: bytes, offset: int, elements: list[_Element]):
     for el in elements:
         block = lines[pos:pos + el.count]
         if len(block) < el.count:
-            raise scene_error(f"{name}: file ends at {el.name} {len(block)} of {el.count} (truncated?)")
+            raise scene_error(name, f"file ends at {el.name} {len(block)} of {el.count} (truncated?)")
         records[el.name] = _read_ascii_element(name, block, el, header_lines + pos + 1)
         pos += el.count
     for i, line in enumerate(lines[pos:], header_lines + pos + 1):
         if line.strip():
-            raise scene_error(f"{name}:{i}: trailing content after the last element: {line.strip()[:40]!r}")
+            raise scene_error(f"{name}:{i}", f"trailing content after the last element: {line.strip()[:40]!r}")
     return records
 
 
@@ -244,12 +244,14 @@ def _read_ascii_element(name, block: list[str], el: _Element, first_line: int):
         words = line.split()
         layout, width = _ascii_layout(words, el)
         if layout is None or width != len(words):
-            raise scene_error(f"{name}:{first_line + i}: {el.name} {i} does not match the header's "
-                              f"properties ({', '.join(p.name for p in el.properties)}): {line.strip()!r}")
+            expected = ", ".join(p.name for p in el.properties)
+            raise scene_error(f"{name}:{first_line + i}",
+                              f"{el.name} {i} does not match the header's properties ({expected}): {line.strip()!r}")
         try:
             numbers = np.array(words, dtype=np.float64)
         except ValueError:
-            raise scene_error(f"{name}:{first_line + i}: {el.name} {i} is not all numbers: {line.strip()!r}") from None
+            raise scene_error(f"{name}:{first_line + i}",
+                              f"{el.name} {i} is not all numbers: {line.strip()!r}") from None
         for p, start, stop in layout:
             values[p.name].append(numbers[start:stop])
             if p.count_type is not None:
@@ -283,8 +285,8 @@ def _cast(name, values: np.ndarray, p: _Property, el: _Element, first_line: int)
     info = np.iinfo(p.type)
     bad = (values != np.round(values)) | (values < info.min) | (values > info.max)
     if bad.any():
-        raise scene_error(f"{name}: {el.name} property {p.name!r} has value {values[np.argmax(bad)]!r}, "
-                          f"not a valid {p.type} (ascii body from line {first_line})")
+        raise scene_error(name, f"{el.name} property {p.name!r} has value {values[np.argmax(bad)]!r}, "
+                                f"not a valid {p.type} (ascii body from line {first_line})")
     return values.astype(p.type)
 
 
@@ -293,13 +295,13 @@ def _cast(name, values: np.ndarray, p: _Property, el: _Element, first_line: int)
 def _to_mesh(name: str, records: dict) -> MeshData:
     vertex = records.get("vertex")
     if vertex is None:
-        raise scene_error(f"{name}: PLY file has no 'vertex' element")
+        raise scene_error(name, "PLY file has no 'vertex' element")
     missing = [c for c in "xyz" if c not in vertex]
     if missing:
-        raise scene_error(f"{name}: vertex element lacks properties {', '.join(missing)}")
+        raise scene_error(name, f"vertex element lacks properties {', '.join(missing)}")
     lists = [k for k, v in vertex.items() if isinstance(v, _List) and k in _VERTEX_ATTRIBUTES]
     if lists:
-        raise scene_error(f"{name}: vertex property {lists[0]!r} is a list, expected a scalar")
+        raise scene_error(name, f"vertex property {lists[0]!r} is a list, expected a scalar")
     positions = np.stack([vertex[c] for c in "xyz"], axis=1).astype(np.float32)
     count = len(positions)
 
@@ -315,21 +317,21 @@ def _to_mesh(name: str, records: dict) -> MeshData:
 
     face = records.get("face")
     if face is None:
-        raise scene_error(f"{name}: PLY file has no 'face' element (not a mesh)")
+        raise scene_error(name, "PLY file has no 'face' element (not a mesh)")
     key = next((k for k in ("vertex_index", "vertex_indices") if k in face), None)
     if key is None or not isinstance(face[key], _List):
-        raise scene_error(f"{name}: face element has no 'vertex_index'/'vertex_indices' list property")
+        raise scene_error(name, "face element has no 'vertex_index'/'vertex_indices' list property")
     polygons: _List = face[key]
     small = polygons.sizes < 3
     if small.any():
         f = int(np.argmax(small))
-        raise scene_error(f"{name}: face {f} has {polygons.sizes[f]} vertices, at least 3 are needed")
+        raise scene_error(name, f"face {f} has {polygons.sizes[f]} vertices, at least 3 are needed")
     indices = polygons.values.astype(np.int64)
     bad = (indices < 0) | (indices >= count)
     if bad.any():
         c = int(np.argmax(bad))
         f = int(np.searchsorted(np.cumsum(polygons.sizes), c, side="right"))
-        raise scene_error(f"{name}: face {f} refers to vertex {indices[c]}, but the file has {count} vertices")
+        raise scene_error(name, f"face {f} refers to vertex {indices[c]}, but the file has {count} vertices")
     faces = fan_triangulate(indices, polygons.sizes)
     return MeshData(positions=positions, faces=faces, normals=normals, uvs=uvs, name=name).validate()
 

@@ -55,7 +55,7 @@ class Scene:
         self.location = props.location
         self.shapes = props.get_objects("shape")
         top_emitters = props.get_objects("emitter")
-        self.sensors = props.get_objects("sensor")
+        self.sensors = props.get_objects("sensor") + [s.sensor for s in self.shapes if s.sensor is not None]
         integrators = props.get_objects("integrator")
         if len(integrators) > 1:
             props.error(f"a scene takes one integrator, got {len(integrators)}")

@@ -22,6 +22,7 @@ class Shape:
     kind: str = ""
     bsdf = None
     emitter = None
+    sensor = None
     flip_normals: bool = False
     id: str | None = None
     index: int = -1   # position in scene.shapes, set by the scene
@@ -41,6 +42,14 @@ class Shape:
             if not getattr(self.emitter, "is_area", False):
                 props.error(f"emitter {self.emitter.plugin_name!r} cannot be attached to a shape")
             self.emitter.set_shape(self)
+        sensors = props.get_objects("sensor")      # e.g. an irradiancemeter measuring this shape
+        if len(sensors) > 1:
+            props.error(f"a shape takes at most one sensor, got {len(sensors)}")
+        self.sensor = sensors[0] if sensors else None
+        if self.sensor is not None:
+            if not hasattr(self.sensor, "set_shape"):
+                props.error(f"sensor {self.sensor.plugin_name!r} cannot be attached to a shape")
+            self.sensor.set_shape(self)
 
     def surface_area(self) -> float:
         raise NotImplementedError

@@ -48,7 +48,8 @@ def uv_sphere(n_theta: int = 32, n_phi: int = 64, radius: float = 1.0, center=(0
 
     p = center + r (sin t cos f, sin t sin f, cos t) for t in [0, pi] (n_theta bands from
     +z) and f in [0, 2 pi] (n_phi segments, seam vertices duplicated); uv = (f / 2pi, t / pi)
-    and n = (p - center) / r. Pole vertices are repeated per segment (each with its own u).
+    and n = (p - center) / r. Pole vertices are repeated per segment (each with its own u);
+    the seam column's copies of the two poles belong to no triangle.
     """
     if n_theta < 2 or n_phi < 3:
         raise ValueError(f"uv_sphere needs n_theta >= 2 and n_phi >= 3, got {n_theta}, {n_phi}")

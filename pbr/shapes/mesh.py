@@ -7,31 +7,9 @@ import numpy as np
 from .. import jit as jt
 from .. import warp
 from ..distribution import DiscreteDistribution
+from ..io import angle_weighted_normals
 from ..registry import register
 from .base import PositionSample, Shape
-
-
-def vertex_normals(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """Angle-weighted vertex normals (Thürmer & Wüthrich 1998), as Mitsuba computes missing ones."""
-    p = positions.astype(np.float64)
-    v = [p[faces[:, k]] for k in range(3)]
-    n = np.cross(v[1] - v[0], v[2] - v[0])
-    length = np.linalg.norm(n, axis=1)
-    ok = length > 0
-    n[ok] /= length[ok, None]
-    out = np.zeros_like(p)
-    for k in range(3):
-        a = v[(k + 1) % 3] - v[k]
-        b = v[(k + 2) % 3] - v[k]
-        a /= np.maximum(np.linalg.norm(a, axis=1, keepdims=True), 1e-30)
-        b /= np.maximum(np.linalg.norm(b, axis=1, keepdims=True), 1e-30)
-        angle = np.arccos(np.clip((a * b).sum(1), -1.0, 1.0))
-        np.add.at(out, faces[ok, k], n[ok] * angle[ok, None])
-    length = np.linalg.norm(out, axis=1)
-    good = length > 0
-    out[good] /= length[good, None]
-    out[~good] = (1.0, 0.0, 0.0)   # vertex only on degenerate faces: any unit normal
-    return out.astype(np.float32)
 
 
 class Mesh(Shape):
@@ -57,7 +35,7 @@ class Mesh(Shape):
                 length = np.linalg.norm(normals, axis=1, keepdims=True)
                 normals = (normals / np.where(length > 0, length, 1.0)).astype(np.float32)
             elif len(faces):
-                normals = vertex_normals(self.positions, faces)
+                normals = angle_weighted_normals(self.positions, faces)   # as Mitsuba does
         self.normals = normals
         self.uvs = None if data.uvs is None else np.asarray(data.uvs, dtype=np.float32)
         self.name = getattr(data, "name", props.location)

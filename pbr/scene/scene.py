@@ -64,7 +64,7 @@ class Scene:
         if not self.sensors:
             self.sensors = [instantiate_default("sensor", "perspective")]
         self.integrator = integrators[0] if integrators else instantiate_default("integrator", "path")
-        self._default_bsdf = None
+        self._default_bsdfs = {}
 
         for e in top_emitters:
             if e.is_area:
@@ -92,7 +92,7 @@ class Scene:
     def _build_bsdf_table(self):
         bsdfs, index = [], {}
         for s in self.shapes:
-            b = s.bsdf if s.bsdf is not None else self._default_diffuse()
+            b = s.bsdf if s.bsdf is not None else self._default_diffuse(black=s.emitter is not None)
             if id(b) not in index:
                 index[id(b)] = len(bsdfs)
                 bsdfs.append(b)
@@ -100,11 +100,12 @@ class Scene:
         self.bsdfs = bsdfs
         self._bsdf_flags = _u([b.flags for b in bsdfs] or [0])
 
-    def _default_diffuse(self):
-        if self._default_bsdf is None:
-            from .loader import instantiate_default
-            self._default_bsdf = instantiate_default("bsdf", "diffuse")
-        return self._default_bsdf
+    def _default_diffuse(self, black: bool):
+        """Mitsuba's default BSDF: diffuse 0.5, or black diffuse on emitters."""
+        if black not in self._default_bsdfs:
+            from .loader import load_dict
+            self._default_bsdfs[black] = load_dict({"type": "diffuse", "reflectance": 0.0 if black else 0.5})
+        return self._default_bsdfs[black]
 
     def _build_geometry(self):
         from ..accel import Accel

@@ -1,0 +1,62 @@
+"""Orthographic camera, with Mitsuba 3's parameters and conventions.
+
+Parallel rays along camera +z. A point s on the whole film ([0,1]², x right, y down)
+maps to the camera-space point on the near plane
+
+    p = ( 1 - 2 s.x,  (1 - 2 s.y) / aspect,  near_clip ),   aspect = W/H,
+
+so the view spans [-1,1] × [-1/aspect, 1/aspect] before ``to_world``, which may scale it
+(that is how the extent of the view is chosen). The ray starts at to_world·p, runs along
+normalize(to_world·(0,0,1)) and ends after far_clip - near_clip.
+"""
+from __future__ import annotations
+
+import drjit as dr
+
+from .. import jit as jt
+from ..ray import Ray
+from ..registry import register
+from .base import Sensor
+
+
+@register("sensor", "orthographic")
+class OrthographicCamera(Sensor):
+
+    def __init__(self, props):
+        super().__init__(props)
+        self.near_clip = props.get_float("near_clip", 1e-2, min=0.0, min_exclusive=True)
+        self.far_clip = props.get_float("far_clip", 1e4)
+        if not self.far_clip > self.near_clip:
+            props.error(f"far_clip {self.far_clip} must be greater than near_clip {self.near_clip}")
+        # Read as Mitsuba's ProjectiveCamera does; parallel rays have no focal plane.
+        props.get_float("focus_distance", self.far_clip)
+
+        (w, h), (cw, ch), (ox, oy) = self.film.full_size, self.film.size, self.film.crop_offset
+        self.aspect = w / h
+        # film_pos (relative to the crop) → s on the whole film
+        self._film_scale = (cw / w, ch / h)
+        self._film_offset = (ox / w, oy / h)
+
+        m = self.to_world_matrix
+        self._matrix = m[:3, :4].tolist()
+        axis = m[:3, 2]
+        length = float((axis ** 2).sum() ** 0.5)
+        if length == 0:
+            props.error("to_world collapses the viewing direction (its z axis is zero)")
+        self._direction = (axis / length).tolist()
+
+    def sample_ray(self, film_pos, aperture_sample=None, active=True):
+        sx = dr.fma(film_pos.x, self._film_scale[0], self._film_offset[0])
+        sy = dr.fma(film_pos.y, self._film_scale[1], self._film_offset[1])
+        x = 1.0 - 2.0 * sx
+        y = (1.0 - 2.0 * sy) * (1.0 / self.aspect)
+        m = self._matrix
+        o = jt.Array3f(*(m[i][0] * x + m[i][1] * y + (m[i][2] * self.near_clip + m[i][3])
+                         for i in range(3)))
+        n = dr.width(o)
+        d = jt.Array3f(*(dr.full(jt.Float, c, n) for c in self._direction))
+        return Ray(o, d, dr.full(jt.Float, self.far_clip - self.near_clip, n)), jt.Spectrum(1.0)
+
+    def __repr__(self):
+        return (f"OrthographicCamera(near_clip={self.near_clip}, far_clip={self.far_clip}, "
+                f"film={self.film!r}, sampler={self.sampler!r})")

@@ -1,0 +1,66 @@
+"""Thin-lens camera: a perspective camera with a circular aperture (Mitsuba's `thinlens`).
+
+Field of view, film and clip planes are the perspective camera's. A film point s aims at
+the point on the focal plane z = focus_distance (camera space)
+
+    f = focus_distance · ( tan(fov_x/2)·(1 - 2 s.x),  tan(fov_x/2)/aspect·(1 - 2 s.y),  1 ),
+
+and the ray leaves a point a = aperture_radius · (uniform disk sample) of the lens plane
+z = 0 towards it, d = normalize(f - a). Points on the focal plane are sharp; the blur
+grows with the distance from it. As for the pinhole, the ray starts where it crosses
+z = near_clip and ends at z = far_clip.
+"""
+from __future__ import annotations
+
+import warnings
+
+import drjit as dr
+
+from .. import jit as jt
+from .. import warp
+from ..ray import Ray
+from ..registry import register
+from .perspective import PerspectiveCamera
+
+SMALLEST_APERTURE = 2.0 ** -24   # Mitsuba's replacement for a zero radius (float epsilon)
+
+
+@register("sensor", "thinlens")
+class ThinLensCamera(PerspectiveCamera):
+
+    def __init__(self, props):
+        for name in ("principal_point_offset_x", "principal_point_offset_y"):
+            if props.has(name):
+                props.error(f"thinlens takes no '{name}' (only the perspective camera has one)")
+        super().__init__(props)
+        self.aperture_radius = props.get_float("aperture_radius", min=0.0)
+        if self.aperture_radius == 0.0:
+            warnings.warn(f"{props.location}: thinlens aperture_radius 0 is replaced by "
+                          f"{SMALLEST_APERTURE:g} (as Mitsuba); use 'perspective' for a pinhole",
+                          stacklevel=2)
+            self.aperture_radius = SMALLEST_APERTURE
+        self.focus_distance = props.get_float("focus_distance", self.far_clip,
+                                              min=0.0, min_exclusive=True)
+
+    def sample_ray(self, film_pos, aperture_sample=None, active=True):
+        if aperture_sample is None:
+            raise ValueError("thinlens samples its aperture: it needs an aperture sample")
+        sx = dr.fma(film_pos.x, self._film_scale[0], self._film_offset[0])
+        sy = dr.fma(film_pos.y, self._film_scale[1], self._film_offset[1])
+        fd = self.focus_distance
+        a = warp.square_to_uniform_disk_concentric(aperture_sample) * self.aperture_radius
+        local = dr.normalize(jt.Array3f(dr.fma(self._tan_x * fd, 1.0 - 2.0 * sx, -a.x),
+                                        dr.fma(self._tan_y * fd, 1.0 - 2.0 * sy, -a.y), fd))
+        r, c = self._rotation, self._origin
+        d = jt.Array3f(*(r[i][0] * local.x + r[i][1] * local.y + r[i][2] * local.z
+                         for i in range(3)))
+        lens = jt.Array3f(*(dr.fma(r[i][0], a.x, dr.fma(r[i][1], a.y, c[i])) for i in range(3)))
+        # Distances along d from the lens plane z = 0 to the clip planes z = near and z = far.
+        inv_z = 1.0 / local.z
+        near_t, far_t = self.near_clip * inv_z, self.far_clip * inv_z
+        return Ray(dr.fma(d, near_t, lens), d, far_t - near_t), jt.Spectrum(1.0)
+
+    def __repr__(self):
+        return (f"ThinLensCamera(x_fov={self.x_fov:.6g}, aperture_radius={self.aperture_radius}, "
+                f"focus_distance={self.focus_distance}, near_clip={self.near_clip}, "
+                f"far_clip={self.far_clip}, film={self.film!r}, sampler={self.sampler!r})")

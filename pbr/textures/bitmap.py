@@ -1,0 +1,145 @@
+"""Image textures (Mitsuba's `bitmap`): PNG, JPEG, EXR or Radiance HDR looked up at (u, v).
+
+Conventions, as Mitsuba's: uv' = to_uv · (u, v, 1); texel (i, j) of a W×H image (row j
+from the top of the file, no flip) covers [i, i+1]/W × [j, j+1]/H, so its centre is at
+((i + ½)/W, (j + ½)/H). Bilinear filtering weighs the four texels around p = uv'·(W, H) − ½;
+nearest picks texel ⌊uv'·(W, H)⌋. Indices outside the image wrap by `wrap_mode`. 8-bit
+and 16-bit files (PNG, JPEG) are sRGB-encoded and decoded to linear per texel, before
+interpolation, unless `raw`; EXR and HDR data are linear. Alpha is dropped; grey images
+stay one channel. eval_1 is the value of a grey image and the luminance of an RGB one.
+"""
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import drjit as dr
+import numpy as np
+
+from .. import jit as jt
+from ..image import from_srgb, read_image
+from ..registry import register
+from .base import Texture
+
+#: Rec. 709 luminance weights of linear sRGB (Mitsuba's luminance()).
+LUMINANCE = (0.212671, 0.715160, 0.072169)
+
+_FILTERS = {"bilinear": dr.FilterMode.Linear, "nearest": dr.FilterMode.Nearest}
+_WRAPS = {"repeat": dr.WrapMode.Repeat, "mirror": dr.WrapMode.Mirror, "clamp": dr.WrapMode.Clamp}
+_SRGB_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tga")
+
+
+def uv_matrix(transform) -> np.ndarray:
+    """The 3×3 affine uv transform of a 4×4 one: rows and columns x, y, w (z is dropped)."""
+    return transform.matrix[np.ix_([0, 1, 3], [0, 1, 3])]
+
+
+def apply_uv(m: np.ndarray, uv):
+    """m · (u, v, 1) with a Python-constant 3×3 affine matrix (identity: uv unchanged)."""
+    if np.array_equal(m, np.eye(3)):
+        return uv
+    return jt.Array2f(float(m[0, 0]) * uv.x + float(m[0, 1]) * uv.y + float(m[0, 2]),
+                      float(m[1, 0]) * uv.x + float(m[1, 1]) * uv.y + float(m[1, 2]))
+
+
+def _bits_per_channel(path: str) -> int:
+    """Stored precision of an 8/16-bit image file (read from its header)."""
+    from PIL import Image as PILImage
+    with PILImage.open(path) as im:
+        return 16 if im.mode.startswith("I;16") or im.mode == "I" else 8
+
+
+def _texels(props, path: str, raw: bool, storage: str) -> np.ndarray:
+    """(H, W, 1 or 3) float32 linear texel values, as Mitsuba stores them."""
+    image = read_image(path)
+    ch = image.channels
+    if ch[:3] == ("R", "G", "B"):
+        data = image.array[:, :, :3]
+    elif ch[0] == "Y":
+        data = image.array[:, :, :1]
+    else:
+        props.error(f"{path}: bitmap needs Y, YA, RGB or RGBA channels, got {', '.join(ch)}")
+    data = data.astype(np.float64)
+    if not np.all(np.isfinite(data)):
+        props.error(f"{path}: image has non-finite pixels")
+    integer_file = Path(path).suffix.lower() in _SRGB_SUFFIXES
+    bits = _bits_per_channel(path) if integer_file else 32
+    if storage == "auto":
+        storage = {8: "uint8", 16: "float16"}.get(bits, "variant")
+    if storage == "uint8" and bits != 8:
+        data = np.round(np.clip(data, 0.0, 1.0) * 255.0) / 255.0   # 8-bit quantisation of the stored code
+    if integer_file and not raw:
+        data = from_srgb(data)
+    if storage == "float16":
+        data = data.astype(np.float16)
+    # Bilinear lookups need a cell: smaller images are padded by repeating the last row/column.
+    h, w = data.shape[:2]
+    if h < 2 or w < 2:
+        data = np.pad(data, ((0, max(0, 2 - h)), (0, max(0, 2 - w)), (0, 0)), mode="edge")
+    return np.ascontiguousarray(data, dtype=np.float32)
+
+
+@register("texture", "bitmap")
+class Bitmap(Texture):
+    def __init__(self, props):
+        self.id = props.id
+        self.path = props.get_path("filename")
+        self.filter_type = props.get_string("filter_type", "bilinear", choices=tuple(_FILTERS))
+        self.wrap_mode = props.get_string("wrap_mode", "repeat", choices=tuple(_WRAPS))
+        self.raw = props.get_bool("raw", False)
+        storage = props.get_string("format", "auto", choices=("auto", "variant", "float16", "fp16", "uint8"))
+        props.get_bool("accel", True)   # hardware interpolation on CUDA only; lookups here are exact
+        self.to_uv = uv_matrix(props.get_transform("to_uv"))
+
+        texels = _texels(props, self.path, self.raw, "float16" if storage == "fp16" else storage)
+        self.height, self.width, self.channels = texels.shape
+        grey = texels[:, :, 0] if self.channels == 1 else texels @ np.array(LUMINANCE)
+        self._mean = float(np.mean(grey.astype(np.float64)))
+        if not self.raw and (texels.min() < 0 or texels.max() > 1):
+            warnings.warn(f"{props.location}: bitmap '{self.path}' has values outside [0, 1]", stacklevel=2)
+        self.texture = jt.Texture2f(jt.TensorXf(texels), use_accel=False,
+                                    filter_mode=_FILTERS[self.filter_type], wrap_mode=_WRAPS[self.wrap_mode])
+
+    def _lookup(self, si, active):
+        return self.texture.eval(apply_uv(self.to_uv, si.uv), active)
+
+    def eval(self, si, active=True):
+        v = self._lookup(si, active)
+        if self.channels == 1:
+            return jt.Spectrum(v[0], v[0], v[0])
+        return jt.Spectrum(v[0], v[1], v[2])
+
+    def eval_1(self, si, active=True):
+        v = self._lookup(si, active)
+        if self.channels == 1:
+            return jt.Float(v[0])
+        return _luminance(v)
+
+    def eval_1_grad(self, si, active=True):
+        """(∂f/∂u, ∂f/∂v) of eval_1 — Mitsuba's convention: the bilinear gradient in texel
+        units, pulled back through to_uv's linear part, scaled by the resolution (W, H)."""
+        n = dr.width(si.uv)
+        if self.filter_type == "nearest":     # piecewise constant: zero almost everywhere
+            return dr.zeros(jt.Array2f, n)
+        uv = apply_uv(self.to_uv, si.uv)
+        c00, c10, c01, c11 = (c[0] if self.channels == 1 else _luminance(c)
+                              for c in self.texture.eval_fetch(uv, active))
+        p = jt.Array2f(dr.fma(uv.x, self.width, -0.5), dr.fma(uv.y, self.height, -0.5))
+        w1 = p - dr.floor(p)
+        w0 = 1.0 - w1
+        dfx = dr.fma(w0.y, c10 - c00, w1.y * (c11 - c01))
+        dfy = dr.fma(w0.x, c01 - c00, w1.x * (c11 - c10))
+        m = self.to_uv
+        return jt.Array2f(self.width * (float(m[0, 0]) * dfx + float(m[1, 0]) * dfy),
+                          self.height * (float(m[0, 1]) * dfx + float(m[1, 1]) * dfy))
+
+    def mean(self) -> float:
+        return self._mean
+
+    def __repr__(self):
+        return (f"Bitmap({self.path!r}, {self.width}x{self.height}x{self.channels}, "
+                f"{self.filter_type}, {self.wrap_mode}, raw={self.raw})")
+
+
+def _luminance(c):
+    return dr.fma(c[0], LUMINANCE[0], dr.fma(c[1], LUMINANCE[1], c[2] * LUMINANCE[2]))

@@ -1,0 +1,163 @@
+"""Measurements: what a sensor reads, with its standard error, in radiometric and photometric units.
+
+``measure`` renders one sensor with the ``moment`` integrator, which gives for every pixel
+the sample mean x̄ and the mean of squared samples m₂ over its n samples. The per-sample
+variance is s² = n/(n−1)·(m₂ − x̄²) and the standard error of the mean √(s²/n). The
+measured value is the mean over the P pixels of the film; with a box filter each sample
+falls in one pixel, pixels are independent, and se² = Σ_p s_p² / (n P²).
+
+What a pixel measures depends on the sensor: radiance L in W/(m²·sr) for cameras and the
+radiance meter, irradiance E in W/m² for the irradiance meter. The photometric value is
+K_m·Y, Y the CIE luminance of the linear sRGB value: luminance in cd/m² (nits) from
+radiance, illuminance in lux from irradiance, luminous flux in lm from power in W.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .integrators.base import Integrator
+from .integrators.moment import RGB_TO_XYZ, MomentIntegrator
+
+K_M = 683.0   # lm/W: the luminous efficacy of 555 nm light, where V(λ) = 1
+Y_WEIGHTS = np.array(RGB_TO_XYZ[1])   # CIE Y of linear sRGB (D65), as Mitsuba converts it
+
+UNITS = {"radiance": ("W/(m²·sr)", "luminance", "cd/m²"),
+         "irradiance": ("W/m²", "illuminance", "lx"),
+         "power": ("W", "luminous flux", "lm")}
+
+
+def cie_luminance(rgb) -> np.ndarray:
+    """Y = 0.212671 R + 0.715160 G + 0.072169 B of linear sRGB values (..., 3)."""
+    return np.asarray(rgb, dtype=np.float64) @ Y_WEIGHTS
+
+
+def photometric(rgb) -> np.ndarray:
+    """K_m · Y: cd/m² from radiance, lx from irradiance, lm from W (linear sRGB (..., 3))."""
+    return K_M * cie_luminance(rgb)
+
+
+@dataclass(frozen=True)
+class Measurement:
+    quantity: str            # 'radiance', 'irradiance' or 'power'
+    rgb: np.ndarray          # (3,) mean, linear sRGB, in `unit`
+    rgb_stderr: np.ndarray   # (3,) its standard error
+    Y: float                 # CIE luminance weighting of rgb, in `unit`
+    Y_stderr: float
+    spp: int
+
+    @property
+    def unit(self) -> str:
+        return UNITS[self.quantity][0]
+
+    @property
+    def photometric_name(self) -> str:
+        return UNITS[self.quantity][1]
+
+    @property
+    def photometric_unit(self) -> str:
+        return UNITS[self.quantity][2]
+
+    @property
+    def photometric(self) -> float:
+        """K_m · Y in `photometric_unit`."""
+        return K_M * self.Y
+
+    @property
+    def photometric_stderr(self) -> float:
+        return K_M * self.Y_stderr
+
+    @property
+    def luminance(self) -> float:
+        """cd/m² (nits); a radiance measurement only."""
+        return self._photometric_as("radiance")
+
+    @property
+    def illuminance(self) -> float:
+        """lux; an irradiance measurement only."""
+        return self._photometric_as("irradiance")
+
+    def _photometric_as(self, quantity: str) -> float:
+        if self.quantity != quantity:
+            raise ValueError(f"this measurement is of {self.quantity}, not {quantity}: "
+                             f"its photometric value is the {self.photometric_name}")
+        return self.photometric
+
+    def z(self, expected_rgb) -> np.ndarray:
+        """(measured − expected) / standard error per channel (±inf where the error is 0)."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return (self.rgb - np.asarray(expected_rgb, dtype=np.float64)) / self.rgb_stderr
+
+    def __str__(self) -> str:
+        rgb = ", ".join(f"{v:.6g} ± {e:.2g}" for v, e in zip(self.rgb, self.rgb_stderr))
+        return (f"{self.quantity} RGB ({rgb}) {self.unit}, Y {self.Y:.6g} ± {self.Y_stderr:.2g}; "
+                f"{self.photometric_name} {self.photometric:.6g} ± {self.photometric_stderr:.2g} "
+                f"{self.photometric_unit} ({self.spp} spp)")
+
+
+class _RGBAlsoPlain(Integrator):
+    """The nested integrator, with R, G, B repeated as plain channels 'plain.R', ...: the moment
+    integrator squares colour in XYZ, and these copies as they are (RGB second moments)."""
+
+    def __init__(self, nested):
+        if nested.channels()[:3] != ["R", "G", "B"]:
+            raise ValueError(f"measure needs an integrator whose first channels are R, G, B; "
+                             f"{type(nested).__name__} gives {nested.channels()}")
+        self.id, self.nested = None, nested
+
+    def channels(self):
+        return self.nested.channels() + ["plain.R", "plain.G", "plain.B"]
+
+    def sample_channels(self, scene, rng, ray, weight, active=True):
+        v = self.nested.sample_channels(scene, rng, ray, weight, active)
+        return v + v[:3]
+
+
+def measure(scene, sensor: int = 0, spp: int | None = None, seed: int = 0) -> Measurement:
+    """The mean reading of ``scene.sensors[sensor]`` over its film, and its standard error.
+
+    ``spp`` defaults to the sensor's sample count and must be ≥ 2 (a variance needs two
+    samples); the film needs a box filter (one pixel per sample).
+    """
+    from .render import render
+    from .sensors.irradiancemeter import IrradianceMeter
+    if not 0 <= sensor < len(scene.sensors):
+        raise IndexError(f"sensor index {sensor} out of range: the scene has {len(scene.sensors)} sensors")
+    cam = scene.sensors[sensor]
+    if not cam.film.rfilter.is_box:
+        raise ValueError(f"measure needs a box reconstruction filter (samples in one pixel each); "
+                         f"sensor {sensor} has {type(cam.film.rfilter).__name__} of radius "
+                         f"{cam.film.rfilter.radius}")
+    n = int(spp if spp is not None else cam.sampler.sample_count)
+    if n < 2:
+        raise ValueError(f"measure needs spp >= 2 to estimate a variance, got {n}")
+
+    img = render(scene, spp=n, seed=seed, sensor=sensor, progress=False,
+                 integrator=MomentIntegrator.wrap(_RGBAlsoPlain(scene.integrator)))
+    a = np.asarray(img, dtype=np.float64)
+
+    def channels(*names):
+        return np.stack([a[..., img.channels.index(c)] for c in names], axis=-1)
+
+    mean = channels("R", "G", "B")                                   # (H, W, 3)
+    var = channels("m2.plain.R", "m2.plain.G", "m2.plain.B") - mean ** 2
+    mean_y = cie_luminance(mean)                                     # (H, W)
+    var_y = a[..., img.channels.index("m2.Y")] - mean_y ** 2
+    bessel = n / (n - 1)
+    pixels = mean_y.size
+    # m₂ − x̄² may round below 0 where the variance is (nearly) 0
+    se_rgb = np.sqrt(np.maximum(var, 0).sum(axis=(0, 1)) * bessel / n) / pixels
+    se_y = math.sqrt(float(np.maximum(var_y, 0).sum()) * bessel / n) / pixels
+    quantity = "irradiance" if isinstance(cam, IrradianceMeter) else "radiance"
+    return Measurement(quantity, mean.mean(axis=(0, 1)), se_rgb, float(mean_y.mean()), se_y, n)
+
+
+def radiant_power(emitter) -> Measurement:
+    """Power Φ (W) of an area light of constant radiance L on a shape of area A, emitting
+    from its front side into the hemisphere: Φ = ∫_A ∫_H² L cos θ dω dA = π L A (exact)."""
+    if not getattr(emitter, "is_area", False) or not emitter.radiance.is_constant:
+        raise ValueError(f"radiant_power knows area lights of constant radiance, not {emitter!r}")
+    phi = math.pi * emitter.shape.surface_area() * np.asarray(emitter.radiance.value, dtype=np.float64)
+    return Measurement("power", phi, np.zeros(3), float(cie_luminance(phi)), 0.0, 0)

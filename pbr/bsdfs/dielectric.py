@@ -1,0 +1,81 @@
+"""Smooth dielectric interface (glass, water): a delta reflection and a delta refraction,
+chosen with the Fresnel probability, as Mitsuba's `dielectric`.
+
+Two-sided: a ray from inside (cos θi < 0) sees the relative IOR 1/η. Radiance carried
+across the interface is scaled by η_ti² = (η_i/η_t)², the compression of solid angle.
+"""
+from __future__ import annotations
+
+import drjit as dr
+
+from .. import jit as jt
+from ..registry import register
+from .base import BSDF, BSDFContext, BSDFFlags, BSDFSample, TransportMode, has_flag
+from .fresnel import fresnel, reflect, refract
+from .ior import relative_ior
+
+REFLECTION = BSDFFlags.DeltaReflection | BSDFFlags.FrontSide | BSDFFlags.BackSide
+TRANSMISSION = (BSDFFlags.DeltaTransmission | BSDFFlags.FrontSide | BSDFFlags.BackSide
+                | BSDFFlags.NonSymmetric)
+
+
+def optional_texture(props, name: str):
+    """A [0, 1] texture that scales a lobe, or None when the scene does not give it."""
+    return props.get_texture(name, 1.0) if props.has(name) else None
+
+
+def scale_by(weight, texture, si, active):
+    return weight if texture is None else weight * texture.eval(si, active)
+
+
+@register("bsdf", "dielectric")
+class Dielectric(BSDF):
+    flags = int(REFLECTION | TRANSMISSION)
+
+    def __init__(self, props):
+        self.id = props.id
+        self.eta = relative_ior(props, "bk7", "air")
+        self.specular_reflectance = optional_texture(props, "specular_reflectance")
+        self.specular_transmittance = optional_texture(props, "specular_transmittance")
+
+    def sample(self, ctx: BSDFContext, si, sample1, sample2, active=True):
+        has_r = has_flag(ctx.type_mask, BSDFFlags.DeltaReflection)
+        has_t = has_flag(ctx.type_mask, BSDFFlags.DeltaTransmission)
+        n = dr.width(si.wi)
+        active = jt.Bool(active) | dr.zeros(jt.Bool, n)
+        F, cos_theta_t, eta_it, eta_ti = fresnel(si.wi.z, self.eta)
+
+        if has_r and has_t:
+            selected_r = active & (sample1 <= F)
+            pdf = dr.select(selected_r, F, 1.0 - F)
+            weight = dr.full(jt.Spectrum, 1.0, n)          # F/F or (1 − F)/(1 − F)
+        elif has_r or has_t:
+            selected_r = active & has_r
+            pdf = dr.full(jt.Float, 1.0, n)
+            weight = jt.Spectrum(F if has_r else 1.0 - F)
+        else:
+            active = dr.zeros(jt.Bool, n)
+            selected_r = active
+            pdf = dr.zeros(jt.Float, n)
+            weight = dr.zeros(jt.Spectrum, n)
+        selected_t = active & ~selected_r
+
+        weight = dr.select(selected_r, scale_by(weight, self.specular_reflectance, si, selected_r),
+                           scale_by(weight, self.specular_transmittance, si, selected_t))
+        if ctx.mode == TransportMode.Radiance:
+            weight = dr.select(selected_t, weight * dr.square(eta_ti), weight)
+
+        bs = BSDFSample(
+            wo=dr.select(selected_r, reflect(si.wi), refract(si.wi, cos_theta_t, eta_ti)),
+            pdf=dr.select(active, pdf, 0.0),
+            eta=dr.select(selected_t, eta_it, 1.0),
+            sampled_type=dr.select(selected_r, jt.UInt32(int(BSDFFlags.DeltaReflection)),
+                                   jt.UInt32(int(BSDFFlags.DeltaTransmission))),
+            sampled_component=dr.select(selected_r, jt.UInt32(0), jt.UInt32(1)))
+        return bs, dr.select(active, weight, 0.0)
+
+    def eval(self, ctx, si, wo, active=True):
+        return dr.zeros(jt.Spectrum, dr.width(wo))      # delta lobes only
+
+    def pdf(self, ctx, si, wo, active=True):
+        return dr.zeros(jt.Float, dr.width(wo))

@@ -1,0 +1,116 @@
+"""Smooth plastic, as Mitsuba's `plastic`: a diffuse base under a smooth dielectric
+coating of relative IOR η. One-sided.
+
+The coating reflects F(θi) specularly. The rest enters, scatters diffusely in the base
+(albedo ρ), and leaves through the coating with transmittance 1 − F(θo); light reflected
+back at the coating's inside (the fraction F_dr,int = F_dr(1/η) of diffuse light)
+scatters again, a geometric series:
+
+    f_diffuse·cos θo = (1 − F(θi)) (1 − F(θo)) / η² · ρ / (1 − F_dr,int) · cos θo / π
+
+``nonlinear``: the series uses ρ·F_dr,int in place of F_dr,int, i.e. each internal
+bounce is tinted by the base, which saturates colours.
+
+Lobe choice: specular with probability ∝ F(θi)·w_s, diffuse ∝ (1 − F(θi))(1 − w_s),
+with the sampling weight w_s = mean(specular) / (mean(diffuse) + mean(specular)).
+"""
+from __future__ import annotations
+
+import drjit as dr
+
+from .. import jit as jt
+from .. import warp
+from ..registry import register
+from .base import BSDF, BSDFContext, BSDFFlags, BSDFSample, has_flag
+from .dielectric import optional_texture, scale_by
+from .fresnel import fresnel, fresnel_diffuse_reflectance, reflect
+from .ior import relative_ior
+
+
+def check_reflectance(props, name: str, texture) -> None:
+    if texture is not None and texture.is_constant and (texture.value < 0).any():
+        props.error(f"'{name}' = {texture.value.tolist()} must be >= 0")
+
+
+def specular_sampling_weight(diffuse, specular) -> float:
+    """w_s = mean(specular) / (mean(diffuse) + mean(specular)), specular 1 when not given."""
+    s_mean = 1.0 if specular is None else specular.mean()
+    return s_mean / (diffuse.mean() + s_mean)
+
+
+@register("bsdf", "plastic")
+class Plastic(BSDF):
+    flags = int(BSDFFlags.DeltaReflection | BSDFFlags.DiffuseReflection | BSDFFlags.FrontSide)
+
+    def __init__(self, props):
+        self.id = props.id
+        self.eta = relative_ior(props, "polypropylene", "air")
+        self.diffuse_reflectance = props.get_texture("diffuse_reflectance", 0.5)
+        self.specular_reflectance = optional_texture(props, "specular_reflectance")
+        check_reflectance(props, "diffuse_reflectance", self.diffuse_reflectance)
+        self.nonlinear = props.get_bool("nonlinear", False)
+        self.inv_eta_2 = 1.0 / (self.eta * self.eta)
+        self.fdr_int = fresnel_diffuse_reflectance(1.0 / self.eta)
+        self.specular_weight = specular_sampling_weight(self.diffuse_reflectance, self.specular_reflectance)
+
+    def _diffuse(self, si, f_i, f_o, active):
+        """ρ/(1 − F_dr,int) (or ρ/(1 − ρF_dr,int)) · (1 − F(θi))(1 − F(θo))/η²  (without cos θo/π)."""
+        rho = self.diffuse_reflectance.eval(si, active)
+        denom = 1.0 - (rho * self.fdr_int if self.nonlinear else self.fdr_int)
+        return rho / denom * (self.inv_eta_2 * (1.0 - f_i) * (1.0 - f_o))
+
+    def _prob_specular(self, ctx, f_i):
+        has_s = has_flag(ctx.type_mask, BSDFFlags.DeltaReflection)
+        has_d = has_flag(ctx.type_mask, BSDFFlags.DiffuseReflection)
+        if has_s != has_d:
+            return jt.Float(1.0 if has_s else 0.0)
+        p_s = f_i * self.specular_weight
+        p_d = (1.0 - f_i) * (1.0 - self.specular_weight)
+        return p_s / (p_s + p_d)
+
+    def sample(self, ctx: BSDFContext, si, sample1, sample2, active=True):
+        has_s = has_flag(ctx.type_mask, BSDFFlags.DeltaReflection)
+        has_d = has_flag(ctx.type_mask, BSDFFlags.DiffuseReflection)
+        n = dr.width(si.wi)
+        active = (jt.Bool(active) | dr.zeros(jt.Bool, n)) & (si.wi.z > 0)
+        if not (has_s or has_d):
+            active = dr.zeros(jt.Bool, n)
+        f_i = fresnel(si.wi.z, self.eta)[0]
+        prob_s = self._prob_specular(ctx, f_i)
+        prob_d = 1.0 - prob_s
+        spec = active & (sample1 < prob_s)
+        diff = active & ~spec
+
+        wo_d = warp.square_to_cosine_hemisphere(sample2)
+        f_o = fresnel(wo_d.z, self.eta)[0]
+        w_s = scale_by(jt.Spectrum(f_i / prob_s), self.specular_reflectance, si, spec)
+        w_d = self._diffuse(si, f_i, f_o, diff) / prob_d       # f·cos/pdf: the cos/π cancels
+        bs = BSDFSample(
+            wo=dr.select(spec, reflect(si.wi), wo_d),
+            pdf=dr.select(spec, prob_s, dr.select(diff, prob_d * warp.square_to_cosine_hemisphere_pdf(wo_d), 0.0)),
+            eta=dr.full(jt.Float, 1.0, n),
+            sampled_type=dr.select(spec, jt.UInt32(int(BSDFFlags.DeltaReflection)),
+                                   jt.UInt32(int(BSDFFlags.DiffuseReflection))),
+            sampled_component=dr.select(spec, jt.UInt32(0), jt.UInt32(1)))
+        return bs, dr.select(spec, w_s, dr.select(diff, w_d, 0.0))
+
+    def eval(self, ctx, si, wo, active=True):
+        return self.eval_pdf(ctx, si, wo, active)[0]
+
+    def pdf(self, ctx, si, wo, active=True):
+        return self.eval_pdf(ctx, si, wo, active)[1]
+
+    def eval_pdf(self, ctx, si, wo, active=True):
+        """The diffuse lobe only (the specular one is a delta)."""
+        active = active & (si.wi.z > 0) & (wo.z > 0)
+        if not has_flag(ctx.type_mask, BSDFFlags.DiffuseReflection):
+            return dr.zeros(jt.Spectrum, dr.width(wo)), dr.zeros(jt.Float, dr.width(wo))
+        f_i = fresnel(si.wi.z, self.eta)[0]
+        f_o = fresnel(wo.z, self.eta)[0]
+        hemi = warp.square_to_cosine_hemisphere_pdf(wo)
+        value = self._diffuse(si, f_i, f_o, active) * hemi
+        pdf = hemi * (1.0 - self._prob_specular(ctx, f_i))
+        return dr.select(active, value, 0.0), dr.select(active, pdf, 0.0)
+
+    def albedo(self, si, active=True):
+        return jt.Spectrum(self.diffuse_reflectance.eval(si, active))

@@ -1,0 +1,80 @@
+"""Thin dielectric sheet (a window pane), as Mitsuba's `thindielectric`: light reflects
+off it or passes straight through, summed over all internal bounces.
+
+With the single-interface reflectance R, the sheet reflects R' = R + (1−R)²R/(1−R²)
+= 2R/(1 + R) and transmits 1 − R' along the unchanged direction (a Null lobe, so the
+integrator continues the ray as if nothing were there). Two-sided.
+"""
+from __future__ import annotations
+
+import drjit as dr
+
+from .. import jit as jt
+from ..registry import register
+from .base import BSDF, BSDFContext, BSDFFlags, BSDFSample, has_flag
+from .dielectric import optional_texture, scale_by
+from .fresnel import fresnel, reflect
+from .ior import relative_ior
+
+REFLECTION = BSDFFlags.DeltaReflection | BSDFFlags.FrontSide | BSDFFlags.BackSide
+TRANSMISSION = BSDFFlags.Null | BSDFFlags.FrontSide | BSDFFlags.BackSide
+
+
+@register("bsdf", "thindielectric")
+class ThinDielectric(BSDF):
+    flags = int(REFLECTION | TRANSMISSION)
+
+    def __init__(self, props):
+        self.id = props.id
+        self.eta = relative_ior(props, "bk7", "air")
+        self.specular_reflectance = optional_texture(props, "specular_reflectance")
+        self.specular_transmittance = optional_texture(props, "specular_transmittance")
+
+    def reflectance(self, si):
+        """R' = 2R/(1 + R) of the sheet, for the incidence angle of si.wi."""
+        r = fresnel(dr.abs(si.wi.z), self.eta)[0]
+        return r * 2.0 / (1.0 + r)
+
+    def sample(self, ctx: BSDFContext, si, sample1, sample2, active=True):
+        has_r = has_flag(ctx.type_mask, BSDFFlags.DeltaReflection)
+        has_t = has_flag(ctx.type_mask, BSDFFlags.Null)
+        n = dr.width(si.wi)
+        active = jt.Bool(active) | dr.zeros(jt.Bool, n)
+        r = self.reflectance(si)
+
+        if has_r and has_t:
+            selected_r = active & (sample1 <= r)
+            pdf = dr.select(selected_r, r, 1.0 - r)
+            weight = dr.full(jt.Spectrum, 1.0, n)
+        elif has_r or has_t:
+            selected_r = active & has_r
+            pdf = dr.full(jt.Float, 1.0, n)
+            weight = jt.Spectrum(r if has_r else 1.0 - r)
+        else:
+            active = dr.zeros(jt.Bool, n)
+            selected_r = active
+            pdf = dr.zeros(jt.Float, n)
+            weight = dr.zeros(jt.Spectrum, n)
+        selected_t = active & ~selected_r
+
+        weight = dr.select(selected_r, scale_by(weight, self.specular_reflectance, si, selected_r),
+                           scale_by(weight, self.specular_transmittance, si, selected_t))
+        bs = BSDFSample(
+            wo=dr.select(selected_r, reflect(si.wi), -si.wi),
+            pdf=dr.select(active, pdf, 0.0),
+            eta=dr.full(jt.Float, 1.0, n),
+            sampled_type=dr.select(selected_r, jt.UInt32(int(BSDFFlags.DeltaReflection)),
+                                   jt.UInt32(int(BSDFFlags.Null))),
+            sampled_component=dr.select(selected_r, jt.UInt32(0), jt.UInt32(1)))
+        return bs, dr.select(active, weight, 0.0)
+
+    def eval(self, ctx, si, wo, active=True):
+        return dr.zeros(jt.Spectrum, dr.width(wo))      # delta lobes only
+
+    def pdf(self, ctx, si, wo, active=True):
+        return dr.zeros(jt.Float, dr.width(wo))
+
+    def eval_null_transmission(self, si, active=True):
+        """Fraction passing straight through: (1 − R')·specular_transmittance."""
+        t = jt.Spectrum(1.0 - self.reflectance(si))
+        return scale_by(t, self.specular_transmittance, si, active)

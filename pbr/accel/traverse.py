@@ -1,0 +1,165 @@
+"""BVH traversal in Dr.Jit: closest hit and any hit, as symbolic loops with a per-lane stack.
+
+Each lane walks the tree from the root. At an inner node both children's boxes are
+tested; the nearer hit child is visited next and the farther one is pushed with its
+entry distance, so that a closest-hit query skips it when it is popped after a closer
+hit was found. Leaves are intersected primitive by primitive through a callback, so
+one traversal serves every primitive kind.
+
+The loops nest: descend (inner nodes and pops) -> leaf (primitives) -> repeat until the
+stack is empty. Every loop variable has the full width of the query: a width-1 stack
+index would be treated as uniform across lanes and corrupt divergent stacks. The stack
+(Dr.Jit local memory) is part of the state of each loop that reads or writes it: left
+out, the writes of one iteration of an enclosing loop are not seen by the next.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import drjit as dr
+import numpy as np
+
+from .. import jit as jt
+from .bvh import BVH, COUNT_BITS, EMPTY, LEAF_BIT, MAX_FIRST, MAX_LEAF
+from .primitives import ray_box, xyz
+
+#: hit_prim(i, o, d, active) -> (hit, t, u, v) for the primitive in leaf slot i.
+PrimitiveTest = Callable[..., tuple]
+
+
+@dataclass
+class TraversalRay:
+    """A ray with what the slab tests need precomputed."""
+    o: object       # jt.Array3f
+    d: object       # jt.Array3f
+    inv_d: object   # jt.Array3f, 1 / d (inf where d_i = 0)
+    neg: object     # per-axis mask inv_d < 0
+
+    @staticmethod
+    def of(o, d) -> "TraversalRay":
+        o, d = jt.Array3f(o), jt.Array3f(d)
+        inv_d = 1.0 / d
+        return TraversalRay(o, d, inv_d, inv_d < 0)
+
+
+class DeviceBVH:
+    """A built BVH uploaded for traversal: 4 Array4f per inner node (see bvh.BVH.nodes)."""
+
+    def __init__(self, tree: BVH):
+        self.nodes = jt.Float(np.ascontiguousarray(tree.nodes, np.float32).ravel())
+        self.depth = tree.depth
+
+    def _visit(self, ray: TraversalRay, node, sp, stack_ref, stack_t, t_max, visit):
+        """Test node's children; returns the next reference (EMPTY if none is hit) and sp."""
+        r0 = dr.gather(jt.Array4f, self.nodes, 4 * node, visit)
+        r1 = dr.gather(jt.Array4f, self.nodes, 4 * node + 1, visit)
+        r2 = dr.gather(jt.Array4f, self.nodes, 4 * node + 2, visit)
+        r3 = dr.gather(jt.Array4f, self.nodes, 4 * node + 3, visit)
+        ref_a = dr.reinterpret_array(jt.UInt32, r0.w)
+        ref_b = dr.reinterpret_array(jt.UInt32, r1.w)
+        hit_a, t_a = ray_box(ray.o, ray.inv_d, ray.neg, xyz(r0), xyz(r1), t_max)
+        hit_b, t_b = ray_box(ray.o, ray.inv_d, ray.neg, xyz(r2), xyz(r3), t_max)
+        a_first = t_a <= t_b
+        push = visit & hit_a & hit_b
+        stack_ref.write(dr.select(a_first, ref_b, ref_a), sp, push)
+        stack_t.write(dr.select(a_first, t_b, t_a), sp, push)
+        sp = dr.select(push, sp + 1, sp)
+        near = dr.select(hit_a & (a_first | ~hit_b), ref_a, dr.select(hit_b, ref_b, EMPTY))
+        return near, sp
+
+    def _descend(self, ray, ref, sp, stack_ref, stack_t, t_max, active):
+        """From ref, visit inner nodes and pop the stack until ref is a leaf or nothing is left.
+
+        Popped entries whose entry distance exceeds t_max are dropped.
+        """
+        def cond(ref, sp, stack_ref, stack_t):
+            return active & ((ref < LEAF_BIT) | ((ref == EMPTY) & (sp > 0)))
+
+        def body(ref, sp, stack_ref, stack_t):
+            pop = ref == EMPTY
+            sp = dr.select(pop, sp - 1, sp)
+            entry_t = stack_t.read(sp, pop)
+            popped = stack_ref.read(sp, pop)
+            ref = dr.select(pop, dr.select(entry_t <= t_max, popped, EMPTY), ref)
+            visit = ref < LEAF_BIT
+            near, sp = self._visit(ray, ref, sp, stack_ref, stack_t, t_max, visit)
+            return dr.select(visit, near, ref), sp, stack_ref, stack_t
+
+        return dr.while_loop((ref, sp, stack_ref, stack_t), cond, body, label="bvh_descend")
+
+    def _start(self, n):
+        """Loop state for n lanes: root reference, stack index, and the stack itself."""
+        ref = dr.zeros(jt.UInt32, n)              # node 0, the root, is always an inner node
+        sp = dr.zeros(jt.UInt32, n)
+        return ref, sp, dr.alloc_local(jt.UInt32, self.depth), dr.alloc_local(jt.Float, self.depth)
+
+    def closest_hit(self, ray: TraversalRay, t_max, active, hit_prim: PrimitiveTest):
+        """Nearest primitive hit with t < t_max (jt.Float of width n), per lane of active.
+
+        Returns (found, t, slot, u, v): slot is the leaf slot of the primitive hit.
+        """
+        n = dr.width(active)
+        ref, sp, stack_ref, stack_t = self._start(n)
+        t_best = dr.zeros(jt.Float, n) + t_max
+        slot, u, v = dr.zeros(jt.UInt32, n), dr.zeros(jt.Float, n), dr.zeros(jt.Float, n)
+
+        def cond(ref, sp, stack_ref, stack_t, t_best, slot, u, v):
+            return active & ((ref != EMPTY) | (sp > 0))
+
+        def body(ref, sp, stack_ref, stack_t, t_best, slot, u, v):
+            ref, sp, stack_ref, stack_t = self._descend(ray, ref, sp, stack_ref, stack_t,
+                                                        t_best, active)
+            i, end = _leaf_range(ref)
+
+            def leaf_cond(i, t_best, slot, u, v):
+                return active & (i < end)
+
+            def leaf_body(i, t_best, slot, u, v):
+                hit, t, hu, hv = hit_prim(i, ray.o, ray.d, active & (i < end))
+                closer = hit & (t < t_best)
+                return (i + 1, dr.select(closer, t, t_best), dr.select(closer, i, slot),
+                        dr.select(closer, hu, u), dr.select(closer, hv, v))
+
+            _, t_best, slot, u, v = dr.while_loop((i, t_best, slot, u, v), leaf_cond, leaf_body,
+                                                  label="bvh_leaf")
+            return dr.full(jt.UInt32, EMPTY, n), sp, stack_ref, stack_t, t_best, slot, u, v
+
+        state = (ref, sp, stack_ref, stack_t, t_best, slot, u, v)
+        *_, t_best, slot, u, v = dr.while_loop(state, cond, body, label="bvh_closest_hit")
+        found = active & (t_best < t_max)
+        return found, t_best, slot, u, v
+
+    def any_hit(self, ray: TraversalRay, t_max, active, hit_prim: PrimitiveTest):
+        """Whether any primitive is hit with t < t_max; stops at the first one found."""
+        n = dr.width(active)
+        ref, sp, stack_ref, stack_t = self._start(n)
+        found = dr.zeros(jt.Bool, n)
+
+        def cond(ref, sp, stack_ref, stack_t, found):
+            return active & ~found & ((ref != EMPTY) | (sp > 0))
+
+        def body(ref, sp, stack_ref, stack_t, found):
+            ref, sp, stack_ref, stack_t = self._descend(ray, ref, sp, stack_ref, stack_t,
+                                                        t_max, active)
+            i, end = _leaf_range(ref)
+
+            def leaf_cond(i, found):
+                return active & ~found & (i < end)
+
+            def leaf_body(i, found):
+                hit, t, _, _ = hit_prim(i, ray.o, ray.d, active & (i < end))
+                return i + 1, found | (hit & (t < t_max))
+
+            _, found = dr.while_loop((i, found), leaf_cond, leaf_body, label="bvh_leaf_any")
+            return dr.full(jt.UInt32, EMPTY, n), sp, stack_ref, stack_t, found
+
+        state = (ref, sp, stack_ref, stack_t, found)
+        *_, found = dr.while_loop(state, cond, body, label="bvh_any_hit")
+        return found
+
+
+def _leaf_range(ref):
+    """Leaf slots [first, first + count) of a leaf reference (count 0 for EMPTY)."""
+    first = (ref >> COUNT_BITS) & (MAX_FIRST - 1)
+    return first, first + (ref & MAX_LEAF)

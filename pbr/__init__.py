@@ -35,7 +35,7 @@ def load_dict(d):
 
 def render(scene, spp=None, seed=0, **kwargs):
     """Render a loaded scene; returns a pbr.Image (channels R, G, B for radiance integrators)."""
-    from .render import render as _render
+    from .renderer import render as _render
     return _render(scene, spp=spp, seed=seed, **kwargs)
 
 

@@ -33,7 +33,7 @@ def cmd_render(args) -> int:
     except (SceneError, FileNotFoundError, ValueError) as e:
         print(f"pbr: error: {e}", file=sys.stderr)
         return 2
-    from pbr.render import render as _r
+    from pbr.renderer import render as _r
     stats = _r.last_stats
     img.write(out)
     written = [out]

@@ -11,7 +11,7 @@ import pytest
 import pbr
 from pbr import jit as jt
 from pbr.errors import SceneError
-from pbr.render import render
+from pbr.renderer import render
 
 mi.set_variant("llvm_ad_rgb")
 

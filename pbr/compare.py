@@ -130,7 +130,11 @@ def compare(image: np.ndarray, spp: int, reference: Reference | str | os.PathLik
     grid = (min(blocks[0], h), min(blocks[1], w))
     rows = np.linspace(0, h, grid[0] + 1).round().astype(int)
     cols = np.linspace(0, w, grid[1] + 1).round().astype(int)
-    var_img = ref_var if image_var is None else image_var
+    # pbr's own variance estimate, but never below the reference's: with heavy-tailed
+    # estimators (Russian roulette) a block's sample variance is low exactly when its sample
+    # mean is low, which would inflate |z|; the 16k-spp reference variance is the better
+    # estimate wherever pbr's estimator is no noisier than Mitsuba's.
+    var_img = ref_var if image_var is None else np.maximum(image_var, ref_var)
     block_z = _block_z(xyz, ref.mean_xyz, var_img / spp, ref_var / ref_spp, rows, cols)
     whole_z = _block_z(xyz, ref.mean_xyz, var_img / spp, ref_var / ref_spp,
                        np.array([0, h]), np.array([0, w]))[0, 0]

@@ -20,9 +20,16 @@ import numpy as np
 
 from .integrators.base import Integrator
 from .integrators.moment import RGB_TO_XYZ, MomentIntegrator
+from .renderer import render
+from .samplers.independent import mix64
+from .sensors.irradiancemeter import IrradianceMeter
 
 K_M = 683.0   # lm/W: the luminous efficacy of 555 nm light, where V(λ) = 1
 Y_WEIGHTS = np.array(RGB_TO_XYZ[1])   # CIE Y of linear sRGB (D65), as Mitsuba converts it
+
+# Samples per pixel of one render: the film sums in float32, whose rounding grows with the
+# count (measured: about 2.5e-10·spp relative, 7e-5 at 2^18); batches are summed in float64.
+BATCH_SPP = 1 << 18
 
 UNITS = {"radiance": ("W/(m²·sr)", "luminance", "cd/m²"),
          "irradiance": ("W/m²", "illuminance", "lx"),
@@ -115,14 +122,20 @@ class _RGBAlsoPlain(Integrator):
         return v + v[:3]
 
 
+def _batch_seed(seed: int, batch: int) -> int:
+    """A 32-bit render seed per (seed, batch): the top half of a 64-bit bijection's output."""
+    if not 0 <= seed < 2 ** 32:
+        raise ValueError(f"seed must be in [0, 2^32), got {seed}")
+    return mix64((seed << 32) | batch) >> 32
+
+
 def measure(scene, sensor: int = 0, spp: int | None = None, seed: int = 0) -> Measurement:
     """The mean reading of ``scene.sensors[sensor]`` over its film, and its standard error.
 
     ``spp`` defaults to the sensor's sample count and must be ≥ 2 (a variance needs two
-    samples); the film needs a box filter (one pixel per sample).
+    samples); the film needs a box filter (one pixel per sample). ``seed`` selects the
+    random sequence; renders of at most BATCH_SPP samples per pixel each are combined.
     """
-    from .render import render
-    from .sensors.irradiancemeter import IrradianceMeter
     if not 0 <= sensor < len(scene.sensors):
         raise IndexError(f"sensor index {sensor} out of range: the scene has {len(scene.sensors)} sensors")
     cam = scene.sensors[sensor]
@@ -134,17 +147,20 @@ def measure(scene, sensor: int = 0, spp: int | None = None, seed: int = 0) -> Me
     if n < 2:
         raise ValueError(f"measure needs spp >= 2 to estimate a variance, got {n}")
 
-    img = render(scene, spp=n, seed=seed, sensor=sensor, progress=False,
-                 integrator=MomentIntegrator.wrap(_RGBAlsoPlain(scene.integrator)))
-    a = np.asarray(img, dtype=np.float64)
-
-    def channels(*names):
-        return np.stack([a[..., img.channels.index(c)] for c in names], axis=-1)
-
-    mean = channels("R", "G", "B")                                   # (H, W, 3)
-    var = channels("m2.plain.R", "m2.plain.G", "m2.plain.B") - mean ** 2
+    integrator = MomentIntegrator.wrap(_RGBAlsoPlain(scene.integrator))
+    names = ("R", "G", "B", "m2.plain.R", "m2.plain.G", "m2.plain.B", "m2.Y")
+    sums = 0.0   # per pixel: Σ over samples of each channel, in float64
+    for b, start in enumerate(range(0, n, BATCH_SPP)):
+        count = min(BATCH_SPP, n - start)
+        img = render(scene, spp=count, seed=_batch_seed(seed, b), sensor=sensor, progress=False,
+                     integrator=integrator)
+        a = np.asarray(img, dtype=np.float64)
+        sums = sums + count * np.stack([a[..., img.channels.index(c)] for c in names], axis=-1)
+    moments = sums / n
+    mean, m2 = moments[..., :3], moments[..., 3:6]                   # (H, W, 3)
+    var = m2 - mean ** 2
     mean_y = cie_luminance(mean)                                     # (H, W)
-    var_y = a[..., img.channels.index("m2.Y")] - mean_y ** 2
+    var_y = moments[..., 6] - mean_y ** 2
     bessel = n / (n - 1)
     pixels = mean_y.size
     # m₂ − x̄² may round below 0 where the variance is (nearly) 0
@@ -155,9 +171,16 @@ def measure(scene, sensor: int = 0, spp: int | None = None, seed: int = 0) -> Me
 
 
 def radiant_power(emitter) -> Measurement:
-    """Power Φ (W) of an area light of constant radiance L on a shape of area A, emitting
-    from its front side into the hemisphere: Φ = ∫_A ∫_H² L cos θ dω dA = π L A (exact)."""
-    if not getattr(emitter, "is_area", False) or not emitter.radiance.is_constant:
-        raise ValueError(f"radiant_power knows area lights of constant radiance, not {emitter!r}")
-    phi = math.pi * emitter.shape.surface_area() * np.asarray(emitter.radiance.value, dtype=np.float64)
+    """Total power Φ (W) a light emits, exact (standard error 0):
+    an area light of constant radiance L on a shape of area A, emitting from its front side
+    into the hemisphere, Φ = ∫_A ∫_H² L cos θ dω dA = π L A; a point light of intensity I,
+    Φ = ∫_S² I dω = 4π I."""
+    from .emitters.point import PointLight
+    if getattr(emitter, "is_area", False) and emitter.radiance.is_constant:
+        phi = math.pi * emitter.shape.surface_area() * np.asarray(emitter.radiance.value, dtype=np.float64)
+    elif isinstance(emitter, PointLight):
+        phi = 4.0 * math.pi * np.asarray(emitter.intensity, dtype=np.float64)
+    else:
+        raise ValueError(f"radiant_power knows area lights of constant radiance and point lights, "
+                         f"not {emitter!r}")
     return Measurement("power", phi, np.zeros(3), float(cie_luminance(phi)), 0.0, 0)

@@ -278,6 +278,6 @@ def test_new_sensors_render():
                                "integrator": {"type": "direct"}})
         with warnings.catch_warnings():
             warnings.simplefilter("error")
-            img = np.asarray(render(scene, spp=4))
+            img = np.asarray(pbr.render(scene, spp=4))
         np.testing.assert_allclose(img.reshape(-1, 3), np.tile([1.0, 2.0, 3.0], (img.shape[0] * img.shape[1], 1)),
                                    rtol=1e-6, err_msg=sensor["type"])

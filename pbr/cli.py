@@ -71,7 +71,13 @@ def cmd_bench(args) -> int:
     return bench_main(args.rest)
 
 
+PASSTHROUGH = {"compare": cmd_compare, "reference": cmd_reference, "figure": cmd_figure, "bench": cmd_bench}
+
+
 def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv and argv[0] in PASSTHROUGH:        # these parse their own arguments
+        return PASSTHROUGH[argv[0]](argparse.Namespace(rest=argv[1:]))
     ap = argparse.ArgumentParser(prog="pbr", description="pbr: a physically based renderer in Dr.Jit")
     sub = ap.add_subparsers(dest="command", required=True)
     r = sub.add_parser("render", help="render a Mitsuba-format XML scene to EXR")
@@ -84,13 +90,11 @@ def main(argv=None) -> int:
     r.add_argument("--png", action="store_true", help="also write an sRGB PNG beside the EXR")
     r.add_argument("-q", "--quiet", action="store_true")
     r.set_defaults(func=cmd_render)
-    for name, fn, helptext in (("compare", cmd_compare, "compare an image with a reference (Z-test)"),
-                               ("reference", cmd_reference, "regenerate Mitsuba references"),
-                               ("figure", cmd_figure, "side-by-side pbr | Mitsuba | error figure"),
-                               ("bench", cmd_bench, "benchmarks against Mitsuba")):
-        p = sub.add_parser(name, help=helptext, add_help=False)
-        p.add_argument("rest", nargs=argparse.REMAINDER)
-        p.set_defaults(func=fn)
+    for name, helptext in (("compare", "compare an image with a reference (Z-test)"),
+                           ("reference", "regenerate Mitsuba references"),
+                           ("figure", "side-by-side pbr | Mitsuba | z-score figure"),
+                           ("bench", "benchmarks against Mitsuba")):
+        sub.add_parser(name, help=helptext + f" (pbr {name} --help)")
     args = ap.parse_args(argv)
     if args.command == "render" and args.spp is not None and args.spp <= 0:
         ap.error(f"--spp must be positive, got {args.spp}")

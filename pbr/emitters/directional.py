@@ -1,0 +1,74 @@
+"""Directional light: irradiance E (W/m², on a surface facing the light) arriving from one
+direction, as from an infinitely distant source.
+
+As Mitsuba's ``directional`` (src/emitters/directional.cpp): light travels along
+``direction`` (or the +z axis of ``to_world``); seen from any point x it is sampled with
+pdf 1 and weight E, from the point x − 2r d outside the scene's bounding sphere (radius
+r, at least |x − centre|). A delta direction: never hit by rays. ``irradiance`` may be
+given as ``lux``; a directional light has no finite total power, so ``power`` and
+``lumens`` are rejected.
+"""
+from __future__ import annotations
+
+import drjit as dr
+import numpy as np
+
+from .. import jit as jt
+from ..interaction import DirectionSample
+from ..ray import RAY_EPSILON
+from ..registry import register
+from .base import Emitter, EmitterFlags
+from .point import broadcast, constant_rgb
+from .units import read_emission
+
+NO_POWER = ("a directional light sends irradiance through all of space and has no finite "
+            "power: give 'irradiance' (W/m²) or 'lux'")
+
+
+@register("emitter", "directional")
+class DirectionalLight(Emitter):
+    flags = int(EmitterFlags.Infinite | EmitterFlags.DeltaDirection)
+
+    def __init__(self, props):
+        self._read_common(props)
+        if props.has("direction") and props.has("to_world"):
+            props.error("give either 'direction' or 'to_world', not both")
+        if props.has("direction"):
+            d = props.get_vector("direction")
+            if not np.any(d):
+                props.error("'direction' must not be the zero vector")
+            d = d / np.linalg.norm(d)
+        else:
+            d = props.get_transform("to_world").apply_vector([0.0, 0.0, 1.0])
+            if abs(np.linalg.norm(d) - 1.0) > 1e-3:
+                props.error(f"to_world maps +z to {d.tolist()}, not a unit vector: "
+                            "a directional light's to_world must not scale")
+        self.direction = d
+        emission = read_emission(props, "irradiance").resolve(None, no_flux=NO_POWER)
+        self.irradiance = constant_rgb(props, emission, "irradiance")
+        self.bsphere = (np.zeros(3), 1.0)   # Mitsuba's default until set_scene
+
+    def set_scene(self, scene) -> None:
+        center, radius = scene.bounding_sphere()
+        self.bsphere = (np.asarray(center, dtype=np.float64),
+                        max(RAY_EPSILON, radius * (1.0 + RAY_EPSILON)))
+
+    def sample_direction(self, it, sample, active=True):
+        n = dr.width(it.p)
+        d = broadcast(self.direction, n)
+        center, radius = self.bsphere
+        # Reference points outside the scene (the sensor) need the larger distance.
+        dist = 2.0 * dr.maximum(radius, dr.norm(it.p - broadcast(center, n)))
+        ds = DirectionSample(dr.fma(d, -dist, it.p), d, -d, dist, dr.full(jt.Float, 1.0, n),
+                             dr.full(jt.Bool, True, n), dr.full(jt.UInt32, self.index, n))
+        weight = jt.Spectrum(*(float(c) for c in self.irradiance))
+        return ds, jt.Spectrum(dr.select(active, weight, 0.0))
+
+    def pdf_direction(self, it, ds, active=True):
+        return dr.zeros(jt.Float, dr.width(ds.pdf))
+
+    def eval(self, si, active=True):
+        return dr.zeros(jt.Spectrum, dr.width(si.t))
+
+    def __repr__(self):
+        return f"DirectionalLight(direction={self.direction.tolist()}, irradiance={self.irradiance.tolist()})"

@@ -1,0 +1,64 @@
+"""Directional area light: a shape that emits only along its normal, as Mitsuba's
+``directionalarea`` (src/emitters/directionalarea.cpp).
+
+Each point emits ``radiance`` E (W/m² through a surface facing the normal) in exactly
+one direction, its normal: a delta direction, so a ray almost surely never sees it
+(``eval`` is 0) and a reference point almost surely does not lie on the emitted ray
+(``sample_direction`` fails, pdf 0). In a path tracer it therefore contributes nothing;
+Mitsuba lights the scene with it only in light tracing (sample_ray, weight E·A). Its
+power is Φ = E A, so ``radiance`` may be given as ``power``, ``lumens`` or ``lux``.
+"""
+from __future__ import annotations
+
+import drjit as dr
+
+from .. import jit as jt
+from ..errors import SceneError
+from ..interaction import zero_direction_sample
+from ..registry import register
+from .base import Emitter, EmitterFlags
+from .units import read_emission
+
+
+@register("emitter", "directionalarea")
+class DirectionalAreaLight(Emitter):
+    is_area = True
+    flags = int(EmitterFlags.Surface | EmitterFlags.DeltaDirection)
+
+    def __init__(self, props):
+        self._read_common(props)
+        if props.has("to_world"):
+            props.error("a directionalarea light takes its transform from its shape: "
+                        "'to_world' is not allowed")
+        self._emission = read_emission(props, "radiance", quantity="irradiance")
+        self._location = props.location
+        self.shape = None
+        self.area = None
+        self.radiance = None
+
+    def set_shape(self, shape) -> None:
+        if self.shape is not None and self.shape is not shape:
+            raise SceneError("a directionalarea emitter can be attached to one shape only", self._location)
+        self.shape = shape
+
+    def set_scene(self, scene) -> None:
+        """The shape's area is known once the scene has built it: resolve the radiance."""
+        self.area = self.shape.surface_area()
+        self.radiance = self._emission.resolve(self.area)
+        if self.radiance.is_constant and (self.radiance.value < 0).any():
+            raise SceneError(f"radiance {self.radiance.value.tolist()} is negative", self._location)
+        if not self.radiance.is_constant:
+            self.flags = int(self.flags | EmitterFlags.SpatiallyVarying)
+
+    def sample_direction(self, it, sample, active=True):
+        n = dr.width(sample)
+        return zero_direction_sample(n), dr.zeros(jt.Spectrum, n)
+
+    def pdf_direction(self, it, ds, active=True):
+        return dr.zeros(jt.Float, dr.width(ds.pdf))
+
+    def eval(self, si, active=True):
+        return dr.zeros(jt.Spectrum, dr.width(si.t))
+
+    def __repr__(self):
+        return f"DirectionalAreaLight(radiance={self.radiance!r})"

@@ -1,0 +1,198 @@
+"""Environment map: radiance from every direction, looked up in a latitude-longitude image.
+
+Conventions of Mitsuba's ``envmap`` (src/emitters/envmap.cpp), in the emitter's frame:
+
+* +Y is up. Image coordinates (u, v) ∈ [0, 1]² (u to the right, v down the image) map to
+  θ = π v, φ = 2π u and d = (sin φ sin θ, cos θ, −cos φ sin θ); so v = 0 is the zenith,
+  and u = 0 looks along −Z.
+* A W×H image is looked up bilinearly with texel centres at u = (i + ½)/W (periodic in φ)
+  and rows at v = j/(H − 1) (row 0 at the zenith, row H − 1 at the nadir, clamped).
+* Directions are sampled from a bilinear density on a (W + 1)×H grid whose vertex (i, j)
+  carries luminance(texel (i mod W, j)) · sin θ_j, θ_j = π j/(H − 1), drawn by hierarchical
+  warping (pbr.distribution2d) and shifted by half a texel in u. With the Jacobian of the
+  map, dω = 2π² sin θ du dv, the solid-angle density is p(u, v) / (2π² sin θ).
+* Images narrower than 2 or lower than 3 texels are padded by repeating the last column/row.
+
+``nits`` (pbr's extension, instead of ``scale``) sets the mean luminance of the map over
+the sphere of directions, (1/4π) ∫ K_m Y(L(ω)) dω, in cd/m².
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import drjit as dr
+import numpy as np
+
+from .. import jit as jt
+from ..distribution2d import Hierarchical2D
+from ..image import read_image
+from ..interaction import DirectionSample
+from ..ray import RAY_EPSILON
+from ..registry import register
+from .base import Emitter, EmitterFlags
+from .units import K_M, LUMINANCE_WEIGHTS
+
+INV_2PI2 = 1.0 / (2.0 * math.pi ** 2)     # du dv = dω / (2π² sin θ)
+LINEAR_FORMATS = (".exr", ".hdr", ".rgbe", ".pic")
+
+
+def direction_to_uv(d):
+    """(u, v) of a local direction: u = atan2(x, −z)/2π (in [−½, ½]), v = acos(y)/π."""
+    return jt.Array2f(dr.atan2(d.x, -d.z) * dr.inv_two_pi, dr.safe_acos(d.y) * dr.inv_pi)
+
+
+def uv_to_direction(uv):
+    """-> (local direction, 1 / max(sin θ, ε))."""
+    sin_theta, cos_theta = dr.sincos(uv.y * dr.pi)
+    sin_phi, cos_phi = dr.sincos(uv.x * dr.two_pi)
+    inv_sin_theta = dr.rcp(dr.maximum(sin_theta, dr.epsilon(jt.Float)))
+    return jt.Array3f(sin_phi * sin_theta, cos_theta, -cos_phi * sin_theta), inv_sin_theta
+
+
+def rotation(props, transform):
+    """(world→local, local→world) 3×3 rows of a to_world that must be a rotation."""
+    r = transform.matrix[:3, :3]
+    if np.abs(r @ r.T - np.eye(3)).max() > 1e-3:
+        props.error(f"to_world of an envmap must be a rotation, got linear part {r.tolist()}")
+    return r.T.tolist(), r.tolist()
+
+
+def read_texels(props, path: str) -> np.ndarray:
+    """(H, W, 3) float32 linear RGB of an EXR/HDR file; grey images are replicated."""
+    if Path(path).suffix.lower() not in LINEAR_FORMATS:
+        props.error(f"envmap '{path}': expected a linear EXR or HDR image")
+    image = read_image(path)
+    if image.channels[:3] == ("R", "G", "B"):
+        rgb = image.array[:, :, :3]
+    elif image.channels[0] == "Y":
+        rgb = np.repeat(image.array[:, :, :1], 3, axis=2)
+    else:
+        props.error(f"envmap '{path}': needs R, G, B or Y channels, has {', '.join(image.channels)}")
+    bad = ~np.isfinite(rgb) | (rgb < 0)
+    if bad.any():
+        y, x, _ = np.argwhere(bad)[0]
+        props.error(f"envmap '{path}': {int(bad.any(axis=2).sum())} texel(s) are negative or not "
+                    f"finite, e.g. ({x}, {y}) = {rgb[y, x].tolist()}")
+    h, w = rgb.shape[:2]
+    rgb = np.pad(rgb, ((0, max(3 - h, 0)), (0, max(2 - w, 0)), (0, 0)), mode="edge")
+    return np.ascontiguousarray(rgb, dtype=np.float32)
+
+
+@register("emitter", "envmap")
+class EnvironmentMap(Emitter):
+    flags = int(EmitterFlags.Infinite | EmitterFlags.SpatiallyVarying)
+
+    def __init__(self, props):
+        self._read_common(props)
+        if props.has("bitmap"):
+            props.error("'bitmap' (an in-memory Mitsuba Bitmap) is not supported: give 'filename'")
+        self.filename = props.get_path("filename")
+        texels = read_texels(props, self.filename)
+        self.height, self.width = texels.shape[:2]
+        self.mis_compensation = props.get_bool("mis_compensation", False)
+        self.to_local, self.to_world = rotation(props, props.get_transform("to_world"))
+
+        # Storage with a halo column on each side (the opposite edge's texels): with clamped
+        # addressing, interpolation across u = 0 is then periodic.
+        halo = np.concatenate([texels[:, -1:], texels, texels[:, :1]], axis=1)
+        self.texture = jt.Texture2f(jt.TensorXf(halo), use_accel=False,
+                                    filter_mode=dr.FilterMode.Linear, wrap_mode=dr.WrapMode.Clamp)
+        self.distribution = Hierarchical2D(self._sampling_grid(texels),
+                                           f"{props.location}: envmap '{self.filename}'")
+        self.half_texel = 0.5 / self.width
+
+        if props.has("nits") and props.has("scale"):
+            props.error("give either 'scale' or 'nits' (the mean luminance), not both")
+        self.scale = 1.0
+        if props.has("nits"):
+            nits = props.get_float("nits", min=0.0)
+            mean = self.mean_luminance()
+            if not mean > 0:
+                props.error(f"envmap '{self.filename}' is black: 'nits' cannot scale it")
+            self.scale = nits / mean
+        else:
+            self.scale = props.get_float("scale", 1.0, min=0.0)
+        self.bsphere = (np.zeros(3), 1.0)   # Mitsuba's default until set_scene
+
+    def _sampling_grid(self, texels: np.ndarray) -> np.ndarray:
+        """(H, W + 1) grid: luminance of texel (i mod W, j), less the MIS offset, times sin θ_j."""
+        lum = (texels[:, :, 0] * np.float32(LUMINANCE_WEIGHTS[0])
+               + texels[:, :, 1] * np.float32(LUMINANCE_WEIGHTS[1])
+               + texels[:, :, 2] * np.float32(LUMINANCE_WEIGHTS[2]))
+        lum = np.concatenate([lum, lum[:, :1]], axis=1)
+        if self.mis_compensation:
+            # Karlík et al. 2019, "MIS compensation": sample max(L − mean L, 0), unless the
+            # map is nearly constant (mean − min ≤ 1 % of the mean).
+            mean = np.float32(np.mean(lum[:, :-1], dtype=np.float64))
+            if mean - lum[:, :-1].min() > 0.01 * mean:
+                lum = np.maximum(lum - mean, np.float32(0))
+        theta_step = np.float32(1) / np.float32(self.height - 1) * np.float32(math.pi)
+        theta = np.arange(self.height, dtype=np.float32) * theta_step
+        # Dr.Jit's float32 sine, as Mitsuba's; float32 π exceeds π: the nadir's −9e-8 is kept at 0
+        sin_theta = np.maximum(np.asarray(dr.sin(jt.Float(theta)), dtype=np.float32), np.float32(0))
+        return lum * sin_theta[:, None]
+
+    def mean_luminance(self) -> float:
+        """(1/4π) ∫ K_m Y(L(ω)) dω in cd/m², by the midpoint rule on 8× the texel grid in (u, v)."""
+        nu, nv = 8 * self.width, 8 * (self.height - 1)
+        u, v = np.meshgrid((np.arange(nu) + 0.5) / nu, (np.arange(nv) + 0.5) / nv)
+        rgb = self.lookup(jt.Array2f(u.ravel().astype(np.float32), v.ravel().astype(np.float32)))
+        Y = np.asarray(dr.fma(rgb.x, LUMINANCE_WEIGHTS[0],
+                              dr.fma(rgb.y, LUMINANCE_WEIGHTS[1], rgb.z * LUMINANCE_WEIGHTS[2])))
+        # (1/4π) ∫∫ Y 2π² sin θ du dv = (π/2) mean(Y sin θ)
+        return float(K_M * self.scale * 0.5 * math.pi * np.mean(Y * np.sin(math.pi * v.ravel())))
+
+    def set_scene(self, scene) -> None:
+        center, radius = scene.bounding_sphere()
+        self.bsphere = (np.asarray(center, dtype=np.float64),
+                        max(RAY_EPSILON, radius * (1.0 + RAY_EPSILON)))
+
+    # ------------------------------------------------------------------ lookups
+    def lookup(self, uv, active=True, scale: float = 1.0):
+        """Bilinear texel value at uv: u periodic, v clamped to [0, 1]."""
+        u = uv.x - dr.floor(uv.x)
+        v = dr.clip(uv.y, 0.0, 1.0)
+        w, h = float(self.width), float(self.height)
+        # texel-centred u over the W real columns (after the leading halo), rows at v (H − 1)
+        pos = jt.Array2f(dr.fma(u, w, 1.0) / (w + 2.0), dr.fma(v, h - 1.0, 0.5) / h)
+        c = self.texture.eval(pos, active)
+        return jt.Spectrum(c[0], c[1], c[2]) * scale
+
+    def _local(self, m, v):
+        return jt.Array3f(*(m[i][0] * v.x + m[i][1] * v.y + m[i][2] * v.z for i in range(3)))
+
+    # ----------------------------------------------------------------- emitter
+    def eval(self, si, active=True):
+        """L arriving along the ray: looked up at its direction ray.d = −si.wi."""
+        uv = direction_to_uv(self._local(self.to_local, -si.wi))
+        return jt.Spectrum(dr.select(active, self.lookup(uv, active, self.scale), 0.0))
+
+    def sample_direction(self, it, sample, active=True):
+        uv, pdf_uv = self.distribution.sample(sample, active)
+        uv = jt.Array2f(uv.x + self.half_texel, uv.y)
+        active = active & (pdf_uv > 0)
+        d_local, inv_sin_theta = uv_to_direction(uv)
+        d = self._local(self.to_world, d_local)
+        center, radius = self.bsphere
+        # far enough to cross the scene, also from reference points outside it (the sensor)
+        dist = 2.0 * dr.maximum(radius, dr.norm(it.p - jt.Array3f(*(float(x) for x in center))))
+        pdf = dr.select(active, pdf_uv * inv_sin_theta * INV_2PI2, 0.0)
+        n = dr.width(pdf)
+        ds = DirectionSample(dr.fma(d, dist, it.p), -d, d, dist, pdf, dr.zeros(jt.Bool, n),
+                             dr.full(jt.UInt32, self.index, n))
+        weight = self.lookup(uv, active, self.scale) / dr.select(active, pdf, 1.0)
+        return ds, jt.Spectrum(dr.select(active, weight, 0.0))
+
+    def pdf_direction(self, it, ds, active=True):
+        d = self._local(self.to_local, ds.d)
+        uv = direction_to_uv(d)
+        uv = jt.Array2f(uv.x - self.half_texel, uv.y)
+        uv = uv - dr.floor(uv)
+        inv_sin_theta = dr.rsqrt(dr.maximum(dr.square(d.x) + dr.square(d.z),
+                                            dr.square(dr.epsilon(jt.Float))))
+        pdf = self.distribution.eval(uv, active) * inv_sin_theta * INV_2PI2
+        return dr.select(active, pdf, 0.0)
+
+    def __repr__(self):
+        return f"EnvironmentMap({self.filename!r}, {self.width}x{self.height}, scale={self.scale})"

@@ -1,0 +1,67 @@
+"""Point light: radiant intensity I (W/sr) from one point, equal in all directions.
+
+As Mitsuba's ``point``: a delta position, never hit by rays, reached by emitter sampling
+only. Seen from x, the light at p is sampled with weight I / |p − x|² (radiance/pdf) along
+d = (p − x)/|p − x| with pdf 1. ``intensity`` may instead be given as ``power``
+(Φ = 4π I), ``lumens`` or ``candela`` (pbr.emitters.units).
+"""
+from __future__ import annotations
+
+import drjit as dr
+
+from .. import jit as jt
+from ..interaction import DirectionSample
+from ..registry import register
+from .base import Emitter, EmitterFlags
+from .units import ISOTROPIC, read_emission
+
+
+def constant_rgb(props, texture, name: str):
+    """The (3,) value of a texture that must be constant and non-negative."""
+    if not texture.is_constant:
+        props.error(f"'{name}' cannot vary spatially (a {type(texture).__name__} texture was given)")
+    if (texture.value < 0).any():
+        props.error(f"'{name}' = {texture.value.tolist()} is negative")
+    return texture.value
+
+
+def broadcast(v, n: int):
+    """A Python-constant 3-vector as a jt.Array3f of width n."""
+    return jt.Array3f(*(dr.full(jt.Float, float(c), n) for c in v))
+
+
+@register("emitter", "point")
+class PointLight(Emitter):
+    flags = int(EmitterFlags.DeltaPosition)
+
+    def __init__(self, props):
+        self._read_common(props)
+        if props.has("position") and props.has("to_world"):
+            props.error("give either 'position' or 'to_world', not both")
+        if props.has("position"):
+            self.position = props.get_point("position")
+        else:
+            self.position = props.get_transform("to_world").translation
+        emission = read_emission(props, "intensity").resolve(ISOTROPIC)
+        self.intensity = constant_rgb(props, emission, "intensity")
+
+    def sample_direction(self, it, sample, active=True):
+        n = dr.width(it.p)
+        p = broadcast(self.position, n)
+        d = p - it.p
+        dist2 = dr.squared_norm(d)
+        inv_dist = dr.rsqrt(dist2)
+        ds = DirectionSample(p, dr.zeros(jt.Array3f, n), d * inv_dist, dr.sqrt(dist2),
+                             dr.full(jt.Float, 1.0, n), dr.full(jt.Bool, True, n),
+                             dr.full(jt.UInt32, self.index, n))
+        weight = jt.Spectrum(*(float(c) for c in self.intensity)) * dr.square(inv_dist)
+        return ds, jt.Spectrum(dr.select(active, weight, 0.0))
+
+    def pdf_direction(self, it, ds, active=True):
+        return dr.zeros(jt.Float, dr.width(ds.pdf))
+
+    def eval(self, si, active=True):
+        return dr.zeros(jt.Spectrum, dr.width(si.t))
+
+    def __repr__(self):
+        return f"PointLight(position={self.position.tolist()}, intensity={self.intensity.tolist()})"

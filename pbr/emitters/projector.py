@@ -1,0 +1,96 @@
+"""Projector: a pinhole that projects an ``irradiance`` image into the scene, as Mitsuba's
+``projector`` (src/emitters/projector.cpp); the reciprocal of the perspective camera.
+
+In the frame of ``to_world`` the pinhole sits at the origin looking along +z; a point
+x_l = (x, y, z), z > 0, lies on image position (as the camera's film, x right, y down)
+
+    uv = (½ (1 − x / (z tan(fov_x/2))), ½ (1 − y / (z tan(fov_y/2)))),  tan(fov_y/2) = tan(fov_x/2)/aspect,
+
+with aspect = W/H of the image (1 for a constant). It receives, with pdf 1 along
+d = (p − x)/|p − x|, the weight π s E(uv) / (z² cos θ), cos θ = −n·d with the optical
+axis n: the irradiance on the plane z = 1 is then π s E (``scale`` s), and the power
+Φ = π s ∫ E dA over the image rectangle, of area A = 4 tan(fov_x/2) tan(fov_y/2).
+``irradiance`` may be given as ``power``, ``lumens`` or ``lux`` (the illuminance π s E on
+the plane z = 1) for a constant image. A delta position: never hit by rays.
+"""
+from __future__ import annotations
+
+import math
+
+import drjit as dr
+import numpy as np
+
+from .. import jit as jt
+from ..interaction import DirectionSample
+from ..registry import register
+from ..sensors.perspective import horizontal_fov
+from .base import Emitter, EmitterFlags
+from .point import broadcast
+from .spot import apply, lookup_interaction
+from .units import read_emission
+
+
+def texture_resolution(texture) -> tuple[int, int]:
+    """(W, H) of an image texture; (1, 1) for any other (Mitsuba's Texture::resolution)."""
+    return (int(getattr(texture, "width", 1)), int(getattr(texture, "height", 1)))
+
+
+@register("emitter", "projector")
+class Projector(Emitter):
+    flags = int(EmitterFlags.DeltaPosition)
+
+    def __init__(self, props):
+        self._read_common(props)
+        to_world = props.get_transform("to_world")
+        r = to_world.matrix[:3, :3]
+        if np.abs(r @ r.T - np.eye(3)).max() > 1e-3:
+            props.error("to_world of a projector must be a rotation and translation, "
+                        f"got linear part {r.tolist()}")
+        self.position = to_world.translation
+        self.axis = r[:, 2]
+        self.to_local = r.T.tolist()
+        self.scale = props.get_float("scale", 1.0, min=0.0)
+
+        emission = read_emission(props, "irradiance")
+        if emission.unit:
+            resolution = (1, 1)
+        else:
+            resolution = texture_resolution(emission.texture)
+        self.aspect = resolution[0] / resolution[1]
+        self.x_fov = horizontal_fov(props, self.aspect)
+        self._tan_x = math.tan(math.radians(0.5 * self.x_fov))
+        self._tan_y = self._tan_x / self.aspect
+        self.image_area = 4.0 * self._tan_x * self._tan_y            # at z = 1
+        self.irradiance = emission.resolve(math.pi * self.scale * self.image_area,
+                                           photometric_factor=math.pi * self.scale)
+        if self.irradiance.is_constant and (self.irradiance.value < 0).any():
+            props.error(f"irradiance {self.irradiance.value.tolist()} is negative")
+
+    def sample_direction(self, it, sample, active=True):
+        n = dr.width(it.p)
+        p = broadcast(self.position, n)
+        local = apply(self.to_local, it.p - p)
+        uv = jt.Array2f(0.5 - 0.5 * local.x / (local.z * self._tan_x),
+                        0.5 - 0.5 * local.y / (local.z * self._tan_y))
+        lit = active & (uv.x >= 0) & (uv.x <= 1) & (uv.y >= 0) & (uv.y <= 1) & (local.z > 0)
+        spec = self.irradiance.eval(lookup_interaction(p, uv), lit)
+
+        d = p - it.p
+        dist = dr.sqrt(dr.squared_norm(d))
+        d = d * dr.rcp(dist)
+        axis = broadcast(self.axis, n)
+        ds = DirectionSample(p, axis, d, dist, dr.select(lit, 1.0, 0.0), dr.full(jt.Bool, True, n),
+                             dr.full(jt.UInt32, self.index, n))
+        # z² cos θ = dist² cos³ θ: irradiance π s E on the plane z = 1
+        weight = spec * (math.pi * self.scale / (dr.square(local.z) * -dr.dot(axis, d)))
+        return ds, jt.Spectrum(dr.select(lit, weight, 0.0))
+
+    def pdf_direction(self, it, ds, active=True):
+        return dr.zeros(jt.Float, dr.width(ds.pdf))
+
+    def eval(self, si, active=True):
+        return dr.zeros(jt.Spectrum, dr.width(si.t))
+
+    def __repr__(self):
+        return (f"Projector(position={self.position.tolist()}, x_fov={self.x_fov:.6g}, "
+                f"scale={self.scale}, irradiance={self.irradiance!r})")

@@ -1,0 +1,119 @@
+"""Spot light: a point light at the origin of ``to_world`` shining along its +z axis.
+
+As Mitsuba's ``spot`` (src/emitters/spot.cpp): at angle θ from the axis the intensity is
+I · falloff(θ), with
+
+    falloff = 1                      for θ ≤ β          (beam_width, default 3/4 of θc)
+            = (θc − θ) / (θc − β)    for β < θ < θc     (cutoff_angle θc, default 20°)
+            = 0                      beyond,
+
+optionally times a ``texture`` projected along the axis at
+uv = (½ + ½ x/(z tan θc), ½ + ½ y/(z tan θc)) of the local direction. A delta position:
+sampled with pdf 1, never hit. ``intensity`` may instead be given as ``power``
+(Φ = I ∫ falloff dω), ``lumens`` or ``candela`` (pbr.emitters.units).
+"""
+from __future__ import annotations
+
+import math
+
+import drjit as dr
+import numpy as np
+
+from .. import jit as jt
+from ..frame import Frame
+from ..interaction import INVALID, DirectionSample, SurfaceInteraction
+from ..registry import register
+from .base import Emitter, EmitterFlags
+from .point import broadcast, constant_rgb
+from .units import read_emission, spot_solid_angle
+
+
+def lookup_interaction(p, uv) -> SurfaceInteraction:
+    """A surface interaction carrying only a position and uv: what a texture lookup needs."""
+    n = dr.width(uv)
+    z3 = dr.zeros(jt.Array3f, n)
+    return SurfaceInteraction(dr.zeros(jt.Float, n), p, z3, Frame(z3, z3, z3), uv, z3, z3,
+                              dr.full(jt.UInt32, INVALID, n), dr.zeros(jt.UInt32, n))
+
+
+def apply(m, v):
+    """m · v for a Python-constant 3×3 matrix (rows)."""
+    return jt.Array3f(*(m[i][0] * v.x + m[i][1] * v.y + m[i][2] * v.z for i in range(3)))
+
+
+@register("emitter", "spot")
+class SpotLight(Emitter):
+    flags = int(EmitterFlags.DeltaPosition)
+
+    def __init__(self, props):
+        self._read_common(props)
+        to_world = props.get_transform("to_world")
+        self.position = to_world.translation
+        self.to_local = to_world.inverse[:3, :3].tolist()
+
+        self.cutoff_angle = props.get_float("cutoff_angle", 20.0, min=0.0, max=180.0, min_exclusive=True)
+        self.beam_width = props.get_float("beam_width", float(np.float32(self.cutoff_angle) * 3 / 4), min=0.0)
+        if self.beam_width > self.cutoff_angle:
+            props.error(f"beam_width {self.beam_width} exceeds cutoff_angle {self.cutoff_angle}")
+        self.texture = props.get_texture("texture", None)
+        if self.texture is not None:
+            if self.texture.is_constant:
+                props.error("'texture' must vary spatially (e.g. a bitmap); fold a constant into 'intensity'")
+            if self.cutoff_angle >= 90.0:
+                props.error(f"a textured spot needs cutoff_angle < 90, got {self.cutoff_angle}")
+            self.flags = int(EmitterFlags.DeltaPosition | EmitterFlags.SpatiallyVarying)
+
+        emission = read_emission(props, "intensity")
+        why = "the power of a textured spot depends on its texture: give 'intensity' or 'candela'"
+        power_factor = None if self.texture is not None else spot_solid_angle(self.cutoff_angle,
+                                                                               self.beam_width)
+        self.intensity = constant_rgb(props, emission.resolve(power_factor, no_flux=why), "intensity")
+
+        # In float32, as Mitsuba: θc − θ near the cutoff is sensitive to the rounding of θc.
+        f32 = np.float32
+        cutoff = f32(self.cutoff_angle) * f32(math.pi / 180.0)
+        beam = f32(self.beam_width) * f32(math.pi / 180.0)
+        self._cutoff_rad = float(cutoff)
+        self._cos_cutoff = float(np.cos(cutoff))
+        self._cos_beam = float(np.cos(beam))
+        self._inv_transition = float(f32(1.0) / (cutoff - beam)) if cutoff > beam else math.inf
+        self._uv_factor = float(np.tan(cutoff))
+
+    def falloff(self, local_d):
+        """Beam profile in [0, 1] of a local direction (any length)."""
+        cos_theta = dr.normalize(local_d).z
+        ramp = (self._cutoff_rad - dr.acos(cos_theta)) * self._inv_transition
+        beam = dr.select(cos_theta >= self._cos_beam, 1.0, ramp)
+        return dr.select(cos_theta > self._cos_cutoff, beam, 0.0)
+
+    def direction_to_uv(self, local_d):
+        k = 0.5 / self._uv_factor
+        return jt.Array2f(0.5 + k * local_d.x / local_d.z, 0.5 + k * local_d.y / local_d.z)
+
+    def sample_direction(self, it, sample, active=True):
+        n = dr.width(it.p)
+        p = broadcast(self.position, n)
+        d = p - it.p
+        dist = dr.norm(d)
+        inv_dist = dr.rcp(dist)
+        d = d * inv_dist
+        ds = DirectionSample(p, dr.zeros(jt.Array3f, n), d, dist, dr.full(jt.Float, 1.0, n),
+                             dr.full(jt.Bool, True, n), dr.full(jt.UInt32, self.index, n))
+        local_d = apply(self.to_local, -d)
+        falloff = self.falloff(local_d)
+        lit = active & (falloff > 0)
+        radiance = jt.Spectrum(*(float(c) for c in self.intensity))
+        if self.texture is not None:
+            radiance = radiance * self.texture.eval(lookup_interaction(p, self.direction_to_uv(local_d)), lit)
+        weight = radiance * (falloff * dr.square(inv_dist))
+        return ds, jt.Spectrum(dr.select(lit, weight, 0.0))
+
+    def pdf_direction(self, it, ds, active=True):
+        return dr.zeros(jt.Float, dr.width(ds.pdf))
+
+    def eval(self, si, active=True):
+        return dr.zeros(jt.Spectrum, dr.width(si.t))
+
+    def __repr__(self):
+        return (f"SpotLight(position={self.position.tolist()}, intensity={self.intensity.tolist()}, "
+                f"cutoff_angle={self.cutoff_angle}, beam_width={self.beam_width})")

@@ -1,0 +1,217 @@
+"""Lights specified in physical units: power, photometric quantities, colour temperature.
+
+pbr renders linear sRGB as Mitsuba's RGB variants. The luminance of an RGB value c,
+Y(c) = 0.212671 R + 0.715160 G + 0.072169 B (CIE Y of linear sRGB), is its
+V(λ)-weighted radiometric value, so its photometric value is
+
+    Q_v = K_m · Y(c),    K_m = 683 lm/W (V(555 nm) = 1)
+
+(cd/m² from radiance, lx from irradiance, cd from intensity, lm from power: the
+convention of pbr/measure.py). A radiant amount of light Q_e (watts, counted over the
+CIE range 360–830 nm) has Q_v = K · Q_e, K = K_m ∫V S dλ / ∫S dλ the luminous efficacy of
+its spectrum S. The spectrum is a blackbody where a ``temperature`` is given; an RGB
+colour is taken to have the spectrum of D65, Mitsuba's white (exact for greys, an
+approximation for saturated colours, whose spectra an RGB value does not determine).
+V(λ) is the CIE 1924 photopic luminous efficiency function from colour-science.
+
+Every light takes, besides its Mitsuba parameter (``intensity``, ``radiance`` or
+``irradiance``), at most one of
+
+    power [W] | lumens [lm] | candela (intensity) / nits (radiance) / lux (irradiance)
+
+and optionally ``temperature`` [K] instead of an RGB value. With an amount, the Mitsuba
+parameter (if given) only sets the colour: it is rescaled to the amount. A temperature
+alone gives the blackbody's colour with luminance Y = 1 (as bright as RGB (1, 1, 1)).
+The amount becomes the Mitsuba value through the light's geometry, Φ = G · Q, with
+
+    point:   G = 4π                 (Φ = 4π I)
+    spot:    G = ∫ falloff dω       (spot_solid_angle)
+    area:    G = π A                (one-sided Lambertian: Φ = π L A)
+    directionalarea: G = A          (Φ = E A)
+
+Lights without a finite total power (directional, constant, envmap) reject power and lumens.
+"""
+from __future__ import annotations
+
+import functools
+import math
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import SceneError
+from ..scene import spectrum as spectra
+from ..textures.constant import ConstantTexture
+
+K_M = 683.0                                          # lm/W at 555 nm
+LUMINANCE_WEIGHTS = (0.212671, 0.715160, 0.072169)   # Y of linear sRGB (Mitsuba's luminance())
+WAVELENGTHS = np.arange(360.0, 831.0, 1.0)           # nm: the CIE range, 1 nm steps
+
+#: Photometric parameter and unit of each Mitsuba emission parameter.
+PHOTOMETRIC = {"intensity": ("candela", "cd"), "radiance": ("nits", "cd/m²"),
+               "irradiance": ("lux", "lx")}
+
+
+# ------------------------------------------------------------------ photometry
+
+def luminance(rgb) -> float:
+    """Y of a linear sRGB value."""
+    return float(np.dot(np.asarray(rgb, dtype=np.float64), LUMINANCE_WEIGHTS))
+
+
+def photometric(rgb) -> float:
+    """K_m · Y: cd, cd/m², lx or lm of an intensity, radiance, irradiance or power."""
+    return K_M * luminance(rgb)
+
+
+def photopic_efficiency(wavelengths) -> np.ndarray:
+    """V(λ), the CIE 1924 photopic luminous efficiency function (0 outside 360–830 nm)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")                # colour warns about matplotlib
+        import colour
+    v = colour.colorimetry.SDS_LEFS_PHOTOPIC["CIE 1924 Photopic Standard Observer"]
+    w = np.asarray(wavelengths, dtype=np.float64)
+    return np.interp(w, v.wavelengths, v.values, left=0.0, right=0.0)
+
+
+def luminous_efficacy(wavelengths, spectrum) -> float:
+    """K = K_m ∫V S dλ / ∫S dλ in lm/W, by the trapezoidal rule on the samples."""
+    w = np.asarray(wavelengths, dtype=np.float64)
+    s = np.asarray(spectrum, dtype=np.float64)
+    radiant = np.trapezoid(s, w)
+    if not radiant > 0:
+        raise ValueError("luminous efficacy of a spectrum without power")
+    return K_M * np.trapezoid(photopic_efficiency(w) * s, w) / radiant
+
+
+def blackbody(wavelengths, temperature: float) -> np.ndarray:
+    """Planck's spectral radiance B(λ, T) in W/(m²·sr·nm) (colour-science's planck_law)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")                # overflow of exp() at low T: B → 0
+        import colour
+        exitance = colour.colorimetry.planck_law(np.asarray(wavelengths) * 1e-9, temperature)
+    return np.asarray(exitance, dtype=np.float64) * 1e-9 / math.pi
+
+
+@functools.lru_cache(maxsize=None)
+def blackbody_efficacy(temperature: float) -> float:
+    """Luminous efficacy (lm/W, 360–830 nm) of a blackbody at ``temperature`` kelvin."""
+    return luminous_efficacy(WAVELENGTHS, blackbody(WAVELENGTHS, temperature))
+
+
+@functools.lru_cache(maxsize=None)
+def blackbody_colour(temperature: float) -> tuple[np.ndarray, bool]:
+    """Linear sRGB of a blackbody, converted as Mitsuba converts emission spectra, scaled to
+    luminance 1; and whether out-of-gamut (negative) components were clamped."""
+    rgb, clamped = spectra.spectrum_list_to_srgb(WAVELENGTHS, blackbody(WAVELENGTHS, temperature),
+                                                 bounded=False, d65=False)
+    y = luminance(rgb)
+    if not (math.isfinite(y) and y > 0):
+        raise ValueError(f"a blackbody at {temperature} K emits no visible light")
+    return rgb / y, clamped
+
+
+@functools.lru_cache(maxsize=1)
+def rgb_efficacy() -> float:
+    """Luminous efficacy (lm/W, 360–830 nm) given to RGB colours: that of CIE D65."""
+    return luminous_efficacy(WAVELENGTHS, spectra.cie_d65(WAVELENGTHS))
+
+
+# -------------------------------------------------------------------- geometry
+
+ISOTROPIC = 4.0 * math.pi        # sr: Φ = 4π I of a point light
+
+
+def spot_solid_angle(cutoff_deg: float, beam_deg: float) -> float:
+    """∫ falloff dω of Mitsuba's spot: 1 inside the beam β, linear in θ down to 0 at the
+    cutoff θc. 2π ∫ f(θ) sin θ dθ = 2π [1 − (sin θc − sin β) / (θc − β)] (2π (1 − cos θc)
+    when β = θc)."""
+    tc, b = math.radians(cutoff_deg), math.radians(beam_deg)
+    if tc - b < 1e-9:
+        return 2.0 * math.pi * (1.0 - math.cos(tc))
+    return 2.0 * math.pi * (1.0 - (math.sin(tc) - math.sin(b)) / (tc - b))
+
+
+def lambertian_area_factor(area: float) -> float:
+    """m²·sr: Φ = π L A of a one-sided Lambertian emitter of area A."""
+    return math.pi * area
+
+
+# ----------------------------------------------------------------- parameters
+
+@dataclass(frozen=True)
+class Emission:
+    """A light's strength as its parameters give it: a texture in Mitsuba's meaning, or a
+    colour of luminance 1 with an amount (``unit``: 'W', 'lm' or a photometric unit)."""
+    name: str                          # the Mitsuba parameter: 'intensity', 'radiance', ...
+    location: str
+    texture: object = None
+    colour: np.ndarray | None = None
+    efficacy: float = 0.0              # lm/W of the colour's spectrum
+    amount: float = 0.0
+    parameter: str = ""                # 'power', 'lumens' or the photometric parameter
+    unit: str = ""
+
+    def resolve(self, flux_factor: float | None = None, *, photometric_factor: float = 1.0,
+                no_flux: str = ""):
+        """The Mitsuba value as a texture. ``flux_factor`` G: total flux Φ = G · value (None:
+        the light has no finite power; ``no_flux`` says why). ``photometric_factor``: the
+        quantity the photometric unit measures, per unit of the value (1 but for projectors)."""
+        if not self.unit:
+            return self.texture
+        if self.unit in ("W", "lm"):
+            if flux_factor is None:
+                raise SceneError(f"'{self.parameter}' cannot be given: {no_flux}", self.location)
+            if not flux_factor > 0:
+                raise SceneError(f"'{self.parameter}' cannot be met: this light emits no light "
+                                 f"(flux per unit {self.name} is {flux_factor})", self.location)
+            lumens = self.amount * self.efficacy if self.unit == "W" else self.amount
+            q_v = lumens / flux_factor
+        else:
+            if not photometric_factor > 0:
+                raise SceneError(f"'{self.parameter}' cannot be met: this light emits no light",
+                                 self.location)
+            q_v = self.amount / photometric_factor
+        return ConstantTexture(self.colour * (q_v / K_M))
+
+
+def read_emission(props, name: str, quantity: str | None = None, default=1.0) -> Emission:
+    """Read the Mitsuba parameter ``name`` or its physical alternatives (module docstring).
+    ``quantity`` (a PHOTOMETRIC key, default ``name``) is what it measures."""
+    photometric_name, photometric_unit = PHOTOMETRIC[quantity or name]
+    amounts = [k for k in ("power", "lumens", photometric_name) if props.has(k)]
+    if len(amounts) > 1:
+        props.error(f"give at most one of 'power', 'lumens' and '{photometric_name}', "
+                    f"got {', '.join(repr(k) for k in amounts)}")
+    colour = efficacy = None
+    if props.has("temperature"):
+        if props.has(name):
+            props.error(f"give either '{name}' or 'temperature' (its colour), not both")
+        t = props.get_float("temperature", min=0.0, min_exclusive=True)
+        try:
+            colour, clamped = blackbody_colour(t)
+        except ValueError as e:
+            props.error(str(e))
+        if clamped:
+            warnings.warn(f"{props.location}: the colour of a {t} K blackbody is outside sRGB; "
+                          f"clamped to {colour.tolist()}", stacklevel=2)
+        efficacy = blackbody_efficacy(t)
+        if not amounts:
+            return Emission(name, props.location, texture=ConstantTexture(colour))
+    if not amounts:
+        return Emission(name, props.location, texture=props.get_texture(name, default))
+
+    parameter = amounts[0]
+    amount = props.get_float(parameter, min=0.0)
+    if colour is None:
+        tex = props.get_texture(name, default)
+        if not tex.is_constant:
+            props.error(f"'{parameter}' rescales a constant '{name}', but '{name}' is a texture")
+        y = luminance(tex.value)
+        if not y > 0:
+            props.error(f"'{name}' = {tex.value.tolist()} has no luminance for '{parameter}' to scale")
+        colour, efficacy = tex.value / y, rgb_efficacy()
+    unit = {"power": "W", "lumens": "lm"}.get(parameter, photometric_unit)
+    return Emission(name, props.location, colour=colour, efficacy=efficacy, amount=amount,
+                    parameter=parameter, unit=unit)

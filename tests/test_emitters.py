@@ -1,0 +1,420 @@
+"""Emitters (point, spot, directional, directionalarea, projector, envmap) against Mitsuba 3's
+plugins of the same name and parameters, value by value; χ² tests of envmap sampling;
+parameter errors.
+
+Every comparison builds the emitter inside a scene (a sphere of radius 1.5 at (0.2, 0, 0.1)),
+so that set_scene gives both renderers the same bounding sphere, and evaluates both on the
+same reference points and uniform variates. Tolerances (float32 on both sides):
+
+* delta emitters: closed forms evaluated in a slightly different order (and Mitsuba's
+  float32 inverse of to_world): 2e-6 relative. The spot's ramp (θc − θ)/(θc − β) cancels
+  near the cutoff, where float32 acos is off by ~1e-7/sin θ: its falloff is compared with
+  atol 2e-5 (of a maximum of 1);
+* envmap: the hierarchical warp is bit-identical to Mitsuba's (tested on equal data), but
+  its input grid differs from Mitsuba's in ulps (luminance, the nadir row's sin θ kept at 0
+  instead of −9e-8): directions agree to 1e-4 and densities near the bright texel, whose
+  gradient amplifies the position error, to 1e-3 relative; eval and pdf_direction at equal
+  directions to 1e-4 relative (both use float32 atan2/acos on identical inputs).
+
+Spot and projector sample no direction (their position is a delta, ``sample`` is unused),
+so only envmap sampling is χ²-tested; the others are tested to ignore the variates.
+"""
+import math
+
+import drjit as dr
+import mitsuba as mi
+import numpy as np
+import pytest
+
+import pbr
+from pbr import jit as jt
+from pbr.chi2 import ChiSquareTest, SphericalDomain
+from pbr.distribution2d import Hierarchical2D
+from pbr.errors import SceneError
+from pbr.frame import Frame
+from pbr.image import write_exr
+from pbr.interaction import INVALID, DirectionSample, Interaction, SurfaceInteraction
+from pbr.textures.base import Texture
+
+mi.set_variant("llvm_ad_rgb")
+
+N = 4000
+SPHERE = {"type": "sphere", "center": [0.2, 0.0, 0.1], "radius": 1.5}
+LOOKAT = dict(origin=[0.3, 2.5, 0.8], target=[0.0, 0.0, 0.0], up=[0.0, 0.0, 1.0])
+
+
+def lookat():
+    return mi.ScalarTransform4f().look_at(**LOOKAT)
+
+
+# ----------------------------------------------------------------------------- helpers
+
+class Checker(Texture):
+    """Mitsuba's checkerboard with to_uv = scale(4): color0 where frac(4u) > ½ equals frac(4v) > ½."""
+    plugin_category, plugin_name = "texture", "test_checker"
+
+    def __init__(self, c0, c1):
+        self.c0, self.c1 = c0, c1
+
+    def eval(self, si, active=True):
+        uv = si.uv * 4.0
+        upper = (uv - dr.floor(uv)) > 0.5
+        return dr.select(upper.x == upper.y, jt.Spectrum(*self.c0), jt.Spectrum(*self.c1))
+
+
+def mi_checker(c0, c1):
+    return {"type": "checkerboard", "color0": {"type": "rgb", "value": c0},
+            "color1": {"type": "rgb", "value": c1}, "to_uv": mi.ScalarTransform4f().scale([4, 4, 1])}
+
+
+def both_emitters(pbr_params, mi_params=None):
+    """The same emitter in a pbr and a Mitsuba scene (with the scene's bounds set)."""
+    ps = pbr.load_dict({"type": "scene", "light": pbr_params, "ball": SPHERE})
+    ms = mi.load_dict({"type": "scene", "light": mi_params or pbr_params, "ball": SPHERE})
+    return ps.emitters[0], ms.emitters()[0]
+
+
+def reference_points(seed=1, n=N):
+    rng = np.random.default_rng(seed)
+    p = (rng.normal(size=(n, 3)) * 2.0).astype(np.float32)
+    u = rng.random((n, 2)).astype(np.float32)
+    return p, u
+
+
+def pbr_it(p):
+    return Interaction(jt.Array3f(*p.T), dr.zeros(jt.Array3f, len(p)))
+
+
+def mi_it(p):
+    it = dr.zeros(mi.Interaction3f, len(p))
+    it.p = mi.Point3f(*p.T)
+    return it
+
+
+def miss(d):
+    """pbr's interaction of rays along d that leave the scene (wi = −d in world space)."""
+    n = len(d)
+    z3 = dr.zeros(jt.Array3f, n)
+    return SurfaceInteraction(dr.full(jt.Float, dr.inf, n), z3, z3, Frame(z3, z3, z3),
+                              dr.zeros(jt.Array2f, n), z3, jt.Array3f(*(-d).T),
+                              dr.full(jt.UInt32, INVALID, n), dr.zeros(jt.UInt32, n))
+
+
+def mi_miss(d):
+    si = dr.zeros(mi.SurfaceInteraction3f, len(d))
+    si.wi = mi.Vector3f(*(-d).T)
+    return si
+
+
+def unit_directions(n=N, seed=5):
+    d = np.random.default_rng(seed).normal(size=(n, 3))
+    return (d / np.linalg.norm(d, axis=1, keepdims=True)).astype(np.float32)
+
+
+def direction_sample(d):
+    n = len(d)
+    z3 = dr.zeros(jt.Array3f, n)
+    return DirectionSample(z3, z3, jt.Array3f(*d.T), dr.ones(jt.Float, n), dr.zeros(jt.Float, n),
+                           dr.zeros(jt.Bool, n), dr.zeros(jt.UInt32, n))
+
+
+def mi_direction_sample(d):
+    ds = dr.zeros(mi.DirectionSample3f, len(d))
+    ds.d = mi.Vector3f(*d.T)
+    return ds
+
+
+def arr(x):
+    return np.array(x, dtype=np.float64)
+
+
+def assert_close(name, a, b, rtol, atol=0.0):
+    a, b = np.broadcast_arrays(arr(a), arr(b))   # Mitsuba keeps uniform fields at width 1
+    err = np.abs(a - b) - (atol + rtol * np.abs(b))
+    worst = np.unravel_index(np.argmax(err), err.shape)
+    assert err.max() <= 0, f"{name}: pbr {a[worst]} vs Mitsuba {b[worst]} at {worst}"
+
+
+def sample_both(pe, me, seed=1):
+    p, u = reference_points(seed)
+    ds, w = pe.sample_direction(pbr_it(p), jt.Array2f(*u.T))
+    mds, mw = me.sample_direction(mi_it(p), mi.Point2f(*u.T))
+    return p, u, ds, w, mds, mw
+
+
+# ----------------------------------------------------------------- delta emitters
+
+DELTA_CASES = {
+    "point": {"type": "point", "position": [0.3, 2.2, -0.4],
+              "intensity": {"type": "rgb", "value": [1.0, 2.0, 3.0]}},
+    "point_to_world": {"type": "point", "to_world": mi.ScalarTransform4f().translate([-1, 0.5, 2]),
+                       "intensity": {"type": "rgb", "value": [0.5, 0.25, 4.0]}},
+    "spot": {"type": "spot", "to_world": lookat(), "cutoff_angle": 40.0, "beam_width": 25.0,
+             "intensity": {"type": "rgb", "value": [3.0, 2.0, 1.0]}},
+    "spot_default_beam": {"type": "spot", "to_world": lookat(), "cutoff_angle": 55.0},
+    "spot_hard": {"type": "spot", "to_world": lookat(), "cutoff_angle": 30.0, "beam_width": 30.0},
+    "directional": {"type": "directional", "direction": [0.3, -1.0, 0.2],
+                    "irradiance": {"type": "rgb", "value": [1.0, 2.0, 3.0]}},
+    "directional_to_world": {"type": "directional", "to_world": lookat(),
+                             "irradiance": {"type": "rgb", "value": [2.0, 0.5, 1.0]}},
+    "projector": {"type": "projector", "to_world": lookat(), "fov": 50.0, "scale": 1.5,
+                  "irradiance": {"type": "rgb", "value": [1.0, 2.0, 3.0]}},
+    "projector_focal": {"type": "projector", "to_world": lookat(), "focal_length": "28mm"},
+}
+
+
+@pytest.mark.parametrize("name", DELTA_CASES)
+def test_delta_emitter_matches_mitsuba(name):
+    pe, me = both_emitters(DELTA_CASES[name])
+    p, u, ds, w, mds, mw = sample_both(pe, me)
+    for field in ("p", "n", "d", "dist", "pdf"):
+        scale = np.abs(arr(getattr(mds, field))).max()
+        assert_close(f"{name} ds.{field}", getattr(ds, field), getattr(mds, field), 2e-6, 2e-6 * scale)
+    assert np.all(arr(ds.delta)) and np.all(arr(mds.delta))
+    if name.startswith("spot"):      # compare the falloff: the weight without I / dist²
+        i = arr(pe.intensity)[:, None] / arr(ds.dist) ** 2
+        assert_close(f"{name} falloff", arr(w) / i, arr(mw) / i, 2e-6, 2e-5)
+    else:
+        assert_close(f"{name} weight", w, mw, 2e-6, 1e-7 * np.abs(arr(mw)).max())
+    assert np.any(arr(mw) > 0) and (not name.startswith(("spot", "projector")) or np.any(arr(mw) == 0)), \
+        "the reference points must see the light lit and (spot, projector) unlit"
+    # delta emitters have no density and are never hit
+    assert not np.any(arr(pe.pdf_direction(pbr_it(p), ds)))
+    assert not np.any(arr(me.pdf_direction(mi_it(p), mds)))
+    d = unit_directions()
+    assert not np.any(arr(pe.eval(miss(d))))
+    # the variates are unused
+    ds2, w2 = pe.sample_direction(pbr_it(p), jt.Array2f(*(1.0 - u).T))
+    assert np.array_equal(arr(w2), arr(w)) and np.array_equal(arr(ds2.d), arr(ds.d))
+
+
+@pytest.mark.parametrize("kind", ["spot", "projector"])
+def test_textured_emitter_matches_mitsuba(kind):
+    c0, c1 = [0.9, 0.5, 0.1], [0.1, 0.3, 0.8]
+    params = {"spot": {"type": "spot", "to_world": lookat(), "cutoff_angle": 35.0,
+                       "intensity": {"type": "rgb", "value": [2.0, 2.0, 2.0]}},
+              "projector": {"type": "projector", "to_world": lookat(), "fov": 40.0}}[kind]
+    name = "texture" if kind == "spot" else "irradiance"
+    pe, me = both_emitters({**params, name: Checker(c0, c1)}, {**params, name: mi_checker(c0, c1)})
+    p, u, ds, w, mds, mw = sample_both(pe, me)
+    lit = arr(mw).max(axis=0) > 0
+    assert lit.sum() > 100
+    # both colours of the checkerboard must appear among the lit points
+    hue = arr(mw)[0, lit] > arr(mw)[2, lit]
+    assert hue.any() and (~hue).any()
+    i = 1.0 / arr(ds.dist) ** 2
+    assert_close(f"{kind} weight · dist²", arr(w) / i, arr(mw) / i, 1e-5, 4e-5)
+
+
+def test_directionalarea_matches_mitsuba():
+    shape = {"type": "rectangle", "emitter": {"type": "directionalarea",
+                                              "radiance": {"type": "rgb", "value": [1.0, 2.0, 3.0]}}}
+    ps = pbr.load_dict({"type": "scene", "light": shape})
+    ms = mi.load_dict({"type": "scene", "light": shape})
+    pe, me = ps.emitters[0], ms.emitters()[0]
+    assert pe.is_area and pe.shape is ps.shapes[0] and pe.area == pytest.approx(4.0)
+    p, u, ds, w, mds, mw = sample_both(pe, me)
+    for a, b in ((ds.pdf, mds.pdf), (w, mw)):
+        assert not np.any(arr(a)) and not np.any(arr(b))
+    assert not np.any(arr(pe.pdf_direction(pbr_it(p), ds)))
+    assert not np.any(arr(pe.eval(miss(unit_directions()))))
+    assert pe.flags == int(me.flags())
+
+
+@pytest.mark.parametrize("name", ["point", "spot", "directional", "projector"])
+def test_flags_match_mitsuba(name):
+    pe, me = both_emitters(DELTA_CASES[name])
+    assert pe.flags == int(me.flags())
+    assert not pe.is_environment()
+
+
+# -------------------------------------------------------------------------- envmap
+
+def make_envmap(path, width=32, height=16):
+    """A smooth sky with a coloured gradient and one bright texel (a 'sun')."""
+    y, x = np.mgrid[0:height, 0:width]
+    img = np.empty((height, width, 3), np.float32)
+    img[..., 0] = 0.2 + x / width
+    img[..., 1] = 0.1 + y / height
+    img[..., 2] = 0.5 + 0.3 * np.cos(2 * np.pi * x / width)
+    img[3, 5] = [50.0, 40.0, 30.0]
+    write_exr(path, img)
+    return str(path)
+
+
+@pytest.fixture(scope="module")
+def envmap_file(tmp_path_factory):
+    return make_envmap(tmp_path_factory.mktemp("envmap") / "sky.exr")
+
+
+def envmap_params(path, **extra):
+    return {"type": "envmap", "filename": path, **extra}
+
+
+ROTATION = mi.ScalarTransform4f().rotate(np.array([0.2, 1.0, 0.1]) / np.linalg.norm([0.2, 1.0, 0.1]), 30.0)
+ENVMAP_CASES = {"plain": {}, "scaled_rotated": {"scale": 1.3, "to_world": ROTATION},
+                "mis_compensation": {"mis_compensation": True}}
+
+
+@pytest.mark.parametrize("case", ENVMAP_CASES)
+def test_envmap_sample_direction_matches_mitsuba(envmap_file, case):
+    pe, me = both_emitters(envmap_params(envmap_file, **ENVMAP_CASES[case]))
+    assert pe.is_environment() and pe.flags == int(me.flags())
+    p, u, ds, w, mds, mw = sample_both(pe, me)
+    assert_close("ds.d", ds.d, mds.d, 0.0, 1e-4)
+    assert_close("ds.n", ds.n, mds.n, 0.0, 1e-4)
+    assert_close("ds.dist", ds.dist, mds.dist, 1e-6)
+    assert_close("ds.p", ds.p, mds.p, 0.0, 1e-4 * arr(mds.dist).max())
+    assert_close("ds.pdf", ds.pdf, mds.pdf, 1e-3)
+    assert_close("weight", w, mw, 1e-3)
+    assert not np.any(arr(ds.delta))
+
+
+@pytest.mark.parametrize("case", ENVMAP_CASES)
+def test_envmap_eval_and_pdf_match_mitsuba(envmap_file, case):
+    pe, me = both_emitters(envmap_params(envmap_file, **ENVMAP_CASES[case]))
+    d = unit_directions()
+    assert_close("eval", pe.eval(miss(d)), me.eval(mi_miss(d)), 1e-4)
+    p, _ = reference_points()
+    pdf = pe.pdf_direction(pbr_it(p), direction_sample(d))
+    assert_close("pdf_direction", pdf, me.pdf_direction(mi_it(p), mi_direction_sample(d)), 1e-4)
+
+
+def test_envmap_sampled_pdf_is_pdf_direction(envmap_file):
+    """ds.pdf of a sample equals pdf_direction(ds) away from the poles (where the round trip
+    through atan2/acos loses float32 precision)."""
+    pe, _ = both_emitters(envmap_params(envmap_file, to_world=ROTATION))
+    p, u = reference_points()
+    ds, _ = pe.sample_direction(pbr_it(p), jt.Array2f(*u.T))
+    local = arr(ds.d).T @ np.array(ROTATION.matrix)[:3, :3]
+    away = np.abs(local[:, 1]) < 0.95
+    assert_close("pdf round trip", arr(pe.pdf_direction(pbr_it(p), ds))[away], arr(ds.pdf)[away], 1e-3)
+
+
+@pytest.mark.parametrize("case", ENVMAP_CASES)
+def test_envmap_chi2(envmap_file, case):
+    pe, _ = both_emitters(envmap_params(envmap_file, **ENVMAP_CASES[case]))
+
+    def sample(u):
+        it = pbr_it(np.zeros((dr.width(u), 3), np.float32))
+        return pe.sample_direction(it, u)[0].d
+
+    def pdf(v):
+        n = dr.width(v)
+        it = Interaction(dr.zeros(jt.Array3f, n), dr.zeros(jt.Array3f, n))
+        ds = DirectionSample(dr.zeros(jt.Array3f, n), dr.zeros(jt.Array3f, n), v, dr.ones(jt.Float, n),
+                             dr.zeros(jt.Float, n), dr.zeros(jt.Bool, n), dr.zeros(jt.UInt32, n))
+        return pe.pdf_direction(it, ds)
+
+    test = ChiSquareTest(SphericalDomain(), sample, pdf, sample_count=500_000, res=64)
+    assert test.run(test_count=len(ENVMAP_CASES)), "\n".join(test.messages)
+
+
+def test_chi2_rejects_a_wrong_envmap_pdf(envmap_file):
+    """Power: the density of the map without the sin θ Jacobian must fail the test."""
+    pe, _ = both_emitters(envmap_params(envmap_file))
+
+    def sample(u):
+        return pe.sample_direction(pbr_it(np.zeros((dr.width(u), 3), np.float32)), u)[0].d
+
+    def wrong_pdf(v):
+        n = dr.width(v)
+        it = Interaction(dr.zeros(jt.Array3f, n), dr.zeros(jt.Array3f, n))
+        ds = DirectionSample(dr.zeros(jt.Array3f, n), dr.zeros(jt.Array3f, n), v, dr.ones(jt.Float, n),
+                             dr.zeros(jt.Float, n), dr.zeros(jt.Bool, n), dr.zeros(jt.UInt32, n))
+        sin_theta = dr.safe_sqrt(1.0 - dr.square(v.y))
+        return pe.pdf_direction(it, ds) * sin_theta * (4.0 / math.pi)   # still ≈ normalised
+
+    test = ChiSquareTest(SphericalDomain(), sample, wrong_pdf, sample_count=200_000, res=48)
+    assert not test.run(), "a pdf off by the Jacobian must be rejected"
+
+
+def test_envmap_tiny_image_is_padded(tmp_path):
+    """A 1×1 map is padded to 2×3 as Mitsuba pads it: a constant environment."""
+    path = tmp_path / "one.exr"
+    write_exr(path, np.array([[[0.5, 1.0, 2.0]]], np.float32))
+    pe, me = both_emitters(envmap_params(str(path)))
+    d = unit_directions(200)
+    assert_close("eval", pe.eval(miss(d)), me.eval(mi_miss(d)), 1e-6)
+    assert_close("eval is constant", pe.eval(miss(d)), np.tile([[0.5], [1.0], [2.0]], 200), 1e-6)
+
+
+# ----------------------------------------------------------- Hierarchical2D warp
+
+@pytest.mark.parametrize("shape", [(2, 2), (3, 9), (17, 33), (30, 7), (5, 64)])
+def test_hierarchical2d_matches_mitsuba(shape):
+    """Same data, same variates: pbr's warp gives Mitsuba's points and densities exactly."""
+    rng = np.random.default_rng(sum(shape))
+    data = (rng.random(shape) ** 3).astype(np.float32)
+    data[0, :] = 0.0                                  # empty cells must never be chosen
+    ours, theirs = Hierarchical2D(data), mi.Hierarchical2D0(data)
+    u = rng.random((20_000, 2)).astype(np.float32)
+    p, pdf = ours.sample(jt.Array2f(*u.T))
+    mp, mpdf = theirs.sample(mi.Point2f(*u.T))
+    assert np.array_equal(arr(p), arr(mp))
+    assert np.array_equal(arr(pdf), arr(mpdf))
+    assert np.array_equal(arr(ours.eval(jt.Array2f(*u.T))), arr(theirs.eval(mi.Point2f(*u.T))))
+
+
+def test_hierarchical2d_never_picks_empty_cells():
+    """Variates on the borders of empty cells (0 and 1 here) still give points in the
+    support, [1/8, 4/8] × [3/8, 6/8] (Mitsuba's warp returns NaN for all but (1, 1))."""
+    data = np.zeros((9, 9), np.float32)
+    data[4:6, 2:4] = 1.0                       # vertices: the patches around them have mass
+    h = Hierarchical2D(data)
+    corners = np.array([[0, 0], [0, 1], [1, 0], [1, 1], [0.5, 0], [0, 0.5]], np.float32)
+    p, pdf = h.sample(jt.Array2f(*corners.T))
+    p = arr(p)
+    assert np.all(np.isfinite(p)) and np.all(np.isfinite(arr(pdf))), (p, arr(pdf))
+    assert np.all((p[0] >= 1 / 8) & (p[0] <= 4 / 8) & (p[1] >= 3 / 8) & (p[1] <= 6 / 8)), p
+
+
+def test_hierarchical2d_rejects_bad_grids():
+    with pytest.raises(ValueError, match="H, W >= 2"):
+        Hierarchical2D(np.ones((1, 5)))
+    with pytest.raises(ValueError, match="finite and >= 0"):
+        Hierarchical2D(np.array([[1.0, -1.0], [1.0, 1.0]]))
+    with pytest.raises(ValueError, match="all values are zero"):
+        Hierarchical2D(np.zeros((3, 3)))
+
+
+# -------------------------------------------------------------------------- errors
+
+@pytest.mark.parametrize("params, message", [
+    ({"type": "point", "position": [0, 0, 0], "to_world": mi.ScalarTransform4f()}, "either 'position' or 'to_world'"),
+    ({"type": "point", "intensity": {"type": "rgb", "value": [1, -1, 1]}}, "is negative"),
+    ({"type": "spot", "cutoff_angle": 20.0, "beam_width": 25.0}, "beam_width 25.0 exceeds cutoff_angle 20.0"),
+    ({"type": "spot", "cutoff_angle": 0.0}, "'cutoff_angle' must be > 0"),
+    ({"type": "spot", "texture": {"type": "rgb", "value": [0.5, 0.5, 0.5]}}, "'texture' must vary spatially"),
+    ({"type": "directional", "direction": [0, 0, 0]}, "must not be the zero vector"),
+    ({"type": "directional", "direction": [0, 0, 1], "to_world": mi.ScalarTransform4f()}, "either 'direction'"),
+    ({"type": "directional", "to_world": mi.ScalarTransform4f().scale(2.0)}, "must not scale"),
+    ({"type": "projector", "to_world": mi.ScalarTransform4f().scale(2.0)}, "rotation and translation"),
+    ({"type": "projector", "fov": 180.0}, "fov 180.0"),
+])
+def test_bad_parameters_are_rejected(params, message):
+    with pytest.raises(SceneError, match=message):
+        pbr.load_dict(params)
+
+
+def test_envmap_errors(tmp_path, envmap_file):
+    with pytest.raises(SceneError, match="must be a rotation"):
+        pbr.load_dict(envmap_params(envmap_file, to_world=mi.ScalarTransform4f().scale(2.0)))
+    with pytest.raises(SceneError, match="not found"):
+        pbr.load_dict(envmap_params(str(tmp_path / "missing.exr")))
+    bad = tmp_path / "bad.exr"
+    write_exr(bad, np.array([[[1.0, 1.0, 1.0], [1.0, -2.0, 0.0]]], np.float32))
+    with pytest.raises(SceneError, match=r"negative or not finite, e.g. \(1, 0\)"):
+        pbr.load_dict(envmap_params(str(bad)))
+    png = tmp_path / "sky.png"
+    pbr.image.write_png(png, np.ones((4, 8, 3), np.float32) * 0.5)
+    with pytest.raises(SceneError, match="linear EXR or HDR"):
+        pbr.load_dict(envmap_params(str(png)))
+
+
+def test_directionalarea_errors():
+    with pytest.raises(SceneError, match="'to_world' is not allowed"):
+        pbr.load_dict({"type": "rectangle", "emitter": {"type": "directionalarea",
+                                                        "to_world": mi.ScalarTransform4f()}})
+    with pytest.raises(SceneError, match="must be nested in a shape"):
+        pbr.load_dict({"type": "scene", "light": {"type": "directionalarea"}})

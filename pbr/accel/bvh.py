@@ -1,19 +1,19 @@
 """Bounding volume hierarchy built on the CPU with numpy: binned SAH, one tree level at a time.
 
-All nodes of a level are split together, so the work per level is a handful of
-vectorised passes over the primitives that are not yet in a leaf (no per-node
-or per-primitive Python loops). For each node the split axis is the longest
-axis of its centroid bounds; the centroids are sorted into ``n_bins`` equal bins
-along it and the split between bins that minimises the surface area heuristic
+All inner nodes of a level are split together, so the work per level is a handful
+of vectorised passes over the primitives not yet in a leaf (no per-node or
+per-primitive Python loops). A node's split axis is the longest axis of its box;
+the primitives' centroids are sorted into ``n_bins`` equal bins along it, and the
+boundary between bins that minimises the surface area heuristic
 
-    cost = C_trav + (A_L N_L + A_R N_R) / A,        (intersection cost 1)
+    cost(split) = A_L N_L + A_R N_R        (A: box surface area, N: primitive count)
 
-is taken. A node becomes a leaf when it holds at most ``max_leaf`` primitives
-and the split does not beat the leaf cost N. Nodes whose centroids all coincide
-are binned by rank instead, so every node can be split.
+is taken; among near-equal costs the most balanced split. Nodes whose centroids
+all fall into one bin (e.g. identical primitives) are binned by rank instead, so
+every node can be split. Children with at most ``max_leaf`` primitives are leaves.
 
-The result is flat: for each inner node, both children's boxes and references
-(see ``pack_ref``), ready to be uploaded for traversal (``traverse.py``).
+The result is flat: for each inner node, both children's boxes and references,
+ready to be uploaded for traversal (``traverse.py``).
 """
 from __future__ import annotations
 
@@ -21,16 +21,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: Reference to a child: inner node index, or LEAF_BIT | first << COUNT_BITS | count.
+#: Reference to a child: inner node index, or LEAF_BIT | first << COUNT_BITS | count, where
+#: the leaf holds the primitives order[first : first + count].
 LEAF_BIT = 1 << 31
 COUNT_BITS = 4
 MAX_LEAF = (1 << COUNT_BITS) - 1
 MAX_FIRST = 1 << (31 - COUNT_BITS)
 #: The leaf with no primitives: stands for "nothing here" (an absent child, an empty stack slot).
 EMPTY = LEAF_BIT
-
-#: Cost of visiting an inner node relative to one primitive intersection (pbrt uses 1/2 too).
-TRAVERSAL_COST = 0.5
 
 
 @dataclass
@@ -39,9 +37,9 @@ class BVH:
     #: (n_inner, 4, 4) float32: rows (lo_a, ref_a), (hi_a, ref_b), (lo_b, 0), (hi_b, 0);
     #: the references are uint32 bit patterns stored in the float32 w components.
     nodes: np.ndarray
-    #: (n,) primitive index for each leaf slot: leaves cover contiguous ranges of it.
+    #: (n,) primitive index for each leaf slot.
     order: np.ndarray
-    #: Longest root-to-leaf path in inner nodes (a traversal stack needs this many entries).
+    #: Inner nodes on the longest root-to-leaf path (a traversal stack needs this many entries).
     depth: int
     #: Bounds of everything: (3,) min and (3,) max (empty box: +inf, -inf).
     lo: np.ndarray
@@ -57,26 +55,9 @@ def pack_leaf(first, count):
         | np.asarray(count, np.uint32)
 
 
-def _area(lo, hi):
-    """Surface area of boxes given as (3, ...) arrays; 0 for empty boxes."""
-    e = np.maximum(hi - lo, 0)
-    return 2 * (e[0] * e[1] + e[1] * e[2] + e[2] * e[0])
-
-
-def _segment_bounds(lo, hi, seg, n_seg):
-    """Union of boxes (lo, hi), each (3, n), per segment id seg (n,): two (3, n_seg) arrays."""
-    out_lo = np.full((3, n_seg), np.inf, np.float32)
-    out_hi = np.full((3, n_seg), -np.inf, np.float32)
-    for j in range(3):
-        np.minimum.at(out_lo[j], seg, lo[j])
-        np.maximum.at(out_hi[j], seg, hi[j])
-    return out_lo, out_hi
-
-
 def build(lo: np.ndarray, hi: np.ndarray, max_leaf: int = 8, n_bins: int = 16) -> BVH:
     """Build a BVH over primitives with bounding boxes lo, hi of shape (n, 3)."""
-    lo = np.asarray(lo)
-    hi = np.asarray(hi)
+    lo, hi = np.asarray(lo), np.asarray(hi)
     n = lo.shape[0]
     if lo.shape != (n, 3) or hi.shape != (n, 3):
         raise ValueError(f"BVH build: boxes must have shape (n, 3), got {lo.shape} and {hi.shape}")
@@ -86,109 +67,97 @@ def build(lo: np.ndarray, hi: np.ndarray, max_leaf: int = 8, n_bins: int = 16) -
         raise ValueError(f"BVH build: {n} primitives, at most {MAX_FIRST - 1} supported")
     if n_bins < 2:
         raise ValueError(f"BVH build: n_bins={n_bins} must be >= 2")
-    if n == 0:
-        return BVH(_empty_node_rows(1), np.zeros(0, np.int64), 1,
-                   np.full(3, np.inf, np.float32), np.full(3, -np.inf, np.float32))
 
-    # Per level: the primitives not yet in a leaf (ids, boxes as (3, n) arrays), grouped by
-    # node in ranges start[i] : start[i] + count[i], and the nodes' boxes.
-    ids = np.arange(n)
+    # Boxes as (3, n) float32 rows: the passes below then read contiguous memory.
     lo = np.ascontiguousarray(lo.T, np.float32)
     hi = np.ascontiguousarray(hi.T, np.float32)
-    start = np.zeros(1, np.int64)
-    count = np.array([n], np.int64)
-    node_lo = lo.min(axis=1, keepdims=True)
-    node_hi = hi.max(axis=1, keepdims=True)
+    box_lo = lo.min(axis=1) if n else np.full(3, np.inf, np.float32)
+    box_hi = hi.max(axis=1) if n else np.full(3, -np.inf, np.float32)
+    if n <= max_leaf:                # a root whose first child is the only leaf, the other empty
+        child_lo = np.stack([box_lo, np.full(3, np.inf, np.float32)], axis=1)
+        child_hi = np.stack([box_hi, np.full(3, -np.inf, np.float32)], axis=1)
+        refs = np.array([[pack_leaf(0, n) if n else EMPTY, EMPTY]], np.uint32)
+        return BVH(_node_rows(refs, child_lo, child_hi), np.arange(n), 1, box_lo, box_hi)
 
-    # The flat tree, filled level by level (node id = creation order): box, leaf flag,
-    # (first, count) of a leaf's range of `order`, and the ids of an inner node's children.
-    records = [[] for _ in range(6)]
+    # The current level: its inner nodes (boxes, primitive counts) and their primitives (ids,
+    # boxes), grouped by node in node order. Inner nodes are numbered level by level.
+    ids = np.arange(n)
+    count = np.array([n])
+    node_lo, node_hi = box_lo[:, None], box_hi[:, None]
     order = np.empty(n, np.int64)
-    placed = 0
-    n_nodes = 1
-    depth = 0
-    while True:
+    placed = 0                       # primitives already in leaves (a prefix of `order`)
+    first_index = 0                  # index of the level's first inner node
+    levels = []
+    while count.size:
         m = count.size
         seg = np.repeat(np.arange(m), count)
+        start = _exclusive_sum(count)
+        goes_left, n_left, child_lo, child_hi = _sah_split(lo, hi, node_lo, node_hi, seg, start,
+                                                           count, n_bins)
 
-        # Small nodes become leaves; they take the next ranges of `order`, in node order.
-        leaf = count <= max_leaf
-        leaf_count = np.where(leaf, count, 0)
-        leaf_first = placed + np.cumsum(leaf_count) - leaf_count
-        in_leaf = leaf[seg]
-        order[placed:placed + int(leaf_count.sum())] = ids[in_leaf]
-        placed += int(leaf_count.sum())
+        # Children, interleaved (left, right): leaves get ranges of `order`, inner nodes ranges
+        # of the next level's primitives and the next level's node indices.
+        c_count = np.stack([n_left, count - n_left], axis=1).ravel()
+        c_leaf = c_count <= max_leaf
+        c_first = placed + _exclusive_sum(np.where(c_leaf, c_count, 0))
+        c_start = _exclusive_sum(np.where(c_leaf, 0, c_count))
+        c_index = first_index + m + _exclusive_sum(~c_leaf)
+        refs = np.where(c_leaf, pack_leaf(c_first, c_count), c_index).astype(np.uint32)
+        levels.append(_node_rows(refs.reshape(m, 2), child_lo, child_hi))
 
-        # The others are split; their children (left, right) are the next level's nodes.
-        k = np.flatnonzero(~leaf)
-        child = np.full((m, 2), -1, np.int64)
-        child[k] = n_nodes + np.arange(2 * k.size).reshape(-1, 2)
-        n_nodes += 2 * k.size
-        for rec, value in zip(records, (node_lo.T, node_hi.T, leaf, leaf_first, count, child)):
-            rec.append(value)
-        if k.size == 0:
-            break
-        depth += 1
-
-        if k.size < m:
-            keep = np.flatnonzero(~in_leaf)
-            ids, lo, hi = ids[keep], _take(lo, keep), _take(hi, keep)
-            count = count[k]
-            seg = np.repeat(np.arange(k.size), count)
-        start = np.cumsum(count) - count
-        goes_left, n_left, node_lo, node_hi = _sah_split(lo, hi, seg, start, count, n_bins)
-
-        # Stable partition: each node's left primitives first, then its right ones.
+        # Each primitive's child, and its rank there (stable: left ones keep their order).
         gl = goes_left.astype(np.int64)
-        before = np.cumsum(gl) - gl                      # left primitives before each one
+        before = np.cumsum(gl) - gl                    # left primitives before each one
         left_rank = before - before[start[seg]]
-        right_rank = np.arange(seg.size) - start[seg] - left_rank
-        dst = start[seg] + np.where(goes_left, left_rank, n_left[seg] + right_rank)
-        src = np.empty_like(dst)
-        src[dst] = np.arange(dst.size)
+        rank = np.where(goes_left, left_rank, np.arange(seg.size) - start[seg] - left_rank)
+        child = 2 * seg + 1 - gl
+        to_leaf = c_leaf[child]
+        order[c_first[child[to_leaf]] + rank[to_leaf]] = ids[to_leaf]
+        stay = np.flatnonzero(~to_leaf)
+        src = np.empty(stay.size, np.int64)
+        src[c_start[child[stay]] + rank[stay]] = stay
         ids, lo, hi = ids[src], _take(lo, src), _take(hi, src)
-        start = np.stack([start, start + n_left], axis=1).ravel()
-        count = np.stack([n_left, count - n_left], axis=1).ravel()
+
+        placed += int(to_leaf.sum())
+        first_index += m
+        count = c_count[~c_leaf]
+        node_lo, node_hi = child_lo[:, ~c_leaf], child_hi[:, ~c_leaf]
 
     assert placed == n
-    return _flatten(*(np.concatenate(r) for r in records), order, depth)
+    return BVH(np.concatenate(levels), order, len(levels), box_lo, box_hi)
 
 
-def _take(a, index):
-    """Columns a[:, index] of a (3, n) array (row by row: much faster than 2-D fancy indexing)."""
-    out = np.empty((3, index.size), a.dtype)
-    for j in range(3):
-        np.take(a[j], index, out=out[j])
-    return out
-
-
-def _sah_split(lo, hi, seg, start, count, n_bins):
-    """Binned SAH split of every node (primitives grouped by node: seg, start, count).
+def _sah_split(lo, hi, node_lo, node_hi, seg, start, count, n_bins):
+    """Binned SAH split of each node; primitives (3, n) grouped by node (seg, start, count).
 
     Returns, per primitive, whether it goes to the left child, and per node the left
     child's primitive count and the children's boxes as (3, 2 m), interleaved (left, right).
     """
     m = count.size
-    c2 = lo + hi                                           # twice the centroids
-    c_lo, c_hi = _segment_bounds(c2, c2, seg, m)
-    extent = c_hi - c_lo
-    axis = np.argmax(extent, axis=0)
     i = np.arange(m)
+    extent = node_hi - node_lo
+    axis = np.argmax(extent, axis=0)
+    # Twice the centroid along the axis, in [2 lo, 2 hi] of the node box: bins of equal width.
+    flat = axis[seg] * seg.size + np.arange(seg.size)
+    c2 = lo.ravel()[flat] + hi.ravel()[flat]
     ext = extent[axis, i]
-
-    # Bin index: equal-width bins over the centroid extent, or by rank where that is zero.
-    c_axis = np.choose(axis[seg], c2)
-    scale = n_bins / np.where(ext > 0, ext, 1)
-    b = ((c_axis - c_lo[axis, i][seg]) * scale[seg]).astype(np.int64)
-    if not ext.all():
-        by_rank = (np.arange(seg.size) - start[seg]) * n_bins // count[seg]
-        b = np.where(ext[seg] > 0, b, by_rank)
-    b = np.minimum(b, n_bins - 1)
-
-    # Bin counts and boxes; their prefix unions are left of a split, suffix unions right.
+    scale = n_bins / (2 * np.where(ext > 0, ext, 1))
+    b = np.minimum(((c2 - 2 * node_lo[axis, i][seg]) * scale[seg]).astype(np.int64), n_bins - 1)
     key = seg * n_bins + b
     bin_n = np.bincount(key, minlength=m * n_bins).reshape(m, n_bins)
-    bin_lo, bin_hi = _segment_bounds(lo, hi, key, m * n_bins)
+    one_bin = bin_n.max(axis=1) == count
+    if one_bin.any():                                  # no split between bins: split by rank
+        p = np.flatnonzero(one_bin[seg])
+        b[p] = (p - start[seg[p]]) * n_bins // count[seg[p]]
+        key[p] = seg[p] * n_bins + b[p]
+        bin_n = np.bincount(key, minlength=m * n_bins).reshape(m, n_bins)
+
+    # Bin boxes; their prefix unions are left of a split, suffix unions right of it.
+    bin_lo = np.full((3, m * n_bins), np.inf, np.float32)
+    bin_hi = np.full((3, m * n_bins), -np.inf, np.float32)
+    for j in range(3):
+        np.minimum.at(bin_lo[j], key, lo[j])
+        np.maximum.at(bin_hi[j], key, hi[j])
     bin_lo = bin_lo.reshape(3, m, n_bins)
     bin_hi = bin_hi.reshape(3, m, n_bins)
     left_n = np.cumsum(bin_n, axis=1)[:, :-1]
@@ -199,41 +168,38 @@ def _sah_split(lo, hi, seg, start, count, n_bins):
     right_hi = np.maximum.accumulate(bin_hi[..., ::-1], axis=2)[..., ::-1][..., 1:]
     sah = _area(left_lo, left_hi) * left_n + _area(right_lo, right_hi) * right_n
     sah = np.where((left_n > 0) & (right_n > 0), sah, np.inf)   # a valid split always exists
-    # Among (nearly) equal costs, e.g. for identical boxes, the most balanced split.
     near_best = sah <= sah.min(axis=1, keepdims=True) * (1 + 1e-6)
-    split = np.argmin(np.where(near_best, np.abs(left_n - right_n), np.iinfo(np.int64).max), axis=1)
+    split = np.argmin(np.where(near_best, np.abs(left_n - right_n), n_bins * count[:, None]),
+                      axis=1)
 
     child_lo = np.stack([left_lo[:, i, split], right_lo[:, i, split]], axis=2).reshape(3, -1)
     child_hi = np.stack([left_hi[:, i, split], right_hi[:, i, split]], axis=2).reshape(3, -1)
     return b <= split[seg], left_n[i, split], child_lo, child_hi
 
 
-def _empty_node_rows(n_inner):
-    rows = np.zeros((n_inner, 4, 4), np.float32)
-    rows[:, 0, :3] = rows[:, 2, :3] = np.inf
-    rows[:, 1, :3] = rows[:, 3, :3] = -np.inf
-    refs = rows.view(np.uint32)
-    refs[:, 0, 3] = refs[:, 1, 3] = EMPTY
+def _node_rows(refs, child_lo, child_hi):
+    """Rows of m inner nodes: children's boxes child_lo/hi (3, 2 m) and references (m, 2)."""
+    m = refs.shape[0]
+    rows = np.zeros((m, 4, 4), np.float32)
+    rows[:, 0, :3], rows[:, 1, :3] = child_lo[:, 0::2].T, child_hi[:, 0::2].T
+    rows[:, 2, :3], rows[:, 3, :3] = child_lo[:, 1::2].T, child_hi[:, 1::2].T
+    rows.view(np.uint32)[:, 0:2, 3] = refs
     return rows
 
 
-def _flatten(lo, hi, leaf, first, count, child, order, depth) -> BVH:
-    """Inner nodes numbered in creation (breadth-first) order, with their children's boxes inline."""
-    inner_index = np.cumsum(~leaf) - 1
-    ref = np.where(leaf, pack_leaf(np.where(leaf, first, 0), np.where(leaf, count, 0)),
-                   inner_index.astype(np.uint32)).astype(np.uint32)
+def _area(lo, hi):
+    """Surface area of boxes given as (3, ...) arrays; 0 for empty boxes."""
+    e = np.maximum(hi - lo, 0)
+    return 2 * (e[0] * e[1] + e[1] * e[2] + e[2] * e[0])
 
-    if leaf[0]:                      # single-leaf tree: a root whose second child is empty
-        rows = _empty_node_rows(1)
-        rows[0, 0, :3], rows[0, 1, :3] = lo[0], hi[0]
-        rows.view(np.uint32)[0, 0, 3] = ref[0]
-        return BVH(rows, order, 1, lo[0].copy(), hi[0].copy())
 
-    a, b = child[~leaf, 0], child[~leaf, 1]
-    rows = np.zeros((a.size, 4, 4), np.float32)
-    rows[:, 0, :3], rows[:, 1, :3] = lo[a], hi[a]
-    rows[:, 2, :3], rows[:, 3, :3] = lo[b], hi[b]
-    refs = rows.view(np.uint32)
-    refs[:, 0, 3] = ref[a]
-    refs[:, 1, 3] = ref[b]
-    return BVH(rows, order, depth, lo[0].copy(), hi[0].copy())
+def _exclusive_sum(x):
+    return np.cumsum(x) - x
+
+
+def _take(a, index):
+    """Columns a[:, index] of a (3, n) array (row by row: much faster than 2-D fancy indexing)."""
+    out = np.empty((3, index.size), a.dtype)
+    for j in range(3):
+        np.take(a[j], index, out=out[j])
+    return out

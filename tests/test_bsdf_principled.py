@@ -16,7 +16,7 @@ from test_textures import make_mi_si, make_si
 
 import pbr
 from pbr import jit as jt
-from pbr.bsdfs.base import BSDFContext, TransportMode
+from pbr.bsdfs.base import BSDFContext, BSDFFlags, TransportMode
 from pbr.chi2 import ChiSquareTest, SphericalDomain
 from pbr.errors import SceneError
 
@@ -54,9 +54,11 @@ def assert_close(p, m, what):
                            f"{np.abs(p - m).max():.3g} (Mitsuba max {np.abs(m).max():.3g})")
 
 
-def compare_with_mitsuba(d, n=20_000, seed=1, mode=TransportMode.Radiance):
+def compare_with_mitsuba(d, n=20_000, seed=1, mode=TransportMode.Radiance, pbr_fails=None):
     """eval, pdf and sample of pbr's and Mitsuba's plugin for the dict d, at random wi, wo
-    (both hemispheres) and uv, plus a band of grazing wi."""
+    (both hemispheres) and uv, plus a band of grazing wi. ``pbr_fails(msi, s1, s2)``: lanes
+    (numpy bool) where pbr's sample fails by design and Mitsuba's need not. Components are
+    compared for non-Null samples (Mitsuba numbers the pass-through lobe after the nested ones)."""
     pb, mb = pbr.load_dict(d), mi.load_dict(d)
     rng = np.random.default_rng(seed)
     wi = random_directions(n, seed)
@@ -76,17 +78,23 @@ def compare_with_mitsuba(d, n=20_000, seed=1, mode=TransportMode.Radiance):
     s1, s2 = rng.random(n).astype(np.float32), rng.random((2, n)).astype(np.float32)
     bs, w = pb.sample(ctx, si, jt.Float(s1), jt.Array2f(*s2))
     mbs, mw = mb.sample(mctx, msi, mi.Float(s1), mi.Point2f(*s2))
-    w, mw = np.array(w), np.array(mw)
-    ok, m_ok = np.abs(w).max(0) > 0, np.abs(mw).max(0) > 0
-    assert (ok != m_ok).sum() <= n * 1e-4, f"{(ok != m_ok).sum()} samples succeed on one side only"
-    both = ok & m_ok
 
     def lanes(x):   # Dr.Jit keeps lane-invariant results as width-1 literals
         return np.broadcast_to(np.array(x), np.shape(np.array(x))[:-1] + (n,))
 
+    w, mw = lanes(w), lanes(mw)
+    ok, m_ok = np.abs(w).max(0) > 0, np.abs(mw).max(0) > 0
+    if pbr_fails is not None:
+        fails = pbr_fails(msi, s1, s2)
+        assert not ok[fails].any()
+        m_ok &= ~fails
+    assert (ok != m_ok).sum() <= n * 1e-4, f"{(ok != m_ok).sum()} samples succeed on one side only"
+    both = ok & m_ok
+
     assert np.abs(lanes(bs.wo) - lanes(mbs.wo))[:, both].max() < 1e-3
-    for field in ("sampled_type", "sampled_component"):
-        assert np.all(lanes(getattr(bs, field))[both] == lanes(getattr(mbs, field))[both]), field
+    assert np.all(lanes(bs.sampled_type)[both] == lanes(mbs.sampled_type)[both])
+    scattered = both & (lanes(bs.sampled_type) != int(BSDFFlags.Null))
+    assert np.all(lanes(bs.sampled_component)[scattered] == lanes(mbs.sampled_component)[scattered])
     assert np.allclose(lanes(bs.eta)[both], lanes(mbs.eta)[both], rtol=1e-6)
     assert np.allclose(w[:, both], mw[:, both], rtol=1e-3, atol=1e-4)
     assert np.allclose(lanes(bs.pdf)[both], lanes(mbs.pdf)[both], rtol=1e-3)

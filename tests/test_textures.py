@@ -188,3 +188,11 @@ def test_bitmap_rejects_other_channels(tmp_path):
     write_exr(tmp_path / "uv.exr", np.zeros((2, 2, 2), np.float32), channels=("U", "V"))
     with pytest.raises(SceneError, match="U, V"):
         pbr.load_dict({"type": "bitmap", "filename": str(tmp_path / "uv.exr")})
+
+
+@pytest.mark.parametrize("name, message", [("color", "must start with 'vertex_' or 'face_'"),
+                                           ("vertex_color", "do not load per-vertex")])
+def test_mesh_attribute_reports_what_it_cannot_do(name, message):
+    """Names are checked as Mitsuba does; evaluation needs attributes pbr's meshes lack."""
+    with pytest.raises(SceneError, match=message):
+        pbr.load_dict({"type": "mesh_attribute", "name": name})

@@ -13,7 +13,7 @@ def coordinate_system(n):
 
     Duff et al. 2017, "Building an orthonormal basis, revisited": branch-free in the sign of n.z.
     """
-    sign = dr.sign(n.z)
+    sign = dr.copysign(1.0, n.z)     # -0 gives -1, as Mitsuba's C++ sign()
     a = -1.0 / (sign + n.z)
     b = n.x * n.y * a
     s = jt.Array3f(dr.fma(n.x * n.x * a, sign, 1.0), sign * b, -sign * n.x)

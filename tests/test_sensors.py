@@ -131,9 +131,6 @@ def negative_zero_z(meter):
     return (nz == 0) & np.signbit(nz)
 
 
-@pytest.mark.xfail(strict=True, reason="pbr.frame.coordinate_system takes sign(-0.0) = +1 (Python "
-                   "dr.sign), Mitsuba's C++ coordinate_system takes -1: the frames (both valid) differ "
-                   "where n.z is exactly -0, e.g. on the equator of a flipped sphere")
 def test_irradiancemeter_rays_where_normal_z_is_negative_zero():
     _, _, meter, ref = meter_scenes({"type": "sphere", "radius": 2.0, "flip_normals": True})
     lanes = negative_zero_z(meter)

@@ -19,9 +19,13 @@ _DEFAULT_CHANNELS = {1: ("Y",), 2: ("Y", "A"), 3: ("R", "G", "B"), 4: ("R", "G",
 
 
 class Image:
-    """A float32 (H, W, C) image; `channels` names the C channels (default by C: Y, YA, RGB, RGBA)."""
+    """A float32 (H, W, C) image; `channels` names the C channels (default by C: Y, YA, RGB, RGBA).
 
-    def __init__(self, array, channels=None):
+    `metadata` (str -> int, float or str) is written into the EXR header, e.g. ``pbr_spp``,
+    the samples per pixel that `pbr compare` reads.
+    """
+
+    def __init__(self, array, channels=None, metadata=None):
         a = np.asarray(array, dtype=np.float32)
         if a.ndim == 2:
             a = a[:, :, None]
@@ -38,6 +42,7 @@ class Image:
             raise ValueError(f"duplicate channel names in {channels}")
         self.array: np.ndarray = np.ascontiguousarray(a)
         self.channels: tuple[str, ...] = channels
+        self.metadata: dict = dict(metadata or {})
 
     @property
     def height(self) -> int:
@@ -63,12 +68,13 @@ class Image:
 
     def channel(self, name: str) -> Image:
         """The single channel `name` as an (H, W, 1) image."""
-        return Image(self.array[:, :, [self._index(name)]], (name,))
+        return Image(self.array[:, :, [self._index(name)]], (name,), self.metadata)
 
     def rgb(self, layer: str = "") -> Image:
         """Channels R, G, B (of `layer`, e.g. 'nested' for 'nested.R' ...) as an RGB image."""
         prefix = f"{layer}." if layer else ""
-        return Image(self.array[:, :, [self._index(prefix + c) for c in "RGB"]], ("R", "G", "B"))
+        return Image(self.array[:, :, [self._index(prefix + c) for c in "RGB"]], ("R", "G", "B"),
+                     self.metadata)
 
     def write(self, path) -> None:
         """Write as .exr (float32, all channels) or .png (sRGB, 8 bit), chosen by extension."""
@@ -142,6 +148,10 @@ def write_exr(path, image_or_array, channels=None) -> None:
     image = _as_image(image_or_array, channels)
     _check_finite(path, image)
     header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
+    for key, value in image.metadata.items():
+        if key in header or not isinstance(value, (int, float, str)) or isinstance(value, bool):
+            raise ValueError(f"{os.fspath(path)}: cannot write header attribute {key!r} = {value!r}")
+        header[key] = value
     planes = {name: np.ascontiguousarray(image.array[:, :, k]) for k, name in enumerate(image.channels)}
     with atomic_output(path) as tmp:
         with OpenEXR.File(header, planes) as f:

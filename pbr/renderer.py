@@ -111,7 +111,7 @@ def render(scene, spp: int | None = None, seed: int = 0, sensor: int = 0, progre
     if nonfinite:
         warnings.warn(f"{nonfinite} non-finite sample values were dropped from the film", RuntimeWarning)
     render.last_stats = RenderStats(seconds, sw * sh * spp, len(passes), nonfinite)
-    img = Image(film.develop(), tuple(channels))
+    img = Image(film.develop(), tuple(channels), metadata={"pbr_spp": int(spp)})
     img.spp = spp
     return img
 

@@ -218,3 +218,15 @@ def test_hdr_run_length_decoding_by_hand(tmp_path):
     (tmp_path / "rot.hdr").write_bytes(b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n+X 8 -Y 1\n" + scanline)
     with pytest.raises(ValueError, match=r"rot\.hdr: unsupported Radiance resolution line"):
         read_hdr(tmp_path / "rot.hdr")
+
+
+def test_exr_header_metadata(tmp_path):
+    import OpenEXR
+    from pbr.compare import SPP_ATTRIBUTE, _header_spp as read_image_spp
+    img = Image(np.ones((2, 3, 3)), metadata={SPP_ATTRIBUTE: 64, "note": "x"})
+    img.rgb().write(tmp_path / "a.exr")                  # rgb() keeps the metadata
+    with OpenEXR.File(str(tmp_path / "a.exr")) as f:
+        assert f.header()[SPP_ATTRIBUTE] == 64 and f.header()["note"] == "x"
+    assert read_image_spp(tmp_path / "a.exr") == 64
+    with pytest.raises(ValueError, match="header attribute 'bad'"):
+        Image(np.ones((2, 3, 3)), metadata={"bad": [1, 2]}).write(tmp_path / "b.exr")

@@ -13,6 +13,10 @@ Sampling picks h, then reflection with probability F(wi·h), refraction otherwis
 Jacobians of h ↦ wo are 1/(4 |wo·h|) and η² |wo·h| / (wi·h + η wo·h)². Without
 visible-normal sampling, the sampled roughness is widened by 1.2 − 0.2 √|cos θi|
 (Walter's trick; evaluation keeps the true roughness).
+
+As in Mitsuba 3.9.1, that case's sample weight G |wi·m| / (|cos θi| cos θm) is the one
+for the unwidened density: it is f |cos θo| / pdf times D'(m)/D(m) (D' widened), so
+the estimator is biased there; kept, so that images match Mitsuba's.
 """
 from __future__ import annotations
 

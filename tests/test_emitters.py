@@ -16,8 +16,11 @@ same reference points and uniform variates. Tolerances (float32 on both sides):
   gradient amplifies the position error, to 1e-3 relative; eval and pdf_direction at equal
   directions to 1e-4 relative (both use float32 atan2/acos on identical inputs).
 
-Spot and projector sample no direction (their position is a delta, ``sample`` is unused),
-so only envmap sampling is χ²-tested; the others are tested to ignore the variates.
+Point, spot, projector and directional lights are deltas in position or direction (their
+``sample`` is unused: tested to ignore the variates), and directionalarea cannot be sampled
+from a point (pdf 0). The lights that sample a density over directions are χ²-tested
+against their pdf_direction: envmap, constant, and area lights on spheres (the cone seen
+from outside, by area from inside), rectangles, disks and a cube mesh.
 """
 import math
 
@@ -34,6 +37,8 @@ from pbr.errors import SceneError
 from pbr.frame import Frame
 from pbr.image import write_exr
 from pbr.interaction import INVALID, DirectionSample, Interaction, SurfaceInteraction
+from pbr.ray import Ray
+from pbr.scene.transform import Transform
 from pbr.textures.base import Texture
 
 mi.set_variant("llvm_ad_rgb")
@@ -376,6 +381,107 @@ def test_hierarchical2d_rejects_bad_grids():
         Hierarchical2D(np.array([[1.0, -1.0], [1.0, 1.0]]))
     with pytest.raises(ValueError, match="all values are zero"):
         Hierarchical2D(np.zeros((3, 3)))
+
+
+# ------------------------------------------------- χ² of area and constant lights
+
+def scene_light(shape):
+    """A pbr scene holding only ``shape`` (with an area emitter) and that emitter."""
+    scene = pbr.load_dict({"type": "scene", "light": {**shape, "emitter": {
+        "type": "area", "radiance": {"type": "rgb", "value": [1.0, 2.0, 3.0]}}}})
+    return scene, scene.emitters[0]
+
+
+def fixed_point(p, n):
+    return Interaction(jt.Array3f(*[dr.full(jt.Float, float(c), n) for c in p]), dr.zeros(jt.Array3f, n))
+
+
+def light_sampler(emitter, p):
+    """Directions sampled from p; failed samples (pdf 0: the back of the light) are null."""
+    def sample(u):
+        ds, _ = emitter.sample_direction(fixed_point(p, dr.width(u)), u)
+        return dr.select(ds.pdf > 0, ds.d, jt.Array3f(0.0))
+    return sample
+
+
+def light_pdf(scene, emitter, p):
+    """pdf_direction of the point a ray from p along v meets on the light (0 on a miss)."""
+    def pdf(v):
+        n = dr.width(v)
+        it = fixed_point(p, n)
+        si = scene.ray_intersect(Ray(it.p, v, dr.full(jt.Float, dr.inf, n)))
+        hit = si.is_valid()
+        ds = DirectionSample(si.p, si.n, v, dr.select(hit, si.t, 0.0), dr.zeros(jt.Float, n),
+                             dr.zeros(jt.Bool, n), dr.zeros(jt.UInt32, n))
+        return dr.select(hit, emitter.pdf_direction(it, ds, hit), 0.0)
+    return pdf
+
+
+SQUARE = Transform.rotate([1, 0, 0], 20.0) @ Transform.scale([1.0, 0.6, 1.0])
+AREA_CASES = {
+    # sin θmax = 1/1.5: a 42° cone
+    "sphere_outside": ({"type": "sphere", "center": [0.2, 0.0, 0.1], "radius": 1.0}, [0.9, 1.2, 0.5]),
+    # by area from inside (normals inward, so that the inside emits), off-centre
+    "sphere_inside": ({"type": "sphere", "center": [0.2, 0.0, 0.1], "radius": 1.0, "flip_normals": True},
+                      [0.5, -0.3, 0.4]),
+    "rectangle": ({"type": "rectangle", "to_world": SQUARE}, [0.4, -0.7, 0.5]),
+    "disk": ({"type": "disk", "to_world": Transform.translate([0.3, 0.0, 0.0])}, [-0.6, 0.4, 0.3]),
+    # half of the area samples land on faces turned away: rejected (defective sampling)
+    "cube": ({"type": "cube", "to_world": Transform.rotate([1, 1, 0], 30.0) @ Transform.scale(0.5)},
+             [1.1, -0.4, 0.6]),
+}
+
+
+@pytest.mark.parametrize("case", AREA_CASES)
+def test_area_light_chi2(case):
+    shape, p = AREA_CASES[case]
+    scene, light = scene_light(shape)
+    test = ChiSquareTest(SphericalDomain(), light_sampler(light, p), light_pdf(scene, light, p),
+                         sample_count=300_000, res=48, defective=True)
+    assert test.run(test_count=len(AREA_CASES) + 1), "\n".join(test.messages)
+    if case != "cube":          # every sample is of the light's front side
+        assert test.missing == 0 and test.integral == pytest.approx(1.0, abs=2e-3)
+
+
+def test_area_light_chi2_rejects_a_cosine_weighted_cone():
+    """Power: the sphere light seen from outside, sampled uniformly in its cone, against the
+    density of cosine-weighted cone sampling, cos θ / (π sin²θmax) for θ < θmax (also
+    normalised: the test must see the wrong shape)."""
+    shape, p = AREA_CASES["sphere_outside"]
+    _, light = scene_light(shape)
+    axis = np.subtract(shape["center"], p)
+    sin2_max = float(shape["radius"] / np.linalg.norm(axis)) ** 2
+    axis = jt.Array3f(*(float(c) for c in axis / np.linalg.norm(axis)))
+
+    def wrong(v):
+        cos = dr.dot(v, axis)
+        return dr.select(cos * cos > 1.0 - sin2_max, cos / (math.pi * sin2_max), 0.0)
+
+    test = ChiSquareTest(SphericalDomain(), light_sampler(light, p), wrong, sample_count=300_000,
+                         res=48, defective=True)
+    assert not test.run(), "a density of the wrong shape must be rejected"
+    assert test.integral == pytest.approx(1.0, abs=2e-3), "rejected for its shape, not its integral"
+
+
+def test_area_light_seen_from_behind_samples_nothing():
+    scene, light = scene_light({"type": "rectangle", "to_world": SQUARE})
+    u = jt.Array2f(*np.random.default_rng(3).random((1000, 2)).astype(np.float32).T)
+    ds, w = light.sample_direction(fixed_point([0.1, 0.7, -0.5], 1000), u)
+    assert not np.any(arr(ds.pdf)) and not np.any(arr(w))
+
+
+def test_constant_chi2():
+    light = pbr.load_dict({"type": "scene", "env": {"type": "constant"}}).emitters[0]
+    origin = [0.3, -0.2, 0.5]
+
+    def sample(u):
+        return light.sample_direction(fixed_point(origin, dr.width(u)), u)[0].d
+
+    def pdf(v):
+        return light.pdf_direction(fixed_point(origin, dr.width(v)), direction_sample(np.zeros((dr.width(v), 3))))
+
+    test = ChiSquareTest(SphericalDomain(), sample, pdf, sample_count=200_000, res=32)
+    assert test.run(test_count=len(AREA_CASES) + 1), "\n".join(test.messages)
 
 
 # -------------------------------------------------------------------------- errors

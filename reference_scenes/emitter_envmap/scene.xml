@@ -1,0 +1,53 @@
+<?xml version="1.0" encoding="utf-8"?>
+<!-- An environment map (sky.exr, made by make_envmap.py: sky, ground, a small bright sun
+     and a red patch on the horizon), rotated −75° about +Y (the red patch behind the sphere, the sun behind the camera), lighting a diffuse sphere on a
+     finite diffuse plane; the background shows the map itself. -->
+<scene version="3.0.0">
+    <default name="spp" value="64"/>
+
+    <integrator type="path">
+        <integer name="max_depth" value="3"/>
+    </integrator>
+
+    <sensor type="perspective" id="sensor">
+        <float name="fov" value="45"/>
+        <transform name="to_world">
+            <lookat origin="0, 0.9, 4" target="0, 0.55, 0" up="0, 1, 0"/>
+        </transform>
+        <sampler type="independent">
+            <integer name="sample_count" value="$spp"/>
+        </sampler>
+        <film type="hdrfilm">
+            <integer name="width" value="64"/>
+            <integer name="height" value="64"/>
+            <string name="pixel_format" value="rgb"/>
+            <rfilter type="box"/>
+        </film>
+    </sensor>
+
+    <emitter type="envmap" id="light">
+        <string name="filename" value="sky.exr"/>
+        <float name="scale" value="1.0"/>
+        <transform name="to_world">
+            <rotate y="1" angle="-75"/>
+        </transform>
+    </emitter>
+
+    <shape type="rectangle" id="ground">
+        <transform name="to_world">
+            <scale value="1.5"/>
+            <rotate x="1" angle="-90"/>
+        </transform>
+        <bsdf type="diffuse">
+            <rgb name="reflectance" value="0.7, 0.7, 0.7"/>
+        </bsdf>
+    </shape>
+
+    <shape type="sphere" id="sphere">
+        <point name="center" value="-0.1, 0.5, 0"/>
+        <float name="radius" value="0.5"/>
+        <bsdf type="diffuse">
+            <rgb name="reflectance" value="0.3, 0.5, 0.8"/>
+        </bsdf>
+    </shape>
+</scene>

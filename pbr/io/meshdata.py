@@ -3,10 +3,16 @@
 Readers (OBJ, PLY) and generators produce MeshData; shapes upload it to Dr.Jit.
 Vertex attributes are per vertex: a vertex is one unique (position, uv, normal)
 combination, as in Mitsuba.
+
+`attributes` holds a mesh's extra data as Mitsuba's mesh attributes: ``vertex_<name>``
+arrays with one row per vertex (interpolated barycentrically) and ``face_<name>`` arrays
+with one row per triangle, float32, 1 to 4 columns (e.g. ``vertex_color``: r, g, b).
+Their values are not checked here (a file may carry unused non-finite data); the scene
+checks the attributes its textures read.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -20,6 +26,7 @@ class MeshData:
     normals: np.ndarray | None     # (V, 3) float32 unit vectors, or None
     uvs: np.ndarray | None         # (V, 2) float32, or None
     name: str                      # where the mesh came from, for messages
+    attributes: dict[str, np.ndarray] = field(default_factory=dict)   # 'vertex_*': (V, k), 'face_*': (F, k)
 
     @property
     def vertex_count(self) -> int:
@@ -39,6 +46,9 @@ class MeshData:
             if rows == "V" and len(a) != len(self.positions):
                 raise scene_error(self.name, f"{label} has {len(a)} rows but there are "
                                              f"{len(self.positions)} vertices")
+            if rows == "F" and len(a) != len(self.faces):
+                raise scene_error(self.name, f"{label} has {len(a)} rows but there are "
+                                             f"{len(self.faces)} faces")
 
         check_array("positions", self.positions, 3, np.float32, "V")
         check_array("faces", self.faces, 3, np.uint32, "F")
@@ -57,6 +67,15 @@ class MeshData:
             f = int(np.argmax((self.faces >= len(self.positions)).any(axis=1)))
             raise scene_error(self.name, f"face {f} refers to vertex {self.faces[f].max()}, but the "
                                          f"mesh has {len(self.positions)} vertices {self.faces[f].tolist()}")
+        for key, a in self.attributes.items():
+            if not key.startswith(("vertex_", "face_")):
+                raise scene_error(self.name, f"invalid attribute name {key!r}: it must start with "
+                                             f"'vertex_' or 'face_'")
+            rows = "V" if key.startswith("vertex_") else "F"
+            width = a.shape[1] if isinstance(a, np.ndarray) and a.ndim == 2 else 1
+            check_array(f"attribute {key!r}", a, width, np.float32, rows)
+            if not 1 <= a.shape[1] <= 4:
+                raise scene_error(self.name, f"attribute {key!r} has {a.shape[1]} components, expected 1 to 4")
         if self.normals is not None:
             length = np.linalg.norm(self.normals.astype(np.float64), axis=1)
             bad = np.abs(length - 1.0) > 1e-3

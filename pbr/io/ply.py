@@ -4,7 +4,22 @@ Semantics follow Mitsuba's `ply` shape: vertex properties x y z, optional nx ny 
 (normalized on load) and texture coordinates named u v, texture_u texture_v or s t
 (in that order of preference, not flipped). Faces come from the `vertex_index` or
 `vertex_indices` list of the `face` element; unlike Mitsuba, polygons of any size are
-accepted and fan-triangulated. Other elements and properties are read past and ignored.
+accepted and fan-triangulated. Other elements and list properties are read past and ignored.
+
+Other scalar properties become mesh attributes (MeshData.attributes) by Mitsuba's rules
+(its ply.h `find_other_fields`), `vertex_...` from the vertex element and `face_...`
+from the face element (a polygon's value goes to each of its triangles):
+- r, g, b [, a] or red, green, blue [, alpha] -> `<element>_color` (3 or 4 components);
+- consecutive properties `<prefix>_<c>` whose one-character suffixes run through
+  x y z w, r g b a, 0 1 2 3 or 1 2 3 4 from the start -> `<element>_<prefix>`, with
+  `_color` appended for the r g b a scheme; only groups of 1 or 3 are kept. Other
+  properties (no `_`, longer suffixes, broken sequences, a prefix seen before) are
+  ignored, as Mitsuba ignores them (with a warning).
+Values are float32: float properties as they are; integer properties as Mitsuba 3.9.1
+converts them, v / max(type) followed by sRGB decoding, except `uchar`, which Mitsuba
+passes through unscaled (its normalisation test `type >= Int8` excludes UInt8, whose
+enum value is smaller). A uchar colour in 0..255 therefore needs a texture `scale` of
+1/255 in both renderers.
 
 Bodies are decoded with numpy in bulk: a binary element whose lists all have the same
 length (the usual triangle mesh) is one structured-dtype view of the file.
@@ -29,6 +44,8 @@ _TYPES = {"char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1",
 _UV_NAMES = (("u", "v"), ("texture_u", "texture_v"), ("s", "t"))
 _VERTEX_ATTRIBUTES = {"x", "y", "z", "nx", "ny", "nz"} | {n for uv in _UV_NAMES for n in uv}
 _FORMATS = {"ascii": None, "binary_little_endian": "<", "binary_big_endian": ">"}
+_COLOR_NAMES = (("r", "g", "b", "a"), ("red", "green", "blue", "alpha"))
+_SUFFIXES = ("xyzw", "rgba", "0123", "1234")      # component suffixes of a group, by scheme
 
 
 @dataclass
@@ -333,19 +350,100 @@ def _to_mesh(name: str, records: dict) -> MeshData:
         f = int(np.searchsorted(np.cumsum(polygons.sizes), c, side="right"))
         raise scene_error(name, f"face {f} refers to vertex {indices[c]}, but the file has {count} vertices")
     faces = fan_triangulate(indices, polygons.sizes)
-    return MeshData(positions=positions, faces=faces, normals=normals, uvs=uvs, name=name).validate()
+    attributes = _attributes(name, "vertex_", vertex, _VERTEX_ATTRIBUTES)
+    for key, values in _attributes(name, "face_", face, {key}).items():
+        if key in attributes:
+            raise scene_error(name, f"attribute {key!r} defined twice")
+        attributes[key] = np.repeat(values, polygons.sizes - 2, axis=0)   # one row per fan triangle
+    return MeshData(positions=positions, faces=faces, normals=normals, uvs=uvs, name=name,
+                    attributes=attributes).validate()
+
+
+def _attributes(name: str, kind: str, element: dict, reserved: set[str]) -> dict[str, np.ndarray]:
+    """Mesh attributes `kind` + name of an element's other scalar properties (module docstring)."""
+    scalars = {k: v for k, v in element.items() if not isinstance(v, _List)}
+    groups: list[tuple[str, list[str]]] = []       # (attribute name, properties in component order)
+    for names in _COLOR_NAMES:
+        if all(c in scalars for c in names[:3]):
+            groups.append(("color", [c for c in names if c in scalars]))
+            break
+    reserved = set(reserved) | {c for names in _COLOR_NAMES for c in names}
+
+    seen: set[str] = set()        # prefixes of the groups kept
+    current: list | None = None   # [prefix, scheme, properties] of the group being read
+    skip = None                   # a rejected prefix: Mitsuba skips the properties starting with it
+
+    def flush():
+        nonlocal current
+        if current is not None and len(current[2]) in (1, 3):
+            prefix, scheme, props = current
+            groups.append((prefix + ("_color" if scheme == 1 else ""), props))
+            seen.add(prefix)
+        current = None
+
+    for prop in scalars:
+        if prop in reserved:
+            continue
+        if skip is not None and prop.startswith(skip):
+            continue
+        skip = None
+        prefix, sep, suffix = prop.rpartition("_")
+        if not sep or len(suffix) != 1:
+            flush()
+            continue
+        if current is not None and prefix != current[0]:
+            flush()
+        if current is None:
+            if prefix in seen:
+                skip = prefix
+            elif any(suffix == s[0] for s in _SUFFIXES):
+                current = [prefix, next(i for i, s in enumerate(_SUFFIXES) if s[0] == suffix), [prop]]
+            continue
+        level = len(current[2])
+        if level < 4 and suffix == _SUFFIXES[current[1]][level]:
+            current[2].append(prop)
+        else:                     # a broken sequence: the whole group is dropped
+            current, skip = None, prefix
+    flush()
+
+    out = {}
+    for attr, props in groups:
+        key = kind + attr
+        if key in out:
+            raise scene_error(name, f"attribute {key!r} defined twice (properties {', '.join(props)})")
+        out[key] = np.stack([_attribute_values(scalars[p]) for p in props], axis=1)
+    return out
+
+
+def _attribute_values(values: np.ndarray) -> np.ndarray:
+    """float32 values as Mitsuba's PLY loader converts a property (module docstring)."""
+    if values.dtype.kind == "f" or values.dtype == np.uint8:
+        return values.astype(np.float32)
+    from ..image import from_srgb       # (pbr.image imports pbr.io)
+    return from_srgb(values.astype(np.float64) / np.iinfo(values.dtype).max).astype(np.float32)
 
 
 # --------------------------------------------------------------------------- writing
 
 def write_ply(path, mesh: MeshData) -> None:
-    """Write `mesh` as binary little-endian PLY (float32 attributes, uint32 indices)."""
+    """Write `mesh` as binary little-endian PLY (float32 attributes, uint32 indices).
+
+    Mesh attributes are written as properties that read_ply (and Mitsuba) group back into
+    the same attributes: `<element>_color` as r, g, b [, a]; `<element>_<p>_color` as
+    p_r, p_g, p_b; any other `<element>_<p>` as p_x [, p_y, p_z].
+    """
     mesh.validate()
     fields = [("x", "<f4"), ("y", "<f4"), ("z", "<f4")]
     if mesh.normals is not None:
         fields += [("nx", "<f4"), ("ny", "<f4"), ("nz", "<f4")]
     if mesh.uvs is not None:
         fields += [("u", "<f4"), ("v", "<f4")]
+    columns = {"vertex": [], "face": []}           # (property, values) per element
+    for key, values in mesh.attributes.items():
+        element = "vertex" if key.startswith("vertex_") else "face"
+        for prop, k in zip(_attribute_properties(mesh.name, key, values.shape[1]), range(values.shape[1])):
+            columns[element].append((prop, values[:, k]))
+    fields += [(prop, "<f4") for prop, _ in columns["vertex"]]
     vertex = np.empty(mesh.vertex_count, dtype=np.dtype(fields))
     for k, c in enumerate("xyz"):
         vertex[c] = mesh.positions[:, k]
@@ -354,14 +452,33 @@ def write_ply(path, mesh: MeshData) -> None:
             vertex[c] = mesh.normals[:, k]
     if mesh.uvs is not None:
         vertex["u"], vertex["v"] = mesh.uvs[:, 0], mesh.uvs[:, 1]
-    face = np.empty(mesh.face_count, dtype=np.dtype([("n", "u1"), ("i", "<u4", (3,))]))
+    for prop, values in columns["vertex"]:
+        vertex[prop] = values
+    face = np.empty(mesh.face_count, dtype=np.dtype([("n", "u1"), ("i", "<u4", (3,))] +
+                                                    [(prop, "<f4") for prop, _ in columns["face"]]))
     face["n"], face["i"] = 3, mesh.faces
+    for prop, values in columns["face"]:
+        face[prop] = values
 
     header = ["ply", "format binary_little_endian 1.0", "comment written by pbr",
               f"element vertex {mesh.vertex_count}"]
     header += [f"property float {c}" for c, _ in fields]
-    header += [f"element face {mesh.face_count}", "property list uchar uint vertex_indices", "end_header\n"]
+    header += [f"element face {mesh.face_count}", "property list uchar uint vertex_indices"]
+    header += [f"property float {prop}" for prop, _ in columns["face"]]
+    header += ["end_header\n"]
     with atomic_output(path) as tmp, open(tmp, "wb") as f:
         f.write("\n".join(header).encode("ascii"))
         f.write(vertex.tobytes())
         f.write(face.tobytes())
+
+
+def _attribute_properties(name: str, key: str, dim: int) -> list[str]:
+    """PLY property names that read_ply groups into attribute `key` with `dim` components."""
+    attr = key.split("_", 1)[1]
+    if attr == "color" and dim in (3, 4):
+        return list("rgba"[:dim])
+    prefix, suffixes = (attr[:-len("_color")], "rgb") if attr.endswith("_color") else (attr, "xyz")
+    if dim not in (1, 3) or not prefix or any(c.isspace() for c in prefix):
+        raise scene_error(name, f"attribute {key!r} with {dim} components has no PLY property names "
+                                f"that Mitsuba's loader groups back into it")
+    return [f"{prefix}_{c}" for c in suffixes[:dim]]

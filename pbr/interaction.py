@@ -36,6 +36,8 @@ class SurfaceInteraction:
     wi: object         # jt.Array3f, direction towards the ray origin, in the shading frame
     shape: object      # jt.UInt32, scene shape index (INVALID on a miss)
     prim: object       # jt.UInt32, primitive index within the shape
+    bary: object = None        # jt.Array2f, barycentrics (b1, b2) on a triangle: p = (1-b1-b2) p0 + b1 p1 + b2 p2
+    attributes: object = None  # the scene's MeshAttributes (pbr.shapes.mesh), read by eval_attribute*
 
     def is_valid(self):
         return self.shape != INVALID
@@ -54,6 +56,26 @@ class SurfaceInteraction:
 
     def spawn_ray_to(self, target):
         return spawn_ray_to(self.p, self.n, target)
+
+    # Mesh attributes at the hit (Mitsuba's Shape::eval_attribute*): a face attribute's
+    # value on triangle `prim`, or a vertex attribute interpolated with `bary`.
+    def eval_attribute(self, name: str, active=True):
+        """jt.Spectrum: a 3-component attribute as RGB, a 1-component one as grey."""
+        return self._attributes(name).eval(name, self, active, (1, 3))
+
+    def eval_attribute_1(self, name: str, active=True):
+        """jt.Float of a 1-component attribute."""
+        return self._attributes(name).eval(name, self, active, (1,))
+
+    def eval_attribute_3(self, name: str, active=True):
+        """jt.Color3f of a 3-component attribute."""
+        return self._attributes(name).eval(name, self, active, (3,))
+
+    def _attributes(self, name: str):
+        if self.attributes is None or self.bary is None:
+            raise ValueError(f"mesh attribute {name!r}: this SurfaceInteraction comes from no scene "
+                             f"intersection, so it has no mesh attributes")
+        return self.attributes
 
 
 @dataclass

@@ -16,6 +16,7 @@ from ..distribution import DiscreteDistribution
 from ..frame import Frame
 from ..interaction import INVALID, SurfaceInteraction, zero_direction_sample
 from ..registry import register
+from ..shapes.mesh import MeshAttributes
 
 
 def _f(a):
@@ -117,7 +118,9 @@ class Scene:
 
         # Triangles of all meshes, concatenated; vertex indices offset into global vertex arrays.
         pos, faces, nrm, uvs, tri_shape = [], [], [], [], []
-        v_off = 0
+        v_off = t_off = 0
+        tri_offset = np.zeros(len(self.shapes), np.int64)   # per shape: its first global triangle, vertex
+        vtx_offset = np.zeros(len(self.shapes), np.int64)
         self.has_normals = any(m.normals is not None for m in meshes)
         self.has_uvs = any(m.uvs is not None for m in meshes)
         for m in meshes:
@@ -127,7 +130,9 @@ class Scene:
             nrm.append(m.normals if m.normals is not None else np.zeros((nv, 3), np.float32))
             uvs.append(m.uvs if m.uvs is not None else np.zeros((nv, 2), np.float32))
             tri_shape.append(np.full(len(m.faces), m.index, np.uint32))
+            tri_offset[m.index], vtx_offset[m.index] = t_off, v_off
             v_off += nv
+            t_off += len(m.faces)
         self.n_triangles = int(sum(len(f) for f in faces))
         tris = None
         if self.n_triangles:
@@ -142,6 +147,9 @@ class Scene:
             if self.has_uvs:
                 UV = np.concatenate(uvs)
                 self._vtx_uv = jt.Array2f(_f(UV[:, 0]), _f(UV[:, 1]))
+        self._shape_tri_offset = _u(tri_offset if len(tri_offset) else [0])
+        self.attributes = MeshAttributes(self.shapes, self._tri_v if self.n_triangles else None,
+                                         tri_offset, vtx_offset, self.location)
         self._shape_has_n = _b([getattr(s, "normals", None) is not None for s in self.shapes] or [False])
         self._shape_has_uv = _b([getattr(s, "uvs", None) is not None for s in self.shapes] or [False])
         self._shape_flip = _b([s.flip_normals for s in self.shapes] or [False])
@@ -202,6 +210,7 @@ class Scene:
         dp_du = dr.zeros(jt.Array3f, n_lanes)
         shape = dr.full(jt.UInt32, INVALID, n_lanes)
         prim = jt.UInt32(hit.prim)
+        bary = dr.zeros(jt.Array2f, n_lanes)
 
         if F:   # triangles, as Mitsuba's mesh: p from barycentrics, n = e1 × e2, interpolated shading normal
             m = valid & (hit.prim < F)
@@ -245,6 +254,8 @@ class Scene:
             uv = dr.select(m, uv_tri, uv)
             dp_du = dr.select(m, dpdu_tri, dp_du)
             shape = dr.select(m, s_idx, shape)
+            prim = dr.select(m, f - dr.gather(jt.UInt32, self._shape_tri_offset, s_idx, m), prim)  # within the mesh
+            bary = dr.select(m, jt.Array2f(b1, b2), bary)
 
         if S:   # spheres: n = (p − c)/r, uv = (φ/2π, θ/π) in the sphere's local frame
             m = valid & (hit.prim >= F) & (hit.prim < F + S)
@@ -292,7 +303,7 @@ class Scene:
         frame = Frame.from_normal_tangent(ns, dp_du)
         wi_world = -ray.d
         wi = dr.select(valid, frame.to_local(wi_world), wi_world)   # world direction on a miss
-        return SurfaceInteraction(t, p, ng, frame, uv, dp_du, wi, shape, prim)
+        return SurfaceInteraction(t, p, ng, frame, uv, dp_du, wi, shape, prim, bary, self.attributes)
 
     # ----------------------------------------------------------------- BSDFs
     def bsdf_index(self, si):

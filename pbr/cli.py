@@ -66,8 +66,15 @@ def cmd_figure(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    import pbr  # noqa: F401
-    from benchmarks.__main__ import main as bench_main
+    # benchmarks/ lives beside pbr/ in the source tree and is not installed: find it there.
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    if os.path.isfile(os.path.join(root, "benchmarks", "suite.py")) and root not in sys.path:
+        sys.path.insert(0, root)
+    try:
+        from benchmarks.__main__ import main as bench_main
+    except ImportError as e:
+        print(f"pbr: error: pbr bench needs the benchmarks/ folder of pbr's source tree ({e})", file=sys.stderr)
+        return 2
     return bench_main(args.rest)
 
 

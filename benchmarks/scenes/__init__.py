@@ -1,0 +1,1 @@
+"""Benchmark scenes: XML files here, generators of their large inputs (written to results/cache)."""

@@ -1,0 +1,195 @@
+"""One measured run in a fresh process: ``python -m benchmarks.worker '<json spec>'``.
+
+The parent (benchmarks/suite.py) starts one worker per measurement so that every run pays
+the real start-up costs (imports, scene parsing, BVH build, JIT compilation) and so that
+its peak resident memory is that of a whole process. The worker prints one line
+``@@RESULT <json>`` as its last output.
+
+Spec keys: ``engine`` ('pbr' | 'mitsuba'), ``backend`` ('llvm' | 'cuda'), ``scene`` (XML path),
+``params`` (str -> str, the scene's <default> overrides), ``spp``, and the mode:
+
+- ``mode='run'``: import, load, first render (seed 0): the time to the first image; then
+  ``renders`` more renders of seed 0 (kernels already compiled in memory: render only);
+  then, if ``equal_time`` > 0, renders of ``spp`` with seeds 1, 2, ... until ``equal_time``
+  seconds have passed, whose mean is saved to ``equal_image`` (.npy). With ``warm_seeds``
+  (the warm-up run) it first renders every seed that such a loop can reach, so that the
+  measured runs find each one's kernel in the cache: pbr compiles a kernel per seed.
+- ``mode='reference'``: Mitsuba only; ``ref_spp`` samples per pixel in two independent halves
+  saved to ``ref_out`` (.npz with arrays ``a`` and ``b``), rendered in chunks of at most
+  ``max_lanes`` samples.
+- ``mode='profile'``: one render with Dr.Jit's kernel history on; the kernels of the scene load,
+  of the first render (compiles) and of a second render (execution only).
+
+Nothing heavy is imported at module level: the engine's import time is part of the result.
+"""
+from __future__ import annotations
+
+import time
+
+T_START = time.perf_counter()
+
+import json  # noqa: E402
+import math  # noqa: E402
+import os  # noqa: E402
+import resource  # noqa: E402
+import sys  # noqa: E402
+
+RESULT_TAG = "@@RESULT "
+
+
+class Engine:
+    """The few calls a benchmark needs, for pbr or for Mitsuba, on one backend."""
+
+    def __init__(self, name: str, backend: str):
+        self.name, self.backend = name, backend
+        if name == "pbr":
+            import pbr
+            pbr.set_backend(backend)
+            self.mod = pbr
+        elif name == "mitsuba":
+            import mitsuba as mi
+            mi.set_variant({"llvm": "llvm_ad_rgb", "cuda": "cuda_ad_rgb"}[backend])
+            self.mod = mi
+        else:
+            raise ValueError(f"unknown engine {name!r}")
+        import drjit as dr
+        self.dr = dr
+
+    def load(self, path: str, params: dict):
+        return self.mod.load_file(path, **params)
+
+    def bvh_seconds(self, scene) -> float | None:
+        """pbr's BVH build time (Accel's own timer); Mitsuba builds Embree's inside load_file."""
+        return float(scene.accel.build_seconds) if self.name == "pbr" else None
+
+    def render(self, scene, spp: int, seed: int):
+        """Render and wait for the result; returns the image as a numpy-convertible object."""
+        if self.name == "pbr":
+            return self.mod.render(scene, spp=spp, seed=seed, progress=False)   # synchronises
+        img = self.mod.render(scene, spp=spp, seed=seed)
+        self.dr.eval(img)
+        self.dr.sync_thread()
+        return img
+
+    @staticmethod
+    def to_numpy(img):
+        import numpy as np
+        a = np.array(img, dtype=np.float32)
+        return a[:, :, :3] if a.ndim == 3 else a
+
+
+def peak_rss_mib() -> float:
+    """Peak resident set size of this process so far (ru_maxrss is in KiB on Linux)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def run(spec: dict) -> dict:
+    eng = Engine(spec["engine"], spec.get("backend", "llvm"))
+    t_import = time.perf_counter()
+    scene = eng.load(spec["scene"], spec.get("params", {}))
+    t_load = time.perf_counter()
+    spp = int(spec["spp"])
+    img = eng.render(scene, spp, 0)
+    t_first = time.perf_counter()
+    shape = list(eng.to_numpy(img).shape)
+    out = {"import_s": t_import - T_START, "load_s": t_load - t_import, "bvh_s": eng.bvh_seconds(scene),
+           "first_render_s": t_first - t_load, "first_image_s": t_first - T_START,
+           "height": shape[0], "width": shape[1], "spp": spp, "render_s": []}
+    for _ in range(int(spec.get("renders", 0))):
+        t = time.perf_counter()
+        eng.render(scene, spp, 0)
+        out["render_s"].append(time.perf_counter() - t)
+    budget = float(spec.get("equal_time", 0.0))
+    if budget > 0 and spec.get("warm_seeds"):
+        # Seeds 1..K with K above what the loop below reaches at this render time.
+        fastest = min(out["render_s"] or [out["first_render_s"]])
+        out["warmed_seeds"] = min(64, math.ceil(1.5 * budget / fastest) + 2)
+        for seed in range(1, out["warmed_seeds"] + 1):
+            eng.render(scene, spp, seed)
+    if budget > 0:
+        import numpy as np
+        acc, total, seed = None, 0, 1
+        start = time.perf_counter()
+        while True:
+            a = eng.to_numpy(eng.render(scene, spp, seed)).astype(np.float64)
+            acc = a * spp if acc is None else acc + a * spp
+            total, seed = total + spp, seed + 1
+            if time.perf_counter() - start >= budget:
+                break
+        out["equal_time_s"] = time.perf_counter() - start
+        out["equal_time_spp"] = total
+        np.save(spec["equal_image"], (acc / total).astype(np.float32))
+    out["peak_rss_mib"] = peak_rss_mib()
+    return out
+
+
+def reference(spec: dict) -> dict:
+    import numpy as np
+    eng = Engine("mitsuba", spec.get("backend", "llvm"))
+    scene = eng.load(spec["scene"], spec.get("params", {}))
+    first = eng.to_numpy(eng.render(scene, 1, 999_999))
+    pixels = first.shape[0] * first.shape[1]
+    half = int(spec["ref_spp"]) // 2
+    chunk = max(1, min(half, int(spec.get("max_lanes", 1 << 22)) // pixels))
+    halves, start = [], time.perf_counter()
+    for h in range(2):
+        acc, done, seed = np.zeros(first.shape, np.float64), 0, 1_000_000 * (h + 1)
+        while done < half:
+            n = min(chunk, half - done)
+            acc += eng.to_numpy(eng.render(scene, n, seed)) * n
+            done, seed = done + n, seed + 1
+        halves.append((acc / half).astype(np.float32))
+    np.savez(spec["ref_out"], a=halves[0], b=halves[1])
+    return {"ref_spp": 2 * half, "seconds": time.perf_counter() - start}
+
+
+def _kernels(dr, history) -> list[dict]:
+    rows = []
+    for k in history:
+        row = {"type": str(k["type"]).split(".")[-1], "size": int(k.get("size", 0)),
+               "execution_ms": float(k.get("execution_time", 0.0))}
+        if "hash" in k:
+            row.update(hash=str(k["hash"])[:8], operations=int(k.get("operation_count", 0)),
+                       codegen_ms=float(k.get("codegen_time", 0.0)), backend_ms=float(k.get("backend_time", 0.0)),
+                       cache_hit=bool(k.get("cache_hit", 0)), cache_disk=bool(k.get("cache_disk", 0)))
+        rows.append(row)
+    return rows
+
+
+def profile(spec: dict) -> dict:
+    """Kernel history of one scene load and render (run it with an empty kernel cache)."""
+    eng = Engine(spec["engine"], spec.get("backend", "llvm"))
+    dr = eng.dr
+    t_import = time.perf_counter()
+    dr.set_flag(dr.JitFlag.KernelHistory, True)
+    dr.kernel_history()                       # discard anything from the import
+    scene = eng.load(spec["scene"], spec.get("params", {}))
+    t_load = time.perf_counter()
+    phases = {"load": _kernels(dr, dr.kernel_history())}
+    spp = int(spec["spp"])
+    walls = {"import_s": t_import - T_START, "load_s": t_load - t_import}
+    for phase, seed in (("first_render", 0), ("second_render", 0), ("new_seed_render", 1)):
+        t = time.perf_counter()
+        eng.render(scene, spp, seed)
+        walls[phase + "_s"] = time.perf_counter() - t
+        phases[phase] = _kernels(dr, dr.kernel_history())
+    return {"walls": walls, "phases": phases, "peak_rss_mib": peak_rss_mib(),
+            "bvh_s": eng.bvh_seconds(scene)}
+
+
+def main(argv: list[str]) -> int:
+    spec = json.loads(argv[0])
+    mode = spec.get("mode", "run")
+    result = {"run": run, "reference": reference, "profile": profile}[mode](spec)
+    sys.stdout.flush()
+    print(RESULT_TAG + json.dumps(result), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    # Leave without tearing down Dr.Jit's and Mitsuba's state: the result is out and the
+    # process' exit is not part of any measurement.
+    code = main(sys.argv[1:])
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)

@@ -190,9 +190,15 @@ def test_bitmap_rejects_other_channels(tmp_path):
         pbr.load_dict({"type": "bitmap", "filename": str(tmp_path / "uv.exr")})
 
 
-@pytest.mark.parametrize("name, message", [("color", "must start with 'vertex_' or 'face_'"),
-                                           ("vertex_color", "do not load per-vertex")])
-def test_mesh_attribute_reports_what_it_cannot_do(name, message):
-    """Names are checked as Mitsuba does; evaluation needs attributes pbr's meshes lack."""
-    with pytest.raises(SceneError, match=message):
+@pytest.mark.parametrize("name", ["color", "Vertex_color", "", "colour_vertex_"])
+def test_mesh_attribute_name_must_have_a_prefix(name):
+    """Attribute names start with vertex_ or face_ (Mitsuba's Mesh::add_attribute); Mitsuba's
+    texture only checks that the name contains one, and then reads 0 for "colour_vertex_".
+    Evaluation is tested in test_mesh_attribute.py."""
+    with pytest.raises(SceneError, match="must start with 'vertex_' or 'face_'"):
         pbr.load_dict({"type": "mesh_attribute", "name": name})
+
+
+def test_mesh_attribute_loads():
+    tex = pbr.load_dict({"type": "mesh_attribute", "name": "face_id", "scale": 0.5})
+    assert (tex.name, tex.scale) == ("face_id", 0.5)

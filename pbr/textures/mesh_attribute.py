@@ -3,15 +3,16 @@
 `name` is `vertex_<attr>` (barycentric interpolation of per-vertex values, e.g. the
 `vertex_color` of a PLY file's r, g, b properties) or `face_<attr>` (constant per
 triangle). The values come from the hit shape, through SurfaceInteraction's
-``eval_attribute(name, active) -> jt.Spectrum`` and ``eval_attribute_1(name, active) -> jt.Float``.
+``eval_attribute`` (1 component: grey, 3: RGB), ``eval_attribute_1`` (1 component) and
+``eval_attribute_3`` (3 components).
 
-pbr's mesh readers do not keep such attributes yet (MeshData has no attribute field and the
-scene's interactions carry no attribute lookup), so loading this texture reports that
-instead of shading with made-up values.
+Where Mitsuba's JIT variants return 0 for a shape without the attribute, or for the wrong
+number of components, pbr reports it: the scene checks at load time that every shape whose
+BSDF reads this texture is a mesh with the attribute (`mesh_attribute_textures` finds the
+textures), and a lookup with the wrong component count fails when the kernel is traced.
 """
 from __future__ import annotations
 
-from ..interaction import SurfaceInteraction
 from ..registry import register
 from .base import Texture
 
@@ -24,9 +25,6 @@ class MeshAttribute(Texture):
         if not self.name.startswith(("vertex_", "face_")):
             props.error(f"invalid mesh attribute name '{self.name}': it must start with 'vertex_' or 'face_'")
         self.scale = props.get_float("scale", 1.0)
-        if not hasattr(SurfaceInteraction, "eval_attribute"):
-            props.error(f"mesh attribute '{self.name}': pbr's meshes do not load per-vertex or per-face "
-                        f"attributes yet, so this texture cannot be evaluated")
 
     def eval(self, si, active=True):
         return si.eval_attribute(self.name, active) * self.scale
@@ -34,5 +32,39 @@ class MeshAttribute(Texture):
     def eval_1(self, si, active=True):
         return si.eval_attribute_1(self.name, active) * self.scale
 
+    def eval_3(self, si, active=True):
+        return si.eval_attribute_3(self.name, active) * self.scale
+
     def mean(self) -> float:
         raise NotImplementedError("the mean of a mesh attribute depends on the mesh it is evaluated on")
+
+    def __repr__(self):
+        return f"MeshAttribute(name={self.name!r}, scale={self.scale})"
+
+
+def mesh_attribute_textures(root) -> list[MeshAttribute]:
+    """The mesh_attribute textures that `root` (a BSDF or texture) evaluates.
+
+    Follows the attributes of BSDF and texture objects, and of helper objects defined
+    in those packages (microfacet distributions, IOR specifications), through lists,
+    tuples and dicts; it stops at anything else (shapes, emitters, the scene).
+    """
+    found, seen = [], set()
+
+    def visit(obj):
+        if isinstance(obj, (list, tuple)):
+            for x in obj:
+                visit(x)
+        elif isinstance(obj, dict):
+            for x in obj.values():
+                visit(x)
+        elif (type(obj).__module__.startswith(("pbr.bsdfs.", "pbr.textures."))
+              and hasattr(obj, "__dict__") and id(obj) not in seen):
+            seen.add(id(obj))
+            if isinstance(obj, MeshAttribute):
+                found.append(obj)
+            for x in vars(obj).values():
+                visit(x)
+
+    visit(root)
+    return found

@@ -30,6 +30,12 @@ Y_WEIGHTS = np.array(LUMINANCE_WEIGHTS)   # CIE Y of linear sRGB (D65); K_M = 68
 # Samples per pixel of one render: the film sums in float32, whose rounding grows with the
 # count (measured: about 2.5e-10·spp relative, 7e-5 at 2^18); batches are summed in float64.
 BATCH_SPP = 1 << 18
+# Relative rounding of m₂ − x̄² over a batch of n samples: ≤ VARIANCE_ROUNDING · √n · m₂.
+# Measured on noise-free pixels (every sample equal, non-representable values): |m₂ − x̄²|/m₂
+# up to 4e-8 at n ≤ 64, 2e-6 at 2^10, 3e-5 at 2^14, 1.7e-4 at 2^18; 16 u √n (u = 2^-24) bounds
+# these with a margin of 3 or more. A variance below it cannot be told from rounding; the
+# standard error it would give is below the rounding of the mean itself.
+VARIANCE_ROUNDING = 16.0 * 2.0 ** -24
 
 UNITS = {"radiance": ("W/(m²·sr)", "luminance", "cd/m²"),
          "irradiance": ("W/m²", "illuminance", "lx"),
@@ -161,26 +167,49 @@ def measure(scene, sensor: int = 0, spp: int | None = None, seed: int = 0) -> Me
     var = m2 - mean ** 2
     mean_y = cie_luminance(mean)                                     # (H, W)
     var_y = moments[..., 6] - mean_y ** 2
+    # The film sums in float32: a smaller m₂ − x̄² (even < 0) is rounding (VARIANCE_ROUNDING)
+    floor = VARIANCE_ROUNDING * math.sqrt(min(n, BATCH_SPP))
+    var = np.where(var > floor * m2, var, 0.0)
+    var_y = np.where(var_y > floor * moments[..., 6], var_y, 0.0)
     bessel = n / (n - 1)
     pixels = mean_y.size
-    # m₂ − x̄² may round below 0 where the variance is (nearly) 0
-    se_rgb = np.sqrt(np.maximum(var, 0).sum(axis=(0, 1)) * bessel / n) / pixels
-    se_y = math.sqrt(float(np.maximum(var_y, 0).sum()) * bessel / n) / pixels
+    se_rgb = np.sqrt(var.sum(axis=(0, 1)) * bessel / n) / pixels
+    se_y = math.sqrt(float(var_y.sum()) * bessel / n) / pixels
     quantity = "irradiance" if isinstance(cam, IrradianceMeter) else "radiance"
     return Measurement(quantity, mean.mean(axis=(0, 1)), se_rgb, float(mean_y.mean()), se_y, n)
 
 
 def radiant_power(emitter) -> Measurement:
-    """Total power Φ (W) a light emits, exact (standard error 0):
-    an area light of constant radiance L on a shape of area A, emitting from its front side
-    into the hemisphere, Φ = ∫_A ∫_H² L cos θ dω dA = π L A; a point light of intensity I,
-    Φ = ∫_S² I dω = 4π I."""
+    """Total power Φ (W) a light emits, exact (standard error 0), from its geometry
+    (pbr.emitters.units): an area light of constant radiance L on a shape of area A,
+    emitting from its front side into the hemisphere, Φ = ∫_A ∫_H² L cos θ dω dA = π L A;
+    a directionalarea light of irradiance E, Φ = E A; a point light of intensity I,
+    Φ = ∫_S² I dω = 4π I; an untextured spot, Φ = I ∫ falloff dω; a projector of constant
+    irradiance E and scale s, Φ = π s E A_image. Lights without finite power (directional,
+    environments) and textured ones raise ValueError."""
+    from .emitters.area import AreaEmitter
+    from .emitters.directionalarea import DirectionalAreaLight
     from .emitters.point import PointLight
-    if getattr(emitter, "is_area", False) and emitter.radiance.is_constant:
-        phi = math.pi * emitter.shape.surface_area() * np.asarray(emitter.radiance.value, dtype=np.float64)
+    from .emitters.projector import Projector
+    from .emitters.spot import SpotLight
+    from .emitters.units import ISOTROPIC, lambertian_area_factor, spot_solid_angle
+
+    def constant(texture):
+        if not texture.is_constant:
+            raise ValueError(f"radiant_power of a textured light: {emitter!r}")
+        return np.asarray(texture.value, dtype=np.float64)
+
+    if isinstance(emitter, AreaEmitter):
+        phi = lambertian_area_factor(emitter.shape.surface_area()) * constant(emitter.radiance)
+    elif isinstance(emitter, DirectionalAreaLight):
+        phi = emitter.shape.surface_area() * constant(emitter.radiance)
     elif isinstance(emitter, PointLight):
-        phi = 4.0 * math.pi * np.asarray(emitter.intensity, dtype=np.float64)
+        phi = ISOTROPIC * np.asarray(emitter.intensity, dtype=np.float64)
+    elif isinstance(emitter, SpotLight) and emitter.texture is None:
+        phi = spot_solid_angle(emitter.cutoff_angle, emitter.beam_width) * np.asarray(emitter.intensity, dtype=np.float64)
+    elif isinstance(emitter, Projector):
+        phi = math.pi * emitter.scale * emitter.image_area * constant(emitter.irradiance)
     else:
-        raise ValueError(f"radiant_power knows area lights of constant radiance and point lights, "
-                         f"not {emitter!r}")
+        raise ValueError(f"radiant_power knows area, directionalarea, point, untextured spot and "
+                         f"constant projector lights, not {emitter!r}")
     return Measurement("power", phi, np.zeros(3), float(cie_luminance(phi)), 0.0, 0)

@@ -167,6 +167,17 @@ def test_point_light_inverse_square_and_cosine_law(r, theta):
     assert_reads(m, E / math.pi)
 
 
+@pytest.mark.parametrize("spp", [64, 1 << 18])
+def test_noise_free_readings_have_zero_standard_error(spp):
+    """Every sample of the plate reading is the same value (a point light's one sample is
+    exact); the float32 film's rounding of m₂ − x̄² must not pass for variance. At 2^18
+    samples the film's sums themselves round by about 7e-5 (pbr.measure.BATCH_SPP)."""
+    m = measure(point_light_plate(0.37 * COLOUR, [0.4, -0.3, 1.9]), spp=spp, seed=9)
+    E = 0.37 * COLOUR * 1.9 / np.linalg.norm([0.4, -0.3, 1.9]) ** 3
+    assert np.all(m.rgb_stderr == 0) and m.Y_stderr == 0, m
+    np.testing.assert_allclose(m.rgb, E / math.pi, rtol=ROUNDING if spp <= 64 else 2e-4)
+
+
 @pytest.mark.skipif(POINT_MISSING, reason="no 'point' emitter in pbr yet")
 def test_point_light_behind_the_plate_gives_nothing():
     m = measure(point_light_plate(COLOUR, [0.3, 0.0, -1.0]), spp=16, seed=5)

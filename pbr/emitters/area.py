@@ -1,11 +1,19 @@
-"""Area light: a shape emitting radiance L from its front side (cos θ > 0 w.r.t. its normal)."""
+"""Area light: a shape emitting radiance L from its front side (cos θ > 0 w.r.t. its normal).
+
+``radiance`` may instead be given as ``power`` (W) or ``lumens`` (one-sided Lambertian:
+Φ = π L A, A the shape's surface area), as ``nits`` (cd/m²), and its colour as a
+``temperature`` (K); see pbr.emitters.units. Power needs the shape's area, known once
+the scene is built: the radiance is then resolved in set_scene.
+"""
 from __future__ import annotations
 
 import drjit as dr
 
 from .. import jit as jt
 from ..registry import register
+from ..scene.properties import REQUIRED
 from .base import Emitter, EmitterFlags
+from .units import lambertian_area_factor, read_emission
 
 
 @register("emitter", "area")
@@ -15,11 +23,15 @@ class AreaEmitter(Emitter):
 
     def __init__(self, props):
         self._read_common(props)
-        self.radiance = props.get_texture("radiance")
-        if self.radiance.is_constant and (self.radiance.value < 0).any():
-            props.error(f"radiance {self.radiance.value.tolist()} is negative")
-        if not self.radiance.is_constant:
-            props.error("textured area-light radiance is not supported yet (needs texture-space sampling)")
+        self._emission = read_emission(props, "radiance", default=REQUIRED)
+        tex = self._emission.texture
+        if tex is not None:
+            if tex.is_constant and (tex.value < 0).any():
+                props.error(f"radiance {tex.value.tolist()} is negative")
+            if not tex.is_constant:
+                props.error("textured area-light radiance is not supported yet (needs texture-space sampling)")
+        # None until set_scene where 'power' or 'lumens' need the shape's area
+        self.radiance = self._emission.resolve(None) if self._emission.unit not in ("W", "lm") else None
         self.shape = None
         self._location = props.location
 
@@ -27,6 +39,10 @@ class AreaEmitter(Emitter):
         if self.shape is not None and self.shape is not shape:
             raise ValueError(f"{self._location}: an area emitter can be attached to one shape only")
         self.shape = shape
+
+    def set_scene(self, scene) -> None:
+        if self.radiance is None:
+            self.radiance = self._emission.resolve(lambertian_area_factor(self.shape.surface_area()))
 
     def eval(self, si, active=True):
         """L where the ray arrives at the front side (local cos θi > 0)."""

@@ -1,4 +1,8 @@
-"""Uniform environment: radiance L arrives from every direction; sampled uniformly on the sphere."""
+"""Uniform environment: radiance L arrives from every direction; sampled uniformly on the sphere.
+
+``radiance`` may be given as ``nits`` (cd/m²) and its colour as a ``temperature`` (K); having no
+finite power, it rejects ``power`` and ``lumens`` (pbr.emitters.units).
+"""
 from __future__ import annotations
 
 import math
@@ -11,6 +15,10 @@ from .. import warp
 from ..interaction import DirectionSample
 from ..registry import register
 from .base import Emitter, EmitterFlags
+from .units import read_emission
+
+NO_POWER = ("a uniform environment sends radiance from every direction through all of space "
+            "and has no finite power: give 'radiance' (W/(m²·sr)) or 'nits'")
 
 
 @register("emitter", "constant")
@@ -19,7 +27,7 @@ class ConstantEmitter(Emitter):
 
     def __init__(self, props):
         self._read_common(props)
-        self.radiance = props.get_texture("radiance", 1.0)
+        self.radiance = read_emission(props, "radiance").resolve(None, no_flux=NO_POWER)
         if not self.radiance.is_constant:
             props.error("constant emitter radiance must be a constant (rgb, spectrum or float)")
         if (self.radiance.value < 0).any():

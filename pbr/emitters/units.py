@@ -30,6 +30,12 @@ The amount becomes the Mitsuba value through the light's geometry, Φ = G · Q, 
     directionalarea: G = A          (Φ = E A)
 
 Lights without a finite total power (directional, constant, envmap) reject power and lumens.
+The envmap's ``nits`` is the mean luminance of its map (it replaces ``scale``).
+
+Spectral quantities: ``blackbody`` is Planck's spectral radiance B(λ, T) in W/(m²·sr·nm)
+(colour-science's ``planck_law``, which already divides the exitance 2πhc²/λ⁵ · 1/(e^{hc/λkT} − 1)
+by π). Only ratios of it are used here (efficacy, colour), so its absolute scale does not
+reach the lights; it is tested against Planck's law.
 """
 from __future__ import annotations
 
@@ -42,6 +48,7 @@ import numpy as np
 
 from ..errors import SceneError
 from ..scene import spectrum as spectra
+from ..scene.properties import REQUIRED
 from ..textures.constant import ConstantTexture
 
 K_M = 683.0                                          # lm/W at 555 nm
@@ -90,8 +97,8 @@ def blackbody(wavelengths, temperature: float) -> np.ndarray:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")                # overflow of exp() at low T: B → 0
         import colour
-        exitance = colour.colorimetry.planck_law(np.asarray(wavelengths) * 1e-9, temperature)
-    return np.asarray(exitance, dtype=np.float64) * 1e-9 / math.pi
+        per_metre = colour.colorimetry.planck_law(np.asarray(wavelengths) * 1e-9, temperature)
+    return np.asarray(per_metre, dtype=np.float64) * 1e-9
 
 
 @functools.lru_cache(maxsize=None)
@@ -178,7 +185,9 @@ class Emission:
 
 def read_emission(props, name: str, quantity: str | None = None, default=1.0) -> Emission:
     """Read the Mitsuba parameter ``name`` or its physical alternatives (module docstring).
-    ``quantity`` (a PHOTOMETRIC key, default ``name``) is what it measures."""
+    ``quantity`` (a PHOTOMETRIC key, default ``name``) is what it measures. ``default``: the
+    value of an absent ``name``; REQUIRED makes ``name`` required unless an amount or a
+    temperature is given (then it only sets the colour, white if absent)."""
     photometric_name, photometric_unit = PHOTOMETRIC[quantity or name]
     amounts = [k for k in ("power", "lumens", photometric_name) if props.has(k)]
     if len(amounts) > 1:
@@ -205,7 +214,7 @@ def read_emission(props, name: str, quantity: str | None = None, default=1.0) ->
     parameter = amounts[0]
     amount = props.get_float(parameter, min=0.0)
     if colour is None:
-        tex = props.get_texture(name, default)
+        tex = props.get_texture(name, 1.0 if default is REQUIRED else default)
         if not tex.is_constant:
             props.error(f"'{parameter}' rescales a constant '{name}', but '{name}' is a texture")
         y = luminance(tex.value)

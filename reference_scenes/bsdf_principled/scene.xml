@@ -1,0 +1,107 @@
+<?xml version="1.0" encoding="utf-8"?>
+<!-- Mitsuba's principled BSDF on two spheres (left: an opaque, partly metallic, anisotropic, clear-coated and sheened one; middle: a mostly transmissive one, eta 1.45) and principledthin on a panel (right) with diffuse and specular transmission. -->
+<scene version="3.0.0">
+    <default name="spp" value="64"/>
+
+    <integrator type="path">
+        <integer name="max_depth" value="12"/>
+    </integrator>
+
+    <sensor type="perspective" id="sensor">
+        <float name="fov" value="32"/>
+        <transform name="to_world">
+            <lookat origin="0, 1.7, 5.5" target="0, 0.45, 0" up="0, 1, 0"/>
+        </transform>
+        <sampler type="independent">
+            <integer name="sample_count" value="$spp"/>
+        </sampler>
+        <film type="hdrfilm">
+            <integer name="width" value="64"/>
+            <integer name="height" value="64"/>
+            <string name="pixel_format" value="rgb"/>
+            <rfilter type="box"/>
+        </film>
+    </sensor>
+
+    <shape type="rectangle" id="floor">
+        <transform name="to_world">
+            <scale value="3"/>
+            <rotate x="1" angle="-90"/>
+        </transform>
+        <bsdf type="diffuse">
+            <texture type="checkerboard" name="reflectance">
+                <rgb name="color0" value="0.7, 0.7, 0.7"/>
+                <rgb name="color1" value="0.3, 0.3, 0.3"/>
+                <transform name="to_uv">
+                    <scale value="6"/>
+                </transform>
+            </texture>
+        </bsdf>
+    </shape>
+    <shape type="rectangle" id="back_wall">
+        <transform name="to_world">
+            <scale value="3"/>
+            <translate value="0, 2, -1.5"/>
+        </transform>
+        <bsdf type="diffuse">
+            <rgb name="reflectance" value="0.55, 0.5, 0.45"/>
+        </bsdf>
+    </shape>
+
+    <!-- Rectangular area light above, in front and to the right, facing the scene. -->
+    <shape type="rectangle" id="light">
+        <transform name="to_world">
+            <scale value="1.2"/>
+            <lookat origin="1.5, 3.5, 2.5" target="0, 0, 0" up="0, 1, 0"/>
+        </transform>
+        <emitter type="area">
+            <rgb name="radiance" value="8, 8, 8"/>
+        </emitter>
+    </shape>
+
+    <emitter type="constant">
+        <rgb name="radiance" value="0.25, 0.25, 0.25"/>
+    </emitter>
+
+    <shape type="sphere" id="principled_opaque">
+        <point name="center" value="-1.1, 0.5, 0"/>
+        <float name="radius" value="0.5"/>
+        <bsdf type="principled">
+            <rgb name="base_color" value="0.8, 0.3, 0.15"/>
+            <float name="metallic" value="0.3"/>
+            <float name="roughness" value="0.35"/>
+            <float name="specular" value="0.6"/>
+            <float name="anisotropic" value="0.4"/>
+            <float name="sheen" value="0.5"/>
+            <float name="clearcoat" value="0.6"/>
+            <float name="clearcoat_gloss" value="0.7"/>
+        </bsdf>
+    </shape>
+
+    <shape type="sphere" id="principled_glass">
+        <point name="center" value="0, 0.5, 0.2"/>
+        <float name="radius" value="0.5"/>
+        <bsdf type="principled">
+            <rgb name="base_color" value="0.9, 0.95, 1.0"/>
+            <float name="spec_trans" value="0.85"/>
+            <float name="roughness" value="0.15"/>
+            <float name="eta" value="1.45"/>
+        </bsdf>
+    </shape>
+
+    <shape type="rectangle" id="principledthin_panel">
+        <transform name="to_world">
+            <scale x="0.45" y="0.55"/>
+            <rotate y="1" angle="-25"/>
+            <translate value="1.15, 0.6, -0.2"/>
+        </transform>
+        <bsdf type="principledthin">
+            <rgb name="base_color" value="0.3, 0.7, 0.4"/>
+            <float name="roughness" value="0.3"/>
+            <float name="spec_trans" value="0.4"/>
+            <float name="diff_trans" value="0.6"/>
+            <float name="eta" value="1.4"/>
+            <float name="sheen" value="0.3"/>
+        </bsdf>
+    </shape>
+</scene>

@@ -98,7 +98,8 @@ class Scene:
                 index[id(b)] = len(bsdfs)
                 bsdfs.append(b)
             s.bsdf_index = index[id(b)]
-        self.bsdfs = bsdfs
+        # A scene without shapes (only an environment) still needs a dispatch target; no lane reaches it.
+        self.bsdfs = bsdfs or [self._default_diffuse(black=False)]
         self._bsdf_flags = _u([b.flags for b in bsdfs] or [0])
 
     def _default_diffuse(self, black: bool):

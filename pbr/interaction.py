@@ -38,6 +38,7 @@ class SurfaceInteraction:
     prim: object       # jt.UInt32, primitive index within the shape
     bary: object = None        # jt.Array2f, barycentrics (b1, b2) on a triangle: p = (1-b1-b2) p0 + b1 p1 + b2 p2
     attributes: object = None  # the scene's MeshAttributes (pbr.shapes.mesh), read by eval_attribute*
+    dp_dv: object = None       # jt.Array3f, ∂p/∂v (with dp_du the uv parameterisation; bumpmap reads it)
 
     def is_valid(self):
         return self.shape != INVALID

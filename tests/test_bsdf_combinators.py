@@ -2,7 +2,6 @@
 sample value by value, tolerances as in test_bsdf_principled), χ² of their sampling, energy
 and reciprocity where the combination keeps them.
 """
-from dataclasses import dataclass
 
 import drjit as dr
 import mitsuba as mi
@@ -95,12 +94,6 @@ def failed_nested_sample(d):
     return fails if not isinstance(d["weight"], dict) else None
 
 
-@dataclass
-class SurfaceInteractionUV(SurfaceInteraction):
-    """pbr's interaction plus ∂p/∂v, which bumpmap needs."""
-    dp_dv: object = None
-
-
 # A tilted, sheared parameterisation: ∂p/∂u, ∂p/∂v not orthogonal to each other or to n.
 DP_DU, DP_DV = np.array([2.0, 0.1, 0.3]), np.array([0.2, 1.5, -0.1])
 
@@ -110,9 +103,9 @@ def bump_interactions(uv, wi):
     z = dr.zeros(jt.Array3f, n)
     frame = Frame(jt.Array3f(1, 0, 0) + z, jt.Array3f(0, 1, 0) + z, jt.Array3f(0, 0, 1) + z)
     uv, wi = uv.astype(np.float32), wi.astype(np.float32)
-    si = SurfaceInteractionUV(dr.zeros(jt.Float, n), z, frame.n, frame, jt.Array2f(uv[0], uv[1]),
-                              jt.Array3f(*DP_DU.tolist()) + z, jt.Array3f(wi[0], wi[1], wi[2]),
-                              dr.zeros(jt.UInt32, n), dr.zeros(jt.UInt32, n), jt.Array3f(*DP_DV.tolist()) + z)
+    si = SurfaceInteraction(dr.zeros(jt.Float, n), z, frame.n, frame, jt.Array2f(uv[0], uv[1]),
+                            jt.Array3f(*DP_DU.tolist()) + z, jt.Array3f(wi[0], wi[1], wi[2]),
+                            dr.zeros(jt.UInt32, n), dr.zeros(jt.UInt32, n), dp_dv=jt.Array3f(*DP_DV.tolist()) + z)
     msi = make_mi_si(uv, wi)
     msi.n = mi.Normal3f(0, 0, 1)
     msi.dp_du, msi.dp_dv = mi.Vector3f(*DP_DU.tolist()), mi.Vector3f(*DP_DV.tolist())

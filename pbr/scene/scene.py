@@ -13,7 +13,7 @@ import numpy as np
 from .. import jit as jt
 from ..bsdfs.base import BSDFContext
 from ..distribution import DiscreteDistribution
-from ..frame import Frame
+from ..frame import Frame, coordinate_system
 from ..interaction import INVALID, SurfaceInteraction, zero_direction_sample
 from ..registry import register
 from ..shapes.mesh import MeshAttributes
@@ -209,6 +209,7 @@ class Scene:
         ns = dr.zeros(jt.Array3f, n_lanes)
         uv = dr.zeros(jt.Array2f, n_lanes)
         dp_du = dr.zeros(jt.Array3f, n_lanes)
+        dp_dv = dr.zeros(jt.Array3f, n_lanes)
         shape = dr.full(jt.UInt32, INVALID, n_lanes)
         prim = jt.UInt32(hit.prim)
         bary = dr.zeros(jt.Array2f, n_lanes)
@@ -236,24 +237,27 @@ class Scene:
                             + dr.gather(jt.Array3f, self._vtx_n, i2, has_n) * b2)
                 ns_tri = dr.select(has_n, dr.normalize(n_interp), n_tri)
             uv_tri = jt.Array2f(b1, b2)
-            dpdu_tri = jt.Array3f(e1)
+            dpdu_tri, dpdv_tri = jt.Array3f(e1), jt.Array3f(e2)     # barycentric parameterisation
             if self.has_uvs:
                 has_uv = m & dr.gather(jt.Bool, self._shape_has_uv, s_idx, m)
                 t0 = dr.gather(jt.Array2f, self._vtx_uv, i0, has_uv)
                 t1 = dr.gather(jt.Array2f, self._vtx_uv, i1, has_uv)
                 t2 = dr.gather(jt.Array2f, self._vtx_uv, i2, has_uv)
                 uv_tri = dr.select(has_uv, dr.fma(t0, b0, dr.fma(t1, b1, t2 * b2)), uv_tri)
-                # ∂p/∂u from [e1 e2] = [∂p/∂u ∂p/∂v]·[Δuv1 Δuv2]
+                # [e1 e2] = [∂p/∂u ∂p/∂v]·[Δuv1 Δuv2]; a degenerate uv map gets a frame of n (Mitsuba)
                 d1, d2 = t1 - t0, t2 - t0
                 det = d1.x * d2.y - d1.y * d2.x
                 ok = has_uv & (det != 0)
-                dpdu_uv = (e1 * d2.y - e2 * d1.y) / dr.select(ok, det, 1.0)
-                dpdu_tri = dr.select(ok, dpdu_uv, dpdu_tri)
+                inv_det = 1.0 / dr.select(ok, det, 1.0)
+                s_n, t_n = coordinate_system(n_tri)
+                dpdu_tri = dr.select(ok, (e1 * d2.y - e2 * d1.y) * inv_det, dr.select(has_uv, s_n, dpdu_tri))
+                dpdv_tri = dr.select(ok, (e2 * d1.x - e1 * d2.x) * inv_det, dr.select(has_uv, t_n, dpdv_tri))
             p = dr.select(m, p_tri, p)
             ng = dr.select(m, n_tri, ng)
             ns = dr.select(m, ns_tri, ns)
             uv = dr.select(m, uv_tri, uv)
             dp_du = dr.select(m, dpdu_tri, dp_du)
+            dp_dv = dr.select(m, dpdv_tri, dp_dv)
             shape = dr.select(m, s_idx, shape)
             prim = dr.select(m, f - dr.gather(jt.UInt32, self._shape_tri_offset, s_idx, m), prim)  # within the mesh
             bary = dr.select(m, jt.Array2f(b1, b2), bary)
@@ -271,11 +275,18 @@ class Scene:
             phi = dr.select(phi < 0, phi + 2 * math.pi, phi)
             theta = dr.acos(dr.clip(loc.z, -1.0, 1.0))
             dpdu_s = (ax[1] * loc.x - ax[0] * loc.y) * (2 * math.pi * r)
+            # ∂p/∂v = π r (cos θ cos φ, cos θ sin φ, −sin θ) locally; (π r, 0, 0) at the poles (Mitsuba)
+            rd = dr.sqrt(dr.fma(loc.x, loc.x, loc.y * loc.y))
+            pole = rd == 0
+            inv_rd = 1.0 / dr.select(pole, 1.0, rd)
+            dpdv_s = dr.select(pole, ax[0], (ax[0] * (loc.x * inv_rd) + ax[1] * (loc.y * inv_rd)) * loc.z
+                               - ax[2] * rd) * (math.pi * r)
             p = dr.select(m, p_s, p)
             ng = dr.select(m, n_s, ng)
             ns = dr.select(m, n_s, ns)
             uv = dr.select(m, jt.Array2f(phi * (0.5 / math.pi), theta / math.pi), uv)
             dp_du = dr.select(m, dpdu_s, dp_du)
+            dp_dv = dr.select(m, dpdv_s, dp_dv)
             shape = dr.select(m, dr.gather(jt.UInt32, self._sph_shape, k, m), shape)
             prim = dr.select(m, 0, prim)
 
@@ -291,10 +302,12 @@ class Scene:
             n_d = dr.gather(jt.Array3f, self._disk_n, k, m)
             cu = [dr.gather(jt.Array3f, a, k, m) for a in self._disk_m]
             dpdu_d = cu[0] * dr.cos(phi) + cu[1] * dr.sin(phi)
+            dpdv_d = (cu[1] * dr.cos(phi) - cu[0] * dr.sin(phi)) * (2 * math.pi * r)
             ng = dr.select(m, n_d, ng)
             ns = dr.select(m, n_d, ns)
             uv = dr.select(m, jt.Array2f(r, phi * (0.5 / math.pi)), uv)
             dp_du = dr.select(m, dpdu_d, dp_du)
+            dp_dv = dr.select(m, dpdv_d, dp_dv)
             shape = dr.select(m, dr.gather(jt.UInt32, self._disk_shape, k, m), shape)
             prim = dr.select(m, 0, prim)
 
@@ -304,7 +317,7 @@ class Scene:
         frame = Frame.from_normal_tangent(ns, dp_du)
         wi_world = -ray.d
         wi = dr.select(valid, frame.to_local(wi_world), wi_world)   # world direction on a miss
-        return SurfaceInteraction(t, p, ng, frame, uv, dp_du, wi, shape, prim, bary, self.attributes)
+        return SurfaceInteraction(t, p, ng, frame, uv, dp_du, wi, shape, prim, bary, self.attributes, dp_dv)
 
     # ----------------------------------------------------------------- BSDFs
     def bsdf_index(self, si):

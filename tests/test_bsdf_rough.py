@@ -47,7 +47,7 @@ PLASTICS = [
 ALL = CONDUCTORS + DIELECTRICS + PLASTICS
 
 
-def sampling_slack(d, wi, a):
+def sampling_slack(d, wi, a, alpha=None):
     """Extra relative tolerance of sample() weights and pdfs on ill-conditioned lanes.
 
     The two renderers map the same random numbers to microfacet normals that agree to
@@ -70,11 +70,16 @@ def sampling_slack(d, wi, a):
     inv = 1 / np.maximum(np.abs(wo[2]), tiny) + 1 / np.maximum(wi_m, tiny) + 1 / np.maximum(wo_m, tiny)
     inv = inv + np.where(refr, 1 / np.maximum(wo_m, tiny) ** 2, 0.0)
     slack = dm * inv
+    # D itself: d ln D / dθ_m is at most 2/(α cos²θ_m) + 4 tan θ_m (GGX; Beckmann's is
+    # 2 tan θ_m/(α² cos²θ_m)), α the smallest roughness the lane can see
+    alpha = min(float(d.get(k, 0.1)) for k in ("alpha", "alpha_u", "alpha_v")) if alpha is None else alpha
+    mz = np.clip(m[2], tiny, 1.0)
+    tan = np.sqrt(1 - mz ** 2) / mz
     beckmann = d.get("distribution", "beckmann").lower() == "beckmann"
+    slope = 2 * tan / (alpha ** 2 * mz ** 2) if beckmann else 2 / (alpha * mz ** 2) + 4 * tan
+    slack = slack + dm * slope
     if beckmann and d.get("sample_visible", True):
-        alpha = min(float(d.get(k, 0.1)) for k in ("alpha", "alpha_u", "alpha_v"))
-        tan2 = (1 - np.minimum(m[2], 1) ** 2) / np.maximum(m[2], tiny) ** 2
-        slack = slack + 2e-6 * 2 * tan2 / alpha ** 2
+        slack = slack + 2e-6 * 2 * tan ** 2 / alpha ** 2
     return slack
 
 
@@ -171,7 +176,9 @@ def test_textured_parameters_are_evaluated_at_si(plugin, extra, names, colors):
     uv = random_uv(wi.shape[1], 30)
     s1, s2 = uniforms(wi.shape[1], 31)
     a, b = run_sample(ours, theirs, wi, s1, s2, uv=uv)
-    assert_samples_match(a, b, rel_slack=sampling_slack({"type": plugin, **extra}, wi, a))
+    alphas = [c for c in colors if np.ndim(c) == 0] if names[0].startswith("alpha") else []
+    alpha = min([float(extra.get(k, 0.1)) for k in ("alpha", "alpha_u", "alpha_v")] + alphas)
+    assert_samples_match(a, b, rel_slack=sampling_slack({"type": plugin, **extra}, wi, a, alpha=alpha))
     f_a, p_a, f_b, p_b = eval_pdf_both(ours, theirs, wi, wo, uv=uv)
     np.testing.assert_allclose(f_a, f_b, rtol=RTOL, atol=ATOL)
     up = (wi[2] > 0) & (wo[2] > 0) if plugin == "roughplastic" else np.ones(wi.shape[1], bool)
@@ -353,9 +360,19 @@ def test_roughdielectric_radiance_mode_is_the_adjoint(d):
     wi, wo = unit_vectors(20_000, 37), unit_vectors(20_000, 38)
     f_rad = np.asarray(bsdf.eval(BSDFContext(TransportMode.Radiance), local_si(wi), jt.Array3f(wo))) / np.abs(wo[2])
     f_imp = np.asarray(bsdf.eval(BSDFContext(TransportMode.Importance), local_si(wo), jt.Array3f(wi))) / np.abs(wi[2])
-    np.testing.assert_allclose(f_rad, f_imp, rtol=1e-3, atol=1e-5)
-    assert np.any(f_rad > 0)
+    # Lanes that refract at near-grazing facet incidence from outside are left out: seen from
+    # inside they sit just off the critical angle, cos θ_in − cos θ_c ≈ cos²θ_out / (2η² cos θ_c),
+    # where 1 − F ∝ sqrt(cos θ_in − cos θ_c) turns float32 rounding of the cosines into relative
+    # errors ≈ 1e-7 / (cos θ_in − cos θ_c): above 1e-3 once cos θ_out < ~0.02.
     refract = wi[2] * wo[2] < 0
+    outside_in, eta = wi[2] > 0, bsdf.eta
+    m = wi + wo * np.where(outside_in, eta, 1 / eta)
+    m /= np.linalg.norm(m, axis=0)
+    cos_out = np.abs(np.sum(np.where(outside_in, wi, wo) * m, axis=0))
+    ok = ~refract | (cos_out > 0.02)
+    assert ok[refract].mean() > 0.95      # most refracting lanes stay in the test
+    np.testing.assert_allclose(f_rad[:, ok], f_imp[:, ok], rtol=1e-3, atol=1e-5)
+    assert np.any(f_rad > 0)
     assert np.any(f_rad[:, refract] > 0)
 
 

@@ -28,6 +28,30 @@ def scale_by(weight, texture, si, active):
     return weight if texture is None else weight * texture.eval(si, active)
 
 
+def choose_lobe(bsdf, si, r, has_r: bool, has_t: bool, sample1, active):
+    """Reflect with probability r, transmit with 1 − r (one lobe alone where the context
+    asks for one): returns (active, selected_r, selected_t, pdf, weight), weight the lobe's
+    (r or 1 − r) over its pdf, times the BSDF's specular_reflectance/_transmittance."""
+    n = dr.width(si.wi)
+    if has_r and has_t:
+        selected_r = active & (sample1 <= r)
+        pdf = dr.select(selected_r, r, 1.0 - r)
+        weight = dr.full(jt.Spectrum, 1.0, n)          # r/r or (1 − r)/(1 − r)
+    elif has_r or has_t:
+        selected_r = active & has_r
+        pdf = dr.full(jt.Float, 1.0, n)
+        weight = jt.Spectrum(r if has_r else 1.0 - r)
+    else:
+        active = dr.zeros(jt.Bool, n)
+        selected_r = active
+        pdf = dr.zeros(jt.Float, n)
+        weight = dr.zeros(jt.Spectrum, n)
+    selected_t = active & ~selected_r
+    weight = dr.select(selected_r, scale_by(weight, bsdf.specular_reflectance, si, selected_r),
+                       scale_by(weight, bsdf.specular_transmittance, si, selected_t))
+    return active, selected_r, selected_t, dr.select(active, pdf, 0.0), weight
+
+
 @register("bsdf", "dielectric")
 class Dielectric(BSDF):
     flags = int(REFLECTION | TRANSMISSION)
@@ -45,29 +69,13 @@ class Dielectric(BSDF):
         active = jt.Bool(active) | dr.zeros(jt.Bool, n)
         F, cos_theta_t, eta_it, eta_ti = fresnel(si.wi.z, self.eta)
 
-        if has_r and has_t:
-            selected_r = active & (sample1 <= F)
-            pdf = dr.select(selected_r, F, 1.0 - F)
-            weight = dr.full(jt.Spectrum, 1.0, n)          # F/F or (1 − F)/(1 − F)
-        elif has_r or has_t:
-            selected_r = active & has_r
-            pdf = dr.full(jt.Float, 1.0, n)
-            weight = jt.Spectrum(F if has_r else 1.0 - F)
-        else:
-            active = dr.zeros(jt.Bool, n)
-            selected_r = active
-            pdf = dr.zeros(jt.Float, n)
-            weight = dr.zeros(jt.Spectrum, n)
-        selected_t = active & ~selected_r
-
-        weight = dr.select(selected_r, scale_by(weight, self.specular_reflectance, si, selected_r),
-                           scale_by(weight, self.specular_transmittance, si, selected_t))
+        active, selected_r, selected_t, pdf, weight = choose_lobe(self, si, F, has_r, has_t, sample1, active)
         if ctx.mode == TransportMode.Radiance:
             weight = dr.select(selected_t, weight * dr.square(eta_ti), weight)
 
         bs = BSDFSample(
             wo=dr.select(selected_r, reflect(si.wi), refract(si.wi, cos_theta_t, eta_ti)),
-            pdf=dr.select(active, pdf, 0.0),
+            pdf=pdf,
             eta=dr.select(selected_t, eta_it, 1.0),
             sampled_type=dr.select(selected_r, jt.UInt32(int(BSDFFlags.DeltaReflection)),
                                    jt.UInt32(int(BSDFFlags.DeltaTransmission))),

@@ -12,7 +12,7 @@ import drjit as dr
 from .. import jit as jt
 from ..registry import register
 from .base import BSDF, BSDFContext, BSDFFlags, BSDFSample, has_flag
-from .dielectric import optional_texture, scale_by
+from .dielectric import choose_lobe, optional_texture, scale_by
 from .fresnel import fresnel, reflect
 from .ior import relative_ior
 
@@ -42,26 +42,10 @@ class ThinDielectric(BSDF):
         active = jt.Bool(active) | dr.zeros(jt.Bool, n)
         r = self.reflectance(si)
 
-        if has_r and has_t:
-            selected_r = active & (sample1 <= r)
-            pdf = dr.select(selected_r, r, 1.0 - r)
-            weight = dr.full(jt.Spectrum, 1.0, n)
-        elif has_r or has_t:
-            selected_r = active & has_r
-            pdf = dr.full(jt.Float, 1.0, n)
-            weight = jt.Spectrum(r if has_r else 1.0 - r)
-        else:
-            active = dr.zeros(jt.Bool, n)
-            selected_r = active
-            pdf = dr.zeros(jt.Float, n)
-            weight = dr.zeros(jt.Spectrum, n)
-        selected_t = active & ~selected_r
-
-        weight = dr.select(selected_r, scale_by(weight, self.specular_reflectance, si, selected_r),
-                           scale_by(weight, self.specular_transmittance, si, selected_t))
+        active, selected_r, selected_t, pdf, weight = choose_lobe(self, si, r, has_r, has_t, sample1, active)
         bs = BSDFSample(
             wo=dr.select(selected_r, reflect(si.wi), -si.wi),
-            pdf=dr.select(active, pdf, 0.0),
+            pdf=pdf,
             eta=dr.full(jt.Float, 1.0, n),
             sampled_type=dr.select(selected_r, jt.UInt32(int(BSDFFlags.DeltaReflection)),
                                    jt.UInt32(int(BSDFFlags.Null))),

@@ -48,3 +48,14 @@ class Emitter:
 
     def __repr__(self):
         return f"{type(self).__name__}(id={self.id!r})"
+
+
+class DeltaEmitter(Emitter):
+    """A light that only emitter sampling reaches (delta position or direction): rays never hit
+    it, and a direction has probability density 0 under any other strategy."""
+
+    def pdf_direction(self, it, ds, active=True):
+        return dr.zeros(jt.Float, dr.width(ds.pdf))
+
+    def eval(self, si, active=True):
+        return dr.zeros(jt.Spectrum, dr.width(si.t))

@@ -17,7 +17,7 @@ from .. import jit as jt
 from ..interaction import DirectionSample
 from ..ray import RAY_EPSILON
 from ..registry import register
-from .base import Emitter, EmitterFlags
+from .base import DeltaEmitter, EmitterFlags
 from .point import broadcast, constant_rgb
 from .units import read_emission
 
@@ -26,7 +26,7 @@ NO_POWER = ("a directional light sends irradiance through all of space and has n
 
 
 @register("emitter", "directional")
-class DirectionalLight(Emitter):
+class DirectionalLight(DeltaEmitter):
     flags = int(EmitterFlags.Infinite | EmitterFlags.DeltaDirection)
 
     def __init__(self, props):
@@ -63,12 +63,6 @@ class DirectionalLight(Emitter):
                              dr.full(jt.Bool, True, n), dr.full(jt.UInt32, self.index, n))
         weight = jt.Spectrum(*(float(c) for c in self.irradiance))
         return ds, jt.Spectrum(dr.select(active, weight, 0.0))
-
-    def pdf_direction(self, it, ds, active=True):
-        return dr.zeros(jt.Float, dr.width(ds.pdf))
-
-    def eval(self, si, active=True):
-        return dr.zeros(jt.Spectrum, dr.width(si.t))
 
     def __repr__(self):
         return f"DirectionalLight(direction={self.direction.tolist()}, irradiance={self.irradiance.tolist()})"

@@ -12,7 +12,7 @@ import drjit as dr
 from .. import jit as jt
 from ..interaction import DirectionSample
 from ..registry import register
-from .base import Emitter, EmitterFlags
+from .base import DeltaEmitter, EmitterFlags
 from .units import ISOTROPIC, read_emission
 
 
@@ -31,7 +31,7 @@ def broadcast(v, n: int):
 
 
 @register("emitter", "point")
-class PointLight(Emitter):
+class PointLight(DeltaEmitter):
     flags = int(EmitterFlags.DeltaPosition)
 
     def __init__(self, props):
@@ -56,12 +56,6 @@ class PointLight(Emitter):
                              dr.full(jt.UInt32, self.index, n))
         weight = jt.Spectrum(*(float(c) for c in self.intensity)) * dr.square(inv_dist)
         return ds, jt.Spectrum(dr.select(active, weight, 0.0))
-
-    def pdf_direction(self, it, ds, active=True):
-        return dr.zeros(jt.Float, dr.width(ds.pdf))
-
-    def eval(self, si, active=True):
-        return dr.zeros(jt.Spectrum, dr.width(si.t))
 
     def __repr__(self):
         return f"PointLight(position={self.position.tolist()}, intensity={self.intensity.tolist()})"

@@ -24,7 +24,7 @@ from .. import jit as jt
 from ..interaction import DirectionSample
 from ..registry import register
 from ..sensors.perspective import horizontal_fov
-from .base import Emitter, EmitterFlags
+from .base import DeltaEmitter, EmitterFlags
 from .point import broadcast
 from .spot import apply, lookup_interaction
 from .units import read_emission
@@ -36,7 +36,7 @@ def texture_resolution(texture) -> tuple[int, int]:
 
 
 @register("emitter", "projector")
-class Projector(Emitter):
+class Projector(DeltaEmitter):
     flags = int(EmitterFlags.DeltaPosition)
 
     def __init__(self, props):
@@ -84,12 +84,6 @@ class Projector(Emitter):
         # z² cos θ = dist² cos³ θ: irradiance π s E on the plane z = 1
         weight = spec * (math.pi * self.scale / (dr.square(local.z) * -dr.dot(axis, d)))
         return ds, jt.Spectrum(dr.select(lit, weight, 0.0))
-
-    def pdf_direction(self, it, ds, active=True):
-        return dr.zeros(jt.Float, dr.width(ds.pdf))
-
-    def eval(self, si, active=True):
-        return dr.zeros(jt.Spectrum, dr.width(si.t))
 
     def __repr__(self):
         return (f"Projector(position={self.position.tolist()}, x_fov={self.x_fov:.6g}, "

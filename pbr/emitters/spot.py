@@ -23,7 +23,7 @@ from .. import jit as jt
 from ..frame import Frame
 from ..interaction import INVALID, DirectionSample, SurfaceInteraction
 from ..registry import register
-from .base import Emitter, EmitterFlags
+from .base import DeltaEmitter, EmitterFlags
 from .point import broadcast, constant_rgb
 from .units import read_emission, spot_solid_angle
 
@@ -42,7 +42,7 @@ def apply(m, v):
 
 
 @register("emitter", "spot")
-class SpotLight(Emitter):
+class SpotLight(DeltaEmitter):
     flags = int(EmitterFlags.DeltaPosition)
 
     def __init__(self, props):
@@ -107,12 +107,6 @@ class SpotLight(Emitter):
             radiance = radiance * self.texture.eval(lookup_interaction(p, self.direction_to_uv(local_d)), lit)
         weight = radiance * (falloff * dr.square(inv_dist))
         return ds, jt.Spectrum(dr.select(lit, weight, 0.0))
-
-    def pdf_direction(self, it, ds, active=True):
-        return dr.zeros(jt.Float, dr.width(ds.pdf))
-
-    def eval(self, si, active=True):
-        return dr.zeros(jt.Spectrum, dr.width(si.t))
 
     def __repr__(self):
         return (f"SpotLight(position={self.position.tolist()}, intensity={self.intensity.tolist()}, "

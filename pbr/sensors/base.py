@@ -26,6 +26,15 @@ class Sensor:
         self.film = self._child(props, "film", {"type": "hdrfilm"})
         self.sampler = self._child(props, "sampler", {"type": "independent", "sample_count": 4})
 
+    def _read_clip_planes(self, props):
+        """near_clip and far_clip (0 < near < far), and focus_distance, read as Mitsuba's
+        ProjectiveCamera reads them (only thinlens has a focal plane that uses it)."""
+        self.near_clip = props.get_float("near_clip", 1e-2, min=0.0, min_exclusive=True)
+        self.far_clip = props.get_float("far_clip", 1e4)
+        if not self.far_clip > self.near_clip:
+            props.error(f"far_clip {self.far_clip} must be greater than near_clip {self.near_clip}")
+        props.get_float("focus_distance", self.far_clip)
+
     @staticmethod
     def _child(props, category: str, default: dict):
         children = props.get_objects(category)

@@ -75,12 +75,7 @@ class PerspectiveCamera(Sensor):
 
     def __init__(self, props):
         super().__init__(props)
-        self.near_clip = props.get_float("near_clip", 1e-2, min=0.0, min_exclusive=True)
-        self.far_clip = props.get_float("far_clip", 1e4)
-        if not self.far_clip > self.near_clip:
-            props.error(f"far_clip {self.far_clip} must be greater than near_clip {self.near_clip}")
-        # Read as Mitsuba's ProjectiveCamera does; a pinhole has no focal plane.
-        props.get_float("focus_distance", self.far_clip)
+        self._read_clip_planes(props)
 
         (w, h), (cw, ch) = self.film.full_size, self.film.size
         self.aspect = w / h

@@ -199,3 +199,37 @@ def test_power_geometric_normal_for_shading_normal_fails(ply_path, renders):
     geo = pbr_passes(scene_dict(ply_path, AOVS.replace("nn:sh_normal", "nn:geo_normal")))
     passed, report = compare(geo, mi_k)
     assert not passed, "the geometric normal must not pass as the shading normal:\n" + report
+
+
+def test_sh_normal_is_the_normal_mapped_frame(ply_path, tmp_path):
+    """A normal-mapped floor: sh_normal is the BSDF's perturbed shading normal (Mitsuba's
+    BSDF::sh_frame), not the interaction's. (bumpmap is left out: Mitsuba 3.9.1's
+    bumpmap::sh_frame returns its frame relative to the shading frame, not in world space;
+    pbr gives the world-space normal for both.)"""
+    from pbr.image import write_exr
+    u, v = np.meshgrid((np.arange(32) + 0.5) / 32, (np.arange(32) + 0.5) / 32)
+    n = np.stack([0.4 * np.sin(6 * np.pi * u), 0.3 * np.cos(4 * np.pi * v), np.ones_like(u)], -1)
+    n /= np.linalg.norm(n, axis=-1, keepdims=True)
+    write_exr(tmp_path / "normals.exr", ((n + 1) / 2).astype(np.float32))
+    d = scene_dict(ply_path)
+    d["floor"]["bsdf"] = {"type": "normalmap", "bsdf": d["floor"]["bsdf"],
+                          "normalmap": {"type": "bitmap", "filename": str(tmp_path / "normals.exr"), "raw": True}}
+    pbr_k, mi_k = pbr_passes(d), mitsuba_passes(d)
+    passed, report = compare(pbr_k, mi_k)
+    assert passed, report
+    flat = pbr_passes(scene_dict(ply_path))
+    assert not compare(flat, mi_k)[0], "the perturbed normals must differ from the unperturbed ones"
+
+
+def test_shape_index_counts_from_one():
+    """shape_index is 1 + the shape's position in the scene, 0 where nothing is hit (as
+    Mitsuba's scalar variants; its JIT variants write registry ids instead)."""
+    d = {"type": "scene", "integrator": {"type": "aov", "aovs": "s:shape_index"},
+         "sensor": {"type": "orthographic", "to_world": look_at([0, 0, 5], [0, 0, 0], [0, 1, 0]).tolist(),
+                    "film": {"type": "hdrfilm", "width": 8, "height": 4, "rfilter": {"type": "box"}},
+                    "sampler": {"type": "independent", "sample_count": 1}},
+         "left": {"type": "rectangle", "to_world": [[0.25, 0, 0, 0.5], [0, 0.25, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]},
+         "right": {"type": "rectangle", "to_world": [[0.25, 0, 0, -0.5], [0, 0.25, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]}}
+    img = np.asarray(pbr.render(pbr.load_dict(d), spp=4))[..., 0]
+    assert set(np.unique(img)) == {0.0, 1.0, 2.0}, np.unique(img)
+    assert (img[:, 0] == 0).all() and (img[:, -1] == 0).all()       # film: 2 × 1 units; squares of 0.5 on pixel edges

@@ -93,5 +93,10 @@ class BSDF:
         """Diffuse-like reflectance for the 'albedo' AOV (0 where undefined)."""
         return dr.zeros(jt.Spectrum, dr.width(si.p))
 
+    def sh_normal(self, si, active=True):
+        """World-space normal of the shading frame this BSDF uses (Mitsuba's sh_frame(si).n;
+        the 'sh_normal' AOV): the interaction's, unless the BSDF perturbs it."""
+        return jt.Array3f(si.sh_frame.n)
+
     def __repr__(self):
         return f"{type(self).__name__}(id={self.id!r})"

@@ -88,6 +88,9 @@ class PerturbedFrame(BSDF):
     def albedo(self, si, active=True):
         return self.nested.albedo(si, active)
 
+    def sh_normal(self, si, active=True):
+        return si.to_world(self.frames(si, active)[0].n)
+
 
 def flip_to_wi_side(n, wi):
     """Mirror n about the shading normal, (x, y, z) → (−x, −y, z), where it lies on the

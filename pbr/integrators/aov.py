@@ -61,14 +61,14 @@ class AOVIntegrator(Integrator):
                 out += v3(si.p)
             elif kind == "geo_normal":
                 out += v3(si.n)
-            elif kind == "sh_normal":
-                out += v3(si.sh_frame.n)
+            elif kind == "sh_normal":             # the BSDF's frame: normalmap and bumpmap perturb it
+                out += v3(scene.bsdf_sh_normal(si, valid))
             elif kind == "uv":
                 out += [dr.select(valid, si.uv.x, 0.0), dr.select(valid, si.uv.y, 0.0)]
             elif kind == "albedo":
                 out += v3(scene.bsdf_albedo(si, valid))
-            elif kind == "shape_index":
-                out.append(dr.select(valid, jt.Float(si.shape), 0.0))
+            elif kind == "shape_index":           # 1 + position in scene.shapes; 0: nothing hit
+                out.append(dr.select(valid, jt.Float(si.shape + 1), 0.0))
             elif kind == "prim_index":
                 out.append(dr.select(valid, jt.Float(si.prim), 0.0))
         return out

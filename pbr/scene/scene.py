@@ -339,6 +339,9 @@ class Scene:
     def bsdf_albedo(self, si, active):
         return dispatch(self.bsdf_index(si), [b.albedo for b in self.bsdfs], si, active & si.is_valid())
 
+    def bsdf_sh_normal(self, si, active):
+        return dispatch(self.bsdf_index(si), [b.sh_normal for b in self.bsdfs], si, active & si.is_valid())
+
     # --------------------------------------------------------------- emitters
     def emitter_index(self, si):
         """Emitter seen at si: the shape's area light on a hit, the environment on a miss."""

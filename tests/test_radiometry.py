@@ -272,7 +272,9 @@ def test_standard_error_matches_the_spread_of_repeated_measurements():
     se = np.mean([m.Y_stderr for m in ms])
     ratio = values.std(ddof=1) / se
     assert 0.57 < ratio < 1.49, ratio
-    assert np.all(np.diff(values) != 0)      # the seeds give different samples
+    # the seeds give different samples (an estimate is a hit count, so two seeds share one now
+    # and then: about 1 % of pairs at 4096 samples of p = 1/5)
+    assert len(np.unique(values)) >= 20, values
 
 
 # ---------------------------------------------------------------- white furnace

@@ -126,8 +126,14 @@ def main():
     wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
     print(f"BVH build of {len(faces)} triangles: {wall:.2f} s wall, {cpu:.2f} s CPU "
           f"({tree.n_inner} inner nodes, depth {tree.depth})")
+    wall, cpu = time.perf_counter(), time.process_time()
+    tree4 = bvh.collapse(tree)
+    wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+    print(f"Collapse to 4-wide: {wall:.2f} s wall, {cpu:.2f} s CPU "
+          f"({tree4.n_inner} nodes, depth {tree4.depth})")
     accel = Accel(tris, None, None, max_leaf=args.max_leaf)
-    print(f"Accel (validation, degeneracy test, build, packing, upload): {accel.build_seconds:.2f} s")
+    print(f"Accel (validation, degeneracy test, build, collapse, packing, upload): "
+          f"{accel.build_seconds:.2f} s")
 
     if args.rays:
         n = args.rays

@@ -6,7 +6,7 @@ import drjit as dr
 from pbr import jit as jt
 from pbr.accel import Accel, bvh
 from pbr.accel.primitives import ray_disk, ray_sphere, ray_triangle, xyz
-from pbr.accel.traverse import TraversalRay
+from pbr.accel.traverse import DeviceBVH4, TraversalRay
 from pbr.ray import SHADOW_EPSILON, Ray
 
 # ---------------------------------------------------------------------------------------------
@@ -381,6 +381,87 @@ def _leaf_prims(tree, node):
     return np.array(out, int)
 
 
+def _bvh4_walk(tree4):
+    """Per 4-wide node visited from the root: (node, depth, [(slot, ref, lo, hi)] of present
+    children); and the primitives below each reference, from a recursive walk."""
+    refs = tree4.nodes.view(np.uint32)[:, 6]
+    lo, hi = tree4.nodes[:, 0:3].transpose(0, 2, 1), tree4.nodes[:, 3:6].transpose(0, 2, 1)
+
+    def prims(ref):
+        if ref & bvh.LEAF_BIT:
+            first, count = (ref >> bvh.COUNT_BITS) & (bvh.MAX_FIRST - 1), ref & bvh.MAX_LEAF
+            return list(tree4.order[first:first + count])
+        return [p for r in refs[ref] for p in prims(r)]
+
+    nodes, stack = [], [(0, 1)]
+    while stack:
+        node, depth = stack.pop()
+        kids = [(j, refs[node, j], lo[node, j], hi[node, j]) for j in range(4)
+                if refs[node, j] != bvh.EMPTY]
+        nodes.append((node, depth, kids))
+        stack.extend((ref, depth + 1) for _, ref, _, _ in kids if not ref & bvh.LEAF_BIT)
+    return nodes, prims
+
+
+@pytest.mark.parametrize("n, max_leaf", [(330, 5), (330, 1), (3, 8), (1, 1)])
+def test_bvh4_structure(n, max_leaf):
+    """The 4-wide tree: every primitive in exactly one leaf and every node reached once; each
+    child's box encloses its primitives; inner nodes have 2..4 children (leaves of the binary
+    tree, not more); absent children have the empty box; depth as reported."""
+    rng = np.random.default_rng(5)
+    tris = soup_scene(rng)[0][:n]
+    lo, hi = tris.min(axis=1).astype(np.float32), tris.max(axis=1).astype(np.float32)
+    tree2 = bvh.build(lo, hi, max_leaf=max_leaf)
+    tree4 = bvh.collapse(tree2)
+    assert np.array_equal(tree4.order, tree2.order)
+    nodes, prims = _bvh4_walk(tree4)
+    assert sorted(node for node, _, _ in nodes) == list(range(tree4.n_inner))
+    assert max(depth for _, depth, _ in nodes) == tree4.depth
+    seen = np.zeros(n, int)
+    for node, _, kids in nodes:
+        assert 2 <= len(kids) <= 4 or (node == 0 and n <= max_leaf)
+        for _, ref, box_lo, box_hi in kids:
+            below = np.array(prims(ref), int)
+            assert below.size >= 1
+            assert np.all(lo[below] >= box_lo) and np.all(hi[below] <= box_hi)
+            if ref & bvh.LEAF_BIT:
+                assert (ref & bvh.MAX_LEAF) <= max_leaf
+                seen[below] += 1
+        absent = tree4.nodes.view(np.uint32)[node, 6] == bvh.EMPTY
+        assert np.all(tree4.nodes[node, 0:3][:, absent] == np.inf)
+        assert np.all(tree4.nodes[node, 3:6][:, absent] == -np.inf)
+    assert np.all(seen == 1)
+    # Collapsing keeps the binary leaves and about halves the depth.
+    leaves2 = np.count_nonzero(tree2.nodes.view(np.uint32)[:, :2, 3] > bvh.EMPTY)
+    assert sum(len([k for k in kids if k[1] & bvh.LEAF_BIT]) for _, _, kids in nodes) == leaves2
+    assert tree4.depth <= (tree2.depth + 1) // 2 + 1
+
+
+def test_bvh4_opens_the_largest_child():
+    """A spread group of 4 and a tight group of 4 primitives: the root opens the spread group
+    (large boxes) and one of its halves, and keeps the tight group as one child."""
+    x = np.array([0, 10, 20, 30, 100, 100.1, 100.2, 100.3], np.float32)
+    lo = np.stack([x, np.zeros(8), np.zeros(8)], axis=1).astype(np.float32)
+    tree4 = bvh.collapse(bvh.build(lo, lo + 0.05, max_leaf=1))
+    nodes, prims = _bvh4_walk(tree4)
+    below = sorted(sorted(int(p) for p in prims(ref)) for _, ref, _, _ in nodes[0][2])
+    assert below in ([[0], [1], [2, 3], [4, 5, 6, 7]], [[0, 1], [2], [3], [4, 5, 6, 7]])
+
+
+def test_bvh_widths_give_identical_hits(soup):
+    """The binary and the 4-wide tree over the same primitives: bit-identical closest hits
+    (t, primitive, barycentrics) and occlusion, on every ray of the soup."""
+    scene, _, rays, _ = soup
+    accel2 = Accel(*scene, max_leaf=4, width=2)
+    accel4 = Accel(*scene, max_leaf=4, width=4)
+    assert isinstance(accel4._sets[0].tree, DeviceBVH4)
+    assert not isinstance(accel2._sets[0].tree, DeviceBVH4)
+    ray = to_ray(*rays)
+    for a, b in zip(hit_numpy(accel4.intersect(ray)), hit_numpy(accel2.intersect(ray))):
+        np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(accel4.occluded(ray).numpy(), accel2.occluded(ray).numpy())
+
+
 def test_bvh_identical_centroids():
     """Many primitives with the same box: split by rank, leaves still at most max_leaf."""
     lo = np.zeros((100, 3), np.float32)
@@ -402,6 +483,8 @@ def test_bad_input_is_named():
         Accel(None, None, np.diag([1.0, 0.0, 1.0, 1.0])[None])
     with pytest.raises(ValueError, match=r"triangles must have shape"):
         Accel(np.zeros((4, 3)), None, None)
+    with pytest.raises(ValueError, match=r"BVH width must be 2 or 4, got 8"):
+        Accel(np.eye(3)[None], None, None, width=8)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -1,9 +1,10 @@
 """Ray queries against all of a scene's primitives: triangles, spheres and disks.
 
-Each primitive kind gets its own BVH (built on the CPU, ``bvh.py``) and its data
-packed in the tree's leaf order; queries traverse the trees of the kinds present
-(``traverse.py``) and keep the nearest hit. Primitive indices are global:
-triangles [0, F), then spheres [F, F + S), then disks [F + S, F + S + D).
+Each primitive kind gets its own BVH (built on the CPU, ``bvh.py``; binary by default,
+or collapsed to 4-wide) and its data packed in the tree's leaf order; queries
+traverse the trees of the kinds present (``traverse.py``) and keep the nearest hit.
+Primitive indices are global: triangles [0, F), then spheres [F, F + S), then disks
+[F + S, F + S + D).
 """
 from __future__ import annotations
 
@@ -17,7 +18,13 @@ from .. import jit as jt
 from ..ray import Ray
 from . import bvh
 from .primitives import ray_disk, ray_sphere, ray_triangle, xyz
-from .traverse import DeviceBVH, TraversalRay
+from .traverse import DeviceBVH, DeviceBVH4, TraversalRay
+
+#: Children per BVH node when Accel is not given a width: 2 (the binary tree) or 4
+#: (bvh.collapse of it). 2 because the full render of the 1 M-triangle scene measured slower
+#: with 4 (median 7.3 vs 4.9 CPU-s, 4 runs each), although random-ray queries there were about
+#: 35 % faster; the cbox was a tie. A module setting so that benchmarks can switch scenes' trees.
+DEFAULT_WIDTH = 2
 
 __all__ = ["Accel", "PreliminaryHit"]
 
@@ -36,11 +43,11 @@ class _PrimitiveSet:
     """One primitive kind: its BVH, per-slot global indices and the Dr.Jit intersection test."""
 
     def __init__(self, ids: np.ndarray, lo: np.ndarray, hi: np.ndarray, data: np.ndarray,
-                 max_leaf: int):
+                 max_leaf: int, width: int):
         """ids, lo, hi, data: per primitive global index, box, and packed Array4f rows (k, 4)."""
         tree = bvh.build(lo, hi, max_leaf=max_leaf)
         self.size = ids.size
-        self.tree = DeviceBVH(tree)
+        self.tree = DeviceBVH4(bvh.collapse(tree)) if width == 4 else DeviceBVH(tree)
         self.ids = jt.UInt32(ids[tree.order].astype(np.uint32))
         self.data = jt.Float(np.ascontiguousarray(data[tree.order], np.float32).ravel())
         self.rows = data.shape[1]
@@ -57,7 +64,7 @@ class _PrimitiveSet:
 class _Triangles(_PrimitiveSet):
     """Rows: (v0, 0), (e1 = v1 - v0, 0), (e2 = v2 - v0, 0)."""
 
-    def __init__(self, tris: np.ndarray, max_leaf: int):
+    def __init__(self, tris: np.ndarray, max_leaf: int, width: int):
         v = tris.astype(np.float32)
         e1, e2 = v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]
         # Zero-area triangles (e1 x e2 = 0, in float64) are left out: they can never be hit.
@@ -65,7 +72,7 @@ class _Triangles(_PrimitiveSet):
                                      axis=1))
         data = np.zeros((keep.size, 3, 4), np.float32)
         data[:, 0, :3], data[:, 1, :3], data[:, 2, :3] = v[keep, 0], e1[keep], e2[keep]
-        super().__init__(keep, v[keep].min(axis=1), v[keep].max(axis=1), data, max_leaf)
+        super().__init__(keep, v[keep].min(axis=1), v[keep].max(axis=1), data, max_leaf, width)
 
     def hit(self, slot, o, d, active):
         v0, e1, e2 = (xyz(self.row(slot, k, active)) for k in range(3))
@@ -75,12 +82,13 @@ class _Triangles(_PrimitiveSet):
 class _Spheres(_PrimitiveSet):
     """Rows: (center, radius)."""
 
-    def __init__(self, centers: np.ndarray, radii: np.ndarray, first_id: int, max_leaf: int):
+    def __init__(self, centers: np.ndarray, radii: np.ndarray, first_id: int, max_leaf: int,
+                 width: int):
         c = centers.astype(np.float64)
         r = radii.astype(np.float64)[:, None]
         data = np.concatenate([c, r], axis=1).astype(np.float32)[:, None, :]
         super().__init__(first_id + np.arange(c.shape[0]), *_outward(c - r, c + r), data,
-                         max_leaf)
+                         max_leaf, width)
 
     def hit(self, slot, o, d, active):
         s = self.row(slot, 0, active)
@@ -91,7 +99,7 @@ class _Spheres(_PrimitiveSet):
 class _Disks(_PrimitiveSet):
     """Rows: the top three rows of the world-to-local matrix."""
 
-    def __init__(self, to_world: np.ndarray, first_id: int, max_leaf: int):
+    def __init__(self, to_world: np.ndarray, first_id: int, max_leaf: int, width: int):
         m = to_world.astype(np.float64)
         to_local = np.linalg.inv(m)
         # The ellipse center + cos(a) X + sin(a) Y spans center_i +- sqrt(X_i^2 + Y_i^2).
@@ -100,7 +108,7 @@ class _Disks(_PrimitiveSet):
         # Padding for the float32 world-to-local matrix that the test actually uses.
         half += 1e-6 * (np.abs(center).max(axis=1, keepdims=True) + half)
         super().__init__(first_id + np.arange(m.shape[0]), *_outward(center - half, center + half),
-                         to_local[:, :3, :].astype(np.float32), max_leaf)
+                         to_local[:, :3, :].astype(np.float32), max_leaf, width)
 
     def hit(self, slot, o, d, active):
         hit, t = ray_disk(o, d, *(self.row(slot, k, active) for k in range(3)))
@@ -120,10 +128,14 @@ class Accel:
 
     def __init__(self, triangles: np.ndarray | None,
                  spheres: tuple[np.ndarray, np.ndarray] | None,
-                 disks: np.ndarray | None, max_leaf: int = 8):
+                 disks: np.ndarray | None, max_leaf: int = 8, width: int | None = None):
         """triangles: (F, 3, 3) world-space vertices; spheres: centers (S, 3) and radii (S,);
-        disks: (D, 4, 4) to_world matrices of the unit disk (z = 0, radius 1)."""
+        disks: (D, 4, 4) to_world matrices of the unit disk (z = 0, radius 1); width: children
+        per BVH node, 2 or 4 (DEFAULT_WIDTH if None)."""
         start = time.perf_counter()
+        width = DEFAULT_WIDTH if width is None else width
+        if width not in (2, 4):
+            raise ValueError(f"Accel: BVH width must be 2 or 4, got {width}")
         tris = _check_triangles(triangles)
         centers, radii = _check_spheres(spheres)
         to_world = _check_disks(disks)
@@ -131,11 +143,12 @@ class Accel:
 
         self._sets: list[_PrimitiveSet] = []
         if self.n_triangles:
-            self._sets.append(_Triangles(tris, max_leaf))
+            self._sets.append(_Triangles(tris, max_leaf, width))
         if self.n_spheres:
-            self._sets.append(_Spheres(centers, radii, self.n_triangles, max_leaf))
+            self._sets.append(_Spheres(centers, radii, self.n_triangles, max_leaf, width))
         if self.n_disks:
-            self._sets.append(_Disks(to_world, self.n_triangles + self.n_spheres, max_leaf))
+            self._sets.append(_Disks(to_world, self.n_triangles + self.n_spheres, max_leaf,
+                                     width))
         self._sets = [s for s in self._sets if s.size]    # e.g. only degenerate triangles
         dr.eval([(s.tree.nodes, s.ids, s.data) for s in self._sets])
 

@@ -14,6 +14,11 @@ every node can be split. Children with at most ``max_leaf`` primitives are leave
 
 The result is flat: for each inner node, both children's boxes and references,
 ready to be uploaded for traversal (``traverse.py``).
+
+``collapse`` turns the binary tree into a 4-wide one: each 4-wide node starts from a
+binary node's two children and twice replaces the inner child of largest surface area
+(the one most rays enter) by its own two children, so it has up to 4 children and the
+tree about half the depth. Leaves and the primitive order stay those of the binary tree.
 """
 from __future__ import annotations
 
@@ -42,6 +47,23 @@ class BVH:
     #: Inner nodes on the longest root-to-leaf path (a traversal stack needs this many entries).
     depth: int
     #: Bounds of everything: (3,) min and (3,) max (empty box: +inf, -inf).
+    lo: np.ndarray
+    hi: np.ndarray
+
+    @property
+    def n_inner(self) -> int:
+        return self.nodes.shape[0]
+
+
+@dataclass
+class BVH4:
+    """A 4-wide tree. Node 0 is the root; absent children are EMPTY with the empty box."""
+    #: (n_inner, 7, 4) float32, structure of arrays over the 4 children: rows lo_x, lo_y, lo_z,
+    #: hi_x, hi_y, hi_z, refs (uint32 bit patterns stored as float32).
+    nodes: np.ndarray
+    order: np.ndarray
+    #: Nodes on the longest root-to-leaf path.
+    depth: int
     lo: np.ndarray
     hi: np.ndarray
 
@@ -125,6 +147,40 @@ def build(lo: np.ndarray, hi: np.ndarray, max_leaf: int = 8, n_bins: int = 16) -
 
     assert placed == n
     return BVH(np.concatenate(levels), order, len(levels), box_lo, box_hi)
+
+
+def collapse(tree: BVH) -> BVH4:
+    """The 4-wide tree of a binary one (see the module notes), built one level at a time."""
+    refs2 = tree.nodes.view(np.uint32)[:, :2, 3]
+    lo2, hi2 = tree.nodes[:, 0::2, :3], tree.nodes[:, 1::2, :3]       # (n_inner, 2, 3)
+    level = np.zeros(1, np.int64)          # binary nodes that become the level's 4-wide nodes
+    first_index = 0
+    levels = []
+    while level.size:
+        m = level.size
+        i = np.arange(m)
+        ref = np.full((m, 4), EMPTY, np.uint32)
+        lo = np.full((m, 4, 3), np.inf, np.float32)
+        hi = np.full((m, 4, 3), -np.inf, np.float32)
+        ref[:, :2], lo[:, :2], hi[:, :2] = refs2[level], lo2[level], hi2[level]
+        for k in (2, 3):                   # open the largest inner child into slots j and k
+            inner = ref < LEAF_BIT
+            area = np.where(inner, _area(*np.moveaxis(np.stack([lo, hi]), -1, 1)), -1)
+            j = np.argmax(area, axis=1)
+            rows = np.flatnonzero(inner[i, j])
+            j, b = j[rows], ref[rows, j[rows]]
+            ref[rows, j], lo[rows, j], hi[rows, j] = refs2[b, 0], lo2[b, 0], hi2[b, 0]
+            ref[rows, k], lo[rows, k], hi[rows, k] = refs2[b, 1], lo2[b, 1], hi2[b, 1]
+        inner = ref < LEAF_BIT
+        level = ref[inner].astype(np.int64)           # row-major: the next level's node order
+        ref[inner] = first_index + m + np.arange(level.size)
+        rows = np.empty((m, 7, 4), np.float32)
+        rows[:, 0:3] = np.moveaxis(lo, 1, 2)
+        rows[:, 3:6] = np.moveaxis(hi, 1, 2)
+        rows.view(np.uint32)[:, 6] = ref
+        levels.append(rows)
+        first_index += m
+    return BVH4(np.concatenate(levels), tree.order, len(levels), tree.lo, tree.hi)
 
 
 def _sah_split(lo, hi, node_lo, node_hi, seg, start, count, n_bins):

@@ -43,6 +43,20 @@ def ray_box(o, inv_d, neg, lo, hi, t_max):
     return t0 <= t1, t0
 
 
+def ray_box4(o, inv_d, neg, lo, hi, t_max):
+    """ray_box for 4 boxes at once: lo, hi are (x, y, z) triples of Array4f, one lane per box.
+
+    Returns (hit, entry distance) as Array4b, Array4f.
+    """
+    t0, t1 = 0.0, t_max
+    for a in range(3):
+        o_a, inv_a = o[a], inv_d[a]
+        near = (dr.select(neg[a], hi[a], lo[a]) - o_a) * inv_a
+        far = (dr.select(neg[a], lo[a], hi[a]) - o_a) * inv_a * SLAB_ROBUST
+        t0, t1 = _max(near, t0), _min(far, t1)
+    return t0 <= t1, t0
+
+
 def ray_triangle(o, d, v0, e1, e2):
     """Moeller-Trumbore test against triangle (v0, v0 + e1, v0 + e2), both sides.
 

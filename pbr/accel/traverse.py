@@ -1,10 +1,11 @@
 """BVH traversal in Dr.Jit: closest hit and any hit, as symbolic loops with a per-lane stack.
 
-Each lane walks the tree from the root. At an inner node both children's boxes are
-tested; the nearer hit child is visited next and the farther one is pushed with its
-entry distance, so that a closest-hit query skips it when it is popped after a closer
-hit was found. Leaves are intersected primitive by primitive through a callback, so
-one traversal serves every primitive kind.
+Each lane walks the tree from the root. At an inner node all children's boxes are
+tested (2 for the binary tree, 4 for the 4-wide one); the nearest hit child is visited
+next and the other hit ones are pushed with their entry distances, nearest on top, so
+that a closest-hit query skips them when they are popped after a closer hit was found.
+Leaves are intersected primitive by primitive through a callback, so one traversal
+serves every primitive kind.
 
 The loops nest: descend (inner nodes and pops) -> leaf (primitives) -> repeat until the
 stack is empty. Every loop variable has the full width of the query: a width-1 stack
@@ -21,8 +22,8 @@ import drjit as dr
 import numpy as np
 
 from .. import jit as jt
-from .bvh import BVH, COUNT_BITS, EMPTY, LEAF_BIT, MAX_FIRST, MAX_LEAF
-from .primitives import ray_box, xyz
+from .bvh import BVH, BVH4, COUNT_BITS, EMPTY, LEAF_BIT, MAX_FIRST, MAX_LEAF
+from .primitives import ray_box, ray_box4, xyz
 
 #: hit_prim(i, o, d, active) -> (hit, t, u, v) for the primitive in leaf slot i.
 PrimitiveTest = Callable[..., tuple]
@@ -44,11 +45,11 @@ class TraversalRay:
 
 
 class DeviceBVH:
-    """A built BVH uploaded for traversal: 4 Array4f per inner node (see bvh.BVH.nodes)."""
+    """A binary BVH uploaded for traversal: 4 Array4f per inner node (see bvh.BVH.nodes)."""
 
     def __init__(self, tree: BVH):
         self.nodes = jt.Float(np.ascontiguousarray(tree.nodes, np.float32).ravel())
-        self.depth = tree.depth
+        self.stack_size = tree.depth
 
     def _visit(self, ray: TraversalRay, node, sp, stack_ref, stack_t, t_max, visit):
         """Test node's children; returns the next reference (EMPTY if none is hit) and sp."""
@@ -92,7 +93,8 @@ class DeviceBVH:
         """Loop state for n lanes: root reference, stack index, and the stack itself."""
         ref = dr.zeros(jt.UInt32, n)              # node 0, the root, is always an inner node
         sp = dr.zeros(jt.UInt32, n)
-        return ref, sp, dr.alloc_local(jt.UInt32, self.depth), dr.alloc_local(jt.Float, self.depth)
+        return (ref, sp, dr.alloc_local(jt.UInt32, self.stack_size),
+                dr.alloc_local(jt.Float, self.stack_size))
 
     def closest_hit(self, ray: TraversalRay, t_max, active, hit_prim: PrimitiveTest):
         """Nearest primitive hit with t < t_max (jt.Float of width n), per lane of active.
@@ -157,6 +159,40 @@ class DeviceBVH:
         state = (ref, sp, stack_ref, stack_t, found)
         *_, found = dr.while_loop(state, cond, body, label="bvh_any_hit")
         return found
+
+
+class DeviceBVH4(DeviceBVH):
+    """A 4-wide BVH uploaded for traversal: 7 Array4f per node (see bvh.BVH4.nodes).
+
+    The 4 children's slabs are tested together (one lane of Array4f per child), the hit
+    ones sorted by entry distance with a 5-exchange sorting network.
+    """
+
+    def __init__(self, tree: BVH4):
+        self.nodes = jt.Float(np.ascontiguousarray(tree.nodes, np.float32).ravel())
+        self.stack_size = 3 * tree.depth      # each node on the current path pushed <= 3
+
+    def _visit(self, ray: TraversalRay, node, sp, stack_ref, stack_t, t_max, visit):
+        """Test node's children; returns the next reference (EMPTY if none is hit) and sp."""
+        r = [dr.gather(jt.Array4f, self.nodes, 7 * node + k, visit) for k in range(7)]
+        hit, t = ray_box4(ray.o, ray.inv_d, ray.neg, r[0:3], r[3:6], t_max)
+        # Misses sort last (a hit's entry distance is finite: the slab of an axis with
+        # d_i != 0 bounds it).
+        key = [dr.select(hit[j], t[j], dr.inf) for j in range(4)]
+        ref = [dr.select(hit[j], dr.reinterpret_array(jt.UInt32, r[6][j]), EMPTY)
+               for j in range(4)]
+        for a, b in ((0, 1), (2, 3), (0, 2), (1, 3), (1, 2)):    # sorting network, ascending
+            swap = key[b] < key[a]
+            key[a], key[b] = dr.select(swap, key[b], key[a]), dr.select(swap, key[a], key[b])
+            ref[a], ref[b] = dr.select(swap, ref[b], ref[a]), dr.select(swap, ref[a], ref[b])
+        n_hit = sum(dr.select(hit[j], jt.UInt32(1), jt.UInt32(0)) for j in range(4))
+        # Sorted children 1 .. n_hit - 1 go to sp + n_hit - 1 - j: the farthest deepest.
+        for j in range(1, 4):
+            push = visit & (n_hit > j)
+            stack_ref.write(ref[j], sp + n_hit - 1 - j, push)
+            stack_t.write(key[j], sp + n_hit - 1 - j, push)
+        sp = dr.select(visit & (n_hit > 1), sp + n_hit - 1, sp)
+        return ref[0], sp
 
 
 def _leaf_range(ref):

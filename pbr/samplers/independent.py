@@ -42,8 +42,10 @@ class IndependentSampler:
         if not 0 < n_lanes <= 2 ** 32:
             raise ValueError(f"n_lanes must be in [1, 2^32], got {n_lanes}")
         lane = dr.arange(jt.UInt64, n_lanes)
+        # opaque: a kernel parameter, not a literal, so that a new seed or pass reuses the kernel
+        start = dr.opaque(jt.UInt64, mix64((seed << 32) | pass_index))
         rng = jt.PCG32(n_lanes)
-        rng.seed(initstate=mix64(mix64((seed << 32) | pass_index) + lane), initseq=lane)
+        rng.seed(initstate=mix64(start + lane), initseq=lane)
         return rng
 
     def __repr__(self):

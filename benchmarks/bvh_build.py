@@ -17,9 +17,7 @@ import pbr  # noqa: E402  (selects libLLVM before drjit loads)
 import drjit as dr  # noqa: E402
 import numpy as np  # noqa: E402
 
-from pbr import jit as jt  # noqa: E402
 from pbr.accel import Accel, bvh  # noqa: E402
-from pbr.ray import Ray  # noqa: E402
 
 
 def height_field(k: int, rng) -> tuple[np.ndarray, np.ndarray]:
@@ -67,39 +65,20 @@ def timed(fn, repeat=3):
 
 
 def throughput(name, verts, faces, o, d):
-    accel = Accel(verts[faces], None, None)
-    n = len(o)
-    ray = Ray(jt.Array3f(*o.T), jt.Array3f(*d.T), jt.Float(np.full(n, np.inf, np.float32)))
-    dr.eval(ray)
-
-    def ours():
-        hit = accel.intersect(ray)
-        dr.eval(hit.t, hit.prim, hit.u, hit.v)
-        dr.sync_thread()
-
-    def ours_any():
-        dr.eval(accel.occluded(ray))
-        dr.sync_thread()
-
     import mitsuba as mi
     mi.set_variant("llvm_ad_rgb")
+    from benchmarks.rays import mitsuba_queries, pbr_queries
+    accel = Accel(verts[faces], None, None)
+    n = len(o)
     mesh = mi.Mesh("mesh", len(verts), len(faces))
     params = mi.traverse(mesh)
     params["vertex_positions"] = mi.Float(verts.ravel())
     params["faces"] = mi.UInt32(faces.ravel())
     params.update()
     scene = mi.load_dict({"type": "scene", "mesh": mesh})
-    mray = mi.Ray3f(mi.Point3f(*o.T), mi.Vector3f(*d.T))
-    dr.eval(mray)
-
-    def theirs():
-        pi = scene.ray_intersect_preliminary(mray)
-        dr.eval(pi.t, pi.prim_index, pi.prim_uv)
-        dr.sync_thread()
-
-    def theirs_any():
-        dr.eval(scene.ray_test(mray))
-        dr.sync_thread()
+    q_ours, q_theirs = pbr_queries(accel, o, d), mitsuba_queries(scene, o, d)
+    ours, ours_any = q_ours["intersect"], q_ours["occluded"]
+    theirs, theirs_any = q_theirs["intersect"], q_theirs["occluded"]
 
     t_ours, t_theirs = timed(ours), timed(theirs)
     t_ours_any, t_theirs_any = timed(ours_any), timed(theirs_any)

@@ -56,23 +56,25 @@ def random_rays(lo, hi, n: int, seed: int = 1) -> tuple[np.ndarray, np.ndarray]:
     return o.astype(np.float32), d.astype(np.float32)
 
 
-def pbr_queries(scene, o, d) -> dict:
+def pbr_queries(accel, o, d) -> dict:
+    """Closest-hit and any-hit queries of pbr's accel on the rays (o, d), as callables."""
     ray = Ray(jt.Array3f(*o.T), jt.Array3f(*d.T), jt.Float(np.float32(np.inf)))
     dr.eval(ray.o, ray.d)
 
     def intersect():
-        h = scene.accel.intersect(ray)
+        h = accel.intersect(ray)
         dr.eval(h.t, h.prim, h.u, h.v)
         dr.sync_thread()
 
     def occluded():
-        dr.eval(scene.accel.occluded(ray))
+        dr.eval(accel.occluded(ray))
         dr.sync_thread()
 
     return {"intersect": intersect, "occluded": occluded}
 
 
 def mitsuba_queries(scene, o, d) -> dict:
+    """The same queries of a Mitsuba scene (Embree)."""
     import mitsuba as mi
     ray = mi.Ray3f(mi.Point3f(*o.T), mi.Vector3f(*d.T))
     dr.eval(ray)
@@ -106,7 +108,7 @@ def main():
     ps = pbr.load_file(args.scene)
     lo, hi = ps.bbox()
     o, d = random_rays(np.asarray(lo), np.asarray(hi), args.rays)
-    rows = [("pbr", k, f) for k, f in pbr_queries(ps, o, d).items()]
+    rows = [("pbr", k, f) for k, f in pbr_queries(ps.accel, o, d).items()]
     if not args.no_mitsuba:
         import mitsuba as mi
         mi.set_variant("llvm_ad_rgb")

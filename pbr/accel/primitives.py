@@ -29,30 +29,19 @@ def ray_box(o, inv_d, neg, lo, hi, t_max):
     """Slab test of box [lo, hi] against the ray over [0, t_max].
 
     ``inv_d`` is 1 / d and ``neg`` is ``inv_d < 0`` (per axis): the near plane of each slab
-    is then hi where neg, else lo. Returns (hit, entry distance >= 0).
+    is then hi where neg, else lo. Returns (hit, entry distance >= 0). lo and hi are either
+    one box (Array3f) or four (x, y, z triples of Array4f, one Array4f lane per box: then
+    hit and the distance are Array4b and Array4f).
 
     Where d_i = 0, (plane - o_i) * inv_d_i is +-inf, or NaN if o lies on the plane. The
     selects below take their last argument when a comparison involves NaN, so a NaN slab
     drops out (the ray runs inside the face's plane: it does not bound t), and the result
     is never NaN since the chains start from 0 and t_max.
     """
-    t_near = (dr.select(neg, hi, lo) - o) * inv_d
-    t_far = (dr.select(neg, lo, hi) - o) * inv_d * SLAB_ROBUST
-    t0 = _max(t_near.x, _max(t_near.y, _max(t_near.z, 0.0)))
-    t1 = _min(t_far.x, _min(t_far.y, _min(t_far.z, t_max)))
-    return t0 <= t1, t0
-
-
-def ray_box4(o, inv_d, neg, lo, hi, t_max):
-    """ray_box for 4 boxes at once: lo, hi are (x, y, z) triples of Array4f, one lane per box.
-
-    Returns (hit, entry distance) as Array4b, Array4f.
-    """
     t0, t1 = 0.0, t_max
     for a in range(3):
-        o_a, inv_a = o[a], inv_d[a]
-        near = (dr.select(neg[a], hi[a], lo[a]) - o_a) * inv_a
-        far = (dr.select(neg[a], lo[a], hi[a]) - o_a) * inv_a * SLAB_ROBUST
+        near = (dr.select(neg[a], hi[a], lo[a]) - o[a]) * inv_d[a]
+        far = (dr.select(neg[a], lo[a], hi[a]) - o[a]) * inv_d[a] * SLAB_ROBUST
         t0, t1 = _max(near, t0), _min(far, t1)
     return t0 <= t1, t0
 

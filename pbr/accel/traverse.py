@@ -23,7 +23,7 @@ import numpy as np
 
 from .. import jit as jt
 from .bvh import BVH, BVH4, COUNT_BITS, EMPTY, LEAF_BIT, MAX_FIRST, MAX_LEAF
-from .primitives import ray_box, ray_box4, xyz
+from .primitives import ray_box, xyz
 
 #: hit_prim(i, o, d, active) -> (hit, t, u, v) for the primitive in leaf slot i.
 PrimitiveTest = Callable[..., tuple]
@@ -175,7 +175,7 @@ class DeviceBVH4(DeviceBVH):
     def _visit(self, ray: TraversalRay, node, sp, stack_ref, stack_t, t_max, visit):
         """Test node's children; returns the next reference (EMPTY if none is hit) and sp."""
         r = [dr.gather(jt.Array4f, self.nodes, 7 * node + k, visit) for k in range(7)]
-        hit, t = ray_box4(ray.o, ray.inv_d, ray.neg, r[0:3], r[3:6], t_max)
+        hit, t = ray_box(ray.o, ray.inv_d, ray.neg, r[0:3], r[3:6], t_max)
         # Misses sort last (a hit's entry distance is finite: the slab of an axis with
         # d_i != 0 bounds it).
         key = [dr.select(hit[j], t[j], dr.inf) for j in range(4)]

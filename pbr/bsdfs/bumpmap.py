@@ -33,7 +33,7 @@ class BumpMap(PerturbedFrame):
         self.scale = props.get_float("scale", 1.0)
 
     def frames(self, si, active):
-        if getattr(si, "dp_dv", None) is None:
+        if si.dp_dv is None:
             raise TypeError("bumpmap needs the surface derivative dp_dv, which this "
                             f"{type(si).__name__} does not carry")
         grad = self.height.eval_1_grad(si, active) * self.scale

@@ -100,7 +100,7 @@ class Scene:
             s.bsdf_index = index[id(b)]
         # A scene without shapes (only an environment) still needs a dispatch target; no lane reaches it.
         self.bsdfs = bsdfs or [self._default_diffuse(black=False)]
-        self._bsdf_flags = _u([b.flags for b in bsdfs] or [0])
+        self._bsdf_flags = _u([b.flags for b in self.bsdfs])
 
     def _default_diffuse(self, black: bool):
         """Mitsuba's default BSDF: diffuse 0.5, or black diffuse on emitters."""

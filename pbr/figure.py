@@ -21,7 +21,7 @@ from typing import Sequence
 import numpy as np
 
 from .image import to_srgb
-from .reference import REFERENCE_SCENES, load_reference, rgb_to_xyz, scene_names
+from .reference import REFERENCE_SCENES, load_reference, rgb_to_xyz, scenes_with_reference
 
 Z_RANGE = 4.0                   # colour scale of the z-score panels: [-4, 4]
 GRID_FILE = "materials_comparison.png"
@@ -40,15 +40,20 @@ class Row:
 def render_row(name: str, spp: int, seed: int) -> Row:
     """Render reference scene ``name`` with pbr and compare it with its Mitsuba reference."""
     import pbr
-    from .compare import VAR_FLOOR, compare
+    from .compare import compare
     folder = REFERENCE_SCENES / name
     scene = pbr.load_file(str(folder / "scene.xml"))
     img = np.asarray(pbr.render(scene, spp=spp, seed=seed), dtype=np.float64)[..., :3]
     ref = load_reference(folder)
-    result = compare(img, spp, ref)
+    return Row(name, img, ref, luminance_z(img, spp, ref), compare(img, spp, ref), spp)
+
+
+def luminance_z(image_rgb: np.ndarray, spp: int, ref) -> np.ndarray:
+    """Per-pixel z of the luminance, (Y − Y_ref) · sqrt(spp / max(σ²_ref, VAR_FLOOR)): the
+    error panel (noise alone gives |z| ≲ 3 almost everywhere)."""
+    from .compare import VAR_FLOOR
     var_y = np.maximum(ref.var_xyz[..., 1], VAR_FLOOR)
-    z = (rgb_to_xyz(img)[..., 1] - ref.mean_xyz[..., 1]) * np.sqrt(spp / var_y)
-    return Row(name, img, ref, z, result, spp)
+    return (rgb_to_xyz(image_rgb)[..., 1] - ref.mean_xyz[..., 1]) * np.sqrt(spp / var_y)
 
 
 def _display(rgb: np.ndarray) -> np.ndarray:
@@ -97,7 +102,7 @@ def comparison_figure(name: str, spp: int = 256, seed: int = 0, out: str | None 
 def resolve_scenes(patterns: Sequence[str]) -> list[str]:
     """Reference scenes (folders with a reference) matching names or fnmatch patterns, in the
     order of the patterns, each once. A pattern that matches nothing is an error."""
-    available = [n for n in scene_names() if (REFERENCE_SCENES / n / "reference.exr").exists()]
+    available = scenes_with_reference()
     chosen: list[str] = []
     for pattern in patterns:
         hits = [n for n in available if fnmatch.fnmatchcase(n, pattern)]

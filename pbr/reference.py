@@ -102,6 +102,11 @@ def scene_names(root: Path = REFERENCE_SCENES) -> list[str]:
     return sorted(p.parent.name for p in Path(root).glob(f"*/{SCENE_FILE}"))
 
 
+def scenes_with_reference(root: Path = REFERENCE_SCENES) -> list[str]:
+    """The scene names whose folder holds a rendered reference (reference.exr), sorted."""
+    return [n for n in scene_names(root) if (Path(root) / n / MEAN_FILE).exists()]
+
+
 def scene_dir(name: str, root: Path = REFERENCE_SCENES) -> Path:
     """The folder of scene ``name``; a clear error when there is none."""
     path = Path(root) / name

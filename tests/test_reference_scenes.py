@@ -9,7 +9,7 @@ import pytest
 import pbr
 from pbr.compare import compare, write_diagnostics
 from pbr.integrators.moment import RGB_TO_XYZ, MomentIntegrator
-from pbr.reference import REFERENCE_SCENES, load_reference, scene_names
+from pbr.reference import REFERENCE_SCENES, scenes_with_reference
 
 ARTIFACTS = Path(__file__).parent / "_artifacts"
 DEFAULT_TEST_SPP = 64
@@ -37,7 +37,7 @@ def check(name, mean, spp, var, label=""):
     return result
 
 
-SCENES = [n for n in scene_names() if (REFERENCE_SCENES / n / "reference.exr").exists()]
+SCENES = scenes_with_reference()
 
 
 @pytest.mark.parametrize("name", SCENES)

@@ -30,6 +30,7 @@ from scipy import stats
 import pbr
 from pbr.io import write_ply
 from pbr.io.generate import icosphere
+from pbr.scene.transform import Transform
 
 mi = pytest.importorskip("mitsuba")
 mi.set_variant("llvm_ad_rgb")
@@ -42,17 +43,6 @@ ALPHA = 0.005       # per family (pixels, image means); 0.01 in all
 FLOOR_REL = 4e-6
 
 
-def look_at(origin, target, up) -> np.ndarray:
-    """Mitsuba's look_at as a 4x4 matrix (columns left, up, dir, origin)."""
-    o, t, u = (np.asarray(v, np.float64) for v in (origin, target, up))
-    d = (t - o) / np.linalg.norm(t - o)
-    left = np.cross(u, d)
-    left /= np.linalg.norm(left)
-    m = np.eye(4)
-    m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = left, np.cross(d, left), d, o
-    return m
-
-
 def scene_dict(ply_path, aovs=AOVS) -> dict:
     """A checkered floor (diffuse, textured albedo), a sphere scaled by to_world (plastic), a
     smooth-normal icosphere PLY (shading normal != geometric normal), a rotated cube
@@ -63,7 +53,7 @@ def scene_dict(ply_path, aovs=AOVS) -> dict:
         "type": "scene",
         "integrator": {"type": "aov", "aovs": aovs},
         "sensor": {"type": "perspective", "fov": 45,
-                   "to_world": m(look_at([0.3, 1.6, 3.8], [0, 0.3, 0], [0, 1, 0])),
+                   "to_world": m(Transform.lookat([0.3, 1.6, 3.8], [0, 0.3, 0], [0, 1, 0]).matrix),
                    "film": {"type": "hdrfilm", "width": WIDTH, "height": HEIGHT, "pixel_format": "rgb",
                             "rfilter": {"type": "box"}},
                    "sampler": {"type": "independent", "sample_count": PASS_SPP}},
@@ -225,7 +215,7 @@ def test_shape_index_counts_from_one():
     """shape_index is 1 + the shape's position in the scene, 0 where nothing is hit (as
     Mitsuba's scalar variants; its JIT variants write registry ids instead)."""
     d = {"type": "scene", "integrator": {"type": "aov", "aovs": "s:shape_index"},
-         "sensor": {"type": "orthographic", "to_world": look_at([0, 0, 5], [0, 0, 0], [0, 1, 0]).tolist(),
+         "sensor": {"type": "orthographic", "to_world": Transform.lookat([0, 0, 5], [0, 0, 0], [0, 1, 0]).matrix.tolist(),
                     "film": {"type": "hdrfilm", "width": 8, "height": 4, "rfilter": {"type": "box"}},
                     "sampler": {"type": "independent", "sample_count": 1}},
          "left": {"type": "rectangle", "to_world": [[0.25, 0, 0, 0.5], [0, 0.25, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]},

@@ -328,10 +328,8 @@ def test_missing_file(dummy_plugins, tmp_path):
     assert "absent.xml" in msg and "not found" in msg
 
 
-def test_old_versions_rejected(dummy_plugins, tmp_path):
-    for version in ("0.6.0", "2.0.0"):
-        msg = load_error(write(tmp_path, "", version=version))
-        assert "scene.xml:1" in msg and version in msg and "Mitsuba 3" in msg
+def test_missing_version(dummy_plugins, tmp_path):
+    """(Older versions load, with Mitsuba's upgrade: tests/test_scene_versions.py.)"""
     (tmp_path / "nov.xml").write_text("<scene>\n</scene>\n")
     assert "version" in load_error(tmp_path / "nov.xml")
 

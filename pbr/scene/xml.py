@@ -4,7 +4,9 @@ Follows Mitsuba's parser (src/core/parser.cpp): ``$name`` substitution in every
 attribute, from the caller's parameters or earlier ``<default>``s; ``<include>`` of
 files whose ``<scene>`` children join the including element; ``<path>`` resource
 folders; ``id`` / ``<ref>`` (forward references allowed); ``<transform>`` blocks whose
-operations compose in document order, each applied after the ones before.
+operations compose in document order, each applied after the ones before. Each file's
+``version`` is read as Mitsuba reads it, and objects declared in a file older than 2.0.0
+get Mitsuba's upgrade of their parameter names (version.py).
 """
 from __future__ import annotations
 
@@ -21,6 +23,7 @@ from ..errors import SceneError
 from . import spectrum as spectra
 from .properties import Document, Entry, SceneNode, resolve_references, same_category
 from .transform import Transform
+from .version import V2, Version, parse_version, upgrade_from_v1
 
 MAX_INCLUDE_DEPTH = 15           # as Mitsuba's ParserConfig
 _PROPERTY_TAGS = ("float", "integer", "boolean", "string", "point", "vector", "rgb", "spectrum",
@@ -84,6 +87,9 @@ def read_file(path: str, params: dict[str, str] | None = None) -> SceneNode:
     """The root SceneNode of a scene file, all references resolved."""
     reader = _Reader(path, params or {})
     root = reader.read_root(path)
+    for node, version in reader.node_versions:
+        if version < V2:
+            upgrade_from_v1(node)
     unused = [k for k in reader.caller_params if k not in reader.used_params]
     if unused:
         raise SceneError(f"parameter(s) {', '.join(unused)} given but never used as $name", path)
@@ -102,6 +108,8 @@ class _Reader:
         self.defaults: dict[str, str] = {}
         self.used_params: set[str] = set()
         self.depths: dict[str, int] = {}       # include depth of each file read
+        self.versions: dict[str, Version] = {}  # scene-format version of each file read
+        self.node_versions: list[tuple[SceneNode, Version]] = []
         self.doc = Document(source=path, root_dir=os.path.dirname(os.path.abspath(path)))
 
     # -- files -----------------------------------------------------------------------------
@@ -116,17 +124,8 @@ class _Reader:
         if depth >= MAX_INCLUDE_DEPTH:
             raise SceneError(f"includes nested deeper than {MAX_INCLUDE_DEPTH} levels", path)
         el = parse_xml(path)
+        self.versions[path] = _file_version(el)    # read before $name substitution, as Mitsuba
         self._substitute(el)
-        version = el.attrs.get("version")
-        if version is None:
-            raise SceneError("the root element needs a version attribute (version=\"3.0.0\")",
-                             el.location)
-        major = version.split(".")[0].strip()
-        if not major.isdigit():
-            raise SceneError(f"invalid version number '{version}'", el.location)
-        if int(major) != 3:
-            raise SceneError(f"scene format version {version} is not supported: pbr reads "
-                             f"Mitsuba 3 scenes (version=\"3.x.y\")", el.location)
         return el
 
     # -- parameters --------------------------------------------------------------------------
@@ -221,6 +220,7 @@ class _Reader:
                                  el.location)
             self.doc.ids[node.id] = node
         self.doc.nodes.append(node)
+        self.node_versions.append((node, self.versions[el.file]))
         if parent is not None:
             name = name or el.attrs.get("name")
             parent.add(name or _arg_name(counter), Entry("object", node, node.location, named=bool(name)))
@@ -340,6 +340,19 @@ class _Reader:
 
 
 # -- helpers ------------------------------------------------------------------------------------
+
+def _file_version(root: Element) -> Version:
+    """The version attribute of a file's root element (see version.py)."""
+    text = root.attrs.get("version")
+    if text is None:
+        raise SceneError(f"missing version attribute in root element <{root.tag}> (write "
+                         f"version=\"3.0.0\")", root.location)
+    try:
+        return parse_version(text)
+    except ValueError as e:
+        raise SceneError(f"invalid version number \"{text}\": {e} (e.g. version=\"3.0.0\")",
+                         root.location) from None
+
 
 def _lookup_plugin(plugin_type: str, tag: str, location: str) -> tuple[str, type]:
     found = registry.lookup(plugin_type)

@@ -5,7 +5,8 @@ A new plugin is a new module in one of these packages; nothing else needs editin
 import importlib
 import pkgutil
 
-PACKAGES = ("scene", "shapes", "bsdfs", "emitters", "textures", "sensors", "film", "samplers", "integrators")
+PACKAGES = ("scene", "shapes", "bsdfs", "emitters", "textures", "sensors", "film", "samplers", "integrators",
+            "volumes")
 
 
 def _import_all():

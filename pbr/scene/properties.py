@@ -313,6 +313,22 @@ class Properties:
             return ConstantTexture(self._default_color(name, default))
         return ConstantTexture(self.get_color(name, REQUIRED, emissive=emissive, unbounded=unbounded))
 
+    def get_volume(self, name: str, default=REQUIRED, *, unbounded: bool = True):
+        """A volume plugin given as a child or ref, as Mitsuba's Properties::get_volume:
+        a texture child, an rgb / spectrum / float (see get_texture) or the default (a
+        float or 3-sequence) is wrapped in a constvolume."""
+        from ..volumes.const import ConstVolume
+        e = self._node.entries.get(name)
+        if e is not None and e.kind == "object":
+            obj = self._use(e, self._instance(e, ("volume", "texture")))
+            if e.value.category == "volume":
+                return obj
+            return ConstVolume.of(obj, e.location)
+        if e is None and default is REQUIRED:
+            self.error(f"missing required parameter '{name}' (volume, texture, rgb, spectrum or float)")
+        location = e.location if e is not None else f"default of '{name}' in {self._node.element}"
+        return ConstVolume.of(self.get_texture(name, default, unbounded=unbounded), location)
+
     # -- child objects ----------------------------------------------------------------------
 
     def get_object(self, name: str, category: str | None = None, default=REQUIRED):

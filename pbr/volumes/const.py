@@ -1,0 +1,74 @@
+"""Constant volume (Mitsuba's ``constvolume``).
+
+=========  =======================  ========  ===========================================
+Parameter  Type                     Default   Meaning
+=========  =======================  ========  ===========================================
+value      float, rgb or spectrum   1.0       the value everywhere (unbounded: any >= 0
+                                              or negative number; media check their own)
+to_world   transform                identity  places the unit cube that is the volume's
+                                              bounding box (heterogeneous media end there)
+=========  =======================  ========  ===========================================
+
+As in Mitsuba 3.9.1: ``eval`` gives the value, ``eval_1`` its channel mean, ``max``
+its largest channel; the bounding box is to_world([0, 1]^3) although the value does
+not depend on the point, which is why a heterogeneous medium with constvolume
+densities ends at that box. Mitsuba wraps a plain float/rgb/spectrum parameter of a
+medium or phase function in one of these (see Properties.get_volume).
+"""
+from __future__ import annotations
+
+import drjit as dr
+import numpy as np
+
+from .. import jit as jt
+from ..errors import SceneError
+from ..registry import register
+from .base import Volume
+
+
+@register("volume", "constvolume")
+class ConstVolume(Volume):
+    is_constant = True
+
+    def __init__(self, props=None, *, value=None, location: str = ""):
+        if props is not None:
+            super().__init__(props.get_transform("to_world").matrix)
+            value = props.get_texture("value", 1.0, unbounded=True)
+            location = props.location
+            if not getattr(value, "is_constant", False):
+                props.error(f"constvolume: 'value' must be a float, rgb or spectrum, got the "
+                            f"spatially varying texture {type(value).__name__}")
+        else:
+            super().__init__()
+        self.value = np.asarray(value.value, dtype=np.float64)   # (3,) RGB
+        self.location = location
+
+    @classmethod
+    def of(cls, texture, location: str = "") -> "ConstVolume":
+        """The constvolume Mitsuba makes of a constant texture parameter."""
+        if not getattr(texture, "is_constant", False):
+            raise SceneError(f"a spatially varying texture ({type(texture).__name__}) cannot be "
+                             f"used as a volume: give a volume plugin (gridvolume) instead", location)
+        return cls(value=texture, location=location)
+
+    def eval(self, it, active=True):
+        n = dr.width(it.p)
+        return jt.Spectrum(*(dr.full(jt.Float, float(c), n) for c in self.value.astype(np.float32)))
+
+    def eval_1(self, it, active=True):
+        return dr.full(jt.Float, self.mean(), dr.width(it.p))
+
+    def max(self) -> float:
+        return float(np.float32(self.value.max()))
+
+    def max_per_channel(self) -> np.ndarray:
+        return self.value.copy()
+
+    def min_per_channel(self) -> np.ndarray:
+        return self.value.copy()
+
+    def mean(self) -> float:
+        return float(np.float32(self.value.astype(np.float32).mean(dtype=np.float32)))
+
+    def __repr__(self):
+        return f"ConstVolume({self.value.tolist()})"

@@ -1,0 +1,134 @@
+"""Grid volume from a Mitsuba .vol file (Mitsuba's ``gridvolume``).
+
+=============  =========  ==========  ==================================================
+Parameter      Type       Default     Meaning
+=============  =========  ==========  ==================================================
+filename       string     (required)  the .vol file (pbr.io.vol): 1, 3 or 6 channels
+filter_type    string     trilinear   ``trilinear`` or ``nearest`` lookups
+wrap_mode      string     clamp       ``clamp``, ``repeat`` or ``mirror`` outside [0, 1]^3
+use_grid_bbox  boolean    false       map the file's bounding box (instead of the unit
+                                      cube) onto the grid
+raw            boolean    false       no colour processing of 3-channel data (RGB
+                                      renders do none either way)
+accel          boolean    true        hardware texture lookups (CUDA; no effect here)
+max_value      float      data max    the value max() reports (a medium's majorant)
+to_world       transform  identity    places the unit cube the grid fills
+=============  =========  ==========  ==================================================
+
+Coordinates, as Mitsuba's Dr.Jit Texture3f lookup: a world point p goes to the unit cube
+by ``to_local`` (``to_world``⁻¹, then with ``use_grid_bbox`` the map of the file's box
+onto the cube); cell (x, y, z) of an (xres, yres, zres) grid is centred at
+((x + ½)/xres, (y + ½)/yres, (z + ½)/zres). Trilinear lookups blend the eight nearest
+centres, nearest lookups take the cell that contains the point; outside the cube the
+wrap mode applies (clamp: the value of the nearest boundary cell).
+
+``eval`` gives one channel as grey and three as RGB; ``eval_1`` one channel, the
+luminance of three or the mean of six; ``eval_3`` three channels, ``eval_6`` six.
+"""
+from __future__ import annotations
+
+import importlib
+
+import drjit as dr
+import numpy as np
+
+from .. import jit as jt
+from ..errors import SceneError
+from ..io.vol import read_vol
+from ..registry import register
+from .base import Volume, luminance
+
+FILTERS = {"trilinear": dr.FilterMode.Linear, "nearest": dr.FilterMode.Nearest}
+WRAPS = {"clamp": dr.WrapMode.Clamp, "repeat": dr.WrapMode.Repeat, "mirror": dr.WrapMode.Mirror}
+
+
+def _texture3f():
+    return importlib.import_module(f"drjit.{jt.backend}.ad").Texture3f
+
+
+@register("volume", "gridvolume")
+class GridVolume(Volume):
+    def __init__(self, props):
+        super().__init__(props.get_transform("to_world").matrix)
+        self.filter_type = props.get_string("filter_type", "trilinear", choices=tuple(FILTERS))
+        self.wrap_mode = props.get_string("wrap_mode", "clamp", choices=tuple(WRAPS))
+        self.raw = props.get_bool("raw", False)
+        self.accel = props.get_bool("accel", True)
+        self.filename = props.get_path("filename")
+        self.location = f"{props.location} (file {self.filename})"
+        try:
+            grid = read_vol(self.filename)
+        except SceneError as e:
+            props.error(f"{e.location}: {e.detail}")
+        self.grid = grid
+        self.channel_count = grid.channel_count
+        self._max_per_channel = grid.max_per_channel().astype(np.float64)
+        self._min_per_channel = grid.min_per_channel().astype(np.float64)
+        self._mean = float(np.mean(self._scalar_field(grid.data)))
+        self._max = grid.max()
+        if props.get_bool("use_grid_bbox", False):
+            self._set_to_local(grid.bbox_matrix().astype(np.float32) @ self.to_local.astype(np.float32))
+        if props.has("max_value"):
+            self._max = props.get_float("max_value")
+        self.texture = _texture3f()(jt.TensorXf(grid.data), self.accel, self.accel,
+                                    FILTERS[self.filter_type], WRAPS[self.wrap_mode])
+
+    def _scalar_field(self, data: np.ndarray) -> np.ndarray:
+        """What eval_1 gives at each cell (its mean over the grid is mean())."""
+        if self.channel_count == 1:
+            return data[..., 0]
+        if self.channel_count == 3:
+            return data @ np.array([0.212671, 0.715160, 0.072169])
+        return data.mean(axis=-1)
+
+    def _lookup(self, it, active):
+        return self.texture.eval(self.local_point(it.p), active)
+
+    def eval(self, it, active=True):
+        if self.channel_count == 1:
+            v = self._lookup(it, active)[0]
+            return jt.Spectrum(v, v, v)
+        if self.channel_count == 3:
+            return jt.Spectrum(*self._lookup(it, active))
+        raise ValueError(f"{self.location}: gridvolume queried for a colour, but it has "
+                         f"{self.channel_count} channels (1 or 3 needed)")
+
+    def eval_1(self, it, active=True):
+        v = self._lookup(it, active)
+        if self.channel_count == 1:
+            return v[0]
+        if self.channel_count == 3:
+            return luminance(v)
+        return sum(v[1:], v[0]) / 6.0
+
+    def eval_3(self, it, active=True):
+        if self.channel_count != 3:
+            raise ValueError(f"{self.location}: gridvolume queried for 3 channels, but it has "
+                             f"{self.channel_count}")
+        return jt.Array3f(*self._lookup(it, active))
+
+    def eval_6(self, it, active=True):
+        if self.channel_count != 6:
+            raise ValueError(f"{self.location}: gridvolume queried for 6 channels, but it has "
+                             f"{self.channel_count}")
+        return list(self._lookup(it, active))
+
+    def max(self) -> float:
+        return float(self._max)
+
+    def max_per_channel(self) -> np.ndarray:
+        return self._max_per_channel.copy()
+
+    def min_per_channel(self) -> np.ndarray:
+        return self._min_per_channel.copy()
+
+    def mean(self) -> float:
+        return self._mean
+
+    def resolution(self) -> tuple[int, int, int]:
+        return self.grid.size
+
+    def __repr__(self):
+        x, y, z = self.grid.size
+        return (f"GridVolume({self.filename!r}, {x}x{y}x{z}x{self.channel_count}, "
+                f"{self.filter_type}, max={self._max:g})")

@@ -169,7 +169,6 @@ def test_obj_round_trip(tmp_path):
     ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\n", r"bad\.obj:4: a face needs at least 3 corners"),
     ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3/a\n", r"bad\.obj:4: cannot parse face corner '3/a'"),
     ("v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3\n", r"bad\.obj:5: face corner without a texture"),
-    ("v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 0\nf 1//1 2//1 3//1\n", r"bad\.obj: line 4 has normal \[0\.0, 0\.0, 0\.0\]"),
     ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n", r"bad\.obj:4: .*vertex index 0"),
     ("v 0 0 0\n", r"bad\.obj: OBJ file has no faces"),
 ])

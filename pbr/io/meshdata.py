@@ -12,6 +12,7 @@ checks the attributes its textures read.
 """
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -23,7 +24,7 @@ from . import scene_error
 class MeshData:
     positions: np.ndarray          # (V, 3) float32
     faces: np.ndarray              # (F, 3) uint32 vertex indices, counter-clockwise = front
-    normals: np.ndarray | None     # (V, 3) float32 unit vectors, or None
+    normals: np.ndarray | None     # (V, 3) float32 unit vectors (zero: use the face normal), or None
     uvs: np.ndarray | None         # (V, 2) float32, or None
     name: str                      # where the mesh came from, for messages
     attributes: dict[str, np.ndarray] = field(default_factory=dict)   # 'vertex_*': (V, k), 'face_*': (F, k)
@@ -78,11 +79,12 @@ class MeshData:
                 raise scene_error(self.name, f"attribute {key!r} has {a.shape[1]} components, expected 1 to 4")
         if self.normals is not None:
             length = np.linalg.norm(self.normals.astype(np.float64), axis=1)
-            bad = np.abs(length - 1.0) > 1e-3
+            bad = (np.abs(length - 1.0) > 1e-3) & (length != 0.0)
             if bad.any():
                 i = int(np.argmax(bad))
                 raise scene_error(self.name, f"vertex {i} has normal {self.normals[i].tolist()} "
-                                             f"of length {length[i]:.6g}, expected a unit vector")
+                                             f"of length {length[i]:.6g}, expected a unit vector "
+                                             f"(or zero, for the face normal)")
         return self
 
 
@@ -99,6 +101,33 @@ def normalize_normals(normals: np.ndarray, name: str, where=lambda i: f"vertex {
         raise scene_error(name, f"{where(i)} has normal {n[i].tolist()}, which cannot be normalized "
                                 f"({int(bad.sum())} such normals)")
     return (n / length[:, None]).astype(np.float32)
+
+
+def unit_normals(normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(unit rows as float32, mask of the rows that have no direction).
+
+    A row that is zero or not finite becomes (0, 0, 0), which tells the shape to use the
+    face normal there. Rows are divided by their largest component before the length is
+    taken, so huge (float64) or tiny (subnormal) normals normalize without overflow;
+    in float64, so the float32 result is the correctly rounded unit vector.
+    """
+    n = np.asarray(normals, dtype=np.float64)
+    with np.errstate(invalid="ignore", over="ignore"):
+        finite = np.isfinite(n).all(axis=1)
+        largest = np.where(finite, np.abs(n).max(axis=1, initial=0.0), 0.0)
+    bad = ~(largest > 0)
+    scaled = n[~bad] / largest[~bad, None]
+    out = np.zeros(n.shape, dtype=np.float32)
+    out[~bad] = (scaled / np.sqrt(np.einsum("ij,ij->i", scaled, scaled))[:, None]).astype(np.float32)
+    return out, bad
+
+
+def warn_zero_normals(location: str, count: int, first: str = "") -> None:
+    """The one warning a reader gives for a file's normals that unit_normals zeroed."""
+    if count:
+        noun = "vertex normal is" if count == 1 else "vertex normals are"
+        warnings.warn(f"{location}: {count} {noun} zero or not finite{first}; the face normal "
+                      f"is used there", stacklevel=3)
 
 
 def angle_weighted_normals(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:

@@ -6,7 +6,8 @@ Semantics follow Mitsuba's `obj` shape:
 - polygons are fan-triangulated: (c0, c1, c2), (c0, c2, c3), ...;
 - texture coordinates are flipped vertically, (u, v) -> (u, 1 - v) (Mitsuba's default
   flip_tex_coords=true);
-- normals are normalized.
+- normals are normalized; a zero or non-finite normal is kept as (0, 0, 0), for which
+  the shape uses the face normal, with one warning naming the file and the count.
 Also supported (Mitsuba is not): negative indices, counting back from the last element
 defined before the face. Lines other than v, vt, vn and f (o, g, usemtl, s, #...) are
 ignored.
@@ -20,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import atomic_output, scene_error
-from .meshdata import MeshData, fan_triangulate, normalize_normals
+from .meshdata import MeshData, fan_triangulate, unit_normals, warn_zero_normals
 
 
 _KEYWORDS = {"v": 1, "vt": 2, "vn": 3, "f": 4}
@@ -49,8 +50,7 @@ def read_obj(path) -> MeshData:
     positions = _parse_numbers(name, "v", rows["v"], width=3)
     texcoords = _parse_numbers(name, "vt", rows["vt"], width=2)
     normals = _parse_numbers(name, "vn", rows["vn"], width=3)
-    for label, a, r in (("vertex position", positions, rows["v"]), ("vertex normal", normals, rows["vn"]),
-                        ("texture coordinate", texcoords, rows["vt"])):
+    for label, a, r in (("vertex position", positions, rows["v"]), ("texture coordinate", texcoords, rows["vt"])):
         bad = ~np.isfinite(a).all(axis=1)
         if bad.any():
             i = int(np.argmax(bad))
@@ -92,7 +92,13 @@ def read_obj(path) -> MeshData:
         uvs = texcoords[triples[:, 1]]
         uvs[:, 1] = 1.0 - uvs[:, 1]
     if triples[0, 2] >= 0:
-        unit = normalize_normals(normals, name, lambda i: f"line {rows['vn'].numbers[i]}")
+        unit, bad = unit_normals(normals)
+        used = np.zeros(len(normals), dtype=bool)
+        used[triples[:, 2]] = True
+        bad &= used
+        if bad.any():
+            warn_zero_normals(f"{name}:{rows['vn'].numbers[np.argmax(bad)]}", int(bad.sum()),
+                              " (the first on this line)")
         vn = unit[triples[:, 2]]
     mesh = MeshData(positions=positions[triples[:, 0]], faces=fan_triangulate(corner_vertex, sizes),
                     normals=vn, uvs=uvs, name=name)

@@ -1,7 +1,8 @@
 """Stanford PLY meshes: read_ply (ascii, binary little/big endian) and write_ply.
 
 Semantics follow Mitsuba's `ply` shape: vertex properties x y z, optional nx ny nz
-(normalized on load) and texture coordinates named u v, texture_u texture_v or s t
+(normalized on load; zero or non-finite ones are kept as (0, 0, 0), for which the shape
+uses the face normal, with one warning naming the file and the count) and texture coordinates named u v, texture_u texture_v or s t
 (in that order of preference, not flipped). Faces come from the `vertex_index` or
 `vertex_indices` list of the `face` element; unlike Mitsuba, polygons of any size are
 accepted and fan-triangulated. Other elements and list properties are read past and ignored.
@@ -33,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import atomic_output, scene_error
-from .meshdata import MeshData, fan_triangulate, normalize_normals
+from .meshdata import MeshData, fan_triangulate, unit_normals, warn_zero_normals
 
 # PLY scalar type names (old and new spellings) -> numpy type codes
 _TYPES = {"char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1",
@@ -324,8 +325,8 @@ def _to_mesh(name: str, records: dict) -> MeshData:
 
     normals = None
     if all(c in vertex for c in ("nx", "ny", "nz")):
-        normals = normalize_normals(np.stack([vertex[c] for c in ("nx", "ny", "nz")], axis=1),
-                                    name, lambda i: f"vertex {i}")
+        normals, bad = unit_normals(np.stack([vertex[c] for c in ("nx", "ny", "nz")], axis=1))
+        warn_zero_normals(name, int(bad.sum()), f" (the first: vertex {np.argmax(bad)})")
     uvs = None
     for u, v in _UV_NAMES:
         if u in vertex and v in vertex:

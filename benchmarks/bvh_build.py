@@ -18,6 +18,7 @@ import drjit as dr  # noqa: E402
 import numpy as np  # noqa: E402
 
 from pbr.accel import Accel, bvh  # noqa: E402
+from pbr.shapes.mesh import MeshGroup  # noqa: E402
 
 
 def height_field(k: int, rng) -> tuple[np.ndarray, np.ndarray]:
@@ -68,7 +69,7 @@ def throughput(name, verts, faces, o, d):
     import mitsuba as mi
     mi.set_variant("llvm_ad_rgb")
     from benchmarks.rays import mitsuba_queries, pbr_queries
-    accel = Accel(verts[faces], None, None)
+    accel = Accel([MeshGroup.from_triangles(verts[faces])])
     n = len(o)
     mesh = mi.Mesh("mesh", len(verts), len(faces))
     params = mi.traverse(mesh)
@@ -110,7 +111,7 @@ def main():
     wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
     print(f"Collapse to 4-wide: {wall:.2f} s wall, {cpu:.2f} s CPU "
           f"({tree4.n_inner} nodes, depth {tree4.depth})")
-    accel = Accel(tris, None, None, max_leaf=args.max_leaf)
+    accel = Accel([MeshGroup.from_triangles(tris)], max_leaf=args.max_leaf)
     print(f"Accel (validation, degeneracy test, build, collapse, packing, upload): "
           f"{accel.build_seconds:.2f} s")
 

@@ -52,3 +52,36 @@ def set_backend(name: str = "llvm") -> None:
 
 def jit_backend() -> "dr.JitBackend":
     return dr.JitBackend.CUDA if backend == "cuda" else dr.JitBackend.LLVM
+
+
+# numpy -> Dr.Jit arrays of the active backend (one copy, contiguous, of the stated dtype)
+def floats(a):
+    """jt.Float of a 1-D array."""
+    import numpy as np
+    return Float(np.ascontiguousarray(a, dtype=np.float32).ravel())
+
+
+def vec3(a):
+    """jt.Array3f of an (n, 3) array."""
+    import numpy as np
+    a = np.asarray(a, dtype=np.float32).reshape(-1, 3)
+    return Array3f(floats(a[:, 0]), floats(a[:, 1]), floats(a[:, 2]))
+
+
+def vec2(a):
+    """jt.Array2f of an (n, 2) array."""
+    import numpy as np
+    a = np.asarray(a, dtype=np.float32).reshape(-1, 2)
+    return Array2f(floats(a[:, 0]), floats(a[:, 1]))
+
+
+def uints(a):
+    """jt.UInt32 of a 1-D array."""
+    import numpy as np
+    return UInt32(np.ascontiguousarray(a, dtype=np.uint32).ravel())
+
+
+def bools(a):
+    """jt.Bool of a 1-D array."""
+    import numpy as np
+    return Bool(np.ascontiguousarray(a, dtype=bool).ravel())

@@ -4,10 +4,27 @@ import pytest
 
 import drjit as dr
 from pbr import jit as jt
-from pbr.accel import Accel, bvh
-from pbr.accel.primitives import ray_disk, ray_sphere, ray_triangle, xyz
+from pbr.accel import Accel as _Accel
+from pbr.accel import bvh
+from pbr.accel.primitives import xyz
 from pbr.accel.traverse import DeviceBVH4, TraversalRay
 from pbr.ray import SHADOW_EPSILON, Ray
+from pbr.shapes.disk import DiskGroup, ray_disk
+from pbr.shapes.mesh import MeshGroup, ray_triangle
+from pbr.shapes.sphere import SphereGroup, ray_sphere
+
+
+def Accel(triangles, spheres, disks, **kwargs):
+    """An accelerator over triangles (F, 3, 3), spheres (centers, radii) and disks (D, 4, 4)
+    to_world matrices: global primitive indices are triangles, then spheres, then disks."""
+    groups = []
+    if triangles is not None:
+        groups.append(MeshGroup.from_triangles(triangles))
+    if spheres is not None:
+        groups.append(SphereGroup(*spheres))
+    if disks is not None:
+        groups.append(DiskGroup(disks))
+    return _Accel(groups, **kwargs)
 
 # ---------------------------------------------------------------------------------------------
 # Scenes and rays
@@ -318,7 +335,7 @@ def test_empty_and_degenerate_scenes():
         hit = accel.intersect(ray)
         assert not hit.valid.numpy().any() and np.all(np.isinf(hit.t.numpy()))
         assert not accel.occluded(ray).numpy().any()
-    assert Accel(degenerate, None, None).n_triangles == 2
+    assert Accel(degenerate, None, None).groups[0].size == 2
     # A ray straight through the collinear triangle's vertices.
     hit = Accel(degenerate, None, None).intersect(to_ray([[-1, -1, -1]], [[1, 1, 1]], [np.inf]))
     assert not hit.valid.numpy().any()
@@ -454,8 +471,8 @@ def test_bvh_widths_give_identical_hits(soup):
     scene, _, rays, _ = soup
     accel2 = Accel(*scene, max_leaf=4, width=2)
     accel4 = Accel(*scene, max_leaf=4, width=4)
-    assert isinstance(accel4._sets[0].tree, DeviceBVH4)
-    assert not isinstance(accel2._sets[0].tree, DeviceBVH4)
+    assert isinstance(accel4._trees[0].tree, DeviceBVH4)
+    assert not isinstance(accel2._trees[0].tree, DeviceBVH4)
     ray = to_ray(*rays)
     for a, b in zip(hit_numpy(accel4.intersect(ray)), hit_numpy(accel2.intersect(ray))):
         np.testing.assert_array_equal(a, b)

@@ -1,8 +1,8 @@
-"""Ray-primitive tests in Dr.Jit, for rays o + t d with any non-zero d (t is in units of d).
+"""The ray-box slab test of BVH traversal, for rays o + t d with any non-zero d.
 
-Each test returns the hit distance t and a mask that is true only for hits with t > 0;
-the caller compares t with its current maximum. Masked-out math may produce inf or NaN:
-every acceptance test is written so that NaN compares false.
+The ray tests of the primitives themselves belong to their shapes (``ShapeGroup.ray_test``
+in pbr/shapes/): each returns the hit distance t (in units of d) and a mask that is true
+only for hits with t > 0, written so that NaN compares false.
 """
 from __future__ import annotations
 
@@ -44,64 +44,6 @@ def ray_box(o, inv_d, neg, lo, hi, t_max):
         far = (dr.select(neg[a], lo[a], hi[a]) - o[a]) * inv_d[a] * SLAB_ROBUST
         t0, t1 = _max(near, t0), _min(far, t1)
     return t0 <= t1, t0
-
-
-def ray_triangle(o, d, v0, e1, e2):
-    """Moeller-Trumbore test against triangle (v0, v0 + e1, v0 + e2), both sides.
-
-    Returns (hit, t, u, v) with p = (1 - u - v) v0 + u v1 + v v2. Degenerate triangles
-    (det = 0) never hit.
-    """
-    p = dr.cross(d, e2)
-    det = dr.dot(e1, p)
-    inv_det = 1.0 / det
-    s = o - v0
-    u = dr.dot(s, p) * inv_det
-    q = dr.cross(s, e1)
-    v = dr.dot(d, q) * inv_det
-    t = dr.dot(e2, q) * inv_det
-    hit = (det != 0) & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 0)
-    return hit, t, u, v
-
-
-def ray_sphere(o, d, center, radius):
-    """Nearest t > 0 where the ray meets the sphere; rays from inside hit the far side.
-
-    Roots of a t^2 + 2 b t + c = 0 with a = d.d, b = f.d, c = f.f - r^2, f = o - center.
-    The discriminant b^2 - a c is evaluated as a (r^2 - |l|^2), with l = f - (b / a) d the
-    offset of the line's closest point from the center (no cancellation for distant
-    origins), and the roots as q / a and c / q with q = -(b + sign(b) sqrt(b^2 - a c)).
-    """
-    f = o - center
-    a = dr.dot(d, d)
-    b = dr.dot(f, d)
-    l = f - (b / a) * d
-    r2 = radius * radius
-    disc = a * (r2 - dr.dot(l, l))
-    c = dr.dot(f, f) - r2
-    root = dr.sqrt(_max(disc, 0.0))
-    q = -(b + dr.select(b < 0, -root, root))
-    t0 = q / a
-    t1 = c / q
-    t_near = _min(t0, t1)
-    t_far = _max(t0, t1)
-    t = dr.select(t_near > 0, t_near, t_far)
-    return (disc >= 0) & (t > 0), t
-
-
-def ray_disk(o, d, row0, row1, row2):
-    """Unit disk (z = 0, x^2 + y^2 <= 1) of a local frame; row0..2 (Array4f) are the top rows
-    of its world-to-local affine matrix. The ray parameter is the same in both frames."""
-    def local_line(row):            # the ray's coordinate along one local axis: o' + t d'
-        return (dr.fma(row.x, o.x, dr.fma(row.y, o.y, dr.fma(row.z, o.z, row.w))),
-                dr.fma(row.x, d.x, dr.fma(row.y, d.y, row.z * d.z)))
-    ox, dx = local_line(row0)
-    oy, dy = local_line(row1)
-    oz, dz = local_line(row2)
-    t = -oz / dz
-    x = dr.fma(dx, t, ox)
-    y = dr.fma(dy, t, oy)
-    return (dz != 0) & (t > 0) & (dr.fma(x, x, y * y) <= 1), t
 
 
 def xyz(v4):

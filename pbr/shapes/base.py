@@ -1,9 +1,24 @@
-"""Shape interface: geometry the scene intersects, samples, and attaches a BSDF and emitter to."""
+"""Shape interface: geometry the scene intersects, samples, and attaches a BSDF and emitter to.
+
+A shape plugin is one module with two classes:
+
+* a ``Shape`` subclass: one shape of the scene file (its parameters, bounds, area and the
+  sampling of points on it);
+* a ``ShapeGroup`` subclass, named by the shape's ``group`` attribute: all shapes of that
+  kind in one scene, packed into Dr.Jit arrays. It owns the kind's primitive ray test
+  (``ray_test``), the per-primitive bounds and data an accelerator builds over
+  (``bounds``, ``rows``), and the surface interaction at a hit (``interaction``).
+
+The scene groups its shapes by ``group``, and accelerators iterate over the groups; neither
+knows any kind by name, so a new shape is one new module.
+"""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import drjit as dr
+import numpy as np
 
 from .. import jit as jt
 from ..interaction import DirectionSample
@@ -17,9 +32,81 @@ class PositionSample:
     pdf: object  # jt.Float, area density
 
 
+@dataclass
+class SurfaceHit:
+    """What a ShapeGroup computes at a hit, before normals are flipped and the frame is built."""
+    p: object       # jt.Array3f, position on the surface
+    n: object       # jt.Array3f, unit geometric normal
+    sh_n: object    # jt.Array3f, unit shading normal
+    uv: object      # jt.Array2f
+    dp_du: object   # jt.Array3f
+    dp_dv: object   # jt.Array3f
+    shape: object   # jt.UInt32, index in scene.shapes
+    prim: object    # jt.UInt32, primitive index within the shape
+    bary: object    # jt.Array2f, triangle barycentrics (b1, b2); 0 elsewhere
+
+
+class ShapeGroup:
+    """All shapes of one kind in a scene, packed for kernels; primitives are numbered 0 .. size-1.
+
+    An accelerator builds over ``bounds()`` and ``rows()`` and calls ``ray_test`` on a
+    primitive's rows; the scene calls ``interaction`` for the lanes that hit this group.
+    """
+    #: Short name, for messages ("triangles", "spheres", ...).
+    name: ClassVar[str] = ""
+    #: Array4f rows per primitive that ``ray_test`` reads.
+    n_rows: ClassVar[int] = 1
+
+    size: int = 0
+
+    @staticmethod
+    def of(shapes) -> "ShapeGroup":
+        """The group of a scene's shapes of this kind (each with ``index`` in scene.shapes)."""
+        raise NotImplementedError
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per-primitive float32 boxes (size, 3) min and max, rounded outwards."""
+        raise NotImplementedError
+
+    def rows(self) -> np.ndarray:
+        """(size, n_rows, 4) float32: the data ``ray_test`` reads for each primitive."""
+        raise NotImplementedError
+
+    def hittable(self) -> np.ndarray:
+        """Indices of the primitives that can be hit (an accelerator may skip the others)."""
+        return np.arange(self.size)
+
+    @staticmethod
+    def ray_test(rows, o, d):
+        """(hit, t, u, v) of the ray o + t d against one primitive given by its rows
+        (a list of n_rows jt.Array4f); hit only for t > 0. u, v are what ``interaction``
+        takes back (barycentrics for triangles)."""
+        raise NotImplementedError
+
+    def interaction(self, ray, p, prim, u, v, active) -> SurfaceHit:
+        """Surface data at the hit on primitive ``prim`` (0 .. size-1) for the lanes of active;
+        p is ray(t)."""
+        raise NotImplementedError
+
+    def triangles(self):
+        """(positions (V, 3) float32, faces (size, 3) uint32) if every primitive is a world-space
+        triangle (an accelerator such as Embree may then take them directly), else None."""
+        return None
+
+
+def outward(lo, hi):
+    """float64 box bounds rounded outwards to float32."""
+    lo32, hi32 = lo.astype(np.float32), hi.astype(np.float32)
+    lo32 = np.where(lo32 > lo, np.nextafter(lo32, np.float32(-np.inf)), lo32)
+    hi32 = np.where(hi32 < hi, np.nextafter(hi32, np.float32(np.inf)), hi32)
+    return lo32, hi32
+
+
 class Shape:
-    """Subclasses set ``kind`` ('mesh', 'sphere' or 'disk') and implement sampling."""
+    """One shape of the scene. Subclasses set ``kind``, ``group`` (their ShapeGroup class)
+    and implement bounds, area and sampling."""
     kind: str = ""
+    group: ClassVar[type] = ShapeGroup
     bsdf = None
     emitter = None
     sensor = None

@@ -1,7 +1,19 @@
-"""Triangle meshes: obj, ply, and Mitsuba's rectangle and cube, all as world-space triangle lists.
+"""Triangle meshes: the base of the obj, ply, serialized, rectangle and cube plugins, and the
+triangles of all of a scene's meshes as one ShapeGroup.
 
-Meshes keep their MeshData attributes (``vertex_*``/``face_*``, not transformed by
-to_world, as in Mitsuba); MeshAttributes packs the ones a scene's textures read.
+Meshes hold world-space positions and normals; their MeshData attributes (``vertex_*``/
+``face_*``) are not transformed by to_world, as in Mitsuba (``attributes.py`` packs the
+ones a scene's textures read).
+
+Parameters every mesh plugin reads:
+
+============ ========= ======== ==================================================
+Parameter    Type      Default  Meaning
+============ ========= ======== ==================================================
+to_world     transform identity object-to-world transform
+face_normals boolean   false    ignore vertex normals: flat shading
+flip_normals boolean   false    normals point the other way
+============ ========= ======== ==================================================
 """
 from __future__ import annotations
 
@@ -11,15 +23,178 @@ import numpy as np
 from .. import jit as jt
 from .. import warp
 from ..distribution import DiscreteDistribution
-from ..interaction import INVALID
+from ..frame import coordinate_system
 from ..io import angle_weighted_normals
-from ..registry import register
-from .base import PositionSample, Shape
+from .base import PositionSample, Shape, ShapeGroup, SurfaceHit
+
+
+def ray_triangle(o, d, v0, e1, e2):
+    """Moeller-Trumbore test against triangle (v0, v0 + e1, v0 + e2), both sides.
+
+    Returns (hit, t, u, v) with p = (1 - u - v) v0 + u v1 + v v2. Degenerate triangles
+    (det = 0) never hit; their NaN u, v, t compare false.
+    """
+    p = dr.cross(d, e2)
+    det = dr.dot(e1, p)
+    inv_det = 1.0 / det
+    s = o - v0
+    u = dr.dot(s, p) * inv_det
+    q = dr.cross(s, e1)
+    v = dr.dot(d, q) * inv_det
+    t = dr.dot(e2, q) * inv_det
+    hit = (det != 0) & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 0)
+    return hit, t, u, v
+
+
+def _interpolate(values, i0, i1, i2, b0, b1, b2, active):
+    """b0 values[i0] + b1 values[i1] + b2 values[i2] of a per-vertex jt array."""
+    T = type(values)
+    return (dr.gather(T, values, i0, active) * b0 + dr.gather(T, values, i1, active) * b1
+            + dr.gather(T, values, i2, active) * b2)
+
+
+class MeshGroup(ShapeGroup):
+    """The triangles of all meshes, concatenated; rows: (v0, 0), (e1 = v1 - v0, 0), (e2 = v2 - v0, 0).
+
+    Faces hold global vertex indices; triangle f of the group is face f - tri_offset[shape]
+    of its mesh.
+    """
+    name = "triangles"
+    n_rows = 3
+
+    def __init__(self, positions, faces, normals=None, uvs=None, tri_shape=None,
+                 shape_has_n=None, shape_has_uv=None, tri_offset=None):
+        """positions (V, 3), faces (F, 3) global vertex indices, normals/uvs (V, 3)/(V, 2) or
+        None, tri_shape (F,) scene shape index per triangle; per scene shape: shape_has_n/uv,
+        whether its mesh has normals/uvs, and tri_offset, its first triangle."""
+        self.positions = np.asarray(positions, np.float32).reshape(-1, 3)
+        self.faces = np.asarray(faces, np.int64).reshape(-1, 3)
+        self.size = len(self.faces)
+        if self.size and (self.faces.min() < 0 or self.faces.max() >= len(self.positions)):
+            raise ValueError(f"Accel: face index out of range for {len(self.positions)} vertices")
+        self.tri_offset = np.zeros(1, np.int64) if tri_offset is None else np.asarray(tri_offset)
+        self._vtx_p = jt.vec3(self.positions)
+        self._tri_v = jt.uints(self.faces.reshape(-1))
+        self._tri_shape = jt.uints(np.zeros(self.size) if tri_shape is None else tri_shape)
+        self._tri_offset = jt.uints(self.tri_offset)
+        self.has_normals, self.has_uvs = normals is not None, uvs is not None
+        n_shapes = len(self.tri_offset)
+        if self.has_normals:
+            self._vtx_n = jt.vec3(normals)
+            self._shape_has_n = jt.bools(np.ones(n_shapes, bool) if shape_has_n is None else shape_has_n)
+        if self.has_uvs:
+            self._vtx_uv = jt.vec2(uvs)
+            self._shape_has_uv = jt.bools(np.ones(n_shapes, bool) if shape_has_uv is None else shape_has_uv)
+
+    @staticmethod
+    def from_triangles(triangles):
+        """A group of unconnected triangles (F, 3, 3), e.g. for tests and benchmarks."""
+        tris = np.asarray(triangles)
+        if tris.ndim != 3 or tris.shape[1:] != (3, 3):
+            raise ValueError(f"Accel: triangles must have shape (F, 3, 3), got {tris.shape}")
+        bad = np.flatnonzero(~np.isfinite(tris).all(axis=(1, 2)))
+        if bad.size:
+            raise ValueError(f"Accel: triangle {bad[0]} has a non-finite vertex: {tris[bad[0]].tolist()}")
+        return MeshGroup(tris.reshape(-1, 3), np.arange(3 * len(tris)).reshape(-1, 3))
+
+    @staticmethod
+    def of(meshes):
+        """The group of a scene's meshes (each with ``index``, its position in scene.shapes);
+        sets each mesh's ``vertex_offset`` and ``triangle_offset`` in the group."""
+        n_shapes = max(m.index for m in meshes) + 1
+        tri_offset = np.zeros(n_shapes, np.int64)
+        has_n, has_uv = np.zeros(n_shapes, bool), np.zeros(n_shapes, bool)
+        pos, faces, nrm, uvs, tri_shape = [], [], [], [], []
+        v_off = t_off = 0
+        any_n = any(m.normals is not None for m in meshes)
+        any_uv = any(m.uvs is not None for m in meshes)
+        for m in meshes:
+            nv = len(m.positions)
+            pos.append(m.positions)
+            faces.append(m.faces.astype(np.int64) + v_off)
+            if any_n:
+                nrm.append(m.normals if m.normals is not None else np.zeros((nv, 3), np.float32))
+            if any_uv:
+                uvs.append(m.uvs if m.uvs is not None else np.zeros((nv, 2), np.float32))
+            tri_shape.append(np.full(len(m.faces), m.index, np.uint32))
+            tri_offset[m.index] = t_off
+            has_n[m.index], has_uv[m.index] = m.normals is not None, m.uvs is not None
+            m.vertex_offset, m.triangle_offset = v_off, t_off
+            v_off += nv
+            t_off += len(m.faces)
+        return MeshGroup(np.concatenate(pos), np.concatenate(faces),
+                         np.concatenate(nrm) if any_n else None, np.concatenate(uvs) if any_uv else None,
+                         np.concatenate(tri_shape), has_n, has_uv, tri_offset)
+
+    def _vertices(self):
+        return self.positions[self.faces]                    # (F, 3, 3)
+
+    def hittable(self):
+        # Zero-area triangles (e1 x e2 = 0, in float64) are left out: they can never be hit.
+        v = self._vertices().astype(np.float32)
+        e1, e2 = (v[:, 1] - v[:, 0]).astype(np.float64), (v[:, 2] - v[:, 0]).astype(np.float64)
+        return np.flatnonzero(np.any(np.cross(e1, e2) != 0, axis=1))
+
+    def bounds(self):
+        v = self._vertices()
+        return v.min(axis=1), v.max(axis=1)
+
+    def rows(self):
+        v = self._vertices()
+        data = np.zeros((self.size, 3, 4), np.float32)
+        data[:, 0, :3], data[:, 1, :3], data[:, 2, :3] = v[:, 0], v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]
+        return data
+
+    @staticmethod
+    def ray_test(rows, o, d):
+        v0, e1, e2 = (jt.Array3f(r.x, r.y, r.z) for r in rows)
+        return ray_triangle(o, d, v0, e1, e2)
+
+    def triangles(self):
+        return self.positions, self.faces.astype(np.uint32)
+
+    def interaction(self, ray, p, prim, u, v, active) -> SurfaceHit:
+        """As Mitsuba's mesh: p from barycentrics, n = e1 × e2, the interpolated shading
+        normal (the face normal where that is zero), uv from vertex uvs or else the
+        barycentrics, and ∂p/∂u, ∂p/∂v from [e1 e2] = [∂p/∂u ∂p/∂v]·[Δuv1 Δuv2]."""
+        f = prim
+        i0, i1, i2 = (dr.gather(jt.UInt32, self._tri_v, f * 3 + k, active) for k in range(3))
+        p0, p1, p2 = (dr.gather(jt.Array3f, self._vtx_p, i, active) for i in (i0, i1, i2))
+        b1, b2 = u, v
+        b0 = 1.0 - b1 - b2
+        e1, e2 = p1 - p0, p2 - p0
+        shape = dr.gather(jt.UInt32, self._tri_shape, f, active)
+        p = dr.fma(p0, b0, dr.fma(p1, b1, p2 * b2))
+        n = dr.normalize(dr.cross(e1, e2))
+        sh_n = jt.Array3f(n)
+        if self.has_normals:
+            has_n = active & dr.gather(jt.Bool, self._shape_has_n, shape, active)
+            n_interp = _interpolate(self._vtx_n, i0, i1, i2, b0, b1, b2, has_n)
+            has_n &= dr.squared_norm(n_interp) > 0
+            sh_n = dr.select(has_n, dr.normalize(n_interp), n)
+        uv = jt.Array2f(b1, b2)
+        dp_du, dp_dv = jt.Array3f(e1), jt.Array3f(e2)         # barycentric parameterisation
+        if self.has_uvs:
+            has_uv = active & dr.gather(jt.Bool, self._shape_has_uv, shape, active)
+            t0, t1, t2 = (dr.gather(jt.Array2f, self._vtx_uv, i, has_uv) for i in (i0, i1, i2))
+            uv = dr.select(has_uv, dr.fma(t0, b0, dr.fma(t1, b1, t2 * b2)), uv)
+            # a degenerate uv map gets a frame of n (Mitsuba)
+            d1, d2 = t1 - t0, t2 - t0
+            det = d1.x * d2.y - d1.y * d2.x
+            ok = has_uv & (det != 0)
+            inv_det = 1.0 / dr.select(ok, det, 1.0)
+            s_n, t_n = coordinate_system(n)
+            dp_du = dr.select(ok, (e1 * d2.y - e2 * d1.y) * inv_det, dr.select(has_uv, s_n, dp_du))
+            dp_dv = dr.select(ok, (e2 * d1.x - e1 * d2.x) * inv_det, dr.select(has_uv, t_n, dp_dv))
+        local = f - dr.gather(jt.UInt32, self._tri_offset, shape, active)     # within the mesh
+        return SurfaceHit(p, n, sh_n, uv, dp_du, dp_dv, shape, local, jt.Array2f(b1, b2))
+
 
 
 class Mesh(Shape):
     """World-space triangle mesh. Subclasses provide the MeshData; the scene intersects the triangles."""
     kind = "mesh"
+    group = MeshGroup
 
     def _init_mesh(self, props, data, allow_face_normals=True):
         self._read_common(props)
@@ -96,113 +271,14 @@ class Mesh(Shape):
                   + dr.gather(jt.Array2f, self._jt_uv, i2, active) * b.y)
         else:
             uv = jt.Array2f(b)
+        n = dr.cross(e0, e1)
         if self.normals is not None:
-            n = (dr.gather(jt.Array3f, self._jt_n, i0, active) * b0
-                 + dr.gather(jt.Array3f, self._jt_n, i1, active) * b.x
-                 + dr.gather(jt.Array3f, self._jt_n, i2, active) * b.y)
-        else:
-            n = dr.cross(e0, e1)
+            n_interp = _interpolate(self._jt_n, i0, i1, i2, b0, b.x, b.y, active)
+            n = dr.select(dr.squared_norm(n_interp) > 0, n_interp, n)   # zero normals: the face's
         n = dr.normalize(n)
         if self.flip_normals:
             n = -n
         return PositionSample(p, n, uv, dr.full(jt.Float, 1.0 / self.area, dr.width(p)))
-
-
-class MeshAttributes:
-    """The mesh attributes that a scene's textures read, packed for kernels.
-
-    Per attribute name, the values of the shapes that read it lie back to back in one flat
-    jt.Float (`dim` floats per vertex or face); `start[shape]` is where a shape's block
-    begins (INVALID for other shapes, which read 0). A hit on triangle f (within its mesh) with barycentrics (b1, b2) reads
-
-        face attribute:    a[f]
-        vertex attribute:  (1 - b1 - b2) a[v0] + b1 a[v1] + b2 a[v2],  (v0, v1, v2) = f's vertices,
-
-    the vertices coming from the scene's triangle table (global triangle tri_offset[shape] + f,
-    global vertex index minus vtx_offset[shape]).
-
-    Built at load time, it checks what Mitsuba's JIT variants leave unchecked (they read 0):
-    every shape whose BSDF evaluates a mesh_attribute texture must be a mesh that has the
-    attribute, with 1 or 3 finite components, the same count on every such shape.
-    """
-
-    def __init__(self, shapes, tri_vertices, tri_offset, vtx_offset, location: str = ""):
-        from ..errors import SceneError
-        from ..textures.mesh_attribute import mesh_attribute_textures
-        self.location = location
-        users: dict[str, list] = {}                     # name -> shapes whose BSDF reads it
-        for s in shapes:
-            for tex in mesh_attribute_textures(s.bsdf):
-                have = getattr(s, "attributes", None)
-                if have is None or tex.name not in have:
-                    what = (f"mesh {s.name!r}" if s.kind == "mesh" else f"a {s.kind}, which has no mesh attributes")
-                    listed = ", ".join(sorted(have)) if have else "none"
-                    raise SceneError(f"shape {s.id or s.index!r} ({what}) has no attribute {tex.name!r}, which "
-                                     f"texture {tex.id or 'mesh_attribute'!r} of its BSDF reads "
-                                     f"(its attributes: {listed})", location)
-                if s not in users.setdefault(tex.name, []):
-                    users[tex.name].append(s)
-        self.dim, self.is_vertex, self.start, self.data = {}, {}, {}, {}
-        for name, group in users.items():
-            dims = {s.attributes[name].shape[1] for s in group}
-            if len(dims) > 1 or not dims <= {1, 3}:
-                listed = ", ".join(f"{s.name!r}: {s.attributes[name].shape[1]}" for s in group)
-                raise SceneError(f"attribute {name!r} must have 1 or 3 components, the same on every mesh "
-                                 f"that reads it ({listed})", location)
-            start = np.full(len(shapes), INVALID, np.uint32)
-            blocks, offset = [], 0
-            for s in group:
-                a = s.attributes[name]
-                bad = ~np.isfinite(a).all(axis=1)
-                if bad.any():
-                    i = int(np.argmax(bad))
-                    element = "vertex" if name.startswith("vertex_") else "face"
-                    raise SceneError(f"mesh {s.name!r}: {element} {i} has a non-finite {name!r} "
-                                     f"{a[i].tolist()} ({int(bad.sum())} such)", location)
-                start[s.index] = offset
-                blocks.append(a.reshape(-1))
-                offset += a.size
-            self.dim[name] = dims.pop()
-            self.is_vertex[name] = name.startswith("vertex_")
-            self.start[name] = jt.UInt32(start)
-            self.data[name] = jt.Float(np.concatenate(blocks))
-        if users:
-            self._tri_v = tri_vertices
-            self._tri_offset = jt.UInt32(np.asarray(tri_offset, np.uint32))
-            self._vtx_offset = jt.UInt32(np.asarray(vtx_offset, np.uint32))
-
-    def eval(self, name: str, si, active, dims: tuple[int, ...]):
-        """Attribute `name` at si: jt.Float for 1 component in dims == (1,), else jt.Array3f."""
-        from ..errors import SceneError
-        if name not in self.data:
-            raise SceneError(f"attribute {name!r} is read at a hit, but no shape's BSDF declares a "
-                             f"mesh_attribute texture for it", self.location)
-        dim = self.dim[name]
-        if dim not in dims:
-            use = {(1, 3): "as a colour", (1,): "as a scalar", (3,): "as an RGB colour"}[dims]
-            raise SceneError(f"attribute {name!r} has {dim} component(s) and cannot be evaluated {use}",
-                             self.location)
-        data = self.data[name]
-        active = active & (si.shape != INVALID)
-        start = dr.gather(jt.UInt32, self.start[name], si.shape, active)
-        active = active & (start != INVALID)
-        if self.is_vertex[name]:
-            b1, b2 = si.bary.x, si.bary.y
-            weights = (1.0 - b1 - b2, b1, b2)
-            f = dr.gather(jt.UInt32, self._tri_offset, si.shape, active) + si.prim
-            v0 = dr.gather(jt.UInt32, self._vtx_offset, si.shape, active)
-            corners = [start + (dr.gather(jt.UInt32, self._tri_v, f * 3 + k, active) - v0) * dim
-                       for k in range(3)]
-            values = [dr.fma(dr.gather(jt.Float, data, corners[0] + c, active), weights[0],
-                             dr.fma(dr.gather(jt.Float, data, corners[1] + c, active), weights[1],
-                                    dr.gather(jt.Float, data, corners[2] + c, active) * weights[2]))
-                      for c in range(dim)]
-        else:
-            values = [dr.gather(jt.Float, data, start + si.prim * dim + c, active) for c in range(dim)]
-        values = [dr.select(active, v, 0.0) for v in values]
-        if dims == (1,):
-            return values[0]
-        return jt.Array3f(*(values * 3 if dim == 1 else values))
 
 
 def _load_meshdata(props, reader):
@@ -211,37 +287,3 @@ def _load_meshdata(props, reader):
         return reader(path)
     except FileNotFoundError as e:
         props.error(f"mesh file not found: {path} ({e})")
-
-
-@register("shape", "obj")
-class OBJ(Mesh):
-    def __init__(self, props):
-        from ..io.obj import read_obj
-        data = _load_meshdata(props, read_obj)
-        if not props.get_bool("flip_tex_coords", True) and data.uvs is not None:
-            data.uvs = np.column_stack([data.uvs[:, 0], 1.0 - data.uvs[:, 1]]).astype(np.float32)
-        self._init_mesh(props, data)
-
-
-@register("shape", "ply")
-class PLY(Mesh):
-    def __init__(self, props):
-        from ..io.ply import read_ply
-        data = _load_meshdata(props, read_ply)
-        self._init_mesh(props, data)
-
-
-@register("shape", "rectangle")
-class Rectangle(Mesh):
-    """[-1,1]² at z = 0 with normal +z, mapped by to_world (two triangles: exact, and area sampling is uniform)."""
-    def __init__(self, props):
-        from ..io.generate import rectangle
-        self._init_mesh(props, rectangle(), allow_face_normals=False)
-
-
-@register("shape", "cube")
-class Cube(Mesh):
-    """[-1,1]³ with per-face normals and uvs, as Mitsuba's cube."""
-    def __init__(self, props):
-        from ..io.generate import cube
-        self._init_mesh(props, cube(), allow_face_normals=False)

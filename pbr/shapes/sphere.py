@@ -1,4 +1,14 @@
-"""Analytic sphere: |p − c| = r. Sampled by the cone of directions it subtends (Mitsuba's strategy)."""
+"""Analytic sphere: |p − c| = r. Sampled by the cone of directions it subtends (Mitsuba's strategy).
+
+========== ========= ========= ===================================================
+Parameter  Type      Default   Meaning
+========== ========= ========= ===================================================
+center     point     (0, 0, 0) centre, before to_world
+radius     float     1         radius (> 0), before to_world
+to_world   transform identity  a similarity transform (uniform scale, no shear)
+flip_normals boolean false     normals point inwards
+========== ========= ========= ===================================================
+"""
 from __future__ import annotations
 
 import math
@@ -12,12 +22,108 @@ from ..frame import Frame
 from ..interaction import DirectionSample
 from ..ray import RAY_EPSILON
 from ..registry import register
-from .base import PositionSample, Shape
+from .base import PositionSample, Shape, ShapeGroup, SurfaceHit, outward
+
+
+def ray_sphere(o, d, center, radius):
+    """Nearest t > 0 where the ray meets the sphere; rays from inside hit the far side.
+
+    Roots of a t^2 + 2 b t + c = 0 with a = d.d, b = f.d, c = f.f - r^2, f = o - center.
+    The discriminant b^2 - a c is evaluated as a (r^2 - |l|^2), with l = f - (b / a) d the
+    offset of the line's closest point from the center (no cancellation for distant
+    origins), and the roots as q / a and c / q with q = -(b + sign(b) sqrt(b^2 - a c)).
+    Masked-out or missing roots may be NaN: every acceptance test compares NaN false.
+    """
+    f = o - center
+    a = dr.dot(d, d)
+    b = dr.dot(f, d)
+    l = f - (b / a) * d
+    r2 = radius * radius
+    disc = a * (r2 - dr.dot(l, l))
+    c = dr.dot(f, f) - r2
+    root = dr.sqrt(dr.select(disc > 0.0, disc, 0.0))
+    q = -(b + dr.select(b < 0, -root, root))
+    t0 = q / a
+    t1 = c / q
+    t_near = dr.select(t0 < t1, t0, t1)
+    t_far = dr.select(t0 > t1, t0, t1)
+    t = dr.select(t_near > 0, t_near, t_far)
+    return (disc >= 0) & (t > 0), t
+
+
+class SphereGroup(ShapeGroup):
+    """Spheres as primitives; rows: (center, radius)."""
+    name = "spheres"
+    n_rows = 1
+
+    def __init__(self, centers, radii, rotations=None, shape_ids=None):
+        """centers (S, 3), radii (S,), rotations (S, 3, 3) columns = local axes (for uv),
+        shape_ids (S,) indices in scene.shapes."""
+        centers, radii = np.asarray(centers, np.float64), np.asarray(radii, np.float64)
+        if centers.ndim != 2 or centers.shape[1] != 3 or radii.shape != (centers.shape[0],):
+            raise ValueError(f"Accel: spheres need centers (S, 3) and radii (S,), got "
+                             f"{centers.shape} and {radii.shape}")
+        bad = np.flatnonzero(~np.isfinite(centers).all(axis=1))
+        if bad.size:
+            raise ValueError(f"Accel: sphere {bad[0]} has a non-finite center {centers[bad[0]].tolist()}")
+        bad = np.flatnonzero(~(np.isfinite(radii) & (radii > 0)))
+        if bad.size:
+            raise ValueError(f"Accel: sphere {bad[0]} has radius {radii[bad[0]]} (must be finite and > 0)")
+        self.size = len(radii)
+        self.centers, self.radii = centers, radii
+        rot = np.tile(np.eye(3), (self.size, 1, 1)) if rotations is None else np.asarray(rotations)
+        ids = np.zeros(self.size) if shape_ids is None else shape_ids
+        self._c, self._r = jt.vec3(centers), jt.floats(radii)
+        self._rot = [jt.vec3(rot[:, :, k]) for k in range(3)]
+        self._shape = jt.uints(ids)
+
+    @staticmethod
+    def of(shapes):
+        return SphereGroup([s.center for s in shapes], [s.radius for s in shapes],
+                           [s.rotation for s in shapes], [s.index for s in shapes])
+
+    def bounds(self):
+        r = self.radii[:, None]
+        return outward(self.centers - r, self.centers + r)
+
+    def rows(self):
+        return np.concatenate([self.centers, self.radii[:, None]], axis=1).astype(np.float32)[:, None, :]
+
+    @staticmethod
+    def ray_test(rows, o, d):
+        s = rows[0]
+        hit, t = ray_sphere(o, d, jt.Array3f(s.x, s.y, s.z), s.w)
+        return hit, t, 0.0, 0.0
+
+    def interaction(self, ray, p, prim, u, v, active) -> SurfaceHit:
+        """n = (p − c)/r, uv = (φ/2π, θ/π) in the sphere's local frame."""
+        c = dr.gather(jt.Array3f, self._c, prim, active)
+        r = dr.gather(jt.Float, self._r, prim, active)
+        n = dr.normalize(p - c)
+        p = dr.fma(n, r, c)                       # re-project onto the sphere
+        ax = [dr.gather(jt.Array3f, a, prim, active) for a in self._rot]
+        loc = jt.Array3f(dr.dot(n, ax[0]), dr.dot(n, ax[1]), dr.dot(n, ax[2]))
+        phi = dr.atan2(loc.y, loc.x)
+        phi = dr.select(phi < 0, phi + 2 * math.pi, phi)
+        theta = dr.acos(dr.clip(loc.z, -1.0, 1.0))
+        dp_du = (ax[1] * loc.x - ax[0] * loc.y) * (2 * math.pi * r)
+        # ∂p/∂v = π r (cos θ cos φ, cos θ sin φ, −sin θ) locally; (π r, 0, 0) at the poles (Mitsuba)
+        rd = dr.sqrt(dr.fma(loc.x, loc.x, loc.y * loc.y))
+        pole = rd == 0
+        inv_rd = 1.0 / dr.select(pole, 1.0, rd)
+        dp_dv = dr.select(pole, ax[0], (ax[0] * (loc.x * inv_rd) + ax[1] * (loc.y * inv_rd)) * loc.z
+                          - ax[2] * rd) * (math.pi * r)
+        uv = jt.Array2f(phi * (0.5 / math.pi), theta / math.pi)
+        shape = dr.gather(jt.UInt32, self._shape, prim, active)
+        n_lanes = dr.width(p)
+        return SurfaceHit(p, n, jt.Array3f(n), uv, dp_du, dp_dv, shape, dr.zeros(jt.UInt32, n_lanes),
+                          dr.zeros(jt.Array2f, n_lanes))
 
 
 @register("shape", "sphere")
 class Sphere(Shape):
     kind = "sphere"
+    group = SphereGroup
 
     def __init__(self, props):
         self._read_common(props)

@@ -1,0 +1,22 @@
+"""Stanford PLY meshes, ASCII and binary, with Mitsuba's vertex and face attributes.
+
+=============== ======== ======== ==============================================
+Parameter       Type     Default  Meaning
+=============== ======== ======== ==============================================
+filename        string   required the .ply file
+=============== ======== ======== ==============================================
+
+and every mesh's to_world, face_normals, flip_normals (mesh.py).
+"""
+from __future__ import annotations
+
+from ..registry import register
+from .mesh import Mesh, _load_meshdata
+
+
+@register("shape", "ply")
+class PLY(Mesh):
+    def __init__(self, props):
+        from ..io.ply import read_ply
+        data = _load_meshdata(props, read_ply)
+        self._init_mesh(props, data)

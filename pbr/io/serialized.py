@@ -38,6 +38,7 @@ out-of-range indices (MeshData.validate) are errors too.
 """
 from __future__ import annotations
 
+import mmap
 import os
 import struct
 import zlib
@@ -170,9 +171,10 @@ class _Inflater:
 def read_serialized(path, shape_index: int = 0) -> MeshData:
     """Mesh `shape_index` of a Mitsuba .serialized file (see the module docstring)."""
     name = os.fspath(path)
-    try:
+    try:   # mapped, not read: scenes often load many meshes of one large file, by shape_index
         with open(name, "rb") as f:
-            data = f.read()
+            size = os.fstat(f.fileno()).st_size
+            data = mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) if size else b""
     except OSError as e:
         raise scene_error(name, f"cannot read serialized mesh file: {e.strerror}") from None
     if isinstance(shape_index, bool) or not isinstance(shape_index, (int, np.integer)) or shape_index < 0:

@@ -1,0 +1,506 @@
+"""Embree traced from inside Dr.Jit kernels (pbr.accel.embree) against pbr's own BVH.
+
+Both accelerators trace in float32 with different triangle tests (Embree's Moeller variant
+with precomputed normals, pbr's Moeller-Trumbore), so they agree exactly only up to rounding.
+Per scene, >= 99.9 % of rays must agree: both miss, or both hit the same triangle with t
+to 1e-4 relative and u, v to 1e-4, or both hit at the same t (1e-4 relative) on different
+triangles that the ray meets there in float64 (a tie: a shared edge or vertex of a mesh, or
+overlapping coplanar triangles). Every other ray must be one of the cases where float32
+rounding decides, checked in float64 against every triangle (``Reference``):
+- an edge graze: a reported hit, or the nearer hit that one of them missed, lies within
+  EDGE_TOL (barycentric units) of the triangle's boundary;
+- a hit close to the origin, where t's absolute float32 error (ORIGIN_TOL of the scene's
+  size) exceeds 1e-4 relative;
+- for shadow rays, a hit within 1e-4 relative of maxt.
+"""
+import gc
+import os
+
+import numpy as np
+import pytest
+
+import drjit as dr
+from pbr import jit as jt
+from pbr.accel import Accel, embree
+from pbr.ray import Ray
+from pbr.shapes.mesh import MeshGroup
+
+pytestmark = pytest.mark.skipif(not embree.available()[0],
+                                reason=f"Embree unavailable: {embree.available()[1]}")
+
+AGREE = 0.999          # fraction of rays that must agree strictly
+REL = 1e-4             # t, relative
+BARY = 1e-4            # u, v, absolute
+EDGE_TOL = 1e-4        # barycentric distance from a triangle's boundary that counts as on it
+ORIGIN_TOL = 1e-6      # absolute t error floor, in units of the scene size / |d|
+
+
+# ---------------------------------------------------------------------------------------------
+# Scenes: (positions (V, 3) float32, faces (F, 3) uint32)
+
+
+def soup(rng, n=4000):
+    """Unconnected random triangles, axis-aligned ones on exact coordinates, degenerate ones."""
+    c = rng.uniform(-2, 2, (n, 1, 3))
+    tris = [c + rng.normal(size=(n, 3, 3)) * 0.3]
+    g = np.round(rng.uniform(-2, 2, (60, 1, 3)) * 4) / 4
+    flat = np.repeat(g, 3, axis=1)
+    for k in range(60):
+        a, b = [(0, 1), (1, 2), (0, 2)][k % 3]
+        flat[k, 1, a] += 0.5
+        flat[k, 2, b] += 0.5
+    tris.append(flat)
+    tris.append(np.array([[[0, 0, 0], [1, 1, 1], [0, 0, 0]],
+                          [[0, 0, 0], [0.5, 0.5, 0.5], [1, 1, 1]],
+                          [[1, -1, 0], [1, -1, 0], [1, -1, 0]]], float))
+    tris = np.concatenate(tris).astype(np.float32)
+    return tris.reshape(-1, 3), np.arange(3 * len(tris), dtype=np.uint32).reshape(-1, 3)
+
+
+def _rotate_y(deg):
+    a = np.radians(deg)
+    return np.array([[np.cos(a), 0, np.sin(a)], [0, 1, 0], [-np.sin(a), 0, np.cos(a)]])
+
+
+def _rotate_x(deg):
+    a = np.radians(deg)
+    return np.array([[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])
+
+
+def cornell_box():
+    """The geometry of reference_scenes/common/cbox_geometry.xml: five walls and the light as
+    two-triangle rectangles, two cubes of twelve triangles (36 triangles, shared edges)."""
+    quad = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], float)
+    quad_f = np.array([[0, 1, 2], [2, 3, 0]])
+    cube = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
+    cube_f = np.array([[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1],
+                       [2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]])
+    parts = [  # (vertices, faces, scale, rotation, translation), scale applied first
+        (quad, quad_f, [0.23, 0.19, 0.19], _rotate_x(90), [0, 0.99, 0.01]),
+        (quad, quad_f, 1, _rotate_x(-90), [0, -1, 0]),
+        (quad, quad_f, 1, _rotate_x(90), [0, 1, 0]),
+        (quad, quad_f, 1, np.eye(3), [0, 0, -1]),
+        (quad, quad_f, 1, _rotate_y(-90), [1, 0, 0]),
+        (quad, quad_f, 1, _rotate_y(90), [-1, 0, 0]),
+        (cube, cube_f, 0.3, _rotate_y(-17), [0.335, -0.7, 0.38]),
+        (cube, cube_f, [0.3, 0.61, 0.3], _rotate_y(18.25), [-0.33, -0.4, -0.28]),
+    ]
+    pos, faces, off = [], [], 0
+    for v, f, s, r, t in parts:
+        pos.append((v * s) @ r.T + t)
+        faces.append(f + off)
+        off += len(v)
+    return np.concatenate(pos).astype(np.float32), np.concatenate(faces).astype(np.uint32)
+
+
+def height_field(rng, cells=224):
+    """A jittered grid over [-1, 1]^2 of 2 cells^2 = 100 352 triangles sharing edges."""
+    x, y = np.meshgrid(np.linspace(-1, 1, cells + 1), np.linspace(-1, 1, cells + 1), indexing="ij")
+    z = 0.15 * np.sin(3 * x) * np.cos(2 * y) + rng.uniform(-0.005, 0.005, x.shape)
+    pos = np.stack([x, y, z], -1).reshape(-1, 3)
+    i = np.arange(cells)[:, None] * (cells + 1) + np.arange(cells)[None, :]
+    a, b, c, d = i, i + cells + 1, i + cells + 2, i + 1
+    faces = np.concatenate([np.stack([a, b, c], -1).reshape(-1, 3),
+                            np.stack([a, c, d], -1).reshape(-1, 3)])
+    return pos.astype(np.float32), faces.astype(np.uint32)
+
+
+SCENES = {"soup": lambda rng: soup(rng), "cbox": lambda rng: cornell_box(),
+          "height_field": height_field}
+
+
+def random_rays(rng, pos, n=100_000):
+    """Origins uniform in the scene's box grown by 20 %, directions of any length (0.1-10)
+    with a tenth of them axis-parallel; maxt inf for half, else up to twice the box size."""
+    lo, hi = pos.min(0), pos.max(0)
+    size = hi - lo
+    o = lo - 0.2 * size + 1.4 * size * rng.random((n, 3))
+    d = rng.normal(size=(n, 3))
+    axis = rng.random(n) < 0.1
+    d[axis] = np.eye(3)[rng.integers(0, 3, axis.sum())] * rng.choice([-1, 1], (axis.sum(), 1))
+    d *= rng.uniform(0.1, 10, (n, 1))
+    maxt = np.where(rng.random(n) < 0.5, np.inf,
+                    rng.uniform(0, 2, n) * np.linalg.norm(size) / np.linalg.norm(d, axis=1))
+    return o.astype(np.float32), d.astype(np.float32), maxt.astype(np.float32)
+
+
+def pbr_bvh(pos, faces):
+    """pbr's own BVH over the same triangles (same primitive indices)."""
+    return Accel([MeshGroup(pos, faces)])
+
+
+def jit_rays(o, d, maxt):
+    return jt.Array3f(*o.T), jt.Array3f(*d.T), jt.Float(maxt)
+
+
+# ---------------------------------------------------------------------------------------------
+# float64 reference for the rays where the two disagree
+
+
+class Reference:
+    """Every triangle's float64 Moeller-Trumbore result for one ray."""
+
+    def __init__(self, pos, faces, o, d):
+        v = pos.astype(np.float64)[faces.astype(np.int64)]
+        e1, e2 = v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]
+        o, d = o.astype(np.float64), d.astype(np.float64)
+        p = np.cross(d, e2)
+        det = np.einsum("ij,ij->i", e1, p)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s = o - v[:, 0]
+            q = np.cross(s, e1)
+            self.u = np.einsum("ij,ij->i", s, p) / det
+            self.v = (q @ d) / det
+            self.t = np.einsum("ij,ij->i", e2, q) / det
+            # Signed barycentric distance to the boundary: > 0 inside; NaN for det = 0.
+            self.margin = np.minimum(np.minimum(self.u, self.v), 1 - self.u - self.v)
+        scale = np.abs(pos).max() + np.abs(o).max()
+        self.t_floor = ORIGIN_TOL * scale / np.linalg.norm(d)
+
+    def close(self, t_a, t_b):
+        return np.abs(t_a - t_b) <= REL * np.abs(t_b) + self.t_floor
+
+    def surely_hit(self, maxt):
+        """Triangles that any float32 test must find: inside by EDGE_TOL, t clear of 0, maxt."""
+        return ((self.margin > EDGE_TOL) & (self.t > self.t_floor)
+                & (self.t < maxt * (1 - REL) - self.t_floor))
+
+    def possibly_hit(self, prim, t):
+        """Whether a reported hit (prim, t) is on the triangle up to EDGE_TOL and rounding."""
+        return bool(self.margin[prim] > -EDGE_TOL) and bool(self.close(t, self.t[prim]))
+
+    def closest_hit_is_plausible(self, valid, t, prim, maxt):
+        """A float32 closest hit: a miss only if no triangle is surely hit; a hit on a possible
+        triangle and no farther than the nearest sure hit (ties and grazes allowed)."""
+        sure = self.surely_hit(maxt)
+        t_sure = self.t[sure].min() if sure.any() else np.inf
+        if not valid:
+            return not sure.any()
+        return self.possibly_hit(prim, t) and (t <= t_sure or self.close(t, t_sure))
+
+    def occluded_is_plausible(self, occluded, maxt):
+        if occluded:
+            ok = (self.margin > -EDGE_TOL) & (self.t > -self.t_floor) \
+                & (self.t < maxt * (1 + REL) + self.t_floor)
+            return bool(ok.any())
+        return not self.surely_hit(maxt).any()
+
+
+def closest_hits(pos, faces, o, d, maxt):
+    """(valid, t, u, v, prim) numpy arrays of Embree's and of pbr's BVH."""
+    O, D, M = jit_rays(o, d, maxt)
+    e = embree.EmbreeTriangles(pos, faces).intersect(O, D, M)
+    b = pbr_bvh(pos, faces).intersect(Ray(O, D, M))
+    dr.eval(e, b.valid, b.t, b.u, b.v, b.prim)
+    he = tuple(x.numpy() for x in e)
+    hb = tuple(x.numpy() for x in (b.valid, b.t, b.u, b.v, b.prim))
+    return he, hb
+
+
+@pytest.mark.parametrize("name", SCENES)
+def test_closest_hits_agree_with_bvh(name):
+    rng = np.random.default_rng(7)
+    pos, faces = SCENES[name](rng)
+    o, d, maxt = random_rays(rng, pos)
+    (ve, te, ue, we, pe), (vb, tb, ub, wb, pb) = closest_hits(pos, faces, o, d, maxt)
+    assert ve.mean() > 0.2, "too few hits for a test"
+    with np.errstate(invalid="ignore"):
+        same_t = ve & vb & (np.abs(te - tb) <= REL * tb)
+    same = same_t & (pe == pb) & (np.abs(ue - ub) <= BARY) & (np.abs(we - wb) <= BARY)
+    # Ties: different triangles at the same t, both on their triangle in float64 (the cbox's
+    # small box stands on the floor: its bottom faces and the floor overlap).
+    tie = np.zeros_like(same)
+    for i in np.flatnonzero(same_t & (pe != pb)):
+        ref = Reference(pos, faces, o[i], d[i])
+        tie[i] = ref.possibly_hit(pe[i], te[i]) and ref.possibly_hit(pb[i], tb[i])
+    agree = same | tie | (~ve & ~vb)
+    assert agree.mean() >= AGREE, f"{name}: {agree.mean():.5f} of rays agree ({tie.sum()} ties)"
+    # Misses are reported as t = inf, u = v = prim = 0 by both.
+    assert np.all(np.isinf(te[~ve])) and np.all(ue[~ve] == 0) and np.all(pe[~ve] == 0)
+    for i in np.flatnonzero(~agree):
+        ref = Reference(pos, faces, o[i], d[i])
+        for who, (v_, t_, p_) in (("embree", (ve[i], te[i], pe[i])),
+                                  ("bvh", (vb[i], tb[i], pb[i]))):
+            assert ref.closest_hit_is_plausible(v_, t_, p_, maxt[i]), \
+                f"{name} ray {i}: {who} hit valid={v_} t={t_} prim={p_} unexplained " \
+                f"(embree {ve[i], te[i], pe[i]}, bvh {vb[i], tb[i], pb[i]})"
+
+
+@pytest.mark.parametrize("name", SCENES)
+def test_any_hits_agree_with_bvh(name):
+    rng = np.random.default_rng(8)
+    pos, faces = SCENES[name](rng)
+    o, d, maxt = random_rays(rng, pos)
+    O, D, M = jit_rays(o, d, maxt)
+    occ_e = embree.EmbreeTriangles(pos, faces).occluded(O, D, M)
+    occ_b = pbr_bvh(pos, faces).occluded(Ray(O, D, M))
+    dr.eval(occ_e, occ_b)
+    occ_e, occ_b = occ_e.numpy(), occ_b.numpy()
+    assert 0.2 < occ_e.mean() < 0.95
+    agree = occ_e == occ_b
+    assert agree.mean() >= AGREE, f"{name}: {agree.mean():.5f} of rays agree"
+    for i in np.flatnonzero(~agree):
+        ref = Reference(pos, faces, o[i], d[i])
+        for who, occ in (("embree", occ_e[i]), ("bvh", occ_b[i])):
+            assert ref.occluded_is_plausible(occ, maxt[i]), f"{name} ray {i}: {who} {occ}"
+
+
+def test_reference_explains_agreeing_rays():
+    """The float64 plausibility checks accept the hits both agree on (they are not vacuous:
+    the next test shows that they reject wrong ones)."""
+    rng = np.random.default_rng(9)
+    pos, faces = cornell_box()
+    o, d, maxt = random_rays(rng, pos, 2000)
+    (ve, te, _, _, pe), _ = closest_hits(pos, faces, o, d, maxt)
+    for i in range(300):
+        ref = Reference(pos, faces, o[i], d[i])
+        assert ref.closest_hit_is_plausible(ve[i], te[i], pe[i], maxt[i])
+        # A wrong triangle, a farther t or a miss where something is surely hit are rejected.
+        if ve[i] and ref.margin[pe[i]] > 10 * EDGE_TOL:
+            assert not ref.closest_hit_is_plausible(True, te[i] * 1.01 + 1e-3, pe[i], maxt[i])
+            assert not ref.closest_hit_is_plausible(False, np.inf, 0, maxt[i])
+            others = np.flatnonzero(~(ref.margin > -EDGE_TOL))
+            if others.size:
+                assert not ref.closest_hit_is_plausible(True, te[i], others[0], maxt[i])
+
+
+def test_barycentrics_and_maxt_on_one_triangle():
+    """p = (1 - u - v) v0 + u v1 + v v2, both faces hit, 0 < t <= maxt."""
+    pos = np.array([[0, 0, 0], [2, 0, 0], [0, 1, 0]], np.float32)
+    tri = embree.EmbreeTriangles(pos, np.array([[0, 1, 2]], np.uint32))
+    o = jt.Array3f(jt.Float(0.5, 0.5, 0.5, 0.5, 0.5, 3.0),
+                   jt.Float(0.25, 0.25, 0.25, 0.25, 0.25, 0),
+                   jt.Float(1, -1, 1, 1, 0, 1))
+    d = jt.Array3f(0, 0, jt.Float(-1, 1, -1, -2, -1, -1))
+    maxt = jt.Float(np.inf, np.inf, 1.0, 0.4, np.inf, np.inf)
+    h = tri.intersect(o, d, maxt)
+    np.testing.assert_array_equal(h.valid.numpy(), [True, True, True, False, False, False])
+    np.testing.assert_allclose(h.t.numpy()[:3], [1, 1, 1])
+    np.testing.assert_allclose(h.u.numpy()[:3], 0.25)       # x = u * 2
+    np.testing.assert_allclose(h.v.numpy()[:3], 0.25)       # y = v * 1
+    np.testing.assert_array_equal(tri.occluded(o, d, maxt).numpy(), h.valid.numpy())
+
+
+def test_active_mask_degenerate_and_empty():
+    pos, faces = cornell_box()
+    tri = embree.EmbreeTriangles(pos, faces)
+    o = jt.Array3f(jt.Float(0, 0, 0, 0), 0, 0)
+    d = jt.Array3f(0, 0, jt.Float(-1, -1, 1, -1))        # the third leaves through the open side
+    active = jt.Bool(True, False, True, True)
+    h = tri.intersect(o, d, np.inf, active)
+    np.testing.assert_array_equal(h.valid.numpy(), [True, False, False, True])
+    np.testing.assert_array_equal(tri.occluded(o, d, np.inf, active).numpy(), h.valid.numpy())
+    # Degenerate triangles (repeated vertex, collinear) and empty geometry never hit.
+    deg = np.array([[0, 0, -1], [1, 1, -1], [0, 0, -1], [2, 2, -1]], np.float32)
+    for p, f in ((deg, np.array([[0, 1, 2], [0, 1, 3]], np.uint32)),
+                 (np.zeros((0, 3), np.float32), np.zeros((0, 3), np.uint32))):
+        t = embree.EmbreeTriangles(p, f)
+        ray = (jt.Array3f(jt.Float(0.5, 0), jt.Float(0.5, 0), 0), jt.Array3f(0, 0, -1), np.inf)
+        assert not t.intersect(*ray).valid.numpy().any()
+        assert not t.occluded(*ray).numpy().any()
+
+
+def test_bad_input():
+    with pytest.raises(ValueError, match="face index"):
+        embree.EmbreeTriangles(np.zeros((3, 3), np.float32), np.array([[0, 1, 3]]))
+    with pytest.raises(ValueError, match="non-finite"):
+        embree.EmbreeTriangles(np.full((3, 3), np.nan, np.float32), np.array([[0, 1, 2]]))
+    with pytest.raises(ValueError, match=r"must be \(V, 3\)"):
+        embree.EmbreeTriangles(np.zeros((3, 2), np.float32), np.array([[0, 1, 2]]))
+
+
+def test_unavailable_on_cuda(monkeypatch):
+    monkeypatch.setattr(jt, "backend", "cuda")
+    ok, why = embree.available()
+    assert not ok and "CPU" in why
+
+
+# ---------------------------------------------------------------------------------------------
+# Kernels and lifetime
+
+
+def _bounce_inputs(n=20_000):
+    rng = np.random.default_rng(3)
+    o = rng.uniform(-0.9, 0.9, (n, 3)).astype(np.float32)
+    d = rng.normal(size=(n, 3)).astype(np.float32)
+    return o, d
+
+
+def _mirror(d, prim, pos_jt, faces_jt):
+    """Reflection of d at the hit triangle's plane (geometry only: a deterministic bounce)."""
+    idx = [dr.gather(jt.UInt32, faces_jt, 3 * prim + k) for k in range(3)]
+    v = [dr.gather(jt.Array3f, pos_jt, i) for i in idx]
+    n = dr.normalize(dr.cross(v[1] - v[0], v[2] - v[0]))
+    return d - 2 * dr.dot(d, n) * n
+
+
+def _bounces_eager(tri, o, d, pos_jt, faces_jt, depth):
+    """Reference: one evaluated query per bounce."""
+    o, d = jt.Array3f(*o.T), jt.Array3f(*d.T)
+    active = dr.full(jt.Bool, True, dr.width(o))
+    length = dr.zeros(jt.Float, dr.width(o))
+    shadowed = dr.zeros(jt.UInt32, dr.width(o))
+    for _ in range(depth):
+        h = tri.intersect(o, d, np.inf, active)
+        active &= h.valid
+        p = dr.fma(d, h.t, o)
+        length += dr.select(active, h.t, 0)
+        shadowed += dr.select(active & tri.occluded(p, jt.Array3f(0.1, 1, 0.2), 0.5, active), 1, 0)
+        d = dr.select(active, _mirror(d, h.prim, pos_jt, faces_jt), d)
+        o = dr.select(active, p + 1e-4 * d, o)
+        dr.eval(o, d, active, length, shadowed)
+    return length, shadowed
+
+
+def test_bounce_loop_is_one_kernel():
+    """dr.while_loop with a closest-hit and a shadow query per bounce: one kernel, and the
+    same result as evaluating every bounce on its own."""
+    pos, faces = cornell_box()
+    tri = embree.EmbreeTriangles(pos, faces)
+    pos_jt, faces_jt = jt.Array3f(*pos.T), jt.UInt32(faces.ravel())
+    o_np, d_np = _bounce_inputs()
+    o, d = jt.Array3f(*o_np.T), jt.Array3f(*d_np.T)
+    n = dr.width(o)
+    dr.eval(o, d, pos_jt, faces_jt)
+    dr.sync_thread()
+
+    def cond(o, d, depth, length, shadowed, active):
+        return active & (depth < 4)
+
+    def body(o, d, depth, length, shadowed, active):
+        h = tri.intersect(o, d, np.inf, active)
+        active = active & h.valid
+        p = dr.fma(d, h.t, o)
+        length = length + dr.select(active, h.t, 0)
+        occ = tri.occluded(p, jt.Array3f(0.1, 1, 0.2), 0.5, active)
+        shadowed = shadowed + dr.select(active & occ, 1, 0)
+        d = dr.select(active, _mirror(d, h.prim, pos_jt, faces_jt), d)
+        o = dr.select(active, p + 1e-4 * d, o)
+        return o, d, depth + 1, length, shadowed, active
+
+    with dr.scoped_set_flag(dr.JitFlag.KernelHistory, True):
+        dr.kernel_history_clear()
+        state = dr.while_loop((o, d, dr.zeros(jt.UInt32, n), dr.zeros(jt.Float, n),
+                               dr.zeros(jt.UInt32, n), dr.full(jt.Bool, True, n)), cond, body)
+        length, shadowed = state[3], state[4]
+        dr.eval(length, shadowed)
+        dr.sync_thread()
+        kernels = [k for k in dr.kernel_history() if k["type"] == dr.KernelType.JIT]
+    assert len(kernels) == 1, [k.get("ir", "")[:200] for k in kernels]
+    ref_length, ref_shadowed = _bounces_eager(tri, o_np, d_np, pos_jt, faces_jt, 4)
+    np.testing.assert_allclose(length.numpy(), ref_length.numpy(), rtol=1e-5)
+    np.testing.assert_array_equal(shadowed.numpy(), ref_shadowed.numpy())
+    assert shadowed.numpy().max() > 0 and (length.numpy() > 0).mean() > 0.5
+
+
+@dr.syntax
+def _syntax_loop(tri, o, d):
+    depth = jt.UInt32(0)
+    hits = dr.zeros(jt.UInt32, dr.width(o))
+    active = dr.full(jt.Bool, True, dr.width(o))
+    while active & (depth < 3):
+        h = tri.intersect(o, d, np.inf, active)
+        active &= h.valid
+        hits += dr.select(active, 1, 0)
+        o = dr.fma(d, h.t * 0.5, o)       # halfway to the hit: the next query hits it again
+        depth += 1
+    return hits
+
+
+def test_syntax_loop_is_one_kernel():
+    pos, faces = cornell_box()
+    tri = embree.EmbreeTriangles(pos, faces)
+    o_np, d_np = _bounce_inputs(5000)
+    o, d = jt.Array3f(*o_np.T), jt.Array3f(*d_np.T)
+    dr.eval(o, d)
+    dr.sync_thread()
+    with dr.scoped_set_flag(dr.JitFlag.KernelHistory, True):
+        dr.kernel_history_clear()
+        hits = _syntax_loop(tri, o, d)
+        dr.eval(hits)
+        dr.sync_thread()
+        kernels = [k for k in dr.kernel_history() if k["type"] == dr.KernelType.JIT]
+    assert len(kernels) == 1
+    first = tri.intersect(o, d, np.inf).valid.numpy()
+    np.testing.assert_array_equal(hits.numpy(), np.where(first, 3, 0))
+
+
+_KEEP_ALIVE = []
+
+
+def test_scene_outlives_queued_and_traced_work():
+    """A query traced (not evaluated) before the accelerator is dropped still runs against
+    its scene; the scene's release is queued only once nothing refers to it."""
+    rng = np.random.default_rng(4)
+    pos, faces = height_field(rng, 64)
+    o, d, maxt = random_rays(rng, pos, 50_000)
+    O, D, M = jit_rays(o, d, maxt)
+    dr.eval(O, D, M)
+    tri = embree.EmbreeTriangles(pos, faces)
+    expected = tri.intersect(O, D, M)
+    dr.eval(expected)
+    expected = [x.numpy() for x in expected]
+
+    releases = []
+    original = embree._queue_release
+
+    def counting(index, free, scene):
+        releases.append(free)
+        original(index, free, scene)
+    _KEEP_ALIVE.append(embree._FREE_CALLBACK(counting))   # must outlive the handle
+    embree_release, embree._queue_release_c = embree._queue_release_c, _KEEP_ALIVE[-1]
+    try:
+        tri = embree.EmbreeTriangles(pos, faces)
+        pending = tri.intersect(O, D, M)            # traced, not evaluated
+        queued = tri.occluded(O, D, M)
+        dr.schedule(queued)
+        dr.eval()                                   # queued, maybe running
+        del tri
+        gc.collect()
+        assert releases == []                       # `pending` still refers to the scene
+        got = [x.numpy() for x in pending]          # evaluated now, after `tri` is gone
+        del pending, queued
+        gc.collect()
+        dr.sync_thread()
+        assert releases == [1]
+    finally:
+        embree._queue_release_c = embree_release
+    for a, b in zip(got, expected):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_symbols_resolve():
+    """Every Embree function that the bridge uses is exported by the mitsuba wheel's build,
+    and the node's entry points exist for this machine's vector width."""
+    assert embree.vector_width() in (4, 8, 16)
+    libs = embree._require()
+    assert libs.release_scene_fn and all(all(fns) for fns in libs.entry.values())
+
+
+def test_every_packet_width():
+    """rtcIntersect4/8/16 and rtcOccluded4/8/16 give the same hits (Dr.Jit's LLVM target set
+    to each width in turn, then restored)."""
+    import ctypes
+    core = ctypes.CDLL(os.path.join(os.path.dirname(dr.__file__), "libdrjit-core.so"))
+    set_target = core._Z19jit_llvm_set_targetPKcS0_j
+    set_target.argtypes = [ctypes.c_char_p, ctypes.c_char_p, ctypes.c_uint32]
+    cpu, features = core._Z19jit_llvm_target_cpuv, core._Z24jit_llvm_target_featuresv
+    cpu.restype = features.restype = ctypes.c_char_p
+    target = (cpu(), features(), embree.vector_width())
+    rng = np.random.default_rng(5)
+    pos, faces = height_field(rng, 32)
+    tri = embree.EmbreeTriangles(pos, faces)
+    rays = jit_rays(*random_rays(rng, pos, 10_007))       # not a multiple of any width
+    results = {}
+    try:
+        for width in (4, 8, 16):
+            set_target(target[0], target[1], width)
+            assert embree.vector_width() == width
+            h = tri.intersect(*rays)
+            results[width] = [x.numpy() for x in h] + [tri.occluded(*rays).numpy()]
+    finally:
+        set_target(*target)
+    assert results[16][0].mean() > 0.1
+    for width in (4, 8):
+        for a, b in zip(results[width], results[16]):
+            np.testing.assert_array_equal(a, b)

@@ -6,7 +6,7 @@ import importlib
 import pkgutil
 
 PACKAGES = ("scene", "shapes", "bsdfs", "emitters", "textures", "sensors", "film", "samplers", "integrators",
-            "volumes")
+            "volumes", "phase")
 
 
 def _import_all():

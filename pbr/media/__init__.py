@@ -1,0 +1,1 @@
+"""Participating media: homogeneous and heterogeneous, with their MediumInteraction."""

@@ -1,0 +1,1 @@
+"""Phase functions: the directional distribution of scattering in a medium."""

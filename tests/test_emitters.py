@@ -429,6 +429,9 @@ AREA_CASES = {
     # half of the area samples land on faces turned away: rejected (defective sampling)
     "cube": ({"type": "cube", "to_world": Transform.rotate([1, 1, 0], 30.0) @ Transform.scale(0.5)},
              [1.1, -0.4, 0.6]),
+    # a tilted open cylinder seen from outside: samples on its far, inward-facing half are rejected
+    "cylinder": ({"type": "cylinder", "p0": [0.0, -0.5, 0.1], "p1": [0.3, 0.6, -0.2], "radius": 0.4},
+                 [1.0, 0.2, 0.7]),
 }
 
 
@@ -439,7 +442,7 @@ def test_area_light_chi2(case):
     test = ChiSquareTest(SphericalDomain(), light_sampler(light, p), light_pdf(scene, light, p),
                          sample_count=300_000, res=48, defective=True)
     assert test.run(test_count=len(AREA_CASES) + 1), "\n".join(test.messages)
-    if case != "cube":          # every sample is of the light's front side
+    if case not in ("cube", "cylinder"):    # every sample is of the light's front side
         assert test.missing == 0 and test.integral == pytest.approx(1.0, abs=2e-3)
 
 

@@ -44,6 +44,8 @@ def cases(tmp_path):
         "cube": {"type": "cube", "to_world": TILTED},
         "obj_uv_normals": {"type": "obj", "filename": str(obj), "to_world": TILTED},
         "ply_barycentric": {"type": "ply", "filename": str(ply), "to_world": TILTED, "face_normals": True},
+        "cylinder": {"type": "cylinder", "p0": [0.1, -0.8, 0.2], "p1": [-0.3, 0.9, -0.1], "radius": 0.7},
+        "cylinder_to_world": {"type": "cylinder", "radius": 0.6, "to_world": SIMILAR, "flip_normals": True},
     }
 
 
@@ -65,7 +67,7 @@ def np3(v):
 
 
 @pytest.mark.parametrize("name", ["sphere", "sphere_to_world", "disk", "rectangle", "cube",
-                                  "obj_uv_normals", "ply_barycentric"])
+                                  "obj_uv_normals", "ply_barycentric", "cylinder", "cylinder_to_world"])
 def test_interaction_matches_mitsuba(tmp_path, name):
     shape = cases(tmp_path)[name]
     ours = pbr.load_dict({"type": "scene", "s": shape})

@@ -27,7 +27,7 @@ def coordinate_system(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     a = -1.0 / (sign + n[2])
     b = n[0] * n[1] * a
     s = np.array([1.0 + sign * n[0] * n[0] * a, sign * b, -sign * n[0]])
-    t = np.array([b, 1.0 + n[1] * n[1] * a, -n[1]])
+    t = np.array([b, sign + n[1] * n[1] * a, -n[1]])
     return s, t
 
 

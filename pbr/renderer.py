@@ -23,6 +23,7 @@ class Pass:
     pixel_start: int   # first pixel (row-major in the crop window)
     pixel_count: int
     spp: int           # samples per pixel in this pass
+    sample_start: int = 0   # index (within its pixel) of the pass's first sample of each pixel
 
 
 def plan_passes(n_pixels: int, spp: int, max_lanes: int = DEFAULT_MAX_LANES) -> list[Pass]:
@@ -39,7 +40,7 @@ def plan_passes(n_pixels: int, spp: int, max_lanes: int = DEFAULT_MAX_LANES) -> 
         done = 0
         while done < spp:
             s = min(spp_chunk, spp - done)
-            passes.append(Pass(len(passes), start, count, s))
+            passes.append(Pass(len(passes), start, count, s, done))
             done += s
     return passes
 
@@ -77,7 +78,7 @@ def render(scene, spp: int | None = None, seed: int = 0, sensor: int = 0, progre
     (ox, oy), (sw, sh) = film.sample_window()     # crop, grown by the filter border if sample_border
     box = film.rfilter.is_box
     channels = integ.channels()
-    film.prepare(len(channels))
+    film.prepare(len(channels), spp)
     passes = plan_passes(sw * sh, spp, max_lanes)
     if progress is None:
         progress = len(passes) > 4 and os.environ.get("PBR_PROGRESS", "1") != "0"
@@ -88,12 +89,16 @@ def render(scene, spp: int | None = None, seed: int = 0, sensor: int = 0, progre
     t0 = time.perf_counter()
     for p in passes:
         n = p.pixel_count * p.spp
+        # opaque: kernel parameters, so that every pass runs the same compiled kernel
+        chunk, first_pixel, first_sample = (dr.opaque(jt.UInt32, v) for v in (p.spp, p.pixel_start, p.sample_start))
         idx = dr.arange(jt.UInt32, n)
-        pixel = p.pixel_start + idx // p.spp
+        pixel = first_pixel + idx // chunk
         row = pixel // sw
         x = jt.Float(pixel - row * sw) + ox
         y = jt.Float(row) + oy
-        rng = cam.sampler.rng(n, seed, p.index)
+        # sample j of pixel q draws from stream j·(pixels) + q, whatever pass it falls in
+        sample = first_sample + (idx - (pixel - first_pixel) * chunk)
+        rng = cam.sampler.rng(n, seed, 0, lanes=jt.UInt64(sample) * (sw * sh) + jt.UInt64(pixel))
         pos = jt.Array2f(x + rng.next_float32(), y + rng.next_float32())
         aperture = jt.Array2f(rng.next_float32(), rng.next_float32())
         ray, weight = cam.sample_ray(jt.Array2f(pos.x / width, pos.y / height), aperture)
@@ -110,6 +115,10 @@ def render(scene, spp: int | None = None, seed: int = 0, sensor: int = 0, progre
     nonfinite = int(getattr(film, "nonfinite_count", 0))
     if nonfinite:
         warnings.warn(f"{nonfinite} non-finite sample values were dropped from the film", RuntimeWarning)
+    clamped = int(getattr(film, "clamped_count", 0))
+    if clamped:
+        warnings.warn(f"{clamped} samples had a value beyond the film's fixed-point range "
+                      f"±{film.max_value:g} and were clamped to it", RuntimeWarning)
     render.last_stats = RenderStats(seconds, sw * sh * spp, len(passes), nonfinite)
     img = Image(film.develop(), tuple(channels), metadata={"pbr_spp": int(spp)})
     img.spp = spp

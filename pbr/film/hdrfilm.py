@@ -3,6 +3,18 @@
 Pixel (i, j) of the crop window has its centre at (i + 1/2, j + 1/2). A sample at position p
 with values v adds w·v and w to every pixel it reaches, w = f(i + 1/2 - p.x)·f(j + 1/2 - p.y)
 for the reconstruction filter f; the developed pixel is sum(w·v) / sum(w) (0 if no weight).
+
+The sums are kept in fixed point, as integers, so that they do not depend on the order in
+which samples arrive (threads, pass sizes): integer addition is associative, float addition
+is not. Each contribution x = w·v is rounded to a multiple of 2^-40 and split into two int64
+words, hi = sign(x)·floor(|x|·2^8) and lo = sign(x)·round(|x|·2^40 - floor(|x|·2^8)·2^32),
+|lo| ≤ 2^32; each word is summed on its own and the sum is hi·2^-8 + lo·2^-40. So:
+
+- precision: every contribution is within 2^-41 (4.5e-13) of its float32 value;
+- range: an entry reached by at most N samples holds |x| up to X = 2^(54 - ceil(log2 N))
+  without overflow (N < 2^31). Larger |x| are clamped to ±X and counted (``clamped_count``).
+  The renderer takes N = spp × the pixels whose samples reach a pixel, so X is 2^40 (1e12)
+  at 1024 spp with the default Gaussian and 2^30 (1e9) at 1M spp.
 """
 from __future__ import annotations
 
@@ -17,6 +29,11 @@ from .rfilter import ReconstructionFilter
 
 PIXEL_FORMATS = ("rgb", "rgba", "luminance", "luminance_alpha", "xyz", "xyza")
 COMPONENT_FORMATS = ("float16", "float32", "uint32")
+
+FRACTION_BITS = 40          # one unit of the low word is 2^-40
+LOW_BITS = 32               # the low word holds the 32 bits below 2^-8, the high word the rest
+MAX_ENTRY_SAMPLES = 2 ** 31 - 1   # N·2^32 (the low words' sum) must stay below 2^63
+DEFAULT_ENTRY_SAMPLES = 2 ** 24   # N when prepare() is not told: X = 2^30
 FILE_FORMATS = ("openexr", "exr", "rgbe", "pfm")
 
 
@@ -69,8 +86,9 @@ class HDRFilm:
         self.rfilter: ReconstructionFilter = filters[0] if filters else _default("gaussian")
 
         self.channels = 0
-        self._accum = None
-        self._nonfinite = None
+        self._hi = self._lo = None
+        self._counts = None          # [non-finite samples, clamped samples]
+        self.max_value = 0.0
 
     # ------------------------------------------------------------------ sampling region
 
@@ -83,8 +101,11 @@ class HDRFilm:
 
     # ------------------------------------------------------------------ accumulation
 
-    def prepare(self, n_channels: int) -> None:
-        """Zero the accumulator: n_channels values plus one weight per pixel."""
+    def prepare(self, n_channels: int, spp: int | None = None) -> None:
+        """Zero the accumulator: n_channels values plus one weight per pixel.
+
+        ``spp``: samples per pixel the film will receive (sets the range X, see above);
+        None: the film allows DEFAULT_ENTRY_SAMPLES per pixel entry."""
         if n_channels < 1:
             raise ValueError(f"film needs at least one channel, got {n_channels}")
         w, h = self.size
@@ -92,14 +113,28 @@ class HDRFilm:
         if n >= 2 ** 32:
             raise ValueError(f"film of {w}x{h} pixels with {n_channels} channels exceeds "
                              "2^32 accumulator entries")
+        entry_samples = DEFAULT_ENTRY_SAMPLES if spp is None else spp * self.source_pixels()
+        if entry_samples > MAX_ENTRY_SAMPLES:
+            raise ValueError(f"{spp} spp with {type(self.rfilter).__name__} reach a pixel "
+                             f"{entry_samples} times, over the film's limit of {MAX_ENTRY_SAMPLES}: "
+                             "render fewer samples at a time and average the images")
         self.channels = n_channels
-        self._accum = dr.zeros(jt.Float, n)
-        self._nonfinite = dr.zeros(jt.UInt32, 1)
+        self.max_value = float(2 ** (54 - math.ceil(math.log2(max(entry_samples, 1)))))
+        i64 = dr.int64_array_t(jt.Float)
+        self._hi = dr.zeros(i64, n)
+        self._lo = dr.zeros(i64, n)
+        self._counts = dr.zeros(jt.UInt32, 2)
+
+    def source_pixels(self) -> int:
+        """Most pixels whose samples reach one pixel: its own for the box, else the pixels
+        whose squares meet the filter's support, at most (ceil(2r) + 1) per axis."""
+        return 1 if self.rfilter.is_box else (math.ceil(2.0 * self.rfilter.radius) + 1) ** 2
 
     def put(self, pos, values: list, active=True, coalesce: bool = False) -> None:
         """Splat one wavefront of samples: ``pos`` (jt.Array2f) in crop pixel units, one
         jt.Float per channel. Samples with a NaN or infinite value or position are counted
-        (``nonfinite_count``) and dropped. The scatters run at the next dr.eval().
+        (``nonfinite_count``) and dropped; values beyond ±``max_value`` are clamped to it and
+        counted (``clamped_count``). The scatters run at the next dr.eval().
 
         With a box filter pass integer pixel positions, as Mitsuba does: pixel + u for u
         close to 1 rounds to the next pixel in float32 once the pixel index is large.
@@ -108,7 +143,7 @@ class HDRFilm:
         (Mitsuba does this from 4 samples per pixel per pass). Every sample of a pixel then
         visits the same footprint, so Dr.Jit can merge their atomic adds; the image is the same.
         """
-        if self._accum is None:
+        if self._hi is None:
             raise RuntimeError("HDRFilm.put() before prepare()")
         if len(values) != self.channels:
             raise ValueError(f"film was prepared for {self.channels} channels, got {len(values)}")
@@ -116,9 +151,14 @@ class HDRFilm:
         finite = dr.isfinite(pos.x) & dr.isfinite(pos.y)
         for v in values:
             finite &= dr.isfinite(v)
-        dr.scatter_reduce(dr.ReduceOp.Add, self._nonfinite, jt.UInt32(1), jt.UInt32(0),
+        dr.scatter_reduce(dr.ReduceOp.Add, self._counts, jt.UInt32(1), jt.UInt32(0),
                           active & ~finite)
         active &= finite
+        big = jt.Bool(False)
+        for v in values:
+            big |= dr.abs(v) > self.max_value
+        dr.scatter_reduce(dr.ReduceOp.Add, self._counts, jt.UInt32(1), jt.UInt32(1), active & big)
+        values = [dr.clip(v, -self.max_value, self.max_value) for v in values]
 
         if self.rfilter.is_box:
             # Each sample lands on the one pixel that contains it, with weight 1.
@@ -153,34 +193,71 @@ class HDRFilm:
         stride = self.channels + 1
         base = jt.UInt32(p.y * w + p.x) * stride
         for c, v in enumerate(values):
-            dr.scatter_reduce(dr.ReduceOp.Add, self._accum, v if weight is None else v * weight,
-                              base + c, active)
-        dr.scatter_reduce(dr.ReduceOp.Add, self._accum, jt.Float(1.0) if weight is None else weight,
-                          base + self.channels, active)
+            self._add(base + c, v if weight is None else v * weight, active)
+        self._add(base + self.channels, jt.Float(1.0) if weight is None else weight, active)
+
+    def _add(self, index, x, active) -> None:
+        """Add x (jt.Float) to entry ``index`` in fixed point: with c = |x|·2^40,
+        hi = ±floor(c·2^-32) and lo = ±round(c - floor(c·2^-32)·2^32), each to its own int64
+        word. In float32 c - floor(c·2^-32)·2^32 is exact: its bits are c's below 2^32."""
+        i64 = dr.int64_array_t(jt.Float)
+        c = dr.minimum(dr.abs(x), self.max_value) * float(2 ** FRACTION_BITS)
+        hi = dr.floor(c * float(2.0 ** -LOW_BITS))
+        lo = dr.round(c - hi * float(2 ** LOW_BITS))
+        negative = x < 0
+        dr.scatter_reduce(dr.ReduceOp.Add, self._hi, dr.select(negative, -i64(hi), i64(hi)), index, active)
+        dr.scatter_reduce(dr.ReduceOp.Add, self._lo, dr.select(negative, -i64(lo), i64(lo)), index, active)
 
     # ------------------------------------------------------------------ results
 
     @property
     def nonfinite_count(self) -> int:
         """Samples dropped since prepare() because a value or the position was NaN or infinite."""
-        return 0 if self._nonfinite is None else int(self._nonfinite.numpy()[0])
+        return 0 if self._counts is None else int(self._counts.numpy()[0])
+
+    @property
+    def clamped_count(self) -> int:
+        """Samples since prepare() with a value beyond ±max_value, clamped to it."""
+        return 0 if self._counts is None else int(self._counts.numpy()[1])
 
     def weights(self) -> np.ndarray:
         """(H, W) sum of filter weights per pixel."""
-        return self._raw()[..., -1]
+        return self._sums()[..., -1].astype(np.float32)
 
     def develop(self) -> np.ndarray:
         """(H, W, channels) float32 image: sum(w·v) / sum(w), and 0 where sum(w) == 0."""
-        raw = self._raw()
-        weight = raw[..., -1:]
-        return raw[..., :-1] / np.where(weight == 0, np.float32(1), weight)
+        sums = self._sums()
+        weight = sums[..., -1:]
+        return (sums[..., :-1] / np.where(weight == 0, 1.0, weight)).astype(np.float32)
 
-    def _raw(self) -> np.ndarray:
-        if self._accum is None:
-            raise RuntimeError("HDRFilm.develop() before prepare()")
-        dr.eval(self._accum)
+    def _sums(self) -> np.ndarray:
+        """(H, W, channels + 1) float64 sums: hi·2^-8 + lo·2^-40."""
+        state = self.state()
         w, h = self.size
-        return self._accum.numpy().reshape(h, w, self.channels + 1)
+        total = (state["hi"].astype(np.float64) * 2.0 ** (LOW_BITS - FRACTION_BITS)
+                 + state["lo"].astype(np.float64) * 2.0 ** -FRACTION_BITS)
+        return total.reshape(h, w, self.channels + 1)
+
+    # ------------------------------------------------------------------ checkpoints
+
+    def state(self) -> dict:
+        """The accumulator as numpy arrays (int64 words 'hi' and 'lo', uint32 'counts'):
+        exact, so that a film restored from it continues bit for bit."""
+        if self._hi is None:
+            raise RuntimeError("HDRFilm.develop() before prepare()")
+        dr.eval(self._hi, self._lo, self._counts)
+        return {"hi": self._hi.numpy(), "lo": self._lo.numpy(), "counts": self._counts.numpy()}
+
+    def restore(self, state: dict) -> None:
+        """Continue from ``state()`` of a film prepared for the same size and channels."""
+        i64 = dr.int64_array_t(jt.Float)
+        hi, lo, counts = (np.asarray(state[k]) for k in ("hi", "lo", "counts"))
+        if self._hi is None or hi.shape != (dr.width(self._hi),) or lo.shape != hi.shape \
+                or counts.shape != (2,):
+            raise ValueError(f"film state of {hi.shape[0]} entries does not fit this film "
+                             f"({self.size[0]}x{self.size[1]} pixels, {self.channels} channels)")
+        self._hi, self._lo = i64(hi.astype(np.int64)), i64(lo.astype(np.int64))
+        self._counts = jt.UInt32(counts.astype(np.uint32))
 
     def __repr__(self):
         return (f"HDRFilm(size={self.size}, full_size={self.full_size}, "

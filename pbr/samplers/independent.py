@@ -27,8 +27,12 @@ class IndependentSampler:
         self.seed = props.get_int("seed", 0, min=0, max=2 ** 32 - 1)
 
     @staticmethod
-    def rng(n_lanes: int, seed: int, pass_index: int):
+    def rng(n_lanes: int, seed: int, pass_index: int, lanes=None):
         """A jt.PCG32 of ``n_lanes`` generators for render pass ``pass_index``.
+
+        ``lanes``: the lanes' ids i (jt.UInt64), default 0 .. n_lanes - 1. The renderer passes
+        each sample's global id with pass 0, so a sample's numbers do not depend on how the
+        render is cut into passes.
 
         Lane i uses stream (increment) i, so lanes never share a sequence. It starts at state
         mix64(mix64(seed·2^32 + pass) + i): for a given lane a bijection of (seed, pass), so
@@ -41,7 +45,7 @@ class IndependentSampler:
                 raise ValueError(f"{name} must be in [0, 2^32), got {value}")
         if not 0 < n_lanes <= 2 ** 32:
             raise ValueError(f"n_lanes must be in [1, 2^32], got {n_lanes}")
-        lane = dr.arange(jt.UInt64, n_lanes)
+        lane = dr.arange(jt.UInt64, n_lanes) if lanes is None else jt.UInt64(lanes)
         # opaque: a kernel parameter, not a literal, so that a new seed or pass reuses the kernel
         start = dr.opaque(jt.UInt64, mix64((seed << 32) | pass_index))
         rng = jt.PCG32(n_lanes)

@@ -6,7 +6,7 @@ import importlib
 import pkgutil
 
 PACKAGES = ("scene", "shapes", "bsdfs", "emitters", "textures", "sensors", "film", "samplers", "integrators",
-            "volumes", "phase")
+            "volumes", "phase", "media")
 
 
 def _import_all():

@@ -201,6 +201,13 @@ class Properties:
     def has(self, name: str) -> bool:
         return name in self._node.entries
 
+    def kind(self, name: str) -> str | None:
+        """The kind of the named entry as written (a key of KIND_NAMES), None if absent:
+        for plugins whose parameter may have one of several types (Mitsuba's
+        ``props.type(name)``)."""
+        e = self._node.entries.get(name)
+        return None if e is None else e.kind
+
     def error(self, msg: str):
         raise SceneError(msg, self.location)
 

@@ -36,10 +36,18 @@ XYZ_TO_SRGB = np.array([[3.240479, -1.537150, -0.498535],
                         [-0.969256, 1.875991, 0.041556],
                         [0.055648, -0.204043, 1.057311]], dtype=np.float32).astype(np.float64)
 
-#: Spectrum plugins that Mitsuba's RGB variants load but cannot evaluate.
+_AS_PROPERTY = ("; give the samples as a property, <spectrum name=\"...\" value=\"λ1:v1, "
+                "λ2:v2, ...\"/>, which is integrated against the CIE curves into an RGB colour")
+
+#: Spectrum plugins that Mitsuba's RGB variants load but cannot evaluate: rendering with one
+#: fails there (their eval() throws); pbr refuses them when the scene is loaded.
 SPECTRAL_ONLY = {
     "blackbody": "Mitsuba's RGB variants cannot evaluate a blackbody spectrum "
                  "('Not implemented for non-spectral modes'); pbr renders RGB only",
+    "regular": "Mitsuba's RGB variants cannot evaluate a regular spectrum plugin "
+               "('RegularSpectrum::eval(): not implemented!'); pbr renders RGB only" + _AS_PROPERTY,
+    "irregular": "Mitsuba's RGB variants cannot evaluate an irregular spectrum plugin "
+                 "('IrregularSpectrum::eval(): not implemented!'); pbr renders RGB only" + _AS_PROPERTY,
 }
 
 

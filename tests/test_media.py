@@ -289,3 +289,48 @@ def test_homogeneous_rejects_spatially_varying_sigma_t(vols):
     with pytest.raises(SceneError, match="heterogeneous"):
         pbr.load_dict({"type": "homogeneous",
                        "sigma_t": {"type": "gridvolume", "filename": str(vols / "density.vol")}})
+
+
+@dr.syntax
+def ratio_tracking(medium, o, d, maxt, rng):
+    """Ratio-tracking transmittance along o + t d, t in [0, maxt], against channel 0's majorant:
+    the API as a volumetric integrator uses it, inside a symbolic loop."""
+    tr = dr.full(jt.Float, 1.0, dr.width(o))
+    active = dr.full(jt.Bool, True, dr.width(o))
+    while active:
+        mei = medium.sample_interaction(Ray(o, d, maxt), rng.next_float32(), jt.UInt32(0), active)
+        active &= mei.is_valid()
+        if active:
+            tr *= mei.sigma_n[0] / mei.combined_extinction[0]
+            maxt -= mei.t
+            o = jt.Array3f(mei.p)
+    return tr
+
+
+@pytest.mark.parametrize("name", ["heterogeneous_grid", "heterogeneous_to_world", "homogeneous_rgb"])
+def test_ratio_tracking_in_symbolic_loop_gives_beer_lambert(vols, name):
+    """E[ratio tracking] = exp(-integral of sigma_t), the integral by fine quadrature of the volume
+    (homogeneous: no null collisions, so the estimate is 0 or 1 with mean exp(-sigma_t L))."""
+    medium = pbr.load_dict(configs(vols)[name])
+    o, d, length = np.array([-0.3, 0.45, 0.5]), np.array([1.0, 0.15, -0.05]), 1.6
+    d /= np.linalg.norm(d)
+    n = 200_000
+    rng = jt.PCG32(n, dr.arange(jt.UInt64, n))
+    origin = jt.Array3f(*(float(c) for c in o)) + dr.zeros(jt.Array3f, n)
+    direction = jt.Array3f(*(float(c) for c in d)) + dr.zeros(jt.Array3f, n)
+    tr = ratio_tracking(medium, origin, direction, dr.full(jt.Float, length, n), rng).numpy()
+
+    _, near, far = medium.intersect_aabb(Ray(jt.Array3f(*(float(c) for c in o)),
+                                             jt.Array3f(*(float(c) for c in d)), jt.Float(length)))
+    t0, t1 = max(0.0, float(near.numpy()[0])), min(length, float(far.numpy()[0]))
+    t = np.linspace(t0, t1, 200_001)
+    p = o[:, None] + d[:, None] * t[None, :]
+    mei = medium.sample_interaction(Ray(jt.Array3f(p.astype(np.float32)), jt.Array3f(d.astype(np.float32)),
+                                        jt.Float(0.0)), jt.Float(0.5), jt.UInt32(0))
+    mei.p = jt.Array3f(p.astype(np.float32))
+    sigma_t = medium.get_scattering_coefficients(mei, jt.Bool(np.ones(t.size, bool)))[2].numpy()[0]
+    tau = float(np.trapezoid(sigma_t, t))
+    expected = math.exp(-tau)
+    assert 0.02 < expected < 0.98, expected     # a test that can see both collisions and escapes
+    stderr = tr.std() / math.sqrt(n)
+    assert abs(tr.mean() - expected) < 3 * stderr, (tr.mean(), expected, stderr)

@@ -334,3 +334,36 @@ def test_ratio_tracking_in_symbolic_loop_gives_beer_lambert(vols, name):
     assert 0.02 < expected < 0.98, expected     # a test that can see both collisions and escapes
     stderr = tr.std() / math.sqrt(n)
     assert abs(tr.mean() - expected) < 3 * stderr, (tr.mean(), expected, stderr)
+
+
+def test_medium_table_dispatches_by_index(vols):
+    """MediumTable calls each lane's medium (and its phase function) by index; INVALID lanes get
+    no collision and zero phase values; the results equal direct calls lane by lane."""
+    from pbr.media.table import MediumTable
+    from pbr.phase.base import PhaseFunctionContext
+    c = configs(vols)
+    media = [pbr.load_dict(c[k]) for k in ("homogeneous_rgb", "heterogeneous_grid", "heterogeneous_sggx")]
+    table = MediumTable(media)
+    ray, _, rng = rays(3000, seed=9)
+    n = 3000
+    index = rng.integers(0, 4, n).astype(np.uint32)
+    index[index == 3] = 0xFFFFFFFF
+    u = jt.Float(rng.uniform(0, 1, n).astype(np.float32))
+    u2 = jt.Array2f(rng.uniform(0, 1, (2, n)).astype(np.float32))
+    mei = table.sample_interaction(jt.UInt32(index), ray, u, 1)
+    wo, w, pdf = table.phase_sample(PhaseFunctionContext(), mei, u, u2)
+    val, pdf_eval = table.phase_eval_pdf(PhaseFunctionContext(), mei, wo)
+    for i, m in enumerate(media):
+        lanes = index == i
+        ref = m.sample_interaction(ray, u, jt.UInt32(1))
+        assert np.all(mei.medium.numpy()[lanes] == i)
+        np.testing.assert_array_equal(mei.t.numpy()[lanes], ref.t.numpy()[lanes])
+        np.testing.assert_array_equal(mei.sigma_t.numpy()[:, lanes], ref.sigma_t.numpy()[:, lanes])
+        rwo, _, rpdf = m.phase.sample(PhaseFunctionContext(), ref, u, u2)
+        np.testing.assert_array_equal(wo.numpy()[:, lanes], rwo.numpy()[:, lanes])
+        np.testing.assert_array_equal(pdf.numpy()[lanes], rpdf.numpy()[lanes])
+        assert table.is_homogeneous(jt.UInt32(index)).numpy()[lanes].all() == m.is_homogeneous
+    none = index == 0xFFFFFFFF
+    assert np.all(np.isinf(mei.t.numpy()[none])) and np.all(mei.medium.numpy()[none] == 0xFFFFFFFF)
+    assert np.all(pdf_eval.numpy()[none] == 0) and np.all(val.numpy()[:, none] == 0)
+    np.testing.assert_allclose(pdf_eval.numpy()[~none], pdf.numpy()[~none], rtol=2e-3, atol=1e-6)

@@ -1,0 +1,91 @@
+"""The media of a scene, called per lane by medium index (Mitsuba's MediumPtr calls).
+
+A path's current medium is a jt.UInt32 index into the table (INVALID: none, e.g. in
+vacuum); each method calls the medium of its lane with ``dr.switch`` (directly when
+there is one medium), and lanes with INVALID get what Mitsuba's null pointer calls
+give: no collision (t = inf), zero coefficients, zero phase values.
+"""
+from __future__ import annotations
+
+import drjit as dr
+
+from .. import jit as jt
+from ..interaction import INVALID
+
+
+def _bound(method, ctx):
+    def call(*args):
+        return method(ctx, *args)
+    return call
+
+
+class MediumTable:
+    def __init__(self, media):
+        self.media = list(media)
+        for i, m in enumerate(self.media):
+            m.index = i
+        self._homogeneous = jt.Bool([m.is_homogeneous for m in self.media] or [False])
+        self._spectral = jt.Bool([m.has_spectral_extinction for m in self.media] or [False])
+        self._emitter_sampling = jt.Bool([m.use_emitter_sampling() for m in self.media] or [False])
+
+    def __len__(self):
+        return len(self.media)
+
+    def _valid(self, index, active):
+        return jt.Bool(active) & (jt.UInt32(index) < len(self.media))
+
+    def _call(self, methods, index, *args, active):
+        """methods[index](*args, active) for the lanes where ``active`` and index is valid."""
+        valid = self._valid(index, active)
+        if len(methods) == 1:
+            return methods[0](*args, valid), valid
+        return dr.switch(dr.select(valid, jt.UInt32(index), 0), methods, *args, valid), valid
+
+    # -- per-lane flags -------------------------------------------------------------------------
+
+    def is_homogeneous(self, index, active=True):
+        valid = self._valid(index, active)
+        return dr.gather(jt.Bool, self._homogeneous, dr.select(valid, index, 0), valid)
+
+    def has_spectral_extinction(self, index, active=True):
+        valid = self._valid(index, active)
+        return dr.gather(jt.Bool, self._spectral, dr.select(valid, index, 0), valid)
+
+    def use_emitter_sampling(self, index, active=True):
+        valid = self._valid(index, active)
+        return dr.gather(jt.Bool, self._emitter_sampling, dr.select(valid, index, 0), valid)
+
+    # -- the media --------------------------------------------------------------------------------
+
+    def sample_interaction(self, index, ray, sample, channel, active=True):
+        mei, valid = self._call([m.sample_interaction for m in self.media], index, ray, sample,
+                                jt.UInt32(channel), active=active)
+        mei.t = dr.select(valid, mei.t, dr.inf)
+        mei.medium = dr.select(valid, mei.medium, INVALID)
+        return mei
+
+    def get_majorant(self, mei, active=True):
+        out, _ = self._call([m.get_majorant for m in self.media], mei.medium, mei, active=active)
+        return out
+
+    def get_scattering_coefficients(self, mei, active=True):
+        out, _ = self._call([m.get_scattering_coefficients for m in self.media], mei.medium, mei,
+                            active=active)
+        return out
+
+    def transmittance_eval_pdf(self, mei, si, active=True):
+        """The same formula for every medium (it reads only mei's majorant and distances)."""
+        from .base import Medium
+        return Medium.transmittance_eval_pdf(None, mei, si, active)
+
+    # -- their phase functions ----------------------------------------------------------------
+
+    def phase_sample(self, ctx, mei, sample1, sample2, active=True):
+        """(wo, weight, pdf) of the phase function of mei.medium."""
+        return self._call([_bound(m.phase.sample, ctx) for m in self.media], mei.medium, mei,
+                          sample1, sample2, active=active)[0]
+
+    def phase_eval_pdf(self, ctx, mei, wo, active=True):
+        """(value, pdf) of the phase function of mei.medium."""
+        return self._call([_bound(m.phase.eval_pdf, ctx) for m in self.media], mei.medium, mei, wo,
+                          active=active)[0]

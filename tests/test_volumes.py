@@ -197,3 +197,17 @@ def test_bad_parameters(tmp_path):
         pbr.load_dict({"type": "gridvolume", "filename": str(tmp_path / "missing.vol")})
     with pytest.raises(SceneError, match="spatially varying"):
         pbr.load_dict({"type": "constvolume", "value": {"type": "checkerboard"}})
+
+
+def test_procedural_cloud(tmp_path):
+    from pbr.volumes.procedural import cloud
+    c = cloud((16, 12, 8), seed=3)
+    assert c.shape == (8, 12, 16) and c.dtype == np.float32
+    np.testing.assert_array_equal(c, cloud((16, 12, 8), seed=3))       # deterministic
+    assert not np.array_equal(c, cloud((16, 12, 8), seed=4))
+    assert c.min() == 0 and c.max() == 1 and 0.1 < (c > 0).mean() < 0.6
+    write_vol(tmp_path / "cloud.vol", c)
+    ours, theirs = ours_and_theirs({"type": "gridvolume", "filename": str(tmp_path / "cloud.vol")})
+    p = random_points(1000, 0, 1)
+    np.testing.assert_allclose(ours.eval_1(It(jt.Array3f(p))).numpy(), np.array(theirs.eval_1(mi_interaction(p))),
+                               rtol=RTOL, atol=ATOL)

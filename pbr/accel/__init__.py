@@ -3,8 +3,9 @@
 Each group gets its own BVH (built on the CPU, ``bvh.py``; binary by default, or
 collapsed to 4-wide) over the group's primitive boxes, with the group's per-primitive
 rows packed in the tree's leaf order; queries traverse the trees of all groups
-(``traverse.py``), testing leaves with each group's own ``ray_test``, and keep the
-nearest hit. Primitive indices are global: group 0's primitives first, then group 1's, ...
+(``traverse.py``), testing leaves with each group's own ``hit`` (its ``ray_test``, or for
+instances a traversal of the instanced shapegroup's own Accel), and keep the nearest hit.
+Primitive indices are global: group 0's primitives first, then group 1's, ...
 (``Accel.offsets``).
 """
 from __future__ import annotations
@@ -37,6 +38,7 @@ class PreliminaryHit:
     u: object       # jt.Float, what the group's ray test returned: triangle barycentrics
     v: object       # jt.Float, p = (1 - u - v) v0 + u v1 + v v2 (0 for spheres and disks)
     valid: object   # jt.Bool
+    sub: object = 0  # jt.UInt32, index below the primitive (``nested`` groups: instances)
 
 
 class _GroupTree:
@@ -48,18 +50,18 @@ class _GroupTree:
         tree = bvh.build(lo[keep], hi[keep], max_leaf=max_leaf)
         order = keep[tree.order]
         self.size = keep.size
-        self.test = group.ray_test
+        self.test = group.hit
         self.n_rows = group.n_rows
         self.tree = DeviceBVH4(bvh.collapse(tree)) if width == 4 else DeviceBVH(tree)
         self.ids = jt.UInt32((first_id + order).astype(np.uint32))
         self.data = jt.Float(np.ascontiguousarray(group.rows()[order], np.float32).ravel())
         self.lo, self.hi = tree.lo, tree.hi
 
-    def hit(self, slot, o, d, active):
-        """(hit, t, u, v) for the primitive in leaf slot ``slot``."""
+    def hit(self, slot, o, d, t_max, active, shadow):
+        """(hit, t, u, v, sub) for the primitive in leaf slot ``slot`` (ShapeGroup.hit)."""
         rows = [dr.gather(jt.Array4f, self.data, self.n_rows * slot + k, active)
                 for k in range(self.n_rows)]
-        return self.test(rows, o, d)
+        return self.test(rows, o, d, t_max, active, shadow)
 
 
 class Accel:
@@ -93,12 +95,14 @@ class Accel:
         n = dr.width(active)
         t, prim = maxt, dr.zeros(jt.UInt32, n)
         u, v, valid = dr.zeros(jt.Float, n), dr.zeros(jt.Float, n), dr.zeros(jt.Bool, n)
+        sub = dr.zeros(jt.UInt32, n)
         for s in self._trees:
-            found, t_s, slot, u_s, v_s = s.tree.closest_hit(query, t, active, s.hit)
+            found, t_s, slot, u_s, v_s, sub_s = s.tree.closest_hit(query, t, active, s.hit)
             t = dr.select(found, t_s, t)
             prim = dr.select(found, dr.gather(jt.UInt32, s.ids, slot, found), prim)
             u, v, valid = dr.select(found, u_s, u), dr.select(found, v_s, v), valid | found
-        return PreliminaryHit(dr.select(valid, t, dr.inf), prim, u, v, valid)
+            sub = dr.select(found, sub_s, sub)
+        return PreliminaryHit(dr.select(valid, t, dr.inf), prim, u, v, valid, sub)
 
     def occluded(self, ray: Ray, active=True):
         """Whether anything is hit with 0 < t < ray.maxt (jt.Bool)."""

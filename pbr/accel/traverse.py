@@ -25,7 +25,8 @@ from .. import jit as jt
 from .bvh import BVH, BVH4, COUNT_BITS, EMPTY, LEAF_BIT, MAX_FIRST, MAX_LEAF
 from .primitives import ray_box, xyz
 
-#: hit_prim(i, o, d, active) -> (hit, t, u, v) for the primitive in leaf slot i.
+#: hit_prim(i, o, d, t_max, active, shadow) -> (hit, t, u, v, sub) for the primitive in leaf
+#: slot i (ShapeGroup.hit): t_max is the nearest hit so far, shadow is set by any-hit queries.
 PrimitiveTest = Callable[..., tuple]
 
 
@@ -99,38 +100,40 @@ class DeviceBVH:
     def closest_hit(self, ray: TraversalRay, t_max, active, hit_prim: PrimitiveTest):
         """Nearest primitive hit with t < t_max (jt.Float of width n), per lane of active.
 
-        Returns (found, t, slot, u, v): slot is the leaf slot of the primitive hit.
+        Returns (found, t, slot, u, v, sub): slot is the leaf slot of the primitive hit, sub
+        what its test returned below it (instances).
         """
         n = dr.width(active)
         ref, sp, stack_ref, stack_t = self._start(n)
         t_best = dr.zeros(jt.Float, n) + t_max
         slot, u, v = dr.zeros(jt.UInt32, n), dr.zeros(jt.Float, n), dr.zeros(jt.Float, n)
+        sub = dr.zeros(jt.UInt32, n)
 
-        def cond(ref, sp, stack_ref, stack_t, t_best, slot, u, v):
+        def cond(ref, sp, stack_ref, stack_t, t_best, slot, u, v, sub):
             return active & ((ref != EMPTY) | (sp > 0))
 
-        def body(ref, sp, stack_ref, stack_t, t_best, slot, u, v):
+        def body(ref, sp, stack_ref, stack_t, t_best, slot, u, v, sub):
             ref, sp, stack_ref, stack_t = self._descend(ray, ref, sp, stack_ref, stack_t,
                                                         t_best, active)
             i, end = _leaf_range(ref)
 
-            def leaf_cond(i, t_best, slot, u, v):
+            def leaf_cond(i, t_best, slot, u, v, sub):
                 return active & (i < end)
 
-            def leaf_body(i, t_best, slot, u, v):
-                hit, t, hu, hv = hit_prim(i, ray.o, ray.d, active & (i < end))
+            def leaf_body(i, t_best, slot, u, v, sub):
+                hit, t, hu, hv, hs = hit_prim(i, ray.o, ray.d, t_best, active & (i < end), False)
                 closer = hit & (t < t_best)
                 return (i + 1, dr.select(closer, t, t_best), dr.select(closer, i, slot),
-                        dr.select(closer, hu, u), dr.select(closer, hv, v))
+                        dr.select(closer, hu, u), dr.select(closer, hv, v), dr.select(closer, hs, sub))
 
-            _, t_best, slot, u, v = dr.while_loop((i, t_best, slot, u, v), leaf_cond, leaf_body,
-                                                  label="bvh_leaf")
-            return dr.full(jt.UInt32, EMPTY, n), sp, stack_ref, stack_t, t_best, slot, u, v
+            _, t_best, slot, u, v, sub = dr.while_loop((i, t_best, slot, u, v, sub), leaf_cond,
+                                                       leaf_body, label="bvh_leaf")
+            return dr.full(jt.UInt32, EMPTY, n), sp, stack_ref, stack_t, t_best, slot, u, v, sub
 
-        state = (ref, sp, stack_ref, stack_t, t_best, slot, u, v)
-        *_, t_best, slot, u, v = dr.while_loop(state, cond, body, label="bvh_closest_hit")
+        state = (ref, sp, stack_ref, stack_t, t_best, slot, u, v, sub)
+        *_, t_best, slot, u, v, sub = dr.while_loop(state, cond, body, label="bvh_closest_hit")
         found = active & (t_best < t_max)
-        return found, t_best, slot, u, v
+        return found, t_best, slot, u, v, sub
 
     def any_hit(self, ray: TraversalRay, t_max, active, hit_prim: PrimitiveTest):
         """Whether any primitive is hit with t < t_max; stops at the first one found."""
@@ -150,7 +153,7 @@ class DeviceBVH:
                 return active & ~found & (i < end)
 
             def leaf_body(i, found):
-                hit, t, _, _ = hit_prim(i, ray.o, ray.d, active & (i < end))
+                hit, t, *_ = hit_prim(i, ray.o, ray.d, t_max, active & (i < end), True)
                 return i + 1, found | (hit & (t < t_max))
 
             _, found = dr.while_loop((i, found), leaf_cond, leaf_body, label="bvh_leaf_any")

@@ -42,7 +42,11 @@ class Scene:
     def __init__(self, props):
         from .loader import instantiate_default
         self.location = props.location
-        self.shapes = props.get_objects("shape")
+        shapes = props.get_objects("shape")
+        # Shapegroups are not rendered themselves; their shapes, seen through instances, come
+        # after the scene's own in the per-shape tables (BSDF, emitter, flip_normals).
+        self.shapes = [s for s in shapes if s.visible]
+        self.instanced = list(dict.fromkeys(c for s in shapes for c in s.nested_shapes()))
         top_emitters = props.get_objects("emitter")
         self.sensors = props.get_objects("sensor") + [s.sensor for s in self.shapes if s.sensor is not None]
         integrators = props.get_objects("integrator")
@@ -67,7 +71,7 @@ class Scene:
         self.emitters = [s.emitter for s in self.shapes if s.emitter is not None] + top_emitters
         for i, e in enumerate(self.emitters):
             e.index = i
-        for i, s in enumerate(self.shapes):
+        for i, s in enumerate(self.shapes + self.instanced):
             s.index = i
         self._build_bsdf_table()
         self._build_geometry()
@@ -80,7 +84,7 @@ class Scene:
     # ------------------------------------------------------------------ tables
     def _build_bsdf_table(self):
         bsdfs, index = [], {}
-        for s in self.shapes:
+        for s in self.shapes + self.instanced:
             b = s.bsdf if s.bsdf is not None else self._default_diffuse(black=s.emitter is not None)
             if id(b) not in index:
                 index[id(b)] = len(bsdfs)
@@ -106,10 +110,11 @@ class Scene:
             kinds.setdefault(s.group, []).append(s)
         self.groups = [group.of(shapes) for group, shapes in kinds.items()]
         self.attributes = MeshAttributes.of(self.shapes, self.groups, self.location)
-        self._shape_flip = jt.bools([s.flip_normals for s in self.shapes] or [False])
-        self._shape_bsdf = jt.uints([s.bsdf_index for s in self.shapes] or [0])
+        every = self.shapes + self.instanced
+        self._shape_flip = jt.bools([s.flip_normals for s in every] or [False])
+        self._shape_bsdf = jt.uints([s.bsdf_index for s in every] or [0])
         self._shape_emitter = jt.uints([s.emitter.index if s.emitter is not None else INVALID
-                                        for s in self.shapes] or [INVALID])
+                                        for s in every] or [INVALID])
         self.accel = Accel(self.groups)
 
     # ------------------------------------------------------------------ bounds
@@ -144,7 +149,8 @@ class Scene:
                          dr.zeros(jt.Array2f, n_lanes))
         for group, first in zip(self.groups, self.accel.offsets):
             m = valid & (hit.prim >= first) & (hit.prim < first + group.size)
-            h = group.interaction(ray, p, hit.prim - first, hit.u, hit.v, m)
+            sub = (hit.sub,) if group.nested else ()
+            h = group.interaction(ray, p, hit.prim - first, hit.u, hit.v, m, *sub)
             out = SurfaceHit(*(dr.select(m, getattr(h, f), getattr(out, f)) for f in _HIT_FIELDS))
 
         flip = valid & dr.gather(jt.Bool, self._shape_flip, out.shape, valid)

@@ -56,6 +56,9 @@ class ShapeGroup:
     name: ClassVar[str] = ""
     #: Array4f rows per primitive that ``ray_test`` reads.
     n_rows: ClassVar[int] = 1
+    #: Primitives are themselves intersected through an accelerator (instances): ``hit``
+    #: returns an index below the primitive, which ``interaction`` takes back as ``sub``.
+    nested: ClassVar[bool] = False
 
     size: int = 0
 
@@ -83,9 +86,17 @@ class ShapeGroup:
         takes back (barycentrics for triangles)."""
         raise NotImplementedError
 
+    def hit(self, rows, o, d, t_max, active, shadow=False):
+        """(hit, t, u, v, sub) of the ray against one primitive, as an accelerator's leaf test
+        calls it. t_max is the nearest hit so far (a nested traversal prunes by it); shadow:
+        only whether there is a hit before t_max matters. sub is 0 unless the group is
+        ``nested``. By default, ``ray_test``."""
+        hit, t, u, v = self.ray_test(rows, o, d)
+        return hit, t, u, v, 0
+
     def interaction(self, ray, p, prim, u, v, active) -> SurfaceHit:
         """Surface data at the hit on primitive ``prim`` (0 .. size-1) for the lanes of active;
-        p is ray(t)."""
+        p is ray(t). A ``nested`` group takes ``sub`` (from ``hit``) as a further argument."""
         raise NotImplementedError
 
     def triangles(self):
@@ -112,7 +123,15 @@ class Shape:
     sensor = None
     flip_normals: bool = False
     id: str | None = None
-    index: int = -1   # position in scene.shapes, set by the scene
+    index: int = -1   # position in the scene's per-shape tables, set by the scene
+    #: False for a shape that is not rendered itself (a shapegroup: seen through instances).
+    visible: ClassVar[bool] = True
+
+    def nested_shapes(self) -> list:
+        """Shapes that are intersected only through this one (a shapegroup's, an instance's
+        shapegroup's); the scene gives them BSDF and normal-flip entries, not a place in
+        its accelerator."""
+        return []
 
     def _read_common(self, props):
         self.id = props.id

@@ -1,0 +1,100 @@
+"""Shading models for the rasterizer: ambient + Lambert + Blinn–Phong, flat, Gouraud or Phong.
+
+The reflectance is the `phong` BSDF's (pbr.bsdfs.phong), evaluated for each delta light
+with its irradiance E_l (I/r² times the spot profile, or a directional light's E):
+
+    L = k_a·L_ambient + Σ_l [k_d/π + k_s·c(n)·(n·h)ⁿ] · (n·l) · E_l · V_l,   h = normalize(v + l),
+
+one-sided as the BSDF (n·v > 0 and n·l > 0), V_l the shadow-map visibility (1 without
+shadows). A `phong` BSDF gives k_d, k_s and n; `diffuse` its reflectance; any other BSDF
+its albedo as k_d (k_s = 0). Area lights are not lights here; their shapes show their
+radiance. The three models differ in where this is evaluated:
+
+* flat: once per triangle, at its centroid, with the face normal;
+* Gouraud: at the three vertices with the vertex normals, the per-light terms interpolated
+  (perspective-correct) and multiplied by k_d of the pixel and V_l;
+* Phong: per pixel, with the interpolated normal (as a ray tracer's shading normal).
+"""
+from __future__ import annotations
+
+import drjit as dr
+
+from .. import jit as jt
+from ..bsdfs.phong import lobe_normalization
+
+SHADING_MODELS = ("flat", "gouraud", "phong")
+
+
+def supported_lights(scene) -> list:
+    from ..emitters.directional import DirectionalLight
+    from ..emitters.point import PointLight
+    from ..emitters.spot import SpotLight
+    return [e for e in scene.emitters if isinstance(e, (PointLight, SpotLight, DirectionalLight))]
+
+
+def light_sample(light, p):
+    """(unit direction to the light, irradiance E_l at normal incidence, distance) at points p."""
+    from ..interaction import Interaction
+    n = dr.width(p.x)
+    ds, e = light.sample_direction(Interaction(p, dr.zeros(jt.Array3f, n)), dr.zeros(jt.Array2f, n), True)
+    return ds.d, e, ds.dist
+
+
+def blinn_phong(n, v, l, exponent):
+    """(Lambert factor (n·l)/π, Blinn–Phong factor c(n)(n·h)ⁿ(n·l)), zero off the front side."""
+    cos_l = dr.dot(n, l)
+    front = (cos_l > 0) & (dr.dot(n, v) > 0)
+    h = dr.normalize(v + l)
+    spec = lobe_normalization(exponent) * dr.power(dr.maximum(dr.dot(n, h), 0.0), exponent) * cos_l
+    return dr.select(front, cos_l * dr.inv_pi, 0.0), dr.select(front, spec, 0.0)
+
+
+class MaterialTable:
+    """k_d, k_s and exponent of every shape's BSDF, per lane (a Python loop over the scene's
+    few BSDFs, each evaluated on its own lanes)."""
+
+    def __init__(self, scene):
+        from ..bsdfs.diffuse import Diffuse
+        from ..bsdfs.phong import Phong
+        from ..scene.loader import load_dict
+        self.kinds, bsdfs, self.shape_bsdf = [], [], []
+        default = {}
+        for s in scene.shapes:
+            b = s.bsdf
+            if b is None:
+                key = s.emitter is not None
+                if key not in default:
+                    default[key] = load_dict({"type": "diffuse", "reflectance": 0.0 if key else 0.5})
+                b = default[key]
+            if not any(b is x for x in bsdfs):
+                bsdfs.append(b)
+            self.shape_bsdf.append(next(i for i, x in enumerate(bsdfs) if x is b))
+        self.bsdfs = bsdfs
+        self.kinds = ["phong" if isinstance(b, Phong) else "diffuse" if isinstance(b, Diffuse) else "other"
+                      for b in bsdfs]
+        self._shape_bsdf = jt.UInt32(self.shape_bsdf or [0])
+
+    def kd_texture(self, k):
+        b, kind = self.bsdfs[k], self.kinds[k]
+        return b.kd if kind == "phong" else b.reflectance if kind == "diffuse" else None
+
+    def eval(self, si, shape, active, kd_lookup=None):
+        """(k_d, k_s, exponent) per lane; ``kd_lookup(texture, si, mask)`` may replace texture
+        lookups (the mipmapped path)."""
+        n = dr.width(shape)
+        kd, ks = dr.zeros(jt.Spectrum, n), dr.zeros(jt.Spectrum, n)
+        ex = dr.zeros(jt.Float, n)
+        b_idx = dr.gather(jt.UInt32, self._shape_bsdf, shape, active)
+        for k, b in enumerate(self.bsdfs):
+            m = active & (b_idx == k) if len(self.bsdfs) > 1 else jt.Bool(active)
+            tex = self.kd_texture(k)
+            if tex is not None:
+                v = kd_lookup(tex, si, m) if kd_lookup is not None else None
+                v = jt.Spectrum(tex.eval(si, m)) if v is None else v
+            else:
+                v = jt.Spectrum(b.albedo(si, m))
+            kd = dr.select(m, v, kd)
+            if self.kinds[k] == "phong":
+                ks = dr.select(m, jt.Spectrum(b.ks.eval(si, m)), ks)
+                ex = dr.select(m, b.exponent.eval_1(si, m), ex)
+        return kd, ks, ex

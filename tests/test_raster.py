@@ -1,0 +1,281 @@
+"""pbr.raster against pbr's ray tracer, analytic areas and formulas.
+
+* Visibility: at 1 sample per pixel the rasterizer's (shape, primitive) and depth at each pixel
+  centre equal the first hit of the camera ray through that centre (scene.ray_intersect),
+  except where the centre lies within 1e-3 pixel of an edge of either triangle (a shared
+  edge: which side wins is a float32 tie). Depth: relative 1e-5 on meshes (analytic spheres
+  and disks are tessellated, so their depth is only compared to the tessellation error).
+* Fill rule: a grid of pixel centres on the shared edges of a fan is covered exactly once.
+* MSAA coverage: over uniformly random sub-pixel translations u of a triangle, the covered
+  sample count / n is an unbiased estimate of its area (the pattern is the same in every
+  pixel, so E_u[count] = n·area); the mean of 64 translations is within 3 standard errors
+  of the analytic area, and the per-translation spread shrinks from 1 to 4 samples.
+* Lighting: Phong-interpolated diffuse shading from a point light with a cube shadow map
+  equals the `direct` integrator on the ray through each pixel centre within 1e-3 relative,
+  except in a band of 2 pixels around the ray-traced shadow boundaries (the map's texels
+  and PCF blur the edge) and on pixels whose visible triangle differs.
+"""
+from __future__ import annotations
+
+import drjit as dr
+import numpy as np
+import pytest
+
+import pbr
+from pbr import jit as jt
+from pbr.raster import msaa
+from pbr.raster.coverage import assemble, draw
+from pbr.raster.pipeline import rasterize, render
+from pbr.raster.shadowmap import ShadowSettings
+from pbr.raster.transforms import View, orthographic_projection, viewport
+from pbr.raster.zbuffer import ZBuffer
+from pbr.scene.transform import Transform
+
+ROOT = __import__("pathlib").Path(__file__).resolve().parent.parent
+NO = 0xFFFFFFFF
+
+
+def centre_rays(scene):
+    cam = scene.sensors[0]
+    W, H = cam.film.size
+    i = dr.arange(jt.UInt32, W * H)
+    x, y = (jt.Float(i % W) + 0.5) / W, (jt.Float(i // W) + 0.5) / H
+    ray, _ = cam.sample_ray(jt.Array2f(x, y))
+    return ray
+
+
+def edge_distance(frame, tri_ids):
+    """Per pixel: distance (pixels) from its centre to the nearest edge of the given source triangle."""
+    g, v = frame.geometry, frame.view
+    W, H = v.width, v.height
+    P = g.positions_np.astype(np.float64)
+    h = np.c_[P, np.ones(len(P))] @ v.world_to_clip.T
+    ax, bx, ay, by = v.viewport
+    w = np.where(np.abs(h[:, 3]) > 1e-12, h[:, 3], 1e-12)
+    xy = np.c_[h[:, 0] / w * ax + bx, h[:, 1] / w * ay + by]
+    yy, xx = np.mgrid[0:H, 0:W]
+    c = np.c_[xx.ravel() + 0.5, yy.ravel() + 0.5]
+    out = np.full(W * H, np.inf)
+    ok = tri_ids != NO
+    f = g.faces_np[tri_ids[ok]]
+    for k in range(3):
+        a, b = xy[f[:, k]], xy[f[:, (k + 1) % 3]]
+        d = b - a
+        t = np.clip(np.einsum("ij,ij->i", c[ok] - a, d) / np.maximum(np.einsum("ij,ij->i", d, d), 1e-30), 0, 1)
+        dist = np.linalg.norm(c[ok] - (a + t[:, None] * d), axis=1)
+        out[ok] = np.minimum(out[ok], dist)
+    return out
+
+
+def source_triangle_of_hit(frame, shape, prim):
+    """Global triangle index of a ray hit (shape, prim) in the rasterizer's geometry."""
+    g = frame.geometry
+    ts, tp = np.asarray(g.tri_shape), np.asarray(g.tri_prim)
+    lookup = {(int(s), int(p)): i for i, (s, p) in enumerate(zip(ts, tp))}
+    return np.array([lookup.get((int(s), int(p)), NO) for s, p in zip(shape, prim)], np.int64)
+
+
+SCENES = ["cbox", "shape_meshes", "sensor_orthographic", "tex_bitmap"]
+
+
+@pytest.mark.parametrize("name", SCENES)
+def test_visibility_equals_ray_traced_primary_hits(name):
+    scene = pbr.load_file(str(ROOT / "reference_scenes" / name / "scene.xml"))
+    frame = rasterize(scene, msaa=1)
+    shape, prim = (np.asarray(a) for a in frame.shape_and_prim())
+    depth = np.asarray(frame.depth())
+    si = scene.ray_intersect(centre_rays(scene))
+    s_rt, p_rt = np.asarray(si.shape), np.asarray(si.prim)
+    mesh = np.array([s.kind == "mesh" for s in scene.shapes] + [False])
+    is_mesh_rt = mesh[np.minimum(s_rt, len(scene.shapes))]
+    is_mesh_r = mesh[np.minimum(shape, len(scene.shapes))]
+    both_meshes_or_miss = (is_mesh_rt | (s_rt == NO)) & (is_mesh_r | (shape == NO))
+    same = (shape == s_rt) & ((prim == p_rt) | (s_rt == NO) | ~is_mesh_rt)
+    t_r = np.asarray(frame.source_triangle())
+    t_rt = source_triangle_of_hit(frame, s_rt, p_rt)
+    near_edge = (edge_distance(frame, t_r.astype(np.int64)) < 1e-3) | \
+        (edge_distance(frame, np.where(t_rt == NO, NO, t_rt)) < 1e-3)
+    wrong = both_meshes_or_miss & ~same & ~near_edge
+    assert wrong.sum() == 0, f"{wrong.sum()} pixels differ: {np.nonzero(wrong)[0][:10]}"
+    assert (both_meshes_or_miss & ~same).mean() < 0.01          # shared-edge ties are rare
+    # depth along the view axis, against the ray's hit point
+    m = scene.sensors[0].to_world_matrix
+    axis = m[:3, 2] / np.linalg.norm(m[:3, 2])
+    z_rt = (np.c_[[np.asarray(c) for c in (si.p.x, si.p.y, si.p.z)]].T - m[:3, 3]) @ axis
+    ok = same & is_mesh_rt & (s_rt != NO)
+    assert ok.mean() > 0.1
+    assert np.abs(depth[ok] / z_rt[ok] - 1).max() < 1e-5
+    sph = same & ~is_mesh_rt & (s_rt != NO)                     # tessellated spheres, disks: within ~1 %
+    if sph.any():
+        assert np.abs(depth[sph] / z_rt[sph] - 1).max() < 0.02
+    assert np.all(np.isinf(depth[(shape == NO)]))
+
+
+def _ortho_view(W, H, extent=1.0):
+    """Camera at z = −1 looking along +z, x_ndc = −x/extent: the plane z = 0 maps
+    (x, y) → pixel ((1 − x/extent)/2·W, (1 − y/extent)/2·H)."""
+    view = np.eye(4)
+    view[2, 3] = 1.0
+    return View(view, orthographic_projection(1.0 / extent, 1.0 / extent, 0.5, 2.0), W, H,
+                viewport(W, H), True, 0.5, 2.0)
+
+
+def _triangles_scene(tris):
+    """A scene of one mesh with the given world triangles (F, 3, 3) in the z = 0 plane."""
+    from pbr.raster.geometry import Geometry
+    P = np.asarray(tris, np.float64).reshape(-1, 3)
+    F = np.arange(len(P)).reshape(-1, 3).astype(np.uint32)
+
+    def f32(a):
+        return jt.Float(np.ascontiguousarray(a, np.float32))
+    n = len(F)
+    return Geometry(jt.Array3f(f32(P[:, 0]), f32(P[:, 1]), f32(P[:, 2])), dr.zeros(jt.Array3f, len(P)),
+                    dr.zeros(jt.Array2f, len(P)), jt.UInt32(F.ravel()), jt.UInt32(np.zeros(n, np.uint32)),
+                    jt.UInt32(np.arange(n, dtype=np.uint32)), jt.Bool(np.zeros(n, bool)),
+                    jt.Bool(np.zeros(n, bool)), jt.Bool(np.zeros(n, bool)), len(P), n, F, P.astype(np.float32))
+
+
+def _draw(geom, view, samples):
+    tris = assemble(geom, view)
+    zb = ZBuffer(view.width, view.height, samples, view.reversed_depth)
+    draw(tris, zb, msaa.pattern(samples), view.z_range)
+    return zb
+
+
+def test_top_left_rule_covers_shared_edges_exactly_once():
+    # a fan of 8 triangles around the image centre with vertices on pixel-centre lattice points
+    W = H = 16
+    view = _ortho_view(W, H, extent=1.0)
+
+    def world(px, py):     # pixel position → world point on z = 0
+        return [1.0 - 2.0 * px / W, 1.0 - 2.0 * py / H, 0.0]
+    c = (8.5, 8.5)
+    ring = [(2.5, 2.5), (8.5, 1.5), (14.5, 2.5), (14.5, 8.5), (14.5, 14.5), (8.5, 14.5), (2.5, 14.5), (2.5, 8.5)]
+    tris = [[world(*c), world(*ring[k]), world(*ring[(k + 1) % 8])] for k in range(8)]
+    zb = _draw(_triangles_scene(tris), view, 1)
+    hits = np.zeros(W * H, int)
+    for t in range(8):                 # count coverage per triangle, drawing each alone
+        zt = _draw(_triangles_scene([tris[t]]), view, 1)
+        hits += np.asarray(zt.covered())
+    assert hits.max() == 1                            # no sample is covered twice
+    assert np.array_equal(hits == 1, np.asarray(zb.covered()))
+    # inside the fan's hull every centre is covered (no cracks along the 8 shared edges)
+    yy, xx = np.mgrid[0:H, 0:W] + 0.5
+    inner = (xx > 2.5) & (xx < 14.5) & (yy > 2.5) & (yy < 14.5) & (np.abs(xx - 8.5) + 0 < 6)
+    assert np.all(hits.reshape(H, W)[inner & (yy > 3) & (yy < 14) & (xx > 3) & (xx < 14)] == 1)
+
+
+@pytest.mark.parametrize("samples", [1, 4, 8])
+def test_msaa_coverage_matches_the_analytic_area(samples):
+    W = H = 32
+    view = _ortho_view(W, H)
+    rng = np.random.default_rng(5)
+    tri_px = np.array([[4.3, 5.1], [27.7, 9.8], [11.2, 26.4]])     # pixel coordinates
+    e1, e2 = tri_px[1] - tri_px[0], tri_px[2] - tri_px[0]
+    area = 0.5 * abs(e1[0] * e2[1] - e1[1] * e2[0])
+    counts = []
+    for _ in range(64):
+        u = rng.random(2)
+        p = tri_px + u
+        world = [[1.0 - 2.0 * x / W, 1.0 - 2.0 * y / H, 0.0] for x, y in p]
+        zb = _draw(_triangles_scene([world]), view, samples)
+        cov = np.asarray(msaa.coverage(zb.covered(), samples))
+        counts.append(cov.sum())
+    counts = np.array(counts)
+    se = counts.std(ddof=1) / np.sqrt(len(counts))
+    assert abs(counts.mean() - area) < 3 * se + 1e-9, (counts.mean(), area, se)
+    test_msaa_coverage_matches_the_analytic_area.spread[samples] = counts.std()
+    if samples == 4 and 1 in test_msaa_coverage_matches_the_analytic_area.spread:
+        assert counts.std() < 0.6 * test_msaa_coverage_matches_the_analytic_area.spread[1]
+
+
+test_msaa_coverage_matches_the_analytic_area.spread = {}
+
+
+def test_near_plane_clipping_matches_ray_tracing():
+    """A floor that extends behind the camera (clipped against the near plane)."""
+    scene = pbr.load_dict({
+        "type": "scene",
+        "sensor": {"type": "perspective", "fov": 70, "near_clip": 0.05,
+                   "to_world": Transform.lookat([0, 0.3, 0], [0, 0.1, -3], [0, 1, 0]).matrix.tolist(),
+                   "film": {"type": "hdrfilm", "width": 48, "height": 32}},
+        "floor": {"type": "rectangle",
+                  "to_world": (Transform.rotate([1, 0, 0], -90) @ Transform.scale([5, 5, 1])).matrix.tolist()},
+        "wall": {"type": "cube", "to_world": (Transform.translate([0.5, 0.5, -2.0])
+                                              @ Transform.rotate([0, 1, 0], 30)).matrix.tolist()},
+    })
+    frame = rasterize(scene)
+    assert frame.triangles.source is not None and dr.width(frame.triangles.source) > 0   # pieces exist
+    shape, prim = (np.asarray(a) for a in frame.shape_and_prim())
+    si = scene.ray_intersect(centre_rays(scene))
+    same = (shape == np.asarray(si.shape)) & ((prim == np.asarray(si.prim)) | (shape == NO))
+    t_r = np.asarray(frame.source_triangle()).astype(np.int64)
+    t_rt = source_triangle_of_hit(frame, np.asarray(si.shape), np.asarray(si.prim))
+    near = (edge_distance(frame, t_r) < 1e-3) | (edge_distance(frame, t_rt) < 1e-3)
+    assert np.all(same | near), np.nonzero(~(same | near))[0][:10]
+    assert same.mean() > 0.98 and (shape != NO).mean() > 0.5
+
+
+def lit_scene(integrator="direct"):
+    def m(t):
+        return t.matrix.tolist()
+    return pbr.load_dict({
+        "type": "scene",
+        "integrator": {"type": integrator},
+        "sensor": {"type": "perspective", "fov": 45,
+                   "to_world": m(Transform.lookat([2.5, 3.0, 4.5], [0, 0.4, 0], [0, 1, 0])),
+                   "film": {"type": "hdrfilm", "width": 64, "height": 48, "rfilter": {"type": "box"}}},
+        "floor": {"type": "rectangle", "to_world": m(Transform.rotate([1, 0, 0], -90) @ Transform.scale([3, 3, 1])),
+                  "bsdf": {"type": "diffuse", "reflectance": {"type": "rgb", "value": [0.7, 0.6, 0.5]}}},
+        "box": {"type": "cube", "to_world": m(Transform.translate([0, 0.5, 0]) @ Transform.rotate([0, 1, 0], 25)
+                                              @ Transform.scale([0.5, 0.5, 0.5])),
+                "bsdf": {"type": "diffuse", "reflectance": {"type": "rgb", "value": [0.3, 0.5, 0.8]}}},
+        "panel": {"type": "rectangle", "to_world": m(Transform.translate([-1.2, 1.6, 0.6])
+                                                     @ Transform.rotate([1, 0, 0], 70) @ Transform.scale([0.4, 0.3, 1])),
+                  "bsdf": {"type": "diffuse"}},
+        "light": {"type": "point", "position": [-0.8, 3.0, 1.2], "intensity": {"type": "rgb", "value": [8, 8, 8]}},
+    })
+
+
+def test_shadow_mapped_diffuse_lighting_equals_direct_integrator():
+    scene = lit_scene()
+    W, H = scene.sensors[0].film.size
+    img = np.asarray(render(scene, msaa=1, shading="phong", shadows=True,
+                            shadow_settings=ShadowSettings(resolution=1024, bias=1.0, slope_bias=1.5, pcf=1)))
+    ray = centre_rays(scene)
+    rng = scene.sensors[0].sampler.rng(W * H, 0, 0)
+    L, _ = scene.integrator.sample(scene, rng, ray, True)
+    ref = np.stack([np.asarray(c) for c in (L.x, L.y, L.z)], -1).reshape(H, W, 3)
+    # ray-traced visibility of the light per pixel, and the band of 2 px around its boundaries
+    si = scene.ray_intersect(ray)
+    light = scene.emitters[0]
+    it = si.interaction()
+    ds, _ = light.sample_direction(it, dr.zeros(jt.Array2f, W * H), True)
+    lit = ~np.asarray(scene.ray_test(it.spawn_ray_to(ds.p), si.is_valid())).reshape(H, W)
+    band = np.zeros_like(lit)
+    for dy in range(-2, 3):
+        for dx in range(-2, 3):
+            band |= np.roll(np.roll(lit, dy, 0), dx, 1) != lit
+    frame = rasterize(scene)
+    shape, prim = (np.asarray(a) for a in frame.shape_and_prim())
+    same = ((shape == np.asarray(si.shape)) & ((prim == np.asarray(si.prim)) | (shape == NO))).reshape(H, W)
+    check = same & ~band
+    assert check.mean() > 0.8
+    err = np.abs(img - ref) / np.maximum(np.abs(ref), 1e-3)
+    assert err[check].max() < 1e-3, (err[check].max(), np.argwhere(check & (err.max(-1) > 1e-3))[:5])
+    # and the shadows are there: without shadow maps the check fails on the shadowed pixels
+    no_sh = np.asarray(render(scene, msaa=1, shading="phong", shadows=False))
+    assert (np.abs(no_sh - ref)[check].max(-1) > 1e-2).sum() > 30
+
+
+def test_shading_models_and_msaa_render():
+    scene = lit_scene()
+    imgs = {s: np.asarray(render(scene, shading=s, shadows=True)) for s in ("flat", "gouraud", "phong")}
+    for s, a in imgs.items():
+        assert np.isfinite(a).all() and a.mean() > 0.01, s
+    assert np.abs(imgs["flat"] - imgs["phong"]).max() > 0.01
+    m4 = np.asarray(render(scene, msaa=4, shading="phong"))
+    m1 = np.asarray(render(scene, msaa=1, shading="phong"))
+    assert abs(m4.mean() - m1.mean()) < 0.05 * m1.mean()
+    with pytest.raises(ValueError):
+        render(scene, msaa=3)

@@ -78,7 +78,14 @@ def cmd_bench(args) -> int:
     return bench_main(args.rest)
 
 
-PASSTHROUGH = {"compare": cmd_compare, "reference": cmd_reference, "figure": cmd_figure, "bench": cmd_bench}
+def cmd_raster(args) -> int:
+    import pbr  # noqa: F401
+    from pbr.raster.cli import main_raster
+    return main_raster(args.rest)
+
+
+PASSTHROUGH = {"compare": cmd_compare, "reference": cmd_reference, "figure": cmd_figure, "bench": cmd_bench,
+               "raster": cmd_raster}
 
 
 def main(argv=None) -> int:
@@ -100,7 +107,8 @@ def main(argv=None) -> int:
     for name, helptext in (("compare", "compare an image with a reference (Z-test)"),
                            ("reference", "regenerate Mitsuba references"),
                            ("figure", "side-by-side pbr | Mitsuba | z-score figure"),
-                           ("bench", "benchmarks against Mitsuba")):
+                           ("bench", "benchmarks against Mitsuba"),
+                           ("raster", "rasterize a scene: z-buffer, MSAA, Blinn-Phong, shadow maps")):
         sub.add_parser(name, help=helptext + f" (pbr {name} --help)")
     args = ap.parse_args(argv)
     if args.command == "render" and args.spp is not None and args.spp <= 0:

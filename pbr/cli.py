@@ -3,7 +3,9 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
+import threading
 import time
 
 
@@ -17,9 +19,54 @@ def _parse_defines(items):
     return params
 
 
+class _Aborted(Exception):
+    """A stop signal before the render loop began (loading): nothing to save."""
+
+
+class StopSignals:
+    """SIGINT and SIGTERM set ``event``, which the renderer checks between passes; before
+    the render loop runs they stop at once. Exit status 128 + the signal's number."""
+
+    def __init__(self):
+        self.event = threading.Event()
+        self.signum = None
+        self._previous = {}
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self._previous[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def __exit__(self, *exc):
+        for sig, handler in self._previous.items():
+            signal.signal(sig, handler)
+
+    def _handle(self, signum, frame):
+        from pbr import renderer
+        self.signum = signum
+        self.event.set()
+        if not renderer.rendering:
+            raise _Aborted()
+
+    @property
+    def exit_status(self) -> int:
+        return 128 + int(self.signum or signal.SIGINT)
+
+
 def cmd_render(args) -> int:
+    with StopSignals() as stop:
+        try:
+            return _cmd_render(args, stop)
+        except _Aborted:
+            print("pbr: interrupted (nothing written)", file=sys.stderr)
+            return stop.exit_status
+
+
+def _cmd_render(args, stop: StopSignals) -> int:
     import pbr
     from pbr.errors import SceneError
+    from pbr.renderer import RenderInterrupted
     pbr.set_backend(args.backend)
     out = args.output or os.path.splitext(os.path.basename(args.scene))[0] + ".exr"
     if not out.lower().endswith(".exr"):
@@ -29,7 +76,10 @@ def cmd_render(args) -> int:
         t0 = time.perf_counter()
         scene = pbr.load_file(args.scene, **_parse_defines(args.define))
         t1 = time.perf_counter()
-        img = pbr.render(scene, spp=args.spp, seed=args.seed, progress=not args.quiet)
+        img = pbr.render(scene, spp=args.spp, seed=args.seed, progress=not args.quiet, stop=stop.event)
+    except RenderInterrupted as e:
+        print(f"pbr: {e}", file=sys.stderr)
+        return stop.exit_status
     except (SceneError, FileNotFoundError, ValueError) as e:
         print(f"pbr: error: {e}", file=sys.stderr)
         return 2

@@ -1,7 +1,15 @@
 """Rendering: camera rays for every pixel and sample, integrated and splatted, pass by pass.
 
 The work is cut into passes of at most ``max_lanes`` samples so that indices stay within
-32 bits and memory stays bounded whatever the resolution and sample count.
+32 bits and memory stays bounded whatever the resolution and sample count. Each pass is
+waited for before the next is traced (Dr.Jit's ``eval`` only queues it): the progress bar
+counts finished samples, at most one pass is in flight, and a stop request (Ctrl-C,
+``stop=``) is honoured between passes. Passes are sized to take about ``PASS_SECONDS``.
+
+Passes run in sweeps: a sweep adds the same number of samples to every pixel, in blocks of
+pixels when one pass cannot hold them all. Sample j of pixel q draws from the same random
+stream whatever pass it falls in, and the film sums in fixed point, so the image does not
+depend on the passes.
 """
 from __future__ import annotations
 
@@ -15,6 +23,8 @@ import drjit as dr
 from . import jit as jt
 
 DEFAULT_MAX_LANES = int(os.environ.get("PBR_MAX_LANES", 1 << 22))
+PASS_SECONDS = float(os.environ.get("PBR_PASS_SECONDS", 0.5))   # target wall time of a pass
+FIRST_PASS_LANES = 1 << 16
 
 
 @dataclass(frozen=True)
@@ -26,44 +36,105 @@ class Pass:
     sample_start: int = 0   # index (within its pixel) of the pass's first sample of each pixel
 
 
-def plan_passes(n_pixels: int, spp: int, max_lanes: int = DEFAULT_MAX_LANES) -> list[Pass]:
-    """Split n_pixels × spp samples into passes of ≤ max_lanes lanes (pixel blocks × spp chunks)."""
+@dataclass
+class Progress:
+    """Samples done: every pixel has ``spp_done``; pixels [0, sweep_pixels) of the sweep under
+    way (``sweep_spp`` samples per pixel; 0: none under way) have sweep_spp more."""
+    spp_done: int = 0
+    sweep_spp: int = 0
+    sweep_pixels: int = 0
+
+    def next_pass(self, index: int, n_pixels: int, spp: int, lanes: int) -> Pass:
+        """The next pass of at most ``lanes`` samples (at least one pixel's sweep chunk)."""
+        if self.sweep_spp == 0:
+            block = min(n_pixels, lanes)
+            self.sweep_spp = max(1, min(spp - self.spp_done, lanes // block))
+        count = max(1, min(n_pixels - self.sweep_pixels, lanes // self.sweep_spp))
+        return Pass(index, self.sweep_pixels, count, self.sweep_spp, self.spp_done)
+
+    def advance(self, p: Pass, n_pixels: int) -> None:
+        self.sweep_pixels += p.pixel_count
+        if self.sweep_pixels == n_pixels:
+            self.spp_done += self.sweep_spp
+            self.sweep_spp = self.sweep_pixels = 0
+
+    def samples(self, n_pixels: int) -> int:
+        return n_pixels * self.spp_done + self.sweep_pixels * self.sweep_spp
+
+
+def _check_plan(n_pixels: int, spp: int, max_lanes: int) -> None:
     if n_pixels <= 0 or spp <= 0:
         raise ValueError(f"nothing to render: {n_pixels} pixels × {spp} spp")
     if max_lanes < 1 or max_lanes >= 1 << 32:
         raise ValueError(f"max_lanes must be in [1, 2^32), got {max_lanes}")
-    block = min(n_pixels, max_lanes)                     # pixels per pass
-    spp_chunk = max(1, min(spp, max_lanes // block))     # samples per pixel per pass
-    passes = []
-    for start in range(0, n_pixels, block):
-        count = min(block, n_pixels - start)
-        done = 0
-        while done < spp:
-            s = min(spp_chunk, spp - done)
-            passes.append(Pass(len(passes), start, count, s, done))
-            done += s
+
+
+def plan_passes(n_pixels: int, spp: int, max_lanes: int = DEFAULT_MAX_LANES) -> list[Pass]:
+    """The passes of ≤ max_lanes lanes (sweeps of pixel blocks × spp chunks) that render
+    n_pixels × spp samples when every pass may take max_lanes."""
+    _check_plan(n_pixels, spp, max_lanes)
+    progress, passes = Progress(), []
+    while progress.spp_done < spp:
+        passes.append(progress.next_pass(len(passes), n_pixels, spp, max_lanes))
+        progress.advance(passes[-1], n_pixels)
     return passes
+
+
+def next_lanes(lanes: int, seconds: float, max_lanes: int) -> int:
+    """Lanes for the next pass so that it takes about PASS_SECONDS: ∝ 1/seconds, changed by
+    at most 4× a pass (the first pass includes compiling the kernel), within [1, max_lanes]."""
+    factor = 4.0 if seconds <= 0 else min(4.0, max(0.25, PASS_SECONDS / seconds))
+    return max(1, min(max_lanes, int(lanes * factor)))
+
+
+class RenderInterrupted(Exception):
+    """The render stopped at a stop request, after ``spp_done`` of ``spp`` samples per pixel
+    (a checkpoint, if asked for, holds them)."""
+
+    def __init__(self, spp_done: int, spp: int):
+        super().__init__(f"interrupted after {spp_done} of {spp} samples")
+        self.spp_done, self.spp = spp_done, spp
 
 
 @dataclass
 class RenderStats:
     seconds: float
-    samples: int
+    samples: int       # rendered by this call
     passes: int
     nonfinite: int
+    spp: int = 0       # samples per pixel of the image
 
     @property
     def samples_per_second(self) -> float:
         return self.samples / self.seconds if self.seconds > 0 else float("nan")
 
 
+rendering = False      # True while render() runs (the CLI's signal handler asks)
+
+
+def _stop_requested(stop) -> bool:
+    if stop is None:
+        return False
+    return bool(stop.is_set() if hasattr(stop, "is_set") else stop())
+
+
 def render(scene, spp: int | None = None, seed: int = 0, sensor: int = 0, progress: bool | None = None,
-           max_lanes: int = DEFAULT_MAX_LANES, integrator=None):
+           max_lanes: int = DEFAULT_MAX_LANES, integrator=None, stop=None):
     """Render ``scene`` with its integrator; returns a pbr.image.Image (channels from the integrator).
 
     spp defaults to the sensor's sampler ``sample_count``; ``seed`` decorrelates renders.
-    Statistics of the last render are in ``render.last_stats``.
+    ``stop``: a threading.Event (or a function) checked between passes; once set, render
+    raises RenderInterrupted. Statistics of the last render are in ``render.last_stats``.
     """
+    global rendering
+    rendering = True
+    try:
+        return _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop)
+    finally:
+        rendering = False
+
+
+def _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop):
     from .image import Image
     if not 0 <= sensor < len(scene.sensors):
         raise IndexError(f"sensor index {sensor} out of range: the scene has {len(scene.sensors)} sensors")
@@ -76,42 +147,42 @@ def render(scene, spp: int | None = None, seed: int = 0, sensor: int = 0, progre
     film = cam.film
     width, height = film.size
     (ox, oy), (sw, sh) = film.sample_window()     # crop, grown by the filter border if sample_border
+    n_pixels = sw * sh
+    _check_plan(n_pixels, spp, max_lanes)
     box = film.rfilter.is_box
     channels = integ.channels()
     film.prepare(len(channels), spp)
-    passes = plan_passes(sw * sh, spp, max_lanes)
+    done = Progress()
+    total = n_pixels * spp
     if progress is None:
-        progress = len(passes) > 4 and os.environ.get("PBR_PROGRESS", "1") != "0"
+        progress = total > 4 * FIRST_PASS_LANES and os.environ.get("PBR_PROGRESS", "1") != "0"
     bar = None
     if progress:
         from tqdm import tqdm
-        bar = tqdm(total=sw * sh * spp, unit="spl", unit_scale=True, desc="render", leave=False)
+        # smoothing 0: the rate shown is samples done / time, as in the final statistics
+        bar = tqdm(total=total, unit="spl", unit_scale=True, desc="render", leave=False, smoothing=0)
+    lanes = min(max_lanes, FIRST_PASS_LANES)
+    n_passes = 0
     t0 = time.perf_counter()
-    for p in passes:
-        n = p.pixel_count * p.spp
-        # opaque: kernel parameters, so that every pass runs the same compiled kernel
-        chunk, first_pixel, first_sample = (dr.opaque(jt.UInt32, v) for v in (p.spp, p.pixel_start, p.sample_start))
-        idx = dr.arange(jt.UInt32, n)
-        pixel = first_pixel + idx // chunk
-        row = pixel // sw
-        x = jt.Float(pixel - row * sw) + ox
-        y = jt.Float(row) + oy
-        # sample j of pixel q draws from stream j·(pixels) + q, whatever pass it falls in
-        sample = first_sample + (idx - (pixel - first_pixel) * chunk)
-        rng = cam.sampler.rng(n, seed, 0, lanes=jt.UInt64(sample) * (sw * sh) + jt.UInt64(pixel))
-        pos = jt.Array2f(x + rng.next_float32(), y + rng.next_float32())
-        aperture = jt.Array2f(rng.next_float32(), rng.next_float32())
-        ray, weight = cam.sample_ray(jt.Array2f(pos.x / width, pos.y / height), aperture)
-        values = integ.sample_channels(scene, rng, ray, weight, True)
-        # a box filter only needs the pixel: integer positions avoid x + u rounding into the next pixel
-        film.put(jt.Array2f(x, y) if box else pos, values, coalesce=p.spp >= 4)
-        dr.eval()
+    try:
+        while done.spp_done < spp:
+            if _stop_requested(stop):
+                raise RenderInterrupted(done.spp_done, spp)
+            p = done.next_pass(n_passes, n_pixels, spp, lanes)
+            t_pass = time.perf_counter()
+            _render_pass(scene, cam, integ, film, p, seed, (ox, oy), (sw, sh), box)
+            dr.sync_thread()          # the pass has run: its samples are done
+            seconds = time.perf_counter() - t_pass
+            done.advance(p, n_pixels)
+            n_passes += 1
+            if 2 * p.pixel_count * p.spp >= lanes:     # a sweep's small remainder says little
+                lanes = next_lanes(lanes, seconds * lanes / (p.pixel_count * p.spp), max_lanes)
+            if bar is not None:
+                bar.update(p.pixel_count * p.spp)
+    finally:
         if bar is not None:
-            bar.update(n)
-    dr.sync_thread()
+            bar.close()
     seconds = time.perf_counter() - t0
-    if bar is not None:
-        bar.close()
     nonfinite = int(getattr(film, "nonfinite_count", 0))
     if nonfinite:
         warnings.warn(f"{nonfinite} non-finite sample values were dropped from the film", RuntimeWarning)
@@ -119,10 +190,34 @@ def render(scene, spp: int | None = None, seed: int = 0, sensor: int = 0, progre
     if clamped:
         warnings.warn(f"{clamped} samples had a value beyond the film's fixed-point range "
                       f"±{film.max_value:g} and were clamped to it", RuntimeWarning)
-    render.last_stats = RenderStats(seconds, sw * sh * spp, len(passes), nonfinite)
+    render.last_stats = RenderStats(seconds, total, n_passes, nonfinite, spp)
     img = Image(film.develop(), tuple(channels), metadata={"pbr_spp": int(spp)})
     img.spp = spp
     return img
+
+
+def _render_pass(scene, cam, integ, film, p: Pass, seed: int, offset, window, box: bool) -> None:
+    """Trace, integrate and splat the samples of pass ``p`` (queued: runs at the dr.eval())."""
+    (ox, oy), (sw, sh) = offset, window
+    width, height = film.size
+    n = p.pixel_count * p.spp
+    # opaque: kernel parameters, so that every pass runs the same compiled kernel
+    chunk, first_pixel, first_sample = (dr.opaque(jt.UInt32, v) for v in (p.spp, p.pixel_start, p.sample_start))
+    idx = dr.arange(jt.UInt32, n)
+    pixel = first_pixel + idx // chunk
+    row = pixel // sw
+    x = jt.Float(pixel - row * sw) + ox
+    y = jt.Float(row) + oy
+    # sample j of pixel q draws from stream j·(pixels) + q, whatever pass it falls in
+    sample = first_sample + (idx - (pixel - first_pixel) * chunk)
+    rng = cam.sampler.rng(n, seed, 0, lanes=jt.UInt64(sample) * (sw * sh) + jt.UInt64(pixel))
+    pos = jt.Array2f(x + rng.next_float32(), y + rng.next_float32())
+    aperture = jt.Array2f(rng.next_float32(), rng.next_float32())
+    ray, weight = cam.sample_ray(jt.Array2f(pos.x / width, pos.y / height), aperture)
+    values = integ.sample_channels(scene, rng, ray, weight, True)
+    # a box filter only needs the pixel: integer positions avoid x + u rounding into the next pixel
+    film.put(jt.Array2f(x, y) if box else pos, values, coalesce=p.spp >= 4)
+    dr.eval()
 
 
 render.last_stats = None

@@ -15,6 +15,23 @@ Two tests decide; both work in CIE XYZ, where the reference's per-sample varianc
    integrator) when given, else the reference's, both floored at 1e-4 like Mitsuba's.
    Every p must exceed the Sidak-corrected alpha = 0.01 over all (blocks + 1) x 3 tests.
 
+With a filter that has negative lobes (mitchell, catmullrom, lanczos) test 1 is not valid:
+Mitsuba's ``moment`` variance m2 - m1² weights the squared deviations by the signed filter
+weights w, which cancel at edges, so Mitsuba's own render at another seed fails it in
+0.3-0.8 % of pixel-channels. A pixel is then the weighted mean I = Σ w f / Σ w of its
+samples, whose variance (delta method, independent samples) is
+
+    Var I ≈ Σ w² (f - I)² / (Σ w)² = s² · Σ w² / (Σ w)²,   s² = Σ w² (f - I)² / Σ w²
+
+(Σ w² / (Σ w)² = 1/spp for the box filter). It treats the samples as independent over the
+footprint; with a fixed number per pixel (as both renderers place them) it can only
+overestimate (by up to 1.6x next to a Lanczos edge, tests/test_rfilter_reference.py), where
+m2 - m1² underestimates by up to 0.6x. pbr measures both factors for its own render
+(:func:`pixel_variance`; a second render with the squared filter w², same samples, gives
+the Σ w² sums), and test 1 then takes ``z = |mean - ref| / sqrt(V (1 + spp / spp_ref))``
+with V = max(s², 1e-4) Σ w² / (Σ w)², the reference's own variance included; the same
+alpha and pass fraction.
+
 Reported besides, not tested: relMSE = mean((img - ref)^2 / (ref^2 + 1e-2)) over RGB
 pixel-channels, and mean FLIP (flip-evaluator, 'LDR') between the sRGB encodings of the
 images clipped to [0, 1].
@@ -48,6 +65,29 @@ XYZ = "XYZ"
 
 
 @dataclass
+class PixelVariance:
+    """The variance of each pixel's estimate, V = sample_var · inv_neff (see the module
+    docstring): for images whose pixels are weighted means with signed weights."""
+    sample_var: np.ndarray   # (H, W, 3) XYZ: Σ w² (f - I)² / Σ w²
+    inv_neff: np.ndarray     # (H, W): Σ w² / (Σ w)², inf where Σ w = 0
+
+
+def pixel_variance(mean_rgb, weight_sum, sq_mean_rgb, sq_m2_xyz, sq_weight_sum) -> PixelVariance:
+    """From a render with filter w (pixel means I in RGB, Σ w) and one of the same samples
+    with w² and pbr's ``moment`` channels (m1' = Σ w² f / Σ w² in RGB, m2' = Σ w² f² / Σ w²
+    in XYZ, Σ w²): s² = m2' - 2 I m1' + I² (in XYZ), clamped at 0 where rounding makes it
+    negative, and Σ w² / (Σ w)²."""
+    mu = rgb_to_xyz(mean_rgb)
+    m1 = rgb_to_xyz(sq_mean_rgb)
+    s2 = np.maximum(np.asarray(sq_m2_xyz, np.float64) - 2.0 * mu * m1 + mu * mu, 0.0)
+    w = np.asarray(weight_sum, np.float64)
+    w2 = np.asarray(sq_weight_sum, np.float64)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv_neff = np.where(w != 0, w2 / np.square(w), np.inf)
+    return PixelVariance(sample_var=s2, inv_neff=inv_neff)
+
+
+@dataclass
 class ComparisonResult:
     """Outcome of :func:`compare`; ``str()`` gives a readable report."""
     passed: bool
@@ -64,6 +104,7 @@ class ComparisonResult:
     spp: int
     reference_spp: int
     messages: list[str] = field(default_factory=list)
+    weighted: bool = False       # test 1 used the weighted-mean variance (pixel_var)
     # Per-pixel and per-block data for write_diagnostics().
     pixel_p: np.ndarray = field(default=None, repr=False)       # (H, W, 3), X Y Z
     block_z: np.ndarray = field(default=None, repr=False)       # (rows, cols, 3), X Y Z
@@ -75,10 +116,11 @@ class ComparisonResult:
     def __str__(self) -> str:
         h, w = self.image_rgb.shape[:2]
         nb = self.block_z.shape[0] * self.block_z.shape[1]
+        pixel_test = "weighted-mean variance" if self.weighted else "Mitsuba's"
         lines = [
             f"{'PASS' if self.passed else 'FAIL'}: {w}x{h} image at {self.spp} spp vs reference "
             f"at {self.reference_spp} spp",
-            f"  per-pixel Z-test (Mitsuba's): {100 * self.pixel_fraction:.3f} % of pixel-channels "
+            f"  per-pixel Z-test ({pixel_test}): {100 * self.pixel_fraction:.3f} % of pixel-channels "
             f"pass (need {100 * self.pixel_threshold:.2f} %), alpha = {self.pixel_alpha:.3g} "
             f"(Sidak over {h * w} pixels), min p = {self.pixel_p_min:.3g}",
             f"  block means ({self.block_z.shape[0]}x{self.block_z.shape[1]} blocks + whole "
@@ -96,12 +138,14 @@ class ComparisonResult:
 
 def compare(image: np.ndarray, spp: int, reference: Reference | str | os.PathLike,
             image_var: np.ndarray | None = None, blocks: tuple[int, int] = DEFAULT_BLOCKS,
-            flip: bool = True) -> ComparisonResult:
+            flip: bool = True, pixel_var: PixelVariance | None = None) -> ComparisonResult:
     """Compare ``image`` (linear RGB, (H, W, 3)) rendered at ``spp`` samples per pixel with
     a reference (a folder or a loaded :class:`pbr.reference.Reference`).
 
     ``image_var``: the image's own per-sample variance in XYZ, (H, W, 3) (see
     :func:`xyz_variance_bound` for RGB moments); used by the block test only.
+    ``pixel_var``: the variance of the image's pixel estimates (:func:`pixel_variance`); test
+    1 then uses it instead of the reference's variance / spp (filters with negative lobes).
     """
     ref = reference if isinstance(reference, Reference) else load_reference(reference)
     ref_spp = reference_spp(ref)
@@ -116,9 +160,19 @@ def compare(image: np.ndarray, spp: int, reference: Reference | str | os.PathLik
         image_var = np.maximum(image_var, VAR_FLOOR)
     xyz = rgb_to_xyz(rgb)
 
-    # 1. Mitsuba's per-pixel Z-test.
+    # 1. Mitsuba's per-pixel Z-test, or the same with the weighted-mean variance.
     h, w = rgb.shape[:2]
-    pixel_p = two_sided_p(np.abs(xyz - ref.mean_xyz) * np.sqrt(spp / ref_var))
+    if pixel_var is None:
+        pixel_p = two_sided_p(np.abs(xyz - ref.mean_xyz) * np.sqrt(spp / ref_var))
+    else:
+        if (np.shape(pixel_var.sample_var) != rgb.shape
+                or np.shape(pixel_var.inv_neff) != rgb.shape[:2]):
+            raise ValueError(f"compare: pixel_var has shapes {np.shape(pixel_var.sample_var)}, "
+                             f"{np.shape(pixel_var.inv_neff)}; the image {rgb.shape}")
+        finite &= _check_finite(pixel_var.sample_var, "pixel variance", XYZ, messages)
+        var_mean = (np.maximum(pixel_var.sample_var, VAR_FLOOR) * pixel_var.inv_neff[..., None]
+                    * (1.0 + spp / ref_spp))
+        pixel_p = two_sided_p(np.abs(xyz - ref.mean_xyz) / np.sqrt(var_mean))
     pixel_alpha = sidak(PIXEL_ALPHA, h * w)
     pixel_ok = pixel_p > pixel_alpha  # NaN fails
     pixel_fraction = float(np.mean(pixel_ok))
@@ -162,6 +216,7 @@ def compare(image: np.ndarray, spp: int, reference: Reference | str | os.PathLik
         block_p_min=float(np.min(np.concatenate([block_p.ravel(), whole_p]))),
         block_alpha=block_alpha, whole_z=whole_z, whole_rel=whole_rel, relmse=relmse,
         flip=flip_mean, spp=int(spp), reference_spp=ref_spp, messages=messages,
+        weighted=pixel_var is not None,
         pixel_p=pixel_p, block_z=block_z, block_rows=rows, block_cols=cols,
         image_rgb=rgb, reference_rgb=ref.mean_rgb)
 

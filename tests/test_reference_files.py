@@ -58,7 +58,11 @@ def test_reference_images_are_valid(name, mi):
     assert np.isfinite(r.mean_rgb).all() and np.isfinite(r.var_xyz).all()
     assert (r.var_xyz >= 0).all()
     # Radiance is non-negative; the XYZ of a non-negative RGB has Y >= 0 (rounding: 1e-6).
-    assert (r.mean_xyz[..., 1] >= -1e-6).all()
+    # Not so through a filter with negative lobes: it rings below 0 next to bright edges.
+    if not (r.mean_xyz[..., 1] >= -1e-6).all():
+        import pbr
+        scene = pbr.load_file(str(ref.scene_dir(name) / ref.SCENE_FILE))
+        assert scene.sensors[0].film.rfilter.has_negative_lobes, f"{name}: negative radiance"
     assert r.mean_rgb.max() > 0, "an all-black reference tests nothing"
 
 

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 import pbr
-from pbr.compare import compare, write_diagnostics
+from pbr.compare import compare, pixel_variance, write_diagnostics
+from pbr.film.rfilter import SquaredFilter
 from pbr.integrators.moment import RGB_TO_XYZ, MomentIntegrator
 from pbr.reference import REFERENCE_SCENES, scenes_with_reference
 
@@ -30,8 +31,25 @@ def render_with_variance(scene, spp, seed, integrator=None):
     return mean, np.maximum(m2 - mean_xyz ** 2, 0.0), img
 
 
-def check(name, mean, spp, var, label=""):
-    result = compare(mean, spp, REFERENCE_SCENES / name, image_var=var)
+def render_with_pixel_variance(scene, spp, seed, integrator=None):
+    """render_with_variance, and the variance of each pixel's weighted mean
+    (pbr.compare.pixel_variance) from a second render of the same samples with the
+    squared filter w², which accumulates Σw², Σw²·f and Σw²·f²."""
+    film = scene.sensors[0].film
+    mean, var, img = render_with_variance(scene, spp, seed, integrator)
+    w_sum = film.weights()
+    base = film.rfilter
+    film.rfilter = SquaredFilter(base)
+    try:
+        _, _, sq = render_with_variance(scene, spp, seed, integrator)
+        w2_sum = film.weights()
+    finally:
+        film.rfilter = base
+    return mean, var, img, pixel_variance(mean, w_sum, sq[..., :3], sq[..., 3:6], w2_sum)
+
+
+def check(name, mean, spp, var, label="", pixel_var=None):
+    result = compare(mean, spp, REFERENCE_SCENES / name, image_var=var, pixel_var=pixel_var)
     if not result.passed:
         write_diagnostics(result, ARTIFACTS / (name + label))
     return result
@@ -44,9 +62,13 @@ SCENES = scenes_with_reference()
 def test_matches_mitsuba(name):
     scene = pbr.load_file(str(REFERENCE_SCENES / name / "scene.xml"))
     spp = spp_for(name)
-    mean, var, raw = render_with_variance(scene, spp, seed=7)
+    pixel_var = None
+    if scene.sensors[0].film.rfilter.has_negative_lobes:     # Mitsuba's Z-test is invalid
+        mean, var, raw, pixel_var = render_with_pixel_variance(scene, spp, seed=7)
+    else:
+        mean, var, raw = render_with_variance(scene, spp, seed=7)
     assert np.all(np.isfinite(raw)), f"{name}: non-finite pixels"
-    result = check(name, mean, spp, var)
+    result = check(name, mean, spp, var, pixel_var=pixel_var)
     print(result)
     assert result.passed, str(result)
 

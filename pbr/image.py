@@ -7,12 +7,17 @@ PNG output is linear RGB encoded with the sRGB transfer function. Writes are ato
 """
 from __future__ import annotations
 
+import contextlib
 import io
 import os
+import re
+import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from pbr.errors import SceneError
 from pbr.io import atomic_output, scene_error
 
 _DEFAULT_CHANNELS = {1: ("Y",), 2: ("Y", "A"), 3: ("R", "G", "B"), 4: ("R", "G", "B", "A")}
@@ -218,8 +223,12 @@ def _read_pillow(path) -> Image:
             pixels = np.asarray(im)
     except (OSError, UnidentifiedImageError) as e:
         raise scene_error(name, f"cannot read image: {e}") from None
+    except Exception as e:   # Pillow's decoders also raise SyntaxError, ValueError, zlib.error, ...
+        raise scene_error(name, f"cannot read image: {type(e).__name__}: {e}") from None
     channels = {"L": ("Y",), "LA": ("Y", "A"), "RGB": ("R", "G", "B"), "RGBA": ("R", "G", "B", "A")}[mode]
-    return Image(pixels.astype(np.float32) / 255.0, channels)
+    values = pixels.astype(np.float32)
+    values /= 255.0
+    return Image(values, channels)
 
 
 def read_exr(path) -> Image:
@@ -233,19 +242,74 @@ def read_exr(path) -> Image:
     name = os.fspath(path)
     if not os.path.isfile(name):
         raise scene_error(name, "image file not found")
-    try:
-        with OpenEXR.File(name, separate_channels=True) as f:
-            if len(f.parts) != 1:
-                raise scene_error(name, f"multi-part EXR files ({len(f.parts)} parts) are not supported")
-            planes = {c: ch.pixels for c, ch in f.channels().items()}
-            sampling = {c: (ch.xSampling, ch.ySampling) for c, ch in f.channels().items()}
-    except (RuntimeError, OSError) as e:   # what OpenEXR raises for unreadable files
-        raise scene_error(name, f"cannot read EXR file: {e}") from None
+    # OpenEXR's module reports damaged pixel data on stdout (the library on stderr) and
+    # returns the planes anyway: its output is captured, and any report is an error.
+    with _captured_output() as report:
+        try:
+            with OpenEXR.File(name, header_only=True) as f:
+                if len(f.parts) != 1:
+                    raise scene_error(name, f"multi-part EXR files ({len(f.parts)} parts) are not supported")
+                _check_exr_size(name, f.header())
+            with OpenEXR.File(name, separate_channels=True) as f:
+                planes = {c: ch.pixels for c, ch in f.channels().items()}
+                sampling = {c: (ch.xSampling, ch.ySampling) for c, ch in f.channels().items()}
+        except SceneError:
+            raise
+        except Exception as e:   # RuntimeError for unreadable files; also UnicodeDecodeError, ...
+            raise scene_error(name, f"cannot read EXR file: {e}") from None
+    damaged = [line for line in report.text.splitlines() if "Exception" in line or "ERR" in line]
+    if damaged:
+        raise scene_error(name, f"cannot read EXR pixel data: {damaged[0].strip()}")
     subsampled = [c for c, s in sampling.items() if s != (1, 1)]
     if subsampled:
         raise scene_error(name, f"subsampled EXR channels are not supported: {', '.join(subsampled)}")
     names = sorted(planes, key=_channel_order)
     return Image(np.stack([planes[c].astype(np.float32) for c in names], axis=-1), names)
+
+
+#: Deflate expands at most ~1032:1; no compressed EXR holds more float32 samples per file byte.
+_EXR_MAX_RATIO = 1100
+_EXR_SMALL = 1 << 26                 # samples any file may claim (256 MiB of float32)
+
+
+def _check_exr_size(name: str, header: dict) -> None:
+    """Refuse a data window the file cannot hold before its planes are allocated."""
+    (x0, y0), (x1, y1) = (np.asarray(c, dtype=np.int64) for c in header["dataWindow"])
+    width, height, channels = int(x1 - x0 + 1), int(y1 - y0 + 1), len(header.get("channels", ()))
+    if width <= 0 or height <= 0:
+        raise scene_error(name, f"EXR data window {width} x {height} is empty")
+    samples = width * height * max(channels, 1)
+    if samples > _EXR_SMALL + _EXR_MAX_RATIO * os.path.getsize(name):
+        raise scene_error(name, f"EXR data window {width} x {height} with {channels} channels needs more "
+                                f"pixel data than the file can hold (truncated, or a corrupt header?)")
+
+
+class _Captured:
+    text = ""
+
+
+@contextlib.contextmanager
+def _captured_output():
+    """Capture what C code writes to file descriptors 1 and 2 (``.text`` after the block)."""
+    import ctypes
+    report = _Captured()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    libc = ctypes.CDLL(None)
+    saved = os.dup(1), os.dup(2)
+    with tempfile.TemporaryFile() as tmp:
+        os.dup2(tmp.fileno(), 1)
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield report
+        finally:
+            libc.fflush(None)
+            os.dup2(saved[0], 1)
+            os.dup2(saved[1], 2)
+            os.close(saved[0])
+            os.close(saved[1])
+            tmp.seek(0)
+            report.text = tmp.read().decode("utf-8", errors="replace")
 
 
 def _channel_order(name: str):
@@ -283,15 +347,30 @@ def read_hdr(path) -> Image:
             if channels is None:
                 raise scene_error(name, f"unknown Radiance format {line!r}")
         elif line.startswith("EXPOSURE="):
-            exposure *= float(line[9:])
+            try:
+                value = float(line[9:])
+            except ValueError:
+                value = 0.0
+            if not (np.isfinite(value) and value > 0):
+                raise scene_error(name, f"bad Radiance header line {line[:40]!r} (a positive number)")
+            exposure *= value
     end = data.find(b"\n", pos)
-    words = data[pos:end].decode("latin-1").split()
-    if len(words) != 4 or words[0] != "-Y" or words[2] != "+X" or not (words[1] + words[3]).isdigit():
-        raise scene_error(name, f"unsupported Radiance resolution line {' '.join(words)!r} "
+    words = data[pos:end if end >= 0 else len(data)].decode("latin-1").split()
+    if (len(words) != 4 or words[0] != "-Y" or words[2] != "+X"
+            or not all(re.fullmatch("[0-9]+", w) for w in (words[1], words[3]))):
+        raise scene_error(name, f"unsupported Radiance resolution line {' '.join(words)[:60]!r} "
                                 f"(only '-Y <height> +X <width>')")
     if channels is None:
         raise scene_error(name, "Radiance header has no FORMAT line")
     height, width = int(words[1]), int(words[3])
+    if height == 0 or width == 0:
+        raise scene_error(name, f"Radiance image of {width} x {height} pixels")
+    # A scanline takes 4 bytes per pixel, or run-length encoded at least 4 + 4 * 2 bytes per
+    # 127 pixels: refuse sizes the rest of the file cannot hold before allocating them.
+    smallest = 4 + 8 * -(-width // 127) if 8 <= width < 0x8000 else 4 * width
+    if height * smallest > len(data) - end - 1:
+        fit = (len(data) - end - 1) // smallest
+        raise scene_error(name, f"file ends in scanline {fit} of {height} (truncated?)")
     rgbe = _decode_rgbe_scanlines(name, data, end + 1, height, width)
     scale = np.where(rgbe[:, :, 3] > 0, np.ldexp(1.0, rgbe[:, :, 3].astype(np.int32) - 136), 0.0) / exposure
     return Image(rgbe[:, :, :3] * scale[:, :, None], channels)

@@ -144,6 +144,14 @@ def _read_binary(name: str, data: bytes, offset: int, elements: list[_Element], 
 
 
 def _read_binary_element(name, data, offset, el: _Element, order):
+    # Every record takes at least its scalars and list lengths: a count the rest of the
+    # file cannot hold is refused before anything is allocated for it.
+    smallest = sum(np.dtype(p.count_type or p.type).itemsize for p in el.properties)
+    if smallest == 0:                      # no properties: records of zero bytes
+        return {}, offset
+    if el.count > (len(data) - offset) // smallest:
+        raise scene_error(name, f"file ends inside {el.name} {(len(data) - offset) // smallest} "
+                                f"of {el.count} (truncated, or a wrong count in the header?)")
     # Fast path: lists as long as in the first record, everywhere. One structured view.
     sizes = _first_record_list_sizes(data, offset, el, order)
     if sizes is not None:
@@ -184,6 +192,8 @@ def _first_record_list_sizes(data, offset, el, order) -> dict[str, int] | None:
             offset += ct.itemsize + sizes[p.name] * np.dtype(p.type).itemsize
         else:
             offset += np.dtype(p.type).itemsize
+        if sizes.get(p.name, 0) < 0 or offset > len(data):   # a negative or too long first list
+            return None
     return sizes
 
 

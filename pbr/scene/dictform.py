@@ -17,7 +17,7 @@ import numpy as np
 from .. import registry
 from ..errors import SceneError
 from . import spectrum as spectra
-from .properties import Document, Entry, SceneNode, resolve_references
+from .properties import MAX_DEPTH, Document, Entry, SceneNode, resolve_references
 from .transform import Transform
 
 
@@ -36,7 +36,14 @@ def _where(key_path: str, key: str) -> str:
     return f"{key_path}[{key!r}]"
 
 
-def _node(d: dict, doc: Document, key_path: str, id_path: str, parent: SceneNode | None) -> SceneNode:
+def _node(d: dict, doc: Document, key_path: str, id_path: str, parent: SceneNode | None,
+          enclosing: tuple[int, ...] = ()) -> SceneNode:
+    """``enclosing``: ids of the dicts this one is nested in (a dict may contain itself)."""
+    if id(d) in enclosing:
+        raise SceneError("the dict contains itself", key_path)
+    if len(enclosing) >= MAX_DEPTH:
+        raise SceneError(f"plugin dicts nested more than {MAX_DEPTH} levels deep", key_path)
+    enclosing += (id(d),)
     plugin_type = d.get("type", "scene" if parent is None else None)
     if not isinstance(plugin_type, str):
         raise SceneError(f"a plugin dict needs a 'type' string, got {plugin_type!r}", key_path)
@@ -73,14 +80,16 @@ def _node(d: dict, doc: Document, key_path: str, id_path: str, parent: SceneNode
                              f"use '_'", where)
         child_path = f"{id_path}.{key}" if id_path else key
         if isinstance(value, dict):
-            _child_dict(node, key, value, doc, where, child_path)
+            _child_dict(node, key, value, doc, where, child_path, enclosing)
         else:
             node.add(key, _value(key, value, doc, where))
     return node
 
 
-def _child_dict(node: SceneNode, key: str, value: dict, doc: Document, where: str, child_path: str) -> None:
+def _child_dict(node: SceneNode, key: str, value: dict, doc: Document, where: str, child_path: str,
+                enclosing: tuple[int, ...]) -> None:
     kind = value.get("type")
+    kind = kind if isinstance(kind, str) else None      # _node rejects a missing or odd type
     if kind == "ref":
         _only_keys(value, ("type", "id"), where)
         if not isinstance(value.get("id"), str):
@@ -103,7 +112,7 @@ def _child_dict(node: SceneNode, key: str, value: dict, doc: Document, where: st
             raise SceneError(f"folder '{value['path']}' not found", where)
         doc.add_search_path(folder)
     else:
-        child = _node(value, doc, where, child_path, node)
+        child = _node(value, doc, where, child_path, node, enclosing)
         node.add(key, Entry("object", child, where))
 
 
@@ -160,11 +169,11 @@ def _number_array(value, where: str, what: str) -> np.ndarray:
 def _spectrum(value: dict, doc: Document, where: str) -> spectra.Spectrum:
     keys = set(value) - {"type"}
     if len(keys) != 1 or not keys <= {"value", "filename"}:
-        raise SceneError(f"a spectrum dict needs exactly one of 'value' or 'filename', got {sorted(keys)}", where)
+        raise SceneError(f"a spectrum dict needs exactly one of 'value' or 'filename', got {sorted(keys, key=repr)}", where)
     try:
         if "filename" in value:
             path = doc.resolve(os.fspath(value["filename"]), doc.root_dir)
-            if path is None:
+            if path is None or not os.path.isfile(path):
                 raise SceneError(f"spectrum file '{value['filename']}' not found (searched "
                                  f"{doc.search_list(doc.root_dir)} and Mitsuba's package folder)", where)
             return spectra.read_spd(path)
@@ -174,7 +183,7 @@ def _spectrum(value: dict, doc: Document, where: str) -> spectra.Spectrum:
         return spectra.from_pairs(v)
     except SceneError:
         raise
-    except (TypeError, ValueError) as e:
+    except (TypeError, ValueError, OSError) as e:
         raise SceneError(f"bad spectrum {value.get('value', value.get('filename'))!r}: {e}", where) from None
 
 

@@ -26,7 +26,7 @@ def instantiate(node: SceneNode):
         obj = node.cls(props)
     except SceneError:
         raise
-    except (ValueError, OSError) as e:          # bad input a plugin did not phrase itself
+    except (ValueError, OSError, ArithmeticError) as e:   # bad input a plugin did not phrase itself
         raise SceneError(f"{type(e).__name__}: {e}", node.location) from e
     finally:
         node.building = False

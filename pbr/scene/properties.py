@@ -125,8 +125,14 @@ class SceneNode:
         return [e.value for e in self.entries.values() if e.kind == "object"]
 
 
+#: Objects nested or referenced deeper than this are refused. (Mitsuba has no limit; pbr
+#: builds an object's children recursively, a few Python frames per level.)
+MAX_DEPTH = 64
+
+
 def resolve_references(document: Document) -> None:
-    """Replace every ref entry by the node it names; reject unknown ids and cycles."""
+    """Replace every ref entry by the node it names; reject unknown ids, cycles and
+    object graphs deeper than MAX_DEPTH."""
     for node in document.nodes:
         for entry in node.entries.values():
             if entry.kind != "ref":
@@ -137,23 +143,40 @@ def resolve_references(document: Document) -> None:
                 hint = f"; did you mean {', '.join(repr(c) for c in close)}?" if close else ""
                 raise SceneError(f"reference to unknown id '{entry.value}'{hint}", entry.location)
             entry.kind, entry.value = "object", target
-    state: dict[int, int] = {}                 # id(node) -> 1 visiting, 2 done
+    _check_graph(document)
 
-    def visit(node: SceneNode, path: list[SceneNode]) -> None:
-        mark = state.get(id(node))
-        if mark == 2:
-            return
-        if mark == 1:
-            cycle = path[path.index(node):] + [node]
-            raise SceneError("circular reference: " + " -> ".join(n.id or n.element for n in cycle),
-                             node.location)
-        state[id(node)] = 1
-        for child in node.children():
-            visit(child, path + [node])
-        state[id(node)] = 2
 
-    for node in document.nodes:
-        visit(node, [])
+def _check_graph(document: Document) -> None:
+    """Depth-first over the object graph with an explicit stack (a chain of refs may be
+    long): a node met again while on the stack closes a cycle; a node's height is one
+    more than its children's."""
+    state: dict[int, int] = {}                 # id(node) -> 1 on the stack, 2 done
+    height: dict[int, int] = {}
+    for start in document.nodes:
+        if id(start) in state:
+            continue
+        state[id(start)] = 1
+        stack = [(start, iter(start.children()))]
+        while stack:
+            node, children = stack[-1]
+            child = next(children, None)
+            if child is None:
+                stack.pop()
+                state[id(node)] = 2
+                height[id(node)] = 1 + max((height[id(c)] for c in node.children()), default=0)
+                if height[id(node)] > MAX_DEPTH:
+                    raise SceneError(f"objects nested or referenced more than {MAX_DEPTH} levels deep",
+                                     node.location)
+                continue
+            mark = state.get(id(child))
+            if mark == 1:
+                path = [n for n, _ in stack]
+                cycle = path[path.index(child):] + [child]
+                raise SceneError("circular reference: " + " -> ".join(n.id or n.element for n in cycle),
+                                 child.location)
+            if mark is None:
+                state[id(child)] = 1
+                stack.append((child, iter(child.children())))
 
 
 def _as_array(value, n: int) -> np.ndarray | None:
@@ -364,6 +387,8 @@ class Properties:
         path = self._node.document.resolve(e.value, self._node.scene_dir)
         if path is None:
             self._fail(e, f"file '{e.value}' not found (searched {self._node.document.search_list(self._node.scene_dir)})")
+        if not os.path.isfile(path):
+            self._fail(e, f"'{e.value}' is {path}, a folder, not a file")
         return self._use(e, path)
 
     # -- helpers ------------------------------------------------------------------------------

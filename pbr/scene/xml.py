@@ -21,11 +21,12 @@ import numpy as np
 from .. import registry
 from ..errors import SceneError
 from . import spectrum as spectra
-from .properties import Document, Entry, SceneNode, resolve_references, same_category
+from .properties import MAX_DEPTH, Document, Entry, SceneNode, resolve_references, same_category
 from .transform import Transform
 from .version import V2, Version, parse_version, upgrade_from_v1
 
 MAX_INCLUDE_DEPTH = 15           # as Mitsuba's ParserConfig
+MAX_NESTING = 2 * MAX_DEPTH      # XML elements: objects, and the properties inside them
 _PROPERTY_TAGS = ("float", "integer", "boolean", "string", "point", "vector", "rgb", "spectrum",
                   "transform")
 _OTHER_TAGS = ("ref", "include", "default", "path", "alias")
@@ -60,7 +61,12 @@ class Element:
 
 
 def parse_xml(path: str) -> Element:
-    """The element tree of an XML file; malformed XML raises SceneError with its line."""
+    """The element tree of an XML file; malformed XML raises SceneError with its line.
+
+    Entity declarations are refused (Mitsuba's pugixml ignores the DTD, so a scene cannot
+    use them; refusing them also rules out entity expansion bombs and external entities),
+    and so are elements nested deeper than MAX_NESTING.
+    """
     if not os.path.isfile(path):
         raise SceneError("scene file not found", path)
     root: list[Element] = []
@@ -68,11 +74,19 @@ def parse_xml(path: str) -> Element:
     p = expat.ParserCreate()
 
     def start(tag, attrs):
+        if len(stack) >= MAX_NESTING:
+            raise SceneError(f"elements nested more than {MAX_NESTING} levels deep",
+                             f"{path}:{p.CurrentLineNumber}")
         el = Element(tag, dict(attrs), p.CurrentLineNumber, path)
         (stack[-1].children if stack else root).append(el)
         stack.append(el)
 
+    def entity(name, is_parameter_entity, *_):
+        raise SceneError(f"entity declarations are not supported (<!ENTITY {'% ' * is_parameter_entity}"
+                         f"{name} ...>)", f"{path}:{p.CurrentLineNumber}")
+
     p.StartElementHandler = start
+    p.EntityDeclHandler = entity
     p.EndElementHandler = lambda tag: stack.pop()
     with open(path, "rb") as f:
         try:
@@ -80,6 +94,8 @@ def parse_xml(path: str) -> Element:
         except expat.ExpatError as e:
             raise SceneError(f"malformed XML: {expat.errors.messages[e.code]} (column {e.offset + 1})",
                              f"{path}:{e.lineno}") from None
+        except (LookupError, UnicodeError) as e:    # an encoding="..." Python has no codec for
+            raise SceneError(f"malformed XML: {e}", f"{path}:{p.CurrentLineNumber}") from None
     return root[0]
 
 
@@ -233,7 +249,7 @@ class _Reader:
         _check_attrs(el, required=("filename",), optional=("name",))
         _no_children(el)
         path = self.doc.resolve(el.attrs["filename"], os.path.dirname(el.file), base_first=True)
-        if path is None:
+        if path is None or not os.path.isfile(path):
             raise SceneError(f"included file '{el.attrs['filename']}' not found", el.location)
         depth = self.depths.get(el.file, 0) + 1
         root = self._open(path, depth)
@@ -289,12 +305,12 @@ class _Reader:
         path = None
         if "filename" in a:
             path = self.doc.resolve(a["filename"], folder)
-            if path is None:
+            if path is None or not os.path.isfile(path):
                 raise SceneError(f"spectrum file '{a['filename']}' not found (searched "
                                  f"{self.doc.search_list(folder)} and Mitsuba's package folder)", el.location)
         try:
             return spectra.read_spd(path) if path else spectra.parse(a["value"])
-        except ValueError as e:
+        except (ValueError, OSError) as e:
             raise SceneError(str(e), el.location) from None
 
     def _transform(self, el: Element) -> Transform:

@@ -1,0 +1,136 @@
+"""Fuzzed inputs (issue 12): every mutated scene file, scene dict, mesh or image either
+loads or raises SceneError naming the file, within 10 s and 2 GiB (tests/fuzz_targets.py).
+
+A bounded, derandomized run (reproducible in CI, about 45 s in all); benchmarks/fuzz.py
+runs the same targets for longer, with fresh random seeds.
+"""
+from __future__ import annotations
+
+import resource
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+
+import fuzz_targets as fz
+import pbr
+import pbr.scene
+
+TARGETS = fz.file_targets()
+EXAMPLES = {"xml": 300, "obj": 400, "ply": 400, "exr": 250, "png": 250, "hdr": 250, "serialized": 250}
+DICT_EXAMPLES = 250
+
+
+def _settings(n: int):
+    return settings(max_examples=n, deadline=None, derandomize=True, database=None, print_blob=True,
+                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
+                                           HealthCheck.filter_too_much])
+
+
+@pytest.fixture(scope="module")
+def seed_folder(tmp_path_factory):
+    return tmp_path_factory.mktemp("fuzz_seeds")
+
+
+@pytest.mark.parametrize("name", sorted(TARGETS))
+def test_mutated_files_load_or_raise_scene_error(seed_folder, name):
+    target = TARGETS[name]
+    folder = seed_folder / name
+    folder.mkdir()
+    outcomes = []
+    for path in target.seeds(str(folder)):          # the seeds themselves load
+        target.load(path)
+
+    @_settings(EXAMPLES[name])
+    @given(target.inputs(str(folder)))
+    def run(case):
+        seed_path, data = case
+        outcomes.append(fz.check_file(target, seed_path, data))
+
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    run()
+    grown = (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - rss) * 1024
+    assert grown < fz.MEMORY_LIMIT, f"peak resident memory grew by {grown / 2**30:.2f} GiB"
+    # the mutations reach past the first error check: some inputs still load
+    assert "SceneError" in outcomes and "loaded" in outcomes, outcomes.count("loaded")
+
+
+def test_mutated_dicts_load_or_raise_scene_error():
+    pbr.load_dict(fz.seed_dict())
+    outcomes = []
+
+    @_settings(DICT_EXAMPLES)
+    @given(fz.mutated_dict())
+    def run(d):
+        outcomes.append(fz.check_dict(d))
+
+    run()
+    assert "SceneError" in outcomes and "loaded" in outcomes
+
+
+# -- the attacks the random mutations may or may not draw, each once ---------------------------
+
+def _scene(tmp_path, prolog: bytes, body: bytes, name="attack.xml") -> str:
+    path = tmp_path / name
+    path.write_bytes(b'<?xml version="1.0"?>\n' + prolog + b'<scene version="3.0.0">\n' + body + b"</scene>\n")
+    return str(path)
+
+
+@pytest.mark.parametrize("prolog", fz._ENTITY_TRICKS[:4] + fz._ENTITY_TRICKS[5:])
+def test_entity_declarations_are_refused(tmp_path, prolog):
+    path = _scene(tmp_path, prolog, b'<integrator type="path"><integer name="max_depth" value="&l9;"/></integrator>')
+    with pytest.raises(pbr.scene.SceneError, match=r"attack\.xml:\d+: entity declarations are not supported"):
+        pbr.load_file(path)
+
+
+def test_external_dtd_is_not_fetched(tmp_path):
+    path = _scene(tmp_path, fz._ENTITY_TRICKS[4], b"")
+    assert fz.check(lambda: pbr.load_file(path), ("attack.xml",)) == "loaded"
+
+
+@pytest.mark.parametrize("depth", [200, 20000])
+def test_deep_xml_nesting_is_refused(tmp_path, depth):
+    path = _scene(tmp_path, b"", b'<bsdf type="twosided">' * depth + b"</bsdf>" * depth)
+    with pytest.raises(pbr.scene.SceneError, match=r"attack\.xml:\d+: elements nested more than 128"):
+        pbr.load_file(path)
+
+
+def test_long_reference_chains_are_refused(tmp_path):
+    """10 000 BSDFs each referring to the one before: no recursion limit is hit."""
+    body = b'<bsdf type="diffuse" id="b0"/>\n' + b"".join(
+        b'<bsdf type="twosided" id="b%d"><ref id="b%d"/></bsdf>\n' % (i, i - 1) for i in range(1, 10000))
+    path = _scene(tmp_path, b"", body)
+    with pytest.raises(pbr.scene.SceneError, match=r"attack\.xml:\d+: .*more than 64 levels deep"):
+        pbr.load_file(path)
+
+
+def test_deep_and_cyclic_dicts_are_refused():
+    inner = {"type": "diffuse"}
+    for _ in range(5000):
+        inner = {"type": "twosided", "bsdf": inner}
+    with pytest.raises(pbr.scene.SceneError, match="nested more than 64 levels"):
+        pbr.load_dict({"type": "scene", "b": inner})
+    d = {"type": "scene", "b": {"type": "diffuse"}}
+    d["b"]["self"] = d["b"]
+    with pytest.raises(pbr.scene.SceneError, match=r"dict\['b'\]\['self'\]: the dict contains itself"):
+        pbr.load_dict(d)
+
+
+def test_the_checker_fails_what_it_should(tmp_path):
+    """check() turns a wrong exception, a hang or an unnamed file into a Failure."""
+    from pbr.errors import SceneError
+
+    def hang():
+        while True:
+            pass
+
+    def unnamed():
+        raise SceneError("bad", "other.xml:1")
+
+    fz.TIME_LIMIT, limit = 0.2, fz.TIME_LIMIT
+    try:
+        for load, message in ((lambda: {}[1], "KeyError"), (hang, "hang"), (unnamed, "does not name")):
+            with pytest.raises(fz.Failure, match=message):
+                fz.check(load, ("scene.xml",))
+    finally:
+        fz.TIME_LIMIT = limit
+    assert fz.check(lambda: None, ("x",)) == "loaded"

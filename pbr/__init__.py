@@ -23,20 +23,36 @@ def set_backend(name: str) -> None:
 
 def load_file(path, **params):
     """Load a Mitsuba 3 XML scene; ``params`` override its <default> values ($name substitution)."""
+    from . import checkpoint
     from .scene.loader import load_file as _load
-    return _load(path, **params)
+    scene = _load(path, **params)
+    checkpoint.remember_source(scene, "file", path, params)   # for the checkpoints' scene hash
+    return scene
 
 
 def load_dict(d):
     """Load a scene from the dictionary form that mi.load_dict takes."""
+    from . import checkpoint
     from .scene.loader import load_dict as _load
-    return _load(d)
+    scene = _load(d)
+    checkpoint.remember_source(scene, "dict", d)
+    return scene
 
 
-def render(scene, spp=None, seed=0, **kwargs):
-    """Render a loaded scene; returns a pbr.Image (channels R, G, B for radiance integrators)."""
+def render(scene, spp=None, seed=0, *, checkpoint=None, checkpoint_every=0.0, resume=None, stop=None,
+           **kwargs):
+    """Render a loaded scene; returns a pbr.Image (channels R, G, B for radiance integrators).
+
+    ``checkpoint``: a file that keeps the accumulated film (after every pass, or every
+    ``checkpoint_every`` seconds, on interruption and at the end); ``resume``: a checkpoint
+    of the same scene, seed and spp to continue from: the image equals an uninterrupted
+    render's, bit for bit. ``stop``: a threading.Event (or function) that interrupts the
+    render between passes (pbr.renderer.RenderInterrupted). Other keywords: see
+    pbr.renderer.render (sensor, progress, max_lanes, integrator, scene_hash).
+    """
     from .renderer import render as _render
-    return _render(scene, spp=spp, seed=seed, **kwargs)
+    return _render(scene, spp=spp, seed=seed, checkpoint=checkpoint, checkpoint_every=checkpoint_every,
+                   resume=resume, stop=stop, **kwargs)
 
 
 def __getattr__(name):

@@ -76,9 +76,12 @@ def _cmd_render(args, stop: StopSignals) -> int:
         t0 = time.perf_counter()
         scene = pbr.load_file(args.scene, **_parse_defines(args.define))
         t1 = time.perf_counter()
-        img = pbr.render(scene, spp=args.spp, seed=args.seed, progress=not args.quiet, stop=stop.event)
+        checkpoint = args.checkpoint or args.resume     # a resumed render keeps its checkpoint
+        img = pbr.render(scene, spp=args.spp, seed=args.seed, progress=not args.quiet, stop=stop.event,
+                         checkpoint=checkpoint, checkpoint_every=args.checkpoint_every, resume=args.resume)
     except RenderInterrupted as e:
-        print(f"pbr: {e}", file=sys.stderr)
+        saved = f"; checkpoint in {checkpoint} (continue with --resume)" if checkpoint else ""
+        print(f"pbr: {e}{saved}", file=sys.stderr)
         return stop.exit_status
     except (SceneError, FileNotFoundError, ValueError) as e:
         print(f"pbr: error: {e}", file=sys.stderr)
@@ -153,6 +156,12 @@ def main(argv=None) -> int:
     r.add_argument("--backend", choices=("llvm", "cuda"), default="llvm")
     r.add_argument("--png", action="store_true", help="also write an sRGB PNG beside the EXR")
     r.add_argument("-q", "--quiet", action="store_true")
+    r.add_argument("--checkpoint", metavar="FILE",
+                   help="keep the accumulated film in FILE (atomically; on interruption too)")
+    r.add_argument("--checkpoint-every", type=float, default=0.0, metavar="SECONDS",
+                   help="save the checkpoint at most every SECONDS (default 0: after every pass)")
+    r.add_argument("--resume", metavar="FILE",
+                   help="continue the render saved in checkpoint FILE (same scene, seed, spp)")
     r.set_defaults(func=cmd_render)
     for name, helptext in (("compare", "compare an image with a reference (Z-test)"),
                            ("reference", "regenerate Mitsuba references"),

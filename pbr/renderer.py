@@ -119,22 +119,30 @@ def _stop_requested(stop) -> bool:
 
 
 def render(scene, spp: int | None = None, seed: int = 0, sensor: int = 0, progress: bool | None = None,
-           max_lanes: int = DEFAULT_MAX_LANES, integrator=None, stop=None):
+           max_lanes: int = DEFAULT_MAX_LANES, integrator=None, stop=None, checkpoint=None,
+           checkpoint_every: float = 0.0, resume=None, scene_hash: str | None = None):
     """Render ``scene`` with its integrator; returns a pbr.image.Image (channels from the integrator).
 
     spp defaults to the sensor's sampler ``sample_count``; ``seed`` decorrelates renders.
     ``stop``: a threading.Event (or a function) checked between passes; once set, render
-    raises RenderInterrupted. Statistics of the last render are in ``render.last_stats``.
+    raises RenderInterrupted. ``checkpoint``: a file (pbr/checkpoint.py) written after a
+    pass once ``checkpoint_every`` seconds have passed since the last (0: after every pass),
+    on interruption and at the end. ``resume``: a checkpoint to continue from; it must be of
+    this scene (``scene_hash``, default: the hash of what pbr.load_file/load_dict read),
+    seed, spp, sensor, channels, backend and pbr version (else CheckpointError).
+    Statistics of the last render are in ``render.last_stats``.
     """
     global rendering
     rendering = True
     try:
-        return _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop)
+        return _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop,
+                       checkpoint, checkpoint_every, resume, scene_hash)
     finally:
         rendering = False
 
 
-def _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop):
+def _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop,
+            checkpoint, checkpoint_every, resume, scene_hash):
     from .image import Image
     if not 0 <= sensor < len(scene.sensors):
         raise IndexError(f"sensor index {sensor} out of range: the scene has {len(scene.sensors)} sensors")
@@ -153,20 +161,31 @@ def _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop):
     channels = integ.channels()
     film.prepare(len(channels), spp)
     done = Progress()
+    saver = None
+    if checkpoint is not None or resume is not None:
+        saver = _Checkpointer(scene, scene_hash, film, {
+            "seed": seed, "spp": spp, "sensor": sensor, "channels": list(channels)})
+        if resume is not None:
+            done = saver.resume(resume, n_pixels)
+        saver.path, saver.every = checkpoint, float(checkpoint_every)
     total = n_pixels * spp
+    first = done.samples(n_pixels)
     if progress is None:
         progress = total > 4 * FIRST_PASS_LANES and os.environ.get("PBR_PROGRESS", "1") != "0"
     bar = None
-    if progress:
+    if progress and first < total:
         from tqdm import tqdm
         # smoothing 0: the rate shown is samples done / time, as in the final statistics
-        bar = tqdm(total=total, unit="spl", unit_scale=True, desc="render", leave=False, smoothing=0)
+        bar = tqdm(total=total, initial=first, unit="spl", unit_scale=True, desc="render", leave=False,
+                   smoothing=0)
     lanes = min(max_lanes, FIRST_PASS_LANES)
     n_passes = 0
     t0 = time.perf_counter()
     try:
         while done.spp_done < spp:
             if _stop_requested(stop):
+                if saver is not None:
+                    saver.save(done)
                 raise RenderInterrupted(done.spp_done, spp)
             p = done.next_pass(n_passes, n_pixels, spp, lanes)
             t_pass = time.perf_counter()
@@ -179,10 +198,14 @@ def _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop):
                 lanes = next_lanes(lanes, seconds * lanes / (p.pixel_count * p.spp), max_lanes)
             if bar is not None:
                 bar.update(p.pixel_count * p.spp)
+            if saver is not None and saver.due():
+                saver.save(done)
     finally:
         if bar is not None:
             bar.close()
     seconds = time.perf_counter() - t0
+    if saver is not None:
+        saver.save(done)
     nonfinite = int(getattr(film, "nonfinite_count", 0))
     if nonfinite:
         warnings.warn(f"{nonfinite} non-finite sample values were dropped from the film", RuntimeWarning)
@@ -190,10 +213,52 @@ def _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop):
     if clamped:
         warnings.warn(f"{clamped} samples had a value beyond the film's fixed-point range "
                       f"±{film.max_value:g} and were clamped to it", RuntimeWarning)
-    render.last_stats = RenderStats(seconds, total, n_passes, nonfinite, spp)
+    render.last_stats = RenderStats(seconds, total - first, n_passes, nonfinite, spp)
     img = Image(film.develop(), tuple(channels), metadata={"pbr_spp": int(spp)})
     img.spp = spp
     return img
+
+
+class _Checkpointer:
+    """Saves the film and progress to ``path`` (pbr/checkpoint.py), and resumes from one."""
+
+    def __init__(self, scene, scene_hash, film, identity: dict):
+        from . import __version__, checkpoint
+        self.ck, self.film = checkpoint, film
+        self.identity = {"scene_hash": scene_hash or checkpoint.scene_hash_of(scene), **identity,
+                         "backend": jt.backend, "version": __version__}
+        self.path, self.every = None, 0.0
+        self.last_time, self.last_saved = time.perf_counter(), None   # (file, progress) saved last
+
+    def resume(self, path, n_pixels: int) -> Progress:
+        state = self.ck.load(path)
+        state.check(path, self.identity)
+        try:
+            done = Progress(**{k: int(state.progress[k]) for k in ("spp_done", "sweep_spp", "sweep_pixels")})
+            bad = not (0 <= done.spp_done <= self.identity["spp"] and 0 <= done.sweep_pixels < n_pixels
+                       and 0 <= done.sweep_spp <= self.identity["spp"] - done.spp_done)
+            if not bad:
+                self.film.restore(state.film)
+        except (KeyError, TypeError, ValueError) as e:
+            raise self.ck.CheckpointError(f"{path}: damaged checkpoint ({e})") from None
+        if bad:
+            raise self.ck.CheckpointError(f"{path}: damaged checkpoint (progress {state.progress})")
+        self.last_saved = (os.path.abspath(path), (done.spp_done, done.sweep_spp, done.sweep_pixels))
+        return done
+
+    def due(self) -> bool:
+        return self.path is not None and time.perf_counter() - self.last_time >= self.every
+
+    def save(self, done: Progress) -> None:
+        if self.path is None:
+            return
+        saved = (os.path.abspath(self.path), (done.spp_done, done.sweep_spp, done.sweep_pixels))
+        if saved == self.last_saved:
+            return
+        self.ck.save(self.path, self.ck.Checkpoint(self.identity, {
+            "spp_done": done.spp_done, "sweep_spp": done.sweep_spp, "sweep_pixels": done.sweep_pixels},
+            self.film.state()))
+        self.last_time, self.last_saved = time.perf_counter(), saved
 
 
 def _render_pass(scene, cam, integ, film, p: Pass, seed: int, offset, window, box: bool) -> None:

@@ -370,13 +370,16 @@ class Properties:
 
     def get_objects(self, category: str) -> list:
         """Every child object of ``category``, named or not, in document order (XML:
-        nested objects and <ref>s; dict: values that are plugin dicts or refs)."""
+        nested objects and <ref>s; dict: values that are plugin dicts or refs). An object
+        with ``expand()`` (a ``merge``) is replaced by what that returns, as Mitsuba's parser
+        replaces it."""
         if category not in registry.CATEGORIES:
             raise ValueError(f"unknown plugin category {category!r}")
         out = []
         for e in self._node.entries.values():
             if e.kind == "object" and same_category(e.value.category, category):
-                out.append(self._use(e, self._instance(e, None)))
+                obj = self._use(e, self._instance(e, None))
+                out.extend(obj.expand() if hasattr(obj, "expand") else [obj])
         return out
 
     # -- files ------------------------------------------------------------------------------

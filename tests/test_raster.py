@@ -279,3 +279,43 @@ def test_shading_models_and_msaa_render():
     assert abs(m4.mean() - m1.mean()) < 0.05 * m1.mean()
     with pytest.raises(ValueError):
         render(scene, msaa=3)
+
+
+def test_mip_level_selection_and_trilinear_weights_follow_their_formulas():
+    from pbr.raster.mipmap import mip_level, pyramid, trilinear_weights
+    # λ = log2 max(|(W,H)·∂uv/∂x|, |(W,H)·∂uv/∂y|), clamped to [0, levels − 1]
+    W, H, L = 64, 32, 7
+    dx = jt.Array2f([1 / 64, 4 / 64, 0.0, 1e-4, 2.0], [0.0, 0.0, 3 / 32, 0.0, 0.0])
+    dy = jt.Array2f([0.0, 1 / 64, 0.0, 0.0, 0.0], [1 / 32, 0.0, 1 / 32, 1e-4, 0.0])
+    lam = np.asarray(mip_level(dx, dy, W, H, L))
+    expect = np.clip(np.log2([1.0, 4.0, 3.0, max(1e-4 * 64, 1e-4 * 32), 128.0]), 0, L - 1)
+    assert np.allclose(lam, expect, atol=1e-6), (lam, expect)
+    lo, w0, w1 = trilinear_weights(jt.Float([0.0, 0.25, 1.5, 2.75]))
+    assert np.array_equal(np.asarray(lo), [0, 0, 1, 2])
+    assert np.allclose(np.asarray(w0), [1.0, 0.75, 0.5, 0.25]) and np.allclose(np.asarray(w1), [0.0, 0.25, 0.5, 0.75])
+    # the pyramid: 2×2 box means down to 1×1, the mean preserved on power-of-two sizes
+    tex = np.random.default_rng(1).random((16, 8, 3)).astype(np.float32)
+    levels = pyramid(tex)
+    assert [lv.shape[:2] for lv in levels] == [(16, 8), (8, 4), (4, 2), (2, 1), (1, 1)]
+    assert np.allclose(levels[1][2, 3], tex[4:6, 6:8].mean((0, 1)), atol=1e-6)
+    assert np.allclose(levels[-1][0, 0], tex.mean((0, 1)), atol=1e-5)
+
+
+def test_trilinear_lookup_mixes_two_levels_of_a_checkerboard(tmp_path):
+    """A 1-texel checkerboard: level 0 alternates 0/1, every coarser level is 0.5, so at a
+    texel centre the trilinear value is (1 − f)·texel + f·0.5 with f the level's fraction."""
+    from PIL import Image as PILImage
+    from pbr.raster.mipmap import MipMap
+    N = 16
+    img = ((np.indices((N, N)).sum(0) % 2) * 255).astype(np.uint8)
+    PILImage.fromarray(img).save(tmp_path / "check.png")
+    tex = pbr.load_dict({"type": "bitmap", "filename": str(tmp_path / "check.png"), "raw": True})
+    mm = MipMap(tex)
+    u = jt.Float([(3 + 0.5) / N, (4 + 0.5) / N, (4 + 0.5) / N])
+    v = jt.Float([(3 + 0.5) / N, (3 + 0.5) / N, (3 + 0.5) / N])
+    lam = np.array([0.0, 0.5, 0.25])
+    d = jt.Float((2.0 ** lam / N).astype(np.float32))
+    out = mm.lookup(jt.Array2f(u, v), jt.Array2f(d, 0 * d), jt.Array2f(0 * d, d), "trilinear")
+    texel = np.array([0.0, 1.0, 1.0])          # (3,3) even → 0, (4,3) odd → 1
+    expect = (1 - lam) * texel + lam * 0.5
+    assert np.allclose(np.asarray(out.x), expect, atol=1e-5), (np.asarray(out.x), expect)

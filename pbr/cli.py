@@ -54,8 +54,30 @@ class StopSignals:
         return 128 + int(self.signum or signal.SIGINT)
 
 
+class WarningLines:
+    """Warnings as one line each, ``pbr: warning: FILE:LINE: <element>: message`` (plugins
+    put the location first), each text once, without Python's source line; none if quiet."""
+
+    def __init__(self, quiet: bool):
+        self.quiet = quiet
+        self.seen = set()
+
+    def show(self, message, category, filename, lineno, file=None, line=None):
+        text = str(message)
+        if self.quiet or text in self.seen:
+            return
+        self.seen.add(text)
+        print(f"pbr: warning: {text}", file=sys.stderr if file is None else file)
+
+
+OUTPUT_SUFFIXES = (".exr", ".png")
+
+
 def cmd_render(args) -> int:
-    with StopSignals() as stop:
+    import warnings
+    with StopSignals() as stop, warnings.catch_warnings():
+        warnings.simplefilter("always")            # WarningLines shows each text once
+        warnings.showwarning = WarningLines(args.quiet).show
         try:
             return _cmd_render(args, stop)
         except _Aborted:
@@ -69,8 +91,8 @@ def _cmd_render(args, stop: StopSignals) -> int:
     from pbr.renderer import RenderInterrupted
     pbr.set_backend(args.backend)
     out = args.output or os.path.splitext(os.path.basename(args.scene))[0] + ".exr"
-    if not out.lower().endswith(".exr"):
-        print(f"pbr: error: output {out!r} must end in .exr (use --png for a PNG beside it)", file=sys.stderr)
+    if os.path.splitext(out)[1].lower() not in OUTPUT_SUFFIXES:
+        print(f"pbr: error: output {out!r} must end in .exr or .png", file=sys.stderr)
         return 2
     try:
         t0 = time.perf_counter()
@@ -88,15 +110,30 @@ def _cmd_render(args, stop: StopSignals) -> int:
         return 2
     from pbr.renderer import render as _r
     stats = _r.last_stats
-    img.write(out)
-    written = [out]
-    if args.png:
-        png = os.path.splitext(out)[0] + ".png"
-        img.rgb().write(png) if img.channels[:3] == ("R", "G", "B") else img.write(png)
-        written.append(png)
+    t2 = time.perf_counter()
+    outputs = [out]
+    if args.png and not out.lower().endswith(".png"):
+        outputs.append(os.path.splitext(out)[0] + ".png")
+    try:
+        for path in outputs:
+            rgb = path.lower().endswith(".png") and img.channels[:3] == ("R", "G", "B")
+            (img.rgb() if rgb else img).write(path)
+    except (ValueError, OSError) as e:
+        print(f"pbr: error: {e}", file=sys.stderr)
+        return 2
+    t3 = time.perf_counter()
+    if args.verbose:
+        build = getattr(getattr(scene, "accel", None), "build_seconds", None)
+        print(f"pbr: load {t1 - t0:.2f} s" + (f" (BVH build {build:.2f} s)" if build is not None else ""),
+              file=sys.stderr)
+        passes = f"{stats.passes} pass" + ("es" if stats.passes != 1 else "")
+        print(f"pbr: render {stats.seconds:.2f} s, {passes} (the first, with the kernel's compilation, "
+              f"{stats.first_pass_seconds:.2f} s), {stats.samples_per_second / 1e6:.3g} M samples/s",
+              file=sys.stderr)
+        print(f"pbr: write {t3 - t2:.2f} s", file=sys.stderr)
     if not args.quiet:
-        print(f"loaded in {t1 - t0:.2f} s, rendered {stats.samples / 1e6:.1f} M samples in {stats.seconds:.2f} s "
-              f"({stats.samples_per_second / 1e6:.2f} M samples/s) -> {', '.join(written)}")
+        print(f"loaded in {t1 - t0:.2f} s, rendered {stats.samples / 1e6:.3g} M samples in {stats.seconds:.2f} s "
+              f"({stats.samples_per_second / 1e6:.3g} M samples/s) -> {', '.join(outputs)}")
     return 0
 
 
@@ -149,13 +186,14 @@ def main(argv=None) -> int:
     sub = ap.add_subparsers(dest="command", required=True)
     r = sub.add_parser("render", help="render a Mitsuba-format XML scene to EXR")
     r.add_argument("scene")
-    r.add_argument("-o", "--output", help="output .exr (default: <scene name>.exr)")
+    r.add_argument("-o", "--output", help="output .exr or .png (default: <scene name>.exr)")
     r.add_argument("--spp", type=int, help="samples per pixel (default: the scene's sampler)")
     r.add_argument("--seed", type=int, default=0)
     r.add_argument("-D", "--define", action="append", metavar="NAME=VALUE", help="override a <default> parameter")
     r.add_argument("--backend", choices=("llvm", "cuda"), default="llvm")
     r.add_argument("--png", action="store_true", help="also write an sRGB PNG beside the EXR")
-    r.add_argument("-q", "--quiet", action="store_true")
+    r.add_argument("-q", "--quiet", action="store_true", help="no progress bar, summary or warnings")
+    r.add_argument("-v", "--verbose", action="store_true", help="timings of load, BVH build, render, write")
     r.add_argument("--checkpoint", metavar="FILE",
                    help="keep the accumulated film in FILE (atomically; on interruption too)")
     r.add_argument("--checkpoint-every", type=float, default=0.0, metavar="SECONDS",

@@ -103,6 +103,7 @@ class RenderStats:
     passes: int
     nonfinite: int
     spp: int = 0       # samples per pixel of the image
+    first_pass_seconds: float = 0.0   # includes compiling the kernel (if not cached)
 
     @property
     def samples_per_second(self) -> float:
@@ -179,7 +180,7 @@ def _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop,
         bar = tqdm(total=total, initial=first, unit="spl", unit_scale=True, desc="render", leave=False,
                    smoothing=0)
     lanes = min(max_lanes, FIRST_PASS_LANES)
-    n_passes = 0
+    n_passes, first_pass = 0, 0.0
     t0 = time.perf_counter()
     try:
         while done.spp_done < spp:
@@ -192,6 +193,8 @@ def _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop,
             _render_pass(scene, cam, integ, film, p, seed, (ox, oy), (sw, sh), box)
             dr.sync_thread()          # the pass has run: its samples are done
             seconds = time.perf_counter() - t_pass
+            if n_passes == 0:
+                first_pass = seconds
             done.advance(p, n_pixels)
             n_passes += 1
             if 2 * p.pixel_count * p.spp >= lanes:     # a sweep's small remainder says little
@@ -213,7 +216,7 @@ def _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop,
     if clamped:
         warnings.warn(f"{clamped} samples had a value beyond the film's fixed-point range "
                       f"±{film.max_value:g} and were clamped to it", RuntimeWarning)
-    render.last_stats = RenderStats(seconds, total - first, n_passes, nonfinite, spp)
+    render.last_stats = RenderStats(seconds, total - first, n_passes, nonfinite, spp, first_pass)
     img = Image(film.develop(), tuple(channels), metadata={"pbr_spp": int(spp)})
     img.spp = spp
     return img

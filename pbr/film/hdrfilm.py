@@ -13,8 +13,8 @@ words, hi = sign(x)·floor(|x|·2^8) and lo = sign(x)·round(|x|·2^40 - floor(|
 - precision: every contribution is within 2^-41 (4.5e-13) of its float32 value;
 - range: an entry reached by at most N samples holds |x| up to X = 2^(54 - ceil(log2 N))
   without overflow (N < 2^31). Larger |x| are clamped to ±X and counted (``clamped_count``).
-  The renderer takes N = spp × the pixels whose samples reach a pixel, so X is 2^40 (1e12)
-  at 1024 spp with the default Gaussian and 2^30 (1e9) at 1M spp.
+  The renderer takes N = spp × the pixels whose samples reach a pixel (25 for the default
+  Gaussian), so X is 2^39 (5e11) at 1024 spp and 2^29 (5e8) at 2^20 spp.
 """
 from __future__ import annotations
 

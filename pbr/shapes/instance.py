@@ -38,9 +38,14 @@ _HIT_FIELDS = list(SurfaceHit.__dataclass_fields__)
 _BOX_PAD = 2.0 ** -18
 
 
+#: Which corners take the box's max per axis: corner k has bit a of k for axis a.
+_CORNER_BITS = np.array([[(k >> a) & 1 for a in range(3)] for k in range(8)], bool)
+
+
 def _corners(lo, hi):
-    """The 8 corners (8, 3) of box [lo, hi]."""
-    return np.array([[(lo, hi)[(k >> a) & 1][a] for a in range(3)] for k in range(8)], np.float64)
+    """The 8 corners (..., 8, 3) of boxes [lo, hi] given as (..., 3)."""
+    lo, hi = np.asarray(lo, np.float64)[..., None, :], np.asarray(hi, np.float64)[..., None, :]
+    return np.where(_CORNER_BITS, hi, lo)
 
 
 def _select_hit(mask, a: SurfaceHit, b: SurfaceHit) -> SurfaceHit:
@@ -103,7 +108,7 @@ class InstanceGroup(ShapeGroup):
         lo, hi = self._object_boxes()
         ok = (lo <= hi).all(axis=1)
         lo, hi = np.where(ok[:, None], lo, 0.0), np.where(ok[:, None], hi, 0.0)
-        corners = np.stack([_corners(a, b) for a, b in zip(lo, hi)]) if self.size else np.zeros((0, 8, 3))
+        corners = _corners(lo, hi)
         world = np.einsum("nij,nkj->nki", self.to_world[:, :3, :3], corners) + self.to_world[:, None, :3, 3]
         w_lo, w_hi = world.min(axis=1), world.max(axis=1)
         pad = _BOX_PAD * (np.abs(world).max(axis=(1, 2))[:, None] + (w_hi - w_lo))
@@ -195,16 +200,19 @@ class Instance(Shape):
         if not shapes:
             props.error("an instance needs a reference to a 'shapegroup'")
         self.shapegroup = shapes[0]
+        self._bbox = None
 
     def nested_shapes(self) -> list:
         return self.shapegroup.shapes
 
     def bbox(self):
-        lo, hi = self.shapegroup.bbox()
-        if not (lo <= hi).all():
-            return lo, hi
-        world = self.to_world.apply_point(_corners(lo, hi))
-        return world.min(axis=0), world.max(axis=0)
+        if self._bbox is None:
+            lo, hi = self.shapegroup.bbox()
+            if (lo <= hi).all():
+                world = self.to_world.apply_point(_corners(lo, hi))
+                lo, hi = world.min(axis=0), world.max(axis=0)
+            self._bbox = lo, hi
+        return self._bbox
 
     def __repr__(self):
         return f"Instance(of {self.shapegroup.id!r})"

@@ -56,16 +56,19 @@ class ShapeGroupPlugin(Shape):
                 props.error(f"{what} has a BSDF that reads mesh attributes, which pbr does not "
                             f"evaluate on instanced shapes")
         self._accel = None
+        self._bbox = None
 
     def nested_shapes(self) -> list:
         return self.shapes
 
     def bbox(self):
-        """Union of the shapes' boxes, in the group's own space; (inf, -inf) when empty."""
-        if not self.shapes:
-            return np.full(3, np.inf), np.full(3, -np.inf)
-        boxes = [s.bbox() for s in self.shapes]
-        return np.min([b[0] for b in boxes], axis=0), np.max([b[1] for b in boxes], axis=0)
+        """Union of the shapes' boxes, in the group's own space; (inf, -inf) when empty.
+        Computed once: every instance asks."""
+        if self._bbox is None:
+            boxes = [s.bbox() for s in self.shapes]
+            self._bbox = ((np.min([b[0] for b in boxes], axis=0), np.max([b[1] for b in boxes], axis=0))
+                          if boxes else (np.full(3, np.inf), np.full(3, -np.inf)))
+        return self._bbox
 
     def accel(self):
         """The accelerator over the group's shapes (one ShapeGroup per kind, in the group's

@@ -18,14 +18,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .emitters.units import K_M, LUMINANCE_WEIGHTS
+from .color import K_M, LUMINANCE
 from .integrators.base import Integrator
 from .integrators.moment import MomentIntegrator
 from .renderer import render
 from .samplers.independent import mix64
 from .sensors.irradiancemeter import IrradianceMeter
 
-Y_WEIGHTS = np.array(LUMINANCE_WEIGHTS)   # CIE Y of linear sRGB (D65); K_M = 683 lm/W
+Y_WEIGHTS = np.array(LUMINANCE)   # CIE Y of linear sRGB (D65); K_M = 683 lm/W
 
 # Samples per pixel of one render: the film sums in float32, whose rounding grows with the
 # count (measured: about 2.5e-10·spp relative, 7e-5 at 2^18); batches are summed in float64.

@@ -41,6 +41,8 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from . import color
+
 REFERENCE_SCENES = Path(__file__).resolve().parent.parent / "reference_scenes"
 VARIANT = "llvm_ad_rgb"
 MIN_SPP = 16384                 # fewest samples per pixel a committed reference may have
@@ -53,9 +55,7 @@ VAR_FILE = "reference_var.exr"
 META_FILE = "meta.json"
 
 # Linear Rec.709 RGB -> CIE XYZ (D65), the matrix Mitsuba's srgb_to_xyz() and Bitmap use.
-RGB_TO_XYZ = np.array([[0.412453, 0.357580, 0.180423],
-                       [0.212671, 0.715160, 0.072169],
-                       [0.019334, 0.119193, 0.950227]])
+RGB_TO_XYZ = np.array(color.RGB_TO_XYZ)
 
 _NESTED = "nested"              # name of the moment integrator's child: its AOVs are nested.X, ...
 

@@ -12,6 +12,10 @@ registering classes; the parser never changes.
 """
 from __future__ import annotations
 
+import importlib
+import re
+from pathlib import Path
+
 CATEGORIES = ("scene", "shape", "bsdf", "emitter", "sensor", "film", "rfilter", "sampler",
               "integrator", "texture", "medium", "phase", "volume", "spectrum")
 
@@ -33,8 +37,12 @@ def register(category: str, name: str):
 
 
 def lookup(name: str) -> tuple[str, type] | None:
-    """(category, class) of a plugin name, or None if unknown."""
-    _load_builtin_plugins()
+    """(category, class) of a plugin name, or None if unknown. Imports only the module that
+    registers it (found by ``plugin_index``), so loading a scene imports the plugins it uses."""
+    if name not in _plugins and not _loaded:
+        module = plugin_index().get(name)
+        if module is not None:
+            importlib.import_module(module)
     return _plugins.get(name)
 
 
@@ -44,12 +52,32 @@ def names(category: str | None = None) -> list[str]:
 
 
 _loaded = False
+_index: dict[str, str] | None = None
+
+#: A plugin module registers its classes with decorators written literally, one per line.
+_DECORATOR = re.compile(r'^@register\("(\w+)", "(\w+)"\)', re.M)
+
+
+def plugin_index() -> dict[str, str]:
+    """Plugin name -> the module that registers it, read from the plugin packages' sources
+    (pbr.plugins.PACKAGES) without importing them."""
+    global _index
+    if _index is None:
+        from .plugins import PACKAGES
+        root = Path(__file__).resolve().parent
+        _index = {}
+        for pkg in PACKAGES:
+            for path in sorted((root / pkg).glob("*.py")):
+                for _, name in _DECORATOR.findall(path.read_text(encoding="utf-8")):
+                    _index[name] = f"{__package__}.{pkg}.{path.stem}"
+    return _index
 
 
 def _load_builtin_plugins() -> None:
-    """Import every module that registers plugins (once)."""
+    """Import every module that registers plugins (once), e.g. to list them all."""
     global _loaded
     if _loaded:
         return
     _loaded = True
-    from . import plugins  # noqa: F401  (imports all plugin modules)
+    from .plugins import import_all
+    import_all()

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import drjit as dr
 import numpy as np
 
+from ..color import luminance_jit
 from .. import jit as jt
 from .. import warp
 from ..registry import register
@@ -36,13 +37,9 @@ from .base import BSDF, BSDFFlags, BSDFSample, TransportMode
 from .fresnel import fresnel, reflect_about, refract_about
 from .microfacet import GGX, MicrofacetDistribution
 
-LUMINANCE = (0.212671, 0.715160, 0.072169)
-
-
 # ------------------------------------------------------------------------ shared helpers
 
-def luminance(c):
-    return c.x * LUMINANCE[0] + c.y * LUMINANCE[1] + c.z * LUMINANCE[2]
+luminance = luminance_jit
 
 
 def schlick_weight(cos_theta):

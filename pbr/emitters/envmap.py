@@ -31,7 +31,7 @@ from ..interaction import DirectionSample
 from ..ray import RAY_EPSILON
 from ..registry import register
 from .base import Emitter, EmitterFlags
-from .units import K_M, LUMINANCE_WEIGHTS
+from ..color import K_M, LUMINANCE as LUMINANCE_WEIGHTS
 
 INV_2PI2 = 1.0 / (2.0 * math.pi ** 2)     # du dv = dω / (2π² sin θ)
 LINEAR_FORMATS = (".exr", ".hdr", ".rgbe", ".pic")

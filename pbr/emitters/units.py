@@ -46,13 +46,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..color import K_M, LUMINANCE, photopic_efficiency, planck_radiance
 from ..errors import SceneError
 from ..scene import spectrum as spectra
 from ..scene.properties import REQUIRED
 from ..textures.constant import ConstantTexture
 
-K_M = 683.0                                          # lm/W at 555 nm
-LUMINANCE_WEIGHTS = (0.212671, 0.715160, 0.072169)   # Y of linear sRGB (Mitsuba's luminance())
+LUMINANCE_WEIGHTS = LUMINANCE                        # Y of linear sRGB (Mitsuba's luminance())
 WAVELENGTHS = np.arange(360.0, 831.0, 1.0)           # nm: the CIE range, 1 nm steps
 
 #: Photometric parameter and unit of each Mitsuba emission parameter.
@@ -72,14 +72,6 @@ def photometric(rgb) -> float:
     return K_M * luminance(rgb)
 
 
-def photopic_efficiency(wavelengths) -> np.ndarray:
-    """V(λ), the CIE 1924 photopic luminous efficiency function (0 outside 360–830 nm)."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")                # colour warns about matplotlib
-        import colour
-    v = colour.colorimetry.SDS_LEFS_PHOTOPIC["CIE 1924 Photopic Standard Observer"]
-    w = np.asarray(wavelengths, dtype=np.float64)
-    return np.interp(w, v.wavelengths, v.values, left=0.0, right=0.0)
 
 
 def luminous_efficacy(wavelengths, spectrum) -> float:
@@ -92,13 +84,7 @@ def luminous_efficacy(wavelengths, spectrum) -> float:
     return K_M * np.trapezoid(photopic_efficiency(w) * s, w) / radiant
 
 
-def blackbody(wavelengths, temperature: float) -> np.ndarray:
-    """Planck's spectral radiance B(λ, T) in W/(m²·sr·nm) (colour-science's planck_law)."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")                # overflow of exp() at low T: B → 0
-        import colour
-        per_metre = colour.colorimetry.planck_law(np.asarray(wavelengths) * 1e-9, temperature)
-    return np.asarray(per_metre, dtype=np.float64) * 1e-9
+blackbody = planck_radiance
 
 
 @functools.lru_cache(maxsize=None)

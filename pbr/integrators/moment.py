@@ -1,13 +1,9 @@
 """Mean and per-sample second moment of a nested integrator (Mitsuba's `moment`)."""
 from __future__ import annotations
 
+from ..color import RGB_TO_XYZ
 from ..registry import register
 from .base import Integrator
-
-# Linear sRGB (D65) -> CIE XYZ, the matrix of Mitsuba's Bitmap conversion.
-RGB_TO_XYZ = ((0.412453, 0.357580, 0.180423),
-              (0.212671, 0.715160, 0.072169),
-              (0.019334, 0.119193, 0.950227))
 
 
 @register("integrator", "moment")

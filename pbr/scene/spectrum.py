@@ -14,7 +14,7 @@ w = 1 and only negative components clamped. A constant spectrum is its value for
 reflectance, but ``value · M_XYZ→sRGB (1, 1, 1)`` (a purple-ish grey) for an emitter, as
 a flat emission spectrum is not white under sRGB's D65 white point.
 
-The CIE tables come from colour-science; Mitsuba stores them as float32, and so do we.
+The CIE tables are pbr's data (pbr/color.py); Mitsuba stores them as float32, and so do we.
 """
 from __future__ import annotations
 
@@ -22,6 +22,8 @@ import functools
 from dataclasses import dataclass
 
 import numpy as np
+
+from .. import color
 
 CIE_MIN, CIE_MAX = 360.0, 830.0
 CIE_SAMPLES = 95                                  # every 5 nm
@@ -32,9 +34,7 @@ CIE_D65_NORMALIZATION = 1.0 / 98.99741751876255
 INTEGRATION_STEPS = 1000
 
 # ITU-R BT.709 primaries, D65 white (float32 literals, as in Mitsuba's xyz_to_srgb).
-XYZ_TO_SRGB = np.array([[3.240479, -1.537150, -0.498535],
-                        [-0.969256, 1.875991, 0.041556],
-                        [0.055648, -0.204043, 1.057311]], dtype=np.float32).astype(np.float64)
+XYZ_TO_SRGB = np.array(color.XYZ_TO_RGB, dtype=np.float32).astype(np.float64)
 
 _AS_PROPERTY = ("; give the samples as a property, <spectrum name=\"...\" value=\"λ1:v1, "
                 "λ2:v2, ...\"/>, which is integrated against the CIE curves into an RGB colour")
@@ -146,22 +146,8 @@ def read_spd(path: str) -> Spectrum:
 @functools.lru_cache(maxsize=1)
 def cie_tables() -> tuple[np.ndarray, np.ndarray]:
     """(x̄ȳz̄ as 95×3, D65 as 95) at 360, 365, ..., 830 nm, float32 values as float64."""
-    import warnings
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")         # colour warns about missing matplotlib
-        import colour
-        from colour.colorimetry import sd_CIE_illuminant_D_series
-        from colour.temperature import CCT_to_xy_CIE_D
-    wl = np.linspace(CIE_MIN, CIE_MAX, CIE_SAMPLES)
-    xyz = colour.MSDS_CMFS["CIE 1931 2 Degree Standard Observer"][wl]
-    # colour's tabulated CIE D65 stops at 780 nm; beyond, the CIE daylight model at
-    # D65's chromaticity reproduces the standard's table (to < 1e-6 relative).
-    d65_table = colour.SDS_ILLUMINANTS["D65"]
-    d65_model = sd_CIE_illuminant_D_series(CCT_to_xy_CIE_D(6500.0 * 1.4388 / 1.4380))
-    d65 = np.where(wl <= d65_table.wavelengths[-1],
-                   d65_table[np.minimum(wl, d65_table.wavelengths[-1])], d65_model[wl])
-    return (np.asarray(xyz, np.float32).astype(np.float64),
-            np.asarray(d65, np.float32).astype(np.float64))
+    _, xyz, d65 = color.cie_5nm()
+    return xyz.astype(np.float32).astype(np.float64), d65.astype(np.float32).astype(np.float64)
 
 
 def _lerp_table(table: np.ndarray, w: np.ndarray) -> np.ndarray:

@@ -16,13 +16,13 @@ from pathlib import Path
 import drjit as dr
 import numpy as np
 
+from ..color import LUMINANCE, luminance_jit
 from .. import jit as jt
 from ..image import from_srgb, read_image
 from ..registry import register
 from .base import Texture
 
 #: Rec. 709 luminance weights of linear sRGB (Mitsuba's luminance()).
-LUMINANCE = (0.212671, 0.715160, 0.072169)
 
 _FILTERS = {"bilinear": dr.FilterMode.Linear, "nearest": dr.FilterMode.Nearest}
 _WRAPS = {"repeat": dr.WrapMode.Repeat, "mirror": dr.WrapMode.Mirror, "clamp": dr.WrapMode.Clamp}
@@ -141,5 +141,4 @@ class Bitmap(Texture):
                 f"{self.filter_type}, {self.wrap_mode}, raw={self.raw})")
 
 
-def _luminance(c):
-    return dr.fma(c[0], LUMINANCE[0], dr.fma(c[1], LUMINANCE[1], c[2] * LUMINANCE[2]))
+_luminance = luminance_jit

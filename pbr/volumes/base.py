@@ -11,12 +11,12 @@ import numpy as np
 
 from .. import bbox
 from .. import jit as jt
-from ..emitters.units import LUMINANCE_WEIGHTS
+from ..color import LUMINANCE
 
 
 def luminance(c):
     """Y of linear sRGB, in Mitsuba's order of operations."""
-    r, g, b = LUMINANCE_WEIGHTS
+    r, g, b = LUMINANCE
     return dr.fma(c[0], r, dr.fma(c[1], g, c[2] * b))
 
 

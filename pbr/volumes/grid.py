@@ -32,6 +32,7 @@ import importlib
 import drjit as dr
 import numpy as np
 
+from ..color import LUMINANCE
 from .. import jit as jt
 from ..errors import SceneError
 from ..io.vol import read_vol
@@ -78,7 +79,7 @@ class GridVolume(Volume):
         if self.channel_count == 1:
             return data[..., 0]
         if self.channel_count == 3:
-            return data @ np.array([0.212671, 0.715160, 0.072169])
+            return data @ np.array(LUMINANCE)
         return data.mean(axis=-1)
 
     def _lookup(self, it, active):

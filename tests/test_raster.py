@@ -319,3 +319,68 @@ def test_trilinear_lookup_mixes_two_levels_of_a_checkerboard(tmp_path):
     texel = np.array([0.0, 1.0, 1.0])          # (3,3) even → 0, (4,3) odd → 1
     expect = (1 - lam) * texel + lam * 0.5
     assert np.allclose(np.asarray(out.x), expect, atol=1e-5), (np.asarray(out.x), expect)
+
+
+def _ewa_reference(levels, uv, dx, dy, wrap="repeat"):
+    """pbrt-v4's MIPMap::EWA in float64 numpy, for one lookup."""
+    import math
+    L = len(levels)
+    a, b = np.asarray(dx, float), np.asarray(dy, float)
+    if a @ a < b @ b:
+        a, b = b, a
+    la, lb = np.linalg.norm(a), np.linalg.norm(b)
+    if lb * 8 < la and lb > 0:
+        b = b * la / (lb * 8)
+        lb = la / 8
+    lam = max(0.0, L - 1 + math.log2(lb))
+    lo = min(int(math.floor(lam)), L - 1)
+    f = 0.0 if lo >= L - 1 else lam - math.floor(lam)
+
+    def level(k):
+        tex = levels[k]
+        h, w = tex.shape[:2]
+        sx, sy = uv[0] * w - 0.5, uv[1] * h - 0.5
+        aa, bb = a * [w, h], b * [w, h]
+        A, B, C = aa[1] ** 2 + bb[1] ** 2 + 1, -2 * (aa[0] * aa[1] + bb[0] * bb[1]), aa[0] ** 2 + bb[0] ** 2 + 1
+        F = A * C - B * B / 4
+        A, B, C = A / F, B / F, C / F
+        det = 4 * A * C - B * B
+        us, vs = 2 / det * math.sqrt(det * C), 2 / det * math.sqrt(det * A)
+        tot, ws = np.zeros(tex.shape[2]), 0.0
+        for it in range(math.ceil(sy - vs), math.floor(sy + vs) + 1):
+            for is_ in range(math.ceil(sx - us), math.floor(sx + us) + 1):
+                ss, tt = is_ - sx, it - sy
+                q = A * ss * ss + B * ss * tt + C * tt * tt
+                if q < 1:
+                    wgt = math.exp(-2 * q) - math.exp(-2)
+                    tot += wgt * tex[it % h, is_ % w]
+                    ws += wgt
+        return tot / ws
+    first = level(lo)
+    return first if f == 0 else (1 - f) * first + f * level(min(lo + 1, L - 1))
+
+
+def test_ewa_filter_equals_pbrt_formula(tmp_path):
+    from PIL import Image as PILImage
+    from pbr.raster.mipmap import MipMap
+    rng = np.random.default_rng(3)
+    img = (rng.random((32, 64, 3)) * 255).astype(np.uint8)
+    PILImage.fromarray(img).save(tmp_path / "noise.png")
+    tex = pbr.load_dict({"type": "bitmap", "filename": str(tmp_path / "noise.png"), "raw": True})
+    mm = MipMap(tex)
+    cases = [((0.31, 0.62), (0.02, 0.003), (-0.001, 0.015)),     # anisotropic, rotated
+             ((0.9, 0.1), (0.2, 0.0), (0.0, 0.004)),            # clamped to 8:1
+             ((0.5, 0.5), (0.004, 0.0), (0.0, 0.004)),          # about a texel: level 0
+             ((0.05, 0.95), (0.0, 0.03), (0.03, 0.0))]          # wraps around the corner
+    uv = jt.Array2f(*[[c[0][k] for c in cases] for k in range(2)])
+    dx = jt.Array2f(*[[c[1][k] for c in cases] for k in range(2)])
+    dy = jt.Array2f(*[[c[2][k] for c in cases] for k in range(2)])
+    got = np.stack([np.asarray(v) for v in mm.ewa(uv, dx, dy)], -1)
+    for i, (u, a, b) in enumerate(cases):
+        ref = _ewa_reference(mm.levels, u, a, b)
+        assert np.allclose(got[i], ref, atol=2e-5), (i, got[i], ref)
+    # a constant texture stays constant under any footprint
+    PILImage.fromarray(np.full((8, 8, 3), 128, np.uint8)).save(tmp_path / "grey.png")
+    grey = MipMap(pbr.load_dict({"type": "bitmap", "filename": str(tmp_path / "grey.png"), "raw": True}))
+    v = np.asarray(grey.ewa(uv, dx, dy)[0])
+    assert np.allclose(v, 128 / 255, atol=1e-6)

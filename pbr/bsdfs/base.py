@@ -89,6 +89,11 @@ class BSDF:
     def eval_pdf(self, ctx: BSDFContext, si, wo, active=True):
         return self.eval(ctx, si, wo, active), self.pdf(ctx, si, wo, active)
 
+    def eval_null_transmission(self, si, active=True):
+        """Transmittance along the unchanged direction wo = -wi (the Null lobe), what shadow
+        rays through index-matched boundaries are weighted by; 0 without a Null lobe."""
+        return dr.zeros(jt.Spectrum, dr.width(si.p))
+
     def albedo(self, si, active=True):
         """Diffuse-like reflectance for the 'albedo' AOV (0 where undefined)."""
         return dr.zeros(jt.Spectrum, dr.width(si.p))

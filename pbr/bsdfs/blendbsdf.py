@@ -20,7 +20,7 @@ import drjit as dr
 
 from .. import jit as jt
 from ..registry import register
-from .base import BSDF
+from .base import BSDF, BSDFFlags
 
 
 @register("bsdf", "blendbsdf")
@@ -76,6 +76,13 @@ class BlendBSDF(BSDF):
         f0, p0 = self.bsdf0.eval_pdf(ctx, si, wo, active)
         f1, p1 = self.bsdf1.eval_pdf(ctx, si, wo, active)
         return f0 * (1.0 - w) + f1 * w, p0 * (1.0 - w) + p1 * w
+
+    def eval_null_transmission(self, si, active=True):
+        if not self.flags & BSDFFlags.Null:
+            return dr.zeros(jt.Spectrum, dr.width(si.p))
+        w = self.eval_weight(si, active)
+        return (self.bsdf0.eval_null_transmission(si, active) * (1.0 - w)
+                + self.bsdf1.eval_null_transmission(si, active) * w)
 
     def albedo(self, si, active=True):
         w = self.eval_weight(si, active)

@@ -66,5 +66,10 @@ class Mask(BSDF):
             pdf = pdf * opacity
         return value * opacity, pdf
 
+    def eval_null_transmission(self, si, active=True):
+        """1 − α (1 − t_nested): what passes the mask, and what passes its nested BSDF."""
+        opacity = self.eval_opacity(si, active)
+        return 1.0 - opacity * (1.0 - self.nested.eval_null_transmission(si, active))
+
     def albedo(self, si, active=True):
         return self.nested.albedo(si, active)

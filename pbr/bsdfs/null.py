@@ -42,3 +42,6 @@ class Null(BSDF):
 
     def pdf(self, ctx, si, wo, active=True):
         return dr.zeros(jt.Float, dr.width(wo))
+
+    def eval_null_transmission(self, si, active=True):
+        return dr.full(jt.Spectrum, 1.0, dr.width(si.p))

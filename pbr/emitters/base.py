@@ -24,10 +24,16 @@ class Emitter:
     sampling_weight: float = 1.0
     index: int = -1              # position in scene.emitters, set by the scene
     id: str | None = None
+    medium = None                # Medium around the emitter (None: vacuum)
 
     def _read_common(self, props):
         self.id = props.id
         self.sampling_weight = props.get_float("sampling_weight", 1.0, min=0.0)
+        # The medium the emitter sits in (Mitsuba's Endpoint: at most one medium child)
+        media = props.get_objects("medium")
+        if len(media) > 1:
+            props.error(f"only a single medium can be specified per emitter, got {len(media)}")
+        self.medium = media[0] if media else None
 
     def is_environment(self) -> bool:
         return bool(self.flags & EmitterFlags.Infinite) and not bool(self.flags & EmitterFlags.Delta)

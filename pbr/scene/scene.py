@@ -75,6 +75,7 @@ class Scene:
             s.index = i
         self._build_bsdf_table()
         self._build_geometry()
+        self._build_media(props)
         if self.emitters:
             self.emitter_distr = DiscreteDistribution([e.sampling_weight for e in self.emitters],
                                                       f"{self.location}: emitter sampling weights")
@@ -116,6 +117,28 @@ class Scene:
         self._shape_emitter = jt.uints([s.emitter.index if s.emitter is not None else INVALID
                                         for s in every] or [INVALID])
         self.accel = Accel(self.groups)
+
+    def _build_media(self, props):
+        """The media of shapes (interior, exterior), sensors and emitters, in one MediumTable;
+        per-shape interior/exterior indices (INVALID: none). A medium that nothing refers to
+        has no boundary: no ray could ever enter it."""
+        from ..media.table import MediumTable
+        every = self.shapes + self.instanced
+        used = [m for s in every for m in (s.interior_medium, s.exterior_medium)]
+        used += [getattr(e, "medium", None) for e in self.sensors + self.emitters]
+        media = list({id(m): m for m in used if m is not None}.values())
+        for m in props.get_objects("medium"):
+            if all(m is not u for u in media):
+                props.error(f"medium at {m.location} has no boundary: attach it to a shape "
+                            f"(<ref name=\"interior\" .../> or \"exterior\") or to the sensor")
+        self.media = MediumTable(media)
+
+        def index(m):
+            return INVALID if m is None else m.index
+        self._shape_interior = jt.uints([index(s.interior_medium) for s in every] or [INVALID])
+        self._shape_exterior = jt.uints([index(s.exterior_medium) for s in every] or [INVALID])
+        self._shape_transition = jt.bools([s.interior_medium is not None or s.exterior_medium is not None
+                                           for s in every] or [False])
 
     # ------------------------------------------------------------------ bounds
     def bbox(self):
@@ -184,6 +207,30 @@ class Scene:
 
     def bsdf_sh_normal(self, si, active):
         return dispatch(self.bsdf_index(si), [b.sh_normal for b in self.bsdfs], si, active & si.is_valid())
+
+    def bsdf_eval_null_transmission(self, si, active):
+        """Transmittance of the BSDF at si along the unchanged direction (its Null lobe:
+        1 for null, 1 - opacity for mask, thindielectric's 1 - R'); 0 for the others."""
+        return dispatch(self.bsdf_index(si), [b.eval_null_transmission for b in self.bsdfs],
+                        si, active & si.is_valid())
+
+    # ------------------------------------------------------------------ media
+    def sensor_medium(self, sensor: int = 0):
+        """Index of the medium the sensor sits in (INVALID: vacuum)."""
+        m = getattr(self.sensors[sensor], "medium", None) if self.sensors else None
+        return INVALID if m is None else m.index
+
+    def is_medium_transition(self, si):
+        """Whether the surface at si has a medium on either side (Mitsuba's Shape::is_medium_transition)."""
+        valid = si.is_valid()
+        return valid & dr.gather(jt.Bool, self._shape_transition, si.shape, valid)
+
+    def target_medium(self, si, d):
+        """The medium that ray(si.p, d) enters: exterior if dot(d, n) > 0, else interior (n geometric)."""
+        valid = si.is_valid()
+        exterior = dr.gather(jt.UInt32, self._shape_exterior, si.shape, valid)
+        interior = dr.gather(jt.UInt32, self._shape_interior, si.shape, valid)
+        return dr.select(valid, dr.select(dr.dot(d, si.n) > 0, exterior, interior), INVALID)
 
     # --------------------------------------------------------------- emitters
     def emitter_index(self, si):

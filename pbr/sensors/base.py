@@ -14,6 +14,7 @@ class Sensor:
     film: HDRFilm
     sampler: IndependentSampler
     to_world: object  # Transform
+    medium = None     # Medium around the sensor (None: vacuum)
 
     def __init__(self, props):
         self.id = props.id
@@ -25,6 +26,11 @@ class Sensor:
             props.error(f"shutter_open ({shutter_open}) must not exceed shutter_close ({shutter_close})")
         self.film = self._child(props, "film", {"type": "hdrfilm"})
         self.sampler = self._child(props, "sampler", {"type": "independent", "sample_count": 4})
+        # The medium the camera sits in (Mitsuba's Endpoint: at most one medium child)
+        media = props.get_objects("medium")
+        if len(media) > 1:
+            props.error(f"only a single medium can be specified per sensor, got {len(media)}")
+        self.medium = media[0] if media else None
 
     def _read_clip_planes(self, props):
         """near_clip and far_clip (0 < near < far), and focus_distance, read as Mitsuba's

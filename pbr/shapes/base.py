@@ -121,6 +121,8 @@ class Shape:
     bsdf = None
     emitter = None
     sensor = None
+    interior_medium = None   # Medium inside the surface (the side its normal points away from)
+    exterior_medium = None   # Medium outside (the side its normal points into)
     flip_normals: bool = False
     id: str | None = None
     index: int = -1   # position in the scene's per-shape tables, set by the scene
@@ -144,6 +146,9 @@ class Shape:
         if len(emitters) > 1:
             props.error(f"a shape takes at most one emitter, got {len(emitters)}")
         self.emitter = emitters[0] if emitters else None
+        # Media on either side (Mitsuba's Shape: children named interior / exterior)
+        self.interior_medium = props.get_object("interior", "medium", None)
+        self.exterior_medium = props.get_object("exterior", "medium", None)
         if self.emitter is not None:
             if not getattr(self.emitter, "is_area", False):
                 props.error(f"emitter {self.emitter.plugin_name!r} cannot be attached to a shape")

@@ -11,6 +11,7 @@ import contextlib
 import io
 import os
 import re
+import struct
 import sys
 import tempfile
 from pathlib import Path
@@ -211,6 +212,7 @@ def _read_pillow(path) -> Image:
     from PIL import Image as PILImage, UnidentifiedImageError
 
     name = os.fspath(path)
+    _check_png(name)
     try:
         with PILImage.open(name) as im:
             im.load()
@@ -229,6 +231,41 @@ def _read_pillow(path) -> Image:
     values = pixels.astype(np.float32)
     values /= 255.0
     return Image(values, channels)
+
+
+_PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+_PNG_CHANNELS = {0: 1, 2: 3, 3: 1, 4: 2, 6: 4}       # by colour type
+
+
+def _check_png(name: str) -> None:
+    """Walk a PNG's chunks (length, type, data, CRC) without reading their data: a chunk
+    longer than the rest of the file, or an image larger than its compressed data can
+    hold (deflate expands at most 1032:1), is refused before Pillow allocates for it."""
+    try:
+        with open(name, "rb") as f:
+            if f.read(8) != _PNG_SIGNATURE:
+                return                                  # not a PNG: Pillow decides
+            size, pos, raw, compressed = os.fstat(f.fileno()).st_size, 8, 0, 0
+            while pos + 8 <= size:
+                f.seek(pos)
+                length, kind = struct.unpack(">I4s", f.read(8))
+                if pos + 12 + length > size:
+                    raise scene_error(name, f"PNG chunk {kind!r} at byte {pos} claims {length} bytes, "
+                                            f"the file has {size - pos - 12} left (truncated?)")
+                if kind == b"IHDR" and length >= 10:
+                    width, height, depth, colour = struct.unpack(">IIBB", f.read(10))
+                    bits = depth * _PNG_CHANNELS.get(colour, 4)
+                    raw = height * (1 + (width * bits + 7) // 8)   # filtered scanlines
+                elif kind == b"IDAT":
+                    compressed += length
+                elif kind == b"IEND":
+                    break                               # (what follows is not read)
+                pos += 12 + length
+    except OSError as e:
+        raise scene_error(name, f"cannot read image: {e.strerror}") from None
+    if raw > 1100 * compressed + 1024:
+        raise scene_error(name, f"PNG of {raw} bytes of scanlines in {compressed} compressed bytes: "
+                                f"more than deflate can hold (corrupt header?)")
 
 
 def read_exr(path) -> Image:

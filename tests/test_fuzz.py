@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import resource
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 
@@ -113,6 +114,33 @@ def test_deep_and_cyclic_dicts_are_refused():
     d["b"]["self"] = d["b"]
     with pytest.raises(pbr.scene.SceneError, match=r"dict\['b'\]\['self'\]: the dict contains itself"):
         pbr.load_dict(d)
+
+
+def test_png_chunk_lengths_are_checked_before_pillow_reads(tmp_path):
+    """A chunk length of 2 GB made Pillow's read() allocate 2.1 GiB for a 129-byte file;
+    a header claiming more scanlines than the IDAT data can inflate to is a bomb."""
+    from pbr.image import read_image, write_png
+    write_png(tmp_path / "ok.png", np.full((6, 5, 3), 0.5))
+    data = (tmp_path / "ok.png").read_bytes()
+    at = data.index(b"IDAT") - 4
+    (tmp_path / "long.png").write_bytes(data[:at] + b"\x87\x18\x00\x52" + data[at + 4:])
+    assert fz.check(lambda: read_image(tmp_path / "long.png"), ("long.png",)) == "SceneError"
+    with pytest.raises(pbr.scene.SceneError, match=r"long\.png: PNG chunk b'IDAT' at byte \d+ claims 2266497106"):
+        read_image(tmp_path / "long.png")
+    ihdr = data.index(b"IHDR") + 4
+    wide = data[:ihdr] + (100000).to_bytes(4, "big") * 2 + data[ihdr + 8:]
+    (tmp_path / "bomb.png").write_bytes(wide)
+    with pytest.raises(pbr.scene.SceneError, match=r"bomb\.png: PNG of \d+ bytes of scanlines"):
+        read_image(tmp_path / "bomb.png")
+
+
+def test_ply_without_vertices_but_with_normals(tmp_path):
+    from pbr.io import read_ply
+    path = tmp_path / "empty.ply"
+    path.write_bytes(b"ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\n"
+                     b"property float z\nproperty float nx\nproperty float ny\nproperty float nz\n"
+                     b"element face 0\nproperty list uchar int vertex_indices\nend_header\n")
+    assert fz.check(lambda: read_ply(path), ("empty.ply",)) in ("loaded", "SceneError")
 
 
 def test_the_checker_fails_what_it_should(tmp_path):

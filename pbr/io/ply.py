@@ -336,7 +336,8 @@ def _to_mesh(name: str, records: dict) -> MeshData:
     normals = None
     if all(c in vertex for c in ("nx", "ny", "nz")):
         normals, bad = unit_normals(np.stack([vertex[c] for c in ("nx", "ny", "nz")], axis=1))
-        warn_zero_normals(name, int(bad.sum()), f" (the first: vertex {np.argmax(bad)})")
+        if bad.any():
+            warn_zero_normals(name, int(bad.sum()), f" (the first: vertex {np.argmax(bad)})")
     uvs = None
     for u, v in _UV_NAMES:
         if u in vertex and v in vertex:

@@ -168,7 +168,7 @@ class VolumetricPathIntegrator(Integrator):
 
             # The next surface, for the lanes whose ray is new (one query for medium and surface lanes)
             intersect = ls.active & ls.needs_intersection
-            ls.si = select_surface(intersect, scene.ray_intersect(ls.ray, intersect), ls.si)
+            ls.si = replace(select_surface(intersect, scene.ray_intersect(ls.ray, intersect), ls.si), attributes=None)
             intersect_surface = intersect & ~active_medium
             ls.needs_intersection &= ~intersect
 
@@ -209,30 +209,44 @@ class VolumetricPathIntegrator(Integrator):
                 ls.throughput = dr.select(not_spectral & act_scatter, ls.throughput * mei.sigma_s / mei.sigma_t,
                                           ls.throughput)
 
-                ctx = PhaseFunctionContext(sampler=rng)
-                sample_emitters = media.use_emitter_sampling(mei.medium, act_scatter)
-                ls.valid_ray |= act_scatter
-                ls.specular_chain &= ~act_scatter
-                ls.specular_chain |= act_scatter & ~sample_emitters
-
-                # Emitter sampling from the collision, weighted against phase sampling
-                active_e = act_scatter & sample_emitters
-                emitted, ds = self.sample_emitter(scene, rng, mei.interaction(), None, ls.medium, channel, active_e)
-                phase_val, phase_pdf = media.phase_eval_pdf(ctx, mei, ds.d, active_e)
-                w = mis_weight(ds.pdf, dr.select(ds.delta, 0.0, phase_pdf))
-                ls.result = dr.select(active_e, dr.fma(ls.throughput * phase_val, emitted * w, ls.result), ls.result)
-
-                # Phase function sampling picks the continuation
-                wo, phase_weight, phase_pdf = media.phase_sample(ctx, mei, next_1d(rng), next_2d(rng), act_scatter)
-                act_scatter &= phase_pdf > 0
-                ls.ray = dr.select(act_scatter, mei.spawn_ray(wo), ls.ray)
-                ls.needs_intersection |= act_scatter
-                ls.last_pdf = dr.select(act_scatter, phase_pdf, ls.last_pdf)
-                ls.throughput = dr.select(act_scatter, ls.throughput * phase_weight, ls.throughput)
+                # Real scattering events: emitter and phase sampling (a branch: skipped by packets without one)
+                ls = dr.if_stmt((ls, mei, act_scatter), act_scatter, scatter, lambda ls, mei, m: ls,
+                                label="volpath_scatter")
 
             # Surfaces: lanes in vacuum, and lanes whose medium segment reached a surface
             active_surface |= escaped_medium
-            si = ls.si
+            ls, active_surface = dr.if_stmt((ls, active_surface, intersect_surface), active_surface, surface,
+                                            lambda ls, m, i: (ls, m), label="volpath_surface")
+            ls.active &= active_surface | active_medium
+            return (ls,)
+
+        def scatter(ls, mei, act_scatter):
+            rng = ls.rng
+            ctx = PhaseFunctionContext(sampler=rng)
+            sample_emitters = media.use_emitter_sampling(mei.medium, act_scatter)
+            ls.valid_ray |= act_scatter
+            ls.specular_chain &= ~act_scatter
+            ls.specular_chain |= act_scatter & ~sample_emitters
+
+            # Emitter sampling from the collision, weighted against phase sampling
+            active_e = act_scatter & sample_emitters
+            emitted, ds = self.sample_emitter(scene, rng, mei.interaction(), None, ls.medium, channel, active_e)
+            phase_val, phase_pdf = media.phase_eval_pdf(ctx, mei, ds.d, active_e)
+            w = mis_weight(ds.pdf, dr.select(ds.delta, 0.0, phase_pdf))
+            ls.result = dr.select(active_e, dr.fma(ls.throughput * phase_val, emitted * w, ls.result), ls.result)
+
+            # Phase function sampling picks the continuation
+            wo, phase_weight, phase_pdf = media.phase_sample(ctx, mei, next_1d(rng), next_2d(rng), act_scatter)
+            act_scatter &= phase_pdf > 0
+            ls.ray = dr.select(act_scatter, mei.spawn_ray(wo), ls.ray)
+            ls.needs_intersection |= act_scatter
+            ls.last_pdf = dr.select(act_scatter, phase_pdf, ls.last_pdf)
+            ls.throughput = dr.select(act_scatter, ls.throughput * phase_weight, ls.throughput)
+            return ls
+
+        def surface(ls, active_surface, intersect_surface):
+            rng = ls.rng
+            si = replace(ls.si, attributes=scene.attributes)
             if skip_emitters:
                 # hide_emitters: the first segment skips every area emitter along it
                 skip = intersect_surface & si.is_valid() & (scene.emitter_index(si) != INVALID) & (ls.depth == 0)
@@ -280,9 +294,8 @@ class VolumetricPathIntegrator(Integrator):
             if has_media:
                 crossing = active_surface & scene.is_medium_transition(si)
                 ls.medium = dr.select(crossing, scene.target_medium(si, ls.ray.d), ls.medium)
-            ls.si = replace(si, attributes=None)      # the scene's, re-attached at each intersection
-            ls.active &= active_surface | active_medium
-            return (ls,)
+            ls.si = replace(si, attributes=None)      # the scene's mesh attributes are no loop state
+            return ls, active_surface
 
         (ls,) = dr.while_loop((ls,), lambda ls: cond(ls), body, label="volpath")
         return ls.result, ls.valid_ray

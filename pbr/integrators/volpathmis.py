@@ -185,7 +185,7 @@ class VolumetricMisPathIntegrator(Integrator):
 
             # The next surface, for the lanes whose ray is new
             intersect = ls.active & ls.needs_intersection
-            ls.si = select_surface(intersect, scene.ray_intersect(ls.ray, intersect), ls.si)
+            ls.si = replace(select_surface(intersect, scene.ray_intersect(ls.ray, intersect), ls.si), attributes=None)
             intersect_surface = intersect & ~active_medium
             ls.needs_intersection &= ~intersect
 
@@ -227,31 +227,45 @@ class VolumetricMisPathIntegrator(Integrator):
                 ls.p_over_f = W.update(ls.p_over_f, 1.0 - null_prob, mei.sigma_s, channel, is_spectral & act_scatter)
                 ls.p_over_f = W.update(ls.p_over_f, mei.sigma_t, mei.sigma_s, channel, not_spectral & act_scatter)
 
-                ctx = PhaseFunctionContext(sampler=rng)
-                ls.valid_ray |= act_scatter
-
-                # Emitter sampling from the collision, MIS against phase sampling and the channels
-                active_e = act_scatter & sample_emitters
-                nee_end, uni_end, emitted, ds = self.sample_emitter(scene, rng, mei.interaction(), None,
-                                                                    ls.medium, ls.p_over_f, channel, active_e)
-                phase_val, phase_pdf = media.phase_eval_pdf(ctx, mei, ds.d, active_e)
-                nee_end = W.update(nee_end, 1.0, phase_val, channel, active_e)
-                uni_end = W.update(uni_end, dr.select(ds.delta, 0.0, phase_pdf), phase_val, channel, active_e)
-                ls.result = dr.select(active_e, dr.fma(W.mis(nee_end, uni_end), emitted, ls.result), ls.result)
-
-                # A real vertex: the NEE path restarts from here
-                ls.p_over_f_nee = W.select(act_scatter, ls.p_over_f, ls.p_over_f_nee)
-
-                # Phase function sampling picks the continuation
-                wo, phase_weight, phase_pdf = media.phase_sample(ctx, mei, next_1d(rng), next_2d(rng), act_scatter)
-                ls.ray = dr.select(act_scatter, mei.spawn_ray(wo), ls.ray)
-                ls.needs_intersection |= act_scatter
-                ls.p_over_f = W.update(ls.p_over_f, phase_pdf, phase_weight * phase_pdf, channel, act_scatter)
-                ls.p_over_f_nee = W.update(ls.p_over_f_nee, 1.0, phase_weight * phase_pdf, channel, act_scatter)
+                # Real scattering events: emitter and phase sampling (a branch: skipped by packets without one)
+                ls = dr.if_stmt((ls, mei, act_scatter, sample_emitters), act_scatter, scatter,
+                                lambda ls, mei, m, e: ls, label="volpathmis_scatter")
 
             # Surfaces: lanes in vacuum, and lanes whose medium segment reached a surface
             active_surface |= escaped_medium
-            si = ls.si
+            ls, active_surface = dr.if_stmt((ls, active_surface, intersect_surface), active_surface, surface,
+                                            lambda ls, m, i: (ls, m), label="volpathmis_surface")
+            ls.active &= active_surface | active_medium
+            return (ls,)
+
+        def scatter(ls, mei, act_scatter, sample_emitters):
+            rng = ls.rng
+            ctx = PhaseFunctionContext(sampler=rng)
+            ls.valid_ray |= act_scatter
+
+            # Emitter sampling from the collision, MIS against phase sampling and the channels
+            active_e = act_scatter & sample_emitters
+            nee_end, uni_end, emitted, ds = self.sample_emitter(scene, rng, mei.interaction(), None,
+                                                                ls.medium, ls.p_over_f, channel, active_e)
+            phase_val, phase_pdf = media.phase_eval_pdf(ctx, mei, ds.d, active_e)
+            nee_end = W.update(nee_end, 1.0, phase_val, channel, active_e)
+            uni_end = W.update(uni_end, dr.select(ds.delta, 0.0, phase_pdf), phase_val, channel, active_e)
+            ls.result = dr.select(active_e, dr.fma(W.mis(nee_end, uni_end), emitted, ls.result), ls.result)
+
+            # A real vertex: the NEE path restarts from here
+            ls.p_over_f_nee = W.select(act_scatter, ls.p_over_f, ls.p_over_f_nee)
+
+            # Phase function sampling picks the continuation
+            wo, phase_weight, phase_pdf = media.phase_sample(ctx, mei, next_1d(rng), next_2d(rng), act_scatter)
+            ls.ray = dr.select(act_scatter, mei.spawn_ray(wo), ls.ray)
+            ls.needs_intersection |= act_scatter
+            ls.p_over_f = W.update(ls.p_over_f, phase_pdf, phase_weight * phase_pdf, channel, act_scatter)
+            ls.p_over_f_nee = W.update(ls.p_over_f_nee, 1.0, phase_weight * phase_pdf, channel, act_scatter)
+            return ls
+
+        def surface(ls, active_surface, intersect_surface):
+            rng = ls.rng
+            si = replace(ls.si, attributes=scene.attributes)
             if skip_emitters:
                 skip = intersect_surface & si.is_valid() & (scene.emitter_index(si) != INVALID) & (ls.depth == 0)
                 si = select_surface(skip, skip_area_emitters(scene, si.spawn_ray(ls.ray.d), skip), si)
@@ -305,9 +319,8 @@ class VolumetricMisPathIntegrator(Integrator):
             if has_media:
                 crossing = active_surface & scene.is_medium_transition(si)
                 ls.medium = dr.select(crossing, scene.target_medium(si, ls.ray.d), ls.medium)
-            ls.si = replace(si, attributes=None)
-            ls.active &= active_surface | active_medium
-            return (ls,)
+            ls.si = replace(si, attributes=None)      # the scene's mesh attributes are no loop state
+            return ls, active_surface
 
         (ls,) = dr.while_loop((ls,), lambda ls: ls.active, body, label="volpathmis")
         return ls.result, ls.valid_ray

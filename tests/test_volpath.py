@@ -271,3 +271,45 @@ def test_two_media_on_a_sensor_are_refused():
         pbr.load_dict({"type": "scene",
                        "sensor": {"type": "perspective", "a": {"type": "homogeneous"},
                                   "b": {"type": "homogeneous"}}})
+
+
+def test_volpathmis_roulette_as_mitsuba():
+    """With Russian roulette, Mitsuba 3.9.1's volpathmis reads slightly below Le in the white
+    furnace (roulette rescales p_over_f but not p_over_f_nee); pbr's reproduces that value:
+    the two agree within 3 standard errors of their difference, and both lie below Le."""
+    mi = pytest.importorskip("mitsuba")
+    mi.set_variant("llvm_ad_rgb")
+    ball = {"type": "sphere", "bsdf": {"type": "null"},
+            "interior": {"type": "homogeneous", "sigma_t": 2.0, "albedo": 1.0}}
+    env = {"type": "constant", "radiance": {"type": "rgb", "value": [1.0, 1.0, 1.0]}}
+    meter = {"type": "radiancemeter", "origin": [0, 0, -3], "direction": [0, 0, 1],
+             "film": {"type": "hdrfilm", "width": 1, "height": 1, "rfilter": {"type": "box"}}}
+    ms = mi.load_dict({"type": "scene", "integrator": {"type": "volpathmis"}, "sensor": meter,
+                       "env": env, "ball": ball})
+    m_reads = np.array([float(np.asarray(mi.render(ms, spp=1 << 18, seed=k))[0, 0, 1]) for k in range(4)])
+    scene = scene_of("volpathmis", env, ball)
+    p_reads = np.array([radiance_samples(scene, (0, 0, -3), (0, 0, 1), n=1 << 18, seed=20 + k)[:, 1].mean()
+                        for k in range(4)])
+    se = np.sqrt(m_reads.var(ddof=1) / 4 + p_reads.var(ddof=1) / 4)
+    assert abs(p_reads.mean() - m_reads.mean()) <= 3 * se, (p_reads.mean(), m_reads.mean(), se)
+    for reads in (m_reads, p_reads):
+        assert reads.mean() + 3 * reads.std(ddof=1) / 2 < 1.0, reads
+
+
+@pytest.mark.parametrize("integrator", INTEGRATORS)
+def test_hide_emitters_in_the_furnace(integrator):
+    """hide_emitters removes what the camera sees without scattering (through null surfaces):
+    through the white furnace ball's centre, L = Le (1 - exp(-σt · 2r)); a ray that misses
+    the ball sees 0."""
+    Le, sigma_t = 1.5, 2.0
+    env = {"type": "constant", "radiance": Le}
+    ball = {"type": "sphere", "radius": 1.0, "bsdf": {"type": "null"},
+            "interior": {"type": "homogeneous", "sigma_t": sigma_t, "albedo": 1.0}}
+    scene = pbr.load_dict({"type": "scene", "env": env, "ball": ball,
+                           "integrator": {"type": integrator, "hide_emitters": True,
+                                          "rr_depth": 1000 if integrator == "volpathmis" else 5}})
+    x = radiance_samples(scene, (0, 0, -3), (0, 0, 1), n=1 << 18, seed=4)
+    ok, mean, se = within_3_se(x, Le * (1 - math.exp(-2 * sigma_t)))
+    assert ok, (mean, Le * (1 - math.exp(-2 * sigma_t)), se)
+    miss = radiance_samples(scene, (0, 0, -3), (0, 1, 0), n=1024, seed=5)
+    assert np.all(miss == 0)

@@ -20,6 +20,11 @@ channel strategies (balance heuristic), so a spectrally varying σt is not sampl
 single, possibly poor, channel. ``p_over_f_nee`` is the same ratio for the path that ends
 with an emitter sample at its last real vertex: emission is weighted by
 3 / Σ_c (p_c/f + p_nee,c/f) over both strategies, as Mitsuba 3 does.
+
+As in Mitsuba 3.9.1, Russian roulette multiplies p_over_f by the survival probability q
+but not p_over_f_nee, so once roulette starts the two strategies' weights no longer sum
+to one and the estimate is slightly low (0.9955 Le in a white furnace with rr_depth 5,
+Mitsuba and pbr alike); raise rr_depth where that matters.
 """
 from __future__ import annotations
 

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import drjit as dr
 
 from . import jit as jt
+from .integrators.base import next_2d
 
 DEFAULT_MAX_LANES = int(os.environ.get("PBR_MAX_LANES", 1 << 22))
 PASS_SECONDS = float(os.environ.get("PBR_PASS_SECONDS", 0.5))   # target wall time of a pass
@@ -152,6 +153,8 @@ def _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop,
     spp = int(spp if spp is not None else cam.sampler.sample_count)
     if spp <= 0:
         raise ValueError(f"spp must be positive, got {spp}")
+    sampler = cam.sampler.with_sample_count(spp)   # as Mitsuba's set_sample_count: rounded if need be
+    spp = sampler.sample_count
     seed = int(seed) if seed is not None else int(getattr(cam.sampler, "seed", 0))
     film = cam.film
     width, height = film.size
@@ -190,7 +193,7 @@ def _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop,
                 raise RenderInterrupted(done.spp_done, spp)
             p = done.next_pass(n_passes, n_pixels, spp, lanes)
             t_pass = time.perf_counter()
-            _render_pass(scene, cam, integ, film, p, seed, (ox, oy), (sw, sh), box)
+            _render_pass(scene, cam, sampler, integ, film, p, seed, (ox, oy), (sw, sh), box)
             dr.sync_thread()          # the pass has run: its samples are done
             seconds = time.perf_counter() - t_pass
             if n_passes == 0:
@@ -264,7 +267,7 @@ class _Checkpointer:
         self.last_time, self.last_saved = time.perf_counter(), saved
 
 
-def _render_pass(scene, cam, integ, film, p: Pass, seed: int, offset, window, box: bool) -> None:
+def _render_pass(scene, cam, sampler, integ, film, p: Pass, seed: int, offset, window, box: bool) -> None:
     """Trace, integrate and splat the samples of pass ``p`` (queued: runs at the dr.eval())."""
     (ox, oy), (sw, sh) = offset, window
     width, height = film.size
@@ -278,9 +281,10 @@ def _render_pass(scene, cam, integ, film, p: Pass, seed: int, offset, window, bo
     y = jt.Float(row) + oy
     # sample j of pixel q draws from stream j·(pixels) + q, whatever pass it falls in
     sample = first_sample + (idx - (pixel - first_pixel) * chunk)
-    rng = cam.sampler.rng(n, seed, 0, lanes=jt.UInt64(sample) * (sw * sh) + jt.UInt64(pixel))
-    pos = jt.Array2f(x + rng.next_float32(), y + rng.next_float32())
-    aperture = jt.Array2f(rng.next_float32(), rng.next_float32())
+    rng = sampler.rng(n, seed, 0, lanes=jt.UInt64(sample) * (sw * sh) + jt.UInt64(pixel),
+                      pixel=pixel, sample=sample)     # pixel, sample: for the stratifying samplers
+    pos = jt.Array2f(x, y) + next_2d(rng)
+    aperture = next_2d(rng)
     ray, weight = cam.sample_ray(jt.Array2f(pos.x / width, pos.y / height), aperture)
     values = integ.sample_channels(scene, rng, ray, weight, True)
     # a box filter only needs the pixel: integer positions avoid x + u rounding into the next pixel

@@ -12,6 +12,10 @@ def next_1d(rng, active=True):
 
 
 def next_2d(rng, active=True):
+    """Two uniform numbers: the sampler's 2D point where it has one (stratified in 2D), else
+    two 1D draws (jt.PCG32)."""
+    if hasattr(rng, "next_2d"):
+        return rng.next_2d(active)
     return jt.Array2f(next_1d(rng, active), next_1d(rng, active))
 
 

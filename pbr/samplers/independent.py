@@ -1,6 +1,8 @@
 """Independent sampler: uniform random numbers from one PCG32 stream per lane and pass."""
 from __future__ import annotations
 
+import copy
+
 import drjit as dr
 
 from .. import jit as jt
@@ -26,13 +28,21 @@ class IndependentSampler:
         self.sample_count = props.get_int("sample_count", 4, min=1)
         self.seed = props.get_int("seed", 0, min=0, max=2 ** 32 - 1)
 
+    def with_sample_count(self, spp: int) -> "IndependentSampler":
+        """This sampler for a render of ``spp`` samples per pixel (any count will do)."""
+        if spp == self.sample_count:
+            return self
+        other = copy.copy(self)
+        other.sample_count = int(spp)
+        return other
+
     @staticmethod
-    def rng(n_lanes: int, seed: int, pass_index: int, lanes=None):
+    def rng(n_lanes: int, seed: int, pass_index: int, lanes=None, *, pixel=None, sample=None):
         """A jt.PCG32 of ``n_lanes`` generators for render pass ``pass_index``.
 
         ``lanes``: the lanes' ids i (jt.UInt64), default 0 .. n_lanes - 1. The renderer passes
         each sample's global id with pass 0, so a sample's numbers do not depend on how the
-        render is cut into passes.
+        render is cut into passes. ``pixel`` and ``sample`` (the stratifying samplers') are unused.
 
         Lane i uses stream (increment) i, so lanes never share a sequence. It starts at state
         mix64(mix64(seed·2^32 + pass) + i): for a given lane a bijection of (seed, pass), so

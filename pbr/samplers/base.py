@@ -1,0 +1,155 @@
+"""Samplers that stratify the samples of a pixel (Mitsuba's Sampler / PCG32Sampler).
+
+Such a sampler gives every pixel (a *sequence*) a set of ``sample_count`` points in the unit
+hypercube, consumed one dimension (``next_1d``) or one pair (``next_2d``) at a time. A lane
+of the render holds sample ``k`` of a pixel; its value in dimension ``d`` is point
+π_d(k) of the pixel's stratified set, where π_d is a pseudorandom permutation of
+0 .. sample_count-1 seeded by (pixel, d). A pixel's samples therefore share one
+stratification whichever passes they fall in, and different dimensions are decorrelated by
+their different permutations. A PCG32 stream per lane adds the jitter within a stratum.
+
+As in Mitsuba (vectorised render, one pass of spp samples):
+
+* the sequence of pixel q is q·spp, its permutation seed tea(base_seed, q·spp + seed)₀;
+* the jitter stream of sample k of pixel q is PCG32 seeded tea(base_seed + seed, q·spp + k);
+* ``seed`` is the render's seed, added to the sampler's own ``seed`` parameter (base_seed).
+
+The seeds are kernel parameters (``dr.opaque``), so a new seed or pass reuses the kernel.
+"""
+from __future__ import annotations
+
+import copy
+import warnings
+from dataclasses import dataclass
+
+import drjit as dr
+
+from .. import jit as jt
+from .permute import sample_tea_32
+
+_U32 = 0xFFFFFFFF
+
+
+@dataclass
+class SampleStream:
+    """Per-lane state of a stratifying sampler (loop state: a dataclass of Dr.Jit arrays)."""
+    sampler: object    # the plugin: sample_count, jitter and the construction (static)
+    rng: object        # jt.PCG32, the jitter (None for samplers without jitter)
+    sample: object     # jt.UInt32, index of the lane's sample in its pixel (Mitsuba's current_sample_index)
+    seed: object       # jt.UInt32, the pixel's permutation seed (Mitsuba's m_permutation_seed)
+    dimension: object  # jt.UInt32, index of the next dimension
+
+    def next_1d(self, active=True):
+        d = self.dimension
+        self.dimension = d + 1
+        return self.sampler.sample_1d(self, d, active)
+
+    def next_2d(self, active=True):
+        d = self.dimension
+        self.dimension = d + 1
+        return self.sampler.sample_2d(self, d, active)
+
+    #: The integrators' name for one uniform number (jt.PCG32's).
+    next_float32 = next_1d
+
+    def jitter(self, active=True):
+        """A uniform offset within a stratum, or its centre 0.5 without ``jitter``."""
+        if not self.sampler.jitter:
+            return jt.Float(0.5)
+        return self.rng.next_float32(active) if active is not True else self.rng.next_float32()
+
+    def advance(self, step: int = 1):
+        """On to the lane's sample ``sample + step``, dimension 0 (Mitsuba's advance with
+        samples_per_wavefront = step)."""
+        self.sample = self.sample + step
+        self.dimension = dr.zeros(jt.UInt32, dr.width(self.sample))
+
+
+class StratifyingSampler:
+    """Common parameters of the stratifying samplers: ``sample_count`` (rounded by
+    ``round_sample_count``, with a warning) and ``seed``."""
+
+    jitter: bool = True
+    uses_rng: bool = True   # PCG32Sampler in Mitsuba
+
+    def _read_common(self, props):
+        self.id = props.id
+        self.location = props.location
+        self.seed = props.get_int("seed", 0, min=0, max=_U32)
+        self._set_sample_count(props.get_int("sample_count", 4, min=0, max=_U32), props.error)
+
+    # -- sample count ---------------------------------------------------------------------------
+
+    def round_sample_count(self, spp: int) -> tuple[int, str | None]:
+        """-> (the count the construction needs for ``spp``, Mitsuba's warning or None)."""
+        raise NotImplementedError
+
+    def _set_sample_count(self, spp: int, error):
+        count, warning = self.round_sample_count(spp)
+        if count > _U32:
+            error(f"sample_count {spp} rounds to {count}, more than 2^32 - 1")
+        if warning is not None:
+            warnings.warn(f"{self.location}: {warning}", stacklevel=3)
+        self.sample_count = count
+        self._prepare()
+
+    def _prepare(self):
+        """Precompute what the construction needs for ``self.sample_count``."""
+
+    def with_sample_count(self, spp: int) -> "StratifyingSampler":
+        """This sampler for a render of ``spp`` samples per pixel (Mitsuba's set_sample_count,
+        on a copy): rounded as the construction requires, with the same warning."""
+        if spp == self.sample_count:
+            return self
+        other = copy.copy(self)
+
+        def error(message):
+            raise ValueError(f"{self.location}: {message}")
+        other._set_sample_count(int(spp), error)
+        return other
+
+    # -- streams ----------------------------------------------------------------------------------
+
+    def stream(self, seed: int, sequence, sample, lane) -> SampleStream:
+        """The sample stream of lanes that hold sample ``sample`` (jt.UInt32) of sequence
+        ``sequence`` (jt.UInt32), with jitter stream ``lane`` (jt.UInt64; Mitsuba's wavefront
+        index, its high half folded into the start state) for render seed ``seed``."""
+        if not 0 <= seed <= _U32:
+            raise ValueError(f"seed must be in [0, 2^32), got {seed}")
+        sequence, sample = jt.UInt32(sequence), jt.UInt32(sample)
+        n = max(dr.width(sequence), dr.width(sample), dr.width(lane))
+        base = dr.opaque(jt.UInt32, self.seed)
+        perm_seed = sample_tea_32(base, sequence + dr.opaque(jt.UInt32, seed))[0]
+        rng = None
+        if self.uses_rng:
+            lane = jt.UInt64(lane)
+            v0, v1 = sample_tea_32(dr.opaque(jt.UInt32, (self.seed + seed) & _U32), jt.UInt32(lane & _U32))
+            rng = jt.PCG32(n)
+            rng.seed(initstate=jt.UInt64(v0) + ((lane >> 32) << 32), initseq=jt.UInt64(v1))
+        return SampleStream(self, rng, sample + dr.zeros(jt.UInt32, n), perm_seed + dr.zeros(jt.UInt32, n),
+                            dr.zeros(jt.UInt32, n))
+
+    def rng(self, n_lanes: int, seed: int, pass_index: int = 0, lanes=None, *, pixel=None, sample=None):
+        """The stream of a render pass whose lanes hold sample ``sample`` (jt.UInt32, index
+        within the pixel, < sample_count) of pixel ``pixel`` (jt.UInt32): the renderer's
+        interface (``pass_index`` and ``lanes`` are the independent sampler's and unused: a
+        sample's numbers depend on its pixel and index only). Without ``pixel`` and
+        ``sample``, lane i holds sample i mod sample_count of pixel i div sample_count."""
+        if pixel is None or sample is None:
+            idx = dr.arange(jt.UInt32, n_lanes)
+            pixel, sample = idx // self.sample_count, idx % self.sample_count
+        first = jt.UInt64(pixel) * self.sample_count
+        sequence = jt.UInt32(first & _U32) + jt.UInt32(first >> 32) * 0x9E3779B9
+        return self.stream(seed, sequence, sample, first + jt.UInt64(sample))
+
+    # -- the construction ---------------------------------------------------------------------------
+
+    def sample_1d(self, stream: SampleStream, dimension, active):
+        raise NotImplementedError
+
+    def sample_2d(self, stream: SampleStream, dimension, active):
+        raise NotImplementedError
+
+    def __repr__(self):
+        return (f"{type(self).__name__}(sample_count={self.sample_count}, seed={self.seed}"
+                + (f", jitter={self.jitter}" if self.uses_rng else "") + ")")

@@ -1,15 +1,32 @@
 """Unidirectional path tracer with next-event estimation and MIS, as Mitsuba's `path`."""
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import drjit as dr
 
 from .. import jit as jt
 from ..bsdfs.base import BSDFFlags, has_flag
-from ..interaction import DirectionSample, Interaction
+from ..interaction import DirectionSample, Interaction, SurfaceInteraction
 from ..registry import register
 from .base import Integrator, mis_weight, next_1d, next_2d, skip_area_emitters
 
 UNBOUNDED = 0xFFFFFFFF
+
+
+@dataclass
+class PathState:
+    """What the path loop carries from one vertex to the next."""
+    si: SurfaceInteraction   # the current vertex (invalid once the path has escaped)
+    rng: object              # the lane's random number generator
+    beta: object             # β: path throughput
+    L: object                # radiance gathered so far
+    eta: object              # η: product of relative IORs (for Russian roulette)
+    depth: object            # vertices so far (jt.UInt32)
+    prev: Interaction        # the previous vertex
+    prev_pdf: object         # pdf of the BSDF sample that led here
+    prev_delta: object       # ...and whether it was a delta lobe
+    active: object           # lanes still tracing
 
 
 def depth_limit(props, name="max_depth"):
@@ -44,65 +61,55 @@ class PathIntegrator(Integrator):
             si = skip_area_emitters(scene, ray, active)
         else:
             si = scene.ray_intersect(ray, active)
-        state = (
-            si,
-            rng,
-            dr.full(jt.Spectrum, 1.0, n),          # β: path throughput
-            dr.zeros(jt.Spectrum, n),              # L: radiance so far
-            dr.full(jt.Float, 1.0, n),             # η: product of relative IORs (for Russian roulette)
-            dr.zeros(jt.UInt32, n),                # depth
-            Interaction(dr.zeros(jt.Array3f, n), dr.zeros(jt.Array3f, n)),   # previous vertex
-            dr.full(jt.Float, 1.0, n),             # pdf of the BSDF sample that led here
-            dr.full(jt.Bool, True, n),             # ...and whether it was a delta lobe
-            active,
-        )
+        state = PathState(si=si, rng=rng, beta=dr.full(jt.Spectrum, 1.0, n), L=dr.zeros(jt.Spectrum, n),
+                          eta=dr.full(jt.Float, 1.0, n), depth=dr.zeros(jt.UInt32, n),
+                          prev=Interaction(dr.zeros(jt.Array3f, n), dr.zeros(jt.Array3f, n)),
+                          prev_pdf=dr.full(jt.Float, 1.0, n), prev_delta=dr.full(jt.Bool, True, n),
+                          active=active)
+        state, = dr.while_loop((state,), lambda s: s.active, lambda s: (self._bounce(scene, s),), label="path")
+        return state.L, dr.full(jt.Bool, True, n)
 
-        def cond(si, rng, beta, L, eta, depth, prev, prev_pdf, prev_delta, active):
-            return active
+    def _bounce(self, scene, s: PathState) -> PathState:
+        """One vertex of the path: its emission, an emitter sample, then the next direction."""
+        si, rng, beta, L, eta, depth = s.si, s.rng, s.beta, s.L, s.eta, s.depth
 
-        def body(si, rng, beta, L, eta, depth, prev, prev_pdf, prev_delta, active):
-            # Emission at the vertex, MIS-weighted against emitter sampling from the previous vertex
-            em_idx = scene.emitter_index(si)
-            if self.hide_emitters:
-                em_idx = dr.select(depth == 0, 0xFFFFFFFF, em_idx)
-            ds = hit_direction_sample(scene, si, prev, em_idx)
-            em_pdf = dr.select(prev_delta, 0.0, scene.pdf_emitter_direction(prev, ds, ~prev_delta))
-            Le = scene.eval_emitter(em_idx, si, prev_pdf > 0)
-            L = dr.fma(beta, Le * mis_weight(prev_pdf, em_pdf), L)
+        # Emission at the vertex, MIS-weighted against emitter sampling from the previous vertex
+        em_idx = scene.emitter_index(si)
+        if self.hide_emitters:
+            em_idx = dr.select(depth == 0, 0xFFFFFFFF, em_idx)
+        ds = hit_direction_sample(scene, si, s.prev, em_idx)
+        em_pdf = dr.select(s.prev_delta, 0.0, scene.pdf_emitter_direction(s.prev, ds, ~s.prev_delta))
+        Le = scene.eval_emitter(em_idx, si, s.prev_pdf > 0)
+        L = dr.fma(beta, Le * mis_weight(s.prev_pdf, em_pdf), L)
 
-            # Continue from a surface while the depth allows
-            active_next = (depth + 1 < self.max_depth) & si.is_valid()
-            flags = scene.bsdf_flags(si)
+        # Continue from a surface while the depth allows
+        active_next = (depth + 1 < self.max_depth) & si.is_valid()
+        flags = scene.bsdf_flags(si)
 
-            # Next-event estimation: one emitter sample, weighted against BSDF sampling
-            active_em = active_next & has_flag(flags, BSDFFlags.Smooth)
-            ds, em_w = scene.sample_emitter_direction(si.interaction(), next_2d(rng), active_em)
-            active_em &= ds.pdf != 0
-            wo = si.to_local(ds.d)
-            f_em, pdf_bsdf = scene.bsdf_eval_pdf(si, wo, active_em)
-            mis_em = dr.select(ds.delta, 1.0, mis_weight(ds.pdf, pdf_bsdf))
-            L = dr.select(active_em, dr.fma(beta, f_em * em_w * mis_em, L), L)
+        # Next-event estimation: one emitter sample, weighted against BSDF sampling
+        active_em = active_next & has_flag(flags, BSDFFlags.Smooth)
+        ds, em_w = scene.sample_emitter_direction(si.interaction(), next_2d(rng), active_em)
+        active_em &= ds.pdf != 0
+        wo = si.to_local(ds.d)
+        f_em, pdf_bsdf = scene.bsdf_eval_pdf(si, wo, active_em)
+        mis_em = dr.select(ds.delta, 1.0, mis_weight(ds.pdf, pdf_bsdf))
+        L = dr.select(active_em, dr.fma(beta, f_em * em_w * mis_em, L), L)
 
-            # BSDF sampling picks the continuation
-            bs, bsdf_w = scene.bsdf_sample(si, next_1d(rng), next_2d(rng), active_next)
-            ray = si.spawn_ray(si.to_world(bs.wo))
-            beta = beta * bsdf_w
-            eta = eta * bs.eta
-            prev = si.interaction()
-            prev_pdf = bs.pdf
-            prev_delta = has_flag(bs.sampled_type, BSDFFlags.Delta)
-            depth = dr.select(si.is_valid(), depth + 1, depth)
+        # BSDF sampling picks the continuation
+        bs, bsdf_w = scene.bsdf_sample(si, next_1d(rng), next_2d(rng), active_next)
+        ray = si.spawn_ray(si.to_world(bs.wo))
+        beta = beta * bsdf_w
+        eta = eta * bs.eta
+        depth = dr.select(si.is_valid(), depth + 1, depth)
 
-            # Russian roulette: survive with q = min(max β · η², 0.95), reweight by 1/q
-            beta_max = dr.max(beta)
-            q = dr.minimum(beta_max * dr.square(eta), 0.95)
-            rr_active = depth >= self.rr_depth
-            rr_continue = next_1d(rng) < q
-            beta = dr.select(rr_active, beta / q, beta)
-            active = active_next & (~rr_active | rr_continue) & (beta_max != 0)
+        # Russian roulette: survive with q = min(max β · η², 0.95), reweight by 1/q
+        beta_max = dr.max(beta)
+        q = dr.minimum(beta_max * dr.square(eta), 0.95)
+        rr_active = depth >= self.rr_depth
+        rr_continue = next_1d(rng) < q
+        beta = dr.select(rr_active, beta / q, beta)
+        active = active_next & (~rr_active | rr_continue) & (beta_max != 0)
 
-            si = scene.ray_intersect(ray, active)
-            return si, rng, beta, L, eta, depth, prev, prev_pdf, prev_delta, active
-
-        si, rng, beta, L, *_ = dr.while_loop(state, cond, body, label="path")
-        return L, dr.full(jt.Bool, True, n)
+        return PathState(si=scene.ray_intersect(ray, active), rng=rng, beta=beta, L=L, eta=eta, depth=depth,
+                         prev=si.interaction(), prev_pdf=bs.pdf,
+                         prev_delta=has_flag(bs.sampled_type, BSDFFlags.Delta), active=active)

@@ -384,3 +384,73 @@ def test_ewa_filter_equals_pbrt_formula(tmp_path):
     grey = MipMap(pbr.load_dict({"type": "bitmap", "filename": str(tmp_path / "grey.png"), "raw": True}))
     v = np.asarray(grey.ewa(uv, dx, dy)[0])
     assert np.allclose(v, 128 / 255, atol=1e-6)
+
+
+def test_phong_bsdf_shading_equals_direct_integrator():
+    """The rasterizer's Blinn–Phong is the `phong` BSDF's lobe: with a point light and no
+    occluder in the way, Phong interpolation equals `direct` at pixel centres (1e-3 relative)."""
+    def m(t):
+        return t.matrix.tolist()
+    scene = pbr.load_dict({
+        "type": "scene", "integrator": {"type": "direct"},
+        "sensor": {"type": "perspective", "fov": 40,
+                   "to_world": m(Transform.lookat([0.0, 2.0, 3.0], [0, 0, 0], [0, 1, 0])),
+                   "film": {"type": "hdrfilm", "width": 48, "height": 36}},
+        "floor": {"type": "rectangle", "to_world": m(Transform.rotate([1, 0, 0], -90) @ Transform.scale([2, 2, 1])),
+                  "bsdf": {"type": "phong", "diffuse_reflectance": {"type": "rgb", "value": [0.5, 0.4, 0.3]},
+                           "specular_reflectance": {"type": "rgb", "value": [0.3, 0.3, 0.4]}, "exponent": 25}},
+        "light": {"type": "point", "position": [0.3, 1.0, 0.6], "intensity": {"type": "rgb", "value": [3, 3, 3]}},
+    })
+    W, H = 48, 36
+    img = np.asarray(render(scene, shading="phong"))
+    ray = centre_rays(scene)
+    L, _ = scene.integrator.sample(scene, scene.sensors[0].sampler.rng(W * H, 0, 0), ray, True)
+    ref = np.stack([np.asarray(c) for c in (L.x, L.y, L.z)], -1).reshape(H, W, 3)
+    hit = np.asarray(scene.ray_intersect(ray).is_valid()).reshape(H, W)
+    assert hit.mean() > 0.5 and ref.max() > 0.3           # a highlight is in view
+    err = np.abs(img - ref) / np.maximum(ref, 1e-3)
+    assert err[hit].max() < 1e-3, err[hit].max()
+
+
+def _one_triangle_scene(tmp_path, normals):
+    from pbr.io import MeshData, write_ply
+    P = np.array([[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [-1.0, 1.0, 0.0]], np.float32)
+    write_ply(tmp_path / "tri.ply", MeshData(P, np.array([[0, 1, 2]], np.uint32),
+                                             np.asarray(normals, np.float32), None, "tri"))
+    return pbr.load_dict({
+        "type": "scene",
+        "sensor": {"type": "orthographic", "to_world": Transform.lookat([0, 0, 3], [0, 0, 0], [0, 1, 0]).matrix.tolist(),
+                   "film": {"type": "hdrfilm", "width": 32, "height": 32}},
+        "tri": {"type": "ply", "filename": str(tmp_path / "tri.ply"),
+                "bsdf": {"type": "diffuse", "reflectance": {"type": "rgb", "value": [0.6, 0.6, 0.6]}}},
+        "sun": {"type": "directional", "direction": [0.0, 0.0, -1.0], "irradiance": {"type": "rgb", "value": [1, 1, 1]}},
+    }), P
+
+
+def test_flat_and_gouraud_shading_follow_their_definitions(tmp_path):
+    """One triangle facing the camera (orthographic, so screen interpolation is affine) under a
+    directional light along −z: flat = ρ/π·E·(n_face·l) everywhere; Gouraud = the barycentric
+    interpolation of ρ/π·E·(n_k·l) from the vertex normals n_k; Phong = ρ/π·E·(n(p)·l) with the
+    normalised interpolated normal."""
+    t = 0.6
+    normals = [[np.sin(t), 0, np.cos(t)], [0, 0, 1], [0, np.sin(t), np.cos(t)]]
+    scene, P = _one_triangle_scene(tmp_path, normals)
+    imgs = {s: np.asarray(render(scene, shading=s))[..., 0] for s in ("flat", "gouraud", "phong")}
+    frame = rasterize(scene)
+    inside = np.asarray(frame.zbuffer.covered()).reshape(32, 32)
+    # barycentrics of the pixel centres: looking down −z with up +y, camera left (+x) is world
+    # −x, so image right is world +x and image down is world −y (orthographic extent ±1)
+    yy, xx = np.mgrid[0:32, 0:32] + 0.5
+    wx, wy = xx / 16 - 1, 1 - yy / 16
+    b1, b2 = (wx + 1) / 2, (wy + 1) / 2
+    b0 = 1 - b1 - b2
+    cos = np.array([n[2] for n in normals])
+    k = 0.6 / np.pi
+    assert inside.sum() > 100
+    assert np.allclose(imgs["flat"][inside], k, rtol=1e-5)
+    gouraud = k * (b0 * cos[0] + b1 * cos[1] + b2 * cos[2])
+    assert np.allclose(imgs["gouraud"][inside], gouraud[inside], rtol=1e-4, atol=1e-6)
+    N = b0[..., None] * np.array(normals[0]) + b1[..., None] * np.array(normals[1]) + b2[..., None] * np.array(normals[2])
+    phong = k * N[..., 2] / np.linalg.norm(N, axis=-1)
+    assert np.allclose(imgs["phong"][inside], phong[inside], rtol=1e-4, atol=1e-6)
+    assert np.abs(imgs["gouraud"] - imgs["phong"])[inside].max() > 1e-3     # the models differ here

@@ -289,11 +289,8 @@ def render(scene, msaa: int = 1, shading: str = "phong", shadows: bool = False, 
 
 
 def _texture_lookup(scene, filter_type):
-    """The mipmapped bitmap lookup (pbr.raster.mipmap), or None when the scene has no bitmaps."""
-    try:
-        from .mipmap import lookup_for
-    except ImportError:
-        return None
+    """The mipmapped bitmap lookup (pbr.raster.mipmap)."""
+    from .mipmap import lookup_for
     return lookup_for(prepare(scene), filter_type)
 
 

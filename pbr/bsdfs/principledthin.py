@@ -25,7 +25,7 @@ from .. import warp
 from ..registry import register
 from .base import BSDF, BSDFFlags, BSDFSample
 from .fresnel import fresnel, reflect_about
-from .principled import (diffuse_terms, ggx, lobe_enabled, luminance, microfacet_compatible, sampling_rate,
+from .principledhelpers import (diffuse_terms, ggx, lobe_enabled, luminance, microfacet_compatible, sampling_rate,
                          schlick_fresnel, schlick_r0, schlick_weight, sheen_color, tint, weight_texture)
 
 

@@ -40,6 +40,24 @@ def within_3_se(samples, expected):
     return bool(np.all(ok)), mean, se
 
 
+def mitsuba_radiance(objects, integrator, o, d, pixels=256, spp=512, seed=0):
+    """Mitsuba's estimates of the radiance along (o, d): a radiancemeter whose film has
+    ``pixels`` pixels, each the mean of ``spp`` samples of that ray -> (pixels, 3) array
+    of independent readings (their spread gives the standard error)."""
+    mi = pytest.importorskip("mitsuba")
+    mi.set_variant("llvm_ad_rgb")
+    meter = {"type": "radiancemeter", "origin": [float(c) for c in o], "direction": [float(c) for c in d],
+             "film": {"type": "hdrfilm", "width": pixels, "height": 1, "rfilter": {"type": "box"}}}
+    scene = mi.load_dict({"type": "scene", "integrator": dict(integrator), "sensor": meter, **objects})
+    return np.asarray(mi.render(scene, spp=spp, seed=seed), np.float64)[0, :, :3]
+
+
+def agree_within_3_se(a, b):
+    """Means of two sets of independent estimates agree within 3 standard errors of their difference."""
+    se = np.sqrt(a.var(0, ddof=1) / len(a) + b.var(0, ddof=1) / len(b))
+    return bool(np.all(np.abs(a.mean(0) - b.mean(0)) <= 3 * se)), a.mean(0), b.mean(0), se
+
+
 def slab(medium, thickness=1.0, z0=2.0, bsdf=None):
     """A null-bounded slab z0 <= z <= z0 + thickness, 20 wide, holding ``medium``."""
     return {"type": "cube", "bsdf": bsdf or {"type": "null"}, "interior": medium,
@@ -277,23 +295,16 @@ def test_volpathmis_roulette_as_mitsuba():
     """With Russian roulette, Mitsuba 3.9.1's volpathmis reads slightly below Le in the white
     furnace (roulette rescales p_over_f but not p_over_f_nee); pbr's reproduces that value:
     the two agree within 3 standard errors of their difference, and both lie below Le."""
-    mi = pytest.importorskip("mitsuba")
-    mi.set_variant("llvm_ad_rgb")
-    ball = {"type": "sphere", "bsdf": {"type": "null"},
-            "interior": {"type": "homogeneous", "sigma_t": 2.0, "albedo": 1.0}}
-    env = {"type": "constant", "radiance": {"type": "rgb", "value": [1.0, 1.0, 1.0]}}
-    meter = {"type": "radiancemeter", "origin": [0, 0, -3], "direction": [0, 0, 1],
-             "film": {"type": "hdrfilm", "width": 1, "height": 1, "rfilter": {"type": "box"}}}
-    ms = mi.load_dict({"type": "scene", "integrator": {"type": "volpathmis"}, "sensor": meter,
-                       "env": env, "ball": ball})
-    m_reads = np.array([float(np.asarray(mi.render(ms, spp=1 << 18, seed=k))[0, 0, 1]) for k in range(4)])
-    scene = scene_of("volpathmis", env, ball)
-    p_reads = np.array([radiance_samples(scene, (0, 0, -3), (0, 0, 1), n=1 << 18, seed=20 + k)[:, 1].mean()
-                        for k in range(4)])
-    se = np.sqrt(m_reads.var(ddof=1) / 4 + p_reads.var(ddof=1) / 4)
-    assert abs(p_reads.mean() - m_reads.mean()) <= 3 * se, (p_reads.mean(), m_reads.mean(), se)
-    for reads in (m_reads, p_reads):
-        assert reads.mean() + 3 * reads.std(ddof=1) / 2 < 1.0, reads
+    objects = {"env": {"type": "constant", "radiance": {"type": "rgb", "value": [1.0, 1.0, 1.0]}},
+               "ball": {"type": "sphere", "bsdf": {"type": "null"},
+                        "interior": {"type": "homogeneous", "sigma_t": 2.0, "albedo": 1.0}}}
+    m = mitsuba_radiance(objects, {"type": "volpathmis"}, (0, 0, -3), (0, 0, 1), pixels=512, spp=1024)
+    scene = pbr.load_dict({"type": "scene", "integrator": {"type": "volpathmis"}, **objects})
+    p = radiance_samples(scene, (0, 0, -3), (0, 0, 1), n=1 << 19, seed=20)
+    ok, pm, mm, se = agree_within_3_se(p, m)
+    assert ok, (pm, mm, se)
+    for x in (m, p):
+        assert np.all(x.mean(0) + 3 * x.std(0, ddof=1) / math.sqrt(len(x)) < 1.0), x.mean(0)
 
 
 @pytest.mark.parametrize("integrator", INTEGRATORS)
@@ -313,3 +324,34 @@ def test_hide_emitters_in_the_furnace(integrator):
     assert ok, (mean, Le * (1 - math.exp(-2 * sigma_t)), se)
     miss = radiance_samples(scene, (0, 0, -3), (0, 1, 0), n=1024, seed=5)
     assert np.all(miss == 0)
+
+
+BOUNDARIES = {
+    "null": {"type": "null"},
+    "thindielectric": {"type": "thindielectric", "int_ior": 1.5},
+    "dielectric": {"type": "dielectric", "int_ior": 1.33},
+    "roughdielectric": {"type": "roughdielectric", "alpha": 0.3, "int_ior": 1.33},
+}
+
+
+@pytest.mark.parametrize("integrator", INTEGRATORS)
+@pytest.mark.parametrize("boundary", sorted(BOUNDARIES))
+def test_boundaries_against_mitsuba(integrator, boundary):
+    """A radiance meter through a ball of coloured, spectrally varying medium behind each kind
+    of boundary, lit by a point light and a constant environment: pbr's reading and Mitsuba's
+    agree within 3 standard errors of their difference."""
+    objects = {"env": {"type": "constant", "radiance": {"type": "rgb", "value": [0.6, 0.7, 0.8]}},
+               "light": {"type": "point", "position": [1.5, 2.0, -1.0], "intensity": 6.0},
+               "ball": {"type": "sphere", "bsdf": BOUNDARIES[boundary],
+                        "interior": {"type": "homogeneous", "scale": 2.0,
+                                     "sigma_t": {"type": "rgb", "value": [1.0, 0.5, 0.2]},
+                                     "albedo": {"type": "rgb", "value": [0.9, 0.8, 0.6]},
+                                     "phase": {"type": "hg", "g": 0.5}}}}
+    o, d = (0.0, 0.0, -3.0), np.array([0.15, 0.1, 1.0]) / np.linalg.norm([0.15, 0.1, 1.0])
+    integ = {"type": integrator, "max_depth": 8}
+    m = mitsuba_radiance(objects, integ, o, d)
+    scene = pbr.load_dict({"type": "scene", "integrator": integ, **objects})
+    p = radiance_samples(scene, o, d, n=1 << 18, seed=30)
+    ok, pm, mm, se = agree_within_3_se(p, m)
+    assert ok, (pm, mm, se)
+    assert np.all(mm > 0.05)

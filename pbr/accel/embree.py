@@ -36,6 +36,7 @@ import ctypes
 import importlib.util
 import os
 import platform
+import time
 from ctypes import POINTER, c_char_p, c_int, c_size_t, c_uint, c_uint32, c_void_p
 from typing import NamedTuple
 
@@ -229,6 +230,7 @@ class EmbreeTriangles:
 
     def __init__(self, positions, faces):
         """positions: (V, 3) world-space vertices (as float32); faces: (F, 3) vertex indices."""
+        start = time.perf_counter()
         libs = _require()
         p = np.ascontiguousarray(positions, np.float32)
         f = np.ascontiguousarray(faces)
@@ -268,6 +270,7 @@ class EmbreeTriangles:
         handle = libs.jit.var_mem_map(libs.llvm, dr.VarType.UInt64.value, scene, 1, 0)
         libs.jit.var_set_callback(handle, _queue_release_c, scene)
         self._handle = _steal(jt.UInt64, handle)
+        self.build_seconds = time.perf_counter() - start
 
     def intersect(self, o, d, maxt, active=True, coherent=False) -> EmbreeHit:
         """Nearest hit with 0 < t <= maxt of rays o + t d (jt.Array3f, any non-zero d)."""

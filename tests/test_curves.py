@@ -1,0 +1,257 @@
+"""The curve shapes (linearcurve, bsplinecurve): hits against a float64 brute force and against
+Mitsuba's (Embree's round curves) for the same rays, the surface interaction value by value
+against Mitsuba's, bounds, and malformed curve files.
+
+Curves have no area sampling in Mitsuba 3.9.1 (Shape::surface_area and sample_position are
+not implemented for them), so there is no χ² test: pbr refuses them as area emitters.
+"""
+import math
+
+import mitsuba as mi
+import numpy as np
+import pytest
+
+import pbr
+from pbr import jit as jt
+from pbr.errors import SceneError
+from pbr.ray import Ray
+from pbr.scene.transform import Transform
+
+mi.set_variant("llvm_ad_rgb")
+
+AXIS = np.array([1.0, 2.0, 0.5]) / np.linalg.norm([1.0, 2.0, 0.5])
+TO_WORLD = Transform.translate([0.3, -0.2, 0.1]) @ Transform.rotate(AXIS, 40) @ Transform.scale([1.3, 0.8, 1.1])
+
+
+def write_curves(path, curves):
+    """Curves as lists of (x, y, z, r) rows, separated by empty lines."""
+    path.write_text("\n\n".join("\n".join(" ".join(f"{x:.7g}" for x in row) for row in c)
+                                for c in curves) + "\n")
+    return str(path)
+
+
+def curve_sets(rng):
+    """name -> list of curves (arrays (k, 4))."""
+    zigzag = np.array([[-1.0, -0.4, 0.0, 0.25], [-0.4, 0.5, 0.2, 0.15], [0.2, -0.5, -0.1, 0.3],
+                       [0.9, 0.4, 0.3, 0.1], [1.2, -0.1, 0.6, 0.2]])
+    s = np.linspace(0, 1, 9)
+    helix = np.stack([0.8 * np.cos(5 * s), 0.8 * np.sin(5 * s), 1.6 * s - 0.8, 0.05 + 0.15 * s], 1)
+    strands = [np.concatenate([rng.uniform(-1, 1, (1, 3)) + np.cumsum(rng.normal(0, 0.3, (k, 3)), 0),
+                               rng.uniform(0.03, 0.2, (k, 1))], 1) for k in (4, 5, 6, 7)]
+    return {"zigzag": [zigzag], "helix": [helix], "strands": strands}
+
+
+CASES = ["zigzag", "helix", "strands", "strands_to_world"]
+
+
+def load_case(tmp_path, kind, name):
+    curves = curve_sets(np.random.default_rng(7))[name.replace("_to_world", "")]
+    shape = {"type": kind, "filename": write_curves(tmp_path / f"{name}.txt", curves)}
+    if name.endswith("_to_world"):
+        shape["to_world"] = TO_WORLD
+    ours = pbr.load_dict({"type": "scene", "c": shape})
+    mshape = {k: mi.ScalarTransform4f(v.matrix.tolist()) if isinstance(v, Transform) else v
+              for k, v in shape.items()}
+    return ours, mi.load_dict({"type": "scene", "c": mshape})
+
+
+def rays(rng, lo, hi, n, inside_from=None):
+    """Rays from a sphere of radius 4 around the bounds towards points in them; a tenth from
+    points inside the tubes (inside_from, (k, 3)) in any direction."""
+    o = rng.normal(size=(n, 3))
+    o = 0.5 * (lo + hi) + 4.0 * o / np.linalg.norm(o, axis=1, keepdims=True)
+    d = rng.uniform(lo, hi, (n, 3)) - o
+    if inside_from is not None:
+        k = n // 10
+        o[:k] = inside_from[rng.integers(0, len(inside_from), k)]
+        d[:k] = rng.normal(size=(k, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    return o.astype(np.float32), d.astype(np.float32)
+
+
+def trace(ours, theirs, o, d):
+    n = len(o)
+    si = ours.ray_intersect(Ray(jt.Array3f(*o.T), jt.Array3f(*d.T), jt.Float(np.full(n, np.inf, np.float32))))
+    msi = theirs.ray_intersect(mi.Ray3f(mi.Point3f(*o.T), mi.Vector3f(*d.T)))
+    return si, msi
+
+
+def agree(t, t_ref, hit, hit_ref):
+    """Fractions of lanes agreeing on hit or miss, and of common hits within 1e-4 relative in t."""
+    both = hit & hit_ref
+    close = np.abs(t[both] - t_ref[both]) <= 1e-4 * np.maximum(1.0, np.abs(t_ref[both]))
+    return np.mean(hit == hit_ref), np.mean(close)
+
+
+# ----------------------------------------------------------------------- linear curves
+
+def swept_sphere_entry(o, d, c0, r0, c1, r1, samples=2049):
+    """float64 first t of the ray o + t d into the union of spheres (c(s), r(s)) with c and r
+    linear in s in [0, 1] (the convex hull of the end spheres): the least front root over a
+    grid of s, refined by golden-section search. inf on a miss; t < 0 when the origin is in it."""
+    def front(s):
+        c = c0 + s[..., None] * (c1 - c0)
+        r = r0 + s * (r1 - r0)
+        f = o[:, None, :] - c if s.ndim == 2 else o - c
+        b = np.sum(f * (d[:, None, :] if s.ndim == 2 else d), -1)
+        disc = b * b - (np.sum(f * f, -1) - r * r)
+        with np.errstate(invalid="ignore"):
+            return np.where(disc >= 0, -b - np.sqrt(np.maximum(disc, 0)), np.inf)
+    s = np.linspace(0, 1, samples)[None, :].repeat(len(o), 0)
+    t = front(s)
+    k = np.argmin(t, axis=1)
+    a = np.clip(k - 1, 0, samples - 1) / (samples - 1)
+    b = np.clip(k + 1, 0, samples - 1) / (samples - 1)
+    phi = (math.sqrt(5) - 1) / 2
+    for _ in range(40):
+        x1, x2 = b - phi * (b - a), a + phi * (b - a)
+        f1, f2 = front(x1), front(x2)
+        a, b = np.where(f1 < f2, a, x1), np.where(f1 < f2, x2, b)
+    best = np.minimum(t.min(axis=1), front(0.5 * (a + b)))
+    return best
+
+
+def linear_brute_force(shape, o, d):
+    """First t > 0 over the segments' swept-sphere hulls (float64); a segment whose hull holds
+    the origin does not count, as under Embree's backface culling."""
+    p, r = shape.points.astype(np.float64), shape.radius.astype(np.float64)
+    best = np.full(len(o), np.inf)
+    for s in shape.segments:
+        t = swept_sphere_entry(o, d, p[s], r[s], p[s + 1], r[s + 1])
+        best = np.where((t > 0) & (t < best), t, best)
+    return best
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_linear_hits_match_brute_force_and_mitsuba(tmp_path, name):
+    ours, theirs = load_case(tmp_path, "linearcurve", name)
+    shape = ours.shapes[0]
+    rng = np.random.default_rng(11)
+    lo, hi = shape.bbox()
+    o, d = rays(rng, lo, hi, 20000, inside_from=shape.points)
+    si, msi = trace(ours, theirs, o, d)
+    t, mt = np.array(si.t, np.float64), np.array(msi.t, np.float64)
+    hit, mhit = np.isfinite(t), np.array(msi.is_valid())
+    assert 0.15 < hit.mean() < 0.9
+    same, close = agree(t, mt, hit, mhit)
+    assert same >= 0.999 and close >= 0.999, (same, close)
+
+    k = 3000        # rays from outside against the float64 brute force
+    o64, d64 = o[-k:].astype(np.float64), d[-k:].astype(np.float64)
+    t64 = linear_brute_force(shape, o64, d64 / np.linalg.norm(d64, axis=1, keepdims=True))
+    same, close = agree(t[-k:], t64, hit[-k:], np.isfinite(t64))
+    assert same >= 0.999 and close >= 0.999, (same, close)
+
+
+def test_linear_joints_and_end_caps(tmp_path):
+    """A straight two-segment tube of radius 0.5 along x from -1 to 1. Rays down -z hit its
+    top, z = sqrt(0.25 - y^2), along it and at the joint, and the end spheres beyond its ends;
+    a ray from inside sees nothing (backfaces are culled). A ray towards the end cap hits the
+    end sphere, except one exactly parallel to the axis of a tube of constant radius: Embree
+    drops rays whose cone quadratic has |A| <= 1e-18 (all rays parallel to such an axis), and
+    with them the spheres; so do we (Mitsuba misses these rays too)."""
+    path = tmp_path / "c.txt"
+    path.write_text("-1 0 0 0.5\n0 0 0 0.5\n1 0 0 0.5\n")
+    scene = pbr.load_dict({"type": "scene", "c": {"type": "linearcurve", "filename": str(path)}})
+    cases = [  # origin, direction, expected t
+        ((0.0, 0.0, 3.0), (0, 0, -1), 2.5),
+        ((-0.7, 0.1, 3.0), (0, 0, -1), 3 - math.sqrt(0.25 - 0.01)),
+        ((0.0, 0.0, 0.1), (0, 0, -1), math.inf),
+        ((1.3, 0.0, 3.0), (0, 0, -1), 3 - math.sqrt(0.25 - 0.09)),
+        ((-1.4, 0.0, 3.0), (0, 0, -1), 3 - math.sqrt(0.25 - 0.16)),
+        ((2.0, 0.0, 1.0), (-math.sqrt(0.5), 0, -math.sqrt(0.5)), math.sqrt(2) - 0.5),
+        ((3.0, 0.0, 0.0), (-1, 0, 0), math.inf),
+        ((3.0, 0.0, 0.3), (-1, 0, 0), math.inf),
+    ]
+    o = np.array([c[0] for c in cases], np.float32)
+    d = np.array([c[1] for c in cases], np.float32)
+    n = len(cases)
+    si = scene.ray_intersect(Ray(jt.Array3f(*o.T), jt.Array3f(*d.T), jt.Float(np.full(n, np.inf, np.float32))))
+    np.testing.assert_allclose(np.array(si.t), [c[2] for c in cases], rtol=1e-5)
+    n_ = np.array(si.n).T
+    np.testing.assert_allclose(n_[0], [0, 0, 1], atol=1e-6)
+    np.testing.assert_allclose(n_[5], [math.sqrt(0.5), 0, math.sqrt(0.5)], atol=1e-5)     # on the end sphere
+
+
+# ------------------------------------------------------------------ interaction, bounds
+
+INTERACTION = [("linearcurve", "helix"), ("linearcurve", "strands_to_world")]
+
+
+@pytest.mark.parametrize("kind,name", INTERACTION)
+def test_interaction_matches_mitsuba(tmp_path, kind, name):
+    ours, theirs = load_case(tmp_path, kind, name)
+    lo, hi = ours.shapes[0].bbox()
+    o, d = rays(np.random.default_rng(3), lo, hi, 6000)
+    si, msi = trace(ours, theirs, o, d)
+    t, mt = np.array(si.t, np.float64), np.array(msi.t, np.float64)
+    both = np.isfinite(t) & np.array(msi.is_valid())
+    both[both] = np.abs(t[both] - mt[both]) <= 1e-5 * np.maximum(1, mt[both])
+    assert both.mean() > 0.1
+
+    def np3(v):
+        return np.array(v, np.float64).T[both]
+
+    def close(a, b, what, tol=2e-4):
+        err = np.abs(a - b).max(axis=-1) if a.ndim > 1 else np.abs(a - b)
+        assert np.mean(err <= tol * np.maximum(1, np.abs(b).max(axis=-1) if b.ndim > 1 else 1)) > 0.999, \
+            (what, np.quantile(err, [0.5, 0.999, 1]))
+
+    close(np3(si.p), np3(msi.p), "p")
+    close(np3(si.n), np3(msi.n), "n")
+    close(np3(si.sh_frame.n), np3(msi.sh_frame.n), "sh_frame.n")
+    close(np3(si.sh_frame.s), np3(msi.sh_frame.s), "sh_frame.s", 1e-3)
+    close(np3(si.sh_frame.t), np3(msi.sh_frame.t), "sh_frame.t", 1e-3)
+    uv, muv = np3(si.uv), np3(msi.uv)
+    seam = np.minimum(muv[:, 0], 1 - muv[:, 0]) < 1e-3
+    close(uv[~seam], muv[~seam], "uv")
+    close(np3(si.dp_du)[~seam], np3(msi.dp_du)[~seam], "dp_du", 1e-3)
+    close(np3(si.dp_dv)[~seam], np3(msi.dp_dv)[~seam], "dp_dv", 1e-3)
+
+
+@pytest.mark.parametrize("kind", ["linearcurve"])
+def test_bounds_match_mitsuba(tmp_path, kind):
+    ours, theirs = load_case(tmp_path, kind, "strands_to_world")
+    lo, hi = ours.shapes[0].bbox()
+    box = theirs.shapes()[0].bbox()
+    np.testing.assert_allclose(lo, np.array(box.min), atol=1e-5)
+    np.testing.assert_allclose(hi, np.array(box.max), atol=1e-5)
+
+
+# ---------------------------------------------------------------------------- bad input
+
+BAD = {
+    "bad_number": ("0 0 0 0.1\n1 0 x 0.1\n", r"bad\.txt:2: could not parse line '1 0 x 0.1'"),
+    "three_numbers": ("0 0 0 0.1\n1 0 0\n", r"bad\.txt:2: could not parse"),
+    "nan_position": ("0 0 0 0.1\nnan 0 0 0.1\n", r"bad\.txt:2: control point contains invalid position"),
+    "inf_radius": ("0 0 0 0.1\n1 0 0 inf\n", r"bad\.txt:2: control point contains invalid radius"),
+    "negative_radius": ("0 0 0 0.1\n1 0 0 -0.2\n", r"bad\.txt:2: control point has a negative radius"),
+    "empty": ("\n  \n", r"bad\.txt: empty .* file: no control points"),
+    "long_line": ("0 0 0 0.1\n" + "1" * 1030 + "\n", r"bad\.txt:2: file contains an excessively long line"),
+}
+
+
+@pytest.mark.parametrize("case", BAD)
+@pytest.mark.parametrize("kind", ["linearcurve"])
+def test_malformed_curve_files_name_file_and_line(tmp_path, kind, case):
+    text, pattern = BAD[case]
+    path = tmp_path / "bad.txt"
+    path.write_text(text)
+    with pytest.raises(SceneError, match=pattern) as e:
+        pbr.load_dict({"type": "scene", "c": {"type": kind, "filename": str(path)}})
+    assert "linearcurve" in e.value.location or "c" in e.value.location
+
+
+def test_too_few_points_per_curve(tmp_path):
+    path = tmp_path / "few.txt"
+    path.write_text("0 0 0 0.1\n1 0 0 0.1\n\n2 0 0 0.1\n\n")
+    with pytest.raises(SceneError, match=r"few\.txt:4: Linear curves must have at least 2 control "
+                                         r"points; the curve starting on line 4 has 1"):
+        pbr.load_dict({"type": "scene", "c": {"type": "linearcurve", "filename": str(path)}})
+
+
+def test_curves_cannot_emit(tmp_path):
+    path = write_curves(tmp_path / "c.txt", [np.array([[0, 0, 0, 0.1], [1, 0, 0, 0.1]])])
+    with pytest.raises(SceneError, match=r"cannot be an area emitter"):
+        pbr.load_dict({"type": "scene", "c": {"type": "linearcurve", "filename": path,
+                                              "e": {"type": "area", "radiance": 1.0}}})

@@ -245,6 +245,51 @@ def test_any_hits_agree_with_bvh(name):
             assert ref.occluded_is_plausible(occ, maxt[i]), f"{name} ray {i}: {who} {occ}"
 
 
+def combined_intersect(tris, bvh, first, o, d, maxt):
+    """The scene-level recipe: triangles in Embree, other shapes in pbr's BVH, whose maxt is
+    Embree's t, so that a BVH hit is always the nearer one. first: the BVH's first global id."""
+    e = tris.intersect(o, d, maxt)
+    rest = bvh.intersect(Ray(o, d, dr.select(e.valid, e.t, maxt)))
+    take = rest.valid
+    return (e.valid | take, dr.select(take, rest.t, e.t), dr.select(take, rest.u, e.u),
+            dr.select(take, rest.v, e.v), dr.select(take, rest.prim + first, e.prim))
+
+
+def test_triangles_in_embree_analytic_shapes_in_bvh():
+    """Embree for the triangles plus pbr's BVH for spheres and disks, keeping the nearer hit,
+    gives what one BVH over all of them gives (up to the rounding cases above)."""
+    from pbr.shapes.disk import DiskGroup
+    from pbr.shapes.sphere import SphereGroup
+    rng = np.random.default_rng(11)
+    pos, faces = soup(rng, 1000)
+    spheres = SphereGroup(rng.uniform(-2, 2, (30, 3)), rng.uniform(0.05, 0.4, 30))
+    m = np.zeros((20, 4, 4))
+    for k in range(20):
+        q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        m[k, :3, :3] = q * rng.uniform(0.1, 0.5, 3)
+        m[k, :3, 3], m[k, 3, 3] = rng.uniform(-2, 2, 3), 1
+    disks = DiskGroup(m)
+    mesh = MeshGroup(pos, faces)
+    one = Accel([mesh, spheres, disks])
+    o, d, maxt = random_rays(rng, pos, 50_000)
+    O, D, M = jit_rays(o, d, maxt)
+    got = combined_intersect(embree.EmbreeTriangles(*mesh.triangles()),
+                             Accel([spheres, disks]), mesh.size, O, D, M)
+    ref = one.intersect(Ray(O, D, M))
+    dr.eval(got, ref.valid, ref.t, ref.u, ref.v, ref.prim)
+    (vg, tg, ug, wg, pg) = (x.numpy() for x in got)
+    vr, tr, ur, wr, pr = (x.numpy() for x in (ref.valid, ref.t, ref.u, ref.v, ref.prim))
+    assert (vg & (pg >= mesh.size)).mean() > 0.02 and (vg & (pg < mesh.size)).mean() > 0.1
+    with np.errstate(invalid="ignore"):
+        same = (vg == vr) & (~vg | ((pg == pr) & (np.abs(tg - tr) <= REL * tr)
+                                    & (np.abs(ug - ur) <= BARY) & (np.abs(wg - wr) <= BARY)))
+    assert same.mean() >= AGREE, same.mean()
+    # The rest: triangle hits that Embree and the BVH round differently (analytic hits are
+    # the BVH's own on both sides).
+    bad = ~same
+    assert np.all((pg[bad] < mesh.size) | (pr[bad] < mesh.size))
+
+
 def test_reference_explains_agreeing_rays():
     """The float64 plausibility checks accept the hits both agree on (they are not vacuous:
     the next test shows that they reject wrong ones)."""

@@ -76,3 +76,15 @@ def luminance_jit(c):
     """Y of a Dr.Jit RGB value (Array3f or any indexable triple)."""
     import drjit as dr
     return dr.fma(c[0], LUMINANCE[0], dr.fma(c[1], LUMINANCE[1], c[2] * LUMINANCE[2]))
+
+
+def to_srgb(linear) -> np.ndarray:
+    """sRGB encoding (IEC 61966-2-1): 12.92 L for L <= 0.0031308, else 1.055 L^(1/2.4) - 0.055."""
+    x = np.asarray(linear, dtype=np.float64)
+    return np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.abs(x) ** (1 / 2.4) - 0.055)
+
+
+def from_srgb(encoded) -> np.ndarray:
+    """sRGB decoding, the inverse of to_srgb: V / 12.92 for V <= 0.04045, else ((V + 0.055) / 1.055)^2.4."""
+    v = np.asarray(encoded, dtype=np.float64)
+    return np.where(v <= 0.04045, v / 12.92, ((np.abs(v) + 0.055) / 1.055) ** 2.4)

@@ -18,8 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
+from pbr.color import from_srgb, to_srgb  # noqa: F401  (part of this module's API)
 from pbr.errors import SceneError
-from pbr.io import atomic_output, scene_error
+from pbr.io.files import atomic_output, scene_error
 
 _DEFAULT_CHANNELS = {1: ("Y",), 2: ("Y", "A"), 3: ("R", "G", "B"), 4: ("R", "G", "B", "A")}
 
@@ -112,20 +113,6 @@ class Image:
         if name not in self.channels:
             raise ValueError(f"image has no channel {name!r}; channels: {', '.join(self.channels)}")
         return self.channels.index(name)
-
-
-# --------------------------------------------------------------------------- sRGB
-
-def to_srgb(linear) -> np.ndarray:
-    """sRGB encoding (IEC 61966-2-1): 12.92 L for L <= 0.0031308, else 1.055 L^(1/2.4) - 0.055."""
-    x = np.asarray(linear, dtype=np.float64)
-    return np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.abs(x) ** (1 / 2.4) - 0.055)
-
-
-def from_srgb(encoded) -> np.ndarray:
-    """sRGB decoding, the inverse of to_srgb: V / 12.92 for V <= 0.04045, else ((V + 0.055) / 1.055)^2.4."""
-    v = np.asarray(encoded, dtype=np.float64)
-    return np.where(v <= 0.04045, v / 12.92, ((np.abs(v) + 0.055) / 1.055) ** 2.4)
 
 
 # -------------------------------------------------------------------------- writing

@@ -1,41 +1,13 @@
 """File input/output: mesh formats (OBJ, PLY), procedural meshes, and shared file helpers.
 
-`scene_error` and `atomic_output` are defined before the submodules are imported,
-because the submodules use them.
+`scene_error` and `atomic_output` live in files.py, which every reader imports.
 """
 from __future__ import annotations
 
-import contextlib
 import os
 from pathlib import Path
 
-
-def scene_error(location: str, detail: str) -> ValueError:
-    """The exception for a bad input file: pbr.errors.SceneError(detail, location), or a
-    ValueError where that module does not exist. `location` is 'file' or 'file:line'."""
-    try:
-        from pbr.errors import SceneError
-    except ImportError:
-        return ValueError(f"{location}: {detail}")
-    return SceneError(detail, location)
-
-
-@contextlib.contextmanager
-def atomic_output(path):
-    """Yield a temporary path beside `path`; on success rename it to `path`, on error delete it.
-
-    A failed or interrupted write thus never leaves a partial file under the final name.
-    The temporary name keeps the suffix, for writers that choose the format by extension.
-    """
-    final = Path(path)
-    tmp = final.with_name(f".{final.stem}.tmp{os.getpid()}{final.suffix}")
-    try:
-        yield tmp
-        os.replace(tmp, final)
-    finally:
-        tmp.unlink(missing_ok=True)
-
-
+from .files import atomic_output, scene_error  # noqa: E402
 from .meshdata import MeshData, angle_weighted_normals  # noqa: E402
 from .obj import read_obj, write_obj  # noqa: E402
 from .ply import read_ply, write_ply  # noqa: E402

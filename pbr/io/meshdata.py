@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import scene_error
+from .files import scene_error
 
 
 @dataclass

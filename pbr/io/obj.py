@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import atomic_output, scene_error
+from .files import atomic_output, scene_error
 from .meshdata import MeshData, fan_triangulate, unit_normals, warn_zero_normals
 
 

@@ -33,7 +33,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import atomic_output, scene_error
+from .files import atomic_output, scene_error
+from ..color import from_srgb
 from .meshdata import MeshData, fan_triangulate, unit_normals, warn_zero_normals
 
 # PLY scalar type names (old and new spellings) -> numpy type codes
@@ -431,7 +432,6 @@ def _attribute_values(values: np.ndarray) -> np.ndarray:
     """float32 values as Mitsuba's PLY loader converts a property (module docstring)."""
     if values.dtype.kind == "f" or values.dtype == np.uint8:
         return values.astype(np.float32)
-    from ..image import from_srgb       # (pbr.image imports pbr.io)
     return from_srgb(values.astype(np.float64) / np.iinfo(values.dtype).max).astype(np.float32)
 
 

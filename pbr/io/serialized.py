@@ -47,7 +47,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import atomic_output, scene_error
+from .files import atomic_output, scene_error
 from .meshdata import MeshData, normalize_normals
 
 MAGIC = 0x041C

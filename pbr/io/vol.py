@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import atomic_output, scene_error
+from .files import atomic_output, scene_error
 
 MAGIC = b"VOL"
 VERSION = 3

@@ -16,7 +16,8 @@ import numpy as np
 
 from .. import registry
 from ..errors import SceneError
-from . import spectrum as spectra
+from .spectrum import SPECTRAL_ONLY, Spectrum, from_pairs, read_spd
+from .spectrum import uniform as uniform_spectrum
 from .properties import MAX_DEPTH, Document, Entry, SceneNode, resolve_references
 from .transform import Transform
 
@@ -49,8 +50,8 @@ def _node(d: dict, doc: Document, key_path: str, id_path: str, parent: SceneNode
         raise SceneError(f"a plugin dict needs a 'type' string, got {plugin_type!r}", key_path)
     found = registry.lookup(plugin_type)
     if found is None:
-        if plugin_type in spectra.SPECTRAL_ONLY:
-            raise SceneError(f"plugin '{plugin_type}': {spectra.SPECTRAL_ONLY[plugin_type]}", key_path)
+        if plugin_type in SPECTRAL_ONLY:
+            raise SceneError(f"plugin '{plugin_type}': {SPECTRAL_ONLY[plugin_type]}", key_path)
         close = difflib.get_close_matches(plugin_type, registry.names(), n=3, cutoff=0.5)
         hint = f"; did you mean {', '.join(repr(c) for c in close)}?" if close else ""
         raise SceneError(f"unknown plugin type '{plugin_type}'{hint}", key_path)
@@ -166,7 +167,7 @@ def _number_array(value, where: str, what: str) -> np.ndarray:
         raise SceneError(f"{what} {value!r} is not a number or a sequence of numbers", where) from None
 
 
-def _spectrum(value: dict, doc: Document, where: str) -> spectra.Spectrum:
+def _spectrum(value: dict, doc: Document, where: str) -> Spectrum:
     keys = set(value) - {"type"}
     if len(keys) != 1 or not keys <= {"value", "filename"}:
         raise SceneError(f"a spectrum dict needs exactly one of 'value' or 'filename', got {sorted(keys, key=repr)}", where)
@@ -176,11 +177,11 @@ def _spectrum(value: dict, doc: Document, where: str) -> spectra.Spectrum:
             if path is None or not os.path.isfile(path):
                 raise SceneError(f"spectrum file '{value['filename']}' not found (searched "
                                  f"{doc.search_list(doc.root_dir)} and Mitsuba's package folder)", where)
-            return spectra.read_spd(path)
+            return read_spd(path)
         v = value["value"]
         if isinstance(v, numbers.Real) and not isinstance(v, bool):
-            return spectra.uniform(float(v))
-        return spectra.from_pairs(v)
+            return uniform_spectrum(float(v))
+        return from_pairs(v)
     except SceneError:
         raise
     except (TypeError, ValueError, OSError) as e:

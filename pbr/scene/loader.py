@@ -11,37 +11,7 @@ import os
 
 from .. import registry
 from ..errors import SceneError
-from .properties import Document, Properties, SceneNode, same_category
-
-
-def instantiate(node: SceneNode):
-    """The plugin object of ``node`` (built once). Unknown parameters are an error."""
-    if node.instance is not None:
-        return node.instance
-    if node.building:
-        raise SceneError("circular reference: the object needs itself", node.location)
-    props = Properties(node)
-    node.building = True
-    try:
-        obj = node.cls(props)
-    except SceneError:
-        raise
-    except (ValueError, OSError, ArithmeticError) as e:   # bad input a plugin did not phrase itself
-        raise SceneError(f"{type(e).__name__}: {e}", node.location) from e
-    finally:
-        node.building = False
-    unused = props.unused()
-    if unused:
-        raise SceneError("; ".join(_describe_unused(node, name) for name in unused), node.location)
-    node.instance = obj
-    return obj
-
-
-def _describe_unused(node: SceneNode, name: str) -> str:
-    e = node.entries[name]
-    if e.kind == "object" and not e.named:
-        return f"unused child {e.value.category} at {e.value.location}"
-    return f"unknown parameter '{name}' (given at {e.location})"
+from .properties import Document, SceneNode, instantiate, same_category
 
 
 def instantiate_default(category: str, plugin_type: str):

@@ -19,7 +19,7 @@ import numpy as np
 
 from .. import registry
 from ..errors import SceneError
-from . import spectrum as spectra
+from .spectrum import to_srgb as spectrum_to_srgb
 from .transform import Transform
 
 
@@ -314,7 +314,7 @@ class Properties:
         if emissive is None:
             emissive = self.category == "emitter"
         if e.kind == "spectrum":
-            rgb, clamped = spectra.to_srgb(e.value, emissive=emissive, unbounded=unbounded)
+            rgb, clamped = spectrum_to_srgb(e.value, emissive=emissive, unbounded=unbounded)
             if clamped:
                 warnings.warn(f"{e.location}: spectrum of '{name}' is out of gamut; "
                               f"clamped to {rgb.tolist()} (as Mitsuba does)", stacklevel=2)
@@ -429,7 +429,6 @@ class Properties:
         return v
 
     def _instance(self, e: Entry, categories: tuple[str, ...] | None):
-        from .loader import instantiate
         node: SceneNode = e.value
         if categories and not any(same_category(node.category, c) for c in categories):
             self._fail(e, f"expected a {' or '.join(categories)}, got {node.category} '{node.plugin_type}'")
@@ -445,3 +444,33 @@ class Properties:
 
     def __repr__(self) -> str:
         return f"Properties({self.location}, {sorted(self._node.entries)})"
+
+
+def instantiate(node: SceneNode):
+    """The plugin object of ``node`` (built once). Unknown parameters are an error."""
+    if node.instance is not None:
+        return node.instance
+    if node.building:
+        raise SceneError("circular reference: the object needs itself", node.location)
+    props = Properties(node)
+    node.building = True
+    try:
+        obj = node.cls(props)
+    except SceneError:
+        raise
+    except (ValueError, OSError, ArithmeticError) as e:   # bad input a plugin did not phrase itself
+        raise SceneError(f"{type(e).__name__}: {e}", node.location) from e
+    finally:
+        node.building = False
+    unused = props.unused()
+    if unused:
+        raise SceneError("; ".join(_describe_unused(node, name) for name in unused), node.location)
+    node.instance = obj
+    return obj
+
+
+def _describe_unused(node: SceneNode, name: str) -> str:
+    e = node.entries[name]
+    if e.kind == "object" and not e.named:
+        return f"unused child {e.value.category} at {e.value.location}"
+    return f"unknown parameter '{name}' (given at {e.location})"

@@ -20,7 +20,8 @@ import numpy as np
 
 from .. import registry
 from ..errors import SceneError
-from . import spectrum as spectra
+from .spectrum import SPECTRAL_ONLY, Spectrum, read_spd
+from .spectrum import parse as parse_spectrum
 from .properties import MAX_DEPTH, Document, Entry, SceneNode, resolve_references, same_category
 from .transform import Transform
 from .version import V2, Version, parse_version, upgrade_from_v1
@@ -297,7 +298,7 @@ class _Reader:
                 kind, value = "spectrum", self._spectrum(el)
         parent.add(a["name"], Entry(kind, value, el.location))
 
-    def _spectrum(self, el: Element) -> spectra.Spectrum:
+    def _spectrum(self, el: Element) -> Spectrum:
         a = el.attrs
         if ("value" in a) == ("filename" in a):
             raise SceneError("<spectrum> needs either value= or filename= (not both)", el.location)
@@ -309,7 +310,7 @@ class _Reader:
                 raise SceneError(f"spectrum file '{a['filename']}' not found (searched "
                                  f"{self.doc.search_list(folder)} and Mitsuba's package folder)", el.location)
         try:
-            return spectra.read_spd(path) if path else spectra.parse(a["value"])
+            return read_spd(path) if path else parse_spectrum(a["value"])
         except (ValueError, OSError) as e:
             raise SceneError(str(e), el.location) from None
 
@@ -373,8 +374,8 @@ def _file_version(root: Element) -> Version:
 def _lookup_plugin(plugin_type: str, tag: str, location: str) -> tuple[str, type]:
     found = registry.lookup(plugin_type)
     if found is None:
-        if plugin_type in spectra.SPECTRAL_ONLY:
-            raise SceneError(f"plugin '{plugin_type}': {spectra.SPECTRAL_ONLY[plugin_type]}", location)
+        if plugin_type in SPECTRAL_ONLY:
+            raise SceneError(f"plugin '{plugin_type}': {SPECTRAL_ONLY[plugin_type]}", location)
         pool = registry.names(tag) + (registry.names("texture") if tag == "spectrum" else [])
         close = difflib.get_close_matches(plugin_type, pool or registry.names(), n=3, cutoff=0.5)
         hint = (f"; did you mean {', '.join(repr(c) for c in close)}?" if close else

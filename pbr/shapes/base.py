@@ -11,6 +11,11 @@ A shape plugin is one module with two classes:
 
 The scene groups its shapes by ``group``, and accelerators iterate over the groups; neither
 knows any kind by name, so a new shape is one new module.
+
+Instancing is a group whose primitives are themselves traversed (``nested``): its ``hit``
+runs a whole accelerator and returns the primitive found there as ``sub``, which its
+``interaction`` takes back; a shapegroup is a Shape that is not ``visible`` and whose
+``nested_shapes`` get per-shape table entries but no place in the scene's accelerator.
 """
 from __future__ import annotations
 

@@ -7,6 +7,9 @@ nearest picks texel ⌊uv'·(W, H)⌋. Indices outside the image wrap by `wrap_m
 and 16-bit files (PNG, JPEG) are sRGB-encoded and decoded to linear per texel, before
 interpolation, unless `raw`; EXR and HDR data are linear. Alpha is dropped; grey images
 stay one channel. eval_1 is the value of a grey image and the luminance of an RGB one.
+filter_type 'trilinear' and 'ewa' (pbr's, as pbrt-v4's; not in Mitsuba) filter the mip
+pyramid (pbr.textures.mipmap) by the uv footprint ``si.duv_dxy`` from the camera's ray
+differentials (pbr.textures.differentials), and are bilinear where an interaction has none.
 """
 from __future__ import annotations
 
@@ -24,7 +27,8 @@ from .base import Texture
 
 #: Rec. 709 luminance weights of linear sRGB (Mitsuba's luminance()).
 
-_FILTERS = {"bilinear": dr.FilterMode.Linear, "nearest": dr.FilterMode.Nearest}
+_FILTERS = {"bilinear": dr.FilterMode.Linear, "nearest": dr.FilterMode.Nearest,
+            "trilinear": dr.FilterMode.Linear, "ewa": dr.FilterMode.Linear}   # the last two: level 0
 _WRAPS = {"repeat": dr.WrapMode.Repeat, "mirror": dr.WrapMode.Mirror, "clamp": dr.WrapMode.Clamp}
 _SRGB_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tga")
 
@@ -101,6 +105,12 @@ class Bitmap(Texture):
                                     filter_mode=_FILTERS[self.filter_type], wrap_mode=_WRAPS[self.wrap_mode])
 
     def _lookup(self, si, active):
+        duv = getattr(si, "duv_dxy", None)
+        if duv is not None and self.filter_type in ("trilinear", "ewa"):
+            if getattr(self, "_mipmap", None) is None:
+                from .mipmap import MipMap
+                self._mipmap = MipMap(self)
+            return self._mipmap.values(si.uv, duv[0], duv[1], self.filter_type, active)
         return self.texture.eval(apply_uv(self.to_uv, si.uv), active)
 
     def eval(self, si, active=True):

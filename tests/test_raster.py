@@ -217,9 +217,13 @@ def test_near_plane_clipping_matches_ray_tracing():
 
 
 def lit_scene(integrator="direct"):
+    return pbr.load_dict(lit_scene_dict(integrator))
+
+
+def lit_scene_dict(integrator="direct"):
     def m(t):
         return t.matrix.tolist()
-    return pbr.load_dict({
+    return {
         "type": "scene",
         "integrator": {"type": integrator},
         "sensor": {"type": "perspective", "fov": 45,
@@ -234,7 +238,7 @@ def lit_scene(integrator="direct"):
                                                      @ Transform.rotate([1, 0, 0], 70) @ Transform.scale([0.4, 0.3, 1])),
                   "bsdf": {"type": "diffuse"}},
         "light": {"type": "point", "position": [-0.8, 3.0, 1.2], "intensity": {"type": "rgb", "value": [8, 8, 8]}},
-    })
+    }
 
 
 def test_shadow_mapped_diffuse_lighting_equals_direct_integrator():
@@ -454,3 +458,30 @@ def test_flat_and_gouraud_shading_follow_their_definitions(tmp_path):
     phong = k * N[..., 2] / np.linalg.norm(N, axis=-1)
     assert np.allclose(imgs["phong"][inside], phong[inside], rtol=1e-4, atol=1e-6)
     assert np.abs(imgs["gouraud"] - imgs["phong"])[inside].max() > 1e-3     # the models differ here
+
+
+def test_crop_window_is_the_same_region_of_the_full_frame():
+    def scene(crop):
+        film = {"type": "hdrfilm", "width": 64, "height": 48}
+        if crop:
+            film.update(crop_offset_x=20, crop_offset_y=10, crop_width=24, crop_height=16)
+        return pbr.load_dict({**{k: v for k, v in lit_scene_dict().items() if k != "sensor"},
+                              "sensor": {**lit_scene_dict()["sensor"], "film": film}})
+    full = np.asarray(render(scene(False), shadows=True))
+    crop = np.asarray(render(scene(True), shadows=True))
+    assert crop.shape == (16, 24, 3)
+    assert np.allclose(crop, full[10:26, 20:44], atol=1e-6)
+
+
+def test_cli_raster_writes_png_and_exr_and_rejects_bad_input(tmp_path):
+    from pbr.cli import main
+    xml = str(ROOT / "reference_scenes" / "emitter_point" / "scene.xml")
+    assert main(["raster", xml, "-o", str(tmp_path / "a.png"), "--msaa", "4", "--shading", "gouraud",
+                 "--shadows", "-q"]) == 0
+    assert (tmp_path / "a.png").stat().st_size > 0
+    assert main(["raster", xml, "-o", str(tmp_path / "a.exr"), "-q"]) == 0
+    from pbr.image import read_image
+    assert read_image(str(tmp_path / "a.exr")).array.max() > 0
+    assert main(["raster", xml, "-o", str(tmp_path / "a.tif")]) == 2
+    assert main(["raster", str(tmp_path / "missing.xml"), "-o", str(tmp_path / "b.png")]) == 2
+    assert not (tmp_path / "b.png").exists()

@@ -77,7 +77,7 @@ def test_uv_derivatives_by_least_squares_match_finite_differences():
 @pytest.mark.parametrize("filter_type", ["trilinear", "ewa"])
 def test_bitmap_mip_filters_use_the_footprint(tmp_path, filter_type):
     from PIL import Image as PILImage
-    from pbr.raster.mipmap import MipMap
+    from pbr.textures.mipmap import MipMap
     rng = np.random.default_rng(2)
     PILImage.fromarray((rng.random((32, 32, 3)) * 255).astype(np.uint8)).save(tmp_path / "n.png")
     tex = pbr.load_dict({"type": "bitmap", "filename": str(tmp_path / "n.png"), "filter_type": filter_type})

@@ -286,7 +286,7 @@ def test_shading_models_and_msaa_render():
 
 
 def test_mip_level_selection_and_trilinear_weights_follow_their_formulas():
-    from pbr.raster.mipmap import mip_level, pyramid, trilinear_weights
+    from pbr.textures.mipmap import mip_level, pyramid, trilinear_weights
     # λ = log2 max(|(W,H)·∂uv/∂x|, |(W,H)·∂uv/∂y|), clamped to [0, levels − 1]
     W, H, L = 64, 32, 7
     dx = jt.Array2f([1 / 64, 4 / 64, 0.0, 1e-4, 2.0], [0.0, 0.0, 3 / 32, 0.0, 0.0])
@@ -309,7 +309,7 @@ def test_trilinear_lookup_mixes_two_levels_of_a_checkerboard(tmp_path):
     """A 1-texel checkerboard: level 0 alternates 0/1, every coarser level is 0.5, so at a
     texel centre the trilinear value is (1 − f)·texel + f·0.5 with f the level's fraction."""
     from PIL import Image as PILImage
-    from pbr.raster.mipmap import MipMap
+    from pbr.textures.mipmap import MipMap
     N = 16
     img = ((np.indices((N, N)).sum(0) % 2) * 255).astype(np.uint8)
     PILImage.fromarray(img).save(tmp_path / "check.png")
@@ -366,7 +366,7 @@ def _ewa_reference(levels, uv, dx, dy, wrap="repeat"):
 
 def test_ewa_filter_equals_pbrt_formula(tmp_path):
     from PIL import Image as PILImage
-    from pbr.raster.mipmap import MipMap
+    from pbr.textures.mipmap import MipMap
     rng = np.random.default_rng(3)
     img = (rng.random((32, 64, 3)) * 255).astype(np.uint8)
     PILImage.fromarray(img).save(tmp_path / "noise.png")

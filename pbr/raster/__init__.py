@@ -8,5 +8,7 @@ coverage (triangle × pixel lanes into the z-buffer), zbuffer, msaa, interpolate
 (perspective-correct barycentrics), shading (flat, Gouraud, Phong; Blinn–Phong), mipmap,
 shadowmap, pipeline (rasterize, render).
 """
-from .pipeline import RasterFrame, rasterize, render  # noqa: F401
-from .shadowmap import ShadowSettings  # noqa: F401
+from .pipeline import RasterFrame, rasterize, render
+from .shadowmap import ShadowSettings
+
+__all__ = ["RasterFrame", "ShadowSettings", "rasterize", "render"]

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import drjit as dr
 
-from .. import jit as jt
 from .setup import edge_value, NEGATED
 
 

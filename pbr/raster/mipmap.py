@@ -2,8 +2,7 @@
 (pbr.textures.mipmap), with the uv derivatives of the pixel quad."""
 from __future__ import annotations
 
-from ..textures.mipmap import (FILTERS, MipMap, ewa_coefficients, ewa_footprint, mip_level,  # noqa: F401
-                               pyramid, trilinear_weights)
+from ..textures.mipmap import FILTERS, MipMap
 
 
 def lookup_for(prep, filter_type: str):

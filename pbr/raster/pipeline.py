@@ -124,7 +124,7 @@ def shade(scene, frame: RasterFrame, r, x, y, shading: str = "phong", shadows=No
     (texture, si, uv derivatives, active) -> value or None (the mipmapped lookup)."""
     from ..frame import Frame
     from ..interaction import SurfaceInteraction
-    from .shading import MaterialTable, blinn_phong, light_sample, supported_lights
+    from .shading import blinn_phong, light_sample, supported_lights
     n = dr.width(r)
     active = dr.full(jt.Bool, True, n)
     g, tris = frame.geometry, frame.triangles
@@ -171,11 +171,9 @@ def shade(scene, frame: RasterFrame, r, x, y, shading: str = "phong", shadows=No
     si = SurfaceInteraction(dr.norm(p - jt.Array3f(*eye.tolist())), p, ng, sh_frame, uv, z3, sh_frame.to_local(v),
                             shape, prim, jt.Array2f(b[1], b[2]), getattr(scene, "attributes", None), z3)
     table = _material_table(scene)
-    lookup = None
-    if textures is not None:
-        def lookup(tex, si_, m):
-            return textures(tex, si_, (duv_dx, duv_dy), m)
-    kd, ks, ex = table.eval(si, shape, active, lookup)
+    def lookup(tex, si_, m):
+        return textures(tex, si_, (duv_dx, duv_dy), m)
+    kd, ks, ex = table.eval(si, shape, active, lookup if textures is not None else None)
 
     L = kd * jt.Spectrum(*ambient)
     lights = supported_lights(scene)

@@ -485,3 +485,13 @@ def test_cli_raster_writes_png_and_exr_and_rejects_bad_input(tmp_path):
     assert main(["raster", xml, "-o", str(tmp_path / "a.tif")]) == 2
     assert main(["raster", str(tmp_path / "missing.xml"), "-o", str(tmp_path / "b.png")]) == 2
     assert not (tmp_path / "b.png").exists()
+
+
+def test_twosided_bsdf_is_shaded_from_behind():
+    d = lit_scene_dict()
+    d["panel"]["bsdf"] = {"type": "twosided", "bsdf": {"type": "diffuse"}}
+    d["floor"]["bsdf"] = {"type": "twosided", "bsdf": d["floor"]["bsdf"]}
+    d["floor"]["flip_normals"] = True          # the camera sees the floor's back side
+    one_sided = np.asarray(render(lit_scene(), shadows=True))
+    two = np.asarray(render(pbr.load_dict(d), shadows=True))
+    assert np.allclose(two, one_sided, atol=1e-6)

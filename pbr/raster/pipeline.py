@@ -165,12 +165,16 @@ def shade(scene, frame: RasterFrame, r, x, y, shading: str = "phong", shadows=No
         return dr.normalize(jt.Array3f(*eye.tolist()) - pt)
 
     v = to_viewer(p)
+    table = _material_table(scene)
+    # a two-sided BSDF seen from behind: shade the side that faces the viewer
+    back = table.is_two_sided(shape) & (dr.dot(ns, v) < 0)
+    ns, n_flat = dr.select(back, -ns, ns), dr.select(back, -n_flat, n_flat)
+    N = [dr.select(back, -nk, nk) for nk in N]
     sh_frame = Frame.from_normal(ns)
     z3 = dr.zeros(jt.Array3f, n)
     prim = dr.gather(jt.UInt32, g.tri_prim, src)
     si = SurfaceInteraction(dr.norm(p - jt.Array3f(*eye.tolist())), p, ng, sh_frame, uv, z3, sh_frame.to_local(v),
                             shape, prim, jt.Array2f(b[1], b[2]), getattr(scene, "attributes", None), z3)
-    table = _material_table(scene)
     def lookup(tex, si_, m):
         return textures(tex, si_, (duv_dx, duv_dy), m)
     kd, ks, ex = table.eval(si, shape, active, lookup if textures is not None else None)

@@ -8,7 +8,8 @@ with its irradiance E_l (I/r² times the spot profile, or a directional light's 
 one-sided as the BSDF (n·v > 0 and n·l > 0), V_l the shadow-map visibility (1 without
 shadows). A `phong` BSDF gives k_d, k_s and n; `diffuse` its reflectance; any other BSDF
 its albedo as k_d (k_s = 0). Area lights are not lights here; their shapes show their
-radiance. The three models differ in where this is evaluated:
+radiance. A `twosided` BSDF is shaded from either side with its front BSDF's parameters (the
+normals turned towards the viewer). The three models differ in where this is evaluated:
 
 * flat: once per triangle, at its centroid, with the face normal;
 * Gouraud: at the three vertices with the vertex normals, the per-light terms interpolated
@@ -56,6 +57,7 @@ class MaterialTable:
     def __init__(self, scene):
         from ..bsdfs.diffuse import Diffuse
         from ..bsdfs.phong import Phong
+        from ..bsdfs.twosided import TwoSided
         from ..scene.loader import load_dict
         self.kinds, bsdfs, self.shape_bsdf = [], [], []
         default = {}
@@ -69,10 +71,15 @@ class MaterialTable:
             if not any(b is x for x in bsdfs):
                 bsdfs.append(b)
             self.shape_bsdf.append(next(i for i, x in enumerate(bsdfs) if x is b))
-        self.bsdfs = bsdfs
+        self.two_sided = [isinstance(b, TwoSided) for b in bsdfs]
+        self.bsdfs = [b.front if isinstance(b, TwoSided) else b for b in bsdfs]
         self.kinds = ["phong" if isinstance(b, Phong) else "diffuse" if isinstance(b, Diffuse) else "other"
-                      for b in bsdfs]
+                      for b in self.bsdfs]
         self._shape_bsdf = jt.UInt32(self.shape_bsdf or [0])
+        self._shape_two_sided = jt.Bool([self.two_sided[k] for k in self.shape_bsdf] or [False])
+
+    def is_two_sided(self, shape, active=True):
+        return dr.gather(jt.Bool, self._shape_two_sided, shape, active)
 
     def kd_texture(self, k):
         b, kind = self.bsdfs[k], self.kinds[k]

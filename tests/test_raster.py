@@ -495,3 +495,34 @@ def test_twosided_bsdf_is_shaded_from_behind():
     one_sided = np.asarray(render(lit_scene(), shadows=True))
     two = np.asarray(render(pbr.load_dict(d), shadows=True))
     assert np.allclose(two, one_sided, atol=1e-6)
+
+
+def test_mip_filters_reduce_aliasing_of_a_minified_texture(tmp_path):
+    """A 1-texel checkerboard bitmap on a floor seen at a grazing angle: against the pixel
+    averages of an 8×8-supersampled render, trilinear and EWA filtering have a smaller error
+    than the unfiltered bilinear lookup (which aliases): here 0.034 and 0.036 against 0.16."""
+    from PIL import Image as PILImage
+    N = 256
+    PILImage.fromarray(((np.indices((N, N)).sum(0) % 2) * 255).astype(np.uint8)).save(tmp_path / "c.png")
+
+    def scene(w, h):
+        return pbr.load_dict({
+            "type": "scene",
+            "sensor": {"type": "perspective", "fov": 50,
+                       "to_world": Transform.lookat([0, 0.6, 3.0], [0, 0.0, -2.0], [0, 1, 0]).matrix.tolist(),
+                       "film": {"type": "hdrfilm", "width": w, "height": h}},
+            "floor": {"type": "rectangle",
+                      "to_world": (Transform.rotate([1, 0, 0], -90) @ Transform.scale([4, 4, 1])).matrix.tolist(),
+                      "bsdf": {"type": "diffuse", "reflectance": {"type": "bitmap", "filename": str(tmp_path / "c.png"),
+                                                                  "raw": True}}},
+        })
+    W, H, K = 48, 32, 8
+    amb = (1.0, 1.0, 1.0)
+    truth = np.asarray(render(scene(W * K, H * K), ambient=amb, texture_filter="none"))[..., 0]
+    truth = truth.reshape(H, K, W, K).mean((1, 3))
+    hit = np.asarray(rasterize(scene(W, H)).zbuffer.covered()).reshape(H, W)
+    err = {}
+    for f in ("none", "trilinear", "ewa"):
+        img = np.asarray(render(scene(W, H), ambient=amb, texture_filter=f))[..., 0]
+        err[f] = np.sqrt(np.mean((img - truth)[hit] ** 2))
+    assert err["trilinear"] < 0.5 * err["none"] and err["ewa"] < 0.5 * err["none"], err

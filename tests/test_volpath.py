@@ -355,3 +355,20 @@ def test_boundaries_against_mitsuba(integrator, boundary):
     ok, pm, mm, se = agree_within_3_se(p, m)
     assert ok, (pm, mm, se)
     assert np.all(mm > 0.05)
+
+
+def test_power_denser_medium_fails_reference(tmp_path):
+    """medium_spectral with σt 5 % larger must fail against its reference (so the medium
+    reference scenes can fail; test_reference_scenes passes the scene as written)."""
+    from pbr.reference import REFERENCE_SCENES
+    from test_reference_scenes import check, render_with_variance, spp_for
+    name = "medium_spectral"
+    if not (REFERENCE_SCENES / name / "reference.exr").exists():
+        pytest.skip(f"{name} has no reference")
+    text = (REFERENCE_SCENES / name / "scene.xml").read_text()
+    denser = text.replace('<float name="scale" value="4"/>', '<float name="scale" value="4.2"/>')
+    assert denser != text
+    (tmp_path / "scene.xml").write_text(denser)
+    spp = spp_for(name)
+    mean, var, _ = render_with_variance(pbr.load_file(str(tmp_path / "scene.xml")), spp, seed=7)
+    assert not check(name, mean, spp, var, label="_denser").passed

@@ -241,8 +241,22 @@ def lit_scene_dict(integrator="direct"):
     }
 
 
-def test_shadow_mapped_diffuse_lighting_equals_direct_integrator():
-    scene = lit_scene()
+LIGHTS = {
+    "point": {"type": "point", "position": [-0.8, 3.0, 1.2], "intensity": {"type": "rgb", "value": [8, 8, 8]}},
+    "spot": {"type": "spot", "to_world": Transform.lookat([-1.0, 3.2, 1.5], [0.0, 0.0, 0.0], [0, 1, 0]).matrix.tolist(),
+             "cutoff_angle": 40, "intensity": {"type": "rgb", "value": [10, 10, 10]}},
+    "wide spot (cube map)": {"type": "spot", "to_world": Transform.lookat([-0.6, 2.6, 1.0], [0.0, 0.0, 0.0],
+                                                                          [0, 1, 0]).matrix.tolist(),
+                             "cutoff_angle": 85, "intensity": {"type": "rgb", "value": [6, 6, 6]}},
+    "directional": {"type": "directional", "direction": [0.5, -1.0, -0.35], "irradiance": {"type": "rgb", "value": [1.5, 1.5, 1.5]}},
+}
+
+
+@pytest.mark.parametrize("light", list(LIGHTS))
+def test_shadow_mapped_diffuse_lighting_equals_direct_integrator(light):
+    d = lit_scene_dict()
+    d["light"] = LIGHTS[light]
+    scene = pbr.load_dict(d)
     W, H = scene.sensors[0].film.size
     img = np.asarray(render(scene, msaa=1, shading="phong", shadows=True,
                             shadow_settings=ShadowSettings(resolution=1024, bias=1.0, slope_bias=1.5, pcf=1)))
@@ -267,9 +281,11 @@ def test_shadow_mapped_diffuse_lighting_equals_direct_integrator():
     assert check.mean() > 0.8
     err = np.abs(img - ref) / np.maximum(np.abs(ref), 1e-3)
     assert err[check].max() < 1e-3, (err[check].max(), np.argwhere(check & (err.max(-1) > 1e-3))[:5])
-    # and the shadows are there: without shadow maps the check fails on the shadowed pixels
+    # and the shadows are there: without shadow maps the check fails on every shadowed pixel
     no_sh = np.asarray(render(scene, msaa=1, shading="phong", shadows=False))
-    assert (np.abs(no_sh - ref)[check].max(-1) > 1e-2).sum() > 30
+    shadowed = check & ~lit & (no_sh.max(-1) > 1e-2)
+    assert shadowed.sum() >= 5
+    assert np.all(np.abs(no_sh - ref).max(-1)[shadowed] > 1e-2)
 
 
 def test_shading_models_and_msaa_render():

@@ -10,7 +10,8 @@
   sample count / n is an unbiased estimate of its area (the pattern is the same in every
   pixel, so E_u[count] = n·area); the mean of 64 translations is within 3 standard errors
   of the analytic area, and the per-translation spread shrinks from 1 to 4 samples.
-* Lighting: Phong-interpolated diffuse shading from a point light with a cube shadow map
+* Lighting: Phong-interpolated diffuse shading with shadow maps (a point light's cube map, a
+  spot's perspective map or, beyond 80°, cube map, a directional light's orthographic map)
   equals the `direct` integrator on the ray through each pixel centre within 1e-3 relative,
   except in a band of 2 pixels around the ray-traced shadow boundaries (the map's texels
   and PCF blur the edge) and on pixels whose visible triangle differs.

@@ -1,4 +1,5 @@
-"""``pbr raster SCENE.xml -o OUT.exr|OUT.png [--msaa 4] [--shading flat|gouraud|phong] [--shadows]``."""
+"""``pbr raster SCENE.xml -o OUT.exr|OUT.png [--msaa 4] [--shading flat|gouraud|phong] [--shadows]
+[--shadow-resolution N] [--ambient L] [--texture-filter ewa]``."""
 from __future__ import annotations
 
 import argparse
@@ -15,6 +16,8 @@ def main_raster(argv) -> int:
     ap.add_argument("--shadows", action="store_true", help="shadow maps for point, spot and directional lights")
     ap.add_argument("--shadow-resolution", type=int, default=1024)
     ap.add_argument("--ambient", type=float, default=0.0, help="ambient radiance (grey)")
+    ap.add_argument("--texture-filter", default="trilinear", choices=("none", "nearest", "bilinear", "trilinear", "ewa"),
+                    help="bitmap filtering on mip pyramids ('none': the bitmap's own lookup)")
     ap.add_argument("-D", "--define", action="append", metavar="NAME=VALUE", help="override a <default> parameter")
     ap.add_argument("-q", "--quiet", action="store_true")
     args = ap.parse_args(argv)
@@ -36,7 +39,8 @@ def main_raster(argv) -> int:
         scene = pbr.load_file(args.scene, **params)
         t0 = time.perf_counter()
         img = render(scene, msaa=args.msaa, shading=args.shading, shadows=args.shadows,
-                     ambient=(args.ambient,) * 3, shadow_settings=ShadowSettings(resolution=args.shadow_resolution))
+                     ambient=(args.ambient,) * 3, shadow_settings=ShadowSettings(resolution=args.shadow_resolution),
+                     texture_filter=args.texture_filter)
     except (SceneError, FileNotFoundError, ValueError) as e:
         print(f"pbr: error: {e}", file=sys.stderr)
         return 2

@@ -132,3 +132,33 @@ def test_whitted_max_depth_must_be_finite():
     with pytest.raises(SceneError, match="finite max_depth"):
         pbr.load_dict(scene_dict({"type": "whitted", "max_depth": -1}))
     dr.sync_thread()
+
+
+def test_whitted_filters_mip_textures_by_the_camera_footprint(tmp_path):
+    """A 1-texel checkerboard floor seen at a grazing angle through one sample per pixel: with
+    filter_type 'trilinear' or 'ewa' (footprints from the camera's ray differentials) the error
+    against the pixel averages (bilinear at 256 spp) is less than half the bilinear one's."""
+    from PIL import Image as PILImage
+    N = 256
+    PILImage.fromarray(((np.indices((N, N)).sum(0) % 2) * 255).astype(np.uint8)).save(tmp_path / "c.png")
+
+    def scene(filter_type):
+        return pbr.load_dict({
+            "type": "scene", "integrator": {"type": "whitted"},
+            "sensor": {"type": "perspective", "fov": 50,
+                       "to_world": Transform.lookat([0, 0.6, 3.0], [0, 0.0, -2.0], [0, 1, 0]).matrix.tolist(),
+                       "film": {"type": "hdrfilm", "width": 48, "height": 32, "rfilter": {"type": "box"}},
+                       "sampler": {"type": "independent", "sample_count": 1}},
+            "floor": {"type": "rectangle",
+                      "to_world": (Transform.rotate([1, 0, 0], -90) @ Transform.scale([4, 4, 1])).matrix.tolist(),
+                      "bsdf": {"type": "diffuse", "reflectance": {"type": "bitmap", "filename": str(tmp_path / "c.png"),
+                                                                  "raw": True, "filter_type": filter_type}}},
+            "sun": {"type": "directional", "direction": [0, -1, 0], "irradiance": {"type": "rgb", "value": [3.14159, 3.14159, 3.14159]}},
+        })
+    truth = np.asarray(pbr.render(scene("bilinear"), spp=256, seed=1, progress=False))[..., 0]
+    hit = truth > 0
+    err = {}
+    for f in ("bilinear", "trilinear", "ewa"):
+        img = np.asarray(pbr.render(scene(f), spp=1, seed=2, progress=False))[..., 0]
+        err[f] = np.sqrt(np.mean((img - truth)[hit] ** 2))
+    assert err["trilinear"] < 0.5 * err["bilinear"] and err["ewa"] < 0.5 * err["bilinear"], err

@@ -18,7 +18,8 @@ thindielectric), the recursion follows the mirror direction with weight r and th
 one with weight t (the lobes' weights f·|cos|/pdf of a single-lobe sample: r = F·specular
 reflectance, t = (1 − F)·specular transmittance/η² for radiance). Both branches are traced,
 deterministically: one continues, the other waits on a per-lane stack of at most
-max_depth − 1 entries. Diffuse and glossy lobes get the direct light only — there is no
+max_depth − 1 entries. Every hit carries the camera's uv footprint (pbr.textures.differentials,
+as pbrt-v4), which `bitmap` textures with filter_type 'trilinear' or 'ewa' filter by. Diffuse and glossy lobes get the direct light only — there is no
 indirect illumination and no area-light sampling, which is what global illumination adds.
 """
 from __future__ import annotations
@@ -32,6 +33,7 @@ from ..bsdfs.base import BSDFContext, BSDFFlags, has_flag
 from ..emitters.base import EmitterFlags
 from ..ray import Ray
 from ..registry import register
+from ..textures import differentials
 from .base import Integrator, skip_area_emitters
 
 REFLECT = BSDFContext(type_mask=int(BSDFFlags.DeltaReflection))
@@ -52,6 +54,16 @@ def _select_branch(m, a: Branch, b: Branch) -> Branch:
                   dr.select(m, a.depth, b.depth))
 
 
+def _camera_footprint(scene):
+    """(CameraDifferentials, spp) of the scene's first sensor, None for other sensor types."""
+    from ..sensors.orthographic import OrthographicCamera
+    from ..sensors.perspective import PerspectiveCamera
+    cam = scene.sensors[0]
+    if not isinstance(cam, (PerspectiveCamera, OrthographicCamera)):
+        return None
+    return differentials.camera_differentials(cam), int(cam.sampler.sample_count)
+
+
 @register("integrator", "whitted")
 class WhittedIntegrator(Integrator):
     def __init__(self, props):
@@ -64,6 +76,7 @@ class WhittedIntegrator(Integrator):
         n = dr.width(ray.o)
         active = jt.Bool(active) | dr.zeros(jt.Bool, n)
         lights = [e for e in scene.emitters if e.flags & EmitterFlags.Delta]
+        footprint = _camera_footprint(scene)
         slots = max(self.max_depth - 1, 1)
         empty = Branch(dr.zeros(jt.Array3f, n), dr.zeros(jt.Array3f, n), dr.zeros(jt.Spectrum, n),
                        dr.zeros(jt.UInt32, n))
@@ -83,6 +96,8 @@ class WhittedIntegrator(Integrator):
             return active
 
         def body(si, cur, L, top, stack, active):
+            if footprint is not None:       # unused (and so never computed) without mip-filtered bitmaps
+                differentials.attach(si, *footprint)
             valid = active & si.is_valid()
             em = scene.emitter_index(si)
             if self.hide_emitters:

@@ -1,6 +1,7 @@
 """The `whitted` integrator against `path` where both are exact, and inside `moment` and `aov`.
 
-The scene: one diffuse floor (y = 0, facing up) lit by a point, a spot and a directional light,
+The scene: one diffuse (or smooth plastic: a delta coat over a diffuse base) floor (y = 0,
+facing up) lit by a point, a spot and a directional light,
 a gold mirror and a glass sheet (a single dielectric interface, η = 1.5), both vertical. A ray
 leaving the floor goes up (d.y > 0) and reflection or refraction at a vertical plane keeps the
 sign of d.y, so no light path returns to the floor: the radiance is, exactly, direct light
@@ -34,7 +35,15 @@ LUMINANCE = np.array([0.212671, 0.715160, 0.072169])
 ALPHA = 0.005
 
 
-def scene_dict(integrator: dict) -> dict:
+CHECKER = {"type": "checkerboard", "color0": {"type": "rgb", "value": [0.8, 0.7, 0.6]},
+           "color1": {"type": "rgb", "value": [0.2, 0.3, 0.5]},
+           "to_uv": Transform.scale([8, 8, 1]).matrix.tolist()}
+FLOORS = {"diffuse": {"type": "diffuse", "reflectance": CHECKER},
+          # a smooth coat (delta reflection) over a diffuse base: both kinds of lobe at one hit
+          "plastic": {"type": "plastic", "diffuse_reflectance": CHECKER, "int_ior": 1.9}}
+
+
+def scene_dict(integrator: dict, floor: str = "diffuse") -> dict:
     def m(t):
         return t.matrix.tolist()
     return {
@@ -46,10 +55,7 @@ def scene_dict(integrator: dict) -> dict:
                             "rfilter": {"type": "box"}},
                    "sampler": {"type": "independent", "sample_count": 4}},
         "floor": {"type": "rectangle", "to_world": m(Transform.rotate([1, 0, 0], -90) @ Transform.scale([4, 4, 1])),
-                  "bsdf": {"type": "diffuse", "reflectance": {
-                      "type": "checkerboard", "color0": {"type": "rgb", "value": [0.8, 0.7, 0.6]},
-                      "color1": {"type": "rgb", "value": [0.2, 0.3, 0.5]},
-                      "to_uv": m(Transform.scale([8, 8, 1]))}}},
+                  "bsdf": FLOORS[floor]},
         "mirror": {"type": "rectangle",     # x = −1.5, facing +x, y in [0, 2]
                    "to_world": m(Transform.translate([-1.5, 1.0, 0.0]) @ Transform.rotate([0, 1, 0], 90)
                                  @ Transform.scale([2.5, 1.0, 1.0])),
@@ -64,9 +70,9 @@ def scene_dict(integrator: dict) -> dict:
     }
 
 
-def per_ray(integrator: dict, n_per_ray: int, chunk: int = 4096):
+def per_ray(integrator: dict, n_per_ray: int, chunk: int = 4096, floor: str = "diffuse"):
     """(n_per_ray, rays) luminance of ``integrator`` on the camera rays through pixel centres."""
-    scene = pbr.load_dict(scene_dict(integrator))
+    scene = pbr.load_dict(scene_dict(integrator, floor))
     cam = scene.sensors[0]
     rays = WIDTH * HEIGHT
     out = []
@@ -83,9 +89,9 @@ def per_ray(integrator: dict, n_per_ray: int, chunk: int = 4096):
     return np.concatenate(out)
 
 
-@pytest.fixture(scope="module")
-def path_samples():
-    return per_ray({"type": "path", "max_depth": 8}, N_PATH)
+@pytest.fixture(scope="module", params=list(FLOORS))
+def floor_and_path(request):
+    return request.param, per_ray({"type": "path", "max_depth": 8}, N_PATH, floor=request.param)
 
 
 def z_test(path: np.ndarray, whitted: np.ndarray):
@@ -99,17 +105,19 @@ def z_test(path: np.ndarray, whitted: np.ndarray):
     return 1 - (1 - p.min()) ** p.size, 2 * stats.norm.sf(abs(zm))
 
 
-def test_whitted_equals_path_with_delta_lights_and_specular_chains(path_samples):
-    w = per_ray({"type": "whitted", "max_depth": 8}, 1)
-    assert np.array_equal(w, per_ray({"type": "whitted", "max_depth": 8}, 2)[1:])  # deterministic
+def test_whitted_equals_path_with_delta_lights_and_specular_chains(floor_and_path):
+    floor, path_samples = floor_and_path
+    w = per_ray({"type": "whitted", "max_depth": 8}, 1, floor=floor)
+    assert np.array_equal(w, per_ray({"type": "whitted", "max_depth": 8}, 2, floor=floor)[1:])  # deterministic
     w = w[0]
     assert (w > 0.01).mean() > 0.5                  # most of the image is lit
     p_ray, p_mean = z_test(path_samples, w)
     assert p_ray > ALPHA and p_mean > ALPHA, (p_ray, p_mean)
 
 
-def test_power_whitted_missing_the_chains_through_glass_fails(path_samples):
-    w = per_ray({"type": "whitted", "max_depth": 3}, 1)[0]
+def test_power_whitted_missing_the_chains_through_glass_fails(floor_and_path):
+    floor, path_samples = floor_and_path
+    w = per_ray({"type": "whitted", "max_depth": 3}, 1, floor=floor)[0]
     p_ray, p_mean = z_test(path_samples, w)
     assert min(p_ray, p_mean) < ALPHA, (p_ray, p_mean)
 

@@ -104,7 +104,7 @@ def main(argv=None) -> int:
             _round(n, *strategies[n], args.batch, tallies[n], args.out)
             spent[n] += time.monotonic() - t0
     elapsed = time.monotonic() - start
-    grown = (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - rss0) / 2**20
+    grown = (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - rss0) / 1024    # KiB -> MiB
 
     total = sum(t["loaded"] + t["SceneError"] + t["failed"] for t in tallies.values())
     print(f"pbr fuzz: {total} inputs in {elapsed:.0f} s, peak RSS growth {grown:.0f} MiB")

@@ -543,3 +543,18 @@ def test_mip_filters_reduce_aliasing_of_a_minified_texture(tmp_path):
         img = np.asarray(render(scene(W, H), ambient=amb, texture_filter=f))[..., 0]
         err[f] = np.sqrt(np.mean((img - truth)[hit] ** 2))
     assert err["trilinear"] < 0.5 * err["none"] and err["ewa"] < 0.5 * err["none"], err
+
+
+def test_background_is_the_environment_seen_through_the_sample():
+    d = lit_scene_dict()
+    d["env"] = {"type": "constant", "radiance": {"type": "rgb", "value": [0.2, 0.3, 0.4]}}
+    scene = pbr.load_dict(d)
+    img = np.asarray(render(scene, msaa=4))
+    cov = np.asarray(msaa.coverage(rasterize(scene, msaa=4).zbuffer.covered(), 4)).reshape(img.shape[:2])
+    empty = cov == 0
+    assert empty.sum() > 100
+    assert np.allclose(img[empty], [0.2, 0.3, 0.4], atol=1e-6)
+    # at silhouettes the box resolve mixes surface and background by coverage
+    base = np.asarray(render(lit_scene(), msaa=4))
+    part = (cov > 0) & (cov < 1)
+    assert np.allclose(img[part], base[part] + (1 - cov[part])[:, None] * [0.2, 0.3, 0.4], atol=1e-5)

@@ -251,7 +251,8 @@ def render(scene, msaa: int = 1, shading: str = "phong", shadows: bool = False, 
     """Rasterize and shade ``scene`` from sensor ``sensor``: a pbr.image.Image (R, G, B).
 
     msaa: 1, 4 or 8 samples per pixel (each triangle shaded once per pixel, at its centre;
-    box resolve). shading: 'flat', 'gouraud' or 'phong'. shadows: shadow maps for every
+    box resolve); samples that see no surface show the environment emitter, if any.
+    shading: 'flat', 'gouraud' or 'phong'. shadows: shadow maps for every
     point, spot and directional light (``shadow_settings``: a ShadowSettings).
     texture_filter: how bitmap textures are filtered ('none' keeps the bitmap's own lookup,
     or 'nearest', 'bilinear', 'trilinear', 'ewa' on their mip pyramids)."""
@@ -284,10 +285,27 @@ def render(scene, msaa: int = 1, shading: str = "phong", shadows: bool = False, 
         c = shade(scene, frame, dr.gather(jt.UInt32, tri, lanes), x, y, shading, maps, ambient, textures)
         dr.scatter(colour, c, lanes)
         dr.eval(colour)
-    colour = dr.select(covered, dr.gather(jt.Spectrum, colour, first_of), 0.0)
+    colour = dr.select(covered, dr.gather(jt.Spectrum, colour, first_of), background(scene, frame, sensor, ~covered))
     rgb = [msaa_.resolve(colour[i], S) for i in range(3)]
     dr.eval(rgb)
     return Image(to_image(rgb, W, H), ("R", "G", "B"), metadata={"pbr_raster": f"msaa={S} shading={shading}"})
+
+
+def background(scene, frame: RasterFrame, sensor: int, active):
+    """Per sample: the environment's radiance along the camera ray through it (0 without one)."""
+    n = frame.view.width * frame.view.height * frame.samples
+    env = scene.environment
+    if env is None:
+        return dr.zeros(jt.Spectrum, n)
+    from ..frame import Frame
+    from ..interaction import INVALID, SurfaceInteraction
+    cam = scene.sensors[sensor]
+    x, y = frame.pixel_sample_positions()
+    ray, _ = cam.sample_ray(jt.Array2f(x / frame.view.width, y / frame.view.height))
+    z3 = dr.zeros(jt.Array3f, n)
+    miss = SurfaceInteraction(dr.full(jt.Float, dr.inf, n), ray.o, z3, Frame(z3, z3, z3), dr.zeros(jt.Array2f, n),
+                              z3, -ray.d, dr.full(jt.UInt32, INVALID, n), dr.zeros(jt.UInt32, n))
+    return env.eval(miss, active)
 
 
 def _texture_lookup(scene, filter_type):

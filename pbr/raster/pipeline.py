@@ -31,6 +31,7 @@ class Prepared:
     geometry: Geometry
     mipmaps: dict = field(default_factory=dict)      # id(texture) -> MipMap
     shadow_maps: dict = field(default_factory=dict)  # (emitter index, settings) -> ShadowMap
+    materials: object = None                          # shading.MaterialTable, built on first use
 
 
 def prepare(scene) -> Prepared:
@@ -175,6 +176,8 @@ def shade(scene, frame: RasterFrame, r, x, y, shading: str = "phong", shadows=No
     prim = dr.gather(jt.UInt32, g.tri_prim, src)
     si = SurfaceInteraction(dr.norm(p - jt.Array3f(*eye.tolist())), p, ng, sh_frame, uv, z3, sh_frame.to_local(v),
                             shape, prim, jt.Array2f(b[1], b[2]), getattr(scene, "attributes", None), z3)
+    si.duv_dxy = (duv_dx, duv_dy)       # the pixel's uv footprint, for bitmaps' own trilinear/ewa filters
+
     def lookup(tex, si_, m):
         return textures(tex, si_, (duv_dx, duv_dy), m)
     kd, ks, ex = table.eval(si, shape, active, lookup if textures is not None else None)
@@ -211,7 +214,7 @@ def shade(scene, frame: RasterFrame, r, x, y, shading: str = "phong", shadows=No
 def _material_table(scene):
     from .shading import MaterialTable
     prep = prepare(scene)
-    if getattr(prep, "materials", None) is None:
+    if prep.materials is None:
         prep.materials = MaterialTable(scene)
     return prep.materials
 

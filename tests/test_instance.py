@@ -159,7 +159,10 @@ def brute_force_t(scene, o, d):
     return np.minimum(best, np.where((disc >= 0) & (t > 1e-6), t, np.inf))
 
 
-def test_hits_match_brute_force(tmp_path):
+@pytest.mark.parametrize("width", [2, 4])
+def test_hits_match_brute_force(tmp_path, monkeypatch, width):
+    import pbr.accel
+    monkeypatch.setattr(pbr.accel, "DEFAULT_WIDTH", width)    # the scene's and the groups' trees
     ours = pbr.load_dict(instanced_scene(tmp_path))
     flat = pbr.load_dict(flattened_scene(tmp_path))
     o, d = rays(N_RAYS)

@@ -558,3 +558,22 @@ def test_background_is_the_environment_seen_through_the_sample():
     base = np.asarray(render(lit_scene(), msaa=4))
     part = (cov > 0) & (cov < 1)
     assert np.allclose(img[part], base[part] + (1 - cov[part])[:, None] * [0.2, 0.3, 0.4], atol=1e-5)
+
+
+def test_cylinder_is_tessellated_with_its_uv_map():
+    scene = pbr.load_dict({
+        "type": "scene",
+        "sensor": {"type": "perspective", "fov": 45,
+                   "to_world": Transform.lookat([3, 1.0, 2.5], [0, 0, 0.5], [0, 0, 1]).matrix.tolist(),
+                   "film": {"type": "hdrfilm", "width": 48, "height": 48}},
+        "cyl": {"type": "cylinder", "radius": 0.5, "p0": [0, 0, 0], "p1": [0, 0, 1.2]},
+    })
+    frame = rasterize(scene)
+    si = scene.ray_intersect(centre_rays(scene))
+    hit_r, hit_rt = np.asarray(frame.zbuffer.covered()), np.asarray(si.is_valid())
+    assert hit_rt.mean() > 0.1
+    assert (hit_r != hit_rt).mean() < 0.03          # the 64-gon's silhouette differs by < 1 px
+    both = hit_r & hit_rt
+    depth, m = np.asarray(frame.depth()), scene.sensors[0].to_world_matrix
+    z_rt = (np.stack([np.asarray(c) for c in (si.p.x, si.p.y, si.p.z)], -1) - m[:3, 3]) @ m[:3, 2]
+    assert np.abs(depth[both] / z_rt[both] - 1).max() < 0.01

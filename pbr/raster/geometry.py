@@ -1,10 +1,13 @@
 """The scene's surfaces as one triangle soup for the rasterizer, in world space.
 
-Meshes are taken as they are (``positions``, ``faces``, ``normals``, ``uvs``); spheres and
-disks are tessellated here with the uv parameterisation of their analytic shapes:
+Meshes are taken as they are (``positions``, ``faces``, ``normals``, ``uvs``); spheres,
+disks and cylinders are tessellated here with the uv parameterisation of their analytic shapes:
 
-    sphere: p = c + r·R·(sin θ cos φ, sin θ sin φ, cos θ),  uv = (φ/2π, θ/π)
-    disk:   p = M·(ρ cos φ, ρ sin φ, 0, 1),                  uv = (ρ, φ/2π)
+    sphere:   p = c + r·R·(sin θ cos φ, sin θ sin φ, cos θ),  uv = (φ/2π, θ/π)
+    disk:     p = M·(ρ cos φ, ρ sin φ, 0, 1),                  uv = (ρ, φ/2π)
+    cylinder: p = M·(r cos φ, r sin φ, ℓ z, 1) (open),         uv = (φ/2π, z)
+
+Other kinds (instances, curves, SDF grids) are not rasterized: they are left out with a warning.
 
 Each triangle keeps its shape index (position in ``scene.shapes``) and its primitive index
 within the shape (0 for the analytic shapes, as the ray tracer reports them).
@@ -73,10 +76,27 @@ def tessellate_disk(to_world: np.ndarray, normal, n_rings: int = 8, n_phi: int =
     return p, n, uv, np.concatenate([fan, quads])
 
 
+def tessellate_cylinder(to_world: np.ndarray, radius: float, length: float, n_z: int = 4, n_phi: int = 64):
+    """(positions, normals, uvs, faces) of the open cylinder of the cylinder shape."""
+    z = np.linspace(0.0, 1.0, n_z + 1)
+    phi = np.linspace(0.0, 2.0 * math.pi, n_phi + 1)
+    Z, P = np.meshgrid(z, phi, indexing="ij")
+    local = np.stack([radius * np.cos(P), radius * np.sin(P), length * Z], -1).reshape(-1, 3)
+    m = np.asarray(to_world, np.float64)
+    p = local @ m[:3, :3].T + m[:3, 3]
+    n = np.stack([np.cos(P), np.sin(P), np.zeros_like(P)], -1).reshape(-1, 3) @ m[:3, :3].T
+    uv = np.stack([P / (2.0 * math.pi), Z], -1).reshape(-1, 2)
+    i = np.arange(n_z)[:, None] * (n_phi + 1) + np.arange(n_phi)[None, :]
+    a, b, c, d = i, i + 1, i + n_phi + 1, i + n_phi + 2
+    faces = np.concatenate([np.stack([a, b, d], -1).reshape(-1, 3), np.stack([a, d, c], -1).reshape(-1, 3)])
+    return p, n, uv, faces
+
+
 def collect(scene, sphere_tessellation=(32, 64), disk_tessellation=(8, 64)) -> Geometry:
     """All of ``scene.shapes`` as triangles (flip_normals applied to the shading normals)."""
     P, N, UV, Fc, shape, prim, smooth, has_uv, flip = [], [], [], [], [], [], [], [], []
     v_off = 0
+    skipped = []
     for index, s in enumerate(scene.shapes):
         if s.kind == "mesh":
             p = np.asarray(s.positions, np.float64)
@@ -96,8 +116,12 @@ def collect(scene, sphere_tessellation=(32, 64), disk_tessellation=(8, 64)) -> G
         elif s.kind == "disk":
             p, n, uv, f = tessellate_disk(s.to_world.matrix, s.normal, *disk_tessellation)
             pr, sm, hu = np.zeros(len(f), np.int64), True, True   # the analytic normal at every vertex
+        elif s.kind == "cylinder":
+            p, n, uv, f = tessellate_cylinder(s.to_world.matrix, s.radius, s.length)
+            pr, sm, hu = np.zeros(len(f), np.int64), True, True
         else:
-            raise ValueError(f"pbr.raster: cannot rasterize a shape of kind {s.kind!r}")
+            skipped.append(s.kind)
+            continue
         if s.flip_normals:
             n = -n
         P.append(p), N.append(n), UV.append(uv), Fc.append(f + v_off)
@@ -105,6 +129,10 @@ def collect(scene, sphere_tessellation=(32, 64), disk_tessellation=(8, 64)) -> G
         smooth.append(np.full(len(f), sm)), has_uv.append(np.full(len(f), hu))
         flip.append(np.full(len(f), bool(s.flip_normals)))
         v_off += len(p)
+    if skipped:
+        import warnings
+        warnings.warn(f"pbr.raster leaves out {len(skipped)} shape(s) it cannot rasterize: "
+                      f"{', '.join(sorted(set(skipped)))}", stacklevel=3)
     if not Fc:
         P, N, UV, Fc = [np.zeros((1, 3))], [np.zeros((1, 3))], [np.zeros((1, 2))], [np.zeros((0, 3), np.int64)]
         shape, prim = [np.zeros(0)], [np.zeros(0)]

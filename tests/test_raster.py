@@ -577,3 +577,40 @@ def test_cylinder_is_tessellated_with_its_uv_map():
     depth, m = np.asarray(frame.depth()), scene.sensors[0].to_world_matrix
     z_rt = (np.stack([np.asarray(c) for c in (si.p.x, si.p.y, si.p.z)], -1) - m[:3, 3]) @ m[:3, 2]
     assert np.abs(depth[both] / z_rt[both] - 1).max() < 0.01
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_visibility_of_random_triangle_soups_equals_ray_tracing(tmp_path, seed):
+    """200 random, intersecting triangles (some crossing the near plane) from a random camera."""
+    from pbr.io import MeshData, write_ply
+    rng = np.random.default_rng(seed)
+    P = rng.uniform(-1, 1, (200, 3, 3)).astype(np.float32)
+    P += rng.uniform(-0.2, 0.2, (200, 1, 3)).astype(np.float32)
+    write_ply(tmp_path / "soup.ply", MeshData(P.reshape(-1, 3), np.arange(600, dtype=np.uint32).reshape(-1, 3),
+                                              None, None, "soup"))
+    eye = rng.normal(size=3)
+    eye = (eye / np.linalg.norm(eye) * 0.9).tolist()          # inside the soup: the near plane cuts
+    scene = pbr.load_dict({
+        "type": "scene",
+        "sensor": {"type": "perspective", "fov": 60, "near_clip": 0.3,
+                   "to_world": Transform.lookat(eye, [0, 0, 0], [0, 1, 0]).matrix.tolist(),
+                   "film": {"type": "hdrfilm", "width": 64, "height": 48}},
+        "soup": {"type": "ply", "filename": str(tmp_path / "soup.ply"), "face_normals": True},
+    })
+    frame = rasterize(scene)
+    shape, prim = (np.asarray(a) for a in frame.shape_and_prim())
+    si = scene.ray_intersect(centre_rays(scene))
+    s_rt, p_rt = np.asarray(si.shape), np.asarray(si.prim)
+    same = (shape == s_rt) & ((prim == p_rt) | (s_rt == NO))
+    t_r = np.asarray(frame.source_triangle()).astype(np.int64)
+    t_rt = source_triangle_of_hit(frame, s_rt, p_rt)
+    near = (edge_distance(frame, t_r) < 1e-3) | (edge_distance(frame, t_rt) < 1e-3)
+    # where two triangles intersect, the visible one flips along the intersection line: allow
+    # pixels whose two candidate depths agree to 1e-5 (a float32 tie of the depth test)
+    depth = np.asarray(frame.depth())
+    m = scene.sensors[0].to_world_matrix
+    z_rt = (np.stack([np.asarray(c) for c in (si.p.x, si.p.y, si.p.z)], -1) - m[:3, 3]) @ m[:3, 2]
+    tie = np.isfinite(depth) & (np.abs(depth / np.where(s_rt == NO, np.inf, z_rt) - 1) < 1e-5)
+    assert np.all(same | near | tie), np.nonzero(~(same | near | tie))[0][:10]
+    assert same.mean() > 0.97 and (shape != NO).mean() > 0.3
+    assert frame.triangles.source is not None and dr.width(frame.triangles.source) > 0   # near-plane pieces

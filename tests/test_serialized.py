@@ -256,9 +256,6 @@ def test_bad_values(tmp_path):
     bad = MeshData(m.positions, m.faces.copy(), m.normals, None, "ico")
     bad.faces[3, 1] = 12
     expect_error(tmp_path, stream_file(mesh_payload(bad)), "mesh 0 'ico'.*face 3 refers to vertex 12")
-    bad = MeshData(m.positions, m.faces, m.normals.copy(), None, "ico")
-    bad.normals[5] = 0
-    expect_error(tmp_path, stream_file(mesh_payload(bad)), "vertex 5 has normal .* cannot be normalized")
     bad = MeshData(m.positions.copy(), m.faces, None, None, "ico")
     bad.positions[7, 2] = np.nan
     expect_error(tmp_path, stream_file(mesh_payload(bad)), "vertex 7 has a non-finite position")

@@ -25,7 +25,9 @@ Like Mitsuba 3.9.1 the reader
   attribute), and ignores the 0x0010 flag (only the `face_normals` parameter counts);
 - reads triangle indices as uint32 always, and texture coordinates unflipped;
 - normalizes file normals (here before to_world, Mitsuba after; the direction after the
-  inverse-transpose transform and renormalization is the same).
+  inverse-transpose transform and renormalization is the same). Zero or non-finite normals
+  (which Mitsuba turns into NaN) load as (0, 0, 0), the shape's cue to use the face normal,
+  with one warning naming the mesh and the count (meshdata.unit_normals).
 Unlike Mitsuba (which reads garbage or crashes) it rejects what does not fit: a bad id or
 version, a shape_index outside 0..count-1 (Mitsuba's check lets count through), a
 dictionary or offset outside the file, corrupt or truncated zlib data (each stream is
@@ -33,8 +35,7 @@ inflated to its end, so that zlib checks its Adler-32 checksum, which Mitsuba ne
 and vertex and triangle counts that the compressed bytes cannot hold: deflate expands at
 most ~1032:1, so counts needing more than 1100 bytes per compressed byte left are refused
 before anything is allocated; below that, arrays grow only as the data decompresses.
-Zero or non-finite normals (normalize_normals), non-finite positions or uvs and
-out-of-range indices (MeshData.validate) are errors too.
+Non-finite positions or uvs and out-of-range indices (MeshData.validate) are errors too.
 """
 from __future__ import annotations
 
@@ -48,7 +49,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .files import atomic_output, scene_error
-from .meshdata import MeshData, normalize_normals
+from .meshdata import MeshData, unit_normals, warn_zero_normals
 
 MAGIC = 0x041C
 VERSIONS = (3, 4)
@@ -211,21 +212,24 @@ def read_serialized(path, shape_index: int = 0) -> MeshData:
         raise scene_error(name, f"{where}: {vertices} vertices and {faces} triangles need {need} bytes, more "
                                 f"than the {z.compressed_left} compressed bytes left can hold (corrupt counts?)")
 
-    def floats(dim: int, what: str) -> np.ndarray:
+    def floats(dim: int, what: str, as_stored: bool = False) -> np.ndarray:
         dtype = "<f8" if layout.double else "<f4"
         raw = z.read(vertices * dim * np.dtype(dtype).itemsize, what)
-        return np.frombuffer(raw, dtype).reshape(vertices, dim).astype(np.float32)
+        a = np.frombuffer(raw, dtype).reshape(vertices, dim)
+        return a if as_stored else a.astype(np.float32)
 
     label = f"{name}: {where}"
     positions = floats(3, "vertex positions")
-    normals = floats(3, "vertex normals") if layout.normals else None
+    normals = floats(3, "vertex normals", as_stored=True) if layout.normals else None   # (normalized below)
     uvs = floats(2, "texture coordinates") if layout.texcoords else None
     if layout.colors:
         floats(3, "vertex colors")                   # read past, as Mitsuba does
     tris = np.frombuffer(z.read(faces * 12, "triangle indices"), "<u4").reshape(faces, 3).astype(np.uint32)
     z.finish()
     if normals is not None:
-        normals = normalize_normals(normals, label)
+        normals, bad = unit_normals(normals)
+        if bad.any():
+            warn_zero_normals(label, int(bad.sum()), f" (the first: vertex {np.argmax(bad)})")
     return MeshData(positions=positions, faces=tris, normals=normals, uvs=uvs, name=label).validate()
 
 

@@ -1,0 +1,159 @@
+"""Degenerate geometry renders (issue 12, item 5): zero and non-finite vertex normals,
+zero-area triangles, duplicate vertices, tiny and huge scene scales.
+
+- A vertex normal with no direction loads as (0, 0, 0) with one warning per file; the mesh
+  shades with the face normal wherever the interpolated normal is zero (pbr/shapes/mesh.py).
+  Rendered, such a mesh equals the same mesh with those faces' normals written out.
+- Zero-area triangles have probability 0 under area sampling and are never hit; an
+  emissive mesh made partly of them renders as the mesh without them.
+- Scaling a whole closed-form scene by 1e-6 or 1e6 (to_world) leaves its image unchanged.
+"""
+from __future__ import annotations
+
+import math
+import struct
+import warnings
+import zlib
+
+import drjit as dr
+import numpy as np
+import pytest
+
+import pbr
+from pbr import jit as jt
+from pbr.io import generate
+from pbr.io.serialized import read_serialized
+from pbr.scene.transform import Transform
+
+
+def _caught(fn, *args, **kwargs):
+    """fn's result and the messages of the warnings it gave."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        out = fn(*args, **kwargs)
+    return out, [str(w.message) for w in caught]
+
+
+def _camera(res=24, fov=40.0, origin=(0, 0, -4), target=(0, 0, 0), spp=64):
+    return {"type": "perspective", "fov": fov, "to_world": Transform.lookat(origin, target, (0, 1, 0)),
+            "film": {"type": "hdrfilm", "width": res, "height": res, "rfilter": {"type": "box"}},
+            "sampler": {"type": "independent", "sample_count": spp}}
+
+
+# -- zero and non-finite vertex normals ---------------------------------------------------
+
+def _write_obj(path, positions, faces, corner_normals):
+    """OBJ with one `vn` per face corner: corner_normals (F, 3, 3)."""
+    lines = [f"v {x!r} {y!r} {z!r}" for x, y, z in positions.tolist()]
+    lines += [f"vn {x!r} {y!r} {z!r}" for x, y, z in corner_normals.reshape(-1, 3).tolist()]
+    lines += [f"f {a + 1}//{3 * k + 1} {b + 1}//{3 * k + 2} {c + 1}//{3 * k + 3}"
+              for k, (a, b, c) in enumerate(faces.tolist())]
+    path.write_text("\n".join(lines) + "\n")
+
+
+def _zero_normal_objs(tmp_path):
+    """An icosphere with smooth normals, written three times: (a) faces with x > 0.3 given
+    `vn 0 0 0` at every corner, two with `vn nan nan nan`, (b) those faces given their face
+    normal at every corner, (c) smooth normals everywhere. Returns paths, the number of
+    zero normals in (a)."""
+    m = generate.icosphere(2)
+    p = m.positions.astype(np.float64)
+    tri = p[m.faces.astype(np.int64)]
+    face_n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    face_n /= np.linalg.norm(face_n, axis=1, keepdims=True)
+    flat = tri.mean(axis=1)[:, 0] > 0.3
+    smooth = m.normals[m.faces.astype(np.int64)].astype(np.float64)      # (F, 3, 3)
+    zero = smooth.copy()
+    zero[flat] = 0.0
+    zero[np.flatnonzero(flat)[:2]] = np.nan
+    with_face = smooth.copy()
+    with_face[flat] = face_n[flat, None, :]
+    paths = tmp_path / "zero.obj", tmp_path / "face.obj", tmp_path / "smooth.obj"
+    for path, n in zip(paths, (zero, with_face, smooth)):
+        _write_obj(path, m.positions, m.faces, n)
+    return paths, 3 * int(flat.sum())
+
+
+def _lit_scene(shape):
+    return {"type": "scene", "integrator": {"type": "path", "max_depth": 3}, "sensor": _camera(),
+            "object": shape,
+            "sun": {"type": "directional", "direction": [1, -0.3, 1], "irradiance": 3.0},
+            "sky": {"type": "constant", "radiance": 0.2}}
+
+
+def test_obj_zero_normals_render_as_face_normals(tmp_path):
+    """Faces whose vertex normals are all zero or NaN shade exactly as faces given their
+    face normal: the same image for the same samples, up to float32 rounding (the face
+    normal is computed in the kernel, the written one in float64)."""
+    (zero, face, smooth), count = _zero_normal_objs(tmp_path)
+    bsdf = {"type": "roughplastic", "alpha": 0.2, "diffuse_reflectance": 0.6}
+    scene, messages = _caught(pbr.load_dict, _lit_scene({"type": "obj", "filename": str(zero), "bsdf": bsdf}))
+    assert len(messages) == 1, messages
+    assert messages[0].startswith(f"{zero}:") and f"{count} vertex normals are zero or not finite" in messages[0]
+    images = [np.asarray(pbr.render(scene, spp=64, seed=3))]
+    for path in (face, smooth):
+        s, msgs = _caught(pbr.load_dict, _lit_scene({"type": "obj", "filename": str(path), "bsdf": bsdf}))
+        assert msgs == []
+        images.append(np.asarray(pbr.render(s, spp=64, seed=3)))
+    img_zero, img_face, img_smooth = images
+    assert np.isfinite(img_zero).all()
+    # the same samples and normals that agree to ~1e-7 (max_depth 3: no Russian roulette
+    # whose decision a rounding could flip), so the images agree to float32 rounding ...
+    assert np.abs(img_zero - img_face).max() <= 1e-5 * img_face.max()
+    # ... and are far from the smooth-shaded mesh's (0.5 % of the mean on average)
+    assert np.abs(img_smooth - img_face).mean() > 1e-3 * img_face.mean()
+
+
+def test_normals_interpolating_to_zero_give_the_face_normal(tmp_path):
+    """A triangle with vertex normals n, -n, 0 (n along the face normal): the interpolated
+    normal b0 n - b1 n vanishes on the line b0 = b1 (x = 0); hits there use the face normal,
+    hits beside it ±n, never NaN."""
+    from pbr.ray import Ray
+    path = tmp_path / "cancel.obj"
+    path.write_text("v -1 -1 0\nv 1 -1 0\nv 0 1 0\nvn 0 0 1\nvn 0 0 -1\nvn 0 0 0\nf 1//1 2//2 3//3\n")
+    scene, messages = _caught(pbr.load_dict, {"type": "scene", "sensor": _camera(res=4),
+                                              "tri": {"type": "obj", "filename": str(path)}})
+    assert len(messages) == 1 and "1 vertex normal is zero" in messages[0]
+    xs = np.array([0.0, 0.0, 0.25, -0.25, 1e-6, -3e-7], np.float32)
+    ys = np.array([0.0, -0.5, 0.0, 0.0, 0.2, -0.9], np.float32)
+    n = len(xs)
+    ray = Ray(jt.Array3f(jt.Float(xs), jt.Float(ys), dr.full(jt.Float, -1.0, n)), jt.Array3f(0, 0, 1),
+              dr.full(jt.Float, 10.0, n))
+    si = scene.ray_intersect(ray)
+    assert np.asarray(si.is_valid()).all()
+    sh, face = (np.asarray(v, np.float64).reshape(3, n) for v in (si.sh_frame.n, si.n))
+    assert np.isfinite(sh).all() and np.isfinite(face).all()
+    np.testing.assert_allclose(np.abs(face[2]), 1.0, atol=1e-6)
+    np.testing.assert_allclose(sh[:, :2], face[:, :2], atol=1e-6)          # on the line: the face normal
+    np.testing.assert_allclose(sh[2, 2:], [-1, 1, -1, 1], atol=1e-6)       # beside it: -n (x > 0), n
+    np.testing.assert_allclose(np.linalg.norm(sh, axis=0), 1.0, atol=1e-6)
+
+
+def _serialized_file(path, positions, faces, normals, double=False):
+    dtype = "<f8" if double else "<f4"
+    body = struct.pack("<I", (0x2000 if double else 0x1000) | 0x1) + b"m\0"
+    body += struct.pack("<QQ", len(positions), len(faces))
+    body += np.ascontiguousarray(positions, dtype).tobytes() + np.ascontiguousarray(normals, dtype).tobytes()
+    body += np.ascontiguousarray(faces, "<u4").tobytes()
+    path.write_bytes(struct.pack("<HH", 0x041C, 4) + zlib.compress(body) + struct.pack("<QI", 0, 1))
+
+
+@pytest.mark.parametrize("double", [False, True])
+def test_serialized_zero_and_nan_normals_load_as_zero_with_one_warning(tmp_path, double):
+    m = generate.icosphere(0)
+    normals = m.normals.astype(np.float64)
+    normals[[1, 4]] = 0.0
+    normals[6] = (np.nan, 0, 1)
+    normals[7] = (0, np.inf, 0)
+    normals[8] *= 1e-30 if double else 1.0             # tiny, but has a direction
+    path = tmp_path / "zero.serialized"
+    _serialized_file(path, m.positions, m.faces, normals, double)
+    mesh, messages = _caught(read_serialized, path)
+    assert messages == [f"{path}: mesh 0 'm': 4 vertex normals are zero or not finite (the first: vertex 1); "
+                        f"the face normal is used there"]
+    assert (mesh.normals[[1, 4, 6, 7]] == 0).all() and np.isfinite(mesh.normals).all()
+    keep = np.setdiff1d(np.arange(len(normals)), [1, 4, 6, 7])
+    np.testing.assert_allclose(mesh.normals[keep], m.normals[keep], atol=1e-7)
+    # the shape loads too, and shades those vertices' triangles with the face normal
+    shape, messages = _caught(pbr.load_dict, {"type": "serialized", "filename": str(path)})
+    assert len(messages) == 1 and np.isfinite(shape.normals).all()

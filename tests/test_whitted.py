@@ -142,17 +142,20 @@ def test_whitted_max_depth_must_be_finite():
     dr.sync_thread()
 
 
-def test_whitted_filters_mip_textures_by_the_camera_footprint(tmp_path):
+@pytest.mark.parametrize("integrator", [{"type": "whitted"}, {"type": "path", "max_depth": 2}],
+                         ids=["whitted", "path"])
+def test_integrators_filter_mip_textures_by_the_camera_footprint(tmp_path, integrator):
     """A 1-texel checkerboard floor seen at a grazing angle through one sample per pixel: with
     filter_type 'trilinear' or 'ewa' (footprints from the camera's ray differentials) the error
-    against the pixel averages (bilinear at 256 spp) is less than half the bilinear one's."""
+    against the pixel averages (bilinear at 256 spp) is less than half the bilinear one's, for
+    whitted and for path (direct light only, so that both see the same image)."""
     from PIL import Image as PILImage
     N = 256
     PILImage.fromarray(((np.indices((N, N)).sum(0) % 2) * 255).astype(np.uint8)).save(tmp_path / "c.png")
 
     def scene(filter_type):
         return pbr.load_dict({
-            "type": "scene", "integrator": {"type": "whitted"},
+            "type": "scene", "integrator": integrator,
             "sensor": {"type": "perspective", "fov": 50,
                        "to_world": Transform.lookat([0, 0.6, 3.0], [0, 0.0, -2.0], [0, 1, 0]).matrix.tolist(),
                        "film": {"type": "hdrfilm", "width": 48, "height": 32, "rfilter": {"type": "box"}},

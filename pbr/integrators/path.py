@@ -9,6 +9,7 @@ from .. import jit as jt
 from ..bsdfs.base import BSDFFlags, has_flag
 from ..interaction import DirectionSample, Interaction, SurfaceInteraction
 from ..registry import register
+from ..textures import differentials
 from .base import Integrator, mis_weight, next_1d, next_2d, skip_area_emitters
 
 UNBOUNDED = 0xFFFFFFFF
@@ -66,12 +67,16 @@ class PathIntegrator(Integrator):
                           prev=Interaction(dr.zeros(jt.Array3f, n), dr.zeros(jt.Array3f, n)),
                           prev_pdf=dr.full(jt.Float, 1.0, n), prev_delta=dr.full(jt.Bool, True, n),
                           active=active)
-        state, = dr.while_loop((state,), lambda s: s.active, lambda s: (self._bounce(scene, s),), label="path")
+        footprint = differentials.camera_footprint(scene)
+        state, = dr.while_loop((state,), lambda s: s.active, lambda s: (self._bounce(scene, s, footprint),),
+                               label="path")
         return state.L, dr.full(jt.Bool, True, n)
 
-    def _bounce(self, scene, s: PathState) -> PathState:
+    def _bounce(self, scene, s: PathState, footprint) -> PathState:
         """One vertex of the path: its emission, an emitter sample, then the next direction."""
         si, rng, beta, L, eta, depth = s.si, s.rng, s.beta, s.L, s.eta, s.depth
+        if footprint is not None:      # the uv footprint mip-filtered bitmaps read (else never computed)
+            differentials.attach(si, *footprint)
 
         # Emission at the vertex, MIS-weighted against emitter sampling from the previous vertex
         em_idx = scene.emitter_index(si)

@@ -54,16 +54,6 @@ def _select_branch(m, a: Branch, b: Branch) -> Branch:
                   dr.select(m, a.depth, b.depth))
 
 
-def _camera_footprint(scene):
-    """(CameraDifferentials, spp) of the scene's first sensor, None for other sensor types."""
-    from ..sensors.orthographic import OrthographicCamera
-    from ..sensors.perspective import PerspectiveCamera
-    cam = scene.sensors[0]
-    if not isinstance(cam, (PerspectiveCamera, OrthographicCamera)):
-        return None
-    return differentials.camera_differentials(cam), int(cam.sampler.sample_count)
-
-
 @register("integrator", "whitted")
 class WhittedIntegrator(Integrator):
     def __init__(self, props):
@@ -76,7 +66,7 @@ class WhittedIntegrator(Integrator):
         n = dr.width(ray.o)
         active = jt.Bool(active) | dr.zeros(jt.Bool, n)
         lights = [e for e in scene.emitters if e.flags & EmitterFlags.Delta]
-        footprint = _camera_footprint(scene)
+        footprint = differentials.camera_footprint(scene)
         slots = max(self.max_depth - 1, 1)
         empty = Branch(dr.zeros(jt.Array3f, n), dr.zeros(jt.Array3f, n), dr.zeros(jt.Spectrum, n),
                        dr.zeros(jt.UInt32, n))

@@ -93,3 +93,14 @@ def attach(si, cd: CameraDifferentials, spp: int = 1):
     dpdx, dpdy = dp_dxy(cd, si.p, si.n, spp)
     si.duv_dxy = uv_derivatives(si.dp_du, si.dp_dv, dpdx, dpdy)
     return si
+
+
+def camera_footprint(scene):
+    """(CameraDifferentials, spp) of the scene's first sensor, or None if it is neither a
+    perspective nor an orthographic camera (then bitmaps filter bilinearly)."""
+    from ..sensors.orthographic import OrthographicCamera
+    from ..sensors.perspective import PerspectiveCamera
+    cam = scene.sensors[0]
+    if not isinstance(cam, (PerspectiveCamera, OrthographicCamera)):
+        return None
+    return camera_differentials(cam), int(cam.sampler.sample_count)

@@ -14,7 +14,8 @@ import drjit as dr
 import numpy as np
 
 from .. import jit as jt
-from . import msaa as msaa_
+from .msaa import pattern as msaa_pattern
+from .msaa import resolve as msaa_resolve
 from .coverage import MAX_FRAGMENTS, RasterTriangles, assemble, draw
 from .geometry import Geometry, collect
 from .interpolate import interpolate, perspective_correct, screen_barycentrics, to_source
@@ -103,7 +104,7 @@ def rasterize(scene, view: View | None = None, msaa: int = 1, sensor: int = 0,
     prep = prepare(scene)
     if view is None:
         view = camera_view(scene.sensors[sensor])
-    positions = msaa_.pattern(msaa)
+    positions = msaa_pattern(msaa)
     tris = assemble(prep.geometry, view)
     zbuf = ZBuffer(view.width, view.height, msaa, view.reversed_depth)
     draw(tris, zbuf, positions, view.z_range, max_fragments)
@@ -289,7 +290,7 @@ def render(scene, msaa: int = 1, shading: str = "phong", shadows: bool = False, 
         dr.scatter(colour, c, lanes)
         dr.eval(colour)
     colour = dr.select(covered, dr.gather(jt.Spectrum, colour, first_of), background(scene, frame, sensor, ~covered))
-    rgb = [msaa_.resolve(colour[i], S) for i in range(3)]
+    rgb = [msaa_resolve(colour[i], S) for i in range(3)]
     dr.eval(rgb)
     return Image(to_image(rgb, W, H), ("R", "G", "B"), metadata={"pbr_raster": f"msaa={S} shading={shading}"})
 

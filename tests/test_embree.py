@@ -354,6 +354,15 @@ def test_bad_input():
         embree.EmbreeTriangles(np.zeros((3, 2), np.float32), np.array([[0, 1, 2]]))
 
 
+def test_available_after_importing_mitsuba(monkeypatch):
+    """``import mitsuba`` replaces its package in sys.modules; the library is still found."""
+    import mitsuba  # noqa: F401
+    monkeypatch.setattr(embree, "_libs", None)
+    monkeypatch.setattr(embree, "_reason", None)
+    assert embree.available() == (True, "")
+    assert embree._embree_path().endswith(os.path.join("mitsuba", "libembree3.so"))
+
+
 def test_unavailable_on_cuda(monkeypatch):
     monkeypatch.setattr(jt, "backend", "cuda")
     ok, why = embree.available()

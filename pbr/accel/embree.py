@@ -33,9 +33,9 @@ likewise defers freeing the array's memory until the queued work has run.
 from __future__ import annotations
 
 import ctypes
-import importlib.util
 import os
 import platform
+import sys
 import time
 from ctypes import POINTER, c_char_p, c_int, c_size_t, c_uint, c_uint32, c_void_p
 from typing import NamedTuple
@@ -149,18 +149,18 @@ class _Libraries:
 
 
 def _embree_path() -> str:
-    spec = importlib.util.find_spec("mitsuba")
-    if spec is None or not spec.submodule_search_locations:
-        raise OSError("the mitsuba wheel (which ships libembree3) is not installed")
+    """libembree3 of the mitsuba wheel: <site-packages>/mitsuba/. Found on sys.path rather than
+    through the import system, since ``import mitsuba`` replaces the package in sys.modules
+    by an extension module that has no package folder."""
     name = {"Linux": "libembree3.so", "Darwin": "libembree3.dylib"}.get(platform.system())
     if name is None:
         raise OSError(f"no Embree 3 bridge on {platform.system()} (the API's C++ symbol names "
                       f"are resolved for the Itanium ABI only)")
-    for folder in spec.submodule_search_locations:
-        path = os.path.join(folder, name)
-        if os.path.exists(path):
+    for folder in sys.path:
+        path = os.path.join(folder or os.curdir, "mitsuba", name)
+        if os.path.isfile(path):
             return path
-    raise OSError(f"{name} not found in the mitsuba wheel")
+    raise OSError(f"mitsuba/{name} not found on sys.path (it comes with the mitsuba wheel)")
 
 
 def _address(lib, symbol: str) -> int:

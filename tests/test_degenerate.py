@@ -21,6 +21,7 @@ import pytest
 
 import pbr
 from pbr import jit as jt
+from pbr.errors import SceneError
 from pbr.io import generate
 from pbr.io.serialized import read_serialized
 from pbr.scene.transform import Transform
@@ -157,3 +158,171 @@ def test_serialized_zero_and_nan_normals_load_as_zero_with_one_warning(tmp_path,
     # the shape loads too, and shades those vertices' triangles with the face normal
     shape, messages = _caught(pbr.load_dict, {"type": "serialized", "filename": str(path)})
     assert len(messages) == 1 and np.isfinite(shape.normals).all()
+
+
+# -- zero-area triangles ------------------------------------------------------------------
+
+def test_discrete_distribution_never_picks_a_zero_weight():
+    """Zero weights first, between and last: their CDF cell [c_{i-1}, c_i) is empty, so
+    no x in [0, 1) selects them, the cells' edges and 1 - ε included."""
+    from pbr.distribution import DiscreteDistribution
+    w = np.array([0, 0, 1.0, 0, 0, 2.5, 1e-3, 0, 3.0, 0, 0])
+    dist = DiscreteDistribution(w)
+    cdf = dist.cdf_host.astype(np.float32)
+    edges = np.concatenate([cdf, np.nextafter(cdf, np.float32(0)), np.nextafter(cdf, np.float32(1))])
+    x = np.concatenate([edges[(edges >= 0) & (edges < 1)], [0.0, np.float32(1 - 2 ** -24)],
+                        np.random.default_rng(0).random(100_000)]).astype(np.float32)
+    idx, x_re, pmf = dist.sample_reuse(jt.Float(x))
+    idx, x_re, pmf = np.asarray(idx), np.asarray(x_re), np.asarray(pmf)
+    assert (w[idx] > 0).all() and (pmf > 0).all()
+    assert ((x_re >= 0) & (x_re < 1)).all()
+    counts = np.bincount(idx[-100_000:], minlength=len(w)) / 100_000
+    np.testing.assert_allclose(counts, w / w.sum(), atol=5 * np.sqrt(0.25 / 100_000))
+
+
+# A unit-square light at y = 1 facing down (triangles 1 and 4), with zero-area triangles:
+# repeated indices, three collinear points on the light's edge, a point triangle, two
+# distinct vertices at one position, and copies far above it (y = 5) that would show if
+# they were ever sampled. Zero-area triangles come first, between and last.
+LIGHT_V = """v -0.5 1 -0.5
+v 0.5 1 -0.5
+v 0.5 1 0.5
+v -0.5 1 0.5
+v 0 1 -0.5
+v 0 5 0
+v 1 5 0
+v 2 5 0
+v 0.5 1 0.5
+"""
+LIGHT_GOOD = ["f 1 2 3", "f 1 3 4"]
+LIGHT_DEGENERATE = ["f 1 1 2", "f 1 5 2", "f 6 7 8", "f 6 6 6", "f 3 9 4", "f 7 8 7"]
+
+
+def _light_obj(path, degenerate=True):
+    faces = LIGHT_GOOD if not degenerate else (LIGHT_DEGENERATE[:2] + LIGHT_GOOD[:1] + LIGHT_DEGENERATE[2:4]
+                                               + LIGHT_GOOD[1:] + LIGHT_DEGENERATE[4:])
+    path.write_text(LIGHT_V + "\n".join(faces) + "\n")
+    return path
+
+
+def test_zero_area_triangles_are_never_sampled(tmp_path):
+    shape = pbr.load_dict({"type": "obj", "filename": str(_light_obj(tmp_path / "light.obj")),
+                           "face_normals": True})
+    assert shape.surface_area() == pytest.approx(1.0)
+    rng = np.random.default_rng(1)
+    u = rng.random((2, 200_000)).astype(np.float32)
+    u[1, :4] = [0.0, np.float32(1 - 2 ** -24), 0.5, np.float32(0.5 - 2 ** -25)]   # CDF edges
+    ps = shape.sample_position(jt.Array2f(u))
+    p, n, pdf = (np.asarray(a, np.float64) for a in (ps.p, ps.n, ps.pdf))
+    assert np.isfinite(p).all() and np.isfinite(n).all() and np.isfinite(pdf).all()
+    np.testing.assert_allclose(p[1], 1.0, atol=1e-6)                    # never on the copies at y = 5
+    assert (np.abs(p[0]) <= 0.5 + 1e-6).all() and (np.abs(p[2]) <= 0.5 + 1e-6).all()
+    np.testing.assert_allclose(n, np.broadcast_to([[0], [-1], [0]], n.shape), atol=1e-6)
+    np.testing.assert_allclose(pdf, 1.0, rtol=1e-6)
+    # uniform over the square: the mean and the variance of x and z (±5 standard errors)
+    for k in (0, 2):
+        assert abs(p[k].mean()) < 5 * np.sqrt(1 / 12 / p.shape[1])
+        assert abs(p[k].var() - 1 / 12) < 5 * np.sqrt(1 / 180 / p.shape[1])
+
+
+def _light_scene(light_path, spp=32):
+    return pbr.load_dict({
+        "type": "scene", "integrator": {"type": "path", "max_depth": 3},
+        "sensor": _camera(res=16, fov=50, origin=(0, 0.5, -3), target=(0, 0.3, 0), spp=spp),
+        "light": {"type": "obj", "filename": str(light_path),
+                  "emitter": {"type": "area", "radiance": 5.0},
+                  "bsdf": {"type": "diffuse", "reflectance": 0.3}},
+        "floor": {"type": "rectangle", "to_world": Transform.rotate([1, 0, 0], -90) @ Transform.scale(3),
+                  "bsdf": {"type": "diffuse", "reflectance": 0.7}}})
+
+
+def test_emissive_mesh_with_zero_area_triangles_renders_as_without(tmp_path):
+    """Zero weights leave every other triangle's CDF cell unchanged and the accelerator
+    leaves them out: the same samples give the same image as the light without them."""
+    with_degenerate = _light_scene(_light_obj(tmp_path / "light.obj"))
+    without = _light_scene(_light_obj(tmp_path / "clean.obj", degenerate=False))
+    a, b = (np.asarray(pbr.render(s, spp=32, seed=5)) for s in (with_degenerate, without))
+    assert np.isfinite(a).all() and a.mean() > 0.05
+    np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-7)
+
+
+def test_area_emitter_on_a_zero_area_mesh_is_an_error(tmp_path):
+    """As Mitsuba ("DiscreteDistribution: no probability mass found"), but at load time,
+    naming the emitter and the file."""
+    path = tmp_path / "flat.obj"
+    path.write_text(LIGHT_V + "\n".join(LIGHT_DEGENERATE) + "\n")
+    with pytest.raises(SceneError, match=rf"\['emitter'\].*{path.name} has zero surface area"):
+        pbr.load_dict({"type": "scene", "light": {"type": "obj", "filename": str(path),
+                                                  "emitter": {"type": "area", "radiance": 1.0}}})
+    pbr.load_dict({"type": "scene", "light": {"type": "obj", "filename": str(path)}})   # no emitter: fine
+
+
+# -- duplicate vertices -------------------------------------------------------------------
+
+def test_duplicate_vertices_render_as_the_welded_mesh(tmp_path):
+    """A triangle soup (every face its own three vertices, as unwelded exports are) gets the
+    face normal at each vertex (angle-weighted normals of one face), so it renders as the
+    welded mesh with face_normals; with face_normals both are the same surface."""
+    m = generate.icosphere(2)
+    welded, soup = tmp_path / "welded.obj", tmp_path / "soup.obj"
+    lines = [f"v {x!r} {y!r} {z!r}" for x, y, z in m.positions.tolist()]
+    welded.write_text("\n".join(lines + [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in m.faces.tolist()]) + "\n")
+    corners = m.positions[m.faces.reshape(-1)]
+    lines = [f"v {x!r} {y!r} {z!r}" for x, y, z in corners.tolist()]
+    soup.write_text("\n".join(lines + [f"f {3 * k + 1} {3 * k + 2} {3 * k + 3}" for k in range(len(m.faces))]) + "\n")
+    bsdf = {"type": "roughplastic", "alpha": 0.2, "diffuse_reflectance": 0.6}
+    images = []
+    for path, flat in ((welded, True), (soup, False), (soup, True), (welded, False)):
+        scene = pbr.load_dict(_lit_scene({"type": "obj", "filename": str(path), "face_normals": flat,
+                                          "bsdf": bsdf}))
+        images.append(np.asarray(pbr.render(scene, spp=32, seed=7)))
+    flat_welded, soup_smooth, soup_flat, smooth_welded = images
+    assert all(np.isfinite(i).all() for i in images)
+    for img in (soup_smooth, soup_flat):
+        assert np.abs(img - flat_welded).max() <= 1e-5 * flat_welded.max()
+    assert np.abs(smooth_welded - flat_welded).mean() > 1e-3 * flat_welded.mean()
+
+
+# -- tiny and huge scales -----------------------------------------------------------------
+
+def _furnace(scale, shape, spp=16):
+    """A camera inside a closed diffuse shell (albedo 1/2) emitting 1 everywhere: L = 1/(1 - 1/2) = 2
+    at every pixel, whatever the size; the camera's clip range scales with the scene."""
+    s = float(scale)
+    shell = {"type": shape, "flip_normals": True, "bsdf": {"type": "diffuse", "reflectance": 0.5},
+             "emitter": {"type": "area", "radiance": 1.0},
+             "to_world": Transform.scale(s) @ Transform.rotate([0.6, 0.8, 0], 30) @ Transform.scale(2.0)}
+    origin = np.array([0.1, 0.2, 0.3]) * s
+    sensor = {"type": "perspective", "fov": 60, "near_clip": 1e-2 * s, "far_clip": 1e4 * s,
+              "to_world": Transform.lookat(origin, origin + [0, 0, s], [0, 1, 0]),
+              "film": {"type": "hdrfilm", "width": 16, "height": 16, "rfilter": {"type": "box"}},
+              "sampler": {"type": "independent", "sample_count": spp}}
+    return pbr.load_dict({"type": "scene", "integrator": {"type": "path", "max_depth": -1},
+                          "sensor": sensor, "shell": shell})
+
+
+def _furnace_mean(scale, shape):
+    img = np.asarray(pbr.render(_furnace(scale, shape), spp=32, seed=11)).reshape(-1, 3)
+    assert np.isfinite(img).all()
+    return img.mean(), img.std() / math.sqrt(len(img))      # pixels are independent
+
+
+@pytest.mark.parametrize("shape", ["sphere", "cube"])
+@pytest.mark.parametrize("scale", [1.0, 1e6])
+def test_furnace_is_scale_invariant(shape, scale):
+    mean, se = _furnace_mean(scale, shape)
+    assert abs(mean - 2.0) < 3 * se, (mean, se)
+
+
+@pytest.mark.parametrize("shape", ["sphere", "cube"])
+def test_tiny_scene_renders_finite(shape):
+    _furnace_mean(1e-6, shape)
+
+
+@pytest.mark.xfail(strict=True, reason="spawned rays are offset by (1 + max|p|)·RayEpsilon (pbr/ray.py, "
+                   "as Mitsuba 3.9.1): an absolute 9e-5 below unit scale, which at 1e-6 pushes rays "
+                   "out of the shell (both renderers give ~1.12 instead of 2)")
+@pytest.mark.parametrize("shape", ["sphere", "cube"])
+def test_tiny_furnace_is_scale_invariant(shape):
+    mean, se = _furnace_mean(1e-6, shape)
+    assert abs(mean - 2.0) < 3 * se, (mean, se)

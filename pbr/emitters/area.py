@@ -10,6 +10,7 @@ from __future__ import annotations
 import drjit as dr
 
 from .. import jit as jt
+from ..errors import SceneError
 from ..registry import register
 from ..scene.properties import REQUIRED
 from .base import Emitter, EmitterFlags
@@ -41,6 +42,11 @@ class AreaEmitter(Emitter):
         self.shape = shape
 
     def set_scene(self, scene) -> None:
+        area = self.shape.surface_area()
+        if not area > 0:      # nothing to sample (Mitsuba: "no probability mass found")
+            name = getattr(self.shape, "name", None) or type(self.shape).__name__
+            raise SceneError(f"the shape {name} has zero surface area (all its triangles are "
+                             f"degenerate), so it cannot emit", self._location)
         if self.radiance is None:
             self.radiance = self._emission.resolve(lambertian_area_factor(self.shape.surface_area()))
 

@@ -302,6 +302,10 @@ BAD = {
     "instance_with_bsdf": ('<shape type="shapegroup" id="g"><shape type="sphere"/></shape>\n'
                            '<shape type="instance">\n  <ref id="g"/>\n  <bsdf type="diffuse"/>\n</shape>\n',
                            'type="instance"', "only a shapegroup"),
+    "projective_to_world": ('<shape type="shapegroup" id="g"><shape type="sphere"/></shape>\n'
+                            '<shape type="instance">\n  <ref id="g"/>\n'
+                            '  <transform name="to_world"><matrix value="1 0 0 0  0 1 0 0  0 0 1 0  0 0 1 1"/>'
+                            '</transform>\n</shape>\n', 'type="instance"', "affine", False),
     "instance_flip_normals": ('<shape type="shapegroup" id="g"><shape type="sphere"/></shape>\n'
                               '<shape type="instance">\n  <ref id="g"/>\n'
                               '  <boolean name="flip_normals" value="true"/>\n</shape>\n',
@@ -311,14 +315,15 @@ BAD = {
 
 @pytest.mark.parametrize("name", list(BAD))
 def test_bad_input(tmp_path, name):
-    body, element, words = BAD[name]
+    body, element, words, *mitsuba_refuses = BAD[name]
     with pytest.raises(SceneError) as e:
         load_xml(tmp_path, body)
     msg = str(e.value)
     assert "scene.xml:" in msg and element in msg and words in msg.lower(), msg
-    # Mitsuba refuses the same file
-    with pytest.raises(Exception):
-        mi.load_file(str(tmp_path / "scene.xml"))
+    # Mitsuba refuses the same file, except a projective to_world, which it cuts to its affine part
+    if mitsuba_refuses != [False]:
+        with pytest.raises(Exception):
+            mi.load_file(str(tmp_path / "scene.xml"))
 
 
 def test_inline_group_and_ignored_to_world(tmp_path):

@@ -5,6 +5,7 @@ Parameter  Type       Default  Meaning
 ========== ========== ======== ========================================================
 (nested)   shapegroup required the shapegroup to place (a ``<ref>`` to it, or inline)
 to_world   transform  identity object (shapegroup) to world, any invertible affine map
+                               (a projective one is an error; Mitsuba drops its last row)
 ========== ========== ======== ========================================================
 
 A two-level acceleration structure: the scene's accelerator holds one primitive per
@@ -187,6 +188,9 @@ class Instance(Shape):
     def __init__(self, props):
         self.id = props.id
         self.to_world = props.get_transform("to_world")
+        m = self.to_world.matrix
+        if not np.array_equal(m[3], [0.0, 0.0, 0.0, 1.0]):
+            props.error(f"to_world must be affine (last row 0 0 0 1), got {m.tolist()}")
         for category in CATEGORIES:
             if category not in ("shape", "scene") and props.get_objects(category):
                 props.error(f"only a shapegroup can be specified in an instance, got a {category}")

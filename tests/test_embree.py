@@ -350,6 +350,9 @@ def test_bad_input():
         embree.EmbreeTriangles(np.zeros((3, 3), np.float32), np.array([[0, 1, 3]]))
     with pytest.raises(ValueError, match="non-finite"):
         embree.EmbreeTriangles(np.full((3, 3), np.nan, np.float32), np.array([[0, 1, 2]]))
+    tri = embree.EmbreeTriangles(np.eye(3, dtype=np.float32), np.array([[0, 1, 2]]))
+    with pytest.raises(ValueError, match="different widths"):
+        tri.intersect(jt.Array3f(jt.Float(0, 1), 0, 0), jt.Array3f(jt.Float(1, 1, 1), 0, 0), 1.0)
     with pytest.raises(ValueError, match=r"must be \(V, 3\)"):
         embree.EmbreeTriangles(np.zeros((3, 2), np.float32), np.array([[0, 1, 2]]))
 

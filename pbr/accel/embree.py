@@ -297,6 +297,10 @@ class EmbreeTriangles:
         # whether or not this Embree build tests ray masks.
         inputs = (coherent, active, o.x, o.y, o.z, zero, d.x, d.y, d.z, zero, maxt,
                   ones, none, none)
+        # Checked here: the node's own error is a C++ exception, which ctypes cannot pass on.
+        widths = {dr.width(a) for a in inputs} - {1}
+        if len(widths) > 1:
+            raise ValueError(f"EmbreeTriangles: ray arrays of different widths {sorted(widths)}")
         ins = (c_uint32 * 14)(*(a.index for a in inputs))
         outs = (c_uint32 * 8)()
         jit = libs.jit

@@ -366,7 +366,7 @@ def test_power_denser_medium_fails_reference(tmp_path):
     if not (REFERENCE_SCENES / name / "reference.exr").exists():
         pytest.skip(f"{name} has no reference")
     text = (REFERENCE_SCENES / name / "scene.xml").read_text()
-    denser = text.replace('<float name="scale" value="4"/>', '<float name="scale" value="4.2"/>')
+    denser = text.replace('<float name="scale" value="2"/>', '<float name="scale" value="2.1"/>')
     assert denser != text
     (tmp_path / "scene.xml").write_text(denser)
     spp = spp_for(name)

@@ -36,6 +36,7 @@ from .. import jit as jt
 from ..bsdfs.base import BSDFFlags, has_flag
 from ..frame import Frame
 from ..interaction import INVALID, Interaction, SurfaceInteraction
+from ..media.interaction import MediumInteraction
 from ..phase.base import PhaseFunctionContext
 from ..ray import Ray
 from ..registry import register
@@ -98,6 +99,19 @@ class VolpathState:
 
 
 @dataclass
+class TrackState:
+    active: object              # jt.Bool, lanes still tracking
+    ray: Ray
+    si: SurfaceInteraction      # the surface ahead
+    mei: object                 # MediumInteraction, the real collision (where scattered)
+    throughput: object          # jt.Spectrum
+    needs_intersection: object  # jt.Bool
+    scattered: object           # jt.Bool, a real collision was reached
+    escaped: object             # jt.Bool, the segment reached a surface / the medium's end
+    rng: object
+
+
+@dataclass
 class ShadowState:
     active: object              # jt.Bool
     ray: Ray
@@ -153,43 +167,23 @@ class VolumetricPathIntegrator(Integrator):
 
             active_medium = ls.active & (ls.medium != INVALID)
             active_surface = ls.active & ~active_medium
-            act_null = dr.zeros(jt.Bool, n)
             act_scatter = dr.zeros(jt.Bool, n)
             escaped_medium = dr.zeros(jt.Bool, n)
 
             if has_media:
-                # A tentative collision along the ray, against the majorant of the sampled channel
+                # Delta tracking to the next real collision or the end of the medium segment
                 is_spectral = active_medium & media.has_spectral_extinction(ls.medium, active_medium)
                 not_spectral = active_medium & ~is_spectral
-                mei = media.sample_interaction(ls.medium, ls.ray, next_1d(rng), channel, active_medium)
-                # In a homogeneous medium nothing beyond the collision matters: search surfaces before it
-                shorten = active_medium & media.is_homogeneous(ls.medium, active_medium) & mei.is_valid()
-                ls.ray = with_maxt(ls.ray, dr.select(shorten, mei.t, ls.ray.maxt))
+                ls, mei, act_scatter, escaped_medium = self.track(scene, ls, active_medium, is_spectral, channel)
+                active_medium = act_scatter
 
-            # The next surface, for the lanes whose ray is new (one query for medium and surface lanes)
-            intersect = ls.active & ls.needs_intersection
+            # The next surface, for the vacuum lanes whose ray is new
+            intersect = active_surface & ls.needs_intersection
             ls.si = replace(select_surface(intersect, scene.ray_intersect(ls.ray, intersect), ls.si), attributes=None)
-            intersect_surface = intersect & ~active_medium
+            intersect_surface = intersect
             ls.needs_intersection &= ~intersect
 
             if has_media:
-                # A surface before the collision ends the medium segment there
-                mei.t = dr.select(active_medium & (ls.si.t < mei.t), dr.inf, mei.t)
-                # Spectral extinction: weight by the transmittance over its pdf in the sampled channel
-                tr, free_flight_pdf = media.transmittance_eval_pdf(mei, ls.si, is_spectral)
-                tr_pdf = index_spectrum(free_flight_pdf, channel)
-                ls.throughput = dr.select(is_spectral, ls.throughput * dr.select(tr_pdf > 0, tr / tr_pdf, 0.0),
-                                          ls.throughput)
-                escaped_medium = active_medium & ~mei.is_valid()
-                active_medium &= mei.is_valid()
-
-                # Null collision with probability P_n = mean(σn / m̄), else real scattering
-                null_prob = channel_mean(mei.sigma_n / mei.combined_extinction)
-                null_scatter = next_1d(rng) < null_prob
-                act_null = null_scatter & active_medium
-                act_scatter = ~act_null & active_medium
-                ls.throughput = dr.select(is_spectral & act_null, ls.throughput * mei.sigma_n / null_prob,
-                                          ls.throughput)
                 ls.depth = dr.select(act_scatter, ls.depth + 1, ls.depth)
                 ls.last_scatter = dr.select(act_scatter, mei.interaction(), ls.last_scatter)
 
@@ -198,10 +192,6 @@ class VolumetricPathIntegrator(Integrator):
             act_scatter &= ls.active
 
             if has_media:
-                # A null collision continues the same ray from the collision point
-                ls.ray = Ray(dr.select(act_null, mei.p, ls.ray.o), ls.ray.d, ls.ray.maxt)
-                ls.si.t = dr.select(act_null, ls.si.t - mei.t, ls.si.t)
-
                 # Real scattering: β ·= σs / mean(σt / m̄) (spectral), σs / σt (grey)
                 ls.throughput = dr.select(is_spectral & act_scatter,
                                           ls.throughput * mei.sigma_s / channel_mean(mei.sigma_t / mei.combined_extinction),
@@ -299,6 +289,61 @@ class VolumetricPathIntegrator(Integrator):
 
         (ls,) = dr.while_loop((ls,), lambda ls: cond(ls), body, label="volpath")
         return ls.result, ls.valid_ray
+
+    def track(self, scene, ls, active, is_spectral, channel):
+        """Delta tracking along ls.ray in ls.medium for the lanes of ``active``: tentative
+        collisions t = -log(1 - ξ) / m̄_c, each null with probability P_n = mean(σn / m̄)
+        (the ray goes on: β ·= σn / P_n with spectral extinction), until a real collision
+        or a surface (or the medium's end) comes first. The free flight to each tentative
+        collision weighs β by the transmittance over its pdf in channel c (spectral media).
+        -> (ls, mei at the real collision, scattered, escaped); ls.ray starts at the last
+        null collision and ls.si is the surface ahead.
+
+        One loop per segment instead of one path-loop iteration per null collision (Mitsuba's
+        volpath): the same collisions and weights, but lanes regroup at real events, and
+        Russian roulette is not applied at null collisions (it stays unbiased)."""
+        n = dr.width(active)
+        media = scene.media
+        homogeneous = media.is_homogeneous(ls.medium, active)
+        ts = TrackState(active=jt.Bool(active), ray=ls.ray, si=ls.si, mei=MediumInteraction.zeros(n),
+                        throughput=ls.throughput, needs_intersection=ls.needs_intersection,
+                        scattered=dr.zeros(jt.Bool, n), escaped=dr.zeros(jt.Bool, n), rng=ls.rng)
+
+        def body(ts):
+            # A tentative collision; in a homogeneous medium surfaces beyond it do not matter
+            mei = media.sample_interaction(ls.medium, ts.ray, next_1d(ts.rng), channel, ts.active)
+            shorten = ts.active & homogeneous & mei.is_valid()
+            ts.ray = with_maxt(ts.ray, dr.select(shorten, mei.t, ts.ray.maxt))
+            intersect = ts.active & ts.needs_intersection
+            ts.si = replace(select_surface(intersect, scene.ray_intersect(ts.ray, intersect), ts.si), attributes=None)
+            ts.needs_intersection &= ~intersect
+
+            # A surface before the collision ends the segment there
+            mei.t = dr.select(ts.active & (ts.si.t < mei.t), dr.inf, mei.t)
+            spectral = is_spectral & ts.active
+            tr, free_flight_pdf = media.transmittance_eval_pdf(mei, ts.si, spectral)
+            tr_pdf = index_spectrum(free_flight_pdf, channel)
+            ts.throughput = dr.select(spectral, ts.throughput * dr.select(tr_pdf > 0, tr / tr_pdf, 0.0),
+                                      ts.throughput)
+            ts.escaped |= ts.active & ~mei.is_valid()
+            inside = ts.active & mei.is_valid()
+
+            # Null with probability P_n = mean(σn / m̄): go on from the collision point
+            null_prob = channel_mean(mei.sigma_n / mei.combined_extinction)
+            null = inside & (next_1d(ts.rng) < null_prob)
+            real = inside & ~null
+            ts.throughput = dr.select(spectral & null, ts.throughput * mei.sigma_n / null_prob, ts.throughput)
+            ts.ray = Ray(dr.select(null, mei.p, ts.ray.o), ts.ray.d, ts.ray.maxt)
+            ts.si.t = dr.select(null, ts.si.t - mei.t, ts.si.t)
+            ts.mei = dr.select(real, mei, ts.mei)
+            ts.scattered |= real
+            ts.active = null
+            return (ts,)
+
+        (ts,) = dr.while_loop((ts,), lambda ts: ts.active, body, label="volpath_track")
+        ls.ray, ls.si, ls.throughput = ts.ray, ts.si, ts.throughput
+        ls.needs_intersection, ls.rng = ts.needs_intersection, ts.rng
+        return ls, ts.mei, ts.scattered, ts.escaped
 
     def sample_emitter(self, scene, rng, it, si, medium, channel, active):
         """(Le · transmittance / pdf, DirectionSample) of one emitter sample seen from ``it``:

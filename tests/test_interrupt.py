@@ -58,54 +58,79 @@ def test_a_signal_while_loading_stops_at_once(scene, tmp_path, monkeypatch, caps
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler   # restored
 
 
-def test_the_bar_counts_finished_samples_at_the_final_rate(scene, monkeypatch):
-    """Half way through, the bar's rate (samples / its elapsed time) is already the render's
-    samples per second: a bar that counted passes as they were queued would be at 100 %
-    at once, at a rate many times the real one."""
+def test_the_bar_counts_only_samples_whose_pass_has_run(scene, monkeypatch):
+    """Every count the bar receives is of passes that were waited for (dr.sync_thread after
+    their dr.eval): queued passes are not counted. At its last update the bar's rate is the
+    render's samples per second; a bar that counted at dr.eval() would be far ahead."""
+    import drjit as dr
     import tqdm
 
     import pbr
     import pbr.renderer
-    updates = []
-    real_update = tqdm.tqdm.update
+    events = []
+    real_pass, real_sync, real_update = pbr.renderer._render_pass, dr.sync_thread, tqdm.tqdm.update
+
+    def render_pass(scene, cam, sampler, integ, film, p, *args):
+        real_pass(scene, cam, sampler, integ, film, p, *args)
+        events.append(("queued", p.pixel_count * p.spp))
 
     def update(self, n=1):
         real_update(self, n)
         d = self.format_dict
-        updates.append((d["n"], d["elapsed"]))
+        events.append(("counted", n, d["n"] / d["elapsed"]))
 
+    monkeypatch.setattr(pbr.renderer, "_render_pass", render_pass)
+    monkeypatch.setattr(dr, "sync_thread", lambda: (real_sync(), events.append(("synced",))))
     monkeypatch.setattr(tqdm.tqdm, "update", update)
     loaded = pbr.load_file(str(scene))
-    pbr.render(loaded, spp=64, progress=False, max_lanes=8192)          # compile first
     pbr.render(loaded, spp=1500, progress=True, max_lanes=8192)
     stats = pbr.renderer.render.last_stats
     assert stats.passes > 10
-    assert updates[-1][0] == stats.samples == 24 * 24 * 1500
-    n, elapsed = next(u for u in updates if u[0] >= stats.samples // 2)
-    assert n / elapsed == pytest.approx(stats.samples_per_second, rel=0.25)
+    queued = finished = counted = 0
+    for event in events:
+        if event[0] == "queued":
+            queued += event[1]
+        elif event[0] == "synced":
+            finished, queued = finished + queued, 0
+        else:
+            counted += event[1]
+            assert counted <= finished, events
+    assert counted == stats.samples == 24 * 24 * 1500
+    last_rate = [e for e in events if e[0] == "counted"][-1][2]
+    assert last_rate == pytest.approx(stats.samples_per_second, rel=0.05)
 
 
-PEAK_RSS = """
+GROWTH = """
 import resource, sys, pbr
+from pbr.film.hdrfilm import HDRFilm
+if sys.argv[2] == "retain":          # the power test: every pass's samples stay alive
+    kept, put = [], HDRFilm.put
+    HDRFilm.put = lambda self, pos, values, *a, **k: (kept.append((pos, values)), put(self, pos, values, *a, **k))
 scene = pbr.load_file(sys.argv[1])
-pbr.render(scene, spp=int(sys.argv[2]), progress=False, max_lanes=1 << 16)
-print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss // 1024)
+peak = lambda: resource.getrusage(resource.RUSAGE_SELF).ru_maxrss // 1024
+pbr.render(scene, spp=500, progress=False, max_lanes=1 << 16)     # compiles the kernel
+before = peak()
+pbr.render(scene, spp=8000, progress=False, max_lanes=1 << 16)
+print(peak() - before)
 """
 
 
-def test_memory_does_not_grow_with_spp(scene):
-    """Peak memory (MiB) of 8× the samples stays within 64 MiB of 1×: passes run one at a
-    time (queued passes each hold their ~100 bytes per lane of path state)."""
+def peak_growth(scene, retain=False) -> int:
+    """Growth of peak resident memory (MiB) from a render of 500 spp to one of 8000."""
     import subprocess
     import sys
 
     from small_scene import ROOT, pbr_env
+    r = subprocess.run([sys.executable, "-c", GROWTH, str(scene), "retain" if retain else "-"],
+                       capture_output=True, text=True, cwd=ROOT, timeout=300,
+                       env=pbr_env(PBR_PASS_SECONDS="inf"))    # passes of exactly 2^16: one kernel
+    assert r.returncode == 0, r.stderr
+    return int(r.stdout.split()[-1])
 
-    def peak(spp):
-        r = subprocess.run([sys.executable, "-c", PEAK_RSS, str(scene), str(spp)], capture_output=True,
-                           text=True, cwd=ROOT, env=pbr_env(), timeout=300)
-        assert r.returncode == 0, r.stderr
-        return int(r.stdout.split()[-1])
 
-    small, large = peak(500), peak(4000)      # 0.3 M and 2.3 M samples, passes of 2^16
-    assert large < small + 64, (small, large)
+def test_memory_does_not_grow_with_spp(scene):
+    """16× the samples (0.3 M, then 4.6 M in passes of 2^16 lanes) raise peak memory by less
+    than 16 MiB; the same renders holding on to each pass's positions and values (20 bytes a
+    sample, what queued passes would hold at least) raise it by more, so the bound can fail."""
+    growth, retained = peak_growth(scene), peak_growth(scene, retain=True)
+    assert growth < 16 <= retained, (growth, retained)

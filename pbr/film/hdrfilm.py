@@ -120,6 +120,7 @@ class HDRFilm:
                              "render fewer samples at a time and average the images")
         self.channels = n_channels
         self.max_value = float(2 ** (54 - math.ceil(math.log2(max(entry_samples, 1)))))
+        self._max = dr.opaque(jt.Float, self.max_value)   # a kernel parameter: no recompiling per spp
         i64 = dr.int64_array_t(jt.Float)
         self._hi = dr.zeros(i64, n)
         self._lo = dr.zeros(i64, n)
@@ -156,9 +157,9 @@ class HDRFilm:
         active &= finite
         big = jt.Bool(False)
         for v in values:
-            big |= dr.abs(v) > self.max_value
+            big |= dr.abs(v) > self._max
         dr.scatter_reduce(dr.ReduceOp.Add, self._counts, jt.UInt32(1), jt.UInt32(1), active & big)
-        values = [dr.clip(v, -self.max_value, self.max_value) for v in values]
+        values = [dr.clip(v, -self._max, self._max) for v in values]
 
         if self.rfilter.is_box:
             # Each sample lands on the one pixel that contains it, with weight 1.
@@ -186,6 +187,56 @@ class HDRFilm:
                 inside = active if last is None else active & (p.x <= last.x) & (p.y <= last.y)
                 self._splat(p, values, weights_x[kx] * weights_y[ky], inside)
 
+    def splat(self, pos, values: list, active=True) -> None:
+        """Add values·w(i, j)/Σw to every pixel a sample at ``pos`` reaches, and nothing to the
+        pixels' weights: Mitsuba's normalised ImageBlock of the adjoint integrators (ptracer),
+        whose image is the plain sum of what was splatted (develop() leaves pixels of weight
+        0 undivided). Σw runs over every pixel centre within the filter radius, inside the
+        crop or not, so what falls beyond the edge is lost, as in Mitsuba. The box filter adds
+        the values to the one pixel that contains ``pos``. Non-finite and out-of-range samples
+        are counted and dropped or clamped as in put()."""
+        if self._hi is None:
+            raise RuntimeError("HDRFilm.splat() before prepare()")
+        if len(values) != self.channels:
+            raise ValueError(f"film was prepared for {self.channels} channels, got {len(values)}")
+        active = jt.Bool(active)
+        finite = dr.isfinite(pos.x) & dr.isfinite(pos.y)
+        big = jt.Bool(False)
+        for v in values:
+            finite &= dr.isfinite(v)
+            big |= dr.abs(v) > self.max_value
+        dr.scatter_reduce(dr.ReduceOp.Add, self._counts, jt.UInt32(1), jt.UInt32(0), active & ~finite)
+        active &= finite
+        dr.scatter_reduce(dr.ReduceOp.Add, self._counts, jt.UInt32(1), jt.UInt32(1), active & big)
+        values = [dr.clip(v, -self.max_value, self.max_value) for v in values]
+        w, h = self.size
+        stride = self.channels + 1
+
+        def add(p, weight, active):
+            active = active & (p.x >= 0) & (p.x < w) & (p.y >= 0) & (p.y < h)
+            base = jt.UInt32(p.y * w + p.x) * stride
+            for c, v in enumerate(values):
+                self._add(base + c, v if weight is None else v * weight, active)
+
+        if self.rfilter.is_box:
+            add(jt.Array2i(dr.floor(pos)), None, active)
+            return
+        # The pixels whose centres lie within r: ceil(p - 1/2 - r) .. floor(p - 1/2 + r)
+        r = self.rfilter.radius
+        first = jt.Array2i(dr.ceil(pos - (0.5 + r)))
+        last = jt.Array2i(dr.floor(pos + (r - 0.5)))
+        count = math.ceil(2.0 * r)
+        weights_x = [self.rfilter.eval(jt.Float(first.x + k) + (0.5 - pos.x)) for k in range(count)]
+        weights_y = [self.rfilter.eval(jt.Float(first.y + k) + (0.5 - pos.y)) for k in range(count)]
+        # 1/Σw = 1/(Σ_x w_x · Σ_y w_y), over all ceil(2r) terms as Mitsuba's ImageBlock::put
+        total = sum(weights_x[1:], weights_x[0]) * sum(weights_y[1:], weights_y[0])
+        inv_total = dr.select(total != 0, dr.rcp(total), 0.0)
+        for ky in range(count):
+            for kx in range(count):
+                p = jt.Array2i(first.x + kx, first.y + ky)
+                inside = active & (p.x <= last.x) & (p.y <= last.y)
+                add(p, weights_x[kx] * weights_y[ky] * inv_total, inside)
+
     def _splat(self, p, values, weight, active) -> None:
         """Add weight·values and weight to pixel p (weight None: 1); pixels outside are skipped."""
         w, h = self.size
@@ -201,7 +252,7 @@ class HDRFilm:
         hi = ±floor(c·2^-32) and lo = ±round(c - floor(c·2^-32)·2^32), each to its own int64
         word. In float32 c - floor(c·2^-32)·2^32 is exact: its bits are c's below 2^32."""
         i64 = dr.int64_array_t(jt.Float)
-        c = dr.minimum(dr.abs(x), self.max_value) * float(2 ** FRACTION_BITS)
+        c = dr.minimum(dr.abs(x), self._max) * float(2 ** FRACTION_BITS)
         hi = dr.floor(c * float(2.0 ** -LOW_BITS))
         lo = dr.round(c - hi * float(2 ** LOW_BITS))
         negative = x < 0

@@ -119,8 +119,9 @@ def measure(spec: dict) -> dict:
     t0 = time.perf_counter()
     if spec["engine"] == "pbr":
         import pbr as mod
-        import drjit as dr
-        render = lambda scene, seed: mod.render(scene, spp=spec["spp"], seed=seed, progress=False)  # noqa: E731
+
+        def render(scene, seed):
+            return mod.render(scene, spp=spec["spp"], seed=seed, progress=False)   # synchronises
     else:
         import pbr  # noqa: F401  (selects the libLLVM that Dr.Jit loads)
         import mitsuba as mod

@@ -191,13 +191,13 @@ def test_geometry_is_shared(tmp_path):
     (instances,) = [g for g in ours.groups if g.name == "instances"]
     assert instances.size == len(PLACEMENTS) + 2
     assert len(instances.accels) == 3                      # g, other, empty
-    g = next(s for s in ours.instanced if s.kind == "mesh").index
+    mesh_index = next(s for s in ours.instanced if s.kind == "mesh").index
     group_g = next(sg for sg in (i.shapegroup for i in ours.shapes if i.kind == "instance")
                    if sg.id == "g")
     assert instances.accels[0] is group_g.accel()
     n_tri = sum(len(s.faces) for s in group_g.shapes if s.kind == "mesh")
     assert group_g.accel().groups[0].size == n_tri         # the group's triangles, once
-    assert g >= len(ours.shapes)                           # instanced shapes after the scene's own
+    assert mesh_index >= len(ours.shapes)                  # instanced shapes after the scene's own
     assert len(ours.emitters) == 0
 
 

@@ -104,8 +104,14 @@ GROWTH = """
 import resource, sys, pbr
 from pbr.film.hdrfilm import HDRFilm
 if sys.argv[2] == "retain":          # the power test: every pass's samples stay alive
+    import drjit as dr
     kept, put = [], HDRFilm.put
-    HDRFilm.put = lambda self, pos, values, *a, **k: (kept.append((pos, values)), put(self, pos, values, *a, **k))
+
+    def put_and_keep(self, pos, values, *args, **kwargs):
+        put(self, pos, values, *args, **kwargs)
+        kept.append([pos.x, pos.y, *values])
+        dr.make_opaque(*kept[-1])     # evaluated into buffers: 20 bytes a sample
+    HDRFilm.put = put_and_keep
 scene = pbr.load_file(sys.argv[1])
 peak = lambda: resource.getrusage(resource.RUSAGE_SELF).ru_maxrss // 1024
 pbr.render(scene, spp=500, progress=False, max_lanes=1 << 16)     # compiles the kernel

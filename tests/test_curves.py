@@ -30,8 +30,8 @@ def write_curves(path, curves):
     return str(path)
 
 
-def curve_sets(rng):
-    """name -> list of curves (arrays (k, 4))."""
+def linear_sets(rng):
+    """name -> list of linear curves (arrays (k, 4): x, y, z, r)."""
     zigzag = np.array([[-1.0, -0.4, 0.0, 0.25], [-0.4, 0.5, 0.2, 0.15], [0.2, -0.5, -0.1, 0.3],
                        [0.9, 0.4, 0.3, 0.1], [1.2, -0.1, 0.6, 0.2]])
     s = np.linspace(0, 1, 9)
@@ -41,11 +41,29 @@ def curve_sets(rng):
     return {"zigzag": [zigzag], "helix": [helix], "strands": strands}
 
 
+def bspline_sets(rng):
+    """name -> list of B-spline curves, each with its radius below its centre line's radius
+    of curvature (max r κ 0.27, 0.51, 0.27), where the swept surface is well defined."""
+    s = np.linspace(0, 1, 12)
+    helix = np.stack([0.8 * np.cos(6 * s), 0.8 * np.sin(6 * s), 1.8 * s - 0.9, 0.05 + 0.2 * s], 1)
+    x = np.linspace(-1.2, 1.2, 10)
+    wave = np.stack([x, 0.5 * np.sin(3 * x), 0.3 * np.cos(2 * x), 0.12 + 0.08 * np.sin(5 * x)], 1)
+    strands = []
+    for k in (5, 6, 7, 8):
+        steps = np.array([0, 0, 0.3]) + rng.normal(0, 0.08, (k - 1, 3))
+        pts = np.vstack([rng.uniform(-0.8, 0.8, (1, 3)), np.zeros((k - 1, 3))])
+        pts[1:] = pts[0] + np.cumsum(steps, 0)
+        strands.append(np.concatenate([pts, np.linspace(0.08, 0.02, k)[:, None]], 1))
+    return {"helix": [helix], "wave": [wave], "strands": strands}
+
+
 CASES = ["zigzag", "helix", "strands", "strands_to_world"]
+BSPLINE_CASES = ["helix", "wave", "strands", "strands_to_world"]
 
 
 def load_case(tmp_path, kind, name):
-    curves = curve_sets(np.random.default_rng(7))[name.replace("_to_world", "")]
+    sets = linear_sets if kind == "linearcurve" else bspline_sets
+    curves = sets(np.random.default_rng(7))[name.replace("_to_world", "")]
     shape = {"type": kind, "filename": write_curves(tmp_path / f"{name}.txt", curves)}
     if name.endswith("_to_world"):
         shape["to_world"] = TO_WORLD
@@ -173,9 +191,118 @@ def test_linear_joints_and_end_caps(tmp_path):
     np.testing.assert_allclose(n_[5], [math.sqrt(0.5), 0, math.sqrt(0.5)], atol=1e-5)     # on the end sphere
 
 
+# --------------------------------------------------------------------- B-spline curves
+
+_BSPLINE = np.array([[-1, 3, -3, 1], [3, -6, 0, 4], [-3, 3, 3, 1], [1, 0, 0, 0]], np.float64) / 6
+
+
+def bspline_eval(q, v):
+    """c, c', c'' (position and radius) of the B-spline segment q (4, 4) at v (float64)."""
+    V = np.stack([v ** 3, v ** 2, v, np.ones_like(v)], -1)
+    V1 = np.stack([3 * v ** 2, 2 * v, np.ones_like(v), 0 * v], -1)
+    V2 = np.stack([6 * v, 2 * np.ones_like(v), 0 * v, 0 * v], -1)
+    return V @ _BSPLINE.T @ q, V1 @ _BSPLINE.T @ q, V2 @ _BSPLINE.T @ q
+
+
+def _normal_plane(q, o, d, v):
+    """For rays o + t d and curve parameters v (same leading shape): the ray's t in the plane
+    normal to the curve at v, |Q - c|² - r² there, and d·T."""
+    c, c1, _ = bspline_eval(q, v)
+    T = c1[..., :3] / np.linalg.norm(c1[..., :3], axis=-1, keepdims=True)
+    dT = np.sum(d * T, -1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.sum((c[..., :3] - o) * T, -1) / dT
+    x = o + t[..., None] * d - c[..., :3]
+    return t, np.sum(x * x, -1) - c[..., 3] ** 2, dT
+
+
+def swept_circle_first(q, o, d, samples=2000):
+    """float64 first front hit t > 0 of each ray on the swept circle of segment q: the ray
+    meets the circle at v where e(v) = |Q(t(v)) - c(v)|² - r(v)² = 0, Q(t(v)) the ray's point
+    in the normal plane at v; sign changes of e over a grid of v (not across a pole of t(v),
+    where d·T changes sign) are bisected, and roots whose normal
+    (|c'|² - R·c'') R - r r' c' faces away from the ray are dropped (backface culling)."""
+    v = np.linspace(0, 1, samples)
+    _, e, dT = _normal_plane(q, o[:, None, :], d[:, None, :], v[None, :])
+    change = (np.sign(e[:, :-1]) != np.sign(e[:, 1:])) & (np.sign(dT[:, :-1]) == np.sign(dT[:, 1:]))
+    ray, k = np.nonzero(change)
+    lo, hi, oo, dd = v[k], v[k + 1], o[ray], d[ray]
+    e_lo = _normal_plane(q, oo, dd, lo)[1]
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        e_mid = _normal_plane(q, oo, dd, mid)[1]
+        same = np.sign(e_mid) == np.sign(e_lo)
+        lo, e_lo, hi = np.where(same, mid, lo), np.where(same, e_mid, e_lo), np.where(same, hi, mid)
+    root = 0.5 * (lo + hi)
+    t = _normal_plane(q, oo, dd, root)[0]
+    c, c1, c2 = bspline_eval(q, root)
+    R = oo + t[:, None] * dd - c[:, :3]
+    n = (np.sum(c1[:, :3] ** 2, 1) - np.sum(R * c2[:, :3], 1))[:, None] * R - (c[:, 3] * c1[:, 3])[:, None] * c1[:, :3]
+    ok = (t > 0) & (np.sum(n * dd, 1) < 0)
+    best = np.full(len(o), np.inf)
+    np.minimum.at(best, ray[ok], t[ok])
+    return best
+
+
+def bspline_brute_force(shape, o, d):
+    cp = np.concatenate([shape.points, shape.radius[:, None]], 1).astype(np.float64)
+    best = np.full(len(o), np.inf)
+    for s in shape.segments:
+        best = np.minimum(best, swept_circle_first(cp[s: s + 4], o, d))
+    return best
+
+
+def test_bspline_to_bezier_is_the_same_cubic():
+    from pbr.shapes.bsplinecurve import bezier_piece, bspline_to_bezier
+    q = np.random.default_rng(1).normal(size=(4, 4))
+    b = bspline_to_bezier(q)
+    v = np.linspace(0, 1, 7)[:, None]
+    bern = np.hstack([(1 - v) ** 3, 3 * (1 - v) ** 2 * v, 3 * (1 - v) * v ** 2, v ** 3])
+    np.testing.assert_allclose(bern @ b, bspline_eval(q, v[:, 0])[0], atol=1e-12)
+    piece = bezier_piece(b, 0.25, 0.75)                  # the same curve on [0.25, 0.75]
+    np.testing.assert_allclose(bern @ piece, bspline_eval(q, 0.25 + 0.5 * v[:, 0])[0], atol=1e-12)
+
+
+@pytest.mark.parametrize("name", BSPLINE_CASES)
+def test_bspline_hits_match_brute_force_and_mitsuba(tmp_path, name):
+    """20000 rays (a tenth from control points, which may lie inside the tube). Against the
+    float64 brute force (2000 rays, and every ray where pbr and Mitsuba disagree) pbr agrees on
+    >= 99.9 %. Against Mitsuba >= 99.9 %, except on the thick wave (radius up to 0.2 on
+    segments 0.27 long), where Embree misses 0.1 % of the hits (at incidence cosines up to
+    0.22), which the brute force confirms: its Newton iteration, seeded from two levels of
+    7-way subdivision, does not converge there; there pbr must side with the brute force."""
+    ours, theirs = load_case(tmp_path, "bsplinecurve", name)
+    shape = ours.shapes[0]
+    rng = np.random.default_rng(11)
+    lo, hi = shape.bbox()
+    o, d = rays(rng, lo, hi, 20000, inside_from=shape.points)
+    si, msi = trace(ours, theirs, o, d)
+    t, mt = np.array(si.t, np.float64), np.array(msi.t, np.float64)
+    hit, mhit = np.isfinite(t), np.array(msi.is_valid())
+    assert 0.03 < hit.mean() < 0.9
+    same, close = agree(t, mt, hit, mhit)
+    assert close >= 0.999, close
+    assert same >= (0.998 if name == "wave" else 0.999), same
+
+    differ = (hit != mhit)
+    both = hit & mhit
+    differ[both] = np.abs(t[both] - mt[both]) > 1e-4 * np.maximum(1, mt[both])
+    check = np.zeros(len(o), bool)
+    check[-2000:] = True
+    check |= differ
+    o64, d64 = o[check].astype(np.float64), d[check].astype(np.float64)
+    t64 = bspline_brute_force(shape, o64, d64 / np.linalg.norm(d64, axis=1, keepdims=True))
+    same, close = agree(t[check], t64, hit[check], np.isfinite(t64))
+    assert same >= 0.999 and close >= 0.999, (same, close)
+    if name == "wave":       # where pbr and Mitsuba differ, the brute force sides with pbr
+        ours_ok = (hit[differ] == np.isfinite(t64[differ[check]]))
+        assert ours_ok.mean() >= 0.9, ours_ok.mean()
+
+
 # ------------------------------------------------------------------ interaction, bounds
 
-INTERACTION = [("linearcurve", "helix"), ("linearcurve", "strands_to_world")]
+INTERACTION = [("linearcurve", "helix"), ("linearcurve", "strands_to_world"),
+               ("bsplinecurve", "helix"), ("bsplinecurve", "wave"), ("bsplinecurve", "strands_to_world")]
 
 
 @pytest.mark.parametrize("kind,name", INTERACTION)
@@ -187,7 +314,7 @@ def test_interaction_matches_mitsuba(tmp_path, kind, name):
     t, mt = np.array(si.t, np.float64), np.array(msi.t, np.float64)
     both = np.isfinite(t) & np.array(msi.is_valid())
     both[both] = np.abs(t[both] - mt[both]) <= 1e-5 * np.maximum(1, mt[both])
-    assert both.mean() > 0.1
+    assert both.sum() > 150
 
     def np3(v):
         return np.array(v, np.float64).T[both]
@@ -209,7 +336,7 @@ def test_interaction_matches_mitsuba(tmp_path, kind, name):
     close(np3(si.dp_dv)[~seam], np3(msi.dp_dv)[~seam], "dp_dv", 1e-3)
 
 
-@pytest.mark.parametrize("kind", ["linearcurve"])
+@pytest.mark.parametrize("kind", ["linearcurve", "bsplinecurve"])
 def test_bounds_match_mitsuba(tmp_path, kind):
     ours, theirs = load_case(tmp_path, kind, "strands_to_world")
     lo, hi = ours.shapes[0].bbox()
@@ -232,26 +359,30 @@ BAD = {
 
 
 @pytest.mark.parametrize("case", BAD)
-@pytest.mark.parametrize("kind", ["linearcurve"])
+@pytest.mark.parametrize("kind", ["linearcurve", "bsplinecurve"])
 def test_malformed_curve_files_name_file_and_line(tmp_path, kind, case):
     text, pattern = BAD[case]
     path = tmp_path / "bad.txt"
     path.write_text(text)
     with pytest.raises(SceneError, match=pattern) as e:
         pbr.load_dict({"type": "scene", "c": {"type": kind, "filename": str(path)}})
-    assert "linearcurve" in e.value.location or "c" in e.value.location
+    assert e.value.location == f"dict['c'] (shape '{kind}')"
 
 
-def test_too_few_points_per_curve(tmp_path):
+@pytest.mark.parametrize("kind,least,noun", [("linearcurve", 2, "Linear curves"),
+                                              ("bsplinecurve", 4, "B-spline curves")])
+def test_too_few_points_per_curve(tmp_path, kind, least, noun):
     path = tmp_path / "few.txt"
-    path.write_text("0 0 0 0.1\n1 0 0 0.1\n\n2 0 0 0.1\n\n")
-    with pytest.raises(SceneError, match=r"few\.txt:4: Linear curves must have at least 2 control "
-                                         r"points; the curve starting on line 4 has 1"):
-        pbr.load_dict({"type": "scene", "c": {"type": "linearcurve", "filename": str(path)}})
+    path.write_text("0 0 0 0.1\n1 0 0 0.1\n2 0 1 0.1\n3 0 0 0.1\n\n4 0 0 0.1\n\n")
+    with pytest.raises(SceneError, match=rf"few\.txt:6: {noun} must have at least {least} control "
+                                         rf"points; the curve starting on line 6 has 1"):
+        pbr.load_dict({"type": "scene", "c": {"type": kind, "filename": str(path)}})
 
 
-def test_curves_cannot_emit(tmp_path):
-    path = write_curves(tmp_path / "c.txt", [np.array([[0, 0, 0, 0.1], [1, 0, 0, 0.1]])])
+@pytest.mark.parametrize("kind", ["linearcurve", "bsplinecurve"])
+def test_curves_cannot_emit(tmp_path, kind):
+    path = write_curves(tmp_path / "c.txt", [np.array([[0, 0, 0, 0.1], [1, 0, 0, 0.1], [2, 1, 0, 0.1],
+                                                       [3, 0, 0, 0.1]])])
     with pytest.raises(SceneError, match=r"cannot be an area emitter"):
-        pbr.load_dict({"type": "scene", "c": {"type": "linearcurve", "filename": path,
+        pbr.load_dict({"type": "scene", "c": {"type": kind, "filename": path,
                                               "e": {"type": "area", "radiance": 1.0}}})

@@ -16,6 +16,20 @@ from . import jit  # noqa: E402
 jit.set_backend(_os.environ.get("PBR_BACKEND", "llvm"))
 
 
+def _set_thread_count() -> None:
+    """DRJIT_NUM_THREADS: the LLVM backend's worker threads (Dr.Jit 1.5 does not read it)."""
+    value = _os.environ.get("DRJIT_NUM_THREADS", "").strip()
+    if not value:
+        return
+    import drjit as dr
+    if not value.isdigit() or int(value) < 1:
+        raise ValueError(f"DRJIT_NUM_THREADS must be a positive integer, got {value!r}")
+    dr.set_thread_count(int(value))
+
+
+_set_thread_count()
+
+
 def set_backend(name: str) -> None:
     """Use Dr.Jit's 'llvm' (CPU, default) or 'cuda' backend. Load scenes after calling this."""
     jit.set_backend(name)

@@ -17,6 +17,17 @@ from small_scene import run_pbr, write_cbox
 SPP = 6
 
 
+def test_drjit_num_threads_sets_the_worker_threads():
+    """Dr.Jit 1.5 ignores DRJIT_NUM_THREADS; pbr applies it, so the runs below differ in threads."""
+    from small_scene import ROOT, pbr_env
+    import subprocess
+    import sys
+    for n in (1, 2):
+        r = subprocess.run([sys.executable, "-c", "import pbr, drjit; print(drjit.thread_count())"],
+                           capture_output=True, text=True, cwd=ROOT, env=pbr_env(DRJIT_NUM_THREADS=n))
+        assert r.stdout.strip() == str(n), r.stderr
+
+
 @pytest.fixture(scope="module")
 def scene(tmp_path_factory):
     return write_cbox(tmp_path_factory.mktemp("determinism"), 24, 20, "gaussian")

@@ -299,6 +299,59 @@ def test_bspline_hits_match_brute_force_and_mitsuba(tmp_path, name):
         assert ours_ok.mean() >= 0.9, ours_ok.mean()
 
 
+def test_bspline_straight_tube_is_an_open_cylinder(tmp_path):
+    """Collinear, evenly spaced control points x = -1 .. 3 of radius 0.5 give the cylinder of
+    radius 0.5 around the x axis from x = 0 to 2 (c(0) = (q0 + 4 q1 + q2) / 6), open at both
+    ends: rays down -z hit z = sqrt(0.25 - y²) over it, miss beyond its end, and a ray from
+    inside or one entering through the open end meets only back faces and sees nothing."""
+    path = tmp_path / "c.txt"
+    path.write_text("".join(f"{x} 0 0 0.5\n" for x in (-1, 0, 1, 2, 3)))
+    scene = pbr.load_dict({"type": "scene", "c": {"type": "bsplinecurve", "filename": str(path)}})
+    end = np.array([-1.5, 0.0, -0.5]) / np.linalg.norm([-1.5, 0.0, -0.5])
+    cases = [  # origin, direction, expected t
+        ((1.0, 0.3, 3.0), (0, 0, -1), 3 - math.sqrt(0.25 - 0.09)),
+        ((0.2, -0.1, 3.0), (0, 0, -1), 3 - math.sqrt(0.25 - 0.01)),
+        ((1.9, 0.0, 3.0), (0, 0, -1), 2.5),
+        ((2.2, 0.0, 3.0), (0, 0, -1), math.inf),
+        ((1.0, 0.0, 0.1), (0, 0, -1), math.inf),
+        ((3.0, 0.0, 0.2), tuple(end), math.inf),
+    ]
+    o = np.array([c[0] for c in cases], np.float32)
+    d = np.array([c[1] for c in cases], np.float32)
+    n = len(cases)
+    si = scene.ray_intersect(Ray(jt.Array3f(*o.T), jt.Array3f(*d.T), jt.Float(np.full(n, np.inf, np.float32))))
+    np.testing.assert_allclose(np.array(si.t), [c[2] for c in cases], rtol=1e-5)
+    np.testing.assert_allclose(np.array(si.n).T[0], [0, 0.6, 0.8], atol=1e-5)
+    np.testing.assert_allclose(np.array(si.uv).T[0, 1], 0.5, atol=1e-5)     # v: half way along
+
+
+def test_curves_in_instances_match_mitsuba(tmp_path):
+    """Both curve kinds in a shapegroup, instanced twice (once rotated and moved): hits and
+    the interaction match Mitsuba's."""
+    lin = write_curves(tmp_path / "l.txt", linear_sets(np.random.default_rng(7))["zigzag"])
+    spl = write_curves(tmp_path / "b.txt", bspline_sets(np.random.default_rng(7))["helix"])
+    move = Transform.translate([2.5, 0, 0]) @ Transform.rotate(np.array([0.0, 0.0, 1.0]), 30)
+
+    def scene(tf):
+        return {"type": "scene",
+                "g": {"type": "shapegroup", "l": {"type": "linearcurve", "filename": lin},
+                      "b": {"type": "bsplinecurve", "filename": spl}},
+                "i1": {"type": "instance", "shapegroup": {"type": "ref", "id": "g"}},
+                "i2": {"type": "instance", "shapegroup": {"type": "ref", "id": "g"}, "to_world": tf(move)}}
+    ours = pbr.load_dict(scene(lambda t: t))
+    theirs = mi.load_dict(scene(lambda t: mi.ScalarTransform4f(t.matrix.tolist())))
+    o, d = rays(np.random.default_rng(1), np.array([-1.5, -1.5, -1.5]), np.array([4.0, 1.5, 1.5]), 10000)
+    si, msi = trace(ours, theirs, o, d)
+    t, mt = np.array(si.t, np.float64), np.array(msi.t, np.float64)
+    hit, mhit = np.isfinite(t), np.array(msi.is_valid())
+    same, close = agree(t, mt, hit, mhit)
+    assert hit.mean() > 0.2 and same >= 0.999 and close >= 0.999, (same, close)
+    both = hit & mhit
+    for what in ("n", "uv", "dp_du", "dp_dv"):
+        err = np.abs(np.array(getattr(si, what)) - np.array(getattr(msi, what))).max(axis=0)[both]
+        assert np.mean(err <= 1e-3) > 0.999, (what, np.quantile(err, [0.5, 0.999]))
+
+
 # ------------------------------------------------------------------ interaction, bounds
 
 INTERACTION = [("linearcurve", "helix"), ("linearcurve", "strands_to_world"),
@@ -367,6 +420,12 @@ def test_malformed_curve_files_name_file_and_line(tmp_path, kind, case):
     with pytest.raises(SceneError, match=pattern) as e:
         pbr.load_dict({"type": "scene", "c": {"type": kind, "filename": str(path)}})
     assert e.value.location == f"dict['c'] (shape '{kind}')"
+
+
+def test_unknown_parameter_is_named(tmp_path):
+    path = write_curves(tmp_path / "c.txt", [np.array([[0, 0, 0, 0.1], [1, 0, 0, 0.1]])])
+    with pytest.raises(SceneError, match=r"unknown parameter 'radius'"):
+        pbr.load_dict({"type": "scene", "c": {"type": "linearcurve", "filename": path, "radius": 0.2}})
 
 
 @pytest.mark.parametrize("kind,least,noun", [("linearcurve", 2, "Linear curves"),

@@ -17,6 +17,7 @@ array, without the round trip), clamped at 0 where float rounding makes m2 - m1^
 ``settings.json`` (all keys optional)::
 
     {"spp": 16384,                        samples per pixel of the reference
+     "test_spp": 64,                      samples per pixel of pbr's render in the tests
      "description": "...",
      "analytic": {"rgb": [r, g, b],        every pixel's exact expected value
                   "derivation": "..."},
@@ -127,7 +128,7 @@ def load_settings(scene_dir: Path | str) -> Settings:
         raise ReferenceError(f"{path}: invalid JSON: {e}") from None
     if not isinstance(raw, dict):
         raise ReferenceError(f"{path}: expected a JSON object, got {type(raw).__name__}")
-    known = {"spp", "description", "analytic", "zero_region", "nonzero_region"}
+    known = {"spp", "test_spp", "description", "analytic", "zero_region", "nonzero_region"}   # test_spp: tests/test_reference_scenes.py
     unknown = set(raw) - known
     if unknown:
         raise ReferenceError(f"{path}: unknown key(s) {sorted(unknown)}; known: {sorted(known)}")

@@ -81,6 +81,9 @@ class Scene:
                                                       f"{self.location}: emitter sampling weights")
         for e in self.emitters:
             e.set_scene(self)
+        for sensor in self.sensors:            # e.g. distant sensors aim by the scene's bounds
+            if hasattr(sensor, "set_scene"):
+                sensor.set_scene(self)
 
     # ------------------------------------------------------------------ tables
     def _build_bsdf_table(self):

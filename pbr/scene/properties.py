@@ -368,16 +368,18 @@ class Properties:
             return default
         return self._use(e, self._instance(e, (category,) if category else None))
 
-    def get_objects(self, category: str) -> list:
-        """Every child object of ``category``, named or not, in document order (XML:
-        nested objects and <ref>s; dict: values that are plugin dicts or refs). An object
-        with ``expand()`` (a ``merge``) is replaced by what that returns, as Mitsuba's parser
-        replaces it."""
-        if category not in registry.CATEGORIES:
-            raise ValueError(f"unknown plugin category {category!r}")
+    def get_objects(self, category: str, *more: str) -> list:
+        """Every child object of ``category`` (or of any of ``more``), named or not, in
+        document order (XML: nested objects and <ref>s; dict: values that are plugin dicts
+        or refs). An object with ``expand()`` (a ``merge``) is replaced by what that
+        returns, as Mitsuba's parser replaces it."""
+        categories = (category, *more)
+        for c in categories:
+            if c not in registry.CATEGORIES:
+                raise ValueError(f"unknown plugin category {c!r}")
         out = []
         for e in self._node.entries.values():
-            if e.kind == "object" and same_category(e.value.category, category):
+            if e.kind == "object" and any(same_category(e.value.category, c) for c in categories):
                 obj = self._use(e, self._instance(e, None))
                 out.extend(obj.expand() if hasattr(obj, "expand") else [obj])
         return out

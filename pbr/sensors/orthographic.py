@@ -25,12 +25,7 @@ class OrthographicCamera(Sensor):
     def __init__(self, props):
         super().__init__(props)
         self._read_clip_planes(props)
-
-        (w, h), (cw, ch), (ox, oy) = self.film.full_size, self.film.size, self.film.crop_offset
-        self.aspect = w / h
-        # film_pos (relative to the crop) → s on the whole film
-        self._film_scale = (cw / w, ch / h)
-        self._film_offset = (ox / w, oy / h)
+        self._update_film()
 
         m = self.to_world_matrix
         self._matrix = m[:3, :4].tolist()
@@ -39,6 +34,15 @@ class OrthographicCamera(Sensor):
         if length == 0:
             props.error("to_world collapses the viewing direction (its z axis is zero)")
         self._direction = (axis / length).tolist()
+
+    def _update_film(self):
+        """The terms that depend on the film's size and crop, recomputed when it is resized
+        (Mitsuba's update_camera_transforms)."""
+        (w, h), (cw, ch), (ox, oy) = self.film.full_size, self.film.size, self.film.crop_offset
+        self.aspect = w / h
+        # film_pos (relative to the crop) → s on the whole film
+        self._film_scale = (cw / w, ch / h)
+        self._film_offset = (ox / w, oy / h)
 
     def sample_ray(self, film_pos, aperture_sample=None, active=True):
         sx = dr.fma(film_pos.x, self._film_scale[0], self._film_offset[0])

@@ -77,9 +77,8 @@ class PerspectiveCamera(Sensor):
         super().__init__(props)
         self._read_clip_planes(props)
 
-        (w, h), (cw, ch) = self.film.full_size, self.film.size
-        self.aspect = w / h
-        self.x_fov = horizontal_fov(props, self.aspect)
+        w, h = self.film.full_size
+        self.x_fov = horizontal_fov(props, w / h)   # kept if the film is resized (as Mitsuba)
         self.principal_point_offset = (props.get_float("principal_point_offset_x", 0.0),
                                        props.get_float("principal_point_offset_y", 0.0))
 
@@ -90,7 +89,13 @@ class PerspectiveCamera(Sensor):
                         f"allowed (linear part {rot.tolist()})")
         self._rotation = rot.tolist()
         self._origin = m[:3, 3].tolist()
+        self._update_film()
 
+    def _update_film(self):
+        """The terms that depend on the film's size and crop, recomputed when it is resized
+        (Mitsuba's update_camera_transforms: the x field of view stays, the aspect follows)."""
+        (w, h), (cw, ch) = self.film.full_size, self.film.size
+        self.aspect = w / h
         # film_pos (relative to the crop) → s on the whole film, shifted by the principal point.
         (ox, oy), (px, py) = self.film.crop_offset, self.principal_point_offset
         self._film_scale = (cw / w, ch / h)

@@ -35,20 +35,27 @@ def set_backend(name: str) -> None:
     jit.set_backend(name)
 
 
-def load_file(path, **params):
-    """Load a Mitsuba 3 XML scene; ``params`` override its <default> values ($name substitution)."""
+def load_file(path, *, accel="auto", **params):
+    """Load a Mitsuba 3 XML scene; ``params`` override its <default> values ($name substitution).
+
+    ``accel``: what rays are traced with: "embree" (Embree inside the kernels, LLVM only),
+    "bvh" (pbr's own BVH) or "auto" (Embree where it loads, else the BVH)."""
     from . import checkpoint
+    from .accel import scenes_built_with
     from .scene.loader import load_file as _load
-    scene = _load(path, **params)
+    with scenes_built_with(accel):
+        scene = _load(path, **params)
     checkpoint.remember_source(scene, "file", path, params)   # for the checkpoints' scene hash
     return scene
 
 
-def load_dict(d):
-    """Load a scene from the dictionary form that mi.load_dict takes."""
+def load_dict(d, *, accel="auto"):
+    """Load a scene from the dictionary form that mi.load_dict takes (``accel`` as load_file's)."""
     from . import checkpoint
+    from .accel import scenes_built_with
     from .scene.loader import load_dict as _load
-    scene = _load(d)
+    with scenes_built_with(accel):
+        scene = _load(d)
     checkpoint.remember_source(scene, "dict", d)
     return scene
 

@@ -96,7 +96,7 @@ def _cmd_render(args, stop: StopSignals) -> int:
         return 2
     try:
         t0 = time.perf_counter()
-        scene = pbr.load_file(args.scene, **_parse_defines(args.define))
+        scene = pbr.load_file(args.scene, accel=args.accel, **_parse_defines(args.define))
         t1 = time.perf_counter()
         checkpoint = args.checkpoint or args.resume     # a resumed render keeps its checkpoint
         img = pbr.render(scene, spp=args.spp, seed=args.seed, progress=not args.quiet, stop=stop.event,
@@ -191,6 +191,8 @@ def main(argv=None) -> int:
     r.add_argument("--seed", type=int, default=0)
     r.add_argument("-D", "--define", action="append", metavar="NAME=VALUE", help="override a <default> parameter")
     r.add_argument("--backend", choices=("llvm", "cuda"), default="llvm")
+    r.add_argument("--accel", choices=("auto", "bvh", "embree"), default="auto",
+                   help="trace with Embree (LLVM only), pbr's own BVH, or Embree where it loads")
     r.add_argument("--png", action="store_true", help="also write an sRGB PNG beside the EXR")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar, summary or warnings")
     r.add_argument("-v", "--verbose", action="store_true", help="timings of load, BVH build, render, write")

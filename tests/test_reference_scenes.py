@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import pbr
+from pbr.accel import embree
 from pbr.compare import compare, pixel_variance, write_diagnostics
 from pbr.film.rfilter import SquaredFilter
 from pbr.integrators.moment import RGB_TO_XYZ, MomentIntegrator
@@ -58,9 +59,14 @@ def check(name, mean, spp, var, label="", pixel_var=None):
 SCENES = scenes_with_reference()
 
 
+@pytest.mark.parametrize("accel", ["embree", "bvh"])
 @pytest.mark.parametrize("name", SCENES)
-def test_matches_mitsuba(name):
-    scene = pbr.load_file(str(REFERENCE_SCENES / name / "scene.xml"))
+def test_matches_mitsuba(name, accel):
+    """Each scene with each accelerator: Embree (the default where it loads) and pbr's BVH."""
+    if accel == "embree" and not embree.available()[0]:
+        pytest.skip(f"Embree unavailable: {embree.available()[1]}")
+    scene = pbr.load_file(str(REFERENCE_SCENES / name / "scene.xml"), accel=accel)
+    assert scene.accel.kind == accel
     spp = spp_for(name)
     pixel_var = None
     if scene.sensors[0].film.rfilter.has_negative_lobes:     # Mitsuba's Z-test is invalid

@@ -7,9 +7,15 @@ rows packed in the tree's leaf order; queries traverse the trees of all groups
 instances a traversal of the instanced shapegroup's own Accel), and keep the nearest hit.
 Primitive indices are global: group 0's primitives first, then group 1's, ...
 (``Accel.offsets``).
+
+With ``kind="embree"`` (LLVM backend), groups of world-space triangles (``triangles()``)
+go to Embree instead, traced from inside the kernel (``embree.py``); a query asks Embree
+first and then the BVHs of the other groups up to Embree's hit, so the nearer hit wins.
+``kind="auto"`` is Embree where it loads, else the BVH (saying so once).
 """
 from __future__ import annotations
 
+import contextlib
 import time
 from dataclasses import dataclass
 
@@ -27,7 +33,51 @@ from .traverse import DeviceBVH, DeviceBVH4, TraversalRay
 #: 35 % faster; the cbox was a tie. A module setting so that benchmarks can switch scenes' trees.
 DEFAULT_WIDTH = 2
 
-__all__ = ["Accel", "PreliminaryHit"]
+#: The accelerators a scene can be built with ("auto": Embree where available, else "bvh").
+KINDS = ("auto", "bvh", "embree")
+
+__all__ = ["Accel", "PreliminaryHit", "KINDS", "resolve_kind", "scenes_built_with", "scene_kind"]
+
+_fallback_said = False
+_scene_kind = "auto"
+
+
+@contextlib.contextmanager
+def scenes_built_with(kind: str):
+    """Scenes loaded inside this block build their Accel of ``kind`` (one of KINDS); the
+    loader's ``accel=`` argument."""
+    global _scene_kind
+    if kind not in KINDS:
+        raise ValueError(f"unknown accelerator {kind!r}: expected one of {', '.join(KINDS)}")
+    previous, _scene_kind = _scene_kind, kind
+    try:
+        yield
+    finally:
+        _scene_kind = previous
+
+
+def scene_kind() -> str:
+    """The accelerator kind a scene being loaded now should use."""
+    return _scene_kind
+
+
+def resolve_kind(kind: str) -> str:
+    """"bvh" or "embree" for a requested kind; "auto" and an unavailable "embree" fall back
+    to "bvh", and the fallback is reported in one line (once per process)."""
+    global _fallback_said
+    if kind not in KINDS:
+        raise ValueError(f"unknown accelerator {kind!r}: expected one of {', '.join(KINDS)}")
+    if kind == "bvh":
+        return "bvh"
+    from . import embree
+    ok, reason = embree.available()
+    if ok:
+        return "embree"
+    if not _fallback_said and jt.backend == "llvm":
+        import sys
+        print(f"pbr: Embree unavailable ({reason}); using pbr's BVH", file=sys.stderr)
+        _fallback_said = True
+    return "bvh"
 
 
 @dataclass
@@ -67,26 +117,37 @@ class _GroupTree:
 class Accel:
     """Closest-hit and any-hit queries against the primitives of a list of ShapeGroups."""
 
-    def __init__(self, groups, max_leaf: int = 8, width: int | None = None):
+    def __init__(self, groups, max_leaf: int = 8, width: int | None = None, kind: str = "bvh"):
         """groups: ShapeGroup instances (pbr.shapes.base); width: children per BVH node, 2 or 4
-        (DEFAULT_WIDTH if None)."""
+        (DEFAULT_WIDTH if None); kind: one of KINDS."""
         start = time.perf_counter()
         width = DEFAULT_WIDTH if width is None else width
         if width not in (2, 4):
             raise ValueError(f"Accel: BVH width must be 2 or 4, got {width}")
         self.groups = list(groups)
+        #: "bvh" or "embree": what the triangles are traced with.
+        self.kind = resolve_kind(kind)
         #: First global primitive index of each group.
         self.offsets = np.cumsum([0] + [g.size for g in self.groups])[:-1].astype(np.int64)
-        self._trees = [_GroupTree(g, int(off), max_leaf, width)
-                       for g, off in zip(self.groups, self.offsets) if g.size]
+        #: Embree geometries, each with the global index of its first triangle and its group.
+        self._embree = []
+        in_bvh = []
+        for g, off in zip(self.groups, self.offsets):
+            tris = g.triangles() if self.kind == "embree" and g.size else None
+            if tris is not None:
+                from .embree import EmbreeTriangles
+                self._embree.append((EmbreeTriangles(*tris), int(off), g))
+            elif g.size:
+                in_bvh.append((g, int(off)))
+        self._trees = [_GroupTree(g, off, max_leaf, width) for g, off in in_bvh]
         self._trees = [t for t in self._trees if t.size]    # e.g. only degenerate triangles
         dr.eval([(t.tree.nodes, t.ids, t.data) for t in self._trees])
 
         #: Bounds of all primitives, float32 (3,) min and max; +inf / -inf when empty.
-        self.bbox_min = np.min([t.lo for t in self._trees], axis=0) if self._trees \
-            else np.full(3, np.inf, np.float32)
-        self.bbox_max = np.max([t.hi for t in self._trees], axis=0) if self._trees \
-            else np.full(3, -np.inf, np.float32)
+        lo = [t.lo for t in self._trees] + [g.bounds()[0].min(axis=0) for _, _, g in self._embree]
+        hi = [t.hi for t in self._trees] + [g.bounds()[1].max(axis=0) for _, _, g in self._embree]
+        self.bbox_min = np.min(lo, axis=0) if lo else np.full(3, np.inf, np.float32)
+        self.bbox_max = np.max(hi, axis=0) if hi else np.full(3, -np.inf, np.float32)
         self.build_seconds = time.perf_counter() - start
 
     def intersect(self, ray: Ray, active=True) -> PreliminaryHit:
@@ -96,6 +157,11 @@ class Accel:
         t, prim = maxt, dr.zeros(jt.UInt32, n)
         u, v, valid = dr.zeros(jt.Float, n), dr.zeros(jt.Float, n), dr.zeros(jt.Bool, n)
         sub = dr.zeros(jt.UInt32, n)
+        for e, first, _ in self._embree:
+            h = e.intersect(query.o, query.d, t, active)
+            t = dr.select(h.valid, h.t, t)
+            prim = dr.select(h.valid, h.prim + first, prim)
+            u, v, valid = dr.select(h.valid, h.u, u), dr.select(h.valid, h.v, v), valid | h.valid
         for s in self._trees:
             found, t_s, slot, u_s, v_s, sub_s = s.tree.closest_hit(query, t, active, s.hit)
             t = dr.select(found, t_s, t)
@@ -108,6 +174,8 @@ class Accel:
         """Whether anything is hit with 0 < t < ray.maxt (jt.Bool)."""
         active, query, maxt = self._query(ray, active)
         hit = dr.zeros(jt.Bool, dr.width(active))
+        for e, _, _ in self._embree:
+            hit |= e.occluded(query.o, query.d, maxt, active)
         for s in self._trees:
             hit |= s.tree.any_hit(query, maxt, active & ~hit, s.hit)
         return hit

@@ -106,7 +106,7 @@ class Scene:
         return self._default_bsdfs[black]
 
     def _build_geometry(self):
-        from ..accel import Accel
+        from ..accel import Accel, scene_kind
         # One ShapeGroup per kind, in order of first appearance; accelerator and interaction
         # iterate over them.
         kinds: dict[type, list] = {}
@@ -119,7 +119,7 @@ class Scene:
         self._shape_bsdf = jt.uints([s.bsdf_index for s in every] or [0])
         self._shape_emitter = jt.uints([s.emitter.index if s.emitter is not None else INVALID
                                         for s in every] or [INVALID])
-        self.accel = Accel(self.groups)
+        self.accel = Accel(self.groups, kind=scene_kind())
 
     def _build_media(self, props):
         """The media of shapes (interior, exterior), sensors and emitters, in one MediumTable;

@@ -1,5 +1,27 @@
 """High dynamic range film: filtered accumulation of samples into pixels, as Mitsuba's hdrfilm.
 
+================ ======= ======== ==========================================================
+Parameter        Type    Default  Meaning
+================ ======= ======== ==========================================================
+width            integer 768      film width in pixels, >= 1
+height           integer 576      film height in pixels, >= 1
+crop_offset_x    integer 0        left column of the crop window, >= 0
+crop_offset_y    integer 0        top row of the crop window, >= 0
+crop_width       integer width    crop window width, >= 1; offset + size must fit in the
+                                  film
+crop_height      integer height   crop window height, >= 1
+file_format      string  openexr  openexr, exr, rgbe or pfm (any case); recorded for the
+                                  image writer
+pixel_format     string  rgb      rgb, rgba, luminance, luminance_alpha, xyz or xyza (any
+                                  case)
+component_format string  float16  float16, float32 or uint32 (any case)
+sample_border    boolean false    also sample the filter's border around the crop window
+banner           boolean false    accepted and ignored, as in Mitsuba 3
+compensate       boolean false    accepted and ignored (the sums are exact fixed point, see
+                                  below)
+(rfilter)        rfilter gaussian the reconstruction filter (at most one)
+================ ======= ======== ==========================================================
+
 Pixel (i, j) of the crop window has its centre at (i + 1/2, j + 1/2). A sample at position p
 with values v adds w·v and w to every pixel it reaches, w = f(i + 1/2 - p.x)·f(j + 1/2 - p.y)
 for the reconstruction filter f; the developed pixel is sum(w·v) / sum(w) (0 if no weight).

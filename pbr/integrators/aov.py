@@ -1,4 +1,15 @@
-"""Arbitrary output variables (Mitsuba's `aov`): depth, position, normals, uv, albedo, indices."""
+"""Arbitrary output variables (Mitsuba's `aov`): depth, position, normals, uv, albedo, indices.
+
+============= ========== ========== ========================================================
+Parameter     Type       Default    Meaning
+============= ========== ========== ========================================================
+aovs          string     (required) comma-separated 'name:type' list; types depth, position,
+                                    geo_normal, sh_normal, uv, albedo, shape_index,
+                                    prim_index
+(integrators) integrator none       nested integrators: the first one's channels come first,
+                                    a later one's as nestedK.*
+============= ========== ========== ========================================================
+"""
 from __future__ import annotations
 
 import drjit as dr

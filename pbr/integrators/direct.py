@@ -1,4 +1,15 @@
-"""Direct illumination: emitter and BSDF samples combined by the power heuristic, as Mitsuba's `direct`."""
+"""Direct illumination: emitter and BSDF samples combined by the power heuristic, as Mitsuba's `direct`.
+
+=============== ======= =============== ====================================================
+Parameter       Type    Default         Meaning
+=============== ======= =============== ====================================================
+shading_samples integer 1               sets both emitter_samples and bsdf_samples, >= 0
+                                        (not with them)
+emitter_samples integer shading_samples emitter samples per hit, >= 0
+bsdf_samples    integer shading_samples BSDF samples per hit, >= 0; the two sum to > 0
+hide_emitters   boolean false           emitters seen directly by the camera are black
+=============== ======= =============== ====================================================
+"""
 from __future__ import annotations
 
 import drjit as dr

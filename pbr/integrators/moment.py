@@ -1,4 +1,12 @@
-"""Mean and per-sample second moment of a nested integrator (Mitsuba's `moment`)."""
+"""Mean and per-sample second moment of a nested integrator (Mitsuba's `moment`).
+
+============ ========== ========== =========================================================
+Parameter    Type       Default    Meaning
+============ ========== ========== =========================================================
+(integrator) integrator (required) exactly one nested integrator, whose channels and squares
+                                   are returned
+============ ========== ========== =========================================================
+"""
 from __future__ import annotations
 
 from ..color import RGB_TO_XYZ

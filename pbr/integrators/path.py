@@ -1,4 +1,14 @@
-"""Unidirectional path tracer with next-event estimation and MIS, as Mitsuba's `path`."""
+"""Unidirectional path tracer with next-event estimation and MIS, as Mitsuba's `path`.
+
+============= ======= ======= ==============================================================
+Parameter     Type    Default Meaning
+============= ======= ======= ==============================================================
+max_depth     integer -1      longest path, in vertices (1: emitters seen directly); -1:
+                              unbounded
+rr_depth      integer 5       depth from which Russian roulette may end paths, >= 1
+hide_emitters boolean false   emitters seen directly by the camera are black
+============= ======= ======= ==============================================================
+"""
 from __future__ import annotations
 
 from dataclasses import dataclass

@@ -1,5 +1,7 @@
 """Isotropic phase function (Mitsuba's ``isotropic``): no parameters.
 
+Parameters: none.
+
 p(wo) = 1 / (4 pi), sampled uniformly on the sphere.
 """
 from __future__ import annotations

@@ -1,5 +1,7 @@
 """Rayleigh phase function (Mitsuba's ``rayleigh``, unpolarised): no parameters.
 
+Parameters: none.
+
 p(wo) = 3 / (16 pi) (1 + cos²) with cos = dot(wo, wi); sampled by solving the cubic
 of its CDF in closed form (Cardano): cos = A + B, A, B = cbrt(z ± sqrt(z² + 1)),
 z = 2 (2 u - 1).

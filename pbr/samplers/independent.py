@@ -1,4 +1,12 @@
-"""Independent sampler: uniform random numbers from one PCG32 stream per lane and pass."""
+"""Independent sampler: uniform random numbers from one PCG32 stream per lane and pass.
+
+============ ======= ======= ===============================================================
+Parameter    Type    Default Meaning
+============ ======= ======= ===============================================================
+sample_count integer 4       samples per pixel, >= 1 (a render's spp overrides it)
+seed         integer 0       seed of the random streams, in [0, 2^32 - 1]
+============ ======= ======= ===============================================================
+"""
 from __future__ import annotations
 
 import copy

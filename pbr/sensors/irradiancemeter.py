@@ -1,6 +1,20 @@
 """Irradiance meter: the irradiance E averaged over the surface of the shape it is nested in
 (Mitsuba's `irradiancemeter`).
 
+============= ======= =========== ==========================================================
+Parameter     Type    Default     Meaning
+============= ======= =========== ==========================================================
+film          film    hdrfilm     must be 1 × 1 pixels; a filter radius over 0.5 is warned
+                                  about
+sampler       sampler independent the sampler (default: independent, 4 samples per pixel)
+shutter_open  float   0           shutter opening time; read as Mitsuba, no effect (static
+                                  scenes)
+shutter_close float   0           shutter closing time, >= shutter_open; no effect
+(medium)      medium  none        the medium the sensor sits in (at most one)
+============= ======= =========== ==========================================================
+
+It takes no to_world (an error): it is nested in the <shape> it measures.
+
 A sample is a point p uniform by area on the shape (the film sample) and a direction ω
 cosine-distributed about the normal there (the aperture sample), pdf cos θ / π, so
 

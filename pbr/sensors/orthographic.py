@@ -1,5 +1,21 @@
 """Orthographic camera, with Mitsuba 3's parameters and conventions.
 
+============== ========= =========== =======================================================
+Parameter      Type      Default     Meaning
+============== ========= =========== =======================================================
+to_world       transform identity    camera-to-world; its scale sets the extent of the view
+near_clip      float     0.01        distance of the near clip plane along the axis, > 0
+far_clip       float     10000       distance of the far clip plane, > near_clip
+focus_distance float     far_clip    read as Mitsuba's projective cameras do; no effect
+film           film      hdrfilm     the film (Mitsuba's default: hdrfilm of 768 × 576
+                                     pixels, Gaussian filter)
+sampler        sampler   independent the sampler (default: independent, 4 samples per pixel)
+shutter_open   float     0           shutter opening time; read as Mitsuba, no effect
+                                     (static scenes)
+shutter_close  float     0           shutter closing time, >= shutter_open; no effect
+(medium)       medium    none        the medium the sensor sits in (at most one)
+============== ========= =========== =======================================================
+
 Parallel rays along camera +z. A point s on the whole film ([0,1]², x right, y down)
 maps to the camera-space point on the near plane
 

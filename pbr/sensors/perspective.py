@@ -1,5 +1,37 @@
 """Perspective pinhole camera, with Mitsuba 3's parameters and conventions.
 
+======================== ========= =========== =============================================
+Parameter                Type      Default     Meaning
+======================== ========= =========== =============================================
+to_world                 transform identity    camera-to-world: a rotation and translation
+                                               (scale factors are an error)
+fov                      float     --          field of view in degrees, in (0, 180), along
+                                               fov_axis (not with focal_length)
+fov_axis                 string    x           axis of fov: x, y, diagonal, smaller or
+                                               larger (any case)
+focal_length             string    50mm        35 mm-equivalent focal length, '<x>mm' or
+                                               '<x>' (the fov of the 36 × 24 mm film's
+                                               diagonal), used when fov is absent
+principal_point_offset_x float     0           shift of the image centre, in fractions of
+                                               the film width
+principal_point_offset_y float     0           shift of the image centre, in fractions of
+                                               the film height
+near_clip                float     0.01        distance of the near clip plane along the
+                                               axis, > 0
+far_clip                 float     10000       distance of the far clip plane, > near_clip
+focus_distance           float     far_clip    read as Mitsuba's projective cameras do; no
+                                               effect on a pinhole
+film                     film      hdrfilm     the film (Mitsuba's default: hdrfilm of 768 ×
+                                               576 pixels, Gaussian filter)
+sampler                  sampler   independent the sampler (default: independent, 4 samples
+                                               per pixel)
+shutter_open             float     0           shutter opening time; read as Mitsuba, no
+                                               effect (static scenes)
+shutter_close            float     0           shutter closing time, >= shutter_open; no
+                                               effect
+(medium)                 medium    none        the medium the sensor sits in (at most one)
+======================== ========= =========== =============================================
+
 Camera space is the frame (left, up, dir) = (+x, +y, +z) of ``to_world``. A point s on the
 whole film ([0,1]², x right, y down) maps to the direction
 

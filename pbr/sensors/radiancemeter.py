@@ -1,5 +1,23 @@
 """Radiance meter: the radiance L arriving along one ray (Mitsuba's `radiancemeter`).
 
+============= ========= =========== ========================================================
+Parameter     Type      Default     Meaning
+============= ========= =========== ========================================================
+to_world      transform identity    the ray starts at to_world·(0, 0, 0) and runs along
+                                    to_world·(0, 0, 1)
+origin        point     --          instead of to_world (with direction): where the ray
+                                    starts
+direction     vector    --          instead of to_world (with origin): the ray's direction,
+                                    not zero
+film          film      hdrfilm     must be 1 × 1 pixels; a filter radius over 0.5 is warned
+                                    about
+sampler       sampler   independent the sampler (default: independent, 4 samples per pixel)
+shutter_open  float     0           shutter opening time; read as Mitsuba, no effect (static
+                                    scenes)
+shutter_close float     0           shutter closing time, >= shutter_open; no effect
+(medium)      medium    none        the medium the sensor sits in (at most one)
+============= ========= =========== ========================================================
+
 The ray starts at to_world·(0,0,0) and runs along to_world·(0,0,1); ``origin`` and
 ``direction`` are the alternative to ``to_world``. The pixel value is L itself (weight 1),
 so the film must be a single pixel. It is the limit of a perspective camera whose field

@@ -1,5 +1,30 @@
 """Thin-lens camera: a perspective camera with a circular aperture (Mitsuba's `thinlens`).
 
+=============== ========= =========== ======================================================
+Parameter       Type      Default     Meaning
+=============== ========= =========== ======================================================
+to_world        transform identity    camera-to-world: a rotation and translation
+aperture_radius float     (required)  lens radius, >= 0 (0 becomes 2^-24, with a warning)
+focus_distance  float     far_clip    distance of the plane in focus, > 0
+fov             float     --          field of view in degrees, in (0, 180), along fov_axis
+                                      (not with focal_length)
+fov_axis        string    x           axis of fov: x, y, diagonal, smaller or larger (any
+                                      case)
+focal_length    string    50mm        35 mm-equivalent focal length, '<x>mm' or '<x>' (the
+                                      fov of the 36 × 24 mm film's diagonal), used when fov
+                                      is absent
+near_clip       float     0.01        distance of the near clip plane along the axis, > 0
+far_clip        float     10000       distance of the far clip plane, > near_clip
+film            film      hdrfilm     the film (Mitsuba's default: hdrfilm of 768 × 576
+                                      pixels, Gaussian filter)
+sampler         sampler   independent the sampler (default: independent, 4 samples per
+                                      pixel)
+shutter_open    float     0           shutter opening time; read as Mitsuba, no effect
+                                      (static scenes)
+shutter_close   float     0           shutter closing time, >= shutter_open; no effect
+(medium)        medium    none        the medium the sensor sits in (at most one)
+=============== ========= =========== ======================================================
+
 Field of view, film and clip planes are the perspective camera's. A film point s aims at
 the point on the focal plane z = focus_distance (camera space)
 

@@ -1,5 +1,20 @@
 """Image textures (Mitsuba's `bitmap`): PNG, JPEG, EXR or Radiance HDR looked up at (u, v).
 
+=========== ========= ========== ===========================================================
+Parameter   Type      Default    Meaning
+=========== ========= ========== ===========================================================
+filename    string    (required) PNG, JPEG, BMP, TGA, EXR or HDR file, found on the scene's
+                                 search path
+filter_type string    bilinear   bilinear, nearest, trilinear or ewa (the last two: pbr's
+                                 mip-mapped filters)
+wrap_mode   string    repeat     repeat, mirror or clamp
+raw         boolean   false      keep 8/16-bit values as stored (no sRGB decoding)
+format      string    auto       texel storage: auto (by the file's precision), variant,
+                                 float16, fp16 or uint8
+accel       boolean   true       accepted; no effect (lookups here are exact)
+to_uv       transform identity   uv' = to_uv · (u, v, 1)
+=========== ========= ========== ===========================================================
+
 Conventions, as Mitsuba's: uv' = to_uv · (u, v, 1); texel (i, j) of a W×H image (row j
 from the top of the file, no flip) covers [i, i+1]/W × [j, j+1]/H, so its centre is at
 ((i + ½)/W, (j + ½)/H). Bilinear filtering weighs the four texels around p = uv'·(W, H) − ½;

@@ -1,6 +1,14 @@
 """Checkerboard (Mitsuba's `checkerboard`): two textures alternating on the unit squares
 of half size in uv' = to_uv · (u, v, 1).
 
+========= ========= ======== ===============================================================
+Parameter Type      Default  Meaning
+========= ========= ======== ===============================================================
+color0    texture   0.4      value where the two square indices agree
+color1    texture   0.2      value elsewhere
+to_uv     transform identity uv' = to_uv · (u, v, 1)
+========= ========= ======== ===============================================================
+
 With a = frac(u') > ½ and b = frac(v') > ½, eval gives color0 where a = b and color1
 elsewhere. eval_1 swaps the two (color0 where a ≠ b): Mitsuba 3.9 does so, and pbr
 reproduces it so that scalar parameters (roughness, weights) match its renders.

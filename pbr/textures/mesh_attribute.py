@@ -1,5 +1,12 @@
 """Per-vertex or per-face mesh data as a texture (Mitsuba's `mesh_attribute`), times `scale`.
 
+========= ====== ========== ================================================================
+Parameter Type   Default    Meaning
+========= ====== ========== ================================================================
+name      string (required) the attribute: vertex_<attr> or face_<attr>
+scale     float  1          factor on the attribute's values
+========= ====== ========== ================================================================
+
 `name` is `vertex_<attr>` (barycentric interpolation of per-vertex values, e.g. the
 `vertex_color` of a PLY file's r, g, b properties) or `face_<attr>` (constant per
 triangle). The values come from the hit shape, through SurfaceInteraction's

@@ -25,6 +25,7 @@ from pbr.errors import SceneError
 from pbr.integrators.base import Integrator, next_1d, next_2d
 from pbr.samplers import permute as pm
 from pbr.samplers import qmc
+from pbr.samplers.base import mitsuba_dimension_seed
 from pbr.samplers.independent import IndependentSampler
 
 mi.set_variant("llvm_ad_rgb")
@@ -94,8 +95,10 @@ def _draws_mitsuba(d, wavefront, spw, seed, plan, advances):
     return np.array(out)
 
 
-def _draws_pbr(d, wavefront, spw, seed, plan, advances):
+def _draws_pbr(d, wavefront, spw, seed, plan, advances, mitsuba_seeds=True):
     s = load(d)
+    if mitsuba_seeds and hasattr(s, "dimension_seed"):
+        s.dimension_seed = mitsuba_dimension_seed     # Mitsuba's seed + d (pbr hashes it)
     idx = dr.arange(jt.UInt32, wavefront)
     # Mitsuba's wavefront: sequence spw·(i div spw), sample i mod spw, jitter stream i
     st = s.stream(seed, spw * (idx // spw), idx % spw, jt.UInt64(idx))
@@ -123,12 +126,17 @@ MITSUBA_CASES = [
 
 @pytest.mark.parametrize("d", MITSUBA_CASES, ids=lambda d: "-".join(f"{v}" for v in d.values()))
 def test_values_match_mitsuba(d):
-    """Every number of a 2D, 1D, 2D, 1D, 1D, 2D, 2D draw sequence, over passes, bit for bit."""
+    """Every number of a 2D, 1D, 2D, 1D, 1D, 2D, 2D draw sequence, over passes, bit for bit
+    (stratified and ldsampler with Mitsuba's per-dimension seeds seed + d, which pbr hashes:
+    then they differ from dimension 0 on, and only there)."""
     n, plan = d["sample_count"], [2, 1, 2, 1, 1, 2, 2]
     for wavefront, spw, seed, advances in [(n * 8, n, 0, 0), (n * 6, n, 17, 0), (40, 1, 3, 2)]:
         ours = _draws_pbr(d, wavefront, spw, seed, plan, advances)
         theirs = _draws_mitsuba(d, wavefront, spw, seed, plan, advances)
         assert np.array_equal(ours.view(np.uint32), theirs.view(np.uint32)), (wavefront, spw, seed)
+        if d["type"] in ("stratified", "ldsampler"):
+            hashed = _draws_pbr(d, wavefront, spw, seed, plan, advances, mitsuba_seeds=False)
+            assert np.mean(hashed == theirs) < 0.5     # equal only where two permutations agree
 
 
 # ----------------------------------------------------------------- sample_count, parameters, errors
@@ -342,35 +350,38 @@ def _chi2_pvalue(x, y, bins=8):
     return stats.chisquare(h.ravel()).pvalue
 
 
-@pytest.mark.parametrize("kind", ["multijitter", "orthogonal"])
+@pytest.mark.parametrize("kind", STRATIFYING)
 def test_dimensions_are_decorrelated(kind):
-    """Two 1D dimensions, and the halves of consecutive 2D draws, pooled over pixels, are
-    jointly uniform on an 8 × 8 grid (χ²; each pixel's stratification makes it conservative)."""
+    """Pairs of dimensions (1D and 2D draws, nearby and not), pooled over 20000 pixels of 64
+    (orthogonal: 49) samples, are jointly uniform on an 8 × 8 grid (χ²; each pixel's
+    stratification makes it conservative)."""
     s = load({"type": kind, "sample_count": 64 if kind != "orthogonal" else 49})
-    v = pass_draws(s, 400, 13, [1, 1, 2, 2], passes=2)
-    for a, b in [(0, 1), (2, 4), (3, 5), (0, 3)]:
-        assert _chi2_pvalue(v[a], v[b]) > 1e-3, (kind, a, b)
+    v = pass_draws(s, 20000, 3, [2, 2, 2, 2, 1, 1, 1], passes=1)
+    for a, b in [(0, 2), (0, 4), (1, 3), (0, 6), (8, 9), (8, 10), (2, 8)]:
+        assert _chi2_pvalue(v[a], v[b]) > 1e-4, (kind, a, b)
     # the power: one permutation for two dimensions puts the points on the diagonal
     assert _chi2_pvalue(v[0], v[0]) < 1e-9
 
 
 @pytest.mark.parametrize("kind", ["stratified", "ldsampler"])
-def test_consecutive_dimensions_correlate_as_in_mitsuba(kind):
-    """Mitsuba's stratified and ldsampler seed dimension d's permutation with seed + d, and
-    their hashes (Kensler's: only its first XOR sees the low seed bits; a 2-round TEA) leave
-    nearby seeds' permutations related: two consecutive 1D dimensions, pooled over 20000
-    pixels of 64 samples, are not jointly uniform (E[x_d x_(d+1)] = 0.2486 for stratified,
-    0.2498 for ldsampler, instead of 0.25). pbr keeps Mitsuba's construction (its numbers are
-    Mitsuba's, test_values_match_mitsuba), so its expectations are Mitsuba's; this test shows
-    the property is Mitsuba's own. Integrands of one draw (a next_1d or a next_2d) are unbiased."""
+def test_mitsuba_seeds_correlate_nearby_dimensions(kind):
+    """Why pbr hashes the per-dimension seed (pbr.samplers.base.dimension_seed): Mitsuba's
+    seed + d relates the permutations of nearby dimensions. Mitsuba's own samplers, 20000
+    pixels of 64 samples: stratified's consecutive 1D dimensions give E[x_d x_(d+1)] =
+    0.2486, ldsampler's 2D dimensions d and d + 2 correlate at −0.25 (its renders are off
+    by up to 5 % in soft shadows with indirect light, against independent). pbr's, in the same
+    layout, are jointly uniform (above)."""
     pixels, n = 20000, 64
     m = mi.load_dict({"type": kind, "sample_count": n})
     m.set_samples_per_wavefront(n)
     m.seed(13, pixels * n)
-    x, y = arr(m.next_1d()).reshape(pixels, n), arr(m.next_1d()).reshape(pixels, n)
+    if kind == "stratified":      # dimensions 0 and 1, 1D
+        x, y = arr(m.next_1d()), arr(m.next_1d())
+    else:                         # dimensions 0 and 2, 2D (x of each)
+        x, _, y = arr(m.next_2d().x), m.next_2d(), arr(m.next_2d().x)
+    se = np.std(x * y) / math.sqrt(x.size)
+    assert abs(np.mean(x * y) - 0.25) > 5 * se     # measured: 7.4 (stratified), 117 (ldsampler) se
     assert _chi2_pvalue(x, y) < 1e-9
-    v = pass_draws(load({"type": kind, "sample_count": n}), pixels, 13, [1, 1], passes=1)
-    assert np.array_equal(v[0], x) and np.array_equal(v[1], y)
 
 
 class _Record(Integrator):
@@ -506,3 +517,32 @@ def test_image_does_not_depend_on_passes(kind):
     assert renderer.render.last_stats.passes >= 1
     assert np.array_equal(a, b)
     assert not np.array_equal(a, c)
+
+
+# ----------------------------------------------------------------- a rendered image
+# measured at 64 (orthogonal 49) spp: stratified 0.49, multijitter 0.46, orthogonal 0.49
+IMAGE_ERROR_RATIO = 0.75
+
+
+@pytest.mark.parametrize("kind", STRATIFYING)
+def test_image_error_below_independent(kind):
+    """On its reference scene (path tracing, soft shadows, checker edges) at 64 spp (orthogonal:
+    49), the RMS error of pbr's image against Mitsuba's 16384-spp reference, relative to
+    independent's at the same spp (mean over 2 seeds), is below IMAGE_ERROR_RATIO."""
+    from pbr.reference import REFERENCE_SCENES, has_reference
+    from pbr.image import read_image
+    folder = REFERENCE_SCENES / f"sampler_{kind}"
+    if not has_reference(folder):
+        pytest.skip(f"no Mitsuba reference for {folder.name}")
+    ref = np.asarray(read_image(folder / "reference.exr"), dtype=np.float64)[..., :3]
+    spp = 49 if kind == "orthogonal" else 64
+    errors = {}
+    for sampler in (kind, "independent"):
+        scene = pbr.load_file(str(folder / "scene.xml"))
+        scene.sensors[0].sampler = load({"type": sampler, "sample_count": spp})
+        errors[sampler] = np.mean([math.sqrt(np.mean((np.asarray(pbr.render(scene, seed=s, progress=False),
+                                                                 dtype=np.float64) - ref) ** 2))
+                                   for s in (1, 2)])
+    ratio = errors[kind] / errors["independent"]
+    print(f"{kind}: image RMS error {errors[kind]:.5f}, independent {errors['independent']:.5f}, ratio {ratio:.3f}")
+    assert ratio < IMAGE_ERROR_RATIO

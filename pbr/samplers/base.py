@@ -12,7 +12,10 @@ As in Mitsuba (vectorised render, one pass of spp samples):
 
 * the sequence of pixel q is q·spp, its permutation seed tea(base_seed, q·spp + seed)₀;
 * the jitter stream of sample k of pixel q is PCG32 seeded tea(base_seed + seed, q·spp + k);
-* ``seed`` is the render's seed, added to the sampler's own ``seed`` parameter (base_seed).
+* ``seed`` is the render's seed, added to the sampler's own ``seed`` parameter (base_seed);
+* dimension d permutes with the pixel seed + d (multijitter, orthogonal, as Mitsuba) or
+  tea(pixel seed, d) (stratified, ldsampler: Mitsuba's seed + d correlates their
+  dimensions, see :func:`dimension_seed`).
 
 The seeds are kernel parameters (``dr.opaque``), so a new seed or pass reuses the kernel.
 """
@@ -28,6 +31,25 @@ from .. import jit as jt
 from .permute import sample_tea_32
 
 _U32 = 0xFFFFFFFF
+
+def dimension_seed(seed, dimension):
+    """The permutation seed of ``dimension`` for pixel seed ``seed`` (stratified, ldsampler):
+    tea(seed, d)₀, a 4-round TEA hash.
+
+    Mitsuba's stratified and ldsampler use seed + d (:func:`mitsuba_dimension_seed`). Their
+    permutations see little of a small change of the seed (Kensler's hash mixes the low seed
+    bits by one XOR; permute's TEA runs 2 rounds), so nearby dimensions get related
+    permutations: x₀ and x₂ of an ldsampler pixel correlate at −0.25, and Mitsuba's ldsampler
+    renders soft shadows 5 % too bright or too dark at 4096 spp (against independent; the
+    stratified sampler's consecutive 1D dimensions give E[x_d x_(d+1)] = 0.2486). Hashed, the
+    dimensions are jointly uniform (tests/test_samplers.py).
+    """
+    return sample_tea_32(seed, dimension)[0]
+
+
+def mitsuba_dimension_seed(seed, dimension):
+    """Mitsuba's permutation seed of ``dimension``: seed + d (see :func:`dimension_seed`)."""
+    return seed + dimension
 
 
 @dataclass

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from .. import jit as jt
 from ..registry import register
-from .base import StratifyingSampler
+from .base import StratifyingSampler, dimension_seed
 from .permute import permute, sample_tea_32
 from .qmc import radical_inverse_2, sobol_2
 
@@ -25,10 +25,16 @@ class LowDiscrepancySampler(StratifyingSampler):
     permutation seeded per pixel and dimension d. The N points of every 2D dimension of a pixel
     form a (0, m, 2)-net: each elementary interval [a/2^k, (a+1)/2^k) × [b/2^(m−k), (b+1)/2^(m−k))
     holds one point. 1D dimensions take Φ₂ alone. No random jitter.
+
+    Mitsuba's numbers bit for bit, except the seed of π_d: tea(pixel seed, d) instead of
+    Mitsuba's pixel seed + d, whose permutations correlate dimensions d and d + 2 (x at −0.25)
+    and bias Mitsuba's renders by up to 5 % in soft shadows (see base.dimension_seed).
     """
 
     uses_rng = False
     jitter = False
+
+    dimension_seed = staticmethod(dimension_seed)
 
     def __init__(self, props):
         self._read_common(props)
@@ -42,11 +48,11 @@ class LowDiscrepancySampler(StratifyingSampler):
         return r * r, warning
 
     def sample_1d(self, stream, dimension, active):
-        i = permute(stream.sample, self.sample_count, stream.seed + dimension)
+        i = permute(stream.sample, self.sample_count, self.dimension_seed(stream.seed, dimension))
         scramble = sample_tea_32(stream.seed, jt.UInt32(0x48BC48EB))[0]
         return radical_inverse_2(i, scramble)
 
     def sample_2d(self, stream, dimension, active):
-        i = permute(stream.sample, self.sample_count, stream.seed + dimension)
+        i = permute(stream.sample, self.sample_count, self.dimension_seed(stream.seed, dimension))
         sx, sy = sample_tea_32(stream.seed, jt.UInt32(0x98BC51AB))
         return jt.Array2f(radical_inverse_2(i, sx), sobol_2(i, sy))

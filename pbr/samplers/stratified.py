@@ -7,7 +7,7 @@ import numpy as np
 
 from .. import jit as jt
 from ..registry import register
-from .base import StratifyingSampler
+from .base import StratifyingSampler, dimension_seed
 from .permute import permute_kensler
 
 
@@ -27,7 +27,12 @@ class StratifiedSampler(StratifyingSampler):
     per pixel and dimension): x = (p + ξ) / N in 1D; in 2D the cell (p mod r, p div r) of the
     r × r grid, x = (p mod r + ξ₁, p div r + ξ₂) / r. So the N samples of a pixel put one
     point in each of N intervals (1D) or N cells (2D) of every dimension.
+
+    Mitsuba's numbers bit for bit, except the seed of π_d: tea(pixel seed, d) instead of
+    Mitsuba's pixel seed + d, which correlates nearby dimensions (see base.dimension_seed).
     """
+
+    dimension_seed = staticmethod(dimension_seed)
 
     def __init__(self, props):
         self.jitter = props.get_bool("jitter", True)
@@ -47,11 +52,13 @@ class StratifiedSampler(StratifyingSampler):
         self._inv_resolution = float(np.float32(1) / np.float32(self.resolution))
 
     def sample_1d(self, stream, dimension, active):
-        p = permute_kensler(stream.sample, self.sample_count, stream.seed + dimension, active)
+        seed = self.dimension_seed(stream.seed, dimension)
+        p = permute_kensler(stream.sample, self.sample_count, seed, active)
         return (jt.Float(p) + stream.jitter(active)) * self._inv_count
 
     def sample_2d(self, stream, dimension, active):
-        p = permute_kensler(stream.sample, self.sample_count, stream.seed + dimension, active)
+        seed = self.dimension_seed(stream.seed, dimension)
+        p = permute_kensler(stream.sample, self.sample_count, seed, active)
         y = p // self.resolution
         x = p - y * self.resolution
         jx = stream.jitter(active)

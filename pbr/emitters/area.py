@@ -1,5 +1,20 @@
 """Area light: a shape emitting radiance L from its front side (cos θ > 0 w.r.t. its normal).
 
+=============== ======= ========== =========================================================
+Parameter       Type    Default    Meaning
+=============== ======= ========== =========================================================
+radiance        texture (required) radiance L in W/(m²·sr), a constant; optional with an
+                                   amount or a temperature (then white)
+power           float   --         instead of the amount: Φ = π L A in W, >= 0 (A: the
+                                   shape's area)
+lumens          float   --         instead of the amount: the luminous flux in lm, >= 0
+nits            float   --         instead of the amount: the luminance in cd/m², >= 0
+temperature     float   --         instead of the colour: a blackbody's colour, T in K, > 0
+sampling_weight float   1          relative probability of choosing this emitter in emitter
+                                   sampling, >= 0
+(medium)        medium  none       the medium the emitter sits in (at most one)
+=============== ======= ========== =========================================================
+
 ``radiance`` may instead be given as ``power`` (W) or ``lumens`` (one-sided Lambertian:
 Φ = π L A, A the shape's surface area), as ``nits`` (cd/m²), and its colour as a
 ``temperature`` (K); see pbr.emitters.units. Power needs the shape's area, known once

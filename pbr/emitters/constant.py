@@ -1,5 +1,16 @@
 """Uniform environment: radiance L arrives from every direction; sampled uniformly on the sphere.
 
+=============== ======= ======= ============================================================
+Parameter       Type    Default Meaning
+=============== ======= ======= ============================================================
+radiance        texture 1       radiance L in W/(m²·sr); a constant (rgb, spectrum or float)
+nits            float   --      instead of radiance's amount: the luminance in cd/m², >= 0
+temperature     float   --      instead of the colour: a blackbody's colour, T in K, > 0
+sampling_weight float   1       relative probability of choosing this emitter in emitter
+                                sampling, >= 0
+(medium)        medium  none    the medium the emitter sits in (at most one)
+=============== ======= ======= ============================================================
+
 ``radiance`` may be given as ``nits`` (cd/m²) and its colour as a ``temperature`` (K); having no
 finite power, it rejects ``power`` and ``lumens`` (pbr.emitters.units).
 """

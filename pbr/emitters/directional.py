@@ -1,6 +1,23 @@
 """Directional light: irradiance E (W/m², on a surface facing the light) arriving from one
 direction, as from an infinitely distant source.
 
+=============== ========= ======== =========================================================
+Parameter       Type      Default  Meaning
+=============== ========= ======== =========================================================
+irradiance      texture   1        irradiance E in W/m² on a surface facing the light; a
+                                   constant
+direction       vector    --       the direction the light travels, not zero (not with
+                                   to_world)
+to_world        transform identity instead of direction: light travels along its +z (no
+                                   scale)
+lux             float     --       instead of irradiance's amount: the illuminance in lx,
+                                   >= 0
+temperature     float     --       instead of the colour: a blackbody's colour, T in K, > 0
+sampling_weight float     1        relative probability of choosing this emitter in emitter
+                                   sampling, >= 0
+(medium)        medium    none     the medium the emitter sits in (at most one)
+=============== ========= ======== =========================================================
+
 As Mitsuba's ``directional`` (src/emitters/directional.cpp): light travels along
 ``direction`` (or the +z axis of ``to_world``); seen from any point x it is sampled with
 pdf 1 and weight E, from the point x − 2r d outside the scene's bounding sphere (radius

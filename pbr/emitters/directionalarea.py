@@ -1,6 +1,21 @@
 """Directional area light: a shape that emits only along its normal, as Mitsuba's
 ``directionalarea`` (src/emitters/directionalarea.cpp).
 
+=============== ======= ======= ============================================================
+Parameter       Type    Default Meaning
+=============== ======= ======= ============================================================
+radiance        texture 1       irradiance E in W/m² on a surface facing the normal, emitted
+                                along the normal
+power           float   --      instead of the amount: Φ = E A in W, >= 0 (A: the shape's
+                                area)
+lumens          float   --      instead of the amount: the luminous flux in lm, >= 0
+lux             float   --      instead of the amount: the illuminance in lx, >= 0
+temperature     float   --      instead of the colour: a blackbody's colour, T in K, > 0
+sampling_weight float   1       relative probability of choosing this emitter in emitter
+                                sampling, >= 0
+(medium)        medium  none    the medium the emitter sits in (at most one)
+=============== ======= ======= ============================================================
+
 Each point emits ``radiance`` E (W/m² through a surface facing the normal) in exactly
 one direction, its normal: a delta direction, so a ray almost surely never sees it
 (``eval`` is 0) and a reference point almost surely does not lie on the emitted ray

@@ -1,5 +1,21 @@
 """Environment map: radiance from every direction, looked up in a latitude-longitude image.
 
+================ ========= ========== ======================================================
+Parameter        Type      Default    Meaning
+================ ========= ========== ======================================================
+filename         string    (required) linear EXR or HDR latitude-longitude image (R, G, B or
+                                      Y; no negative or non-finite texels)
+scale            float     1          factor on the map's radiance, >= 0
+nits             float     --         instead of scale: the mean luminance over the sphere,
+                                      cd/m², >= 0
+to_world         transform identity   emitter-to-world; a rotation
+mis_compensation boolean   false      sample by the luminance less its mean (Karlík et al.
+                                      2019), as Mitsuba
+sampling_weight  float     1          relative probability of choosing this emitter in
+                                      emitter sampling, >= 0
+(medium)         medium    none       the medium the emitter sits in (at most one)
+================ ========= ========== ======================================================
+
 Conventions of Mitsuba's ``envmap`` (src/emitters/envmap.cpp), in the emitter's frame:
 
 * +Y is up. Image coordinates (u, v) ∈ [0, 1]² (u to the right, v down the image) map to

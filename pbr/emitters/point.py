@@ -1,5 +1,20 @@
 """Point light: radiant intensity I (W/sr) from one point, equal in all directions.
 
+=============== ========= ======== =========================================================
+Parameter       Type      Default  Meaning
+=============== ========= ======== =========================================================
+intensity       texture   1        radiant intensity I in W/sr; a constant
+position        point     --       where the light is (not with to_world)
+to_world        transform identity instead of position: its translation is the position
+power           float     --       instead of intensity's amount: Φ = 4π I in W, >= 0
+lumens          float     --       instead of the amount: the luminous flux in lm, >= 0
+candela         float     --       instead of the amount: the luminous intensity in cd, >= 0
+temperature     float     --       instead of the colour: a blackbody's colour, T in K, > 0
+sampling_weight float     1        relative probability of choosing this emitter in emitter
+                                   sampling, >= 0
+(medium)        medium    none     the medium the emitter sits in (at most one)
+=============== ========= ======== =========================================================
+
 As Mitsuba's ``point``: a delta position, never hit by rays, reached by emitter sampling
 only. Seen from x, the light at p is sampled with weight I / |p − x|² (radiance/pdf) along
 d = (p − x)/|p − x| with pdf 1. ``intensity`` may instead be given as ``power``

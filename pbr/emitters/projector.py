@@ -1,6 +1,28 @@
 """Projector: a pinhole that projects an ``irradiance`` image into the scene, as Mitsuba's
 ``projector`` (src/emitters/projector.cpp); the reciprocal of the perspective camera.
 
+=============== ========= ======== =========================================================
+Parameter       Type      Default  Meaning
+=============== ========= ======== =========================================================
+irradiance      texture   1        the projected image (e.g. a bitmap) or a constant, W/m²
+scale           float     1        factor on the irradiance, >= 0
+to_world        transform identity pinhole at its origin looking along its +z; a rotation
+                                   and translation
+fov             float     --       field of view in degrees, in (0, 180), along fov_axis
+                                   (not with focal_length); aspect: the image's W/H
+fov_axis        string    x        axis of fov: x, y, diagonal, smaller or larger (any case)
+focal_length    string    50mm     35 mm-equivalent focal length, used when fov is absent
+power           float     --       instead of a constant irradiance's amount: the power Φ in
+                                   W, >= 0
+lumens          float     --       instead of the amount: the luminous flux in lm, >= 0
+lux             float     --       instead of the amount: the illuminance π s E on the plane
+                                   z = 1, >= 0
+temperature     float     --       instead of the colour: a blackbody's colour, T in K, > 0
+sampling_weight float     1        relative probability of choosing this emitter in emitter
+                                   sampling, >= 0
+(medium)        medium    none     the medium the emitter sits in (at most one)
+=============== ========= ======== =========================================================
+
 In the frame of ``to_world`` the pinhole sits at the origin looking along +z; a point
 x_l = (x, y, z), z > 0, lies on image position (as the camera's film, x right, y down)
 

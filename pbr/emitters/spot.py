@@ -1,5 +1,27 @@
 """Spot light: a point light at the origin of ``to_world`` shining along its +z axis.
 
+=============== ========= =========== ======================================================
+Parameter       Type      Default     Meaning
+=============== ========= =========== ======================================================
+intensity       texture   1           radiant intensity I on the axis, W/sr; a constant
+cutoff_angle    float     20          angle θc in degrees where the light ends, in (0, 180]
+beam_width      float     0.75 cutoff angle β in degrees of full intensity, in
+                                      [0, cutoff_angle]
+texture         texture   none        a spatially varying texture projected along the axis
+                                      (needs cutoff_angle < 90)
+to_world        transform identity    the light's position (origin) and axis (+z)
+power           float     --          instead of intensity's amount: Φ = I ∫ falloff dω in
+                                      W, >= 0 (not with a texture)
+lumens          float     --          instead of the amount: the luminous flux in lm, >= 0
+candela         float     --          instead of the amount: the luminous intensity in cd,
+                                      >= 0
+temperature     float     --          instead of the colour: a blackbody's colour, T in K,
+                                      > 0
+sampling_weight float     1           relative probability of choosing this emitter in
+                                      emitter sampling, >= 0
+(medium)        medium    none        the medium the emitter sits in (at most one)
+=============== ========= =========== ======================================================
+
 As Mitsuba's ``spot`` (src/emitters/spot.cpp): at angle θ from the axis the intensity is
 I · falloff(θ), with
 

@@ -1,5 +1,13 @@
 """Linear blend of two BSDFs (Mitsuba's `blendbsdf`):
 
+========= ======= ========== ===============================================================
+Parameter Type    Default    Meaning
+========= ======= ========== ===============================================================
+weight    texture (required) blend weight w of the second BSDF, in [0, 1] (clipped there per
+                             lookup)
+(bsdfs)   bsdf    (required) exactly two nested BSDFs, f₀ then f₁
+========= ======= ========== ===============================================================
+
     f = (1 − w) f₀ + w f₁,   w = clip(weight(si), 0, 1).
 
 Sampling picks BSDF 1 with probability w (sample1 < w, rescaled to [0, 1)) and BSDF 0

@@ -1,6 +1,19 @@
 """Bump mapping (Mitsuba's `bumpmap`): a height texture h(u, v), scaled, displaces the
 surface along the shading normal n, and the nested BSDF sees the displaced surface's normal:
 
+====================== ======= ========== ==================================================
+Parameter              Type    Default    Meaning
+====================== ======= ========== ==================================================
+(texture)              texture (required) exactly one nested height texture with a uv
+                                          gradient (a bitmap)
+scale                  float   1          factor on the height
+flip_invalid_normals   boolean true       mirror a perturbed normal on the other side of wi
+                                          than the shading normal
+use_shadowing_function boolean true       scale by the shadow-terminator function of Estevez
+                                          et al. 2019
+(bsdf)                 bsdf    (required) exactly one nested BSDF
+====================== ======= ========== ==================================================
+
     ∂p'/∂u = ∂p/∂u + n (scale·∂h/∂u − n·∂p/∂u),   ∂p'/∂v likewise,
     n' = normalize(∂p'/∂u × ∂p'/∂v), turned to the side of the geometric normal,
 

@@ -1,6 +1,18 @@
 """Smooth conductor (polished metal), as Mitsuba's `conductor`: a delta reflection with
 the conductor Fresnel reflectance of the complex IOR η + ik. One-sided (front only).
 
+==================== ======= ======= =======================================================
+Parameter            Type    Default Meaning
+==================== ======= ======= =======================================================
+material             string  none    a measured conductor of Mitsuba's data/ior folder (e.g.
+                                     Au, Cu), or none (not with eta)
+eta                  texture 0       real part η of the complex index of refraction (with
+                                     material none)
+k                    texture 1       imaginary part k (absorption); η = 0, k = 1 is a
+                                     perfect mirror
+specular_reflectance texture 1       factor on the Fresnel reflectance
+==================== ======= ======= =======================================================
+
 The default η = 0, k = 1 reflects everything (a perfect mirror); ``material`` names a
 measured metal of Mitsuba's data/ior folder (pbr.bsdfs.ior).
 """

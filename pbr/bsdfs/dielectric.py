@@ -1,6 +1,16 @@
 """Smooth dielectric interface (glass, water): a delta reflection and a delta refraction,
 chosen with the Fresnel probability, as Mitsuba's `dielectric`.
 
+====================== =============== ======= =============================================
+Parameter              Type            Default Meaning
+====================== =============== ======= =============================================
+int_ior                float or string bk7     interior index of refraction: a number > 0 or
+                                               a preset name (Mitsuba's table)
+ext_ior                float or string air     exterior index of refraction, likewise
+specular_reflectance   texture         1       factor on the reflected part (physically 1)
+specular_transmittance texture         1       factor on the transmitted part
+====================== =============== ======= =============================================
+
 Two-sided: a ray from inside (cos θi < 0) sees the relative IOR 1/η. Radiance carried
 across the interface is scaled by η_ti² = (η_i/η_t)², the compression of solid angle.
 """

@@ -1,4 +1,11 @@
-"""Lambertian reflection: f = ρ/π on the front side, importance-sampled by cos θ."""
+"""Lambertian reflection: f = ρ/π on the front side, importance-sampled by cos θ.
+
+=========== ======= ======= ================================================================
+Parameter   Type    Default Meaning
+=========== ======= ======= ================================================================
+reflectance texture 0.5     diffuse albedo ρ, >= 0
+=========== ======= ======= ================================================================
+"""
 from __future__ import annotations
 
 import drjit as dr

@@ -1,5 +1,12 @@
 """Opacity mask (Mitsuba's `mask`): a nested BSDF covering a fraction α of the surface.
 
+========= ======= ========== ===============================================================
+Parameter Type    Default    Meaning
+========= ======= ========== ===============================================================
+opacity   texture 0.5        opacity α, in [0, 1] (clipped there per lookup)
+(bsdf)    bsdf    (required) exactly one nested BSDF
+========= ======= ========== ===============================================================
+
 With α = clip(opacity(si), 0, 1), the surface scatters as the nested BSDF scaled by α
 and lets the rest pass straight through:
 

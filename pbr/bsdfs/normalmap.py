@@ -1,6 +1,18 @@
 """Normal mapping (Mitsuba's `normalmap`): a texture gives the shading normal, relative to
 the shading frame, and the nested BSDF is evaluated in the frame built on it.
 
+====================== ======= ========== ==================================================
+Parameter              Type    Default    Meaning
+====================== ======= ========== ==================================================
+normalmap              texture (required) the normal as RGB, n' = normalize(2·rgb − 1) in
+                                          the shading frame
+flip_invalid_normals   boolean true       mirror a perturbed normal on the other side of wi
+                                          than the shading normal
+use_shadowing_function boolean true       scale by the shadow-terminator function of Estevez
+                                          et al. 2019
+(bsdf)                 bsdf    (required) exactly one nested BSDF
+====================== ======= ========== ==================================================
+
     n' = normalize(2·rgb − 1)            (tangent-space normal: x along s, y along t)
     s' = normalize(x̂ − n'·n'_x),  t' = n' × s'
 

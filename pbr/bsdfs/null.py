@@ -1,5 +1,7 @@
 """The null BSDF (Mitsuba's `null`): light passes straight through, unchanged.
 
+Parameters: none.
+
 Its one lobe is a Null delta: sampling returns wo = −wi with probability 1 and weight 1;
 eval and pdf are 0 (no direction but −wi carries energy). A shape with it is invisible
 except to shadow rays (the path integrator, like Mitsuba's, does not trace through it

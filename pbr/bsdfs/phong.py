@@ -1,5 +1,13 @@
 """Lambert + normalised Blinn–Phong (`phong`; Mitsuba 3 has no such plugin). One-sided.
 
+==================== ======= ======= =======================================================
+Parameter            Type    Default Meaning
+==================== ======= ======= =======================================================
+diffuse_reflectance  texture 0.5     k_d, >= 0
+specular_reflectance texture 0.2     k_s, >= 0; constant k_d + k_s must not exceed 1
+exponent             texture 30      Blinn–Phong exponent n, >= 0
+==================== ======= ======= =======================================================
+
     f(wi, wo) = k_d/π + k_s·c(n)·(n·h)ⁿ,   h = normalize(wi + wo),  n = `exponent`
 
 The normalisation makes the specular lobe's albedo exactly 1 at normal incidence:

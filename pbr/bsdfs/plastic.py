@@ -1,6 +1,19 @@
 """Smooth plastic, as Mitsuba's `plastic`: a diffuse base under a smooth dielectric
 coating of relative IOR η. One-sided.
 
+==================== =============== ============= =========================================
+Parameter            Type            Default       Meaning
+==================== =============== ============= =========================================
+int_ior              float or string polypropylene interior (coating) index of refraction: a
+                                                   number > 0 or a preset name
+ext_ior              float or string air           exterior index of refraction, likewise
+diffuse_reflectance  texture         0.5           albedo of the diffuse base, >= 0
+specular_reflectance texture         1             factor on the coating's reflection
+nonlinear            boolean         false         Mitsuba's nonlinear: account for internal
+                                                   scattering, which darkens and saturates
+                                                   the diffuse colour
+==================== =============== ============= =========================================
+
 The coating reflects F(θi) specularly. The rest enters, scatters diffusely in the base
 (albedo ρ), and leaves through the coating with transmittance 1 − F(θo); light reflected
 back at the coating's inside (the fraction F_dr,int = F_dr(1/η) of diffuse light)

@@ -1,6 +1,36 @@
 """Mitsuba's principled BSDF (`principled`): Burley's Disney BSDF (2012, 2015) with the
 lobes, weights and sampling of Mitsuba 3.9's principled.cpp / principledhelpers.h.
 
+================================= ======= ======= ==========================================
+Parameter                         Type    Default Meaning
+================================= ======= ======= ==========================================
+base_color                        texture 0.5     base colour
+roughness                         texture 0.5     roughness, in [0, 1]
+metallic                          texture 0       metallic weight m, in [0, 1]
+spec_trans                        texture 0       specular transmission t, in [0, 1]
+anisotropic                       texture 0       anisotropy of the specular lobes, in
+                                                  [0, 1]
+sheen                             texture 0       sheen weight, in [0, 1]
+sheen_tint                        texture 0       tint of the sheen by the base colour, in
+                                                  [0, 1]
+flatness                          texture 0       blend of the diffuse lobe towards fake
+                                                  subsurface, in [0, 1]
+spec_tint                         texture 0       tint of the dielectric specular by the
+                                                  base colour, in [0, 1]
+clearcoat                         texture 0       clearcoat weight, in [0, 1]
+clearcoat_gloss                   texture 0       clearcoat gloss, in [0, 1]
+eta                               float   --      index of refraction, > 0 (not with
+                                                  specular)
+specular                          float   0.5     instead of eta: η = 2/(1 − √(0.08 s)) − 1,
+                                                  in [0, 12.5)
+main_specular_sampling_rate       float   1       relative probability of sampling this
+                                                  lobe, >= 0
+clearcoat_sampling_rate           float   1       relative probability of sampling this
+                                                  lobe, >= 0
+diffuse_reflectance_sampling_rate float   1       relative probability of sampling this
+                                                  lobe, >= 0
+================================= ======= ======= ==========================================
+
 Per lane, with metallic m and specular transmission t, the lobe weights are
 brdf = (1 − m)(1 − t) and bsdf = (1 − m) t. The value f·|cos θo| sums
 

@@ -3,6 +3,39 @@ as Mitsuba 3.9's principledthin.cpp. A sheet with no interior: both sides scatte
 (directions are mirrored to the front side first), and no ray bends (η_t only sets the
 Fresnel term and the transmission roughness).
 
+==================================== ======= ======= =======================================
+Parameter                            Type    Default Meaning
+==================================== ======= ======= =======================================
+base_color                           texture 0.5     base colour
+roughness                            texture 0.5     roughness, in [0, 1]
+spec_trans                           texture 0       specular transmission t, in [0, 1]
+diff_trans                           texture 0       diffuse transmission, in [0, 2]
+                                                     (d = diff_trans/2)
+anisotropic                          texture 0       anisotropy of the specular lobes, in
+                                                     [0, 1]
+sheen                                texture 0       sheen weight, in [0, 1]
+sheen_tint                           texture 0       tint of the sheen by the base colour,
+                                                     in [0, 1]
+flatness                             texture 0       blend of the diffuse lobe towards fake
+                                                     subsurface, in [0, 1]
+spec_tint                            texture 0       tint of the specular reflection by the
+                                                     base colour, in [0, 1]
+eta                                  texture 1.5     index of refraction η_t of the sheet,
+                                                     > 0
+specular_reflectance_sampling_rate   float   1       relative probability of sampling this
+                                                     lobe, >= 0
+specular_transmittance_sampling_rate float   1       relative probability of sampling this
+                                                     lobe, >= 0
+diffuse_reflectance_sampling_rate    float   1       relative probability of sampling this
+                                                     lobe, >= 0
+diffuse_transmittance_sampling_rate  float   1       relative probability of sampling this
+                                                     lobe, >= 0
+==================================== ======= ======= =======================================
+
+A lobe parameter (spec_trans, diff_trans, anisotropic, sheen, sheen_tint, flatness,
+spec_tint) switches its lobe on when it is given and is not the constant 0 (Mitsuba's
+get_flag).
+
 With specular transmission t and diffuse transmission d = diff_trans/2 ∈ [0, 1], the value
 f·|cos θo| sums (h = normalize(wi + wo_r), wo_r = wo mirrored to wi's side)
 

@@ -1,6 +1,25 @@
 """Rough conductor, as Mitsuba's `roughconductor`: Torrance–Sparrow microfacet reflection
 with the conductor Fresnel term, Beckmann or GGX, isotropic or anisotropic. One-sided.
 
+==================== ======= ======== ======================================================
+Parameter            Type    Default  Meaning
+==================== ======= ======== ======================================================
+material             string  none     a measured conductor of Mitsuba's data/ior folder
+                                      (e.g. Au, Cu), or none (not with eta)
+eta                  texture 0        real part η of the complex index of refraction (with
+                                      material none)
+k                    texture 1        imaginary part k (absorption); η = 0, k = 1 is a
+                                      perfect mirror
+distribution         string  beckmann microfacet distribution: beckmann or ggx (any case)
+alpha                texture 0.1      isotropic roughness α, >= 0 (0 is clamped, with a
+                                      warning)
+alpha_u, alpha_v     texture --       anisotropic roughness along the tangent and bitangent,
+                                      both or neither (not with alpha)
+sample_visible       boolean true     sample the visible normals (else the whole
+                                      distribution)
+specular_reflectance texture 1        factor on the Fresnel reflectance
+==================== ======= ======== ======================================================
+
     f(wi, wo) cos θo = F(wi·h) D(h) G(wi, wo, h) / (4 cos θi),   h = (wi + wo)/|wi + wo|
 
 Sampling draws h from the distribution's sampler and reflects wi about it; the

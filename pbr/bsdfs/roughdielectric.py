@@ -2,6 +2,24 @@
 "Microfacet models for refraction through rough surfaces"). Two-sided: from inside
 (cos θi < 0) the relative IOR is 1/η.
 
+====================== =============== ======== ============================================
+Parameter              Type            Default  Meaning
+====================== =============== ======== ============================================
+int_ior                float or string bk7      interior index of refraction: a number > 0
+                                                or a preset name; must differ from ext_ior
+ext_ior                float or string air      exterior index of refraction, likewise
+distribution           string          beckmann microfacet distribution: beckmann or ggx
+                                                (any case)
+alpha                  texture         0.1      isotropic roughness α, >= 0 (0 is clamped,
+                                                with a warning)
+alpha_u, alpha_v       texture         --       anisotropic roughness along the tangent and
+                                                bitangent, both or neither (not with alpha)
+sample_visible         boolean         true     sample the visible normals (else the whole
+                                                distribution)
+specular_reflectance   texture         1        factor on the reflected part (physically 1)
+specular_transmittance texture         1        factor on the transmitted part
+====================== =============== ======== ============================================
+
 With η the relative IOR seen from wi's side and the generalised half vector
 h = ±(wi + η' wo)/|wi + η' wo| (η' = 1 for reflection, η for refraction; h on the +z side):
 

@@ -1,6 +1,28 @@
 """Rough plastic, as Mitsuba's `roughplastic`: a diffuse base under a rough dielectric
 coating (isotropic Beckmann or GGX of constant roughness α). One-sided.
 
+==================== =============== ============= =========================================
+Parameter            Type            Default       Meaning
+==================== =============== ============= =========================================
+int_ior              float or string polypropylene interior (coating) index of refraction: a
+                                                   number > 0 or a preset name; must differ
+                                                   from ext_ior
+ext_ior              float or string air           exterior index of refraction, likewise
+diffuse_reflectance  texture         0.5           albedo of the diffuse base, >= 0
+specular_reflectance texture         1             factor on the coating's reflection
+distribution         string          beckmann      microfacet distribution: beckmann or ggx
+                                                   (any case)
+alpha                float           0.1           roughness α of the coating, >= 0, a
+                                                   constant (0 is clamped, with a warning)
+alpha_u, alpha_v     float           --            accepted when equal (instead of alpha):
+                                                   no anisotropic roughness
+sample_visible       boolean         true          sample the visible normals (else the
+                                                   whole distribution)
+nonlinear            boolean         false         Mitsuba's nonlinear: account for internal
+                                                   scattering, which darkens and saturates
+                                                   the diffuse colour
+==================== =============== ============= =========================================
+
     f cos θo = F(wi·h) D G / (4 cos θi) · specular
              + ρ/(1 − R_int) · T(θi) T(θo) / η² · cos θo / π
 

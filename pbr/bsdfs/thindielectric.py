@@ -1,6 +1,16 @@
 """Thin dielectric sheet (a window pane), as Mitsuba's `thindielectric`: light reflects
 off it or passes straight through, summed over all internal bounces.
 
+====================== =============== ======= =============================================
+Parameter              Type            Default Meaning
+====================== =============== ======= =============================================
+int_ior                float or string bk7     interior index of refraction: a number > 0 or
+                                               a preset name (Mitsuba's table)
+ext_ior                float or string air     exterior index of refraction, likewise
+specular_reflectance   texture         1       factor on the reflected part (physically 1)
+specular_transmittance texture         1       factor on the transmitted part
+====================== =============== ======= =============================================
+
 With the single-interface reflectance R, the sheet reflects R' = R + (1−R)²R/(1−R²)
 = 2R/(1 + R) and transmits 1 − R' along the unchanged direction (a Null lobe, so the
 integrator continues the ray as if nothing were there). Two-sided.

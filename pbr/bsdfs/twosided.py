@@ -1,4 +1,11 @@
-"""Two-sided adapter: the back side sees a mirrored copy of the front (or a second) BSDF."""
+"""Two-sided adapter: the back side sees a mirrored copy of the front (or a second) BSDF.
+
+========= ==== ========== ==================================================================
+Parameter Type Default    Meaning
+========= ==== ========== ==================================================================
+(bsdfs)   bsdf (required) one nested BSDF (both sides) or two (front, back); not a twosided
+========= ==== ========== ==================================================================
+"""
 from __future__ import annotations
 
 from dataclasses import replace

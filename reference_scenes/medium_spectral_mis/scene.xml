@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="utf-8"?>
-<!-- A spectrally varying homogeneous medium (sigma_t = 4 · (1, 0.4, 0.1): opaque red,
+<!-- A spectrally varying homogeneous medium (sigma_t = 2 · (1, 0.5, 0.25): dense red,
      thin blue; albedo 0.8) in a null-bounded sphere on a diffuse plane, lit by a point
      light and a constant environment, as medium_spectral, rendered by volpathmis: the three
      channels' free-flight strategies combined by spectral MIS. -->
@@ -51,8 +51,8 @@
         <float name="radius" value="0.6"/>
         <bsdf type="null"/>
         <medium type="homogeneous" name="interior">
-            <rgb name="sigma_t" value="1, 0.4, 0.1"/>
-            <float name="scale" value="4"/>
+            <rgb name="sigma_t" value="1, 0.5, 0.25"/>
+            <float name="scale" value="2"/>
             <rgb name="albedo" value="0.8, 0.8, 0.8"/>
         </medium>
     </shape>

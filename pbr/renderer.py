@@ -164,6 +164,8 @@ def _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop,
     box = film.rfilter.is_box
     channels = integ.channels()
     film.prepare(len(channels), spp)
+    if getattr(integ, "is_adjoint", False):   # light tracing: n_pixels·spp particles, splatted
+        integ.prepare(scene, cam, spp, n_pixels * spp)
     done = Progress()
     saver = None
     if checkpoint is not None or resume is not None:
@@ -284,6 +286,10 @@ def _render_pass(scene, cam, sampler, integ, film, p: Pass, seed: int, offset, w
     rng = sampler.rng(n, seed, 0, lanes=jt.UInt64(sample) * (sw * sh) + jt.UInt64(pixel),
                       pixel=pixel, sample=sample)     # pixel, sample: for the stratifying samplers
     pos = jt.Array2f(x, y) + next_2d(rng)
+    if getattr(integ, "is_adjoint", False):
+        integ.trace(scene, cam, rng, film, n)
+        dr.eval()
+        return
     aperture = next_2d(rng)
     ray, weight = cam.sample_ray(jt.Array2f(pos.x / width, pos.y / height), aperture)
     values = integ.sample_channels(scene, rng, ray, weight, True)

@@ -25,7 +25,10 @@ from __future__ import annotations
 import drjit as dr
 
 from .. import jit as jt
+from .. import warp
 from ..errors import SceneError
+from ..frame import Frame
+from ..ray import spawn_ray
 from ..registry import register
 from ..scene.properties import REQUIRED
 from .base import Emitter, EmitterFlags
@@ -81,3 +84,17 @@ class AreaEmitter(Emitter):
     def pdf_direction(self, it, ds, active=True):
         ok = active & (dr.dot(ds.d, ds.n) < 0)
         return dr.select(ok, self.shape.pdf_direction(it, ds, ok), 0.0)
+
+    def sample_position(self, sample, active=True):
+        """A point by the shape's area density p_A; weight 1/p_A."""
+        ps = self.shape.sample_position(sample, active)
+        ok = active & (ps.pdf > 0)
+        return ps, dr.select(ok, dr.rcp(dr.select(ok, ps.pdf, 1.0)), 0.0)
+
+    def sample_ray(self, sample1, sample2, sample3, active=True):
+        """A point by area (sample2), a cosine-distributed direction about its normal (sample3):
+        weight L cos θ / (p_A · cos θ/π) = L π / p_A."""
+        ps, pos_weight = self.sample_position(sample2, active)
+        d = Frame.from_normal(ps.n).to_world(warp.square_to_cosine_hemisphere(sample3))
+        weight = self.radiance.eval(None, active) * (pos_weight * dr.pi)
+        return spawn_ray(ps.p, ps.n, d), jt.Spectrum(dr.select(active, weight, 0.0))

@@ -52,6 +52,18 @@ class Emitter:
         """Radiance leaving the emitter towards si.wi (world direction -ray.d on a miss)."""
         raise NotImplementedError
 
+    def sample_ray(self, sample1, sample2, sample3, active=True):
+        """-> (Ray leaving the emitter, weight): a light path's first segment for light tracing,
+        weight = emitted radiance·cos θ / (pdf of the origin and direction) (Mitsuba's
+        Emitter::sample_ray(time, sample1, sample2, sample3); sample1 is the wavelength sample,
+        which RGB rendering leaves unused)."""
+        raise NotImplementedError(f"emitter {type(self).__name__} cannot sample rays (light tracing)")
+
+    def sample_position(self, sample, active=True):
+        """-> (PositionSample on the emitter, 1/pdf of its area density); delta positions
+        have weight 1 (Mitsuba's Emitter::sample_position)."""
+        raise NotImplementedError(f"emitter {type(self).__name__} cannot sample positions")
+
     def __repr__(self):
         return f"{type(self).__name__}(id={self.id!r})"
 

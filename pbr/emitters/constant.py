@@ -23,7 +23,9 @@ import numpy as np
 
 from .. import jit as jt
 from .. import warp
+from ..frame import Frame
 from ..interaction import DirectionSample
+from ..ray import Ray
 from ..registry import register
 from .base import Emitter, EmitterFlags
 from .units import read_emission
@@ -65,3 +67,15 @@ class ConstantEmitter(Emitter):
 
     def pdf_direction(self, it, ds, active=True):
         return dr.select(active, 1.0 / (4.0 * math.pi), 0.0)
+
+    def sample_ray(self, sample1, sample2, sample3, active=True):
+        """From a point o = c + r v uniform on the bounding sphere (v from sample2), along a
+        cosine-distributed direction about −v (sample3); weight L·4π r²·π (sphere area × π)."""
+        c, r = self.bsphere
+        v = warp.square_to_uniform_sphere(sample2)
+        center = jt.Array3f(*[float(x) for x in c])
+        d = Frame.from_normal(-v).to_world(warp.square_to_cosine_hemisphere(sample3))
+        n = dr.width(d)
+        ray = Ray(dr.fma(v, float(r), center), d, dr.full(jt.Float, dr.largest(jt.Float), n))
+        area = 4.0 * math.pi * float(r) ** 2
+        return ray, jt.Spectrum(dr.select(active, self.radiance.eval(None, active) * (area * math.pi), 0.0))

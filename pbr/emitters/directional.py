@@ -31,8 +31,10 @@ import drjit as dr
 import numpy as np
 
 from .. import jit as jt
+from .. import warp
+from ..frame import coordinate_system
 from ..interaction import DirectionSample
-from ..ray import RAY_EPSILON
+from ..ray import RAY_EPSILON, Ray
 from ..registry import register
 from .base import DeltaEmitter, EmitterFlags
 from .point import broadcast, constant_rgb
@@ -61,6 +63,16 @@ class DirectionalLight(DeltaEmitter):
                 props.error(f"to_world maps +z to {d.tolist()}, not a unit vector: "
                             "a directional light's to_world must not scale")
         self.direction = d
+        # The frame whose +z is the direction: to_world's, or (for 'direction') Mitsuba's
+        # look_at(0, d, up) with up from coordinate_system(d)
+        if props.has("direction"):
+            up = _up_vector(d)
+            x = np.cross(up, d)
+            x = x / np.linalg.norm(x)
+            self._disk_axes = (x, np.cross(d, x))
+        else:
+            m = props.get_transform("to_world")
+            self._disk_axes = (m.apply_vector([1.0, 0.0, 0.0]), m.apply_vector([0.0, 1.0, 0.0]))
         emission = read_emission(props, "irradiance").resolve(None, no_flux=NO_POWER)
         self.irradiance = constant_rgb(props, emission, "irradiance")
         self.bsphere = (np.zeros(3), 1.0)   # Mitsuba's default until set_scene
@@ -81,5 +93,24 @@ class DirectionalLight(DeltaEmitter):
         weight = jt.Spectrum(*(float(c) for c in self.irradiance))
         return ds, jt.Spectrum(dr.select(active, weight, 0.0))
 
+    def sample_ray(self, sample1, sample2, sample3, active=True):
+        """From a point uniform on the disk of the bounding sphere's radius r facing the light
+        (from sample2; the disk's centre is c − r d), along d; weight E·π r²."""
+        offset = warp.square_to_uniform_disk_concentric(sample2)
+        n = dr.width(offset)
+        (ax, ay), (center, radius) = self._disk_axes, self.bsphere
+        d = broadcast(self.direction, n)
+        perp = broadcast(ax, n) * offset.x + broadcast(ay, n) * offset.y
+        origin = broadcast(center, n) + (perp - d) * radius
+        weight = jt.Spectrum(*(float(c) * dr.pi * radius * radius for c in self.irradiance))
+        ray = Ray(origin, d, dr.full(jt.Float, dr.largest(jt.Float), n))
+        return ray, jt.Spectrum(dr.select(active, weight, 0.0))
+
     def __repr__(self):
         return f"DirectionalLight(direction={self.direction.tolist()}, irradiance={self.irradiance.tolist()})"
+
+
+def _up_vector(d):
+    """Mitsuba's directional: to_world = look_at(0, d, up) with up = coordinate_system(d).s."""
+    s, _ = coordinate_system(jt.Array3f(*(float(c) for c in d)))
+    return np.array([s.x[0], s.y[0], s.z[0]], dtype=np.float64)

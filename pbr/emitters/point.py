@@ -25,7 +25,9 @@ from __future__ import annotations
 import drjit as dr
 
 from .. import jit as jt
+from .. import warp
 from ..interaction import DirectionSample
+from ..ray import Ray
 from ..registry import register
 from .base import DeltaEmitter, EmitterFlags
 from .units import ISOTROPIC, read_emission
@@ -70,7 +72,16 @@ class PointLight(DeltaEmitter):
                              dr.full(jt.Float, 1.0, n), dr.full(jt.Bool, True, n),
                              dr.full(jt.UInt32, self.index, n))
         weight = jt.Spectrum(*(float(c) for c in self.intensity)) * dr.square(inv_dist)
-        return ds, jt.Spectrum(dr.select(active, weight, 0.0))
+        # a reference point at the light itself: no direction (Mitsuba: weight inf, d NaN)
+        return ds, jt.Spectrum(dr.select(active & (dist2 > 0), weight, 0.0))
+
+    def sample_ray(self, sample1, sample2, sample3, active=True):
+        """From the light's position along d uniform on S² (from sample3), weight I·4π."""
+        d = warp.square_to_uniform_sphere(sample3)
+        n = dr.width(d)
+        ray = Ray(broadcast(self.position, n), d, dr.full(jt.Float, dr.largest(jt.Float), n))
+        weight = jt.Spectrum(*(float(c) * 4.0 * dr.pi for c in self.intensity))
+        return ray, jt.Spectrum(dr.select(active, weight, 0.0))
 
     def __repr__(self):
         return f"PointLight(position={self.position.tolist()}, intensity={self.intensity.tolist()})"

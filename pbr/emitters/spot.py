@@ -42,8 +42,10 @@ import drjit as dr
 import numpy as np
 
 from .. import jit as jt
+from .. import warp
 from ..frame import Frame
 from ..interaction import INVALID, DirectionSample, SurfaceInteraction
+from ..ray import Ray
 from ..registry import register
 from .base import DeltaEmitter, EmitterFlags
 from .point import broadcast, constant_rgb
@@ -72,6 +74,7 @@ class SpotLight(DeltaEmitter):
         to_world = props.get_transform("to_world")
         self.position = to_world.translation
         self.to_local = to_world.inverse[:3, :3].tolist()
+        self.to_world_linear = np.asarray(to_world.matrix, dtype=np.float64)[:3, :3].tolist()
 
         self.cutoff_angle = props.get_float("cutoff_angle", 20.0, min=0.0, max=180.0, min_exclusive=True)
         self.beam_width = props.get_float("beam_width", float(np.float32(self.cutoff_angle) * 3 / 4), min=0.0)
@@ -129,6 +132,22 @@ class SpotLight(DeltaEmitter):
             radiance = radiance * self.texture.eval(lookup_interaction(p, self.direction_to_uv(local_d)), lit)
         weight = radiance * (falloff * dr.square(inv_dist))
         return ds, jt.Spectrum(dr.select(lit, weight, 0.0))
+
+    def sample_ray(self, sample1, sample2, sample3, active=True):
+        """From the light's position along a local direction uniform in the cutoff cone (from
+        sample2, as Mitsuba), weight I·falloff(θ)·texture / pdf_cone."""
+        local_d = warp.square_to_uniform_cone(sample2, self._cos_cutoff)
+        pdf = warp.square_to_uniform_cone_pdf(local_d, self._cos_cutoff)
+        n = dr.width(local_d)
+        p = broadcast(self.position, n)
+        radiance = jt.Spectrum(*(float(c) for c in self.intensity))
+        falloff = self.falloff(local_d)
+        if self.texture is not None:
+            lit = active & (falloff > 0)
+            radiance = radiance * self.texture.eval(lookup_interaction(p, self.direction_to_uv(local_d)), lit)
+        ray = Ray(p, apply(self.to_world_linear, local_d), dr.full(jt.Float, dr.largest(jt.Float), n))
+        weight = radiance * (falloff / pdf)
+        return ray, jt.Spectrum(dr.select(active & (pdf > 0), weight, 0.0))
 
     def __repr__(self):
         return (f"SpotLight(position={self.position.tolist()}, intensity={self.intensity.tolist()}, "

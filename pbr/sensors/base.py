@@ -1,10 +1,21 @@
 """Sensor interface: turns a position on the film into a camera ray."""
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from ..film import HDRFilm
+from ..interaction import DirectionSample
 from ..samplers import IndependentSampler
+
+
+@dataclass
+class SensorDirectionSample(DirectionSample):
+    """A direction from a reference point to the sensor (Mitsuba's DirectionSample3f from
+    Sensor::sample_direction): p on the sensor, d from the reference point towards p, and
+    the film position it projects to."""
+    uv: object = None    # jt.Array2f, film position in crop pixels (x right, y down)
 
 
 class Sensor:
@@ -60,3 +71,9 @@ class Sensor:
         to the crop window). The ray has unit direction and ends at the far clip plane;
         the weight is 1 (an RGB pinhole)."""
         raise NotImplementedError
+
+    def sample_direction(self, it, sample=None, active=True):
+        """-> (SensorDirectionSample, importance/pdf as jt.Spectrum) connecting the point
+        ``it`` to the sensor (for light tracing); unoccluded."""
+        raise NotImplementedError(f"sensor {type(self).__name__} cannot be sampled from a point "
+                                  "(Mitsuba's Sensor::sample_direction)")

@@ -50,7 +50,7 @@ import numpy as np
 from .. import jit as jt
 from ..ray import Ray
 from ..registry import register
-from .base import Sensor
+from .base import Sensor, SensorDirectionSample
 
 FOV_AXES = ("x", "y", "diagonal", "smaller", "larger")
 FILM_DIAGONAL_35MM = math.hypot(36.0, 24.0)  # mm
@@ -134,6 +134,15 @@ class PerspectiveCamera(Sensor):
         self._film_offset = (ox / w + px, oy / h + py)
         self._tan_x = math.tan(math.radians(0.5 * self.x_fov))
         self._tan_y = self._tan_x / self.aspect
+        # The crop window on the plane z = 1 (before the principal point shift, as Mitsuba's
+        # m_image_rect): x in tan_x·[1 - 2 s1.x, 1 - 2 s0.x], y likewise; area A'.
+        s0 = (ox / w, oy / h)
+        s1 = ((ox + cw) / w, (oy + ch) / h)
+        self._image_rect = ((self._tan_x * (1.0 - 2.0 * s1[0]), self._tan_y * (1.0 - 2.0 * s1[1])),
+                            (self._tan_x * (1.0 - 2.0 * s0[0]), self._tan_y * (1.0 - 2.0 * s0[1])))
+        (x0, y0), (x1, y1) = self._image_rect
+        self._normalization = 1.0 / ((x1 - x0) * (y1 - y0))
+        self._crop_size = (cw, ch)
 
     def sample_ray(self, film_pos, aperture_sample=None, active=True):
         sx = dr.fma(film_pos.x, self._film_scale[0], self._film_offset[0])
@@ -149,6 +158,52 @@ class PerspectiveCamera(Sensor):
         near_t, far_t = self.near_clip * inv_z, self.far_clip * inv_z
         o = dr.fma(d, near_t, jt.Array3f(*self._origin))
         return Ray(o, d, far_t - near_t), jt.Spectrum(1.0)
+
+    def importance(self, local_d):
+        """W(ω) of a unit camera-space direction: 1/(A' cos³θ) inside the crop's cone, else 0.
+
+        A pixel-uniform film sample has density 1/A' on the plane z = 1; a point P there is at
+        distance 1/cos θ and seen at angle θ, so dω = cos³θ dA and the solid-angle density is
+        1/(A' cos³θ) (Mitsuba's PerspectiveCamera::importance).
+        """
+        ct = local_d.z
+        inv_ct = dr.rcp(ct)
+        px, py = local_d.x * inv_ct, local_d.y * inv_ct
+        (x0, y0), (x1, y1) = self._image_rect
+        valid = (ct > 0) & (px >= x0) & (px <= x1) & (py >= y0) & (py <= y1)
+        return dr.select(valid, self._normalization * inv_ct * inv_ct * inv_ct, 0.0)
+
+    def to_camera(self, p):
+        """World point p in camera space (to_world is a rotation and translation)."""
+        r, o = self._rotation, self._origin
+        q = [p.x - o[0], p.y - o[1], p.z - o[2]]
+        return jt.Array3f(*(r[0][i] * q[0] + r[1][i] * q[1] + r[2][i] * q[2] for i in range(3)))
+
+    def sample_direction(self, it, sample=None, active=True):
+        """-> (DirectionSample towards the pinhole, importance/pdf), as Mitsuba's
+        PerspectiveCamera::sample_direction: ds.p is the pinhole, ds.d the unit direction from
+        it.p to it, ds.uv the film position in crop pixels, pdf 1 (a delta position) and the
+        weight W(ω)/dist², ω the camera-space direction to it.p. Points outside the clip range
+        or outside the film get pdf 0 and weight 0."""
+        ref = self.to_camera(it.p)
+        active = jt.Bool(active) & (ref.z >= self.near_clip) & (ref.z <= self.far_clip)
+        # Invert sample_ray's map: ref ∝ (tan_x (1 - 2 s.x), tan_y (1 - 2 s.y), 1)
+        sx = 0.5 * (1.0 - ref.x / (ref.z * self._tan_x))
+        sy = 0.5 * (1.0 - ref.y / (ref.z * self._tan_y))
+        fx = (sx - self._film_offset[0]) / self._film_scale[0]
+        fy = (sy - self._film_offset[1]) / self._film_scale[1]
+        active &= (fx >= 0) & (fx <= 1) & (fy >= 0) & (fy <= 1)
+        dist = dr.norm(ref)
+        inv_dist = dr.rcp(dist)
+        n = dr.width(dist)
+        pos = jt.Array3f(*(dr.full(jt.Float, c, n) for c in self._origin))
+        r = self._rotation
+        ds = SensorDirectionSample(pos, jt.Array3f(*(dr.full(jt.Float, r[i][2], n) for i in range(3))),
+                                   (pos - it.p) * inv_dist, dist, dr.select(active, 1.0, 0.0),
+                                   dr.full(jt.Bool, True, n), dr.zeros(jt.UInt32, n),
+                                   jt.Array2f(fx * self._crop_size[0], fy * self._crop_size[1]))
+        weight = self.importance(ref * inv_dist) * dr.square(inv_dist)
+        return ds, jt.Spectrum(dr.select(active, weight, 0.0))
 
     def __repr__(self):
         return (f"PerspectiveCamera(x_fov={self.x_fov:.6g}, near_clip={self.near_clip}, "

@@ -56,7 +56,8 @@ class BlendBSDF(BSDF):
 
         bs0, w0 = self.bsdf0.sample(ctx, si, (sample1 - w) / dr.select(first, 1.0 - w, 1.0), sample2, first)
         f1, p1 = self.bsdf1.eval_pdf(ctx, si, bs0.wo, first)
-        bs1, w1 = self.bsdf1.sample(ctx, si, sample1 / dr.select(second, w, 1.0), sample2, second)
+        # (w = 0 picks BSDF 1 only for sample1 = 0, which then stays 0 rather than 0/0)
+        bs1, w1 = self.bsdf1.sample(ctx, si, sample1 / dr.select(second & (w > 0), w, 1.0), sample2, second)
         f0, p0 = self.bsdf0.eval_pdf(ctx, si, bs1.wo, second)
 
         pdf_first = dr.fma(w, p1, (1.0 - w) * bs0.pdf)
@@ -65,8 +66,10 @@ class BlendBSDF(BSDF):
         f_second = w * w1 * bs1.pdf + (1.0 - w) * f0
 
         bs = dr.select(first, bs0, bs1)
-        ok = active & dr.select(first, bs0.pdf > 0, bs1.pdf > 0)
-        bs.pdf = dr.select(ok, dr.select(first, pdf_first, pdf_second), 0.0)
+        pdf = dr.select(first, pdf_first, pdf_second)
+        # (a BSDF of weight 0 can be picked for sample1 = 0: its direction has mixture pdf 0)
+        ok = active & dr.select(first, bs0.pdf > 0, bs1.pdf > 0) & (pdf > 0)
+        bs.pdf = dr.select(ok, pdf, 0.0)
         f = dr.select(first, f_first, f_second)
         weight = dr.select(ok, f / dr.select(ok, bs.pdf, 1.0), 0.0)
         return bs, jt.Spectrum(weight)

@@ -69,11 +69,16 @@ def fresnel_conductor(cos_theta_i, eta, k):
 
     term1 = a2b2 + cos2
     term2 = 2.0 * cos_theta_i * a
-    r_s = (term1 - term2) / (term1 + term2)
+    # 0/0 limits: R_s -> 1 at grazing incidence on η + ik = 1, R_p/R_s -> 1 at normal
+    # incidence on η + ik = 0; rounding can make R_s, R_p slightly negative where they
+    # vanish (η = 1, k = 0)
+    den_s = term1 + term2
+    r_s = dr.select(den_s > 0, (term1 - term2) / dr.select(den_s > 0, den_s, 1.0), 1.0)
     term3 = a2b2 * cos2 + sin4
     term4 = term2 * sin2
-    r_p = r_s * (term3 - term4) / (term3 + term4)
-    return 0.5 * (r_s + r_p)
+    den = term3 + term4
+    r_p = r_s * dr.select(den > 0, (term3 - term4) / dr.select(den > 0, den, 1.0), 1.0)
+    return dr.maximum(0.5 * (r_s + r_p), 0.0)
 
 
 def fresnel_diffuse_reflectance(eta: float) -> float:

@@ -74,9 +74,19 @@ def lookup_ior(props, name: str, default: str | float) -> float:
 def relative_ior(props, default_int: str = "bk7", default_ext: str = "air") -> float:
     """η = int_ior / ext_ior from the ``int_ior``/``ext_ior`` parameters (in float32, as
     Mitsuba stores and divides them)."""
-    int_ior = np.float32(lookup_ior(props, "int_ior", default_int))
-    ext_ior = np.float32(lookup_ior(props, "ext_ior", default_ext))
-    return float(int_ior / ext_ior)
+    iors = {}
+    for name, default in (("int_ior", default_int), ("ext_ior", default_ext)):
+        value = lookup_ior(props, name, default)
+        with np.errstate(over="ignore", under="ignore"):
+            iors[name] = np.float32(value)
+        if not (0 < iors[name] < np.inf):      # (beyond what Mitsuba checks: it divides by 0)
+            props.error(f"'{name}' = {value!r} is {float(iors[name])!r} in single precision")
+    with np.errstate(over="ignore", under="ignore", divide="ignore"):
+        eta = iors["int_ior"] / iors["ext_ior"]
+        usable = 0 < eta * eta < np.inf and 0 < 1 / (eta * eta) < np.inf
+    if not usable:     # η² and 1/η² scale the transmitted radiance
+        props.error(f"int_ior / ext_ior = {float(eta):g}: η² over- or underflows single precision")
+    return float(eta)
 
 
 # -- conductors ---------------------------------------------------------------------------

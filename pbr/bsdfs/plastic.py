@@ -48,7 +48,18 @@ def check_reflectance(props, name: str, texture) -> None:
 def specular_sampling_weight(diffuse, specular) -> float:
     """w_s = mean(specular) / (mean(diffuse) + mean(specular)), specular 1 when not given."""
     s_mean = 1.0 if specular is None else specular.mean()
-    return s_mean / (diffuse.mean() + s_mean)
+    total = diffuse.mean() + s_mean
+    return float(s_mean / total) if total > 0 else 0.5     # (a black BSDF: either lobe)
+
+
+def specular_probability(f_spec, weight: float):
+    """P(specular) = f_s w_s / (f_s w_s + (1 − f_s)(1 − w_s)), f_s the light the coating
+    reflects; f_s itself where both terms vanish (e.g. w_s = 0 under total internal
+    reflection, f_s = 1: the BSDF is black there, but the probability must be finite)."""
+    p_s = f_spec * weight
+    p_d = (1.0 - f_spec) * (1.0 - weight)
+    total = p_s + p_d
+    return dr.select(total > 0, p_s / dr.select(total > 0, total, 1.0), f_spec)
 
 
 @register("bsdf", "plastic")
@@ -64,6 +75,9 @@ class Plastic(BSDF):
         self.nonlinear = props.get_bool("nonlinear", False)
         self.inv_eta_2 = 1.0 / (self.eta * self.eta)
         self.fdr_int = fresnel_diffuse_reflectance(1.0 / self.eta)
+        if not self.fdr_int < 1.0:   # Mitsuba 3.9.1 renders negative radiance there
+            props.error(f"int_ior / ext_ior = {self.eta:g} is outside the internal diffuse reflectance "
+                        f"fit: F_dr(1/η) = {self.fdr_int:.4g} >= 1 (η must be below 3.8469)")
         self.specular_weight = specular_sampling_weight(self.diffuse_reflectance, self.specular_reflectance)
 
     def _diffuse(self, si, f_i, f_o, active):
@@ -77,9 +91,7 @@ class Plastic(BSDF):
         has_d = has_flag(ctx.type_mask, BSDFFlags.DiffuseReflection)
         if has_s != has_d:
             return jt.Float(1.0 if has_s else 0.0)
-        p_s = f_i * self.specular_weight
-        p_d = (1.0 - f_i) * (1.0 - self.specular_weight)
-        return p_s / (p_s + p_d)
+        return specular_probability(f_i, self.specular_weight)
 
     def sample(self, ctx: BSDFContext, si, sample1, sample2, active=True):
         has_s = has_flag(ctx.type_mask, BSDFFlags.DeltaReflection)

@@ -103,6 +103,9 @@ class RoughDielectric(BSDF):
 
         eta = dr.select(selected_r, 1.0, eta_it)
         wo = dr.select(selected_r, reflect_about(si.wi, m), refract_about(si.wi, m, cos_theta_t, eta_ti))
+        # a reflection stays on wi's side, a refraction crosses (violated only where wi·m = 0,
+        # e.g. visible normals for sample2.x = 0, which Mitsuba 3.9.1 weighs as if valid)
+        active &= dr.select(selected_r, wo.z * cos_theta_i > 0, wo.z * cos_theta_i < 0)
         wi_m, wo_m = dr.dot(si.wi, m), dr.dot(wo, m)
         dh_dwo = dr.select(selected_r, dr.rcp(4.0 * wo_m), dr.square(eta) * wo_m / dr.square(wi_m + eta * wo_m))
 

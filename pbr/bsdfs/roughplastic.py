@@ -55,7 +55,7 @@ from .dielectric import optional_texture, scale_by
 from .fresnel import fresnel, reflect_about, refract_about
 from .ior import relative_ior
 from .microfacet import BECKMANN, MIN_ALPHA, GGX, MicrofacetDistribution, check_alpha
-from .plastic import check_reflectance, specular_sampling_weight
+from .plastic import check_reflectance, specular_probability, specular_sampling_weight
 
 TABLE_RES = 64   # cosines at which T(θ) is tabulated
 
@@ -160,9 +160,7 @@ class RoughPlastic(BSDF):
         has_d = has_flag(ctx.type_mask, BSDFFlags.DiffuseReflection)
         if has_s != has_d:
             return jt.Float(1.0 if has_s else 0.0)
-        p_s = (1.0 - t_i) * self.specular_weight
-        p_d = t_i * (1.0 - self.specular_weight)
-        return p_s / (p_s + p_d)
+        return specular_probability(1.0 - t_i, self.specular_weight)
 
     def sample(self, ctx: BSDFContext, si, sample1, sample2, active=True):
         has_s = has_flag(ctx.type_mask, BSDFFlags.GlossyReflection)

@@ -192,8 +192,13 @@ class Sphere(Shape):
         return DirectionSample(p, n_out, d, dist, pdf, dr.zeros(jt.Bool, w), dr.zeros(jt.UInt32, w))
 
     def pdf_direction(self, it, ds, active=True):
-        sin_a = self.radius / dr.norm(self._c() - it.p)
+        # cone or area as sample_direction decides (Mitsuba's sin α < 1 − ε disagrees with
+        # it within RayEpsilon·r inside the surface, by a factor up to ~1e15 there)
+        r = self.radius
+        dc2 = dr.squared_norm(self._c() - it.p)
+        r_adj = r * ((1.0 + RAY_EPSILON) if self.flip_normals else (1.0 - RAY_EPSILON))
+        sin_a = r * dr.rsqrt(dc2)
         cos_a = dr.safe_sqrt(1.0 - sin_a * sin_a)
-        return dr.select(sin_a < dr.one_minus_epsilon(jt.Float),
+        return dr.select(dc2 > r_adj * r_adj,
                          warp.square_to_uniform_cone_pdf(jt.Array3f(0, 0, 1), cos_a),
                          dr.square(ds.dist) / (self.area * dr.abs(dr.dot(ds.d, ds.n))))

@@ -326,3 +326,25 @@ def test_tiny_scene_renders_finite(shape):
 def test_tiny_furnace_is_scale_invariant(shape):
     mean, se = _furnace_mean(1e-6, shape)
     assert abs(mean - 2.0) < 3 * se, (mean, se)
+
+
+@pytest.mark.parametrize("height", [1e-21, 1e-25, 3e-38])
+@pytest.mark.parametrize("face_normals", [True, False])
+def test_sliver_triangles_have_unit_normals(tmp_path, height, face_normals):
+    """A sliver of height h: e1 × e2 = (0, 0, h) squares to below float32's normal range, so
+    normalize() gave inf (h = 1e-25) or a normal of length 0.9997 (h = 1e-21); rays do hit it."""
+    from pbr.ray import Ray
+    path = tmp_path / "sliver.obj"
+    path.write_text(f"v 0 0 1\nv 1 0 1\nv 0.5 {height!r} 1\nf 1 2 3\n")
+    scene = pbr.load_dict({"type": "scene", "s": {"type": "obj", "filename": str(path), "face_normals": face_normals,
+                                                  "emitter": {"type": "area", "radiance": 1.0}}})
+    ray = Ray(jt.Array3f(jt.Float([0.5, 0.25]), jt.Float([0.0, 0.0]), dr.full(jt.Float, 0.5, 2)), jt.Array3f(0, 0, 1),
+              dr.full(jt.Float, 0.9, 2))
+    si = scene.ray_intersect(ray)
+    assert np.asarray(si.is_valid()).all()
+    np.testing.assert_array_equal(np.asarray(si.n).reshape(3, 2), [[0, 0], [0, 0], [1, 1]])
+    sh = np.asarray(si.sh_frame.n).reshape(3, 2)
+    np.testing.assert_allclose(np.linalg.norm(sh, axis=0), 1.0, atol=1e-6)
+    ps = scene.shapes[0].sample_position(jt.Array2f(jt.Float([0.3, 0.7]), jt.Float([0.6, 0.1])))
+    n = np.asarray(ps.n).reshape(3, 2)
+    assert np.isfinite(n).all() and np.allclose(np.linalg.norm(n, axis=0), 1.0, atol=1e-6)

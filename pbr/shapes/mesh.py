@@ -46,6 +46,15 @@ def ray_triangle(o, d, v0, e1, e2):
     return hit, t, u, v
 
 
+def face_normal(e1, e2):
+    """normalize(e1 × e2), scaled by its largest component first: the cross product of a
+    sliver's edges (or a 1e-12-sized triangle's) squares to below float32's normal range,
+    where normalize() would give inf or NaN."""
+    c = dr.cross(e1, e2)
+    big = dr.maximum(dr.maximum(dr.abs(c.x), dr.abs(c.y)), dr.abs(c.z))
+    return dr.normalize(c * dr.rcp(dr.select(big > 0, big, 1.0)))
+
+
 def _interpolate(values, i0, i1, i2, b0, b1, b2, active):
     """b0 values[i0] + b1 values[i1] + b2 values[i2] of a per-vertex jt array."""
     T = type(values)
@@ -165,7 +174,7 @@ class MeshGroup(ShapeGroup):
         e1, e2 = p1 - p0, p2 - p0
         shape = dr.gather(jt.UInt32, self._tri_shape, f, active)
         p = dr.fma(p0, b0, dr.fma(p1, b1, p2 * b2))
-        n = dr.normalize(dr.cross(e1, e2))
+        n = face_normal(e1, e2)
         sh_n = jt.Array3f(n)
         if self.has_normals:
             has_n = active & dr.gather(jt.Bool, self._shape_has_n, shape, active)
@@ -271,11 +280,10 @@ class Mesh(Shape):
                   + dr.gather(jt.Array2f, self._jt_uv, i2, active) * b.y)
         else:
             uv = jt.Array2f(b)
-        n = dr.cross(e0, e1)
+        n = face_normal(e0, e1)
         if self.normals is not None:
             n_interp = _interpolate(self._jt_n, i0, i1, i2, b0, b.x, b.y, active)
-            n = dr.select(dr.squared_norm(n_interp) > 0, n_interp, n)   # zero normals: the face's
-        n = dr.normalize(n)
+            n = dr.select(dr.squared_norm(n_interp) > 0, dr.normalize(n_interp), n)   # zero normals: the face's
         if self.flip_normals:
             n = -n
         return PositionSample(p, n, uv, dr.full(jt.Float, 1.0 / self.area, dr.width(p)))

@@ -46,13 +46,17 @@ def ray_triangle(o, d, v0, e1, e2):
     return hit, t, u, v
 
 
+def unit(v):
+    """normalize(v), scaled by its largest component first: a vector whose squared norm is
+    below float32's normal range (a sliver's e1 × e2, normals that nearly cancel) would
+    otherwise normalize to inf or NaN. Zero stays zero."""
+    big = dr.maximum(dr.maximum(dr.abs(v.x), dr.abs(v.y)), dr.abs(v.z))
+    return dr.normalize(v * dr.rcp(dr.select(big > 0, big, 1.0)))
+
+
 def face_normal(e1, e2):
-    """normalize(e1 × e2), scaled by its largest component first: the cross product of a
-    sliver's edges (or a 1e-12-sized triangle's) squares to below float32's normal range,
-    where normalize() would give inf or NaN."""
-    c = dr.cross(e1, e2)
-    big = dr.maximum(dr.maximum(dr.abs(c.x), dr.abs(c.y)), dr.abs(c.z))
-    return dr.normalize(c * dr.rcp(dr.select(big > 0, big, 1.0)))
+    """The unit normal e1 × e2 / |e1 × e2| of a triangle with edges e1, e2."""
+    return unit(dr.cross(e1, e2))
 
 
 def _interpolate(values, i0, i1, i2, b0, b1, b2, active):
@@ -180,7 +184,7 @@ class MeshGroup(ShapeGroup):
             has_n = active & dr.gather(jt.Bool, self._shape_has_n, shape, active)
             n_interp = _interpolate(self._vtx_n, i0, i1, i2, b0, b1, b2, has_n)
             has_n &= dr.squared_norm(n_interp) > 0
-            sh_n = dr.select(has_n, dr.normalize(n_interp), n)
+            sh_n = dr.select(has_n, unit(n_interp), n)
         uv = jt.Array2f(b1, b2)
         dp_du, dp_dv = jt.Array3f(e1), jt.Array3f(e2)         # barycentric parameterisation
         if self.has_uvs:
@@ -283,7 +287,7 @@ class Mesh(Shape):
         n = face_normal(e0, e1)
         if self.normals is not None:
             n_interp = _interpolate(self._jt_n, i0, i1, i2, b0, b.x, b.y, active)
-            n = dr.select(dr.squared_norm(n_interp) > 0, dr.normalize(n_interp), n)   # zero normals: the face's
+            n = dr.select(dr.squared_norm(n_interp) > 0, unit(n_interp), n)   # zero normals: the face's
         if self.flip_normals:
             n = -n
         return PositionSample(p, n, uv, dr.full(jt.Float, 1.0 / self.area, dr.width(p)))

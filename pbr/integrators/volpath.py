@@ -25,6 +25,12 @@ sampling by the power heuristic. The shadow ray is traced by ratio tracking thro
 media (weight σn / m̄ per null collision) and through null boundaries (weight
 eval_null_transmission: null, mask, thindielectric), so a stencil shape with a null
 BSDF bounding a medium costs nothing. On surfaces without media, volpath is path.
+
+Differences from Mitsuba 3.9.1's loop structure, not its estimator: null collisions are
+iterated in their own loop (``track``) rather than one path-loop iteration each, so Russian
+roulette is not applied at null collisions; the scattering and surface steps are
+``dr.if_stmt`` branches (packets without such lanes skip them); and medium and surface lanes
+share one BVH query per bounce. The initial medium is that of ``scene.sensors[0]``.
 """
 from __future__ import annotations
 

@@ -35,6 +35,7 @@ import drjit as dr
 from .. import jit as jt
 from ..bsdfs.base import BSDFFlags, has_flag
 from ..interaction import INVALID, Interaction, SurfaceInteraction
+from ..media.interaction import MediumInteraction
 from ..phase.base import PhaseFunctionContext
 from ..ray import Ray
 from ..registry import register
@@ -113,10 +114,23 @@ class VolpathMisState:
     medium: object              # jt.UInt32
     eta: object                 # jt.Float
     last_scatter: Interaction
-    last_event_was_null: object
     needs_intersection: object
     specular_chain: object
     valid_ray: object
+    rng: object
+
+
+@dataclass
+class MisTrackState:
+    active: object
+    ray: Ray
+    si: SurfaceInteraction
+    mei: object                 # MediumInteraction, the real collision (where scattered)
+    p_over_f: object
+    p_over_f_nee: object
+    needs_intersection: object
+    scattered: object
+    escaped: object
     rng: object
 
 
@@ -158,7 +172,6 @@ class VolumetricMisPathIntegrator(Integrator):
             medium=dr.full(jt.UInt32, scene.sensor_medium(), n),
             eta=dr.opaque(jt.Float, 1.0, n),       # opaque: see volpath
             last_scatter=Interaction(dr.zeros(jt.Array3f, n), dr.zeros(jt.Array3f, n)),
-            last_event_was_null=dr.zeros(jt.Bool, n),
             needs_intersection=dr.full(jt.Bool, True, n),
             specular_chain=active & jt.Bool(not self.hide_emitters),
             valid_ray=dr.full(jt.Bool, (not self.hide_emitters) and scene.environment is not None, n),
@@ -166,13 +179,13 @@ class VolumetricMisPathIntegrator(Integrator):
 
         def body(ls):
             rng = ls.rng
-            # Russian roulette past rr_depth (not right after a null event): q = min(max w · η², 0.95),
-            # survivors' density ratios ·= q
+            # Russian roulette past rr_depth: q = min(max w · η², 0.95), survivors' ratios ·= q.
+            # (Mitsuba skips it right after a null collision; here null collisions stay inside
+            # ``track``, so every iteration starts after a real event, a surface or the camera.)
             q = dr.minimum(dr.max(W.mis(ls.p_over_f)) * dr.square(ls.eta), 0.95)
-            rr_active = ls.active & ~ls.last_event_was_null & (ls.depth > self.rr_depth)
+            rr_active = ls.active & (ls.depth > self.rr_depth)
             ls.active &= ~((next_1d(rng) >= q) & rr_active)
             ls.p_over_f = W.update(ls.p_over_f, q, 1.0, channel, rr_active)
-            ls.last_event_was_null = dr.zeros(jt.Bool, n)
             ls.active &= ls.depth < self.max_depth
             ls.active &= dr.any(W.mis(ls.p_over_f) != 0)
 
@@ -181,35 +194,19 @@ class VolumetricMisPathIntegrator(Integrator):
             escaped_medium = dr.zeros(jt.Bool, n)
 
             if has_media:
-                # A tentative collision, against the majorant of the sampled channel
+                # Delta tracking to the next real collision or the end of the medium segment
                 is_spectral = active_medium & media.has_spectral_extinction(ls.medium, active_medium)
                 not_spectral = active_medium & ~is_spectral
-                mei = media.sample_interaction(ls.medium, ls.ray, next_1d(rng), channel, active_medium)
-                shorten = active_medium & media.is_homogeneous(ls.medium, active_medium) & mei.is_valid()
-                ls.ray = with_maxt(ls.ray, dr.select(shorten, mei.t, ls.ray.maxt))
+                ls, mei, act_scatter, escaped_medium = self.track(scene, ls, active_medium, is_spectral, channel)
+                active_medium = act_scatter
 
-            # The next surface, for the lanes whose ray is new
-            intersect = ls.active & ls.needs_intersection
+            # The next surface, for the vacuum lanes whose ray is new
+            intersect = active_surface & ls.needs_intersection
             ls.si = replace(select_surface(intersect, scene.ray_intersect(ls.ray, intersect), ls.si), attributes=None)
-            intersect_surface = intersect & ~active_medium
+            intersect_surface = intersect
             ls.needs_intersection &= ~intersect
 
             if has_media:
-                mei.t = dr.select(active_medium & (ls.si.t < mei.t), dr.inf, mei.t)
-                # Free flight: both ratios take the transmittance's pdf over its value
-                tr, free_flight_pdf = media.transmittance_eval_pdf(mei, ls.si, is_spectral)
-                ls.p_over_f = W.update(ls.p_over_f, free_flight_pdf, tr, channel, is_spectral)
-                ls.p_over_f_nee = W.update(ls.p_over_f_nee, free_flight_pdf, tr, channel, is_spectral)
-                escaped_medium = active_medium & ~mei.is_valid()
-                active_medium &= mei.is_valid()
-                is_spectral &= active_medium
-                not_spectral &= active_medium
-
-                # Null collision with probability P_n = mean(σn / m̄), else real scattering
-                null_prob = channel_mean(mei.sigma_n / mei.combined_extinction)
-                act_null = (next_1d(rng) < null_prob) & active_medium
-                act_scatter = ~act_null & active_medium
-                ls.last_event_was_null = act_null
                 ls.depth = dr.select(act_scatter, ls.depth + 1, ls.depth)
                 ls.last_scatter = dr.select(act_scatter, mei.interaction(), ls.last_scatter)
                 sample_emitters = media.use_emitter_sampling(mei.medium, act_scatter)
@@ -218,17 +215,8 @@ class VolumetricMisPathIntegrator(Integrator):
                 ls.specular_chain &= ~act_scatter
                 ls.specular_chain |= act_scatter & ~sample_emitters
 
-                # Null collision: ratios take P_n / σn (NEE: 1 / σn, ratio tracking's weight)
-                m = is_spectral & act_null
-                ls.p_over_f = W.update(ls.p_over_f, null_prob, mei.sigma_n, channel, m)
-                ls.p_over_f_nee = W.update(ls.p_over_f_nee, 1.0, mei.sigma_n, channel, m)
-                m = not_spectral & act_null
-                ls.p_over_f = W.update(ls.p_over_f, mei.sigma_n, mei.sigma_n, channel, m)
-                ls.p_over_f_nee = W.update(ls.p_over_f_nee, 1.0, null_prob, channel, m)
-                ls.ray = Ray(dr.select(act_null, mei.p, ls.ray.o), ls.ray.d, ls.ray.maxt)
-                ls.si.t = dr.select(act_null, ls.si.t - mei.t, ls.si.t)
-
                 # Real scattering: (1 - P_n) / σs (spectral), σt / σs (grey)
+                null_prob = channel_mean(mei.sigma_n / mei.combined_extinction)
                 ls.p_over_f = W.update(ls.p_over_f, 1.0 - null_prob, mei.sigma_s, channel, is_spectral & act_scatter)
                 ls.p_over_f = W.update(ls.p_over_f, mei.sigma_t, mei.sigma_s, channel, not_spectral & act_scatter)
 
@@ -329,6 +317,64 @@ class VolumetricMisPathIntegrator(Integrator):
 
         (ls,) = dr.while_loop((ls,), lambda ls: ls.active, body, label="volpathmis")
         return ls.result, ls.valid_ray
+
+    def track(self, scene, ls, active, is_spectral, channel):
+        """Delta tracking along ls.ray in ls.medium for the lanes of ``active``, as volpath's
+        ``track``, with Mitsuba's ratio updates: free flight p_ff / T on both ratios; a null
+        collision P_n / σn on p_over_f and 1 / σn on p_over_f_nee (grey media: σn / σn and
+        1 / P_n). Stops at a real collision, a surface (or the medium's end), or where the
+        path's weights vanish. -> (ls, mei at the real collision, scattered, escaped). The
+        same estimator as Mitsuba's one-iteration-per-collision loop, which never applies
+        Russian roulette right after a null collision."""
+        n = dr.width(active)
+        W = self.W
+        media = scene.media
+        homogeneous = media.is_homogeneous(ls.medium, active)
+        not_spectral = active & ~is_spectral
+        ts = MisTrackState(active=jt.Bool(active), ray=ls.ray, si=ls.si, mei=MediumInteraction.zeros(n),
+                           p_over_f=ls.p_over_f, p_over_f_nee=ls.p_over_f_nee,
+                           needs_intersection=ls.needs_intersection, scattered=dr.zeros(jt.Bool, n),
+                           escaped=dr.zeros(jt.Bool, n), rng=ls.rng)
+
+        def body(ts):
+            # A tentative collision; in a homogeneous medium surfaces beyond it do not matter
+            mei = media.sample_interaction(ls.medium, ts.ray, next_1d(ts.rng), channel, ts.active)
+            shorten = ts.active & homogeneous & mei.is_valid()
+            ts.ray = with_maxt(ts.ray, dr.select(shorten, mei.t, ts.ray.maxt))
+            intersect = ts.active & ts.needs_intersection
+            ts.si = replace(select_surface(intersect, scene.ray_intersect(ts.ray, intersect), ts.si), attributes=None)
+            ts.needs_intersection &= ~intersect
+
+            # A surface before the collision ends the segment; free flight: both ratios ·= p_ff / T
+            mei.t = dr.select(ts.active & (ts.si.t < mei.t), dr.inf, mei.t)
+            spectral = is_spectral & ts.active
+            tr, free_flight_pdf = media.transmittance_eval_pdf(mei, ts.si, spectral)
+            ts.p_over_f = W.update(ts.p_over_f, free_flight_pdf, tr, channel, spectral)
+            ts.p_over_f_nee = W.update(ts.p_over_f_nee, free_flight_pdf, tr, channel, spectral)
+            ts.escaped |= ts.active & ~mei.is_valid()
+            inside = ts.active & mei.is_valid()
+
+            # Null with probability P_n = mean(σn / m̄): ratio tracking's weights, go on from there
+            null_prob = channel_mean(mei.sigma_n / mei.combined_extinction)
+            null = inside & (next_1d(ts.rng) < null_prob)
+            real = inside & ~null
+            m = is_spectral & null
+            ts.p_over_f = W.update(ts.p_over_f, null_prob, mei.sigma_n, channel, m)
+            ts.p_over_f_nee = W.update(ts.p_over_f_nee, 1.0, mei.sigma_n, channel, m)
+            m = not_spectral & null
+            ts.p_over_f = W.update(ts.p_over_f, mei.sigma_n, mei.sigma_n, channel, m)
+            ts.p_over_f_nee = W.update(ts.p_over_f_nee, 1.0, null_prob, channel, m)
+            ts.ray = Ray(dr.select(null, mei.p, ts.ray.o), ts.ray.d, ts.ray.maxt)
+            ts.si.t = dr.select(null, ts.si.t - mei.t, ts.si.t)
+            ts.mei = dr.select(real, mei, ts.mei)
+            ts.scattered |= real
+            ts.active = null & dr.any(W.mis(ts.p_over_f) != 0)
+            return (ts,)
+
+        (ts,) = dr.while_loop((ts,), lambda ts: ts.active, body, label="volpathmis_track")
+        ls.ray, ls.si, ls.p_over_f, ls.p_over_f_nee = ts.ray, ts.si, ts.p_over_f, ts.p_over_f_nee
+        ls.needs_intersection, ls.rng = ts.needs_intersection, ts.rng
+        return ls, ts.mei, ts.scattered, ts.escaped
 
     def sample_emitter(self, scene, rng, it, si, medium, p_over_f, channel, active):
         """(p_over_f_nee, p_over_f_uni, Le, DirectionSample) of one emitter sample from ``it``:

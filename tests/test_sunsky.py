@@ -285,6 +285,26 @@ def test_sunsky_sample_direction_matches_mitsuba(case):
     assert_close("pdf round trip", arr(pe.pdf_direction(interaction(p), ds))[keep], arr(ds.pdf)[keep], 1e-4)
 
 
+@pytest.mark.parametrize("case", ["plain", "complex_sun", "rotated", "sun_only"])
+def test_sunsky_sample_ray_matches_mitsuba(case):
+    """Light tracing's first segment: origin on the bounding sphere's disk, direction, weight."""
+    params = {"type": "sunsky", **CASES[case]}
+    pe, me = pbr_sunsky(params), MitsubaSunsky(params)
+    rng = np.random.default_rng(4)
+    u2, u3 = rng.random((500, 2)).astype(np.float32), rng.random((500, 2)).astype(np.float32)
+    ray, w = pe.sample_ray(jt.Float(0.5), jt.Array2f(*u2.T), jt.Array2f(*u3.T))
+    with scalar_mitsuba():
+        o, d, mw = [], [], []
+        for a, b in zip(u2, u3):
+            r, weight = me.emitter.sample_ray(0.0, 0.5, mi.Point2f(*map(float, a)), mi.Point2f(*map(float, b)))
+            o.append(np.array(r.o)), d.append(np.array(r.d)), mw.append(np.array(weight))
+    o, d, mw = map(np.array, (o, d, mw))
+    assert_close("ray.o", arr(ray.o).T, o, 0.0, 1e-4 * pe.bsphere[1])
+    assert_close("ray.d", arr(ray.d).T, d, 0.0, 1e-4)
+    keep = np.abs(rim_distance(pe, -d)) > 1e-6
+    assert_close("weight", arr(w).T[keep], mw[keep], rtol(pe, -d, 1e-4)[keep], 1e-6)
+
+
 def test_sun_below_the_horizon_is_black():
     with pytest.warns(UserWarning, match="below the horizon"):
         pe = pbr_sunsky({"type": "sunsky", "sun_direction": [0.3, 0.2, -0.1]})

@@ -48,7 +48,7 @@ from .. import jit as jt
 from .. import warp
 from ..frame import Frame
 from ..interaction import DirectionSample
-from ..ray import RAY_EPSILON
+from ..ray import RAY_EPSILON, Ray
 from ..registry import register
 from . import sunsky_model as model
 from .base import Emitter, EmitterFlags
@@ -280,6 +280,32 @@ class SunskyEmitter(Emitter):
         weight = self._radiance(local, hit_sun, active) / pdf
         weight = dr.select(dr.isfinite(weight), weight, 0.0)
         return ds, jt.Spectrum(weight)
+
+    def sample_ray(self, sample1, sample2, sample3, active=True):
+        """A ray into the scene (Mitsuba's sunsky sample_ray): its direction −d, d sampled as in
+        sample_direction (sample3), its origin on the disk of radius r through the bounding
+        sphere's centre, perpendicular to d, pushed back by r along d (sample2); weight
+        L / (p(d) · 1/(π r²))."""
+        active = active & (self.sun_theta <= 0.5 * math.pi)
+        w = self.sky_weight
+        offset = warp.square_to_uniform_disk_concentric(sample2)
+        pick_sky = sample3.x < w
+        sky_dir = self.mixture.sample(jt.Array2f(sample3.x / w if w > 0 else sample3.x, sample3.y), self.sun_phi)
+        sun_dir = self._sample_sun(jt.Array2f((sample3.x - w) / (1.0 - w) if w < 1 else sample3.x, sample3.y))
+        local = dr.select(pick_sky, sky_dir, sun_dir)
+        active = active & (local.z >= 0.0)
+        d_world = self._apply(self.to_world, -local)
+        hit_sun = ~pick_sky | self._hit_sun(local)
+        sky_pdf, sun_pdf = self._pdfs(local, hit_sun, active)
+        center, radius = self.bsphere
+        pdf = dr.lerp(sun_pdf, sky_pdf, w) * (1.0 / (math.pi * radius * radius))
+        active = active & (pdf > 0.0)
+        weight = self._radiance(local, hit_sun, active) / pdf
+        weight = dr.select(dr.isfinite(weight), weight, 0.0)
+        perpendicular = Frame.from_normal(d_world).to_world(jt.Array3f(offset.x, offset.y, 0.0))
+        origin = jt.Array3f(*(float(c) for c in center)) + (perpendicular - d_world) * float(radius)
+        n = dr.width(weight)
+        return Ray(origin, d_world, dr.full(jt.Float, dr.largest(jt.Float), n)), jt.Spectrum(weight)
 
     def pdf_direction(self, it, ds, active=True):
         active = active & (self.sun_theta <= 0.5 * math.pi)

@@ -32,6 +32,7 @@ from .permute import sample_tea_32
 
 _U32 = 0xFFFFFFFF
 
+
 def dimension_seed(seed, dimension):
     """The permutation seed of ``dimension`` for pixel seed ``seed`` (stratified, ldsampler):
     tea(seed, d)₀, a 4-round TEA hash.

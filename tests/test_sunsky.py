@@ -412,6 +412,7 @@ BAD = [
     ({"month": 2, "day": 30, "year": 2023}, r"'day' must be in 1…28 for month 2 of 2023, got 30"),
     ({"day": 0}, r"'day' must be in 1…31 for month 7 of 2010, got 0"),
     ({"to_world": np.diag([2.0, 2.0, 2.0, 1.0])}, r"to_world of a sunsky must be a rotation"),
+    ({"albedo": {"type": "checkerboard"}}, r"'albedo' must not vary spatially"),
 ]
 
 
@@ -435,6 +436,7 @@ def test_mitsuba_refuses_what_pbr_refuses_and_accepts_bad_dates():
     which pbr refuses (a documented difference)."""
     with scalar_mitsuba():
         for extra in ({"turbidity": 0.5}, {"albedo": 1.5}, {"sun_scale": -1.0}, {"sun_aperture": 0.0},
+                      {"albedo": {"type": "checkerboard"}},
                       {"sun_direction": [0.0, 0.0, 1.0], "hour": 12.0}):
             with pytest.raises(RuntimeError):
                 mi.load_dict({"type": "sunsky", **extra})

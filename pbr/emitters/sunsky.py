@@ -31,6 +31,7 @@ Sampling (as Mitsuba): with probability w_sky = Y_sky / (Y_sky + Y_sun) (the lum
 the tabulated sky and sun irradiance at the sun's elevation, times the scales) a sky mixture
 (pbr.emitters.sunsky_sampling), otherwise the sun's cone uniformly; the density is
 w_sky p_sky + (1 − w_sky) p_sun. Directions below the horizon carry no radiance and pdf 0.
+``sample_ray`` (light tracing) starts those directions on the bounding sphere's disk.
 
 pbr refuses a zero ``sun_direction``, dates that do not exist (month outside 1…12, day
 outside the month) and non-rotation ``to_world``: Mitsuba computes NaN or wrong directions.

@@ -149,7 +149,9 @@ class VolumetricPathIntegrator(Integrator):
             throughput=dr.full(jt.Spectrum, 1.0, n), result=dr.zeros(jt.Spectrum, n),
             si=empty_surface_interaction(scene, n),
             medium=dr.full(jt.UInt32, scene.sensor_medium(), n),
-            eta=dr.opaque(jt.Float, 1.0, n),       # opaque: a literal 1 that only ever meets η = 1 confuses the loop
+            # opaque: a literal 1 times a literal η = 1 (null BSDFs) folds back to the literal, which
+            # Dr.Jit 1.5's loop recording then takes for a constant and rejects on re-recording
+            eta=dr.opaque(jt.Float, 1.0, n),
             last_scatter=Interaction(dr.zeros(jt.Array3f, n), dr.zeros(jt.Array3f, n)),
             last_pdf=dr.full(jt.Float, 1.0, n),
             needs_intersection=dr.full(jt.Bool, True, n),

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 import pbr
+import pbr.sensors
 from pbr import jit as jt
 from pbr.compare import compare
 from pbr.errors import SceneError
@@ -72,6 +73,36 @@ def test_rays_match_mitsuba(mitsuba, children):
     np.testing.assert_allclose(np.array(ray.d), np.array(mray.d), atol=2e-6)
     np.testing.assert_allclose(np.array(ray.maxt), np.broadcast_to(np.array(mray.maxt), (n,)), rtol=2e-6)
     np.testing.assert_allclose(np.broadcast_to(np.array(w)[0], (n,)), np.broadcast_to(np.array(mw)[0], (n,)))
+
+
+@pytest.mark.skipif("sample_direction" not in vars(pbr.sensors.PerspectiveCamera),
+                    reason="needs PerspectiveCamera.sample_direction (the particle tracer's sensor interface)")
+def test_sample_direction_matches_mitsuba(mitsuba):
+    """Light tracing's connection to the batch: Mitsuba's reservoir choice among the children
+    that see the point (same sample reuse), the film position shifted to the child's
+    columns, pdf / (v/N) and weight · v/N (v children see the point, here 0 to 3)."""
+    from pbr.interaction import Interaction
+    d = {"type": "batch", "film": {"type": "hdrfilm", "width": 96, "height": 48}}
+    for i, (fov, origin) in enumerate([(60, [0, 1, 5]), (50, [0.5, 1, 4.5]), (40, [4, 1, 0])]):
+        d[f"s{i}"] = {"type": "perspective", "fov": fov, "to_world": Transform.lookat(origin, [0, 0, 0], [0, 1, 0])}
+    ours = pbr.load_dict({"type": "scene", "sensor": d}).sensors[0]
+    theirs = mitsuba.load_dict(for_mitsuba(d))
+    n = 4000
+    rng = np.random.default_rng(0)
+    p = (rng.random((3, n)) * 8 - 4).astype(np.float32)
+    u = rng.random((2, n)).astype(np.float32)
+    it = mi.Interaction3f()
+    it.p, it.n, it.t = mi.Point3f(p), mi.Normal3f(0, 1, 0), mi.Float(np.ones(n, np.float32))
+    mds, mw = theirs.sample_direction(it, mi.Point2f(u))
+    zero = np.zeros(n, np.float32)
+    ds, w = ours.sample_direction(Interaction(jt.Array3f(*p), jt.Array3f(zero, zero + 1, zero)), jt.Array2f(*u))
+    pdf = np.array(mds.pdf)
+    assert set(np.unique(pdf)) == {0.0, 1.0, 1.5, 3.0}      # every count of children seeing p
+    np.testing.assert_array_equal(np.array(ds.pdf), pdf)
+    seen = pdf > 0
+    np.testing.assert_allclose(np.array(ds.uv)[:, seen], np.array(mds.uv)[:, seen], atol=5e-5)
+    np.testing.assert_allclose(np.array(ds.p)[:, seen], np.array(mds.p)[:, seen], atol=1e-6)
+    np.testing.assert_allclose(np.array(w)[:, seen], np.array(mw)[:, seen], rtol=2e-5)
 
 
 def test_children_are_resized():

@@ -21,8 +21,16 @@ A film sample s ∈ [0, 1]² (relative to the batch's crop window) goes to child
 i = min(⌊N s.x⌋, N - 1) as (N s.x - ⌊N s.x⌋, s.y). ⌊·⌋ truncates towards zero, as
 Mitsuba's UInt32 conversion: a border sample left of the film (-1 < N s.x < 0) stays
 with child 0 at a negative x, one right of it with child N - 1 at N s.x - N.
+
+For light tracing, ``sample_direction`` is Mitsuba's: one of the children that see the
+point, chosen by reservoir sampling. The particle tracer samples environment emitters seen
+directly by direction from the sensor's to_world origin, as Mitsuba's does; for a batch that
+is the batch's own to_world (identity), not a child's position, so those contributions are
+off unless the children sit there (Mitsuba 3.9.1 has the same bias: +1 to 4 % on a sky).
 """
 from __future__ import annotations
+
+from dataclasses import fields, replace
 
 import drjit as dr
 
@@ -101,6 +109,38 @@ class BatchSensor(Sensor):
                       dr.select(mine, r.maxt, ray.maxt))
             weight = dr.select(mine, w, weight)
         return ray, weight
+
+    def sample_direction(self, it, sample=None, active=True):
+        """Mitsuba's BatchSensor::sample_direction (without gradients): every child is asked
+        in turn (with the sample's x reused), and one of the v children that see ``it``
+        (pdf ≠ 0) is kept by reservoir sampling, each with probability 1/v; its film
+        position is shifted to the child's columns. The pdf is divided and the weight
+        multiplied by v/N: each child's importance is normalised to its own film, and the
+        particles of a render cover all N of them."""
+        n = len(self.sensors)
+        sx, sy = sample.x, sample.y
+        width = dr.width(it.p)
+        valid = dr.zeros(jt.UInt32, width)
+        active = jt.Bool(active) | dr.zeros(jt.Bool, width)
+        result = weight = None
+        for i, s in enumerate(self.sensors):
+            ds, w = s.sample_direction(it, jt.Array2f(sx, sy), active)
+            ds = replace(ds, uv=jt.Array2f(ds.uv.x + float(i * s.film.size[0]), ds.uv.y))
+            mine = active & (ds.pdf != 0)
+            valid += dr.select(mine, 1, 0)
+            x = sx * jt.Float(valid)
+            whole = jt.UInt32(x)
+            accept = mine & (whole == valid - 1)
+            sx = dr.select(mine, x - jt.Float(whole), sx)
+            if result is None:
+                result = replace(ds, **{f.name: dr.zeros(type(getattr(ds, f.name)), width)
+                                        for f in fields(ds)})
+                weight = dr.zeros(jt.Spectrum, width)
+            result = replace(result, **{f.name: dr.select(accept, getattr(ds, f.name), getattr(result, f.name))
+                                        for f in fields(ds)})
+            weight = dr.select(accept, w, weight)
+        share = jt.Float(dr.select(valid > 0, valid, 1)) / float(n)
+        return replace(result, pdf=result.pdf / share), weight * share
 
     def __repr__(self):
         children = ", ".join(type(s).__name__ for s in self.sensors)

@@ -22,7 +22,8 @@ array, without the round trip), clamped at 0 where float rounding makes m2 - m1^
      "analytic": {"rgb": [r, g, b],        every pixel's exact expected value
                   "derivation": "..."},
      "zero_region": [x0, y0, x1, y1],     pixels (half-open box) that must be exactly 0
-     "nonzero_region": [x0, y0, x1, y1]}  pixels that must all be > 0
+     "nonzero_region": [x0, y0, x1, y1],  pixels that must all be > 0
+     "variant": "scalar_rgb"}             Mitsuba's variant, where llvm_ad_rgb cannot (VARIANTS)
 
 Rendering never touches pbr's own renderer; this module imports Mitsuba only to generate.
 """
@@ -46,6 +47,9 @@ from . import color
 
 REFERENCE_SCENES = Path(__file__).resolve().parent.parent / "reference_scenes"
 VARIANT = "llvm_ad_rgb"
+#: variants a scene's settings may ask for instead: scalar_rgb where Mitsuba's llvm_ad_rgb plugin
+#: aborts (its sunsky, in LLVM: "Cannot select: fmaximum")
+VARIANTS = (VARIANT, "scalar_rgb")
 MIN_SPP = 16384                 # fewest samples per pixel a committed reference may have
 PASS_SAMPLES = 1 << 24          # camera samples per render pass: bounds Mitsuba's wavefront memory
 
@@ -96,6 +100,7 @@ class Settings:
     analytic: Analytic | None = None
     zero_region: Region | None = None
     nonzero_region: Region | None = None
+    variant: str = VARIANT
 
 
 def scene_names(root: Path = REFERENCE_SCENES) -> list[str]:
@@ -128,7 +133,7 @@ def load_settings(scene_dir: Path | str) -> Settings:
         raise ReferenceError(f"{path}: invalid JSON: {e}") from None
     if not isinstance(raw, dict):
         raise ReferenceError(f"{path}: expected a JSON object, got {type(raw).__name__}")
-    known = {"spp", "test_spp", "description", "analytic", "zero_region", "nonzero_region"}   # test_spp: tests/test_reference_scenes.py
+    known = {"spp", "test_spp", "description", "analytic", "zero_region", "nonzero_region", "variant"}   # test_spp: tests/test_reference_scenes.py
     unknown = set(raw) - known
     if unknown:
         raise ReferenceError(f"{path}: unknown key(s) {sorted(unknown)}; known: {sorted(known)}")
@@ -137,9 +142,12 @@ def load_settings(scene_dir: Path | str) -> Settings:
     if not isinstance(spp, int) or isinstance(spp, bool) or spp < 1:
         raise ReferenceError(f"{path}: 'spp' must be a positive integer, got {spp!r}")
     description = raw.get("description", "")
+    variant = raw.get("variant", VARIANT)
+    if variant not in VARIANTS:
+        raise ReferenceError(f"{path}: 'variant' must be one of {list(VARIANTS)}, got {variant!r}")
     if not isinstance(description, str):
         raise ReferenceError(f"{path}: 'description' must be a string, got {description!r}")
-    return Settings(spp=spp, description=description,
+    return Settings(spp=spp, description=description, variant=variant,
                     analytic=_parse_analytic(path, raw.get("analytic")),
                     zero_region=_parse_region(path, "zero_region", raw.get("zero_region")),
                     nonzero_region=_parse_region(path, "nonzero_region", raw.get("nonzero_region")))
@@ -232,6 +240,19 @@ def pass_spp(spp: int, pixels: int, pass_samples: int | None = None) -> int:
     return d
 
 
+def adjoint_as_path(scene_xml: Path) -> dict:
+    """max_depth, rr_depth and hide_emitters of the scene's (adjoint) integrator, for the path
+    tracer that renders its reference."""
+    kinds = {"max_depth": int, "rr_depth": int, "hide_emitters": lambda v: v.strip().lower() == "true"}
+    params = {}
+    for elem in ET.parse(scene_xml).getroot().iter("integrator"):
+        for child in elem:
+            name = child.get("name")
+            if name in kinds:
+                params[name] = kinds[name](child.get("value"))
+    return params
+
+
 def has_reference(scene_dir: Path | str) -> bool:
     """Whether all three reference files exist."""
     return all((Path(scene_dir) / f).is_file() for f in (MEAN_FILE, VAR_FILE, META_FILE))
@@ -259,9 +280,12 @@ def generate(scene_dir: Path | str, spp: int | None = None, seed: int = 0, force
         return read_meta(scene_dir)
     log = log or (lambda message: None)
 
-    mi = _mitsuba()
+    mi = _mitsuba(settings.variant)
     scene = mi.load_file(str(scene_xml))
     nested = scene.integrator()
+    if isinstance(nested, mi.AdjointIntegrator):
+        # moment wraps sampling integrators only; path has the particle tracer's expectation
+        nested = mi.load_dict({"type": "path", **adjoint_as_path(scene_xml)})
     moment = mi.load_dict({"type": "moment", _NESTED: nested})
     film = scene.sensors()[0].film()
     width, height = (int(v) for v in film.size())
@@ -291,7 +315,7 @@ def generate(scene_dir: Path | str, spp: int | None = None, seed: int = 0, force
 
     meta = {
         "mitsuba_version": mi.__version__,
-        "variant": VARIANT,
+        "variant": settings.variant,
         "integrator": f"moment({_one_line(str(nested))})",
         "spp": spp,
         "pass_spp": per_pass,
@@ -311,9 +335,9 @@ def generate(scene_dir: Path | str, spp: int | None = None, seed: int = 0, force
     return meta
 
 
-def _mitsuba():
+def _mitsuba(variant: str = VARIANT):
     import mitsuba as mi  # pbr's package init has already chosen a working libLLVM
-    mi.set_variant(VARIANT)
+    mi.set_variant(variant)
     return mi
 
 

@@ -23,7 +23,14 @@ def mi():
 
 
 def _film_size(mi, name: str) -> tuple[int, int]:
-    film = mi.load_file(str(ref.scene_dir(name) / ref.SCENE_FILE)).sensors()[0].film()
+    """The film's size as Mitsuba reads the scene, in the variant its reference was made with
+    (settings.json "variant": Mitsuba's llvm_ad_rgb sunsky aborts in LLVM)."""
+    previous = mi.variant()
+    mi.set_variant(ref.load_settings(ref.scene_dir(name)).variant)
+    try:
+        film = mi.load_file(str(ref.scene_dir(name) / ref.SCENE_FILE)).sensors()[0].film()
+    finally:
+        mi.set_variant(previous)
     width, height = (int(v) for v in film.size())
     return width, height
 
@@ -42,7 +49,7 @@ def test_reference_files_and_meta(name, mi):
     assert meta["spp"] >= ref.MIN_SPP
     assert meta["spp"] == settings.spp, "rendered with other spp than settings.json asks"
     assert meta["mitsuba_version"] == mi.__version__
-    assert meta["variant"] == ref.VARIANT
+    assert meta["variant"] == settings.variant
     assert meta["input_sha256"] == ref.input_digest(d), \
         f"{name}: scene changed since its reference was rendered; re-run `pbr reference --scene {name} --force`"
     for key in ("seed", "seconds", "width", "height", "date", "integrator"):

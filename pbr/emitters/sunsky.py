@@ -159,7 +159,8 @@ class SunskyEmitter(Emitter):
         solid_angle = float(f32(2 * math.pi) * (f32(1) - np.cos(f32(model.SUN_HALF_APERTURE))))
         self.sun_factor = float(self.sun_scale * ratio * model.SPEC_TO_RGB_SUN_CONV * model.CIE_Y_NORMALIZATION)
         self.sun_radiance = model.spectrum_to_rgb_unnormalised(sun_irr) / solid_angle
-        self.sun_table = model.take_interp(tables["sun_rad"], f32(self.turbidity) - f32(1))
+        # complex_sun's polynomial coefficients at this turbidity, (45, 3, 4, 6) flattened
+        self.sun_table = jt.Float(model.take_interp(tables["sun_rad"], f32(self.turbidity) - f32(1)).reshape(-1))
         self.bsphere = (np.zeros(3), 1.0)   # Mitsuba's default until set_scene
 
     # ------------------------------------------------------------------ parameters

@@ -164,13 +164,13 @@ def sun_cos_psi(gamma, half_aperture: float):
 
 def eval_complex_sun(sun_table, cos_theta, gamma, half_aperture: float, active):
     """The fitted sun radiance with limb darkening, per channel (Mitsuba's RGB eval_sun):
-    Σ_{k,j} x^k cos^j ψ · table[segment, c, k, j], x = elevation − (π/2)(segment/45)³."""
+    Σ_{k,j} x^k cos^j ψ · table[segment, c, k, j], x = elevation − (π/2)(segment/45)³;
+    ``sun_table``: the (45, 3, 4, 6) table at the turbidity, flattened into a jt.Float."""
     elevation = 0.5 * math.pi - dr.acos(cos_theta)
     pos = jt.UInt32(dr.floor(dr.cbrt(2.0 * elevation / math.pi) * SUN_SEGMENTS))
     pos = dr.minimum(pos, SUN_SEGMENTS - 1)
     x = elevation - 0.5 * math.pi * dr.power(jt.Float(pos) / SUN_SEGMENTS, 3.0)
     cos_psi = sun_cos_psi(gamma, half_aperture)
-    flat = jt.Float(sun_table.reshape(-1))                    # (45, 3, 4, 6)
     base = pos * (3 * SUN_CONTROL_POINTS * SUN_LD_PARAMS)
     out = []
     for c in range(3):
@@ -180,7 +180,7 @@ def eval_complex_sun(sun_table, cos_theta, gamma, half_aperture: float, active):
             psi_j = jt.Float(1.0)
             for j in range(SUN_LD_PARAMS):
                 idx = base + (c * SUN_CONTROL_POINTS + k) * SUN_LD_PARAMS + j
-                acc += x_k * psi_j * dr.gather(jt.Float, flat, idx, active)
+                acc += x_k * psi_j * dr.gather(jt.Float, sun_table, idx, active)
                 psi_j = psi_j * cos_psi
             x_k = x_k * x
         out.append(dr.select(active, acc, 0.0))

@@ -67,6 +67,9 @@ def test_matches_mitsuba(name, accel):
         pytest.skip(f"Embree unavailable: {embree.available()[1]}")
     scene = pbr.load_file(str(REFERENCE_SCENES / name / "scene.xml"), accel=accel)
     assert scene.accel.kind == accel
+    if getattr(scene.integrator, "is_adjoint", False):
+        pytest.skip("a particle tracer's pixel variance is not its path reference's (Mitsuba's own "
+                    "ptracer passes 46 % of this Z-test): judged by tests/test_ptracer.py")
     spp = spp_for(name)
     pixel_var = None
     if scene.sensors[0].film.rfilter.has_negative_lobes:     # Mitsuba's Z-test is invalid

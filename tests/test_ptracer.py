@@ -1,0 +1,202 @@
+"""ptracer: the sensor and emitter sampling it uses against Mitsuba's, and its images against
+the path tracer's references (block means) and against path on a caustic (error at equal time)."""
+import time
+
+import drjit as dr
+import mitsuba as mi
+import numpy as np
+import pytest
+from scipy import stats
+
+import pbr
+from pbr import jit as jt
+from pbr.compare import BLOCK_ALPHA, sidak
+from pbr.image import read_exr
+from pbr.interaction import Interaction
+from pbr.reference import REFERENCE_SCENES
+from pbr.renderer import render
+from pbr.scene import load_dict
+
+mi.set_variant("llvm_ad_rgb")
+T = mi.ScalarTransform4f
+RGB = {"type": "rgb", "value": [1.0, 2.0, 3.0]}
+
+
+def full(a, n):
+    a = np.array(a)
+    return np.broadcast_to(a, a.shape[:-1] + (n,)) if a.ndim else np.full(n, a)
+
+
+# ------------------------------------------------------------------ sensor importance
+
+@pytest.mark.parametrize("extra", [{}, {"principal_point_offset_x": 0.1, "principal_point_offset_y": -0.05}])
+def test_perspective_sample_direction_matches_mitsuba(extra):
+    """Points all around a cropped perspective camera: the same pdf (1 on the film, 0 off it
+    and outside the clip range), film uv, direction, distance and importance W/d²."""
+    d = {"type": "perspective", "fov": 50, "near_clip": 0.5, "far_clip": 30, **extra,
+         "to_world": T().look_at([3, -2, 7.5], [-1, 4, 0.5], [0.3, 0.2, 1]),
+         "film": {"type": "hdrfilm", "width": 64, "height": 48, "crop_width": 30, "crop_height": 20,
+                  "crop_offset_x": 10, "crop_offset_y": 5}}
+    theirs, ours = mi.load_dict(d), pbr.load_dict(d)
+    p = np.random.default_rng(1).uniform(-12, 12, (3, 40000))
+    it = mi.Interaction3f()
+    it.p = mi.Point3f(p)
+    ds, w = theirs.sample_direction(it, mi.Point2f(0.5, 0.5))
+    ods, ow = ours.sample_direction(Interaction(jt.Array3f(p), dr.zeros(jt.Array3f, p.shape[1])))
+    on = np.array(ds.pdf) > 0
+    assert 300 < on.sum() < 0.5 * on.size                  # on the film, and off it
+    np.testing.assert_array_equal(ods.pdf.numpy() > 0, on)
+    np.testing.assert_allclose(ods.uv.numpy()[:, on], np.array(ds.uv)[:, on], atol=3e-5)
+    np.testing.assert_allclose(ods.d.numpy()[:, on], np.array(ds.d)[:, on], atol=1e-6)
+    np.testing.assert_allclose(ods.dist.numpy()[on], np.array(ds.dist)[on], rtol=1e-6)
+    np.testing.assert_allclose(full(ods.p.numpy(), on.size)[:, on], full(ds.p, on.size)[:, on], atol=1e-6)
+    ref_w = np.array(w)[:, on]
+    np.testing.assert_allclose(ow.numpy()[:, on], ref_w, rtol=1e-5, atol=1e-6 * ref_w.max())
+    assert (ref_w > 0).any() and np.all(ow.numpy()[:, ~on] == 0)
+
+
+# ------------------------------------------------------------------ emitter rays
+
+EMITTERS = {
+    "point": ({"type": "point", "position": [1, 2, 3], "intensity": RGB}, True),
+    "spot": ({"type": "spot", "to_world": T().look_at([1, 2, 3], [0, 0, 0], [0, 0, 1]),
+              "cutoff_angle": 30, "beam_width": 20, "intensity": RGB}, True),
+    "directional": ({"type": "directional", "direction": [0.3, -0.5, -1], "irradiance": RGB}, True),
+    "directional_to_world": ({"type": "directional", "irradiance": RGB,
+                              "to_world": T().look_at([0, 0, 0], [1, -1, -2], [0, 1, 0])}, True),
+    # The bounding sphere of the scene differs in float32 rounding (~1e-4 relative)
+    "constant": ({"type": "constant", "radiance": RGB}, False),
+    "area_sphere": ({"type": "sphere", "center": [0.3, 0.1, -0.5], "radius": 0.6,
+                     "emitter": {"type": "area", "radiance": RGB}}, True),
+    "area_disk": ({"type": "disk", "flip_normals": True, "emitter": {"type": "area", "radiance": RGB},
+                   "to_world": T().translate([0.5, 0, 1]) @ T().rotate([1, 1, 0], 50) @ T().scale(0.5)}, True),
+}
+
+
+@pytest.mark.parametrize("name", EMITTERS)
+def test_emitter_sample_ray_matches_mitsuba(name):
+    """Emitter.sample_ray: the same origin, direction and weight as Mitsuba's for the same samples."""
+    obj, exact = EMITTERS[name]
+    scene = {"type": "scene", "obj": obj, "box": {"type": "cube", "to_world": T().scale(2)}}
+    mi_scene = mi.load_dict(scene)      # kept alive: its emitters die with it
+    theirs, ours = mi_scene.emitters()[0], pbr.load_dict(scene).emitters[0]
+    r = np.random.default_rng(3)
+    n = 2000
+    s1, s2, s3 = r.uniform(size=n), r.uniform(size=(2, n)), r.uniform(size=(2, n))
+    ray, w = theirs.sample_ray(0.0, mi.Float(s1), mi.Point2f(s2), mi.Point2f(s3))
+    oray, ow = ours.sample_ray(jt.Float(s1), jt.Array2f(s2), jt.Array2f(s3))
+    tol = dict(rtol=1e-5, atol=2e-6) if exact else dict(rtol=1e-3, atol=1e-3)
+    np.testing.assert_allclose(full(oray.o.numpy(), n), full(ray.o, n), **tol)
+    np.testing.assert_allclose(full(oray.d.numpy(), n), full(ray.d, n), atol=2e-6)
+    np.testing.assert_allclose(full(ow.numpy(), n), full(w, n), **tol)
+
+
+def test_area_rectangle_sample_ray_weight():
+    """A rectangle (a two-triangle mesh, whose points pbr and Mitsuba pick by different
+    uses of the sample): the same directions and weights L·π·area; origins on the rectangle."""
+    obj = {"type": "rectangle", "emitter": {"type": "area", "radiance": RGB},
+           "to_world": T().translate([0.5, 0, 1]) @ T().rotate([1, 0, 0], 30) @ T().scale([0.7, 0.4, 1])}
+    mi_scene = mi.load_dict({"type": "scene", "o": obj})
+    theirs, ours = mi_scene.emitters()[0], pbr.load_dict({"type": "scene", "o": obj}).emitters[0]
+    r = np.random.default_rng(5)
+    n = 1000
+    s1, s2, s3 = r.uniform(size=n), r.uniform(size=(2, n)), r.uniform(size=(2, n))
+    ray, w = theirs.sample_ray(0.0, mi.Float(s1), mi.Point2f(s2), mi.Point2f(s3))
+    oray, ow = ours.sample_ray(jt.Float(s1), jt.Array2f(s2), jt.Array2f(s3))
+    np.testing.assert_allclose(full(oray.d.numpy(), n), full(ray.d, n), atol=2e-6)
+    np.testing.assert_allclose(full(ow.numpy(), n), full(w, n), rtol=1e-5)
+    np.testing.assert_allclose(full(ow.numpy(), n)[:, 0], np.pi * 4 * 0.7 * 0.4 * np.array([1, 2, 3]), rtol=1e-5)
+    local = np.linalg.inv(np.array(obj["to_world"].matrix)) @ np.vstack([oray.o.numpy(), np.ones(n)])
+    assert np.all(np.abs(local[:2]) <= 1 + 1e-5) and np.all(np.abs(local[2]) < 1e-3)
+
+
+# ------------------------------------------------------------------ images
+
+def batches(scene, integrator, spp, k, seed=100):
+    """k independent renders of spp samples: (k, H, W, 3)."""
+    return np.stack([np.asarray(render(scene, spp=spp, seed=seed + i, integrator=integrator, progress=False),
+                                dtype=np.float64)[..., :3] for i in range(k)])
+
+
+def block_means(img, blocks=(8, 8)):
+    """(..., rows, cols, 3) means over a grid of blocks of an (..., H, W, 3) image."""
+    h, w = img.shape[-3:-1]
+    rows = np.linspace(0, h, blocks[0] + 1).astype(int)
+    cols = np.linspace(0, w, blocks[1] + 1).astype(int)
+    return np.stack([np.stack([img[..., r0:r1, c0:c1, :].mean(axis=(-3, -2))
+                               for c0, c1 in zip(cols[:-1], cols[1:])], axis=-2)
+                     for r0, r1 in zip(rows[:-1], rows[1:])], axis=-3)
+
+
+def block_test(name, k=12, spp=16, max_depth=None):
+    """p-value (Šidák-corrected over blocks and channels) that ptracer's block means equal the
+    path reference's. A light path splats into many pixels, so pixels are correlated: the block
+    variance comes from k independent renders (Student t, k − 1 dof), plus the reference's."""
+    scene = pbr.load_file(str(REFERENCE_SCENES / name / "scene.xml"))
+    depth = scene.integrator.max_depth if max_depth is None else max_depth
+    pt = load_dict({"type": "ptracer", "max_depth": -1 if depth == 0xFFFFFFFF else depth})
+    b = block_means(batches(scene, pt, spp, k))
+    ref = np.asarray(read_exr(REFERENCE_SCENES / name / "reference.exr"), dtype=np.float64)[..., :3]
+    ref_var = np.asarray(read_exr(REFERENCE_SCENES / name / "reference_var.exr"), dtype=np.float64)[..., :3]
+    ref_spp = pbr.reference.read_meta(REFERENCE_SCENES / name)["spp"]
+    rb = block_means(ref)
+    counts = block_means(np.ones_like(ref))   # 1: a block's var of the mean is Σvar/n²
+    n_pix = (ref.shape[0] / 8) * (ref.shape[1] / 8)
+    var_ref = block_means(ref_var) / n_pix / ref_spp * counts   # XYZ variance as a scale only
+    mean, se2 = b.mean(axis=0), b.var(axis=0, ddof=1) / k
+    t = (mean - rb) / np.sqrt(se2 + var_ref.mean(axis=-1, keepdims=True) + 1e-30)
+    p = 2 * stats.t.sf(np.abs(t), k - 1)
+    return p.min(), sidak(BLOCK_ALPHA, p.size), mean, rb
+
+
+# spp per render: enough that a render's block means are near normal (a light path's rare
+# large splats make them skewed at a few spp, and the t test then fails too often)
+@pytest.mark.parametrize("name,spp", [("cbox", 32), ("furnace", 256), ("emitter_point", 128),
+                                      ("emitter_spot", 128), ("emitter_directional", 128),
+                                      ("constant_env", 64), ("integrator_ptracer", 256)])
+def test_block_means_equal_path_reference(name, spp):
+    p, alpha, mean, ref = block_test(name, k=8, spp=spp)
+    assert p > alpha, f"{name}: block p {p:.2e} <= {alpha:.2e}; means {mean.mean((0, 1))} vs {ref.mean((0, 1))}"
+
+
+def test_block_test_power():
+    """One bounce fewer than the reference (cbox, max_depth 3 against unbounded) fails."""
+    p, alpha, _, _ = block_test("cbox", k=8, spp=32, max_depth=3)
+    assert p < alpha
+
+
+# ------------------------------------------------------------------ a caustic
+
+CAUSTIC = REFERENCE_SCENES / "integrator_ptracer" / "scene.xml"
+
+
+def relmse(img, ref):
+    return float(np.mean(np.square(img - ref) / (np.square(ref) + 1e-2 * np.mean(ref) ** 2)))
+
+
+def timed(scene, integrator, spp, seed):
+    t = time.perf_counter()
+    img = np.asarray(render(scene, spp=spp, seed=seed, integrator=integrator, progress=False), dtype=np.float64)
+    return img[..., :3], time.perf_counter() - t
+
+
+def test_caustic_converges_faster_than_path():
+    """Light focused by a glass ball onto a floor: path finds it only when a BSDF sample from the
+    floor happens to refract to the small light; ptracer splats every particle the ball focuses.
+    Path gets at least ptracer's time (its spp doubled until it has), and its relMSE against
+    Mitsuba's 8192-spp ptracer is still several times ptracer's (measured: 3.4 vs 30-500, the
+    path image dominated by caustic fireflies)."""
+    reference = np.array(mi.render(mi.load_file(str(CAUSTIC)), spp=8192, seed=1))[..., :3].astype(np.float64)
+    scene = pbr.load_file(str(CAUSTIC))
+    pt, path = scene.integrator, load_dict({"type": "path", "max_depth": 6})
+    timed(scene, pt, 4, 0), timed(scene, path, 4, 0)          # compile both kernels first
+    img_pt, t_pt = timed(scene, pt, 512, 2)
+    spp_path = 32
+    while True:
+        img_path, t_path = timed(scene, path, spp_path, 4)
+        if t_path >= t_pt:
+            break
+        spp_path *= 2
+    e_pt, e_path = relmse(img_pt, reference), relmse(img_path, reference)
+    print(f"ptracer 512 spp {t_pt:.2f} s relMSE {e_pt:.3f}; path {spp_path} spp {t_path:.2f} s relMSE {e_path:.3f}")
+    assert e_pt < 0.25 * e_path

@@ -200,3 +200,56 @@ def test_caustic_converges_faster_than_path():
     e_pt, e_path = relmse(img_pt, reference), relmse(img_path, reference)
     print(f"ptracer 512 spp {t_pt:.2f} s relMSE {e_pt:.3f}; path {spp_path} spp {t_path:.2f} s relMSE {e_path:.3f}")
     assert e_pt < 0.25 * e_path
+
+
+# ------------------------------------------------------------------ χ² of the ray directions
+
+def _spot_axis_pdf(v, cos_cutoff, axis):
+    return dr.select(dr.dot(v, jt.Array3f(*(float(c) for c in axis))) >= cos_cutoff, 1.0 / (2 * np.pi * (1 - cos_cutoff)), 0.0)
+
+
+AXIS = np.array([-1.0, -2.0, -3.0]) / np.sqrt(14.0)        # the spot's look_at([1, 2, 3] -> 0)
+
+
+def _chi2_cases():
+    spot = {"type": "spot", "to_world": T().look_at([1, 2, 3], [0, 0, 0], [0, 0, 1]), "cutoff_angle": 30,
+            "intensity": RGB}
+    disk = {"type": "disk", "to_world": T().rotate([1, 1, 0], 50), "emitter": {"type": "area", "radiance": RGB}}
+    n = np.array(T().rotate([1, 1, 0], 50) @ mi.ScalarVector3f(0, 0, 1))
+    n = n / np.linalg.norm(n)
+    cos_cut = float(np.cos(np.radians(np.float32(30))))
+    return {
+        # direction uniform on S²
+        "point": ({"type": "point", "intensity": RGB}, lambda v: dr.full(jt.Float, 1 / (4 * np.pi), dr.width(v))),
+        # uniform in the cone about the spot's axis
+        "spot": (spot, lambda v: _spot_axis_pdf(v, cos_cut, AXIS)),
+        # cos θ / π about the disk's normal
+        "area_disk": (disk, lambda v: dr.maximum(dr.dot(v, jt.Array3f(*(float(c) for c in n))), 0.0) / np.pi),
+        # cosine about −v from a point v on the bounding sphere: uniform on S² overall
+        "constant": ({"type": "constant", "radiance": RGB},
+                     lambda v: dr.full(jt.Float, 1 / (4 * np.pi), dr.width(v))),
+    }
+
+
+CHI2 = _chi2_cases()
+
+
+@pytest.mark.parametrize("name", CHI2)
+def test_sample_ray_direction_chi2(name):
+    """The directions of Emitter.sample_ray follow the density its weight divides by."""
+    obj, pdf = CHI2[name]
+    scene = pbr.load_dict({"type": "scene", "obj": obj})
+    emitter = scene.emitters[0]
+
+    def sample(u):
+        s1, s2 = u
+        m = dr.width(s1)
+        other = dr.rng(7)
+        s3 = jt.Array2f(other.random(jt.Float, m), other.random(jt.Float, m))
+        # the direction comes from sample3 (point, area, constant) or sample2 (spot)
+        ray, _ = emitter.sample_ray(s1, s2, s2 if name in ("point", "area_disk") else s3)
+        return ray.d
+
+    from pbr.chi2 import ChiSquareTest, SphericalDomain
+    test = ChiSquareTest(SphericalDomain(), sample, pdf, sample_dim=3, sample_count=1_000_000)
+    assert test.run(test_count=len(CHI2)), "\n".join(test.messages)

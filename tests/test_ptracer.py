@@ -153,7 +153,8 @@ def block_test(name, k=12, spp=16, max_depth=None):
 # large splats make them skewed at a few spp, and the t test then fails too often)
 @pytest.mark.parametrize("name,spp", [("cbox", 32), ("furnace", 256), ("emitter_point", 128),
                                       ("emitter_spot", 128), ("emitter_directional", 128),
-                                      ("constant_env", 64), ("integrator_ptracer", 256)])
+                                      ("constant_env", 64), ("cbox_depth2", 32),
+                                      ("integrator_ptracer", 256)])
 def test_block_means_equal_path_reference(name, spp):
     p, alpha, mean, ref = block_test(name, k=8, spp=spp)
     assert p > alpha, f"{name}: block p {p:.2e} <= {alpha:.2e}; means {mean.mean((0, 1))} vs {ref.mean((0, 1))}"
@@ -253,3 +254,55 @@ def test_sample_ray_direction_chi2(name):
     from pbr.chi2 import ChiSquareTest, SphericalDomain
     test = ChiSquareTest(SphericalDomain(), sample, pdf, sample_dim=3, sample_count=1_000_000)
     assert test.run(test_count=len(CHI2)), "\n".join(test.messages)
+
+
+# ------------------------------------------------------------------ parameters and errors
+
+SMALL = {"type": "scene",
+         "sensor": {"type": "perspective", "fov": 60, "to_world": T().look_at([0, 0, 3], [0, 0, 0], [0, 1, 0]),
+                    "film": {"type": "hdrfilm", "width": 16, "height": 12, "rfilter": {"type": "box"}}},
+         "light": {"type": "rectangle", "to_world": T().scale(0.3), "emitter": {"type": "area", "radiance": RGB}},
+         # faces the floor, away from the camera
+         "down": {"type": "rectangle", "to_world": T().translate([0, 0, -0.5]) @ T().rotate([1, 0, 0], 180)
+                  @ T().scale(0.2), "emitter": {"type": "area", "radiance": RGB}},
+         "floor": {"type": "rectangle", "to_world": T().translate([0, 0, -1]) @ T().scale(3)}}
+
+
+def ptrace(scene, **params):
+    return np.asarray(render(pbr.load_dict(scene), spp=64, integrator=load_dict({"type": "ptracer", **params}),
+                             progress=False))
+
+
+def test_max_depth_and_hide_emitters():
+    """max_depth 1: only the emitter seen directly, exactly its radiance on the pixels fully
+    covered by it (the direct connection is deterministic there up to its area sampling:
+    Le·cos·W·d²/(cos_cam·...) integrates to Le); hidden, nothing at all; max_depth 0: nothing."""
+    direct = ptrace(SMALL, max_depth=1)
+    centre = direct[5:7, 7:9]
+    np.testing.assert_allclose(centre.mean((0, 1)), [1, 2, 3], rtol=0.05)
+    assert np.all(direct[0] == 0)                            # the floor is not lit at depth 1
+    assert np.all(ptrace(SMALL, max_depth=1, hide_emitters=True) == 0)
+    assert np.all(ptrace(SMALL, max_depth=0) == 0)
+    lit = ptrace(SMALL, max_depth=2, hide_emitters=True)
+    assert lit[0].mean() > 0 and np.all(lit[5:7, 7:9] == 0)   # the floor lit, the light hidden
+
+
+@pytest.mark.parametrize("change,message", [
+    ({"env": {"type": "envmap", "filename": str(REFERENCE_SCENES / "emitter_envmap" / "sky.exr")}}, "envmap"),
+    ({"sensor": {"type": "orthographic", "film": {"type": "hdrfilm", "width": 4, "height": 4}}}, "sensor"),
+])
+def test_unsupported_emitters_and_sensors_are_refused(change, message):
+    from pbr.errors import SceneError
+    if "env" in change and not (REFERENCE_SCENES / "emitter_envmap" / "sky.exr").exists():
+        pytest.skip("no environment map in reference_scenes/common")
+    with pytest.raises(SceneError, match=message):
+        ptrace({**SMALL, **change})
+
+
+def test_samples_per_pass_must_divide_spp():
+    from pbr.errors import SceneError
+    with pytest.raises(SceneError, match="multiple of samples_per_pass"):
+        ptrace(SMALL, samples_per_pass=48)
+    ptrace(SMALL, samples_per_pass=16)
+    with pytest.raises(SceneError, match="samples_per_pass"):
+        load_dict({"type": "ptracer", "samples_per_pass": 0})

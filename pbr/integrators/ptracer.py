@@ -37,6 +37,7 @@ import drjit as dr
 from .. import jit as jt
 from ..bsdfs.base import BSDFContext, TransportMode
 from ..emitters.base import Emitter, EmitterFlags
+from ..errors import SceneError
 from ..interaction import Interaction, SurfaceInteraction
 from ..registry import register
 from ..scene.scene import dispatch
@@ -71,22 +72,26 @@ class ParticleTracer(Integrator):
             props.error("samples_per_pass must be positive (or -1: all samples in one pass)")
         self.samples_per_pass = spp_pass
         self._scale = 1.0
+        self._location = props.location
 
     def sample(self, scene, rng, ray, active=True):
         raise TypeError("ptracer traces light paths from the emitters, not camera rays: "
                         "render it with pbr.render")
 
     def prepare(self, scene, sensor, spp: int, n_particles: int) -> None:
-        """Before the passes: check the scene, and fix the splat scale (crop pixels)/N."""
+        """Before the passes: check the scene (SceneError at the integrator's element), and fix
+        the splat scale (crop pixels)/N."""
         if self.samples_per_pass > 0 and spp % min(self.samples_per_pass, spp) != 0:
-            raise ValueError(f"sample_count ({spp}) must be a multiple of samples_per_pass "
-                             f"({self.samples_per_pass})")
+            raise SceneError(f"sample_count ({spp}) must be a multiple of samples_per_pass "
+                             f"({self.samples_per_pass})", self._location)
         if type(sensor).sample_direction is Sensor.sample_direction:
-            raise ValueError(f"ptracer: sensor {type(sensor).__name__} cannot be connected to "
-                             "(it has no sample_direction)")
+            raise SceneError(f"ptracer cannot connect light paths to the '{sensor.plugin_name}' "
+                             "sensor (it has no sample_direction; use perspective)", self._location)
         for e in scene.emitters:
             if type(e).sample_ray is Emitter.sample_ray:
-                raise ValueError(f"ptracer: emitter {type(e).__name__} cannot sample rays for light tracing")
+                name = f" {e.id!r}" if e.id else ""
+                raise SceneError(f"ptracer cannot trace light from the '{e.plugin_name}' emitter{name} "
+                                 "(it has no sample_ray)", self._location)
         w, h = sensor.film.size
         self._scale = w * h / float(n_particles)
 

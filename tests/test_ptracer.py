@@ -64,8 +64,10 @@ EMITTERS = {
     "directional": ({"type": "directional", "direction": [0.3, -0.5, -1], "irradiance": RGB}, True),
     "directional_to_world": ({"type": "directional", "irradiance": RGB,
                               "to_world": T().look_at([0, 0, 0], [1, -1, -2], [0, 1, 0])}, True),
-    # The bounding sphere of the scene differs in float32 rounding (~1e-4 relative)
+    # The bounding sphere of the scene differs in float32 rounding (~1e-4 relative, ~1e-5 for envmap)
     "constant": ({"type": "constant", "radiance": RGB}, False),
+    "envmap": ({"type": "envmap", "filename": str(REFERENCE_SCENES / "emitter_envmap" / "sky.exr"),
+                "scale": 1.5}, False),
     "area_sphere": ({"type": "sphere", "center": [0.3, 0.1, -0.5], "radius": 0.6,
                      "emitter": {"type": "area", "radiance": RGB}}, True),
     "area_disk": ({"type": "disk", "flip_normals": True, "emitter": {"type": "area", "radiance": RGB},
@@ -87,8 +89,33 @@ def test_emitter_sample_ray_matches_mitsuba(name):
     oray, ow = ours.sample_ray(jt.Float(s1), jt.Array2f(s2), jt.Array2f(s3))
     tol = dict(rtol=1e-5, atol=2e-6) if exact else dict(rtol=1e-3, atol=1e-3)
     np.testing.assert_allclose(full(oray.o.numpy(), n), full(ray.o, n), **tol)
-    np.testing.assert_allclose(full(oray.d.numpy(), n), full(ray.d, n), atol=2e-6)
+    # envmap: a few directions ~1e-5 apart (float32 rounding of the texel lookup)
+    np.testing.assert_allclose(full(oray.d.numpy(), n), full(ray.d, n), atol=2e-6 if exact else 5e-5)
     np.testing.assert_allclose(full(ow.numpy(), n), full(w, n), **tol)
+
+
+def test_rotated_envmap_sample_ray():
+    """A rotated envmap: Mitsuba's directions and weights; the origins on a disk of radius r
+    perpendicular to the ray, at distance r behind the bounding sphere's centre (Mitsuba
+    tilts the disk with the rotation, see EnvironmentMap.sample_ray)."""
+    obj = {"type": "envmap", "filename": str(REFERENCE_SCENES / "emitter_envmap" / "sky.exr"),
+           "to_world": T().rotate([0, 1, 0], 30)}
+    scene = {"type": "scene", "obj": obj, "box": {"type": "cube", "to_world": T().scale(2)}}
+    mi_scene = mi.load_dict(scene)
+    theirs, ours = mi_scene.emitters()[0], pbr.load_dict(scene).emitters[0]
+    r = np.random.default_rng(4)
+    n = 2000
+    s1, s2, s3 = r.uniform(size=n), r.uniform(size=(2, n)), r.uniform(size=(2, n))
+    ray, w = theirs.sample_ray(0.0, mi.Float(s1), mi.Point2f(s2), mi.Point2f(s3))
+    oray, ow = ours.sample_ray(jt.Float(s1), jt.Array2f(s2), jt.Array2f(s3))
+    np.testing.assert_allclose(full(oray.d.numpy(), n), full(ray.d, n), atol=5e-5)
+    np.testing.assert_allclose(full(ow.numpy(), n), full(w, n), rtol=1e-3)
+    center, radius = ours.bsphere
+    rel = full(oray.o.numpy(), n) - np.asarray(center)[:, None]
+    d = full(oray.d.numpy(), n)
+    along = np.sum(rel * d, axis=0)
+    np.testing.assert_allclose(along, -radius, rtol=1e-4)                 # r behind the centre
+    assert np.all(np.linalg.norm(rel - along * d, axis=0) <= radius * (1 + 1e-4))
 
 
 def test_area_rectangle_sample_ray_weight():
@@ -153,7 +180,7 @@ def block_test(name, k=12, spp=16, max_depth=None):
 # large splats make them skewed at a few spp, and the t test then fails too often)
 @pytest.mark.parametrize("name,spp", [("cbox", 32), ("furnace", 256), ("emitter_point", 128),
                                       ("emitter_spot", 128), ("emitter_directional", 128),
-                                      ("constant_env", 64), ("cbox_depth2", 32),
+                                      ("constant_env", 64), ("emitter_envmap", 64), ("cbox_depth2", 32),
                                       ("integrator_ptracer", 256)])
 def test_block_means_equal_path_reference(name, spp):
     p, alpha, mean, ref = block_test(name, k=8, spp=spp)
@@ -232,7 +259,21 @@ def _chi2_cases():
     }
 
 
-CHI2 = _chi2_cases()
+def _envmap_case():
+    """Rays travel along −d for d drawn by the map: density pdf_direction(−v)."""
+    obj = {"type": "envmap", "filename": str(REFERENCE_SCENES / "emitter_envmap" / "sky.exr"),
+           "to_world": T().rotate([0, 1, 0], 30)}
+    emitter = pbr.load_dict({"type": "scene", "obj": obj}).emitters[0]
+
+    def pdf(v):
+        from pbr.interaction import zero_direction_sample
+        ds = zero_direction_sample(dr.width(v))
+        ds.d = -v
+        return emitter.pdf_direction(None, ds)
+    return obj, pdf
+
+
+CHI2 = {**_chi2_cases(), "envmap": _envmap_case()}
 
 
 @pytest.mark.parametrize("name", CHI2)
@@ -248,7 +289,7 @@ def test_sample_ray_direction_chi2(name):
         other = dr.rng(7)
         s3 = jt.Array2f(other.random(jt.Float, m), other.random(jt.Float, m))
         # the direction comes from sample3 (point, area, constant) or sample2 (spot)
-        ray, _ = emitter.sample_ray(s1, s2, s2 if name in ("point", "area_disk") else s3)
+        ray, _ = emitter.sample_ray(s1, s2, s2 if name in ("point", "area_disk", "envmap") else s3)
         return ray.d
 
     from pbr.chi2 import ChiSquareTest, SphericalDomain
@@ -288,13 +329,11 @@ def test_max_depth_and_hide_emitters():
 
 
 @pytest.mark.parametrize("change,message", [
-    ({"env": {"type": "envmap", "filename": str(REFERENCE_SCENES / "emitter_envmap" / "sky.exr")}}, "envmap"),
+    ({"wall": {"type": "rectangle", "emitter": {"type": "directionalarea", "radiance": RGB}}}, "directionalarea"),
     ({"sensor": {"type": "orthographic", "film": {"type": "hdrfilm", "width": 4, "height": 4}}}, "sensor"),
 ])
 def test_unsupported_emitters_and_sensors_are_refused(change, message):
     from pbr.errors import SceneError
-    if "env" in change and not (REFERENCE_SCENES / "emitter_envmap" / "sky.exr").exists():
-        pytest.skip("no environment map in reference_scenes/common")
     with pytest.raises(SceneError, match=message):
         ptrace({**SMALL, **change})
 

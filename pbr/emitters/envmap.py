@@ -41,10 +41,12 @@ import drjit as dr
 import numpy as np
 
 from .. import jit as jt
+from .. import warp
 from ..distribution2d import Hierarchical2D
+from ..frame import Frame
 from ..image import read_image
 from ..interaction import DirectionSample
-from ..ray import RAY_EPSILON
+from ..ray import RAY_EPSILON, Ray
 from ..registry import register
 from .base import Emitter, EmitterFlags
 from ..color import K_M, LUMINANCE as LUMINANCE_WEIGHTS
@@ -199,6 +201,29 @@ class EnvironmentMap(Emitter):
                              dr.full(jt.UInt32, self.index, n))
         weight = self.lookup(uv, active, self.scale) / dr.select(active, pdf, 1.0)
         return ds, jt.Spectrum(dr.select(active, weight, 0.0))
+
+    def sample_ray(self, sample1, sample2, sample3, active=True):
+        """Mitsuba's envmap sample_ray: a direction d by the map (sample3), a point on the
+        disk of the bounding sphere's radius r facing it (sample2), the ray along −d (world)
+        from c + (offset − (−d))·r; weight L(d)·π r² / pdf(d).
+
+        Difference: the disk is spanned perpendicular to the world direction. Mitsuba spans it
+        in the frame of the map's local d, so with a rotating to_world its disk is tilted
+        against the rays (cross-section πr²|cos α|, weighted as πr²) and its ptracer is too
+        bright: +8 % on emitter_envmap (to_world rotated 75°) against path."""
+        offset = warp.square_to_uniform_disk_concentric(sample2)
+        uv, pdf_uv = self.distribution.sample(sample3, active)
+        uv = jt.Array2f(uv.x + self.half_texel, uv.y)
+        active = active & (pdf_uv > 0)
+        d_local, inv_sin_theta = uv_to_direction(uv)
+        pdf = pdf_uv * inv_sin_theta * INV_2PI2
+        d = self._local(self.to_world, -d_local)
+        center, radius = self.bsphere
+        perp = Frame.from_normal(-d).to_world(jt.Array3f(offset.x, offset.y, 0.0))
+        origin = jt.Array3f(*(float(x) for x in center)) + (perp - d) * float(radius)
+        weight = self.lookup(uv, active, self.scale) * (math.pi * float(radius) ** 2) / dr.select(active, pdf, 1.0)
+        ray = Ray(origin, d, dr.full(jt.Float, dr.largest(jt.Float), dr.width(pdf)))
+        return ray, jt.Spectrum(dr.select(active, weight, 0.0))
 
     def pdf_direction(self, it, ds, active=True):
         d = self._local(self.to_local, ds.d)

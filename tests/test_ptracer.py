@@ -345,3 +345,26 @@ def test_samples_per_pass_must_divide_spp():
     ptrace(SMALL, samples_per_pass=16)
     with pytest.raises(SceneError, match="samples_per_pass"):
         load_dict({"type": "ptracer", "samples_per_pass": 0})
+
+
+# ------------------------------------------------------------------ splatting
+
+@pytest.mark.parametrize("rfilter", [{"type": "gaussian"}, {"type": "tent", "radius": 1.3}, {"type": "box"}])
+def test_film_splat_matches_mitsubas_normalised_imageblock(rfilter):
+    """HDRFilm.splat against Mitsuba's ImageBlock(normalize=True) put, as the adjoint integrators
+    use it: every sample's weights scaled to sum 1 over the pixels in reach (beyond the edge
+    too), no weight channel."""
+    w, h, n = 13, 9, 3000
+    r = np.random.default_rng(9)
+    pos = np.vstack([r.uniform(-2, w + 2, n), r.uniform(-2, h + 2, n)])
+    vals = r.uniform(0, 1, (3, n))
+    block = mi.ImageBlock([w, h], [0, 0], 3, mi.load_dict(rfilter), border=False, normalize=True)
+    block.put(mi.Point2f(pos), [mi.Float(v) for v in vals])
+    theirs = np.array(block.tensor())
+    film = pbr.load_dict({"type": "hdrfilm", "width": w, "height": h, "rfilter": rfilter})
+    film.prepare(3, 1)
+    film.splat(jt.Array2f(pos), [jt.Float(v) for v in vals])
+    # the Gaussian's weights agree to ~2e-5 (tests/test_rfilter.py), the others' to float32 rounding
+    rtol = 1e-4 if rfilter["type"] == "gaussian" else 2e-5
+    np.testing.assert_allclose(film.develop(), theirs, rtol=rtol, atol=1e-5)
+    assert np.all(film.weights() == 0)

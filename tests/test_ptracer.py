@@ -118,6 +118,31 @@ def test_rotated_envmap_sample_ray():
     assert np.all(np.linalg.norm(rel - along * d, axis=0) <= radius * (1 + 1e-4))
 
 
+def test_thinlens_sample_direction_matches_mitsuba():
+    """thinlens: a lens point per sample; the same pdf (|x − a|²/(πR² cos θ) on the film, 0 off
+    it), lens point, film uv, direction and weight."""
+    d = {"type": "thinlens", "fov": 50, "near_clip": 0.5, "far_clip": 30, "aperture_radius": 0.3,
+         "focus_distance": 6, "to_world": T().look_at([3, -2, 7.5], [-1, 4, 0.5], [0.3, 0.2, 1]),
+         "film": {"type": "hdrfilm", "width": 64, "height": 48, "crop_width": 30, "crop_height": 20,
+                  "crop_offset_x": 10, "crop_offset_y": 5}}
+    theirs, ours = mi.load_dict(d), pbr.load_dict(d)
+    r = np.random.default_rng(1)
+    n = 40000
+    p, u = r.uniform(-12, 12, (3, n)), r.uniform(size=(2, n))
+    it = mi.Interaction3f()
+    it.p = mi.Point3f(p)
+    ds, w = theirs.sample_direction(it, mi.Point2f(u))
+    ods, ow = ours.sample_direction(Interaction(jt.Array3f(p), dr.zeros(jt.Array3f, n)), jt.Array2f(u))
+    on = np.array(ds.pdf) > 0
+    assert 300 < on.sum() < 0.5 * n
+    np.testing.assert_array_equal(ods.pdf.numpy() > 0, on)
+    np.testing.assert_allclose(ods.pdf.numpy()[on], np.array(ds.pdf)[on], rtol=1e-5)
+    np.testing.assert_allclose(ods.uv.numpy()[:, on], np.array(ds.uv)[:, on], atol=3e-5)
+    np.testing.assert_allclose(ods.p.numpy()[:, on], np.array(ds.p)[:, on], atol=2e-6)
+    np.testing.assert_allclose(ods.d.numpy()[:, on], np.array(ds.d)[:, on], atol=1e-6)
+    np.testing.assert_allclose(ow.numpy()[:, on], np.array(w)[:, on], rtol=1e-5)
+
+
 def test_area_rectangle_sample_ray_weight():
     """A rectangle (a two-triangle mesh, whose points pbr and Mitsuba pick by different
     uses of the sample): the same directions and weights L·π·area; origins on the rectangle."""
@@ -180,7 +205,7 @@ def block_test(name, k=12, spp=16, max_depth=None):
 # large splats make them skewed at a few spp, and the t test then fails too often)
 @pytest.mark.parametrize("name,spp", [("cbox", 32), ("furnace", 256), ("emitter_point", 128),
                                       ("emitter_spot", 128), ("emitter_directional", 128),
-                                      ("constant_env", 64), ("emitter_envmap", 64), ("cbox_depth2", 32),
+                                      ("constant_env", 64), ("emitter_envmap", 64), ("cbox_depth2", 32), ("sensor_thinlens", 64),
                                       ("integrator_ptracer", 256)])
 def test_block_means_equal_path_reference(name, spp):
     p, alpha, mean, ref = block_test(name, k=8, spp=spp)

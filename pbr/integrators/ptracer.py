@@ -27,7 +27,7 @@ are connected on their own: one point per particle on a non-delta emitter (by ar
 environment by direction from the sensor), weighted Le cos θ / pdf. Delta emitters (point,
 spot, directional) are never seen directly, as in Mitsuba. Media are ignored, as Mitsuba's
 ptracer ignores them. Emitters without Emitter.sample_ray (projector, directionalarea, sunsky)
-and sensors without Sensor.sample_direction (all but perspective) are refused.
+and sensors without Sensor.sample_direction (all but perspective and thinlens) are refused.
 """
 from __future__ import annotations
 
@@ -87,7 +87,7 @@ class ParticleTracer(Integrator):
                              f"({self.samples_per_pass})", self._location)
         if type(sensor).sample_direction is Sensor.sample_direction:
             raise SceneError(f"ptracer cannot connect light paths to the '{sensor.plugin_name}' "
-                             "sensor (it has no sample_direction; use perspective)", self._location)
+                             "sensor (it has no sample_direction; use perspective or thinlens)", self._location)
         for e in scene.emitters:
             if type(e).sample_ray is Emitter.sample_ray:
                 name = f" {e.id!r}" if e.id else ""

@@ -45,6 +45,7 @@ from .. import jit as jt
 from .. import warp
 from ..ray import Ray
 from ..registry import register
+from .base import SensorDirectionSample
 from .perspective import PerspectiveCamera
 
 SMALLEST_APERTURE = 2.0 ** -24   # Mitsuba's replacement for a zero radius (float epsilon)
@@ -84,6 +85,43 @@ class ThinLensCamera(PerspectiveCamera):
         inv_z = 1.0 / local.z
         near_t, far_t = self.near_clip * inv_z, self.far_clip * inv_z
         return Ray(dr.fma(d, near_t, lens), d, far_t - near_t), jt.Spectrum(1.0)
+
+    def sample_direction(self, it, sample=None, active=True):
+        """Mitsuba's ThinLensCamera::sample_direction: a lens point a (uniform disk, from
+        ``sample``), the unit direction ω from a to it.p in camera space, and the film
+        position of the focal-plane point a + ω·focus_distance/cos θ. Weight W(ω)/|it.p − a|²
+        (the pinhole's importance, not divided by the lens density), pdf
+        |it.p − a|²/(π R² cos θ); 0 outside the clip range or the film."""
+        if sample is None:
+            raise ValueError("thinlens samples its aperture: it needs a sample")
+        ref = self.to_camera(it.p)
+        active = jt.Bool(active) & (ref.z >= self.near_clip) & (ref.z <= self.far_clip)
+        a = warp.square_to_uniform_disk_concentric(sample) * self.aperture_radius
+        local = jt.Array3f(ref.x - a.x, ref.y - a.y, ref.z)
+        dist = dr.norm(local)
+        inv_dist = dr.rcp(dist)
+        local = local * inv_dist
+        ct = local.z
+        inv_ct = dr.rcp(ct)
+        # the focal-plane point's film position, s ∝ (tan_x (1 - 2 s.x), tan_y (1 - 2 s.y), 1)
+        fd = self.focus_distance
+        fx, fy = dr.fma(local.x, fd * inv_ct, a.x), dr.fma(local.y, fd * inv_ct, a.y)
+        sx = 0.5 * (1.0 - fx / (fd * self._tan_x))
+        sy = 0.5 * (1.0 - fy / (fd * self._tan_y))
+        px = (sx - self._film_offset[0]) / self._film_scale[0]
+        py = (sy - self._film_offset[1]) / self._film_scale[1]
+        valid = active & (ct > 0) & (px >= 0) & (px <= 1) & (py >= 0) & (py <= 1)
+        valid &= self.near_clip <= fd <= self.far_clip        # the projection's depth in [0, 1]
+        n = dr.width(dist)
+        r, c = self._rotation, self._origin
+        lens = jt.Array3f(*(dr.fma(r[i][0], a.x, dr.fma(r[i][1], a.y, c[i])) for i in range(3)))
+        pdf = dr.select(valid, dist * dist * inv_ct / (dr.pi * self.aperture_radius ** 2), 0.0)
+        ds = SensorDirectionSample(lens, jt.Array3f(*(dr.full(jt.Float, r[i][2], n) for i in range(3))),
+                                   (lens - it.p) * inv_dist, dist, pdf, dr.zeros(jt.Bool, n),
+                                   dr.zeros(jt.UInt32, n),
+                                   jt.Array2f(px * self._crop_size[0], py * self._crop_size[1]))
+        weight = self._normalization * inv_ct * inv_ct * inv_ct * dr.square(inv_dist)
+        return ds, jt.Spectrum(dr.select(valid, weight, 0.0))
 
     def __repr__(self):
         return (f"ThinLensCamera(x_fov={self.x_fov:.6g}, aperture_radius={self.aperture_radius}, "

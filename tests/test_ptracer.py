@@ -393,3 +393,14 @@ def test_film_splat_matches_mitsubas_normalised_imageblock(rfilter):
     rtol = 1e-4 if rfilter["type"] == "gaussian" else 2e-5
     np.testing.assert_allclose(film.develop(), theirs, rtol=rtol, atol=1e-5)
     assert np.all(film.weights() == 0)
+
+
+def test_image_does_not_depend_on_the_passes():
+    """Particle j draws from the same stream whatever pass it falls in and the film sums in
+    fixed point: one pass or many small ones give the same bits."""
+    scene = pbr.load_dict(SMALL)
+    pt = load_dict({"type": "ptracer"})
+    one = np.asarray(render(scene, spp=32, integrator=pt, progress=False))
+    many = np.asarray(render(scene, spp=32, integrator=pt, progress=False, max_lanes=1000))
+    assert render.last_stats.passes > 5
+    np.testing.assert_array_equal(one, many)

@@ -143,6 +143,43 @@ def test_thinlens_sample_direction_matches_mitsuba():
     np.testing.assert_allclose(ow.numpy()[:, on], np.array(w)[:, on], rtol=1e-5)
 
 
+def test_directionalarea_sample_ray():
+    """directionalarea (a disk: pbr and Mitsuba sample its points alike): from a point by area
+    along the normal, weight E·A, as Mitsuba's."""
+    obj = {"type": "disk", "emitter": {"type": "directionalarea", "radiance": RGB},
+           "to_world": T().translate([0.5, 0, 1]) @ T().rotate([1, 1, 0], 50) @ T().scale(0.5)}
+    mi_scene = mi.load_dict({"type": "scene", "o": obj})
+    theirs, ours = mi_scene.emitters()[0], pbr.load_dict({"type": "scene", "o": obj}).emitters[0]
+    r = np.random.default_rng(6)
+    n = 1000
+    s1, s2, s3 = r.uniform(size=n), r.uniform(size=(2, n)), r.uniform(size=(2, n))
+    ray, w = theirs.sample_ray(0.0, mi.Float(s1), mi.Point2f(s2), mi.Point2f(s3))
+    oray, ow = ours.sample_ray(jt.Float(s1), jt.Array2f(s2), jt.Array2f(s3))
+    np.testing.assert_allclose(full(oray.o.numpy(), n), full(ray.o, n), atol=2e-6)
+    np.testing.assert_allclose(full(oray.d.numpy(), n), full(ray.d, n), atol=2e-6)
+    np.testing.assert_allclose(full(ow.numpy(), n), full(w, n), rtol=1e-5)
+
+
+def test_directionalarea_lights_like_mitsubas_ptracer():
+    """Light tracing is the only way a directionalarea light lights anything (path sees
+    nothing of it): the emitter_directionalarea scene's block means with ptracer equal
+    Mitsuba's ptracer's (k renders each, t test with both variances)."""
+    name, k, spp = "emitter_directionalarea", 8, 128
+    xml = str(REFERENCE_SCENES / name / "scene.xml")
+    pt = load_dict({"type": "ptracer", "max_depth": 3})
+    ours = block_means(batches(pbr.load_file(xml), pt, spp, k))
+    mi_scene, mi_pt = mi.load_file(xml), mi.load_dict({"type": "ptracer", "max_depth": 3})
+    theirs = block_means(np.stack([np.array(mi.render(mi_scene, spp=spp, seed=50 + i, integrator=mi_pt),
+                                            dtype=np.float64)[..., :3] for i in range(k)]))
+    path = np.asarray(read_exr(REFERENCE_SCENES / name / "reference.exr"), dtype=np.float64)[..., :3]
+    # the light adds to what path sees: where it lights the sphere, ~17 standard errors
+    z = (ours.mean(0) - block_means(path)) / np.sqrt(ours.var(0, ddof=1) / k + 1e-30)
+    assert z.max() > 10
+    t = (ours.mean(0) - theirs.mean(0)) / np.sqrt(ours.var(0, ddof=1) / k + theirs.var(0, ddof=1) / k + 1e-30)
+    p = 2 * stats.t.sf(np.abs(t), k - 1)
+    assert p.min() > sidak(BLOCK_ALPHA, p.size), f"block p {p.min():.2e}"
+
+
 def test_area_rectangle_sample_ray_weight():
     """A rectangle (a two-triangle mesh, whose points pbr and Mitsuba pick by different
     uses of the sample): the same directions and weights L·π·area; origins on the rectangle."""
@@ -354,7 +391,8 @@ def test_max_depth_and_hide_emitters():
 
 
 @pytest.mark.parametrize("change,message", [
-    ({"wall": {"type": "rectangle", "emitter": {"type": "directionalarea", "radiance": RGB}}}, "directionalarea"),
+    ({"proj": {"type": "projector", "irradiance": 1.0,
+               "to_world": T().look_at([0, 0, 2], [0, 0, 0], [0, 1, 0])}}, "projector"),
     ({"sensor": {"type": "orthographic", "film": {"type": "hdrfilm", "width": 4, "height": 4}}}, "sensor"),
 ])
 def test_unsupported_emitters_and_sensors_are_refused(change, message):

@@ -30,8 +30,10 @@ import drjit as dr
 from .. import jit as jt
 from ..errors import SceneError
 from ..interaction import zero_direction_sample
+from ..ray import spawn_ray
 from ..registry import register
 from .base import Emitter, EmitterFlags
+from .spot import lookup_interaction
 from .units import read_emission
 
 
@@ -74,6 +76,21 @@ class DirectionalAreaLight(Emitter):
 
     def eval(self, si, active=True):
         return dr.zeros(jt.Spectrum, dr.width(si.t))
+
+    def sample_position(self, sample, active=True):
+        """A point by the shape's area density p_A; weight 1/p_A."""
+        ps = self.shape.sample_position(sample, active)
+        ok = active & (ps.pdf > 0)
+        return ps, dr.select(ok, dr.rcp(dr.select(ok, ps.pdf, 1.0)), 0.0)
+
+    def sample_ray(self, sample1, sample2, sample3, active=True):
+        """Mitsuba's: a point by area (sample2), the ray along its normal, weight E(p)·A."""
+        ps = self.shape.sample_position(sample2, active)
+        if self.radiance.is_constant:
+            e = self.radiance.eval(None, active)
+        else:
+            e = self.radiance.eval(lookup_interaction(ps.p, ps.uv), active)
+        return spawn_ray(ps.p, ps.n, ps.n), jt.Spectrum(dr.select(active, e * self.area, 0.0))
 
     def __repr__(self):
         return f"DirectionalAreaLight(radiance={self.radiance!r})"

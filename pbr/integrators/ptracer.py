@@ -26,7 +26,7 @@ sensor's importance (Sensor.sample_direction) and the correction |cos θi·⟨ω
 are connected on their own: one point per particle on a non-delta emitter (by area, or for an
 environment by direction from the sensor), weighted Le cos θ / pdf. Delta emitters (point,
 spot, directional) are never seen directly, as in Mitsuba. Media are ignored, as Mitsuba's
-ptracer ignores them. Emitters without Emitter.sample_ray (projector, directionalarea, sunsky)
+ptracer ignores them. Emitters without Emitter.sample_ray (projector, sunsky)
 and sensors without Sensor.sample_direction (all but perspective and thinlens) are refused.
 """
 from __future__ import annotations

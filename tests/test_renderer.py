@@ -86,3 +86,24 @@ def test_a_render_in_many_passes_matches_mitsuba():
 def test_render_records_its_spp():
     img = pbr.render(uniform_sky("box"), spp=3)
     assert img.metadata["pbr_spp"] == 3
+
+
+def test_pass_size_ignores_tracing_time(monkeypatch):
+    """Tracing a pass (Python) costs about the same at any pass size (seconds for a scene with
+    1024 emitters); sized by wall time, passes shrank 4x a pass towards 1 lane and such a
+    render crawled (1.2 k samples/s). Passes are sized by the kernel's time and never drop
+    below the first pass's lanes."""
+    import time as _time
+    from pbr import renderer
+    original = renderer._render_pass
+
+    def slow_tracing(*args, **kwargs):
+        _time.sleep(0.3)
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(renderer, "_render_pass", slow_tracing)
+    scene = pbr.load_dict({"type": "scene", "s": {"type": "sphere"},
+                           "sensor": {"type": "perspective", "film": {"type": "hdrfilm", "width": 64, "height": 64}}})
+    pbr.render(scene, spp=64, progress=False)
+    stats = renderer.render.last_stats
+    assert stats.passes <= 64 * 64 * 64 // renderer.FIRST_PASS_LANES, stats

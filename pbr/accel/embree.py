@@ -249,6 +249,8 @@ class EmbreeTriangles:
         self._geometry = jt.UInt32(words)
         index = libs.jit.var_data(self._geometry.index, ctypes.byref(ptr := c_void_p()))
         libs.jit.dec_ref(index)                 # var_data returned a new reference to it
+        # The copy into that memory is queued like any kernel: Embree reads it right below.
+        dr.sync_thread()
         faces_offset = 4 * (3 * self.n_vertices + 1)
 
         rtc = libs.rtc

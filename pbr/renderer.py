@@ -196,19 +196,17 @@ def _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop,
             p = done.next_pass(n_passes, n_pixels, spp, lanes)
             t_pass = time.perf_counter()
             _render_pass(scene, cam, sampler, integ, film, p, seed, (ox, oy), (sw, sh), box)
-            t_queued = time.perf_counter()    # traced, compiled (if not cached) and queued
             dr.sync_thread()          # the pass has run: its samples are done
-            t_done = time.perf_counter()
+            seconds = time.perf_counter() - t_pass
             if n_passes == 0:
-                first_pass = t_done - t_pass
+                first_pass = seconds
             done.advance(p, n_pixels)
             n_passes += 1
             if 2 * p.pixel_count * p.spp >= lanes:     # a sweep's small remainder says little
-                # sized by the kernel's own time: tracing a pass costs about the same at any
-                # size (seconds for a scene with 1024 emitters), so it must not shrink passes
-                kernel = t_done - t_queued
+                # never below the first pass's lanes: tracing a pass costs about the same at
+                # any size (0.8 s with 1024 emitters), so slow tracing must not shrink passes
                 lanes = max(min(max_lanes, FIRST_PASS_LANES),
-                            next_lanes(lanes, kernel * lanes / (p.pixel_count * p.spp), max_lanes))
+                            next_lanes(lanes, seconds * lanes / (p.pixel_count * p.spp), max_lanes))
             if bar is not None:
                 bar.update(p.pixel_count * p.spp)
             if saver is not None and saver.due():

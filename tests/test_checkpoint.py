@@ -133,7 +133,7 @@ def test_scene_hash_covers_parameters_and_the_files_named(tmp_path):
 # ------------------------------------------------------------------------- command line
 
 def test_cli_interrupted_then_resumed_gives_the_same_exr_bytes(scene, tmp_path):
-    spp = 5000
+    spp = 20000      # several seconds with Embree: time to interrupt it
     whole = tmp_path / "whole.exr"
     r = run_pbr("render", scene, "--spp", spp, "-o", whole, "-q", PBR_MAX_LANES=20000)
     assert r.returncode == 0, r.stderr

@@ -358,12 +358,81 @@ def test_bad_input():
 
 
 def test_available_after_importing_mitsuba(monkeypatch):
-    """``import mitsuba`` replaces its package in sys.modules; the library is still found."""
+    """Importing Mitsuba (which loads its own Embree 3) does not change which Embree pbr uses:
+    libembree4, by its public names."""
     import mitsuba  # noqa: F401
     monkeypatch.setattr(embree, "_libs", None)
     monkeypatch.setattr(embree, "_reason", None)
     assert embree.available() == (True, "")
-    assert embree._embree_path().endswith(os.path.join("mitsuba", "libembree3.so"))
+    assert "libembree4" in os.path.basename(embree._libs.embree.path)
+
+
+def test_unchecked_versions_are_refused(monkeypatch):
+    """An Embree or Dr.Jit version whose interfaces were not checked turns Embree off (pbr's
+    BVH then traces), with a reason naming the version."""
+    from pbr.accel import embree_abi
+    monkeypatch.setattr(embree, "_libs", None)
+    monkeypatch.setattr(embree, "_reason", None)
+    monkeypatch.setattr(embree_abi, "EMBREE_CHECKED", {(4, 3)})
+    ok, why = embree.available()
+    assert not ok and "Embree 4.4" in why and "checked: 4.3" in why
+    monkeypatch.setattr(embree, "_reason", None)
+    monkeypatch.setattr(embree_abi, "EMBREE_CHECKED", {(4, 4)})
+    monkeypatch.setattr(embree_abi, "DRJIT_CHECKED", {(9, 9)})
+    ok, why = embree.available()
+    assert not ok and f"Dr.Jit {dr.__version__}" in why
+
+
+def test_probe_measures_the_hit_record():
+    """The probe finds Embree 4.4's hit record one field longer than Dr.Jit's packet
+    (instPrimID after instID[0]: instance arrays are on in the wheel's build), and the adapter's
+    frame has room for it; a layout that differs from Dr.Jit's is refused."""
+    from pbr.accel import embree_abi
+    libs = embree._require()
+    for w in embree_abi.WIDTHS:
+        layout = embree_abi.probe_layout(libs.embree, libs.device, w)
+        assert layout.hit_extra_fields == 1
+    # Embree 4's entry points called as if they were Embree 3's (context where the packet
+    # goes) read the wrong memory: the probe must notice. Pointing "intersect" at rtcOccluded
+    # is a safe stand-in that writes tfar only.
+    wrong = type("Swapped", (), {"rtc": libs.embree.rtc, "error": libs.embree.error,
+                                 "intersect": libs.embree.occluded,
+                                 "occluded": libs.embree.occluded})()
+    with pytest.raises(OSError, match="not laid out"):
+        embree_abi.probe_layout(wrong, libs.device, 16)
+
+
+def test_no_mangled_mitsuba_symbols_in_pbr():
+    root = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "pbr")
+    for folder, _, files in os.walk(root):
+        for name in files:
+            if name.endswith(".py"):
+                with open(os.path.join(folder, name), encoding="utf-8") as f:
+                    assert "_ZN7mitsuba" not in f.read(), name
+
+
+def test_render_loads_no_mitsuba_library(tmp_path):
+    """After ``pbr render`` of the Cornell box (Embree tracing), no shared library of the
+    mitsuba wheel is mapped into the process."""
+    import subprocess
+    import sys
+    here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    code = (
+        "import sys, pbr.cli\n"
+        "assert pbr.cli.main(sys.argv[1:]) in (0, None)\n"
+        "from pbr.accel import embree\n"
+        "assert embree.live_scenes() >= 0 and embree._libs is not None\n"
+        "print(''.join(l for l in open('/proc/self/maps') if '.so' in l))\n")
+    out = subprocess.run(
+        [sys.executable, "-c", code, "render", os.path.join(here, "reference_scenes", "cbox",
+                                                            "scene.xml"),
+         "-o", str(tmp_path / "cbox.exr"), "--spp", "4", "-q",
+         "--accel", "embree"],
+        capture_output=True, text=True, cwd=here, timeout=300)
+    assert out.returncode == 0, out.stderr
+    libs = [line.split()[-1] for line in out.stdout.splitlines() if line.strip()]
+    assert any("libembree4" in lib for lib in libs)
+    assert not [lib for lib in libs if os.sep + "mitsuba" + os.sep in lib]
 
 
 def test_unavailable_on_cuda(monkeypatch):
@@ -497,41 +566,40 @@ def test_scene_outlives_queued_and_traced_work():
     expected = tri.intersect(O, D, M)
     dr.eval(expected)
     expected = [x.numpy() for x in expected]
+    del tri
+    gc.collect()
+    dr.sync_thread()
+    live = embree.live_scenes()
 
-    releases = []
-    original = embree._queue_release
-
-    def counting(index, free, scene):
-        releases.append(free)
-        original(index, free, scene)
-    _KEEP_ALIVE.append(embree._FREE_CALLBACK(counting))   # must outlive the handle
-    embree_release, embree._queue_release_c = embree._queue_release_c, _KEEP_ALIVE[-1]
-    try:
-        tri = embree.EmbreeTriangles(pos, faces)
-        pending = tri.intersect(O, D, M)            # traced, not evaluated
-        queued = tri.occluded(O, D, M)
-        dr.schedule(queued)
-        dr.eval()                                   # queued, maybe running
-        del tri
-        gc.collect()
-        assert releases == []                       # `pending` still refers to the scene
-        got = [x.numpy() for x in pending]          # evaluated now, after `tri` is gone
-        del pending, queued
-        gc.collect()
-        dr.sync_thread()
-        assert releases == [1]
-    finally:
-        embree._queue_release_c = embree_release
+    tri = embree.EmbreeTriangles(pos, faces)
+    assert embree.live_scenes() == live + 1
+    pending = tri.intersect(O, D, M)            # traced, not evaluated
+    queued = tri.occluded(O, D, M)
+    dr.schedule(queued)
+    dr.eval()                                   # queued, maybe running
+    del tri
+    gc.collect()
+    dr.sync_thread()
+    assert embree.live_scenes() == live + 1     # `pending` still refers to the scene
+    got = [x.numpy() for x in pending]          # evaluated now, after `tri` is gone
+    del pending, queued
+    gc.collect()
+    dr.sync_thread()
+    assert embree.live_scenes() == live
     for a, b in zip(got, expected):
         np.testing.assert_array_equal(a, b)
 
 
 def test_symbols_resolve():
-    """Every Embree function that the bridge uses is exported by the mitsuba wheel's build,
-    and the node's entry points exist for this machine's vector width."""
-    assert embree.vector_width() in (4, 8, 16)
+    """Every Embree function that the binding uses is exported by libembree4 under its C name,
+    and the adapter has entry points for every packet width."""
+    from pbr.accel import embree_abi
+    assert embree.vector_width() in embree_abi.WIDTHS
     libs = embree._require()
-    assert libs.release_scene_fn and all(all(fns) for fns in libs.entry.values())
+    assert libs.embree.release_scene and libs.adapter.scene_freed
+    for w in embree_abi.WIDTHS:
+        assert libs.embree.intersect[w] and libs.embree.occluded[w]
+        assert libs.adapter.intersect[w] and libs.adapter.occluded[w]
 
 
 def test_every_packet_width():
@@ -561,3 +629,40 @@ def test_every_packet_width():
     for width in (4, 8):
         for a, b in zip(results[width], results[16]):
             np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_stress_build_and_drop_scenes(seed):
+    """1500 scenes built and dropped while kernels that trace them are still queued, gc at
+    random points, in a child process (a crash fails this test with the child's stack); at the
+    end every scene has been released."""
+    import subprocess
+    import sys
+    script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "embree_stress.py")
+    out = subprocess.run([sys.executable, script, "1500", str(seed)], capture_output=True,
+                         text=True, timeout=600)
+    assert out.returncode == 0, f"exit {out.returncode}\n{out.stderr[-4000:]}"
+    result = dict(line.split() for line in out.stdout.splitlines())
+    assert int(result["hits"]) > 0
+    assert result["live"] == "0"
+
+
+def test_scene_count_returns_to_zero():
+    """In this process too: scenes dropped (and their queued work run) are all released."""
+    rng = np.random.default_rng(9)
+    pos, faces = height_field(rng, 16)
+    gc.collect()
+    dr.sync_thread()
+    before = embree.live_scenes()
+    scenes = [embree.EmbreeTriangles(pos, faces) for _ in range(20)]
+    assert embree.live_scenes() == before + 20
+    hits = [s.intersect(*jit_rays(*random_rays(rng, pos, 100))).t for s in scenes]
+    del scenes
+    gc.collect()
+    dr.sync_thread()
+    assert embree.live_scenes() == before + 20      # the traced queries hold them
+    dr.eval(hits)
+    del hits
+    gc.collect()
+    dr.sync_thread()
+    assert embree.live_scenes() == before

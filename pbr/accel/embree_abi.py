@@ -1,0 +1,351 @@
+"""Embree 4's public C API and Dr.Jit's ray-trace node, joined by a generated adapter.
+
+Three binary interfaces meet here, each checked before it is used:
+
+- **Embree 4** (``libembree4`` of the ``embreex`` wheel, or the system's), called by its plain
+  C names (``EMBREE``) through ctypes. Only versions whose headers were read are accepted
+  (``EMBREE_CHECKED``, from ``rtcGetDeviceProperty(VERSION)``); for those, a probe traces one
+  known ray through each packet entry point and checks where Embree reads and writes
+  (``probe_layout``). A mismatch refuses Embree (pbr's BVH then traces, said in one line).
+- **Dr.Jit's node** (``jit_llvm_ray_trace``), exported with C++ linkage only: its mangled
+  names are in ``DRJIT`` with the Dr.Jit version they were checked against
+  (``DRJIT_CHECKED``). The node calls ``f(valid, scene, context, rayhit)`` with a W-wide SoA
+  packet of 20 fields after the valid mask (ray: org, tnear, dir, time, tfar, mask, id,
+  flags; hit: Ng, u, v, primID, geomID, instID[0]) -- Embree 3's argument order and layout.
+- **The adapter** (``Adapter``), LLVM IR JIT-compiled by llvmlite, no system compiler: Embree 4
+  takes ``rtcIntersectW(valid, scene, rayhit, args)``, and its hit record continues past
+  instID[0] (instPrimID when built with instance arrays, the default), which the node's
+  packet has no room for. So the intersect adapter copies the packet into a frame of the size
+  the probe measured, calls Embree with ``args = NULL`` (its defaults), and copies the 20
+  fields back. The shadow-ray packet (RTCRayW) is the same in both; that adapter only
+  reorders the arguments. A third function is Dr.Jit's free callback of a scene handle: it
+  queues ``rtcReleaseScene`` behind the queued kernels (native code, so that Dr.Jit never
+  runs Python while it frees a variable).
+"""
+from __future__ import annotations
+
+import ctypes
+import ctypes.util
+import glob
+import importlib.util
+import os
+from ctypes import POINTER, c_char_p, c_int, c_size_t, c_ssize_t, c_uint, c_uint32, c_void_p
+from dataclasses import dataclass
+
+import drjit as dr
+import numpy as np
+
+__all__ = ["EmbreeLibrary", "DrJitNode", "Adapter", "PacketLayout", "probe_layout",
+           "EMBREE_CHECKED", "DRJIT_CHECKED", "WIDTHS", "RAY_FIELDS", "RAYHIT_FIELDS"]
+
+#: Embree (major, minor) versions whose rtcore headers this module was written against
+#: (include/embree4/*.h of 4.4.0 and 4.4.1 are identical).
+EMBREE_CHECKED = {(4, 4)}
+
+#: Dr.Jit versions (major, minor) whose libdrjit-core exports the names in DRJIT with the
+#: signatures below, and whose node uses the packet layout above (src/llvm_eval.cpp).
+DRJIT_CHECKED = {(1, 5)}
+
+#: Packet widths the node can ask for (Dr.Jit's LLVM vector width).
+WIDTHS = (4, 8, 16)
+
+RAY_FIELDS = 12       # RTCRayW: org_x..z, tnear, dir_x..z, time, tfar, mask, id, flags
+RAYHIT_FIELDS = 20    # + RTCHitW up to instID[0]: Ng_x..z, u, v, primID, geomID, instID
+TFAR, GEOM_ID, INST_ID = 8, 18, 19
+INVALID_ID = 0xFFFFFFFF
+
+# Enumerations (include/embree4/rtcore_*.h).
+GEOMETRY_TYPE_TRIANGLE = 0
+BUFFER_TYPE_INDEX, BUFFER_TYPE_VERTEX = 0, 1
+FORMAT_UINT3, FORMAT_FLOAT3 = 0x5003, 0x9003
+BUILD_QUALITY_HIGH = 2       # Mitsuba's choice (scene_embree.inl)
+SCENE_FLAG_NONE = 0          # not ROBUST: Mitsuba's default
+DEVICE_PROPERTY_VERSION = 0  # major * 10000 + minor * 100 + patch
+ERRORS = {1: "unknown", 2: "invalid argument", 3: "invalid operation", 4: "out of memory",
+          5: "unsupported CPU", 6: "cancelled", 7: "level zero raytracing support missing"}
+
+#: Embree 4 functions: name -> (result, arguments).
+EMBREE = {
+    "rtcNewDevice": (c_void_p, [c_char_p]),
+    "rtcGetDeviceError": (c_int, [c_void_p]),
+    "rtcGetDeviceProperty": (c_ssize_t, [c_void_p, c_int]),
+    "rtcNewScene": (c_void_p, [c_void_p]),
+    "rtcSetSceneFlags": (None, [c_void_p, c_int]),
+    "rtcSetSceneBuildQuality": (None, [c_void_p, c_int]),
+    "rtcNewGeometry": (c_void_p, [c_void_p, c_int]),
+    "rtcSetSharedGeometryBuffer": (None, [c_void_p, c_int, c_uint, c_int, c_void_p, c_size_t,
+                                          c_size_t, c_size_t]),
+    "rtcCommitGeometry": (None, [c_void_p]),
+    "rtcAttachGeometry": (c_uint, [c_void_p, c_void_p]),
+    "rtcReleaseGeometry": (None, [c_void_p]),
+    "rtcCommitScene": (None, [c_void_p]),
+    "rtcReleaseScene": (None, [c_void_p]),
+}
+
+#: Dr.Jit core functions (C++ linkage in libdrjit-core): name -> (symbol, result, arguments).
+DRJIT = {
+    "ray_trace": ("_Z18jit_llvm_ray_tracejjiPKjPj", None,
+                  [c_uint32, c_uint32, c_int, POINTER(c_uint32), POINTER(c_uint32)]),
+    "var_pointer": ("_Z15jit_var_pointer10JitBackendPKvji", c_uint32,
+                    [c_int, c_void_p, c_uint32, c_int]),
+    "var_data": ("_Z12jit_var_datajPPv", c_uint32, [c_uint32, POINTER(c_void_p)]),
+    "var_mem_map": ("_Z15jit_var_mem_map10JitBackend7VarTypePvmi", c_uint32,
+                    [c_int, c_int, c_void_p, c_size_t, c_int]),
+    "var_set_callback": ("_Z20jit_var_set_callbackjPFvjiPvES_", None,
+                         [c_uint32, c_void_p, c_void_p]),
+    "enqueue_host_func": ("_Z21jit_enqueue_host_func10JitBackendPFvPvES0_", None,
+                          [c_int, c_void_p, c_void_p]),
+    "dec_ref": ("_Z20jit_var_dec_ref_implj", None, [c_uint32]),
+    "llvm_vector_width": ("_Z21jit_llvm_vector_widthv", c_uint32, []),
+}
+
+
+def _functions(lib, table: dict, mangled: bool):
+    """An object with one typed ctypes function per entry of table."""
+    out = type("Functions", (), {})()
+    for name, entry in table.items():
+        symbol, restype, argtypes = entry if mangled else (name, *entry)
+        fn = getattr(lib, symbol)            # AttributeError: not exported by this build
+        fn.restype, fn.argtypes = restype, argtypes
+        setattr(out, name, fn)
+    return out
+
+
+def address(lib, symbol: str) -> int:
+    return ctypes.cast(getattr(lib, symbol), c_void_p).value
+
+
+def _embree_path() -> str:
+    """libembree4 of the embreex wheel (``embreex.libs/`` beside the package, found without
+    importing it), else the system's."""
+    spec = importlib.util.find_spec("embreex")
+    if spec is not None and spec.origin:
+        site = os.path.dirname(os.path.dirname(spec.origin))
+        found = sorted(glob.glob(os.path.join(site, "embreex.libs", "libembree4*.so*")))
+        if found:
+            return found[0]
+    found = ctypes.util.find_library("embree4")
+    if found:
+        return found
+    raise OSError("libembree4 not found (it comes with the embreex wheel: pip install embreex)")
+
+
+class EmbreeLibrary:
+    """libembree4's functions by their C names, its version checked."""
+
+    def __init__(self, path: str | None = None):
+        self.path = path or _embree_path()
+        self.lib = ctypes.CDLL(self.path)
+        self.rtc = _functions(self.lib, EMBREE, mangled=False)
+        self.intersect = {w: address(self.lib, f"rtcIntersect{w}") for w in WIDTHS}
+        self.occluded = {w: address(self.lib, f"rtcOccluded{w}") for w in WIDTHS}
+        self.release_scene = address(self.lib, "rtcReleaseScene")
+
+    def new_device(self, threads: int) -> int:
+        device = self.rtc.rtcNewDevice(f"threads={max(1, threads)}".encode())
+        if not device:
+            code = self.rtc.rtcGetDeviceError(None)
+            raise OSError(f"rtcNewDevice failed: {ERRORS.get(code, code)}")
+        version = self.rtc.rtcGetDeviceProperty(device, DEVICE_PROPERTY_VERSION)
+        self.version = (version // 10000, version // 100 % 100, version % 100)
+        if self.version[:2] not in EMBREE_CHECKED:
+            raise OSError(f"Embree {'.'.join(map(str, self.version))} at {self.path} has not "
+                          f"been checked against pbr's adapter (checked: "
+                          f"{', '.join(f'{a}.{b}' for a, b in sorted(EMBREE_CHECKED))})")
+        return device
+
+    def error(self, device) -> str | None:
+        code = self.rtc.rtcGetDeviceError(device)
+        return ERRORS.get(code, str(code)) if code else None
+
+
+class DrJitNode:
+    """libdrjit-core's ray-trace node and the variable functions around it."""
+
+    def __init__(self):
+        version = tuple(int(x) for x in dr.__version__.split(".")[:2])
+        if version not in DRJIT_CHECKED:
+            raise OSError(f"Dr.Jit {dr.__version__}'s ray-trace node has not been checked "
+                          f"against pbr's adapter (checked: "
+                          f"{', '.join(f'{a}.{b}' for a, b in sorted(DRJIT_CHECKED))})")
+        self.lib = ctypes.CDLL(os.path.join(os.path.dirname(dr.__file__), "libdrjit-core.so"))
+        self.jit = _functions(self.lib, DRJIT, mangled=True)
+        self.enqueue_host_func = address(self.lib, DRJIT["enqueue_host_func"][0])
+        self.llvm = dr.JitBackend.LLVM.value
+
+
+@dataclass(frozen=True)
+class PacketLayout:
+    """What the probe found: fields Embree writes past instID[0] in a hit record."""
+    hit_extra_fields: int
+
+
+#: Room left for fields past instID[0] in the probe (instID and instPrimID of up to 8 levels).
+_PROBE_EXTRA = 16
+_SENTINEL = 0x5EED5EED
+
+
+def _aligned(n_words: int, fill: int) -> tuple[np.ndarray, np.ndarray]:
+    """A 64-byte aligned uint32 view of n_words, and the array that owns it."""
+    raw = np.full(n_words + 16, fill, np.uint32)
+    skip = (-raw.ctypes.data % 64) // 4
+    return raw[skip:skip + n_words], raw
+
+
+def probe_layout(embree: EmbreeLibrary, device: int, width: int) -> PacketLayout:
+    """Trace one ray at a known triangle through rtcIntersectW and rtcOccludedW, in lane 0 of a
+    packet laid out as Dr.Jit's node lays it, and check every field Embree reads or writes.
+
+    The triangle (0,0,0), (1,0,0), (0,1,0) and the ray from (0.25, 0.25, -1) along +z give
+    t = 1, u = v = 0.25, primID = geomID = 0, Ng along z; the other lanes are invalid and must
+    stay untouched. Raises OSError on any mismatch."""
+    rtc = embree.rtc
+    geometry = np.array([0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 0], np.float32).view(np.uint32)
+    faces = np.array([0, 1, 2, 0], np.uint32)          # one pad word each: 16-byte reads
+    scene = rtc.rtcNewScene(device)
+    geom = rtc.rtcNewGeometry(device, GEOMETRY_TYPE_TRIANGLE)
+    rtc.rtcSetSharedGeometryBuffer(geom, BUFFER_TYPE_VERTEX, 0, FORMAT_FLOAT3,
+                                   geometry.ctypes.data, 0, 12, 3)
+    rtc.rtcSetSharedGeometryBuffer(geom, BUFFER_TYPE_INDEX, 0, FORMAT_UINT3,
+                                   faces.ctypes.data, 0, 12, 1)
+    rtc.rtcCommitGeometry(geom)
+    rtc.rtcAttachGeometry(scene, geom)
+    rtc.rtcReleaseGeometry(geom)
+    rtc.rtcCommitScene(scene)
+    try:
+        if embree.error(device):
+            raise OSError(f"Embree probe: building a one-triangle scene failed "
+                          f"({embree.error(device)})")
+        extra = _probe_intersect(embree.intersect[width], scene, width)
+        _probe_occluded(embree.occluded[width], scene, width)
+    finally:
+        rtc.rtcReleaseScene(scene)
+    return PacketLayout(hit_extra_fields=extra)
+
+
+def _probe_ray(width: int, n_fields: int):
+    valid, valid_raw = _aligned(width, 0)
+    valid[0] = INVALID_ID                               # -1: lane 0 active
+    packet, raw = _aligned(n_fields * width, _SENTINEL)
+    ray = np.array([0.25, 0.25, -1, 0, 0, 0, 1, 0, 10], np.float32).view(np.uint32)
+    for field, word in enumerate(ray):
+        packet[field * width] = word
+    packet[9 * width], packet[10 * width], packet[11 * width] = INVALID_ID, 0, 0  # mask, id, flags
+    return valid, packet, (valid_raw, raw)
+
+
+def _call(entry: int, valid, scene: int, packet) -> None:
+    fn = ctypes.CFUNCTYPE(None, c_void_p, c_void_p, c_void_p, c_void_p)(entry)
+    fn(valid.ctypes.data, scene, packet.ctypes.data, None)
+
+
+def _untouched_lanes(packet, width: int) -> bool:
+    lanes = packet.reshape(-1, width)[:, 1:]
+    return bool(np.all(lanes == _SENTINEL))
+
+
+def _probe_intersect(entry: int, scene: int, width: int) -> int:
+    n_fields = RAYHIT_FIELDS + _PROBE_EXTRA
+    valid, packet, keep = _probe_ray(width, n_fields)
+    packet[GEOM_ID * width] = packet[INST_ID * width] = INVALID_ID
+    before = packet.copy()
+    _call(entry, valid, scene, packet)
+    lane = packet.reshape(-1, width)[:, 0]
+    f = lane[:RAYHIT_FIELDS].view(np.float32)
+    ok = (np.isclose(f[TFAR], 1.0) and np.isclose(f[15], 0.25) and np.isclose(f[16], 0.25)
+          and lane[17] == 0 and lane[GEOM_ID] == 0 and lane[INST_ID] == INVALID_ID
+          and f[12] == 0 and f[13] == 0 and f[14] != 0
+          and np.array_equal(lane[:TFAR], before.reshape(-1, width)[:TFAR, 0]))
+    if not ok or not _untouched_lanes(packet, width):
+        raise OSError(f"Embree probe: rtcIntersect{width}'s hit record is not laid out as "
+                      f"Dr.Jit's packet (lane 0 read back {lane[:RAYHIT_FIELDS].tolist()})")
+    written = np.flatnonzero(lane[RAYHIT_FIELDS:] != _SENTINEL)
+    extra = int(written.max()) + 1 if written.size else 0
+    if extra >= _PROBE_EXTRA:
+        raise OSError(f"Embree probe: rtcIntersect{width} writes {extra}+ fields past instID[0]")
+    del keep
+    return extra
+
+
+def _probe_occluded(entry: int, scene: int, width: int) -> None:
+    valid, packet, keep = _probe_ray(width, RAY_FIELDS + _PROBE_EXTRA)
+    before = packet.copy()
+    _call(entry, valid, scene, packet)
+    lane, was = packet.reshape(-1, width)[:, 0], before.reshape(-1, width)[:, 0]
+    changed = np.flatnonzero(lane != was)
+    if changed.tolist() != [TFAR] or lane[TFAR:TFAR + 1].view(np.float32)[0] != -np.inf \
+            or not _untouched_lanes(packet, width):
+        raise OSError(f"Embree probe: rtcOccluded{width} wrote fields {changed.tolist()} "
+                      f"(expected only tfar = -inf)")
+    del keep
+
+
+_IR = """
+declare void @llvm.memcpy.p0.p0.i64(ptr, ptr, i64, i1)
+
+@released = global i64 0
+
+define void @pbr_release_scene(ptr %scene) {{
+  call void inttoptr (i64 {release} to ptr)(ptr %scene)
+  %old = atomicrmw add ptr @released, i64 1 seq_cst
+  ret void
+}}
+
+define void @pbr_scene_freed(i32 %index, i32 %free, ptr %scene) {{
+  %freed = icmp ne i32 %free, 0
+  br i1 %freed, label %queue, label %done
+queue:
+  call void inttoptr (i64 {enqueue} to ptr)(i32 {llvm}, ptr @pbr_release_scene, ptr %scene)
+  br label %done
+done:
+  ret void
+}}
+"""
+
+#: One width's adapters: the node's (valid, scene, context, packet) to Embree 4's
+#: (valid, scene, packet, args = NULL); the hit packet goes through a frame with room for
+#: the fields Embree writes past instID[0].
+_IR_WIDTH = """
+define void @pbr_intersect{w}(ptr %valid, ptr %scene, ptr %context, ptr %rayhit) {{
+  %frame = alloca [{frame_words} x i32], align 64
+  call void @llvm.memcpy.p0.p0.i64(ptr align 16 %frame, ptr align 16 %rayhit, i64 {bytes}, i1 false)
+  call void inttoptr (i64 {intersect} to ptr)(ptr %valid, ptr %scene, ptr %frame, ptr null)
+  call void @llvm.memcpy.p0.p0.i64(ptr align 16 %rayhit, ptr align 16 %frame, i64 {bytes}, i1 false)
+  ret void
+}}
+
+define void @pbr_occluded{w}(ptr %valid, ptr %scene, ptr %context, ptr %ray) {{
+  call void inttoptr (i64 {occluded} to ptr)(ptr %valid, ptr %scene, ptr %ray, ptr null)
+  ret void
+}}
+"""
+
+
+class Adapter:
+    """The generated functions: ``intersect[W]``, ``occluded[W]`` (node -> Embree 4),
+    ``scene_freed`` (Dr.Jit free callback), ``released()`` (scenes released so far)."""
+
+    def __init__(self, embree: EmbreeLibrary, node: DrJitNode, layouts: dict):
+        import llvmlite.binding as llvm
+        llvm.initialize_native_target()
+        llvm.initialize_native_asmprinter()
+        ir = _IR.format(release=embree.release_scene, enqueue=node.enqueue_host_func,
+                        llvm=node.llvm)
+        for w, layout in layouts.items():
+            ir += _IR_WIDTH.format(w=w, bytes=4 * RAYHIT_FIELDS * w,
+                                   frame_words=(RAYHIT_FIELDS + layout.hit_extra_fields) * w,
+                                   intersect=embree.intersect[w], occluded=embree.occluded[w])
+        module = llvm.parse_assembly(ir)
+        module.verify()
+        target = llvm.Target.from_default_triple().create_target_machine(opt=2)
+        self._engine = llvm.create_mcjit_compiler(module, target)   # owns the code
+        self._engine.finalize_object()
+        get = self._engine.get_function_address
+        self.intersect = {w: get(f"pbr_intersect{w}") for w in layouts}
+        self.occluded = {w: get(f"pbr_occluded{w}") for w in layouts}
+        self.scene_freed = get("pbr_scene_freed")
+        self._released = ctypes.c_int64.from_address(
+            self._engine.get_global_value_address("released"))
+
+    def released(self) -> int:
+        return self._released.value

@@ -5,7 +5,6 @@ import numpy as np
 import pytest
 
 import pbr
-import pbr.sensors
 from pbr import jit as jt
 from pbr.compare import compare
 from pbr.errors import SceneError
@@ -75,8 +74,6 @@ def test_rays_match_mitsuba(mitsuba, children):
     np.testing.assert_allclose(np.broadcast_to(np.array(w)[0], (n,)), np.broadcast_to(np.array(mw)[0], (n,)))
 
 
-@pytest.mark.skipif("sample_direction" not in vars(pbr.sensors.PerspectiveCamera),
-                    reason="needs PerspectiveCamera.sample_direction (the particle tracer's sensor interface)")
 def test_sample_direction_matches_mitsuba(mitsuba):
     """Light tracing's connection to the batch: Mitsuba's reservoir choice among the children
     that see the point (same sample reuse), the film position shifted to the child's

@@ -138,9 +138,6 @@ def test_inverse_square_and_cosine_law_of_a_small_sphere(r, theta):
     assert_reads(m, sphere_irradiance(COLOUR, rho, r, t))
 
 
-POINT_MISSING = "point" not in registry.names("emitter")
-
-
 def point_light_plate(I, light_pos):
     """A white Lambertian plate z = 0 (reflectance 1) and a radiance meter looking straight
     down at its origin: it reads L = E/π, E the irradiance there (the direct integrator's
@@ -155,7 +152,6 @@ def point_light_plate(I, light_pos):
                   "intensity": {"type": "rgb", "value": list(map(float, I))}}})
 
 
-@pytest.mark.skipif(POINT_MISSING, reason="no 'point' emitter in pbr yet")
 @pytest.mark.parametrize("r", [0.5, 1.0, 2.0, 4.0, 8.0])
 @pytest.mark.parametrize("theta", [0.0, 30.0, 60.0, 85.0])
 def test_point_light_inverse_square_and_cosine_law(r, theta):
@@ -178,7 +174,6 @@ def test_noise_free_readings_have_zero_standard_error(spp):
     np.testing.assert_allclose(m.rgb, E / math.pi, rtol=ROUNDING if spp <= 64 else 2e-4)
 
 
-@pytest.mark.skipif(POINT_MISSING, reason="no 'point' emitter in pbr yet")
 def test_point_light_behind_the_plate_gives_nothing():
     m = measure(point_light_plate(COLOUR, [0.3, 0.0, -1.0]), spp=16, seed=5)
     assert np.all(m.rgb == 0)
@@ -220,7 +215,6 @@ def test_power_of_a_disk_light_through_an_enclosing_sphere():
     assert phi.photometric == pytest.approx(K_M * phi.Y) and phi.photometric_unit == "lm"
 
 
-@pytest.mark.skipif(POINT_MISSING, reason="no 'point' emitter in pbr yet")
 def test_power_of_a_point_light_through_an_enclosing_sphere():
     """Φ = 4π I: facing the light at distance R the irradiance is E = I/R² (read off a white
     plate, L = E/π), so a sphere of radius R around it receives E · 4π R² = Φ."""
@@ -291,7 +285,7 @@ FURNACE = {
     "thindielectric": {"type": "thindielectric", "int_ior": 1.5},
     "null": {"type": "null"},
     # two-sided inside: a ray let through meets the sphere's inside, where a one-sided
-    # diffuse absorbs all (Mitsuba too reads 0.87 for a one-sided one)
+    # diffuse absorbs all (Mitsuba too: test_one_sided_mask_absorbs_as_mitsubas)
     "mask": {"type": "mask", "opacity": 0.3, "bsdf": {"type": "twosided", "bsdf": DIFFUSE_WHITE}},
     "blendbsdf": {"type": "blendbsdf", "weight": 0.3, "bsdf_0": DIFFUSE_WHITE, "bsdf_1": MIRROR},
     "plastic": "Mitsuba's fitted internal diffuse Fresnel reflectance gives albedo ≈ 1.001, not 1",
@@ -324,12 +318,36 @@ def test_white_furnace(name):
         pytest.fail(f"{name} is not classified in FURNACE")
     if isinstance(bsdf, str):
         pytest.skip(f"{name}: {bsdf}")
-    scene = pbr.load_dict({
-        "type": "scene", "integrator": {"type": "path", "max_depth": -1},
-        "env": {"type": "constant", "radiance": {"type": "rgb", "value": 1.0}},
-        "ball": {"type": "sphere", "radius": 1.0, "bsdf": bsdf},
-        "camera": {"type": "perspective", "fov": 35.0,
-                   "to_world": Transform.lookat([0.0, -1.0, 3.5], [0.0, 0.0, 0.0], [0.0, 0.0, 1.0]),
-                   "film": {"type": "hdrfilm", "width": 16, "height": 16, "rfilter": {"type": "box"}}}})
-    m = measure(scene, spp=64, seed=8)
+    m = measure(pbr.load_dict(furnace_dict(bsdf)), spp=64, seed=8)
     assert_reads(m, [1.0, 1.0, 1.0])
+
+
+def furnace_dict(bsdf):
+    return {"type": "scene", "integrator": {"type": "path", "max_depth": -1},
+            "env": {"type": "constant", "radiance": {"type": "rgb", "value": 1.0}},
+            "ball": {"type": "sphere", "radius": 1.0, "bsdf": bsdf},
+            "camera": {"type": "perspective", "fov": 35.0,
+                       "to_world": Transform.lookat([0.0, -1.0, 3.5], [0.0, 0.0, 0.0], [0.0, 0.0, 1.0]),
+                       "film": {"type": "hdrfilm", "width": 16, "height": 16, "rfilter": {"type": "box"}}}}
+
+
+def test_one_sided_mask_absorbs_as_mitsubas():
+    """Why FURNACE's mask wraps a two-sided diffuse: with a one-sided one, light let through
+    the mask meets the sphere's inside and is absorbed, so the furnace reads below 1 (~0.87),
+    in Mitsuba (256 spp; its standard error from the spread of its pixels, an upper bound)
+    as in pbr."""
+    mi = pytest.importorskip("mitsuba")
+    d = furnace_dict({"type": "mask", "opacity": 0.3, "bsdf": DIFFUSE_WHITE})
+    m = measure(pbr.load_dict(d), spp=64, seed=8)
+    previous = mi.variant()
+    mi.set_variant("llvm_ad_rgb")
+    try:
+        d["camera"]["to_world"] = mi.ScalarTransform4f(d["camera"]["to_world"].matrix.tolist())
+        img = np.array(mi.render(mi.load_dict(d), spp=256, seed=8), dtype=np.float64)[..., :3].reshape(-1, 3)
+    finally:
+        if previous is not None:
+            mi.set_variant(previous)
+    theirs, se = img.mean(axis=0), img.std(axis=0) / math.sqrt(len(img))
+    print(f"one-sided mask furnace: pbr {m.rgb} ± {m.rgb_stderr}, Mitsuba {theirs} ± {se}")
+    assert np.all(theirs < 1 - 10 * se), (theirs, se)
+    assert np.all(np.abs(m.rgb - theirs) <= 3 * np.hypot(m.rgb_stderr, se)), (m, theirs, se)

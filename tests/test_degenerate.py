@@ -285,7 +285,7 @@ def test_duplicate_vertices_render_as_the_welded_mesh(tmp_path):
 
 # -- tiny and huge scales -----------------------------------------------------------------
 
-def _furnace(scale, shape, spp=16):
+def _furnace_dict(scale, shape, spp=16):
     """A camera inside a closed diffuse shell (albedo 1/2) emitting 1 everywhere: L = 1/(1 - 1/2) = 2
     at every pixel, whatever the size; the camera's clip range scales with the scene."""
     s = float(scale)
@@ -297,8 +297,11 @@ def _furnace(scale, shape, spp=16):
               "to_world": Transform.lookat(origin, origin + [0, 0, s], [0, 1, 0]),
               "film": {"type": "hdrfilm", "width": 16, "height": 16, "rfilter": {"type": "box"}},
               "sampler": {"type": "independent", "sample_count": spp}}
-    return pbr.load_dict({"type": "scene", "integrator": {"type": "path", "max_depth": -1},
-                          "sensor": sensor, "shell": shell})
+    return {"type": "scene", "integrator": {"type": "path", "max_depth": -1}, "sensor": sensor, "shell": shell}
+
+
+def _furnace(scale, shape, spp=16):
+    return pbr.load_dict(_furnace_dict(scale, shape, spp))
 
 
 def _furnace_mean(scale, shape):
@@ -319,13 +322,34 @@ def test_tiny_scene_renders_finite(shape):
     _furnace_mean(1e-6, shape)
 
 
-@pytest.mark.xfail(strict=True, reason="spawned rays are offset by (1 + max|p|)·RayEpsilon (pbr/ray.py, "
-                   "as Mitsuba 3.9.1): an absolute 9e-5 below unit scale, which at 1e-6 pushes rays "
-                   "out of the shell (both renderers give ~1.12 instead of 2)")
+def _mitsuba_furnace_mean(scale, shape):
+    mi = pytest.importorskip("mitsuba")
+    previous = mi.variant()
+    mi.set_variant("llvm_ad_rgb")
+
+    def convert(x):
+        if isinstance(x, dict):
+            return {k: convert(v) for k, v in x.items()}
+        return mi.ScalarTransform4f(x.matrix.tolist()) if isinstance(x, Transform) else x
+    try:
+        img = np.array(mi.render(mi.load_dict(convert(_furnace_dict(scale, shape))), spp=256, seed=11))
+    finally:
+        if previous is not None:
+            mi.set_variant(previous)
+    img = img[..., :3].reshape(-1, 3).astype(np.float64)
+    return img.mean(), img.std() / math.sqrt(len(img))
+
+
 @pytest.mark.parametrize("shape", ["sphere", "cube"])
-def test_tiny_furnace_is_scale_invariant(shape):
+def test_tiny_furnace_loses_energy_as_mitsuba_does(shape):
+    """At scale 1e-6 the furnace is not 2: spawned rays are offset by (1 + max|p|)·RayEpsilon
+    (pbr/ray.py, as Mitsuba 3.9.1), an absolute ~9e-5 below unit scale, which pushes rays out
+    of the shell. Mitsuba reads the same value (~1.1), within three standard errors."""
     mean, se = _furnace_mean(1e-6, shape)
-    assert abs(mean - 2.0) < 3 * se, (mean, se)
+    m_mean, m_se = _mitsuba_furnace_mean(1e-6, shape)
+    print(f"{shape} at 1e-6: pbr {mean:.4f} ± {se:.4f}, Mitsuba {m_mean:.4f} ± {m_se:.4f}")
+    assert abs(m_mean - 2.0) > 10 * m_se, (m_mean, m_se)            # Mitsuba loses energy too
+    assert abs(mean - m_mean) < 3 * math.hypot(se, m_se), (mean, se, m_mean, m_se)
 
 
 @pytest.mark.parametrize("height", [1e-21, 1e-25, 3e-38])

@@ -37,6 +37,10 @@ SETTINGS = settings(phases=[Phase.explicit, Phase.generate], report_multiple_bug
 pytestmark = [pytest.mark.filterwarnings("ignore:.*has values outside \\[0, 1\\]:UserWarning"),
               pytest.mark.filterwarnings("ignore:.*below the horizon.*:UserWarning")]
 N_POINTS = 256
+LUMINANCE = np.array([0.212671, 0.715160, 0.072169])     # Rec.709 Y
+# emitters whose RGB radiance may have negative channels (their luminance may not): a
+# spectrum outside Rec.709's gamut, as in Mitsuba (tests/test_sunsky.py checks the values)
+OUT_OF_GAMUT = {"SunskyEmitter": "the reddened sun and sky near the horizon"}
 
 
 def near(*values, lo, hi):
@@ -183,7 +187,9 @@ def check(scene, shape_name, seed, label):
     w, pdf, d = np3(weight, n), np1(ds.pdf, n), np3(ds.d, n)
     dist, again = np1(ds.dist, n), np1(pdf_again, n)
     finite(label, weight=w, pdf=pdf, pdf_direction=again)
-    assert (w >= 0).all(), f"{label}: negative weight {w.min()}"
+    assert (LUMINANCE @ w >= -1e-6 * np.abs(w).max()).all(), f"{label}: negative luminance of a weight"
+    if type(emitter).__name__ not in OUT_OF_GAMUT:
+        assert (w >= 0).all(), f"{label}: negative weight {w.min()}"
     assert (pdf >= 0).all() and (again >= 0).all(), f"{label}: negative pdf"
     ok = w.max(axis=0) > 0
     finite(label, d=d[:, ok], dist=dist[ok])
@@ -235,14 +241,7 @@ def plugins():
     return names("emitter")
 
 
-SUNSKY_ISSUES = ("sunsky (new, not fixed here): pdf_direction differs from ds.pdf on ~5 % of lanes at "
-                 "the default parameters; negative weights with the sun at the horizon "
-                 "(sun_direction [1, 0, 1e-3]); sun_aperture 0.01° makes 1 − cos α = 0 in float32, "
-                 "so the sun's pdf is inf")
-
-
-@pytest.mark.parametrize("plugin", [pytest.param(p, marks=pytest.mark.xfail(strict=True, reason=SUNSKY_ISSUES))
-                                    if p == "sunsky" else p for p in plugins()])
+@pytest.mark.parametrize("plugin", plugins())
 def test_emitter_properties(plugin, files):
     counts = {"checked": 0, "refused": 0, "lanes": 0}
 

@@ -416,6 +416,33 @@ BAD = [
 ]
 
 
+def test_horizon_sun_and_sky_have_negative_channels_as_in_mitsuba():
+    """With the sun at the horizon its reddened light, and the sky beside it, lie outside
+    Rec.709's gamut: negative blue (and green) in Mitsuba's RGB sunsky as in pbr, with a
+    positive luminance (tests/test_emitter_properties.py allows those negative weights)."""
+    params = {"type": "sunsky", "sun_direction": [1.0, 0.0, 1e-3]}
+    pe, me = pbr_sunsky(params), MitsubaSunsky(params)
+    d = np.array([[1.0, 0.0, 1e-3], [-0.284423292, -0.95869875, 2.61218636e-4]])
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    got, ref = arr(pe.eval(miss(d))).T, me.eval(d)
+    assert_close("eval", got, ref, 1e-4, 1e-4 * np.abs(ref).max(axis=1, keepdims=True))   # (cancellation)
+    assert (ref[:, 2] < 0).all() and (got[:, 2] < 0).all(), (got, ref)
+    assert (ref @ [0.212671, 0.715160, 0.072169] > 0).all(), ref
+
+
+def test_apertures_whose_cone_is_empty_in_float32_are_refused():
+    """Below ~0.028° cos(α/2) rounds to 1 in float32: Mitsuba's sun is inf there; pbr
+    refuses the aperture and takes 0.03° as Mitsuba does."""
+    for aperture in (0.01, 0.027):
+        with pytest.raises(SceneError, match=rf"sun aperture angle {aperture} is too small"):
+            pbr_sunsky({"type": "sunsky", "sun_direction": [0.0, 0.0, 1.0], "sun_aperture": aperture})
+    zenith = np.array([[0.0, 0.0, 1.0]])
+    assert np.isinf(MitsubaSunsky({"type": "sunsky", "sun_direction": [0.0, 0.0, 1.0],
+                                   "sun_aperture": 0.01}).eval(zenith)).all()
+    params = {"type": "sunsky", "sun_direction": [0.0, 0.0, 1.0], "sun_aperture": 0.03}
+    assert_close("eval", arr(pbr_sunsky(params).eval(miss(zenith))).T, MitsubaSunsky(params).eval(zenith), 1e-4)
+
+
 @pytest.mark.parametrize("extra,message", BAD, ids=[m.split(",")[0][:40] for _, m in BAD])
 def test_sunsky_bad_input(extra, message):
     with pytest.raises(SceneError, match=message) as e:

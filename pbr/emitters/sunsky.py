@@ -17,7 +17,7 @@ second          float      0
 sun_direction   vector     —           world direction to the sun; excludes the nine above
 sun_scale       float      1           factor on the sun's radiance (0: no sun), >= 0
 sky_scale       float      1           factor on the sky's radiance (0: no sky), >= 0
-sun_aperture    float      0.5358      apparent diameter of the sun, degrees, in ]0, 180[
+sun_aperture    float      0.5358      apparent diameter of the sun, degrees, in [0.028, 180[
 complex_sun     bool       false       limb-darkened sun disk (the same total power)
 to_world        transform  identity    emitter → world; must be a rotation
 ==============  =========  ==========  ===================================================
@@ -30,11 +30,18 @@ emitter is black (a warning says so), as in Mitsuba.
 Sampling (as Mitsuba): with probability w_sky = Y_sky / (Y_sky + Y_sun) (the luminances of
 the tabulated sky and sun irradiance at the sun's elevation, times the scales) a sky mixture
 (pbr.emitters.sunsky_sampling), otherwise the sun's cone uniformly; the density is
-w_sky p_sky + (1 − w_sky) p_sun. Directions below the horizon carry no radiance and pdf 0.
+w_sky p_sky + (1 − w_sky) p_sun, evaluated at the sampled direction whichever strategy drew
+it (on the sun cone's rim Mitsuba counts a sun sample as inside even where its cone test,
+and so its pdf_direction, says outside). Directions below the horizon carry no radiance and
+pdf 0.
 ``sample_ray`` (light tracing) starts those directions on the bounding sphere's disk.
 
 pbr refuses a zero ``sun_direction``, dates that do not exist (month outside 1…12, day
-outside the month) and non-rotation ``to_world``: Mitsuba computes NaN or wrong directions.
+outside the month), non-rotation ``to_world`` and apertures below 0.028° (cos(α) rounds to 1
+in float32): Mitsuba computes NaN, inf or wrong directions.
+
+Near the horizon the reddened sun and sky lie outside Rec.709's gamut: their RGB radiance
+has negative channels (its luminance is positive), as in Mitsuba's RGB variants.
 """
 from __future__ import annotations
 
@@ -129,6 +136,10 @@ class SunskyEmitter(Emitter):
         # float32 as in Mitsuba: 1 − cos α (~3e-6) is held to a few percent, and the sun's
         # cone density 1/(2π(1 − cos α)) and the cone test follow that value
         self.cos_cutoff = float(np.cos(f32(self.half_aperture)))
+        if self.cos_cutoff == 1.0:
+            props.error(f"sun aperture angle {aperture} is too small: cos of its half rounds to 1 "
+                        f"in float32, so the sun's cone is empty (Mitsuba's sun is then inf); "
+                        f"it must be at least 0.028 degrees")
         self.sun_pdf = float(f32(1 / (2 * math.pi)) / (f32(1) - f32(self.cos_cutoff)))
         self.complex_sun = props.get_bool("complex_sun", False)
         self.albedo = self._read_albedo(props)
@@ -265,15 +276,19 @@ class SunskyEmitter(Emitter):
         pick_sky = sample.x < w
         sky_dir = self.mixture.sample(jt.Array2f(sample.x / w if w > 0 else sample.x, sample.y), self.sun_phi)
         sun_dir = self._sample_sun(jt.Array2f((sample.x - w) / (1.0 - w) if w < 1 else sample.x, sample.y))
-        local = dr.select(pick_sky, sky_dir, sun_dir)
+        d = self._apply(self.to_world, dr.select(pick_sky, sky_dir, sun_dir))
+        # the density and radiance of the direction as pdf_direction and eval see it (d taken
+        # back to the local frame), whichever strategy drew it: Mitsuba counts every sun
+        # sample as inside the cone, but on its rim the cone test rounds either way, and
+        # there its ds.pdf (with the sun's 1/(2π(1 − cos α))) is not pdf_direction's
+        local = dr.normalize(self._apply(self.to_local, d))
         active = active & (local.z >= 0.0)
 
         center, radius = self.bsphere
         c = jt.Array3f(*(float(x) for x in center))
         to_point = dr.norm(it.p - c)
         dist = 2.0 * dr.select(to_point > radius, to_point, radius)   # a select: see atan2
-        d = self._apply(self.to_world, local)
-        hit_sun = ~pick_sky | self._hit_sun(local)
+        hit_sun = self._hit_sun(local)
         sky_pdf, sun_pdf = self._pdfs(local, hit_sun, active)
         pdf = dr.lerp(sun_pdf, sky_pdf, w)
         n = dr.width(pdf)

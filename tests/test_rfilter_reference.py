@@ -32,9 +32,8 @@ MITSUBA_SEEDS = (1001, 2002)
 def filtered(request):
     name = request.param
     scene = pbr.load_file(str(REFERENCE_SCENES / name / "scene.xml"))
-    spp = spp_for(name)
-    mean, var, _, pixel_var = render_with_pixel_variance(scene, spp, seed=7)
-    return name, scene, spp, mean, var, pixel_var
+    r = render_with_pixel_variance(scene, spp_for(name), seed=7)
+    return name, scene, r.spp, r.mean, r.var, r.pixel_var
 
 
 def test_scene_filter_has_negative_lobes(filtered):
@@ -61,7 +60,7 @@ def test_box_filtered_render_fails(filtered):
     film.rfilter = pbr.load_dict({"type": "box"})
     try:
         assert isinstance(film.rfilter, BoxFilter)
-        mean, var, _, pixel_var = render_with_pixel_variance(scene, spp, seed=7)
+        mean, var, _, _, pixel_var = render_with_pixel_variance(scene, spp, seed=7)
     finally:
         film.rfilter = base
     # its own variance: the box filter's, 1/spp times the per-sample variance
@@ -82,8 +81,7 @@ def test_wrong_filter_parameters_fail(name, wrong):
     """Power beyond the box filter: the scene's filter with other parameters fails too."""
     scene = pbr.load_file(str(REFERENCE_SCENES / name / "scene.xml"))
     scene.sensors[0].film.rfilter = pbr.load_dict(wrong)
-    spp = spp_for(name)
-    mean, var, _, pixel_var = render_with_pixel_variance(scene, spp, seed=7)
+    mean, var, _, spp, pixel_var = render_with_pixel_variance(scene, spp_for(name), seed=7)
     result = compare(mean, spp, REFERENCE_SCENES / name, image_var=var, pixel_var=pixel_var, flip=False)
     assert not result.passed, f"{name} rendered with {wrong} must fail:\n{result}"
 

@@ -230,8 +230,7 @@ def test_surface_scene_matches_path_reference(integrator, name):
     assert type(path).__name__ == "PathIntegrator"
     integ = pbr.load_dict({"type": integrator, "rr_depth": path.rr_depth, "hide_emitters": path.hide_emitters,
                            "max_depth": -1 if path.max_depth == UNBOUNDED else path.max_depth})
-    spp = spp_for(name)
-    mean, var, raw = render_with_variance(scene, spp, seed=7, integrator=integ)
+    mean, var, raw, spp, _ = render_with_variance(scene, spp_for(name), seed=7, integrator=integ)
     assert np.all(np.isfinite(raw))
     pixel_var = None
     if integrator == "volpathmis":
@@ -369,6 +368,5 @@ def test_power_denser_medium_fails_reference(tmp_path):
     denser = text.replace('<float name="scale" value="2"/>', '<float name="scale" value="2.5"/>')
     assert denser != text
     (tmp_path / "scene.xml").write_text(denser)
-    spp = spp_for(name)
-    mean, var, _ = render_with_variance(pbr.load_file(str(tmp_path / "scene.xml")), spp, seed=7)
-    assert not check(name, mean, spp, var, label="_denser").passed
+    r = render_with_variance(pbr.load_file(str(tmp_path / "scene.xml")), spp_for(name), seed=7)
+    assert not check(name, r.mean, r.spp, r.var, label="_denser").passed

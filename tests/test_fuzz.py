@@ -6,13 +6,12 @@ runs the same targets for longer, with fresh random seeds.
 """
 from __future__ import annotations
 
-import resource
-
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 
 import fuzz_targets as fz
+from peak_memory import peak_rss, reset_peak_rss
 import pbr
 import pbr.scene
 
@@ -47,9 +46,10 @@ def test_mutated_files_load_or_raise_scene_error(seed_folder, name):
         seed_path, data = case
         outcomes.append(fz.check_file(target, seed_path, data))
 
-    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    reset_peak_rss()              # the run's own peak, not the pytest process's (peak_memory)
+    rss = peak_rss()
     run()
-    grown = (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - rss) * 1024
+    grown = peak_rss() - rss
     assert grown < fz.MEMORY_LIMIT, f"peak resident memory grew by {grown / 2**30:.2f} GiB"
     # the mutations reach past the first error check: some inputs still load
     assert "SceneError" in outcomes and "loaded" in outcomes, outcomes.count("loaded")

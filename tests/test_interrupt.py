@@ -101,7 +101,8 @@ def test_the_bar_counts_only_samples_whose_pass_has_run(scene, monkeypatch):
 
 
 GROWTH = """
-import resource, sys, pbr
+import sys, pbr
+from peak_memory import peak_rss
 from pbr.film.hdrfilm import HDRFilm
 if sys.argv[2] == "retain":          # the power test: every pass's samples stay alive
     import drjit as dr
@@ -113,7 +114,7 @@ if sys.argv[2] == "retain":          # the power test: every pass's samples stay
         dr.make_opaque(*kept[-1])     # evaluated into buffers: 20 bytes a sample
     HDRFilm.put = put_and_keep
 scene = pbr.load_file(sys.argv[1])
-peak = lambda: resource.getrusage(resource.RUSAGE_SELF).ru_maxrss // 1024
+peak = lambda: peak_rss() >> 20          # MiB, this child's own (not its parent's: see peak_memory)
 pbr.render(scene, spp=500, progress=False, max_lanes=1 << 16)     # compiles the kernel
 before = peak()
 pbr.render(scene, spp=8000, progress=False, max_lanes=1 << 16)
@@ -123,21 +124,23 @@ print(peak() - before)
 
 def peak_growth(scene, retain=False) -> int:
     """Growth of peak resident memory (MiB) from a render of 500 spp to one of 8000."""
+    import os
     import subprocess
     import sys
 
     from small_scene import ROOT, pbr_env
     r = subprocess.run([sys.executable, "-c", GROWTH, str(scene), "retain" if retain else "-"],
                        capture_output=True, text=True, cwd=ROOT, timeout=300,
-                       env=pbr_env(PBR_PASS_SECONDS="inf"))    # passes of exactly 2^16: one kernel
+                       env=pbr_env(PBR_PASS_SECONDS="inf",     # passes of exactly 2^16: one kernel
+                                   PYTHONPATH=os.pathsep.join([str(ROOT), str(ROOT / "tests")])))
     assert r.returncode == 0, r.stderr
     return int(r.stdout.split()[-1])
 
 
-@pytest.mark.xfail(strict=False, reason="in the full suite (not alone, nor with its neighbours) both peak-RSS growths read 0, so the power half fails; cause not found this session, see the closing note")
 def test_memory_does_not_grow_with_spp(scene):
     """16× the samples (0.3 M, then 4.6 M in passes of 2^16 lanes) raise peak memory by less
     than 16 MiB; the same renders holding on to each pass's positions and values (20 bytes a
     sample, what queued passes would hold at least) raise it by more, so the bound can fail."""
     growth, retained = peak_growth(scene), peak_growth(scene, retain=True)
+    print(f"peak growth {growth} MiB, holding the samples {retained} MiB")
     assert growth < 16 <= retained, (growth, retained)

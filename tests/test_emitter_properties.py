@@ -23,6 +23,7 @@ from hypothesis import strategies as st
 
 import pbr
 from pbr import jit as jt
+from pbr.emitters.base import EmitterFlags
 from pbr.errors import SceneError
 from pbr.image import write_exr
 from pbr.interaction import Interaction
@@ -195,9 +196,11 @@ def check(scene, shape_name, seed, label):
     finite(label, d=d[:, ok], dist=dist[ok])
     np.testing.assert_allclose(np.linalg.norm(d[:, ok], axis=0), 1.0, atol=1e-5, err_msg=f"{label}: |d|")
     assert (dist[ok] > 0).all(), f"{label}: a successful sample at distance 0"
-    delta = bool(emitter.flags & 3)          # DeltaPosition | DeltaDirection
+    delta = bool(emitter.flags & EmitterFlags.Delta)
     if delta:
         assert (again == 0).all(), f"{label}: a delta emitter's pdf_direction is not 0"
+        if emitter.flags & EmitterFlags.Surface:      # no reference point sees it: its rays do
+            return int(ok.sum()) + check_emitted_rays(scene, seed, label)
         return int(ok.sum())
     # pdf_direction reproduces the sample's pdf: both float32 evaluations of one formula.
     # Not at an envmap's poles (u.y = 0 or 1 − 2⁻²⁴): there sin θ ≈ 2e-7, below the
@@ -225,15 +228,45 @@ def check(scene, shape_name, seed, label):
         # and not at a silhouette, where the side (sign of d·n ≈ 0) is a matter of rounding
         facing = np.abs(np.sum(d * np3(ds.n, n), axis=0)) > 1e-3
         seen = conditioned & (np.abs(t - dist) <= 1e-5 * dist) & same_face & facing
-    # |w·pdf − L| ≤ 1e-4 L + 1e-6 max L: the sample's radiance and eval's, looked up at uv
+    # |w·pdf − L| ≤ 1e-4 |L| + 1e-6 max |L|: the sample's radiance and eval's, looked up at uv
     # that agree to ~1e-7; an image's bilinear lookup amplifies that by its gradient, at
     # most ~(resolution · largest texel) per unit uv
     L_s = w[:, seen] * pdf[seen]
-    err = np.abs(L_s - L[:, seen]) - (1e-4 * L[:, seen] + 1e-6 * L.max())
+    err = np.abs(L_s - L[:, seen]) - (1e-4 * np.abs(L[:, seen]) + 1e-6 * np.abs(L).max())
     if err.size:
         k = np.unravel_index(np.argmax(err), err.shape)
         assert err.max() <= 0, f"{label}: weight·pdf {L_s[k]} != eval {L[:, seen][k]}"
     return int(seen.sum())
+
+
+def check_emitted_rays(scene, seed, label):
+    """A surface emitter of a delta direction (directionalarea: no reference point sees it,
+    so sample_direction and eval always give 0, as in Mitsuba) is checked where it does
+    emit, on the rays of sample_ray: each leaves the emitter's surface (the reverse ray
+    meets it within a spawn offset) along the surface's normal there, with the weight E·A
+    (the radiance a constant E). -> the number of lanes checked."""
+    rng = np.random.default_rng(seed)
+    emitter = scene.emitters[0]
+    u2, u3 = uniforms(rng), uniforms(rng)
+    ray, weight = emitter.sample_ray(jt.Float(rng.random(N_POINTS).astype(np.float32)), jt.Array2f(u2), jt.Array2f(u3))
+    o, d, w = np3(ray.o, N_POINTS), np3(ray.d, N_POINTS), np3(weight, N_POINTS)
+    finite(label, o=o, d=d, weight=w)
+    np.testing.assert_allclose(np.linalg.norm(d, axis=0), 1.0, atol=1e-5, err_msg=f"{label}: |d|")
+    np.testing.assert_allclose(w, np.broadcast_to(emitter.area * emitter.radiance.value[:, None], w.shape),
+                               rtol=1e-5, err_msg=f"{label}: weight != E·A")
+    offset = 1e-3 * (1.0 + np.abs(o).max(axis=0))        # far beyond the spawn offset
+    back = Ray(jt.Array3f(*o), jt.Array3f(*(-d)), jt.Float(offset.astype(np.float32)))
+    si = scene.ray_intersect(back)
+    # (not from points sampled with u = 0 or 1 − 2⁻²⁴: on a shape's rim or edge, where the
+    # reverse ray may pass beside it)
+    inner = ~np.isin(u2, np.float32([0.0, 1.0 - 2 ** -24])).any(axis=0)
+    hit = np1(si.is_valid(), N_POINTS).astype(bool) | ~inner
+    assert hit.all(), f"{label}: a ray of sample_ray does not leave the surface (lane {np.argmin(hit)})"
+    own = (np1(si.shape, N_POINTS) == scene.shapes.index(emitter.shape)) | ~inner
+    assert own.all(), f"{label}: a ray of sample_ray leaves another shape (lane {np.argmin(own)})"
+    cos = np.where(inner, np.sum(np3(si.n, N_POINTS) * d, axis=0), 1.0)
+    assert (cos > 0.999).all(), f"{label}: a ray leaves at {np.degrees(np.arccos(cos.min())):.3g}° from the normal"
+    return int((inner & (w.max(axis=0) > 0)).sum())
 
 
 def plugins():
@@ -260,8 +293,7 @@ def test_emitter_properties(plugin, files):
 
     run()
     assert counts["checked"] >= 0.5 * EXAMPLES, counts      # (an all-black envmap is refused)
-    if plugin != "directionalarea":          # a delta direction: reference points never see it
-        assert counts["lanes"] > 0, counts
+    assert counts["lanes"] > 0, counts
 
 
 # -- the fixes these tests found, one case each -------------------------------------------

@@ -229,7 +229,7 @@ def evaluate(bsdf, mode, seed):
                          np.minimum(np.abs(np.sum(wi * n_local, axis=0)), np.abs(np.sum(wo_s * n_local, axis=0))))
     return dict(wi=wi, wo_s=wo_s, cos_min=cos_min, pdf_s=np1(bs.pdf, n), w=np3(weight, n),
                 type=np1(bs.sampled_type, n).astype(np.int64), f_s=np3(f_s, n), p_s=np1(p_s, n),
-                f=np3(f, n), p=np1(p, n), f_ep=np3(f_ep, n), p_ep=np1(p_ep, n))
+                f=np3(f, n), p=np1(p, n), f_ep=np3(f_ep, n), p_ep=np1(p_ep, n), n_local=n_local)
 
 
 # |w − f/p| ≤ RTOL·f/p + ATOL where w, f and p are float32 results of the same formulas
@@ -267,7 +267,7 @@ def sharpest_alpha(d) -> float:
 ALPHA_MIN = 1e-2
 
 
-def check(r, label, ratio=True):
+def check(r, label, ratio=True, counts=None):
     ok = (r["w"].max(axis=0) > 0) | (r["pdf_s"] > 0)
     for key in ("wo_s", "pdf_s", "w", "f_s", "p_s", "f", "p"):
         # a failed sample (weight 0, pdf 0) ends the path: its wo is never used
@@ -294,7 +294,36 @@ def check(r, label, ratio=True):
         k = np.unravel_index(np.argmax(err), err.shape)
         assert err.max() <= 0, f"{label}: weight {w[k]} != eval/pdf {ratio[k]} (lane wi {r['wi'][:, smooth][:, k[1]]}, " \
                                f"wo {r['wo_s'][:, smooth][:, k[1]]})"
+    if counts is not None:
+        counts["delta_lanes"] += check_delta(r, label)
     return int(smooth.sum()) if check_ratio else 0
+
+
+DELTA_ATOL = 1e-4       # float32 directions, and a perturbed frame's rounding (see |wo| above)
+
+
+def check_delta(r, label) -> int:
+    """Where a delta lobe was sampled (weight > 0): wo is the mirror of wi about the normal
+    of the frame the lobe sees (DeltaReflection), or lies in the plane of wi and that normal
+    on the far side with its tangential part reversed (DeltaTransmission: refraction; Null:
+    wo = −wi). -> the number of lanes checked."""
+    wi, wo, n = r["wi"], r["wo_s"], r["n_local"]
+    delta = ((r["type"] & int(BSDFFlags.Delta)) != 0) & (r["w"].max(axis=0) > 0)
+    cos_i, cos_o = np.sum(wi * n, axis=0), np.sum(wo * n, axis=0)
+    reflect = delta & ((r["type"] & int(BSDFFlags.DeltaReflection)) != 0)
+    mirror = 2 * cos_i * n - wi
+    err = np.linalg.norm(wo - mirror, axis=0)
+    assert (err[reflect] <= DELTA_ATOL).all(), f"{label}: a delta reflection is off the mirror direction by " \
+                                                 f"{err[reflect].max()}"
+    through = delta & ~reflect
+    coplanar = np.abs(np.sum(np.cross(wi, n, axis=0) * wo, axis=0))
+    tangential = np.sum((wi - cos_i * n) * (wo - cos_o * n), axis=0)
+    assert (coplanar[through] <= DELTA_ATOL).all(), f"{label}: a delta transmission leaves the plane of wi and n"
+    assert (tangential[through] <= DELTA_ATOL).all(), f"{label}: a delta transmission keeps wi's tangential side"
+    assert (cos_i * cos_o)[through].max(initial=0) <= DELTA_ATOL, f"{label}: a delta transmission stays on wi's side"
+    null = delta & (r["type"] == int(BSDFFlags.Null))
+    assert np.allclose(wo[:, null], -wi[:, null], atol=DELTA_ATOL), f"{label}: a null lobe's wo is not −wi"
+    return int(delta.sum())
 
 
 def plugins():
@@ -304,7 +333,7 @@ def plugins():
 
 @pytest.mark.parametrize("plugin", plugins())
 def test_bsdf_properties(plugin, maps):
-    counts = {"checked": 0, "refused": 0, "ratio_lanes": 0}
+    counts = {"checked": 0, "refused": 0, "ratio_lanes": 0, "delta_lanes": 0}
 
     @SETTINGS
     @given(d=bsdf_dict(plugin, maps), seed=st.integers(0, 2 ** 32 - 1),
@@ -317,13 +346,17 @@ def test_bsdf_properties(plugin, maps):
             counts["refused"] += 1
             return
         counts["ratio_lanes"] += check(evaluate(bsdf, mode, seed), f"{d} ({mode.name}, seed {seed})",
-                                       ratio=weight_is_eval_over_pdf(d) and sharpest_alpha(d) >= ALPHA_MIN)
+                                       ratio=weight_is_eval_over_pdf(d) and sharpest_alpha(d) >= ALPHA_MIN,
+                                       counts=counts)
         counts["checked"] += 1
 
     run()
-    # the examples mostly load (plastic refuses η > 3.8469), and the ratio is tested somewhere
+    # the examples mostly load (plastic refuses η > 3.8469); the ratio is tested somewhere, or
+    # for BSDFs of delta lobes only, the sampled delta directions
     assert counts["checked"] >= 0.75 * EXAMPLES, counts
-    if plugin not in ("conductor", "dielectric", "thindielectric", "null"):     # delta lobes only
+    if plugin in ("conductor", "dielectric", "thindielectric", "null"):
+        assert counts["delta_lanes"] > 0, counts
+    else:
         assert counts["ratio_lanes"] > 0, counts
 
 

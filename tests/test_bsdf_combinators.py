@@ -189,11 +189,10 @@ CHI2 = {
 }
 
 
-@pytest.mark.parametrize("theta", [10.0, 60.0, 87.0, 120.0])
-@pytest.mark.parametrize("name", list(CHI2))
+# (from below, θ > 90°, only the two-sided case: the others are one-sided, black there)
+@pytest.mark.parametrize("name, theta", [(name, theta) for name in CHI2 for theta in (10.0, 60.0, 87.0, 120.0)
+                                         if theta < 90 or name == "blend_twosided"])
 def test_chi2(maps, name, theta):
-    if theta > 90 and name not in ("blend_twosided",):
-        pytest.skip("one-sided")
     chi2_test(pbr.load_dict(CASES[name](maps)), direction(theta), ctx=CHI2[name])
 
 

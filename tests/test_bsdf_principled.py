@@ -201,11 +201,10 @@ CHI2_PRINCIPLED = ["defaults", "all_reflection", "glass_mix", "glass", "metal", 
 THETAS = [0.0, 45.0, 88.0, 135.0]
 
 
-@pytest.mark.parametrize("theta", THETAS)
-@pytest.mark.parametrize("name", CHI2_PRINCIPLED)
+# (from below, θ > 90°, only the cases with spec_trans: the others have no back-side lobe)
+@pytest.mark.parametrize("name, theta", [(name, theta) for name in CHI2_PRINCIPLED for theta in THETAS
+                                         if theta < 90 or "spec_trans" in PRINCIPLED[name]])
 def test_principled_chi2(name, theta):
-    if theta > 90 and "spec_trans" not in PRINCIPLED[name]:
-        pytest.skip("no back-side lobe")
     chi2_test(pbr.load_dict(PRINCIPLED[name]), direction(theta))
 
 

@@ -20,8 +20,6 @@ XYZ_TO_RGB = np.linalg.inv(RGB_TO_XYZ)
 
 @pytest.fixture(scope="module")
 def cbox():
-    if not (CBOX / "reference.exr").is_file():
-        pytest.skip("reference_scenes/cbox has no rendered reference")
     return load_reference(CBOX)
 
 

@@ -448,7 +448,7 @@ def test_displaced_grid_and_mitsuba_vertex_normals(mi, tmp_path):
 
 
 def test_errors_are_scene_errors_with_location(tmp_path):
-    errors = pytest.importorskip("pbr.errors")
+    from pbr import errors
     path = tmp_path / "bad.obj"
     path.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n")
     with pytest.raises(errors.SceneError) as info:

@@ -309,16 +309,13 @@ def test_every_bsdf_is_classified_for_the_furnace():
                          "reason there is none, to FURNACE in tests/test_radiometry.py")
 
 
-@pytest.mark.parametrize("name", registry.names("bsdf"))
+# (the BSDFs with an energy-conserving configuration; test_every_bsdf_is_classified_for_the_
+# furnace makes sure that every other one is classified, with its reason)
+@pytest.mark.parametrize("name", [n for n in registry.names("bsdf") if isinstance(FURNACE.get(n), dict)])
 def test_white_furnace(name):
     """A sphere of an energy-conserving BSDF in a uniform environment of radiance 1 vanishes:
     every pixel is 1 (unbounded depth; Russian roulette is unbiased)."""
-    bsdf = FURNACE.get(name)
-    if bsdf is None:
-        pytest.fail(f"{name} is not classified in FURNACE")
-    if isinstance(bsdf, str):
-        pytest.skip(f"{name}: {bsdf}")
-    m = measure(pbr.load_dict(furnace_dict(bsdf)), spp=64, seed=8)
+    m = measure(pbr.load_dict(furnace_dict(FURNACE[name])), spp=64, seed=8)
     assert_reads(m, [1.0, 1.0, 1.0])
 
 

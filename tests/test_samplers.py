@@ -529,11 +529,9 @@ def test_image_error_below_independent(kind):
     """On its reference scene (path tracing, soft shadows, checker edges) at 64 spp (orthogonal:
     49), the RMS error of pbr's image against Mitsuba's 16384-spp reference, relative to
     independent's at the same spp (mean over 2 seeds), is below IMAGE_ERROR_RATIO."""
-    from pbr.reference import REFERENCE_SCENES, has_reference
+    from pbr.reference import REFERENCE_SCENES
     from pbr.image import read_image
     folder = REFERENCE_SCENES / f"sampler_{kind}"
-    if not has_reference(folder):
-        pytest.skip(f"no Mitsuba reference for {folder.name}")
     ref = np.asarray(read_image(folder / "reference.exr"), dtype=np.float64)[..., :3]
     spp = 49 if kind == "orthogonal" else 64
     errors = {}

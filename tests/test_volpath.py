@@ -223,8 +223,6 @@ def test_surface_scene_matches_path_reference(integrator, name):
     from pbr.reference import REFERENCE_SCENES
     from pbr.integrators.path import UNBOUNDED
     from test_reference_scenes import check, render_with_variance, spp_for
-    if not (REFERENCE_SCENES / name / "reference.exr").exists():
-        pytest.skip(f"{name} has no reference")
     scene = pbr.load_file(str(REFERENCE_SCENES / name / "scene.xml"))
     path = scene.integrator
     assert type(path).__name__ == "PathIntegrator"
@@ -362,8 +360,6 @@ def test_power_denser_medium_fails_reference(tmp_path):
     from pbr.reference import REFERENCE_SCENES
     from test_reference_scenes import check, render_with_variance, spp_for
     name = "medium_spectral"
-    if not (REFERENCE_SCENES / name / "reference.exr").exists():
-        pytest.skip(f"{name} has no reference")
     text = (REFERENCE_SCENES / name / "scene.xml").read_text()
     denser = text.replace('<float name="scale" value="2"/>', '<float name="scale" value="2.5"/>')
     assert denser != text

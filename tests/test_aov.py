@@ -32,7 +32,7 @@ from pbr.io import write_ply
 from pbr.io.generate import icosphere
 from pbr.scene.transform import Transform
 
-mi = pytest.importorskip("mitsuba")
+import mitsuba as mi
 mi.set_variant("llvm_ad_rgb")
 
 AOVS = "dd:depth,nn:sh_normal,pp:position,aa:albedo"

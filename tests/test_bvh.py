@@ -510,7 +510,7 @@ def test_bad_input_is_named():
 
 @pytest.fixture(scope="module")
 def mi():
-    mitsuba = pytest.importorskip("mitsuba")
+    import mitsuba
     mitsuba.set_variant("llvm_ad_rgb")
     return mitsuba
 

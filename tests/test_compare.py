@@ -37,7 +37,7 @@ def make_reference(mean_rgb, var_xyz, spp) -> Reference:
 
 
 def test_rgb_to_xyz_is_mitsubas_bitmap_conversion():
-    mi = pytest.importorskip("mitsuba")
+    import mitsuba as mi
     mi.set_variant("llvm_ad_rgb")
     rgb = np.random.default_rng(0).random((4, 5, 3)).astype(np.float32)
     bmp = mi.Bitmap(rgb, mi.Bitmap.PixelFormat.RGB)

@@ -323,7 +323,7 @@ def test_tiny_scene_renders_finite(shape):
 
 
 def _mitsuba_furnace_mean(scale, shape):
-    mi = pytest.importorskip("mitsuba")
+    import mitsuba as mi
     previous = mi.variant()
     mi.set_variant("llvm_ad_rgb")
 

@@ -16,7 +16,7 @@ import pbr
 from test_aov import (ALPHA, HEIGHT, PASS_SPP, PASSES, WIDTH, for_mitsuba, ply_path,  # noqa: F401
                       scene_dict, sidak, welch_p)
 
-mi = pytest.importorskip("mitsuba")
+import mitsuba as mi
 mi.set_variant("llvm_ad_rgb")
 
 

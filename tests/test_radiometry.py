@@ -333,7 +333,7 @@ def test_one_sided_mask_absorbs_as_mitsubas():
     the mask meets the sphere's inside and is absorbed, so the furnace reads below 1 (~0.87),
     in Mitsuba (256 spp; its standard error from the spread of its pixels, an upper bound)
     as in pbr."""
-    mi = pytest.importorskip("mitsuba")
+    import mitsuba as mi
     d = furnace_dict({"type": "mask", "opacity": 0.3, "bsdf": DIFFUSE_WHITE})
     m = measure(pbr.load_dict(d), spp=64, seed=8)
     previous = mi.variant()

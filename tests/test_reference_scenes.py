@@ -100,7 +100,7 @@ def test_mitsubas_ptracer_fails_the_z_test():
     Mitsuba's path tracer (Mitsuba's moment integrator cannot wrap an adjoint one), whose
     per-pixel variance is not a particle tracer's; Mitsuba's own ptracer passes only ~75 % of
     the pixel-channels (3.9.1, seeds 7 and 8), far below the 99.75 % the Z-test needs."""
-    mi = pytest.importorskip("mitsuba")
+    import mitsuba as mi
     previous = mi.variant()
     mi.set_variant("llvm_ad_rgb")
     try:
@@ -148,7 +148,7 @@ def test_power_dropped_mis_weights_fail(monkeypatch):
     """Without MIS weights, emission is counted by both strategies: the image must fail."""
     import pbr.integrators.path as path
     monkeypatch.setattr(path, "mis_weight", lambda a, b: 1.0 + 0.0 * a)
-    name = "sphere_small_light" if "sphere_small_light" in SCENES else "cbox"
+    name = "sphere_small_light"
     scene = pbr.load_file(str(REFERENCE_SCENES / name / "scene.xml"))
     r = render_with_variance(scene, spp_for(name), seed=5)
     assert not check(name, r.mean, r.spp, r.var, "_no_mis").passed

@@ -10,7 +10,7 @@ from pbr.errors import SceneError
 from pbr.film.rfilter import SquaredFilter
 from test_film import make_film, mitsuba_develop, pbr_develop, random_samples
 
-mi = pytest.importorskip("mitsuba")
+import mitsuba as mi
 mi.set_variant("llvm_ad_rgb")
 
 FILTERS = {

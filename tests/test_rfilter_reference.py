@@ -17,14 +17,13 @@ import pbr
 from pbr import jit as jt
 from pbr.compare import compare, pixel_variance
 from pbr.film.rfilter import BoxFilter
-from pbr.reference import REFERENCE_SCENES, RGB_TO_XYZ, has_reference
+from pbr.reference import REFERENCE_SCENES, RGB_TO_XYZ
 from test_reference_scenes import render_with_pixel_variance, spp_for
 
-mi = pytest.importorskip("mitsuba")
+import mitsuba as mi
 mi.set_variant("llvm_ad_rgb")
 
-SCENES = [n for n in ("filter_mitchell", "filter_catmullrom", "filter_lanczos")
-          if has_reference(REFERENCE_SCENES / n)]
+SCENES = ["filter_mitchell", "filter_catmullrom", "filter_lanczos"]      # (their references: test_reference_files)
 MITSUBA_SEEDS = (1001, 2002)
 
 
@@ -76,7 +75,7 @@ WRONG_FILTERS = [("filter_mitchell", {"type": "mitchell", "B": 0.4, "C": 0.2}), 
                  ("filter_lanczos", {"type": "lanczos", "lobes": 2})]
 
 
-@pytest.mark.parametrize("name, wrong", [w for w in WRONG_FILTERS if w[0] in SCENES])
+@pytest.mark.parametrize("name, wrong", WRONG_FILTERS)
 def test_wrong_filter_parameters_fail(name, wrong):
     """Power beyond the box filter: the scene's filter with other parameters fails too."""
     scene = pbr.load_file(str(REFERENCE_SCENES / name / "scene.xml"))

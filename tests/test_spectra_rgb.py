@@ -10,7 +10,7 @@ import pbr
 from pbr.errors import SceneError
 from test_textures import make_mi_si, make_si
 
-mi = pytest.importorskip("mitsuba")
+import mitsuba as mi
 mi.set_variant("llvm_ad_rgb")
 
 CHECKER = {"type": "checkerboard", "color0": {"type": "rgb", "value": [0.9, 0.2, 0.1]},

@@ -44,7 +44,7 @@ def mitsuba_radiance(objects, integrator, o, d, pixels=256, spp=512, seed=0):
     """Mitsuba's estimates of the radiance along (o, d): a radiancemeter whose film has
     ``pixels`` pixels, each the mean of ``spp`` samples of that ray -> (pixels, 3) array
     of independent readings (their spread gives the standard error)."""
-    mi = pytest.importorskip("mitsuba")
+    import mitsuba as mi
     mi.set_variant("llvm_ad_rgb")
     meter = {"type": "radiancemeter", "origin": [float(c) for c in o], "direction": [float(c) for c in d],
              "film": {"type": "hdrfilm", "width": pixels, "height": 1, "rfilter": {"type": "box"}}}

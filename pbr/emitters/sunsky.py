@@ -37,8 +37,8 @@ pdf 0.
 ``sample_ray`` (light tracing) starts those directions on the bounding sphere's disk.
 
 pbr refuses a zero ``sun_direction``, dates that do not exist (month outside 1…12, day
-outside the month), non-rotation ``to_world`` and apertures below 0.028° (cos(α) rounds to 1
-in float32): Mitsuba computes NaN, inf or wrong directions.
+outside the month), non-rotation ``to_world`` and apertures below 0.028° (the cosine of the
+half-aperture rounds to 1 in float32): Mitsuba computes NaN, inf or wrong directions.
 
 Near the horizon the reddened sun and sky lie outside Rec.709's gamut: their RGB radiance
 has negative channels (its luminance is positive), as in Mitsuba's RGB variants.

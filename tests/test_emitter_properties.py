@@ -23,6 +23,7 @@ from hypothesis import strategies as st
 
 import pbr
 from pbr import jit as jt
+from pbr.emitters.base import EmitterFlags
 from pbr.errors import SceneError
 from pbr.image import write_exr
 from pbr.interaction import Interaction
@@ -37,6 +38,10 @@ SETTINGS = settings(phases=[Phase.explicit, Phase.generate], report_multiple_bug
 pytestmark = [pytest.mark.filterwarnings("ignore:.*has values outside \\[0, 1\\]:UserWarning"),
               pytest.mark.filterwarnings("ignore:.*below the horizon.*:UserWarning")]
 N_POINTS = 256
+LUMINANCE = np.array([0.212671, 0.715160, 0.072169])     # Rec.709 Y
+# emitters whose RGB radiance may have negative channels (their luminance may not): a
+# spectrum outside Rec.709's gamut, as in Mitsuba (tests/test_sunsky.py checks the values)
+OUT_OF_GAMUT = {"SunskyEmitter": "the reddened sun and sky near the horizon"}
 
 
 def near(*values, lo, hi):
@@ -183,15 +188,19 @@ def check(scene, shape_name, seed, label):
     w, pdf, d = np3(weight, n), np1(ds.pdf, n), np3(ds.d, n)
     dist, again = np1(ds.dist, n), np1(pdf_again, n)
     finite(label, weight=w, pdf=pdf, pdf_direction=again)
-    assert (w >= 0).all(), f"{label}: negative weight {w.min()}"
+    assert (LUMINANCE @ w >= -1e-6 * np.abs(w).max()).all(), f"{label}: negative luminance of a weight"
+    if type(emitter).__name__ not in OUT_OF_GAMUT:
+        assert (w >= 0).all(), f"{label}: negative weight {w.min()}"
     assert (pdf >= 0).all() and (again >= 0).all(), f"{label}: negative pdf"
     ok = w.max(axis=0) > 0
     finite(label, d=d[:, ok], dist=dist[ok])
     np.testing.assert_allclose(np.linalg.norm(d[:, ok], axis=0), 1.0, atol=1e-5, err_msg=f"{label}: |d|")
     assert (dist[ok] > 0).all(), f"{label}: a successful sample at distance 0"
-    delta = bool(emitter.flags & 3)          # DeltaPosition | DeltaDirection
+    delta = bool(emitter.flags & EmitterFlags.Delta)
     if delta:
         assert (again == 0).all(), f"{label}: a delta emitter's pdf_direction is not 0"
+        if emitter.flags & EmitterFlags.Surface:      # no reference point sees it: its rays do
+            return int(ok.sum()) + check_emitted_rays(scene, seed, label)
         return int(ok.sum())
     # pdf_direction reproduces the sample's pdf: both float32 evaluations of one formula.
     # Not at an envmap's poles (u.y = 0 or 1 − 2⁻²⁴): there sin θ ≈ 2e-7, below the
@@ -219,15 +228,45 @@ def check(scene, shape_name, seed, label):
         # and not at a silhouette, where the side (sign of d·n ≈ 0) is a matter of rounding
         facing = np.abs(np.sum(d * np3(ds.n, n), axis=0)) > 1e-3
         seen = conditioned & (np.abs(t - dist) <= 1e-5 * dist) & same_face & facing
-    # |w·pdf − L| ≤ 1e-4 L + 1e-6 max L: the sample's radiance and eval's, looked up at uv
+    # |w·pdf − L| ≤ 1e-4 |L| + 1e-6 max |L|: the sample's radiance and eval's, looked up at uv
     # that agree to ~1e-7; an image's bilinear lookup amplifies that by its gradient, at
     # most ~(resolution · largest texel) per unit uv
     L_s = w[:, seen] * pdf[seen]
-    err = np.abs(L_s - L[:, seen]) - (1e-4 * L[:, seen] + 1e-6 * L.max())
+    err = np.abs(L_s - L[:, seen]) - (1e-4 * np.abs(L[:, seen]) + 1e-6 * np.abs(L).max())
     if err.size:
         k = np.unravel_index(np.argmax(err), err.shape)
         assert err.max() <= 0, f"{label}: weight·pdf {L_s[k]} != eval {L[:, seen][k]}"
     return int(seen.sum())
+
+
+def check_emitted_rays(scene, seed, label):
+    """A surface emitter of a delta direction (directionalarea: no reference point sees it,
+    so sample_direction and eval always give 0, as in Mitsuba) is checked where it does
+    emit, on the rays of sample_ray: each leaves the emitter's surface (the reverse ray
+    meets it within a spawn offset) along the surface's normal there, with the weight E·A
+    (the radiance a constant E). -> the number of lanes checked."""
+    rng = np.random.default_rng(seed)
+    emitter = scene.emitters[0]
+    u2, u3 = uniforms(rng), uniforms(rng)
+    ray, weight = emitter.sample_ray(jt.Float(rng.random(N_POINTS).astype(np.float32)), jt.Array2f(u2), jt.Array2f(u3))
+    o, d, w = np3(ray.o, N_POINTS), np3(ray.d, N_POINTS), np3(weight, N_POINTS)
+    finite(label, o=o, d=d, weight=w)
+    np.testing.assert_allclose(np.linalg.norm(d, axis=0), 1.0, atol=1e-5, err_msg=f"{label}: |d|")
+    np.testing.assert_allclose(w, np.broadcast_to(emitter.area * emitter.radiance.value[:, None], w.shape),
+                               rtol=1e-5, err_msg=f"{label}: weight != E·A")
+    offset = 1e-3 * (1.0 + np.abs(o).max(axis=0))        # far beyond the spawn offset
+    back = Ray(jt.Array3f(*o), jt.Array3f(*(-d)), jt.Float(offset.astype(np.float32)))
+    si = scene.ray_intersect(back)
+    # (not from points sampled with u = 0 or 1 − 2⁻²⁴: on a shape's rim or edge, where the
+    # reverse ray may pass beside it)
+    inner = ~np.isin(u2, np.float32([0.0, 1.0 - 2 ** -24])).any(axis=0)
+    hit = np1(si.is_valid(), N_POINTS).astype(bool) | ~inner
+    assert hit.all(), f"{label}: a ray of sample_ray does not leave the surface (lane {np.argmin(hit)})"
+    own = (np1(si.shape, N_POINTS) == scene.shapes.index(emitter.shape)) | ~inner
+    assert own.all(), f"{label}: a ray of sample_ray leaves another shape (lane {np.argmin(own)})"
+    cos = np.where(inner, np.sum(np3(si.n, N_POINTS) * d, axis=0), 1.0)
+    assert (cos > 0.999).all(), f"{label}: a ray leaves at {np.degrees(np.arccos(cos.min())):.3g}° from the normal"
+    return int((inner & (w.max(axis=0) > 0)).sum())
 
 
 def plugins():
@@ -235,14 +274,7 @@ def plugins():
     return names("emitter")
 
 
-SUNSKY_ISSUES = ("sunsky (new, not fixed here): pdf_direction differs from ds.pdf on ~5 % of lanes at "
-                 "the default parameters; negative weights with the sun at the horizon "
-                 "(sun_direction [1, 0, 1e-3]); sun_aperture 0.01° makes 1 − cos α = 0 in float32, "
-                 "so the sun's pdf is inf")
-
-
-@pytest.mark.parametrize("plugin", [pytest.param(p, marks=pytest.mark.xfail(strict=True, reason=SUNSKY_ISSUES))
-                                    if p == "sunsky" else p for p in plugins()])
+@pytest.mark.parametrize("plugin", plugins())
 def test_emitter_properties(plugin, files):
     counts = {"checked": 0, "refused": 0, "lanes": 0}
 
@@ -261,8 +293,7 @@ def test_emitter_properties(plugin, files):
 
     run()
     assert counts["checked"] >= 0.5 * EXAMPLES, counts      # (an all-black envmap is refused)
-    if plugin != "directionalarea":          # a delta direction: reference points never see it
-        assert counts["lanes"] > 0, counts
+    assert counts["lanes"] > 0, counts
 
 
 # -- the fixes these tests found, one case each -------------------------------------------

@@ -17,14 +17,13 @@ import pbr
 from pbr import jit as jt
 from pbr.compare import compare, pixel_variance
 from pbr.film.rfilter import BoxFilter
-from pbr.reference import REFERENCE_SCENES, RGB_TO_XYZ, has_reference
+from pbr.reference import REFERENCE_SCENES, RGB_TO_XYZ
 from test_reference_scenes import render_with_pixel_variance, spp_for
 
-mi = pytest.importorskip("mitsuba")
+import mitsuba as mi
 mi.set_variant("llvm_ad_rgb")
 
-SCENES = [n for n in ("filter_mitchell", "filter_catmullrom", "filter_lanczos")
-          if has_reference(REFERENCE_SCENES / n)]
+SCENES = ["filter_mitchell", "filter_catmullrom", "filter_lanczos"]      # (their references: test_reference_files)
 MITSUBA_SEEDS = (1001, 2002)
 
 
@@ -32,9 +31,8 @@ MITSUBA_SEEDS = (1001, 2002)
 def filtered(request):
     name = request.param
     scene = pbr.load_file(str(REFERENCE_SCENES / name / "scene.xml"))
-    spp = spp_for(name)
-    mean, var, _, pixel_var = render_with_pixel_variance(scene, spp, seed=7)
-    return name, scene, spp, mean, var, pixel_var
+    r = render_with_pixel_variance(scene, spp_for(name), seed=7)
+    return name, scene, r.spp, r.mean, r.var, r.pixel_var
 
 
 def test_scene_filter_has_negative_lobes(filtered):
@@ -61,7 +59,7 @@ def test_box_filtered_render_fails(filtered):
     film.rfilter = pbr.load_dict({"type": "box"})
     try:
         assert isinstance(film.rfilter, BoxFilter)
-        mean, var, _, pixel_var = render_with_pixel_variance(scene, spp, seed=7)
+        mean, var, _, _, pixel_var = render_with_pixel_variance(scene, spp, seed=7)
     finally:
         film.rfilter = base
     # its own variance: the box filter's, 1/spp times the per-sample variance
@@ -77,13 +75,12 @@ WRONG_FILTERS = [("filter_mitchell", {"type": "mitchell", "B": 0.4, "C": 0.2}), 
                  ("filter_lanczos", {"type": "lanczos", "lobes": 2})]
 
 
-@pytest.mark.parametrize("name, wrong", [w for w in WRONG_FILTERS if w[0] in SCENES])
+@pytest.mark.parametrize("name, wrong", WRONG_FILTERS)
 def test_wrong_filter_parameters_fail(name, wrong):
     """Power beyond the box filter: the scene's filter with other parameters fails too."""
     scene = pbr.load_file(str(REFERENCE_SCENES / name / "scene.xml"))
     scene.sensors[0].film.rfilter = pbr.load_dict(wrong)
-    spp = spp_for(name)
-    mean, var, _, pixel_var = render_with_pixel_variance(scene, spp, seed=7)
+    mean, var, _, spp, pixel_var = render_with_pixel_variance(scene, spp_for(name), seed=7)
     result = compare(mean, spp, REFERENCE_SCENES / name, image_var=var, pixel_var=pixel_var, flip=False)
     assert not result.passed, f"{name} rendered with {wrong} must fail:\n{result}"
 

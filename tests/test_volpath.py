@@ -44,7 +44,7 @@ def mitsuba_radiance(objects, integrator, o, d, pixels=256, spp=512, seed=0):
     """Mitsuba's estimates of the radiance along (o, d): a radiancemeter whose film has
     ``pixels`` pixels, each the mean of ``spp`` samples of that ray -> (pixels, 3) array
     of independent readings (their spread gives the standard error)."""
-    mi = pytest.importorskip("mitsuba")
+    import mitsuba as mi
     mi.set_variant("llvm_ad_rgb")
     meter = {"type": "radiancemeter", "origin": [float(c) for c in o], "direction": [float(c) for c in d],
              "film": {"type": "hdrfilm", "width": pixels, "height": 1, "rfilter": {"type": "box"}}}
@@ -223,15 +223,12 @@ def test_surface_scene_matches_path_reference(integrator, name):
     from pbr.reference import REFERENCE_SCENES
     from pbr.integrators.path import UNBOUNDED
     from test_reference_scenes import check, render_with_variance, spp_for
-    if not (REFERENCE_SCENES / name / "reference.exr").exists():
-        pytest.skip(f"{name} has no reference")
     scene = pbr.load_file(str(REFERENCE_SCENES / name / "scene.xml"))
     path = scene.integrator
     assert type(path).__name__ == "PathIntegrator"
     integ = pbr.load_dict({"type": integrator, "rr_depth": path.rr_depth, "hide_emitters": path.hide_emitters,
                            "max_depth": -1 if path.max_depth == UNBOUNDED else path.max_depth})
-    spp = spp_for(name)
-    mean, var, raw = render_with_variance(scene, spp, seed=7, integrator=integ)
+    mean, var, raw, spp, _ = render_with_variance(scene, spp_for(name), seed=7, integrator=integ)
     assert np.all(np.isfinite(raw))
     pixel_var = None
     if integrator == "volpathmis":
@@ -363,12 +360,9 @@ def test_power_denser_medium_fails_reference(tmp_path):
     from pbr.reference import REFERENCE_SCENES
     from test_reference_scenes import check, render_with_variance, spp_for
     name = "medium_spectral"
-    if not (REFERENCE_SCENES / name / "reference.exr").exists():
-        pytest.skip(f"{name} has no reference")
     text = (REFERENCE_SCENES / name / "scene.xml").read_text()
     denser = text.replace('<float name="scale" value="2"/>', '<float name="scale" value="2.5"/>')
     assert denser != text
     (tmp_path / "scene.xml").write_text(denser)
-    spp = spp_for(name)
-    mean, var, _ = render_with_variance(pbr.load_file(str(tmp_path / "scene.xml")), spp, seed=7)
-    assert not check(name, mean, spp, var, label="_denser").passed
+    r = render_with_variance(pbr.load_file(str(tmp_path / "scene.xml")), spp_for(name), seed=7)
+    assert not check(name, r.mean, r.spp, r.var, label="_denser").passed

@@ -192,7 +192,7 @@ def closest_hits(pos, faces, o, d, maxt):
     e = embree.EmbreeTriangles(pos, faces).intersect(O, D, M)
     b = pbr_bvh(pos, faces).intersect(Ray(O, D, M))
     dr.eval(e, b.valid, b.t, b.u, b.v, b.prim)
-    he = tuple(x.numpy() for x in e)
+    he = tuple(x.numpy() for x in e[:5])      # geom is 0: one geometry
     hb = tuple(x.numpy() for x in (b.valid, b.t, b.u, b.v, b.prim))
     return he, hb
 
@@ -288,6 +288,55 @@ def test_triangles_in_embree_analytic_shapes_in_bvh():
     # the BVH's own on both sides).
     bad = ~same
     assert np.all((pg[bad] < mesh.size) | (pr[bad] < mesh.size))
+
+
+def _analytic_groups(rng, circular=True):
+    from pbr.shapes.disk import DiskGroup
+    from pbr.shapes.sphere import SphereGroup
+    spheres = SphereGroup(rng.uniform(-2, 2, (30, 3)), rng.uniform(0.05, 0.4, 30))
+    m = np.zeros((20, 4, 4))
+    for k in range(20):
+        q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        scale = np.full(3, rng.uniform(0.1, 0.5)) if circular else rng.uniform(0.1, 0.5, 3)
+        m[k, :3, :3] = q * scale
+        m[k, :3, 3], m[k, 3, 3] = rng.uniform(-2, 2, 3), 1
+    return spheres, DiskGroup(m)
+
+
+def test_spheres_and_discs_native_in_embree():
+    """Spheres and circular disks go to Embree as built-in primitives (one scene with the
+    triangles, no pbr BVH left to traverse), and each hit is re-solved analytically: on the
+    rays where Embree and pbr's BVH pick the same primitive, t is bit for bit the BVH's."""
+    rng = np.random.default_rng(12)
+    pos, faces = soup(rng, 1000)
+    spheres, disks = _analytic_groups(rng)
+    assert spheres.native().kind == "spheres" and disks.native().kind == "discs"
+    groups = [MeshGroup(pos, faces), spheres, disks]
+    native, ref = Accel(groups, kind="embree"), Accel(groups, kind="bvh")
+    assert native._trees == [] and len(native._native_groups) == 3
+    o, d, maxt = random_rays(rng, pos, 50_000)
+    O, D, M = jit_rays(o, d, maxt)
+    got, want = native.intersect(Ray(O, D, M)), ref.intersect(Ray(O, D, M))
+    occ_got, occ_want = native.occluded(Ray(O, D, M)), ref.occluded(Ray(O, D, M))
+    dr.eval(got.valid, got.t, got.prim, want.valid, want.t, want.prim, occ_got, occ_want)
+    vg, tg, pg = got.valid.numpy(), got.t.numpy(), got.prim.numpy()
+    vr, tr, pr = want.valid.numpy(), want.t.numpy(), want.prim.numpy()
+    first_analytic = groups[0].size
+    on_analytic = vg & vr & (pg == pr) & (pg >= first_analytic)
+    assert on_analytic.mean() > 0.02
+    np.testing.assert_array_equal(tg[on_analytic], tr[on_analytic])
+    with np.errstate(invalid="ignore"):
+        same = (vg == vr) & (~vg | ((pg == pr) & (np.abs(tg - tr) <= REL * tr)))
+    assert same.mean() >= AGREE, same.mean()
+    assert (occ_got.numpy() == occ_want.numpy()).mean() >= AGREE
+
+
+def test_elliptic_disks_stay_in_the_bvh():
+    rng = np.random.default_rng(13)
+    spheres, disks = _analytic_groups(rng, circular=False)
+    assert disks.native() is None
+    accel = Accel([spheres, disks], kind="embree")
+    assert len(accel._native_groups) == 1 and len(accel._trees) == 1
 
 
 def test_reference_explains_agreeing_rays():

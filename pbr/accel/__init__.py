@@ -8,9 +8,12 @@ instances a traversal of the instanced shapegroup's own Accel), and keep the nea
 Primitive indices are global: group 0's primitives first, then group 1's, ...
 (``Accel.offsets``).
 
-With ``kind="embree"`` (LLVM backend), groups of world-space triangles (``triangles()``)
-go to Embree instead, traced from inside the kernel (``embree.py``); a query asks Embree
-first and then the BVHs of the other groups up to Embree's hit, so the nearer hit wins.
+With ``kind="embree"`` (LLVM backend), the groups that describe themselves as Embree's
+built-in primitives (``ShapeGroup.native``: triangles, spheres, circular discs) go to one
+Embree scene instead, traced from inside the kernel (``embree.py``); hits on spheres and discs
+are re-solved by the group's own analytic test on the primitive Embree found, as Mitsuba's
+Embree callbacks compute them. A query asks Embree first and then the BVHs of the other
+groups up to Embree's hit, so the nearer hit wins.
 ``kind="auto"`` is Embree where it loads, else the BVH (saying so once).
 """
 from __future__ import annotations
@@ -114,6 +117,16 @@ class _GroupTree:
         return self.test(rows, o, d, t_max, active, shadow)
 
 
+class _NativeGroup:
+    """A group traced by Embree: its first global id, geometry and (for re-solving hits) rows
+    in primitive order."""
+
+    def __init__(self, group, first: int, geometry):
+        self.group, self.first, self.geometry = group, first, geometry
+        self.rows = None if geometry.exact else \
+            jt.Float(np.ascontiguousarray(group.rows(), np.float32).ravel())
+
+
 class Accel:
     """Closest-hit and any-hit queries against the primitives of a list of ShapeGroups."""
 
@@ -129,23 +142,27 @@ class Accel:
         self.kind = resolve_kind(kind)
         #: First global primitive index of each group.
         self.offsets = np.cumsum([0] + [g.size for g in self.groups])[:-1].astype(np.int64)
-        #: Embree geometries, each with the global index of its first triangle and its group.
-        self._embree = []
-        in_bvh = []
+        in_bvh, native = [], []
         for g, off in zip(self.groups, self.offsets):
-            tris = g.triangles() if self.kind == "embree" and g.size else None
-            if tris is not None:
-                from .embree import EmbreeTriangles
-                self._embree.append((EmbreeTriangles(*tris), int(off), g))
+            geometry = self._native(g) if g.size else None
+            if geometry is not None:
+                native.append(_NativeGroup(g, int(off), geometry))
             elif g.size:
                 in_bvh.append((g, int(off)))
+        #: Groups traced by Embree, in the order of their geometry ids, and their one scene.
+        self._native_groups = native
+        self._embree = None
+        if native:
+            from .embree import EmbreeScene
+            self._embree = EmbreeScene([n.geometry for n in native])
+            self._first = jt.UInt32(np.array([n.first for n in native], np.uint32))
         self._trees = [_GroupTree(g, off, max_leaf, width) for g, off in in_bvh]
         self._trees = [t for t in self._trees if t.size]    # e.g. only degenerate triangles
         dr.eval([(t.tree.nodes, t.ids, t.data) for t in self._trees])
 
         #: Bounds of all primitives, float32 (3,) min and max; +inf / -inf when empty.
-        lo = [t.lo for t in self._trees] + [g.bounds()[0].min(axis=0) for _, _, g in self._embree]
-        hi = [t.hi for t in self._trees] + [g.bounds()[1].max(axis=0) for _, _, g in self._embree]
+        lo = [t.lo for t in self._trees] + [n.group.bounds()[0].min(axis=0) for n in native]
+        hi = [t.hi for t in self._trees] + [n.group.bounds()[1].max(axis=0) for n in native]
         self.bbox_min = np.min(lo, axis=0) if lo else np.full(3, np.inf, np.float32)
         self.bbox_max = np.max(hi, axis=0) if hi else np.full(3, -np.inf, np.float32)
         self.build_seconds = time.perf_counter() - start
@@ -157,11 +174,8 @@ class Accel:
         t, prim = maxt, dr.zeros(jt.UInt32, n)
         u, v, valid = dr.zeros(jt.Float, n), dr.zeros(jt.Float, n), dr.zeros(jt.Bool, n)
         sub = dr.zeros(jt.UInt32, n)
-        for e, first, _ in self._embree:
-            h = e.intersect(query.o, query.d, t, active)
-            t = dr.select(h.valid, h.t, t)
-            prim = dr.select(h.valid, h.prim + first, prim)
-            u, v, valid = dr.select(h.valid, h.u, u), dr.select(h.valid, h.v, v), valid | h.valid
+        if self._embree is not None:
+            t, prim, u, v, valid = self._native_hit(query, maxt, active)
         for s in self._trees:
             found, t_s, slot, u_s, v_s, sub_s = s.tree.closest_hit(query, t, active, s.hit)
             t = dr.select(found, t_s, t)
@@ -174,11 +188,43 @@ class Accel:
         """Whether anything is hit with 0 < t < ray.maxt (jt.Bool)."""
         active, query, maxt = self._query(ray, active)
         hit = dr.zeros(jt.Bool, dr.width(active))
-        for e, _, _ in self._embree:
-            hit |= e.occluded(query.o, query.d, maxt, active)
+        if self._embree is not None:
+            hit |= self._embree.occluded(query.o, query.d, maxt, active)
         for s in self._trees:
             hit |= s.tree.any_hit(query, maxt, active & ~hit, s.hit)
         return hit
+
+    def _native(self, group):
+        """The group's NativeGeometry if Embree is to trace it, else None."""
+        if self.kind != "embree":
+            return None
+        geometry = group.native()
+        if geometry is not None and geometry.kind != "triangles":
+            from . import embree
+            if not embree._require().embree.two_sided_points:
+                return None
+        return geometry
+
+    def _native_hit(self, query, maxt, active):
+        """(t, global prim, u, v, valid) of Embree's nearest hit; hits on inexact geometries
+        (spheres, discs) re-solved by their group's own test on the primitive found."""
+        h = self._embree.intersect(query.o, query.d, maxt, active)
+        t, u, v, valid = dr.select(h.valid, h.t, maxt), h.u, h.v, h.valid
+        for k, n in enumerate(self._native_groups):
+            if n.geometry.exact:
+                continue
+            on = h.valid & (h.geom == k)
+            rows = [dr.gather(jt.Array4f, n.rows, n.group.n_rows * h.prim + r, on)
+                    for r in range(n.group.n_rows)]
+            found, t_g, u_g, v_g, _ = n.group.hit(rows, query.o, query.d, maxt, on)
+            # Where the analytic test misses what Embree's float32 test hit (a graze), Embree's
+            # t stands; where it puts the hit at or past maxt, there is none.
+            t = dr.select(on & found, t_g, t)
+            u = dr.select(on, dr.select(found, u_g, 0.0), u)
+            v = dr.select(on, dr.select(found, v_g, 0.0), v)
+            valid &= ~(on & found & (t_g >= maxt))
+        prim = h.prim + dr.gather(jt.UInt32, self._first, h.geom, valid)
+        return dr.select(valid, t, maxt), dr.select(valid, prim, 0), u, v, valid
 
     def _query(self, ray: Ray, active):
         """Active mask, traversal ray and maxt, all of the query's full width."""

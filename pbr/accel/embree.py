@@ -43,7 +43,7 @@ import numpy as np
 from .. import jit as jt
 from . import embree_abi as abi
 
-__all__ = ["EmbreeHit", "EmbreeTriangles", "available", "vector_width", "live_scenes"]
+__all__ = ["EmbreeHit", "EmbreeScene", "EmbreeTriangles", "available", "vector_width", "live_scenes"]
 
 
 class _Libraries:
@@ -108,57 +108,96 @@ def _require() -> _Libraries:
 
 
 class EmbreeHit(NamedTuple):
-    """Closest hit along each ray; t = inf, u = v = 0 and prim = 0 where nothing is hit."""
+    """Closest hit along each ray; t = inf, u = v = 0, prim = geom = 0 where nothing is hit."""
     valid: object   # jt.Bool
     t: object       # jt.Float
-    u: object       # jt.Float, p = (1 - u - v) v0 + u v1 + v v2
+    u: object       # jt.Float, triangles: p = (1 - u - v) v0 + u v1 + v v2
     v: object       # jt.Float
-    prim: object    # jt.UInt32, row of ``faces``
+    prim: object    # jt.UInt32, primitive within its geometry (row of ``faces``)
+    geom: object    # jt.UInt32, position of the geometry in the scene's list
 
 
-class EmbreeTriangles:
-    """One Embree triangle geometry; closest-hit and any-hit queries for Dr.Jit rays."""
+#: Embree geometry type and buffers of each NativeGeometry kind (rtcore_geometry.h,
+#: rtcore_buffer.h): (type, [(buffer type, format, floats per item)]), one item per primitive
+#: except triangles' vertices.
+_KINDS = {
+    "triangles": (abi.GEOMETRY_TYPE_TRIANGLE, None),
+    "spheres": (abi.GEOMETRY_TYPE_SPHERE_POINT, [(abi.BUFFER_TYPE_VERTEX, abi.FORMAT_FLOAT4, 4)]),
+    "discs": (abi.GEOMETRY_TYPE_ORIENTED_DISC_POINT,
+              [(abi.BUFFER_TYPE_VERTEX, abi.FORMAT_FLOAT4, 4),
+               (abi.BUFFER_TYPE_NORMAL, abi.FORMAT_FLOAT3, 3)]),
+}
 
-    def __init__(self, positions, faces):
-        """positions: (V, 3) world-space vertices (as float32); faces: (F, 3) vertex indices."""
-        start = time.perf_counter()
-        libs = _require()
+
+def _buffers(geometry):
+    """[(buffer type, format, stride, count, uint32 words)] of one NativeGeometry."""
+    if geometry.kind == "triangles":
+        positions, faces = geometry.arrays
         p = np.ascontiguousarray(positions, np.float32)
         f = np.ascontiguousarray(faces)
         if p.ndim != 2 or p.shape[1] != 3 or f.ndim != 2 or f.shape[1] != 3:
-            raise ValueError(f"EmbreeTriangles: positions must be (V, 3) and faces (F, 3), got "
+            raise ValueError(f"EmbreeScene: positions must be (V, 3) and faces (F, 3), got "
                              f"{p.shape} and {f.shape}")
-        if not np.isfinite(p).all():
-            raise ValueError("EmbreeTriangles: non-finite vertex position")
         if f.size and (f.min() < 0 or f.max() >= len(p)):
-            raise ValueError(f"EmbreeTriangles: face index outside [0, {len(p)})")
-        self.n_vertices, self.n_triangles = len(p), len(f)
-        # One array, shared with Embree: vertices, one word of padding (Embree reads the last
-        # vertex with a 16-byte load), then the faces.
-        words = np.concatenate([p.view(np.uint32).ravel(), np.zeros(1, np.uint32),
-                                f.astype(np.uint32).ravel()])
+            raise ValueError(f"EmbreeScene: face index outside [0, {len(p)})")
+        return [(abi.BUFFER_TYPE_VERTEX, abi.FORMAT_FLOAT3, 12, len(p), p.view(np.uint32)),
+                (abi.BUFFER_TYPE_INDEX, abi.FORMAT_UINT3, 12, len(f), f.astype(np.uint32))]
+    if geometry.kind not in _KINDS:
+        raise ValueError(f"EmbreeScene: unknown geometry kind {geometry.kind!r}")
+    out = []
+    for (buffer, fmt, width), a in zip(_KINDS[geometry.kind][1], geometry.arrays):
+        a = np.ascontiguousarray(a, np.float32)
+        if a.ndim != 2 or a.shape[1] != width:
+            raise ValueError(f"EmbreeScene: {geometry.kind} need ({len(a)}, {width}) arrays, "
+                             f"got {a.shape}")
+        out.append((buffer, fmt, 4 * width, len(a), a.view(np.uint32)))
+    return out
+
+
+class EmbreeScene:
+    """One Embree scene of native geometries (``pbr.shapes.base.NativeGeometry``: triangles,
+    spheres, oriented discs); closest-hit and any-hit queries for Dr.Jit rays."""
+
+    def __init__(self, geometries):
+        start = time.perf_counter()
+        libs = _require()
+        buffers = [_buffers(g) for g in geometries]
+        for g, bufs in zip(geometries, buffers):
+            if any(not np.isfinite(w.view(np.float32)).all()
+                   for kind, fmt, _, _, w in bufs if fmt != abi.FORMAT_UINT3):
+                raise ValueError(f"EmbreeScene: non-finite {g.kind} data")
+        self.sizes = [bufs[-1][3] if g.kind == "triangles" else bufs[0][3]
+                      for g, bufs in zip(geometries, buffers)]
+        # One array shared with Embree: every buffer 16-byte aligned and followed by at least
+        # one free word (Embree reads a float3's last item with a 16-byte load).
+        words, offsets = [], []
+        size = 0
+        for bufs in buffers:
+            offsets.append([])
+            for *_, w in bufs:
+                offsets[-1].append(4 * size)
+                chunk = np.concatenate([w.ravel(), np.zeros(4 - w.size % 4, np.uint32)])
+                words.append(chunk)
+                size += chunk.size
+        staged = jt.UInt32(np.concatenate(words) if words else np.zeros(4, np.uint32))
         # var_data returns a reference to the variable whose memory ptr is: that one is kept.
-        staged = jt.UInt32(words)
         index = libs.jit.var_data(staged.index, ctypes.byref(ptr := c_void_p()))
         self._geometry = _steal(jt.UInt32, index)
         del staged
         # The copy into that memory is queued like any kernel: Embree reads it right below.
         dr.sync_thread()
-        faces_offset = 4 * (3 * self.n_vertices + 1)
 
         rtc = libs.rtc
         scene = rtc.rtcNewScene(libs.device)
         rtc.rtcSetSceneBuildQuality(scene, abi.BUILD_QUALITY_HIGH)
         rtc.rtcSetSceneFlags(scene, abi.SCENE_FLAG_NONE)
-        if self.n_triangles:
-            geom = rtc.rtcNewGeometry(libs.device, abi.GEOMETRY_TYPE_TRIANGLE)
-            rtc.rtcSetSharedGeometryBuffer(geom, abi.BUFFER_TYPE_VERTEX, 0, abi.FORMAT_FLOAT3,
-                                           ptr, 0, 12, self.n_vertices)
-            rtc.rtcSetSharedGeometryBuffer(geom, abi.BUFFER_TYPE_INDEX, 0, abi.FORMAT_UINT3,
-                                           ptr, faces_offset, 12, self.n_triangles)
+        for g, bufs, offs in zip(geometries, buffers, offsets):
+            geom = rtc.rtcNewGeometry(libs.device, _KINDS[g.kind][0])
+            for (buffer, fmt, stride, count, _), off in zip(bufs, offs):
+                rtc.rtcSetSharedGeometryBuffer(geom, buffer, 0, fmt, ptr, off, stride, count)
             rtc.rtcCommitGeometry(geom)
-            rtc.rtcAttachGeometry(scene, geom)
-            rtc.rtcReleaseGeometry(geom)        # the scene holds it
+            rtc.rtcAttachGeometry(scene, geom)      # geomIDs 0, 1, ... in list order
+            rtc.rtcReleaseGeometry(geom)            # the scene holds it
         rtc.rtcCommitScene(scene)
         error = libs.embree.error(libs.device)
         if error:
@@ -176,11 +215,11 @@ class EmbreeTriangles:
         out = self._trace(o, d, maxt, active, coherent, shadow=False)
         valid, t = _steal(jt.Bool, out[0]), _steal(jt.Float, out[1])
         u, v = _steal(jt.Float, out[2]), _steal(jt.Float, out[3])
-        prim = _steal(jt.UInt32, out[4])
-        for k in (5, 6, 7):                     # geomID (always 0), instID, hit_inst
+        prim, geom = _steal(jt.UInt32, out[4]), _steal(jt.UInt32, out[5])
+        for k in (6, 7):                        # instID, hit_inst
             _libs.jit.dec_ref(out[k])
         return EmbreeHit(valid, t, dr.select(valid, u, 0.0), dr.select(valid, v, 0.0),
-                         dr.select(valid, prim, 0))
+                         dr.select(valid, prim, 0), dr.select(valid, geom, 0))
 
     def occluded(self, o, d, maxt, active=True, coherent=False):
         """Whether anything is hit with 0 < t <= maxt (jt.Bool)."""
@@ -199,7 +238,7 @@ class EmbreeTriangles:
         # Checked here: the node's own error is a C++ exception, which ctypes cannot pass on.
         widths = {dr.width(a) for a in inputs} - {1}
         if len(widths) > 1:
-            raise ValueError(f"EmbreeTriangles: ray arrays of different widths {sorted(widths)}")
+            raise ValueError(f"EmbreeScene: ray arrays of different widths {sorted(widths)}")
         ins = (c_uint32 * 14)(*(a.index for a in inputs))
         outs = (c_uint32 * 8)()
         jit = libs.jit
@@ -221,3 +260,13 @@ def _steal(tp, index: int):
     out = dr.detail.update_indices(tp(0), [index])    # borrows: one more reference
     _libs.jit.dec_ref(index)
     return out
+
+
+class EmbreeTriangles(EmbreeScene):
+    """An Embree scene of one triangle geometry."""
+
+    def __init__(self, positions, faces):
+        """positions: (V, 3) world-space vertices (as float32); faces: (F, 3) vertex indices."""
+        from ..shapes.base import NativeGeometry
+        super().__init__([NativeGeometry("triangles", (positions, faces))])
+        self.n_vertices, self.n_triangles = len(positions), self.sizes[0]

@@ -56,11 +56,14 @@ INVALID_ID = 0xFFFFFFFF
 
 # Enumerations (include/embree4/rtcore_*.h).
 GEOMETRY_TYPE_TRIANGLE = 0
-BUFFER_TYPE_INDEX, BUFFER_TYPE_VERTEX = 0, 1
-FORMAT_UINT3, FORMAT_FLOAT3 = 0x5003, 0x9003
+GEOMETRY_TYPE_SPHERE_POINT, GEOMETRY_TYPE_ORIENTED_DISC_POINT = 50, 52
+BUFFER_TYPE_INDEX, BUFFER_TYPE_VERTEX, BUFFER_TYPE_NORMAL = 0, 1, 3
+FORMAT_UINT3, FORMAT_FLOAT3, FORMAT_FLOAT4 = 0x5003, 0x9003, 0x9004
 BUILD_QUALITY_HIGH = 2       # Mitsuba's choice (scene_embree.inl)
 SCENE_FLAG_NONE = 0          # not ROBUST: Mitsuba's default
 DEVICE_PROPERTY_VERSION = 0  # major * 10000 + minor * 100 + patch
+DEVICE_PROPERTY_BACKFACE_CULLING_SPHERES = 62   # spheres and discs hit from the front only
+DEVICE_PROPERTY_BACKFACE_CULLING = 65           # triangles hit from the front only
 ERRORS = {1: "unknown", 2: "invalid argument", 3: "invalid operation", 4: "out of memory",
           5: "unsupported CPU", 6: "cancelled", 7: "level zero raytracing support missing"}
 
@@ -152,6 +155,12 @@ class EmbreeLibrary:
             raise OSError(f"Embree {'.'.join(map(str, self.version))} at {self.path} has not "
                           f"been checked against pbr's adapter (checked: "
                           f"{', '.join(f'{a}.{b}' for a, b in sorted(EMBREE_CHECKED))})")
+        if self.rtc.rtcGetDeviceProperty(device, DEVICE_PROPERTY_BACKFACE_CULLING):
+            raise OSError(f"Embree at {self.path} is built with backface culling (pbr's "
+                          f"triangles are hit from both sides)")
+        #: Spheres and discs hit from both sides (else they stay in pbr's BVH).
+        self.two_sided_points = not self.rtc.rtcGetDeviceProperty(
+            device, DEVICE_PROPERTY_BACKFACE_CULLING_SPHERES)
         return device
 
     def error(self, device) -> str | None:

@@ -29,6 +29,23 @@ from .. import jit as jt
 from ..interaction import DirectionSample
 
 
+@dataclass(frozen=True)
+class NativeGeometry:
+    """A group's primitives as an accelerator with built-in primitive types (Embree) can hold
+    them, one item per primitive in the group's order:
+
+    * ``"triangles"``: arrays = (positions (V, 3), faces (size, 3)), world space;
+    * ``"spheres"``: arrays = ((size, 4) center and radius,);
+    * ``"discs"``: arrays = ((size, 4) center and radius, (size, 3) unit normals).
+
+    ``exact``: the built-in test gives the group's own t, u, v (triangles, whose barycentrics
+    it returns as ``ray_test`` does); otherwise the accelerator re-solves each hit with the
+    group's ``hit`` on the primitive found, so that t, u, v are the group's analytic ones."""
+    kind: str
+    arrays: tuple
+    exact: bool = True
+
+
 @dataclass
 class PositionSample:
     p: object    # jt.Array3f
@@ -108,6 +125,12 @@ class ShapeGroup:
         """(positions (V, 3) float32, faces (size, 3) uint32) if every primitive is a world-space
         triangle (an accelerator such as Embree may then take them directly), else None."""
         return None
+
+    def native(self) -> NativeGeometry | None:
+        """The group as built-in primitives of an accelerator, or None where it has none for
+        them (the accelerator's own BVH then traverses ``bounds``/``rows``/``hit``)."""
+        tris = self.triangles()
+        return None if tris is None else NativeGeometry("triangles", tris)
 
 
 def outward(lo, hi):

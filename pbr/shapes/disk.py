@@ -17,7 +17,7 @@ import numpy as np
 from .. import jit as jt
 from .. import warp
 from ..registry import register
-from .base import PositionSample, Shape, ShapeGroup, SurfaceHit, outward
+from .base import NativeGeometry, PositionSample, Shape, ShapeGroup, SurfaceHit, outward
 
 
 def ray_disk(o, d, row0, row1, row2):
@@ -83,6 +83,20 @@ class DiskGroup(ShapeGroup):
 
     def rows(self):
         return self.to_local[:, :3, :].astype(np.float32)
+
+    def native(self):
+        """Embree's oriented discs, if every disk is circular (to_world's x and y columns
+        orthogonal and of equal length, to 1e-6); each hit re-solved by ``ray_disk``."""
+        x, y = self.to_world[:, :3, 0], self.to_world[:, :3, 1]
+        rx, ry = np.linalg.norm(x, axis=1), np.linalg.norm(y, axis=1)
+        circular = (np.abs(rx - ry) <= 1e-6 * rx) & \
+            (np.abs(np.einsum("ij,ij->i", x, y)) <= 1e-6 * rx * ry)
+        if not circular.all():
+            return None
+        n = np.cross(x, y)
+        points = np.concatenate([self.to_world[:, :3, 3], rx[:, None]], axis=1)
+        return NativeGeometry("discs", (points, n / np.linalg.norm(n, axis=1, keepdims=True)),
+                              exact=False)
 
     @staticmethod
     def ray_test(rows, o, d):

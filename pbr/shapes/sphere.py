@@ -22,7 +22,7 @@ from ..frame import Frame
 from ..interaction import DirectionSample
 from ..ray import RAY_EPSILON
 from ..registry import register
-from .base import PositionSample, Shape, ShapeGroup, SurfaceHit, outward
+from .base import NativeGeometry, PositionSample, Shape, ShapeGroup, SurfaceHit, outward
 
 
 def ray_sphere(o, d, center, radius):
@@ -88,6 +88,11 @@ class SphereGroup(ShapeGroup):
 
     def rows(self):
         return np.concatenate([self.centers, self.radii[:, None]], axis=1).astype(np.float32)[:, None, :]
+
+    def native(self):
+        """Embree's sphere points; each hit re-solved by ``ray_sphere`` (float32 roots without
+        cancellation, as the BVH's)."""
+        return NativeGeometry("spheres", (self.rows()[:, 0, :],), exact=False)
 
     @staticmethod
     def ray_test(rows, o, d):

@@ -95,6 +95,8 @@ SCENES = [
           prepare=_gen("many_emitters"), description="1024 small area lights over three spheres"),
     Bench("many_meshes", SCENES_XML / "many_meshes.xml", {"res": 256}, spp=16, ref_spp=1024,
           prepare=_gen("many_meshes"), description="1000 separate cube meshes, one area light"),
+    Bench("veach_mis", SCENES_XML / "veach_mis.xml", {}, spp=16, ref_spp=1024,
+          description="Veach's MIS scene: 4 glossy plates, 5 spherical lights, 192x128, depth 3"),
     Bench("medium_cloud", SCENES_XML / "medium_cloud.xml", {"res": 256}, spp=16, ref_spp=1024,
           prepare=_gen("medium_cloud"),
           description="heterogeneous 64³ grid medium in a null cube (volpath, max_depth 16)"),

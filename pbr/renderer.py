@@ -286,8 +286,9 @@ def _render_pass(scene, cam, sampler, integ, film, p: Pass, seed: int, offset, w
     y = jt.Float(row) + oy
     # sample j of pixel q draws from stream j·(pixels) + q, whatever pass it falls in
     sample = first_sample + (idx - (pixel - first_pixel) * chunk)
+    # pixel, sample: for the stratifying and pixel samplers; resolution: the pixel samplers'
     rng = sampler.rng(n, seed, 0, lanes=jt.UInt64(sample) * (sw * sh) + jt.UInt64(pixel),
-                      pixel=pixel, sample=sample)     # pixel, sample: for the stratifying samplers
+                      pixel=pixel, sample=sample, resolution=(sw, sh))
     pos = jt.Array2f(x, y) + next_2d(rng)
     if getattr(integ, "is_adjoint", False):
         integ.trace(scene, cam, rng, film, n)

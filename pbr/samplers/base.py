@@ -152,10 +152,11 @@ class StratifyingSampler:
         return SampleStream(self, rng, sample + dr.zeros(jt.UInt32, n), perm_seed + dr.zeros(jt.UInt32, n),
                             dr.zeros(jt.UInt32, n))
 
-    def rng(self, n_lanes: int, seed: int, pass_index: int = 0, lanes=None, *, pixel=None, sample=None):
+    def rng(self, n_lanes: int, seed: int, pass_index: int = 0, lanes=None, *, pixel=None, sample=None,
+            resolution=None):
         """The stream of a render pass whose lanes hold sample ``sample`` (jt.UInt32, index
         within the pixel, < sample_count) of pixel ``pixel`` (jt.UInt32): the renderer's
-        interface (``pass_index`` and ``lanes`` are the independent sampler's and unused: a
+        interface (``pass_index``, ``lanes`` and ``resolution`` are unused here: a
         sample's numbers depend on its pixel and index only). Without ``pixel`` and
         ``sample``, lane i holds sample i mod sample_count of pixel i div sample_count."""
         if pixel is None or sample is None:
@@ -176,3 +177,143 @@ class StratifyingSampler:
     def __repr__(self):
         return (f"{type(self).__name__}(sample_count={self.sample_count}, seed={self.seed}"
                 + (f", jitter={self.jitter}" if self.uses_rng else "") + ")")
+
+
+# -- samplers that index samples by pixel (pbrt-v4's zsobol, sobol, halton, pmj02bn) ----------------
+
+#: The sample window assumed when a caller gives no ``resolution``: pixel indices are row-major
+#: in rows of 2^16 pixels.
+DEFAULT_RESOLUTION = (1 << 16, 1 << 16)
+
+
+@dataclass
+class PixelSampleStream:
+    """Per-lane state of a pixel sampler (loop state: a dataclass of Dr.Jit arrays). As in
+    pbrt-v4, ``dimension`` counts coordinates: next_1d takes one, next_2d two; the first
+    next_2d (coordinates 0, 1) is the renderer's position within the pixel."""
+    sampler: object    # the plugin, prepared for the sample window (static)
+    x: object          # jt.UInt32, the pixel's column in the sample window
+    y: object          # jt.UInt32, its row
+    sample: object     # jt.UInt32, index of the lane's sample within its pixel
+    index: object      # jt.UInt64, the sampler's global index of the sample (see sample_index)
+    seed: object       # jt.UInt32, hash of the sampler's and the render's seeds (opaque)
+    dimension: object  # jt.UInt32, index of the next coordinate
+
+    def next_1d(self, active=True):
+        d = self.dimension
+        self.dimension = d + 1
+        return self.sampler.sample_1d(self, d)
+
+    def next_2d(self, active=True):
+        d = self.dimension
+        self.dimension = d + 2
+        return self.sampler.sample_2d(self, d)
+
+    #: The integrators' name for one uniform number (jt.PCG32's).
+    next_float32 = next_1d
+
+    def advance(self, step: int = 1):
+        """On to the lane's sample ``sample + step``, coordinate 0."""
+        self.sample = self.sample + step
+        self.index = self.sampler.sample_index(self.x, self.y, self.sample)
+        self.dimension = dr.zeros(jt.UInt32, dr.width(self.sample))
+
+
+class PixelSampler:
+    """Common parameters and streams of the samplers whose samples are indexed by pixel (x, y)
+    and sample number: ``sample_count`` (rounded by ``round_sample_count``, with a warning)
+    and ``seed``. A subclass gives ``sample_1d``, ``sample_2d`` and, where the pixel selects
+    the index, ``sample_index`` and ``_prepare_window``.
+
+    The constructions are pbrt-v4's; the hashes are pbr's (bits.hash_words: chained mix_bits,
+    where pbrt hashes bytes with MurmurHash64A), so the numbers are not pbrt's. The renderer's
+    seed and the ``seed`` parameter are hashed into one 32-bit seed, a kernel parameter."""
+
+    def _read_common(self, props):
+        self.id = props.id
+        self.location = props.location
+        self.seed = props.get_int("seed", 0, min=0, max=_U32)
+        self.window = DEFAULT_RESOLUTION
+        self._set_sample_count(props.get_int("sample_count", 4, min=1, max=_U32), props.error)
+
+    def round_sample_count(self, spp: int) -> tuple[int, str | None]:
+        """-> (the count the construction needs for ``spp``, a warning or None)."""
+        return spp, None
+
+    def _set_sample_count(self, spp: int, error):
+        count, warning = self.round_sample_count(spp)
+        if count > _U32:
+            error(f"sample_count {spp} rounds to {count}, more than 2^32 - 1")
+        if warning is not None:
+            warnings.warn(f"{self.location}: {warning}", stacklevel=3)
+        self.sample_count = count
+        self._prepare(error)
+        self._prepare_window()
+
+    def _prepare(self, error):
+        """Precompute what the construction needs for ``self.sample_count``."""
+
+    def _prepare_window(self):
+        """Precompute what the construction needs for the sample window ``self.window``."""
+
+    def with_sample_count(self, spp: int):
+        """This sampler for a render of ``spp`` samples per pixel (on a copy), rounded as the
+        construction requires, with the same warning."""
+        if spp == self.sample_count:
+            return self
+        other = copy.copy(self)
+
+        def error(message):
+            raise ValueError(f"{self.location}: {message}")
+        other._set_sample_count(int(spp), error)
+        return other
+
+    def with_window(self, width: int, height: int):
+        """This sampler for a sample window of width × height pixels (on a copy)."""
+        if (width, height) == self.window:
+            return self
+        other = copy.copy(self)
+        other.window = (int(width), int(height))
+        other._prepare_window()
+        return other
+
+    def rng(self, n_lanes: int, seed: int, pass_index: int = 0, lanes=None, *, pixel=None, sample=None,
+            resolution=None) -> PixelSampleStream:
+        """The stream of a render pass whose lanes hold sample ``sample`` (jt.UInt32, < sample_count)
+        of pixel ``pixel`` (jt.UInt32, row-major in a sample window of ``resolution`` = (width,
+        height), default DEFAULT_RESOLUTION): the renderer's interface (``pass_index`` and
+        ``lanes`` are unused: a sample's numbers depend on its pixel and index only). Without
+        ``pixel`` and ``sample``, lane i holds sample i mod sample_count of pixel i div sample_count."""
+        if not 0 <= seed <= _U32:
+            raise ValueError(f"seed must be in [0, 2^32), got {seed}")
+        sampler = self.with_window(*(resolution or DEFAULT_RESOLUTION))
+        if pixel is None or sample is None:
+            idx = dr.arange(jt.UInt32, n_lanes)
+            pixel, sample = idx // self.sample_count, idx % self.sample_count
+        pixel, sample = jt.UInt32(pixel), jt.UInt32(sample)
+        n = max(dr.width(pixel), dr.width(sample))
+        width = sampler.window[0]
+        y = pixel // width
+        x = pixel - y * width
+        sample = sample + dr.zeros(jt.UInt32, n)
+        # opaque: a kernel parameter, so that a new seed reuses the kernel
+        mixed = sample_tea_32(self.seed, seed)[0]
+        stream_seed = dr.opaque(jt.UInt32, int(mixed[0]))
+        return PixelSampleStream(sampler, x, y, sample, sampler.sample_index(x, y, sample),
+                                 stream_seed + dr.zeros(jt.UInt32, n), dr.zeros(jt.UInt32, n))
+
+    def sample_index(self, x, y, sample):
+        """The sampler's index (jt.UInt64) of sample ``sample`` of pixel (x, y): the sample number."""
+        return jt.UInt64(sample)
+
+    def sample_1d(self, stream: PixelSampleStream, dimension):
+        raise NotImplementedError
+
+    def sample_2d(self, stream: PixelSampleStream, dimension):
+        raise NotImplementedError
+
+    def _parameters(self) -> str:
+        return ""
+
+    def __repr__(self):
+        return f"{type(self).__name__}(sample_count={self.sample_count}, seed={self.seed}{self._parameters()})"

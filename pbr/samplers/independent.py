@@ -45,12 +45,14 @@ class IndependentSampler:
         return other
 
     @staticmethod
-    def rng(n_lanes: int, seed: int, pass_index: int, lanes=None, *, pixel=None, sample=None):
+    def rng(n_lanes: int, seed: int, pass_index: int, lanes=None, *, pixel=None, sample=None,
+            resolution=None):
         """A jt.PCG32 of ``n_lanes`` generators for render pass ``pass_index``.
 
         ``lanes``: the lanes' ids i (jt.UInt64), default 0 .. n_lanes - 1. The renderer passes
         each sample's global id with pass 0, so a sample's numbers do not depend on how the
-        render is cut into passes. ``pixel`` and ``sample`` (the stratifying samplers') are unused.
+        render is cut into passes. ``pixel``, ``sample`` and ``resolution`` (the stratifying and
+        pixel samplers') are unused.
 
         Lane i uses stream (increment) i, so lanes never share a sequence. It starts at state
         mix64(mix64(seed·2^32 + pass) + i): for a given lane a bijection of (seed, pass), so

@@ -398,7 +398,11 @@ def test_one_kernel_for_every_seed_and_images_that_do_not_depend_on_passes(kind)
 
 
 # ----------------------------------------------------------------- rendered images
-IMAGE_SCENES = [n for n in ("sampler_stratified", "direct_mis", "filter_mitchell")
+# box filter, path depth 3 (sampler_stratified); Gaussian filter, direct light with MIS
+# (direct_mis: the weighted-mean variance from a second render with w²); unbounded depth, many
+# dimensions (cbox). relMSE measured at 64 spp, seed 7: independent 0.0059, 0.0016, 0.0047;
+# zsobol 0.0022, 0.00019, 0.0028; halton 0.0026, 0.00059, 0.0034.
+IMAGE_SCENES = [n for n in ("sampler_stratified", "direct_mis", "cbox")
                 if has_reference(REFERENCE_SCENES / n)]
 IMAGE_SPP = 64
 

@@ -35,9 +35,11 @@ from test_reference_scenes import render_with_pixel_variance, render_with_varian
 QMC = {
     "zsobol": {"type": "zsobol"},
     "zsobol-owen": {"type": "zsobol", "randomize": "owen"},
+    "zsobol-none": {"type": "zsobol", "randomize": "none"},
     "sobol": {"type": "sobol"},
     "sobol-owen": {"type": "sobol", "scramble": "owen"},
     "halton": {"type": "halton"},
+    "halton-owen": {"type": "halton", "randomize": "owen"},
     "pmj02bn": {"type": "pmj02bn"},
 }
 DEFAULTS = ["zsobol", "sobol", "halton", "pmj02bn"]
@@ -184,7 +186,7 @@ PAIRS, SINGLES = [(0, 1), (2, 3), (5, 6), (8, 9), (10, 11)], [4, 7]
 
 
 @pytest.mark.parametrize("spp", [16, 32])
-@pytest.mark.parametrize("randomize", ["none", "fastowen", "owen"])
+@pytest.mark.parametrize("randomize", ["none", "permutedigits", "fastowen", "owen"])
 def test_zsobol_pixels_and_pixel_quads_are_nets(spp, randomize):
     s = load({"type": "zsobol", "sample_count": spp, "randomize": randomize})
     w = h = 8

@@ -65,7 +65,8 @@ class HaltonSampler(PixelSampler):
     Φ₂(i >> e₀), Φ₃(i div 3^e₁), unscrambled. Coordinates j ≥ 2 are scrambled radical inverses:
     digit l of base b maps through Kensler's permutation of 0 .. b−1 seeded by hash(b, l, seed),
     for the digits that reach float precision ((b − 1)·b^−l ≥ 2^−24). After the 1000th prime
-    the bases start again at 5 (coordinate 2).
+    the bases start again at 5 (coordinate 2). With ``randomize`` none the seed has no effect,
+    and the positions in the pixel never depend on it (as pbrt's).
     """
 
     def __init__(self, props):

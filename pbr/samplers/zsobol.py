@@ -30,7 +30,8 @@ class ZSobolSampler(PixelSampler):
 
     The image is one sequence: sample k of pixel (x, y) has index m = Morton(x, y)·N + k
     (N = sample_count). Each draw (coordinate d) permutes the base-4 digits of m, each digit by
-    one of the 24 permutations of {0..3} chosen by a hash of the digits above it and d, and
+    one of the 24 permutations of {0..3} chosen by a hash of the digits above it, d and the
+    seed (pbrt: d alone; with the seed, ``randomize`` none still varies with the seed), and
     takes the 2D Sobol' point (dimensions 0 and 1) of the permuted index, scrambled with seeds
     hashed from (d, seed); 1D draws take dimension 0. The digits of the pixel stay above those of
     the sample, so the N samples of a pixel are an aligned block of 2^k indices, a (0, k, 2)-net
@@ -58,7 +59,7 @@ class ZSobolSampler(PixelSampler):
 
     def _permuted_index(self, stream, dimension):
         return permute_base4_digits(stream.index, self.base4_digits, self.log2_spp % 2 == 1,
-                                    jt.UInt32(dimension) * 0x55555555)
+                                    (jt.UInt32(dimension) * 0x55555555) ^ stream.seed)
 
     def sample_1d(self, stream, dimension):
         index = self._permuted_index(stream, dimension)

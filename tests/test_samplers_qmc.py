@@ -127,6 +127,22 @@ def test_base4_digit_permutation_is_a_nested_bijection(odd_bit):
     assert len(seen) == 24 and all(sorted(s) == [0, 1, 2, 3] for s in seen)
 
 
+def test_blue_noise_is_stratified_over_aligned_pixel_blocks():
+    """Over each aligned 2^k × 2^k block of pixels the 4^k values take one of each interval
+    [j/4^k, (j+1)/4^k): the Morton digits of the block's pixels run through all values."""
+    y, x = np.mgrid[0:32, 0:32]
+    v = arr(bits.blue_noise(jt.uints(x.ravel()), jt.uints(y.ravel()), 12345)).reshape(32, 32)
+    assert np.all((v >= 0) & (v < 1))
+    for k in (1, 2, 3):
+        b = 1 << k
+        blocks = v.reshape(32 // b, b, 32 // b, b).transpose(0, 2, 1, 3).reshape(-1, b * b)
+        assert is_stratified_1d(blocks, b * b)
+        assert not is_stratified_1d(np.roll(v, 1, axis=1).reshape(32 // b, b, 32 // b, b)
+                                    .transpose(0, 2, 1, 3).reshape(-1, b * b), b * b)
+    other = arr(bits.blue_noise(jt.uints(x.ravel()), jt.uints(y.ravel()), 54321))
+    assert np.count_nonzero(other != v.ravel()) > 0.9 * v.size
+
+
 def test_permutation_element_of_any_size_is_kenslers():
     seed = rand_u32(4096, 7)
     for size in (2, 3, 5, 7, 16, 25, 97, 1000):

@@ -64,8 +64,9 @@ class DeviceBVH:
         hit_b, t_b = ray_box(ray.o, ray.inv_d, ray.neg, xyz(r2), xyz(r3), t_max)
         a_first = t_a <= t_b
         push = visit & hit_a & hit_b
-        stack_ref.write(dr.select(a_first, ref_b, ref_a), sp, push)
-        stack_t.write(dr.select(a_first, t_b, t_a), sp, push)
+        slot = self._slot(sp)
+        stack_ref.write(dr.select(a_first, ref_b, ref_a), slot, push)
+        stack_t.write(dr.select(a_first, t_b, t_a), slot, push)
         sp = dr.select(push, sp + 1, sp)
         near = dr.select(hit_a & (a_first | ~hit_b), ref_a, dr.select(hit_b, ref_b, EMPTY))
         return near, sp
@@ -81,14 +82,20 @@ class DeviceBVH:
         def body(ref, sp, stack_ref, stack_t):
             pop = ref == EMPTY
             sp = dr.select(pop, sp - 1, sp)
-            entry_t = stack_t.read(sp, pop)
-            popped = stack_ref.read(sp, pop)
+            entry_t = stack_t.read(self._slot(sp), pop)
+            popped = stack_ref.read(self._slot(sp), pop)
             ref = dr.select(pop, dr.select(entry_t <= t_max, popped, EMPTY), ref)
             visit = ref < LEAF_BIT
             near, sp = self._visit(ray, ref, sp, stack_ref, stack_t, t_max, visit)
             return dr.select(visit, near, ref), sp, stack_ref, stack_t
 
         return dr.while_loop((ref, sp, stack_ref, stack_t), cond, body, label="bvh_descend")
+
+    def _slot(self, sp):
+        """The stack entry for index sp, clamped into the stack: lanes that a loop masks out
+        still compute their indices (sp - 1 at sp = 0 is 2^32 - 1), and local memory has no
+        bounds check, so no lane may address outside the stack whatever its mask."""
+        return dr.minimum(sp, jt.UInt32(self.stack_size - 1))
 
     def _start(self, n):
         """Loop state for n lanes: root reference, stack index, and the stack itself."""
@@ -192,8 +199,9 @@ class DeviceBVH4(DeviceBVH):
         # Sorted children 1 .. n_hit - 1 go to sp + n_hit - 1 - j: the farthest deepest.
         for j in range(1, 4):
             push = visit & (n_hit > j)
-            stack_ref.write(ref[j], sp + n_hit - 1 - j, push)
-            stack_t.write(key[j], sp + n_hit - 1 - j, push)
+            slot = self._slot(sp + n_hit - 1 - j)
+            stack_ref.write(ref[j], slot, push)
+            stack_t.write(key[j], slot, push)
         sp = dr.select(visit & (n_hit > 1), sp + n_hit - 1, sp)
         return ref[0], sp
 

@@ -1,4 +1,5 @@
-"""Triangles traced by Embree from inside Dr.Jit kernels (LLVM backend), as Mitsuba does.
+"""Triangles, spheres and discs traced by Embree from inside Dr.Jit kernels (LLVM backend), as
+Mitsuba does.
 
 Dr.Jit's ray-tracing node (``jit_llvm_ray_trace``) places a call into the kernel being
 traced; the kernel then calls a function with a W-wide SoA packet, W =
@@ -26,9 +27,6 @@ When the handle is freed, Dr.Jit calls the adapter's native ``scene_freed``, whi
 ``rtcReleaseScene`` behind the work already queued (``jit_enqueue_host_func``, as
 Mitsuba's ``EmbreeAccel::release``); Dr.Jit likewise defers freeing the array's memory
 until the queued work has run.
-
-The crash of the former binding (Embree 3 of the mitsuba wheel): Embree 4 was not its
-cause; see ``FORMER_CRASH`` below.
 """
 from __future__ import annotations
 

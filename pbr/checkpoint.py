@@ -45,6 +45,15 @@ def remember_source(scene, kind: str, source, params: dict | None = None) -> Non
         pass
 
 
+def loaded_from(scene):
+    """(kind, source, params) that ``scene`` was loaded from ('file' and a path, or 'dict' and
+    the dict), or None if pbr.load_file/load_dict did not load it."""
+    try:
+        return _sources.get(scene)
+    except TypeError:
+        return None
+
+
 def scene_hash_of(scene) -> str:
     """The hash of the file or dict ``scene`` was loaded from (by pbr.load_file/load_dict)."""
     if scene not in _sources:

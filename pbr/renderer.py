@@ -9,13 +9,16 @@ counts finished samples, at most one pass is in flight, and a stop request (Ctrl
 Passes run in sweeps: a sweep adds the same number of samples to every pixel, in blocks of
 pixels when one pass cannot hold them all. Sample j of pixel q draws from the same random
 stream whatever pass it falls in, and the film sums in fixed point, so the image does not
-depend on the passes.
+depend on the passes. For the same reason any block of pixels × a sample range can be rendered
+on its own into a film of its own (render_block), and such films add up exactly to the
+whole render's (pbr.film.hdrfilm.add_state): pbr/distributed.py renders on a cluster so.
 """
 from __future__ import annotations
 
 import os
 import time
 import warnings
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import drjit as dr
@@ -88,6 +91,24 @@ def next_lanes(lanes: int, seconds: float, max_lanes: int) -> int:
     return max(1, min(max_lanes, int(lanes * factor)))
 
 
+@dataclass
+class PassSizer:
+    """The lanes of the next pass: from FIRST_PASS_LANES, sized by the kernel's wall time
+    (next_lanes), never below the first pass's lanes: tracing a pass costs about the same at
+    any size (0.8 s with 1024 emitters), so slow tracing must not shrink passes."""
+    max_lanes: int
+    lanes: int = 0
+
+    def __post_init__(self):
+        self.lanes = min(self.max_lanes, FIRST_PASS_LANES)
+
+    def update(self, p: Pass, seconds: float) -> None:
+        n = p.pixel_count * p.spp
+        if 2 * n >= self.lanes:            # a sweep's small remainder says little
+            self.lanes = max(min(self.max_lanes, FIRST_PASS_LANES),
+                             next_lanes(self.lanes, seconds * self.lanes / n, self.max_lanes))
+
+
 class RenderInterrupted(Exception):
     """The render stopped at a stop request, after ``spp_done`` of ``spp`` samples per pixel
     (a checkpoint, if asked for, holds them)."""
@@ -111,10 +132,22 @@ class RenderStats:
         return self.samples / self.seconds if self.seconds > 0 else float("nan")
 
 
-rendering = False      # True while render() runs (the CLI's signal handler asks)
+rendering = False      # True while a render loop runs (the CLI's signal handler asks)
 
 
-def _stop_requested(stop) -> bool:
+@contextmanager
+def render_loop():
+    """Marks a render loop (this module's or pbr.distributed's) as running: a stop signal then
+    asks it to stop between passes instead of aborting at once."""
+    global rendering
+    rendering = True
+    try:
+        yield
+    finally:
+        rendering = False
+
+
+def stop_requested(stop) -> bool:
     if stop is None:
         return False
     return bool(stop.is_set() if hasattr(stop, "is_set") else stop())
@@ -134,18 +167,39 @@ def render(scene, spp: int | None = None, seed: int = 0, sensor: int = 0, progre
     seed, spp, sensor, channels, backend and pbr version (else CheckpointError).
     Statistics of the last render are in ``render.last_stats``.
     """
-    global rendering
-    rendering = True
-    try:
+    with render_loop():
         return _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop,
                        checkpoint, checkpoint_every, resume, scene_hash)
-    finally:
-        rendering = False
 
 
-def _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop,
-            checkpoint, checkpoint_every, resume, scene_hash):
-    from .image import Image
+@dataclass
+class RenderSetup:
+    """What every pass of one render shares: the sensor, its sampler set to the render's spp,
+    the integrator, the film (prepared for the channels and spp) and the sample window."""
+    scene: object
+    cam: object
+    integ: object
+    sampler: object
+    film: object
+    spp: int
+    seed: int
+    sensor: int
+    channels: tuple
+    offset: tuple      # (ox, oy): the sample window's corner in crop pixels
+    window: tuple      # (sw, sh): its size
+
+    @property
+    def n_pixels(self) -> int:
+        return self.window[0] * self.window[1]
+
+    def identity(self) -> dict:
+        """What a checkpoint of this render records besides the scene hash, backend and version."""
+        return {"seed": self.seed, "spp": self.spp, "sensor": self.sensor, "channels": list(self.channels)}
+
+
+def prepare(scene, spp: int | None = None, seed: int | None = 0, sensor: int = 0, integrator=None,
+            max_lanes: int = DEFAULT_MAX_LANES) -> RenderSetup:
+    """Check the render's parameters and zero the film for it (see render())."""
     if not 0 <= sensor < len(scene.sensors):
         raise IndexError(f"sensor index {sensor} out of range: the scene has {len(scene.sensors)} sensors")
     cam = scene.sensors[sensor]
@@ -157,56 +211,87 @@ def _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop,
     spp = sampler.sample_count
     seed = int(seed) if seed is not None else int(getattr(cam.sampler, "seed", 0))
     film = cam.film
-    width, height = film.size
-    (ox, oy), (sw, sh) = film.sample_window()     # crop, grown by the filter border if sample_border
-    n_pixels = sw * sh
-    _check_plan(n_pixels, spp, max_lanes)
-    box = film.rfilter.is_box
-    channels = integ.channels()
+    offset, window = film.sample_window()     # crop, grown by the filter border if sample_border
+    _check_plan(window[0] * window[1], spp, max_lanes)
+    channels = tuple(integ.channels())
     film.prepare(len(channels), spp)
     if getattr(integ, "is_adjoint", False):   # light tracing: n_pixels·spp particles, splatted
-        integ.prepare(scene, cam, spp, n_pixels * spp)
+        integ.prepare(scene, cam, spp, window[0] * window[1] * spp)
+    return RenderSetup(scene, cam, integ, sampler, film, spp, seed, sensor, channels, offset, window)
+
+
+def render_block(setup: RenderSetup, block: Pass, max_lanes: int = DEFAULT_MAX_LANES) -> int:
+    """Add the samples [block.sample_start, + block.spp) of the pixels [block.pixel_start,
+    + block.pixel_count) to setup.film, in passes of at most max_lanes sized by wall time;
+    returns the passes run. Sample j of pixel q is the one a whole render draws, so blocks
+    that tile the pixels × samples give the whole render's film, whatever the tiling."""
+    done, sizer, n_passes = Progress(), PassSizer(max_lanes), 0
+    while done.spp_done < block.spp:
+        p = done.next_pass(n_passes, block.pixel_count, block.spp, sizer.lanes)
+        t_pass = time.perf_counter()
+        _run_pass(setup, Pass(p.index, block.pixel_start + p.pixel_start, p.pixel_count, p.spp,
+                              block.sample_start + p.sample_start))
+        sizer.update(p, time.perf_counter() - t_pass)
+        done.advance(p, block.pixel_count)
+        n_passes += 1
+    return n_passes
+
+
+def _run_pass(setup: RenderSetup, p: Pass) -> None:
+    """Render pass ``p`` and wait for it: its samples are done."""
+    _render_pass(setup.scene, setup.cam, setup.sampler, setup.integ, setup.film, p, setup.seed,
+                 setup.offset, setup.window, setup.film.rfilter.is_box)
+    dr.sync_thread()
+
+
+def image_of(state: dict, size: tuple, channels: tuple, spp: int, max_value: float):
+    """The developed pbr.Image of a film state (HDRFilm.state()), warning of the samples its
+    counters say were dropped (non-finite) or clamped."""
+    from .film.hdrfilm import develop_state
+    from .image import Image
+    nonfinite, clamped = (int(c) for c in state["counts"])
+    if nonfinite:
+        warnings.warn(f"{nonfinite} non-finite sample values were dropped from the film", RuntimeWarning)
+    if clamped:
+        warnings.warn(f"{clamped} samples had a value beyond the film's fixed-point range "
+                      f"±{max_value:g} and were clamped to it", RuntimeWarning)
+    img = Image(develop_state(state, size, len(channels)), tuple(channels), metadata={"pbr_spp": int(spp)})
+    img.spp = spp
+    return img
+
+
+def _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop,
+            checkpoint, checkpoint_every, resume, scene_hash):
+    setup = prepare(scene, spp, seed, sensor, integrator, max_lanes)
+    spp, n_pixels, film = setup.spp, setup.n_pixels, setup.film
     done = Progress()
     saver = None
     if checkpoint is not None or resume is not None:
-        saver = _Checkpointer(scene, scene_hash, film, {
-            "seed": seed, "spp": spp, "sensor": sensor, "channels": list(channels)})
+        saver = _Checkpointer(scene, scene_hash, film, setup.identity())
         if resume is not None:
             done = saver.resume(resume, n_pixels)
         saver.path, saver.every = checkpoint, float(checkpoint_every)
     total = n_pixels * spp
     first = done.samples(n_pixels)
-    if progress is None:
-        progress = total > 4 * FIRST_PASS_LANES and os.environ.get("PBR_PROGRESS", "1") != "0"
-    bar = None
-    if progress and first < total:
-        from tqdm import tqdm
-        # smoothing 0: the rate shown is samples done / time, as in the final statistics
-        bar = tqdm(total=total, initial=first, unit="spl", unit_scale=True, desc="render", leave=False,
-                   smoothing=0)
-    lanes = min(max_lanes, FIRST_PASS_LANES)
+    bar = progress_bar(progress, total, first)
+    sizer = PassSizer(max_lanes)
     n_passes, first_pass = 0, 0.0
     t0 = time.perf_counter()
     try:
         while done.spp_done < spp:
-            if _stop_requested(stop):
+            if stop_requested(stop):
                 if saver is not None:
                     saver.save(done)
                 raise RenderInterrupted(done.spp_done, spp)
-            p = done.next_pass(n_passes, n_pixels, spp, lanes)
+            p = done.next_pass(n_passes, n_pixels, spp, sizer.lanes)
             t_pass = time.perf_counter()
-            _render_pass(scene, cam, sampler, integ, film, p, seed, (ox, oy), (sw, sh), box)
-            dr.sync_thread()          # the pass has run: its samples are done
+            _run_pass(setup, p)
             seconds = time.perf_counter() - t_pass
             if n_passes == 0:
                 first_pass = seconds
             done.advance(p, n_pixels)
             n_passes += 1
-            if 2 * p.pixel_count * p.spp >= lanes:     # a sweep's small remainder says little
-                # never below the first pass's lanes: tracing a pass costs about the same at
-                # any size (0.8 s with 1024 emitters), so slow tracing must not shrink passes
-                lanes = max(min(max_lanes, FIRST_PASS_LANES),
-                            next_lanes(lanes, seconds * lanes / (p.pixel_count * p.spp), max_lanes))
+            sizer.update(p, seconds)
             if bar is not None:
                 bar.update(p.pixel_count * p.spp)
             if saver is not None and saver.due():
@@ -217,43 +302,62 @@ def _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop,
     seconds = time.perf_counter() - t0
     if saver is not None:
         saver.save(done)
-    nonfinite = int(getattr(film, "nonfinite_count", 0))
-    if nonfinite:
-        warnings.warn(f"{nonfinite} non-finite sample values were dropped from the film", RuntimeWarning)
-    clamped = int(getattr(film, "clamped_count", 0))
-    if clamped:
-        warnings.warn(f"{clamped} samples had a value beyond the film's fixed-point range "
-                      f"±{film.max_value:g} and were clamped to it", RuntimeWarning)
-    render.last_stats = RenderStats(seconds, total - first, n_passes, nonfinite, spp, first_pass)
-    img = Image(film.develop(), tuple(channels), metadata={"pbr_spp": int(spp)})
-    img.spp = spp
-    return img
+    state = film.state()
+    render.last_stats = RenderStats(seconds, total - first, n_passes, int(state["counts"][0]), spp, first_pass)
+    return image_of(state, film.size, setup.channels, spp, film.max_value)
+
+
+def progress_bar(progress: bool | None, total: int, first: int):
+    """A tqdm bar of samples (None if ``progress`` is false, or None and the render small, or
+    nothing is left to render)."""
+    if progress is None:
+        progress = total > 4 * FIRST_PASS_LANES and os.environ.get("PBR_PROGRESS", "1") != "0"
+    if not progress or first >= total:
+        return None
+    from tqdm import tqdm
+    # smoothing 0: the rate shown is samples done / time, as in the final statistics
+    return tqdm(total=total, initial=first, unit="spl", unit_scale=True, desc="render", leave=False,
+                smoothing=0)
+
+
+def checkpoint_identity(scene_hash: str, identity: dict) -> dict:
+    """What a checkpoint must match: the scene hash, RenderSetup.identity(), backend, version."""
+    from . import __version__
+    return {"scene_hash": scene_hash, **identity, "backend": jt.backend, "version": __version__}
+
+
+def checkpoint_progress(state, path, n_pixels: int, spp: int) -> Progress:
+    """The progress in checkpoint ``state`` (pbr.checkpoint.Checkpoint) of a render of
+    n_pixels × spp samples; CheckpointError if it cannot be one of its."""
+    from .checkpoint import CheckpointError
+    try:
+        done = Progress(**{k: int(state.progress[k]) for k in ("spp_done", "sweep_spp", "sweep_pixels")})
+    except (KeyError, TypeError, ValueError) as e:
+        raise CheckpointError(f"{path}: damaged checkpoint ({e})") from None
+    if not (0 <= done.spp_done <= spp and 0 <= done.sweep_pixels < n_pixels
+            and 0 <= done.sweep_spp <= spp - done.spp_done):
+        raise CheckpointError(f"{path}: damaged checkpoint (progress {state.progress})")
+    return done
 
 
 class _Checkpointer:
     """Saves the film and progress to ``path`` (pbr/checkpoint.py), and resumes from one."""
 
     def __init__(self, scene, scene_hash, film, identity: dict):
-        from . import __version__, checkpoint
+        from . import checkpoint
         self.ck, self.film = checkpoint, film
-        self.identity = {"scene_hash": scene_hash or checkpoint.scene_hash_of(scene), **identity,
-                         "backend": jt.backend, "version": __version__}
+        self.identity = checkpoint_identity(scene_hash or checkpoint.scene_hash_of(scene), identity)
         self.path, self.every = None, 0.0
         self.last_time, self.last_saved = time.perf_counter(), None   # (file, progress) saved last
 
     def resume(self, path, n_pixels: int) -> Progress:
         state = self.ck.load(path)
         state.check(path, self.identity)
+        done = checkpoint_progress(state, path, n_pixels, self.identity["spp"])
         try:
-            done = Progress(**{k: int(state.progress[k]) for k in ("spp_done", "sweep_spp", "sweep_pixels")})
-            bad = not (0 <= done.spp_done <= self.identity["spp"] and 0 <= done.sweep_pixels < n_pixels
-                       and 0 <= done.sweep_spp <= self.identity["spp"] - done.spp_done)
-            if not bad:
-                self.film.restore(state.film)
+            self.film.restore(state.film)
         except (KeyError, TypeError, ValueError) as e:
             raise self.ck.CheckpointError(f"{path}: damaged checkpoint ({e})") from None
-        if bad:
-            raise self.ck.CheckpointError(f"{path}: damaged checkpoint (progress {state.progress})")
         self.last_saved = (os.path.abspath(path), (done.spp_done, done.sweep_spp, done.sweep_pixels))
         return done
 

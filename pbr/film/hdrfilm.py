@@ -299,27 +299,32 @@ class HDRFilm:
 
     def develop(self) -> np.ndarray:
         """(H, W, channels) float32 image: sum(w·v) / sum(w), and 0 where sum(w) == 0."""
-        sums = self._sums()
-        weight = sums[..., -1:]
-        return (sums[..., :-1] / np.where(weight == 0, 1.0, weight)).astype(np.float32)
+        return develop_state(self.state(), self.size, self.channels)
 
     def _sums(self) -> np.ndarray:
-        """(H, W, channels + 1) float64 sums: hi·2^-8 + lo·2^-40."""
-        state = self.state()
-        w, h = self.size
-        total = (state["hi"].astype(np.float64) * 2.0 ** (LOW_BITS - FRACTION_BITS)
-                 + state["lo"].astype(np.float64) * 2.0 ** -FRACTION_BITS)
-        return total.reshape(h, w, self.channels + 1)
+        return _sums(self.state(), self.size, self.channels)
 
     # ------------------------------------------------------------------ checkpoints
 
-    def state(self) -> dict:
+    def state(self, rows: range | None = None) -> dict:
         """The accumulator as numpy arrays (int64 words 'hi' and 'lo', uint32 'counts'):
-        exact, so that a film restored from it continues bit for bit."""
+        exact, so that a film restored from it continues bit for bit. ``rows``: only the
+        entries of these rows of the crop (the counters are the whole film's)."""
         if self._hi is None:
             raise RuntimeError("HDRFilm.develop() before prepare()")
         dr.eval(self._hi, self._lo, self._counts)
-        return {"hi": self._hi.numpy(), "lo": self._lo.numpy(), "counts": self._counts.numpy()}
+        if rows is None:
+            return {"hi": self._hi.numpy(), "lo": self._lo.numpy(), "counts": self._counts.numpy()}
+        row_entries = self.size[0] * (self.channels + 1)
+        index = dr.arange(jt.UInt32, rows.start * row_entries, rows.stop * row_entries)
+        i64 = dr.int64_array_t(jt.Float)
+        return {"hi": dr.gather(i64, self._hi, index).numpy(), "lo": dr.gather(i64, self._lo, index).numpy(),
+                "counts": self._counts.numpy()}
+
+    def rows_reached(self, first: int, last: int) -> range:
+        """The crop rows that samples on rows first..last of the crop (inclusive) can reach."""
+        border = 0 if self.rfilter.is_box else math.ceil(self.rfilter.radius)
+        return range(max(0, first - border), min(self.size[1], last + border + 1))
 
     def restore(self, state: dict) -> None:
         """Continue from ``state()`` of a film prepared for the same size and channels."""
@@ -335,3 +340,28 @@ class HDRFilm:
     def __repr__(self):
         return (f"HDRFilm(size={self.size}, full_size={self.full_size}, "
                 f"crop_offset={self.crop_offset}, rfilter={type(self.rfilter).__name__})")
+
+
+def _sums(state: dict, size: tuple, channels: int) -> np.ndarray:
+    """(H, W, channels + 1) float64 sums of a film state: hi·2^-8 + lo·2^-40."""
+    w, h = size
+    total = (state["hi"].astype(np.float64) * 2.0 ** (LOW_BITS - FRACTION_BITS)
+             + state["lo"].astype(np.float64) * 2.0 ** -FRACTION_BITS)
+    return total.reshape(h, w, channels + 1)
+
+
+def develop_state(state: dict, size: tuple, channels: int) -> np.ndarray:
+    """(H, W, channels) float32 image of a film state (HDRFilm.state()): sum(w·v) / sum(w),
+    and 0 where sum(w) == 0."""
+    sums = _sums(state, size, channels)
+    weight = sums[..., -1:]
+    return (sums[..., :-1] / np.where(weight == 0, 1.0, weight)).astype(np.float32)
+
+
+def add_state(total: dict, part: dict, entry_start: int = 0) -> None:
+    """Add the film state ``part`` (of entries entry_start, ...; HDRFilm.state(rows)) to the
+    whole film's state ``total``, in place: integer sums, so films add exactly in any order."""
+    stop = entry_start + len(part["hi"])
+    total["hi"][entry_start:stop] += part["hi"]
+    total["lo"][entry_start:stop] += part["lo"]
+    total["counts"] += part["counts"]

@@ -61,16 +61,25 @@ def load_dict(d, *, accel="auto"):
 
 
 def render(scene, spp=None, seed=0, *, checkpoint=None, checkpoint_every=0.0, resume=None, stop=None,
-           **kwargs):
-    """Render a loaded scene; returns a pbr.Image (channels R, G, B for radiance integrators).
+           client=None, **kwargs):
+    """Render a scene (loaded, or a scene file's path); returns a pbr.Image (channels R, G, B
+    for radiance integrators).
 
     ``checkpoint``: a file that keeps the accumulated film (after every pass, or every
     ``checkpoint_every`` seconds, on interruption and at the end); ``resume``: a checkpoint
     of the same scene, seed and spp to continue from: the image equals an uninterrupted
     render's, bit for bit. ``stop``: a threading.Event (or function) that interrupts the
-    render between passes (pbr.renderer.RenderInterrupted). Other keywords: see
-    pbr.renderer.render (sensor, progress, max_lanes, integrator, scene_hash).
+    render between passes (pbr.renderer.RenderInterrupted). ``client``: a
+    dask.distributed.Client whose workers render it, bit for bit the same image (the scene
+    from its file: see pbr.distributed.render, which takes the other keywords). Other
+    keywords: see pbr.renderer.render (sensor, progress, max_lanes, integrator, scene_hash).
     """
+    if client is not None:
+        from .distributed import render as _cluster_render
+        return _cluster_render(client, scene, spp, seed, checkpoint=checkpoint, checkpoint_every=checkpoint_every,
+                               resume=resume, stop=stop, **kwargs)
+    if isinstance(scene, (str, _os.PathLike)):
+        scene = load_file(scene)
     from .renderer import render as _render
     return _render(scene, spp=spp, seed=seed, checkpoint=checkpoint, checkpoint_every=checkpoint_every,
                    resume=resume, stop=stop, **kwargs)

@@ -2,11 +2,14 @@
 from __future__ import annotations
 
 import argparse
+import itertools
 import os
+import re
 import signal
 import sys
 import threading
 import time
+from dataclasses import dataclass
 
 
 def _parse_defines(items):
@@ -85,18 +88,80 @@ def cmd_render(args) -> int:
             return stop.exit_status
 
 
+@dataclass(frozen=True)
+class Job:
+    """One image to render: a scene file, its -D parameters and the output file."""
+    scene: str
+    params: dict
+    output: str
+
+
+RANGE = re.compile(r"^(-?\d+)\.\.(-?\d+)$")
+
+
+def _jobs(args) -> list[Job]:
+    """The scenes × every value of the -D ranges (name=A..B: A to B inclusive), each with its
+    output: -o (a pattern such as out_{frame:04d}.exr, with {scene} and the parameters, when
+    there are several), else <scene name>[_<name><value>...].exr."""
+    fixed, ranges = {}, {}
+    for name, value in _parse_defines(args.define).items():
+        m = RANGE.match(value.strip())
+        if m:
+            first, last = int(m.group(1)), int(m.group(2))
+            ranges[name] = range(first, last + (1 if last >= first else -1), 1 if last >= first else -1)
+        else:
+            fixed[name] = value
+    combos = [dict(zip(ranges, values)) for values in itertools.product(*ranges.values())]
+    several = len(args.scenes) * len(combos) > 1
+    if several and args.output and "{" not in args.output:
+        raise SystemExit("pbr: error: several images: -o needs a pattern such as 'out_{scene}_{frame:04d}.exr'")
+    jobs = []
+    for scene in args.scenes:
+        stem = os.path.splitext(os.path.basename(scene))[0]
+        for combo in combos:
+            if args.output:
+                try:
+                    out = args.output.format(scene=stem, **fixed, **combo) if several else args.output
+                except (KeyError, ValueError, IndexError) as e:
+                    raise SystemExit(f"pbr: error: output pattern {args.output!r}: {e!r}") from None
+            else:
+                out = stem + "".join(f"_{k}{v}" for k, v in combo.items()) + ".exr"
+            jobs.append(Job(scene, {**fixed, **{k: str(v) for k, v in combo.items()}}, out))
+    outputs = [j.output for j in jobs]
+    if len(set(outputs)) < len(outputs):
+        raise SystemExit(f"pbr: error: several images would be written to the same file: {outputs}")
+    for out in outputs:
+        if os.path.splitext(out)[1].lower() not in OUTPUT_SUFFIXES:
+            raise SystemExit(f"pbr: error: output {out!r} must end in .exr or .png")
+    if several and (args.checkpoint or args.resume):
+        raise SystemExit("pbr: error: --checkpoint and --resume take one image, not several")
+    return jobs
+
+
 def _cmd_render(args, stop: StopSignals) -> int:
+    import pbr
+    pbr.set_backend(args.backend)
+    try:
+        jobs = _jobs(args)
+    except SystemExit as e:
+        print(e, file=sys.stderr)
+        return 2
+    if args.cluster:
+        return _render_on_cluster(args, jobs, stop)
+    for job in jobs:
+        status = _render_here(args, job, stop)
+        if status:
+            return status
+    return 0
+
+
+def _render_here(args, job: Job, stop: StopSignals) -> int:
     import pbr
     from pbr.errors import SceneError
     from pbr.renderer import RenderInterrupted
-    pbr.set_backend(args.backend)
-    out = args.output or os.path.splitext(os.path.basename(args.scene))[0] + ".exr"
-    if os.path.splitext(out)[1].lower() not in OUTPUT_SUFFIXES:
-        print(f"pbr: error: output {out!r} must end in .exr or .png", file=sys.stderr)
-        return 2
     try:
         t0 = time.perf_counter()
-        scene = pbr.load_file(args.scene, accel=args.accel, **_parse_defines(args.define))
+        scene = pbr.load_file(job.scene, accel=args.accel, **job.params)
         t1 = time.perf_counter()
         checkpoint = args.checkpoint or args.resume     # a resumed render keeps its checkpoint
         img = pbr.render(scene, spp=args.spp, seed=args.seed, progress=not args.quiet, stop=stop.event,
@@ -111,15 +176,8 @@ def _cmd_render(args, stop: StopSignals) -> int:
     from pbr.renderer import render as _r
     stats = _r.last_stats
     t2 = time.perf_counter()
-    outputs = [out]
-    if args.png and not out.lower().endswith(".png"):
-        outputs.append(os.path.splitext(out)[0] + ".png")
-    try:
-        for path in outputs:
-            rgb = path.lower().endswith(".png") and img.channels[:3] == ("R", "G", "B")
-            (img.rgb() if rgb else img).write(path)
-    except (ValueError, OSError) as e:
-        print(f"pbr: error: {e}", file=sys.stderr)
+    outputs = _write(args, img, job.output)
+    if outputs is None:
         return 2
     t3 = time.perf_counter()
     if args.verbose:
@@ -134,6 +192,74 @@ def _cmd_render(args, stop: StopSignals) -> int:
     if not args.quiet:
         print(f"loaded in {t1 - t0:.2f} s, rendered {stats.samples / 1e6:.3g} M samples in {stats.seconds:.2f} s "
               f"({stats.samples_per_second / 1e6:.3g} M samples/s) -> {', '.join(outputs)}")
+    return 0
+
+
+def _write(args, img, out: str) -> list[str] | None:
+    """Write the image to ``out`` (and a PNG beside it with --png); the files written, or None
+    after printing the error. --sha256: print each file's SHA-256."""
+    import hashlib
+    outputs = [out]
+    if args.png and not out.lower().endswith(".png"):
+        outputs.append(os.path.splitext(out)[0] + ".png")
+    try:
+        for path in outputs:
+            rgb = path.lower().endswith(".png") and img.channels[:3] == ("R", "G", "B")
+            (img.rgb() if rgb else img).write(path)
+            if args.sha256:
+                with open(path, "rb") as f:
+                    print(f"{hashlib.sha256(f.read()).hexdigest()}  {path}")
+    except (ValueError, OSError) as e:
+        print(f"pbr: error: {e}", file=sys.stderr)
+        return None
+    return outputs
+
+
+def _render_on_cluster(args, jobs: list[Job], stop: StopSignals) -> int:
+    """Render the jobs on the Dask cluster at args.cluster (or a LocalCluster for local:N)."""
+    from distributed.scheduler import KilledWorker
+
+    from pbr import distributed
+    from pbr.errors import SceneError
+    from pbr.renderer import RenderInterrupted
+    specs = [distributed.RenderSpec(distributed.SceneSource.of(j.scene, j.params, args.accel), args.spp, args.seed)
+             for j in jobs]
+    checkpoint = args.checkpoint or args.resume
+    written = []
+
+    def finished(i: int, img, stats) -> None:
+        outputs = _write(args, img, jobs[i].output)
+        if outputs is None:
+            raise OSError(f"cannot write {jobs[i].output}")
+        written.extend(outputs)
+        if not args.quiet:
+            print(f"rendered {stats.samples / 1e6:.3g} M samples in {stats.seconds:.2f} s "
+                  f"({stats.samples_per_second / 1e6:.3g} M samples/s, {stats.passes} chunks) -> {', '.join(outputs)}")
+    try:
+        with distributed.connect(args.cluster) as client:
+            options = {"chunk_samples": args.chunk_samples, "progress": not args.quiet, "stop": stop.event,
+                       "compress": args.compress}
+            if len(specs) == 1:
+                img = distributed.render(client, specs[0].source, args.spp, args.seed, checkpoint=checkpoint,
+                                         checkpoint_every=args.checkpoint_every, resume=args.resume, **options)
+                finished(0, img, distributed.render.last_stats)
+            else:
+                distributed.render_many(client, specs, on_image=finished, **options)
+    except RenderInterrupted as e:
+        saved = f"; checkpoint in {checkpoint} (continue with --resume)" if checkpoint else ""
+        done = f"; {len(written)} files written" if len(jobs) > 1 else ""
+        print(f"pbr: {e}{saved}{done}", file=sys.stderr)
+        return stop.exit_status
+    except (SceneError, FileNotFoundError, ValueError) as e:
+        print(f"pbr: error: {e}", file=sys.stderr)
+        return 2
+    except (OSError, TimeoutError) as e:
+        print(f"pbr: error: cluster {args.cluster}: {e}", file=sys.stderr)
+        return 2
+    except KilledWorker as e:
+        print(f"pbr: error: cluster {args.cluster}: the workers of a chunk died again and again ({e})",
+              file=sys.stderr)
+        return 2
     return 0
 
 
@@ -185,11 +311,13 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="pbr", description="pbr: a physically based renderer in Dr.Jit")
     sub = ap.add_subparsers(dest="command", required=True)
     r = sub.add_parser("render", help="render a Mitsuba-format XML scene to EXR")
-    r.add_argument("scene")
-    r.add_argument("-o", "--output", help="output .exr or .png (default: <scene name>.exr)")
+    r.add_argument("scenes", nargs="+", metavar="scene", help="scene files (several: one image each)")
+    r.add_argument("-o", "--output", help="output .exr or .png (default: <scene name>.exr); for several "
+                   "images a pattern with {scene} and the -D names, e.g. out_{frame:04d}.exr")
     r.add_argument("--spp", type=int, help="samples per pixel (default: the scene's sampler)")
     r.add_argument("--seed", type=int, default=0)
-    r.add_argument("-D", "--define", action="append", metavar="NAME=VALUE", help="override a <default> parameter")
+    r.add_argument("-D", "--define", action="append", metavar="NAME=VALUE",
+                   help="override a <default> parameter; NAME=A..B renders every integer from A to B")
     r.add_argument("--backend", choices=("llvm", "cuda"), default="llvm")
     r.add_argument("--accel", choices=("auto", "bvh", "embree"), default="auto",
                    help="trace with Embree (LLVM only), pbr's own BVH, or Embree where it loads")
@@ -202,6 +330,13 @@ def main(argv=None) -> int:
                    help="save the checkpoint at most every SECONDS (default 0: after every pass)")
     r.add_argument("--resume", metavar="FILE",
                    help="continue the render saved in checkpoint FILE (same scene, seed, spp)")
+    r.add_argument("--cluster", metavar="ADDRESS",
+                   help="render on the Dask scheduler at ADDRESS (tcp://host:8786), or on a new local "
+                        "cluster of N worker processes (local:N); needs pip install 'pbr[distributed]'")
+    r.add_argument("--chunk-samples", type=int, metavar="N",
+                   help="samples per cluster task (default: 4 tasks per worker, 2^20 to 2^24)")
+    r.add_argument("--compress", action="store_true", help="workers send their films zlib-compressed")
+    r.add_argument("--sha256", action="store_true", help="print the SHA-256 of every file written")
     r.set_defaults(func=cmd_render)
     for name, helptext in (("compare", "compare an image with a reference (Z-test)"),
                            ("reference", "regenerate Mitsuba references"),
@@ -212,6 +347,8 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if args.command == "render" and args.spp is not None and args.spp <= 0:
         ap.error(f"--spp must be positive, got {args.spp}")
+    if args.command == "render" and args.chunk_samples is not None and args.chunk_samples <= 0:
+        ap.error(f"--chunk-samples must be positive, got {args.chunk_samples}")
     return args.func(args)
 
 

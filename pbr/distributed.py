@@ -1,0 +1,479 @@
+"""Renders on a Dask cluster: one image from many workers, bit for bit the one-process image.
+
+A render's samples (the pixels of the sample window × the samples per pixel) are cut into
+chunks (Chunk): blocks of pixels, whole rows where a row's samples fit in a chunk, each with a
+range of samples. The cut depends only on the render's size and ``chunk_samples``, never on
+timings. Every chunk is a Dask task: the worker loads the scene itself (SceneSource: a file
+every worker reads, with its $name parameters; loaded once per worker), adds the chunk's
+samples to a film of its own (pbr.renderer.render_block) and returns the rows of the film
+those samples can reach (FilmPart). The client adds the parts up (pbr.film.hdrfilm.add_state).
+
+Why the image is the one-process image, bit for bit, for any chunking and number of workers:
+sample j of pixel q draws from the random stream of (q, j) whatever pass or chunk it falls
+in, the worker prepares its film for the whole render's spp (the same fixed-point range and
+clamping), and the films sum in integers, which add exactly in any order.
+
+Faults: a worker that dies loses only the tasks it held; Dask runs them again on another.
+A task that raises (a worker that cannot load the scene) fails the render with that error.
+A stop request (``stop=``, Ctrl-C in ``pbr render``) cancels the tasks left; a checkpoint
+(pbr/checkpoint.py's format) then holds the chunks done, and the one-process renderer or a
+cluster resumes it. For that the chunks run sweep by sweep (every pixel block of one sample
+range, then the next range): the chunks up to the first one missing are a renderer.Progress;
+parts that come back ahead of a missing one wait for it before they are added.
+
+Transfer: a part holds the int64 words hi and lo of its rows (16 bytes per pixel entry:
+channels + weight), so chunks of few rows and many samples move the fewest bytes; with
+``compress`` the words go byte-shuffled through zlib (see benchmarks/PERFORMANCE.md).
+"""
+from __future__ import annotations
+
+import functools
+import math
+import os
+import time
+import uuid
+import zlib
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import renderer
+from .renderer import DEFAULT_MAX_LANES, Pass, Progress, RenderInterrupted, RenderStats
+
+CHUNK_SAMPLES = 1 << 24       # the largest default chunk (~2-4 s of a simple scene on one core)
+MIN_CHUNK_SAMPLES = 1 << 20   # the smallest default chunk: its overhead stays < 5 % (benchmark)
+CHUNKS_PER_WORKER = 4         # default chunks: at least this many per worker, for load balance
+POLL_SECONDS = 0.05           # how often the client looks at stop requests
+
+
+@dataclass(frozen=True)
+class SceneSource:
+    """A scene file that every worker reads at ``path``, with $name ``params`` (name, value)."""
+    path: str
+    params: tuple = ()
+    accel: str = "auto"
+    backend: str = "llvm"
+
+    @classmethod
+    def of(cls, scene, params: dict | None = None, accel: str = "auto") -> SceneSource:
+        """The source of a file path, of a scene pbr.load_file loaded, or ``scene`` itself."""
+        from . import jit as jt
+        from .checkpoint import loaded_from
+        if isinstance(scene, SceneSource):
+            return scene
+        if not isinstance(scene, (str, os.PathLike)):
+            kind, path, params = loaded_from(scene) or ("", None, None)
+            if kind != "file":
+                raise TypeError("a cluster render needs a scene file (workers load it): pass its path, "
+                                "or a scene loaded with pbr.load_file")
+            scene = path
+        params = tuple(sorted((str(k), str(v)) for k, v in (params or {}).items()))
+        return cls(os.path.abspath(os.fspath(scene)), params, accel, jt.backend)
+
+    def load(self):
+        import pbr
+        from . import jit as jt
+        if jt.backend != self.backend:
+            pbr.set_backend(self.backend)
+        return pbr.load_file(self.path, accel=self.accel, **dict(self.params))
+
+
+@dataclass(frozen=True)
+class RenderSpec:
+    """One render: the scene, its spp (None: the sampler's), seed and sensor."""
+    source: SceneSource
+    spp: int | None = None
+    seed: int = 0
+    sensor: int = 0
+    max_lanes: int = DEFAULT_MAX_LANES
+
+
+@dataclass(frozen=True)
+class Layout:
+    """A render's shape as a worker loaded it: what the client plans and merges by."""
+    size: tuple          # the crop (width, height)
+    window: tuple        # the sample window (sw, sh)
+    spp: int             # the sampler's spp (rounded as the renderer rounds it)
+    channels: tuple
+    max_value: float     # the film's fixed-point range
+    identity: dict       # what a checkpoint of this render records (renderer.checkpoint_identity)
+
+    @property
+    def n_pixels(self) -> int:
+        return self.window[0] * self.window[1]
+
+    @property
+    def entries(self) -> int:
+        return self.size[0] * self.size[1] * (len(self.channels) + 1)
+
+
+@dataclass(frozen=True)
+class Chunk:
+    """Samples [sample_start, + spp) of the pixels [pixel_start, + pixel_count) of the sample
+    window (row-major): the same samples, from the same streams, as a pass of the renderer."""
+    index: int
+    pixel_start: int
+    pixel_count: int
+    sample_start: int
+    spp: int
+
+    @property
+    def samples(self) -> int:
+        return self.pixel_count * self.spp
+
+    def progress_after(self, n_pixels: int) -> Progress:
+        """The renderer's progress once this chunk and every one before it are done."""
+        end = self.pixel_start + self.pixel_count
+        if end == n_pixels:
+            return Progress(self.sample_start + self.spp)
+        return Progress(self.sample_start, self.spp, end)
+
+
+@dataclass
+class FilmPart:
+    """What chunk ``chunk`` adds to the film: the state of the rows it reaches, which start at
+    entry ``entry_start`` of the whole film (hi and lo packed if ``packed``)."""
+    chunk: int
+    entry_start: int
+    state: dict = field(repr=False)
+    seconds: float = 0.0       # the worker's render time
+    packed: bool = False
+
+    def unpacked(self) -> dict:
+        if not self.packed:
+            return self.state
+        return {"hi": _unshuffle(self.state["hi"]), "lo": _unshuffle(self.state["lo"]),
+                "counts": self.state["counts"]}
+
+
+# ------------------------------------------------------------------------------ planning
+
+def chunk_shape(n_pixels: int, row_pixels: int, spp: int, chunk_samples: int) -> tuple[int, int]:
+    """(pixels, spp) of the chunks: as few rows as hold chunk_samples with all their samples,
+    whole rows where one fits, so that the film rows a chunk returns are few."""
+    pixels = max(1, min(n_pixels, chunk_samples // spp))
+    if pixels >= row_pixels:
+        pixels -= pixels % row_pixels
+    return pixels, max(1, min(spp, chunk_samples // pixels))
+
+
+def plan_chunks(n_pixels: int, row_pixels: int, spp: int, chunk_samples: int,
+                done: Progress | None = None) -> list[Chunk]:
+    """The chunks of the samples left after ``done``, sweep by sweep: every pixel block of a
+    sample range, then the next range; the sweep under way in ``done`` first."""
+    if chunk_samples < 1:
+        raise ValueError(f"chunk_samples must be positive, got {chunk_samples}")
+    done = done or Progress()
+    block, height = chunk_shape(n_pixels, row_pixels, spp, chunk_samples)
+    chunks: list[Chunk] = []
+
+    def sweep(sample_start: int, sweep_spp: int, pixel_start: int) -> None:
+        for p in range(pixel_start, n_pixels, block):
+            chunks.append(Chunk(len(chunks), p, min(block, n_pixels - p), sample_start, sweep_spp))
+
+    start = done.spp_done
+    if done.sweep_spp:
+        sweep(start, done.sweep_spp, done.sweep_pixels)
+        start += done.sweep_spp
+    while start < spp:
+        sweep(start, min(height, spp - start), 0)
+        start += min(height, spp - start)
+    return chunks
+
+
+def default_chunk_samples(total: int, n_workers: int) -> int:
+    """CHUNKS_PER_WORKER chunks per worker, within [MIN_CHUNK_SAMPLES, CHUNK_SAMPLES]."""
+    return max(MIN_CHUNK_SAMPLES, min(CHUNK_SAMPLES, math.ceil(total / (CHUNKS_PER_WORKER * max(1, n_workers)))))
+
+
+# ------------------------------------------------------------------------- on the workers
+
+@functools.lru_cache(maxsize=4)
+def _scene(source: SceneSource):
+    """The worker's scene of ``source``, loaded on its first task and kept for the next."""
+    return source.load()
+
+
+def describe(spec: RenderSpec) -> Layout:
+    """The render's layout, as the worker that runs this loads the scene."""
+    from .checkpoint import scene_hash_of
+    scene = _scene(spec.source)
+    setup = renderer.prepare(scene, spec.spp, spec.seed, spec.sensor, None, spec.max_lanes)
+    return Layout(tuple(setup.film.size), tuple(setup.window), setup.spp, setup.channels, setup.film.max_value,
+                  renderer.checkpoint_identity(scene_hash_of(scene), setup.identity()))
+
+
+def render_chunk(spec: RenderSpec, chunk: Chunk, compress: bool = False) -> FilmPart:
+    """Render ``chunk`` of ``spec`` into a zeroed film; the rows its samples reach."""
+    scene = _scene(spec.source)
+    setup = renderer.prepare(scene, spec.spp, spec.seed, spec.sensor, None, spec.max_lanes)
+    t0 = time.perf_counter()
+    renderer.render_block(setup, Pass(chunk.index, chunk.pixel_start, chunk.pixel_count, chunk.spp,
+                                      chunk.sample_start), spec.max_lanes)
+    rows = _rows_reached(setup, chunk)
+    state = setup.film.state(rows)
+    if compress:
+        state = {"hi": _shuffle(state["hi"]), "lo": _shuffle(state["lo"]), "counts": state["counts"]}
+    row_entries = setup.film.size[0] * (len(setup.channels) + 1)
+    return FilmPart(chunk.index, rows.start * row_entries, state, time.perf_counter() - t0, compress)
+
+
+def _rows_reached(setup, chunk: Chunk) -> range:
+    """The film rows the chunk's samples reach: its rows and the filter's border; every row
+    for light tracing (particles land anywhere)."""
+    if getattr(setup.integ, "is_adjoint", False):
+        return range(setup.film.size[1])
+    sw, oy = setup.window[0], setup.offset[1]
+    first = chunk.pixel_start // sw + oy
+    last = (chunk.pixel_start + chunk.pixel_count - 1) // sw + oy
+    return setup.film.rows_reached(first, last)
+
+
+def _shuffle(words: np.ndarray) -> bytes:
+    """int64 words, byte-shuffled (the k-th bytes of all words together) and zlib'd: the high
+    bytes of sums of a chunk are mostly 0 or 0xff."""
+    return zlib.compress(np.ascontiguousarray(words.view(np.uint8).reshape(-1, 8).T).tobytes(), 1)
+
+
+def _unshuffle(data: bytes) -> np.ndarray:
+    planes = np.frombuffer(zlib.decompress(data), np.uint8).reshape(8, -1)
+    return np.ascontiguousarray(planes.T).view(np.int64).reshape(-1)
+
+
+# ----------------------------------------------------------------------------- on the client
+
+class _Render:
+    """One render's film on the client: parts added in chunk order, a checkpoint of the chunks
+    up to the first one missing."""
+
+    def __init__(self, spec: RenderSpec, layout: Layout, checkpoint=None, checkpoint_every: float = 0.0,
+                 resume=None):
+        self.spec, self.layout, self.identity = spec, layout, layout.identity
+        self.path, self.every = checkpoint, float(checkpoint_every)
+        self.total = None                   # the whole film's state, from the first part on
+        self.saved = None                   # (file, progress) saved last
+        self.progress = self._resume(resume) if resume is not None else Progress()
+        self.first_samples = self.progress.samples(layout.n_pixels)
+        self.chunks: list[Chunk] = []
+        self.merged, self.waiting = 0, {}
+        self.t0 = self.last_save = time.perf_counter()
+
+    def plan(self, chunk_samples: int) -> list[Chunk]:
+        lay = self.layout
+        self.chunks = plan_chunks(lay.n_pixels, lay.window[0], lay.spp, chunk_samples, self.progress)
+        return self.chunks
+
+    def _resume(self, path) -> Progress:
+        from . import checkpoint as ck
+        state = ck.load(path)
+        state.check(path, self.identity)
+        done = renderer.checkpoint_progress(state, path, self.layout.n_pixels, self.layout.spp)
+        film = state.film
+        if film["hi"].shape != (self.layout.entries,) or film["lo"].shape != film["hi"].shape \
+                or film["counts"].shape != (2,):
+            raise ck.CheckpointError(f"{path}: damaged checkpoint (a film of {film['hi'].shape} entries, "
+                                     f"this render's has {self.layout.entries})")
+        self.total = {"hi": film["hi"].astype(np.int64), "lo": film["lo"].astype(np.int64),
+                      "counts": film["counts"].astype(np.uint32)}
+        self.saved = (os.path.abspath(path), self.progress_key(done))
+        return done
+
+    def _zeros(self) -> dict:
+        n = self.layout.entries
+        return {"hi": np.zeros(n, np.int64), "lo": np.zeros(n, np.int64), "counts": np.zeros(2, np.uint32)}
+
+    @staticmethod
+    def progress_key(p: Progress) -> tuple:
+        return (p.spp_done, p.sweep_spp, p.sweep_pixels)
+
+    @property
+    def done(self) -> bool:
+        return self.merged == len(self.chunks)
+
+    def add(self, part: FilmPart) -> None:
+        """Take a chunk's part; add it and the waiting ones that follow it, in chunk order."""
+        from .film.hdrfilm import add_state
+        self.waiting[part.chunk] = part
+        if self.total is None:
+            self.total = self._zeros()
+        while self.merged in self.waiting:
+            p = self.waiting.pop(self.merged)
+            add_state(self.total, p.unpacked(), p.entry_start)
+            self.progress = self.chunks[self.merged].progress_after(self.layout.n_pixels)
+            self.merged += 1
+        if self.path is not None and time.perf_counter() - self.last_save >= self.every:
+            self.save()
+
+    def save(self) -> None:
+        """Write the checkpoint of the chunks merged (unless it holds them already)."""
+        from . import checkpoint as ck
+        if self.path is None:
+            return
+        if self.total is None:
+            self.total = self._zeros()
+        key = (os.path.abspath(self.path), self.progress_key(self.progress))
+        if key == self.saved:
+            return
+        p = self.progress
+        ck.save(self.path, ck.Checkpoint(self.identity, {
+            "spp_done": p.spp_done, "sweep_spp": p.sweep_spp, "sweep_pixels": p.sweep_pixels}, self.total))
+        self.last_save, self.saved = time.perf_counter(), key
+
+    def image(self):
+        if self.total is None:
+            self.total = self._zeros()
+        lay = self.layout
+        return renderer.image_of(self.total, lay.size, lay.channels, lay.spp, lay.max_value)
+
+    def stats(self) -> RenderStats:
+        samples = self.layout.n_pixels * self.layout.spp - self.first_samples
+        return RenderStats(time.perf_counter() - self.t0, samples, len(self.chunks),
+                           int(self.total["counts"][0]), self.layout.spp)
+
+
+class _Cluster:
+    """The client's side of renders: tasks submitted (on ``workers``, or any), results collected."""
+
+    def __init__(self, client, workers=None, compress: bool = False, stop=None):
+        self.client, self.workers, self.compress, self.stop = client, workers, compress, stop
+        self.token = uuid.uuid4().hex[:12]
+
+    def n_workers(self) -> int:
+        return len(self.workers) if self.workers else len(self.client.scheduler_info()["workers"])
+
+    def describe(self, specs: list[RenderSpec]) -> list[Layout]:
+        """The layouts of the renders, from workers (their error if they cannot load a scene)."""
+        futures = [self.client.submit(describe, s, key=f"pbr-describe-{self.token}-{i}", workers=self.workers,
+                                      pure=False) for i, s in enumerate(specs)]
+        try:
+            return self.client.gather(futures)
+        finally:
+            self.client.cancel(futures)
+
+    def run(self, renders: list[_Render], chunk_samples: int | None, progress, finished) -> None:
+        """Render every chunk of ``renders``, earlier renders and chunks first; finished(i, r)
+        as render i is complete. A stop request raises RenderInterrupted (checkpoints saved)."""
+        futures, order = {}, 0
+        for i, r in enumerate(renders):
+            total = r.layout.n_pixels * r.layout.spp
+            for c in r.plan(chunk_samples or default_chunk_samples(total, self.n_workers())):
+                f = self.client.submit(render_chunk, r.spec, c, self.compress, workers=self.workers,
+                                       key=f"pbr-chunk-{self.token}-{i}-{c.index}", priority=-order, pure=False)
+                futures[f] = i
+                order += 1
+        total = sum(r.layout.n_pixels * r.layout.spp for r in renders)
+        bar = renderer.progress_bar(progress, total, sum(r.first_samples for r in renders))
+        try:
+            with renderer.render_loop():
+                for i, r in enumerate(renders):
+                    if r.done:                      # a resumed render with nothing left
+                        finished(i, r)
+                self._collect(futures, renders, bar, finished)
+        finally:
+            self.client.cancel(list(futures))
+            if bar is not None:
+                bar.close()
+
+    def _collect(self, futures: dict, renders: list[_Render], bar, finished) -> None:
+        from dask.distributed import as_completed
+        completed = as_completed(list(futures))
+        while futures:
+            if renderer.stop_requested(self.stop):
+                self._interrupt(futures, renders)
+            batch = completed.next_batch(block=False) if completed.has_ready() else []
+            if not batch:
+                time.sleep(POLL_SECONDS)
+                continue
+            for f in batch:
+                i = futures.pop(f)
+                r = renders[i]
+                part = f.result()           # the worker's error, if it raised
+                r.add(part)
+                if bar is not None:
+                    bar.update(r.chunks[part.chunk].samples)
+                if r.done:
+                    r.save()
+                    finished(i, r)
+
+    def _interrupt(self, futures: dict, renders: list[_Render]) -> None:
+        self.client.cancel(list(futures))
+        futures.clear()
+        left = [r for r in renders if not r.done]
+        for r in left:
+            r.save()
+        r = left[0]
+        raise RenderInterrupted(r.progress.spp_done, r.layout.spp)
+
+
+def render(client, scene, spp: int | None = None, seed: int = 0, *, params: dict | None = None, sensor: int = 0,
+           accel: str = "auto", chunk_samples: int | None = None, progress: bool | None = None, stop=None,
+           checkpoint=None, checkpoint_every: float = 0.0, resume=None, workers=None, compress: bool = False,
+           max_lanes: int = DEFAULT_MAX_LANES):
+    """Render ``scene`` (a file path every worker reads, a scene loaded by pbr.load_file, or a
+    SceneSource; ``params``: its $name values) on the cluster of ``client``, a
+    dask.distributed.Client; returns the pbr.Image of pbr.render with the same spp and seed.
+
+    ``chunk_samples``: samples per task (default: 4 chunks per worker, 2^20..2^24);
+    ``workers``: the workers to use (default: all); ``compress``: zlib the films workers send.
+    ``stop``, ``checkpoint``, ``checkpoint_every``, ``resume`` as pbr.render's (a checkpoint
+    written here resumes in pbr.render, and the other way round). Statistics of the last
+    render are in ``render.last_stats`` (``passes``: the chunks).
+    """
+    spec = RenderSpec(SceneSource.of(scene, params, accel), spp, seed, sensor, max_lanes)
+    cluster = _Cluster(client, workers, compress, stop)
+    r = _Render(spec, cluster.describe([spec])[0], checkpoint, checkpoint_every, resume)
+    cluster.run([r], chunk_samples, progress, lambda i, r: None)
+    render.last_stats = r.stats()
+    return r.image()
+
+
+def render_many(client, specs: list[RenderSpec], *, chunk_samples: int | None = None, progress: bool | None = None,
+                stop=None, workers=None, compress: bool = False, on_image=None) -> list:
+    """Render several scenes at once, one task per scene and chunk; returns their images in
+    order. ``on_image(i, image, stats)``: called as render i completes, which then keeps
+    nothing of it (its place in the list is None)."""
+    cluster = _Cluster(client, workers, compress, stop)
+    renders = [_Render(s, layout) for s, layout in zip(specs, cluster.describe(list(specs)))]
+    images = [None] * len(renders)
+
+    def finished(i: int, r: _Render) -> None:
+        image, stats = r.image(), r.stats()
+        r.total = None                      # its film is no longer needed
+        if on_image is None:
+            images[i] = image
+        else:
+            on_image(i, image, stats)
+
+    cluster.run(renders, chunk_samples, progress, finished)
+    return images
+
+
+@contextmanager
+def connect(address: str):
+    """A Client of the scheduler at ``address`` ('tcp://host:8786'), or for 'local:N' of a new
+    LocalCluster of N single-threaded worker processes on this machine (localhost only, no
+    dashboard), each with 1/N of its cores for Dr.Jit unless DRJIT_NUM_THREADS says otherwise."""
+    import logging
+
+    from dask.distributed import Client, LocalCluster
+    if not address.startswith("local:"):
+        with Client(address) as client:
+            yield client
+        return
+    n = address.removeprefix("local:")
+    if not n.isdigit() or int(n) < 1:
+        raise ValueError(f"--cluster local:N needs a positive number of workers, got {address!r}")
+    n = int(n)
+    threads = os.environ.get("DRJIT_NUM_THREADS") or str(max(1, (os.cpu_count() or 1) // n))
+    # No dashboard; the scheduler's HTTP routes (health, metrics) on a free localhost port. No
+    # logs: errors come back through the tasks, and closing after a stop logs the releases of
+    # results still under way as CRITICAL ("Closed comm while trying to write").
+    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+                      silence_logs=logging.CRITICAL + 1, env={"DRJIT_NUM_THREADS": threads}) as cluster, \
+            Client(cluster) as client:
+        yield client
+
+
+render.last_stats = None

@@ -1,12 +1,12 @@
 """Renders on a Dask cluster: one image from many workers, bit for bit the one-process image.
 
 A render's samples (the pixels of the sample window × the samples per pixel) are cut into
-chunks (Chunk): blocks of pixels, whole rows where a row's samples fit in a chunk, each with a
-range of samples. The cut depends only on the render's size and ``chunk_samples``, never on
-timings. Every chunk is a Dask task: the worker loads the scene itself (SceneSource: a file
-every worker reads, with its $name parameters; loaded once per worker), adds the chunk's
-samples to a film of its own (pbr.renderer.render_block) and returns the rows of the film
-those samples can reach (FilmPart). The client adds the parts up (pbr.film.hdrfilm.add_state).
+chunks (Chunk): blocks of pixels (whole rows, or equal parts of one row) each with a range of
+samples. The cut depends only on the render's size and ``chunk_samples``, never on timings.
+Every chunk is a Dask task: the worker loads the scene itself (SceneSource: a file every
+worker reads, with its $name parameters; loaded once per worker), adds the chunk's samples
+to a film of its own (pbr.renderer.render_block) and returns the window of the film those
+samples can reach (FilmPart). The client adds the parts up (pbr.film.hdrfilm.add_state).
 
 Why the image is the one-process image, bit for bit, for any chunking and number of workers:
 sample j of pixel q draws from the random stream of (q, j) whatever pass or chunk it falls
@@ -21,8 +21,8 @@ cluster resumes it. For that the chunks run sweep by sweep (every pixel block of
 range, then the next range): the chunks up to the first one missing are a renderer.Progress;
 parts that come back ahead of a missing one wait for it before they are added.
 
-Transfer: a part holds the int64 words hi and lo of its rows (16 bytes per pixel entry:
-channels + weight), so chunks of few rows and many samples move the fewest bytes; with
+Transfer: a part holds the int64 words hi and lo of its window (16 bytes per pixel entry:
+channels + weight), so chunks of few pixels and many samples move the fewest bytes; with
 ``compress`` the words go byte-shuffled through zlib (see benchmarks/PERFORMANCE.md).
 """
 from __future__ import annotations
@@ -39,6 +39,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import renderer
+from .film.hdrfilm import Window
 from .renderer import DEFAULT_MAX_LANES, Pass, Progress, RenderInterrupted, RenderStats
 
 CHUNK_SAMPLES = 1 << 24       # the largest default chunk (~2-4 s of a simple scene on one core)
@@ -132,10 +133,10 @@ class Chunk:
 
 @dataclass
 class FilmPart:
-    """What chunk ``chunk`` adds to the film: the state of the rows it reaches, which start at
-    entry ``entry_start`` of the whole film (hi and lo packed if ``packed``)."""
+    """What chunk ``chunk`` adds to the film: the state of the pixels it reaches (``window``;
+    hi and lo packed if ``packed``)."""
     chunk: int
-    entry_start: int
+    window: Window
     state: dict = field(repr=False)
     seconds: float = 0.0       # the worker's render time
     packed: bool = False
@@ -150,27 +151,35 @@ class FilmPart:
 # ------------------------------------------------------------------------------ planning
 
 def chunk_shape(n_pixels: int, row_pixels: int, spp: int, chunk_samples: int) -> tuple[int, int]:
-    """(pixels, spp) of the chunks: as few rows as hold chunk_samples with all their samples,
-    whole rows where one fits, so that the film rows a chunk returns are few."""
+    """(pixels, spp) of the chunks: as few pixels as hold chunk_samples with all their samples
+    (the film a chunk returns is its pixels and the filter's border): whole rows where one
+    fits, else an equal split of a row."""
     pixels = max(1, min(n_pixels, chunk_samples // spp))
     if pixels >= row_pixels:
         pixels -= pixels % row_pixels
+    else:
+        pixels = -(-row_pixels // -(-row_pixels // pixels))    # ceil(row / ceil(row / pixels))
     return pixels, max(1, min(spp, chunk_samples // pixels))
 
 
 def plan_chunks(n_pixels: int, row_pixels: int, spp: int, chunk_samples: int,
                 done: Progress | None = None) -> list[Chunk]:
     """The chunks of the samples left after ``done``, sweep by sweep: every pixel block of a
-    sample range, then the next range; the sweep under way in ``done`` first."""
+    sample range (blocks of less than a row within one row), then the next range; the sweep
+    under way in ``done`` first."""
     if chunk_samples < 1:
         raise ValueError(f"chunk_samples must be positive, got {chunk_samples}")
     done = done or Progress()
     block, height = chunk_shape(n_pixels, row_pixels, spp, chunk_samples)
     chunks: list[Chunk] = []
 
-    def sweep(sample_start: int, sweep_spp: int, pixel_start: int) -> None:
-        for p in range(pixel_start, n_pixels, block):
-            chunks.append(Chunk(len(chunks), p, min(block, n_pixels - p), sample_start, sweep_spp))
+    def sweep(sample_start: int, sweep_spp: int, pixel: int) -> None:
+        while pixel < n_pixels:
+            end = min(n_pixels, pixel + block)
+            if block < row_pixels:
+                end = min(end, (pixel // row_pixels + 1) * row_pixels)
+            chunks.append(Chunk(len(chunks), pixel, end - pixel, sample_start, sweep_spp))
+            pixel = end
 
     start = done.spp_done
     if done.sweep_spp:
@@ -211,23 +220,23 @@ def render_chunk(spec: RenderSpec, chunk: Chunk, compress: bool = False) -> Film
     t0 = time.perf_counter()
     renderer.render_block(setup, Pass(chunk.index, chunk.pixel_start, chunk.pixel_count, chunk.spp,
                                       chunk.sample_start), spec.max_lanes)
-    rows = _rows_reached(setup, chunk)
-    state = setup.film.state(rows)
+    window = _window_reached(setup, chunk)
+    state = setup.film.state(window)
     if compress:
         state = {"hi": _shuffle(state["hi"]), "lo": _shuffle(state["lo"]), "counts": state["counts"]}
-    row_entries = setup.film.size[0] * (len(setup.channels) + 1)
-    return FilmPart(chunk.index, rows.start * row_entries, state, time.perf_counter() - t0, compress)
+    return FilmPart(chunk.index, window, state, time.perf_counter() - t0, compress)
 
 
-def _rows_reached(setup, chunk: Chunk) -> range:
-    """The film rows the chunk's samples reach: its rows and the filter's border; every row
-    for light tracing (particles land anywhere)."""
+def _window_reached(setup, chunk: Chunk) -> Window:
+    """The film pixels the chunk's samples reach: its pixels (in crop pixels) and the
+    filter's border; the whole film for light tracing (particles land anywhere)."""
+    (w, h), (sw, _), (ox, oy) = setup.film.size, setup.window, setup.offset
     if getattr(setup.integ, "is_adjoint", False):
-        return range(setup.film.size[1])
-    sw, oy = setup.window[0], setup.offset[1]
-    first = chunk.pixel_start // sw + oy
-    last = (chunk.pixel_start + chunk.pixel_count - 1) // sw + oy
-    return setup.film.rows_reached(first, last)
+        return Window(range(h), range(w))
+    first, last = chunk.pixel_start, chunk.pixel_start + chunk.pixel_count - 1
+    rows = range(first // sw + oy, last // sw + oy + 1)
+    cols = range(first % sw + ox, last % sw + ox + 1) if len(rows) == 1 else range(ox, sw + ox)
+    return setup.film.window_reached(rows, cols)
 
 
 def _shuffle(words: np.ndarray) -> bytes:
@@ -299,7 +308,7 @@ class _Render:
             self.total = self._zeros()
         while self.merged in self.waiting:
             p = self.waiting.pop(self.merged)
-            add_state(self.total, p.unpacked(), p.entry_start)
+            add_state(self.total, p.unpacked(), p.window, self.layout.size[0], len(self.layout.channels) + 1)
             self.progress = self.chunks[self.merged].progress_after(self.layout.n_pixels)
             self.merged += 1
         if self.path is not None and time.perf_counter() - self.last_save >= self.every:

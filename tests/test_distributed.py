@@ -76,15 +76,18 @@ def test_chunks_done_in_order_are_the_renderers_progress():
     assert pd.plan_chunks(n_pixels, row, spp, 40, Progress(spp)) == []
 
 
-def test_chunks_are_whole_rows_with_all_their_samples_where_they_fit():
+def test_chunks_are_whole_rows_or_parts_of_one_row_with_all_their_samples_where_they_fit():
     assert pd.chunk_shape(3840 * 2160, 3840, 16384, 1 << 26) == (3840, 16384)
+    assert pd.chunk_shape(3840 * 2160, 3840, 16384, 1 << 24) == (960, 16384)     # a quarter of a row
     assert pd.chunk_shape(1024, 32, 8, 1000) == (96, 8)
     assert pd.chunk_shape(1024, 32, 8, 4) == (1, 4)
+    for c in pd.plan_chunks(60, 10, 9, 40, Progress(2, 3, 7)):          # resumed mid-row
+        assert c.pixel_start // 10 == (c.pixel_start + c.pixel_count - 1) // 10, c
 
 
 # -------------------------------------------------------------------------------- bit identity
 
-@pytest.mark.parametrize("n_workers, chunk_samples", [(1, 1000), (2, 700), (3, 333), (3, 1 << 20)])
+@pytest.mark.parametrize("n_workers, chunk_samples", [(1, 1000), (2, 70), (3, 333), (3, 1 << 20)])
 def test_cluster_image_is_the_one_process_image(client, scene, reference, n_workers, chunk_samples):
     img = pbr.render(str(scene), spp=SPP, seed=SEED, client=client, workers=workers(client, n_workers),
                      chunk_samples=chunk_samples, progress=False)
@@ -101,13 +104,15 @@ def test_compressed_films_and_a_loaded_scene_give_the_same_image(client, scene, 
     assert not np.array_equal(np.asarray(other), reference)     # the comparison can fail
 
 
-@pytest.mark.parametrize("rfilter, border", [("box", "false"), ("gaussian", "true")])
-def test_filters_sample_border_and_parameters(client, tmp_path, rfilter, border):
-    """Box filter (no film border), sample_border (a sample window larger than the crop) and a
-    $name parameter the workers apply."""
+@pytest.mark.parametrize("rfilter, border, integrator", [("box", "false", "path"), ("gaussian", "true", "path"),
+                                                       ("tent", "false", "ptracer")])
+def test_filters_sample_border_light_tracing_and_parameters(client, tmp_path, rfilter, border, integrator):
+    """Box filter (no film border), sample_border (a sample window larger than the crop),
+    light tracing (particles reach the whole film) and a $name parameter the workers apply."""
     path = write_cbox(tmp_path, 20, 12, rfilter)
     text = path.read_text().replace(f'<rfilter type="{rfilter}"/>', f'<rfilter type="{rfilter}"/><boolean '
                                     f'name="sample_border" value="{border}"/>').replace('value="39.3077"', 'value="$fov"')
+    text = text.replace('<integrator type="path">', f'<integrator type="{integrator}">')
     path.write_text(text.replace('<scene version="3.0.0">', '<scene version="3.0.0"><default name="fov" value="30"/>'))
     for fov in ("30", "45"):
         local = np.asarray(pbr.render(pbr.load_file(str(path), fov=fov), spp=5, seed=1, progress=False))

@@ -41,6 +41,7 @@ words, hi = sign(x)·floor(|x|·2^8) and lo = sign(x)·round(|x|·2^40 - floor(|
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import drjit as dr
 import numpy as np
@@ -306,25 +307,28 @@ class HDRFilm:
 
     # ------------------------------------------------------------------ checkpoints
 
-    def state(self, rows: range | None = None) -> dict:
+    def state(self, window: Window | None = None) -> dict:
         """The accumulator as numpy arrays (int64 words 'hi' and 'lo', uint32 'counts'):
-        exact, so that a film restored from it continues bit for bit. ``rows``: only the
-        entries of these rows of the crop (the counters are the whole film's)."""
+        exact, so that a film restored from it continues bit for bit. ``window``: only the
+        entries of these pixels of the crop, row by row (the counters are the whole film's)."""
         if self._hi is None:
             raise RuntimeError("HDRFilm.develop() before prepare()")
         dr.eval(self._hi, self._lo, self._counts)
-        if rows is None:
+        if window is None:
             return {"hi": self._hi.numpy(), "lo": self._lo.numpy(), "counts": self._counts.numpy()}
-        row_entries = self.size[0] * (self.channels + 1)
-        index = dr.arange(jt.UInt32, rows.start * row_entries, rows.stop * row_entries)
+        index = window.entries(self.size[0], self.channels + 1)
+        index = dr.arange(jt.UInt32, index.start, index.stop) if isinstance(index, slice) else jt.UInt32(index)
         i64 = dr.int64_array_t(jt.Float)
         return {"hi": dr.gather(i64, self._hi, index).numpy(), "lo": dr.gather(i64, self._lo, index).numpy(),
                 "counts": self._counts.numpy()}
 
-    def rows_reached(self, first: int, last: int) -> range:
-        """The crop rows that samples on rows first..last of the crop (inclusive) can reach."""
-        border = 0 if self.rfilter.is_box else math.ceil(self.rfilter.radius)
-        return range(max(0, first - border), min(self.size[1], last + border + 1))
+    def window_reached(self, rows: range, cols: range) -> Window:
+        """The crop pixels that samples in pixels rows × cols of the crop can reach: those and
+        the filter's border, within the crop."""
+        b = 0 if self.rfilter.is_box else math.ceil(self.rfilter.radius)
+        (w, h) = self.size
+        return Window(range(max(0, rows.start - b), min(h, rows.stop + b)),
+                      range(max(0, cols.start - b), min(w, cols.stop + b)))
 
     def restore(self, state: dict) -> None:
         """Continue from ``state()`` of a film prepared for the same size and channels."""
@@ -358,10 +362,27 @@ def develop_state(state: dict, size: tuple, channels: int) -> np.ndarray:
     return (sums[..., :-1] / np.where(weight == 0, 1.0, weight)).astype(np.float32)
 
 
-def add_state(total: dict, part: dict, entry_start: int = 0) -> None:
-    """Add the film state ``part`` (of entries entry_start, ...; HDRFilm.state(rows)) to the
-    whole film's state ``total``, in place: integer sums, so films add exactly in any order."""
-    stop = entry_start + len(part["hi"])
-    total["hi"][entry_start:stop] += part["hi"]
-    total["lo"][entry_start:stop] += part["lo"]
+@dataclass(frozen=True)
+class Window:
+    """The pixels rows × cols of a film's crop."""
+    rows: range
+    cols: range
+
+    def entries(self, width: int, stride: int) -> np.ndarray | slice:
+        """The window's accumulator entries, row by row, in a film ``width`` pixels wide with
+        ``stride`` entries a pixel (pixel (x, y), entry k: (y·width + x)·stride + k)."""
+        first = (self.rows.start * width + self.cols.start) * stride
+        if len(self.cols) == width:              # whole rows: one run of entries
+            return slice(first, first + len(self.rows) * width * stride)
+        y, x, k = np.meshgrid(np.asarray(self.rows), np.asarray(self.cols), np.arange(stride), indexing="ij")
+        return ((y * width + x) * stride + k).ravel()
+
+
+def add_state(total: dict, part: dict, window: Window | None = None, width: int = 0, stride: int = 0) -> None:
+    """Add the film state ``part`` to the whole film's state ``total``, in place: integer sums,
+    so films add exactly in any order. ``window``: part is HDRFilm.state(window) of a film
+    ``width`` pixels wide with ``stride`` (channels + 1) entries a pixel."""
+    index = slice(None) if window is None else window.entries(width, stride)
+    total["hi"][index] += part["hi"]
+    total["lo"][index] += part["lo"]
     total["counts"] += part["counts"]

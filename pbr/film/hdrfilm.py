@@ -382,7 +382,11 @@ def add_state(total: dict, part: dict, window: Window | None = None, width: int 
     """Add the film state ``part`` to the whole film's state ``total``, in place: integer sums,
     so films add exactly in any order. ``window``: part is HDRFilm.state(window) of a film
     ``width`` pixels wide with ``stride`` (channels + 1) entries a pixel."""
-    index = slice(None) if window is None else window.entries(width, stride)
-    total["hi"][index] += part["hi"]
-    total["lo"][index] += part["lo"]
+    for word in ("hi", "lo"):
+        if window is None:
+            total[word] += part[word]
+        else:              # (rows, width, stride) views: a strided add, no index array
+            rows, cols = window.rows, window.cols
+            block = total[word].reshape(-1, width, stride)[rows.start:rows.stop, cols.start:cols.stop]
+            block += part[word].reshape(len(rows), len(cols), stride)
     total["counts"] += part["counts"]

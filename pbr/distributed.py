@@ -220,11 +220,12 @@ def render_chunk(spec: RenderSpec, chunk: Chunk, compress: bool = False) -> Film
     t0 = time.perf_counter()
     renderer.render_block(setup, Pass(chunk.index, chunk.pixel_start, chunk.pixel_count, chunk.spp,
                                       chunk.sample_start), spec.max_lanes)
+    seconds = time.perf_counter() - t0
     window = _window_reached(setup, chunk)
     state = setup.film.state(window)
     if compress:
         state = {"hi": _shuffle(state["hi"]), "lo": _shuffle(state["lo"]), "counts": state["counts"]}
-    return FilmPart(chunk.index, window, state, time.perf_counter() - t0, compress)
+    return FilmPart(chunk.index, window, state, seconds, compress)
 
 
 def _window_reached(setup, chunk: Chunk) -> Window:

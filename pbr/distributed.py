@@ -375,7 +375,7 @@ class _Cluster:
         total = sum(r.layout.n_pixels * r.layout.spp for r in renders)
         bar = renderer.progress_bar(progress, total, sum(r.first_samples for r in renders))
         try:
-            with renderer.render_loop():
+            with renderer.stops_deferred():
                 for i, r in enumerate(renders):
                     if r.done:                      # a resumed render with nothing left
                         finished(i, r)
@@ -463,14 +463,27 @@ def render_many(client, specs: list[RenderSpec], *, chunk_samples: int | None = 
 def connect(address: str):
     """A Client of the scheduler at ``address`` ('tcp://host:8786'), or for 'local:N' of a new
     LocalCluster of N single-threaded worker processes on this machine (localhost only, no
-    dashboard), each with 1/N of its cores for Dr.Jit unless DRJIT_NUM_THREADS says otherwise."""
+    dashboard), each with 1/N of its cores for Dr.Jit unless DRJIT_NUM_THREADS says otherwise.
+    Closing is not interrupted by stop signals (renderer.stops_deferred)."""
+    from dask.distributed import Client
+    cluster = _local_cluster(address) if address.startswith("local:") else None
+    try:
+        client = Client(cluster if cluster is not None else address)
+        try:
+            yield client
+        finally:
+            with renderer.stops_deferred():
+                client.close()
+    finally:
+        if cluster is not None:
+            with renderer.stops_deferred():
+                cluster.close()
+
+
+def _local_cluster(address: str):
     import logging
 
-    from dask.distributed import Client, LocalCluster
-    if not address.startswith("local:"):
-        with Client(address) as client:
-            yield client
-        return
+    from dask.distributed import LocalCluster
     n = address.removeprefix("local:")
     if not n.isdigit() or int(n) < 1:
         raise ValueError(f"--cluster local:N needs a positive number of workers, got {address!r}")
@@ -479,11 +492,12 @@ def connect(address: str):
     # No dashboard; the scheduler's HTTP routes (health, metrics) on a free localhost port. No
     # logs: errors come back through the tasks, and closing after a stop logs the releases of
     # results still under way as CRITICAL ("Closed comm while trying to write").
-    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                      dashboard_address=None, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
-                      silence_logs=logging.CRITICAL + 1, env={"DRJIT_NUM_THREADS": threads}) as cluster, \
-            Client(cluster) as client:
-        yield client
+    # The workers ignore SIGINT (a preload, run as each starts): Ctrl-C in a terminal reaches
+    # the whole process group, and this process stops the render and closes them.
+    return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                        dashboard_address=None, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+                        silence_logs=logging.CRITICAL + 1, env={"DRJIT_NUM_THREADS": threads},
+                        preload=["import signal; signal.signal(signal.SIGINT, signal.SIG_IGN)"])
 
 
 render.last_stats = None

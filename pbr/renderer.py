@@ -132,13 +132,14 @@ class RenderStats:
         return self.samples / self.seconds if self.seconds > 0 else float("nan")
 
 
-rendering = False      # True while a render loop runs (the CLI's signal handler asks)
+rendering = False      # True while stops are deferred (the CLI's signal handler asks)
 
 
 @contextmanager
-def render_loop():
-    """Marks a render loop (this module's or pbr.distributed's) as running: a stop signal then
-    asks it to stop between passes instead of aborting at once."""
+def stops_deferred():
+    """While a render loop runs (this module's or pbr.distributed's), or a cluster closes: a
+    stop signal then only sets the stop request, which the loop reads between passes,
+    instead of aborting at once."""
     global rendering
     rendering = True
     try:
@@ -167,7 +168,7 @@ def render(scene, spp: int | None = None, seed: int = 0, sensor: int = 0, progre
     seed, spp, sensor, channels, backend and pbr version (else CheckpointError).
     Statistics of the last render are in ``render.last_stats``.
     """
-    with render_loop():
+    with stops_deferred():
         return _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop,
                        checkpoint, checkpoint_every, resume, scene_hash)
 

@@ -27,6 +27,7 @@ channels + weight), so chunks of few pixels and many samples move the fewest byt
 """
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import os
@@ -82,12 +83,15 @@ class SceneSource:
 
 @dataclass(frozen=True)
 class RenderSpec:
-    """One render: the scene, its spp (None: the sampler's), seed and sensor."""
+    """One render: the scene, its spp (None: the sampler's), seed and sensor. ``scene_hash``:
+    the scene's (pbr.checkpoint.scene_hash) when the render began, which keys the workers'
+    loaded scenes: a scene file or asset changed since is loaded anew."""
     source: SceneSource
     spp: int | None = None
     seed: int = 0
     sensor: int = 0
     max_lanes: int = DEFAULT_MAX_LANES
+    scene_hash: str = ""
 
 
 @dataclass(frozen=True)
@@ -199,23 +203,23 @@ def default_chunk_samples(total: int, n_workers: int) -> int:
 # ------------------------------------------------------------------------- on the workers
 
 @functools.lru_cache(maxsize=4)
-def _scene(source: SceneSource):
-    """The worker's scene of ``source``, loaded on its first task and kept for the next."""
+def _scene(source: SceneSource, scene_hash: str):
+    """The worker's scene of ``source`` (as hashed), loaded on its first task and kept."""
     return source.load()
 
 
 def describe(spec: RenderSpec) -> Layout:
     """The render's layout, as the worker that runs this loads the scene."""
-    from .checkpoint import scene_hash_of
-    scene = _scene(spec.source)
-    setup = renderer.prepare(scene, spec.spp, spec.seed, spec.sensor, None, spec.max_lanes)
+    from .checkpoint import scene_hash
+    digest = scene_hash(spec.source.path, dict(spec.source.params))
+    setup = renderer.prepare(_scene(spec.source, digest), spec.spp, spec.seed, spec.sensor, None, spec.max_lanes)
     return Layout(tuple(setup.film.size), tuple(setup.window), setup.spp, setup.channels, setup.film.max_value,
-                  renderer.checkpoint_identity(scene_hash_of(scene), setup.identity()))
+                  renderer.checkpoint_identity(digest, setup.identity()))
 
 
 def render_chunk(spec: RenderSpec, chunk: Chunk, compress: bool = False) -> FilmPart:
-    """Render ``chunk`` of ``spec`` into a zeroed film; the rows its samples reach."""
-    scene = _scene(spec.source)
+    """Render ``chunk`` of ``spec`` into a zeroed film; the window its samples reach."""
+    scene = _scene(spec.source, spec.scene_hash)
     setup = renderer.prepare(scene, spec.spp, spec.seed, spec.sensor, None, spec.max_lanes)
     t0 = time.perf_counter()
     renderer.render_block(setup, Pass(chunk.index, chunk.pixel_start, chunk.pixel_count, chunk.spp,
@@ -259,7 +263,8 @@ class _Render:
 
     def __init__(self, spec: RenderSpec, layout: Layout, checkpoint=None, checkpoint_every: float = 0.0,
                  resume=None):
-        self.spec, self.layout, self.identity = spec, layout, layout.identity
+        self.spec = dataclasses.replace(spec, scene_hash=layout.identity["scene_hash"])
+        self.layout, self.identity = layout, layout.identity
         self.path, self.every = checkpoint, float(checkpoint_every)
         self.total = None                   # the whole film's state, from the first part on
         self.saved = None                   # (file, progress) saved last

@@ -120,6 +120,17 @@ def test_filters_sample_border_light_tracing_and_parameters(client, tmp_path, rf
         np.testing.assert_array_equal(np.asarray(img), local)
 
 
+def test_a_scene_file_changed_between_renders_is_loaded_anew(client, tmp_path):
+    """The workers keep loaded scenes keyed by the scene's hash, not its path."""
+    path = write_cbox(tmp_path, 12, 12)
+    first = pd.render(client, path, 3, 0, chunk_samples=100, progress=False)
+    path.write_text(path.read_text().replace('value="39.3077"', 'value="25"'))
+    second = pd.render(client, path, 3, 0, chunk_samples=100, progress=False)
+    local = pbr.render(pbr.load_file(str(path)), spp=3, seed=0, progress=False)
+    np.testing.assert_array_equal(np.asarray(second), np.asarray(local))
+    assert not np.array_equal(np.asarray(first), np.asarray(second))
+
+
 def test_several_scenes_at_once(client, tmp_path):
     paths = [write_cbox(tmp_path, 16, 16, f, name=f"{f}.xml") for f in ("gaussian", "tent", "box")]
     specs = [pd.RenderSpec(pd.SceneSource.of(p), 4, 2) for p in paths]

@@ -122,14 +122,15 @@ def _jobs(args) -> list[Job]:
             if args.output:
                 try:
                     out = args.output.format(scene=stem, **fixed, **combo) if several else args.output
-                except (KeyError, ValueError, IndexError) as e:
+                except (KeyError, ValueError, IndexError, TypeError) as e:
                     raise SystemExit(f"pbr: error: output pattern {args.output!r}: {e!r}") from None
             else:
                 out = stem + "".join(f"_{k}{v}" for k, v in combo.items()) + ".exr"
             jobs.append(Job(scene, {**fixed, **{k: str(v) for k, v in combo.items()}}, out))
     outputs = [j.output for j in jobs]
-    if len(set(outputs)) < len(outputs):
-        raise SystemExit(f"pbr: error: several images would be written to the same file: {outputs}")
+    twice = sorted({out for out in outputs if outputs.count(out) > 1})
+    if twice:
+        raise SystemExit(f"pbr: error: several images would be written to {', '.join(twice)}")
     for out in outputs:
         if os.path.splitext(out)[1].lower() not in OUTPUT_SUFFIXES:
             raise SystemExit(f"pbr: error: output {out!r} must end in .exr or .png")

@@ -218,8 +218,12 @@ def _write(args, img, out: str) -> list[str] | None:
 
 def _render_on_cluster(args, jobs: list[Job], stop: StopSignals) -> int:
     """Render the jobs on the Dask cluster at args.cluster (or a LocalCluster for local:N)."""
-    from distributed.scheduler import KilledWorker
-
+    try:
+        from distributed.scheduler import KilledWorker
+    except ImportError:
+        print("pbr: error: --cluster needs Dask: pip install 'pbr[distributed]' (or 'dask[distributed]')",
+              file=sys.stderr)
+        return 2
     from pbr import distributed
     from pbr.errors import SceneError
     from pbr.renderer import RenderInterrupted

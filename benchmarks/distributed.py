@@ -101,7 +101,8 @@ def merge_rate(width: int = 1920, height: int = 1080, stride: int = 4) -> dict:
     total = {"hi": np.zeros(n, np.int64), "lo": np.zeros(n, np.int64), "counts": np.zeros(2, np.uint32)}
     rows, cols = range(100, 105), range(0, width // 4 + 4)
     rates = {}
-    for name, window, m in (("whole film", None, n), ("quarter-row window", Window(rows, cols), 5 * len(cols) * stride)):
+    cases = (("whole film", None, n), ("quarter-row window", Window(rows, cols), len(rows) * len(cols) * stride))
+    for name, window, m in cases:
         part = {"hi": np.ones(m, np.int64), "lo": np.ones(m, np.int64), "counts": np.ones(2, np.uint32)}
         repeat = max(3, (1 << 24) // m)
         t0 = time.perf_counter()

@@ -110,8 +110,9 @@ def test_filters_sample_border_light_tracing_and_parameters(client, tmp_path, rf
     """Box filter (no film border), sample_border (a sample window larger than the crop),
     light tracing (particles reach the whole film) and a $name parameter the workers apply."""
     path = write_cbox(tmp_path, 20, 12, rfilter)
-    text = path.read_text().replace(f'<rfilter type="{rfilter}"/>', f'<rfilter type="{rfilter}"/><boolean '
-                                    f'name="sample_border" value="{border}"/>').replace('value="39.3077"', 'value="$fov"')
+    border_xml = f'<boolean name="sample_border" value="{border}"/>'
+    text = path.read_text().replace(f'<rfilter type="{rfilter}"/>', f'<rfilter type="{rfilter}"/>{border_xml}')
+    text = text.replace('value="39.3077"', 'value="$fov"')
     text = text.replace('<integrator type="path">', f'<integrator type="{integrator}">')
     path.write_text(text.replace('<scene version="3.0.0">', '<scene version="3.0.0"><default name="fov" value="30"/>'))
     for fov in ("30", "45"):

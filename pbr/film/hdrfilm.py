@@ -41,6 +41,7 @@ words, hi = sign(x)·floor(|x|·2^8) and lo = sign(x)·round(|x|·2^40 - floor(|
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import drjit as dr
 import numpy as np
@@ -299,27 +300,35 @@ class HDRFilm:
 
     def develop(self) -> np.ndarray:
         """(H, W, channels) float32 image: sum(w·v) / sum(w), and 0 where sum(w) == 0."""
-        sums = self._sums()
-        weight = sums[..., -1:]
-        return (sums[..., :-1] / np.where(weight == 0, 1.0, weight)).astype(np.float32)
+        return develop_state(self.state(), self.size, self.channels)
 
     def _sums(self) -> np.ndarray:
-        """(H, W, channels + 1) float64 sums: hi·2^-8 + lo·2^-40."""
-        state = self.state()
-        w, h = self.size
-        total = (state["hi"].astype(np.float64) * 2.0 ** (LOW_BITS - FRACTION_BITS)
-                 + state["lo"].astype(np.float64) * 2.0 ** -FRACTION_BITS)
-        return total.reshape(h, w, self.channels + 1)
+        return _sums(self.state(), self.size, self.channels)
 
     # ------------------------------------------------------------------ checkpoints
 
-    def state(self) -> dict:
+    def state(self, window: Window | None = None) -> dict:
         """The accumulator as numpy arrays (int64 words 'hi' and 'lo', uint32 'counts'):
-        exact, so that a film restored from it continues bit for bit."""
+        exact, so that a film restored from it continues bit for bit. ``window``: only the
+        entries of these pixels of the crop, row by row (the counters are the whole film's)."""
         if self._hi is None:
             raise RuntimeError("HDRFilm.develop() before prepare()")
         dr.eval(self._hi, self._lo, self._counts)
-        return {"hi": self._hi.numpy(), "lo": self._lo.numpy(), "counts": self._counts.numpy()}
+        if window is None:
+            return {"hi": self._hi.numpy(), "lo": self._lo.numpy(), "counts": self._counts.numpy()}
+        index = window.entries(self.size[0], self.channels + 1)
+        index = dr.arange(jt.UInt32, index.start, index.stop) if isinstance(index, slice) else jt.UInt32(index)
+        i64 = dr.int64_array_t(jt.Float)
+        return {"hi": dr.gather(i64, self._hi, index).numpy(), "lo": dr.gather(i64, self._lo, index).numpy(),
+                "counts": self._counts.numpy()}
+
+    def window_reached(self, rows: range, cols: range) -> Window:
+        """The crop pixels that samples in pixels rows × cols of the crop can reach: those and
+        the filter's border, within the crop."""
+        b = 0 if self.rfilter.is_box else math.ceil(self.rfilter.radius)
+        (w, h) = self.size
+        return Window(range(max(0, rows.start - b), min(h, rows.stop + b)),
+                      range(max(0, cols.start - b), min(w, cols.stop + b)))
 
     def restore(self, state: dict) -> None:
         """Continue from ``state()`` of a film prepared for the same size and channels."""
@@ -335,3 +344,49 @@ class HDRFilm:
     def __repr__(self):
         return (f"HDRFilm(size={self.size}, full_size={self.full_size}, "
                 f"crop_offset={self.crop_offset}, rfilter={type(self.rfilter).__name__})")
+
+
+def _sums(state: dict, size: tuple, channels: int) -> np.ndarray:
+    """(H, W, channels + 1) float64 sums of a film state: hi·2^-8 + lo·2^-40."""
+    w, h = size
+    total = (state["hi"].astype(np.float64) * 2.0 ** (LOW_BITS - FRACTION_BITS)
+             + state["lo"].astype(np.float64) * 2.0 ** -FRACTION_BITS)
+    return total.reshape(h, w, channels + 1)
+
+
+def develop_state(state: dict, size: tuple, channels: int) -> np.ndarray:
+    """(H, W, channels) float32 image of a film state (HDRFilm.state()): sum(w·v) / sum(w),
+    and 0 where sum(w) == 0."""
+    sums = _sums(state, size, channels)
+    weight = sums[..., -1:]
+    return (sums[..., :-1] / np.where(weight == 0, 1.0, weight)).astype(np.float32)
+
+
+@dataclass(frozen=True)
+class Window:
+    """The pixels rows × cols of a film's crop."""
+    rows: range
+    cols: range
+
+    def entries(self, width: int, stride: int) -> np.ndarray | slice:
+        """The window's accumulator entries, row by row, in a film ``width`` pixels wide with
+        ``stride`` entries a pixel (pixel (x, y), entry k: (y·width + x)·stride + k)."""
+        first = (self.rows.start * width + self.cols.start) * stride
+        if len(self.cols) == width:              # whole rows: one run of entries
+            return slice(first, first + len(self.rows) * width * stride)
+        y, x, k = np.meshgrid(np.asarray(self.rows), np.asarray(self.cols), np.arange(stride), indexing="ij")
+        return ((y * width + x) * stride + k).ravel()
+
+
+def add_state(total: dict, part: dict, window: Window | None = None, width: int = 0, stride: int = 0) -> None:
+    """Add the film state ``part`` to the whole film's state ``total``, in place: integer sums,
+    so films add exactly in any order. ``window``: part is HDRFilm.state(window) of a film
+    ``width`` pixels wide with ``stride`` (channels + 1) entries a pixel."""
+    for word in ("hi", "lo"):
+        if window is None:
+            total[word] += part[word]
+        else:              # (rows, width, stride) views: a strided add, no index array
+            rows, cols = window.rows, window.cols
+            block = total[word].reshape(-1, width, stride)[rows.start:rows.stop, cols.start:cols.stop]
+            block += part[word].reshape(len(rows), len(cols), stride)
+    total["counts"] += part["counts"]

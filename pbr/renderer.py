@@ -139,8 +139,27 @@ def render(scene, spp: int | None = None, seed: int = 0, sensor: int = 0, progre
     try:
         return _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop,
                        checkpoint, checkpoint_every, resume, scene_hash)
+    except RuntimeError as e:
+        # A plugin that refuses to be evaluated (e.g. a spectral-only spectrum) raises
+        # SceneError while the kernel is traced; Dr.Jit's loops wrap it in a RuntimeError.
+        cause = _scene_error_in(e)
+        if cause is None:
+            raise
+        raise cause from None
     finally:
         rendering = False
+
+
+def _scene_error_in(e: BaseException):
+    """The SceneError that caused ``e`` (through its __cause__ chain), or None."""
+    from .errors import SceneError
+    seen = set()
+    while e is not None and id(e) not in seen:
+        if isinstance(e, SceneError):
+            return e
+        seen.add(id(e))
+        e = e.__cause__
+    return None
 
 
 def _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop,

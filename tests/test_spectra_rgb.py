@@ -140,28 +140,35 @@ SPECTRAL_ONLY = {
 
 
 @pytest.mark.parametrize("name", SPECTRAL_ONLY)
-def test_spectral_only_plugins_refused_with_mitsubas_reason(name, uv):
-    """Mitsuba's RGB variants build them but every evaluation throws (a render fails); pbr
-    refuses them at load time, quoting that reason."""
+def test_spectral_only_plugins_load_and_fail_when_evaluated_as_mitsubas(name, uv):
+    """Mitsuba's RGB variants build them (alone or as a parameter) but every evaluation
+    throws, so a render fails; pbr does the same, quoting Mitsuba's reason."""
     d, reason = SPECTRAL_ONLY[name]
+    pattern = reason.replace("(", r"\(").replace(")", r"\)")
     theirs = mi.load_dict(d)
-    with pytest.raises(RuntimeError, match=reason.replace("(", r"\(").replace(")", r"\)")):
+    with pytest.raises(RuntimeError, match=pattern):
         theirs.eval(make_mi_si(uv))
-    with pytest.raises(SceneError, match=reason.replace("(", r"\(").replace(")", r"\)")) as e:
-        pbr.load_dict({"type": "diffuse", "reflectance": d})
-    assert "dict['reflectance']" in str(e.value) and name in str(e.value)
+    ours = pbr.load_dict(d)
+    with pytest.raises(SceneError, match=pattern) as e:
+        ours.eval(make_si(uv))
+    assert name in str(e.value)
+    mi.load_dict({"type": "diffuse", "reflectance": d})
+    bsdf = pbr.load_dict({"type": "diffuse", "reflectance": d})
+    with pytest.raises(SceneError, match=pattern) as e:
+        bsdf.reflectance.eval(make_si(uv))
+    assert "dict['reflectance']" in str(e.value)
 
 
-def test_spectral_only_in_xml_names_file_and_line(tmp_path):
+def test_spectral_only_in_xml_names_file_and_line(tmp_path, uv):
     path = tmp_path / "s.xml"
     path.write_text('<bsdf version="3.0.0" type="diffuse">\n'
                     '  <spectrum type="regular" name="reflectance">\n'
                     '    <float name="wavelength_min" value="400"/><float name="wavelength_max" value="700"/>\n'
                     '    <string name="values" value="0.1, 0.5"/>\n  </spectrum>\n</bsdf>\n')
+    bsdf = pbr.load_file(str(path))
     with pytest.raises(SceneError, match="RegularSpectrum::eval") as e:
-        pbr.load_file(str(path))
+        bsdf.reflectance.eval(make_si(uv))
     assert f"{path}:2" in str(e.value) and "value=" in str(e.value)   # points to the property form
-    dr.eval()
 
 
 def test_uniform_plugin_is_not_the_purple_of_the_property_form():

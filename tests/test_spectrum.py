@@ -12,7 +12,7 @@ import pytest
 
 import mitsuba as mi
 from pbr import registry
-from pbr.scene import SceneError, load_dict, load_file
+from pbr.scene import load_dict, load_file
 from pbr.scene import spectrum as spectra
 
 mi.set_variant("llvm_ad_rgb")
@@ -157,14 +157,3 @@ def test_out_of_gamut_warns_with_location(color_plugins):
     with pytest.warns(UserWarning, match=r"dict\['reflectance'\]: .*out of gamut.*clamped"):
         bsdf = load_dict({"type": "diffuse", "reflectance": spec})
     assert bsdf.rgb["reflectance"].min() == 0 and bsdf.rgb["reflectance"].max() == 1
-
-
-def test_blackbody_rejected_like_mitsuba_rgb(color_plugins, tmp_path):
-    path = tmp_path / "bb.xml"
-    path.write_text('<emitter version="3.0.0" type="point">\n'
-                    '  <spectrum type="blackbody" name="intensity"><float name="temperature" value="5000"/></spectrum>\n'
-                    '</emitter>\n')
-    with pytest.raises(SceneError, match=r"bb\.xml:2: <spectrum type=\"blackbody\" name=\"intensity\">: .*RGB"):
-        load_file(str(path))
-    with pytest.raises(SceneError, match=r"dict\['intensity'\].*blackbody.*RGB"):
-        load_dict({"type": "point", "intensity": {"type": "blackbody", "temperature": 5000}})

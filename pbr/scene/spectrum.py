@@ -40,7 +40,7 @@ _AS_PROPERTY = ("; give the samples as a property, <spectrum name=\"...\" value=
                 "λ2:v2, ...\"/>, which is integrated against the CIE curves into an RGB colour")
 
 #: Spectrum plugins that Mitsuba's RGB variants load but cannot evaluate: rendering with one
-#: fails there (their eval() throws); pbr refuses them when the scene is loaded.
+#: fails there (their eval() throws), and so it does in pbr (textures.base.SpectralOnlyTexture).
 SPECTRAL_ONLY = {
     "blackbody": "Mitsuba's RGB variants cannot evaluate a blackbody spectrum "
                  "('Not implemented for non-spectral modes'); pbr renders RGB only",

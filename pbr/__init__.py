@@ -49,6 +49,18 @@ def load_file(path, *, accel="auto", **params):
     return scene
 
 
+def load_string(text, *, accel="auto", **params):
+    """Load a Mitsuba 3 XML scene given as a string (mi.load_string); as load_file otherwise,
+    with relative file names looked up from the working folder."""
+    from . import checkpoint
+    from .accel import scenes_built_with
+    from .scene.loader import load_string as _load
+    with scenes_built_with(accel):
+        scene = _load(text, **params)
+    checkpoint.remember_source(scene, "string", text, params)
+    return scene
+
+
 def load_dict(d, *, accel="auto"):
     """Load a scene from the dictionary form that mi.load_dict takes (``accel`` as load_file's)."""
     from . import checkpoint

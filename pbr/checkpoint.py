@@ -37,8 +37,8 @@ class CheckpointError(ValueError):
 
 
 def remember_source(scene, kind: str, source, params: dict | None = None) -> None:
-    """Record what ``scene`` was loaded from ('file' and a path, or 'dict' and the dict), for
-    :func:`scene_hash_of`."""
+    """Record what ``scene`` was loaded from ('file' and a path, 'string' and the XML text, or
+    'dict' and the dict), for :func:`scene_hash_of`."""
     try:
         _sources[scene] = (kind, source, dict(params or {}))
     except TypeError:            # not weakly referenceable: no checkpoint without scene_hash=
@@ -48,16 +48,26 @@ def remember_source(scene, kind: str, source, params: dict | None = None) -> Non
 def scene_hash_of(scene) -> str:
     """The hash of the file or dict ``scene`` was loaded from (by pbr.load_file/load_dict)."""
     if scene not in _sources:
-        raise CheckpointError("this scene was not loaded by pbr.load_file or pbr.load_dict: "
+        raise CheckpointError("this scene was not loaded by pbr.load_file, load_string or load_dict: "
                               "pass scene_hash= to render() to checkpoint it")
     kind, source, params = _sources[scene]
-    return scene_hash(source, params) if kind == "file" else dict_hash(source)
+    if kind == "file":
+        return scene_hash(source, params)
+    if kind == "string":
+        return string_hash(source, params)
+    return dict_hash(source)
 
 
 def scene_hash(path, params: dict | None = None) -> str:
     """Hash of the scene file ``path`` loaded with ``params`` ($name values)."""
     from .scene.xml import read_file
     return _tree_hash(read_file(os.fspath(path), {k: str(v) for k, v in (params or {}).items()}))
+
+
+def string_hash(text: str, params: dict | None = None) -> str:
+    """Hash of the scene given as XML text, loaded with ``params``."""
+    from .scene.xml import read_string
+    return _tree_hash(read_string(text, {k: str(v) for k, v in (params or {}).items()}))
 
 
 def dict_hash(d: dict) -> str:

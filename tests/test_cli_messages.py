@@ -44,7 +44,7 @@ def test_warnings_are_one_line_each_with_file_line_and_element(scene, tmp_path):
     r = run_pbr("render", scene, "--spp", 2, "-o", tmp_path / "out.exr")
     assert r.returncode == 0, r.stderr
     warned = [x for x in lines(r.stderr) if "warning" in x]
-    assert warned == [f"pbr: warning: {scene}:8: {CLAMPED}", f"pbr: warning: {scene}:12: {CLAMPED}"]
+    assert warned == [f"pbr: warning: {scene}:8:10: {CLAMPED}", f"pbr: warning: {scene}:12:10: {CLAMPED}"]
     assert "UserWarning" not in r.stderr and "warnings.warn" not in r.stderr and ".py:" not in r.stderr
 
 
@@ -85,7 +85,7 @@ def test_errors_name_file_line_element_and_value(tmp_path):
     out = tmp_path / "out.exr"
     r = run_pbr("render", bad, "--spp", 2, "-o", out)
     assert r.returncode == 2
-    assert re.fullmatch(re.escape(f"pbr: error: {bad}:8: <bsdf type=\"roughconductor\">: roughness 'alpha' = ")
+    assert re.fullmatch(re.escape(f"pbr: error: {bad}:8:10: <bsdf type=\"roughconductor\">: roughness 'alpha' = ")
                         + r"\[-0\.5(, -0\.5)*\] must be >= 0\n", r.stderr), r.stderr
     assert not out.exists()
 

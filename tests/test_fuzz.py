@@ -79,7 +79,7 @@ def _scene(tmp_path, prolog: bytes, body: bytes, name="attack.xml") -> str:
 @pytest.mark.parametrize("prolog", fz._ENTITY_TRICKS[:4] + fz._ENTITY_TRICKS[5:])
 def test_entity_declarations_are_refused(tmp_path, prolog):
     path = _scene(tmp_path, prolog, b'<integrator type="path"><integer name="max_depth" value="&l9;"/></integrator>')
-    with pytest.raises(pbr.scene.SceneError, match=r"attack\.xml:\d+: entity declarations are not supported"):
+    with pytest.raises(pbr.scene.SceneError, match=r"attack\.xml:\d+:\d+: entity declarations are not supported"):
         pbr.load_file(path)
 
 
@@ -91,7 +91,7 @@ def test_external_dtd_is_not_fetched(tmp_path):
 @pytest.mark.parametrize("depth", [200, 20000])
 def test_deep_xml_nesting_is_refused(tmp_path, depth):
     path = _scene(tmp_path, b"", b'<bsdf type="twosided">' * depth + b"</bsdf>" * depth)
-    with pytest.raises(pbr.scene.SceneError, match=r"attack\.xml:\d+: elements nested more than 128"):
+    with pytest.raises(pbr.scene.SceneError, match=r"attack\.xml:\d+:\d+: elements nested more than 128"):
         pbr.load_file(path)
 
 
@@ -100,7 +100,7 @@ def test_long_reference_chains_are_refused(tmp_path):
     body = b'<bsdf type="diffuse" id="b0"/>\n' + b"".join(
         b'<bsdf type="twosided" id="b%d"><ref id="b%d"/></bsdf>\n' % (i, i - 1) for i in range(1, 10000))
     path = _scene(tmp_path, b"", body)
-    with pytest.raises(pbr.scene.SceneError, match=r"attack\.xml:\d+: .*more than 64 levels deep"):
+    with pytest.raises(pbr.scene.SceneError, match=r"attack\.xml:\d+:\d+: .*more than 64 levels deep"):
         pbr.load_file(path)
 
 

@@ -168,7 +168,7 @@ def test_spectral_only_in_xml_names_file_and_line(tmp_path, uv):
     bsdf = pbr.load_file(str(path))
     with pytest.raises(SceneError, match="RegularSpectrum::eval") as e:
         bsdf.reflectance.eval(make_si(uv))
-    assert f"{path}:2" in str(e.value) and "value=" in str(e.value)   # points to the property form
+    assert f"{path}:2:4" in str(e.value) and "value=" in str(e.value)   # points to the property form
 
 
 def test_uniform_plugin_is_not_the_purple_of_the_property_form():

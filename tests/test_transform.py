@@ -142,5 +142,5 @@ def test_bad_transform_op_names_element(tmp_path):
     path = tmp_path / "t.xml"
     path.write_text(_xml('<translate x="1"/>\n<shear x="1"/>'))
     el = parse_xml(str(path)).children[0].children[0]
-    with pytest.raises(SceneError, match=r"t\.xml:2: <shear x=\"1\">: <shear> cannot appear inside <transform>"):
+    with pytest.raises(SceneError, match=r"t\.xml:2:2: <shear x=\"1\">: <shear> cannot appear inside <transform>"):
         _Reader(str(path), {})._transform(el)

@@ -32,6 +32,12 @@ def load_file(path: str | os.PathLike, **params):
     return _build(read_file(os.fspath(path), {k: str(v) for k, v in params.items()}))
 
 
+def load_string(text: str, **params):
+    """Load a Mitsuba 3 XML scene given as text (relative file names: from the working folder)."""
+    from .xml import read_string
+    return _build(read_string(text, {k: str(v) for k, v in params.items()}))
+
+
 def load_dict(d: dict):
     """Load a scene given in ``mitsuba.load_dict`` form."""
     from .dictform import read_dict

@@ -20,7 +20,7 @@ import numpy as np
 
 from .. import registry
 from ..errors import SceneError
-from .spectrum import SPECTRAL_ONLY, Spectrum, read_spd
+from .spectrum import Spectrum, read_spd
 from .spectrum import parse as parse_spectrum
 from .properties import MAX_DEPTH, Document, Entry, SceneNode, resolve_references, same_category
 from .transform import Transform
@@ -37,16 +37,19 @@ _PARAM = re.compile(r"\\\$|\$([A-Za-z0-9_]*)")
 
 @dataclass(eq=False)
 class Element:
-    """An XML element with the line it starts on."""
+    """An XML element with where it starts: line, column (of the tag name, 1-based, as
+    Mitsuba counts), and the chain of <include>s that brought its file in."""
     tag: str
     attrs: dict[str, str]
     line: int
     file: str
     children: list["Element"] = field(default_factory=list)
+    col: int = 0
+    chain: str = ""            # 'main.xml:2:3' of the <include>, itself with its own chain
 
     @property
     def where(self) -> str:
-        return f"{self.file}:{self.line}"
+        return _where(self.file, self.line, self.col, self.chain)
 
     def describe(self) -> str:
         """'<float name="radius" value="-1">' (long values shortened)."""
@@ -61,55 +64,126 @@ class Element:
         return f"{self.where}: {self.describe()}"
 
 
-def parse_xml(path: str) -> Element:
-    """The element tree of an XML file; malformed XML raises SceneError with its line.
-
-    Entity declarations are refused (Mitsuba's pugixml ignores the DTD, so a scene cannot
-    use them; refusing them also rules out entity expansion bombs and external entities),
-    and so are elements nested deeper than MAX_NESTING.
-    """
+def parse_xml(path: str, chain: str = "") -> Element:
+    """The element tree of an XML file (see parse_bytes); ``chain``: where it is included."""
     if not os.path.isfile(path):
         raise SceneError("scene file not found", path)
+    with open(path, "rb") as f:
+        return parse_bytes(f.read(), path, chain)
+
+
+class _StrayText(Exception):
+    """Text before the root element, at byte ``start``; ``error``: the SceneError to
+    raise if it is not text after all."""
+
+    def __init__(self, start: int, error: SceneError):
+        super().__init__(start)
+        self.start, self.error = start, error
+
+
+def parse_bytes(data: bytes, name: str, chain: str = "") -> Element:
+    """The element tree of an XML document; malformed XML raises SceneError with its line.
+
+    Lenient where Mitsuba's pugixml is: text before the root element is ignored (blanked
+    out, keeping the line numbers, and parsed again), and so is everything after the root
+    element's end, a second root included. Entity declarations are refused (pugixml
+    ignores the DTD, so a scene cannot use them; refusing them also rules out entity
+    expansion bombs and external entities), and so are elements nested deeper than
+    MAX_NESTING.
+    """
+    while True:
+        try:
+            return _expat_parse(data, name, chain)
+        except _StrayText as stray:
+            blanked = _blank(data, stray.start)
+            if blanked == data:
+                raise stray.error from None
+            data = blanked
+
+
+def _blank(data: bytes, start: int) -> bytes:
+    """``data`` with the stray run at ``start`` (text up to the next '<', or a misplaced
+    '<?xml ...?>') replaced by spaces; newlines kept."""
+    if data.startswith(b"<?xml", start):
+        end = data.find(b"?>", start)
+        end = len(data) if end < 0 else end + 2
+    else:
+        end = data.find(b"<", start + 1)
+        end = len(data) if end < 0 else end
+    run = re.sub(rb"[^\n]", b" ", data[start:end])
+    return data[:start] + run + data[end:]
+
+
+def _expat_parse(data: bytes, name: str, chain: str) -> Element:
     root: list[Element] = []
     stack: list[Element] = []
     p = expat.ParserCreate()
 
+    def here() -> str:
+        return _where(name, p.CurrentLineNumber, p.CurrentColumnNumber + 1, chain)
+
     def start(tag, attrs):
         if len(stack) >= MAX_NESTING:
-            raise SceneError(f"elements nested more than {MAX_NESTING} levels deep",
-                             f"{path}:{p.CurrentLineNumber}")
-        el = Element(tag, dict(attrs), p.CurrentLineNumber, path)
+            raise SceneError(f"elements nested more than {MAX_NESTING} levels deep", here())
+        # expat's column is the 0-based one of '<'; Mitsuba gives the tag name's, 1-based
+        el = Element(tag, dict(attrs), p.CurrentLineNumber, name, col=p.CurrentColumnNumber + 2,
+                     chain=chain)
         (stack[-1].children if stack else root).append(el)
         stack.append(el)
 
-    def entity(name, is_parameter_entity, *_):
+    def entity(entity_name, is_parameter_entity, *_):
         raise SceneError(f"entity declarations are not supported (<!ENTITY {'% ' * is_parameter_entity}"
-                         f"{name} ...>)", f"{path}:{p.CurrentLineNumber}")
+                         f"{entity_name} ...>)", here())
 
     p.StartElementHandler = start
     p.EntityDeclHandler = entity
     p.EndElementHandler = lambda tag: stack.pop()
-    with open(path, "rb") as f:
-        try:
-            p.ParseFile(f)
-        except expat.ExpatError as e:
-            raise SceneError(f"malformed XML: {expat.errors.messages[e.code]} (column {e.offset + 1})",
-                             f"{path}:{e.lineno}") from None
-        except (LookupError, UnicodeError) as e:    # an encoding="..." Python has no codec for
-            raise SceneError(f"malformed XML: {e}", f"{path}:{p.CurrentLineNumber}") from None
+    try:
+        p.Parse(data, True)
+    except expat.ExpatError as e:
+        if root and not stack:                 # after the root element: ignored, as pugixml
+            return root[0]
+        error = SceneError(f"malformed XML: {expat.errors.messages[e.code]}",
+                           _where(name, e.lineno, e.offset + 1, chain))
+        at = p.ErrorByteIndex
+        if not root and 0 <= at < len(data) and (data[at:at + 1] != b"<" or data.startswith(b"<?xml", at)):
+            raise _StrayText(at, error) from None
+        raise error from None
+    except (LookupError, UnicodeError) as e:    # an encoding="..." Python has no codec for
+        raise SceneError(f"malformed XML: {e}", here()) from None
     return root[0]
+
+
+def _where(file: str, line: int, col: int, chain: str) -> str:
+    """'inc.xml:4:3 (included from main.xml:2:3)'."""
+    where = f"{file}:{line}:{col}"
+    return f"{where} (included from {chain})" if chain else where
+
+
+#: The name a scene given as a string goes by in messages; its folder is the working one.
+STRING_SOURCE = "<string>"
 
 
 def read_file(path: str, params: dict[str, str] | None = None) -> SceneNode:
     """The root SceneNode of a scene file, all references resolved."""
     reader = _Reader(path, params or {})
-    root = reader.read_root(path)
+    return _finish(reader, reader.read_root(reader.open_file(path)))
+
+
+def read_string(text: str, params: dict[str, str] | None = None) -> SceneNode:
+    """The root SceneNode of a scene given as XML text (Mitsuba's ``load_string``);
+    relative file names are looked up from the working folder."""
+    reader = _Reader(STRING_SOURCE, params or {})
+    return _finish(reader, reader.read_root(reader.open_bytes(text.encode("utf-8"), STRING_SOURCE)))
+
+
+def _finish(reader: "_Reader", root: SceneNode) -> SceneNode:
     for node, version in reader.node_versions:
         if version < V2:
             upgrade_from_v1(node)
     unused = [k for k in reader.caller_params if k not in reader.used_params]
     if unused:
-        raise SceneError(f"parameter(s) {', '.join(unused)} given but never used as $name", path)
+        raise SceneError(f"parameter(s) {', '.join(unused)} given but never used as $name", reader.doc.source)
     resolve_references(reader.doc)
     return root
 
@@ -131,17 +205,22 @@ class _Reader:
 
     # -- files -----------------------------------------------------------------------------
 
-    def read_root(self, path: str) -> SceneNode:
-        el = self._open(path)
+    def read_root(self, el: Element) -> SceneNode:
         node = self._object(el, parent=None, file_root=True)
         node.is_root = True
         return node
 
-    def _open(self, path: str, depth: int = 0) -> Element:
+    def open_file(self, path: str, depth: int = 0, chain: str = "") -> Element:
         if depth >= MAX_INCLUDE_DEPTH:
-            raise SceneError(f"includes nested deeper than {MAX_INCLUDE_DEPTH} levels", path)
-        el = parse_xml(path)
-        self.versions[path] = _file_version(el)    # read before $name substitution, as Mitsuba
+            raise SceneError(f"includes nested deeper than {MAX_INCLUDE_DEPTH} levels",
+                             _where(path, 1, 1, chain))
+        return self._opened(parse_xml(path, chain))
+
+    def open_bytes(self, data: bytes, name: str) -> Element:
+        return self._opened(parse_bytes(data, name))
+
+    def _opened(self, el: Element) -> Element:
+        self.versions[el.file] = _file_version(el)    # read before $name substitution, as Mitsuba
         self._substitute(el)
         return el
 
@@ -194,12 +273,7 @@ class _Reader:
             _check_attrs(el, required=("value",))
             if not top:
                 raise SceneError("<path> must be a direct child of the scene", el.location)
-            folder = el.attrs["value"]
-            if not os.path.isabs(folder):
-                folder = os.path.join(os.path.dirname(el.file), folder)
-            if not os.path.isdir(folder):
-                raise SceneError(f"folder '{el.attrs['value']}' not found", el.location)
-            self.doc.add_search_path(os.path.normpath(folder))
+            self.doc.add_search_path(self._folder(el))
         elif tag == "alias":
             _check_attrs(el, required=("id", "as"))
             src, dst = el.attrs["id"], el.attrs["as"]
@@ -246,6 +320,19 @@ class _Reader:
             self._element(child, node, top=file_root, counter=child_counter)
         return node
 
+    def _folder(self, el: Element) -> str:
+        """The folder a <path> names: as Mitsuba, relative to its file's folder, else
+        looked up on the search path (the <path>s before it, the scene's folder)."""
+        value = el.attrs["value"]
+        here = os.path.dirname(el.file)
+        folder = os.path.join(here, os.path.expanduser(value))
+        if not os.path.isdir(folder):
+            folder = self.doc.resolve(value, here)
+        if folder is None or not os.path.isdir(folder):
+            raise SceneError(f"folder '{value}' not found (searched {self.doc.search_list(here)})",
+                             el.location)
+        return os.path.normpath(folder)
+
     def _include(self, el: Element, parent: SceneNode, counter: list[int]) -> None:
         _check_attrs(el, required=("filename",), optional=("name",))
         _no_children(el)
@@ -253,14 +340,19 @@ class _Reader:
         if path is None or not os.path.isfile(path):
             raise SceneError(f"included file '{el.attrs['filename']}' not found", el.location)
         depth = self.depths.get(el.file, 0) + 1
-        root = self._open(path, depth)
+        root = self.open_file(path, depth, chain=el.where)
         self.depths[path] = depth
+        # As Mitsuba's parser, which gives an included file a copy of the file resolver: its
+        # <path>s serve the lookups made while it is read (includes, spectrum files), and
+        # are gone afterwards.
+        search_paths = list(self.doc.search_paths)
         if root.tag == "scene":                # its children join the including element
             _check_attrs(root, optional=("version",))
             for child in root.children:
                 self._element(child, parent, top=True, counter=counter)
         else:
             self._object(root, parent, file_root=True, counter=counter, name=el.attrs.get("name"))
+        self.doc.search_paths[:] = search_paths
 
     # -- properties ------------------------------------------------------------------------------
 
@@ -374,8 +466,6 @@ def _file_version(root: Element) -> Version:
 def _lookup_plugin(plugin_type: str, tag: str, location: str) -> tuple[str, type]:
     found = registry.lookup(plugin_type)
     if found is None:
-        if plugin_type in SPECTRAL_ONLY:
-            raise SceneError(f"plugin '{plugin_type}': {SPECTRAL_ONLY[plugin_type]}", location)
         pool = registry.names(tag) + (registry.names("texture") if tag == "spectrum" else [])
         close = difflib.get_close_matches(plugin_type, pool or registry.names(), n=3, cutoff=0.5)
         hint = (f"; did you mean {', '.join(repr(c) for c in close)}?" if close else

@@ -11,12 +11,16 @@ from __future__ import annotations
 import difflib
 import numbers
 import os
+import re
+import warnings
 
+import drjit as dr
 import numpy as np
 
 from .. import registry
 from ..errors import SceneError
-from .spectrum import SPECTRAL_ONLY, Spectrum, from_pairs, read_spd
+from .spectrum import Spectrum, from_pairs, read_spd
+from .spectrum import to_srgb as spectrum_to_srgb
 from .spectrum import uniform as uniform_spectrum
 from .properties import MAX_DEPTH, Document, Entry, SceneNode, resolve_references
 from .transform import Transform
@@ -27,10 +31,46 @@ def read_dict(d: dict) -> SceneNode:
     if not isinstance(d, dict):
         raise SceneError(f"a scene dict must be a dict, got {type(d).__name__}", "dict")
     doc = Document(source="dict", root_dir=os.getcwd())
-    root = _node(d, doc, key_path="dict", id_path="", parent=None)
+    if isinstance(d.get("type"), str) and d["type"] in ("rgb", "spectrum"):
+        root = _colour_node(d, doc)
+    else:
+        root = _node(d, doc, key_path="dict", id_path="", parent=None)
     root.is_root = True
     resolve_references(doc)
     return root
+
+
+def _colour_node(d: dict, doc: Document) -> SceneNode:
+    """A top-level ``{'type': 'rgb' | 'spectrum', ...}``, which Mitsuba's load_dict builds
+    into a texture as its RGB variants do: a constant spectrum into ``uniform``, any other
+    colour into ``srgb`` (a reflectance: an rgb outside [0, 1] is an error, a spectrum out
+    of gamut is clamped with a warning)."""
+    where = "dict"
+    if len(d) != 2:
+        raise SceneError(f"a top-level '{d['type']}' dict needs exactly the keys 'type' and 'value' "
+                         f"(or 'filename'), got {sorted(map(repr, d))}", where)
+    holder = SceneNode(category="scene", plugin_type="scene", cls=None, element="dict",
+                       location=where, document=doc)
+    _child_dict(holder, "value", d, doc, where, "", ())
+    entry = holder.entries["value"]
+    plugin_type, name = "srgb", "color"
+    if entry.kind == "spectrum":
+        if entry.value.is_uniform:
+            plugin_type, name = "uniform", "value"
+            entry = Entry("float", float(entry.value.values[0]), where)
+        else:
+            rgb, clamped = spectrum_to_srgb(entry.value, emissive=False)
+            if clamped:
+                warnings.warn(f"{where}: spectrum is out of gamut; clamped to {rgb.tolist()} "
+                              f"(as Mitsuba does)", stacklevel=3)
+            entry = Entry("rgb", rgb, where)
+    category, cls = registry.lookup(plugin_type)
+    node = SceneNode(category=category, plugin_type=plugin_type, cls=cls,
+                     element=f"{category} '{plugin_type}'", location=f"{where} ({d['type']})",
+                     document=doc, scene_dir=doc.root_dir)
+    node.add(name, entry)
+    doc.nodes.append(node)
+    return node
 
 
 def _where(key_path: str, key: str) -> str:
@@ -50,8 +90,6 @@ def _node(d: dict, doc: Document, key_path: str, id_path: str, parent: SceneNode
         raise SceneError(f"a plugin dict needs a 'type' string, got {plugin_type!r}", key_path)
     found = registry.lookup(plugin_type)
     if found is None:
-        if plugin_type in SPECTRAL_ONLY:
-            raise SceneError(f"plugin '{plugin_type}': {SPECTRAL_ONLY[plugin_type]}", key_path)
         close = difflib.get_close_matches(plugin_type, registry.names(), n=3, cutoff=0.5)
         hint = f"; did you mean {', '.join(repr(c) for c in close)}?" if close else ""
         raise SceneError(f"unknown plugin type '{plugin_type}'{hint}", key_path)
@@ -118,7 +156,11 @@ def _child_dict(node: SceneNode, key: str, value: dict, doc: Document, where: st
 
 
 def _value(key: str, value, doc: Document, where: str) -> Entry:
-    """A plain dict value as a parameter entry."""
+    """A plain dict value as a parameter entry. Besides Python and NumPy values, the scalar
+    types of Mitsuba and Dr.Jit are read as Mitsuba's load_dict reads them (duck-typed, so
+    that pbr need not import Mitsuba): a colour (``mi.ScalarColor3f``) is an rgb, any other
+    3-array (``mi.ScalarPoint3f``, ``dr.scalar.Array3f``, a 3-element tensor) a vector, a
+    transform (``mi.ScalarTransform4f``: its ``.matrix``) or a 4×4 matrix a transform."""
     if isinstance(value, (bool, np.bool_)):
         return Entry("boolean", bool(value), where)
     if isinstance(value, numbers.Integral):
@@ -127,16 +169,25 @@ def _value(key: str, value, doc: Document, where: str) -> Entry:
         return Entry("float", float(value), where)
     if isinstance(value, (str, os.PathLike)):
         return Entry("string", os.fspath(value), where)
-    if hasattr(value, "plugin_category"):             # an already built pbr plugin object
+    if isinstance(getattr(type(value), "plugin_category", None), str):   # a built pbr plugin object
         node = SceneNode(category=value.plugin_category, plugin_type=value.plugin_name, cls=None,
                          element=f"{value.plugin_category} '{value.plugin_name}'",
                          location=f"{where} (a {type(value).__name__} object)", document=doc,
                          id=key, instance=value)
         return Entry("object", node, where)
-    if isinstance(value, Transform) or _is_mitsuba_transform(value):
+    if isinstance(value, Transform):
         return Entry("transform", _transform(value, where), where)
-    if type(value).__name__.startswith("ScalarColor3"):     # mi.ScalarColor3f/d
-        return Entry("rgb", _number_array(value, where, "color"), where)
+    if _is_jit(value):
+        raise SceneError(f"a value of type {type(value).__name__} from a JIT variant cannot be a scene "
+                         f"parameter; give a scalar value (e.g. mi.ScalarColor3f, mi.ScalarPoint3f, mi.ScalarTransform4f), "
+                         f"as Mitsuba's load_dict requires", where)
+    if _is_transform(value):
+        return Entry("transform", _transform(value, where), where)
+    if _is_color(value):
+        rgb = _number_array(value, where, "color")
+        if rgb.size != 3:
+            raise SceneError(f"a color needs 3 components, got {value!r}", where)
+        return Entry("rgb", rgb, where)
     try:
         a = np.array(value, dtype=np.float64)
     except (TypeError, ValueError):
@@ -149,8 +200,22 @@ def _value(key: str, value, doc: Document, where: str) -> Entry:
                      f"(expected 3 numbers or a 4×4 matrix): {value!r}", where)
 
 
-def _is_mitsuba_transform(value) -> bool:
-    return "Transform" in type(value).__name__ and hasattr(value, "matrix")
+def _is_jit(value) -> bool:
+    """A Dr.Jit array (or a Mitsuba transform holding one) of a JIT backend: Mitsuba's
+    load_dict stores it untyped, and every plugin refuses it."""
+    if value is None:                         # Dr.Jit's type traits take any object but None
+        return False
+    return dr.is_jit_v(value) or (_is_transform(value) and dr.is_jit_v(value.matrix))
+
+
+def _is_transform(value) -> bool:
+    """mi.(Scalar)Transform4f / AffineTransform4f: a Transform class with a ``.matrix``."""
+    return "Transform" in type(value).__name__ and hasattr(type(value), "matrix")
+
+
+def _is_color(value) -> bool:
+    """mi.(Scalar)Color3f / Color3d (named Color3f in scalar variants)."""
+    return value is not None and dr.is_array_v(value) and re.fullmatch(r"(Scalar)?Color3[fd]", type(value).__name__) is not None
 
 
 def _transform(value, where: str) -> Transform:
@@ -161,10 +226,15 @@ def _transform(value, where: str) -> Transform:
 
 
 def _number_array(value, where: str, what: str) -> np.ndarray:
+    """A number or a flat sequence of numbers (nested ones, e.g. shape (1, 3), are refused,
+    as by Mitsuba), as a 1-D array."""
     try:
-        return np.array(value, dtype=np.float64).reshape(-1)
+        a = np.array(value, dtype=np.float64)
     except (TypeError, ValueError):
-        raise SceneError(f"{what} {value!r} is not a number or a sequence of numbers", where) from None
+        a = None
+    if a is None or a.ndim > 1:
+        raise SceneError(f"{what} {value!r} is not a number or a sequence of numbers", where)
+    return a.reshape(-1)
 
 
 def _spectrum(value: dict, doc: Document, where: str) -> Spectrum:

@@ -222,11 +222,10 @@ def test_nits_set_the_luminance_of_radiance(params, expected_nits):
         np.testing.assert_allclose(rgb / rgb[0], [1.0, 0.5, 0.25], rtol=1e-12)
 
 
-def test_area_light_lumens_and_its_radiance_requirement():
+def test_area_light_lumens_and_its_default_radiance():
     light = area_light(lumens=1000.0)                 # a unit disk: A = π
     assert units.photometric(light.radiance.value) * math.pi * math.pi == pytest.approx(1000.0)
-    with pytest.raises(SceneError, match="missing required parameter 'radiance'"):
-        area_light()
+    np.testing.assert_array_equal(area_light().radiance.value, [1.0, 1.0, 1.0])   # Mitsuba's default
 
 
 def test_constant_environment_rejects_power_but_takes_nits():

@@ -3,8 +3,8 @@
 =============== ======= ========== =========================================================
 Parameter       Type    Default    Meaning
 =============== ======= ========== =========================================================
-radiance        texture (required) radiance L in W/(m²·sr), a constant; optional with an
-                                   amount or a temperature (then white)
+radiance        texture 1          radiance L in W/(m²·sr), a constant (1: Mitsuba's default);
+                                   with an amount (power, lumens, nits), only its colour counts
 power           float   --         instead of the amount: Φ = π L A in W, >= 0 (A: the
                                    shape's area)
 lumens          float   --         instead of the amount: the luminous flux in lm, >= 0
@@ -30,7 +30,6 @@ from ..errors import SceneError
 from ..frame import Frame
 from ..ray import spawn_ray
 from ..registry import register
-from ..scene.properties import REQUIRED
 from .base import Emitter, EmitterFlags
 from .units import lambertian_area_factor, read_emission
 
@@ -42,7 +41,7 @@ class AreaEmitter(Emitter):
 
     def __init__(self, props):
         self._read_common(props)
-        self._emission = read_emission(props, "radiance", default=REQUIRED)
+        self._emission = read_emission(props, "radiance", default=1.0)
         tex = self._emission.texture
         if tex is not None:
             if tex.is_constant and (tex.value < 0).any():
@@ -56,7 +55,8 @@ class AreaEmitter(Emitter):
 
     def set_shape(self, shape) -> None:
         if self.shape is not None and self.shape is not shape:
-            raise ValueError(f"{self._location}: an area emitter can be attached to one shape only")
+            raise SceneError("an area emitter can be attached to one shape only (as in Mitsuba: "
+                             "give each shape its own <emitter>)", self._location)
         self.shape = shape
 
     def set_scene(self, scene) -> None:

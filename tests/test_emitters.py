@@ -525,5 +525,5 @@ def test_directionalarea_errors():
     with pytest.raises(SceneError, match="'to_world' is not allowed"):
         pbr.load_dict({"type": "rectangle", "emitter": {"type": "directionalarea",
                                                         "to_world": mi.ScalarTransform4f()}})
-    with pytest.raises(SceneError, match="must be nested in a shape"):
-        pbr.load_dict({"type": "scene", "light": {"type": "directionalarea"}})
+    with pytest.warns(UserWarning, match="attached to no shape"):       # ignored, as by Mitsuba
+        assert not pbr.load_dict({"type": "scene", "light": {"type": "directionalarea"}}).emitters

@@ -8,6 +8,7 @@ index (``dr.switch``).
 from __future__ import annotations
 
 import dataclasses
+import warnings
 
 import drjit as dr
 import numpy as np
@@ -59,9 +60,14 @@ class Scene:
         self.integrator = integrators[0] if integrators else instantiate_default("integrator", "path")
         self._default_bsdfs = {}
 
+        # An area emitter declared at the top is one that a shape refers to (<ref id="..."/>),
+        # listed with that shape's emitter; one no shape refers to is ignored, as by Mitsuba.
         for e in top_emitters:
-            if e.is_area:
-                props.error(f"emitter {e!r} of type 'area' must be nested in a shape")
+            if e.is_area and e.shape is None:
+                warnings.warn(f"{props.location}: area emitter {e!r} is attached to no shape "
+                              f"(refer to it from one: <ref id=\"...\"/>); ignored, as Mitsuba does",
+                              stacklevel=2)
+        top_emitters = [e for e in top_emitters if not e.is_area]
         envs = [e for e in top_emitters if e.is_environment()]
         if len(envs) > 1:
             props.error(f"a scene takes at most one environment emitter, got {len(envs)}")

@@ -5,13 +5,15 @@ Parameter  Type      Default   Meaning
 ========== ========= ========= ===================================================
 center     point     (0, 0, 0) centre, before to_world
 radius     float     1         radius (> 0), before to_world
-to_world   transform identity  a similarity transform (uniform scale, no shear)
+to_world   transform identity  a similarity transform (uniform scale, no shear; else a
+                               warning, and the radius of its first axis, as Mitsuba)
 flip_normals boolean false     normals point inwards
 ========== ========= ========= ===================================================
 """
 from __future__ import annotations
 
 import math
+import warnings
 
 import drjit as dr
 import numpy as np
@@ -120,6 +122,13 @@ class SphereGroup(ShapeGroup):
                           dr.zeros(jt.Array2f, n_lanes))
 
 
+def _rotation(m: np.ndarray) -> np.ndarray:
+    """The rotation (or rotation-reflection) part Q of m = Q S (polar decomposition, S
+    symmetric positive definite): m / scale for a similarity transform."""
+    u, _, vt = np.linalg.svd(m)
+    return u @ vt
+
+
 @register("shape", "sphere")
 class Sphere(Shape):
     kind = "sphere"
@@ -134,10 +143,12 @@ class Sphere(Shape):
         scales = np.linalg.norm(m, axis=0)
         if not np.allclose(scales, scales[0], rtol=1e-4) or not np.allclose(m.T @ m, np.diag(scales ** 2),
                                                                             atol=1e-4 * scales[0] ** 2):
-            props.error(f"to_world must be a similarity transform (uniform scale, no shear); columns scale by {scales.tolist()}")
+            warnings.warn(f"{props.location}: 'to_world' shouldn't contain non-uniform scaling or shearing "
+                          f"(columns scale by {scales.tolist()}); the sphere keeps the radius of its "
+                          f"first axis, as Mitsuba's does", stacklevel=2)
         self.center = to_world.apply_point(np.asarray(center, np.float64))
-        self.radius = float(radius * scales[0])
-        self.rotation = m / scales[0]           # local frame, for uv
+        self.radius = float(radius * scales[0])     # Mitsuba: |to_world · (1, 0, 0)|
+        self.rotation = _rotation(m)                # local frame, for uv
         self.area = 4.0 * math.pi * self.radius ** 2
 
     def surface_area(self) -> float:

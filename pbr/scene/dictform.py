@@ -188,6 +188,9 @@ def _value(key: str, value, doc: Document, where: str) -> Entry:
         if rgb.size != 3:
             raise SceneError(f"a color needs 3 components, got {value!r}", where)
         return Entry("rgb", rgb, where)
+    if type(value).__module__.partition(".")[0] == "mitsuba" and not dr.is_array_v(value):
+        raise SceneError(f"a Mitsuba {type(value).__name__} object cannot be part of a pbr scene: "
+                         f"give its dict ({{'type': ...}}) instead", where)
     try:
         a = np.array(value, dtype=np.float64)
     except (TypeError, ValueError):

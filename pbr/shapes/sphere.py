@@ -105,9 +105,6 @@ class SphereGroup(ShapeGroup):
         p = dr.fma(n, r, c)                       # re-project onto the sphere
         ax = [dr.gather(jt.Array3f, a, prim, active) for a in self._rot]
         loc = jt.Array3f(dr.dot(n, ax[0]), dr.dot(n, ax[1]), dr.dot(n, ax[2]))
-        phi = dr.atan2(loc.y, loc.x)
-        phi = dr.select(phi < 0, phi + 2 * math.pi, phi)
-        theta = dr.acos(dr.clip(loc.z, -1.0, 1.0))
         dp_du = (ax[1] * loc.x - ax[0] * loc.y) * (2 * math.pi * r)
         # ∂p/∂v = π r (cos θ cos φ, cos θ sin φ, −sin θ) locally; (π r, 0, 0) at the poles (Mitsuba)
         rd = dr.sqrt(dr.fma(loc.x, loc.x, loc.y * loc.y))
@@ -115,11 +112,19 @@ class SphereGroup(ShapeGroup):
         inv_rd = 1.0 / dr.select(pole, 1.0, rd)
         dp_dv = dr.select(pole, ax[0], (ax[0] * (loc.x * inv_rd) + ax[1] * (loc.y * inv_rd)) * loc.z
                           - ax[2] * rd) * (math.pi * r)
-        uv = jt.Array2f(phi * (0.5 / math.pi), theta / math.pi)
+        uv = sphere_uv(loc)
         shape = dr.gather(jt.UInt32, self._shape, prim, active)
         n_lanes = dr.width(p)
         return SurfaceHit(p, n, jt.Array3f(n), uv, dp_du, dp_dv, shape, dr.zeros(jt.UInt32, n_lanes),
                           dr.zeros(jt.Array2f, n_lanes))
+
+
+def sphere_uv(loc):
+    """uv = (φ/2π, θ/π) of a unit direction in the sphere's local frame (Mitsuba's)."""
+    phi = dr.atan2(loc.y, loc.x)
+    phi = dr.select(phi < 0, phi + 2 * math.pi, phi)
+    theta = dr.acos(dr.clip(loc.z, -1.0, 1.0))
+    return jt.Array2f(phi * (0.5 / math.pi), theta / math.pi)
 
 
 def _rotation(m: np.ndarray) -> np.ndarray:
@@ -163,7 +168,9 @@ class Sphere(Shape):
     def sample_position(self, sample, active=True) -> PositionSample:
         d = warp.square_to_uniform_sphere(sample)
         n = -d if self.flip_normals else d
-        return PositionSample(dr.fma(d, self.radius, self._c()), n, jt.Array2f(sample),
+        axes = self.rotation.T                  # rows: the local axes in world space
+        loc = jt.Array3f(*(dr.dot(d, jt.Array3f(*(float(c) for c in a))) for a in axes))
+        return PositionSample(dr.fma(d, self.radius, self._c()), n, sphere_uv(loc),
                               dr.full(jt.Float, 1.0 / self.area, dr.width(d)))
 
     def sample_direction(self, it, sample, active=True) -> DirectionSample:

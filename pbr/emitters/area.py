@@ -3,8 +3,9 @@
 =============== ======= ========== =========================================================
 Parameter       Type    Default    Meaning
 =============== ======= ========== =========================================================
-radiance        texture 1          radiance L in W/(m²·sr), a constant (1: Mitsuba's default);
-                                   with an amount (power, lumens, nits), only its colour counts
+radiance        texture 1          radiance L in W/(m²·sr) (1: Mitsuba's default), a constant
+                                   or a texture looked up at the surface's uv; with an amount
+                                   (power, lumens, nits), a constant whose colour counts
 power           float   --         instead of the amount: Φ = π L A in W, >= 0 (A: the
                                    shape's area)
 lumens          float   --         instead of the amount: the luminous flux in lm, >= 0
@@ -19,6 +20,11 @@ sampling_weight float   1          relative probability of choosing this emitter
 Φ = π L A, A the shape's surface area), as ``nits`` (cd/m²), and its colour as a
 ``temperature`` (K); see pbr.emitters.units. Power needs the shape's area, known once
 the scene is built: the radiance is then resolved in set_scene.
+
+A textured L is sampled by area, and the texel at the sampled point's uv weights it:
+sample_ray's weight is L(uv) π / p_A, sample_direction's L(uv) / p_ω with p_ω = p_A r²/cos θ.
+(Mitsuba importance-samples the texture's uv and maps it onto the shape instead, with
+eval_parameterization; the expectation is the same.)
 """
 from __future__ import annotations
 
@@ -28,9 +34,11 @@ from .. import jit as jt
 from .. import warp
 from ..errors import SceneError
 from ..frame import Frame
+from ..interaction import DirectionSample
 from ..ray import spawn_ray
 from ..registry import register
 from .base import Emitter, EmitterFlags
+from .spot import lookup_interaction
 from .units import lambertian_area_factor, read_emission
 
 
@@ -47,7 +55,7 @@ class AreaEmitter(Emitter):
             if tex.is_constant and (tex.value < 0).any():
                 props.error(f"radiance {tex.value.tolist()} is negative")
             if not tex.is_constant:
-                props.error("textured area-light radiance is not supported yet (needs texture-space sampling)")
+                self.flags = int(self.flags | EmitterFlags.SpatiallyVarying)
         # None until set_scene where 'power' or 'lumens' need the shape's area
         self.radiance = self._emission.resolve(None) if self._emission.unit not in ("W", "lm") else None
         self.shape = None
@@ -73,16 +81,44 @@ class AreaEmitter(Emitter):
         front = active & (si.wi.z > 0)
         return jt.Spectrum(dr.select(front, self.radiance.eval(si, front), 0.0))
 
+    @property
+    def textured(self) -> bool:
+        return not self.radiance.is_constant
+
+    def radiance_at(self, ps, active=True):
+        """L at a position sample: the texel at its uv (a constant radiance needs none)."""
+        if not self.textured:
+            return self.radiance.eval(None, active)
+        return self.radiance.eval(lookup_interaction(ps.p, ps.uv), active)
+
     def sample_direction(self, it, sample, active=True):
-        ds = self.shape.sample_direction(it, sample, active)
+        """The shape's own strategy (e.g. a sphere's cone) for a constant L; a point by area
+        for a textured one, whose texel needs the point's uv: p_ω = p_A r² / cos θ."""
+        if self.textured:
+            ds, ps = self._sample_direction_by_area(it, sample, active)
+        else:
+            ds, ps = self.shape.sample_direction(it, sample, active), None
         ok = active & (dr.dot(ds.d, ds.n) < 0) & (ds.pdf != 0)
         ds.pdf = dr.select(ok, ds.pdf, 0.0)
         ds.emitter = dr.full(jt.UInt32, self.index, dr.width(ds.pdf))
-        weight = dr.select(ok, self.radiance.eval(None, ok) / dr.select(ok, ds.pdf, 1.0), 0.0)
+        weight = dr.select(ok, self.radiance_at(ps, ok) / dr.select(ok, ds.pdf, 1.0), 0.0)
         return ds, jt.Spectrum(weight)
+
+    def _sample_direction_by_area(self, it, sample, active):
+        ps = self.shape.sample_position(sample, active)
+        d = ps.p - it.p
+        dist = dr.norm(d)
+        d = d / dist
+        cos = dr.abs(dr.dot(d, ps.n))
+        pdf = dr.select((cos != 0) & (ps.pdf > 0), ps.pdf * dr.square(dist) / cos, 0.0)
+        n = dr.width(pdf)
+        return DirectionSample(ps.p, ps.n, d, dist, pdf, dr.zeros(jt.Bool, n), dr.zeros(jt.UInt32, n)), ps
 
     def pdf_direction(self, it, ds, active=True):
         ok = active & (dr.dot(ds.d, ds.n) < 0)
+        if self.textured:                       # by area, as sample_direction
+            cos = -dr.dot(ds.d, ds.n)
+            return dr.select(ok, self.shape.pdf_position(ok) * dr.square(ds.dist) / cos, 0.0)
         return dr.select(ok, self.shape.pdf_direction(it, ds, ok), 0.0)
 
     def sample_position(self, sample, active=True):
@@ -93,8 +129,8 @@ class AreaEmitter(Emitter):
 
     def sample_ray(self, sample1, sample2, sample3, active=True):
         """A point by area (sample2), a cosine-distributed direction about its normal (sample3):
-        weight L cos θ / (p_A · cos θ/π) = L π / p_A."""
+        weight L(uv) cos θ / (p_A · cos θ/π) = L(uv) π / p_A, L(uv) the texel at the point."""
         ps, pos_weight = self.sample_position(sample2, active)
         d = Frame.from_normal(ps.n).to_world(warp.square_to_cosine_hemisphere(sample3))
-        weight = self.radiance.eval(None, active) * (pos_weight * dr.pi)
+        weight = self.radiance_at(ps, active) * (pos_weight * dr.pi)
         return spawn_ray(ps.p, ps.n, d), jt.Spectrum(dr.select(active, weight, 0.0))

@@ -193,5 +193,5 @@ def _point_seen(emitter):
             w = dr.select(ds.pdf > 0, w * dr.square(ds.dist), 0.0)
             return ds.p, ds.n, jt.Spectrum(w), dr.zeros(jt.Bool, n)
         ps, pos_w = emitter.sample_position(sample, active)
-        return ps.p, ps.n, jt.Spectrum(emitter.radiance.eval(None, active) * pos_w), dr.full(jt.Bool, True, n)
+        return ps.p, ps.n, jt.Spectrum(emitter.radiance_at(ps, active) * pos_w), dr.full(jt.Bool, True, n)
     return sample

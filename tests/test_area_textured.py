@@ -10,6 +10,7 @@ import pytest
 from scipy import stats
 
 import pbr
+import pbr.errors
 import pbr.image
 from pbr import jit as jt
 from pbr.compare import BLOCK_ALPHA, sidak
@@ -186,3 +187,12 @@ def test_path_renders_a_textured_area_light_as_mitsubas(glow):
                        for i in range(8)])
     p, alpha = block_p(ours, theirs)
     assert p > alpha, f"block p {p:.2e} <= {alpha:.2e}"
+
+
+def test_rasterizer_refuses_a_textured_area_light(glow):
+    from pbr.raster.pipeline import render as rasterize
+    with pytest.warns(UserWarning, match="outside"):
+        scene = pbr.load_dict(scene_dict(glow))
+    with pytest.raises(pbr.errors.SceneError, match="only a constant area-light radiance") as e:
+        rasterize(scene)
+    assert "dict['light']['emitter']" in str(e.value)

@@ -14,6 +14,7 @@ import drjit as dr
 import numpy as np
 
 from .. import jit as jt
+from ..errors import SceneError
 from .msaa import pattern as msaa_pattern
 from .msaa import resolve as msaa_resolve
 from .coverage import MAX_FRAGMENTS, RasterTriangles, assemble, draw
@@ -228,6 +229,9 @@ def _emission_table(scene):
     for s in scene.shapes:
         if s.emitter is None:
             rows.append([0.0, 0.0, 0.0])
+        elif not s.emitter.radiance.is_constant:
+            raise SceneError("the rasterizer shows only a constant area-light radiance; this one is a "
+                             "texture (render it with path or ptracer)", s.emitter._location)
         else:
             v = s.emitter.radiance.eval(None, True)
             rows.append([float(np.asarray(c).ravel()[0]) for c in (v[0], v[1], v[2])])

@@ -129,6 +129,8 @@ CASES: dict[str, Case] = {
                          '</spectrum>', True),
     "regular_dict": Case(REGULAR, True),
     "regular_as_reflectance": Case({"type": "diffuse", "reflectance": REGULAR}, True),
+    "regular_as_radiance": Case({"type": "scene", "panel": {"type": "rectangle", "emitter": {
+        "type": "area", "radiance": REGULAR}}}, True),
     "regular_one_value": Case({**REGULAR, "values": "0.1"}, False, "at least 2 values"),
     "regular_empty_range": Case({**REGULAR, "wavelength_max": 400.0}, False, "invalid range"),
     "regular_negative": Case({**REGULAR, "values": "0.1, -0.2"}, False, "non-negative"),

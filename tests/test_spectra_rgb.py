@@ -1,7 +1,7 @@
 """Mitsuba's spectrum plugins as its RGB variants evaluate them: the same dict loaded in
 Mitsuba (llvm_ad_rgb) and in pbr, eval / eval_1 / mean compared; bad input refused by both;
-regular, irregular and blackbody, which Mitsuba's RGB variants load but cannot evaluate,
-refused by pbr with Mitsuba's reason."""
+regular, irregular and blackbody, which Mitsuba's RGB variants load but cannot evaluate:
+loaded by pbr too, and refused with Mitsuba's reason when evaluated."""
 import drjit as dr
 import numpy as np
 import pytest

@@ -31,6 +31,15 @@ except ImportError:        # the cross-checks need it; pbr's own expectations do
 needs_mitsuba = pytest.mark.skipif(mi is None, reason="needs Mitsuba for the cross-check")
 
 
+@pytest.fixture(autouse=True)
+def keep_mitsuba_variant():
+    """The cross-checks use scalar_rgb; other test modules set their variant once, on import."""
+    previous = mi.variant() if mi is not None else None
+    yield
+    if previous is not None:
+        mi.set_variant(previous)
+
+
 def scene(body: str, version: str = "3.0.0") -> str:
     return f'<scene version="{version}">{body}</scene>'
 

@@ -179,8 +179,8 @@ def _value(key: str, value, doc: Document, where: str) -> Entry:
         return Entry("transform", _transform(value, where), where)
     if _is_jit(value):
         raise SceneError(f"a value of type {type(value).__name__} from a JIT variant cannot be a scene "
-                         f"parameter; give a scalar value (e.g. mi.ScalarColor3f, mi.ScalarPoint3f, mi.ScalarTransform4f), "
-                         f"as Mitsuba's load_dict requires", where)
+                         f"parameter; give a scalar value (e.g. mi.ScalarColor3f, mi.ScalarPoint3f, "
+                         f"mi.ScalarTransform4f), as Mitsuba's load_dict requires", where)
     if _is_transform(value):
         return Entry("transform", _transform(value, where), where)
     if _is_color(value):
@@ -218,7 +218,8 @@ def _is_transform(value) -> bool:
 
 def _is_color(value) -> bool:
     """mi.(Scalar)Color3f / Color3d (named Color3f in scalar variants)."""
-    return value is not None and dr.is_array_v(value) and re.fullmatch(r"(Scalar)?Color3[fd]", type(value).__name__) is not None
+    return (value is not None and dr.is_array_v(value)
+            and re.fullmatch(r"(Scalar)?Color3[fd]", type(value).__name__) is not None)
 
 
 def _transform(value, where: str) -> Transform:

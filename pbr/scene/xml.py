@@ -212,8 +212,8 @@ class _Reader:
 
     def open_file(self, path: str, depth: int = 0, chain: str = "") -> Element:
         if depth >= MAX_INCLUDE_DEPTH:
-            raise SceneError(f"includes nested deeper than {MAX_INCLUDE_DEPTH} levels",
-                             _where(path, 1, 1, chain))
+            raise SceneError(f"includes nested deeper than {MAX_INCLUDE_DEPTH} levels (including '{path}')",
+                             chain or path)
         return self._opened(parse_xml(path, chain))
 
     def open_bytes(self, data: bytes, name: str) -> Element:

@@ -13,8 +13,10 @@ import pbr
 import pbr.errors
 import pbr.image
 from pbr import jit as jt
+from pbr.chi2 import ChiSquareTest, SphericalDomain
 from pbr.compare import BLOCK_ALPHA, sidak
-from pbr.interaction import Interaction
+from pbr.interaction import DirectionSample, Interaction
+from pbr.ray import Ray
 from pbr.renderer import render
 from pbr.scene import load_dict
 
@@ -123,6 +125,38 @@ def test_sample_direction_pdf_and_weight(shape, glow):
     w, mw = w.numpy(), np.array(mw)
     se = np.sqrt(w.var(axis=1) / n + mw.var(axis=1) / n)
     assert np.all(np.abs(w.mean(axis=1) - mw.mean(axis=1)) < 4 * se), (w.mean(axis=1), mw.mean(axis=1), se)
+
+
+@pytest.mark.parametrize("shape", ["rectangle", "disk"])
+def test_sample_direction_chi2(shape, glow):
+    """The directions sample_direction draws (by area) follow the density pdf_direction
+    gives along them, at the front-facing point a ray from the reference point hits; points
+    seen from behind are failed samples. (Not a sphere: p_A r²/cos θ is singular at its
+    silhouette, beyond the quadrature's tolerance; the expectation tests cover it.)"""
+    with pytest.warns(UserWarning, match="outside"):
+        scene = pbr.load_dict(textured(shape, glow))
+    e = scene.emitters[0]
+    ref = [1.2, -0.8, 2.0]
+
+    def origin(m):
+        return Interaction(jt.Array3f(*(dr.full(jt.Float, c, m) for c in ref)), dr.zeros(jt.Array3f, m))
+
+    def sample(u):
+        ds, _ = e.sample_direction(origin(dr.width(u)), u)
+        return dr.select(ds.pdf > 0, ds.d, jt.Array3f(0.0))
+
+    def pdf(v):
+        m = dr.width(v)
+        it = origin(m)
+        si = scene.ray_intersect(Ray(it.p, v, dr.full(jt.Float, dr.inf, m)))
+        ok = si.is_valid() & (dr.dot(v, si.n) < 0)
+        ds = DirectionSample(si.p, si.n, v, si.t, dr.zeros(jt.Float, m), dr.zeros(jt.Bool, m),
+                             dr.zeros(jt.UInt32, m))
+        return dr.select(ok, e.pdf_direction(it, ds, ok), 0.0)
+
+    test = ChiSquareTest(SphericalDomain(), sample, pdf, sample_count=1_000_000, defective=True)
+    assert test.run(test_count=2), "\n".join(test.messages)
+    assert test.missing < 0.1 * test.sample_count          # the reference point faces the light
 
 
 # ------------------------------------------------------------------ images

@@ -312,8 +312,9 @@ done:
 """
 
 #: One width's adapters: the node's (valid, scene, context, packet) to Embree 4's
-#: (valid, scene, packet, args = NULL); the hit packet goes through a frame with room for
-#: the fields Embree writes past instID[0].
+#: (valid, scene, packet, args = NULL). Both packets go through a frame of the adapter's own
+#: (the hit packet's with room for the fields Embree writes past instID[0]), so that Embree
+#: never writes into the kernel's stack frame.
 _IR_WIDTH = """
 define void @pbr_intersect{w}(ptr %valid, ptr %scene, ptr %context, ptr %rayhit) {{
   %frame = alloca [{frame_words} x i32], align 64
@@ -324,7 +325,10 @@ define void @pbr_intersect{w}(ptr %valid, ptr %scene, ptr %context, ptr %rayhit)
 }}
 
 define void @pbr_occluded{w}(ptr %valid, ptr %scene, ptr %context, ptr %ray) {{
-  call void inttoptr (i64 {occluded} to ptr)(ptr %valid, ptr %scene, ptr %ray, ptr null)
+  %frame = alloca [{ray_words} x i32], align 64
+  call void @llvm.memcpy.p0.p0.i64(ptr align 16 %frame, ptr align 16 %ray, i64 {ray_bytes}, i1 false)
+  call void inttoptr (i64 {occluded} to ptr)(ptr %valid, ptr %scene, ptr %frame, ptr null)
+  call void @llvm.memcpy.p0.p0.i64(ptr align 16 %ray, ptr align 16 %frame, i64 {ray_bytes}, i1 false)
   ret void
 }}
 """
@@ -341,7 +345,8 @@ class Adapter:
         ir = _IR.format(release=embree.release_scene, enqueue=node.enqueue_host_func,
                         llvm=node.llvm)
         for w, layout in layouts.items():
-            ir += _IR_WIDTH.format(w=w, bytes=4 * RAYHIT_FIELDS * w,
+            ir += _IR_WIDTH.format(w=w, bytes=4 * RAYHIT_FIELDS * w, ray_bytes=4 * RAY_FIELDS * w,
+                                   ray_words=RAY_FIELDS * w,
                                    frame_words=(RAYHIT_FIELDS + layout.hit_extra_fields) * w,
                                    intersect=embree.intersect[w], occluded=embree.occluded[w])
         module = llvm.parse_assembly(ir)

@@ -1,0 +1,91 @@
+"""Bicubic Bézier patches S(u, v) = Σᵢ Σⱼ Pᵢⱼ bᵢ,₃(u) bⱼ,₃(v), tessellated to a flatness bound.
+
+============== ========= ============= ====================================================
+Parameter      Type      Default       Meaning
+============== ========= ============= ====================================================
+filename       string    (see below)   a patch file: 48 numbers per patch, the 16 control
+                                       points x y z of P₀₀, P₀₁, .., P₀₃, P₁₀, .., P₃₃
+                                       (i along u, j along v); ``#`` starts a comment
+control_points string    (see below)   the same numbers inline
+p0 .. p15      point     (see below)   one patch inline: p(4i + j) = Pᵢⱼ
+max_error      float     diagonal/1000 the largest distance from the triangles to the
+                                       patches, in world units (default: 10⁻³ of the
+                                       control points' bounding-box diagonal)
+============== ========= ============= ====================================================
+
+and every mesh's to_world, face_normals, flip_normals (mesh.py). Exactly one of filename,
+control_points or p0 .. p15 gives the patches. The front side is the one S_u × S_v points to.
+
+Intersection: each patch is tessellated on load into a uniform grid of n x n cells in (u, v),
+two triangles per cell, n the smallest that keeps every triangle within max_error of its
+patch (the bound of pbr.io.bezier: (1/(4n²)) (max(|S_uu|, |S_vv|) + |S_uv|), from the control
+points); all patches of a shape share n, so patches that share an edge meet without cracks.
+The triangles go through the mesh path (mesh.py): both accelerators (Embree's triangles,
+pbr's BVH) and the rasterizer take them unchanged, and emitters sample them by area. Each
+vertex carries the exact point S(u, v), the exact normal S_u × S_v / |S_u × S_v| (the limit
+from inside where the patch is degenerate, as at a sphere's pole) and uv = (u, v); at a hit
+they are interpolated barycentrically, so uv is exactly the parameter of the triangle point
+hit, and the shading normal is the exact normal at the vertices, between them off by
+O(1/n²).
+
+Why tessellation rather than Newton iteration on the patch: a Newton solve per ray would need
+its own accelerator leaf (a bounding box per patch, a few iterations, a fallback where it does
+not converge), would not go through Embree's native triangles nor the rasterizer, and its
+accuracy would be limited by float32 iteration anyway. Measured (tests/test_bezierpatch.py),
+the cubic unit-sphere octant at the default bound (1.7·10⁻³: n = 31, 1922 triangles) has
+every hit within 7.5·10⁻⁴ of the patch at the hit's (u, v) and shading normals within 0.04°
+of the exact ones; at max_error = 10⁻⁵ (n = 397, 315 000 triangles, 0.3 s to build) hits
+are within 4.7·10⁻⁶ and normals within 0.0003°; rendering costs what any mesh of that size
+costs.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..io import MeshData
+from ..io import bezier
+from ..registry import register
+from .mesh import Mesh
+
+
+def _read_patches(props) -> np.ndarray:
+    """The (P, 4, 4, 3) object-space control points, from exactly one of the three sources."""
+    given = [name for name in ("filename", "control_points", "p0") if props.has(name)]
+    if len(given) != 1:
+        props.error("bezierpatch needs exactly one of 'filename', 'control_points' or the points "
+                    f"'p0' .. 'p15', got {', '.join(map(repr, given)) or 'none'}")
+    if given[0] == "filename":
+        path = props.get_path("filename")
+        return bezier.read_patches(path)
+    where = props.location
+    if given[0] == "control_points":
+        return bezier.as_patches(bezier.parse_numbers(props.get_string("control_points"), where), where)
+    missing = [f"p{k}" for k in range(16) if not props.has(f"p{k}")]
+    if missing:
+        props.error(f"an inline patch needs the 16 points p0 .. p15; missing {', '.join(missing)}")
+    return bezier.as_patches([props.get_point(f"p{k}") for k in range(16)], where)
+
+
+@register("shape", "bezierpatch")
+class BezierPatch(Mesh):
+    def __init__(self, props):
+        patches = _read_patches(props)
+        to_world = props.get_transform("to_world")
+        m = np.asarray(to_world.matrix, np.float64)
+        if not np.allclose(m[3], (0, 0, 0, 1)):
+            props.error(f"to_world must be affine for Bézier patches, its last row is {m[3].tolist()}")
+        world = to_world.apply_point(patches.reshape(-1, 3))
+        diagonal = float(np.linalg.norm(world.max(0) - world.min(0)))
+        max_error = props.get_float("max_error", 1e-3 * diagonal, min=0.0, min_exclusive=True)
+        # object-space bound: to_world stretches distances by at most its largest singular value
+        stretch = float(np.linalg.svd(m[:3, :3], compute_uv=False)[0])
+        self.resolution = bezier.resolution(patches, max_error / stretch)
+        self.patches = patches
+        self.max_error = stretch * bezier.error_bound(patches, self.resolution)
+        t = bezier.tessellate(patches, self.resolution)
+        data = MeshData(t.positions.astype(np.float32), t.faces.astype(np.uint32),
+                        t.normals.astype(np.float32), t.uvs.astype(np.float32), props.location)
+        self._init_mesh(props, data)
+        if not self.area > 0:
+            props.error(f"the {len(patches)} Bézier patch(es) have no area: every control net is "
+                        f"collinear or collapsed")

@@ -230,3 +230,41 @@ def test_bad_input_is_named(tmp_path):
         load(line[None])
     with pytest.raises(SceneError, match="max_error"):
         load(octant()[None], max_error=0.0)
+
+
+SCENE = "shape_bezierpatch"
+
+
+def test_reference_meshes_are_the_shapes_tessellations():
+    """The PLY files Mitsuba renders for the reference hold exactly each bezierpatch shape's
+    triangles, normals and uvs as pbr makes them now (make_meshes.py)."""
+    from pbr.reference import REFERENCE_SCENES
+    folder = REFERENCE_SCENES / SCENE
+    patches = {s.id: s for s in pbr.load_file(str(folder / "pbr_scene.xml")).shapes}
+    meshes = {s.id: s for s in pbr.load_file(str(folder / "scene.xml")).shapes}
+    assert set(patches) == set(meshes)
+    ids = [i for i in patches if patches[i].plugin_name == "bezierpatch"]
+    assert len(ids) == 3
+    for i in ids:
+        for attr in ("positions", "uvs", "faces"):
+            np.testing.assert_array_equal(getattr(meshes[i], attr), getattr(patches[i], attr), err_msg=f"{i}.{attr}")
+        # the PLY reader renormalises the float32 normals: an ulp apart
+        np.testing.assert_allclose(meshes[i].normals, patches[i].normals, atol=1e-7, err_msg=f"{i}.normals")
+
+
+@pytest.mark.parametrize("accel", ["embree", "bvh"])
+def test_reference_scene_matches_mitsuba_on_its_mesh(accel):
+    """pbr's render of pbr_scene.xml (bezierpatch shapes: file, inline, to_world, an emissive
+    patch) against Mitsuba's reference of scene.xml (the same triangles as PLY meshes): the
+    per-pixel Z-test and the block test of tests/test_reference_scenes.py."""
+    from pbr.accel import embree
+    from pbr.reference import REFERENCE_SCENES
+    from test_reference_scenes import check, render_with_variance, spp_for
+    if accel == "embree" and not embree.available()[0]:
+        pytest.skip(f"Embree unavailable: {embree.available()[1]}")
+    scene = pbr.load_file(str(REFERENCE_SCENES / SCENE / "pbr_scene.xml"), accel=accel)
+    r = render_with_variance(scene, spp_for(SCENE), seed=7)
+    assert np.all(np.isfinite(r.raw))
+    result = check(SCENE, r.mean, r.spp, r.var, label="_pbr_scene")
+    print(result)
+    assert result.passed, str(result)

@@ -4,7 +4,7 @@ A patch is 16 control points P[i, j] (i along u, j along v, both 0..3) and the s
 
     S(u, v) = Σᵢ Σⱼ P[i, j] bᵢ(u) bⱼ(v),   bₖ(t) = C(3, k) tᵏ (1 - t)³⁻ᵏ   (Bernstein, degree 3).
 
-Patch files are text: whitespace-separated numbers, 48 per patch (its 16 points x y z in the
+Patch files are text: numbers separated by spaces or commas, 48 per patch (its 16 points x y z in the
 order P[0, 0], P[0, 1], ..., P[0, 3], P[1, 0], ..., P[3, 3]); ``#`` starts a comment.
 
 The tessellation is a uniform (n + 1) x (n + 1) grid in (u, v) per patch, split into two
@@ -144,10 +144,11 @@ def as_patches(values, location: str) -> np.ndarray:
 
 
 def parse_numbers(text: str, location: str) -> np.ndarray:
-    """The numbers of a patch text (``#`` comments), SceneError naming line and word."""
+    """The numbers of a text (``#`` comments; commas separate as spaces do), SceneError
+    naming the line and the word."""
     numbers = []
     for line_no, line in enumerate(text.splitlines(), 1):
-        for word in line.split("#", 1)[0].split():
+        for word in line.split("#", 1)[0].replace(",", " ").split():
             try:
                 numbers.append(float(word))
             except ValueError:

@@ -11,6 +11,10 @@ from pbr.io import MeshData, write_obj, write_ply
 from pbr.io.loop import limit_normals, limit_positions, loop_subdivide, subdivide_once
 from pbr.ray import Ray
 
+#: the plugin, and its reference scene (pbr_scene.xml: pbr's; scene.xml: the same as meshes)
+KIND = "loopsubdiv"
+SCENE = "shape_loopsubdiv"
+
 TET_P = np.array([[1, 1, 1], [1, -1, -1], [-1, 1, -1], [-1, -1, 1]], np.float64)
 TET_F = np.array([[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]])          # outward
 #: an open, non-planar pyramid: apex over a rhombus (valence-4 apex, boundary vertices of valence 3)
@@ -165,10 +169,19 @@ def test_file_input_and_welding(tmp_path):
         assert shape.area == pytest.approx(ref.area, rel=1e-6)
 
 
-def test_it_rasterizes():
-    from pbr.raster.geometry import collect
-    scene = load(inline(TET_P, TET_F, 2))
-    assert collect(scene).n_triangles == 64
+def test_reference_scene_rasterizes_as_it_is_traced():
+    """pbr.raster sees, at each pixel centre of pbr_scene.xml, the shape that a primary ray
+    hits (all but pixels on silhouettes, < 2 %), and every shape of the scene."""
+    from pbr.reference import REFERENCE_SCENES
+    from pbr.raster import rasterize
+    from test_raster import centre_rays
+    scene = pbr.load_file(str(REFERENCE_SCENES / SCENE / "pbr_scene.xml"))
+    frame = rasterize(scene, msaa=1)
+    shape = np.asarray(frame.shape_and_prim()[0])
+    traced = np.asarray(scene.ray_intersect(centre_rays(scene)).shape)
+    assert np.mean(shape == traced) > 0.98
+    visible = set(np.unique(shape).tolist())
+    assert {s.index for s in scene.shapes if s.plugin_name == KIND and s.emitter is None} <= visible
 
 
 @pytest.mark.parametrize("shape, message", [
@@ -201,3 +214,38 @@ def test_limit_normals_of_a_flat_mesh_are_its_normal():
     np.testing.assert_allclose(mesh.positions[:, 2], 0.0, atol=1e-15)
     np.testing.assert_allclose(mesh.normals, np.tile([0, 0, 1.0], (len(mesh.normals), 1)), atol=1e-12)
     np.testing.assert_allclose(limit_normals(mesh.positions, mesh.faces, "hexagon"), mesh.normals)
+
+
+def test_reference_meshes_are_the_shapes_tessellations():
+    """The PLY files Mitsuba renders for the reference hold exactly each loopsubdiv shape's
+    triangles and normals as pbr makes them now (make_meshes.py)."""
+    from pbr.reference import REFERENCE_SCENES
+    folder = REFERENCE_SCENES / SCENE
+    subdivided = {s.id: s for s in pbr.load_file(str(folder / "pbr_scene.xml")).shapes}
+    meshes = {s.id: s for s in pbr.load_file(str(folder / "scene.xml")).shapes}
+    assert set(subdivided) == set(meshes)
+    ids = [i for i in subdivided if subdivided[i].plugin_name == "loopsubdiv"]
+    assert len(ids) == 4
+    for i in ids:
+        for attr in ("positions", "faces"):
+            np.testing.assert_array_equal(getattr(meshes[i], attr), getattr(subdivided[i], attr), err_msg=f"{i}.{attr}")
+        # the PLY reader renormalises the float32 normals: an ulp apart
+        np.testing.assert_allclose(meshes[i].normals, subdivided[i].normals, atol=1e-7, err_msg=f"{i}.normals")
+
+
+@pytest.mark.parametrize("accel", ["embree", "bvh"])
+def test_reference_scene_matches_mitsuba_on_its_mesh(accel):
+    """pbr's render of pbr_scene.xml (loopsubdiv shapes: inline, OBJ and PLY files, to_world, an
+    emissive one) against Mitsuba's reference of scene.xml (the same limit meshes as PLY files): the
+    per-pixel Z-test and the block test of tests/test_reference_scenes.py."""
+    from pbr.accel import embree
+    from pbr.reference import REFERENCE_SCENES
+    from test_reference_scenes import check, render_with_variance, spp_for
+    if accel == "embree" and not embree.available()[0]:
+        pytest.skip(f"Embree unavailable: {embree.available()[1]}")
+    scene = pbr.load_file(str(REFERENCE_SCENES / SCENE / "pbr_scene.xml"), accel=accel)
+    r = render_with_variance(scene, spp_for(SCENE), seed=7)
+    assert np.all(np.isfinite(r.raw))
+    result = check(SCENE, r.mean, r.spp, r.var, label="_pbr_scene")
+    print(result)
+    assert result.passed, str(result)

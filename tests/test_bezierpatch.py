@@ -10,6 +10,10 @@ from pbr import jit as jt
 from pbr.errors import SceneError
 from pbr.io import bezier
 from pbr.ray import Ray
+
+#: the plugin, and its reference scene (pbr_scene.xml: pbr's; scene.xml: the same as meshes)
+KIND = "bezierpatch"
+SCENE = "shape_bezierpatch"
 from pbr.scene.transform import Transform
 
 #: the cubic circle-arc constant: the quarter arc (1, 0), (1, k), (k, 1), (0, 1) has radius
@@ -197,11 +201,19 @@ def test_emitter_samples_by_area():
     assert abs(frac - 0.5) <= 3 * np.sqrt(0.25 / n)
 
 
-def test_it_rasterizes():
-    from pbr.raster.geometry import collect
-    scene = load(octant()[None])
-    g = collect(scene)
-    assert g.n_triangles == len(scene.shapes[0].faces)
+def test_reference_scene_rasterizes_as_it_is_traced():
+    """pbr.raster sees, at each pixel centre of pbr_scene.xml, the shape that a primary ray
+    hits (all but pixels on silhouettes, < 2 %), and every shape of the scene."""
+    from pbr.reference import REFERENCE_SCENES
+    from pbr.raster import rasterize
+    from test_raster import centre_rays
+    scene = pbr.load_file(str(REFERENCE_SCENES / SCENE / "pbr_scene.xml"))
+    frame = rasterize(scene, msaa=1)
+    shape = np.asarray(frame.shape_and_prim()[0])
+    traced = np.asarray(scene.ray_intersect(centre_rays(scene)).shape)
+    assert np.mean(shape == traced) > 0.98
+    visible = set(np.unique(shape).tolist())
+    assert {s.index for s in scene.shapes if s.plugin_name == KIND and s.emitter is None} <= visible
 
 
 @pytest.mark.parametrize("patch, message", [
@@ -232,9 +244,6 @@ def test_bad_input_is_named(tmp_path):
         load(octant()[None], max_error=0.0)
 
 
-SCENE = "shape_bezierpatch"
-
-
 def test_reference_meshes_are_the_shapes_tessellations():
     """The PLY files Mitsuba renders for the reference hold exactly each bezierpatch shape's
     triangles, normals and uvs as pbr makes them now (make_meshes.py)."""
@@ -247,9 +256,11 @@ def test_reference_meshes_are_the_shapes_tessellations():
     assert len(ids) == 3
     for i in ids:
         for attr in ("positions", "uvs", "faces"):
-            np.testing.assert_array_equal(getattr(meshes[i], attr), getattr(patches[i], attr), err_msg=f"{i}.{attr}")
+            np.testing.assert_array_equal(getattr(meshes[i], attr), getattr(patches[i], attr),
+                                          err_msg=f"{i}.{attr}")
         # the PLY reader renormalises the float32 normals: an ulp apart
-        np.testing.assert_allclose(meshes[i].normals, patches[i].normals, atol=1e-7, err_msg=f"{i}.normals")
+        np.testing.assert_allclose(meshes[i].normals, patches[i].normals, atol=1e-7,
+                                   err_msg=f"{i}.normals")
 
 
 @pytest.mark.parametrize("accel", ["embree", "bvh"])

@@ -15,6 +15,10 @@ max_error      float     diagonal/1000 the largest distance from the triangles t
 
 and every mesh's to_world, face_normals, flip_normals (mesh.py). Exactly one of filename,
 control_points or p0 .. p15 gives the patches. The front side is the one S_u × S_v points to.
+A count of numbers that is not a multiple of 48, a non-finite control point, a patch whose 16
+points are all equal and patches that have no area together are errors naming the patch
+(and the file and line for a word that is not a number); a patch that is degenerate only
+in part (an edge collapsed to a point, as at a sphere's pole) is a surface like any other.
 
 Intersection: each patch is tessellated on load into a uniform grid of n x n cells in (u, v),
 two triangles per cell, n the smallest that keeps every triangle within max_error of its

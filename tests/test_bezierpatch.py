@@ -279,3 +279,13 @@ def test_reference_scene_matches_mitsuba_on_its_mesh(accel):
     result = check(SCENE, r.mean, r.spp, r.var, label="_pbr_scene")
     print(result)
     assert result.passed, str(result)
+
+
+def test_unreachable_bound_warns_and_caps_the_grid():
+    """A bound that would need more than 512 cells a side: a warning naming the bound reached,
+    the grid capped at 512 (2·512² triangles), and that bound still holding."""
+    with pytest.warns(UserWarning, match=r"max_error = 1e-09 would need more than .* tessellated to within"):
+        shape = load(octant()[None], max_error=1e-9).shapes[0]
+    assert shape.resolution == bezier.MAX_RESOLUTION
+    assert len(shape.faces) == 2 * 512 ** 2
+    assert shape.max_error == pytest.approx(bezier.error_bound(octant()[None], 512))

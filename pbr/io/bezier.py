@@ -25,8 +25,10 @@ import numpy as np
 
 from .files import scene_error
 
-#: Grid cells per side of a patch at most (2·512² triangles): bounds memory for any input.
+#: Grid cells per side of a patch at most (2·512² triangles), and triangles of a shape at
+#: most: bound the memory any input takes.
 MAX_RESOLUTION = 512
+MAX_TRIANGLES = 1 << 24
 
 
 def bernstein(t: np.ndarray) -> np.ndarray:
@@ -84,10 +86,12 @@ def curvature_bound(control: np.ndarray) -> float:
 
 def resolution(patches: np.ndarray, max_error: float) -> int:
     """Cells per side n, the same for all patches (so that shared edges meet without
-    cracks), with (1/(4n²)) M ≤ max_error on each; at most MAX_RESOLUTION."""
+    cracks), with (1/(4n²)) M ≤ max_error on each; at most MAX_RESOLUTION and
+    MAX_TRIANGLES / 2 cells over all patches."""
     m = max(curvature_bound(c) for c in patches)
     n = math.ceil(math.sqrt(m / (4 * max_error))) if m > 0 else 1
-    return int(min(max(n, 1), MAX_RESOLUTION))
+    most = min(MAX_RESOLUTION, math.isqrt(MAX_TRIANGLES // (2 * len(patches))))
+    return int(min(max(n, 1), max(most, 1)))
 
 
 def error_bound(patches: np.ndarray, n: int) -> float:

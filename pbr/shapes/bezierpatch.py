@@ -10,7 +10,9 @@ control_points string    (see below)   the same numbers inline
 p0 .. p15      point     (see below)   one patch inline: p(4i + j) = Pᵢⱼ
 max_error      float     diagonal/1000 the largest distance from the triangles to the
                                        patches, in world units (default: 10⁻³ of the
-                                       control points' bounding-box diagonal)
+                                       control points' bounding-box diagonal); where
+                                       that needs more than 2²⁴ triangles or 512 cells
+                                       a side, a warning and the finest grid within them
 ============== ========= ============= ====================================================
 
 and every mesh's to_world, face_normals, flip_normals (mesh.py). Exactly one of filename,
@@ -43,6 +45,8 @@ are within 4.7·10⁻⁶ and normals within 0.0003°; rendering costs what any m
 costs.
 """
 from __future__ import annotations
+
+import warnings
 
 import numpy as np
 
@@ -86,6 +90,10 @@ class BezierPatch(Mesh):
         self.resolution = bezier.resolution(patches, max_error / stretch)
         self.patches = patches
         self.max_error = stretch * bezier.error_bound(patches, self.resolution)
+        if self.max_error > max_error * (1 + 1e-9):
+            warnings.warn(f"{props.location}: {len(patches)} Bézier patch(es) within max_error = {max_error:g} "
+                          f"would need more than {bezier.MAX_TRIANGLES} triangles (or {bezier.MAX_RESOLUTION} "
+                          f"cells a side); tessellated to within {self.max_error:.3g}", stacklevel=2)
         t = bezier.tessellate(patches, self.resolution)
         data = MeshData(t.positions.astype(np.float32), t.faces.astype(np.uint32),
                         t.normals.astype(np.float32), t.uvs.astype(np.float32), props.location)

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .files import scene_error
+from .files import parse_numbers, scene_error
 
 #: Grid cells per side of a patch at most (2·512² triangles), and triangles of a shape at
 #: most: bound the memory any input takes.
@@ -145,19 +145,6 @@ def as_patches(values, location: str) -> np.ndarray:
             raise scene_error(location, f"patch {k} is degenerate: all 16 control points are "
                                         f"{control[0, 0].tolist()}")
     return patches
-
-
-def parse_numbers(text: str, location: str) -> np.ndarray:
-    """The numbers of a text (``#`` comments; commas separate as spaces do), SceneError
-    naming the line and the word."""
-    numbers = []
-    for line_no, line in enumerate(text.splitlines(), 1):
-        for word in line.split("#", 1)[0].replace(",", " ").split():
-            try:
-                numbers.append(float(word))
-            except ValueError:
-                raise scene_error(location, f"line {line_no}: not a number: {word!r}") from None
-    return np.array(numbers, np.float64)
 
 
 def read_patches(path) -> np.ndarray:

@@ -1,10 +1,13 @@
-"""What every file reader and writer of pbr.io uses: the error for a bad input file, and
-writing to a temporary name then renaming, so that a failed write leaves nothing behind."""
+"""What every file reader and writer of pbr.io uses: the error for a bad input file, the
+numbers of a plain text, and writing to a temporary name then renaming, so that a failed
+write leaves nothing behind."""
 from __future__ import annotations
 
 import contextlib
 import os
 from pathlib import Path
+
+import numpy as np
 
 
 def scene_error(location: str, detail: str) -> ValueError:
@@ -15,6 +18,19 @@ def scene_error(location: str, detail: str) -> ValueError:
     except ImportError:
         return ValueError(f"{location}: {detail}")
     return SceneError(detail, location)
+
+
+def parse_numbers(text: str, location: str) -> np.ndarray:
+    """The numbers of a text (``#`` comments; commas separate as spaces do), SceneError
+    naming the line and the word."""
+    numbers = []
+    for line_no, line in enumerate(text.splitlines(), 1):
+        for word in line.split("#", 1)[0].replace(",", " ").split():
+            try:
+                numbers.append(float(word))
+            except ValueError:
+                raise scene_error(location, f"line {line_no}: not a number: {word!r}") from None
+    return np.array(numbers, np.float64)
 
 
 @contextlib.contextmanager

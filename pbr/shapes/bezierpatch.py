@@ -52,6 +52,7 @@ import numpy as np
 
 from ..io import MeshData
 from ..io import bezier
+from ..io.files import parse_numbers
 from ..registry import register
 from .mesh import Mesh
 
@@ -67,7 +68,7 @@ def _read_patches(props) -> np.ndarray:
         return bezier.read_patches(path)
     where = props.location
     if given[0] == "control_points":
-        return bezier.as_patches(bezier.parse_numbers(props.get_string("control_points"), where), where)
+        return bezier.as_patches(parse_numbers(props.get_string("control_points"), where), where)
     missing = [f"p{k}" for k in range(16) if not props.has(f"p{k}")]
     if missing:
         props.error(f"an inline patch needs the 16 points p0 .. p15; missing {', '.join(missing)}")

@@ -1,19 +1,20 @@
 """Loop subdivision surfaces, as pbrt-v4's ``loopsubdiv`` shape: a triangle mesh subdivided
 ``levels`` times and pushed to its limit surface, with limit normals.
 
-========= ======= ========== ==========================================================
-Parameter Type    Default    Meaning
-========= ======= ========== ==========================================================
-levels    integer 3          subdivision steps (0: the control mesh's own limit points)
+========= ======= =========== ==========================================================
+Parameter Type    Default     Meaning
+========= ======= =========== ==========================================================
+levels    integer 3           subdivision steps (0: the control mesh's own limit points)
 filename  string  (see below) the control mesh, an .obj or .ply file
 P         string  (see below) the control mesh inline: x y z of each vertex
 indices   string  (see below) with P: three vertex indices (from 0) per triangle
-========= ======= ========== ==========================================================
+========= ======= =========== ==========================================================
 
 and to_world, face_normals, flip_normals (mesh.py). Either filename or P and indices gives
 the mesh. A file's vertices are welded by position first (a file splits them where texture
 coordinates or normals differ; the subdivision needs the connectivity), and its uvs and
-normals are not used, as pbrt uses only P and indices.
+normals are not used, as pbrt uses only P and indices. Inline numbers are separated by
+spaces or commas.
 
 The rules are pbrt-v4's loopsubdiv.cpp (pbr.io.loop): Warren's β for even vertices, the
 3/8, 1/8 edge mask, boundaries kept as creases (subdivided as B-spline curves of their own
@@ -32,7 +33,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..io import MeshData, read_mesh
-from ..io.bezier import parse_numbers
+from ..io.files import parse_numbers
 from ..io.loop import loop_subdivide
 from ..registry import register
 from .mesh import Mesh

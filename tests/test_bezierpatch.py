@@ -108,8 +108,8 @@ def octant_hits(shape, scene, n=20000, seed=2):
 def test_sphere_octant_stays_within_its_bound(max_error):
     """Every hit is within the tessellation bound of the patch at the hit's (u, v) (the
     triangle point and S(u, v) differ by the linear interpolation error only), the patch is
-    within [1, (1 + 2.7253e-4)²] of the origin, and shading normals are within the bound's
-    angle of the exact patch normals and of the radial direction."""
+    within [1, (1 + 2.7253e-4)²] of the origin, and shading normals are the exact patch
+    normals at (u, v) (float32 rounding) and within 0.2° of the radial direction."""
     extra = {} if max_error is None else {"max_error": max_error}
     scene = load(octant()[None], **extra)
     shape = scene.shapes[0]
@@ -128,9 +128,40 @@ def test_sphere_octant_stays_within_its_bound(max_error):
     off_exact = angle(n, exact).max()
     print(f"n = {shape.resolution}: |p - S(u, v)| <= {gap.max():.3g} (bound {bound:.3g}), "
           f"normals within {off_exact:.3g} deg of the exact ones")
-    assert off_exact < (0.05 if max_error is None else 0.001)
+    assert off_exact < 0.001                 # exact at (u, v), to float32 rounding
     assert angle(n, p / r[:, None]).max() < 0.2
     assert shape.surface_area() == pytest.approx(np.pi / 2, rel=2e-3)   # 1/8 of 4π
+
+
+def test_hit_derivatives_are_the_patch_derivatives():
+    """At a hit, ∂p/∂u and ∂p/∂v are S_u and S_v at the hit's (u, v), also through to_world
+    (whose linear part maps them); the geometric normal is the triangle's, within a few
+    degrees of the exact one at the default bound."""
+    m = Transform.translate([0.5, -0.2, 1.0]) @ Transform.rotate(np.array([0.0, 1.0, 0.0]), 30) @ Transform.scale(2.0)
+    scene = load(octant()[None], to_world=m)
+    rng = np.random.default_rng(6)
+    n = 4000
+    w = np.abs(rng.normal(size=(n, 3)))
+    w /= np.linalg.norm(w, axis=1, keepdims=True)
+    target = m.apply_point(0.9 * w)
+    o = m.apply_point(3 * w)
+    d = (target - o) / np.linalg.norm(target - o, axis=1, keepdims=True)
+    si = trace(scene, o, d)
+    hit = np.isfinite(np.array(si.t))
+    assert hit.mean() > 0.9
+    uv = arr(si.uv)[hit]
+    _, s_u, s_v = bezier.evaluate(octant(), uv[:, 0], uv[:, 1])
+    a = np.asarray(m.matrix)[:3, :3]
+    # float32 control points of magnitude ~3 and float32 uv: ~10⁻⁶ of |S_u| per term; S_u
+    # vanishes at the pole (v = 1), where only its direction is compared
+    for got, want in ((arr(si.dp_du)[hit], s_u @ a.T), (arr(si.dp_dv)[hit], s_v @ a.T)):
+        scale = np.linalg.norm(want, axis=1, keepdims=True)
+        ok = scale[:, 0] > 1e-3
+        assert ok.mean() > 0.99
+        np.testing.assert_allclose((got / scale)[ok], (want / scale)[ok], atol=1e-5)
+    exact = np.cross(s_u @ a.T, s_v @ a.T)
+    exact /= np.linalg.norm(exact, axis=1, keepdims=True)
+    assert angle(arr(si.n)[hit], exact).max() < 3
 
 
 def test_octant_error_bound_is_the_measured_one():

@@ -320,3 +320,26 @@ def test_unreachable_bound_warns_and_caps_the_grid():
     assert shape.resolution == bezier.MAX_RESOLUTION
     assert len(shape.faces) == 2 * 512 ** 2
     assert shape.max_error == pytest.approx(bezier.error_bound(octant()[None], 512))
+
+
+def test_xml_point_children_and_instancing(tmp_path):
+    """A patch given as <point name="p0" .../> .. p15 in a scene file, inside a shapegroup and
+    seen through two instances: hits on each copy carry that copy's exact normals."""
+    points = "\n".join(f'<point name="p{k}" x="{p[0]!r}" y="{p[1]!r}" z="{p[2]!r}"/>'
+                       for k, p in enumerate(octant().reshape(16, 3).tolist()))
+    xml = f"""<scene version="3.0.0">
+        <shape type="shapegroup" id="g"><shape type="bezierpatch">{points}</shape></shape>
+        <shape type="instance"><ref id="g"/></shape>
+        <shape type="instance"><ref id="g"/><transform name="to_world"><translate x="5"/></transform></shape>
+    </scene>"""
+    path = tmp_path / "patch.xml"
+    path.write_text(xml)
+    scene = pbr.load_file(str(path))
+    w = np.array([[1.0, 2.0, 2.0]]) / 3
+    o = np.vstack([3 * w, 3 * w + [5, 0, 0]])
+    si = trace(scene, o, np.vstack([-w, -w]))
+    (patch,) = scene.instanced
+    bound = patch.max_error
+    # |t - 2|: the patch within 5.5e-4 of r = 1, the triangles within the bound of the patch
+    np.testing.assert_allclose(np.array(si.t), 2.0, atol=bound + 5.5e-4)
+    np.testing.assert_allclose(arr(si.sh_frame.n), np.vstack([w, w]), atol=3.5e-3)   # 0.2°, as above

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import drjit as dr
 
 from .. import jit as jt
+from ..kinds import Batchable
 
 
 class BSDFFlags(enum.IntFlag):
@@ -70,7 +71,7 @@ def empty_sample(n=1) -> BSDFSample:
                       dr.zeros(jt.UInt32, n), dr.zeros(jt.UInt32, n))
 
 
-class BSDF:
+class BSDF(Batchable):
     #: Union of the lobes' flags (a Python int; per-lane flags come from the scene's table).
     flags: int = 0
     id: str | None = None

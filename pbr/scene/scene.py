@@ -2,8 +2,10 @@
 
 Shapes are packed by kind into ShapeGroups (pbr/shapes/base.py), which the accelerator
 builds over and which turn a hit into surface data; per-shape tables (BSDF, emitter,
-flip_normals) live in Dr.Jit arrays so that a kernel dispatches BSDFs and emitters by
-index (``dr.switch``).
+flip_normals) live in Dr.Jit arrays. BSDFs are grouped into plugin kinds (pbr.kinds): a
+kernel dispatches them by kind (``dr.switch`` over one target per code path), and the
+instance's parameters are gathered by its index within the kind; emitters are dispatched by
+index.
 """
 from __future__ import annotations
 
@@ -16,6 +18,7 @@ from .. import jit as jt
 from ..bsdfs.base import BSDFContext
 from ..distribution import DiscreteDistribution
 from ..frame import Frame
+from ..kinds import group_by_kind
 from ..interaction import INVALID, SurfaceInteraction, zero_direction_sample
 from ..registry import register
 from ..shapes.attributes import MeshAttributes
@@ -29,12 +32,6 @@ def dispatch(index, targets, *args):
     if len(targets) == 1:
         return targets[0](*args)
     return dr.switch(index, targets, *args)
-
-
-def _bound(method, ctx):
-    def call(*args):
-        return method(ctx, *args)
-    return call
 
 
 @register("scene", "scene")
@@ -97,6 +94,8 @@ class Scene:
         # A scene without shapes (only an environment) still needs a dispatch target; no lane reaches it.
         self.bsdfs = bsdfs or [self._default_diffuse(black=False)]
         self._bsdf_flags = jt.uints([b.flags for b in self.bsdfs])
+        self.bsdf_kinds, kind, local = group_by_kind(self.bsdfs)
+        self._bsdf_kind, self._bsdf_local = jt.uints(kind), jt.uints(local)
 
     def _default_diffuse(self, black: bool):
         """Mitsuba's default BSDF: diffuse 0.5, or black diffuse on emitters."""
@@ -197,25 +196,31 @@ class Scene:
         valid = si.is_valid()
         return dr.select(valid, dr.gather(jt.UInt32, self._bsdf_flags, self.bsdf_index(si), valid), 0)
 
+    def _bsdf_call(self, si, method: str, *args, ctx=None):
+        """bsdf.method([ctx,] *args) of the BSDF at si, dispatched by kind."""
+        index = self.bsdf_index(si)
+        valid = si.is_valid()
+        kind = dr.gather(jt.UInt32, self._bsdf_kind, index, valid)
+        local = dr.gather(jt.UInt32, self._bsdf_local, index, valid)
+        bound = () if ctx is None else (ctx,)
+        return dispatch(kind, [k.method(method, *bound) for k in self.bsdf_kinds], local, *args)
+
     def bsdf_sample(self, si, sample1, sample2, active, ctx=BSDFContext()):
-        return dispatch(self.bsdf_index(si), [_bound(b.sample, ctx) for b in self.bsdfs],
-                        si, sample1, sample2, active & si.is_valid())
+        return self._bsdf_call(si, "sample", si, sample1, sample2, active & si.is_valid(), ctx=ctx)
 
     def bsdf_eval_pdf(self, si, wo, active, ctx=BSDFContext()):
-        return dispatch(self.bsdf_index(si), [_bound(b.eval_pdf, ctx) for b in self.bsdfs],
-                        si, wo, active & si.is_valid())
+        return self._bsdf_call(si, "eval_pdf", si, wo, active & si.is_valid(), ctx=ctx)
 
     def bsdf_albedo(self, si, active):
-        return dispatch(self.bsdf_index(si), [b.albedo for b in self.bsdfs], si, active & si.is_valid())
+        return self._bsdf_call(si, "albedo", si, active & si.is_valid())
 
     def bsdf_sh_normal(self, si, active):
-        return dispatch(self.bsdf_index(si), [b.sh_normal for b in self.bsdfs], si, active & si.is_valid())
+        return self._bsdf_call(si, "sh_normal", si, active & si.is_valid())
 
     def bsdf_eval_null_transmission(self, si, active):
         """Transmittance of the BSDF at si along the unchanged direction (its Null lobe:
         1 for null, 1 - opacity for mask, thindielectric's 1 - R'); 0 for the others."""
-        return dispatch(self.bsdf_index(si), [b.eval_null_transmission for b in self.bsdfs],
-                        si, active & si.is_valid())
+        return self._bsdf_call(si, "eval_null_transmission", si, active & si.is_valid())
 
     # ------------------------------------------------------------------ media
     def sensor_medium(self, sensor: int = 0):
@@ -278,4 +283,4 @@ class Scene:
     def __repr__(self):
         prims = ", ".join(f"{g.size} {g.name}" for g in self.groups)
         return (f"Scene({len(self.shapes)} shapes ({prims or 'no primitives'}), {len(self.emitters)} emitters, "
-                f"{len(self.bsdfs)} BSDFs, integrator={type(self.integrator).__name__})")
+                f"{len(self.bsdfs)} BSDFs in {len(self.bsdf_kinds)} kind(s), integrator={type(self.integrator).__name__})")

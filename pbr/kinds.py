@@ -1,0 +1,253 @@
+"""Plugin kinds: kernels dispatch by code path, never by instance.
+
+Instances of a plugin family (BSDFs, emitters) that run the same code are one *kind*, and a
+kernel traces each kind's methods once (``dr.switch`` over kinds, not objects). Two instances
+are of one kind when their plugin trees are structurally equal (``kind_key``): the same
+class, equal attributes, nested plugins of one kind; only the *leaf parameters* may differ.
+Those live in Dr.Jit arrays of the kind (``KindTable``), one entry per instance, and the
+traced method reads them through a proxy of the instance (``KindTable.bind``) whose
+parameters are gathered at the lane's index within the kind (a parameter with one value in
+all instances stays a literal):
+
+* every constant texture (a plain float, ``<rgb>``, ``<spectrum>``): its value and its mean;
+* the attributes a class names in ``kind_params``: Python numbers, (3,) numpy vectors, None
+  (the same in all instances), and 1-D Dr.Jit arrays of any length, which are concatenated
+  into one atlas array and read through an ``AtlasView`` (``gather`` adds the offset).
+
+A gathered parameter gives the same float32 operands as the literal, and so the same result,
+except where the JIT compiles an operation on a literal differently: x / a becomes x·(1/a)
+and rsqrt(a) is exact for a literal a, a last-bit difference from the gathered a.
+
+Attributes named in ``kind_ignore`` (names, places in host tables, what only the host reads)
+take no part. Any other attribute is compared by value (numbers, strings, tuples, numpy
+arrays) or, for other objects (bitmaps, Dr.Jit arrays, media), by identity: a bitmap texture
+keeps a code path of its own. Classes that derive from ``Batchable`` are compared
+structurally; all others by identity.
+"""
+from __future__ import annotations
+
+import copy
+import hashlib
+from dataclasses import dataclass
+from typing import ClassVar
+
+import drjit as dr
+import numpy as np
+
+from . import jit as jt
+from .textures.base import Texture
+from .textures.constant import ConstantTexture
+
+
+class Batchable:
+    """A plugin whose instances can share one code path (see the module docstring)."""
+    #: attributes that are leaf parameters, gathered per lane
+    kind_params: ClassVar[tuple[str, ...]] = ()
+    #: attributes that do not affect the traced code
+    kind_ignore: ClassVar[tuple[str, ...]] = ("id",)
+
+    def prepare_kind(self) -> None:
+        """Called before the instance's parameters are read into a kind's table."""
+
+
+@dataclass
+class AtlasView:
+    """One instance's part of a kind's atlas array: entries offset .. offset + n - 1."""
+    array: object
+    offset: object     # jt.UInt32 per lane
+
+
+def gather(dtype, source, index, active=True):
+    """dr.gather from a Dr.Jit array, or from an instance's part of an atlas."""
+    if isinstance(source, AtlasView):
+        return dr.gather(dtype, source.array, source.offset + index, active)
+    return dr.gather(dtype, source, index, active)
+
+
+def atlas_offset(source):
+    """(array, offset of the instance's part): offset 0 for a plain array."""
+    if isinstance(source, AtlasView):
+        return source.array, source.offset
+    return source, 0
+
+
+class GatheredTexture(Texture):
+    """A constant texture of a kind, its value gathered per lane."""
+    is_constant = True
+
+    def __init__(self, value, mean):
+        self._value, self._mean = value, mean
+
+    def eval(self, si=None, active=True):
+        return jt.Spectrum(self._value)
+
+    def eval_1(self, si=None, active=True):
+        return jt.Float(self._mean)
+
+
+def _is_plain_constant(v) -> bool:
+    return (isinstance(v, ConstantTexture) and type(v).eval is ConstantTexture.eval
+            and type(v).eval_1 is ConstantTexture.eval_1)
+
+
+def _attributes(obj: Batchable):
+    return {k: v for k, v in sorted(vars(obj).items()) if k not in obj.kind_ignore}
+
+
+def kind_key(obj) -> object:
+    """A hashable value, equal for two plugin trees exactly when they run the same code."""
+    if _is_plain_constant(obj):
+        return ("constant",)
+    if isinstance(obj, Batchable):
+        obj.prepare_kind()
+        attrs = _attributes(obj)
+        return (type(obj),) + tuple(
+            (k, _param_key(v) if k in obj.kind_params else kind_key(v)) for k, v in attrs.items())
+    if isinstance(obj, (list, tuple)):
+        return (type(obj),) + tuple(kind_key(v) for v in obj)
+    if isinstance(obj, dict):
+        return (dict,) + tuple((k, kind_key(v)) for k, v in obj.items())
+    if obj is None or isinstance(obj, (bool, int, float, str, bytes)):
+        return (type(obj), obj)
+    if isinstance(obj, np.ndarray):
+        return (np.ndarray, obj.shape, obj.dtype.str, hashlib.blake2b(obj.tobytes()).digest())
+    if isinstance(obj, np.generic):
+        return (type(obj), obj.item())
+    return ("identity", id(obj))
+
+
+def _param_key(v) -> object:
+    """The structural part of a parameter: its type and shape, not its value."""
+    if v is None:
+        return None
+    if isinstance(v, np.ndarray):
+        return (np.ndarray, v.shape)
+    if isinstance(v, bool):
+        return (bool, v)        # a flag decides code: never gathered
+    if isinstance(v, (int, float)):
+        return type(v)
+    if dr.is_array_v(v):
+        return ("atlas", type(v))
+    raise TypeError(f"kind parameter of unsupported type {type(v).__name__}")
+
+
+class KindTable:
+    """The instances of one kind, their parameters stacked into Dr.Jit arrays."""
+
+    def __init__(self, instances: list):
+        self.instances = instances
+        self.prototype = instances[0]
+        self._binder = _binder(instances) if len(instances) > 1 else None
+
+    def bind(self, local):
+        """The instance seen by the lanes whose index within the kind is ``local``."""
+        if self._binder is None:
+            return self.prototype
+        return self._binder(local)
+
+    def method(self, name: str, *bound):
+        """A dispatch target: (local, *args) -> bind(local).name(*bound, *args)."""
+        def call(local, *args):
+            return getattr(self.bind(local), name)(*bound, *args)
+        return call
+
+    def apply(self, fn):
+        """A dispatch target: (local, *args) -> fn(bind(local), *args)."""
+        def call(local, *args):
+            return fn(self.bind(local), *args)
+        return call
+
+
+def _binder(objs: list):
+    """local -> the value of objs as the lanes of index local see it; None where all are one."""
+    first = objs[0]
+    if _is_plain_constant(first):
+        if all(np.array_equal(o.value, first.value) for o in objs):
+            return None          # the same in every instance: stays a literal
+        value = jt.vec3(np.stack([o.value for o in objs]))
+        mean = jt.floats([np.float32(o.value.mean()) for o in objs])
+        dr.make_opaque(value, mean)
+        return lambda local: GatheredTexture(dr.gather(jt.Array3f, value, local),
+                                             dr.gather(jt.Float, mean, local))
+    if isinstance(first, Batchable):
+        return _plugin_binder(objs)
+    if isinstance(first, (list, tuple)):
+        parts = [_binder([o[i] for o in objs]) for i in range(len(first))]
+        if all(p is None for p in parts):
+            return None
+        return lambda local: type(first)(v if p is None else p(local) for v, p in zip(first, parts))
+    if isinstance(first, dict):
+        parts = {k: _binder([o[k] for o in objs]) for k in first}
+        if all(p is None for p in parts.values()):
+            return None
+        return lambda local: {k: v if parts[k] is None else parts[k](local) for k, v in first.items()}
+    return None
+
+
+def _plugin_binder(objs: list):
+    first = objs[0]
+    parts = {}
+    for name in _attributes(first):
+        values = [getattr(o, name) for o in objs]
+        part = _param_binder(values) if name in first.kind_params else _binder(values)
+        if part is not None:
+            parts[name] = part
+    if not parts:
+        return None
+
+    def bind(local):
+        proxy = copy.copy(first)
+        for name, part in parts.items():
+            setattr(proxy, name, part(local))
+        return proxy
+    return bind
+
+
+def _param_binder(values: list):
+    first = values[0]
+    if first is None or isinstance(first, bool):
+        return None
+    if not dr.is_array_v(first) and all(np.array_equal(v, first) for v in values):
+        return None              # the same in every instance: stays a literal
+    if isinstance(first, (int, float)):
+        column = (jt.floats if isinstance(first, float) else jt.uints)(values)
+        dr.make_opaque(column)
+        dtype = type(column)
+        return lambda local: dr.gather(dtype, column, local)
+    if isinstance(first, np.ndarray):
+        if first.shape != (3,):
+            raise TypeError(f"kind parameter of shape {first.shape}: only (3,) vectors are gathered")
+        column = jt.vec3(np.stack(values))
+        dr.make_opaque(column)
+        return lambda local: dr.gather(jt.Array3f, column, local)
+    return _atlas_binder(values)
+
+
+def _atlas_binder(arrays: list):
+    """Dr.Jit arrays of any lengths, concatenated; each instance's part found by its offset."""
+    dtype = type(arrays[0])
+    sizes = [dr.width(a) for a in arrays]
+    offsets = jt.uints(np.concatenate([[0], np.cumsum(sizes[:-1])]).astype(np.uint32))
+    if dr.size_v(dtype) > 0:
+        parts = [np.asarray(a.numpy()).reshape(dr.size_v(dtype), -1) for a in arrays]
+        stacked = np.concatenate(parts, axis=1)
+        atlas = dtype(*[type(arrays[0][0])(np.ascontiguousarray(c)) for c in stacked])
+    else:
+        atlas = dtype(np.concatenate([np.asarray(a.numpy()).reshape(-1) for a in arrays]))
+    dr.make_opaque(atlas, offsets)
+    return lambda local: AtlasView(atlas, dr.gather(jt.UInt32, offsets, local))
+
+
+def group_by_kind(objs: list) -> tuple[list[KindTable], list[int], list[int]]:
+    """(one table per kind in order of first appearance, kind of each obj, index within it)."""
+    number: dict = {}             # kind key -> kind number
+    members: list[list] = []
+    kind_of, local_of = [], []
+    for o in objs:
+        k = number.setdefault(kind_key(o), len(number))
+        if k == len(members):
+            members.append([])
+        kind_of.append(k)
+        local_of.append(len(members[k]))
+        members[k].append(o)
+    return [KindTable(m) for m in members], kind_of, local_of

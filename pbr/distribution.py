@@ -1,14 +1,22 @@
-"""Discrete distributions sampled inside kernels (emitter choice, triangle choice by area)."""
+"""Discrete distributions sampled inside kernels (emitter choice, triangle choice by area).
+
+A distribution is a plugin parameter of its owner (a mesh's triangle areas): in a kind's
+proxy (pbr.kinds) its pmf and CDF are parts of atlases, found at a per-lane offset, and its
+last index is gathered per lane; the number of search steps is the kind's.
+"""
 from __future__ import annotations
 
 import drjit as dr
 import numpy as np
 
 from . import jit as jt
+from .kinds import Batchable, atlas_offset, gather
 
 
-class DiscreteDistribution:
+class DiscreteDistribution(Batchable):
     """P(i) = w_i / Σw, sampled by binary search over the CDF with sample reuse."""
+    kind_params = ("_pmf", "_cdf", "_last")
+    kind_ignore = ("size", "sum", "normalization", "pmf_host", "cdf_host")
 
     def __init__(self, weights, what: str = "distribution"):
         w = np.asarray(weights, dtype=np.float64).reshape(-1)
@@ -28,22 +36,32 @@ class DiscreteDistribution:
         self.cdf_host = cdf
         self._pmf = jt.Float(self.pmf_host.astype(np.float32))
         self._cdf = jt.Float(cdf.astype(np.float32))
+        self._last = self.size - 1
+        self._steps = self._last.bit_length()     # dr.binary_search's floor(log2(last)) + 1
 
     def sample_reuse(self, x, active=True):
         """-> (index, x re-scaled to [0,1) within the chosen cell, pmf of the index)."""
-        if self.size == 1:
+        if self._steps == 0:
             n = dr.width(x)
             return dr.zeros(jt.UInt32, n), jt.Float(x), dr.full(jt.Float, 1.0, n)
-        cdf = self._cdf
+        cdf, offset = atlas_offset(self._cdf)
+        pmf_all, _ = atlas_offset(self._pmf)       # pmf and CDF atlases have equal offsets
         x = jt.Float(x)
-        idx = dr.binary_search(0, self.size - 1, lambda i: dr.gather(jt.Float, cdf, i, active) <= x)
-        idx = jt.UInt32(idx)
-        lo = dr.select(idx > 0, dr.gather(jt.Float, cdf, idx - 1, active & (idx > 0)), 0.0)
-        pmf = dr.gather(jt.Float, self._pmf, idx, active)
+        # dr.binary_search over [offset, offset + last]: the first index whose CDF exceeds x
+        start, end = offset, offset + self._last
+        for _ in range(self._steps):
+            middle = (start + end) >> 1
+            cond = dr.gather(jt.Float, cdf, middle, active) <= x
+            start = dr.select(cond, dr.minimum(middle + 1, end), start)
+            end = dr.select(cond, end, middle)
+        idx = jt.UInt32(start)
+        inside = idx > offset
+        lo = dr.select(inside, dr.gather(jt.Float, cdf, idx - 1, active & inside), 0.0)
+        pmf = dr.gather(jt.Float, pmf_all, idx, active)
         x_re = dr.clip((x - lo) / dr.select(pmf > 0, pmf, 1.0), 0.0, dr.one_minus_epsilon(jt.Float))
-        return idx, x_re, pmf
+        return (idx if isinstance(offset, int) else idx - offset), x_re, pmf
 
     def pmf(self, idx, active=True):
-        if self.size == 1:
+        if self._steps == 0:
             return dr.full(jt.Float, 1.0, dr.width(idx))
-        return dr.gather(jt.Float, self._pmf, idx, active)
+        return gather(jt.Float, self._pmf, idx, active)

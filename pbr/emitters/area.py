@@ -77,7 +77,7 @@ class AreaEmitter(Emitter):
         ds = self.shape.sample_direction(it, sample, active)
         ok = active & (dr.dot(ds.d, ds.n) < 0) & (ds.pdf != 0)
         ds.pdf = dr.select(ok, ds.pdf, 0.0)
-        ds.emitter = dr.full(jt.UInt32, self.index, dr.width(ds.pdf))
+        ds.emitter = self.index_lanes(dr.width(ds.pdf))
         weight = dr.select(ok, self.radiance.eval(None, ok) / dr.select(ok, ds.pdf, 1.0), 0.0)
         return ds, jt.Spectrum(weight)
 

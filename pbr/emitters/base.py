@@ -6,6 +6,7 @@ import enum
 import drjit as dr
 
 from .. import jit as jt
+from ..kinds import Batchable
 
 
 class EmitterFlags(enum.IntFlag):
@@ -18,7 +19,10 @@ class EmitterFlags(enum.IntFlag):
     Delta = DeltaPosition | DeltaDirection
 
 
-class Emitter:
+class Emitter(Batchable):
+    #: the index differs per instance; the rest of what the host alone reads takes no part
+    kind_params = ("index",)
+    kind_ignore = ("id", "sampling_weight", "_location", "location", "_emission")
     flags: int = 0
     is_area: bool = False        # attached to a shape (set_shape is called)
     sampling_weight: float = 1.0
@@ -37,6 +41,10 @@ class Emitter:
 
     def is_environment(self) -> bool:
         return bool(self.flags & EmitterFlags.Infinite) and not bool(self.flags & EmitterFlags.Delta)
+
+    def index_lanes(self, n):
+        """The emitter's index in every lane (a per-lane gather in a kind's proxy)."""
+        return jt.UInt32(self.index) + dr.zeros(jt.UInt32, n)
 
     def set_scene(self, scene) -> None:
         """Called once the scene is built (bounds are known)."""

@@ -62,7 +62,7 @@ class ConstantEmitter(Emitter):
         dist = 2.0 * radius
         pdf = dr.full(jt.Float, 1.0 / (4.0 * math.pi), dr.width(d))
         ds = DirectionSample(dr.fma(d, dist, it.p), -d, d, dist, pdf, dr.zeros(jt.Bool, dr.width(d)),
-                             dr.full(jt.UInt32, self.index, dr.width(d)))
+                             self.index_lanes(dr.width(d)))
         return ds, jt.Spectrum(self.radiance.eval(None, active) * (4.0 * math.pi))
 
     def pdf_direction(self, it, ds, active=True):

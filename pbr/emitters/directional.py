@@ -89,7 +89,7 @@ class DirectionalLight(DeltaEmitter):
         # Reference points outside the scene (the sensor) need the larger distance.
         dist = 2.0 * dr.maximum(radius, dr.norm(it.p - broadcast(center, n)))
         ds = DirectionSample(dr.fma(d, -dist, it.p), d, -d, dist, dr.full(jt.Float, 1.0, n),
-                             dr.full(jt.Bool, True, n), dr.full(jt.UInt32, self.index, n))
+                             dr.full(jt.Bool, True, n), self.index_lanes(n))
         weight = jt.Spectrum(*(float(c) for c in self.irradiance))
         return ds, jt.Spectrum(dr.select(active, weight, 0.0))
 

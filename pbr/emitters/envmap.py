@@ -198,7 +198,7 @@ class EnvironmentMap(Emitter):
         pdf = dr.select(active, pdf_uv * inv_sin_theta * INV_2PI2, 0.0)
         n = dr.width(pdf)
         ds = DirectionSample(dr.fma(d, dist, it.p), -d, d, dist, pdf, dr.zeros(jt.Bool, n),
-                             dr.full(jt.UInt32, self.index, n))
+                             self.index_lanes(n))
         weight = self.lookup(uv, active, self.scale) / dr.select(active, pdf, 1.0)
         return ds, jt.Spectrum(dr.select(active, weight, 0.0))
 

@@ -70,7 +70,7 @@ class PointLight(DeltaEmitter):
         inv_dist = dr.rsqrt(dist2)
         ds = DirectionSample(p, dr.zeros(jt.Array3f, n), d * inv_dist, dr.sqrt(dist2),
                              dr.full(jt.Float, 1.0, n), dr.full(jt.Bool, True, n),
-                             dr.full(jt.UInt32, self.index, n))
+                             self.index_lanes(n))
         weight = jt.Spectrum(*(float(c) for c in self.intensity)) * dr.square(inv_dist)
         # a reference point at the light itself: no direction (Mitsuba: weight inf, d NaN)
         return ds, jt.Spectrum(dr.select(active & (dist2 > 0), weight, 0.0))

@@ -102,7 +102,7 @@ class Projector(DeltaEmitter):
         d = d * dr.rcp(dist)
         axis = broadcast(self.axis, n)
         ds = DirectionSample(p, axis, d, dist, dr.select(lit, 1.0, 0.0), dr.full(jt.Bool, True, n),
-                             dr.full(jt.UInt32, self.index, n))
+                             self.index_lanes(n))
         # z² cos θ = dist² cos³ θ: irradiance π s E on the plane z = 1
         weight = spec * (math.pi * self.scale / (dr.square(local.z) * -dr.dot(axis, d)))
         return ds, jt.Spectrum(dr.select(lit, weight, 0.0))

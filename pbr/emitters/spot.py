@@ -123,7 +123,7 @@ class SpotLight(DeltaEmitter):
         inv_dist = dr.rcp(dist)
         d = d * inv_dist
         ds = DirectionSample(p, dr.zeros(jt.Array3f, n), d, dist, dr.full(jt.Float, 1.0, n),
-                             dr.full(jt.Bool, True, n), dr.full(jt.UInt32, self.index, n))
+                             dr.full(jt.Bool, True, n), self.index_lanes(n))
         local_d = apply(self.to_local, -d)
         falloff = self.falloff(local_d)
         lit = active & (falloff > 0)

@@ -278,7 +278,7 @@ class SunskyEmitter(Emitter):
         pdf = dr.lerp(sun_pdf, sky_pdf, w)
         n = dr.width(pdf)
         ds = DirectionSample(dr.fma(d, dist, it.p), -d, d, dist, pdf, dr.zeros(jt.Bool, n),
-                             dr.full(jt.UInt32, self.index, n))
+                             self.index_lanes(n))
         weight = self._radiance(local, hit_sun, active) / pdf
         weight = dr.select(dr.isfinite(weight), weight, 0.0)
         return ds, jt.Spectrum(weight)

@@ -41,7 +41,6 @@ from ..emitters.base import Emitter, EmitterFlags
 from ..errors import SceneError
 from ..interaction import Interaction, SurfaceInteraction
 from ..registry import register
-from ..scene.scene import dispatch
 from ..sensors.base import Sensor
 from .base import Integrator, next_1d, next_2d
 from .path import depth_limit
@@ -105,8 +104,8 @@ class ParticleTracer(Integrator):
         # The first segment: an emitter chosen by its weight, a ray from it
         idx, x_re, pmf = scene.emitter_distr.sample_reuse(next_1d(rng))
         sample2, sample3 = next_2d(rng), next_2d(rng)
-        ray, beta = dispatch(idx, [e.sample_ray for e in scene.emitters], x_re, sample2, sample3,
-                             dr.full(jt.Bool, True, n))
+        ray, beta = scene.emitter_dispatch(idx, lambda e, *a: e.sample_ray(*a), x_re, sample2, sample3,
+                                           dr.full(jt.Bool, True, n))
         beta = beta / pmf
         active = dr.max(beta) != 0
         si = scene.ray_intersect(ray, active)
@@ -162,8 +161,8 @@ class ParticleTracer(Integrator):
         """Emitters seen directly: a point on one (chosen by weight), connected to the sensor."""
         idx, _, pmf = scene.emitter_distr.sample_reuse(next_1d(rng))
         origin = jt.Array3f(*(dr.full(jt.Float, float(c), n) for c in sensor.to_world_matrix[:3, 3]))
-        p, normal, weight, surface = dispatch(
-            idx, [_point_seen(e) for e in scene.emitters], origin, next_2d(rng), dr.full(jt.Bool, True, n))
+        p, normal, weight, surface = scene.emitter_dispatch(
+            idx, _point_seen, origin, next_2d(rng), dr.full(jt.Bool, True, n))
         it = Interaction(p, normal)
         sds, importance = sensor.sample_direction(it, next_2d(rng))
         active = (sds.pdf > 0) & dr.any(weight != 0)
@@ -176,22 +175,18 @@ class ParticleTracer(Integrator):
         film.splat(sds.uv, [value.x, value.y, value.z], active)
 
 
-def _point_seen(emitter):
-    """emitter -> f(sensor origin, sample, active) = (p, n, Le/pdf of p by area, on a surface?):
-    by area on a shape; by direction from the sensor for an environment (weight Le·d²/pdf,
-    its solid-angle density turned into area at the point ds.p, d away); 0 for delta emitters."""
-    delta = bool(emitter.flags & EmitterFlags.Delta)
-    infinite = bool(emitter.flags & EmitterFlags.Infinite)
-
-    def sample(origin, sample, active):
-        n = dr.width(origin)
-        if delta:
-            z = dr.zeros(jt.Array3f, n)
-            return z, jt.Array3f(z), dr.zeros(jt.Spectrum, n), dr.zeros(jt.Bool, n)
-        if infinite:
-            ds, w = emitter.sample_direction(Interaction(origin, dr.zeros(jt.Array3f, n)), sample, active)
-            w = dr.select(ds.pdf > 0, w * dr.square(ds.dist), 0.0)
-            return ds.p, ds.n, jt.Spectrum(w), dr.zeros(jt.Bool, n)
-        ps, pos_w = emitter.sample_position(sample, active)
-        return ps.p, ps.n, jt.Spectrum(emitter.radiance.eval(None, active) * pos_w), dr.full(jt.Bool, True, n)
-    return sample
+def _point_seen(emitter, origin, sample, active):
+    """(p, n, Le/pdf of p by area, on a surface?) of a point on the emitter for the sensor at
+    origin: by area on a shape; by direction from the sensor for an environment (weight
+    Le·d²/pdf, its solid-angle density turned into area at the point ds.p, d away); 0 for
+    delta emitters."""
+    n = dr.width(origin)
+    if emitter.flags & EmitterFlags.Delta:
+        z = dr.zeros(jt.Array3f, n)
+        return z, jt.Array3f(z), dr.zeros(jt.Spectrum, n), dr.zeros(jt.Bool, n)
+    if emitter.flags & EmitterFlags.Infinite:
+        ds, w = emitter.sample_direction(Interaction(origin, dr.zeros(jt.Array3f, n)), sample, active)
+        w = dr.select(ds.pdf > 0, w * dr.square(ds.dist), 0.0)
+        return ds.p, ds.n, jt.Spectrum(w), dr.zeros(jt.Bool, n)
+    ps, pos_w = emitter.sample_position(sample, active)
+    return ps.p, ps.n, jt.Spectrum(emitter.radiance.eval(None, active) * pos_w), dr.full(jt.Bool, True, n)

@@ -2,10 +2,9 @@
 
 Shapes are packed by kind into ShapeGroups (pbr/shapes/base.py), which the accelerator
 builds over and which turn a hit into surface data; per-shape tables (BSDF, emitter,
-flip_normals) live in Dr.Jit arrays. BSDFs are grouped into plugin kinds (pbr.kinds): a
-kernel dispatches them by kind (``dr.switch`` over one target per code path), and the
-instance's parameters are gathered by its index within the kind; emitters are dispatched by
-index.
+flip_normals) live in Dr.Jit arrays. BSDFs and emitters are grouped into plugin kinds
+(pbr.kinds): a kernel dispatches by kind (``dr.switch`` over one target per code path),
+and the instance's parameters are gathered by its index within the kind.
 """
 from __future__ import annotations
 
@@ -78,6 +77,8 @@ class Scene:
                                                       f"{self.location}: emitter sampling weights")
         for e in self.emitters:
             e.set_scene(self)
+        self.emitter_kinds, kind, local = group_by_kind(self.emitters)   # after set_scene: radiance known
+        self._emitter_kind, self._emitter_local = jt.uints(kind or [0]), jt.uints(local or [0])
         for sensor in self.sensors:            # e.g. distant sensors aim by the scene's bounds
             if hasattr(sensor, "set_scene"):
                 sensor.set_scene(self)
@@ -248,12 +249,19 @@ class Scene:
         on_shape = dr.gather(jt.UInt32, self._shape_emitter, si.shape, valid)
         return dr.select(valid, on_shape, env)
 
+    def emitter_dispatch(self, index, fn, *args):
+        """fn(emitter, *args) with the emitter of ``index`` (valid in every lane), dispatched by kind."""
+        kind = dr.gather(jt.UInt32, self._emitter_kind, index)
+        local = dr.gather(jt.UInt32, self._emitter_local, index)
+        return dispatch(kind, [k.apply(fn) for k in self.emitter_kinds], local, *args)
+
     def eval_emitter(self, index, si, active):
         """Radiance from emitter ``index`` at si (0 where index is INVALID)."""
         if not self.emitters:
             return dr.zeros(jt.Spectrum, dr.width(si.t))
         ok = active & (index != INVALID)
-        return dr.select(ok, dispatch(dr.select(ok, index, 0), [e.eval for e in self.emitters], si, ok), 0.0)
+        L = self.emitter_dispatch(dr.select(ok, index, 0), lambda e, *a: e.eval(*a), si, ok)
+        return dr.select(ok, L, 0.0)
 
     def sample_emitter_direction(self, it, sample, active, test_visibility=True):
         """-> (DirectionSample, radiance/pdf); the pdf includes the choice of emitter."""
@@ -261,8 +269,8 @@ class Scene:
         if not self.emitters:
             return zero_direction_sample(n), dr.zeros(jt.Spectrum, n)
         idx, x_re, pmf = self.emitter_distr.sample_reuse(sample.x, active)
-        ds, w = dispatch(idx, [e.sample_direction for e in self.emitters], it,
-                         jt.Array2f(x_re, sample.y), active)
+        ds, w = self.emitter_dispatch(idx, lambda e, *a: e.sample_direction(*a), it,
+                                      jt.Array2f(x_re, sample.y), active)
         ds.pdf = ds.pdf * pmf
         w = w / pmf
         ok = active & (ds.pdf != 0)
@@ -277,7 +285,7 @@ class Scene:
             return dr.zeros(jt.Float, dr.width(ds.pdf))
         ok = active & (ds.emitter != INVALID)
         idx = dr.select(ok, ds.emitter, 0)
-        pdf = dispatch(idx, [e.pdf_direction for e in self.emitters], it, ds, ok)
+        pdf = self.emitter_dispatch(idx, lambda e, *a: e.pdf_direction(*a), it, ds, ok)
         return dr.select(ok, pdf * self.emitter_distr.pmf(idx, ok), 0.0)
 
     def __repr__(self):

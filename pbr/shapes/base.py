@@ -27,6 +27,7 @@ import numpy as np
 
 from .. import jit as jt
 from ..interaction import DirectionSample
+from ..kinds import Batchable
 
 
 @dataclass
@@ -118,9 +119,12 @@ def outward(lo, hi):
     return lo32, hi32
 
 
-class Shape:
+class Shape(Batchable):
     """One shape of the scene. Subclasses set ``kind``, ``group`` (their ShapeGroup class)
     and implement bounds, area and sampling."""
+    #: what sampling (an area light's) does not read: its kind is that of its sampling code
+    kind_ignore = ("id", "bsdf", "emitter", "sensor", "interior_medium", "exterior_medium", "index",
+                   "bsdf_index", "triangle_offset", "vertex_offset", "name", "location", "_location")
     kind: str = ""
     group: ClassVar[type] = ShapeGroup
     bsdf = None

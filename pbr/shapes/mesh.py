@@ -21,7 +21,7 @@ import drjit as dr
 import numpy as np
 
 from .. import jit as jt
-from .. import warp
+from .. import kinds, warp
 from ..distribution import DiscreteDistribution
 from ..frame import coordinate_system
 from ..io import angle_weighted_normals
@@ -60,10 +60,10 @@ def face_normal(e1, e2):
 
 
 def _interpolate(values, i0, i1, i2, b0, b1, b2, active):
-    """b0 values[i0] + b1 values[i1] + b2 values[i2] of a per-vertex jt array."""
-    T = type(values)
-    return (dr.gather(T, values, i0, active) * b0 + dr.gather(T, values, i1, active) * b1
-            + dr.gather(T, values, i2, active) * b2)
+    """b0 values[i0] + b1 values[i1] + b2 values[i2] of a per-vertex jt array (or atlas part)."""
+    T = type(kinds.atlas_offset(values)[0])
+    return (kinds.gather(T, values, i0, active) * b0 + kinds.gather(T, values, i1, active) * b1
+            + kinds.gather(T, values, i2, active) * b2)
 
 
 class MeshGroup(ShapeGroup):
@@ -208,6 +208,11 @@ class Mesh(Shape):
     """World-space triangle mesh. Subclasses provide the MeshData; the scene intersects the triangles."""
     kind = "mesh"
     group = MeshGroup
+    # Area sampling reads the device arrays and 1/A: meshes of one kind (area lights) keep
+    # theirs in atlases; the host arrays take no part.
+    kind_params = ("inv_area", "_jt_pos", "_jt_faces", "_jt_n", "_jt_uv")
+    kind_ignore = Shape.kind_ignore + ("positions", "faces", "normals", "uvs", "attributes",
+                                       "_tri_area", "area")
 
     def _init_mesh(self, props, data, allow_face_normals=True):
         self._read_common(props)
@@ -239,11 +244,12 @@ class Mesh(Shape):
         p = self.positions.astype(np.float64)
         f = self.faces
         if len(f) == 0:
-            self.area = 0.0
+            self.area = self.inv_area = 0.0
             return
         cross = np.cross(p[f[:, 1]] - p[f[:, 0]], p[f[:, 2]] - p[f[:, 0]])
         tri_area = 0.5 * np.linalg.norm(cross, axis=1)
         self.area = float(tri_area.sum())
+        self.inv_area = 1.0 / self.area if self.area > 0 else 0.0
         self._area_distr = None
         self._tri_area = tri_area
 
@@ -252,14 +258,22 @@ class Mesh(Shape):
         if getattr(self, "_jt_pos", None) is None:
             self._jt_pos = jt.Array3f(*[jt.Float(self.positions[:, k].copy()) for k in range(3)])
             self._jt_faces = jt.UInt32(self.faces.reshape(-1).astype(np.uint32))
+            self._jt_n = self._jt_uv = None
             if self.normals is not None:
                 self._jt_n = jt.Array3f(*[jt.Float(self.normals[:, k].copy()) for k in range(3)])
             if self.uvs is not None:
                 self._jt_uv = jt.Array2f(jt.Float(self.uvs[:, 0].copy()), jt.Float(self.uvs[:, 1].copy()))
             self._area_distr = DiscreteDistribution(self._tri_area, f"triangle areas of {self.name}")
 
+    def prepare_kind(self) -> None:
+        if len(self.faces):
+            self._device_arrays()
+
     def surface_area(self) -> float:
         return self.area
+
+    def pdf_position(self, active=True):
+        return jt.Float(self.inv_area)
 
     def bbox(self):
         return self.positions.min(0).astype(np.float64), self.positions.max(0).astype(np.float64)
@@ -268,29 +282,29 @@ class Mesh(Shape):
         """Triangle by area (reusing sample.y), then uniform on the triangle: p_A = 1/A."""
         self._device_arrays()
         face, sy, _ = self._area_distr.sample_reuse(sample.y, active)
-        i0 = dr.gather(jt.UInt32, self._jt_faces, face * 3 + 0, active)
-        i1 = dr.gather(jt.UInt32, self._jt_faces, face * 3 + 1, active)
-        i2 = dr.gather(jt.UInt32, self._jt_faces, face * 3 + 2, active)
-        p0 = dr.gather(jt.Array3f, self._jt_pos, i0, active)
-        p1 = dr.gather(jt.Array3f, self._jt_pos, i1, active)
-        p2 = dr.gather(jt.Array3f, self._jt_pos, i2, active)
+        i0 = kinds.gather(jt.UInt32, self._jt_faces, face * 3 + 0, active)
+        i1 = kinds.gather(jt.UInt32, self._jt_faces, face * 3 + 1, active)
+        i2 = kinds.gather(jt.UInt32, self._jt_faces, face * 3 + 2, active)
+        p0 = kinds.gather(jt.Array3f, self._jt_pos, i0, active)
+        p1 = kinds.gather(jt.Array3f, self._jt_pos, i1, active)
+        p2 = kinds.gather(jt.Array3f, self._jt_pos, i2, active)
         b = warp.square_to_uniform_triangle(jt.Array2f(sample.x, sy))
         e0, e1 = p1 - p0, p2 - p0
         p = dr.fma(e0, b.x, dr.fma(e1, b.y, p0))
         b0 = 1.0 - b.x - b.y
-        if self.uvs is not None:
-            uv = (dr.gather(jt.Array2f, self._jt_uv, i0, active) * b0
-                  + dr.gather(jt.Array2f, self._jt_uv, i1, active) * b.x
-                  + dr.gather(jt.Array2f, self._jt_uv, i2, active) * b.y)
+        if self._jt_uv is not None:
+            uv = (kinds.gather(jt.Array2f, self._jt_uv, i0, active) * b0
+                  + kinds.gather(jt.Array2f, self._jt_uv, i1, active) * b.x
+                  + kinds.gather(jt.Array2f, self._jt_uv, i2, active) * b.y)
         else:
             uv = jt.Array2f(b)
         n = face_normal(e0, e1)
-        if self.normals is not None:
+        if self._jt_n is not None:
             n_interp = _interpolate(self._jt_n, i0, i1, i2, b0, b.x, b.y, active)
             n = dr.select(dr.squared_norm(n_interp) > 0, unit(n_interp), n)   # zero normals: the face's
         if self.flip_normals:
             n = -n
-        return PositionSample(p, n, uv, dr.full(jt.Float, 1.0 / self.area, dr.width(p)))
+        return PositionSample(p, n, uv, jt.Float(self.inv_area) + dr.zeros(jt.Float, dr.width(p)))
 
 
 def _load_meshdata(props, reader):

@@ -124,6 +124,10 @@ class SphereGroup(ShapeGroup):
 class Sphere(Shape):
     kind = "sphere"
     group = SphereGroup
+    # Sampling reads these (and flip_normals): spheres of one kind (area lights) gather them;
+    # the rotation only gives the hit's uv.
+    kind_params = ("center", "radius", "area", "inv_area", "outside_r2")
+    kind_ignore = Shape.kind_ignore + ("rotation",)
 
     def __init__(self, props):
         self._read_common(props)
@@ -139,29 +143,37 @@ class Sphere(Shape):
         self.radius = float(radius * scales[0])
         self.rotation = m / scales[0]           # local frame, for uv
         self.area = 4.0 * math.pi * self.radius ** 2
+        self.inv_area = 1.0 / self.area
+        # beyond this squared distance from the centre a point is outside (cone sampling)
+        r_adj = self.radius * ((1.0 + RAY_EPSILON) if self.flip_normals else (1.0 - RAY_EPSILON))
+        self.outside_r2 = r_adj * r_adj
 
     def surface_area(self) -> float:
         return self.area
+
+    def pdf_position(self, active=True):
+        return jt.Float(self.inv_area)
 
     def bbox(self):
         return self.center - self.radius, self.center + self.radius
 
     def _c(self):
+        if dr.is_array_v(self.center):          # gathered, in a kind's proxy
+            return jt.Array3f(self.center)
         return jt.Array3f(*[float(x) for x in self.center])
 
     def sample_position(self, sample, active=True) -> PositionSample:
         d = warp.square_to_uniform_sphere(sample)
         n = -d if self.flip_normals else d
         return PositionSample(dr.fma(d, self.radius, self._c()), n, jt.Array2f(sample),
-                              dr.full(jt.Float, 1.0 / self.area, dr.width(d)))
+                              jt.Float(self.inv_area) + dr.zeros(jt.Float, dr.width(d)))
 
     def sample_direction(self, it, sample, active=True) -> DirectionSample:
         """Outside: uniform in the cone of half-angle θmax, sin θmax = r/|c − p|. Inside: by area."""
         c, r = self._c(), self.radius
         dc = c - it.p
         dc2 = dr.squared_norm(dc)
-        r_adj = r * ((1.0 + RAY_EPSILON) if self.flip_normals else (1.0 - RAY_EPSILON))
-        outside = dc2 > r_adj * r_adj
+        outside = dc2 > self.outside_r2
         inv_dc = dr.rsqrt(dc2)
         sin_max = r * inv_dc
         sin_max2 = dr.square(sin_max)
@@ -196,9 +208,8 @@ class Sphere(Shape):
         # it within RayEpsilon·r inside the surface, by a factor up to ~1e15 there)
         r = self.radius
         dc2 = dr.squared_norm(self._c() - it.p)
-        r_adj = r * ((1.0 + RAY_EPSILON) if self.flip_normals else (1.0 - RAY_EPSILON))
         sin_a = r * dr.rsqrt(dc2)
         cos_a = dr.safe_sqrt(1.0 - sin_a * sin_a)
-        return dr.select(dc2 > r_adj * r_adj,
+        return dr.select(dc2 > self.outside_r2,
                          warp.square_to_uniform_cone_pdf(jt.Array3f(0, 0, 1), cos_a),
                          dr.square(ds.dist) / (self.area * dr.abs(dr.dot(ds.d, ds.n))))

@@ -1,0 +1,192 @@
+"""Dispatch by plugin kind (pbr.kinds): the kernel grows with the number of code paths, not of
+objects, and an image is the same bit for bit as with one dispatch target per instance."""
+from __future__ import annotations
+
+import drjit as dr
+import numpy as np
+import pytest
+
+import pbr
+import pbr.scene.scene as scene_module
+from pbr import jit as jt
+from pbr.kinds import KindTable, kind_key
+from pbr.scene import Transform, load_dict
+
+
+def diffuse(r):
+    return {"type": "diffuse", "reflectance": {"type": "rgb", "value": [r, 0.5 * r, 1.0 - r]}}
+
+
+def material(i: int, n: int) -> dict:
+    """Four kinds of BSDF, their parameters different in every instance."""
+    t = (i + 0.5) / n
+    return [diffuse(t),
+            {"type": "twosided", "bsdf": diffuse(1.0 - t)},
+            {"type": "roughconductor", "alpha": 0.2, "specular_reflectance": t, "material": "Au"},
+            {"type": "blendbsdf", "weight": t, "a": diffuse(t), "b": {"type": "conductor"}}][i % 4]
+
+
+def grid_scene(n_objects: int, n_lights: int, mixed: bool = False) -> dict:
+    """n_objects small rectangles at z = 0 facing the camera, each with its own BSDF, under
+    n_lights small downward area lights, each with its own radiance and area (no parameter
+    the same in all instances, which would stay a literal). mixed: four kinds of BSDF
+    (``material``), and every other light a sphere."""
+    scene = {"type": "scene",
+             "integrator": {"type": "path", "max_depth": 3},
+             "sensor": {"type": "perspective", "fov": 40,
+                        "to_world": Transform.lookat([0, 0, 5], [0, 0, 0], [0, 1, 0]),
+                        "sampler": {"type": "independent", "sample_count": 2},
+                        "film": {"type": "hdrfilm", "width": 16, "height": 16, "pixel_format": "rgb"}}}
+    side = int(np.ceil(np.sqrt(n_objects)))
+    for i in range(n_objects):
+        x, y = -1.5 + 3.0 * (i % side + 0.5) / side, -1.5 + 3.0 * (i // side + 0.5) / side
+        scene[f"obj{i}"] = {"type": "rectangle",
+                            "to_world": Transform.translate([x, y, 0]) @ Transform.scale(0.6 / side),
+                            "bsdf": material(i, n_objects) if mixed else diffuse((i + 0.5) / n_objects)}
+    side = int(np.ceil(np.sqrt(n_lights)))
+    for i in range(n_lights):
+        x, y = -2.0 + 4.0 * (i % side + 0.5) / side, -2.0 + 4.0 * (i // side + 0.5) / side
+        t = (i + 0.5) / n_lights
+        radiance = {"type": "area", "radiance": {"type": "rgb", "value": [10 * t, 5.0, 10 * (1 - t)]}}
+        if mixed and i % 2:
+            scene[f"light{i}"] = {"type": "sphere", "center": [x, y, 2], "radius": (0.2 + 0.05 * t) / side,
+                                  "emitter": radiance}
+        else:
+            scene[f"light{i}"] = {"type": "rectangle",
+                                  "to_world": (Transform.translate([x, y, 2]) @ Transform.rotate([1, 0, 0], 180)
+                                               @ Transform.scale((0.4 + 0.1 * t) / side)),
+                                  "emitter": radiance}
+    return scene
+
+
+SEARCH_STEP_OPS = 10      # one step of a binary search: shift, add, gather, compare, min, selects
+
+
+def largest_kernel(scene) -> tuple[int, np.ndarray]:
+    """Operation count of the largest kernel of a render, and the image."""
+    dr.set_flag(dr.JitFlag.KernelHistory, True)
+    try:
+        dr.kernel_history()
+        image = np.asarray(pbr.render(scene, spp=2, seed=3))
+        ops = max(k.get("operation_count", 0) for k in dr.kernel_history())
+    finally:
+        dr.set_flag(dr.JitFlag.KernelHistory, False)
+    return ops, image
+
+
+def per_instance(objs):
+    """The grouping before kinds: every instance a dispatch target of its own."""
+    return [KindTable([o]) for o in objs], list(range(len(objs))), [0] * len(objs)
+
+
+def test_kernel_size_does_not_grow_with_bsdf_instances():
+    ops_small, _ = largest_kernel(load_dict(grid_scene(10, 10)))
+    large = load_dict(grid_scene(1000, 10))
+    assert len(large.bsdf_kinds) == 1
+    ops_large, image = largest_kernel(large)
+    assert ops_small == ops_large
+    assert np.all(np.isfinite(image)) and image.max() > 0
+
+
+def test_kernel_size_grows_with_emitters_only_by_the_choice_of_one():
+    """One emitter kind: only the binary search of the emitter choice grows, by
+    ceil(log2 n) steps of SEARCH_STEP_OPS at most (as in Mitsuba); no growth where the
+    number of steps is the same (513 .. 1024 emitters: 10 steps)."""
+    ops_10, _ = largest_kernel(load_dict(grid_scene(10, 10)))
+    ops_520, _ = largest_kernel(load_dict(grid_scene(10, 520)))
+    large = load_dict(grid_scene(10, 1000))
+    assert len(large.emitter_kinds) == 1
+    ops_1000, image = largest_kernel(large)
+    assert ops_520 == ops_1000
+    assert 0 <= ops_1000 - ops_10 <= SEARCH_STEP_OPS * (999).bit_length() - (9).bit_length()
+    assert np.all(np.isfinite(image)) and image.max() > 0
+
+
+def test_kernel_grows_with_instances_when_dispatched_per_instance(monkeypatch):
+    """The measurement above can fail: one target per instance makes the kernel grow."""
+    monkeypatch.setattr(scene_module, "group_by_kind", per_instance)
+    ops_small, _ = largest_kernel(load_dict(grid_scene(4, 4)))
+    ops_large, _ = largest_kernel(load_dict(grid_scene(40, 40)))
+    assert ops_large > 2 * ops_small
+
+
+def test_image_equals_per_instance_dispatch_bit_for_bit(monkeypatch):
+    by_kind = load_dict(grid_scene(40, 30, mixed=True))
+    assert len(by_kind.bsdf_kinds) == 4 and len(by_kind.emitter_kinds) == 2
+    _, image = largest_kernel(by_kind)
+    monkeypatch.setattr(scene_module, "group_by_kind", per_instance)
+    by_instance = load_dict(grid_scene(40, 30, mixed=True))
+    assert len(by_instance.bsdf_kinds) == 41 and len(by_instance.emitter_kinds) == 30   # 41: the lights' black diffuse
+    _, reference = largest_kernel(by_instance)
+    assert image.max() > 0
+    np.testing.assert_array_equal(image, reference)
+
+
+def test_kind_is_the_plugin_tree_without_its_parameter_values():
+    def key(d):
+        return kind_key(load_dict(d))
+    two = {"type": "twosided", "bsdf": diffuse(0.2)}
+    assert key(two) == key({"type": "twosided", "bsdf": diffuse(0.7)})
+    assert key(two) != key({"type": "twosided", "bsdf": {"type": "conductor"}})
+    assert key(two) != key(diffuse(0.2))
+    assert key(diffuse(0.2)) == key({"type": "diffuse", "reflectance": 0.9})
+    assert key({"type": "dielectric", "int_ior": 1.5}) != key({"type": "dielectric", "int_ior": 1.33})
+
+
+def test_roughness_per_instance_within_rounding_of_per_instance_dispatch(monkeypatch):
+    """alpha divides: x / a of a literal a compiles to x·(1/a), last-bit different from x / a
+    of the gathered a (pbr.kinds); the images agree to rounding."""
+    def scene():
+        d = grid_scene(12, 4)
+        for i in range(12):
+            d[f"obj{i}"]["bsdf"] = {"type": "roughconductor", "alpha": 0.05 + 0.03 * i, "material": "Cu"}
+        return load_dict(d)
+    by_kind = scene()
+    assert len(by_kind.bsdf_kinds) == 2          # roughconductor, the lights' black diffuse
+    _, image = largest_kernel(by_kind)
+    monkeypatch.setattr(scene_module, "group_by_kind", per_instance)
+    _, reference = largest_kernel(scene())
+    assert image.max() > 0
+    np.testing.assert_allclose(image, reference, rtol=1e-5, atol=1e-7)
+
+
+@pytest.mark.parametrize("shape", ["cube", "sphere"])
+def test_sampling_through_a_kind_equals_each_emitter(shape):
+    """Area lights of one kind: sample_position and sample_direction of the proxy at local
+    index i equal emitter i's bit for bit. Boxes of different proportions have different
+    triangle-area distributions (12 triangles: 4 search steps in each mesh's part of the atlas)."""
+    scene = {"type": "scene"}
+    for i in range(5):
+        geometry = ({"type": "cube", "to_world": Transform.translate([3.0 * i, 0, 0])
+                     @ Transform.scale([1.0 + i, 1.0 + 0.3 * i, 0.5 + 0.7 * i])} if shape == "cube"
+                    else {"type": "sphere", "center": [3.0 * i, 0, 0], "radius": 0.5 + 0.2 * i})
+        scene[f"light{i}"] = {**geometry, "emitter": {"type": "area", "radiance": 1.0 + i}}
+    scene = load_dict(scene)
+    (table,) = scene.emitter_kinds
+    rng = np.random.default_rng(5)
+    n = 4096
+    u = jt.Array2f(*rng.random((2, n)).astype(np.float32))
+    ref = pbr.interaction.Interaction(jt.Array3f(*(rng.normal(size=(3, n)) * 4).astype(np.float32)),
+                                      dr.zeros(jt.Array3f, n))
+    for i, emitter in enumerate(scene.emitters):
+        proxy = table.bind(dr.full(jt.UInt32, i, n))
+        for got, want in ((proxy.sample_position(u), emitter.sample_position(u)),
+                          (proxy.sample_direction(ref, u), emitter.sample_direction(ref, u))):
+            (s_got, w_got), (s_want, w_want) = got, want
+            for field in vars(s_want):
+                np.testing.assert_array_equal(np.asarray(getattr(s_got, field)),
+                                              np.asarray(getattr(s_want, field)), err_msg=field)
+            np.testing.assert_array_equal(np.asarray(w_got), np.asarray(w_want))
+
+
+@pytest.mark.parametrize("integrator", ["ptracer", "direct"])
+def test_other_integrators_equal_per_instance_dispatch(monkeypatch, integrator):
+    def scene():
+        d = grid_scene(12, 8, mixed=True)
+        d["integrator"] = {"type": integrator, "max_depth": 3} if integrator == "ptracer" else {"type": integrator}
+        return load_dict(d)
+    _, image = largest_kernel(scene())
+    monkeypatch.setattr(scene_module, "group_by_kind", per_instance)
+    _, reference = largest_kernel(scene())
+    assert image.max() > 0
+    np.testing.assert_array_equal(image, reference)

@@ -64,6 +64,14 @@ def gather(dtype, source, index, active=True):
     return dr.gather(dtype, source, index, active)
 
 
+def components(v) -> list:
+    """The components of a vector parameter: Python floats of a numpy vector (literals in
+    a kernel, as ``float(v[k])`` gave), jt.Floats of one gathered in a kind's proxy."""
+    if dr.is_array_v(v):
+        return [v[k] for k in range(len(v))]
+    return [float(c) for c in v]
+
+
 def atlas_offset(source):
     """(array, offset of the instance's part): offset 0 for a plain array."""
     if isinstance(source, AtlasView):

@@ -150,17 +150,28 @@ def test_roughness_per_instance_within_rounding_of_per_instance_dispatch(monkeyp
     np.testing.assert_allclose(image, reference, rtol=1e-5, atol=1e-7)
 
 
-@pytest.mark.parametrize("shape", ["cube", "sphere"])
+def light_geometry(shape: str, i: int) -> dict:
+    """The i-th of five lights of one kind and different placements and sizes."""
+    x = 3.0 * i
+    if shape == "cube":
+        return {"type": "cube", "to_world": Transform.translate([x, 0, 0])
+                @ Transform.scale([1.0 + i, 1.0 + 0.3 * i, 0.5 + 0.7 * i])}
+    if shape == "sphere":
+        return {"type": "sphere", "center": [x, 0, 0], "radius": 0.5 + 0.2 * i}
+    if shape == "disk":
+        return {"type": "disk", "to_world": Transform.translate([x, 1, 0]) @ Transform.rotate([1, 0, 0], 30 * i)
+                @ Transform.scale([1.0 + 0.1 * i, 0.5 + 0.2 * i, 1.0])}
+    return {"type": "cylinder", "p0": [x, 0, 0], "p1": [x + 0.2 * i, 1.0 + i, 0.5], "radius": 0.3 + 0.1 * i}
+
+
+@pytest.mark.parametrize("shape", ["cube", "sphere", "disk", "cylinder"])
 def test_sampling_through_a_kind_equals_each_emitter(shape):
     """Area lights of one kind: sample_position and sample_direction of the proxy at local
     index i equal emitter i's bit for bit. Boxes of different proportions have different
     triangle-area distributions (12 triangles: 4 search steps in each mesh's part of the atlas)."""
     scene = {"type": "scene"}
     for i in range(5):
-        geometry = ({"type": "cube", "to_world": Transform.translate([3.0 * i, 0, 0])
-                     @ Transform.scale([1.0 + i, 1.0 + 0.3 * i, 0.5 + 0.7 * i])} if shape == "cube"
-                    else {"type": "sphere", "center": [3.0 * i, 0, 0], "radius": 0.5 + 0.2 * i})
-        scene[f"light{i}"] = {**geometry, "emitter": {"type": "area", "radiance": 1.0 + i}}
+        scene[f"light{i}"] = {**light_geometry(shape, i), "emitter": {"type": "area", "radiance": 1.0 + i}}
     scene = load_dict(scene)
     (table,) = scene.emitter_kinds
     rng = np.random.default_rng(5)

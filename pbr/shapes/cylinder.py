@@ -28,6 +28,7 @@ import drjit as dr
 import numpy as np
 
 from .. import jit as jt
+from ..kinds import components
 from ..registry import register
 from ..scene.transform import Transform, coordinate_system
 from .base import PositionSample, Shape, ShapeGroup, SurfaceHit, outward
@@ -143,6 +144,10 @@ def _polar(m3):
 class Cylinder(Shape):
     kind = "cylinder"
     group = CylinderGroup
+    # Sampling reads these (and flip_normals): cylinders of one kind (area lights) gather them;
+    # _m0 .. _m3 are the columns of the rigid to_world
+    kind_params = ("_m0", "_m1", "_m2", "_m3", "radius", "length", "inv_area")
+    kind_ignore = Shape.kind_ignore + ("to_world", "area")
 
     def __init__(self, props):
         self._read_common(props)
@@ -174,9 +179,14 @@ class Cylinder(Shape):
         rigid[:3, :3], rigid[:3, 3] = q, m[:3, 3]
         self.to_world = Transform(rigid)
         self.area = 2.0 * math.pi * self.radius * self.length
+        self.inv_area = 1.0 / self.area
+        self._m0, self._m1, self._m2, self._m3 = (rigid[:3, k].copy() for k in range(4))
 
     def surface_area(self) -> float:
         return self.area
+
+    def pdf_position(self, active=True):
+        return jt.Float(self.inv_area)
 
     def bbox(self):
         lo, hi = CylinderGroup(self.to_world.matrix[None], [self.radius], [self.length]).bounds()
@@ -184,13 +194,12 @@ class Cylinder(Shape):
 
     def sample_position(self, sample, active=True) -> PositionSample:
         """Uniform by area: z = L ξ₀, φ = 2π ξ₁; p_A = 1 / (2π r L)."""
-        m = self.to_world.matrix
+        m0, m1, m2, m3 = (components(c) for c in (self._m0, self._m1, self._m2, self._m3))
         s_phi, c_phi = dr.sincos(sample.y * (2 * math.pi))
         local = [c_phi * self.radius, s_phi * self.radius, sample.x * self.length]
-        p = jt.Array3f(*[float(m[k, 0]) * local[0] + float(m[k, 1]) * local[1]
-                         + float(m[k, 2]) * local[2] + float(m[k, 3]) for k in range(3)])
-        n = jt.Array3f(*[float(m[k, 0]) * c_phi + float(m[k, 1]) * s_phi for k in range(3)])
+        p = jt.Array3f(*[m0[k] * local[0] + m1[k] * local[1] + m2[k] * local[2] + m3[k] for k in range(3)])
+        n = jt.Array3f(*[m0[k] * c_phi + m1[k] * s_phi for k in range(3)])
         if self.flip_normals:
             n = -n
         w = dr.width(p)
-        return PositionSample(p, n, jt.Array2f(sample.y, sample.x), dr.full(jt.Float, 1.0 / self.area, w))
+        return PositionSample(p, n, jt.Array2f(sample.y, sample.x), jt.Float(self.inv_area) + dr.zeros(jt.Float, w))

@@ -16,6 +16,7 @@ import numpy as np
 
 from .. import jit as jt
 from .. import warp
+from ..kinds import components
 from ..registry import register
 from .base import PositionSample, Shape, ShapeGroup, SurfaceHit, outward
 
@@ -111,6 +112,9 @@ class DiskGroup(ShapeGroup):
 class Disk(Shape):
     kind = "disk"
     group = DiskGroup
+    # Sampling reads these (and flip_normals): disks of one kind (area lights) gather them
+    kind_params = ("_du", "_dv", "_center", "_n_out", "inv_area")
+    kind_ignore = Shape.kind_ignore + ("to_world", "normal", "area")
 
     def __init__(self, props):
         self._read_common(props)
@@ -124,9 +128,15 @@ class Disk(Shape):
         self.area = float(math.pi * np.linalg.norm(normal))   # ellipse area π|du × dv|
         self.normal = to_world.apply_normal(np.array([0.0, 0.0, 1.0]))
         self.normal /= np.linalg.norm(self.normal)
+        self._du, self._dv, self._center = m[:3, 0].copy(), m[:3, 1].copy(), m[:3, 3].copy()
+        self._n_out = -self.normal if self.flip_normals else self.normal
+        self.inv_area = 1.0 / self.area
 
     def surface_area(self) -> float:
         return self.area
+
+    def pdf_position(self, active=True):
+        return jt.Float(self.inv_area)
 
     def bbox(self):
         m = self.to_world.matrix
@@ -136,13 +146,13 @@ class Disk(Shape):
 
     def sample_position(self, sample, active=True) -> PositionSample:
         q = warp.square_to_uniform_disk_concentric(sample)
-        m = self.to_world.matrix
-        p = jt.Array3f(*[float(m[k, 0]) * q.x + float(m[k, 1]) * q.y + float(m[k, 3]) for k in range(3)])
-        n_np = -self.normal if self.flip_normals else self.normal
+        du, dv, c = components(self._du), components(self._dv), components(self._center)
+        p = jt.Array3f(*[du[k] * q.x + dv[k] * q.y + c[k] for k in range(3)])
         w = dr.width(p)
-        n = jt.Array3f(*[dr.full(jt.Float, float(x), w) for x in n_np])
+        n = jt.Array3f(*[x + dr.zeros(jt.Float, w) for x in components(self._n_out)])
         # uv: (radius, angle / 2π) as Mitsuba's disk
         r = dr.norm(q)
         phi = dr.atan2(q.y, q.x)
         phi = dr.select(phi < 0, phi + 2 * math.pi, phi)
-        return PositionSample(p, n, jt.Array2f(r, phi * (0.5 / math.pi)), dr.full(jt.Float, 1.0 / self.area, w))
+        return PositionSample(p, n, jt.Array2f(r, phi * (0.5 / math.pi)),
+                              jt.Float(self.inv_area) + dr.zeros(jt.Float, w))

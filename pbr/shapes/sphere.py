@@ -18,6 +18,7 @@ import numpy as np
 
 from .. import jit as jt
 from .. import warp
+from ..kinds import components
 from ..frame import Frame
 from ..interaction import DirectionSample
 from ..ray import RAY_EPSILON
@@ -158,9 +159,7 @@ class Sphere(Shape):
         return self.center - self.radius, self.center + self.radius
 
     def _c(self):
-        if dr.is_array_v(self.center):          # gathered, in a kind's proxy
-            return jt.Array3f(self.center)
-        return jt.Array3f(*[float(x) for x in self.center])
+        return jt.Array3f(*components(self.center))
 
     def sample_position(self, sample, active=True) -> PositionSample:
         d = warp.square_to_uniform_sphere(sample)

@@ -246,6 +246,13 @@ def _atlas_binder(arrays: list):
     return lambda local: AtlasView(atlas, dr.gather(jt.UInt32, offsets, local))
 
 
+def dispatch(index, targets, *args):
+    """targets[index](*args) per lane; a direct call when there is only one target."""
+    if len(targets) == 1:
+        return targets[0](*args)
+    return dr.switch(index, targets, *args)
+
+
 def group_by_kind(objs: list) -> tuple[list[KindTable], list[int], list[int]]:
     """(one table per kind in order of first appearance, kind of each obj, index within it)."""
     number: dict = {}             # kind key -> kind number

@@ -201,3 +201,43 @@ def test_other_integrators_equal_per_instance_dispatch(monkeypatch, integrator):
     _, reference = largest_kernel(scene())
     assert image.max() > 0
     np.testing.assert_array_equal(image, reference)
+
+
+def media_scene(n: int) -> dict:
+    """n boxes of homogeneous media, each its own sigma_t, albedo and scale, in a constant
+    environment (triangles: with Embree the kernel does not hold the traversal, whose size
+    depends on the tree); two corner boxes fix the scene's bounds (and so the literals of
+    the environment's sampling), whatever n."""
+    scene = {"type": "scene", "integrator": {"type": "volpath", "max_depth": 4},
+             "sensor": {"type": "perspective", "fov": 60,
+                        "to_world": Transform.lookat([0, 0, 6], [0, 0, 0], [0, 1, 0]),
+                        "sampler": {"type": "independent", "sample_count": 2},
+                        "film": {"type": "hdrfilm", "width": 16, "height": 16, "pixel_format": "rgb"}},
+             "env": {"type": "constant", "radiance": 1.0},
+             "corner0": {"type": "cube", "to_world": Transform.translate([-3, -3, -3]) @ Transform.scale(0.1)},
+             "corner1": {"type": "cube", "to_world": Transform.translate([3, 3, 3]) @ Transform.scale(0.1)}}
+    for i in range(n):
+        t = (i + 0.5) / n
+        medium = {"type": "homogeneous", "sigma_t": {"type": "rgb", "value": [0.5 + t, 1.0, 2.0 - t]},
+                  "albedo": 0.3 + 0.6 * t, "scale": 1.0 + t}
+        scene[f"box{i}"] = {"type": "cube", "to_world": Transform.translate([-2.0 + 4.0 * t, 0.3 * (i % 3), 0])
+                            @ Transform.scale(1.5 / n), "bsdf": {"type": "null"}, "interior": medium}
+    return scene
+
+
+def test_media_of_one_kind_share_a_kernel_and_equal_per_instance_dispatch(monkeypatch):
+    """(The number of media is a literal in the kernel, index < n: with n = 3 or 4 it is one
+    constant fewer, shared with other 3s and 4s of the kernel; 6 and 12 are not.)"""
+    import pbr.media.table as table_module
+    ops_small, _ = largest_kernel(load_dict(media_scene(6)))
+    large = load_dict(media_scene(12))
+    assert len(large.media.kinds) == 1
+    ops_large, image = largest_kernel(large)
+    assert ops_small == ops_large
+    monkeypatch.setattr(table_module, "group_by_kind", per_instance)
+    by_instance = load_dict(media_scene(12))
+    assert len(by_instance.media.kinds) == 12
+    ops_per_instance, reference = largest_kernel(by_instance)
+    assert ops_per_instance > ops_large
+    assert image.max() > 0
+    np.testing.assert_array_equal(image, reference)

@@ -88,7 +88,7 @@ class Medium:
         valid = active & (sampled_t <= maxt)
         mei.t = dr.select(valid, sampled_t, dr.inf)
         mei.p = ray(sampled_t) + dr.zeros(jt.Array3f, n)
-        mei.medium = dr.full(jt.UInt32, self.index, n)
+        mei.medium = jt.UInt32(self.index) + dr.zeros(jt.UInt32, n)   # a gather in a kind's proxy
         mei.mint = mint + dr.zeros(jt.Float, n)
         mei.sigma_s, mei.sigma_n, mei.sigma_t = self.get_scattering_coefficients(mei, valid)
         mei.combined_extinction = combined + dr.zeros(jt.Spectrum, n)

@@ -26,6 +26,7 @@ import drjit as dr
 import numpy as np
 
 from .. import jit as jt
+from ..kinds import Batchable
 from ..registry import register
 from ..textures.constant import ConstantTexture
 from ..volumes.const import ConstVolume
@@ -33,8 +34,12 @@ from .base import Medium, check_volume
 
 
 @register("medium", "homogeneous")
-class HomogeneousMedium(Medium):
+class HomogeneousMedium(Medium, Batchable):
     is_homogeneous = True
+    # media of one kind (same phase function kind, constant albedo or the same volume)
+    # gather these, and sigma_t's and albedo's values
+    kind_params = ("index", "scale")
+    kind_ignore = ("id", "location")
 
     def __init__(self, props):
         super().__init__(props)

@@ -1,9 +1,10 @@
 """The media of a scene, called per lane by medium index (Mitsuba's MediumPtr calls).
 
 A path's current medium is a jt.UInt32 index into the table (INVALID: none, e.g. in
-vacuum); each method calls the medium of its lane with ``dr.switch`` (directly when
-there is one medium), and lanes with INVALID get what Mitsuba's null pointer calls
-give: no collision (t = inf), zero coefficients, zero phase values.
+vacuum); each method calls the medium of its lane with ``dr.switch`` over the media's
+kinds (pbr.kinds: homogeneous media of one structure share a code path, their parameters
+gathered; directly when there is one kind), and lanes with INVALID get what Mitsuba's null
+pointer calls give: no collision (t = inf), zero coefficients, zero phase values.
 """
 from __future__ import annotations
 
@@ -11,12 +12,7 @@ import drjit as dr
 
 from .. import jit as jt
 from ..interaction import INVALID
-
-
-def _bound(method, ctx):
-    def call(*args):
-        return method(ctx, *args)
-    return call
+from ..kinds import dispatch, group_by_kind
 
 
 class MediumTable:
@@ -27,6 +23,8 @@ class MediumTable:
         self._homogeneous = jt.Bool([m.is_homogeneous for m in self.media] or [False])
         self._spectral = jt.Bool([m.has_spectral_extinction for m in self.media] or [False])
         self._emitter_sampling = jt.Bool([m.use_emitter_sampling() for m in self.media] or [False])
+        self.kinds, kind, local = group_by_kind(self.media)
+        self._kind, self._local = jt.uints(kind or [0]), jt.uints(local or [0])
 
     def __len__(self):
         return len(self.media)
@@ -34,12 +32,13 @@ class MediumTable:
     def _valid(self, index, active):
         return jt.Bool(active) & (jt.UInt32(index) < len(self.media))
 
-    def _call(self, methods, index, *args, active):
-        """methods[index](*args, active) for the lanes where ``active`` and index is valid."""
+    def _call(self, fn, index, *args, active):
+        """fn(medium index, *args, active) for the lanes where ``active`` and index is valid."""
         valid = self._valid(index, active)
-        if len(methods) == 1:
-            return methods[0](*args, valid), valid
-        return dr.switch(dr.select(valid, jt.UInt32(index), 0), methods, *args, valid), valid
+        index = dr.select(valid, jt.UInt32(index), 0)
+        kind = dr.gather(jt.UInt32, self._kind, index)
+        local = dr.gather(jt.UInt32, self._local, index)
+        return dispatch(kind, [k.apply(fn) for k in self.kinds], local, *args, valid), valid
 
     # -- per-lane flags -------------------------------------------------------------------------
 
@@ -58,18 +57,18 @@ class MediumTable:
     # -- the media --------------------------------------------------------------------------------
 
     def sample_interaction(self, index, ray, sample, channel, active=True):
-        mei, valid = self._call([m.sample_interaction for m in self.media], index, ray, sample,
+        mei, valid = self._call(lambda m, *a: m.sample_interaction(*a), index, ray, sample,
                                 jt.UInt32(channel), active=active)
         mei.t = dr.select(valid, mei.t, dr.inf)
         mei.medium = dr.select(valid, mei.medium, INVALID)
         return mei
 
     def get_majorant(self, mei, active=True):
-        out, _ = self._call([m.get_majorant for m in self.media], mei.medium, mei, active=active)
+        out, _ = self._call(lambda m, *a: m.get_majorant(*a), mei.medium, mei, active=active)
         return out
 
     def get_scattering_coefficients(self, mei, active=True):
-        out, _ = self._call([m.get_scattering_coefficients for m in self.media], mei.medium, mei,
+        out, _ = self._call(lambda m, *a: m.get_scattering_coefficients(*a), mei.medium, mei,
                             active=active)
         return out
 
@@ -82,10 +81,10 @@ class MediumTable:
 
     def phase_sample(self, ctx, mei, sample1, sample2, active=True):
         """(wo, weight, pdf) of the phase function of mei.medium."""
-        return self._call([_bound(m.phase.sample, ctx) for m in self.media], mei.medium, mei,
+        return self._call(lambda m, *a: m.phase.sample(ctx, *a), mei.medium, mei,
                           sample1, sample2, active=active)[0]
 
     def phase_eval_pdf(self, ctx, mei, wo, active=True):
         """(value, pdf) of the phase function of mei.medium."""
-        return self._call([_bound(m.phase.eval_pdf, ctx) for m in self.media], mei.medium, mei, wo,
+        return self._call(lambda m, *a: m.phase.eval_pdf(ctx, *a), mei.medium, mei, wo,
                           active=active)[0]

@@ -18,6 +18,7 @@ import drjit as dr
 
 from .. import jit as jt
 from ..bsdfs.base import TransportMode
+from ..kinds import Batchable
 
 ALL_COMPONENTS = 0xFFFFFFFF
 
@@ -46,7 +47,7 @@ class PhaseFunctionContext:
                 and (self.component == ALL_COMPONENTS or self.component == component))
 
 
-class PhaseFunction:
+class PhaseFunction(Batchable):
     #: PhaseFunctionFlags of the model (a Python int).
     flags: int = 0
     #: Flags of each component (Mitsuba's m_components; rayleigh and sggx declare none).

@@ -17,20 +17,13 @@ from .. import jit as jt
 from ..bsdfs.base import BSDFContext
 from ..distribution import DiscreteDistribution
 from ..frame import Frame
-from ..kinds import group_by_kind
+from ..kinds import dispatch, group_by_kind
 from ..interaction import INVALID, SurfaceInteraction, zero_direction_sample
 from ..registry import register
 from ..shapes.attributes import MeshAttributes
 from ..shapes.base import SurfaceHit
 
 _HIT_FIELDS = [f.name for f in dataclasses.fields(SurfaceHit)]
-
-
-def dispatch(index, targets, *args):
-    """targets[index](*args) per lane; a direct call when there is only one target."""
-    if len(targets) == 1:
-        return targets[0](*args)
-    return dr.switch(index, targets, *args)
 
 
 @register("scene", "scene")

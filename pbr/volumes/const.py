@@ -22,13 +22,17 @@ import numpy as np
 
 from .. import jit as jt
 from ..errors import SceneError
+from ..kinds import Batchable, components
 from ..registry import register
 from .base import Volume
 
 
 @register("volume", "constvolume")
-class ConstVolume(Volume):
+class ConstVolume(Volume, Batchable):
     is_constant = True
+    # eval and eval_1 read these: in a kind of media, gathered per lane
+    kind_params = ("_rgb", "_mean")
+    kind_ignore = ("id", "value", "location")
 
     def __init__(self, props=None, *, value=None, location: str = ""):
         if props is not None:
@@ -42,6 +46,8 @@ class ConstVolume(Volume):
             super().__init__()
         self.value = np.asarray(value.value, dtype=np.float64)   # (3,) RGB
         self.location = location
+        self._rgb = self.value.astype(np.float32).astype(np.float64)   # what eval gives
+        self._mean = self.mean()
 
     @classmethod
     def of(cls, texture, location: str = "") -> "ConstVolume":
@@ -53,10 +59,10 @@ class ConstVolume(Volume):
 
     def eval(self, it, active=True):
         n = dr.width(it.p)
-        return jt.Spectrum(*(dr.full(jt.Float, float(c), n) for c in self.value.astype(np.float32)))
+        return jt.Spectrum(*(c + dr.zeros(jt.Float, n) for c in components(self._rgb)))
 
     def eval_1(self, it, active=True):
-        return dr.full(jt.Float, self.mean(), dr.width(it.p))
+        return jt.Float(self._mean) + dr.zeros(jt.Float, dr.width(it.p))
 
     def max(self) -> float:
         return float(np.float32(self.value.max()))

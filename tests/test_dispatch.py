@@ -130,7 +130,10 @@ def test_kind_is_the_plugin_tree_without_its_parameter_values():
     assert key(two) != key({"type": "twosided", "bsdf": {"type": "conductor"}})
     assert key(two) != key(diffuse(0.2))
     assert key(diffuse(0.2)) == key({"type": "diffuse", "reflectance": 0.9})
-    assert key({"type": "dielectric", "int_ior": 1.5}) != key({"type": "dielectric", "int_ior": 1.33})
+    # dielectric's eta is a kind parameter; roughdielectric's (and 1/eta) are Python floats
+    # of its code, compared by value
+    assert key({"type": "dielectric", "int_ior": 1.5}) == key({"type": "dielectric", "int_ior": 1.33})
+    assert key({"type": "roughdielectric", "int_ior": 1.5}) != key({"type": "roughdielectric", "int_ior": 1.33})
 
 
 def test_roughness_per_instance_within_rounding_of_per_instance_dispatch(monkeypatch):
@@ -162,6 +165,25 @@ def light_geometry(shape: str, i: int) -> dict:
         return {"type": "disk", "to_world": Transform.translate([x, 1, 0]) @ Transform.rotate([1, 0, 0], 30 * i)
                 @ Transform.scale([1.0 + 0.1 * i, 0.5 + 0.2 * i, 1.0])}
     return {"type": "cylinder", "p0": [x, 0, 0], "p1": [x + 0.2 * i, 1.0 + i, 0.5], "radius": 0.3 + 0.1 * i}
+
+
+def test_ior_per_instance_equals_per_instance_dispatch(monkeypatch):
+    """dielectric and thindielectric read eta through fresnel() only (rcp, products, fused
+    multiply-adds): gathered, it gives the literal's values bit for bit."""
+    def scene():
+        d = grid_scene(12, 4)
+        for i in range(12):
+            d[f"obj{i}"]["bsdf"] = {"type": "dielectric" if i % 2 else "thindielectric",
+                                   "int_ior": 1.2 + 0.05 * i}
+        d["env"] = {"type": "constant", "radiance": 0.5}     # seen through them and reflected
+        return load_dict(d)
+    by_kind = scene()
+    assert len(by_kind.bsdf_kinds) == 3          # two dielectric kinds, the lights' black diffuse
+    _, image = largest_kernel(by_kind)
+    monkeypatch.setattr(scene_module, "group_by_kind", per_instance)
+    _, reference = largest_kernel(scene())
+    assert image.max() > 0
+    np.testing.assert_array_equal(image, reference)
 
 
 @pytest.mark.parametrize("shape", ["cube", "sphere", "disk", "cylinder"])

@@ -65,6 +65,7 @@ def choose_lobe(bsdf, si, r, has_r: bool, has_t: bool, sample1, active):
 @register("bsdf", "dielectric")
 class Dielectric(BSDF):
     flags = int(REFLECTION | TRANSMISSION)
+    kind_params = ("eta",)      # read only through fresnel(): gathered in a kind
 
     def __init__(self, props):
         self.id = props.id

@@ -33,6 +33,7 @@ TRANSMISSION = BSDFFlags.Null | BSDFFlags.FrontSide | BSDFFlags.BackSide
 @register("bsdf", "thindielectric")
 class ThinDielectric(BSDF):
     flags = int(REFLECTION | TRANSMISSION)
+    kind_params = ("eta",)      # read only through fresnel(): gathered in a kind
 
     def __init__(self, props):
         self.id = props.id

@@ -186,6 +186,25 @@ def test_ior_per_instance_equals_per_instance_dispatch(monkeypatch):
     np.testing.assert_array_equal(image, reference)
 
 
+@pytest.mark.parametrize("integrator", ["path", "ptracer"])
+def test_point_lights_of_one_kind_equal_per_instance_dispatch(monkeypatch, integrator):
+    def scene():
+        d = grid_scene(12, 0)
+        d["integrator"] = {"type": integrator, "max_depth": 3}
+        for i in range(10):
+            t = (i + 0.5) / 10
+            d[f"point{i}"] = {"type": "point", "position": [-2 + 4 * t, np.sin(7 * t), 1 + t],
+                              "intensity": {"type": "rgb", "value": [3 * t, 1.0, 3 - 2 * t]}}
+        return load_dict(d)
+    by_kind = scene()
+    assert len(by_kind.emitter_kinds) == 1
+    _, image = largest_kernel(by_kind)
+    monkeypatch.setattr(scene_module, "group_by_kind", per_instance)
+    _, reference = largest_kernel(scene())
+    assert image.max() > 0
+    np.testing.assert_array_equal(image, reference)
+
+
 @pytest.mark.parametrize("shape", ["cube", "sphere", "disk", "cylinder"])
 def test_sampling_through_a_kind_equals_each_emitter(shape):
     """Area lights of one kind: sample_position and sample_direction of the proxy at local

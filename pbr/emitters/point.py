@@ -27,9 +27,10 @@ import drjit as dr
 from .. import jit as jt
 from .. import warp
 from ..interaction import DirectionSample
+from ..kinds import components
 from ..ray import Ray
 from ..registry import register
-from .base import DeltaEmitter, EmitterFlags
+from .base import DeltaEmitter, Emitter, EmitterFlags
 from .units import ISOTROPIC, read_emission
 
 
@@ -43,13 +44,15 @@ def constant_rgb(props, texture, name: str):
 
 
 def broadcast(v, n: int):
-    """A Python-constant 3-vector as a jt.Array3f of width n."""
-    return jt.Array3f(*(dr.full(jt.Float, float(c), n) for c in v))
+    """A 3-vector parameter as a jt.Array3f of width n (Python constants, or the values
+    gathered in a kind's proxy)."""
+    return jt.Array3f(*(c + dr.zeros(jt.Float, n) for c in components(v)))
 
 
 @register("emitter", "point")
 class PointLight(DeltaEmitter):
     flags = int(EmitterFlags.DeltaPosition)
+    kind_params = Emitter.kind_params + ("position", "intensity", "_intensity_4pi")
 
     def __init__(self, props):
         self._read_common(props)
@@ -61,6 +64,7 @@ class PointLight(DeltaEmitter):
             self.position = props.get_transform("to_world").translation
         emission = read_emission(props, "intensity").resolve(ISOTROPIC)
         self.intensity = constant_rgb(props, emission, "intensity")
+        self._intensity_4pi = self.intensity * 4.0 * dr.pi      # float64, as the literals were
 
     def sample_direction(self, it, sample, active=True):
         n = dr.width(it.p)
@@ -71,7 +75,7 @@ class PointLight(DeltaEmitter):
         ds = DirectionSample(p, dr.zeros(jt.Array3f, n), d * inv_dist, dr.sqrt(dist2),
                              dr.full(jt.Float, 1.0, n), dr.full(jt.Bool, True, n),
                              self.index_lanes(n))
-        weight = jt.Spectrum(*(float(c) for c in self.intensity)) * dr.square(inv_dist)
+        weight = jt.Spectrum(*components(self.intensity)) * dr.square(inv_dist)
         # a reference point at the light itself: no direction (Mitsuba: weight inf, d NaN)
         return ds, jt.Spectrum(dr.select(active & (dist2 > 0), weight, 0.0))
 
@@ -80,7 +84,7 @@ class PointLight(DeltaEmitter):
         d = warp.square_to_uniform_sphere(sample3)
         n = dr.width(d)
         ray = Ray(broadcast(self.position, n), d, dr.full(jt.Float, dr.largest(jt.Float), n))
-        weight = jt.Spectrum(*(float(c) * 4.0 * dr.pi for c in self.intensity))
+        weight = jt.Spectrum(*components(self._intensity_4pi))
         return ray, jt.Spectrum(dr.select(active, weight, 0.0))
 
     def __repr__(self):

@@ -1,9 +1,10 @@
 """Plugin kinds: kernels dispatch by code path, never by instance.
 
-Instances of a plugin family (BSDFs, emitters) that run the same code are one *kind*, and a
-kernel traces each kind's methods once (``dr.switch`` over kinds, not objects). Two instances
-are of one kind when their plugin trees are structurally equal (``kind_key``): the same
-class, equal attributes, nested plugins of one kind; only the *leaf parameters* may differ.
+Instances of a plugin family (BSDFs, emitters, media) that run the same code are one
+*kind*, and a kernel traces each kind's methods once (``dr.switch`` over kinds, not
+objects). Two instances are of one kind when their plugin trees are structurally equal
+(``kind_key``): the same class, equal attributes, nested plugins of one kind; only the
+*leaf parameters* may differ.
 Those live in Dr.Jit arrays of the kind (``KindTable``), one entry per instance, and the
 traced method reads them through a proxy of the instance (``KindTable.bind``) whose
 parameters are gathered at the lane's index within the kind (a parameter with one value in
@@ -22,7 +23,9 @@ Attributes named in ``kind_ignore`` (names, places in host tables, what only the
 take no part. Any other attribute is compared by value (numbers, strings, tuples, numpy
 arrays) or, for other objects (bitmaps, Dr.Jit arrays, media), by identity: a bitmap texture
 keeps a code path of its own. Classes that derive from ``Batchable`` are compared
-structurally; all others by identity.
+structurally (BSDF, Emitter, Shape: an area light's sampling, DiscreteDistribution,
+HomogeneousMedium, PhaseFunction, ConstVolume); all others by identity. A bool parameter
+is structural (it decides code), as is a parameter's type and shape.
 """
 from __future__ import annotations
 

@@ -187,7 +187,7 @@ def test_ior_per_instance_equals_per_instance_dispatch(monkeypatch):
 
 
 @pytest.mark.parametrize("integrator", ["path", "ptracer"])
-def test_point_lights_of_one_kind_equal_per_instance_dispatch(monkeypatch, integrator):
+def test_point_and_spot_lights_of_one_kind_equal_per_instance_dispatch(monkeypatch, integrator):
     def scene():
         d = grid_scene(12, 0)
         d["integrator"] = {"type": integrator, "max_depth": 3}
@@ -195,9 +195,13 @@ def test_point_lights_of_one_kind_equal_per_instance_dispatch(monkeypatch, integ
             t = (i + 0.5) / 10
             d[f"point{i}"] = {"type": "point", "position": [-2 + 4 * t, np.sin(7 * t), 1 + t],
                               "intensity": {"type": "rgb", "value": [3 * t, 1.0, 3 - 2 * t]}}
+            d[f"spot{i}"] = {"type": "spot", "cutoff_angle": 30,
+                             "to_world": Transform.lookat([2 - 4 * t, np.cos(5 * t), 2], [-1 + 2 * t, 0.5 * t, 0],
+                                                          [0, 1, 0]),
+                             "intensity": {"type": "rgb", "value": [20 - 10 * t, 10.0, 20 * t]}}
         return load_dict(d)
     by_kind = scene()
-    assert len(by_kind.emitter_kinds) == 1
+    assert len(by_kind.emitter_kinds) == 2
     _, image = largest_kernel(by_kind)
     monkeypatch.setattr(scene_module, "group_by_kind", per_instance)
     _, reference = largest_kernel(scene())

@@ -45,9 +45,10 @@ from .. import jit as jt
 from .. import warp
 from ..frame import Frame
 from ..interaction import INVALID, DirectionSample, SurfaceInteraction
+from ..kinds import components
 from ..ray import Ray
 from ..registry import register
-from .base import DeltaEmitter, EmitterFlags
+from .base import DeltaEmitter, Emitter, EmitterFlags
 from .point import broadcast, constant_rgb
 from .units import read_emission, spot_solid_angle
 
@@ -61,13 +62,20 @@ def lookup_interaction(p, uv) -> SurfaceInteraction:
 
 
 def apply(m, v):
-    """m · v for a Python-constant 3×3 matrix (rows)."""
-    return jt.Array3f(*(m[i][0] * v.x + m[i][1] * v.y + m[i][2] * v.z for i in range(3)))
+    """m · v for a 3×3 matrix given by its rows: Python constants, or (3,) vector parameters
+    (pbr.kinds.components: gathered in a kind's proxy)."""
+    rows = [components(r) for r in m]
+    return jt.Array3f(*(r[0] * v.x + r[1] * v.y + r[2] * v.z for r in rows))
 
 
 @register("emitter", "spot")
 class SpotLight(DeltaEmitter):
     flags = int(EmitterFlags.DeltaPosition)
+    # spots of one kind (one cone and beam, one texture or none) gather their placement and
+    # intensity; the matrices' rows are (3,) vectors for that
+    kind_params = Emitter.kind_params + ("position", "intensity",
+                                         "_l0", "_l1", "_l2", "_w0", "_w1", "_w2")
+    kind_ignore = Emitter.kind_ignore + ("to_local", "to_world_linear")
 
     def __init__(self, props):
         self._read_common(props)
@@ -75,6 +83,8 @@ class SpotLight(DeltaEmitter):
         self.position = to_world.translation
         self.to_local = to_world.inverse[:3, :3].tolist()
         self.to_world_linear = np.asarray(to_world.matrix, dtype=np.float64)[:3, :3].tolist()
+        self._l0, self._l1, self._l2 = (np.array(r, dtype=np.float64) for r in self.to_local)
+        self._w0, self._w1, self._w2 = (np.array(r, dtype=np.float64) for r in self.to_world_linear)
 
         self.cutoff_angle = props.get_float("cutoff_angle", 20.0, min=0.0, max=180.0, min_exclusive=True)
         self.beam_width = props.get_float("beam_width", float(np.float32(self.cutoff_angle) * 3 / 4), min=0.0)
@@ -124,10 +134,10 @@ class SpotLight(DeltaEmitter):
         d = d * inv_dist
         ds = DirectionSample(p, dr.zeros(jt.Array3f, n), d, dist, dr.full(jt.Float, 1.0, n),
                              dr.full(jt.Bool, True, n), self.index_lanes(n))
-        local_d = apply(self.to_local, -d)
+        local_d = apply((self._l0, self._l1, self._l2), -d)
         falloff = self.falloff(local_d)
         lit = active & (falloff > 0)
-        radiance = jt.Spectrum(*(float(c) for c in self.intensity))
+        radiance = jt.Spectrum(*components(self.intensity))
         if self.texture is not None:
             radiance = radiance * self.texture.eval(lookup_interaction(p, self.direction_to_uv(local_d)), lit)
         weight = radiance * (falloff * dr.square(inv_dist))
@@ -140,12 +150,12 @@ class SpotLight(DeltaEmitter):
         pdf = warp.square_to_uniform_cone_pdf(local_d, self._cos_cutoff)
         n = dr.width(local_d)
         p = broadcast(self.position, n)
-        radiance = jt.Spectrum(*(float(c) for c in self.intensity))
+        radiance = jt.Spectrum(*components(self.intensity))
         falloff = self.falloff(local_d)
         if self.texture is not None:
             lit = active & (falloff > 0)
             radiance = radiance * self.texture.eval(lookup_interaction(p, self.direction_to_uv(local_d)), lit)
-        ray = Ray(p, apply(self.to_world_linear, local_d), dr.full(jt.Float, dr.largest(jt.Float), n))
+        ray = Ray(p, apply((self._w0, self._w1, self._w2), local_d), dr.full(jt.Float, dr.largest(jt.Float), n))
         weight = radiance * (falloff / pdf)
         return ray, jt.Spectrum(dr.select(active & (pdf > 0), weight, 0.0))
 

@@ -2,8 +2,9 @@
 
 Shapes are packed by kind into ShapeGroups (pbr/shapes/base.py), which the accelerator
 builds over and which turn a hit into surface data; per-shape tables (BSDF, emitter,
-flip_normals) live in Dr.Jit arrays so that a kernel dispatches BSDFs and emitters by
-index (``dr.switch``).
+flip_normals) live in Dr.Jit arrays. BSDFs and emitters are grouped into plugin kinds
+(pbr.kinds): a kernel dispatches by kind (``dr.switch`` over one target per code path),
+and the instance's parameters are gathered by its index within the kind.
 """
 from __future__ import annotations
 
@@ -17,25 +18,13 @@ from .. import jit as jt
 from ..bsdfs.base import BSDFContext
 from ..distribution import DiscreteDistribution
 from ..frame import Frame
+from ..kinds import dispatch, group_by_kind
 from ..interaction import INVALID, SurfaceInteraction, zero_direction_sample
 from ..registry import register
 from ..shapes.attributes import MeshAttributes
 from ..shapes.base import SurfaceHit
 
 _HIT_FIELDS = [f.name for f in dataclasses.fields(SurfaceHit)]
-
-
-def dispatch(index, targets, *args):
-    """targets[index](*args) per lane; a direct call when there is only one target."""
-    if len(targets) == 1:
-        return targets[0](*args)
-    return dr.switch(index, targets, *args)
-
-
-def _bound(method, ctx):
-    def call(*args):
-        return method(ctx, *args)
-    return call
 
 
 @register("scene", "scene")
@@ -87,6 +76,8 @@ class Scene:
                                                       f"{self.location}: emitter sampling weights")
         for e in self.emitters:
             e.set_scene(self)
+        self.emitter_kinds, kind, local = group_by_kind(self.emitters)   # after set_scene: radiance known
+        self._emitter_kind, self._emitter_local = jt.uints(kind or [0]), jt.uints(local or [0])
         for sensor in self.sensors:            # e.g. distant sensors aim by the scene's bounds
             if hasattr(sensor, "set_scene"):
                 sensor.set_scene(self)
@@ -103,6 +94,8 @@ class Scene:
         # A scene without shapes (only an environment) still needs a dispatch target; no lane reaches it.
         self.bsdfs = bsdfs or [self._default_diffuse(black=False)]
         self._bsdf_flags = jt.uints([b.flags for b in self.bsdfs])
+        self.bsdf_kinds, kind, local = group_by_kind(self.bsdfs)
+        self._bsdf_kind, self._bsdf_local = jt.uints(kind), jt.uints(local)
 
     def _default_diffuse(self, black: bool):
         """Mitsuba's default BSDF: diffuse 0.5, or black diffuse on emitters."""
@@ -203,25 +196,31 @@ class Scene:
         valid = si.is_valid()
         return dr.select(valid, dr.gather(jt.UInt32, self._bsdf_flags, self.bsdf_index(si), valid), 0)
 
+    def _bsdf_call(self, si, method: str, *args, ctx=None):
+        """bsdf.method([ctx,] *args) of the BSDF at si, dispatched by kind."""
+        index = self.bsdf_index(si)
+        valid = si.is_valid()
+        kind = dr.gather(jt.UInt32, self._bsdf_kind, index, valid)
+        local = dr.gather(jt.UInt32, self._bsdf_local, index, valid)
+        bound = () if ctx is None else (ctx,)
+        return dispatch(kind, [k.method(method, *bound) for k in self.bsdf_kinds], local, *args)
+
     def bsdf_sample(self, si, sample1, sample2, active, ctx=BSDFContext()):
-        return dispatch(self.bsdf_index(si), [_bound(b.sample, ctx) for b in self.bsdfs],
-                        si, sample1, sample2, active & si.is_valid())
+        return self._bsdf_call(si, "sample", si, sample1, sample2, active & si.is_valid(), ctx=ctx)
 
     def bsdf_eval_pdf(self, si, wo, active, ctx=BSDFContext()):
-        return dispatch(self.bsdf_index(si), [_bound(b.eval_pdf, ctx) for b in self.bsdfs],
-                        si, wo, active & si.is_valid())
+        return self._bsdf_call(si, "eval_pdf", si, wo, active & si.is_valid(), ctx=ctx)
 
     def bsdf_albedo(self, si, active):
-        return dispatch(self.bsdf_index(si), [b.albedo for b in self.bsdfs], si, active & si.is_valid())
+        return self._bsdf_call(si, "albedo", si, active & si.is_valid())
 
     def bsdf_sh_normal(self, si, active):
-        return dispatch(self.bsdf_index(si), [b.sh_normal for b in self.bsdfs], si, active & si.is_valid())
+        return self._bsdf_call(si, "sh_normal", si, active & si.is_valid())
 
     def bsdf_eval_null_transmission(self, si, active):
         """Transmittance of the BSDF at si along the unchanged direction (its Null lobe:
         1 for null, 1 - opacity for mask, thindielectric's 1 - R'); 0 for the others."""
-        return dispatch(self.bsdf_index(si), [b.eval_null_transmission for b in self.bsdfs],
-                        si, active & si.is_valid())
+        return self._bsdf_call(si, "eval_null_transmission", si, active & si.is_valid())
 
     # ------------------------------------------------------------------ media
     def sensor_medium(self, sensor: int = 0):
@@ -249,12 +248,19 @@ class Scene:
         on_shape = dr.gather(jt.UInt32, self._shape_emitter, si.shape, valid)
         return dr.select(valid, on_shape, env)
 
+    def emitter_dispatch(self, index, fn, *args):
+        """fn(emitter, *args) with the emitter of ``index`` (valid in every lane), dispatched by kind."""
+        kind = dr.gather(jt.UInt32, self._emitter_kind, index)
+        local = dr.gather(jt.UInt32, self._emitter_local, index)
+        return dispatch(kind, [k.apply(fn) for k in self.emitter_kinds], local, *args)
+
     def eval_emitter(self, index, si, active):
         """Radiance from emitter ``index`` at si (0 where index is INVALID)."""
         if not self.emitters:
             return dr.zeros(jt.Spectrum, dr.width(si.t))
         ok = active & (index != INVALID)
-        return dr.select(ok, dispatch(dr.select(ok, index, 0), [e.eval for e in self.emitters], si, ok), 0.0)
+        L = self.emitter_dispatch(dr.select(ok, index, 0), lambda e, *a: e.eval(*a), si, ok)
+        return dr.select(ok, L, 0.0)
 
     def sample_emitter_direction(self, it, sample, active, test_visibility=True):
         """-> (DirectionSample, radiance/pdf); the pdf includes the choice of emitter."""
@@ -262,8 +268,8 @@ class Scene:
         if not self.emitters:
             return zero_direction_sample(n), dr.zeros(jt.Spectrum, n)
         idx, x_re, pmf = self.emitter_distr.sample_reuse(sample.x, active)
-        ds, w = dispatch(idx, [e.sample_direction for e in self.emitters], it,
-                         jt.Array2f(x_re, sample.y), active)
+        ds, w = self.emitter_dispatch(idx, lambda e, *a: e.sample_direction(*a), it,
+                                      jt.Array2f(x_re, sample.y), active)
         ds.pdf = ds.pdf * pmf
         w = w / pmf
         ok = active & (ds.pdf != 0)
@@ -278,10 +284,10 @@ class Scene:
             return dr.zeros(jt.Float, dr.width(ds.pdf))
         ok = active & (ds.emitter != INVALID)
         idx = dr.select(ok, ds.emitter, 0)
-        pdf = dispatch(idx, [e.pdf_direction for e in self.emitters], it, ds, ok)
+        pdf = self.emitter_dispatch(idx, lambda e, *a: e.pdf_direction(*a), it, ds, ok)
         return dr.select(ok, pdf * self.emitter_distr.pmf(idx, ok), 0.0)
 
     def __repr__(self):
         prims = ", ".join(f"{g.size} {g.name}" for g in self.groups)
         return (f"Scene({len(self.shapes)} shapes ({prims or 'no primitives'}), {len(self.emitters)} emitters, "
-                f"{len(self.bsdfs)} BSDFs, integrator={type(self.integrator).__name__})")
+                f"{len(self.bsdfs)} BSDFs in {len(self.bsdf_kinds)} kind(s), integrator={type(self.integrator).__name__})")

@@ -20,6 +20,7 @@ import numpy as np
 
 from .. import jit as jt
 from .. import warp
+from ..kinds import components
 from ..frame import Frame
 from ..interaction import DirectionSample
 from ..ray import RAY_EPSILON
@@ -143,6 +144,11 @@ def _rotation(m: np.ndarray) -> np.ndarray:
 class Sphere(Shape):
     kind = "sphere"
     group = SphereGroup
+    # Sampling reads these (and flip_normals): spheres of one kind (area lights) gather them;
+    # the local axes give a sampled point's uv (the rotation itself, the hit's).
+    kind_params = ("center", "radius", "area", "inv_area", "outside_r2", "axis_x", "axis_y",
+                   "axis_z")
+    kind_ignore = Shape.kind_ignore + ("rotation",)
 
     def __init__(self, props):
         self._read_common(props)
@@ -159,32 +165,39 @@ class Sphere(Shape):
         self.center = to_world.apply_point(np.asarray(center, np.float64))
         self.radius = float(radius * scales[0])     # Mitsuba: |to_world · (1, 0, 0)|
         self.rotation = _rotation(m)                # local frame, for uv
+        self.axis_x, self.axis_y, self.axis_z = (np.ascontiguousarray(a) for a in self.rotation.T)
         self.area = 4.0 * math.pi * self.radius ** 2
+        self.inv_area = 1.0 / self.area
+        # beyond this squared distance from the centre a point is outside (cone sampling)
+        r_adj = self.radius * ((1.0 + RAY_EPSILON) if self.flip_normals else (1.0 - RAY_EPSILON))
+        self.outside_r2 = r_adj * r_adj
 
     def surface_area(self) -> float:
         return self.area
+
+    def pdf_position(self, active=True):
+        return jt.Float(self.inv_area)
 
     def bbox(self):
         return self.center - self.radius, self.center + self.radius
 
     def _c(self):
-        return jt.Array3f(*[float(x) for x in self.center])
+        return jt.Array3f(*components(self.center))
 
     def sample_position(self, sample, active=True) -> PositionSample:
         d = warp.square_to_uniform_sphere(sample)
         n = -d if self.flip_normals else d
-        axes = self.rotation.T                  # rows: the local axes in world space
-        loc = jt.Array3f(*(dr.dot(d, jt.Array3f(*(float(c) for c in a))) for a in axes))
+        loc = jt.Array3f(*(dr.dot(d, jt.Array3f(*components(a)))
+                           for a in (self.axis_x, self.axis_y, self.axis_z)))
         return PositionSample(dr.fma(d, self.radius, self._c()), n, sphere_uv(loc),
-                              dr.full(jt.Float, 1.0 / self.area, dr.width(d)))
+                              jt.Float(self.inv_area) + dr.zeros(jt.Float, dr.width(d)))
 
     def sample_direction(self, it, sample, active=True) -> DirectionSample:
         """Outside: uniform in the cone of half-angle θmax, sin θmax = r/|c − p|. Inside: by area."""
         c, r = self._c(), self.radius
         dc = c - it.p
         dc2 = dr.squared_norm(dc)
-        r_adj = r * ((1.0 + RAY_EPSILON) if self.flip_normals else (1.0 - RAY_EPSILON))
-        outside = dc2 > r_adj * r_adj
+        outside = dc2 > self.outside_r2
         inv_dc = dr.rsqrt(dc2)
         sin_max = r * inv_dc
         sin_max2 = dr.square(sin_max)
@@ -219,9 +232,8 @@ class Sphere(Shape):
         # it within RayEpsilon·r inside the surface, by a factor up to ~1e15 there)
         r = self.radius
         dc2 = dr.squared_norm(self._c() - it.p)
-        r_adj = r * ((1.0 + RAY_EPSILON) if self.flip_normals else (1.0 - RAY_EPSILON))
         sin_a = r * dr.rsqrt(dc2)
         cos_a = dr.safe_sqrt(1.0 - sin_a * sin_a)
-        return dr.select(dc2 > r_adj * r_adj,
+        return dr.select(dc2 > self.outside_r2,
                          warp.square_to_uniform_cone_pdf(jt.Array3f(0, 0, 1), cos_a),
                          dr.square(ds.dist) / (self.area * dr.abs(dr.dot(ds.d, ds.n))))

@@ -156,7 +156,7 @@ def stop_requested(stop) -> bool:
 
 def render(scene, spp: int | None = None, seed: int = 0, sensor: int = 0, progress: bool | None = None,
            max_lanes: int = DEFAULT_MAX_LANES, integrator=None, stop=None, checkpoint=None,
-           checkpoint_every: float = 0.0, resume=None, scene_hash: str | None = None):
+           checkpoint_every: float = 0.0, resume=None, scene_hash: str | None = None, until=None):
     """Render ``scene`` with its integrator; returns a pbr.image.Image (channels from the integrator).
 
     spp defaults to the sensor's sampler ``sample_count``; ``seed`` decorrelates renders.
@@ -166,12 +166,15 @@ def render(scene, spp: int | None = None, seed: int = 0, sensor: int = 0, progre
     on interruption and at the end. ``resume``: a checkpoint to continue from; it must be of
     this scene (``scene_hash``, default: the hash of what pbr.load_file/load_dict read),
     seed, spp, sensor, channels, backend and pbr version (else CheckpointError).
+    ``until``: a function of (spp done, film) called whenever every pixel has the same
+    number of samples (between sweeps, see above, and at a resumed checkpoint's whole spp);
+    True stops the render there, with an image of the spp done (pbr/budget.py).
     Statistics of the last render are in ``render.last_stats``.
     """
     with stops_deferred():
         try:
             return _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop,
-                           checkpoint, checkpoint_every, resume, scene_hash)
+                           checkpoint, checkpoint_every, resume, scene_hash, until)
         except RuntimeError as e:
             # A plugin that refuses to be evaluated (e.g. a spectral-only spectrum) raises
             # SceneError while the kernel is traced; Dr.Jit's loops wrap it in a RuntimeError.
@@ -282,7 +285,7 @@ def image_of(state: dict, size: tuple, channels: tuple, spp: int, max_value: flo
 
 
 def _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop,
-            checkpoint, checkpoint_every, resume, scene_hash):
+            checkpoint, checkpoint_every, resume, scene_hash, until=None):
     setup = prepare(scene, spp, seed, sensor, integrator, max_lanes)
     spp, n_pixels, film = setup.spp, setup.n_pixels, setup.film
     done = Progress()
@@ -294,12 +297,14 @@ def _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop,
         saver.path, saver.every = checkpoint, float(checkpoint_every)
     total = n_pixels * spp
     first = done.samples(n_pixels)
-    bar = progress_bar(progress, total, first)
+    bar = progress_bar(progress, total, first, until is None)
     sizer = PassSizer(max_lanes)
     n_passes, first_pass = 0, 0.0
     t0 = time.perf_counter()
     try:
         while done.spp_done < spp:
+            if until is not None and done.sweep_spp == 0 and done.spp_done > 0 and until(done.spp_done, film):
+                break
             if stop_requested(stop):
                 if saver is not None:
                     saver.save(done)
@@ -324,21 +329,23 @@ def _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop,
     if saver is not None:
         saver.save(done)
     state = film.state()
-    render.last_stats = RenderStats(seconds, total - first, n_passes, int(state["counts"][0]), spp, first_pass)
-    return image_of(state, film.size, setup.channels, spp, film.max_value)
+    render.last_stats = RenderStats(seconds, done.samples(n_pixels) - first, n_passes, int(state["counts"][0]),
+                                    done.spp_done, first_pass)
+    return image_of(state, film.size, setup.channels, done.spp_done, film.max_value)
 
 
-def progress_bar(progress: bool | None, total: int, first: int):
+def progress_bar(progress: bool | None, total: int, first: int, known: bool = True):
     """A tqdm bar of samples (None if ``progress`` is false, or None and the render small, or
-    nothing is left to render)."""
+    nothing is left to render); ``known`` false: the render may stop before ``total``, so the
+    bar counts samples without a total."""
     if progress is None:
         progress = total > 4 * FIRST_PASS_LANES and os.environ.get("PBR_PROGRESS", "1") != "0"
     if not progress or first >= total:
         return None
     from tqdm import tqdm
     # smoothing 0: the rate shown is samples done / time, as in the final statistics
-    return tqdm(total=total, initial=first, unit="spl", unit_scale=True, desc="render", leave=False,
-                smoothing=0)
+    return tqdm(total=total if known else None, initial=first, unit="spl", unit_scale=True, desc="render",
+                leave=False, smoothing=0)
 
 
 def checkpoint_identity(scene_hash: str, identity: dict) -> dict:

@@ -38,6 +38,16 @@ class PathState:
     prev_pdf: object         # pdf of the BSDF sample that led here
     prev_delta: object       # ...and whether it was a delta lobe
     active: object           # lanes still tracing
+    guides: "Guides | None" = None   # the denoiser's, when asked for (sample_guided)
+
+
+@dataclass
+class Guides:
+    """A denoiser's feature images (Open Image Denoise's): the shading normal at the first
+    hit and the BSDF's albedo at the first non-delta vertex (0 where there is none)."""
+    albedo: object           # jt.Spectrum
+    normal: object           # jt.Array3f
+    found: object            # jt.Bool: albedo recorded
 
 
 def depth_limit(props, name="max_depth"):
@@ -67,6 +77,21 @@ class PathIntegrator(Integrator):
         n = dr.width(ray.o)
         if self.max_depth == 0:
             return dr.zeros(jt.Spectrum, n), dr.zeros(jt.Bool, n)
+        return self._trace(scene, rng, ray, active, None).L, dr.full(jt.Bool, True, n)
+
+    def sample_guided(self, scene, rng, ray, active=True):
+        """(radiance, Guides) along ``ray``: sample()'s radiance, bit for bit, with the
+        denoiser's albedo and normal recorded on the path's own vertices."""
+        n = dr.width(ray.o)
+        guides = Guides(dr.zeros(jt.Spectrum, n), dr.zeros(jt.Array3f, n), dr.zeros(jt.Bool, n))
+        if self.max_depth == 0:
+            return dr.zeros(jt.Spectrum, n), guides
+        state = self._trace(scene, rng, ray, active, guides)
+        return state.L, state.guides
+
+    def _trace(self, scene, rng, ray, active, guides) -> PathState:
+        """The path loop's final state (``guides``: Guides to record, or None)."""
+        n = dr.width(ray.o)
         active = jt.Bool(active) | dr.zeros(jt.Bool, n)
         if self.hide_emitters:
             si = skip_area_emitters(scene, ray, active)
@@ -76,11 +101,11 @@ class PathIntegrator(Integrator):
                           eta=dr.full(jt.Float, 1.0, n), depth=dr.zeros(jt.UInt32, n),
                           prev=Interaction(dr.zeros(jt.Array3f, n), dr.zeros(jt.Array3f, n)),
                           prev_pdf=dr.full(jt.Float, 1.0, n), prev_delta=dr.full(jt.Bool, True, n),
-                          active=active)
+                          active=active, guides=guides)
         footprint = differentials.camera_footprint(scene)
         state, = dr.while_loop((state,), lambda s: s.active, lambda s: (self._bounce(scene, s, footprint),),
                                label="path")
-        return state.L, dr.full(jt.Bool, True, n)
+        return state
 
     def _bounce(self, scene, s: PathState, footprint) -> PathState:
         """One vertex of the path: its emission, an emitter sample, then the next direction."""
@@ -100,6 +125,7 @@ class PathIntegrator(Integrator):
         # Continue from a surface while the depth allows
         active_next = (depth + 1 < self.max_depth) & si.is_valid()
         flags = scene.bsdf_flags(si)
+        guides = s.guides if s.guides is None else record_guides(scene, s.guides, si, depth, flags)
 
         # Next-event estimation: one emitter sample, weighted against BSDF sampling
         active_em = active_next & has_flag(flags, BSDFFlags.Smooth)
@@ -127,4 +153,15 @@ class PathIntegrator(Integrator):
 
         return PathState(si=scene.ray_intersect(ray, active), rng=rng, beta=beta, L=L, eta=eta, depth=depth,
                          prev=si.interaction(), prev_pdf=bs.pdf,
-                         prev_delta=has_flag(bs.sampled_type, BSDFFlags.Delta), active=active)
+                         prev_delta=has_flag(bs.sampled_type, BSDFFlags.Delta), active=active, guides=guides)
+
+
+def record_guides(scene, g: Guides, si, depth, flags) -> Guides:
+    """Guides after vertex ``si``: its shading normal if it is the first, its albedo if it
+    is the first with a non-delta lobe (OIDN: albedo seen through mirrors and glass)."""
+    valid = si.is_valid()
+    first = valid & (depth == 0)
+    normal = dr.select(first, scene.bsdf_sh_normal(si, first), g.normal)
+    here = valid & ~g.found & has_flag(flags, BSDFFlags.Smooth)
+    albedo = dr.select(here, scene.bsdf_albedo(si, here), g.albedo)
+    return Guides(albedo, normal, g.found | here)

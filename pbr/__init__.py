@@ -73,7 +73,7 @@ def load_dict(d, *, accel="auto"):
 
 
 def render(scene, spp=None, seed=0, *, checkpoint=None, checkpoint_every=0.0, resume=None, stop=None,
-           client=None, **kwargs):
+           client=None, time=None, target_error=None, max_spp=None, **kwargs):
     """Render a scene (loaded, or a scene file's path); returns a pbr.Image (channels R, G, B
     for radiance integrators).
 
@@ -85,13 +85,27 @@ def render(scene, spp=None, seed=0, *, checkpoint=None, checkpoint_every=0.0, re
     dask.distributed.Client whose workers render it, bit for bit the same image (the scene
     from its file: see pbr.distributed.render, which takes the other keywords). Other
     keywords: see pbr.renderer.render (sensor, progress, max_lanes, integrator, scene_hash).
+
+    ``time`` (seconds) and/or ``target_error`` (relative standard error): render whole-spp
+    sweeps until the time is spent or the image's estimated error is below the target, up
+    to ``max_spp``, instead of ``spp`` samples (pbr.budget.render: the image is the fixed-spp
+    render of the spp reached, ``image.spp``, bit for bit; the independent sampler only).
     """
+    budgeted = time is not None or target_error is not None
+    if budgeted and (spp is not None or client is not None):
+        raise ValueError("time/target_error choose the spp: give max_spp, not spp, and no client")
+    if not budgeted and max_spp is not None:
+        raise ValueError("max_spp bounds a time or target_error render; for a fixed spp give spp")
     if client is not None:
         from .distributed import render as _cluster_render
         return _cluster_render(client, scene, spp, seed, checkpoint=checkpoint, checkpoint_every=checkpoint_every,
                                resume=resume, stop=stop, **kwargs)
     if isinstance(scene, (str, _os.PathLike)):
         scene = load_file(scene)
+    if budgeted:
+        from .budget import render as _budget_render
+        return _budget_render(scene, time, target_error, max_spp, seed, checkpoint=checkpoint,
+                              checkpoint_every=checkpoint_every, resume=resume, stop=stop, **kwargs)
     from .renderer import render as _render
     return _render(scene, spp=spp, seed=seed, checkpoint=checkpoint, checkpoint_every=checkpoint_every,
                    resume=resume, stop=stop, **kwargs)

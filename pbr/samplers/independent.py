@@ -31,6 +31,8 @@ def mix64(z):
 class IndependentSampler:
     """``sample_count`` samples per pixel; ``seed`` selects the random sequence."""
 
+    spp_free = True    # a sample's numbers do not depend on sample_count: renders may stop at any spp
+
     def __init__(self, props):
         self.id = props.id
         self.sample_count = props.get_int("sample_count", 4, min=1)

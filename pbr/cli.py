@@ -134,6 +134,8 @@ def _jobs(args) -> list[Job]:
     for out in outputs:
         if os.path.splitext(out)[1].lower() not in OUTPUT_SUFFIXES:
             raise SystemExit(f"pbr: error: output {out!r} must end in .exr or .png")
+    if args.cluster and (args.time is not None or args.target_error is not None or args.denoise):
+        raise SystemExit("pbr: error: --time, --target-error and --denoise render here, not with --cluster")
     if several and (args.checkpoint or args.resume):
         raise SystemExit("pbr: error: --checkpoint and --resume take one image, not several")
     return jobs
@@ -165,19 +167,31 @@ def _render_here(args, job: Job, stop: StopSignals) -> int:
         scene = pbr.load_file(job.scene, accel=args.accel, **job.params)
         t1 = time.perf_counter()
         checkpoint = args.checkpoint or args.resume     # a resumed render keeps its checkpoint
-        img = pbr.render(scene, spp=args.spp, seed=args.seed, progress=not args.quiet, stop=stop.event,
-                         checkpoint=checkpoint, checkpoint_every=args.checkpoint_every, resume=args.resume)
+        options = {"seed": args.seed, "progress": not args.quiet, "stop": stop.event, "checkpoint": checkpoint,
+                   "checkpoint_every": args.checkpoint_every, "resume": args.resume}
+        if args.time is not None or args.target_error is not None:   # --spp: the most samples
+            options.update(time=args.time, target_error=args.target_error, max_spp=args.spp)
+        else:
+            options["spp"] = args.spp
+        if args.denoise:
+            from pbr import denoise
+            img, denoised = denoise.render(scene, **options)
+        else:
+            img, denoised = pbr.render(scene, **options), None
     except RenderInterrupted as e:
         saved = f"; checkpoint in {checkpoint} (continue with --resume)" if checkpoint else ""
         print(f"pbr: {e}{saved}", file=sys.stderr)
         return stop.exit_status
-    except (SceneError, FileNotFoundError, ValueError) as e:
+    except (SceneError, FileNotFoundError, ValueError, ImportError) as e:
         print(f"pbr: error: {e}", file=sys.stderr)
         return 2
     from pbr.renderer import render as _r
     stats = _r.last_stats
     t2 = time.perf_counter()
     outputs = _write(args, img, job.output)
+    if outputs is not None and denoised is not None:
+        more = _write(args, denoised, denoised_path(job.output))
+        outputs = None if more is None else outputs + more
     if outputs is None:
         return 2
     t3 = time.perf_counter()
@@ -192,8 +206,14 @@ def _render_here(args, job: Job, stop: StopSignals) -> int:
         print(f"pbr: write {t3 - t2:.2f} s", file=sys.stderr)
     if not args.quiet:
         print(f"loaded in {t1 - t0:.2f} s, rendered {stats.samples / 1e6:.3g} M samples in {stats.seconds:.2f} s "
-              f"({stats.samples_per_second / 1e6:.3g} M samples/s) -> {', '.join(outputs)}")
+              f"({stats.samples_per_second / 1e6:.3g} M samples/s, {img.spp} spp) -> {', '.join(outputs)}")
     return 0
+
+
+def denoised_path(out: str) -> str:
+    """NAME.denoised.EXT beside output NAME.EXT."""
+    stem, ext = os.path.splitext(out)
+    return f"{stem}.denoised{ext}"
 
 
 def _write(args, img, out: str) -> list[str] | None:
@@ -319,7 +339,18 @@ def main(argv=None) -> int:
     r.add_argument("scenes", nargs="+", metavar="scene", help="scene files (several: one image each)")
     r.add_argument("-o", "--output", help="output .exr or .png (default: <scene name>.exr); for several "
                    "images a pattern with {scene} and the -D names, e.g. out_{frame:04d}.exr")
-    r.add_argument("--spp", type=int, help="samples per pixel (default: the scene's sampler)")
+    r.add_argument("--spp", type=int, help="samples per pixel (default: the scene's sampler); with --time or "
+                   "--target-error the most samples per pixel (default 65536)")
+    r.add_argument("--time", type=float, metavar="SECONDS",
+                   help="render whole-spp sweeps until SECONDS have passed; the spp reached is in the EXR "
+                        "header (pbr_spp) and the image is that of --spp N, bit for bit (independent sampler)")
+    r.add_argument("--target-error", type=float, metavar="E",
+                   help="render until the estimated relative standard error sqrt(mean over pixels of "
+                        "Var[mean Y] / (Y^2 + 0.01)), from the samples' second moments, is at most E "
+                        "(header pbr_relative_error); with --time, whichever comes first")
+    r.add_argument("--denoise", action="store_true",
+                   help="also write NAME.denoised.exr: Open Image Denoise with albedo and normal guides "
+                        "from the path integrator (the image itself is unchanged); pip install 'pbr[denoise]'")
     r.add_argument("--seed", type=int, default=0)
     r.add_argument("-D", "--define", action="append", metavar="NAME=VALUE",
                    help="override a <default> parameter; NAME=A..B renders every integer from A to B")
@@ -352,6 +383,10 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if args.command == "render" and args.spp is not None and args.spp <= 0:
         ap.error(f"--spp must be positive, got {args.spp}")
+    if args.command == "render" and args.time is not None and not args.time >= 0:
+        ap.error(f"--time must be >= 0 seconds, got {args.time}")
+    if args.command == "render" and args.target_error is not None and not args.target_error > 0:
+        ap.error(f"--target-error must be positive, got {args.target_error}")
     if args.command == "render" and args.chunk_samples is not None and args.chunk_samples <= 0:
         ap.error(f"--chunk-samples must be positive, got {args.chunk_samples}")
     return args.func(args)

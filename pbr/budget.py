@@ -18,8 +18,8 @@ samples per pixel is, over the luminance Y of the P pixels,
 
     err = sqrt( (1/P) Σ_p (m2_p − Y_p²) / N / (Y_p² + ε) ),   ε = 10⁻²,
 
-the square root of the expected relMSE (pbr compare's, same ε) of the image against the
-converged one: (m2 − Y²)/N estimates the variance of the pixel's mean. It is exact for the
+the square root of the expected relMSE (pbr compare's, same ε) of the image's luminance
+against the converged one's: (m2 − Y²)/N estimates the variance of the pixel's mean. It is exact for the
 box filter; wider filters average neighbouring pixels' samples, so this overestimates their
 error. The moment channels do not change the others (each film entry sums on its own) and
 are dropped from the image.

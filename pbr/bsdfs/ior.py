@@ -122,17 +122,19 @@ def conductor_ior(material: str) -> tuple[np.ndarray, np.ndarray]:
     return out[0], out[1]
 
 
-def read_conductor_ior(props):
+def read_conductor_ior(props, eta_name: str = "eta", k_name: str = "k", default_material: str = "none"):
     """(η texture, k texture) of a conductor: ``eta``/``k`` (default 0 and 1: a perfect
-    mirror), or a measured ``material``; giving both is an error, as in Mitsuba."""
+    mirror), or a measured ``material``; giving both is an error, as in Mitsuba. The
+    layered BSDFs read theirs under other names, with a measured default."""
     from ..textures.constant import ConstantTexture
-    material = props.get_string("material", "none")
-    if props.has("eta") or material == "none":
+    given = props.has(eta_name)
+    material = props.get_string("material", "none" if given else default_material)
+    if given or material == "none":
         if material != "none":
-            props.error(f"specify either 'eta'/'k' or 'material' (got material '{material}'), not both")
-        eta = props.get_texture("eta", 0.0, unbounded=True)
-        k = props.get_texture("k", 1.0, unbounded=True)
-        for name, tex in (("eta", eta), ("k", k)):
+            props.error(f"specify either '{eta_name}'/'{k_name}' or 'material' (got material '{material}'), not both")
+        eta = props.get_texture(eta_name, 0.0, unbounded=True)
+        k = props.get_texture(k_name, 1.0, unbounded=True)
+        for name, tex in ((eta_name, eta), (k_name, k)):
             if tex.is_constant and np.any(tex.value < 0):
                 props.error(f"'{name}' = {tex.value.tolist()} must be >= 0")
         return eta, k

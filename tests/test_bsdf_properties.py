@@ -27,6 +27,8 @@ from pbr.interaction import SurfaceInteraction
 from pbr.registry import names
 
 EXAMPLES = 40          # per plugin; each example evaluates one batch of directions
+# the layered BSDFs trace (and compile) a random-walk loop per parameter set, ~4 s each
+LAYERED_EXAMPLES = {"coateddiffuse": 10, "coatedconductor": 10}
 # (no shrinking: a failure reports the derandomized example as drawn, without minutes of search)
 SETTINGS = settings(phases=[Phase.explicit, Phase.generate], report_multiple_bugs=False, derandomize=True,
                     max_examples=EXAMPLES, deadline=None, database=None,
@@ -162,6 +164,24 @@ def bsdf_dict(draw, plugin, maps):
         else:
             d.update(diff_trans=draw(near(0.0, 2.0, lo=0.0, hi=2.0)), flatness=draw(UNIT))
         return d
+    if plugin in ("coateddiffuse", "coatedconductor"):
+        d = {"type": plugin, "thickness": draw(near(0.0, 1e-3, 0.01, 1.0, lo=0.0, hi=2.0)),
+             "albedo": draw(rgb(ALBEDO)), "g": draw(near(0.0, -0.9, 0.9, lo=-0.99, hi=0.99)),
+             "maxdepth": draw(st.integers(1, 12)), "nsamples": draw(st.integers(1, 2)),
+             "remaproughness": draw(st.booleans())}
+        rough = near(0.0, 1e-4, 0.01, 1.0, lo=0.0, hi=1.0)
+        if plugin == "coateddiffuse":
+            d.update(reflectance=draw(rgb(ALBEDO)), roughness=draw(rough), eta=draw(ETA))
+            if draw(st.booleans()):
+                d.update(uroughness=draw(rough), vroughness=draw(rough))
+            return d
+        d.update(interface_roughness=draw(rough), conductor_roughness=draw(rough), interface_eta=draw(ETA))
+        if draw(st.booleans()):
+            d.update(conductor_uroughness=draw(rough), conductor_vroughness=draw(rough))
+        return {**d, **draw(st.one_of(st.just({}), st.builds(lambda r: {"reflectance": r}, rgb(ALBEDO)),
+                                      st.builds(lambda m: {"material": m}, st.sampled_from(["Au", "Al"])),
+                                      st.builds(lambda e, k: {"conductor_eta": e, "conductor_k": k},
+                                                near(0.0, 1.0, lo=0.0, hi=5.0), near(0.0, lo=0.0, hi=8.0))))}
     if plugin == "null":
         return {"type": "null"}
     if plugin == "mask":
@@ -245,8 +265,12 @@ COS_MIN = 1e-2         # the ratio is checked where |cos θi|, |cos θo| ≥ thi
 def weight_is_eval_over_pdf(d) -> bool:
     """False for a roughdielectric without visible sampling (also nested): as Mitsuba 3.9.1,
     its weight G |wi·m|/(|cos θi| cos θm) leaves out D(m)/D'(m), D' the widened sampling
-    distribution (test_bsdf_rough.test_roughdielectric_plain_sampling_weight_is_mitsubas)."""
+    distribution (test_bsdf_rough.test_roughdielectric_plain_sampling_weight_is_mitsubas).
+    False for the layered BSDFs: their weight is the sampled walk's f/p and eval, pdf are
+    independent estimates (tests/test_bsdf_layered.py checks them in expectation)."""
     if d.get("type") == "roughdielectric" and d.get("sample_visible") is False:
+        return False
+    if d.get("type") in ("coateddiffuse", "coatedconductor"):
         return False
     return all(weight_is_eval_over_pdf(v) for v in d.values() if isinstance(v, dict))
 
@@ -335,7 +359,9 @@ def plugins():
 def test_bsdf_properties(plugin, maps):
     counts = {"checked": 0, "refused": 0, "ratio_lanes": 0, "delta_lanes": 0}
 
-    @SETTINGS
+    examples = LAYERED_EXAMPLES.get(plugin, EXAMPLES)
+
+    @settings(SETTINGS, max_examples=examples)
     @given(d=bsdf_dict(plugin, maps), seed=st.integers(0, 2 ** 32 - 1),
            mode=st.sampled_from([TransportMode.Radiance, TransportMode.Importance]))
     def run(d, seed, mode):
@@ -353,9 +379,11 @@ def test_bsdf_properties(plugin, maps):
     run()
     # the examples mostly load (plastic refuses η > 3.8469); the ratio is tested somewhere, or
     # for BSDFs of delta lobes only, the sampled delta directions
-    assert counts["checked"] >= 0.75 * EXAMPLES, counts
+    assert counts["checked"] >= 0.75 * examples, counts
     if plugin in ("conductor", "dielectric", "thindielectric", "null"):
         assert counts["delta_lanes"] > 0, counts
+    elif plugin in ("coateddiffuse", "coatedconductor"):     # no ratio to check (see above)
+        assert counts["checked"] > 0, counts
     else:
         assert counts["ratio_lanes"] > 0, counts
 

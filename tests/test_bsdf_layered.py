@@ -228,3 +228,22 @@ def test_bad_parameters(d, match):
     from pbr.errors import SceneError
     with pytest.raises(SceneError, match=match):
         pbr.load_dict(d)
+
+
+def test_path_integrator_furnace():
+    """A non-absorbing coated sphere (white base, smooth coat, scattering slab) under a
+    constant environment of radiance 1 disappears: every pixel converges to 1. The path
+    integrator weighs emitter samples (eval and pdf estimates) against the walk's samples
+    (pdf()'s estimate in bs.pdf) by MIS: a bias there would show."""
+    from test_analytic import camera
+    scene = pbr.load_dict({
+        "type": "scene", "integrator": {"type": "path", "max_depth": -1},
+        "sensor": camera(fov=20, origin=(0, 0, -4), target=(0, 0, 0), res=16),
+        "env": {"type": "constant", "radiance": {"type": "rgb", "value": [1.0, 1.0, 1.0]}},
+        "ball": {"type": "sphere", "radius": 0.6,
+                 "bsdf": {"type": "coateddiffuse", "reflectance": 1.0, "albedo": 1.0, "thickness": 0.3,
+                          "g": 0.3, "maxdepth": 400}},
+    })
+    img = np.asarray(pbr.render(scene, spp=256, seed=3), np.float64).reshape(-1, 3)
+    m, se = img.mean(0), img.std(0) / np.sqrt(img.shape[0])
+    assert np.all(np.abs(m - 1.0) <= 3 * se + 1e-4), (m, se)

@@ -177,7 +177,6 @@ class LayeredBSDF(BSDF):
         state = EvalWalk(rng=rng, f=dr.zeros(jt.Spectrum, n), beta=wos.f * dr.abs(wos.wi.z) / wos.pdf,
                          w=wos.wi * 1.0, z=jt.Float(lay.thickness) + dr.zeros(jt.Float, n),
                          depth=dr.zeros(jt.UInt32, n), alive=alive & True)
-        dr.make_opaque(state)
         state, = dr.while_loop((state,), lambda s: s.alive & (s.depth < self.max_depth),
                                lambda s: (self._eval_step(lay, s, wi, wis, mode),), label="layered_eval")
         return state.f, state.rng        # (while_loop updates the state's arrays in place)
@@ -329,7 +328,6 @@ class LayeredBSDF(BSDF):
                            z=jt.Float(lay.thickness) + dr.zeros(jt.Float, n), depth=dr.zeros(jt.UInt32, n),
                            specular=dr.full(jt.Bool, lay.top.specular, n), alive=active & True,
                            done=dr.zeros(jt.Bool, n))
-        dr.make_opaque(state)       # literals in the state would change between recordings
         state, = dr.while_loop((state,), lambda s: s.alive & ~s.done & (s.depth < self.max_depth),
                                lambda s: (self._sample_step(lay, s, mode),), label="layered_sample")
         return state
@@ -357,7 +355,8 @@ class LayeredBSDF(BSDF):
             alive = alive & (~inside | ((ps_pdf > 0) & (ps_wi.z != 0)))
             beta = dr.select(inside, beta * lay.albedo, beta)           # p/pdf = 1 for HG
             pdf = dr.select(inside, pdf * ps_pdf, pdf)
-            specular = specular & (~inside)
+            if top.specular:
+                specular = specular & (~inside)
             w = dr.select(inside, ps_wi, w)
             z = dr.select(inside, zp, dr.select(scatters, clip(zp, 0.0, thick), z))
             at_interface = alive & ~inside
@@ -379,7 +378,10 @@ class LayeredBSDF(BSDF):
         beta = dr.select(moved, beta * bs_f * dr.select(exits, 1.0, dr.abs(bs_wi.z))
                          / dr.select(moved, bs_pdf, 1.0), beta)
         pdf = dr.select(moved, pdf * bs_pdf, pdf)
-        specular = dr.select(moved, specular & dr.select(at_bottom, bottom.specular, top.specular), specular)
+        if top.specular and not (bottom.specular and not lay.medium):
+            # (else it is a constant: a literal that changed only when Dr.Jit re-records the
+            # loop would abort it)
+            specular = dr.select(moved & at_bottom, specular & bottom.specular, specular)
         w = dr.select(moved, bs_wi, w)
         return SampleWalk(rng=s.rng, beta=beta, pdf=pdf, w=w, z=z, depth=s.depth + 1, specular=specular,
                           alive=alive, done=s.done | exits)

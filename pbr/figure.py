@@ -73,8 +73,10 @@ def _draw_row(ax, row: Row, titles: bool):
     im = ax[2].imshow(row.z, cmap="coolwarm", vmin=-Z_RANGE, vmax=Z_RANGE, interpolation="nearest")
     if titles:
         ax[0].set_title(f"pbr, {row.spp} spp", fontsize=9)
-        ax[1].set_title(f"Mitsuba {row.reference.meta.get('mitsuba_version', '?')}, "
-                        f"{row.reference.meta['spp']} spp", fontsize=9)
+        meta = row.reference.meta
+        who = (f"pbr {meta['pbr_version']} (reference)" if meta.get("renderer") == "pbr"
+               else f"Mitsuba {meta.get('mitsuba_version', '?')}")
+        ax[1].set_title(f"{who}, {meta['spp']} spp", fontsize=9)
         ax[2].set_title("z-score of luminance", fontsize=9)
     for a in ax:
         a.set_xticks([])

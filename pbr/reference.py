@@ -23,9 +23,17 @@ array, without the round trip), clamped at 0 where float rounding makes m2 - m1^
                   "derivation": "..."},
      "zero_region": [x0, y0, x1, y1],     pixels (half-open box) that must be exactly 0
      "nonzero_region": [x0, y0, x1, y1],  pixels that must all be > 0
-     "variant": "scalar_rgb"}             Mitsuba's variant, where llvm_ad_rgb cannot (VARIANTS)
+     "variant": "scalar_rgb",             Mitsuba's variant, where llvm_ad_rgb cannot (VARIANTS)
+     "renderer": "pbr"}                   who renders the reference: "mitsuba" (default) or,
+                                          for plugins Mitsuba lacks (pbrt-v4's coateddiffuse,
+                                          coatedconductor), "pbr" itself
 
-Rendering never touches pbr's own renderer; this module imports Mitsuba only to generate.
+A Mitsuba reference never touches pbr's renderer; this module imports Mitsuba only to generate
+(and, for a "pbr" reference, only to write its EXR files). A "pbr" reference is pbr's own
+render, by its moment integrator in the same passes, at seeds from PBR_SEED_BASE on (far from
+the tests' seeds, so a test render is independent of it): it checks pbr against itself (a
+regression test), not against an oracle; its meta.json says ``"renderer": "pbr"`` and pbr's
+version instead of Mitsuba's.
 """
 from __future__ import annotations
 
@@ -50,6 +58,8 @@ VARIANT = "llvm_ad_rgb"
 #: variants a scene's settings may ask for instead: scalar_rgb where Mitsuba's llvm_ad_rgb plugin
 #: aborts (its sunsky, in LLVM: "Cannot select: fmaximum")
 VARIANTS = (VARIANT, "scalar_rgb")
+RENDERERS = ("mitsuba", "pbr")  # settings.json "renderer"
+PBR_SEED_BASE = 1 << 20         # seed of a pbr reference's first pass
 MIN_SPP = 16384                 # fewest samples per pixel a committed reference may have
 PASS_SAMPLES = 1 << 24          # camera samples per render pass: bounds Mitsuba's wavefront memory
 
@@ -101,6 +111,7 @@ class Settings:
     zero_region: Region | None = None
     nonzero_region: Region | None = None
     variant: str = VARIANT
+    renderer: str = "mitsuba"
 
 
 def scene_names(root: Path = REFERENCE_SCENES) -> list[str]:
@@ -133,7 +144,8 @@ def load_settings(scene_dir: Path | str) -> Settings:
         raise ReferenceError(f"{path}: invalid JSON: {e}") from None
     if not isinstance(raw, dict):
         raise ReferenceError(f"{path}: expected a JSON object, got {type(raw).__name__}")
-    known = {"spp", "test_spp", "description", "analytic", "zero_region", "nonzero_region", "variant"}   # test_spp: tests/test_reference_scenes.py
+    known = {"spp", "test_spp", "description", "analytic", "zero_region", "nonzero_region", "variant",
+             "renderer"}   # test_spp: tests/test_reference_scenes.py
     unknown = set(raw) - known
     if unknown:
         raise ReferenceError(f"{path}: unknown key(s) {sorted(unknown)}; known: {sorted(known)}")
@@ -147,7 +159,12 @@ def load_settings(scene_dir: Path | str) -> Settings:
         raise ReferenceError(f"{path}: 'variant' must be one of {list(VARIANTS)}, got {variant!r}")
     if not isinstance(description, str):
         raise ReferenceError(f"{path}: 'description' must be a string, got {description!r}")
-    return Settings(spp=spp, description=description, variant=variant,
+    renderer = raw.get("renderer", "mitsuba")
+    if renderer not in RENDERERS:
+        raise ReferenceError(f"{path}: 'renderer' must be one of {list(RENDERERS)}, got {renderer!r}")
+    if renderer == "pbr" and "variant" in raw:
+        raise ReferenceError(f"{path}: 'variant' is Mitsuba's; a \"renderer\": \"pbr\" reference has none")
+    return Settings(spp=spp, description=description, variant=variant, renderer=renderer,
                     analytic=_parse_analytic(path, raw.get("analytic")),
                     zero_region=_parse_region(path, "zero_region", raw.get("zero_region")),
                     nonzero_region=_parse_region(path, "nonzero_region", raw.get("nonzero_region")))
@@ -280,31 +297,14 @@ def generate(scene_dir: Path | str, spp: int | None = None, seed: int = 0, force
         return read_meta(scene_dir)
     log = log or (lambda message: None)
 
-    mi = _mitsuba(settings.variant)
-    scene = mi.load_file(str(scene_xml))
-    nested = scene.integrator()
-    if isinstance(nested, mi.AdjointIntegrator):
-        # moment wraps sampling integrators only; path has the particle tracer's expectation
-        nested = mi.load_dict({"type": "path", **adjoint_as_path(scene_xml)})
-    moment = mi.load_dict({"type": "moment", _NESTED: nested})
-    film = scene.sensors()[0].film()
-    width, height = (int(v) for v in film.size())
-    per_pass = pass_spp(spp, width * height)
-    passes = spp // per_pass
-
-    m1 = np.zeros((height, width, 3))
-    m2 = np.zeros((height, width, 3))
+    mi = _mitsuba(settings.variant if settings.renderer == "mitsuba" else VARIANT)
+    render = _render_mitsuba if settings.renderer == "mitsuba" else _render_pbr
     start = time.perf_counter()
-    for i in range(passes):
-        moment.render(scene, seed=seed * passes + i, spp=per_pass, develop=False)
-        layers = dict(film.bitmap(raw=False).split())
-        m1 += np.array(layers[_NESTED], dtype=np.float64)
-        m2 += np.array(layers["m2_" + _NESTED], dtype=np.float64)
-        log(f"{scene_dir.name}: pass {i + 1}/{passes} ({per_pass} spp), "
-            f"{time.perf_counter() - start:.1f} s")
+    moments = render(mi, scene_dir, spp, seed, lambda i, passes, per_pass: log(
+        f"{scene_dir.name}: pass {i + 1}/{passes} ({per_pass} spp), {time.perf_counter() - start:.1f} s"))
     seconds = time.perf_counter() - start
-    m1 /= passes
-    m2 /= passes
+    m1, m2, per_pass = moments.m1, moments.m2, moments.per_pass
+    height, width = m1.shape[:2]
     var = np.maximum(m2 - m1 * m1, 0.0)
 
     xyz = mi.Bitmap.PixelFormat.XYZ
@@ -313,10 +313,13 @@ def generate(scene_dir: Path | str, spp: int | None = None, seed: int = 0, force
     mean_bitmap.write(str(scene_dir / MEAN_FILE))
     mi.Bitmap(var.astype(np.float32), xyz).write(str(scene_dir / VAR_FILE))
 
-    meta = {
-        "mitsuba_version": mi.__version__,
-        "variant": settings.variant,
-        "integrator": f"moment({_one_line(str(nested))})",
+    if settings.renderer == "mitsuba":
+        meta = {"mitsuba_version": mi.__version__, "variant": settings.variant}
+    else:
+        from . import __version__
+        meta = {"renderer": "pbr", "pbr_version": __version__, "seed_base": PBR_SEED_BASE}
+    meta.update({
+        "integrator": moments.integrator,
         "spp": spp,
         "pass_spp": per_pass,
         "seed": seed,
@@ -327,12 +330,65 @@ def generate(scene_dir: Path | str, spp: int | None = None, seed: int = 0, force
         "input_sha256": input_digest(scene_dir),
         "mean": f"{MEAN_FILE}: mean radiance, linear Rec.709 RGB",
         "variance": f"{VAR_FILE}: per-sample variance of CIE XYZ radiance",
-    }
+    })
     if settings.analytic is not None:
         meta["analytic"] = {"rgb": list(settings.analytic.rgb),
                             "derivation": settings.analytic.derivation}
     (scene_dir / META_FILE).write_text(json.dumps(meta, indent=2) + "\n")
     return meta
+
+
+@dataclass
+class Moments:
+    """A reference render's per-pixel moments of the XYZ radiance over all passes."""
+    m1: np.ndarray           # (height, width, 3) E[XYZ]
+    m2: np.ndarray           # (height, width, 3) E[XYZ²]
+    per_pass: int            # samples per pixel of each pass
+    integrator: str          # what rendered it, for meta.json
+
+
+def _render_mitsuba(mi, scene_dir: Path, spp: int, seed: int, log) -> Moments:
+    """Mitsuba's moment integrator around the scene's, pass i seeded seed · passes + i."""
+    scene_xml = scene_dir / SCENE_FILE
+    scene = mi.load_file(str(scene_xml))
+    nested = scene.integrator()
+    if isinstance(nested, mi.AdjointIntegrator):
+        # moment wraps sampling integrators only; path has the particle tracer's expectation
+        nested = mi.load_dict({"type": "path", **adjoint_as_path(scene_xml)})
+    moment = mi.load_dict({"type": "moment", _NESTED: nested})
+    film = scene.sensors()[0].film()
+    width, height = (int(v) for v in film.size())
+    per_pass = pass_spp(spp, width * height)
+    passes = spp // per_pass
+    m1 = np.zeros((height, width, 3))
+    m2 = np.zeros((height, width, 3))
+    for i in range(passes):
+        moment.render(scene, seed=seed * passes + i, spp=per_pass, develop=False)
+        layers = dict(film.bitmap(raw=False).split())
+        m1 += np.array(layers[_NESTED], dtype=np.float64)
+        m2 += np.array(layers["m2_" + _NESTED], dtype=np.float64)
+        log(i, passes, per_pass)
+    return Moments(m1 / passes, m2 / passes, per_pass, f"moment({_one_line(str(nested))})")
+
+
+def _render_pbr(mi, scene_dir: Path, spp: int, seed: int, log) -> Moments:
+    """pbr's moment integrator around the scene's, pass i seeded PBR_SEED_BASE + seed · passes + i."""
+    import pbr
+    from .integrators.moment import MomentIntegrator
+    scene = pbr.load_file(str(scene_dir / SCENE_FILE))
+    moment = MomentIntegrator.wrap(scene.integrator)
+    film = scene.sensors[0].film
+    width, height = film.size
+    per_pass = pass_spp(spp, width * height)
+    passes = spp // per_pass
+    m1 = m2 = 0.0
+    for i in range(passes):
+        img = np.asarray(pbr.render(scene, spp=per_pass, seed=PBR_SEED_BASE + seed * passes + i,
+                                    integrator=moment), dtype=np.float64)
+        m1 = m1 + rgb_to_xyz(img[..., :3])          # the moment film: mean RGB, then E[XYZ²]
+        m2 = m2 + img[..., 3:6]
+        log(i, passes, per_pass)
+    return Moments(m1 / passes, m2 / passes, per_pass, f"pbr moment({type(scene.integrator).__name__})")
 
 
 def _mitsuba(variant: str = VARIANT):

@@ -24,7 +24,11 @@ def mi():
 
 def _film_size(mi, name: str) -> tuple[int, int]:
     """The film's size as Mitsuba reads the scene, in the variant its reference was made with
-    (settings.json "variant": Mitsuba's llvm_ad_rgb sunsky aborts in LLVM)."""
+    (settings.json "variant": Mitsuba's llvm_ad_rgb sunsky aborts in LLVM); as pbr reads it
+    for a scene whose reference pbr renders (plugins Mitsuba lacks)."""
+    if ref.load_settings(ref.scene_dir(name)).renderer == "pbr":
+        import pbr
+        return pbr.load_file(str(ref.scene_dir(name) / ref.SCENE_FILE)).sensors[0].film.size
     previous = mi.variant()
     mi.set_variant(ref.load_settings(ref.scene_dir(name)).variant)
     try:
@@ -48,8 +52,14 @@ def test_reference_files_and_meta(name, mi):
     settings = ref.load_settings(d)
     assert meta["spp"] >= ref.MIN_SPP
     assert meta["spp"] == settings.spp, "rendered with other spp than settings.json asks"
-    assert meta["mitsuba_version"] == mi.__version__
-    assert meta["variant"] == settings.variant
+    if settings.renderer == "pbr":
+        import pbr
+        assert meta["renderer"] == "pbr" and meta["pbr_version"] == pbr.__version__
+        assert meta["seed_base"] == ref.PBR_SEED_BASE
+    else:
+        assert "renderer" not in meta
+        assert meta["mitsuba_version"] == mi.__version__
+        assert meta["variant"] == settings.variant
     assert meta["input_sha256"] == ref.input_digest(d), \
         f"{name}: scene changed since its reference was rendered; re-run `pbr reference --scene {name} --force`"
     for key in ("seed", "seconds", "width", "height", "date", "integrator"):
@@ -71,6 +81,27 @@ def test_reference_images_are_valid(name, mi):
         scene = pbr.load_file(str(ref.scene_dir(name) / ref.SCENE_FILE))
         assert scene.sensors[0].film.rfilter.has_negative_lobes, f"{name}: negative radiance"
     assert r.mean_rgb.max() > 0, "an all-black reference tests nothing"
+
+
+PBR_RENDERED = [n for n in SCENES if ref.load_settings(ref.scene_dir(n)).renderer == "pbr"]
+
+
+def test_pbr_rendered_references_are_only_for_plugins_mitsuba_lacks(mi):
+    """A "renderer": "pbr" reference tests pbr against itself: only where Mitsuba cannot load
+    the scene (a plugin it does not have) is that the best there is."""
+    assert {"bsdf_coateddiffuse", "bsdf_coatedconductor"} <= set(PBR_RENDERED)
+    for name in PBR_RENDERED:
+        with pytest.raises(Exception):
+            mi.load_file(str(ref.scene_dir(name) / ref.SCENE_FILE))
+
+
+def test_renderer_setting_is_checked(tmp_path):
+    (tmp_path / ref.SETTINGS_FILE).write_text('{"renderer": "pbrt"}')
+    with pytest.raises(ref.ReferenceError, match="'renderer' must be one of"):
+        ref.load_settings(tmp_path)
+    (tmp_path / ref.SETTINGS_FILE).write_text('{"renderer": "pbr", "variant": "scalar_rgb"}')
+    with pytest.raises(ref.ReferenceError, match="'variant' is Mitsuba's"):
+        ref.load_settings(tmp_path)
 
 
 def test_load_reference_matches_mitsubas_reader(mi):

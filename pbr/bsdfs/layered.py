@@ -135,6 +135,16 @@ def sample_hg(wo, g, u):
     return wi, hg(g, cos_theta)
 
 
+def walk_loop(state, cond, body, label: str):
+    """dr.while_loop over one dataclass state, without Dr.Jit's loop-invariant optimisation
+    (JitFlag.OptimizeLoops): with literal parameters (a zero reflectance, a smooth base) some
+    state stays a folded literal in the first recording and becomes another one in the
+    second, which aborts the loop."""
+    with dr.scoped_set_flag(dr.JitFlag.OptimizeLoops, False):
+        state, = dr.while_loop((state,), cond, lambda s: (body(s),), label=label)
+    return state
+
+
 def flip_mode(mode):
     return TransportMode.Importance if mode == TransportMode.Radiance else TransportMode.Radiance
 
@@ -177,8 +187,8 @@ class LayeredBSDF(BSDF):
         state = EvalWalk(rng=rng, f=dr.zeros(jt.Spectrum, n), beta=wos.f * dr.abs(wos.wi.z) / wos.pdf,
                          w=wos.wi * 1.0, z=jt.Float(lay.thickness) + dr.zeros(jt.Float, n),
                          depth=dr.zeros(jt.UInt32, n), alive=alive & True)
-        state, = dr.while_loop((state,), lambda s: s.alive & (s.depth < self.max_depth),
-                               lambda s: (self._eval_step(lay, s, wi, wis, mode),), label="layered_eval")
+        state = walk_loop(state, lambda s: s.alive & (s.depth < self.max_depth),
+                          lambda s: self._eval_step(lay, s, wi, wis, mode), "layered_eval")
         return state.f, state.rng        # (while_loop updates the state's arrays in place)
 
     def _eval_step(self, lay: Layers, s: EvalWalk, wi, wis, mode) -> EvalWalk:
@@ -328,8 +338,8 @@ class LayeredBSDF(BSDF):
                            z=jt.Float(lay.thickness) + dr.zeros(jt.Float, n), depth=dr.zeros(jt.UInt32, n),
                            specular=dr.full(jt.Bool, lay.top.specular, n), alive=active & True,
                            done=dr.zeros(jt.Bool, n))
-        state, = dr.while_loop((state,), lambda s: s.alive & ~s.done & (s.depth < self.max_depth),
-                               lambda s: (self._sample_step(lay, s, mode),), label="layered_sample")
+        state = walk_loop(state, lambda s: s.alive & ~s.done & (s.depth < self.max_depth),
+                          lambda s: self._sample_step(lay, s, mode), "layered_sample")
         return state
 
     @staticmethod
@@ -355,8 +365,7 @@ class LayeredBSDF(BSDF):
             alive = alive & (~inside | ((ps_pdf > 0) & (ps_wi.z != 0)))
             beta = dr.select(inside, beta * lay.albedo, beta)           # p/pdf = 1 for HG
             pdf = dr.select(inside, pdf * ps_pdf, pdf)
-            if top.specular:
-                specular = specular & (~inside)
+            specular = specular & (~inside)
             w = dr.select(inside, ps_wi, w)
             z = dr.select(inside, zp, dr.select(scatters, clip(zp, 0.0, thick), z))
             at_interface = alive & ~inside
@@ -378,10 +387,7 @@ class LayeredBSDF(BSDF):
         beta = dr.select(moved, beta * bs_f * dr.select(exits, 1.0, dr.abs(bs_wi.z))
                          / dr.select(moved, bs_pdf, 1.0), beta)
         pdf = dr.select(moved, pdf * bs_pdf, pdf)
-        if top.specular and not (bottom.specular and not lay.medium):
-            # (else it is a constant: a literal that changed only when Dr.Jit re-records the
-            # loop would abort it)
-            specular = dr.select(moved & at_bottom, specular & bottom.specular, specular)
+        specular = dr.select(moved & at_bottom, specular & bottom.specular, specular)
         w = dr.select(moved, bs_wi, w)
         return SampleWalk(rng=s.rng, beta=beta, pdf=pdf, w=w, z=z, depth=s.depth + 1, specular=specular,
                           alive=alive, done=s.done | exits)

@@ -21,7 +21,11 @@ the balance/power heuristics still sum to 1):
           MIS only), except for a specular path, whose pdf is its discrete probability;
 * pdf:    0.1/(4π) + 0.9 × (top reflection pdf + the TRT estimate), the TRT term as pbrt's
           (the base pdf between the two refracted directions, MIS'd with the product of
-          the base's sample and the exit refraction pdf).
+          the base's sample and the exit refraction pdf). It is a MIS weight, not the
+          density of sample(): the TRT term is a density over the directions inside the
+          coat, without the refraction's Jacobian (for a rough coat of η = 1.5 it
+          integrates to ~1.9 over the hemisphere), so sample() is checked through its
+          weights against eval(), not by a χ² against pdf() (tests/test_bsdf_layered.py).
 
 Two-sided: from below (cos θo < 0) both directions are mirrored. The base is opaque, so
 wo and wi on opposite sides give f = 0 (pdf: pbrt's uniform 0.1/(4π) only).
@@ -45,7 +49,6 @@ import drjit as dr
 
 from .. import jit as jt
 from ..frame import Frame
-from ..phase.hg import hg
 from ..samplers.bits import hash_words
 from ..samplers.qmc import ONE_MINUS_EPSILON
 from .base import BSDF, BSDFFlags, BSDFSample, TransportMode
@@ -122,6 +125,13 @@ def power_heuristic(f, g):
 def transmittance(dz, w):
     """Tr = exp(−|dz / cos θ|) through the unit-extinction medium; 1 for dz = 0."""
     return dr.select(dr.abs(dz) <= FLOAT_MIN, 1.0, dr.exp(-dr.abs(dz / w.z)))
+
+
+def hg(g, cos_theta):
+    """Henyey–Greenstein density (1 − g²) / (4π (1 + g² + 2g cos θ)^{3/2}), cos θ = wo·wi with
+    both pointing away (pbrt's HenyeyGreenstein; pbr.phase.hg's plugin has the same)."""
+    temp = 1.0 + dr.square(g) + 2.0 * g * cos_theta
+    return dr.inv_four_pi * (1.0 - dr.square(g)) / (temp * dr.sqrt(temp))
 
 
 def sample_hg(wo, g, u):

@@ -50,33 +50,44 @@ def evaluate(bsdf, wi, wo, rng):
 
 # -- energy ------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("d", [
-    {"type": "coateddiffuse", "reflectance": 1.0},
-    {"type": "coateddiffuse", "reflectance": 1.0, "albedo": 1.0, "thickness": 0.5, "g": 0.4},
-    {"type": "coatedconductor", "reflectance": 1.0},
-], ids=["smooth", "medium", "mirror-base"])
-def test_white_furnace(d):
-    """A white base (Lambertian, or pbrt's reflectance-mode conductor at its r = 0.9999
-    clamp) under a smooth clear coat with a non-absorbing (or no) medium loses nothing (a
-    rough coat does: its single-scattering microfacet lobes lose energy):
-    the mean sample weight is 1 (the walk long enough that maxdepth truncates nothing
-    measurable), and so is ∫ eval over the hemisphere, less the delta reflection F(θ) of a
-    smooth coat (which eval leaves out)."""
+def coat_reflectance(theta):
+    return float(fresnel(jt.Float(np.cos(theta)), 1.5)[0][0])
+
+
+@pytest.mark.parametrize("d, delta", [
+    ({"type": "coateddiffuse", "reflectance": 1.0}, coat_reflectance),
+    ({"type": "coateddiffuse", "reflectance": 1.0, "albedo": 1.0, "thickness": 0.5, "g": 0.4}, coat_reflectance),
+    ({"type": "coatedconductor", "reflectance": 1.0}, None),
+    ({"type": "coatedconductor", "interface_eta": 1.0, "conductor_eta": 0.0, "conductor_k": 1.0, "albedo": 1.0,
+      "thickness": 0.5, "g": -0.3}, lambda theta: np.exp(-2 * 0.5 / np.cos(theta))),
+    ({"type": "coatedconductor", "conductor_eta": 0.0, "conductor_k": 1.5, "albedo": 1.0, "thickness": 0.5},
+     None),
+], ids=["smooth", "medium", "mirror-base", "slab-over-mirror", "slab-over-mirror-coated"])
+def test_white_furnace(d, delta):
+    """A white base (Lambertian, a perfect mirror, or pbrt's reflectance-mode conductor at
+    its r = 0.9999 clamp) under a smooth clear coat with a non-absorbing (or no) medium loses
+    nothing (a rough coat does: its single-scattering microfacet lobes lose energy): the mean
+    sample weight is 1 (the walk long enough that maxdepth truncates nothing measurable), and
+    so is ∫ eval over the hemisphere plus the delta reflection ``delta(θ)`` that eval leaves
+    out: the coat's Fresnel reflection, or the unscattered mirror path through a slab under
+    an index-matched coat (exp(−2t/cos θ)). A mirror of η + ik = 0 + 1.5i under the coat is
+    a perfect one relative to it (η/1.5, k/1.5 = 0 + 1i)."""
     bsdf = pbr.load_dict({**d, "thickness": d.get("thickness", 0.0), "maxdepth": 400})
     rng = np.random.default_rng(5)
     for theta in (0.2, 1.0, 1.4):
         wi = jittered(direction(theta), N, rng)
-        _, w, _, _ = sample_weights(bsdf, wi, rng)
+        _, w, _, kind = sample_weights(bsdf, wi, rng)
         m, se = mean_se(w[0])
         assert abs(m - 1.0) <= 3 * se + 2e-3, (theta, m, se)
-        if d["type"] == "coatedconductor":     # a mirror (r = 0.9999) under a smooth coat: delta only
-            continue
         wo = unit(rng.normal(size=(3, N)))
         wo[2] = np.abs(wo[2])
         f = evaluate(bsdf, wi, wo.astype(np.float32), rng)[0] * 2 * np.pi       # uniform hemisphere
         m, se = mean_se(f)
-        delta = float(fresnel(jt.Float(np.cos(theta)), 1.5)[0][0]) if "roughness" not in d else 0.0
-        assert abs(m - (1.0 - delta)) <= 3 * se + 2e-3, (theta, m, se)
+        if delta is not None:
+            assert abs(m - (1.0 - delta(theta))) <= 3 * se + 2e-3, (theta, m, se)
+        # else the delta part as sample() finds it: the weights of its delta samples
+        m_d, se_d = mean_se(np.where(kind & int(BSDFFlags.Delta), w[0], 0.0))
+        assert abs(m + m_d - 1.0) <= 3 * np.hypot(se, se_d) + 2e-3, (theta, m, m_d, se, se_d)
 
 
 def test_absorbing_medium_conserves_less():
@@ -94,7 +105,8 @@ def test_absorbing_medium_conserves_less():
     {"type": "coateddiffuse", "reflectance": {"type": "rgb", "value": [0.8, 0.4, 0.1]}, "roughness": 0.2, "albedo": 0.7, "thickness": 0.2},
     {"type": "coatedconductor", "interface_roughness": 0.1, "conductor_roughness": 0.2, "albedo": 0.5,
      "thickness": 0.1, "g": -0.3},
-], ids=["coateddiffuse", "coatedconductor"])
+    {"type": "coatedconductor", "material": "Au", "albedo": 0.9, "thickness": 0.4, "g": 0.5},
+], ids=["coateddiffuse", "coatedconductor", "coatedconductor-smooth"])
 def test_reciprocity(d):
     """f(a, b) = f(b, a) in expectation (eval returns f·|cos θo|)."""
     bsdf = pbr.load_dict(d)

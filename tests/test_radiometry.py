@@ -288,6 +288,12 @@ FURNACE = {
     # diffuse absorbs all (Mitsuba too: test_one_sided_mask_absorbs_as_mitsubas)
     "mask": {"type": "mask", "opacity": 0.3, "bsdf": {"type": "twosided", "bsdf": DIFFUSE_WHITE}},
     "blendbsdf": {"type": "blendbsdf", "weight": 0.3, "bsdf_0": DIFFUSE_WHITE, "bsdf_1": MIRROR},
+    # pbrt-v4's layered BSDFs: a smooth coat over a white base through a non-absorbing slab;
+    # a slab of scatterers over a mirror (η + ik = 0 + 1.5i: relative to the coat 0 + 1i)
+    "coateddiffuse": {"type": "coateddiffuse", "reflectance": 1.0, "albedo": 1.0, "thickness": 0.3,
+                      "g": 0.3, "maxdepth": 400},
+    "coatedconductor": {"type": "coatedconductor", "conductor_eta": 0.0, "conductor_k": 1.5,
+                        "albedo": 1.0, "thickness": 0.5, "g": -0.3, "maxdepth": 400},
     "plastic": "Mitsuba's fitted internal diffuse Fresnel reflectance gives albedo ≈ 1.001, not 1",
     "roughconductor": "single-scattering microfacet model: energy lost to masking",
     "roughdielectric": "single-scattering microfacet model: energy lost to masking",

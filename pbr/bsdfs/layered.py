@@ -30,8 +30,11 @@ the balance/power heuristics still sum to 1):
 Two-sided: from below (cos θo < 0) both directions are mirrored. The base is opaque, so
 wo and wi on opposite sides give f = 0 (pdf: pbrt's uniform 0.1/(4π) only).
 
-Two departures from pbrt-v4, both for correctness:
+Three departures from pbrt-v4, all for correctness:
 
+* between a specular top and a specular base, a scattering event's next-event estimate
+  also follows the light's specular chains off the base and the top (_specular_chain),
+  which pbrt's walk can never reach;
 * the MIS weight of the strategy "sample the base (or the phase function), then evaluate the
   exit refraction towards wi" uses the density of the competing strategy at that direction,
   p_top(wi → −w) in the adjoint mode (how wis was drawn), where pbrt uses p_top(−w → wi):
@@ -257,11 +260,13 @@ class LayeredBSDF(BSDF):
     def _eval_scatter(lay: Layers, rng, inside, f, beta, w, z, zp, wi, wis, mode):
         """A scattering event in the medium at depth zp: NEE through the top along wis and
         along the phase function's sample, then the walk continues in that direction."""
-        top, thick = lay.top, lay.thickness
-        wt = 1.0 if top.specular else power_heuristic(wis.pdf, hg(lay.g, dr.dot(-w, -wis.wi)))
-        nee = (beta * lay.albedo * hg(lay.g, dr.dot(-w, -wis.wi)) * wt
-               * transmittance(zp - thick, wis.wi) * wis.f / wis.pdf)
-        f = dr.select(inside, f + nee, f)
+        top, bottom, thick = lay.top, lay.bottom, lay.thickness
+        if top.specular and bottom.specular:
+            light = LayeredBSDF._specular_chain(lay, w, zp, wis)
+        else:
+            wt = 1.0 if top.specular else power_heuristic(wis.pdf, hg(lay.g, dr.dot(-w, -wis.wi)))
+            light = hg(lay.g, dr.dot(-w, -wis.wi)) * wt * transmittance(zp - thick, wis.wi)
+        f = dr.select(inside, f + beta * lay.albedo * light * wis.f / wis.pdf, f)
         ps_wi, ps_pdf = sample_hg(-w, lay.g, jt.Array2f(uniform(rng), uniform(rng)))
         ok = inside & (ps_pdf > 0) & (ps_wi.z != 0)
         beta = dr.select(ok, beta * lay.albedo, beta)            # p/pdf = 1 for HG
@@ -272,6 +277,28 @@ class LayeredBSDF(BSDF):
             wt = power_heuristic(ps_pdf, top.pdf(wi, -w, flip_mode(mode), False, True))
             f = dr.select(ok & (w.z > 0), f + beta * transmittance(zp - thick, w) * f_exit * wt, f)
         return f, beta, w, z
+
+    @staticmethod
+    def _specular_chain(lay: Layers, w, zp, wis):
+        """Phase function × transmittance from a scattering point at depth zp to the exit
+        along u = −wis.wi, between a specular top and a specular base: straight up, or down
+        along d = (u_x, u_y, −u_z) and off the base, then any number of round trips
+        (top reflection R_t, base reflection F_b, transmittance a = Tr(thickness, u) each way):
+
+            [p(−w, u) Tr(thickness − zp, u) + p(−w, d) Tr(zp, d) F_b a] / (1 − R_t F_b a²)
+
+        pbrt-v4 connects only the straight path: no vertex of these chains but the scattering
+        point can be sampled, so its estimate loses them (a white furnace of a slab over a
+        mirror read 0.85)."""
+        thick = lay.thickness
+        u = -wis.wi
+        d = jt.Array3f(u.x, u.y, -u.z)
+        a = transmittance(thick, u)
+        F_b = lay.bottom.delta_reflectance(u.z)
+        R_t = lay.top.delta_reflectance(-u.z)                   # from inside
+        up = hg(lay.g, dr.dot(-w, u)) * transmittance(zp - thick, u)
+        down = hg(lay.g, dr.dot(-w, d)) * transmittance(zp, d) * F_b * a
+        return (up + down) / (1.0 - R_t * F_b * dr.square(a))
 
     # -- pdf ---------------------------------------------------------------------------
 

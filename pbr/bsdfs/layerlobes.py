@@ -69,6 +69,10 @@ class DielectricLobe:
         self.distr = distr
         self.specular = distr is None or self.eta == 1.0
 
+    def delta_reflectance(self, cos_theta):
+        """Fresnel reflectance F(cos θ) of the smooth interface (cos θ < 0: from inside)."""
+        return fresnel(cos_theta, self.eta)[0]
+
     def _choice(self, F, reflection: bool, transmission: bool):
         pr = F if reflection else dr.zeros(jt.Float, dr.width(F))
         pt = 1.0 - F if transmission else dr.zeros(jt.Float, dr.width(F))
@@ -192,6 +196,10 @@ class ConductorLobe:
 
     def fresnel(self, cos_theta):
         return fresnel_conductor(jt.Spectrum(dr.abs(cos_theta)), self.eta, self.k)
+
+    def delta_reflectance(self, cos_theta):
+        """Reflectance of the smooth conductor at |cos θ|."""
+        return self.fresnel(cos_theta)
 
     def sample(self, wo, uc, u, mode, reflection=True, transmission=True) -> LobeSample:
         n = dr.width(wo)

@@ -163,27 +163,37 @@ def test_sample_matches_eval_per_bin(d):
 
 # -- closed-form limits ------------------------------------------------------------------
 
-def internal_fresnel_average(eta):
-    """F̄ = ∫ F(μ) 2μ dμ over the inside hemisphere (total internal reflection included)."""
+def internal_fresnel_average(eta, thickness):
+    """F̄ = ∫ F(μ) exp(−2t/μ) 2μ dμ over the inside hemisphere (total internal reflection
+    included): the fraction of the base's uniform radiance that the coat sends back."""
     mu = (np.arange(200000) + 0.5) / 200000
     F = np.asarray(fresnel(jt.Float(-mu.astype(np.float32)), eta)[0], np.float64)
-    return np.mean(F * 2 * mu)
+    return np.mean(F * np.exp(-2 * thickness / mu) * 2 * mu)
 
 
-def test_smooth_coat_over_lambertian():
-    """Thickness 0, no medium, smooth coat: f = (1 − F(θo))(1 − F(θi)) R / (π η² (1 − R F̄))."""
+@pytest.mark.parametrize("thickness", [0.0, 0.3])
+def test_smooth_coat_over_lambertian(thickness):
+    """No medium scattering (albedo 0), smooth coat: light refracts in (1 − F(θi)), crosses
+    the slab (T = exp(−t/μ'), μ' the refracted cosine), reflects off the base R/π, and leaves
+    (1 − F(θo)) T_o / η² (radiance compression), after any number of returns F̄ R:
+    f = (1 − F(θi)) T_i (1 − F(θo)) T_o R / (π η² (1 − R F̄))."""
     eta, R = 1.5, 0.7
-    bsdf = pbr.load_dict({"type": "coateddiffuse", "reflectance": R, "eta": eta, "thickness": 0.0,
+    bsdf = pbr.load_dict({"type": "coateddiffuse", "reflectance": R, "eta": eta, "thickness": thickness,
                           "maxdepth": 400})
     assert bsdf.flags & int(BSDFFlags.DeltaReflection)
-    Fbar = internal_fresnel_average(eta)
+    Fbar = internal_fresnel_average(eta, thickness)
     rng = np.random.default_rng(9)
+
+    def through(theta):
+        """(1 − F) and the slab's transmittance along the refracted direction."""
+        mu_t = np.sqrt(1 - np.sin(theta) ** 2 / eta ** 2)
+        return 1 - float(fresnel(jt.Float(np.cos(theta)), eta)[0][0]), np.exp(-thickness / mu_t)
+
     for ti, to in ((0.2, 0.9), (1.2, 0.4), (0.7, 1.45)):
         a, b = jittered(direction(ti), N, rng), jittered(direction(to, 1.0), N, rng)
         f = evaluate(bsdf, a, b, rng)[0] / np.abs(b[2])
-        Fi = float(fresnel(jt.Float(np.cos(ti)), eta)[0][0])
-        Fo = float(fresnel(jt.Float(np.cos(to)), eta)[0][0])
-        expected = (1 - Fi) * (1 - Fo) * R / (np.pi * eta ** 2 * (1 - R * Fbar))
+        (ti_f, ti_t), (to_f, to_t) = through(ti), through(to)
+        expected = ti_f * ti_t * to_f * to_t * R / (np.pi * eta ** 2 * (1 - R * Fbar))
         m, se = mean_se(f)
         assert abs(m - expected) <= 3 * se + 1e-4 * expected, (ti, to, m, expected, se)
 

@@ -89,6 +89,7 @@ class DirectionSample:
     pdf: object     # jt.Float, solid-angle density (or discrete probability for delta emitters)
     delta: object   # jt.Bool
     emitter: object  # jt.UInt32, scene emitter index
+    prim: object = None  # jt.UInt32, primitive of the emitter's shape (its triangle), for light pmfs
 
 
 def zero_direction_sample(n: int = 1) -> DirectionSample:

@@ -23,6 +23,7 @@ the scene is built: the radiance is then resolved in set_scene.
 from __future__ import annotations
 
 import drjit as dr
+import numpy as np
 
 from .. import jit as jt
 from .. import warp
@@ -73,8 +74,29 @@ class AreaEmitter(Emitter):
         front = active & (si.wi.z > 0)
         return jt.Spectrum(dr.select(front, self.radiance.eval(si, front), 0.0))
 
+    @property
+    def per_primitive(self):
+        return self.shape.per_primitive
+
+    def light_bounds(self):
+        """pbrt's DiffuseAreaLight::Bounds per primitive: its box and normal cone, θ_e = π/2,
+        Φ = π L̄ A (one-sided)."""
+        lb = self.shape.emission_bounds()
+        lb.phi = lb.phi * (np.pi * self.radiance.mean())
+        return lb
+
     def sample_direction(self, it, sample, active=True):
-        ds = self.shape.sample_direction(it, sample, active)
+        return self._front(self.shape.sample_direction(it, sample, active), active)
+
+    def sample_direction_prim(self, it, sample, prim, active=True):
+        return self._front(self.shape.sample_direction_prim(it, sample, prim, active), active)
+
+    def pdf_direction_prim(self, it, ds, prim, active=True):
+        ok = active & (dr.dot(ds.d, ds.n) < 0)
+        return dr.select(ok, self.shape.pdf_direction_prim(it, ds, prim, ok), 0.0)
+
+    def _front(self, ds, active):
+        """ds where it leaves the front side, with weight L / pdf."""
         ok = active & (dr.dot(ds.d, ds.n) < 0) & (ds.pdf != 0)
         ds.pdf = dr.select(ok, ds.pdf, 0.0)
         ds.emitter = dr.full(jt.UInt32, self.index, dr.width(ds.pdf))

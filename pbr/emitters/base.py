@@ -35,6 +35,10 @@ class Emitter:
             props.error(f"only a single medium can be specified per emitter, got {len(media)}")
         self.medium = media[0] if media else None
 
+    #: light_bounds gives one bounds per primitive of the shape (its triangles), whose index
+    #: sample_direction_prim and pdf_direction_prim take.
+    per_primitive: bool = False
+
     def is_environment(self) -> bool:
         return bool(self.flags & EmitterFlags.Infinite) and not bool(self.flags & EmitterFlags.Delta)
 
@@ -47,6 +51,19 @@ class Emitter:
 
     def pdf_direction(self, it, ds, active=True):
         raise NotImplementedError
+
+    def light_bounds(self):
+        """LightBounds of the emitter for many-light sampling (pbr.emitters.light_sampler), one
+        per primitive if per_primitive; None: unbounded (chosen apart, as infinite lights)."""
+        return None
+
+    def sample_direction_prim(self, it, sample, prim, active=True):
+        """sample_direction restricted to primitive ``prim`` (per_primitive emitters)."""
+        return self.sample_direction(it, sample, active)
+
+    def pdf_direction_prim(self, it, ds, prim, active=True):
+        """pdf_direction of the sample_direction_prim density."""
+        return self.pdf_direction(it, ds, active)
 
     def eval(self, si, active=True):
         """Radiance leaving the emitter towards si.wi (world direction -ray.d on a miss)."""

@@ -74,6 +74,13 @@ class DirectionalAreaLight(Emitter):
     def pdf_direction(self, it, ds, active=True):
         return dr.zeros(jt.Float, dr.width(ds.pdf))
 
+    def light_bounds(self):
+        """Power 0: emitter sampling never reaches a delta direction, so the power and BVH
+        light samplers never choose it."""
+        from .light_bounds import LightBounds
+        lo, hi = self.shape.bbox()
+        return LightBounds.of(lo, hi, (0, 0, 1), 0.0, -1.0, 0.0)
+
     def eval(self, si, active=True):
         return dr.zeros(jt.Spectrum, dr.width(si.t))
 

@@ -23,6 +23,7 @@ d = (p − x)/|p − x| with pdf 1. ``intensity`` may instead be given as ``powe
 from __future__ import annotations
 
 import drjit as dr
+import numpy as np
 
 from .. import jit as jt
 from .. import warp
@@ -74,6 +75,12 @@ class PointLight(DeltaEmitter):
         weight = jt.Spectrum(*(float(c) for c in self.intensity)) * dr.square(inv_dist)
         # a reference point at the light itself: no direction (Mitsuba: weight inf, d NaN)
         return ds, jt.Spectrum(dr.select(active & (dist2 > 0), weight, 0.0))
+
+    def light_bounds(self):
+        """pbrt's PointLight::Bounds: the point, Φ = 4π Ī, emitting into the whole sphere."""
+        from .light_bounds import LightBounds
+        p = np.asarray(self.position, np.float64)
+        return LightBounds.of(p, p, (0, 0, 1), 4 * np.pi * float(np.mean(self.intensity)), -1.0, 0.0)
 
     def sample_ray(self, sample1, sample2, sample3, active=True):
         """From the light's position along d uniform on S² (from sample3), weight I·4π."""

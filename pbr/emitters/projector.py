@@ -107,6 +107,15 @@ class Projector(DeltaEmitter):
         weight = spec * (math.pi * self.scale / (dr.square(local.z) * -dr.dot(axis, d)))
         return ds, jt.Spectrum(dr.select(lit, weight, 0.0))
 
+    def light_bounds(self):
+        """pbrt's ProjectionLight::Bounds: the point, emitting within the frustum, θ_o = 0 and
+        θ_e the angle of its corner; Φ = π s A₁ Ē (A₁ the image's area at z = 1)."""
+        from .light_bounds import LightBounds
+        p = np.asarray(self.position, np.float64)
+        cos_e = 1.0 / math.sqrt(1.0 + self._tan_x ** 2 + self._tan_y ** 2)
+        phi = math.pi * self.scale * self.image_area * float(self.irradiance.mean())
+        return LightBounds.of(p, p, self.axis, phi, 1.0, cos_e)
+
     def __repr__(self):
         return (f"Projector(position={self.position.tolist()}, x_fov={self.x_fov:.6g}, "
                 f"scale={self.scale}, irradiance={self.irradiance!r})")

@@ -133,6 +133,18 @@ class SpotLight(DeltaEmitter):
         weight = radiance * (falloff * dr.square(inv_dist))
         return ds, jt.Spectrum(dr.select(lit, weight, 0.0))
 
+    def light_bounds(self):
+        """pbrt's SpotLight::Bounds: Φ = 4π Ī, full intensity within the beam (θ_o = β),
+        falling to 0 at the cutoff (θ_e = θ_c − β)."""
+        from .light_bounds import LightBounds
+        p = np.asarray(self.position, np.float64)
+        axis = np.asarray(self.to_world_linear, np.float64)[:, 2]
+        beam, cutoff = math.acos(self._cos_beam), self._cutoff_rad
+        cos_e = math.cos(max(cutoff - beam, 0.0))
+        if cos_e == 1.0 and cutoff != beam:     # pbrt's slop for round-off in cos θ'
+            cos_e = 0.999
+        return LightBounds.of(p, p, axis, 4 * np.pi * float(np.mean(self.intensity)), self._cos_beam, cos_e)
+
     def sample_ray(self, sample1, sample2, sample3, active=True):
         """From the light's position along a local direction uniform in the cutoff cone (from
         sample2, as Mitsuba), weight I·falloff(θ)·texture / pdf_cone."""

@@ -28,10 +28,13 @@ def mis_weight(pdf_a, pdf_b):
 
 class Integrator:
     hide_emitters: bool = False
+    emitter_sampler: str = "auto"   # pbr.emitters.light_sampler: auto, uniform, power, bvh
 
     def _read_common(self, props):
         self.id = props.id
         self.hide_emitters = props.get_bool("hide_emitters", False)
+        from ..emitters.light_sampler import CHOICES
+        self.emitter_sampler = props.get_string("emitter_sampler", "auto", choices=CHOICES)
 
     def channels(self) -> list[str]:
         """Names of the film channels that sample_channels returns."""

@@ -7,6 +7,8 @@ max_depth     integer -1      longest path, in vertices (1: emitters seen direct
                               unbounded
 rr_depth      integer 5       depth from which Russian roulette may end paths, >= 1
 hide_emitters boolean false   emitters seen directly by the camera are black
+emitter_      string  auto    how next-event estimation chooses an emitter: uniform, power,
+sampler                       bvh (pbr.emitters.light_sampler; every integrator takes it)
 ============= ======= ======= ==============================================================
 """
 from __future__ import annotations
@@ -53,7 +55,8 @@ def hit_direction_sample(scene, si, prev, emitter):
     d = dr.select(valid, d / dist, -si.wi)          # on a miss, si.wi is the world direction
     dist = dr.select(valid, dist, dr.inf)
     n = dr.width(dist)
-    return DirectionSample(si.p, si.sh_frame.n, d, dist, dr.zeros(jt.Float, n), dr.zeros(jt.Bool, n), emitter)
+    return DirectionSample(si.p, si.sh_frame.n, d, dist, dr.zeros(jt.Float, n), dr.zeros(jt.Bool, n), emitter,
+                           jt.UInt32(si.prim))
 
 
 @register("integrator", "path")

@@ -37,6 +37,20 @@ def _bound(method, ctx):
     return call
 
 
+def _direction_samplers(sampler, emitters):
+    """Emitters' direction sampling on the chosen primitive, or on the whole emitter."""
+    if sampler.per_primitive:
+        return [e.sample_direction_prim for e in emitters]
+    return [(lambda e: lambda it, sample, prim, active: e.sample_direction(it, sample, active))(e)
+            for e in emitters]
+
+
+def _direction_pdfs(sampler, emitters):
+    if sampler.per_primitive:
+        return [e.pdf_direction_prim for e in emitters]
+    return [(lambda e: lambda it, ds, prim, active: e.pdf_direction(it, ds, active))(e) for e in emitters]
+
+
 @register("scene", "scene")
 class Scene:
     def __init__(self, props):
@@ -81,6 +95,10 @@ class Scene:
                                                       f"{self.location}: emitter sampling weights")
         for e in self.emitters:
             e.set_scene(self)
+        if self.emitters:     # after set_scene: powers need the resolved radiances
+            from ..emitters.light_sampler import make_light_sampler
+            self.light_sampler = make_light_sampler(self.emitters, self.integrator.emitter_sampler,
+                                                    self.location)
         for sensor in self.sensors:            # e.g. distant sensors aim by the scene's bounds
             if hasattr(sensor, "set_scene"):
                 sensor.set_scene(self)
@@ -255,12 +273,14 @@ class Scene:
         n = dr.width(sample)
         if not self.emitters:
             return zero_direction_sample(n), dr.zeros(jt.Spectrum, n)
-        idx, x_re, pmf = self.emitter_distr.sample_reuse(sample.x, active)
-        ds, w = dispatch(idx, [e.sample_direction for e in self.emitters], it,
-                         jt.Array2f(x_re, sample.y), active)
+        idx, prim, x_re, pmf = self.light_sampler.sample(it, sample.x, active)
+        chosen = active & (pmf > 0)
+        ds, w = dispatch(idx, _direction_samplers(self.light_sampler, self.emitters), it,
+                         jt.Array2f(x_re, sample.y), prim, chosen)
+        ds.prim = prim
         ds.pdf = ds.pdf * pmf
-        w = w / pmf
-        ok = active & (ds.pdf != 0)
+        w = dr.select(chosen, w / pmf, 0.0)
+        ok = chosen & (ds.pdf != 0)
         if test_visibility:
             ok &= ~self.ray_test(it.spawn_ray_to(ds.p), ok)
         ds.pdf = dr.select(ok, ds.pdf, 0.0)
@@ -272,8 +292,12 @@ class Scene:
             return dr.zeros(jt.Float, dr.width(ds.pdf))
         ok = active & (ds.emitter != INVALID)
         idx = dr.select(ok, ds.emitter, 0)
-        pdf = dispatch(idx, [e.pdf_direction for e in self.emitters], it, ds, ok)
-        return dr.select(ok, pdf * self.emitter_distr.pmf(idx, ok), 0.0)
+        sampler = self.light_sampler
+        if sampler.per_primitive and ds.prim is None:
+            raise ValueError("pdf_emitter_direction: the light sampler needs ds.prim (the emitter's triangle)")
+        prim = ds.prim if sampler.per_primitive else dr.zeros(jt.UInt32, dr.width(idx))
+        pdf = dispatch(idx, _direction_pdfs(sampler, self.emitters), it, ds, prim, ok)
+        return dr.select(ok, pdf * sampler.pmf(it, idx, prim, ok), 0.0)
 
     def __repr__(self):
         prims = ", ".join(f"{g.size} {g.name}" for g in self.groups)

@@ -203,9 +203,30 @@ class Shape:
     def pdf_position(self, active=True):
         return jt.Float(1.0 / self.surface_area())
 
+    #: emission_bounds gives one bounds per primitive (sample_*_prim sample on one of them)
+    per_primitive: ClassVar[bool] = False
+
+    def emission_bounds(self):
+        """LightBounds of the surface as a Lambertian emitter of unit power per area (phi = A):
+        its box and the cone of its normals, θ_e = π/2. Here the whole sphere of normals;
+        per primitive where per_primitive."""
+        from ..emitters.light_bounds import LightBounds
+        lo, hi = self.bbox()
+        return LightBounds.of(lo, hi, (0, 0, 1), self.surface_area(), -1.0, 0.0)
+
+    def sample_direction_prim(self, it, sample, prim, active=True) -> DirectionSample:
+        """sample_direction on primitive ``prim`` only (per_primitive shapes)."""
+        return self.sample_direction(it, sample, active)
+
+    def pdf_direction_prim(self, it, ds, prim, active=True):
+        return self.pdf_direction(it, ds, active)
+
     def sample_direction(self, it, sample, active=True) -> DirectionSample:
         """Sample a point by area and convert its density to solid angle at it.p: p_ω = p_A·r²/|cos θ|."""
-        ps = self.sample_position(sample, active)
+        return self._direction_to(it, self.sample_position(sample, active))
+
+    @staticmethod
+    def _direction_to(it, ps) -> DirectionSample:
         d = ps.p - it.p
         dist2 = dr.squared_norm(d)
         dist = dr.sqrt(dist2)

@@ -257,6 +257,7 @@ class Mesh(Shape):
             if self.uvs is not None:
                 self._jt_uv = jt.Array2f(jt.Float(self.uvs[:, 0].copy()), jt.Float(self.uvs[:, 1].copy()))
             self._area_distr = DiscreteDistribution(self._tri_area, f"triangle areas of {self.name}")
+            self._jt_tri_area = jt.Float(self._tri_area.astype(np.float32))
 
     def surface_area(self) -> float:
         return self.area
@@ -268,13 +269,43 @@ class Mesh(Shape):
         """Triangle by area (reusing sample.y), then uniform on the triangle: p_A = 1/A."""
         self._device_arrays()
         face, sy, _ = self._area_distr.sample_reuse(sample.y, active)
+        ps = self.sample_position_prim(face, jt.Array2f(sample.x, sy), active)
+        ps.pdf = dr.full(jt.Float, 1.0 / self.area, dr.width(ps.p))
+        return ps
+
+    # -- one triangle as a light of its own (pbr.emitters.light_sampler) --
+    per_primitive = True
+
+    def emission_bounds(self):
+        """Per triangle: its box, phi = its area, and the cone of the normals its points emit
+        about (the face normal, or the cone bounding its three vertex normals, which holds
+        their interpolations), θ_e = π/2."""
+        from ..emitters.light_bounds import LightBounds
+        p = self.positions.astype(np.float64)[self.faces]                   # F × 3 vertices × 3
+        sign = -1.0 if self.flip_normals else 1.0
+        if self.normals is None:
+            n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+            w, cos_o = sign * n, 1.0
+        else:
+            vn = sign * self.normals.astype(np.float64)[self.faces]
+            axis = vn.sum(1)
+            length = np.linalg.norm(axis, axis=1, keepdims=True)
+            w = np.where(length > 1e-9, axis / np.maximum(length, 1e-30), np.array([0.0, 0.0, 1.0]))
+            cos_k = np.einsum("fkc,fc->fk", vn, w) / np.maximum(np.linalg.norm(vn, axis=2), 1e-30)
+            cos_o = np.where(length[:, 0] > 1e-9, np.clip(cos_k.min(1), -1.0, 1.0), -1.0)
+            cos_o = np.where(cos_o < 1.0, np.cos(np.arccos(cos_o) + 1e-6), 1.0)  # round-off margin
+        return LightBounds.of(p.min(1), p.max(1), w, self._tri_area, cos_o, 0.0)
+
+    def sample_position_prim(self, face, sample, active=True) -> PositionSample:
+        """Uniform on triangle ``face``: p_A = 1/A_face."""
+        self._device_arrays()
         i0 = dr.gather(jt.UInt32, self._jt_faces, face * 3 + 0, active)
         i1 = dr.gather(jt.UInt32, self._jt_faces, face * 3 + 1, active)
         i2 = dr.gather(jt.UInt32, self._jt_faces, face * 3 + 2, active)
         p0 = dr.gather(jt.Array3f, self._jt_pos, i0, active)
         p1 = dr.gather(jt.Array3f, self._jt_pos, i1, active)
         p2 = dr.gather(jt.Array3f, self._jt_pos, i2, active)
-        b = warp.square_to_uniform_triangle(jt.Array2f(sample.x, sy))
+        b = warp.square_to_uniform_triangle(sample)
         e0, e1 = p1 - p0, p2 - p0
         p = dr.fma(e0, b.x, dr.fma(e1, b.y, p0))
         b0 = 1.0 - b.x - b.y
@@ -290,7 +321,16 @@ class Mesh(Shape):
             n = dr.select(dr.squared_norm(n_interp) > 0, unit(n_interp), n)   # zero normals: the face's
         if self.flip_normals:
             n = -n
-        return PositionSample(p, n, uv, dr.full(jt.Float, 1.0 / self.area, dr.width(p)))
+        return PositionSample(p, n, uv, dr.rcp(dr.gather(jt.Float, self._jt_tri_area, face, active)))
+
+    def sample_direction_prim(self, it, sample, prim, active=True):
+        return self._direction_to(it, self.sample_position_prim(prim, sample, active))
+
+    def pdf_direction_prim(self, it, ds, prim, active=True):
+        self._device_arrays()
+        cos = dr.abs(dr.dot(ds.d, ds.n))
+        area = dr.gather(jt.Float, self._jt_tri_area, prim, active)
+        return dr.select(active & (cos != 0), dr.square(ds.dist) / (area * cos), 0.0)
 
 
 def _load_meshdata(props, reader):

@@ -1,0 +1,303 @@
+"""Many-light sampling (pbr.emitters.light_sampler): the uniform, power and light-BVH
+choices of an emitter, their pmfs, the BVH's conservative importance, and unbiased renders."""
+import math
+import sys
+from pathlib import Path
+
+import drjit as dr
+import numpy as np
+import pytest
+
+import pbr
+from pbr import jit as jt
+from pbr.chi2 import ChiSquareTest, SphericalDomain, chi2_sf, chi2_statistic
+from pbr.emitters.light_sampler import BVHLightSampler, PowerLightSampler, UniformLightSampler, make_light_sampler
+from pbr.errors import SceneError
+from pbr.integrators.path import hit_direction_sample
+from pbr.interaction import Interaction
+from pbr.io import MeshData, write_ply
+from pbr.ray import Ray
+from pbr.reference import REFERENCE_SCENES
+from pbr.scene.transform import Transform
+
+sys.path.insert(0, str(Path(__file__).parent))
+from test_reference_scenes import check, render_with_variance, spp_for  # noqa: E402
+
+SAMPLERS = ("uniform", "power", "bvh")
+
+
+def arr(x):
+    return np.asarray(x)
+
+
+def random_triangles(rng, count, size, centres, normals=False):
+    """count triangles of edge ~size about the given centres, random orientations; with
+    normals: vertex normals tilted up to 40° from the face normal."""
+    corners = centres[:, None, :] + size * rng.normal(size=(count, 3, 3))
+    positions = corners.reshape(-1, 3).astype(np.float32)
+    faces = np.arange(3 * count, dtype=np.uint32).reshape(-1, 3)
+    vn = None
+    if normals:
+        fn = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+        fn /= np.linalg.norm(fn, axis=1, keepdims=True)
+        vn = np.repeat(fn, 3, axis=0) + 0.6 * rng.uniform(-1, 1, (3 * count, 3))
+        vn = (vn / np.linalg.norm(vn, axis=1, keepdims=True)).astype(np.float32)
+    return MeshData(positions, faces, vn, None, "triangles")
+
+
+@pytest.fixture(scope="module")
+def mesh_files(tmp_path_factory):
+    """Two meshes of scattered triangles: flat (60) and with vertex normals (40)."""
+    rng = np.random.default_rng(5)
+    folder = tmp_path_factory.mktemp("lights")
+    flat = folder / "flat.ply"
+    smooth = folder / "smooth.ply"
+    write_ply(flat, random_triangles(rng, 60, 0.15, rng.uniform(-2, 2, (60, 3))))
+    write_ply(smooth, random_triangles(rng, 40, 0.15, rng.uniform(-2, 2, (40, 3)), normals=True))
+    return flat, smooth
+
+
+def many_lights(mesh_files, sampler="bvh", environment=True, extra=None):
+    """Triangles of two meshes, spheres, points, spots, a light of sampling_weight 0 and an
+    environment: every kind of light the samplers tell apart."""
+    flat, smooth = mesh_files
+    d = {"type": "scene", "integrator": {"type": "path", "emitter_sampler": sampler},
+         "flat": {"type": "ply", "filename": str(flat), "emitter": {"type": "area", "radiance": {"type": "rgb", "value": [1.0, 2.0, 3.0]}}},
+         "smooth": {"type": "ply", "filename": str(smooth),
+                    "emitter": {"type": "area", "radiance": {"type": "rgb", "value": [4.0, 1.0, 1.0]}}},
+         "unsampled": {"type": "sphere", "center": [0, 2.5, 0], "radius": 0.2,
+                       "emitter": {"type": "area", "radiance": 5.0, "sampling_weight": 0.0}}}
+    for i, c in enumerate([[1.5, 0.5, -1], [-1, -1.5, 0.5], [0.3, 1.2, 1.8]]):
+        d[f"sphere{i}"] = {"type": "sphere", "center": c, "radius": 0.1 + 0.05 * i,
+                           "emitter": {"type": "area", "radiance": 2.0 + i}}
+        d[f"point{i}"] = {"type": "point", "position": [-c[0], c[2], c[1]], "intensity": 0.5 + i}
+    for i, (o, t) in enumerate([([0, 3, 0], [0, 0, 0]), ([2, 0, 2], [0, -1, 0])]):
+        d[f"spot{i}"] = {"type": "spot", "cutoff_angle": 20.0 + 10 * i, "intensity": 3.0,
+                         "to_world": Transform.lookat(o, t, [0, 0, 1] if i == 0 else [0, 1, 0])}
+    if environment:
+        d["env"] = {"type": "constant", "radiance": 0.1}
+    d.update(extra or {})
+    return pbr.load_dict(d)
+
+
+def shading_points(rng, n, medium_fraction=0.25):
+    """Random points in [-3, 3]³ with random unit normals; some with n = 0 (in a medium)."""
+    p = rng.uniform(-3, 3, (n, 3))
+    nrm = rng.normal(size=(n, 3))
+    nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
+    nrm[rng.random(n) < medium_fraction] = 0.0
+    return p, nrm
+
+
+def interaction(p, n):
+    return Interaction(jt.Array3f(*(jt.Float(p[:, k].astype(np.float32)) for k in range(3))),
+                       jt.Array3f(*(jt.Float(n[:, k].astype(np.float32)) for k in range(3))))
+
+
+def all_lights(scene):
+    """(emitter, primitive) of every light the scene's sampler tells apart."""
+    s = scene.light_sampler
+    if isinstance(s, UniformLightSampler):
+        return np.arange(len(scene.emitters), dtype=np.uint32), np.full(len(scene.emitters), 0xFFFFFFFF, np.uint32)
+    return arr(s.table.emitter).astype(np.uint32), arr(s.table.prim).astype(np.uint32)
+
+
+def pmf_table(scene, p, n):
+    """pmf[point, light] by sampler.pmf."""
+    emitter, prim = all_lights(scene)
+    k, m = len(p), len(emitter)
+    it = interaction(np.repeat(p, m, axis=0), np.repeat(n, m, axis=0))
+    pmf = scene.light_sampler.pmf(it, jt.UInt32(np.tile(emitter, k)), jt.UInt32(np.tile(prim, k)), True)
+    return arr(pmf).reshape(k, m).astype(np.float64)
+
+
+# ------------------------------------------------------------------------------ choice
+def test_choice_by_parameter_and_default(mesh_files):
+    kinds = {"uniform": UniformLightSampler, "power": PowerLightSampler, "bvh": BVHLightSampler}
+    for name, kind in kinds.items():
+        assert type(many_lights(mesh_files, name).light_sampler) is kind
+    assert type(many_lights(mesh_files, "auto").light_sampler) is BVHLightSampler    # 14 emitters > 8
+    cbox = pbr.load_file(str(REFERENCE_SCENES / "cbox" / "scene.xml"))
+    assert type(cbox.light_sampler) is UniformLightSampler                           # 1 emitter
+    with pytest.raises(SceneError, match="emitter_sampler.*'bvh'"):
+        many_lights(mesh_files, "bhv")
+
+
+# ---------------------------------------------------------------------------------- pmf
+@pytest.mark.parametrize("sampler", SAMPLERS)
+def test_pmf_sums_to_one(mesh_files, sampler):
+    """Σ_lights pmf(it, light) = 1 at random shading points for the uniform and power
+    choices. The light BVH, as pbrt's, gives up at a node whose children both have
+    importance 0 (no light below it can contribute, though the node's looser bounds could):
+    there Σ pmf = 1 − P(no light), which test_sample_frequencies_match_pmf counts. The light
+    of sampling_weight 0 has pmf 0."""
+    scene = many_lights(mesh_files, sampler)
+    p, n = shading_points(np.random.default_rng(1), 200)
+    pmf = pmf_table(scene, p, n)
+    assert np.all(pmf >= 0)
+    if sampler == "bvh":
+        assert np.all(pmf.sum(1) <= 1 + 2e-5) and np.median(pmf.sum(1)) > 0.99
+    else:
+        np.testing.assert_allclose(pmf.sum(1), 1.0, atol=2e-5)
+    unsampled = [e.index for e in scene.emitters if e.sampling_weight == 0][0]
+    emitter, _ = all_lights(scene)
+    assert np.all(pmf[:, emitter == unsampled] == 0)
+
+
+@pytest.mark.parametrize("sampler", SAMPLERS)
+def test_sample_frequencies_match_pmf(mesh_files, sampler):
+    """Pearson's χ² of the chosen lights (300 000 choices at each of 4 points) against pmf,
+    with a cell for "no light" (the BVH's failures) expected 1 − Σ pmf of the time."""
+    scene = many_lights(mesh_files, sampler)
+    p, n = shading_points(np.random.default_rng(2), 4, medium_fraction=0.0)
+    n[3] = 0.0
+    pmf = pmf_table(scene, p, n)
+    emitter, prim = all_lights(scene)
+    m, count = len(emitter), 300_000
+    light_id = {(int(e), int(q)): i for i, (e, q) in enumerate(zip(emitter, prim))}
+    it = interaction(np.repeat(p, count, axis=0), np.repeat(n, count, axis=0))
+    u = dr.rng(3).random(jt.Float, 4 * count)
+    e, q, u_re, chosen_pmf = scene.light_sampler.sample(it, u, True)
+    e, q, chosen_pmf = arr(e), arr(q), arr(chosen_pmf)
+    assert np.all((arr(u_re) >= 0) & (arr(u_re) < 1))
+    ids = np.array([light_id[(int(a), int(b))] for a, b in zip(e, q)])
+    ids = np.where(chosen_pmf > 0, ids, m).reshape(4, count)          # m: no light
+    chosen_pmf = chosen_pmf.reshape(4, count)
+    for k in range(4):
+        # the pmf the sampler reports for its choice is pmf(it, choice)
+        ok = ids[k] < m
+        np.testing.assert_allclose(chosen_pmf[k, ok], pmf[k, ids[k, ok]], rtol=1e-5)
+        observed = np.bincount(ids[k], minlength=m + 1).astype(np.float64)
+        expected = count * np.append(pmf[k], max(1.0 - pmf[k].sum(), 0.0))
+        assert np.all(observed[:m][pmf[k] == 0] == 0)
+        stat, dof, _ = chi2_statistic(observed, expected, 5.0)
+        p_value = chi2_sf(stat, dof)
+        assert p_value > 1e-3 / (4 * len(SAMPLERS)), f"point {k}: χ² = {stat:.1f}, dof {dof}, p = {p_value:.2g}"
+
+
+def test_pmf_is_not_uniform(mesh_files):
+    """Power of the tests above: the BVH's pmf varies with the shading point and the power
+    sampler's does not, and both differ from the uniform choice."""
+    p, n = shading_points(np.random.default_rng(4), 50)
+    bvh = pmf_table(many_lights(mesh_files, "bvh"), p, n)
+    power = pmf_table(many_lights(mesh_files, "power"), p, n)
+    assert np.ptp(bvh, axis=0).max() > 0.05
+    np.testing.assert_allclose(np.ptp(power, axis=0), 0.0, atol=1e-9)
+    assert np.abs(power[0] - 1.0 / power.shape[1]).max() > 1e-3
+
+
+# -------------------------------------------------------------------- BVH importance
+def contributes(scene, p, emitter, prim, rng, samples=64):
+    """Whether the light (emitter, primitive) emits towards p from any of `samples` points on
+    it (by its own sampling), or reaches p at all for a point or spot light."""
+    light = scene.emitters[emitter]
+    it = interaction(np.repeat(p[None], samples, 0), np.zeros((samples, 3)))
+    u = jt.Array2f(*(jt.Float(rng.random(samples).astype(np.float32)) for _ in range(2)))
+    ds, w = light.sample_direction_prim(it, u, jt.UInt32(np.full(samples, prim, np.uint32)), True)
+    return bool(np.any(arr(w) > 0))
+
+
+@pytest.mark.parametrize("with_normals", [False, True])
+def test_bvh_importance_is_conservative(mesh_files, with_normals):
+    """pmf 0 (some node on the way has importance 0) only where the light cannot contribute:
+    at 40 points, every light with a sample reaching the point has pmf > 0. Back-facing
+    triangles, spots aimed away and points inside bounds are all among the cases."""
+    scene = many_lights(mesh_files, "bvh", environment=False)
+    rng = np.random.default_rng(6 + with_normals)
+    p, n = shading_points(rng, 40)
+    pmf = pmf_table(scene, p, n)
+    emitter, prim = all_lights(scene)
+    mesh = [e.index for e in scene.emitters if getattr(e, "shape", None) is not None
+            and e.shape.id == ("smooth" if with_normals else "flat")][0]
+    spots = [e.index for e in scene.emitters if type(e).__name__ == "SpotLight"]
+    zero, checked = 0, 0
+    for k in range(len(p)):
+        for j in np.flatnonzero((emitter == mesh) | np.isin(emitter, spots)):
+            if emitter[j] == mesh and j % 4:      # a quarter of the triangles, all spots
+                continue
+            checked += 1
+            reach = contributes(scene, p[k], int(emitter[j]), int(prim[j]), rng)
+            assert not (reach and pmf[k, j] == 0), f"light {j} reaches point {p[k]} but has pmf 0"
+            zero += pmf[k, j] == 0
+    assert 0.1 * checked < zero < 0.9 * checked, (zero, checked)   # the test sees both cases
+
+
+# ------------------------------------------------------------ triangle sampling (χ²)
+@pytest.fixture(scope="module")
+def shell_file(tmp_path_factory):
+    """12 equilateral triangles (circumradius 0.35) about Fibonacci points on a sphere of
+    radius 2 about the origin, apart in direction, their planes tilted up to 60° from facing
+    the origin (some face away: defective samples under the power choice). Flat: with vertex
+    normals, p_ω = p_A r² / |cos θ| takes θ from the shading normal, as Mitsuba does, which is
+    not the density of uniform area samples."""
+    rng = np.random.default_rng(8)
+    k = np.arange(12) + 0.5
+    z = 1 - 2 * k / 12
+    phi = math.pi * (1 + 5 ** 0.5) * k
+    centres = 2.0 * np.stack([np.sqrt(1 - z * z) * np.cos(phi), np.sqrt(1 - z * z) * np.sin(phi), z], 1)
+    positions = []
+    for i, c in enumerate(centres):
+        n = -c / np.linalg.norm(c) * (1 if i % 3 else -1) + rng.uniform(-0.8, 0.8, 3)
+        n /= np.linalg.norm(n)
+        a = np.cross(n, [0.3, 0.5, 0.8])
+        a /= np.linalg.norm(a)
+        b = np.cross(n, a)
+        for t in 2 * math.pi * np.arange(3) / 3 + rng.uniform(0, 2 * math.pi):
+            positions.append(c + 0.35 * (math.cos(t) * a + math.sin(t) * b))
+    faces = np.arange(36, dtype=np.uint32).reshape(-1, 3)
+    path = tmp_path_factory.mktemp("shell") / "shell.ply"
+    write_ply(path, MeshData(np.float32(positions), faces, None, None, "shell"))
+    return path
+
+
+@pytest.mark.parametrize("sampler", ["power", "bvh"])
+def test_emitter_direction_chi2(shell_file, sampler):
+    """scene.sample_emitter_direction (light choice, then a point on its triangle) against
+    scene.pdf_emitter_direction of the point a ray meets: pmf(triangle) · r² / (A cos θ)."""
+    scene = pbr.load_dict({"type": "scene", "integrator": {"type": "path", "emitter_sampler": sampler},
+                           "shell": {"type": "ply", "filename": str(shell_file),
+                                     "emitter": {"type": "area", "radiance": 1.0}},
+                           "ball": {"type": "sphere", "center": [2.97, 0.27, -0.29], "radius": 0.3,
+                                    "emitter": {"type": "area", "radiance": 3.0}}})
+    p = np.array([[0.1, -0.2, 0.05]])
+    nrm = np.array([[0.3, 0.4, 0.866]])
+
+    def sample(u):
+        it = interaction(np.repeat(p, dr.width(u), 0), np.repeat(nrm, dr.width(u), 0))
+        ds, _ = scene.sample_emitter_direction(it, u, True, test_visibility=False)
+        return dr.select(ds.pdf > 0, ds.d, jt.Array3f(0.0))
+
+    def pdf(v):
+        n = dr.width(v)
+        it = interaction(np.repeat(p, n, 0), np.repeat(nrm, n, 0))
+        si = scene.ray_intersect(Ray(it.p, v, dr.full(jt.Float, dr.inf, n)))
+        hit = si.is_valid()
+        ds = hit_direction_sample(scene, si, it, scene.emitter_index(si))
+        return dr.select(hit, scene.pdf_emitter_direction(it, ds, hit), 0.0)
+
+    test = ChiSquareTest(SphericalDomain(), sample, pdf, sample_count=400_000, res=40, ires=8, defective=True)
+    assert test.run(test_count=2), "\n".join(test.messages)
+
+
+# ----------------------------------------------------------------- unbiased renders
+RENDER_SCENES = ("emitter_direct", "direct_mis", "cbox", "many_lights")
+
+
+@pytest.mark.parametrize("sampler", ["power", "bvh"])
+@pytest.mark.parametrize("name", RENDER_SCENES)
+def test_renders_match_mitsuba(name, sampler):
+    """Reference scenes rendered with the power and BVH choices against Mitsuba's (uniform)
+    references. many_lights (31 emitters, among them a 5120-triangle emissive mesh) with the
+    power sampler: the block means only, at 8x the spp, since Mitsuba's per-pixel Z-test
+    takes the reference's (uniform choice's) per-sample variance as pbr's, and the power
+    choice's is higher where dim lights sit near surfaces."""
+    scene = pbr.load_file(str(REFERENCE_SCENES / name / "scene.xml"))
+    scene.light_sampler = make_light_sampler(scene.emitters, sampler, name)
+    blocks_only = name == "many_lights" and sampler == "power"
+    r = render_with_variance(scene, spp_for(name) * (8 if blocks_only else 1), seed=17)
+    result = check(name, r.mean, r.spp, r.var, label=f"_{sampler}")
+    print(result)
+    if blocks_only:
+        assert result.block_p_min >= result.block_alpha, str(result)
+    else:
+        assert result.passed, str(result)

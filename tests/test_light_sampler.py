@@ -62,7 +62,8 @@ def many_lights(mesh_files, sampler="bvh", environment=True, extra=None):
     environment: every kind of light the samplers tell apart."""
     flat, smooth = mesh_files
     d = {"type": "scene", "integrator": {"type": "path", "emitter_sampler": sampler},
-         "flat": {"type": "ply", "filename": str(flat), "emitter": {"type": "area", "radiance": {"type": "rgb", "value": [1.0, 2.0, 3.0]}}},
+         "flat": {"type": "ply", "filename": str(flat),
+                  "emitter": {"type": "area", "radiance": {"type": "rgb", "value": [1.0, 2.0, 3.0]}}},
          "smooth": {"type": "ply", "filename": str(smooth),
                     "emitter": {"type": "area", "radiance": {"type": "rgb", "value": [4.0, 1.0, 1.0]}}},
          "unsampled": {"type": "sphere", "center": [0, 2.5, 0], "radius": 0.2,
@@ -98,7 +99,8 @@ def all_lights(scene):
     """(emitter, primitive) of every light the scene's sampler tells apart."""
     s = scene.light_sampler
     if isinstance(s, UniformLightSampler):
-        return np.arange(len(scene.emitters), dtype=np.uint32), np.full(len(scene.emitters), 0xFFFFFFFF, np.uint32)
+        count = len(scene.emitters)
+        return np.arange(count, dtype=np.uint32), np.full(count, 0xFFFFFFFF, np.uint32)
     return arr(s.table.emitter).astype(np.uint32), arr(s.table.prim).astype(np.uint32)
 
 
@@ -172,7 +174,7 @@ def test_sample_frequencies_match_pmf(mesh_files, sampler):
         assert np.all(observed[:m][pmf[k] == 0] == 0)
         stat, dof, _ = chi2_statistic(observed, expected, 5.0)
         p_value = chi2_sf(stat, dof)
-        assert p_value > 1e-3 / (4 * len(SAMPLERS)), f"point {k}: χ² = {stat:.1f}, dof {dof}, p = {p_value:.2g}"
+        assert p_value > 1e-3 / (4 * len(SAMPLERS)), f"point {k}: χ² = {stat:.1f}, dof {dof}, p {p_value:.2g}"
 
 
 def test_pmf_is_not_uniform(mesh_files):

@@ -66,10 +66,10 @@ def bounding_cone(w, cos_theta):
     """A cone holding the cones (w_i, θ_i): axis the normalised Σ w_i, half-angle
     max_i(angle(axis, w_i) + θ_i), capped at π (the whole sphere if Σ w_i = 0). Conservative
     as pbrt's pairwise DirectionCone Union, and never wider for sets of normals."""
-    axis = np.asarray(w, np.float64).sum(0)
-    length = np.linalg.norm(axis)
     if len(w) == 1:
         return np.asarray(w[0], np.float64), float(cos_theta[0])
+    axis = np.asarray(w, np.float64).sum(0)
+    length = np.linalg.norm(axis)
     if length < 1e-9:
         return np.array([0.0, 0.0, 1.0]), -1.0
     axis = axis / length

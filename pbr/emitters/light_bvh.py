@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .light_bounds import LightBounds, bounding_cone
+from .light_bounds import LightBounds
 
 BUCKETS = 12
 MAX_DEPTH = 32

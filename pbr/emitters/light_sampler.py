@@ -107,7 +107,7 @@ class LightTable:
         self._per_prim = jt.bools(self.per_prim)
         # pbrt: P(infinite) = n_inf / (n_inf + 1 if there is anything bounded)
         live = [i for i, w in zip(self.infinite, self.infinite_weight) if w > 0]
-        self.p_infinite = len(live) / (len(live) + (1 if len(self.finite) else 0)) if live or len(self.finite) else 0.0
+        self.p_infinite = len(live) / (len(live) + 1) if live and len(self.finite) else float(bool(live))
         self.infinite_distr = (DiscreteDistribution([w for w in self.infinite_weight if w > 0])
                                if live else None)
         self.infinite_items = jt.uints(live or [0])
@@ -236,9 +236,10 @@ class BVHLightSampler(_SplitSampler):
 
         def vec(a):
             return jt.Array3f(*(jt.Float(a[:, k].astype(np.float32)) for k in range(3)))
-        self.nodes = NodeBounds(vec(nodes.lo), vec(nodes.hi), vec(nodes.w), jt.Float(nodes.phi.astype(np.float32)),
-                                jt.Float(nodes.cos_o.astype(np.float32)), jt.Float(nodes.cos_e.astype(np.float32)),
-                                jt.bools(nodes.two_sided))
+        def flt(a):
+            return jt.Float(a.astype(np.float32))
+        self.nodes = NodeBounds(vec(nodes.lo), vec(nodes.hi), vec(nodes.w), flt(nodes.phi), flt(nodes.cos_o),
+                                flt(nodes.cos_e), jt.bools(nodes.two_sided))
         self.child = jt.uints(child)
         self.leaf = jt.bools(leaf)
         self.depth = tree.depth

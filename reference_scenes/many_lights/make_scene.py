@@ -20,7 +20,8 @@ def main():
     rng = np.random.default_rng(20)
     parts = []
     for i in range(20):
-        x, z = -3.0 + 6.0 * ((i % 5) + rng.uniform(0.2, 0.8)) / 5, -2.5 + 4.5 * ((i // 5) + rng.uniform(0.2, 0.8)) / 4
+        x = -3.0 + 6.0 * ((i % 5) + rng.uniform(0.2, 0.8)) / 5       # jittered 5 x 4 grid
+        z = -2.5 + 4.5 * ((i // 5) + rng.uniform(0.2, 0.8)) / 4
         y = rng.uniform(0.8, 2.0)
         parts.append(f"""    <shape type="sphere">
         <point name="center" value="{x:.3f}, {y:.3f}, {z:.3f}"/>

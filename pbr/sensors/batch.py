@@ -132,12 +132,12 @@ class BatchSensor(Sensor):
             whole = jt.UInt32(x)
             accept = mine & (whole == valid - 1)
             sx = dr.select(mine, x - jt.Float(whole), sx)
+            arrays = [f.name for f in fields(ds) if getattr(ds, f.name) is not None]   # prim: None
             if result is None:
-                result = replace(ds, **{f.name: dr.zeros(type(getattr(ds, f.name)), width)
-                                        for f in fields(ds)})
+                result = replace(ds, **{name: dr.zeros(type(getattr(ds, name)), width) for name in arrays})
                 weight = dr.zeros(jt.Spectrum, width)
-            result = replace(result, **{f.name: dr.select(accept, getattr(ds, f.name), getattr(result, f.name))
-                                        for f in fields(ds)})
+            result = replace(result, **{name: dr.select(accept, getattr(ds, name), getattr(result, name))
+                                        for name in arrays})
             weight = dr.select(accept, w, weight)
         share = jt.Float(dr.select(valid > 0, valid, 1)) / float(n)
         return replace(result, pdf=result.pdf / share), weight * share

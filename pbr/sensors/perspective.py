@@ -201,7 +201,7 @@ class PerspectiveCamera(Sensor):
         ds = SensorDirectionSample(pos, jt.Array3f(*(dr.full(jt.Float, r[i][2], n) for i in range(3))),
                                    (pos - it.p) * inv_dist, dist, dr.select(active, 1.0, 0.0),
                                    dr.full(jt.Bool, True, n), dr.zeros(jt.UInt32, n),
-                                   jt.Array2f(fx * self._crop_size[0], fy * self._crop_size[1]))
+                                   uv=jt.Array2f(fx * self._crop_size[0], fy * self._crop_size[1]))
         weight = self.importance(ref * inv_dist) * dr.square(inv_dist)
         return ds, jt.Spectrum(dr.select(active, weight, 0.0))
 

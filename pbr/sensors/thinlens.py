@@ -119,7 +119,7 @@ class ThinLensCamera(PerspectiveCamera):
         ds = SensorDirectionSample(lens, jt.Array3f(*(dr.full(jt.Float, r[i][2], n) for i in range(3))),
                                    (lens - it.p) * inv_dist, dist, pdf, dr.zeros(jt.Bool, n),
                                    dr.zeros(jt.UInt32, n),
-                                   jt.Array2f(px * self._crop_size[0], py * self._crop_size[1]))
+                                   uv=jt.Array2f(px * self._crop_size[0], py * self._crop_size[1]))
         weight = self._normalization * inv_ct * inv_ct * inv_ct * dr.square(inv_dist)
         return ds, jt.Spectrum(dr.select(valid, weight, 0.0))
 

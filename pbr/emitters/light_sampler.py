@@ -20,7 +20,10 @@ does: with probability n_inf / (n_inf + 1) one of them, ∝ sampling_weight; lig
 power are never chosen (their pmf is 0).
 
 Each sampler gives ``sample(it, u, active) -> (emitter, primitive, u re-scaled, pmf)`` and
-``pmf(it, emitter, primitive, active)``; primitive is INVALID for a whole emitter.
+``pmf(it, emitter, primitive, active)``; primitive is INVALID for a whole emitter. The point
+on the chosen light takes the re-scaled u (pbrt draws a fresh 2D sample; pbr's integrators
+pass one), which keeps about 24 − log2(1/pmf) of u's bits, as Mitsuba's emitter and
+triangle choices do.
 """
 from __future__ import annotations
 

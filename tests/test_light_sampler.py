@@ -282,7 +282,9 @@ def test_emitter_direction_chi2(shell_file, sampler):
 
 
 # ----------------------------------------------------------------- unbiased renders
-RENDER_SCENES = ("emitter_direct", "direct_mis", "cbox", "many_lights")
+# shape_meshes: an environment beside a disk light (the infinite split); medium_spot_rough:
+# volpath's emitter samples from points in a medium (n = 0) towards a spot
+RENDER_SCENES = ("emitter_direct", "direct_mis", "cbox", "many_lights", "shape_meshes", "medium_spot_rough")
 
 
 @pytest.mark.parametrize("sampler", ["power", "bvh"])

@@ -37,18 +37,24 @@ def _bound(method, ctx):
     return call
 
 
+def _ignoring_prim(method):
+    """method(it, x, active) as a dispatch target that also takes a primitive."""
+    def call(it, x, prim, active):
+        return method(it, x, active)
+    return call
+
+
 def _direction_samplers(sampler, emitters):
     """Emitters' direction sampling on the chosen primitive, or on the whole emitter."""
     if sampler.per_primitive:
         return [e.sample_direction_prim for e in emitters]
-    return [(lambda e: lambda it, sample, prim, active: e.sample_direction(it, sample, active))(e)
-            for e in emitters]
+    return [_ignoring_prim(e.sample_direction) for e in emitters]
 
 
 def _direction_pdfs(sampler, emitters):
     if sampler.per_primitive:
         return [e.pdf_direction_prim for e in emitters]
-    return [(lambda e: lambda it, ds, prim, active: e.pdf_direction(it, ds, active))(e) for e in emitters]
+    return [_ignoring_prim(e.pdf_direction) for e in emitters]
 
 
 @register("scene", "scene")

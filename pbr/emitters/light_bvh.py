@@ -44,28 +44,23 @@ def measure_omega(cos_o, cos_e):
             + np.pi / 2 * (2 * theta_w * sin_o - np.cos(theta_o - 2 * theta_w) - 2 * theta_o * sin_o + cos_o))
 
 
-def _prefix(a, op, left: bool):
-    """Per split i (0..10) over the bucket axis 1: op over buckets <= i (left) or > i."""
-    if left:
-        return op.accumulate(a, axis=1)[:, :-1]
-    return op.accumulate(a[:, ::-1], axis=1)[:, ::-1][:, 1:]
+def _sides(a, op):
+    """Per side and split i (0..10), op over the buckets <= i (side 0) or > i (side 1) of
+    bucket axis 1: (2, 3, 11, ...)."""
+    return np.stack([op.accumulate(a, axis=1)[:, :-1], op.accumulate(a[:, ::-1], axis=1)[:, ::-1][:, 1:]])
 
 
-def _side_cost(lb: LightBounds, bucket, sums, left: bool, cos_e, kr):
-    """Cost of one side of every split (3 axes × 11 splits), and its light count."""
-    counts, phi, wsum, lo, hi = sums
-    counts = _prefix(counts, np.add, left)
-    phi = _prefix(phi, np.add, left)
-    wsum = _prefix(wsum, np.add, left)                                  # 3 × 11 × 3
-    lo, hi = _prefix(lo, np.minimum, left), _prefix(hi, np.maximum, left)
-    norm = np.linalg.norm(wsum, axis=2, keepdims=True)
+def _split_costs(lb: LightBounds, bucket, sums, cos_e, kr):
+    """Light counts and costs of both sides of every split: (2 sides, 3 axes, 11 splits)."""
+    counts, phi, wsum, lo, hi = (_sides(a, op) for a, op in zip(
+        sums, (np.add, np.add, np.add, np.minimum, np.maximum)))
+    norm = np.linalg.norm(wsum, axis=3, keepdims=True)
     axes = wsum / np.maximum(norm, 1e-30)
     # cone about each side's axis: max over its lights of angle(axis, w) + θ_o
-    angle = np.arccos(np.clip(np.einsum("nc,dsc->nds", lb.w, axes), -1, 1))
-    angle += np.arccos(np.clip(lb.cos_o, -1, 1))[:, None, None]
-    splits = np.arange(BUCKETS - 1)
-    member = bucket[:, :, None] <= splits if left else bucket[:, :, None] > splits
-    theta = np.where(member, angle, -np.inf).max(0)
+    angle = np.arccos(np.clip(np.einsum("nc,kdsc->nkds", lb.w, axes), -1, 1))
+    angle += np.arccos(np.clip(lb.cos_o, -1, 1))[:, None, None, None]
+    left = bucket[:, :, None] <= np.arange(BUCKETS - 1)                    # lights × 3 × 11
+    theta = np.where(np.stack([left, ~left], axis=1), angle, -np.inf).max(0)
     cos_o = np.where((theta >= np.pi) | (norm[..., 0] < 1e-9), -1.0, np.cos(np.clip(theta, 0.0, np.pi)))
     d = np.maximum(hi - lo, 0)
     area = 2 * (d[..., 0] * d[..., 1] + d[..., 1] * d[..., 2] + d[..., 2] * d[..., 0])
@@ -96,9 +91,8 @@ def sah_split(lb: LightBounds):
     diag = lb.hi.max(0) - lb.lo.min(0)
     kr = diag.max() / np.where(diag > 0, diag, diag.max() or 1.0)
     cos_e = lb.cos_e.min()
-    n_left, cost_left = _side_cost(lb, bucket, sums, True, cos_e, kr)
-    n_right, cost_right = _side_cost(lb, bucket, sums, False, cos_e, kr)
-    cost = np.where((n_left > 0) & (n_right > 0) & (extent[:, None] > 0), cost_left + cost_right, np.inf)
+    counts, costs = _split_costs(lb, bucket, sums, cos_e, kr)
+    cost = np.where((counts > 0).all(0) & (extent[:, None] > 0), costs.sum(0), np.inf)
     dim, split = np.unravel_index(int(np.argmin(cost)), cost.shape)
     if not np.isfinite(cost[dim, split]):
         return None

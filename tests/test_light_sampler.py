@@ -177,6 +177,31 @@ def test_sample_frequencies_match_pmf(mesh_files, sampler):
         assert p_value > 1e-3 / (4 * len(SAMPLERS)), f"point {k}: χ² = {stat:.1f}, dof {dof}, p {p_value:.2g}"
 
 
+@pytest.mark.parametrize("sampler", SAMPLERS)
+def test_choices_on_a_grid_of_u_are_the_pmf(mesh_files, sampler):
+    """An exact histogram: u on the grid (k + ½)/2²¹ chooses light i a fraction pmf_i of the
+    time, to within the grid's resolution (a cell's two edges, re-scaled at every level of
+    the BVH, each off by < 1/2²¹) and float32 rounding, at 2 points."""
+    scene = many_lights(mesh_files, sampler)
+    p, n = shading_points(np.random.default_rng(9), 2, medium_fraction=0.0)
+    pmf = pmf_table(scene, p, n)
+    emitter, prim = all_lights(scene)
+    m, count = len(emitter), 1 << 21
+    light_id = np.full((len(scene.emitters), int(prim[prim != 0xFFFFFFFF].max(initial=0)) + 2), -1)
+    light_id[emitter, np.where(prim == 0xFFFFFFFF, light_id.shape[1] - 1, prim)] = np.arange(m)
+    u = np.tile((np.arange(count) + 0.5) / count, 2).astype(np.float32)
+    it = interaction(np.repeat(p, count, axis=0), np.repeat(n, count, axis=0))
+    e, q, _, chosen = scene.light_sampler.sample(it, jt.Float(u), True)
+    e, q = arr(e), arr(q)
+    ids = light_id[e, np.where(q == 0xFFFFFFFF, light_id.shape[1] - 1, q)]
+    ids = np.where(arr(chosen) > 0, ids, m).reshape(2, count)
+    depth = getattr(scene.light_sampler, "depth", 1) + 2
+    for k in range(2):
+        freq = np.bincount(ids[k], minlength=m + 1)[:m] / count
+        assert np.all(np.abs(freq - pmf[k]) <= 2 * depth / count + 1e-5 * pmf[k]), \
+            np.abs(freq - pmf[k]).max() * count
+
+
 def test_pmf_is_not_uniform(mesh_files):
     """Power of the tests above: the BVH's pmf varies with the shading point and the power
     sampler's does not, and both differ from the uniform choice."""

@@ -29,14 +29,15 @@ eval_parameterization; the expectation is the same.)
 from __future__ import annotations
 
 import drjit as dr
+import numpy as np
 
 from .. import jit as jt
 from .. import warp
 from ..errors import SceneError
 from ..frame import Frame
-from ..interaction import DirectionSample
 from ..ray import spawn_ray
 from ..registry import register
+from ..shapes.base import Shape
 from .base import Emitter, EmitterFlags
 from .spot import lookup_interaction
 from .units import lambertian_area_factor, read_emission
@@ -91,28 +92,49 @@ class AreaEmitter(Emitter):
             return self.radiance.eval(None, active)
         return self.radiance.eval(lookup_interaction(ps.p, ps.uv), active)
 
+    @property
+    def per_primitive(self):
+        return self.shape.per_primitive
+
+    def light_bounds(self):
+        """pbrt's DiffuseAreaLight::Bounds per primitive: its box and normal cone, θ_e = π/2,
+        Φ = π L̄ A (one-sided)."""
+        lb = self.shape.emission_bounds()
+        lb.phi = lb.phi * (np.pi * self.radiance.mean())
+        return lb
+
     def sample_direction(self, it, sample, active=True):
         """The shape's own strategy (e.g. a sphere's cone) for a constant L; a point by area
         for a textured one, whose texel needs the point's uv: p_ω = p_A r² / cos θ."""
         if self.textured:
-            ds, ps = self._sample_direction_by_area(it, sample, active)
-        else:
-            ds, ps = self.shape.sample_direction(it, sample, active), None
+            ps = self.shape.sample_position(sample, active)
+            return self._front(Shape.direction_to(it, ps), ps, active)
+        return self._front(self.shape.sample_direction(it, sample, active), None, active)
+
+    def sample_direction_prim(self, it, sample, prim, active=True):
+        """As sample_direction, on primitive ``prim`` of a per-primitive shape (the light
+        sampler chose it); other shapes ignore prim."""
+        if not self.textured:
+            return self._front(self.shape.sample_direction_prim(it, sample, prim, active), None,
+                               active)
+        ps = (self.shape.sample_position_prim(prim, sample, active) if self.shape.per_primitive
+              else self.shape.sample_position(sample, active))
+        return self._front(Shape.direction_to(it, ps), ps, active)
+
+    def pdf_direction_prim(self, it, ds, prim, active=True):
+        if not self.shape.per_primitive:
+            return self.pdf_direction(it, ds, active)
+        ok = active & (dr.dot(ds.d, ds.n) < 0)
+        return dr.select(ok, self.shape.pdf_direction_prim(it, ds, prim, ok), 0.0)
+
+    def _front(self, ds, ps, active):
+        """ds where it leaves the front side, with weight L / pdf (L the texel at ps where the
+        radiance is a texture)."""
         ok = active & (dr.dot(ds.d, ds.n) < 0) & (ds.pdf != 0)
         ds.pdf = dr.select(ok, ds.pdf, 0.0)
         ds.emitter = self.index_lanes(dr.width(ds.pdf))
         weight = dr.select(ok, self.radiance_at(ps, ok) / dr.select(ok, ds.pdf, 1.0), 0.0)
         return ds, jt.Spectrum(weight)
-
-    def _sample_direction_by_area(self, it, sample, active):
-        ps = self.shape.sample_position(sample, active)
-        d = ps.p - it.p
-        dist = dr.norm(d)
-        d = d / dist
-        cos = dr.abs(dr.dot(d, ps.n))
-        pdf = dr.select((cos != 0) & (ps.pdf > 0), ps.pdf * dr.square(dist) / cos, 0.0)
-        n = dr.width(pdf)
-        return DirectionSample(ps.p, ps.n, d, dist, pdf, dr.zeros(jt.Bool, n), dr.zeros(jt.UInt32, n)), ps
 
     def pdf_direction(self, it, ds, active=True):
         ok = active & (dr.dot(ds.d, ds.n) < 0)

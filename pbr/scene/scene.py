@@ -78,6 +78,10 @@ class Scene:
             e.set_scene(self)
         self.emitter_kinds, kind, local = group_by_kind(self.emitters)   # after set_scene: radiance known
         self._emitter_kind, self._emitter_local = jt.uints(kind or [0]), jt.uints(local or [0])
+        if self.emitters:     # after set_scene: powers need the resolved radiances
+            from ..emitters.light_sampler import make_light_sampler
+            self.light_sampler = make_light_sampler(self.emitters, self.integrator.emitter_sampler,
+                                                    self.location)
         for sensor in self.sensors:            # e.g. distant sensors aim by the scene's bounds
             if hasattr(sensor, "set_scene"):
                 sensor.set_scene(self)
@@ -267,12 +271,19 @@ class Scene:
         n = dr.width(sample)
         if not self.emitters:
             return zero_direction_sample(n), dr.zeros(jt.Spectrum, n)
-        idx, x_re, pmf = self.emitter_distr.sample_reuse(sample.x, active)
-        ds, w = self.emitter_dispatch(idx, lambda e, *a: e.sample_direction(*a), it,
-                                      jt.Array2f(x_re, sample.y), active)
+        idx, prim, x_re, pmf = self.light_sampler.sample(it, sample.x, active)
+        chosen = active & (pmf > 0)
+        idx = dr.select(chosen, idx, 0)
+        if self.light_sampler.per_primitive:        # the sampler chose a triangle too
+            ds, w = self.emitter_dispatch(idx, lambda e, *a: e.sample_direction_prim(*a), it,
+                                          jt.Array2f(x_re, sample.y), prim, chosen)
+        else:
+            ds, w = self.emitter_dispatch(idx, lambda e, *a: e.sample_direction(*a), it,
+                                          jt.Array2f(x_re, sample.y), chosen)
+        ds.prim = prim
         ds.pdf = ds.pdf * pmf
-        w = w / pmf
-        ok = active & (ds.pdf != 0)
+        w = dr.select(chosen, w / pmf, 0.0)
+        ok = chosen & (ds.pdf != 0)
         if test_visibility:
             ok &= ~self.ray_test(it.spawn_ray_to(ds.p), ok)
         ds.pdf = dr.select(ok, ds.pdf, 0.0)
@@ -284,8 +295,16 @@ class Scene:
             return dr.zeros(jt.Float, dr.width(ds.pdf))
         ok = active & (ds.emitter != INVALID)
         idx = dr.select(ok, ds.emitter, 0)
-        pdf = self.emitter_dispatch(idx, lambda e, *a: e.pdf_direction(*a), it, ds, ok)
-        return dr.select(ok, pdf * self.emitter_distr.pmf(idx, ok), 0.0)
+        sampler = self.light_sampler
+        if not sampler.per_primitive:
+            pdf = self.emitter_dispatch(idx, lambda e, *a: e.pdf_direction(*a), it, ds, ok)
+            return dr.select(ok, pdf * sampler.pmf(it, idx, dr.zeros(jt.UInt32, dr.width(idx)), ok),
+                             0.0)
+        if ds.prim is None:
+            raise ValueError("pdf_emitter_direction: the light sampler needs ds.prim (the emitter's "
+                             "triangle)")
+        pdf = self.emitter_dispatch(idx, lambda e, *a: e.pdf_direction_prim(*a), it, ds, ds.prim, ok)
+        return dr.select(ok, pdf * sampler.pmf(it, idx, ds.prim, ok), 0.0)
 
     def __repr__(self):
         prims = ", ".join(f"{g.size} {g.name}" for g in self.groups)

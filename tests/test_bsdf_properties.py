@@ -162,8 +162,15 @@ def bsdf_dict(draw, plugin, maps):
         else:
             d.update(diff_trans=draw(near(0.0, 2.0, lo=0.0, hi=2.0)), flatness=draw(UNIT))
         return d
+    if plugin == "pplastic":
+        d = {"type": plugin, "distribution": draw(DISTRIBUTION), **draw(roughness()),
+             "sample_visible": draw(st.booleans()), "diffuse_reflectance": draw(rgb(ALBEDO)),
+             "specular_reflectance": draw(ALBEDO)}
+        return {**d, **(draw(iors(differ=True)) if draw(st.booleans()) else {"eta": draw(ETA)})}
     if plugin == "null":
         return {"type": "null"}
+    if plugin in ("polarizer", "retarder", "circular"):
+        return {"type": plugin, "transmittance": draw(rgb(ALBEDO))}
     if plugin == "mask":
         return {"type": "mask", "opacity": draw(UNIT), "bsdf": child()}
     if plugin == "blendbsdf":
@@ -354,7 +361,7 @@ def test_bsdf_properties(plugin, maps):
     # the examples mostly load (plastic refuses η > 3.8469); the ratio is tested somewhere, or
     # for BSDFs of delta lobes only, the sampled delta directions
     assert counts["checked"] >= 0.75 * EXAMPLES, counts
-    if plugin in ("conductor", "dielectric", "thindielectric", "null"):
+    if plugin in ("conductor", "dielectric", "thindielectric", "null", "polarizer", "retarder", "circular"):
         assert counts["delta_lanes"] > 0, counts
     else:
         assert counts["ratio_lanes"] > 0, counts

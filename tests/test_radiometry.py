@@ -284,6 +284,9 @@ FURNACE = {
     "dielectric": {"type": "dielectric", "int_ior": 1.5},
     "thindielectric": {"type": "thindielectric", "int_ior": 1.5},
     "null": {"type": "null"},
+    "retarder": {"type": "retarder"},       # (RGB: no polarization state, all passes)
+    "polarizer": "passes half of unpolarized light",
+    "circular": "passes half of unpolarized light",
     # two-sided inside: a ray let through meets the sphere's inside, where a one-sided
     # diffuse absorbs all (Mitsuba too: test_one_sided_mask_absorbs_as_mitsubas)
     "mask": {"type": "mask", "opacity": 0.3, "bsdf": {"type": "twosided", "bsdf": DIFFUSE_WHITE}},

@@ -104,3 +104,37 @@ def camera_footprint(scene):
     if not isinstance(cam, (PerspectiveCamera, OrthographicCamera)):
         return None
     return camera_differentials(cam), int(cam.sampler.sample_count)
+
+
+def offset_rays(cd: CameraDifferentials, ray, spp: int = 1):
+    """Mitsuba's ray differentials of a camera ray, scaled as its SamplingIntegrator scales
+    them (RayDifferential::scale_differential by 1/√spp): ((o_x, d_x), (o_y, d_y)) with
+
+        perspective   o_x = o,  d_x = d + (R normalize(d_loc/d_loc.z + step_x) − d)/√spp
+        orthographic  o_x = o + R step_x/√spp,  d_x = d
+
+    (R the sensor's to_world on vectors, d_loc the ray's direction in the sensor frame)."""
+    inv = np.linalg.inv(cd.to_world)
+    s = 1.0 / np.sqrt(spp)
+    out = []
+    for step in (cd.step_x, cd.step_y):
+        st = jt.Array3f(*(float(c) for c in step))
+        if cd.orthographic:
+            out.append((ray.o + _apply(cd.to_world, st, 0.0) * s, jt.Array3f(ray.d)))
+        else:
+            d_loc = _apply(inv, ray.d, 0.0)
+            d_off = _apply(cd.to_world, dr.normalize(d_loc / d_loc.z + st), 0.0)
+            out.append((jt.Array3f(ray.o), dr.fma(d_off - ray.d, s, ray.d)))
+    return out[0], out[1]
+
+
+def ray_uv_partials(si, cd: CameraDifferentials, ray, spp: int = 1):
+    """(∂uv/∂x, ∂uv/∂y) at the hit si of a camera ray, as Mitsuba's
+    SurfaceInteraction::compute_uv_partials: the offset rays (offset_rays) meet the
+    tangent plane n·q = n·p at q_x, q_y; ∂p/∂x = q_x − p, ∂p/∂y = q_y − p, then the least
+    squares of uv_derivatives."""
+    dps = []
+    for o, d in offset_rays(cd, ray, spp):
+        t = (dr.dot(si.n, si.p) - dr.dot(si.n, o)) / dr.dot(si.n, d)
+        dps.append(dr.fma(d, t, o) - si.p)
+    return uv_derivatives(si.dp_du, si.dp_dv, dps[0], dps[1])

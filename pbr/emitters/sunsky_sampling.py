@@ -25,7 +25,7 @@ EPS = 2.0 ** -24
 
 
 def safe_sqrt(x):
-    """√max(x, 0), the clamp as a select (see pbr.emitters.sunsky.atan2: LLVM 23 aborts on
+    """√max(x, 0), the clamp as a select (see pbr.emitters.sunsky_base.atan2: LLVM 23 aborts on
     llvm.maximum in this emitter's kernels)."""
     return dr.sqrt(dr.select(x > 0.0, x, 0.0))
 

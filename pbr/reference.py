@@ -23,13 +23,17 @@ array, without the round trip), clamped at 0 where float rounding makes m2 - m1^
                   "derivation": "..."},
      "zero_region": [x0, y0, x1, y1],     pixels (half-open box) that must be exactly 0
      "nonzero_region": [x0, y0, x1, y1],  pixels that must all be > 0
-     "variant": "scalar_rgb"}             Mitsuba's variant, where llvm_ad_rgb cannot (VARIANTS)
+     "variant": "scalar_rgb",             Mitsuba's variant, where llvm_ad_rgb cannot (VARIANTS)
+     "evaluated": true}                   Mitsuba's loops and virtual calls in evaluated
+                                          mode, where its symbolic ones fail (its
+                                          timed_sunsky: "jit_var_schedule: not permitted")
 
 Rendering never touches pbr's own renderer; this module imports Mitsuba only to generate.
 """
 from __future__ import annotations
 
 import argparse
+import contextlib
 import datetime
 import hashlib
 import json
@@ -101,6 +105,7 @@ class Settings:
     zero_region: Region | None = None
     nonzero_region: Region | None = None
     variant: str = VARIANT
+    evaluated: bool = False
 
 
 def scene_names(root: Path = REFERENCE_SCENES) -> list[str]:
@@ -133,7 +138,8 @@ def load_settings(scene_dir: Path | str) -> Settings:
         raise ReferenceError(f"{path}: invalid JSON: {e}") from None
     if not isinstance(raw, dict):
         raise ReferenceError(f"{path}: expected a JSON object, got {type(raw).__name__}")
-    known = {"spp", "test_spp", "description", "analytic", "zero_region", "nonzero_region", "variant"}   # test_spp: tests/test_reference_scenes.py
+    known = {"spp", "test_spp", "description", "analytic", "zero_region", "nonzero_region", "variant",
+             "evaluated"}   # test_spp: tests/test_reference_scenes.py
     unknown = set(raw) - known
     if unknown:
         raise ReferenceError(f"{path}: unknown key(s) {sorted(unknown)}; known: {sorted(known)}")
@@ -147,7 +153,10 @@ def load_settings(scene_dir: Path | str) -> Settings:
         raise ReferenceError(f"{path}: 'variant' must be one of {list(VARIANTS)}, got {variant!r}")
     if not isinstance(description, str):
         raise ReferenceError(f"{path}: 'description' must be a string, got {description!r}")
-    return Settings(spp=spp, description=description, variant=variant,
+    evaluated = raw.get("evaluated", False)
+    if not isinstance(evaluated, bool):
+        raise ReferenceError(f"{path}: 'evaluated' must be true or false, got {evaluated!r}")
+    return Settings(spp=spp, description=description, variant=variant, evaluated=evaluated,
                     analytic=_parse_analytic(path, raw.get("analytic")),
                     zero_region=_parse_region(path, "zero_region", raw.get("zero_region")),
                     nonzero_region=_parse_region(path, "nonzero_region", raw.get("nonzero_region")))
@@ -295,13 +304,14 @@ def generate(scene_dir: Path | str, spp: int | None = None, seed: int = 0, force
     m1 = np.zeros((height, width, 3))
     m2 = np.zeros((height, width, 3))
     start = time.perf_counter()
-    for i in range(passes):
-        moment.render(scene, seed=seed * passes + i, spp=per_pass, develop=False)
-        layers = dict(film.bitmap(raw=False).split())
-        m1 += np.array(layers[_NESTED], dtype=np.float64)
-        m2 += np.array(layers["m2_" + _NESTED], dtype=np.float64)
-        log(f"{scene_dir.name}: pass {i + 1}/{passes} ({per_pass} spp), "
-            f"{time.perf_counter() - start:.1f} s")
+    with _jit_mode(settings.evaluated):
+        for i in range(passes):
+            moment.render(scene, seed=seed * passes + i, spp=per_pass, develop=False)
+            layers = dict(film.bitmap(raw=False).split())
+            m1 += np.array(layers[_NESTED], dtype=np.float64)
+            m2 += np.array(layers["m2_" + _NESTED], dtype=np.float64)
+            log(f"{scene_dir.name}: pass {i + 1}/{passes} ({per_pass} spp), "
+                f"{time.perf_counter() - start:.1f} s")
     seconds = time.perf_counter() - start
     m1 /= passes
     m2 /= passes
@@ -316,6 +326,7 @@ def generate(scene_dir: Path | str, spp: int | None = None, seed: int = 0, force
     meta = {
         "mitsuba_version": mi.__version__,
         "variant": settings.variant,
+        **({"evaluated": True} if settings.evaluated else {}),
         "integrator": f"moment({_one_line(str(nested))})",
         "spp": spp,
         "pass_spp": per_pass,
@@ -333,6 +344,22 @@ def generate(scene_dir: Path | str, spp: int | None = None, seed: int = 0, force
                             "derivation": settings.analytic.derivation}
     (scene_dir / META_FILE).write_text(json.dumps(meta, indent=2) + "\n")
     return meta
+
+
+@contextlib.contextmanager
+def _jit_mode(evaluated: bool):
+    """Dr.Jit's symbolic loops and calls off for the block when ``evaluated`` (restored after)."""
+    import drjit as dr
+    flags = (dr.JitFlag.SymbolicLoops, dr.JitFlag.SymbolicCalls)
+    old = [dr.flag(f) for f in flags]
+    try:
+        if evaluated:
+            for f in flags:
+                dr.set_flag(f, False)
+        yield
+    finally:
+        for f, v in zip(flags, old):
+            dr.set_flag(f, v)
 
 
 def _mitsuba(variant: str = VARIANT):

@@ -41,7 +41,8 @@ N_POINTS = 256
 LUMINANCE = np.array([0.212671, 0.715160, 0.072169])     # Rec.709 Y
 # emitters whose RGB radiance may have negative channels (their luminance may not): a
 # spectrum outside Rec.709's gamut, as in Mitsuba (tests/test_sunsky.py checks the values)
-OUT_OF_GAMUT = {"SunskyEmitter": "the reddened sun and sky near the horizon"}
+OUT_OF_GAMUT = {"SunskyEmitter": "the reddened sun and sky near the horizon",
+                "TimedSunskyEmitter": "the reddened sun and sky near the horizon"}
 
 
 def near(*values, lo, hi):
@@ -122,6 +123,19 @@ def emitter_scene(draw, plugin, files):
         # the sun at the zenith, grazing the horizon, below it (a black sky), or anywhere
         e["sun_direction"] = draw(st.one_of(st.sampled_from([[0, 0, 1], [1, 0, 1e-3], [0, 1, 0.05], [1, 1, -0.2]]),
                                             DIRECTION))
+    elif plugin == "timed_sunsky":
+        e = {"type": "timed_sunsky", "turbidity": draw(near(1.0, 10.0, lo=1.0, hi=10.0)),
+             "albedo": draw(near(0.0, 1.0, lo=0.0, hi=1.0)),
+             "sun_scale": draw(near(0.0, 1.0, 1e3, lo=0.0, hi=10.0)),
+             "sky_scale": draw(near(0.0, 1.0, lo=0.0, hi=10.0)),
+             "sun_aperture": draw(near(0.01, 0.5358, 20.0, lo=0.01, hi=20.0)),
+             "complex_sun": draw(st.booleans()),
+             "latitude": draw(near(-89.0, 0.0, 89.0, lo=-89.0, hi=89.0)),
+             "window_start_time": draw(near(0.0, 7.0, lo=0.0, hi=12.0)),
+             "window_end_time": draw(near(12.0, 24.0, lo=12.0, hi=24.0))}
+        # the instant: the sensor's shutter_open (= shutter_close), anywhere in the year
+        t = draw(near(0.0, 0.5, 1.0 - 1e-6, lo=0.0, hi=1.0))
+        scene["sensor"] = {**scene.get("sensor", {"type": "perspective"}), "shutter_open": t, "shutter_close": t}
     else:
         raise AssertionError(f"no strategy for emitter plugin {plugin!r}: add one")
     scene["light"] = e

@@ -179,12 +179,24 @@ def test_meshes_are_what_make_meshes_writes(mi):
     ('{"zero_region": [5, 5, 5, 9]}', "x0 < x1"),
     ('{"analytic": {"rgb": [1, 2]}}', "'analytic' must be"),
     ('[1]', "expected a JSON object"),
+    ('{"evaluated": "yes"}', "'evaluated' must be true or false"),
 ])
 def test_bad_settings_name_the_file_and_value(tmp_path, text, message):
     (tmp_path / ref.SETTINGS_FILE).write_text(text)
     with pytest.raises(ref.ReferenceError, match=message) as e:
         ref.load_settings(tmp_path)
     assert str(tmp_path / ref.SETTINGS_FILE) in str(e.value)
+
+
+def test_evaluated_mode_is_restored():
+    """settings.json's "evaluated": Dr.Jit's symbolic loops and calls off for the render only."""
+    import drjit as dr
+    flags = (dr.JitFlag.SymbolicLoops, dr.JitFlag.SymbolicCalls)
+    before = [dr.flag(f) for f in flags]
+    with ref._jit_mode(True):
+        assert not any(dr.flag(f) for f in flags)
+    assert [dr.flag(f) for f in flags] == before
+    assert ref.load_settings(ref.REFERENCE_SCENES / "emitter_timed_sunsky").evaluated
 
 
 def test_unknown_scene_is_an_error(capsys):

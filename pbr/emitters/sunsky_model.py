@@ -185,3 +185,37 @@ def eval_complex_sun(sun_table, cos_theta, gamma, half_aperture: float, active):
             x_k = x_k * x
         out.append(dr.select(active, acc, 0.0))
     return jt.Spectrum(*out)
+
+
+# ------------------------------------------------------------------ per-elevation tables
+def texture_linear(values: np.ndarray, u) -> np.ndarray:
+    """A 1D Dr.Jit texture with linear filtering and clamped wrapping at u ∈ [0, 1]: texel i's
+    centre at (i + ½)/N, so x = u·N − ½, values[⌊x⌋] and values[⌊x⌋ + 1] (indices clamped to
+    0…N − 1) weighted 1 − (x − ⌊x⌋) and x − ⌊x⌋ (Mitsuba's timed_sunsky tables)."""
+    n = values.shape[0]
+    x = f32(u) * f32(n) - f32(0.5)
+    i = int(np.floor(x))
+    w1 = f32(x - f32(i))
+    i0, i1 = min(max(i, 0), n - 1), min(max(i + 1, 0), n - 1)
+    return (f32(1) - w1) * values[i0].astype(np.float32) + w1 * values[i1].astype(np.float32)
+
+
+def elevation_tables(tables, turbidity: float, sky_scale: float, sun_scale: float):
+    """(probability of sampling the sky (30,), the sun's RGB irradiance (30, 3), the sky
+    mixture's weights (30, 5)) at the 30 tabulated sun elevations 2°, 5°, …, 89°, as
+    Mitsuba's timed_sunsky tabulates them: w_sky = Y_sky s_sky / (Y_sky s_sky + Y_sun s_sun)
+    (0 where not finite; no aperture ratio on the sun, unlike sunsky)."""
+    t = f32(turbidity) - f32(1)
+    sky_irr = take_interp(tables["sky_irradiance"], t)
+    sun_irr = take_interp(tables["sun_irradiance"], t)
+    sky_w = np.zeros(MPDF_ELEVATIONS, np.float32)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for i in range(MPDF_ELEVATIONS):
+            sky_lum = f32(sky_scale) * f32(spectral_luminance(sky_irr[i]))
+            sun_lum = f32(sun_scale) * f32(spectral_luminance(sun_irr[i]))
+            w = sky_lum / (sky_lum + sun_lum)
+            sky_w[i] = w if np.isfinite(w) else 0.0
+    sun_rgb = np.stack([spectrum_to_rgb_unnormalised(sun_irr[i]) for i in range(MPDF_ELEVATIONS)])
+    turb = np.clip(t, f32(0), f32(TURBIDITY_LEVELS - 1))
+    mpdf = np.stack([take_interp(tables["mpdf_weights"][i], turb) for i in range(MPDF_ELEVATIONS)])
+    return sky_w, sun_rgb.astype(np.float32), mpdf.astype(np.float32)

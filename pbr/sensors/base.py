@@ -35,6 +35,7 @@ class Sensor:
         shutter_close = props.get_float("shutter_close", 0.0)
         if shutter_open > shutter_close:
             props.error(f"shutter_open ({shutter_open}) must not exceed shutter_close ({shutter_close})")
+        self.shutter_open, self.shutter_close = shutter_open, shutter_close   # (timed_sunsky checks them)
         self.film = self._child(props, "film", {"type": "hdrfilm"})
         self.sampler = self._child(props, "sampler", {"type": "independent", "sample_count": 4})
         # The medium the camera sits in (Mitsuba's Endpoint: at most one medium child)

@@ -1,0 +1,195 @@
+"""pbr's timed_sunsky against Mitsuba 3.9.1's (in llvm_ad_rgb: see MitsubaTimed) at given times: eval, pdf_direction and sample_direction for random directions
+and reference points (the sun placed by the time's day and hour, the per-elevation tables
+read as linear textures), the χ² test of its sampling, and the sensor's shutter: pbr renders
+one instant, the sensors' shutter_open, and refuses a shutter interval."""
+from __future__ import annotations
+
+import math
+
+import drjit as dr
+import mitsuba as mi
+import numpy as np
+import pytest
+
+import pbr
+from pbr import jit as jt
+from pbr.chi2 import ChiSquareTest, SphericalDomain
+from pbr.errors import SceneError
+from test_sunsky import (ROTATION, SPHERE, arr, assert_close, direction_sample, interaction, miss,
+                         near_sun_directions, pdf_func, reference_points, rim_distance, rtol,
+                         sample_func, scalar_mitsuba, transform, unit_directions, world_sun)
+
+# (case parameters, times): each time in its case's [shutter_open, shutter_close)
+CASES = {
+    "default": ({}, [0.0, 0.37, 0.8141]),
+    "hazy_rotated_complex": ({"turbidity": 7.3, "albedo": {"type": "rgb", "value": [0.1, 0.5, 0.9]},
+                              "complex_sun": True, "to_world": transform(ROTATION)}, [0.52, 0.1]),
+    "cape_town_window": ({"latitude": -33.9, "longitude": 18.4, "timezone": 2.0, "window_start_time": 9.5,
+                          "window_end_time": 15.0, "start_year": 2024, "start_month": 3, "start_day": 20,
+                          "end_month": 9, "end_day": 22, "shutter_open": 2.0, "shutter_close": 5.0,
+                          "sun_scale": 0.5, "sky_scale": 2.0}, [3.1, 4.99]),
+    "wide_sun_sky_only": ({"sun_aperture": 5.0, "sky_scale": 0.0, "turbidity": 1.0, "albedo": 1.0}, [0.45]),
+}
+TIMED = [(c, t) for c, (_, ts) in CASES.items() for t in ts]
+
+
+class MitsubaTimed:
+    """Mitsuba's timed_sunsky in a scene with SPHERE, queried at ``time`` in llvm_ad_rgb (its
+    scalar_rgb timed_sunsky returns one radiance for every direction; its llvm_ad_rgb one
+    agrees with its sunsky at the same date and hour)."""
+
+    def __init__(self, params, time):
+        self.time = float(time)
+        p = dict(params)
+        if "to_world" in p:
+            p["to_world"] = mi.ScalarTransform4f(p["to_world"])
+        mi.set_variant("llvm_ad_rgb")
+        self.scene = mi.load_dict({"type": "scene", "light": p, "ball": SPHERE})
+        self.emitter = self.scene.emitters()[0]
+
+    def _it(self, p):
+        it = dr.zeros(mi.Interaction3f, len(p))
+        it.p, it.time = mi.Point3f(p.T), mi.Float(np.full(len(p), self.time, np.float32))
+        return it
+
+    def eval(self, d):
+        si = dr.zeros(mi.SurfaceInteraction3f, len(d))
+        si.wi, si.time = mi.Vector3f(-d.T), mi.Float(np.full(len(d), self.time, np.float32))
+        return np.array(self.emitter.eval(si)).T
+
+    def pdf_direction(self, p, d):
+        ds = dr.zeros(mi.DirectionSample3f, len(d))
+        ds.d, ds.time = mi.Vector3f(d.T), mi.Float(np.full(len(d), self.time, np.float32))
+        return np.array(self.emitter.pdf_direction(self._it(p), ds))
+
+    def sample_direction(self, p, u):
+        ds, w = self.emitter.sample_direction(self._it(p), mi.Point2f(u.T))
+        return np.array(ds.d).T, np.array(ds.pdf), np.array(w).T
+
+
+def pair(case, time):
+    params = {"type": "timed_sunsky", **CASES[case][0]}
+    pe = pbr.load_dict({"type": "scene", "light": params, "ball": SPHERE}).emitters[0]
+    pe.at_time(time)
+    return pe, MitsubaTimed(params, time)
+
+
+def directions(pe):
+    d = np.concatenate([unit_directions(), near_sun_directions(pe, 1000)])
+    return d[np.abs(rim_distance(pe, d)) > 1e-6]
+
+
+@pytest.mark.parametrize("case, time", TIMED)
+def test_timed_sunsky_eval_matches_mitsuba(case, time):
+    pe, me = pair(case, time)
+    assert pe.sun_theta < 0.5 * math.pi, "the cases have the sun up"
+    d = directions(pe)
+    got, ref = arr(pe.eval(miss(d))).T, me.eval(d)
+    assert_close("eval", got, ref, rtol(pe, d, 2e-5), 1e-7)
+    if pe.sun_scale > 0:
+        inside = rim_distance(pe, d) > 0
+        assert inside.sum() > 300 and np.median(ref[inside].sum(1)) > 10 * np.median(ref[~inside].sum(1))
+
+
+@pytest.mark.parametrize("case, time", TIMED)
+def test_timed_sunsky_pdf_direction_matches_mitsuba(case, time):
+    pe, me = pair(case, time)
+    d = directions(pe)
+    p, _ = reference_points(n=len(d))
+    assert_close("pdf_direction", pe.pdf_direction(interaction(p), direction_sample(d)),
+                 me.pdf_direction(p, d), 2e-5)
+
+
+@pytest.mark.parametrize("case, time", TIMED)
+def test_timed_sunsky_sample_direction_matches_mitsuba(case, time):
+    pe, me = pair(case, time)
+    p, u = reference_points()
+    ds, w = pe.sample_direction(interaction(p), jt.Array2f(*u.T))
+    md, mpdf, mw = me.sample_direction(p, u)
+    keep = np.abs(rim_distance(pe, md)) > 1e-6
+    assert_close("ds.d", arr(ds.d).T, md, 0.0, 1e-4)
+    assert_close("ds.pdf", arr(ds.pdf)[keep], mpdf[keep], 1e-4)
+    assert_close("weight", arr(w).T[keep], mw[keep], rtol(pe, md, 1e-4)[keep], 1e-6)
+
+
+def test_times_differ():
+    """Power: the same direction at two times of one case has different radiance (the sun
+    moved), so the value tests above see the time."""
+    pe, _ = pair("default", 0.37)
+    d = unit_directions(200)
+    a = arr(pe.eval(miss(d)))
+    pe.at_time(0.8141)
+    assert np.abs(arr(pe.eval(miss(d))) - a).max() > 0.1 * np.abs(a).max()
+
+
+def test_sun_below_the_horizon_is_black():
+    params = {"type": "timed_sunsky", "window_start_time": 21.0, "window_end_time": 22.0}
+    with pytest.warns(UserWarning, match="below the horizon"):
+        pe = pbr.load_dict({"type": "scene", "light": params, "ball": SPHERE}).emitters[0]
+    me = MitsubaTimed(params, 0.0)
+    d = unit_directions(200)
+    assert not np.any(arr(pe.eval(miss(d)))) and not np.any(me.eval(d))
+    p, u = reference_points(n=200)
+    ds, w = pe.sample_direction(interaction(p), jt.Array2f(*u.T))
+    assert not np.any(arr(ds.pdf)) and not np.any(arr(w))
+
+
+CHI2_CASES = [("default", 0.37), ("cape_town_window", 3.1)]
+
+
+@pytest.mark.parametrize("case, time", CHI2_CASES)
+def test_timed_sunsky_chi2(case, time):
+    """The sun widened to 20° (the real one is below the grid's resolution; the same code)."""
+    params = {"type": "timed_sunsky", **CASES[case][0], "sun_aperture": 20.0}
+    pe = pbr.load_dict({"type": "scene", "light": params, "ball": SPHERE}).emitters[0]
+    pe.at_time(time)
+    test = ChiSquareTest(SphericalDomain(), sample_func(pe), pdf_func(pe), sample_count=500_000, res=64,
+                         defective=True)
+    assert test.run(test_count=len(CHI2_CASES)), "\n".join(test.messages)
+    assert test.missing < 10
+
+
+def scene_with_sensor(shutter_open, shutter_close, light=None):
+    return {"type": "scene", "light": light or {"type": "timed_sunsky"}, "ball": SPHERE,
+            "sensor": {"type": "perspective", "shutter_open": shutter_open, "shutter_close": shutter_close,
+                       "film": {"type": "hdrfilm", "width": 4, "height": 4}}}
+
+
+def test_the_render_sees_the_sensors_shutter_open():
+    pe = pbr.load_dict(scene_with_sensor(0.37, 0.37)).emitters[0]
+    ref, _ = pair("default", 0.37)
+    assert pe.time == 0.37 and (pe.sun_theta, pe.sun_phi) == (ref.sun_theta, ref.sun_phi)
+
+
+def test_a_shutter_interval_is_refused():
+    with pytest.raises(SceneError, match="shutter is open from 0.0 to 1.0.*one instant"):
+        pbr.load_dict(scene_with_sensor(0.0, 1.0))
+
+
+@pytest.mark.parametrize("extra, message", [
+    ({"shutter_open": 1.0, "shutter_close": 1.0}, "must be less than shutter_close"),
+    ({"window_start_time": 12.0, "window_end_time": 8.0}, "after window_end_time"),
+    ({"window_end_time": 25.0}, "window_end_time"),
+    ({"start_year": 2026, "end_year": 2025}, "after the end date"),
+    ({"turbidity": 11.0}, "turbidity"),
+])
+def test_bad_input(extra, message):
+    with pytest.raises(SceneError, match=message):
+        pbr.load_dict({"type": "timed_sunsky", **extra})
+
+
+def test_the_tables_are_timed_sunskys():
+    """Power: sunsky at the same instant (the same sun) has exact-elevation tables, not the
+    textures' (read half a texel apart): its pdf is off Mitsuba's timed_sunsky by far more
+    than the tolerance above, so the value tests see which tables are used."""
+    pe, me = pair("default", 0.37)
+    t = pe.date_time(0.37)
+    sunsky = pbr.load_dict({"type": "scene", "ball": SPHERE, "light": {
+        "type": "sunsky", "year": 2025, "month": 5, "day": t.day - 120, "hour": t.hour}}).emitters[0]
+    assert (sunsky.sun_theta, sunsky.sun_phi) == (pe.sun_theta, pe.sun_phi)      # 136th day: 16 May
+    d = directions(pe)
+    p, _ = reference_points(n=len(d))
+    ref = me.pdf_direction(p, d)
+    other = arr(sunsky.pdf_direction(interaction(p), direction_sample(d)))
+    up = ref > 0
+    assert np.max(np.abs(other[up] - ref[up]) / ref[up]) > 50 * 2e-5

@@ -128,7 +128,8 @@ def emitter_scene(draw, plugin, files):
              "albedo": draw(near(0.0, 1.0, lo=0.0, hi=1.0)),
              "sun_scale": draw(near(0.0, 1.0, 1e3, lo=0.0, hi=10.0)),
              "sky_scale": draw(near(0.0, 1.0, lo=0.0, hi=10.0)),
-             "sun_aperture": draw(near(0.01, 0.5358, 20.0, lo=0.01, hi=20.0)),
+             # (apertures below 0.028° are refused: the sunsky strategy draws them)
+             "sun_aperture": draw(near(0.03, 0.5358, 20.0, lo=0.03, hi=20.0)),
              "complex_sun": draw(st.booleans()),
              "latitude": draw(near(-89.0, 0.0, 89.0, lo=-89.0, hi=89.0)),
              "window_start_time": draw(near(0.0, 7.0, lo=0.0, hi=12.0)),

@@ -4,7 +4,7 @@ For random film positions Mitsuba's sensor gives camera ray differentials, scale
 1/√spp as its SamplingIntegrator scales them; its `aov` integrator evaluates them, and
 pbr's evaluates the same rays (o, d), its differentials rebuilt from its own sensor
 (pbr.textures.differentials.offset_rays). On a rectangle, a scaled sphere, a cube and a
-disk, perspective and orthographic, the AOVs agree on every ray that hits, and are 0
+disk, perspective, thin lens (rays through the whole aperture) and orthographic, the AOVs agree on every ray that hits, and are 0
 (pbr) where Mitsuba's duv partials are 0/0 = NaN (a miss).
 
 Tolerances: dp_du, dp_dv are the same float32 formulas of the hit point, which the two
@@ -39,10 +39,11 @@ W, H = 40, 30
 def scene_dict(sensor: str, spp: int) -> dict:
     def m(t):
         return t.matrix.tolist()
-    cam = {"type": "perspective", "fov": 40} if sensor == "perspective" else \
-        {"type": "orthographic"}
+    cam = {"perspective": {"type": "perspective", "fov": 40},
+           "thinlens": {"type": "thinlens", "fov": 40, "aperture_radius": 0.2, "focus_distance": 3.5},
+           "orthographic": {"type": "orthographic"}}[sensor]
     look = Transform.lookat([0.4, 1.8, 3.6], [0, 0.3, 0], [0, 1, 0])
-    if sensor != "perspective":
+    if sensor == "orthographic":
         look = look @ Transform.scale([1.8, 1.8, 1.0])
     return {
         "type": "scene", "integrator": {"type": "aov", "aovs": AOVS},
@@ -62,8 +63,8 @@ def both(sensor: str, spp: int, seed: int = 5):
     """(pbr AOVs, Mitsuba AOVs), each (channels, N_RAYS), for the same camera rays."""
     d = scene_dict(sensor, spp)
     ms = mi.load_dict(for_mitsuba(d))
-    pos = np.random.default_rng(seed).random((2, N_RAYS)).astype(np.float32)
-    ray, _ = ms.sensors()[0].sample_ray_differential(0.0, 0.5, mi.Point2f(pos), mi.Point2f(0.5))
+    pos, aperture = np.random.default_rng(seed).random((2, 2, N_RAYS)).astype(np.float32)
+    ray, _ = ms.sensors()[0].sample_ray_differential(0.0, 0.5, mi.Point2f(pos), mi.Point2f(aperture))
     ray.scale_differential(mi.Float(float(1.0 / np.sqrt(spp))))
     sampler = ms.sensors()[0].sampler().clone()
     sampler.seed(0, N_RAYS)
@@ -77,7 +78,8 @@ def both(sensor: str, spp: int, seed: int = 5):
     return ours, theirs, cos
 
 
-@pytest.mark.parametrize("sensor, spp", [("perspective", 1), ("perspective", 16), ("orthographic", 4)])
+@pytest.mark.parametrize("sensor, spp", [("perspective", 1), ("perspective", 16), ("thinlens", 4),
+                                         ("orthographic", 4)])
 def test_partials_match_mitsuba(sensor, spp):
     ours, theirs, cos = both(sensor, spp)
     miss = np.isnan(theirs[6])

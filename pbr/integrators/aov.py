@@ -14,8 +14,8 @@ dp_du, dp_dv are the hit's position partials in its uv parameterisation; duv_dx,
 the uv partials per pixel in x and y, from the camera ray's differentials scaled by
 1/√spp, as Mitsuba's SurfaceInteraction::compute_uv_partials
 (pbr.textures.differentials.ray_uv_partials; spp of the sensor's sampler). They need a
-perspective or orthographic first sensor (elsewhere 0: pbr has no differentials for the
-others). Every AOV is 0 where nothing is hit (Mitsuba 3.9.1's duv_dx/duv_dy are 0/0 = NaN
+perspective, thinlens or orthographic first sensor (elsewhere 0: pbr has no differentials
+for the others). Every AOV is 0 where nothing is hit (Mitsuba 3.9.1's duv_dx/duv_dy are 0/0 = NaN
 there, so its pixels on silhouettes are NaN).
 """
 from __future__ import annotations

@@ -33,18 +33,21 @@ class CameraDifferentials:
     orthographic: bool
     step_x: np.ndarray        # (3,) change per pixel in x of the local ray direction at z = 1
     step_y: np.ndarray        #      (perspective) or of the local ray origin (orthographic)
+    origin_step: float = 0.0  # thin lens: Mitsuba's offset rays start step·near_clip over
 
 
 def camera_differentials(sensor) -> CameraDifferentials:
     """The pixel steps of a perspective or orthographic sensor (its whole film's pixels)."""
     from ..sensors.orthographic import OrthographicCamera
+    from ..sensors.thinlens import ThinLensCamera
     W, H = sensor.film.full_size
     m = np.asarray(sensor.to_world_matrix, np.float64)
     if isinstance(sensor, OrthographicCamera):    # local origin (1 − 2 s.x, (1 − 2 s.y)/aspect, near)
         return CameraDifferentials(m, True, np.array([-2.0 / W, 0, 0]), np.array([0, -2.0 / (sensor.aspect * H), 0]))
     tan_x = np.tan(np.radians(0.5 * sensor.x_fov))   # local direction (tan_x(1 − 2 s.x), tan_y(1 − 2 s.y), 1)
     return CameraDifferentials(m, False, np.array([-2.0 * tan_x / W, 0, 0]),
-                               np.array([0, -2.0 * tan_x / sensor.aspect / H, 0]))
+                               np.array([0, -2.0 * tan_x / sensor.aspect / H, 0]),
+                               float(sensor.near_clip) if isinstance(sensor, ThinLensCamera) else 0.0)
 
 
 def _apply(m, v, w):
@@ -111,9 +114,13 @@ def offset_rays(cd: CameraDifferentials, ray, spp: int = 1):
     them (RayDifferential::scale_differential by 1/√spp): ((o_x, d_x), (o_y, d_y)) with
 
         perspective   o_x = o,  d_x = d + (R normalize(d_loc/d_loc.z + step_x) − d)/√spp
+        thin lens     the same d_x, o_x = o + R step_x near_clip/√spp
         orthographic  o_x = o + R step_x/√spp,  d_x = d
 
-    (R the sensor's to_world on vectors, d_loc the ray's direction in the sensor frame)."""
+    (R the sensor's to_world on vectors, d_loc the ray's direction in the sensor frame). The
+    thin lens's d_x is normalize(focus point one pixel over − lens point), which is the
+    pinhole's formula for the ray's direction; its origins are those of Mitsuba 3.9.1's
+    wheel, one near-plane pixel step from o (its source sets o_x = o)."""
     inv = np.linalg.inv(cd.to_world)
     s = 1.0 / np.sqrt(spp)
     out = []
@@ -124,7 +131,8 @@ def offset_rays(cd: CameraDifferentials, ray, spp: int = 1):
         else:
             d_loc = _apply(inv, ray.d, 0.0)
             d_off = _apply(cd.to_world, dr.normalize(d_loc / d_loc.z + st), 0.0)
-            out.append((jt.Array3f(ray.o), dr.fma(d_off - ray.d, s, ray.d)))
+            o = ray.o + _apply(cd.to_world, st, 0.0) * (cd.origin_step * s) if cd.origin_step else jt.Array3f(ray.o)
+            out.append((o, dr.fma(d_off - ray.d, s, ray.d)))
     return out[0], out[1]
 
 

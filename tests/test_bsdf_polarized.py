@@ -2,7 +2,6 @@
 coating over a diffuse base) and the Null-lobe filters `polarizer`, `retarder`,
 `circular` — against Mitsuba's plugins in llvm_ad_rgb (eval, pdf, sample for the same
 random numbers, null transmission, albedo), and pplastic's sample() against its pdf() (χ²)."""
-import drjit as dr
 import mitsuba as mi
 import numpy as np
 import pytest
@@ -13,7 +12,7 @@ from pbr.bsdfs.plastic import specular_sampling_weight
 from pbr.chi2 import ChiSquareTest, SphericalDomain
 from pbr.errors import SceneError
 from pbr.scene.transform import Transform
-from test_bsdf_rough import chi2_pdf, chi2_sampler, exact_g1_pdf, sampling_slack
+from test_bsdf_rough import chi2_pdf, chi2_sampler, sampling_slack
 from test_bsdf_smooth import (ATOL, RTOL, Checker, arr, assert_samples_match, direction, eval_pdf_both,
                               label, local_si, mitsuba_si, pbr_flags, random_uv, run_sample,
                               test_directions, uniforms)

@@ -1,30 +1,30 @@
 """Time-averaged sun and sky: Mitsuba 3.9's ``timed_sunsky`` emitter, in RGB, at the one
 instant a pbr render sees.
 
-=================  =========  ==========  ================================================
-Parameter          Type       Default     Meaning
-=================  =========  ==========  ================================================
-turbidity          float      3           atmospheric turbidity, in [1, 10]
-albedo             spectrum   0.3         ground albedo per channel, in [0, 1]
-latitude           float      35.6894     degrees (Tokyo)
-longitude          float      139.6917    degrees
-timezone           float      9           hours
-window_start_time  float      7           first hour of each day's window, in [0, 24]
-window_end_time    float      19          last hour, in [window_start_time, 24]
-start_year         int        2025        first day of the average
+=================  =========  ==============  ============================================
+Parameter          Type       Default         Meaning
+=================  =========  ==============  ============================================
+turbidity          float      3               atmospheric turbidity, in [1, 10]
+albedo             spectrum   0.3             ground albedo per channel, in [0, 1]
+latitude           float      35.6894         degrees (Tokyo)
+longitude          float      139.6917        degrees
+timezone           float      9               hours
+window_start_time  float      7               first hour of each day's window, in [0, 24]
+window_end_time    float      19              last hour, in [window_start_time, 24]
+start_year         int        2025            first day of the average
 start_month        int        1
 start_day          int        1
-end_year           int        start_year + 1   day the average ends
+end_year           int        start_year + 1  day the average ends
 end_month          int        start_month
 end_day            int        start_day
-shutter_open       float      0           time at which the average starts
-shutter_close      float      1           time at which it ends, > shutter_open
-sun_scale          float      1           factor on the sun's radiance, >= 0
-sky_scale          float      1           factor on the sky's radiance, >= 0
-sun_aperture       float      0.5358      apparent diameter of the sun, degrees
-complex_sun        bool       false       limb-darkened sun disk
-to_world           transform  identity    emitter → world; must be a rotation
-=================  =========  ==========  ================================================
+shutter_open       float      0               time at which the average starts
+shutter_close      float      1               time at which it ends, > shutter_open
+sun_scale          float      1               factor on the sun's radiance, >= 0
+sky_scale          float      1               factor on the sky's radiance, >= 0
+sun_aperture       float      0.5358          apparent diameter of the sun, degrees
+complex_sun        bool       false           limb-darkened sun disk
+to_world           transform  identity        emitter → world; must be a rotation
+=================  =========  ==============  ============================================
 
 A time t maps to a day and an hour as Mitsuba's get_sun_angles: with s = (t − shutter_open) /
 (shutter_close − shutter_open) and N = max(⌊JD(end) − JD(start)⌋, 1) days (float32 Julian

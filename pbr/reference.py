@@ -24,9 +24,12 @@ array, without the round trip), clamped at 0 where float rounding makes m2 - m1^
      "zero_region": [x0, y0, x1, y1],     pixels (half-open box) that must be exactly 0
      "nonzero_region": [x0, y0, x1, y1],  pixels that must all be > 0
      "variant": "scalar_rgb",             Mitsuba's variant, where llvm_ad_rgb cannot (VARIANTS)
-     "renderer": "pbr"}                   who renders the reference: "mitsuba" (default) or,
+     "renderer": "pbr",                   who renders the reference: "mitsuba" (default) or,
                                           for plugins Mitsuba lacks (pbrt-v4's coateddiffuse,
                                           coatedconductor), "pbr" itself
+     "evaluated": true}                   Mitsuba's loops and virtual calls in evaluated
+                                          mode, where its symbolic ones fail (its
+                                          timed_sunsky: "jit_var_schedule: not permitted")
 
 A Mitsuba reference never touches pbr's renderer; this module imports Mitsuba only to generate
 (and, for a "pbr" reference, only to write its EXR files). A "pbr" reference is pbr's own
@@ -38,6 +41,7 @@ version instead of Mitsuba's.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import datetime
 import hashlib
 import json
@@ -112,6 +116,7 @@ class Settings:
     nonzero_region: Region | None = None
     variant: str = VARIANT
     renderer: str = "mitsuba"
+    evaluated: bool = False
 
 
 def scene_names(root: Path = REFERENCE_SCENES) -> list[str]:
@@ -145,7 +150,7 @@ def load_settings(scene_dir: Path | str) -> Settings:
     if not isinstance(raw, dict):
         raise ReferenceError(f"{path}: expected a JSON object, got {type(raw).__name__}")
     known = {"spp", "test_spp", "description", "analytic", "zero_region", "nonzero_region", "variant",
-             "renderer"}   # test_spp: tests/test_reference_scenes.py
+             "renderer", "evaluated"}   # test_spp: tests/test_reference_scenes.py
     unknown = set(raw) - known
     if unknown:
         raise ReferenceError(f"{path}: unknown key(s) {sorted(unknown)}; known: {sorted(known)}")
@@ -164,7 +169,11 @@ def load_settings(scene_dir: Path | str) -> Settings:
         raise ReferenceError(f"{path}: 'renderer' must be one of {list(RENDERERS)}, got {renderer!r}")
     if renderer == "pbr" and "variant" in raw:
         raise ReferenceError(f"{path}: 'variant' is Mitsuba's; a \"renderer\": \"pbr\" reference has none")
+    evaluated = raw.get("evaluated", False)
+    if not isinstance(evaluated, bool):
+        raise ReferenceError(f"{path}: 'evaluated' must be true or false, got {evaluated!r}")
     return Settings(spp=spp, description=description, variant=variant, renderer=renderer,
+                    evaluated=evaluated,
                     analytic=_parse_analytic(path, raw.get("analytic")),
                     zero_region=_parse_region(path, "zero_region", raw.get("zero_region")),
                     nonzero_region=_parse_region(path, "nonzero_region", raw.get("nonzero_region")))
@@ -300,8 +309,10 @@ def generate(scene_dir: Path | str, spp: int | None = None, seed: int = 0, force
     mi = _mitsuba(settings.variant if settings.renderer == "mitsuba" else VARIANT)
     render = _render_mitsuba if settings.renderer == "mitsuba" else _render_pbr
     start = time.perf_counter()
-    moments = render(mi, scene_dir, spp, seed, lambda i, passes, per_pass: log(
-        f"{scene_dir.name}: pass {i + 1}/{passes} ({per_pass} spp), {time.perf_counter() - start:.1f} s"))
+    with _jit_mode(settings.evaluated):
+        moments = render(mi, scene_dir, spp, seed, lambda i, passes, per_pass: log(
+            f"{scene_dir.name}: pass {i + 1}/{passes} ({per_pass} spp), "
+            f"{time.perf_counter() - start:.1f} s"))
     seconds = time.perf_counter() - start
     m1, m2, per_pass = moments.m1, moments.m2, moments.per_pass
     height, width = m1.shape[:2]
@@ -314,7 +325,8 @@ def generate(scene_dir: Path | str, spp: int | None = None, seed: int = 0, force
     mi.Bitmap(var.astype(np.float32), xyz).write(str(scene_dir / VAR_FILE))
 
     if settings.renderer == "mitsuba":
-        meta = {"mitsuba_version": mi.__version__, "variant": settings.variant}
+        meta = {"mitsuba_version": mi.__version__, "variant": settings.variant,
+                **({"evaluated": True} if settings.evaluated else {})}
     else:
         from . import __version__
         meta = {"renderer": "pbr", "pbr_version": __version__, "seed_base": PBR_SEED_BASE}
@@ -389,6 +401,22 @@ def _render_pbr(mi, scene_dir: Path, spp: int, seed: int, log) -> Moments:
         m2 = m2 + img[..., 3:6]
         log(i, passes, per_pass)
     return Moments(m1 / passes, m2 / passes, per_pass, f"pbr moment({type(scene.integrator).__name__})")
+
+
+@contextlib.contextmanager
+def _jit_mode(evaluated: bool):
+    """Dr.Jit's symbolic loops and calls off for the block when ``evaluated`` (restored after)."""
+    import drjit as dr
+    flags = (dr.JitFlag.SymbolicLoops, dr.JitFlag.SymbolicCalls)
+    old = [dr.flag(f) for f in flags]
+    try:
+        if evaluated:
+            for f in flags:
+                dr.set_flag(f, False)
+        yield
+    finally:
+        for f, v in zip(flags, old):
+            dr.set_flag(f, v)
 
 
 def _mitsuba(variant: str = VARIANT):

@@ -182,8 +182,15 @@ def bsdf_dict(draw, plugin, maps):
                                       st.builds(lambda m: {"material": m}, st.sampled_from(["Au", "Al"])),
                                       st.builds(lambda e, k: {"conductor_eta": e, "conductor_k": k},
                                                 near(0.0, 1.0, lo=0.0, hi=5.0), near(0.0, lo=0.0, hi=8.0))))}
+    if plugin == "pplastic":
+        d = {"type": plugin, "distribution": draw(DISTRIBUTION), **draw(roughness()),
+             "sample_visible": draw(st.booleans()), "diffuse_reflectance": draw(rgb(ALBEDO)),
+             "specular_reflectance": draw(ALBEDO)}
+        return {**d, **(draw(iors(differ=True)) if draw(st.booleans()) else {"eta": draw(ETA)})}
     if plugin == "null":
         return {"type": "null"}
+    if plugin in ("polarizer", "retarder", "circular"):
+        return {"type": plugin, "transmittance": draw(rgb(ALBEDO))}
     if plugin == "mask":
         return {"type": "mask", "opacity": draw(UNIT), "bsdf": child()}
     if plugin == "blendbsdf":
@@ -276,10 +283,15 @@ def weight_is_eval_over_pdf(d) -> bool:
 
 
 def sharpest_alpha(d) -> float:
-    """The smallest microfacet roughness α in d or its children (principled: α = roughness²)."""
+    """The smallest microfacet roughness α in d or its children (principled: α = roughness²,
+    and its clearcoat lobe's α = lerp(0.1, 0.001, clearcoat_gloss) where clearcoat > 0)."""
     alphas = [float(d[k]) for k in ("alpha", "alpha_u", "alpha_v") if k in d]
     if d.get("type", "").startswith("principled") and "roughness" in d:
         alphas.append(float(d["roughness"]) ** 2)
+    def upper(v):          # a texture's largest possible value: 1 (weights are in [0, 1])
+        return float(v) if isinstance(v, (int, float)) else 1.0
+    if d.get("type", "").startswith("principled") and upper(d.get("clearcoat", 0.0)) > 0:
+        alphas.append(0.1 + (0.001 - 0.1) * upper(d.get("clearcoat_gloss", 0.0)))
     alphas += [sharpest_alpha(v) for v in d.values() if isinstance(v, dict)]
     return min(alphas, default=1.0)
 
@@ -380,7 +392,7 @@ def test_bsdf_properties(plugin, maps):
     # the examples mostly load (plastic refuses η > 3.8469); the ratio is tested somewhere, or
     # for BSDFs of delta lobes only, the sampled delta directions
     assert counts["checked"] >= 0.75 * examples, counts
-    if plugin in ("conductor", "dielectric", "thindielectric", "null"):
+    if plugin in ("conductor", "dielectric", "thindielectric", "null", "polarizer", "retarder", "circular"):
         assert counts["delta_lanes"] > 0, counts
     elif plugin in ("coateddiffuse", "coatedconductor"):     # no ratio to check (see above)
         assert counts["checked"] > 0, counts

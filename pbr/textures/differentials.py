@@ -33,18 +33,21 @@ class CameraDifferentials:
     orthographic: bool
     step_x: np.ndarray        # (3,) change per pixel in x of the local ray direction at z = 1
     step_y: np.ndarray        #      (perspective) or of the local ray origin (orthographic)
+    origin_step: float = 0.0  # thin lens: Mitsuba's offset rays start step·near_clip over
 
 
 def camera_differentials(sensor) -> CameraDifferentials:
     """The pixel steps of a perspective or orthographic sensor (its whole film's pixels)."""
     from ..sensors.orthographic import OrthographicCamera
+    from ..sensors.thinlens import ThinLensCamera
     W, H = sensor.film.full_size
     m = np.asarray(sensor.to_world_matrix, np.float64)
     if isinstance(sensor, OrthographicCamera):    # local origin (1 − 2 s.x, (1 − 2 s.y)/aspect, near)
         return CameraDifferentials(m, True, np.array([-2.0 / W, 0, 0]), np.array([0, -2.0 / (sensor.aspect * H), 0]))
     tan_x = np.tan(np.radians(0.5 * sensor.x_fov))   # local direction (tan_x(1 − 2 s.x), tan_y(1 − 2 s.y), 1)
     return CameraDifferentials(m, False, np.array([-2.0 * tan_x / W, 0, 0]),
-                               np.array([0, -2.0 * tan_x / sensor.aspect / H, 0]))
+                               np.array([0, -2.0 * tan_x / sensor.aspect / H, 0]),
+                               float(sensor.near_clip) if isinstance(sensor, ThinLensCamera) else 0.0)
 
 
 def _apply(m, v, w):
@@ -104,3 +107,42 @@ def camera_footprint(scene):
     if not isinstance(cam, (PerspectiveCamera, OrthographicCamera)):
         return None
     return camera_differentials(cam), int(cam.sampler.sample_count)
+
+
+def offset_rays(cd: CameraDifferentials, ray, spp: int = 1):
+    """Mitsuba's ray differentials of a camera ray, scaled as its SamplingIntegrator scales
+    them (RayDifferential::scale_differential by 1/√spp): ((o_x, d_x), (o_y, d_y)) with
+
+        perspective   o_x = o,  d_x = d + (R normalize(d_loc/d_loc.z + step_x) − d)/√spp
+        thin lens     the same d_x, o_x = o + R step_x near_clip/√spp
+        orthographic  o_x = o + R step_x/√spp,  d_x = d
+
+    (R the sensor's to_world on vectors, d_loc the ray's direction in the sensor frame). The
+    thin lens's d_x is normalize(focus point one pixel over − lens point), which is the
+    pinhole's formula for the ray's direction; its origins are those of Mitsuba 3.9.1's
+    wheel, one near-plane pixel step from o (its source sets o_x = o)."""
+    inv = np.linalg.inv(cd.to_world)
+    s = 1.0 / np.sqrt(spp)
+    out = []
+    for step in (cd.step_x, cd.step_y):
+        st = jt.Array3f(*(float(c) for c in step))
+        if cd.orthographic:
+            out.append((ray.o + _apply(cd.to_world, st, 0.0) * s, jt.Array3f(ray.d)))
+        else:
+            d_loc = _apply(inv, ray.d, 0.0)
+            d_off = _apply(cd.to_world, dr.normalize(d_loc / d_loc.z + st), 0.0)
+            o = ray.o + _apply(cd.to_world, st, 0.0) * (cd.origin_step * s) if cd.origin_step else jt.Array3f(ray.o)
+            out.append((o, dr.fma(d_off - ray.d, s, ray.d)))
+    return out[0], out[1]
+
+
+def ray_uv_partials(si, cd: CameraDifferentials, ray, spp: int = 1):
+    """(∂uv/∂x, ∂uv/∂y) at the hit si of a camera ray, as Mitsuba's
+    SurfaceInteraction::compute_uv_partials: the offset rays (offset_rays) meet the
+    tangent plane n·q = n·p at q_x, q_y; ∂p/∂x = q_x − p, ∂p/∂y = q_y − p, then the least
+    squares of uv_derivatives."""
+    dps = []
+    for o, d in offset_rays(cd, ray, spp):
+        t = (dr.dot(si.n, si.p) - dr.dot(si.n, o)) / dr.dot(si.n, d)
+        dps.append(dr.fma(d, t, o) - si.p)
+    return uv_derivatives(si.dp_du, si.dp_dv, dps[0], dps[1])

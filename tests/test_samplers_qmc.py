@@ -429,11 +429,13 @@ def _render(name, sampler):
     scene = pbr.load_file(str(REFERENCE_SCENES / name / "scene.xml"))
     scene.sensors[0].sampler = load(sampler, sample_count=IMAGE_SPP)
     if scene.sensors[0].film.rfilter.is_box:
-        mean, var, _ = render_with_variance(scene, IMAGE_SPP, seed=7)
-        pixel_var = PixelVariance(var, np.full(mean.shape[:2], 1.0 / IMAGE_SPP))
+        r = render_with_variance(scene, IMAGE_SPP, seed=7)
+        pixel_var = PixelVariance(r.var, np.full(r.mean.shape[:2], 1.0 / r.spp))
     else:
-        mean, var, _, pixel_var = render_with_pixel_variance(scene, IMAGE_SPP, seed=7)
-    return compare(mean, IMAGE_SPP, REFERENCE_SCENES / name, image_var=var, pixel_var=pixel_var, flip=False)
+        r = render_with_pixel_variance(scene, IMAGE_SPP, seed=7)
+        pixel_var = r.pixel_var
+    return compare(r.mean, r.spp, REFERENCE_SCENES / name, image_var=r.var, pixel_var=pixel_var,
+                   flip=False)
 
 
 @pytest.fixture(scope="module")

@@ -27,6 +27,11 @@ When the handle is freed, Dr.Jit calls the adapter's native ``scene_freed``, whi
 ``rtcReleaseScene`` behind the work already queued (``jit_enqueue_host_func``, as
 Mitsuba's ``EmbreeAccel::release``); Dr.Jit likewise defers freeing the array's memory
 until the queued work has run.
+
+Crash of the former binding (issue 18): a kernel's saved registers and return address were
+overwritten by its own vector data (a write past a buffer in its frame), in a kernel that
+traverses pbr's BVH beside a node call that handed Embree the kernel's own packet; the
+adapters now copy every packet into a frame of their own (traverse.py clamps its stack index).
 """
 from __future__ import annotations
 

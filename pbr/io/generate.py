@@ -5,6 +5,7 @@ shapes; the others are test and reference geometry.
 """
 from __future__ import annotations
 
+import functools
 import itertools
 
 import numpy as np
@@ -13,6 +14,26 @@ from .meshdata import MeshData
 
 
 def cube() -> MeshData:
+    """Mitsuba's `cube` (see _cube), as a new MeshData."""
+    return _copy(_cube())
+
+
+def rectangle() -> MeshData:
+    """Mitsuba's `rectangle` (see _rectangle), as a new MeshData."""
+    return _copy(_rectangle())
+
+
+def _copy(m: MeshData) -> MeshData:
+    """A MeshData of copies of m's (validated) arrays."""
+    def copy(a):
+        return None if a is None else a.copy()
+    return MeshData(positions=m.positions.copy(), faces=m.faces.copy(), normals=copy(m.normals),
+                    uvs=copy(m.uvs), name=m.name, attributes={k: a.copy() for k, a in m.attributes.items()})
+
+
+# Built once per process: a scene of 1000 cubes or rectangles copies them.
+@functools.lru_cache(maxsize=None)
+def _cube() -> MeshData:
     """Mitsuba's `cube`: [-1, 1]^3, 4 vertices per face (24), face normals, each face's uv in [0, 1]^2.
 
     Face f with outward normal n spans p = n + (2u - 1) e_u + (2v - 1) e_v, where
@@ -33,7 +54,8 @@ def cube() -> MeshData:
     return _mesh("cube", positions, tris, normals, uvs)
 
 
-def rectangle() -> MeshData:
+@functools.lru_cache(maxsize=None)
+def _rectangle() -> MeshData:
     """Mitsuba's `rectangle`: [-1, 1]^2 at z = 0, normal +z, uv = ((x + 1) / 2, (y + 1) / 2).
 
     Vertex i has (u, v) = (i & 1, i >> 1).

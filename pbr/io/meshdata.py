@@ -130,6 +130,10 @@ def warn_zero_normals(location: str, count: int, first: str = "") -> None:
                       f"is used there", stacklevel=3)
 
 
+#: Faces per block in angle_weighted_normals: bounds its float64 temporaries (~0.5 KB a face).
+_NORMAL_BLOCK = 1 << 16
+
+
 def angle_weighted_normals(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """Vertex normals as Mitsuba computes them for meshes without normals.
 
@@ -137,15 +141,31 @@ def angle_weighted_normals(positions: np.ndarray, faces: np.ndarray) -> np.ndarr
     with n_f the unit face normal; zero-area faces contribute nothing. A vertex with no
     non-degenerate face gets (1, 0, 0), as in Mitsuba: only zero-area triangles (which rays
     never hit) use it, so the value is never shaded.
+
+    Faces are taken in blocks; each corner's sums run over the faces in order (np.add.at), so
+    n_v = (S_0 + S_1) + S_2, S_c the corner-c sum, whatever the block size.
     """
     p = positions.astype(np.float64)
-    v = p[faces.astype(np.int64)]                                   # (F, 3 corners, 3)
+    sums = np.zeros((3, 3, len(p)))                                 # corner, axis, vertex
+    for start in range(0, len(faces), _NORMAL_BLOCK):
+        block = faces[start:start + _NORMAL_BLOCK].astype(np.int64)
+        _add_angle_weighted(sums, p, block)
+    normals = (sums[0] + sums[1] + sums[2]).T
+    del sums
+    length = np.linalg.norm(normals, axis=1)
+    normals[length > 0] /= length[length > 0, None]
+    normals[~(length > 0)] = (1.0, 0.0, 0.0)
+    return normals.astype(np.float32)
+
+
+def _add_angle_weighted(sums: np.ndarray, p: np.ndarray, faces: np.ndarray) -> None:
+    """sums[c, axis, v] += angle_f(v) n_f[axis] for the faces f whose corner c is v."""
+    v = p[faces]                                                    # (F, 3 corners, 3)
     n = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
     length = np.linalg.norm(n, axis=1)
     valid = length > 0
     n[valid] /= length[valid, None]
     n[~valid] = 0.0
-    normals = np.zeros_like(p)
     for corner in range(3):
         d0 = v[:, (corner + 1) % 3] - v[:, corner]
         d1 = v[:, (corner + 2) % 3] - v[:, corner]
@@ -153,12 +173,7 @@ def angle_weighted_normals(positions: np.ndarray, faces: np.ndarray) -> np.ndarr
             cos = np.einsum("ij,ij->i", d0, d1) / (np.linalg.norm(d0, axis=1) * np.linalg.norm(d1, axis=1))
         angle = np.arccos(np.clip(np.nan_to_num(cos), -1.0, 1.0))   # only used where valid
         for axis in range(3):
-            normals[:, axis] += np.bincount(faces[:, corner], weights=n[:, axis] * angle,
-                                            minlength=len(p))
-    length = np.linalg.norm(normals, axis=1)
-    normals[length > 0] /= length[length > 0, None]
-    normals[~(length > 0)] = (1.0, 0.0, 0.0)
-    return normals.astype(np.float32)
+            np.add.at(sums[corner, axis], faces[:, corner], n[:, axis] * angle)
 
 
 def fan_triangulate(corners: np.ndarray, sizes: np.ndarray) -> np.ndarray:

@@ -356,9 +356,10 @@ def _to_mesh(name: str, records: dict) -> MeshData:
     if small.any():
         f = int(np.argmax(small))
         raise scene_error(name, f"face {f} has {polygons.sizes[f]} vertices, at least 3 are needed")
-    indices = polygons.values.astype(np.int64)
-    bad = (indices < 0) | (indices >= count)
-    if bad.any():
+    indices = polygons.values
+    if indices.size and (indices.min() < 0 or indices.max() >= count):
+        indices = indices.astype(np.int64)
+        bad = (indices < 0) | (indices >= count)
         c = int(np.argmax(bad))
         f = int(np.searchsorted(np.cumsum(polygons.sizes), c, side="right"))
         raise scene_error(name, f"face {f} refers to vertex {indices[c]}, but the file has {count} vertices")

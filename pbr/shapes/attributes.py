@@ -41,8 +41,11 @@ class MeshAttributes:
         from ..textures.mesh_attribute import mesh_attribute_textures
         self.location = location
         users: dict[str, list] = {}                     # name -> shapes whose BSDF reads it
+        textures: dict[int, list] = {}                  # id(BSDF) -> its mesh_attribute textures
         for s in shapes:
-            for tex in mesh_attribute_textures(s.bsdf):
+            if id(s.bsdf) not in textures:              # shapes share BSDFs: walk each once
+                textures[id(s.bsdf)] = mesh_attribute_textures(s.bsdf)
+            for tex in textures[id(s.bsdf)]:
                 have = getattr(s, "attributes", None)
                 if have is None or tex.name not in have:
                     what = (f"mesh {s.name!r}" if s.kind == "mesh" else f"a {s.kind}, which has no mesh attributes")

@@ -88,6 +88,20 @@ class SampleStream:
         self.dimension = dr.zeros(jt.UInt32, dr.width(self.sample))
 
 
+def with_sample_count(sampler, spp: int):
+    """A copy of a sampler (one with ``_set_sample_count``) for ``spp`` samples per pixel; the
+    sampler itself if it already has them. A count its construction cannot take is a
+    ValueError naming the sampler's location."""
+    if spp == sampler.sample_count:
+        return sampler
+    other = copy.copy(sampler)
+
+    def error(message):
+        raise ValueError(f"{sampler.location}: {message}")
+    other._set_sample_count(int(spp), error)
+    return other
+
+
 class StratifyingSampler:
     """Common parameters of the stratifying samplers: ``sample_count`` (rounded by
     ``round_sample_count``, with a warning) and ``seed``."""
@@ -122,14 +136,7 @@ class StratifyingSampler:
     def with_sample_count(self, spp: int) -> "StratifyingSampler":
         """This sampler for a render of ``spp`` samples per pixel (Mitsuba's set_sample_count,
         on a copy): rounded as the construction requires, with the same warning."""
-        if spp == self.sample_count:
-            return self
-        other = copy.copy(self)
-
-        def error(message):
-            raise ValueError(f"{self.location}: {message}")
-        other._set_sample_count(int(spp), error)
-        return other
+        return with_sample_count(self, spp)
 
     # -- streams ----------------------------------------------------------------------------------
 
@@ -259,14 +266,7 @@ class PixelSampler:
     def with_sample_count(self, spp: int):
         """This sampler for a render of ``spp`` samples per pixel (on a copy), rounded as the
         construction requires, with the same warning."""
-        if spp == self.sample_count:
-            return self
-        other = copy.copy(self)
-
-        def error(message):
-            raise ValueError(f"{self.location}: {message}")
-        other._set_sample_count(int(spp), error)
-        return other
+        return with_sample_count(self, spp)
 
     def with_window(self, width: int, height: int):
         """This sampler for a sample window of width × height pixels (on a copy)."""

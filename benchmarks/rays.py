@@ -154,9 +154,8 @@ def main():
     parser.add_argument("--width", type=int, choices=(2, 4), default=pbr.accel.DEFAULT_WIDTH,
                         help="children per BVH node of pbr's trees (default %(default)s)")
     args = parser.parse_args()
-    pbr.accel.DEFAULT_WIDTH = args.width
 
-    ps = pbr.load_file(args.scene)
+    ps = pbr.load_file(args.scene, bvh_width=args.width)
     lo, hi = ps.bbox()
     o, d = random_rays(np.asarray(lo), np.asarray(hi), args.rays)
     rows = [("pbr", k, f) for k, f in pbr_queries(ps.accel, o, d).items()]

@@ -50,10 +50,6 @@ def set_backend(name: str = "llvm") -> None:
     Spectrum = Color3f = m.Array3f
 
 
-def jit_backend() -> "dr.JitBackend":
-    return dr.JitBackend.CUDA if backend == "cuda" else dr.JitBackend.LLVM
-
-
 # numpy -> Dr.Jit arrays of the active backend (one copy, contiguous, of the stated dtype)
 def floats(a):
     """jt.Float of a 1-D array."""

@@ -160,10 +160,8 @@ def brute_force_t(scene, o, d):
 
 
 @pytest.mark.parametrize("width", [2, 4])
-def test_hits_match_brute_force(tmp_path, monkeypatch, width):
-    import pbr.accel
-    monkeypatch.setattr(pbr.accel, "DEFAULT_WIDTH", width)    # the scene's and the groups' trees
-    ours = pbr.load_dict(instanced_scene(tmp_path))
+def test_hits_match_brute_force(tmp_path, width):
+    ours = pbr.load_dict(instanced_scene(tmp_path), bvh_width=width)   # the scene's and the groups' trees
     flat = pbr.load_dict(flattened_scene(tmp_path))
     o, d = rays(N_RAYS)
     t = np.array(ours.ray_intersect(jt_ray(o, d)).t, np.float64)

@@ -18,7 +18,6 @@ groups up to Embree's hit, so the nearer hit wins.
 """
 from __future__ import annotations
 
-import contextlib
 import time
 from dataclasses import dataclass
 
@@ -33,35 +32,15 @@ from .traverse import DeviceBVH, DeviceBVH4, TraversalRay
 #: Children per BVH node when Accel is not given a width: 2 (the binary tree) or 4
 #: (bvh.collapse of it). 2 because the full render of the 1 M-triangle scene measured slower
 #: with 4 (median 7.3 vs 4.9 CPU-s, 4 runs each), although random-ray queries there were about
-#: 35 % faster; the cbox was a tie. A module setting so that benchmarks can switch scenes' trees.
+#: 35 % faster; the cbox was a tie. A scene's loader chooses with ``bvh_width=``.
 DEFAULT_WIDTH = 2
 
 #: The accelerators a scene can be built with ("auto": Embree where available, else "bvh").
 KINDS = ("auto", "bvh", "embree")
 
-__all__ = ["Accel", "PreliminaryHit", "KINDS", "resolve_kind", "scenes_built_with", "scene_kind"]
+__all__ = ["Accel", "PreliminaryHit", "KINDS", "resolve_kind"]
 
 _fallback_said = False
-_scene_kind = "auto"
-
-
-@contextlib.contextmanager
-def scenes_built_with(kind: str):
-    """Scenes loaded inside this block build their Accel of ``kind`` (one of KINDS); the
-    loader's ``accel=`` argument."""
-    global _scene_kind
-    if kind not in KINDS:
-        raise ValueError(f"unknown accelerator {kind!r}: expected one of {', '.join(KINDS)}")
-    previous, _scene_kind = _scene_kind, kind
-    try:
-        yield
-    finally:
-        _scene_kind = previous
-
-
-def scene_kind() -> str:
-    """The accelerator kind a scene being loaded now should use."""
-    return _scene_kind
 
 
 def resolve_kind(kind: str) -> str:

@@ -66,11 +66,6 @@ class BSDFSample:
     sampled_component: object  # jt.UInt32
 
 
-def empty_sample(n=1) -> BSDFSample:
-    return BSDFSample(dr.zeros(jt.Array3f, n), dr.zeros(jt.Float, n), dr.full(jt.Float, 1.0, n),
-                      dr.zeros(jt.UInt32, n), dr.zeros(jt.UInt32, n))
-
-
 class BSDF(Batchable):
     #: Union of the lobes' flags (a Python int; per-lane flags come from the scene's table).
     flags: int = 0

@@ -53,10 +53,6 @@ def sample_power_cosine(u, n):
     return jt.Array3f(cos_phi * sin_theta, sin_phi * sin_theta, cos_theta)
 
 
-def power_cosine_pdf(v, n):
-    return dr.select(v.z > 0, (n + 1.0) * (0.5 * dr.inv_pi) * dr.power(dr.maximum(v.z, 0.0), n), 0.0)
-
-
 @register("bsdf", "phong")
 class Phong(BSDF):
     flags = int(BSDFFlags.DiffuseReflection | BSDFFlags.GlossyReflection | BSDFFlags.FrontSide)
@@ -123,4 +119,3 @@ class Phong(BSDF):
 
     def albedo(self, si, active=True):
         return jt.Spectrum(self.kd.eval(si, active))
-

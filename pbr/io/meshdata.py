@@ -88,21 +88,6 @@ class MeshData:
         return self
 
 
-def normalize_normals(normals: np.ndarray, name: str, where=lambda i: f"vertex {i}") -> np.ndarray:
-    """Scale each row to unit length (Mitsuba normalizes file normals); a zero normal is an error.
-
-    Computed in float64, so the float32 result is the correctly rounded unit vector.
-    """
-    n = np.asarray(normals, dtype=np.float64)
-    length = np.sqrt(np.einsum("ij,ij->i", n, n))
-    bad = ~(length > 0) | ~np.isfinite(length)
-    if bad.any():
-        i = int(np.argmax(bad))
-        raise scene_error(name, f"{where(i)} has normal {n[i].tolist()}, which cannot be normalized "
-                                f"({int(bad.sum())} such normals)")
-    return (n / length[:, None]).astype(np.float32)
-
-
 def unit_normals(normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(unit rows as float32, mask of the rows that have no direction).
 

@@ -42,10 +42,6 @@ class PhaseFunctionContext:
     def reverse(self) -> None:
         self.mode = TransportMode(1 - int(self.mode))
 
-    def is_enabled(self, flags: int, component: int = 0) -> bool:
-        return ((self.type_mask == ALL_COMPONENTS or (self.type_mask & int(flags)) == int(flags))
-                and (self.component == ALL_COMPONENTS or self.component == component))
-
 
 class PhaseFunction(Batchable):
     #: PhaseFunctionFlags of the model (a Python int).
@@ -64,9 +60,6 @@ class PhaseFunction(Batchable):
     def projected_area(self, mei, active=True):
         """Projected area of the microflakes seen from mei.wi (1 for other models)."""
         return dr.full(jt.Float, 1.0, dr.width(mei.wi))
-
-    def max_projected_area(self) -> float:
-        return 1.0
 
     def component_count(self) -> int:
         return len(self.components)

@@ -39,8 +39,3 @@ def to_source(mu, q):
 def interpolate(values, b):
     """Σ_k b_k values_k for three per-vertex values (any jt array type)."""
     return dr.fma(values[0], b[0], dr.fma(values[1], b[1], values[2] * b[2]))
-
-
-def depth_ndc(s, lam):
-    """The reversed depth, affine in screen space: Σ λ_k z_k."""
-    return dr.fma(lam[0], s.z[0], dr.fma(lam[1], s.z[1], lam[2] * s.z[2]))

@@ -26,25 +26,29 @@ def instantiate_default(category: str, plugin_type: str):
     return instantiate(node)
 
 
-def load_file(path: str | os.PathLike, **params):
-    """Load a Mitsuba 3 XML scene; ``params`` override its ``<default>``s ($name)."""
+def load_file(path: str | os.PathLike, *, accel: str = "auto", bvh_width: int = 2, **params):
+    """Load a Mitsuba 3 XML scene; ``params`` override its ``<default>``s ($name); ``accel``
+    and ``bvh_width``: the accelerator (Document.accel, Document.bvh_width)."""
     from .xml import read_file
-    return _build(read_file(os.fspath(path), {k: str(v) for k, v in params.items()}))
+    return _build(read_file(os.fspath(path), {k: str(v) for k, v in params.items()}), accel, bvh_width)
 
 
-def load_string(text: str, **params):
+def load_string(text: str, *, accel: str = "auto", bvh_width: int = 2, **params):
     """Load a Mitsuba 3 XML scene given as text (relative file names: from the working folder)."""
     from .xml import read_string
-    return _build(read_string(text, {k: str(v) for k, v in params.items()}))
+    return _build(read_string(text, {k: str(v) for k, v in params.items()}), accel, bvh_width)
 
 
-def load_dict(d: dict):
+def load_dict(d: dict, *, accel: str = "auto", bvh_width: int = 2):
     """Load a scene given in ``mitsuba.load_dict`` form."""
     from .dictform import read_dict
-    return _build(read_dict(d))
+    return _build(read_dict(d), accel, bvh_width)
 
 
-def _build(root: SceneNode):
+def _build(root: SceneNode, accel: str, bvh_width: int):
+    if bvh_width not in (2, 4):
+        raise ValueError(f"bvh_width must be 2 or 4, got {bvh_width!r}")
+    root.document.accel, root.document.bvh_width = accel, bvh_width
     obj = instantiate(root)
     for node in root.document.nodes:
         if node.instance is None:

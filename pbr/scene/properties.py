@@ -62,6 +62,9 @@ class Document:
     ids: dict[str, "SceneNode"] = field(default_factory=dict)
     search_paths: list[str] = field(default_factory=list)   # <path> folders, newest first
     nodes: list["SceneNode"] = field(default_factory=list)  # every node, in document order
+    # Load options (the loader's accel= and bvh_width=): what the scene's rays are traced with.
+    accel: str = "auto"                        # "auto", "bvh" or "embree" (pbr.accel.KINDS)
+    bvh_width: int = 2                         # children per node of pbr's BVHs: 2 or 4
 
     def add_search_path(self, folder: str) -> None:
         self.search_paths.insert(0, folder)
@@ -212,6 +215,16 @@ class Properties:
     @property
     def id(self) -> str | None:
         return self._node.id
+
+    @property
+    def accel_kind(self) -> str:
+        """The accelerator kind the load asked for (pbr.accel.KINDS)."""
+        return self._node.document.accel
+
+    @property
+    def bvh_width(self) -> int:
+        """Children per node of the BVHs the load asked for (2 or 4)."""
+        return self._node.document.bvh_width
 
     @property
     def location(self) -> str:

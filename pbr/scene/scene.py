@@ -69,7 +69,7 @@ class Scene:
         for i, s in enumerate(self.shapes + self.instanced):
             s.index = i
         self._build_bsdf_table()
-        self._build_geometry()
+        self._build_geometry(props)
         self._build_media(props)
         if self.emitters:
             self.emitter_distr = DiscreteDistribution([e.sampling_weight for e in self.emitters],
@@ -108,8 +108,8 @@ class Scene:
             self._default_bsdfs[black] = load_dict({"type": "diffuse", "reflectance": 0.0 if black else 0.5})
         return self._default_bsdfs[black]
 
-    def _build_geometry(self):
-        from ..accel import Accel, scene_kind
+    def _build_geometry(self, props):
+        from ..accel import Accel
         # One ShapeGroup per kind, in order of first appearance; accelerator and interaction
         # iterate over them.
         kinds: dict[type, list] = {}
@@ -122,7 +122,7 @@ class Scene:
         self._shape_bsdf = jt.uints([s.bsdf_index for s in every] or [0])
         self._shape_emitter = jt.uints([s.emitter.index if s.emitter is not None else INVALID
                                         for s in every] or [INVALID])
-        self.accel = Accel(self.groups, kind=scene_kind())
+        self.accel = Accel(self.groups, width=props.bvh_width, kind=props.accel_kind)
 
     def _build_media(self, props):
         """The media of shapes (interior, exterior), sensors and emitters, in one MediumTable;

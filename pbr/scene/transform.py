@@ -134,9 +134,6 @@ class Transform:
             return NotImplemented
         return Transform(self.matrix @ other.matrix, other.inverse @ self.inverse)
 
-    def inverted(self) -> "Transform":
-        return Transform(self.inverse, self.matrix)
-
     # -- application (one (3,) array or N×3 rows) ---------------------------------------
 
     def apply_point(self, p) -> np.ndarray:

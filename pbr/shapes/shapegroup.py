@@ -42,6 +42,7 @@ class ShapeGroupPlugin(Shape):
                     props.error(f"a shapegroup holds only shapes; got a {category} "
                                 f"'{type(others[0]).__name__}' (Mitsuba: Tried to add an unsupported object)")
         self.shapes = props.get_objects("shape")
+        self._bvh_width = props.bvh_width
         for s in self.shapes:
             what = f"shape '{s.kind}'" + (f" (id '{s.id}')" if s.id else "")
             if s.kind == "shapegroup":
@@ -79,7 +80,8 @@ class ShapeGroupPlugin(Shape):
             kinds: dict[type, list] = {}
             for s in self.shapes:
                 kinds.setdefault(s.group, []).append(s)
-            self._accel = Accel([group.of(shapes) for group, shapes in kinds.items()])
+            self._accel = Accel([group.of(shapes) for group, shapes in kinds.items()],
+                                width=self._bvh_width)
         return self._accel
 
     def surface_area(self) -> float:

@@ -212,7 +212,3 @@ def _ewa_level(mm, level, st, a, b, active):
     k, total, wsum = dr.while_loop((k, total, wsum), cond, body, label="ewa")
     inv = dr.select(wsum > 0, 1.0 / wsum, 0.0)
     return [t * inv for t in total]
-
-
-def level_count(width: int, height: int) -> int:
-    return int(math.floor(math.log2(max(width, height)))) + 1

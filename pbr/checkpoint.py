@@ -22,44 +22,44 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import weakref
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
 FORMAT = 1
 
-_sources: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 
 
 class CheckpointError(ValueError):
     """A checkpoint that cannot be read or belongs to another render."""
 
 
+class LoadSource(NamedTuple):
+    """What a scene was loaded from, kept on it as ``scene.load_source``: kind 'file' (source:
+    a path), 'string' (the XML text) or 'dict' (the dict), and the $name parameters."""
+    kind: str
+    source: object
+    params: dict
+
+
 def remember_source(scene, kind: str, source, params: dict | None = None) -> None:
-    """Record what ``scene`` was loaded from ('file' and a path, 'string' and the XML text, or
-    'dict' and the dict), for :func:`scene_hash_of`."""
-    try:
-        _sources[scene] = (kind, source, dict(params or {}))
-    except TypeError:            # not weakly referenceable: no checkpoint without scene_hash=
-        pass
+    """Record on ``scene`` what it was loaded from, for :func:`scene_hash_of`."""
+    scene.load_source = LoadSource(kind, source, dict(params or {}))
 
 
-def loaded_from(scene):
-    """(kind, source, params) that ``scene`` was loaded from ('file' and a path, or 'dict' and
-    the dict), or None if pbr.load_file/load_dict did not load it."""
-    try:
-        return _sources.get(scene)
-    except TypeError:
-        return None
+def loaded_from(scene) -> LoadSource | None:
+    """What ``scene`` was loaded from, or None if pbr.load_file/load_string/load_dict did not
+    load it."""
+    return getattr(scene, "load_source", None)
 
 
 def scene_hash_of(scene) -> str:
     """The hash of the file or dict ``scene`` was loaded from (by pbr.load_file/load_dict)."""
-    if scene not in _sources:
+    if loaded_from(scene) is None:
         raise CheckpointError("this scene was not loaded by pbr.load_file, load_string or load_dict: "
                               "pass scene_hash= to render() to checkpoint it")
-    kind, source, params = _sources[scene]
+    kind, source, params = loaded_from(scene)
     if kind == "file":
         return scene_hash(source, params)
     if kind == "string":

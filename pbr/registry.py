@@ -13,8 +13,6 @@ registering classes; the parser never changes.
 from __future__ import annotations
 
 import importlib
-import re
-from pathlib import Path
 
 CATEGORIES = ("scene", "shape", "bsdf", "emitter", "sensor", "film", "rfilter", "sampler",
               "integrator", "texture", "medium", "phase", "volume", "spectrum")
@@ -52,25 +50,12 @@ def names(category: str | None = None) -> list[str]:
 
 
 _loaded = False
-_index: dict[str, str] | None = None
-
-#: A plugin module registers its classes with decorators written literally, one per line.
-_DECORATOR = re.compile(r'^@register\("(\w+)", "(\w+)"\)', re.M)
 
 
 def plugin_index() -> dict[str, str]:
-    """Plugin name -> the module that registers it, read from the plugin packages' sources
-    (pbr.plugins.PACKAGES) without importing them."""
-    global _index
-    if _index is None:
-        from .plugins import PACKAGES
-        root = Path(__file__).resolve().parent
-        _index = {}
-        for pkg in PACKAGES:
-            for path in sorted((root / pkg).glob("*.py")):
-                for _, name in _DECORATOR.findall(path.read_text(encoding="utf-8")):
-                    _index[name] = f"{__package__}.{pkg}.{path.stem}"
-    return _index
+    """Plugin name -> the module that registers it (pbr.plugins.INDEX), without importing it."""
+    from .plugins import INDEX
+    return {name: f"{__package__}.{module}" for name, module in INDEX.items()}
 
 
 def _load_builtin_plugins() -> None:

@@ -95,7 +95,7 @@ def test_saving_is_atomic(scene, tmp_path, monkeypatch):
 
 def test_a_scene_not_loaded_from_a_file_or_dict_needs_a_hash(scene, tmp_path):
     loaded = pbr.load_file(str(scene))
-    ck._sources.pop(loaded)
+    loaded.load_source = None
     with pytest.raises(ck.CheckpointError, match="scene_hash="):
         pbr.render(loaded, spp=2, checkpoint=tmp_path / "d.ckpt")
     pbr.render(loaded, spp=2, checkpoint=tmp_path / "d.ckpt", scene_hash="mine")

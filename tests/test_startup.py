@@ -10,8 +10,10 @@ def test_index_matches_the_registered_plugins():
     index = registry.plugin_index()
     registry.names()                       # imports every plugin module
     for name, (_, cls) in registry._plugins.items():
-        assert index.get(name) == cls.__module__, name
-    assert set(index) == set(registry._plugins)
+        assert index.get(name) == cls.__module__, \
+            f"{name}: registered by {cls.__module__}, indexed as {index.get(name)} " \
+            f"(python tools/plugin_index.py rewrites pbr/plugins.py's INDEX)"
+    assert set(index) == set(registry._plugins), set(index) ^ set(registry._plugins)
 
 
 def test_cbox_imports_only_its_plugins():

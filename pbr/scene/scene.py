@@ -29,6 +29,9 @@ _HIT_FIELDS = [f.name for f in dataclasses.fields(SurfaceHit)]
 
 @register("scene", "scene")
 class Scene:
+    #: What pbr.load_file/load_string/load_dict read it from (pbr.checkpoint.LoadSource).
+    load_source = None
+
     def __init__(self, props):
         from .loader import instantiate_default
         self.location = props.location

@@ -54,6 +54,22 @@ def _select_branch(m, a: Branch, b: Branch) -> Branch:
                   dr.select(m, a.depth, b.depth))
 
 
+def _no_branch(n) -> Branch:
+    return Branch(dr.zeros(jt.Array3f, n), dr.zeros(jt.Array3f, n), dr.zeros(jt.Spectrum, n),
+                  dr.zeros(jt.UInt32, n))
+
+
+@dataclass
+class WhittedState:
+    """What the Whitted loop carries from one hit to the next."""
+    si: object               # the hit of the current branch
+    cur: Branch              # the branch being traced
+    L: object                # radiance gathered so far
+    top: object              # branches waiting on the stack (jt.UInt32)
+    stack: list              # the waiting branches (max_depth - 1 slots)
+    active: object           # lanes with a branch to trace
+
+
 @register("integrator", "whitted")
 class WhittedIntegrator(Integrator):
     def __init__(self, props):
@@ -65,73 +81,62 @@ class WhittedIntegrator(Integrator):
     def sample(self, scene, rng, ray, active=True):
         n = dr.width(ray.o)
         active = jt.Bool(active) | dr.zeros(jt.Bool, n)
-        lights = [e for e in scene.emitters if e.flags & EmitterFlags.Delta]
         footprint = differentials.camera_footprint(scene)
-        slots = max(self.max_depth - 1, 1)
-        empty = Branch(dr.zeros(jt.Array3f, n), dr.zeros(jt.Array3f, n), dr.zeros(jt.Spectrum, n),
-                       dr.zeros(jt.UInt32, n))
         if self.hide_emitters:       # the first surface without an area light, as path does
             si = skip_area_emitters(scene, ray, active)
         else:
             si = scene.ray_intersect(ray, active)
-        state = (si,
-                 Branch(jt.Array3f(ray.o), jt.Array3f(ray.d), dr.full(jt.Spectrum, 1.0, n), dr.zeros(jt.UInt32, n)),
-                 dr.zeros(jt.Spectrum, n),                        # L
-                 dr.zeros(jt.UInt32, n),                          # top: branches on the stack
-                 [Branch(dr.zeros(jt.Array3f, n), dr.zeros(jt.Array3f, n), dr.zeros(jt.Spectrum, n),
-                         dr.zeros(jt.UInt32, n)) for _ in range(slots)],
-                 active)
+        start = Branch(jt.Array3f(ray.o), jt.Array3f(ray.d), dr.full(jt.Spectrum, 1.0, n), dr.zeros(jt.UInt32, n))
+        state = WhittedState(si, start, dr.zeros(jt.Spectrum, n), dr.zeros(jt.UInt32, n),
+                             [_no_branch(n) for _ in range(max(self.max_depth - 1, 1))], active)
+        state, = dr.while_loop((state,), lambda s: s.active,
+                               lambda s: (self._step(scene, s, footprint),), label="whitted")
+        return state.L, dr.full(jt.Bool, True, n)
 
-        def cond(si, cur, L, top, stack, active):
-            return active
+    def _step(self, scene, s: WhittedState, footprint) -> WhittedState:
+        """One hit: its emission and delta lights, then the next branch."""
+        n = dr.width(s.active)
+        if footprint is not None:       # unused (and so never computed) without mip-filtered bitmaps
+            differentials.attach(s.si, *footprint)
+        si, cur = s.si, s.cur
+        em = scene.emitter_index(si)
+        if self.hide_emitters:
+            em = dr.select(cur.depth == 0, 0xFFFFFFFF, em)
+        L = dr.fma(cur.beta, scene.eval_emitter(em, si, s.active), s.L)
 
-        def body(si, cur, L, top, stack, active):
-            if footprint is not None:       # unused (and so never computed) without mip-filtered bitmaps
-                differentials.attach(si, *footprint)
-            valid = active & si.is_valid()
-            em = scene.emitter_index(si)
-            if self.hide_emitters:
-                em = dr.select(cur.depth == 0, 0xFFFFFFFF, em)
-            L = dr.fma(cur.beta, scene.eval_emitter(em, si, active), L)
+        more = s.active & si.is_valid() & (cur.depth + 1 < self.max_depth)
+        flags = scene.bsdf_flags(si)
+        smooth = more & has_flag(flags, BSDFFlags.Smooth)
+        it = si.interaction()
+        for light in (e for e in scene.emitters if e.flags & EmitterFlags.Delta):
+            ds, e_l = light.sample_direction(it, dr.zeros(jt.Array2f, n), smooth)   # a shadow ray each
+            lit = smooth & dr.any(e_l != 0)
+            lit &= ~scene.ray_test(it.spawn_ray_to(ds.p), lit)
+            f, _ = scene.bsdf_eval_pdf(si, si.to_local(ds.d), lit)
+            L = dr.select(lit, dr.fma(cur.beta, f * e_l, L), L)
 
-            more = valid & (cur.depth + 1 < self.max_depth)
-            flags = scene.bsdf_flags(si)
-            smooth = more & has_flag(flags, BSDFFlags.Smooth)
-            it = si.interaction()
-            for light in lights:       # a shadow ray to every delta light
-                ds, e_l = light.sample_direction(it, dr.zeros(jt.Array2f, n), smooth)
-                lit = smooth & dr.any(e_l != 0)
-                lit &= ~scene.ray_test(it.spawn_ray_to(ds.p), lit)
-                f, _ = scene.bsdf_eval_pdf(si, si.to_local(ds.d), lit)
-                L = dr.select(lit, dr.fma(cur.beta, f * e_l, L), L)
+        # the delta lobes' branches: reflected and transmitted
+        delta = more & has_flag(flags, BSDFFlags.Delta)
+        half = dr.full(jt.Float, 0.5, n)
+        branches = []
+        for ctx in (REFLECT, TRANSMIT):
+            bs, w = scene.bsdf_sample(si, half, jt.Array2f(half, half), delta, ctx)
+            ok = delta & has_flag(bs.sampled_type, ctx.type_mask) & dr.any(w != 0)
+            r = si.spawn_ray(si.to_world(bs.wo))
+            branches.append((ok, Branch(r.o, r.d, cur.beta * w, cur.depth + 1)))
+        (has_r, refl), (has_t, trans) = branches
 
-            delta = more & has_flag(flags, BSDFFlags.Delta)
-            half = dr.full(jt.Float, 0.5, n)
-            branches = []
-            for ctx in (REFLECT, TRANSMIT):
-                bs, w = scene.bsdf_sample(si, half, jt.Array2f(half, half), delta, ctx)
-                ok = delta & has_flag(bs.sampled_type, ctx.type_mask) & dr.any(w != 0)
-                wo = si.to_world(bs.wo)
-                r = si.spawn_ray(wo)
-                branches.append((ok, Branch(r.o, r.d, cur.beta * w, cur.depth + 1)))
-            (has_r, refl), (has_t, trans) = branches
-
-            # continue with the transmitted branch (else the reflected one); push the reflected
-            # one when both exist; pop a waiting branch when neither does
-            push = has_r & has_t
-            for k in range(slots):
-                stack[k] = _select_branch(push & (top == k), refl, stack[k])
-            top = dr.select(push, top + 1, top)
-            nxt = _select_branch(has_t, trans, refl)
-            pop = active & ~has_r & ~has_t & (top > 0)
-            popped = empty
-            for k in range(slots):
-                popped = _select_branch(pop & (top == k + 1), stack[k], popped)
-            top = dr.select(pop, top - 1, top)
-            cur = _select_branch(pop, popped, nxt)
-            active = has_r | has_t | pop
-            si = scene.ray_intersect(Ray(cur.o, cur.d, dr.full(jt.Float, dr.largest(jt.Float), n)), active)
-            return si, cur, L, top, stack, active
-
-        si, cur, L, top, stack, active = dr.while_loop(state, cond, body, label="whitted")
-        return L, dr.full(jt.Bool, True, n)
+        # continue with the transmitted branch (else the reflected one); push the reflected
+        # one when both exist; pop a waiting branch when neither does
+        push = has_r & has_t
+        stack = [_select_branch(push & (s.top == k), refl, b) for k, b in enumerate(s.stack)]
+        top = dr.select(push, s.top + 1, s.top)
+        pop = s.active & ~has_r & ~has_t & (top > 0)
+        popped = _no_branch(n)
+        for k, b in enumerate(stack):
+            popped = _select_branch(pop & (top == k + 1), b, popped)
+        top = dr.select(pop, top - 1, top)
+        cur = _select_branch(pop, popped, _select_branch(has_t, trans, refl))
+        active = has_r | has_t | pop
+        si = scene.ray_intersect(Ray(cur.o, cur.d, dr.full(jt.Float, dr.largest(jt.Float), n)), active)
+        return WhittedState(si, cur, L, top, stack, active)

@@ -29,12 +29,15 @@ shading normals blend the unit gradients of the 8 voxels around the hit trilinea
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import drjit as dr
 import numpy as np
 
 from .. import jit as jt
 from ..registry import register
 from .base import Shape, ShapeGroup, SurfaceHit, outward
+from .roots import solve_quadratic
 
 
 def _voxel_corners(grid):
@@ -72,15 +75,16 @@ def tight_boxes(corners):
     return occupied, lo, hi
 
 
-def _solve_quadratic(a, b, c):
-    """Mitsuba's math::solve_quadratic: (found, x0 <= x1)."""
-    linear = a == 0
-    x_lin = -c / b
-    disc = dr.fma(b, b, -4.0 * a * c)
-    q = -0.5 * (b + dr.copysign(dr.sqrt(dr.select(disc > 0, disc, 0.0)), b))
-    x0, x1 = q / a, c / q
-    lo, hi = dr.select(x0 < x1, x0, x1), dr.select(x0 < x1, x1, x0)
-    return (~linear & (disc >= 0)) | (linear & (b != 0)), dr.select(linear, x_lin, lo), dr.select(linear, x_lin, hi)
+@dataclass
+class Bracket:
+    """A root finder's state: the last estimate t, and the ends near < far where f changes sign."""
+    t: object
+    near: object
+    far: object
+    f_near: object
+    f_far: object
+    i: object                # iterations (jt.UInt32)
+    done: object
 
 
 def solve_cubic_first_root(t_end, c3, c2, c1, c0, active):
@@ -88,7 +92,7 @@ def solve_cubic_first_root(t_end, c3, c2, c1, c0, active):
     def f(t):
         return -dr.fma(dr.fma(dr.fma(c3, t, c2), t, c1), t, c0)
 
-    has_roots, r0, r1 = _solve_quadratic(c3 * 3.0, c2 * 2.0, c1)     # extrema of the cubic
+    has_roots, r0, r1 = solve_quadratic(c3 * 3.0, c2 * 2.0, c1)     # extrema of the cubic
     t_near, t_far = dr.zeros(jt.Float, dr.width(c0)), jt.Float(t_end)
     for r in (r0, r1):
         inside = has_roots & (t_near <= r) & (r <= t_far)
@@ -98,25 +102,21 @@ def solve_cubic_first_root(t_end, c3, c2, c1, c0, active):
     f_near, f_far = f(t_near), f(t_far)
     found = active & (f_near * f_far <= 0)
 
-    t = dr.zeros(jt.Float, dr.width(c0))
-    i = dr.zeros(jt.UInt32, dr.width(c0))
-    done = ~found
+    start = Bracket(dr.zeros(jt.Float, dr.width(c0)), t_near, t_far, f_near, f_far,
+                    dr.zeros(jt.UInt32, dr.width(c0)), ~found)
 
-    def cond(t, t_near, t_far, f_near, f_far, i, done):
-        return ~done
-
-    def body(t, t_near, t_far, f_near, f_far, i, done):
-        t = t_near + (t_far - t_near) * (-f_near / (f_far - f_near))
+    def step(b: Bracket) -> Bracket:
+        """Regula falsi: the secant's zero replaces the bracket end of its sign."""
+        t = b.near + (b.far - b.near) * (-b.f_near / (b.f_far - b.f_near))
         f_t = f(t)
-        same = f_t * f_near > 0
-        t_far, f_far = dr.select(same, t_far, t), dr.select(same, f_far, f_t)
-        t_near, f_near = dr.select(same, t, t_near), dr.select(same, f_t, f_near)
-        i += 1
-        done |= (dr.abs(t_near - t_far) < 1e-5) | (i > 50)
-        return t, t_near, t_far, f_near, f_far, i, done
+        same = f_t * b.f_near > 0
+        far, f_far = dr.select(same, b.far, t), dr.select(same, b.f_far, f_t)
+        near, f_near = dr.select(same, t, b.near), dr.select(same, f_t, b.f_near)
+        done = b.done | (dr.abs(near - far) < 1e-5) | (b.i + 1 > 50)
+        return Bracket(t, near, far, f_near, f_far, b.i + 1, done)
 
-    t, *_ = dr.while_loop((t, t_near, t_far, f_near, f_far, i, done), cond, body, label="sdf_root")
-    return found, t
+    end, = dr.while_loop((start,), lambda b: ~b.done, lambda b: (step(b),), label="sdf_root")
+    return found, end.t
 
 
 def _affine_line(row, o, d):

@@ -20,46 +20,14 @@ import drjit as dr
 
 from .. import jit as jt
 from ..registry import register
-from .base import BSDF, BSDFContext, BSDFFlags, BSDFSample, TransportMode, has_flag
+from .base import (BSDF, BSDFContext, BSDFFlags, BSDFSample, TransportMode, choose_lobe, has_flag,
+                   optional_texture)
 from .fresnel import fresnel, reflect, refract
 from .ior import relative_ior
 
 REFLECTION = BSDFFlags.DeltaReflection | BSDFFlags.FrontSide | BSDFFlags.BackSide
 TRANSMISSION = (BSDFFlags.DeltaTransmission | BSDFFlags.FrontSide | BSDFFlags.BackSide
                 | BSDFFlags.NonSymmetric)
-
-
-def optional_texture(props, name: str):
-    """A [0, 1] texture that scales a lobe, or None when the scene does not give it."""
-    return props.get_texture(name, 1.0) if props.has(name) else None
-
-
-def scale_by(weight, texture, si, active):
-    return weight if texture is None else weight * texture.eval(si, active)
-
-
-def choose_lobe(bsdf, si, r, has_r: bool, has_t: bool, sample1, active):
-    """Reflect with probability r, transmit with 1 − r (one lobe alone where the context
-    asks for one): returns (active, selected_r, selected_t, pdf, weight), weight the lobe's
-    (r or 1 − r) over its pdf, times the BSDF's specular_reflectance/_transmittance."""
-    n = dr.width(si.wi)
-    if has_r and has_t:
-        selected_r = active & (sample1 <= r)
-        pdf = dr.select(selected_r, r, 1.0 - r)
-        weight = dr.full(jt.Spectrum, 1.0, n)          # r/r or (1 − r)/(1 − r)
-    elif has_r or has_t:
-        selected_r = active & has_r
-        pdf = dr.full(jt.Float, 1.0, n)
-        weight = jt.Spectrum(r if has_r else 1.0 - r)
-    else:
-        active = dr.zeros(jt.Bool, n)
-        selected_r = active
-        pdf = dr.zeros(jt.Float, n)
-        weight = dr.zeros(jt.Spectrum, n)
-    selected_t = active & ~selected_r
-    weight = dr.select(selected_r, scale_by(weight, bsdf.specular_reflectance, si, selected_r),
-                       scale_by(weight, bsdf.specular_transmittance, si, selected_t))
-    return active, selected_r, selected_t, dr.select(active, pdf, 0.0), weight
 
 
 @register("bsdf", "dielectric")

@@ -42,12 +42,11 @@ import drjit as dr
 from .. import jit as jt
 from .. import warp
 from ..registry import register
-from .base import BSDF, BSDFContext, BSDFFlags, BSDFSample, has_flag
-from .dielectric import optional_texture, scale_by
+from .base import BSDF, BSDFContext, BSDFFlags, BSDFSample, has_flag, optional_texture, scale_by
 from .fresnel import fresnel, reflect_about
 from .ior import relative_ior
 from .microfacet import MicrofacetDistribution, read_alpha_textures, read_type_and_sampling
-from .plastic import check_reflectance, specular_sampling_weight
+from .plastic_coat import check_reflectance, specular_sampling_weight
 
 
 def read_eta(props):

@@ -31,8 +31,7 @@ import drjit as dr
 
 from .. import jit as jt
 from ..registry import register
-from .base import BSDF, BSDFContext, BSDFFlags, BSDFSample, has_flag
-from .dielectric import optional_texture, scale_by
+from .base import BSDF, BSDFContext, BSDFFlags, BSDFSample, has_flag, optional_texture, scale_by
 from .fresnel import fresnel_conductor, reflect_about
 from .ior import read_conductor_ior
 from .microfacet import MicrofacetDistribution, read_alpha_textures, read_type_and_sampling

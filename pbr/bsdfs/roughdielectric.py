@@ -42,8 +42,8 @@ import drjit as dr
 
 from .. import jit as jt
 from ..registry import register
-from .base import BSDF, BSDFContext, BSDFFlags, BSDFSample, TransportMode, has_flag
-from .dielectric import optional_texture, scale_by
+from .base import (BSDF, BSDFContext, BSDFFlags, BSDFSample, TransportMode, has_flag,
+                   optional_texture, scale_by)
 from .fresnel import fresnel, reflect_about, refract_about
 from .ior import relative_ior
 from .microfacet import MicrofacetDistribution, read_alpha_textures, read_type_and_sampling

@@ -50,12 +50,11 @@ import numpy as np
 from .. import jit as jt
 from .. import warp
 from ..registry import register
-from .base import BSDF, BSDFContext, BSDFFlags, BSDFSample, has_flag
-from .dielectric import optional_texture, scale_by
+from .base import BSDF, BSDFContext, BSDFFlags, BSDFSample, has_flag, optional_texture, scale_by
 from .fresnel import fresnel, reflect_about, refract_about
 from .ior import relative_ior
 from .microfacet import BECKMANN, MIN_ALPHA, GGX, MicrofacetDistribution, check_alpha
-from .plastic import check_reflectance, specular_probability, specular_sampling_weight
+from .plastic_coat import check_reflectance, specular_probability, specular_sampling_weight
 
 TABLE_RES = 64   # cosines at which T(θ) is tabulated
 

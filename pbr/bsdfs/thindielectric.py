@@ -21,8 +21,8 @@ import drjit as dr
 
 from .. import jit as jt
 from ..registry import register
-from .base import BSDF, BSDFContext, BSDFFlags, BSDFSample, has_flag
-from .dielectric import choose_lobe, optional_texture, scale_by
+from .base import (BSDF, BSDFContext, BSDFFlags, BSDFSample, choose_lobe, has_flag,
+                   optional_texture, scale_by)
 from .fresnel import fresnel, reflect
 from .ior import relative_ior
 

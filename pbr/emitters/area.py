@@ -38,8 +38,7 @@ from ..frame import Frame
 from ..ray import spawn_ray
 from ..registry import register
 from ..shapes.base import Shape
-from .base import Emitter, EmitterFlags
-from .spot import lookup_interaction
+from .base import Emitter, EmitterFlags, lookup_interaction
 from .units import lambertian_area_factor, read_emission
 
 

@@ -6,7 +6,9 @@ import enum
 import drjit as dr
 
 from .. import jit as jt
-from ..kinds import Batchable
+from ..frame import Frame
+from ..interaction import INVALID, SurfaceInteraction
+from ..kinds import Batchable, components
 
 
 class EmitterFlags(enum.IntFlag):
@@ -102,3 +104,33 @@ class DeltaEmitter(Emitter):
 
     def eval(self, si, active=True):
         return dr.zeros(jt.Spectrum, dr.width(si.t))
+
+
+def constant_rgb(props, texture, name: str):
+    """The (3,) value of a texture that must be constant and non-negative."""
+    if not texture.is_constant:
+        props.error(f"'{name}' cannot vary spatially (a {type(texture).__name__} texture was given)")
+    if (texture.value < 0).any():
+        props.error(f"'{name}' = {texture.value.tolist()} is negative")
+    return texture.value
+
+
+def broadcast(v, n: int):
+    """A 3-vector parameter as a jt.Array3f of width n (Python constants, or the values
+    gathered in a kind's proxy)."""
+    return jt.Array3f(*(c + dr.zeros(jt.Float, n) for c in components(v)))
+
+
+def lookup_interaction(p, uv) -> SurfaceInteraction:
+    """A surface interaction carrying only a position and uv: what a texture lookup needs."""
+    n = dr.width(uv)
+    z3 = dr.zeros(jt.Array3f, n)
+    return SurfaceInteraction(dr.zeros(jt.Float, n), p, z3, Frame(z3, z3, z3), uv, z3, z3,
+                              dr.full(jt.UInt32, INVALID, n), dr.zeros(jt.UInt32, n))
+
+
+def apply(m, v):
+    """m · v for a 3×3 matrix given by its rows: Python constants, or (3,) vector parameters
+    (pbr.kinds.components: gathered in a kind's proxy)."""
+    rows = [components(r) for r in m]
+    return jt.Array3f(*(r[0] * v.x + r[1] * v.y + r[2] * v.z for r in rows))

@@ -36,8 +36,7 @@ from ..frame import coordinate_system
 from ..interaction import DirectionSample
 from ..ray import RAY_EPSILON, Ray
 from ..registry import register
-from .base import DeltaEmitter, EmitterFlags
-from .point import broadcast, constant_rgb
+from .base import DeltaEmitter, EmitterFlags, broadcast, constant_rgb
 from .units import read_emission
 
 NO_POWER = ("a directional light sends irradiance through all of space and has no finite "

@@ -32,8 +32,7 @@ from ..errors import SceneError
 from ..interaction import zero_direction_sample
 from ..ray import spawn_ray
 from ..registry import register
-from .base import Emitter, EmitterFlags
-from .spot import lookup_interaction
+from .base import Emitter, EmitterFlags, lookup_interaction
 from .units import read_emission
 
 

@@ -31,23 +31,8 @@ from ..interaction import DirectionSample
 from ..kinds import components
 from ..ray import Ray
 from ..registry import register
-from .base import DeltaEmitter, Emitter, EmitterFlags
+from .base import DeltaEmitter, Emitter, EmitterFlags, broadcast, constant_rgb
 from .units import ISOTROPIC, read_emission
-
-
-def constant_rgb(props, texture, name: str):
-    """The (3,) value of a texture that must be constant and non-negative."""
-    if not texture.is_constant:
-        props.error(f"'{name}' cannot vary spatially (a {type(texture).__name__} texture was given)")
-    if (texture.value < 0).any():
-        props.error(f"'{name}' = {texture.value.tolist()} is negative")
-    return texture.value
-
-
-def broadcast(v, n: int):
-    """A 3-vector parameter as a jt.Array3f of width n (Python constants, or the values
-    gathered in a kind's proxy)."""
-    return jt.Array3f(*(c + dr.zeros(jt.Float, n) for c in components(v)))
 
 
 @register("emitter", "point")

@@ -45,10 +45,8 @@ import numpy as np
 from .. import jit as jt
 from ..interaction import DirectionSample
 from ..registry import register
-from ..sensors.perspective import horizontal_fov
-from .base import DeltaEmitter, EmitterFlags
-from .point import broadcast
-from .spot import apply, lookup_interaction
+from ..sensors.base import horizontal_fov
+from .base import DeltaEmitter, EmitterFlags, apply, broadcast, lookup_interaction
 from .units import read_emission
 
 

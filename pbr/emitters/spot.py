@@ -43,29 +43,12 @@ import numpy as np
 
 from .. import jit as jt
 from .. import warp
-from ..frame import Frame
-from ..interaction import INVALID, DirectionSample, SurfaceInteraction
+from ..interaction import DirectionSample
 from ..kinds import components
 from ..ray import Ray
 from ..registry import register
-from .base import DeltaEmitter, Emitter, EmitterFlags
-from .point import broadcast, constant_rgb
+from .base import DeltaEmitter, Emitter, EmitterFlags, apply, broadcast, constant_rgb, lookup_interaction
 from .units import read_emission, spot_solid_angle
-
-
-def lookup_interaction(p, uv) -> SurfaceInteraction:
-    """A surface interaction carrying only a position and uv: what a texture lookup needs."""
-    n = dr.width(uv)
-    z3 = dr.zeros(jt.Array3f, n)
-    return SurfaceInteraction(dr.zeros(jt.Float, n), p, z3, Frame(z3, z3, z3), uv, z3, z3,
-                              dr.full(jt.UInt32, INVALID, n), dr.zeros(jt.UInt32, n))
-
-
-def apply(m, v):
-    """m · v for a 3×3 matrix given by its rows: Python constants, or (3,) vector parameters
-    (pbr.kinds.components: gathered in a kind's proxy)."""
-    rows = [components(r) for r in m]
-    return jt.Array3f(*(r[0] * v.x + r[1] * v.y + r[2] * v.z for r in rows))
 
 
 @register("emitter", "spot")

@@ -42,7 +42,6 @@ and the ray starts where d crosses the near plane z = near_clip and ends at z = 
 from __future__ import annotations
 
 import math
-import re
 
 import drjit as dr
 import numpy as np
@@ -50,57 +49,7 @@ import numpy as np
 from .. import jit as jt
 from ..ray import Ray
 from ..registry import register
-from .base import Sensor, SensorDirectionSample
-
-FOV_AXES = ("x", "y", "diagonal", "smaller", "larger")
-FILM_DIAGONAL_35MM = math.hypot(36.0, 24.0)  # mm
-_FLOAT = re.compile(r"[ \t]*[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?[ \t]*")
-
-
-def parse_focal_length(props, text: str) -> float:
-    """'50mm' or '50' → 50.0 (millimetres of 35 mm film)."""
-    number = text[:-2] if text.endswith("mm") else text
-    if not _FLOAT.fullmatch(number):
-        props.error(f"focal_length {text!r} is not of the form '<x>mm' with a number <x>")
-    value = float(number)
-    if not (0 < value < math.inf):
-        props.error(f"focal_length {text!r} must be positive")
-    return value
-
-
-def horizontal_fov(props, aspect: float) -> float:
-    """The x field of view in degrees from ``fov``/``fov_axis`` or ``focal_length``."""
-    if props.has("fov") and props.has("focal_length"):
-        props.error("give either 'fov' or 'focal_length', not both")
-    if props.has("fov"):
-        fov = props.get_float("fov")
-        if not 0.0 < fov < 180.0:
-            props.error(f"fov {fov} must lie strictly between 0 and 180 degrees")
-        axis = props.get_string("fov_axis", "x").lower()   # Mitsuba ignores case
-        if axis not in FOV_AXES:
-            props.error(f"fov_axis {axis!r} must be one of {', '.join(FOV_AXES)}")
-        if axis == "smaller":
-            axis = "y" if aspect > 1 else "x"
-        elif axis == "larger":
-            axis = "x" if aspect > 1 else "y"
-    else:
-        # 35 mm equivalent: the focal length gives the fov of the 36×24 mm film's diagonal.
-        f = parse_focal_length(props, props.get_string("focal_length", "50mm"))
-        fov = 2.0 * math.degrees(math.atan(FILM_DIAGONAL_35MM / (2.0 * f)))
-        axis = "diagonal"
-
-    half_tan = math.tan(math.radians(0.5 * fov))
-    if axis == "x":
-        x_half_tan = half_tan
-    elif axis == "y":
-        x_half_tan = half_tan * aspect
-    else:  # diagonal: tan_x² + (tan_x/aspect)² = tan_diag²
-        x_half_tan = half_tan / math.sqrt(1.0 + 1.0 / aspect ** 2)
-    x_fov = 2.0 * math.degrees(math.atan(x_half_tan))
-    if not 0.0 < x_fov < 180.0:
-        props.error(f"the horizontal field of view {x_fov} must lie strictly between 0 and 180 degrees")
-    return x_fov
-
+from .base import Sensor, SensorDirectionSample, horizontal_fov
 
 @register("sensor", "perspective")
 class PerspectiveCamera(Sensor):

@@ -347,7 +347,9 @@ class Mesh(Shape):
         return dr.select(active & (cos != 0), dr.square(ds.dist) / (area * cos), 0.0)
 
 
-def _load_meshdata(props, reader):
+def read_mesh_file(props, reader):
+    """The MeshData that ``reader`` reads from the shape's ``filename`` (a missing file: the
+    scene's error)."""
     path = props.get_path("filename")
     try:
         return reader(path)

@@ -14,14 +14,14 @@ from __future__ import annotations
 import numpy as np
 
 from ..registry import register
-from .mesh import Mesh, _load_meshdata
+from .mesh import Mesh, read_mesh_file
 
 
 @register("shape", "obj")
 class OBJ(Mesh):
     def __init__(self, props):
         from ..io.obj import read_obj
-        data = _load_meshdata(props, read_obj)
+        data = read_mesh_file(props, read_obj)
         if not props.get_bool("flip_tex_coords", True) and data.uvs is not None:
             data.uvs = np.column_stack([data.uvs[:, 0], 1.0 - data.uvs[:, 1]]).astype(np.float32)
         self._init_mesh(props, data)

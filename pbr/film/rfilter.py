@@ -10,6 +10,9 @@ does not reproduce.
 
 Filters with negative lobes (mitchell, catmullrom, lanczos) give some samples negative
 weights; the film still develops Σ w·v / Σ w (0 where Σ w = 0), as hdrfilm does.
+
+Parameters: box and catmullrom none; tent ``radius`` (1); gaussian ``stddev`` (0.5);
+mitchell ``B`` and ``C`` (1/3 each); lanczos ``lobes`` (3): see each filter below.
 """
 from __future__ import annotations
 

@@ -5,6 +5,10 @@ builds over and which turn a hit into surface data; per-shape tables (BSDF, emit
 flip_normals) live in Dr.Jit arrays. BSDFs and emitters are grouped into plugin kinds
 (pbr.kinds): a kernel dispatches by kind (``dr.switch`` over one target per code path),
 and the instance's parameters are gathered by its index within the kind.
+
+Parameters: none; its children are the shapes, emitters, sensors (a perspective camera if
+none), at most one integrator (path if none) and one environment emitter, and top-level
+declarations (bsdf, texture, medium, ...) that the others refer to by id.
 """
 from __future__ import annotations
 

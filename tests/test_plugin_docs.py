@@ -1,0 +1,29 @@
+"""docs/plugins.md is what tools/plugin_docs.py writes from the plugins' docstrings, and every
+plugin module opens with its parameters."""
+import importlib
+import pathlib
+import sys
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tools"))
+
+import plugin_docs  # noqa: E402
+
+
+def test_plugin_reference_is_current():
+    path = ROOT / "docs" / "plugins.md"
+    assert path.read_text() == plugin_docs.render(), \
+        "docs/plugins.md is stale: run python tools/plugin_docs.py"
+
+
+def test_every_plugin_module_states_its_parameters():
+    """A parameter table, or 'Parameters:' in words (none, or those of a base)."""
+    from pbr.plugins import INDEX
+    missing = []
+    for module in sorted(set(INDEX.values())):
+        doc = importlib.import_module(f"pbr.{module}").__doc__ or ""
+        classes = " ".join(c.__doc__ or "" for c in vars(importlib.import_module(f"pbr.{module}")).values()
+                           if isinstance(c, type) and getattr(c, "plugin_name", None) in INDEX)
+        if not any(k in doc + classes for k in ("Parameter ", "Parameters:", "Parameter\n")):
+            missing.append(module)
+    assert not missing, f"plugin modules without a parameter table: {missing}"

@@ -614,3 +614,31 @@ def test_visibility_of_random_triangle_soups_equals_ray_tracing(tmp_path, seed):
     assert np.all(same | near | tie), np.nonzero(~(same | near | tie))[0][:10]
     assert same.mean() > 0.97 and (shape != NO).mean() > 0.3
     assert frame.triangles.source is not None and dr.width(frame.triangles.source) > 0   # near-plane pieces
+
+
+def test_every_shape_kind_rasterizes_or_its_plugin_refuses(tmp_path):
+    """The rasterizer asks each shape for its triangles (Shape.tessellation); a kind without
+    them (here a linear curve) is refused by its own plugin, named in the warning, and the
+    rest of the scene still rasterizes."""
+    from pbr.raster.geometry import collect
+    from pbr.shapes.base import NotRasterizable
+    curve = tmp_path / "hair.txt"
+    curve.write_text("0 0 0 0.05\n0 0 1 0.05\n")
+    scene = pbr.load_dict({
+        "type": "scene",
+        "ball": {"type": "sphere", "radius": 0.5},
+        "floor": {"type": "rectangle"},
+        "hair": {"type": "linearcurve", "filename": str(curve)},
+    })
+    kinds = {}
+    for s in scene.shapes:
+        try:
+            kinds[s.kind] = len(s.tessellation().faces)
+        except NotRasterizable as e:
+            kinds[s.kind] = str(e)
+    assert kinds["sphere"] > 0 and kinds["mesh"] == 2
+    assert "linearcurve" in kinds["linearcurve"]
+    with pytest.warns(UserWarning, match="1 shape.*linearcurve"):
+        g = collect(scene)
+    assert g.n_triangles == kinds["sphere"] + 2
+

@@ -58,19 +58,9 @@ class MaterialTable:
         from ..bsdfs.diffuse import Diffuse
         from ..bsdfs.phong import Phong
         from ..bsdfs.twosided import TwoSided
-        from ..scene.loader import load_dict
-        self.kinds, bsdfs, self.shape_bsdf = [], [], []
-        default = {}
-        for s in scene.shapes:
-            b = s.bsdf
-            if b is None:
-                key = s.emitter is not None
-                if key not in default:
-                    default[key] = load_dict({"type": "diffuse", "reflectance": 0.0 if key else 0.5})
-                b = default[key]
-            if not any(b is x for x in bsdfs):
-                bsdfs.append(b)
-            self.shape_bsdf.append(next(i for i, x in enumerate(bsdfs) if x is b))
+        # the scene's BSDF table (its default BSDFs included) and each shape's entry in it
+        bsdfs = scene.bsdfs
+        self.shape_bsdf = [s.bsdf_index for s in scene.shapes]
         self.two_sided = [isinstance(b, TwoSided) for b in bsdfs]
         self.bsdfs = [b.front if isinstance(b, TwoSided) else b for b in bsdfs]
         self.kinds = ["phong" if isinstance(b, Phong) else "diffuse" if isinstance(b, Diffuse) else "other"

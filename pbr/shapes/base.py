@@ -48,6 +48,21 @@ class NativeGeometry:
 
 
 @dataclass
+class Tessellation:
+    """A shape as world-space triangles, for a rasterizer: what the shape's own parameterisation
+    gives at the vertices."""
+    positions: np.ndarray           # (V, 3)
+    normals: np.ndarray | None      # (V, 3) shading normals; None: flat (the face normals)
+    uvs: np.ndarray | None          # (V, 2); None: the barycentrics (b1, b2), as a mesh without uvs
+    faces: np.ndarray               # (F, 3) vertex indices
+    prims: np.ndarray               # (F,) primitive index within the shape, as ray queries report it
+
+
+class NotRasterizable(Exception):
+    """A shape that has no triangle form (its plugin says why)."""
+
+
+@dataclass
 class PositionSample:
     p: object    # jt.Array3f
     n: object    # jt.Array3f, unit normal (after flip_normals)
@@ -160,6 +175,10 @@ class Shape(Batchable):
     index: int = -1   # position in the scene's per-shape tables, set by the scene
     #: False for a shape that is not rendered itself (a shapegroup: seen through instances).
     visible: ClassVar[bool] = True
+
+    def tessellation(self) -> Tessellation:
+        """The shape as triangles for the rasterizer; raises NotRasterizable where it has none."""
+        raise NotRasterizable(f"a {self.kind or type(self).__name__} shape has no triangle form")
 
     def nested_shapes(self) -> list:
         """Shapes that are intersected only through this one (a shapegroup's, an instance's

@@ -31,7 +31,7 @@ from .. import jit as jt
 from ..kinds import components
 from ..registry import register
 from ..scene.transform import Transform, coordinate_system
-from .base import PositionSample, Shape, ShapeGroup, SurfaceHit, outward
+from .base import PositionSample, Shape, ShapeGroup, SurfaceHit, Tessellation, outward
 from .roots import solve_quadratic
 
 
@@ -127,6 +127,22 @@ def _polar(m3):
     return u @ vt, vt.T @ np.diag(sigma) @ vt
 
 
+def tessellate_cylinder(to_world: np.ndarray, radius: float, length: float, n_z: int = 4, n_phi: int = 64):
+    """(positions, normals, uvs, faces) of the open cylinder of the cylinder shape."""
+    z = np.linspace(0.0, 1.0, n_z + 1)
+    phi = np.linspace(0.0, 2.0 * math.pi, n_phi + 1)
+    Z, P = np.meshgrid(z, phi, indexing="ij")
+    local = np.stack([radius * np.cos(P), radius * np.sin(P), length * Z], -1).reshape(-1, 3)
+    m = np.asarray(to_world, np.float64)
+    p = local @ m[:3, :3].T + m[:3, 3]
+    n = np.stack([np.cos(P), np.sin(P), np.zeros_like(P)], -1).reshape(-1, 3) @ m[:3, :3].T
+    uv = np.stack([P / (2.0 * math.pi), Z], -1).reshape(-1, 2)
+    i = np.arange(n_z)[:, None] * (n_phi + 1) + np.arange(n_phi)[None, :]
+    a, b, c, d = i, i + 1, i + n_phi + 1, i + n_phi + 2
+    faces = np.concatenate([np.stack([a, b, d], -1).reshape(-1, 3), np.stack([a, d, c], -1).reshape(-1, 3)])
+    return p, n, uv, faces
+
+
 @register("shape", "cylinder")
 class Cylinder(Shape):
     kind = "cylinder"
@@ -190,3 +206,8 @@ class Cylinder(Shape):
             n = -n
         w = dr.width(p)
         return PositionSample(p, n, jt.Array2f(sample.y, sample.x), jt.Float(self.inv_area) + dr.zeros(jt.Float, w))
+
+    def tessellation(self) -> Tessellation:
+        """The open cylinder's (φ, z) grid mapped by to_world, uv = (φ/2π, z)."""
+        p, n, uv, faces = tessellate_cylinder(self.to_world.matrix, self.radius, self.length)
+        return Tessellation(p, n, uv, faces, np.zeros(len(faces), np.int64))

@@ -18,7 +18,7 @@ from .. import jit as jt
 from .. import warp
 from ..kinds import components
 from ..registry import register
-from .base import NativeGeometry, PositionSample, Shape, ShapeGroup, SurfaceHit, outward
+from .base import NativeGeometry, PositionSample, Shape, ShapeGroup, SurfaceHit, Tessellation, outward
 
 
 def ray_disk(o, d, row0, row1, row2):
@@ -122,6 +122,25 @@ class DiskGroup(ShapeGroup):
                           dp_du, dp_dv, shape, dr.zeros(jt.UInt32, n_lanes), dr.zeros(jt.Array2f, n_lanes))
 
 
+def tessellate_disk(to_world: np.ndarray, normal, n_rings: int = 8, n_phi: int = 64):
+    """(positions, normals, uvs, faces) of the unit disk mapped by ``to_world`` (4×4)."""
+    rho = np.linspace(0.0, 1.0, n_rings + 1)[1:]
+    phi = np.linspace(0.0, 2.0 * math.pi, n_phi + 1)
+    R, P = np.meshgrid(rho, phi, indexing="ij")
+    local = np.stack([R * np.cos(P), R * np.sin(P)], -1).reshape(-1, 2)
+    local = np.concatenate([[[0.0, 0.0]], local])
+    m = np.asarray(to_world, np.float64)
+    p = local @ m[:3, :2].T + m[:3, 3]
+    uv = np.concatenate([[[0.0, 0.0]], np.stack([R, P / (2.0 * math.pi)], -1).reshape(-1, 2)])
+    n = np.tile(np.asarray(normal, np.float64), (len(p), 1))
+    ring = 1 + np.arange(n_rings)[:, None] * (n_phi + 1) + np.arange(n_phi)[None, :]
+    fan = np.stack([np.zeros(n_phi, np.int64), ring[0], ring[0] + 1], -1)
+    a, b = ring[:-1], ring[:-1] + 1
+    c, d = a + n_phi + 1, b + n_phi + 1
+    quads = np.concatenate([np.stack([a, c, d], -1).reshape(-1, 3), np.stack([a, d, b], -1).reshape(-1, 3)])
+    return p, n, uv, np.concatenate([fan, quads])
+
+
 @register("shape", "disk")
 class Disk(Shape):
     kind = "disk"
@@ -170,3 +189,8 @@ class Disk(Shape):
         phi = dr.select(phi < 0, phi + 2 * math.pi, phi)
         return PositionSample(p, n, jt.Array2f(r, phi * (0.5 / math.pi)),
                               jt.Float(self.inv_area) + dr.zeros(jt.Float, w))
+
+    def tessellation(self) -> Tessellation:
+        """Rings of the unit disk mapped by to_world, uv = (ρ, φ/2π), the analytic normal."""
+        p, n, uv, faces = tessellate_disk(self.to_world.matrix, self.normal)
+        return Tessellation(p, n, uv, faces, np.zeros(len(faces), np.int64))

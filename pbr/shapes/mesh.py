@@ -25,7 +25,7 @@ from .. import kinds, warp
 from ..distribution import DiscreteDistribution
 from ..frame import coordinate_system
 from ..io import angle_weighted_normals
-from .base import PositionSample, Shape, ShapeGroup, SurfaceHit
+from .base import PositionSample, Shape, ShapeGroup, SurfaceHit, Tessellation
 
 
 def ray_triangle(o, d, v0, e1, e2):
@@ -269,6 +269,12 @@ class Mesh(Shape):
     def prepare_kind(self) -> None:
         if len(self.faces):
             self._device_arrays()
+
+    def tessellation(self) -> Tessellation:
+        """The mesh itself."""
+        f = np.asarray(self.faces, np.int64).reshape(-1, 3)
+        return Tessellation(np.asarray(self.positions, np.float64), self.normals, self.uvs, f,
+                            np.arange(len(f)))
 
     def surface_area(self) -> float:
         return self.area

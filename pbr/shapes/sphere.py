@@ -25,7 +25,7 @@ from ..frame import Frame
 from ..interaction import DirectionSample
 from ..ray import RAY_EPSILON
 from ..registry import register
-from .base import NativeGeometry, PositionSample, Shape, ShapeGroup, SurfaceHit, outward
+from .base import NativeGeometry, PositionSample, Shape, ShapeGroup, SurfaceHit, Tessellation, outward
 
 
 def ray_sphere(o, d, center, radius):
@@ -140,6 +140,22 @@ def _rotation(m: np.ndarray) -> np.ndarray:
     return u @ vt
 
 
+def tessellate_sphere(center, radius, rotation, n_theta: int = 32, n_phi: int = 64):
+    """(positions, normals, uvs, faces) of a UV sphere with the sphere shape's uv map."""
+    theta = np.linspace(0.0, math.pi, n_theta + 1)
+    phi = np.linspace(0.0, 2.0 * math.pi, n_phi + 1)
+    T, P = np.meshgrid(theta, phi, indexing="ij")
+    local = np.stack([np.sin(T) * np.cos(P), np.sin(T) * np.sin(P), np.cos(T)], -1).reshape(-1, 3)
+    n = local @ np.asarray(rotation, np.float64).T
+    p = np.asarray(center, np.float64) + radius * n
+    uv = np.stack([P / (2.0 * math.pi), T / math.pi], -1).reshape(-1, 2)
+    i = np.arange(n_theta)[:, None] * (n_phi + 1) + np.arange(n_phi)[None, :]
+    a, b, c, d = i, i + 1, i + n_phi + 1, i + n_phi + 2      # (θ, φ), (θ, φ+), (θ+, φ), (θ+, φ+)
+    faces = np.concatenate([np.stack([a, c, d], -1).reshape(-1, 3)[:-n_phi],     # no slivers at the poles
+                            np.stack([a, d, b], -1).reshape(-1, 3)[n_phi:]])
+    return p, n, uv, faces
+
+
 @register("shape", "sphere")
 class Sphere(Shape):
     kind = "sphere"
@@ -237,3 +253,8 @@ class Sphere(Shape):
         return dr.select(dc2 > self.outside_r2,
                          warp.square_to_uniform_cone_pdf(jt.Array3f(0, 0, 1), cos_a),
                          dr.square(ds.dist) / (self.area * dr.abs(dr.dot(ds.d, ds.n))))
+
+    def tessellation(self) -> Tessellation:
+        """A UV sphere with the sphere's uv map (uv = (φ/2π, θ/π) in its local frame)."""
+        p, n, uv, faces = tessellate_sphere(self.center, self.radius, self.rotation)
+        return Tessellation(p, n, uv, faces, np.zeros(len(faces), np.int64))

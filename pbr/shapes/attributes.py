@@ -48,7 +48,7 @@ class MeshAttributes:
             for tex in textures[id(s.bsdf)]:
                 have = getattr(s, "attributes", None)
                 if have is None or tex.name not in have:
-                    what = (f"mesh {s.name!r}" if s.kind == "mesh" else f"a {s.kind}, which has no mesh attributes")
+                    what = (f"mesh {s.name!r}" if have is not None else f"a {s.kind}, which has no mesh attributes")
                     listed = ", ".join(sorted(have)) if have else "none"
                     raise SceneError(f"shape {s.id or s.index!r} ({what}) has no attribute {tex.name!r}, which "
                                      f"texture {tex.id or 'mesh_attribute'!r} of its BSDF reads "

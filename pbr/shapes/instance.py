@@ -196,7 +196,7 @@ class Instance(Shape):
                 props.error(f"only a shapegroup can be specified in an instance, got a {category}")
         shapes = props.get_objects("shape")
         for s in shapes:
-            if s.kind != "shapegroup":
+            if s.visible:               # not a shapegroup (seen only through instances)
                 what = f"shape '{s.kind}'" + (f" (id '{s.id}')" if s.id else "")
                 props.error(f"only a shapegroup can be specified in an instance, got {what}")
         if len(shapes) > 1:

@@ -45,9 +45,9 @@ class ShapeGroupPlugin(Shape):
         self._bvh_width = props.bvh_width
         for s in self.shapes:
             what = f"shape '{s.kind}'" + (f" (id '{s.id}')" if s.id else "")
-            if s.kind == "shapegroup":
+            if not s.visible:              # a shapegroup (seen only through instances)
                 props.error(f"nested shapegroup {what}: nested ShapeGroup is not permitted")
-            if s.kind == "instance":
+            if s.nested_shapes():          # an instance (of a shapegroup's shapes)
                 props.error(f"{what} inside a shapegroup: nested instancing is not permitted")
             if s.emitter is not None:
                 props.error(f"{what} has an emitter: instancing of emitters is not supported")

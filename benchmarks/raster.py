@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parent
 
 def terrain_scene(res: int = 1024):
     from benchmarks.scenes import mesh_1m
-    from pbr.scene.transform import Transform
+    from pbr.core.transform import Transform
     path = mesh_1m.ensure()
     to_world = Transform.scale([1.2, 1.2, 1.2]) @ Transform.rotate([1, 0, 0], -90)
     return pbr.load_dict({

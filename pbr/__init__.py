@@ -42,7 +42,7 @@ def load_file(path, *, accel="auto", bvh_width=2, **params):
     "bvh" (pbr's own BVH) or "auto" (Embree where it loads, else the BVH). ``bvh_width``:
     children per node of pbr's BVHs, 2 or 4."""
     from . import checkpoint
-    from .scene.loader import load_file as _load
+    from .core.loader import load_file as _load
     scene = _load(path, accel=accel, bvh_width=bvh_width, **params)
     checkpoint.remember_source(scene, "file", path, params)   # for the checkpoints' scene hash
     return scene
@@ -52,7 +52,7 @@ def load_string(text, *, accel="auto", bvh_width=2, **params):
     """Load a Mitsuba 3 XML scene given as a string (mi.load_string); as load_file otherwise,
     with relative file names looked up from the working folder."""
     from . import checkpoint
-    from .scene.loader import load_string as _load
+    from .core.loader import load_string as _load
     scene = _load(text, accel=accel, bvh_width=bvh_width, **params)
     checkpoint.remember_source(scene, "string", text, params)
     return scene
@@ -62,7 +62,7 @@ def load_dict(d, *, accel="auto", bvh_width=2):
     """Load a scene from the dictionary form that mi.load_dict takes (``accel``, ``bvh_width``
     as load_file's)."""
     from . import checkpoint
-    from .scene.loader import load_dict as _load
+    from .core.loader import load_dict as _load
     scene = _load(d, accel=accel, bvh_width=bvh_width)
     checkpoint.remember_source(scene, "dict", d)
     return scene

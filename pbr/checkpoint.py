@@ -69,19 +69,19 @@ def scene_hash_of(scene) -> str:
 
 def scene_hash(path, params: dict | None = None) -> str:
     """Hash of the scene file ``path`` loaded with ``params`` ($name values)."""
-    from .scene.xml import read_file
+    from .core.xml import read_file
     return _tree_hash(read_file(os.fspath(path), {k: str(v) for k, v in (params or {}).items()}))
 
 
 def string_hash(text: str, params: dict | None = None) -> str:
     """Hash of the scene given as XML text, loaded with ``params``."""
-    from .scene.xml import read_string
+    from .core.xml import read_string
     return _tree_hash(read_string(text, {k: str(v) for k, v in (params or {}).items()}))
 
 
 def dict_hash(d: dict) -> str:
     """Hash of a scene given in dict form."""
-    from .scene.dictform import read_dict
+    from .core.dictform import read_dict
     return _tree_hash(read_dict(d))
 
 
@@ -108,7 +108,7 @@ def _update(h, item) -> None:
 def _value(h, value, index: dict, seen: set) -> None:
     """Feed ``value`` to ``h`` by content (never by identity or memory address)."""
     import drjit as dr
-    from .scene.properties import SceneNode
+    from .core.properties import SceneNode
     if isinstance(value, SceneNode):
         _update(h, ("node-ref", index.get(id(value), -1)))
     elif value is None or isinstance(value, (bool, int, float, str, bytes)):

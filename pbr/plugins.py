@@ -11,6 +11,10 @@ import pkgutil
 PACKAGES = ("scene", "shapes", "bsdfs", "emitters", "textures", "sensors", "film", "samplers", "integrators",
             "volumes", "phase", "media")
 
+#: The classes the format layer wraps a plain value in (Properties.get_texture, get_volume),
+#: as Mitsuba's Properties asks its PluginManager: category -> (module below pbr, class).
+WRAPPERS = {"texture": ("textures.constant", "ConstantTexture"), "volume": ("volumes.const", "ConstVolume")}
+
 #: Plugin name -> the module (below pbr) that registers it.
 INDEX = {
     "blendbsdf": "bsdfs.blendbsdf",

@@ -58,6 +58,14 @@ def plugin_index() -> dict[str, str]:
     return {name: f"{__package__}.{module}" for name, module in INDEX.items()}
 
 
+def wrapper(category: str) -> type:
+    """The class that a plain value given for a ``category`` parameter is wrapped in
+    (pbr.plugins.WRAPPERS), imported on first use."""
+    from .plugins import WRAPPERS
+    module, name = WRAPPERS[category]
+    return getattr(importlib.import_module(f"{__package__}.{module}"), name)
+
+
 def _load_builtin_plugins() -> None:
     """Import every module that registers plugins (once), e.g. to list them all."""
     global _loaded

@@ -10,7 +10,7 @@ from pbr import jit as jt
 
 
 def camera(fov=60.0, origin=(0, 0, 0), target=(0, 0, 1), up=(0, 1, 0), res=32, filt="box", spp=16):
-    from pbr.scene.transform import Transform
+    from pbr.core.transform import Transform
     return {"type": "perspective", "fov": fov,
             "to_world": Transform.lookat(origin, target, up),
             "film": {"type": "hdrfilm", "width": res, "height": res, "rfilter": {"type": filt}},
@@ -58,7 +58,7 @@ def test_furnace_truncated_depth():
 
 def test_emitter_seen_directly_is_exact():
     """A rectangle emitter filling the view returns exactly its radiance at every sample."""
-    from pbr.scene.transform import Transform
+    from pbr.core.transform import Transform
     Le = [3.0, 2.0, 0.25]
     scene = pbr.load_dict({
         "type": "scene", "integrator": {"type": "path"}, "sensor": camera(fov=30),
@@ -72,7 +72,7 @@ def test_emitter_seen_directly_is_exact():
 
 
 def test_one_sided_emitter_is_black_from_behind():
-    from pbr.scene.transform import Transform
+    from pbr.core.transform import Transform
     scene = pbr.load_dict({
         "type": "scene", "integrator": {"type": "path"}, "sensor": camera(fov=30),
         "wall": {"type": "rectangle", "to_world": Transform.translate([0, 0, 2]) @ Transform.scale(10),

@@ -30,7 +30,7 @@ from scipy import stats
 import pbr
 from pbr.io import write_ply
 from pbr.io.generate import icosphere
-from pbr.scene.transform import Transform
+from pbr.core.transform import Transform
 
 import mitsuba as mi
 mi.set_variant("llvm_ad_rgb")

@@ -25,7 +25,7 @@ import pytest
 import pbr
 from pbr import jit as jt
 from pbr.ray import Ray
-from pbr.scene.transform import Transform
+from pbr.core.transform import Transform
 from test_aov import for_mitsuba
 
 import mitsuba as mi

@@ -18,7 +18,7 @@ from pbr.compare import BLOCK_ALPHA, sidak
 from pbr.interaction import DirectionSample, Interaction
 from pbr.ray import Ray
 from pbr.renderer import render
-from pbr.scene import load_dict
+from pbr.core import load_dict
 
 import drjit as dr  # noqa: E402  (after pbr, which picks the LLVM library)
 import mitsuba as mi  # noqa: E402

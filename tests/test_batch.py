@@ -10,7 +10,7 @@ from pbr.compare import compare
 from pbr.errors import SceneError
 from pbr.integrators.moment import MomentIntegrator
 from pbr.reference import Reference, rgb_to_xyz
-from pbr.scene.transform import Transform
+from pbr.core.transform import Transform
 
 
 @pytest.fixture

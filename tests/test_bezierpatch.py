@@ -14,7 +14,7 @@ from pbr.ray import Ray
 #: the plugin, and its reference scene (pbr_scene.xml: pbr's; scene.xml: the same as meshes)
 KIND = "bezierpatch"
 SCENE = "shape_bezierpatch"
-from pbr.scene.transform import Transform
+from pbr.core.transform import Transform
 
 #: the cubic circle-arc constant: the quarter arc (1, 0), (1, k), (k, 1), (0, 1) has radius
 #: within [1, 1 + 2.7253e-4] (its largest relative error, at the arc's middle)

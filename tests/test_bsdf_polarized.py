@@ -11,7 +11,7 @@ from pbr.bsdfs.base import BSDFContext, BSDFFlags
 from pbr.bsdfs.plastic import specular_sampling_weight
 from pbr.chi2 import ChiSquareTest, SphericalDomain
 from pbr.errors import SceneError
-from pbr.scene.transform import Transform
+from pbr.core.transform import Transform
 from test_bsdf_rough import chi2_pdf, chi2_sampler, sampling_slack
 from test_bsdf_smooth import (ATOL, RTOL, Checker, arr, assert_samples_match, direction, eval_pdf_both,
                               label, local_si, mitsuba_si, pbr_flags, random_uv, run_sample,

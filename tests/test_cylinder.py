@@ -12,7 +12,7 @@ import pbr
 from pbr import jit as jt
 from pbr.errors import SceneError
 from pbr.ray import Ray
-from pbr.scene.transform import Transform
+from pbr.core.transform import Transform
 
 mi.set_variant("llvm_ad_rgb")
 

@@ -24,7 +24,7 @@ from pbr import jit as jt
 from pbr.errors import SceneError
 from pbr.io import generate
 from pbr.io.serialized import read_serialized
-from pbr.scene.transform import Transform
+from pbr.core.transform import Transform
 
 
 def _caught(fn, *args, **kwargs):

@@ -74,7 +74,7 @@ def test_depth_is_the_distance_from_the_near_plane_and_zero_on_a_miss():
     """Orthographic camera at z = 5 looking down -z at a square of half-width 0.5 on a film
     2 units wide (8 pixels): the 4 middle columns and rows see it at t = 5 - near_clip, all
     others see nothing (0), exactly; Mitsuba gives the same."""
-    from pbr.scene.transform import Transform
+    from pbr.core.transform import Transform
     d = {"type": "scene", "integrator": {"type": "depth"},
          "sensor": {"type": "orthographic", "near_clip": 0.25,
                     "to_world": Transform.lookat([0, 0, 5], [0, 0, 0], [0, 1, 0]).matrix.tolist(),

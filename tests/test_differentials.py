@@ -16,7 +16,7 @@ import pytest
 
 import pbr
 from pbr import jit as jt
-from pbr.scene.transform import Transform
+from pbr.core.transform import Transform
 from pbr.textures.differentials import camera_differentials, dp_dxy, uv_derivatives
 
 W, H = 64, 48

@@ -10,7 +10,7 @@ import pbr
 import pbr.scene.scene as scene_module
 from pbr import jit as jt
 from pbr.kinds import KindTable, kind_key
-from pbr.scene import Transform, load_dict
+from pbr.core import Transform, load_dict
 
 
 def diffuse(r):

@@ -10,7 +10,7 @@ import pytest
 import pbr
 from pbr import jit as jt
 from pbr.errors import SceneError
-from pbr.scene.transform import Transform
+from pbr.core.transform import Transform
 
 mi.set_variant("llvm_ad_rgb")
 

@@ -29,7 +29,7 @@ from pbr.image import write_exr
 from pbr.interaction import Interaction
 from pbr.ray import Ray
 from pbr.registry import names
-from pbr.scene.transform import Transform
+from pbr.core.transform import Transform
 
 EXAMPLES = 30
 SETTINGS = settings(phases=[Phase.explicit, Phase.generate], report_multiple_bugs=False, derandomize=True,

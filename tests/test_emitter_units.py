@@ -23,7 +23,7 @@ from pbr.frame import Frame
 from pbr.image import write_exr
 from pbr.interaction import INVALID, Interaction, SurfaceInteraction
 from pbr.measure import radiant_power
-from pbr.scene.spectrum import XYZ_TO_SRGB
+from pbr.core.spectrum import XYZ_TO_SRGB
 from pbr.textures.base import Texture
 
 SPECTRUM_RANGE = colour.SpectralShape(360, 830, 1)

@@ -38,7 +38,7 @@ from pbr.frame import Frame
 from pbr.image import write_exr
 from pbr.interaction import INVALID, DirectionSample, Interaction, SurfaceInteraction
 from pbr.ray import Ray
-from pbr.scene.transform import Transform
+from pbr.core.transform import Transform
 from pbr.textures.base import Texture
 
 mi.set_variant("llvm_ad_rgb")

@@ -13,7 +13,7 @@ from hypothesis import HealthCheck, given, settings
 import fuzz_targets as fz
 from peak_memory import peak_rss, reset_peak_rss
 import pbr
-import pbr.scene
+import pbr.core
 
 TARGETS = fz.file_targets()
 EXAMPLES = {"xml": 300, "obj": 400, "ply": 400, "exr": 250, "png": 250, "hdr": 250, "serialized": 250}

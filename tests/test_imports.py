@@ -72,8 +72,8 @@ def test_no_module_level_import_cycles():
 
 def test_cut_cycles_stay_cut():
     graph = module_graph(module_level_only=False)
-    for a, b in (("pbr.io.ply", "pbr.image"), ("pbr.scene.properties", "pbr.scene.loader"),
-                 ("pbr.scene.xml", "pbr.scene.loader"), ("pbr.io.obj", "pbr.io")):
+    for a, b in (("pbr.io.ply", "pbr.image"), ("pbr.core.properties", "pbr.core.loader"),
+                 ("pbr.core.xml", "pbr.core.loader"), ("pbr.io.obj", "pbr.io")):
         assert b not in graph[a], f"{a} imports {b}"
 
 
@@ -89,8 +89,8 @@ scene = pbr.load_file(sys.argv[1])
 write_exr(sys.argv[2] + "/cbox.exr", pbr.render(scene, spp=1, progress=False))
 scene = pbr.load_dict({"type": "scene", "sky": {"type": "sunsky", "sun_direction": [0, 0.3, 1]},
     "ball": {"type": "sphere", "bsdf": {"type": "conductor", "material": "Au"}},
-    "camera": {"type": "perspective", "to_world": pbr.scene.transform.Transform.translate([0, 0, 4])
-               @ pbr.scene.transform.Transform.rotate([0, 1, 0], 180),
+    "camera": {"type": "perspective", "to_world": pbr.core.transform.Transform.translate([0, 0, 4])
+               @ pbr.core.transform.Transform.rotate([0, 1, 0], 180),
                "film": {"type": "hdrfilm", "width": 16, "height": 16}}})
 write_png(sys.argv[2] + "/sky.png", pbr.render(scene, spp=4, progress=False))
 print(" ".join(sorted(name for name in sys.modules if "." not in name)))
@@ -119,3 +119,37 @@ def test_rendering_imports_no_test_only_package(tmp_path):
     assert {"pbr", "drjit", "numpy", "OpenEXR", "PIL"} <= loaded, sorted(loaded)   # (the check sees imports)
     assert not loaded & set(TEST_ONLY_MODULES.values()), sorted(loaded & set(TEST_ONLY_MODULES.values()))
     assert (tmp_path / "cbox.exr").stat().st_size > 0 and (tmp_path / "sky.png").stat().st_size > 0
+
+
+#: The floors of the house, lowest first (ARCHITECTURE.md): a module imports only from its own
+#: floor or below, at module level or inside a function.
+FLOORS = [
+    {"pbr.errors", "pbr.jit", "pbr._llvm", "pbr.color", "pbr.registry", "pbr.plugins"},
+    {"pbr.core", "pbr.io", "pbr.image"},                              # the format layer
+    {"pbr.frame", "pbr.ray", "pbr.warp", "pbr.bbox", "pbr.interaction", "pbr.chi2",
+     "pbr.distribution2d", "pbr.continuous_distribution"},             # math the plugins share
+    {"pbr.kinds", "pbr.distribution", "pbr.accel", "pbr.shapes", "pbr.bsdfs", "pbr.emitters",
+     "pbr.textures", "pbr.sensors", "pbr.film", "pbr.samplers", "pbr.integrators", "pbr.volumes",
+     "pbr.phase", "pbr.media"},                                        # the plugins
+    {"pbr.scene"},                                                    # the Scene that assembles them
+    {"pbr.renderer", "pbr.checkpoint", "pbr.distributed", "pbr.budget", "pbr.denoise",
+     "pbr.measure", "pbr.reference", "pbr.compare", "pbr.figure", "pbr.raster", "pbr.cli",
+     "pbr.__main__"},                                                 # what renders and compares
+]
+
+
+def floor_of(module: str) -> int | None:
+    for i, floor in enumerate(FLOORS):
+        if any(module == p or module.startswith(p + ".") for p in floor):
+            return i
+    return None
+
+
+def test_no_import_runs_up_a_floor():
+    graph = module_graph(module_level_only=False)
+    unplaced = sorted(m for m in graph if m != "pbr" and floor_of(m) is None)
+    assert not unplaced, f"modules on no floor: {unplaced}"
+    assert "pbr.core.loader" in graph["pbr.scene.scene"]        # the graph sees imports at all
+    up = [f"{m} -> {t}" for m, targets in graph.items() for t in targets
+          if floor_of(m) is not None and floor_of(t) is not None and floor_of(t) > floor_of(m)]
+    assert not up, "imports to a higher floor:\n" + "\n".join(sorted(up))

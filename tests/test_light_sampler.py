@@ -18,7 +18,7 @@ from pbr.interaction import Interaction
 from pbr.io import MeshData, write_ply
 from pbr.ray import Ray
 from pbr.reference import REFERENCE_SCENES
-from pbr.scene.transform import Transform
+from pbr.core.transform import Transform
 
 sys.path.insert(0, str(Path(__file__).parent))
 from test_reference_scenes import check, render_with_variance, spp_for  # noqa: E402

@@ -10,7 +10,7 @@ from pbr import jit as jt
 from pbr.errors import SceneError
 from pbr.io import generate, write_obj, write_ply
 from pbr.ray import Ray
-from pbr.scene.transform import Transform
+from pbr.core.transform import Transform
 
 mi.set_variant("llvm_ad_rgb")
 

@@ -28,7 +28,7 @@ from pbr.frame import Frame
 from pbr.interaction import SurfaceInteraction
 from pbr.io import MeshData, read_ply, write_ply
 from pbr.ray import Ray
-from pbr.scene import Transform
+from pbr.core import Transform
 
 mi.set_variant("llvm_ad_rgb")
 

@@ -15,7 +15,7 @@ from pbr.image import read_exr
 from pbr.interaction import Interaction
 from pbr.reference import REFERENCE_SCENES
 from pbr.renderer import render
-from pbr.scene import load_dict
+from pbr.core import load_dict
 
 mi.set_variant("llvm_ad_rgb")
 T = mi.ScalarTransform4f

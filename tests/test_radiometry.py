@@ -15,7 +15,7 @@ import pytest
 import pbr
 from pbr import registry
 from pbr.measure import K_M, measure, radiant_power
-from pbr.scene.transform import Transform
+from pbr.core.transform import Transform
 
 PIXEL = {"type": "hdrfilm", "width": 1, "height": 1, "rfilter": {"type": "box"}}
 COLOUR = np.array([1.0, 2.0, 3.0])

@@ -30,7 +30,7 @@ from pbr.raster.pipeline import rasterize, render
 from pbr.raster.shadowmap import ShadowSettings
 from pbr.raster.transforms import View, orthographic_projection, viewport
 from pbr.raster.zbuffer import ZBuffer
-from pbr.scene.transform import Transform
+from pbr.core.transform import Transform
 
 ROOT = __import__("pathlib").Path(__file__).resolve().parent.parent
 NO = 0xFFFFFFFF

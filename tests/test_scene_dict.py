@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import mitsuba as mi
-from pbr.scene import SceneError, Transform, load_dict, load_file
+from pbr.core import SceneError, Transform, load_dict, load_file
 from test_scene_xml import DATA, dummy_plugins, snapshot  # noqa: F401  (fixture)
 
 mi.set_variant("llvm_ad_rgb")

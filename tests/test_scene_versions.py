@@ -17,10 +17,10 @@ import numpy as np
 import pytest
 
 import pbr
-from pbr.scene import SceneError
-from pbr.scene.properties import SceneNode
-from pbr.scene.version import Version, camel_to_snake, parse_version
-from pbr.scene.xml import read_file
+from pbr.core import SceneError
+from pbr.core.properties import SceneNode
+from pbr.core.version import Version, camel_to_snake, parse_version
+from pbr.core.xml import read_file
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 VERSIONS = os.path.join(ROOT, "tests", "data", "scenes", "versions")

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from pbr import registry
-from pbr.scene import Properties, SceneError, Transform, instantiate_default, load_file
-from pbr.scene import spectrum as spectra
+from pbr.core import Properties, SceneError, Transform, instantiate_default, load_file
+from pbr.core import spectrum as spectra
 from pbr.textures.constant import ConstantTexture
 
 DATA = os.path.join(os.path.dirname(__file__), "data", "scenes")

@@ -15,7 +15,7 @@ from pbr import jit as jt
 from pbr.errors import SceneError
 from pbr.io.vol import write_vol
 from pbr.ray import Ray
-from pbr.scene.transform import Transform
+from pbr.core.transform import Transform
 from pbr.shapes.sdfgrid import tight_boxes
 
 mi.set_variant("llvm_ad_rgb")

@@ -21,7 +21,7 @@ from pbr.errors import SceneError
 from pbr.io import MeshData, angle_weighted_normals, generate
 from pbr.io.serialized import MAGIC, read_serialized, write_serialized
 from pbr.ray import Ray
-from pbr.scene.transform import Transform
+from pbr.core.transform import Transform
 
 mi.set_variant("llvm_ad_rgb")
 

@@ -12,8 +12,8 @@ import pytest
 
 import mitsuba as mi
 from pbr import registry
-from pbr.scene import load_dict, load_file
-from pbr.scene import spectrum as spectra
+from pbr.core import load_dict, load_file
+from pbr.core import spectrum as spectra
 
 mi.set_variant("llvm_ad_rgb")
 MI_DIR = os.path.dirname(mi.__file__)

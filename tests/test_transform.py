@@ -12,8 +12,8 @@ import pytest
 
 import mitsuba as mi
 from pbr import jit as jt
-from pbr.scene import SceneError, Transform
-from pbr.scene.xml import _Reader, parse_xml
+from pbr.core import SceneError, Transform
+from pbr.core.xml import _Reader, parse_xml
 
 mi.set_variant("llvm_ad_rgb")
 TOL = 1e-12

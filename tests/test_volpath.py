@@ -17,7 +17,7 @@ from pbr import jit as jt
 from pbr.errors import SceneError
 from pbr.ray import Ray
 from pbr.samplers.independent import IndependentSampler
-from pbr.scene.transform import Transform
+from pbr.core.transform import Transform
 
 INTEGRATORS = ["volpath", "volpathmis"]
 

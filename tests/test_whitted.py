@@ -27,7 +27,7 @@ from scipy import stats
 
 import pbr
 from pbr import jit as jt
-from pbr.scene.transform import Transform
+from pbr.core.transform import Transform
 
 WIDTH, HEIGHT = 24, 18
 N_PATH = 16384

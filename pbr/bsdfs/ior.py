@@ -3,7 +3,7 @@ and its measured conductor spectra (data/ior/<material>.{eta,k}.spd), as RGB.
 
 A conductor's spectra become RGB as in Mitsuba's RGB variants (``complex_ior_from_file``):
 integrated against the CIE matching functions without an illuminant, unbounded (only
-negative components clamped) -- pbr.scene.spectrum.spectrum_list_to_srgb(bounded=False,
+negative components clamped) -- pbr.core.spectrum.spectrum_list_to_srgb(bounded=False,
 d65=False).
 """
 from __future__ import annotations
@@ -16,7 +16,7 @@ import os
 import numpy as np
 
 from ..errors import SceneError
-from ..scene import spectrum as spectra
+from ..core import spectrum as spectra
 
 #: Hecht, "Optics" (4th ed.), at ~589 nm and 0–20 °C; the values Mitsuba stores as float32.
 IOR_PRESETS: dict[str, float] = {

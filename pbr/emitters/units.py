@@ -48,8 +48,8 @@ import numpy as np
 
 from ..color import K_M, LUMINANCE, photopic_efficiency, planck_radiance
 from ..errors import SceneError
-from ..scene import spectrum as spectra
-from ..scene.properties import REQUIRED
+from ..core import spectrum as spectra
+from ..core.properties import REQUIRED
 from ..textures.constant import ConstantTexture
 
 LUMINANCE_WEIGHTS = LUMINANCE                        # Y of linear sRGB (Mitsuba's luminance())

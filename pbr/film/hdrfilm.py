@@ -62,7 +62,7 @@ FILE_FORMATS = ("openexr", "exr", "rgbe", "pfm")
 
 def _default(plugin_type: str):
     """The plugin built with no parameters, as Mitsuba builds a film's default filter."""
-    from ..scene import load_dict
+    from ..core import load_dict
     return load_dict({"type": plugin_type})
 
 

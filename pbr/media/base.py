@@ -27,7 +27,7 @@ class Medium:
     index: int = INVALID
 
     def __init__(self, props):
-        from ..scene.loader import instantiate_default
+        from ..core.loader import instantiate_default
         phases = props.get_objects("phase")
         if len(phases) > 1:
             props.error(f"only a single phase function can be specified per medium, got {len(phases)}")

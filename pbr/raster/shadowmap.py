@@ -32,7 +32,7 @@ import drjit as dr
 import numpy as np
 
 from .. import jit as jt
-from ..scene.transform import Transform
+from ..core.transform import Transform
 from .transforms import View, orthographic_projection, perspective_projection, transform_points, viewport
 
 CUBE_AXES = [((1, 0, 0), (0, 1, 0)), ((-1, 0, 0), (0, 1, 0)), ((0, 1, 0), (0, 0, 1)),

@@ -1,9 +1,3 @@
-"""Reading Mitsuba 3 scenes (XML files or ``load_dict``-style dicts) into pbr plugin objects."""
-from __future__ import annotations
-
-from ..errors import SceneError
-from .loader import instantiate, instantiate_default, load_dict, load_file
-from .properties import REQUIRED, Properties
-from .transform import Transform
-
-__all__ = ["load_file", "load_dict", "instantiate", "instantiate_default", "Properties", "REQUIRED", "Transform", "SceneError"]
+"""The scene that assembles the plugins (Mitsuba's src/render, above its src/core: here
+pbr.core): shapes in one accelerator, emitters, BSDFs, media, sensors and the integrator.
+It sits above every plugin package; none of them imports it."""

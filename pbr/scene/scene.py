@@ -19,10 +19,13 @@ import drjit as dr
 import numpy as np
 
 from .. import jit as jt
+from ..accel import Accel
 from ..bsdfs.base import BSDFContext
+from ..core.loader import instantiate_default, load_dict
 from ..distribution import DiscreteDistribution
 from ..frame import Frame
 from ..kinds import dispatch, group_by_kind
+from ..media.table import MediumTable
 from ..interaction import INVALID, SurfaceInteraction, zero_direction_sample
 from ..registry import register
 from ..shapes.attributes import MeshAttributes
@@ -37,7 +40,6 @@ class Scene:
     load_source = None
 
     def __init__(self, props):
-        from .loader import instantiate_default
         self.location = props.location
         shapes = props.get_objects("shape")
         # Shapegroups are not rendered themselves; their shapes, seen through instances, come
@@ -111,12 +113,10 @@ class Scene:
     def _default_diffuse(self, black: bool):
         """Mitsuba's default BSDF: diffuse 0.5, or black diffuse on emitters."""
         if black not in self._default_bsdfs:
-            from .loader import load_dict
             self._default_bsdfs[black] = load_dict({"type": "diffuse", "reflectance": 0.0 if black else 0.5})
         return self._default_bsdfs[black]
 
     def _build_geometry(self, props):
-        from ..accel import Accel
         # One ShapeGroup per kind, in order of first appearance; accelerator and interaction
         # iterate over them.
         kinds: dict[type, list] = {}
@@ -135,7 +135,6 @@ class Scene:
         """The media of shapes (interior, exterior), sensors and emitters, in one MediumTable;
         per-shape interior/exterior indices (INVALID: none). A medium that nothing refers to
         has no boundary: no ray could ever enter it."""
-        from ..media.table import MediumTable
         every = self.shapes + self.instanced
         used = [m for s in every for m in (s.interior_medium, s.exterior_medium)]
         used += [getattr(e, "medium", None) for e in self.sensors + self.emitters]

@@ -62,7 +62,7 @@ class Sensor:
             props.error(f"a sensor takes one {category}, got {len(children)}")
         if children:
             return children[0]
-        from ..scene import load_dict
+        from ..core import load_dict
         return load_dict(default)
 
     @property

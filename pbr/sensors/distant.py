@@ -30,7 +30,7 @@ from .. import jit as jt
 from .. import warp
 from ..ray import RAY_EPSILON, Ray
 from ..registry import register
-from ..scene.transform import Transform, coordinate_system
+from ..core.transform import Transform, coordinate_system
 from .base import Sensor
 
 NO_TARGET, POINT, SHAPE = "none", "point", "shape"

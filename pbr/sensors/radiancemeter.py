@@ -33,7 +33,7 @@ import numpy as np
 from .. import jit as jt
 from ..ray import RAY_EPSILON, Ray
 from ..registry import register
-from ..scene.transform import Transform
+from ..core.transform import Transform
 from .base import Sensor
 
 

@@ -30,7 +30,7 @@ import numpy as np
 from .. import jit as jt
 from ..kinds import components
 from ..registry import register
-from ..scene.transform import Transform, coordinate_system
+from ..core.transform import Transform, coordinate_system
 from .base import PositionSample, Shape, ShapeGroup, SurfaceHit, Tessellation, outward
 from .roots import solve_quadratic
 

@@ -32,7 +32,7 @@ class SpectralOnlyTexture(Texture):
 
     def _refuse(self):
         from ..errors import SceneError
-        from ..scene.spectrum import SPECTRAL_ONLY
+        from ..core.spectrum import SPECTRAL_ONLY
         raise SceneError(f"plugin '{self.plugin_name}': {SPECTRAL_ONLY[self.plugin_name]}", self.location)
 
     def eval(self, si, active=True):

@@ -16,7 +16,7 @@ parameter (pbr.emitters.units) gives a blackbody's colour instead.
 from __future__ import annotations
 
 from ..registry import register
-from ..scene.spectrum import CIE_MAX, CIE_MIN
+from ..core.spectrum import CIE_MAX, CIE_MIN
 from .base import SpectralOnlyTexture
 
 

@@ -344,7 +344,7 @@ class Properties:
         """A texture plugin given as a child or ref, or a ConstantTexture made from an
         rgb / spectrum / float (see get_color). ``default``: a float, a 3-sequence, a
         texture, or None."""
-        from ..textures.constant import ConstantTexture
+        ConstantTexture = registry.wrapper("texture")
         e = self._node.entries.get(name)
         if e is not None and e.kind == "object":
             return self._use(e, self._instance(e, ("texture",)))
@@ -360,7 +360,7 @@ class Properties:
         """A volume plugin given as a child or ref, as Mitsuba's Properties::get_volume:
         a texture child, an rgb / spectrum / float (see get_texture) or the default (a
         float or 3-sequence) is wrapped in a constvolume."""
-        from ..volumes.const import ConstVolume
+        ConstVolume = registry.wrapper("volume")
         e = self._node.entries.get(name)
         if e is not None and e.kind == "object":
             obj = self._use(e, self._instance(e, ("volume", "texture")))

@@ -1,4 +1,6 @@
-"""Sampling a bilinear interpolant on [0, 1]² by hierarchical sample warping.
+"""Sampling a bilinear interpolant on [0, 1]²: by hierarchical sample warping
+(``Hierarchical2D``) and by continuous marginal/conditional inversion with a dependence
+on extra parameters (``MarginalContinuous2D``, see its docstring).
 
 The density is the bilinear interpolant of an (H, W) grid of non-negative vertex values,
 vertex (i, j) at (i/(W − 1), j/(H − 1)), normalised to integrate to 1. It is sampled as
@@ -20,6 +22,7 @@ empty cell picks its non-empty neighbour, where Mitsuba divides 0 by 0.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import drjit as dr
 import numpy as np
@@ -142,3 +145,191 @@ class Hierarchical2D:
         f = jt.Array2f(x - jt.Float(jt.Int32(ox)), y - jt.Float(jt.Int32(oy)))
         v00, v10, v01, v11 = self._corners(self._level0_jit, self.shape[1], ox, oy, active)
         return square_to_bilinear_pdf(v00, v10, v01, v11, f)
+
+
+@dataclass
+class _ParamWeights:
+    """Where a lookup's parameters fall: the first slice and, per parameter, the weights
+    (w0, w1) of the bracketing grid values."""
+    slice_offset: object        # jt.UInt32
+    weights: list               # [(w0, w1)] per parameter
+
+
+class MarginalContinuous2D:
+    """Mitsuba's ``Marginal2D<Float, Dimension, Continuous=true>`` (core/distr_2d.h).
+
+    ``data`` has shape (N0, ..., Nk−1, H, W): for each grid point of k parameters (values
+    ``param_values[d]``, increasing, Nd of them) an (H, W) grid of non-negative vertex values
+    whose bilinear interpolant on [0, 1]² is the density. Lookups interpolate linearly
+    between the 2^k slices around the parameters (clamped at the ends; a parameter with one
+    value is ignored). With ``sampling`` the continuous marginal CDF over y (the integral
+    of the rows' x-integrals, trapezoidal in y) and conditional CDFs over x per row are
+    built in float64 as Mitsuba does, and ``sample``/``invert`` invert them (quadratic
+    inversion on each segment); with ``normalize`` each slice is scaled to integrate to 1.
+    """
+
+    def __init__(self, data, param_values=(), normalize=True, sampling=True, what="2D distribution"):
+        data = np.asarray(data, np.float32)
+        k = len(param_values)
+        if data.ndim != k + 2 or min(data.shape[k:]) < 2:
+            raise ValueError(f"{what}: needs shape ({'N, ' * k}H, W) with H, W >= 2, got {data.shape}")
+        res = data.shape[:k]
+        self.shape = h, w = data.shape[k:]
+        self.patch_size = (np.float32(1.0 / (w - 1)), np.float32(1.0 / (h - 1)))
+        self.inv_patch_size = (float(w - 1), float(h - 1))
+        self.normalized = normalize
+        self.strides, slices = [0] * k, 1
+        for d in reversed(range(k)):                 # the last parameter varies fastest
+            self.strides[d] = slices if res[d] > 1 else 0
+            slices *= res[d]
+        self.param_sizes = list(res)
+        self.param_values = [jt.Float(np.asarray(v, np.float32)) for v in param_values]
+        data = data.reshape(slices, h, w)
+        norm = np.ones((slices, 1, 1), np.float32)
+        if sampling:
+            marg, cond = self._cdfs(data)
+            if normalize:
+                norm[:, 0, 0] = (1.0 / marg[:, -1]).astype(np.float32)
+            self.marg_cdf = jt.Float((marg.astype(np.float32) * norm[:, 0]).ravel())
+            self.cond_cdf = jt.Float((cond.astype(np.float32) * norm).ravel())
+        elif normalize:
+            d64 = data.astype(np.float64)
+            patches = ((d64[:, :-1, :-1] + d64[:, :-1, 1:]) + d64[:, 1:, :-1]) + d64[:, 1:, 1:]
+            norm[:, 0, 0] = 1.0 / ((0.5 / (w - 1)) * (0.5 / (h - 1)) * patches.sum(axis=(1, 2)))
+        self.data = jt.Float((data * norm).ravel())
+
+    def _cdfs(self, data):
+        """(marginal CDF (S, H − 1), conditional CDFs (S, H, W − 1)), float64, unnormalised."""
+        h, w = self.shape
+        d64 = data.astype(np.float64)
+        cond = np.cumsum((0.5 / (w - 1)) * (d64[:, :, :-1] + d64[:, :, 1:]), axis=2)
+        rows = cond[:, :, -1]
+        marg = np.cumsum((0.5 / (h - 1)) * (rows[:, :-1] + rows[:, 1:]), axis=1)
+        return marg, cond
+
+    def _weights(self, params, active) -> _ParamWeights:
+        """Mitsuba's interpolate_weights: per parameter the interval (math::find_interval)
+        and the clamped linear weights within it."""
+        offset, weights = jt.UInt32(0), []
+        for d, values in enumerate(self.param_values):
+            if self.param_sizes[d] == 1:
+                weights.append((1.0, 0.0))
+                continue
+            p = params[d]
+            i = dr.binary_search(1, self.param_sizes[d] - 1,
+                                 lambda idx: dr.gather(jt.Float, values, idx, active) < p) - 1
+            p0, p1 = dr.gather(jt.Float, values, i, active), dr.gather(jt.Float, values, i + 1, active)
+            w1 = dr.clip((p - p0) / (p1 - p0), 0.0, 1.0)
+            weights.append((1.0 - w1, w1))
+            offset = offset + self.strides[d] * i
+        return _ParamWeights(offset, weights)
+
+    def _lookup(self, table, offset: int, i0, size: int, pw: _ParamWeights, active, dim=None):
+        """table[i0 + offset], interpolated over the parameters (Mitsuba's lookup<Dim>)."""
+        dim = len(self.param_values) if dim is None else dim
+        if dim == 0:
+            return dr.gather(jt.Float, table, i0 + offset, active)
+        w0, w1 = pw.weights[dim - 1]
+        v0 = self._lookup(table, offset, i0, size, pw, active, dim - 1)
+        v1 = self._lookup(table, offset, i0 + self.strides[dim - 1] * size, size, pw, active, dim - 1)
+        return dr.fma(v0, w0, v1 * w1)
+
+    def _corners(self, index, pw, active):
+        """The four vertex values of the patch whose first vertex is ``index``."""
+        w, size = self.shape[1], self.shape[0] * self.shape[1]
+        return tuple(self._lookup(self.data, o, index, size, pw, active) for o in (0, 1, w, w + 1))
+
+    def _patch(self, pos):
+        """(first vertex (x, y) of the patch holding pos ∈ [0, 1]², position in it)."""
+        pos = dr.clip(jt.Array2f(pos), 0.0, 1.0)
+        x, y = pos.x * self.inv_patch_size[0], pos.y * self.inv_patch_size[1]
+        ox = dr.minimum(jt.UInt32(jt.Int32(x)), self.shape[1] - 2)
+        oy = dr.minimum(jt.UInt32(jt.Int32(y)), self.shape[0] - 2)
+        return ox, oy, jt.Array2f(x - jt.Float(jt.Int32(ox)), y - jt.Float(jt.Int32(oy)))
+
+    def eval(self, pos, params=(), active=True):
+        """The density at pos (clamped into [0, 1]²) for the given parameters."""
+        pw = self._weights(params, active)
+        ox, oy, f = self._patch(pos)
+        index = ox + oy * self.shape[1]
+        if self.param_values:
+            index = index + pw.slice_offset * (self.shape[0] * self.shape[1])
+        v00, v10, v01, v11 = self._corners(index, pw, active)
+        return square_to_bilinear_pdf(v00, v10, v01, v11, f)
+
+    def _row_integrals(self, offset_cond, pw, active):
+        """The x-integrals r0, r1 of the rows bounding a row of patches (conditional CDFs at x = 1)."""
+        w, n_cond = self.shape[1], self.shape[0] * (self.shape[1] - 1)
+        return (self._lookup(self.cond_cdf, w - 2, offset_cond, n_cond, pw, active),
+                self._lookup(self.cond_cdf, 2 * (w - 1) - 1, offset_cond, n_cond, pw, active))
+
+    def _conditional(self, offset_cond, idx, y, pw, active):
+        """The conditional CDF at column idx + 1, interpolated linearly in y between rows."""
+        w, n_cond = self.shape[1], self.shape[0] * (self.shape[1] - 1)
+        v0 = self._lookup(self.cond_cdf, 0, offset_cond + idx, n_cond, pw, active)
+        v1 = self._lookup(self.cond_cdf, w - 1, offset_cond + idx, n_cond, pw, active)
+        return dr.lerp(v0, v1, y)
+
+    def sample(self, u, params=(), active=True):
+        """Mitsuba's sample_continuous: u ∈ [0, 1]² -> (point in [0, 1]², its density)."""
+        h, w = self.shape
+        n_marg, n_cond = h - 1, h * (w - 1)
+        pw = self._weights(params, active)
+        u = dr.clip(jt.Array2f(u), dr.epsilon(jt.Float), dr.one_minus_epsilon(jt.Float))
+        ux, uy = u.x, u.y
+        offset_marg = pw.slice_offset * n_marg
+
+        def marginal(idx, mask):
+            return self._lookup(self.marg_cdf, 0, offset_marg + idx, n_marg, pw, mask)
+
+        if not self.normalized:
+            uy = uy * marginal(n_marg - 1, active)
+        row = dr.binary_search(0, n_marg - 1, lambda idx: marginal(idx, active) < uy)
+        uy = uy - marginal(row - 1, active & (row > 0))
+        offset_cond = pw.slice_offset * n_cond + row * (w - 1)
+        r0, r1 = self._row_integrals(offset_cond, pw, active)
+        y = self._sample_segment(uy, self.inv_patch_size[1], r0, r1)
+        ux = ux * dr.lerp(r0, r1, y)
+        col = dr.binary_search(0, w - 1, lambda idx: self._conditional(offset_cond, idx, y, pw, active) < ux)
+        ux = ux - self._conditional(offset_cond, col - 1, y, pw, active & (col > 0))
+        index = pw.slice_offset * (h * w) + row * w + col
+        v00, v10, v01, v11 = self._corners(index, pw, active)
+        c0, c1 = dr.lerp(v00, v01, y), dr.lerp(v10, v11, y)
+        x = self._sample_segment(ux, self.inv_patch_size[0], c0, c1)
+        point = jt.Array2f((jt.Float(jt.Int32(col)) + x) * float(self.patch_size[0]),
+                           (jt.Float(jt.Int32(row)) + y) * float(self.patch_size[1]))
+        return point, dr.lerp(c0, c1, x)
+
+    def invert(self, p, params=(), active=True):
+        """Mitsuba's invert_continuous: the u that sample() maps to p, and the density at p."""
+        h, w = self.shape
+        n_marg, n_cond = h - 1, h * (w - 1)
+        pw = self._weights(params, active)
+        ox, oy, f = self._patch(p)
+        v00, v10, v01, v11 = self._corners(pw.slice_offset * (h * w) + oy * w + ox, pw, active)
+        c0, c1 = dr.lerp(v00, v01, f.y), dr.lerp(v10, v11, f.y)
+        pdf = dr.lerp(c0, c1, f.x)
+        x = self._invert_segment(f.x, float(self.patch_size[0]), c0, c1)
+        offset_cond = pw.slice_offset * n_cond + oy * (w - 1)
+        x = x + self._conditional(offset_cond, ox - 1, f.y, pw, active & (ox > 0))
+        r0, r1 = self._row_integrals(offset_cond, pw, active)
+        x = x / dr.lerp(r0, r1, f.y)
+        y = self._invert_segment(f.y, float(self.patch_size[1]), r0, r1)
+        offset_marg = pw.slice_offset * n_marg
+        y = y + self._lookup(self.marg_cdf, 0, offset_marg + oy - 1, n_marg, pw, active & (oy > 0))
+        if not self.normalized:
+            y = y / self._lookup(self.marg_cdf, 0, offset_marg + n_marg - 1, n_marg, pw, active)
+        return jt.Array2f(x, y), pdf
+
+    @staticmethod
+    def _sample_segment(u, inv_width: float, v0, v1):
+        """x ∈ [0, 1] with ∫₀ˣ lerp(v0, v1, t) dt · width = u (linear density on a segment)."""
+        non_const = dr.abs(v0 - v1) > 1e-4 * (v0 + v1)
+        divisor = dr.select(non_const, v0 - v1, v0 + v1)
+        u = u * float(np.float32(2.0 * inv_width))
+        u = dr.select(non_const, v0 - dr.safe_sqrt(dr.square(v0) + u * (v1 - v0)), u)
+        return dr.select(divisor != 0, u / divisor, u)
+
+    @staticmethod
+    def _invert_segment(x, width: float, v0, v1):
+        return x * dr.lerp(v0, v1, 0.5 * x) * width

@@ -1,0 +1,253 @@
+"""Measured reflectance, as Mitsuba's `measured`: the RGL material format of Dupuy & Jakob
+2018, "An Adaptive Parameterization for Efficient Material Acquisition and Rendering".
+One-sided (black from the back), RGB files only (Mitsuba's RGB variants).
+
+=========== ====== ========== ==============================================================
+Parameter   Type   Default    Meaning
+=========== ====== ========== ==============================================================
+filename    string (required) the ``.bsdf`` tensor file (pbr.io.tensorfile) of an RGB
+                              measurement (spectral files need Mitsuba's spectral variants)
+=========== ====== ========== ==============================================================
+
+The file tabulates, for a grid of incident directions (θi at ``theta_i``, φi at ``phi_i``),
+functions of the microfacet normal m in unit coordinates u_m = (√(2θm/π), (φm + π)/2π)
+(φm − φi for isotropic files, whose ``phi_i`` has at most 2 values):
+
+* ``vndf``: the visible normals' density in u_m, a 2-D warp s ∈ [0, 1]² ↦ u_m per (φi, θi)
+  (distribution2d.MarginalContinuous2D, interpolated between the incident directions);
+* ``luminance``: a density on s that is sampled first (s ↦ s'), before the warp;
+* ``rgb``: the reflectance over s, f·cos θo = rgb(s) (× D(m) / (4 σ(wi)) when ``jacobian``
+  is 1, with ``ndf`` = D in u_m and ``sigma`` = σ, the projected area, in u_wi).
+
+Sampling reflects wi about m; the density of wo is
+
+    pdf(wo) = p_vndf(u_m) p_lum(s) / (2π² u_m,x sin θm · 4 (wi·m)),
+
+the first factor of the denominator dω_m/du_m, the second dωo/dω_m. Anisotropic files
+whose ``phi_i`` covers 2π/k (k = 2, 4) are mirrored into that range first.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import drjit as dr
+import numpy as np
+
+from .. import jit as jt
+from ..distribution2d import MarginalContinuous2D
+from ..errors import SceneError
+from ..io.tensorfile import read_tensor_file
+from ..registry import register
+from .base import BSDF, BSDFContext, BSDFFlags, BSDFSample, has_flag
+
+PI = float(np.float32(math.pi))
+HALF_PI = float(np.float32(math.pi) / np.float32(2))
+TWO_OVER_PI = float(np.float32(2) / np.float32(math.pi))
+INV_TWO_PI = float(np.float32(1 / (2 * math.pi)))
+TWO_PI_SQUARED = float(np.float32(2) * np.square(np.float32(math.pi)))
+
+#: field -> (dtype, rank), as measured.cpp checks them
+FIELDS = {"theta_i": ("float32", 1), "phi_i": ("float32", 1), "ndf": ("float32", 2),
+          "sigma": ("float32", 2), "vndf": ("float32", 4), "luminance": ("float32", 4),
+          "rgb": ("float32", 5), "description": ("uint8", 1), "jacobian": ("uint8", 1)}
+
+
+def elevation(d):
+    """θ of a unit vector, stably near the pole: 2 asin(|d − z|/2) (= acos d.z)."""
+    dist = dr.sqrt(dr.square(d.x) + dr.square(d.y) + dr.square(d.z - 1.0))
+    return 2.0 * dr.safe_asin(0.5 * dist)
+
+
+def theta2u(theta):
+    return dr.sqrt(theta * TWO_OVER_PI)
+
+
+def phi2u(phi):
+    return (phi + PI) * INV_TWO_PI
+
+
+def mulsign_neg(a, b):
+    """a · −sign(b), the sign taken from b's sign bit (Dr.Jit's mulsign_neg)."""
+    return -dr.mulsign(a, b)
+
+
+@dataclass
+class MeasuredData:
+    """The tables of a measured file, checked (read_measured)."""
+    theta_i: np.ndarray
+    phi_i: np.ndarray
+    fields: dict
+    description: str
+    jacobian: bool
+
+
+def _check_field(fields, name, where):
+    if name not in fields:
+        raise SceneError(f"measured BSDF file has no field '{name}' (needs {', '.join(FIELDS)})", where)
+    dtype, rank = FIELDS[name]
+    a = fields[name]
+    if a.dtype != np.dtype(dtype) or a.ndim != rank:
+        raise SceneError(f"field '{name}' is {a.dtype} of shape {list(a.shape)}, expected {dtype} "
+                         f"with {rank} dimension(s)", where)
+    if a.dtype.kind == "f" and not np.all(np.isfinite(a)):
+        raise SceneError(f"field '{name}' has NaN or infinite values", where)
+    return a
+
+
+def _check_shapes(f, where):
+    """The extents measured.cpp requires, and the grids at least 2 x 2."""
+    n_phi, n_theta = len(f["phi_i"]), len(f["theta_i"])
+    expect = {"vndf": (n_phi, n_theta), "luminance": (n_phi, n_theta), "rgb": (n_phi, n_theta, 3),
+              "jacobian": (1,)}
+    for name, lead in expect.items():
+        if f[name].shape[:len(lead)] != lead:
+            raise SceneError(f"field '{name}' has shape {list(f[name].shape)}, expected it to start "
+                             f"with {list(lead)} (phi_i has {n_phi} values, theta_i {n_theta})", where)
+    if f["luminance"].shape[2:] != f["rgb"].shape[3:]:
+        raise SceneError(f"fields 'luminance' {list(f['luminance'].shape)} and 'rgb' "
+                         f"{list(f['rgb'].shape)} must share the last two extents", where)
+    if f["rgb"].shape[3] != f["rgb"].shape[4]:
+        raise SceneError(f"field 'rgb' has shape {list(f['rgb'].shape)}: its last two extents "
+                         f"must be equal", where)
+    for name in ("ndf", "sigma", "vndf", "luminance", "rgb"):
+        if min(f[name].shape[-2:]) < 2:
+            raise SceneError(f"field '{name}' has shape {list(f[name].shape)}: its grid must be "
+                             f"at least 2 x 2", where)
+    for name in ("theta_i", "phi_i"):
+        if len(f[name]) < 1 or np.any(np.diff(f[name]) <= 0):
+            raise SceneError(f"field '{name}' {f[name].tolist()} must be non-empty and increasing", where)
+
+
+def read_measured(path) -> MeasuredData:
+    """The tables of an RGB measured file; SceneError naming the file for anything Mitsuba's
+    measured.cpp would reject, and for values it would turn into NaN."""
+    where = str(path)
+    f = read_tensor_file(path)
+    if "wavelengths" in f or "spectra" in f:
+        raise SceneError("a spectral measurement ('wavelengths', 'spectra'): pbr renders in RGB "
+                         "and needs the RGB version of the file (Mitsuba: a spectral variant)", where)
+    for name in FIELDS:
+        _check_field(f, name, where)
+    _check_shapes(f, where)
+    for name in ("vndf", "luminance"):
+        if np.any(f[name] < 0) or not np.all(f[name].sum(axis=(2, 3)) > 0):
+            raise SceneError(f"field '{name}' must be >= 0 with a positive sum in every slice", where)
+    description = bytes(f["description"]).decode("utf-8", errors="replace")
+    return MeasuredData(f["theta_i"], f["phi_i"], f, description, bool(f["jacobian"][0]))
+
+
+@dataclass
+class _Lookup:
+    """The incident direction and half vector of an (wi, wo) pair in the file's coordinates."""
+    wi: object        # jt.Array3f, mirrored
+    m: object         # jt.Array3f
+    params: list      # [φi, θi]
+    u_wi: object      # jt.Array2f
+    u_m: object       # jt.Array2f
+
+
+@register("bsdf", "measured")
+class Measured(BSDF):
+    flags = int(BSDFFlags.GlossyReflection | BSDFFlags.FrontSide)
+
+    def __init__(self, props):
+        self.id = props.id
+        self.filename = props.get_path("filename")
+        try:
+            d = read_measured(self.filename)
+        except SceneError as e:
+            props.error(f"{e.location}: {e.detail}")
+        self.description = d.description
+        self.isotropic = len(d.phi_i) <= 2
+        self.jacobian = d.jacobian
+        # Mitsuba leaves m_reduction unset for isotropic files; 0: no mirroring
+        self.reduction = 0 if self.isotropic else int(np.rint(2 * np.pi / float(d.phi_i[-1] - d.phi_i[0])))
+        f, params = d.fields, [d.phi_i, d.theta_i]
+        self.ndf = MarginalContinuous2D(f["ndf"], normalize=False, sampling=False, what="ndf")
+        self.sigma = MarginalContinuous2D(f["sigma"], normalize=False, sampling=False, what="sigma")
+        self.vndf = MarginalContinuous2D(f["vndf"], params, what="vndf")
+        self.luminance = MarginalContinuous2D(f["luminance"], params, what="luminance")
+        self.spectra = MarginalContinuous2D(f["rgb"], params + [np.arange(3, dtype=np.float32)],
+                                            normalize=False, sampling=False, what="rgb")
+
+    def _mirror(self, wi, v):
+        """Both directions mirrored as the file's φi range asks (identity without reduction)."""
+        if self.reduction < 2:
+            return wi, v
+        sy = wi.y
+        sx = wi.x if self.reduction == 4 else sy
+        mirror = (lambda a: jt.Array3f(mulsign_neg(a.x, sx), mulsign_neg(a.y, sy), a.z))
+        return mirror(wi), (None if v is None else mirror(v))
+
+    def _lookup(self, wi, wo) -> _Lookup:
+        wi, wo = self._mirror(wi, wo)
+        m = dr.normalize(wo + wi)
+        theta_i, phi_i = elevation(wi), dr.atan2(wi.y, wi.x)
+        phi_m = dr.atan2(m.y, m.x)
+        u_m = jt.Array2f(theta2u(elevation(m)), phi2u(phi_m - phi_i if self.isotropic else phi_m))
+        u_m.y = u_m.y - dr.floor(u_m.y)
+        return _Lookup(wi, m, [phi_i, theta_i], jt.Array2f(theta2u(theta_i), phi2u(phi_i)), u_m)
+
+    def _value(self, sample, g: _Lookup, active):
+        """f·cos θo at the warp's sample point: the RGB table, times D/(4σ) with a Jacobian."""
+        spec = jt.Spectrum(*(self.spectra.eval(sample, g.params + [float(c)], active) for c in range(3)))
+        if self.jacobian:
+            spec = spec * (self.ndf.eval(g.u_m, (), active) / (4.0 * self.sigma.eval(g.u_wi, (), active)))
+        return spec
+
+    def _enabled(self, ctx: BSDFContext) -> bool:
+        return bool(has_flag(ctx.type_mask, BSDFFlags.GlossyReflection))
+
+    def eval(self, ctx, si, wo, active=True):
+        active = active & (si.wi.z > 0) & (wo.z > 0)
+        if not self._enabled(ctx):
+            return dr.zeros(jt.Spectrum, dr.width(wo))
+        g = self._lookup(si.wi, wo)
+        sample, _ = self.vndf.invert(g.u_m, g.params, active)
+        return dr.select(active, self._value(sample, g, active), 0.0)
+
+    def pdf(self, ctx, si, wo, active=True):
+        active = active & (si.wi.z > 0) & (wo.z > 0)
+        if not self._enabled(ctx):
+            return dr.zeros(jt.Float, dr.width(wo))
+        g = self._lookup(si.wi, wo)
+        sample, vndf_pdf = self.vndf.invert(g.u_m, g.params, active)
+        lum_pdf = self.luminance.eval(sample, g.params, active)
+        sin_theta_m = dr.safe_sqrt(dr.fma(g.m.x, g.m.x, dr.square(g.m.y)))
+        jacobian = dr.maximum(TWO_PI_SQUARED * g.u_m.x * sin_theta_m, 1e-6) * 4.0 * dr.dot(g.wi, g.m)
+        return dr.select(active, vndf_pdf * lum_pdf / jacobian, 0.0)
+
+    def sample(self, ctx, si, sample1, sample2, active=True):
+        n = dr.width(si.wi)
+        active = (jt.Bool(active) | dr.zeros(jt.Bool, n)) & (si.wi.z > 0)
+        if not self._enabled(ctx):
+            active = dr.zeros(jt.Bool, n)
+        wi, _ = self._mirror(si.wi, None)
+        theta_i, phi_i = elevation(wi), dr.atan2(wi.y, wi.x)
+        params = [phi_i, theta_i]
+        s, lum_pdf = self.luminance.sample(jt.Array2f(sample2.y, sample2.x), params, active)
+        u_m, vndf_pdf = self.vndf.sample(s, params, active)
+        phi_m, theta_m = (2.0 * u_m.y - 1.0) * PI, dr.square(u_m.x) * HALF_PI
+        if self.isotropic:
+            phi_m = phi_m + phi_i
+        sin_phi, cos_phi = dr.sincos(phi_m)
+        sin_theta, cos_theta = dr.sincos(theta_m)
+        m = jt.Array3f(cos_phi * sin_theta, sin_phi * sin_theta, cos_theta)
+        jacobian = dr.maximum(TWO_PI_SQUARED * u_m.x * sin_theta, 1e-6) * 4.0 * dr.dot(wi, m)
+        wo = dr.fma(m, 2.0 * dr.dot(m, wi), -wi)          # reflect wi about m
+        pdf = vndf_pdf * lum_pdf / jacobian
+        g = _Lookup(wi, m, params, jt.Array2f(theta2u(theta_i), phi2u(phi_i)), u_m)
+        value = self._value(s, g, active)
+        if self.reduction >= 2:
+            sy = si.wi.y
+            sx = si.wi.x if self.reduction == 4 else sy
+            wo = jt.Array3f(mulsign_neg(wo.x, sx), mulsign_neg(wo.y, sy), wo.z)
+        active &= wo.z > 0
+        bs = BSDFSample(wo=wo, pdf=dr.select(active, pdf, 0.0), eta=dr.full(jt.Float, 1.0, n),
+                        sampled_type=dr.full(jt.UInt32, int(BSDFFlags.GlossyReflection), n),
+                        sampled_component=dr.zeros(jt.UInt32, n))
+        return bs, dr.select(active, value / pdf, 0.0)
+
+    def __repr__(self):
+        return f"Measured({self.filename!r}, {self.description!r})"

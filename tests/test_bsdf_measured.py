@@ -20,7 +20,7 @@ from pbr.distribution2d import MarginalContinuous2D
 from pbr.errors import SceneError
 from pbr.io.tensorfile import read_tensor_file, write_tensor_file
 from test_bsdf_rough import chi2_pdf, chi2_sampler
-from test_bsdf_smooth import (RTOL, assert_samples_match, direction, eval_pdf_both, local_si, pbr_flags,
+from test_bsdf_smooth import (ATOL, RTOL, assert_samples_match, direction, eval_pdf_both, local_si, pbr_flags,
                               run_sample, test_directions, uniforms)
 
 mi.set_variant("llvm_ad_rgb")
@@ -35,6 +35,8 @@ LAYOUTS = {
     "isotropic": dict(theta_i=THETA_I, phi_i=[0.0], alpha=(0.25, 0.25)),
     "isotropic-2phi": dict(theta_i=THETA_I, phi_i=[-math.pi, math.pi], alpha=(0.4, 0.4), res=12),
     "anisotropic": dict(theta_i=THETA_I, phi_i=np.linspace(-math.pi, math.pi, 5), alpha=(0.1, 0.4)),
+    "anisotropic-no-jacobian": dict(theta_i=THETA_I, phi_i=np.linspace(-math.pi, math.pi, 4),
+                                    alpha=(0.3, 0.2), jacobian=False),
     "anisotropic-half": dict(theta_i=THETA_I, phi_i=np.linspace(-math.pi, 0, 4), alpha=(0.15, 0.3)),
     "anisotropic-quarter": dict(theta_i=THETA_I, phi_i=np.linspace(-math.pi, -math.pi / 2, 4),
                                 alpha=(0.1, 0.4), sample_res=20),
@@ -55,16 +57,18 @@ def both(path):
 
 # -- the tensor file format ------------------------------------------------------------------
 
-def test_tensor_file_round_trip(tmp_path):
-    fields = {"a": np.arange(12, dtype=np.float32).reshape(3, 4), "text": "hello",
-              "b": np.array([1, 2, 3], np.uint8), "c": np.float64(2.5) * np.ones((2, 1, 2))}
-    write_tensor_file(tmp_path / "t.bsdf", fields)
-    back = read_tensor_file(tmp_path / "t.bsdf")
-    assert list(back) == list(fields)
-    for name, v in fields.items():
-        v = np.frombuffer(v.encode(), np.uint8) if isinstance(v, str) else v
-        assert back[name].dtype == v.dtype and back[name].shape == v.shape
-        np.testing.assert_array_equal(back[name], v)
+def test_tensor_files_interchange_with_mitsuba(tmp_path):
+    """Files pbr writes read back in mitsuba.tensor_io, and files it writes in pbr."""
+    fields = {"x": np.linspace(0, 1, 24, dtype=np.float32).reshape(2, 3, 4), "name": "abc",
+              "k": np.array([-3, 7], np.int16), "d": np.full((1, 2), 0.25)}
+    write_tensor_file(tmp_path / "pbr.bsdf", fields)
+    mi.tensor_io.write(str(tmp_path / "mi.bsdf"), **fields)
+    for got in (mi.tensor_io.read(str(tmp_path / "pbr.bsdf")), read_tensor_file(tmp_path / "mi.bsdf")):
+        assert list(got) == list(fields)
+        for name, v in fields.items():
+            v = np.frombuffer(v.encode(), np.uint8) if isinstance(v, str) else v
+            assert got[name].dtype == v.dtype and got[name].shape == v.shape
+            np.testing.assert_array_equal(got[name], v)
 
 
 # -- the warp --------------------------------------------------------------------------------
@@ -108,9 +112,8 @@ def test_eval_pdf_match_mitsuba(files, layout):
     ours, theirs = both(files[layout])
     wi, wo = test_directions(20_000, 31), test_directions(20_000, 32)
     f_a, p_a, f_b, p_b = eval_pdf_both(ours, theirs, wi, wo)
-    # values reach ~500 (D/(4σ) at grazing incidence): relative tolerance, absolute 1e-5
-    np.testing.assert_allclose(f_a, f_b, rtol=RTOL, atol=1e-5, err_msg="eval")
-    np.testing.assert_allclose(p_a, p_b, rtol=RTOL, atol=1e-5, err_msg="pdf")
+    np.testing.assert_allclose(f_a, f_b, rtol=RTOL, atol=ATOL, err_msg="eval")
+    np.testing.assert_allclose(p_a, p_b, rtol=RTOL, atol=ATOL, err_msg="pdf")
     up = (wi[2] > 0) & (wo[2] > 0)
     assert not f_a[:, ~up].any() and not p_a[~up].any()
     assert np.mean(p_a[up] > 0) > 0.9 and np.mean(f_a[:, up] > 0) > 0.9

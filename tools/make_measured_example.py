@@ -10,7 +10,8 @@ Tables, per incident grid direction wi (θi in ``theta_i``, φi in ``phi_i``):
 * ``vndf`` D_wi(m) · dω_m/du_m = max(0, wi·m) D(m)/σ(wi) · 2π² u_x sin θm (φm relative to
   φi when the file is isotropic, ``phi_i`` = [0]);
 * ``rgb`` at the sample points s of the vndf warp (m = warp(s), wo = reflect(wi, m)):
-  F(wi·m) G1(wo), which is f·cos θo / (D(m)/(4σ(wi))) (``jacobian`` = 1);
+  F(wi·m) G1(wo), which is f·cos θo / (D(m)/(4σ(wi))) (``jacobian`` = 1), or f·cos θo
+  itself (``jacobian`` = 0);
 * ``luminance``: the Rec. 709 luminance of ``rgb`` (0 where wo is below the horizon).
 
 Everything is a deterministic function of the arguments, so the files are reproducible.
@@ -56,8 +57,9 @@ def _u_grid(h, w):
 
 
 def synthesize(theta_i, phi_i, alpha=(0.25, 0.25), f0=(0.95, 0.64, 0.54), res=16, sample_res=16,
-               description="synthetic GGX conductor"):
-    """The fields of a measured file (name -> array), for the incident grid given."""
+               jacobian=True, description="synthetic GGX conductor"):
+    """The fields of a measured file (name -> array), for the incident grid given; without
+    ``jacobian``, ``rgb`` holds f·cos θo itself."""
     theta_i, phi_i = np.asarray(theta_i, np.float32), np.asarray(phi_i, np.float32)
     ax, ay = alpha
     isotropic = len(phi_i) <= 2
@@ -73,16 +75,17 @@ def synthesize(theta_i, phi_i, alpha=(0.25, 0.25), f0=(0.95, 0.64, 0.54), res=16
             dwi = np.maximum(np.sum(wi * m, axis=0), 0) * _ggx_d(m, ax, ay) / (wi[2] * (1 + _lambda(wi, ax, ay)))
             vndf[k, j] = dwi * 2 * np.pi ** 2 * ux * np.sin(th)
     vndf = vndf.astype(np.float32)
-    rgb = _reflectance(vndf, theta_i, phi_i, isotropic, ax, ay, np.asarray(f0), sample_res)
+    rgb = _reflectance(vndf, theta_i, phi_i, isotropic, ax, ay, np.asarray(f0), sample_res, jacobian)
     luminance = np.einsum("kjcyx,c->kjyx", rgb, [0.2126, 0.7152, 0.0722]).astype(np.float32)
-    return {"description": description, "jacobian": np.array([1], np.uint8),
+    return {"description": description, "jacobian": np.array([int(jacobian)], np.uint8),
             "theta_i": theta_i, "phi_i": phi_i, "ndf": ndf.astype(np.float32),
             "sigma": sigma.astype(np.float32), "vndf": vndf, "luminance": luminance,
             "rgb": rgb.astype(np.float32)}
 
 
-def _reflectance(vndf, theta_i, phi_i, isotropic, ax, ay, f0, n):
-    """F(wi·m) G1(wo) at the (n, n) sample points of each slice's vndf warp."""
+def _reflectance(vndf, theta_i, phi_i, isotropic, ax, ay, f0, n, jacobian):
+    """F(wi·m) G1(wo) at the (n, n) sample points of each slice's vndf warp, times
+    D(m)/(4σ(wi)) without ``jacobian``."""
     warp = MarginalContinuous2D(vndf, [phi_i, theta_i])
     sx, sy = np.meshgrid(np.linspace(0, 1, n, dtype=np.float32), np.linspace(0, 1, n, dtype=np.float32))
     out = np.zeros((len(phi_i), len(theta_i), 3, n, n))
@@ -98,6 +101,8 @@ def _reflectance(vndf, theta_i, phi_i, isotropic, ax, ay, f0, n):
             g1 = np.where(wo[2] > 0, 1 / (1 + _lambda(wo, ax, ay)), 0.0)
             fresnel = f0[:, None, None] + (1 - f0[:, None, None]) * np.clip(1 - cos_d, 0, 1) ** 5
             out[k, j] = fresnel * g1
+            if not jacobian:
+                out[k, j] *= _ggx_d(m, ax, ay) / (4 * wi[2] * (1 + _lambda(wi, ax, ay)))
     return out
 
 

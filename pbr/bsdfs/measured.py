@@ -67,6 +67,12 @@ def phi2u(phi):
     return (phi + PI) * INV_TWO_PI
 
 
+def wo_per_u_m(u_x, sin_theta_m, wi, m):
+    """dωo/du_m = dω_m/du_m · dωo/dω_m = 2π² u_x sin θm · 4 (wi·m), the first factor
+    floored at 1e-6 (as Mitsuba) at the pole."""
+    return dr.maximum(TWO_PI_SQUARED * u_x * sin_theta_m, 1e-6) * 4.0 * dr.dot(wi, m)
+
+
 def mulsign_neg(a, b):
     """a · −sign(b), the sign taken from b's sign bit (Dr.Jit's mulsign_neg)."""
     return -dr.mulsign(a, b)
@@ -200,23 +206,22 @@ class Measured(BSDF):
         return bool(has_flag(ctx.type_mask, BSDFFlags.GlossyReflection))
 
     def eval(self, ctx, si, wo, active=True):
-        active = active & (si.wi.z > 0) & (wo.z > 0)
-        if not self._enabled(ctx):
-            return dr.zeros(jt.Spectrum, dr.width(wo))
-        g = self._lookup(si.wi, wo)
-        sample, _ = self.vndf.invert(g.u_m, g.params, active)
-        return dr.select(active, self._value(sample, g, active), 0.0)
+        return self.eval_pdf(ctx, si, wo, active)[0]
 
     def pdf(self, ctx, si, wo, active=True):
+        return self.eval_pdf(ctx, si, wo, active)[1]
+
+    def eval_pdf(self, ctx, si, wo, active=True):
         active = active & (si.wi.z > 0) & (wo.z > 0)
         if not self._enabled(ctx):
-            return dr.zeros(jt.Float, dr.width(wo))
+            return dr.zeros(jt.Spectrum, dr.width(wo)), dr.zeros(jt.Float, dr.width(wo))
         g = self._lookup(si.wi, wo)
         sample, vndf_pdf = self.vndf.invert(g.u_m, g.params, active)
+        value = self._value(sample, g, active)
         lum_pdf = self.luminance.eval(sample, g.params, active)
         sin_theta_m = dr.safe_sqrt(dr.fma(g.m.x, g.m.x, dr.square(g.m.y)))
-        jacobian = dr.maximum(TWO_PI_SQUARED * g.u_m.x * sin_theta_m, 1e-6) * 4.0 * dr.dot(g.wi, g.m)
-        return dr.select(active, vndf_pdf * lum_pdf / jacobian, 0.0)
+        jacobian = wo_per_u_m(g.u_m.x, sin_theta_m, g.wi, g.m)
+        return dr.select(active, value, 0.0), dr.select(active, vndf_pdf * lum_pdf / jacobian, 0.0)
 
     def sample(self, ctx, si, sample1, sample2, active=True):
         n = dr.width(si.wi)
@@ -234,15 +239,12 @@ class Measured(BSDF):
         sin_phi, cos_phi = dr.sincos(phi_m)
         sin_theta, cos_theta = dr.sincos(theta_m)
         m = jt.Array3f(cos_phi * sin_theta, sin_phi * sin_theta, cos_theta)
-        jacobian = dr.maximum(TWO_PI_SQUARED * u_m.x * sin_theta, 1e-6) * 4.0 * dr.dot(wi, m)
+        jacobian = wo_per_u_m(u_m.x, sin_theta, wi, m)
         wo = dr.fma(m, 2.0 * dr.dot(m, wi), -wi)          # reflect wi about m
         pdf = vndf_pdf * lum_pdf / jacobian
         g = _Lookup(wi, m, params, jt.Array2f(theta2u(theta_i), phi2u(phi_i)), u_m)
         value = self._value(s, g, active)
-        if self.reduction >= 2:
-            sy = si.wi.y
-            sx = si.wi.x if self.reduction == 4 else sy
-            wo = jt.Array3f(mulsign_neg(wo.x, sx), mulsign_neg(wo.y, sy), wo.z)
+        _, wo = self._mirror(si.wi, wo)                   # back, by the signs of the true wi
         active &= wo.z > 0
         bs = BSDFSample(wo=wo, pdf=dr.select(active, pdf, 0.0), eta=dr.full(jt.Float, 1.0, n),
                         sampled_type=dr.full(jt.UInt32, int(BSDFFlags.GlossyReflection), n),

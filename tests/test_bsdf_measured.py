@@ -133,6 +133,8 @@ def test_sample_matches_mitsuba(files, layout):
     if layout.startswith("isotropic"):
         wi[:2] = -np.abs(wi[:2])
     s1, s2 = uniforms(wi.shape[1], 34)
+    edges = np.array([0.0, 2.0 ** -24, 0.5, 1.0 - 2.0 ** -24, 1.0], np.float32)
+    s2[:, :1000] = np.random.default_rng(35).choice(edges, (2, 1000))    # the warps' borders
     a, b = run_sample(ours, theirs, wi, s1, s2)
     assert_samples_match(a, b)
 

@@ -11,6 +11,9 @@ random ones from a drawn seed plus fixed extremes (normal, grazing at |cos θ| =
 """
 from __future__ import annotations
 
+import importlib.util
+from pathlib import Path
+
 import drjit as dr
 import numpy as np
 import pytest
@@ -206,12 +209,24 @@ def bsdf_dict(draw, plugin, maps):
         return {"type": "bumpmap", "bsdf": child(), "scale": draw(near(0.0, 1e-3, 10.0, lo=-10.0, hi=10.0)),
                 "flip_invalid_normals": draw(st.booleans()), "use_shadowing_function": draw(st.booleans()),
                 "height": {"type": "bitmap", "filename": str(maps / "height.png"), "raw": True}}
+    if plugin == "measured":
+        return {"type": "measured", "filename": str(maps / draw(st.sampled_from(list(MEASURED_FILES))))}
     raise AssertionError(f"no strategy for BSDF plugin {plugin!r}: add one")
+
+
+# measured BSDF files the maps fixture writes (tools/make_measured_example.py): isotropic, and
+# anisotropic over a quarter turn of φi (mirrored lookups)
+MEASURED_FILES = {
+    "measured_iso.bsdf": dict(theta_i=np.radians([0, 30, 60, 85]), phi_i=[0.0], alpha=(0.3, 0.3), res=8),
+    "measured_aniso.bsdf": dict(theta_i=np.radians([0, 30, 60, 85]), phi_i=np.linspace(-np.pi, -np.pi / 2, 3),
+                                alpha=(0.05, 0.3), res=8),
+}
 
 
 @pytest.fixture(scope="module")
 def maps(tmp_path_factory):
-    """A normal map with normals up to tangent (and a few pointing down) and a height map."""
+    """A normal map with normals up to tangent (and a few pointing down), a height map and
+    the measured BSDF files."""
     d = tmp_path_factory.mktemp("maps")
     rng = np.random.default_rng(3)
     n = rng.normal(size=(5, 7, 3))
@@ -221,6 +236,12 @@ def maps(tmp_path_factory):
     h = rng.integers(0, 256, (5, 7)).astype(np.uint8)
     h[2, 3], h[2, 4] = 0, 255                                             # a steep step
     Image.fromarray(h).save(d / "height.png")
+    spec = importlib.util.spec_from_file_location(
+        "make_measured_example", Path(__file__).resolve().parent.parent / "tools" / "make_measured_example.py")
+    make_measured_example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(make_measured_example)
+    for name, kw in MEASURED_FILES.items():
+        make_measured_example.write_example(d / name, **kw)
     return d
 
 
@@ -303,7 +324,18 @@ def sharpest_alpha(d) -> float:
 ALPHA_MIN = 1e-2
 
 
-def check(r, label, ratio=True, counts=None):
+def measured_in(d) -> bool:
+    return d.get("type") == "measured" or any(measured_in(v) for v in d.values() if isinstance(v, dict))
+
+
+# A measured BSDF looks eval/pdf up at the azimuth φm of the rebuilt half vector, whose float32
+# rounding error, 1e-7/sin θm rad, moves the lookup across its tables near the pole: the ratio
+# is checked where sin θm >= 1e-3 (tests/test_bsdf_measured.py samples near the pole against
+# Mitsuba).
+MEASURED_SIN_THETA_M_MIN = 1e-3
+
+
+def check(r, label, ratio=True, counts=None, min_sin_theta_m=0.0):
     ok = (r["w"].max(axis=0) > 0) | (r["pdf_s"] > 0)
     for key in ("wo_s", "pdf_s", "w", "f_s", "p_s", "f", "p"):
         # a failed sample (weight 0, pdf 0) ends the path: its wo is never used
@@ -322,6 +354,10 @@ def check(r, label, ratio=True, counts=None):
     delta = (r["type"] & int(BSDFFlags.Delta)) != 0
     smooth = (r["w"].max(axis=0) > 0) & ~delta & (r["p_s"] > 0)
     smooth &= r["cos_min"] >= COS_MIN
+    if min_sin_theta_m > 0:
+        m = r["wi"] + r["wo_s"]
+        sin_m = np.linalg.norm(np.cross(m, r["n_local"], axis=0), axis=0)
+        smooth &= sin_m >= min_sin_theta_m * np.linalg.norm(m, axis=0)
     check_ratio = ratio
     ratio = r["f_s"][:, smooth] / r["p_s"][smooth]
     w = r["w"][:, smooth]
@@ -385,7 +421,8 @@ def test_bsdf_properties(plugin, maps):
             return
         counts["ratio_lanes"] += check(evaluate(bsdf, mode, seed), f"{d} ({mode.name}, seed {seed})",
                                        ratio=weight_is_eval_over_pdf(d) and sharpest_alpha(d) >= ALPHA_MIN,
-                                       counts=counts)
+                                       counts=counts,
+                                       min_sin_theta_m=MEASURED_SIN_THETA_M_MIN if measured_in(d) else 0.0)
         counts["checked"] += 1
 
     run()

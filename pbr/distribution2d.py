@@ -189,6 +189,8 @@ class MarginalContinuous2D:
         if sampling:
             marg, cond = self._cdfs(data)
             if normalize:
+                if not np.all(marg[:, -1] > 0):
+                    raise ValueError(f"{what}: a slice integrates to {marg[:, -1].min()}, cannot normalise")
                 norm[:, 0, 0] = (1.0 / marg[:, -1]).astype(np.float32)
             self.marg_cdf = jt.Float((marg.astype(np.float32) * norm[:, 0]).ravel())
             self.cond_cdf = jt.Float((cond.astype(np.float32) * norm).ravel())

@@ -127,7 +127,8 @@ def _check_shapes(f, where):
 
 def read_measured(path) -> MeasuredData:
     """The tables of an RGB measured file; SceneError naming the file for anything Mitsuba's
-    measured.cpp would reject, and for values it would turn into NaN."""
+    measured.cpp rejects, and for what its lookups assume: finite values, increasing θi and
+    φi grids, VNDF and luminance slices of positive mass (else it normalises to NaN)."""
     where = str(path)
     f = read_tensor_file(path)
     if "wavelengths" in f or "spectra" in f:

@@ -26,6 +26,7 @@ INDEX = {
     "dielectric": "bsdfs.dielectric",
     "diffuse": "bsdfs.diffuse",
     "mask": "bsdfs.mask",
+    "measured": "bsdfs.measured",
     "normalmap": "bsdfs.normalmap",
     "null": "bsdfs.null",
     "phong": "bsdfs.phong",

@@ -160,7 +160,8 @@ def _value(key: str, value, doc: Document, where: str) -> Entry:
     types of Mitsuba and Dr.Jit are read as Mitsuba's load_dict reads them (duck-typed, so
     that pbr need not import Mitsuba): a colour (``mi.ScalarColor3f``) is an rgb, any other
     3-array (``mi.ScalarPoint3f``, ``dr.scalar.Array3f``, a 3-element tensor) a vector, a
-    transform (``mi.ScalarTransform4f``: its ``.matrix``) or a 4×4 matrix a transform."""
+    transform (``mi.ScalarTransform4f``: its ``.matrix``) or a 4×4 matrix a transform; any
+    other Dr.Jit tensor (``mi.TensorXf``, any variant) or NumPy array a tensor."""
     if isinstance(value, (bool, np.bool_)):
         return Entry("boolean", bool(value), where)
     if isinstance(value, numbers.Integral):
@@ -177,6 +178,8 @@ def _value(key: str, value, doc: Document, where: str) -> Entry:
         return Entry("object", node, where)
     if isinstance(value, Transform):
         return Entry("transform", _transform(value, where), where)
+    if _is_tensor(value):
+        return Entry("tensor", _tensor(value, where), where)
     if _is_jit(value):
         raise SceneError(f"a value of type {type(value).__name__} from a JIT variant cannot be a scene "
                          f"parameter; give a scalar value (e.g. mi.ScalarColor3f, mi.ScalarPoint3f, "
@@ -201,6 +204,22 @@ def _value(key: str, value, doc: Document, where: str) -> Entry:
         return Entry("vector", a, where)
     raise SceneError(f"cannot use a value of shape {a.shape} as a scene parameter "
                      f"(expected 3 numbers or a 4×4 matrix): {value!r}", where)
+
+
+def _is_tensor(value) -> bool:
+    """A Dr.Jit tensor (of any variant: Mitsuba's load_dict takes ``mi.TensorXf``) or a NumPy
+    array, other than the 3-vectors and 4×4 matrices that are read as such."""
+    if value is None or not (isinstance(value, np.ndarray) or dr.is_tensor_v(value)):
+        return False
+    return tuple(value.shape) not in ((3,), (4, 4))
+
+
+def _tensor(value, where: str) -> np.ndarray:
+    try:
+        a = np.asarray(value.numpy() if dr.is_tensor_v(value) else value, dtype=np.float32)
+    except (TypeError, ValueError):
+        raise SceneError(f"a tensor of {type(value).__name__} cannot be read as float32 values", where) from None
+    return np.array(a, dtype=np.float32, copy=True)
 
 
 def _is_jit(value) -> bool:

@@ -34,7 +34,7 @@ REQUIRED = _Required()
 #: Human-readable entry kinds, for type errors.
 KIND_NAMES = {"float": "float", "integer": "integer", "boolean": "boolean", "string": "string",
               "vector": "point/vector", "rgb": "rgb", "spectrum": "spectrum",
-              "transform": "transform", "object": "object", "ref": "reference"}
+              "transform": "transform", "object": "object", "ref": "reference", "tensor": "tensor"}
 
 #: Mitsuba's spectrum plugins are textures: either category satisfies the other.
 _TEXTURE_LIKE = ("texture", "spectrum")
@@ -48,7 +48,7 @@ def same_category(a: str, b: str) -> bool:
 class Entry:
     """One parameter of a node, as written in the scene."""
     kind: str                  # a key of KIND_NAMES
-    value: Any                 # float | int | bool | str | (3,) array | Spectrum | Transform | SceneNode | ref id
+    value: Any                 # float | int | bool | str | (3,) array | Spectrum | Transform | SceneNode | ref id | tensor (float32 ndarray)
     location: str              # where it is written: "f.xml:13: <float name=...>" or "dict['a']['x']"
     named: bool = True         # False for an XML child object or <ref> given without name=
     queried: bool = False
@@ -298,6 +298,14 @@ class Properties:
         if e is None:
             return Transform() if default is None else Transform.from_matrix(default)
         return self._use(e, Transform.from_matrix(e.value))
+
+    def get_tensor(self, name: str, default=REQUIRED) -> np.ndarray:
+        """A tensor (a dict's Dr.Jit tensor or NumPy array) as a float32 array of its shape;
+        ``default`` where absent (None allowed)."""
+        e = self._entry(name, ("tensor",), default)
+        if e is None:
+            return default
+        return self._use(e, e.value)
 
     # -- colours and textures -------------------------------------------------------------
 

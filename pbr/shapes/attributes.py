@@ -56,6 +56,9 @@ class MeshAttributes:
                 if s not in users.setdefault(tex.name, []):
                     users[tex.name].append(s)
         self.dim, self.is_vertex, self.start, self.data = {}, {}, {}, {}
+        # shapes whose Mitsuba plugin has eval_attribute_1/_3 only: as a colour it reads 0
+        self.no_colour = {name: s for name, group in users.items() for s in group
+                          if not getattr(s, "colour_attributes", True)}
         for name, group in users.items():
             dims = {s.attributes[name].shape[1] for s in group}
             if len(dims) > 1 or not dims <= {1, 3}:
@@ -91,6 +94,12 @@ class MeshAttributes:
             raise SceneError(f"attribute {name!r} is read at a hit, but no shape's BSDF declares a "
                              f"mesh_attribute texture for it", self.location)
         dim = self.dim[name]
+        if dims == (1, 3) and name in self.no_colour:
+            s = self.no_colour[name]
+            raise SceneError(f"attribute {name!r} is evaluated as a colour (texture eval) on shape "
+                             f"{s.id or s.index!r}, a {s.kind}, for which Mitsuba gives 0 (its "
+                             f"{s.kind} implement eval_attribute_1 and _3 only): read it through a "
+                             f"scalar parameter (eval_1) or an RGB one (eval_3)", self.location)
         if dim not in dims:
             use = {(1, 3): "as a colour", (1,): "as a scalar", (3,): "as an RGB colour"}[dims]
             raise SceneError(f"attribute {name!r} has {dim} component(s) and cannot be evaluated {use}",

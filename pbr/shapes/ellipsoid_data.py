@@ -305,6 +305,8 @@ def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 class EllipsoidsShape(Shape):
     """What both ellipsoid shapes share: their EllipsoidSet and its attributes."""
     kind_ignore = Shape.kind_ignore + ("ellipsoids", "attributes")
+    #: Mitsuba's ellipsoid shapes implement eval_attribute_1 and _3, not the colour one
+    colour_attributes = False
 
     def _read_ellipsoids(self, props, skip=()):
         self._read_common(props)

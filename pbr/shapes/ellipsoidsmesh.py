@@ -24,8 +24,10 @@ shell                     string or ico_sphere the template: ``box`` (12 triangl
 flip_normals              boolean   false      normals point the other way
 ========================= ========= ========== ==============================================
 
-The shell is scaled by 1 / (the least norm of its vertices and face centroids), so that it
-encloses the unit sphere, and placed as p = c + R(q) diag(s e) v. A triangle is hit only
+The shell is scaled by 1 / (the least norm of its vertices and face centroids), which puts
+those on or outside the unit sphere (the icosphere, whose faces are nearest the center at
+their centroids, then encloses it; the box's faces, nearest on an edge, cut 9 % into it, as
+in Mitsuba), and placed as p = c + R(q) diag(s e) v. A triangle is hit only
 from the side its normal (v1 − v0) × (v2 − v0) faces (d · n < 0; Mitsuba's Embree filter).
 The surface interaction is a mesh's without normals or uvs (face normal, uv = barycentrics
 (b1, b2), ∂p/∂u = v1 − v0, ∂p/∂v = v2 − v0); the primitive index is the ellipsoid's

@@ -344,3 +344,15 @@ def test_bad_shell_and_emitter():
     with pytest.raises(SceneError, match="cannot be an area emitter"):
         pbr.load_dict({"type": "scene", "e": {"type": "ellipsoids", "data": DATA,
                                               "emitter": {"type": "area"}}})
+    with pytest.raises(SceneError, match="cannot be a sensor's shape"):
+        pbr.load_dict({"type": "scene", "e": {"type": "ellipsoidsmesh", "data": DATA,
+                                              "sensor": {"type": "irradiancemeter", "film": {"type": "hdrfilm", "width": 1, "height": 1, "rfilter": {"type": "box"}}}}})
+
+
+def test_mitsuba_tensors_are_tensor_parameters():
+    """A scene dict may give mi.TensorXf (a JIT variant's) as Mitsuba's load_dict takes it."""
+    a = pbr.load_dict({"type": "scene", "e": {"type": "ellipsoids", "data": DATA}}).shapes[0]
+    b = pbr.load_dict({"type": "scene", "e": {"type": "ellipsoids", "data": mi.TensorXf(DATA),
+                                              "face_a": mi.TensorXf(DATA[:, :2])}}).shapes[0]
+    assert np.array_equal(a.ellipsoids.centers, b.ellipsoids.centers)
+    assert np.array_equal(b.attributes["face_a"], DATA[:, :2])

@@ -310,9 +310,10 @@ class EllipsoidsShape(Shape):
 
     def _read_ellipsoids(self, props, skip=()):
         self._read_common(props)
-        if self.emitter is not None:
-            props.error(f"an {props.plugin_type} shape cannot be an area emitter (it has no area "
-                        f"sampling, as in Mitsuba)")
+        if self.emitter is not None or self.sensor is not None:
+            what = "an area emitter" if self.emitter is not None else "a sensor's shape"
+            props.error(f"an {props.plugin_type} shape cannot be {what} (it has no area sampling, "
+                        f"as in Mitsuba)")
         self.ellipsoids = read_ellipsoids(props, skip)
         self.name = props.location
         # mesh_attribute textures read per-primitive (face_*) attributes by primitive index

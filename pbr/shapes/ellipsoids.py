@@ -39,20 +39,7 @@ from .. import jit as jt
 from ..registry import register
 from .base import ShapeGroup, SurfaceHit
 from .ellipsoid_data import EllipsoidSet, EllipsoidsShape, quat_to_matrix
-
-
-def solve_quadratic(a, b, c):
-    """(found, x0 <= x1) of a x² + b x + c = 0, as Mitsuba's math::solve_quadratic:
-    q = −(b + sign(b) √(b² − 4ac)) / 2, roots q / a and c / q."""
-    linear = a == 0
-    x_lin = -c / b
-    disc = dr.fma(b, b, -4.0 * a * c)
-    root = dr.sqrt(disc)
-    q = -0.5 * (b + dr.copysign(root, b))
-    x0p, x1p = q / a, c / q
-    x0 = dr.select(linear, x_lin, dr.minimum(x0p, x1p))
-    x1 = dr.select(linear, x_lin, dr.maximum(x0p, x1p))
-    return (linear & (b != 0)) | (~linear & (disc >= 0)), x0, x1
+from .roots import solve_quadratic
 
 
 def _rotate_back(rot, v):

@@ -14,6 +14,7 @@ from pbr.errors import SceneError
 from pbr.io.meshdata import MeshData
 from pbr.io.ply import write_ply
 from pbr.ray import Ray
+from pbr.scene.transform import Transform
 from pbr.shapes.ellipsoidsmesh import ico_sphere
 
 mi.set_variant("llvm_ad_rgb")
@@ -44,9 +45,11 @@ def mi_dict(shape: dict) -> dict:
     return {k: mi.TensorXf(v) if isinstance(v, np.ndarray) else v for k, v in shape.items()}
 
 
-def trace_both(shape: dict, o, d):
-    """pbr's and Mitsuba's hits: dicts of t, p, n, uv (N, k) and prim."""
-    ours = pbr.load_dict({"type": "scene", "e": shape})
+def trace_both(shape: dict, o, d, accel="auto"):
+    """pbr's and Mitsuba's hits: dicts of t, p, n, uv (N, k) and prim. A rectangle far out of
+    the rays' way puts triangles into pbr's scene (Embree's, with accel auto)."""
+    far = {"type": "rectangle", "to_world": Transform.translate([1e4, 1e4, 1e4])}
+    ours = pbr.load_dict({"type": "scene", "e": shape, "far": far}, accel=accel)
     theirs = mi.load_dict({"type": "scene", "e": mi_dict(shape)})
     n = len(o)
     si = ours.ray_intersect(Ray(jt.Array3f(*o.T), jt.Array3f(*d.T), jt.Float(np.full(n, np.inf, np.float32))))
@@ -98,11 +101,11 @@ def assert_hits_agree(a, b, rel_t, rel_p, tol_n, tol_uv=None):
         assert np.quantile(err, 0.99) <= 50 * tol, (name, np.quantile(err, 0.99))
 
 
-@pytest.mark.parametrize("seed", [1, 2])
-def test_ellipsoids_hits_match_mitsuba(seed):
+@pytest.mark.parametrize("seed, accel", [(1, "bvh"), (2, "auto")])
+def test_ellipsoids_hits_match_mitsuba(seed, accel):
     data = random_set(seed)
     o, d = random_rays(seed + 10, data[:, :3])
-    a, b, ours, theirs = trace_both({"type": "ellipsoids", "data": data, "extent": 1.5}, o, d)
+    a, b, ours, theirs = trace_both({"type": "ellipsoids", "data": data, "extent": 1.5}, o, d, accel)
     assert_hits_agree(a, b, rel_t=2e-6, rel_p=2e-6, tol_n=2e-5)
     assert np.all(a["uv"] == 0) and np.all(b["uv"] == 0)
     # no ray from a center hits its own ellipsoid (culled); and pbr is as close to float64 as Mitsuba
@@ -115,17 +118,19 @@ def test_ellipsoids_hits_match_mitsuba(seed):
         assert np.quantile(err_a, q) <= 2.0 * np.quantile(err_b, q) + 1e-6, q
     lo, hi = ours.shapes[0].bbox()
     box = theirs.shapes()[0].bbox()
+    assert ours.shapes[0].kind == "ellipsoids"
     assert np.allclose(lo, np.array(box.min), atol=1e-5) and np.allclose(hi, np.array(box.max), atol=1e-5)
 
 
-@pytest.mark.parametrize("shell, rel_t, tol_uv", [("box", 2e-6, 1e-5), ("uv_sphere", 2e-6, 2e-5),
-                                                   ("ico_sphere", 2e-5, 1e-4)])
-def test_ellipsoidsmesh_hits_match_mitsuba(shell, rel_t, tol_uv):
+@pytest.mark.parametrize("shell, rel_t, tol_uv, accel", [("box", 2e-6, 1e-5, "bvh"), ("uv_sphere", 2e-6, 2e-5, "auto"),
+                                                          ("ico_sphere", 2e-5, 1e-4, "auto")])
+def test_ellipsoidsmesh_hits_match_mitsuba(shell, rel_t, tol_uv, accel):
     """Built-in shells: pbr computes the vertices that Mitsuba lists to six digits (ico_sphere's
     differ by up to 1e-5 of the radius, whence its looser bounds)."""
     data = random_set(3)
     o, d = random_rays(13, data[:, :3])
-    a, b, ours, theirs = trace_both({"type": "ellipsoidsmesh", "data": data, "extent": 2.0, "shell": shell}, o, d)
+    a, b, ours, theirs = trace_both({"type": "ellipsoidsmesh", "data": data, "extent": 2.0, "shell": shell},
+                                    o, d, accel)
     assert_hits_agree(a, b, rel_t=rel_t, rel_p=rel_t, tol_n=10 * rel_t, tol_uv=tol_uv)
     lo, hi = ours.shapes[0].bbox()
     box = theirs.shapes()[0].bbox()
@@ -272,8 +277,8 @@ def test_gaussian_splatting_ply_matches_mitsuba(tmp_path):
     reordered sh_coeffs, sigmoid opacities, adaptive extents and the bounds, as Mitsuba loads them."""
     path = tmp_path / "splats.ply"
     gaussian_ply(path, np.random.default_rng(6))
-    to_world = pbr.scene.transform.Transform.translate([0.3, 0.1, -0.2]) @ pbr.scene.transform.Transform.rotate(
-        np.array([1.0, 2.0, 0.5]) / math.sqrt(5.25), 35) @ pbr.scene.transform.Transform.scale(1.7)
+    to_world = Transform.translate([0.3, 0.1, -0.2]) @ Transform.rotate(
+        np.array([1.0, 2.0, 0.5]) / math.sqrt(5.25), 35) @ Transform.scale(1.7)
     shape = {"type": "ellipsoids", "filename": str(path), "scale_factor": 0.8, "extent_adaptive_clamping": True}
     ours = pbr.load_dict({"type": "scene", "e": {**shape, "to_world": to_world}}).shapes[0]
     theirs = mi.load_dict({"type": "scene", "e": {**shape, "to_world": mi.ScalarTransform4f(to_world.matrix.tolist())}})
@@ -344,9 +349,10 @@ def test_bad_shell_and_emitter():
     with pytest.raises(SceneError, match="cannot be an area emitter"):
         pbr.load_dict({"type": "scene", "e": {"type": "ellipsoids", "data": DATA,
                                               "emitter": {"type": "area"}}})
+    film = {"type": "hdrfilm", "width": 1, "height": 1, "rfilter": {"type": "box"}}
     with pytest.raises(SceneError, match="cannot be a sensor's shape"):
         pbr.load_dict({"type": "scene", "e": {"type": "ellipsoidsmesh", "data": DATA,
-                                              "sensor": {"type": "irradiancemeter", "film": {"type": "hdrfilm", "width": 1, "height": 1, "rfilter": {"type": "box"}}}}})
+                                              "sensor": {"type": "irradiancemeter", "film": film}}})
 
 
 def test_mitsuba_tensors_are_tensor_parameters():

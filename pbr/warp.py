@@ -172,3 +172,42 @@ def square_to_uniform_triangle_pdf(p: jt.Array2f) -> jt.Float:
     """2 (one over the area 1/2) on the triangle."""
     inside = (p.x >= 0) & (p.y >= 0) & (p.x + p.y <= 1)
     return dr.select(inside, 2.0, 0.0)
+
+
+# ---------------------------------------------------------------------------
+# Rough fiber (d'Eon et al. 2011, "An Energy-Conserving Hair Reflectance Model")
+
+def bessel_i0(x):
+    """I0(x) = Σ_k (x²/4)^k / (k!)², the first 11 terms (Mitsuba's warp::detail::i0)."""
+    result, x2 = 1.0, x * x
+    xi, denom = x2, 4.0
+    for i in range(1, 11):
+        result = result + xi / denom
+        xi = xi * x2
+        denom = denom * (4.0 * (i + 1.0) ** 2)
+    return result
+
+
+def log_bessel_i0(x):
+    """log I0(x); for x > 12 the asymptote x + (log(1/(2πx)) + 1/(8x))/2."""
+    asymptote = x + 0.5 * (dr.log(dr.rcp(dr.two_pi * x)) + dr.rcp(8.0 * x))
+    return dr.select(x > 12.0, asymptote, dr.log(bessel_i0(x)))
+
+
+def square_to_rough_fiber_pdf(v, wi, tangent, kappa):
+    """Density of directions v scattered by a rough fiber along ``tangent`` from wi
+    (d'Eon et al.'s longitudinal lobe with uniform azimuth), concentration κ:
+
+        M(θi, θo) = κ / (2 sinh κ) · exp(−κ sin θi sin θo) · I0(κ cos θi cos θo) / (2π)
+
+    with sin θ = w·tangent; for κ > 10 in log space (Mitsuba's ln 2 ≈ 0.6931, as it has it).
+    """
+    kappa = jt.Float(kappa)
+    sin_theta_i, sin_theta_o = dr.dot(wi, tangent), dr.dot(v, tangent)
+    cos_theta_i = dr.safe_sqrt(dr.fma(-sin_theta_i, sin_theta_i, 1.0))
+    cos_theta_o = dr.safe_sqrt(dr.fma(-sin_theta_o, sin_theta_o, 1.0))
+    c = cos_theta_i * cos_theta_o * kappa
+    s = sin_theta_i * sin_theta_o * kappa
+    high = dr.exp(-s + log_bessel_i0(c) - kappa + 0.6931 + dr.log(0.5 * kappa)) * dr.inv_two_pi
+    low = dr.exp(-s) * bessel_i0(c) * kappa / (2.0 * dr.sinh(kappa)) * dr.inv_two_pi
+    return dr.select(kappa > 10.0, high, low)

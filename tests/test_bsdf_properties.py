@@ -187,6 +187,14 @@ def bsdf_dict(draw, plugin, maps):
              "sample_visible": draw(st.booleans()), "diffuse_reflectance": draw(rgb(ALBEDO)),
              "specular_reflectance": draw(ALBEDO)}
         return {**d, **(draw(iors(differ=True)) if draw(st.booleans()) else {"eta": draw(ETA)})}
+    if plugin == "hair":
+        rough = near(0.0, 1e-3, 1.0, lo=0.0, hi=1.0)
+        d = {"type": plugin, "longitudinal_roughness": draw(rough), "azimuthal_roughness": draw(rough),
+             "scale_tilt": draw(near(0.0, 2.0, -10.0, lo=-10.0, hi=10.0)), **draw(iors(differ=True))}
+        if draw(st.booleans()):
+            return {**d, "sigma_a": draw(rgb(near(0.0, 1e-3, 20.0, lo=0.0, hi=20.0)))}
+        return {**d, "eumelanin": draw(near(0.0, 8.0, lo=0.0, hi=8.0)),
+                "pheomelanin": draw(near(0.0, 8.0, lo=0.0, hi=8.0))}
     if plugin == "null":
         return {"type": "null"}
     if plugin in ("polarizer", "retarder", "circular"):
@@ -284,7 +292,8 @@ def weight_is_eval_over_pdf(d) -> bool:
 
 def sharpest_alpha(d) -> float:
     """The smallest microfacet roughness α in d or its children (principled: α = roughness²,
-    and its clearcoat lobe's α = lerp(0.1, 0.001, clearcoat_gloss) where clearcoat > 0)."""
+    and its clearcoat lobe's α = lerp(0.1, 0.001, clearcoat_gloss) where clearcoat > 0;
+    hair: its lobes' widths in radians)."""
     alphas = [float(d[k]) for k in ("alpha", "alpha_u", "alpha_v") if k in d]
     if d.get("type", "").startswith("principled") and "roughness" in d:
         alphas.append(float(d["roughness"]) ** 2)
@@ -292,6 +301,10 @@ def sharpest_alpha(d) -> float:
         return float(v) if isinstance(v, (int, float)) else 1.0
     if d.get("type", "").startswith("principled") and upper(d.get("clearcoat", 0.0)) > 0:
         alphas.append(0.1 + (0.001 - 0.1) * upper(d.get("clearcoat_gloss", 0.0)))
+    if d.get("type") == "hair":      # its lobes' widths: √v_TT in θ, the logistic's scale s in φ
+        b_m, b_n = float(d.get("longitudinal_roughness", 0.3)), float(d.get("azimuthal_roughness", 0.3))
+        alphas += [0.5 * (0.726 * b_m + 0.812 * b_m ** 2 + 3.7 * b_m ** 20),
+                   np.sqrt(np.pi / 8) * (0.265 * b_n + 1.194 * b_n ** 2 + 5.372 * b_n ** 22)]
     alphas += [sharpest_alpha(v) for v in d.values() if isinstance(v, dict)]
     return min(alphas, default=1.0)
 

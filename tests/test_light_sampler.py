@@ -13,7 +13,7 @@ from pbr import jit as jt
 from pbr.chi2 import ChiSquareTest, SphericalDomain, chi2_sf, chi2_statistic
 from pbr.emitters.light_sampler import BVHLightSampler, PowerLightSampler, UniformLightSampler, make_light_sampler
 from pbr.errors import SceneError
-from pbr.integrators.path import hit_direction_sample
+from pbr.integrators.base import hit_direction_sample
 from pbr.interaction import Interaction
 from pbr.io import MeshData, write_ply
 from pbr.ray import Ray

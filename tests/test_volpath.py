@@ -221,7 +221,7 @@ def test_surface_scene_matches_path_reference(integrator, name):
     pbr's own (64 samples miss rare caustic paths, so alone it is too small there) and the
     reference's (path's)."""
     from pbr.reference import REFERENCE_SCENES
-    from pbr.integrators.path import UNBOUNDED
+    from pbr.integrators.base import UNBOUNDED
     from test_reference_scenes import check, render_with_variance, spp_for
     scene = pbr.load_file(str(REFERENCE_SCENES / name / "scene.xml"))
     path = scene.integrator

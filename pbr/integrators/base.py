@@ -4,7 +4,15 @@ from __future__ import annotations
 import drjit as dr
 
 from .. import jit as jt
-from ..interaction import INVALID
+from ..interaction import INVALID, DirectionSample
+
+UNBOUNDED = 0xFFFFFFFF      # max_depth -1: no depth limit
+
+
+def depth_limit(props, name="max_depth"):
+    """A depth parameter (-1: UNBOUNDED), >= -1."""
+    d = props.get_int(name, -1, min=-1)
+    return UNBOUNDED if d < 0 else d
 
 
 def next_1d(rng, active=True):
@@ -26,6 +34,18 @@ def mis_weight(pdf_a, pdf_b):
     return dr.select(dr.isfinite(w), w, 0.0)
 
 
+def hit_direction_sample(scene, si, prev, emitter):
+    """The emitter point that BSDF sampling reached, as if emitter sampling had produced it."""
+    d = si.p - prev.p
+    dist = dr.norm(d)
+    valid = si.is_valid()
+    d = dr.select(valid, d / dist, -si.wi)          # on a miss, si.wi is the world direction
+    dist = dr.select(valid, dist, dr.inf)
+    n = dr.width(dist)
+    return DirectionSample(si.p, si.sh_frame.n, d, dist, dr.zeros(jt.Float, n), dr.zeros(jt.Bool, n), emitter,
+                           jt.UInt32(si.prim))
+
+
 class Integrator:
     hide_emitters: bool = False
     emitter_sampler: str = "auto"   # pbr.emitters.light_sampler: auto, uniform, power, bvh
@@ -35,6 +55,11 @@ class Integrator:
         self.hide_emitters = props.get_bool("hide_emitters", False)
         from ..emitters.light_sampler import CHOICES
         self.emitter_sampler = props.get_string("emitter_sampler", "auto", choices=CHOICES)
+
+    def _read_depths(self, props):
+        """max_depth (-1: UNBOUNDED) and rr_depth (>= 1, default 5) of the path integrators."""
+        self.max_depth = depth_limit(props)
+        self.rr_depth = props.get_int("rr_depth", 5, min=1)
 
     def channels(self) -> list[str]:
         """Names of the film channels that sample_channels returns."""

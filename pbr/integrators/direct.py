@@ -17,8 +17,7 @@ import drjit as dr
 from .. import jit as jt
 from ..bsdfs.base import BSDFFlags, has_flag
 from ..registry import register
-from .base import Integrator, mis_weight, next_1d, next_2d, skip_area_emitters
-from .path import hit_direction_sample
+from .base import Integrator, hit_direction_sample, mis_weight, next_1d, next_2d, skip_area_emitters
 
 
 @register("integrator", "direct")

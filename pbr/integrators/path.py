@@ -19,13 +19,10 @@ import drjit as dr
 
 from .. import jit as jt
 from ..bsdfs.base import BSDFFlags, has_flag
-from ..interaction import DirectionSample, Interaction, SurfaceInteraction
+from ..interaction import Interaction, SurfaceInteraction
 from ..registry import register
 from ..textures import differentials
-from .base import Integrator, mis_weight, next_1d, next_2d, skip_area_emitters
-
-UNBOUNDED = 0xFFFFFFFF
-
+from .base import Integrator, hit_direction_sample, mis_weight, next_1d, next_2d, skip_area_emitters
 
 @dataclass
 class PathState:
@@ -52,29 +49,11 @@ class Guides:
     found: object            # jt.Bool: albedo recorded
 
 
-def depth_limit(props, name="max_depth"):
-    d = props.get_int(name, -1, min=-1)
-    return UNBOUNDED if d < 0 else d
-
-
-def hit_direction_sample(scene, si, prev, emitter):
-    """The emitter point that BSDF sampling reached, as if emitter sampling had produced it."""
-    d = si.p - prev.p
-    dist = dr.norm(d)
-    valid = si.is_valid()
-    d = dr.select(valid, d / dist, -si.wi)          # on a miss, si.wi is the world direction
-    dist = dr.select(valid, dist, dr.inf)
-    n = dr.width(dist)
-    return DirectionSample(si.p, si.sh_frame.n, d, dist, dr.zeros(jt.Float, n), dr.zeros(jt.Bool, n), emitter,
-                           jt.UInt32(si.prim))
-
-
 @register("integrator", "path")
 class PathIntegrator(Integrator):
     def __init__(self, props):
         self._read_common(props)
-        self.max_depth = depth_limit(props)
-        self.rr_depth = props.get_int("rr_depth", 5, min=1)
+        self._read_depths(props)
 
     def sample(self, scene, rng, ray, active=True):
         n = dr.width(ray.o)

@@ -43,7 +43,6 @@ from ..interaction import Interaction, SurfaceInteraction
 from ..registry import register
 from ..sensors.base import Sensor
 from .base import Integrator, next_1d, next_2d
-from .path import depth_limit
 
 IMPORTANCE = BSDFContext(TransportMode.Importance)
 
@@ -65,8 +64,7 @@ class ParticleTracer(Integrator):
 
     def __init__(self, props):
         self._read_common(props)
-        self.max_depth = depth_limit(props)
-        self.rr_depth = props.get_int("rr_depth", 5, min=1)
+        self._read_depths(props)
         spp_pass = props.get_int("samples_per_pass", -1, min=-1)
         if spp_pass == 0:
             props.error("samples_per_pass must be positive (or -1: all samples in one pass)")

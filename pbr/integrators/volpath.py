@@ -46,8 +46,7 @@ from ..media.interaction import MediumInteraction
 from ..phase.base import PhaseFunctionContext
 from ..ray import Ray
 from ..registry import register
-from .base import Integrator, mis_weight, next_1d, next_2d, skip_area_emitters
-from .path import depth_limit, hit_direction_sample
+from .base import Integrator, depth_limit, hit_direction_sample, mis_weight, next_1d, next_2d, skip_area_emitters
 
 
 def index_spectrum(spec, channel):

@@ -39,8 +39,7 @@ from ..media.interaction import MediumInteraction
 from ..phase.base import PhaseFunctionContext
 from ..ray import Ray
 from ..registry import register
-from .base import Integrator, next_1d, next_2d, skip_area_emitters
-from .path import depth_limit, hit_direction_sample
+from .base import Integrator, depth_limit, hit_direction_sample, next_1d, next_2d, skip_area_emitters
 from .volpath import (channel_mean, empty_surface_interaction, index_spectrum, replace,
                       sample_channel, select_surface, with_maxt)
 

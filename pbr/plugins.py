@@ -54,6 +54,7 @@ INDEX = {
     "moment": "integrators.moment",
     "path": "integrators.path",
     "ptracer": "integrators.ptracer",
+    "simplevolpath": "integrators.simplevolpath",
     "volpath": "integrators.volpath",
     "volpathmis": "integrators.volpathmis",
     "whitted": "integrators.whitted",

@@ -93,3 +93,18 @@ def test_delta_lights_are_not_seen():
     r = render_with_variance(scene, 256, seed=11, integrator=integ)
     result = check(name, r.mean, r.spp, r.var, "_simplevolpath")
     assert not result.block_p_min > result.block_alpha, result
+
+
+def test_hide_emitters():
+    """hide_emitters: the environment seen along the camera ray is black, and stays lit
+    behind a scattering event: through the diameter of an albedo-1 ball (optical depth
+    τ = 4) in a unit environment, only the unscattered part is hidden, L = 1 - exp(-τ)."""
+    ball = {"type": "sphere", "radius": 1.0, "bsdf": {"type": "null"},
+            "interior": {"type": "homogeneous", "sigma_t": 2.0, "albedo": 1.0}}
+    hidden = pbr.load_dict({"type": "scene", "integrator": {"type": "simplevolpath", "hide_emitters": True},
+                            "env": ENV, "ball": ball})
+    assert np.all(radiance_samples(hidden, (0, 0, -3), (0, 1, 0), n=1 << 12) == 0)
+    x = radiance_samples(hidden, (0, 0, -3), (0, 0, 1), n=1 << 18, seed=2)
+    assert not within_3_se(x, 1.0)[0]          # the unscattered part is hidden
+    ok, mean, se = within_3_se(x, 1.0 - math.exp(-4.0))
+    assert ok, (mean, 1.0 - math.exp(-4.0), se)

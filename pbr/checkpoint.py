@@ -44,8 +44,10 @@ class LoadSource(NamedTuple):
 
 
 def remember_source(scene, kind: str, source, params: dict | None = None) -> None:
-    """Record on ``scene`` what it was loaded from, for :func:`scene_hash_of`."""
-    scene.load_source = LoadSource(kind, source, dict(params or {}))
+    """Record on ``scene`` what it was loaded from, for :func:`scene_hash_of` (only on a Scene,
+    which declares ``load_source``: other plugins' attributes are their parameters)."""
+    if hasattr(type(scene), "load_source"):
+        scene.load_source = LoadSource(kind, source, dict(params or {}))
 
 
 def loaded_from(scene) -> LoadSource | None:

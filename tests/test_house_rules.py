@@ -1,5 +1,5 @@
 """Rules of the house that a reader of pbr/ relies on (issue #21): no code outside a shape's
-own module switches on a shape kind by name."""
+own module switches on a shape kind by name, and no function is over 100 lines."""
 import ast
 import re
 from pathlib import Path
@@ -33,3 +33,14 @@ def test_no_switch_on_a_shape_kind_outside_its_module():
                     found.append(f"{p.relative_to(ROOT.parent)}:{i}: {line.strip()}")
     assert not found, "switches on shape kinds:\n" + "\n".join(found)
 
+
+
+def test_no_function_over_100_lines():
+    long = []
+    for p in ROOT.rglob("*.py"):
+        for node in ast.walk(ast.parse(p.read_text(encoding="utf-8"))):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                n = node.end_lineno - node.lineno + 1
+                if n > 100:
+                    long.append(f"{p.relative_to(ROOT.parent)}:{node.lineno} {node.name}: {n} lines")
+    assert not long, "\n".join(long)

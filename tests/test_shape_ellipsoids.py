@@ -14,7 +14,7 @@ from pbr.errors import SceneError
 from pbr.io.meshdata import MeshData
 from pbr.io.ply import write_ply
 from pbr.ray import Ray
-from pbr.scene.transform import Transform
+from pbr.core.transform import Transform
 from pbr.shapes.ellipsoidsmesh import ico_sphere
 
 mi.set_variant("llvm_ad_rgb")

@@ -13,7 +13,7 @@ import pytest
 
 import pbr
 from pbr.reference import REFERENCE_SCENES
-from pbr.scene.transform import Transform
+from pbr.core.transform import Transform
 from test_volpath import ENV, FURNACE_MEDIA, radiance_samples, scene_of, slab, within_3_se
 
 

@@ -285,16 +285,34 @@ def has_reference(scene_dir: Path | str) -> bool:
 
 
 def generate(scene_dir: Path | str, spp: int | None = None, seed: int = 0, force: bool = False,
-             log: Callable[[str], None] | None = None) -> dict:
+             log: Callable[[str], None] | None = None, pass_samples: int | None = None) -> dict:
     """Render the reference of a scene folder with Mitsuba and write its files; returns meta.
 
     ``spp`` defaults to the scene's settings. An existing reference is kept (and its meta
     returned) unless ``force``. The samples are taken in equal passes of
-    :func:`pass_spp` samples per pixel, pass ``i`` seeded ``seed * passes + i``; with a box
-    filter each pass's per-pixel moments are means over the same number of samples, so the
-    passes' moments average to those of one render of ``spp`` samples.
+    :func:`pass_spp` samples per pixel (``pass_samples`` camera samples at most, default
+    :data:`PASS_SAMPLES`), pass ``i`` seeded ``seed * passes + i``; with a box filter each
+    pass's per-pixel moments are means over the same number of samples, so the passes'
+    moments average to those of one render of ``spp`` samples. pbr/distributed_reference.py
+    renders the same passes on a cluster.
     """
     scene_dir = Path(scene_dir)
+    settings, spp = reference_settings(scene_dir, spp)
+    if not force and has_reference(scene_dir):
+        return read_meta(scene_dir)
+    log = log or (lambda message: None)
+    start = time.perf_counter()
+    passes = open_passes(scene_dir, settings, spp, seed, pass_samples)
+    plan, sums = passes.plan, MomentSums()
+    for i in range(plan.count):
+        sums.add(passes.render(i))
+        log(f"{scene_dir.name}: pass {i + 1}/{plan.count} ({plan.per_pass} spp), "
+            f"{time.perf_counter() - start:.1f} s")
+    return write_reference(scene_dir, settings, plan, sums, spp, seed, time.perf_counter() - start)
+
+
+def reference_settings(scene_dir: Path, spp: int | None) -> tuple[Settings, int]:
+    """The settings of a scene folder and the spp of its reference (``spp``, else the settings')."""
     scene_xml = scene_dir / SCENE_FILE
     if not scene_xml.is_file():
         raise ReferenceError(f"{scene_xml} does not exist")
@@ -302,22 +320,110 @@ def generate(scene_dir: Path | str, spp: int | None = None, seed: int = 0, force
     spp = settings.spp if spp is None else spp
     if not isinstance(spp, int) or spp < 1:
         raise ReferenceError(f"{scene_dir}: spp must be a positive integer, got {spp!r}")
-    if not force and has_reference(scene_dir):
-        return read_meta(scene_dir)
-    log = log or (lambda message: None)
+    return settings, spp
 
-    mi = _mitsuba(settings.variant if settings.renderer == "mitsuba" else VARIANT)
-    render = _render_mitsuba if settings.renderer == "mitsuba" else _render_pbr
-    start = time.perf_counter()
-    with _jit_mode(settings.evaluated):
-        moments = render(mi, scene_dir, spp, seed, lambda i, passes, per_pass: log(
-            f"{scene_dir.name}: pass {i + 1}/{passes} ({per_pass} spp), "
-            f"{time.perf_counter() - start:.1f} s"))
-    seconds = time.perf_counter() - start
-    m1, m2, per_pass = moments.m1, moments.m2, moments.per_pass
-    height, width = m1.shape[:2]
+
+@dataclass(frozen=True)
+class PassPlan:
+    """A reference's passes: ``count`` passes of ``per_pass`` samples per pixel."""
+    width: int
+    height: int
+    per_pass: int
+    count: int
+    integrator: str          # what renders it, for meta.json
+
+
+@dataclass
+class PassLayers:
+    """What pass ``index`` rendered, as its renderer returned it: the mean (E[XYZ], or for
+    pbr's moment film the mean RGB, ``rgb``) and E[XYZ²] per pixel, (height, width, 3)."""
+    index: int
+    mean: np.ndarray
+    second: np.ndarray
+    rgb: bool = False
+
+
+@dataclass
+class MomentSums:
+    """The passes' moments summed in float64, in pass order (the order fixes the bits)."""
+    m1: np.ndarray | None = None
+    m2: np.ndarray | None = None
+    passes: int = 0
+
+    def add(self, layers: PassLayers) -> None:
+        if layers.index != self.passes:
+            raise ValueError(f"pass {layers.index} added after {self.passes} passes: passes add in order")
+        mean = rgb_to_xyz(layers.mean) if layers.rgb else np.asarray(layers.mean, dtype=np.float64)
+        if self.m1 is None:
+            self.m1, self.m2 = np.zeros_like(mean), np.zeros_like(mean)
+        self.m1 += mean
+        self.m2 += np.asarray(layers.second, dtype=np.float64)
+        self.passes += 1
+
+
+def open_passes(scene_dir: Path, settings: Settings, spp: int, seed: int, pass_samples: int | None = None):
+    """The scene loaded by the renderer its settings name, ready to render its passes."""
+    kind = MitsubaPasses if settings.renderer == "mitsuba" else PbrPasses
+    return kind(Path(scene_dir), settings, spp, seed, pass_samples)
+
+
+class MitsubaPasses:
+    """Mitsuba's moment integrator around the scene's; pass i seeded seed · passes + i."""
+
+    def __init__(self, scene_dir: Path, settings: Settings, spp: int, seed: int, pass_samples: int | None):
+        self.settings, self.seed = settings, seed
+        mi = _mitsuba(settings.variant)
+        with _jit_mode(settings.evaluated):
+            scene_xml = scene_dir / SCENE_FILE
+            self.scene = mi.load_file(str(scene_xml))
+            nested = self.scene.integrator()
+            if isinstance(nested, mi.AdjointIntegrator):
+                # moment wraps sampling integrators only; path has the particle tracer's expectation
+                nested = mi.load_dict({"type": "path", **adjoint_as_path(scene_xml)})
+            self.moment = mi.load_dict({"type": "moment", _NESTED: nested})
+        self.film = self.scene.sensors()[0].film()
+        width, height = (int(v) for v in self.film.size())
+        per_pass = pass_spp(spp, width * height, pass_samples)
+        self.plan = PassPlan(width, height, per_pass, spp // per_pass, f"moment({_one_line(str(nested))})")
+
+    def render(self, i: int) -> PassLayers:
+        _mitsuba(self.settings.variant)             # another scene may have chosen another
+        with _jit_mode(self.settings.evaluated):
+            self.moment.render(self.scene, seed=self.seed * self.plan.count + i, spp=self.plan.per_pass,
+                               develop=False)
+            layers = dict(self.film.bitmap(raw=False).split())
+        return PassLayers(i, np.array(layers[_NESTED]), np.array(layers["m2_" + _NESTED]))
+
+
+class PbrPasses:
+    """pbr's moment integrator around the scene's; pass i seeded PBR_SEED_BASE + seed · passes + i."""
+
+    def __init__(self, scene_dir: Path, settings: Settings, spp: int, seed: int, pass_samples: int | None):
+        import pbr
+        from .integrators.moment import MomentIntegrator
+        self.seed = seed
+        self.scene = pbr.load_file(str(scene_dir / SCENE_FILE))
+        self.moment = MomentIntegrator.wrap(self.scene.integrator)
+        width, height = self.scene.sensors[0].film.size
+        per_pass = pass_spp(spp, width * height, pass_samples)
+        self.plan = PassPlan(width, height, per_pass, spp // per_pass,
+                             f"pbr moment({type(self.scene.integrator).__name__})")
+
+    def render(self, i: int) -> PassLayers:
+        import pbr
+        img = np.asarray(pbr.render(self.scene, spp=self.plan.per_pass, seed=PBR_SEED_BASE + self.seed * self.plan.count
+                                    + i, integrator=self.moment))
+        return PassLayers(i, img[..., :3], img[..., 3:6], rgb=True)     # the moment film: mean RGB, E[XYZ²]
+
+
+def write_reference(scene_dir: Path, settings: Settings, plan: PassPlan, sums: MomentSums, spp: int, seed: int,
+                    seconds: float) -> dict:
+    """Write reference.exr, reference_var.exr and meta.json of the passes summed; returns meta."""
+    if sums.passes != plan.count:
+        raise ValueError(f"{scene_dir}: {sums.passes} of {plan.count} passes summed")
+    m1, m2 = sums.m1 / plan.count, sums.m2 / plan.count
     var = np.maximum(m2 - m1 * m1, 0.0)
-
+    mi = _mitsuba(settings.variant if settings.renderer == "mitsuba" else VARIANT)
     xyz = mi.Bitmap.PixelFormat.XYZ
     mean_bitmap = mi.Bitmap(m1.astype(np.float32), xyz)
     mean_bitmap = mean_bitmap.convert(mi.Bitmap.PixelFormat.RGB, mi.Struct.Type.Float32, False)
@@ -331,13 +437,13 @@ def generate(scene_dir: Path | str, spp: int | None = None, seed: int = 0, force
         from . import __version__
         meta = {"renderer": "pbr", "pbr_version": __version__, "seed_base": PBR_SEED_BASE}
     meta.update({
-        "integrator": moments.integrator,
+        "integrator": plan.integrator,
         "spp": spp,
-        "pass_spp": per_pass,
+        "pass_spp": plan.per_pass,
         "seed": seed,
         "seconds": round(seconds, 2),
-        "width": width,
-        "height": height,
+        "width": plan.width,
+        "height": plan.height,
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "input_sha256": input_digest(scene_dir),
         "mean": f"{MEAN_FILE}: mean radiance, linear Rec.709 RGB",
@@ -348,59 +454,6 @@ def generate(scene_dir: Path | str, spp: int | None = None, seed: int = 0, force
                             "derivation": settings.analytic.derivation}
     (scene_dir / META_FILE).write_text(json.dumps(meta, indent=2) + "\n")
     return meta
-
-
-@dataclass
-class Moments:
-    """A reference render's per-pixel moments of the XYZ radiance over all passes."""
-    m1: np.ndarray           # (height, width, 3) E[XYZ]
-    m2: np.ndarray           # (height, width, 3) E[XYZ²]
-    per_pass: int            # samples per pixel of each pass
-    integrator: str          # what rendered it, for meta.json
-
-
-def _render_mitsuba(mi, scene_dir: Path, spp: int, seed: int, log) -> Moments:
-    """Mitsuba's moment integrator around the scene's, pass i seeded seed · passes + i."""
-    scene_xml = scene_dir / SCENE_FILE
-    scene = mi.load_file(str(scene_xml))
-    nested = scene.integrator()
-    if isinstance(nested, mi.AdjointIntegrator):
-        # moment wraps sampling integrators only; path has the particle tracer's expectation
-        nested = mi.load_dict({"type": "path", **adjoint_as_path(scene_xml)})
-    moment = mi.load_dict({"type": "moment", _NESTED: nested})
-    film = scene.sensors()[0].film()
-    width, height = (int(v) for v in film.size())
-    per_pass = pass_spp(spp, width * height)
-    passes = spp // per_pass
-    m1 = np.zeros((height, width, 3))
-    m2 = np.zeros((height, width, 3))
-    for i in range(passes):
-        moment.render(scene, seed=seed * passes + i, spp=per_pass, develop=False)
-        layers = dict(film.bitmap(raw=False).split())
-        m1 += np.array(layers[_NESTED], dtype=np.float64)
-        m2 += np.array(layers["m2_" + _NESTED], dtype=np.float64)
-        log(i, passes, per_pass)
-    return Moments(m1 / passes, m2 / passes, per_pass, f"moment({_one_line(str(nested))})")
-
-
-def _render_pbr(mi, scene_dir: Path, spp: int, seed: int, log) -> Moments:
-    """pbr's moment integrator around the scene's, pass i seeded PBR_SEED_BASE + seed · passes + i."""
-    import pbr
-    from .integrators.moment import MomentIntegrator
-    scene = pbr.load_file(str(scene_dir / SCENE_FILE))
-    moment = MomentIntegrator.wrap(scene.integrator)
-    film = scene.sensors[0].film
-    width, height = film.size
-    per_pass = pass_spp(spp, width * height)
-    passes = spp // per_pass
-    m1 = m2 = 0.0
-    for i in range(passes):
-        img = np.asarray(pbr.render(scene, spp=per_pass, seed=PBR_SEED_BASE + seed * passes + i,
-                                    integrator=moment), dtype=np.float64)
-        m1 = m1 + rgb_to_xyz(img[..., :3])          # the moment film: mean RGB, then E[XYZ²]
-        m2 = m2 + img[..., 3:6]
-        log(i, passes, per_pass)
-    return Moments(m1 / passes, m2 / passes, per_pass, f"pbr moment({type(scene.integrator).__name__})")
 
 
 @contextlib.contextmanager
@@ -489,34 +542,73 @@ def load_reference(scene_dir: Path | str) -> Reference:
 # ---------------------------------------------------------------------------------------------
 
 def main_reference(argv: Sequence[str] | None = None) -> int:
-    """``pbr reference [--scene NAME] [--spp N] [--force]``: (re)generate Mitsuba references."""
+    """``pbr reference [--scene NAME ...] [--spp N] [--force] [--cluster ADDRESS]``: (re)generate
+    the references."""
     parser = argparse.ArgumentParser(
         prog="pbr reference",
         description="Render Mitsuba references (mean + per-sample variance) of the scenes in "
                     f"{REFERENCE_SCENES}. Existing references are kept unless --force.")
-    parser.add_argument("--scene", metavar="NAME", help="only this scene (a folder name)")
+    parser.add_argument("--scene", metavar="NAME", action="append",
+                        help="only this scene (a folder name); repeat for several")
     parser.add_argument("--spp", type=int, metavar="N",
                         help=f"samples per pixel (default: the scene's settings.json, else {MIN_SPP})")
     parser.add_argument("--seed", type=int, default=0, help="base seed (default 0)")
     parser.add_argument("--force", action="store_true", help="re-render existing references")
+    parser.add_argument("--pass-samples", type=int, metavar="N",
+                        help=f"camera samples per pass at most (default 2^{PASS_SAMPLES.bit_length() - 1}): "
+                             "bounds Mitsuba's memory; passes are the cluster's tasks")
+    parser.add_argument("--cluster", metavar="ADDRESS",
+                        help="render the passes on the Dask scheduler at ADDRESS (tcp://host:8786), or on a "
+                             "new local cluster of N worker processes (local:N), one task per scene and pass; "
+                             "every worker reads the scene folders at their paths")
     parser.add_argument("--root", type=Path, default=REFERENCE_SCENES, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
-    if args.spp is not None and args.spp < 1:
-        parser.error(f"--spp must be a positive integer, got {args.spp}")
+    for name in ("spp", "pass_samples"):
+        value = getattr(args, name)
+        if value is not None and value < 1:
+            parser.error(f"--{name.replace('_', '-')} must be a positive integer, got {value}")
 
+    log = lambda message: print(message, flush=True)   # noqa: E731
     try:
-        names = [args.scene] if args.scene else scene_names(args.root)
+        names = args.scene or scene_names(args.root)
         dirs = [scene_dir(name, args.root) for name in names]
-        for d in dirs:
-            kept = not args.force and has_reference(d)
-            meta = generate(d, spp=args.spp, seed=args.seed, force=args.force,
-                            log=lambda message: print(message, flush=True))
-            state = "kept" if kept else f"rendered in {meta['seconds']} s"
-            print(f"{d.name}: {meta['width']}x{meta['height']}, {meta['spp']} spp, {state}",
-                  flush=True)
+        kept = [d for d in dirs if not args.force and has_reference(d)]
+        for d in kept:
+            meta = read_meta(d)
+            log(f"{d.name}: {meta['width']}x{meta['height']}, {meta['spp']} spp, kept")
+        todo = [d for d in dirs if d not in kept]
+        if args.cluster:
+            return _reference_on_cluster(args, todo, log)
+        for d in todo:
+            meta = generate(d, spp=args.spp, seed=args.seed, force=True, log=log, pass_samples=args.pass_samples)
+            log(f"{d.name}: {meta['width']}x{meta['height']}, {meta['spp']} spp, rendered in {meta['seconds']} s")
     except ReferenceError as e:
-        print(f"pbr reference: error: {e}", flush=True)
+        log(f"pbr reference: error: {e}")
         return 1
+    return 0
+
+
+def _reference_on_cluster(args, dirs: list[Path], log) -> int:
+    """The references of ``dirs`` on the cluster at args.cluster (a LocalCluster for local:N)."""
+    try:
+        import distributed  # noqa: F401
+    except ImportError:
+        log("pbr reference: error: --cluster needs Dask: pip install 'pbr[distributed]' (or 'dask[distributed]')")
+        return 1
+    from . import distributed as pd
+    from .distributed_reference import generate_many
+    if not dirs:
+        return 0
+    try:
+        with pd.connect(args.cluster) as client:
+            metas = generate_many(client, dirs, args.spp, args.seed, pass_samples=args.pass_samples, log=log)
+    except ReferenceError:
+        raise
+    except (OSError, TimeoutError, ValueError) as e:
+        log(f"pbr reference: error: cluster {args.cluster}: {e}")
+        return 1
+    for d, meta in zip(dirs, metas):
+        log(f"{d.name}: {meta['width']}x{meta['height']}, {meta['spp']} spp, rendered in {meta['seconds']} s")
     return 0
 
 

@@ -23,7 +23,11 @@ parts that come back ahead of a missing one wait for it before they are added.
 
 Transfer: a part holds the int64 words hi and lo of its window (16 bytes per pixel entry:
 channels + weight), so chunks of few pixels and many samples move the fewest bytes; with
-``compress`` the words go byte-shuffled through zlib (see benchmarks/PERFORMANCE.md).
+``compress`` the words go byte-shuffled through zlib. Where every part is the whole film
+(light tracing), groups of max(TREE_LEAVES, workers) consecutive chunks add up on the
+workers in a tree of pairwise merges (merge_parts) and the client receives one part a group:
+the bytes into the client fall by the group's size, and a group is the unit of progress and
+checkpoints (see benchmarks/PERFORMANCE.md).
 """
 from __future__ import annotations
 
@@ -47,6 +51,7 @@ CHUNK_SAMPLES = 1 << 24       # the largest default chunk (~2-4 s of a simple sc
 MIN_CHUNK_SAMPLES = 1 << 20   # the smallest default chunk: its overhead stays < 5 % (benchmark)
 CHUNKS_PER_WORKER = 4         # default chunks: at least this many per worker, for load balance
 POLL_SECONDS = 0.05           # how often the client looks at stop requests
+TREE_LEAVES = 8               # whole-film parts add on the workers in groups of max(this, workers)
 
 
 @dataclass(frozen=True)
@@ -103,6 +108,7 @@ class Layout:
     channels: tuple
     max_value: float     # the film's fixed-point range
     identity: dict       # what a checkpoint of this render records (renderer.checkpoint_identity)
+    whole_film_parts: bool = False      # every chunk reaches the whole film (light tracing)
 
     @property
     def n_pixels(self) -> int:
@@ -137,13 +143,19 @@ class Chunk:
 
 @dataclass
 class FilmPart:
-    """What chunk ``chunk`` adds to the film: the state of the pixels it reaches (``window``;
-    hi and lo packed if ``packed``)."""
+    """What chunks ``first`` to ``chunk`` add to the film (one chunk, or consecutive ones added
+    on the workers): the state of the pixels they reach (``window``; hi and lo packed if
+    ``packed``)."""
     chunk: int
     window: Window
     state: dict = field(repr=False)
-    seconds: float = 0.0       # the worker's render time
+    seconds: float = 0.0       # the workers' render time
     packed: bool = False
+    first: int | None = None   # None: ``chunk``
+
+    @property
+    def first_chunk(self) -> int:
+        return self.chunk if self.first is None else self.first
 
     def unpacked(self) -> dict:
         if not self.packed:
@@ -214,7 +226,8 @@ def describe(spec: RenderSpec) -> Layout:
     digest = scene_hash(spec.source.path, dict(spec.source.params))
     setup = renderer.prepare(_scene(spec.source, digest), spec.spp, spec.seed, spec.sensor, None, spec.max_lanes)
     return Layout(tuple(setup.film.size), tuple(setup.window), setup.spp, setup.channels, setup.film.max_value,
-                  renderer.checkpoint_identity(digest, setup.identity()))
+                  renderer.checkpoint_identity(digest, setup.identity()),
+                  bool(getattr(setup.integ, "is_adjoint", False)))
 
 
 def render_chunk(spec: RenderSpec, chunk: Chunk, compress: bool = False) -> FilmPart:
@@ -227,9 +240,24 @@ def render_chunk(spec: RenderSpec, chunk: Chunk, compress: bool = False) -> Film
     seconds = time.perf_counter() - t0
     window = _window_reached(setup, chunk)
     state = setup.film.state(window)
-    if compress:
-        state = {"hi": _shuffle(state["hi"]), "lo": _shuffle(state["lo"]), "counts": state["counts"]}
-    return FilmPart(chunk.index, window, state, seconds, compress)
+    return FilmPart(chunk.index, window, _pack(state) if compress else state, seconds, compress)
+
+
+def merge_parts(a: FilmPart, b: FilmPart, compress: bool = False) -> FilmPart:
+    """Parts of the same window and consecutive chunks, added on a worker (integer sums: the
+    order does not matter): what a tree of them sends the client instead of each."""
+    from .film.hdrfilm import add_state
+    if a.window != b.window or a.chunk + 1 != b.first_chunk:
+        raise ValueError(f"parts of chunks {a.first_chunk}..{a.chunk} and {b.first_chunk}..{b.chunk} "
+                         "are not consecutive parts of one window")
+    total = {k: np.array(v, copy=True) for k, v in a.unpacked().items()}
+    add_state(total, b.unpacked())
+    return FilmPart(b.chunk, a.window, _pack(total) if compress else total, a.seconds + b.seconds, compress,
+                    a.first_chunk)
+
+
+def _pack(state: dict) -> dict:
+    return {"hi": _shuffle(state["hi"]), "lo": _shuffle(state["lo"]), "counts": state["counts"]}
 
 
 def _window_reached(setup, chunk: Chunk) -> Window:
@@ -307,16 +335,16 @@ class _Render:
         return self.merged == len(self.chunks)
 
     def add(self, part: FilmPart) -> None:
-        """Take a chunk's part; add it and the waiting ones that follow it, in chunk order."""
+        """Take a part; add it and the waiting ones that follow it, in chunk order."""
         from .film.hdrfilm import add_state
-        self.waiting[part.chunk] = part
+        self.waiting[part.first_chunk] = part
         if self.total is None:
             self.total = self._zeros()
         while self.merged in self.waiting:
             p = self.waiting.pop(self.merged)
             add_state(self.total, p.unpacked(), p.window, self.layout.size[0], len(self.layout.channels) + 1)
-            self.progress = self.chunks[self.merged].progress_after(self.layout.n_pixels)
-            self.merged += 1
+            self.progress = self.chunks[p.chunk].progress_after(self.layout.n_pixels)
+            self.merged = p.chunk + 1
         if self.path is not None and time.perf_counter() - self.last_save >= self.every:
             self.save()
 
@@ -347,6 +375,13 @@ class _Render:
                            int(self.total["counts"][0]), self.layout.spp)
 
 
+@dataclass(frozen=True)
+class _Task:
+    """What a future the client gathers brings: a part of render ``render`` of ``samples``."""
+    render: int
+    samples: int
+
+
 class _Cluster:
     """The client's side of renders: tasks submitted (on ``workers``, or any), results collected."""
 
@@ -372,11 +407,17 @@ class _Cluster:
         futures, order = {}, 0
         for i, r in enumerate(renders):
             total = r.layout.n_pixels * r.layout.spp
-            for c in r.plan(chunk_samples or default_chunk_samples(total, self.n_workers())):
-                f = self.client.submit(render_chunk, r.spec, c, self.compress, workers=self.workers,
-                                       key=f"pbr-chunk-{self.token}-{i}-{c.index}", priority=-order, pure=False)
-                futures[f] = i
-                order += 1
+            chunks = r.plan(chunk_samples or default_chunk_samples(total, self.n_workers()))
+            # parts of the whole film add on the workers, a group of chunks into one
+            group = max(TREE_LEAVES, self.n_workers()) if r.layout.whole_film_parts else 1
+            for start in range(0, len(chunks), group):
+                batch = chunks[start:start + group]
+                parts = [self.client.submit(render_chunk, r.spec, c, self.compress, workers=self.workers,
+                                            key=f"pbr-chunk-{self.token}-{i}-{c.index}", priority=-order - k,
+                                            pure=False) for k, c in enumerate(batch)]
+                f = self._tree(parts, f"pbr-merge-{self.token}-{i}-{start}", -order)
+                futures[f] = _Task(i, sum(c.samples for c in batch))
+                order += len(batch)
         total = sum(r.layout.n_pixels * r.layout.spp for r in renders)
         bar = renderer.progress_bar(progress, total, sum(r.first_samples for r in renders))
         try:
@@ -390,6 +431,19 @@ class _Cluster:
             if bar is not None:
                 bar.close()
 
+    def _tree(self, parts: list, key: str, priority: int):
+        """The future of the parts' sum: pairwise merges on the workers, consecutive chunks
+        together (the part itself if one). Only the sum's future is kept: Dask keeps the parts
+        until their merges have run, and runs them again if a worker holding one dies."""
+        level = 0
+        while len(parts) > 1:
+            pairs = zip(parts[0::2], parts[1::2])
+            parts = [self.client.submit(merge_parts, a, b, self.compress, key=f"{key}-{level}-{j}",
+                                        workers=self.workers, priority=priority, pure=False)
+                     for j, (a, b) in enumerate(pairs)] + parts[len(parts) - len(parts) % 2:]
+            level += 1
+        return parts[0]
+
     def _collect(self, futures: dict, renders: list[_Render], bar, finished) -> None:
         from dask.distributed import as_completed
         completed = as_completed(list(futures))
@@ -401,12 +455,11 @@ class _Cluster:
                 time.sleep(POLL_SECONDS)
                 continue
             for f in batch:
-                i = futures.pop(f)
-                r = renders[i]
-                part = f.result()           # the worker's error, if it raised
-                r.add(part)
+                task = futures.pop(f)
+                i, r = task.render, renders[task.render]
+                r.add(f.result())           # the worker's error, if it raised
                 if bar is not None:
-                    bar.update(r.chunks[part.chunk].samples)
+                    bar.update(task.samples)
                 if r.done:
                     r.save()
                     finished(i, r)

@@ -237,6 +237,41 @@ def test_stopped_on_a_cluster_resumed_alone_and_the_other_way(client, scene, ref
         pd.render(client, scene, SPP, SEED + 1, resume=alone, progress=False)
 
 
+
+def test_light_tracing_parts_add_on_the_workers_and_checkpoint_by_group(client, tmp_path):
+    """Light tracing: every chunk's part is the whole film, so groups of consecutive chunks add
+    on the workers (merge_parts) and the client gets one part a group; stopped after a group,
+    the checkpoint resumes alone to the one-process image."""
+    path = write_cbox(tmp_path, 32, 32, "gaussian")
+    path.write_text(path.read_text().replace('<integrator type="path">', '<integrator type="ptracer">'))
+    loaded = pbr.load_file(str(path))
+    local = np.asarray(pbr.render(loaded, spp=SPP, seed=SEED, progress=False))
+    ckpt = tmp_path / "p.ckpt"
+    with pytest.raises(RenderInterrupted):
+        pd.render(client, path, SPP, SEED, chunk_samples=64, checkpoint=ckpt, stop=lambda: _holds_chunks(ckpt),
+                  progress=False)
+    saved = Progress(**ck.load(ckpt).progress)
+    assert saved.sweep_pixels % (8 * 8) == 0, saved         # groups of 8 chunks of 8 pixels
+    resumed = pbr.render(loaded, spp=SPP, seed=SEED, resume=ckpt, progress=False)
+    np.testing.assert_array_equal(np.asarray(resumed), local)
+    np.testing.assert_array_equal(np.asarray(pd.render(client, path, SPP, SEED, chunk_samples=64, compress=True,
+                                                       progress=False)), local)
+
+
+def test_only_consecutive_parts_of_one_window_merge(scene):
+    spec = pd.RenderSpec(pd.SceneSource.of(scene), SPP, SEED)
+    a, b, c = (pd.render_chunk(spec, pd.Chunk(k, 0, 32, k, 1)) for k in range(3))
+    ab = pd.merge_parts(a, b, compress=True)
+    assert (ab.first_chunk, ab.chunk) == (0, 1)
+    abc = pd.merge_parts(ab, c)
+    for word in ("hi", "lo", "counts"):
+        np.testing.assert_array_equal(abc.state[word], a.state[word] + b.state[word] + c.state[word])
+    with pytest.raises(ValueError, match="not consecutive"):
+        pd.merge_parts(a, c)
+    row = pd.render_chunk(spec, pd.Chunk(1, 32, 32, 0, 1))
+    with pytest.raises(ValueError, match="not consecutive"):
+        pd.merge_parts(a, row)
+
 # ------------------------------------------------------------------------------ command line
 
 def _sha(path) -> str:

@@ -11,10 +11,15 @@
    growing size: seconds per MB moved, and the bytes with and without ``compress`` (zlib of the
    byte-shuffled words) for a whole-film chunk and a row chunk of many samples.
 3. The client's merge (pbr.film.hdrfilm.add_state): seconds per MB of part.
+4. Whole films with AOVs (RGB, depth, normal: the part of a light-tracing chunk) from the
+   workers into one: each sent raw, byte-shuffled through LZ4 or zlib, or through Dask's own
+   comm compression, and merged at the client; or added pairwise on the workers (a tree)
+   and one sent. ``--only-films --film-size W H`` runs only this (LZ4: pip install lz4).
 """
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import sys
 import tempfile
@@ -113,6 +118,125 @@ def merge_rate(width: int = 1920, height: int = 1080, stride: int = 4) -> dict:
     return list(rates.values())
 
 
+# ------------------------------------------------------------- whole films: compression, tree
+
+AOV_INTEGRATOR = ('<integrator type="aov"><string name="aovs" value="dd:depth,nn:sh_normal"/>'
+                  '<integrator type="path" name="image"><integer name="max_depth" value="6"/></integrator>'
+                  '</integrator>')
+
+
+def whole_film_part(folder, width: int, height: int) -> str:
+    """A whole-film part (every pixel, 1 spp: the part of a light-tracing chunk or of a sample
+    range of every pixel) of a width × height Cornell box with depth and normal AOVs
+    (RGB, depth, normal and weight: 8 entries a pixel), rendered here and saved as .npz."""
+    path = write_cbox(folder, width, height, "gaussian", name=f"aov{width}.xml")
+    path.write_text(path.read_text().replace(
+        '<integrator type="path"><integer name="max_depth" value="6"/></integrator>', AOV_INTEGRATOR))
+    spec = pd.RenderSpec(pd.SceneSource.of(path), 1, 0)
+    part = pd.render_chunk(spec, pd.Chunk(0, 0, width * height, 0, 1))
+    out = os.path.join(folder, f"part{width}.npz")
+    np.savez(out, rows=[part.window.rows.start, part.window.rows.stop],
+             cols=[part.window.cols.start, part.window.cols.stop], **part.state)
+    return out
+
+
+def load_part(path: str) -> pd.FilmPart:
+    z = np.load(path)
+    return pd.FilmPart(0, Window(range(*z["rows"]), range(*z["cols"])),
+                       {k: z[k] for k in ("hi", "lo", "counts")})
+
+
+def sent(part: pd.FilmPart, codec: str) -> pd.FilmPart:
+    """The part as a worker sends it: raw, or byte-shuffled words through zlib (level 1, pbr's
+    ``compress``) or LZ4."""
+    if codec == "raw":
+        return part
+    state = part.unpacked()
+    if codec == "zlib":
+        packed = {k: pd._shuffle(state[k]) for k in ("hi", "lo")}
+    else:
+        import lz4.frame
+        packed = {k: lz4.frame.compress(np.ascontiguousarray(state[k].view(np.uint8).reshape(-1, 8).T).tobytes())
+                  for k in ("hi", "lo")}
+    return dataclasses.replace(part, state={**packed, "counts": state["counts"]}, packed=codec)
+
+
+def received(part: pd.FilmPart) -> dict:
+    if part.packed != "lz4":
+        return part.unpacked()
+    import lz4.frame
+    words = {k: np.ascontiguousarray(np.frombuffer(lz4.frame.decompress(part.state[k]), np.uint8).reshape(8, -1).T)
+             .view(np.int64).reshape(-1) for k in ("hi", "lo")}
+    return {**words, "counts": part.state["counts"]}
+
+
+def merged(a: pd.FilmPart, b: pd.FilmPart, codec: str) -> pd.FilmPart:
+    """Two whole-film parts added on a worker, sent on as ``codec``."""
+    total = {k: v.copy() for k, v in received(a).items()}
+    add_state(total, received(b))
+    return sent(dataclasses.replace(a, state=total, packed=False), codec)
+
+
+def film_transfer(client, path: str, parts: int, codec: str, tree: bool) -> dict:
+    """``parts`` whole-film parts from the workers into one film at the client: each merged at
+    the client as it arrives, or (``tree``) added pairwise on the workers and one sent."""
+    from dask.distributed import as_completed, wait
+    names = sorted(client.scheduler_info()["workers"])
+    bases = [client.submit(load_part, path, workers=[w], pure=False) for w in names]
+    wait(bases)
+    t0 = time.perf_counter()
+    futures = [client.submit(sent, bases[k % len(bases)], codec, workers=[names[k % len(names)]], pure=False)
+               for k in range(parts)]
+    while tree and len(futures) > 1:
+        futures = [client.submit(merged, a, b, codec, pure=False) for a, b in zip(futures[::2], futures[1::2])] \
+            + futures[len(futures) - len(futures) % 2:]
+    total, nbytes = None, 0
+    for f in as_completed(futures):
+        part = f.result()
+        nbytes += sum(len(v) if isinstance(v, bytes) else v.nbytes for v in part.state.values())
+        state = received(part)
+        if total is None:
+            total = {k: np.zeros_like(v) for k, v in state.items()}
+        add_state(total, state)
+        del part, state
+    wall = time.perf_counter() - t0
+    del bases, futures
+    base = load_part(path).state
+    assert all(np.array_equal(total[k], parts * base[k]) for k in base), "the films did not add up exactly"
+    entries = len(total["hi"])
+    return {"parts": parts, "codec": codec, "merge": "tree on workers" if tree else "client",
+            "part_MB": 16 * entries / 1e6, "into_client_MB": nbytes / 1e6, "wall_s": wall,
+            "s_per_part": wall / parts}
+
+
+def films(folder, workers: int, parts: int, size=(1920, 1080)) -> None:
+    """Whole films with AOVs from ``workers`` workers into one, each row printed as measured:
+    raw, compressed by pbr (zlib, LZ4), compressed by Dask's comm
+    ('distributed.comm.compression': the bytes into the client are then counted before it),
+    tree-merged."""
+    import importlib.util
+
+    import dask
+    lz4 = importlib.util.find_spec("lz4") is not None
+    if not lz4:
+        print("(no lz4: pip install lz4 for its rows)")
+    t0 = time.perf_counter()
+    path = whole_film_part(folder, *size)
+    print(f"(the part rendered in {time.perf_counter() - t0:.1f} s)\n", flush=True)
+    rows = []
+
+    def show(row: dict) -> None:
+        rows.append(row)
+        print(table(rows).splitlines()[-1] if len(rows) > 1 else table(rows), flush=True)
+    with pd.connect(f"local:{workers}") as client:
+        for codec, tree in (("raw", False), ("lz4", False), ("raw", True), ("lz4", True), ("zlib", False)):
+            if lz4 or codec != "lz4":
+                show(film_transfer(client, path, parts, codec, tree))
+    for comm in ("lz4", "zlib") if lz4 else ("zlib",):
+        with dask.config.set({"distributed.comm.compression": comm}), pd.connect(f"local:{workers}") as client:
+            row = film_transfer(client, path, parts if comm == "lz4" else 2, "raw", False)
+            show({**row, "codec": f"raw, Dask comm {comm}"})
+
 def table(rows: list[dict]) -> str:
     keys = list(rows[0])
     fmt = lambda v: f"{v:.4g}" if isinstance(v, float) else str(v)   # noqa: E731
@@ -125,8 +249,22 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--size", type=int, default=64, help="film width and height for the chunk sweep")
     ap.add_argument("--spp", type=int, default=256)
+    ap.add_argument("--films", type=int, metavar="PARTS", default=8,
+                    help="whole films with AOVs moved into one (section 4); 0: skip")
+    ap.add_argument("--film-size", type=int, nargs=2, default=(1920, 1080), metavar=("W", "H"))
+    ap.add_argument("--only-films", action="store_true", help="only section 4")
     args = ap.parse_args(argv)
     folder = tempfile.mkdtemp(prefix="pbr-bench-distributed-")
+    if not args.only_films:
+        sections_1_to_3(args, folder)
+    if args.films:
+        width, height = args.film_size
+        print(f"\n## Whole {width}×{height} films with AOVs into one ({max(2, args.workers)} workers)\n")
+        films(folder, max(2, args.workers), args.films, (width, height))
+    return 0
+
+
+def sections_1_to_3(args, folder) -> None:
     with pd.connect(f"local:{args.workers}") as client:
         path = write_cbox(folder, args.size, args.size, "gaussian")
         spec = pd.RenderSpec(pd.SceneSource.of(path), args.spp, 0)
@@ -154,7 +292,6 @@ def main(argv=None) -> int:
     print(table([packing(folder, 512, 1, 512), packing(folder, 256, 64, 4)]))
     print("\n## Merge on the client (pbr.film.hdrfilm.add_state)\n")
     print(table(merge_rate()))
-    return 0
 
 
 if __name__ == "__main__":

@@ -35,6 +35,7 @@ import dataclasses
 import functools
 import math
 import os
+import threading
 import time
 import uuid
 import zlib
@@ -52,6 +53,11 @@ MIN_CHUNK_SAMPLES = 1 << 20   # the smallest default chunk: its overhead stays <
 CHUNKS_PER_WORKER = 4         # default chunks: at least this many per worker, for load balance
 POLL_SECONDS = 0.05           # how often the client looks at stop requests
 TREE_LEAVES = 8               # whole-film parts add on the workers in groups of max(this, workers)
+
+# A worker renders one task at a time, whatever its thread count: two Dr.Jit renders at once
+# in one process (a Mitsuba reference pass beside a pbr pass, on a 2-thread worker) crash it
+# or change Mitsuba's bits. Each render uses all of Dr.Jit's threads anyway.
+ONE_AT_A_TIME = threading.Lock()
 
 
 @dataclass(frozen=True)
@@ -224,7 +230,9 @@ def describe(spec: RenderSpec) -> Layout:
     """The render's layout, as the worker that runs this loads the scene."""
     from .checkpoint import scene_hash
     digest = scene_hash(spec.source.path, dict(spec.source.params))
-    setup = renderer.prepare(_scene(spec.source, digest), spec.spp, spec.seed, spec.sensor, None, spec.max_lanes)
+    with ONE_AT_A_TIME:
+        setup = renderer.prepare(_scene(spec.source, digest), spec.spp, spec.seed, spec.sensor, None,
+                                 spec.max_lanes)
     return Layout(tuple(setup.film.size), tuple(setup.window), setup.spp, setup.channels, setup.film.max_value,
                   renderer.checkpoint_identity(digest, setup.identity()),
                   bool(getattr(setup.integ, "is_adjoint", False)))
@@ -232,14 +240,15 @@ def describe(spec: RenderSpec) -> Layout:
 
 def render_chunk(spec: RenderSpec, chunk: Chunk, compress: bool = False) -> FilmPart:
     """Render ``chunk`` of ``spec`` into a zeroed film; the window its samples reach."""
-    scene = _scene(spec.source, spec.scene_hash)
-    setup = renderer.prepare(scene, spec.spp, spec.seed, spec.sensor, None, spec.max_lanes)
-    t0 = time.perf_counter()
-    renderer.render_block(setup, Pass(chunk.index, chunk.pixel_start, chunk.pixel_count, chunk.spp,
-                                      chunk.sample_start), spec.max_lanes)
-    seconds = time.perf_counter() - t0
-    window = _window_reached(setup, chunk)
-    state = setup.film.state(window)
+    with ONE_AT_A_TIME:
+        scene = _scene(spec.source, spec.scene_hash)
+        setup = renderer.prepare(scene, spec.spp, spec.seed, spec.sensor, None, spec.max_lanes)
+        t0 = time.perf_counter()
+        renderer.render_block(setup, Pass(chunk.index, chunk.pixel_start, chunk.pixel_count, chunk.spp,
+                                          chunk.sample_start), spec.max_lanes)
+        seconds = time.perf_counter() - t0
+        window = _window_reached(setup, chunk)
+        state = setup.film.state(window)
     return FilmPart(chunk.index, window, _pack(state) if compress else state, seconds, compress)
 
 

@@ -12,15 +12,16 @@ always; Mitsuba with the box filter, whose samples of a pixel all fall in one bl
 Dr.Jit's threads, as every committed reference uses; a wider filter's float atomics are not
 repeatable in one process either).
 
-Mitsuba's variant belongs to the process: a worker renders one reference task at a time
-(``_ONE_AT_A_TIME``), whatever its thread count. A task that raises (a scene or asset the
+A worker renders one task at a time (pbr.distributed.ONE_AT_A_TIME), whatever its thread
+count: Mitsuba's variant belongs to the process, and a Mitsuba pass beside a pbr pass in two
+threads of one process crashes it (a segmentation fault; Dask then runs the task again, on a
+worker that may crash again) or changes Mitsuba's bits. A task that raises (a scene or asset the
 worker cannot load) or whose workers keep dying fails the run with a ReferenceError naming
 the scene; the tasks left are cancelled.
 """
 from __future__ import annotations
 
 import functools
-import threading
 import time
 import uuid
 from dataclasses import dataclass
@@ -28,10 +29,7 @@ from pathlib import Path
 from typing import Callable
 
 from . import reference as ref
-
-# Mitsuba's variant (mi.set_variant) and Dr.Jit's flags are the process's or the thread's:
-# one pass at a time in a worker process.
-_ONE_AT_A_TIME = threading.Lock()
+from .distributed import ONE_AT_A_TIME
 
 
 @dataclass(frozen=True)
@@ -61,12 +59,12 @@ def _passes(job: ReferenceJob):
 
 def describe(job: ReferenceJob) -> ref.PassPlan:
     """The reference's passes, as the worker that runs this loads the scene."""
-    with _ONE_AT_A_TIME:
+    with ONE_AT_A_TIME:
         return _passes(job).plan
 
 
 def render_pass(job: ReferenceJob, index: int) -> ref.PassLayers:
-    with _ONE_AT_A_TIME:
+    with ONE_AT_A_TIME:
         return _passes(job).render(index)
 
 

@@ -94,3 +94,37 @@ def test_workers_that_die_fail_the_run(tmp_path):
     assert r.returncode == 0, r.stderr
     assert r.stdout.startswith("error: ") and "died again and again" in r.stdout, r.stdout
     assert not (root / "dying" / ref.MEAN_FILE).exists()
+
+
+TWO_THREADS = """
+import logging, sys
+from pathlib import Path
+import dask
+from dask.distributed import Client, LocalCluster
+from pbr import distributed_reference
+
+if __name__ == "__main__":
+    dask.config.set({"distributed.scheduler.allowed-failures": 0})    # a worker that dies fails the run
+    with LocalCluster(n_workers=1, threads_per_worker=2, processes=True, dashboard_address=None,
+                      silence_logs=logging.CRITICAL + 1) as cluster, Client(cluster) as client:
+        distributed_reference.generate_many(client, [Path(p) for p in sys.argv[1:]], pass_samples=512)
+    print("done")
+"""
+
+
+def test_a_worker_of_two_threads_renders_one_pass_at_a_time(tmp_path):
+    """Mitsuba and pbr passes at once in two threads of one process crash it (a segmentation
+    fault) or change Mitsuba's bits (3 runs of 3 without the lock); pbr.distributed.ONE_AT_A_TIME
+    runs them one after the other."""
+    alone = scene_folders(tmp_path / "alone", oracle="mitsuba", own="pbr")
+    two = scene_folders(tmp_path / "two", oracle="mitsuba", own="pbr")
+    r = reference(alone)
+    assert r.returncode == 0, r.stdout + r.stderr
+    script = tmp_path / "two_threads.py"
+    script.write_text(TWO_THREADS)
+    r = subprocess.run([sys.executable, str(script), str(two / "oracle"), str(two / "own")], capture_output=True,
+                       text=True, timeout=TIMEOUT, cwd=ROOT, env=pbr_env())
+    assert r.returncode == 0 and r.stdout.strip() == "done", r.stdout + r.stderr
+    for name in ("oracle", "own"):
+        for file in (ref.MEAN_FILE, ref.VAR_FILE):
+            assert (alone / name / file).read_bytes() == (two / name / file).read_bytes(), (name, file)

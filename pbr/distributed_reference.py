@@ -9,8 +9,8 @@ as ``pbr reference`` alone does (reference.MomentSums), and writes the files
 (reference.write_reference): reference.exr and reference_var.exr are those of one process,
 bit for bit, wherever a pass gives the same bits on any worker (pbr's fixed-point film
 always; Mitsuba with the box filter, whose samples of a pixel all fall in one block of
-Dr.Jit's threads, as every committed reference uses; a wider filter's float atomics are not
-repeatable in one process either).
+Dr.Jit's threads, as all but seven reference scenes use; a wider filter's float atomics are
+not repeatable in one process either).
 
 A worker renders one task at a time (pbr.distributed.ONE_AT_A_TIME), whatever its thread
 count: Mitsuba's variant belongs to the process, and a Mitsuba pass beside a pbr pass in two

@@ -248,13 +248,13 @@ def test_light_tracing_parts_add_on_the_workers_and_checkpoint_by_group(client, 
     local = np.asarray(pbr.render(loaded, spp=SPP, seed=SEED, progress=False))
     ckpt = tmp_path / "p.ckpt"
     with pytest.raises(RenderInterrupted):
-        pd.render(client, path, SPP, SEED, chunk_samples=64, checkpoint=ckpt, stop=lambda: _holds_chunks(ckpt),
+        pd.render(client, path, SPP, SEED, chunk_samples=112, checkpoint=ckpt, stop=lambda: _holds_chunks(ckpt),
                   progress=False)
     saved = Progress(**ck.load(ckpt).progress)
-    assert saved.sweep_pixels % (8 * 8) == 0, saved         # groups of 8 chunks of 8 pixels
+    assert saved.sweep_pixels % (8 * 16) == 0, saved        # groups of 8 chunks of 16 pixels
     resumed = pbr.render(loaded, spp=SPP, seed=SEED, resume=ckpt, progress=False)
     np.testing.assert_array_equal(np.asarray(resumed), local)
-    np.testing.assert_array_equal(np.asarray(pd.render(client, path, SPP, SEED, chunk_samples=64, compress=True,
+    np.testing.assert_array_equal(np.asarray(pd.render(client, path, SPP, SEED, chunk_samples=112, compress=True,
                                                        progress=False)), local)
 
 

@@ -401,8 +401,9 @@ class PbrPasses:
     def __init__(self, scene_dir: Path, settings: Settings, spp: int, seed: int, pass_samples: int | None):
         import pbr
         from .integrators.moment import MomentIntegrator
-        self.seed = seed
-        self.scene = pbr.load_file(str(scene_dir / SCENE_FILE))
+        self.settings, self.seed = settings, seed
+        with _jit_mode(settings.evaluated):
+            self.scene = pbr.load_file(str(scene_dir / SCENE_FILE))
         self.moment = MomentIntegrator.wrap(self.scene.integrator)
         width, height = self.scene.sensors[0].film.size
         per_pass = pass_spp(spp, width * height, pass_samples)
@@ -411,8 +412,9 @@ class PbrPasses:
 
     def render(self, i: int) -> PassLayers:
         import pbr
-        img = np.asarray(pbr.render(self.scene, spp=self.plan.per_pass, seed=PBR_SEED_BASE + self.seed * self.plan.count
-                                    + i, integrator=self.moment))
+        seed = PBR_SEED_BASE + self.seed * self.plan.count + i
+        with _jit_mode(self.settings.evaluated):
+            img = np.asarray(pbr.render(self.scene, spp=self.plan.per_pass, seed=seed, integrator=self.moment))
         return PassLayers(i, img[..., :3], img[..., 3:6], rgb=True)     # the moment film: mean RGB, E[XYZ²]
 
 

@@ -56,6 +56,7 @@ def test_bad_kind_and_fallback():
     dr.sync_thread()
 
 
+@pytest.mark.slow
 def test_cli_accel_option(tmp_path):
     out = tmp_path / "c.exr"
     for kind in ("bvh", "auto"):

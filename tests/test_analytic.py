@@ -47,6 +47,7 @@ def test_closed_furnace(albedo):
         assert np.all(np.abs(mean / expected - 1) < 0.01)
 
 
+@pytest.mark.slow
 def test_furnace_truncated_depth():
     """With max_depth = k, the shell gives Le · Σ_{j<k} a^j (geometric series, no RR bias)."""
     a, k = 0.5, 3

@@ -161,6 +161,7 @@ def renders(ply_path):
     return pbr_passes(d), mitsuba_passes(d)
 
 
+@pytest.mark.slow
 def test_scene_has_noise_free_and_noisy_pixels(renders):
     """The test is neither all-deterministic (it would then only test rounding) nor empty."""
     pbr_k, mi_k = renders
@@ -191,6 +192,7 @@ def test_power_geometric_normal_for_shading_normal_fails(ply_path, renders):
     assert not passed, "the geometric normal must not pass as the shading normal:\n" + report
 
 
+@pytest.mark.slow
 def test_sh_normal_is_the_normal_mapped_frame(ply_path, tmp_path):
     """A normal-mapped floor: sh_normal is the BSDF's perturbed shading normal (Mitsuba's
     BSDF::sh_frame), not the interaction's. (bumpmap is left out: Mitsuba 3.9.1's

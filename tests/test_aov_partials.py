@@ -78,6 +78,7 @@ def both(sensor: str, spp: int, seed: int = 5):
     return ours, theirs, cos
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sensor, spp", [("perspective", 1), ("perspective", 16), ("thinlens", 4),
                                          ("orthographic", 4)])
 def test_partials_match_mitsuba(sensor, spp):
@@ -102,6 +103,7 @@ def test_partials_match_mitsuba(sensor, spp):
         assert (scale > 0).mean() > 0.99
 
 
+@pytest.mark.slow
 def test_partials_shrink_with_the_square_root_of_spp():
     """Power: the footprint of 16 spp is a quarter of 1 spp's (Mitsuba's scale_differential),
     so the unscaled differentials would fail test_partials_match_mitsuba."""

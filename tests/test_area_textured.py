@@ -127,6 +127,7 @@ def test_sample_direction_pdf_and_weight(shape, glow):
     assert np.all(np.abs(w.mean(axis=1) - mw.mean(axis=1)) < 4 * se), (w.mean(axis=1), mw.mean(axis=1), se)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("shape", ["rectangle", "disk"])
 def test_sample_direction_chi2(shape, glow):
     """The directions sample_direction draws (by area) follow the density pdf_direction
@@ -200,6 +201,7 @@ def block_p(a, b):
     return (2 * stats.t.sf(np.abs(t), 2 * k - 2)).min(), sidak(BLOCK_ALPHA, t.size)
 
 
+@pytest.mark.slow
 def test_ptracer_renders_a_textured_area_light_as_path(glow):
     with pytest.warns(UserWarning, match="outside"):
         scene = pbr.load_dict(scene_dict(glow))
@@ -212,6 +214,7 @@ def test_ptracer_renders_a_textured_area_light_as_path(glow):
                       f"{block_means(path).mean(0).mean((0, 1))}"
 
 
+@pytest.mark.slow
 def test_path_renders_a_textured_area_light_as_mitsubas(glow):
     d = scene_dict(glow)
     with pytest.warns(UserWarning, match="outside"):

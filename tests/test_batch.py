@@ -149,6 +149,7 @@ def side_by_side(children, size, spp, seed):
     return np.concatenate(means, axis=1), np.concatenate(variances, axis=1)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("children", [("orthographic", "thinlens", "perspective_offset")])
 def test_render_equals_children_side_by_side(children):
     """With a box filter every sample stays in its child's columns, so the batch image is the

@@ -29,6 +29,7 @@ def quick_run(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_json_has_every_metric_for_both_renderers(quick_run):
     rep = json.loads((quick_run / "latest.json").read_text())
     for key in ("cpu", "cores", "date", "drjit", "mitsuba", "pbr", "backend"):
@@ -56,6 +57,7 @@ def test_json_has_every_metric_for_both_renderers(quick_run):
         assert prof[engine]["totals"]["first_render"]["compiled"] >= 1   # empty kernel cache
 
 
+@pytest.mark.slow
 def test_markdown_tables(quick_run):
     md = (quick_run / "latest.md").read_text()
     assert md.startswith("# pbr vs Mitsuba benchmarks")

@@ -104,6 +104,7 @@ def octant_hits(shape, scene, n=20000, seed=2):
     return arr(si.p)[hit], arr(si.sh_frame.n)[hit], arr(si.uv)[hit], hit.mean()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("max_error", [None, 1e-5])
 def test_sphere_octant_stays_within_its_bound(max_error):
     """Every hit is within the tessellation bound of the patch at the hit's (u, v) (the
@@ -133,6 +134,7 @@ def test_sphere_octant_stays_within_its_bound(max_error):
     assert shape.surface_area() == pytest.approx(np.pi / 2, rel=2e-3)   # 1/8 of 4π
 
 
+@pytest.mark.slow
 def test_hit_derivatives_are_the_patch_derivatives():
     """At a hit, ∂p/∂u and ∂p/∂v are S_u and S_v at the hit's (u, v), also through to_world
     (whose linear part maps them); the geometric normal is the triangle's, within a few
@@ -294,6 +296,7 @@ def test_reference_meshes_are_the_shapes_tessellations():
                                    err_msg=f"{i}.normals")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("accel", ["embree", "bvh"])
 def test_reference_scene_matches_mitsuba_on_its_mesh(accel):
     """pbr's render of pbr_scene.xml (bezierpatch shapes: file, inline, to_world, an emissive
@@ -312,6 +315,7 @@ def test_reference_scene_matches_mitsuba_on_its_mesh(accel):
     assert result.passed, str(result)
 
 
+@pytest.mark.slow
 def test_unreachable_bound_warns_and_caps_the_grid():
     """A bound that would need more than 512 cells a side: a warning naming the bound reached,
     the grid capped at 512 (2·512² triangles), and that bound still holding."""

@@ -190,6 +190,7 @@ CHI2 = {
 
 
 # (from below, θ > 90°, only the two-sided case: the others are one-sided, black there)
+@pytest.mark.slow
 @pytest.mark.parametrize("name, theta", [(name, theta) for name in CHI2 for theta in (10.0, 60.0, 87.0, 120.0)
                                          if theta < 90 or name == "blend_twosided"])
 def test_chi2(maps, name, theta):

@@ -178,6 +178,7 @@ CHI2_CASES = ([(d, wi, True) for d in CHI2_PARAMS for wi in WI]
               + [({"longitudinal_roughness": 0.7, "azimuthal_roughness": 0.5}, wi, False) for wi in WI[:2]])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("params, wi, exact", CHI2_CASES,
                          ids=lambda x: label(x) if isinstance(x, dict) else str(x))
 def test_sample_follows_pdf_chi2(params, wi, exact):
@@ -192,6 +193,7 @@ def test_sample_follows_pdf_chi2(params, wi, exact):
     assert test.run(test_count=len(CHI2_CASES)), "\n".join(test.messages)
 
 
+@pytest.mark.slow
 def test_chi2_rejects_a_wrong_segment_probability():
     """The χ² test above can fail: with the TT segment's share in pdf() doubled."""
     bsdf = pbr.load_dict({"type": "hair", "sigma_a": 0.2})

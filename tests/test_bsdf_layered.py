@@ -122,6 +122,7 @@ def test_reciprocity(d):
 
 # -- sampling against evaluation ---------------------------------------------------------
 
+@pytest.mark.slow
 @pytest.mark.parametrize("d", [
     {"type": "coateddiffuse", "roughness": 0.3, "albedo": 0.5, "thickness": 0.2},
     {"type": "coatedconductor", "interface_roughness": 0.3, "conductor_roughness": 0.1},

@@ -46,6 +46,7 @@ def test_the_usual_factor_would_overshoot():
     assert 1.07 < a * ((n + 8) / (8 * np.pi)) / exact < 1.08
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("theta", [0.0, 60.0, 85.0, 89.9])
 @pytest.mark.parametrize("n", [0.0, 2.0, 20.0, 200.0])
 def test_energy_conservation(n, theta):
@@ -69,6 +70,7 @@ def test_white_furnace(n):
     assert np.all(np.abs(a - 1.0) <= 4 * se + 1e-4), (a, se)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("theta", [0.0, 45.0, 80.0, 89.0])
 @pytest.mark.parametrize("kd, ks, n", [(0.5, 0.2, 30.0), (0.1, 0.9, 5.0), (0.3, 0.7, 300.0), (0.0, 1.0, 0.5),
                                        (0.8, 0.0, 10.0)])

@@ -202,12 +202,14 @@ THETAS = [0.0, 45.0, 88.0, 135.0]
 
 
 # (from below, θ > 90°, only the cases with spec_trans: the others have no back-side lobe)
+@pytest.mark.slow
 @pytest.mark.parametrize("name, theta", [(name, theta) for name in CHI2_PRINCIPLED for theta in THETAS
                                          if theta < 90 or "spec_trans" in PRINCIPLED[name]])
 def test_principled_chi2(name, theta):
     chi2_test(pbr.load_dict(PRINCIPLED[name]), direction(theta))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("theta", THETAS)
 @pytest.mark.parametrize("name", list(THIN))
 def test_principledthin_chi2(name, theta):

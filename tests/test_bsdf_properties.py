@@ -416,6 +416,7 @@ def plugins():
     return names("bsdf")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("plugin", plugins())
 def test_bsdf_properties(plugin, maps):
     counts = {"checked": 0, "refused": 0, "ratio_lanes": 0, "delta_lanes": 0}

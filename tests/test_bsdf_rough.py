@@ -104,6 +104,7 @@ def test_eval_pdf_match_mitsuba(d, mode):
     assert np.any(f_a > 0) and np.any(p_a > 0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("mode", ["radiance", "importance"])
 @pytest.mark.parametrize("d", ALL, ids=label)
 def test_sample_matches_mitsuba(d, mode):
@@ -185,6 +186,7 @@ def test_textured_parameters_are_evaluated_at_si(plugin, extra, names, colors):
     np.testing.assert_allclose(p_a[up], p_b[up], rtol=RTOL, atol=ATOL)
 
 
+@pytest.mark.slow
 def test_roughplastic_tables_match_mitsuba_through_eval():
     """The tabulated coating transmittance and internal reflectance show in the diffuse
     lobe alone: compared with Mitsuba for several roughnesses and IORs (eval, diffuse only)."""
@@ -246,6 +248,7 @@ CHI2_CASES = ([(d, c) for d in CONDUCTORS for c in (0.9, 0.4, 0.05)]
               + [(d, c) for d in PLASTICS[:3] for c in (0.9, 0.4, 0.05)])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("d, cos_i", CHI2_CASES, ids=lambda x: label(x) if isinstance(x, dict) else str(x))
 def test_sample_follows_pdf_chi2(d, cos_i):
     bsdf = pbr.load_dict(d)

@@ -218,6 +218,7 @@ def test_flags_match_mitsuba(d):
     assert pbr.load_dict(d).flags == pbr_flags(mi.load_dict(d).flags())
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("mode", ["radiance", "importance"])
 @pytest.mark.parametrize("d", SMOOTH, ids=label)
 def test_sample_matches_mitsuba(d, mode):

@@ -36,6 +36,7 @@ def pixels(path) -> bytes:
     return read_exr(path).array.tobytes()
 
 
+@pytest.mark.slow
 def test_time_stops_and_records_spp(scene_file, tmp_path):
     out = tmp_path / "timed.exr"
     t0 = time.perf_counter()
@@ -61,6 +62,7 @@ def test_max_spp_bounds_a_budget(scene):
     assert pbr.render(scene, spp=8).array.tobytes() == img.array.tobytes()
 
 
+@pytest.mark.slow
 def test_target_error_stops_below_target(scene_file, tmp_path, monkeypatch):
     # small passes: decisions every few spp, so the render stops well short of max_spp
     monkeypatch.setattr(pbr.renderer, "PASS_SECONDS", 0.0)
@@ -82,6 +84,7 @@ def test_target_error_stops_below_target(scene_file, tmp_path, monkeypatch):
     assert pixels(out) == pixels(fixed)
 
 
+@pytest.mark.slow
 def test_error_estimate_matches_the_actual_error(scene):
     """err² is the expected relMSE against the converged image: check it against a
     4096-spp image (whose own error is 1/64 of the 64-spp one's, in relMSE)."""
@@ -93,6 +96,7 @@ def test_error_estimate_matches_the_actual_error(scene):
     assert 0.8 < ratio < 1.25, ratio
 
 
+@pytest.mark.slow
 def test_budget_resumes_from_checkpoint(scene, tmp_path):
     ck = tmp_path / "budget.npz"
     lanes = {"max_lanes": 4 * 32 * 32}      # sweeps of 4 spp

@@ -227,6 +227,7 @@ def soup():
 # Tests
 
 
+@pytest.mark.slow
 def test_closest_hit_matches_brute_force_jit(soup):
     """Same primitive tests without the BVH: t and primitive must agree exactly on every ray."""
     scene, accel, rays, _ = soup
@@ -243,6 +244,7 @@ def test_closest_hit_matches_brute_force_jit(soup):
     assert not np.any(np.isin(prim[valid], [330, 331, 332])), "a degenerate triangle was hit"
 
 
+@pytest.mark.slow
 def test_closest_hit_matches_float64(soup):
     """float32 vs float64 math: rays that graze an edge or silhouette within rounding may flip
     between hit and miss; we allow 0.1 % of rays to differ, and t to differ by 1e-4 relative.
@@ -263,6 +265,7 @@ def test_closest_hit_matches_float64(soup):
     assert np.mean(prim[both] == ref_prim[both]) >= 0.999
 
 
+@pytest.mark.slow
 def test_any_hit_agrees_with_closest_hit(soup):
     scene, accel, rays, _ = soup
     ray = to_ray(*rays)
@@ -272,6 +275,7 @@ def test_any_hit_agrees_with_closest_hit(soup):
     np.testing.assert_array_equal(occluded, (closest.t < ray.maxt).numpy())
 
 
+@pytest.mark.slow
 def test_active_mask_and_broadcast_widths(soup):
     scene, accel, (o, d, maxt), _ = soup
     n = 500
@@ -288,6 +292,7 @@ def test_active_mask_and_broadcast_widths(soup):
     np.testing.assert_array_equal(accel.intersect(one).t.numpy(), accel.intersect(wide).t.numpy())
 
 
+@pytest.mark.slow
 def test_divergent_rays_in_symbolic_loop_debug_mode(soup, capfd):
     """Traversal nested in a caller's symbolic loop, lanes tracing different numbers of rays,
     under JitFlag.Debug (range-checked local memory): the stack index must be per lane."""
@@ -341,6 +346,7 @@ def test_empty_and_degenerate_scenes():
     assert not hit.valid.numpy().any()
 
 
+@pytest.mark.slow
 def test_single_triangle_barycentrics_and_maxt():
     tri = np.array([[[0, 0, 0], [2, 0, 0], [0, 4, 0]]], float)
     accel = Accel(tri, None, None)
@@ -465,6 +471,7 @@ def test_bvh4_opens_the_largest_child():
     assert below in ([[0], [1], [2, 3], [4, 5, 6, 7]], [[0, 1], [2], [3], [4, 5, 6, 7]])
 
 
+@pytest.mark.slow
 def test_bvh_widths_give_identical_hits(soup):
     """The binary and the 4-wide tree over the same primitives: bit-identical closest hits
     (t, primitive, barycentrics) and occlusion, on every ray of the soup."""
@@ -548,6 +555,7 @@ def mitsuba_hits(mi, scene, o, d, maxt):
     return pi.is_valid().numpy(), pi.t.numpy(), pi.prim_index.numpy(), pi.prim_uv.numpy()
 
 
+@pytest.mark.slow
 def test_mesh_matches_mitsuba(mi):
     """50 k triangles (closed, displaced): hit/miss identical, t within 1e-4 relative on
     >= 99.9 % of rays (Embree's watertight test and Moeller-Trumbore may pick different
@@ -576,6 +584,7 @@ def test_mesh_matches_mitsuba(mi):
     np.testing.assert_array_equal(accel.occluded(to_ray(o, d, maxt)).numpy(), m_valid)
 
 
+@pytest.mark.slow
 def test_spheres_and_disks_match_mitsuba(mi):
     """Spheres (hits from inside count) and disks; t within 1e-4 relative on >= 99.9 %.
 

@@ -38,6 +38,7 @@ def stop_after(n_passes):
 
 # ------------------------------------------------------------------------------------------ API
 
+@pytest.mark.slow
 @pytest.mark.parametrize("max_lanes, stops", [
     (300, (7, 4)),          # pixel blocks of 300 < 24·20 pixels: stops in the middle of sweeps
     (2000, (1, 1)),         # whole sweeps of 4 spp
@@ -62,6 +63,7 @@ def test_interrupted_and_resumed_twice_equals_uninterrupted(scene, tmp_path, max
     assert pbr.renderer.render.last_stats.samples < 24 * 20 * spp     # only what was left
 
 
+@pytest.mark.slow
 def test_checkpoint_every_seconds_saves_less_often(scene, tmp_path, monkeypatch):
     saves = []
     real_save = ck.save
@@ -132,6 +134,7 @@ def test_scene_hash_covers_parameters_and_the_files_named(tmp_path):
 
 # ------------------------------------------------------------------------- command line
 
+@pytest.mark.slow
 def test_cli_interrupted_then_resumed_gives_the_same_exr_bytes(scene, tmp_path):
     spp = 20000      # several seconds with Embree: time to interrupt it
     whole = tmp_path / "whole.exr"
@@ -171,6 +174,7 @@ def refused(scene, saved, tmp_path, *args):
     return r.stderr
 
 
+@pytest.mark.slow
 def test_cli_refuses_another_seed_spp_or_scene(scene, saved, tmp_path):
     assert "seed 5, this render's is 6" in refused(scene, saved, tmp_path, "--spp", 3, "--seed", 6)
     assert "spp 3, this render's is 4" in refused(scene, saved, tmp_path, "--spp", 4, "--seed", 5)
@@ -178,6 +182,7 @@ def test_cli_refuses_another_seed_spp_or_scene(scene, saved, tmp_path):
     assert "another scene" in refused(other, saved, tmp_path, "--spp", 3, "--seed", 5)
 
 
+@pytest.mark.slow
 def test_cli_refuses_another_version_and_damaged_files(scene, saved, tmp_path):
     c = ck.load(saved)
     c.identity["version"] = "0.0.1"

@@ -83,6 +83,7 @@ def cap_pdf(excess):
     return pdf
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("excess", [0.0, 0.02])
 def test_detects_two_percent_error_in_one_region(excess):
     """A pdf 2 % too high on a quarter of the sphere (and normalised) fails; the correct

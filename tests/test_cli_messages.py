@@ -40,6 +40,7 @@ def lines(text):
     return [x for x in text.replace("\r", "\n").split("\n") if x.strip() and not x.startswith("render:")]
 
 
+@pytest.mark.slow
 def test_warnings_are_one_line_each_with_file_line_and_element(scene, tmp_path):
     r = run_pbr("render", scene, "--spp", 2, "-o", tmp_path / "out.exr")
     assert r.returncode == 0, r.stderr
@@ -48,6 +49,7 @@ def test_warnings_are_one_line_each_with_file_line_and_element(scene, tmp_path):
     assert "UserWarning" not in r.stderr and "warnings.warn" not in r.stderr and ".py:" not in r.stderr
 
 
+@pytest.mark.slow
 def test_quiet_silences_warnings_and_verbose_gives_timings(scene, tmp_path):
     r = run_pbr("render", scene, "--spp", 2, "-o", tmp_path / "out.exr", "-q")
     assert r.returncode == 0 and r.stderr == "" and r.stdout == "", r.stderr
@@ -79,6 +81,7 @@ def test_main_leaves_the_warning_machinery_as_it_found_it(scene, tmp_path):
     assert warnings.showwarning is before
 
 
+@pytest.mark.slow
 def test_errors_name_file_line_element_and_value(tmp_path):
     bad = tmp_path / "bad.xml"
     bad.write_text(SCENE.format(alpha=-0.5))
@@ -90,6 +93,7 @@ def test_errors_name_file_line_element_and_value(tmp_path):
     assert not out.exists()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("suffix", [".png", ".PNG", ".exr"])
 def test_output_format_follows_the_suffix(scene, tmp_path, suffix):
     from pbr.image import read_image
@@ -103,6 +107,7 @@ def test_output_format_follows_the_suffix(scene, tmp_path, suffix):
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted([out.name, "warn.xml"])
 
 
+@pytest.mark.slow
 def test_other_suffixes_are_refused(scene, tmp_path):
     r = run_pbr("render", scene, "-o", tmp_path / "out.jpg")
     assert r.returncode == 2

@@ -45,6 +45,7 @@ def test_matrices_are_mitsubas():
     assert color.luminance(c) == pytest.approx(float(np.array(mi.luminance(mi.Color3f(c))).ravel()[0]), rel=1e-6)
 
 
+@pytest.mark.slow
 def test_loading_and_rendering_never_import_colour_science():
     """Every reference scene (conductors with measured IORs, blackbody and photometric lights
     included) is loaded, and a few rendered, in a fresh process that must not import colour."""

@@ -144,6 +144,7 @@ def test_bad_input_raises(cbox):
         compare(image, 256, make_reference(cbox.mean_rgb, cbox.var_xyz, spp=None))
 
 
+@pytest.mark.slow
 def test_report_and_metrics(cbox):
     r = compare(draw(cbox, 256, seed=2), 256, cbox)
     text = str(r)

@@ -140,6 +140,7 @@ def linear_brute_force(shape, o, d):
     return best
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", CASES)
 def test_linear_hits_match_brute_force_and_mitsuba(tmp_path, name):
     ours, theirs = load_case(tmp_path, "linearcurve", name)
@@ -263,6 +264,7 @@ def test_bspline_to_bezier_is_the_same_cubic():
     np.testing.assert_allclose(bern @ piece, bspline_eval(q, 0.25 + 0.5 * v[:, 0])[0], atol=1e-12)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", BSPLINE_CASES)
 def test_bspline_hits_match_brute_force_and_mitsuba(tmp_path, name):
     """20000 rays (a tenth from control points, which may lie inside the tube). Against the
@@ -299,6 +301,7 @@ def test_bspline_hits_match_brute_force_and_mitsuba(tmp_path, name):
         assert ours_ok.mean() >= 0.9, ours_ok.mean()
 
 
+@pytest.mark.slow
 def test_bspline_straight_tube_is_an_open_cylinder(tmp_path):
     """Collinear, evenly spaced control points x = -1 .. 3 of radius 0.5 give the cylinder of
     radius 0.5 around the x axis from x = 0 to 2 (c(0) = (q0 + 4 q1 + q2) / 6), open at both
@@ -325,6 +328,7 @@ def test_bspline_straight_tube_is_an_open_cylinder(tmp_path):
     np.testing.assert_allclose(np.array(si.uv).T[0, 1], 0.5, atol=1e-5)     # v: half way along
 
 
+@pytest.mark.slow
 def test_curves_in_instances_match_mitsuba(tmp_path):
     """Both curve kinds in a shapegroup, instanced twice (once rotated and moved): hits and
     the interaction match Mitsuba's."""
@@ -358,6 +362,7 @@ INTERACTION = [("linearcurve", "helix"), ("linearcurve", "strands_to_world"),
                ("bsplinecurve", "helix"), ("bsplinecurve", "wave"), ("bsplinecurve", "strands_to_world")]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind,name", INTERACTION)
 def test_interaction_matches_mitsuba(tmp_path, kind, name):
     ours, theirs = load_case(tmp_path, kind, name)

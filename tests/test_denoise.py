@@ -19,6 +19,7 @@ def relmse(image, ref):
     return float(np.mean((image - ref) ** 2 / (ref ** 2 + 1e-2)))
 
 
+@pytest.mark.slow
 def test_denoised_cbox_closer_to_reference():
     scene = pbr.load_file(CBOX / "scene.xml")
     raw, clean = denoise.render(scene, spp=16)

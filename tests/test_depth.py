@@ -63,6 +63,7 @@ def renders(ply_path):  # noqa: F811
     return pbr_passes(d), mitsuba_passes(d)
 
 
+@pytest.mark.slow
 def test_depth_channels_equal(renders):
     pbr_k, mi_k = renders
     assert np.array_equal(pbr_k[..., 0], pbr_k[..., 1]) and np.array_equal(pbr_k[..., 0], pbr_k[..., 2])
@@ -101,6 +102,7 @@ def test_power_depth_scaled_by_0_2_percent_fails(renders):
     assert not passed, "a 0.2 % longer depth must fail:\n" + report
 
 
+@pytest.mark.slow
 def test_depth_from_the_near_clip_plane(ply_path, renders):  # noqa: F811
     """With near_clip 0.5 the ray starts 0.5/cos θ further along: matched, and unlike the default."""
     d = depth_dict(ply_path, near_clip=0.5)

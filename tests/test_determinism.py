@@ -17,6 +17,7 @@ from small_scene import run_pbr, write_cbox
 SPP = 6
 
 
+@pytest.mark.slow
 def test_drjit_num_threads_sets_the_worker_threads():
     """Dr.Jit 1.5 ignores DRJIT_NUM_THREADS; pbr applies it, so the runs below differ in threads."""
     from small_scene import ROOT, pbr_env
@@ -39,6 +40,7 @@ def render_bytes(scene, out, **env) -> bytes:
     return out.read_bytes()
 
 
+@pytest.mark.slow
 def test_exr_bytes_equal_across_threads_pass_sizes_and_processes(scene, tmp_path):
     runs = {
         "1 thread": {"DRJIT_NUM_THREADS": 1},
@@ -53,6 +55,7 @@ def test_exr_bytes_equal_across_threads_pass_sizes_and_processes(scene, tmp_path
     assert len(set(digests.values())) == 1, digests
 
 
+@pytest.mark.slow
 def test_another_seed_gives_another_image(scene, tmp_path):
     """The comparison above can fail: a different seed changes the bytes."""
     a = render_bytes(scene, tmp_path / "a.exr")
@@ -61,6 +64,7 @@ def test_another_seed_gives_another_image(scene, tmp_path):
     assert (tmp_path / "b.exr").read_bytes() != a
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("rfilter", ["box", "tent"])
 def test_in_process_pass_sizes_give_identical_arrays(tmp_path, rfilter):
     """Passes of 1, 2 or all samples per pixel (coalesced splats or not), pixel blocks of

@@ -79,6 +79,7 @@ def per_instance(objs):
     return [KindTable([o]) for o in objs], list(range(len(objs))), [0] * len(objs)
 
 
+@pytest.mark.slow
 def test_kernel_size_does_not_grow_with_bsdf_instances():
     ops_small, _ = largest_kernel(load_dict(grid_scene(10, 10)))
     large = load_dict(grid_scene(1000, 10))
@@ -88,6 +89,7 @@ def test_kernel_size_does_not_grow_with_bsdf_instances():
     assert np.all(np.isfinite(image)) and image.max() > 0
 
 
+@pytest.mark.slow
 def test_kernel_size_grows_with_emitters_only_by_the_choice_of_one():
     """One emitter kind: only the binary search of the emitter choice grows, by
     ceil(log2 n) steps of SEARCH_STEP_OPS at most (as in Mitsuba); no growth where the
@@ -102,6 +104,7 @@ def test_kernel_size_grows_with_emitters_only_by_the_choice_of_one():
     assert np.all(np.isfinite(image)) and image.max() > 0
 
 
+@pytest.mark.slow
 def test_kernel_grows_with_instances_when_dispatched_per_instance(monkeypatch):
     """The measurement above can fail: one target per instance makes the kernel grow."""
     monkeypatch.setattr(scene_module, "group_by_kind", per_instance)
@@ -110,6 +113,7 @@ def test_kernel_grows_with_instances_when_dispatched_per_instance(monkeypatch):
     assert ops_large > 2 * ops_small
 
 
+@pytest.mark.slow
 def test_image_equals_per_instance_dispatch_bit_for_bit(monkeypatch):
     by_kind = load_dict(grid_scene(40, 30, mixed=True))
     assert len(by_kind.bsdf_kinds) == 4 and len(by_kind.emitter_kinds) == 2
@@ -209,6 +213,7 @@ def test_point_and_spot_lights_of_one_kind_equal_per_instance_dispatch(monkeypat
     np.testing.assert_array_equal(image, reference)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("shape", ["cube", "sphere", "disk", "cylinder"])
 def test_sampling_through_a_kind_equals_each_emitter(shape):
     """Area lights of one kind: sample_position and sample_direction of the proxy at local
@@ -235,6 +240,7 @@ def test_sampling_through_a_kind_equals_each_emitter(shape):
             np.testing.assert_array_equal(np.asarray(w_got), np.asarray(w_want))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("integrator", ["ptracer", "direct"])
 def test_other_integrators_equal_per_instance_dispatch(monkeypatch, integrator):
     def scene():
@@ -270,6 +276,7 @@ def media_scene(n: int) -> dict:
     return scene
 
 
+@pytest.mark.slow
 def test_media_of_one_kind_share_a_kernel_and_equal_per_instance_dispatch(monkeypatch):
     """(The number of media is a literal in the kernel, index < n: with n = 3 or 4 it is one
     constant fewer, shared with other 3s and 4s of the kernel; 6 and 12 are not.)"""

@@ -54,6 +54,7 @@ def test_rays_match_mitsuba(target, pose):
     np.testing.assert_allclose(np.broadcast_to(np.array(w)[0], (n,)), np.broadcast_to(np.array(mw)[0], (n,)), rtol=1e-6)
 
 
+@pytest.mark.slow
 def test_measures_a_lambertian_plane_under_a_constant_sky():
     """Straight down onto a diffuse plane of albedo ρ under a constant environment Le, aimed
     at a disk on it (direct light only): L = ρ Le exactly; within three standard errors."""

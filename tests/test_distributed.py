@@ -87,6 +87,7 @@ def test_chunks_are_whole_rows_or_parts_of_one_row_with_all_their_samples_where_
 
 # -------------------------------------------------------------------------------- bit identity
 
+@pytest.mark.slow
 @pytest.mark.parametrize("n_workers, chunk_samples", [(1, 1000), (2, 70), (3, 333), (3, 1 << 20)])
 def test_cluster_image_is_the_one_process_image(client, scene, reference, n_workers, chunk_samples):
     img = pbr.render(str(scene), spp=SPP, seed=SEED, client=client, workers=workers(client, n_workers),
@@ -96,6 +97,7 @@ def test_cluster_image_is_the_one_process_image(client, scene, reference, n_work
     assert img.metadata["pbr_spp"] == SPP
 
 
+@pytest.mark.slow
 def test_compressed_films_and_a_loaded_scene_give_the_same_image(client, scene, reference):
     loaded = pbr.load_file(str(scene))
     img = pd.render(client, loaded, SPP, SEED, chunk_samples=500, compress=True, progress=False)
@@ -104,6 +106,7 @@ def test_compressed_films_and_a_loaded_scene_give_the_same_image(client, scene, 
     assert not np.array_equal(np.asarray(other), reference)     # the comparison can fail
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("rfilter, border, integrator", [("box", "false", "path"), ("gaussian", "true", "path"),
                                                        ("tent", "false", "ptracer")])
 def test_filters_sample_border_light_tracing_and_parameters(client, tmp_path, rfilter, border, integrator):
@@ -121,6 +124,7 @@ def test_filters_sample_border_light_tracing_and_parameters(client, tmp_path, rf
         np.testing.assert_array_equal(np.asarray(img), local)
 
 
+@pytest.mark.slow
 def test_a_scene_file_changed_between_renders_is_loaded_anew(client, tmp_path):
     """The workers keep loaded scenes keyed by the scene's hash, not its path."""
     path = write_cbox(tmp_path, 12, 12)
@@ -132,6 +136,7 @@ def test_a_scene_file_changed_between_renders_is_loaded_anew(client, tmp_path):
     assert not np.array_equal(np.asarray(first), np.asarray(second))
 
 
+@pytest.mark.slow
 def test_several_scenes_at_once(client, tmp_path):
     paths = [write_cbox(tmp_path, 16, 16, f, name=f"{f}.xml") for f in ("gaussian", "tent", "box")]
     specs = [pd.RenderSpec(pd.SceneSource.of(p), 4, 2) for p in paths]
@@ -143,6 +148,7 @@ def test_several_scenes_at_once(client, tmp_path):
 
 # ----------------------------------------------------------------------------------- faults
 
+@pytest.mark.slow
 def test_a_missing_asset_fails_the_render_with_the_workers_error(client, tmp_path):
     path = tmp_path / "missing.xml"
     path.write_text(write_cbox(tmp_path, 8, 8).read_text().replace(
@@ -169,6 +175,7 @@ def _slow_chunks(log_path):
     renderer.render_block = slow
 
 
+@pytest.mark.slow
 def test_a_worker_killed_mid_render_loses_only_its_chunk(scene, reference, tmp_path):
     import sys
 
@@ -214,6 +221,7 @@ def _stop_after(n):
     return lambda: calls.append(1) or len(calls) > n
 
 
+@pytest.mark.slow
 def test_stopped_on_a_cluster_resumed_alone_and_the_other_way(client, scene, reference, tmp_path):
     path = tmp_path / "c.ckpt"
     with pytest.raises(RenderInterrupted):
@@ -238,6 +246,7 @@ def test_stopped_on_a_cluster_resumed_alone_and_the_other_way(client, scene, ref
 
 
 
+@pytest.mark.slow
 def test_light_tracing_parts_add_on_the_workers_and_checkpoint_by_group(client, tmp_path):
     """Light tracing: every chunk's part is the whole film, so groups of consecutive chunks add
     on the workers (merge_parts) and the client gets one part a group; stopped after a group,
@@ -278,6 +287,7 @@ def _sha(path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
+@pytest.mark.slow
 def test_cli_on_a_local_cluster_writes_the_same_exr(scene, tmp_path):
     alone, on_cluster = tmp_path / "alone.exr", tmp_path / "cluster.exr"
     r = run_pbr("render", scene, "--spp", SPP, "--seed", SEED, "-o", alone, "-q", "--sha256")
@@ -288,6 +298,7 @@ def test_cli_on_a_local_cluster_writes_the_same_exr(scene, tmp_path):
     assert r.stdout.split()[0] == r2.stdout.split()[0] == _sha(alone) == _sha(on_cluster)
 
 
+@pytest.mark.slow
 def test_cli_sweeps_a_parameter_over_the_cluster(tmp_path):
     path = write_cbox(tmp_path, 12, 12)
     path.write_text(path.read_text().replace('value="39.3077"', 'value="$fov"').replace(
@@ -303,6 +314,7 @@ def test_cli_sweeps_a_parameter_over_the_cluster(tmp_path):
         assert digests[str(tmp_path / f"f0{v}.exr")] == _sha(local)
 
 
+@pytest.mark.slow
 def test_cli_reports_a_worker_that_cannot_load_the_scene(tmp_path):
     path = tmp_path / "bad.xml"
     path.write_text('<scene version="3.0.0"><shape type="ply"><string name="filename" value="gone.ply"/>'
@@ -313,6 +325,7 @@ def test_cli_reports_a_worker_that_cannot_load_the_scene(tmp_path):
     assert not (tmp_path / "bad.exr").exists()
 
 
+@pytest.mark.slow
 def test_cli_ctrl_c_on_a_cluster_saves_a_checkpoint_that_resumes_alone(tmp_path):
     from small_scene import Running
     scene = write_cbox(tmp_path, 32, 32, "gaussian")

@@ -31,6 +31,7 @@ def reference(root, *more):
     return run_pbr("reference", "--root", root, "--force", "--pass-samples", PASS_SAMPLES, *more, timeout=TIMEOUT)
 
 
+@pytest.mark.slow
 def test_references_on_a_cluster_are_the_local_ones_bit_for_bit(tmp_path):
     alone = scene_folders(tmp_path / "alone", oracle="mitsuba", own="pbr")
     cluster = scene_folders(tmp_path / "cluster", oracle="mitsuba", own="pbr")
@@ -49,6 +50,7 @@ def test_references_on_a_cluster_are_the_local_ones_bit_for_bit(tmp_path):
         assert metas[0]["pass_spp"] == 2 and metas[0]["spp"] == SPP
 
 
+@pytest.mark.slow
 def test_a_scene_the_workers_cannot_load_fails_with_their_error(tmp_path):
     root = scene_folders(tmp_path, good="mitsuba", bad="mitsuba")
     xml = root / "bad" / ref.SCENE_FILE
@@ -85,6 +87,7 @@ if __name__ == "__main__":
 """
 
 
+@pytest.mark.slow
 def test_workers_that_die_fail_the_run(tmp_path):
     root = scene_folders(tmp_path / "scenes", dying="mitsuba")
     script = tmp_path / "crash.py"
@@ -112,6 +115,7 @@ if __name__ == "__main__":
 """
 
 
+@pytest.mark.slow
 def test_a_worker_of_two_threads_renders_one_pass_at_a_time(tmp_path):
     """Mitsuba and pbr passes at once in two threads of one process crash it (a segmentation
     fault) or change Mitsuba's bits (3 runs of 3 without the lock); pbr.distributed.ONE_AT_A_TIME

@@ -460,6 +460,7 @@ def test_no_mangled_mitsuba_symbols_in_pbr():
                     assert "_ZN7mitsuba" not in f.read(), name
 
 
+@pytest.mark.slow
 def test_render_loads_no_mitsuba_library(tmp_path):
     """After ``pbr render`` of the Cornell box (Embree tracing), no shared library of the
     mitsuba wheel is mapped into the process."""
@@ -603,6 +604,7 @@ def test_syntax_loop_is_one_kernel():
 _KEEP_ALIVE = []
 
 
+@pytest.mark.slow
 def test_scene_outlives_queued_and_traced_work():
     """A query traced (not evaluated) before the accelerator is dropped still runs against
     its scene; the scene's release is queued only once nothing refers to it."""
@@ -680,6 +682,7 @@ def test_every_packet_width():
             np.testing.assert_array_equal(a, b)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [1, 2])
 def test_stress_build_and_drop_scenes(seed):
     """1500 scenes built and dropped while kernels that trace them are still queued, gc at
@@ -696,6 +699,7 @@ def test_stress_build_and_drop_scenes(seed):
     assert result["live"] == "0"
 
 
+@pytest.mark.slow
 def test_scene_count_returns_to_zero():
     """In this process too: scenes dropped (and their queued work run) are all released."""
     rng = np.random.default_rng(9)

@@ -289,6 +289,7 @@ def plugins():
     return names("emitter")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("plugin", plugins())
 def test_emitter_properties(plugin, files):
     counts = {"checked": 0, "refused": 0, "lanes": 0}

@@ -137,7 +137,7 @@ def load_light(params):
     return light
 
 
-LOOKAT = pbr.scene.Transform.lookat([0.3, 2.0, 0.5], [0.0, 0.0, 0.0], [0.0, 0.0, 1.0])
+LOOKAT = pbr.core.Transform.lookat([0.3, 2.0, 0.5], [0.0, 0.0, 0.0], [0.0, 0.0, 1.0])
 POWER_CASES = {
     "point_watts_rgb": ({"type": "point", "position": [1, 2, 3], "power": 60.0,
                          "intensity": {"type": "rgb", "value": [1.0, 0.6, 0.3]}}, "W", None),
@@ -185,7 +185,7 @@ def test_watts_and_lumens_agree():
 def test_area_light_power_integrated_over_area_and_directions():
     """A one-sided Lambertian rectangle of area A given 'power': Φ = ∫_A ∫_S² L |cos θ| dω dA
     (L = 0 behind it), integrated over uniform points and directions of the whole sphere."""
-    to_world = pbr.scene.Transform.scale([0.5, 1.5, 1.0])
+    to_world = pbr.core.Transform.scale([0.5, 1.5, 1.0])
     scene = pbr.load_dict({"type": "scene", "light": {
         "type": "rectangle", "to_world": to_world,
         "emitter": {"type": "area", "power": 40.0, "temperature": 3500.0}}})

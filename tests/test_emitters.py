@@ -435,6 +435,7 @@ AREA_CASES = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", AREA_CASES)
 def test_area_light_chi2(case):
     shape, p = AREA_CASES[case]

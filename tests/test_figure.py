@@ -23,6 +23,7 @@ def test_z_score_panel_is_the_luminance_z_test():
     assert np.mean(np.abs(row.z) > 6) < 0.01
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("grid", [False, True])
 def test_figures_are_written(tmp_path, grid):
     out = tmp_path / "fig.png"

@@ -113,6 +113,7 @@ def test_splats_match_mitsuba_imageblock(name):
     np.testing.assert_allclose(ours, theirs, atol=1e-5)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["tent_r1.7", "gaussian"])
 def test_coalesced_splats_give_the_same_image(name):
     width, height, spp = 10, 7, 8
@@ -160,6 +161,7 @@ def test_multi_pass_equals_single_pass(name):
     np.testing.assert_allclose(three, one, rtol=1e-6, atol=1e-7)   # only summation order differs
 
 
+@pytest.mark.slow
 def test_nonfinite_samples_are_counted_and_dropped():
     width, height = 9, 6
     pos, vals = random_samples(np.random.default_rng(4), 1000, width, height)

@@ -31,6 +31,7 @@ def seed_folder(tmp_path_factory):
     return tmp_path_factory.mktemp("fuzz_seeds")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(TARGETS))
 def test_mutated_files_load_or_raise_scene_error(seed_folder, name):
     target = TARGETS[name]
@@ -55,6 +56,7 @@ def test_mutated_files_load_or_raise_scene_error(seed_folder, name):
     assert "SceneError" in outcomes and "loaded" in outcomes, outcomes.count("loaded")
 
 
+@pytest.mark.slow
 def test_mutated_dicts_load_or_raise_scene_error():
     pbr.load_dict(fz.seed_dict())
     outcomes = []
@@ -79,7 +81,7 @@ def _scene(tmp_path, prolog: bytes, body: bytes, name="attack.xml") -> str:
 @pytest.mark.parametrize("prolog", fz._ENTITY_TRICKS[:4] + fz._ENTITY_TRICKS[5:])
 def test_entity_declarations_are_refused(tmp_path, prolog):
     path = _scene(tmp_path, prolog, b'<integrator type="path"><integer name="max_depth" value="&l9;"/></integrator>')
-    with pytest.raises(pbr.scene.SceneError, match=r"attack\.xml:\d+:\d+: entity declarations are not supported"):
+    with pytest.raises(pbr.core.SceneError, match=r"attack\.xml:\d+:\d+: entity declarations are not supported"):
         pbr.load_file(path)
 
 
@@ -91,7 +93,7 @@ def test_external_dtd_is_not_fetched(tmp_path):
 @pytest.mark.parametrize("depth", [200, 20000])
 def test_deep_xml_nesting_is_refused(tmp_path, depth):
     path = _scene(tmp_path, b"", b'<bsdf type="twosided">' * depth + b"</bsdf>" * depth)
-    with pytest.raises(pbr.scene.SceneError, match=r"attack\.xml:\d+:\d+: elements nested more than 128"):
+    with pytest.raises(pbr.core.SceneError, match=r"attack\.xml:\d+:\d+: elements nested more than 128"):
         pbr.load_file(path)
 
 
@@ -100,7 +102,7 @@ def test_long_reference_chains_are_refused(tmp_path):
     body = b'<bsdf type="diffuse" id="b0"/>\n' + b"".join(
         b'<bsdf type="twosided" id="b%d"><ref id="b%d"/></bsdf>\n' % (i, i - 1) for i in range(1, 10000))
     path = _scene(tmp_path, b"", body)
-    with pytest.raises(pbr.scene.SceneError, match=r"attack\.xml:\d+:\d+: .*more than 64 levels deep"):
+    with pytest.raises(pbr.core.SceneError, match=r"attack\.xml:\d+:\d+: .*more than 64 levels deep"):
         pbr.load_file(path)
 
 
@@ -108,11 +110,11 @@ def test_deep_and_cyclic_dicts_are_refused():
     inner = {"type": "diffuse"}
     for _ in range(5000):
         inner = {"type": "twosided", "bsdf": inner}
-    with pytest.raises(pbr.scene.SceneError, match="nested more than 64 levels"):
+    with pytest.raises(pbr.core.SceneError, match="nested more than 64 levels"):
         pbr.load_dict({"type": "scene", "b": inner})
     d = {"type": "scene", "b": {"type": "diffuse"}}
     d["b"]["self"] = d["b"]
-    with pytest.raises(pbr.scene.SceneError, match=r"dict\['b'\]\['self'\]: the dict contains itself"):
+    with pytest.raises(pbr.core.SceneError, match=r"dict\['b'\]\['self'\]: the dict contains itself"):
         pbr.load_dict(d)
 
 
@@ -125,12 +127,12 @@ def test_png_chunk_lengths_are_checked_before_pillow_reads(tmp_path):
     at = data.index(b"IDAT") - 4
     (tmp_path / "long.png").write_bytes(data[:at] + b"\x87\x18\x00\x52" + data[at + 4:])
     assert fz.check(lambda: read_image(tmp_path / "long.png"), ("long.png",)) == "SceneError"
-    with pytest.raises(pbr.scene.SceneError, match=r"long\.png: PNG chunk b'IDAT' at byte \d+ claims 2266497106"):
+    with pytest.raises(pbr.core.SceneError, match=r"long\.png: PNG chunk b'IDAT' at byte \d+ claims 2266497106"):
         read_image(tmp_path / "long.png")
     ihdr = data.index(b"IHDR") + 4
     wide = data[:ihdr] + (100000).to_bytes(4, "big") * 2 + data[ihdr + 8:]
     (tmp_path / "bomb.png").write_bytes(wide)
-    with pytest.raises(pbr.scene.SceneError, match=r"bomb\.png: PNG of \d+ bytes of scanlines"):
+    with pytest.raises(pbr.core.SceneError, match=r"bomb\.png: PNG of \d+ bytes of scanlines"):
         read_image(tmp_path / "bomb.png")
 
 

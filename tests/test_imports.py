@@ -66,10 +66,12 @@ def cycles(graph):
     return out
 
 
+@pytest.mark.slow
 def test_no_module_level_import_cycles():
     assert cycles(module_graph(module_level_only=True)) == []
 
 
+@pytest.mark.slow
 def test_cut_cycles_stay_cut():
     graph = module_graph(module_level_only=False)
     for a, b in (("pbr.io.ply", "pbr.image"), ("pbr.core.properties", "pbr.core.loader"),
@@ -104,6 +106,7 @@ def test_the_test_extra_is_the_list_checked_here():
     assert sorted(re.match(r"[A-Za-z0-9_.-]+", r).group(0) for r in extra) == sorted(TEST_ONLY_MODULES)
 
 
+@pytest.mark.slow
 def test_rendering_imports_no_test_only_package(tmp_path):
     """`import pbr`, loading scenes (cbox; a sunsky and a gold conductor, which read Mitsuba's
     data files), rendering them and writing EXR and PNG import nothing of the test extra

@@ -159,6 +159,7 @@ def brute_force_t(scene, o, d):
     return np.minimum(best, np.where((disc >= 0) & (t > 1e-6), t, np.inf))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("width", [2, 4])
 def test_hits_match_brute_force(tmp_path, width):
     ours = pbr.load_dict(instanced_scene(tmp_path), bvh_width=width)   # the scene's and the groups' trees
@@ -210,6 +211,7 @@ CASES = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", list(CASES))
 def test_interaction_matches_mitsuba(tmp_path, name):
     group = CASES[name](group_shapes(tmp_path))

@@ -66,6 +66,7 @@ def np3(v):
     return np.array(v, dtype=np.float64).T
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["sphere", "sphere_to_world", "disk", "rectangle", "cube",
                                   "obj_uv_normals", "ply_barycentric", "cylinder", "cylinder_to_world"])
 def test_interaction_matches_mitsuba(tmp_path, name):

@@ -16,6 +16,7 @@ def scene(tmp_path_factory):
     return write_cbox(tmp_path_factory.mktemp("interrupt"), 24, 24, "gaussian")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sig, status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_a_signal_stops_the_render_within_a_pass(scene, tmp_path, sig, status):
     out = tmp_path / "out.exr"
@@ -58,6 +59,7 @@ def test_a_signal_while_loading_stops_at_once(scene, tmp_path, monkeypatch, caps
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler   # restored
 
 
+@pytest.mark.slow
 def test_the_bar_counts_only_samples_whose_pass_has_run(scene, monkeypatch):
     """Every count the bar receives is of passes that were waited for (dr.sync_thread after
     their dr.eval): queued passes are not counted. At its last update the bar's rate is the
@@ -137,6 +139,7 @@ def peak_growth(scene, retain=False) -> int:
     return int(r.stdout.split()[-1])
 
 
+@pytest.mark.slow
 def test_memory_does_not_grow_with_spp(scene):
     """16× the samples (0.3 M, then 4.6 M in passes of 2^16 lanes) raise peak memory by less
     than 16 MiB; the same renders holding on to each pass's positions and values (20 bytes a

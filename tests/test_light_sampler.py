@@ -146,6 +146,7 @@ def test_pmf_sums_to_one(mesh_files, sampler):
     assert np.all(pmf[:, emitter == unsampled] == 0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sampler", SAMPLERS)
 def test_sample_frequencies_match_pmf(mesh_files, sampler):
     """Pearson's χ² of the chosen lights (300 000 choices at each of 4 points) against pmf,
@@ -177,6 +178,7 @@ def test_sample_frequencies_match_pmf(mesh_files, sampler):
         assert p_value > 1e-3 / (4 * len(SAMPLERS)), f"point {k}: χ² = {stat:.1f}, dof {dof}, p {p_value:.2g}"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sampler", SAMPLERS)
 def test_choices_on_a_grid_of_u_are_the_pmf(mesh_files, sampler):
     """An exact histogram: u on the grid (k + ½)/2²¹ chooses light i a fraction pmf_i of the
@@ -277,6 +279,7 @@ def shell_file(tmp_path_factory):
     return path
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sampler", ["power", "bvh"])
 def test_emitter_direction_chi2(shell_file, sampler):
     """scene.sample_emitter_direction (light choice, then a point on its triangle) against
@@ -312,6 +315,7 @@ def test_emitter_direction_chi2(shell_file, sampler):
 RENDER_SCENES = ("emitter_direct", "direct_mis", "cbox", "many_lights", "shape_meshes", "medium_spot_rough")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sampler", ["power", "bvh"])
 @pytest.mark.parametrize("name", RENDER_SCENES)
 def test_renders_match_mitsuba(name, sampler):

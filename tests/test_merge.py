@@ -92,6 +92,7 @@ def test_groups_match_mitsuba(tmp_path):
     assert sorted(expect) == their_faces
 
 
+@pytest.mark.slow
 def test_hits_match_unmerged_and_mitsuba(tmp_path):
     merged = pbr.load_dict(scene_dict(tmp_path, merged=True))
     plain = pbr.load_dict(scene_dict(tmp_path, merged=False))

@@ -134,6 +134,7 @@ def open_unit_square(u):
     return dr.clip(u, 2.0 ** -24, 1.0 - 2.0 ** -24)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("cos_wi", COS_WI)
 @pytest.mark.parametrize("vis", [True, False])
 @pytest.mark.parametrize("cfg", CONFIGS, ids=lambda c: f"{c[0]}-{c[1]}-{c[2]}")

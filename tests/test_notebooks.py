@@ -22,6 +22,7 @@ def test_the_notebooks_are_there():
     assert {"radiometry.ipynb", "rendering_equation.ipynb", "pbr_vs_mitsuba.ipynb"} <= names, names
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
 def test_notebook_runs(path, monkeypatch):
     monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))

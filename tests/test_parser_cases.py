@@ -224,6 +224,7 @@ def mitsuba_loads(source, params=None) -> bool:
     return True
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", CASES)
 def test_case_outcome(name):
     case = CASES[name]
@@ -275,6 +276,7 @@ LIT_SPHERE = ('<integrator type="direct"/><shape type="sphere"/>'
               '<integer name="height" value="8"/></film></sensor>')
 
 
+@pytest.mark.slow
 def test_area_emitter_by_reference_renders_as_nested():
     def render(light: str) -> np.ndarray:
         return np.asarray(pbr.render(pbr.load_string(scene(light + LIT_SPHERE)), spp=4, seed=3, progress=False))

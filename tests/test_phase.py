@@ -138,6 +138,7 @@ CHI2_NAMES = ["isotropic", "hg_0.7", "hg_-0.4", "hg_0", "rayleigh", "tabphase", 
               "blendphase", "blendphase_grid", "sggx_uniform"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("wi", WI)
 @pytest.mark.parametrize("name", CHI2_NAMES)
 def test_sampling_chi2(grids, name, wi):

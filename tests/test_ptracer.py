@@ -160,6 +160,7 @@ def test_directionalarea_sample_ray():
     np.testing.assert_allclose(full(ow.numpy(), n), full(w, n), rtol=1e-5)
 
 
+@pytest.mark.slow
 def test_directionalarea_lights_like_mitsubas_ptracer():
     """Light tracing is the only way a directionalarea light lights anything (path sees
     nothing of it): the emitter_directionalarea scene's block means with ptracer equal
@@ -240,6 +241,7 @@ def block_test(name, k=12, spp=16, max_depth=None):
 
 # spp per render: enough that a render's block means are near normal (a light path's rare
 # large splats make them skewed at a few spp, and the t test then fails too often)
+@pytest.mark.slow
 @pytest.mark.parametrize("name,spp", [("cbox", 32), ("furnace", 256), ("emitter_point", 128),
                                       ("emitter_spot", 128), ("emitter_directional", 128),
                                       ("constant_env", 64), ("emitter_envmap", 64), ("cbox_depth2", 32), ("sensor_thinlens", 64),
@@ -249,6 +251,7 @@ def test_block_means_equal_path_reference(name, spp):
     assert p > alpha, f"{name}: block p {p:.2e} <= {alpha:.2e}; means {mean.mean((0, 1))} vs {ref.mean((0, 1))}"
 
 
+@pytest.mark.slow
 def test_block_test_power():
     """One bounce fewer than the reference (cbox, max_depth 3 against unbounded) fails."""
     p, alpha, _, _ = block_test("cbox", k=8, spp=32, max_depth=3)
@@ -270,6 +273,7 @@ def timed(scene, integrator, spp, seed):
     return img[..., :3], time.perf_counter() - t
 
 
+@pytest.mark.slow
 def test_caustic_converges_faster_than_path():
     """Light focused by a glass ball onto a floor: path finds it only when a BSDF sample from the
     floor happens to refract to the small light; ptracer splats every particle the ball focuses.

@@ -126,6 +126,7 @@ def test_rectangle_form_factor(point):
 SPHERE_CASES = [(r, t) for r in (1.0, 1.5, 2.0, 3.0) for t in (0.0, 45.0)] + [(1.0, 60.0), (3.0, 75.0)]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("r, theta", SPHERE_CASES)
 def test_inverse_square_and_cosine_law_of_a_small_sphere(r, theta):
     """A sphere light of radius 0.5 at the origin, meters at distance r whose normal makes an
@@ -198,6 +199,7 @@ def test_radiance_is_invariant_along_a_ray(distance, tilt):
 
 # ---------------------------------------------------------------- power and photometry
 
+@pytest.mark.slow
 def test_power_of_a_disk_light_through_an_enclosing_sphere():
     """Φ = π L A leaves a one-sided disk light; a black sphere of radius R around it, its
     normals inwards, receives all of it: Ē · 4π R² = Φ."""
@@ -225,6 +227,7 @@ def test_power_of_a_point_light_through_an_enclosing_sphere():
     np.testing.assert_allclose(math.pi * m.rgb * 4 * math.pi * 2.0 ** 2, phi.rgb, rtol=ROUNDING)
 
 
+@pytest.mark.slow
 def test_photometric_units():
     """1 W/(m²·sr) of white (R = G = B) light is 683 cd/m²; its irradiance in lux is 683 E."""
     white = {"type": "rectangle", "to_world": Transform.scale([1e4, 1e4, 1.0]), "emitter": emitter([1, 1, 1])}
@@ -255,6 +258,7 @@ def test_measure_errors():
         measure(scene, sensor=3, spp=4)
 
 
+@pytest.mark.slow
 def test_standard_error_matches_the_spread_of_repeated_measurements():
     """The reported se is the scatter of independent measurements: 24 seeds of a noisy reading
     (a meter under a disk light, hit with probability 1/5), their sample std within the χ²
@@ -320,6 +324,7 @@ def test_every_bsdf_is_classified_for_the_furnace():
 
 # (the BSDFs with an energy-conserving configuration; test_every_bsdf_is_classified_for_the_
 # furnace makes sure that every other one is classified, with its reason)
+@pytest.mark.slow
 @pytest.mark.parametrize("name", [n for n in registry.names("bsdf") if isinstance(FURNACE.get(n), dict)])
 def test_white_furnace(name):
     """A sphere of an energy-conserving BSDF in a uniform environment of radiance 1 vanishes:
@@ -337,6 +342,7 @@ def furnace_dict(bsdf):
                        "film": {"type": "hdrfilm", "width": 16, "height": 16, "rfilter": {"type": "box"}}}}
 
 
+@pytest.mark.slow
 def test_one_sided_mask_absorbs_as_mitsubas():
     """Why FURNACE's mask wraps a two-sided diffuse: with a one-sided one, light let through
     the mask meets the sphere's inside and is absorbed, so the furnace reads below 1 (~0.87),

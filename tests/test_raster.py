@@ -407,6 +407,7 @@ def test_ewa_filter_equals_pbrt_formula(tmp_path):
     assert np.allclose(v, 128 / 255, atol=1e-6)
 
 
+@pytest.mark.slow
 def test_phong_bsdf_shading_equals_direct_integrator():
     """The rasterizer's Blinn–Phong is the `phong` BSDF's lobe: with a point light and no
     occluder in the way, Phong interpolation equals `direct` at pixel centres (1e-3 relative)."""
@@ -477,6 +478,7 @@ def test_flat_and_gouraud_shading_follow_their_definitions(tmp_path):
     assert np.abs(imgs["gouraud"] - imgs["phong"])[inside].max() > 1e-3     # the models differ here
 
 
+@pytest.mark.slow
 def test_crop_window_is_the_same_region_of_the_full_frame():
     def scene(crop):
         film = {"type": "hdrfilm", "width": 64, "height": 48}

@@ -73,6 +73,7 @@ def check(name, mean, spp, var, label="", pixel_var=None):
 SCENES = scenes_with_reference()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("accel", ["embree", "bvh"])
 @pytest.mark.parametrize("name", SCENES)
 def test_matches_mitsuba(name, accel):
@@ -125,6 +126,7 @@ def cbox():
     return scene, r.spp, r.mean, r.var
 
 
+@pytest.mark.slow
 def test_power_scaled_by_1_percent_fails(cbox):
     _, spp, mean, var = cbox
     assert check("cbox", mean, spp, var).passed
@@ -132,6 +134,7 @@ def test_power_scaled_by_1_percent_fails(cbox):
     assert not result.passed, "a 1 % brighter image must fail"
 
 
+@pytest.mark.slow
 def test_power_one_bounce_fewer_fails():
     """Mitsuba's cbox_depth3 reference image (max_depth 3) does not pass as the unbounded
     cbox's, and pbr's max_depth 2 render fails against max_depth 3."""
@@ -144,6 +147,7 @@ def test_power_one_bounce_fewer_fails():
     assert not check("cbox_depth3", r.mean, r.spp, r.var, "_one_bounce_fewer").passed
 
 
+@pytest.mark.slow
 def test_power_dropped_mis_weights_fail(monkeypatch):
     """Without MIS weights, emission is counted by both strategies: the image must fail."""
     import pbr.integrators.path as path

@@ -61,6 +61,7 @@ def uniform_sky(rfilter, width=13, height=7):
     })
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("rfilter", ["box", "gaussian", "tent"])
 @pytest.mark.parametrize("max_lanes", [1, 17, 91, DEFAULT_MAX_LANES])
 def test_many_small_passes_give_exactly_the_uniform_radiance(rfilter, max_lanes):
@@ -74,6 +75,7 @@ def test_many_small_passes_give_exactly_the_uniform_radiance(rfilter, max_lanes)
         5, max_lanes))
 
 
+@pytest.mark.slow
 def test_a_render_in_many_passes_matches_mitsuba():
     """The Cornell box in passes of 3000 lanes (pixel blocks and spp chunks) passes the Z-test."""
     scene = pbr.load_file(str(REFERENCE_SCENES / "cbox" / "scene.xml"))
@@ -88,6 +90,7 @@ def test_render_records_its_spp():
     assert img.metadata["pbr_spp"] == 3
 
 
+@pytest.mark.slow
 def test_pass_size_ignores_tracing_time(monkeypatch):
     """Tracing a pass (Python) costs about the same at any pass size (seconds for a scene with
     1024 emitters); sized by wall time, passes shrank 4x a pass towards 1 lane and such a

@@ -81,6 +81,7 @@ def test_negative_lobes_flag(name, negative):
     assert pbr.load_dict({"type": "gaussian"}).has_negative_lobes is False
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["mitchell", "catmullrom", "lanczos"])
 def test_splats_match_mitsuba_imageblock(name):
     """The film develops Σw·v / Σw with the signed weights, as Mitsuba's ImageBlock + hdrfilm."""
@@ -92,6 +93,7 @@ def test_splats_match_mitsuba_imageblock(name):
     np.testing.assert_allclose(ours, theirs, atol=2e-5)
 
 
+@pytest.mark.slow
 def test_squared_filter_accumulates_squared_weights():
     """Σw² per pixel from the squared filter equals the sum of the squared products
     w(dx)²·w(dy)² over the samples (computed directly in numpy)."""

@@ -35,11 +35,13 @@ def filtered(request):
     return name, scene, r.spp, r.mean, r.var, r.pixel_var
 
 
+@pytest.mark.slow
 def test_scene_filter_has_negative_lobes(filtered):
     name, scene, *_ = filtered
     assert scene.sensors[0].film.rfilter.has_negative_lobes, name
 
 
+@pytest.mark.slow
 def test_mitsuba_at_other_seeds_passes(filtered):
     name, _, spp, _, _, pixel_var = filtered
     mi_scene = mi.load_file(str(REFERENCE_SCENES / name / "scene.xml"))
@@ -52,6 +54,7 @@ def test_mitsuba_at_other_seeds_passes(filtered):
         assert weighted.passed, f"Mitsuba at seed {seed}:\n{weighted}"
 
 
+@pytest.mark.slow
 def test_box_filtered_render_fails(filtered):
     name, scene, spp, *_ = filtered
     film = scene.sensors[0].film
@@ -75,6 +78,7 @@ WRONG_FILTERS = [("filter_mitchell", {"type": "mitchell", "B": 0.4, "C": 0.2}), 
                  ("filter_lanczos", {"type": "lanczos", "lobes": 2})]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name, wrong", WRONG_FILTERS)
 def test_wrong_filter_parameters_fail(name, wrong):
     """Power beyond the box filter: the scene's filter with other parameters fails too."""
@@ -85,6 +89,7 @@ def test_wrong_filter_parameters_fail(name, wrong):
     assert not result.passed, f"{name} rendered with {wrong} must fail:\n{result}"
 
 
+@pytest.mark.slow
 def test_weighted_mean_variance_bounds_the_variance_of_the_pixel():
     """Monte Carlo check of V = Σw²(f - I)² / (Σw)² for a Lanczos pixel near an edge, sampled as
     the renderer samples: 64 uniform samples in each of the 36 pixels of its footprint, f =

@@ -350,6 +350,7 @@ def _chi2_pvalue(x, y, bins=8):
     return stats.chisquare(h.ravel()).pvalue
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", STRATIFYING)
 def test_dimensions_are_decorrelated(kind):
     """Pairs of dimensions (1D and 2D draws, nearby and not), pooled over 20000 pixels of 64
@@ -524,6 +525,7 @@ def test_image_does_not_depend_on_passes(kind):
 IMAGE_ERROR_RATIO = 0.75
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", STRATIFYING)
 def test_image_error_below_independent(kind):
     """On its reference scene (path tracing, soft shadows, checker edges) at 64 spp (orthogonal:

@@ -235,6 +235,7 @@ def test_sobol_pixel_samples_are_nets(spp, scramble):
     assert not np.array_equal(np.argsort(v[2], axis=1), np.argsort(v[8], axis=1))
 
 
+@pytest.mark.slow
 def test_pmj02bn_sets_are_progressive_nets_with_blue_noise():
     sets = pmj02.pmj02bn_sets()
     assert sets.shape == (pmj02.SETS, 1 << pmj02.LOG2_POINTS, 2) and sets.dtype == np.float32
@@ -393,6 +394,7 @@ def _small_scene(kind):
     })
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", DEFAULTS)
 def test_one_kernel_for_every_seed_and_images_that_do_not_depend_on_passes(kind):
     scene = _small_scene(kind)
@@ -443,6 +445,7 @@ def independent_results():
     return {}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", IMAGE_SCENES)
 @pytest.mark.parametrize("kind", DEFAULTS)
 def test_image_passes_and_error_at_most_independent(kind, name, independent_results):

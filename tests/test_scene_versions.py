@@ -157,6 +157,7 @@ VERSION_STRINGS = ["3.0.0", "2.1.0", "2.0.0", "1.9.9", "0.6.0", "0.0.0", "3 0 0"
                    "18446744073709551616.0.0", "$v"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("text", VERSION_STRINGS)
 def test_version_string_as_mitsuba(mitsuba, text):
     """pbr accepts what Mitsuba accepts, with the same value and the same upgrade decision."""

@@ -53,6 +53,7 @@ def trace(scene, o, d):
     return scene.ray_intersect(Ray(jt.Array3f(*o.T), jt.Array3f(*d.T), jt.Float(np.full(n, np.inf, np.float32))))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("normals", ["analytic", "smooth"])
 @pytest.mark.parametrize("to_world", ["identity", "tilted"])
 def test_matches_mitsuba(tmp_path, normals, to_world):
@@ -96,6 +97,7 @@ def trilinear(grid, g):
     return out
 
 
+@pytest.mark.slow
 def test_hits_match_a_march_through_the_sdf(tmp_path):
     """First sign change of the SDF along each ray (steps of 1/50 voxel, then bisection, in
     float64) against pbr's hit distance, for the tilted grid."""

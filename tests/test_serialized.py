@@ -292,6 +292,7 @@ def test_scene_errors_name_the_file(tmp_path):
         pbr.load_dict({"type": "serialized", "filename": str(tmp_path / "missing.serialized")})
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("version", [3, 4])
 def test_every_truncation_and_byte_flip_is_a_scene_error(tmp_path, version):
     """No prefix or single corrupted byte of a two-mesh file gives any other exception."""

@@ -101,6 +101,7 @@ def assert_hits_agree(a, b, rel_t, rel_p, tol_n, tol_uv=None):
         assert np.quantile(err, 0.99) <= 50 * tol, (name, np.quantile(err, 0.99))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed, accel", [(1, "bvh"), (2, "auto")])
 def test_ellipsoids_hits_match_mitsuba(seed, accel):
     data = random_set(seed)
@@ -122,6 +123,7 @@ def test_ellipsoids_hits_match_mitsuba(seed, accel):
     assert np.allclose(lo, np.array(box.min), atol=1e-5) and np.allclose(hi, np.array(box.max), atol=1e-5)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("shell, rel_t, tol_uv, accel", [("box", 2e-6, 1e-5, "bvh"), ("uv_sphere", 2e-6, 2e-5, "auto"),
                                                           ("ico_sphere", 2e-5, 1e-4, "auto")])
 def test_ellipsoidsmesh_hits_match_mitsuba(shell, rel_t, tol_uv, accel):
@@ -137,6 +139,7 @@ def test_ellipsoidsmesh_hits_match_mitsuba(shell, rel_t, tol_uv, accel):
     assert np.allclose(lo, np.array(box.min), atol=1e-4) and np.allclose(hi, np.array(box.max), atol=1e-4)
 
 
+@pytest.mark.slow
 def test_ellipsoidsmesh_with_a_mesh_shell_matches_mitsuba(tmp_path):
     """A nested mesh as the shell: the same vertices in both, so t, p, n and uv (barycentrics)
     agree to float32 rounding."""
@@ -164,6 +167,7 @@ def trace(scene, o, d):
     return np.array(si.t), np.array(si.n).T, np.array(si.prim)
 
 
+@pytest.mark.slow
 def test_round_ellipsoid_is_a_sphere():
     """scale (r, r, r), extent e: the sphere of radius r e, by the sphere shape and in closed form;
     bounds c ± r e; rays from inside miss (back faces culled)."""
@@ -223,6 +227,7 @@ def test_mesh_shell_encloses_the_ellipsoid():
         assert np.all(t_m[both] <= t_a[both] * (1 + 1e-6) + 1e-6)
 
 
+@pytest.mark.slow
 def test_attributes_read_through_mesh_attribute_match_mitsuba():
     """face_w (1 component) by eval_1, face_c (3) by eval_3, at the hits of both renderers;
     a texture eval (colour) is refused, where Mitsuba's ellipsoids give 0."""

@@ -37,6 +37,7 @@ def test_beer_lambert_heterogeneous_constvolume():
     assert ok, (mean, math.exp(-1.5), se)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("medium", sorted(FURNACE_MEDIA))
 def test_white_furnace(medium, tmp_path):
     """An albedo-1 ball (isotropic, HG, a grid with null collisions) in a uniform environment:
@@ -52,6 +53,7 @@ def test_white_furnace(medium, tmp_path):
         assert ok, (d, mean, Le, se)
 
 
+@pytest.mark.slow
 def test_agrees_with_volpath_on_a_lit_ball():
     """A ball of spectral σt and albedo (HG g = 0.4) on a diffuse floor under an environment:
     simplevolpath and volpath agree within three standard errors of their difference."""
@@ -68,6 +70,7 @@ def test_agrees_with_volpath_on_a_lit_ball():
     assert np.all(b.mean(0) > 0.05)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["medium_envmap", "medium_dielectric", "medium_emitter_inside"])
 def test_block_means_match_mitsuba(name):
     """Mitsuba's volpath references (where all light can be reached by BSDF and phase sampling:
@@ -83,6 +86,7 @@ def test_block_means_match_mitsuba(name):
     assert result.block_p_min > result.block_alpha, result
 
 
+@pytest.mark.slow
 def test_delta_lights_are_not_seen():
     """A point light cannot be reached by phase or BSDF sampling: on medium_spectral (a point
     light and an environment) the same check fails (so the one above can)."""

@@ -3,6 +3,8 @@ and the index names every registered plugin with the module that registers it.""
 import subprocess
 import sys
 
+import pytest
+
 from pbr import registry
 
 
@@ -16,6 +18,7 @@ def test_index_matches_the_registered_plugins():
     assert set(index) == set(registry._plugins), set(index) ^ set(registry._plugins)
 
 
+@pytest.mark.slow
 def test_cbox_imports_only_its_plugins():
     code = """
 import sys, pbr

@@ -239,6 +239,7 @@ def rtol(pe, d, base):
     return tol[:, None]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", CASES)
 def test_sunsky_eval_matches_mitsuba(case):
     params = {"type": "sunsky", **CASES[case]}
@@ -265,6 +266,7 @@ def test_sunsky_pdf_direction_matches_mitsuba(case):
     assert_close("pdf_direction", pdf, me.pdf_direction(p, d), 2e-5)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", CASES)
 def test_sunsky_sample_direction_matches_mitsuba(case):
     params = {"type": "sunsky", **CASES[case]}
@@ -285,6 +287,7 @@ def test_sunsky_sample_direction_matches_mitsuba(case):
     assert_close("pdf round trip", arr(pe.pdf_direction(interaction(p), ds))[keep], arr(ds.pdf)[keep], 1e-4)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", ["plain", "complex_sun", "rotated", "sun_only"])
 def test_sunsky_sample_ray_matches_mitsuba(case):
     """Light tracing's first segment: origin on the bounding sphere's disk, direction, weight."""
@@ -416,6 +419,7 @@ BAD = [
 ]
 
 
+@pytest.mark.slow
 def test_horizon_sun_and_sky_have_negative_channels_as_in_mitsuba():
     """With the sun at the horizon its reddened light, and the sky beside it, lie outside
     Rec.709's gamut: negative blue (and green) in Mitsuba's RGB sunsky as in pbr, with a
@@ -430,6 +434,7 @@ def test_horizon_sun_and_sky_have_negative_channels_as_in_mitsuba():
     assert (ref @ [0.212671, 0.715160, 0.072169] > 0).all(), ref
 
 
+@pytest.mark.slow
 def test_apertures_whose_cone_is_empty_in_float32_are_refused():
     """Below ~0.028° cos(α/2) rounds to 1 in float32: Mitsuba's sun is inf there; pbr
     refuses the aperture and takes 0.03° as Mitsuba does."""

@@ -76,6 +76,7 @@ ENV = {"type": "constant", "radiance": {"type": "rgb", "value": [1.0, 1.0, 1.0]}
 
 
 # --------------------------------------------------------------------------- Beer–Lambert
+@pytest.mark.slow
 @pytest.mark.parametrize("integrator", INTEGRATORS)
 @pytest.mark.parametrize("tau", [0.01, 0.1, 0.5, 1.0, 2.0, 5.0, 10.0])
 def test_beer_lambert_slab(integrator, tau):
@@ -88,6 +89,7 @@ def test_beer_lambert_slab(integrator, tau):
     assert np.all(se > 0) or tau < 0.05     # the estimator is not a constant (it samples collisions)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("integrator", INTEGRATORS)
 def test_beer_lambert_spectral(integrator):
     """σt = (0.2, 1, 3): one channel's majorant is sampled, all three get exp(-τ_c)."""
@@ -99,6 +101,7 @@ def test_beer_lambert_spectral(integrator):
     assert ok, (mean, np.exp(-tau), se)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("integrator", INTEGRATORS)
 def test_beer_lambert_heterogeneous_constvolume(integrator):
     """A heterogeneous medium of constant density (constvolume σt over the slab's box) is
@@ -139,6 +142,7 @@ FURNACE_MEDIA = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("integrator", INTEGRATORS)
 @pytest.mark.parametrize("medium", sorted(FURNACE_MEDIA))
 def test_white_furnace(integrator, medium, tmp_path):
@@ -164,6 +168,7 @@ def test_white_furnace(integrator, medium, tmp_path):
 
 
 # ---------------------------------------------------------------------- single scattering
+@pytest.mark.slow
 @pytest.mark.parametrize("integrator", INTEGRATORS)
 @pytest.mark.parametrize("g", [0.0, 0.3])
 def test_single_scattering_slab(integrator, g):
@@ -183,6 +188,7 @@ def test_single_scattering_slab(integrator, g):
 
 
 # ----------------------------------------------------- constvolume heterogeneous = homogeneous
+@pytest.mark.slow
 @pytest.mark.parametrize("integrator", INTEGRATORS)
 def test_constvolume_heterogeneous_equals_homogeneous(integrator):
     """A scattering ball lit by a point light and an environment: the heterogeneous medium with
@@ -210,6 +216,7 @@ def test_constvolume_heterogeneous_equals_homogeneous(integrator):
 SURFACE_SCENES = ["sphere_small_light", "bsdf_dielectric", "emitter_spot", "twosided"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("integrator", INTEGRATORS)
 @pytest.mark.parametrize("name", SURFACE_SCENES)
 def test_surface_scene_matches_path_reference(integrator, name):
@@ -288,6 +295,7 @@ def test_two_media_on_a_sensor_are_refused():
                                   "b": {"type": "homogeneous"}}})
 
 
+@pytest.mark.slow
 def test_volpathmis_roulette_as_mitsuba():
     """With Russian roulette, Mitsuba 3.9.1's volpathmis reads slightly below Le in the white
     furnace (roulette rescales p_over_f but not p_over_f_nee); pbr's reproduces that value:
@@ -304,6 +312,7 @@ def test_volpathmis_roulette_as_mitsuba():
         assert np.all(x.mean(0) + 3 * x.std(0, ddof=1) / math.sqrt(len(x)) < 1.0), x.mean(0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("integrator", INTEGRATORS)
 def test_hide_emitters_in_the_furnace(integrator):
     """hide_emitters removes what the camera sees without scattering (through null surfaces):
@@ -331,6 +340,7 @@ BOUNDARIES = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("integrator", INTEGRATORS)
 @pytest.mark.parametrize("boundary", sorted(BOUNDARIES))
 def test_boundaries_against_mitsuba(integrator, boundary):
@@ -354,6 +364,7 @@ def test_boundaries_against_mitsuba(integrator, boundary):
     assert np.all(mm > 0.05)
 
 
+@pytest.mark.slow
 def test_power_denser_medium_fails_reference(tmp_path):
     """medium_spectral with σt 25 % larger must fail against its reference (so the medium
     reference scenes can fail; test_reference_scenes passes the scene as written)."""

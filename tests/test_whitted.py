@@ -105,6 +105,7 @@ def z_test(path: np.ndarray, whitted: np.ndarray):
     return 1 - (1 - p.min()) ** p.size, 2 * stats.norm.sf(abs(zm))
 
 
+@pytest.mark.slow
 def test_whitted_equals_path_with_delta_lights_and_specular_chains(floor_and_path):
     floor, path_samples = floor_and_path
     w = per_ray({"type": "whitted", "max_depth": 8}, 1, floor=floor)
@@ -115,6 +116,7 @@ def test_whitted_equals_path_with_delta_lights_and_specular_chains(floor_and_pat
     assert p_ray > ALPHA and p_mean > ALPHA, (p_ray, p_mean)
 
 
+@pytest.mark.slow
 def test_power_whitted_missing_the_chains_through_glass_fails(floor_and_path):
     floor, path_samples = floor_and_path
     w = per_ray({"type": "whitted", "max_depth": 3}, 1, floor=floor)[0]
@@ -142,6 +144,7 @@ def test_whitted_max_depth_must_be_finite():
     dr.sync_thread()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("integrator", [{"type": "whitted"}, {"type": "path", "max_depth": 2}],
                          ids=["whitted", "path"])
 def test_integrators_filter_mip_textures_by_the_camera_footprint(tmp_path, integrator):

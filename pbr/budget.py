@@ -141,5 +141,5 @@ def _beauty(img, n: int):
     """The image's first n channels (without the moments), its spp and header kept."""
     from .image import Image
     out = Image(img.array[:, :, :n], img.channels[:n], img.metadata)
-    out.spp = img.spp
+    out.spp, out.stats = img.spp, img.stats
     return out

@@ -31,7 +31,8 @@ class StopSignals:
     the render loop runs they stop at once. Exit status 128 + the signal's number."""
 
     def __init__(self):
-        self.event = threading.Event()
+        from pbr.renderer import StopRequest
+        self.event = StopRequest()
         self.signum = None
         self._previous = {}
 
@@ -46,10 +47,9 @@ class StopSignals:
             signal.signal(sig, handler)
 
     def _handle(self, signum, frame):
-        from pbr import renderer
         self.signum = signum
         self.event.set()
-        if not renderer.rendering:
+        if not self.event.deferring:
             raise _Aborted()
 
     @property
@@ -185,8 +185,7 @@ def _render_here(args, job: Job, stop: StopSignals) -> int:
     except (SceneError, FileNotFoundError, ValueError, ImportError) as e:
         print(f"pbr: error: {e}", file=sys.stderr)
         return 2
-    from pbr.renderer import render as _r
-    stats = _r.last_stats
+    stats = img.stats
     t2 = time.perf_counter()
     outputs = _write(args, img, job.output)
     if outputs is not None and denoised is not None:
@@ -261,13 +260,13 @@ def _render_on_cluster(args, jobs: list[Job], stop: StopSignals) -> int:
             print(f"rendered {stats.samples / 1e6:.3g} M samples in {stats.seconds:.2f} s "
                   f"({stats.samples_per_second / 1e6:.3g} M samples/s, {stats.passes} chunks) -> {', '.join(outputs)}")
     try:
-        with distributed.connect(args.cluster) as client:
+        with distributed.connect(args.cluster, stop=stop.event) as client:
             options = {"chunk_samples": args.chunk_samples, "progress": not args.quiet, "stop": stop.event,
                        "compress": args.compress}
             if len(specs) == 1:
                 img = distributed.render(client, specs[0].source, args.spp, args.seed, checkpoint=checkpoint,
                                          checkpoint_every=args.checkpoint_every, resume=args.resume, **options)
-                finished(0, img, distributed.render.last_stats)
+                finished(0, img, img.stats)
             else:
                 distributed.render_many(client, specs, on_image=finished, **options)
     except RenderInterrupted as e:

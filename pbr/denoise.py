@@ -61,4 +61,5 @@ def render(scene, integrator=None, **kwargs):
     raw = Image(a[:, :, :3], ("R", "G", "B"), img.metadata)
     clean = Image(denoise(a[:, :, :3], a[:, :, 3:6], a[:, :, 6:9]), ("R", "G", "B"), img.metadata)
     raw.spp = clean.spp = img.spp
+    raw.stats = clean.stats = img.stats
     return raw, clean

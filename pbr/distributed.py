@@ -430,7 +430,7 @@ class _Cluster:
         total = sum(r.layout.n_pixels * r.layout.spp for r in renders)
         bar = renderer.progress_bar(progress, total, sum(r.first_samples for r in renders))
         try:
-            with renderer.stops_deferred():
+            with renderer.stops_deferred(self.stop):
                 for i, r in enumerate(renders):
                     if r.done:                      # a resumed render with nothing left
                         finished(i, r)
@@ -494,15 +494,16 @@ def render(client, scene, spp: int | None = None, seed: int = 0, *, params: dict
     ``chunk_samples``: samples per task (default: 4 chunks per worker, 2^20..2^24);
     ``workers``: the workers to use (default: all); ``compress``: zlib the films workers send.
     ``stop``, ``checkpoint``, ``checkpoint_every``, ``resume`` as pbr.render's (a checkpoint
-    written here resumes in pbr.render, and the other way round). Statistics of the last
-    render are in ``render.last_stats`` (``passes``: the chunks).
+    written here resumes in pbr.render, and the other way round). The image's ``stats`` say
+    what the render did (``passes``: the chunks).
     """
     spec = RenderSpec(SceneSource.of(scene, params, accel), spp, seed, sensor, max_lanes)
     cluster = _Cluster(client, workers, compress, stop)
     r = _Render(spec, cluster.describe([spec])[0], checkpoint, checkpoint_every, resume)
     cluster.run([r], chunk_samples, progress, lambda i, r: None)
-    render.last_stats = r.stats()
-    return r.image()
+    image = r.image()
+    image.stats = r.stats()
+    return image
 
 
 def render_many(client, specs: list[RenderSpec], *, chunk_samples: int | None = None, progress: bool | None = None,
@@ -527,11 +528,12 @@ def render_many(client, specs: list[RenderSpec], *, chunk_samples: int | None = 
 
 
 @contextmanager
-def connect(address: str):
+def connect(address: str, stop=None):
     """A Client of the scheduler at ``address`` ('tcp://host:8786'), or for 'local:N' of a new
     LocalCluster of N single-threaded worker processes on this machine (localhost only, no
     dashboard), each with 1/N of its cores for Dr.Jit unless DRJIT_NUM_THREADS says otherwise.
-    Closing is not interrupted by stop signals (renderer.stops_deferred)."""
+    Closing is not interrupted by stop signals (``stop``: the renderer.StopRequest that they
+    set)."""
     from dask.distributed import Client
     cluster = _local_cluster(address) if address.startswith("local:") else None
     try:
@@ -539,11 +541,11 @@ def connect(address: str):
         try:
             yield client
         finally:
-            with renderer.stops_deferred():
+            with renderer.stops_deferred(stop):
                 client.close()
     finally:
         if cluster is not None:
-            with renderer.stops_deferred():
+            with renderer.stops_deferred(stop):
                 cluster.close()
 
 
@@ -566,5 +568,3 @@ def _local_cluster(address: str):
                         silence_logs=logging.CRITICAL + 1, env={"DRJIT_NUM_THREADS": threads},
                         preload=["import signal; signal.signal(signal.SIGINT, signal.SIG_IGN)"])
 
-
-render.last_stats = None

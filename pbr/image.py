@@ -50,6 +50,8 @@ class Image:
         self.array: np.ndarray = np.ascontiguousarray(a)
         self.channels: tuple[str, ...] = channels
         self.metadata: dict = dict(metadata or {})
+        #: What the render that made it did (pbr.renderer.RenderStats), or None.
+        self.stats = None
 
     @property
     def height(self) -> int:

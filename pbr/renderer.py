@@ -16,6 +16,7 @@ whole render's (pbr.film.hdrfilm.add_state): pbr/distributed.py renders on a clu
 from __future__ import annotations
 
 import os
+import threading
 import time
 import warnings
 from contextlib import contextmanager
@@ -132,20 +133,34 @@ class RenderStats:
         return self.samples / self.seconds if self.seconds > 0 else float("nan")
 
 
-rendering = False      # True while stops are deferred (the CLI's signal handler asks)
+class StopRequest:
+    """A request to stop, passed as render's ``stop=`` (threading.Event's set and is_set).
+    ``deferring`` is true while a render loop runs (this module's or pbr.distributed's) or a
+    cluster closes: a signal handler then only sets the request, which the loop reads between
+    passes, instead of aborting at once."""
+
+    def __init__(self):
+        self._event = threading.Event()
+        self.deferring = False
+
+    def set(self) -> None:
+        self._event.set()
+
+    def is_set(self) -> bool:
+        return self._event.is_set()
 
 
 @contextmanager
-def stops_deferred():
-    """While a render loop runs (this module's or pbr.distributed's), or a cluster closes: a
-    stop signal then only sets the stop request, which the loop reads between passes,
-    instead of aborting at once."""
-    global rendering
-    rendering = True
+def stops_deferred(stop):
+    """Mark ``stop`` (a StopRequest; other stop objects carry no mark) as deferring inside."""
+    if not isinstance(stop, StopRequest):
+        yield
+        return
+    previous, stop.deferring = stop.deferring, True
     try:
         yield
     finally:
-        rendering = False
+        stop.deferring = previous
 
 
 def stop_requested(stop) -> bool:
@@ -169,9 +184,9 @@ def render(scene, spp: int | None = None, seed: int = 0, sensor: int = 0, progre
     ``until``: a function of (spp done, film) called whenever every pixel has the same
     number of samples (between sweeps, see above, and at a resumed checkpoint's whole spp);
     True stops the render there, with an image of the spp done (pbr/budget.py).
-    Statistics of the last render are in ``render.last_stats``.
+    The image's ``stats`` (a RenderStats) say what the render did.
     """
-    with stops_deferred():
+    with stops_deferred(stop):
         try:
             return _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop,
                            checkpoint, checkpoint_every, resume, scene_hash, until)
@@ -329,9 +344,10 @@ def _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop,
     if saver is not None:
         saver.save(done)
     state = film.state()
-    render.last_stats = RenderStats(seconds, done.samples(n_pixels) - first, n_passes, int(state["counts"][0]),
-                                    done.spp_done, first_pass)
-    return image_of(state, film.size, setup.channels, done.spp_done, film.max_value)
+    image = image_of(state, film.size, setup.channels, done.spp_done, film.max_value)
+    image.stats = RenderStats(seconds, done.samples(n_pixels) - first, n_passes, int(state["counts"][0]),
+                              done.spp_done, first_pass)
+    return image
 
 
 def progress_bar(progress: bool | None, total: int, first: int, known: bool = True):
@@ -433,5 +449,3 @@ def _render_pass(scene, cam, sampler, integ, film, p: Pass, seed: int, offset, w
     film.put(jt.Array2f(x, y) if box else pos, values, coalesce=p.spp >= 4)
     dr.eval()
 
-
-render.last_stats = None

@@ -58,9 +58,9 @@ def test_interrupted_and_resumed_twice_equals_uninterrupted(scene, tmp_path, max
         resume = path
     if max_lanes == 300:
         assert all(p["sweep_pixels"] > 0 for p in progress)    # a sweep under way was saved
-    resumed = np.asarray(pbr.render(loaded, spp=spp, seed=4, max_lanes=max_lanes, resume=path))
-    np.testing.assert_array_equal(resumed, whole)
-    assert pbr.renderer.render.last_stats.samples < 24 * 20 * spp     # only what was left
+    resumed = pbr.render(loaded, spp=spp, seed=4, max_lanes=max_lanes, resume=path)
+    np.testing.assert_array_equal(np.asarray(resumed), whole)
+    assert resumed.stats.samples < 24 * 20 * spp     # only what was left
 
 
 @pytest.mark.slow
@@ -69,8 +69,8 @@ def test_checkpoint_every_seconds_saves_less_often(scene, tmp_path, monkeypatch)
     real_save = ck.save
     monkeypatch.setattr(ck, "save", lambda path, c: (saves.append(c.progress["spp_done"]), real_save(path, c)))
     loaded = pbr.load_file(str(scene))
-    pbr.render(loaded, spp=6, max_lanes=480, checkpoint=tmp_path / "a.ckpt")
-    assert pbr.renderer.render.last_stats.passes == 6 and len(saves) == 6   # after every pass
+    img = pbr.render(loaded, spp=6, max_lanes=480, checkpoint=tmp_path / "a.ckpt")
+    assert img.stats.passes == 6 and len(saves) == 6   # after every pass
     saves.clear()
     pbr.render(loaded, spp=6, max_lanes=480, checkpoint=tmp_path / "b.ckpt", checkpoint_every=3600)
     assert saves == [6]                                                       # at the end only

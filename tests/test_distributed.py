@@ -92,7 +92,7 @@ def test_chunks_are_whole_rows_or_parts_of_one_row_with_all_their_samples_where_
 def test_cluster_image_is_the_one_process_image(client, scene, reference, n_workers, chunk_samples):
     img = pbr.render(str(scene), spp=SPP, seed=SEED, client=client, workers=workers(client, n_workers),
                      chunk_samples=chunk_samples, progress=False)
-    assert pd.render.last_stats.passes == len(pd.plan_chunks(32 * 32, 32, SPP, chunk_samples))
+    assert img.stats.passes == len(pd.plan_chunks(32 * 32, 32, SPP, chunk_samples))
     np.testing.assert_array_equal(np.asarray(img), reference)
     assert img.metadata["pbr_spp"] == SPP
 

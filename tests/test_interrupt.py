@@ -85,8 +85,7 @@ def test_the_bar_counts_only_samples_whose_pass_has_run(scene, monkeypatch):
     monkeypatch.setattr(dr, "sync_thread", lambda: (real_sync(), events.append(("synced",))))
     monkeypatch.setattr(tqdm.tqdm, "update", update)
     loaded = pbr.load_file(str(scene))
-    pbr.render(loaded, spp=1500, progress=True, max_lanes=8192)
-    stats = pbr.renderer.render.last_stats
+    stats = pbr.render(loaded, spp=1500, progress=True, max_lanes=8192).stats
     assert stats.passes > 10
     queued = finished = counted = 0
     for event in events:

@@ -443,6 +443,7 @@ def test_image_does_not_depend_on_the_passes():
     scene = pbr.load_dict(SMALL)
     pt = load_dict({"type": "ptracer"})
     one = np.asarray(render(scene, spp=32, integrator=pt, progress=False))
-    many = np.asarray(render(scene, spp=32, integrator=pt, progress=False, max_lanes=1000))
-    assert render.last_stats.passes > 5
+    many_img = render(scene, spp=32, integrator=pt, progress=False, max_lanes=1000)
+    many = np.asarray(many_img)
+    assert many_img.stats.passes > 5
     np.testing.assert_array_equal(one, many)

@@ -67,10 +67,11 @@ def uniform_sky(rfilter, width=13, height=7):
 def test_many_small_passes_give_exactly_the_uniform_radiance(rfilter, max_lanes):
     """Every sample is exactly L: whatever the passes and the filter weights, each pixel is L."""
     scene = uniform_sky(rfilter)
-    img = np.asarray(pbr.render(scene, spp=5, seed=3, max_lanes=max_lanes))
+    rendered = pbr.render(scene, spp=5, seed=3, max_lanes=max_lanes)
+    img = np.asarray(rendered)
     assert img.shape == (7, 13, 3)
     np.testing.assert_allclose(img, np.broadcast_to([0.25, 0.5, 2.0], img.shape), rtol=2e-6)
-    assert pbr.renderer.render.last_stats.passes == len(plan_passes(
+    assert rendered.stats.passes == len(plan_passes(
         scene.sensors[0].film.sample_window()[1][0] * scene.sensors[0].film.sample_window()[1][1],
         5, max_lanes))
 
@@ -80,7 +81,7 @@ def test_a_render_in_many_passes_matches_mitsuba():
     """The Cornell box in passes of 3000 lanes (pixel blocks and spp chunks) passes the Z-test."""
     scene = pbr.load_file(str(REFERENCE_SCENES / "cbox" / "scene.xml"))
     img = pbr.render(scene, spp=8, seed=5, max_lanes=3000)
-    assert pbr.renderer.render.last_stats.passes > 40
+    assert img.stats.passes > 40
     result = compare(np.asarray(img), 8, REFERENCE_SCENES / "cbox")
     assert result.passed, str(result)
 
@@ -107,6 +108,5 @@ def test_pass_size_ignores_tracing_time(monkeypatch):
     monkeypatch.setattr(renderer, "_render_pass", slow_tracing)
     scene = pbr.load_dict({"type": "scene", "s": {"type": "sphere"},
                            "sensor": {"type": "perspective", "film": {"type": "hdrfilm", "width": 64, "height": 64}}})
-    pbr.render(scene, spp=64, progress=False)
-    stats = renderer.render.last_stats
+    stats = pbr.render(scene, spp=64, progress=False).stats
     assert stats.passes <= 64 * 64 * 64 // renderer.FIRST_PASS_LANES, stats

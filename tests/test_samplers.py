@@ -407,8 +407,8 @@ def test_renderer_keeps_a_pixel_stratified_over_passes(kind):
                                                    "rfilter": {"type": "box"}},
                    "sampler": {"type": kind, "sample_count": 49 if kind == "orthogonal" else 64}}})
     rec = _Record()
-    pbr.render(scene, integrator=rec, max_lanes=8, progress=False)
-    assert renderer.render.last_stats.passes >= 6
+    img = pbr.render(scene, integrator=rec, max_lanes=8, progress=False)
+    assert img.stats.passes >= 6
     u, v, w = (np.concatenate([arr(d[i]) for d in rec.draws])[None] for i in range(3))
     n = u.size
     assert n == scene.sensors[0].sampler.sample_count
@@ -498,13 +498,13 @@ def test_one_kernel_for_every_seed_and_pass(kind):
     dr.set_flag(dr.JitFlag.KernelHistory, True)
     try:
         dr.kernel_history()                  # clear
-        pbr.render(scene, seed=2, progress=False, max_lanes=2048)
+        img = pbr.render(scene, seed=2, progress=False, max_lanes=2048)
         history = dr.kernel_history()
     finally:
         dr.set_flag(dr.JitFlag.KernelHistory, False)
-    assert renderer.render.last_stats.passes > 1
+    assert img.stats.passes > 1
     big = [k for k in history if k.get("operation_count", 0) > 200]     # the path tracer's kernel, once a pass
-    assert len(big) >= renderer.render.last_stats.passes
+    assert len(big) >= img.stats.passes
     misses = [k for k in big if not k["cache_hit"]]
     assert not misses, f"{len(misses)} of {len(history)} kernels compiled again for a new seed"
 
@@ -514,8 +514,9 @@ def test_image_does_not_depend_on_passes(kind):
     scene = _small_scene(kind)
     a = np.asarray(pbr.render(scene, seed=3, progress=False))
     b = np.asarray(pbr.render(scene, seed=3, progress=False, max_lanes=1000))
-    c = np.asarray(pbr.render(scene, seed=4, progress=False))
-    assert renderer.render.last_stats.passes >= 1
+    c_img = pbr.render(scene, seed=4, progress=False)
+    c = np.asarray(c_img)
+    assert c_img.stats.passes >= 1
     assert np.array_equal(a, b)
     assert not np.array_equal(a, c)
 

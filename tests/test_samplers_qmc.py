@@ -402,18 +402,20 @@ def test_one_kernel_for_every_seed_and_images_that_do_not_depend_on_passes(kind)
     dr.set_flag(dr.JitFlag.KernelHistory, True)
     try:
         dr.kernel_history()                  # clear
-        b = np.asarray(pbr.render(scene, seed=2, progress=False, max_lanes=2048))
+        b_img = pbr.render(scene, seed=2, progress=False, max_lanes=2048)
+        b = np.asarray(b_img)
         history = dr.kernel_history()
     finally:
         dr.set_flag(dr.JitFlag.KernelHistory, False)
-    passes = renderer.render.last_stats.passes
+    passes = b_img.stats.passes
     assert passes > 1
     big = [k for k in history if k.get("operation_count", 0) > 200]
     assert len(big) >= passes
     assert not [k for k in big if not k["cache_hit"]], "kernels compiled again for a new seed"
     assert not np.array_equal(a, b)
-    c = np.asarray(pbr.render(scene, seed=1, progress=False, max_lanes=1000))
-    assert renderer.render.last_stats.passes > passes
+    c_img = pbr.render(scene, seed=1, progress=False, max_lanes=1000)
+    c = np.asarray(c_img)
+    assert c_img.stats.passes > passes
     assert np.array_equal(a, c)
 
 

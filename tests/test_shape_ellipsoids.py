@@ -124,16 +124,18 @@ def test_ellipsoids_hits_match_mitsuba(seed, accel):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("shell, rel_t, tol_uv, accel", [("box", 2e-6, 1e-5, "bvh"), ("uv_sphere", 2e-6, 2e-5, "auto"),
-                                                          ("ico_sphere", 2e-5, 1e-4, "auto")])
-def test_ellipsoidsmesh_hits_match_mitsuba(shell, rel_t, tol_uv, accel):
+@pytest.mark.parametrize("shell, rel_t, accel", [("box", 2e-6, "bvh"), ("uv_sphere", 2e-6, "auto"),
+                                                  ("ico_sphere", 2e-5, "auto")])
+def test_ellipsoidsmesh_hits_match_mitsuba(shell, rel_t, accel):
     """Built-in shells: pbr computes the vertices that Mitsuba lists to six digits (ico_sphere's
-    differ by up to 1e-5 of the radius, whence its looser bounds)."""
+    differ by up to 1e-5 of the radius, whence its looser bounds) and builds their triangles by
+    rule: the same surfaces, so t, p, n and the ellipsoid index agree; the barycentric uv is
+    of pbr's own triangles (compared on a nested mesh shell below)."""
     data = random_set(3)
     o, d = random_rays(13, data[:, :3])
     a, b, ours, theirs = trace_both({"type": "ellipsoidsmesh", "data": data, "extent": 2.0, "shell": shell},
                                     o, d, accel)
-    assert_hits_agree(a, b, rel_t=rel_t, rel_p=rel_t, tol_n=10 * rel_t, tol_uv=tol_uv)
+    assert_hits_agree(a, b, rel_t=rel_t, rel_p=rel_t, tol_n=10 * rel_t)
     lo, hi = ours.shapes[0].bbox()
     box = theirs.shapes()[0].bbox()
     assert np.allclose(lo, np.array(box.min), atol=1e-4) and np.allclose(hi, np.array(box.max), atol=1e-4)

@@ -31,10 +31,11 @@ in Mitsuba), and placed as p = c + R(q) diag(s e) v. A triangle is hit only
 from the side its normal (v1 − v0) × (v2 − v0) faces (d · n < 0; Mitsuba's Embree filter).
 The surface interaction is a mesh's without normals or uvs (face normal, uv = barycentrics
 (b1, b2), ∂p/∂u = v1 − v0, ∂p/∂v = v2 − v0); the primitive index is the ellipsoid's
-(the triangle's divided by the shell's triangle count). Vertex positions of the built-in
-shells are computed (the icosahedron, and the 9 × 4 ring UV sphere), where Mitsuba lists
-Blender's to six digits (a difference of up to 1e-5 of an ellipsoid's size); their
-triangles are Mitsuba's.
+(the triangle's divided by the shell's triangle count). The built-in shells are built by
+rule (the icosahedron, the 9 × 4 ring UV sphere, the cube), where Mitsuba lists Blender's
+vertices to six digits (a difference of up to 1e-5 of an ellipsoid's size): the same surfaces,
+so t, p, n and the ellipsoid index are Mitsuba's, but pbr's own triangle order and windings,
+so the barycentric uv of a hit on them is not.
 """
 from __future__ import annotations
 
@@ -51,61 +52,67 @@ from .mesh import MeshGroup, ray_triangle
 
 SHELLS = ("default", "box", "ico_sphere", "uv_sphere")
 
-_ICO_FACES = ((0, 1, 2), (1, 0, 5), (0, 2, 3), (0, 3, 4), (0, 4, 5), (1, 5, 10), (2, 1, 6),
-              (3, 2, 7), (4, 3, 8), (5, 4, 9), (1, 10, 6), (2, 6, 7), (3, 7, 8), (4, 8, 9),
-              (5, 9, 10), (6, 10, 11), (7, 6, 11), (8, 7, 11), (9, 8, 11), (10, 9, 11))
-
-_UV_FACES = ((35, 3, 36), (34, 0, 1), (37, 36, 3), (34, 2, 35), (33, 20, 0), (37, 3, 7), (1, 6, 2),
-             (0, 20, 4), (2, 7, 3), (1, 4, 5), (37, 7, 11), (5, 10, 6), (4, 20, 8), (6, 11, 7),
-             (4, 9, 5), (37, 11, 15), (9, 14, 10), (8, 20, 12), (11, 14, 15), (8, 13, 9),
-             (37, 15, 19), (13, 18, 14), (12, 20, 16), (14, 19, 15), (13, 16, 17), (37, 19, 24),
-             (17, 23, 18), (16, 20, 21), (18, 24, 19), (17, 21, 22), (37, 24, 28), (22, 27, 23),
-             (21, 20, 25), (23, 28, 24), (22, 25, 26), (37, 28, 32), (26, 31, 27), (25, 20, 29),
-             (27, 32, 28), (26, 29, 30), (37, 32, 36), (30, 35, 31), (29, 20, 33), (32, 35, 36),
-             (29, 34, 30), (35, 2, 3), (34, 33, 0), (34, 1, 2), (1, 5, 6), (2, 6, 7), (1, 0, 4),
-             (5, 9, 10), (6, 10, 11), (4, 8, 9), (9, 13, 14), (11, 10, 14), (8, 12, 13),
-             (13, 17, 18), (14, 18, 19), (13, 12, 16), (17, 22, 23), (18, 23, 24), (17, 16, 21),
-             (22, 26, 27), (23, 27, 28), (22, 21, 25), (26, 30, 31), (27, 31, 32), (26, 25, 29),
-             (30, 34, 35), (32, 31, 35), (29, 33, 34))
-
-#: The cube's six faces, each as its four corners; a face (a, b, c, d) is triangles (a, b, c), (d, a, c).
-_BOX_QUADS = (((1, -1, -1), (1, -1, 1), (-1, -1, 1), (-1, -1, -1)),
-              ((1, 1, -1), (-1, 1, -1), (-1, 1, 1), (1, 1, 1)),
-              ((1, -1, -1), (1, 1, -1), (1, 1, 1), (1, -1, 1)),
-              ((1, -1, 1), (1, 1, 1), (-1, 1, 1), (-1, -1, 1)),
-              ((-1, -1, 1), (-1, 1, 1), (-1, 1, -1), (-1, -1, -1)),
-              ((1, 1, -1), (1, -1, -1), (-1, -1, -1), (-1, 1, -1)))
-
-
 def _ring(y: float, radius: float, phi_deg) -> np.ndarray:
     phi = np.radians(np.asarray(phi_deg, np.float64))
     return np.stack([radius * np.cos(phi), np.full(phi.shape, y), radius * np.sin(phi)], axis=1)
 
 
+def outward(v: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """The faces of a convex shell around the origin, each wound so that its normal
+    (v1 − v0) × (v2 − v0) points away from the origin (the side a one-sided shell is hit from)."""
+    n = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
+    inward = np.einsum("ij,ij->i", n, v[f].mean(axis=1)) < 0
+    return np.where(inward[:, None], f[:, ::-1], f)
+
+
 def ico_sphere():
     """The icosahedron with poles on y: vertex 0 = −y, 1-5 the lower ring at φ = 36° + 72° k,
-    6-10 the upper ring at φ = 72° (k + 1), 11 = +y (rings at y = ±1/√5, radius 2/√5)."""
+    6-10 the upper ring at φ = 72° (k + 1), 11 = +y (rings at y = ±1/√5, radius 2/√5); faces:
+    the caps' fans and the band's two triangles per k."""
     y, r = 1.0 / math.sqrt(5.0), 2.0 / math.sqrt(5.0)
     v = np.concatenate([[[0.0, -1.0, 0.0]], _ring(-y, r, 36.0 + 72.0 * np.arange(5)),
                         _ring(y, r, 72.0 * (np.arange(5) + 1)), [[0.0, 1.0, 0.0]]])
-    return v, np.array(_ICO_FACES, np.int64)
+    k = np.arange(5)
+    low, up, low_next, up_next = 1 + k, 6 + k, 1 + (k + 1) % 5, 6 + (k + 1) % 5
+    f = np.concatenate([np.stack([np.zeros(5, np.int64), low, low_next], 1),
+                        np.stack([low, low_next, up], 1), np.stack([up, low_next, up_next], 1),
+                        np.stack([np.full(5, 11), up, up_next], 1)])
+    return v, outward(v, f)
 
 
 def uv_sphere():
     """9 segments at φ = −50° + 40° k, 4 rings at polar angles 36°, 72°, 108°, 144° (from +y);
     segments 0-4 are vertices 4k + ring, then the +y pole (20), segments 5-8 from 21, the
-    −y pole last (37)."""
+    −y pole last (37); faces: the poles' fans and two triangles per quad of the bands (each
+    quad is planar, so either diagonal gives the same surface)."""
     theta = np.radians(36.0 * (np.arange(4) + 1))
     seg = [np.stack([np.sin(theta) * math.cos(math.radians(-50.0 + 40.0 * k)), np.cos(theta),
                      np.sin(theta) * math.sin(math.radians(-50.0 + 40.0 * k))], axis=1) for k in range(9)]
     v = np.concatenate(seg[:5] + [[[0.0, 1.0, 0.0]]] + seg[5:] + [[[0.0, -1.0, 0.0]]])
-    return v, np.array(_UV_FACES, np.int64)
+    vid = np.array([4 * k + np.arange(4) if k < 5 else 21 + 4 * (k - 5) + np.arange(4) for k in range(9)])
+    faces = []
+    for k in range(9):
+        a, b = vid[k], vid[(k + 1) % 9]
+        faces += [(20, a[0], b[0]), (37, a[3], b[3])]
+        faces += [(a[r], b[r], b[r + 1]) for r in range(3)] + [(a[r], b[r + 1], a[r + 1]) for r in range(3)]
+    return v, outward(v, np.array(faces, np.int64))
 
 
 def box():
-    v = np.array(_BOX_QUADS, np.float64).reshape(-1, 3)
+    """The cube [−1, 1]³: per face (axis a, side s) the corners (±1, ±1) on the other two
+    axes, two triangles each."""
+    corners = [(-1, -1), (1, -1), (1, 1), (-1, 1)]
+    v = []
+    for axis in range(3):
+        for side in (-1.0, 1.0):
+            for b, c in corners:
+                p = [0.0, 0.0, 0.0]
+                p[axis], p[(axis + 1) % 3], p[(axis + 2) % 3] = side, b, c
+                v.append(p)
+    v = np.array(v, np.float64)
     q = 4 * np.arange(6)[:, None]
-    return v, np.concatenate([q + [0, 1, 2], q + [3, 0, 2]]).reshape(2, 6, 3).transpose(1, 0, 2).reshape(-1, 3)
+    f = np.concatenate([q + [0, 1, 2], q + [0, 2, 3]])
+    return v, outward(v, f)
 
 
 def enclosing(v: np.ndarray, f: np.ndarray) -> np.ndarray:

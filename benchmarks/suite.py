@@ -128,6 +128,9 @@ class Settings:
     quick: bool = False
     timeout: float = 600.0
     profile: bool = True
+    #: pbr's sampler in every scene that takes ``$sampler`` (Mitsuba keeps the scene's
+    #: ``independent``): "zsobol" measures pbr's best defaults against Mitsuba's own.
+    pbr_sampler: str = "independent"
 
 
 class WorkerError(RuntimeError):
@@ -249,8 +252,11 @@ def measure(b: Bench, settings: Settings, log) -> dict:
     equal = {e: [] for e in ENGINES}
 
     def spec(engine, renders, equal_time, tag, warm_seeds=False):
+        p = params
+        if engine == "pbr" and settings.pbr_sampler != "independent" and "$sampler" in b.xml.read_text():
+            p = {**params, "sampler": settings.pbr_sampler}
         return {"mode": "run", "engine": engine, "backend": settings.backend, "scene": str(b.xml),
-                "params": params, "spp": b.spp, "renders": renders, "equal_time": equal_time,
+                "params": p, "spp": b.spp, "renders": renders, "equal_time": equal_time,
                 "equal_image": str(tmp / f"{engine}_{tag}.npy"), "warm_seeds": warm_seeds}
 
     def order(i):
@@ -414,6 +420,9 @@ def parse_args(argv):
     ap.add_argument("--output-dir", type=Path, default=RESULTS_DIR, help="where latest.json/latest.md go")
     ap.add_argument("--no-profile", action="store_true", help="skip the kernel-history profile of the cbox")
     ap.add_argument("--timeout", type=float, default=600.0, help="seconds allowed to one process")
+    ap.add_argument("--pbr-sampler", default="independent", metavar="NAME",
+                    help="pbr's sampler where a scene takes $sampler (e.g. zsobol: pbr's best defaults "
+                         "against Mitsuba's independent); default %(default)s")
     ap.add_argument("--list", action="store_true", help="list the scenes and exit")
     args = ap.parse_args(argv)
     for name in ("reps", "cold_reps", "renders"):
@@ -434,7 +443,8 @@ def main(argv=None) -> int:
     d = Settings(reps=1, renders=1, cold_reps=1) if args.quick else Settings()
     settings = Settings(reps=args.reps or d.reps, renders=args.renders or d.renders,
                         cold_reps=d.cold_reps if args.cold_reps is None else args.cold_reps,
-                        backend=args.backend, quick=args.quick, timeout=args.timeout, profile=not args.no_profile)
+                        backend=args.backend, quick=args.quick, timeout=args.timeout, profile=not args.no_profile,
+                        pbr_sampler=args.pbr_sampler)
     if settings.backend == "cuda" and not shutil.which("nvidia-smi"):
         print("pbr bench: warning: --backend cuda without nvidia-smi on PATH; the runs will likely fail",
               file=sys.stderr)

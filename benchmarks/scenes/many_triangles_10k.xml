@@ -5,6 +5,7 @@
 <scene version="3.0.0">
     <default name="res" value="256"/>
     <default name="spp" value="16"/>
+    <default name="sampler" value="independent"/>
     <default name="max_depth" value="8"/>
 
     <integrator type="path">
@@ -16,7 +17,7 @@
         <transform name="to_world">
             <lookat origin="0, 3.2, 6" target="0, 0.3, 0" up="0, 1, 0"/>
         </transform>
-        <sampler type="independent">
+        <sampler type="$sampler">
             <integer name="sample_count" value="$spp"/>
         </sampler>
         <film type="hdrfilm">

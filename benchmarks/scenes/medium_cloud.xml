@@ -6,6 +6,7 @@
 <scene version="3.0.0">
     <default name="res" value="256"/>
     <default name="spp" value="16"/>
+    <default name="sampler" value="independent"/>
     <default name="max_depth" value="16"/>
 
     <integrator type="volpath">
@@ -17,7 +18,7 @@
         <transform name="to_world">
             <lookat origin="0, 1.4, 4.2" target="0, 0.8, 0" up="0, 1, 0"/>
         </transform>
-        <sampler type="independent">
+        <sampler type="$sampler">
             <integer name="sample_count" value="$spp"/>
         </sampler>
         <film type="hdrfilm">

@@ -6,6 +6,7 @@
      Embree's built-in spheres. path, max_depth 3, 192x128. -->
 <scene version="3.0.0">
     <default name="spp" value="64"/>
+    <default name="sampler" value="independent"/>
     <default name="max_depth" value="3"/>
 
     <integrator type="path">
@@ -17,7 +18,7 @@
         <transform name="to_world">
             <lookat origin="0, 2, 15" target="0, -2, 2.5" up="0, 1, 0"/>
         </transform>
-        <sampler type="independent">
+        <sampler type="$sampler">
             <integer name="sample_count" value="$spp"/>
         </sampler>
         <film type="hdrfilm">

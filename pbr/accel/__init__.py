@@ -26,6 +26,7 @@ import numpy as np
 
 from .. import jit as jt
 from ..ray import Ray
+from ..shapes.base import PrimitiveHit
 from . import bvh
 from .traverse import DeviceBVH, DeviceBVH4, TraversalRay
 
@@ -89,8 +90,8 @@ class _GroupTree:
         self.data = jt.Float(np.ascontiguousarray(group.rows()[order], np.float32).ravel())
         self.lo, self.hi = tree.lo, tree.hi
 
-    def hit(self, slot, o, d, t_max, active, shadow):
-        """(hit, t, u, v, sub) for the primitive in leaf slot ``slot`` (ShapeGroup.hit)."""
+    def hit(self, slot, o, d, t_max, active, shadow) -> PrimitiveHit:
+        """The primitive in leaf slot ``slot`` against the ray (ShapeGroup.hit)."""
         rows = [dr.gather(jt.Array4f, self.data, self.n_rows * slot + k, active)
                 for k in range(self.n_rows)]
         return self.test(rows, o, d, t_max, active, shadow)
@@ -156,11 +157,11 @@ class Accel:
         if self._embree is not None:
             t, prim, u, v, valid = self._native_hit(query, maxt, active)
         for s in self._trees:
-            found, t_s, slot, u_s, v_s, sub_s = s.tree.closest_hit(query, t, active, s.hit)
-            t = dr.select(found, t_s, t)
-            prim = dr.select(found, dr.gather(jt.UInt32, s.ids, slot, found), prim)
-            u, v, valid = dr.select(found, u_s, u), dr.select(found, v_s, v), valid | found
-            sub = dr.select(found, sub_s, sub)
+            h = s.tree.closest_hit(query, t, active, s.hit)
+            t = dr.select(h.found, h.t, t)
+            prim = dr.select(h.found, dr.gather(jt.UInt32, s.ids, h.slot, h.found), prim)
+            u, v, valid = dr.select(h.found, h.u, u), dr.select(h.found, h.v, v), valid | h.found
+            sub = dr.select(h.found, h.sub, sub)
         return PreliminaryHit(dr.select(valid, t, dr.inf), prim, u, v, valid, sub)
 
     def occluded(self, ray: Ray, active=True):
@@ -195,13 +196,13 @@ class Accel:
             on = h.valid & (h.geom == k)
             rows = [dr.gather(jt.Array4f, n.rows, n.group.n_rows * h.prim + r, on)
                     for r in range(n.group.n_rows)]
-            found, t_g, u_g, v_g, _ = n.group.hit(rows, query.o, query.d, maxt, on)
+            g = n.group.hit(rows, query.o, query.d, maxt, on)
             # Where the analytic test misses what Embree's float32 test hit (a graze), Embree's
             # t stands; where it puts the hit at or past maxt, there is none.
-            t = dr.select(on & found, t_g, t)
-            u = dr.select(on, dr.select(found, u_g, 0.0), u)
-            v = dr.select(on, dr.select(found, v_g, 0.0), v)
-            valid &= ~(on & found & (t_g >= maxt))
+            t = dr.select(on & g.found, g.t, t)
+            u = dr.select(on, dr.select(g.found, g.u, 0.0), u)
+            v = dr.select(on, dr.select(g.found, g.v, 0.0), v)
+            valid &= ~(on & g.found & (g.t >= maxt))
         prim = h.prim + dr.gather(jt.UInt32, self._first, h.geom, valid)
         return dr.select(valid, t, maxt), dr.select(valid, prim, 0), u, v, valid
 

@@ -22,12 +22,59 @@ import drjit as dr
 import numpy as np
 
 from .. import jit as jt
+from ..shapes.base import PrimitiveHit
 from .bvh import BVH, BVH4, COUNT_BITS, EMPTY, LEAF_BIT, MAX_FIRST, MAX_LEAF
 from .primitives import ray_box, xyz
 
-#: hit_prim(i, o, d, t_max, active, shadow) -> (hit, t, u, v, sub) for the primitive in leaf
-#: slot i (ShapeGroup.hit): t_max is the nearest hit so far, shadow is set by any-hit queries.
-PrimitiveTest = Callable[..., tuple]
+#: hit_prim(i, o, d, t_max, active, shadow) -> PrimitiveHit for the primitive in leaf slot i
+#: (ShapeGroup.hit): t_max is the nearest hit so far, shadow is set by any-hit queries.
+PrimitiveTest = Callable[..., PrimitiveHit]
+
+
+@dataclass
+class Traversal:
+    """Where a lane's walk through the tree is: the reference to visit next and the stack
+    of children deferred, nearest on top."""
+    ref: object         # jt.UInt32, inner node, leaf, or EMPTY (pop next)
+    sp: object          # jt.UInt32, entries on the stack
+    stack_ref: object   # dr.Local of jt.UInt32, the deferred children's references
+    stack_t: object     # dr.Local of jt.Float, their entry distances
+
+
+@dataclass
+class BestHit:
+    """The nearest primitive hit so far (t is the query's t_max until one is found)."""
+    t: object       # jt.Float
+    slot: object    # jt.UInt32, its leaf slot
+    u: object       # jt.Float, what its test returned
+    v: object       # jt.Float
+    sub: object     # jt.UInt32, its index below the primitive (nested groups)
+
+
+@dataclass
+class Query:
+    """A query's loop state: the walk and what it has found, a BestHit (closest hit) or a
+    jt.Bool (any hit)."""
+    walk: Traversal
+    hit: object     # BestHit or jt.Bool
+
+
+@dataclass
+class LeafScan:
+    """A leaf loop's state: the next slot to test and what the query has found (as Query)."""
+    i: object       # jt.UInt32
+    hit: object     # BestHit or jt.Bool
+
+
+@dataclass
+class TreeHit:
+    """closest_hit's result: the nearest primitive hit in the tree."""
+    found: object   # jt.Bool
+    t: object       # jt.Float
+    slot: object    # jt.UInt32, leaf slot of the primitive hit
+    u: object       # jt.Float, what its test returned
+    v: object       # jt.Float
+    sub: object     # jt.UInt32, what its test returned below it (instances)
 
 
 @dataclass
@@ -71,25 +118,27 @@ class DeviceBVH:
         near = dr.select(hit_a & (a_first | ~hit_b), ref_a, dr.select(hit_b, ref_b, EMPTY))
         return near, sp
 
-    def _descend(self, ray, ref, sp, stack_ref, stack_t, t_max, active):
-        """From ref, visit inner nodes and pop the stack until ref is a leaf or nothing is left.
+    def _descend(self, ray, walk: Traversal, t_max, active) -> Traversal:
+        """From walk.ref, visit inner nodes and pop the stack until ref is a leaf or nothing
+        is left.
 
         Popped entries whose entry distance exceeds t_max are dropped.
         """
-        def cond(ref, sp, stack_ref, stack_t):
-            return active & ((ref < LEAF_BIT) | ((ref == EMPTY) & (sp > 0)))
+        def cond(w):
+            return active & ((w.ref < LEAF_BIT) | ((w.ref == EMPTY) & (w.sp > 0)))
 
-        def body(ref, sp, stack_ref, stack_t):
-            pop = ref == EMPTY
-            sp = dr.select(pop, sp - 1, sp)
-            entry_t = stack_t.read(self._slot(sp), pop)
-            popped = stack_ref.read(self._slot(sp), pop)
-            ref = dr.select(pop, dr.select(entry_t <= t_max, popped, EMPTY), ref)
+        def body(w):
+            pop = w.ref == EMPTY
+            sp = dr.select(pop, w.sp - 1, w.sp)
+            entry_t = w.stack_t.read(self._slot(sp), pop)
+            popped = w.stack_ref.read(self._slot(sp), pop)
+            ref = dr.select(pop, dr.select(entry_t <= t_max, popped, EMPTY), w.ref)
             visit = ref < LEAF_BIT
-            near, sp = self._visit(ray, ref, sp, stack_ref, stack_t, t_max, visit)
-            return dr.select(visit, near, ref), sp, stack_ref, stack_t
+            near, sp = self._visit(ray, ref, sp, w.stack_ref, w.stack_t, t_max, visit)
+            return (Traversal(dr.select(visit, near, ref), sp, w.stack_ref, w.stack_t),)
 
-        return dr.while_loop((ref, sp, stack_ref, stack_t), cond, body, label="bvh_descend")
+        walk, = dr.while_loop((walk,), cond, body, label="bvh_descend")
+        return walk
 
     def _slot(self, sp):
         """The stack entry for index sp, clamped into the stack: lanes that a loop masks out
@@ -97,78 +146,69 @@ class DeviceBVH:
         bounds check, so no lane may address outside the stack whatever its mask."""
         return dr.minimum(sp, jt.UInt32(self.stack_size - 1))
 
-    def _start(self, n):
+    def _start(self, n) -> Traversal:
         """Loop state for n lanes: root reference, stack index, and the stack itself."""
         ref = dr.zeros(jt.UInt32, n)              # node 0, the root, is always an inner node
         sp = dr.zeros(jt.UInt32, n)
-        return (ref, sp, dr.alloc_local(jt.UInt32, self.stack_size),
-                dr.alloc_local(jt.Float, self.stack_size))
+        return Traversal(ref, sp, dr.alloc_local(jt.UInt32, self.stack_size),
+                         dr.alloc_local(jt.Float, self.stack_size))
 
-    def closest_hit(self, ray: TraversalRay, t_max, active, hit_prim: PrimitiveTest):
-        """Nearest primitive hit with t < t_max (jt.Float of width n), per lane of active.
-
-        Returns (found, t, slot, u, v, sub): slot is the leaf slot of the primitive hit, sub
-        what its test returned below it (instances).
-        """
+    def closest_hit(self, ray: TraversalRay, t_max, active, hit_prim: PrimitiveTest) -> TreeHit:
+        """Nearest primitive hit with t < t_max (jt.Float of width n), per lane of active."""
         n = dr.width(active)
-        ref, sp, stack_ref, stack_t = self._start(n)
-        t_best = dr.zeros(jt.Float, n) + t_max
-        slot, u, v = dr.zeros(jt.UInt32, n), dr.zeros(jt.Float, n), dr.zeros(jt.Float, n)
-        sub = dr.zeros(jt.UInt32, n)
+        best = BestHit(dr.zeros(jt.Float, n) + t_max, dr.zeros(jt.UInt32, n), dr.zeros(jt.Float, n),
+                       dr.zeros(jt.Float, n), dr.zeros(jt.UInt32, n))
 
-        def cond(ref, sp, stack_ref, stack_t, t_best, slot, u, v, sub):
-            return active & ((ref != EMPTY) | (sp > 0))
+        def cond(q):
+            return active & ((q.walk.ref != EMPTY) | (q.walk.sp > 0))
 
-        def body(ref, sp, stack_ref, stack_t, t_best, slot, u, v, sub):
-            ref, sp, stack_ref, stack_t = self._descend(ray, ref, sp, stack_ref, stack_t,
-                                                        t_best, active)
-            i, end = _leaf_range(ref)
+        def body(q):
+            walk = self._descend(ray, q.walk, q.hit.t, active)
+            i, end = _leaf_range(walk.ref)
 
-            def leaf_cond(i, t_best, slot, u, v, sub):
-                return active & (i < end)
+            def leaf_cond(s):
+                return active & (s.i < end)
 
-            def leaf_body(i, t_best, slot, u, v, sub):
-                hit, t, hu, hv, hs = hit_prim(i, ray.o, ray.d, t_best, active & (i < end), False)
-                closer = hit & (t < t_best)
-                return (i + 1, dr.select(closer, t, t_best), dr.select(closer, i, slot),
-                        dr.select(closer, hu, u), dr.select(closer, hv, v), dr.select(closer, hs, sub))
+            def leaf_body(s):
+                b = s.hit
+                h = hit_prim(s.i, ray.o, ray.d, b.t, active & (s.i < end), False)
+                closer = h.found & (h.t < b.t)
+                return (LeafScan(s.i + 1, BestHit(
+                    dr.select(closer, h.t, b.t), dr.select(closer, s.i, b.slot),
+                    dr.select(closer, h.u, b.u), dr.select(closer, h.v, b.v),
+                    dr.select(closer, h.sub, b.sub))),)
 
-            _, t_best, slot, u, v, sub = dr.while_loop((i, t_best, slot, u, v, sub), leaf_cond,
-                                                       leaf_body, label="bvh_leaf")
-            return dr.full(jt.UInt32, EMPTY, n), sp, stack_ref, stack_t, t_best, slot, u, v, sub
+            scan, = dr.while_loop((LeafScan(i, q.hit),), leaf_cond, leaf_body, label="bvh_leaf")
+            return (Query(_leaf_done(walk), scan.hit),)
 
-        state = (ref, sp, stack_ref, stack_t, t_best, slot, u, v, sub)
-        *_, t_best, slot, u, v, sub = dr.while_loop(state, cond, body, label="bvh_closest_hit")
-        found = active & (t_best < t_max)
-        return found, t_best, slot, u, v, sub
+        q, = dr.while_loop((Query(self._start(n), best),), cond, body, label="bvh_closest_hit")
+        b = q.hit
+        return TreeHit(active & (b.t < t_max), b.t, b.slot, b.u, b.v, b.sub)
 
     def any_hit(self, ray: TraversalRay, t_max, active, hit_prim: PrimitiveTest):
         """Whether any primitive is hit with t < t_max; stops at the first one found."""
         n = dr.width(active)
-        ref, sp, stack_ref, stack_t = self._start(n)
-        found = dr.zeros(jt.Bool, n)
 
-        def cond(ref, sp, stack_ref, stack_t, found):
-            return active & ~found & ((ref != EMPTY) | (sp > 0))
+        def cond(q):
+            return active & ~q.hit & ((q.walk.ref != EMPTY) | (q.walk.sp > 0))
 
-        def body(ref, sp, stack_ref, stack_t, found):
-            ref, sp, stack_ref, stack_t = self._descend(ray, ref, sp, stack_ref, stack_t,
-                                                        t_max, active)
-            i, end = _leaf_range(ref)
+        def body(q):
+            walk = self._descend(ray, q.walk, t_max, active)
+            i, end = _leaf_range(walk.ref)
 
-            def leaf_cond(i, found):
-                return active & ~found & (i < end)
+            def leaf_cond(s):
+                return active & ~s.hit & (s.i < end)
 
-            def leaf_body(i, found):
-                hit, t, *_ = hit_prim(i, ray.o, ray.d, t_max, active & (i < end), True)
-                return i + 1, found | (hit & (t < t_max))
+            def leaf_body(s):
+                h = hit_prim(s.i, ray.o, ray.d, t_max, active & (s.i < end), True)
+                return (LeafScan(s.i + 1, s.hit | (h.found & (h.t < t_max))),)
 
-            _, found = dr.while_loop((i, found), leaf_cond, leaf_body, label="bvh_leaf_any")
-            return dr.full(jt.UInt32, EMPTY, n), sp, stack_ref, stack_t, found
+            scan, = dr.while_loop((LeafScan(i, q.hit),), leaf_cond, leaf_body, label="bvh_leaf_any")
+            return (Query(_leaf_done(walk), scan.hit),)
 
-        state = (ref, sp, stack_ref, stack_t, found)
-        *_, found = dr.while_loop(state, cond, body, label="bvh_any_hit")
-        return found
+        q, = dr.while_loop((Query(self._start(n), dr.zeros(jt.Bool, n)),), cond, body,
+                           label="bvh_any_hit")
+        return q.hit
 
 
 class DeviceBVH4(DeviceBVH):
@@ -204,6 +244,12 @@ class DeviceBVH4(DeviceBVH):
             stack_t.write(key[j], slot, push)
         sp = dr.select(visit & (n_hit > 1), sp + n_hit - 1, sp)
         return ref[0], sp
+
+
+def _leaf_done(walk: Traversal) -> Traversal:
+    """The walk after its leaf is tested: next, the stack is popped."""
+    return Traversal(dr.full(jt.UInt32, EMPTY, dr.width(walk.ref)), walk.sp, walk.stack_ref,
+                     walk.stack_t)
 
 
 def _leaf_range(ref):

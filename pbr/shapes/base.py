@@ -84,6 +84,16 @@ class SurfaceHit:
     bary: object    # jt.Array2f, triangle barycentrics (b1, b2); 0 elsewhere
 
 
+@dataclass
+class PrimitiveHit:
+    """A ray against one primitive, as ``ShapeGroup.hit`` reports it to an accelerator."""
+    found: object   # jt.Bool, a hit with t > 0 (a nested group: before t_max)
+    t: object       # jt.Float, its distance (0 for a nested group's shadow query)
+    u: object       # jt.Float, what ``interaction`` takes back (barycentrics for triangles)
+    v: object       # jt.Float
+    sub: object     # jt.UInt32, the index below the primitive (``nested`` groups), else 0
+
+
 class ShapeGroup:
     """All shapes of one kind in a scene, packed for kernels; primitives are numbered 0 .. size-1.
 
@@ -124,13 +134,13 @@ class ShapeGroup:
         takes back (barycentrics for triangles)."""
         raise NotImplementedError
 
-    def hit(self, rows, o, d, t_max, active, shadow=False):
-        """(hit, t, u, v, sub) of the ray against one primitive, as an accelerator's leaf test
-        calls it. t_max is the nearest hit so far (a nested traversal prunes by it); shadow:
-        only whether there is a hit before t_max matters. sub is 0 unless the group is
-        ``nested``. By default, ``ray_test``."""
+    def hit(self, rows, o, d, t_max, active, shadow=False) -> PrimitiveHit:
+        """The ray against one primitive, as an accelerator's leaf test calls it. t_max is the
+        nearest hit so far (a nested traversal prunes by it); shadow: only whether there is a
+        hit before t_max matters. sub is 0 unless the group is ``nested``. By default,
+        ``ray_test``."""
         hit, t, u, v = self.ray_test(rows, o, d)
-        return hit, t, u, v, 0
+        return PrimitiveHit(hit, t, u, v, 0)
 
     def interaction(self, ray, p, prim, u, v, active) -> SurfaceHit:
         """Surface data at the hit on primitive ``prim`` (0 .. size-1) for the lanes of active;

@@ -31,7 +31,7 @@ import numpy as np
 from .. import jit as jt
 from ..ray import Ray
 from ..registry import CATEGORIES, register
-from .base import Shape, ShapeGroup, SurfaceHit, outward
+from .base import PrimitiveHit, Shape, ShapeGroup, SurfaceHit, outward
 
 _HIT_FIELDS = list(SurfaceHit.__dataclass_fields__)
 
@@ -121,7 +121,7 @@ class InstanceGroup(ShapeGroup):
         data[:, 3, 0] = self.group_of
         return data
 
-    def hit(self, rows, o, d, t_max, active, shadow=False):
+    def hit(self, rows, o, d, t_max, active, shadow=False) -> PrimitiveHit:
         """The ray in object space against the instance's shapegroup (its accelerator)."""
         r = rows
         o_obj = jt.Array3f(*(dr.fma(r[k].x, o.x, dr.fma(r[k].y, o.y, dr.fma(r[k].z, o.z, r[k].w)))
@@ -144,7 +144,7 @@ class InstanceGroup(ShapeGroup):
             sub = dr.select(h.valid, h.prim, sub)
         if shadow:
             t = dr.zeros(jt.Float, n)        # only ``found`` matters to an any-hit query
-        return found, t, u, v, sub
+        return PrimitiveHit(found, t, u, v, sub)
 
     def interaction(self, ray, p, prim, u, v, active, sub) -> SurfaceHit:
         """The group shape's interaction at M⁻¹ p, brought to world space (see the module)."""

@@ -53,6 +53,8 @@ def markdown(rep: dict) -> str:
            f"renders in each, {s['cold_reps']} cold-cache runs; pbr and Mitsuba runs alternate, each in a fresh "
            f"process. Cells: median (min–max). **Ratios are pbr / Mitsuba.**"
            + (" **Quick mode: tiny settings, not representative.**" if s["quick"] else ""),
+           f"- Samplers: pbr `{s.get('pbr_sampler', 'independent')}`, Mitsuba the scenes' `independent`; "
+           f"emitters: each renderer's default.",
            f"- Total time {rep['total_seconds'] / 60:.1f} min.", ""]
     scenes = rep["scenes"]
 

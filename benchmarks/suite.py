@@ -481,7 +481,8 @@ def main(argv=None) -> int:
     info["load_average_end"] = list(os.getloadavg())
     report = {"machine": info, "settings": {"reps": settings.reps, "renders": settings.renders,
                                             "cold_reps": settings.cold_reps, "quick": settings.quick,
-                                            "backend": settings.backend, "relmse_eps": RELMSE_EPS},
+                                            "backend": settings.backend, "relmse_eps": RELMSE_EPS,
+                                            "pbr_sampler": settings.pbr_sampler},
               "scenes": results, "skipped": skipped, "kernel_profile": profile,
               "total_seconds": time.perf_counter() - start}
     from .report import write

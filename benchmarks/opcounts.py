@@ -23,7 +23,9 @@ OUT = RESULTS_DIR / "opcounts.md"
 
 
 def _profile(engine: str, bench, spp: int) -> dict:
-    scene = bench.prepare() if bench.prepare else bench.xml
+    if bench.prepare:
+        bench.prepare()                  # writes the files the scene includes
+    scene = bench.xml
     spec = {"engine": engine, "backend": "llvm", "scene": str(scene), "mode": "profile",
             "params": {k: str(v) for k, v in bench.params.items()}, "spp": spp}
     out = subprocess.run([sys.executable, "-m", "benchmarks.worker", json.dumps(spec)],

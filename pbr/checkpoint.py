@@ -25,7 +25,12 @@ import os
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
+import drjit as dr
 import numpy as np
+
+from .core.dictform import read_dict
+from .core.properties import SceneNode
+from .core.xml import read_file, read_string
 
 FORMAT = 1
 
@@ -71,19 +76,16 @@ def scene_hash_of(scene) -> str:
 
 def scene_hash(path, params: dict | None = None) -> str:
     """Hash of the scene file ``path`` loaded with ``params`` ($name values)."""
-    from .core.xml import read_file
     return _tree_hash(read_file(os.fspath(path), {k: str(v) for k, v in (params or {}).items()}))
 
 
 def string_hash(text: str, params: dict | None = None) -> str:
     """Hash of the scene given as XML text, loaded with ``params``."""
-    from .core.xml import read_string
     return _tree_hash(read_string(text, {k: str(v) for k, v in (params or {}).items()}))
 
 
 def dict_hash(d: dict) -> str:
     """Hash of a scene given in dict form."""
-    from .core.dictform import read_dict
     return _tree_hash(read_dict(d))
 
 
@@ -109,8 +111,6 @@ def _update(h, item) -> None:
 
 def _value(h, value, index: dict, seen: set) -> None:
     """Feed ``value`` to ``h`` by content (never by identity or memory address)."""
-    import drjit as dr
-    from .core.properties import SceneNode
     if isinstance(value, SceneNode):
         _update(h, ("node-ref", index.get(id(value), -1)))
     elif value is None or isinstance(value, (bool, int, float, str, bytes)):

@@ -12,6 +12,7 @@ import functools
 import math
 from pathlib import Path
 
+import drjit as dr
 import numpy as np
 
 #: Linear Rec.709 RGB -> CIE XYZ.
@@ -74,7 +75,6 @@ def planck_radiance(wavelengths, temperature: float) -> np.ndarray:
 
 def luminance_jit(c):
     """Y of a Dr.Jit RGB value (Array3f or any indexable triple)."""
-    import drjit as dr
     return dr.fma(c[0], LUMINANCE[0], dr.fma(c[1], LUMINANCE[1], c[2] * LUMINANCE[2]))
 
 

@@ -13,6 +13,9 @@ from __future__ import annotations
 import importlib
 
 import drjit as dr
+import numpy as np
+
+from . import _llvm
 
 BACKENDS = ("llvm", "cuda")
 
@@ -34,7 +37,6 @@ def set_backend(name: str = "llvm") -> None:
     if name == "cuda" and not dr.has_backend(dr.JitBackend.CUDA):
         raise RuntimeError("backend 'cuda' requested, but Dr.Jit finds no CUDA device/driver")
     if name == "llvm" and not dr.has_backend(dr.JitBackend.LLVM):
-        from . import _llvm
         raise RuntimeError("Dr.Jit's LLVM backend did not initialise. " + _llvm.FIX)
     m = importlib.import_module(f"drjit.{name}.ad")
     backend = name
@@ -53,31 +55,26 @@ def set_backend(name: str = "llvm") -> None:
 # numpy -> Dr.Jit arrays of the active backend (one copy, contiguous, of the stated dtype)
 def floats(a):
     """jt.Float of a 1-D array."""
-    import numpy as np
     return Float(np.ascontiguousarray(a, dtype=np.float32).ravel())
 
 
 def vec3(a):
     """jt.Array3f of an (n, 3) array."""
-    import numpy as np
     a = np.asarray(a, dtype=np.float32).reshape(-1, 3)
     return Array3f(floats(a[:, 0]), floats(a[:, 1]), floats(a[:, 2]))
 
 
 def vec2(a):
     """jt.Array2f of an (n, 2) array."""
-    import numpy as np
     a = np.asarray(a, dtype=np.float32).reshape(-1, 2)
     return Array2f(floats(a[:, 0]), floats(a[:, 1]))
 
 
 def uints(a):
     """jt.UInt32 of a 1-D array."""
-    import numpy as np
     return UInt32(np.ascontiguousarray(a, dtype=np.uint32).ravel())
 
 
 def bools(a):
     """jt.Bool of a 1-D array."""
-    import numpy as np
     return Bool(np.ascontiguousarray(a, dtype=bool).ravel())

@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import importlib
 
+from .plugins import INDEX, WRAPPERS, import_all
+
 CATEGORIES = ("scene", "shape", "bsdf", "emitter", "sensor", "film", "rfilter", "sampler",
               "integrator", "texture", "medium", "phase", "volume", "spectrum")
 
@@ -54,14 +56,12 @@ _loaded = False
 
 def plugin_index() -> dict[str, str]:
     """Plugin name -> the module that registers it (pbr.plugins.INDEX), without importing it."""
-    from .plugins import INDEX
     return {name: f"{__package__}.{module}" for name, module in INDEX.items()}
 
 
 def wrapper(category: str) -> type:
     """The class that a plain value given for a ``category`` parameter is wrapped in
     (pbr.plugins.WRAPPERS), imported on first use."""
-    from .plugins import WRAPPERS
     module, name = WRAPPERS[category]
     return getattr(importlib.import_module(f"{__package__}.{module}"), name)
 
@@ -72,5 +72,4 @@ def _load_builtin_plugins() -> None:
     if _loaded:
         return
     _loaded = True
-    from .plugins import import_all
     import_all()

@@ -11,7 +11,9 @@ import os
 
 from .. import registry
 from ..errors import SceneError
+from .dictform import read_dict
 from .properties import Document, SceneNode, instantiate, same_category
+from .xml import read_file, read_string
 
 
 def instantiate_default(category: str, plugin_type: str):
@@ -29,19 +31,16 @@ def instantiate_default(category: str, plugin_type: str):
 def load_file(path: str | os.PathLike, *, accel: str = "auto", bvh_width: int = 2, **params):
     """Load a Mitsuba 3 XML scene; ``params`` override its ``<default>``s ($name); ``accel``
     and ``bvh_width``: the accelerator (Document.accel, Document.bvh_width)."""
-    from .xml import read_file
     return _build(read_file(os.fspath(path), {k: str(v) for k, v in params.items()}), accel, bvh_width)
 
 
 def load_string(text: str, *, accel: str = "auto", bvh_width: int = 2, **params):
     """Load a Mitsuba 3 XML scene given as text (relative file names: from the working folder)."""
-    from .xml import read_string
     return _build(read_string(text, {k: str(v) for k, v in params.items()}), accel, bvh_width)
 
 
 def load_dict(d: dict, *, accel: str = "auto", bvh_width: int = 2):
     """Load a scene given in ``mitsuba.load_dict`` form."""
-    from .dictform import read_dict
     return _build(read_dict(d), accel, bvh_width)
 
 

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import jit as jt
+
 _EYE = np.eye(4)
 
 
@@ -168,7 +170,6 @@ class Transform:
 
     def to_jit(self):
         """The matrix as a ``jt.Matrix4f`` (float32) of the active backend."""
-        from .. import jit as jt
         return jt.Matrix4f(self.matrix.astype(np.float32))
 
     def __eq__(self, other) -> bool:

@@ -9,14 +9,12 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import SceneError
+
 
 def scene_error(location: str, detail: str) -> ValueError:
-    """The exception for a bad input file: pbr.errors.SceneError(detail, location), or a
-    ValueError where that module does not exist. `location` is 'file' or 'file:line'."""
-    try:
-        from pbr.errors import SceneError
-    except ImportError:
-        return ValueError(f"{location}: {detail}")
+    """The exception for a bad input file: pbr.errors.SceneError(detail, location).
+    `location` is 'file' or 'file:line'."""
     return SceneError(detail, location)
 
 

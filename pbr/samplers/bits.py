@@ -7,6 +7,8 @@ take Python ints where noted (table construction, tests).
 """
 from __future__ import annotations
 
+from itertools import permutations
+
 import drjit as dr
 
 from .. import jit as jt
@@ -191,7 +193,6 @@ def permutation_element(index, count, seed):
 def _perm4_codes() -> tuple[int, int, int]:
     """The 24 permutations of (0, 1, 2, 3) in lexicographic order, permutation p packed as
     8 bits (its image of digit d at bits 2d, 2d + 1) into bits 8(p mod 8) of word p div 8."""
-    from itertools import permutations
     words = [0, 0, 0]
     for p, perm in enumerate(permutations(range(4))):
         code = sum(v << (2 * d) for d, v in enumerate(perm))

@@ -1,6 +1,9 @@
 """Texture interface: a spatially varying value looked up at a surface interaction."""
 from __future__ import annotations
 
+from ..errors import SceneError
+from ..core.spectrum import SPECTRAL_ONLY
+
 
 class Texture:
     """Evaluated at ``si.uv`` (and whatever else it needs from ``si``) inside kernels."""
@@ -31,8 +34,6 @@ class SpectralOnlyTexture(Texture):
         self.location = props.location
 
     def _refuse(self):
-        from ..errors import SceneError
-        from ..core.spectrum import SPECTRAL_ONLY
         raise SceneError(f"plugin '{self.plugin_name}': {SPECTRAL_ONLY[self.plugin_name]}", self.location)
 
     def eval(self, si, active=True):

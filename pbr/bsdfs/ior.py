@@ -17,6 +17,7 @@ import numpy as np
 
 from ..errors import SceneError
 from ..core import spectrum as spectra
+from ..textures.constant import ConstantTexture
 
 #: Hecht, "Optics" (4th ed.), at ~589 nm and 0–20 °C; the values Mitsuba stores as float32.
 IOR_PRESETS: dict[str, float] = {
@@ -126,7 +127,6 @@ def read_conductor_ior(props, eta_name: str = "eta", k_name: str = "k", default_
     """(η texture, k texture) of a conductor: ``eta``/``k`` (default 0 and 1: a perfect
     mirror), or a measured ``material``; giving both is an error, as in Mitsuba. The
     layered BSDFs read theirs under other names, with a measured default."""
-    from ..textures.constant import ConstantTexture
     given = props.has(eta_name)
     material = props.get_string("material", "none" if given else default_material)
     if given or material == "none":

@@ -33,6 +33,7 @@ from ..interaction import zero_direction_sample
 from ..ray import spawn_ray
 from ..registry import register
 from .base import Emitter, EmitterFlags, lookup_interaction
+from .light_bounds import LightBounds
 from .units import read_emission
 
 
@@ -76,7 +77,6 @@ class DirectionalAreaLight(Emitter):
     def light_bounds(self):
         """Power 0: emitter sampling never reaches a delta direction, so the power and BVH
         light samplers never choose it."""
-        from .light_bounds import LightBounds
         lo, hi = self.shape.bbox()
         return LightBounds.of(lo, hi, (0, 0, 1), 0.0, -1.0, 0.0)
 

@@ -32,6 +32,7 @@ from ..kinds import components
 from ..ray import Ray
 from ..registry import register
 from .base import DeltaEmitter, Emitter, EmitterFlags, broadcast, constant_rgb
+from .light_bounds import LightBounds
 from .units import ISOTROPIC, read_emission
 
 
@@ -67,7 +68,6 @@ class PointLight(DeltaEmitter):
 
     def light_bounds(self):
         """pbrt's PointLight::Bounds: the point, Φ = 4π Ī, emitting into the whole sphere."""
-        from .light_bounds import LightBounds
         p = np.asarray(self.position, np.float64)
         return LightBounds.of(p, p, (0, 0, 1), 4 * np.pi * float(np.mean(self.intensity)), -1.0, 0.0)
 

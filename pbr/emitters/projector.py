@@ -47,6 +47,7 @@ from ..interaction import DirectionSample
 from ..registry import register
 from ..sensors.base import horizontal_fov
 from .base import DeltaEmitter, EmitterFlags, apply, broadcast, lookup_interaction
+from .light_bounds import LightBounds
 from .units import read_emission
 
 
@@ -108,7 +109,6 @@ class Projector(DeltaEmitter):
     def light_bounds(self):
         """pbrt's ProjectionLight::Bounds: the point, emitting within the frustum, θ_o = 0 and
         θ_e the angle of its corner; Φ = π s A₁ Ē (A₁ the image's area at z = 1)."""
-        from .light_bounds import LightBounds
         p = np.asarray(self.position, np.float64)
         cos_e = 1.0 / math.sqrt(1.0 + self._tan_x ** 2 + self._tan_y ** 2)
         phi = math.pi * self.scale * self.image_area * float(self.irradiance.mean())

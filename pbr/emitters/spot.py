@@ -48,6 +48,7 @@ from ..kinds import components
 from ..ray import Ray
 from ..registry import register
 from .base import DeltaEmitter, Emitter, EmitterFlags, apply, broadcast, constant_rgb, lookup_interaction
+from .light_bounds import LightBounds
 from .units import read_emission, spot_solid_angle
 
 
@@ -129,7 +130,6 @@ class SpotLight(DeltaEmitter):
     def light_bounds(self):
         """pbrt's SpotLight::Bounds: Φ = 4π Ī, full intensity within the beam (θ_o = β),
         falling to 0 at the cutoff (θ_e = θ_c − β)."""
-        from .light_bounds import LightBounds
         p = np.asarray(self.position, np.float64)
         axis = np.asarray(self.to_world_linear, np.float64)[:, 2]
         beam, cutoff = math.acos(self._cos_beam), self._cutoff_rad

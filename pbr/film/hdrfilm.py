@@ -47,6 +47,7 @@ import drjit as dr
 import numpy as np
 
 from .. import jit as jt
+from ..core import load_dict
 from ..registry import register
 from .rfilter import ReconstructionFilter
 
@@ -62,7 +63,6 @@ FILE_FORMATS = ("openexr", "exr", "rgbe", "pfm")
 
 def _default(plugin_type: str):
     """The plugin built with no parameters, as Mitsuba builds a film's default filter."""
-    from ..core import load_dict
     return load_dict({"type": plugin_type})
 
 

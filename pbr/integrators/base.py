@@ -4,6 +4,7 @@ from __future__ import annotations
 import drjit as dr
 
 from .. import jit as jt
+from ..emitters.light_sampler import CHOICES
 from ..interaction import INVALID, DirectionSample
 
 UNBOUNDED = 0xFFFFFFFF      # max_depth -1: no depth limit
@@ -53,7 +54,6 @@ class Integrator:
     def _read_common(self, props):
         self.id = props.id
         self.hide_emitters = props.get_bool("hide_emitters", False)
-        from ..emitters.light_sampler import CHOICES
         self.emitter_sampler = props.get_string("emitter_sampler", "auto", choices=CHOICES)
 
     def _read_depths(self, props):

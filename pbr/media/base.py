@@ -15,6 +15,7 @@ import drjit as dr
 import numpy as np
 
 from .. import jit as jt
+from ..core.loader import instantiate_default
 from ..frame import Frame
 from ..interaction import INVALID
 from ..phase.base import PhaseFunctionFlags
@@ -27,7 +28,6 @@ class Medium:
     index: int = INVALID
 
     def __init__(self, props):
-        from ..core.loader import instantiate_default
         phases = props.get_objects("phase")
         if len(phases) > 1:
             props.error(f"only a single phase function can be specified per medium, got {len(phases)}")

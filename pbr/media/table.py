@@ -74,7 +74,7 @@ class MediumTable:
 
     def transmittance_eval_pdf(self, mei, si, active=True):
         """The same formula for every medium (it reads only mei's majorant and distances)."""
-        from .base import Medium
+        from .base import Medium  # lean start-up: scenes without media never load media.base, pbr.phase
         return Medium.transmittance_eval_pdf(None, mei, si, active)
 
     # -- their phase functions ----------------------------------------------------------------

@@ -23,6 +23,7 @@ from ..accel import Accel
 from ..bsdfs.base import BSDFContext
 from ..core.loader import instantiate_default, load_dict
 from ..distribution import DiscreteDistribution
+from ..emitters.light_sampler import make_light_sampler
 from ..frame import Frame
 from ..kinds import dispatch, group_by_kind
 from ..media.table import MediumTable
@@ -88,7 +89,6 @@ class Scene:
         self.emitter_kinds, kind, local = group_by_kind(self.emitters)   # after set_scene: radiance known
         self._emitter_kind, self._emitter_local = jt.uints(kind or [0]), jt.uints(local or [0])
         if self.emitters:     # after set_scene: powers need the resolved radiances
-            from ..emitters.light_sampler import make_light_sampler
             self.light_sampler = make_light_sampler(self.emitters, self.integrator.emitter_sampler,
                                                     self.location)
         for sensor in self.sensors:            # e.g. distant sensors aim by the scene's bounds

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core import load_dict
 from ..film import HDRFilm
 from ..interaction import DirectionSample
 from ..samplers import IndependentSampler
@@ -62,7 +63,6 @@ class Sensor:
             props.error(f"a sensor takes one {category}, got {len(children)}")
         if children:
             return children[0]
-        from ..core import load_dict
         return load_dict(default)
 
     @property

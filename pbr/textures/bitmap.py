@@ -39,6 +39,7 @@ from .. import jit as jt
 from ..image import from_srgb, read_image
 from ..registry import register
 from .base import Texture
+from .mipmap import MipMap
 
 #: Rec. 709 luminance weights of linear sRGB (Mitsuba's luminance()).
 
@@ -123,7 +124,6 @@ class Bitmap(Texture):
         duv = getattr(si, "duv_dxy", None)
         if duv is not None and self.filter_type in ("trilinear", "ewa"):
             if getattr(self, "_mipmap", None) is None:
-                from .mipmap import MipMap
                 self._mipmap = MipMap(self)
             return self._mipmap.values(si.uv, duv[0], duv[1], self.filter_type, active)
         return self.texture.eval(apply_uv(self.to_uv, si.uv), active)

@@ -38,7 +38,7 @@ class CameraDifferentials:
 
 def camera_differentials(sensor) -> CameraDifferentials:
     """The pixel steps of a perspective or orthographic sensor (its whole film's pixels)."""
-    from ..sensors.orthographic import OrthographicCamera
+    from ..sensors.orthographic import OrthographicCamera  # lean start-up: the camera plugins load by scene
     from ..sensors.thinlens import ThinLensCamera
     W, H = sensor.film.full_size
     m = np.asarray(sensor.to_world_matrix, np.float64)
@@ -101,7 +101,7 @@ def attach(si, cd: CameraDifferentials, spp: int = 1):
 def camera_footprint(scene):
     """(CameraDifferentials, spp) of the scene's first sensor, or None if it is neither a
     perspective nor an orthographic camera (then bitmaps filter bilinearly)."""
-    from ..sensors.orthographic import OrthographicCamera
+    from ..sensors.orthographic import OrthographicCamera  # lean start-up: the camera plugins load by scene
     from ..sensors.perspective import PerspectiveCamera
     cam = scene.sensors[0]
     if not isinstance(cam, (PerspectiveCamera, OrthographicCamera)):

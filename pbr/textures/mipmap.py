@@ -112,7 +112,7 @@ class MipMap:
 
     def values(self, uv, duv_dx, duv_dy, filter_type: str, active=True):
         """The filtered texel channels (list) at the bitmap's uv (before to_uv) with its derivatives."""
-        from .bitmap import apply_uv
+        from .bitmap import apply_uv  # cycle: textures.bitmap imports this module
         b = self.bitmap
         m = b.to_uv
         uv = apply_uv(m, uv)

@@ -32,7 +32,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import renderer
 from .color import RGB_TO_XYZ
+from .film.hdrfilm import develop_state
+from .image import Image
+from .integrators.moment import MomentIntegrator
 
 DEFAULT_MAX_SPP = 1 << 16
 ERROR_EPS = 1e-2           # as pbr.compare.RELMSE_EPS
@@ -88,7 +92,6 @@ class Budget:
 
 def film_error(film, spp: int, m2_y: int) -> float:
     """relative_error of a film whose channels are R, G, B, ..., with m2.Y at index m2_y."""
-    from .film.hdrfilm import develop_state
     a = develop_state(film.state(), film.size, film.channels)
     return relative_error(a[:, :, :3], a[:, :, m2_y], spp)
 
@@ -118,8 +121,6 @@ def render(scene, time: float | None = None, target_error: float | None = None, 
     fits in one). Other keywords: pbr.renderer.render's (checkpoint, resume, stop...); a
     checkpoint of a budget render resumes with the same max_spp and kind of budget (the
     time counts from the resumed start)."""
-    from . import renderer
-    from .integrators.moment import MomentIntegrator
     integ = integrator if integrator is not None else scene.integrator
     check_budgetable(scene, sensor, integ)
     max_spp = DEFAULT_MAX_SPP if max_spp is None else int(max_spp)
@@ -139,7 +140,6 @@ def render(scene, time: float | None = None, target_error: float | None = None, 
 
 def _beauty(img, n: int):
     """The image's first n channels (without the moments), its spp and header kept."""
-    from .image import Image
     out = Image(img.array[:, :, :n], img.channels[:n], img.metadata)
     out.spp, out.stats = img.spp, img.stats
     return out

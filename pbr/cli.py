@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import hashlib
 import itertools
 import os
 import re
@@ -9,7 +10,13 @@ import signal
 import sys
 import threading
 import time
+import warnings
 from dataclasses import dataclass
+
+import pbr
+from pbr import denoise, distributed
+from pbr.errors import SceneError
+from pbr.renderer import RenderInterrupted, StopRequest
 
 
 def _parse_defines(items):
@@ -31,7 +38,6 @@ class StopSignals:
     the render loop runs they stop at once. Exit status 128 + the signal's number."""
 
     def __init__(self):
-        from pbr.renderer import StopRequest
         self.event = StopRequest()
         self.signum = None
         self._previous = {}
@@ -77,7 +83,6 @@ OUTPUT_SUFFIXES = (".exr", ".png")
 
 
 def cmd_render(args) -> int:
-    import warnings
     with StopSignals() as stop, warnings.catch_warnings():
         warnings.simplefilter("always")            # WarningLines shows each text once
         warnings.showwarning = WarningLines(args.quiet).show
@@ -142,7 +147,6 @@ def _jobs(args) -> list[Job]:
 
 
 def _cmd_render(args, stop: StopSignals) -> int:
-    import pbr
     pbr.set_backend(args.backend)
     try:
         jobs = _jobs(args)
@@ -159,9 +163,6 @@ def _cmd_render(args, stop: StopSignals) -> int:
 
 
 def _render_here(args, job: Job, stop: StopSignals) -> int:
-    import pbr
-    from pbr.errors import SceneError
-    from pbr.renderer import RenderInterrupted
     try:
         t0 = time.perf_counter()
         scene = pbr.load_file(job.scene, accel=args.accel, **job.params)
@@ -174,7 +175,6 @@ def _render_here(args, job: Job, stop: StopSignals) -> int:
         else:
             options["spp"] = args.spp
         if args.denoise:
-            from pbr import denoise
             img, denoised = denoise.render(scene, **options)
         else:
             img, denoised = pbr.render(scene, **options), None
@@ -218,7 +218,6 @@ def denoised_path(out: str) -> str:
 def _write(args, img, out: str) -> list[str] | None:
     """Write the image to ``out`` (and a PNG beside it with --png); the files written, or None
     after printing the error. --sha256: print each file's SHA-256."""
-    import hashlib
     outputs = [out]
     if args.png and not out.lower().endswith(".png"):
         outputs.append(os.path.splitext(out)[0] + ".png")
@@ -238,14 +237,11 @@ def _write(args, img, out: str) -> list[str] | None:
 def _render_on_cluster(args, jobs: list[Job], stop: StopSignals) -> int:
     """Render the jobs on the Dask cluster at args.cluster (or a LocalCluster for local:N)."""
     try:
-        from distributed.scheduler import KilledWorker
+        from distributed.scheduler import KilledWorker  # optional dependency: the distributed extra
     except ImportError:
         print("pbr: error: --cluster needs Dask: pip install 'pbr[distributed]' (or 'dask[distributed]')",
               file=sys.stderr)
         return 2
-    from pbr import distributed
-    from pbr.errors import SceneError
-    from pbr.renderer import RenderInterrupted
     specs = [distributed.RenderSpec(distributed.SceneSource.of(j.scene, j.params, args.accel), args.spp, args.seed)
              for j in jobs]
     checkpoint = args.checkpoint or args.resume
@@ -288,20 +284,17 @@ def _render_on_cluster(args, jobs: list[Job], stop: StopSignals) -> int:
 
 
 def cmd_compare(args) -> int:
-    import pbr  # noqa: F401
-    from pbr.compare import main_compare
+    from pbr.compare import main_compare  # lean start-up: each subcommand imports only its own module
     return main_compare(args.rest)
 
 
 def cmd_reference(args) -> int:
-    import pbr  # noqa: F401
-    from pbr.reference import main_reference
+    from pbr.reference import main_reference  # lean start-up: each subcommand imports only its own module
     return main_reference(args.rest)
 
 
 def cmd_figure(args) -> int:
-    import pbr  # noqa: F401
-    from pbr.figure import main_figure
+    from pbr.figure import main_figure  # lean start-up: each subcommand imports only its own module
     return main_figure(args.rest)
 
 
@@ -311,7 +304,7 @@ def cmd_bench(args) -> int:
     if os.path.isfile(os.path.join(root, "benchmarks", "suite.py")) and root not in sys.path:
         sys.path.insert(0, root)
     try:
-        from benchmarks.__main__ import main as bench_main
+        from benchmarks.__main__ import main as bench_main  # not installed: only a source tree has it
     except ImportError as e:
         print(f"pbr: error: pbr bench needs the benchmarks/ folder of pbr's source tree ({e})", file=sys.stderr)
         return 2
@@ -319,8 +312,7 @@ def cmd_bench(args) -> int:
 
 
 def cmd_raster(args) -> int:
-    import pbr  # noqa: F401
-    from pbr.raster.cli import main_raster
+    from pbr.raster.cli import main_raster  # lean start-up: each subcommand imports only its own module
     return main_raster(args.rest)
 
 

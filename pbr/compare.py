@@ -49,7 +49,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Sequence
 
+import flip_evaluator
 import numpy as np
+import OpenEXR
 
 from .image import from_srgb, read_exr, to_srgb, write_exr, write_png
 from .reference import RGB_TO_XYZ, Reference, ReferenceError, load_reference, rgb_to_xyz
@@ -315,7 +317,6 @@ def _ldr(linear: np.ndarray) -> np.ndarray:
 
 def _flip(reference_rgb, test_rgb, magma: bool):
     """(error map, mean) of FLIP between the sRGB-encoded LDR images."""
-    import flip_evaluator
     error_map, mean, _ = flip_evaluator.evaluate(
         _ldr(reference_rgb), _ldr(test_rgb), "LDR", inputsRGB=True, applyMagma=magma,
         computeMeanError=True)
@@ -400,7 +401,6 @@ def read_image_for_compare(path: str | os.PathLike) -> tuple[np.ndarray, np.ndar
 
 def _header_spp(path: str | os.PathLike) -> int | None:
     """The EXR header attribute 'pbr_spp', or None."""
-    import OpenEXR
     with OpenEXR.File(os.fspath(path), header_only=True) as f:
         spp = f.header().get(SPP_ATTRIBUTE)
     if spp is not None and (isinstance(spp, bool) or not isinstance(spp, (int, np.integer)) or spp < 1):

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
+import pbr
+from .image import Image
 from .integrators.base import Integrator
 
 GUIDE_CHANNELS = ["albedo.R", "albedo.G", "albedo.B", "normal.X", "normal.Y", "normal.Z"]
@@ -41,7 +43,7 @@ class GuidedIntegrator(Integrator):
 def denoise(color: np.ndarray, albedo: np.ndarray, normal: np.ndarray) -> np.ndarray:
     """OIDN's RT filter (HDR, high quality) on (H, W, 3) float32 colour, albedo and normal."""
     try:
-        import pyoidn
+        import pyoidn  # optional dependency: the denoise extra
     except ImportError:
         raise ImportError("denoising needs Open Image Denoise: pip install 'pbr[denoise]' (pyoidn)") from None
     f32 = [np.ascontiguousarray(a, dtype=np.float32) for a in (color, albedo, normal)]
@@ -53,8 +55,6 @@ def render(scene, integrator=None, **kwargs):
     """(image, denoised): ``scene`` rendered with the denoiser's guides (pbr.render's keywords,
     budgets included) and OIDN's estimate from it; the image is pbr.render's, bit for bit,
     and both carry its header (pbr_spp...)."""
-    import pbr
-    from .image import Image
     guided = GuidedIntegrator(integrator if integrator is not None else scene.integrator)
     img = pbr.render(scene, integrator=guided, **kwargs)
     a = img.array

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import logging
 import math
 import os
 import threading
@@ -44,8 +45,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import renderer
-from .film.hdrfilm import Window
+import pbr
+from . import checkpoint as ck, jit as jt, renderer
+from .checkpoint import loaded_from, scene_hash
+from .film.hdrfilm import Window, add_state
 from .renderer import DEFAULT_MAX_LANES, Pass, Progress, RenderInterrupted, RenderStats
 
 CHUNK_SAMPLES = 1 << 24       # the largest default chunk (~2-4 s of a simple scene on one core)
@@ -71,8 +74,6 @@ class SceneSource:
     @classmethod
     def of(cls, scene, params: dict | None = None, accel: str = "auto") -> SceneSource:
         """The source of a file path, of a scene pbr.load_file loaded, or ``scene`` itself."""
-        from . import jit as jt
-        from .checkpoint import loaded_from
         if isinstance(scene, SceneSource):
             return scene
         if not isinstance(scene, (str, os.PathLike)):
@@ -85,8 +86,6 @@ class SceneSource:
         return cls(os.path.abspath(os.fspath(scene)), params, accel, jt.backend)
 
     def load(self):
-        import pbr
-        from . import jit as jt
         if jt.backend != self.backend:
             pbr.set_backend(self.backend)
         return pbr.load_file(self.path, accel=self.accel, **dict(self.params))
@@ -228,7 +227,6 @@ def _scene(source: SceneSource, scene_hash: str):
 
 def describe(spec: RenderSpec) -> Layout:
     """The render's layout, as the worker that runs this loads the scene."""
-    from .checkpoint import scene_hash
     digest = scene_hash(spec.source.path, dict(spec.source.params))
     with ONE_AT_A_TIME:
         setup = renderer.prepare(_scene(spec.source, digest), spec.spp, spec.seed, spec.sensor, None,
@@ -255,7 +253,6 @@ def render_chunk(spec: RenderSpec, chunk: Chunk, compress: bool = False) -> Film
 def merge_parts(a: FilmPart, b: FilmPart, compress: bool = False) -> FilmPart:
     """Parts of the same window and consecutive chunks, added on a worker (integer sums: the
     order does not matter): what a tree of them sends the client instead of each."""
-    from .film.hdrfilm import add_state
     if a.window != b.window or a.chunk + 1 != b.first_chunk:
         raise ValueError(f"parts of chunks {a.first_chunk}..{a.chunk} and {b.first_chunk}..{b.chunk} "
                          "are not consecutive parts of one window")
@@ -317,7 +314,6 @@ class _Render:
         return self.chunks
 
     def _resume(self, path) -> Progress:
-        from . import checkpoint as ck
         state = ck.load(path)
         state.check(path, self.identity)
         done = renderer.checkpoint_progress(state, path, self.layout.n_pixels, self.layout.spp)
@@ -345,7 +341,6 @@ class _Render:
 
     def add(self, part: FilmPart) -> None:
         """Take a part; add it and the waiting ones that follow it, in chunk order."""
-        from .film.hdrfilm import add_state
         self.waiting[part.first_chunk] = part
         if self.total is None:
             self.total = self._zeros()
@@ -359,7 +354,6 @@ class _Render:
 
     def save(self) -> None:
         """Write the checkpoint of the chunks merged (unless it holds them already)."""
-        from . import checkpoint as ck
         if self.path is None:
             return
         if self.total is None:
@@ -454,7 +448,7 @@ class _Cluster:
         return parts[0]
 
     def _collect(self, futures: dict, renders: list[_Render], bar, finished) -> None:
-        from dask.distributed import as_completed
+        from dask.distributed import as_completed  # optional dependency: the distributed extra
         completed = as_completed(list(futures))
         while futures:
             if renderer.stop_requested(self.stop):
@@ -534,7 +528,7 @@ def connect(address: str, stop=None):
     dashboard), each with 1/N of its cores for Dr.Jit unless DRJIT_NUM_THREADS says otherwise.
     Closing is not interrupted by stop signals (``stop``: the renderer.StopRequest that they
     set)."""
-    from dask.distributed import Client
+    from dask.distributed import Client  # optional dependency: the distributed extra
     cluster = _local_cluster(address) if address.startswith("local:") else None
     try:
         client = Client(cluster if cluster is not None else address)
@@ -550,9 +544,8 @@ def connect(address: str, stop=None):
 
 
 def _local_cluster(address: str):
-    import logging
 
-    from dask.distributed import LocalCluster
+    from dask.distributed import LocalCluster  # optional dependency: the distributed extra
     n = address.removeprefix("local:")
     if not n.isdigit() or int(n) < 1:
         raise ValueError(f"--cluster local:N needs a positive number of workers, got {address!r}")

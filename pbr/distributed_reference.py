@@ -114,7 +114,7 @@ def generate_many(client, scene_dirs: list, spp: int | None = None, seed: int = 
             futures[f] = k
             order += 1
     metas: list = [None] * len(refs)
-    from dask.distributed import as_completed
+    from dask.distributed import as_completed  # optional dependency: the distributed extra
     try:
         for f in as_completed(list(futures)):
             k = futures.pop(f)
@@ -141,7 +141,7 @@ def _gather(client, jobs: list[ReferenceJob], futures: list) -> list:
 
 def _result(future, job: ReferenceJob):
     """The task's result; its error (or its workers' deaths) as a ReferenceError naming the scene."""
-    from distributed.scheduler import KilledWorker
+    from distributed.scheduler import KilledWorker  # optional dependency: the distributed extra
     try:
         return future.result()
     except KilledWorker as e:

@@ -20,6 +20,8 @@ from typing import Sequence
 
 import numpy as np
 
+import pbr
+from .compare import VAR_FLOOR, compare
 from .image import to_srgb
 from .reference import REFERENCE_SCENES, load_reference, rgb_to_xyz, scenes_with_reference
 
@@ -39,8 +41,6 @@ class Row:
 
 def render_row(name: str, spp: int, seed: int) -> Row:
     """Render reference scene ``name`` with pbr and compare it with its Mitsuba reference."""
-    import pbr
-    from .compare import compare
     folder = REFERENCE_SCENES / name
     scene = pbr.load_file(str(folder / "scene.xml"))
     img = np.asarray(pbr.render(scene, spp=spp, seed=seed), dtype=np.float64)[..., :3]
@@ -51,7 +51,6 @@ def render_row(name: str, spp: int, seed: int) -> Row:
 def luminance_z(image_rgb: np.ndarray, spp: int, ref) -> np.ndarray:
     """Per-pixel z of the luminance, (Y − Y_ref) · sqrt(spp / max(σ²_ref, VAR_FLOOR)): the
     error panel (noise alone gives |z| ≲ 3 almost everywhere)."""
-    from .compare import VAR_FLOOR
     var_y = np.maximum(ref.var_xyz[..., 1], VAR_FLOOR)
     return (rgb_to_xyz(image_rgb)[..., 1] - ref.mean_xyz[..., 1]) * np.sqrt(spp / var_y)
 
@@ -86,7 +85,7 @@ def _draw_row(ax, row: Row, titles: bool):
 
 def comparison_figure(name: str, spp: int = 256, seed: int = 0, out: str | None = None) -> Path:
     """pbr | Mitsuba | z-score of one reference scene; returns the PNG's path."""
-    import matplotlib
+    import matplotlib  # optional dependency: matplotlib (the test extra)
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -119,7 +118,7 @@ def grid_figure(names: Sequence[str], spp: int = 256, seed: int = 0, out: str | 
                 columns: int | None = None) -> Path:
     """pbr | Mitsuba | z-score triplets, one per scene, laid out ``columns`` triplets wide
     (default: 2 from four scenes on); returns the PNG's path."""
-    import matplotlib
+    import matplotlib  # optional dependency: matplotlib (the test extra)
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 

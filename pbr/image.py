@@ -8,6 +8,7 @@ PNG output is linear RGB encoded with the sRGB transfer function. Writes are ato
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import io
 import os
 import re
@@ -17,6 +18,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+import OpenEXR
 
 from pbr.color import from_srgb, to_srgb  # noqa: F401  (part of this module's API)
 from pbr.errors import SceneError
@@ -138,7 +140,6 @@ def _check_finite(path, image: Image) -> None:
 
 def write_exr(path, image_or_array, channels=None) -> None:
     """Write float32 OpenEXR (ZIP compressed), one channel per name."""
-    import OpenEXR
 
     image = _as_image(image_or_array, channels)
     _check_finite(path, image)
@@ -162,7 +163,7 @@ def write_png(path, image_or_array) -> None:
 
 
 def _png_bytes(path, image: Image) -> bytes:
-    from PIL import Image as PILImage
+    from PIL import Image as PILImage  # lean start-up: Pillow loads only for PNG/JPEG I/O
 
     modes = {("Y",): "L", ("Y", "A"): "LA", ("R", "G", "B"): "RGB", ("R", "G", "B", "A"): "RGBA"}
     if image.channels not in modes:
@@ -198,7 +199,7 @@ def read_image(path) -> Image:
 
 
 def _read_pillow(path) -> Image:
-    from PIL import Image as PILImage, UnidentifiedImageError
+    from PIL import Image as PILImage, UnidentifiedImageError  # lean start-up: Pillow loads only for PNG/JPEG I/O
 
     name = os.fspath(path)
     _check_png(name)
@@ -263,7 +264,6 @@ def read_exr(path) -> Image:
     Channels are ordered as Mitsuba orders them: the unnamed layer first, then layers by
     name; within a layer R, G, B, A, then the rest by name.
     """
-    import OpenEXR
 
     name = os.fspath(path)
     if not os.path.isfile(name):
@@ -317,7 +317,6 @@ class _Captured:
 @contextlib.contextmanager
 def _captured_output():
     """Capture what C code writes to file descriptors 1 and 2 (``.text`` after the block)."""
-    import ctypes
     report = _Captured()
     sys.stdout.flush()
     sys.stderr.flush()

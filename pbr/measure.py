@@ -19,6 +19,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from .color import K_M, LUMINANCE
+from .emitters.area import AreaEmitter
+from .emitters.directionalarea import DirectionalAreaLight
+from .emitters.point import PointLight
+from .emitters.projector import Projector
+from .emitters.spot import SpotLight
+from .emitters.units import ISOTROPIC, lambertian_area_factor, spot_solid_angle
 from .integrators.base import Integrator
 from .integrators.moment import MomentIntegrator
 from .renderer import render
@@ -187,12 +193,6 @@ def radiant_power(emitter) -> Measurement:
     Φ = ∫_S² I dω = 4π I; an untextured spot, Φ = I ∫ falloff dω; a projector of constant
     irradiance E and scale s, Φ = π s E A_image. Lights without finite power (directional,
     environments) and textured ones raise ValueError."""
-    from .emitters.area import AreaEmitter
-    from .emitters.directionalarea import DirectionalAreaLight
-    from .emitters.point import PointLight
-    from .emitters.projector import Projector
-    from .emitters.spot import SpotLight
-    from .emitters.units import ISOTROPIC, lambertian_area_factor, spot_solid_angle
 
     def constant(texture):
         if not texture.is_constant:

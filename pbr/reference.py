@@ -53,9 +53,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Sequence
 
+import drjit as dr
 import numpy as np
+import OpenEXR
 
-from . import color
+import pbr
+from . import __version__, color, distributed as pd
+from .integrators.moment import MomentIntegrator
 
 REFERENCE_SCENES = Path(__file__).resolve().parent.parent / "reference_scenes"
 VARIANT = "llvm_ad_rgb"
@@ -399,8 +403,6 @@ class PbrPasses:
     """pbr's moment integrator around the scene's; pass i seeded PBR_SEED_BASE + seed · passes + i."""
 
     def __init__(self, scene_dir: Path, settings: Settings, spp: int, seed: int, pass_samples: int | None):
-        import pbr
-        from .integrators.moment import MomentIntegrator
         self.settings, self.seed = settings, seed
         with _jit_mode(settings.evaluated):
             self.scene = pbr.load_file(str(scene_dir / SCENE_FILE))
@@ -411,7 +413,6 @@ class PbrPasses:
                              f"pbr moment({type(self.scene.integrator).__name__})")
 
     def render(self, i: int) -> PassLayers:
-        import pbr
         seed = PBR_SEED_BASE + self.seed * self.plan.count + i
         with _jit_mode(self.settings.evaluated):
             img = np.asarray(pbr.render(self.scene, spp=self.plan.per_pass, seed=seed, integrator=self.moment))
@@ -436,7 +437,6 @@ def write_reference(scene_dir: Path, settings: Settings, plan: PassPlan, sums: M
         meta = {"mitsuba_version": mi.__version__, "variant": settings.variant,
                 **({"evaluated": True} if settings.evaluated else {})}
     else:
-        from . import __version__
         meta = {"renderer": "pbr", "pbr_version": __version__, "seed_base": PBR_SEED_BASE}
     meta.update({
         "integrator": plan.integrator,
@@ -461,7 +461,6 @@ def write_reference(scene_dir: Path, settings: Settings, plan: PassPlan, sums: M
 @contextlib.contextmanager
 def _jit_mode(evaluated: bool):
     """Dr.Jit's symbolic loops and calls off for the block when ``evaluated`` (restored after)."""
-    import drjit as dr
     flags = (dr.JitFlag.SymbolicLoops, dr.JitFlag.SymbolicCalls)
     old = [dr.flag(f) for f in flags]
     try:
@@ -475,7 +474,7 @@ def _jit_mode(evaluated: bool):
 
 
 def _mitsuba(variant: str = VARIANT):
-    import mitsuba as mi  # pbr's package init has already chosen a working libLLVM
+    import mitsuba as mi  # the oracle only, never on the render path (pbr's init chose its libLLVM)
     mi.set_variant(variant)
     return mi
 
@@ -515,7 +514,6 @@ def rgb_to_xyz(rgb: np.ndarray) -> np.ndarray:
 
 def read_exr(path: Path | str, channels: str) -> np.ndarray:
     """The named one-letter channels of an EXR file as an (height, width, len) float64 array."""
-    import OpenEXR
     path = Path(path)
     if not path.is_file():
         raise ReferenceError(f"{path} does not exist")
@@ -597,8 +595,7 @@ def _reference_on_cluster(args, dirs: list[Path], log) -> int:
     except ImportError:
         log("pbr reference: error: --cluster needs Dask: pip install 'pbr[distributed]' (or 'dask[distributed]')")
         return 1
-    from . import distributed as pd
-    from .distributed_reference import generate_many
+    from .distributed_reference import generate_many  # cycle: distributed_reference imports this module
     if not dirs:
         return 0
     try:

@@ -24,7 +24,13 @@ from dataclasses import dataclass
 
 import drjit as dr
 
+from . import __version__
+from . import checkpoint as ck
 from . import jit as jt
+from .checkpoint import CheckpointError
+from .errors import SceneError
+from .film.hdrfilm import develop_state
+from .image import Image
 from .integrators.base import next_2d
 
 DEFAULT_MAX_LANES = int(os.environ.get("PBR_MAX_LANES", 1 << 22))
@@ -201,7 +207,6 @@ def render(scene, spp: int | None = None, seed: int = 0, sensor: int = 0, progre
 
 def _scene_error_in(e: BaseException):
     """The SceneError that caused ``e`` (through its __cause__ chain), or None."""
-    from .errors import SceneError
     seen = set()
     while e is not None and id(e) not in seen:
         if isinstance(e, SceneError):
@@ -286,8 +291,6 @@ def _run_pass(setup: RenderSetup, p: Pass) -> None:
 def image_of(state: dict, size: tuple, channels: tuple, spp: int, max_value: float):
     """The developed pbr.Image of a film state (HDRFilm.state()), warning of the samples its
     counters say were dropped (non-finite) or clamped."""
-    from .film.hdrfilm import develop_state
-    from .image import Image
     nonfinite, clamped = (int(c) for c in state["counts"])
     if nonfinite:
         warnings.warn(f"{nonfinite} non-finite sample values were dropped from the film", RuntimeWarning)
@@ -358,7 +361,7 @@ def progress_bar(progress: bool | None, total: int, first: int, known: bool = Tr
         progress = total > 4 * FIRST_PASS_LANES and os.environ.get("PBR_PROGRESS", "1") != "0"
     if not progress or first >= total:
         return None
-    from tqdm import tqdm
+    from tqdm import tqdm  # lean start-up: tqdm takes 0.1 s to import, only progress bars use it
     # smoothing 0: the rate shown is samples done / time, as in the final statistics
     return tqdm(total=total if known else None, initial=first, unit="spl", unit_scale=True, desc="render",
                 leave=False, smoothing=0)
@@ -366,14 +369,12 @@ def progress_bar(progress: bool | None, total: int, first: int, known: bool = Tr
 
 def checkpoint_identity(scene_hash: str, identity: dict) -> dict:
     """What a checkpoint must match: the scene hash, RenderSetup.identity(), backend, version."""
-    from . import __version__
     return {"scene_hash": scene_hash, **identity, "backend": jt.backend, "version": __version__}
 
 
 def checkpoint_progress(state, path, n_pixels: int, spp: int) -> Progress:
     """The progress in checkpoint ``state`` (pbr.checkpoint.Checkpoint) of a render of
     n_pixels × spp samples; CheckpointError if it cannot be one of its."""
-    from .checkpoint import CheckpointError
     try:
         done = Progress(**{k: int(state.progress[k]) for k in ("spp_done", "sweep_spp", "sweep_pixels")})
     except (KeyError, TypeError, ValueError) as e:
@@ -388,9 +389,8 @@ class _Checkpointer:
     """Saves the film and progress to ``path`` (pbr/checkpoint.py), and resumes from one."""
 
     def __init__(self, scene, scene_hash, film, identity: dict):
-        from . import checkpoint
-        self.ck, self.film = checkpoint, film
-        self.identity = checkpoint_identity(scene_hash or checkpoint.scene_hash_of(scene), identity)
+        self.ck, self.film = ck, film
+        self.identity = checkpoint_identity(scene_hash or ck.scene_hash_of(scene), identity)
         self.path, self.every = None, 0.0
         self.last_time, self.last_saved = time.perf_counter(), None   # (file, progress) saved last
 

@@ -64,7 +64,7 @@ def apply_uv(m: np.ndarray, uv):
 
 def _bits_per_channel(path: str) -> int:
     """Stored precision of an 8/16-bit image file (read from its header)."""
-    from PIL import Image as PILImage
+    from PIL import Image as PILImage  # lean start-up: Pillow loads only for PNG/JPEG I/O
     with PILImage.open(path) as im:
         return 16 if im.mode.startswith("I;16") or im.mode == "I" else 8
 

@@ -6,6 +6,10 @@ import argparse
 import sys
 import time
 
+import pbr
+from pbr.errors import SceneError
+from pbr.raster import ShadowSettings, render
+
 
 def main_raster(argv) -> int:
     ap = argparse.ArgumentParser(prog="pbr raster", description="rasterize a scene (pbr.raster.render)")
@@ -25,9 +29,6 @@ def main_raster(argv) -> int:
     if not out.lower().endswith((".exr", ".png")):
         print(f"pbr: error: output {out!r} must end in .exr or .png", file=sys.stderr)
         return 2
-    import pbr
-    from pbr.errors import SceneError
-    from pbr.raster import ShadowSettings, render
     params = {}
     for item in args.define or []:
         if "=" not in item:

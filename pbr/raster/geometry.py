@@ -9,6 +9,7 @@ within the shape (0 for the analytic shapes, as the ray tracer reports them).
 """
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import drjit as dr
@@ -63,7 +64,6 @@ def collect(scene) -> Geometry:
         flip.append(np.full(len(f), bool(s.flip_normals)))
         v_off += len(p)
     if refused:
-        import warnings
         warnings.warn(f"pbr.raster leaves out {len(refused)} shape(s) it cannot rasterize: "
                       f"{'; '.join(refused)}", stacklevel=3)
     if not Fc:

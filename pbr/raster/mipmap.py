@@ -2,12 +2,12 @@
 (pbr.textures.mipmap), with the uv derivatives of the pixel quad."""
 from __future__ import annotations
 
+from ..textures.bitmap import Bitmap
 from ..textures.mipmap import FILTERS, MipMap
 
 
 def lookup_for(prep, filter_type: str):
     """A callable (texture, si, (∂uv/∂x, ∂uv/∂y), active) -> value, None for non-bitmaps."""
-    from ..textures.bitmap import Bitmap
     if filter_type not in FILTERS:
         raise ValueError(f"texture_filter must be 'none' or one of {', '.join(FILTERS)}, got {filter_type!r}")
 

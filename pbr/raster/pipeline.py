@@ -15,12 +15,18 @@ import numpy as np
 
 from .. import jit as jt
 from ..errors import SceneError
+from ..frame import Frame
+from ..image import Image
+from ..interaction import INVALID, SurfaceInteraction
+from .mipmap import lookup_for
 from .msaa import pattern as msaa_pattern
 from .msaa import resolve as msaa_resolve
 from .coverage import MAX_FRAGMENTS, RasterTriangles, assemble, draw
 from .geometry import Geometry, collect
 from .interpolate import interpolate, perspective_correct, screen_barycentrics, to_source
 from .setup import gather_setup
+from .shading import SHADING_MODELS, MaterialTable, blinn_phong, light_sample, supported_lights
+from .shadowmap import ShadowMap, ShadowSettings
 from .transforms import View, camera_view
 from .zbuffer import NO_TRIANGLE, ZBuffer
 
@@ -125,9 +131,6 @@ def shade(scene, frame: RasterFrame, r, x, y, shading: str = "phong", shadows=No
 
     ``shadows``: {light index: ShadowMap} or None; ``textures``: a callable
     (texture, si, uv derivatives, active) -> value or None (the mipmapped lookup)."""
-    from ..frame import Frame
-    from ..interaction import SurfaceInteraction
-    from .shading import blinn_phong, light_sample, supported_lights
     n = dr.width(r)
     active = dr.full(jt.Bool, True, n)
     g, tris = frame.geometry, frame.triangles
@@ -214,7 +217,6 @@ def shade(scene, frame: RasterFrame, r, x, y, shading: str = "phong", shadows=No
 
 
 def _material_table(scene):
-    from .shading import MaterialTable
     prep = prepare(scene)
     if prep.materials is None:
         prep.materials = MaterialTable(scene)
@@ -241,8 +243,6 @@ def _emission_table(scene):
 
 def shadow_maps(scene, settings):
     """{light index: ShadowMap} for the scene's point, spot and directional lights (cached)."""
-    from .shading import supported_lights
-    from .shadowmap import ShadowMap
     prep = prepare(scene)
     out = {}
     for light in supported_lights(scene):
@@ -264,9 +264,6 @@ def render(scene, msaa: int = 1, shading: str = "phong", shadows: bool = False, 
     point, spot and directional light (``shadow_settings``: a ShadowSettings).
     texture_filter: how bitmap textures are filtered ('none' keeps the bitmap's own lookup,
     or 'nearest', 'bilinear', 'trilinear', 'ewa' on their mip pyramids)."""
-    from ..image import Image
-    from .shading import SHADING_MODELS
-    from .shadowmap import ShadowSettings
     if shading not in SHADING_MODELS:
         raise ValueError(f"shading must be one of {', '.join(SHADING_MODELS)}, got {shading!r}")
     maps = shadow_maps(scene, shadow_settings or ShadowSettings()) if shadows else None
@@ -305,8 +302,6 @@ def background(scene, frame: RasterFrame, sensor: int, active):
     env = scene.environment
     if env is None:
         return dr.zeros(jt.Spectrum, n)
-    from ..frame import Frame
-    from ..interaction import INVALID, SurfaceInteraction
     cam = scene.sensors[sensor]
     x, y = frame.pixel_sample_positions()
     ray, _ = cam.sample_ray(jt.Array2f(x / frame.view.width, y / frame.view.height))
@@ -318,7 +313,6 @@ def background(scene, frame: RasterFrame, sensor: int, active):
 
 def _texture_lookup(scene, filter_type):
     """The mipmapped bitmap lookup (pbr.raster.mipmap)."""
-    from .mipmap import lookup_for
     return lookup_for(prepare(scene), filter_type)
 
 

@@ -21,21 +21,23 @@ from __future__ import annotations
 import drjit as dr
 
 from .. import jit as jt
-from ..bsdfs.phong import lobe_normalization
+from ..bsdfs.diffuse import Diffuse
+from ..bsdfs.phong import Phong, lobe_normalization
+from ..bsdfs.twosided import TwoSided
+from ..emitters.directional import DirectionalLight
+from ..emitters.point import PointLight
+from ..emitters.spot import SpotLight
+from ..interaction import Interaction
 
 SHADING_MODELS = ("flat", "gouraud", "phong")
 
 
 def supported_lights(scene) -> list:
-    from ..emitters.directional import DirectionalLight
-    from ..emitters.point import PointLight
-    from ..emitters.spot import SpotLight
     return [e for e in scene.emitters if isinstance(e, (PointLight, SpotLight, DirectionalLight))]
 
 
 def light_sample(light, p):
     """(unit direction to the light, irradiance E_l at normal incidence, distance) at points p."""
-    from ..interaction import Interaction
     n = dr.width(p.x)
     ds, e = light.sample_direction(Interaction(p, dr.zeros(jt.Array3f, n)), dr.zeros(jt.Array2f, n), True)
     return ds.d, e, ds.dist
@@ -55,9 +57,6 @@ class MaterialTable:
     few BSDFs, each evaluated on its own lanes)."""
 
     def __init__(self, scene):
-        from ..bsdfs.diffuse import Diffuse
-        from ..bsdfs.phong import Phong
-        from ..bsdfs.twosided import TwoSided
         # the scene's BSDF table (its default BSDFs included) and each shape's entry in it
         bsdfs = scene.bsdfs
         self.shape_bsdf = [s.bsdf_index for s in scene.shapes]

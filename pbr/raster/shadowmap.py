@@ -33,6 +33,9 @@ import numpy as np
 
 from .. import jit as jt
 from ..core.transform import Transform
+from ..emitters.directional import DirectionalLight
+from ..emitters.point import PointLight
+from ..emitters.spot import SpotLight
 from .transforms import View, orthographic_projection, perspective_projection, transform_points, viewport
 
 CUBE_AXES = [((1, 0, 0), (0, 1, 0)), ((-1, 0, 0), (0, 1, 0)), ((0, 1, 0), (0, 0, 1)),
@@ -54,9 +57,6 @@ def _look(origin, direction, up) -> np.ndarray:
 
 def light_views(light, scene, resolution: int) -> tuple[list[View], list[float]]:
     """The views of a light's map(s) and each view's texel footprint factor (module docstring)."""
-    from ..emitters.directional import DirectionalLight
-    from ..emitters.point import PointLight
-    from ..emitters.spot import SpotLight
     center, radius = scene.bounding_sphere()
     radius = max(radius, 1e-3)
     R = resolution
@@ -94,7 +94,7 @@ class ShadowMap:
     """The depth maps of one light and the shadow test against them."""
 
     def __init__(self, light, scene, settings: ShadowSettings = ShadowSettings()):
-        from .pipeline import rasterize
+        from .pipeline import rasterize  # cycle: raster.pipeline imports this module
         self.light, self.settings = light, settings
         self.views, self.texel = light_views(light, scene, settings.resolution)
         depths = []

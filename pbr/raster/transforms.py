@@ -28,6 +28,8 @@ import drjit as dr
 import numpy as np
 
 from .. import jit as jt
+from ..sensors.orthographic import OrthographicCamera
+from ..sensors.perspective import PerspectiveCamera
 
 
 def perspective_projection(tan_x: float, tan_y: float, near: float) -> np.ndarray:
@@ -98,8 +100,6 @@ def viewport(full_w: int, full_h: int, crop=(0, 0), principal_point=(0.0, 0.0)) 
 
 def camera_view(sensor) -> View:
     """The View of a pbr ``perspective`` or ``orthographic`` sensor, for its crop window."""
-    from ..sensors.orthographic import OrthographicCamera
-    from ..sensors.perspective import PerspectiveCamera
     film = sensor.film
     (W, H), (w, h), crop = film.full_size, film.size, film.crop_offset
     to_world = sensor.to_world_matrix

@@ -12,6 +12,7 @@ if "drjit" not in _sys.modules or not _os.environ.get("DRJIT_LIBLLVM_PATH"):
     _llvm.configure()
 
 from . import jit  # noqa: E402
+import drjit as _dr  # noqa: E402  (after _llvm.configure, as jit)
 
 jit.set_backend(_os.environ.get("PBR_BACKEND", "llvm"))
 
@@ -21,10 +22,9 @@ def _set_thread_count() -> None:
     value = _os.environ.get("DRJIT_NUM_THREADS", "").strip()
     if not value:
         return
-    import drjit as dr
     if not value.isdigit() or int(value) < 1:
         raise ValueError(f"DRJIT_NUM_THREADS must be a positive integer, got {value!r}")
-    dr.set_thread_count(int(value))
+    _dr.set_thread_count(int(value))
 
 
 _set_thread_count()
@@ -41,7 +41,7 @@ def load_file(path, *, accel="auto", bvh_width=2, **params):
     ``accel``: what rays are traced with: "embree" (Embree inside the kernels, LLVM only),
     "bvh" (pbr's own BVH) or "auto" (Embree where it loads, else the BVH). ``bvh_width``:
     children per node of pbr's BVHs, 2 or 4."""
-    from . import checkpoint
+    from . import checkpoint  # lean start-up: `import pbr` loads no scene machinery
     from .core.loader import load_file as _load
     scene = _load(path, accel=accel, bvh_width=bvh_width, **params)
     checkpoint.remember_source(scene, "file", path, params)   # for the checkpoints' scene hash
@@ -51,7 +51,7 @@ def load_file(path, *, accel="auto", bvh_width=2, **params):
 def load_string(text, *, accel="auto", bvh_width=2, **params):
     """Load a Mitsuba 3 XML scene given as a string (mi.load_string); as load_file otherwise,
     with relative file names looked up from the working folder."""
-    from . import checkpoint
+    from . import checkpoint  # lean start-up: `import pbr` loads no scene machinery
     from .core.loader import load_string as _load
     scene = _load(text, accel=accel, bvh_width=bvh_width, **params)
     checkpoint.remember_source(scene, "string", text, params)
@@ -61,7 +61,7 @@ def load_string(text, *, accel="auto", bvh_width=2, **params):
 def load_dict(d, *, accel="auto", bvh_width=2):
     """Load a scene from the dictionary form that mi.load_dict takes (``accel``, ``bvh_width``
     as load_file's)."""
-    from . import checkpoint
+    from . import checkpoint  # lean start-up: `import pbr` loads no scene machinery
     from .core.loader import load_dict as _load
     scene = _load(d, accel=accel, bvh_width=bvh_width)
     checkpoint.remember_source(scene, "dict", d)
@@ -93,7 +93,7 @@ def render(scene, spp=None, seed=0, *, checkpoint=None, checkpoint_every=0.0, re
     if not budgeted and max_spp is not None:
         raise ValueError("max_spp bounds a time or target_error render; for a fixed spp give spp")
     if client is not None:
-        from .distributed import render as _cluster_render
+        from .distributed import render as _cluster_render  # lean start-up: `import pbr` loads no scene machinery
         return _cluster_render(client, scene, spp, seed, checkpoint=checkpoint, checkpoint_every=checkpoint_every,
                                resume=resume, stop=stop, **kwargs)
     if isinstance(scene, (str, _os.PathLike)):
@@ -109,6 +109,6 @@ def render(scene, spp=None, seed=0, *, checkpoint=None, checkpoint_every=0.0, re
 
 def __getattr__(name):
     if name == "Image":
-        from .image import Image
+        from .image import Image  # lean start-up: `import pbr` loads no scene machinery
         return Image
     raise AttributeError(f"module 'pbr' has no attribute {name!r}")

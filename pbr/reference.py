@@ -591,7 +591,7 @@ def main_reference(argv: Sequence[str] | None = None) -> int:
 def _reference_on_cluster(args, dirs: list[Path], log) -> int:
     """The references of ``dirs`` on the cluster at args.cluster (a LocalCluster for local:N)."""
     try:
-        import distributed  # noqa: F401
+        import distributed  # noqa: F401  (optional dependency: the distributed extra)
     except ImportError:
         log("pbr reference: error: --cluster needs Dask: pip install 'pbr[distributed]' (or 'dask[distributed]')")
         return 1

@@ -18,6 +18,7 @@ groups up to Embree's hit, so the nearer hit wins.
 """
 from __future__ import annotations
 
+import sys
 import time
 from dataclasses import dataclass
 
@@ -52,12 +53,11 @@ def resolve_kind(kind: str) -> str:
         raise ValueError(f"unknown accelerator {kind!r}: expected one of {', '.join(KINDS)}")
     if kind == "bvh":
         return "bvh"
-    from . import embree
+    from . import embree                    # lazy: Embree and llvmlite load only when asked for
     ok, reason = embree.available()
     if ok:
         return "embree"
     if not _fallback_said and jt.backend == "llvm":
-        import sys
         print(f"pbr: Embree unavailable ({reason}); using pbr's BVH", file=sys.stderr)
         _fallback_said = True
     return "bvh"
@@ -133,7 +133,7 @@ class Accel:
         self._native_groups = native
         self._embree = None
         if native:
-            from .embree import EmbreeScene
+            from .embree import EmbreeScene     # lazy: Embree and llvmlite load when a scene uses them
             self._embree = EmbreeScene([n.geometry for n in native])
             self._first = jt.UInt32(np.array([n.first for n in native], np.uint32))
         self._trees = [_GroupTree(g, off, max_leaf, width) for g, off in in_bvh]
@@ -180,7 +180,7 @@ class Accel:
             return None
         geometry = group.native()
         if geometry is not None and geometry.kind != "triangles":
-            from . import embree
+            from . import embree                # lazy: as above
             if not embree._require().embree.two_sided_points:
                 return None
         return geometry

@@ -44,6 +44,7 @@ import drjit as dr
 import numpy as np
 
 from .. import jit as jt
+from ..shapes.base import NativeGeometry
 from . import embree_abi as abi
 
 __all__ = ["EmbreeHit", "EmbreeScene", "EmbreeTriangles", "available", "vector_width", "live_scenes"]
@@ -270,6 +271,5 @@ class EmbreeTriangles(EmbreeScene):
 
     def __init__(self, positions, faces):
         """positions: (V, 3) world-space vertices (as float32); faces: (F, 3) vertex indices."""
-        from ..shapes.base import NativeGeometry
         super().__init__([NativeGeometry("triangles", (positions, faces))])
         self.n_vertices, self.n_triangles = len(positions), self.sizes[0]

@@ -339,7 +339,7 @@ class Adapter:
     ``scene_freed`` (Dr.Jit free callback), ``released()`` (scenes released so far)."""
 
     def __init__(self, embree: EmbreeLibrary, node: DrJitNode, layouts: dict):
-        import llvmlite.binding as llvm
+        import llvmlite.binding as llvm      # lazy: the BVH works without llvmlite
         llvm.initialize_native_target()
         llvm.initialize_native_asmprinter()
         ir = _IR.format(release=embree.release_scene, enqueue=node.enqueue_host_func,

@@ -6,7 +6,10 @@ import drjit as dr
 import numpy as np
 
 from .. import jit as jt
+from ..errors import SceneError
 from ..interaction import INVALID
+from ..textures.mesh_attribute import mesh_attribute_textures
+from .mesh import MeshGroup
 
 
 class MeshAttributes:
@@ -30,15 +33,12 @@ class MeshAttributes:
     @staticmethod
     def of(shapes, groups, location: str = "") -> "MeshAttributes":
         """The attributes of a scene's shapes, with the triangle table of its MeshGroup."""
-        from .mesh import MeshGroup
         meshes = next((g for g in groups if isinstance(g, MeshGroup)), None)
         return MeshAttributes(shapes, meshes._tri_v if meshes is not None else None,
                               [getattr(s, "triangle_offset", 0) for s in shapes],
                               [getattr(s, "vertex_offset", 0) for s in shapes], location)
 
     def __init__(self, shapes, tri_vertices, tri_offset, vtx_offset, location: str = ""):
-        from ..errors import SceneError
-        from ..textures.mesh_attribute import mesh_attribute_textures
         self.location = location
         users: dict[str, list] = {}                     # name -> shapes whose BSDF reads it
         textures: dict[int, list] = {}                  # id(BSDF) -> its mesh_attribute textures
@@ -89,7 +89,6 @@ class MeshAttributes:
 
     def eval(self, name: str, si, active, dims: tuple[int, ...]):
         """Attribute `name` at si: jt.Float for 1 component in dims == (1,), else jt.Array3f."""
-        from ..errors import SceneError
         if name not in self.data:
             raise SceneError(f"attribute {name!r} is read at a hit, but no shape's BSDF declares a "
                              f"mesh_attribute texture for it", self.location)

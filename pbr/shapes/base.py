@@ -26,6 +26,7 @@ import drjit as dr
 import numpy as np
 
 from .. import jit as jt
+from ..emitters.light_bounds import LightBounds
 from ..interaction import DirectionSample
 from ..kinds import Batchable
 
@@ -243,7 +244,6 @@ class Shape(Batchable):
         """LightBounds of the surface as a Lambertian emitter of unit power per area (phi = A):
         its box and the cone of its normals, θ_e = π/2. Here the whole sphere of normals;
         per primitive where per_primitive."""
-        from ..emitters.light_bounds import LightBounds
         lo, hi = self.bbox()
         return LightBounds.of(lo, hi, (0, 0, 1), self.surface_area(), -1.0, 0.0)
 

@@ -23,6 +23,7 @@ import numpy as np
 from .. import jit as jt
 from .. import kinds, warp
 from ..distribution import DiscreteDistribution
+from ..emitters.light_bounds import LightBounds
 from ..frame import coordinate_system
 from ..io import angle_weighted_normals
 from .base import PositionSample, Shape, ShapeGroup, SurfaceHit, Tessellation
@@ -300,7 +301,6 @@ class Mesh(Shape):
         """Per triangle: its box, phi = its area, and the cone of the normals its points emit
         about (the face normal, or the cone bounding its three vertex normals, which holds
         their interpolations), θ_e = π/2."""
-        from ..emitters.light_bounds import LightBounds
         p = self.positions.astype(np.float64)[self.faces]                   # F × 3 vertices × 3
         sign = -1.0 if self.flip_normals else 1.0
         if self.normals is None:

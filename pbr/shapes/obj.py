@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..io.obj import read_obj
 from ..registry import register
 from .mesh import Mesh, read_mesh_file
 
@@ -20,7 +21,6 @@ from .mesh import Mesh, read_mesh_file
 @register("shape", "obj")
 class OBJ(Mesh):
     def __init__(self, props):
-        from ..io.obj import read_obj
         data = read_mesh_file(props, read_obj)
         if not props.get_bool("flip_tex_coords", True) and data.uvs is not None:
             data.uvs = np.column_stack([data.uvs[:, 0], 1.0 - data.uvs[:, 1]]).astype(np.float32)

@@ -35,6 +35,7 @@ import drjit as dr
 import numpy as np
 
 from .. import jit as jt
+from ..io.vol import read_vol
 from ..registry import register
 from .base import Shape, ShapeGroup, SurfaceHit, outward
 from .roots import solve_quadratic
@@ -321,7 +322,6 @@ class SDFGrid(Shape):
     group = SDFGridGroup
 
     def __init__(self, props):
-        from ..io.vol import read_vol
         self._read_common(props)
         if self.emitter is not None:
             props.error("an sdfgrid cannot be used as an area emitter (as in Mitsuba)")

@@ -21,7 +21,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..accel import Accel
 from ..registry import CATEGORIES, register
+from ..textures.mesh_attribute import mesh_attribute_textures
 from .base import Shape
 
 
@@ -31,7 +33,6 @@ class ShapeGroupPlugin(Shape):
     visible = False
 
     def __init__(self, props):
-        from ..textures.mesh_attribute import mesh_attribute_textures
         self.id = props.id
         self.location = props.location
         props.get_transform("to_world")            # read and ignored, as Mitsuba's Shape base does
@@ -76,7 +77,6 @@ class ShapeGroupPlugin(Shape):
         space), built once, on the first call: after the scene has given the shapes their
         indices."""
         if self._accel is None:
-            from ..accel import Accel
             kinds: dict[type, list] = {}
             for s in self.shapes:
                 kinds.setdefault(s.group, []).append(s)

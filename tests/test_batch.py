@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 import pbr
+from mitsuba_compare import for_mitsuba
 from pbr import jit as jt
 from pbr.compare import compare
 from pbr.errors import SceneError
@@ -21,14 +22,6 @@ def mitsuba():
     yield mi
     if previous is not None:
         mi.set_variant(previous)
-
-
-def for_mitsuba(x):
-    if isinstance(x, dict):
-        return {k: for_mitsuba(v) for k, v in x.items()}
-    if isinstance(x, Transform):
-        return mi.ScalarTransform4f(x.matrix.tolist())
-    return x
 
 
 LOOK_FRONT = Transform.lookat([0, 1, 5], [0, 0, 0], [0, 1, 0])

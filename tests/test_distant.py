@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import pbr
+from mitsuba_compare import for_mitsuba
 from pbr import jit as jt
 from pbr.errors import SceneError
 from pbr.core.transform import Transform
@@ -17,14 +18,6 @@ mi.set_variant("llvm_ad_rgb")
 FILM = {"type": "hdrfilm", "width": 1, "height": 1, "rfilter": {"type": "box"}}
 TARGETS = {"none": None, "point": [0.2, 0.1, -0.3],
            "shape": {"type": "disk", "to_world": Transform.translate([0.3, 0.0, 0.2]) @ Transform.scale(0.5)}}
-
-
-def for_mitsuba(x):
-    if isinstance(x, dict):
-        return {k: for_mitsuba(v) for k, v in x.items()}
-    if isinstance(x, Transform):
-        return mi.ScalarTransform4f(x.matrix.tolist())
-    return x
 
 
 def scene_dict(sensor):

@@ -8,6 +8,8 @@ import numpy as np
 import pytest
 
 import pbr
+from mitsuba_compare import (INTERACTION_FIELDS, assert_interactions_match, common_hits, for_mitsuba,
+                             intersect_both, jt_ray, np3, off_sphere_seams, sphere_rays)
 from pbr import jit as jt
 from pbr.errors import SceneError
 from pbr.io import generate, write_obj, write_ply
@@ -79,30 +81,6 @@ def flattened_scene(tmp_path) -> dict:
     return scene
 
 
-def rays(n, seed=3, radius=6.0, spread=2.2):
-    rng = np.random.default_rng(seed)
-    o = rng.normal(size=(n, 3))
-    o = radius * o / np.linalg.norm(o, axis=1, keepdims=True)
-    d = rng.uniform(-spread, spread, (n, 3)) - o
-    return o.astype(np.float32), (d / np.linalg.norm(d, axis=1, keepdims=True)).astype(np.float32)
-
-
-def jt_ray(o, d, maxt=np.inf):
-    return Ray(jt.Array3f(*o.T), jt.Array3f(*d.T), jt.Float(np.full(len(o), maxt, np.float32)))
-
-
-def for_mitsuba(v):
-    if isinstance(v, dict):
-        return {k: for_mitsuba(x) for k, x in v.items()}
-    if isinstance(v, Transform):
-        return mi.ScalarTransform4f(v.matrix.tolist())
-    return v
-
-
-def np3(v):
-    return np.array(v, dtype=np.float64).T
-
-
 # --------------------------------------------------------------------------- brute force
 
 def brute_force_t(scene, o, d):
@@ -164,7 +142,7 @@ def brute_force_t(scene, o, d):
 def test_hits_match_brute_force(tmp_path, width):
     ours = pbr.load_dict(instanced_scene(tmp_path), bvh_width=width)   # the scene's and the groups' trees
     flat = pbr.load_dict(flattened_scene(tmp_path))
-    o, d = rays(N_RAYS)
+    o, d = sphere_rays(N_RAYS, spread=2.2)
     t = np.array(ours.ray_intersect(jt_ray(o, d)).t, np.float64)
     ref = brute_force_t(flat, o, d)
     hit, ref_hit = np.isfinite(t), np.isfinite(ref)
@@ -220,35 +198,12 @@ def test_interaction_matches_mitsuba(tmp_path, name):
         scene[f"i{k}"] = {"type": "instance", "to_world": m, "group": {"type": "ref", "id": "g"}}
     ours = pbr.load_dict(scene)
     theirs = mi.load_dict(for_mitsuba(scene))
-    o, d = rays(N_RAYS)
-    si = ours.ray_intersect(jt_ray(o, d))
-    msi = theirs.ray_intersect(mi.Ray3f(mi.Point3f(*o.T), mi.Vector3f(*d.T)))
-
-    t, mt = np.array(si.t, np.float64), np.array(msi.t, np.float64)
-    hit, mhit = np.isfinite(t), np.array(msi.is_valid())
-    assert np.mean(hit == mhit) > 0.998
-    both = hit & mhit
-    both[both] = np.abs(t[both] - mt[both]) <= 1e-4 * np.maximum(1.0, mt[both])
-    assert both.sum() > N_RAYS // 40, f"{name}: only {both.sum()} rays hit"
-    uv, muv = np3(si.uv), np3(msi.uv)
-    if name in ("sphere", "all"):   # u jumps at the seam, ∂p/∂v at the poles
-        both &= (np.minimum(muv[:, 0], 1 - muv[:, 0]) > 1e-3) & (np.minimum(muv[:, 1], 1 - muv[:, 1]) > 1e-3)
-
-    def close(a, b, what, tol=3e-4):
-        a, b = a[both], b[both]
-        scale = np.maximum(np.linalg.norm(b, axis=-1, keepdims=True) if b.ndim == 2 else np.abs(b), 1.0)
-        err = np.abs(a - b) / scale
-        bad = (err > tol).any(axis=-1) if err.ndim == 2 else err > tol
-        assert bad.mean() < 2e-3, f"{name}: {what} differs on {bad.sum()} of {both.sum()} hits, max error {err.max():.2e}"
-
-    close(np3(si.p), np3(msi.p), "p")
-    close(np3(si.n), np3(msi.n), "geometric normal")
-    close(np3(si.sh_frame.n), np3(msi.sh_frame.n), "shading normal")
-    close(uv, muv, "uv")
-    close(np3(si.dp_du), np3(msi.dp_du), "dp_du")
-    close(np3(si.dp_dv), np3(msi.dp_dv), "dp_dv")
-    close(np3(si.sh_frame.s), np3(msi.sh_frame.s), "shading tangent s")
-    close(np3(si.wi), np3(msi.wi), "wi")
+    si, msi = intersect_both(ours, theirs, *sphere_rays(N_RAYS, spread=2.2))
+    both = common_hits(si, msi, agree=0.998, least=N_RAYS // 40, what=name)
+    if name in ("sphere", "all"):
+        both = off_sphere_seams(both, np3(msi.uv))
+    assert_interactions_match(si, msi, both, tol=3e-4, max_bad=2e-3, what=name,
+                              fields=INTERACTION_FIELDS + [("wi", "wi")])
     assert np.mean(np.array(si.prim)[both] == np.array(msi.prim_index)[both]) > 0.999
 
 

@@ -6,10 +6,9 @@ import numpy as np
 import pytest
 
 import pbr
-from pbr import jit as jt
+from mitsuba_compare import for_mitsuba, intersect_both, jt_ray, np3, sphere_rays
 from pbr.errors import SceneError
 from pbr.io import generate, write_obj, write_ply
-from pbr.ray import Ray
 from pbr.core.transform import Transform
 
 mi.set_variant("llvm_ad_rgb")
@@ -53,26 +52,6 @@ def scene_dict(tmp_path, merged: bool) -> dict:
     return {"type": "scene", "grey": grey, **shapes}
 
 
-def for_mitsuba(v):
-    if isinstance(v, dict):
-        return {k: for_mitsuba(x) for k, x in v.items()}
-    if isinstance(v, Transform):
-        return mi.ScalarTransform4f(v.matrix.tolist())
-    return v
-
-
-def rays(n, seed=7):
-    rng = np.random.default_rng(seed)
-    o = rng.normal(size=(n, 3))
-    o = 6.0 * o / np.linalg.norm(o, axis=1, keepdims=True)
-    d = rng.uniform(-1.8, 1.8, (n, 3)) - o
-    return o.astype(np.float32), (d / np.linalg.norm(d, axis=1, keepdims=True)).astype(np.float32)
-
-
-def np3(v):
-    return np.array(v, dtype=np.float64).T
-
-
 def mesh_faces(scene) -> list[int]:
     return sorted(len(s.faces) for s in scene.shapes if s.kind == "mesh")
 
@@ -97,8 +76,8 @@ def test_hits_match_unmerged_and_mitsuba(tmp_path):
     merged = pbr.load_dict(scene_dict(tmp_path, merged=True))
     plain = pbr.load_dict(scene_dict(tmp_path, merged=False))
     theirs = mi.load_dict(for_mitsuba(scene_dict(tmp_path, merged=True)))
-    o, d = rays(N_RAYS)
-    ray = Ray(jt.Array3f(*o.T), jt.Array3f(*d.T), jt.Float(np.full(N_RAYS, np.inf, np.float32)))
+    o, d = sphere_rays(N_RAYS, seed=7, spread=1.8)
+    ray = jt_ray(o, d)
     a, b = merged.ray_intersect(ray), plain.ray_intersect(ray)
     msi = theirs.ray_intersect(mi.Ray3f(mi.Point3f(*o.T), mi.Vector3f(*d.T)))
     t = np.array(a.t)
@@ -141,8 +120,7 @@ def test_merge_inside_a_shapegroup(tmp_path):
     assert len(ours.instanced) == 1
     o = np.array([[0.13, -1.07, 5], [-0.21, 1.11, 5]], np.float32)
     dirs = np.array([[0, 0, -1], [0, 0, -1]], np.float32)
-    si = ours.ray_intersect(Ray(jt.Array3f(*o.T), jt.Array3f(*dirs.T), jt.Float([np.inf, np.inf])))
-    msi = mi.load_dict(for_mitsuba(d)).ray_intersect(mi.Ray3f(mi.Point3f(*o.T), mi.Vector3f(*dirs.T)))
+    si, msi = intersect_both(ours, mi.load_dict(for_mitsuba(d)), o, dirs)
     assert np.allclose(np.array(si.t), np.array(msi.t), rtol=1e-5)
     assert np.array_equal(np.array(si.prim), np.array(msi.prim_index))
 

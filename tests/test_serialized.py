@@ -16,11 +16,10 @@ import numpy as np
 import pytest
 
 import pbr
-from pbr import jit as jt
+from mitsuba_compare import assert_interactions_match, common_hits, for_mitsuba, intersect_both, sphere_rays
 from pbr.errors import SceneError
 from pbr.io import MeshData, angle_weighted_normals, generate
 from pbr.io.serialized import MAGIC, read_serialized, write_serialized
-from pbr.ray import Ray
 from pbr.core.transform import Transform
 
 mi.set_variant("llvm_ad_rgb")
@@ -41,11 +40,6 @@ def meshes() -> list[MeshData]:
     grid.attributes = {"vertex_color": np.random.default_rng(1).uniform(0, 1, (grid.vertex_count, 3))
                        .astype(np.float32)}
     return [sphere, ico, grid]
-
-
-def for_mitsuba(shape: dict) -> dict:
-    return {k: mi.ScalarTransform4f(v.matrix.tolist()) if isinstance(v, Transform) else v
-            for k, v in shape.items()}
 
 
 def mitsuba_arrays(shape: dict) -> dict[str, np.ndarray]:
@@ -123,14 +117,6 @@ def test_face_normals_and_flip_normals_match_mitsuba(tmp_path):
     np.testing.assert_allclose(ours.normals, ref["normals"], rtol=0, atol=1e-5)
 
 
-def rays(n, seed=3):
-    rng = np.random.default_rng(seed)
-    o = rng.normal(size=(n, 3))
-    o = 6.0 * o / np.linalg.norm(o, axis=1, keepdims=True)
-    d = rng.uniform(-1.2, 1.2, (n, 3)) - o
-    return o.astype(np.float32), (d / np.linalg.norm(d, axis=1, keepdims=True)).astype(np.float32)
-
-
 @pytest.mark.parametrize("params", [{"to_world": TILTED},
                                     {"to_world": TILTED, "flip_normals": True},
                                     {"shape_index": 1, "face_normals": True},
@@ -143,32 +129,9 @@ def test_interaction_matches_mitsuba(tmp_path, params):
     ours = pbr.load_dict({"type": "scene", "s": shape})
     theirs = mi.load_dict({"type": "scene", "s": for_mitsuba(shape)})
     n = 4000
-    o, d = rays(n)
-    si = ours.ray_intersect(Ray(jt.Array3f(*o.T), jt.Array3f(*d.T), jt.Float(np.full(n, np.inf, np.float32))))
-    msi = theirs.ray_intersect(mi.Ray3f(mi.Point3f(*o.T), mi.Vector3f(*d.T)))
-    t, mt = np.array(si.t, np.float64), np.array(msi.t, np.float64)
-    hit, mhit = np.isfinite(t), np.array(msi.is_valid())
-    assert np.mean(hit == mhit) > 0.999
-    both = hit & mhit
-    both[both] = np.abs(t[both] - mt[both]) <= 1e-4 * np.maximum(1.0, mt[both])
-    assert both.sum() > n // 10
-
-    def np3(v):
-        return np.array(v, dtype=np.float64).T
-
-    def close(a, b, what, tol=2e-4):
-        a, b = np3(a)[both], np3(b)[both]
-        err = np.abs(a - b) / np.maximum(np.linalg.norm(b, axis=-1, keepdims=True), 1.0)
-        bad = (err > tol).any(axis=-1)
-        assert bad.mean() < 1e-3, f"{what} differs on {bad.sum()} of {both.sum()} hits, max error {err.max():.2e}"
-
-    close(si.p, msi.p, "p")
-    close(si.n, msi.n, "geometric normal")
-    close(si.sh_frame.n, msi.sh_frame.n, "shading normal")
-    close(si.uv, msi.uv, "uv")
-    close(si.dp_du, msi.dp_du, "dp_du")
-    close(si.dp_dv, msi.dp_dv, "dp_dv")
-    close(si.sh_frame.s, msi.sh_frame.s, "shading tangent s")
+    si, msi = intersect_both(ours, theirs, *sphere_rays(n))
+    both = common_hits(si, msi, agree=0.999, least=n // 10)
+    assert_interactions_match(si, msi, both, tol=2e-4, max_bad=1e-3)
 
 
 # --------------------------------------------------------------------------- bad files

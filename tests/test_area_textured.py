@@ -11,13 +11,13 @@ from scipy import stats
 
 import pbr
 import pbr.errors
+from render_blocks import block_means, mitsuba_renders, renders
 import pbr.image
 from pbr import jit as jt
 from pbr.chi2 import ChiSquareTest, SphericalDomain
 from pbr.compare import BLOCK_ALPHA, sidak
 from pbr.interaction import DirectionSample, Interaction
 from pbr.ray import Ray
-from pbr.renderer import render
 from pbr.core import load_dict
 
 import drjit as dr  # noqa: E402  (after pbr, which picks the LLVM library)
@@ -178,24 +178,13 @@ def scene_dict(glow):
             "integrator": {"type": "path", "max_depth": 3}}
 
 
-def block_means(img, blocks=(4, 4)):
-    h, w = img.shape[-3:-1]
-    rows = np.linspace(0, h, blocks[0] + 1).astype(int)
-    cols = np.linspace(0, w, blocks[1] + 1).astype(int)
-    return np.stack([np.stack([img[..., r0:r1, c0:c1, :].mean(axis=(-3, -2))
-                               for c0, c1 in zip(cols[:-1], cols[1:])], axis=-2)
-                     for r0, r1 in zip(rows[:-1], rows[1:])], axis=-3)
-
-
-def renders(scene, integrator, spp, k, seed):
-    return np.stack([np.asarray(render(scene, spp=spp, seed=seed + i, integrator=integrator, progress=False),
-                                dtype=np.float64)[..., :3] for i in range(k)])
+BLOCKS = (4, 4)
 
 
 def block_p(a, b):
     """Smallest p of a two-sample t test per block and channel (k renders each): the means of
     independent renders are near normal, and a light path's splats correlate pixels."""
-    ma, mb = block_means(a), block_means(b)
+    ma, mb = block_means(a, BLOCKS), block_means(b, BLOCKS)
     k = a.shape[0]
     t = (ma.mean(0) - mb.mean(0)) / np.sqrt(ma.var(0, ddof=1) / k + mb.var(0, ddof=1) / k + 1e-30)
     return (2 * stats.t.sf(np.abs(t), 2 * k - 2)).min(), sidak(BLOCK_ALPHA, t.size)
@@ -210,8 +199,8 @@ def test_ptracer_renders_a_textured_area_light_as_path(glow):
     pt = renders(scene, load_dict({"type": "ptracer", "max_depth": 3}), 16, k, seed=30)
     assert path.mean() > 0.01
     p, alpha = block_p(pt, path)
-    assert p > alpha, f"block p {p:.2e} <= {alpha:.2e}: {block_means(pt).mean(0).mean((0, 1))} vs " \
-                      f"{block_means(path).mean(0).mean((0, 1))}"
+    assert p > alpha, f"block p {p:.2e} <= {alpha:.2e}: {block_means(pt, BLOCKS).mean(0).mean((0, 1))} vs " \
+                      f"{block_means(path, BLOCKS).mean(0).mean((0, 1))}"
 
 
 @pytest.mark.slow
@@ -220,8 +209,7 @@ def test_path_renders_a_textured_area_light_as_mitsubas(glow):
     with pytest.warns(UserWarning, match="outside"):
         ours = renders(pbr.load_dict(d), None, 16, 8, seed=50)
     mi_scene = mi.load_dict(d)
-    theirs = np.stack([np.array(mi.render(mi_scene, spp=16, seed=70 + i), dtype=np.float64)[..., :3]
-                       for i in range(8)])
+    theirs = mitsuba_renders(mi_scene, 16, 8, seed=70)
     p, alpha = block_p(ours, theirs)
     assert p > alpha, f"block p {p:.2e} <= {alpha:.2e}"
 

@@ -1,6 +1,7 @@
 """ptracer: the sensor and emitter sampling it uses against Mitsuba's, and its images against
 the path tracer's references (block means) and against path on a caustic (error at equal time)."""
 import time
+from dataclasses import dataclass
 
 import drjit as dr
 import mitsuba as mi
@@ -10,6 +11,7 @@ from scipy import stats
 
 import pbr
 from pbr import jit as jt
+from render_blocks import block_means, mitsuba_renders, renders
 from pbr.compare import BLOCK_ALPHA, sidak
 from pbr.image import read_exr
 from pbr.interaction import Interaction
@@ -29,23 +31,40 @@ def full(a, n):
 
 # ------------------------------------------------------------------ sensor importance
 
+def cropped_camera(kind, **extra):
+    """A camera of `kind` looking across the scene, its 64×48 film cropped to 30×20."""
+    return {"type": kind, "fov": 50, "near_clip": 0.5, "far_clip": 30, **extra,
+            "to_world": T().look_at([3, -2, 7.5], [-1, 4, 0.5], [0.3, 0.2, 1]),
+            "film": {"type": "hdrfilm", "width": 64, "height": 48, "crop_width": 30, "crop_height": 20,
+                     "crop_offset_x": 10, "crop_offset_y": 5}}
+
+
+def sample_directions(d, p, u=None):
+    """Mitsuba's and pbr's sensor.sample_direction towards the points p (3, n), aperture
+    samples u (2, n) (None: Mitsuba's at the centre, pbr's default), and the lanes Mitsuba
+    sees on the film, 300 < count < n / 2: (ds, w), (pbr's ds, w), on."""
+    theirs, ours = mi.load_dict(d), pbr.load_dict(d)
+    it = mi.Interaction3f()
+    it.p = mi.Point3f(p)
+    n = p.shape[1]
+    if u is None:
+        ds, w = theirs.sample_direction(it, mi.Point2f(0.5, 0.5))
+        ods, ow = ours.sample_direction(Interaction(jt.Array3f(p), dr.zeros(jt.Array3f, n)))
+    else:
+        ds, w = theirs.sample_direction(it, mi.Point2f(u))
+        ods, ow = ours.sample_direction(Interaction(jt.Array3f(p), dr.zeros(jt.Array3f, n)), jt.Array2f(u))
+    on = np.array(ds.pdf) > 0
+    assert 300 < on.sum() < 0.5 * n                        # on the film, and off it
+    np.testing.assert_array_equal(ods.pdf.numpy() > 0, on)
+    return (ds, w), (ods, ow), on
+
+
 @pytest.mark.parametrize("extra", [{}, {"principal_point_offset_x": 0.1, "principal_point_offset_y": -0.05}])
 def test_perspective_sample_direction_matches_mitsuba(extra):
     """Points all around a cropped perspective camera: the same pdf (1 on the film, 0 off it
     and outside the clip range), film uv, direction, distance and importance W/d²."""
-    d = {"type": "perspective", "fov": 50, "near_clip": 0.5, "far_clip": 30, **extra,
-         "to_world": T().look_at([3, -2, 7.5], [-1, 4, 0.5], [0.3, 0.2, 1]),
-         "film": {"type": "hdrfilm", "width": 64, "height": 48, "crop_width": 30, "crop_height": 20,
-                  "crop_offset_x": 10, "crop_offset_y": 5}}
-    theirs, ours = mi.load_dict(d), pbr.load_dict(d)
     p = np.random.default_rng(1).uniform(-12, 12, (3, 40000))
-    it = mi.Interaction3f()
-    it.p = mi.Point3f(p)
-    ds, w = theirs.sample_direction(it, mi.Point2f(0.5, 0.5))
-    ods, ow = ours.sample_direction(Interaction(jt.Array3f(p), dr.zeros(jt.Array3f, p.shape[1])))
-    on = np.array(ds.pdf) > 0
-    assert 300 < on.sum() < 0.5 * on.size                  # on the film, and off it
-    np.testing.assert_array_equal(ods.pdf.numpy() > 0, on)
+    (ds, w), (ods, ow), on = sample_directions(cropped_camera("perspective", **extra), p)
     np.testing.assert_allclose(ods.uv.numpy()[:, on], np.array(ds.uv)[:, on], atol=3e-5)
     np.testing.assert_allclose(ods.d.numpy()[:, on], np.array(ds.d)[:, on], atol=1e-6)
     np.testing.assert_allclose(ods.dist.numpy()[on], np.array(ds.dist)[on], rtol=1e-6)
@@ -75,23 +94,44 @@ EMITTERS = {
 }
 
 
+@dataclass
+class RaySamples:
+    """Mitsuba's and pbr's Emitter.sample_ray for the same n samples: origins, directions and
+    weights as (3, n) arrays (a constant one broadcast)."""
+    n: int
+    o: np.ndarray           # Mitsuba's
+    d: np.ndarray
+    w: np.ndarray
+    our_o: np.ndarray       # pbr's
+    our_d: np.ndarray
+    our_w: np.ndarray
+    oray: object            # pbr's ray as sampled
+    ours: object            # pbr's emitter
+
+
+def sample_rays(scene, seed, n):
+    """Both renderers' first emitter of `scene` (a dict), sampled with the same n uniform samples."""
+    mi_scene = mi.load_dict(scene)      # kept alive while sampled: its emitters die with it
+    theirs, ours = mi_scene.emitters()[0], pbr.load_dict(scene).emitters[0]
+    r = np.random.default_rng(seed)
+    s1, s2, s3 = r.uniform(size=n), r.uniform(size=(2, n)), r.uniform(size=(2, n))
+    ray, w = theirs.sample_ray(0.0, mi.Float(s1), mi.Point2f(s2), mi.Point2f(s3))
+    oray, ow = ours.sample_ray(jt.Float(s1), jt.Array2f(s2), jt.Array2f(s3))
+    return RaySamples(n, full(ray.o, n), full(ray.d, n), full(w, n),
+                      full(oray.o.numpy(), n), full(oray.d.numpy(), n), full(ow.numpy(), n), oray, ours)
+
+
 @pytest.mark.parametrize("name", EMITTERS)
 def test_emitter_sample_ray_matches_mitsuba(name):
     """Emitter.sample_ray: the same origin, direction and weight as Mitsuba's for the same samples."""
     obj, exact = EMITTERS[name]
     scene = {"type": "scene", "obj": obj, "box": {"type": "cube", "to_world": T().scale(2)}}
-    mi_scene = mi.load_dict(scene)      # kept alive: its emitters die with it
-    theirs, ours = mi_scene.emitters()[0], pbr.load_dict(scene).emitters[0]
-    r = np.random.default_rng(3)
-    n = 2000
-    s1, s2, s3 = r.uniform(size=n), r.uniform(size=(2, n)), r.uniform(size=(2, n))
-    ray, w = theirs.sample_ray(0.0, mi.Float(s1), mi.Point2f(s2), mi.Point2f(s3))
-    oray, ow = ours.sample_ray(jt.Float(s1), jt.Array2f(s2), jt.Array2f(s3))
+    s = sample_rays(scene, seed=3, n=2000)
     tol = dict(rtol=1e-5, atol=2e-6) if exact else dict(rtol=1e-3, atol=1e-3)
-    np.testing.assert_allclose(full(oray.o.numpy(), n), full(ray.o, n), **tol)
+    np.testing.assert_allclose(s.our_o, s.o, **tol)
     # envmap: a few directions ~1e-5 apart (float32 rounding of the texel lookup)
-    np.testing.assert_allclose(full(oray.d.numpy(), n), full(ray.d, n), atol=2e-6 if exact else 5e-5)
-    np.testing.assert_allclose(full(ow.numpy(), n), full(w, n), **tol)
+    np.testing.assert_allclose(s.our_d, s.d, atol=2e-6 if exact else 5e-5)
+    np.testing.assert_allclose(s.our_w, s.w, **tol)
 
 
 def test_rotated_envmap_sample_ray():
@@ -101,18 +141,12 @@ def test_rotated_envmap_sample_ray():
     obj = {"type": "envmap", "filename": str(REFERENCE_SCENES / "emitter_envmap" / "sky.exr"),
            "to_world": T().rotate([0, 1, 0], 30)}
     scene = {"type": "scene", "obj": obj, "box": {"type": "cube", "to_world": T().scale(2)}}
-    mi_scene = mi.load_dict(scene)
-    theirs, ours = mi_scene.emitters()[0], pbr.load_dict(scene).emitters[0]
-    r = np.random.default_rng(4)
-    n = 2000
-    s1, s2, s3 = r.uniform(size=n), r.uniform(size=(2, n)), r.uniform(size=(2, n))
-    ray, w = theirs.sample_ray(0.0, mi.Float(s1), mi.Point2f(s2), mi.Point2f(s3))
-    oray, ow = ours.sample_ray(jt.Float(s1), jt.Array2f(s2), jt.Array2f(s3))
-    np.testing.assert_allclose(full(oray.d.numpy(), n), full(ray.d, n), atol=5e-5)
-    np.testing.assert_allclose(full(ow.numpy(), n), full(w, n), rtol=1e-3)
-    center, radius = ours.bsphere
-    rel = full(oray.o.numpy(), n) - np.asarray(center)[:, None]
-    d = full(oray.d.numpy(), n)
+    s = sample_rays(scene, seed=4, n=2000)
+    np.testing.assert_allclose(s.our_d, s.d, atol=5e-5)
+    np.testing.assert_allclose(s.our_w, s.w, rtol=1e-3)
+    center, radius = s.ours.bsphere
+    rel = s.our_o - np.asarray(center)[:, None]
+    d = s.our_d
     along = np.sum(rel * d, axis=0)
     np.testing.assert_allclose(along, -radius, rtol=1e-4)                 # r behind the centre
     assert np.all(np.linalg.norm(rel - along * d, axis=0) <= radius * (1 + 1e-4))
@@ -121,21 +155,11 @@ def test_rotated_envmap_sample_ray():
 def test_thinlens_sample_direction_matches_mitsuba():
     """thinlens: a lens point per sample; the same pdf (|x − a|²/(πR² cos θ) on the film, 0 off
     it), lens point, film uv, direction and weight."""
-    d = {"type": "thinlens", "fov": 50, "near_clip": 0.5, "far_clip": 30, "aperture_radius": 0.3,
-         "focus_distance": 6, "to_world": T().look_at([3, -2, 7.5], [-1, 4, 0.5], [0.3, 0.2, 1]),
-         "film": {"type": "hdrfilm", "width": 64, "height": 48, "crop_width": 30, "crop_height": 20,
-                  "crop_offset_x": 10, "crop_offset_y": 5}}
-    theirs, ours = mi.load_dict(d), pbr.load_dict(d)
     r = np.random.default_rng(1)
     n = 40000
     p, u = r.uniform(-12, 12, (3, n)), r.uniform(size=(2, n))
-    it = mi.Interaction3f()
-    it.p = mi.Point3f(p)
-    ds, w = theirs.sample_direction(it, mi.Point2f(u))
-    ods, ow = ours.sample_direction(Interaction(jt.Array3f(p), dr.zeros(jt.Array3f, n)), jt.Array2f(u))
-    on = np.array(ds.pdf) > 0
-    assert 300 < on.sum() < 0.5 * n
-    np.testing.assert_array_equal(ods.pdf.numpy() > 0, on)
+    camera = cropped_camera("thinlens", aperture_radius=0.3, focus_distance=6)
+    (ds, w), (ods, ow), on = sample_directions(camera, p, u)
     np.testing.assert_allclose(ods.pdf.numpy()[on], np.array(ds.pdf)[on], rtol=1e-5)
     np.testing.assert_allclose(ods.uv.numpy()[:, on], np.array(ds.uv)[:, on], atol=3e-5)
     np.testing.assert_allclose(ods.p.numpy()[:, on], np.array(ds.p)[:, on], atol=2e-6)
@@ -148,16 +172,10 @@ def test_directionalarea_sample_ray():
     along the normal, weight E·A, as Mitsuba's."""
     obj = {"type": "disk", "emitter": {"type": "directionalarea", "radiance": RGB},
            "to_world": T().translate([0.5, 0, 1]) @ T().rotate([1, 1, 0], 50) @ T().scale(0.5)}
-    mi_scene = mi.load_dict({"type": "scene", "o": obj})
-    theirs, ours = mi_scene.emitters()[0], pbr.load_dict({"type": "scene", "o": obj}).emitters[0]
-    r = np.random.default_rng(6)
-    n = 1000
-    s1, s2, s3 = r.uniform(size=n), r.uniform(size=(2, n)), r.uniform(size=(2, n))
-    ray, w = theirs.sample_ray(0.0, mi.Float(s1), mi.Point2f(s2), mi.Point2f(s3))
-    oray, ow = ours.sample_ray(jt.Float(s1), jt.Array2f(s2), jt.Array2f(s3))
-    np.testing.assert_allclose(full(oray.o.numpy(), n), full(ray.o, n), atol=2e-6)
-    np.testing.assert_allclose(full(oray.d.numpy(), n), full(ray.d, n), atol=2e-6)
-    np.testing.assert_allclose(full(ow.numpy(), n), full(w, n), rtol=1e-5)
+    s = sample_rays({"type": "scene", "o": obj}, seed=6, n=1000)
+    np.testing.assert_allclose(s.our_o, s.o, atol=2e-6)
+    np.testing.assert_allclose(s.our_d, s.d, atol=2e-6)
+    np.testing.assert_allclose(s.our_w, s.w, rtol=1e-5)
 
 
 @pytest.mark.slow
@@ -168,13 +186,12 @@ def test_directionalarea_lights_like_mitsubas_ptracer():
     name, k, spp = "emitter_directionalarea", 8, 128
     xml = str(REFERENCE_SCENES / name / "scene.xml")
     pt = load_dict({"type": "ptracer", "max_depth": 3})
-    ours = block_means(batches(pbr.load_file(xml), pt, spp, k))
+    ours = block_means(renders(pbr.load_file(xml), pt, spp, k, seed=100), BLOCKS)
     mi_scene, mi_pt = mi.load_file(xml), mi.load_dict({"type": "ptracer", "max_depth": 3})
-    theirs = block_means(np.stack([np.array(mi.render(mi_scene, spp=spp, seed=50 + i, integrator=mi_pt),
-                                            dtype=np.float64)[..., :3] for i in range(k)]))
+    theirs = block_means(mitsuba_renders(mi_scene, spp, k, seed=50, integrator=mi_pt), BLOCKS)
     path = np.asarray(read_exr(REFERENCE_SCENES / name / "reference.exr"), dtype=np.float64)[..., :3]
     # the light adds to what path sees: where it lights the sphere, ~17 standard errors
-    z = (ours.mean(0) - block_means(path)) / np.sqrt(ours.var(0, ddof=1) / k + 1e-30)
+    z = (ours.mean(0) - block_means(path, BLOCKS)) / np.sqrt(ours.var(0, ddof=1) / k + 1e-30)
     assert z.max() > 10
     t = (ours.mean(0) - theirs.mean(0)) / np.sqrt(ours.var(0, ddof=1) / k + theirs.var(0, ddof=1) / k + 1e-30)
     p = 2 * stats.t.sf(np.abs(t), k - 1)
@@ -186,36 +203,18 @@ def test_area_rectangle_sample_ray_weight():
     uses of the sample): the same directions and weights L·π·area; origins on the rectangle."""
     obj = {"type": "rectangle", "emitter": {"type": "area", "radiance": RGB},
            "to_world": T().translate([0.5, 0, 1]) @ T().rotate([1, 0, 0], 30) @ T().scale([0.7, 0.4, 1])}
-    mi_scene = mi.load_dict({"type": "scene", "o": obj})
-    theirs, ours = mi_scene.emitters()[0], pbr.load_dict({"type": "scene", "o": obj}).emitters[0]
-    r = np.random.default_rng(5)
-    n = 1000
-    s1, s2, s3 = r.uniform(size=n), r.uniform(size=(2, n)), r.uniform(size=(2, n))
-    ray, w = theirs.sample_ray(0.0, mi.Float(s1), mi.Point2f(s2), mi.Point2f(s3))
-    oray, ow = ours.sample_ray(jt.Float(s1), jt.Array2f(s2), jt.Array2f(s3))
-    np.testing.assert_allclose(full(oray.d.numpy(), n), full(ray.d, n), atol=2e-6)
-    np.testing.assert_allclose(full(ow.numpy(), n), full(w, n), rtol=1e-5)
-    np.testing.assert_allclose(full(ow.numpy(), n)[:, 0], np.pi * 4 * 0.7 * 0.4 * np.array([1, 2, 3]), rtol=1e-5)
-    local = np.linalg.inv(np.array(obj["to_world"].matrix)) @ np.vstack([oray.o.numpy(), np.ones(n)])
+    s = sample_rays({"type": "scene", "o": obj}, seed=5, n=1000)
+    np.testing.assert_allclose(s.our_d, s.d, atol=2e-6)
+    np.testing.assert_allclose(s.our_w, s.w, rtol=1e-5)
+    np.testing.assert_allclose(s.our_w[:, 0], np.pi * 4 * 0.7 * 0.4 * np.array([1, 2, 3]), rtol=1e-5)
+    local = np.linalg.inv(np.array(obj["to_world"].matrix)) @ np.vstack([s.oray.o.numpy(), np.ones(s.n)])
     assert np.all(np.abs(local[:2]) <= 1 + 1e-5) and np.all(np.abs(local[2]) < 1e-3)
 
 
 # ------------------------------------------------------------------ images
 
-def batches(scene, integrator, spp, k, seed=100):
-    """k independent renders of spp samples: (k, H, W, 3)."""
-    return np.stack([np.asarray(render(scene, spp=spp, seed=seed + i, integrator=integrator, progress=False),
-                                dtype=np.float64)[..., :3] for i in range(k)])
-
-
-def block_means(img, blocks=(8, 8)):
-    """(..., rows, cols, 3) means over a grid of blocks of an (..., H, W, 3) image."""
-    h, w = img.shape[-3:-1]
-    rows = np.linspace(0, h, blocks[0] + 1).astype(int)
-    cols = np.linspace(0, w, blocks[1] + 1).astype(int)
-    return np.stack([np.stack([img[..., r0:r1, c0:c1, :].mean(axis=(-3, -2))
-                               for c0, c1 in zip(cols[:-1], cols[1:])], axis=-2)
-                     for r0, r1 in zip(rows[:-1], rows[1:])], axis=-3)
+#: Block grid of the block tests: 8 × 8 blocks.
+BLOCKS = (8, 8)
 
 
 def block_test(name, k=12, spp=16, max_depth=None):
@@ -225,14 +224,14 @@ def block_test(name, k=12, spp=16, max_depth=None):
     scene = pbr.load_file(str(REFERENCE_SCENES / name / "scene.xml"))
     depth = scene.integrator.max_depth if max_depth is None else max_depth
     pt = load_dict({"type": "ptracer", "max_depth": -1 if depth == 0xFFFFFFFF else depth})
-    b = block_means(batches(scene, pt, spp, k))
+    b = block_means(renders(scene, pt, spp, k, seed=100), BLOCKS)
     ref = np.asarray(read_exr(REFERENCE_SCENES / name / "reference.exr"), dtype=np.float64)[..., :3]
     ref_var = np.asarray(read_exr(REFERENCE_SCENES / name / "reference_var.exr"), dtype=np.float64)[..., :3]
     ref_spp = pbr.reference.read_meta(REFERENCE_SCENES / name)["spp"]
-    rb = block_means(ref)
-    counts = block_means(np.ones_like(ref))   # 1: a block's var of the mean is Σvar/n²
+    rb = block_means(ref, BLOCKS)
+    counts = block_means(np.ones_like(ref), BLOCKS)   # 1: a block's var of the mean is Σvar/n²
     n_pix = (ref.shape[0] / 8) * (ref.shape[1] / 8)
-    var_ref = block_means(ref_var) / n_pix / ref_spp * counts   # XYZ variance as a scale only
+    var_ref = block_means(ref_var, BLOCKS) / n_pix / ref_spp * counts   # XYZ variance as a scale only
     mean, se2 = b.mean(axis=0), b.var(axis=0, ddof=1) / k
     t = (mean - rb) / np.sqrt(se2 + var_ref.mean(axis=-1, keepdims=True) + 1e-30)
     p = 2 * stats.t.sf(np.abs(t), k - 1)

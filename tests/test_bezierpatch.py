@@ -10,6 +10,8 @@ from pbr import jit as jt
 from pbr.errors import SceneError
 from pbr.io import bezier
 from pbr.ray import Ray
+from tessellated_shapes import (assert_matches_mitsuba_on_its_mesh, assert_rasterizes_as_traced,
+                                assert_reference_meshes_are_tessellations)
 
 #: the plugin, and its reference scene (pbr_scene.xml: pbr's; scene.xml: the same as meshes)
 KIND = "bezierpatch"
@@ -237,16 +239,7 @@ def test_emitter_samples_by_area():
 def test_reference_scene_rasterizes_as_it_is_traced():
     """pbr.raster sees, at each pixel centre of pbr_scene.xml, the shape that a primary ray
     hits (all but pixels on silhouettes, < 2 %), and every shape of the scene."""
-    from pbr.reference import REFERENCE_SCENES
-    from pbr.raster import rasterize
-    from test_raster import centre_rays
-    scene = pbr.load_file(str(REFERENCE_SCENES / SCENE / "pbr_scene.xml"))
-    frame = rasterize(scene, msaa=1)
-    shape = np.asarray(frame.shape_and_prim()[0])
-    traced = np.asarray(scene.ray_intersect(centre_rays(scene)).shape)
-    assert np.mean(shape == traced) > 0.98
-    visible = set(np.unique(shape).tolist())
-    assert {s.index for s in scene.shapes if s.plugin_name == KIND and s.emitter is None} <= visible
+    assert_rasterizes_as_traced(SCENE, KIND)
 
 
 @pytest.mark.parametrize("patch, message", [
@@ -280,20 +273,7 @@ def test_bad_input_is_named(tmp_path):
 def test_reference_meshes_are_the_shapes_tessellations():
     """The PLY files Mitsuba renders for the reference hold exactly each bezierpatch shape's
     triangles, normals and uvs as pbr makes them now (make_meshes.py)."""
-    from pbr.reference import REFERENCE_SCENES
-    folder = REFERENCE_SCENES / SCENE
-    patches = {s.id: s for s in pbr.load_file(str(folder / "pbr_scene.xml")).shapes}
-    meshes = {s.id: s for s in pbr.load_file(str(folder / "scene.xml")).shapes}
-    assert set(patches) == set(meshes)
-    ids = [i for i in patches if patches[i].plugin_name == "bezierpatch"]
-    assert len(ids) == 3
-    for i in ids:
-        for attr in ("positions", "uvs", "faces"):
-            np.testing.assert_array_equal(getattr(meshes[i], attr), getattr(patches[i], attr),
-                                          err_msg=f"{i}.{attr}")
-        # the PLY reader renormalises the float32 normals: an ulp apart
-        np.testing.assert_allclose(meshes[i].normals, patches[i].normals, atol=1e-7,
-                                   err_msg=f"{i}.normals")
+    assert_reference_meshes_are_tessellations(SCENE, KIND, 3, ("positions", "uvs", "faces"))
 
 
 @pytest.mark.slow
@@ -302,17 +282,7 @@ def test_reference_scene_matches_mitsuba_on_its_mesh(accel):
     """pbr's render of pbr_scene.xml (bezierpatch shapes: file, inline, to_world, an emissive
     patch) against Mitsuba's reference of scene.xml (the same triangles as PLY meshes): the
     per-pixel Z-test and the block test of tests/test_reference_scenes.py."""
-    from pbr.accel import embree
-    from pbr.reference import REFERENCE_SCENES
-    from test_reference_scenes import check, render_with_variance, spp_for
-    if accel == "embree" and not embree.available()[0]:
-        pytest.skip(f"Embree unavailable: {embree.available()[1]}")
-    scene = pbr.load_file(str(REFERENCE_SCENES / SCENE / "pbr_scene.xml"), accel=accel)
-    r = render_with_variance(scene, spp_for(SCENE), seed=7)
-    assert np.all(np.isfinite(r.raw))
-    result = check(SCENE, r.mean, r.spp, r.var, label="_pbr_scene")
-    print(result)
-    assert result.passed, str(result)
+    assert_matches_mitsuba_on_its_mesh(SCENE, accel)
 
 
 @pytest.mark.slow

@@ -10,6 +10,8 @@ from pbr.errors import SceneError
 from pbr.io import MeshData, write_obj, write_ply
 from pbr.io.loop import limit_normals, limit_positions, loop_subdivide, subdivide_once
 from pbr.ray import Ray
+from tessellated_shapes import (assert_matches_mitsuba_on_its_mesh, assert_rasterizes_as_traced,
+                                assert_reference_meshes_are_tessellations)
 
 #: the plugin, and its reference scene (pbr_scene.xml: pbr's; scene.xml: the same as meshes)
 KIND = "loopsubdiv"
@@ -172,16 +174,7 @@ def test_file_input_and_welding(tmp_path):
 def test_reference_scene_rasterizes_as_it_is_traced():
     """pbr.raster sees, at each pixel centre of pbr_scene.xml, the shape that a primary ray
     hits (all but pixels on silhouettes, < 2 %), and every shape of the scene."""
-    from pbr.reference import REFERENCE_SCENES
-    from pbr.raster import rasterize
-    from test_raster import centre_rays
-    scene = pbr.load_file(str(REFERENCE_SCENES / SCENE / "pbr_scene.xml"))
-    frame = rasterize(scene, msaa=1)
-    shape = np.asarray(frame.shape_and_prim()[0])
-    traced = np.asarray(scene.ray_intersect(centre_rays(scene)).shape)
-    assert np.mean(shape == traced) > 0.98
-    visible = set(np.unique(shape).tolist())
-    assert {s.index for s in scene.shapes if s.plugin_name == KIND and s.emitter is None} <= visible
+    assert_rasterizes_as_traced(SCENE, KIND)
 
 
 @pytest.mark.parametrize("shape, message", [
@@ -219,18 +212,7 @@ def test_limit_normals_of_a_flat_mesh_are_its_normal():
 def test_reference_meshes_are_the_shapes_tessellations():
     """The PLY files Mitsuba renders for the reference hold exactly each loopsubdiv shape's
     triangles and normals as pbr makes them now (make_meshes.py)."""
-    from pbr.reference import REFERENCE_SCENES
-    folder = REFERENCE_SCENES / SCENE
-    subdivided = {s.id: s for s in pbr.load_file(str(folder / "pbr_scene.xml")).shapes}
-    meshes = {s.id: s for s in pbr.load_file(str(folder / "scene.xml")).shapes}
-    assert set(subdivided) == set(meshes)
-    ids = [i for i in subdivided if subdivided[i].plugin_name == "loopsubdiv"]
-    assert len(ids) == 4
-    for i in ids:
-        for attr in ("positions", "faces"):
-            np.testing.assert_array_equal(getattr(meshes[i], attr), getattr(subdivided[i], attr), err_msg=f"{i}.{attr}")
-        # the PLY reader renormalises the float32 normals: an ulp apart
-        np.testing.assert_allclose(meshes[i].normals, subdivided[i].normals, atol=1e-7, err_msg=f"{i}.normals")
+    assert_reference_meshes_are_tessellations(SCENE, KIND, 4, ("positions", "faces"))
 
 
 @pytest.mark.parametrize("accel", ["embree", "bvh"])
@@ -238,14 +220,4 @@ def test_reference_scene_matches_mitsuba_on_its_mesh(accel):
     """pbr's render of pbr_scene.xml (loopsubdiv shapes: inline, OBJ and PLY files, to_world, an
     emissive one) against Mitsuba's reference of scene.xml (the same limit meshes as PLY files): the
     per-pixel Z-test and the block test of tests/test_reference_scenes.py."""
-    from pbr.accel import embree
-    from pbr.reference import REFERENCE_SCENES
-    from test_reference_scenes import check, render_with_variance, spp_for
-    if accel == "embree" and not embree.available()[0]:
-        pytest.skip(f"Embree unavailable: {embree.available()[1]}")
-    scene = pbr.load_file(str(REFERENCE_SCENES / SCENE / "pbr_scene.xml"), accel=accel)
-    r = render_with_variance(scene, spp_for(SCENE), seed=7)
-    assert np.all(np.isfinite(r.raw))
-    result = check(SCENE, r.mean, r.spp, r.var, label="_pbr_scene")
-    print(result)
-    assert result.passed, str(result)
+    assert_matches_mitsuba_on_its_mesh(SCENE, accel)

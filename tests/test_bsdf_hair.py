@@ -18,8 +18,9 @@ from pbr.chi2 import ChiSquareTest, SphericalDomain
 from pbr.errors import SceneError
 from pbr.kinds import KindTable, kind_key
 from pbr.warp import square_to_rough_fiber_pdf
-from test_bsdf_smooth import (ATOL, RTOL, Checker, assert_samples_match, direction, eval_pdf_both, label,
-                              local_si, pbr_flags, random_uv, run_sample, test_directions, uniforms)
+from test_bsdf_smooth import (Checker, assert_eval_pdf_close, assert_flags_match, assert_samples_match,
+                              direction, eval_pdf_both, label, local_si, random_uv, run_sample,
+                              test_directions, uniforms)
 
 mi.set_variant("llvm_ad_rgb")
 
@@ -39,7 +40,7 @@ CONFIGS = [
 
 @pytest.mark.parametrize("d", CONFIGS, ids=label)
 def test_flags_match_mitsuba(d):
-    assert pbr.load_dict(d).flags == pbr_flags(mi.load_dict(d).flags())
+    assert_flags_match(d)
 
 
 @pytest.mark.parametrize("mode", ["radiance", "importance"])
@@ -48,9 +49,7 @@ def test_eval_pdf_match_mitsuba(d, mode):
     wi, wo = test_directions(20_000, 31), test_directions(20_000, 32)
     f_a, p_a, f_b, p_b = eval_pdf_both(pbr.load_dict(d), mi.load_dict(d), wi, wo, random_uv(wi.shape[1], 33),
                                        mode=mode)
-    np.testing.assert_allclose(f_a, f_b, rtol=RTOL, atol=ATOL, err_msg="eval")
-    np.testing.assert_allclose(p_a, p_b, rtol=RTOL, atol=ATOL, err_msg="pdf")
-    assert np.any(f_a > 0) and np.any(p_a > 0)
+    assert_eval_pdf_close(f_a, p_a, f_b, p_b)
 
 
 @pytest.mark.parametrize("d", CONFIGS, ids=label)
@@ -70,8 +69,7 @@ def test_absorption_texture_is_evaluated_at_si():
     wi, wo = test_directions(20_000, 36), test_directions(20_000, 37)
     uv = random_uv(wi.shape[1], 38)
     f_a, p_a, f_b, p_b = eval_pdf_both(ours, theirs, wi, wo, uv)
-    np.testing.assert_allclose(f_a, f_b, rtol=RTOL, atol=ATOL, err_msg="eval")
-    np.testing.assert_allclose(p_a, p_b, rtol=RTOL, atol=ATOL, err_msg="pdf")
+    assert_eval_pdf_close(f_a, p_a, f_b, p_b, nonzero=False)
     s1, s2 = uniforms(wi.shape[1], 39)
     a, b = run_sample(ours, theirs, wi, s1, s2, uv)
     assert_samples_match(a, b)

@@ -20,8 +20,8 @@ from pbr.distribution2d import MarginalContinuous2D
 from pbr.errors import SceneError
 from pbr.io.tensorfile import read_tensor_file, write_tensor_file
 from test_bsdf_rough import chi2_pdf, chi2_sampler
-from test_bsdf_smooth import (ATOL, RTOL, assert_samples_match, direction, eval_pdf_both, local_si, pbr_flags,
-                              run_sample, test_directions, uniforms)
+from test_bsdf_smooth import (assert_eval_pdf_close, assert_samples_match, direction, eval_pdf_both, local_si,
+                              pbr_flags, run_sample, test_directions, uniforms)
 
 mi.set_variant("llvm_ad_rgb")
 
@@ -112,8 +112,7 @@ def test_eval_pdf_match_mitsuba(files, layout):
     ours, theirs = both(files[layout])
     wi, wo = test_directions(20_000, 31), test_directions(20_000, 32)
     f_a, p_a, f_b, p_b = eval_pdf_both(ours, theirs, wi, wo)
-    np.testing.assert_allclose(f_a, f_b, rtol=RTOL, atol=ATOL, err_msg="eval")
-    np.testing.assert_allclose(p_a, p_b, rtol=RTOL, atol=ATOL, err_msg="pdf")
+    assert_eval_pdf_close(f_a, p_a, f_b, p_b, nonzero=False)
     up = (wi[2] > 0) & (wo[2] > 0)
     assert not f_a[:, ~up].any() and not p_a[~up].any()
     assert np.mean(p_a[up] > 0) > 0.9 and np.mean(f_a[:, up] > 0) > 0.9

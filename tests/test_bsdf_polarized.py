@@ -13,9 +13,9 @@ from pbr.chi2 import ChiSquareTest, SphericalDomain
 from pbr.errors import SceneError
 from pbr.core.transform import Transform
 from test_bsdf_rough import chi2_pdf, chi2_sampler, sampling_slack
-from test_bsdf_smooth import (ATOL, RTOL, Checker, arr, assert_samples_match, direction, eval_pdf_both,
-                              label, local_si, mitsuba_si, pbr_flags, random_uv, run_sample,
-                              test_directions, uniforms)
+from test_bsdf_smooth import (ATOL, RTOL, Checker, arr, assert_eval_pdf_close, assert_flags_match,
+                              assert_samples_match, direction, eval_pdf_both, label, local_si, mitsuba_si,
+                              random_uv, run_sample, test_directions, uniforms)
 
 mi.set_variant("llvm_ad_rgb")
 
@@ -41,7 +41,7 @@ FILTERS = [
 
 @pytest.mark.parametrize("d", PPLASTICS + FILTERS, ids=label)
 def test_flags_match_mitsuba(d):
-    assert pbr.load_dict(d).flags == pbr_flags(mi.load_dict(d).flags())
+    assert_flags_match(d)
 
 
 @pytest.mark.parametrize("mode", ["radiance", "importance"])
@@ -49,9 +49,7 @@ def test_flags_match_mitsuba(d):
 def test_pplastic_eval_pdf_match_mitsuba(d, mode):
     wi, wo = test_directions(20_000, 31), test_directions(20_000, 32)
     f_a, p_a, f_b, p_b = eval_pdf_both(pbr.load_dict(d), mi.load_dict(d), wi, wo, mode=mode)
-    np.testing.assert_allclose(f_a, f_b, rtol=RTOL, atol=ATOL, err_msg="eval")
-    np.testing.assert_allclose(p_a, p_b, rtol=RTOL, atol=ATOL, err_msg="pdf")
-    assert np.any(f_a > 0) and np.any(p_a > 0)
+    assert_eval_pdf_close(f_a, p_a, f_b, p_b)
 
 
 @pytest.mark.parametrize("mode", ["radiance", "importance"])

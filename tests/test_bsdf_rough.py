@@ -13,9 +13,9 @@ from pbr import jit as jt
 from pbr.bsdfs.base import BSDFContext, BSDFFlags, TransportMode
 from pbr.chi2 import ChiSquareTest, SphericalDomain
 from pbr.errors import SceneError
-from test_bsdf_smooth import (ATOL, RTOL, Checker, assert_samples_match, direction, eval_pdf_both,
-                              label, local_si, pbr_flags, random_uv, run_sample, test_directions,
-                              uniforms, unit_vectors)
+from test_bsdf_smooth import (ATOL, RTOL, Checker, assert_eval_pdf_close, assert_flags_match,
+                              assert_samples_match, direction, eval_pdf_both, label, local_si, random_uv,
+                              run_sample, test_directions, uniforms, unit_vectors)
 
 mi.set_variant("llvm_ad_rgb")
 
@@ -85,7 +85,7 @@ def sampling_slack(d, wi, a, alpha=None):
 
 @pytest.mark.parametrize("d", ALL, ids=label)
 def test_flags_match_mitsuba(d):
-    assert pbr.load_dict(d).flags == pbr_flags(mi.load_dict(d).flags())
+    assert_flags_match(d)
 
 
 @pytest.mark.parametrize("mode", ["radiance", "importance"])
@@ -99,9 +99,7 @@ def test_eval_pdf_match_mitsuba(d, mode):
         both_up = (wi[2] > 0) & (wo[2] > 0)
         assert not p_a[~both_up].any()
         p_a, p_b = p_a[both_up], p_b[both_up]
-    np.testing.assert_allclose(f_a, f_b, rtol=RTOL, atol=ATOL, err_msg="eval")
-    np.testing.assert_allclose(p_a, p_b, rtol=RTOL, atol=ATOL, err_msg="pdf")
-    assert np.any(f_a > 0) and np.any(p_a > 0)
+    assert_eval_pdf_close(f_a, p_a, f_b, p_b)
 
 
 @pytest.mark.slow

@@ -182,6 +182,20 @@ def eval_pdf_both(ours, theirs, wi, wo, uv=None, mode="radiance", mask=None):
     return f_a, p_a, f_b, p_b
 
 
+def assert_flags_match(d):
+    """pbr's flags for the BSDF dict d are Mitsuba's."""
+    assert pbr.load_dict(d).flags == pbr_flags(mi.load_dict(d).flags())
+
+
+def assert_eval_pdf_close(f_a, p_a, f_b, p_b, nonzero=True):
+    """pbr's eval and pdf values (f_a, p_a) are Mitsuba's (f_b, p_b) within RTOL, ATOL; with
+    nonzero, some of pbr's eval and some of its pdf values are > 0 (the check sees the lobe)."""
+    np.testing.assert_allclose(f_a, f_b, rtol=RTOL, atol=ATOL, err_msg="eval")
+    np.testing.assert_allclose(p_a, p_b, rtol=RTOL, atol=ATOL, err_msg="pdf")
+    if nonzero:
+        assert np.any(f_a > 0) and np.any(p_a > 0)
+
+
 def uniforms(n, seed):
     rng = np.random.default_rng(seed)
     return rng.random(n).astype(np.float32), rng.random((2, n)).astype(np.float32)
@@ -215,7 +229,7 @@ def label(d):
 
 @pytest.mark.parametrize("d", SMOOTH, ids=label)
 def test_flags_match_mitsuba(d):
-    assert pbr.load_dict(d).flags == pbr_flags(mi.load_dict(d).flags())
+    assert_flags_match(d)
 
 
 @pytest.mark.slow

@@ -27,6 +27,7 @@ from pbr.samplers import permute as pm
 from pbr.samplers import qmc
 from pbr.samplers.base import mitsuba_dimension_seed
 from pbr.samplers.independent import IndependentSampler
+from sampler_draws import pass_draws
 
 mi.set_variant("llvm_ad_rgb")
 
@@ -243,27 +244,6 @@ def test_warning_names_the_file(tmp_path):
 
 
 # ----------------------------------------------------------------- properties in the renderer's layout
-def pass_draws(sampler, n_pixels, seed, plan, passes):
-    """Values (dims × pixels × samples) of draws ``plan`` (1: next_1d, 2: next_2d), the
-    samples of each pixel split over ``passes`` render passes, laid out as pbr.renderer does
-    (lanes pixel-major within a pass)."""
-    n = sampler.sample_count
-    bounds = np.linspace(0, n, passes + 1).astype(int)
-    out = np.zeros((sum(plan), n_pixels, n), dtype=np.float32)
-    for a, b in zip(bounds[:-1], bounds[1:]):
-        chunk = b - a
-        pixel = jt.uints(np.repeat(np.arange(n_pixels), chunk))
-        sample = jt.uints(np.tile(np.arange(a, b), n_pixels))
-        st = sampler.rng(n_pixels * chunk, seed, 0, pixel=pixel, sample=sample)
-        row = 0
-        for k in plan:
-            v = st.next_1d() if k == 1 else st.next_2d()
-            for c in ([v] if k == 1 else [v.x, v.y]):
-                out[row, :, a:b] = arr(c).reshape(n_pixels, chunk)
-                row += 1
-    return out
-
-
 def one_per_cell(*cells):
     """Whether the integer cell tuples of each pixel (arrays pixels × samples) are all distinct."""
     key = np.zeros_like(cells[0], dtype=np.int64)

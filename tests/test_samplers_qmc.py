@@ -31,6 +31,7 @@ from pbr.samplers import bits, pmj02
 from pbr.samplers import permute as pm
 from pbr.samplers.halton import first_primes
 from test_reference_scenes import render_with_pixel_variance, render_with_variance
+from sampler_draws import window_draws
 
 QMC = {
     "zsobol": {"type": "zsobol"},
@@ -159,27 +160,6 @@ def test_primes():
 
 
 # ----------------------------------------------------------------- draws in the renderer's layout
-def pass_draws(sampler, width, height, seed, plan, passes):
-    """Values (coordinates × pixels × samples) of draws ``plan`` (1: next_1d, 2: next_2d) for
-    every pixel of a width × height window, the samples of each pixel split over ``passes``
-    passes, lanes laid out as pbr.renderer does."""
-    n, n_pixels = sampler.sample_count, width * height
-    bounds = np.linspace(0, n, passes + 1).astype(int)
-    out = np.zeros((sum(plan), n_pixels, n), dtype=np.float32)
-    for a, b in zip(bounds[:-1], bounds[1:]):
-        chunk = b - a
-        pixel = jt.uints(np.repeat(np.arange(n_pixels), chunk))
-        sample = jt.uints(np.tile(np.arange(a, b), n_pixels))
-        st = sampler.rng(n_pixels * chunk, seed, 0, pixel=pixel, sample=sample, resolution=(width, height))
-        row = 0
-        for k in plan:
-            v = st.next_1d() if k == 1 else st.next_2d()
-            for c in ([v] if k == 1 else [v.x, v.y]):
-                out[row, :, a:b] = arr(c).reshape(n_pixels, chunk)
-                row += 1
-    return out
-
-
 def is_net(x, y, k):
     """Whether each row of points (x, y) (arrays sets × 2^k) has one point in every elementary
     interval of volume 2^-k."""
@@ -206,7 +186,7 @@ PAIRS, SINGLES = [(0, 1), (2, 3), (5, 6), (8, 9), (10, 11)], [4, 7]
 def test_zsobol_pixels_and_pixel_quads_are_nets(spp, randomize):
     s = load({"type": "zsobol", "sample_count": spp, "randomize": randomize})
     w = h = 8
-    v = pass_draws(s, w, h, 3, PLAN, passes=3)
+    v = window_draws(s, w, h, 3, PLAN, passes=3)
     k = spp.bit_length() - 1
     assert np.all((v >= 0) & (v < 1))
     for a, b in PAIRS:
@@ -225,7 +205,7 @@ def test_zsobol_pixels_and_pixel_quads_are_nets(spp, randomize):
 @pytest.mark.parametrize("scramble", ["none", "permutedigits", "fastowen", "owen"])
 def test_sobol_pixel_samples_are_nets(spp, scramble):
     s = load({"type": "sobol", "sample_count": spp, "scramble": scramble})
-    v = pass_draws(s, 6, 5, 4, PLAN, passes=3)
+    v = window_draws(s, 6, 5, 4, PLAN, passes=3)
     k = spp.bit_length() - 1
     for a, b in PAIRS:
         assert is_net(v[a], v[b], k)
@@ -264,7 +244,7 @@ def test_pmj02bn_sets_are_progressive_nets_with_blue_noise():
 def test_pmj02bn_pixel_positions_and_1d_draws_are_stratified(spp):
     s = load({"type": "pmj02bn", "sample_count": spp})
     w, h = 12, 10        # beyond one tile of pixels (8 × 8 at 64 spp)
-    v = pass_draws(s, w, h, 5, PLAN, passes=2)
+    v = window_draws(s, w, h, 5, PLAN, passes=2)
     k = spp.bit_length() - 1
     assert is_net(v[0], v[1], k)        # coordinates 0, 1: the position in the pixel
     for a in SINGLES:
@@ -346,7 +326,7 @@ def test_uniform_in_pairs_of_dimensions(name):
     other pairs as they are, high coordinates and pairs across draws included."""
     s = load(QMC[name], sample_count=16)
     w = h = 64
-    v = pass_draws(s, w, h, 11, CHI2_PLAN, passes=1)
+    v = window_draws(s, w, h, 11, CHI2_PLAN, passes=1)
     pixel = np.arange(w * h)[:, None]
     image = ((pixel % w + v[0]) / w, (pixel // w + v[1]) / h)
     pairs = {"image": image, **{pair: (v[pair[0]], v[pair[1]]) for pair in CHI2_PAIRS}}
@@ -362,9 +342,9 @@ def test_uniform_in_pairs_of_dimensions(name):
 @pytest.mark.parametrize("name", list(QMC))
 def test_values_do_not_depend_on_passes(name):
     s = load(QMC[name], sample_count=16)
-    a = pass_draws(s, 9, 7, 2, PLAN, passes=1)
-    b = pass_draws(s, 9, 7, 2, PLAN, passes=5)
-    c = pass_draws(s, 9, 7, 3, PLAN, passes=1)
+    a = window_draws(s, 9, 7, 2, PLAN, passes=1)
+    b = window_draws(s, 9, 7, 2, PLAN, passes=5)
+    c = window_draws(s, 9, 7, 3, PLAN, passes=1)
     assert np.array_equal(a, b)
     # another seed, other values (but for halton's and pmj02bn's positions in the pixel, as pbrt's)
     assert np.count_nonzero(a[2:] != c[2:]) > 0.9 * a[2:].size

@@ -16,12 +16,13 @@ import numpy as np
 import pytest
 
 import pbr
+from emitter_queries import miss
 from pbr import jit as jt
 from pbr.emitters import units
 from pbr.errors import SceneError
 from pbr.frame import Frame
 from pbr.image import write_exr
-from pbr.interaction import INVALID, Interaction, SurfaceInteraction
+from pbr.interaction import Interaction, SurfaceInteraction
 from pbr.measure import radiant_power
 from pbr.core.spectrum import XYZ_TO_SRGB
 from pbr.textures.base import Texture
@@ -292,11 +293,7 @@ def test_envmap_nits_is_the_mean_luminance(tmp_path):
     write_exr(tmp_path / "sky.exr", img)
     light = load_light({"type": "envmap", "filename": str(tmp_path / "sky.exr"), "nits": 500.0})
     d = uniform_sphere(N_DIRECTIONS, 9).astype(np.float32)
-    n = len(d)
-    z3 = dr.zeros(jt.Array3f, n)
-    si = SurfaceInteraction(dr.full(jt.Float, dr.inf, n), z3, z3, Frame(z3, z3, z3), dr.zeros(jt.Array2f, n),
-                            z3, jt.Array3f(*(-d).T), dr.full(jt.UInt32, INVALID, n), dr.zeros(jt.UInt32, n))
-    estimate, se = lumens_of(np.array(light.eval(si)).T)        # mean of K_m·Y(L(ω))
+    estimate, se = lumens_of(np.array(light.eval(miss(d))).T)        # mean of K_m·Y(L(ω))
     assert_within_3_se(estimate, se, 500.0)
 
 

@@ -30,13 +30,13 @@ import numpy as np
 import pytest
 
 import pbr
+from emitter_queries import direction_sample, interaction, miss
 from pbr import jit as jt
 from pbr.chi2 import ChiSquareTest, SphericalDomain
 from pbr.distribution2d import Hierarchical2D
 from pbr.errors import SceneError
-from pbr.frame import Frame
 from pbr.image import write_exr
-from pbr.interaction import INVALID, DirectionSample, Interaction, SurfaceInteraction
+from pbr.interaction import DirectionSample, Interaction
 from pbr.ray import Ray
 from pbr.core.transform import Transform
 from pbr.textures.base import Texture
@@ -86,23 +86,10 @@ def reference_points(seed=1, n=N):
     return p, u
 
 
-def pbr_it(p):
-    return Interaction(jt.Array3f(*p.T), dr.zeros(jt.Array3f, len(p)))
-
-
 def mi_it(p):
     it = dr.zeros(mi.Interaction3f, len(p))
     it.p = mi.Point3f(*p.T)
     return it
-
-
-def miss(d):
-    """pbr's interaction of rays along d that leave the scene (wi = −d in world space)."""
-    n = len(d)
-    z3 = dr.zeros(jt.Array3f, n)
-    return SurfaceInteraction(dr.full(jt.Float, dr.inf, n), z3, z3, Frame(z3, z3, z3),
-                              dr.zeros(jt.Array2f, n), z3, jt.Array3f(*(-d).T),
-                              dr.full(jt.UInt32, INVALID, n), dr.zeros(jt.UInt32, n))
 
 
 def mi_miss(d):
@@ -114,13 +101,6 @@ def mi_miss(d):
 def unit_directions(n=N, seed=5):
     d = np.random.default_rng(seed).normal(size=(n, 3))
     return (d / np.linalg.norm(d, axis=1, keepdims=True)).astype(np.float32)
-
-
-def direction_sample(d):
-    n = len(d)
-    z3 = dr.zeros(jt.Array3f, n)
-    return DirectionSample(z3, z3, jt.Array3f(*d.T), dr.ones(jt.Float, n), dr.zeros(jt.Float, n),
-                           dr.zeros(jt.Bool, n), dr.zeros(jt.UInt32, n))
 
 
 def mi_direction_sample(d):
@@ -142,7 +122,7 @@ def assert_close(name, a, b, rtol, atol=0.0):
 
 def sample_both(pe, me, seed=1):
     p, u = reference_points(seed)
-    ds, w = pe.sample_direction(pbr_it(p), jt.Array2f(*u.T))
+    ds, w = pe.sample_direction(interaction(p), jt.Array2f(*u.T))
     mds, mw = me.sample_direction(mi_it(p), mi.Point2f(*u.T))
     return p, u, ds, w, mds, mw
 
@@ -184,12 +164,12 @@ def test_delta_emitter_matches_mitsuba(name):
     assert np.any(arr(mw) > 0) and (not name.startswith(("spot", "projector")) or np.any(arr(mw) == 0)), \
         "the reference points must see the light lit and (spot, projector) unlit"
     # delta emitters have no density and are never hit
-    assert not np.any(arr(pe.pdf_direction(pbr_it(p), ds)))
+    assert not np.any(arr(pe.pdf_direction(interaction(p), ds)))
     assert not np.any(arr(me.pdf_direction(mi_it(p), mds)))
     d = unit_directions()
     assert not np.any(arr(pe.eval(miss(d))))
     # the variates are unused
-    ds2, w2 = pe.sample_direction(pbr_it(p), jt.Array2f(*(1.0 - u).T))
+    ds2, w2 = pe.sample_direction(interaction(p), jt.Array2f(*(1.0 - u).T))
     assert np.array_equal(arr(w2), arr(w)) and np.array_equal(arr(ds2.d), arr(ds.d))
 
 
@@ -221,7 +201,7 @@ def test_directionalarea_matches_mitsuba():
     p, u, ds, w, mds, mw = sample_both(pe, me)
     for a, b in ((ds.pdf, mds.pdf), (w, mw)):
         assert not np.any(arr(a)) and not np.any(arr(b))
-    assert not np.any(arr(pe.pdf_direction(pbr_it(p), ds)))
+    assert not np.any(arr(pe.pdf_direction(interaction(p), ds)))
     assert not np.any(arr(pe.eval(miss(unit_directions()))))
     assert pe.flags == int(me.flags())
 
@@ -281,7 +261,7 @@ def test_envmap_eval_and_pdf_match_mitsuba(envmap_file, case):
     d = unit_directions()
     assert_close("eval", pe.eval(miss(d)), me.eval(mi_miss(d)), 1e-4)
     p, _ = reference_points()
-    pdf = pe.pdf_direction(pbr_it(p), direction_sample(d))
+    pdf = pe.pdf_direction(interaction(p), direction_sample(d))
     assert_close("pdf_direction", pdf, me.pdf_direction(mi_it(p), mi_direction_sample(d)), 1e-4)
 
 
@@ -290,10 +270,10 @@ def test_envmap_sampled_pdf_is_pdf_direction(envmap_file):
     through atan2/acos loses float32 precision)."""
     pe, _ = both_emitters(envmap_params(envmap_file, to_world=ROTATION))
     p, u = reference_points()
-    ds, _ = pe.sample_direction(pbr_it(p), jt.Array2f(*u.T))
+    ds, _ = pe.sample_direction(interaction(p), jt.Array2f(*u.T))
     local = arr(ds.d).T @ np.array(ROTATION.matrix)[:3, :3]
     away = np.abs(local[:, 1]) < 0.95
-    assert_close("pdf round trip", arr(pe.pdf_direction(pbr_it(p), ds))[away], arr(ds.pdf)[away], 1e-3)
+    assert_close("pdf round trip", arr(pe.pdf_direction(interaction(p), ds))[away], arr(ds.pdf)[away], 1e-3)
 
 
 @pytest.mark.parametrize("case", ENVMAP_CASES)
@@ -301,7 +281,7 @@ def test_envmap_chi2(envmap_file, case):
     pe, _ = both_emitters(envmap_params(envmap_file, **ENVMAP_CASES[case]))
 
     def sample(u):
-        it = pbr_it(np.zeros((dr.width(u), 3), np.float32))
+        it = interaction(np.zeros((dr.width(u), 3), np.float32))
         return pe.sample_direction(it, u)[0].d
 
     def pdf(v):
@@ -320,7 +300,7 @@ def test_chi2_rejects_a_wrong_envmap_pdf(envmap_file):
     pe, _ = both_emitters(envmap_params(envmap_file))
 
     def sample(u):
-        return pe.sample_direction(pbr_it(np.zeros((dr.width(u), 3), np.float32)), u)[0].d
+        return pe.sample_direction(interaction(np.zeros((dr.width(u), 3), np.float32)), u)[0].d
 
     def wrong_pdf(v):
         n = dr.width(v)

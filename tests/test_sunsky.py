@@ -30,12 +30,12 @@ import numpy as np
 import pytest
 
 import pbr
+from emitter_queries import direction_sample, interaction, miss
 from pbr import jit as jt
 from pbr.chi2 import ChiSquareTest, SphericalDomain
 from pbr.emitters.sunsky import sph_to_dir_np
 from pbr.errors import SceneError
-from pbr.frame import Frame
-from pbr.interaction import INVALID, DirectionSample, Interaction, SurfaceInteraction
+from pbr.interaction import DirectionSample, Interaction
 
 N = 2000
 SPHERE = {"type": "sphere", "center": [0.2, 0.0, 0.1], "radius": 1.5}
@@ -112,25 +112,6 @@ class MitsubaSunsky:
 
 def pbr_sunsky(params):
     return pbr.load_dict({"type": "scene", "light": params, "ball": SPHERE}).emitters[0]
-
-
-def miss(d):
-    n = len(d)
-    z3 = dr.zeros(jt.Array3f, n)
-    return SurfaceInteraction(dr.full(jt.Float, dr.inf, n), z3, z3, Frame(z3, z3, z3),
-                              dr.zeros(jt.Array2f, n), z3, jt.Array3f(*(-d).T),
-                              dr.full(jt.UInt32, INVALID, n), dr.zeros(jt.UInt32, n))
-
-
-def interaction(p):
-    return Interaction(jt.Array3f(*p.T), dr.zeros(jt.Array3f, len(p)))
-
-
-def direction_sample(d):
-    n = len(d)
-    z3 = dr.zeros(jt.Array3f, n)
-    return DirectionSample(z3, z3, jt.Array3f(*d.T), dr.ones(jt.Float, n), dr.zeros(jt.Float, n),
-                           dr.zeros(jt.Bool, n), dr.zeros(jt.UInt32, n))
 
 
 def arr(x):

@@ -15,9 +15,9 @@ import pbr
 from pbr import jit as jt
 from pbr.chi2 import ChiSquareTest, SphericalDomain
 from pbr.errors import SceneError
-from test_sunsky import (ROTATION, SPHERE, arr, assert_close, direction_sample, interaction, miss,
-                         near_sun_directions, pdf_func, reference_points, rim_distance, rtol,
-                         sample_func, transform, unit_directions)
+from emitter_queries import direction_sample, interaction, miss
+from test_sunsky import (ROTATION, SPHERE, arr, assert_close, near_sun_directions, pdf_func, reference_points,
+                         rim_distance, rtol, sample_func, transform, unit_directions)
 
 # (case parameters, times): each time in its case's [shutter_open, shutter_close)
 CASES = {

@@ -20,7 +20,7 @@ from pbr.kinds import KindTable, kind_key
 from pbr.warp import square_to_rough_fiber_pdf
 from test_bsdf_smooth import (Checker, assert_eval_pdf_close, assert_flags_match, assert_samples_match,
                               direction, eval_pdf_both, label, local_si, random_uv, run_sample,
-                              test_directions, uniforms)
+                              sample_both, test_directions, uniforms)
 
 mi.set_variant("llvm_ad_rgb")
 
@@ -56,9 +56,7 @@ def test_eval_pdf_match_mitsuba(d, mode):
 def test_sample_matches_mitsuba(d):
     """Mitsuba's consumption of the samples: sample1 picks the segment and, rescaled, the
     azimuth; sample2 the longitudinal angle (all four segments occur here)."""
-    wi = test_directions(20_000, 34)
-    s1, s2 = uniforms(wi.shape[1], 35)
-    a, b = run_sample(pbr.load_dict(d), mi.load_dict(d), wi, s1, s2)
+    _, a, b = sample_both(d, 34)
     assert_samples_match(a, b)
 
 

@@ -15,7 +15,7 @@ from pbr.chi2 import ChiSquareTest, SphericalDomain
 from pbr.errors import SceneError
 from test_bsdf_smooth import (ATOL, RTOL, Checker, assert_eval_pdf_close, assert_flags_match,
                               assert_samples_match, direction, eval_pdf_both, label, local_si, random_uv,
-                              run_sample, test_directions, uniforms, unit_vectors)
+                              run_sample, sample_both, test_directions, uniforms, unit_vectors)
 
 mi.set_variant("llvm_ad_rgb")
 
@@ -106,9 +106,7 @@ def test_eval_pdf_match_mitsuba(d, mode):
 @pytest.mark.parametrize("mode", ["radiance", "importance"])
 @pytest.mark.parametrize("d", ALL, ids=label)
 def test_sample_matches_mitsuba(d, mode):
-    wi = test_directions(20_000, 23)
-    s1, s2 = uniforms(wi.shape[1], 24)
-    a, b = run_sample(pbr.load_dict(d), mi.load_dict(d), wi, s1, s2, mode=mode)
+    wi, a, b = sample_both(d, 23, mode)
     assert_samples_match(a, b, rel_slack=sampling_slack(d, wi, a))
 
 

@@ -182,6 +182,15 @@ def eval_pdf_both(ours, theirs, wi, wo, uv=None, mode="radiance", mask=None):
     return f_a, p_a, f_b, p_b
 
 
+def sample_both(d, seed, mode="radiance"):
+    """pbr's and Mitsuba's sample() for the BSDF dict d at 20 000 incident directions (seed
+    `seed`) with the same samples (seed `seed` + 1): wi, pbr's samples, Mitsuba's."""
+    wi = test_directions(20_000, seed)
+    s1, s2 = uniforms(wi.shape[1], seed + 1)
+    a, b = run_sample(pbr.load_dict(d), mi.load_dict(d), wi, s1, s2, mode=mode)
+    return wi, a, b
+
+
 def assert_flags_match(d):
     """pbr's flags for the BSDF dict d are Mitsuba's."""
     assert pbr.load_dict(d).flags == pbr_flags(mi.load_dict(d).flags())
@@ -236,9 +245,7 @@ def test_flags_match_mitsuba(d):
 @pytest.mark.parametrize("mode", ["radiance", "importance"])
 @pytest.mark.parametrize("d", SMOOTH, ids=label)
 def test_sample_matches_mitsuba(d, mode):
-    wi = test_directions(20_000, 1)
-    s1, s2 = uniforms(wi.shape[1], 2)
-    a, b = run_sample(pbr.load_dict(d), mi.load_dict(d), wi, s1, s2, mode=mode)
+    _, a, b = sample_both(d, 1, mode)
     assert_samples_match(a, b)
 
 

@@ -6,15 +6,15 @@ Curves have no area sampling in Mitsuba 3.9.1 (Shape::surface_area and sample_po
 not implemented for them), so there is no χ² test: pbr refuses them as area emitters.
 """
 import math
+from dataclasses import dataclass
 
 import mitsuba as mi
 import numpy as np
 import pytest
 
 import pbr
-from pbr import jit as jt
+from mitsuba_compare import for_mitsuba, intersect_both, jt_ray
 from pbr.errors import SceneError
-from pbr.ray import Ray
 from pbr.core.transform import Transform
 
 mi.set_variant("llvm_ad_rgb")
@@ -68,9 +68,7 @@ def load_case(tmp_path, kind, name):
     if name.endswith("_to_world"):
         shape["to_world"] = TO_WORLD
     ours = pbr.load_dict({"type": "scene", "c": shape})
-    mshape = {k: mi.ScalarTransform4f(v.matrix.tolist()) if isinstance(v, Transform) else v
-              for k, v in shape.items()}
-    return ours, mi.load_dict({"type": "scene", "c": mshape})
+    return ours, mi.load_dict({"type": "scene", "c": for_mitsuba(shape)})
 
 
 def rays(rng, lo, hi, n, inside_from=None):
@@ -87,11 +85,27 @@ def rays(rng, lo, hi, n, inside_from=None):
     return o.astype(np.float32), d.astype(np.float32)
 
 
-def trace(ours, theirs, o, d):
-    n = len(o)
-    si = ours.ray_intersect(Ray(jt.Array3f(*o.T), jt.Array3f(*d.T), jt.Float(np.full(n, np.inf, np.float32))))
-    msi = theirs.ray_intersect(mi.Ray3f(mi.Point3f(*o.T), mi.Vector3f(*d.T)))
-    return si, msi
+@dataclass
+class Traced:
+    """A curve case traced by both renderers: the rays, and each one's hit distance and hit mask."""
+    shape: object           # pbr's curve shape
+    o: np.ndarray
+    d: np.ndarray
+    t: np.ndarray           # pbr's
+    hit: np.ndarray
+    mt: np.ndarray          # Mitsuba's
+    mhit: np.ndarray
+
+
+def trace_case(tmp_path, kind, name):
+    """20000 rays (seed 11) around the case's bounds, a tenth from its control points."""
+    ours, theirs = load_case(tmp_path, kind, name)
+    shape = ours.shapes[0]
+    lo, hi = shape.bbox()
+    o, d = rays(np.random.default_rng(11), lo, hi, 20000, inside_from=shape.points)
+    si, msi = intersect_both(ours, theirs, o, d)
+    t, mt = np.array(si.t, np.float64), np.array(msi.t, np.float64)
+    return Traced(shape, o, d, t, np.isfinite(t), mt, np.array(msi.is_valid()))
 
 
 def agree(t, t_ref, hit, hit_ref):
@@ -143,14 +157,8 @@ def linear_brute_force(shape, o, d):
 @pytest.mark.slow
 @pytest.mark.parametrize("name", CASES)
 def test_linear_hits_match_brute_force_and_mitsuba(tmp_path, name):
-    ours, theirs = load_case(tmp_path, "linearcurve", name)
-    shape = ours.shapes[0]
-    rng = np.random.default_rng(11)
-    lo, hi = shape.bbox()
-    o, d = rays(rng, lo, hi, 20000, inside_from=shape.points)
-    si, msi = trace(ours, theirs, o, d)
-    t, mt = np.array(si.t, np.float64), np.array(msi.t, np.float64)
-    hit, mhit = np.isfinite(t), np.array(msi.is_valid())
+    c = trace_case(tmp_path, "linearcurve", name)
+    shape, o, d, t, mt, hit, mhit = c.shape, c.o, c.d, c.t, c.mt, c.hit, c.mhit
     assert 0.15 < hit.mean() < 0.9
     same, close = agree(t, mt, hit, mhit)
     assert same >= 0.999 and close >= 0.999, (same, close)
@@ -184,8 +192,7 @@ def test_linear_joints_and_end_caps(tmp_path):
     ]
     o = np.array([c[0] for c in cases], np.float32)
     d = np.array([c[1] for c in cases], np.float32)
-    n = len(cases)
-    si = scene.ray_intersect(Ray(jt.Array3f(*o.T), jt.Array3f(*d.T), jt.Float(np.full(n, np.inf, np.float32))))
+    si = scene.ray_intersect(jt_ray(o, d))
     np.testing.assert_allclose(np.array(si.t), [c[2] for c in cases], rtol=1e-5)
     n_ = np.array(si.n).T
     np.testing.assert_allclose(n_[0], [0, 0, 1], atol=1e-6)
@@ -273,14 +280,8 @@ def test_bspline_hits_match_brute_force_and_mitsuba(tmp_path, name):
     segments 0.27 long), where Embree misses 0.1 % of the hits (at incidence cosines up to
     0.22), which the brute force confirms: its Newton iteration, seeded from two levels of
     7-way subdivision, does not converge there; there pbr must side with the brute force."""
-    ours, theirs = load_case(tmp_path, "bsplinecurve", name)
-    shape = ours.shapes[0]
-    rng = np.random.default_rng(11)
-    lo, hi = shape.bbox()
-    o, d = rays(rng, lo, hi, 20000, inside_from=shape.points)
-    si, msi = trace(ours, theirs, o, d)
-    t, mt = np.array(si.t, np.float64), np.array(msi.t, np.float64)
-    hit, mhit = np.isfinite(t), np.array(msi.is_valid())
+    c = trace_case(tmp_path, "bsplinecurve", name)
+    shape, o, d, t, mt, hit, mhit = c.shape, c.o, c.d, c.t, c.mt, c.hit, c.mhit
     assert 0.03 < hit.mean() < 0.9
     same, close = agree(t, mt, hit, mhit)
     assert close >= 0.999, close
@@ -321,8 +322,7 @@ def test_bspline_straight_tube_is_an_open_cylinder(tmp_path):
     ]
     o = np.array([c[0] for c in cases], np.float32)
     d = np.array([c[1] for c in cases], np.float32)
-    n = len(cases)
-    si = scene.ray_intersect(Ray(jt.Array3f(*o.T), jt.Array3f(*d.T), jt.Float(np.full(n, np.inf, np.float32))))
+    si = scene.ray_intersect(jt_ray(o, d))
     np.testing.assert_allclose(np.array(si.t), [c[2] for c in cases], rtol=1e-5)
     np.testing.assert_allclose(np.array(si.n).T[0], [0, 0.6, 0.8], atol=1e-5)
     np.testing.assert_allclose(np.array(si.uv).T[0, 1], 0.5, atol=1e-5)     # v: half way along
@@ -336,16 +336,16 @@ def test_curves_in_instances_match_mitsuba(tmp_path):
     spl = write_curves(tmp_path / "b.txt", bspline_sets(np.random.default_rng(7))["helix"])
     move = Transform.translate([2.5, 0, 0]) @ Transform.rotate(np.array([0.0, 0.0, 1.0]), 30)
 
-    def scene(tf):
+    def scene():
         return {"type": "scene",
                 "g": {"type": "shapegroup", "l": {"type": "linearcurve", "filename": lin},
                       "b": {"type": "bsplinecurve", "filename": spl}},
                 "i1": {"type": "instance", "shapegroup": {"type": "ref", "id": "g"}},
-                "i2": {"type": "instance", "shapegroup": {"type": "ref", "id": "g"}, "to_world": tf(move)}}
-    ours = pbr.load_dict(scene(lambda t: t))
-    theirs = mi.load_dict(scene(lambda t: mi.ScalarTransform4f(t.matrix.tolist())))
+                "i2": {"type": "instance", "shapegroup": {"type": "ref", "id": "g"}, "to_world": move}}
+    ours = pbr.load_dict(scene())
+    theirs = mi.load_dict(for_mitsuba(scene()))
     o, d = rays(np.random.default_rng(1), np.array([-1.5, -1.5, -1.5]), np.array([4.0, 1.5, 1.5]), 10000)
-    si, msi = trace(ours, theirs, o, d)
+    si, msi = intersect_both(ours, theirs, o, d)
     t, mt = np.array(si.t, np.float64), np.array(msi.t, np.float64)
     hit, mhit = np.isfinite(t), np.array(msi.is_valid())
     same, close = agree(t, mt, hit, mhit)
@@ -368,7 +368,7 @@ def test_interaction_matches_mitsuba(tmp_path, kind, name):
     ours, theirs = load_case(tmp_path, kind, name)
     lo, hi = ours.shapes[0].bbox()
     o, d = rays(np.random.default_rng(3), lo, hi, 6000)
-    si, msi = trace(ours, theirs, o, d)
+    si, msi = intersect_both(ours, theirs, o, d)
     t, mt = np.array(si.t, np.float64), np.array(msi.t, np.float64)
     both = np.isfinite(t) & np.array(msi.is_valid())
     both[both] = np.abs(t[both] - mt[both]) <= 1e-5 * np.maximum(1, mt[both])

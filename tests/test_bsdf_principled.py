@@ -19,6 +19,7 @@ from pbr import jit as jt
 from pbr.bsdfs.base import BSDFContext, BSDFFlags, TransportMode
 from pbr.chi2 import ChiSquareTest, SphericalDomain
 from pbr.errors import SceneError
+from test_bsdf_smooth import unit_vectors
 
 mi.set_variant("llvm_ad_rgb")
 
@@ -26,14 +27,6 @@ RTOL, ATOL_REL = 1e-4, 1e-6
 
 
 # ------------------------------------------------------------------------------ helpers
-
-def random_directions(n, seed, upper=False):
-    v = np.random.default_rng(seed).normal(size=(3, n))
-    v /= np.linalg.norm(v, axis=0)
-    if upper:
-        v[2] = np.abs(v[2])
-    return v.astype(np.float32)
-
 
 def direction(theta_deg, phi_deg=30.0):
     t, p = np.radians(theta_deg), np.radians(phi_deg)
@@ -61,10 +54,10 @@ def compare_with_mitsuba(d, n=20_000, seed=1, mode=TransportMode.Radiance, pbr_f
     compared for non-Null samples (Mitsuba numbers the pass-through lobe after the nested ones)."""
     pb, mb = pbr.load_dict(d), mi.load_dict(d)
     rng = np.random.default_rng(seed)
-    wi = random_directions(n, seed)
-    wi[:, :500] = random_directions(500, seed + 1) * np.array([[1], [1], [1e-3]])   # grazing
+    wi = unit_vectors(n, seed)
+    wi[:, :500] = unit_vectors(500, seed + 1) * np.array([[1], [1], [1e-3]])   # grazing
     wi /= np.linalg.norm(wi, axis=0)
-    wo = random_directions(n, seed + 2)
+    wo = unit_vectors(n, seed + 2)
     uv = rng.random((2, n)).astype(np.float32)
     si, msi = make_si(uv, wi), make_mi_si(uv, wi)
     ctx = BSDFContext(mode=mode)
@@ -135,8 +128,8 @@ def assert_energy_conserving(bsdf, wi, **kw):
 
 def assert_reciprocal(bsdf, n=5000, seed=4, both_sides=False):
     """f(wi, wo) = f(wo, wi), with f = eval/|cos θo|."""
-    wi = random_directions(n, seed, upper=not both_sides)
-    wo = random_directions(n, seed + 1, upper=not both_sides)
+    wi = unit_vectors(n, seed, upper=not both_sides)
+    wo = unit_vectors(n, seed + 1, upper=not both_sides)
     keep = (np.abs(wi[2]) > 0.05) & (np.abs(wo[2]) > 0.05)
     wi, wo = wi[:, keep], wo[:, keep]
     uv = np.full((2, wi.shape[1]), 0.5, np.float32)

@@ -1,7 +1,6 @@
 """pbr.bsdfs.microfacet: D, Smith G1, pdf and both samplers against Mitsuba's
 MicrofacetDistribution value by value, against the exact Smith functions, and the
 samplers against their densities (χ²)."""
-import math
 
 import drjit as dr
 import mitsuba as mi
@@ -11,6 +10,7 @@ import pytest
 from pbr import jit as jt
 from pbr.bsdfs.microfacet import MicrofacetDistribution
 from pbr.chi2 import ChiSquareTest, SphericalDomain
+from test_bsdf_smooth import direction, unit_vectors
 
 mi.set_variant("llvm_ad_rgb")
 
@@ -33,19 +33,6 @@ def theirs(t, au, av, vis):
     if au == av:
         return mi.MicrofacetDistribution(kind, au, vis)
     return mi.MicrofacetDistribution(kind, au, av, vis)
-
-
-def unit_vectors(n, seed, upper=False):
-    v = np.random.default_rng(seed).normal(size=(3, n))
-    v /= np.linalg.norm(v, axis=0)
-    if upper:
-        v[2] = np.abs(v[2])
-    return v.astype(np.float32)
-
-
-def direction(cos_theta, phi=0.7):
-    s = math.sqrt(max(0.0, 1.0 - cos_theta ** 2))
-    return [s * math.cos(phi), s * math.sin(phi), cos_theta]
 
 
 def wi_set(n, seed):

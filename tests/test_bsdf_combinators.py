@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from PIL import Image
 from test_bsdf_principled import (assert_close, assert_energy_conserving, assert_reciprocal, chi2_test,
-                                  compare_with_mitsuba, direction, random_directions, sample_albedo,
-                                  tiled_si)
+                                  compare_with_mitsuba, direction, sample_albedo, tiled_si)
+from test_bsdf_smooth import unit_vectors as random_directions
 from test_textures import make_mi_si
 
 import pbr

@@ -1,6 +1,6 @@
-"""gdb: when the marked test starts, every JIT kernel already in memory (anonymous executable
-mappings: Dr.Jit reuses a kernel whose IR it compiled before) and every one made executable
-later (mprotect with PROT_EXEC) gets a breakpoint after its prologue; there,
+"""gdb: when the marked test starts, every JIT kernel with loops already in memory (anonymous
+executable mappings of >= 2 KiB: by then Dr.Jit reuses the tests' kernels, compiled for the
+same IR in earlier tests) gets a breakpoint after its prologue; there,
 hardware watchpoints go on the frame's saved rbx and return-address slots (per thread). A write
 to them from that kernel's code (same rbp) is the overrun: the run stops and the registers and
 the code around the writing instruction are logged."""
@@ -8,7 +8,7 @@ import gdb, os
 gdb.execute("set pagination off")
 log = open(os.environ.get("CRASH18_EVENTS", "/tmp/stress/crash_watch_events.txt"), "w")
 PROLOGUE = bytes.fromhex("554889e54157415641554154 53".replace(" ", ""))
-state = {"armed": False, "regions": [], "entries": [], "watch": {}, "mp": None, "seen": set()}
+state = {"armed": False, "regions": [], "entries": [], "watch": {}, "seen": set()}
 
 def in_jit(pc):
     return any(lo <= pc < hi for lo, hi in state["regions"])
@@ -36,6 +36,8 @@ class Entry(gdb.Breakpoint):
     def stop(self):
         th = gdb.selected_thread().num
         rbp = int(gdb.parse_and_eval("$rbp"))
+        if th in state["watch"] and state["watch"][th][0].rbp == rbp:
+            return False                             # same frame: its watchpoints stand
         for w in state["watch"].pop(th, []):
             w.delete()
         if len(state["watch"]) >= 2:         # 4 debug registers: 2 threads
@@ -65,24 +67,10 @@ def scan_existing():
         f = line.split()
         if len(f) == 5 and f[1].startswith("r-x"):          # anonymous, executable
             lo, hi = (int(a, 16) for a in f[0].split("-"))
-            n += scan(lo, hi)
+            if hi - lo >= 0x800:                             # kernels with loops, not copies
+                n += scan(lo, hi)
     log.write(f"kernels already in memory: {n} entries\n"); log.flush()
 
-
-class MprotectReturn(gdb.FinishBreakpoint):
-    def __init__(self, addr, size):
-        super().__init__(gdb.newest_frame(), internal=True)
-        self.addr, self.size = addr, size
-    def stop(self):
-        n = scan(self.addr, self.addr + self.size)
-        log.write(f"exec region {self.addr:#x}+{self.size:#x}: {n} kernel entries\n"); log.flush()
-        return False
-
-class Mprotect(gdb.Breakpoint):
-    def stop(self):
-        if state["armed"] and int(gdb.parse_and_eval("$rdx")) & 4:
-            MprotectReturn(int(gdb.parse_and_eval("$rdi")), int(gdb.parse_and_eval("$rsi")))
-        return False
 
 class Mark(gdb.Breakpoint):
     def stop(self):
@@ -90,8 +78,6 @@ class Mark(gdb.Breakpoint):
         if rdi == 1818:
             state["armed"] = True
             scan_existing()
-            if state["mp"] is None:
-                state["mp"] = Mprotect("mprotect", internal=True)
             log.write("armed\n"); log.flush()
         elif rdi == 1819:
             state["armed"] = False

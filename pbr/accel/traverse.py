@@ -94,7 +94,9 @@ class DeviceBVH:
     def _slot(self, sp):
         """The stack entry for index sp, clamped into the stack: lanes that a loop masks out
         still compute their indices (sp - 1 at sp = 0 is 2^32 - 1), and local memory has no
-        bounds check, so no lane may address outside the stack whatever its mask."""
+        bounds check, so no lane may address outside the stack whatever its mask.
+        Issue 18: unclamped, the segfault was this push landing 2-4 entries past stack_t, in the
+        kernel's saved registers (a watchpoint caught it; why sp passed the bound: open)."""
         return dr.minimum(sp, jt.UInt32(self.stack_size - 1))
 
     def _start(self, n):

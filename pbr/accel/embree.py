@@ -28,10 +28,10 @@ When the handle is freed, Dr.Jit calls the adapter's native ``scene_freed``, whi
 Mitsuba's ``EmbreeAccel::release``); Dr.Jit likewise defers freeing the array's memory
 until the queued work has run.
 
-Crash of the former binding (issue 18): a kernel's saved registers and return address were
-overwritten by its own vector data (a write past a buffer in its frame), in a kernel that
-traverses pbr's BVH beside a node call that handed Embree the kernel's own packet; the
-adapters now copy every packet into a frame of their own (traverse.py clamps its stack index).
+Crash of the former binding (issue 18, docs/issue18-crash.md): pbr's BVH traversal, not Embree,
+stored a stack push 2-4 rows past its dr.alloc_local stack, over the kernel's saved registers,
+for lanes its mask wrongly marked active (the mask registers held vector data: unexplained);
+traverse.py's ``_slot`` now bounds every index, and the adapters copy every packet.
 """
 from __future__ import annotations
 

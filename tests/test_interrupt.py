@@ -51,12 +51,13 @@ def test_a_signal_while_loading_stops_at_once(scene, tmp_path, monkeypatch, caps
 
     monkeypatch.setattr(pbr, "load_file", load_and_signal)
     out = tmp_path / "out.exr"
+    before = signal.getsignal(signal.SIGINT)     # Python's default, or SIG_IGN in a background job
     t0 = time.monotonic()
     assert cli.main(["render", str(scene), "--spp", "4", "-o", str(out)]) == 130
     assert time.monotonic() - t0 < 2.0
     assert capsys.readouterr().err == "pbr: interrupted (nothing written)\n"
     assert not out.exists()
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler   # restored
+    assert signal.getsignal(signal.SIGINT) is before   # restored
 
 
 @pytest.mark.slow

@@ -71,20 +71,23 @@ class _List:
     values: np.ndarray
 
 
-def read_ply(path) -> MeshData:
-    """Load a PLY file as a triangle mesh (see the module docstring for the conventions)."""
+def _read(path):
+    """(file name, header elements, {element: {property: values}}) of a PLY file."""
     name = os.fspath(path)
     try:
         with open(name, "rb") as f:
             data = f.read()
     except OSError as e:
         raise scene_error(name, f"cannot read PLY file: {e.strerror}") from None
-
     order, elements, body_start = _parse_header(name, data)
     if order is None:
-        records = _read_ascii(name, data, body_start, elements)
-    else:
-        records = _read_binary(name, data, body_start, elements, order)
+        return name, elements, _read_ascii(name, data, body_start, elements)
+    return name, elements, _read_binary(name, data, body_start, elements, order)
+
+
+def read_ply(path) -> MeshData:
+    """Load a PLY file as a triangle mesh (see the module docstring for the conventions)."""
+    name, _, records = _read(path)
     return _to_mesh(name, records)
 
 
@@ -92,17 +95,7 @@ def read_ply_elements(path) -> list[tuple[str, list[tuple[str, str]], dict]]:
     """A PLY file's elements as stored, in file order: (element name, [(property name, numpy
     type code)] in header order, {property name: values}); list properties' values are
     ``_List``s. For formats that are not meshes (e.g. ellipsoids, pbr.shapes.ellipsoid_data)."""
-    name = os.fspath(path)
-    try:
-        with open(name, "rb") as f:
-            data = f.read()
-    except OSError as e:
-        raise scene_error(name, f"cannot read PLY file: {e.strerror}") from None
-    order, elements, body_start = _parse_header(name, data)
-    if order is None:
-        records = _read_ascii(name, data, body_start, elements)
-    else:
-        records = _read_binary(name, data, body_start, elements, order)
+    _, elements, records = _read(path)
     return [(el.name, [(p.name, p.type) for p in el.properties], records.get(el.name, {}))
             for el in elements]
 

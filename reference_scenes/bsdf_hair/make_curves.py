@@ -2,32 +2,18 @@
 B-spline strands (brown, blond and red in scene.xml), each strand a gentle wave of 8
 control points hanging in z with a radius tapering from 0.045 to 0.02, seeded. Every
 radius stays below the centre line's radius of curvature (checked here)."""
+import importlib.util
 from pathlib import Path
 
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
-
-
-def write(path, curves):
-    path.write_text("\n\n".join("\n".join(" ".join(f"{x:.6f}" for x in row) for row in c)
-                                for c in curves) + "\n")
-
-
-def max_r_kappa(c):
-    """max r κ over the B-spline segments of curve c (k, 4)."""
-    worst = 0.0
-    basis = np.array([[-1, 3, -3, 1], [3, -6, 0, 4], [-3, 3, 3, 1], [1, 0, 0, 0]]) / 6
-    v = np.linspace(0, 1, 101)
-    V = np.stack([v ** 3, v ** 2, v, np.ones_like(v)], 1) @ basis.T
-    V1 = np.stack([3 * v ** 2, 2 * v, np.ones_like(v), 0 * v], 1) @ basis.T
-    V2 = np.stack([6 * v, 2 + 0 * v, 0 * v, 0 * v], 1) @ basis.T
-    for i in range(len(c) - 3):
-        q = c[i: i + 4]
-        p, p1, p2 = V @ q, V1 @ q, V2 @ q
-        kappa = np.linalg.norm(np.cross(p1[:, :3], p2[:, :3]), axis=1) / np.linalg.norm(p1[:, :3], axis=1) ** 3
-        worst = max(worst, float((kappa * p[:, 3]).max()))
-    return worst
+# the curve writer and the r·κ check of the B-spline curve scene's generator
+_spec = importlib.util.spec_from_file_location(
+    "bspline_make_curves", HERE.parent / "shape_bsplinecurve" / "make_curves.py")
+_bspline = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(_bspline)
+write, max_r_kappa = _bspline.write, _bspline.max_r_kappa
 
 
 def main():

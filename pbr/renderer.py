@@ -100,14 +100,15 @@ def next_lanes(lanes: int, seconds: float, max_lanes: int) -> int:
 
 @dataclass
 class PassSizer:
-    """The lanes of the next pass: from FIRST_PASS_LANES, sized by the kernel's wall time
-    (next_lanes), never below the first pass's lanes: tracing a pass costs about the same at
-    any size (0.8 s with 1024 emitters), so slow tracing must not shrink passes."""
+    """The lanes of the next pass: from ``start`` (default FIRST_PASS_LANES), sized by the
+    kernel's wall time (next_lanes), never below FIRST_PASS_LANES: tracing a pass costs about
+    the same at any size (0.8 s with 1024 emitters), so slow tracing must not shrink passes."""
     max_lanes: int
+    start: int = FIRST_PASS_LANES
     lanes: int = 0
 
     def __post_init__(self):
-        self.lanes = min(self.max_lanes, FIRST_PASS_LANES)
+        self.lanes = min(self.max_lanes, max(FIRST_PASS_LANES, self.start))
 
     def update(self, p: Pass, seconds: float) -> None:
         n = p.pixel_count * p.spp
@@ -133,6 +134,7 @@ class RenderStats:
     nonfinite: int
     spp: int = 0       # samples per pixel of the image
     first_pass_seconds: float = 0.0   # includes compiling the kernel (if not cached)
+    first_pass_lanes: int = 0         # the lanes the first pass could take (PassSizer.lanes)
 
     @property
     def samples_per_second(self) -> float:
@@ -316,7 +318,12 @@ def _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop,
     total = n_pixels * spp
     first = done.samples(n_pixels)
     bar = progress_bar(progress, total, first, until is None)
-    sizer = PassSizer(max_lanes)
+    # A render starts at the pass size the last render of this sensor and integrator reached:
+    # a whole small render is then one kernel, as Mitsuba's (veach_mis, 16 spp: 3 passes -> 1,
+    # 0.062 -> 0.051 s).
+    key = (sensor, id(setup.integ))
+    sizer = PassSizer(max_lanes, scene.pass_lanes.get(key, FIRST_PASS_LANES))
+    first_lanes = sizer.lanes
     n_passes, first_pass = 0, 0.0
     t0 = time.perf_counter()
     try:
@@ -344,12 +351,13 @@ def _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop,
         if bar is not None:
             bar.close()
     seconds = time.perf_counter() - t0
+    scene.pass_lanes[key] = sizer.lanes
     if saver is not None:
         saver.save(done)
     state = film.state()
     image = image_of(state, film.size, setup.channels, done.spp_done, film.max_value)
     image.stats = RenderStats(seconds, done.samples(n_pixels) - first, n_passes, int(state["counts"][0]),
-                              done.spp_done, first_pass)
+                              done.spp_done, first_pass, first_lanes)
     return image
 
 

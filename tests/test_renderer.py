@@ -110,3 +110,18 @@ def test_pass_size_ignores_tracing_time(monkeypatch):
                            "sensor": {"type": "perspective", "film": {"type": "hdrfilm", "width": 64, "height": 64}}})
     stats = pbr.render(scene, spp=64, progress=False).stats
     assert stats.passes <= 64 * 64 * 64 // renderer.FIRST_PASS_LANES, stats
+
+
+def test_a_render_starts_at_the_pass_size_the_last_one_reached():
+    """The second render of a sensor and integrator starts at the lanes the first one's passes
+    reached (a small render: one kernel), and its image is the same bit for bit."""
+    scene = pbr.load_dict({"type": "scene", "s": {"type": "sphere"},
+                           "sensor": {"type": "perspective", "film": {"type": "hdrfilm", "width": 64, "height": 64}}})
+    first = pbr.render(scene, spp=64, progress=False)
+    reached = scene.pass_lanes[(0, id(scene.integrator))]
+    assert first.stats.first_pass_lanes == pbr.renderer.FIRST_PASS_LANES
+    assert reached >= pbr.renderer.FIRST_PASS_LANES
+    second = pbr.render(scene, spp=64, progress=False)
+    assert second.stats.first_pass_lanes == reached
+    assert second.stats.passes == -(-64 * 64 * 64 // reached), second.stats
+    np.testing.assert_array_equal(first.numpy(), second.numpy())

@@ -58,6 +58,9 @@ class Scene:
             self.sensors = [instantiate_default("sensor", "perspective")]
         self.integrator = integrators[0] if integrators else instantiate_default("integrator", "path")
         self._default_bsdfs = {}
+        #: The lanes per pass that the last render of each (sensor, id(integrator)) reached,
+        #: where the next one starts (pbr.renderer.PassSizer).
+        self.pass_lanes = {}
 
         # An area emitter declared at the top is one that a shape refers to (<ref id="..."/>),
         # listed with that shape's emitter; one no shape refers to is ignored, as by Mitsuba.

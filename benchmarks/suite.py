@@ -142,6 +142,9 @@ def _base_env() -> dict:
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join([str(REPO)] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p])
     env["PBR_PROGRESS"] = "0"
+    # As an installed package runs: from bytecode caches (pip writes them; with
+    # PYTHONDONTWRITEBYTECODE set, every fresh process compiled pbr's sources: 0.07 s).
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     if "DRJIT_LIBLLVM_PATH" not in env:
         # The same libLLVM for both renderers (pbr picks one >= 16; Mitsuba would take the system's).
         sys.path.insert(0, str(REPO))

@@ -2,6 +2,7 @@
 plugin module opens with its parameters."""
 import importlib
 import pathlib
+import re
 import sys
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -27,3 +28,10 @@ def test_every_plugin_module_states_its_parameters():
         if not any(k in doc + classes for k in ("Parameter ", "Parameters:", "Parameter\n")):
             missing.append(module)
     assert not missing, f"plugin modules without a parameter table: {missing}"
+
+
+def test_differences_become_headings_under_their_plugin():
+    """A 'Differences from Mitsuba:' line of a docstring is a heading in docs/plugins.md."""
+    text = plugin_docs.render()
+    assert "\nDifferences from Mitsuba:\n" not in text
+    assert text.count("\n#### Differences from Mitsuba\n") >= 10

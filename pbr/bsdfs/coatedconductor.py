@@ -30,6 +30,21 @@ nsamples              integer 1       random walks per eval/pdf estimate, >= 1
 The conductor's IOR is taken relative to the coat (η/η_coat, k/η_coat, as pbrt). With
 interface_eta = 1 the coat is a pass-through and the BSDF is the conductor attenuated by
 exp(−2 thickness/|cos θ|) (at thickness 0: pbr's roughconductor with distribution ggx).
+
+The walk is pbrt-v4's LayeredBxDF (Guo et al. 2018) between the dielectric coat and the
+base, through an optional HG medium: eval() and pdf() are Monte-Carlo estimates seeded by
+the directions; sample() weights the walk's own f/p and reports pdf()'s estimate for MIS.
+Its reference scenes are pbr's own (``"renderer": "pbr"``): Mitsuba has no such plugin.
+
+Differences from pbrt-v4 (each found by a test, tests/test_bsdf_layered.py):
+
+- GGX with Mitsuba's separable Smith G (pbrt: height-correlated).
+- The exit refraction's MIS weight uses the competing strategy's density (pbrt's is the
+  reverse direction's: biased, not reciprocal).
+- Between a smooth coat and a smooth conductor the slab's next-event
+  estimate also follows the light's specular chains (pbrt's eval loses them: a white
+  furnace read 0.85).
+- The walk keeps f/p as one ratio (float32 products underflow).
 """
 from __future__ import annotations
 

@@ -22,6 +22,18 @@ nsamples       integer 1       random walks per eval/pdf estimate, >= 1
 A smooth coat (α < 1e-3 everywhere, a constant roughness) has a delta reflection lobe;
 a roughness texture makes the coat rough everywhere (α clamped to 1e-4). eval() and
 pdf() are unbiased / consistent Monte-Carlo estimates; see pbr.bsdfs.layered.
+
+The walk is pbrt-v4's LayeredBxDF (Guo et al. 2018) between the dielectric coat and the
+base, through an optional HG medium: eval() and pdf() are Monte-Carlo estimates seeded by
+the directions; sample() weights the walk's own f/p and reports pdf()'s estimate for MIS.
+Its reference scenes are pbr's own (``"renderer": "pbr"``): Mitsuba has no such plugin.
+
+Differences from pbrt-v4 (each found by a test, tests/test_bsdf_layered.py):
+
+- GGX with Mitsuba's separable Smith G (pbrt: height-correlated).
+- The exit refraction's MIS weight uses the competing strategy's density (pbrt's is the
+  reverse direction's: biased, not reciprocal).
+- The walk keeps f/p as one ratio (float32 products underflow).
 """
 from __future__ import annotations
 

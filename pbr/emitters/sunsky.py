@@ -42,6 +42,13 @@ half-aperture rounds to 1 in float32): Mitsuba computes NaN, inf or wrong direct
 
 Near the horizon the reddened sun and sky lie outside Rec.709's gamut: their RGB radiance
 has negative channels (its luminance is positive), as in Mitsuba's RGB variants.
+
+Differences from Mitsuba:
+
+- pbr refuses a zero ``sun_direction``, dates that do not exist, a non-rotation ``to_world``
+  and apertures below 0.028°, which Mitsuba takes (see above).
+- Its reference is rendered with Mitsuba's ``scalar_rgb``, whose ``llvm_ad_rgb`` sunsky
+  aborts in LLVM here.
 """
 from __future__ import annotations
 

@@ -43,6 +43,14 @@ pbr renders static scenes, with rays of no time: every ray is at the sensors' sh
 which must equal their shutter_close (Mitsuba's default, 0 and 0: then t = 0, the start day
 at window_start_time); a sensor with a shutter interval is refused, as pbr cannot average
 over it. ``at_time(t)`` places the sun for time t.
+
+Differences from Mitsuba:
+
+- pbr renders one instant, the sensors' ``shutter_open``, and refuses a sensor whose shutter
+  is open over an interval, which Mitsuba averages over.
+- Its reference is rendered with Mitsuba's ``llvm_ad_rgb`` in evaluated mode: its
+  ``scalar_rgb`` timed_sunsky gives one radiance for every direction, its symbolic render
+  fails.
 """
 from __future__ import annotations
 

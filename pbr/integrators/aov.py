@@ -15,8 +15,12 @@ the uv partials per pixel in x and y, from the camera ray's differentials scaled
 1/√spp, as Mitsuba's SurfaceInteraction::compute_uv_partials
 (pbr.textures.differentials.ray_uv_partials; spp of the sensor's sampler). They need a
 perspective, thinlens or orthographic first sensor (elsewhere 0: pbr has no differentials
-for the others). Every AOV is 0 where nothing is hit (Mitsuba 3.9.1's duv_dx/duv_dy are 0/0 = NaN
-there, so its pixels on silhouettes are NaN).
+for the others). Every AOV is 0 where nothing is hit. All of Mitsuba's AOV types are taken.
+
+Differences from Mitsuba:
+
+- duv_dx and duv_dy are 0 where nothing is hit, where Mitsuba 3.9.1's are 0/0 = NaN (so its
+  pixels on silhouettes are NaN).
 """
 from __future__ import annotations
 

@@ -25,9 +25,18 @@ sensor's importance (Sensor.sample_direction) and the correction |cos θi·⟨ω
 (cos θs·⟨ωi, n_g⟩)| the adjoint of shading normals [Veach 1997, §5.3]. Emitters seen directly
 are connected on their own: one point per particle on a non-delta emitter (by area, or for an
 environment by direction from the sensor), weighted Le cos θ / pdf. Delta emitters (point,
-spot, directional) are never seen directly, as in Mitsuba. Media are ignored, as Mitsuba's
-ptracer ignores them. Emitters without Emitter.sample_ray (projector, sunsky)
-and sensors without Sensor.sample_direction (all but perspective and thinlens) are refused.
+spot, directional) are never seen directly, as in Mitsuba, nor are specular surfaces through
+the camera. Media are ignored, as Mitsuba's ptracer ignores them. Emitters ``area``, ``point``,
+``spot``, ``directional``, ``constant``, ``envmap`` and ``directionalarea`` sample rays
+(``directionalarea`` lights a scene only here, as in Mitsuba).
+
+Differences from Mitsuba:
+
+- ``projector``, ``sunsky`` and sensors other than ``perspective`` and ``thinlens`` are
+  refused with a message (no Emitter.sample_ray / Sensor.sample_direction yet).
+- ``envmap``'s rays start on a disk perpendicular to their world direction, where Mitsuba
+  tilts the disk by ``to_world`` and its ptracer comes out 8 % too bright on emitter_envmap.
+- ``samples_per_pass`` is only checked: pbr sizes its passes itself.
 """
 from __future__ import annotations
 

@@ -13,11 +13,14 @@ about it: wo = 2 (wi·m) m - wi. p(wo) = D(h) / (4 sigma(wi)) with h = (wi + wo)
 Media using this phase function scale sigma_t by the projected area sigma(wi)
 (``projected_area``). As in Mitsuba 3.9.1, a constvolume cannot give the six values.
 
-Deviation from Mitsuba 3.9.1: its sggx_sample expresses S in the frame of wi as
-F S Fᵀ (F the matrix with columns s, t, n) instead of Fᵀ S F, so its samples follow
-its pdf only when the frame is axis-aligned (wi = ±z, the case its tests use) and
-fail the chi^2 test otherwise (tests/test_phase.py). pbr uses Fᵀ S F: eval_pdf and
-projected_area equal Mitsuba's everywhere, sample equals it for wi = ±z.
+Differences from Mitsuba:
+
+- pbr samples it correctly off-axis, where Mitsuba 3.9.1's sampling is wrong: its
+  sggx_sample expresses S in the frame of wi as F S Fᵀ (F the matrix with columns s, t, n)
+  instead of Fᵀ S F, so its samples follow its pdf only when the frame is axis-aligned
+  (wi = ±z, the case its tests use) and fail the chi^2 test otherwise (tests/test_phase.py).
+  pbr uses Fᵀ S F: eval_pdf and projected_area equal Mitsuba's everywhere, sample equals it
+  for wi = ±z.
 """
 from __future__ import annotations
 

@@ -64,7 +64,8 @@ class HaltonSampler(PixelSampler):
     is the k-th of them, and coordinates 0, 1 (the first next_2d: the position in the pixel) are
     Φ₂(i >> e₀), Φ₃(i div 3^e₁), unscrambled. Coordinates j ≥ 2 are scrambled radical inverses:
     digit l of base b maps through Kensler's permutation of 0 .. b−1 seeded by hash(b, l, seed),
-    for the digits that reach float precision ((b − 1)·b^−l ≥ 2^−24). After the 1000th prime
+    for the digits that reach float precision ((b − 1)·b^−l ≥ 2^−24), computed in the kernel.
+    The first 1000 primes are computed, not tabled; after the 1000th prime
     the bases start again at 5 (coordinate 2). With ``randomize`` none the seed has no effect,
     and the positions in the pixel never depend on it (as pbrt's).
     """

@@ -26,9 +26,16 @@ class LowDiscrepancySampler(StratifyingSampler):
     form a (0, m, 2)-net: each elementary interval [a/2^k, (a+1)/2^k) × [b/2^(m−k), (b+1)/2^(m−k))
     holds one point. 1D dimensions take Φ₂ alone. No random jitter.
 
-    Mitsuba's numbers bit for bit, except the seed of π_d: tea(pixel seed, d) instead of
-    Mitsuba's pixel seed + d, whose permutations correlate dimensions d and d + 2 (x at −0.25)
-    and bias Mitsuba's renders by up to 5 % in soft shadows (see base.dimension_seed).
+    Mitsuba's numbers bit for bit, except as below.
+
+    Differences from Mitsuba:
+
+    - The permutation π_d is seeded with tea(pixel seed, d), not Mitsuba's pixel seed + d,
+      whose permutations correlate dimensions d and d + 2 (x₀, x₂ at −0.25) and bias
+      Mitsuba's renders by up to 5 % in soft shadows, with indirect light at 4096 spp (see
+      base.dimension_seed); with seed + d pbr's numbers are Mitsuba's bit for bit (tested).
+    - Where Mitsuba's ``sobol_2`` rounds to 1.0, pbr gives the largest float below 1
+      (pbr.samplers.qmc.sobol_2).
     """
 
     uses_rng = False

@@ -29,6 +29,10 @@ class MultijitterSampler(StratifyingSampler):
     of width 1/(m·n) and each of the rows gets one sample (Latin hypercube) as well as each cell.
     1D dimensions are stratified into N intervals. Permutations are seeded per pixel and
     dimension, with Mitsuba's constants.
+
+    Differences from Mitsuba:
+
+    - ``sample_count`` 0 is refused (Mitsuba divides by zero).
     """
 
     def __init__(self, props):

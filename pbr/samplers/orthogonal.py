@@ -38,6 +38,10 @@ class OrthogonalSampler(StratifyingSampler):
 
     Strength t > 2 (Bush) follows Mitsuba's code exactly, digit order and all: it draws
     p² samples from an array of p^t rows, so it does not have the strength-t property.
+
+    Differences from Mitsuba:
+
+    - ``strength`` < 2 is refused (Mitsuba never returns).
     """
 
     def __init__(self, props):

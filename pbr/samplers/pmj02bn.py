@@ -41,6 +41,15 @@ class PMJ02BNSampler(PixelSampler):
     pixels (pbr.samplers.bits.blue_noise, seeded by (d, seed), in place of pbrt's blue-noise
     texture). 1D draw: (π(k) + δ)/N, δ the blue-noise offset. The N points of a pixel in a 2D draw
     form a (0, log₂ N, 2)-net for N a power of two, rotated.
+
+    Differences from pbrt-v4:
+
+    - The point sets are generated (pbrt ships tables): an Owen-scrambled Sobol' (0, 2)-sequence
+      whose free digits are picked by best candidate (8 per point) for blue noise, weaker than
+      Christensen's (mean nearest-neighbour spacing of 16 points 0.76/√N against 0.67 with
+      random choice).
+    - The per-pixel rotations are hashed blue-noise values (pbrt's BlueNoiseSample, not its
+      texture).
     """
 
     def __init__(self, props):

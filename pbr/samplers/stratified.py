@@ -28,8 +28,13 @@ class StratifiedSampler(StratifyingSampler):
     r × r grid, x = (p mod r + ξ₁, p div r + ξ₂) / r. So the N samples of a pixel put one
     point in each of N intervals (1D) or N cells (2D) of every dimension.
 
-    Mitsuba's numbers bit for bit, except the seed of π_d: tea(pixel seed, d) instead of
-    Mitsuba's pixel seed + d, which correlates nearby dimensions (see base.dimension_seed).
+    Mitsuba's numbers bit for bit, except the seed of π_d.
+
+    Differences from Mitsuba:
+
+    - The permutation of dimension d is seeded with tea(pixel seed, d), not Mitsuba's pixel
+      seed + d, which correlates nearby dimensions (see base.dimension_seed); with seed + d
+      pbr's numbers are Mitsuba's bit for bit (tested).
     """
 
     dimension_seed = staticmethod(dimension_seed)

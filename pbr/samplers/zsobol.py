@@ -36,7 +36,8 @@ class ZSobolSampler(PixelSampler):
     hashed from (d, seed); 1D draws take dimension 0. The digits of the pixel stay above those of
     the sample, so the N samples of a pixel are an aligned block of 2^k indices, a (0, k, 2)-net
     in every 2D draw; and neighbouring pixels' blocks are the quadrants of coarser blocks, whose
-    union is again a net: the error is blue noise across pixels. The number of base-4 digits
+    union is again a net (aligned 2×2 pixel blocks a (0, k + 2, 2)-net): the error is blue
+    noise across pixels. The number of base-4 digits
     covers the sample window: ⌈log₂ max(width, height)⌉ + ⌈log₄ N⌉.
     """
 

@@ -47,6 +47,9 @@ every hit within 7.5·10⁻⁴ of the patch at the hit's (u, v); at max_error = 
 ones to float32 rounding (within 0.0003°; interpolated vertex normals are off by 0.04° at
 the default bound). Rendering costs what any mesh of that size costs, plus the 16 gathers
 of the patch evaluation per hit.
+
+Not in Mitsuba: the reference scene (reference_scenes/shape_bezierpatch) is Mitsuba's render
+of the same triangles (the tessellation) written to a PLY.
 """
 from __future__ import annotations
 

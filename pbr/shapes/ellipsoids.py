@@ -29,6 +29,15 @@ culled, as for Mitsuba's volumetric-primitive integrators. At a hit the normal i
 gradient, n ∝ R S⁻² Rᵀ (p − c); uv, ∂p/∂u and ∂p/∂v are zero (the shading frame is then
 any frame about n), and the primitive index is the ellipsoid's. The shape has no area
 sampling (it cannot be an emitter) and reports no surface area, as Mitsuba's.
+
+The ellipsoids come from the tensors (scene dicts) or a PLY file, 3D Gaussian splatting's or
+generic (pbr.shapes.ellipsoid_data); per-ellipsoid attributes are read by ``mesh_attribute``
+textures (``face_*``) through eval_1/eval_3, as Mitsuba.
+
+Differences from Mitsuba:
+
+- pbr refuses non-positive (or non-finite) scales and non-unit quaternions (norm off by more
+  than 1e-3), which Mitsuba takes as they are.
 """
 from __future__ import annotations
 

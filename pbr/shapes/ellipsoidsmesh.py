@@ -35,7 +35,17 @@ The surface interaction is a mesh's without normals or uvs (face normal, uv = ba
 rule (the icosahedron, the 9 × 4 ring UV sphere, the cube), where Mitsuba lists Blender's
 vertices to six digits (a difference of up to 1e-5 of an ellipsoid's size): the same surfaces,
 so t, p, n and the ellipsoid index are Mitsuba's, but pbr's own triangle order and windings,
-so the barycentric uv of a hit on them is not.
+so the barycentric uv of a hit on them is not. Like ``ellipsoids``, it has no
+area sampling (it cannot be an emitter), as Mitsuba's.
+
+The ellipsoids come from the tensors (scene dicts) or a PLY file, 3D Gaussian splatting's or
+generic (pbr.shapes.ellipsoid_data); per-ellipsoid attributes are read by ``mesh_attribute``
+textures (``face_*``) through eval_1/eval_3, as Mitsuba.
+
+Differences from Mitsuba:
+
+- pbr refuses non-positive (or non-finite) scales and non-unit quaternions (norm off by more
+  than 1e-3), which Mitsuba takes as they are.
 """
 from __future__ import annotations
 

@@ -27,6 +27,16 @@ The control mesh must be an oriented manifold with boundary: an edge in three or
 faces, an edge used twice in the same direction or a vertex whose faces form more than one
 fan is an error naming it. levels < 0 is an error, as are levels that would make more than
 2²⁴ triangles.
+
+Not in Mitsuba: the reference scene (reference_scenes/shape_loopsubdiv) is Mitsuba's render
+of the same triangles written to a PLY.
+
+Differences from pbrt-v4 (two corrections, pbr.io.loop):
+
+- The boundary limit mask is the cubic B-spline's 1/6, 2/3, 1/6 (pbrt's 1/5, 3/5, 1/5 is not
+  its rules' limit).
+- The tangent masks take the control points (pbrt's take the limit points, off by up to
+  2.7°).
 """
 from __future__ import annotations
 

@@ -22,9 +22,15 @@ nearest picks texel ⌊uv'·(W, H)⌋. Indices outside the image wrap by `wrap_m
 and 16-bit files (PNG, JPEG) are sRGB-encoded and decoded to linear per texel, before
 interpolation, unless `raw`; EXR and HDR data are linear. Alpha is dropped; grey images
 stay one channel. eval_1 is the value of a grey image and the luminance of an RGB one.
-filter_type 'trilinear' and 'ewa' (pbr's, as pbrt-v4's; not in Mitsuba) filter the mip
+filter_type 'trilinear' and 'ewa' filter the mip
 pyramid (pbr.textures.mipmap) by the uv footprint ``si.duv_dxy`` from the camera's ray
 differentials (pbr.textures.differentials), and are bilinear where an interaction has none.
+
+Differences from Mitsuba:
+
+- filter_type 'trilinear' and 'ewa' are pbr's (as pbrt-v4's; not in Mitsuba). The footprint
+  is attached at every hit by the ``path`` and ``whitted`` integrators and the rasterizer;
+  other integrators look up bilinearly.
 """
 from __future__ import annotations
 

@@ -30,6 +30,23 @@ def test_every_plugin_module_states_its_parameters():
     assert not missing, f"plugin modules without a parameter table: {missing}"
 
 
+def _anchor(heading: str) -> str:
+    """GitHub's anchor of a Markdown heading: lower case, punctuation dropped, spaces to '-'."""
+    return re.sub(r"[^\w\- ]", "", heading.strip().lower()).replace(" ", "-")
+
+
+def test_links_into_the_plugin_reference_name_its_sections():
+    """The guide's and the README's links plugins.md#x point at a heading of plugins.md."""
+    reference = (ROOT / "docs" / "plugins.md").read_text()
+    anchors = {_anchor(line.lstrip("#")) for line in reference.split("\n") if line.startswith("## ")}
+    links = []
+    for doc in ("docs/guide.md", "README.md", "ARCHITECTURE.md"):
+        links += [(doc, a) for a in re.findall(r"plugins\.md#([\w-]+)", (ROOT / doc).read_text())]
+    assert links, "the guide links to the plugin reference's families"
+    missing = [(doc, a) for doc, a in links if a not in anchors]
+    assert not missing, f"links to no section of docs/plugins.md: {missing}"
+
+
 def test_differences_become_headings_under_their_plugin():
     """A 'Differences from Mitsuba:' line of a docstring is a heading in docs/plugins.md."""
     text = plugin_docs.render()

@@ -29,7 +29,7 @@ import numpy as np
 
 from .. import jit as jt
 from ..sensors.orthographic import OrthographicCamera
-from ..sensors.perspective import PerspectiveCamera
+from ..sensors.projective import PerspectiveProjection
 
 
 def perspective_projection(tan_x: float, tan_y: float, near: float) -> np.ndarray:
@@ -104,7 +104,7 @@ def camera_view(sensor) -> View:
     (W, H), (w, h), crop = film.full_size, film.size, film.crop_offset
     to_world = sensor.to_world_matrix
     view = np.linalg.inv(to_world)
-    if isinstance(sensor, PerspectiveCamera):
+    if isinstance(sensor, PerspectiveProjection):      # perspective, thinlens (as a pinhole)
         tan_x = math.tan(math.radians(0.5 * sensor.x_fov))
         proj = perspective_projection(tan_x, tan_x / sensor.aspect, sensor.near_clip)
         vp = viewport(W, H, crop, sensor.principal_point_offset)

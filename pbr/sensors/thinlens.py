@@ -25,8 +25,8 @@ shutter_close   float     0           shutter closing time, >= shutter_open; no 
 (medium)        medium    none        the medium the sensor sits in (at most one)
 =============== ========= =========== ======================================================
 
-Field of view, film and clip planes are the perspective camera's. A film point s aims at
-the point on the focal plane z = focus_distance (camera space)
+Field of view, film and clip planes are the perspective camera's (pbr.sensors.projective).
+A film point s aims at the point on the focal plane z = focus_distance (camera space)
 
     f = focus_distance · ( tan(fov_x/2)·(1 - 2 s.x),  tan(fov_x/2)/aspect·(1 - 2 s.y),  1 ),
 
@@ -46,13 +46,13 @@ from .. import warp
 from ..ray import Ray
 from ..registry import register
 from .base import SensorDirectionSample
-from .perspective import PerspectiveCamera
+from .projective import PerspectiveProjection
 
 SMALLEST_APERTURE = 2.0 ** -24   # Mitsuba's replacement for a zero radius (float epsilon)
 
 
 @register("sensor", "thinlens")
-class ThinLensCamera(PerspectiveCamera):
+class ThinLensCamera(PerspectiveProjection):
 
     def __init__(self, props):
         for name in ("principal_point_offset_x", "principal_point_offset_y"):
@@ -71,8 +71,7 @@ class ThinLensCamera(PerspectiveCamera):
     def sample_ray(self, film_pos, aperture_sample=None, active=True):
         if aperture_sample is None:
             raise ValueError("thinlens samples its aperture: it needs an aperture sample")
-        sx = dr.fma(film_pos.x, self._film_scale[0], self._film_offset[0])
-        sy = dr.fma(film_pos.y, self._film_scale[1], self._film_offset[1])
+        sx, sy = self.film_point(film_pos)
         fd = self.focus_distance
         a = warp.square_to_uniform_disk_concentric(aperture_sample) * self.aperture_radius
         local = dr.normalize(jt.Array3f(dr.fma(self._tan_x * fd, 1.0 - 2.0 * sx, -a.x),

@@ -102,9 +102,9 @@ def camera_footprint(scene):
     """(CameraDifferentials, spp) of the scene's first sensor, or None if it is neither a
     perspective nor an orthographic camera (then bitmaps filter bilinearly)."""
     from ..sensors.orthographic import OrthographicCamera  # lean start-up: the camera plugins load by scene
-    from ..sensors.perspective import PerspectiveCamera
+    from ..sensors.projective import PerspectiveProjection
     cam = scene.sensors[0]
-    if not isinstance(cam, (PerspectiveCamera, OrthographicCamera)):
+    if not isinstance(cam, (PerspectiveProjection, OrthographicCamera)):   # perspective, thinlens
         return None
     return camera_differentials(cam), int(cam.sampler.sample_count)
 

@@ -247,6 +247,12 @@ class Properties:
     def error(self, msg: str):
         raise SceneError(msg, self.location)
 
+    def names(self) -> list[str]:
+        """The parameter and child names, as written (for plugins that take a family of
+        names, e.g. the blender shape's ``vertex_*`` arrays; reading a value still marks it
+        used)."""
+        return list(self._node.entries)
+
     def unused(self) -> list[str]:
         """Parameters and child objects the plugin never queried. Objects at the top of
         a scene are never unused: like Mitsuba's scene, the root takes any object (most

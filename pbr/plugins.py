@@ -90,6 +90,7 @@ INDEX = {
     "radiancemeter": "sensors.radiancemeter",
     "thinlens": "sensors.thinlens",
     "bezierpatch": "shapes.bezierpatch",
+    "blender": "shapes.blender",
     "bsplinecurve": "shapes.bsplinecurve",
     "cube": "shapes.cube",
     "cylinder": "shapes.cylinder",

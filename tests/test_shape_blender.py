@@ -311,3 +311,22 @@ def test_quad_renders_as_the_same_quad_from_a_ply_file(tmp_path):
     assert ours.max() > 0.05 and np.ptp(ours) > 0.05            # the checkerboard in light
     np.testing.assert_array_equal(ours, _render({"type": "ply", "filename": str(path)}))
 
+
+def test_a_material_without_triangles_is_an_empty_mesh_that_renders_as_nothing():
+    """Mitsuba loads it as a mesh with no faces (the add-on skips such parts by their face
+    count; Mitsuba's LLVM variant cannot render a scene holding one); pbr renders it as
+    absent."""
+    params, arrays = blender_layout(_quad(), "4.2.1", mat_nr=3)
+    assert len(mitsuba_mesh(params)[1]) == 0
+    empty = pbr_mesh(params)
+    assert empty.faces.shape == (0, 3) and empty.normals is None and empty.uvs is None
+
+    def render(shapes):
+        scene = pbr.load_dict({
+            "type": "scene", "sky": {"type": "constant"}, **shapes,
+            "sensor": {"type": "perspective", "to_world": Transform.lookat([0, 0, 5], [0, 0, 0], [0, 1, 0]),
+                       "film": {"type": "hdrfilm", "width": 8, "height": 8}}})
+        return np.asarray(pbr.render(scene, spp=2, progress=False))
+    np.testing.assert_array_equal(render({"quad": params}), render({}))
+    ball = {"type": "sphere", "radius": 0.5}
+    np.testing.assert_array_equal(render({"quad": params, "ball": ball}), render({"ball": ball}))

@@ -183,6 +183,8 @@ class Scene:
                          jt.Array3f(z3), dr.full(jt.UInt32, INVALID, n_lanes), jt.UInt32(hit.prim),
                          dr.zeros(jt.Array2f, n_lanes))
         for group, first in zip(self.groups, self.accel.offsets):
+            if not group.size:               # e.g. only empty meshes: nothing to gather from
+                continue
             m = valid & (hit.prim >= first) & (hit.prim < first + group.size)
             sub = (hit.sub,) if group.nested else ()
             h = group.interaction(ray, p, hit.prim - first, hit.u, hit.v, m, *sub)

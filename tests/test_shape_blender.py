@@ -302,11 +302,13 @@ def _render(shape):
 
 
 def test_quad_renders_as_the_same_quad_from_a_ply_file(tmp_path):
+    """The PLY holds the quad as written here: Blender's fan triangles and (u, 1 - v)."""
     mesh = _quad()
     params, arrays = blender_layout(mesh, "4.2.1")
-    loaded = pbr_mesh(params)
     path = tmp_path / "quad.ply"
-    write_ply(path, MeshData(loaded.positions, loaded.faces, loaded.normals, loaded.uvs, "quad"))
+    uvs = np.column_stack([mesh.uvs[:, 0], 1 - mesh.uvs[:, 1]]).astype(np.float32)
+    write_ply(path, MeshData(mesh.positions, np.array([[0, 1, 2], [0, 2, 3]], np.uint32),
+                             mesh.normals, uvs, "quad"))
     ours = _render(params)
     assert ours.max() > 0.05 and np.ptp(ours) > 0.05            # the checkerboard in light
     np.testing.assert_array_equal(ours, _render({"type": "ply", "filename": str(path)}))
@@ -330,3 +332,33 @@ def test_a_material_without_triangles_is_an_empty_mesh_that_renders_as_nothing()
     np.testing.assert_array_equal(render({"quad": params}), render({}))
     ball = {"type": "sphere", "radius": 0.5}
     np.testing.assert_array_equal(render({"quad": params, "ball": ball}), render({"ball": ball}))
+
+
+def test_smooth_corner_takes_the_flat_vertex_of_polygon_0_as_mitsuba_does():
+    """Mitsuba's key of a smooth corner holds polygon 0, and an entry of a flat corner
+    compares polygons: a smooth corner meeting polygon 0's flat vertex with the same uv
+    reuses it, face normal and all. pbr's mesh is Mitsuba's."""
+    positions = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0.5]], np.float32)
+    normals = np.array([[0.6, 0.1, 0.8], [0, 0, 1], [0, 0, 1], [0, 0, 1]], np.float32)
+    polygons = [[0, 1, 2], [0, 3, 2], [1, 3, 0]]
+    uvs = np.tile(np.float32([0.25, 0.5]), (9, 1))
+    mesh = Polygons(positions, normals, polygons, np.array([False, True, True]), np.zeros(3, int), uvs)
+    params, arrays = blender_layout(mesh, "4.2.1")
+    ours, theirs = pbr_mesh(params), mitsuba_mesh(params)
+    assert_same_mesh(ours, theirs, "polygon 0")
+    at_origin = np.flatnonzero(np.all(ours.positions == 0, axis=1))
+    assert len(at_origin) == 1 and ours.normals[at_origin[0]].tolist() == [0, 0, 1]
+
+
+def test_absent_optional_arrays_and_ignored_parameters_as_mitsuba():
+    """The add-on passes mat_indices = 0 where Blender has no material_index attribute, and
+    no sharp_face where no face is flat; face_normals is read and ignored by Mitsuba's
+    blender shape; flip_normals is any shape's."""
+    mesh = random_mesh(seed=4, flat_fraction=0.0)
+    params, arrays = blender_layout(mesh, "4.2.1", mat_nr=1)
+    del params["sharp_face"]
+    params["mat_indices"] = 0
+    ours = pbr_mesh({**params, "face_normals": True, "flip_normals": True})
+    theirs = mitsuba_mesh({**params, "face_normals": True, "flip_normals": True})
+    assert_same_mesh(ours, theirs, "optional arrays")
+    assert len(ours.faces) == len(mesh.loop_triangles()[0]) and ours.flip_normals

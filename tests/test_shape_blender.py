@@ -192,15 +192,17 @@ def test_transformed_mixed_and_flat_meshes_read_as_mitsuba(version):
         assert (ours.normals is None) == (fraction == 1.0)
 
 
-def test_weld_keeps_mitsubas_extra_vertices_at_seams():
-    """A vertex whose corners alternate between uvs sharing v: Mitsuba's chain drops the
-    second entry each time and makes a new vertex, so 4 triangles around the vertex give
-    it 3 copies (not 2). pbr's count and order are Mitsuba's."""
+@pytest.mark.parametrize("uv_a, uv_b", [((0.5, 0.2), (0.7, 0.2)), ((0.0, 0.3), (-0.0, 0.7))])
+def test_weld_keeps_mitsubas_extra_vertices_at_seams(uv_a, uv_b):
+    """A vertex whose corners alternate between two uvs that agree in one component (as
+    floats: 0 = -0): Mitsuba's chain drops the second entry each time and makes a new
+    vertex, so 4 triangles around the vertex give it 3 copies (not 2). pbr's count and
+    order are Mitsuba's."""
     positions = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0]], np.float32)
     normals = np.tile(np.float32([0, 0, 1]), (5, 1))
     polygons = [[0, 1, 2], [0, 2, 3], [0, 3, 4], [0, 4, 1]]
-    u_of_corner0 = [0.5, 0.7, 0.5, 0.7]
-    uvs = np.array([[u_of_corner0[k], 0.2] if i == 0 else [0.1 * k, 0.3 * i]
+    uv_of_corner0 = [uv_a, uv_b, uv_a, uv_b]
+    uvs = np.array([uv_of_corner0[k] if i == 0 else [0.1 * k, 0.3 * i]
                     for k in range(4) for i in range(3)], np.float32)
     mesh = Polygons(positions, normals, polygons, np.ones(4, bool), np.zeros(4, int), uvs)
     params, arrays = blender_layout(mesh, "4.2.1")
@@ -362,3 +364,17 @@ def test_absent_optional_arrays_and_ignored_parameters_as_mitsuba():
     theirs = mitsuba_mesh({**params, "face_normals": True, "flip_normals": True})
     assert_same_mesh(ours, theirs, "optional arrays")
     assert len(ours.faces) == len(mesh.loop_triangles()[0]) and ours.flip_normals
+
+
+def test_polygon_through_a_vertex_twice_in_a_flat_mesh():
+    """A (non-manifold) polygon visiting vertex 0 twice, with uvs sharing v: Mitsuba's flat
+    keys agree in their polygon, '!=' stops at the first entry and the chain loses the
+    second, so vertex 0 gets 3 copies; pbr's mesh is Mitsuba's."""
+    positions = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], np.float32)
+    normals = np.tile(np.float32([0, 0, 1]), (4, 1))
+    uvs = np.array([[0.1, 0.5], [0.2, 0.1], [0.3, 0.3], [0.4, 0.5], [0.5, 0.9]], np.float32)
+    mesh = Polygons(positions, normals, [[0, 1, 2, 0, 3]], np.zeros(1, bool), np.zeros(1, int), uvs)
+    params, arrays = blender_layout(mesh, "3.6.0")
+    ours, theirs = pbr_mesh(params), mitsuba_mesh(params)
+    assert_same_mesh(ours, theirs, "polygon through a vertex twice")
+    assert ours.normals is None and np.all(ours.positions == 0, axis=1).sum() == 3

@@ -272,30 +272,56 @@ def weld(c: Corners) -> tuple[np.ndarray, np.ndarray]:
     """Corners welded into vertices as Mitsuba's per-vertex chained hash map does: returns the
     corners that create a vertex (in order: vertex i is creator[i]) and each corner's vertex.
 
-    A vertex whose corners all have one key (bit for bit, no NaN) is one vertex, made by its
-    first corner; the others are replayed entry by entry (``_replay``), as Mitsuba's key
-    comparisons are not each other's negation and its chain can drop entries."""
+    Mitsuba's key comparisons are not each other's negation and a miss drops the rest of
+    the chain, but at a vertex where every two distinct keys differ in what '!=' tests, the
+    map is a plain set and each corner takes the first corner of its key (``_set_like``).
+    The corners of the other vertices are replayed entry by entry (``_replay``)."""
     n = len(c.vertex)
-    bits = np.column_stack([c.smooth.astype(np.int64), c.normal.view(np.int32).astype(np.int64),
-                            c.poly.astype(np.int64), c.uv.view(np.int32).astype(np.int64)])
-    order = np.argsort(c.vertex, kind="stable")
-    v_sorted = c.vertex[order]
-    start = np.flatnonzero(np.r_[True, v_sorted[1:] != v_sorted[:-1]]) if n else np.zeros(0, np.int64)
-    group = np.cumsum(np.r_[True, v_sorted[1:] != v_sorted[:-1]]) - 1 if n else np.zeros(0, np.int64)
-    first = order[start][group]                                    # per sorted corner
-    same = np.all(bits[order] == bits[first], axis=1)
-    same &= np.isfinite(c.normal[order]).all(axis=1) & np.isfinite(c.uv[order]).all(axis=1)
-    uniform = np.ones(len(start), bool)
-    np.logical_and.at(uniform, group, same)
+    _, group = np.unique(c.vertex, return_inverse=True)
+    group = group.reshape(-1)
+    # Float equality as bit equality: -0 read as +0; NaN and inf corners are replayed.
+    u, v = ((c.uv[:, k] + np.float32(0)).view(np.int32).astype(np.int64) for k in range(2))
+    key = (c.poly.astype(np.int64), u, v)
+    order = np.lexsort((np.arange(n), *key[::-1], group))        # by group, key, corner
+    ranked = np.column_stack([group, *key])[order]
+    run_start = np.r_[True, np.any(ranked[1:] != ranked[:-1], axis=1)] if n else np.zeros(0, bool)
+    first = order[np.flatnonzero(run_start)][np.cumsum(run_start) - 1]
     maker = np.empty(n, np.int64)
-    maker[order] = first
-    mixed = ~uniform[group]
-    if mixed.any():
-        maker[order[mixed]] = _replay(c, order[mixed], group[mixed])
+    maker[order] = first                                         # first corner of its key
+    replayed = ~_set_like(c, group, u, v)[group]
+    if replayed.any():
+        corners = np.flatnonzero(replayed)
+        maker[corners] = _replay(c, corners, group[corners])
     creator = np.flatnonzero(maker == np.arange(n))
     vertex_id = np.full(n, -1, np.int64)
     vertex_id[creator] = np.arange(len(creator))
     return creator, vertex_id[maker]
+
+
+def _distinct(group, n_groups, *columns) -> np.ndarray:
+    """Per group, the number of distinct rows of ``columns``."""
+    rows = np.column_stack([group, *columns])
+    rows = rows[np.lexsort(rows.T[::-1])]
+    new = np.r_[True, np.any(rows[1:] != rows[:-1], axis=1)] if len(rows) else np.zeros(0, bool)
+    return np.bincount(rows[new, 0], minlength=n_groups)
+
+
+def _set_like(c: Corners, group, u, v) -> np.ndarray:
+    """Per vertex: Mitsuba's map behaves as a set of (polygon, uv) keys. True where no key
+    has NaN or inf, and either every corner is flat and a polygon has one uv there (flat
+    keys then differ in their polygon), or every corner is smooth (one normal) and two
+    distinct uvs differ in both components ('!=' needs both)."""
+    n_groups = int(group.max()) + 1 if len(group) else 0
+    count = np.bincount(group, minlength=n_groups)
+    finite = np.isfinite(c.normal).all(axis=1) & np.isfinite(c.uv).all(axis=1)
+    clean = np.bincount(group, finite, n_groups) == count
+    smooth = np.bincount(group, c.smooth, n_groups)
+    poly = c.poly.astype(np.int64)
+    uvs = _distinct(group, n_groups, u, v)
+    flat_ok = (smooth == 0) & (_distinct(group, n_groups, poly) == _distinct(group, n_groups, poly, u, v))
+    smooth_ok = ((smooth == count) & (_distinct(group, n_groups, u) == uvs)
+                 & (_distinct(group, n_groups, v) == uvs))
+    return clean & (flat_ok | smooth_ok)
 
 
 def _replay(c: Corners, corners: np.ndarray, groups: np.ndarray) -> np.ndarray:
@@ -304,13 +330,13 @@ def _replay(c: Corners, corners: np.ndarray, groups: np.ndarray) -> np.ndarray:
     both uv components differ) and there is a next; reuse the entry it stops at if that
     entry's key ``==`` (normal or polygon, and uv, all equal); else append after it,
     dropping the rest of the chain. Returns each corner's creating corner."""
-    smooth = c.smooth.tolist()
-    normal = c.normal.astype(np.float64).tolist()
-    poly = c.poly.tolist()
-    uv = c.uv.astype(np.float64).tolist()
+    smooth = c.smooth[corners].tolist()                  # indexed by position in ``corners``
+    normal = c.normal[corners].astype(np.float64).tolist()
+    poly = c.poly[corners].tolist()
+    uv = c.uv[corners].astype(np.float64).tolist()
     chains: dict[int, list[int]] = {}
     made = []
-    for q, g in zip(corners.tolist(), groups.tolist()):
+    for q, g in enumerate(groups.tolist()):
         chain = chains.setdefault(g, [])
         (qn0, qn1, qn2), (qu, qv), qp, qs = normal[q], uv[q], poly[q], smooth[q]
         k = 0
@@ -331,4 +357,4 @@ def _replay(c: Corners, corners: np.ndarray, groups: np.ndarray) -> np.ndarray:
             del chain[k + 1:]
         chain.append(q)
         made.append(q)
-    return np.asarray(made, np.int64)
+    return corners[np.asarray(made, np.int64)]

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 import pbr
+from pbr.color import from_srgb
 from pbr.core.transform import Transform
 from pbr.errors import SceneError
 from pbr.io import MeshData, write_ply
@@ -290,7 +291,7 @@ def test_negative_polygon_index_is_refused():
         pbr_mesh(params)
 
 
-def _render(shape):
+def _render(shape, reflectance=None):
     scene = pbr.load_dict({
         "type": "scene", "integrator": {"type": "path", "max_depth": 3},
         "sensor": {"type": "perspective", "fov": 50,
@@ -299,7 +300,7 @@ def _render(shape):
                    "sampler": {"type": "independent", "sample_count": 4}},
         "light": {"type": "point", "position": [1, 1, 2], "intensity": {"type": "rgb", "value": 8}},
         "quad": {**shape, "to_world": Transform.rotate([1, 0, 0], 20),
-                 "bsdf": {"type": "diffuse", "reflectance": {"type": "checkerboard"}}}})
+                 "bsdf": {"type": "diffuse", "reflectance": reflectance or {"type": "checkerboard"}}}})
     return np.asarray(pbr.render(scene, spp=4, progress=False))
 
 
@@ -314,6 +315,23 @@ def test_quad_renders_as_the_same_quad_from_a_ply_file(tmp_path):
     ours = _render(params)
     assert ours.max() > 0.05 and np.ptp(ours) > 0.05            # the checkerboard in light
     np.testing.assert_array_equal(ours, _render({"type": "ply", "filename": str(path)}))
+
+
+def test_colour_layer_renders_as_the_same_vertex_attribute_from_a_ply_file(tmp_path):
+    """A loop colour layer is the vertex attribute vertex_Col, sRGB-decoded, as a texture
+    reads it."""
+    mesh = _quad()
+    mesh.colors = {"Col": np.array([[255, 0, 0, 255], [0, 255, 0, 255], [0, 0, 255, 255],
+                                    [128, 128, 128, 255]], np.uint8)}
+    params, arrays = blender_layout(mesh, "4.2.1")
+    path = tmp_path / "quad.ply"
+    linear = from_srgb(mesh.colors["Col"][:, :3] / 255.0).astype(np.float32)
+    write_ply(path, MeshData(mesh.positions, np.array([[0, 1, 2], [0, 2, 3]], np.uint32),
+                             mesh.normals, None, "quad", {"vertex_Col": linear}))
+    texture = {"type": "mesh_attribute", "name": "vertex_Col"}
+    ours = _render({k: v for k, v in params.items() if k != "uvs"}, texture)
+    assert ours[..., 0].max() > 0.05 and ours[..., 2].max() > 0.05
+    np.testing.assert_array_equal(ours, _render({"type": "ply", "filename": str(path)}, texture))
 
 
 def test_a_material_without_triangles_is_an_empty_mesh_that_renders_as_nothing():

@@ -262,7 +262,7 @@ def read_blender_mesh(a: BlenderArrays, to_world) -> tuple[MeshData, bool]:
     attributes = {}
     for name, address in a.colors.items():
         rgb = a.view(name, address, MLOOPCOL, n_loops)[corners.loop[creator]]
-        srgb = np.column_stack([rgb["r"], rgb["g"], rgb["b"]]).astype(np.float32) * np.float32(1 / 255)
+        srgb = np.column_stack([rgb["r"], rgb["g"], rgb["b"]]) / 255.0
         attributes[name] = from_srgb(srgb).astype(np.float32)
     faces = corner_vertex.reshape(-1, 3).astype(np.uint32)
     return MeshData(positions, faces, normals, uvs, a.name, attributes), face_normals

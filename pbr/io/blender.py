@@ -203,7 +203,7 @@ def _corners(a: BlenderArrays, to_world, tri_loops, faces, smooth, face_normals:
         p = co[tri_vertex[flat]]                                     # float32, as Mitsuba
         n = to_world.apply_vector(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]))
         degenerate = np.all(n == 0, axis=1)
-        n[degenerate] = 1.0
+        n[degenerate] = 1.0                                          # dropped below
         flat_normal[flat] = _unit(n)
         drop = np.zeros(len(faces), bool)
         drop[np.flatnonzero(flat)[degenerate]] = True                # Mitsuba skips them
@@ -242,9 +242,9 @@ def _smooth_normals(a: BlenderArrays, to_world, vertex, mvert_normals):
     return _unit(n)
 
 
-def read_blender_mesh(a: BlenderArrays, to_world) -> tuple[MeshData, bool]:
-    """The world-space mesh of material mat_nr, and whether it is flat-shaded (Mitsuba's
-    face_normals: no triangle of the whole Blender mesh is smooth)."""
+def read_blender_mesh(a: BlenderArrays, to_world) -> MeshData:
+    """The world-space mesh of material mat_nr: without normals where no triangle of the
+    whole Blender mesh is smooth (Mitsuba's face_normals)."""
     tri_loops, faces, mpolys = _triangles(a)
     smooth, keep = _smooth_and_material(a, faces, mpolys)
     # Mitsuba's m_face_normals: no triangle of any material is smooth ('sharp_face' absent
@@ -255,7 +255,7 @@ def read_blender_mesh(a: BlenderArrays, to_world) -> tuple[MeshData, bool]:
     creator, corner_vertex = weld(corners)
     if not len(creator):                     # Mitsuba returns before storing any buffer
         empty = np.zeros((0, 3), np.float32)
-        return MeshData(empty, np.zeros((0, 3), np.uint32), None, None, a.name), face_normals
+        return MeshData(empty, np.zeros((0, 3), np.uint32), None, None, a.name)
     positions = to_world.apply_point(co[corners.vertex[creator]].astype(np.float64)).astype(np.float32)
     normals = None if face_normals else corners.normal[creator]
     uvs = corners.uv[creator] if a.uvs is not None else None
@@ -265,7 +265,7 @@ def read_blender_mesh(a: BlenderArrays, to_world) -> tuple[MeshData, bool]:
         srgb = np.column_stack([rgb["r"], rgb["g"], rgb["b"]]) / 255.0
         attributes[name] = from_srgb(srgb).astype(np.float32)
     faces = corner_vertex.reshape(-1, 3).astype(np.uint32)
-    return MeshData(positions, faces, normals, uvs, a.name, attributes), face_normals
+    return MeshData(positions, faces, normals, uvs, a.name, attributes)
 
 
 def weld(c: Corners) -> tuple[np.ndarray, np.ndarray]:

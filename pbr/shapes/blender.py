@@ -55,7 +55,7 @@ def _as_short(v: int) -> int:
     return (v + 2 ** 15) % 2 ** 16 - 2 ** 15
 
 
-def blender_arrays(props) -> BlenderArrays:
+def _blender_arrays(props) -> BlenderArrays:
     """The shape's addresses and counts (Mitsuba's names)."""
     name = props.get_string("name")
     address = {key: props.get_int(key) for key in ("loops", "loop_tris", "polys", "verts")}
@@ -74,9 +74,9 @@ def blender_arrays(props) -> BlenderArrays:
 class BlenderMesh(Mesh):
     def __init__(self, props):
         self._read_common(props)
-        props.get_bool("face_normals", False)
+        props.get_bool("face_normals", False)       # read by Mitsuba's Mesh, then overridden
         to_world = props.get_transform("to_world")
-        data, _ = read_blender_mesh(blender_arrays(props), to_world)
+        data = read_blender_mesh(_blender_arrays(props), to_world)
         self.positions, self.faces = data.positions, data.faces
         self.normals, self.uvs = data.normals, data.uvs
         self.attributes = data.attributes

@@ -80,7 +80,7 @@ class Document:
         folders = [*self.search_paths, base_dir, self.root_dir]
         if base_first:
             folders.insert(0, base_dir)
-        mitsuba_dir = _mitsuba_package_dir()
+        mitsuba_dir = mitsuba_package_dir()
         if mitsuba_dir:
             folders.append(mitsuba_dir)
         for folder in folders:
@@ -93,7 +93,7 @@ class Document:
         return ", ".join(dict.fromkeys([*self.search_paths, base_dir, self.root_dir]))
 
 
-def _mitsuba_package_dir() -> str | None:
+def mitsuba_package_dir() -> str | None:
     """Folder of the installed ``mitsuba`` package, found without importing it."""
     spec = importlib.util.find_spec("mitsuba")
     # the package's __init__.py, or (once imported) its alias extension: both in its folder

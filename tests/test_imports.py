@@ -130,7 +130,7 @@ FLOORS = [
     {"pbr.errors", "pbr.jit", "pbr._llvm", "pbr.color", "pbr.registry", "pbr.plugins"},
     {"pbr.core", "pbr.io", "pbr.image"},                              # the format layer
     {"pbr.frame", "pbr.ray", "pbr.warp", "pbr.bbox", "pbr.interaction", "pbr.chi2",
-     "pbr.distribution2d", "pbr.continuous_distribution"},             # math the plugins share
+     "pbr.distribution2d", "pbr.continuous_distribution", "pbr.spectral"},  # math the plugins share
     {"pbr.kinds", "pbr.distribution", "pbr.accel", "pbr.shapes", "pbr.bsdfs", "pbr.emitters",
      "pbr.textures", "pbr.sensors", "pbr.film", "pbr.samplers", "pbr.integrators", "pbr.volumes",
      "pbr.phase", "pbr.media"},                                        # the plugins

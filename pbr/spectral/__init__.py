@@ -1,0 +1,9 @@
+"""The building blocks of a spectral mode, as Mitsuba 3.9's ``*_spectral`` variants compute
+them (issue #22). Nothing on pbr's render path uses them yet.
+
+* ``srgb_model``: RGB → smooth reflectance spectrum (Jakob & Hanika 2019), Mitsuba's
+  ``srgb_model_fetch`` / ``srgb_model_eval`` / ``srgb_model_mean`` and its ``srgb.coeff`` table.
+
+pbr.core (the format layer) does not import this package; it sits with the math the plugins
+share (tests/test_imports.py's floors).
+"""

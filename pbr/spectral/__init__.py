@@ -4,7 +4,9 @@ them (issue #22). Nothing on pbr's render path uses them yet.
 * ``srgb_model``: RGB → smooth reflectance spectrum (Jakob & Hanika 2019), Mitsuba's
   ``srgb_model_fetch`` / ``srgb_model_eval`` / ``srgb_model_mean`` and its ``srgb.coeff`` table;
 * ``wavelengths``: the visible-range importance sampling of wavelengths
-  (``sample_rgb_spectrum``, ``pdf_rgb_spectrum``) and the 4 stratified wavelengths a sensor draws.
+  (``sample_rgb_spectrum``, ``pdf_rgb_spectrum``) and the 4 stratified wavelengths a sensor draws;
+* ``cie``: the CIE 1931 colour matching functions as Mitsuba interpolates them, and the
+  estimators that turn 4 spectral samples into XYZ, linear sRGB and luminance.
 
 pbr.core (the format layer) does not import this package; it sits with the math the plugins
 share (tests/test_imports.py's floors).

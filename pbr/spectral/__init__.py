@@ -6,7 +6,8 @@ them (issue #22). Nothing on pbr's render path uses them yet.
 * ``wavelengths``: the visible-range importance sampling of wavelengths
   (``sample_rgb_spectrum``, ``pdf_rgb_spectrum``) and the 4 stratified wavelengths a sensor draws;
 * ``cie``: the CIE 1931 colour matching functions as Mitsuba interpolates them, and the
-  estimators that turn 4 spectral samples into XYZ, linear sRGB and luminance.
+  estimators that turn 4 spectral samples into XYZ, linear sRGB and luminance;
+* ``blackbody``: Planck's law with Mitsuba's constants and units (W·m⁻²·sr⁻¹·nm⁻¹).
 
 pbr.core (the format layer) does not import this package; it sits with the math the plugins
 share (tests/test_imports.py's floors).

@@ -17,12 +17,13 @@ class Interaction:
     """A point with its geometric normal (enough for emitter sampling and MIS pdfs)."""
     p: object   # jt.Array3f
     n: object   # jt.Array3f, geometric normal (0 for points in the medium or at the sensor)
+    time: object = None  # jt.Float, the time of the ray that reached it (None: static scene)
 
     def spawn_ray(self, d):
-        return spawn_ray(self.p, self.n, d)
+        return spawn_ray(self.p, self.n, d, self.time)
 
     def spawn_ray_to(self, target):
-        return spawn_ray_to(self.p, self.n, target)
+        return spawn_ray_to(self.p, self.n, target, self.time)
 
 
 @dataclass
@@ -39,6 +40,7 @@ class SurfaceInteraction:
     bary: object = None        # jt.Array2f, barycentrics (b1, b2) on a triangle: p = (1-b1-b2) p0 + b1 p1 + b2 p2
     attributes: object = None  # the scene's MeshAttributes (pbr.shapes.mesh), read by eval_attribute*
     dp_dv: object = None       # jt.Array3f, ∂p/∂v (with dp_du the uv parameterisation; bumpmap reads it)
+    time: object = None        # jt.Float, the ray's time (None: static scene)
 
     def is_valid(self):
         return self.shape != INVALID
@@ -50,13 +52,13 @@ class SurfaceInteraction:
         return self.sh_frame.to_world(v)
 
     def interaction(self) -> Interaction:
-        return Interaction(jt.Array3f(self.p), jt.Array3f(self.n))
+        return Interaction(jt.Array3f(self.p), jt.Array3f(self.n), self.time)
 
     def spawn_ray(self, d):
-        return spawn_ray(self.p, self.n, d)
+        return spawn_ray(self.p, self.n, d, self.time)
 
     def spawn_ray_to(self, target):
-        return spawn_ray_to(self.p, self.n, target)
+        return spawn_ray_to(self.p, self.n, target, self.time)
 
     # Mesh attributes at the hit (Mitsuba's Shape::eval_attribute*): a face attribute's
     # value on triangle `prim`, or a vertex attribute interpolated with `bary`.

@@ -18,6 +18,7 @@ class Ray:
     o: object   # jt.Array3f
     d: object   # jt.Array3f
     maxt: object  # jt.Float
+    time: object = None  # jt.Float: time in the sensor's shutter interval (None: the scene is static)
 
     def __call__(self, t):
         return dr.fma(self.d, t, self.o)
@@ -30,14 +31,14 @@ def offset_origin(p, n, d):
     return dr.fma(n, mag, p)
 
 
-def spawn_ray(p, n, d) -> Ray:
+def spawn_ray(p, n, d, time=None) -> Ray:
     """Ray leaving surface point p (geometric normal n) in direction d."""
-    return Ray(offset_origin(p, n, d), jt.Array3f(d), jt.Float(dr.largest(jt.Float)))
+    return Ray(offset_origin(p, n, d), jt.Array3f(d), jt.Float(dr.largest(jt.Float)), time)
 
 
-def spawn_ray_to(p, n, target) -> Ray:
+def spawn_ray_to(p, n, target, time=None) -> Ray:
     """Shadow ray from surface point p towards point ``target``, stopping just short of it."""
     o = offset_origin(p, n, target - p)
     d = target - o
     dist = dr.norm(d)
-    return Ray(o, d / dist, dist * (1.0 - SHADOW_EPSILON))
+    return Ray(o, d / dist, dist * (1.0 - SHADOW_EPSILON), time)

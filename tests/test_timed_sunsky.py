@@ -1,7 +1,9 @@
-"""pbr's timed_sunsky against Mitsuba 3.9.1's (in llvm_ad_rgb: see MitsubaTimed) at given times: eval, pdf_direction and sample_direction for random directions
-and reference points (the sun placed by the time's day and hour, the per-elevation tables
-read as linear textures), the χ² test of its sampling, and the sensor's shutter: pbr renders
-one instant, the sensors' shutter_open, and refuses a shutter interval."""
+"""pbr's timed_sunsky against Mitsuba 3.9.1's (in llvm_ad_rgb: see MitsubaTimed): eval,
+pdf_direction and sample_direction for random directions and reference points, at one time
+for every query and at a time per query (the sun placed by each time's day and hour, the
+per-elevation tables read as linear textures), the χ² test of its sampling, and the sensor's
+shutter: an instant is the time of queries without one, an interval gives each camera ray a
+time (a render over it against Mitsuba's)."""
 from __future__ import annotations
 
 import math
@@ -31,6 +33,7 @@ CASES = {
     "wide_sun_sky_only": ({"sun_aperture": 5.0, "sky_scale": 0.0, "turbidity": 1.0, "albedo": 1.0}, [0.45]),
 }
 TIMED = [(c, t) for c, (_, ts) in CASES.items() for t in ts]
+N_LANES = 4000
 
 
 class MitsubaTimed:
@@ -39,7 +42,7 @@ class MitsubaTimed:
     agrees with its sunsky at the same date and hour)."""
 
     def __init__(self, params, time):
-        self.time = float(time)
+        self.time = np.asarray(time, np.float32)
         p = dict(params)
         if "to_world" in p:
             p["to_world"] = mi.ScalarTransform4f(p["to_world"])
@@ -47,19 +50,23 @@ class MitsubaTimed:
         self.scene = mi.load_dict({"type": "scene", "light": p, "ball": SPHERE})
         self.emitter = self.scene.emitters()[0]
 
+    def _times(self, n):
+        """The time of each of n queries: one for all, or one per query."""
+        return mi.Float(np.broadcast_to(self.time, (n,)).copy())
+
     def _it(self, p):
         it = dr.zeros(mi.Interaction3f, len(p))
-        it.p, it.time = mi.Point3f(p.T), mi.Float(np.full(len(p), self.time, np.float32))
+        it.p, it.time = mi.Point3f(p.T), self._times(len(p))
         return it
 
     def eval(self, d):
         si = dr.zeros(mi.SurfaceInteraction3f, len(d))
-        si.wi, si.time = mi.Vector3f(-d.T), mi.Float(np.full(len(d), self.time, np.float32))
+        si.wi, si.time = mi.Vector3f(-d.T), self._times(len(d))
         return np.array(self.emitter.eval(si)).T
 
     def pdf_direction(self, p, d):
         ds = dr.zeros(mi.DirectionSample3f, len(d))
-        ds.d, ds.time = mi.Vector3f(d.T), mi.Float(np.full(len(d), self.time, np.float32))
+        ds.d, ds.time = mi.Vector3f(d.T), self._times(len(d))
         return np.array(self.emitter.pdf_direction(self._it(p), ds))
 
     def sample_direction(self, p, u):
@@ -112,6 +119,105 @@ def test_timed_sunsky_sample_direction_matches_mitsuba(case, time):
     assert_close("weight", arr(w).T[keep], mw[keep], rtol(pe, md, 1e-4)[keep], 1e-6)
 
 
+# --------------------------------------------------------------- a time per query
+
+def lane_times(case, n, seed=3):
+    """n times spread over the case's [shutter_open, shutter_close), the first at shutter_open
+    (over a year of 7:00-19:00 windows the sun is down for some: those query black)."""
+    params = CASES[case][0]
+    t0, t1 = params.get("shutter_open", 0.0), params.get("shutter_close", 1.0)
+    t = t0 + (t1 - t0) * np.random.default_rng(seed).random(n)
+    t[0] = t0
+    return t.astype(np.float32)
+
+
+def lane_suns(pe, times):
+    """World directions (n, 3) of pbr's sun at each time."""
+    sun = pe._lane_state(jt.Float(times))
+    theta, phi = arr(sun.theta), arr(sun.phi)
+    local = np.stack([np.cos(phi) * np.sin(theta), np.sin(phi) * np.sin(theta), np.cos(theta)], 1)
+    return local @ np.asarray(pe.to_world).T, theta
+
+
+def lane_directions(pe, suns, seed=11):
+    """Per lane: a random direction, or (odd lanes) one within 1.5 α of that lane's sun; the
+    lanes on a sun cone's rim (within 1e-6 of its cosine) left out as in the tests above."""
+    n = len(suns)
+    rng = np.random.default_rng(seed)
+    d = unit_directions(n, seed)
+    r = 1.5 * pe.half_aperture * np.sqrt(rng.random(n))
+    phi = 2 * np.pi * rng.random(n)
+    a = np.where(np.abs(suns[:, :1]) < 0.9, [[1.0, 0, 0]], [[0, 1.0, 0]])
+    t1 = np.cross(suns, a)
+    t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
+    t2 = np.cross(suns, t1)
+    near = np.cos(r)[:, None] * suns + (np.sin(r) * np.cos(phi))[:, None] * t1 + (np.sin(r) * np.sin(phi))[:, None] * t2
+    d[1::2] = near[1::2]
+    keep = np.abs(np.sum(d * suns, 1) - pe.cos_cutoff) > 1e-6
+    return d.astype(np.float32), keep
+
+
+def lane_pair(case, n=N_LANES):
+    params = {"type": "timed_sunsky", **CASES[case][0]}
+    pe = pbr.load_dict({"type": "scene", "light": params, "ball": SPHERE}).emitters[0]
+    times = lane_times(case, n)
+    return pe, MitsubaTimed(params, times), times
+
+
+def lane_rtol(pe, d, suns, base):
+    """rtol() with each lane's own sun (complex_sun's limb darkening on the disk)."""
+    tol = np.full(len(d), base)
+    if pe.complex_sun:
+        gamma = np.arccos(np.clip(np.sum(d.astype(np.float64) * suns, 1), -1, 1))
+        r2 = (np.sin(gamma) / math.sin(pe.half_aperture)) ** 2
+        disk = r2 < 1
+        tol[disk] += 1e-4 * r2[disk] / np.maximum(1 - r2[disk], 1e-3)
+    return tol[:, None]
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_timed_sunsky_eval_per_query_time_matches_mitsuba(case):
+    pe, me, times = lane_pair(case)
+    suns, theta = lane_suns(pe, times)
+    d, keep = lane_directions(pe, suns)
+    got, ref = arr(pe.eval(miss(d, times))).T, me.eval(d)
+    # with the sun near the horizon its blue channel is a difference of terms 5e4 times
+    # larger (its red): rounding there is a float32 ulp of the lane's largest channel
+    atol = 1e-7 + 1e-7 * np.abs(ref).max(1, keepdims=True)
+    assert_close("eval", got[keep], ref[keep], lane_rtol(pe, d, suns, 2e-5)[keep], atol[keep])
+    up = theta < 0.5 * math.pi
+    if case == "default":       # Tokyo, 7:00-19:00 over a year: the sun is down at some times
+        assert 0.2 < up.mean() < 0.95
+    assert not np.any(ref[~up])
+    if pe.sky_scale > 0:
+        above = (d @ np.asarray(pe.to_world))[:, 2] > 0.1      # local z
+        assert np.all(np.abs(ref[up & above]).sum(1) > 0)
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_timed_sunsky_pdf_direction_per_query_time_matches_mitsuba(case):
+    pe, me, times = lane_pair(case)
+    suns, _ = lane_suns(pe, times)
+    d, keep = lane_directions(pe, suns)
+    p, _ = reference_points(n=len(d))
+    got = arr(pe.pdf_direction(interaction(p, times), direction_sample(d)))
+    assert_close("pdf_direction", got[keep], me.pdf_direction(p, d)[keep], 2e-5)
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_timed_sunsky_sample_direction_per_query_time_matches_mitsuba(case):
+    pe, me, times = lane_pair(case)
+    suns, _ = lane_suns(pe, times)
+    p, u = reference_points(n=len(times))
+    ds, w = pe.sample_direction(interaction(p, times), jt.Array2f(*u.T))
+    md, mpdf, mw = me.sample_direction(p, u)
+    keep = np.abs(np.sum(md * suns, 1) - pe.cos_cutoff) > 1e-6
+    assert_close("ds.d", arr(ds.d).T, md, 0.0, 1e-4)
+    assert_close("ds.pdf", arr(ds.pdf)[keep], mpdf[keep], 1e-4)
+    assert_close("weight", arr(w).T[keep], mw[keep], lane_rtol(pe, md, suns, 1e-4)[keep], 1e-6)
+    assert np.count_nonzero(mpdf) > 0.2 * len(mpdf)
+
+
 def test_times_differ():
     """Power: the same direction at two times of one case has different radiance (the sun
     moved), so the value tests above see the time."""
@@ -161,9 +267,61 @@ def test_the_render_sees_the_sensors_shutter_open():
     assert pe.time == 0.37 and (pe.sun_theta, pe.sun_phi) == (ref.sun_theta, ref.sun_phi)
 
 
-def test_a_shutter_interval_is_refused():
-    with pytest.raises(SceneError, match="shutter is open from 0.0 to 1.0.*one instant"):
-        pbr.load_dict(scene_with_sensor(0.0, 1.0))
+CAMERA = [[-1.0, 0, 0, 0], [0, 1.0, 0, 0], [0, 0, -1.0, 5.0], [0, 0, 0, 1.0]]   # at z = 5, looking down
+
+
+def plane_scene(shutter_open, shutter_close, spp, tf=np.asarray):
+    """An unoccluded diffuse plane (z = 0, facing the sky's zenith) filling an 8×8 view under
+    timed_sunsky, direct light only: every pixel's expected value is ρ/π times the sky and
+    sun's irradiance averaged over the ray times, so the pixels' spread gives the image
+    mean's standard error."""
+    return {"type": "scene", "integrator": {"type": "path", "max_depth": 2},
+            "light": {"type": "timed_sunsky", "window_start_time": 6.0, "window_end_time": 18.0},
+            "plane": {"type": "rectangle", "to_world": tf(transform([[40.0, 0, 0], [0, 40.0, 0], [0, 0, 1.0]])),
+                      "bsdf": {"type": "diffuse", "reflectance": {"type": "rgb", "value": [0.5, 0.5, 0.5]}}},
+            "sensor": {"type": "perspective", "fov": 20, "shutter_open": shutter_open,
+                       "shutter_close": shutter_close,
+                       "to_world": tf(CAMERA),
+                       "sampler": {"type": "independent", "sample_count": spp},
+                       "film": {"type": "hdrfilm", "width": 8, "height": 8, "rfilter": {"type": "box"}}}}
+
+
+def mean_and_error(image):
+    px = arr(image).reshape(-1, 3)
+    return px.mean(0), px.std(0, ddof=1) / math.sqrt(len(px))
+
+
+def test_a_render_over_the_shutter_interval_matches_mitsuba():
+    """The sensor's shutter open over the emitter's [0, 1]: each camera ray at its own time, so
+    the image averages the year's 6:00-18:00 sun and sky (Mitsuba's render, in evaluated
+    mode: its symbolic timed_sunsky render fails), and not the instant's."""
+    pbr_mean, pbr_err = mean_and_error(pbr.render(pbr.load_dict(plane_scene(0.0, 1.0, 256)), seed=3))
+    mi.set_variant("llvm_ad_rgb")
+    scene = plane_scene(0.0, 1.0, 256, lambda m: mi.ScalarTransform4f(np.asarray(m)))
+    flags = (dr.JitFlag.SymbolicLoops, dr.JitFlag.SymbolicCalls)
+    old = [dr.flag(f) for f in flags]
+    try:
+        for f in flags:
+            dr.set_flag(f, False)
+        mi_mean, mi_err = mean_and_error(mi.render(mi.load_dict(scene), seed=5))
+    finally:
+        for f, v in zip(flags, old):
+            dr.set_flag(f, v)
+    err = np.sqrt(pbr_err ** 2 + mi_err ** 2)
+    assert np.all(np.abs(pbr_mean - mi_mean) < 3 * err), (pbr_mean, mi_mean, err)
+    instant, _ = mean_and_error(pbr.render(pbr.load_dict(plane_scene(0.37, 0.37, 16)), seed=3))
+    assert np.all(np.abs(instant - mi_mean) > 10 * err), (instant, mi_mean, err)
+
+
+def test_methods_without_a_time_are_refused_under_a_shutter_interval():
+    pe = pbr.load_dict(plane_scene(0.0, 1.0, 4)).emitters[0]
+    with pytest.raises(SceneError, match="query without a time"):
+        pe.eval(miss(unit_directions(8)))
+
+
+def test_a_sensor_shutter_unlike_the_emitters_warns():
+    with pytest.warns(UserWarning, match="shutter is open from 0.0 to 2.0"):
+        pbr.load_dict(scene_with_sensor(0.0, 2.0))
 
 
 @pytest.mark.parametrize("extra, message", [

@@ -1,7 +1,8 @@
 """What Mitsuba's ``sunsky`` and ``timed_sunsky`` share (its BaseSunskyEmitter): the radiance
 of the Hosek–Wilkie sky and sun for a sun position, and its sampling. pbr.emitters.sunsky and
 pbr.emitters.timed_sunsky differ in how they place the sun and collapse the model's tables
-for it (SunskyModelData); see their docstrings.
+for it (SunState, from ``_sun(time)``: one for every query for sunsky, one per lane from the
+query's time for timed_sunsky); see their docstrings.
 """
 from __future__ import annotations
 
@@ -88,6 +89,27 @@ class SunskyModelData:
     sun_irradiance_rgb: np.ndarray
 
 
+@dataclass
+class SunState:
+    """The sun's position and the model collapsed for it, as floats (one sun) or jt.Floats (a
+    sun per lane): zenith θ and azimuth φ, the unit direction (jt.Array3f), the sky's 9
+    coefficients and mean radiance per channel, its sampling mixture, the probability of
+    sampling the sky, and the sun disk's RGB radiance (jt.Spectrum, before sun_factor)."""
+    theta: object
+    phi: object
+    dir: object
+    sky_params: list
+    sky_radiance: list
+    mixture: SkyMixture
+    sky_weight: object
+    sun_radiance: object
+
+
+def ratio_or_x(x, w):
+    """x / w, or x where w is 0 (the strategy is then never picked)."""
+    return dr.select(w > 0, x / w, x)
+
+
 class SunskyBase(Emitter):
     flags = int(EmitterFlags.Infinite | EmitterFlags.SpatiallyVarying)
 
@@ -120,6 +142,11 @@ class SunskyBase(Emitter):
         # complex_sun's polynomial coefficients at this turbidity, (45, 3, 4, 6) flattened
         self.sun_table = jt.Float(model.take_interp(tables["sun_rad"], f32(self.turbidity) - f32(1)).reshape(-1))
         self.bsphere = (np.zeros(3), 1.0)   # Mitsuba's default until set_scene
+        # The sun's RGB radiance: (irradiance / the real sun's solid angle) · area ratio, in units
+        # of Mitsuba's RGB variants (SPEC_TO_RGB_SUN_CONV and the CIE Y normalisation)
+        ratio = model.area_ratio(self.half_aperture)
+        self.sun_solid_angle = float(f32(2 * math.pi) * (f32(1) - np.cos(f32(model.SUN_HALF_APERTURE))))
+        self.sun_factor = float(self.sun_scale * ratio * model.SPEC_TO_RGB_SUN_CONV * model.CIE_Y_NORMALIZATION)
         return r
 
     def _set_sun(self, theta: float, phi: float, model_data: "SunskyModelData") -> None:
@@ -129,12 +156,15 @@ class SunskyBase(Emitter):
         self.sky_params, self.sky_radiance = model_data.sky_params, model_data.sky_radiance
         self.mixture = SkyMixture(model_data.mixture_weights)
         self.sky_weight = model_data.sky_weight
-        # The sun's RGB radiance: (irradiance / the real sun's solid angle) · area ratio, in units
-        # of Mitsuba's RGB variants (SPEC_TO_RGB_SUN_CONV and the CIE Y normalisation)
-        ratio = model.area_ratio(self.half_aperture)
-        solid_angle = float(f32(2 * math.pi) * (f32(1) - np.cos(f32(model.SUN_HALF_APERTURE))))
-        self.sun_factor = float(self.sun_scale * ratio * model.SPEC_TO_RGB_SUN_CONV * model.CIE_Y_NORMALIZATION)
-        self.sun_radiance = model_data.sun_irradiance_rgb / solid_angle
+        self.sun_radiance = model_data.sun_irradiance_rgb / self.sun_solid_angle
+        self.sun_state = SunState(
+            theta, phi, jt.Array3f(*(float(c) for c in self.sun_dir)),
+            [[float(v) for v in row] for row in self.sky_params], [float(v) for v in self.sky_radiance],
+            self.mixture, self.sky_weight, jt.Spectrum(*(float(c) for c in self.sun_radiance)))
+
+    def _sun(self, time) -> SunState:
+        """The sun a query at ``time`` (jt.Float or None) sees: sunsky's is fixed."""
+        return self.sun_state
 
     # ------------------------------------------------------------------ parameters
     def _read_albedo(self, props) -> np.ndarray:
@@ -158,44 +188,50 @@ class SunskyBase(Emitter):
     def _apply(self, m, v):
         return jt.Array3f(*(m[i][0] * v.x + m[i][1] * v.y + m[i][2] * v.z for i in range(3)))
 
-    def _sun_vec(self):
-        return jt.Array3f(*(float(c) for c in self.sun_dir))
+    def _hit_sun(self, sun: SunState, local):
+        return dr.dot(sun.dir, local) >= self.cos_cutoff
 
-    def _hit_sun(self, local):
-        return dr.dot(self._sun_vec(), local) >= self.cos_cutoff
-
-    def _radiance(self, local, hit_sun, active=True):
+    def _radiance(self, sun: SunState, local, hit_sun, active=True):
         """Sky + sun radiance arriving from the local (Z-up) direction ``local``."""
-        sun = self._sun_vec()
         cos_theta = local.z
-        gamma = dr.unit_angle(sun, local)
-        active = active & (cos_theta >= 0.0) & (float(self.sun_dir[2]) >= 0.0)
+        gamma = dr.unit_angle(sun.dir, local)
+        active = active & (cos_theta >= 0.0) & (sun.dir.z >= 0.0)
         hit_sun = hit_sun & active
         out = dr.zeros(jt.Spectrum, dr.width(cos_theta))
         if self.sky_scale > 0:
-            out = model.eval_sky(cos_theta, gamma, self.sky_params, self.sky_radiance) \
+            out = model.eval_sky(cos_theta, gamma, sun.sky_params, sun.sky_radiance) \
                 * float(self.sky_scale * model.CIE_Y_NORMALIZATION)
         if self.sun_scale > 0:
             if self.complex_sun:
                 sun_rgb = model.eval_complex_sun(self.sun_table, cos_theta, gamma, self.half_aperture, hit_sun)
             else:
-                sun_rgb = dr.select(hit_sun, jt.Spectrum(*(float(c) for c in self.sun_radiance)), 0.0)
+                sun_rgb = dr.select(hit_sun, sun.sun_radiance, 0.0)
             out = out + sun_rgb * self.sun_factor
         return jt.Spectrum(dr.select(active, out, 0.0))
 
     def eval(self, si, active=True):
+        sun = self._sun(getattr(si, "time", None))
         local = dr.normalize(self._apply(self.to_local, -si.wi))
-        return self._radiance(local, self._hit_sun(local), active)
+        return self._radiance(sun, local, self._hit_sun(sun, local), active)
 
     # ------------------------------------------------------------------ sampling
-    def _pdfs(self, local, hit_sun, active):
+    def _pdfs(self, sun: SunState, local, hit_sun, active):
         """(sky density, sun density) at the local direction."""
         active = active & (local.z >= 0.0)
         theta, phi = dir_to_sph(local)
-        sky = self.mixture.pdf(theta, phi, self.sun_phi, active)
+        sky = sun.mixture.pdf(theta, phi, sun.phi, active)
         return sky, dr.select(hit_sun & active, self.sun_pdf, 0.0)
 
-    def _sample_sun(self, sample):
+    def _sample_local(self, sun: SunState, sample):
+        """(local direction, whether the sky drew it) for a uniform sample: the sky's mixture
+        with probability w_sky, else the sun's cone (the sample's x rescaled to each part)."""
+        w = sun.sky_weight
+        pick_sky = sample.x < w
+        sky_dir = sun.mixture.sample(jt.Array2f(ratio_or_x(sample.x, w), sample.y), sun.phi)
+        sun_dir = self._sample_sun(sun, jt.Array2f(ratio_or_x(sample.x - w, 1.0 - w), sample.y))
+        return dr.select(pick_sky, sky_dir, sun_dir), pick_sky
+
+    def _sample_sun(self, sun: SunState, sample):
         """Uniform in the sun's cone (Mitsuba's square_to_uniform_cone, concentric disk: with
         k = 1 − cos α, z = 1 − k|p|², the disk point scaled by √(k (2 − k|p|²)); the clamp as a
         select, see atan2)."""
@@ -204,15 +240,13 @@ class SunskyBase(Emitter):
         pn = dr.squared_norm(p)
         cone = jt.Array3f(p.x, p.y, self.cos_cutoff + k * (1.0 - pn)) \
             * jt.Array3f(*([safe_sqrt(k * (2.0 - k * pn))] * 2), 1.0)
-        return Frame.from_normal(self._sun_vec()).to_world(cone)
+        return Frame.from_normal(sun.dir).to_world(cone)
 
     def sample_direction(self, it, sample, active=True):
-        active = active & (self.sun_theta <= 0.5 * math.pi)
-        w = self.sky_weight
-        pick_sky = sample.x < w
-        sky_dir = self.mixture.sample(jt.Array2f(sample.x / w if w > 0 else sample.x, sample.y), self.sun_phi)
-        sun_dir = self._sample_sun(jt.Array2f((sample.x - w) / (1.0 - w) if w < 1 else sample.x, sample.y))
-        d = self._apply(self.to_world, dr.select(pick_sky, sky_dir, sun_dir))
+        sun = self._sun(getattr(it, "time", None))
+        active = active & (sun.theta <= 0.5 * math.pi)
+        local, _ = self._sample_local(sun, sample)
+        d = self._apply(self.to_world, local)
         # the density and radiance of the direction as pdf_direction and eval see it (d taken
         # back to the local frame), whichever strategy drew it: Mitsuba counts every sun
         # sample as inside the cone, but on its rim the cone test rounds either way, and
@@ -224,13 +258,13 @@ class SunskyBase(Emitter):
         c = jt.Array3f(*(float(x) for x in center))
         to_point = dr.norm(it.p - c)
         dist = 2.0 * dr.select(to_point > radius, to_point, radius)   # a select: see atan2
-        hit_sun = self._hit_sun(local)
-        sky_pdf, sun_pdf = self._pdfs(local, hit_sun, active)
-        pdf = dr.lerp(sun_pdf, sky_pdf, w)
+        hit_sun = self._hit_sun(sun, local)
+        sky_pdf, sun_pdf = self._pdfs(sun, local, hit_sun, active)
+        pdf = dr.lerp(sun_pdf, sky_pdf, sun.sky_weight)
         n = dr.width(pdf)
         ds = DirectionSample(dr.fma(d, dist, it.p), -d, d, dist, pdf, dr.zeros(jt.Bool, n),
                              self.index_lanes(n))
-        weight = self._radiance(local, hit_sun, active) / pdf
+        weight = self._radiance(sun, local, hit_sun, active) / pdf
         weight = dr.select(dr.isfinite(weight), weight, 0.0)
         return ds, jt.Spectrum(weight)
 
@@ -239,21 +273,18 @@ class SunskyBase(Emitter):
         sample_direction (sample3), its origin on the disk of radius r through the bounding
         sphere's centre, perpendicular to d, pushed back by r along d (sample2); weight
         L / (p(d) · 1/(π r²))."""
-        active = active & (self.sun_theta <= 0.5 * math.pi)
-        w = self.sky_weight
+        sun = self._sun(None)
+        active = active & (sun.theta <= 0.5 * math.pi)
         offset = warp.square_to_uniform_disk_concentric(sample2)
-        pick_sky = sample3.x < w
-        sky_dir = self.mixture.sample(jt.Array2f(sample3.x / w if w > 0 else sample3.x, sample3.y), self.sun_phi)
-        sun_dir = self._sample_sun(jt.Array2f((sample3.x - w) / (1.0 - w) if w < 1 else sample3.x, sample3.y))
-        local = dr.select(pick_sky, sky_dir, sun_dir)
+        local, pick_sky = self._sample_local(sun, sample3)
         active = active & (local.z >= 0.0)
         d_world = self._apply(self.to_world, -local)
-        hit_sun = ~pick_sky | self._hit_sun(local)
-        sky_pdf, sun_pdf = self._pdfs(local, hit_sun, active)
+        hit_sun = ~pick_sky | self._hit_sun(sun, local)
+        sky_pdf, sun_pdf = self._pdfs(sun, local, hit_sun, active)
         center, radius = self.bsphere
-        pdf = dr.lerp(sun_pdf, sky_pdf, w) * (1.0 / (math.pi * radius * radius))
+        pdf = dr.lerp(sun_pdf, sky_pdf, sun.sky_weight) * (1.0 / (math.pi * radius * radius))
         active = active & (pdf > 0.0)
-        weight = self._radiance(local, hit_sun, active) / pdf
+        weight = self._radiance(sun, local, hit_sun, active) / pdf
         weight = dr.select(dr.isfinite(weight), weight, 0.0)
         perpendicular = Frame.from_normal(d_world).to_world(jt.Array3f(offset.x, offset.y, 0.0))
         origin = jt.Array3f(*(float(c) for c in center)) + (perpendicular - d_world) * float(radius)
@@ -261,10 +292,13 @@ class SunskyBase(Emitter):
         return Ray(origin, d_world, dr.full(jt.Float, dr.largest(jt.Float), n)), jt.Spectrum(weight)
 
     def pdf_direction(self, it, ds, active=True):
-        active = active & (self.sun_theta <= 0.5 * math.pi)
+        """The density at ds.d for the sun at the reference point's time (Mitsuba reads
+        ds.time, which its integrators set to it.time)."""
+        sun = self._sun(getattr(it, "time", None))
+        active = active & (sun.theta <= 0.5 * math.pi)
         local = dr.normalize(self._apply(self.to_local, ds.d))
-        sky_pdf, sun_pdf = self._pdfs(local, self._hit_sun(local), active)
-        return dr.select(active, dr.lerp(sun_pdf, sky_pdf, self.sky_weight), 0.0)
+        sky_pdf, sun_pdf = self._pdfs(sun, local, self._hit_sun(sun, local), active)
+        return dr.select(active, dr.lerp(sun_pdf, sky_pdf, sun.sky_weight), 0.0)
 
     def __repr__(self):
         return (f"{type(self).__name__}(turbidity={self.turbidity}, albedo={self.albedo.tolist()}, "

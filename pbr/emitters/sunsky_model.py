@@ -50,6 +50,7 @@ SPEC_TO_RGB_SUN_CONV = f32(467.069280386)
 CIE_Y_NORMALIZATION = f32(1.0 / 106.7502593994140625)
 MIN_SAMPLING_ETA = f32(2.0 * math.pi / 180)
 MAX_SAMPLING_ETA = f32(88.0 * math.pi / 180)
+ONE_MINUS_EPS = 1.0 - 2.0 ** -24
 
 
 def take_interp(table: np.ndarray, pos) -> np.ndarray:
@@ -81,14 +82,39 @@ def bezier(table: np.ndarray, eta: float) -> np.ndarray:
     return out.astype(np.float32)
 
 
-def sky_coefficients(tables, turbidity: float, albedo: np.ndarray, eta: float):
-    """-> (9 coefficients per channel (3, 9), mean radiance per channel (3,)) for sun elevation η."""
+def sky_control_points(tables, turbidity: float, albedo: np.ndarray):
+    """-> (coefficients (6, 3, 9), mean radiance (6, 3)): the sky's Bézier control points in η
+    at the turbidity and the per-channel albedo."""
     def collapse(table):
         t = take_interp(table, f32(turbidity) - f32(1))                  # (2, 6, 3, ...)
         channel_albedo = albedo.astype(np.float32).reshape((1, 3) + (1,) * (t.ndim - 3))
         a = np.broadcast_to(channel_albedo, t.shape[1:])
-        return bezier(take_interp(t, a), eta)
+        return take_interp(t, a)
     return collapse(tables["sky_params"]), collapse(tables["sky_rad"])
+
+
+def sky_coefficients(tables, turbidity: float, albedo: np.ndarray, eta: float):
+    """-> (9 coefficients per channel (3, 9), mean radiance per channel (3,)) for sun elevation η."""
+    params, radiance = sky_control_points(tables, turbidity, albedo)
+    return bezier(params, eta), bezier(radiance, eta)
+
+
+def bezier_lanes(points: np.ndarray, eta) -> np.ndarray:
+    """bezier() per lane: η a jt.Float; -> an object array of points.shape[1:] jt.Floats."""
+    x = dr.cbrt((2 / math.pi) * eta)
+    x = dr.select(x < ONE_MINUS_EPS, x, ONE_MINUS_EPS)      # a select: see sunsky_base.atan2
+    coefs = (1, 5, 10, 10, 5, 1)
+    x_pow, x_pow_inv, inv_scale = jt.Float(1.0), dr.power(1.0 - x, 5), dr.rcp(1.0 - x)
+    basis = []
+    for k in range(SKY_CONTROL_POINTS):
+        basis.append(coefs[k] * x_pow * x_pow_inv)
+        x_pow, x_pow_inv = x_pow * x, x_pow_inv * inv_scale
+    flat = points.reshape(SKY_CONTROL_POINTS, -1)
+    out = np.empty(flat.shape[1], dtype=object)
+    for j in range(flat.shape[1]):
+        out[j] = sum((basis[k] * float(flat[k, j]) for k in range(1, SKY_CONTROL_POINTS)),
+                     basis[0] * float(flat[0, j]))
+    return out.reshape(points.shape[1:])
 
 
 def mixture_weights(tables, turbidity: float, eta: float) -> np.ndarray:
@@ -142,17 +168,18 @@ def area_ratio(half_aperture: float) -> float:
 # ------------------------------------------------------------------ per-direction radiance
 
 def eval_sky(cos_theta, gamma, params, radiance):
-    """L_sky per channel (see the module docstring); params: (3, 9) floats, radiance: (3,)."""
+    """L_sky per channel (see the module docstring); params: 3 × 9 coefficients, radiance: 3
+    (floats, or jt.Floats per lane)."""
     cos_gamma = dr.cos(gamma)
     cos_gamma2 = dr.square(cos_gamma)
     sqrt_cos_theta = safe_sqrt(cos_theta)
     out = []
     for c in range(3):
-        A, B, C, D, E, F, G, H, I = (float(v) for v in params[c])
+        A, B, C, D, E, F, G, H, I = params[c]
         c1 = 1.0 + A * dr.exp(B / (cos_theta + 0.01))
         chi = (1.0 + cos_gamma2) / dr.power(1.0 + I * I - 2.0 * I * cos_gamma, 1.5)
         c2 = C + D * dr.exp(E * gamma) + F * cos_gamma2 + G * chi + H * sqrt_cos_theta
-        out.append(c1 * c2 * float(radiance[c]))
+        out.append(c1 * c2 * radiance[c])
     return jt.Spectrum(*out)
 
 
@@ -198,6 +225,21 @@ def texture_linear(values: np.ndarray, u) -> np.ndarray:
     w1 = f32(x - f32(i))
     i0, i1 = min(max(i, 0), n - 1), min(max(i + 1, 0), n - 1)
     return (f32(1) - w1) * values[i0].astype(np.float32) + w1 * values[i1].astype(np.float32)
+
+
+def texture_linear_lanes(values: np.ndarray, u, active=True) -> list:
+    """texture_linear() per lane: u a jt.Float; -> one jt.Float per column of values (n, c),
+    0 in inactive lanes (Dr.Jit's masked texture lookup)."""
+    n, c = values.shape
+    table = jt.Float(np.ascontiguousarray(values, dtype=np.float32).reshape(-1))
+    x = u * n - 0.5
+    i = jt.Int32(dr.floor(x))
+    w1 = x - jt.Float(i)
+    w0 = 1.0 - w1
+    clamp = lambda k: jt.UInt32(dr.select(k < 0, 0, dr.select(k > n - 1, n - 1, k)))
+    i0, i1 = clamp(i) * c, clamp(i + 1) * c
+    return [dr.fma(w0, dr.gather(jt.Float, table, i0 + j, active), w1 * dr.gather(jt.Float, table, i1 + j, active))
+            for j in range(c)]
 
 
 def elevation_tables(tables, turbidity: float, sky_scale: float, sun_scale: float):

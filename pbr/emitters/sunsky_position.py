@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import drjit as dr
 
 from .. import jit as jt
+from .sunsky_base import atan2
 
 EARTH_MEAN_RADIUS = 6371.01      # km
 ASTRONOMICAL_UNIT = 149597890.0  # km
@@ -53,9 +54,18 @@ def sun_coordinates(t: DateTime, loc: Location) -> tuple[float, float]:
     """(zenith angle θ, azimuth φ) of the sun, in radians, in float32 as Mitsuba computes them
     (Dr.Jit's sin/cos/atan2: their range reduction of the ~70 rad arguments differs from libm's)."""
     F = jt.Float
-    # Time of day in UT decimal hours; days elapsed since JD 2451545.0 (noon, 1 Jan 2000 UT)
     dec_hours = F(t.hour) - F(loc.timezone) + (F(t.minute) + F(t.second) / 60.0) / 60.0
-    julian_date = F(julian_day_number(t)) - 0.5 + dec_hours / 24.0
+    zenith, phi = sun_angles(F(julian_day_number(t)), dec_hours, loc)
+    dr.eval(zenith, phi)
+    return float(zenith[0]), float(phi[0])
+
+
+def sun_angles(day_number, dec_hours, loc: Location):
+    """(zenith angle θ, azimuth φ) per lane, jt.Float, for the Julian day number (a jt.Float:
+    exact below 2²⁴) and the time of day in UT decimal hours (jt.Float)."""
+    F = jt.Float
+    # Days elapsed since JD 2451545.0 (noon, 1 Jan 2000 UT)
+    julian_date = day_number - 0.5 + dec_hours / 24.0
     n = julian_date - 2451545.0
 
     # Ecliptic longitude and obliquity
@@ -68,7 +78,7 @@ def sun_coordinates(t: DateTime, loc: Location) -> tuple[float, float]:
 
     # Celestial coordinates: right ascension and declination
     sin_ecl_longitude = dr.sin(ecl_longitude)
-    right_ascension = dr.atan2(dr.cos(ecl_obliquity) * sin_ecl_longitude, dr.cos(ecl_longitude))
+    right_ascension = atan2(dr.cos(ecl_obliquity) * sin_ecl_longitude, dr.cos(ecl_longitude))
     right_ascension += dr.select(right_ascension < 0.0, 2.0 * math.pi, 0.0)
     declination = dr.asin(dr.sin(ecl_obliquity) * sin_ecl_longitude)
 
@@ -81,10 +91,8 @@ def sun_coordinates(t: DateTime, loc: Location) -> tuple[float, float]:
     cos_hour_angle = dr.cos(hour_angle)
     zenith = dr.acos(cos_latitude * cos_hour_angle * dr.cos(declination)
                      + dr.sin(declination) * sin_latitude)
-    azimuth = dr.atan2(-dr.sin(hour_angle),
+    azimuth = atan2(-dr.sin(hour_angle),
                        dr.tan(declination) * cos_latitude - sin_latitude * cos_hour_angle)
     azimuth += dr.select(azimuth < 0.0, 2.0 * math.pi, 0.0)
     zenith += (EARTH_MEAN_RADIUS / ASTRONOMICAL_UNIT) * dr.sin(zenith)   # parallax
-    phi = azimuth - math.pi
-    dr.eval(zenith, phi)
-    return float(zenith[0]), float(phi[0])
+    return zenith, azimuth - math.pi

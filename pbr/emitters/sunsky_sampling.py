@@ -30,18 +30,19 @@ def safe_sqrt(x):
     return dr.sqrt(dr.select(x > 0.0, x, 0.0))
 
 
-def _gaussian_cdf(mu: float, sigma: float, x: float) -> float:
+def _gaussian_cdf(mu, sigma, x: float):
     """Φ((x − μ)/σ) in float32 with Dr.Jit's erf, as Mitsuba (erfinv of the CDF's far tails
-    amplifies its rounding)."""
+    amplifies its rounding); a float for float μ and σ, else per lane."""
     v = 0.5 * (1.0 + dr.erf(INV_SQRT2 * (x - jt.Float(mu)) / sigma))
-    return float(v[0])
+    return v if isinstance(mu, dr.ArrayBase) or isinstance(sigma, dr.ArrayBase) else float(v[0])
 
 
 class SkyMixture:
-    """The sky's sampling density for one set of mixture parameters ``weights`` (w₀…w₄)."""
+    """The sky's sampling density for one set of mixture parameters ``weights`` (w₀…w₄):
+    floats (one sun) or jt.Floats (a sun per lane)."""
 
     def __init__(self, weights):
-        self.w = [float(v) for v in weights]
+        self.w = [v if isinstance(v, dr.ArrayBase) else float(v) for v in weights]
         w0, w1, w2, w3, w4 = self.w
         self.mu, self.sigma = (w2, 0.0), (w3, w4)
         self.cdf_min = (_gaussian_cdf(w2, w3, 0.0), _gaussian_cdf(0.0, w4, PHI_RANGE[0]))
@@ -49,7 +50,7 @@ class SkyMixture:
         self.normalization = ((self.cdf_max[0] - self.cdf_min[0]) * (self.cdf_max[1] - self.cdf_min[1])
                               * w3 * w4)
 
-    def sample(self, sample, sun_phi: float):
+    def sample(self, sample, sun_phi):
         """-> local direction (Z up) for a uniform sample in [0, 1)²."""
         w0, w1 = self.w[0], self.w[1]
         gaussian = sample.x < w0
@@ -76,7 +77,7 @@ class SkyMixture:
         sin_theta = safe_sqrt(1.0 - dr.square(u))
         return jt.Array3f(sin_theta * cos_phi, sin_theta * sin_phi, u)
 
-    def pdf(self, theta, phi, sun_phi: float, active=True):
+    def pdf(self, theta, phi, sun_phi, active=True):
         """Solid-angle density at the direction of zenith angle θ and azimuth φ."""
         u = dr.cos(theta)
         active = active & (u >= 0.0) & (u <= 1.0)

@@ -1,5 +1,5 @@
-"""Time-averaged sun and sky: Mitsuba 3.9's ``timed_sunsky`` emitter, in RGB, at the one
-instant a pbr render sees.
+"""Time-averaged sun and sky: Mitsuba 3.9's ``timed_sunsky`` emitter, in RGB, the sun placed
+per query at the time of the ray that made it.
 
 =================  =========  ==============  ============================================
 Parameter          Type       Default         Meaning
@@ -26,37 +26,49 @@ complex_sun        bool       false           limb-darkened sun disk
 to_world           transform  identity        emitter → world; must be a rotation
 =================  =========  ==============  ============================================
 
+Mitsuba's timed_sunsky is time-averaged by the render, not by the emitter: every query
+(eval, sample_direction, pdf_direction) places the sun at its own time, the time of the
+ray that made it, and a sensor with shutter_open < shutter_close gives each camera ray a
+time uniform in that interval (pbr.renderer, as Mitsuba's render_sample), carried along
+the path by its rays and interactions (``time``). The average over the window of dates
+and hours is the render's Monte Carlo average over those times; this emitter's
+shutter_open and shutter_close, which should be the sensor's, map time to date.
+
 A time t maps to a day and an hour as Mitsuba's get_sun_angles: with s = (t − shutter_open) /
 (shutter_close − shutter_open) and N = max(⌊JD(end) − JD(start)⌋, 1) days (float32 Julian
 dates at 0:00 local time), x = s · (N − ε), the day start_day + ⌊x⌋ of the start month (the
 Julian day arithmetic carries it past the month's end) at hour window_start_time +
-(window_end_time − window_start_time)(x − ⌊x⌋). The sun is placed there
-(pbr.emitters.sunsky_position), the sky's coefficients follow its elevation η as for
-``sunsky``, and the rest comes from 30 tables over the elevations 2°, 5°, …, 89° read as
-linear textures at u = ((η in degrees − 2)/3)/30 (sky sampling probability, 1 where the
-table gives 0, and the sun's irradiance) and at u = (η − 2°)/(88° − 2°) (the sky mixture's
-weights): pbr.emitters.sunsky_model.elevation_tables, texture_linear. Radiance and sampling
-are then those of ``sunsky`` (pbr.emitters.sunsky_base).
+(window_end_time − window_start_time)(x − ⌊x⌋). The sun is placed there, per lane
+(pbr.emitters.sunsky_position.sun_angles), the sky's coefficients follow its elevation η
+on the Bézier curve of ``sunsky``, and the rest comes from 30 tables over the elevations 2°,
+5°, …, 89° read as linear textures at u = ((η in degrees − 2)/3)/30 (sky sampling
+probability, 1 where the table gives 0, and the sun's irradiance) and at u = (η − 2°)/(88°
+− 2°) (the sky mixture's weights): pbr.emitters.sunsky_model.elevation_tables,
+texture_linear_lanes. Radiance and sampling are then those of ``sunsky``
+(pbr.emitters.sunsky_base) with that lane's sun; times where the sun is below the horizon
+give no radiance and no samples.
 
-Mitsuba evaluates the emitter at each ray's time, sampled in the sensor's shutter interval.
-pbr renders static scenes, with rays of no time: every ray is at the sensors' shutter_open,
-which must equal their shutter_close (Mitsuba's default, 0 and 0: then t = 0, the start day
-at window_start_time); a sensor with a shutter interval is refused, as pbr cannot average
-over it. ``at_time(t)`` places the sun for time t.
+A query without a time (a scene whose sensors' shutters are instants, pbr's renders then
+carry none) sees the sun at the sensors' shutter_open (Mitsuba's default 0: the start day at
+window_start_time); ``at_time(t)`` sets that time. With a shutter interval, a query without
+a time (the light tracer's sample_ray, the rasterizer) is refused.
 """
 from __future__ import annotations
 
 import math
 import warnings
 
+import drjit as dr
 import numpy as np
 
+from .. import jit as jt
 from ..errors import SceneError
 from ..registry import register
 from . import sunsky_model as model
-from .sunsky_base import SunskyBase, SunskyModelData
+from .sunsky_base import SunskyBase, SunState
 from .sunsky_data import rgb_tables
-from .sunsky_position import DateTime, Location, julian_day_number, sun_coordinates
+from .sunsky_position import DateTime, Location, julian_day_number, sun_angles
+from .sunsky_sampling import SkyMixture
 
 f32 = np.float32
 
@@ -78,6 +90,7 @@ class TimedSunskyEmitter(SunskyBase):
         shutter_close = props.get_float("shutter_close", 1.0)
         if not shutter_close > self.shutter_open:
             props.error(f"shutter_open ({self.shutter_open}) must be less than shutter_close ({shutter_close})")
+        self.shutter_close = shutter_close
         self.inv_shutter = float(f32(1) / (f32(shutter_close) - f32(self.shutter_open)))
         self.window = (props.get_float("window_start_time", 7.0, min=0.0, max=24.0),
                        props.get_float("window_end_time", 19.0, min=0.0, max=24.0))
@@ -93,11 +106,12 @@ class TimedSunskyEmitter(SunskyBase):
         if span < 0:
             props.error(f"the start date {start} is after the end date {end}")
         self.n_days = max(int(np.floor(span)), 1)
+        self.start_day_number = julian_day_number(DateTime(*start, 0.0))
         tables = rgb_tables()
-        self.tables = tables
+        self.sky_points = model.sky_control_points(tables, self.turbidity, self.albedo)
         self.sky_w_table, self.sun_rgb_table, self.mpdf_table = model.elevation_tables(
             tables, self.turbidity, self.sky_scale, self.sun_scale)
-        self.time = None
+        self.needs_time = False
         self.at_time(0.0)
 
     def date_time(self, t: float) -> DateTime:
@@ -109,33 +123,67 @@ class TimedSunskyEmitter(SunskyBase):
         hour = start_h + (end_h - start_h) * (x - f32(day))
         return DateTime(self.start[0], self.start[1], self.start[2] + day, float(hour))
 
+    def _day_and_hour(self, time):
+        """(Julian day number, local hour) per lane for the jt.Float ``time``: date_time's
+        day and hour (the day number exact in float32, as Mitsuba's Float(Int32))."""
+        s = (time - float(f32(self.shutter_open))) * self.inv_shutter
+        x = s * float(max(f32(self.n_days) - f32(2.0 ** -24), f32(0)))
+        day = jt.Int32(dr.floor(x))
+        start_h = float(f32(self.window[0]))
+        hour = start_h + float(f32(self.window[1]) - f32(self.window[0])) * (x - jt.Float(day))
+        return jt.Float(day + self.start_day_number), hour
+
+    def _lane_state(self, time) -> SunState:
+        """The sun and the model collapsed for it, per lane of the jt.Float ``time``."""
+        day_number, hour = self._day_and_hour(time)
+        theta, phi = sun_angles(day_number, hour - float(f32(self.place.timezone)), self.place)
+        eta = 0.5 * math.pi - theta
+        up = theta <= 0.5 * math.pi
+        sky_params = model.bezier_lanes(self.sky_points[0], eta)
+        sky_radiance = model.bezier_lanes(self.sky_points[1], eta)
+        u = ((eta * (180 / math.pi) - 2.0) / 3.0) / model.MPDF_ELEVATIONS
+        sky_weight, = model.texture_linear_lanes(self.sky_w_table[:, None], u, up)
+        sun_rgb = model.texture_linear_lanes(self.sun_rgb_table, u)
+        u_mpdf = (eta - float(model.MIN_SAMPLING_ETA)) / float(model.MAX_SAMPLING_ETA - model.MIN_SAMPLING_ETA)
+        mixture = SkyMixture(model.texture_linear_lanes(self.mpdf_table, u_mpdf))
+        sin_theta, cos_theta = dr.sincos(theta)
+        sin_phi, cos_phi = dr.sincos(phi)
+        return SunState(theta, phi, jt.Array3f(cos_phi * sin_theta, sin_phi * sin_theta, cos_theta),
+                        [list(row) for row in sky_params], list(sky_radiance), mixture,
+                        dr.select(sky_weight == 0.0, 1.0, sky_weight),
+                        jt.Spectrum(*sun_rgb) * (1.0 / self.sun_solid_angle))
+
+    def _sun(self, time) -> SunState:
+        if time is not None:
+            return self._lane_state(time)
+        if self.needs_time:
+            raise SceneError(f"a query without a time reached timed_sunsky in a scene whose sensor's "
+                             f"shutter is open over an interval: this integrator or method does not "
+                             f"carry the rays' time", self.location_text)
+        return self.sun_state
+
     def at_time(self, t: float) -> None:
-        """Place the sun and collapse the model for time t."""
+        """Place the sun for queries without a time at time t (evaluated once)."""
         self.time = float(t)
-        theta, phi = sun_coordinates(self.date_time(t), self.place)
-        eta = f32(0.5 * math.pi) - f32(theta)
-        above = theta <= 0.5 * math.pi
-        if eta >= 0:
-            sky_params, sky_radiance = model.sky_coefficients(self.tables, self.turbidity, self.albedo, float(eta))
-        else:
-            sky_params, sky_radiance = np.zeros((3, 9), np.float32), np.zeros(3, np.float32)
-        u = ((eta * f32(180 / math.pi) - f32(2)) / f32(3)) / f32(model.MPDF_ELEVATIONS)
-        sky_weight = float(model.texture_linear(self.sky_w_table, u)) if above else 0.0
-        sun_rgb = model.texture_linear(self.sun_rgb_table, u) if above else np.zeros(3, np.float32)
-        u_mpdf = (eta - model.MIN_SAMPLING_ETA) / (model.MAX_SAMPLING_ETA - model.MIN_SAMPLING_ETA)
-        # (below the horizon every query is inactive: the mixture only has to stay finite)
-        mpdf = model.texture_linear(self.mpdf_table, u_mpdf)
-        self._set_sun(float(theta), float(phi), SunskyModelData(
-            sky_params, sky_radiance, mpdf, 1.0 if sky_weight == 0 else sky_weight, sun_rgb))
+        state = self._lane_state(dr.opaque(jt.Float, t))
+        m = state.mixture
+        dr.eval(state.theta, state.phi, state.dir, state.sky_params, state.sky_radiance, state.sky_weight,
+                state.sun_radiance, m.w, m.cdf_min, m.cdf_max, m.normalization)
+        self.sun_state = state
+        self.sun_theta, self.sun_phi = float(state.theta[0]), float(state.phi[0])
+        self.sky_weight = float(state.sky_weight[0])
 
     def set_scene(self, scene) -> None:
         super().set_scene(scene)
         shutters = {(getattr(s, "shutter_open", 0.0), getattr(s, "shutter_close", 0.0)) for s in scene.sensors}
+        self.needs_time = any(t_close > t_open for t_open, t_close in shutters)
         for t_open, t_close in shutters:
-            if t_close != t_open:
-                raise SceneError(f"a sensor's shutter is open from {t_open} to {t_close}: Mitsuba averages "
-                                 f"timed_sunsky over that interval (a time per ray), pbr renders one "
-                                 f"instant; give the sensor shutter_open = shutter_close", self.location_text)
+            if t_close > t_open and (t_open, t_close) != (self.shutter_open, self.shutter_close):
+                warnings.warn(f"{self.location_text}: a sensor's shutter is open from {t_open} to {t_close}, "
+                              f"timed_sunsky's from {self.shutter_open} to {self.shutter_close}: the render "
+                              f"averages over the part of the window of dates those times map to", stacklevel=2)
+        if self.needs_time:
+            return
         if len({t for t, _ in shutters}) > 1:
             raise SceneError(f"the sensors' shutters open at different times {sorted(t for t, _ in shutters)}: "
                              f"pbr places timed_sunsky's sun once per scene", self.location_text)

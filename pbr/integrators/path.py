@@ -81,7 +81,7 @@ class PathIntegrator(Integrator):
             si = scene.ray_intersect(ray, active)
         state = PathState(si=si, rng=rng, beta=dr.full(jt.Spectrum, 1.0, n), L=dr.zeros(jt.Spectrum, n),
                           eta=dr.full(jt.Float, 1.0, n), depth=dr.zeros(jt.UInt32, n),
-                          prev=Interaction(dr.zeros(jt.Array3f, n), dr.zeros(jt.Array3f, n)),
+                          prev=Interaction(dr.zeros(jt.Array3f, n), dr.zeros(jt.Array3f, n), ray.time),
                           prev_pdf=dr.full(jt.Float, 1.0, n), prev_delta=dr.full(jt.Bool, True, n),
                           active=active, guides=guides)
         footprint = differentials.camera_footprint(scene)

@@ -195,7 +195,7 @@ class Scene:
         wi_world = -ray.d
         wi = dr.select(valid, frame.to_local(wi_world), wi_world)   # world direction on a miss
         return SurfaceInteraction(t, out.p, ng, frame, out.uv, out.dp_du, wi, out.shape, out.prim,
-                                  out.bary, self.attributes, out.dp_dv)
+                                  out.bary, self.attributes, out.dp_dv, ray.time)
 
     # ----------------------------------------------------------------- BSDFs
     def bsdf_index(self, si):

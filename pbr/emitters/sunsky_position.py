@@ -52,7 +52,8 @@ def julian_day_number(t: DateTime) -> int:
 
 def sun_coordinates(t: DateTime, loc: Location) -> tuple[float, float]:
     """(zenith angle θ, azimuth φ) of the sun, in radians, in float32 as Mitsuba computes them
-    (Dr.Jit's sin/cos/atan2: their range reduction of the ~70 rad arguments differs from libm's)."""
+    (Dr.Jit's sin/cos: their range reduction of the ~70 rad arguments differs from libm's;
+    atan2 that of pbr.emitters.sunsky_base)."""
     F = jt.Float
     dec_hours = F(t.hour) - F(loc.timezone) + (F(t.minute) + F(t.second) / 60.0) / 60.0
     zenith, phi = sun_angles(F(julian_day_number(t)), dec_hours, loc)

@@ -138,5 +138,6 @@ class WhittedIntegrator(Integrator):
         top = dr.select(pop, top - 1, top)
         cur = _select_branch(pop, popped, _select_branch(has_t, trans, refl))
         active = has_r | has_t | pop
-        si = scene.ray_intersect(Ray(cur.o, cur.d, dr.full(jt.Float, dr.largest(jt.Float), n)), active)
+        # (every branch of a camera ray keeps its time)
+        si = scene.ray_intersect(Ray(cur.o, cur.d, dr.full(jt.Float, dr.largest(jt.Float), n), si.time), active)
         return WhittedState(si, cur, L, top, stack, active)

@@ -33,7 +33,8 @@ class Sensor:
     def __init__(self, props):
         self.id = props.id
         self.to_world = props.get_transform("to_world")
-        # Read as Mitsuba does; pbr renders static scenes, so the shutter interval has no effect.
+        # Read as Mitsuba does; an interval gives each camera ray a time in it (pbr.renderer.
+        # shutter_time), which only timed_sunsky reads: pbr's scenes are otherwise static.
         shutter_open = props.get_float("shutter_open", 0.0)
         shutter_close = props.get_float("shutter_close", 0.0)
         if shutter_open > shutter_close:

@@ -7,9 +7,9 @@ Parameter     Type    Default     Meaning
 film          film    hdrfilm     must be 1 × 1 pixels; a filter radius over 0.5 is warned
                                   about
 sampler       sampler independent the sampler (default: independent, 4 samples per pixel)
-shutter_open  float   0           shutter opening time; read as Mitsuba, no effect (static
-                                  scenes)
-shutter_close float   0           shutter closing time, >= shutter_open; no effect
+shutter_open  float   0           shutter opening time: camera rays' time is uniform in
+                                  [open, close] (only timed_sunsky reads it)
+shutter_close float   0           shutter closing time, >= shutter_open
 (medium)      medium  none        the medium the sensor sits in (at most one)
 ============= ======= =========== ==========================================================
 

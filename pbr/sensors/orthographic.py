@@ -10,9 +10,9 @@ focus_distance float     far_clip    read as Mitsuba's projective cameras do; no
 film           film      hdrfilm     the film (Mitsuba's default: hdrfilm of 768 × 576
                                      pixels, Gaussian filter)
 sampler        sampler   independent the sampler (default: independent, 4 samples per pixel)
-shutter_open   float     0           shutter opening time; read as Mitsuba, no effect
-                                     (static scenes)
-shutter_close  float     0           shutter closing time, >= shutter_open; no effect
+shutter_open   float     0           shutter opening time: camera rays' time is uniform
+                                     in [open, close] (only timed_sunsky reads it)
+shutter_close  float     0           shutter closing time, >= shutter_open
 (medium)       medium    none        the medium the sensor sits in (at most one)
 ============== ========= =========== =======================================================
 

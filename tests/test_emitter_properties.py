@@ -134,9 +134,12 @@ def emitter_scene(draw, plugin, files):
              "latitude": draw(near(-89.0, 0.0, 89.0, lo=-89.0, hi=89.0)),
              "window_start_time": draw(near(0.0, 7.0, lo=0.0, hi=12.0)),
              "window_end_time": draw(near(12.0, 24.0, lo=12.0, hi=24.0))}
-        # the instant: the sensor's shutter_open (= shutter_close), anywhere in the year
+        # an instant, the sensor's shutter_open (= shutter_close), anywhere in the year; or the
+        # shutter open over the year, each query at its own time (query_times)
         t = draw(near(0.0, 0.5, 1.0 - 1e-6, lo=0.0, hi=1.0))
-        scene["sensor"] = {**scene.get("sensor", {"type": "perspective"}), "shutter_open": t, "shutter_close": t}
+        t_close = 1.0 if draw(st.booleans()) else t
+        scene["sensor"] = {**scene.get("sensor", {"type": "perspective"}), "shutter_open": 0.0 if t_close > t else t,
+                           "shutter_close": t_close}
     else:
         raise AssertionError(f"no strategy for emitter plugin {plugin!r}: add one")
     scene["light"] = e
@@ -190,12 +193,21 @@ def finite(label, **arrays):
         assert not bad.any(), f"{label}: {key} is not finite at lane {np.argwhere(bad)[0][-1]}"
 
 
+def query_times(emitter, rng, n):
+    """A time per query, uniform in the shutter, for an emitter that reads one (timed_sunsky
+    under a shutter interval); else None."""
+    if not getattr(emitter, "needs_time", False):
+        return None
+    return jt.Float(rng.uniform(emitter.shutter_open, emitter.shutter_close, n).astype(np.float32))
+
+
 def check(scene, shape_name, seed, label):
     rng = np.random.default_rng(seed)
     emitter = scene.emitters[0]
     p = reference_points(rng, shape_name)
     n = len(p)
-    it = Interaction(jt.Array3f(*p.T), dr.zeros(jt.Array3f, n))
+    times = query_times(emitter, rng, n)
+    it = Interaction(jt.Array3f(*p.T), dr.zeros(jt.Array3f, n), times)
     u = uniforms(rng)
     ds, weight = emitter.sample_direction(it, jt.Array2f(u))
     pdf_again = emitter.pdf_direction(it, ds)
@@ -228,7 +240,7 @@ def check(scene, shape_name, seed, label):
     np.testing.assert_allclose(again[conditioned], pdf[conditioned], rtol=1e-4, atol=1e-6 * pdf.max(),
                                err_msg=f"{label}: pdf_direction != ds.pdf")
     # the scene's ray towards the sample sees the emitter, whose eval / pdf is the weight
-    ray = Ray(jt.Array3f(*p.T), jt.Array3f(*d), dr.full(jt.Float, dr.largest(jt.Float), n))
+    ray = Ray(jt.Array3f(*p.T), jt.Array3f(*d), dr.full(jt.Float, dr.largest(jt.Float), n), times)
     si = scene.ray_intersect(ray)
     L = np3(emitter.eval(si), n)
     finite(label, eval=L)

@@ -270,20 +270,26 @@ def test_the_render_sees_the_sensors_shutter_open():
 CAMERA = [[-1.0, 0, 0, 0], [0, 1.0, 0, 0], [0, 0, -1.0, 5.0], [0, 0, 0, 1.0]]   # at z = 5, looking down
 
 
-def plane_scene(shutter_open, shutter_close, spp, tf=np.asarray):
-    """An unoccluded diffuse plane (z = 0, facing the sky's zenith) filling an 8×8 view under
-    timed_sunsky, direct light only: every pixel's expected value is ρ/π times the sky and
-    sun's irradiance averaged over the ray times, so the pixels' spread gives the image
+def plane_scene(shutter_open, shutter_close, spp, fog=False, tf=np.asarray):
+    """An unoccluded diffuse plane (z = 0, facing the sky's zenith) filling an 8×8
+    orthographic view under timed_sunsky; with ``fog``, under a homogeneous slab (z in
+    [0, 0.5], null boundary) and volpath. Every pixel sees the same distribution of paths
+    (the plane and slab are 40 wide, the view 2), so the pixels' spread gives the image
     mean's standard error."""
-    return {"type": "scene", "integrator": {"type": "path", "max_depth": 2},
-            "light": {"type": "timed_sunsky", "window_start_time": 6.0, "window_end_time": 18.0},
-            "plane": {"type": "rectangle", "to_world": tf(transform([[40.0, 0, 0], [0, 40.0, 0], [0, 0, 1.0]])),
-                      "bsdf": {"type": "diffuse", "reflectance": {"type": "rgb", "value": [0.5, 0.5, 0.5]}}},
-            "sensor": {"type": "perspective", "fov": 20, "shutter_open": shutter_open,
-                       "shutter_close": shutter_close,
-                       "to_world": tf(CAMERA),
-                       "sampler": {"type": "independent", "sample_count": spp},
-                       "film": {"type": "hdrfilm", "width": 8, "height": 8, "rfilter": {"type": "box"}}}}
+    scene = {"type": "scene", "integrator": {"type": "path", "max_depth": 2},
+             "light": {"type": "timed_sunsky", "window_start_time": 6.0, "window_end_time": 18.0},
+             "plane": {"type": "rectangle", "to_world": tf(transform([[40.0, 0, 0], [0, 40.0, 0], [0, 0, 1.0]])),
+                       "bsdf": {"type": "diffuse", "reflectance": {"type": "rgb", "value": [0.5, 0.5, 0.5]}}},
+             "sensor": {"type": "orthographic", "shutter_open": shutter_open, "shutter_close": shutter_close,
+                        "to_world": tf(CAMERA), "sampler": {"type": "independent", "sample_count": spp},
+                        "film": {"type": "hdrfilm", "width": 8, "height": 8, "rfilter": {"type": "box"}}}}
+    if fog:
+        scene["integrator"] = {"type": "volpath", "max_depth": 4}
+        slab = np.diag([40.0, 40.0, 0.25, 1.0])
+        slab[2, 3] = 0.25
+        scene["fog"] = {"type": "cube", "to_world": tf(slab), "bsdf": {"type": "null"},
+                        "interior": {"type": "homogeneous", "sigma_t": 1.0, "albedo": 0.8}}
+    return scene
 
 
 def mean_and_error(image):
@@ -291,13 +297,16 @@ def mean_and_error(image):
     return px.mean(0), px.std(0, ddof=1) / math.sqrt(len(px))
 
 
-def test_a_render_over_the_shutter_interval_matches_mitsuba():
-    """The sensor's shutter open over the emitter's [0, 1]: each camera ray at its own time, so
-    the image averages the year's 6:00-18:00 sun and sky (Mitsuba's render, in evaluated
-    mode: its symbolic timed_sunsky render fails), and not the instant's."""
-    pbr_mean, pbr_err = mean_and_error(pbr.render(pbr.load_dict(plane_scene(0.0, 1.0, 256)), seed=3))
+@pytest.mark.parametrize("fog", [False, True], ids=["path", "volpath_fog"])
+def test_a_render_over_the_shutter_interval_matches_mitsuba(fog):
+    """The sensor's shutter open over the emitter's [0, 1]: each camera ray at its own time,
+    kept along its path (through the fog's collisions, with volpath), so the image averages
+    the year's 6:00-18:00 sun and sky (Mitsuba's render, in evaluated mode: its symbolic
+    timed_sunsky render fails), and not the instant's."""
+    spp = 256
+    pbr_mean, pbr_err = mean_and_error(pbr.render(pbr.load_dict(plane_scene(0.0, 1.0, spp, fog)), seed=3))
     mi.set_variant("llvm_ad_rgb")
-    scene = plane_scene(0.0, 1.0, 256, lambda m: mi.ScalarTransform4f(np.asarray(m)))
+    scene = plane_scene(0.0, 1.0, spp, fog, lambda m: mi.ScalarTransform4f(np.asarray(m)))
     flags = (dr.JitFlag.SymbolicLoops, dr.JitFlag.SymbolicCalls)
     old = [dr.flag(f) for f in flags]
     try:
@@ -309,8 +318,9 @@ def test_a_render_over_the_shutter_interval_matches_mitsuba():
             dr.set_flag(f, v)
     err = np.sqrt(pbr_err ** 2 + mi_err ** 2)
     assert np.all(np.abs(pbr_mean - mi_mean) < 3 * err), (pbr_mean, mi_mean, err)
-    instant, _ = mean_and_error(pbr.render(pbr.load_dict(plane_scene(0.37, 0.37, 16)), seed=3))
-    assert np.all(np.abs(instant - mi_mean) > 10 * err), (instant, mi_mean, err)
+    # power: the instant 0.47 (21 June, 12:36) is twice as bright as the year's average
+    instant, _ = mean_and_error(pbr.render(pbr.load_dict(plane_scene(0.47, 0.47, 16, fog)), seed=3))
+    assert np.all(instant - mi_mean > 10 * err), (instant, mi_mean, err)
 
 
 def test_methods_without_a_time_are_refused_under_a_shutter_interval():

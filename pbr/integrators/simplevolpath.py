@@ -74,7 +74,7 @@ class SimpleVolPathIntegrator(Integrator):
         channel = sample_channel(rng)
         s = SimpleVolState(
             active=active & (self.max_depth > 0),
-            ray=Ray(jt.Array3f(ray.o), jt.Array3f(ray.d), jt.Float(ray.maxt) + dr.zeros(jt.Float, n)),
+            ray=Ray(jt.Array3f(ray.o), jt.Array3f(ray.d), jt.Float(ray.maxt) + dr.zeros(jt.Float, n), ray.time),
             medium=dr.full(jt.UInt32, scene.sensor_medium(), n), beta=dr.full(jt.Spectrum, 1.0, n),
             L=dr.zeros(jt.Spectrum, n), depth=dr.zeros(jt.UInt32, n),
             valid_ray=dr.full(jt.Bool, (not self.hide_emitters) and scene.environment is not None, n), rng=rng)
@@ -94,6 +94,7 @@ class SimpleVolPathIntegrator(Integrator):
             # A tentative collision before the surface, against channel c's majorant
             in_medium = s.active & (s.medium != INVALID)
             mei = media.sample_interaction(s.medium, with_maxt(s.ray, si.t), next_1d(s.rng), channel, in_medium)
+            mei.time = s.ray.time
             collided = in_medium & mei.is_valid()
             s = self._collision(scene, channel, s, mei, collided)
         return self._surface(scene, s, si, s.active & ~collided)
@@ -118,7 +119,7 @@ class SimpleVolPathIntegrator(Integrator):
         s.valid_ray |= scattered
 
         # A null collision goes on along the same ray from the collision point
-        s.ray = dr.select(scattered, mei.spawn_ray(wo), dr.select(null, Ray(mei.p, s.ray.d, s.ray.maxt), s.ray))
+        s.ray = dr.select(scattered, mei.spawn_ray(wo), dr.select(null, Ray(mei.p, s.ray.d, s.ray.maxt, s.ray.time), s.ray))
         s.active &= ~collided | ((scattered & (s.depth < self.max_depth)) | null)
         s.active &= self._roulette(s, scattered)
         return s

@@ -51,14 +51,14 @@ def sample_channel(rng):
     return jt.UInt32(dr.minimum(next_1d(rng) * 3.0, 2.0))
 
 
-def empty_surface_interaction(scene, n: int) -> SurfaceInteraction:
-    """A SurfaceInteraction with no hit (t = inf), as loop state before the first intersection
-    (without the scene's mesh attributes: they are no loop state)."""
+def empty_surface_interaction(scene, n: int, time=None) -> SurfaceInteraction:
+    """A SurfaceInteraction with no hit (t = inf) at the rays' ``time``, as loop state before
+    the first intersection (without the scene's mesh attributes: they are no loop state)."""
     def z3():
         return dr.zeros(jt.Array3f, n)
     return SurfaceInteraction(dr.full(jt.Float, dr.inf, n), z3(), z3(), Frame(z3(), z3(), z3()),
                               dr.zeros(jt.Array2f, n), z3(), z3(), dr.full(jt.UInt32, INVALID, n),
-                              dr.zeros(jt.UInt32, n), dr.zeros(jt.Array2f, n), None, z3())
+                              dr.zeros(jt.UInt32, n), dr.zeros(jt.Array2f, n), None, z3(), time)
 
 
 def select_surface(m, a: SurfaceInteraction, b: SurfaceInteraction) -> SurfaceInteraction:
@@ -69,7 +69,7 @@ def select_surface(m, a: SurfaceInteraction, b: SurfaceInteraction) -> SurfaceIn
 
 
 def with_maxt(ray, maxt) -> Ray:
-    return Ray(ray.o, ray.d, maxt)
+    return Ray(ray.o, ray.d, maxt, ray.time)
 
 
 @dataclass(frozen=True)
@@ -109,13 +109,13 @@ class MediumPathState:
         n = dr.width(ray.o)
         return cls(
             active=active, depth=dr.zeros(jt.UInt32, n),
-            ray=Ray(jt.Array3f(ray.o), jt.Array3f(ray.d), jt.Float(ray.maxt) + dr.zeros(jt.Float, n)),
-            L=dr.zeros(jt.Spectrum, n), si=empty_surface_interaction(scene, n),
+            ray=Ray(jt.Array3f(ray.o), jt.Array3f(ray.d), jt.Float(ray.maxt) + dr.zeros(jt.Float, n), ray.time),
+            L=dr.zeros(jt.Spectrum, n), si=empty_surface_interaction(scene, n, ray.time),
             medium=dr.full(jt.UInt32, scene.sensor_medium(), n),
             # opaque: a literal 1 times a literal η = 1 (null BSDFs) folds back to the literal, which
             # Dr.Jit 1.5's loop recording then takes for a constant and rejects on re-recording
             eta=dr.opaque(jt.Float, 1.0, n),
-            last_scatter=Interaction(dr.zeros(jt.Array3f, n), dr.zeros(jt.Array3f, n)),
+            last_scatter=Interaction(dr.zeros(jt.Array3f, n), dr.zeros(jt.Array3f, n), ray.time),
             needs_intersection=dr.full(jt.Bool, True, n),
             specular_chain=active & jt.Bool(not hide_emitters),
             valid_ray=dr.full(jt.Bool, (not hide_emitters) and scene.environment is not None, n),
@@ -212,7 +212,7 @@ def track(t: Tracing, s: MediumPathState, weights, policy, active, is_spectral):
     Russian roulette is not applied at null collisions (it stays unbiased)."""
     n = dr.width(active)
     homogeneous = t.scene.media.is_homogeneous(s.medium, active)
-    ts = TrackState(active=jt.Bool(active), ray=s.ray, si=s.si, mei=MediumInteraction.zeros(n),
+    ts = TrackState(active=jt.Bool(active), ray=s.ray, si=s.si, mei=MediumInteraction.zeros(n, s.ray.time),
                     weights=weights, needs_intersection=s.needs_intersection,
                     scattered=dr.zeros(jt.Bool, n), escaped=dr.zeros(jt.Bool, n), rng=s.rng)
     ts, = dr.while_loop((ts,), lambda ts: ts.active,
@@ -227,6 +227,7 @@ def track_step(t: Tracing, ts: TrackState, medium, homogeneous, is_spectral, pol
     media, channel = t.scene.media, t.channel
     # A tentative collision; in a homogeneous medium surfaces beyond it do not matter
     mei = media.sample_interaction(medium, ts.ray, next_1d(ts.rng), channel, ts.active)
+    mei.time = ts.ray.time
     shorten = ts.active & homogeneous & mei.is_valid()
     ts.ray = with_maxt(ts.ray, dr.select(shorten, mei.t, ts.ray.maxt))
     intersect = ts.active & ts.needs_intersection
@@ -246,7 +247,7 @@ def track_step(t: Tracing, ts: TrackState, medium, homogeneous, is_spectral, pol
     null = inside & (next_1d(ts.rng) < null_prob)
     real = inside & ~null
     ts.weights = policy.null_collision(ts.weights, mei, null_prob, channel, spectral & null, null & ~is_spectral)
-    ts.ray = Ray(dr.select(null, mei.p, ts.ray.o), ts.ray.d, ts.ray.maxt)
+    ts.ray = Ray(dr.select(null, mei.p, ts.ray.o), ts.ray.d, ts.ray.maxt, ts.ray.time)
     ts.si.t = dr.select(null, ts.si.t - mei.t, ts.si.t)
     ts.mei = dr.select(real, mei, ts.mei)
     ts.scattered |= real
@@ -277,7 +278,7 @@ def transmit(t: Tracing, rng, it, si, medium, ds, weights, policy, active):
         medium = dr.select(crossing, scene.target_medium(si, ray.d), medium)
     ss = ShadowState(active=jt.Bool(active), ray=ray, total_dist=dr.zeros(jt.Float, n),
                      needs_intersection=dr.full(jt.Bool, True, n), medium=jt.UInt32(medium),
-                     si=empty_surface_interaction(scene, n), weights=weights, rng=rng)
+                     si=empty_surface_interaction(scene, n, it.time), weights=weights, rng=rng)
     ss, = dr.while_loop((ss,), lambda ss: ss.active, lambda ss: (shadow_step(t, ss, max_dist, ds, policy),),
                         label=policy.label + "_shadow")
     return ss.weights
@@ -349,7 +350,7 @@ def shadow_collision(t: Tracing, ss: ShadowState, mei, active, remaining, ds, po
     ss.total_dist = dr.select(active, ss.total_dist + mei.t, ss.total_dist)
 
     # Ratio tracking: the shadow ray goes on from the null collision, weighed by the policy
-    ss.ray = Ray(dr.select(active, mei.p, ss.ray.o), ss.ray.d, ss.ray.maxt)
+    ss.ray = Ray(dr.select(active, mei.p, ss.ray.o), ss.ray.d, ss.ray.maxt, ss.ray.time)
     ss.si.t = dr.select(active, ss.si.t - mei.t, ss.si.t)
     null_prob = channel_mean(mei.sigma_n / mei.combined_extinction)
     ss.weights = policy.shadow_null_collision(ss.weights, mei, null_prob, t.channel, is_spectral, not_spectral)

@@ -361,3 +361,16 @@ def test_the_tables_are_timed_sunskys():
     other = arr(sunsky.pdf_direction(interaction(p), direction_sample(d)))
     up = ref > 0
     assert np.max(np.abs(other[up] - ref[up]) / ref[up]) > 50 * 2e-5
+
+
+@pytest.mark.slow
+def test_the_year_reference_rejects_the_instant():
+    """Power of reference_scenes/emitter_timed_sunsky_year (Mitsuba's average over a year,
+    which pbr's render passes in tests/test_reference_scenes.py): the same scene at the
+    instant 0.37 (emitter_timed_sunsky) fails its Z-test."""
+    from pbr.compare import compare
+    from pbr.reference import REFERENCE_SCENES
+    from test_reference_scenes import render_with_variance
+    scene = pbr.load_file(str(REFERENCE_SCENES / "emitter_timed_sunsky" / "scene.xml"))
+    r = render_with_variance(scene, 64, seed=7)
+    assert not compare(r.mean, r.spp, REFERENCE_SCENES / "emitter_timed_sunsky_year", image_var=r.var).passed

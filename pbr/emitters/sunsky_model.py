@@ -215,21 +215,12 @@ def eval_complex_sun(sun_table, cos_theta, gamma, half_aperture: float, active):
 
 
 # ------------------------------------------------------------------ per-elevation tables
-def texture_linear(values: np.ndarray, u) -> np.ndarray:
-    """A 1D Dr.Jit texture with linear filtering and clamped wrapping at u ∈ [0, 1]: texel i's
-    centre at (i + ½)/N, so x = u·N − ½, values[⌊x⌋] and values[⌊x⌋ + 1] (indices clamped to
-    0…N − 1) weighted 1 − (x − ⌊x⌋) and x − ⌊x⌋ (Mitsuba's timed_sunsky tables)."""
-    n = values.shape[0]
-    x = f32(u) * f32(n) - f32(0.5)
-    i = int(np.floor(x))
-    w1 = f32(x - f32(i))
-    i0, i1 = min(max(i, 0), n - 1), min(max(i + 1, 0), n - 1)
-    return (f32(1) - w1) * values[i0].astype(np.float32) + w1 * values[i1].astype(np.float32)
-
-
 def texture_linear_lanes(values: np.ndarray, u, active=True) -> list:
-    """texture_linear() per lane: u a jt.Float; -> one jt.Float per column of values (n, c),
-    0 in inactive lanes (Dr.Jit's masked texture lookup)."""
+    """A 1D Dr.Jit texture of the rows of ``values`` (n, c) with linear filtering and clamped
+    wrapping, at u ∈ [0, 1] per lane (a jt.Float): texel i's centre at (i + ½)/n, so x = u·n
+    − ½, rows ⌊x⌋ and ⌊x⌋ + 1 (clamped to 0…n − 1) weighted 1 − (x − ⌊x⌋) and x − ⌊x⌋
+    (Mitsuba's timed_sunsky tables). -> one jt.Float per column, 0 in inactive lanes (Dr.Jit's
+    masked lookup)."""
     n, c = values.shape
     table = jt.Float(np.ascontiguousarray(values, dtype=np.float32).reshape(-1))
     x = u * n - 0.5

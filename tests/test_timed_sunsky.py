@@ -374,3 +374,13 @@ def test_the_year_reference_rejects_the_instant():
     scene = pbr.load_file(str(REFERENCE_SCENES / "emitter_timed_sunsky" / "scene.xml"))
     r = render_with_variance(scene, 64, seed=7)
     assert not compare(r.mean, r.spp, REFERENCE_SCENES / "emitter_timed_sunsky_year", image_var=r.var).passed
+
+
+def test_the_light_tracer_is_refused_under_a_shutter_interval():
+    """ptracer's light paths carry no time (its emitters' sample_ray takes none): under a
+    shutter interval it stops at timed_sunsky's element, naming the missing time."""
+    scene = plane_scene(0.0, 1.0, 4)
+    scene["integrator"] = {"type": "ptracer"}
+    scene["sensor"]["type"] = "perspective"
+    with pytest.raises(SceneError, match="light.*query without a time"):
+        pbr.render(pbr.load_dict(scene))

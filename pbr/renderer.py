@@ -31,7 +31,7 @@ from .checkpoint import CheckpointError
 from .errors import SceneError
 from .film.hdrfilm import develop_state
 from .image import Image
-from .integrators.base import next_1d, next_2d
+from .integrators.base import next_2d
 
 DEFAULT_MAX_LANES = int(os.environ.get("PBR_MAX_LANES", 1 << 22))
 PASS_SECONDS = float(os.environ.get("PBR_PASS_SECONDS", 0.5))   # target wall time of a pass
@@ -420,16 +420,6 @@ class _Checkpointer:
         self.last_time, self.last_saved = time.perf_counter(), saved
 
 
-def shutter_time(cam, rng):
-    """A camera ray's time: uniform in the shutter interval, drawn after the aperture sample
-    (Mitsuba's render_sample); None (no draw) where the shutter is an instant, pbr's static
-    scenes."""
-    open_time = getattr(cam, "shutter_close", 0.0) - getattr(cam, "shutter_open", 0.0)
-    if not open_time > 0:
-        return None
-    return cam.shutter_open + next_1d(rng) * open_time
-
-
 def _render_pass(scene, cam, sampler, integ, film, p: Pass, seed: int, offset, window, box: bool) -> None:
     """Trace, integrate and splat the samples of pass ``p`` (queued: runs at the dr.eval())."""
     (ox, oy), (sw, sh) = offset, window
@@ -454,7 +444,7 @@ def _render_pass(scene, cam, sampler, integ, film, p: Pass, seed: int, offset, w
         return
     aperture = next_2d(rng)
     ray, weight = cam.sample_ray(jt.Array2f(pos.x / width, pos.y / height), aperture)
-    ray.time = shutter_time(cam, rng)
+    ray.time = cam.sample_time(rng)      # after the aperture sample, as Mitsuba's render_sample
     values = integ.sample_channels(scene, rng, ray, weight, True)
     # a box filter only needs the pixel: integer positions avoid x + u rounding into the next pixel
     film.put(jt.Array2f(x, y) if box else pos, values, coalesce=p.spp >= 4)

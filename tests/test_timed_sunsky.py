@@ -305,17 +305,8 @@ def test_a_render_over_the_shutter_interval_matches_mitsuba(fog):
     timed_sunsky render fails), and not the instant's."""
     spp = 256
     pbr_mean, pbr_err = mean_and_error(pbr.render(pbr.load_dict(plane_scene(0.0, 1.0, spp, fog)), seed=3))
-    mi.set_variant("llvm_ad_rgb")
     scene = plane_scene(0.0, 1.0, spp, fog, lambda m: mi.ScalarTransform4f(np.asarray(m)))
-    flags = (dr.JitFlag.SymbolicLoops, dr.JitFlag.SymbolicCalls)
-    old = [dr.flag(f) for f in flags]
-    try:
-        for f in flags:
-            dr.set_flag(f, False)
-        mi_mean, mi_err = mean_and_error(mi.render(mi.load_dict(scene), seed=5))
-    finally:
-        for f, v in zip(flags, old):
-            dr.set_flag(f, v)
+    mi_mean, mi_err = mean_and_error(mitsuba_render_evaluated(scene, 5))
     err = np.sqrt(pbr_err ** 2 + mi_err ** 2)
     assert np.all(np.abs(pbr_mean - mi_mean) < 3 * err), (pbr_mean, mi_mean, err)
     # power: the instant 0.47 (21 June, 12:36) is twice as bright as the year's average
@@ -376,11 +367,34 @@ def test_the_year_reference_rejects_the_instant():
     assert not compare(r.mean, r.spp, REFERENCE_SCENES / "emitter_timed_sunsky_year", image_var=r.var).passed
 
 
-def test_the_light_tracer_is_refused_under_a_shutter_interval():
-    """ptracer's light paths carry no time (its emitters' sample_ray takes none): under a
-    shutter interval it stops at timed_sunsky's element, naming the missing time."""
-    scene = plane_scene(0.0, 1.0, 4)
-    scene["integrator"] = {"type": "ptracer"}
-    scene["sensor"]["type"] = "perspective"
-    with pytest.raises(SceneError, match="light.*query without a time"):
-        pbr.render(pbr.load_dict(scene))
+def mitsuba_render_evaluated(scene, seed):
+    """Mitsuba's render of the dict ``scene`` in llvm_ad_rgb with evaluated loops and calls
+    (its symbolic timed_sunsky render fails)."""
+    mi.set_variant("llvm_ad_rgb")
+    flags = (dr.JitFlag.SymbolicLoops, dr.JitFlag.SymbolicCalls)
+    old = [dr.flag(f) for f in flags]
+    try:
+        for f in flags:
+            dr.set_flag(f, False)
+        return mi.render(mi.load_dict(scene), seed=seed)
+    finally:
+        for f, v in zip(flags, old):
+            dr.set_flag(f, v)
+
+
+def test_the_light_tracer_over_the_shutter_interval_matches_mitsubas():
+    """ptracer: each light path at a time in the shutter (drawn before its emitter, and for
+    the emitters seen directly, as Mitsuba's), its rays from timed_sunsky's sample_ray at that
+    time. A 2×2 plane filling a perspective view (so the sky's rays, from the scene's
+    bounding disk, mostly reach it), direct light only."""
+    def scene(tf=np.asarray):
+        sc = plane_scene(0.0, 1.0, 1024, tf=tf)
+        sc["plane"]["to_world"] = tf(np.eye(4))
+        sc["sensor"].update(type="perspective", fov=20)
+        sc["integrator"] = {"type": "ptracer", "max_depth": 2}
+        return sc
+    pbr_mean, pbr_err = mean_and_error(pbr.render(pbr.load_dict(scene()), seed=3))
+    mi_mean, mi_err = mean_and_error(mitsuba_render_evaluated(scene(lambda m: mi.ScalarTransform4f(np.asarray(m))), 5))
+    err = np.sqrt(pbr_err ** 2 + mi_err ** 2)
+    assert np.all(np.abs(pbr_mean - mi_mean) < 3 * err), (pbr_mean, mi_mean, err)
+    assert np.all(err < 0.02 * mi_mean)

@@ -148,10 +148,10 @@ class AreaEmitter(Emitter):
         ok = active & (ps.pdf > 0)
         return ps, dr.select(ok, dr.rcp(dr.select(ok, ps.pdf, 1.0)), 0.0)
 
-    def sample_ray(self, sample1, sample2, sample3, active=True):
+    def sample_ray(self, sample1, sample2, sample3, active=True, time=None):
         """A point by area (sample2), a cosine-distributed direction about its normal (sample3):
         weight L(uv) cos θ / (p_A · cos θ/π) = L(uv) π / p_A, L(uv) the texel at the point."""
         ps, pos_weight = self.sample_position(sample2, active)
         d = Frame.from_normal(ps.n).to_world(warp.square_to_cosine_hemisphere(sample3))
         weight = self.radiance_at(ps, active) * (pos_weight * dr.pi)
-        return spawn_ray(ps.p, ps.n, d), jt.Spectrum(dr.select(active, weight, 0.0))
+        return spawn_ray(ps.p, ps.n, d, time), jt.Spectrum(dr.select(active, weight, 0.0))

@@ -79,11 +79,11 @@ class Emitter(Batchable):
         """Radiance leaving the emitter towards si.wi (world direction -ray.d on a miss)."""
         raise NotImplementedError
 
-    def sample_ray(self, sample1, sample2, sample3, active=True):
+    def sample_ray(self, sample1, sample2, sample3, active=True, time=None):
         """-> (Ray leaving the emitter, weight): a light path's first segment for light tracing,
         weight = emitted radiance·cos θ / (pdf of the origin and direction) (Mitsuba's
         Emitter::sample_ray(time, sample1, sample2, sample3); sample1 is the wavelength sample,
-        which RGB rendering leaves unused)."""
+        which RGB rendering leaves unused); the ray at ``time`` (jt.Float, None: static)."""
         raise NotImplementedError(f"emitter {type(self).__name__} cannot sample rays (light tracing)")
 
     def sample_position(self, sample, active=True):

@@ -68,7 +68,7 @@ class ConstantEmitter(Emitter):
     def pdf_direction(self, it, ds, active=True):
         return dr.select(active, 1.0 / (4.0 * math.pi), 0.0)
 
-    def sample_ray(self, sample1, sample2, sample3, active=True):
+    def sample_ray(self, sample1, sample2, sample3, active=True, time=None):
         """From a point o = c + r v uniform on the bounding sphere (v from sample2), along a
         cosine-distributed direction about −v (sample3); weight L·4π r²·π (sphere area × π)."""
         c, r = self.bsphere
@@ -76,6 +76,6 @@ class ConstantEmitter(Emitter):
         center = jt.Array3f(*[float(x) for x in c])
         d = Frame.from_normal(-v).to_world(warp.square_to_cosine_hemisphere(sample3))
         n = dr.width(d)
-        ray = Ray(dr.fma(v, float(r), center), d, dr.full(jt.Float, dr.largest(jt.Float), n))
+        ray = Ray(dr.fma(v, float(r), center), d, dr.full(jt.Float, dr.largest(jt.Float), n), time)
         area = 4.0 * math.pi * float(r) ** 2
         return ray, jt.Spectrum(dr.select(active, self.radiance.eval(None, active) * (area * math.pi), 0.0))

@@ -92,7 +92,7 @@ class DirectionalLight(DeltaEmitter):
         weight = jt.Spectrum(*(float(c) for c in self.irradiance))
         return ds, jt.Spectrum(dr.select(active, weight, 0.0))
 
-    def sample_ray(self, sample1, sample2, sample3, active=True):
+    def sample_ray(self, sample1, sample2, sample3, active=True, time=None):
         """From a point uniform on the disk of the bounding sphere's radius r facing the light
         (from sample2; the disk's centre is c − r d), along d; weight E·π r²."""
         offset = warp.square_to_uniform_disk_concentric(sample2)
@@ -102,7 +102,7 @@ class DirectionalLight(DeltaEmitter):
         perp = broadcast(ax, n) * offset.x + broadcast(ay, n) * offset.y
         origin = broadcast(center, n) + (perp - d) * radius
         weight = jt.Spectrum(*(float(c) * dr.pi * radius * radius for c in self.irradiance))
-        ray = Ray(origin, d, dr.full(jt.Float, dr.largest(jt.Float), n))
+        ray = Ray(origin, d, dr.full(jt.Float, dr.largest(jt.Float), n), time)
         return ray, jt.Spectrum(dr.select(active, weight, 0.0))
 
     def __repr__(self):

@@ -89,14 +89,14 @@ class DirectionalAreaLight(Emitter):
         ok = active & (ps.pdf > 0)
         return ps, dr.select(ok, dr.rcp(dr.select(ok, ps.pdf, 1.0)), 0.0)
 
-    def sample_ray(self, sample1, sample2, sample3, active=True):
+    def sample_ray(self, sample1, sample2, sample3, active=True, time=None):
         """Mitsuba's: a point by area (sample2), the ray along its normal, weight E(p)·A."""
         ps = self.shape.sample_position(sample2, active)
         if self.radiance.is_constant:
             e = self.radiance.eval(None, active)
         else:
             e = self.radiance.eval(lookup_interaction(ps.p, ps.uv), active)
-        return spawn_ray(ps.p, ps.n, ps.n), jt.Spectrum(dr.select(active, e * self.area, 0.0))
+        return spawn_ray(ps.p, ps.n, ps.n, time), jt.Spectrum(dr.select(active, e * self.area, 0.0))
 
     def __repr__(self):
         return f"DirectionalAreaLight(radiance={self.radiance!r})"

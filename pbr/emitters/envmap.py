@@ -202,7 +202,7 @@ class EnvironmentMap(Emitter):
         weight = self.lookup(uv, active, self.scale) / dr.select(active, pdf, 1.0)
         return ds, jt.Spectrum(dr.select(active, weight, 0.0))
 
-    def sample_ray(self, sample1, sample2, sample3, active=True):
+    def sample_ray(self, sample1, sample2, sample3, active=True, time=None):
         """Mitsuba's envmap sample_ray: a direction d by the map (sample3), a point on the
         disk of the bounding sphere's radius r facing it (sample2), the ray along −d (world)
         from c + (offset − (−d))·r; weight L(d)·π r² / pdf(d).
@@ -222,7 +222,7 @@ class EnvironmentMap(Emitter):
         perp = Frame.from_normal(-d).to_world(jt.Array3f(offset.x, offset.y, 0.0))
         origin = jt.Array3f(*(float(x) for x in center)) + (perp - d) * float(radius)
         weight = self.lookup(uv, active, self.scale) * (math.pi * float(radius) ** 2) / dr.select(active, pdf, 1.0)
-        ray = Ray(origin, d, dr.full(jt.Float, dr.largest(jt.Float), dr.width(pdf)))
+        ray = Ray(origin, d, dr.full(jt.Float, dr.largest(jt.Float), dr.width(pdf)), time)
         return ray, jt.Spectrum(dr.select(active, weight, 0.0))
 
     def pdf_direction(self, it, ds, active=True):

@@ -71,11 +71,11 @@ class PointLight(DeltaEmitter):
         p = np.asarray(self.position, np.float64)
         return LightBounds.of(p, p, (0, 0, 1), 4 * np.pi * float(np.mean(self.intensity)), -1.0, 0.0)
 
-    def sample_ray(self, sample1, sample2, sample3, active=True):
+    def sample_ray(self, sample1, sample2, sample3, active=True, time=None):
         """From the light's position along d uniform on S² (from sample3), weight I·4π."""
         d = warp.square_to_uniform_sphere(sample3)
         n = dr.width(d)
-        ray = Ray(broadcast(self.position, n), d, dr.full(jt.Float, dr.largest(jt.Float), n))
+        ray = Ray(broadcast(self.position, n), d, dr.full(jt.Float, dr.largest(jt.Float), n), time)
         weight = jt.Spectrum(*components(self._intensity_4pi))
         return ray, jt.Spectrum(dr.select(active, weight, 0.0))
 

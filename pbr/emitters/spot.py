@@ -138,7 +138,7 @@ class SpotLight(DeltaEmitter):
             cos_e = 0.999
         return LightBounds.of(p, p, axis, 4 * np.pi * float(np.mean(self.intensity)), self._cos_beam, cos_e)
 
-    def sample_ray(self, sample1, sample2, sample3, active=True):
+    def sample_ray(self, sample1, sample2, sample3, active=True, time=None):
         """From the light's position along a local direction uniform in the cutoff cone (from
         sample2, as Mitsuba), weight I·falloff(θ)·texture / pdf_cone."""
         local_d = warp.square_to_uniform_cone(sample2, self._cos_cutoff)
@@ -150,7 +150,8 @@ class SpotLight(DeltaEmitter):
         if self.texture is not None:
             lit = active & (falloff > 0)
             radiance = radiance * self.texture.eval(lookup_interaction(p, self.direction_to_uv(local_d)), lit)
-        ray = Ray(p, apply((self._w0, self._w1, self._w2), local_d), dr.full(jt.Float, dr.largest(jt.Float), n))
+        ray = Ray(p, apply((self._w0, self._w1, self._w2), local_d), dr.full(jt.Float, dr.largest(jt.Float), n),
+                  time)
         weight = radiance * (falloff / pdf)
         return ray, jt.Spectrum(dr.select(active & (pdf > 0), weight, 0.0))
 

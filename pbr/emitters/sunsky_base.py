@@ -268,12 +268,12 @@ class SunskyBase(Emitter):
         weight = dr.select(dr.isfinite(weight), weight, 0.0)
         return ds, jt.Spectrum(weight)
 
-    def sample_ray(self, sample1, sample2, sample3, active=True):
+    def sample_ray(self, sample1, sample2, sample3, active=True, time=None):
         """A ray into the scene (Mitsuba's sunsky sample_ray): its direction −d, d sampled as in
         sample_direction (sample3), its origin on the disk of radius r through the bounding
         sphere's centre, perpendicular to d, pushed back by r along d (sample2); weight
         L / (p(d) · 1/(π r²))."""
-        sun = self._sun(None)
+        sun = self._sun(time)
         active = active & (sun.theta <= 0.5 * math.pi)
         offset = warp.square_to_uniform_disk_concentric(sample2)
         local, pick_sky = self._sample_local(sun, sample3)
@@ -289,7 +289,7 @@ class SunskyBase(Emitter):
         perpendicular = Frame.from_normal(d_world).to_world(jt.Array3f(offset.x, offset.y, 0.0))
         origin = jt.Array3f(*(float(c) for c in center)) + (perpendicular - d_world) * float(radius)
         n = dr.width(weight)
-        return Ray(origin, d_world, dr.full(jt.Float, dr.largest(jt.Float), n)), jt.Spectrum(weight)
+        return Ray(origin, d_world, dr.full(jt.Float, dr.largest(jt.Float), n), time), jt.Spectrum(weight)
 
     def pdf_direction(self, it, ds, active=True):
         """The density at ds.d for the sun at the reference point's time (Mitsuba reads

@@ -51,7 +51,7 @@ give no radiance and no samples.
 A query without a time (a scene whose sensors' shutters are instants, pbr's renders then
 carry none) sees the sun at the sensors' shutter_open (Mitsuba's default 0: the start day at
 window_start_time); ``at_time(t)`` sets that time. With a shutter interval, a query without
-a time (the light tracer's sample_ray, the rasterizer) is refused.
+a time (the rasterizer's) is refused.
 """
 from __future__ import annotations
 

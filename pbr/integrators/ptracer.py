@@ -99,11 +99,13 @@ class ParticleTracer(Integrator):
             return
         if self.max_depth != 0 and not self.hide_emitters:
             self._visible_emitters(scene, sensor, rng, film, n)
-        # The first segment: an emitter chosen by its weight, a ray from it
+        # The first segment: at a time in the shutter (as Mitsuba's prepare_ray, before the
+        # emitter), an emitter chosen by its weight, a ray from it
+        time = sensor.sample_time(rng)
         idx, x_re, pmf = scene.emitter_distr.sample_reuse(next_1d(rng))
         sample2, sample3 = next_2d(rng), next_2d(rng)
         ray, beta = scene.emitter_dispatch(idx, lambda e, *a: e.sample_ray(*a), x_re, sample2, sample3,
-                                           dr.full(jt.Bool, True, n))
+                                           dr.full(jt.Bool, True, n), time)
         beta = beta / pmf
         active = dr.max(beta) != 0
         si = scene.ray_intersect(ray, active)
@@ -157,11 +159,12 @@ class ParticleTracer(Integrator):
 
     def _visible_emitters(self, scene, sensor, rng, film, n: int) -> None:
         """Emitters seen directly: a point on one (chosen by weight), connected to the sensor."""
+        time = sensor.sample_time(rng)      # first, as Mitsuba's sample_visible_emitters
         idx, _, pmf = scene.emitter_distr.sample_reuse(next_1d(rng))
         origin = jt.Array3f(*(dr.full(jt.Float, float(c), n) for c in sensor.to_world_matrix[:3, 3]))
         p, normal, weight, surface = scene.emitter_dispatch(
-            idx, _point_seen, origin, next_2d(rng), dr.full(jt.Bool, True, n))
-        it = Interaction(p, normal)
+            idx, _point_seen, origin, next_2d(rng), dr.full(jt.Bool, True, n), time)
+        it = Interaction(p, normal, time)
         sds, importance = sensor.sample_direction(it, next_2d(rng))
         active = (sds.pdf > 0) & dr.any(weight != 0)
         ray = it.spawn_ray_to(sds.p)
@@ -173,17 +176,17 @@ class ParticleTracer(Integrator):
         film.splat(sds.uv, [value.x, value.y, value.z], active)
 
 
-def _point_seen(emitter, origin, sample, active):
+def _point_seen(emitter, origin, sample, active, time=None):
     """(p, n, Le/pdf of p by area, on a surface?) of a point on the emitter for the sensor at
-    origin: by area on a shape; by direction from the sensor for an environment (weight
-    Le·d²/pdf, its solid-angle density turned into area at the point ds.p, d away); 0 for
-    delta emitters."""
+    origin, at ``time``: by area on a shape; by direction from the sensor for an environment
+    (weight Le·d²/pdf, its solid-angle density turned into area at the point ds.p, d away); 0
+    for delta emitters."""
     n = dr.width(origin)
     if emitter.flags & EmitterFlags.Delta:
         z = dr.zeros(jt.Array3f, n)
         return z, jt.Array3f(z), dr.zeros(jt.Spectrum, n), dr.zeros(jt.Bool, n)
     if emitter.flags & EmitterFlags.Infinite:
-        ds, w = emitter.sample_direction(Interaction(origin, dr.zeros(jt.Array3f, n)), sample, active)
+        ds, w = emitter.sample_direction(Interaction(origin, dr.zeros(jt.Array3f, n), time), sample, active)
         w = dr.select(ds.pdf > 0, w * dr.square(ds.dist), 0.0)
         return ds.p, ds.n, jt.Spectrum(w), dr.zeros(jt.Bool, n)
     ps, pos_w = emitter.sample_position(sample, active)

@@ -70,6 +70,15 @@ class Sensor:
     def to_world_matrix(self) -> np.ndarray:
         return np.asarray(self.to_world.matrix, dtype=np.float64)
 
+    def sample_time(self, rng):
+        """A ray's time: uniform in the shutter interval, one draw of ``rng`` (Mitsuba's
+        shutter_open + ξ · shutter_open_time); None, with no draw, where the shutter is an
+        instant (pbr's static scenes)."""
+        open_time = self.shutter_close - self.shutter_open
+        if not open_time > 0:
+            return None
+        return self.shutter_open + rng.next_float32() * open_time
+
     def sample_ray(self, film_pos, aperture_sample=None, active=True):
         """(Ray, weight) through ``film_pos`` (jt.Array2f in [0,1]², x right, y down, relative
         to the crop window). The ray has unit direction and ends at the far clip plane;

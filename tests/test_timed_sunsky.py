@@ -17,6 +17,7 @@ import pbr
 from pbr import jit as jt
 from pbr.chi2 import ChiSquareTest, SphericalDomain
 from pbr.errors import SceneError
+from pbr.interaction import DirectionSample
 from emitter_queries import direction_sample, interaction, miss
 from test_sunsky import (ROTATION, SPHERE, arr, assert_close, near_sun_directions, pdf_func, reference_points,
                          rim_distance, rtol, sample_func, transform, unit_directions)
@@ -253,6 +254,36 @@ def test_timed_sunsky_chi2(case, time):
                          defective=True)
     assert test.run(test_count=len(CHI2_CASES)), "\n".join(test.messages)
     assert test.missing < 10
+
+
+def test_timed_sunsky_chi2_with_a_time_per_sample():
+    """Samples at a time per lane, one of K times (lane i at times[i mod K]), in one kernel:
+    their density is the average of the K times' pdf_direction, (1/K) Σ p_k (0 for the
+    times with the sun down, whose samples fail: defective). The sun widened to 20°."""
+    params = {"type": "timed_sunsky", **CASES["default"][0], "sun_aperture": 20.0}
+    pe = pbr.load_dict({"type": "scene", "light": params, "ball": SPHERE}).emitters[0]
+    times = np.float32([0.0301, 0.11, 0.3, 0.37, 0.5, 0.64, 0.8141, 0.97])     # 0.0301: 11 Jan, 18:53
+    assert sum(pe._lane_state(jt.Float(times)).theta.numpy() > 0.5 * math.pi) == 1
+
+    def sample(u):
+        n = dr.width(u)
+        lane_times = jt.Float(times[np.arange(n) % len(times)])
+        ds, _ = pe.sample_direction(interaction(np.zeros((n, 3), np.float32), lane_times.numpy()), u)
+        return dr.select(ds.pdf > 0, ds.d, jt.Array3f(0.0))
+
+    def pdf(v):
+        n = dr.width(v)
+        total = dr.zeros(jt.Float, n)
+        for t in times:
+            it = interaction(np.zeros((n, 3), np.float32), np.full(n, t, np.float32))
+            total += pe.pdf_direction(it, DirectionSample(dr.zeros(jt.Array3f, n), dr.zeros(jt.Array3f, n), v,
+                                                          dr.ones(jt.Float, n), dr.zeros(jt.Float, n),
+                                                          dr.zeros(jt.Bool, n), dr.zeros(jt.UInt32, n)))
+        return total / len(times)
+
+    test = ChiSquareTest(SphericalDomain(), sample, pdf, sample_count=500_000, res=64, defective=True)
+    assert test.run(), "\n".join(test.messages)
+    assert test.missing >= 500_000 // len(times)     # every lane of the sun-down time fails
 
 
 def scene_with_sensor(shutter_open, shutter_close, light=None):

@@ -115,17 +115,15 @@ class TimedSunskyEmitter(SunskyBase):
         self.at_time(0.0)
 
     def date_time(self, t: float) -> DateTime:
-        """The day and hour of time t (module docstring)."""
-        s = (f32(t) - f32(self.shutter_open)) * f32(self.inv_shutter)
-        x = s * max(f32(self.n_days) - f32(2.0 ** -24), f32(0))
-        day = int(np.floor(x))
-        start_h, end_h = f32(self.window[0]), f32(self.window[1])
-        hour = start_h + (end_h - start_h) * (x - f32(day))
-        return DateTime(self.start[0], self.start[1], self.start[2] + day, float(hour))
+        """The day and hour of time t (the day of the start month, past its end as the Julian
+        day arithmetic carries it)."""
+        day_number, hour = self._day_and_hour(dr.opaque(jt.Float, t))
+        day = self.start[2] + int(day_number[0]) - self.start_day_number
+        return DateTime(self.start[0], self.start[1], day, float(hour[0]))
 
     def _day_and_hour(self, time):
-        """(Julian day number, local hour) per lane for the jt.Float ``time``: date_time's
-        day and hour (the day number exact in float32, as Mitsuba's Float(Int32))."""
+        """(Julian day number, local hour) per lane for the jt.Float ``time`` (module
+        docstring; the day number exact in float32, as Mitsuba's Float(Int32))."""
         s = (time - float(f32(self.shutter_open))) * self.inv_shutter
         x = s * float(max(f32(self.n_days) - f32(2.0 ** -24), f32(0)))
         day = jt.Int32(dr.floor(x))
@@ -157,9 +155,9 @@ class TimedSunskyEmitter(SunskyBase):
         if time is not None:
             return self._lane_state(time)
         if self.needs_time:
-            raise SceneError(f"a query without a time reached timed_sunsky in a scene whose sensor's "
-                             f"shutter is open over an interval: this integrator or method does not "
-                             f"carry the rays' time", self.location_text)
+            raise SceneError("a query without a time reached timed_sunsky in a scene whose sensor's "
+                             "shutter is open over an interval: this integrator or method does not "
+                             "carry the rays' time", self.location_text)
         return self.sun_state
 
     def at_time(self, t: float) -> None:

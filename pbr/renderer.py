@@ -452,6 +452,7 @@ def _render_pass(scene, cam, sampler, integ, film, p: Pass, seed: int, offset, w
         return
     aperture = next_2d(rng)
     ray, weight = cam.sample_ray(jt.Array2f(pos.x / width, pos.y / height), aperture)
+    ray.time = cam.sample_time(rng)      # after the aperture sample, as Mitsuba's render_sample
     values = integ.sample_channels(scene, rng, ray, weight, True)
     # a box filter only needs the pixel: integer positions avoid x + u rounding into the next pixel
     film.put(jt.Array2f(x, y) if box else pos, values, coalesce=p.spp >= 4)

@@ -33,7 +33,8 @@ class Sensor:
     def __init__(self, props):
         self.id = props.id
         self.to_world = props.get_transform("to_world")
-        # Read as Mitsuba does; pbr renders static scenes, so the shutter interval has no effect.
+        # Read as Mitsuba does; an interval gives each camera ray a time in it (pbr.renderer.
+        # shutter_time), which only timed_sunsky reads: pbr's scenes are otherwise static.
         shutter_open = props.get_float("shutter_open", 0.0)
         shutter_close = props.get_float("shutter_close", 0.0)
         if shutter_open > shutter_close:
@@ -68,6 +69,15 @@ class Sensor:
     @property
     def to_world_matrix(self) -> np.ndarray:
         return np.asarray(self.to_world.matrix, dtype=np.float64)
+
+    def sample_time(self, rng):
+        """A ray's time: uniform in the shutter interval, one draw of ``rng`` (Mitsuba's
+        shutter_open + ξ · shutter_open_time); None, with no draw, where the shutter is an
+        instant (pbr's static scenes)."""
+        open_time = self.shutter_close - self.shutter_open
+        if not open_time > 0:
+            return None
+        return self.shutter_open + rng.next_float32() * open_time
 
     def sample_ray(self, film_pos, aperture_sample=None, active=True):
         """(Ray, weight) through ``film_pos`` (jt.Array2f in [0,1]², x right, y down, relative

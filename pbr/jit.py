@@ -20,7 +20,7 @@ from . import _llvm
 BACKENDS = ("llvm", "cuda")
 
 backend: str = ""
-Float = UInt32 = Int32 = Bool = Float64 = UInt64 = None
+Float = UInt32 = Int32 = Bool = Float64 = UInt64 = Int64 = ArrayXi64 = None
 Array2f = Array3f = Array4f = Array2u = Array3u = Array2i = Array3i = Array4u = None
 Matrix3f = Matrix4f = TensorXf = TensorXu = PCG32 = Texture2f = Texture1f = None
 Spectrum = None
@@ -29,7 +29,7 @@ Color3f = None
 
 def set_backend(name: str = "llvm") -> None:
     """Select Dr.Jit's 'llvm' (CPU) or 'cuda' (GPU) backend for all of pbr."""
-    global backend, Float, UInt32, Int32, Bool, Float64, UInt64
+    global backend, Float, UInt32, Int32, Bool, Float64, UInt64, Int64, ArrayXi64
     global Array2f, Array3f, Array4f, Array2u, Array3u, Array2i, Array3i, Array4u
     global Matrix3f, Matrix4f, TensorXf, TensorXu, PCG32, Texture2f, Texture1f, Spectrum, Color3f
     if name not in BACKENDS:
@@ -41,7 +41,8 @@ def set_backend(name: str = "llvm") -> None:
     m = importlib.import_module(f"drjit.{name}.ad")
     backend = name
     Float, UInt32, Int32, Bool = m.Float, m.UInt32, m.Int32, m.Bool
-    Float64, UInt64 = m.Float64, m.UInt64
+    Float64, UInt64, Int64 = m.Float64, m.UInt64, m.Int64
+    ArrayXi64 = m.ArrayXi64       # a packet of int64 words (the film's scatters)
     Array2f, Array3f, Array4f = m.Array2f, m.Array3f, m.Array4f
     Array2u, Array3u, Array4u = m.Array2u, m.Array3u, m.Array4u
     Array2i, Array3i = m.Array2i, m.Array3i

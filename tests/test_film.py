@@ -241,3 +241,85 @@ def test_put_checks_channel_count():
     film.prepare(3)
     with pytest.raises(ValueError, match="3 channels"):
         film.put(jt.Array2f(0.5, 0.5), [jt.Float(1.0)])
+
+
+def fixed_point_words(x, max_value):
+    """The fixed-point words of contributions x (float32), in float64 numpy: c = x·2^40 within
+    ±max_value·2^40, hi = sign·floor(|c|·2^-32), lo = sign·round(|c| - |hi|·2^32)."""
+    c = np.clip(x.astype(np.float64), -max_value, max_value) * 2.0 ** 40
+    hi = np.floor(np.abs(c) * 2.0 ** -32)
+    lo = np.round(np.abs(c) - hi * 2.0 ** 32)
+    return (np.sign(c) * hi).astype(np.int64), (np.sign(c) * lo).astype(np.int64)
+
+
+@pytest.mark.parametrize("channels", [3, 4])      # 8 words a pixel; 10, padded to 12
+def test_fixed_point_words_are_the_sums_of_each_rounded_contribution(channels):
+    width, height, spp = 6, 5, 12
+    rng = np.random.default_rng(11)
+    pixel = rng.integers(0, [width, height], (width * height * spp, 2))
+    vals = (rng.standard_normal((len(pixel), channels)) * 10.0 ** rng.uniform(-9, 9, (len(pixel), 1)))
+    vals = vals.astype(np.float32)
+    film = make_film(FILTERS["box"], width, height)
+    film.prepare(channels, spp)
+    vals[5, 1] = 4 * film.max_value                # clamped to max_value, and counted
+    film.put(jt.Array2f(*pixel.T.astype(np.float32)), [jt.Float(c) for c in vals.T])
+    state = film.state()
+    entries = np.concatenate([vals, np.ones((len(vals), 1), np.float32)], 1)   # values, weight 1
+    flat = (pixel[:, 1] * width + pixel[:, 0])[:, None] * (channels + 1) + np.arange(channels + 1)
+    for word, part in zip(("hi", "lo"), fixed_point_words(entries, film.max_value)):
+        expected = np.zeros(width * height * (channels + 1), np.int64)
+        np.add.at(expected, flat.ravel(), part.ravel())
+        np.testing.assert_array_equal(state[word], expected)
+    assert film.clamped_count == 1 and film.nonfinite_count == 0
+
+
+@pytest.mark.parametrize("name", ["tent_r1.7", "gaussian"])
+def test_packet_and_atomic_splats_give_the_same_words(name):
+    """A film of per-thread copies (ReduceMode.Expand, packets of words) and one of atomic
+    scatters (a zero expand threshold), coalesced or not: the same integer sums."""
+    width, height, spp = 9, 7, 8
+    rng = np.random.default_rng(12)
+    pixel = np.repeat(np.stack(np.meshgrid(np.arange(width), np.arange(height)), -1).reshape(-1, 2),
+                      spp, axis=0)       # consecutive lanes: samples of one pixel
+    pos = jt.Array2f(*(pixel + rng.uniform(0, 1, pixel.shape)).astype(np.float32).T)
+    vals = [jt.Float(c) for c in rng.uniform(-1, 2, (len(pixel), 3)).astype(np.float32).T]
+    states = []
+    threshold = dr.expand_threshold()
+    for expand in (threshold, 0):
+        for coalesce in (False, True):
+            film = make_film(FILTERS[name], width, height)
+            dr.set_expand_threshold(expand)
+            try:
+                film.prepare(3, spp)
+            finally:
+                dr.set_expand_threshold(threshold)
+            assert (film._mode == dr.ReduceMode.Expand) == (expand > 0)
+            film.put(pos, vals, coalesce=coalesce)
+            states.append(film.state())
+    for state in states[1:]:
+        for key in ("hi", "lo", "counts"):
+            np.testing.assert_array_equal(state[key], states[0][key])
+
+
+def test_state_of_a_window_and_restore_continue_bit_for_bit():
+    width, height, channels = 8, 6, 4
+    pos, vals = random_samples(np.random.default_rng(13), 1500, width, height)
+    vals = np.concatenate([vals, vals[:, :1] - 0.5], 1)          # 4 channels, some negative
+    put = lambda film, s: film.put(jt.Array2f(*pos[s].T), [jt.Float(c) for c in vals[s].T])  # noqa: E731
+    whole = make_film(FILTERS["gaussian"], width, height)
+    whole.prepare(channels)
+    put(whole, slice(None))
+    first, resumed = make_film(FILTERS["gaussian"], width, height), make_film(FILTERS["gaussian"], width, height)
+    first.prepare(channels)
+    put(first, slice(0, 700))
+    resumed.prepare(channels)
+    resumed.restore(first.state())
+    put(resumed, slice(700, None))
+    state = whole.state()
+    for key in ("hi", "lo", "counts"):
+        np.testing.assert_array_equal(resumed.state()[key], state[key])
+    window = pbr.film.hdrfilm.Window(range(1, 4), range(2, 7))
+    part = whole.state(window)
+    index = window.entries(width, channels + 1)
+    for key in ("hi", "lo"):
+        np.testing.assert_array_equal(part[key], state[key][index])

@@ -30,13 +30,23 @@ The sums are kept in fixed point, as integers, so that they do not depend on the
 which samples arrive (threads, pass sizes): integer addition is associative, float addition
 is not. Each contribution x = w·v is rounded to a multiple of 2^-40 and split into two int64
 words, hi = sign(x)·floor(|x|·2^8) and lo = sign(x)·round(|x|·2^40 - floor(|x|·2^8)·2^32),
-|lo| ≤ 2^32; each word is summed on its own and the sum is hi·2^-8 + lo·2^-40. So:
+|lo| < 2^32; each word is summed on its own and the sum is hi·2^-8 + lo·2^-40. So:
 
 - precision: every contribution is within 2^-41 (4.5e-13) of its float32 value;
 - range: an entry reached by at most N samples holds |x| up to X = 2^(54 - ceil(log2 N))
   without overflow (N < 2^31). Larger |x| are clamped to ±X and counted (``clamped_count``).
   The renderer takes N = spp × the pixels whose samples reach a pixel (25 for the default
   Gaussian), so X is 2^39 (5e11) at 1024 spp and 2^29 (5e8) at 2^20 spp.
+
+A pixel's words lie together, the hi words of its entries, then the lo words (and zeros up
+to a multiple of 4 words): a sample adds them to a pixel with one packet scatter, a single
+read-modify-write of a cache line per lane where Dr.Jit gives each thread its own copy of
+the film (ReduceMode.Expand: LLVM, films of up to 2·dr.expand_threshold() words), instead of
+2·(channels + 1) scalar scatters that each first reduce the lanes sharing an address.
+Samples then visit only the ceil(2r)² pixels their filter reaches: coalescing (5x5 pixels
+for the Gaussian, so that lanes of one pixel share addresses) costs more than it merges.
+veach_mis, Gaussian, 32 spp, 786k samples, the splat alone: 86-101 ms as 200 scalar
+coalesced scatters, 19-32 ms as 16 packets (2 threads, AVX-512).
 """
 from __future__ import annotations
 
@@ -109,7 +119,9 @@ class HDRFilm:
         self.rfilter: ReconstructionFilter = filters[0] if filters else _default("gaussian")
 
         self.channels = 0
-        self._hi = self._lo = None
+        self._acc = None             # int64 words, _pixel_words a pixel (see above)
+        self._pixel_words = 0
+        self._mode = dr.ReduceMode.Auto
         self._counts = None          # [non-finite samples, clamped samples]
         self.max_value = 0.0
 
@@ -132,10 +144,11 @@ class HDRFilm:
         if n_channels < 1:
             raise ValueError(f"film needs at least one channel, got {n_channels}")
         w, h = self.size
-        n = w * h * (n_channels + 1)
+        words = -(-2 * (n_channels + 1) // 4) * 4       # 2 words an entry, packets of 4 or 8
+        n = w * h * words
         if n >= 2 ** 32:
             raise ValueError(f"film of {w}x{h} pixels with {n_channels} channels exceeds "
-                             "2^32 accumulator entries")
+                             "2^32 accumulator words")
         entry_samples = DEFAULT_ENTRY_SAMPLES if spp is None else spp * self.source_pixels()
         if entry_samples > MAX_ENTRY_SAMPLES:
             raise ValueError(f"{spp} spp with {type(self.rfilter).__name__} reach a pixel "
@@ -144,9 +157,13 @@ class HDRFilm:
         self.channels = n_channels
         self.max_value = float(2 ** (54 - math.ceil(math.log2(max(entry_samples, 1)))))
         self._max = dr.opaque(jt.Float, self.max_value)   # a kernel parameter: no recompiling per spp
-        i64 = dr.int64_array_t(jt.Float)
-        self._hi = dr.zeros(i64, n)
-        self._lo = dr.zeros(i64, n)
+        self._pixel_words = words
+        self._acc = dr.zeros(jt.Int64, n)
+        # Expand: packet scatters with plain loads and stores into per-thread copies, for films
+        # whose two words an entry Auto would expand as two arrays of hi and lo words; beyond
+        # (copies too large) Auto's Local: atomics, one per address among a packet's lanes.
+        expand = jt.backend == "llvm" and n <= 2 * dr.expand_threshold()
+        self._mode = dr.ReduceMode.Expand if expand else dr.ReduceMode.Auto
         self._counts = dr.zeros(jt.UInt32, 2)
 
     def source_pixels(self) -> int:
@@ -166,8 +183,9 @@ class HDRFilm:
         ``coalesce``: for wavefronts whose consecutive lanes are samples of the same pixel
         (Mitsuba does this from 4 samples per pixel per pass). Every sample of a pixel then
         visits the same footprint, so Dr.Jit can merge their atomic adds; the image is the same.
+        Ignored where the film is expanded (see above): there nothing merges.
         """
-        if self._hi is None:
+        if self._acc is None:
             raise RuntimeError("HDRFilm.put() before prepare()")
         if len(values) != self.channels:
             raise ValueError(f"film was prepared for {self.channels} channels, got {len(values)}")
@@ -190,7 +208,7 @@ class HDRFilm:
             return
 
         r = self.rfilter.radius
-        if coalesce:
+        if coalesce and self._mode != dr.ReduceMode.Expand:
             # ceil(r - 1/2) pixels either side of the sample's own pixel hold every pixel
             # centre within r; the filter is zero on the others.
             n = math.ceil(r - 0.5)
@@ -218,7 +236,7 @@ class HDRFilm:
         crop or not, so what falls beyond the edge is lost, as in Mitsuba. The box filter adds
         the values to the one pixel that contains ``pos``. Non-finite and out-of-range samples
         are counted and dropped or clamped as in put()."""
-        if self._hi is None:
+        if self._acc is None:
             raise RuntimeError("HDRFilm.splat() before prepare()")
         if len(values) != self.channels:
             raise ValueError(f"film was prepared for {self.channels} channels, got {len(values)}")
@@ -232,14 +250,10 @@ class HDRFilm:
         active &= finite
         dr.scatter_reduce(dr.ReduceOp.Add, self._counts, jt.UInt32(1), jt.UInt32(1), active & big)
         values = [dr.clip(v, -self.max_value, self.max_value) for v in values]
-        w, h = self.size
-        stride = self.channels + 1
+        no_weight = jt.Float(0.0)
 
         def add(p, weight, active):
-            active = active & (p.x >= 0) & (p.x < w) & (p.y >= 0) & (p.y < h)
-            base = jt.UInt32(p.y * w + p.x) * stride
-            for c, v in enumerate(values):
-                self._add(base + c, v if weight is None else v * weight, active)
+            self._add(p, [v if weight is None else v * weight for v in values] + [no_weight], active)
 
         if self.rfilter.is_box:
             add(jt.Array2i(dr.floor(pos)), None, active)
@@ -262,25 +276,27 @@ class HDRFilm:
 
     def _splat(self, p, values, weight, active) -> None:
         """Add weight·values and weight to pixel p (weight None: 1); pixels outside are skipped."""
+        if weight is None:
+            self._add(p, values + [jt.Float(1.0)], active)
+        else:
+            self._add(p, [v * weight for v in values] + [weight], active)
+
+    def _add(self, p, entries: list, active) -> None:
+        """Add entries (channels + 1 jt.Float) to pixel p in fixed point, one packet of words;
+        pixels outside the crop are skipped. With c = x·2^40 (x within ±max_value),
+        hi = trunc(c·2^-32) and lo = round(c - hi·2^32): ±floor and ±round of |c|'s parts.
+        In float32 c - hi·2^32 is exact: its bits are c's below 2^32."""
         w, h = self.size
         active = active & (p.x >= 0) & (p.x < w) & (p.y >= 0) & (p.y < h)
-        stride = self.channels + 1
-        base = jt.UInt32(p.y * w + p.x) * stride
-        for c, v in enumerate(values):
-            self._add(base + c, v if weight is None else v * weight, active)
-        self._add(base + self.channels, jt.Float(1.0) if weight is None else weight, active)
-
-    def _add(self, index, x, active) -> None:
-        """Add x (jt.Float) to entry ``index`` in fixed point: with c = |x|·2^40,
-        hi = ±floor(c·2^-32) and lo = ±round(c - floor(c·2^-32)·2^32), each to its own int64
-        word. In float32 c - floor(c·2^-32)·2^32 is exact: its bits are c's below 2^32."""
-        i64 = dr.int64_array_t(jt.Float)
-        c = dr.minimum(dr.abs(x), self._max) * float(2 ** FRACTION_BITS)
-        hi = dr.floor(c * float(2.0 ** -LOW_BITS))
-        lo = dr.round(c - hi * float(2 ** LOW_BITS))
-        negative = x < 0
-        dr.scatter_reduce(dr.ReduceOp.Add, self._hi, dr.select(negative, -i64(hi), i64(hi)), index, active)
-        dr.scatter_reduce(dr.ReduceOp.Add, self._lo, dr.select(negative, -i64(lo), i64(lo)), index, active)
+        his, los = [], []
+        for x in entries:
+            c = dr.clip(x, -self._max, self._max) * float(2 ** FRACTION_BITS)
+            hi = dr.trunc(c * float(2.0 ** -LOW_BITS))
+            his.append(jt.Int64(hi))
+            los.append(jt.Int64(dr.round(c - hi * float(2 ** LOW_BITS))))
+        padding = [jt.Int64(0)] * (self._pixel_words - 2 * len(entries))
+        dr.scatter_reduce(dr.ReduceOp.Add, self._acc, jt.ArrayXi64(*his, *los, *padding),
+                          jt.UInt32(p.y * w + p.x), active, mode=self._mode)
 
     # ------------------------------------------------------------------ results
 
@@ -308,19 +324,21 @@ class HDRFilm:
     # ------------------------------------------------------------------ checkpoints
 
     def state(self, window: Window | None = None) -> dict:
-        """The accumulator as numpy arrays (int64 words 'hi' and 'lo', uint32 'counts'):
-        exact, so that a film restored from it continues bit for bit. ``window``: only the
-        entries of these pixels of the crop, row by row (the counters are the whole film's)."""
-        if self._hi is None:
+        """The accumulator as numpy arrays (int64 words 'hi' and 'lo', entry k of pixel
+        (x, y) at (y·width + x)·(channels + 1) + k; uint32 'counts'): exact, so that a film
+        restored from it continues bit for bit. ``window``: only the entries of these pixels of
+        the crop, row by row (the counters are the whole film's)."""
+        if self._acc is None:
             raise RuntimeError("HDRFilm.develop() before prepare()")
-        dr.eval(self._hi, self._lo, self._counts)
+        dr.eval(self._acc, self._counts)
         if window is None:
-            return {"hi": self._hi.numpy(), "lo": self._lo.numpy(), "counts": self._counts.numpy()}
-        index = window.entries(self.size[0], self.channels + 1)
-        index = dr.arange(jt.UInt32, index.start, index.stop) if isinstance(index, slice) else jt.UInt32(index)
-        i64 = dr.int64_array_t(jt.Float)
-        return {"hi": dr.gather(i64, self._hi, index).numpy(), "lo": dr.gather(i64, self._lo, index).numpy(),
-                "counts": self._counts.numpy()}
+            words = self._acc.numpy()
+        else:
+            index = window.entries(self.size[0], self._pixel_words)
+            index = dr.arange(jt.UInt32, index.start, index.stop) if isinstance(index, slice) else jt.UInt32(index)
+            words = dr.gather(jt.Int64, self._acc, index).numpy()
+        words, e = words.reshape(-1, self._pixel_words), self.channels + 1
+        return {"hi": words[:, :e].ravel(), "lo": words[:, e:2 * e].ravel(), "counts": self._counts.numpy()}
 
     def window_reached(self, rows: range, cols: range) -> Window:
         """The crop pixels that samples in pixels rows × cols of the crop can reach: those and
@@ -332,13 +350,15 @@ class HDRFilm:
 
     def restore(self, state: dict) -> None:
         """Continue from ``state()`` of a film prepared for the same size and channels."""
-        i64 = dr.int64_array_t(jt.Float)
         hi, lo, counts = (np.asarray(state[k]) for k in ("hi", "lo", "counts"))
-        if self._hi is None or hi.shape != (dr.width(self._hi),) or lo.shape != hi.shape \
+        e, pixels = self.channels + 1, self.size[0] * self.size[1]
+        if self._acc is None or hi.shape != (pixels * e,) or lo.shape != hi.shape \
                 or counts.shape != (2,):
             raise ValueError(f"film state of {hi.shape[0]} entries does not fit this film "
                              f"({self.size[0]}x{self.size[1]} pixels, {self.channels} channels)")
-        self._hi, self._lo = i64(hi.astype(np.int64)), i64(lo.astype(np.int64))
+        words = np.zeros((pixels, self._pixel_words), np.int64)
+        words[:, :e], words[:, e:2 * e] = hi.reshape(pixels, e), lo.reshape(pixels, e)
+        self._acc = jt.Int64(words.ravel())
         self._counts = jt.UInt32(counts.astype(np.uint32))
 
     def __repr__(self):

@@ -309,7 +309,7 @@ def test_state_of_a_window_and_restore_continue_bit_for_bit():
     whole = make_film(FILTERS["gaussian"], width, height)
     whole.prepare(channels)
     put(whole, slice(None))
-    first, resumed = make_film(FILTERS["gaussian"], width, height), make_film(FILTERS["gaussian"], width, height)
+    first, resumed = (make_film(FILTERS["gaussian"], width, height) for _ in range(2))
     first.prepare(channels)
     put(first, slice(0, 700))
     resumed.prepare(channels)

@@ -45,8 +45,8 @@ the film (ReduceMode.Expand: LLVM, films of up to 2·dr.expand_threshold() words
 2·(channels + 1) scalar scatters that each first reduce the lanes sharing an address.
 Samples then visit only the ceil(2r)² pixels their filter reaches: coalescing (5x5 pixels
 for the Gaussian, so that lanes of one pixel share addresses) costs more than it merges.
-veach_mis, Gaussian, 32 spp, 786k samples, the splat alone: 86-101 ms as 200 scalar
-coalesced scatters, 19-32 ms as 16 packets (2 threads, AVX-512).
+On veach_mis at 32 spp (786k samples, AVX-512) the Gaussian costs 23 ms of CPU time more
+than the box filter, as in Mitsuba (24 ms); as 200 coalesced scalar scatters it cost 82 ms.
 """
 from __future__ import annotations
 
@@ -68,6 +68,7 @@ FRACTION_BITS = 40          # one unit of the low word is 2^-40
 LOW_BITS = 32               # the low word holds the 32 bits below 2^-8, the high word the rest
 MAX_ENTRY_SAMPLES = 2 ** 31 - 1   # N·2^32 (the low words' sum) must stay below 2^63
 DEFAULT_ENTRY_SAMPLES = 2 ** 24   # N when prepare() is not told: X = 2^30
+SCALE = float(2 ** (FRACTION_BITS - LOW_BITS))   # x·2^8: one unit of the high word
 FILE_FORMATS = ("openexr", "exr", "rgbe", "pfm")
 
 
@@ -157,6 +158,7 @@ class HDRFilm:
         self.channels = n_channels
         self.max_value = float(2 ** (54 - math.ceil(math.log2(max(entry_samples, 1)))))
         self._max = dr.opaque(jt.Float, self.max_value)   # a kernel parameter: no recompiling per spp
+        self._max_scaled = dr.opaque(jt.Float, self.max_value * SCALE)
         self._pixel_words = words
         self._acc = dr.zeros(jt.Int64, n)
         # Expand: packet scatters with plain loads and stores into per-thread copies, for films
@@ -204,7 +206,9 @@ class HDRFilm:
 
         if self.rfilter.is_box:
             # Each sample lands on the one pixel that contains it, with weight 1.
-            self._splat(jt.Array2i(dr.floor(pos)), values, None, active)
+            p = jt.Array2i(dr.floor(pos))
+            index, inside = self._footprint(p, None, 1, active)
+            self._add(index[0][0], [v * SCALE for v in values] + [jt.Float(SCALE)], inside[0][0])
             return
 
         r = self.rfilter.radius
@@ -219,14 +223,14 @@ class HDRFilm:
             first = jt.Array2i(dr.ceil(pos - (0.5 + r)))
             last = jt.Array2i(dr.floor(pos + (r - 0.5)))
             count = math.ceil(2.0 * r)
-        # w = f(i + 1/2 - p.x)·f(j + 1/2 - p.y)
+        # w = f(i + 1/2 - p.x)·f(j + 1/2 - p.y), times SCALE on the y factor
         weights_x = [self.rfilter.eval(jt.Float(first.x + k) + (0.5 - pos.x)) for k in range(count)]
-        weights_y = [self.rfilter.eval(jt.Float(first.y + k) + (0.5 - pos.y)) for k in range(count)]
+        weights_y = [self.rfilter.eval(jt.Float(first.y + k) + (0.5 - pos.y)) * SCALE for k in range(count)]
+        index, inside = self._footprint(first, last, count, active)
         for ky in range(count):
             for kx in range(count):
-                p = jt.Array2i(first.x + kx, first.y + ky)
-                inside = active if last is None else active & (p.x <= last.x) & (p.y <= last.y)
-                self._splat(p, values, weights_x[kx] * weights_y[ky], inside)
+                w = weights_y[ky] * weights_x[kx]
+                self._add(index[ky][kx], [v * w for v in values] + [w], inside[ky][kx])
 
     def splat(self, pos, values: list, active=True) -> None:
         """Add values·w(i, j)/Σw to every pixel a sample at ``pos`` reaches, and nothing to the
@@ -252,11 +256,9 @@ class HDRFilm:
         values = [dr.clip(v, -self.max_value, self.max_value) for v in values]
         no_weight = jt.Float(0.0)
 
-        def add(p, weight, active):
-            self._add(p, [v if weight is None else v * weight for v in values] + [no_weight], active)
-
         if self.rfilter.is_box:
-            add(jt.Array2i(dr.floor(pos)), None, active)
+            index, inside = self._footprint(jt.Array2i(dr.floor(pos)), None, 1, active)
+            self._add(index[0][0], [v * SCALE for v in values] + [no_weight], inside[0][0])
             return
         # The pixels whose centres lie within r: ceil(p - 1/2 - r) .. floor(p - 1/2 + r)
         r = self.rfilter.radius
@@ -268,35 +270,43 @@ class HDRFilm:
         # 1/Σw = 1/(Σ_x w_x · Σ_y w_y), over all ceil(2r) terms as Mitsuba's ImageBlock::put
         total = sum(weights_x[1:], weights_x[0]) * sum(weights_y[1:], weights_y[0])
         inv_total = dr.select(total != 0, dr.rcp(total), 0.0)
+        index, inside = self._footprint(first, last, count, active)
         for ky in range(count):
             for kx in range(count):
-                p = jt.Array2i(first.x + kx, first.y + ky)
-                inside = active & (p.x <= last.x) & (p.y <= last.y)
-                add(p, weights_x[kx] * weights_y[ky] * inv_total, inside)
+                w = weights_x[kx] * weights_y[ky] * inv_total * SCALE
+                self._add(index[ky][kx], [v * w for v in values] + [no_weight], inside[ky][kx])
 
-    def _splat(self, p, values, weight, active) -> None:
-        """Add weight·values and weight to pixel p (weight None: 1); pixels outside are skipped."""
-        if weight is None:
-            self._add(p, values + [jt.Float(1.0)], active)
-        else:
-            self._add(p, [v * weight for v in values] + [weight], active)
+    def _footprint(self, first, last, count: int, active):
+        """Pixels first + (kx, ky), kx, ky < count: [ky][kx] lists of their UInt32 indices and of
+        whether to add to them (active, within the crop and, unless last is None, <= last).
+        Per axis once: a pixel costs one add and one and."""
+        (w, h), ks = self.size, range(count)
+        xs, ys = [first.x + k for k in ks], [first.y + k for k in ks]
+        in_x = [(x >= 0) & (x < w) for x in xs]
+        in_y = [active & (y >= 0) & (y < h) for y in ys]
+        if last is not None:
+            in_x = [m & (x <= last.x) for m, x in zip(in_x, xs)]
+            in_y = [m & (y <= last.y) for m, y in zip(in_y, ys)]
+        rows = [y * w for y in ys]
+        return ([[jt.UInt32(row + x) for x in xs] for row in rows],
+                [[my & mx for mx in in_x] for my in in_y])
 
-    def _add(self, p, entries: list, active) -> None:
-        """Add entries (channels + 1 jt.Float) to pixel p in fixed point, one packet of words;
-        pixels outside the crop are skipped. With c = x·2^40 (x within ±max_value),
-        hi = trunc(c·2^-32) and lo = round(c - hi·2^32): ±floor and ±round of |c|'s parts.
-        In float32 c - hi·2^32 is exact: its bits are c's below 2^32."""
-        w, h = self.size
-        active = active & (p.x >= 0) & (p.x < w) & (p.y >= 0) & (p.y < h)
+    def _add(self, index, entries: list, active) -> None:
+        """Add entries (channels + 1 jt.Float, each x·SCALE) to pixel ``index`` in fixed point,
+        one packet of words. With c = x·2^8 (x within ±max_value), hi = trunc(c) and
+        lo = round((c - hi)·2^32): ±floor(|x|·2^8) and ±round of the rest in units of 2^-40.
+        c - hi, the fraction of c, is exact in float32. The factor 2^8, folded into the weights,
+        commutes with float32 rounding but for subnormal products (below 2^-126), whose words
+        are 0 either way."""
         his, los = [], []
-        for x in entries:
-            c = dr.clip(x, -self._max, self._max) * float(2 ** FRACTION_BITS)
-            hi = dr.trunc(c * float(2.0 ** -LOW_BITS))
+        for c in entries:
+            c = dr.clip(c, -self._max_scaled, self._max_scaled)
+            hi = dr.trunc(c)
             his.append(jt.Int64(hi))
-            los.append(jt.Int64(dr.round(c - hi * float(2 ** LOW_BITS))))
+            los.append(jt.Int64(dr.round((c - hi) * float(2 ** LOW_BITS))))
         padding = [jt.Int64(0)] * (self._pixel_words - 2 * len(entries))
         dr.scatter_reduce(dr.ReduceOp.Add, self._acc, jt.ArrayXi64(*his, *los, *padding),
-                          jt.UInt32(p.y * w + p.x), active, mode=self._mode)
+                          index, active, mode=self._mode)
 
     # ------------------------------------------------------------------ results
 
@@ -335,8 +345,9 @@ class HDRFilm:
             words = self._acc.numpy()
         else:
             index = window.entries(self.size[0], self._pixel_words)
-            index = dr.arange(jt.UInt32, index.start, index.stop) if isinstance(index, slice) else jt.UInt32(index)
-            words = dr.gather(jt.Int64, self._acc, index).numpy()
+            if isinstance(index, slice):
+                index = dr.arange(jt.UInt32, index.start, index.stop)
+            words = dr.gather(jt.Int64, self._acc, jt.UInt32(index)).numpy()
         words, e = words.reshape(-1, self._pixel_words), self.channels + 1
         return {"hi": words[:, :e].ravel(), "lo": words[:, e:2 * e].ravel(), "counts": self._counts.numpy()}
 

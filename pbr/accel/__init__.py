@@ -6,14 +6,17 @@ rows packed in the tree's leaf order; queries traverse the trees of all groups
 (``traverse.py``), testing leaves with each group's own ``hit`` (its ``ray_test``, or for
 instances a traversal of the instanced shapegroup's own Accel), and keep the nearest hit.
 Primitive indices are global: group 0's primitives first, then group 1's, ...
-(``Accel.offsets``).
+(``Accel.offsets``). A group of at most ``unrolled.MAX_PRIMITIVES`` primitives with a
+closed-form test (``ShapeGroup.closed_form``: triangles, spheres, discs) gets no tree: each
+primitive is tested in turn (``unrolled.py``), cheaper than a traversal for so few.
 
 With ``kind="embree"`` (LLVM backend), the groups that describe themselves as Embree's
 built-in primitives (``ShapeGroup.native``: triangles, spheres, circular discs) go to one
-Embree scene instead, traced from inside the kernel (``embree.py``); hits on spheres and discs
-are re-solved by the group's own analytic test on the primitive Embree found, as Mitsuba's
-Embree callbacks compute them. A query asks Embree first and then the BVHs of the other
-groups up to Embree's hit, so the nearer hit wins.
+Embree scene instead, traced from inside the kernel (``embree.py``), except groups of a few
+spheres or discs, which are tested one by one as above (Embree's built-in points cost more);
+hits on spheres and discs are re-solved by the group's own analytic test on the primitive
+Embree found, as Mitsuba's Embree callbacks compute them. A query asks Embree first and
+then the other groups (trees or one by one) up to Embree's hit, so the nearer hit wins.
 ``kind="auto"`` is Embree where it loads, else the BVH (saying so once).
 """
 from __future__ import annotations
@@ -29,7 +32,8 @@ from .. import jit as jt
 from ..ray import Ray
 from ..shapes.base import PrimitiveHit
 from . import bvh
-from .traverse import DeviceBVH, DeviceBVH4, TraversalRay
+from .traverse import DeviceBVH, DeviceBVH4, TraversalRay, TreeHit
+from .unrolled import MAX_PRIMITIVES, UnrolledGroup
 
 #: Children per BVH node when Accel is not given a width: 2 (the binary tree) or 4
 #: (bvh.collapse of it). 2 because the full render of the 1 M-triangle scene measured slower
@@ -96,6 +100,15 @@ class _GroupTree:
                 for k in range(self.n_rows)]
         return self.test(rows, o, d, t_max, active, shadow)
 
+    def closest_hit(self, ray, t_max, active) -> TreeHit:
+        """Nearest primitive hit with t < t_max; ``slot`` is the global primitive id."""
+        h = self.tree.closest_hit(ray, t_max, active, self.hit)
+        return TreeHit(h.found, h.t, dr.gather(jt.UInt32, self.ids, h.slot, h.found), h.u, h.v, h.sub)
+
+    def any_hit(self, ray, t_max, active):
+        """Whether any primitive is hit with t < t_max."""
+        return self.tree.any_hit(ray, t_max, active, self.hit)
+
 
 class _NativeGroup:
     """A group traced by Embree: its first global id, geometry and (for re-solving hits) rows
@@ -122,13 +135,18 @@ class Accel:
         self.kind = resolve_kind(kind)
         #: First global primitive index of each group.
         self.offsets = np.cumsum([0] + [g.size for g in self.groups])[:-1].astype(np.int64)
-        in_bvh, native = [], []
+        tested, native = [], []       # groups pbr tests (in group order), groups Embree traces
         for g, off in zip(self.groups, self.offsets):
-            geometry = self._native(g) if g.size else None
-            if geometry is not None:
+            if not g.size:
+                continue
+            geometry = self._native(g)
+            few = g.closed_form and g.size <= MAX_PRIMITIVES
+            if geometry is not None and (geometry.exact or not few):
                 native.append(_NativeGroup(g, int(off), geometry))
-            elif g.size:
-                in_bvh.append((g, int(off)))
+            elif few:
+                tested.append(UnrolledGroup(g, int(off)))
+            else:
+                tested.append(_GroupTree(g, int(off), max_leaf, width))
         #: Groups traced by Embree, in the order of their geometry ids, and their one scene.
         self._native_groups = native
         self._embree = None
@@ -136,9 +154,9 @@ class Accel:
             from .embree import EmbreeScene     # lazy: Embree and llvmlite load when a scene uses them
             self._embree = EmbreeScene([n.geometry for n in native])
             self._first = jt.UInt32(np.array([n.first for n in native], np.uint32))
-        self._trees = [_GroupTree(g, off, max_leaf, width) for g, off in in_bvh]
-        self._trees = [t for t in self._trees if t.size]    # e.g. only degenerate triangles
-        dr.eval([(t.tree.nodes, t.ids, t.data) for t in self._trees])
+        #: Groups pbr tests after Embree: _GroupTree (a BVH) or UnrolledGroup (a few primitives).
+        self._trees = [t for t in tested if t.size]    # e.g. only degenerate triangles
+        dr.eval([(t.tree.nodes, t.ids, t.data) for t in self._trees if isinstance(t, _GroupTree)])
 
         #: Bounds of all primitives, float32 (3,) min and max; +inf / -inf when empty.
         lo = [t.lo for t in self._trees] + [n.group.bounds()[0].min(axis=0) for n in native]
@@ -157,9 +175,9 @@ class Accel:
         if self._embree is not None:
             t, prim, u, v, valid = self._native_hit(query, maxt, active)
         for s in self._trees:
-            h = s.tree.closest_hit(query, t, active, s.hit)
+            h = s.closest_hit(query, t, active)
             t = dr.select(h.found, h.t, t)
-            prim = dr.select(h.found, dr.gather(jt.UInt32, s.ids, h.slot, h.found), prim)
+            prim = dr.select(h.found, h.slot, prim)
             u, v, valid = dr.select(h.found, h.u, u), dr.select(h.found, h.v, v), valid | h.found
             sub = dr.select(h.found, h.sub, sub)
         return PreliminaryHit(dr.select(valid, t, dr.inf), prim, u, v, valid, sub)
@@ -171,7 +189,7 @@ class Accel:
         if self._embree is not None:
             hit |= self._embree.occluded(query.o, query.d, maxt, active)
         for s in self._trees:
-            hit |= s.tree.any_hit(query, maxt, active & ~hit, s.hit)
+            hit |= s.any_hit(query, maxt, active & ~hit)
         return hit
 
     def _native(self, group):

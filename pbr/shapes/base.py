@@ -108,6 +108,10 @@ class ShapeGroup:
     #: Primitives are themselves intersected through an accelerator (instances): ``hit``
     #: returns an index below the primitive, which ``interaction`` takes back as ``sub``.
     nested: ClassVar[bool] = False
+    #: ``ray_test`` is closed-form straight-line code (no loop, a few dozen operations): an
+    #: accelerator may test a group of a few such primitives one by one, without a tree
+    #: (pbr.accel.unrolled).
+    closed_form: ClassVar[bool] = False
 
     size: int = 0
 

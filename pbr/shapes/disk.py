@@ -40,6 +40,7 @@ class DiskGroup(ShapeGroup):
     """Disks as primitives; rows: the top three rows of the world-to-local matrix."""
     name = "disks"
     n_rows = 3
+    closed_form = True
 
     def __init__(self, to_world, shape_ids=None, to_local=None):
         """to_world: (D, 4, 4) affine matrices of the unit disk; shape_ids (D,) in scene.shapes;

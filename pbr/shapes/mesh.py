@@ -75,6 +75,7 @@ class MeshGroup(ShapeGroup):
     """
     name = "triangles"
     n_rows = 3
+    closed_form = True
 
     def __init__(self, positions, faces, normals=None, uvs=None, tri_shape=None,
                  shape_has_n=None, shape_has_uv=None, tri_offset=None):

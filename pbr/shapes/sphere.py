@@ -58,6 +58,7 @@ class SphereGroup(ShapeGroup):
     """Spheres as primitives; rows: (center, radius)."""
     name = "spheres"
     n_rows = 1
+    closed_form = True
 
     def __init__(self, centers, radii, rotations=None, shape_ids=None):
         """centers (S, 3), radii (S,), rotations (S, 3, 3) columns = local axes (for uv),

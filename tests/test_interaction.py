@@ -61,3 +61,25 @@ def test_interaction_matches_mitsuba(tmp_path, name):
     if name.startswith("sphere"):
         both = off_sphere_seams(both, np3(msi.uv))
     assert_interactions_match(si, msi, both, tol=2e-4, max_bad=1e-3, what=name)
+
+
+def test_mixed_groups_match_mitsuba():
+    """A rectangle, two small spheres and a disk in one scene: each group's interaction is a
+    branch that packets without a lane on the group skip (Scene._surface_interaction); every
+    lane still gets its own group's surface data, and misses none."""
+    shapes = {"rect": {"type": "rectangle", "to_world": TILTED},
+              "s1": {"type": "sphere", "center": [0.6, 0.5, 0.4], "radius": 0.15},
+              "s2": {"type": "sphere", "center": [-0.7, -0.4, 0.6], "radius": 0.3},
+              "disk": {"type": "disk", "to_world": Transform.translate([0.2, 0.8, -0.5]) @ Transform.scale(0.4)}}
+    ours = pbr.load_dict({"type": "scene", **shapes})
+    theirs = mi.load_dict({"type": "scene", **{k: for_mitsuba(v) for k, v in shapes.items()}})
+    si, msi = intersect_both(ours, theirs, *sphere_rays(N_RAYS))
+    both = common_hits(si, msi, agree=0.999, least=N_RAYS // 10, what="mixed")
+    shape = np.array(si.shape)
+    for k in range(4):          # every group hit by some lanes, most packets of 16 without spheres
+        assert (both & (shape == k)).sum() > 20
+    packets = (np.isin(shape, [1, 2]) & both)[: N_RAYS // 16 * 16].reshape(-1, 16).any(axis=1)
+    assert 0.1 < packets.mean() < 0.9
+    assert np.all(shape[~np.isfinite(np.array(si.t))] == 0xFFFFFFFF)
+    both = off_sphere_seams(both, np3(msi.uv))
+    assert_interactions_match(si, msi, both, tol=2e-4, max_bad=1e-3, what="mixed")

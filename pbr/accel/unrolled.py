@@ -1,7 +1,7 @@
 """A group of a few primitives, each tested in turn by straight-line code: no tree to traverse.
 
 For a handful of analytic primitives (a scene's spherical lights, say) a BVH's traversal
-loop and stack, or Embree's built-in points (which cost as much for one sphere as for 30),
+loop and stack, or Embree's built-in points (about as costly for one sphere as for 32),
 take more time per ray than testing every primitive. Veach's MIS scene (4 rectangles, a
 floor, 5 spheres), 1 M random rays, time relative to the scene without the spheres: closest
 hits 2.4x with the spheres as Embree points, 1.6x in pbr's BVH, 1.1x tested one by one;

@@ -12,7 +12,6 @@ declarations (bsdf, texture, medium, ...) that the others refer to by id.
 """
 from __future__ import annotations
 
-import dataclasses
 import warnings
 
 import drjit as dr
@@ -32,7 +31,18 @@ from ..registry import register
 from ..shapes.attributes import MeshAttributes
 from ..shapes.base import SurfaceHit
 
-_HIT_FIELDS = [f.name for f in dataclasses.fields(SurfaceHit)]
+
+def _group_interaction(group, ray, p, hit, first: int, m, out: SurfaceHit) -> SurfaceHit:
+    """out with the group's surface data in the lanes of m. A branch (``dr.if_stmt``): packets
+    with no lane on the group skip it (most, for a few small shapes such as spherical lights)."""
+    def on(out, ray, p, prim, u, v, sub, m):
+        extra = (sub,) if group.nested else ()
+        return group.interaction(ray, p, prim - first, u, v, m, *extra)
+
+    def off(out, ray, p, prim, u, v, sub, m):
+        return out
+    return dr.if_stmt((out, ray, p, hit.prim, hit.u, hit.v, hit.sub, m), m, on, off,
+                      label=f"interaction_{group.name}")
 
 
 @register("scene", "scene")
@@ -184,9 +194,7 @@ class Scene:
                          dr.zeros(jt.Array2f, n_lanes))
         for group, first in zip(self.groups, self.accel.offsets):
             m = valid & (hit.prim >= first) & (hit.prim < first + group.size)
-            sub = (hit.sub,) if group.nested else ()
-            h = group.interaction(ray, p, hit.prim - first, hit.u, hit.v, m, *sub)
-            out = SurfaceHit(*(dr.select(m, getattr(h, f), getattr(out, f)) for f in _HIT_FIELDS))
+            out = _group_interaction(group, ray, p, hit, int(first), m, out)
 
         flip = valid & dr.gather(jt.Bool, self._shape_flip, out.shape, valid)
         ng = dr.select(flip, -out.n, out.n)

@@ -2,8 +2,9 @@
 <!-- Veach's multiple-importance test (Veach 1997, fig. 9.8), rebuilt for the benchmarks: four
      glossy plates of decreasing roughness, each tilted to reflect a row of four spherical
      lights of radius 0.03 to 0.9 (radiance ∝ 1/r², equal power), and a fifth, dim sphere
-     behind the camera as ambient light. Analytic spheres: the scene that measures tracing
-     Embree's built-in spheres. path, max_depth 3, 192x128. -->
+     behind the camera as ambient light. Analytic spheres: the scene that measures tracing a
+     few analytic shapes (pbr tests them one by one, pbr/accel/unrolled.py). path, max_depth 3,
+     192x128. -->
 <scene version="3.0.0">
     <default name="spp" value="64"/>
     <default name="sampler" value="independent"/>

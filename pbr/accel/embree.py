@@ -29,9 +29,9 @@ Mitsuba's ``EmbreeAccel::release``); Dr.Jit likewise defers freeing the array's 
 until the queued work has run.
 
 Crash of the former binding (issue 18, docs/issue18-crash.md): pbr's BVH traversal, not Embree,
-stored a stack push 2-4 rows past its dr.alloc_local stack, over the kernel's saved registers,
-for lanes its mask wrongly marked active (the mask registers held vector data: unexplained);
-traverse.py's ``_slot`` now bounds every index, and the adapters copy every packet.
+stored a stack push 2-4 rows past its dr.alloc_local stack, over the kernel's saved registers
+(why a lane's index passed the tree's bound is not known); traverse.py's ``_slot`` now bounds
+every index, and the adapters copy every packet.
 """
 from __future__ import annotations
 

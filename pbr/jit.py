@@ -78,3 +78,14 @@ def uints(a):
 def bools(a):
     """jt.Bool of a 1-D array."""
     return Bool(np.ascontiguousarray(a, dtype=bool).ravel())
+
+
+def packet_floats(a):
+    """jt.Float of the rows of a float32 array, flat, in memory of Dr.Jit's own: a numpy
+    buffer is mapped, not copied, and Dr.Jit's LLVM backend turns a packet gather
+    (dr.gather(Array4f, ...)) from a mapped buffer that is not 64-byte aligned into one
+    gather per component. The copy moves bits through UInt32 (denormals intact)."""
+    bits = np.ascontiguousarray(a, dtype=np.float32).ravel().view(np.uint32)
+    out = dr.reinterpret_array(Float, UInt32(bits) + dr.opaque(UInt32, 0))
+    dr.eval(out)
+    return out

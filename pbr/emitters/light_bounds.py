@@ -2,8 +2,8 @@
 and into which directions, and the importance of such bounds for a reference point.
 
 A ``LightBounds`` holds k bounds as numpy arrays (host side, for building the light BVH);
-``importance`` evaluates pbrt's ``LightBounds::Importance`` inside a kernel for bounds
-gathered from per-node Dr.Jit arrays. Emission leaves a light in directions within
+``pack`` lays bounds out for a kernel and ``importance`` evaluates pbrt's
+``LightBounds::Importance`` there for bounds gathered from such rows. Emission leaves a light in directions within
 θ_o + θ_e of the axis w: θ_o bounds the surface normals (or a spot's full-intensity cone),
 θ_e the spread about each of them (π/2 for a Lambertian surface).
 """
@@ -78,16 +78,56 @@ def bounding_cone(w, cos_theta):
     return axis, (-1.0 if theta_max >= np.pi else float(np.cos(theta_max)))
 
 
+# Packed bounds: three float32 quadruples per bounds, so that a kernel fetches them with three
+# packet gathers and nothing it can compute once per bounds is recomputed per lane:
+#   [c_x, c_y, c_z, h]  box centre, h = |hi − lo| / 2 (bounding sphere radius, d² floor)
+#   [w_x, w_y, w_z, ±Φ]  cone axis, power (negative: two-sided)
+#   [cos θ_o, sin θ_o, cos θ_e, link]  link: a uint32 for the owner's use, as a float's bits
+PACKED = 12
+
+
+def pack(lb: LightBounds, link) -> np.ndarray:
+    """(k, PACKED) float32 rows of lb and the k uint32 links."""
+    rows = np.zeros((len(lb), PACKED), np.float32)
+    rows[:, 0:3] = 0.5 * (lb.lo + lb.hi)
+    rows[:, 3] = 0.5 * np.linalg.norm(lb.hi - lb.lo, axis=1)
+    rows[:, 4:7] = lb.w
+    rows[:, 7] = np.where(lb.two_sided, -lb.phi, lb.phi)
+    rows[:, 8] = lb.cos_o
+    rows[:, 9] = np.sqrt(np.maximum(1.0 - np.square(lb.cos_o), 0.0))
+    rows[:, 10] = lb.cos_e
+    rows[:, 11] = np.asarray(link, np.uint32).view(np.float32)
+    return rows
+
+
 @dataclass
-class NodeBounds:
-    """Light bounds of a batch of lanes, gathered from per-node arrays."""
-    lo: object          # jt.Array3f
-    hi: object          # jt.Array3f
-    w: object           # jt.Array3f
-    phi: object         # jt.Float
-    cos_o: object       # jt.Float
-    cos_e: object       # jt.Float
-    two_sided: object   # jt.Bool
+class PackedBounds:
+    """Light bounds of a batch of lanes, three packet gathers of packed rows."""
+    centre_h: object     # jt.Array4f
+    w_phi: object        # jt.Array4f
+    cones_link: object   # jt.Array4f
+
+    @staticmethod
+    def gather(buffer, row, active) -> "PackedBounds":
+        """Row `row` of a flat buffer of packed rows (three Array4f each from 3·row)."""
+        base = 3 * row
+        return PackedBounds(*(dr.gather(jt.Array4f, buffer, base + k, active) for k in range(3)))
+
+    @property
+    def link(self):
+        return dr.reinterpret_array(jt.UInt32, self.cones_link.w)
+
+
+@dataclass
+class Shading:
+    """The reference point of importance: p, normal n (0: in a medium), whether at a surface."""
+    p: object            # jt.Array3f
+    n: object            # jt.Array3f
+    at_surface: object   # jt.Bool
+
+    @staticmethod
+    def of(it) -> "Shading":
+        return Shading(it.p, it.n, dr.squared_norm(it.n) > 0)
 
 
 def _cos_sub(sin_a, cos_a, sin_b, cos_b):
@@ -101,37 +141,42 @@ def _sin_sub(sin_a, cos_a, sin_b, cos_b):
 
 
 def _safe_sin(cos):
-    return dr.sqrt(dr.maximum(1.0 - dr.square(cos), 0.0))
+    return dr.sqrt(dr.maximum(dr.fma(-cos, cos, 1.0), 0.0))
 
 
-def importance(b: NodeBounds, p, n):
-    """pbrt's LightBounds::Importance at point p with normal n (0: in a medium):
+def importance(b: PackedBounds, x: Shading, two_sided: bool = True):
+    """pbrt's LightBounds::Importance at x.p with normal x.n:
     Φ cos θ' / max(d², |diag|/2) · cos θ'_i, where θ' = max(θ_w − θ_o − θ_b, 0) is the smallest
     angle between the cone of emission and the direction to p, θ_b the half-angle the box
-    subtends at p, θ_w the angle between w and p − centre; 0 when θ' >= θ_e."""
-    pc = 0.5 * (b.lo + b.hi)
-    to_p = p - pc
+    subtends at p, θ_w the angle between w and p − centre; 0 when θ' >= θ_e. Angles are
+    subtracted by cos(a − b) = cos a cos b + sin a sin b, sin(a − b) = sin a cos b − cos a sin b.
+    For p inside the box's bounding sphere θ_b = π and every cosine factor is 1, whatever the
+    direction to p (so d = 0 needs no special case). two_sided=False: no bounds is two-sided
+    (Φ >= 0 in all), which spares the test."""
+    c, h = jt.Array3f(b.centre_h.x, b.centre_h.y, b.centre_h.z), b.centre_h.w
+    w, phi = jt.Array3f(b.w_phi.x, b.w_phi.y, b.w_phi.z), b.w_phi.w
+    cos_o, sin_o, cos_e = b.cones_link.x, b.cones_link.y, b.cones_link.z
+    to_p = x.p - c
     d2_raw = dr.squared_norm(to_p)
-    d2 = dr.maximum(d2_raw, 0.5 * dr.norm(b.hi - b.lo))
-    wi = dr.select(d2_raw > 0, to_p * dr.rsqrt(d2_raw), jt.Array3f(0.0, 0.0, 1.0))
-    cos_w = dr.dot(b.w, wi)
-    cos_w = dr.select(b.two_sided, dr.abs(cos_w), cos_w)
+    d2 = dr.maximum(d2_raw, h)
+    inside = d2_raw <= h * h
+    inv_d = dr.rsqrt(dr.select(inside, 1.0, d2_raw))
+    cos_w = dr.dot(w, to_p) * inv_d
+    if two_sided:
+        cos_w = dr.select(phi < 0, dr.abs(cos_w), cos_w)
+        phi = dr.abs(phi)
     sin_w = _safe_sin(cos_w)
 
-    # θ_b: the cone of directions from p to the box's bounding sphere (all if p is inside)
-    r2 = 0.25 * dr.squared_norm(b.hi - b.lo)
-    inside = d2_raw <= r2
-    cos_b = dr.select(inside, -1.0, dr.sqrt(dr.maximum(1.0 - r2 / dr.select(inside, 1.0, d2_raw), 0.0)))
-    sin_b = _safe_sin(cos_b)
+    # θ_b: sin θ_b = h / d, the cone of directions from p to the bounding sphere
+    sin_b = dr.select(inside, 0.0, h * inv_d)
+    cos_b = dr.select(inside, -1.0, _safe_sin(sin_b))
 
-    sin_o = _safe_sin(b.cos_o)
-    cos_x = _cos_sub(sin_w, cos_w, sin_o, b.cos_o)
-    sin_x = _sin_sub(sin_w, cos_w, sin_o, b.cos_o)
+    cos_x = _cos_sub(sin_w, cos_w, sin_o, cos_o)
+    sin_x = _sin_sub(sin_w, cos_w, sin_o, cos_o)
     cos_p = _cos_sub(sin_x, cos_x, sin_b, cos_b)
-    value = b.phi * cos_p / d2
+    value = phi * cos_p / d2
 
     # cos θ_i at a surface, reduced by θ_b: cos(max(θ_i − θ_b, 0))
-    cos_i = dr.abs(dr.dot(wi, n))
-    at_surface = dr.squared_norm(n) > 0
-    value = dr.select(at_surface, value * _cos_sub(_safe_sin(cos_i), cos_i, sin_b, cos_b), value)
-    return dr.select(cos_p > b.cos_e, dr.maximum(value, 0.0), 0.0)
+    cos_i = dr.abs(dr.dot(to_p, x.n)) * inv_d
+    value = dr.select(x.at_surface, value * _cos_sub(_safe_sin(cos_i), cos_i, sin_b, cos_b), value)
+    return dr.select(cos_p > cos_e, dr.maximum(value, 0.0), 0.0)

@@ -35,7 +35,7 @@ import numpy as np
 from .. import jit as jt
 from ..distribution import DiscreteDistribution
 from ..interaction import INVALID
-from .light_bounds import LightBounds, NodeBounds, importance
+from .light_bounds import LightBounds, PackedBounds, Shading, importance, pack
 from .light_bvh import build_light_tree
 
 CHOICES = ("auto", "uniform", "power", "bvh")
@@ -157,10 +157,10 @@ class _SplitSampler:
             pmf = dr.select(to_inf, p_inf * pmf_inf, pmf)
         if len(t.finite):
             finite = active & ~to_inf
-            c = self.choose_bounded(it, _remap(u, p_inf, jt.Float(1.0 - p_inf)), finite)
+            c = self.choose_bounded(it, _remap(u, p_inf, jt.Float(1.0 - p_inf)) if p_inf else u, finite)
             light = dr.select(finite, c.light, light)
             u_out = dr.select(finite, c.u, u_out)
-            pmf = dr.select(finite, (1.0 - p_inf) * c.pmf, pmf)
+            pmf = dr.select(finite, (1.0 - p_inf) * c.pmf if p_inf else c.pmf, pmf)
         ok = active & (pmf > 0)
         light = dr.select(ok, light, 0)
         emitter = dr.gather(jt.UInt32, t.emitter, light, ok)
@@ -177,7 +177,8 @@ class _SplitSampler:
             inf = active & (slot != INVALID)
             pmf = dr.select(inf, t.p_infinite * t.infinite_distr.pmf(slot, inf), pmf)
         if len(t.finite):
-            pmf = pmf + (1.0 - t.p_infinite) * self.pmf_bounded(it, light, active)
+            bounded = self.pmf_bounded(it, light, active)
+            pmf = pmf + (1.0 - t.p_infinite) * bounded if t.p_infinite else bounded
         return dr.select(active, pmf, 0.0)
 
 
@@ -203,50 +204,69 @@ class PowerLightSampler(_SplitSampler):
         return dr.select(ok, self.distr.pmf(dr.select(ok, slot, 0), ok), 0.0)
 
 
+LEAF = np.uint32(1 << 31)   # link bit: the link names a light of the table, not a record
+
+
 @dataclass
 class Descent:
     """Traversal of the light BVH while sampling."""
-    node: object     # jt.UInt32
+    record: object   # jt.UInt32, the children of the current interior node
     u: object        # jt.Float, re-scaled at each node
     pmf: object      # jt.Float, product of the child probabilities so far
-    level: object    # jt.UInt32, depth of node
+    light: object    # jt.UInt32, the light reached (pmf 0: none)
     active: object   # jt.Bool, at an interior node with a child of nonzero importance
 
 
 @dataclass
 class Walk:
     """Walk from the root to a given light's leaf along its bit trail."""
-    node: object     # jt.UInt32
+    record: object   # jt.UInt32
     trail: object    # jt.UInt32, remaining bits: 1 = second child
     pmf: object      # jt.Float
-    level: object    # jt.UInt32
     active: object   # jt.Bool
+
+
+@dataclass
+class Children:
+    """The two children of interior nodes: their importance and links."""
+    i0: object      # jt.Float
+    i1: object
+    link0: object   # jt.UInt32, the child's record, or its light | LEAF
+    link1: object
+
+    def probabilities(self, active):
+        """-> (whether a child has importance, P(first), P(second)): I_c / (I_0 + I_1)."""
+        total = self.i0 + self.i1
+        ok = active & (total > 0)
+        inv_total = dr.rcp(dr.select(ok, total, 1.0))
+        return ok, self.i0 * inv_total, self.i1 * inv_total
 
 
 class BVHLightSampler(_SplitSampler):
     """Bounded lights by descending the light BVH: at each node, child c with probability
-    I_c / (I_0 + I_1), I the importance of its bounds at the reference point."""
+    I_c / (I_0 + I_1), I the importance of its bounds at the reference point.
+
+    Interior node r (depth-first numbering of the interior nodes) is the record of its two
+    children's packed bounds (light_bounds.pack, rows 2r and 2r + 1), whose link is the
+    child's record or, with the LEAF bit, its light: one step fetches six Array4f from one
+    index, with no dependent gather. A tree of one light keeps that light's row alone."""
 
     def __init__(self, table: LightTable):
         super().__init__(table)
         if not len(table.finite):
             return
         tree = build_light_tree(table.bounds.take(table.finite))
-        nodes = LightBounds.concatenate(tree.bounds)
         leaf = np.asarray(tree.leaf)
-        child = np.asarray(tree.child, np.uint32)
-        child[leaf] = table.finite[child[leaf]]          # leaves name lights of the table
-
-        def vec(a):
-            return jt.Array3f(*(jt.Float(a[:, k].astype(np.float32)) for k in range(3)))
-        def flt(a):
-            return jt.Float(a.astype(np.float32))
-        self.nodes = NodeBounds(vec(nodes.lo), vec(nodes.hi), vec(nodes.w), flt(nodes.phi), flt(nodes.cos_o),
-                                flt(nodes.cos_e), jt.bools(nodes.two_sided))
-        self.child = jt.uints(child)
-        self.leaf = jt.bools(leaf)
+        child = np.asarray(tree.child, np.int64)
+        nodes = LightBounds.concatenate(tree.bounds)
+        record = np.cumsum(~leaf) - 1                    # interior node -> its record
+        rows = pack(nodes, np.where(leaf, table.finite[np.where(leaf, child, 0)] | LEAF, record))
+        inner = np.flatnonzero(~leaf)
+        if len(inner):
+            rows = np.stack([rows[inner + 1], rows[child[inner]]], axis=1)   # first, second child
+        self.records = jt.packet_floats(rows)
+        self.single = not len(inner)
         self.depth = tree.depth
-        self.node_count = len(leaf)
         trail = np.zeros(table.size, np.uint32)
         in_tree = np.zeros(table.size, bool)
         for i, bits in tree.trail.items():
@@ -254,67 +274,56 @@ class BVHLightSampler(_SplitSampler):
             in_tree[table.finite[i]] = True
         self.trail = jt.uints(trail)
         self.in_tree = jt.bools(in_tree)
+        self.all_in_tree = bool(in_tree.all())
+        self.two_sided = bool(nodes.two_sided.any())     # else importance skips |cos θ_w|
 
-    def _importance(self, node, it, active):
-        b = NodeBounds(*(dr.gather(type(v), v, node, active) for v in
-                         (self.nodes.lo, self.nodes.hi, self.nodes.w, self.nodes.phi, self.nodes.cos_o,
-                          self.nodes.cos_e, self.nodes.two_sided)))
-        return importance(b, it.p, it.n)
+    def _children(self, record, x: Shading, active) -> Children:
+        b0 = PackedBounds.gather(self.records, 2 * record, active)
+        b1 = PackedBounds.gather(self.records, 2 * record + 1, active)
+        return Children(importance(b0, x, self.two_sided), importance(b1, x, self.two_sided), b0.link, b1.link)
 
-    def _children(self, node, it, active):
-        """-> (second child, I_0, I_1) of interior nodes."""
-        second = dr.gather(jt.UInt32, self.child, node, active)
-        return second, self._importance(node + 1, it, active), self._importance(second, it, active)
-
-    def _root_pmf(self, it, active):
-        """1 if the root is an interior node or a leaf of nonzero importance, else 0."""
-        root = dr.zeros(jt.UInt32, dr.width(active))
-        if self.node_count > 1:
-            return dr.full(jt.Float, 1.0, dr.width(active))
-        return dr.select(self._importance(root, it, active) > 0, 1.0, 0.0)
+    def _single(self, x: Shading, active, n):
+        """The one light's pmf (1 or 0) and light, for n lanes."""
+        b = PackedBounds.gather(self.records, dr.zeros(jt.UInt32, n), active)
+        return dr.select(active & (importance(b, x, self.two_sided) > 0), 1.0, 0.0), b.link & ~LEAF
 
     def choose_bounded(self, it, u, active):
+        x = Shading.of(it)
         n = dr.width(u)
-        pmf = self._root_pmf(it, active)
-        s = Descent(dr.zeros(jt.UInt32, n), jt.Float(u), pmf, dr.zeros(jt.UInt32, n),
-                    jt.Bool(active) & (self.node_count > 1) & (pmf > 0))
+        if self.single:
+            pmf, light = self._single(x, active, n)
+            return Choice(light, jt.Float(u), pmf)
+        s = Descent(dr.zeros(jt.UInt32, n), jt.Float(u), dr.full(jt.Float, 1.0, n), dr.zeros(jt.UInt32, n),
+                    jt.Bool(active))
 
         def step(s: Descent) -> Descent:
-            second, i0, i1 = self._children(s.node, it, s.active)
-            total = i0 + i1
-            ok = s.active & (total > 0)
-            p0 = i0 / dr.select(ok, total, 1.0)
+            c = self._children(s.record, x, s.active)
+            ok, p0, p1 = c.probabilities(s.active)
             go1 = s.u >= p0
-            p = dr.select(go1, i1, i0) / dr.select(ok, total, 1.0)
-            node = dr.select(go1, second, s.node + 1)
-            u = dr.select(go1, _remap(s.u, p0, 1.0 - p0), _remap(s.u, 0.0, p0))
-            pmf = dr.select(ok, s.pmf * p, 0.0)
-            active = ok & ~dr.gather(jt.Bool, self.leaf, node, ok)
-            return Descent(dr.select(ok, node, s.node), dr.select(ok, u, s.u), dr.select(s.active, pmf, s.pmf),
-                           s.level + 1, active)
-        s, = dr.while_loop((s,), lambda s: s.active & (s.level < self.depth), lambda s: (step(s),),
-                           label="light_bvh_sample")
-        light = dr.gather(jt.UInt32, self.child, s.node, active)
-        return Choice(light, s.u, dr.select(active, s.pmf, 0.0))
+            p = dr.select(go1, p1, p0)                    # > 0 unless ok is false
+            link = dr.select(go1, c.link1, c.link0)
+            # a failed lane (p0 = p1 = 0) leaves with pmf 0; its other fields do not matter
+            return Descent(link, _remap(s.u, dr.select(go1, p0, 0.0), p), s.pmf * p, link & ~LEAF,
+                           ok & ((link & LEAF) == 0))
+        s, = dr.while_loop((s,), lambda s: s.active, lambda s: (step(s),), label="light_bvh_sample")
+        return Choice(s.light, s.u, dr.select(active, s.pmf, 0.0))
 
     def pmf_bounded(self, it, light, active):
-        in_tree = active & dr.gather(jt.Bool, self.in_tree, light, active)
+        x = Shading.of(it)
         n = dr.width(light)
-        pmf = self._root_pmf(it, in_tree)
-        s = Walk(dr.zeros(jt.UInt32, n), dr.gather(jt.UInt32, self.trail, light, in_tree), pmf,
-                 dr.zeros(jt.UInt32, n), in_tree & (self.node_count > 1) & (pmf > 0))
+        in_tree = active & (dr.full(jt.Bool, True, n) if self.all_in_tree
+                            else dr.gather(jt.Bool, self.in_tree, light, active))
+        if self.single:
+            return self._single(x, in_tree, n)[0]
+        s = Walk(dr.zeros(jt.UInt32, n), dr.gather(jt.UInt32, self.trail, light, in_tree),
+                 dr.full(jt.Float, 1.0, n), jt.Bool(in_tree))
 
         def step(s: Walk) -> Walk:
-            second, i0, i1 = self._children(s.node, it, s.active)
-            total = i0 + i1
+            c = self._children(s.record, x, s.active)
+            ok, p0, p1 = c.probabilities(s.active)
             go1 = (s.trail & 1) == 1
-            ok = s.active & (total > 0)
-            p = dr.select(go1, i1, i0) / dr.select(ok, total, 1.0)
-            node = dr.select(go1, second, s.node + 1)
-            pmf = dr.select(ok, s.pmf * p, 0.0)
-            active = ok & ~dr.gather(jt.Bool, self.leaf, node, ok)
-            return Walk(dr.select(s.active, node, s.node), s.trail >> 1, dr.select(s.active, pmf, s.pmf),
-                        s.level + 1, active)
-        s, = dr.while_loop((s,), lambda s: s.active & (s.level < self.depth), lambda s: (step(s),),
-                           label="light_bvh_pmf")
+            p = dr.select(go1, p1, p0)
+            link = dr.select(go1, c.link1, c.link0)
+            return Walk(link, s.trail >> 1, s.pmf * p, ok & ((link & LEAF) == 0))
+        s, = dr.while_loop((s,), lambda s: s.active, lambda s: (step(s),), label="light_bvh_pmf")
         return dr.select(in_tree, s.pmf, 0.0)

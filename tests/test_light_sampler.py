@@ -11,6 +11,8 @@ import pytest
 import pbr
 from pbr import jit as jt
 from pbr.chi2 import ChiSquareTest, SphericalDomain, chi2_sf, chi2_statistic
+from pbr.emitters.light_bounds import LightBounds
+from pbr.emitters.light_bvh import build_light_tree
 from pbr.emitters.light_sampler import BVHLightSampler, PowerLightSampler, UniformLightSampler, make_light_sampler
 from pbr.errors import SceneError
 from pbr.integrators.base import hit_direction_sample
@@ -249,6 +251,58 @@ def test_bvh_importance_is_conservative(mesh_files, with_normals):
             assert not (reach and pmf[k, j] == 0), f"light {j} reaches point {p[k]} but has pmf 0"
             zero += pmf[k, j] == 0
     assert 0.1 * checked < zero < 0.9 * checked, (zero, checked)   # the test sees both cases
+
+
+def angle(cos):
+    return math.acos(min(max(cos, -1.0), 1.0))
+
+
+def importance_f64(lb, k, p, n):
+    """pbrt's LightBounds::Importance of bounds k of lb at p (normal n, 0 in a medium), by
+    angles in float64: Φ cos θ' / max(d², |diag|/2) · cos(max(θ_i − θ_b, 0)),
+    θ' = max(θ_w − θ_o − θ_b, 0), 0 where cos θ' <= cos θ_e."""
+    lo, hi = lb.lo[k], lb.hi[k]
+    to_p = p - 0.5 * (lo + hi)
+    d2 = to_p @ to_p
+    wi = to_p / math.sqrt(d2) if d2 > 0 else np.array([0.0, 0.0, 1.0])
+    cos_w = lb.w[k] @ wi
+    cos_w = abs(cos_w) if lb.two_sided[k] else cos_w
+    r2 = 0.25 * np.sum(np.square(hi - lo))
+    theta_b = math.pi if d2 <= r2 else math.asin(math.sqrt(r2 / d2))
+    cos_p = math.cos(max(angle(cos_w) - angle(lb.cos_o[k]) - theta_b, 0.0))
+    if cos_p <= lb.cos_e[k]:
+        return 0.0
+    value = lb.phi[k] * cos_p / max(d2, 0.5 * np.linalg.norm(hi - lo))
+    if n @ n > 0:
+        value *= math.cos(max(angle(abs(wi @ n)) - theta_b, 0.0))
+    return max(value, 0.0)
+
+
+def test_bvh_pmf_is_pbrts_in_float64(mesh_files):
+    """The kernel's pmf (importance by cosine products over packed float32 bounds) against
+    pbrt's formulas by angles in float64, walked down the same tree: every light at 30
+    points, to float32 rounding."""
+    scene = many_lights(mesh_files, "bvh", environment=False)
+    table = scene.light_sampler.table
+    tree = build_light_tree(table.bounds.take(table.finite))
+    nodes = LightBounds.concatenate(tree.bounds)
+    for f in ("lo", "hi", "w", "phi", "cos_o", "cos_e"):           # the kernel's float32 bounds
+        setattr(nodes, f, getattr(nodes, f).astype(np.float32).astype(np.float64))
+    p, n = shading_points(np.random.default_rng(11), 30)
+    p, n = (a.astype(np.float32).astype(np.float64) for a in (p, n))
+    pmf = pmf_table(scene, p, n)
+    expected = np.zeros_like(pmf)
+    for k in range(len(p)):
+        for light, trail in tree.trail.items():
+            node, prob = 0, 1.0
+            while not tree.leaf[node] and prob > 0:
+                children = (node + 1, tree.child[node])
+                i0, i1 = (importance_f64(nodes, c, p[k], n[k]) for c in children)
+                prob *= ((i1 if trail & 1 else i0) / (i0 + i1)) if i0 + i1 > 0 else 0.0
+                node, trail = children[trail & 1], trail >> 1
+            expected[k, table.finite[light]] = prob
+    assert (expected > 0).mean() > 0.3 and (expected == 0).mean() > 0.1          # both cases seen
+    np.testing.assert_allclose(pmf, expected, rtol=1e-4, atol=1e-7)
 
 
 # ------------------------------------------------------------ triangle sampling (χ²)

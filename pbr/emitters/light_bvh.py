@@ -11,7 +11,8 @@ pbrt's modified SAH over 12 buckets per axis,
 and each light's bit trail (bit d set: second child at depth d) leads from the root to its
 leaf, so that its pmf is one walk down the tree. Trails are 32 bits: where the SAH would
 go deeper, the remaining lights are split at the median, which bounds the depth. Nodes keep
-their bounds in float32 arrays (pbrt's CompactLightBounds quantises them to save memory).
+their bounds in float64 here; the sampler packs them into float32 rows (light_bounds.pack;
+pbrt's CompactLightBounds quantises them to save memory).
 """
 from __future__ import annotations
 

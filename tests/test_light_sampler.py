@@ -11,7 +11,7 @@ import pytest
 import pbr
 from pbr import jit as jt
 from pbr.chi2 import ChiSquareTest, SphericalDomain, chi2_sf, chi2_statistic
-from pbr.emitters.light_bounds import LightBounds
+from pbr.emitters.light_bounds import LightBounds, PackedBounds, Shading, importance, pack
 from pbr.emitters.light_bvh import build_light_tree
 from pbr.emitters.light_sampler import BVHLightSampler, PowerLightSampler, UniformLightSampler, make_light_sampler
 from pbr.errors import SceneError
@@ -276,6 +276,33 @@ def importance_f64(lb, k, p, n):
     if n @ n > 0:
         value *= math.cos(max(angle(abs(wi @ n)) - theta_b, 0.0))
     return max(value, 0.0)
+
+
+def test_packed_importance_is_pbrts_in_float64():
+    """light_bounds.importance of packed float32 bounds against importance_f64, bounds by
+    bounds: 400 random bounds (one- and two-sided, normal cones θ_o from 0 to π, θ_e to π/2,
+    boxes from points to larger than the distance, so p inside some) at a point each."""
+    rng = np.random.default_rng(12)
+    k = 400
+    lo = rng.uniform(-2, 2, (k, 3))
+    hi = lo + rng.uniform(0, 1.5, (k, 3)) * (rng.random((k, 1)) < 0.8)
+    lb = LightBounds.of(lo, hi, rng.normal(size=(k, 3)), rng.uniform(0.1, 5, k), rng.uniform(-1, 1, k),
+                        np.cos(rng.uniform(0, np.pi / 2, k)), rng.random(k) < 0.5)
+    for f in ("lo", "hi", "w", "phi", "cos_o", "cos_e"):          # what the kernel sees
+        setattr(lb, f, getattr(lb, f).astype(np.float32).astype(np.float64))
+    p, n = shading_points(rng, k)
+    p, n = (a.astype(np.float32).astype(np.float64) for a in (p, n))
+    rows = jt.packet_floats(pack(lb, np.zeros(k, np.uint32)))
+    got = {}
+    for two_sided in (True, False):
+        x = Shading.of(interaction(p, n))
+        b = PackedBounds.gather(rows, jt.UInt32(np.arange(k, dtype=np.uint32)), True)
+        got[two_sided] = arr(importance(b, x, two_sided))
+    expected = np.array([importance_f64(lb, i, p[i], n[i]) for i in range(k)])
+    assert (expected > 0).mean() > 0.3 and (expected == 0).mean() > 0.05
+    np.testing.assert_allclose(got[True], expected, rtol=1e-4, atol=1e-6 * expected.max())
+    one = ~lb.two_sided                                            # two_sided=False: for one-sided bounds only
+    np.testing.assert_allclose(got[False][one], expected[one], rtol=1e-4, atol=1e-6 * expected.max())
 
 
 def test_bvh_pmf_is_pbrts_in_float64(mesh_files):

@@ -146,7 +146,7 @@ class _SplitSampler:
         n = dr.width(u)
         u = jt.Float(u)
         p_inf = t.p_infinite
-        to_inf = active & (u < p_inf)
+        to_inf = active & (u < p_inf) if t.infinite_distr is not None else dr.zeros(jt.Bool, n)
         light = dr.zeros(jt.UInt32, n)
         u_out = jt.Float(u)
         pmf = dr.zeros(jt.Float, n)
@@ -210,10 +210,10 @@ LEAF = np.uint32(1 << 31)   # link bit: the link names a light of the table, not
 @dataclass
 class Descent:
     """Traversal of the light BVH while sampling."""
-    record: object   # jt.UInt32, the children of the current interior node
+    record: object   # jt.UInt32, the children of the current interior node; at the end the
+                     # link to the light reached (pmf 0: none)
     u: object        # jt.Float, re-scaled at each node
     pmf: object      # jt.Float, product of the child probabilities so far
-    light: object    # jt.UInt32, the light reached (pmf 0: none)
     active: object   # jt.Bool, at an interior node with a child of nonzero importance
 
 
@@ -293,8 +293,7 @@ class BVHLightSampler(_SplitSampler):
         if self.single:
             pmf, light = self._single(x, active, n)
             return Choice(light, jt.Float(u), pmf)
-        s = Descent(dr.zeros(jt.UInt32, n), jt.Float(u), dr.full(jt.Float, 1.0, n), dr.zeros(jt.UInt32, n),
-                    jt.Bool(active))
+        s = Descent(dr.zeros(jt.UInt32, n), jt.Float(u), dr.full(jt.Float, 1.0, n), jt.Bool(active))
 
         def step(s: Descent) -> Descent:
             c = self._children(s.record, x, s.active)
@@ -303,10 +302,9 @@ class BVHLightSampler(_SplitSampler):
             p = dr.select(go1, p1, p0)                    # > 0 unless ok is false
             link = dr.select(go1, c.link1, c.link0)
             # a failed lane (p0 = p1 = 0) leaves with pmf 0; its other fields do not matter
-            return Descent(link, _remap(s.u, dr.select(go1, p0, 0.0), p), s.pmf * p, link & ~LEAF,
-                           ok & ((link & LEAF) == 0))
+            return Descent(link, _remap(s.u, dr.select(go1, p0, 0.0), p), s.pmf * p, ok & ((link & LEAF) == 0))
         s, = dr.while_loop((s,), lambda s: s.active, lambda s: (step(s),), label="light_bvh_sample")
-        return Choice(s.light, s.u, dr.select(active, s.pmf, 0.0))
+        return Choice(s.record & ~LEAF, s.u, dr.select(active, s.pmf, 0.0))
 
     def pmf_bounded(self, it, light, active):
         x = Shading.of(it)

@@ -91,7 +91,7 @@ class _GroupTree:
         self.n_rows = group.n_rows
         self.tree = DeviceBVH4(bvh.collapse(tree)) if width == 4 else DeviceBVH(tree)
         self.ids = jt.UInt32((first_id + order).astype(np.uint32))
-        self.data = jt.Float(np.ascontiguousarray(group.rows()[order], np.float32).ravel())
+        self.data = jt.packet_floats(group.rows()[order])   # gathered as Array4f
         self.lo, self.hi = tree.lo, tree.hi
 
     def hit(self, slot, o, d, t_max, active, shadow) -> PrimitiveHit:
@@ -117,7 +117,7 @@ class _NativeGroup:
     def __init__(self, group, first: int, geometry):
         self.group, self.first, self.geometry = group, first, geometry
         self.rows = None if geometry.exact else \
-            jt.Float(np.ascontiguousarray(group.rows(), np.float32).ravel())
+            jt.packet_floats(group.rows())
 
 
 class Accel:

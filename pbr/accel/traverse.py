@@ -19,7 +19,6 @@ from dataclasses import dataclass
 from typing import Callable
 
 import drjit as dr
-import numpy as np
 
 from .. import jit as jt
 from ..shapes.base import PrimitiveHit
@@ -96,7 +95,7 @@ class DeviceBVH:
     """A binary BVH uploaded for traversal: 4 Array4f per inner node (see bvh.BVH.nodes)."""
 
     def __init__(self, tree: BVH):
-        self.nodes = jt.Float(np.ascontiguousarray(tree.nodes, np.float32).ravel())
+        self.nodes = jt.packet_floats(tree.nodes)   # gathered as Array4f: aligned memory
         self.stack_size = tree.depth
 
     def _visit(self, ray: TraversalRay, node, sp, stack_ref, stack_t, t_max, visit):
@@ -221,7 +220,7 @@ class DeviceBVH4(DeviceBVH):
     """
 
     def __init__(self, tree: BVH4):
-        self.nodes = jt.Float(np.ascontiguousarray(tree.nodes, np.float32).ravel())
+        self.nodes = jt.packet_floats(tree.nodes)   # gathered as Array4f: aligned memory
         self.stack_size = 3 * tree.depth      # each node on the current path pushed <= 3
 
     def _visit(self, ray: TraversalRay, node, sp, stack_ref, stack_t, t_max, visit):

@@ -28,6 +28,7 @@ INDEX = {
     "hair": "bsdfs.hair",
     "mask": "bsdfs.mask",
     "measured": "bsdfs.measured",
+    "measured_polarized": "bsdfs.measured_polarized",
     "normalmap": "bsdfs.normalmap",
     "null": "bsdfs.null",
     "phong": "bsdfs.phong",

@@ -27,6 +27,7 @@ from pbr.bsdfs.base import BSDFContext, BSDFFlags, TransportMode
 from pbr.errors import SceneError
 from pbr.frame import Frame
 from pbr.interaction import SurfaceInteraction
+from pbr.io.tensorfile import write_tensor_file
 from pbr.registry import names
 
 EXAMPLES = 40          # per plugin; each example evaluates one batch of directions
@@ -219,6 +220,10 @@ def bsdf_dict(draw, plugin, maps):
                 "height": {"type": "bitmap", "filename": str(maps / "height.png"), "raw": True}}
     if plugin == "measured":
         return {"type": "measured", "filename": str(maps / draw(st.sampled_from(list(MEASURED_FILES))))}
+    if plugin == "measured_polarized":
+        return {"type": plugin, "filename": str(maps / "measured_polarized.pbsdf"),
+                "wavelength": draw(near(450.0, 650.0, 500.0, lo=300.0, hi=800.0)),
+                "alpha_sample": draw(near(0.0, 1e-4, 1.0, lo=0.0, hi=1.0))}
     raise AssertionError(f"no strategy for BSDF plugin {plugin!r}: add one")
 
 
@@ -234,7 +239,7 @@ MEASURED_FILES = {
 @pytest.fixture(scope="module")
 def maps(tmp_path_factory):
     """A normal map with normals up to tangent (and a few pointing down), a height map and
-    the measured BSDF files."""
+    the measured and measured polarized BSDF files."""
     d = tmp_path_factory.mktemp("maps")
     rng = np.random.default_rng(3)
     n = rng.normal(size=(5, 7, 3))
@@ -250,6 +255,12 @@ def maps(tmp_path_factory):
     spec.loader.exec_module(make_measured_example)
     for name, kw in MEASURED_FILES.items():
         make_measured_example.write_example(d / name, **kw)
+    # a pBRDF (tests/test_bsdf_measured_polarized.py) of random intensities, none NaN
+    axes = {"phi_d": (-np.pi, np.pi, 7), "theta_d": (0, np.pi / 2, 5), "theta_h": (0, np.pi / 2, 6)}
+    write_tensor_file(d / "measured_polarized.pbsdf", {
+        **{k: np.linspace(*v).astype(np.float32)[None] for k, v in axes.items()},
+        "wvls": np.array([450, 500, 550, 600, 650], np.uint16),
+        "M": (rng.random((7, 5, 6, 5, 4, 4)) + 0.01).astype(np.float32)})
     return d
 
 

@@ -3,8 +3,10 @@ its RGB variant, on synthetic files pbr writes in the layout measured_polarized.
 eval (both transport modes, NaN-marked invalid entries, negative intensities, wavelengths
 between, on and outside the grid), pdf and sample for the same random numbers; eval against
 the Rusinkiewicz angles for a pBRDF linear in them; sample() against pdf() (χ²); bad files
-and a missing wavelength."""
+and a missing wavelength; the reference scene's file against its generator."""
+import importlib.util
 import math
+from pathlib import Path
 
 import pbr  # noqa: I001  (pbr before Mitsuba)
 import drjit as dr
@@ -279,3 +281,13 @@ def test_missing_file_is_a_scene_error(tmp_path):
     with pytest.raises(SceneError, match="nothere.pbsdf"):
         pbr.load_dict({"type": "measured_polarized", "filename": str(tmp_path / "nothere.pbsdf"),
                        "wavelength": 500.0})
+
+
+def test_reference_scene_file_is_what_its_generator_writes(tmp_path):
+    """reference_scenes/bsdf_measured_polarized/glossy.pbsdf is make_pbsdf.py's output now."""
+    folder = Path(__file__).resolve().parent.parent / "reference_scenes" / "bsdf_measured_polarized"
+    spec = importlib.util.spec_from_file_location("make_pbsdf", folder / "make_pbsdf.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    module.main(tmp_path / "glossy.pbsdf")
+    assert (tmp_path / "glossy.pbsdf").read_bytes() == (folder / "glossy.pbsdf").read_bytes()

@@ -2,8 +2,8 @@
 its RGB variant, on synthetic files pbr writes in the layout measured_polarized.cpp reads:
 eval (both transport modes, NaN-marked invalid entries, negative intensities, wavelengths
 between, on and outside the grid), pdf and sample for the same random numbers; eval against
-the Rusinkiewicz angles for a pBRDF linear in them; sample() against pdf() (χ²); bad files
-and a missing wavelength; the reference scene's file against its generator."""
+the Rusinkiewicz angles for a pBRDF linear in them; a white furnace; sample() against pdf()
+(χ²); bad files and a missing wavelength; the reference scene's file against its generator."""
 import importlib.util
 import math
 from pathlib import Path
@@ -19,9 +19,11 @@ from pbr.bsdfs.base import BSDFContext, TransportMode
 from pbr.chi2 import ChiSquareTest, SphericalDomain
 from pbr.errors import SceneError
 from pbr.io.tensorfile import write_tensor_file
+from pbr.measure import measure
 from test_bsdf_rough import chi2_pdf, chi2_sampler, sampling_slack
 from test_bsdf_smooth import (assert_samples_match, direction, eval_pdf_both, local_si, pbr_flags, run_sample,
                               test_directions, uniforms)
+from test_radiometry import assert_reads, furnace_dict
 
 mi.set_variant("llvm_ad_rgb")
 
@@ -176,6 +178,17 @@ def test_eval_is_the_intensity_at_the_rusinkiewicz_angles(tmp_path, mode):
     ok = (theta_h > 0.01) & (theta_d > 0.01) & (np.abs(np.abs(phi_d) - math.pi) > 1e-3)
     assert ok.mean() > 0.95
     np.testing.assert_allclose(f[ok], expected[ok], rtol=2e-5, atol=1e-6)
+
+
+def test_white_furnace(tmp_path):
+    """M00 = 1/π (a white Lambertian) in a uniform environment of radiance 1 vanishes, which
+    the sampling weights f cos θo/pdf of the cosine and GGX mixture must sum to."""
+    f = synthesize(sizes=(3, 4, 5), wvls=(450, 650))
+    f["M"][..., 0, 0] = np.float32(1 / math.pi)
+    write_tensor_file(tmp_path / "white.pbsdf", f)
+    bsdf = {"type": "measured_polarized", "filename": str(tmp_path / "white.pbsdf"), "wavelength": 500.0,
+            "alpha_sample": 0.2}
+    assert_reads(measure(pbr.load_dict(furnace_dict(bsdf)), spp=256, seed=8), [1.0, 1.0, 1.0])   # ± 0.3 %
 
 
 # -- χ²: sample() follows pdf() --------------------------------------------------------------

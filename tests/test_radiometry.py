@@ -311,6 +311,7 @@ FURNACE = {
     "pplastic": "single-scattering microfacet coating: energy lost to masking",
     "hair": "absorbing fibres with a fitted lobe model",
     "measured": "tabulated measured reflectance",
+    "measured_polarized": "tabulated measured reflectance (white: its test's furnace, M00 = 1/π)",
     "bumpmap": "perturbed shading normals are not energy-conserving",
     "normalmap": "perturbed shading normals are not energy-conserving",
 }

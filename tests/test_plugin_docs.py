@@ -52,3 +52,24 @@ def test_differences_become_headings_under_their_plugin():
     text = plugin_docs.render()
     assert "\nDifferences from Mitsuba:\n" not in text
     assert text.count("\n#### Differences from Mitsuba\n") >= 10
+
+
+#: Mitsuba 3.9.1 plugins that exist only in its polarized or spectral variants.
+NOT_RGB = {"stokes", "specfilm"}
+
+
+def test_every_plugin_of_mitsubas_rgb_variants_is_in_pbr_and_in_the_guide():
+    """Every plugin the installed Mitsuba ships (its plugins/ folder), but the polarized and
+    spectral ones, is registered in pbr, and every pbr plugin is named in the guide's table of
+    what is implemented."""
+    import mitsuba
+
+    import pbr.plugins
+    shipped = {p.stem for p in (pathlib.Path(mitsuba.__file__).parent / "plugins").glob("*.so")}
+    assert len(shipped) > 90, "the mitsuba wheel's plugins/ folder was not found"
+    assert sorted(shipped - NOT_RGB - set(pbr.plugins.INDEX)) == []
+    guide = (ROOT / "docs" / "guide.md").read_text()
+    table = guide[guide.index("## What is implemented"):]
+    table = table[:table.index("\n## ", 1)]
+    named = set(re.findall(r"`([a-z_0-9]+)`", table))
+    assert sorted(set(pbr.plugins.INDEX) - {"scene"} - named) == []

@@ -80,9 +80,20 @@ class Integrator:
 
 def skip_area_emitters(scene, ray, active):
     """First surface along ray that carries no area emitter (for hide_emitters)."""
+    return _past_area_emitters(scene, ray, active)[0]
+
+
+def ray_past_area_emitters(scene, ray, active):
+    """The ray whose first hit is the first surface along ``ray`` that carries no area
+    emitter (for hide_emitters): ``ray`` itself, or one spawned from the last emitter."""
+    return _past_area_emitters(scene, ray, active)[1]
+
+
+def _past_area_emitters(scene, ray, active):
+    """(first surface along ray that carries no area emitter, the ray that reaches it)."""
     si = scene.ray_intersect(ray, active)
     if not any(s.emitter is not None for s in scene.shapes):
-        return si
+        return si, ray
 
     def cond(si, ray, active):
         return active & si.is_valid() & (scene.emitter_index(si) != INVALID)
@@ -93,4 +104,4 @@ def skip_area_emitters(scene, ray, active):
         return si, ray, active
 
     si, ray, active = dr.while_loop((si, ray, jt.Bool(active)), cond, body, label="skip_area_emitters")
-    return si
+    return si, ray

@@ -19,15 +19,15 @@ import drjit as dr
 
 from .. import jit as jt
 from ..bsdfs.base import BSDFFlags, has_flag
-from ..interaction import Interaction, SurfaceInteraction
+from ..interaction import Interaction
 from ..registry import register
 from ..textures import differentials
-from .base import Integrator, hit_direction_sample, mis_weight, next_1d, next_2d, skip_area_emitters
+from .base import Integrator, hit_direction_sample, mis_weight, next_1d, next_2d, ray_past_area_emitters
 
 @dataclass
 class PathState:
     """What the path loop carries from one vertex to the next."""
-    si: SurfaceInteraction   # the current vertex (invalid once the path has escaped)
+    ray: object              # pbr.ray.Ray to the current vertex (intersected in the loop body)
     rng: object              # the lane's random number generator
     beta: object             # β: path throughput
     L: object                # radiance gathered so far
@@ -76,10 +76,8 @@ class PathIntegrator(Integrator):
         n = dr.width(ray.o)
         active = jt.Bool(active) | dr.zeros(jt.Bool, n)
         if self.hide_emitters:
-            si = skip_area_emitters(scene, ray, active)
-        else:
-            si = scene.ray_intersect(ray, active)
-        state = PathState(si=si, rng=rng, beta=dr.full(jt.Spectrum, 1.0, n), L=dr.zeros(jt.Spectrum, n),
+            ray = ray_past_area_emitters(scene, ray, active)
+        state = PathState(ray=ray, rng=rng, beta=dr.full(jt.Spectrum, 1.0, n), L=dr.zeros(jt.Spectrum, n),
                           eta=dr.full(jt.Float, 1.0, n), depth=dr.zeros(jt.UInt32, n),
                           prev=Interaction(dr.zeros(jt.Array3f, n), dr.zeros(jt.Array3f, n)),
                           prev_pdf=dr.full(jt.Float, 1.0, n), prev_delta=dr.full(jt.Bool, True, n),
@@ -91,7 +89,9 @@ class PathIntegrator(Integrator):
 
     def _bounce(self, scene, s: PathState, footprint) -> PathState:
         """One vertex of the path: its emission, an emitter sample, then the next direction."""
-        si, rng, beta, L, eta, depth = s.si, s.rng, s.beta, s.L, s.eta, s.depth
+        rng, beta, L, eta, depth = s.rng, s.beta, s.L, s.eta, s.depth
+        # One intersection per vertex, traced once in the kernel (Mitsuba's loop carries the ray)
+        si = scene.ray_intersect(s.ray, s.active)
         if footprint is not None:      # the uv footprint mip-filtered bitmaps read (else never computed)
             differentials.attach(si, *footprint)
 
@@ -133,7 +133,7 @@ class PathIntegrator(Integrator):
         beta = dr.select(rr_active, beta / q, beta)
         active = active_next & (~rr_active | rr_continue) & (beta_max != 0)
 
-        return PathState(si=scene.ray_intersect(ray, active), rng=rng, beta=beta, L=L, eta=eta, depth=depth,
+        return PathState(ray=ray, rng=rng, beta=beta, L=L, eta=eta, depth=depth,
                          prev=si.interaction(), prev_pdf=bs.pdf,
                          prev_delta=has_flag(bs.sampled_type, BSDFFlags.Delta), active=active, guides=guides)
 

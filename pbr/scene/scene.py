@@ -129,6 +129,7 @@ class Scene:
         self.attributes = MeshAttributes.of(self.shapes, self.groups, self.location)
         every = self.shapes + self.instanced
         self._shape_flip = jt.bools([s.flip_normals for s in every] or [False])
+        self._any_flip = any(s.flip_normals for s in every)
         self._shape_bsdf = jt.uints([s.bsdf_index for s in every] or [0])
         self._shape_emitter = jt.uints([s.emitter.index if s.emitter is not None else INVALID
                                         for s in every] or [INVALID])
@@ -185,17 +186,19 @@ class Scene:
         out = SurfaceHit(p, z3, jt.Array3f(z3), dr.zeros(jt.Array2f, n_lanes), jt.Array3f(z3),
                          jt.Array3f(z3), dr.full(jt.UInt32, INVALID, n_lanes), jt.UInt32(hit.prim),
                          dr.zeros(jt.Array2f, n_lanes))
+        whole = len([g for g in self.groups if g.size]) == 1   # one group holds every primitive
         for group, first in zip(self.groups, self.accel.offsets):
             if not group.size:               # e.g. only empty meshes: nothing to gather from
                 continue
-            m = valid & (hit.prim >= first) & (hit.prim < first + group.size)
+            m = valid if whole else valid & (hit.prim >= first) & (hit.prim < first + group.size)
             sub = (hit.sub,) if group.nested else ()
             h = group.interaction(ray, p, hit.prim - first, hit.u, hit.v, m, *sub)
             out = SurfaceHit(*(dr.select(m, getattr(h, f), getattr(out, f)) for f in _HIT_FIELDS))
 
-        flip = valid & dr.gather(jt.Bool, self._shape_flip, out.shape, valid)
-        ng = dr.select(flip, -out.n, out.n)
-        ns = dr.select(flip, -out.sh_n, out.sh_n)
+        ng, ns = out.n, out.sh_n
+        if self._any_flip:                   # else no lane flips: no per-lane test
+            flip = valid & dr.gather(jt.Bool, self._shape_flip, out.shape, valid)
+            ng, ns = dr.select(flip, -ng, ng), dr.select(flip, -ns, ns)
         frame = Frame.from_normal_tangent(ns, out.dp_du)
         wi_world = -ray.d
         wi = dr.select(valid, frame.to_local(wi_world), wi_world)   # world direction on a miss

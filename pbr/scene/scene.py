@@ -110,6 +110,8 @@ class Scene:
         # A scene without shapes (only an environment) still needs a dispatch target; no lane reaches it.
         self.bsdfs = bsdfs or [self._default_diffuse(black=False)]
         self._bsdf_flags = jt.uints([b.flags for b in self.bsdfs])
+        flags = {b.flags for b in self.bsdfs}
+        self._common_bsdf_flags = flags.pop() if len(flags) == 1 else None   # one word for all
         self.bsdf_kinds, kind, local = group_by_kind(self.bsdfs)
         self._bsdf_kind, self._bsdf_local = jt.uints(kind), jt.uints(local)
 
@@ -212,6 +214,8 @@ class Scene:
     def bsdf_flags(self, si):
         """Per-lane BSDFFlags of the BSDF at si (0 on a miss)."""
         valid = si.is_valid()
+        if self._common_bsdf_flags is not None:
+            return dr.select(valid, jt.UInt32(self._common_bsdf_flags), 0)
         return dr.select(valid, dr.gather(jt.UInt32, self._bsdf_flags, self.bsdf_index(si), valid), 0)
 
     def _bsdf_call(self, si, method: str, *args, ctx=None):

@@ -67,6 +67,18 @@ def _interpolate(values, i0, i1, i2, b0, b1, b2, active):
             + kinds.gather(T, values, i2, active) * b2)
 
 
+def _per_shape_flag(flags, n_shapes: int):
+    """A per-shape flag table (jt.Bool), or True where every shape has the flag (None: all)."""
+    if flags is None or np.all(flags):
+        return True
+    return jt.bools(flags)
+
+
+def _shape_flag(table, shape, active):
+    """The flag of each lane's shape from a _per_shape_flag table."""
+    return table if table is True else dr.gather(jt.Bool, table, shape, active)
+
+
 class MeshGroup(ShapeGroup):
     """The triangles of all meshes, concatenated; rows: (v0, 0), (e1 = v1 - v0, 0), (e2 = v2 - v0, 0).
 
@@ -95,10 +107,10 @@ class MeshGroup(ShapeGroup):
         n_shapes = len(self.tri_offset)
         if self.has_normals:
             self._vtx_n = jt.vec3(normals)
-            self._shape_has_n = jt.bools(np.ones(n_shapes, bool) if shape_has_n is None else shape_has_n)
+            self._shape_has_n = _per_shape_flag(shape_has_n, n_shapes)
         if self.has_uvs:
             self._vtx_uv = jt.vec2(uvs)
-            self._shape_has_uv = jt.bools(np.ones(n_shapes, bool) if shape_has_uv is None else shape_has_uv)
+            self._shape_has_uv = _per_shape_flag(shape_has_uv, n_shapes)
 
     @staticmethod
     def from_triangles(triangles):
@@ -182,14 +194,14 @@ class MeshGroup(ShapeGroup):
         n = face_normal(e1, e2)
         sh_n = jt.Array3f(n)
         if self.has_normals:
-            has_n = active & dr.gather(jt.Bool, self._shape_has_n, shape, active)
+            has_n = active & _shape_flag(self._shape_has_n, shape, active)
             n_interp = _interpolate(self._vtx_n, i0, i1, i2, b0, b1, b2, has_n)
             has_n &= dr.squared_norm(n_interp) > 0
             sh_n = dr.select(has_n, unit(n_interp), n)
         uv = jt.Array2f(b1, b2)
         dp_du, dp_dv = jt.Array3f(e1), jt.Array3f(e2)         # barycentric parameterisation
         if self.has_uvs:
-            has_uv = active & dr.gather(jt.Bool, self._shape_has_uv, shape, active)
+            has_uv = active & _shape_flag(self._shape_has_uv, shape, active)
             t0, t1, t2 = (dr.gather(jt.Array2f, self._vtx_uv, i, has_uv) for i in (i0, i1, i2))
             uv = dr.select(has_uv, dr.fma(t0, b0, dr.fma(t1, b1, t2 * b2)), uv)
             # a degenerate uv map gets a frame of n (Mitsuba)

@@ -60,6 +60,20 @@ def face_normal(e1, e2):
     return unit(dr.cross(e1, e2))
 
 
+def face_normals(positions, faces, count: int):
+    """jt.Array3f of face_normal(e1, e2) of each of ``count`` triangles (``faces``: their vertex
+    indices into ``positions``, three a triangle), evaluated now by the operations a kernel
+    would run on the same operands, so that kernels gather the same float32 values."""
+    if not count:
+        return dr.zeros(jt.Array3f, 1)
+    f = dr.arange(jt.UInt32, count)
+    p0, p1, p2 = (dr.gather(jt.Array3f, positions, dr.gather(jt.UInt32, faces, f * 3 + k))
+                  for k in range(3))
+    n = face_normal(p1 - p0, p2 - p0)
+    dr.eval(n)
+    return n
+
+
 def _interpolate(values, i0, i1, i2, b0, b1, b2, active):
     """b0 values[i0] + b1 values[i1] + b2 values[i2] of a per-vertex jt array (or atlas part)."""
     T = type(kinds.atlas_offset(values)[0])
@@ -83,7 +97,8 @@ class MeshGroup(ShapeGroup):
     """The triangles of all meshes, concatenated; rows: (v0, 0), (e1 = v1 - v0, 0), (e2 = v2 - v0, 0).
 
     Faces hold global vertex indices; triangle f of the group is face f - tri_offset[shape]
-    of its mesh.
+    of its mesh. Each triangle's unit normal is computed once, at construction (face_normals):
+    a hit gathers it instead of 27 operations.
     """
     name = "triangles"
     n_rows = 3
@@ -103,6 +118,7 @@ class MeshGroup(ShapeGroup):
         self._tri_v = jt.uints(self.faces.reshape(-1))
         self._tri_shape = jt.uints(np.zeros(self.size) if tri_shape is None else tri_shape)
         self._tri_offset = jt.uints(self.tri_offset)
+        self._tri_n = face_normals(self._vtx_p, self._tri_v, self.size)
         self.has_normals, self.has_uvs = normals is not None, uvs is not None
         n_shapes = len(self.tri_offset)
         if self.has_normals:
@@ -191,7 +207,7 @@ class MeshGroup(ShapeGroup):
         e1, e2 = p1 - p0, p2 - p0
         shape = dr.gather(jt.UInt32, self._tri_shape, f, active)
         p = dr.fma(p0, b0, dr.fma(p1, b1, p2 * b2))
-        n = face_normal(e1, e2)
+        n = dr.gather(jt.Array3f, self._tri_n, f, active)     # face_normal(e1, e2)
         sh_n = jt.Array3f(n)
         if self.has_normals:
             has_n = active & _shape_flag(self._shape_has_n, shape, active)

@@ -120,6 +120,8 @@ class Scene:
         # A scene without shapes (only an environment) still needs a dispatch target; no lane reaches it.
         self.bsdfs = bsdfs or [self._default_diffuse(black=False)]
         self._bsdf_flags = jt.uints([b.flags for b in self.bsdfs])
+        flags = {b.flags for b in self.bsdfs}
+        self._common_bsdf_flags = flags.pop() if len(flags) == 1 else None   # one word for all
         self.bsdf_kinds, kind, local = group_by_kind(self.bsdfs)
         self._bsdf_kind, self._bsdf_local = jt.uints(kind), jt.uints(local)
 
@@ -139,6 +141,7 @@ class Scene:
         self.attributes = MeshAttributes.of(self.shapes, self.groups, self.location)
         every = self.shapes + self.instanced
         self._shape_flip = jt.bools([s.flip_normals for s in every] or [False])
+        self._any_flip = any(s.flip_normals for s in every)
         self._shape_bsdf = jt.uints([s.bsdf_index for s in every] or [0])
         self._shape_emitter = jt.uints([s.emitter.index if s.emitter is not None else INVALID
                                         for s in every] or [INVALID])
@@ -195,15 +198,17 @@ class Scene:
         out = SurfaceHit(p, z3, jt.Array3f(z3), dr.zeros(jt.Array2f, n_lanes), jt.Array3f(z3),
                          jt.Array3f(z3), dr.full(jt.UInt32, INVALID, n_lanes), jt.UInt32(hit.prim),
                          dr.zeros(jt.Array2f, n_lanes))
+        whole = len([g for g in self.groups if g.size]) == 1   # one group holds every primitive
         for group, first in zip(self.groups, self.accel.offsets):
             if not group.size:               # e.g. only empty meshes: nothing to gather from
                 continue
-            m = valid & (hit.prim >= first) & (hit.prim < first + group.size)
+            m = valid if whole else valid & (hit.prim >= first) & (hit.prim < first + group.size)
             out = _group_interaction(group, ray, p, hit, int(first), m, out)
 
-        flip = valid & dr.gather(jt.Bool, self._shape_flip, out.shape, valid)
-        ng = dr.select(flip, -out.n, out.n)
-        ns = dr.select(flip, -out.sh_n, out.sh_n)
+        ng, ns = out.n, out.sh_n
+        if self._any_flip:                   # else no lane flips: no per-lane test
+            flip = valid & dr.gather(jt.Bool, self._shape_flip, out.shape, valid)
+            ng, ns = dr.select(flip, -ng, ng), dr.select(flip, -ns, ns)
         frame = Frame.from_normal_tangent(ns, out.dp_du)
         wi_world = -ray.d
         wi = dr.select(valid, frame.to_local(wi_world), wi_world)   # world direction on a miss
@@ -217,6 +222,8 @@ class Scene:
     def bsdf_flags(self, si):
         """Per-lane BSDFFlags of the BSDF at si (0 on a miss)."""
         valid = si.is_valid()
+        if self._common_bsdf_flags is not None:
+            return dr.select(valid, jt.UInt32(self._common_bsdf_flags), 0)
         return dr.select(valid, dr.gather(jt.UInt32, self._bsdf_flags, self.bsdf_index(si), valid), 0)
 
     def _bsdf_call(self, si, method: str, *args, ctx=None):

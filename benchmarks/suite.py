@@ -104,6 +104,11 @@ SCENES = [
     Bench("medium_cloud", SCENES_XML / "medium_cloud.xml", {"res": 256}, spp=16, ref_spp=1024,
           prepare=_gen("medium_cloud"),
           description="heterogeneous 64³ grid medium in a null cube (volpath, max_depth 16)"),
+    Bench("many_bsdfs", SCENES_XML / "many_bsdfs.xml", {"res": 256}, spp=16, ref_spp=256,
+          prepare=_gen("many_bsdfs"),
+          description="1000 spheres, each with its own BSDF (diffuse, roughplastic, roughconductor)"),
+    Bench("curves", SCENES_XML / "curves.xml", {"res": 256}, spp=4, ref_spp=256, prepare=_gen("curves"),
+          description="1000 B-spline hairs (hair BSDF) and 2000 linear curves, one area light, 4 spp"),
 ]
 
 

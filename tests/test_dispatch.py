@@ -157,6 +157,27 @@ def test_roughness_per_instance_within_rounding_of_per_instance_dispatch(monkeyp
     np.testing.assert_allclose(image, reference, rtol=1e-5, atol=1e-7)
 
 
+def test_roughplastics_of_other_colours_and_roughness_are_one_kind(monkeypatch):
+    """roughplastic's roughness, IOR, lobe weight (from its colours) and coating table are
+    gathered per lane: twelve different ones are one kind (they were twelve), and the image
+    is per-instance dispatch's to rounding (alpha divides, as above)."""
+    def scene():
+        d = grid_scene(12, 4)
+        for i in range(12):
+            d[f"obj{i}"]["bsdf"] = {"type": "roughplastic", "alpha": 0.05 + 0.02 * (i % 4),
+                                   "int_ior": 1.4 + 0.05 * (i % 3),
+                                   "diffuse_reflectance": {"type": "rgb", "value": [0.1 * (i % 5) + 0.1, 0.3, 0.5]},
+                                   "distribution": "ggx"}
+        return load_dict(d)
+    by_kind = scene()
+    assert len(by_kind.bsdf_kinds) == 2          # roughplastic, the lights' black diffuse
+    _, image = largest_kernel(by_kind)
+    monkeypatch.setattr(scene_module, "group_by_kind", per_instance)
+    _, reference = largest_kernel(scene())
+    assert image.max() > 0
+    np.testing.assert_allclose(image, reference, rtol=1e-5, atol=1e-7)
+
+
 def light_geometry(shape: str, i: int) -> dict:
     """The i-th of five lights of one kind and different placements and sizes."""
     x = 3.0 * i

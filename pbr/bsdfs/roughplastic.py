@@ -48,7 +48,7 @@ import drjit as dr
 import numpy as np
 
 from .. import jit as jt
-from .. import warp
+from .. import kinds, warp
 from ..registry import register
 from .base import BSDF, BSDFContext, BSDFFlags, BSDFSample, has_flag, optional_texture, scale_by
 from .fresnel import fresnel, reflect_about, refract_about
@@ -121,6 +121,10 @@ def read_scalar_alpha(props) -> float:
 @register("bsdf", "roughplastic")
 class RoughPlastic(BSDF):
     flags = int(BSDFFlags.GlossyReflection | BSDFFlags.DiffuseReflection | BSDFFlags.FrontSide)
+    # Gathered per lane in a kind: instances that differ only in these share one code path
+    # (the table through an atlas, pbr.kinds.gather).
+    kind_params = ("alpha", "eta", "inv_eta_2", "specular_weight", "internal_reflectance",
+                   "transmittance_table")
 
     def __init__(self, props):
         self.id = props.id
@@ -150,8 +154,8 @@ class RoughPlastic(BSDF):
         """T(θ), linear between the tabulated cosines."""
         x = cos_theta * (TABLE_RES - 1)
         i = dr.minimum(jt.UInt32(x), TABLE_RES - 2)
-        v0 = dr.gather(jt.Float, self.transmittance_table, i, active)
-        v1 = dr.gather(jt.Float, self.transmittance_table, i + 1, active)
+        v0 = kinds.gather(jt.Float, self.transmittance_table, i, active)
+        v1 = kinds.gather(jt.Float, self.transmittance_table, i + 1, active)
         return dr.lerp(v0, v1, x - jt.Float(i))
 
     def _prob_specular(self, ctx, t_i):

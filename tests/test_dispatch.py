@@ -138,6 +138,11 @@ def test_kind_is_the_plugin_tree_without_its_parameter_values():
     # of its code, compared by value
     assert key({"type": "dielectric", "int_ior": 1.5}) == key({"type": "dielectric", "int_ior": 1.33})
     assert key({"type": "roughdielectric", "int_ior": 1.5}) != key({"type": "roughdielectric", "int_ior": 1.33})
+    # the plastics' lobe weight follows their colours (and plastic's coefficients its IOR):
+    # gathered, not compared
+    for t in ("plastic", "roughplastic", "pplastic"):
+        assert key({"type": t, "diffuse_reflectance": 0.2}) == key({"type": t, "diffuse_reflectance": 0.7}), t
+    assert key({"type": "plastic", "int_ior": 1.5}) == key({"type": "plastic", "int_ior": 1.33})
 
 
 def test_roughness_per_instance_within_rounding_of_per_instance_dispatch(monkeypatch):

@@ -43,6 +43,8 @@ from .plastic_coat import check_reflectance, specular_probability, specular_samp
 @register("bsdf", "plastic")
 class Plastic(BSDF):
     flags = int(BSDFFlags.DeltaReflection | BSDFFlags.DiffuseReflection | BSDFFlags.FrontSide)
+    # Gathered per lane in a kind: instances of other colours and IORs share one code path.
+    kind_params = ("eta", "inv_eta_2", "fdr_int", "specular_weight")
 
     def __init__(self, props):
         self.id = props.id

@@ -63,6 +63,8 @@ def read_eta(props):
 
 @register("bsdf", "pplastic")
 class PolarizedPlastic(BSDF):
+    kind_params = ("specular_weight",)     # from the colours: gathered per lane in a kind
+
     def __init__(self, props):
         self.id = props.id
         self.diffuse_reflectance = props.get_texture("diffuse_reflectance", 0.5)

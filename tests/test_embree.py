@@ -485,6 +485,51 @@ def test_render_loads_no_mitsuba_library(tmp_path):
     assert not [lib for lib in libs if os.sep + "mitsuba" + os.sep in lib]
 
 
+def test_adapter_compiled_by_drjits_libllvm():
+    """Loading a scene with Embree imports no llvmlite and maps exactly one libLLVM: the
+    adapter is compiled by the copy Dr.Jit loaded (pbr.accel.llvm_c, RTLD_NOLOAD)."""
+    import subprocess
+    import sys
+    here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    code = (
+        "import sys, pbr\n"
+        "from pbr.accel import embree\n"
+        "scene = pbr.load_file('benchmarks/scenes/cbox.xml', accel='embree')\n"
+        "assert embree._libs is not None and embree._libs.adapter.scene_freed\n"
+        "assert 'llvmlite' not in sys.modules, 'llvmlite imported'\n"
+        "print('\\n'.join(sorted({l.split()[-1] for l in open('/proc/self/maps')\n"
+        "                          if 'LLVM' in l or 'llvmlite' in l})))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         cwd=here, timeout=300)
+    assert out.returncode == 0, out.stderr
+    libs = [line for line in out.stdout.splitlines() if line.strip()]
+    assert len(libs) == 1 and "libLLVM" in os.path.basename(libs[0]), libs
+
+
+def test_llvm_errors_are_surfaced():
+    """A parse error and a verifier error come back as OSError with LLVM's message."""
+    from pbr.accel import llvm_c
+    with pytest.raises(OSError, match="could not parse.*expected"):
+        llvm_c.compile_ir("define void @f( {", name="broken")
+    undominated = ("define i32 @f(i1 %c) {\nentry:\n  br i1 %c, label %a, label %b\n"
+                   "a:\n  %x = add i32 1, 2\n  br label %b\nb:\n  ret i32 %x\n}\n")
+    with pytest.raises(OSError, match="rejected.*does not dominate"):
+        llvm_c.compile_ir(undominated, name="undominated")
+    engine = llvm_c.compile_ir("@g = global i32 7\ndefine i32 @f() {\n  ret i32 42\n}\n")
+    import ctypes
+    assert ctypes.CFUNCTYPE(ctypes.c_int32)(engine.function("f"))() == 42
+    assert ctypes.c_int32.from_address(engine.global_value("g")).value == 7
+    with pytest.raises(OSError, match="no symbol"):
+        engine.function("missing")
+
+
+def test_llvm_refuses_other_architectures(monkeypatch):
+    from pbr.accel import llvm_c
+    monkeypatch.setattr(llvm_c.platform, "machine", lambda: "aarch64")
+    with pytest.raises(OSError, match="x86-64 only.*aarch64"):
+        llvm_c.compile_ir("define void @f() {\n  ret void\n}\n")
+
+
 def test_unavailable_on_cuda(monkeypatch):
     monkeypatch.setattr(jt, "backend", "cuda")
     ok, why = embree.available()

@@ -57,7 +57,7 @@ def resolve_kind(kind: str) -> str:
         raise ValueError(f"unknown accelerator {kind!r}: expected one of {', '.join(KINDS)}")
     if kind == "bvh":
         return "bvh"
-    from . import embree                    # lazy: Embree and llvmlite load only when asked for
+    from . import embree                    # lazy: Embree loads only when asked for
     ok, reason = embree.available()
     if ok:
         return "embree"
@@ -151,7 +151,7 @@ class Accel:
         self._native_groups = native
         self._embree = None
         if native:
-            from .embree import EmbreeScene     # lazy: Embree and llvmlite load when a scene uses them
+            from .embree import EmbreeScene     # lazy: Embree loads when a scene uses it
             self._embree = EmbreeScene([n.geometry for n in native])
             self._first = jt.UInt32(np.array([n.first for n in native], np.uint32))
         #: Groups pbr tests after Embree: _GroupTree (a BVH) or UnrolledGroup (a few primitives).

@@ -15,6 +15,9 @@ from . import jit  # noqa: E402
 import drjit as _dr  # noqa: E402  (after _llvm.configure, as jit)
 
 jit.set_backend(_os.environ.get("PBR_BACKEND", "llvm"))
+if jit.backend == "llvm":
+    from . import _llvm
+    _llvm.check_mapped()
 
 
 def _set_thread_count() -> None:

@@ -76,3 +76,22 @@ def configure() -> str:
     path = find()
     os.environ["DRJIT_LIBLLVM_PATH"] = path
     return path
+
+
+def check_mapped() -> None:
+    """Raise LLVMNotFound if the libLLVM mapped into this process is older than MIN_VERSION:
+    Dr.Jit loads one as it is imported, so ``import drjit`` (or mitsuba) before ``import pbr``
+    gets the system's, whatever configure() chooses later, and its kernels abort."""
+    try:
+        with open("/proc/self/maps") as maps:
+            paths = {line.split()[-1] for line in maps if "libLLVM" in line.rsplit("/", 1)[-1]}
+    except OSError:                 # no /proc (not Linux): nothing to check
+        return
+    for path in sorted(paths):
+        v = _version(path)
+        if v is not None and v < MIN_VERSION:
+            raise LLVMNotFound(
+                f"Dr.Jit has loaded {path} (LLVM {v}): drjit or mitsuba was imported before pbr "
+                f"and chose it. Import pbr first, or set DRJIT_LIBLLVM_PATH to a libLLVM >= "
+                f"{MIN_VERSION} before importing drjit. " + FIX)
+

@@ -63,3 +63,19 @@ def test_fresh_process_without_env_runs_fminimum():
     path, value = r.stdout.split(maxsplit=1)
     assert _llvm._version(path) >= 16
     assert value.strip() == "[1, 2]"
+
+
+def test_drjit_imported_first_with_an_old_llvm_is_refused_with_the_fix():
+    """Dr.Jit maps a libLLVM as it is imported: ``import drjit`` before ``import pbr`` takes
+    the system's, and an LLVM < 16 aborts the first kernel; pbr refuses it at import instead,
+    saying what to do. (Skipped where Dr.Jit alone finds an LLVM >= 16.)"""
+    env = {k: v for k, v in os.environ.items() if k != "DRJIT_LIBLLVM_PATH"}
+    probe = "import drjit; print(*{l.split()[-1] for l in open('/proc/self/maps') if 'libLLVM' in l})"
+    r = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True, timeout=120)
+    mapped = r.stdout.split()
+    if not mapped or all((_llvm._version(p) or 0) >= _llvm.MIN_VERSION for p in mapped):
+        pytest.skip(f"drjit alone maps {mapped or 'no libLLVM'}")
+    r = subprocess.run([sys.executable, "-c", "import drjit; import pbr"], env=env, cwd=ROOT,
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode != 0
+    assert "LLVMNotFound" in r.stderr and "Import pbr first" in r.stderr, r.stderr[-2000:]

@@ -719,3 +719,75 @@ def test_scene_count_returns_to_zero():
     gc.collect()
     dr.sync_thread()
     assert embree.live_scenes() == before
+
+
+def test_bspline_curves_native_in_embree(tmp_path):
+    """B-spline curves go to Embree as round B-splines; each hit, refined by the group's Newton
+    test from Embree's (t, u), agrees with pbr's own BVH and test on 20000 rays (a tenth from
+    inside the tubes, whose back walls Embree reports and pbr passes): hit or miss on >= 99.9 %,
+    and on common hits the same segment, t within 1e-4 relative and u within 1e-3."""
+    import pbr
+    from test_curves import bspline_sets, rays, write_curves
+    curves = bspline_sets(np.random.default_rng(7))["strands"] + bspline_sets(np.random.default_rng(7))["wave"]
+    scene = pbr.load_dict({"type": "scene", "c": {"type": "bsplinecurve",
+                                                    "filename": write_curves(tmp_path / "c.txt", curves)}})
+    shape = scene.shapes[0]
+    group = shape.group.of([shape])
+    assert group.native().kind == "bspline_curves"
+    native, ref = Accel([group], kind="embree"), Accel([group], kind="bvh")
+    assert native._trees == [] and len(native._native_groups) == 1
+    o, d = rays(np.random.default_rng(11), *shape.bbox(), 20000, inside_from=shape.points)
+    O, D, M = jit_rays(o, d, np.full(len(o), 1e30, np.float32))
+    got, want = native.intersect(Ray(O, D, M)), ref.intersect(Ray(O, D, M))
+    occ_got, occ_want = native.occluded(Ray(O, D, M)), ref.occluded(Ray(O, D, M))
+    dr.eval(got.valid, got.t, got.prim, got.u, want.valid, want.t, want.prim, want.u, occ_got, occ_want)
+    vg, vr = got.valid.numpy(), want.valid.numpy()
+    both = vg & vr
+    assert both.mean() > 0.1 and (vg == vr).mean() >= 0.999
+    assert (vg[:2000] == vr[:2000]).mean() >= 0.999      # from inside: back walls passed
+    tg, tr = got.t.numpy()[both], want.t.numpy()[both]
+    assert np.all(np.abs(tg - tr) <= 1e-4 * np.maximum(1.0, tr))
+    np.testing.assert_array_equal(got.prim.numpy()[both] // 4, want.prim.numpy()[both] // 4)
+    assert np.all(np.abs(got.u.numpy()[both] - want.u.numpy()[both]) <= 1e-3)
+    assert (occ_got.numpy() == occ_want.numpy()).mean() >= 0.999
+
+
+def _linear_curves(group):
+    """The Embree round linear curves of a LinearCurveGroup's shapes."""
+    from pbr.shapes.base import NativeGeometry
+    points, first, offset = [], [], 0
+    for sh in group.shapes:
+        points.append(np.concatenate([sh.points, sh.radius[:, None]], axis=1))
+        first.append(sh.segments + offset)
+        offset += len(sh.points)
+    return NativeGeometry("linear_curves", (np.concatenate(points), np.concatenate(first)))
+
+
+def test_embree_linear_curves_from_outside_and_inside(tmp_path):
+    """Embree's round linear curves against pbr's test (Mitsuba's: Embree 3.13 with back faces
+    culled) on 20000 rays: from outside the tubes the same hits (segment, t within 1e-5
+    relative); from inside (a tenth, from control points), Embree 4.4 misses some front faces
+    of a joint's next segment that Mitsuba hits, which is why linear curves stay in pbr's BVH
+    (LinearCurveGroup has no ``native``)."""
+    import pbr
+    from pbr.accel.embree import EmbreeScene
+    from test_curves import linear_sets, rays, write_curves
+    curves = linear_sets(np.random.default_rng(7))["strands"]
+    scene = pbr.load_dict({"type": "scene", "c": {"type": "linearcurve",
+                                                    "filename": write_curves(tmp_path / "c.txt", curves)}})
+    shape = scene.shapes[0]
+    group = shape.group.of([shape])
+    assert group.native() is None
+    o, d = rays(np.random.default_rng(11), *shape.bbox(), 20000, inside_from=shape.points)
+    O, D, M = jit_rays(o, d, np.full(len(o), 1e30, np.float32))
+    got = EmbreeScene([_linear_curves(group)]).intersect(O, D, M)
+    want = Accel([group], kind="bvh").intersect(Ray(O, D, M))
+    dr.eval(got.valid, got.t, got.prim, want.valid, want.t, want.prim)
+    vg, vr = got.valid.numpy()[2000:], want.valid.numpy()[2000:]
+    both = vg & vr
+    assert both.mean() > 0.1 and (vg == vr).mean() >= 0.999
+    tg, tr = got.t.numpy()[2000:][both], want.t.numpy()[2000:][both]
+    assert np.all(np.abs(tg - tr) <= 1e-5 * np.maximum(1.0, tr))
+    assert (got.prim.numpy()[2000:][both] == want.prim.numpy()[2000:][both]).mean() >= 0.999
+    inside = want.valid.numpy()[:2000] & (~got.valid.numpy()[:2000] | (got.t.numpy()[:2000] > want.t.numpy()[:2000] * (1 + 1e-4)))
+    assert inside.sum() > 0      # Embree's first hit lies beyond pbr's (or there is none)

@@ -12,7 +12,9 @@ primitive is tested in turn (``unrolled.py``), cheaper than a traversal for so f
 
 With ``kind="embree"`` (LLVM backend), the groups that describe themselves as Embree's
 built-in primitives (``ShapeGroup.native``: triangles, spheres, circular discs) go to one
-Embree scene instead, traced from inside the kernel (``embree.py``), except groups of a few
+Embree scene instead (B-spline curves as well: Embree's round B-splines, their hits refined by
+the group's Newton test and back faces passed), traced from inside the kernel (``embree.py``),
+except groups of a few
 spheres or discs, which are tested one by one as above (Embree's built-in points cost more);
 hits on spheres and discs are re-solved by the group's own analytic test on the primitive
 Embree found, as Mitsuba's Embree callbacks compute them. A query asks Embree first and
@@ -110,6 +112,23 @@ class _GroupTree:
         return self.tree.any_hit(ray, t_max, active, self.hit)
 
 
+#: Embree queries at most per closest hit when it may return curves' back faces (pbr's and
+#: Mitsuba's curves are hit from the front only): each next one starts past a passed hit. A ray
+#: from inside a fibre (a hair BSDF's transmission) passes its back wall, then meets the next.
+NATIVE_PASSES = 3
+
+
+@dataclass
+class _Resolved:
+    """Embree's hit re-solved: valid where it stands; passed where it was a back face."""
+    t: object
+    prim: object
+    u: object
+    v: object
+    valid: object
+    passed: object
+
+
 class _NativeGroup:
     """A group traced by Embree: its first global id, geometry and (for re-solving hits) rows
     in primitive order."""
@@ -154,6 +173,8 @@ class Accel:
             from .embree import EmbreeScene     # lazy: Embree and llvmlite load when a scene uses them
             self._embree = EmbreeScene([n.geometry for n in native])
             self._first = jt.UInt32(np.array([n.first for n in native], np.uint32))
+        #: Embree queries per closest hit (_native_hit).
+        self._passes = NATIVE_PASSES if any(n.geometry.front_only for n in native) else 1
         #: Groups pbr tests after Embree: _GroupTree (a BVH) or UnrolledGroup (a few primitives).
         self._trees = [t for t in tested if t.size]    # e.g. only degenerate triangles
         dr.eval([(t.tree.nodes, t.ids, t.data) for t in self._trees if isinstance(t, _GroupTree)])
@@ -186,7 +207,9 @@ class Accel:
         """Whether anything is hit with 0 < t < ray.maxt (jt.Bool)."""
         active, query, maxt = self._query(ray, active)
         hit = dr.zeros(jt.Bool, dr.width(active))
-        if self._embree is not None:
+        if self._embree is not None and self._passes > 1:
+            hit |= self._native_hit(query, maxt, active)[4]     # back faces are passed
+        elif self._embree is not None:
             hit |= self._embree.occluded(query.o, query.d, maxt, active)
         for s in self._trees:
             hit |= s.any_hit(query, maxt, active & ~hit)
@@ -197,7 +220,7 @@ class Accel:
         if self.kind != "embree":
             return None
         geometry = group.native()
-        if geometry is not None and geometry.kind != "triangles":
+        if geometry is not None and geometry.kind in ("spheres", "discs"):
             from . import embree                # lazy: as above
             if not embree._require().embree.two_sided_points:
                 return None
@@ -205,24 +228,55 @@ class Accel:
 
     def _native_hit(self, query, maxt, active):
         """(t, global prim, u, v, valid) of Embree's nearest hit; hits on inexact geometries
-        (spheres, discs) re-solved by their group's own test on the primitive found."""
-        h = self._embree.intersect(query.o, query.d, maxt, active)
+        (spheres, discs, curves) re-solved by their group's own test on the primitive found.
+        A back-face hit on a curve, which the group's test rejects, is passed: Embree is asked
+        again beyond it, up to NATIVE_PASSES times in all."""
+        n = dr.width(active)
+        t, prim = jt.Float(maxt), dr.zeros(jt.UInt32, n)
+        u, v, valid = dr.zeros(jt.Float, n), dr.zeros(jt.Float, n), dr.zeros(jt.Bool, n)
+        pending, mint = jt.Bool(active), jt.Float(0.0)
+        for _ in range(self._passes):
+            h = self._embree.intersect(query.o, query.d, maxt, pending, mint=mint)
+            r = self._resolve(h, query, maxt)
+            take = pending & r.valid
+            t, prim = dr.select(take, r.t, t), dr.select(take, r.prim, prim)
+            u, v, valid = dr.select(take, r.u, u), dr.select(take, r.v, v), valid | take
+            pending &= r.passed
+            # Past the passed hit: Embree's tnear is inclusive.
+            mint = h.t * (1.0 + 2.0 ** -20)
+        return dr.select(valid, t, maxt), prim, u, v, valid
+
+    def _resolve(self, h, query, maxt) -> "_Resolved":
+        """One Embree answer h with each hit on an inexact geometry re-solved by its group."""
         t, u, v, valid = dr.select(h.valid, h.t, maxt), h.u, h.v, h.valid
+        local, passed = jt.UInt32(h.prim), dr.zeros(jt.Bool, dr.width(h.valid))
         for k, n in enumerate(self._native_groups):
-            if n.geometry.exact:
+            g_ = n.geometry
+            if g_.exact:
                 continue
             on = h.valid & (h.geom == k)
-            rows = [dr.gather(jt.Array4f, n.rows, n.group.n_rows * h.prim + r, on)
+            m = g_.pieces
+            piece = dr.minimum(jt.UInt32(dr.maximum(h.u * m, 0.0)), m - 1) if m > 1 else 0
+            at = h.prim * m + piece
+            rows = [dr.gather(jt.Array4f, n.rows, n.group.n_rows * at + r, on)
                     for r in range(n.group.n_rows)]
-            g = n.group.hit(rows, query.o, query.d, maxt, on)
-            # Where the analytic test misses what Embree's float32 test hit (a graze), Embree's
-            # t stands; where it puts the hit at or past maxt, there is none.
-            t = dr.select(on & g.found, g.t, t)
+            g = n.group.refine(rows, query.o, query.d, h.t, h.u, h.v, maxt, on)
+            hit = g.found & (g.t < maxt)
+            if m > 1:       # the piece the group's u falls in
+                at = h.prim * m + dr.minimum(jt.UInt32(dr.maximum(g.u * m, 0.0)), m - 1)
+            local = dr.select(on, at, local)
+            if g_.front_only:
+                passed |= on & ~hit
+                t = dr.select(on & hit, g.t, t)
+            else:
+                # Where the analytic test misses what Embree's float32 test hit (a graze),
+                # Embree's t stands; where it puts the hit at or past maxt, there is none.
+                t = dr.select(on & g.found, g.t, t)
             u = dr.select(on, dr.select(g.found, g.u, 0.0), u)
             v = dr.select(on, dr.select(g.found, g.v, 0.0), v)
-            valid &= ~(on & g.found & (g.t >= maxt))
-        prim = h.prim + dr.gather(jt.UInt32, self._first, h.geom, valid)
-        return dr.select(valid, t, maxt), dr.select(valid, prim, 0), u, v, valid
+            valid &= ~(on & g.found & (g.t >= maxt)) & ~passed
+        prim = local + dr.gather(jt.UInt32, self._first, h.geom, valid)
+        return _Resolved(t, dr.select(valid, prim, 0), u, v, valid, passed)
 
     def _query(self, ray: Ray, active):
         """Active mask, traversal ray and maxt, all of the query's full width."""

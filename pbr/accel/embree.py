@@ -1,4 +1,4 @@
-"""Triangles, spheres and discs traced by Embree from inside Dr.Jit kernels (LLVM backend), as
+"""Triangles, spheres, discs and round B-spline curves traced by Embree from inside Dr.Jit kernels (LLVM backend), as
 Mitsuba does.
 
 Dr.Jit's ray-tracing node (``jit_llvm_ray_trace``) places a call into the kernel being
@@ -123,9 +123,11 @@ class EmbreeHit(NamedTuple):
 
 #: Embree geometry type and buffers of each NativeGeometry kind (rtcore_geometry.h,
 #: rtcore_buffer.h): (type, [(buffer type, format, floats per item)]), one item per primitive
-#: except triangles' vertices.
+#: except triangles' and curves' vertices.
 _KINDS = {
     "triangles": (abi.GEOMETRY_TYPE_TRIANGLE, None),
+    "linear_curves": (abi.GEOMETRY_TYPE_ROUND_LINEAR_CURVE, None),
+    "bspline_curves": (abi.GEOMETRY_TYPE_ROUND_BSPLINE_CURVE, None),
     "spheres": (abi.GEOMETRY_TYPE_SPHERE_POINT, [(abi.BUFFER_TYPE_VERTEX, abi.FORMAT_FLOAT4, 4)]),
     "discs": (abi.GEOMETRY_TYPE_ORIENTED_DISC_POINT,
               [(abi.BUFFER_TYPE_VERTEX, abi.FORMAT_FLOAT4, 4),
@@ -146,6 +148,8 @@ def _buffers(geometry):
             raise ValueError(f"EmbreeScene: face index outside [0, {len(p)})")
         return [(abi.BUFFER_TYPE_VERTEX, abi.FORMAT_FLOAT3, 12, len(p), p.view(np.uint32)),
                 (abi.BUFFER_TYPE_INDEX, abi.FORMAT_UINT3, 12, len(f), f.astype(np.uint32))]
+    if geometry.kind in ("linear_curves", "bspline_curves"):
+        return _curve_buffers(geometry)
     if geometry.kind not in _KINDS:
         raise ValueError(f"EmbreeScene: unknown geometry kind {geometry.kind!r}")
     out = []
@@ -158,9 +162,25 @@ def _buffers(geometry):
     return out
 
 
+def _curve_buffers(geometry):
+    """B-spline curves' buffers: control points float4 (x, y, z, r) and, per segment, the uint index of
+    its first control point (Mitsuba's embree_geometry()); no flags buffer: Embree takes
+    segments whose first points are consecutive as neighbours."""
+    points, first = geometry.arrays
+    p = np.ascontiguousarray(points, np.float32)
+    f = np.ascontiguousarray(first).reshape(-1)
+    span = 2 if geometry.kind == "linear_curves" else 4
+    if p.ndim != 2 or p.shape[1] != 4:
+        raise ValueError(f"EmbreeScene: {geometry.kind} need (V, 4) control points, got {p.shape}")
+    if f.size and (f.min() < 0 or f.max() + span > len(p)):
+        raise ValueError(f"EmbreeScene: {geometry.kind} segment index outside [0, {len(p) - span}]")
+    return [(abi.BUFFER_TYPE_VERTEX, abi.FORMAT_FLOAT4, 16, len(p), p.view(np.uint32)),
+            (abi.BUFFER_TYPE_INDEX, abi.FORMAT_UINT, 4, len(f), f.astype(np.uint32))]
+
+
 class EmbreeScene:
     """One Embree scene of native geometries (``pbr.shapes.base.NativeGeometry``: triangles,
-    spheres, oriented discs); closest-hit and any-hit queries for Dr.Jit rays."""
+    spheres, oriented discs, round B-spline curves); closest-hit and any-hit queries for Dr.Jit rays."""
 
     def __init__(self, geometries):
         start = time.perf_counter()
@@ -168,9 +188,9 @@ class EmbreeScene:
         buffers = [_buffers(g) for g in geometries]
         for g, bufs in zip(geometries, buffers):
             if any(not np.isfinite(w.view(np.float32)).all()
-                   for kind, fmt, _, _, w in bufs if fmt != abi.FORMAT_UINT3):
+                   for kind, fmt, _, _, w in bufs if fmt not in (abi.FORMAT_UINT3, abi.FORMAT_UINT)):
                 raise ValueError(f"EmbreeScene: non-finite {g.kind} data")
-        self.sizes = [bufs[-1][3] if g.kind == "triangles" else bufs[0][3]
+        self.sizes = [bufs[-1][3] if _KINDS[g.kind][1] is None else bufs[0][3]
                       for g, bufs in zip(geometries, buffers)]
         # One array shared with Embree: every buffer 16-byte aligned and followed by at least
         # one free word (Embree reads a float3's last item with a 16-byte load).
@@ -214,9 +234,10 @@ class EmbreeScene:
         self._handle = _steal(jt.UInt64, handle)
         self.build_seconds = time.perf_counter() - start
 
-    def intersect(self, o, d, maxt, active=True, coherent=False) -> EmbreeHit:
-        """Nearest hit with 0 < t <= maxt of rays o + t d (jt.Array3f, any non-zero d)."""
-        out = self._trace(o, d, maxt, active, coherent, shadow=False)
+    def intersect(self, o, d, maxt, active=True, coherent=False, mint=0.0) -> EmbreeHit:
+        """Nearest hit with mint <= t <= maxt (0 < t for mint = 0) of rays o + t d
+        (jt.Array3f, any non-zero d)."""
+        out = self._trace(o, d, maxt, active, coherent, shadow=False, mint=mint)
         valid, t = _steal(jt.Bool, out[0]), _steal(jt.Float, out[1])
         u, v = _steal(jt.Float, out[2]), _steal(jt.Float, out[3])
         prim, geom = _steal(jt.UInt32, out[4]), _steal(jt.UInt32, out[5])
@@ -229,15 +250,15 @@ class EmbreeScene:
         """Whether anything is hit with 0 < t <= maxt (jt.Bool)."""
         return _steal(jt.Bool, self._trace(o, d, maxt, active, coherent, shadow=True)[0])
 
-    def _trace(self, o, d, maxt, active, coherent, shadow):
+    def _trace(self, o, d, maxt, active, coherent, shadow, mint=0.0):
         libs = _libs
         o, d = jt.Array3f(o), jt.Array3f(d)
         maxt, active, coherent = jt.Float(maxt), jt.Bool(active), jt.Bool(coherent)
-        zero, ones = jt.Float(0.0), jt.UInt32(0xFFFFFFFF)
+        zero, ones, tnear = jt.Float(0.0), jt.UInt32(0xFFFFFFFF), jt.Float(mint)
         none = jt.UInt32(0)
         # Inputs in the node's order; mask = all ones, so that rays meet every geometry
         # whether or not this Embree build tests ray masks.
-        inputs = (coherent, active, o.x, o.y, o.z, zero, d.x, d.y, d.z, zero, maxt,
+        inputs = (coherent, active, o.x, o.y, o.z, tnear, d.x, d.y, d.z, zero, maxt,
                   ones, none, none)
         # Checked here: the node's own error is a C++ exception, which ctypes cannot pass on.
         widths = {dr.width(a) for a in inputs} - {1}

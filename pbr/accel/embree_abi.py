@@ -57,12 +57,14 @@ INVALID_ID = 0xFFFFFFFF
 # Enumerations (include/embree4/rtcore_*.h).
 GEOMETRY_TYPE_TRIANGLE = 0
 GEOMETRY_TYPE_SPHERE_POINT, GEOMETRY_TYPE_ORIENTED_DISC_POINT = 50, 52
+GEOMETRY_TYPE_ROUND_LINEAR_CURVE, GEOMETRY_TYPE_ROUND_BSPLINE_CURVE = 16, 32
 BUFFER_TYPE_INDEX, BUFFER_TYPE_VERTEX, BUFFER_TYPE_NORMAL = 0, 1, 3
-FORMAT_UINT3, FORMAT_FLOAT3, FORMAT_FLOAT4 = 0x5003, 0x9003, 0x9004
+FORMAT_UINT, FORMAT_UINT3, FORMAT_FLOAT3, FORMAT_FLOAT4 = 0x5001, 0x5003, 0x9003, 0x9004
 BUILD_QUALITY_HIGH = 2       # Mitsuba's choice (scene_embree.inl)
 SCENE_FLAG_NONE = 0          # not ROBUST: Mitsuba's default
 DEVICE_PROPERTY_VERSION = 0  # major * 10000 + minor * 100 + patch
 DEVICE_PROPERTY_BACKFACE_CULLING_SPHERES = 62   # spheres and discs hit from the front only
+DEVICE_PROPERTY_BACKFACE_CULLING_CURVES = 63    # curves hit from the front only
 DEVICE_PROPERTY_BACKFACE_CULLING = 65           # triangles hit from the front only
 ERRORS = {1: "unknown", 2: "invalid argument", 3: "invalid operation", 4: "out of memory",
           5: "unsupported CPU", 6: "cancelled", 7: "level zero raytracing support missing"}
@@ -161,6 +163,10 @@ class EmbreeLibrary:
         #: Spheres and discs hit from both sides (else they stay in pbr's BVH).
         self.two_sided_points = not self.rtc.rtcGetDeviceProperty(
             device, DEVICE_PROPERTY_BACKFACE_CULLING_SPHERES)
+        #: Curves hit from both sides (Mitsuba's Embree culls their back faces; pbr then
+        #: passes the back hits, pbr.accel.Accel._native_hit).
+        self.two_sided_curves = not self.rtc.rtcGetDeviceProperty(
+            device, DEVICE_PROPERTY_BACKFACE_CULLING_CURVES)
         return device
 
     def error(self, device) -> str | None:

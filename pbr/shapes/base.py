@@ -38,14 +38,22 @@ class NativeGeometry:
 
     * ``"triangles"``: arrays = (positions (V, 3), faces (size, 3)), world space;
     * ``"spheres"``: arrays = ((size, 4) center and radius,);
-    * ``"discs"``: arrays = ((size, 4) center and radius, (size, 3) unit normals).
+    * ``"discs"``: arrays = ((size, 4) center and radius, (size, 3) unit normals);
+    * ``"bspline_curves"``: arrays = ((V, 4) control points and radii, (segments,) index of
+      each segment's first control point), Embree's round B-spline curves.
 
     ``exact``: the built-in test gives the group's own t, u, v (triangles, whose barycentrics
     it returns as ``ray_test`` does); otherwise the accelerator re-solves each hit with the
-    group's ``hit`` on the primitive found, so that t, u, v are the group's analytic ones."""
+    group's ``refine`` on the primitive found, so that t, u, v are the group's analytic ones.
+    ``pieces``: the group's primitives per built-in one (consecutive; ``refine`` is given the
+    one the built-in u falls in). ``front_only``: the group's surface is hit from the front
+    only while the built-in test may return back faces; a hit that ``refine`` rejects is then
+    passed and the ray continues beyond it."""
     kind: str
     arrays: tuple
     exact: bool = True
+    pieces: int = 1
+    front_only: bool = False
 
 
 @dataclass
@@ -146,6 +154,12 @@ class ShapeGroup:
         ``ray_test``."""
         hit, t, u, v = self.ray_test(rows, o, d)
         return PrimitiveHit(hit, t, u, v, 0)
+
+    def refine(self, rows, o, d, t, u, v, t_max, active) -> PrimitiveHit:
+        """The group's own hit on one primitive where an accelerator's built-in test
+        (``native``, inexact) found (t, u, v) on it; u is rescaled to the piece for
+        ``pieces`` > 1. By default ``hit`` from scratch."""
+        return self.hit(rows, o, d, t_max, active)
 
     def interaction(self, ray, p, prim, u, v, active) -> SurfaceHit:
         """Surface data at the hit on primitive ``prim`` (0 .. size-1) for the lanes of active;

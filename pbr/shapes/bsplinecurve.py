@@ -57,7 +57,7 @@ import numpy as np
 from .. import jit as jt
 from ..frame import coordinate_system
 from ..registry import register
-from .base import Shape, ShapeGroup, SurfaceHit, outward
+from .base import NativeGeometry, PrimitiveHit, Shape, ShapeGroup, SurfaceHit, outward
 from .curve import around, load_curves, local_frame, refuse_emitter
 
 #: Accelerator primitives per segment (sub-intervals of v, each with its own box and seed).
@@ -100,9 +100,9 @@ def _xyz(v):
     return jt.Array3f(v.x, v.y, v.z)
 
 
-def _newton(rel, d, s, t, tol):
+def _newton(rel, d, s, t, tol, s_lo=0.0, s_hi=1.0):
     """(found, t, s) after NEWTON_STEPS Newton steps on (f, g) from (s, t): found where both
-    residuals end below tol, s lies in the piece (margin 1e-4) and the normal faces the ray."""
+    residuals end below tol, s lies in [s_lo, s_hi] (margin 1e-4) and the normal faces the ray."""
     for _ in range(NEWTON_STEPS):
         P4, dP4, ddP4 = _bezier(rel, s)
         P, dP, ddP = _xyz(P4), _xyz(dP4), _xyz(ddP4)
@@ -128,8 +128,32 @@ def _newton(rel, d, s, t, tol):
     f = dr.dot(R, dr.normalize(dP))
     g = dr.sqrt(dr.maximum(dr.squared_norm(R) - f * f, 0.0)) - P4.w
     n = (dr.squared_norm(dP) - dr.dot(R, ddP)) * R - (P4.w * dP4.w) * dP
-    found = (dr.abs(f) < tol) & (dr.abs(g) < tol) & (s >= -1e-4) & (s <= 1.0 + 1e-4) & (dr.dot(n, d) < 0)
+    found = (dr.abs(f) < tol) & (dr.abs(g) < tol) & (s >= s_lo - 1e-4) & (s <= s_hi + 1e-4) & (dr.dot(n, d) < 0)
     return found, t, s
+
+
+def _relative(o, d, b):
+    """(dt, control points relative to o + dt d, residual tolerance) of the piece b: work
+    relative to the ray's point nearest the piece's centre (small coordinates); the tolerance
+    is 2^-17 of the piece's extent there."""
+    p0, p3 = _xyz(b[0]), _xyz(b[3])
+    dt = dr.dot(0.5 * (p0 + p3) - o, d) / dr.dot(d, d)
+    ref = dr.fma(d, dt, o)
+    rel = [jt.Array4f(c.x - ref.x, c.y - ref.y, c.z - ref.z, c.w) for c in b]
+    a0, a3 = _xyz(rel[0]), _xyz(rel[3])
+    r_max = dr.maximum(dr.maximum(rel[0].w, rel[1].w), dr.maximum(rel[2].w, rel[3].w))
+    scale = dr.maximum(dr.norm(a0), dr.norm(a3)) + dr.norm(_xyz(rel[1]) - a0) + dr.norm(_xyz(rel[2]) - a3) + r_max
+    return dt, rel, scale * 2.0 ** -17
+
+
+def refine_swept_circle(o, d, b, t, s, s_lo, s_hi):
+    """Front hit (found, t, s) of the ray on the swept circle of the cubic whose Bézier piece
+    is b, by Newton's method from (s, t) (an approximate root, e.g. Embree's); s may lie in
+    [s_lo, s_hi] (the piece's parameters of its whole segment: the piece's cubic is the
+    segment's)."""
+    dt, rel, tol = _relative(o, d, b)
+    found, t, s = _newton(rel, d, s, t - dt, tol, s_lo, s_hi)
+    return found & (dt + t > 0), dt + t, s
 
 
 def ray_swept_circle(o, d, b):
@@ -141,16 +165,9 @@ def ray_swept_circle(o, d, b):
     and its closest approach to the chord line (s from the projection onto the chord). A root
     counts when both residuals are below 2^-17 of the piece's extent; the nearest one ahead
     is the hit."""
-    dd = dr.dot(d, d)
-    p0, p3 = _xyz(b[0]), _xyz(b[3])
-    # Work relative to the ray's point nearest the piece's centre: small coordinates.
-    dt = dr.dot(0.5 * (p0 + p3) - o, d) / dd
-    ref = dr.fma(d, dt, o)
-    rel = [jt.Array4f(c.x - ref.x, c.y - ref.y, c.z - ref.z, c.w) for c in b]
+    dt, rel, tol = _relative(o, d, b)
     a0, a3 = _xyz(rel[0]), _xyz(rel[3])
     r_max = dr.maximum(dr.maximum(rel[0].w, rel[1].w), dr.maximum(rel[2].w, rel[3].w))
-    scale = dr.maximum(dr.norm(a0), dr.norm(a3)) + dr.norm(_xyz(rel[1]) - a0) + dr.norm(_xyz(rel[2]) - a3) + r_max
-    tol = scale * 2.0 ** -17
 
     # Seeds on the chord line a0 -> a3: where the ray enters the cylinder of radius r around
     # it (r_max), its closest approach (r = 0, or no entry); s from the projection.
@@ -280,6 +297,26 @@ class BSplineCurveGroup(ShapeGroup):
         found, t, s = ray_swept_circle(o, d, rows[:4])
         v = dr.clip(dr.fma(rows[4].y - rows[4].x, s, rows[4].x), 0.0, 1.0)
         return found, t, v, 0.0
+
+    def native(self):
+        """Embree's round B-spline curves, one per segment (SUBDIVISIONS pieces of the group);
+        their hits are refined by Newton's method from Embree's (t, u) and back faces passed."""
+        points, first, offset = [], [], 0
+        for sh in self.shapes:
+            points.append(np.concatenate([sh.points, sh.radius[:, None]], axis=1))
+            first.append(sh.segments + offset)
+            offset += len(sh.points)
+        return NativeGeometry("bspline_curves", (np.concatenate(points).astype(np.float32),
+                                                 np.concatenate(first).astype(np.uint32)),
+                              exact=False, pieces=SUBDIVISIONS, front_only=True)
+
+    def refine(self, rows, o, d, t, u, v, t_max, active):
+        """Newton's method on the piece from Embree's t and segment parameter u; u of the hit
+        is the segment's v (any piece of the segment gives the same interaction)."""
+        a, z = rows[4].x, rows[4].y
+        inv = 1.0 / (z - a)
+        found, t, s = refine_swept_circle(o, d, rows[:4], t, (u - a) * inv, -a * inv, (1.0 - a) * inv)
+        return PrimitiveHit(found, t, dr.clip(dr.fma(z - a, s, a), 0.0, 1.0), 0.0, 0)
 
     def interaction(self, ray, p, prim, u, v, active) -> SurfaceHit:
         seg = prim // SUBDIVISIONS

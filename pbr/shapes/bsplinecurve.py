@@ -39,7 +39,11 @@ from the ray's entry into the cylinder of the piece's largest radius around its 
 from the ray's closest approach to the chord, and keeps the nearer root). Only front faces count (the normal below against
 the ray), as in Mitsuba, whose Embree is built with backface culling for curves; rays from
 inside a tube see nothing. The swept surface is well defined while the radius stays below
-the radius of curvature of the centre line (Embree's condition as well).
+the radius of curvature of the centre line (Embree's condition as well). With Embree as the
+accelerator, Embree's round B-spline finds the hit (one primitive per segment, as Mitsuba
+builds it) and pbr refines it by the same Newton steps from Embree's (t, v); Embree 4.4 as
+pbr loads it does not cull back faces, so a hit that fails the front-face test is passed and
+Embree asked again beyond it (pbr.accel).
 
 Surface interaction (Mitsuba's compute_surface_interaction and partials): with R = p - c(v),
 the normal is n ∝ (|c'|² - R·c'') R - r r' c'; u is the angle of R about the curve from v_rad

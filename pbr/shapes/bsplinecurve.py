@@ -68,6 +68,9 @@ from .curve import around, load_curves, local_frame, refuse_emitter
 SUBDIVISIONS = 4
 #: Newton steps on (f, g).
 NEWTON_STEPS = 8
+#: Newton steps from Embree's hit, already a root to float precision (3 and 8 give the same hits
+#: on 60000 rays at tests/test_curves.py's three B-spline sets; 3 about 8 % more rays/s).
+REFINE_STEPS = 3
 
 
 _TO_BEZIER = np.array([[1, 4, 1, 0], [0, 4, 2, 0], [0, 2, 4, 0], [0, 1, 4, 1]], np.float64) / 6.0
@@ -104,10 +107,10 @@ def _xyz(v):
     return jt.Array3f(v.x, v.y, v.z)
 
 
-def _newton(rel, d, s, t, tol, s_lo=0.0, s_hi=1.0):
-    """(found, t, s) after NEWTON_STEPS Newton steps on (f, g) from (s, t): found where both
+def _newton(rel, d, s, t, tol, s_lo=0.0, s_hi=1.0, steps=NEWTON_STEPS):
+    """(found, t, s) after ``steps`` Newton steps on (f, g) from (s, t): found where both
     residuals end below tol, s lies in [s_lo, s_hi] (margin 1e-4) and the normal faces the ray."""
-    for _ in range(NEWTON_STEPS):
+    for _ in range(steps):
         P4, dP4, ddP4 = _bezier(rel, s)
         P, dP, ddP = _xyz(P4), _xyz(dP4), _xyz(ddP4)
         R = d * t - P
@@ -156,7 +159,7 @@ def refine_swept_circle(o, d, b, t, s, s_lo, s_hi):
     [s_lo, s_hi] (the piece's parameters of its whole segment: the piece's cubic is the
     segment's)."""
     dt, rel, tol = _relative(o, d, b)
-    found, t, s = _newton(rel, d, s, t - dt, tol, s_lo, s_hi)
+    found, t, s = _newton(rel, d, s, t - dt, tol, s_lo, s_hi, REFINE_STEPS)
     return found & (dt + t > 0), dt + t, s
 
 

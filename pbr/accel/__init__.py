@@ -251,11 +251,11 @@ class Accel:
         t, u, v, valid = dr.select(h.valid, h.t, maxt), h.u, h.v, h.valid
         local, passed = jt.UInt32(h.prim), dr.zeros(jt.Bool, dr.width(h.valid))
         for k, n in enumerate(self._native_groups):
-            g_ = n.geometry
-            if g_.exact:
+            geometry = n.geometry
+            if geometry.exact:
                 continue
             on = h.valid & (h.geom == k)
-            m = g_.pieces
+            m = geometry.pieces
             piece = dr.minimum(jt.UInt32(dr.maximum(h.u * m, 0.0)), m - 1) if m > 1 else 0
             at = h.prim * m + piece
             rows = [dr.gather(jt.Array4f, n.rows, n.group.n_rows * at + r, on)
@@ -265,7 +265,7 @@ class Accel:
             if m > 1:       # the piece the group's u falls in
                 at = h.prim * m + dr.minimum(jt.UInt32(dr.maximum(g.u * m, 0.0)), m - 1)
             local = dr.select(on, at, local)
-            if g_.front_only:
+            if geometry.front_only:
                 passed |= on & ~hit
                 t = dr.select(on & hit, g.t, t)
             else:

@@ -41,9 +41,8 @@ def vm_hwm_mib() -> float:
 
 def measure(engine: str, scene: str, params: dict, reps: int, accel: str) -> dict:
     """One engine in this process: cold load, VmHWM, a 1 spp render, warm loads."""
-    import drjit as dr
     if engine == "pbr":
-        import pbr
+        import pbr           # before drjit: pbr chooses the libLLVM that Dr.Jit maps
         pbr.set_backend("llvm")
 
         def load():
@@ -60,6 +59,7 @@ def measure(engine: str, scene: str, params: dict, reps: int, accel: str) -> dic
 
         def render(s):
             dr.eval(mi.render(s, spp=1, seed=0))
+    import drjit as dr      # after pbr (above): the libLLVM is chosen by then
     out = {}
 
     def timed():

@@ -381,10 +381,10 @@ def machine(settings: Settings) -> dict:
                                 text=True, timeout=30).stdout.strip()
     except (OSError, subprocess.SubprocessError):
         commit = ""
+    sys.path.insert(0, str(REPO))
+    import pbr              # first: it chooses the libLLVM that Dr.Jit maps as it is imported
     import drjit
     import mitsuba
-    sys.path.insert(0, str(REPO))
-    import pbr
     mem = None
     try:
         for line in Path("/proc/meminfo").read_text().splitlines():

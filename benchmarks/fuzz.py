@@ -104,6 +104,7 @@ def main(argv=None) -> int:
             _round(n, *strategies[n], args.batch, tallies[n], args.out)
             spent[n] += time.monotonic() - t0
     elapsed = time.monotonic() - start
+    fz.stop_tracing()
     grown = (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - rss0) / 1024    # KiB -> MiB
 
     total = sum(t["loaded"] + t["SceneError"] + t["failed"] for t in tallies.values())

@@ -64,7 +64,10 @@ def _time_limit(seconds: float):
 def check(load: Callable[[], Any], names: tuple[str, ...]) -> str:
     """Run ``load``; 'loaded' or 'SceneError', else raise Failure. A SceneError must
     name one of ``names`` (the files involved, or 'dict')."""
-    tracemalloc.start()
+    if not tracemalloc.is_tracing():
+        tracemalloc.start()           # stopped once, by stop_tracing(), not per load: see there
+    tracemalloc.reset_peak()
+    base = tracemalloc.get_traced_memory()[0]
     try:
         with _time_limit(TIME_LIMIT), warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -81,11 +84,28 @@ def check(load: Callable[[], Any], names: tuple[str, ...]) -> str:
             raise
         raise Failure(f"{type(e).__name__} instead of SceneError: {e}") from e
     finally:
-        peak = tracemalloc.get_traced_memory()[1]
-        tracemalloc.stop()
+        peak = tracemalloc.get_traced_memory()[1] - base
     if peak > MEMORY_LIMIT:
         raise Failure(f"{peak / 2**30:.2f} GiB allocated (limit {MEMORY_LIMIT / 2**30:g} GiB)")
     return outcome
+
+
+def stop_tracing() -> None:
+    """Stop the tracing that check() started, once no other thread can be allocating.
+
+    CPython 3.11's tracemalloc.stop() frees the traceback buffer that its hook of the raw
+    allocator writes without the GIL; a thread of Dr.Jit's that calls PyGILState_Ensure
+    (a new thread state: a raw calloc) at that moment segfaults in traceback_new (seen in CI:
+    a stop per load, thousands of them, crashed test_fuzz at the same place twice). So tracing
+    runs from the first load to the end of the fuzzing, and stops after queued kernels and
+    their callbacks are done."""
+    import gc
+
+    import drjit as dr
+    if tracemalloc.is_tracing():
+        dr.sync_thread()
+        gc.collect()
+        tracemalloc.stop()
 
 
 # -- byte mutations -------------------------------------------------------------------------------

@@ -26,6 +26,13 @@ def _settings(n: int):
                                            HealthCheck.filter_too_much])
 
 
+@pytest.fixture(scope="module", autouse=True)
+def _tracing_stops_once():
+    """check() keeps tracemalloc on between loads; it stops once, here (fz.stop_tracing)."""
+    yield
+    fz.stop_tracing()
+
+
 @pytest.fixture(scope="module")
 def seed_folder(tmp_path_factory):
     return tmp_path_factory.mktemp("fuzz_seeds")

@@ -37,7 +37,7 @@ import numpy as np
 from .. import jit as jt
 from ..distribution2d import MarginalContinuous2D
 from ..errors import SceneError
-from ..io.tensorfile import read_tensor_file
+from ..io.tensorfile import read_tensor_file, typed_field
 from ..registry import register
 from .base import BSDF, BSDFContext, BSDFFlags, BSDFSample, has_flag
 
@@ -89,13 +89,7 @@ class MeasuredData:
 
 
 def _check_field(fields, name, where):
-    if name not in fields:
-        raise SceneError(f"measured BSDF file has no field '{name}' (needs {', '.join(FIELDS)})", where)
-    dtype, rank = FIELDS[name]
-    a = fields[name]
-    if a.dtype != np.dtype(dtype) or a.ndim != rank:
-        raise SceneError(f"field '{name}' is {a.dtype} of shape {list(a.shape)}, expected {dtype} "
-                         f"with {rank} dimension(s)", where)
+    a = typed_field(fields, name, FIELDS, "measured BSDF file", where)
     if a.dtype.kind == "f" and not np.all(np.isfinite(a)):
         raise SceneError(f"field '{name}' has NaN or infinite values", where)
     return a

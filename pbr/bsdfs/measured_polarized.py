@@ -57,7 +57,7 @@ from .. import jit as jt
 from .. import warp
 from ..distribution2d import MarginalContinuous2D
 from ..errors import SceneError
-from ..io.tensorfile import read_tensor_file
+from ..io.tensorfile import read_tensor_file, typed_field
 from ..registry import register
 from .base import BSDF, BSDFFlags, BSDFSample, TransportMode, has_flag
 from .microfacet import GGX, MicrofacetDistribution
@@ -80,17 +80,6 @@ class PolarizedData:
     mueller: np.ndarray        # (N_φd, N_θd, N_θh, N_λ, 4, 4) float32
 
 
-def _field(f, name, where):
-    if name not in f:
-        raise SceneError(f"pBRDF file has no field '{name}' (needs {', '.join(FIELDS)})", where)
-    dtype, rank = FIELDS[name]
-    a = f[name]
-    if a.dtype != np.dtype(dtype) or a.ndim != rank:
-        raise SceneError(f"field '{name}' is {a.dtype} of shape {list(a.shape)}, expected {dtype} "
-                         f"with {rank} dimension(s)", where)
-    return a
-
-
 def _grid(a, name, where):
     """A grid axis: finite and strictly increasing (the interpolation's binary search)."""
     if len(a) < 1 or not np.all(np.isfinite(a)) or np.any(np.diff(a) <= 0):
@@ -104,7 +93,7 @@ def read_measured_polarized(path) -> PolarizedData:
     most five wavelengths, no infinite values)."""
     where = str(path)
     f = read_tensor_file(path)
-    a = {name: _field(f, name, where) for name in FIELDS}
+    a = {name: typed_field(f, name, FIELDS, "pBRDF file", where) for name in FIELDS}
     sizes = [a[name].shape[1] for name in ANGLES] + [a["wvls"].shape[0]]
     if a["M"].shape != (*sizes, 4, 4):
         raise SceneError(f"field 'M' has shape {list(a['M'].shape)}, expected {[*sizes, 4, 4]} "

@@ -27,6 +27,7 @@ import struct
 
 import numpy as np
 
+from ..errors import SceneError
 from .files import atomic_output, scene_error
 
 MAGIC = b"tensor_file\0"
@@ -129,3 +130,17 @@ def write_tensor_file(path, fields: dict, align: int = 8) -> None:
     with atomic_output(path) as tmp:
         with open(tmp, "wb") as f:
             f.write(bytes(out))
+
+
+def typed_field(fields: dict, name: str, specs: dict, what: str, where) -> np.ndarray:
+    """fields[name], of the dtype and rank that specs[name] = (dtype, rank) gives; SceneError
+    (at ``where``) saying what the file (``what``, e.g. "pBRDF file") lacks or has wrong."""
+    if name not in fields:
+        raise SceneError(f"{what} has no field '{name}' (needs {', '.join(specs)})", where)
+    dtype, rank = specs[name]
+    a = fields[name]
+    if a.dtype != np.dtype(dtype) or a.ndim != rank:
+        raise SceneError(f"field '{name}' is {a.dtype} of shape {list(a.shape)}, expected {dtype} "
+                         f"with {rank} dimension(s)", where)
+    return a
+

@@ -613,3 +613,48 @@ def test_spheres_and_disks_match_mitsuba(mi):
     rel = np.abs(t[valid] - m_t[valid]) / m_t[valid]
     assert np.mean(rel <= 1e-4) >= 0.999
     assert valid[inside].all(), "rays starting inside a sphere must hit it"
+
+
+_SMALL_STACK_CHILD = r"""
+import sys
+import numpy as np
+import pbr                                   # before drjit: pbr picks the LLVM
+import drjit as dr
+from pbr import jit as jt
+from pbr.accel import Accel
+from pbr.ray import Ray
+from pbr.shapes.mesh import MeshGroup
+
+rng = np.random.default_rng(3)
+c = rng.uniform(-2, 2, (4000, 1, 3))
+tris = (c + rng.normal(size=(4000, 3, 3)) * 0.3).astype(np.float32)
+n = 60000
+o = rng.uniform(-3, 3, (n, 3)).astype(np.float32)
+d = rng.normal(size=(n, 3)).astype(np.float32)
+for width in (2, 4):
+    accel = Accel([MeshGroup.from_triangles(tris)], width=width, kind="bvh")
+    (tree,) = accel._trees
+    assert tree.tree.stack_size >= 8, tree.tree.stack_size
+    tree.tree.stack_size = 1                 # far below what the traversal pushes
+    ray = Ray(jt.Array3f(*o.T), jt.Array3f(*d.T), jt.Float(np.full(n, np.inf, np.float32)))
+    for _ in range(3):
+        h = accel.intersect(ray)
+        s = accel.occluded(ray)
+        dr.eval(h.t, h.prim, s)
+        dr.sync_thread()
+    print(width, int(dr.count(h.valid)[0]), int(dr.count(s)[0]))
+print("ok")
+"""
+
+
+def test_traversal_stack_overflow_stays_in_the_stack():
+    """Issue 18: a push past the traversal stack landed in the kernel's saved registers. With
+    the stack cut to one entry (a 4000-triangle tree pushes ~10), every push and pop past it
+    must stay inside the stack (``DeviceBVH._slot``): hits come out wrong, the process lives.
+    In a child process, so that a crash fails this test instead of the run."""
+    import subprocess
+    import sys
+    out = subprocess.run([sys.executable, "-c", _SMALL_STACK_CHILD], capture_output=True,
+                         text=True, timeout=300)
+    assert out.returncode == 0, f"exit {out.returncode}\n{out.stderr[-3000:]}"
+    assert out.stdout.split()[-1] == "ok", out.stdout

@@ -727,6 +727,31 @@ def test_every_packet_width():
             np.testing.assert_array_equal(a, b)
 
 
+def test_coherent_packets_give_the_same_hits():
+    """Camera rays flagged coherent (Embree traverses each packet together) hit exactly what
+    the same rays traced one by one hit, closest and any hit, in a grid of camera rays and in
+    random rays (mixed packets: the flag is set only where all of a packet's lanes have it)."""
+    rng = np.random.default_rng(11)
+    pos, faces = height_field(rng, 32)
+    tri = embree.EmbreeTriangles(pos, faces)
+    # A pinhole camera's rays over the height field: neighbouring lanes, neighbouring pixels.
+    y, x = np.mgrid[0:96, 0:128]
+    d = np.stack([(x - 64) / 64.0, (y - 48) / 64.0 - 1.5, np.ones_like(x, float)], -1)
+    o = np.broadcast_to(np.array([0.0, 3.0, -3.0]), d.shape)
+    cam = (o.reshape(-1, 3), d.reshape(-1, 3), np.full(d.shape[0] * d.shape[1], np.inf))
+    for o_, d_, m_ in (cam, random_rays(rng, pos, 10_007)):
+        rays = jit_rays(o_, d_, m_)
+        flag = jt.Bool(rng.random(len(m_)) < 0.5)
+        runs = [(tri.intersect(*rays, coherent=c), tri.occluded(*rays, coherent=c))
+                for c in (False, True, flag)]
+        (h0, s0), *others = [([x.numpy() for x in h], s.numpy()) for h, s in runs]
+        assert h0[0].mean() > 0.1
+        for h, s in others:
+            for a, b in zip(h, h0):
+                np.testing.assert_array_equal(a, b)
+            np.testing.assert_array_equal(s, s0)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", [1, 2])
 def test_stress_build_and_drop_scenes(seed):

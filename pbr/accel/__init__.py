@@ -186,15 +186,17 @@ class Accel:
         self.bbox_max = np.max(hi, axis=0) if hi else np.full(3, -np.inf, np.float32)
         self.build_seconds = time.perf_counter() - start
 
-    def intersect(self, ray: Ray, active=True) -> PreliminaryHit:
-        """Nearest hit with 0 < t < ray.maxt."""
+    def intersect(self, ray: Ray, active=True, coherent=False) -> PreliminaryHit:
+        """Nearest hit with 0 < t < ray.maxt. coherent (jt.Bool or bool): the rays are a
+        camera's, neighbours in the image; Embree then traverses a packet of such rays
+        together (as Mitsuba asks for at depth 0)."""
         active, query, maxt = self._query(ray, active)
         n = dr.width(active)
         t, prim = maxt, dr.zeros(jt.UInt32, n)
         u, v, valid = dr.zeros(jt.Float, n), dr.zeros(jt.Float, n), dr.zeros(jt.Bool, n)
         sub = dr.zeros(jt.UInt32, n)
         if self._embree is not None:
-            t, prim, u, v, valid = self._native_hit(query, maxt, active)
+            t, prim, u, v, valid = self._native_hit(query, maxt, active, coherent)
         for s in self._trees:
             h = s.closest_hit(query, t, active)
             t = dr.select(h.found, h.t, t)
@@ -226,7 +228,7 @@ class Accel:
                 return None
         return geometry
 
-    def _native_hit(self, query, maxt, active):
+    def _native_hit(self, query, maxt, active, coherent=False):
         """(t, global prim, u, v, valid) of Embree's nearest hit; hits on inexact geometries
         (spheres, discs, curves) re-solved by their group's own test on the primitive found.
         A back-face hit on a curve, which the group's test rejects, is passed: Embree is asked
@@ -236,7 +238,7 @@ class Accel:
         u, v, valid = dr.zeros(jt.Float, n), dr.zeros(jt.Float, n), dr.zeros(jt.Bool, n)
         pending, mint = jt.Bool(active), jt.Float(0.0)
         for _ in range(self._passes):
-            h = self._embree.intersect(query.o, query.d, maxt, pending, mint=mint)
+            h = self._embree.intersect(query.o, query.d, maxt, pending, coherent, mint=mint)
             r = self._resolve(h, query, maxt)
             take = pending & r.valid
             t, prim = dr.select(take, r.t, t), dr.select(take, r.prim, prim)

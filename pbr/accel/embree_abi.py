@@ -16,8 +16,10 @@ Three binary interfaces meet here, each checked before it is used:
   system compiler: Embree 4 takes ``rtcIntersectW(valid, scene, rayhit, args)``, and its hit
   record continues past instID[0] (instPrimID when built with instance arrays, the default),
   which the node's packet has no room for. So the intersect adapter copies the packet into a
-  frame of the size the probe measured, calls Embree with ``args = NULL`` (its defaults), and
-  copies the 20 fields back. The shadow-ray packet (RTCRayW) is the same in both; that
+  frame of the size the probe measured, calls Embree with arguments of its defaults but for
+  the coherence flag, which it reads from the node's Embree 3 context (1 where every lane of the
+  packet is coherent, a camera's rays: Embree then traverses the packet together, about half
+  the time of incoherent traversal for primary rays), and copies the 20 fields back. The shadow-ray packet (RTCRayW) is the same in both; that
   adapter only reorders the arguments. A third function is Dr.Jit's free callback of a scene
   handle: it queues ``rtcReleaseScene`` behind the queued kernels (native code, so that
   Dr.Jit never runs Python while it frees a variable).
@@ -315,6 +317,21 @@ define void @pbr_release_scene(ptr %scene) {{
   ret void
 }}
 
+; Embree 4's RTCIntersectArguments / RTCOccludedArguments (same layout): flags, feature_mask,
+; then the context, filter and callback pointers (and minWidthDistanceFactor where built with
+; RTC_MIN_WIDTH), all 0 here. The node's Embree 3 context holds its flags first: 1 = coherent,
+; set when every lane of the packet is, which Embree 4 spells RTC_RAY_QUERY_FLAG_COHERENT.
+@coherent_args = constant [12 x i32] [i32 65536, i32 -1, i32 0, i32 0, i32 0, i32 0, i32 0, i32 0, i32 0, i32 0, i32 0, i32 0], align 16
+@incoherent_args = constant [12 x i32] [i32 0, i32 -1, i32 0, i32 0, i32 0, i32 0, i32 0, i32 0, i32 0, i32 0, i32 0, i32 0], align 16
+
+define ptr @pbr_query_arguments(ptr %context) {{
+  %flags = load i32, ptr %context, align 4
+  %bit = and i32 %flags, 1
+  %coherent = icmp ne i32 %bit, 0
+  %args = select i1 %coherent, ptr @coherent_args, ptr @incoherent_args
+  ret ptr %args
+}}
+
 define void @pbr_scene_freed(i32 %index, i32 %free, ptr %scene) {{
   %freed = icmp ne i32 %free, 0
   br i1 %freed, label %queue, label %done
@@ -327,22 +344,24 @@ done:
 """
 
 #: One width's adapters: the node's (valid, scene, context, packet) to Embree 4's
-#: (valid, scene, packet, args = NULL). Both packets go through a frame of the adapter's own
+#: (valid, scene, packet, args). Both packets go through a frame of the adapter's own
 #: (the hit packet's with room for the fields Embree writes past instID[0]), so that Embree
 #: never writes into the kernel's stack frame.
 _IR_WIDTH = """
 define void @pbr_intersect{w}(ptr %valid, ptr %scene, ptr %context, ptr %rayhit) {{
   %frame = alloca [{frame_words} x i32], align 64
+  %args = call ptr @pbr_query_arguments(ptr %context)
   call void @llvm.memcpy.p0.p0.i64(ptr align 16 %frame, ptr align 16 %rayhit, i64 {bytes}, i1 false)
-  call void inttoptr (i64 {intersect} to ptr)(ptr %valid, ptr %scene, ptr %frame, ptr null)
+  call void inttoptr (i64 {intersect} to ptr)(ptr %valid, ptr %scene, ptr %frame, ptr %args)
   call void @llvm.memcpy.p0.p0.i64(ptr align 16 %rayhit, ptr align 16 %frame, i64 {bytes}, i1 false)
   ret void
 }}
 
 define void @pbr_occluded{w}(ptr %valid, ptr %scene, ptr %context, ptr %ray) {{
   %frame = alloca [{ray_words} x i32], align 64
+  %args = call ptr @pbr_query_arguments(ptr %context)
   call void @llvm.memcpy.p0.p0.i64(ptr align 16 %frame, ptr align 16 %ray, i64 {ray_bytes}, i1 false)
-  call void inttoptr (i64 {occluded} to ptr)(ptr %valid, ptr %scene, ptr %frame, ptr null)
+  call void inttoptr (i64 {occluded} to ptr)(ptr %valid, ptr %scene, ptr %frame, ptr %args)
   call void @llvm.memcpy.p0.p0.i64(ptr align 16 %ray, ptr align 16 %frame, i64 {ray_bytes}, i1 false)
   ret void
 }}

@@ -27,7 +27,7 @@ class DepthIntegrator(Integrator):
         self._read_common(props)     # hide_emitters: read and, as in Mitsuba, unused
 
     def sample(self, scene, rng, ray, active=True):
-        si = scene.ray_intersect(ray, active)
+        si = scene.ray_intersect(ray, active, coherent=True)     # camera rays, as Mitsuba's
         valid = si.is_valid()
         t = dr.select(valid, si.t, 0.0)
         return jt.Spectrum(t, t, t), valid

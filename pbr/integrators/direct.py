@@ -43,7 +43,7 @@ class DirectIntegrator(Integrator):
             si = skip_area_emitters(scene, ray, active)
             L = dr.zeros(jt.Spectrum, n)
         else:
-            si = scene.ray_intersect(ray, active)
+            si = scene.ray_intersect(ray, active, coherent=True)     # camera rays, as Mitsuba's
             L = scene.eval_emitter(scene.emitter_index(si), si, active)
         active &= si.is_valid()
         smooth = active & has_flag(scene.bsdf_flags(si), BSDFFlags.Smooth)

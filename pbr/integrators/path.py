@@ -91,7 +91,7 @@ class PathIntegrator(Integrator):
         """One vertex of the path: its emission, an emitter sample, then the next direction."""
         rng, beta, L, eta, depth = s.rng, s.beta, s.L, s.eta, s.depth
         # One intersection per vertex, traced once in the kernel (Mitsuba's loop carries the ray)
-        si = scene.ray_intersect(s.ray, s.active)
+        si = scene.ray_intersect(s.ray, s.active, coherent=depth == 0)   # camera rays: a coherent packet
         if footprint is not None:      # the uv footprint mip-filtered bitmaps read (else never computed)
             differentials.attach(si, *footprint)
 

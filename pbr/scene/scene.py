@@ -185,8 +185,8 @@ class Scene:
     def ray_test(self, ray, active=True):
         return self.accel.occluded(ray, active)
 
-    def ray_intersect(self, ray, active=True) -> SurfaceInteraction:
-        hit = self.accel.intersect(ray, active)
+    def ray_intersect(self, ray, active=True, coherent=False) -> SurfaceInteraction:
+        hit = self.accel.intersect(ray, active, coherent)
         return self._surface_interaction(ray, hit, active)
 
     def _surface_interaction(self, ray, hit, active) -> SurfaceInteraction:

@@ -111,12 +111,16 @@ class PathIntegrator(Integrator):
 
         # Next-event estimation: one emitter sample, weighted against BSDF sampling
         active_em = active_next & has_flag(flags, BSDFFlags.Smooth)
-        ds, em_w = scene.sample_emitter_direction(si.interaction(), next_2d(rng), active_em)
-        active_em &= ds.pdf != 0
-        wo = si.to_local(ds.d)
-        f_em, pdf_bsdf = scene.bsdf_eval_pdf(si, wo, active_em)
-        mis_em = dr.select(ds.delta, 1.0, mis_weight(ds.pdf, pdf_bsdf))
-        L = dr.select(active_em, dr.fma(beta, f_em * em_w * mis_em, L), L)
+        u_em = next_2d(rng)
+
+        def emitter_sample(L):
+            ds, em_w = scene.sample_emitter_direction(si.interaction(), u_em, active_em)
+            ok = active_em & (ds.pdf != 0)
+            f_em, pdf_bsdf = scene.bsdf_eval_pdf(si, si.to_local(ds.d), ok)
+            mis_em = dr.select(ds.delta, 1.0, mis_weight(ds.pdf, pdf_bsdf))
+            return dr.select(ok, dr.fma(beta, f_em * em_w * mis_em, L), L)
+
+        L = dr.if_stmt((L,), active_em, emitter_sample, lambda L: L, label="emitter_sample")
 
         # BSDF sampling picks the continuation
         bs, bsdf_w = scene.bsdf_sample(si, next_1d(rng), next_2d(rng), active_next)

@@ -22,12 +22,13 @@ from .suite import REPO, RESULTS_DIR, SCENES, _base_env
 OUT = RESULTS_DIR / "opcounts.md"
 
 
-def _profile(engine: str, bench, spp: int) -> dict:
+def _profile(engine: str, bench, spp: int, emitters: str) -> dict:
     if bench.prepare:
         bench.prepare()                  # writes the files the scene includes
     scene = bench.xml
     spec = {"engine": engine, "backend": "llvm", "scene": str(scene), "mode": "profile",
-            "params": {k: str(v) for k, v in bench.params.items()}, "spp": spp}
+            "params": {k: str(v) for k, v in bench.params.items()}, "spp": spp,
+            "emitter_sampler": emitters}
     out = subprocess.run([sys.executable, "-m", "benchmarks.worker", json.dumps(spec)],
                          capture_output=True, text=True, env=_base_env(), timeout=900)
     lines = [ln for ln in out.stdout.splitlines() if ln.startswith("@@RESULT ")]
@@ -67,18 +68,21 @@ def main(argv=None) -> int:
     ap.add_argument("--scene", action="append", help="benchmark scene (default: all)")
     ap.add_argument("--spp", type=int, default=4)
     ap.add_argument("--out", type=Path, default=OUT)
+    ap.add_argument("--pbr-emitters", default="uniform", choices=("auto", "uniform", "power", "bvh"),
+                    help="pbr's emitter choice, as in python -m benchmarks (default: Mitsuba's)")
     args = ap.parse_args(argv)
     benches = [b for b in SCENES if not args.scene or b.name in args.scene]
     rows = []
     for b in benches:
         if b.optional and not b.xml.exists():
             continue
-        p, m = (kernel_summary(_profile(e, b, args.spp)) for e in ("pbr", "mitsuba"))
+        p, m = (kernel_summary(_profile(e, b, args.spp, args.pbr_emitters)) for e in ("pbr", "mitsuba"))
         rows.append((b.name, p, m))
         print(f"{b.name}: pbr {p['ops']} ops in {p['kernels']} kernels, "
               f"Mitsuba {m['ops']} in {m['kernels']}", flush=True)
     text = (f"# Kernel sizes, pbr vs Mitsuba\n\n{datetime.date.today()}, pbr at git "
-            f"{git_revision()}, {args.spp} spp, LLVM backend; largest kernel of the second "
+            f"{git_revision()}, {args.spp} spp, LLVM backend, pbr's emitter choice "
+            f"`{args.pbr_emitters}` (Mitsuba: uniform); largest kernel of the second "
             f"render (`python -m benchmarks.opcounts`).\n\n" + table(rows) + "\n")
     args.out.write_text(text)
     print(text)

@@ -54,7 +54,9 @@ def markdown(rep: dict) -> str:
            f"process. Cells: median (min–max). **Ratios are pbr / Mitsuba.**"
            + (" **Quick mode: tiny settings, not representative.**" if s["quick"] else ""),
            f"- Samplers: pbr `{s.get('pbr_sampler', 'independent')}`, Mitsuba the scenes' `independent`; "
-           f"emitters: each renderer's default.",
+           f"emitters: pbr `{s.get('pbr_emitters', 'auto')}`, Mitsuba `uniform` (its only choice)"
+           + (" (one estimator: samples/s compare the engines)." if s.get("pbr_emitters") == "uniform"
+              else " (pbr's own choice: fewer samples/s, less noise each)."),
            f"- Total time {rep['total_seconds'] / 60:.1f} min.", ""]
     scenes = rep["scenes"]
 

@@ -136,6 +136,10 @@ class Settings:
     #: pbr's sampler in every scene that takes ``$sampler`` (Mitsuba keeps the scene's
     #: ``independent``): "zsobol" measures pbr's best defaults against Mitsuba's own.
     pbr_sampler: str = "independent"
+    #: pbr's emitter choice for next-event estimation (pbr.emitters.light_sampler): "uniform"
+    #: is Mitsuba's, so that samples/s compare one estimator; "auto", pbr's default, takes the
+    #: light BVH above 8 emitters (fewer samples/s, less noise each).
+    pbr_emitters: str = "uniform"
 
 
 class WorkerError(RuntimeError):
@@ -264,7 +268,8 @@ def measure(b: Bench, settings: Settings, log) -> dict:
         if engine == "pbr" and settings.pbr_sampler != "independent" and "$sampler" in b.xml.read_text():
             p = {**params, "sampler": settings.pbr_sampler}
         return {"mode": "run", "engine": engine, "backend": settings.backend, "scene": str(b.xml),
-                "params": p, "spp": b.spp, "renders": renders, "equal_time": equal_time,
+                "params": p, "emitter_sampler": settings.pbr_emitters if engine == "pbr" else None,
+                "spp": b.spp, "renders": renders, "equal_time": equal_time,
                 "equal_image": str(tmp / f"{engine}_{tag}.npy"), "warm_seeds": warm_seeds}
 
     def order(i):
@@ -334,7 +339,8 @@ def kernel_profile(b: Bench, settings: Settings, log) -> dict:
         cache = tempfile.mkdtemp(prefix="drjit_profile_")
         try:
             spec = {"mode": "profile", "engine": e, "backend": settings.backend, "scene": str(b.xml),
-                    "params": {k: str(v) for k, v in b.params.items()}, "spp": b.spp}
+                    "params": {k: str(v) for k, v in b.params.items()}, "spp": b.spp,
+                    "emitter_sampler": settings.pbr_emitters}
             res = run_worker(spec, settings.timeout, cache_dir=cache)
         finally:
             shutil.rmtree(cache, ignore_errors=True)
@@ -431,6 +437,11 @@ def parse_args(argv):
     ap.add_argument("--pbr-sampler", default="independent", metavar="NAME",
                     help="pbr's sampler where a scene takes $sampler (e.g. zsobol: pbr's best defaults "
                          "against Mitsuba's independent); default %(default)s")
+    ap.add_argument("--pbr-emitters", default="uniform", metavar="NAME",
+                    choices=("auto", "uniform", "power", "bvh"),
+                    help="pbr's emitter choice for next-event estimation: uniform (Mitsuba's, the "
+                         "default: one estimator, so samples/s compare engines) or auto (pbr's "
+                         "default: the light BVH above 8 emitters), power, bvh")
     ap.add_argument("--list", action="store_true", help="list the scenes and exit")
     args = ap.parse_args(argv)
     for name in ("reps", "cold_reps", "renders"):
@@ -452,7 +463,7 @@ def main(argv=None) -> int:
     settings = Settings(reps=args.reps or d.reps, renders=args.renders or d.renders,
                         cold_reps=d.cold_reps if args.cold_reps is None else args.cold_reps,
                         backend=args.backend, quick=args.quick, timeout=args.timeout, profile=not args.no_profile,
-                        pbr_sampler=args.pbr_sampler)
+                        pbr_sampler=args.pbr_sampler, pbr_emitters=args.pbr_emitters)
     if settings.backend == "cuda" and not shutil.which("nvidia-smi"):
         print("pbr bench: warning: --backend cuda without nvidia-smi on PATH; the runs will likely fail",
               file=sys.stderr)
@@ -490,7 +501,8 @@ def main(argv=None) -> int:
     report = {"machine": info, "settings": {"reps": settings.reps, "renders": settings.renders,
                                             "cold_reps": settings.cold_reps, "quick": settings.quick,
                                             "backend": settings.backend, "relmse_eps": RELMSE_EPS,
-                                            "pbr_sampler": settings.pbr_sampler},
+                                            "pbr_sampler": settings.pbr_sampler,
+                                            "pbr_emitters": settings.pbr_emitters},
               "scenes": results, "skipped": skipped, "kernel_profile": profile,
               "total_seconds": time.perf_counter() - start}
     from .report import write

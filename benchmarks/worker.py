@@ -55,8 +55,12 @@ class Engine:
         import drjit as dr
         self.dr = dr
 
-    def load(self, path: str, params: dict):
-        return self.mod.load_file(path, **params)
+    def load(self, path: str, params: dict, emitter_sampler: str | None = None):
+        """The scene; ``emitter_sampler``: pbr's emitter choice (suite.Settings.pbr_emitters)."""
+        scene = self.mod.load_file(path, **params)
+        if emitter_sampler and self.name == "pbr":
+            scene.set_emitter_sampler(emitter_sampler)
+        return scene
 
     def bvh_seconds(self, scene) -> float | None:
         """pbr's BVH build time (Accel's own timer); Mitsuba builds Embree's inside load_file."""
@@ -86,7 +90,7 @@ def peak_rss_mib() -> float:
 def run(spec: dict) -> dict:
     eng = Engine(spec["engine"], spec.get("backend", "llvm"))
     t_import = time.perf_counter()
-    scene = eng.load(spec["scene"], spec.get("params", {}))
+    scene = eng.load(spec["scene"], spec.get("params", {}), spec.get("emitter_sampler"))
     t_load = time.perf_counter()
     spp = int(spec["spp"])
     img = eng.render(scene, spp, 0)
@@ -163,7 +167,7 @@ def profile(spec: dict) -> dict:
     t_import = time.perf_counter()
     dr.set_flag(dr.JitFlag.KernelHistory, True)
     dr.kernel_history()                       # discard anything from the import
-    scene = eng.load(spec["scene"], spec.get("params", {}))
+    scene = eng.load(spec["scene"], spec.get("params", {}), spec.get("emitter_sampler"))
     t_load = time.perf_counter()
     phases = {"load": _kernels(dr, dr.kernel_history())}
     spp = int(spec["spp"])

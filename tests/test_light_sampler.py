@@ -127,6 +127,25 @@ def test_choice_by_parameter_and_default(mesh_files):
         many_lights(mesh_files, "bhv")
 
 
+def test_set_emitter_sampler_after_loading(mesh_files):
+    """Scene.set_emitter_sampler: the sampler a scene file would have chosen, the same image;
+    a name not among the choices is refused and changes nothing."""
+    scene = many_lights(mesh_files, "auto")
+    scene.set_emitter_sampler("uniform")
+    assert type(scene.light_sampler) is UniformLightSampler
+    assert scene.integrator.emitter_sampler == "uniform"
+    same = many_lights(mesh_files, "uniform")
+    cam = {"type": "perspective", "fov": 60, "to_world": Transform.lookat([0, 0.5, 5], [0, 0, 0], [0, 1, 0]),
+           "film": {"type": "hdrfilm", "width": 24, "height": 16}}
+    for s in (scene, same):
+        s.sensors = [pbr.load_dict(cam)]
+    a, b = (np.asarray(pbr.render(s, spp=4, seed=2, progress=False)) for s in (scene, same))
+    assert np.array_equal(a, b) and a.max() > 0
+    with pytest.raises(ValueError, match="emitter_sampler 'bhv'"):
+        scene.set_emitter_sampler("bhv")
+    assert type(scene.light_sampler) is UniformLightSampler
+
+
 # ---------------------------------------------------------------------------------- pmf
 @pytest.mark.parametrize("sampler", SAMPLERS)
 def test_pmf_sums_to_one(mesh_files, sampler):

@@ -22,7 +22,7 @@ from ..accel import Accel
 from ..bsdfs.base import BSDFContext
 from ..core.loader import instantiate_default, load_dict
 from ..distribution import DiscreteDistribution
-from ..emitters.light_sampler import make_light_sampler
+from ..emitters.light_sampler import CHOICES, make_light_sampler
 from ..frame import Frame
 from ..kinds import dispatch, group_by_kind
 from ..media.table import MediumTable
@@ -102,11 +102,20 @@ class Scene:
         self.emitter_kinds, kind, local = group_by_kind(self.emitters)   # after set_scene: radiance known
         self._emitter_kind, self._emitter_local = jt.uints(kind or [0]), jt.uints(local or [0])
         if self.emitters:     # after set_scene: powers need the resolved radiances
-            self.light_sampler = make_light_sampler(self.emitters, self.integrator.emitter_sampler,
-                                                    self.location)
+            self.set_emitter_sampler(self.integrator.emitter_sampler)
         for sensor in self.sensors:            # e.g. distant sensors aim by the scene's bounds
             if hasattr(sensor, "set_scene"):
                 sensor.set_scene(self)
+
+    def set_emitter_sampler(self, choice: str) -> None:
+        """Choose emitters for next-event estimation by ``choice`` (pbr.emitters.light_sampler:
+        auto, uniform, power, bvh), as the integrator's ``emitter_sampler`` would; "uniform" is
+        Mitsuba's choice. The next render uses it."""
+        if choice not in CHOICES:
+            raise ValueError(f"emitter_sampler {choice!r}: expected one of {', '.join(CHOICES)}")
+        self.integrator.emitter_sampler = choice
+        if self.emitters:
+            self.light_sampler = make_light_sampler(self.emitters, choice, self.location)
 
     # ------------------------------------------------------------------ tables
     def _build_bsdf_table(self):

@@ -16,7 +16,6 @@ import argparse
 import hashlib
 import os
 import reprlib
-import resource
 import sys
 import tempfile
 import time
@@ -30,6 +29,7 @@ import pbr  # noqa: E402,F401  (selects libLLVM before drjit loads)
 from hypothesis import HealthCheck, Phase, given, settings  # noqa: E402
 
 import fuzz_targets as fz  # noqa: E402
+from benchmarks.memory import peak_rss_mib  # noqa: E402
 
 
 def _round(name: str, strategy, run_one, batch: int, tally: dict, out: str | None):
@@ -82,7 +82,7 @@ def main(argv=None) -> int:
     if unknown:
         ap.error(f"unknown target(s) {', '.join(sorted(unknown))}; known: {', '.join([*files, 'dict'])}")
     tallies = {n: {"loaded": 0, "SceneError": 0, "failed": 0} for n in names}
-    start, rss0 = time.monotonic(), resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    start, rss0 = time.monotonic(), peak_rss_mib()
     with tempfile.TemporaryDirectory(prefix="pbr_fuzz_") as seeds:
         strategies = {}
         for n in names:
@@ -105,7 +105,7 @@ def main(argv=None) -> int:
             spent[n] += time.monotonic() - t0
     elapsed = time.monotonic() - start
     fz.stop_tracing()
-    grown = (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - rss0) / 1024    # KiB -> MiB
+    grown = peak_rss_mib() - rss0
 
     total = sum(t["loaded"] + t["SceneError"] + t["failed"] for t in tallies.values())
     print(f"pbr fuzz: {total} inputs in {elapsed:.0f} s, peak RSS growth {grown:.0f} MiB")

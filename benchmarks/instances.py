@@ -14,7 +14,7 @@ renderers compute the same angle-weighted vertex normals) on a floor under a con
 
 Each (scene, renderer) run is a new process (``--worker``: import, load, first render with its
 JIT compilation, then ``--renders`` renders), alternating pbr and Mitsuba; reported: load time,
-first render, median later render, peak resident memory (ru_maxrss) of the process.
+first render, median later render, peak resident memory (VmHWM) of the process.
 Mitsuba's LLVM variant makes every instance a target of the kernel's virtual call to
 compute_surface_interaction (about 100 IR operations each): it compiles and traces a kernel
 that grows with the instance count (30 k operations for 300 instances; 88 s and 680 MiB for
@@ -27,7 +27,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import resource
 import statistics
 import subprocess
 import sys
@@ -36,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .memory import peak_rss_mib
 from .scenes._common import cache_path, fmt, write_xml
 
 RESULTS_DIR = Path(__file__).resolve().parent / "results"
@@ -135,7 +135,7 @@ def measure(spec: dict) -> dict:
     t1 = time.perf_counter()
     scene = mod.load_file(spec["scene"])
     t2 = time.perf_counter()
-    out = {"import_s": t1 - t0, "load_s": t2 - t1, "rss_after_load_mib": _rss_mib(),
+    out = {"import_s": t1 - t0, "load_s": t2 - t1, "rss_after_load_mib": peak_rss_mib(),
            "first_render_s": None, "render_s": []}
     if not spec.get("load_only"):
         render(scene, 0)
@@ -144,12 +144,8 @@ def measure(spec: dict) -> dict:
             t = time.perf_counter()
             render(scene, 0)
             out["render_s"].append(time.perf_counter() - t)
-    out["peak_rss_mib"] = _rss_mib()
+    out["peak_rss_mib"] = peak_rss_mib()
     return out
-
-
-def _rss_mib() -> float:
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0   # KiB on Linux
 
 
 def run_measure(spec: dict, timeout: float) -> dict:

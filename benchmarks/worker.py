@@ -31,8 +31,9 @@ T_START = time.perf_counter()
 import json  # noqa: E402
 import math  # noqa: E402
 import os  # noqa: E402
-import resource  # noqa: E402
 import sys  # noqa: E402
+
+from benchmarks.memory import peak_rss_mib  # noqa: E402
 
 RESULT_TAG = "@@RESULT "
 
@@ -80,11 +81,6 @@ class Engine:
         import numpy as np
         a = np.array(img, dtype=np.float32)
         return a[:, :, :3] if a.ndim == 3 else a
-
-
-def peak_rss_mib() -> float:
-    """Peak resident set size of this process so far (ru_maxrss is in KiB on Linux)."""
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
 def run(spec: dict) -> dict:

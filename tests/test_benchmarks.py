@@ -72,3 +72,19 @@ def test_unknown_scene_is_an_error():
     proc = subprocess.run([sys.executable, "-m", "benchmarks", "--scene", "no_such_scene"], cwd=REPO, env=_env(),
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode != 0 and "unknown scene" in proc.stderr
+
+
+def test_peak_memory_is_the_processs_own():
+    """benchmarks.memory reads VmHWM: a worker started by a parent with a large peak reports
+    its own, where ru_maxrss reports the parent's (Linux copies it across fork and exec)."""
+    import subprocess
+    import sys
+    import numpy as np
+    big = np.ones(400 * 2 ** 20 // 8)          # 400 MiB, touched: the parent's peak
+    code = ("import resource; from benchmarks.memory import peak_rss_mib; "
+            "print(peak_rss_mib(), resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         cwd=os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    own, inherited = map(float, out.stdout.split())
+    assert big.sum() > 0
+    assert own < 100 < 400 <= inherited, (own, inherited)

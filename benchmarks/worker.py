@@ -13,7 +13,8 @@ Spec keys: ``engine`` ('pbr' | 'mitsuba'), ``backend`` ('llvm' | 'cuda'), ``scen
   then, if ``equal_time`` > 0, renders of ``spp`` with seeds 1, 2, ... until ``equal_time``
   seconds have passed, whose mean is saved to ``equal_image`` (.npy). With ``warm_seeds``
   (the warm-up run) it first renders every seed that such a loop can reach, so that the
-  measured runs find each one's kernel in the cache: pbr compiles a kernel per seed.
+  measured runs find every kernel those renders launch in the cache (neither engine makes
+  the seed a literal: one render kernel serves every seed).
 - ``mode='reference'``: Mitsuba only; ``ref_spp`` samples per pixel in two independent halves
   saved to ``ref_out`` (.npz with arrays ``a`` and ``b``), rendered in chunks of at most
   ``max_lanes`` samples.

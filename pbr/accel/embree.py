@@ -64,6 +64,13 @@ class _Libraries:
         layouts = {w: abi.probe_layout(self.embree, self.device, w) for w in abi.WIDTHS}
         self.adapter = abi.Adapter(self.embree, self.node, layouts)
         self.created = 0
+        #: Why Embree's instances are not used (pbr's BVH then traces instances), or None.
+        self.instances_refused = None
+        try:
+            for w, layout in layouts.items():
+                abi.probe_instances(self.embree, self.device, w, layout)
+        except OSError as e:
+            self.instances_refused = str(e)
 
     def width(self) -> int:
         """Dr.Jit's LLVM vector width now (``jit_llvm_set_target`` may change it)."""

@@ -7,6 +7,10 @@ Three binary interfaces meet here, each checked before it is used:
   (``EMBREE_CHECKED``, from ``rtcGetDeviceProperty(VERSION)``); for those, a probe traces one
   known ray through each packet entry point and checks where Embree reads and writes
   (``probe_layout``). A mismatch refuses Embree (pbr's BVH then traces, said in one line).
+  Instances are checked apart (``INSTANCES_CHECKED``, ``probe_instances``: a ray through an
+  instance reads back the instanced geometry's id in geomID and the instance's in instID[0],
+  field 19 whatever ``RTC_MAX_INSTANCE_LEVEL_COUNT``, and writes no more than the frame holds);
+  a mismatch keeps instances in pbr's BVH.
 - **Dr.Jit's node** (``jit_llvm_ray_trace``), exported with C++ linkage only: its mangled
   names are in ``DRJIT`` with the Dr.Jit version they were checked against
   (``DRJIT_CHECKED``). The node calls ``f(valid, scene, context, rayhit)`` with a W-wide SoA
@@ -45,11 +49,18 @@ import numpy as np
 from . import llvm_c
 
 __all__ = ["EmbreeLibrary", "DrJitNode", "Adapter", "PacketLayout", "probe_layout",
-           "EMBREE_CHECKED", "DRJIT_CHECKED", "WIDTHS", "RAY_FIELDS", "RAYHIT_FIELDS"]
+           "probe_instances", "EMBREE_CHECKED", "INSTANCES_CHECKED", "DRJIT_CHECKED", "WIDTHS",
+           "RAY_FIELDS", "RAYHIT_FIELDS"]
 
 #: Embree (major, minor) versions whose rtcore headers this module was written against
 #: (include/embree4/*.h of 4.4.0 and 4.4.1 are identical).
 EMBREE_CHECKED = {(4, 4)}
+
+#: Embree (major, minor) versions whose instance geometry (rtcore_geometry.h: INSTANCE,
+#: rtcSetGeometryInstancedScene, rtcSetGeometryTransform) and instance hit record (rtcore_ray.h:
+#: instID[0] after geomID, whatever RTC_MAX_INSTANCE_LEVEL_COUNT) were read; ``probe_instances``
+#: checks the loaded build. Elsewhere instances stay in pbr's BVH.
+INSTANCES_CHECKED = {(4, 4)}
 
 #: Dr.Jit versions (major, minor) whose libdrjit-core exports the names in DRJIT with the
 #: signatures below, and whose node uses the packet layout above (src/llvm_eval.cpp).
@@ -67,8 +78,10 @@ INVALID_ID = 0xFFFFFFFF
 GEOMETRY_TYPE_TRIANGLE = 0
 GEOMETRY_TYPE_SPHERE_POINT, GEOMETRY_TYPE_ORIENTED_DISC_POINT = 50, 52
 GEOMETRY_TYPE_ROUND_LINEAR_CURVE, GEOMETRY_TYPE_ROUND_BSPLINE_CURVE = 16, 32
+GEOMETRY_TYPE_INSTANCE = 121
 BUFFER_TYPE_INDEX, BUFFER_TYPE_VERTEX, BUFFER_TYPE_NORMAL = 0, 1, 3
 FORMAT_UINT, FORMAT_UINT3, FORMAT_FLOAT3, FORMAT_FLOAT4 = 0x5001, 0x5003, 0x9003, 0x9004
+FORMAT_FLOAT3X4_COLUMN_MAJOR = 0x9234    # 12 floats: the columns of [A | b], x' = A x + b
 BUILD_QUALITY_HIGH = 2       # Mitsuba's choice (scene_embree.inl)
 SCENE_FLAG_NONE = 0          # not ROBUST: Mitsuba's default
 DEVICE_PROPERTY_VERSION = 0  # major * 10000 + minor * 100 + patch
@@ -91,6 +104,9 @@ EMBREE = {
                                           c_size_t, c_size_t]),
     "rtcCommitGeometry": (None, [c_void_p]),
     "rtcAttachGeometry": (c_uint, [c_void_p, c_void_p]),
+    "rtcAttachGeometryByID": (None, [c_void_p, c_void_p, c_uint]),
+    "rtcSetGeometryInstancedScene": (None, [c_void_p, c_void_p]),
+    "rtcSetGeometryTransform": (None, [c_void_p, c_uint, c_int, c_void_p]),
     "rtcReleaseGeometry": (None, [c_void_p]),
     "rtcCommitScene": (None, [c_void_p]),
     "rtcReleaseScene": (None, [c_void_p]),
@@ -216,6 +232,25 @@ def _aligned(n_words: int, fill: int) -> tuple[np.ndarray, np.ndarray]:
     return raw[skip:skip + n_words], raw
 
 
+#: The probe's triangle (0,0,0), (1,0,0), (0,1,0), one pad word each (16-byte reads), and a
+#: ray (origin, direction) that meets it at t = 1 with u = v = 0.25.
+_PROBE_VERTICES = np.array([0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 0], np.float32).view(np.uint32)
+_PROBE_FACES = np.array([0, 1, 2, 0], np.uint32)
+_PROBE_RAY = ((0.25, 0.25, -1.0), (0.0, 0.0, 1.0))
+
+
+def _add_triangle(rtc, device: int, scene: int, geom_id: int) -> None:
+    """The probe's triangle attached to scene as geometry geom_id."""
+    geom = rtc.rtcNewGeometry(device, GEOMETRY_TYPE_TRIANGLE)
+    rtc.rtcSetSharedGeometryBuffer(geom, BUFFER_TYPE_VERTEX, 0, FORMAT_FLOAT3,
+                                   _PROBE_VERTICES.ctypes.data, 0, 12, 3)
+    rtc.rtcSetSharedGeometryBuffer(geom, BUFFER_TYPE_INDEX, 0, FORMAT_UINT3,
+                                   _PROBE_FACES.ctypes.data, 0, 12, 1)
+    rtc.rtcCommitGeometry(geom)
+    rtc.rtcAttachGeometryByID(scene, geom, geom_id)
+    rtc.rtcReleaseGeometry(geom)
+
+
 def probe_layout(embree: EmbreeLibrary, device: int, width: int) -> PacketLayout:
     """Trace one ray at a known triangle through rtcIntersectW and rtcOccludedW, in lane 0 of a
     packet laid out as Dr.Jit's node lays it, and check every field Embree reads or writes.
@@ -224,17 +259,8 @@ def probe_layout(embree: EmbreeLibrary, device: int, width: int) -> PacketLayout
     t = 1, u = v = 0.25, primID = geomID = 0, Ng along z; the other lanes are invalid and must
     stay untouched. Raises OSError on any mismatch."""
     rtc = embree.rtc
-    geometry = np.array([0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 0], np.float32).view(np.uint32)
-    faces = np.array([0, 1, 2, 0], np.uint32)          # one pad word each: 16-byte reads
     scene = rtc.rtcNewScene(device)
-    geom = rtc.rtcNewGeometry(device, GEOMETRY_TYPE_TRIANGLE)
-    rtc.rtcSetSharedGeometryBuffer(geom, BUFFER_TYPE_VERTEX, 0, FORMAT_FLOAT3,
-                                   geometry.ctypes.data, 0, 12, 3)
-    rtc.rtcSetSharedGeometryBuffer(geom, BUFFER_TYPE_INDEX, 0, FORMAT_UINT3,
-                                   faces.ctypes.data, 0, 12, 1)
-    rtc.rtcCommitGeometry(geom)
-    rtc.rtcAttachGeometry(scene, geom)
-    rtc.rtcReleaseGeometry(geom)
+    _add_triangle(rtc, device, scene, 0)
     rtc.rtcCommitScene(scene)
     try:
         if embree.error(device):
@@ -247,14 +273,81 @@ def probe_layout(embree: EmbreeLibrary, device: int, width: int) -> PacketLayout
     return PacketLayout(hit_extra_fields=extra)
 
 
-def _probe_ray(width: int, n_fields: int):
+#: The instance probe: the triangle in a scene of its own as geometry _INNER_ID, instanced as
+#: geometry _INSTANCE_ID by x' = A x + b, A = 2 R_z(90°), b = (10, 0, 0) (_TRANSFORM: A's
+#: columns, then b); the ray from (9.5, 0.5, -1) along +z meets its instance where the
+#: triangle's own ray meets it (t = 1, u = v = 0.25) only if the matrix is read column-major.
+_INNER_ID, _INSTANCE_ID = 3, 5
+_TRANSFORM = np.array([0, 2, 0, -2, 0, 0, 0, 0, 1, 10, 0, 0], np.float32)
+_INSTANCE_RAY = ((9.5, 0.5, -1.0), (0.0, 0.0, 1.0))
+
+
+def probe_instances(embree: EmbreeLibrary, device: int, width: int, layout: PacketLayout) -> None:
+    """Check Embree's instances as pbr uses them (``INSTANCES_CHECKED`` versions only), in one
+    packet of rtcIntersectW and rtcOccludedW: lane 0 meets the probe's triangle through an
+    instance (geomID = the triangle's id in the instanced scene, instID[0] = the instance's),
+    lane 1 the same triangle attached directly (geomID 0, instID[0] = -1, written by Embree);
+    t, u, v and primID as the plain hit's, no field written past the frame the adapter gives
+    (``layout``), the other lanes untouched. Raises OSError on any mismatch."""
+    if embree.version[:2] not in INSTANCES_CHECKED:
+        raise OSError(f"Embree {'.'.join(map(str, embree.version))}'s instances have not been "
+                      f"checked (checked: {', '.join(f'{a}.{b}' for a, b in sorted(INSTANCES_CHECKED))})")
+    rtc = embree.rtc
+    inner, scene = rtc.rtcNewScene(device), rtc.rtcNewScene(device)
+    _add_triangle(rtc, device, inner, _INNER_ID)
+    rtc.rtcCommitScene(inner)
+    instance = rtc.rtcNewGeometry(device, GEOMETRY_TYPE_INSTANCE)
+    rtc.rtcSetGeometryInstancedScene(instance, inner)
+    rtc.rtcSetGeometryTransform(instance, 0, FORMAT_FLOAT3X4_COLUMN_MAJOR, _TRANSFORM.ctypes.data)
+    rtc.rtcCommitGeometry(instance)
+    rtc.rtcAttachGeometryByID(scene, instance, _INSTANCE_ID)
+    rtc.rtcReleaseGeometry(instance)
+    _add_triangle(rtc, device, scene, 0)
+    rtc.rtcCommitScene(scene)
+    rtc.rtcReleaseScene(inner)                 # the instance holds it
+    try:
+        if embree.error(device):
+            raise OSError(f"Embree probe: building an instanced scene failed "
+                          f"({embree.error(device)})")
+        _probe_instance_hits(embree.intersect[width], scene, width, layout)
+        _probe_occluded(embree.occluded[width], scene, width, rays=(_INSTANCE_RAY, _PROBE_RAY))
+    finally:
+        rtc.rtcReleaseScene(scene)
+
+
+def _probe_instance_hits(entry: int, scene: int, width: int, layout: PacketLayout) -> None:
+    n_fields = RAYHIT_FIELDS + _PROBE_EXTRA
+    valid, packet, keep = _probe_ray(width, n_fields, rays=(_INSTANCE_RAY, _PROBE_RAY))
+    packet[GEOM_ID * width:GEOM_ID * width + 2] = INVALID_ID
+    before = packet.copy()
+    _call(entry, valid, scene, packet)
+    lanes, was = packet.reshape(-1, width), before.reshape(-1, width)
+    f = lanes[:RAYHIT_FIELDS, :2].view(np.float32)
+    ok = (np.allclose(f[TFAR], 1.0) and np.allclose(f[15:17], 0.25) and (lanes[17, :2] == 0).all()
+          and lanes[GEOM_ID, 0] == _INNER_ID and lanes[INST_ID, 0] == _INSTANCE_ID
+          and lanes[GEOM_ID, 1] == 0 and lanes[INST_ID, 1] == INVALID_ID
+          and np.array_equal(lanes[:TFAR, :2], was[:TFAR, :2]))
+    if not ok or not _untouched_lanes(packet, width, lanes=2):
+        raise OSError(f"Embree probe: rtcIntersect{width}'s instance hit is not laid out as "
+                      f"pbr reads it (lanes 0, 1 read back {lanes[:RAYHIT_FIELDS, :2].T.tolist()})")
+    written = np.flatnonzero((lanes[RAYHIT_FIELDS:, :2] != _SENTINEL).any(axis=1))
+    if written.size and written.max() >= layout.hit_extra_fields:
+        raise OSError(f"Embree probe: rtcIntersect{width} writes {written.max() + 1} fields past "
+                      f"instID[0] on an instance hit, {layout.hit_extra_fields} on others")
+    del keep
+
+
+def _probe_ray(width: int, n_fields: int, rays=(_PROBE_RAY,)):
+    """A packet with rays[k] in lane k (active), the other lanes inactive; every other word
+    _SENTINEL."""
     valid, valid_raw = _aligned(width, 0)
-    valid[0] = INVALID_ID                               # -1: lane 0 active
     packet, raw = _aligned(n_fields * width, _SENTINEL)
-    ray = np.array([0.25, 0.25, -1, 0, 0, 0, 1, 0, 10], np.float32).view(np.uint32)
-    for field, word in enumerate(ray):
-        packet[field * width] = word
-    packet[9 * width], packet[10 * width], packet[11 * width] = INVALID_ID, 0, 0  # mask, id, flags
+    for lane, (o, d) in enumerate(rays):
+        valid[lane] = INVALID_ID                        # -1: active
+        ray = np.array([*o, 0, *d, 0, 10], np.float32).view(np.uint32)
+        packet[lane:9 * width:width] = ray
+        # mask, id, flags
+        packet[9 * width + lane], packet[10 * width + lane], packet[11 * width + lane] = INVALID_ID, 0, 0
     return valid, packet, (valid_raw, raw)
 
 
@@ -263,9 +356,8 @@ def _call(entry: int, valid, scene: int, packet) -> None:
     fn(valid.ctypes.data, scene, packet.ctypes.data, None)
 
 
-def _untouched_lanes(packet, width: int) -> bool:
-    lanes = packet.reshape(-1, width)[:, 1:]
-    return bool(np.all(lanes == _SENTINEL))
+def _untouched_lanes(packet, width: int, lanes: int = 1) -> bool:
+    return bool(np.all(packet.reshape(-1, width)[:, lanes:] == _SENTINEL))
 
 
 def _probe_intersect(entry: int, scene: int, width: int) -> int:
@@ -291,14 +383,15 @@ def _probe_intersect(entry: int, scene: int, width: int) -> int:
     return extra
 
 
-def _probe_occluded(entry: int, scene: int, width: int) -> None:
-    valid, packet, keep = _probe_ray(width, RAY_FIELDS + _PROBE_EXTRA)
+def _probe_occluded(entry: int, scene: int, width: int, rays=(_PROBE_RAY,)) -> None:
+    lanes = len(rays)
+    valid, packet, keep = _probe_ray(width, RAY_FIELDS + _PROBE_EXTRA, rays)
     before = packet.copy()
     _call(entry, valid, scene, packet)
-    lane, was = packet.reshape(-1, width)[:, 0], before.reshape(-1, width)[:, 0]
-    changed = np.flatnonzero(lane != was)
-    if changed.tolist() != [TFAR] or lane[TFAR:TFAR + 1].view(np.float32)[0] != -np.inf \
-            or not _untouched_lanes(packet, width):
+    got, was = packet.reshape(-1, width)[:, :lanes], before.reshape(-1, width)[:, :lanes]
+    changed = np.flatnonzero((got != was).any(axis=1))
+    if changed.tolist() != [TFAR] or not (got[TFAR].view(np.float32) == -np.inf).all() \
+            or not _untouched_lanes(packet, width, lanes):
         raise OSError(f"Embree probe: rtcOccluded{width} wrote fields {changed.tolist()} "
                       f"(expected only tfar = -inf)")
     del keep

@@ -11,6 +11,7 @@ import pbr
 from mitsuba_compare import (INTERACTION_FIELDS, assert_interactions_match, common_hits, for_mitsuba,
                              intersect_both, jt_ray, np3, off_sphere_seams, sphere_rays)
 from pbr import jit as jt
+from pbr.accel import embree
 from pbr.errors import SceneError
 from pbr.io import generate, write_obj, write_ply
 from pbr.ray import Ray
@@ -190,13 +191,19 @@ CASES = {
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("accel", ["embree", "bvh"])
 @pytest.mark.parametrize("name", list(CASES))
-def test_interaction_matches_mitsuba(tmp_path, name):
+def test_interaction_matches_mitsuba(tmp_path, name, accel):
+    """Each case with each accelerator: groups of meshes only are Embree's instances."""
+    if accel == "embree" and not embree.available()[0]:
+        pytest.skip(f"Embree unavailable: {embree.available()[1]}")
     group = CASES[name](group_shapes(tmp_path))
     scene = {"type": "scene", "g": {"type": "shapegroup", "id": "g", **group}}
     for k, m in enumerate(PLACEMENTS):
         scene[f"i{k}"] = {"type": "instance", "to_world": m, "group": {"type": "ref", "id": "g"}}
-    ours = pbr.load_dict(scene)
+    ours = pbr.load_dict(scene, accel=accel)
+    in_embree = any(n.geometry.kind == "instances" for n in ours.accel._native_groups)
+    assert in_embree == (accel == "embree" and name in ("obj", "ply_flip")), in_embree
     theirs = mi.load_dict(for_mitsuba(scene))
     si, msi = intersect_both(ours, theirs, *sphere_rays(N_RAYS, spread=2.2))
     both = common_hits(si, msi, agree=0.998, least=N_RAYS // 40, what=name)

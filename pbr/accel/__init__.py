@@ -17,8 +17,11 @@ the group's Newton test and back faces passed), traced from inside the kernel (`
 except groups of a few
 spheres or discs, which are tested one by one as above (Embree's built-in points cost more);
 hits on spheres and discs are re-solved by the group's own analytic test on the primitive
-Embree found, as Mitsuba's Embree callbacks compute them. A query asks Embree first and
-then the other groups (trees or one by one) up to Embree's hit, so the nearer hit wins.
+Embree found, as Mitsuba's Embree callbacks compute them. Instances of shapegroups of
+meshes are Embree's instances (``embree_instances.py``); a geometry that holds only some of
+its group's primitives (``NativeGeometry.held``: instances of groups with other shapes)
+leaves the rest to a BVH over them. A query asks Embree first and then the other groups
+(trees or one by one) up to Embree's hit, so the nearer hit wins.
 ``kind="auto"`` is Embree where it loads, else the BVH (saying so once).
 """
 from __future__ import annotations
@@ -49,6 +52,14 @@ KINDS = ("auto", "bvh", "embree")
 __all__ = ["Accel", "PreliminaryHit", "KINDS", "resolve_kind"]
 
 _fallback_said = False
+_said: set[str] = set()
+
+
+def _say_once(line: str) -> None:
+    """One line on stderr, once per process."""
+    if line not in _said:
+        print(line, file=sys.stderr)
+        _said.add(line)
 
 
 def resolve_kind(kind: str) -> str:
@@ -83,8 +94,9 @@ class PreliminaryHit:
 class _GroupTree:
     """One group's BVH, per-slot global primitive indices, and its rows in leaf order."""
 
-    def __init__(self, group, first_id: int, max_leaf: int, width: int):
-        keep = group.hittable()
+    def __init__(self, group, first_id: int, max_leaf: int, width: int, keep=None):
+        """keep: the primitives the tree holds (default: the group's hittable ones)."""
+        keep = group.hittable() if keep is None else keep
         lo, hi = group.bounds()
         tree = bvh.build(lo[keep], hi[keep], max_leaf=max_leaf)
         order = keep[tree.order]
@@ -138,6 +150,20 @@ class _NativeGroup:
         self.rows = None if geometry.exact else \
             jt.packet_floats(group.rows())
 
+    def rest(self) -> np.ndarray:
+        """The group's hittable primitives that the geometry does not hold (for pbr's BVH)."""
+        if self.geometry.held is None:
+            return np.zeros(0, np.int64)
+        keep = self.group.hittable()
+        return keep[~np.isin(keep, self.geometry.held)]
+
+    def bounds(self):
+        """float32 (3,) min and max over the primitives the geometry holds."""
+        lo, hi = self.group.bounds()
+        if self.geometry.held is not None:
+            lo, hi = lo[self.geometry.held], hi[self.geometry.held]
+        return lo.min(axis=0), hi.max(axis=0)
+
 
 class Accel:
     """Closest-hit and any-hit queries against the primitives of a list of ShapeGroups."""
@@ -162,6 +188,9 @@ class Accel:
             few = g.closed_form and g.size <= MAX_PRIMITIVES
             if geometry is not None and (geometry.exact or not few):
                 native.append(_NativeGroup(g, int(off), geometry))
+                rest = native[-1].rest()            # e.g. instances of groups of spheres
+                if rest.size:
+                    tested.append(_GroupTree(g, int(off), max_leaf, width, keep=rest))
             elif few:
                 tested.append(UnrolledGroup(g, int(off)))
             else:
@@ -180,8 +209,8 @@ class Accel:
         dr.eval([(t.tree.nodes, t.ids, t.data) for t in self._trees if isinstance(t, _GroupTree)])
 
         #: Bounds of all primitives, float32 (3,) min and max; +inf / -inf when empty.
-        lo = [t.lo for t in self._trees] + [n.group.bounds()[0].min(axis=0) for n in native]
-        hi = [t.hi for t in self._trees] + [n.group.bounds()[1].max(axis=0) for n in native]
+        lo = [t.lo for t in self._trees] + [n.bounds()[0] for n in native]
+        hi = [t.hi for t in self._trees] + [n.bounds()[1] for n in native]
         self.bbox_min = np.min(lo, axis=0) if lo else np.full(3, np.inf, np.float32)
         self.bbox_max = np.max(hi, axis=0) if hi else np.full(3, -np.inf, np.float32)
         self.build_seconds = time.perf_counter() - start
@@ -194,7 +223,7 @@ class Accel:
         u, v, valid = dr.zeros(jt.Float, n), dr.zeros(jt.Float, n), dr.zeros(jt.Bool, n)
         sub = dr.zeros(jt.UInt32, n)
         if self._embree is not None:
-            t, prim, u, v, valid = self._native_hit(query, maxt, active)
+            t, prim, u, v, valid, sub = self._native_hit(query, maxt, active)
         for s in self._trees:
             h = s.closest_hit(query, t, active)
             t = dr.select(h.found, h.t, t)
@@ -224,16 +253,24 @@ class Accel:
             from . import embree                # lazy: as above
             if not embree._require().embree.two_sided_points:
                 return None
+        if geometry is not None and geometry.kind == "instances":
+            from . import embree                # lazy: as above
+            refused = embree._require().instances_refused
+            if refused:
+                _say_once(f"pbr: Embree's instances unavailable ({refused}); instances are "
+                          f"traced by pbr's BVH")
+                return None
         return geometry
 
     def _native_hit(self, query, maxt, active):
-        """(t, global prim, u, v, valid) of Embree's nearest hit; hits on inexact geometries
+        """(t, global prim, u, v, valid, sub) of Embree's nearest hit; hits on inexact geometries
         (spheres, discs, curves) re-solved by their group's own test on the primitive found.
         A back-face hit on a curve, which the group's test rejects, is passed: Embree is asked
         again beyond it, up to NATIVE_PASSES times in all."""
         n = dr.width(active)
         t, prim = jt.Float(maxt), dr.zeros(jt.UInt32, n)
         u, v, valid = dr.zeros(jt.Float, n), dr.zeros(jt.Float, n), dr.zeros(jt.Bool, n)
+        sub = dr.zeros(jt.UInt32, n)
         pending, mint = jt.Bool(active), jt.Float(0.0)
         for _ in range(self._passes):
             h = self._embree.intersect(query.o, query.d, maxt, pending, mint=mint)
@@ -241,10 +278,11 @@ class Accel:
             take = pending & r.valid
             t, prim = dr.select(take, r.t, t), dr.select(take, r.prim, prim)
             u, v, valid = dr.select(take, r.u, u), dr.select(take, r.v, v), valid | take
+            sub = dr.select(take, h.sub, sub)
             pending &= r.passed
             # Past the passed hit: Embree's tnear is inclusive.
             mint = h.t * (1.0 + 2.0 ** -20)
-        return dr.select(valid, t, maxt), prim, u, v, valid
+        return dr.select(valid, t, maxt), prim, u, v, valid, sub
 
     def _resolve(self, h, query, maxt) -> "_Resolved":
         """One Embree answer h with each hit on an inexact geometry re-solved by its group."""

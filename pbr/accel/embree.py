@@ -1,5 +1,5 @@
-"""Triangles, spheres, discs and round B-spline curves traced by Embree from inside Dr.Jit kernels (LLVM backend), as
-Mitsuba does.
+"""Triangles, spheres, discs, round B-spline curves and instanced shapegroups of triangles traced by
+Embree from inside Dr.Jit kernels (LLVM backend), as Mitsuba does.
 
 Dr.Jit's ray-tracing node (``jit_llvm_ray_trace``) places a call into the kernel being
 traced; the kernel then calls a function with a W-wide SoA packet, W =
@@ -16,7 +16,9 @@ query one: occluded. On a miss only valid and t (= inf) are defined.
 
 Hits: Embree accepts 0 = tnear < t <= tfar (pbr's BVH: 0 < t < maxt; they differ only
 where a hit lies exactly at maxt), both faces of every triangle, and returns
-barycentrics with p = (1 - u - v) v0 + u v1 + v v2, as pbr's ``ray_triangle``.
+barycentrics with p = (1 - u - v) v0 + u v1 + v v2, as pbr's ``ray_triangle``. A hit in an
+instance is reported as the instance (its index among the instances) and the primitive of its
+shapegroup (``sub``), world-space t (``embree_instances.py``).
 
 Lifetime: kernels run asynchronously, after the Python call that queued them returned.
 Each query's node depends on two pointer variables: the scene pointer, which depends on a
@@ -46,6 +48,7 @@ import numpy as np
 from .. import jit as jt
 from ..shapes.base import NativeGeometry
 from . import embree_abi as abi
+from .embree_instances import EmbreeInstances
 
 __all__ = ["EmbreeHit", "EmbreeScene", "EmbreeTriangles", "available", "vector_width", "live_scenes"]
 
@@ -119,13 +122,15 @@ def _require() -> _Libraries:
 
 
 class EmbreeHit(NamedTuple):
-    """Closest hit along each ray; t = inf, u = v = 0, prim = geom = 0 where nothing is hit."""
+    """Closest hit along each ray; t = inf, u = v = 0, prim = geom = sub = 0 where nothing is
+    hit."""
     valid: object   # jt.Bool
     t: object       # jt.Float
     u: object       # jt.Float, triangles: p = (1 - u - v) v0 + u v1 + v v2
     v: object       # jt.Float
-    prim: object    # jt.UInt32, primitive within its geometry (row of ``faces``)
+    prim: object    # jt.UInt32, primitive within its geometry (row of ``faces``; an instance)
     geom: object    # jt.UInt32, position of the geometry in the scene's list
+    sub: object     # jt.UInt32, in an instance: the primitive in its shapegroup's Accel
 
 
 #: Embree geometry type and buffers of each NativeGeometry kind (rtcore_geometry.h,
@@ -187,18 +192,29 @@ def _curve_buffers(geometry):
 
 class EmbreeScene:
     """One Embree scene of native geometries (``pbr.shapes.base.NativeGeometry``: triangles,
-    spheres, oriented discs, round B-spline curves); closest-hit and any-hit queries for Dr.Jit rays."""
+    spheres, oriented discs, round B-spline curves, and instances of shapegroups of triangles,
+    ``embree_instances.py``); closest-hit and any-hit queries for Dr.Jit rays."""
 
     def __init__(self, geometries):
         start = time.perf_counter()
         libs = _require()
-        buffers = [_buffers(g) for g in geometries]
-        for g, bufs in zip(geometries, buffers):
+        self._instances = None
+        if any(g.kind == "instances" for g in geometries):
+            if libs.instances_refused:
+                raise RuntimeError(f"Embree's instances are not used: {libs.instances_refused}")
+            self._instances = EmbreeInstances(geometries)
+        plain = [g for g in geometries if g.kind != "instances"]
+        # Buffers of the scene's own geometries, then of the instanced ones (its prototypes').
+        natives = plain + (self._instances.geometries if self._instances else [])
+        buffers = [_buffers(g) for g in natives]
+        for g, bufs in zip(natives, buffers):
             if any(not np.isfinite(w.view(np.float32)).all()
                    for kind, fmt, _, _, w in bufs if fmt not in (abi.FORMAT_UINT3, abi.FORMAT_UINT)):
                 raise ValueError(f"EmbreeScene: non-finite {g.kind} data")
-        self.sizes = [bufs[-1][3] if _KINDS[g.kind][1] is None else bufs[0][3]
-                      for g, bufs in zip(geometries, buffers)]
+        sizes = iter([bufs[-1][3] if _KINDS[g.kind][1] is None else bufs[0][3]
+                      for g, bufs in zip(plain, buffers)])
+        self.sizes = [len(g.arrays[0]) if g.kind == "instances" else next(sizes)
+                      for g in geometries]
         # One array shared with Embree: every buffer 16-byte aligned and followed by at least
         # one free word (Embree reads a float3's last item with a 16-byte load).
         words, offsets = [], []
@@ -219,16 +235,19 @@ class EmbreeScene:
         dr.sync_thread()
 
         rtc = libs.rtc
+        made = [_new_geometry(libs, g, bufs, offs, ptr)
+                for g, bufs, offs in zip(natives, buffers, offsets)]
         scene = rtc.rtcNewScene(libs.device)
         rtc.rtcSetSceneBuildQuality(scene, abi.BUILD_QUALITY_HIGH)
         rtc.rtcSetSceneFlags(scene, abi.SCENE_FLAG_NONE)
-        for g, bufs, offs in zip(geometries, buffers, offsets):
-            geom = rtc.rtcNewGeometry(libs.device, _KINDS[g.kind][0])
-            for (buffer, fmt, stride, count, _), off in zip(bufs, offs):
-                rtc.rtcSetSharedGeometryBuffer(geom, buffer, 0, fmt, ptr, off, stride, count)
-            rtc.rtcCommitGeometry(geom)
-            rtc.rtcAttachGeometry(scene, geom)      # geomIDs 0, 1, ... in list order
-            rtc.rtcReleaseGeometry(geom)            # the scene holds it
+        own = iter(made[:len(plain)])
+        for k, g in enumerate(geometries):
+            if g.kind != "instances":
+                geom = next(own)
+                rtc.rtcAttachGeometryByID(scene, geom, k)   # geomID: the position in the list
+                rtc.rtcReleaseGeometry(geom)                # the scene holds it
+        if self._instances is not None:
+            self._instances.attach(libs, scene, made[len(plain):])
         rtc.rtcCommitScene(scene)
         error = libs.embree.error(libs.device)
         if error:
@@ -248,10 +267,12 @@ class EmbreeScene:
         valid, t = _steal(jt.Bool, out[0]), _steal(jt.Float, out[1])
         u, v = _steal(jt.Float, out[2]), _steal(jt.Float, out[3])
         prim, geom = _steal(jt.UInt32, out[4]), _steal(jt.UInt32, out[5])
-        for k in (6, 7):                        # instID, hit_inst
-            _libs.jit.dec_ref(out[k])
+        inst, in_instance = _steal(jt.UInt32, out[6]), _steal(jt.Bool, out[7])
+        sub = dr.zeros(jt.UInt32, dr.width(valid))
+        if self._instances is not None:
+            geom, prim, sub = self._instances.hit(geom, prim, inst, in_instance)
         return EmbreeHit(valid, t, dr.select(valid, u, 0.0), dr.select(valid, v, 0.0),
-                         dr.select(valid, prim, 0), dr.select(valid, geom, 0))
+                         dr.select(valid, prim, 0), dr.select(valid, geom, 0), sub)
 
     def occluded(self, o, d, maxt, active=True, coherent=False):
         """Whether anything is hit with 0 < t <= maxt (jt.Bool)."""
@@ -285,6 +306,17 @@ class EmbreeScene:
             jit.dec_ref(func)
             jit.dec_ref(scene)
         return list(outs)
+
+
+def _new_geometry(libs, geometry, buffers, offsets, ptr) -> int:
+    """A committed Embree geometry of one NativeGeometry over its buffers in the shared array
+    at ptr (the caller releases it once attached)."""
+    rtc = libs.rtc
+    geom = rtc.rtcNewGeometry(libs.device, _KINDS[geometry.kind][0])
+    for (buffer, fmt, stride, count, _), off in zip(buffers, offsets):
+        rtc.rtcSetSharedGeometryBuffer(geom, buffer, 0, fmt, ptr, off, stride, count)
+    rtc.rtcCommitGeometry(geom)
+    return geom
 
 
 def _steal(tp, index: int):

@@ -40,7 +40,11 @@ class NativeGeometry:
     * ``"spheres"``: arrays = ((size, 4) center and radius,);
     * ``"discs"``: arrays = ((size, 4) center and radius, (size, 3) unit normals);
     * ``"bspline_curves"``: arrays = ((V, 4) control points and radii, (segments,) index of
-      each segment's first control point), Embree's round B-spline curves.
+      each segment's first control point), Embree's round B-spline curves;
+    * ``"instances"``: arrays = (to_world (size, 4, 4), group_of (size,), prototypes), one
+      prototype per shapegroup: a tuple of (first primitive in the shapegroup's Accel,
+      ``"triangles"`` NativeGeometry in the group's space), or None where the group holds
+      other shapes (pbr.accel.embree_instances).
 
     ``exact``: the built-in test gives the group's own t, u, v (triangles, whose barycentrics
     it returns as ``ray_test`` does); otherwise the accelerator re-solves each hit with the
@@ -48,12 +52,16 @@ class NativeGeometry:
     ``pieces``: the group's primitives per built-in one (consecutive; ``refine`` is given the
     one the built-in u falls in). ``front_only``: the group's surface is hit from the front
     only while the built-in test may return back faces; a hit that ``refine`` rejects is then
-    passed and the ray continues beyond it."""
+    passed and the ray continues beyond it.
+
+    ``held``: the indices of the group's primitives the built-in geometry holds (None: all);
+    the accelerator's own BVH takes the others."""
     kind: str
     arrays: tuple
     exact: bool = True
     pieces: int = 1
     front_only: bool = False
+    held: object = None
 
 
 @dataclass

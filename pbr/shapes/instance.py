@@ -13,7 +13,11 @@ instance, boxed by the 8 transformed corners of its group's box; at a leaf the r
 into the instance's object space, o' = M⁻¹ o and d' = M⁻¹ d (not renormalised, so the ray
 parameter t is the same in both spaces), and the group's own accelerator is traversed,
 pruned by the nearest hit so far. That accelerator is built once per shapegroup and shared
-by all its instances: geometry is not copied.
+by all its instances: geometry is not copied. With Embree, the instances of a shapegroup of
+meshes only are Embree's instance geometries over one Embree scene of the group's triangles
+(``native``; pbr.accel.embree_instances), as Mitsuba's; those of groups with other shapes
+stay in pbr's BVH. Either way the hit is the instance, the primitive in the group's
+accelerator (``sub``), u, v and the world ray's t.
 
 The surface interaction is the group shape's, computed in object space and brought back as
 Mitsuba's instance.cpp does: points by M, geometric and shading normals by the inverse
@@ -31,7 +35,7 @@ import numpy as np
 from .. import jit as jt
 from ..ray import Ray
 from ..registry import CATEGORIES, register
-from .base import PrimitiveHit, Shape, ShapeGroup, SurfaceHit, outward
+from .base import NativeGeometry, PrimitiveHit, Shape, ShapeGroup, SurfaceHit, outward
 
 _HIT_FIELDS = list(SurfaceHit.__dataclass_fields__)
 
@@ -47,6 +51,20 @@ def _corners(lo, hi):
     """The 8 corners (..., 8, 3) of boxes [lo, hi] given as (..., 3)."""
     lo, hi = np.asarray(lo, np.float64)[..., None, :], np.asarray(hi, np.float64)[..., None, :]
     return np.where(_CORNER_BITS, hi, lo)
+
+
+def _prototype(accel):
+    """((first, NativeGeometry), ...) of a shapegroup's accelerator whose groups are all
+    triangles (exact built-in geometry), first the group's first primitive there; else None."""
+    out = []
+    for group, first in zip(accel.groups, accel.offsets):
+        if not group.size:
+            continue
+        geometry = group.native()
+        if geometry is None or geometry.kind != "triangles" or not geometry.exact:
+            return None
+        out.append((int(first), geometry))
+    return tuple(out) or None
 
 
 def _select_hit(mask, a: SurfaceHit, b: SurfaceHit) -> SurfaceHit:
@@ -120,6 +138,17 @@ class InstanceGroup(ShapeGroup):
         data[:, :3, :] = self.to_object[:, :3, :]
         data[:, 3, 0] = self.group_of
         return data
+
+    def native(self) -> NativeGeometry | None:
+        """The instances of shapegroups of triangles only, for an accelerator with built-in
+        instances (Embree: one scene per shapegroup, ``pbr.accel.embree_instances``); those of
+        other groups (spheres, curves, ...) and of empty ones are not ``held``."""
+        prototypes = tuple(_prototype(a) for a in self.accels)
+        hittable = self.hittable()
+        held = hittable[np.array([prototypes[k] is not None for k in self.group_of[hittable]], bool)]
+        if not held.size:
+            return None
+        return NativeGeometry("instances", (self.to_world, self.group_of, prototypes), held=held)
 
     def hit(self, rows, o, d, t_max, active, shadow=False) -> PrimitiveHit:
         """The ray in object space against the instance's shapegroup (its accelerator)."""

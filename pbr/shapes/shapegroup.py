@@ -9,7 +9,8 @@ Parameter      Type    Default Meaning
 The group is declared once (with an ``id``) and placed any number of times by ``instance``
 shapes. Its shapes keep their own ``to_world``, BSDF and ``flip_normals``; they are
 intersected through one accelerator per group, built on first use and shared by all of its
-instances (``instance.py``), so the geometry is held once.
+instances (``instance.py``; with Embree, a group of meshes only is also one Embree scene
+shared by its instances), so the geometry is held once.
 
 Mitsuba's rules (src/render/shapegroup.cpp) apply: a group holds only shapes, and none of
 them may be another shapegroup or an instance (no nested instancing) or carry an emitter or

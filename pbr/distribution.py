@@ -34,8 +34,8 @@ class DiscreteDistribution(Batchable):
         cdf = np.cumsum(w) / total
         cdf[-1] = 1.0
         self.cdf_host = cdf
-        self._pmf = jt.Float(self.pmf_host.astype(np.float32))
-        self._cdf = jt.Float(cdf.astype(np.float32))
+        self._pmf = jt.floats(self.pmf_host)
+        self._cdf = jt.floats(cdf)
         self._last = self.size - 1
         self._steps = self._last.bit_length()     # dr.binary_search's floor(log2(last)) + 1
 

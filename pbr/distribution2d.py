@@ -92,8 +92,8 @@ class Hierarchical2D:
                 lvl[:fy, :fx] = summed
                 levels.append(lvl)
         self._levels_host = levels
-        self._level0_jit = jt.Float(self._level0.ravel())
-        self._levels_jit = [(jt.Float(lvl.ravel()), lvl.shape[1]) for lvl in levels]
+        self._level0_jit = jt.floats(self._level0)
+        self._levels_jit = [(jt.floats(lvl), lvl.shape[1]) for lvl in levels]
 
     def _corners(self, table, width: int, x, y, active):
         """v00, v10, v01, v11 at (x, y), (x+1, y), (x, y+1), (x+1, y+1) of a row-major table."""

@@ -53,10 +53,35 @@ def set_backend(name: str = "llvm") -> None:
     Spectrum = Color3f = m.Array3f
 
 
+#: Dr.Jit maps a numpy buffer instead of copying it, and its LLVM backend compiles loads from
+#: a buffer that is not 64-byte aligned as unaligned ones ("align 1"): a kernel, and so its
+#: entry in the kernel cache, would depend on where malloc put the array. pbr's arrays start
+#: at a multiple of this.
+ALIGNMENT = 64
+
+
+def aligned(a: np.ndarray) -> np.ndarray:
+    """a, contiguous, in a buffer that starts at a multiple of ALIGNMENT bytes (a copy only
+    where it does not)."""
+    a = np.ascontiguousarray(a)
+    if a.ctypes.data % ALIGNMENT == 0:
+        return a
+    raw = np.empty(a.nbytes + ALIGNMENT, dtype=np.uint8)
+    start = -raw.ctypes.data % ALIGNMENT
+    out = raw[start:start + a.nbytes].view(a.dtype).reshape(a.shape)
+    out[...] = a
+    return out
+
+
 # numpy -> Dr.Jit arrays of the active backend (one copy, contiguous, of the stated dtype)
 def floats(a):
     """jt.Float of a 1-D array."""
-    return Float(np.ascontiguousarray(a, dtype=np.float32).ravel())
+    return Float(aligned(np.asarray(a, dtype=np.float32).ravel()))
+
+
+def tensor(a):
+    """jt.TensorXf of an array (float32)."""
+    return TensorXf(aligned(np.asarray(a, dtype=np.float32)))
 
 
 def vec3(a):
@@ -73,12 +98,12 @@ def vec2(a):
 
 def uints(a):
     """jt.UInt32 of a 1-D array."""
-    return UInt32(np.ascontiguousarray(a, dtype=np.uint32).ravel())
+    return UInt32(aligned(np.asarray(a, dtype=np.uint32).ravel()))
 
 
 def bools(a):
     """jt.Bool of a 1-D array."""
-    return Bool(np.ascontiguousarray(a, dtype=bool).ravel())
+    return Bool(aligned(np.asarray(a, dtype=bool).ravel()))
 
 
 def packet_floats(a):

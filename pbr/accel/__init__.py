@@ -92,7 +92,7 @@ class _GroupTree:
         self.test = group.hit
         self.n_rows = group.n_rows
         self.tree = DeviceBVH4(bvh.collapse(tree)) if width == 4 else DeviceBVH(tree)
-        self.ids = jt.UInt32((first_id + order).astype(np.uint32))
+        self.ids = jt.uints(first_id + order)
         self.data = jt.packet_floats(group.rows()[order])   # gathered as Array4f
         self.lo, self.hi = tree.lo, tree.hi
 
@@ -172,7 +172,7 @@ class Accel:
         if native:
             from .embree import EmbreeScene     # lazy: Embree loads when a scene uses it
             self._embree = EmbreeScene([n.geometry for n in native])
-            self._first = jt.UInt32(np.array([n.first for n in native], np.uint32))
+            self._first = jt.uints([n.first for n in native])
         #: Embree queries per closest hit (_native_hit).
         self._passes = NATIVE_PASSES if any(n.geometry.front_only for n in native) else 1
         #: Groups pbr tests after Embree: _GroupTree (a BVH) or UnrolledGroup (a few primitives).

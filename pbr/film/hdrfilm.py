@@ -370,7 +370,7 @@ class HDRFilm:
         words = np.zeros((pixels, self._pixel_words), np.int64)
         words[:, :e], words[:, e:2 * e] = hi.reshape(pixels, e), lo.reshape(pixels, e)
         self._acc = jt.Int64(words.ravel())
-        self._counts = jt.UInt32(counts.astype(np.uint32))
+        self._counts = jt.uints(counts)
 
     def __repr__(self):
         return (f"HDRFilm(size={self.size}, full_size={self.full_size}, "

@@ -81,11 +81,11 @@ class MeshAttributes:
             self.dim[name] = dims.pop()
             self.is_vertex[name] = name.startswith("vertex_")
             self.start[name] = jt.UInt32(start)
-            self.data[name] = jt.Float(np.concatenate(blocks))
+            self.data[name] = jt.floats(np.concatenate(blocks))
         if users:
             self._tri_v = tri_vertices
-            self._tri_offset = jt.UInt32(np.asarray(tri_offset, np.uint32))
-            self._vtx_offset = jt.UInt32(np.asarray(vtx_offset, np.uint32))
+            self._tri_offset = jt.uints(tri_offset)
+            self._vtx_offset = jt.uints(vtx_offset)
 
     def eval(self, name: str, si, active, dims: tuple[int, ...]):
         """Attribute `name` at si: jt.Float for 1 component in dims == (1,), else jt.Array3f."""

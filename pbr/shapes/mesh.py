@@ -286,15 +286,15 @@ class Mesh(Shape):
     def _device_arrays(self):
         """Per-mesh jt arrays used by area sampling (built on first use)."""
         if getattr(self, "_jt_pos", None) is None:
-            self._jt_pos = jt.Array3f(*[jt.Float(self.positions[:, k].copy()) for k in range(3)])
-            self._jt_faces = jt.UInt32(self.faces.reshape(-1).astype(np.uint32))
+            self._jt_pos = jt.vec3(self.positions)
+            self._jt_faces = jt.uints(self.faces)
             self._jt_n = self._jt_uv = None
             if self.normals is not None:
-                self._jt_n = jt.Array3f(*[jt.Float(self.normals[:, k].copy()) for k in range(3)])
+                self._jt_n = jt.vec3(self.normals)
             if self.uvs is not None:
-                self._jt_uv = jt.Array2f(jt.Float(self.uvs[:, 0].copy()), jt.Float(self.uvs[:, 1].copy()))
+                self._jt_uv = jt.vec2(self.uvs)
             self._area_distr = DiscreteDistribution(self._tri_area, f"triangle areas of {self.name}")
-            self._jt_tri_area = jt.Float(self._tri_area.astype(np.float32))
+            self._jt_tri_area = jt.floats(self._tri_area)
 
     def prepare_kind(self) -> None:
         if len(self.faces):

@@ -145,10 +145,10 @@ def _param_key(v) -> object:
 class KindTable:
     """The instances of one kind, their parameters stacked into Dr.Jit arrays."""
 
-    def __init__(self, instances: list):
+    def __init__(self, instances: list, opaque: bool = False):
         self.instances = instances
         self.prototype = instances[0]
-        self._binder = _binder(instances) if len(instances) > 1 else None
+        self._binder = _binder(instances, opaque) if len(instances) > 1 or opaque else None
 
     def bind(self, local):
         """The instance seen by the lanes whose index within the kind is ``local``."""
@@ -169,38 +169,41 @@ class KindTable:
         return call
 
 
-def _binder(objs: list):
-    """local -> the value of objs as the lanes of index local see it; None where all are one."""
+def _binder(objs: list, opaque: bool = False):
+    """local -> the value of objs as the lanes of index local see it; None where all are one
+    (and not ``opaque``: see the module docstring)."""
     first = objs[0]
     if _is_plain_constant(first):
-        if all(np.array_equal(o.value, first.value) for o in objs):
+        if not opaque and all(np.array_equal(o.value, first.value) for o in objs):
             return None          # the same in every instance: stays a literal
         value = jt.vec3(np.stack([o.value for o in objs]))
         mean = jt.floats([np.float32(o.value.mean()) for o in objs])
         dr.make_opaque(value, mean)
+        if len(objs) == 1:       # opaque: a kernel input of its own, nothing to gather
+            return lambda local: GatheredTexture(value, mean)
         return lambda local: GatheredTexture(dr.gather(jt.Array3f, value, local),
                                              dr.gather(jt.Float, mean, local))
     if isinstance(first, Batchable):
-        return _plugin_binder(objs)
+        return _plugin_binder(objs, opaque)
     if isinstance(first, (list, tuple)):
-        parts = [_binder([o[i] for o in objs]) for i in range(len(first))]
+        parts = [_binder([o[i] for o in objs], opaque) for i in range(len(first))]
         if all(p is None for p in parts):
             return None
         return lambda local: type(first)(v if p is None else p(local) for v, p in zip(first, parts))
     if isinstance(first, dict):
-        parts = {k: _binder([o[k] for o in objs]) for k in first}
+        parts = {k: _binder([o[k] for o in objs], opaque) for k in first}
         if all(p is None for p in parts.values()):
             return None
         return lambda local: {k: v if parts[k] is None else parts[k](local) for k, v in first.items()}
     return None
 
 
-def _plugin_binder(objs: list):
+def _plugin_binder(objs: list, opaque: bool = False):
     first = objs[0]
     parts = {}
     for name in _attributes(first):
         values = [getattr(o, name) for o in objs]
-        part = _param_binder(values) if name in first.kind_params else _binder(values)
+        part = _param_binder(values, opaque) if name in first.kind_params else _binder(values, opaque)
         if part is not None:
             parts[name] = part
     if not parts:
@@ -214,10 +217,14 @@ def _plugin_binder(objs: list):
     return bind
 
 
-def _param_binder(values: list):
+def _param_binder(values: list, opaque: bool = False):
     first = values[0]
     if first is None or isinstance(first, bool):
         return None
+    if opaque and isinstance(first, (float, np.ndarray)):
+        return _opaque_binder(values)
+    if dr.is_array_v(first) and len(values) == 1:
+        return None              # (opaque) the instance's own array: already a kernel input
     if not dr.is_array_v(first) and all(np.array_equal(v, first) for v in values):
         return None              # the same in every instance: stays a literal
     if isinstance(first, (int, float)):
@@ -232,6 +239,20 @@ def _param_binder(values: list):
         dr.make_opaque(column)
         return lambda local: dr.gather(jt.Array3f, column, local)
     return _atlas_binder(values)
+
+
+def _opaque_binder(values: list):
+    """A float or (3,) parameter as a kernel input: width-1 opaque for one instance, else a
+    column gathered by the lane's index (equal values too: the kernel must not depend on them)."""
+    first = values[0]
+    if isinstance(first, np.ndarray) and first.shape != (3,):
+        raise TypeError(f"kind parameter of shape {first.shape}: only (3,) vectors are gathered")
+    column = jt.vec3(np.stack(values)) if isinstance(first, np.ndarray) else jt.floats(values)
+    dr.make_opaque(column)
+    if len(values) == 1:
+        return lambda local: column
+    dtype = type(column)
+    return lambda local: dr.gather(dtype, column, local)
 
 
 def _atlas_binder(arrays: list):
@@ -256,8 +277,9 @@ def dispatch(index, targets, *args):
     return dr.switch(index, targets, *args)
 
 
-def group_by_kind(objs: list) -> tuple[list[KindTable], list[int], list[int]]:
-    """(one table per kind in order of first appearance, kind of each obj, index within it)."""
+def group_by_kind(objs: list, opaque: bool = False) -> tuple[list[KindTable], list[int], list[int]]:
+    """(one table per kind in order of first appearance, kind of each obj, index within it);
+    ``opaque``: parameters as kernel inputs (module docstring)."""
     number: dict = {}             # kind key -> kind number
     members: list[list] = []
     kind_of, local_of = [], []
@@ -268,4 +290,4 @@ def group_by_kind(objs: list) -> tuple[list[KindTable], list[int], list[int]]:
         kind_of.append(k)
         local_of.append(len(members[k]))
         members[k].append(o)
-    return [KindTable(m) for m in members], kind_of, local_of
+    return [KindTable(m, opaque) for m in members], kind_of, local_of

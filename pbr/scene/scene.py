@@ -62,8 +62,9 @@ class Scene:
         integrators = props.get_objects("integrator")
         if len(integrators) > 1:
             props.error(f"a scene takes one integrator, got {len(integrators)}")
-        for k in ("bsdf", "texture", "film", "sampler", "rfilter", "spectrum"):
-            props.get_objects(k)   # top-level declarations, used through refs
+        #: Top-level declarations, used through refs (pbr.traverse names their parameters by id).
+        self.declared = [o for k in ("bsdf", "texture", "film", "sampler", "rfilter", "spectrum")
+                         for o in props.get_objects(k)]
         if not self.sensors:
             self.sensors = [instantiate_default("sensor", "perspective")]
         self.integrator = integrators[0] if integrators else instantiate_default("integrator", "path")
@@ -71,6 +72,9 @@ class Scene:
         #: The lanes per pass that the last render of each (sensor, id(integrator)) reached,
         #: where the next one starts (pbr.renderer.PassSizer).
         self.pass_lanes = {}
+        #: Parameters as kernel inputs in the kind tables (pbr.traverse sets it: pbr.kinds).
+        self.opaque_parameters = False
+        self._accel_options = {"width": props.bvh_width, "kind": props.accel_kind}
 
         # An area emitter declared at the top is one that a shape refers to (<ref id="..."/>),
         # listed with that shape's emitter; one no shape refers to is ignored, as by Mitsuba.
@@ -92,21 +96,40 @@ class Scene:
         for i, s in enumerate(self.shapes + self.instanced):
             s.index = i
         self._build_bsdf_table()
-        self._build_geometry(props)
+        self._build_geometry()
         self._build_media(props)
         if self.emitters:
             self.emitter_distr = DiscreteDistribution([e.sampling_weight for e in self.emitters],
                                                       f"{self.location}: emitter sampling weights")
         for e in self.emitters:
             e.set_scene(self)
-        self.emitter_kinds, kind, local = group_by_kind(self.emitters)   # after set_scene: radiance known
+        self._build_emitter_tables()
+        for sensor in self.sensors:            # e.g. distant sensors aim by the scene's bounds
+            if hasattr(sensor, "set_scene"):
+                sensor.set_scene(self)
+
+    def parameters_changed(self, geometry: bool = False, emitters: bool = True) -> None:
+        """Rebuild what depends on the plugins' parameters after pbr.traverse wrote them:
+        the BSDF and (``emitters``) emitter kind tables, the light sampler and, with
+        ``geometry`` (vertices moved), the shape groups, the accelerator and what reads the
+        scene's bounds."""
+        if geometry:
+            self._build_geometry()
+            for e in self.emitters:
+                e.set_scene(self)
+            for sensor in self.sensors:
+                if hasattr(sensor, "set_scene"):
+                    sensor.set_scene(self)
+        self._build_bsdf_table()
+        if emitters or geometry:
+            self._build_emitter_tables()
+
+    def _build_emitter_tables(self):
+        self.emitter_kinds, kind, local = group_by_kind(self.emitters, self.opaque_parameters)
         self._emitter_kind, self._emitter_local = jt.uints(kind or [0]), jt.uints(local or [0])
         if self.emitters:     # after set_scene: powers need the resolved radiances
             self.light_sampler = make_light_sampler(self.emitters, self.integrator.emitter_sampler,
                                                     self.location)
-        for sensor in self.sensors:            # e.g. distant sensors aim by the scene's bounds
-            if hasattr(sensor, "set_scene"):
-                sensor.set_scene(self)
 
     # ------------------------------------------------------------------ tables
     def _build_bsdf_table(self):
@@ -122,7 +145,7 @@ class Scene:
         self._bsdf_flags = jt.uints([b.flags for b in self.bsdfs])
         flags = {b.flags for b in self.bsdfs}
         self._common_bsdf_flags = flags.pop() if len(flags) == 1 else None   # one word for all
-        self.bsdf_kinds, kind, local = group_by_kind(self.bsdfs)
+        self.bsdf_kinds, kind, local = group_by_kind(self.bsdfs, self.opaque_parameters)
         self._bsdf_kind, self._bsdf_local = jt.uints(kind), jt.uints(local)
 
     def _default_diffuse(self, black: bool):
@@ -131,7 +154,7 @@ class Scene:
             self._default_bsdfs[black] = load_dict({"type": "diffuse", "reflectance": 0.0 if black else 0.5})
         return self._default_bsdfs[black]
 
-    def _build_geometry(self, props):
+    def _build_geometry(self):
         # One ShapeGroup per kind, in order of first appearance; accelerator and interaction
         # iterate over them.
         kinds: dict[type, list] = {}
@@ -145,7 +168,7 @@ class Scene:
         self._shape_bsdf = jt.uints([s.bsdf_index for s in every] or [0])
         self._shape_emitter = jt.uints([s.emitter.index if s.emitter is not None else INVALID
                                         for s in every] or [INVALID])
-        self.accel = Accel(self.groups, width=props.bvh_width, kind=props.accel_kind)
+        self.accel = Accel(self.groups, **self._accel_options)
 
     def _build_media(self, props):
         """The media of shapes (interior, exterior), sensors and emitters, in one MediumTable;

@@ -53,11 +53,19 @@ class Plastic(BSDF):
         self.specular_reflectance = optional_texture(props, "specular_reflectance")
         check_reflectance(props, "diffuse_reflectance", self.diffuse_reflectance)
         self.nonlinear = props.get_bool("nonlinear", False)
+        try:
+            self.parameters_changed()
+        except ValueError as e:
+            props.error(str(e))
+
+    def parameters_changed(self):
+        """The terms derived from η and the reflectances (again after pbr.traverse edits)."""
         self.inv_eta_2 = 1.0 / (self.eta * self.eta)
         self.fdr_int = fresnel_diffuse_reflectance(1.0 / self.eta)
         if not self.fdr_int < 1.0:   # Mitsuba 3.9.1 renders negative radiance there
-            props.error(f"int_ior / ext_ior = {self.eta:g} is outside the internal diffuse reflectance "
-                        f"fit: F_dr(1/η) = {self.fdr_int:.4g} >= 1 (η must be below 3.8469)")
+            raise ValueError(f"int_ior / ext_ior = {self.eta:g} is outside the internal diffuse "
+                             f"reflectance fit: F_dr(1/η) = {self.fdr_int:.4g} >= 1 (η must be below "
+                             f"3.8469)")
         self.specular_weight = specular_sampling_weight(self.diffuse_reflectance, self.specular_reflectance)
 
     def _diffuse(self, si, f_i, f_o, active):

@@ -58,13 +58,19 @@ class RoughDielectric(BSDF):
         self.eta = relative_ior(props, "bk7", "air")
         if self.eta == 1.0:
             props.error("'int_ior' and 'ext_ior' must differ (a matched interface has no microfacets)")
-        self.inv_eta = 1.0 / self.eta
+        self.parameters_changed()
         self.type, self.sample_visible = read_type_and_sampling(props)
         self.alpha_u, self.alpha_v, self.isotropic = read_alpha_textures(props)
         extra = 0 if self.isotropic else int(BSDFFlags.Anisotropic)
         sides = BSDFFlags.FrontSide | BSDFFlags.BackSide
         self.flags = (int(BSDFFlags.GlossyReflection | sides) | extra
                       | int(BSDFFlags.GlossyTransmission | sides | BSDFFlags.NonSymmetric))
+
+    def parameters_changed(self):
+        """1/η (again after pbr.traverse edits)."""
+        if self.eta == 1.0:
+            raise ValueError("'int_ior' and 'ext_ior' must differ (eta = 1)")
+        self.inv_eta = 1.0 / self.eta
 
     def distribution(self, si, active) -> MicrofacetDistribution:
         alpha_u = self.alpha_u.eval_1(si, active)

@@ -141,11 +141,16 @@ class RoughPlastic(BSDF):
         self.type = kind.lower()
         self.alpha = read_scalar_alpha(props)
         self.sample_visible = props.get_bool("sample_visible", True)
+        self.parameters_changed()
 
+    def parameters_changed(self):
+        """The terms derived from α, η and the reflectances (again after pbr.traverse edits)."""
+        if self.eta == 1.0:
+            raise ValueError("'int_ior' and 'ext_ior' must differ (eta = 1)")
         self.inv_eta_2 = 1.0 / (self.eta * self.eta)
         self.specular_weight = specular_sampling_weight(self.diffuse_reflectance, self.specular_reflectance)
         table, self.internal_reflectance = coating_tables(self.type, self.alpha, self.eta)
-        self.transmittance_table = jt.Float(table)
+        self.transmittance_table = jt.floats(table)
 
     def distribution(self) -> MicrofacetDistribution:
         return MicrofacetDistribution(self.type, self.alpha, self.alpha, self.sample_visible, True)

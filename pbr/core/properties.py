@@ -367,8 +367,12 @@ class Properties:
                 self.error(f"missing required parameter '{name}' (texture, rgb, spectrum or float)")
             if default is None or not isinstance(default, (int, float, list, tuple, np.ndarray)):
                 return default
-            return ConstantTexture(self._default_color(name, default))
-        return ConstantTexture(self.get_color(name, REQUIRED, emissive=emissive, unbounded=unbounded))
+            texture = ConstantTexture(self._default_color(name, default))
+            texture.uniform = isinstance(default, (int, float))
+            return texture
+        texture = ConstantTexture(self.get_color(name, REQUIRED, emissive=emissive, unbounded=unbounded))
+        texture.uniform = e.kind in ("float", "integer")     # Mitsuba's uniform spectrum
+        return texture
 
     def get_volume(self, name: str, default=REQUIRED, *, unbounded: bool = True):
         """A volume plugin given as a child or ref, as Mitsuba's Properties::get_volume:

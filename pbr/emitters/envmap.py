@@ -107,18 +107,9 @@ class EnvironmentMap(Emitter):
             props.error("'bitmap' (an in-memory Mitsuba Bitmap) is not supported: give 'filename'")
         self.filename = props.get_path("filename")
         texels = read_texels(props, self.filename)
-        self.height, self.width = texels.shape[:2]
         self.mis_compensation = props.get_bool("mis_compensation", False)
         self.to_local, self.to_world = rotation(props, props.get_transform("to_world"))
-
-        # Storage with a halo column on each side (the opposite edge's texels): with clamped
-        # addressing, interpolation across u = 0 is then periodic.
-        halo = np.concatenate([texels[:, -1:], texels, texels[:, :1]], axis=1)
-        self.texture = jt.Texture2f(jt.TensorXf(halo), use_accel=False,
-                                    filter_mode=dr.FilterMode.Linear, wrap_mode=dr.WrapMode.Clamp)
-        self.distribution = Hierarchical2D(self._sampling_grid(texels),
-                                           f"{props.location}: envmap '{self.filename}'")
-        self.half_texel = 0.5 / self.width
+        self.set_texels(texels, f"{props.location}: envmap '{self.filename}'")
 
         if props.has("nits") and props.has("scale"):
             props.error("give either 'scale' or 'nits' (the mean luminance), not both")
@@ -132,6 +123,17 @@ class EnvironmentMap(Emitter):
         else:
             self.scale = props.get_float("scale", 1.0, min=0.0)
         self.bsphere = (np.zeros(3), 1.0)   # Mitsuba's default until set_scene
+
+    def set_texels(self, texels: np.ndarray, where: str) -> None:
+        """The (H, W, 3) texels, their lookup texture and sampling distribution (pbr.traverse's
+        'data'). The texture has a halo column on each side (the opposite edge's texels): with
+        clamped addressing, interpolation across u = 0 is then periodic."""
+        self.height, self.width = texels.shape[:2]
+        halo = np.concatenate([texels[:, -1:], texels, texels[:, :1]], axis=1)
+        self.texture = jt.Texture2f(jt.tensor(halo), use_accel=False,
+                                    filter_mode=dr.FilterMode.Linear, wrap_mode=dr.WrapMode.Clamp)
+        self.distribution = Hierarchical2D(self._sampling_grid(texels), where)
+        self.half_texel = 0.5 / self.width
 
     def _sampling_grid(self, texels: np.ndarray) -> np.ndarray:
         """(H, W + 1) grid: luminance of texel (i mod W, j), less the MIS offset, times sin θ_j."""

@@ -20,6 +20,15 @@ from .. import jit as jt
 from .base import Sensor, horizontal_fov
 
 
+def rigid_motion_problem(m: np.ndarray) -> str | None:
+    """Why the 4×4 matrix m is not a camera's to_world (a rotation and translation), or None."""
+    rot = m[:3, :3]
+    if np.abs(rot @ rot.T - np.eye(3)).max() > 1e-3:
+        return ("to_world must be a rotation and translation: scale factors are not "
+                f"allowed (linear part {rot.tolist()})")
+    return None
+
+
 class PerspectiveProjection(Sensor):
     """Field of view, principal point, clip planes and the film's window on the plane z = 1
     (Mitsuba's ProjectiveCamera with its perspective transform)."""
@@ -33,14 +42,17 @@ class PerspectiveProjection(Sensor):
         self.principal_point_offset = (props.get_float("principal_point_offset_x", 0.0),
                                        props.get_float("principal_point_offset_y", 0.0))
 
-        m = self.to_world_matrix
-        rot = m[:3, :3]
-        if np.abs(rot @ rot.T - np.eye(3)).max() > 1e-3:
-            props.error("to_world must be a rotation and translation: scale factors are not "
-                        f"allowed (linear part {rot.tolist()})")
-        self._rotation = rot.tolist()
-        self._origin = m[:3, 3].tolist()
+        problem = rigid_motion_problem(self.to_world_matrix)
+        if problem:
+            props.error(problem)
+        self._update_pose()
         self._update_film()
+
+    def _update_pose(self):
+        """The rotation and origin of to_world, as sample_ray reads them."""
+        m = self.to_world_matrix
+        self._rotation = m[:3, :3].tolist()
+        self._origin = m[:3, 3].tolist()
 
     def _update_film(self):
         """The terms that depend on the film's size and crop, recomputed when it is resized

@@ -118,12 +118,17 @@ class Bitmap(Texture):
         self.to_uv = uv_matrix(props.get_transform("to_uv"))
 
         texels = _texels(props, self.path, self.raw, "float16" if storage == "fp16" else storage)
+        if not self.raw and (texels.min() < 0 or texels.max() > 1):
+            warnings.warn(f"{props.location}: bitmap '{self.path}' has values outside [0, 1]", stacklevel=2)
+        self.set_texels(texels)
+
+    def set_texels(self, texels: np.ndarray) -> None:
+        """The (H, W, C) texels (linear), their mean and lookup texture (pbr.traverse's 'data')."""
         self.height, self.width, self.channels = texels.shape
         grey = texels[:, :, 0] if self.channels == 1 else texels @ np.array(LUMINANCE)
         self._mean = float(np.mean(grey.astype(np.float64)))
-        if not self.raw and (texels.min() < 0 or texels.max() > 1):
-            warnings.warn(f"{props.location}: bitmap '{self.path}' has values outside [0, 1]", stacklevel=2)
-        self.texture = jt.Texture2f(jt.TensorXf(texels), use_accel=False,
+        self._mipmap = None
+        self.texture = jt.Texture2f(jt.tensor(texels), use_accel=False,
                                     filter_mode=_FILTERS[self.filter_type], wrap_mode=_WRAPS[self.wrap_mode])
 
     def _lookup(self, si, active):

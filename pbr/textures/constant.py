@@ -12,6 +12,8 @@ class ConstantTexture(Texture):
 
     def __init__(self, value):
         v = np.asarray(value, dtype=np.float64).reshape(-1)
+        #: Given as one number (Mitsuba's ``uniform`` spectrum: pbr.traverse shows a Float).
+        self.uniform = v.size == 1
         if v.size == 1:
             v = np.repeat(v, 3)
         if v.size != 3:

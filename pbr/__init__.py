@@ -110,7 +110,17 @@ def render(scene, spp=None, seed=0, *, checkpoint=None, checkpoint_every=0.0, re
                    resume=resume, stop=stop, **kwargs)
 
 
+def traverse(scene):
+    """The scene's parameters as Mitsuba's mi.traverse gives them: a mutable mapping whose
+    update() pushes edits into the scene (pbr.parameters.SceneParameters)."""
+    from .parameters import traverse as _traverse  # lean start-up: `import pbr` loads no scene machinery
+    return _traverse(scene)
+
+
 def __getattr__(name):
+    if name in ("SceneParameters", "ParamFlags"):
+        from . import parameters as _module
+        return getattr(_module, name)
     if name == "Image":
         from .image import Image  # lean start-up: `import pbr` loads no scene machinery
         return Image

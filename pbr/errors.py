@@ -13,3 +13,20 @@ class SceneError(ValueError):
         self.detail = detail
         self.location = location
         super().__init__(f"{location}: {detail}" if location else detail)
+
+
+class ParameterError(ValueError):
+    """A scene parameter (pbr.traverse) that cannot take the value given: a wrong type or
+    shape, a NaN, a value outside the plugin's domain. ``key`` names the parameter."""
+
+    def __init__(self, key: str, detail: str):
+        self.key = key
+        self.detail = detail
+        super().__init__(f"scene parameter '{key}': {detail}")
+
+
+class UnknownParameterError(ParameterError, KeyError):
+    """A key that the scene's parameters (pbr.traverse) do not have."""
+
+    def __str__(self):
+        return ValueError.__str__(self)

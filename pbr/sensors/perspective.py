@@ -83,9 +83,10 @@ class PerspectiveCamera(PerspectiveProjection):
         dist = dr.norm(ref)
         inv_dist = dr.rcp(dist)
         n = dr.width(dist)
-        pos = jt.Array3f(*(dr.full(jt.Float, c, n) for c in self._origin))
+        zero = dr.zeros(jt.Float, n)     # + a number or a width-1 array (pbr.traverse): n lanes
+        pos = jt.Array3f(*(c + zero for c in self._origin))
         r = self._rotation
-        ds = SensorDirectionSample(pos, jt.Array3f(*(dr.full(jt.Float, r[i][2], n) for i in range(3))),
+        ds = SensorDirectionSample(pos, jt.Array3f(*(r[i][2] + zero for i in range(3))),
                                    (pos - it.p) * inv_dist, dist, dr.select(active, 1.0, 0.0),
                                    dr.full(jt.Bool, True, n), dr.zeros(jt.UInt32, n),
                                    uv=jt.Array2f(fx * self._crop_size[0], fy * self._crop_size[1]))

@@ -1,0 +1,665 @@
+"""A loaded scene's parameters, read and changed in place, as Mitsuba's ``mi.traverse``.
+
+    params = pbr.traverse(scene)
+    params["red.reflectance.value"] = jt.Color3f(0.2, 0.5, 0.1)
+    params.update()              # the scene now renders as if it had been loaded so
+
+``params`` is a mapping with Mitsuba 3.9.1's keys, value types and flags
+(``mi.SceneParameters``): ``keys()``, ``params[key]``, ``params[key] = value``,
+``update(values=None)``, ``flags(key)`` (ParamFlags), ``keep(regexps)``, ``set_dirty(key)``.
+Values are Dr.Jit AD arrays of pbr.jit (``dr.enable_grad`` works on them); a write is
+checked at once (type, shape, NaN) and reaches the scene at ``update()``, which also
+refreshes what depends on it (a plugin's derived terms, the kind tables, the light sampler,
+and for moved vertices the mesh's normals and areas, the shape groups and the accelerator).
+A failed update leaves the scene, and the values ``params`` shows, as they were.
+
+Keys: a plugin declared at the top of the scene (a shape, an emitter, a sensor, a BSDF or
+texture that others refer to) is named by its id (``_unnamed_N`` without one, where Mitsuba
+uses a memory address); a nested one by its parent's key and its parameter's name
+(``light.emitter``, ``box.bsdf``). Each plugin appears once, under the first key that
+reaches it.
+
+========================== ============================== ============ ==================
+Plugin                     Keys below the plugin's own    Type         Flags
+========================== ============================== ============ ==================
+a constant texture          ``value``                     Color3f, or  as its parameter
+                                                          Float when
+                                                          given as one
+                                                          number
+bitmap                      ``data``                      TensorXf     as its parameter
+                                                          (H, W, C)
+diffuse                     reflectance                   texture      --
+plastic                     diffuse_reflectance, (spec-   texture;     --; eta:
+                            ular_reflectance), eta        float        NonDifferentiable
+roughplastic                diffuse_reflectance, (spec-   texture;     --; alpha, eta:
+                            ular_reflectance), alpha, eta Float        Discontinuous
+conductor                   eta, k, specular_reflectance  texture      eta, k: Discont.
+roughconductor              alpha (or alpha_u, alpha_v),  texture      alpha*, eta, k:
+                            eta, k, (specular_reflectance)             Discontinuous
+dielectric                  eta, (specular_reflectance,   float;       eta:
+                            specular_transmittance)       texture      NonDifferentiable
+roughdielectric             eta, alpha (or alpha_u,       Float;       eta, alpha*:
+                            alpha_v), (specular_*)        texture      Discontinuous
+area                        radiance                      texture      --
+point                       position, intensity           Point3f;     position:
+                                                          texture      NonDifferentiable
+constant                    radiance                      texture      --
+envmap                      scale, data                   Float;       data: Discont.
+                                                          TensorXf
+                                                          (H, W + 2, 3)
+mesh (obj, ply, serialized, faces, vertex_positions,      UInt, Float  faces: NonDiff.;
+cube, ...)                  vertex_normals,               (flat)       positions, normals:
+                            vertex_texcoords                           Discontinuous
+perspective                 x_fov, to_world               Float;       NonDifferentiable
+                                                          Matrix4f
+========================== ============================== ============ ==================
+
+(parenthesised: only where the scene gives them, as Mitsuba lists them). Shapes list their
+``bsdf`` and ``emitter`` below their own key. Differences from Mitsuba: ``to_world`` is a
+jt.Matrix4f (Mitsuba: AffineTransform4f; a write takes a Matrix4f, a 4×4 array, a
+pbr Transform or anything with a ``matrix``); a point light's intensity is always a Color3f;
+the default BSDF of shapes without one is not listed (pbr shares one among them); the
+envmap's halo columns (0 and W + 1) are rewritten from the opposite edges at update, so
+that the map stays periodic; array parameters keep their size. Plugins not in the table
+(rectangle and the other analytic shapes, the other BSDFs, emitters, textures and sensors,
+media) have no parameters here yet.
+
+Once traversed, the scene keeps its parameters as kernel inputs (opaque Dr.Jit arrays: the
+kind tables of pbr.kinds, the camera's terms, the envmap's scale), so that an edit reuses
+the compiled render kernel instead of compiling one with new literals.
+"""
+from __future__ import annotations
+
+import difflib
+import enum
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from functools import singledispatch
+from typing import Callable
+
+import drjit as dr
+import numpy as np
+
+from . import jit as jt
+from .bsdfs.conductor import Conductor
+from .bsdfs.dielectric import Dielectric
+from .bsdfs.diffuse import Diffuse
+from .bsdfs.plastic import Plastic
+from .bsdfs.roughconductor import RoughConductor
+from .bsdfs.roughdielectric import RoughDielectric
+from .bsdfs.roughplastic import RoughPlastic, MIN_ALPHA
+from .core.transform import Transform
+from .emitters.area import AreaEmitter
+from .emitters.constant import ConstantEmitter
+from .emitters.envmap import EnvironmentMap
+from .emitters.point import PointLight
+from .errors import ParameterError, UnknownParameterError
+from .io import angle_weighted_normals
+from .sensors.perspective import PerspectiveCamera
+from .sensors.projective import rigid_motion_problem
+from .shapes.base import Shape
+from .shapes.mesh import Mesh
+from .shapes.rectangle import Rectangle
+from .textures.bitmap import Bitmap
+from .textures.constant import ConstantTexture
+
+
+class ParamFlags(enum.IntFlag):
+    """Mitsuba's mi.ParamFlags, with its values."""
+    Differentiable = 0
+    NonDifferentiable = 1
+    Discontinuous = 2
+    ReadOnly = 4
+
+
+# ---------------------------------------------------------------------------- value types
+@dataclass(frozen=True)
+class ValueType:
+    """How a parameter's host value (numpy, float) and its Dr.Jit value correspond."""
+    name: str
+    to_jit: Callable          # host -> Dr.Jit value
+    to_host: Callable         # (checked) numpy array of the right size -> host value
+    size: Callable            # host -> number of components a value must have (None: any)
+
+
+def _color(h):
+    return jt.Color3f(*(float(c) for c in h))
+
+
+COLOR = ValueType("Color3f", _color, lambda a: a.astype(np.float64).reshape(3), lambda h: 3)
+POINT = ValueType("Point3f", _color, lambda a: a.astype(np.float64).reshape(3), lambda h: 3)
+FLOAT = ValueType("Float", lambda h: jt.Float(float(h)), lambda a: float(a.reshape(-1)[0]),
+                  lambda h: 1)
+PYFLOAT = ValueType("float", float, lambda a: float(a.reshape(-1)[0]), lambda h: 1)
+FLAT = ValueType("Float", jt.floats,
+                 lambda a: a.astype(np.float32).reshape(-1), lambda h: h.size)
+UINTS = ValueType("UInt", jt.uints,
+                  lambda a: a.astype(np.uint32).reshape(-1), lambda h: h.size)
+TENSOR = ValueType("TensorXf", jt.tensor,
+                   lambda a: a.astype(np.float32), lambda h: h.size)
+MATRIX = ValueType("Matrix4f", lambda h: jt.Matrix4f(np.asarray(h, np.float32)),
+                   lambda a: a.astype(np.float64).reshape(4, 4), lambda h: 16)
+
+
+def _as_numpy(key: str, value, vtype: ValueType, shape: tuple) -> np.ndarray:
+    """value as a float64 numpy array of the parameter's size (a number broadcasts to a colour)."""
+    if vtype is MATRIX:
+        value = getattr(value, "matrix", value)
+    if isinstance(value, (str, bytes)) or value is None:
+        raise ParameterError(key, f"expected a {vtype.name}, got {type(value).__name__} {value!r}")
+    try:
+        a = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError) as e:
+        raise ParameterError(key, f"expected a {vtype.name}, got {type(value).__name__}: {e}") from None
+    if vtype in (COLOR, POINT) and a.size == 1:
+        a = np.repeat(a.reshape(-1), 3)
+    want = int(np.prod(shape))
+    if a.size != want or (vtype is TENSOR and a.shape != shape):
+        raise ParameterError(key, f"expected a {vtype.name} of shape {shape}, got shape {a.shape}")
+    if vtype is TENSOR or vtype is MATRIX:
+        a = a.reshape(shape)
+    if not np.all(np.isfinite(a)):
+        raise ParameterError(key, f"values must be finite, got {_excerpt(a)}")
+    return a
+
+
+def _excerpt(a: np.ndarray) -> str:
+    flat = a.reshape(-1)
+    bad = flat[~np.isfinite(flat)]
+    return f"{bad.size} non-finite of {flat.size} ({bad[:3].tolist()})" if bad.size else str(flat[:6].tolist())
+
+
+def _shape_of(vtype: ValueType, host) -> tuple:
+    if vtype is TENSOR:
+        return tuple(host.shape)
+    if vtype is MATRIX:
+        return (4, 4)
+    return (vtype.size(host),)
+
+
+# ------------------------------------------------------------------------------ parameters
+@dataclass
+class Parameter:
+    """One parameter: where it lives and how it is read, checked and written there."""
+    vtype: ValueType
+    read: Callable            # () -> host value from the plugin
+    write: Callable           # (host value) -> None, into the plugin
+    chain: tuple              # the plugins above it, outermost first; the last holds it
+    prefixes: tuple           # the key of each plugin of chain
+    flags: ParamFlags
+    check: Callable | None = None   # (host value) -> what is wrong with it, or None
+
+
+@dataclass
+class _Place:
+    """Where the traversal is: a plugin, its key prefix and the plugins above it."""
+    walk: "_Walk"
+    prefix: str
+    chain: tuple
+    prefixes: tuple
+    flags: ParamFlags
+
+    def below(self, name: str, obj, flags=ParamFlags.Differentiable) -> "_Place":
+        """The place of obj, the plugin's parameter ``name`` (obj None: a plain group of values)."""
+        prefix = f"{self.prefix}.{name}"
+        if obj is None:
+            return _Place(self.walk, prefix, self.chain, self.prefixes, self.flags | flags)
+        return _Place(self.walk, prefix, self.chain + (obj,), self.prefixes + (prefix,), self.flags | flags)
+
+    def put(self, name: str, vtype, read, write, flags=ParamFlags.Differentiable, check=None):
+        flags = self.flags | flags
+        if flags & ParamFlags.NonDifferentiable:       # as Mitsuba: not both
+            flags &= ~ParamFlags.Discontinuous
+        self.walk.entries[f"{self.prefix}.{name}"] = Parameter(vtype, read, write, self.chain,
+                                                               self.prefixes, flags, check)
+
+    def attribute(self, name: str, vtype, flags=ParamFlags.Differentiable, check=None, attr=None):
+        """The plugin's attribute ``attr`` (default ``name``) as parameter ``name``."""
+        obj, attr = self.chain[-1], attr or name
+        self.put(name, vtype, lambda: getattr(obj, attr), lambda v: setattr(obj, attr, v), flags, check)
+
+    def child(self, name: str, obj, flags=ParamFlags.Differentiable):
+        self.walk.visit(obj, f"{self.prefix}.{name}", self.chain, self.prefixes, self.flags | flags)
+
+
+@dataclass
+class _Walk:
+    entries: dict = field(default_factory=dict)
+    seen: set = field(default_factory=set)
+    names: set = field(default_factory=set)
+
+    def visit(self, obj, name: str, chain: tuple = (), prefixes: tuple = (),
+              flags=ParamFlags.Differentiable):
+        if obj is None or id(obj) in self.seen:
+            return
+        self.seen.add(id(obj))
+        base, n = name, 1
+        while name in self.names:             # Mitsuba's rule for a repeated prefix
+            name, n = f"{base}_{n}", n + 1
+        self.names.add(name)
+        _visit(obj, _Place(self, name, chain + (obj,), prefixes + (name,), ParamFlags(flags)))
+
+
+def _nonnegative(what):
+    def check(v):
+        return None if np.all(np.asarray(v) >= 0) else f"{what} must be >= 0, got {np.asarray(v).tolist()}"
+    return check
+
+
+def _positive(v):
+    return None if v > 0 else f"must be > 0, got {v}"
+
+
+# ------------------------------------------------------------------------- the plugins
+@singledispatch
+def _visit(obj, at: _Place) -> None:
+    """Register obj's parameters (and visit its children) at ``at``; most plugins have none yet."""
+
+
+def _texture(at: _Place, name: str, tex, flags=ParamFlags.Differentiable, color=False, check=None):
+    """A texture parameter of the plugin at ``at``: its value or data below ``name``."""
+    if tex is None:
+        return
+    if isinstance(tex, ConstantTexture) and id(tex) not in at.walk.seen:
+        at.walk.seen.add(id(tex))
+        uniform = getattr(tex, "uniform", False) and not color
+        place = at.below(name, tex, flags)
+        if uniform:
+            place.put("value", FLOAT, lambda: float(tex.value[0]),
+                      lambda v: setattr(tex, "value", np.full(3, v)), check=check)
+        else:
+            place.put("value", COLOR, lambda: tex.value.copy(),
+                      lambda v: setattr(tex, "value", np.asarray(v, np.float64)), check=check)
+        return
+    at.child(name, tex, flags)
+
+
+@_visit.register
+def _(tex: Bitmap, at: _Place):
+    at.put("data", TENSOR, lambda: np.asarray(tex.texture.tensor().numpy(), np.float32),
+           tex.set_texels)
+
+
+@_visit.register
+def _(b: Diffuse, at: _Place):
+    _texture(at, "reflectance", b.reflectance, check=_nonnegative("reflectance"))
+
+
+@_visit.register
+def _(b: Plastic, at: _Place):
+    _texture(at, "diffuse_reflectance", b.diffuse_reflectance, check=_nonnegative("reflectance"))
+    _texture(at, "specular_reflectance", b.specular_reflectance)
+    at.attribute("eta", PYFLOAT, ParamFlags.NonDifferentiable, _positive)
+
+
+@_visit.register
+def _(b: RoughPlastic, at: _Place):
+    _texture(at, "diffuse_reflectance", b.diffuse_reflectance, check=_nonnegative("reflectance"))
+    _texture(at, "specular_reflectance", b.specular_reflectance)
+    # α = 0 is clamped, as at loading
+    at.put("alpha", FLOAT, lambda: b.alpha, lambda v: setattr(b, "alpha", float(np.float32(max(v, MIN_ALPHA)))),
+           ParamFlags.Discontinuous, _nonnegative("alpha"))
+    at.attribute("eta", FLOAT, ParamFlags.Discontinuous, _positive)
+
+
+def _alphas(at: _Place, b):
+    if b.isotropic:
+        _texture(at, "alpha", b.alpha_u, ParamFlags.Discontinuous, check=_nonnegative("alpha"))
+    else:
+        _texture(at, "alpha_u", b.alpha_u, ParamFlags.Discontinuous, check=_nonnegative("alpha_u"))
+        _texture(at, "alpha_v", b.alpha_v, ParamFlags.Discontinuous, check=_nonnegative("alpha_v"))
+
+
+@_visit.register
+def _(b: Conductor, at: _Place):
+    _texture(at, "eta", b.eta, ParamFlags.Discontinuous)
+    _texture(at, "k", b.k, ParamFlags.Discontinuous)
+    _texture(at, "specular_reflectance", b.specular_reflectance)
+
+
+@_visit.register
+def _(b: RoughConductor, at: _Place):
+    _alphas(at, b)
+    _texture(at, "eta", b.eta, ParamFlags.Discontinuous)
+    _texture(at, "k", b.k, ParamFlags.Discontinuous)
+    _texture(at, "specular_reflectance", b.specular_reflectance)
+
+
+@_visit.register
+def _(b: Dielectric, at: _Place):
+    at.attribute("eta", PYFLOAT, ParamFlags.NonDifferentiable, _positive)
+    _texture(at, "specular_reflectance", b.specular_reflectance)
+    _texture(at, "specular_transmittance", b.specular_transmittance)
+
+
+@_visit.register
+def _(b: RoughDielectric, at: _Place):
+    at.attribute("eta", FLOAT, ParamFlags.Discontinuous, _positive)
+    _alphas(at, b)
+    _texture(at, "specular_reflectance", b.specular_reflectance)
+    _texture(at, "specular_transmittance", b.specular_transmittance)
+
+
+@_visit.register
+def _(e: AreaEmitter, at: _Place):
+    _texture(at, "radiance", e.radiance, color=True, check=_nonnegative("radiance"))
+
+
+@_visit.register
+def _(e: ConstantEmitter, at: _Place):
+    _texture(at, "radiance", e.radiance, color=True, check=_nonnegative("radiance"))
+
+
+@_visit.register
+def _(e: PointLight, at: _Place):
+    def intensity(v):
+        e.intensity = np.asarray(v, np.float64)
+        e._intensity_4pi = e.intensity * 4.0 * dr.pi
+    at.put("position", POINT, lambda: np.asarray(e.position, np.float64),
+           lambda v: setattr(e, "position", np.asarray(v, np.float64)), ParamFlags.NonDifferentiable)
+    at.below("intensity", None).put("value", COLOR, lambda: np.asarray(e.intensity, np.float64), intensity,
+              check=_nonnegative("intensity"))
+
+
+@_visit.register
+def _(e: EnvironmentMap, at: _Place):
+    def data(v):
+        inner = np.ascontiguousarray(v[:, 1:-1])          # the halo follows the edges
+        e.set_texels(inner, f"envmap '{e.filename}'")
+    at.put("scale", FLOAT, lambda: _number(e.scale), lambda v: setattr(e, "scale", float(v)),
+           check=_nonnegative("scale"))
+    at.put("data", TENSOR, lambda: np.asarray(e.texture.tensor().numpy(), np.float32), data,
+           ParamFlags.Discontinuous, _nonnegative("envmap texels"))
+
+
+def _shape_children(s: Shape, at: _Place):
+    at.child("bsdf", s.bsdf)
+    at.child("emitter", s.emitter)
+
+
+@_visit.register
+def _(s: Shape, at: _Place):
+    _shape_children(s, at)
+
+
+@_visit.register
+def _(m: Mesh, at: _Place):
+    if not isinstance(m, Rectangle):          # Mitsuba's rectangle is no mesh: its to_world
+        _mesh(m, at)
+    _shape_children(m, at)
+
+
+def _mesh(m: Mesh, at: _Place):
+    def faces(v):
+        if v.size and v.max() >= len(m.positions):
+            raise ValueError(f"face index {int(v.max())} out of range for {len(m.positions)} vertices")
+        m.faces = v.reshape(-1, 3)
+
+    def normals(v):
+        m.normals = v.reshape(-1, 3)
+    at.put("faces", UINTS, lambda: m.faces.reshape(-1).copy(), faces, ParamFlags.NonDifferentiable)
+    at.put("vertex_positions", FLAT, lambda: m.positions.reshape(-1).copy(),
+           lambda v: setattr(m, "positions", v.reshape(-1, 3)), ParamFlags.Discontinuous)
+    at.put("vertex_normals", FLAT,
+           lambda: np.zeros(0, np.float32) if m.normals is None else m.normals.reshape(-1).copy(),
+           normals, ParamFlags.Discontinuous)
+    at.put("vertex_texcoords", FLAT,
+           lambda: np.zeros(0, np.float32) if m.uvs is None else m.uvs.reshape(-1).copy(),
+           lambda v: setattr(m, "uvs", v.reshape(-1, 2) if v.size else None))
+
+
+@_visit.register
+def _(cam: PerspectiveCamera, at: _Place):
+    def fov(v):
+        if not 0 < v < 180:
+            raise ValueError(f"x_fov must lie in (0, 180) degrees, got {v}")
+        cam.x_fov = float(v)
+
+    def to_world(v):
+        problem = rigid_motion_problem(v)
+        if problem:
+            raise ValueError(problem)
+        cam.to_world = Transform.from_matrix(v)
+    at.put("x_fov", FLOAT, lambda: cam.x_fov, fov, ParamFlags.NonDifferentiable)
+    at.put("to_world", MATRIX, lambda: cam.to_world_matrix.copy(), to_world, ParamFlags.NonDifferentiable)
+
+
+# -------------------------------------------------------------- refreshing derived state
+@singledispatch
+def _refresh(obj, keys: set) -> None:
+    """Recompute what obj derives from its parameters after ``keys`` (names below it) changed."""
+    if hasattr(obj, "parameters_changed"):
+        obj.parameters_changed()
+
+
+@_refresh.register
+def _(m: Mesh, keys: set):
+    if m.normals is not None and "vertex_positions" in keys and "vertex_normals" not in keys:
+        m.normals = angle_weighted_normals(m.positions, m.faces)   # as Mitsuba: from the new positions
+    m._build_sampling()          # areas, 1/A (Mesh's own: what loading computes)
+    m._jt_pos = None             # the sampling arrays, rebuilt on first use
+
+
+@_refresh.register
+def _(cam: PerspectiveCamera, keys: set):
+    cam._update_pose()
+    cam._update_film()
+    _opaque_camera(cam)
+
+
+@_refresh.register
+def _(e: EnvironmentMap, keys: set):
+    e.scale = dr.opaque(jt.Float, _number(e.scale))
+
+
+def _number(v) -> float:
+    """A Python float of a number or of a width-1 Dr.Jit array (an opaque parameter)."""
+    return float(v[0]) if dr.is_array_v(v) else float(v)
+
+
+def _opaque_camera(cam) -> None:
+    """The terms sample_ray and importance read, as width-1 opaque arrays (kernel inputs)."""
+    def opaque(v):
+        if isinstance(v, (list, tuple)):
+            return type(v)(opaque(c) for c in v)
+        return dr.opaque(jt.Float, float(v))
+    for name in ("_rotation", "_origin", "_tan_x", "_tan_y", "_image_rect", "_normalization"):
+        setattr(cam, name, opaque(getattr(cam, name)))
+
+
+# ------------------------------------------------------------------------ the mapping
+def _jit_ids(value) -> int:
+    """A hash of the Dr.Jit variables value refers to (an in-place edit changes it)."""
+    return hash(tuple(dr.detail.collect_indices(value)))
+
+
+class SceneParameters(Mapping):
+    """The parameters of a scene (pbr.traverse), as Mitsuba's mi.SceneParameters."""
+
+    def __init__(self, scene, entries: dict):
+        self._scene = scene
+        self._entries = entries
+        self._values = {k: e.vtype.to_jit(e.read()) for k, e in entries.items()}
+        self._shapes = {k: _shape_of(e.vtype, e.read()) for k, e in entries.items()}
+        self._read_ids: dict = {}
+        self._dirty: set = set()
+
+    # -- Mapping
+    def _entry(self, key: str) -> Parameter:
+        try:
+            return self._entries[key]
+        except KeyError:
+            close = difflib.get_close_matches(str(key), list(self._entries), n=3)
+            hint = f"; did you mean {', '.join(map(repr, close))}?" if close else ""
+            raise UnknownParameterError(key, f"no such parameter{hint}") from None
+
+    def __getitem__(self, key: str):
+        self._entry(key)
+        value = self._values[key]
+        self._read_ids.setdefault(key, _jit_ids(value))
+        return value
+
+    def __setitem__(self, key: str, value):
+        e = self._entry(key)
+        if e.flags & ParamFlags.ReadOnly:
+            raise ParameterError(key, "is read-only")
+        a = _as_numpy(key, value, e.vtype, self._shapes[key])
+        if e.vtype is PYFLOAT:
+            self._values[key] = float(a.reshape(-1)[0])
+        elif dr.is_array_v(value) and type(value) is type(self._values[key]):
+            self._values[key] = value     # the caller's array itself (its AD graph, if any)
+        else:
+            self._values[key] = e.vtype.to_jit(e.vtype.to_host(a))
+        self._dirty.add(key)
+
+    def __contains__(self, key) -> bool:
+        return key in self._entries
+
+    def __len__(self) -> int:
+        return len(self._entries)
+
+    def __iter__(self):
+        """(key, value) pairs, as Mitsuba's SceneParameters iterates."""
+        return ((k, self[k]) for k in list(self._entries))
+
+    def items(self):
+        return iter(self)
+
+    def keys(self):
+        return self._entries.keys()
+
+    def flags(self, key: str) -> ParamFlags:
+        return self._entry(key).flags
+
+    def set_dirty(self, key: str) -> None:
+        """Mark key as changed (after an in-place edit that update() cannot see, e.g. a scatter)."""
+        self._entry(key)
+        self._dirty.add(key)
+
+    def keep(self, keys) -> None:
+        """Keep only the keys that one of the regular expressions ``keys`` matches (re.match)."""
+        patterns = [re.compile(k).match for k in (keys if isinstance(keys, list) else [keys])]
+        kept = [k for k in self._entries if any(p(k) for p in patterns)]
+        self._entries = {k: self._entries[k] for k in kept}
+
+    # -- update
+    def update(self, values: Mapping | None = None) -> list:
+        """Push the changed values into the scene and refresh what depends on them; returns
+        [(plugin, keys changed below it)] as Mitsuba does. ``values``: written first (keys
+        the mapping lacks are skipped, as by Mitsuba)."""
+        for k, v in (values or {}).items():
+            if k in self:
+                self[k] = v
+        for k, ids in self._read_ids.items():        # edited in place since read
+            if k in self._entries and _jit_ids(self._values[k]) != ids:
+                self._dirty.add(k)
+        dirty = [k for k in self._entries if k in self._dirty]
+        self._dirty.clear()
+        self._read_ids.clear()
+        if not dirty:
+            return []
+        saved = _Snapshot(self._scene, [self._entries[k] for k in dirty])
+        try:
+            changed = self._apply({k: self._checked(k) for k in dirty})
+        except Exception:
+            saved.restore()            # the scene as it was, and the values it holds
+            for k in dirty:
+                self._values[k] = self._entries[k].vtype.to_jit(self._entries[k].read())
+            raise
+        self._reread(dirty, changed)
+        dr.eval()
+        return [(obj, keys) for obj, keys in changed]
+
+    def _checked(self, key: str):
+        e = self._entries[key]
+        a = _as_numpy(key, self._values[key], e.vtype, self._shapes[key])
+        host = e.vtype.to_host(a)
+        problem = e.check(host) if e.check is not None else None
+        if problem:
+            raise ParameterError(key, problem)
+        return host
+
+    def _apply(self, hosts: dict) -> list:
+        """Write, then refresh the plugins bottom-up and the scene; errors name the keys."""
+        below: dict = {}                              # id(plugin) -> (plugin, depth, {names})
+        for key, host in hosts.items():
+            e = self._entries[key]
+            try:
+                e.write(host)
+            except ValueError as err:
+                raise ParameterError(key, str(err)) from None
+            for depth, (obj, prefix) in enumerate(zip(e.chain, e.prefixes)):
+                # what changed below obj, by the name obj gives it (Mitsuba's parameters_changed)
+                _, _, names, keys = below.setdefault(id(obj), (obj, depth, set(), []))
+                names.add(key[len(prefix) + 1:].split(".")[0])
+                keys.append(key)
+        order = sorted(below.values(), key=lambda t: -t[1])
+        for obj, _, names, keys in order:
+            try:
+                _refresh(obj, names)
+            except ValueError as err:
+                raise ParameterError(", ".join(sorted(set(keys))), str(err)) from None
+        geometry = any(isinstance(obj, Shape) for obj, *_ in order)
+        emitters = any(obj in self._scene.emitters for obj, *_ in order)
+        self._scene.parameters_changed(geometry=geometry, emitters=emitters)
+        return [(obj, names) for obj, _, names, _ in order]
+
+    def _reread(self, dirty: list, changed: list) -> None:
+        """Values of untouched keys of the refreshed plugins (a mesh's recomputed normals)."""
+        touched = {id(obj) for obj, _ in changed}
+        for k, e in self._entries.items():
+            if k not in dirty and id(e.chain[-1]) in touched:
+                self._values[k] = e.vtype.to_jit(e.read())
+
+    def __repr__(self) -> str:
+        if not self._entries:
+            return "SceneParameters[]"
+        width = max(len(k) for k in self._entries) + 2
+        lines = []
+        for k, e in self._entries.items():
+            f = "" if e.flags & (ParamFlags.NonDifferentiable | ParamFlags.ReadOnly) else "∂"
+            f += ", D" if e.flags & ParamFlags.Discontinuous else ""
+            lines.append(f"  {k:{width}}  {f:7}  {type(self._values[k]).__name__:9} "
+                         f"{type(e.chain[-1]).__name__}")
+        return "SceneParameters[\n" + "\n".join(lines) + "\n]"
+
+
+class _Snapshot:
+    """The attributes of the scene and of the plugins an update may change, to put back."""
+
+    def __init__(self, scene, entries: list):
+        objs = {id(scene): scene}
+        for e in entries:
+            objs.update((id(o), o) for o in e.chain)
+        if any(isinstance(o, Shape) for e in entries for o in e.chain):   # bounds move
+            objs.update((id(o), o) for o in scene.shapes + scene.emitters + scene.sensors)
+        self._saved = [(o, dict(vars(o))) for o in objs.values()]
+
+    def restore(self) -> None:
+        for obj, attrs in self._saved:
+            obj.__dict__.clear()
+            obj.__dict__.update(attrs)
+
+
+# ---------------------------------------------------------------------------- traverse
+def traverse(scene) -> SceneParameters:
+    """The parameters of ``scene`` (module docstring), with its parameters made kernel inputs."""
+    walk = _Walk()
+    unnamed = iter(range(1 << 30))
+
+    def name(obj):
+        return getattr(obj, "id", None) or f"_unnamed_{next(unnamed)}"
+    top_emitters = [e for e in scene.emitters if not getattr(e, "is_area", False)]
+    for obj in list(scene.sensors) + list(scene.declared) + list(scene.shapes) + top_emitters:
+        walk.visit(obj, name(obj))
+    if not scene.opaque_parameters:
+        scene.opaque_parameters = True
+        for obj in scene.sensors:
+            if isinstance(obj, PerspectiveCamera):
+                _opaque_camera(obj)
+        for e in scene.emitters:
+            if isinstance(e, EnvironmentMap):
+                _refresh(e, set())
+        scene.parameters_changed()
+    return SceneParameters(scene, walk.entries)

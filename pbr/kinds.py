@@ -75,6 +75,12 @@ def components(v) -> list:
     return [float(c) for c in v]
 
 
+def scalar(v):
+    """A number parameter as a kernel operand: a Python float of a number, the array itself
+    of a jt.Float (gathered in a kind's proxy, or opaque under pbr.traverse)."""
+    return v if dr.is_array_v(v) else float(v)
+
+
 def atlas_offset(source):
     """(array, offset of the instance's part): offset 0 for a plain array."""
     if isinstance(source, AtlasView):

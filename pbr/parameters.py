@@ -40,16 +40,21 @@ dielectric                  eta, (specular_reflectance,   float;       eta:
                             specular_transmittance)       texture      NonDifferentiable
 roughdielectric             eta, alpha (or alpha_u,       Float;       eta, alpha*:
                             alpha_v), (specular_*)        texture      Discontinuous
-area                        radiance                      texture      --
-point                       position, intensity           Point3f;     position:
+area                        sampling_weight, radiance     float;       sampling_weight:
                                                           texture      NonDifferentiable
-constant                    radiance                      texture      --
-envmap                      scale, data                   Float;       data: Discont.
-                                                          TensorXf
+point                       sampling_weight, position,    float;       sampling_weight,
+                            intensity                     Point3f;     position:
+                                                          texture      NonDifferentiable
+constant                    sampling_weight, radiance     float;       as area
+                                                          texture
+envmap                      sampling_weight, scale, data  float;       sampling_weight:
+                                                          Float;       NonDiff.; data:
+                                                          TensorXf     Discontinuous
                                                           (H, W + 2, 3)
 mesh (obj, ply, serialized, faces, vertex_positions,      UInt, Float  faces: NonDiff.;
 cube, ...)                  vertex_normals,               (flat)       positions, normals:
                             vertex_texcoords                           Discontinuous
+rectangle, sphere           to_world                      Matrix4f     Discontinuous
 perspective                 x_fov, to_world               Float;       NonDifferentiable
                                                           Matrix4f
 ========================== ============================== ============ ==================
@@ -61,8 +66,9 @@ pbr Transform or anything with a ``matrix``); a point light's intensity is alway
 the default BSDF of shapes without one is not listed (pbr shares one among them); the
 envmap's halo columns (0 and W + 1) are rewritten from the opposite edges at update, so
 that the map stays periodic; array parameters keep their size. Plugins not in the table
-(rectangle and the other analytic shapes, the other BSDFs, emitters, textures and sensors,
-media) have no parameters here yet.
+(the other shapes, BSDFs, emitters, textures and sensors, media), and the plugins' other
+parameters (a shape's silhouette_sampling_weight, a camera's clip planes, a bitmap's to_uv, ...),
+are not listed yet.
 
 Once traversed, the scene keeps its parameters as kernel inputs (opaque Dr.Jit arrays: the
 kind tables of pbr.kinds, the camera's terms, the envmap's scale), so that an edit reuses
@@ -73,6 +79,7 @@ from __future__ import annotations
 import difflib
 import enum
 import re
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import singledispatch
@@ -96,11 +103,13 @@ from .emitters.envmap import EnvironmentMap
 from .emitters.point import PointLight
 from .errors import ParameterError, UnknownParameterError
 from .io import angle_weighted_normals
+from .kinds import components
 from .sensors.perspective import PerspectiveCamera
 from .sensors.projective import rigid_motion_problem
 from .shapes.base import Shape
 from .shapes.mesh import Mesh
 from .shapes.rectangle import Rectangle
+from .shapes.sphere import Sphere
 from .textures.bitmap import Bitmap
 from .textures.constant import ConstantTexture
 
@@ -341,13 +350,19 @@ def _(b: RoughDielectric, at: _Place):
     _texture(at, "specular_transmittance", b.specular_transmittance)
 
 
+def _sampling_weight(at: _Place):
+    at.attribute("sampling_weight", PYFLOAT, ParamFlags.NonDifferentiable, _nonnegative("sampling_weight"))
+
+
 @_visit.register
 def _(e: AreaEmitter, at: _Place):
+    _sampling_weight(at)
     _texture(at, "radiance", e.radiance, color=True, check=_nonnegative("radiance"))
 
 
 @_visit.register
 def _(e: ConstantEmitter, at: _Place):
+    _sampling_weight(at)
     _texture(at, "radiance", e.radiance, color=True, check=_nonnegative("radiance"))
 
 
@@ -356,6 +371,7 @@ def _(e: PointLight, at: _Place):
     def intensity(v):
         e.intensity = np.asarray(v, np.float64)
         e._intensity_4pi = e.intensity * 4.0 * dr.pi
+    _sampling_weight(at)
     at.put("position", POINT, lambda: np.asarray(e.position, np.float64),
            lambda v: setattr(e, "position", np.asarray(v, np.float64)), ParamFlags.NonDifferentiable)
     at.below("intensity", None).put("value", COLOR, lambda: np.asarray(e.intensity, np.float64), intensity,
@@ -367,6 +383,7 @@ def _(e: EnvironmentMap, at: _Place):
     def data(v):
         inner = np.ascontiguousarray(v[:, 1:-1])          # the halo follows the edges
         e.set_texels(inner, f"envmap '{e.filename}'")
+    _sampling_weight(at)
     at.put("scale", FLOAT, lambda: _number(e.scale), lambda v: setattr(e, "scale", float(v)),
            check=_nonnegative("scale"))
     at.put("data", TENSOR, lambda: np.asarray(e.texture.tensor().numpy(), np.float32), data,
@@ -385,9 +402,22 @@ def _(s: Shape, at: _Place):
 
 @_visit.register
 def _(m: Mesh, at: _Place):
-    if not isinstance(m, Rectangle):          # Mitsuba's rectangle is no mesh: its to_world
+    if isinstance(m, Rectangle):              # Mitsuba's rectangle is no mesh: its to_world
+        at.put("to_world", MATRIX, lambda: m.to_world.matrix.copy(),
+               lambda v: m.set_to_world(Transform.from_matrix(v)), ParamFlags.Discontinuous)
+    else:
         _mesh(m, at)
     _shape_children(m, at)
+
+
+@_visit.register
+def _(s: Sphere, at: _Place):
+    def to_world(v):
+        problem = s.place(Transform.from_matrix(v))
+        if problem:
+            warnings.warn(f"sphere {s.id!r}: {problem}", stacklevel=4)
+    at.put("to_world", MATRIX, lambda: s.to_world.matrix.copy(), to_world, ParamFlags.Discontinuous)
+    _shape_children(s, at)
 
 
 def _mesh(m: Mesh, at: _Place):
@@ -435,6 +465,8 @@ def _refresh(obj, keys: set) -> None:
 
 @_refresh.register
 def _(m: Mesh, keys: set):
+    if not keys - {"bsdf", "emitter"}:     # only its children changed
+        return
     if m.normals is not None and "vertex_positions" in keys and "vertex_normals" not in keys:
         m.normals = angle_weighted_normals(m.positions, m.faces)   # as Mitsuba: from the new positions
     m._build_sampling()          # areas, 1/A (Mesh's own: what loading computes)
@@ -445,12 +477,6 @@ def _(m: Mesh, keys: set):
 def _(cam: PerspectiveCamera, keys: set):
     cam._update_pose()
     cam._update_film()
-    _opaque_camera(cam)
-
-
-@_refresh.register
-def _(e: EnvironmentMap, keys: set):
-    e.scale = dr.opaque(jt.Float, _number(e.scale))
 
 
 def _number(v) -> float:
@@ -458,14 +484,26 @@ def _number(v) -> float:
     return float(v[0]) if dr.is_array_v(v) else float(v)
 
 
-def _opaque_camera(cam) -> None:
-    """The terms sample_ray and importance read, as width-1 opaque arrays (kernel inputs)."""
-    def opaque(v):
-        if isinstance(v, (list, tuple)):
-            return type(v)(opaque(c) for c in v)
-        return dr.opaque(jt.Float, float(v))
-    for name in ("_rotation", "_origin", "_tan_x", "_tan_y", "_image_rect", "_normalization"):
-        setattr(cam, name, opaque(getattr(cam, name)))
+def _opaque(v):
+    """Numbers (in lists and tuples) as width-1 opaque jt.Floats: kernel inputs, not literals."""
+    if isinstance(v, (list, tuple)):
+        return type(v)(_opaque(c) for c in v)
+    return dr.opaque(jt.Float, _number(v))
+
+
+def _opaque_terms(scene) -> None:
+    """The terms kernels read outside the kind tables as kernel inputs: the perspective
+    cameras', an environment's scale and bounding sphere (which moves with the geometry)."""
+    for cam in scene.sensors:
+        if isinstance(cam, PerspectiveCamera):
+            for name in ("_rotation", "_origin", "_tan_x", "_tan_y", "_image_rect", "_normalization"):
+                setattr(cam, name, _opaque(getattr(cam, name)))
+    for e in scene.emitters:
+        if isinstance(e, EnvironmentMap):
+            e.scale = _opaque(e.scale)
+        if isinstance(e, (EnvironmentMap, ConstantEmitter)):
+            center, radius = e.bsphere
+            e.bsphere = (dr.opaque(jt.Array3f, [_number(c) for c in components(center)]), _opaque(radius))
 
 
 # ------------------------------------------------------------------------ the mapping
@@ -600,9 +638,10 @@ class SceneParameters(Mapping):
                 _refresh(obj, names)
             except ValueError as err:
                 raise ParameterError(", ".join(sorted(set(keys))), str(err)) from None
-        geometry = any(isinstance(obj, Shape) for obj, *_ in order)
+        geometry = any(isinstance(self._entries[k].chain[-1], Shape) for k in hosts)   # a shape's own
         emitters = any(obj in self._scene.emitters for obj, *_ in order)
         self._scene.parameters_changed(geometry=geometry, emitters=emitters)
+        _opaque_terms(self._scene)
         return [(obj, names) for obj, _, names, _ in order]
 
     def _reread(self, dirty: list, changed: list) -> None:
@@ -655,11 +694,6 @@ def traverse(scene) -> SceneParameters:
         walk.visit(obj, name(obj))
     if not scene.opaque_parameters:
         scene.opaque_parameters = True
-        for obj in scene.sensors:
-            if isinstance(obj, PerspectiveCamera):
-                _opaque_camera(obj)
-        for e in scene.emitters:
-            if isinstance(e, EnvironmentMap):
-                _refresh(e, set())
+        _opaque_terms(scene)
         scene.parameters_changed()
     return SceneParameters(scene, walk.entries)

@@ -39,8 +39,9 @@ def _in_reading_order(mesh: MeshData) -> MeshData:
 BLOB = _in_reading_order(icosphere(1, radius=0.35, center=(0.5, -0.2, 0.3)))
 DEFAULTS = dict(fov=45.0, origin=(0.0, 0.5, 4.0), red=[0.75, 0.25, 0.125], alpha=0.25,
                 rp_alpha=0.125, eta=1.5, glass_eta=1.5, radiance=[6.0, 5.0, 4.0],
-                intensity=[2.0, 2.0, 2.0], position=[-0.5, 1.0, 1.0], scale=0.5,
-                floor=FLOOR_TEXELS, env=ENV_TEXELS, blob=BLOB.positions, to_world=None)
+                intensity=[2.0, 2.0, 2.0], position=[-0.5, 1.0, 1.0], scale=0.5, pt_weight=1.0,
+                floor=FLOOR_TEXELS, env=ENV_TEXELS, blob=BLOB.positions, to_world=None,
+                glass=None, wall=Transform.translate([0, 0, -1.5]) @ Transform.scale([3, 3, 3]))
 
 
 def _files(folder, v, tag):
@@ -58,7 +59,9 @@ def scene_dict(folder, tag="base", **edit):
     tex, env, blob = _files(folder, v, tag)
     to_world = v["to_world"] or Transform.lookat(v["origin"], [0, 0, 0], [0, 1, 0])
 
-    def sphere(center, bsdf):
+    def sphere(center, bsdf, to_world=None):
+        if to_world is not None:
+            return {"type": "sphere", "to_world": to_world, "bsdf": bsdf}
         return {"type": "sphere", "center": center, "radius": 0.3, "bsdf": bsdf}
     return {
         "type": "scene",
@@ -71,12 +74,12 @@ def scene_dict(folder, tag="base", **edit):
                   "to_world": Transform.translate([0, -1, 0]) @ Transform.rotate([1, 0, 0], -90)
                   @ Transform.scale([3, 3, 3]),
                   "bsdf": {"type": "diffuse", "reflectance": {"type": "bitmap", "filename": str(tex)}}},
-        "wall": {"type": "rectangle", "to_world": Transform.translate([0, 0, -1.5]) @ Transform.scale([3, 3, 3]),
-                 "bsdf": {"type": "ref", "id": "red"}},
+        "wall": {"type": "rectangle", "to_world": v["wall"], "bsdf": {"type": "ref", "id": "red"}},
         "blob": {"type": "obj", "filename": str(blob), "bsdf": {"type": "roughconductor", "alpha": v["alpha"]}},
         "ball": sphere([-0.6, -0.3, 0.2], {"type": "roughplastic", "alpha": v["rp_alpha"], "int_ior": v["eta"], "ext_ior": 1.0,
                                            "diffuse_reflectance": {"type": "rgb", "value": [0.25, 0.5, 0.75]}}),
-        "glass": sphere([0.0, 0.4, 0.5], {"type": "dielectric", "int_ior": v["glass_eta"], "ext_ior": 1.0}),
+        "glass": sphere([0.0, 0.4, 0.5], {"type": "dielectric", "int_ior": v["glass_eta"], "ext_ior": 1.0},
+                        v["glass"]),
         "gold": sphere([0.9, 0.5, -0.3], {"type": "conductor", "material": "Au"}),
         "shiny": sphere([-0.9, 0.6, -0.4], {"type": "plastic"}),
         "frosted": sphere([0.0, -0.6, -0.5], {"type": "roughdielectric", "alpha": 0.25}),
@@ -84,7 +87,7 @@ def scene_dict(folder, tag="base", **edit):
                   "to_world": Transform.translate([0, 1.8, 0.5]) @ Transform.rotate([1, 0, 0], 90)
                   @ Transform.scale([0.5, 0.5, 0.5]),
                   "emitter": {"type": "area", "radiance": {"type": "rgb", "value": v["radiance"]}}},
-        "pt": {"type": "point", "position": v["position"],
+        "pt": {"type": "point", "position": v["position"], "sampling_weight": v["pt_weight"],
                "intensity": {"type": "rgb", "value": v["intensity"]}},
         "envmap": {"type": "envmap", "filename": str(env), "scale": v["scale"]},
     }
@@ -131,6 +134,15 @@ def _look(origin):
     return Transform.from_matrix(np.float32(Transform.lookat(origin, [0, 0, 0], [0, 1, 0]).matrix))
 
 
+def _f32(t: Transform) -> Transform:
+    return Transform.from_matrix(np.float32(t.matrix))
+
+
+GLASS_MOVED = _f32(Transform.translate([0.25, 0.5, 0.375]) @ Transform.scale([0.375] * 3))
+WALL_MOVED = _f32(Transform.translate([0.5, 0.25, -1.25]) @ Transform.rotate([0, 1, 0], 20)
+                  @ Transform.scale([2, 3, 3]))
+
+
 def _blob_moved():
     return (BLOB.positions * np.float32(1.25) + np.float32([0.0, 0.125, 0.0])).reshape(-1)
 
@@ -155,11 +167,14 @@ EDITS = [
     ("light.emitter.radiance.value", jt.Color3f(2.0, 8.0, 3.0), dict(radiance=[2.0, 8.0, 3.0])),
     ("pt.intensity.value", jt.Color3f(4.0, 1.0, 0.5), dict(intensity=[4.0, 1.0, 0.5])),
     ("pt.position", jt.Array3f(0.5, 1.25, 0.75), dict(position=[0.5, 1.25, 0.75])),
+    ("pt.sampling_weight", 3.0, dict(pt_weight=3.0)),
     ("envmap.scale", jt.Float(1.5), dict(scale=1.5)),
     ("envmap.data", jt.TensorXf(_env_data(ENV_TEXELS[::-1].copy())), dict(env=ENV_TEXELS[::-1].copy())),
     ("floor.bsdf.reflectance.data", jt.TensorXf(_texels_edited(FLOOR_TEXELS)),
      dict(floor=_texels_edited(FLOOR_TEXELS))),
     ("blob.vertex_positions", jt.Float(_blob_moved()), dict(blob=_blob_moved())),
+    ("glass.to_world", jt.Matrix4f(np.float32(GLASS_MOVED.matrix)), dict(glass=GLASS_MOVED)),
+    ("wall.to_world", WALL_MOVED, dict(wall=WALL_MOVED)),
     ("sensor.x_fov", jt.Float(30.0), dict(fov=30.0)),
     ("sensor.to_world", jt.Matrix4f(np.float32(_look([0.5, 0.75, 3.5]).matrix)),
      dict(to_world=_look([0.5, 0.75, 3.5]))),
@@ -228,19 +243,22 @@ def test_in_place_edit_is_seen(folder):
 
 # ------------------------------------------------------------------- keys, types, flags
 def _mitsuba_view(folder):
+    """{key: (type name, shape, flags, value as numpy)} of Mitsuba's mi.traverse of the scene."""
     import mitsuba as mi
     from mitsuba_compare import for_mitsuba
     mi.set_variant("llvm_ad_rgb")
     d = {k: ({kk: for_mitsuba(vv) for kk, vv in v.items()} if isinstance(v, dict) else v)
          for k, v in scene_dict(folder).items()}
     params = mi.traverse(mi.load_dict(d))
+    def value(v):
+        return np.asarray(v.matrix if hasattr(v, "matrix") else v, np.float64)
     return {k: (type(params[k]).__name__, dr.shape(params[k]) if dr.is_array_v(params[k]) else None,
-                int(params.flags(k))) for k in params.keys()}
+                int(params.flags(k)), value(params[k])) for k in params.keys()}
 
 
 #: Mitsuba's keys that pbr does not list yet (the plugin's other parameters)
-NOT_COVERED = ("sampling_weight", "silhouette_sampling_weight", "near_clip", "far_clip", "shutter_open",
-               "shutter_open_time", "film.", "principal_point_offset", "to_uv", "allow_thread_reordering",
+NOT_COVERED = ("silhouette_sampling_weight", "near_clip", "far_clip", "shutter_open",
+               "shutter_open_time", "film.", "principal_point_offset", "to_uv", "allow_thread_reordering", "envmap.to_world",
                "light.bsdf.")     # the default BSDF of a shape without one: pbr shares one
 TYPE_NAMES = {"Array3f": ("Color3f", "Point3f"), "Matrix4f": ("AffineTransform4f",), "UInt32": ("UInt",)}
 
@@ -249,19 +267,20 @@ def test_keys_types_and_flags_match_mitsuba(folder):
     _, params = loaded(folder)
     theirs = _mitsuba_view(folder)
     ours = set(params.keys())
-    covered_shapes = ("floor", "wall", "ball", "glass", "gold", "shiny", "frosted", "light", "envmap")
-    missing = [k for k in theirs if k not in ours and not any(n in k for n in NOT_COVERED)
-               and not (k.endswith(".to_world") and k.split(".")[0] in covered_shapes)]
+    missing = [k for k in theirs if k not in ours and not any(n in k for n in NOT_COVERED)]
     assert not missing, f"Mitsuba's keys that pbr lacks: {missing}"
     assert ours <= set(theirs), f"keys Mitsuba does not have: {sorted(ours - set(theirs))}"
     for k in ours:
-        name, shape, flags = theirs[k]
+        name, shape, flags, mitsuba_value = theirs[k]
         value = params[k]
         ours_name = type(value).__name__
         assert name == ours_name or name in TYPE_NAMES.get(ours_name, ()), (k, ours_name, name)
         if shape is not None and name != "AffineTransform4f":
             assert dr.shape(value) == shape, (k, dr.shape(value), shape)
         assert int(params.flags(k)) == flags, (k, params.flags(k), flags)
+        if name == "AffineTransform4f":
+            np.testing.assert_allclose(np.asarray(value, np.float64).reshape(-1), mitsuba_value.reshape(-1),
+                                       rtol=1e-6, atol=1e-6, err_msg=k)
 
 
 def test_mapping_interface(folder):

@@ -25,6 +25,7 @@ from .. import jit as jt
 from .. import warp
 from ..frame import Frame
 from ..interaction import DirectionSample
+from ..kinds import components, scalar
 from ..ray import Ray
 from ..registry import register
 from .base import Emitter, EmitterFlags
@@ -57,7 +58,7 @@ class ConstantEmitter(Emitter):
         """d uniform on S²; the point sits at twice the bounding radius so shadow rays cross the scene."""
         c, r = self.bsphere
         d = warp.square_to_uniform_sphere(sample)
-        center = jt.Array3f(*[float(x) for x in c])
+        center = jt.Array3f(*components(c))
         radius = dr.maximum(jt.Float(r), dr.norm(it.p - center))
         dist = 2.0 * radius
         pdf = dr.full(jt.Float, 1.0 / (4.0 * math.pi), dr.width(d))
@@ -73,9 +74,9 @@ class ConstantEmitter(Emitter):
         cosine-distributed direction about −v (sample3); weight L·4π r²·π (sphere area × π)."""
         c, r = self.bsphere
         v = warp.square_to_uniform_sphere(sample2)
-        center = jt.Array3f(*[float(x) for x in c])
+        center = jt.Array3f(*components(c))
         d = Frame.from_normal(-v).to_world(warp.square_to_cosine_hemisphere(sample3))
         n = dr.width(d)
-        ray = Ray(dr.fma(v, float(r), center), d, dr.full(jt.Float, dr.largest(jt.Float), n), time)
+        ray = Ray(dr.fma(v, scalar(r), center), d, dr.full(jt.Float, dr.largest(jt.Float), n), time)
         area = 4.0 * math.pi * float(r) ** 2
         return ray, jt.Spectrum(dr.select(active, self.radiance.eval(None, active) * (area * math.pi), 0.0))

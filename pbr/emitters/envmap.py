@@ -46,6 +46,7 @@ from ..distribution2d import Hierarchical2D
 from ..frame import Frame
 from ..image import read_image
 from ..interaction import DirectionSample
+from ..kinds import components, scalar
 from ..ray import RAY_EPSILON, Ray
 from ..registry import register
 from .base import Emitter, EmitterFlags
@@ -196,7 +197,7 @@ class EnvironmentMap(Emitter):
         d = self._local(self.to_world, d_local)
         center, radius = self.bsphere
         # far enough to cross the scene, also from reference points outside it (the sensor)
-        dist = 2.0 * dr.maximum(radius, dr.norm(it.p - jt.Array3f(*(float(x) for x in center))))
+        dist = 2.0 * dr.maximum(scalar(radius), dr.norm(it.p - jt.Array3f(*components(center))))
         pdf = dr.select(active, pdf_uv * inv_sin_theta * INV_2PI2, 0.0)
         n = dr.width(pdf)
         ds = DirectionSample(dr.fma(d, dist, it.p), -d, d, dist, pdf, dr.zeros(jt.Bool, n),
@@ -222,8 +223,8 @@ class EnvironmentMap(Emitter):
         d = self._local(self.to_world, -d_local)
         center, radius = self.bsphere
         perp = Frame.from_normal(-d).to_world(jt.Array3f(offset.x, offset.y, 0.0))
-        origin = jt.Array3f(*(float(x) for x in center)) + (perp - d) * float(radius)
-        weight = self.lookup(uv, active, self.scale) * (math.pi * float(radius) ** 2) / dr.select(active, pdf, 1.0)
+        origin = jt.Array3f(*components(center)) + (perp - d) * scalar(radius)
+        weight = self.lookup(uv, active, self.scale) * (math.pi * scalar(radius) ** 2) / dr.select(active, pdf, 1.0)
         ray = Ray(origin, d, dr.full(jt.Float, dr.largest(jt.Float), dr.width(pdf)), time)
         return ray, jt.Spectrum(dr.select(active, weight, 0.0))
 

@@ -98,9 +98,6 @@ class Scene:
         self._build_bsdf_table()
         self._build_geometry()
         self._build_media(props)
-        if self.emitters:
-            self.emitter_distr = DiscreteDistribution([e.sampling_weight for e in self.emitters],
-                                                      f"{self.location}: emitter sampling weights")
         for e in self.emitters:
             e.set_scene(self)
         self._build_emitter_tables()
@@ -125,6 +122,9 @@ class Scene:
             self._build_emitter_tables()
 
     def _build_emitter_tables(self):
+        if self.emitters:
+            self.emitter_distr = DiscreteDistribution([e.sampling_weight for e in self.emitters],
+                                                      f"{self.location}: emitter sampling weights")
         self.emitter_kinds, kind, local = group_by_kind(self.emitters, self.opaque_parameters)
         self._emitter_kind, self._emitter_local = jt.uints(kind or [0]), jt.uints(local or [0])
         if self.emitters:     # after set_scene: powers need the resolved radiances

@@ -20,6 +20,7 @@ import numpy as np
 
 from .. import jit as jt
 from .. import warp
+from ..core.transform import Transform
 from ..kinds import components
 from ..frame import Frame
 from ..interaction import DirectionSample
@@ -165,20 +166,29 @@ class Sphere(Shape):
     # the local axes give a sampled point's uv (the rotation itself, the hit's).
     kind_params = ("center", "radius", "area", "inv_area", "outside_r2", "axis_x", "axis_y",
                    "axis_z")
-    kind_ignore = Shape.kind_ignore + ("rotation",)
+    kind_ignore = Shape.kind_ignore + ("rotation", "to_world")
 
     def __init__(self, props):
         self._read_common(props)
         center = props.get_point("center", (0.0, 0.0, 0.0))
         radius = props.get_float("radius", 1.0, min=0.0, min_exclusive=True)
-        to_world = props.get_transform("to_world")
+        problem = self.place(props.get_transform("to_world"), center, radius)
+        if problem:
+            warnings.warn(f"{props.location}: {problem}", stacklevel=2)
+
+    def place(self, to_world, center=(0.0, 0.0, 0.0), radius: float = 1.0) -> str | None:
+        """Centre, radius and frame of the sphere (center, radius) mapped by to_world; what is
+        wrong with to_world (a warning), or None. ``self.to_world`` becomes Mitsuba's
+        to_world · translate(center) · scale(radius) (pbr.traverse's 'to_world')."""
         m = to_world.matrix[:3, :3]
         scales = np.linalg.norm(m, axis=0)
+        problem = None
         if not np.allclose(scales, scales[0], rtol=1e-4) or not np.allclose(m.T @ m, np.diag(scales ** 2),
                                                                             atol=1e-4 * scales[0] ** 2):
-            warnings.warn(f"{props.location}: 'to_world' shouldn't contain non-uniform scaling or shearing "
-                          f"(columns scale by {scales.tolist()}); the sphere keeps the radius of its "
-                          f"first axis, as Mitsuba's does", stacklevel=2)
+            problem = (f"'to_world' shouldn't contain non-uniform scaling or shearing (columns "
+                       f"scale by {scales.tolist()}); the sphere keeps the radius of its first "
+                       f"axis, as Mitsuba's does")
+        self.to_world = to_world @ Transform.translate(center) @ Transform.scale([radius] * 3)
         self.center = to_world.apply_point(np.asarray(center, np.float64))
         self.radius = float(radius * scales[0])     # Mitsuba: |to_world · (1, 0, 0)|
         self.rotation = _rotation(m)                # local frame, for uv
@@ -188,6 +198,7 @@ class Sphere(Shape):
         # beyond this squared distance from the centre a point is outside (cone sampling)
         r_adj = self.radius * ((1.0 + RAY_EPSILON) if self.flip_normals else (1.0 - RAY_EPSILON))
         self.outside_r2 = r_adj * r_adj
+        return problem
 
     def surface_area(self) -> float:
         return self.area

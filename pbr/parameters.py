@@ -11,7 +11,9 @@ Values are Dr.Jit AD arrays of pbr.jit (``dr.enable_grad`` works on them); a wri
 checked at once (type, shape, NaN) and reaches the scene at ``update()``, which also
 refreshes what depends on it (a plugin's derived terms, the kind tables, the light sampler,
 and for moved vertices the mesh's normals and areas, the shape groups and the accelerator).
-A failed update leaves the scene, and the values ``params`` shows, as they were.
+A failed update leaves the scene, and the values ``params`` shows, as they were. An edited
+scene is no longer the one its file describes: checkpoints and cluster renders (which hash
+or reload the file) refuse it.
 
 Keys: a plugin declared at the top of the scene (a shape, an emitter, a sensor, a BSDF or
 texture that others refer to) is named by its id (``_unnamed_N`` without one, where Mitsuba
@@ -270,7 +272,8 @@ def _texture(at: _Place, name: str, tex, flags=ParamFlags.Differentiable, color=
     """A texture parameter of the plugin at ``at``: its value or data below ``name``."""
     if tex is None:
         return
-    if isinstance(tex, ConstantTexture) and id(tex) not in at.walk.seen:
+    plain = isinstance(tex, ConstantTexture) and type(tex).eval is ConstantTexture.eval
+    if plain and id(tex) not in at.walk.seen:      # (a subclass may not evaluate its value)
         at.walk.seen.add(id(tex))
         uniform = getattr(tex, "uniform", False) and not color
         place = at.below(name, tex, flags)
@@ -606,6 +609,9 @@ class SceneParameters(Mapping):
                 self._values[k] = self._entries[k].vtype.to_jit(self._entries[k].read())
             raise
         self._reread(dirty, changed)
+        # No longer the scene its file or dict describes: checkpoints and cluster renders, which
+        # hash or reload that, refuse it (pbr.checkpoint.scene_hash_of) instead of mixing the two.
+        self._scene.load_source = None
         dr.eval()
         return [(obj, keys) for obj, keys in changed]
 

@@ -221,6 +221,17 @@ def test_one_update_of_several_keys(folder):
     np.testing.assert_array_equal(render(scene), render(fresh))
 
 
+def test_an_edited_scene_is_not_its_file_for_checkpoints(folder, tmp_path):
+    from pbr.checkpoint import CheckpointError
+    scene, params = loaded(folder)
+    params.update()                                  # nothing changed: still the loaded scene
+    assert scene.load_source is not None
+    params["envmap.scale"] = 2.0
+    params.update()
+    with pytest.raises(CheckpointError, match="not loaded"):
+        pbr.render(scene, spp=1, checkpoint=tmp_path / "edited.ckpt", progress=False)
+
+
 def test_vertex_edit_recomputes_normals(folder):
     scene, params = loaded(folder)
     before = params["blob.vertex_normals"].numpy().copy()

@@ -41,7 +41,8 @@ DEFAULTS = dict(fov=45.0, origin=(0.0, 0.5, 4.0), red=[0.75, 0.25, 0.125], alpha
                 rp_alpha=0.125, eta=1.5, glass_eta=1.5, radiance=[6.0, 5.0, 4.0],
                 intensity=[2.0, 2.0, 2.0], position=[-0.5, 1.0, 1.0], scale=0.5, pt_weight=1.0,
                 floor=FLOOR_TEXELS, env=ENV_TEXELS, blob=BLOB.positions, to_world=None,
-                glass=None, wall=Transform.translate([0, 0, -1.5]) @ Transform.scale([3, 3, 3]))
+                glass=None, gold={"type": "conductor", "material": "Au"}, frosted_alpha=0.25, shiny=0.5,
+                wall=Transform.translate([0, 0, -1.5]) @ Transform.scale([3, 3, 3]))
 
 
 def _files(folder, v, tag):
@@ -80,9 +81,9 @@ def scene_dict(folder, tag="base", **edit):
                                            "diffuse_reflectance": {"type": "rgb", "value": [0.25, 0.5, 0.75]}}),
         "glass": sphere([0.0, 0.4, 0.5], {"type": "dielectric", "int_ior": v["glass_eta"], "ext_ior": 1.0},
                         v["glass"]),
-        "gold": sphere([0.9, 0.5, -0.3], {"type": "conductor", "material": "Au"}),
-        "shiny": sphere([-0.9, 0.6, -0.4], {"type": "plastic"}),
-        "frosted": sphere([0.0, -0.6, -0.5], {"type": "roughdielectric", "alpha": 0.25}),
+        "gold": sphere([0.9, 0.5, -0.3], v["gold"]),
+        "shiny": sphere([-0.9, 0.6, -0.4], {"type": "plastic", "diffuse_reflectance": v["shiny"]}),
+        "frosted": sphere([0.0, -0.6, -0.5], {"type": "roughdielectric", "alpha": v["frosted_alpha"]}),
         "light": {"type": "rectangle",
                   "to_world": Transform.translate([0, 1.8, 0.5]) @ Transform.rotate([1, 0, 0], 90)
                   @ Transform.scale([0.5, 0.5, 0.5]),
@@ -157,11 +158,18 @@ def _env_data(texels):
     return np.concatenate([texels[:, -1:], texels, texels[:, :1]], axis=1)
 
 
+AU_ETA = [0.14303597807884216, 0.3753070831298828, 1.4420453310012817]   # Au, as pbr reads it (float32)
+GOLD_K = [3.5, 2.5, 1.5]
+
 # (key, value written, the DEFAULTS edit that loads the same scene)
 EDITS = [
     ("red.reflectance.value", jt.Color3f(0.25, 0.625, 0.375), dict(red=[0.25, 0.625, 0.375])),
     ("blob.bsdf.alpha.value", jt.Float(0.5), dict(alpha=0.5)),
     ("ball.bsdf.alpha", jt.Float(0.375), dict(rp_alpha=0.375)),
+    ("frosted.bsdf.alpha.value", 0.5, dict(frosted_alpha=0.5)),
+    ("shiny.bsdf.diffuse_reflectance.value", 0.75, dict(shiny=0.75)),
+    ("gold.bsdf.k.value", GOLD_K, dict(gold={"type": "conductor", "eta": {"type": "rgb", "value": AU_ETA},
+                                             "k": {"type": "rgb", "value": GOLD_K}})),
     ("ball.bsdf.eta", jt.Float(1.75), dict(eta=1.75)),
     ("glass.bsdf.eta", 1.25, dict(glass_eta=1.25)),
     ("light.emitter.radiance.value", jt.Color3f(2.0, 8.0, 3.0), dict(radiance=[2.0, 8.0, 3.0])),
@@ -194,6 +202,11 @@ def test_edit_renders_as_the_edited_scene_loaded(folder, base_image, key, value,
     expected = render(fresh)
     assert not np.array_equal(expected, base_image), f"{key}: the edit changes nothing"
     np.testing.assert_array_equal(image, expected, err_msg=key)
+
+
+def test_gold_eta_is_read_as_the_test_assumes(folder):
+    _, params = loaded(folder)
+    assert params["gold.bsdf.eta.value"].numpy().ravel().tolist() == f32(AU_ETA)
 
 
 def test_constant_emitter_radiance(folder):

@@ -209,6 +209,20 @@ def test_gold_eta_is_read_as_the_test_assumes(folder):
     assert params["gold.bsdf.eta.value"].numpy().ravel().tolist() == f32(AU_ETA)
 
 
+def test_a_kind_of_several_keeps_its_kernel_when_its_values_become_equal(tmp_path):
+    """The Cornell box's diffuse BSDFs are one kind, their colours a gathered column: making
+    two of them equal keeps the column, and the kernel."""
+    from small_scene import write_cbox
+    scene = pbr.load_file(str(write_cbox(tmp_path, 16, 16)))
+    params = pbr.traverse(scene)
+    before = render(scene)
+    params["red.reflectance.value"] = params["white.reflectance.value"]
+    params.update()
+    image, kernels = render_kernels(scene)
+    assert kernels and all(k["cache_hit"] for k in kernels)
+    assert not np.array_equal(image, before)
+
+
 def test_constant_emitter_radiance(folder):
     def scene(radiance):
         return pbr.load_dict({"type": "scene", "sky": {"type": "constant", "radiance": {"type": "rgb", "value": radiance}},

@@ -72,6 +72,9 @@ that the map stays periodic; array parameters keep their size. Plugins not in th
 parameters (a shape's silhouette_sampling_weight, a camera's clip planes, a bitmap's to_uv, ...),
 are not listed yet.
 
+With pbr's own BVH (accel="bvh"), a vertex edit that changes a tree's depth compiles a new
+kernel (the traversal stack's size is the depth); Embree's (the default) has no such limit.
+
 Once traversed, the scene keeps its parameters as kernel inputs (opaque Dr.Jit arrays: the
 kind tables of pbr.kinds, the camera's terms, the envmap's scale), so that an edit reuses
 the compiled render kernel instead of compiling one with new literals.

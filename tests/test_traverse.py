@@ -42,7 +42,9 @@ DEFAULTS = dict(fov=45.0, origin=(0.0, 0.5, 4.0), red=[0.75, 0.25, 0.125], alpha
                 intensity=[2.0, 2.0, 2.0], position=[-0.5, 1.0, 1.0], scale=0.5, pt_weight=1.0,
                 floor=FLOOR_TEXELS, env=ENV_TEXELS, blob=BLOB.positions, to_world=None,
                 glass=None, gold={"type": "conductor", "material": "Au"}, frosted_alpha=0.25, shiny=0.5,
-                wall=Transform.translate([0, 0, -1.5]) @ Transform.scale([3, 3, 3]))
+                wall=Transform.translate([0, 0, -1.5]) @ Transform.scale([3, 3, 3]),
+                light=Transform.translate([0, 1.8, 0.5]) @ Transform.rotate([1, 0, 0], 90)
+                @ Transform.scale([0.5, 0.5, 0.5]))
 
 
 def _files(folder, v, tag):
@@ -84,9 +86,7 @@ def scene_dict(folder, tag="base", **edit):
         "gold": sphere([0.9, 0.5, -0.3], v["gold"]),
         "shiny": sphere([-0.9, 0.6, -0.4], {"type": "plastic", "diffuse_reflectance": v["shiny"]}),
         "frosted": sphere([0.0, -0.6, -0.5], {"type": "roughdielectric", "alpha": v["frosted_alpha"]}),
-        "light": {"type": "rectangle",
-                  "to_world": Transform.translate([0, 1.8, 0.5]) @ Transform.rotate([1, 0, 0], 90)
-                  @ Transform.scale([0.5, 0.5, 0.5]),
+        "light": {"type": "rectangle", "to_world": v["light"],
                   "emitter": {"type": "area", "radiance": {"type": "rgb", "value": v["radiance"]}}},
         "pt": {"type": "point", "position": v["position"], "sampling_weight": v["pt_weight"],
                "intensity": {"type": "rgb", "value": v["intensity"]}},
@@ -121,8 +121,8 @@ def base_image(folder):
     return render(scene)
 
 
-def loaded(folder, tag="base", **edit):
-    scene = pbr.load_dict(scene_dict(folder, tag, **edit))
+def loaded(folder, tag="base", accel="auto", **edit):
+    scene = pbr.load_dict(scene_dict(folder, tag, **edit), accel=accel)
     return scene, pbr.traverse(scene)
 
 
@@ -140,6 +140,8 @@ def _f32(t: Transform) -> Transform:
 
 
 GLASS_MOVED = _f32(Transform.translate([0.25, 0.5, 0.375]) @ Transform.scale([0.375] * 3))
+LIGHT_MOVED = _f32(Transform.translate([0.25, 1.5, 0.75]) @ Transform.rotate([1, 0, 0], 100)
+                   @ Transform.scale([0.75, 0.25, 0.5]))
 WALL_MOVED = _f32(Transform.translate([0.5, 0.25, -1.25]) @ Transform.rotate([0, 1, 0], 20)
                   @ Transform.scale([2, 3, 3]))
 
@@ -183,6 +185,7 @@ EDITS = [
     ("blob.vertex_positions", jt.Float(_blob_moved()), dict(blob=_blob_moved())),
     ("glass.to_world", jt.Matrix4f(np.float32(GLASS_MOVED.matrix)), dict(glass=GLASS_MOVED)),
     ("wall.to_world", WALL_MOVED, dict(wall=WALL_MOVED)),
+    ("light.to_world", LIGHT_MOVED, dict(light=LIGHT_MOVED)),      # an emitter's shape: its sampling
     ("sensor.x_fov", jt.Float(30.0), dict(fov=30.0)),
     ("sensor.to_world", jt.Matrix4f(np.float32(_look([0.5, 0.75, 3.5]).matrix)),
      dict(to_world=_look([0.5, 0.75, 3.5]))),
@@ -221,6 +224,19 @@ def test_a_kind_of_several_keeps_its_kernel_when_its_values_become_equal(tmp_pat
     image, kernels = render_kernels(scene)
     assert kernels and all(k["cache_hit"] for k in kernels)
     assert not np.array_equal(image, before)
+
+
+def test_vertex_edit_with_pbrs_bvh(folder):
+    """pbr's own BVH (not Embree) is rebuilt over the moved vertices, with no kernel compiled."""
+    scene, params = loaded(folder, accel="bvh")
+    render(scene)
+    params["blob.vertex_positions"] = _blob_moved()
+    params["glass.to_world"] = GLASS_MOVED
+    params.update()
+    image, kernels = render_kernels(scene)
+    assert kernels and all(k["cache_hit"] for k in kernels)
+    fresh, _ = loaded(folder, "bvh", accel="bvh", blob=_blob_moved(), glass=GLASS_MOVED)
+    np.testing.assert_array_equal(image, render(fresh))
 
 
 def test_constant_emitter_radiance(folder):

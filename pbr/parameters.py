@@ -57,8 +57,12 @@ mesh (obj, ply, serialized, faces, vertex_positions,      UInt, Float  faces: No
 cube, ...)                  vertex_normals,               (flat)       positions, normals:
                             vertex_texcoords                           Discontinuous
 rectangle, sphere           to_world                      Matrix4f     Discontinuous
+twosided                    brdf_0, (brdf_1)              BSDF         --
 perspective                 x_fov, to_world               Float;       NonDifferentiable
                                                           Matrix4f
+thinlens                    aperture_radius,              Float;       NonDifferentiable
+                            focus_distance, x_fov,        Matrix4f
+                            to_world
 ========================== ============================== ============ ==================
 
 (parenthesised: only where the scene gives them, as Mitsuba lists them). Shapes list their
@@ -101,6 +105,7 @@ from .bsdfs.plastic import Plastic
 from .bsdfs.roughconductor import RoughConductor
 from .bsdfs.roughdielectric import RoughDielectric
 from .bsdfs.roughplastic import RoughPlastic, MIN_ALPHA
+from .bsdfs.twosided import TwoSided
 from .core.transform import Transform
 from .emitters.area import AreaEmitter
 from .emitters.constant import ConstantEmitter
@@ -110,7 +115,8 @@ from .errors import ParameterError, UnknownParameterError
 from .io import angle_weighted_normals
 from .kinds import components
 from .sensors.perspective import PerspectiveCamera
-from .sensors.projective import rigid_motion_problem
+from .sensors.projective import PerspectiveProjection, rigid_motion_problem
+from .sensors.thinlens import SMALLEST_APERTURE, ThinLensCamera
 from .shapes.base import Shape
 from .shapes.mesh import Mesh
 from .shapes.rectangle import Rectangle
@@ -446,7 +452,13 @@ def _mesh(m: Mesh, at: _Place):
 
 
 @_visit.register
-def _(cam: PerspectiveCamera, at: _Place):
+def _(b: TwoSided, at: _Place):
+    at.child("brdf_0", b.front)
+    at.child("brdf_1", b.back)          # (the same BSDF, listed once, where it has one)
+
+
+@_visit.register
+def _(cam: PerspectiveProjection, at: _Place):
     def fov(v):
         if not 0 < v < 180:
             raise ValueError(f"x_fov must lie in (0, 180) degrees, got {v}")
@@ -457,6 +469,12 @@ def _(cam: PerspectiveCamera, at: _Place):
         if problem:
             raise ValueError(problem)
         cam.to_world = Transform.from_matrix(v)
+    if isinstance(cam, ThinLensCamera):      # 0 is replaced by the smallest aperture, as at loading
+        at.put("aperture_radius", FLOAT, lambda: _number(cam.aperture_radius),
+               lambda v: setattr(cam, "aperture_radius", float(v) if v > 0 else SMALLEST_APERTURE),
+               ParamFlags.NonDifferentiable, _nonnegative("aperture_radius"))
+        at.put("focus_distance", FLOAT, lambda: _number(cam.focus_distance),
+               lambda v: setattr(cam, "focus_distance", float(v)), ParamFlags.NonDifferentiable, _positive)
     at.put("x_fov", FLOAT, lambda: cam.x_fov, fov, ParamFlags.NonDifferentiable)
     at.put("to_world", MATRIX, lambda: cam.to_world_matrix.copy(), to_world, ParamFlags.NonDifferentiable)
 
@@ -480,7 +498,7 @@ def _(m: Mesh, keys: set):
 
 
 @_refresh.register
-def _(cam: PerspectiveCamera, keys: set):
+def _(cam: PerspectiveProjection, keys: set):
     cam._update_pose()
     cam._update_film()
 
@@ -501,9 +519,11 @@ def _opaque_terms(scene) -> None:
     """The terms kernels read outside the kind tables as kernel inputs: the perspective
     cameras', an environment's scale and bounding sphere (which moves with the geometry)."""
     for cam in scene.sensors:
-        if isinstance(cam, PerspectiveCamera):
+        if isinstance(cam, (PerspectiveCamera, ThinLensCamera)):
             for name in ("_rotation", "_origin", "_tan_x", "_tan_y", "_image_rect", "_normalization"):
                 setattr(cam, name, _opaque(getattr(cam, name)))
+        if isinstance(cam, ThinLensCamera):
+            cam.focus_distance, cam.aperture_radius = _opaque((cam.focus_distance, cam.aperture_radius))
     for e in scene.emitters:
         if isinstance(e, EnvironmentMap):
             e.scale = _opaque(e.scale)

@@ -76,7 +76,8 @@ def scene_dict(folder, tag="base", **edit):
         "floor": {"type": "rectangle",
                   "to_world": Transform.translate([0, -1, 0]) @ Transform.rotate([1, 0, 0], -90)
                   @ Transform.scale([3, 3, 3]),
-                  "bsdf": {"type": "diffuse", "reflectance": {"type": "bitmap", "filename": str(tex)}}},
+                  "bsdf": {"type": "twosided",
+                           "bsdf": {"type": "diffuse", "reflectance": {"type": "bitmap", "filename": str(tex)}}}},
         "wall": {"type": "rectangle", "to_world": v["wall"], "bsdf": {"type": "ref", "id": "red"}},
         "blob": {"type": "obj", "filename": str(blob), "bsdf": {"type": "roughconductor", "alpha": v["alpha"]}},
         "ball": sphere([-0.6, -0.3, 0.2], {"type": "roughplastic", "alpha": v["rp_alpha"], "int_ior": v["eta"], "ext_ior": 1.0,
@@ -180,7 +181,7 @@ EDITS = [
     ("pt.sampling_weight", 3.0, dict(pt_weight=3.0)),
     ("envmap.scale", jt.Float(1.5), dict(scale=1.5)),
     ("envmap.data", jt.TensorXf(_env_data(ENV_TEXELS[::-1].copy())), dict(env=ENV_TEXELS[::-1].copy())),
-    ("floor.bsdf.reflectance.data", jt.TensorXf(_texels_edited(FLOOR_TEXELS)),
+    ("floor.bsdf.brdf_0.reflectance.data", jt.TensorXf(_texels_edited(FLOOR_TEXELS)),
      dict(floor=_texels_edited(FLOOR_TEXELS))),
     ("blob.vertex_positions", jt.Float(_blob_moved()), dict(blob=_blob_moved())),
     ("glass.to_world", jt.Matrix4f(np.float32(GLASS_MOVED.matrix)), dict(glass=GLASS_MOVED)),
@@ -236,6 +237,28 @@ def test_vertex_edit_with_pbrs_bvh(folder):
     image, kernels = render_kernels(scene)
     assert kernels and all(k["cache_hit"] for k in kernels)
     fresh, _ = loaded(folder, "bvh", accel="bvh", blob=_blob_moved(), glass=GLASS_MOVED)
+    np.testing.assert_array_equal(image, render(fresh))
+
+
+def test_thinlens(folder):
+    def scene(fov=40.0, aperture=0.125, focus=3.5, origin=(0.0, 0.0, 4.0)):
+        return pbr.load_dict({
+            "type": "scene", "ball": {"type": "sphere", "bsdf": {"type": "diffuse"}},
+            "floor": {"type": "rectangle", "to_world": Transform.translate([0, 0, -2]) @ Transform.scale([4, 4, 4])},
+            "light": {"type": "point", "position": [1, 2, 3], "intensity": 20.0},
+            "cam": {"type": "thinlens", "fov": fov, "aperture_radius": aperture, "focus_distance": focus,
+                    "to_world": _look(origin), "film": {"type": "hdrfilm", "width": 12, "height": 12}}})
+    s = scene()
+    params = pbr.traverse(s)
+    assert {k for k in params.keys() if k.startswith("cam.")} == {"cam.aperture_radius", "cam.focus_distance",
+                                                                 "cam.x_fov", "cam.to_world"}
+    render(s)
+    params.update({"cam.x_fov": 30.0, "cam.aperture_radius": 0.25, "cam.focus_distance": 2.5,
+                   "cam.to_world": _look([0.5, 0.25, 4.0])})
+    image, kernels = render_kernels(s)
+    assert kernels and all(k["cache_hit"] for k in kernels)
+    fresh = scene(30.0, 0.25, 2.5, (0.5, 0.25, 4.0))
+    pbr.traverse(fresh)
     np.testing.assert_array_equal(image, render(fresh))
 
 
@@ -346,7 +369,7 @@ def test_mapping_interface(folder):
     assert params.flags("envmap.data") == ParamFlags.Discontinuous
     assert "red.reflectance.value" in repr(params)
     params.keep([r".*\.reflectance\..*", "sensor.x_fov"])
-    assert sorted(params.keys()) == ["floor.bsdf.reflectance.data", "red.reflectance.value", "sensor.x_fov"]
+    assert sorted(params.keys()) == ["floor.bsdf.brdf_0.reflectance.data", "red.reflectance.value", "sensor.x_fov"]
     assert params.update() == []
     value = params["red.reflectance.value"]
     dr.enable_grad(value)                 # AD arrays: differentiable rendering can start here

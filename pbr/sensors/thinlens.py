@@ -110,12 +110,13 @@ class ThinLensCamera(PerspectiveProjection):
         px = (sx - self._film_offset[0]) / self._film_scale[0]
         py = (sy - self._film_offset[1]) / self._film_scale[1]
         valid = active & (ct > 0) & (px >= 0) & (px <= 1) & (py >= 0) & (py <= 1)
-        valid &= self.near_clip <= fd <= self.far_clip        # the projection's depth in [0, 1]
+        valid &= (fd >= self.near_clip) & (fd <= self.far_clip)   # the projection's depth in [0, 1]
         n = dr.width(dist)
         r, c = self._rotation, self._origin
         lens = jt.Array3f(*(dr.fma(r[i][0], a.x, dr.fma(r[i][1], a.y, c[i])) for i in range(3)))
         pdf = dr.select(valid, dist * dist * inv_ct / (dr.pi * self.aperture_radius ** 2), 0.0)
-        ds = SensorDirectionSample(lens, jt.Array3f(*(dr.full(jt.Float, r[i][2], n) for i in range(3))),
+        zero = dr.zeros(jt.Float, n)     # + a number or a width-1 array (pbr.traverse): n lanes
+        ds = SensorDirectionSample(lens, jt.Array3f(*(r[i][2] + zero for i in range(3))),
                                    (lens - it.p) * inv_dist, dist, pdf, dr.zeros(jt.Bool, n),
                                    dr.zeros(jt.UInt32, n),
                                    uv=jt.Array2f(px * self._crop_size[0], py * self._crop_size[1]))

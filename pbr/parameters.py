@@ -49,6 +49,9 @@ point                       sampling_weight, position,    float;       sampling_
                                                           texture      NonDifferentiable
 constant                    sampling_weight, radiance     float;       as area
                                                           texture
+spot                        sampling_weight, intensity,   float;       sampling_weight,
+                            to_world                      Color3f;     to_world:
+                                                          Matrix4f     NonDifferentiable
 envmap                      sampling_weight, scale, data  float;       sampling_weight:
                                                           Float;       NonDiff.; data:
                                                           TensorXf     Discontinuous
@@ -111,6 +114,7 @@ from .emitters.area import AreaEmitter
 from .emitters.constant import ConstantEmitter
 from .emitters.envmap import EnvironmentMap
 from .emitters.point import PointLight
+from .emitters.spot import SpotLight
 from .errors import ParameterError, UnknownParameterError
 from .io import angle_weighted_normals
 from .kinds import components
@@ -388,6 +392,16 @@ def _(e: PointLight, at: _Place):
            lambda v: setattr(e, "position", np.asarray(v, np.float64)), ParamFlags.NonDifferentiable)
     at.below("intensity", None).put("value", COLOR, lambda: np.asarray(e.intensity, np.float64), intensity,
               check=_nonnegative("intensity"))
+
+
+@_visit.register
+def _(e: SpotLight, at: _Place):
+    _sampling_weight(at)
+    at.below("intensity", None).put("value", COLOR, lambda: np.asarray(e.intensity, np.float64),
+                                    lambda v: setattr(e, "intensity", np.asarray(v, np.float64)),
+                                    check=_nonnegative("intensity"))
+    at.put("to_world", MATRIX, lambda: e.to_world.matrix.copy(), lambda v: e.place(Transform.from_matrix(v)),
+           ParamFlags.NonDifferentiable)
 
 
 @_visit.register

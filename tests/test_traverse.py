@@ -262,6 +262,27 @@ def test_thinlens(folder):
     np.testing.assert_array_equal(image, render(fresh))
 
 
+def test_spot_light(folder):
+    def scene(intensity=(4.0, 3.0, 2.0), origin=(0.0, 2.0, 3.0)):
+        return pbr.load_dict({
+            "type": "scene", "ball": {"type": "sphere", "bsdf": {"type": "diffuse"}},
+            "floor": {"type": "rectangle", "to_world": Transform.translate([0, 0, -1]) @ Transform.scale([4, 4, 4])},
+            "spot": {"type": "spot", "to_world": _look(origin), "cutoff_angle": 30.0,
+                     "intensity": {"type": "rgb", "value": list(intensity)}},
+            "cam": {"type": "perspective", "to_world": _look((0.0, 0.0, 4.0)),
+                    "film": {"type": "hdrfilm", "width": 12, "height": 12}}})
+    s = scene()
+    params = pbr.traverse(s)
+    assert params.flags("spot.to_world") == ParamFlags.NonDifferentiable
+    render(s)
+    params.update({"spot.intensity.value": [1.0, 5.0, 2.5], "spot.to_world": _look([1.0, 1.5, 3.0])})
+    image, kernels = render_kernels(s)
+    assert kernels and all(k["cache_hit"] for k in kernels)
+    fresh = scene((1.0, 5.0, 2.5), (1.0, 1.5, 3.0))
+    pbr.traverse(fresh)
+    np.testing.assert_array_equal(image, render(fresh))
+
+
 def test_constant_emitter_radiance(folder):
     def scene(radiance):
         return pbr.load_dict({"type": "scene", "sky": {"type": "constant", "radiance": {"type": "rgb", "value": radiance}},

@@ -59,16 +59,11 @@ class SpotLight(DeltaEmitter):
     # intensity; the matrices' rows are (3,) vectors for that
     kind_params = Emitter.kind_params + ("position", "intensity",
                                          "_l0", "_l1", "_l2", "_w0", "_w1", "_w2")
-    kind_ignore = Emitter.kind_ignore + ("to_local", "to_world_linear")
+    kind_ignore = Emitter.kind_ignore + ("to_local", "to_world_linear", "to_world")
 
     def __init__(self, props):
         self._read_common(props)
-        to_world = props.get_transform("to_world")
-        self.position = to_world.translation
-        self.to_local = to_world.inverse[:3, :3].tolist()
-        self.to_world_linear = np.asarray(to_world.matrix, dtype=np.float64)[:3, :3].tolist()
-        self._l0, self._l1, self._l2 = (np.array(r, dtype=np.float64) for r in self.to_local)
-        self._w0, self._w1, self._w2 = (np.array(r, dtype=np.float64) for r in self.to_world_linear)
+        self.place(props.get_transform("to_world"))
 
         self.cutoff_angle = props.get_float("cutoff_angle", 20.0, min=0.0, max=180.0, min_exclusive=True)
         self.beam_width = props.get_float("beam_width", float(np.float32(self.cutoff_angle) * 3 / 4), min=0.0)
@@ -108,6 +103,15 @@ class SpotLight(DeltaEmitter):
     def direction_to_uv(self, local_d):
         k = 0.5 / self._uv_factor
         return jt.Array2f(0.5 + k * local_d.x / local_d.z, 0.5 + k * local_d.y / local_d.z)
+
+    def place(self, to_world) -> None:
+        """Position and frame from to_world (also pbr.traverse's 'to_world')."""
+        self.to_world = to_world
+        self.position = to_world.translation
+        self.to_local = to_world.inverse[:3, :3].tolist()
+        self.to_world_linear = np.asarray(to_world.matrix, dtype=np.float64)[:3, :3].tolist()
+        self._l0, self._l1, self._l2 = (np.array(r, dtype=np.float64) for r in self.to_local)
+        self._w0, self._w1, self._w2 = (np.array(r, dtype=np.float64) for r in self.to_world_linear)
 
     def sample_direction(self, it, sample, active=True):
         n = dr.width(it.p)

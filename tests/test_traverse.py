@@ -283,6 +283,28 @@ def test_spot_light(folder):
     np.testing.assert_array_equal(image, render(fresh))
 
 
+def test_anisotropic_roughness(folder):
+    def scene(alpha_v=0.125):
+        return pbr.load_dict({
+            "type": "scene", "sky": {"type": "constant", "radiance": 1.0},
+            "ball": {"type": "sphere", "bsdf": {"type": "roughconductor", "distribution": "ggx",
+                                                "alpha_u": 0.375, "alpha_v": alpha_v}},
+            "cam": {"type": "perspective", "to_world": _look((0.0, 0.0, 4.0)),
+                    "film": {"type": "hdrfilm", "width": 12, "height": 12}}})
+    s = scene()
+    params = pbr.traverse(s)
+    assert {"ball.bsdf.alpha_u.value", "ball.bsdf.alpha_v.value"} <= set(params.keys())
+    assert "ball.bsdf.alpha.value" not in params
+    render(s)
+    params["ball.bsdf.alpha_v.value"] = 0.5
+    params.update()
+    image, kernels = render_kernels(s)
+    assert kernels and all(k["cache_hit"] for k in kernels)
+    fresh = scene(0.5)
+    pbr.traverse(fresh)
+    np.testing.assert_array_equal(image, render(fresh))
+
+
 def test_constant_emitter_radiance(folder):
     def scene(radiance):
         return pbr.load_dict({"type": "scene", "sky": {"type": "constant", "radiance": {"type": "rgb", "value": radiance}},

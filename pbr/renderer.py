@@ -101,7 +101,7 @@ def next_lanes(lanes: int, seconds: float, max_lanes: int) -> int:
 @dataclass
 class PassSizer:
     """The lanes of the next pass: from ``start`` (default FIRST_PASS_LANES), sized by the
-    kernel's wall time (next_lanes), never below FIRST_PASS_LANES: tracing a pass costs about
+    kernel's wall time (next_lanes, coarse), never below FIRST_PASS_LANES: tracing a pass costs about
     the same at any size (0.8 s with 1024 emitters), so slow tracing must not shrink passes."""
     max_lanes: int
     start: int = FIRST_PASS_LANES
@@ -114,7 +114,14 @@ class PassSizer:
         n = p.pixel_count * p.spp
         if 2 * n >= self.lanes:            # a sweep's small remainder says little
             self.lanes = max(min(self.max_lanes, FIRST_PASS_LANES),
-                             next_lanes(self.lanes, seconds * self.lanes / n, self.max_lanes))
+                             coarse(next_lanes(self.lanes, seconds * self.lanes / n, self.max_lanes)))
+
+
+def coarse(lanes: int) -> int:
+    """``lanes`` rounded down to 4, 5, 6 or 7 times a power of two: a render's passes take few
+    sizes, each traced once when passes are frozen (a recording per size)."""
+    shift = max(0, lanes.bit_length() - 3)
+    return (lanes >> shift) << shift
 
 
 class RenderInterrupted(Exception):

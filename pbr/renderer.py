@@ -12,9 +12,19 @@ stream whatever pass it falls in, and the film sums in fixed point, so the image
 depend on the passes. For the same reason any block of pixels × a sample range can be rendered
 on its own into a film of its own (render_block), and such films add up exactly to the
 whole render's (pbr.film.hdrfilm.add_state): pbr/distributed.py renders on a cluster so.
+
+A pass is traced once per process (FrozenPass, Dr.Jit's ``dr.freeze``): a later pass of the
+same size and seed, in this render or the next, replays the recorded kernels with the new
+pass parameters and film, without tracing the integrator in Python again. What the pass
+reads (pbr.freeze.state) is its key: an edited scene or another integrator records anew.
+Passes traced with Embree and light tracing are not frozen (see _freezable), nor those of a
+scene whose state is large (MAX_FROZEN_ENTRIES: walking it would cost more than tracing),
+nor any pass when the environment variable ``PBR_FREEZE=0`` is set (for debugging: every
+pass traced). Freezing never changes an image: it replays the kernels tracing would give.
 """
 from __future__ import annotations
 
+import gc
 import os
 import threading
 import time
@@ -30,12 +40,18 @@ from . import jit as jt
 from .checkpoint import CheckpointError
 from .errors import SceneError
 from .film.hdrfilm import develop_state
+from .freeze import host_bytes, state as freeze_state
 from .image import Image
 from .integrators.base import next_2d
 
 DEFAULT_MAX_LANES = int(os.environ.get("PBR_MAX_LANES", 1 << 22))
 PASS_SECONDS = float(os.environ.get("PBR_PASS_SECONDS", 0.5))   # target wall time of a pass
 FIRST_PASS_LANES = 1 << 16
+# FrozenPass freezes the passes of a scene whose state (pbr.freeze) has at most MAX_FROZEN_ENTRIES
+# entries and MAX_FROZEN_HOST_BYTES of numpy arrays to digest: walking it costs less than tracing
+# (veach_mis: 758 entries, 1.2 ms; many_emitters: 56777, 72 ms; mesh_1m: 0.26 s of digests)
+MAX_FROZEN_ENTRIES = 4096
+MAX_FROZEN_HOST_BYTES = 1 << 20
 
 
 @dataclass(frozen=True)
@@ -119,7 +135,7 @@ class PassSizer:
 
 def coarse(lanes: int) -> int:
     """``lanes`` rounded down to 4, 5, 6 or 7 times a power of two: a render's passes take few
-    sizes, each traced once when passes are frozen (a recording per size)."""
+    sizes, each traced once (FrozenPass records a pass per size)."""
     shift = max(0, lanes.bit_length() - 3)
     return (lanes >> shift) << shift
 
@@ -437,11 +453,84 @@ class _Checkpointer:
 
 def _render_pass(scene, cam, sampler, integ, film, p: Pass, seed: int, offset, window, box: bool) -> None:
     """Trace, integrate and splat the samples of pass ``p`` (queued: runs at the dr.eval())."""
-    (ox, oy), (sw, sh) = offset, window
-    width, height = film.size
-    n = p.pixel_count * p.spp
     # opaque: kernel parameters, so that every pass runs the same compiled kernel
-    chunk, first_pixel, first_sample = (dr.opaque(jt.UInt32, v) for v in (p.spp, p.pixel_start, p.sample_start))
+    params = tuple(dr.opaque(jt.UInt32, v) for v in (p.spp, p.pixel_start, p.sample_start))
+    objs = (scene, cam, sampler, integ, film, offset, window, box)
+    n, coalesce = p.pixel_count * p.spp, p.spp >= 4
+    if not _freezable(scene, integ):
+        _trace_pass(objs, n, coalesce, seed, *params)
+        return
+    film.adopt(*_frozen_passes(scene)(objs, n, coalesce, seed, *params))
+
+
+def _freezable(scene, integ) -> bool:
+    """Whether a pass may be replayed from a recording (FrozenPass); PBR_FREEZE=0: never."""
+    if os.environ.get("PBR_FREEZE", "1") == "0":
+        return False
+    # Embree's entry point is a pointer variable whose address is not its array's: dr.freeze refuses it
+    if scene.accel.kind == "embree":
+        return False
+    # light tracing: not recorded yet (its per-render state from integ.prepare is untested frozen)
+    return not getattr(integ, "is_adjoint", False)
+
+
+def _frozen_passes(scene):
+    """The scene's FrozenPass, made at its first render."""
+    if scene.frozen_pass is None:
+        scene.frozen_pass = FrozenPass()
+    return scene.frozen_pass
+
+
+class FrozenPass:
+    """_trace_pass under dr.freeze: a pass whose inputs match a recorded one launches the
+    recorded kernels without tracing. Its inputs, and the key of its recordings, are every
+    Dr.Jit array and Python value reachable from the scene, sensor, sampler, integrator and
+    film (pbr.freeze.state), not the objects themselves: a render's sampler is a new copy
+    (RenderSetup), whose id Dr.Jit would take as a new key."""
+
+    def __init__(self):
+        self.objs = None
+        self.run = dr.freeze(self._run, state_fn=lambda *_: freeze_state(self.objs), warn_after=100, limit=64)
+        self.traced = None      # True: every pass traced (decided at the first pass or a failed recording)
+
+    def __call__(self, objs, *args):
+        # Every call walks the state, then dr.freeze its entries: 758 entries (veach_mis) cost
+        # 2.2 ms a pass against 15 ms of tracing, 56777 (many_emitters) 310 ms against 17 ms
+        if self.traced is None:
+            entries = freeze_state(objs)
+            self.traced = len(entries) > MAX_FROZEN_ENTRIES or host_bytes(entries) > MAX_FROZEN_HOST_BYTES
+        if not self.traced:
+            try:
+                return self._frozen(objs, args)
+            except RuntimeError as e:
+                if _scene_error_in(e) is not None:
+                    raise
+                # dr.freeze refused to record it (an input it cannot see, a pointer it cannot
+                # map), checked before it launched the pass's kernels: traced from now on
+                self.traced = True
+        return _trace_pass(objs, *args)
+
+    def _frozen(self, objs, args):
+        # No garbage collection while recording: an Embree scene freed then queues its release
+        # (jit_enqueue_host_func), which a recording cannot hold, and Dr.Jit aborts.
+        self.objs, collecting = objs, gc.isenabled()
+        gc.disable()
+        try:
+            return self.run(*args)
+        finally:
+            self.objs = None
+            if collecting:
+                gc.enable()
+
+    def _run(self, *args):
+        return _trace_pass(self.objs, *args)
+
+
+def _trace_pass(objs, n: int, coalesce: bool, seed: int, chunk, first_pixel, first_sample):
+    """Pass of n samples: ``chunk`` samples per pixel from sample ``first_sample`` of pixels from
+    ``first_pixel``; returns the film's accumulators (HDRFilm.adopt)."""
+    scene, cam, sampler, integ, film, (ox, oy), (sw, sh), box = objs
+    width, height = film.size
     idx = dr.arange(jt.UInt32, n)
     pixel = first_pixel + idx // chunk
     row = pixel // sw
@@ -456,12 +545,12 @@ def _render_pass(scene, cam, sampler, integ, film, p: Pass, seed: int, offset, w
     if getattr(integ, "is_adjoint", False):
         integ.trace(scene, cam, rng, film, n)
         dr.eval()
-        return
+        return film.accumulators()
     aperture = next_2d(rng)
     ray, weight = cam.sample_ray(jt.Array2f(pos.x / width, pos.y / height), aperture)
     ray.time = cam.sample_time(rng)      # after the aperture sample, as Mitsuba's render_sample
     values = integ.sample_channels(scene, rng, ray, weight, True)
     # a box filter only needs the pixel: integer positions avoid x + u rounding into the next pixel
-    film.put(jt.Array2f(x, y) if box else pos, values, coalesce=p.spp >= 4)
+    film.put(jt.Array2f(x, y) if box else pos, values, coalesce=coalesce)
     dr.eval()
-
+    return film.accumulators()

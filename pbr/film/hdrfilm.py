@@ -167,6 +167,7 @@ class HDRFilm:
         expand = jt.backend == "llvm" and n <= 2 * dr.expand_threshold()
         self._mode = dr.ReduceMode.Expand if expand else dr.ReduceMode.Auto
         self._counts = dr.zeros(jt.UInt32, 2)
+        dr.make_opaque(self._acc, self._counts)   # evaluated: every pass's film inputs look alike (dr.freeze)
 
     def source_pixels(self) -> int:
         """Most pixels whose samples reach one pixel: its own for the box, else the pixels
@@ -307,6 +308,14 @@ class HDRFilm:
         padding = [jt.Int64(0)] * (self._pixel_words - 2 * len(entries))
         dr.scatter_reduce(dr.ReduceOp.Add, self._acc, jt.ArrayXi64(*his, *los, *padding),
                           index, active, mode=self._mode)
+
+    def accumulators(self) -> tuple:
+        """The arrays that put and splat add to (a frozen pass returns them: adopt)."""
+        return self._acc, self._counts
+
+    def adopt(self, acc, counts) -> None:
+        """Take the arrays a (replayed) frozen pass returned as accumulators()."""
+        self._acc, self._counts = acc, counts
 
     # ------------------------------------------------------------------ results
 

@@ -49,6 +49,8 @@ def _group_interaction(group, ray, p, hit, first: int, m, out: SurfaceHit) -> Su
 class Scene:
     #: What pbr.load_file/load_string/load_dict read it from (pbr.checkpoint.LoadSource).
     load_source = None
+    #: Bookkeeping no kernel reads, left out of a frozen pass's inputs (pbr.freeze).
+    FREEZE_SKIP = ("pass_lanes", "frozen_pass")
 
     def __init__(self, props):
         self.location = props.location
@@ -71,6 +73,8 @@ class Scene:
         #: The lanes per pass that the last render of each (sensor, id(integrator)) reached,
         #: where the next one starts (pbr.renderer.PassSizer).
         self.pass_lanes = {}
+        #: pbr.renderer's dr.freeze of a pass, made at the first render.
+        self.frozen_pass = None
 
         # An area emitter declared at the top is one that a shape refers to (<ref id="..."/>),
         # listed with that shape's emitter; one no shape refers to is ignored, as by Mitsuba.

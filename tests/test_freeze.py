@@ -1,0 +1,168 @@
+"""Frozen render passes (pbr.renderer.FrozenPass): the image of an unfrozen render bit for
+bit, whatever the passes; a second render traces nothing; an edit is never replayed stale."""
+import numpy as np
+import pytest
+
+import pbr
+from pbr import renderer
+from pbr.core.transform import Transform
+from pbr.freeze import state
+from pbr.integrators.path import PathIntegrator
+
+
+def small_scene(radiance=4.0, accel="bvh"):
+    """A sphere on a plane under an area light, path traced (BSDF and emitter sampling, MIS)."""
+    return pbr.load_dict({
+        "type": "scene",
+        "integrator": {"type": "path", "max_depth": 4},
+        "floor": {"type": "rectangle", "bsdf": {"type": "diffuse"}, "to_world": Transform.scale([3, 3, 1])},
+        "ball": {"type": "sphere", "center": [0, 0, 0.5], "radius": 0.5,
+                 "bsdf": {"type": "roughconductor", "alpha": 0.2}},
+        "light": {"type": "rectangle",
+                  "to_world": Transform.translate([0, 0, 3]) @ Transform.rotate([1, 0, 0], 180) @ Transform.scale(0.5),
+                  "emitter": {"type": "area", "radiance": {"type": "rgb", "value": [radiance] * 3}}},
+        "sensor": {"type": "perspective", "fov": 45,
+                   "to_world": Transform.lookat([0, -4, 2.5], [0, 0, 0.4], [0, 0, 1]),
+                   "film": {"type": "hdrfilm", "width": 12, "height": 10, "rfilter": {"type": "gaussian"}}},
+    }, accel=accel)
+
+
+@pytest.fixture
+def traces(monkeypatch):
+    """Counts the integrator's traced samples (calls of PathIntegrator.sample_channels)."""
+    count = [0]
+    original = PathIntegrator.sample_channels
+
+    def counted(self, *args, **kwargs):
+        count[0] += 1
+        return original(self, *args, **kwargs)
+
+    monkeypatch.setattr(PathIntegrator, "sample_channels", counted)
+    return count
+
+
+@pytest.mark.parametrize("max_lanes", [renderer.DEFAULT_MAX_LANES, 100, 37])
+def test_frozen_renders_are_those_of_unfrozen_ones(monkeypatch, max_lanes):
+    """Passes of 100 lanes: pixel blocks × 1-spp chunks; 37: a sweep's remainder pass too."""
+    scene = small_scene()
+    frozen = [pbr.render(scene, spp=6, seed=2, max_lanes=max_lanes).numpy() for _ in range(2)]
+    monkeypatch.setenv("PBR_FREEZE", "0")
+    unfrozen = pbr.render(scene, spp=6, seed=2, max_lanes=max_lanes).numpy()
+    assert np.any(unfrozen != 0)
+    for img in frozen:
+        np.testing.assert_array_equal(img, unfrozen)
+
+
+def test_a_second_render_traces_nothing(traces):
+    scene = small_scene()
+    first = pbr.render(scene, spp=6, seed=2, max_lanes=100)
+    traced = traces[0]
+    assert traced >= 1
+    second = pbr.render(scene, spp=6, seed=2, max_lanes=100)
+    assert second.stats.passes == first.stats.passes > 1
+    assert traces[0] == traced
+    np.testing.assert_array_equal(first.numpy(), second.numpy())
+
+
+def test_freezing_can_be_turned_off(traces, monkeypatch):
+    monkeypatch.setenv("PBR_FREEZE", "0")
+    scene = small_scene()
+    passes = sum(pbr.render(scene, spp=2, max_lanes=100).stats.passes for _ in range(2))
+    assert traces[0] == passes
+
+
+def test_another_seed_is_not_replayed_stale():
+    """The seed is a Python value of the pass: another seed records anew, another image."""
+    scene = small_scene()
+    a = pbr.render(scene, spp=4, seed=1).numpy()
+    b = pbr.render(scene, spp=4, seed=2).numpy()
+    assert not np.array_equal(a, b)
+    np.testing.assert_array_equal(pbr.render(scene, spp=4, seed=1).numpy(), a)
+
+
+def test_an_edited_scene_is_not_replayed_stale(monkeypatch):
+    """Replacing an emitter's radiance (a Dr.Jit array) or a Python value the kernel bakes in
+    (the integrator's depth) gives the image of the edited scene, as an unfrozen render."""
+    scene = small_scene()
+    pbr.render(scene, spp=4)
+    emitter = next(e for e in scene.emitters if e.is_area)
+    brighter = small_scene(radiance=8.0)
+    changed = [k for k, v in vars(emitter).items()
+               if not (v is getattr(next(e for e in brighter.emitters if e.is_area), k, None))]
+    for k in changed:
+        setattr(emitter, k, getattr(next(e for e in brighter.emitters if e.is_area), k))
+    scene.integrator.max_depth = 2
+    frozen = pbr.render(scene, spp=4).numpy()
+    monkeypatch.setenv("PBR_FREEZE", "0")
+    np.testing.assert_array_equal(frozen, pbr.render(scene, spp=4).numpy())
+    brighter.integrator.max_depth = 2
+    np.testing.assert_array_equal(frozen, pbr.render(brighter, spp=4).numpy())
+
+
+def test_another_integrator_is_not_replayed_stale():
+    scene = small_scene()
+    path = pbr.render(scene, spp=2).numpy()
+    depth = pbr.render(scene, spp=2, integrator=pbr.load_dict({"type": "depth"})).numpy()
+    assert not np.array_equal(path, depth)
+
+
+def test_state_lists_closures_and_skips_bookkeeping():
+    """Arrays held in closures (kind tables) are inputs; the scene's pass sizes are not."""
+    import drjit as dr
+    from pbr import jit as jt
+    column = jt.Float(1, 2)
+
+    class Holder:
+        FREEZE_SKIP = ("cache",)
+
+        def __init__(self):
+            self.get = lambda i: dr.gather(jt.Float, column, i)
+            self.cache = {"lanes": 3}
+
+    h = Holder()
+    listed = state([h])
+    assert any(x is column for x in listed)
+    h.cache["lanes"] = 4
+    assert [repr(x) for x in state([h])] == [repr(x) for x in listed]
+
+
+@pytest.mark.parametrize("limit", ["MAX_FROZEN_ENTRIES", "MAX_FROZEN_HOST_BYTES"])
+def test_a_scene_of_a_large_state_is_traced(traces, monkeypatch, limit):
+    """Walking a large state costs more than tracing: such a scene's passes are not frozen."""
+    monkeypatch.setattr(renderer, limit, 0)
+    scene = small_scene()
+    passes = sum(pbr.render(scene, spp=2, max_lanes=100).stats.passes for _ in range(2))
+    assert traces[0] == passes
+
+
+def test_embree_passes_are_traced(traces):
+    """Embree's entry point is a pointer dr.freeze cannot record: those passes are traced."""
+    from pbr.accel import embree
+    if not embree.available()[0]:
+        pytest.skip("Embree is not available")
+    scene = small_scene(accel="embree")
+    passes = sum(pbr.render(scene, spp=2, max_lanes=100).stats.passes for _ in range(2))
+    assert traces[0] == passes
+
+
+def test_a_pass_freezing_cannot_record_is_traced(monkeypatch):
+    """An array no object holds (here a module-level one) is an input dr.freeze cannot see: it
+    refuses to record, and the scene's passes are traced, to the unfrozen image."""
+    import drjit as dr
+    from pbr import jit as jt
+    hidden = jt.Float(1.0, 2.0)
+    dr.make_opaque(hidden)
+    original = PathIntegrator.sample_channels
+
+    def reads_hidden(self, *args, **kwargs):
+        values = original(self, *args, **kwargs)
+        return [v * dr.gather(jt.Float, hidden, jt.UInt32(0)) for v in values]   # × 1: exact
+
+    monkeypatch.setattr(PathIntegrator, "sample_channels", reads_hidden)
+    scene = small_scene()
+    frozen = [pbr.render(scene, spp=3, seed=4).numpy() for _ in range(2)]
+    assert scene.frozen_pass.traced
+    monkeypatch.setenv("PBR_FREEZE", "0")
+    unfrozen = pbr.render(scene, spp=3, seed=4).numpy()
+    for img in frozen:
+        np.testing.assert_array_equal(img, unfrozen)

@@ -686,6 +686,42 @@ def test_scene_outlives_queued_and_traced_work():
         np.testing.assert_array_equal(a, b)
 
 
+def _jit_storage() -> float:
+    """KiB of evaluated Dr.Jit variables (dr.whos)."""
+    import re
+    value, unit = re.search(r"Storage\s*: ([0-9.]+) (B|KiB|MiB|GiB) on device",
+                            dr.whos(as_string=True)).groups()
+    return float(value) * {"B": 1 / 1024, "KiB": 1, "MiB": 1024, "GiB": 1024 ** 2}[unit]
+
+
+def test_arrays_a_scene_reads_outlive_it_and_no_longer():
+    """The geometry Embree reads in place lives as long as the scene: a query traced before
+    the scene is dropped, evaluated after memory of the geometry's size was reused, gives
+    the scene's hits; once that query is gone, the geometry's memory is freed too."""
+    rng = np.random.default_rng(6)
+    pos, faces = height_field(rng, 128)               # 16641 vertices, 32768 faces: 580 KiB
+    O, D, M = jit_rays(*random_rays(rng, pos, 20_000))
+    dr.eval(O, D, M)
+    expected = [x.numpy() for x in embree.EmbreeTriangles(pos, faces).intersect(O, D, M)]
+    gc.collect()
+    dr.sync_thread()
+    before = _jit_storage()
+    tri = embree.EmbreeTriangles(pos, faces)
+    assert _jit_storage() > before + 500
+    pending = tri.intersect(O, D, M)                  # traced, not evaluated
+    del tri
+    gc.collect()
+    garbage = [dr.full(jt.Float, np.nan, 150_000) for _ in range(8)]
+    dr.eval(garbage)                                  # would take freed geometry memory
+    got = [x.numpy().copy() for x in pending]        # copies: a view would hold the array
+    for a, b in zip(got, expected):
+        np.testing.assert_array_equal(a, b)
+    del garbage, pending
+    gc.collect()
+    dr.sync_thread()
+    assert _jit_storage() == pytest.approx(before, abs=1)
+
+
 def test_symbols_resolve():
     """Every Embree function that the binding uses is exported by libembree4 under its C name,
     and the adapter has entry points for every packet width."""

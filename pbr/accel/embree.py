@@ -19,14 +19,16 @@ where a hit lies exactly at maxt), both faces of every triangle, and returns
 barycentrics with p = (1 - u - v) v0 + u v1 + v v2, as pbr's ``ray_triangle``.
 
 Lifetime: kernels run asynchronously, after the Python call that queued them returned.
-Each query's node depends on two pointer variables: the scene pointer, which depends on a
-handle variable (the scene mapped as one UInt64), and the entry point, which depends on
-the Dr.Jit array of vertices and faces that Embree reads in place (shared buffers). So
-both outlive every query traced with them, even one evaluated after this object is gone.
-When the handle is freed, Dr.Jit calls the adapter's native ``scene_freed``, which queues
-``rtcReleaseScene`` behind the work already queued (``jit_enqueue_host_func``, as
-Mitsuba's ``EmbreeAccel::release``); Dr.Jit likewise defers freeing the array's memory
-until the queued work has run.
+Each query's node depends on two pointer variables, each on the array at its address (as
+Mitsuba's ``cpu_llvm_ray_trace``, so that ``dr.freeze`` can record the kernel): the scene
+pointer on a handle variable (the scene mapped as one UInt64), the entry point on the
+adapter function mapped as one UInt64 (``_Libraries.entries``, kept for the process). So
+the handle outlives every query traced with the scene, even one evaluated after this
+object is gone. When the handle is freed, Dr.Jit calls the adapter's native
+``scene_freed``, which queues ``rtcReleaseScene`` behind the work already queued
+(``jit_enqueue_host_func``, as Mitsuba's ``EmbreeAccel::release``) and then drops the
+handle's references of the Dr.Jit arrays that Embree reads in place (shared buffers):
+Dr.Jit defers freeing their memory until the queued work, the release included, has run.
 
 Crash of the former binding (issue 18, docs/issue18-crash.md): pbr's BVH traversal, not Embree,
 stored a stack push 2-4 rows past its dr.alloc_local stack, over the kernel's saved registers
@@ -63,7 +65,19 @@ class _Libraries:
         self.device = self.embree.new_device(dr.thread_count())
         layouts = {w: abi.probe_layout(self.embree, self.device, w) for w in abi.WIDTHS}
         self.adapter = abi.Adapter(self.embree, self.node, layouts)
+        #: Each entry point (shadow, width) as a 1-element UInt64 array mapped at its address,
+        #: for the process: the dependency of the node's function pointer (dr.freeze records a
+        #: pointer through the array whose data it is, an input of the frozen function).
+        self.entries = {(shadow, w): self._map(fn)
+                        for shadow, fns in ((False, self.adapter.intersect), (True, self.adapter.occluded))
+                        for w, fn in fns.items()}
         self.created = 0
+
+    def _map(self, pointer: int):
+        index = self.jit.var_mem_map(self.llvm, dr.VarType.UInt64.value, pointer, 1, 0)
+        out = dr.detail.update_indices(jt.UInt64(0), [index])     # borrows: one more reference
+        self.jit.dec_ref(index)
+        return out
 
     def width(self) -> int:
         """Dr.Jit's LLVM vector width now (``jit_llvm_set_target`` may change it)."""
@@ -206,7 +220,7 @@ class EmbreeScene:
         staged = jt.UInt32(np.concatenate(words) if words else np.zeros(4, np.uint32))
         # var_data returns a reference to the variable whose memory ptr is: that one is kept.
         index = libs.jit.var_data(staged.index, ctypes.byref(ptr := c_void_p()))
-        self._geometry = _steal(jt.UInt32, index)
+        geometry = _steal(jt.UInt32, index)
         del staged
         # The copy into that memory is queued like any kernel: Embree reads it right below.
         dr.sync_thread()
@@ -228,10 +242,8 @@ class EmbreeScene:
             rtc.rtcReleaseScene(scene)
             raise RuntimeError(f"Embree: building the BVH failed ({error})")
         self._scene = scene
-        handle = libs.jit.var_mem_map(libs.llvm, dr.VarType.UInt64.value, scene, 1, 0)
-        libs.jit.var_set_callback(handle, libs.adapter.scene_freed, scene)
-        libs.created += 1
-        self._handle = _steal(jt.UInt64, handle)
+        self._handle = _scene_handle(libs, scene, [geometry])
+        self._entries = libs.entries        # frozen passes' inputs (pbr.freeze walks them)
         self.build_seconds = time.perf_counter() - start
 
     def intersect(self, o, d, maxt, active=True, coherent=False, mint=0.0) -> EmbreeHit:
@@ -269,8 +281,9 @@ class EmbreeScene:
         jit = libs.jit
         # The node sizes its packet by the vector width of the kernel being traced.
         adapter = libs.adapter.occluded if shadow else libs.adapter.intersect
-        entry = adapter[libs.width()]
-        func = jit.var_pointer(libs.llvm, entry, self._geometry.index, 0)
+        width = libs.width()
+        entry = libs.entries[shadow, width]
+        func = jit.var_pointer(libs.llvm, adapter[width], entry.index, 0)
         scene = jit.var_pointer(libs.llvm, self._scene, self._handle.index, 0)
         try:
             jit.ray_trace(func, scene, int(shadow), ins, outs)
@@ -278,6 +291,21 @@ class EmbreeScene:
             jit.dec_ref(func)
             jit.dec_ref(scene)
         return list(outs)
+
+
+def _scene_handle(libs, scene: int, arrays):
+    """Embree scene ``scene`` mapped as one UInt64, the dependency of its pointer variable.
+    Its free callback (the adapter's native scene_freed) queues rtcReleaseScene behind the
+    queued kernels and then drops a reference of each of ``arrays`` (the Dr.Jit arrays Embree
+    reads in place), so that their memory outlives the scene."""
+    references = [a.index for a in arrays]
+    payload = libs.adapter.scene_payload(scene, references)
+    for r in references:
+        libs.jit.inc_ref(r)
+    handle = libs.jit.var_mem_map(libs.llvm, dr.VarType.UInt64.value, scene, 1, 0)
+    libs.jit.var_set_callback(handle, libs.adapter.scene_freed, payload)
+    libs.created += 1
+    return _steal(jt.UInt64, handle)
 
 
 def _steal(tp, index: int):

@@ -21,8 +21,9 @@ Three binary interfaces meet here, each checked before it is used:
   packet is coherent, a camera's rays: Embree then traverses the packet together, about half
   the time of incoherent traversal for primary rays), and copies the 20 fields back. The shadow-ray packet (RTCRayW) is the same in both; that
   adapter only reorders the arguments. A third function is Dr.Jit's free callback of a scene
-  handle: it queues ``rtcReleaseScene`` behind the queued kernels (native code, so that
-  Dr.Jit never runs Python while it frees a variable).
+  handle: it queues ``rtcReleaseScene`` behind the queued kernels, then drops its references
+  of the arrays the scene reads (native code, so that Dr.Jit never runs Python while it frees
+  a variable).
 
 The adapter is compiled by MCJIT of the libLLVM that Dr.Jit's LLVM backend has already
 loaded, through LLVM's C API (``llvm_c``): no second LLVM in the process. Against llvmlite
@@ -112,6 +113,7 @@ DRJIT = {
     "enqueue_host_func": ("_Z21jit_enqueue_host_func10JitBackendPFvPvES0_", None,
                           [c_int, c_void_p, c_void_p]),
     "dec_ref": ("_Z20jit_var_dec_ref_implj", None, [c_uint32]),
+    "inc_ref": ("_Z20jit_var_inc_ref_implj", None, [c_uint32]),
     "llvm_vector_width": ("_Z21jit_llvm_vector_widthv", c_uint32, []),
 }
 
@@ -197,6 +199,7 @@ class DrJitNode:
         self.lib = ctypes.CDLL(os.path.join(os.path.dirname(dr.__file__), "libdrjit-core.so"))
         self.jit = _functions(self.lib, DRJIT, mangled=True)
         self.enqueue_host_func = address(self.lib, DRJIT["enqueue_host_func"][0])
+        self.dec_ref = address(self.lib, DRJIT["dec_ref"][0])
         self.llvm = dr.JitBackend.LLVM.value
 
 
@@ -332,11 +335,33 @@ define ptr @pbr_query_arguments(ptr %context) {{
   ret ptr %args
 }}
 
-define void @pbr_scene_freed(i32 %index, i32 %free, ptr %scene) {{
+; A scene handle's free callback, called by Dr.Jit with its lock released. %payload is a
+; malloc'ed {{ ptr scene, i64 n, [n x i32] references }} (Adapter.scene_payload): the release is
+; queued behind the queued kernels, then the references of the arrays the scene reads are
+; dropped, so that Dr.Jit frees their memory behind the release too.
+define void @pbr_scene_freed(i32 %index, i32 %free, ptr %payload) {{
+entry:
   %freed = icmp ne i32 %free, 0
   br i1 %freed, label %queue, label %done
 queue:
+  %scene = load ptr, ptr %payload, align 8
   call void inttoptr (i64 {enqueue} to ptr)(i32 {llvm}, ptr @pbr_release_scene, ptr %scene)
+  %count_at = getelementptr inbounds i64, ptr %payload, i64 1
+  %count = load i64, ptr %count_at, align 8
+  %refs = getelementptr inbounds i64, ptr %payload, i64 2
+  br label %test
+test:
+  %i = phi i64 [ 0, %queue ], [ %next, %drop ]
+  %more = icmp ult i64 %i, %count
+  br i1 %more, label %drop, label %end
+drop:
+  %at = getelementptr inbounds i32, ptr %refs, i64 %i
+  %ref = load i32, ptr %at, align 4
+  call void inttoptr (i64 {dec_ref} to ptr)(i32 %ref)
+  %next = add i64 %i, 1
+  br label %test
+end:
+  call void inttoptr (i64 {free} to ptr)(ptr %payload)
   br label %done
 done:
   ret void
@@ -373,8 +398,11 @@ class Adapter:
     ``scene_freed`` (Dr.Jit free callback), ``released()`` (scenes released so far)."""
 
     def __init__(self, embree: EmbreeLibrary, node: DrJitNode, layouts: dict):
+        libc = ctypes.CDLL(None)
+        self._malloc = libc.malloc
+        self._malloc.restype, self._malloc.argtypes = c_void_p, [c_size_t]
         ir = _IR.format(release=embree.release_scene, enqueue=node.enqueue_host_func,
-                        llvm=node.llvm)
+                        llvm=node.llvm, dec_ref=node.dec_ref, free=address(libc, "free"))
         for w, layout in layouts.items():
             ir += _IR_WIDTH.format(w=w, bytes=4 * RAYHIT_FIELDS * w, ray_bytes=4 * RAY_FIELDS * w,
                                    ray_words=RAY_FIELDS * w,
@@ -389,3 +417,14 @@ class Adapter:
 
     def released(self) -> int:
         return self._released.value
+
+    def scene_payload(self, scene: int, references: list[int]) -> int:
+        """scene_freed's payload (native memory it frees): the Embree scene and Dr.Jit
+        variable references (taken by the caller) that it drops once the release is queued."""
+        n = len(references)
+        payload = self._malloc(16 + 4 * max(n, 1))
+        if not payload:
+            raise MemoryError("Embree scene payload")
+        ctypes.memmove(payload, (ctypes.c_uint64 * 2)(scene, n), 16)
+        ctypes.memmove(payload + 16, (c_uint32 * n)(*references), 4 * n)
+        return payload

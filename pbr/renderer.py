@@ -17,7 +17,8 @@ A pass is traced once per process (FrozenPass, Dr.Jit's ``dr.freeze``): a later 
 same size and seed, in this render or the next, replays the recorded kernels with the new
 pass parameters and film, without tracing the integrator in Python again. What the pass
 reads (pbr.freeze.state) is its key: an edited scene or another integrator records anew.
-Passes traced with Embree and light tracing are not frozen (see _freezable), nor those of a
+Embree scenes freeze too (their entry points and scene handles are arrays the state holds,
+pbr.accel.embree). Light tracing is not frozen (see _freezable), nor the passes of a
 scene whose state is large (MAX_FROZEN_ENTRIES: walking it would cost more than tracing),
 nor any pass when the environment variable ``PBR_FREEZE=0`` is set (for debugging: every
 pass traced). Freezing never changes an image: it replays the kernels tracing would give.
@@ -466,9 +467,6 @@ def _render_pass(scene, cam, sampler, integ, film, p: Pass, seed: int, offset, w
 def _freezable(scene, integ) -> bool:
     """Whether a pass may be replayed from a recording (FrozenPass); PBR_FREEZE=0: never."""
     if os.environ.get("PBR_FREEZE", "1") == "0":
-        return False
-    # Embree's entry point is a pointer variable whose address is not its array's: dr.freeze refuses it
-    if scene.accel.kind == "embree":
         return False
     # light tracing: not recorded yet (its per-render state from integ.prepare is untested frozen)
     return not getattr(integ, "is_adjoint", False)

@@ -27,6 +27,12 @@ def small_scene(radiance=4.0, accel="bvh"):
     }, accel=accel)
 
 
+def accels():
+    """The BVH, and Embree where it loads."""
+    from pbr.accel import embree
+    return ["bvh"] + (["embree"] if embree.available()[0] else [])
+
+
 @pytest.fixture
 def traces(monkeypatch):
     """Counts the integrator's traced samples (calls of PathIntegrator.sample_channels)."""
@@ -41,10 +47,11 @@ def traces(monkeypatch):
     return count
 
 
+@pytest.mark.parametrize("accel", accels())
 @pytest.mark.parametrize("max_lanes", [renderer.DEFAULT_MAX_LANES, 100, 37])
-def test_frozen_renders_are_those_of_unfrozen_ones(monkeypatch, max_lanes):
+def test_frozen_renders_are_those_of_unfrozen_ones(monkeypatch, max_lanes, accel):
     """Passes of 100 lanes: pixel blocks × 1-spp chunks; 37: a sweep's remainder pass too."""
-    scene = small_scene()
+    scene = small_scene(accel=accel)
     frozen = [pbr.render(scene, spp=6, seed=2, max_lanes=max_lanes).numpy() for _ in range(2)]
     monkeypatch.setenv("PBR_FREEZE", "0")
     unfrozen = pbr.render(scene, spp=6, seed=2, max_lanes=max_lanes).numpy()
@@ -53,8 +60,9 @@ def test_frozen_renders_are_those_of_unfrozen_ones(monkeypatch, max_lanes):
         np.testing.assert_array_equal(img, unfrozen)
 
 
-def test_a_second_render_traces_nothing(traces):
-    scene = small_scene()
+@pytest.mark.parametrize("accel", accels())
+def test_a_second_render_traces_nothing(traces, accel):
+    scene = small_scene(accel=accel)
     first = pbr.render(scene, spp=6, seed=2, max_lanes=100)
     traced = traces[0]
     assert traced >= 1
@@ -64,9 +72,32 @@ def test_a_second_render_traces_nothing(traces):
     np.testing.assert_array_equal(first.numpy(), second.numpy())
 
 
-def test_freezing_can_be_turned_off(traces, monkeypatch):
+def _launched(scene, **kwargs) -> list:
+    """The hashes of the JIT kernels a render launches, in launch order."""
+    import drjit as dr
+    with dr.scoped_set_flag(dr.JitFlag.KernelHistory, True):
+        dr.kernel_history_clear()
+        pbr.render(scene, **kwargs).numpy()
+        dr.sync_thread()
+        return [k["hash"] for k in dr.kernel_history() if k["type"] == dr.KernelType.JIT]
+
+
+@pytest.mark.parametrize("accel", accels())
+def test_a_replayed_render_launches_the_traced_kernels(traces, accel):
+    """The second render launches the kernels the first traced, the same ones in the same
+    order (Dr.Jit's kernel history), with no tracing."""
+    scene = small_scene(accel=accel)
+    first = _launched(scene, spp=4, seed=5, max_lanes=100)
+    traced = traces[0]
+    second = _launched(scene, spp=4, seed=5, max_lanes=100)
+    assert traces[0] == traced and len(first) > 1
+    assert second == first
+
+
+@pytest.mark.parametrize("accel", accels())
+def test_freezing_can_be_turned_off(traces, monkeypatch, accel):
     monkeypatch.setenv("PBR_FREEZE", "0")
-    scene = small_scene()
+    scene = small_scene(accel=accel)
     passes = sum(pbr.render(scene, spp=2, max_lanes=100).stats.passes for _ in range(2))
     assert traces[0] == passes
 
@@ -135,14 +166,49 @@ def test_a_scene_of_a_large_state_is_traced(traces, monkeypatch, limit):
     assert traces[0] == passes
 
 
-def test_embree_passes_are_traced(traces):
-    """Embree's entry point is a pointer dr.freeze cannot record: those passes are traced."""
-    from pbr.accel import embree
+def test_state_lists_embree_handles_and_entry_points():
+    """A frozen pass's inputs hold what its Embree nodes point through: the scene handle and
+    every adapter entry point, each an array whose data is the pointer (dr.freeze's rule)."""
+    import ctypes
+
+    from pbr.accel import embree, embree_abi
     if not embree.available()[0]:
         pytest.skip("Embree is not available")
     scene = small_scene(accel="embree")
-    passes = sum(pbr.render(scene, spp=2, max_lanes=100).stats.passes for _ in range(2))
-    assert traces[0] == passes
+    listed = {id(x) for x in state([scene])}
+    native, libs = scene.accel._embree, embree._require()
+    pointers = {(False, w): f for w, f in libs.adapter.intersect.items()}
+    pointers |= {(True, w): f for w, f in libs.adapter.occluded.items()}
+    arrays = [(native._handle, native._scene)] + [(libs.entries[k], f) for k, f in pointers.items()]
+    assert len(arrays) == 1 + 2 * len(embree_abi.WIDTHS)
+    for array, pointer in arrays:
+        assert id(array) in listed
+        data = ctypes.c_void_p()
+        libs.jit.dec_ref(libs.jit.var_data(array.index, ctypes.byref(data)))   # a new reference
+        assert data.value == pointer
+
+
+def test_a_frozen_embree_scene_is_released():
+    """An Embree scene's passes are recorded and replayed (its handle and the adapter's entry
+    points are inputs); dropped, its recordings hold nothing: its Embree scene is released."""
+    import gc
+
+    import drjit as dr
+    from pbr.accel import embree
+    if not embree.available()[0]:
+        pytest.skip("Embree is not available")
+    gc.collect()
+    dr.sync_thread()
+    before = embree.live_scenes()
+    scene = small_scene(accel="embree")
+    assert embree.live_scenes() > before
+    images = [pbr.render(scene, spp=2, seed=3, max_lanes=100).numpy() for _ in range(2)]
+    assert scene.frozen_pass.traced is False
+    np.testing.assert_array_equal(images[0], images[1])
+    del scene
+    gc.collect()
+    dr.sync_thread()
+    assert embree.live_scenes() == before
 
 
 def test_a_pass_freezing_cannot_record_is_traced(monkeypatch):

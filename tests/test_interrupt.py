@@ -107,7 +107,9 @@ import sys, pbr
 from peak_memory import peak_rss
 from pbr.film.hdrfilm import HDRFilm
 if sys.argv[2] == "retain":          # the power test: every pass's samples stay alive
+    import os
     import drjit as dr
+    os.environ["PBR_FREEZE"] = "0"   # every pass traced: a replayed one calls no put
     kept, put = [], HDRFilm.put
 
     def put_and_keep(self, pos, values, *args, **kwargs):

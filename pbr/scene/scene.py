@@ -49,6 +49,8 @@ def _group_interaction(group, ray, p, hit, first: int, m, out: SurfaceHit) -> Su
 class Scene:
     #: What pbr.load_file/load_string/load_dict read it from (pbr.checkpoint.LoadSource).
     load_source = None
+    #: Bookkeeping no kernel reads, left out of a frozen pass's inputs (pbr.freeze).
+    FREEZE_SKIP = ("pass_lanes", "frozen_pass")
 
     def __init__(self, props):
         self.location = props.location
@@ -75,6 +77,8 @@ class Scene:
         #: Parameters as kernel inputs in the kind tables (pbr.traverse sets it: pbr.kinds).
         self.opaque_parameters = False
         self._accel_options = {"width": props.bvh_width, "kind": props.accel_kind}
+        #: pbr.renderer's dr.freeze of a pass, made at the first render.
+        self.frozen_pass = None
 
         # An area emitter declared at the top is one that a shape refers to (<ref id="..."/>),
         # listed with that shape's emitter; one no shape refers to is ignored, as by Mitsuba.

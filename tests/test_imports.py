@@ -135,7 +135,7 @@ FLOORS = [
      "pbr.textures", "pbr.sensors", "pbr.film", "pbr.samplers", "pbr.integrators", "pbr.volumes",
      "pbr.phase", "pbr.media"},                                        # the plugins
     {"pbr.scene"},                                                    # the Scene that assembles them
-    {"pbr.renderer", "pbr.checkpoint", "pbr.distributed", "pbr.distributed_reference", "pbr.budget", "pbr.denoise",
+    {"pbr.renderer", "pbr.freeze", "pbr.checkpoint", "pbr.distributed", "pbr.distributed_reference", "pbr.budget", "pbr.denoise",
      "pbr.measure", "pbr.reference", "pbr.compare", "pbr.figure", "pbr.raster", "pbr.cli", "pbr.parameters",
      "pbr.__main__"},                                                 # what renders and compares
 ]

@@ -47,7 +47,9 @@ def state(roots) -> list:
     out, seen, stack = [], {}, list(reversed(roots))
     while stack:
         o = stack.pop()
-        if isinstance(o, _VALUES) or dr.is_array_v(o) or type(o).__module__.startswith("drjit"):
+        if dr.is_array_v(o) and dr.width(o) == 0:    # no memory, no kernel reads it (index 0:
+            out.append(("empty", type(o).__qualname__))  # dr.freeze cannot take it as input)
+        elif isinstance(o, _VALUES) or dr.is_array_v(o) or type(o).__module__.startswith("drjit"):
             out.append(o)
         elif id(o) in seen:
             out.append(("seen", seen[id(o)]))

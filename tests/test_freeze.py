@@ -157,6 +157,23 @@ def test_state_lists_closures_and_skips_bookkeeping():
     assert [repr(x) for x in state([h])] == [repr(x) for x in listed]
 
 
+def test_empty_arrays_are_keys_not_inputs():
+    """An empty array (a mesh with no faces) has no variable (index 0), which dr.freeze
+    cannot take as an input: it is a key entry; a scene holding one renders frozen."""
+    import drjit as dr
+    from pbr import jit as jt
+    listed = state([{"faces": jt.UInt32(), "positions": dr.zeros(jt.Array3f, 0)}])
+    assert not any(dr.is_array_v(x) for x in listed)
+    assert [x for x in listed if x[0] == "empty"] == [("empty", "UInt"), ("empty", "Array3f")]
+    scene = pbr.load_dict({"type": "scene", "sky": {"type": "constant"},
+                           "ball": {"type": "sphere"},
+                           "sensor": {"type": "perspective", "film": {"type": "hdrfilm", "width": 8, "height": 8}}})
+    scene.empty = jt.Float()
+    a = np.asarray(pbr.render(scene, spp=2, progress=False))
+    b = np.asarray(pbr.render(scene, spp=2, progress=False))
+    assert np.array_equal(a, b) and scene.frozen_pass is not None
+
+
 @pytest.mark.parametrize("limit", ["MAX_FROZEN_ENTRIES", "MAX_FROZEN_HOST_BYTES"])
 def test_a_scene_of_a_large_state_is_traced(traces, monkeypatch, limit):
     """Walking a large state costs more than tracing: such a scene's passes are not frozen."""

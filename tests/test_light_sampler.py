@@ -312,7 +312,7 @@ def test_bvh_pmf_is_pbrts_in_float64(mesh_files):
     scene = many_lights(mesh_files, "bvh", environment=False)
     table = scene.light_sampler.table
     tree = build_light_tree(table.bounds.take(table.finite))
-    nodes = LightBounds.concatenate(tree.bounds)
+    nodes = tree.bounds
     for f in ("lo", "hi", "w", "phi", "cos_o", "cos_e"):           # the kernel's float32 bounds
         setattr(nodes, f, getattr(nodes, f).astype(np.float32).astype(np.float64))
     p, n = shading_points(np.random.default_rng(11), 30)
@@ -320,7 +320,7 @@ def test_bvh_pmf_is_pbrts_in_float64(mesh_files):
     pmf = pmf_table(scene, p, n)
     expected = np.zeros_like(pmf)
     for k in range(len(p)):
-        for light, trail in tree.trail.items():
+        for light, trail in enumerate(tree.trail.tolist()):
             node, prob = 0, 1.0
             while not tree.leaf[node] and prob > 0:
                 children = (node + 1, tree.child[node])

@@ -54,28 +54,27 @@ class LightBounds:
         return LightBounds(self.lo[idx], self.hi[idx], self.w[idx], self.phi[idx], self.cos_o[idx],
                            self.cos_e[idx], self.two_sided[idx])
 
-    def union(self) -> "LightBounds":
-        """One bounds holding all k (pbrt's Union, applied to a set at once)."""
-        w, cos_o = bounding_cone(self.w, self.cos_o)
-        return LightBounds(self.lo.min(0, keepdims=True), self.hi.max(0, keepdims=True), w[None],
-                           np.array([self.phi.sum()]), np.array([cos_o]), np.array([self.cos_e.min()]),
-                           np.array([bool(self.two_sided.any())]))
+    def put(self, idx, items: "LightBounds"):
+        """Set bounds idx to those of items (as many)."""
+        for f in ("lo", "hi", "w", "phi", "cos_o", "cos_e", "two_sided"):
+            getattr(self, f)[idx] = getattr(items, f)
 
 
-def bounding_cone(w, cos_theta):
-    """A cone holding the cones (w_i, θ_i): axis the normalised Σ w_i, half-angle
-    max_i(angle(axis, w_i) + θ_i), capped at π (the whole sphere if Σ w_i = 0). Conservative
-    as pbrt's pairwise DirectionCone Union, and never wider for sets of normals."""
-    if len(w) == 1:
-        return np.asarray(w[0], np.float64), float(cos_theta[0])
-    axis = np.asarray(w, np.float64).sum(0)
-    length = np.linalg.norm(axis)
-    if length < 1e-9:
-        return np.array([0.0, 0.0, 1.0]), -1.0
-    axis = axis / length
-    theta = np.arccos(np.clip(w @ axis, -1.0, 1.0)) + np.arccos(np.clip(cos_theta, -1.0, 1.0))
-    theta_max = float(theta.max())
-    return axis, (-1.0 if theta_max >= np.pi else float(np.cos(theta_max)))
+def bounding_cones(w, cos_theta):
+    """Per set i of cones (w_ij, θ_ij) (w: (n, m, 3), cos_theta: (n, m)), a cone holding
+    them: axis the normalised Σ_j w_ij, half-angle max_j(angle(axis, w_ij) + θ_ij), capped
+    at π (the whole sphere if Σ_j w_ij = 0). Conservative as pbrt's pairwise DirectionCone
+    Union, and never wider for sets of normals. -> axes (n, 3), cosines (n,)."""
+    axis = w.sum(1)
+    length = np.sqrt(axis[:, 0] * axis[:, 0] + axis[:, 1] * axis[:, 1] + axis[:, 2] * axis[:, 2])
+    none = length < 1e-9
+    axis = axis / np.where(none, 1.0, length)[:, None]
+    theta = np.arccos(np.clip(np.matmul(w, axis[:, :, None])[..., 0], -1.0, 1.0)) \
+        + np.arccos(np.clip(cos_theta, -1.0, 1.0))
+    theta_max = theta.max(1)
+    cos_max = np.where(theta_max >= np.pi, -1.0, np.cos(theta_max))
+    axis[none] = (0.0, 0.0, 1.0)
+    return axis, np.where(none, -1.0, cos_max)
 
 
 # Packed bounds: three float32 quadruples per bounds, so that a kernel fetches them with three

@@ -13,27 +13,65 @@ leaf, so that its pmf is one walk down the tree. Trails are 32 bits: where the S
 go deeper, the remaining lights are split at the median, which bounds the depth. Nodes keep
 their bounds in float64 here; the sampler packs them into float32 rows (light_bounds.pack;
 pbrt's CompactLightBounds quantises them to save memory).
+
+The tree is built one level at a time: the lights of each node are a contiguous segment of
+a permutation (in increasing light order within it), and the nodes of a level are split
+together by segmented reductions (``reduceat``, ``bincount`` over node-offset buckets), with
+the same floating-point operations, in the same order, as splitting each node alone. A
+subtree of k lights has 2k − 1 nodes, so a node's second child is its index + 2·k_first.
+The interior nodes' bounds are then the unions of their children's, deepest level first.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
-from .light_bounds import LightBounds
+from .light_bounds import LightBounds, bounding_cones
 
 BUCKETS = 12
 MAX_DEPTH = 32
+#: Lights per batch of nodes split together (the split costs take ~200 float64 per light).
+BATCH_LIGHTS = 1 << 13
 
 
 @dataclass
 class LightTree:
     """Nodes (depth-first) and the trail of each light."""
-    bounds: list = field(default_factory=list)   # LightBounds of one node each
-    child: list = field(default_factory=list)    # second child (interior) or light (leaf)
-    leaf: list = field(default_factory=list)
-    trail: dict = field(default_factory=dict)    # light -> bit trail
-    depth: int = 0                               # edges on the longest root-to-leaf path
+    bounds: LightBounds   # of every node
+    child: np.ndarray     # int64 per node: second child (interior) or light (leaf)
+    leaf: np.ndarray      # bool per node
+    trail: np.ndarray     # uint32 per light: its bit trail
+    depth: int            # edges on the longest root-to-leaf path
+
+
+@dataclass
+class Level:
+    """The nodes of one depth: their segments of the permutation, indices and trails."""
+    start: np.ndarray     # int64: first position in the permutation
+    count: np.ndarray     # int64: lights
+    index: np.ndarray     # int64: node index (depth-first)
+    trail: np.ndarray     # int64: bits of the path from the root
+
+
+@dataclass
+class Segments:
+    """A batch of nodes' lights, concatenated: light index, node (0..n-1) and position in
+    the permutation of each, and each node's first position in the batch."""
+    lights: np.ndarray
+    node: np.ndarray
+    pos: np.ndarray
+    first: np.ndarray
+
+    @staticmethod
+    def of(perm, start, count) -> "Segments":
+        first = np.concatenate([[0], np.cumsum(count)[:-1]]).astype(np.int64)
+        node = np.repeat(np.arange(len(count)), count)
+        pos = np.arange(len(node)) - first[node] + start[node]
+        return Segments(perm[pos], node, pos, first)
+
+    def reduce(self, op, values):
+        return op.reduceat(values, self.first, axis=0)
 
 
 def measure_omega(cos_o, cos_e):
@@ -46,99 +84,183 @@ def measure_omega(cos_o, cos_e):
 
 
 def _sides(a, op):
-    """Per side and split i (0..10), op over the buckets <= i (side 0) or > i (side 1) of
-    bucket axis 1: (2, 3, 11, ...)."""
-    return np.stack([op.accumulate(a, axis=1)[:, :-1], op.accumulate(a[:, ::-1], axis=1)[:, ::-1][:, 1:]])
+    """Per node, side and split i (0..10), op over the buckets <= i (side 0) or > i (side 1)
+    of bucket axis 2: (n, 2, 3, 11, ...)."""
+    return np.stack([op.accumulate(a, axis=2)[:, :, :-1],
+                     op.accumulate(a[:, :, ::-1], axis=2)[:, :, ::-1][:, :, 1:]], axis=1)
 
 
-def _split_costs(lb: LightBounds, bucket, sums, cos_e, kr):
-    """Light counts and costs of both sides of every split: (2 sides, 3 axes, 11 splits)."""
+@dataclass
+class Buckets:
+    """Per node, axis and bucket: light count, power, Σ w and box of the lights binned there."""
+    counts: np.ndarray    # (n, 3, 12)
+    phi: np.ndarray       # (n, 3, 12)
+    wsum: np.ndarray      # (n, 3, 12, 3)
+    lo: np.ndarray        # (n, 3, 12, 3)
+    hi: np.ndarray
+
+    @staticmethod
+    def of(lb: LightBounds, seg: Segments, bucket, n: int) -> "Buckets":
+        flat = (bucket + BUCKETS * np.arange(3) + 3 * BUCKETS * seg.node[:, None]).ravel()
+        n_bins = 3 * BUCKETS * n
+
+        def binned(values):
+            return np.bincount(flat, np.repeat(values, 3), minlength=n_bins).reshape(n, 3, BUCKETS)
+        # boxes: min / max over each bucket's lights (exact, so in any order: sorted by bucket)
+        order = np.argsort(flat, kind="stable")
+        runs = np.flatnonzero(np.diff(flat[order], prepend=-1))
+        used = flat[order[runs]]
+        lo = np.full((n_bins, 3), np.inf)
+        hi = np.full((n_bins, 3), -np.inf)
+        lo[used] = np.minimum.reduceat(lb.lo[seg.lights[order // 3]], runs, axis=0)
+        hi[used] = np.maximum.reduceat(lb.hi[seg.lights[order // 3]], runs, axis=0)
+        w = lb.w[seg.lights]
+        return Buckets(np.bincount(flat, minlength=n_bins).reshape(n, 3, BUCKETS),
+                       binned(lb.phi[seg.lights]), np.stack([binned(w[:, k]) for k in range(3)], axis=3),
+                       lo.reshape(n, 3, BUCKETS, 3), hi.reshape(n, 3, BUCKETS, 3))
+
+
+def _cone_angles(lb: LightBounds, seg: Segments, left, axes):
+    """Per node, side, axis and split (n, 2, 3, 11): the half-angle of the cone about the
+    side's axis holding its lights' cones, max over them of angle(axis, w) + θ_o. In
+    batches of lights (a max is exact in any grouping), each light against its side's axes."""
+    theta = np.full(axes.shape[:-1], -np.inf)
+    rows = axes.reshape(-1, 3)
+    cell = np.arange(3 * (BUCKETS - 1)).reshape(3, BUCKETS - 1)                # (axis, split)
+    for a in range(0, len(seg.node), BATCH_LIGHTS):
+        at = slice(a, a + BATCH_LIGHTS)
+        node, side0 = seg.node[at], left[at]
+        side = (2 * node[:, None, None] + ~side0) * cell.size + cell
+        mine = rows[side]                                                        # lights × 3 × 11 × 3
+        angle = np.arccos(np.clip(np.einsum("nc,ndsc->nds", lb.w[seg.lights[at]], mine), -1, 1))
+        angle += np.arccos(np.clip(lb.cos_o[seg.lights[at]], -1, 1))[:, None, None]
+        runs = np.flatnonzero(np.diff(node, prepend=-1))
+        nodes = node[runs]
+        for side, on in ((0, side0), (1, ~side0)):
+            part = np.maximum.reduceat(np.where(on, angle, -np.inf), runs, axis=0)
+            theta[nodes, side] = np.maximum(theta[nodes, side], part)
+    return theta
+
+
+def _split_costs(lb: LightBounds, seg: Segments, bucket, b: Buckets, cos_e, kr):
+    """Light counts and costs of both sides of every split: (n, 2 sides, 3 axes, 11 splits)."""
     counts, phi, wsum, lo, hi = (_sides(a, op) for a, op in zip(
-        sums, (np.add, np.add, np.add, np.minimum, np.maximum)))
-    norm = np.linalg.norm(wsum, axis=3, keepdims=True)
+        (b.counts, b.phi, b.wsum, b.lo, b.hi), (np.add, np.add, np.add, np.minimum, np.maximum)))
+    norm = np.linalg.norm(wsum, axis=4, keepdims=True)
     axes = wsum / np.maximum(norm, 1e-30)
-    # cone about each side's axis: max over its lights of angle(axis, w) + θ_o
-    angle = np.arccos(np.clip(np.einsum("nc,kdsc->nkds", lb.w, axes), -1, 1))
-    angle += np.arccos(np.clip(lb.cos_o, -1, 1))[:, None, None, None]
     left = bucket[:, :, None] <= np.arange(BUCKETS - 1)                    # lights × 3 × 11
-    theta = np.where(np.stack([left, ~left], axis=1), angle, -np.inf).max(0)
+    theta = _cone_angles(lb, seg, left, axes)
     cos_o = np.where((theta >= np.pi) | (norm[..., 0] < 1e-9), -1.0, np.cos(np.clip(theta, 0.0, np.pi)))
     d = np.maximum(hi - lo, 0)
     area = 2 * (d[..., 0] * d[..., 1] + d[..., 1] * d[..., 2] + d[..., 2] * d[..., 0])
-    return counts, phi * measure_omega(cos_o, cos_e) * kr[:, None] * area
+    omega = measure_omega(cos_o, cos_e[:, None, None, None])
+    return counts, phi * omega * kr[:, None, :, None] * area
 
 
-def sah_split(lb: LightBounds):
-    """-> boolean mask of the lights that go to the first child, or None (no useful split).
-    Buckets of all three axes at once; a side's θ_e is the node's (a cost estimate only)."""
-    centroid = 0.5 * (lb.lo + lb.hi)
-    cmin, extent = centroid.min(0), centroid.max(0) - centroid.min(0)
-    if not (extent > 0).any():
-        return None
-    bucket = np.minimum((BUCKETS * (centroid - cmin) / np.where(extent > 0, extent, 1.0)).astype(int),
-                        BUCKETS - 1)                                        # lights × 3
-    flat = (bucket + BUCKETS * np.arange(3)).ravel()
-    n_bins = 3 * BUCKETS
-
-    def binned(values):
-        return np.bincount(flat, np.repeat(values, 3), minlength=n_bins).reshape(3, BUCKETS)
-    counts = np.bincount(flat, minlength=n_bins).reshape(3, BUCKETS)
-    wsum = np.stack([binned(lb.w[:, k]) for k in range(3)], axis=2)
-    lo = np.full((n_bins, 3), np.inf)
-    hi = np.full((n_bins, 3), -np.inf)
-    np.minimum.at(lo, flat, np.repeat(lb.lo, 3, axis=0))
-    np.maximum.at(hi, flat, np.repeat(lb.hi, 3, axis=0))
-    sums = (counts, binned(lb.phi), wsum, lo.reshape(3, BUCKETS, 3), hi.reshape(3, BUCKETS, 3))
-    diag = lb.hi.max(0) - lb.lo.min(0)
-    kr = diag.max() / np.where(diag > 0, diag, diag.max() or 1.0)
-    cos_e = lb.cos_e.min()
-    counts, costs = _split_costs(lb, bucket, sums, cos_e, kr)
-    cost = np.where((counts > 0).all(0) & (extent[:, None] > 0), costs.sum(0), np.inf)
-    dim, split = np.unravel_index(int(np.argmin(cost)), cost.shape)
-    if not np.isfinite(cost[dim, split]):
-        return None
-    return bucket[:, dim] <= split
+def sah_splits(lb: LightBounds, centroid, seg: Segments):
+    """-> (per light of seg, whether it goes to its node's first child; per node, whether
+    it has a useful split). Buckets of all three axes at once; a side's θ_e is the node's
+    (a cost estimate only)."""
+    n = len(seg.first)
+    c = centroid[seg.lights]
+    cmin = seg.reduce(np.minimum, c)
+    extent = seg.reduce(np.maximum, c) - cmin
+    bucket = np.minimum((BUCKETS * (c - cmin[seg.node]) / np.where(extent > 0, extent, 1.0)[seg.node])
+                        .astype(int), BUCKETS - 1)                          # lights × 3
+    b = Buckets.of(lb, seg, bucket, n)
+    diag = seg.reduce(np.maximum, lb.hi[seg.lights]) - seg.reduce(np.minimum, lb.lo[seg.lights])
+    dmax = diag.max(1, keepdims=True)
+    kr = dmax / np.where(diag > 0, diag, np.where(dmax == 0, 1.0, dmax))
+    cos_e = seg.reduce(np.minimum, lb.cos_e[seg.lights])
+    counts, costs = _split_costs(lb, seg, bucket, b, cos_e, kr)
+    cost = np.where((counts > 0).all(1) & (extent[:, :, None] > 0), costs.sum(1), np.inf)
+    best = cost.reshape(n, -1).argmin(1)
+    dim, split = np.unravel_index(best, cost.shape[1:])
+    ok = (extent > 0).any(1) & np.isfinite(cost.reshape(n, -1)[np.arange(n), best])
+    return bucket[np.arange(len(seg.node)), dim[seg.node]] <= split[seg.node], ok
 
 
-def median_split(lb: LightBounds):
-    centroid = 0.5 * (lb.lo + lb.hi)
-    dim = int(np.argmax(centroid.max(0) - centroid.min(0)))
-    order = np.argsort(centroid[:, dim], kind="stable")
-    mask = np.zeros(len(lb), bool)
-    mask[order[: len(lb) // 2]] = True
-    return mask
+def median_splits(centroid, seg: Segments):
+    """Per light of seg, whether it is in the first half of its node along the node's
+    longest centroid axis (ties in light order)."""
+    c = centroid[seg.lights]
+    dim = np.argmax(seg.reduce(np.maximum, c) - seg.reduce(np.minimum, c), axis=1)
+    order = np.lexsort((c[np.arange(len(c)), dim[seg.node]], seg.node))
+    rank = np.empty(len(order), np.int64)
+    rank[order] = np.arange(len(order))
+    count = np.diff(np.append(seg.first, len(c)))
+    return rank - seg.first[seg.node] < (count // 2)[seg.node]
+
+
+def _first_child_mask(lb: LightBounds, centroid, perm, lv: Level, depth: int):
+    """Per light of the level's segments (in order), whether it goes to the first child."""
+    seg = Segments.of(perm, lv.start, lv.count)
+    first = np.zeros(len(seg.node), bool)
+    first[seg.first[lv.count == 2]] = True
+    balanced = depth + np.ceil(np.log2(lv.count)).astype(np.int64) >= MAX_DEPTH
+    median = balanced & (lv.count > 2)
+    sah = np.flatnonzero(~balanced & (lv.count > 2))
+    for part in np.array_split(sah, max(1, int(lv.count[sah].sum()) // BATCH_LIGHTS)):
+        if not len(part):
+            continue
+        sub = Segments.of(perm, lv.start[part], lv.count[part])
+        mask, ok = sah_splits(lb, centroid, sub)
+        n_first = np.bincount(sub.node, mask, minlength=len(part))
+        ok &= (n_first > 0) & (n_first < lv.count[part])
+        median[part[~ok]] = True
+        put = ok[sub.node]
+        first[(seg.first[part][sub.node] + np.arange(len(sub.node)) - sub.first[sub.node])[put]] = mask[put]
+    if median.any():
+        sub = Segments.of(perm, lv.start[median], lv.count[median])
+        at = np.flatnonzero(median[seg.node])
+        first[at] = median_splits(centroid, sub)
+    return seg, first
 
 
 def build_light_tree(lb: LightBounds) -> LightTree:
     """The tree over the k lights of lb (k >= 1); lights are named by their index in lb."""
-    tree = LightTree()
-    _build(tree, lb, np.arange(len(lb)), 0, 0)
-    return tree
+    k = len(lb)
+    centroid = 0.5 * (lb.lo + lb.hi)
+    child, leaf = np.zeros(2 * k - 1, np.int64), np.zeros(2 * k - 1, bool)
+    trail = np.zeros(k, np.int64)
+    perm = np.arange(k)
+    lv = Level(*(np.zeros(1, np.int64) for _ in range(4)))
+    lv.count[0] = k
+    interior, depth = [], 0        # interior nodes per level, for the bounds
+    while True:
+        ends = lv.count == 1
+        lights = perm[lv.start[ends]]
+        leaf[lv.index[ends]], child[lv.index[ends]], trail[lights] = True, lights, lv.trail[ends]
+        if ends.all():
+            break
+        lv = Level(lv.start[~ends], lv.count[~ends], lv.index[~ends], lv.trail[~ends])
+        seg, first = _first_child_mask(lb, centroid, perm, lv, depth)
+        # stable partition of each segment: its first child's lights, then the second's
+        order = np.argsort(2 * seg.node + ~first, kind="stable")
+        perm[seg.pos] = seg.lights[order]
+        n_first = np.bincount(seg.node, first, minlength=len(lv.count)).astype(np.int64)
+        child[lv.index] = lv.index + 2 * n_first
+        interior.append(lv.index)
+        lv = Level(np.concatenate([lv.start, lv.start + n_first]),
+                   np.concatenate([n_first, lv.count - n_first]),
+                   np.concatenate([lv.index + 1, lv.index + 2 * n_first]),
+                   np.concatenate([lv.trail, lv.trail | (1 << depth)]))
+        depth += 1
+    bounds = _node_bounds(lb, child, leaf, interior)
+    return LightTree(bounds, child, leaf, trail.astype(np.uint32), depth)
 
 
-def _build(tree: LightTree, lb: LightBounds, lights, trail: int, depth: int) -> LightBounds:
-    node = len(tree.bounds)
-    tree.depth = max(tree.depth, depth)
-    mine = lb.take(lights)
-    if len(lights) == 1:
-        tree.bounds.append(mine)
-        tree.child.append(int(lights[0]))
-        tree.leaf.append(True)
-        tree.trail[int(lights[0])] = trail
-        return mine
-    balanced = depth + int(np.ceil(np.log2(len(lights)))) >= MAX_DEPTH
-    if len(lights) == 2:
-        first = np.array([True, False])
-    else:
-        first = None if balanced else sah_split(mine)
-    if first is None or first.all() or not first.any():
-        first = median_split(mine)
-    tree.bounds.append(None)
-    tree.child.append(0)
-    tree.leaf.append(False)
-    b0 = _build(tree, lb, lights[first], trail, depth + 1)
-    tree.child[node] = len(tree.bounds)
-    b1 = _build(tree, lb, lights[~first], trail | (1 << depth), depth + 1)
-    both = LightBounds.concatenate([b0, b1]).union()
-    tree.bounds[node] = both
-    return both
+def _node_bounds(lb: LightBounds, child, leaf, interior) -> LightBounds:
+    """Every node's bounds: a leaf's light's, an interior node's the union of its children's
+    (pbrt's Union), from the deepest level up."""
+    n = len(child)
+    nodes = LightBounds(np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(n), np.zeros(n),
+                        np.zeros(n), np.zeros(n, bool))
+    at = np.flatnonzero(leaf)
+    nodes.put(at, lb.take(child[at]))
+    for idx in reversed(interior):
+        c0, c1 = nodes.take(idx + 1), nodes.take(child[idx])
+        w, cos_o = bounding_cones(np.stack([c0.w, c1.w], axis=1), np.stack([c0.cos_o, c1.cos_o], axis=1))
+        nodes.put(idx, LightBounds(np.minimum(c0.lo, c1.lo), np.maximum(c0.hi, c1.hi), w, c0.phi + c1.phi,
+                                   cos_o, np.minimum(c0.cos_e, c1.cos_e), c0.two_sided | c1.two_sided))
+    return nodes

@@ -258,7 +258,7 @@ class BVHLightSampler(_SplitSampler):
         tree = build_light_tree(table.bounds.take(table.finite))
         leaf = np.asarray(tree.leaf)
         child = np.asarray(tree.child, np.int64)
-        nodes = LightBounds.concatenate(tree.bounds)
+        nodes = tree.bounds
         record = np.cumsum(~leaf) - 1                    # interior node -> its record
         rows = pack(nodes, np.where(leaf, table.finite[np.where(leaf, child, 0)] | LEAF, record))
         inner = np.flatnonzero(~leaf)
@@ -269,9 +269,8 @@ class BVHLightSampler(_SplitSampler):
         self.depth = tree.depth
         trail = np.zeros(table.size, np.uint32)
         in_tree = np.zeros(table.size, bool)
-        for i, bits in tree.trail.items():
-            trail[table.finite[i]] = bits
-            in_tree[table.finite[i]] = True
+        trail[table.finite] = tree.trail
+        in_tree[table.finite] = True
         self.trail = jt.uints(trail)
         self.in_tree = jt.bools(in_tree)
         self.all_in_tree = bool(in_tree.all())

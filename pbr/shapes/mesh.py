@@ -180,7 +180,9 @@ class MeshGroup(ShapeGroup):
 
     def bounds(self):
         v = self._vertices()
-        return v.min(axis=1), v.max(axis=1)
+        # corner by corner: numpy's min over a length-3 axis is ~6x slower
+        return (np.minimum(np.minimum(v[:, 0], v[:, 1]), v[:, 2]),
+                np.maximum(np.maximum(v[:, 0], v[:, 1]), v[:, 2]))
 
     def rows(self):
         v = self._vertices()

@@ -30,6 +30,7 @@ is structural (it decides code), as is a parameter's type and shape.
 from __future__ import annotations
 
 import copy
+import functools
 import hashlib
 from dataclasses import dataclass
 from typing import ClassVar
@@ -102,7 +103,15 @@ def _is_plain_constant(v) -> bool:
 
 
 def _attributes(obj: Batchable):
-    return {k: v for k, v in sorted(vars(obj).items()) if k not in obj.kind_ignore}
+    ignore = _as_set(obj.kind_ignore)
+    attrs = vars(obj)
+    return {k: attrs[k] for k in sorted(attrs) if k not in ignore}
+
+
+@functools.lru_cache(maxsize=None)
+def _as_set(names: tuple) -> frozenset:
+    """A kind_ignore tuple as a set: a name test against ~25 names costs that many compares."""
+    return frozenset(names)
 
 
 def kind_key(obj) -> object:

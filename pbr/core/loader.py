@@ -7,6 +7,8 @@ for refs) is built too, so that its parameters are checked, as Mitsuba builds th
 """
 from __future__ import annotations
 
+import contextlib
+import gc
 import os
 
 from .. import registry
@@ -31,17 +33,20 @@ def instantiate_default(category: str, plugin_type: str):
 def load_file(path: str | os.PathLike, *, accel: str = "auto", bvh_width: int = 2, **params):
     """Load a Mitsuba 3 XML scene; ``params`` override its ``<default>``s ($name); ``accel``
     and ``bvh_width``: the accelerator (Document.accel, Document.bvh_width)."""
-    return _build(read_file(os.fspath(path), {k: str(v) for k, v in params.items()}), accel, bvh_width)
+    with _collector_paused():
+        return _build(read_file(os.fspath(path), {k: str(v) for k, v in params.items()}), accel, bvh_width)
 
 
 def load_string(text: str, *, accel: str = "auto", bvh_width: int = 2, **params):
     """Load a Mitsuba 3 XML scene given as text (relative file names: from the working folder)."""
-    return _build(read_string(text, {k: str(v) for k, v in params.items()}), accel, bvh_width)
+    with _collector_paused():
+        return _build(read_string(text, {k: str(v) for k, v in params.items()}), accel, bvh_width)
 
 
 def load_dict(d: dict, *, accel: str = "auto", bvh_width: int = 2):
     """Load a scene given in ``mitsuba.load_dict`` form."""
-    return _build(read_dict(d), accel, bvh_width)
+    with _collector_paused():
+        return _build(read_dict(d), accel, bvh_width)
 
 
 def _build(root: SceneNode, accel: str, bvh_width: int):
@@ -53,3 +58,17 @@ def _build(root: SceneNode, accel: str, bvh_width: int):
         if node.instance is None:
             instantiate(node)
     return obj
+
+
+@contextlib.contextmanager
+def _collector_paused():
+    """Python's cyclic garbage collector off while a scene is read and built: that allocates
+    tens of thousands of objects that nearly all live on, and each collection pass re-scans
+    the young ones (10-15 % of many_emitters' load); it resumes, with its counts, after."""
+    was_on = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_on:
+            gc.enable()

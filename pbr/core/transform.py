@@ -6,6 +6,8 @@ new one applied after the ones before it.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .. import jit as jt
@@ -17,7 +19,7 @@ def _vec3(v, what: str) -> np.ndarray:
     a = np.asarray(v, dtype=np.float64).reshape(-1)
     if a.shape != (3,):
         raise ValueError(f"{what} needs 3 components, got {np.asarray(v).tolist()!r}")
-    if not np.all(np.isfinite(a)):
+    if not all(map(math.isfinite, a.tolist())):
         raise ValueError(f"{what} {a.tolist()} is not finite")
     return a
 
@@ -44,6 +46,14 @@ class Transform:
             inverse = np.linalg.inv(self.matrix) if matrix is not None else _EYE.copy()
         self.inverse = np.array(inverse, dtype=np.float64)
 
+    @classmethod
+    def _owning(cls, matrix: np.ndarray, inverse: np.ndarray) -> "Transform":
+        """From float64 4×4 arrays that nothing else holds (not copied: ~1/4 of the cost of
+        a scene file's transforms)."""
+        t = cls.__new__(cls)
+        t.matrix, t.inverse = matrix, inverse
+        return t
+
     # -- construction -------------------------------------------------------------------
 
     @classmethod
@@ -51,16 +61,16 @@ class Transform:
         t = _vec3(v, "translation")
         m, inv = _EYE.copy(), _EYE.copy()
         m[:3, 3], inv[:3, 3] = t, -t
-        return cls(m, inv)
+        return cls._owning(m, inv)
 
     @classmethod
     def scale(cls, v) -> "Transform":
         """Per-axis scale; a scalar scales all three axes."""
         a = np.asarray(v, dtype=np.float64).reshape(-1)
         s = _vec3(np.repeat(a, 3) if a.size == 1 else a, "scale")
-        if np.any(s == 0.0):
+        if 0.0 in s.tolist():
             raise ValueError(f"scale {s.tolist()} is singular (a zero factor)")
-        return cls(np.diag([*s, 1.0]), np.diag([*(1.0 / s), 1.0]))
+        return cls._owning(np.diag([*s, 1.0]), np.diag([*(1.0 / s), 1.0]))
 
     @classmethod
     def rotate(cls, axis, angle_deg: float) -> "Transform":
@@ -71,10 +81,10 @@ class Transform:
         non-unit axis gives the same (non-orthogonal) matrix Mitsuba builds.
         """
         a = _vec3(axis, "rotation axis")
-        if not np.any(a):
+        if not any(a.tolist()):
             raise ValueError("rotation axis cannot be zero")
         theta = np.deg2rad(float(angle_deg))
-        if not np.isfinite(theta):
+        if not math.isfinite(theta):
             raise ValueError(f"rotation angle {angle_deg} is not finite")
         c, s = np.cos(theta), np.sin(theta)
         cross = np.array([[0.0, -a[2], a[1]],
@@ -82,7 +92,7 @@ class Transform:
                           [-a[1], a[0], 0.0]])
         m = _EYE.copy()
         m[:3, :3] = c * np.eye(3) + s * cross + (1.0 - c) * np.outer(a, a)
-        return cls(m)
+        return cls._owning(m, np.linalg.inv(m))
 
     @classmethod
     def lookat(cls, origin, target, up=None) -> "Transform":
@@ -134,7 +144,7 @@ class Transform:
         """(a @ b) p = a (b p)."""
         if not isinstance(other, Transform):
             return NotImplemented
-        return Transform(self.matrix @ other.matrix, other.inverse @ self.inverse)
+        return Transform._owning(self.matrix @ other.matrix, other.inverse @ self.inverse)
 
     # -- application (one (3,) array or N×3 rows) ---------------------------------------
 

@@ -35,12 +35,14 @@ class LightBounds:
         lo = np.atleast_2d(np.asarray(lo, np.float64))
         k = len(lo)
 
-        def col(v):
-            return np.broadcast_to(np.asarray(v, np.float64), (k,)).copy()
-        w = np.broadcast_to(np.asarray(w, np.float64), (k, 3))
-        w = w / np.maximum(np.linalg.norm(w, axis=1, keepdims=True), 1e-30)
-        return LightBounds(lo, np.atleast_2d(np.asarray(hi, np.float64)).copy(), w, col(phi),
-                           col(cos_o), col(cos_e), np.broadcast_to(np.asarray(two_sided, bool), (k,)).copy())
+        def filled(v, shape, dtype=np.float64):     # v broadcast to shape, a new array
+            out = np.empty(shape, dtype)
+            out[...] = np.asarray(v, dtype)
+            return out
+        w = filled(w, (k, 3))
+        w /= np.maximum(np.sqrt(np.add.reduce(w * w, axis=1, keepdims=True)), 1e-30)   # |w|
+        return LightBounds(lo, np.atleast_2d(np.asarray(hi, np.float64)).copy(), w, filled(phi, k),
+                           filled(cos_o, k), filled(cos_e, k), filled(two_sided, k, bool))
 
     def __len__(self):
         return len(self.phi)

@@ -9,7 +9,7 @@ import pbr
 from pbr import jit as jt
 from pbr.errors import SceneError
 from pbr.film import GaussianFilter
-from pbr.film.rfilter import _EXP_HALF_MINIMAX
+from pbr.film.rfilter import exp_half_minimax
 
 mi.set_variant("llvm_ad_rgb")
 
@@ -77,7 +77,7 @@ def test_gaussian_polynomial_is_the_minimax_fit():
     """Chebyshev alternation: the degree-9 fit of least maximal relative error to exp(-t/2)
     on [0, 16] is the one whose relative error reaches its maximum 11 times, alternating."""
     t = np.linspace(0.0, 16.0, 400001)
-    err = _EXP_HALF_MINIMAX(t) * np.exp(t / 2) - 1
+    err = exp_half_minimax()(t) * np.exp(t / 2) - 1
     e_max = np.abs(err).max()
     assert e_max == pytest.approx(4.04e-4, rel=1e-3)
     peaks = np.flatnonzero(np.abs(err) > 0.999 * e_max)
@@ -93,7 +93,7 @@ def test_gaussian_is_the_shifted_fit(stddev):
     x = np.linspace(-1.2 * f.radius, 1.2 * f.radius, 3001, dtype=np.float32)
     w = f.eval(jt.Float(x)).numpy()
     t = (x.astype(np.float64) / stddev) ** 2
-    q = _EXP_HALF_MINIMAX
+    q = exp_half_minimax()
     np.testing.assert_allclose(w, np.where(t < 16, np.maximum(q(t) - q(16), 0), 0),
                                atol=1e-6)   # float32 evaluation
     # Within the fit's error of the exact shifted Gaussian, and visibly the fit.

@@ -32,7 +32,6 @@ rendered image is bit for bit the same.
 from __future__ import annotations
 
 import ctypes
-import ctypes.util
 import glob
 import importlib.util
 import os
@@ -138,6 +137,7 @@ def _embree_path() -> str:
         found = sorted(glob.glob(os.path.join(site, "embreex.libs", "libembree4*.so*")))
         if found:
             return found[0]
+    import ctypes.util               # here: it imports subprocess, shutil, tempfile (~35 ms)
     found = ctypes.util.find_library("embree4")
     if found:
         return found

@@ -16,6 +16,7 @@ mitchell ``B`` and ``C`` (1/3 each); lanczos ``lobes`` (3): see each filter belo
 """
 from __future__ import annotations
 
+import functools
 import math
 
 import drjit as dr
@@ -77,15 +78,28 @@ class TentFilter(ReconstructionFilter):
 # Minimax polynomial q(t) ≈ exp(-t/2) on t in [0, 16] (least maximal relative error, 4.04e-4),
 # coefficients of t^0 .. t^9. Obtained with a Remez exchange; it is the fit Mitsuba 3's LLVM
 # and scalar variants evaluate the Gaussian with (gaussian.cpp), so filtered images match.
-_EXP_HALF_MINIMAX = np.polynomial.Polynomial((
+_EXP_HALF_MINIMAX_COEF = (
     9.9959581500870098e-01, -4.9770252469862941e-01, 1.2222485500627139e-01,
     -1.9324062819053970e-02, 2.1367130610590213e-03, -1.6798738603433905e-04,
     9.2021452503441732e-06, -3.3294174344414632e-07, 7.1283827974206662e-09,
     -6.8211932849918315e-11,
-))
-# The same polynomial in powers of u = t - 8: in float32 the powers of t cancel (terms up to
-# ~170 for a result below 1, ~1e-5 of rounding error); those of u do not (~2e-7).
-_EXP_HALF_MINIMAX_U = _EXP_HALF_MINIMAX(np.polynomial.Polynomial((8.0, 1.0))).coef.tolist()
+)
+
+
+@functools.cache
+def exp_half_minimax():
+    """q as a numpy Polynomial (numpy.polynomial is imported on first use: ~12 ms)."""
+    import numpy.polynomial
+    return numpy.polynomial.Polynomial(_EXP_HALF_MINIMAX_COEF)
+
+
+@functools.cache
+def _exp_half_minimax_u() -> tuple[list[float], float]:
+    """(q's coefficients in powers of u = t - 8, q(16)). In float32 the powers of t cancel
+    (terms up to ~170 for a result below 1, ~1e-5 of rounding error); those of u do not (~2e-7)."""
+    import numpy.polynomial
+    q = exp_half_minimax()
+    return q(numpy.polynomial.Polynomial((8.0, 1.0))).coef.tolist(), float(q(16.0))
 
 
 @register("rfilter", "gaussian")
@@ -105,7 +119,8 @@ class GaussianFilter(ReconstructionFilter):
         if jt.backend == "cuda":
             w = dr.exp(-0.5 * t) - math.exp(-8.0)
         else:
-            w = _horner(_EXP_HALF_MINIMAX_U, t - 8.0) - float(_EXP_HALF_MINIMAX(16.0))
+            coef, at_radius = _exp_half_minimax_u()
+            w = _horner(coef, t - 8.0) - at_radius
         return dr.select((t < 16.0) & (w > 0.0), w, 0.0)
 
 

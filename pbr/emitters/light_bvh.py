@@ -85,9 +85,18 @@ def measure_omega(cos_o, cos_e):
 
 def _sides(a, op):
     """Per node, side and split i (0..10), op over the buckets <= i (side 0) or > i (side 1)
-    of bucket axis 2: (n, 2, 3, 11, ...)."""
-    return np.stack([op.accumulate(a, axis=2)[:, :, :-1],
-                     op.accumulate(a[:, :, ::-1], axis=2)[:, :, ::-1][:, :, 1:]], axis=1)
+    of bucket axis 2: (n, 2, 3, 11, ...). Running op over the buckets in order (from the
+    last for side 1), one bucket at a time across all nodes: faster than op.accumulate
+    along axis 2, the same operations."""
+    out = np.empty(a.shape[:1] + (2,) + a.shape[1:2] + (BUCKETS - 1,) + a.shape[3:], a.dtype)
+    first, second = out[:, 0], out[:, 1]
+    first[:, :, 0] = a[:, :, 0]
+    for i in range(1, BUCKETS - 1):
+        op(first[:, :, i - 1], a[:, :, i], out=first[:, :, i])
+    second[:, :, -1] = a[:, :, -1]
+    for i in range(BUCKETS - 3, -1, -1):
+        op(second[:, :, i + 1], a[:, :, i + 1], out=second[:, :, i])
+    return out
 
 
 @dataclass
@@ -124,29 +133,25 @@ def _cone_angles(lb: LightBounds, seg: Segments, left, axes):
     """Per node, side, axis and split (n, 2, 3, 11): the half-angle of the cone about the
     side's axis holding its lights' cones, max over them of angle(axis, w) + θ_o. In
     batches of lights (a max is exact in any grouping), each light against its side's axes."""
-    theta = np.full(axes.shape[:-1], -np.inf)
+    theta = np.full(axes.size // 3, -np.inf)
     rows = axes.reshape(-1, 3)
     cell = np.arange(3 * (BUCKETS - 1)).reshape(3, BUCKETS - 1)                # (axis, split)
     for a in range(0, len(seg.node), BATCH_LIGHTS):
         at = slice(a, a + BATCH_LIGHTS)
-        node, side0 = seg.node[at], left[at]
-        side = (2 * node[:, None, None] + ~side0) * cell.size + cell
-        mine = rows[side]                                                        # lights × 3 × 11 × 3
-        angle = np.arccos(np.clip(np.einsum("nc,ndsc->nds", lb.w[seg.lights[at]], mine), -1, 1))
+        # the (node, side, axis, split) of each light's 33 cones: its row in axes and theta
+        side = (2 * seg.node[at, None, None] + ~left[at]) * cell.size + cell
+        angle = np.arccos(np.clip(np.einsum("nc,ndsc->nds", lb.w[seg.lights[at]], rows[side]), -1, 1))
         angle += np.arccos(np.clip(lb.cos_o[seg.lights[at]], -1, 1))[:, None, None]
-        runs = np.flatnonzero(np.diff(node, prepend=-1))
-        nodes = node[runs]
-        for side, on in ((0, side0), (1, ~side0)):
-            part = np.maximum.reduceat(np.where(on, angle, -np.inf), runs, axis=0)
-            theta[nodes, side] = np.maximum(theta[nodes, side], part)
-    return theta
+        np.maximum.at(theta, side.ravel(), angle.ravel())
+    return theta.reshape(axes.shape[:-1])
 
 
 def _split_costs(lb: LightBounds, seg: Segments, bucket, b: Buckets, cos_e, kr):
     """Light counts and costs of both sides of every split: (n, 2 sides, 3 axes, 11 splits)."""
     counts, phi, wsum, lo, hi = (_sides(a, op) for a, op in zip(
         (b.counts, b.phi, b.wsum, b.lo, b.hi), (np.add, np.add, np.add, np.minimum, np.maximum)))
-    norm = np.linalg.norm(wsum, axis=4, keepdims=True)
+    x, y, z = wsum[..., 0], wsum[..., 1], wsum[..., 2]
+    norm = np.sqrt(x * x + y * y + z * z)[..., None]      # np.linalg.norm's sum, in its order
     axes = wsum / np.maximum(norm, 1e-30)
     left = bucket[:, :, None] <= np.arange(BUCKETS - 1)                    # lights × 3 × 11
     theta = _cone_angles(lb, seg, left, axes)

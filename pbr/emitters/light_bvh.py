@@ -85,18 +85,9 @@ def measure_omega(cos_o, cos_e):
 
 def _sides(a, op):
     """Per node, side and split i (0..10), op over the buckets <= i (side 0) or > i (side 1)
-    of bucket axis 2: (n, 2, 3, 11, ...). Running op over the buckets in order (from the
-    last for side 1), one bucket at a time across all nodes: faster than op.accumulate
-    along axis 2, the same operations."""
-    out = np.empty(a.shape[:1] + (2,) + a.shape[1:2] + (BUCKETS - 1,) + a.shape[3:], a.dtype)
-    first, second = out[:, 0], out[:, 1]
-    first[:, :, 0] = a[:, :, 0]
-    for i in range(1, BUCKETS - 1):
-        op(first[:, :, i - 1], a[:, :, i], out=first[:, :, i])
-    second[:, :, -1] = a[:, :, -1]
-    for i in range(BUCKETS - 3, -1, -1):
-        op(second[:, :, i + 1], a[:, :, i + 1], out=second[:, :, i])
-    return out
+    of bucket axis 2: (n, 2, 3, 11, ...)."""
+    return np.stack([op.accumulate(a, axis=2)[:, :, :-1],
+                     op.accumulate(a[:, :, ::-1], axis=2)[:, :, ::-1][:, :, 1:]], axis=1)
 
 
 @dataclass

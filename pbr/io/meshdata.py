@@ -137,24 +137,32 @@ def angle_weighted_normals(positions: np.ndarray, faces: np.ndarray) -> np.ndarr
         _add_angle_weighted(sums, p, block)
     normals = (sums[0] + sums[1] + sums[2]).T
     del sums
-    length = _norms(normals)
+    length = row_norms(normals)
     normals[length > 0] /= length[length > 0, None]
     normals[~(length > 0)] = (1.0, 0.0, 0.0)
     return normals.astype(np.float32)
 
 
-def _norms(a: np.ndarray) -> np.ndarray:
+def row_norms(a: np.ndarray) -> np.ndarray:
     """|a_i| of (n, 3) rows: sqrt((x² + y²) + z²), the sum np.linalg.norm(a, axis=1) forms,
     without numpy's reduction over an axis of 3 (several times slower)."""
     x, y, z = a[:, 0], a[:, 1], a[:, 2]
     return np.sqrt(x * x + y * y + z * z)
 
 
+def row_cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a_i × b_i of (n, 3) rows, with np.cross's products and differences (the same values)
+    but not its axis handling (~30 us a call, which small meshes pay once each)."""
+    a0, a1, a2 = a[:, 0], a[:, 1], a[:, 2]
+    b0, b1, b2 = b[:, 0], b[:, 1], b[:, 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=1)
+
+
 def _add_angle_weighted(sums: np.ndarray, p: np.ndarray, faces: np.ndarray) -> None:
     """sums[c, axis, v] += angle_f(v) n_f[axis] for the faces f whose corner c is v."""
     v = p[faces]                                                    # (F, 3 corners, 3)
-    n = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
-    length = _norms(n)
+    n = row_cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
+    length = row_norms(n)
     valid = length > 0
     n[valid] /= length[valid, None]
     n[~valid] = 0.0
@@ -162,7 +170,7 @@ def _add_angle_weighted(sums: np.ndarray, p: np.ndarray, faces: np.ndarray) -> N
         d0 = v[:, (corner + 1) % 3] - v[:, corner]
         d1 = v[:, (corner + 2) % 3] - v[:, corner]
         with np.errstate(invalid="ignore", divide="ignore"):
-            cos = np.einsum("ij,ij->i", d0, d1) / (_norms(d0) * _norms(d1))
+            cos = np.einsum("ij,ij->i", d0, d1) / (row_norms(d0) * row_norms(d1))
         angle = np.arccos(np.clip(np.nan_to_num(cos), -1.0, 1.0))   # only used where valid
         for axis in range(3):
             np.add.at(sums[corner, axis], faces[:, corner], n[:, axis] * angle)

@@ -26,6 +26,7 @@ from ..distribution import DiscreteDistribution
 from ..emitters.light_bounds import LightBounds
 from ..frame import coordinate_system
 from ..io import angle_weighted_normals
+from ..io.meshdata import row_cross, row_norms
 from .base import PositionSample, Shape, ShapeGroup, SurfaceHit, Tessellation
 
 
@@ -278,8 +279,8 @@ class Mesh(Shape):
         if len(f) == 0:
             self.area = self.inv_area = 0.0
             return
-        cross = np.cross(p[f[:, 1]] - p[f[:, 0]], p[f[:, 2]] - p[f[:, 0]])
-        tri_area = 0.5 * np.linalg.norm(cross, axis=1)
+        cross = row_cross(p[f[:, 1]] - p[f[:, 0]], p[f[:, 2]] - p[f[:, 0]])
+        tri_area = 0.5 * row_norms(cross)
         self.area = float(tri_area.sum())
         self.inv_area = 1.0 / self.area if self.area > 0 else 0.0
         self._area_distr = None

@@ -31,7 +31,8 @@ from .light_bounds import LightBounds, bounding_cones
 
 BUCKETS = 12
 MAX_DEPTH = 32
-#: Lights per batch of nodes split together (the split costs take ~200 float64 per light).
+#: Lights per batch: a level's nodes are split together in batches of about this many lights,
+#: and the lights' cone angles are formed this many at a time (~200 float64 per light).
 BATCH_LIGHTS = 1 << 13
 
 
@@ -205,7 +206,8 @@ def _first_child_mask(lb: LightBounds, centroid, perm, lv: Level, depth: int):
         ok &= (n_first > 0) & (n_first < lv.count[part])
         median[part[~ok]] = True
         put = ok[sub.node]
-        first[(seg.first[part][sub.node] + np.arange(len(sub.node)) - sub.first[sub.node])[put]] = mask[put]
+        in_level = seg.first[part][sub.node] + np.arange(len(sub.node)) - sub.first[sub.node]
+        first[in_level[put]] = mask[put]
     if median.any():
         sub = Segments.of(perm, lv.start[median], lv.count[median])
         at = np.flatnonzero(median[seg.node])

@@ -249,9 +249,9 @@ def _atlas_binder(arrays: list):
     sizes = [dr.width(a) for a in arrays]
     offsets = jt.uints(np.concatenate([[0], np.cumsum(sizes[:-1])]).astype(np.uint32))
     if dr.size_v(dtype) > 0:
-        parts = [np.asarray(a.numpy()).reshape(dr.size_v(dtype), -1) for a in arrays]
-        stacked = np.concatenate(parts, axis=1)
-        atlas = dtype(*[type(arrays[0][0])(np.ascontiguousarray(c)) for c in stacked])
+        # component by component: a nested array's numpy() interleaves them in a kernel
+        atlas = dtype(*[type(arrays[0][0])(np.concatenate([np.asarray(a[k].numpy()) for a in arrays]))
+                        for k in range(dr.size_v(dtype))])
     else:
         atlas = dtype(np.concatenate([np.asarray(a.numpy()).reshape(-1) for a in arrays]))
     dr.make_opaque(atlas, offsets)

@@ -30,6 +30,7 @@ is structural (it decides code), as is a parameter's type and shape.
 from __future__ import annotations
 
 import copy
+import functools
 import hashlib
 from dataclasses import dataclass
 from typing import ClassVar
@@ -108,7 +109,15 @@ def _is_plain_constant(v) -> bool:
 
 
 def _attributes(obj: Batchable):
-    return {k: v for k, v in sorted(vars(obj).items()) if k not in obj.kind_ignore}
+    ignore = _as_set(obj.kind_ignore)
+    attrs = vars(obj)
+    return {k: attrs[k] for k in sorted(attrs) if k not in ignore}
+
+
+@functools.lru_cache(maxsize=None)
+def _as_set(names: tuple) -> frozenset:
+    """A kind_ignore tuple as a set: a name test against ~25 names costs that many compares."""
+    return frozenset(names)
 
 
 def kind_key(obj) -> object:
@@ -267,9 +276,9 @@ def _atlas_binder(arrays: list):
     sizes = [dr.width(a) for a in arrays]
     offsets = jt.uints(np.concatenate([[0], np.cumsum(sizes[:-1])]).astype(np.uint32))
     if dr.size_v(dtype) > 0:
-        parts = [np.asarray(a.numpy()).reshape(dr.size_v(dtype), -1) for a in arrays]
-        stacked = np.concatenate(parts, axis=1)
-        atlas = dtype(*[type(arrays[0][0])(np.ascontiguousarray(c)) for c in stacked])
+        # component by component: a nested array's numpy() interleaves them in a kernel
+        atlas = dtype(*[type(arrays[0][0])(np.concatenate([np.asarray(a[k].numpy()) for a in arrays]))
+                        for k in range(dr.size_v(dtype))])
     else:
         atlas = dtype(np.concatenate([np.asarray(a.numpy()).reshape(-1) for a in arrays]))
     dr.make_opaque(atlas, offsets)

@@ -209,8 +209,9 @@ class Accel:
         dr.eval([(t.tree.nodes, t.ids, t.data) for t in self._trees if isinstance(t, _GroupTree)])
 
         #: Bounds of all primitives, float32 (3,) min and max; +inf / -inf when empty.
-        lo = [t.lo for t in self._trees] + [n.bounds()[0] for n in native]
-        hi = [t.hi for t in self._trees] + [n.bounds()[1] for n in native]
+        boxes = [n.bounds() for n in native]          # once each: a group's bounds() is O(n)
+        lo = [t.lo for t in self._trees] + [b[0] for b in boxes]
+        hi = [t.hi for t in self._trees] + [b[1] for b in boxes]
         self.bbox_min = np.min(lo, axis=0) if lo else np.full(3, np.inf, np.float32)
         self.bbox_max = np.max(hi, axis=0) if hi else np.full(3, -np.inf, np.float32)
         self.build_seconds = time.perf_counter() - start

@@ -26,6 +26,7 @@ SPEC_TO_RGB_SUN_CONV = 467.07), as Mitsuba's RGB variants do.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import drjit as dr
 import numpy as np
@@ -215,14 +216,27 @@ def eval_complex_sun(sun_table, cos_theta, gamma, half_aperture: float, active):
 
 
 # ------------------------------------------------------------------ per-elevation tables
-def texture_linear_lanes(values: np.ndarray, u, active=True) -> list:
+@dataclass(frozen=True)
+class LaneTable:
+    """Rows of a (n, c) table in a Dr.Jit array, made once: an array made from numpy while a
+    kernel is traced maps the numpy buffer, and freeing it there stops a dr.freeze recording."""
+    data: object    # jt.Float, n·c values, row after row
+    n: int
+    c: int
+
+    @staticmethod
+    def of(values: np.ndarray) -> "LaneTable":
+        n, c = values.shape
+        return LaneTable(jt.floats(np.asarray(values, dtype=np.float32).reshape(-1)), n, c)
+
+
+def texture_linear_lanes(values: LaneTable, u, active=True) -> list:
     """A 1D Dr.Jit texture of the rows of ``values`` (n, c) with linear filtering and clamped
     wrapping, at u ∈ [0, 1] per lane (a jt.Float): texel i's centre at (i + ½)/n, so x = u·n
     − ½, rows ⌊x⌋ and ⌊x⌋ + 1 (clamped to 0…n − 1) weighted 1 − (x − ⌊x⌋) and x − ⌊x⌋
     (Mitsuba's timed_sunsky tables). -> one jt.Float per column, 0 in inactive lanes (Dr.Jit's
     masked lookup)."""
-    n, c = values.shape
-    table = jt.Float(np.ascontiguousarray(values, dtype=np.float32).reshape(-1))
+    table, n, c = values.data, values.n, values.c
     x = u * n - 0.5
     i = jt.Int32(dr.floor(x))
     w1 = x - jt.Float(i)

@@ -117,8 +117,10 @@ class TimedSunskyEmitter(SunskyBase):
         self.start_day_number = julian_day_number(DateTime(*start, 0.0))
         tables = rgb_tables()
         self.sky_points = model.sky_control_points(tables, self.turbidity, self.albedo)
-        self.sky_w_table, self.sun_rgb_table, self.mpdf_table = model.elevation_tables(
-            tables, self.turbidity, self.sky_scale, self.sun_scale)
+        sky_w, sun_rgb, mpdf = model.elevation_tables(tables, self.turbidity, self.sky_scale,
+                                                      self.sun_scale)
+        self.sky_w_table = model.LaneTable.of(sky_w[:, None])
+        self.sun_rgb_table, self.mpdf_table = model.LaneTable.of(sun_rgb), model.LaneTable.of(mpdf)
         self.needs_time = False
         self.at_time(0.0)
 
@@ -148,7 +150,7 @@ class TimedSunskyEmitter(SunskyBase):
         sky_params = model.bezier_lanes(self.sky_points[0], eta)
         sky_radiance = model.bezier_lanes(self.sky_points[1], eta)
         u = ((eta * (180 / math.pi) - 2.0) / 3.0) / model.MPDF_ELEVATIONS
-        sky_weight, = model.texture_linear_lanes(self.sky_w_table[:, None], u, up)
+        sky_weight, = model.texture_linear_lanes(self.sky_w_table, u, up)
         sun_rgb = model.texture_linear_lanes(self.sun_rgb_table, u)
         u_mpdf = (eta - float(model.MIN_SAMPLING_ETA)) / float(model.MAX_SAMPLING_ETA - model.MIN_SAMPLING_ETA)
         mixture = SkyMixture(model.texture_linear_lanes(self.mpdf_table, u_mpdf))

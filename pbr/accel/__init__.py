@@ -180,8 +180,9 @@ class Accel:
         dr.eval([(t.tree.nodes, t.ids, t.data) for t in self._trees if isinstance(t, _GroupTree)])
 
         #: Bounds of all primitives, float32 (3,) min and max; +inf / -inf when empty.
-        lo = [t.lo for t in self._trees] + [n.group.bounds()[0].min(axis=0) for n in native]
-        hi = [t.hi for t in self._trees] + [n.group.bounds()[1].max(axis=0) for n in native]
+        boxes = [n.group.bbox() for n in native]
+        lo = [t.lo for t in self._trees] + [b[0] for b in boxes]
+        hi = [t.hi for t in self._trees] + [b[1] for b in boxes]
         self.bbox_min = np.min(lo, axis=0) if lo else np.full(3, np.inf, np.float32)
         self.bbox_max = np.max(hi, axis=0) if hi else np.full(3, -np.inf, np.float32)
         self.build_seconds = time.perf_counter() - start

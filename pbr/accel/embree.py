@@ -21,8 +21,10 @@ barycentrics with p = (1 - u - v) v0 + u v1 + v v2, as pbr's ``ray_triangle``.
 Lifetime: kernels run asynchronously, after the Python call that queued them returned.
 Each query's node depends on two pointer variables: the scene pointer, which depends on a
 handle variable (the scene mapped as one UInt64), and the entry point, which depends on
-the Dr.Jit array of vertices and faces that Embree reads in place (shared buffers). So
-both outlive every query traced with them, even one evaluated after this object is gone.
+a Dr.Jit array that maps a holder of every buffer Embree reads in place (shared buffers:
+a group's own arrays where they are ``readable_in_place``, as a MeshGroup's vertices and
+faces, which its kernels map as well; else aligned copies). So both outlive every query
+traced with them, even one evaluated after this object is gone.
 When the handle is freed, Dr.Jit calls the adapter's native ``scene_freed``, which queues
 ``rtcReleaseScene`` behind the work already queued (``jit_enqueue_host_func``, as
 Mitsuba's ``EmbreeAccel::release``); Dr.Jit likewise defers freeing the array's memory
@@ -44,7 +46,7 @@ import drjit as dr
 import numpy as np
 
 from .. import jit as jt
-from ..shapes.base import NativeGeometry
+from ..shapes.base import NativeGeometry, native_array, readable_in_place
 from . import embree_abi as abi
 
 __all__ = ["EmbreeHit", "EmbreeScene", "EmbreeTriangles", "available", "vector_width", "live_scenes"]
@@ -136,18 +138,19 @@ _KINDS = {
 
 
 def _buffers(geometry):
-    """[(buffer type, format, stride, count, uint32 words)] of one NativeGeometry."""
+    """[(buffer type, format, stride, count, uint32 words)] of one NativeGeometry; the words
+    are the geometry's own arrays where they already have Embree's types (no copy)."""
     if geometry.kind == "triangles":
         positions, faces = geometry.arrays
         p = np.ascontiguousarray(positions, np.float32)
-        f = np.ascontiguousarray(faces)
+        f = np.asarray(faces)
         if p.ndim != 2 or p.shape[1] != 3 or f.ndim != 2 or f.shape[1] != 3:
             raise ValueError(f"EmbreeScene: positions must be (V, 3) and faces (F, 3), got "
                              f"{p.shape} and {f.shape}")
         if f.size and (f.min() < 0 or f.max() >= len(p)):
             raise ValueError(f"EmbreeScene: face index outside [0, {len(p)})")
         return [(abi.BUFFER_TYPE_VERTEX, abi.FORMAT_FLOAT3, 12, len(p), p.view(np.uint32)),
-                (abi.BUFFER_TYPE_INDEX, abi.FORMAT_UINT3, 12, len(f), f.astype(np.uint32))]
+                (abi.BUFFER_TYPE_INDEX, abi.FORMAT_UINT3, 12, len(f), np.ascontiguousarray(f, np.uint32))]
     if geometry.kind in ("linear_curves", "bspline_curves"):
         return _curve_buffers(geometry)
     if geometry.kind not in _KINDS:
@@ -192,33 +195,19 @@ class EmbreeScene:
                 raise ValueError(f"EmbreeScene: non-finite {g.kind} data")
         self.sizes = [bufs[-1][3] if _KINDS[g.kind][1] is None else bufs[0][3]
                       for g, bufs in zip(geometries, buffers)]
-        # One array shared with Embree: every buffer 16-byte aligned and followed by at least
-        # one free word (Embree reads a float3's last item with a 16-byte load).
-        words, offsets = [], []
-        size = 0
-        for bufs in buffers:
-            offsets.append([])
-            for *_, w in bufs:
-                offsets[-1].append(4 * size)
-                chunk = np.concatenate([w.ravel(), np.zeros(4 - w.size % 4, np.uint32)])
-                words.append(chunk)
-                size += chunk.size
-        staged = jt.UInt32(np.concatenate(words) if words else np.zeros(4, np.uint32))
-        # var_data returns a reference to the variable whose memory ptr is: that one is kept.
-        index = libs.jit.var_data(staged.index, ctypes.byref(ptr := c_void_p()))
-        self._geometry = _steal(jt.UInt32, index)
-        del staged
-        # The copy into that memory is queued like any kernel: Embree reads it right below.
-        dr.sync_thread()
+        # Embree reads every buffer in place: 16-byte aligned and followed by at least one free
+        # word (it reads a float3's last item with a 16-byte load); others are copied so.
+        buffers = [[(*b[:4], _in_place(b[4])) for b in bufs] for bufs in buffers]
+        self._geometry = _holder([w for bufs in buffers for *_, w in bufs])
 
         rtc = libs.rtc
         scene = rtc.rtcNewScene(libs.device)
         rtc.rtcSetSceneBuildQuality(scene, abi.BUILD_QUALITY_HIGH)
         rtc.rtcSetSceneFlags(scene, abi.SCENE_FLAG_NONE)
-        for g, bufs, offs in zip(geometries, buffers, offsets):
+        for g, bufs in zip(geometries, buffers):
             geom = rtc.rtcNewGeometry(libs.device, _KINDS[g.kind][0])
-            for (buffer, fmt, stride, count, _), off in zip(bufs, offs):
-                rtc.rtcSetSharedGeometryBuffer(geom, buffer, 0, fmt, ptr, off, stride, count)
+            for buffer, fmt, stride, count, w in bufs:
+                rtc.rtcSetSharedGeometryBuffer(geom, buffer, 0, fmt, w.ctypes.data, 0, stride, count)
             rtc.rtcCommitGeometry(geom)
             rtc.rtcAttachGeometry(scene, geom)      # geomIDs 0, 1, ... in list order
             rtc.rtcReleaseGeometry(geom)            # the scene holds it
@@ -278,6 +267,40 @@ class EmbreeScene:
             jit.dec_ref(func)
             jit.dec_ref(scene)
         return list(outs)
+
+
+def _in_place(words: np.ndarray) -> np.ndarray:
+    """words where Embree may read them as they lie, else an aligned copy with a free word after."""
+    if readable_in_place(words):
+        return words
+    out = native_array(words.shape, words.dtype)
+    out[...] = words
+    return out
+
+
+class _Holder:
+    """The buffers Embree reads, behind numpy's array interface: an array of it views the
+    first of four aligned words of the holder's own and keeps the holder (all buffers) alive."""
+
+    def __init__(self, buffers: list):
+        self.buffers = buffers
+        self.anchor = native_array((4,), np.uint32)
+        self.anchor.fill(0)
+        self.__array_interface__ = {"shape": (4,), "typestr": "<u4", "version": 3,
+                                    "data": (self.anchor.ctypes.data, False)}
+
+
+def _holder(buffers: list):
+    """A jt.UInt32 that maps (Dr.Jit copies nothing; it holds the numpy array) a _Holder of
+    ``buffers``: while it lives, so does their memory."""
+    holder = _Holder(buffers)
+    out = jt.UInt32(np.asarray(holder))
+    # var_data returns a new reference to the variable whose memory ptr is (``out`` itself).
+    _libs.jit.dec_ref(_libs.jit.var_data(out.index, ctypes.byref(ptr := c_void_p())))
+    if ptr.value != holder.anchor.ctypes.data:
+        raise RuntimeError("EmbreeScene: Dr.Jit copied a numpy array instead of mapping it; "
+                           "the buffers Embree reads would not be kept alive")
+    return out
 
 
 def _steal(tp, index: int):

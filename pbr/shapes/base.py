@@ -48,12 +48,45 @@ class NativeGeometry:
     ``pieces``: the group's primitives per built-in one (consecutive; ``refine`` is given the
     one the built-in u falls in). ``front_only``: the group's surface is hit from the front
     only while the built-in test may return back faces; a hit that ``refine`` rejects is then
-    passed and the ray continues beyond it."""
+    passed and the ray continues beyond it.
+
+    Arrays that are ``readable_in_place`` are read where they lie (one copy of a mesh, shared
+    with the group's kernels: see MeshGroup); the others are copied."""
     kind: str
     arrays: tuple
     exact: bool = True
     pieces: int = 1
     front_only: bool = False
+
+
+#: Bytes an accelerator may read past the end of an array it reads in place (Embree loads a
+#: float3's last item, and a uint3 index, with a 16-byte load), and the alignment it needs.
+NATIVE_SLACK = 16
+
+
+def native_array(shape, dtype) -> np.ndarray:
+    """An uninitialised C-contiguous array that an accelerator can read in place
+    (``readable_in_place``): its data 16-byte aligned and followed by NATIVE_SLACK bytes of
+    its own buffer."""
+    dtype = np.dtype(dtype)
+    nbytes = int(np.prod(shape)) * dtype.itemsize
+    raw = np.empty(nbytes + 2 * NATIVE_SLACK, np.uint8)
+    start = -raw.ctypes.data % NATIVE_SLACK
+    raw[start + nbytes:].fill(0)
+    return raw[start:start + nbytes].view(dtype).reshape(shape)
+
+
+def readable_in_place(a: np.ndarray) -> bool:
+    """Whether an accelerator may read ``a``'s memory as it is: C-contiguous, 16-byte aligned
+    and followed by NATIVE_SLACK bytes of the numpy buffer it views."""
+    if not a.flags.c_contiguous or a.ctypes.data % NATIVE_SLACK:
+        return False
+    root = a
+    while isinstance(root.base, np.ndarray):
+        root = root.base
+    if root.base is not None or not root.flags.c_contiguous:
+        return False
+    return root.ctypes.data + root.nbytes >= a.ctypes.data + a.nbytes + NATIVE_SLACK
 
 
 @dataclass
@@ -131,6 +164,11 @@ class ShapeGroup:
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Per-primitive float32 boxes (size, 3) min and max, rounded outwards."""
         raise NotImplementedError
+
+    def bbox(self) -> tuple[np.ndarray, np.ndarray]:
+        """float32 (3,) min and max over all primitives' ``bounds``."""
+        lo, hi = self.bounds()
+        return lo.min(axis=0), hi.max(axis=0)
 
     def rows(self) -> np.ndarray:
         """(size, n_rows, 4) float32: the data ``ray_test`` reads for each primitive."""

@@ -26,7 +26,11 @@ from ..distribution import DiscreteDistribution
 from ..emitters.light_bounds import LightBounds
 from ..frame import coordinate_system
 from ..io import angle_weighted_normals
-from .base import PositionSample, Shape, ShapeGroup, SurfaceHit, Tessellation
+from .base import PositionSample, Shape, ShapeGroup, SurfaceHit, Tessellation, native_array, readable_in_place
+
+#: Triangles per block of the host computations over a mesh's faces (areas): bounds their
+#: temporaries (about 200 bytes a triangle) whatever the mesh's size.
+FACE_BLOCK = 1 << 16
 
 
 def ray_triangle(o, d, v0, e1, e2):
@@ -74,11 +78,30 @@ def face_normals(positions, faces, count: int):
     return n
 
 
-def _interpolate(values, i0, i1, i2, b0, b1, b2, active):
-    """b0 values[i0] + b1 values[i1] + b2 values[i2] of a per-vertex jt array (or atlas part)."""
-    T = type(kinds.atlas_offset(values)[0])
+def _interpolate(values, i0, i1, i2, b0, b1, b2, active, T=None):
+    """b0 values[i0] + b1 values[i1] + b2 values[i2] of a per-vertex jt array (or atlas part);
+    T: the type of one value, where values is a flat array of them (default: values' type)."""
+    T = T or type(kinds.atlas_offset(values)[0])
     return (kinds.gather(T, values, i0, active) * b0 + kinds.gather(T, values, i1, active) * b1
             + kinds.gather(T, values, i2, active) * b2)
+
+
+def _native(a, dtype, width: int) -> np.ndarray:
+    """a as an (n, width) array of dtype that Embree reads in place (base.readable_in_place):
+    a itself where it is one, else a copy."""
+    a = np.asarray(a)
+    if a.dtype == dtype and a.ndim == 2 and a.shape[1] == width and readable_in_place(a):
+        return a
+    out = native_array((a.size // width, width), dtype)
+    out[...] = a.reshape(-1, width)
+    return out
+
+
+def _share(mesh, name: str, view: np.ndarray) -> None:
+    """mesh.name := view (the same values in the group's buffer), so that only the group's copy
+    stays; where the mesh's array has another dtype it keeps its own."""
+    if getattr(mesh, name).dtype == view.dtype:
+        setattr(mesh, name, view)
 
 
 def _per_shape_flag(flags, n_shapes: int):
@@ -99,6 +122,13 @@ class MeshGroup(ShapeGroup):
     Faces hold global vertex indices; triangle f of the group is face f - tri_offset[shape]
     of its mesh. Each triangle's unit normal is computed once, at construction (face_normals):
     a hit gathers it instead of 27 operations.
+
+    One copy of the vertices and faces: ``positions`` (V, 3) float32 and ``faces`` (F, 3)
+    uint32 lie in buffers that Embree reads in place (base.native_array); the kernels' arrays
+    map the same memory (Dr.Jit maps a contiguous numpy array rather than copying it) and
+    gather vertex i's position as the Array3f at 3i; ``of`` points each mesh's own arrays at
+    its part of the group's (a mesh keeps its own faces only where its vertices do not come
+    first: the group's indices are offset). Normals and uvs likewise.
     """
     name = "triangles"
     n_rows = 3
@@ -109,24 +139,25 @@ class MeshGroup(ShapeGroup):
         """positions (V, 3), faces (F, 3) global vertex indices, normals/uvs (V, 3)/(V, 2) or
         None, tri_shape (F,) scene shape index per triangle; per scene shape: shape_has_n/uv,
         whether its mesh has normals/uvs, and tri_offset, its first triangle."""
-        self.positions = np.asarray(positions, np.float32).reshape(-1, 3)
-        self.faces = np.asarray(faces, np.int64).reshape(-1, 3)
-        self.size = len(self.faces)
-        if self.size and (self.faces.min() < 0 or self.faces.max() >= len(self.positions)):
+        self.positions = _native(positions, np.float32, 3)
+        faces = np.asarray(faces).reshape(-1, 3)
+        self.size = len(faces)
+        if self.size and (faces.min() < 0 or faces.max() >= len(self.positions)):
             raise ValueError(f"Accel: face index out of range for {len(self.positions)} vertices")
+        self.faces = _native(faces, np.uint32, 3)
         self.tri_offset = np.zeros(1, np.int64) if tri_offset is None else np.asarray(tri_offset)
-        self._vtx_p = jt.vec3(self.positions)
-        self._tri_v = jt.uints(self.faces.reshape(-1))
+        self._vtx_p = jt.Float(self.positions.reshape(-1))     # maps the buffer: no copy
+        self._tri_v = jt.UInt32(self.faces.reshape(-1))
         self._tri_shape = jt.uints(np.zeros(self.size) if tri_shape is None else tri_shape)
         self._tri_offset = jt.uints(self.tri_offset)
         self._tri_n = face_normals(self._vtx_p, self._tri_v, self.size)
         self.has_normals, self.has_uvs = normals is not None, uvs is not None
         n_shapes = len(self.tri_offset)
         if self.has_normals:
-            self._vtx_n = jt.vec3(normals)
+            self._vtx_n = jt.floats(normals)                   # flat (V, 3): mapped as well
             self._shape_has_n = _per_shape_flag(shape_has_n, n_shapes)
         if self.has_uvs:
-            self._vtx_uv = jt.vec2(uvs)
+            self._vtx_uv = jt.floats(uvs)
             self._shape_has_uv = _per_shape_flag(shape_has_uv, n_shapes)
 
     @staticmethod
@@ -147,27 +178,35 @@ class MeshGroup(ShapeGroup):
         n_shapes = max(m.index for m in meshes) + 1
         tri_offset = np.zeros(n_shapes, np.int64)
         has_n, has_uv = np.zeros(n_shapes, bool), np.zeros(n_shapes, bool)
-        pos, faces, nrm, uvs, tri_shape = [], [], [], [], []
-        v_off = t_off = 0
+        n_v = sum(len(m.positions) for m in meshes)
+        n_f = sum(len(m.faces) for m in meshes)
+        pos, faces = native_array((n_v, 3), np.float32), native_array((n_f, 3), np.uint32)
+        tri_shape = np.empty(n_f, np.uint32)
         any_n = any(m.normals is not None for m in meshes)
         any_uv = any(m.uvs is not None for m in meshes)
+        nrm = np.zeros((n_v, 3), np.float32) if any_n else None
+        uvs = np.zeros((n_v, 2), np.float32) if any_uv else None
+        v_off = t_off = 0
         for m in meshes:
-            nv = len(m.positions)
-            pos.append(m.positions)
-            faces.append(m.faces.astype(np.int64) + v_off)
-            if any_n:
-                nrm.append(m.normals if m.normals is not None else np.zeros((nv, 3), np.float32))
-            if any_uv:
-                uvs.append(m.uvs if m.uvs is not None else np.zeros((nv, 2), np.float32))
-            tri_shape.append(np.full(len(m.faces), m.index, np.uint32))
+            vs, fs = slice(v_off, v_off + len(m.positions)), slice(t_off, t_off + len(m.faces))
+            pos[vs] = m.positions
+            faces[fs] = m.faces
+            faces[fs] += np.uint32(v_off)
+            tri_shape[fs] = m.index
+            _share(m, "positions", pos[vs])
+            if v_off == 0:
+                _share(m, "faces", faces[fs])
+            if m.normals is not None:
+                nrm[vs] = m.normals
+                _share(m, "normals", nrm[vs])
+            if m.uvs is not None:
+                uvs[vs] = m.uvs
+                _share(m, "uvs", uvs[vs])
             tri_offset[m.index] = t_off
             has_n[m.index], has_uv[m.index] = m.normals is not None, m.uvs is not None
             m.vertex_offset, m.triangle_offset = v_off, t_off
-            v_off += nv
-            t_off += len(m.faces)
-        return MeshGroup(np.concatenate(pos), np.concatenate(faces),
-                         np.concatenate(nrm) if any_n else None, np.concatenate(uvs) if any_uv else None,
-                         np.concatenate(tri_shape), has_n, has_uv, tri_offset)
+            v_off, t_off = vs.stop, fs.stop
+        return MeshGroup(pos, faces, nrm, uvs, tri_shape, has_n, has_uv, tri_offset)
 
     def _vertices(self):
         return self.positions[self.faces]                    # (F, 3, 3)
@@ -182,6 +221,13 @@ class MeshGroup(ShapeGroup):
         v = self._vertices()
         return v.min(axis=1), v.max(axis=1)
 
+    def bbox(self):
+        # min/max over the vertices that faces use: those of bounds(), without (F, 3, 3) temporaries
+        used = np.zeros(len(self.positions), bool)
+        used[self.faces.reshape(-1)] = True
+        p = self.positions[used]
+        return p.min(axis=0), p.max(axis=0)
+
     def rows(self):
         v = self._vertices()
         data = np.zeros((self.size, 3, 4), np.float32)
@@ -194,7 +240,7 @@ class MeshGroup(ShapeGroup):
         return ray_triangle(o, d, v0, e1, e2)
 
     def triangles(self):
-        return self.positions, self.faces.astype(np.uint32)
+        return self.positions, self.faces
 
     def interaction(self, ray, p, prim, u, v, active) -> SurfaceHit:
         """As Mitsuba's mesh: p from barycentrics, n = e1 × e2, the interpolated shading
@@ -212,7 +258,7 @@ class MeshGroup(ShapeGroup):
         sh_n = jt.Array3f(n)
         if self.has_normals:
             has_n = active & _shape_flag(self._shape_has_n, shape, active)
-            n_interp = _interpolate(self._vtx_n, i0, i1, i2, b0, b1, b2, has_n)
+            n_interp = _interpolate(self._vtx_n, i0, i1, i2, b0, b1, b2, has_n, jt.Array3f)
             has_n &= dr.squared_norm(n_interp) > 0
             sh_n = dr.select(has_n, unit(n_interp), n)
         uv = jt.Array2f(b1, b2)
@@ -271,13 +317,14 @@ class Mesh(Shape):
         self._build_sampling()
 
     def _build_sampling(self):
-        p = self.positions.astype(np.float64)
         f = self.faces
         if len(f) == 0:
             self.area = self.inv_area = 0.0
             return
-        cross = np.cross(p[f[:, 1]] - p[f[:, 0]], p[f[:, 2]] - p[f[:, 0]])
-        tri_area = 0.5 * np.linalg.norm(cross, axis=1)
+        tri_area = np.empty(len(f))
+        for start in range(0, len(f), FACE_BLOCK):
+            p0, p1, p2 = (self.positions[f[start:start + FACE_BLOCK, k]].astype(np.float64) for k in range(3))
+            tri_area[start:start + FACE_BLOCK] = 0.5 * np.linalg.norm(np.cross(p1 - p0, p2 - p0), axis=1)
         self.area = float(tri_area.sum())
         self.inv_area = 1.0 / self.area if self.area > 0 else 0.0
         self._area_distr = None

@@ -293,13 +293,19 @@ def _run_pass(setup: RenderSetup, p: Pass) -> None:
 def image_of(state: dict, size: tuple, channels: tuple, spp: int, max_value: float):
     """The developed pbr.Image of a film state (HDRFilm.state()), warning of the samples its
     counters say were dropped (non-finite) or clamped."""
-    nonfinite, clamped = (int(c) for c in state["counts"])
+    return _image(develop_state(state, size, len(channels)), state["counts"], channels, spp, max_value)
+
+
+def _image(array, counts, channels: tuple, spp: int, max_value: float):
+    """pbr.Image of a developed film, warning of the samples ``counts`` (HDRFilm.counts())
+    say were dropped (non-finite) or clamped."""
+    nonfinite, clamped = (int(c) for c in counts)
     if nonfinite:
         warnings.warn(f"{nonfinite} non-finite sample values were dropped from the film", RuntimeWarning)
     if clamped:
         warnings.warn(f"{clamped} samples had a value beyond the film's fixed-point range "
                       f"±{max_value:g} and were clamped to it", RuntimeWarning)
-    img = Image(develop_state(state, size, len(channels)), tuple(channels), metadata={"pbr_spp": int(spp)})
+    img = Image(array, tuple(channels), metadata={"pbr_spp": int(spp)})
     img.spp = spp
     return img
 
@@ -354,9 +360,10 @@ def _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop,
     scene.pass_lanes[key] = sizer.lanes
     if saver is not None:
         saver.save(done)
-    state = film.state()
-    image = image_of(state, film.size, setup.channels, done.spp_done, film.max_value)
-    image.stats = RenderStats(seconds, done.samples(n_pixels) - first, n_passes, int(state["counts"][0]),
+    # developed from the accumulator itself: state()'s hi and lo copies would add to the peak
+    counts = film.counts()
+    image = _image(film.develop(), counts, setup.channels, done.spp_done, film.max_value)
+    image.stats = RenderStats(seconds, done.samples(n_pixels) - first, n_passes, int(counts[0]),
                               done.spp_done, first_pass, first_lanes)
     return image
 

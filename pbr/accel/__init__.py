@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import drjit as dr
 import numpy as np
 
+from .. import heap
 from .. import jit as jt
 from ..ray import Ray
 from ..shapes.base import PrimitiveHit
@@ -171,7 +172,9 @@ class Accel:
         self._embree = None
         if native:
             from .embree import EmbreeScene     # lazy: Embree loads when a scene uses it
+            heap.release_free_memory()          # before the build's peak adds to what is held
             self._embree = EmbreeScene([n.geometry for n in native])
+            heap.release_free_memory()          # the build's own temporaries
             self._first = jt.UInt32(np.array([n.first for n in native], np.uint32))
         #: Embree queries per closest hit (_native_hit).
         self._passes = NATIVE_PASSES if any(n.geometry.front_only for n in native) else 1

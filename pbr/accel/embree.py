@@ -38,6 +38,7 @@ every index, and the adapters copy every packet.
 from __future__ import annotations
 
 import ctypes
+import functools
 import time
 from ctypes import c_uint32, c_void_p
 from typing import NamedTuple
@@ -63,9 +64,14 @@ class _Libraries:
         self.width()
         # One device for the process, as Mitsuba: its threads build the BVHs.
         self.device = self.embree.new_device(dr.thread_count())
-        layouts = {w: abi.probe_layout(self.embree, self.device, w) for w in abi.WIDTHS}
-        self.adapter = abi.Adapter(self.embree, self.node, layouts)
+        self.layouts = {w: abi.probe_layout(self.embree, self.device, w) for w in abi.WIDTHS}
         self.created = 0
+
+    @functools.cached_property
+    def adapter(self) -> abi.Adapter:
+        """The adapter, compiled when the first scene's BVH is built: LLVM's code generator
+        then takes its memory (11 MiB) after the build's peak rather than under it."""
+        return abi.Adapter(self.embree, self.node, self.layouts)
 
     def width(self) -> int:
         """Dr.Jit's LLVM vector width now (``jit_llvm_set_target`` may change it)."""
@@ -101,7 +107,7 @@ def vector_width() -> int:
 def live_scenes() -> int:
     """Embree scenes built by this process and not yet released (0 before Embree loads).
     A release is queued behind the kernels that may trace the scene: sync first."""
-    if _libs is None:
+    if _libs is None or not _libs.created:
         return 0
     return _libs.created - _libs.adapter.released()
 

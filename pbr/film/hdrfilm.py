@@ -326,7 +326,15 @@ class HDRFilm:
 
     def develop(self) -> np.ndarray:
         """(H, W, channels) float32 image: sum(w·v) / sum(w), and 0 where sum(w) == 0."""
-        return develop_state(self.state(), self.size, self.channels)
+        if self._acc is None:
+            raise RuntimeError("HDRFilm.develop() before prepare()")
+        words = self._acc.numpy().reshape(-1, self._pixel_words)
+        e = self.channels + 1
+        return _develop(words[:, :e], words[:, e:2 * e], self.size, self.channels)
+
+    def counts(self) -> np.ndarray:
+        """uint32 [non-finite samples, clamped samples] since prepare()."""
+        return self._counts.numpy()
 
     def _sums(self) -> np.ndarray:
         return _sums(self.state(), self.size, self.channels)
@@ -388,9 +396,27 @@ def _sums(state: dict, size: tuple, channels: int) -> np.ndarray:
 def develop_state(state: dict, size: tuple, channels: int) -> np.ndarray:
     """(H, W, channels) float32 image of a film state (HDRFilm.state()): sum(w·v) / sum(w),
     and 0 where sum(w) == 0."""
-    sums = _sums(state, size, channels)
-    weight = sums[..., -1:]
-    return (sums[..., :-1] / np.where(weight == 0, 1.0, weight)).astype(np.float32)
+    e = channels + 1
+    return _develop(state["hi"].reshape(-1, e), state["lo"].reshape(-1, e), size, channels)
+
+
+#: Pixels per block of _develop: its float64 temporaries stay below 2 MiB.
+DEVELOP_BLOCK = 1 << 14
+
+
+def _develop(hi: np.ndarray, lo: np.ndarray, size: tuple, channels: int) -> np.ndarray:
+    """The image of (pixels, channels + 1) hi and lo words (views of a film's accumulator or
+    of a state), a block of pixels at a time: the values of _sums and develop_state's
+    formula, without whole-film float64 temporaries."""
+    w, h = size
+    out = np.empty((h * w, channels), np.float32)
+    for start in range(0, h * w, DEVELOP_BLOCK):
+        block = slice(start, start + DEVELOP_BLOCK)
+        sums = (hi[block].astype(np.float64) * 2.0 ** (LOW_BITS - FRACTION_BITS)
+                + lo[block].astype(np.float64) * 2.0 ** -FRACTION_BITS)
+        weight = sums[:, -1:]
+        out[block] = sums[:, :-1] / np.where(weight == 0, 1.0, weight)
+    return out.reshape(h, w, channels)
 
 
 @dataclass(frozen=True)

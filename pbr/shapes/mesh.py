@@ -104,6 +104,15 @@ def _share(mesh, name: str, view: np.ndarray) -> None:
         setattr(mesh, name, view)
 
 
+def _triangle_areas(positions, faces) -> np.ndarray:
+    """float64 |e1 × e2| / 2 of each face, in blocks of FACE_BLOCK faces."""
+    areas = np.empty(len(faces))
+    for start in range(0, len(faces), FACE_BLOCK):
+        p0, p1, p2 = (positions[faces[start:start + FACE_BLOCK, k]].astype(np.float64) for k in range(3))
+        areas[start:start + FACE_BLOCK] = 0.5 * np.linalg.norm(np.cross(p1 - p0, p2 - p0), axis=1)
+    return areas
+
+
 def _per_shape_flag(flags, n_shapes: int):
     """A per-shape flag table (jt.Bool), or True where every shape has the flag (None: all)."""
     if flags is None or np.all(flags):
@@ -318,17 +327,23 @@ class Mesh(Shape):
 
     def _build_sampling(self):
         f = self.faces
+        self._tri_area = None
         if len(f) == 0:
             self.area = self.inv_area = 0.0
             return
-        tri_area = np.empty(len(f))
-        for start in range(0, len(f), FACE_BLOCK):
-            p0, p1, p2 = (self.positions[f[start:start + FACE_BLOCK, k]].astype(np.float64) for k in range(3))
-            tri_area[start:start + FACE_BLOCK] = 0.5 * np.linalg.norm(np.cross(p1 - p0, p2 - p0), axis=1)
+        tri_area = _triangle_areas(self.positions, f)
         self.area = float(tri_area.sum())
         self.inv_area = 1.0 / self.area if self.area > 0 else 0.0
         self._area_distr = None
-        self._tri_area = tri_area
+        # kept where a light or a sensor will sample the mesh; else computed again if asked for
+        if self.emitter is not None or self.sensor is not None:
+            self._tri_area = tri_area
+
+    def _areas(self) -> np.ndarray:
+        """float64 area of each triangle."""
+        if self._tri_area is None:
+            self._tri_area = _triangle_areas(self.positions, self.faces)
+        return self._tri_area
 
     def _device_arrays(self):
         """Per-mesh jt arrays used by area sampling (built on first use)."""
@@ -340,8 +355,8 @@ class Mesh(Shape):
                 self._jt_n = jt.Array3f(*[jt.Float(self.normals[:, k].copy()) for k in range(3)])
             if self.uvs is not None:
                 self._jt_uv = jt.Array2f(jt.Float(self.uvs[:, 0].copy()), jt.Float(self.uvs[:, 1].copy()))
-            self._area_distr = DiscreteDistribution(self._tri_area, f"triangle areas of {self.name}")
-            self._jt_tri_area = jt.Float(self._tri_area.astype(np.float32))
+            self._area_distr = DiscreteDistribution(self._areas(), f"triangle areas of {self.name}")
+            self._jt_tri_area = jt.Float(self._areas().astype(np.float32))
 
     def prepare_kind(self) -> None:
         if len(self.faces):
@@ -390,7 +405,7 @@ class Mesh(Shape):
             cos_k = np.einsum("fkc,fc->fk", vn, w) / np.maximum(np.linalg.norm(vn, axis=2), 1e-30)
             cos_o = np.where(length[:, 0] > 1e-9, np.clip(cos_k.min(1), -1.0, 1.0), -1.0)
             cos_o = np.where(cos_o < 1.0, np.cos(np.arccos(cos_o) + 1e-6), 1.0)  # round-off margin
-        return LightBounds.of(p.min(1), p.max(1), w, self._tri_area, cos_o, 0.0)
+        return LightBounds.of(p.min(1), p.max(1), w, self._areas(), cos_o, 0.0)
 
     def sample_position_prim(self, face, sample, active=True) -> PositionSample:
         """Uniform on triangle ``face``: p_A = 1/A_face."""

@@ -26,6 +26,7 @@ import drjit as dr
 
 from . import __version__
 from . import checkpoint as ck
+from . import heap
 from . import jit as jt
 from .checkpoint import CheckpointError
 from .errors import SceneError
@@ -328,6 +329,8 @@ def _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop,
     # a whole small render is then one kernel, as Mitsuba's (veach_mis, 16 spp: 3 passes -> 1,
     # 0.062 -> 0.051 s).
     key = (sensor, id(setup.integ))
+    if key not in scene.pass_lanes:
+        heap.release_free_memory()      # what the load freed, before the passes add their own
     sizer = PassSizer(max_lanes, scene.pass_lanes.get(key, FIRST_PASS_LANES))
     first_lanes = sizer.lanes
     n_passes, first_pass = 0, 0.0

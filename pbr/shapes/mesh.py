@@ -32,6 +32,11 @@ from .base import PositionSample, Shape, ShapeGroup, SurfaceHit, Tessellation, n
 #: temporaries (about 200 bytes a triangle) whatever the mesh's size.
 FACE_BLOCK = 1 << 16
 
+#: Most triangles whose unit normals a MeshGroup keeps in a table (12 bytes a triangle, 768 KiB
+#: here) for hits to gather; a larger group's hits compute them (the same 27 operations on the
+#: same operands: the same values), so that its one copy of the mesh stays the only one.
+FACE_NORMAL_TABLE_MAX = 1 << 16
+
 
 def ray_triangle(o, d, v0, e1, e2):
     """Moeller-Trumbore test against triangle (v0, v0 + e1, v0 + e2), both sides.
@@ -130,7 +135,8 @@ class MeshGroup(ShapeGroup):
 
     Faces hold global vertex indices; triangle f of the group is face f - tri_offset[shape]
     of its mesh. Each triangle's unit normal is computed once, at construction (face_normals):
-    a hit gathers it instead of 27 operations.
+    a hit gathers it instead of 27 operations; not in groups of more than
+    FACE_NORMAL_TABLE_MAX triangles, whose hits compute it.
 
     One copy of the vertices and faces: ``positions`` (V, 3) float32 and ``faces`` (F, 3)
     uint32 lie in buffers that Embree reads in place (base.native_array); the kernels' arrays
@@ -159,7 +165,8 @@ class MeshGroup(ShapeGroup):
         self._tri_v = jt.UInt32(self.faces.reshape(-1))
         self._tri_shape = jt.uints(np.zeros(self.size) if tri_shape is None else tri_shape)
         self._tri_offset = jt.uints(self.tri_offset)
-        self._tri_n = face_normals(self._vtx_p, self._tri_v, self.size)
+        self._tri_n = face_normals(self._vtx_p, self._tri_v, self.size) \
+            if self.size <= FACE_NORMAL_TABLE_MAX else None
         self.has_normals, self.has_uvs = normals is not None, uvs is not None
         n_shapes = len(self.tri_offset)
         if self.has_normals:
@@ -263,7 +270,7 @@ class MeshGroup(ShapeGroup):
         e1, e2 = p1 - p0, p2 - p0
         shape = dr.gather(jt.UInt32, self._tri_shape, f, active)
         p = dr.fma(p0, b0, dr.fma(p1, b1, p2 * b2))
-        n = dr.gather(jt.Array3f, self._tri_n, f, active)     # face_normal(e1, e2)
+        n = face_normal(e1, e2) if self._tri_n is None else dr.gather(jt.Array3f, self._tri_n, f, active)
         sh_n = jt.Array3f(n)
         if self.has_normals:
             has_n = active & _shape_flag(self._shape_has_n, shape, active)

@@ -127,7 +127,7 @@ def test_rendering_imports_no_test_only_package(tmp_path):
 #: The floors of the house, lowest first (ARCHITECTURE.md): a module imports only from its own
 #: floor or below, at module level or inside a function.
 FLOORS = [
-    {"pbr.errors", "pbr.jit", "pbr._llvm", "pbr.color", "pbr.registry", "pbr.plugins"},
+    {"pbr.errors", "pbr.jit", "pbr._llvm", "pbr.heap", "pbr.color", "pbr.registry", "pbr.plugins"},
     {"pbr.core", "pbr.io", "pbr.image"},                              # the format layer
     {"pbr.frame", "pbr.ray", "pbr.warp", "pbr.bbox", "pbr.interaction", "pbr.chi2",
      "pbr.distribution2d", "pbr.continuous_distribution", "pbr.spectral"},  # math the plugins share

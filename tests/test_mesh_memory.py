@@ -26,14 +26,14 @@ def _data_pointer(array) -> int:
     return ptr.value
 
 
-def _embree_buffer(accel, geometry: int, buffer: int) -> int:
-    """Address of the buffer Embree reads for one geometry of the Accel's scene."""
+def _embree_buffer(scene, geometry: int, buffer: int) -> int:
+    """Address of the buffer Embree reads for one geometry of an EmbreeScene."""
     from pbr.accel import embree
     lib = embree._libs.embree.lib
     lib.rtcGetGeometry.restype, lib.rtcGetGeometry.argtypes = ctypes.c_void_p, [ctypes.c_void_p, ctypes.c_uint]
     lib.rtcGetGeometryBufferData.restype = ctypes.c_void_p
     lib.rtcGetGeometryBufferData.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.c_uint]
-    geom = lib.rtcGetGeometry(accel._embree._scene, geometry)
+    geom = lib.rtcGetGeometry(scene._scene, geometry)
     return lib.rtcGetGeometryBufferData(geom, buffer, 0)
 
 
@@ -49,12 +49,48 @@ def test_embree_reads_the_groups_vertices_and_faces_in_place():
     vertices, faces = group.positions.ctypes.data, group.faces.ctypes.data
     assert _data_pointer(group._vtx_p) == vertices
     assert _data_pointer(group._tri_v) == faces
-    assert _embree_buffer(scene.accel, 0, abi.BUFFER_TYPE_VERTEX) == vertices
-    assert _embree_buffer(scene.accel, 0, abi.BUFFER_TYPE_INDEX) == faces
+    assert _embree_buffer(scene.accel._embree, 0, abi.BUFFER_TYPE_VERTEX) == vertices
+    assert _embree_buffer(scene.accel._embree, 0, abi.BUFFER_TYPE_INDEX) == faces
     # each mesh's arrays view the group's (the first mesh's faces too: its indices are not offset)
     cube, rect = scene.shapes
     assert cube.positions.ctypes.data == vertices and np.shares_memory(rect.positions, group.positions)
     assert cube.faces.ctypes.data == faces and not np.shares_memory(rect.faces, group.faces)
+
+
+def test_buffers_read_in_place_outlive_their_owners():
+    """A query traced before the scene and the arrays it reads in place are dropped runs
+    against them when evaluated after (the Embree scene's holder keeps them)."""
+    import gc
+    import weakref
+    from pbr.accel import embree
+    ok, why = embree.available()
+    if not ok:
+        pytest.skip(why)
+    import drjit as dr
+    from pbr import jit as jt
+    rng = np.random.default_rng(5)
+    pos = native_array((30_000, 3), np.float32)
+    pos[...] = rng.uniform(-1, 1, pos.shape)
+    faces = native_array((10_000, 3), np.uint32)
+    faces[...] = np.arange(30_000).reshape(-1, 3)
+    tri = embree.EmbreeTriangles(pos, faces)
+    assert _embree_buffer(tri, 0, abi.BUFFER_TYPE_VERTEX) == pos.ctypes.data
+    assert _embree_buffer(tri, 0, abi.BUFFER_TYPE_INDEX) == faces.ctypes.data
+    o = jt.Array3f(*rng.uniform(-2, 2, (3, 20_000)).astype(np.float32))
+    d = jt.Array3f(*rng.normal(size=(3, 20_000)).astype(np.float32))
+    dr.eval(o, d)
+    expected = tri.intersect(o, d, np.inf).t.numpy()
+    pending = tri.intersect(o, d, np.inf).t                 # traced, not evaluated
+    buffers = [weakref.ref(pos.base), weakref.ref(faces.base)]
+    del tri, pos, faces
+    gc.collect()
+    dr.sync_thread()
+    assert all(b() is not None for b in buffers)            # a query may still read them
+    assert np.array_equal(pending.numpy(), expected) and np.isfinite(expected).any()
+    del pending
+    gc.collect()
+    dr.sync_thread()
+    assert all(b() is None for b in buffers)                # freed with the Embree scene
 
 
 def test_native_array_is_readable_in_place_and_others_are_not():

@@ -686,40 +686,38 @@ def test_scene_outlives_queued_and_traced_work():
         np.testing.assert_array_equal(a, b)
 
 
-def _jit_storage() -> float:
-    """KiB of evaluated Dr.Jit variables (dr.whos)."""
-    import re
-    value, unit = re.search(r"Storage\s*: ([0-9.]+) (B|KiB|MiB|GiB) on device",
-                            dr.whos(as_string=True)).groups()
-    return float(value) * {"B": 1 / 1024, "KiB": 1, "MiB": 1024, "GiB": 1024 ** 2}[unit]
-
-
-def test_arrays_a_scene_reads_outlive_it_and_no_longer():
+def test_arrays_a_scene_reads_outlive_it_and_no_longer(monkeypatch):
     """The geometry Embree reads in place lives as long as the scene: a query traced before
     the scene is dropped, evaluated after memory of the geometry's size was reused, gives
     the scene's hits; once that query is gone, the geometry's memory is freed too."""
+    import weakref
+    holders = []
+
+    class Watched(embree._Holder):
+        def __init__(self, buffers):
+            super().__init__(buffers)
+            holders.append(weakref.ref(self))
+
     rng = np.random.default_rng(6)
     pos, faces = height_field(rng, 128)               # 16641 vertices, 32768 faces: 580 KiB
     O, D, M = jit_rays(*random_rays(rng, pos, 20_000))
     dr.eval(O, D, M)
     expected = [x.numpy() for x in embree.EmbreeTriangles(pos, faces).intersect(O, D, M)]
-    gc.collect()
-    dr.sync_thread()
-    before = _jit_storage()
+    monkeypatch.setattr(embree, "_Holder", Watched)
     tri = embree.EmbreeTriangles(pos, faces)
-    assert _jit_storage() > before + 500
+    assert len(holders) == 1 and sum(w.nbytes for w in holders[0]().buffers) > 500_000
     pending = tri.intersect(O, D, M)                  # traced, not evaluated
     del tri
     gc.collect()
-    garbage = [dr.full(jt.Float, np.nan, 150_000) for _ in range(8)]
-    dr.eval(garbage)                                  # would take freed geometry memory
+    garbage = [np.full(150_000, np.nan, np.float32) for _ in range(8)]   # would take freed memory
+    assert holders[0]() is not None                   # a query may still read them
     got = [x.numpy().copy() for x in pending]        # copies: a view would hold the array
     for a, b in zip(got, expected):
         np.testing.assert_array_equal(a, b)
     del garbage, pending
     gc.collect()
     dr.sync_thread()
-    assert _jit_storage() == pytest.approx(before, abs=1)
+    assert holders[0]() is None                       # freed behind the scene's release
 
 
 def test_symbols_resolve():

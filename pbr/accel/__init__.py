@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import drjit as dr
 import numpy as np
 
+from .. import heap
 from .. import jit as jt
 from ..ray import Ray
 from ..shapes.base import PrimitiveHit
@@ -159,9 +160,10 @@ class _NativeGroup:
 
     def bounds(self):
         """float32 (3,) min and max over the primitives the geometry holds."""
+        if self.geometry.held is None:
+            return self.group.bbox()            # a mesh's without (F, 3, 3) temporaries
         lo, hi = self.group.bounds()
-        if self.geometry.held is not None:
-            lo, hi = lo[self.geometry.held], hi[self.geometry.held]
+        lo, hi = lo[self.geometry.held], hi[self.geometry.held]
         return lo.min(axis=0), hi.max(axis=0)
 
 
@@ -200,7 +202,9 @@ class Accel:
         self._embree = None
         if native:
             from .embree import EmbreeScene     # lazy: Embree loads when a scene uses it
+            heap.release_free_memory()          # before the build's peak adds to what is held
             self._embree = EmbreeScene([n.geometry for n in native])
+            heap.release_free_memory()          # the build's own temporaries
             self._first = jt.uints([n.first for n in native])
         #: Embree queries per closest hit (_native_hit).
         self._passes = NATIVE_PASSES if any(n.geometry.front_only for n in native) else 1

@@ -26,11 +26,13 @@ Mitsuba's ``cpu_llvm_ray_trace``, so that ``dr.freeze`` can record the kernel): 
 pointer on a handle variable (the scene mapped as one UInt64), the entry point on the
 adapter function mapped as one UInt64 (``_Libraries.entries``, kept for the process). So
 the handle outlives every query traced with the scene, even one evaluated after this
-object is gone. When the handle is freed, Dr.Jit calls the adapter's native
-``scene_freed``, which queues ``rtcReleaseScene`` behind the work already queued
-(``jit_enqueue_host_func``, as Mitsuba's ``EmbreeAccel::release``) and then drops the
-handle's references of the Dr.Jit arrays that Embree reads in place (shared buffers):
-Dr.Jit defers freeing their memory until the queued work, the release included, has run.
+object is gone. Embree reads every buffer in place (a group's own arrays where they are
+``readable_in_place``, as a MeshGroup's vertices and faces, which its kernels map as well;
+else aligned copies), all held by one Dr.Jit array that maps a holder of them. When the
+handle is freed, Dr.Jit calls the adapter's native ``scene_freed``, which queues
+``rtcReleaseScene`` behind the work already queued (``jit_enqueue_host_func``, as Mitsuba's
+``EmbreeAccel::release``) and then drops the handle's reference of that holder array: Dr.Jit
+defers freeing its memory until the queued work, the release included, has run.
 
 Crash of the former binding (issue 18, docs/issue18-crash.md): pbr's BVH traversal, not Embree,
 stored a stack push 2-4 rows past its dr.alloc_local stack, over the kernel's saved registers
@@ -40,6 +42,7 @@ every index, and the adapters copy every packet.
 from __future__ import annotations
 
 import ctypes
+import functools
 import time
 from ctypes import c_uint32, c_void_p
 from typing import NamedTuple
@@ -48,7 +51,7 @@ import drjit as dr
 import numpy as np
 
 from .. import jit as jt
-from ..shapes.base import NativeGeometry
+from ..shapes.base import NativeGeometry, native_array, readable_in_place
 from . import embree_abi as abi
 from .embree_instances import EmbreeInstances
 
@@ -66,19 +69,12 @@ class _Libraries:
         self.width()
         # One device for the process, as Mitsuba: its threads build the BVHs.
         self.device = self.embree.new_device(dr.thread_count())
-        layouts = {w: abi.probe_layout(self.embree, self.device, w) for w in abi.WIDTHS}
-        self.adapter = abi.Adapter(self.embree, self.node, layouts)
-        #: Each entry point (shadow, width) as a 1-element UInt64 array mapped at its address,
-        #: for the process: the dependency of the node's function pointer (dr.freeze records a
-        #: pointer through the array whose data it is, an input of the frozen function).
-        self.entries = {(shadow, w): self._map(fn)
-                        for shadow, fns in ((False, self.adapter.intersect), (True, self.adapter.occluded))
-                        for w, fn in fns.items()}
+        self.layouts = {w: abi.probe_layout(self.embree, self.device, w) for w in abi.WIDTHS}
         self.created = 0
         #: Why Embree's instances are not used (pbr's BVH then traces instances), or None.
         self.instances_refused = None
         try:
-            for w, layout in layouts.items():
+            for w, layout in self.layouts.items():
                 abi.probe_instances(self.embree, self.device, w, layout)
         except OSError as e:
             self.instances_refused = str(e)
@@ -88,6 +84,21 @@ class _Libraries:
         out = dr.detail.update_indices(jt.UInt64(0), [index])     # borrows: one more reference
         self.jit.dec_ref(index)
         return out
+
+    @functools.cached_property
+    def adapter(self) -> abi.Adapter:
+        """The adapter, compiled when the first scene's BVH is built: LLVM's code generator
+        then takes its memory (11 MiB) after the build's peak rather than under it."""
+        return abi.Adapter(self.embree, self.node, self.layouts)
+
+    @functools.cached_property
+    def entries(self) -> dict:
+        """Each entry point (shadow, width) as a 1-element UInt64 array mapped at its address,
+        for the process: the dependency of the node's function pointer (dr.freeze records a
+        pointer through the array whose data it is, an input of the frozen function)."""
+        return {(shadow, w): self._map(fn)
+                for shadow, fns in ((False, self.adapter.intersect), (True, self.adapter.occluded))
+                for w, fn in fns.items()}
 
     def width(self) -> int:
         """Dr.Jit's LLVM vector width now (``jit_llvm_set_target`` may change it)."""
@@ -123,7 +134,7 @@ def vector_width() -> int:
 def live_scenes() -> int:
     """Embree scenes built by this process and not yet released (0 before Embree loads).
     A release is queued behind the kernels that may trace the scene: sync first."""
-    if _libs is None:
+    if _libs is None or not _libs.created:
         return 0
     return _libs.created - _libs.adapter.released()
 
@@ -162,18 +173,19 @@ _KINDS = {
 
 
 def _buffers(geometry):
-    """[(buffer type, format, stride, count, uint32 words)] of one NativeGeometry."""
+    """[(buffer type, format, stride, count, uint32 words)] of one NativeGeometry; the words
+    are the geometry's own arrays where they already have Embree's types (no copy)."""
     if geometry.kind == "triangles":
         positions, faces = geometry.arrays
         p = np.ascontiguousarray(positions, np.float32)
-        f = np.ascontiguousarray(faces)
+        f = np.asarray(faces)
         if p.ndim != 2 or p.shape[1] != 3 or f.ndim != 2 or f.shape[1] != 3:
             raise ValueError(f"EmbreeScene: positions must be (V, 3) and faces (F, 3), got "
                              f"{p.shape} and {f.shape}")
         if f.size and (f.min() < 0 or f.max() >= len(p)):
             raise ValueError(f"EmbreeScene: face index outside [0, {len(p)})")
         return [(abi.BUFFER_TYPE_VERTEX, abi.FORMAT_FLOAT3, 12, len(p), p.view(np.uint32)),
-                (abi.BUFFER_TYPE_INDEX, abi.FORMAT_UINT3, 12, len(f), f.astype(np.uint32))]
+                (abi.BUFFER_TYPE_INDEX, abi.FORMAT_UINT3, 12, len(f), np.ascontiguousarray(f, np.uint32))]
     if geometry.kind in ("linear_curves", "bspline_curves"):
         return _curve_buffers(geometry)
     if geometry.kind not in _KINDS:
@@ -229,28 +241,13 @@ class EmbreeScene:
                       for g, bufs in zip(plain, buffers)])
         self.sizes = [len(g.arrays[0]) if g.kind == "instances" else next(sizes)
                       for g in geometries]
-        # One array shared with Embree: every buffer 16-byte aligned and followed by at least
-        # one free word (Embree reads a float3's last item with a 16-byte load).
-        words, offsets = [], []
-        size = 0
-        for bufs in buffers:
-            offsets.append([])
-            for *_, w in bufs:
-                offsets[-1].append(4 * size)
-                chunk = np.concatenate([w.ravel(), np.zeros(4 - w.size % 4, np.uint32)])
-                words.append(chunk)
-                size += chunk.size
-        staged = jt.UInt32(np.concatenate(words) if words else np.zeros(4, np.uint32))
-        # var_data returns a reference to the variable whose memory ptr is: that one is kept.
-        index = libs.jit.var_data(staged.index, ctypes.byref(ptr := c_void_p()))
-        geometry = _steal(jt.UInt32, index)
-        del staged
-        # The copy into that memory is queued like any kernel: Embree reads it right below.
-        dr.sync_thread()
+        # Embree reads every buffer in place: 16-byte aligned and followed by at least one free
+        # word (it reads a float3's last item with a 16-byte load); others are copied so.
+        buffers = [[(*b[:4], _in_place(b[4])) for b in bufs] for bufs in buffers]
+        holder = _holder([w for bufs in buffers for *_, w in bufs])
 
         rtc = libs.rtc
-        made = [_new_geometry(libs, g, bufs, offs, ptr)
-                for g, bufs, offs in zip(natives, buffers, offsets)]
+        made = [_new_geometry(libs, g, bufs) for g, bufs in zip(natives, buffers)]
         scene = rtc.rtcNewScene(libs.device)
         rtc.rtcSetSceneBuildQuality(scene, abi.BUILD_QUALITY_HIGH)
         rtc.rtcSetSceneFlags(scene, abi.SCENE_FLAG_NONE)
@@ -268,7 +265,7 @@ class EmbreeScene:
             rtc.rtcReleaseScene(scene)
             raise RuntimeError(f"Embree: building the BVH failed ({error})")
         self._scene = scene
-        self._handle = _scene_handle(libs, scene, [geometry])
+        self._handle = _scene_handle(libs, scene, [holder])
         self._entries = libs.entries        # frozen passes' inputs (pbr.freeze walks them)
         self.build_seconds = time.perf_counter() - start
 
@@ -321,13 +318,13 @@ class EmbreeScene:
         return list(outs)
 
 
-def _new_geometry(libs, geometry, buffers, offsets, ptr) -> int:
-    """A committed Embree geometry of one NativeGeometry over its buffers in the shared array
-    at ptr (the caller releases it once attached)."""
+def _new_geometry(libs, geometry, buffers) -> int:
+    """A committed Embree geometry of one NativeGeometry over its buffers, read in place (the
+    caller releases it once attached)."""
     rtc = libs.rtc
     geom = rtc.rtcNewGeometry(libs.device, _KINDS[geometry.kind][0])
-    for (buffer, fmt, stride, count, _), off in zip(buffers, offsets):
-        rtc.rtcSetSharedGeometryBuffer(geom, buffer, 0, fmt, ptr, off, stride, count)
+    for buffer, fmt, stride, count, w in buffers:
+        rtc.rtcSetSharedGeometryBuffer(geom, buffer, 0, fmt, w.ctypes.data, 0, stride, count)
     rtc.rtcCommitGeometry(geom)
     return geom
 
@@ -335,8 +332,8 @@ def _new_geometry(libs, geometry, buffers, offsets, ptr) -> int:
 def _scene_handle(libs, scene: int, arrays):
     """Embree scene ``scene`` mapped as one UInt64, the dependency of its pointer variable.
     Its free callback (the adapter's native scene_freed) queues rtcReleaseScene behind the
-    queued kernels and then drops a reference of each of ``arrays`` (the Dr.Jit arrays Embree
-    reads in place), so that their memory outlives the scene."""
+    queued kernels and then drops a reference of each of ``arrays`` (the Dr.Jit arrays whose
+    memory Embree reads), so that their memory outlives the scene."""
     references = [a.index for a in arrays]
     payload = libs.adapter.scene_payload(scene, references)
     for r in references:
@@ -345,6 +342,40 @@ def _scene_handle(libs, scene: int, arrays):
     libs.jit.var_set_callback(handle, libs.adapter.scene_freed, payload)
     libs.created += 1
     return _steal(jt.UInt64, handle)
+
+
+def _in_place(words: np.ndarray) -> np.ndarray:
+    """words where Embree may read them as they lie, else an aligned copy with a free word after."""
+    if readable_in_place(words):
+        return words
+    out = native_array(words.shape, words.dtype)
+    out[...] = words
+    return out
+
+
+class _Holder:
+    """The buffers Embree reads, behind numpy's array interface: an array of it views the
+    first of four aligned words of the holder's own and keeps the holder (all buffers) alive."""
+
+    def __init__(self, buffers: list):
+        self.buffers = buffers
+        self.anchor = native_array((4,), np.uint32)
+        self.anchor.fill(0)
+        self.__array_interface__ = {"shape": (4,), "typestr": "<u4", "version": 3,
+                                    "data": (self.anchor.ctypes.data, False)}
+
+
+def _holder(buffers: list):
+    """A jt.UInt32 that maps (Dr.Jit copies nothing; it holds the numpy array) a _Holder of
+    ``buffers``: while it lives, so does their memory."""
+    holder = _Holder(buffers)
+    out = jt.UInt32(np.asarray(holder))
+    # var_data returns a new reference to the variable whose memory ptr is (``out`` itself).
+    _libs.jit.dec_ref(_libs.jit.var_data(out.index, ctypes.byref(ptr := c_void_p())))
+    if ptr.value != holder.anchor.ctypes.data:
+        raise RuntimeError("EmbreeScene: Dr.Jit copied a numpy array instead of mapping it; "
+                           "the buffers Embree reads would not be kept alive")
+    return out
 
 
 def _steal(tp, index: int):

@@ -38,35 +38,37 @@ def set_backend(name: str) -> None:
     jit.set_backend(name)
 
 
-def load_file(path, *, accel="auto", bvh_width=2, **params):
+def load_file(path, *, accel="auto", bvh_width=2, mode="rgb", **params):
     """Load a Mitsuba 3 XML scene; ``params`` override its <default> values ($name substitution).
 
     ``accel``: what rays are traced with: "embree" (Embree inside the kernels, LLVM only),
     "bvh" (pbr's own BVH) or "auto" (Embree where it loads, else the BVH). ``bvh_width``:
-    children per node of pbr's BVHs, 2 or 4."""
+    children per node of pbr's BVHs, 2 or 4. ``mode``: "rgb" (default), "spectral" (4
+    wavelengths a path, as Mitsuba's *_spectral variants) or "mono" (luminance, as *_mono);
+    docs/spectral.md says which plugins each mode supports."""
     from . import checkpoint  # lean start-up: `import pbr` loads no scene machinery
     from .core.loader import load_file as _load
-    scene = _load(path, accel=accel, bvh_width=bvh_width, **params)
+    scene = _load(path, accel=accel, bvh_width=bvh_width, mode=mode, **params)
     checkpoint.remember_source(scene, "file", path, params)   # for the checkpoints' scene hash
     return scene
 
 
-def load_string(text, *, accel="auto", bvh_width=2, **params):
+def load_string(text, *, accel="auto", bvh_width=2, mode="rgb", **params):
     """Load a Mitsuba 3 XML scene given as a string (mi.load_string); as load_file otherwise,
     with relative file names looked up from the working folder."""
     from . import checkpoint  # lean start-up: `import pbr` loads no scene machinery
     from .core.loader import load_string as _load
-    scene = _load(text, accel=accel, bvh_width=bvh_width, **params)
+    scene = _load(text, accel=accel, bvh_width=bvh_width, mode=mode, **params)
     checkpoint.remember_source(scene, "string", text, params)
     return scene
 
 
-def load_dict(d, *, accel="auto", bvh_width=2):
-    """Load a scene from the dictionary form that mi.load_dict takes (``accel``, ``bvh_width``
-    as load_file's)."""
+def load_dict(d, *, accel="auto", bvh_width=2, mode="rgb"):
+    """Load a scene from the dictionary form that mi.load_dict takes (``accel``, ``bvh_width``,
+    ``mode`` as load_file's)."""
     from . import checkpoint  # lean start-up: `import pbr` loads no scene machinery
     from .core.loader import load_dict as _load
-    scene = _load(d, accel=accel, bvh_width=bvh_width)
+    scene = _load(d, accel=accel, bvh_width=bvh_width, mode=mode)
     checkpoint.remember_source(scene, "dict", d)
     return scene
 

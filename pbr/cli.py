@@ -139,6 +139,8 @@ def _jobs(args) -> list[Job]:
     for out in outputs:
         if os.path.splitext(out)[1].lower() not in OUTPUT_SUFFIXES:
             raise SystemExit(f"pbr: error: output {out!r} must end in .exr or .png")
+    if args.cluster and args.mode != "rgb":
+        raise SystemExit("pbr: error: --mode spectral and mono render here, not with --cluster")
     if args.cluster and (args.time is not None or args.target_error is not None or args.denoise):
         raise SystemExit("pbr: error: --time, --target-error and --denoise render here, not with --cluster")
     if several and (args.checkpoint or args.resume):
@@ -165,7 +167,7 @@ def _cmd_render(args, stop: StopSignals) -> int:
 def _render_here(args, job: Job, stop: StopSignals) -> int:
     try:
         t0 = time.perf_counter()
-        scene = pbr.load_file(job.scene, accel=args.accel, **job.params)
+        scene = pbr.load_file(job.scene, accel=args.accel, mode=args.mode, **job.params)
         t1 = time.perf_counter()
         checkpoint = args.checkpoint or args.resume     # a resumed render keeps its checkpoint
         options = {"seed": args.seed, "progress": not args.quiet, "stop": stop.event, "checkpoint": checkpoint,
@@ -187,6 +189,7 @@ def _render_here(args, job: Job, stop: StopSignals) -> int:
         return 2
     stats = img.stats
     t2 = time.perf_counter()
+    img = scene.sensors[0].film.output(img)      # the film's pixel format (mono: luminance)
     outputs = _write(args, img, job.output)
     if outputs is not None and denoised is not None:
         more = _write(args, denoised, denoised_path(job.output))
@@ -346,6 +349,9 @@ def main(argv=None) -> int:
     r.add_argument("-D", "--define", action="append", metavar="NAME=VALUE",
                    help="override a <default> parameter; NAME=A..B renders every integer from A to B")
     r.add_argument("--backend", choices=("llvm", "cuda"), default="llvm")
+    r.add_argument("--mode", choices=("rgb", "spectral", "mono"), default="rgb",
+                   help="colour mode: rgb (default), spectral (4 wavelengths a path, as Mitsuba's "
+                        "*_spectral variants) or mono (luminance, as *_mono); docs/spectral.md")
     r.add_argument("--accel", choices=("auto", "bvh", "embree"), default="auto",
                    help="trace with Embree (LLVM only), pbr's own BVH, or Embree where it loads")
     r.add_argument("--png", action="store_true", help="also write an sRGB PNG beside the EXR")

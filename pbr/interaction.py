@@ -18,6 +18,7 @@ class Interaction:
     p: object   # jt.Array3f
     n: object   # jt.Array3f, geometric normal (0 for points in the medium or at the sensor)
     time: object = None  # jt.Float, the time of the ray that reached it (None: static scene)
+    wavelengths: object = None  # jt.Array4f, the path's wavelengths in nm (spectral mode; else None)
 
     def spawn_ray(self, d):
         return spawn_ray(self.p, self.n, d, self.time)
@@ -41,6 +42,7 @@ class SurfaceInteraction:
     attributes: object = None  # the scene's MeshAttributes (pbr.shapes.mesh), read by eval_attribute*
     dp_dv: object = None       # jt.Array3f, ∂p/∂v (with dp_du the uv parameterisation; bumpmap reads it)
     time: object = None        # jt.Float, the ray's time (None: static scene)
+    wavelengths: object = None  # jt.Array4f, the path's wavelengths in nm (spectral mode; else None)
 
     def is_valid(self):
         return self.shape != INVALID
@@ -52,7 +54,7 @@ class SurfaceInteraction:
         return self.sh_frame.to_world(v)
 
     def interaction(self) -> Interaction:
-        return Interaction(jt.Array3f(self.p), jt.Array3f(self.n), self.time)
+        return Interaction(jt.Array3f(self.p), jt.Array3f(self.n), self.time, self.wavelengths)
 
     def spawn_ray(self, d):
         return spawn_ray(self.p, self.n, d, self.time)

@@ -5,8 +5,9 @@ importing ``drjit.llvm`` directly, so that ``set_backend('cuda')`` switches ever
 module at once. Scenes hold arrays of the backend that was active when they were
 loaded: set the backend first.
 
-``Spectrum`` is the type of radiometric quantities (RGB now; a spectral mode
-would rebind it).
+``Spectrum`` is the type of radiometric quantities of RGB mode; a scene loaded in another
+colour mode carries its own type (``scene.mode.Spectrum``, pbr.spectral.mode: Array4f
+spectral, Array1f mono), which the plugins that support that mode use instead.
 """
 from __future__ import annotations
 
@@ -21,7 +22,7 @@ BACKENDS = ("llvm", "cuda")
 
 backend: str = ""
 Float = UInt32 = Int32 = Bool = Float64 = UInt64 = Int64 = ArrayXi64 = None
-Array2f = Array3f = Array4f = Array2u = Array3u = Array2i = Array3i = Array4u = None
+Array1f = Array2f = Array3f = Array4f = Array2u = Array3u = Array2i = Array3i = Array4u = None
 Matrix3f = Matrix4f = TensorXf = TensorXu = PCG32 = Texture2f = Texture1f = None
 Spectrum = None
 Color3f = None
@@ -30,7 +31,7 @@ Color3f = None
 def set_backend(name: str = "llvm") -> None:
     """Select Dr.Jit's 'llvm' (CPU) or 'cuda' (GPU) backend for all of pbr."""
     global backend, Float, UInt32, Int32, Bool, Float64, UInt64, Int64, ArrayXi64
-    global Array2f, Array3f, Array4f, Array2u, Array3u, Array2i, Array3i, Array4u
+    global Array1f, Array2f, Array3f, Array4f, Array2u, Array3u, Array2i, Array3i, Array4u
     global Matrix3f, Matrix4f, TensorXf, TensorXu, PCG32, Texture2f, Texture1f, Spectrum, Color3f
     if name not in BACKENDS:
         raise ValueError(f"unknown backend {name!r}: expected one of {', '.join(BACKENDS)}")
@@ -43,7 +44,7 @@ def set_backend(name: str = "llvm") -> None:
     Float, UInt32, Int32, Bool = m.Float, m.UInt32, m.Int32, m.Bool
     Float64, UInt64, Int64 = m.Float64, m.UInt64, m.Int64
     ArrayXi64 = m.ArrayXi64       # a packet of int64 words (the film's scatters)
-    Array2f, Array3f, Array4f = m.Array2f, m.Array3f, m.Array4f
+    Array1f, Array2f, Array3f, Array4f = m.Array1f, m.Array2f, m.Array3f, m.Array4f
     Array2u, Array3u, Array4u = m.Array2u, m.Array3u, m.Array4u
     Array2i, Array3i = m.Array2i, m.Array3i
     Matrix3f, Matrix4f = m.Matrix3f, m.Matrix4f

@@ -12,8 +12,11 @@ PACKAGES = ("scene", "shapes", "bsdfs", "emitters", "textures", "sensors", "film
             "volumes", "phase", "media")
 
 #: The classes the format layer wraps a plain value in (Properties.get_texture, get_volume),
-#: as Mitsuba's Properties asks its PluginManager: category -> (module below pbr, class).
-WRAPPERS = {"texture": ("textures.constant", "ConstantTexture"), "volume": ("volumes.const", "ConstVolume")}
+#: as Mitsuba's Properties asks its PluginManager: category -> (module below pbr, class);
+#: "mode": the colour mode of a load by name (pbr.spectral.mode.named), "modal_texture": a
+#: constant colour in a mode other than RGB (pbr.textures.modal.constant).
+WRAPPERS = {"texture": ("textures.constant", "ConstantTexture"), "volume": ("volumes.const", "ConstVolume"),
+            "mode": ("spectral.mode", "named"), "modal_texture": ("textures.modal", "constant")}
 
 #: Plugin name -> the module (below pbr) that registers it.
 INDEX = {

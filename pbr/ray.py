@@ -19,6 +19,7 @@ class Ray:
     d: object   # jt.Array3f
     maxt: object  # jt.Float
     time: object = None  # jt.Float: time in the sensor's shutter interval (None: the scene is static)
+    wavelengths: object = None  # jt.Array4f: a camera ray's wavelengths in nm (spectral mode; else None)
 
     def __call__(self, t):
         return dr.fma(self.d, t, self.o)

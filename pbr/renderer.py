@@ -31,7 +31,7 @@ from .checkpoint import CheckpointError
 from .errors import SceneError
 from .film.hdrfilm import develop_state
 from .image import Image
-from .integrators.base import next_2d
+from .integrators.base import next_1d, next_2d
 
 DEFAULT_MAX_LANES = int(os.environ.get("PBR_MAX_LANES", 1 << 22))
 PASS_SECONDS = float(os.environ.get("PBR_PASS_SECONDS", 0.5))   # target wall time of a pass
@@ -240,7 +240,9 @@ class RenderSetup:
 
     def identity(self) -> dict:
         """What a checkpoint of this render records besides the scene hash, backend and version."""
-        return {"seed": self.seed, "spp": self.spp, "sensor": self.sensor, "channels": list(self.channels)}
+        mode = self.scene.mode.name
+        return {"seed": self.seed, "spp": self.spp, "sensor": self.sensor, "channels": list(self.channels),
+                **({} if mode == "rgb" else {"mode": mode})}
 
 
 def prepare(scene, spp: int | None = None, seed: int | None = 0, sensor: int = 0, integrator=None,
@@ -453,6 +455,9 @@ def _render_pass(scene, cam, sampler, integ, film, p: Pass, seed: int, offset, w
     aperture = next_2d(rng)
     ray, weight = cam.sample_ray(jt.Array2f(pos.x / width, pos.y / height), aperture)
     ray.time = cam.sample_time(rng)      # after the aperture sample, as Mitsuba's render_sample
+    if scene.mode.is_spectral:           # after the time sample, as Mitsuba's render_sample
+        ray.wavelengths, wavelength_weight = scene.mode.sample_wavelengths(next_1d(rng))
+        weight = weight * wavelength_weight
     values = integ.sample_channels(scene, rng, ray, weight, True)
     # a box filter only needs the pixel: integer positions avoid x + u rounding into the next pixel
     film.put(jt.Array2f(x, y) if box else pos, values, coalesce=p.spp >= 4)

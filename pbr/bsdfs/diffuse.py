@@ -12,16 +12,19 @@ import drjit as dr
 
 from .. import jit as jt
 from .. import warp
+from ..core.spectrum import ALL_MODES
 from ..registry import register
 from .base import BSDF, BSDFFlags, BSDFSample
 
 
 @register("bsdf", "diffuse")
 class Diffuse(BSDF):
+    modes = ALL_MODES
     flags = int(BSDFFlags.DiffuseReflection | BSDFFlags.FrontSide)
 
     def __init__(self, props):
         self.id = props.id
+        self.mode = props.mode
         self.reflectance = props.get_texture("reflectance", 0.5)
         if self.reflectance.is_constant:
             v = self.reflectance.value
@@ -40,15 +43,15 @@ class Diffuse(BSDF):
                         dr.full(jt.UInt32, int(BSDFFlags.DiffuseReflection), n), dr.zeros(jt.UInt32, n))
         # f·cos/pdf = (ρ/π)·cos / (cos/π) = ρ
         weight = dr.select(active & (pdf > 0), self.reflectance.eval(si, active), 0.0)
-        return bs, jt.Spectrum(weight)
+        return bs, self.mode.Spectrum(weight)
 
     def eval(self, ctx, si, wo, active=True):
         active = active & (si.wi.z > 0) & (wo.z > 0)
-        return jt.Spectrum(dr.select(active, self.reflectance.eval(si, active) * (dr.inv_pi * wo.z), 0.0))
+        return self.mode.Spectrum(dr.select(active, self.reflectance.eval(si, active) * (dr.inv_pi * wo.z), 0.0))
 
     def pdf(self, ctx, si, wo, active=True):
         active = active & (si.wi.z > 0) & (wo.z > 0)
         return dr.select(active, warp.square_to_cosine_hemisphere_pdf(wo), 0.0)
 
     def albedo(self, si, active=True):
-        return jt.Spectrum(self.reflectance.eval(si, active))
+        return self.mode.Spectrum(self.reflectance.eval(si, active))

@@ -16,38 +16,42 @@ from .properties import Document, SceneNode, instantiate, same_category
 from .xml import read_file, read_string
 
 
-def instantiate_default(category: str, plugin_type: str):
+def instantiate_default(category: str, plugin_type: str, mode=None):
     """The plugin built with no parameters (Mitsuba's ``create_object(Properties(name))``),
-    e.g. the perspective sensor a scene without sensors gets."""
+    e.g. the perspective sensor a scene without sensors gets; ``mode``: the scene's colour
+    mode (None: rgb)."""
     found = registry.lookup(plugin_type)
     if found is None or not same_category(found[0], category):
         raise SceneError(f"no {category} plugin '{plugin_type}' is registered", f"default {category}")
     element = f"{category} '{plugin_type}'"
     node = SceneNode(category=found[0], plugin_type=plugin_type, cls=found[1], element=element,
-                     location=f"default {element}", document=Document(source="default", root_dir=os.getcwd()))
+                     location=f"default {element}",
+                     document=Document(source="default", root_dir=os.getcwd(), mode=mode))
     return instantiate(node)
 
 
-def load_file(path: str | os.PathLike, *, accel: str = "auto", bvh_width: int = 2, **params):
+def load_file(path: str | os.PathLike, *, accel: str = "auto", bvh_width: int = 2, mode="rgb", **params):
     """Load a Mitsuba 3 XML scene; ``params`` override its ``<default>``s ($name); ``accel``
-    and ``bvh_width``: the accelerator (Document.accel, Document.bvh_width)."""
-    return _build(read_file(os.fspath(path), {k: str(v) for k, v in params.items()}), accel, bvh_width)
+    and ``bvh_width``: the accelerator (Document.accel, Document.bvh_width); ``mode``: the
+    colour mode, "rgb", "spectral" or "mono" (pbr.spectral.mode)."""
+    return _build(read_file(os.fspath(path), {k: str(v) for k, v in params.items()}), accel, bvh_width, mode)
 
 
-def load_string(text: str, *, accel: str = "auto", bvh_width: int = 2, **params):
+def load_string(text: str, *, accel: str = "auto", bvh_width: int = 2, mode="rgb", **params):
     """Load a Mitsuba 3 XML scene given as text (relative file names: from the working folder)."""
-    return _build(read_string(text, {k: str(v) for k, v in params.items()}), accel, bvh_width)
+    return _build(read_string(text, {k: str(v) for k, v in params.items()}), accel, bvh_width, mode)
 
 
-def load_dict(d: dict, *, accel: str = "auto", bvh_width: int = 2):
+def load_dict(d: dict, *, accel: str = "auto", bvh_width: int = 2, mode="rgb"):
     """Load a scene given in ``mitsuba.load_dict`` form."""
-    return _build(read_dict(d), accel, bvh_width)
+    return _build(read_dict(d), accel, bvh_width, mode)
 
 
-def _build(root: SceneNode, accel: str, bvh_width: int):
+def _build(root: SceneNode, accel: str, bvh_width: int, mode="rgb"):
     if bvh_width not in (2, 4):
         raise ValueError(f"bvh_width must be 2 or 4, got {bvh_width!r}")
     root.document.accel, root.document.bvh_width = accel, bvh_width
+    root.document.mode = registry.wrapper("mode")(mode)
     obj = instantiate(root)
     for node in root.document.nodes:
         if node.instance is None:

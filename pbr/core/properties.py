@@ -65,6 +65,7 @@ class Document:
     # Load options (the loader's accel= and bvh_width=): what the scene's rays are traced with.
     accel: str = "auto"                        # "auto", "bvh" or "embree" (pbr.accel.KINDS)
     bvh_width: int = 2                         # children per node of pbr's BVHs: 2 or 4
+    mode: Any = None                           # pbr.spectral.mode.SpectralMode (None: rgb)
 
     def add_search_path(self, folder: str) -> None:
         self.search_paths.insert(0, folder)
@@ -227,6 +228,11 @@ class Properties:
         return self._node.document.bvh_width
 
     @property
+    def mode(self):
+        """The colour mode of the load (pbr.spectral.mode.SpectralMode)."""
+        return self._node.document.mode or registry.wrapper("mode")("rgb")
+
+    @property
     def location(self) -> str:
         return self._node.location
 
@@ -367,8 +373,30 @@ class Properties:
                 self.error(f"missing required parameter '{name}' (texture, rgb, spectrum or float)")
             if default is None or not isinstance(default, (int, float, list, tuple, np.ndarray)):
                 return default
+            if not self.mode.is_rgb:
+                return self._modal_texture(name, None, default, emissive, unbounded)
             return ConstantTexture(self._default_color(name, default))
+        if not self.mode.is_rgb:
+            return self._modal_texture(name, e, default, emissive, unbounded)
         return ConstantTexture(self.get_color(name, REQUIRED, emissive=emissive, unbounded=unbounded))
+
+    def _modal_texture(self, name: str, e: Entry | None, default, emissive, unbounded):
+        """A constant of a mode other than RGB, as pbr.textures.modal.constant builds it (an
+        rgb checked by get_color first)."""
+        constant = registry.wrapper("modal_texture")
+        if emissive is None:
+            emissive = self.category == "emitter"
+        options = dict(emissive=emissive, unbounded=unbounded)
+        if e is None:
+            return constant(self.mode, "default", self._default_color(name, default)
+                            if not isinstance(default, (int, float)) else default,
+                            location=f"default of '{name}' in {self._node.element}", **options)
+        if e.kind == "spectrum":
+            return self._use(e, constant(self.mode, "spectrum", e.value,
+                                         location=f"{e.location} in {self._node.element}", **options))
+        rgb = self.get_color(name, REQUIRED, **options)
+        kind = "rgb" if e.kind in ("rgb", "vector") else "float"
+        return constant(self.mode, kind, rgb, location=f"{e.location} in {self._node.element}", **options)
 
     def get_volume(self, name: str, default=REQUIRED, *, unbounded: bool = True):
         """A volume plugin given as a child or ref, as Mitsuba's Properties::get_volume:
@@ -481,6 +509,7 @@ def instantiate(node: SceneNode):
         return node.instance
     if node.building:
         raise SceneError("circular reference: the object needs itself", node.location)
+    _check_mode(node)
     props = Properties(node)
     node.building = True
     try:
@@ -496,6 +525,18 @@ def instantiate(node: SceneNode):
         raise SceneError("; ".join(_describe_unused(node, name) for name in unused), node.location)
     node.instance = obj
     return obj
+
+
+def _check_mode(node: SceneNode) -> None:
+    """Refuse a plugin in a colour mode it does not declare (its class's ``modes``, default
+    RGB only: pbr.core.spectrum.ALL_MODES where it supports every mode)."""
+    mode = node.document.mode
+    if mode is None or mode.is_rgb or node.cls is None:
+        return
+    if mode.name not in getattr(node.cls, "modes", ("rgb",)):
+        raise SceneError(f"{node.element}: plugin '{node.plugin_type}' is not yet supported in "
+                         f"{mode.name} mode (see docs/spectral.md for what the mode covers); "
+                         f"load the scene with mode='rgb'", node.location)
 
 
 def _describe_unused(node: SceneNode, name: str) -> str:

@@ -26,6 +26,9 @@ import numpy as np
 from .. import color
 
 CIE_MIN, CIE_MAX = 360.0, 830.0
+#: A plugin class's ``modes`` when it renders in every colour mode (pbr.spectral.mode; the
+#: loader refuses a plugin in a mode its class does not list, default ("rgb",)).
+ALL_MODES = ("rgb", "spectral", "mono")
 CIE_SAMPLES = 95                                  # every 5 nm
 # Mitsuba's normalisations: 1/∫ȳ dλ and 1/∫D65 ȳ dλ (MI_CIE_Y_NORMALIZATION,
 # MI_CIE_D65_NORMALIZATION in include/mitsuba/core/spectrum.h).

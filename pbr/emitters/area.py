@@ -33,6 +33,7 @@ import numpy as np
 
 from .. import jit as jt
 from .. import warp
+from ..core.spectrum import ALL_MODES
 from ..errors import SceneError
 from ..frame import Frame
 from ..ray import spawn_ray
@@ -44,11 +45,17 @@ from .units import lambertian_area_factor, read_emission
 
 @register("emitter", "area")
 class AreaEmitter(Emitter):
+    modes = ALL_MODES
     is_area = True
     flags = int(EmitterFlags.Surface)
 
     def __init__(self, props):
         self._read_common(props)
+        self.mode = props.mode
+        amounts = [k for k in ("power", "lumens", "nits", "temperature") if props.has(k)]
+        if amounts and not self.mode.is_rgb:
+            props.error(f"'{amounts[0]}' is not yet supported in {self.mode.name} mode: give the "
+                        f"radiance (docs/spectral.md)")
         self._emission = read_emission(props, "radiance", default=1.0)
         tex = self._emission.texture
         if tex is not None:
@@ -79,17 +86,20 @@ class AreaEmitter(Emitter):
     def eval(self, si, active=True):
         """L where the ray arrives at the front side (local cos θi > 0)."""
         front = active & (si.wi.z > 0)
-        return jt.Spectrum(dr.select(front, self.radiance.eval(si, front), 0.0))
+        return self.mode.Spectrum(dr.select(front, self.radiance.eval(si, front), 0.0))
 
     @property
     def textured(self) -> bool:
         return not self.radiance.is_constant
 
-    def radiance_at(self, ps, active=True):
-        """L at a position sample: the texel at its uv (a constant radiance needs none)."""
+    def radiance_at(self, ps, active=True, it=None):
+        """L at a position sample: the texel at its uv (a constant radiance needs none), at the
+        wavelengths of the interaction ``it`` that samples it (spectral mode)."""
         if not self.textured:
-            return self.radiance.eval(None, active)
-        return self.radiance.eval(lookup_interaction(ps.p, ps.uv), active)
+            return self.radiance.eval(it, active)
+        si = lookup_interaction(ps.p, ps.uv)
+        si.wavelengths = None if it is None else it.wavelengths
+        return self.radiance.eval(si, active)
 
     @property
     def per_primitive(self):
@@ -107,18 +117,18 @@ class AreaEmitter(Emitter):
         for a textured one, whose texel needs the point's uv: p_ω = p_A r² / cos θ."""
         if self.textured:
             ps = self.shape.sample_position(sample, active)
-            return self._front(Shape.direction_to(it, ps), ps, active)
-        return self._front(self.shape.sample_direction(it, sample, active), None, active)
+            return self._front(Shape.direction_to(it, ps), ps, active, it)
+        return self._front(self.shape.sample_direction(it, sample, active), None, active, it)
 
     def sample_direction_prim(self, it, sample, prim, active=True):
         """As sample_direction, on primitive ``prim`` of a per-primitive shape (the light
         sampler chose it); other shapes ignore prim."""
         if not self.textured:
             return self._front(self.shape.sample_direction_prim(it, sample, prim, active), None,
-                               active)
+                               active, it)
         ps = (self.shape.sample_position_prim(prim, sample, active) if self.shape.per_primitive
               else self.shape.sample_position(sample, active))
-        return self._front(Shape.direction_to(it, ps), ps, active)
+        return self._front(Shape.direction_to(it, ps), ps, active, it)
 
     def pdf_direction_prim(self, it, ds, prim, active=True):
         if not self.shape.per_primitive:
@@ -126,14 +136,14 @@ class AreaEmitter(Emitter):
         ok = active & (dr.dot(ds.d, ds.n) < 0)
         return dr.select(ok, self.shape.pdf_direction_prim(it, ds, prim, ok), 0.0)
 
-    def _front(self, ds, ps, active):
+    def _front(self, ds, ps, active, it):
         """ds where it leaves the front side, with weight L / pdf (L the texel at ps where the
-        radiance is a texture)."""
+        radiance is a texture), at the wavelengths of ``it``."""
         ok = active & (dr.dot(ds.d, ds.n) < 0) & (ds.pdf != 0)
         ds.pdf = dr.select(ok, ds.pdf, 0.0)
         ds.emitter = self.index_lanes(dr.width(ds.pdf))
-        weight = dr.select(ok, self.radiance_at(ps, ok) / dr.select(ok, ds.pdf, 1.0), 0.0)
-        return ds, jt.Spectrum(weight)
+        weight = dr.select(ok, self.radiance_at(ps, ok, it) / dr.select(ok, ds.pdf, 1.0), 0.0)
+        return ds, self.mode.Spectrum(weight)
 
     def pdf_direction(self, it, ds, active=True):
         ok = active & (dr.dot(ds.d, ds.n) < 0)

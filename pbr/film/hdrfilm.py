@@ -51,17 +51,24 @@ than the box filter, as in Mitsuba (24 ms); as 200 coalesced scalar scatters it 
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import drjit as dr
 import numpy as np
 
 from .. import jit as jt
+from ..color import LUMINANCE, RGB_TO_XYZ
 from ..core import load_dict
+from ..core.spectrum import ALL_MODES
+from ..image import Image
 from ..registry import register
 from .rfilter import ReconstructionFilter
 
 PIXEL_FORMATS = ("rgb", "rgba", "luminance", "luminance_alpha", "xyz", "xyza")
+#: The colour channels an image of each pixel format holds (alpha: pbr's integrators give none).
+FORMAT_CHANNELS = {"rgb": ("R", "G", "B"), "rgba": ("R", "G", "B"), "xyz": ("X", "Y", "Z"),
+                   "xyza": ("X", "Y", "Z"), "luminance": ("Y",), "luminance_alpha": ("Y",)}
 COMPONENT_FORMATS = ("float16", "float32", "uint32")
 
 FRACTION_BITS = 40          # one unit of the low word is 2^-40
@@ -87,6 +94,7 @@ def _choice(props, name: str, default: str, choices: tuple) -> str:
 @register("film", "hdrfilm")
 class HDRFilm:
     """Accumulator for a (crop) image of ``size`` = (width, height) pixels."""
+    modes = ALL_MODES
 
     def __init__(self, props):
         self.id = props.id
@@ -106,6 +114,10 @@ class HDRFilm:
         # Recorded for the image writer; the film itself accumulates whatever channels it is given.
         self.file_format = _choice(props, "file_format", "openexr", FILE_FORMATS)
         self.pixel_format = _choice(props, "pixel_format", "rgb", PIXEL_FORMATS)
+        if props.mode.is_mono and self.pixel_format not in ("luminance", "luminance_alpha"):
+            warnings.warn(f"{props.location}: mono mode: the film writes luminance (pixel_format was "
+                          f"{self.pixel_format!r}), as Mitsuba's mono variants", stacklevel=2)
+            self.pixel_format = "luminance"
         self.component_format = _choice(props, "component_format", "float16", COMPONENT_FORMATS)
         self.has_alpha = self.pixel_format in ("rgba", "luminance_alpha", "xyza")
         # Accepted and ignored, as in Mitsuba 3 (no banner; no compensated summation).
@@ -125,6 +137,22 @@ class HDRFilm:
         self._mode = dr.ReduceMode.Auto
         self._counts = None          # [non-finite samples, clamped samples]
         self.max_value = 0.0
+
+    def output(self, image: Image) -> Image:
+        """The developed image in the film's pixel format: its R, G, B channels (linear sRGB,
+        what the film accumulates in every mode) become X, Y, Z (xyz, xyza) or Y (luminance,
+        luminance_alpha; mono mode), as Mitsuba's hdrfilm develops them (srgb_to_xyz,
+        luminance); other channels follow unchanged."""
+        names = FORMAT_CHANNELS[self.pixel_format]
+        if image.channels[:3] != ("R", "G", "B") or names[0] == "R":
+            return image
+        rgb = np.asarray(image.array[..., :3], dtype=np.float64)
+        m = np.array(RGB_TO_XYZ) if len(names) == 3 else np.array([LUMINANCE])
+        colour = (rgb @ m.T).astype(np.float32)
+        out = Image(np.concatenate([colour, image.array[..., 3:]], axis=-1), names + image.channels[3:],
+                    metadata=image.metadata)
+        out.spp, out.stats = getattr(image, "spp", None), image.stats
+        return out
 
     # ------------------------------------------------------------------ sampling region
 

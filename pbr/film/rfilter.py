@@ -22,11 +22,13 @@ import drjit as dr
 import numpy as np
 
 from .. import jit as jt
+from ..core.spectrum import ALL_MODES
 from ..ray import RAY_EPSILON
 from ..registry import register
 
 
 class ReconstructionFilter:
+    modes = ALL_MODES
     radius: float
 
     def eval(self, x):

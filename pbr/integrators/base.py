@@ -71,8 +71,7 @@ class Integrator:
 
     def sample_channels(self, scene, rng, ray, weight, active=True) -> list:
         L, _ = self.sample(scene, rng, ray, active)
-        L = L * weight
-        return [L.x, L.y, L.z]
+        return scene.mode.film_rgb(L * weight, ray.wavelengths)
 
     def __repr__(self):
         return f"{type(self).__name__}({', '.join(f'{k}={v!r}' for k, v in vars(self).items() if not k.startswith('_'))})"

@@ -19,7 +19,8 @@ class MomentIntegrator(Integrator):
     """Channels: the nested integrator's, then the mean of each squared sample.
 
     Colour (R, G, B) is squared in CIE XYZ, as Mitsuba's moment integrator does, giving
-    channels m2.X, m2.Y, m2.Z; other channels c give m2.c. With the box filter the
+    channels m2.X, m2.Y, m2.Z (in mono mode, where the film gets (L, L, L), XYZ is (L, L, L)
+    as in Mitsuba's mono variants); other channels c give m2.c. With the box filter the
     per-sample variance of a pixel is m2 − mean² (after converting the mean to XYZ).
     """
 
@@ -52,6 +53,7 @@ class MomentIntegrator(Integrator):
     def sample_channels(self, scene, rng, ray, weight, active=True):
         v = self.nested.sample_channels(scene, rng, ray, weight, active)
         if self._rgb_first():
-            xyz = [m[0] * v[0] + m[1] * v[1] + m[2] * v[2] for m in RGB_TO_XYZ]
+            # mono mode: Mitsuba's moment takes the luminance L as XYZ = (L, L, L)
+            xyz = v[:3] if scene.mode.is_mono else [m[0] * v[0] + m[1] * v[1] + m[2] * v[2] for m in RGB_TO_XYZ]
             return v + [x * x for x in xyz] + [x * x for x in v[3:]]
         return v + [x * x for x in v]

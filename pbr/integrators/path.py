@@ -13,12 +13,14 @@ sampler                       bvh (pbr.emitters.light_sampler; every integrator 
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import drjit as dr
 
 from .. import jit as jt
+from ..core.spectrum import ALL_MODES
 from ..bsdfs.base import BSDFFlags, has_flag
+from ..errors import SceneError
 from ..interaction import Interaction
 from ..registry import register
 from ..textures import differentials
@@ -38,6 +40,7 @@ class PathState:
     prev_delta: object       # ...and whether it was a delta lobe
     active: object           # lanes still tracing
     guides: "Guides | None" = None   # the denoiser's, when asked for (sample_guided)
+    wavelengths: object = None       # jt.Array4f, the path's wavelengths (spectral mode)
 
 
 @dataclass
@@ -51,6 +54,8 @@ class Guides:
 
 @register("integrator", "path")
 class PathIntegrator(Integrator):
+    modes = ALL_MODES
+
     def __init__(self, props):
         self._read_common(props)
         self._read_depths(props)
@@ -58,12 +63,15 @@ class PathIntegrator(Integrator):
     def sample(self, scene, rng, ray, active=True):
         n = dr.width(ray.o)
         if self.max_depth == 0:
-            return dr.zeros(jt.Spectrum, n), dr.zeros(jt.Bool, n)
+            return dr.zeros(scene.mode.Spectrum, n), dr.zeros(jt.Bool, n)
         return self._trace(scene, rng, ray, active, None).L, dr.full(jt.Bool, True, n)
 
     def sample_guided(self, scene, rng, ray, active=True):
         """(radiance, Guides) along ``ray``: sample()'s radiance, bit for bit, with the
         denoiser's albedo and normal recorded on the path's own vertices."""
+        if not scene.mode.is_rgb:
+            raise SceneError(f"the denoiser's guides are RGB: not yet supported in {scene.mode.name} mode",
+                             scene.location)
         n = dr.width(ray.o)
         guides = Guides(dr.zeros(jt.Spectrum, n), dr.zeros(jt.Array3f, n), dr.zeros(jt.Bool, n))
         if self.max_depth == 0:
@@ -75,13 +83,17 @@ class PathIntegrator(Integrator):
         """The path loop's final state (``guides``: Guides to record, or None)."""
         n = dr.width(ray.o)
         active = jt.Bool(active) | dr.zeros(jt.Bool, n)
+        wavelengths = ray.wavelengths          # carried by the state: a spawned ray has none
+        ray = replace(ray, wavelengths=None)
         if self.hide_emitters:
             ray = ray_past_area_emitters(scene, ray, active)
-        state = PathState(ray=ray, rng=rng, beta=dr.full(jt.Spectrum, 1.0, n), L=dr.zeros(jt.Spectrum, n),
+        spectrum = scene.mode.Spectrum
+        state = PathState(ray=ray, rng=rng, beta=dr.full(spectrum, 1.0, n), L=dr.zeros(spectrum, n),
                           eta=dr.full(jt.Float, 1.0, n), depth=dr.zeros(jt.UInt32, n),
-                          prev=Interaction(dr.zeros(jt.Array3f, n), dr.zeros(jt.Array3f, n), ray.time),
+                          prev=Interaction(dr.zeros(jt.Array3f, n), dr.zeros(jt.Array3f, n), ray.time,
+                                           wavelengths),
                           prev_pdf=dr.full(jt.Float, 1.0, n), prev_delta=dr.full(jt.Bool, True, n),
-                          active=active, guides=guides)
+                          active=active, guides=guides, wavelengths=wavelengths)
         footprint = differentials.camera_footprint(scene)
         state, = dr.while_loop((state,), lambda s: s.active, lambda s: (self._bounce(scene, s, footprint),),
                                label="path")
@@ -92,6 +104,7 @@ class PathIntegrator(Integrator):
         rng, beta, L, eta, depth = s.rng, s.beta, s.L, s.eta, s.depth
         # One intersection per vertex, traced once in the kernel (Mitsuba's loop carries the ray)
         si = scene.ray_intersect(s.ray, s.active)
+        si.wavelengths = s.wavelengths
         if footprint is not None:      # the uv footprint mip-filtered bitmaps read (else never computed)
             differentials.attach(si, *footprint)
 
@@ -135,7 +148,8 @@ class PathIntegrator(Integrator):
 
         return PathState(ray=ray, rng=rng, beta=beta, L=L, eta=eta, depth=depth,
                          prev=si.interaction(), prev_pdf=bs.pdf,
-                         prev_delta=has_flag(bs.sampled_type, BSDFFlags.Delta), active=active, guides=guides)
+                         prev_delta=has_flag(bs.sampled_type, BSDFFlags.Delta), active=active, guides=guides,
+                         wavelengths=s.wavelengths)
 
 
 def record_guides(scene, g: Guides, si, depth, flags) -> Guides:

@@ -14,6 +14,7 @@ import copy
 import drjit as dr
 
 from .. import jit as jt
+from ..core.spectrum import ALL_MODES
 from ..registry import register
 
 _MASK64 = (1 << 64) - 1
@@ -30,6 +31,7 @@ def mix64(z):
 @register("sampler", "independent")
 class IndependentSampler:
     """``sample_count`` samples per pixel; ``seed`` selects the random sequence."""
+    modes = ALL_MODES
 
     spp_free = True    # a sample's numbers do not depend on sample_count: renders may stop at any spp
 

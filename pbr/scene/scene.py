@@ -18,6 +18,7 @@ import drjit as dr
 import numpy as np
 
 from .. import jit as jt
+from ..core.spectrum import ALL_MODES
 from ..accel import Accel
 from ..bsdfs.base import BSDFContext
 from ..core.loader import instantiate_default, load_dict
@@ -49,9 +50,12 @@ def _group_interaction(group, ray, p, hit, first: int, m, out: SurfaceHit) -> Su
 class Scene:
     #: What pbr.load_file/load_string/load_dict read it from (pbr.checkpoint.LoadSource).
     load_source = None
+    modes = ALL_MODES
 
     def __init__(self, props):
         self.location = props.location
+        #: The colour mode it was loaded in (pbr.spectral.mode.SpectralMode).
+        self.mode = props.mode
         shapes = props.get_objects("shape")
         # Shapegroups are not rendered themselves; their shapes, seen through instances, come
         # after the scene's own in the per-shape tables (BSDF, emitter, flip_normals).
@@ -65,8 +69,8 @@ class Scene:
         for k in ("bsdf", "texture", "film", "sampler", "rfilter", "spectrum"):
             props.get_objects(k)   # top-level declarations, used through refs
         if not self.sensors:
-            self.sensors = [instantiate_default("sensor", "perspective")]
-        self.integrator = integrators[0] if integrators else instantiate_default("integrator", "path")
+            self.sensors = [instantiate_default("sensor", "perspective", self.mode)]
+        self.integrator = integrators[0] if integrators else instantiate_default("integrator", "path", self.mode)
         self._default_bsdfs = {}
         #: The lanes per pass that the last render of each (sensor, id(integrator)) reached,
         #: where the next one starts (pbr.renderer.PassSizer).
@@ -128,7 +132,8 @@ class Scene:
     def _default_diffuse(self, black: bool):
         """Mitsuba's default BSDF: diffuse 0.5, or black diffuse on emitters."""
         if black not in self._default_bsdfs:
-            self._default_bsdfs[black] = load_dict({"type": "diffuse", "reflectance": 0.0 if black else 0.5})
+            self._default_bsdfs[black] = load_dict({"type": "diffuse", "reflectance": 0.0 if black else 0.5},
+                                                   mode=self.mode)
         return self._default_bsdfs[black]
 
     def _build_geometry(self, props):
@@ -287,7 +292,7 @@ class Scene:
     def eval_emitter(self, index, si, active):
         """Radiance from emitter ``index`` at si (0 where index is INVALID)."""
         if not self.emitters:
-            return dr.zeros(jt.Spectrum, dr.width(si.t))
+            return dr.zeros(self.mode.Spectrum, dr.width(si.t))
         ok = active & (index != INVALID)
         L = self.emitter_dispatch(dr.select(ok, index, 0), lambda e, *a: e.eval(*a), si, ok)
         return dr.select(ok, L, 0.0)
@@ -296,7 +301,7 @@ class Scene:
         """-> (DirectionSample, radiance/pdf); the pdf includes the choice of emitter."""
         n = dr.width(sample)
         if not self.emitters:
-            return zero_direction_sample(n), dr.zeros(jt.Spectrum, n)
+            return zero_direction_sample(n), dr.zeros(self.mode.Spectrum, n)
         idx, prim, x_re, pmf = self.light_sampler.sample(it, sample.x, active)
         chosen = active & (pmf > 0)
         idx = dr.select(chosen, idx, 0)

@@ -43,6 +43,7 @@ from __future__ import annotations
 import drjit as dr
 
 from .. import jit as jt
+from ..core.spectrum import ALL_MODES
 from ..ray import Ray
 from ..registry import register
 from .base import SensorDirectionSample
@@ -51,6 +52,11 @@ from .projective import PerspectiveProjection
 
 @register("sensor", "perspective")
 class PerspectiveCamera(PerspectiveProjection):
+    modes = ALL_MODES
+
+    def __init__(self, props):
+        super().__init__(props)
+        self.mode = props.mode
 
     def sample_ray(self, film_pos, aperture_sample=None, active=True):
         sx, sy = self.film_point(film_pos)
@@ -64,7 +70,7 @@ class PerspectiveCamera(PerspectiveProjection):
         inv_z = 1.0 / local.z
         near_t, far_t = self.near_clip * inv_z, self.far_clip * inv_z
         o = dr.fma(d, near_t, jt.Array3f(*self._origin))
-        return Ray(o, d, far_t - near_t), jt.Spectrum(1.0)
+        return Ray(o, d, far_t - near_t), self.mode.Spectrum(1.0)
 
     def sample_direction(self, it, sample=None, active=True):
         """-> (DirectionSample towards the pinhole, importance/pdf), as Mitsuba's

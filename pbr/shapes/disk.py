@@ -16,6 +16,7 @@ import numpy as np
 
 from .. import jit as jt
 from .. import warp
+from ..core.spectrum import ALL_MODES
 from ..kinds import components
 from ..registry import register
 from .base import NativeGeometry, PositionSample, Shape, ShapeGroup, SurfaceHit, Tessellation, outward
@@ -144,6 +145,7 @@ def tessellate_disk(to_world: np.ndarray, normal, n_rings: int = 8, n_phi: int =
 
 @register("shape", "disk")
 class Disk(Shape):
+    modes = ALL_MODES
     kind = "disk"
     group = DiskGroup
     # Sampling reads these (and flip_normals): disks of one kind (area lights) gather them

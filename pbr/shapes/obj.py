@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..core.spectrum import ALL_MODES
 from ..io.obj import read_obj
 from ..registry import register
 from .mesh import Mesh, read_mesh_file
@@ -20,6 +21,8 @@ from .mesh import Mesh, read_mesh_file
 
 @register("shape", "obj")
 class OBJ(Mesh):
+    modes = ALL_MODES
+
     def __init__(self, props):
         data = read_mesh_file(props, read_obj)
         if not props.get_bool("flip_tex_coords", True) and data.uvs is not None:

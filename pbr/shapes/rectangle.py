@@ -5,6 +5,7 @@ Parameters: to_world and flip_normals (mesh.py); face_normals does not apply.
 """
 from __future__ import annotations
 
+from ..core.spectrum import ALL_MODES
 from ..io.generate import rectangle
 from ..registry import register
 from .mesh import Mesh
@@ -12,5 +13,7 @@ from .mesh import Mesh
 
 @register("shape", "rectangle")
 class Rectangle(Mesh):
+    modes = ALL_MODES
+
     def __init__(self, props):
         self._init_mesh(props, rectangle(), allow_face_normals=False)

@@ -20,6 +20,7 @@ import numpy as np
 
 from .. import jit as jt
 from .. import warp
+from ..core.spectrum import ALL_MODES
 from ..kinds import components
 from ..frame import Frame
 from ..interaction import DirectionSample
@@ -159,6 +160,7 @@ def tessellate_sphere(center, radius, rotation, n_theta: int = 32, n_phi: int = 
 
 @register("shape", "sphere")
 class Sphere(Shape):
+    modes = ALL_MODES
     kind = "sphere"
     group = SphereGroup
     # Sampling reads these (and flip_normals): spheres of one kind (area lights) gather them;

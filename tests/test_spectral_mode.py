@@ -1,0 +1,292 @@
+"""pbr's spectral and mono modes (pbr.spectral.mode, pbr.textures.modal): the spectra a scene's
+colours become, value by value against Mitsuba 3.9.1's scalar_spectral and scalar_mono variants;
+the film's develop; plugins refused where the mode does not support them; and the Cornell box
+rendered in each mode against Mitsuba's llvm_ad_spectral and llvm_ad_mono references
+(tests/data/cbox_spectral, cbox_mono: 32x32, 16384 spp), by pbr.compare's two image tests."""
+import contextlib
+import types
+import warnings
+from pathlib import Path
+
+import pbr  # noqa: I001  (first: it picks Dr.Jit's LLVM library)
+import drjit as dr
+import numpy as np
+import pytest
+
+from pbr import jit as jt
+from pbr.color import XYZ_TO_RGB
+from pbr.compare import compare
+from pbr.errors import SceneError
+from pbr.integrators.moment import MomentIntegrator
+from pbr.reference import load_reference, rgb_to_xyz
+from pbr.spectral import cie, mode as modes
+from spectral_mitsuba import array4, lanes, rows
+
+import mitsuba  # noqa: E402  (after pbr, which picks the LLVM library)
+
+DATA = Path(__file__).parent / "data"
+CBOX = Path(__file__).parent.parent / "reference_scenes" / "cbox" / "scene.xml"
+#: float32 products in another order than Mitsuba's: a few ulps
+RTOL = 4e-7
+#: srgb_model_eval: 2 float32 ulps of [0.5, 1) absolute (Mitsuba's scalar rsqrt is not correctly
+#: rounded; tests/test_spectral_srgb_model.py), relative to the spectrum's largest value once
+#: multiplied by D65
+ATOL = 2.5e-7
+
+
+@contextlib.contextmanager
+def variant(name):
+    old = mitsuba.variant()
+    mitsuba.set_variant(name)
+    try:
+        yield mitsuba
+    finally:
+        if old is not None:
+            mitsuba.set_variant(old)
+
+
+def wavelengths(n=64, seed=1):
+    w = np.random.default_rng(seed).uniform(350, 840, (n, 4)).astype(np.float32)
+    w[0] = [360, 830, 538, 359.5]
+    return w
+
+
+def mitsuba_eval(mi, texture: dict, wl) -> np.ndarray:
+    tex = mi.load_dict(texture)
+    si = mi.SurfaceInteraction3f()
+    out = []
+    for w in wl:
+        si.wavelengths = mi.Spectrum(*map(float, w))
+        out.append(list(tex.eval(si)))
+    return np.array(out, np.float32)
+
+
+def pbr_eval(texture, wl) -> np.ndarray:
+    si = types.SimpleNamespace(wavelengths=array4(wl))
+    return np.broadcast_to(lanes(texture.eval(si)), wl.shape)      # a uniform one: a literal
+
+
+SPECTRA = [
+    {"type": "srgb", "color": [0.885809, 0.698859, 0.666422]},
+    {"type": "srgb", "color": [0.105421, 0.37798, 0.076425]},
+    {"type": "srgb", "color": [0.2, 0.2, 0.2]},
+    {"type": "srgb", "color": [1.5, 0.3, 0.0], "unbounded": True},      # clamped by the model
+    {"type": "d65"},
+    {"type": "d65", "scale": 2.5},
+    {"type": "d65", "color": [18.387, 13.9873, 6.75357]},                 # the cbox light
+    {"type": "d65", "color": [0.3, 0.6, 0.1], "scale": 3.0},
+    {"type": "uniform", "value": 0.7},
+    {"type": "blackbody", "temperature": 3000.0},
+    {"type": "blackbody", "temperature": 6500.0, "wavelength_min": 400.0, "wavelength_max": 700.0},
+]
+
+
+@pytest.mark.parametrize("spec", SPECTRA, ids=lambda s: f"{s['type']}-{len(s)}")
+def test_spectra_match_mitsuba_spectral(spec):
+    wl = wavelengths()
+    with variant("scalar_spectral") as mi:
+        theirs = mitsuba_eval(mi, spec, wl)
+    ours = pbr_eval(pbr.load_dict(spec, mode="spectral"), wl)
+    np.testing.assert_allclose(ours, theirs, rtol=RTOL, atol=ATOL * np.abs(theirs).max())
+
+
+def area_radiance(mi, radiance) -> np.ndarray:
+    """Mitsuba's area emitter on a rectangle, its eval at the front side per wavelength row."""
+    shape = {"type": "rectangle", "emitter": {"type": "area", **({} if radiance is None else {"radiance": radiance})}}
+    emitter = mi.load_dict(shape).emitter()
+    si = mi.SurfaceInteraction3f()
+    si.wi = mi.Vector3f(0, 0, 1)
+    out = []
+    for w in wavelengths():
+        si.wavelengths = mi.Spectrum(*map(float, w))
+        out.append(list(emitter.eval(si)))
+    return np.array(out, np.float32)
+
+
+RADIANCES = [{"type": "rgb", "value": [18.387, 13.9873, 6.75357]}, 4.0, None,
+             {"type": "spectrum", "value": 2.0}]
+
+
+def test_black_emitter_is_refused_as_by_mitsuba():
+    """Mitsuba's spectral variants build an emitter's rgb (0, 0, 0) as a D65 of scale 0, a
+    distribution without mass, and throw; so does pbr."""
+    with variant("scalar_spectral") as mi, pytest.raises(RuntimeError, match="no probability mass"):
+        mi.load_dict({"type": "d65", "color": [0.0, 0.0, 0.0]})
+    with pytest.raises(SceneError, match="no probability mass"):
+        pbr.load_dict({"type": "d65", "color": [0.0, 0.0, 0.0]}, mode="spectral")
+    with pytest.raises(SceneError, match="no probability mass"):
+        pbr.load_dict({"type": "rectangle", "emitter": {"type": "area", "radiance": {"type": "rgb", "value": [0, 0, 0]}}},
+                      mode="spectral")
+
+
+@pytest.mark.parametrize("radiance", RADIANCES, ids=["rgb", "float", "default", "uniform"])
+def test_area_emitter_radiance_matches_mitsuba(radiance):
+    """An rgb radiance is D65 times the upsampled colour, a float v·D65, none D65, a uniform
+    <spectrum> flat: Mitsuba's Properties::get_texture for emitters."""
+    with variant("scalar_spectral") as mi:
+        theirs = area_radiance(mi, radiance)
+    shape = {"type": "rectangle", "emitter": {"type": "area", **({} if radiance is None else {"radiance": radiance})}}
+    emitter = pbr.load_dict(shape, mode="spectral").emitter
+    wl = wavelengths()
+    si = types.SimpleNamespace(wavelengths=array4(wl), wi=jt.Array3f(0, 0, 1))
+    ours = np.broadcast_to(lanes(emitter.eval(si)), wl.shape)
+    np.testing.assert_allclose(ours, theirs, rtol=RTOL, atol=ATOL * np.abs(theirs).max())
+
+
+MONO = [{"type": "srgb", "color": [0.570068, 0.0430135, 0.0443706]},
+        {"type": "d65", "color": [18.387, 13.9873, 6.75357]},
+        {"type": "d65", "scale": 2.0}, {"type": "uniform", "value": 0.25}]
+
+
+@pytest.mark.parametrize("spec", MONO, ids=lambda s: f"{s['type']}-{len(s)}")
+def test_mono_spectra_match_mitsuba(spec):
+    """Mono mode: a colour is its luminance (float32 weights, as Mitsuba's luminance())."""
+    with variant("llvm_ad_mono") as mi:                   # the wheel has no scalar_mono
+        tex = mi.load_dict(spec)
+        expanded = tex.expand()
+        tex = expanded[0] if expanded else tex
+        theirs = float(np.array(tex.eval(dr.zeros(mi.SurfaceInteraction3f, 1))[0])[0])
+    ours = pbr.load_dict(spec, mode="mono").eval(None)
+    assert type(ours) is jt.Array1f
+    np.testing.assert_allclose(float(ours.x[0]), theirs, rtol=RTOL)
+
+
+def test_film_gets_the_spectrum_as_mitsuba_develops_it():
+    """The film's channels: spectrum_to_srgb of the weighted samples (spectral), (L, L, L)
+    (mono), the value (rgb)."""
+    wl = wavelengths(32)
+    values = np.random.default_rng(3).uniform(0, 2, (32, 4)).astype(np.float32)
+    got = np.stack([np.array(c) for c in modes.SPECTRAL.film_rgb(array4(values), array4(wl))], axis=1)
+    with variant("scalar_spectral") as mi:
+        theirs = np.array([list(mi.spectrum_to_srgb(mi.Spectrum(*map(float, v)), mi.Spectrum(*map(float, w))))
+                           for v, w in zip(values, wl)], np.float32)
+    np.testing.assert_allclose(got, theirs, rtol=2e-6, atol=1e-7)
+    mono = modes.MONO.film_rgb(jt.Array1f(jt.floats(values[:, 0])))
+    for c in mono:
+        np.testing.assert_array_equal(np.array(c), values[:, 0])
+    rgb = modes.RGB.film_rgb(jt.vec3(values[:, :3]))
+    np.testing.assert_array_equal(rows(rgb), values[:, :3])
+
+
+def test_mode_names_and_types():
+    assert modes.named("spectral") is modes.SPECTRAL and modes.named(modes.MONO) is modes.MONO
+    assert (modes.RGB.Spectrum, modes.SPECTRAL.Spectrum, modes.MONO.Spectrum) == (jt.Array3f, jt.Array4f, jt.Array1f)
+    with pytest.raises(ValueError, match="unknown mode 'hyper'.*'spectral'"):
+        modes.named("hyper")
+    with pytest.raises(ValueError, match="rgb mode samples no wavelengths"):
+        modes.RGB.sample_wavelengths(jt.Float(0.5))
+
+
+def test_rgb_mode_keeps_its_plugins():
+    scene = pbr.load_file(CBOX)
+    assert scene.mode is modes.RGB
+    assert type(scene.bsdfs[0].reflectance).__name__ == "ConstantTexture"
+
+
+REFUSED = [
+    ({"type": "scene", "shape": {"type": "sphere", "bsdf": {"type": "conductor"}}},
+     r"<bsdf type=\"conductor\"|bsdf 'conductor'.*not yet supported in spectral mode"),
+    ({"type": "scene", "integrator": {"type": "volpath"}}, "plugin 'volpath' is not yet supported in spectral mode"),
+    ({"type": "scene", "emitter": {"type": "constant"}}, "plugin 'constant' is not yet supported in spectral mode"),
+    ({"type": "scene", "shape": {"type": "sphere", "bsdf": {"type": "diffuse", "reflectance": {
+        "type": "bitmap", "filename": "x.png"}}}}, "plugin 'bitmap' is not yet supported in spectral mode"),
+    ({"type": "scene", "shape": {"type": "sphere", "emitter": {"type": "area", "lumens": 10.0}}},
+     "'lumens' is not yet supported in spectral mode"),
+    ({"type": "scene", "shape": {"type": "sphere", "bsdf": {"type": "diffuse", "reflectance": {
+        "type": "spectrum", "value": [(400, 0.2), (700, 0.5)]}}}}, "wavelength:value pairs is not yet supported"),
+]
+
+
+@pytest.mark.parametrize("scene,message", REFUSED, ids=["conductor", "volpath", "constant", "bitmap", "lumens", "pairs"])
+def test_unsupported_plugins_are_refused(scene, message):
+    with pytest.raises(SceneError, match=message):
+        pbr.load_dict(scene, mode="spectral")
+
+
+def test_refusal_names_the_file_and_element(tmp_path):
+    xml = tmp_path / "s.xml"
+    xml.write_text('<scene version="3.0.0">\n<shape type="sphere">\n<bsdf type="roughconductor"/>\n'
+                   '</shape>\n</scene>\n')
+    with pytest.raises(SceneError, match=r"s\.xml:3.*roughconductor.*not yet supported in mono mode"):
+        pbr.load_file(xml, mode="mono")
+    pbr.load_file(xml)                                     # rgb: as before
+
+
+def test_mono_refuses_blackbody_and_film_writes_luminance():
+    with pytest.raises(SceneError, match="plugin 'blackbody' is not yet supported in mono mode"):
+        pbr.load_dict({"type": "blackbody", "temperature": 3000.0}, mode="mono")
+    with pytest.warns(UserWarning, match="mono mode: the film writes luminance"):
+        film = pbr.load_dict({"type": "hdrfilm", "width": 2, "height": 1}, mode="mono")
+    image = pbr.image.Image(np.array([[[1, 1, 1], [2, 2, 2]]], np.float32), ("R", "G", "B"))
+    out = film.output(image)
+    assert out.channels == ("Y",)
+    np.testing.assert_allclose(out.array[..., 0], [[1, 2]], rtol=1e-6)
+    xyz = pbr.load_dict({"type": "hdrfilm", "width": 2, "height": 1, "pixel_format": "xyz"}).output(image)
+    assert xyz.channels == ("X", "Y", "Z")
+    np.testing.assert_allclose(xyz.array, rgb_to_xyz(image.array), rtol=1e-6)
+
+
+# -- the Cornell box against Mitsuba's spectral and mono variants -----------------------------
+
+def render_moments(scene, spp, seed):
+    """(mean film RGB, per-sample E[XYZ²]) of pbr's moment integrator around the scene's."""
+    img = np.asarray(pbr.render(scene, spp=spp, seed=seed, integrator=MomentIntegrator.wrap(scene.integrator)),
+                     np.float64)
+    return img[..., :3], img[..., 3:6]
+
+
+def check_spectral(scene, spp=256, seed=3):
+    mean, m2 = render_moments(scene, spp, seed)
+    var = np.maximum(m2 - rgb_to_xyz(mean) ** 2, 0.0)
+    return compare(mean, spp, load_reference(DATA / "cbox_spectral"), image_var=var, flip=False)
+
+
+def check_mono(scene, spp=256, seed=3):
+    """Mitsuba's mono moment takes the luminance L as XYZ = (L, L, L) (its reference.exr is
+    that XYZ as RGB); pbr's film gets (L, L, L): the same XYZ once read as such."""
+    mean, m2 = render_moments(scene, spp, seed)
+    var = np.maximum(m2 - mean ** 2, 0.0)
+    rgb = mean @ np.array(XYZ_TO_RGB).T
+    return compare(rgb, spp, load_reference(DATA / "cbox_mono"), image_var=var, flip=False)
+
+
+def load_cbox(mode, **params):
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", "mono mode: the film writes luminance")
+        return pbr.load_file(DATA / "cbox_spectral" / "scene.xml", mode=mode, **params)
+
+
+def test_cbox_spectral_matches_mitsuba_spectral():
+    result = check_spectral(load_cbox("spectral"))
+    assert result.passed, result.summary()
+
+
+def test_cbox_mono_matches_mitsuba_mono():
+    result = check_mono(load_cbox("mono"))
+    assert result.passed, result.summary()
+
+
+def test_cbox_tests_see_a_three_percent_brighter_light():
+    """The power of the two tests: the light 3 % brighter fails both modes' checks (the whole
+    image's z is then about 5; 1 % gives 1.7-1.9 at 256 spp on 32x32 pixels)."""
+    for mode, check in (("spectral", check_spectral), ("mono", check_mono)):
+        scene = load_cbox(mode)
+        light = scene.emitters[0]
+        light.radiance = _scaled(light.radiance, 1.03)
+        assert not check(scene).passed, mode
+
+
+def test_cbox_rgb_render_is_not_the_spectral_one():
+    """RGB mode's Cornell box differs from the spectral references (its walls' spectra are not
+    the RGB products), which the test sees."""
+    assert not check_spectral(load_cbox("rgb")).passed
+
+
+def _scaled(texture, factor):
+    import copy
+    t = copy.copy(texture)
+    if getattr(t, "d65", None) is not None:
+        t.d65 = t.d65 * factor
+    else:
+        t.level = t.level * factor
+    return t

@@ -252,7 +252,7 @@ def check_mono(scene, spp=256, seed=3):
 
 def load_cbox(mode, **params):
     with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", "mono mode: the film writes luminance")
+        warnings.filterwarnings("ignore", ".*mono mode: the film writes luminance")
         return pbr.load_file(DATA / "cbox_spectral" / "scene.xml", mode=mode, **params)
 
 
@@ -290,3 +290,47 @@ def _scaled(texture, factor):
     else:
         t.level = t.level * factor
     return t
+
+
+def test_a_kind_gathers_each_instances_spectrum():
+    """Instances of one kind (three diffuse colours, two area lights of other colours) share a
+    code path; each lane evaluates its own instance's spectrum (coefficients and D65 tables
+    gathered, pbr.kinds)."""
+    from pbr.kinds import group_by_kind
+    colours = [[0.9, 0.2, 0.1], [0.1, 0.8, 0.3], [0.5, 0.5, 0.5]]
+    bsdfs = [pbr.load_dict({"type": "diffuse", "reflectance": {"type": "rgb", "value": c}}, mode="spectral")
+             for c in colours]
+    lights = [pbr.load_dict({"type": "area", "radiance": {"type": "rgb", "value": c}}, mode="spectral")
+              for c in ([4.0, 2.0, 1.0], [1.0, 3.0, 8.0])]
+    wl = wavelengths(6)
+    for objs, texture in ((bsdfs, lambda o: o.reflectance), (lights, lambda o: o.radiance)):
+        kinds, kind, local = group_by_kind(objs)
+        assert len(kinds) == 1
+        alone = [pbr_eval(texture(o), wl) for o in objs]
+        for i in range(len(objs)):
+            proxy = kinds[0].bind(jt.UInt32(np.full(len(wl), i, np.uint32)))
+            np.testing.assert_array_equal(pbr_eval(texture(proxy), wl), alone[i])
+
+
+def test_cli_renders_in_a_mode(tmp_path):
+    """pbr render --mode: mono writes the luminance channel Y, spectral R, G, B."""
+    from pbr import cli
+    scene = DATA / "cbox_spectral" / "scene.xml"
+    for mode, channels in (("mono", ["Y"]), ("spectral", ["B", "G", "R"])):
+        out = tmp_path / f"{mode}.exr"
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", ".*mono mode: the film writes luminance")
+            assert cli.main(["render", str(scene), "--mode", mode, "--spp", "4", "-o", str(out), "-q"]) == 0
+        image = pbr.image.read_exr(out)
+        assert sorted(image.channels) == channels
+        assert np.all(np.isfinite(image.array)) and image.array.mean() > 0
+
+
+def test_defaults_are_built_in_the_scene_mode():
+    """A scene without sensor, integrator or BSDF gets defaults of its own mode (mono: a film
+    that writes luminance)."""
+    with pytest.warns(UserWarning, match="mono mode: the film writes luminance"):
+        scene = pbr.load_dict({"type": "scene", "shape": {"type": "sphere"}}, mode="mono")
+    assert scene.sensors[0].film.pixel_format == "luminance"
+    assert type(scene.bsdfs[0].reflectance).__name__ == "UniformSpectrum"
+    assert scene.sensors[0].mode is modes.MONO

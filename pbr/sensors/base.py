@@ -64,7 +64,7 @@ class Sensor:
             props.error(f"a sensor takes one {category}, got {len(children)}")
         if children:
             return children[0]
-        return load_dict(default)
+        return load_dict(default, mode=props.mode)
 
     @property
     def to_world_matrix(self) -> np.ndarray:

@@ -17,6 +17,7 @@ from pbr import jit as jt
 from pbr.color import XYZ_TO_RGB
 from pbr.compare import compare
 from pbr.errors import SceneError
+from pbr.image import Image, read_exr, write_exr, write_png
 from pbr.integrators.moment import MomentIntegrator
 from pbr.reference import load_reference, rgb_to_xyz
 from pbr.spectral import cie, mode as modes
@@ -189,7 +190,7 @@ REFUSED = [
     ({"type": "scene", "integrator": {"type": "volpath"}}, "plugin 'volpath' is not yet supported in spectral mode"),
     ({"type": "scene", "emitter": {"type": "constant"}}, "plugin 'constant' is not yet supported in spectral mode"),
     ({"type": "scene", "shape": {"type": "sphere", "bsdf": {"type": "diffuse", "reflectance": {
-        "type": "bitmap", "filename": "x.png"}}}}, "plugin 'bitmap' is not yet supported in spectral mode"),
+        "type": "checkerboard"}}}}, "plugin 'checkerboard' is not yet supported in spectral mode"),
     ({"type": "scene", "shape": {"type": "sphere", "emitter": {"type": "area", "lumens": 10.0}}},
      "'lumens' is not yet supported in spectral mode"),
     ({"type": "scene", "shape": {"type": "sphere", "bsdf": {"type": "diffuse", "reflectance": {
@@ -197,7 +198,7 @@ REFUSED = [
 ]
 
 
-@pytest.mark.parametrize("scene,message", REFUSED, ids=["conductor", "volpath", "constant", "bitmap", "lumens", "pairs"])
+@pytest.mark.parametrize("scene,message", REFUSED, ids=["conductor", "volpath", "constant", "checkerboard", "lumens", "pairs"])
 def test_unsupported_plugins_are_refused(scene, message):
     with pytest.raises(SceneError, match=message):
         pbr.load_dict(scene, mode="spectral")
@@ -217,7 +218,7 @@ def test_mono_refuses_blackbody_and_film_writes_luminance():
         pbr.load_dict({"type": "blackbody", "temperature": 3000.0}, mode="mono")
     with pytest.warns(UserWarning, match="mono mode: the film writes luminance"):
         film = pbr.load_dict({"type": "hdrfilm", "width": 2, "height": 1}, mode="mono")
-    image = pbr.image.Image(np.array([[[1, 1, 1], [2, 2, 2]]], np.float32), ("R", "G", "B"))
+    image = Image(np.array([[[1, 1, 1], [2, 2, 2]]], np.float32), ("R", "G", "B"))
     out = film.output(image)
     assert out.channels == ("Y",)
     np.testing.assert_allclose(out.array[..., 0], [[1, 2]], rtol=1e-6)
@@ -235,25 +236,25 @@ def render_moments(scene, spp, seed):
     return img[..., :3], img[..., 3:6]
 
 
-def check_spectral(scene, spp=256, seed=3):
+def check_spectral(scene, spp=256, seed=3, reference="cbox_spectral"):
     mean, m2 = render_moments(scene, spp, seed)
     var = np.maximum(m2 - rgb_to_xyz(mean) ** 2, 0.0)
-    return compare(mean, spp, load_reference(DATA / "cbox_spectral"), image_var=var, flip=False)
+    return compare(mean, spp, load_reference(DATA / reference), image_var=var, flip=False)
 
 
-def check_mono(scene, spp=256, seed=3):
+def check_mono(scene, spp=256, seed=3, reference="cbox_mono"):
     """Mitsuba's mono moment takes the luminance L as XYZ = (L, L, L) (its reference.exr is
     that XYZ as RGB); pbr's film gets (L, L, L): the same XYZ once read as such."""
     mean, m2 = render_moments(scene, spp, seed)
     var = np.maximum(m2 - mean ** 2, 0.0)
     rgb = mean @ np.array(XYZ_TO_RGB).T
-    return compare(rgb, spp, load_reference(DATA / "cbox_mono"), image_var=var, flip=False)
+    return compare(rgb, spp, load_reference(DATA / reference), image_var=var, flip=False)
 
 
-def load_cbox(mode, **params):
+def load_cbox(mode, scene="cbox_spectral"):
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", ".*mono mode: the film writes luminance")
-        return pbr.load_file(DATA / "cbox_spectral" / "scene.xml", mode=mode, **params)
+        return pbr.load_file(DATA / scene / "scene.xml", mode=mode)
 
 
 def test_cbox_spectral_matches_mitsuba_spectral():
@@ -263,6 +264,15 @@ def test_cbox_spectral_matches_mitsuba_spectral():
 
 def test_cbox_mono_matches_mitsuba_mono():
     result = check_mono(load_cbox("mono"))
+    assert result.passed, result.summary()
+
+
+def test_textured_scene_matches_mitsuba_in_both_modes():
+    """Bitmap reflectances (bilinear and nearest), a constant one and a coloured light:
+    tests/data/textured_spectral and textured_mono."""
+    result = check_spectral(load_cbox("spectral", "textured_spectral"), reference="textured_spectral")
+    assert result.passed, result.summary()
+    result = check_mono(load_cbox("mono", "textured_spectral"), reference="textured_mono")
     assert result.passed, result.summary()
 
 
@@ -321,7 +331,7 @@ def test_cli_renders_in_a_mode(tmp_path):
         with warnings.catch_warnings():
             warnings.filterwarnings("ignore", ".*mono mode: the film writes luminance")
             assert cli.main(["render", str(scene), "--mode", mode, "--spp", "4", "-o", str(out), "-q"]) == 0
-        image = pbr.image.read_exr(out)
+        image = read_exr(out)
         assert sorted(image.channels) == channels
         assert np.all(np.isfinite(image.array)) and image.array.mean() > 0
 
@@ -334,3 +344,66 @@ def test_defaults_are_built_in_the_scene_mode():
     assert scene.sensors[0].film.pixel_format == "luminance"
     assert type(scene.bsdfs[0].reflectance).__name__ == "UniformSpectrum"
     assert scene.sensors[0].mode is modes.MONO
+
+
+@pytest.mark.parametrize("filter_type", ["bilinear", "nearest"])
+@pytest.mark.parametrize("suffix", [".exr", ".png"])
+def test_bitmap_spectra_match_mitsuba(tmp_path, filter_type, suffix):
+    """An RGB bitmap in spectral mode: its texels' upsampled spectra, weighted after evaluation
+    (bilinear) or the nearest texel's, at random uv and wavelengths, against Mitsuba's bitmap
+    in scalar_spectral; a grey one is its value at every wavelength; the mean is the texels'
+    spectra's."""
+    rng = np.random.default_rng(7)
+    path = tmp_path / f"t{suffix}"
+    pixels = rng.random((4, 5, 3)).astype(np.float32)
+    if suffix == ".png":
+        pixels = np.round(pixels * 255) / 255
+        write_png(path, Image(pixels, ("R", "G", "B")))
+    else:
+        write_exr(path, Image(pixels, ("R", "G", "B")))
+    spec = {"type": "bitmap", "filename": str(path), "filter_type": filter_type}
+    uv = rng.random((48, 2)).astype(np.float32) * 1.4 - 0.2          # some outside [0, 1]: repeat
+    wl = wavelengths(48)
+    with variant("scalar_spectral") as mi:
+        tex = mi.load_dict(spec)
+        si = mi.SurfaceInteraction3f()
+        theirs = []
+        for p, w in zip(uv, wl):
+            si.uv = mi.Point2f(*map(float, p))
+            si.wavelengths = mi.Spectrum(*map(float, w))
+            theirs.append(list(tex.eval(si)))
+        theirs_mean = tex.mean()
+    theirs = np.array(theirs, np.float32)
+    bitmap = pbr.load_dict(spec, mode="spectral")
+    ours = lanes(bitmap.eval(types.SimpleNamespace(uv=jt.vec2(uv), wavelengths=array4(wl))))
+    # 8-bit files: Mitsuba's sRGB decoding differs from pbr's (float64, then rounded) by up to
+    # 2.5e-6 relative (3.6e-7 absolute) per texel, which the coefficient lookup amplifies to
+    # < 6e-6 in the spectrum; EXR texels are linear: 2 ulps of srgb_model_eval
+    atol = 2.5e-7 if suffix == ".exr" else 1e-5
+    np.testing.assert_allclose(ours, theirs, rtol=0, atol=atol)
+    np.testing.assert_allclose(bitmap.mean(), theirs_mean, rtol=1e-5)
+    with pytest.raises(SceneError, match="holds spectra in spectral mode"):
+        bitmap.eval_1(types.SimpleNamespace(uv=jt.vec2(uv)))
+
+
+def test_bitmap_refusals_in_spectral_mode(tmp_path):
+    path = tmp_path / "t.exr"
+    write_exr(path, Image(np.full((2, 2, 3), 0.5, np.float32), ("R", "G", "B")))
+    for extra, message in (({"format": "uint8"}, "uint8.*not supported in spectral mode"),
+                           ({"format": "float16"}, "not yet supported in spectral mode"),
+                           ({"filter_type": "ewa"}, "'ewa' is not yet supported in spectral mode"),
+                           ({"raw": True}, "raw=true cannot be upsampled")):
+        with pytest.raises(SceneError, match=message):
+            pbr.load_dict({"type": "bitmap", "filename": str(path), **extra}, mode="spectral")
+
+
+def test_bitmap_in_mono_mode_is_its_luminance(tmp_path):
+    path = tmp_path / "t.exr"
+    pixels = np.random.default_rng(8).random((3, 4, 3)).astype(np.float32)
+    write_exr(path, Image(pixels, ("R", "G", "B")))
+    uv = np.random.default_rng(9).random((20, 2)).astype(np.float32)
+    spec = {"type": "bitmap", "filename": str(path)}
+    si = types.SimpleNamespace(uv=jt.vec2(uv))
+    mono = pbr.load_dict(spec, mode="mono").eval(si)
+    assert type(mono) is jt.Array1f
+    np.testing.assert_array_equal(np.array(mono.x), np.array(pbr.load_dict(spec).eval_1(si)))

@@ -26,6 +26,14 @@ filter_type 'trilinear' and 'ewa' filter the mip
 pyramid (pbr.textures.mipmap) by the uv footprint ``si.duv_dxy`` from the camera's ray
 differentials (pbr.textures.differentials), and are bilinear where an interaction has none.
 
+In spectral mode, as Mitsuba's spectral variants: texels are stored as float32 (``format``
+uint8 is refused, float16 not yet supported); an RGB image's texels are turned into
+Jakob–Hanika coefficients at load, and a lookup evaluates the spectra of the four texels
+around p at the path's wavelengths before weighting them (nearest: the one texel); a grey
+image is its value at every wavelength; eval_1 of an RGB image is refused, and its mean is
+that of the texels' upsampled spectra (pbr.textures.modal). filter_type trilinear
+and ewa are not yet supported there. In mono mode eval is eval_1.
+
 Differences from Mitsuba:
 
 - filter_type 'trilinear' and 'ewa' are pbr's (as pbrt-v4's; not in Mitsuba). The footprint
@@ -42,8 +50,11 @@ import numpy as np
 
 from ..color import LUMINANCE, luminance_jit
 from .. import jit as jt
+from ..core.spectrum import ALL_MODES
+from ..errors import SceneError
 from ..image import from_srgb, read_image
 from ..registry import register
+from . import modal
 from .base import Texture
 from .mipmap import MipMap
 
@@ -105,10 +116,25 @@ def _texels(props, path: str, raw: bool, storage: str) -> np.ndarray:
     return np.ascontiguousarray(data, dtype=np.float32)
 
 
+def _spectral_storage(props, storage: str, filter_type: str) -> str:
+    """The texel storage of a spectral mode bitmap: float32 (Mitsuba's 'auto' there)."""
+    if storage == "uint8":
+        props.error("format=\"uint8\" is not supported in spectral mode (as in Mitsuba: 8-bit storage "
+                    "cannot hold spectral upsampling coefficients)")
+    if storage in ("float16", "fp16"):
+        props.error(f"format=\"{storage}\" is not yet supported in spectral mode (docs/spectral.md)")
+    if filter_type in ("trilinear", "ewa"):
+        props.error(f"filter_type '{filter_type}' is not yet supported in spectral mode (docs/spectral.md)")
+    return "variant"
+
+
 @register("texture", "bitmap")
 class Bitmap(Texture):
+    modes = ALL_MODES
+
     def __init__(self, props):
         self.id = props.id
+        self.mode = props.mode
         self.path = props.get_path("filename")
         self.filter_type = props.get_string("filter_type", "bilinear", choices=tuple(_FILTERS))
         self.wrap_mode = props.get_string("wrap_mode", "repeat", choices=tuple(_WRAPS))
@@ -117,14 +143,24 @@ class Bitmap(Texture):
         props.get_bool("accel", True)   # hardware interpolation on CUDA only; lookups here are exact
         self.to_uv = uv_matrix(props.get_transform("to_uv"))
 
+        if self.mode.is_spectral:
+            storage = _spectral_storage(props, storage, self.filter_type)
         texels = _texels(props, self.path, self.raw, "float16" if storage == "fp16" else storage)
         self.height, self.width, self.channels = texels.shape
         grey = texels[:, :, 0] if self.channels == 1 else texels @ np.array(LUMINANCE)
-        self._mean = float(np.mean(grey.astype(np.float64)))
         if not self.raw and (texels.min() < 0 or texels.max() > 1):
             warnings.warn(f"{props.location}: bitmap '{self.path}' has values outside [0, 1]", stacklevel=2)
+        #: spectral mode, RGB texels: they hold Jakob–Hanika coefficients (pbr.textures.modal)
+        self.upsampled = self.mode.is_spectral and self.channels == 3
+        if self.upsampled:
+            if self.raw:
+                props.error("a 3-channel bitmap with raw=true cannot be upsampled to spectra in "
+                            "spectral mode (Mitsuba: 'texture conversion into spectra was explicitly disabled')")
+            texels, grey = modal.upsample_texels(texels)
+        self._mean = float(np.mean(grey.astype(np.float64)))
         self.texture = jt.Texture2f(jt.TensorXf(texels), use_accel=False,
                                     filter_mode=_FILTERS[self.filter_type], wrap_mode=_WRAPS[self.wrap_mode])
+        self.location = props.location
 
     def _lookup(self, si, active):
         duv = getattr(si, "duv_dxy", None)
@@ -135,12 +171,22 @@ class Bitmap(Texture):
         return self.texture.eval(apply_uv(self.to_uv, si.uv), active)
 
     def eval(self, si, active=True):
+        if self.mode.is_mono:                   # Mitsuba: eval is eval_1 in mono variants
+            return jt.Array1f(self.eval_1(si, active))
+        if self.upsampled:
+            return modal.eval_upsampled_bitmap(self, apply_uv(self.to_uv, si.uv), si.wavelengths, active)
         v = self._lookup(si, active)
+        if self.mode.is_spectral:
+            return jt.Array4f(v[0])
         if self.channels == 1:
             return jt.Spectrum(v[0], v[0], v[0])
         return jt.Spectrum(v[0], v[1], v[2])
 
     def eval_1(self, si, active=True):
+        if self.upsampled:
+            raise SceneError(f"bitmap '{self.path}' holds spectra in spectral mode: it has no scalar "
+                             f"value (as in Mitsuba: 'conversion to color spectra had previously been "
+                             f"requested')", self.location)
         v = self._lookup(si, active)
         if self.channels == 1:
             return jt.Float(v[0])

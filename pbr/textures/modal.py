@@ -23,6 +23,9 @@ float32 after a float64 product, interpolated linearly every 5 nm on [360, 830] 
 outside; ``uniform`` is its value at every wavelength; luminance(c) = 0.212671 r + 0.715160 g
 + 0.072169 b in float32.
 
+An RGB bitmap's texels are upsampled the same way, once each, at load (upsample_texels), and
+a lookup evaluates the spectra of the texels before filtering them (eval_upsampled_bitmap).
+
 Every texture here is a constant (``is_constant``) whose ``value`` is the colour as given
 (for the plugins' range checks) and whose leaf parameters a kind gathers per lane (pbr.kinds):
 eval(si) reads the lane's wavelengths from ``si.wavelengths``.
@@ -234,3 +237,31 @@ def _of_spectrum(mode, spectrum, *, emissive: bool, unbounded: bool, location: s
                                    bounded=not (emissive or unbounded), d65=not emissive)
     return UniformSpectrum(mode, luminance32(rgb), rgb)
 
+
+# -- bitmaps ---------------------------------------------------------------------------------
+
+def upsample_texels(texels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(coefficients, mean of each texel's spectrum) of (H, W, 3) linear RGB texels, as Mitsuba's
+    spectral bitmap stores them (``upsample_spectral``) and averages them (srgb_model_mean)."""
+    h, w, _ = texels.shape
+    coeffs = srgb_model.srgb_model_fetch(texels.reshape(-1, 3)).astype(np.float32)
+    means = srgb_model.srgb_model_mean(coeffs).reshape(h, w)
+    return coeffs.reshape(h, w, 3), means
+
+
+def eval_upsampled_bitmap(bitmap, uv, wavelengths, active=True):
+    """The spectrum of a bitmap of coefficients (``bitmap.texture``) at uv: bilinear, the four
+    texels' spectra weighted after evaluation (the model is not linear in its coefficients);
+    nearest, the texel's (Mitsuba's ``interpolate_spectral``)."""
+    tex = bitmap.texture
+    if tex.filter_mode() != dr.FilterMode.Linear:
+        c = tex.eval(uv, active)
+        return srgb_model.srgb_model_eval_jit(jt.Array3f(c[0], c[1], c[2]), wavelengths)
+    c00, c10, c01, c11 = (srgb_model.srgb_model_eval_jit(jt.Array3f(c[0], c[1], c[2]), wavelengths)
+                          for c in tex.eval_fetch(uv, active))
+    p = jt.Array2f(dr.fma(uv.x, bitmap.width, -0.5), dr.fma(uv.y, bitmap.height, -0.5))
+    w1 = p - dr.floor(p)
+    w0 = 1.0 - w1
+    c0 = dr.fma(w0.x, c00, w1.x * c10)
+    c1 = dr.fma(w0.x, c01, w1.x * c11)
+    return dr.fma(w0.y, c0, w1.y * c1)

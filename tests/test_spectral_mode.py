@@ -185,20 +185,20 @@ def test_rgb_mode_keeps_its_plugins():
 
 
 REFUSED = [
-    ({"type": "scene", "shape": {"type": "sphere", "bsdf": {"type": "conductor"}}},
-     r"<bsdf type=\"conductor\"|bsdf 'conductor'.*not yet supported in spectral mode"),
+    ({"type": "scene", "shape": {"type": "sphere", "bsdf": {"type": "roughplastic"}}},
+     r"bsdf 'roughplastic'.*not yet supported in spectral mode"),
     ({"type": "scene", "integrator": {"type": "volpath"}}, "plugin 'volpath' is not yet supported in spectral mode"),
-    ({"type": "scene", "emitter": {"type": "constant"}}, "plugin 'constant' is not yet supported in spectral mode"),
+    ({"type": "scene", "emitter": {"type": "spot"}}, "plugin 'spot' is not yet supported in spectral mode"),
     ({"type": "scene", "shape": {"type": "sphere", "bsdf": {"type": "diffuse", "reflectance": {
-        "type": "checkerboard"}}}}, "plugin 'checkerboard' is not yet supported in spectral mode"),
+        "type": "mesh_attribute", "name": "vertex_color"}}}}, "plugin 'mesh_attribute' is not yet supported"),
     ({"type": "scene", "shape": {"type": "sphere", "emitter": {"type": "area", "lumens": 10.0}}},
      "'lumens' is not yet supported in spectral mode"),
-    ({"type": "scene", "shape": {"type": "sphere", "bsdf": {"type": "diffuse", "reflectance": {
-        "type": "spectrum", "value": [(400, 0.2), (700, 0.5)]}}}}, "wavelength:value pairs is not yet supported"),
+    ({"type": "scene", "shape": {"type": "sphere", "bsdf": {"type": "plastic"}}},
+     "plugin 'plastic' is not yet supported in spectral mode"),
 ]
 
 
-@pytest.mark.parametrize("scene,message", REFUSED, ids=["conductor", "volpath", "constant", "checkerboard", "lumens", "pairs"])
+@pytest.mark.parametrize("scene,message", REFUSED, ids=["roughplastic", "volpath", "spot", "mesh_attribute", "lumens", "plastic"])
 def test_unsupported_plugins_are_refused(scene, message):
     with pytest.raises(SceneError, match=message):
         pbr.load_dict(scene, mode="spectral")
@@ -206,9 +206,9 @@ def test_unsupported_plugins_are_refused(scene, message):
 
 def test_refusal_names_the_file_and_element(tmp_path):
     xml = tmp_path / "s.xml"
-    xml.write_text('<scene version="3.0.0">\n<shape type="sphere">\n<bsdf type="roughconductor"/>\n'
+    xml.write_text('<scene version="3.0.0">\n<shape type="sphere">\n<bsdf type="roughplastic"/>\n'
                    '</shape>\n</scene>\n')
-    with pytest.raises(SceneError, match=r"s\.xml:3.*roughconductor.*not yet supported in mono mode"):
+    with pytest.raises(SceneError, match=r"s\.xml:3.*roughplastic.*not yet supported in mono mode"):
         pbr.load_file(xml, mode="mono")
     pbr.load_file(xml)                                     # rgb: as before
 
@@ -407,3 +407,109 @@ def test_bitmap_in_mono_mode_is_its_luminance(tmp_path):
     mono = pbr.load_dict(spec, mode="mono").eval(si)
     assert type(mono) is jt.Array1f
     np.testing.assert_array_equal(np.array(mono.x), np.array(pbr.load_dict(spec).eval_1(si)))
+
+
+def test_checkerboard_matches_mitsuba():
+    """A checkerboard of an rgb and a float colour: the spectrum of the square at uv."""
+    spec = {"type": "checkerboard", "color0": {"type": "rgb", "value": [0.8, 0.3, 0.1]}, "color1": 0.25}
+    rng = np.random.default_rng(12)
+    uv = rng.random((48, 2)).astype(np.float32) * 3 - 1
+    wl = wavelengths(48)
+    with variant("scalar_spectral") as mi:
+        tex = mi.load_dict(spec)
+        si = mi.SurfaceInteraction3f()
+        theirs = []
+        for p, w in zip(uv, wl):
+            si.uv = mi.Point2f(*map(float, p))
+            si.wavelengths = mi.Spectrum(*map(float, w))
+            theirs.append(list(tex.eval(si)))
+    ours = lanes(pbr.load_dict(spec, mode="spectral").eval(types.SimpleNamespace(uv=jt.vec2(uv),
+                                                                                 wavelengths=array4(wl))))
+    np.testing.assert_allclose(ours, np.array(theirs, np.float32), rtol=RTOL, atol=ATOL)
+
+
+@pytest.mark.parametrize("radiance", [{"type": "rgb", "value": [0.5, 0.8, 1.2]}, 2.0, None],
+                         ids=["rgb", "float", "default"])
+def test_constant_emitter_matches_mitsuba(radiance):
+    """The constant environment's radiance (D65 times the upsampled colour) in eval, and
+    4π times it as sample_direction's weight."""
+    spec = {"type": "constant", **({} if radiance is None else {"radiance": radiance})}
+    wl = wavelengths()
+    with variant("scalar_spectral") as mi:
+        emitter = mi.load_dict(spec)
+        si = mi.SurfaceInteraction3f()
+        theirs = []
+        for w in wl:
+            si.wavelengths = mi.Spectrum(*map(float, w))
+            theirs.append(list(emitter.eval(si)))
+    theirs = np.array(theirs, np.float32)
+    emitter = pbr.load_dict(spec, mode="spectral")
+    si = types.SimpleNamespace(wavelengths=array4(wl))
+    np.testing.assert_allclose(lanes(emitter.eval(si)), theirs, rtol=RTOL, atol=ATOL * theirs.max())
+    emitter.index = 0                                   # (its place in a scene)
+    it = types.SimpleNamespace(p=jt.Array3f(0, 0, 0), wavelengths=array4(wl))
+    _, weight = emitter.sample_direction(it, jt.Array2f(0.3, 0.6))
+    np.testing.assert_allclose(lanes(weight), theirs * np.float32(4 * np.pi), rtol=1e-6, atol=ATOL * theirs.max() * 13)
+
+
+MODE_SCENES = sorted(p.name for p in (DATA / "modes").iterdir() if (p / "meta.json").exists())
+
+
+@pytest.mark.parametrize("folder", MODE_SCENES)
+def test_reference_scene_matches_mitsuba_in_its_mode(folder):
+    """Reference scenes whose plugins the mode supports, against Mitsuba's render of the same
+    file in llvm_ad_spectral / llvm_ad_mono (tests/data/modes/<scene>-<mode>)."""
+    mode = folder.rsplit("-", 1)[1]
+    check = check_spectral if mode == "spectral" else check_mono
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", ".*mono mode: the film writes luminance")
+        scene = pbr.load_file(DATA / "modes" / folder / "scene.xml", mode=mode)
+    result = check(scene, spp=64, reference=f"modes/{folder}")
+    assert result.passed, result.summary()
+
+
+@pytest.mark.parametrize("pairs", [[(380, 0.1), (455.5, 0.8), (610, 0.3), (700, 0.65), (790, 0.2)],
+                                   [(300, 0.2), (900, 0.9)]], ids=["irregular", "wide"])
+def test_spectrum_pairs_match_mitsuba(pairs):
+    """A <spectrum> of wavelength:value pairs, unevenly spaced: Mitsuba's irregular spectrum
+    (linear between pairs, 0 outside them), and in mono mode the luminance of its colour."""
+    spec = {"type": "diffuse", "reflectance": {"type": "spectrum", "value": pairs}}
+    wl = wavelengths()
+    with variant("scalar_spectral") as mi:
+        theirs = mitsuba_eval(mi, {"type": "irregular", "wavelengths": ", ".join(str(p[0]) for p in pairs),
+                                   "values": ", ".join(str(p[1]) for p in pairs)}, wl)
+    ours = pbr_eval(pbr.load_dict(spec, mode="spectral").reflectance, wl)
+    np.testing.assert_allclose(ours, theirs, rtol=RTOL, atol=1e-7)
+    with variant("llvm_ad_mono") as mi:
+        si = dr.zeros(mi.SurfaceInteraction3f, 1)
+        mono = float(np.array(mi.load_dict(spec).eval_diffuse_reflectance(si)[0])[0])
+    ours_mono = pbr.load_dict(spec, mode="mono").reflectance.eval(None)
+    np.testing.assert_allclose(float(ours_mono.x[0]), mono, rtol=1e-6)
+
+
+CONDUCTORS = [{"type": "conductor", "material": "Au"}, {"type": "conductor"},
+              {"type": "roughconductor", "material": "Cu", "alpha": 0.2},
+              {"type": "roughconductor", "eta": {"type": "spectrum", "value": [(400, 0.3), (700, 1.2)]}, "k": 2.5,
+               "alpha": 0.3}]
+
+
+@pytest.mark.parametrize("spec", CONDUCTORS, ids=["Au", "mirror", "rough-Cu", "rough-pairs"])
+def test_conductors_match_mitsuba(spec):
+    """A conductor's sampled weight at 4 wavelengths: measured IORs (the wheel's .spd files, as
+    irregular spectra) or given ones, against Mitsuba's BSDF::sample."""
+    wl = wavelengths(32)
+    wi = (0.3, 0.2, float(np.sqrt(1 - 0.13)))
+    with variant("scalar_spectral") as mi:
+        bsdf = mi.load_dict(spec)
+        si = mi.SurfaceInteraction3f()
+        si.wi = mi.Vector3f(*wi)
+        si.sh_frame = mi.Frame3f(mi.Vector3f(0, 0, 1))
+        theirs = []
+        for w in wl:
+            si.wavelengths = mi.Spectrum(*map(float, w))
+            theirs.append(list(bsdf.sample(mi.BSDFContext(), si, 0.3, mi.Point2f(0.4, 0.6))[1]))
+    theirs = np.array(theirs, np.float32)
+    from pbr.bsdfs.base import BSDFContext
+    si = types.SimpleNamespace(wi=jt.Array3f(*wi), wavelengths=array4(wl), uv=jt.Array2f(0, 0))
+    _, weight = pbr.load_dict(spec, mode="spectral").sample(BSDFContext(), si, jt.Float(0.3), jt.Array2f(0.4, 0.6))
+    np.testing.assert_allclose(np.broadcast_to(lanes(weight), wl.shape), theirs, rtol=2e-6, atol=5e-7)

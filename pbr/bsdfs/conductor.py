@@ -21,6 +21,7 @@ from __future__ import annotations
 import drjit as dr
 
 from .. import jit as jt
+from ..core.spectrum import ALL_MODES
 from ..registry import register
 from .base import BSDF, BSDFContext, BSDFFlags, BSDFSample, has_flag
 from .fresnel import fresnel_conductor, reflect
@@ -30,9 +31,11 @@ from .ior import read_conductor_ior
 @register("bsdf", "conductor")
 class Conductor(BSDF):
     flags = int(BSDFFlags.DeltaReflection | BSDFFlags.FrontSide)
+    modes = ALL_MODES
 
     def __init__(self, props):
         self.id = props.id
+        self.mode = props.mode
         self.specular_reflectance = props.get_texture("specular_reflectance", 1.0)
         self.eta, self.k = read_conductor_ior(props)
 
@@ -41,7 +44,7 @@ class Conductor(BSDF):
         active = (jt.Bool(active) | dr.zeros(jt.Bool, n)) & (si.wi.z > 0)
         if not has_flag(ctx.type_mask, BSDFFlags.DeltaReflection):
             active = dr.zeros(jt.Bool, n)
-        F = fresnel_conductor(jt.Spectrum(si.wi.z), self.eta.eval(si, active), self.k.eval(si, active))
+        F = fresnel_conductor(self.mode.Spectrum(si.wi.z), self.eta.eval(si, active), self.k.eval(si, active))
         weight = self.specular_reflectance.eval(si, active) * F       # pdf 1: weight = F
         bs = BSDFSample(
             wo=reflect(si.wi),
@@ -52,7 +55,7 @@ class Conductor(BSDF):
         return bs, dr.select(active, weight, 0.0)
 
     def eval(self, ctx, si, wo, active=True):
-        return dr.zeros(jt.Spectrum, dr.width(wo))      # delta lobe only
+        return dr.zeros(self.mode.Spectrum, dr.width(wo))      # delta lobe only
 
     def pdf(self, ctx, si, wo, active=True):
         return dr.zeros(jt.Float, dr.width(wo))

@@ -17,6 +17,7 @@ import numpy as np
 
 from ..errors import SceneError
 from ..core import spectrum as spectra
+from ..textures import modal
 from ..textures.constant import ConstantTexture
 
 #: Hecht, "Optics" (4th ed.), at ~589 nm and 0–20 °C; the values Mitsuba stores as float32.
@@ -142,4 +143,7 @@ def read_conductor_ior(props, eta_name: str = "eta", k_name: str = "k", default_
         eta, k = conductor_ior(material)
     except ValueError as e:
         props.error(str(e))
+    if not props.mode.is_rgb:          # Mitsuba's ior_from_file: the measured spectra themselves
+        parts = [spectra.read_spd(os.path.join(_mitsuba_ior_dir(), f"{material}.{p}.spd")) for p in ("eta", "k")]
+        return tuple(modal.sampled(props.mode, s.wavelengths, s.values, bounded=False, d65=False) for s in parts)
     return ConstantTexture(eta), ConstantTexture(k)

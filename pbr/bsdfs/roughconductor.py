@@ -30,6 +30,7 @@ from __future__ import annotations
 import drjit as dr
 
 from .. import jit as jt
+from ..core.spectrum import ALL_MODES
 from ..registry import register
 from .base import BSDF, BSDFContext, BSDFFlags, BSDFSample, has_flag, optional_texture, scale_by
 from .fresnel import fresnel_conductor, reflect_about
@@ -39,8 +40,11 @@ from .microfacet import MicrofacetDistribution, read_alpha_textures, read_type_a
 
 @register("bsdf", "roughconductor")
 class RoughConductor(BSDF):
+    modes = ALL_MODES
+
     def __init__(self, props):
         self.id = props.id
+        self.mode = props.mode
         self.eta, self.k = read_conductor_ior(props)
         self.type, self.sample_visible = read_type_and_sampling(props)
         self.alpha_u, self.alpha_v, self.isotropic = read_alpha_textures(props)
@@ -56,7 +60,7 @@ class RoughConductor(BSDF):
         return MicrofacetDistribution(self.type, alpha_u, alpha_v, self.sample_visible, self.isotropic)
 
     def fresnel(self, si, cos_theta, active):
-        F = fresnel_conductor(jt.Spectrum(cos_theta), self.eta.eval(si, active), self.k.eval(si, active))
+        F = fresnel_conductor(self.mode.Spectrum(cos_theta), self.eta.eval(si, active), self.k.eval(si, active))
         return scale_by(F, self.specular_reflectance, si, active)
 
     def sample(self, ctx: BSDFContext, si, sample1, sample2, active=True):
@@ -92,7 +96,7 @@ class RoughConductor(BSDF):
     def eval_pdf(self, ctx, si, wo, active=True):
         n = dr.width(wo)
         if not has_flag(ctx.type_mask, BSDFFlags.GlossyReflection):
-            return dr.zeros(jt.Spectrum, n), dr.zeros(jt.Float, n)
+            return dr.zeros(self.mode.Spectrum, n), dr.zeros(jt.Float, n)
         h = dr.normalize(wo + si.wi)
         # Both directions above the surface and on the front of the microfacet h
         active = active & (si.wi.z > 0) & (wo.z > 0) & (dr.dot(si.wi, h) > 0) & (dr.dot(wo, h) > 0)

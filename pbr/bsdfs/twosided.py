@@ -13,6 +13,7 @@ from dataclasses import replace
 import drjit as dr
 
 from .. import jit as jt
+from ..core.spectrum import ALL_MODES
 from ..registry import register
 from .base import BSDF, BSDFFlags, BSDFSample
 
@@ -23,6 +24,8 @@ def _flip_z(v):
 
 @register("bsdf", "twosided")
 class TwoSided(BSDF):
+    modes = ALL_MODES
+
     def __init__(self, props):
         self.id = props.id
         children = props.get_objects("bsdf")

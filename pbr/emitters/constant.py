@@ -23,6 +23,7 @@ import numpy as np
 
 from .. import jit as jt
 from .. import warp
+from ..core.spectrum import ALL_MODES
 from ..frame import Frame
 from ..interaction import DirectionSample
 from ..ray import Ray
@@ -37,9 +38,15 @@ NO_POWER = ("a uniform environment sends radiance from every direction through a
 @register("emitter", "constant")
 class ConstantEmitter(Emitter):
     flags = int(EmitterFlags.Infinite)
+    modes = ALL_MODES
 
     def __init__(self, props):
         self._read_common(props)
+        self.mode = props.mode
+        amounts = [k for k in ("nits", "temperature") if props.has(k)]
+        if amounts and not self.mode.is_rgb:
+            props.error(f"'{amounts[0]}' is not yet supported in {self.mode.name} mode: give the "
+                        f"radiance (docs/spectral.md)")
         self.radiance = read_emission(props, "radiance").resolve(None, no_flux=NO_POWER)
         if not self.radiance.is_constant:
             props.error("constant emitter radiance must be a constant (rgb, spectrum or float)")
@@ -51,7 +58,7 @@ class ConstantEmitter(Emitter):
         self.bsphere = scene.bounding_sphere()
 
     def eval(self, si, active=True):
-        return jt.Spectrum(dr.select(active, self.radiance.eval(si, active), 0.0))
+        return self.mode.Spectrum(dr.select(active, self.radiance.eval(si, active), 0.0))
 
     def sample_direction(self, it, sample, active=True):
         """d uniform on S²; the point sits at twice the bounding radius so shadow rays cross the scene."""
@@ -63,7 +70,7 @@ class ConstantEmitter(Emitter):
         pdf = dr.full(jt.Float, 1.0 / (4.0 * math.pi), dr.width(d))
         ds = DirectionSample(dr.fma(d, dist, it.p), -d, d, dist, pdf, dr.zeros(jt.Bool, dr.width(d)),
                              self.index_lanes(dr.width(d)))
-        return ds, jt.Spectrum(self.radiance.eval(None, active) * (4.0 * math.pi))
+        return ds, self.mode.Spectrum(self.radiance.eval(it, active) * (4.0 * math.pi))
 
     def pdf_direction(self, it, ds, active=True):
         return dr.select(active, 1.0 / (4.0 * math.pi), 0.0)

@@ -16,12 +16,15 @@ import drjit as dr
 
 from .. import jit as jt
 from ..bsdfs.base import BSDFFlags, has_flag
+from ..core.spectrum import ALL_MODES
 from ..registry import register
 from .base import Integrator, hit_direction_sample, mis_weight, next_1d, next_2d, skip_area_emitters
 
 
 @register("integrator", "direct")
 class DirectIntegrator(Integrator):
+    modes = ALL_MODES
+
     def __init__(self, props):
         self._read_common(props)
         if props.has("shading_samples") and (props.has("emitter_samples") or props.has("bsdf_samples")):
@@ -41,9 +44,11 @@ class DirectIntegrator(Integrator):
         active = jt.Bool(active) | dr.zeros(jt.Bool, n)
         if self.hide_emitters:
             si = skip_area_emitters(scene, ray, active)
-            L = dr.zeros(jt.Spectrum, n)
+            si.wavelengths = ray.wavelengths
+            L = dr.zeros(scene.mode.Spectrum, n)
         else:
             si = scene.ray_intersect(ray, active)
+            si.wavelengths = ray.wavelengths
             L = scene.eval_emitter(scene.emitter_index(si), si, active)
         active &= si.is_valid()
         smooth = active & has_flag(scene.bsdf_flags(si), BSDFFlags.Smooth)
@@ -61,6 +66,7 @@ class DirectIntegrator(Integrator):
             bs, bsdf_w = scene.bsdf_sample(si, next_1d(rng), next_2d(rng), active)
             ok = active & dr.any(bsdf_w != 0)
             si_b = scene.ray_intersect(si.spawn_ray(si.to_world(bs.wo)), ok)
+            si_b.wavelengths = ray.wavelengths
             em_idx = scene.emitter_index(si_b)
             ok &= em_idx != 0xFFFFFFFF
             Le = scene.eval_emitter(em_idx, si_b, ok)

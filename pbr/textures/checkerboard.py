@@ -18,6 +18,7 @@ from __future__ import annotations
 import drjit as dr
 
 from .. import jit as jt
+from ..core.spectrum import ALL_MODES
 from ..registry import register
 from .base import Texture
 from .bitmap import apply_uv, uv_matrix
@@ -25,8 +26,11 @@ from .bitmap import apply_uv, uv_matrix
 
 @register("texture", "checkerboard")
 class Checkerboard(Texture):
+    modes = ALL_MODES
+
     def __init__(self, props):
         self.id = props.id
+        self.mode = props.mode
         self.color0 = props.get_texture("color0", 0.4)
         self.color1 = props.get_texture("color1", 0.2)
         self.to_uv = uv_matrix(props.get_transform("to_uv"))
@@ -40,7 +44,7 @@ class Checkerboard(Texture):
         first = self._same_half(si)
         c0 = self.color0.eval(si, active & first)
         c1 = self.color1.eval(si, active & ~first)
-        return jt.Spectrum(dr.select(first, c0, c1))
+        return self.mode.Spectrum(dr.select(first, c0, c1))
 
     def eval_1(self, si, active=True):
         first = ~self._same_half(si)

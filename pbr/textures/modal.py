@@ -11,7 +11,7 @@ float v, emitter       D65 · upsampled grey v (= v·D65)    uniform v
 rgb c, reflectance     upsampled c (Jakob–Hanika)          uniform luminance(c)
 rgb c, emitter         D65 · f · upsampled(c / f)          uniform luminance(c)
 <spectrum> v           uniform v                           uniform v
-<spectrum> λ:v pairs   refused (not yet supported)         uniform luminance(its sRGB)
+<spectrum> λ:v pairs   irregular: linear between pairs     uniform luminance(its sRGB)
 absent, default d      emitter: d · D65; else uniform d    uniform d
 =====================  ==================================  =================================
 
@@ -23,7 +23,9 @@ float32 after a float64 product, interpolated linearly every 5 nm on [360, 830] 
 outside; ``uniform`` is its value at every wavelength; luminance(c) = 0.212671 r + 0.715160 g
 + 0.072169 b in float32.
 
-An RGB bitmap's texels are upsampled the same way, once each, at load (upsample_texels), and
+A measured conductor's IOR (Mitsuba's ``ior_from_file``) is its .spd data as pairs, integrated
+to sRGB without D65 and unbounded for mono (``sampled``). An RGB bitmap's texels are upsampled
+the same way, once each, at load (upsample_texels), and
 a lookup evaluates the spectra of the texels before filtering them (eval_upsampled_bitmap).
 
 Every texture here is a constant (``is_constant``) whose ``value`` is the colour as given
@@ -38,7 +40,6 @@ import numpy as np
 from .. import color
 from .. import jit as jt
 from ..core.spectrum import CIE_D65_NORMALIZATION, CIE_MAX, CIE_MIN, CIE_SAMPLES, spectrum_list_to_srgb
-from ..errors import SceneError
 from ..kinds import Batchable, components, gather
 from ..spectral import blackbody, srgb_model
 from .base import Texture
@@ -130,6 +131,56 @@ class BlackbodySpectrum(ModalTexture):
 
     def __repr__(self):
         return f"BlackbodySpectrum({self.temperature} K)"
+
+
+class IrregularSpectrum(ModalTexture):
+    """A spectrum of (λᵢ, vᵢ) pairs, linear in between and 0 outside [λ₀, λₙ₋₁] (Mitsuba's
+    ``irregular``: IrregularContinuousDistribution::eval_pdf, float32): i is the first node
+    with λᵢ ≥ λ (binary search), clamped to [1, n − 1], and v = v_{i−1} + t (vᵢ − v_{i−1}),
+    t = (λ − λ_{i−1}) / (λᵢ − λ_{i−1}). Its nodes are compared by identity: each instance is
+    a kind of its own."""
+
+    def __init__(self, mode, wavelengths, values):
+        nodes = np.asarray(wavelengths, dtype=np.float32)
+        y = np.asarray(values, dtype=np.float32)
+        super().__init__(mode, y)
+        self.count = int(nodes.size)
+        self.wavelength_range = (float(nodes[0]), float(nodes[-1]))
+        self.nodes, self.values = jt.floats(nodes), jt.floats(y)
+        grid = np.linspace(CIE_MIN, CIE_MAX, 471)
+        inside = (grid >= nodes[0]) & (grid <= nodes[-1])
+        self.mean_value = float(np.mean(np.where(inside, np.interp(grid, nodes, y), 0.0)))
+
+    def eval(self, si, active=True):
+        wavelengths = si.wavelengths
+        return type(wavelengths)(*[self._eval(wavelengths[k]) for k in range(len(wavelengths))])
+
+    def _eval(self, x):
+        lo, hi = self.wavelength_range
+        active = (x >= lo) & (x <= hi)
+        index = _lower_bound(self.nodes, self.count, x, active)
+        index = dr.maximum(dr.minimum(index, self.count - 1), 1) - 1
+        x0 = dr.gather(jt.Float, self.nodes, index, active)
+        x1 = dr.gather(jt.Float, self.nodes, index + 1, active)
+        y0 = dr.gather(jt.Float, self.values, index, active)
+        y1 = dr.gather(jt.Float, self.values, index + 1, active)
+        t = (x - x0) / (x1 - x0)
+        return dr.select(active, dr.fma(t, y1 - y0, y0), 0.0)
+
+    def __repr__(self):
+        return f"IrregularSpectrum({self.count} nodes on {self.wavelength_range} nm)"
+
+
+def _lower_bound(nodes, count: int, x, active):
+    """The first index i in [0, count) with nodes[i] ≥ x (count if none): Dr.Jit's
+    binary_search, its ⌊log₂ count⌋ + 1 halvings unrolled."""
+    start, end = dr.zeros(jt.UInt32, dr.width(x)), dr.full(jt.UInt32, count, dr.width(x))
+    for _ in range(int(np.log2(count)) + 1 if count > 0 else 0):
+        middle = (start + end) >> 1
+        below = dr.gather(jt.Float, nodes, middle, active) < x
+        start = dr.select(below, dr.minimum(middle + 1, end), start)
+        end = dr.select(below, end, middle)
+    return start
 
 
 def d65_table(scale: float) -> np.ndarray:
@@ -229,12 +280,18 @@ def d65(mode, scale: float) -> Texture:
 def _of_spectrum(mode, spectrum, *, emissive: bool, unbounded: bool, location: str) -> Texture:
     if spectrum.is_uniform:
         return UniformSpectrum(mode, float(spectrum.values[0]))
+    return sampled(mode, spectrum.wavelengths, spectrum.values, bounded=not (emissive or unbounded),
+                   d65=not emissive)
+
+
+def sampled(mode, wavelengths, values, *, bounded: bool, d65: bool) -> Texture:
+    """A spectrum of (λ, v) pairs: the irregular spectrum itself (spectral), the luminance of
+    its sRGB colour (mono: pbr.core.spectrum.spectrum_list_to_srgb, bounded to [0, 1] or not,
+    under D65 or not, as Mitsuba's Properties (a reflectance: both) and ior_from_file
+    (neither) integrate it)."""
     if mode.is_spectral:
-        raise SceneError("a spectrum given as wavelength:value pairs is not yet supported in "
-                         "spectral mode (Mitsuba's 'regular'/'irregular' spectra); docs/spectral.md",
-                         location)
-    rgb, _ = spectrum_list_to_srgb(spectrum.wavelengths, spectrum.values,
-                                   bounded=not (emissive or unbounded), d65=not emissive)
+        return IrregularSpectrum(mode, wavelengths, values)
+    rgb, _ = spectrum_list_to_srgb(wavelengths, values, bounded=bounded, d65=d65)
     return UniformSpectrum(mode, luminance32(rgb), rgb)
 
 

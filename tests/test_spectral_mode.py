@@ -4,6 +4,7 @@ the film's develop; plugins refused where the mode does not support them; and th
 rendered in each mode against Mitsuba's llvm_ad_spectral and llvm_ad_mono references
 (tests/data/cbox_spectral, cbox_mono: 32x32, 16384 spp), by pbr.compare's two image tests."""
 import contextlib
+import json
 import types
 import warnings
 from pathlib import Path
@@ -230,14 +231,15 @@ def test_mono_refuses_blackbody_and_film_writes_luminance():
 # -- the Cornell box against Mitsuba's spectral and mono variants -----------------------------
 
 def render_moments(scene, spp, seed):
-    """(mean film RGB, per-sample E[XYZ²]) of pbr's moment integrator around the scene's."""
-    img = np.asarray(pbr.render(scene, spp=spp, seed=seed, integrator=MomentIntegrator.wrap(scene.integrator)),
-                     np.float64)
-    return img[..., :3], img[..., 3:6]
+    """(mean film RGB, per-sample E[XYZ²], the spp taken: a sampler may round it) of pbr's
+    moment integrator around the scene's."""
+    image = pbr.render(scene, spp=spp, seed=seed, integrator=MomentIntegrator.wrap(scene.integrator))
+    img = np.asarray(image, np.float64)
+    return img[..., :3], img[..., 3:6], int(image.spp)
 
 
 def check_spectral(scene, spp=256, seed=3, reference="cbox_spectral"):
-    mean, m2 = render_moments(scene, spp, seed)
+    mean, m2, spp = render_moments(scene, spp, seed)
     var = np.maximum(m2 - rgb_to_xyz(mean) ** 2, 0.0)
     return compare(mean, spp, load_reference(DATA / reference), image_var=var, flip=False)
 
@@ -245,7 +247,7 @@ def check_spectral(scene, spp=256, seed=3, reference="cbox_spectral"):
 def check_mono(scene, spp=256, seed=3, reference="cbox_mono"):
     """Mitsuba's mono moment takes the luminance L as XYZ = (L, L, L) (its reference.exr is
     that XYZ as RGB); pbr's film gets (L, L, L): the same XYZ once read as such."""
-    mean, m2 = render_moments(scene, spp, seed)
+    mean, m2, spp = render_moments(scene, spp, seed)
     var = np.maximum(m2 - mean ** 2, 0.0)
     rgb = mean @ np.array(XYZ_TO_RGB).T
     return compare(rgb, spp, load_reference(DATA / reference), image_var=var, flip=False)
@@ -259,21 +261,21 @@ def load_cbox(mode, scene="cbox_spectral"):
 
 def test_cbox_spectral_matches_mitsuba_spectral():
     result = check_spectral(load_cbox("spectral"))
-    assert result.passed, result.summary()
+    assert result.passed, str(result)
 
 
 def test_cbox_mono_matches_mitsuba_mono():
     result = check_mono(load_cbox("mono"))
-    assert result.passed, result.summary()
+    assert result.passed, str(result)
 
 
 def test_textured_scene_matches_mitsuba_in_both_modes():
     """Bitmap reflectances (bilinear and nearest), a constant one and a coloured light:
     tests/data/textured_spectral and textured_mono."""
     result = check_spectral(load_cbox("spectral", "textured_spectral"), reference="textured_spectral")
-    assert result.passed, result.summary()
+    assert result.passed, str(result)
     result = check_mono(load_cbox("mono", "textured_spectral"), reference="textured_mono")
-    assert result.passed, result.summary()
+    assert result.passed, str(result)
 
 
 def test_cbox_tests_see_a_three_percent_brighter_light():
@@ -464,8 +466,9 @@ def test_reference_scene_matches_mitsuba_in_its_mode(folder):
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", ".*mono mode: the film writes luminance")
         scene = pbr.load_file(DATA / "modes" / folder / "scene.xml", mode=mode)
-    result = check(scene, spp=64, reference=f"modes/{folder}")
-    assert result.passed, result.summary()
+    settings = json.loads((DATA / "modes" / folder / "settings.json").read_text())
+    result = check(scene, spp=settings.get("test_spp", 64), reference=f"modes/{folder}")
+    assert result.passed, str(result)
 
 
 @pytest.mark.parametrize("pairs", [[(380, 0.1), (455.5, 0.8), (610, 0.3), (700, 0.65), (790, 0.2)],
@@ -512,4 +515,34 @@ def test_conductors_match_mitsuba(spec):
     from pbr.bsdfs.base import BSDFContext
     si = types.SimpleNamespace(wi=jt.Array3f(*wi), wavelengths=array4(wl), uv=jt.Array2f(0, 0))
     _, weight = pbr.load_dict(spec, mode="spectral").sample(BSDFContext(), si, jt.Float(0.3), jt.Array2f(0.4, 0.6))
+    np.testing.assert_allclose(np.broadcast_to(lanes(weight), wl.shape), theirs, rtol=2e-6, atol=5e-7)
+
+
+DIELECTRICS = [{"type": "dielectric", "specular_reflectance": {"type": "rgb", "value": [0.9, 0.5, 0.2]}},
+               {"type": "thindielectric", "int_ior": 1.7,
+                "specular_transmittance": {"type": "rgb", "value": [0.3, 0.8, 0.6]}},
+               {"type": "roughdielectric", "alpha": 0.25, "specular_reflectance": 0.7,
+                "specular_transmittance": {"type": "rgb", "value": [0.2, 0.4, 0.9]}}]
+
+
+@pytest.mark.parametrize("spec", DIELECTRICS, ids=["dielectric", "thindielectric", "roughdielectric"])
+@pytest.mark.parametrize("sample1", [0.02, 0.9], ids=["reflect", "transmit"])
+def test_dielectrics_match_mitsuba(spec, sample1):
+    """A dielectric's sampled weight at 4 wavelengths (its IOR is one number, its specular
+    reflectance and transmittance colours upsampled) against Mitsuba's BSDF::sample."""
+    wl = wavelengths(32)
+    wi = (0.3, 0.2, float(np.sqrt(1 - 0.13)))
+    with variant("scalar_spectral") as mi:
+        bsdf = mi.load_dict(spec)
+        si = mi.SurfaceInteraction3f()
+        si.wi = mi.Vector3f(*wi)
+        si.sh_frame = mi.Frame3f(mi.Vector3f(0, 0, 1))
+        theirs = []
+        for w in wl:
+            si.wavelengths = mi.Spectrum(*map(float, w))
+            theirs.append(list(bsdf.sample(mi.BSDFContext(), si, sample1, mi.Point2f(0.4, 0.6))[1]))
+    theirs = np.array(theirs, np.float32)
+    from pbr.bsdfs.base import BSDFContext
+    si = types.SimpleNamespace(wi=jt.Array3f(*wi), wavelengths=array4(wl), uv=jt.Array2f(0, 0))
+    _, weight = pbr.load_dict(spec, mode="spectral").sample(BSDFContext(), si, jt.Float(sample1), jt.Array2f(0.4, 0.6))
     np.testing.assert_allclose(np.broadcast_to(lanes(weight), wl.shape), theirs, rtol=2e-6, atol=5e-7)

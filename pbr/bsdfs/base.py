@@ -13,6 +13,7 @@ import drjit as dr
 
 from .. import jit as jt
 from ..kinds import Batchable
+from ..spectral.mode import RGB
 
 
 class BSDFFlags(enum.IntFlag):
@@ -70,6 +71,9 @@ class BSDF(Batchable):
     #: Union of the lobes' flags (a Python int; per-lane flags come from the scene's table).
     flags: int = 0
     id: str | None = None
+    #: The colour mode its Spectrum is of (pbr.spectral.mode); a plugin that supports the
+    #: other modes sets its own from props.mode.
+    mode = RGB
 
     def sample(self, ctx: BSDFContext, si, sample1, sample2, active=True):
         """-> (BSDFSample, weight f·|cos θo|/pdf as jt.Spectrum)."""
@@ -88,11 +92,11 @@ class BSDF(Batchable):
     def eval_null_transmission(self, si, active=True):
         """Transmittance along the unchanged direction wo = -wi (the Null lobe), what shadow
         rays through index-matched boundaries are weighted by; 0 without a Null lobe."""
-        return dr.zeros(jt.Spectrum, dr.width(si.p))
+        return dr.zeros(self.mode.Spectrum, dr.width(si.p))
 
     def albedo(self, si, active=True):
         """Diffuse-like reflectance for the 'albedo' AOV (0 where undefined)."""
-        return dr.zeros(jt.Spectrum, dr.width(si.p))
+        return dr.zeros(self.mode.Spectrum, dr.width(si.p))
 
     def sh_normal(self, si, active=True):
         """World-space normal of the shading frame this BSDF uses (Mitsuba's sh_frame(si).n;
@@ -120,16 +124,16 @@ def choose_lobe(bsdf, si, r, has_r: bool, has_t: bool, sample1, active):
     if has_r and has_t:
         selected_r = active & (sample1 <= r)
         pdf = dr.select(selected_r, r, 1.0 - r)
-        weight = dr.full(jt.Spectrum, 1.0, n)          # r/r or (1 − r)/(1 − r)
+        weight = dr.full(bsdf.mode.Spectrum, 1.0, n)   # r/r or (1 − r)/(1 − r)
     elif has_r or has_t:
         selected_r = active & has_r
         pdf = dr.full(jt.Float, 1.0, n)
-        weight = jt.Spectrum(r if has_r else 1.0 - r)
+        weight = bsdf.mode.Spectrum(r if has_r else 1.0 - r)
     else:
         active = dr.zeros(jt.Bool, n)
         selected_r = active
         pdf = dr.zeros(jt.Float, n)
-        weight = dr.zeros(jt.Spectrum, n)
+        weight = dr.zeros(bsdf.mode.Spectrum, n)
     selected_t = active & ~selected_r
     weight = dr.select(selected_r, scale_by(weight, bsdf.specular_reflectance, si, selected_r),
                        scale_by(weight, bsdf.specular_transmittance, si, selected_t))

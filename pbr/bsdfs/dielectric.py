@@ -19,6 +19,7 @@ from __future__ import annotations
 import drjit as dr
 
 from .. import jit as jt
+from ..core.spectrum import ALL_MODES
 from ..registry import register
 from .base import (BSDF, BSDFContext, BSDFFlags, BSDFSample, TransportMode, choose_lobe, has_flag,
                    optional_texture)
@@ -32,11 +33,13 @@ TRANSMISSION = (BSDFFlags.DeltaTransmission | BSDFFlags.FrontSide | BSDFFlags.Ba
 
 @register("bsdf", "dielectric")
 class Dielectric(BSDF):
+    modes = ALL_MODES
     flags = int(REFLECTION | TRANSMISSION)
     kind_params = ("eta",)      # read only through fresnel(): gathered in a kind
 
     def __init__(self, props):
         self.id = props.id
+        self.mode = props.mode
         self.eta = relative_ior(props, "bk7", "air")
         self.specular_reflectance = optional_texture(props, "specular_reflectance")
         self.specular_transmittance = optional_texture(props, "specular_transmittance")
@@ -62,7 +65,7 @@ class Dielectric(BSDF):
         return bs, dr.select(active, weight, 0.0)
 
     def eval(self, ctx, si, wo, active=True):
-        return dr.zeros(jt.Spectrum, dr.width(wo))      # delta lobes only
+        return dr.zeros(self.mode.Spectrum, dr.width(wo))      # delta lobes only
 
     def pdf(self, ctx, si, wo, active=True):
         return dr.zeros(jt.Float, dr.width(wo))

@@ -41,6 +41,7 @@ from __future__ import annotations
 import drjit as dr
 
 from .. import jit as jt
+from ..core.spectrum import ALL_MODES
 from ..registry import register
 from .base import (BSDF, BSDFContext, BSDFFlags, BSDFSample, TransportMode, has_flag,
                    optional_texture, scale_by)
@@ -51,8 +52,11 @@ from .microfacet import MicrofacetDistribution, read_alpha_textures, read_type_a
 
 @register("bsdf", "roughdielectric")
 class RoughDielectric(BSDF):
+    modes = ALL_MODES
+
     def __init__(self, props):
         self.id = props.id
+        self.mode = props.mode
         self.specular_reflectance = optional_texture(props, "specular_reflectance")
         self.specular_transmittance = optional_texture(props, "specular_transmittance")
         self.eta = relative_ior(props, "bk7", "air")
@@ -95,10 +99,10 @@ class RoughDielectric(BSDF):
         if has_r and has_t:
             selected_r = active & (sample1 <= F)
             pdf = pdf * dr.select(selected_r, F, 1.0 - F)
-            weight = dr.full(jt.Spectrum, 1.0, n)
+            weight = dr.full(self.mode.Spectrum, 1.0, n)
         else:
             selected_r = active & has_r
-            weight = jt.Spectrum(F if has_r else 1.0 - F)
+            weight = self.mode.Spectrum(F if has_r else 1.0 - F)
         selected_t = active & ~selected_r
 
         eta = dr.select(selected_r, 1.0, eta_it)
@@ -154,12 +158,12 @@ class RoughDielectric(BSDF):
         F = fresnel(wi_m, self.eta)[0]
         G = distr.G(si.wi, wo, m)
 
-        value_r = scale_by(jt.Spectrum(F * D * G / (4.0 * dr.abs(cos_theta_i))),
+        value_r = scale_by(self.mode.Spectrum(F * D * G / (4.0 * dr.abs(cos_theta_i))),
                            self.specular_reflectance, si, active & reflect)
         scale = dr.square(inv_eta) if ctx.mode == TransportMode.Radiance else 1.0
         value_t = dr.abs(scale * (1.0 - F) * D * G * dr.square(eta) * wi_m * wo_m
                          / (cos_theta_i * dr.square(wi_m + eta * wo_m)))
-        value_t = scale_by(jt.Spectrum(value_t), self.specular_transmittance, si, active & ~reflect)
+        value_t = scale_by(self.mode.Spectrum(value_t), self.specular_transmittance, si, active & ~reflect)
         value = dr.select(reflect, value_r, value_t)
 
         pdf = self.sampling_distribution(distr, cos_theta_i).pdf(dr.mulsign(si.wi, cos_theta_i), m)

@@ -20,6 +20,7 @@ from __future__ import annotations
 import drjit as dr
 
 from .. import jit as jt
+from ..core.spectrum import ALL_MODES
 from ..registry import register
 from .base import (BSDF, BSDFContext, BSDFFlags, BSDFSample, choose_lobe, has_flag,
                    optional_texture, scale_by)
@@ -32,11 +33,13 @@ TRANSMISSION = BSDFFlags.Null | BSDFFlags.FrontSide | BSDFFlags.BackSide
 
 @register("bsdf", "thindielectric")
 class ThinDielectric(BSDF):
+    modes = ALL_MODES
     flags = int(REFLECTION | TRANSMISSION)
     kind_params = ("eta",)      # read only through fresnel(): gathered in a kind
 
     def __init__(self, props):
         self.id = props.id
+        self.mode = props.mode
         self.eta = relative_ior(props, "bk7", "air")
         self.specular_reflectance = optional_texture(props, "specular_reflectance")
         self.specular_transmittance = optional_texture(props, "specular_transmittance")
@@ -64,12 +67,12 @@ class ThinDielectric(BSDF):
         return bs, dr.select(active, weight, 0.0)
 
     def eval(self, ctx, si, wo, active=True):
-        return dr.zeros(jt.Spectrum, dr.width(wo))      # delta lobes only
+        return dr.zeros(self.mode.Spectrum, dr.width(wo))      # delta lobes only
 
     def pdf(self, ctx, si, wo, active=True):
         return dr.zeros(jt.Float, dr.width(wo))
 
     def eval_null_transmission(self, si, active=True):
         """Fraction passing straight through: (1 − R')·specular_transmittance."""
-        t = jt.Spectrum(1.0 - self.reflectance(si))
+        t = self.mode.Spectrum(1.0 - self.reflectance(si))
         return scale_by(t, self.specular_transmittance, si, active)

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import drjit as dr
 
 from .. import jit as jt
+from ..core.spectrum import ALL_MODES
 from .permute import sample_tea_32
 
 _U32 = 0xFFFFFFFF
@@ -105,6 +106,7 @@ def with_sample_count(sampler, spp: int):
 class StratifyingSampler:
     """Common parameters of the stratifying samplers: ``sample_count`` (rounded by
     ``round_sample_count``, with a warning) and ``seed``."""
+    modes = ALL_MODES
 
     jitter: bool = True
     uses_rng: bool = True   # PCG32Sampler in Mitsuba

@@ -30,6 +30,7 @@ from __future__ import annotations
 import drjit as dr
 
 from .. import jit as jt
+from ..core.spectrum import ALL_MODES
 from ..ray import Ray
 from ..registry import register
 from .base import Sensor
@@ -37,9 +38,11 @@ from .base import Sensor
 
 @register("sensor", "orthographic")
 class OrthographicCamera(Sensor):
+    modes = ALL_MODES
 
     def __init__(self, props):
         super().__init__(props)
+        self.mode = props.mode
         self._read_clip_planes(props)
         self._update_film()
 
@@ -70,7 +73,7 @@ class OrthographicCamera(Sensor):
                          for i in range(3)))
         n = dr.width(o)
         d = jt.Array3f(*(dr.full(jt.Float, c, n) for c in self._direction))
-        return Ray(o, d, dr.full(jt.Float, self.far_clip - self.near_clip, n)), jt.Spectrum(1.0)
+        return Ray(o, d, dr.full(jt.Float, self.far_clip - self.near_clip, n)), self.mode.Spectrum(1.0)
 
     def __repr__(self):
         return (f"OrthographicCamera(near_clip={self.near_clip}, far_clip={self.far_clip}, "

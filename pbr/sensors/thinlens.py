@@ -43,6 +43,7 @@ import drjit as dr
 
 from .. import jit as jt
 from .. import warp
+from ..core.spectrum import ALL_MODES
 from ..ray import Ray
 from ..registry import register
 from .base import SensorDirectionSample
@@ -53,8 +54,10 @@ SMALLEST_APERTURE = 2.0 ** -24   # Mitsuba's replacement for a zero radius (floa
 
 @register("sensor", "thinlens")
 class ThinLensCamera(PerspectiveProjection):
+    modes = ALL_MODES
 
     def __init__(self, props):
+        self.mode = props.mode
         for name in ("principal_point_offset_x", "principal_point_offset_y"):
             if props.has(name):
                 props.error(f"thinlens takes no '{name}' (only the perspective camera has one)")
@@ -83,7 +86,7 @@ class ThinLensCamera(PerspectiveProjection):
         # Distances along d from the lens plane z = 0 to the clip planes z = near and z = far.
         inv_z = 1.0 / local.z
         near_t, far_t = self.near_clip * inv_z, self.far_clip * inv_z
-        return Ray(dr.fma(d, near_t, lens), d, far_t - near_t), jt.Spectrum(1.0)
+        return Ray(dr.fma(d, near_t, lens), d, far_t - near_t), self.mode.Spectrum(1.0)
 
     def sample_direction(self, it, sample=None, active=True):
         """Mitsuba's ThinLensCamera::sample_direction: a lens point a (uniform disk, from

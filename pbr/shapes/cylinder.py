@@ -28,6 +28,7 @@ import drjit as dr
 import numpy as np
 
 from .. import jit as jt
+from ..core.spectrum import ALL_MODES
 from ..kinds import components
 from ..registry import register
 from ..core.transform import Transform, coordinate_system
@@ -145,6 +146,7 @@ def tessellate_cylinder(to_world: np.ndarray, radius: float, length: float, n_z:
 
 @register("shape", "cylinder")
 class Cylinder(Shape):
+    modes = ALL_MODES
     kind = "cylinder"
     group = CylinderGroup
     # Sampling reads these (and flip_normals): cylinders of one kind (area lights) gather them;

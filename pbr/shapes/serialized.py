@@ -19,6 +19,7 @@ the parameter counts). pbr.io.serialized describes the format and the checks.
 """
 from __future__ import annotations
 
+from ..core.spectrum import ALL_MODES
 from ..io.serialized import read_serialized
 from ..registry import register
 from .mesh import Mesh
@@ -26,6 +27,8 @@ from .mesh import Mesh
 
 @register("shape", "serialized")
 class Serialized(Mesh):
+    modes = ALL_MODES
+
     def __init__(self, props):
         path = props.get_path("filename")
         shape_index = props.get_int("shape_index", 0, min=0)

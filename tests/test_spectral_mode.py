@@ -522,14 +522,20 @@ DIELECTRICS = [{"type": "dielectric", "specular_reflectance": {"type": "rgb", "v
                {"type": "thindielectric", "int_ior": 1.7,
                 "specular_transmittance": {"type": "rgb", "value": [0.3, 0.8, 0.6]}},
                {"type": "roughdielectric", "alpha": 0.25, "specular_reflectance": 0.7,
-                "specular_transmittance": {"type": "rgb", "value": [0.2, 0.4, 0.9]}}]
+                "specular_transmittance": {"type": "rgb", "value": [0.2, 0.4, 0.9]}},
+               {"type": "plastic", "diffuse_reflectance": {"type": "rgb", "value": [0.7, 0.3, 0.1]}},
+               {"type": "plastic", "nonlinear": True, "diffuse_reflectance": {"type": "rgb", "value": [0.2, 0.6, 0.4]},
+                "specular_reflectance": {"type": "rgb", "value": [0.9, 0.8, 0.5]}},
+               {"type": "roughplastic", "alpha": 0.2, "diffuse_reflectance": {"type": "rgb", "value": [0.1, 0.3, 0.8]}}]
 
 
-@pytest.mark.parametrize("spec", DIELECTRICS, ids=["dielectric", "thindielectric", "roughdielectric"])
+@pytest.mark.parametrize("spec", DIELECTRICS, ids=["dielectric", "thindielectric", "roughdielectric", "plastic",
+                                                   "plastic-nonlinear", "roughplastic"])
 @pytest.mark.parametrize("sample1", [0.02, 0.9], ids=["reflect", "transmit"])
-def test_dielectrics_match_mitsuba(spec, sample1):
-    """A dielectric's sampled weight at 4 wavelengths (its IOR is one number, its specular
-    reflectance and transmittance colours upsampled) against Mitsuba's BSDF::sample."""
+def test_dielectrics_and_plastics_match_mitsuba(spec, sample1):
+    """A dielectric's or plastic's sampled weight at 4 wavelengths (its IOR is one number, its
+    colours upsampled; the plastics' lobe choice weighs the colours' srgb_model_mean) against
+    Mitsuba's BSDF::sample."""
     wl = wavelengths(32)
     wi = (0.3, 0.2, float(np.sqrt(1 - 0.13)))
     with variant("scalar_spectral") as mi:

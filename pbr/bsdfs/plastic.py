@@ -33,6 +33,7 @@ import drjit as dr
 
 from .. import jit as jt
 from .. import warp
+from ..core.spectrum import ALL_MODES
 from ..registry import register
 from .base import BSDF, BSDFContext, BSDFFlags, BSDFSample, has_flag, optional_texture, scale_by
 from .fresnel import fresnel, fresnel_diffuse_reflectance, reflect
@@ -42,12 +43,14 @@ from .plastic_coat import check_reflectance, specular_probability, specular_samp
 
 @register("bsdf", "plastic")
 class Plastic(BSDF):
+    modes = ALL_MODES
     flags = int(BSDFFlags.DeltaReflection | BSDFFlags.DiffuseReflection | BSDFFlags.FrontSide)
     # Gathered per lane in a kind: instances of other colours and IORs share one code path.
     kind_params = ("eta", "inv_eta_2", "fdr_int", "specular_weight")
 
     def __init__(self, props):
         self.id = props.id
+        self.mode = props.mode
         self.eta = relative_ior(props, "polypropylene", "air")
         self.diffuse_reflectance = props.get_texture("diffuse_reflectance", 0.5)
         self.specular_reflectance = optional_texture(props, "specular_reflectance")
@@ -88,7 +91,7 @@ class Plastic(BSDF):
 
         wo_d = warp.square_to_cosine_hemisphere(sample2)
         f_o = fresnel(wo_d.z, self.eta)[0]
-        w_s = scale_by(jt.Spectrum(f_i / prob_s), self.specular_reflectance, si, spec)
+        w_s = scale_by(self.mode.Spectrum(f_i / prob_s), self.specular_reflectance, si, spec)
         w_d = self._diffuse(si, f_i, f_o, diff) / prob_d       # f·cos/pdf: the cos/π cancels
         bs = BSDFSample(
             wo=dr.select(spec, reflect(si.wi), wo_d),
@@ -109,7 +112,7 @@ class Plastic(BSDF):
         """The diffuse lobe only (the specular one is a delta)."""
         active = active & (si.wi.z > 0) & (wo.z > 0)
         if not has_flag(ctx.type_mask, BSDFFlags.DiffuseReflection):
-            return dr.zeros(jt.Spectrum, dr.width(wo)), dr.zeros(jt.Float, dr.width(wo))
+            return dr.zeros(self.mode.Spectrum, dr.width(wo)), dr.zeros(jt.Float, dr.width(wo))
         f_i = fresnel(si.wi.z, self.eta)[0]
         f_o = fresnel(wo.z, self.eta)[0]
         hemi = warp.square_to_cosine_hemisphere_pdf(wo)
@@ -118,4 +121,4 @@ class Plastic(BSDF):
         return dr.select(active, value, 0.0), dr.select(active, pdf, 0.0)
 
     def albedo(self, si, active=True):
-        return jt.Spectrum(self.diffuse_reflectance.eval(si, active))
+        return self.mode.Spectrum(self.diffuse_reflectance.eval(si, active))

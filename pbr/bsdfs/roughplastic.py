@@ -49,6 +49,7 @@ import numpy as np
 
 from .. import jit as jt
 from .. import kinds, warp
+from ..core.spectrum import ALL_MODES
 from ..registry import register
 from .base import BSDF, BSDFContext, BSDFFlags, BSDFSample, has_flag, optional_texture, scale_by
 from .fresnel import fresnel, reflect_about, refract_about
@@ -120,6 +121,7 @@ def read_scalar_alpha(props) -> float:
 
 @register("bsdf", "roughplastic")
 class RoughPlastic(BSDF):
+    modes = ALL_MODES
     flags = int(BSDFFlags.GlossyReflection | BSDFFlags.DiffuseReflection | BSDFFlags.FrontSide)
     # Gathered per lane in a kind: instances that differ only in these share one code path
     # (the table through an atlas, pbr.kinds.gather).
@@ -128,6 +130,7 @@ class RoughPlastic(BSDF):
 
     def __init__(self, props):
         self.id = props.id
+        self.mode = props.mode
         self.eta = relative_ior(props, "polypropylene", "air")
         if self.eta == 1.0:
             props.error("'int_ior' and 'ext_ior' must differ")
@@ -198,7 +201,7 @@ class RoughPlastic(BSDF):
         has_d = has_flag(ctx.type_mask, BSDFFlags.DiffuseReflection)
         n = dr.width(wo)
         if not (has_s or has_d):
-            return dr.zeros(jt.Spectrum, n), dr.zeros(jt.Float, n)
+            return dr.zeros(self.mode.Spectrum, n), dr.zeros(jt.Float, n)
         cos_theta_i, cos_theta_o = si.wi.z, wo.z
         active = active & (cos_theta_i > 0) & (cos_theta_o > 0)
         t_i = self.transmittance(cos_theta_i, active)
@@ -214,11 +217,11 @@ class RoughPlastic(BSDF):
             pdf_s = distr.pdf(si.wi, h) / (4.0 * dr.dot(wo, h))
         pdf = prob_s * pdf_s + (1.0 - prob_s) * warp.square_to_cosine_hemisphere_pdf(wo)
 
-        value = dr.zeros(jt.Spectrum, n)
+        value = dr.zeros(self.mode.Spectrum, n)
         if has_s:
             F = fresnel(dr.dot(si.wi, h), self.eta)[0]
             specular = F * D * g1_wi * distr.smith_g1(wo, h) / (4.0 * cos_theta_i)
-            value = scale_by(jt.Spectrum(specular), self.specular_reflectance, si, active)
+            value = scale_by(self.mode.Spectrum(specular), self.specular_reflectance, si, active)
         if has_d:
             t_o = self.transmittance(cos_theta_o, active)
             rho = self.diffuse_reflectance.eval(si, active)
@@ -227,4 +230,4 @@ class RoughPlastic(BSDF):
         return dr.select(active, value, 0.0), dr.select(active, pdf, 0.0)
 
     def albedo(self, si, active=True):
-        return jt.Spectrum(self.diffuse_reflectance.eval(si, active))
+        return self.mode.Spectrum(self.diffuse_reflectance.eval(si, active))

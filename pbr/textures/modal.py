@@ -101,7 +101,10 @@ class UpsampledSpectrum(ModalTexture):
         self.coeffs = None if coeffs is None else np.asarray(coeffs, dtype=np.float32)
         table = None if d65_scale is None else d65_table(d65_scale)
         self.d65 = None if table is None else jt.floats(table)
-        self.mean_value = float(_mean_over_visible(self.coeffs, table))
+        # a reflectance: Mitsuba's srgb mean (srgb_model_mean, 16 wavelengths); with D65 the
+        # mean over the visible range (only the light sampler's power weights read it)
+        self.mean_value = (float(srgb_model.srgb_model_mean(self.coeffs)) if table is None and coeffs is not None
+                           else float(_mean_over_visible(self.coeffs, table)))
 
     def eval(self, si, active=True):
         wavelengths = si.wavelengths
@@ -147,9 +150,9 @@ class IrregularSpectrum(ModalTexture):
         self.count = int(nodes.size)
         self.wavelength_range = (float(nodes[0]), float(nodes[-1]))
         self.nodes, self.values = jt.floats(nodes), jt.floats(y)
-        grid = np.linspace(CIE_MIN, CIE_MAX, 471)
-        inside = (grid >= nodes[0]) & (grid <= nodes[-1])
-        self.mean_value = float(np.mean(np.where(inside, np.interp(grid, nodes, y), 0.0)))
+        # Mitsuba's: the integral of the piecewise linear spectrum over its own range
+        self.mean_value = float(np.trapezoid(y.astype(np.float64), nodes.astype(np.float64))
+                                / (float(nodes[-1]) - float(nodes[0])))
 
     def eval(self, si, active=True):
         wavelengths = si.wavelengths

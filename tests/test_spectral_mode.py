@@ -186,20 +186,20 @@ def test_rgb_mode_keeps_its_plugins():
 
 
 REFUSED = [
-    ({"type": "scene", "shape": {"type": "sphere", "bsdf": {"type": "roughplastic"}}},
-     r"bsdf 'roughplastic'.*not yet supported in spectral mode"),
+    ({"type": "scene", "shape": {"type": "sphere", "bsdf": {"type": "coateddiffuse"}}},
+     r"bsdf 'coateddiffuse'.*not yet supported in spectral mode"),
     ({"type": "scene", "integrator": {"type": "volpath"}}, "plugin 'volpath' is not yet supported in spectral mode"),
     ({"type": "scene", "emitter": {"type": "spot"}}, "plugin 'spot' is not yet supported in spectral mode"),
     ({"type": "scene", "shape": {"type": "sphere", "bsdf": {"type": "diffuse", "reflectance": {
         "type": "mesh_attribute", "name": "vertex_color"}}}}, "plugin 'mesh_attribute' is not yet supported"),
     ({"type": "scene", "shape": {"type": "sphere", "emitter": {"type": "area", "lumens": 10.0}}},
      "'lumens' is not yet supported in spectral mode"),
-    ({"type": "scene", "shape": {"type": "sphere", "bsdf": {"type": "plastic"}}},
-     "plugin 'plastic' is not yet supported in spectral mode"),
+    ({"type": "scene", "shape": {"type": "sphere", "bsdf": {"type": "principled"}}},
+     "plugin 'principled' is not yet supported in spectral mode"),
 ]
 
 
-@pytest.mark.parametrize("scene,message", REFUSED, ids=["roughplastic", "volpath", "spot", "mesh_attribute", "lumens", "plastic"])
+@pytest.mark.parametrize("scene,message", REFUSED, ids=["coateddiffuse", "volpath", "spot", "mesh_attribute", "lumens", "principled"])
 def test_unsupported_plugins_are_refused(scene, message):
     with pytest.raises(SceneError, match=message):
         pbr.load_dict(scene, mode="spectral")
@@ -207,9 +207,9 @@ def test_unsupported_plugins_are_refused(scene, message):
 
 def test_refusal_names_the_file_and_element(tmp_path):
     xml = tmp_path / "s.xml"
-    xml.write_text('<scene version="3.0.0">\n<shape type="sphere">\n<bsdf type="roughplastic"/>\n'
+    xml.write_text('<scene version="3.0.0">\n<shape type="sphere">\n<bsdf type="coateddiffuse"/>\n'
                    '</shape>\n</scene>\n')
-    with pytest.raises(SceneError, match=r"s\.xml:3.*roughplastic.*not yet supported in mono mode"):
+    with pytest.raises(SceneError, match=r"s\.xml:3:2: <bsdf type=\"coateddiffuse\">: plugin 'coateddiffuse' is not yet supported in mono mode"):
         pbr.load_file(xml, mode="mono")
     pbr.load_file(xml)                                     # rgb: as before
 

@@ -395,7 +395,7 @@ class Properties:
             return self._use(e, constant(self.mode, "spectrum", e.value,
                                          location=f"{e.location} in {self._node.element}", **options))
         rgb = self.get_color(name, REQUIRED, **options)
-        kind = "rgb" if e.kind in ("rgb", "vector") else "float"
+        kind = "rgb" if e.kind == "rgb" else "float"
         return constant(self.mode, kind, rgb, location=f"{e.location} in {self._node.element}", **options)
 
     def get_volume(self, name: str, default=REQUIRED, *, unbounded: bool = True):
@@ -534,7 +534,7 @@ def _check_mode(node: SceneNode) -> None:
     if mode is None or mode.is_rgb or node.cls is None:
         return
     if mode.name not in getattr(node.cls, "modes", ("rgb",)):
-        raise SceneError(f"{node.element}: plugin '{node.plugin_type}' is not yet supported in "
+        raise SceneError(f"plugin '{node.plugin_type}' is not yet supported in "
                          f"{mode.name} mode (see docs/spectral.md for what the mode covers); "
                          f"load the scene with mode='rgb'", node.location)
 

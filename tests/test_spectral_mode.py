@@ -552,3 +552,24 @@ def test_dielectrics_and_plastics_match_mitsuba(spec, sample1):
     si = types.SimpleNamespace(wi=jt.Array3f(*wi), wavelengths=array4(wl), uv=jt.Array2f(0, 0))
     _, weight = pbr.load_dict(spec, mode="spectral").sample(BSDFContext(), si, jt.Float(sample1), jt.Array2f(0.4, 0.6))
     np.testing.assert_allclose(np.broadcast_to(lanes(weight), wl.shape), theirs, rtol=2e-6, atol=5e-7)
+
+
+@pytest.mark.parametrize("intensity", [{"type": "rgb", "value": [5.0, 3.0, 1.0]}, 7.0], ids=["rgb", "float"])
+def test_point_emitter_matches_mitsuba(intensity):
+    """A point light's sampled weight, I(λ) / r²: D65 times the upsampled colour."""
+    spec = {"type": "point", "position": [0.5, 1.0, -0.5], "intensity": intensity}
+    wl = wavelengths(32)
+    with variant("scalar_spectral") as mi:
+        emitter = mi.load_dict(spec)
+        it = mi.Interaction3f()
+        it.p = mi.Point3f(0.1, -0.2, 0.3)
+        theirs = []
+        for w in wl:
+            it.wavelengths = mi.Spectrum(*map(float, w))
+            theirs.append(list(emitter.sample_direction(it, mi.Point2f(0.5, 0.5))[1]))
+    theirs = np.array(theirs, np.float32)
+    emitter = pbr.load_dict(spec, mode="spectral")
+    emitter.index = 0
+    it = types.SimpleNamespace(p=jt.Array3f(0.1, -0.2, 0.3), wavelengths=array4(wl))
+    _, weight = emitter.sample_direction(it, jt.Array2f(0.5, 0.5))
+    np.testing.assert_allclose(lanes(weight), theirs, rtol=2e-6, atol=ATOL * theirs.max())

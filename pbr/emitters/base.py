@@ -9,6 +9,7 @@ from .. import jit as jt
 from ..frame import Frame
 from ..interaction import INVALID, SurfaceInteraction
 from ..kinds import Batchable, components
+from ..spectral.mode import RGB
 
 
 class EmitterFlags(enum.IntFlag):
@@ -31,6 +32,7 @@ class Emitter(Batchable):
     index: int = -1              # position in scene.emitters, set by the scene
     id: str | None = None
     medium = None                # Medium around the emitter (None: vacuum)
+    mode = RGB                   # its Spectrum's colour mode; a plugin that supports the others sets its own
 
     def _read_common(self, props):
         self.id = props.id
@@ -103,7 +105,7 @@ class DeltaEmitter(Emitter):
         return dr.zeros(jt.Float, dr.width(ds.pdf))
 
     def eval(self, si, active=True):
-        return dr.zeros(jt.Spectrum, dr.width(si.t))
+        return dr.zeros(self.mode.Spectrum, dr.width(si.t))
 
 
 def constant_rgb(props, texture, name: str):

@@ -27,6 +27,7 @@ import numpy as np
 
 from .. import jit as jt
 from .. import warp
+from ..core.spectrum import ALL_MODES
 from ..interaction import DirectionSample
 from ..kinds import components
 from ..ray import Ray
@@ -40,9 +41,15 @@ from .units import ISOTROPIC, read_emission
 class PointLight(DeltaEmitter):
     flags = int(EmitterFlags.DeltaPosition)
     kind_params = Emitter.kind_params + ("position", "intensity", "_intensity_4pi")
+    modes = ALL_MODES
 
     def __init__(self, props):
         self._read_common(props)
+        self.mode = props.mode
+        amounts = [k for k in ("power", "lumens", "candela", "temperature") if props.has(k)]
+        if amounts and not self.mode.is_rgb:
+            props.error(f"'{amounts[0]}' is not yet supported in {self.mode.name} mode: give the "
+                        f"intensity (docs/spectral.md)")
         if props.has("position") and props.has("to_world"):
             props.error("give either 'position' or 'to_world', not both")
         if props.has("position"):
@@ -52,6 +59,12 @@ class PointLight(DeltaEmitter):
         emission = read_emission(props, "intensity").resolve(ISOTROPIC)
         self.intensity = constant_rgb(props, emission, "intensity")
         self._intensity_4pi = self.intensity * 4.0 * dr.pi      # float64, as the literals were
+        #: spectral and mono mode: I as the mode's spectrum (pbr.textures.modal), at it.wavelengths
+        self.spectrum = None
+        if not self.mode.is_rgb:
+            self.spectrum = emission
+            self.intensity = np.full(3, emission.mean())       # the light bounds' power
+            self._intensity_4pi = self.intensity * 4.0 * dr.pi
 
     def sample_direction(self, it, sample, active=True):
         n = dr.width(it.p)
@@ -62,9 +75,12 @@ class PointLight(DeltaEmitter):
         ds = DirectionSample(p, dr.zeros(jt.Array3f, n), d * inv_dist, dr.sqrt(dist2),
                              dr.full(jt.Float, 1.0, n), dr.full(jt.Bool, True, n),
                              self.index_lanes(n))
-        weight = jt.Spectrum(*components(self.intensity)) * dr.square(inv_dist)
+        if self.spectrum is None:
+            weight = jt.Spectrum(*components(self.intensity)) * dr.square(inv_dist)
+        else:
+            weight = self.spectrum.eval(it, active) * dr.square(inv_dist)
         # a reference point at the light itself: no direction (Mitsuba: weight inf, d NaN)
-        return ds, jt.Spectrum(dr.select(active & (dist2 > 0), weight, 0.0))
+        return ds, self.mode.Spectrum(dr.select(active & (dist2 > 0), weight, 0.0))
 
     def light_bounds(self):
         """pbrt's PointLight::Bounds: the point, Φ = 4π Ī, emitting into the whole sphere."""

@@ -17,6 +17,7 @@ import pytest
 from pbr import jit as jt
 from pbr.color import XYZ_TO_RGB
 from pbr.compare import compare
+from pbr.core.transform import Transform
 from pbr.errors import SceneError
 from pbr.image import Image, read_exr, write_exr, write_png
 from pbr.integrators.moment import MomentIntegrator
@@ -189,7 +190,7 @@ REFUSED = [
     ({"type": "scene", "shape": {"type": "sphere", "bsdf": {"type": "coateddiffuse"}}},
      r"bsdf 'coateddiffuse'.*not yet supported in spectral mode"),
     ({"type": "scene", "integrator": {"type": "volpath"}}, "plugin 'volpath' is not yet supported in spectral mode"),
-    ({"type": "scene", "emitter": {"type": "spot"}}, "plugin 'spot' is not yet supported in spectral mode"),
+    ({"type": "scene", "emitter": {"type": "projector"}}, "plugin 'projector' is not yet supported in spectral mode"),
     ({"type": "scene", "shape": {"type": "sphere", "bsdf": {"type": "diffuse", "reflectance": {
         "type": "mesh_attribute", "name": "vertex_color"}}}}, "plugin 'mesh_attribute' is not yet supported"),
     ({"type": "scene", "shape": {"type": "sphere", "emitter": {"type": "area", "lumens": 10.0}}},
@@ -199,7 +200,7 @@ REFUSED = [
 ]
 
 
-@pytest.mark.parametrize("scene,message", REFUSED, ids=["coateddiffuse", "volpath", "spot", "mesh_attribute", "lumens", "principled"])
+@pytest.mark.parametrize("scene,message", REFUSED, ids=["coateddiffuse", "volpath", "projector", "mesh_attribute", "lumens", "principled"])
 def test_unsupported_plugins_are_refused(scene, message):
     with pytest.raises(SceneError, match=message):
         pbr.load_dict(scene, mode="spectral")
@@ -554,13 +555,29 @@ def test_dielectrics_and_plastics_match_mitsuba(spec, sample1):
     np.testing.assert_allclose(np.broadcast_to(lanes(weight), wl.shape), theirs, rtol=2e-6, atol=5e-7)
 
 
-@pytest.mark.parametrize("intensity", [{"type": "rgb", "value": [5.0, 3.0, 1.0]}, 7.0], ids=["rgb", "float"])
-def test_point_emitter_matches_mitsuba(intensity):
-    """A point light's sampled weight, I(λ) / r²: D65 times the upsampled colour."""
-    spec = {"type": "point", "position": [0.5, 1.0, -0.5], "intensity": intensity}
+DELTA_LIGHTS = [{"type": "point", "position": [0.5, 1.0, -0.5], "intensity": {"type": "rgb", "value": [5.0, 3.0, 1.0]}},
+                {"type": "point", "position": [0.5, 1.0, -0.5], "intensity": 7.0},
+                {"type": "spot", "cutoff_angle": 40.0, "intensity": {"type": "rgb", "value": [2.0, 6.0, 3.0]},
+                 "to_world": "lookat"},
+                {"type": "directional", "direction": [0.2, -1.0, 0.3], "irradiance": {"type": "rgb", "value": [3.0, 2.0, 0.5]}}]
+
+
+def _delta_light(mi_or_pbr, spec):
+    if spec.get("to_world") == "lookat":            # a spot at (0.5, 1, -0.5) aimed past the point
+        transform = (mi_or_pbr.ScalarTransform4f().look_at([0.5, 1.0, -0.5], [0.0, -0.3, 0.2], [0, 1, 0])
+                     if mi_or_pbr is not pbr else
+                     Transform.lookat([0.5, 1.0, -0.5], [0.0, -0.3, 0.2], [0, 1, 0]))
+        spec = {**spec, "to_world": transform}
+    return spec
+
+
+@pytest.mark.parametrize("spec", DELTA_LIGHTS, ids=["point-rgb", "point-float", "spot", "directional"])
+def test_delta_lights_match_mitsuba(spec):
+    """A point's, spot's or directional light's sampled weight at 4 wavelengths: its intensity or
+    irradiance is D65 times the upsampled colour (an emitter's colour), as Mitsuba's."""
     wl = wavelengths(32)
     with variant("scalar_spectral") as mi:
-        emitter = mi.load_dict(spec)
+        emitter = mi.load_dict(_delta_light(mi, spec))
         it = mi.Interaction3f()
         it.p = mi.Point3f(0.1, -0.2, 0.3)
         theirs = []
@@ -568,8 +585,9 @@ def test_point_emitter_matches_mitsuba(intensity):
             it.wavelengths = mi.Spectrum(*map(float, w))
             theirs.append(list(emitter.sample_direction(it, mi.Point2f(0.5, 0.5))[1]))
     theirs = np.array(theirs, np.float32)
-    emitter = pbr.load_dict(spec, mode="spectral")
+    emitter = pbr.load_dict(_delta_light(pbr, spec), mode="spectral")
     emitter.index = 0
     it = types.SimpleNamespace(p=jt.Array3f(0.1, -0.2, 0.3), wavelengths=array4(wl))
     _, weight = emitter.sample_direction(it, jt.Array2f(0.5, 0.5))
-    np.testing.assert_allclose(lanes(weight), theirs, rtol=2e-6, atol=ATOL * theirs.max())
+    assert theirs.max() > 0
+    np.testing.assert_allclose(np.broadcast_to(lanes(weight), wl.shape), theirs, rtol=2e-6, atol=ATOL * theirs.max())

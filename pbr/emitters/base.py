@@ -4,6 +4,7 @@ from __future__ import annotations
 import enum
 
 import drjit as dr
+import numpy as np
 
 from .. import jit as jt
 from ..frame import Frame
@@ -115,6 +116,24 @@ def constant_rgb(props, texture, name: str):
     if (texture.value < 0).any():
         props.error(f"'{name}' = {texture.value.tolist()} is negative")
     return texture.value
+
+
+def refuse_amounts(props, names, quantity: str) -> None:
+    """Spectral and mono mode: an emitter's amounts (power, lumens, ...) and temperature are
+    not yet supported; refuse the first of ``names`` given."""
+    given = [k for k in names if props.has(k)]
+    if given and not props.mode.is_rgb:
+        props.error(f"'{given[0]}' is not yet supported in {props.mode.name} mode: give the "
+                    f"{quantity} (docs/spectral.md)")
+
+
+def spectral_strength(props, texture, strength):
+    """(the strength a delta light reads at the interaction's wavelengths: the mode's spectrum
+    in spectral and mono mode, None in RGB, where the (3,) ``strength`` is used; the (3,)
+    vector of its mean there, for the light bounds)."""
+    if props.mode.is_rgb:
+        return None, strength
+    return texture, np.full(3, texture.mean())
 
 
 def broadcast(v, n: int):

@@ -32,11 +32,13 @@ import numpy as np
 
 from .. import jit as jt
 from .. import warp
+from ..core.spectrum import ALL_MODES
 from ..frame import coordinate_system
 from ..interaction import DirectionSample
 from ..ray import RAY_EPSILON, Ray
 from ..registry import register
-from .base import DeltaEmitter, EmitterFlags, broadcast, constant_rgb
+from .base import (DeltaEmitter, EmitterFlags, broadcast, constant_rgb,
+                   refuse_amounts, spectral_strength)
 from .units import read_emission
 
 NO_POWER = ("a directional light sends irradiance through all of space and has no finite "
@@ -46,9 +48,12 @@ NO_POWER = ("a directional light sends irradiance through all of space and has n
 @register("emitter", "directional")
 class DirectionalLight(DeltaEmitter):
     flags = int(EmitterFlags.Infinite | EmitterFlags.DeltaDirection)
+    modes = ALL_MODES
 
     def __init__(self, props):
         self._read_common(props)
+        self.mode = props.mode
+        refuse_amounts(props, ("lux", "temperature"), "irradiance")
         if props.has("direction") and props.has("to_world"):
             props.error("give either 'direction' or 'to_world', not both")
         if props.has("direction"):
@@ -73,7 +78,7 @@ class DirectionalLight(DeltaEmitter):
             m = props.get_transform("to_world")
             self._disk_axes = (m.apply_vector([1.0, 0.0, 0.0]), m.apply_vector([0.0, 1.0, 0.0]))
         emission = read_emission(props, "irradiance").resolve(None, no_flux=NO_POWER)
-        self.irradiance = constant_rgb(props, emission, "irradiance")
+        self.spectrum, self.irradiance = spectral_strength(props, emission, constant_rgb(props, emission, "irradiance"))
         self.bsphere = (np.zeros(3), 1.0)   # Mitsuba's default until set_scene
 
     def set_scene(self, scene) -> None:
@@ -89,8 +94,9 @@ class DirectionalLight(DeltaEmitter):
         dist = 2.0 * dr.maximum(radius, dr.norm(it.p - broadcast(center, n)))
         ds = DirectionSample(dr.fma(d, -dist, it.p), d, -d, dist, dr.full(jt.Float, 1.0, n),
                              dr.full(jt.Bool, True, n), self.index_lanes(n))
-        weight = jt.Spectrum(*(float(c) for c in self.irradiance))
-        return ds, jt.Spectrum(dr.select(active, weight, 0.0))
+        weight = (jt.Spectrum(*(float(c) for c in self.irradiance)) if self.spectrum is None
+                  else self.spectrum.eval(it, active))
+        return ds, self.mode.Spectrum(dr.select(active, weight, 0.0))
 
     def sample_ray(self, sample1, sample2, sample3, active=True, time=None):
         """From a point uniform on the disk of the bounding sphere's radius r facing the light

@@ -32,7 +32,8 @@ from ..interaction import DirectionSample
 from ..kinds import components
 from ..ray import Ray
 from ..registry import register
-from .base import DeltaEmitter, Emitter, EmitterFlags, broadcast, constant_rgb
+from .base import (DeltaEmitter, Emitter, EmitterFlags, broadcast,
+                   constant_rgb, refuse_amounts, spectral_strength)
 from .light_bounds import LightBounds
 from .units import ISOTROPIC, read_emission
 
@@ -46,10 +47,7 @@ class PointLight(DeltaEmitter):
     def __init__(self, props):
         self._read_common(props)
         self.mode = props.mode
-        amounts = [k for k in ("power", "lumens", "candela", "temperature") if props.has(k)]
-        if amounts and not self.mode.is_rgb:
-            props.error(f"'{amounts[0]}' is not yet supported in {self.mode.name} mode: give the "
-                        f"intensity (docs/spectral.md)")
+        refuse_amounts(props, ("power", "lumens", "candela", "temperature"), "intensity")
         if props.has("position") and props.has("to_world"):
             props.error("give either 'position' or 'to_world', not both")
         if props.has("position"):
@@ -57,14 +55,9 @@ class PointLight(DeltaEmitter):
         else:
             self.position = props.get_transform("to_world").translation
         emission = read_emission(props, "intensity").resolve(ISOTROPIC)
-        self.intensity = constant_rgb(props, emission, "intensity")
-        self._intensity_4pi = self.intensity * 4.0 * dr.pi      # float64, as the literals were
         #: spectral and mono mode: I as the mode's spectrum (pbr.textures.modal), at it.wavelengths
-        self.spectrum = None
-        if not self.mode.is_rgb:
-            self.spectrum = emission
-            self.intensity = np.full(3, emission.mean())       # the light bounds' power
-            self._intensity_4pi = self.intensity * 4.0 * dr.pi
+        self.spectrum, self.intensity = spectral_strength(props, emission, constant_rgb(props, emission, "intensity"))
+        self._intensity_4pi = self.intensity * 4.0 * dr.pi      # float64, as the literals were
 
     def sample_direction(self, it, sample, active=True):
         n = dr.width(it.p)

@@ -43,11 +43,13 @@ import numpy as np
 
 from .. import jit as jt
 from .. import warp
+from ..core.spectrum import ALL_MODES
 from ..interaction import DirectionSample
 from ..kinds import components
 from ..ray import Ray
 from ..registry import register
-from .base import DeltaEmitter, Emitter, EmitterFlags, apply, broadcast, constant_rgb, lookup_interaction
+from .base import (DeltaEmitter, Emitter, EmitterFlags, apply,
+                   broadcast, constant_rgb, lookup_interaction, refuse_amounts, spectral_strength)
 from .light_bounds import LightBounds
 from .units import read_emission, spot_solid_angle
 
@@ -60,9 +62,12 @@ class SpotLight(DeltaEmitter):
     kind_params = Emitter.kind_params + ("position", "intensity",
                                          "_l0", "_l1", "_l2", "_w0", "_w1", "_w2")
     kind_ignore = Emitter.kind_ignore + ("to_local", "to_world_linear")
+    modes = ALL_MODES
 
     def __init__(self, props):
         self._read_common(props)
+        self.mode = props.mode
+        refuse_amounts(props, ("power", "lumens", "candela", "temperature", "texture"), "intensity")
         to_world = props.get_transform("to_world")
         self.position = to_world.translation
         self.to_local = to_world.inverse[:3, :3].tolist()
@@ -86,7 +91,8 @@ class SpotLight(DeltaEmitter):
         why = "the power of a textured spot depends on its texture: give 'intensity' or 'candela'"
         power_factor = None if self.texture is not None else spot_solid_angle(self.cutoff_angle,
                                                                                self.beam_width)
-        self.intensity = constant_rgb(props, emission.resolve(power_factor, no_flux=why), "intensity")
+        emission = emission.resolve(power_factor, no_flux=why)
+        self.spectrum, self.intensity = spectral_strength(props, emission, constant_rgb(props, emission, "intensity"))
 
         # In float32, as Mitsuba: θc − θ near the cutoff is sensitive to the rounding of θc.
         f32 = np.float32
@@ -121,11 +127,12 @@ class SpotLight(DeltaEmitter):
         local_d = apply((self._l0, self._l1, self._l2), -d)
         falloff = self.falloff(local_d)
         lit = active & (falloff > 0)
-        radiance = jt.Spectrum(*components(self.intensity))
+        radiance = (jt.Spectrum(*components(self.intensity)) if self.spectrum is None
+                    else self.spectrum.eval(it, lit))
         if self.texture is not None:
             radiance = radiance * self.texture.eval(lookup_interaction(p, self.direction_to_uv(local_d)), lit)
         weight = radiance * (falloff * dr.square(inv_dist))
-        return ds, jt.Spectrum(dr.select(lit, weight, 0.0))
+        return ds, self.mode.Spectrum(dr.select(lit, weight, 0.0))
 
     def light_bounds(self):
         """pbrt's SpotLight::Bounds: Φ = 4π Ī, full intensity within the beam (θ_o = β),

@@ -4,11 +4,13 @@ from __future__ import annotations
 import enum
 
 import drjit as dr
+import numpy as np
 
 from .. import jit as jt
 from ..frame import Frame
 from ..interaction import INVALID, SurfaceInteraction
 from ..kinds import Batchable, components
+from ..spectral.mode import RGB
 
 
 class EmitterFlags(enum.IntFlag):
@@ -31,6 +33,7 @@ class Emitter(Batchable):
     index: int = -1              # position in scene.emitters, set by the scene
     id: str | None = None
     medium = None                # Medium around the emitter (None: vacuum)
+    mode = RGB                   # its Spectrum's colour mode; a plugin that supports the others sets its own
 
     def _read_common(self, props):
         self.id = props.id
@@ -103,7 +106,7 @@ class DeltaEmitter(Emitter):
         return dr.zeros(jt.Float, dr.width(ds.pdf))
 
     def eval(self, si, active=True):
-        return dr.zeros(jt.Spectrum, dr.width(si.t))
+        return dr.zeros(self.mode.Spectrum, dr.width(si.t))
 
 
 def constant_rgb(props, texture, name: str):
@@ -113,6 +116,24 @@ def constant_rgb(props, texture, name: str):
     if (texture.value < 0).any():
         props.error(f"'{name}' = {texture.value.tolist()} is negative")
     return texture.value
+
+
+def refuse_amounts(props, names, quantity: str) -> None:
+    """Spectral and mono mode: an emitter's amounts (power, lumens, ...) and temperature are
+    not yet supported; refuse the first of ``names`` given."""
+    given = [k for k in names if props.has(k)]
+    if given and not props.mode.is_rgb:
+        props.error(f"'{given[0]}' is not yet supported in {props.mode.name} mode: give the "
+                    f"{quantity} (docs/spectral.md)")
+
+
+def spectral_strength(props, texture, strength):
+    """(the strength a delta light reads at the interaction's wavelengths: the mode's spectrum
+    in spectral and mono mode, None in RGB, where the (3,) ``strength`` is used; the (3,)
+    vector of its mean there, for the light bounds)."""
+    if props.mode.is_rgb:
+        return None, strength
+    return texture, np.full(3, texture.mean())
 
 
 def broadcast(v, n: int):

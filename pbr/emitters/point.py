@@ -27,11 +27,13 @@ import numpy as np
 
 from .. import jit as jt
 from .. import warp
+from ..core.spectrum import ALL_MODES
 from ..interaction import DirectionSample
 from ..kinds import components
 from ..ray import Ray
 from ..registry import register
-from .base import DeltaEmitter, Emitter, EmitterFlags, broadcast, constant_rgb
+from .base import (DeltaEmitter, Emitter, EmitterFlags, broadcast,
+                   constant_rgb, refuse_amounts, spectral_strength)
 from .light_bounds import LightBounds
 from .units import ISOTROPIC, read_emission
 
@@ -40,9 +42,12 @@ from .units import ISOTROPIC, read_emission
 class PointLight(DeltaEmitter):
     flags = int(EmitterFlags.DeltaPosition)
     kind_params = Emitter.kind_params + ("position", "intensity", "_intensity_4pi")
+    modes = ALL_MODES
 
     def __init__(self, props):
         self._read_common(props)
+        self.mode = props.mode
+        refuse_amounts(props, ("power", "lumens", "candela", "temperature"), "intensity")
         if props.has("position") and props.has("to_world"):
             props.error("give either 'position' or 'to_world', not both")
         if props.has("position"):
@@ -50,7 +55,8 @@ class PointLight(DeltaEmitter):
         else:
             self.position = props.get_transform("to_world").translation
         emission = read_emission(props, "intensity").resolve(ISOTROPIC)
-        self.intensity = constant_rgb(props, emission, "intensity")
+        #: spectral and mono mode: I as the mode's spectrum (pbr.textures.modal), at it.wavelengths
+        self.spectrum, self.intensity = spectral_strength(props, emission, constant_rgb(props, emission, "intensity"))
         self._intensity_4pi = self.intensity * 4.0 * dr.pi      # float64, as the literals were
 
     def sample_direction(self, it, sample, active=True):
@@ -62,9 +68,12 @@ class PointLight(DeltaEmitter):
         ds = DirectionSample(p, dr.zeros(jt.Array3f, n), d * inv_dist, dr.sqrt(dist2),
                              dr.full(jt.Float, 1.0, n), dr.full(jt.Bool, True, n),
                              self.index_lanes(n))
-        weight = jt.Spectrum(*components(self.intensity)) * dr.square(inv_dist)
+        if self.spectrum is None:
+            weight = jt.Spectrum(*components(self.intensity)) * dr.square(inv_dist)
+        else:
+            weight = self.spectrum.eval(it, active) * dr.square(inv_dist)
         # a reference point at the light itself: no direction (Mitsuba: weight inf, d NaN)
-        return ds, jt.Spectrum(dr.select(active & (dist2 > 0), weight, 0.0))
+        return ds, self.mode.Spectrum(dr.select(active & (dist2 > 0), weight, 0.0))
 
     def light_bounds(self):
         """pbrt's PointLight::Bounds: the point, Φ = 4π Ī, emitting into the whole sphere."""

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..core.spectrum import ALL_MODES
 from ..io.generate import rectangle
 from ..registry import register
 from .mesh import Mesh
@@ -16,6 +17,7 @@ from .mesh import Mesh
 @register("shape", "rectangle")
 class Rectangle(Mesh):
     kind_ignore = Mesh.kind_ignore + ("to_world",)
+    modes = ALL_MODES
 
     def __init__(self, props):
         self._init_mesh(props, rectangle(), allow_face_normals=False)

@@ -58,6 +58,8 @@ class Scene:
         self.location = props.location
         #: The colour mode it was loaded in (pbr.spectral.mode.SpectralMode).
         self.mode = props.mode
+        if self.mode.is_spectral:
+            self.mode.curves()       # the film's tables exist before a pass is traced (pbr.freeze)
         shapes = props.get_objects("shape")
         # Shapegroups are not rendered themselves; their shapes, seen through instances, come
         # after the scene's own in the per-shape tables (BSDF, emitter, flip_normals).

@@ -47,10 +47,18 @@ def srgb_table() -> np.ndarray:
     return (cie_table() @ m.T).astype(np.float32)
 
 
-def lerp_table(column: np.ndarray, wavelengths, active=True):
-    """One table column at wavelengths (``jt.Float`` or ``jt.Array4f``, nm), linear between the
-    5 nm samples, 0 outside [360, 830] (and where not ``active``)."""
-    table = jt.floats(column)
+def device_columns(table: np.ndarray) -> tuple:
+    """The columns of a (95, k) table as jt.Float arrays, for lerp_table. Made once and kept
+    (SpectralMode.curves): an array made from numpy while a kernel is traced maps the numpy
+    buffer, and freeing it there stops a dr.freeze recording."""
+    return tuple(jt.floats(table[:, j]) for j in range(table.shape[1]))
+
+
+def lerp_table(column, wavelengths, active=True):
+    """One table column (numpy, or jt.Float from device_columns) at wavelengths (``jt.Float``
+    or ``jt.Array4f``, nm), linear between the 5 nm samples, 0 outside [360, 830] (and where
+    not ``active``)."""
+    table = column if isinstance(column, jt.Float) else jt.floats(column)
     if dr.depth_v(wavelengths) > 1:
         return type(wavelengths)(*[_lerp(table, wavelengths[k], active) for k in range(len(wavelengths))])
     return _lerp(table, wavelengths, active)
@@ -77,10 +85,11 @@ def cie1931_y(wavelengths, active=True):
     return lerp_table(cie_table()[:, 1], wavelengths, active)
 
 
-def linear_rgb_rec(wavelengths, active=True) -> tuple:
-    """The linear sRGB (Rec. 709) matching functions (r̄, ḡ, b̄)(λ), each of the wavelengths' type."""
-    table = srgb_table()
-    return tuple(lerp_table(table[:, j], wavelengths, active) for j in range(3))
+def linear_rgb_rec(wavelengths, active=True, columns=None) -> tuple:
+    """The linear sRGB (Rec. 709) matching functions (r̄, ḡ, b̄)(λ), each of the wavelengths' type
+    (``columns``: device_columns(srgb_table()), else made here)."""
+    columns = device_columns(srgb_table()) if columns is None else columns
+    return tuple(lerp_table(c, wavelengths, active) for c in columns)
 
 
 def mean4(a: jt.Array4f) -> jt.Float:
@@ -98,9 +107,11 @@ def spectrum_to_xyz(values: jt.Array4f, wavelengths: jt.Array4f, active=True) ->
     return _estimate(cie1931_xyz(wavelengths, active), values)
 
 
-def spectrum_to_srgb(values: jt.Array4f, wavelengths: jt.Array4f, active=True) -> jt.Array3f:
-    """Linear sRGB of a path's 4 spectral samples (Mitsuba's integrators give the film this)."""
-    return _estimate(linear_rgb_rec(wavelengths, active), values)
+def spectrum_to_srgb(values: jt.Array4f, wavelengths: jt.Array4f, active=True,
+                     columns=None) -> jt.Array3f:
+    """Linear sRGB of a path's 4 spectral samples (Mitsuba's integrators give the film this);
+    ``columns`` as linear_rgb_rec's."""
+    return _estimate(linear_rgb_rec(wavelengths, active, columns), values)
 
 
 def luminance(values: jt.Array4f, wavelengths: jt.Array4f, active=True) -> jt.Float:

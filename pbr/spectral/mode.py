@@ -23,7 +23,7 @@ colour parameter becomes a Spectrum in a mode: pbr.textures.modal.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from .. import jit as jt
 from . import cie, wavelengths
@@ -35,6 +35,15 @@ NAMES = ("rgb", "spectral", "mono")
 class SpectralMode:
     """One of NAMES; compare modes by ``name``."""
     name: str
+    #: Dr.Jit tables the film's conversion reads, per backend (curves): made once, so that a
+    #: traced pass neither maps nor frees numpy buffers (dr.freeze cannot record that).
+    _tables: dict = field(default_factory=dict, compare=False, repr=False)
+
+    def curves(self) -> tuple:
+        """The linear sRGB matching functions' columns as jt.Float (cie.device_columns)."""
+        if jt.backend not in self._tables:
+            self._tables[jt.backend] = cie.device_columns(cie.srgb_table())
+        return self._tables[jt.backend]
 
     @property
     def is_rgb(self) -> bool:
@@ -63,7 +72,7 @@ class SpectralMode:
         """The three film channels (linear sRGB, jt.Float each) of a sample's value (already
         times the ray's weight), as Mitsuba's render_sample converts it."""
         if self.is_spectral:
-            rgb = cie.spectrum_to_srgb(value, wavelengths)
+            rgb = cie.spectrum_to_srgb(value, wavelengths, columns=self.curves())
             return [rgb.x, rgb.y, rgb.z]
         if self.is_mono:
             return [value.x, value.x, value.x]

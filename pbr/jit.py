@@ -63,7 +63,12 @@ ALIGNMENT = 64
 
 def aligned(a: np.ndarray) -> np.ndarray:
     """a, contiguous, in a buffer that starts at a multiple of ALIGNMENT bytes (a copy only
-    where it does not)."""
+    where it does not). Refused while dr.freeze records (pbr.renderer's frozen passes): the
+    Dr.Jit array would map this buffer, and Dr.Jit 1.5 aborts the process where such an array
+    is freed inside a recording; the RuntimeError makes the renderer trace the pass instead."""
+    if dr.flag(dr.JitFlag.FreezingScope):
+        raise RuntimeError("pbr.jit: an array made from numpy while dr.freeze records a pass; "
+                           "make it once, outside the traced code")
     a = np.ascontiguousarray(a)
     if a.ctypes.data % ALIGNMENT == 0:
         return a

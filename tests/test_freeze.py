@@ -249,3 +249,26 @@ def test_a_pass_freezing_cannot_record_is_traced(monkeypatch):
     unfrozen = pbr.render(scene, spp=3, seed=4).numpy()
     for img in frozen:
         np.testing.assert_array_equal(img, unfrozen)
+
+
+def test_an_array_made_from_numpy_while_recording_traces_the_pass(monkeypatch):
+    """Dr.Jit 1.5 aborts the process where an array that maps a numpy buffer is freed inside a
+    recording; pbr.jit refuses to make one there, and the renderer traces the pass instead:
+    the same image, no crash."""
+    import drjit as dr
+    from pbr import jit as jt
+    expected = np.asarray(pbr.render(small_scene(), spp=2, seed=1, progress=False))
+    original = PathIntegrator.sample
+
+    def sample(self, *args, **kwargs):
+        table = jt.floats(np.arange(4.0))       # made and freed while the pass is traced
+        out = original(self, *args, **kwargs)
+        del table
+        return out
+
+    monkeypatch.setattr(PathIntegrator, "sample", sample)
+    scene = small_scene()
+    got = np.asarray(pbr.render(scene, spp=2, seed=1, progress=False))
+    assert np.array_equal(got, expected)
+    assert scene.frozen_pass.traced is True
+    assert not dr.flag(dr.JitFlag.FreezingScope)

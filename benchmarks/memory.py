@@ -8,12 +8,18 @@ address space, which exec starts afresh.
 from __future__ import annotations
 
 
-def peak_rss_mib() -> float:
-    """The peak resident memory of this process since exec, MiB."""
+def peak_rss() -> int:
+    """The peak resident memory of this process since exec (or the last reset: writing 5 to
+    /proc/self/clear_refs), bytes."""
     with open("/proc/self/status") as f:
         for line in f:
             if line.startswith("VmHWM:"):
                 value, unit = line.split()[1:3]
                 assert unit == "kB", line
-                return int(value) / 1024.0
+                return int(value) * 1024
     raise RuntimeError("no VmHWM in /proc/self/status")
+
+
+def peak_rss_mib() -> float:
+    """peak_rss in MiB."""
+    return peak_rss() / 2.0 ** 20

@@ -8,16 +8,7 @@ now (Linux >= 4.0). A test that needs a child's peak has the child report it.
 """
 from __future__ import annotations
 
-
-def peak_rss() -> int:
-    """The peak resident memory of this process (since exec or the last reset), bytes."""
-    with open("/proc/self/status") as f:
-        for line in f:
-            if line.startswith("VmHWM:"):
-                value, unit = line.split()[1:3]
-                assert unit == "kB", line
-                return int(value) * 1024
-    raise RuntimeError("no VmHWM in /proc/self/status")
+from benchmarks.memory import peak_rss  # noqa: F401  (the same reading for tests)
 
 
 def reset_peak_rss() -> None:

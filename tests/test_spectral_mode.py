@@ -501,6 +501,11 @@ CONDUCTORS = [{"type": "conductor", "material": "Au"}, {"type": "conductor"},
 def test_conductors_match_mitsuba(spec):
     """A conductor's sampled weight at 4 wavelengths: measured IORs (the wheel's .spd files, as
     irregular spectra) or given ones, against Mitsuba's BSDF::sample."""
+    check_sampled_weight(spec, 0.3)
+
+
+def check_sampled_weight(spec, sample1):
+    """spec's BSDF::sample weight at 32 × 4 wavelengths, pbr's against Mitsuba's scalar_spectral."""
     wl = wavelengths(32)
     wi = (0.3, 0.2, float(np.sqrt(1 - 0.13)))
     with variant("scalar_spectral") as mi:
@@ -511,11 +516,12 @@ def test_conductors_match_mitsuba(spec):
         theirs = []
         for w in wl:
             si.wavelengths = mi.Spectrum(*map(float, w))
-            theirs.append(list(bsdf.sample(mi.BSDFContext(), si, 0.3, mi.Point2f(0.4, 0.6))[1]))
+            theirs.append(list(bsdf.sample(mi.BSDFContext(), si, sample1, mi.Point2f(0.4, 0.6))[1]))
     theirs = np.array(theirs, np.float32)
     from pbr.bsdfs.base import BSDFContext
     si = types.SimpleNamespace(wi=jt.Array3f(*wi), wavelengths=array4(wl), uv=jt.Array2f(0, 0))
-    _, weight = pbr.load_dict(spec, mode="spectral").sample(BSDFContext(), si, jt.Float(0.3), jt.Array2f(0.4, 0.6))
+    _, weight = pbr.load_dict(spec, mode="spectral").sample(BSDFContext(), si, jt.Float(sample1),
+                                                            jt.Array2f(0.4, 0.6))
     np.testing.assert_allclose(np.broadcast_to(lanes(weight), wl.shape), theirs, rtol=2e-6, atol=5e-7)
 
 
@@ -537,22 +543,7 @@ def test_dielectrics_and_plastics_match_mitsuba(spec, sample1):
     """A dielectric's or plastic's sampled weight at 4 wavelengths (its IOR is one number, its
     colours upsampled; the plastics' lobe choice weighs the colours' srgb_model_mean) against
     Mitsuba's BSDF::sample."""
-    wl = wavelengths(32)
-    wi = (0.3, 0.2, float(np.sqrt(1 - 0.13)))
-    with variant("scalar_spectral") as mi:
-        bsdf = mi.load_dict(spec)
-        si = mi.SurfaceInteraction3f()
-        si.wi = mi.Vector3f(*wi)
-        si.sh_frame = mi.Frame3f(mi.Vector3f(0, 0, 1))
-        theirs = []
-        for w in wl:
-            si.wavelengths = mi.Spectrum(*map(float, w))
-            theirs.append(list(bsdf.sample(mi.BSDFContext(), si, sample1, mi.Point2f(0.4, 0.6))[1]))
-    theirs = np.array(theirs, np.float32)
-    from pbr.bsdfs.base import BSDFContext
-    si = types.SimpleNamespace(wi=jt.Array3f(*wi), wavelengths=array4(wl), uv=jt.Array2f(0, 0))
-    _, weight = pbr.load_dict(spec, mode="spectral").sample(BSDFContext(), si, jt.Float(sample1), jt.Array2f(0.4, 0.6))
-    np.testing.assert_allclose(np.broadcast_to(lanes(weight), wl.shape), theirs, rtol=2e-6, atol=5e-7)
+    check_sampled_weight(spec, sample1)
 
 
 DELTA_LIGHTS = [{"type": "point", "position": [0.5, 1.0, -0.5], "intensity": {"type": "rgb", "value": [5.0, 3.0, 1.0]}},

@@ -470,6 +470,10 @@ def _render_pass(scene, cam, sampler, integ, film, p: Pass, seed: int, offset, w
     params = tuple(dr.opaque(jt.UInt32, v) for v in (p.spp, p.pixel_start, p.sample_start))
     objs = (scene, cam, sampler, integ, film, offset, window, box)
     n, coalesce = p.pixel_count * p.spp, p.spp >= 4
+    if not 0 <= seed < 2 ** 32:
+        raise ValueError(f"seed must be in [0, 2^32), got {seed}")
+    # the seed as an input too: another seed replays the recording of a frozen pass
+    seed = dr.opaque(jt.UInt32, seed)
     if not _freezable(scene, integ):
         _trace_pass(objs, n, coalesce, seed, *params)
         return
@@ -536,7 +540,7 @@ class FrozenPass:
         return _trace_pass(self.objs, *args)
 
 
-def _trace_pass(objs, n: int, coalesce: bool, seed: int, chunk, first_pixel, first_sample):
+def _trace_pass(objs, n: int, coalesce: bool, seed, chunk, first_pixel, first_sample):
     """Pass of n samples: ``chunk`` samples per pixel from sample ``first_sample`` of pixels from
     ``first_pixel``; returns the film's accumulators (HDRFilm.adopt)."""
     scene, cam, sampler, integ, film, (ox, oy), (sw, sh), box = objs

@@ -102,13 +102,19 @@ def test_freezing_can_be_turned_off(traces, monkeypatch, accel):
     assert traces[0] == passes
 
 
-def test_another_seed_is_not_replayed_stale():
-    """The seed is a Python value of the pass: another seed records anew, another image."""
+def test_another_seed_replays_with_its_own_samples(traces):
+    """The seed is an input of the pass (a jt.UInt32): another seed replays the recording, with
+    its own samples (the image an unfrozen render of that seed gives), not the first seed's."""
     scene = small_scene()
     a = pbr.render(scene, spp=4, seed=1).numpy()
+    traced = traces[0]
     b = pbr.render(scene, spp=4, seed=2).numpy()
+    assert traces[0] == traced                  # replayed, not traced again
     assert not np.array_equal(a, b)
     np.testing.assert_array_equal(pbr.render(scene, spp=4, seed=1).numpy(), a)
+    with pytest.MonkeyPatch.context() as m:
+        m.setenv("PBR_FREEZE", "0")
+        np.testing.assert_array_equal(pbr.render(small_scene(), spp=4, seed=2).numpy(), b)
 
 
 def test_an_edited_scene_is_not_replayed_stale(monkeypatch):

@@ -31,6 +31,12 @@ from .. import jit as jt
 from ..core.spectrum import ALL_MODES
 from .permute import sample_tea_32
 
+
+def opaque_u32(value):
+    """A seed as a kernel parameter: a Python int made opaque, a jt.UInt32 as it is."""
+    return dr.opaque(jt.UInt32, value) if isinstance(value, int) else jt.UInt32(value)
+
+
 _U32 = 0xFFFFFFFF
 
 
@@ -146,16 +152,16 @@ class StratifyingSampler:
         """The sample stream of lanes that hold sample ``sample`` (jt.UInt32) of sequence
         ``sequence`` (jt.UInt32), with jitter stream ``lane`` (jt.UInt64; Mitsuba's wavefront
         index, its high half folded into the start state) for render seed ``seed``."""
-        if not 0 <= seed <= _U32:
+        if isinstance(seed, int) and not 0 <= seed <= _U32:
             raise ValueError(f"seed must be in [0, 2^32), got {seed}")
         sequence, sample = jt.UInt32(sequence), jt.UInt32(sample)
         n = max(dr.width(sequence), dr.width(sample), dr.width(lane))
-        base = dr.opaque(jt.UInt32, self.seed)
-        perm_seed = sample_tea_32(base, sequence + dr.opaque(jt.UInt32, seed))[0]
+        base, render_seed = dr.opaque(jt.UInt32, self.seed), opaque_u32(seed)
+        perm_seed = sample_tea_32(base, sequence + render_seed)[0]
         rng = None
         if self.uses_rng:
             lane = jt.UInt64(lane)
-            v0, v1 = sample_tea_32(dr.opaque(jt.UInt32, (self.seed + seed) & _U32), jt.UInt32(lane & _U32))
+            v0, v1 = sample_tea_32(base + render_seed, jt.UInt32(lane & _U32))   # mod 2^32
             rng = jt.PCG32(n)
             rng.seed(initstate=jt.UInt64(v0) + ((lane >> 32) << 32), initseq=jt.UInt64(v1))
         return SampleStream(self, rng, sample + dr.zeros(jt.UInt32, n), perm_seed + dr.zeros(jt.UInt32, n),
@@ -286,7 +292,7 @@ class PixelSampler:
         height), default DEFAULT_RESOLUTION): the renderer's interface (``pass_index`` and
         ``lanes`` are unused: a sample's numbers depend on its pixel and index only). Without
         ``pixel`` and ``sample``, lane i holds sample i mod sample_count of pixel i div sample_count."""
-        if not 0 <= seed <= _U32:
+        if isinstance(seed, int) and not 0 <= seed <= _U32:
             raise ValueError(f"seed must be in [0, 2^32), got {seed}")
         sampler = self.with_window(*(resolution or DEFAULT_RESOLUTION))
         if pixel is None or sample is None:
@@ -298,9 +304,9 @@ class PixelSampler:
         y = pixel // width
         x = pixel - y * width
         sample = sample + dr.zeros(jt.UInt32, n)
-        # opaque: a kernel parameter, so that a new seed reuses the kernel
-        mixed = sample_tea_32(self.seed, seed)[0]
-        stream_seed = dr.opaque(jt.UInt32, int(mixed[0]))
+        # opaque: a kernel parameter, so that a new seed reuses the kernel (and a frozen pass,
+        # given the seed as a jt.UInt32 input, replays)
+        stream_seed = sample_tea_32(dr.opaque(jt.UInt32, self.seed), opaque_u32(seed))[0]
         return PixelSampleStream(sampler, x, y, sample, sampler.sample_index(x, y, sample),
                                  stream_seed + dr.zeros(jt.UInt32, n), dr.zeros(jt.UInt32, n))
 

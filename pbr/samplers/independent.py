@@ -16,6 +16,7 @@ import drjit as dr
 from .. import jit as jt
 from ..core.spectrum import ALL_MODES
 from ..registry import register
+from .base import opaque_u32
 
 _MASK64 = (1 << 64) - 1
 
@@ -65,13 +66,14 @@ class IndependentSampler:
         offset correlates the outputs).
         """
         for name, value in (("seed", seed), ("pass_index", pass_index)):
-            if not 0 <= value < 2 ** 32:
+            if isinstance(value, int) and not 0 <= value < 2 ** 32:
                 raise ValueError(f"{name} must be in [0, 2^32), got {value}")
         if not 0 < n_lanes <= 2 ** 32:
             raise ValueError(f"n_lanes must be in [1, 2^32], got {n_lanes}")
         lane = dr.arange(jt.UInt64, n_lanes) if lanes is None else jt.UInt64(lanes)
         # opaque: a kernel parameter, not a literal, so that a new seed or pass reuses the kernel
-        start = dr.opaque(jt.UInt64, mix64((seed << 32) | pass_index))
+        # (and a frozen pass replays: the renderer gives the seed as a jt.UInt32 input)
+        start = mix64((jt.UInt64(opaque_u32(seed)) << 32) | pass_index)
         rng = jt.PCG32(n_lanes)
         rng.seed(initstate=mix64(start + lane), initseq=lane)
         return rng

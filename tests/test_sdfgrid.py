@@ -70,7 +70,13 @@ def test_matches_mitsuba(tmp_path, normals, to_world):
     assert np.mean(hit == mhit) > 0.999
     both = hit & mhit
     assert np.mean(np.abs(t[both] - mt[both]) <= 1e-4 * np.maximum(1, mt[both])) > 0.999
-    assert np.mean(np.array(si.prim)[both] == np.array(msi.prim_index)[both]) > 0.999
+    # Mitsuba numbers the occupied voxels by dr::scatter_inc across its threads (sdfgrid.cpp),
+    # so its prim_index order varies from run to run: the same voxel must be hit, i.e. pbr's
+    # and Mitsuba's indices must map one to one.
+    ours_p, theirs_p = np.array(si.prim)[both], np.array(msi.prim_index)[both]
+    pairs = np.unique(np.stack([ours_p, theirs_p], 1), axis=0)
+    assert len(pairs) <= 1.001 * len(np.unique(ours_p)) and len(pairs) <= 1.001 * len(np.unique(theirs_p))
+    assert len(np.unique(ours_p)) > 50
     # the frame's s flips where the shading normal's z changes sign (Duff et al.'s branch)
     away_from_branch = both & (np.abs(np.array(msi.sh_frame.n)[2]) > 1e-3)
     for ours_v, theirs_v, what, lanes in ((si.n, msi.n, "n", both), (si.sh_frame.n, msi.sh_frame.n, "shading n", both),

@@ -17,6 +17,15 @@ def _fmt(x, digits=3) -> str:
     return f"{x:.{digits}g}"
 
 
+def _start_up_ratio(sc: dict) -> float | None:
+    """Median over runs of import + load, pbr's over Mitsuba's (None without runs)."""
+    import statistics
+    med = {e: [r["import_s"] + r["load_s"] for r in sc.get("runs", {}).get(e, [])] for e in ("pbr", "mitsuba")}
+    if not med["pbr"] or not med["mitsuba"]:
+        return None
+    return statistics.median(med["pbr"]) / statistics.median(med["mitsuba"])
+
+
 def cell(s: dict | None, scale: float = 1.0, digits: int = 3) -> str:
     """'median (min–max)' of a summary; just the median for one value."""
     if not s:
@@ -84,13 +93,16 @@ def markdown(rep: dict) -> str:
                                      _ratio(x["first_image_cold_s"]["ratio"])]))
     out += ["", "## Scene load and BVH build", "",
             "Load: `pbr.load_file` / `mi.load_file` (parse, meshes, acceleration structure; Mitsuba builds "
-            "Embree's BVH inside). BVH: pbr's `Accel` construction alone (`scene.accel.build_seconds`).", ""]
+            "Embree's BVH inside), the first of a fresh process. BVH: pbr's `Accel` construction alone "
+            "(`scene.accel.build_seconds`). Import + load: where each engine pays its start-up (pbr "
+            "imports a plugin's module and starts Embree at its first load; Mitsuba at its import).", ""]
     out += table(["scene", "pbr load (s)", "pbr BVH (s)", "Mitsuba load (s)", "pbr load / Mitsuba load",
-                  "pbr BVH / Mitsuba load", "import pbr (s)", "import Mitsuba (s)"],
+                  "pbr BVH / Mitsuba load", "import pbr (s)", "import Mitsuba (s)", "import + load pbr / Mitsuba"],
                  rows(lambda sc, x: [sc["name"], cell(x["load_s"]["pbr"]), cell(x["bvh_build_s"]["pbr"]),
                                      cell(x["load_s"]["mitsuba"]), _ratio(x["load_s"]["ratio"]),
                                      _ratio(x["bvh_build_s"]["ratio_to_mitsuba_load"]),
-                                     cell(x["import_s"]["pbr"]), cell(x["import_s"]["mitsuba"])]))
+                                     cell(x["import_s"]["pbr"]), cell(x["import_s"]["mitsuba"]),
+                                     _ratio(_start_up_ratio(sc))]))
     out += ["", "## Peak memory (resident set of the whole process)", ""]
     out += table(["scene", "pbr (MiB)", "Mitsuba (MiB)", "pbr/Mitsuba"],
                  rows(lambda sc, x: [sc["name"], cell(x["peak_rss_mib"]["pbr"]), cell(x["peak_rss_mib"]["mitsuba"]),

@@ -54,13 +54,16 @@ def wavelengths(n=64, seed=1):
     return w
 
 
-def mitsuba_eval(mi, texture: dict, wl) -> np.ndarray:
-    tex = mi.load_dict(texture)
+def mitsuba_eval(mi, spec: dict, wl, uv=None) -> np.ndarray:
+    """spec's eval (a texture's or an emitter's) at each row of 4 wavelengths (and uv), float32."""
+    obj = mi.load_dict(spec)
     si = mi.SurfaceInteraction3f()
     out = []
-    for w in wl:
+    for k, w in enumerate(wl):
+        if uv is not None:
+            si.uv = mi.Point2f(*map(float, uv[k]))
         si.wavelengths = mi.Spectrum(*map(float, w))
-        out.append(list(tex.eval(si)))
+        out.append(list(obj.eval(si)))
     return np.array(out, np.float32)
 
 
@@ -368,15 +371,7 @@ def test_bitmap_spectra_match_mitsuba(tmp_path, filter_type, suffix):
     uv = rng.random((48, 2)).astype(np.float32) * 1.4 - 0.2          # some outside [0, 1]: repeat
     wl = wavelengths(48)
     with variant("scalar_spectral") as mi:
-        tex = mi.load_dict(spec)
-        si = mi.SurfaceInteraction3f()
-        theirs = []
-        for p, w in zip(uv, wl):
-            si.uv = mi.Point2f(*map(float, p))
-            si.wavelengths = mi.Spectrum(*map(float, w))
-            theirs.append(list(tex.eval(si)))
-        theirs_mean = tex.mean()
-    theirs = np.array(theirs, np.float32)
+        theirs, theirs_mean = mitsuba_eval(mi, spec, wl, uv), mi.load_dict(spec).mean()
     bitmap = pbr.load_dict(spec, mode="spectral")
     ours = lanes(bitmap.eval(types.SimpleNamespace(uv=jt.vec2(uv), wavelengths=array4(wl))))
     # 8-bit files: Mitsuba's sRGB decoding differs from pbr's (float64, then rounded) by up to
@@ -419,16 +414,10 @@ def test_checkerboard_matches_mitsuba():
     uv = rng.random((48, 2)).astype(np.float32) * 3 - 1
     wl = wavelengths(48)
     with variant("scalar_spectral") as mi:
-        tex = mi.load_dict(spec)
-        si = mi.SurfaceInteraction3f()
-        theirs = []
-        for p, w in zip(uv, wl):
-            si.uv = mi.Point2f(*map(float, p))
-            si.wavelengths = mi.Spectrum(*map(float, w))
-            theirs.append(list(tex.eval(si)))
+        theirs = mitsuba_eval(mi, spec, wl, uv)
     ours = lanes(pbr.load_dict(spec, mode="spectral").eval(types.SimpleNamespace(uv=jt.vec2(uv),
                                                                                  wavelengths=array4(wl))))
-    np.testing.assert_allclose(ours, np.array(theirs, np.float32), rtol=RTOL, atol=ATOL)
+    np.testing.assert_allclose(ours, theirs, rtol=RTOL, atol=ATOL)
 
 
 @pytest.mark.parametrize("radiance", [{"type": "rgb", "value": [0.5, 0.8, 1.2]}, 2.0, None],
@@ -439,13 +428,7 @@ def test_constant_emitter_matches_mitsuba(radiance):
     spec = {"type": "constant", **({} if radiance is None else {"radiance": radiance})}
     wl = wavelengths()
     with variant("scalar_spectral") as mi:
-        emitter = mi.load_dict(spec)
-        si = mi.SurfaceInteraction3f()
-        theirs = []
-        for w in wl:
-            si.wavelengths = mi.Spectrum(*map(float, w))
-            theirs.append(list(emitter.eval(si)))
-    theirs = np.array(theirs, np.float32)
+        theirs = mitsuba_eval(mi, spec, wl)
     emitter = pbr.load_dict(spec, mode="spectral")
     si = types.SimpleNamespace(wavelengths=array4(wl))
     np.testing.assert_allclose(lanes(emitter.eval(si)), theirs, rtol=RTOL, atol=ATOL * theirs.max())

@@ -17,6 +17,7 @@ class DiscreteDistribution(Batchable):
     """P(i) = w_i / Σw, sampled by binary search over the CDF with sample reuse."""
     kind_params = ("_pmf", "_cdf", "_last")
     kind_ignore = ("size", "sum", "normalization", "pmf_host", "cdf_host")
+    kind_max = ("_steps",)          # more halvings than a member needs leave its index as it is
 
     def __init__(self, weights, what: str = "distribution"):
         w = np.asarray(weights, dtype=np.float64).reshape(-1)

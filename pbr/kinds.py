@@ -19,6 +19,10 @@ A gathered parameter gives the same float32 operands as the literal, and so the 
 except where the JIT compiles an operation on a literal differently: x / a becomes x·(1/a)
 and rsqrt(a) is exact for a literal a, a last-bit difference from the gathered a.
 
+Attributes named in ``kind_max`` are Python ints that bound an unrolled loop (a binary
+search's steps): they do not split kinds, and the kind runs its largest member's count, which
+a loop that has converged repeats without change.
+
 Attributes named in ``kind_ignore`` (names, places in host tables, what only the host reads)
 take no part. Any other attribute is compared by value (numbers, strings, tuples, numpy
 arrays) or, for other objects (bitmaps, Dr.Jit arrays, media), by identity: a bitmap texture
@@ -49,6 +53,8 @@ class Batchable:
     kind_params: ClassVar[tuple[str, ...]] = ()
     #: attributes that do not affect the traced code
     kind_ignore: ClassVar[tuple[str, ...]] = ("id",)
+    #: int attributes that bound an unrolled loop: the kind takes its members' largest
+    kind_max: ClassVar[tuple[str, ...]] = ()
 
     def prepare_kind(self) -> None:
         """Called before the instance's parameters are read into a kind's table."""
@@ -128,7 +134,8 @@ def kind_key(obj) -> object:
         obj.prepare_kind()
         attrs = _attributes(obj)
         return (type(obj),) + tuple(
-            (k, _param_key(v) if k in obj.kind_params else kind_key(v)) for k, v in attrs.items())
+            (k, _param_key(v) if k in obj.kind_params else kind_key(v))
+            for k, v in attrs.items() if k not in obj.kind_max)
     if isinstance(obj, (list, tuple)):
         return (type(obj),) + tuple(kind_key(v) for v in obj)
     if isinstance(obj, dict):
@@ -218,6 +225,11 @@ def _plugin_binder(objs: list, opaque: bool = False):
     parts = {}
     for name in _attributes(first):
         values = [getattr(o, name) for o in objs]
+        if name in first.kind_max:
+            largest = max(values)
+            if largest != values[0]:
+                parts[name] = lambda local, largest=largest: largest
+            continue
         part = _param_binder(values, opaque) if name in first.kind_params else _binder(values, opaque)
         if part is not None:
             parts[name] = part

@@ -319,3 +319,30 @@ def test_media_of_one_kind_share_a_kernel_and_equal_per_instance_dispatch(monkey
     assert ops_per_instance > ops_large
     assert image.max() > 0
     np.testing.assert_array_equal(image, reference)
+
+
+def test_meshes_of_other_triangle_counts_are_one_kind(tmp_path):
+    """A mesh's triangle choice is a binary search of ⌊log₂(n − 1)⌋ + 1 steps; meshes of 3 and
+    300 triangles (2 and 9 steps) are one emitter kind that runs 9 (``kind_max``), and sampling
+    through it equals each emitter bit for bit."""
+    from pbr.io import MeshData, write_ply
+    rng = np.random.default_rng(11)
+    scene = {"type": "scene"}
+    for i, count in enumerate((3, 300)):
+        positions = rng.normal(size=(3 * count, 3)).astype(np.float32)
+        path = tmp_path / f"mesh{i}.ply"
+        write_ply(path, MeshData(positions, np.arange(3 * count, dtype=np.uint32).reshape(-1, 3),
+                                 None, None, path.name))
+        scene[f"light{i}"] = {"type": "ply", "filename": str(path),
+                              "emitter": {"type": "area", "radiance": 1.0 + i}}
+    scene = load_dict(scene)
+    (table,) = scene.emitter_kinds
+    n = 4096
+    u = jt.Array2f(*rng.random((2, n)).astype(np.float32))
+    for i, emitter in enumerate(scene.emitters):
+        (s_got, w_got), (s_want, w_want) = (table.bind(dr.full(jt.UInt32, i, n)).sample_position(u),
+                                            emitter.sample_position(u))
+        for field in vars(s_want):
+            np.testing.assert_array_equal(np.asarray(getattr(s_got, field)),
+                                          np.asarray(getattr(s_want, field)), err_msg=field)
+        np.testing.assert_array_equal(np.asarray(w_got), np.asarray(w_want))

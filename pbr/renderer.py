@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import gc
 import os
+import sys
 import threading
 import time
 import warnings
@@ -351,13 +352,16 @@ def _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop,
     total = n_pixels * spp
     first = done.samples(n_pixels)
     bar = progress_bar(progress, total, first, until is None)
-    # A render starts at the pass size the last render of this sensor and integrator reached:
-    # a whole small render is then one kernel, as Mitsuba's (veach_mis, 16 spp: 3 passes -> 1,
-    # 0.062 -> 0.051 s).
+    # Passes grow from a small first one only where something happens between passes (a
+    # progress bar, a stop request, a checkpoint, a budget); otherwise each is max_lanes, so
+    # a render of up to max_lanes samples is one kernel, as Mitsuba's (cbox 512², 8 spp: 4
+    # passes of 3 sizes -> 1). An adaptive render starts at the pass size the last one of this
+    # sensor and integrator reached.
+    adaptive = bar is not None or saver is not None or stop is not None or until is not None
     key = (sensor, id(setup.integ))
     if key not in scene.pass_lanes:
         heap.release_free_memory()      # what the load freed, before the passes add their own
-    sizer = PassSizer(max_lanes, scene.pass_lanes.get(key, FIRST_PASS_LANES))
+    sizer = PassSizer(max_lanes, scene.pass_lanes.get(key, FIRST_PASS_LANES) if adaptive else max_lanes)
     first_lanes = sizer.lanes
     n_passes, first_pass = 0, 0.0
     t0 = time.perf_counter()
@@ -377,7 +381,8 @@ def _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop,
                 first_pass = seconds
             done.advance(p, n_pixels)
             n_passes += 1
-            sizer.update(p, seconds)
+            if adaptive:
+                sizer.update(p, seconds)
             if bar is not None:
                 bar.update(p.pixel_count * p.spp)
             if saver is not None and saver.due():
@@ -386,7 +391,8 @@ def _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop,
         if bar is not None:
             bar.close()
     seconds = time.perf_counter() - t0
-    scene.pass_lanes[key] = sizer.lanes
+    if adaptive:
+        scene.pass_lanes[key] = sizer.lanes
     if saver is not None:
         saver.save(done)
     # developed from the accumulator itself: state()'s hi and lo copies would add to the peak
@@ -398,17 +404,23 @@ def _render(scene, spp, seed, sensor, progress, max_lanes, integrator, stop,
 
 
 def progress_bar(progress: bool | None, total: int, first: int, known: bool = True):
-    """A tqdm bar of samples (None if ``progress`` is false, or None and the render small, or
-    nothing is left to render); ``known`` false: the render may stop before ``total``, so the
-    bar counts samples without a total."""
+    """A tqdm bar of samples (None if ``progress`` is false, or nothing is left to render);
+    ``progress`` None: a bar for a render of over 4·FIRST_PASS_LANES samples where stderr is a
+    terminal, or ``PBR_PROGRESS=1`` asks for one (``0``: never). ``known`` false: the render
+    may stop before ``total``, so the bar counts samples without a total."""
     if progress is None:
-        progress = total > 4 * FIRST_PASS_LANES and os.environ.get("PBR_PROGRESS", "1") != "0"
+        wanted = os.environ.get("PBR_PROGRESS", "")
+        progress = total > 4 * FIRST_PASS_LANES and (wanted == "1" or (wanted != "0" and _interactive()))
     if not progress or first >= total:
         return None
     from tqdm import tqdm  # lean start-up: tqdm takes 0.1 s to import, only progress bars use it
     # smoothing 0: the rate shown is samples done / time, as in the final statistics
     return tqdm(total=total if known else None, initial=first, unit="spl", unit_scale=True, desc="render",
                 leave=False, smoothing=0)
+
+
+def _interactive() -> bool:
+    return sys.stderr is not None and sys.stderr.isatty()
 
 
 def checkpoint_identity(scene_hash: str, identity: dict) -> dict:

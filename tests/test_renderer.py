@@ -108,20 +108,36 @@ def test_pass_size_ignores_tracing_time(monkeypatch):
     monkeypatch.setattr(renderer, "_render_pass", slow_tracing)
     scene = pbr.load_dict({"type": "scene", "s": {"type": "sphere"},
                            "sensor": {"type": "perspective", "film": {"type": "hdrfilm", "width": 64, "height": 64}}})
-    stats = pbr.render(scene, spp=64, progress=False).stats
+    stats = pbr.render(scene, spp=64, progress=False, stop=lambda: False).stats   # adaptive: a stop to check
     assert stats.passes <= 64 * 64 * 64 // renderer.FIRST_PASS_LANES, stats
 
 
 def test_a_render_starts_at_the_pass_size_the_last_one_reached():
-    """The second render of a sensor and integrator starts at the lanes the first one's passes
-    reached (a small render: one kernel), and its image is the same bit for bit."""
+    """Where passes grow (a stop is checked between them), the second render of a sensor and
+    integrator starts at the lanes the first one's passes reached (a small render: one
+    kernel), and its image is the same bit for bit."""
     scene = pbr.load_dict({"type": "scene", "s": {"type": "sphere"},
                            "sensor": {"type": "perspective", "film": {"type": "hdrfilm", "width": 64, "height": 64}}})
-    first = pbr.render(scene, spp=64, progress=False)
+    first = pbr.render(scene, spp=64, progress=False, stop=lambda: False)
     reached = scene.pass_lanes[(0, id(scene.integrator))]
     assert first.stats.first_pass_lanes == pbr.renderer.FIRST_PASS_LANES
     assert reached >= pbr.renderer.FIRST_PASS_LANES
-    second = pbr.render(scene, spp=64, progress=False)
+    second = pbr.render(scene, spp=64, progress=False, stop=lambda: False)
     assert second.stats.first_pass_lanes == reached
     assert second.stats.passes == -(-64 * 64 * 64 // reached), second.stats
     np.testing.assert_array_equal(first.numpy(), second.numpy())
+
+
+def test_a_render_with_nothing_between_passes_is_one_kernel_per_max_lanes():
+    """No bar, stop, checkpoint or budget: passes of max_lanes from the first, as Mitsuba renders
+    a whole image in one kernel; the image equals the adaptive render's bit for bit."""
+    scene = pbr.load_dict({"type": "scene", "s": {"type": "sphere"},
+                           "sensor": {"type": "perspective", "film": {"type": "hdrfilm", "width": 64, "height": 64}}})
+    quiet = pbr.render(scene, spp=64, progress=False)
+    assert quiet.stats.passes == 1 and quiet.stats.first_pass_lanes == pbr.renderer.DEFAULT_MAX_LANES
+    split = pbr.render(scene, spp=64, progress=False, max_lanes=100_000)
+    assert split.stats.passes == -(-64 * 64 * 64 // 100_000)
+    adaptive = pbr.render(scene, spp=64, progress=False, stop=lambda: False)
+    assert adaptive.stats.first_pass_lanes == pbr.renderer.FIRST_PASS_LANES
+    np.testing.assert_array_equal(quiet.numpy(), adaptive.numpy())
+    np.testing.assert_array_equal(quiet.numpy(), split.numpy())

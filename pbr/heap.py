@@ -12,17 +12,16 @@ done. The step it precedes runs no slower: the pages it needs are faulted in eit
 from __future__ import annotations
 
 import ctypes
-import ctypes.util
 import functools
 
 
 @functools.lru_cache(maxsize=1)
 def _malloc_trim():
     """glibc's malloc_trim, or None where the C library has none."""
-    name = ctypes.util.find_library("c")
     try:
-        libc = ctypes.CDLL(name)
-        trim = libc.malloc_trim
+        # the process's own symbols, libc's among them (ctypes.util.find_library would run
+        # a subprocess: 14 ms of imports at a scene's first load)
+        trim = ctypes.CDLL(None).malloc_trim
     except (OSError, AttributeError, TypeError):
         return None
     trim.argtypes, trim.restype = [ctypes.c_size_t], ctypes.c_int

@@ -14,11 +14,9 @@ import os
 import re
 import struct
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
-import OpenEXR
 
 from pbr.color import from_srgb, to_srgb  # noqa: F401  (part of this module's API)
 from pbr.errors import SceneError
@@ -140,7 +138,7 @@ def _check_finite(path, image: Image) -> None:
 
 def write_exr(path, image_or_array, channels=None) -> None:
     """Write float32 OpenEXR (ZIP compressed), one channel per name."""
-
+    import OpenEXR  # lean start-up: 10 ms of imports that only EXR files need
     image = _as_image(image_or_array, channels)
     _check_finite(path, image)
     header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
@@ -265,6 +263,7 @@ def read_exr(path) -> Image:
     name; within a layer R, G, B, A, then the rest by name.
     """
 
+    import OpenEXR  # lean start-up, as in write_exr
     name = os.fspath(path)
     if not os.path.isfile(name):
         raise scene_error(name, "image file not found")
@@ -317,6 +316,7 @@ class _Captured:
 @contextlib.contextmanager
 def _captured_output():
     """Capture what C code writes to file descriptors 1 and 2 (``.text`` after the block)."""
+    import tempfile  # lean start-up: 8 ms of imports (random, shutil)
     report = _Captured()
     sys.stdout.flush()
     sys.stderr.flush()

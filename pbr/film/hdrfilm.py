@@ -237,7 +237,7 @@ class HDRFilm:
             # Each sample lands on the one pixel that contains it, with weight 1.
             p = jt.Array2i(dr.floor(pos))
             index, inside = self._footprint(p, None, 1, active)
-            self._add(index[0][0], [v * SCALE for v in values] + [jt.Float(SCALE)], inside[0][0])
+            self._add(index[0][0], [v * SCALE for v in values] + [jt.Float(SCALE)], inside[0][0], bounded=True)
             return
 
         r = self.rfilter.radius
@@ -287,7 +287,7 @@ class HDRFilm:
 
         if self.rfilter.is_box:
             index, inside = self._footprint(jt.Array2i(dr.floor(pos)), None, 1, active)
-            self._add(index[0][0], [v * SCALE for v in values] + [no_weight], inside[0][0])
+            self._add(index[0][0], [v * SCALE for v in values] + [no_weight], inside[0][0], bounded=True)
             return
         # The pixels whose centres lie within r: ceil(p - 1/2 - r) .. floor(p - 1/2 + r)
         r = self.rfilter.radius
@@ -320,16 +320,19 @@ class HDRFilm:
         return ([[jt.UInt32(row + x) for x in xs] for row in rows],
                 [[my & mx for mx in in_x] for my in in_y])
 
-    def _add(self, index, entries: list, active) -> None:
+    def _add(self, index, entries: list, active, bounded: bool = False) -> None:
         """Add entries (channels + 1 jt.Float, each x·SCALE) to pixel ``index`` in fixed point,
-        one packet of words. With c = x·2^8 (x within ±max_value), hi = trunc(c) and
+        one packet of words; ``bounded``: the entries are known to lie within ±max_value·SCALE
+        (values clipped to ±max_value times the power of two SCALE, exactly), so they are not
+        clipped again. With c = x·2^8 (x within ±max_value), hi = trunc(c) and
         lo = round((c - hi)·2^32): ±floor(|x|·2^8) and ±round of the rest in units of 2^-40.
         c - hi, the fraction of c, is exact in float32. The factor 2^8, folded into the weights,
         commutes with float32 rounding but for subnormal products (below 2^-126), whose words
         are 0 either way."""
         his, los = [], []
         for c in entries:
-            c = dr.clip(c, -self._max_scaled, self._max_scaled)
+            if not bounded:
+                c = dr.clip(c, -self._max_scaled, self._max_scaled)
             hi = dr.trunc(c)
             his.append(jt.Int64(hi))
             los.append(jt.Int64(dr.round((c - hi) * float(2 ** LOW_BITS))))

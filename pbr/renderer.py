@@ -284,6 +284,7 @@ def prepare(scene, spp: int | None = None, seed: int | None = 0, sensor: int = 0
     sampler = cam.sampler.with_sample_count(spp)   # as Mitsuba's set_sample_count: rounded if need be
     spp = sampler.sample_count
     seed = int(seed) if seed is not None else int(getattr(cam.sampler, "seed", 0))
+    scene.light_sampler                    # made now, outside any recording of a frozen pass
     film = cam.film
     offset, window = film.sample_window()     # crop, grown by the filter border if sample_border
     _check_plan(window[0] * window[1], spp, max_lanes)

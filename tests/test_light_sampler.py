@@ -146,6 +146,30 @@ def test_set_emitter_sampler_after_loading(mesh_files):
     assert type(scene.light_sampler) is UniformLightSampler
 
 
+def test_the_light_bvh_is_built_at_first_use_not_at_load(mesh_files, monkeypatch):
+    """Loading makes no emitter sampler (a light BVH over 10 000 triangles takes 0.2 s that a
+    render with another choice never needs); the first render makes the scene's choice once,
+    before its passes are traced."""
+    from pbr.emitters import light_sampler as module
+    made = []
+    original = module.BVHLightSampler.__init__
+
+    def counted(self, *args, **kwargs):
+        made.append(1)
+        original(self, *args, **kwargs)
+
+    monkeypatch.setattr(module.BVHLightSampler, "__init__", counted)
+    scene = many_lights(mesh_files, "auto")
+    assert scene._light_sampler is None and not made
+    scene.sensors = [pbr.load_dict({"type": "perspective", "film": {"type": "hdrfilm", "width": 8, "height": 8}})]
+    pbr.render(scene, spp=2, progress=False)
+    pbr.render(scene, spp=2, progress=False)
+    assert type(scene.light_sampler) is BVHLightSampler and len(made) == 1
+    scene.set_emitter_sampler("uniform")
+    pbr.render(scene, spp=2, progress=False)
+    assert type(scene.light_sampler) is UniformLightSampler and len(made) == 1
+
+
 # ---------------------------------------------------------------------------------- pmf
 @pytest.mark.parametrize("sampler", SAMPLERS)
 def test_pmf_sums_to_one(mesh_files, sampler):

@@ -56,6 +56,7 @@ class Scene:
 
     def __init__(self, props):
         self.location = props.location
+        self._light_sampler = None
         #: The colour mode it was loaded in (pbr.spectral.mode.SpectralMode).
         self.mode = props.mode
         if self.mode.is_spectral:
@@ -147,8 +148,21 @@ class Scene:
         if choice not in CHOICES:
             raise ValueError(f"emitter_sampler {choice!r}: expected one of {', '.join(CHOICES)}")
         self.integrator.emitter_sampler = choice
-        if self.emitters:
-            self.light_sampler = make_light_sampler(self.emitters, choice, self.location)
+        self._light_sampler = None          # made at first use (light_sampler)
+
+    @property
+    def light_sampler(self):
+        """The emitter choice of next-event estimation, made at its first use (the renderer's
+        prepare, before any pass is traced), not at load: a light BVH over 10 000 triangles
+        takes 0.2 s, which a scene rendered with another choice never needs."""
+        if self._light_sampler is None and self.emitters:
+            self._light_sampler = make_light_sampler(self.emitters, self.integrator.emitter_sampler,
+                                                     self.location)
+        return self._light_sampler
+
+    @light_sampler.setter
+    def light_sampler(self, sampler) -> None:
+        self._light_sampler = sampler
 
     # ------------------------------------------------------------------ tables
     def _build_bsdf_table(self):

@@ -30,6 +30,9 @@ class BSDFFlags(enum.IntFlag):
     NonSymmetric = 1 << 9
     FrontSide = 1 << 10
     BackSide = 1 << 11
+    #: pbr's, not Mitsuba's: the lobes' directions depend on the wavelength (a dispersive
+    #: IOR in spectral mode), so a path through it keeps its primary wavelength only
+    Dispersive = 1 << 16
 
     Reflection = DiffuseReflection | GlossyReflection | DeltaReflection
     Transmission = DiffuseTransmission | GlossyTransmission | DeltaTransmission | Null

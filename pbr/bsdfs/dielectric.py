@@ -4,15 +4,26 @@ chosen with the Fresnel probability, as Mitsuba's `dielectric`.
 ====================== =============== ======= =============================================
 Parameter              Type            Default Meaning
 ====================== =============== ======= =============================================
-int_ior                float or string bk7     interior index of refraction: a number > 0 or
-                                               a preset name (Mitsuba's table)
-ext_ior                float or string air     exterior index of refraction, likewise
+int_ior                float or string bk7     interior index of refraction: a number > 0, a
+                                               preset name (Mitsuba's table) or a dispersive
+                                               glass: glass-bk7, glass-sf11,
+                                               glass-fused-silica
+ext_ior                float or string air     exterior index of refraction: a number or preset
+cauchy_a, cauchy_b,    float           --      instead of int_ior, a dispersive interior
+cauchy_c                                       n(λ) = A + B/λ² + C/λ⁴, λ in µm (B, C default 0)
+sellmeier_b1..b3,      float           --      instead of int_ior, a dispersive interior
+sellmeier_c1..c3                               n² = 1 + Σ Bᵢλ²/(λ² − Cᵢ), Cᵢ in µm² (default 0)
 specular_reflectance   texture         1       factor on the reflected part (physically 1)
 specular_transmittance texture         1       factor on the transmitted part
 ====================== =============== ======= =============================================
 
 Two-sided: a ray from inside (cos θi < 0) sees the relative IOR 1/η. Radiance carried
 across the interface is scaled by η_ti² = (η_i/η_t)², the compression of solid angle.
+
+A dispersive interior (pbr.spectral.dispersion) is its n_d (587.56 nm) in RGB and mono mode;
+in spectral mode both lobes are chosen and weighted at the primary wavelength λ₀ with
+η(λ₀), and the BSDF is flagged Dispersive: the integrator keeps λ₀ alone from here on
+(pbrt-v4's TerminateSecondary).
 """
 from __future__ import annotations
 
@@ -24,7 +35,7 @@ from ..registry import register
 from .base import (BSDF, BSDFContext, BSDFFlags, BSDFSample, TransportMode, choose_lobe, has_flag,
                    optional_texture)
 from .fresnel import fresnel, reflect, refract
-from .ior import relative_ior
+from .ior import dielectric_ior, eta_at
 
 REFLECTION = BSDFFlags.DeltaReflection | BSDFFlags.FrontSide | BSDFFlags.BackSide
 TRANSMISSION = (BSDFFlags.DeltaTransmission | BSDFFlags.FrontSide | BSDFFlags.BackSide
@@ -40,7 +51,9 @@ class Dielectric(BSDF):
     def __init__(self, props):
         self.id = props.id
         self.mode = props.mode
-        self.eta = relative_ior(props, "bk7", "air")
+        self.eta, self.dispersion = dielectric_ior(props, "bk7", "air")
+        if self.dispersion is not None:
+            self.flags = self.flags | int(BSDFFlags.Dispersive)
         self.specular_reflectance = optional_texture(props, "specular_reflectance")
         self.specular_transmittance = optional_texture(props, "specular_transmittance")
 
@@ -49,7 +62,7 @@ class Dielectric(BSDF):
         has_t = has_flag(ctx.type_mask, BSDFFlags.DeltaTransmission)
         n = dr.width(si.wi)
         active = jt.Bool(active) | dr.zeros(jt.Bool, n)
-        F, cos_theta_t, eta_it, eta_ti = fresnel(si.wi.z, self.eta)
+        F, cos_theta_t, eta_it, eta_ti = fresnel(si.wi.z, eta_at(self, si))
 
         active, selected_r, selected_t, pdf, weight = choose_lobe(self, si, F, has_r, has_t, sample1, active)
         if ctx.mode == TransportMode.Radiance:

@@ -17,6 +17,7 @@ import numpy as np
 
 from ..errors import SceneError
 from ..core import spectrum as spectra
+from ..spectral import dispersion
 from ..textures import modal
 from ..textures.constant import ConstantTexture
 
@@ -73,12 +74,13 @@ def lookup_ior(props, name: str, default: str | float) -> float:
         props.error(f"'{name}': {e}")
 
 
-def relative_ior(props, default_int: str = "bk7", default_ext: str = "air") -> float:
+def relative_ior(props, default_int: str = "bk7", default_ext: str = "air", *,
+                 interior: float | None = None) -> float:
     """η = int_ior / ext_ior from the ``int_ior``/``ext_ior`` parameters (in float32, as
-    Mitsuba stores and divides them)."""
+    Mitsuba stores and divides them); ``interior``: the interior IOR, given otherwise."""
     iors = {}
     for name, default in (("int_ior", default_int), ("ext_ior", default_ext)):
-        value = lookup_ior(props, name, default)
+        value = interior if name == "int_ior" and interior is not None else lookup_ior(props, name, default)
         with np.errstate(over="ignore", under="ignore"):
             iors[name] = np.float32(value)
         if not (0 < iors[name] < np.inf):      # (beyond what Mitsuba checks: it divides by 0)
@@ -89,6 +91,28 @@ def relative_ior(props, default_int: str = "bk7", default_ext: str = "air") -> f
     if not usable:     # η² and 1/η² scale the transmitted radiance
         props.error(f"int_ior / ext_ior = {float(eta):g}: η² over- or underflows single precision")
     return float(eta)
+
+
+def dielectric_ior(props, default_int: str = "bk7", default_ext: str = "air"):
+    """(η, dispersion) of a dielectric interface: η as relative_ior; a dispersive interior
+    (pbr.spectral.dispersion: a named glass, Cauchy or Sellmeier coefficients) gives η at
+    n_d, and in spectral mode also its DispersiveIOR relative to ``ext_ior`` (else None)."""
+    ior = dispersion.read_dispersive_ior(props, "int_ior")
+    if ior is None:
+        return relative_ior(props, default_int, default_ext), None
+    eta = relative_ior(props, default_int, default_ext, interior=ior.n_d)
+    if not props.mode.is_spectral:
+        return eta, None
+    exterior = float(np.float32(lookup_ior(props, "ext_ior", default_ext)))
+    return eta, dispersion.DispersiveIOR(ior.formula, ior.coefficients, exterior)
+
+
+def eta_at(bsdf, si):
+    """The relative IOR a dielectric BSDF refracts lanes ``si`` with: its constant η, or
+    where it disperses η(λ₀) of the path's primary wavelength (n_d without wavelengths)."""
+    if bsdf.dispersion is None or si.wavelengths is None:
+        return bsdf.eta
+    return bsdf.dispersion.eta(si.wavelengths[0])
 
 
 # -- conductors ---------------------------------------------------------------------------

@@ -5,9 +5,18 @@
 ====================== =============== ======== ============================================
 Parameter              Type            Default  Meaning
 ====================== =============== ======== ============================================
-int_ior                float or string bk7      interior index of refraction: a number > 0
-                                                or a preset name; must differ from ext_ior
-ext_ior                float or string air      exterior index of refraction, likewise
+int_ior                float or string bk7      interior index of refraction: a number > 0,
+                                                a preset name or a dispersive glass
+                                                (glass-bk7, glass-sf11,
+                                                glass-fused-silica); must differ from ext_ior
+ext_ior                float or string air      exterior index of refraction: a number or a
+                                                preset name
+cauchy_a, cauchy_b,    float           --       instead of int_ior, a dispersive interior
+cauchy_c                                        n(λ) = A + B/λ² + C/λ⁴, λ in µm (B, C
+                                                default 0)
+sellmeier_b1..b3,      float           --       instead of int_ior, a dispersive interior
+sellmeier_c1..c3                                n² = 1 + Σ Bᵢλ²/(λ² − Cᵢ), Cᵢ in µm²
+                                                (default 0)
 distribution           string          beckmann microfacet distribution: beckmann or ggx
                                                 (any case)
 alpha                  texture         0.1      isotropic roughness α, >= 0 (0 is clamped,
@@ -35,6 +44,11 @@ visible-normal sampling, the sampled roughness is widened by 1.2 − 0.2 √|cos
 As in Mitsuba 3.9.1, that case's sample weight G |wi·m| / (|cos θi| cos θm) is the one
 for the unwidened density: it is f |cos θo| / pdf times D'(m)/D(m) (D' widened), so
 the estimator is biased there; kept, so that images match Mitsuba's.
+
+A dispersive interior (pbr.spectral.dispersion) is its n_d (587.56 nm) in RGB and mono mode;
+in spectral mode sampling, evaluation and pdf use η(λ₀) of the primary wavelength λ₀, and the
+BSDF is flagged Dispersive: the integrator keeps λ₀ alone from this vertex on (pbrt-v4's
+TerminateSecondary), its emitter sample included.
 """
 from __future__ import annotations
 
@@ -46,7 +60,7 @@ from ..registry import register
 from .base import (BSDF, BSDFContext, BSDFFlags, BSDFSample, TransportMode, has_flag,
                    optional_texture, scale_by)
 from .fresnel import fresnel, reflect_about, refract_about
-from .ior import relative_ior
+from .ior import dielectric_ior, eta_at
 from .microfacet import MicrofacetDistribution, read_alpha_textures, read_type_and_sampling
 
 
@@ -59,7 +73,7 @@ class RoughDielectric(BSDF):
         self.mode = props.mode
         self.specular_reflectance = optional_texture(props, "specular_reflectance")
         self.specular_transmittance = optional_texture(props, "specular_transmittance")
-        self.eta = relative_ior(props, "bk7", "air")
+        self.eta, self.dispersion = dielectric_ior(props, "bk7", "air")
         if self.eta == 1.0:
             props.error("'int_ior' and 'ext_ior' must differ (a matched interface has no microfacets)")
         self.parameters_changed()
@@ -69,6 +83,8 @@ class RoughDielectric(BSDF):
         sides = BSDFFlags.FrontSide | BSDFFlags.BackSide
         self.flags = (int(BSDFFlags.GlossyReflection | sides) | extra
                       | int(BSDFFlags.GlossyTransmission | sides | BSDFFlags.NonSymmetric))
+        if self.dispersion is not None:
+            self.flags |= int(BSDFFlags.Dispersive)
 
     def parameters_changed(self):
         """1/η (again after pbr.traverse edits)."""
@@ -100,7 +116,7 @@ class RoughDielectric(BSDF):
         # Normals are drawn as seen from the +z side
         m, pdf = self.sampling_distribution(distr, cos_theta_i).sample(dr.mulsign(si.wi, cos_theta_i), sample2)
         active &= pdf != 0
-        F, cos_theta_t, eta_it, eta_ti = fresnel(dr.dot(si.wi, m), self.eta)
+        F, cos_theta_t, eta_it, eta_ti = fresnel(dr.dot(si.wi, m), eta_at(self, si))
 
         if has_r and has_t:
             selected_r = active & (sample1 <= F)
@@ -151,8 +167,10 @@ class RoughDielectric(BSDF):
         active = active & (cos_theta_i != 0) & ((reflect & has_r) | (~reflect & has_t))
 
         outside = cos_theta_i > 0
-        eta = dr.select(outside, self.eta, self.inv_eta)
-        inv_eta = dr.select(outside, self.inv_eta, self.eta)
+        eta_v = eta_at(self, si)
+        rcp_eta_v = self.inv_eta if eta_v is self.eta else dr.rcp(eta_v)
+        eta = dr.select(outside, eta_v, rcp_eta_v)
+        inv_eta = dr.select(outside, rcp_eta_v, eta_v)
         m = dr.normalize(si.wi + wo * dr.select(reflect, 1.0, eta))
         m = dr.mulsign(m, m.z)
         wi_m, wo_m = dr.dot(si.wi, m), dr.dot(wo, m)
@@ -161,7 +179,7 @@ class RoughDielectric(BSDF):
 
         distr = self.distribution(si, active)
         D = distr.eval(m)
-        F = fresnel(wi_m, self.eta)[0]
+        F = fresnel(wi_m, eta_v)[0]
         G = distr.G(si.wi, wo, m)
 
         value_r = scale_by(self.mode.Spectrum(F * D * G / (4.0 * dr.abs(cos_theta_i))),

@@ -4,6 +4,8 @@ from __future__ import annotations
 import drjit as dr
 
 from .. import jit as jt
+from ..bsdfs.base import BSDFFlags, has_flag
+from ..errors import SceneError
 from ..emitters.light_sampler import CHOICES
 from ..interaction import INVALID, DirectionSample
 
@@ -50,6 +52,8 @@ def hit_direction_sample(scene, si, prev, emitter):
 class Integrator:
     hide_emitters: bool = False
     emitter_sampler: str = "auto"   # pbr.emitters.light_sampler: auto, uniform, power, bvh
+    #: terminates the secondary wavelengths at Dispersive BSDFs (wavelengths.terminate_secondary)
+    follows_dispersion: bool = False
 
     def _read_common(self, props):
         self.id = props.id
@@ -70,11 +74,20 @@ class Integrator:
         raise NotImplementedError
 
     def sample_channels(self, scene, rng, ray, weight, active=True) -> list:
+        if not self.follows_dispersion and disperses(scene):
+            raise SceneError(f"integrator '{type(self).__name__}' does not terminate the secondary "
+                             f"wavelengths of dispersive BSDFs: use 'path' or 'direct' (docs/spectral.md)",
+                             scene.location)
         L, _ = self.sample(scene, rng, ray, active)
         return scene.mode.film_rgb(L * weight, ray.wavelengths)
 
     def __repr__(self):
         return f"{type(self).__name__}({', '.join(f'{k}={v!r}' for k, v in vars(self).items() if not k.startswith('_'))})"
+
+
+def disperses(scene) -> bool:
+    """Whether a BSDF of the scene is flagged Dispersive (spectral mode, pbr.spectral.dispersion)."""
+    return any(has_flag(b.flags, BSDFFlags.Dispersive) for b in scene.bsdfs)
 
 
 def skip_area_emitters(scene, ray, active):

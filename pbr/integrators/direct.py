@@ -18,12 +18,14 @@ from .. import jit as jt
 from ..bsdfs.base import BSDFFlags, has_flag
 from ..core.spectrum import ALL_MODES
 from ..registry import register
-from .base import Integrator, hit_direction_sample, mis_weight, next_1d, next_2d, skip_area_emitters
+from ..spectral.wavelengths import terminate_secondary
+from .base import Integrator, disperses, hit_direction_sample, mis_weight, next_1d, next_2d, skip_area_emitters
 
 
 @register("integrator", "direct")
 class DirectIntegrator(Integrator):
     modes = ALL_MODES
+    follows_dispersion = True
 
     def __init__(self, props):
         self._read_common(props)
@@ -51,8 +53,12 @@ class DirectIntegrator(Integrator):
             si.wavelengths = ray.wavelengths
             L = scene.eval_emitter(scene.emitter_index(si), si, active)
         active &= si.is_valid()
-        smooth = active & has_flag(scene.bsdf_flags(si), BSDFFlags.Smooth)
+        flags = scene.bsdf_flags(si)
+        smooth = active & has_flag(flags, BSDFFlags.Smooth)
         it = si.interaction()
+        # a dispersive BSDF: its emitter and BSDF samples follow λ₀ alone (throughput 4, 0, 0, 0)
+        beta = (terminate_secondary(dr.full(scene.mode.Spectrum, 1.0, n), active & has_flag(flags, BSDFFlags.Dispersive))[0]
+                if disperses(scene) else None)
 
         for _ in range(self.emitter_samples):
             ds, em_w = scene.sample_emitter_direction(it, next_2d(rng), smooth)
@@ -60,10 +66,12 @@ class DirectIntegrator(Integrator):
             f, pdf_bsdf = scene.bsdf_eval_pdf(si, si.to_local(ds.d), ok)
             w = dr.select(ds.delta, 1.0,
                           mis_weight(ds.pdf * self.frac_em, pdf_bsdf * self.frac_bsdf) / self.emitter_samples)
+            f = f if beta is None else f * beta
             L = dr.select(ok, dr.fma(f * em_w, w, L), L)
 
         for _ in range(self.bsdf_samples):
             bs, bsdf_w = scene.bsdf_sample(si, next_1d(rng), next_2d(rng), active)
+            bsdf_w = bsdf_w if beta is None else bsdf_w * beta
             ok = active & dr.any(bsdf_w != 0)
             si_b = scene.ray_intersect(si.spawn_ray(si.to_world(bs.wo)), ok)
             si_b.wavelengths = ray.wavelengths

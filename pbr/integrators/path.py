@@ -24,7 +24,8 @@ from ..errors import SceneError
 from ..interaction import Interaction
 from ..registry import register
 from ..textures import differentials
-from .base import Integrator, hit_direction_sample, mis_weight, next_1d, next_2d, ray_past_area_emitters
+from ..spectral.wavelengths import terminate_secondary
+from .base import Integrator, disperses, hit_direction_sample, mis_weight, next_1d, next_2d, ray_past_area_emitters
 
 @dataclass
 class PathState:
@@ -41,6 +42,7 @@ class PathState:
     active: object           # lanes still tracing
     guides: "Guides | None" = None   # the denoiser's, when asked for (sample_guided)
     wavelengths: object = None       # jt.Array4f, the path's wavelengths (spectral mode)
+    terminated: object = None        # jt.Bool: secondary wavelengths terminated (dispersive scenes)
 
 
 @dataclass
@@ -55,6 +57,7 @@ class Guides:
 @register("integrator", "path")
 class PathIntegrator(Integrator):
     modes = ALL_MODES
+    follows_dispersion = True
 
     def __init__(self, props):
         self._read_common(props)
@@ -93,7 +96,8 @@ class PathIntegrator(Integrator):
                           prev=Interaction(dr.zeros(jt.Array3f, n), dr.zeros(jt.Array3f, n), ray.time,
                                            wavelengths),
                           prev_pdf=dr.full(jt.Float, 1.0, n), prev_delta=dr.full(jt.Bool, True, n),
-                          active=active, guides=guides, wavelengths=wavelengths)
+                          active=active, guides=guides, wavelengths=wavelengths,
+                          terminated=dr.zeros(jt.Bool, n) if disperses(scene) else None)
         footprint = differentials.camera_footprint(scene)
         state, = dr.while_loop((state,), lambda s: s.active, lambda s: (self._bounce(scene, s, footprint),),
                                label="path")
@@ -121,6 +125,10 @@ class PathIntegrator(Integrator):
         active_next = (depth + 1 < self.max_depth) & si.is_valid()
         flags = scene.bsdf_flags(si)
         guides = s.guides if s.guides is None else record_guides(scene, s.guides, si, depth, flags)
+        terminated = s.terminated
+        if terminated is not None:     # a dispersive BSDF here: λ₀ alone from its emitter sample on
+            beta, terminated = terminate_secondary(beta, si.is_valid() & has_flag(flags, BSDFFlags.Dispersive),
+                                                   terminated)
 
         # Next-event estimation: one emitter sample, weighted against BSDF sampling
         active_em = active_next & has_flag(flags, BSDFFlags.Smooth)
@@ -153,7 +161,7 @@ class PathIntegrator(Integrator):
         return PathState(ray=ray, rng=rng, beta=beta, L=L, eta=eta, depth=depth,
                          prev=si.interaction(), prev_pdf=bs.pdf,
                          prev_delta=has_flag(bs.sampled_type, BSDFFlags.Delta), active=active, guides=guides,
-                         wavelengths=s.wavelengths)
+                         wavelengths=s.wavelengths, terminated=terminated)
 
 
 def record_guides(scene, g: Guides, si, depth, flags) -> Guides:

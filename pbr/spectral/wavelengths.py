@@ -57,3 +57,16 @@ def sample_wavelengths(sample: jt.Float):
     """The 4 wavelengths (``jt.Array4f``, nm) and their weights 1/p(λ) that a sensor without a
     spectral response function draws from one uniform sample per path."""
     return sample_rgb_spectrum(sample_shifted(sample))
+
+
+def terminate_secondary(beta, terminate, terminated=None):
+    """(β, terminated) after a vertex whose lobes disperse (``terminate``, jt.Bool): pbrt-v4's
+    ``SampledWavelengths::TerminateSecondary`` on a path's throughput. From there on only the
+    primary wavelength λ₀ is followed; as its pdf becomes p(λ₀)/4 and the others' 0, β₀ is
+    multiplied by 4 and β₁…β₃ by 0. λ₀ alone has density p, so the film's
+    (1/4) Σₖ w(λₖ) L(λₖ) stays an unbiased estimate. Once per path: lanes already
+    ``terminated`` (jt.Bool, None: none) are left alone."""
+    now = terminate if terminated is None else terminate & ~terminated
+    factor = jt.Array4f(float(WAVELENGTH_COUNT), 0.0, 0.0, 0.0)
+    beta = dr.select(now, beta * factor, beta)
+    return beta, now if terminated is None else terminated | now

@@ -196,14 +196,12 @@ REFUSED = [
     ({"type": "scene", "emitter": {"type": "projector"}}, "plugin 'projector' is not yet supported in spectral mode"),
     ({"type": "scene", "shape": {"type": "sphere", "bsdf": {"type": "diffuse", "reflectance": {
         "type": "mesh_attribute", "name": "vertex_color"}}}}, "plugin 'mesh_attribute' is not yet supported"),
-    ({"type": "scene", "shape": {"type": "sphere", "emitter": {"type": "area", "lumens": 10.0}}},
-     "'lumens' is not yet supported in spectral mode"),
     ({"type": "scene", "shape": {"type": "sphere", "bsdf": {"type": "principled"}}},
      "plugin 'principled' is not yet supported in spectral mode"),
 ]
 
 
-@pytest.mark.parametrize("scene,message", REFUSED, ids=["coateddiffuse", "volpath", "projector", "mesh_attribute", "lumens", "principled"])
+@pytest.mark.parametrize("scene,message", REFUSED, ids=["coateddiffuse", "volpath", "projector", "mesh_attribute", "principled"])
 def test_unsupported_plugins_are_refused(scene, message):
     with pytest.raises(SceneError, match=message):
         pbr.load_dict(scene, mode="spectral")

@@ -52,10 +52,6 @@ class AreaEmitter(Emitter):
     def __init__(self, props):
         self._read_common(props)
         self.mode = props.mode
-        amounts = [k for k in ("power", "lumens", "nits", "temperature") if props.has(k)]
-        if amounts and not self.mode.is_rgb:
-            props.error(f"'{amounts[0]}' is not yet supported in {self.mode.name} mode: give the "
-                        f"radiance (docs/spectral.md)")
         self._emission = read_emission(props, "radiance", default=1.0)
         tex = self._emission.texture
         if tex is not None:

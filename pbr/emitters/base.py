@@ -119,8 +119,8 @@ def constant_rgb(props, texture, name: str):
 
 
 def refuse_amounts(props, names, quantity: str) -> None:
-    """Spectral and mono mode: an emitter's amounts (power, lumens, ...) and temperature are
-    not yet supported; refuse the first of ``names`` given."""
+    """Spectral and mono mode: parameters not yet supported there (a spot's texture); refuse
+    the first of ``names`` given."""
     given = [k for k in names if props.has(k)]
     if given and not props.mode.is_rgb:
         props.error(f"'{given[0]}' is not yet supported in {props.mode.name} mode: give the "

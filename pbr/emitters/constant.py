@@ -44,10 +44,6 @@ class ConstantEmitter(Emitter):
     def __init__(self, props):
         self._read_common(props)
         self.mode = props.mode
-        amounts = [k for k in ("nits", "temperature") if props.has(k)]
-        if amounts and not self.mode.is_rgb:
-            props.error(f"'{amounts[0]}' is not yet supported in {self.mode.name} mode: give the "
-                        f"radiance (docs/spectral.md)")
         self.radiance = read_emission(props, "radiance").resolve(None, no_flux=NO_POWER)
         if not self.radiance.is_constant:
             props.error("constant emitter radiance must be a constant (rgb, spectrum or float)")

@@ -38,7 +38,7 @@ from ..interaction import DirectionSample
 from ..ray import RAY_EPSILON, Ray
 from ..registry import register
 from .base import (DeltaEmitter, EmitterFlags, broadcast, constant_rgb,
-                   refuse_amounts, spectral_strength)
+                   spectral_strength)
 from .units import read_emission
 
 NO_POWER = ("a directional light sends irradiance through all of space and has no finite "
@@ -53,7 +53,6 @@ class DirectionalLight(DeltaEmitter):
     def __init__(self, props):
         self._read_common(props)
         self.mode = props.mode
-        refuse_amounts(props, ("lux", "temperature"), "irradiance")
         if props.has("direction") and props.has("to_world"):
             props.error("give either 'direction' or 'to_world', not both")
         if props.has("direction"):

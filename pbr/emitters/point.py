@@ -33,7 +33,7 @@ from ..kinds import components
 from ..ray import Ray
 from ..registry import register
 from .base import (DeltaEmitter, Emitter, EmitterFlags, broadcast,
-                   constant_rgb, refuse_amounts, spectral_strength)
+                   constant_rgb, spectral_strength)
 from .light_bounds import LightBounds
 from .units import ISOTROPIC, read_emission
 
@@ -47,7 +47,6 @@ class PointLight(DeltaEmitter):
     def __init__(self, props):
         self._read_common(props)
         self.mode = props.mode
-        refuse_amounts(props, ("power", "lumens", "candela", "temperature"), "intensity")
         if props.has("position") and props.has("to_world"):
             props.error("give either 'position' or 'to_world', not both")
         if props.has("position"):

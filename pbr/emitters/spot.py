@@ -67,7 +67,7 @@ class SpotLight(DeltaEmitter):
     def __init__(self, props):
         self._read_common(props)
         self.mode = props.mode
-        refuse_amounts(props, ("power", "lumens", "candela", "temperature", "texture"), "intensity")
+        refuse_amounts(props, ("texture",), "intensity")
         self.place(props.get_transform("to_world"))
 
         self.cutoff_angle = props.get_float("cutoff_angle", 20.0, min=0.0, max=180.0, min_exclusive=True)

@@ -32,6 +32,13 @@ The amount becomes the Mitsuba value through the light's geometry, Φ = G · Q, 
 Lights without a finite total power (directional, constant, envmap) reject power and lumens.
 The envmap's ``nits`` is the mean luminance of its map (it replaces ``scale``).
 
+In spectral mode (pbr.spectral.mode) the photometric value is that of the film: Q_v = K_m Y
+with Y = ∫ȳ(λ) S(λ) dλ / Ȳ on 360–830 nm, the expectation of the luminance the film develops
+from the spectrum S (ȳ interpolated and Ȳ as pbr.spectral.cie); an amount scales the light's
+own spectrum (its upsampled colour times D65, a ``<spectrum>``, or for a temperature Planck's
+law sampled every nm) to it, and a power uses that spectrum's efficacy K_m ∫ȳ S dλ / ∫S dλ.
+In mono mode Y is the carried luminance itself, and efficacies are those of RGB.
+
 Spectral quantities: ``blackbody`` is Planck's spectral radiance B(λ, T) in W/(m²·sr·nm)
 (colour-science's ``planck_law``, which already divides the exitance 2πhc²/λ⁵ · 1/(e^{hc/λkT} − 1)
 by π). Only ratios of it are used here (efficacy, colour), so its absolute scale does not
@@ -41,6 +48,7 @@ from __future__ import annotations
 
 import functools
 import math
+import types
 import warnings
 from dataclasses import dataclass
 
@@ -48,8 +56,12 @@ import numpy as np
 
 from ..color import K_M, LUMINANCE, photopic_efficiency, planck_radiance
 from ..errors import SceneError
+from .. import jit as jt
 from ..core import spectrum as spectra
+from ..core.spectrum import CIE_MAX, CIE_MIN, CIE_SAMPLES, CIE_Y_NORMALIZATION
+from ..spectral import cie
 from ..core.properties import REQUIRED
+from ..textures import modal
 from ..textures.constant import ConstantTexture
 
 LUMINANCE_WEIGHTS = LUMINANCE                        # Y of linear sRGB (Mitsuba's luminance())
@@ -142,6 +154,7 @@ class Emission:
     texture: object = None
     colour: np.ndarray | None = None
     efficacy: float = 0.0              # lm/W of the colour's spectrum
+    spectrum: object = None            # spectral and mono mode: the light's spectrum, of Y = 1
     amount: float = 0.0
     parameter: str = ""                # 'power', 'lumens' or the photometric parameter
     unit: str = ""
@@ -166,6 +179,8 @@ class Emission:
                 raise SceneError(f"'{self.parameter}' cannot be met: this light emits no light",
                                  self.location)
             q_v = self.amount / photometric_factor
+        if self.spectrum is not None:
+            return modal.ScaledSpectrum(self.spectrum, q_v / K_M)
         return ConstantTexture(self.colour * (q_v / K_M))
 
 
@@ -179,6 +194,8 @@ def read_emission(props, name: str, quantity: str | None = None, default=1.0) ->
     if len(amounts) > 1:
         props.error(f"give at most one of 'power', 'lumens' and '{photometric_name}', "
                     f"got {', '.join(repr(k) for k in amounts)}")
+    if not props.mode.is_rgb and (amounts or props.has("temperature")):
+        return modal_emission(props, name, amounts, photometric_unit, default)
     colour = efficacy = None
     if props.has("temperature"):
         if props.has(name):
@@ -210,3 +227,53 @@ def read_emission(props, name: str, quantity: str | None = None, default=1.0) ->
     unit = {"power": "W", "lumens": "lm"}.get(parameter, photometric_unit)
     return Emission(name, props.location, colour=colour, efficacy=efficacy, amount=amount,
                     parameter=parameter, unit=unit)
+
+
+# ------------------------------------------------------- spectral and mono mode
+
+def modal_emission(props, name: str, amounts: list, photometric_unit: str, default) -> Emission:
+    """read_emission in spectral and mono mode: the light's spectrum scaled to Y = 1 (module
+    docstring), with its efficacy, and the amount if one is given."""
+    mode = props.mode
+    if props.has("temperature"):
+        if props.has(name):
+            props.error(f"give either '{name}' or 'temperature' (its colour), not both")
+        t = props.get_float("temperature", min=0.0, min_exclusive=True)
+        tex = (modal.UniformSpectrum(mode, 1.0) if mode.is_mono else
+               modal.sampled(mode, WAVELENGTHS, blackbody(WAVELENGTHS, t), bounded=False, d65=False))
+        efficacy = blackbody_efficacy(t)
+    else:
+        tex = props.get_texture(name, 1.0 if default is REQUIRED else default)
+        if not tex.is_constant:
+            props.error(f"'{amounts[0]}' rescales a constant '{name}', but '{name}' is a texture")
+        efficacy = rgb_efficacy()
+    y, radiant = film_luminance(tex)
+    if not y > 0:
+        props.error(f"'{name}' = {tex.value.tolist()} has no luminance for "
+                    f"'{amounts[0] if amounts else 'temperature'}' to scale")
+    if mode.is_spectral:
+        efficacy = K_M * y / radiant
+    unit_spectrum = modal.ScaledSpectrum(tex, 1.0 / y)
+    if not amounts:
+        return Emission(name, props.location, texture=unit_spectrum)
+    parameter = amounts[0]
+    amount = props.get_float(parameter, min=0.0)
+    unit = {"power": "W", "lumens": "lm"}.get(parameter, photometric_unit)
+    return Emission(name, props.location, efficacy=efficacy, amount=amount, parameter=parameter,
+                    unit=unit, spectrum=unit_spectrum)
+
+
+def film_luminance(texture) -> tuple[float, float]:
+    """(Y, ∫S dλ / Ȳ) of a constant modal spectrum S: Y = ∫ȳ S dλ / Ȳ on 360–830 nm, the
+    expected luminance of the film (spectral; trapezoids every 0.05 nm, ȳ linear between
+    its 5 nm samples as pbr.spectral.cie), the carried value itself (mono; both)."""
+    if texture.mode.is_mono:
+        level = float(np.asarray(texture.eval(None))[0][0])
+        return level, level
+    grid = np.linspace(CIE_MIN, CIE_MAX, 9401)
+    w = jt.Float(grid.astype(np.float32))
+    si = types.SimpleNamespace(wavelengths=jt.Array4f(w, w, w, w))
+    s = np.broadcast_to(np.asarray(texture.eval(si)[0], np.float64), grid.shape)
+    ybar = np.interp(grid, np.linspace(CIE_MIN, CIE_MAX, CIE_SAMPLES), cie.cie_table()[:, 1].astype(np.float64))
+    return (float(np.trapezoid(ybar * s, grid)) * CIE_Y_NORMALIZATION,      # (= 1/Ȳ)
+            float(np.trapezoid(s, grid)) * CIE_Y_NORMALIZATION)

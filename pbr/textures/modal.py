@@ -174,6 +174,24 @@ class IrregularSpectrum(ModalTexture):
         return f"IrregularSpectrum({self.count} nodes on {self.wavelength_range} nm)"
 
 
+class ScaledSpectrum(ModalTexture):
+    """``scale`` times a constant modal spectrum: an emitter given by an amount (lm, cd, nit,
+    lx, W) in spectral or mono mode (pbr.emitters.units)."""
+    kind_params = ("scale", "mean_value")
+
+    def __init__(self, texture: ModalTexture, scale: float):
+        super().__init__(texture.mode, texture.value * scale)
+        self.texture = texture
+        self.scale = float(scale)
+        self.mean_value = texture.mean_value * self.scale
+
+    def eval(self, si, active=True):
+        return self.texture.eval(si, active) * self.scale
+
+    def __repr__(self):
+        return f"ScaledSpectrum({self.scale:g} × {self.texture!r})"
+
+
 def _lower_bound(nodes, count: int, x, active):
     """The first index i in [0, count) with nodes[i] ≥ x (count if none): Dr.Jit's
     binary_search, its ⌊log₂ count⌋ + 1 halvings unrolled."""

@@ -366,3 +366,31 @@ def test_rough_dispersive_sampling_chi2(cos_i):
     test = ChiSquareTest(SphericalDomain(), sample, lambda wo: b.pdf(ctx, local(dr.width(wo)), wo),
                          sample_dim=3, sample_count=150_000, res=41, defective=True)
     assert test.run(test_count=2), "\n".join(test.messages)
+
+
+@pytest.mark.parametrize("mode", ["rgb", "mono", "spectral"])
+def test_xml_scene_with_dispersive_glass_renders(tmp_path, mode):
+    """The parameters as XML: a named glass, a Cauchy and a Sellmeier interior load and render
+    finitely in every mode."""
+    xml = tmp_path / "glass.xml"
+    xml.write_text("""<scene version="3.0.0">
+  <sensor type="perspective"><float name="fov" value="30"/>
+    <transform name="to_world"><lookat origin="0, 0, 4" target="0, 0, 0" up="0, 1, 0"/></transform>
+    <film type="hdrfilm"><integer name="width" value="6"/><integer name="height" value="6"/></film>
+  </sensor>
+  <shape type="sphere"><point name="center" x="-0.6" y="0" z="0"/><float name="radius" value="0.4"/>
+    <bsdf type="dielectric"><string name="int_ior" value="glass-sf11"/></bsdf></shape>
+  <shape type="sphere"><point name="center" x="0.6" y="0" z="0"/><float name="radius" value="0.4"/>
+    <bsdf type="roughdielectric"><float name="cauchy_a" value="1.45"/><float name="cauchy_b" value="0.0036"/>
+    </bsdf></shape>
+  <shape type="rectangle"><bsdf type="thindielectric"><float name="sellmeier_b1" value="1.04"/>
+    <float name="sellmeier_c1" value="0.006"/></bsdf>
+    <transform name="to_world"><translate z="1"/></transform></shape>
+  <emitter type="constant"/>
+</scene>
+""")
+    scene = pbr.load_file(str(xml), mode=mode)
+    img = np.asarray(pbr.render(scene, spp=4))
+    assert np.all(np.isfinite(img)) and img.mean() > 0
+    flagged = [bool(b.flags & BSDFFlags.Dispersive) for b in scene.bsdfs]
+    assert flagged == ([True, True, False] if mode == "spectral" else [False, False, False])

@@ -26,7 +26,7 @@ def _profile(engine: str, bench, spp: int, emitters: str) -> dict:
     if bench.prepare:
         bench.prepare()                  # writes the files the scene includes
     scene = bench.xml
-    spec = {"engine": engine, "backend": "llvm", "scene": str(scene), "mode": "profile",
+    spec = {"engine": engine, "backend": "llvm", "scene": str(scene), "mode": "profile", "colour": bench.colour,
             "params": {k: str(v) for k, v in bench.params.items()}, "spp": spp,
             "emitter_sampler": emitters}
     out = subprocess.run([sys.executable, "-m", "benchmarks.worker", json.dumps(spec)],

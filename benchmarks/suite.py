@@ -72,6 +72,7 @@ class Bench:
     optional: bool = False       # skipped with a note when the file is missing
     description: str = ""
     committed_reference: Path | None = None   # used instead of a cached one when present
+    colour: str = "rgb"          # pbr's mode= and Mitsuba's variant: llvm_ad_<colour>
 
 
 SCENES_XML = BENCH_DIR / "scenes"
@@ -107,6 +108,10 @@ SCENES = [
     Bench("many_bsdfs", SCENES_XML / "many_bsdfs.xml", {"res": 256}, spp=16, ref_spp=256,
           prepare=_gen("many_bsdfs"),
           description="1000 spheres, each with its own BSDF (diffuse, roughplastic, roughconductor)"),
+    Bench("cbox_256_spectral", SCENES_XML / "cbox.xml", {"res": 256, "max_depth": 8}, spp=16, ref_spp=1024,
+          colour="spectral", description="Cornell box 256², max_depth 8, spectral (llvm_ad_spectral)"),
+    Bench("veach_mis_spectral", SCENES_XML / "veach_mis.xml", {}, spp=16, ref_spp=1024, colour="spectral",
+          description="Veach's MIS scene, spectral (llvm_ad_spectral)"),
     Bench("curves", SCENES_XML / "curves.xml", {"res": 256}, spp=4, ref_spp=256, prepare=_gen("curves"),
           description="1000 B-spline hairs (hair BSDF) and 2000 linear curves, one area light, 4 spp"),
 ]
@@ -220,7 +225,7 @@ def _digest(b: Bench, backend: str) -> str:
         h.update(Path(p).read_bytes())
     import mitsuba
     h.update(json.dumps([sorted((k, str(v)) for k, v in b.params.items()), b.ref_spp, VARIANTS[backend],
-                         mitsuba.__version__]).encode())
+                         mitsuba.__version__] + ([b.colour] if b.colour != "rgb" else [])).encode())
     return h.hexdigest()[:16]
 
 
@@ -240,7 +245,7 @@ def load_reference(b: Bench, settings: Settings, log) -> tuple:
         tmp = path.with_name(f".{path.stem}.tmp{os.getpid()}.npz")
         spec = {"mode": "reference", "engine": "mitsuba", "backend": settings.backend, "scene": str(b.xml),
                 "params": {k: str(v) for k, v in b.params.items()}, "ref_spp": b.ref_spp, "spp": 1,
-                "ref_out": str(tmp)}
+                "ref_out": str(tmp), "colour": b.colour}
         res = run_worker(spec, timeout=3 * settings.timeout, lock=True)
         os.replace(tmp, path)
         log(f"  reference took {res['seconds']:.1f} s")
@@ -268,7 +273,7 @@ def measure(b: Bench, settings: Settings, log) -> dict:
         if engine == "pbr" and settings.pbr_sampler != "independent" and "$sampler" in b.xml.read_text():
             p = {**params, "sampler": settings.pbr_sampler}
         return {"mode": "run", "engine": engine, "backend": settings.backend, "scene": str(b.xml),
-                "params": p, "emitter_sampler": settings.pbr_emitters if engine == "pbr" else None,
+                "colour": b.colour, "params": p, "emitter_sampler": settings.pbr_emitters if engine == "pbr" else None,
                 "spp": b.spp, "renders": renders, "equal_time": equal_time,
                 "equal_image": str(tmp / f"{engine}_{tag}.npy"), "warm_seeds": warm_seeds}
 
@@ -339,7 +344,7 @@ def kernel_profile(b: Bench, settings: Settings, log) -> dict:
         cache = tempfile.mkdtemp(prefix="drjit_profile_")
         try:
             spec = {"mode": "profile", "engine": e, "backend": settings.backend, "scene": str(b.xml),
-                    "params": {k: str(v) for k, v in b.params.items()}, "spp": b.spp,
+                    "colour": b.colour, "params": {k: str(v) for k, v in b.params.items()}, "spp": b.spp,
                     "emitter_sampler": settings.pbr_emitters}
             res = run_worker(spec, settings.timeout, cache_dir=cache)
         finally:

@@ -5,8 +5,10 @@ the real start-up costs (imports, scene parsing, BVH build, JIT compilation) and
 its peak resident memory is that of a whole process. The worker prints one line
 ``@@RESULT <json>`` as its last output.
 
-Spec keys: ``engine`` ('pbr' | 'mitsuba'), ``backend`` ('llvm' | 'cuda'), ``scene`` (XML path),
-``params`` (str -> str, the scene's <default> overrides), ``spp``, and the mode:
+Spec keys: ``engine`` ('pbr' | 'mitsuba'), ``backend`` ('llvm' | 'cuda'), ``colour`` ('rgb',
+the default, | 'spectral' | 'mono': pbr's ``mode=`` and Mitsuba's ``*_ad_<colour>`` variant),
+``scene`` (XML path), ``params`` (str -> str, the scene's <default> overrides), ``spp``, and the
+mode:
 
 - ``mode='run'``: import, load, first render (seed 0): the time to the first image; then
   ``renders`` more renders of seed 0 (kernels already compiled in memory: render only);
@@ -42,15 +44,17 @@ RESULT_TAG = "@@RESULT "
 class Engine:
     """The few calls a benchmark needs, for pbr or for Mitsuba, on one backend."""
 
-    def __init__(self, name: str, backend: str):
-        self.name, self.backend = name, backend
+    def __init__(self, name: str, backend: str, colour: str = "rgb"):
+        self.name, self.backend, self.colour = name, backend, colour
+        if colour not in ("rgb", "spectral", "mono"):
+            raise ValueError(f"unknown colour mode {colour!r}")
         if name == "pbr":
             import pbr
             pbr.set_backend(backend)
             self.mod = pbr
         elif name == "mitsuba":
             import mitsuba as mi
-            mi.set_variant({"llvm": "llvm_ad_rgb", "cuda": "cuda_ad_rgb"}[backend])
+            mi.set_variant(f"{backend}_ad_{colour}")
             self.mod = mi
         else:
             raise ValueError(f"unknown engine {name!r}")
@@ -59,10 +63,15 @@ class Engine:
 
     def load(self, path: str, params: dict, emitter_sampler: str | None = None):
         """The scene; ``emitter_sampler``: pbr's emitter choice (suite.Settings.pbr_emitters)."""
-        scene = self.mod.load_file(path, **params)
+        colour = {"mode": self.colour} if self.name == "pbr" and self.colour != "rgb" else {}
+        scene = self.mod.load_file(path, **colour, **params)
         if emitter_sampler and self.name == "pbr":
             scene.set_emitter_sampler(emitter_sampler)
         return scene
+
+    def rendered_in(self, scene) -> str:
+        """pbr's colour mode of ``scene``, or Mitsuba's variant."""
+        return scene.mode.name if self.name == "pbr" else self.mod.variant()
 
     def bvh_seconds(self, scene) -> float | None:
         """pbr's BVH build time (Accel's own timer); Mitsuba builds Embree's inside load_file."""
@@ -85,7 +94,7 @@ class Engine:
 
 
 def run(spec: dict) -> dict:
-    eng = Engine(spec["engine"], spec.get("backend", "llvm"))
+    eng = Engine(spec["engine"], spec.get("backend", "llvm"), spec.get("colour", "rgb"))
     t_import = time.perf_counter()
     scene = eng.load(spec["scene"], spec.get("params", {}), spec.get("emitter_sampler"))
     t_load = time.perf_counter()
@@ -95,7 +104,7 @@ def run(spec: dict) -> dict:
     shape = list(eng.to_numpy(img).shape)
     out = {"import_s": t_import - T_START, "load_s": t_load - t_import, "bvh_s": eng.bvh_seconds(scene),
            "first_render_s": t_first - t_load, "first_image_s": t_first - T_START,
-           "height": shape[0], "width": shape[1], "spp": spp, "render_s": []}
+           "height": shape[0], "width": shape[1], "spp": spp, "render_s": [], "colour": eng.rendered_in(scene)}
     for _ in range(int(spec.get("renders", 0))):
         t = time.perf_counter()
         eng.render(scene, spp, 0)
@@ -126,7 +135,7 @@ def run(spec: dict) -> dict:
 
 def reference(spec: dict) -> dict:
     import numpy as np
-    eng = Engine("mitsuba", spec.get("backend", "llvm"))
+    eng = Engine("mitsuba", spec.get("backend", "llvm"), spec.get("colour", "rgb"))
     scene = eng.load(spec["scene"], spec.get("params", {}))
     first = eng.to_numpy(eng.render(scene, 1, 999_999))
     pixels = first.shape[0] * first.shape[1]
@@ -159,7 +168,7 @@ def _kernels(dr, history) -> list[dict]:
 
 def profile(spec: dict) -> dict:
     """Kernel history of one scene load and render (run it with an empty kernel cache)."""
-    eng = Engine(spec["engine"], spec.get("backend", "llvm"))
+    eng = Engine(spec["engine"], spec.get("backend", "llvm"), spec.get("colour", "rgb"))
     dr = eng.dr
     t_import = time.perf_counter()
     dr.set_flag(dr.JitFlag.KernelHistory, True)

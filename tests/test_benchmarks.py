@@ -88,3 +88,19 @@ def test_peak_memory_is_the_processs_own():
     own, inherited = map(float, out.stdout.split())
     assert big.sum() > 0
     assert own < 100 < 400 <= inherited, (own, inherited)
+
+
+@pytest.mark.parametrize("engine", ["pbr", "mitsuba"])
+def test_a_spectral_row_renders_each_engine_in_its_spectral_mode(engine):
+    """colour 'spectral': pbr's mode="spectral", Mitsuba's llvm_ad_spectral (the worker says
+    which it rendered in); an unknown colour is refused."""
+    spec = {"engine": engine, "colour": "spectral", "mode": "run", "spp": 1, "renders": 0,
+            "scene": str(REPO / "benchmarks" / "scenes" / "cbox.xml"), "params": {"res": "16"}}
+    proc = subprocess.run([sys.executable, "-m", "benchmarks.worker", json.dumps(spec)], cwd=REPO, env=_env(),
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    result = json.loads(proc.stdout.splitlines()[-1][len("@@RESULT "):])
+    assert result["colour"] == ("spectral" if engine == "pbr" else "llvm_ad_spectral")
+    bad = subprocess.run([sys.executable, "-m", "benchmarks.worker", json.dumps({**spec, "colour": "stokes"})],
+                         cwd=REPO, env=_env(), capture_output=True, text=True, timeout=300)
+    assert bad.returncode != 0 and "unknown colour mode" in bad.stderr

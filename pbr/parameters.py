@@ -162,13 +162,15 @@ UINTS = ValueType("UInt", jt.uints,
                   lambda a: a.astype(np.uint32).reshape(-1), lambda h: h.size)
 TENSOR = ValueType("TensorXf", jt.tensor,
                    lambda a: a.astype(np.float32), lambda h: h.size)
+MATRIX3 = ValueType("Matrix3f", lambda h: jt.Matrix3f(np.asarray(h, np.float32)),
+                    lambda a: a.astype(np.float64).reshape(3, 3), lambda h: 9)
 MATRIX = ValueType("Matrix4f", lambda h: jt.Matrix4f(np.asarray(h, np.float32)),
                    lambda a: a.astype(np.float64).reshape(4, 4), lambda h: 16)
 
 
 def _as_numpy(key: str, value, vtype: ValueType, shape: tuple) -> np.ndarray:
     """value as a float64 numpy array of the parameter's size (a number broadcasts to a colour)."""
-    if vtype is MATRIX:
+    if vtype in (MATRIX, MATRIX3):
         value = getattr(value, "matrix", value)
     if isinstance(value, (str, bytes)) or value is None:
         raise ParameterError(key, f"expected a {vtype.name}, got {type(value).__name__} {value!r}")
@@ -181,7 +183,7 @@ def _as_numpy(key: str, value, vtype: ValueType, shape: tuple) -> np.ndarray:
     want = int(np.prod(shape))
     if a.size != want or (vtype is TENSOR and a.shape != shape):
         raise ParameterError(key, f"expected a {vtype.name} of shape {shape}, got shape {a.shape}")
-    if vtype is TENSOR or vtype is MATRIX:
+    if vtype in (TENSOR, MATRIX, MATRIX3):
         a = a.reshape(shape)
     if not np.all(np.isfinite(a)):
         raise ParameterError(key, f"values must be finite, got {_excerpt(a)}")
@@ -199,6 +201,8 @@ def _shape_of(vtype: ValueType, host) -> tuple:
         return tuple(host.shape)
     if vtype is MATRIX:
         return (4, 4)
+    if vtype is MATRIX3:
+        return (3, 3)
     return (vtype.size(host),)
 
 
@@ -232,9 +236,9 @@ class _Place:
         return _Place(self.walk, prefix, self.chain + (obj,), self.prefixes + (prefix,), self.flags | flags)
 
     def put(self, name: str, vtype, read, write, flags=ParamFlags.Differentiable, check=None):
-        flags = self.flags | flags
-        if flags & ParamFlags.NonDifferentiable:       # as Mitsuba: not both
+        if flags & ParamFlags.NonDifferentiable:       # as Mitsuba: not both in its own flags
             flags &= ~ParamFlags.Discontinuous
+        flags = self.flags | flags                       # (a parent's are added: bumpmap's to_uv)
         self.walk.entries[f"{self.prefix}.{name}"] = Parameter(vtype, read, write, self.chain,
                                                                self.prefixes, flags, check)
 
@@ -300,10 +304,22 @@ def _texture(at: _Place, name: str, tex, flags=ParamFlags.Differentiable, color=
     at.child(name, tex, flags)
 
 
+def to_uv(at: _Place, tex) -> None:
+    """A texture's uv transform, made a kernel input (a jt.Matrix3f, as the textures read it)."""
+    def kernel_input(m):
+        m = jt.Matrix3f(np.asarray(m, np.float32).reshape(3, 3))
+        dr.make_opaque(m)
+        return m
+    tex.to_uv = kernel_input(tex.to_uv)
+    at.put("to_uv", MATRIX3, lambda: np.asarray(tex.to_uv, np.float64).reshape(3, 3),
+           lambda v: setattr(tex, "to_uv", kernel_input(v)), ParamFlags.NonDifferentiable)
+
+
 @_visit.register
 def _(tex: Bitmap, at: _Place):
     at.put("data", TENSOR, lambda: np.asarray(tex.texture.tensor().numpy(), np.float32),
            tex.set_texels)
+    to_uv(at, tex)
 
 
 @_visit.register
@@ -740,3 +756,6 @@ def traverse(scene) -> SceneParameters:
         _opaque_terms(scene)
         scene.parameters_changed()
     return SceneParameters(scene, walk.entries)
+
+
+from . import plugin_parameters  # noqa: E402,F401  (registers the other plugins' keys)

@@ -100,13 +100,19 @@ def render(scene):
 
 
 def render_kernels(scene):
-    """(image, the JIT kernels its render launched)."""
+    """(image, the JIT kernels its render launched). (Compare kernels by hash: one found in
+    Dr.Jit's disk cache from an earlier run is a "cache hit" too.)"""
     with dr.scoped_set_flag(dr.JitFlag.KernelHistory, True):
         dr.kernel_history_clear()
         image = render(scene)
         dr.sync_thread()
         kernels = [k for k in dr.kernel_history() if k["type"] == dr.KernelType.JIT]
     return image, kernels
+
+
+def new_kernels(first, kernels) -> set:
+    """The hashes of kernels that were not among first."""
+    return {k["hash"] for k in kernels} - {k["hash"] for k in first}
 
 
 @pytest.fixture(scope="module")
@@ -196,12 +202,11 @@ EDITS = [
 @pytest.mark.parametrize("key, value, edit", EDITS, ids=[e[0] for e in EDITS])
 def test_edit_renders_as_the_edited_scene_loaded(folder, base_image, key, value, edit):
     scene, params = loaded(folder)
-    render(scene)                        # its kernels compiled (or found in the cache)
+    _, first = render_kernels(scene)
     params[key] = value
     params.update()
     image, kernels = render_kernels(scene)
-    compiled = [k["hash"] for k in kernels if not k["cache_hit"]]
-    assert kernels and not compiled, f"{key}: the render after the edit compiled {len(compiled)} kernel(s)"
+    assert kernels and not new_kernels(first, kernels), f"{key}: the render after the edit ran a new kernel"
     fresh, _ = loaded(folder, tag=key.replace(".", "_"), **edit)
     expected = render(fresh)
     assert not np.array_equal(expected, base_image), f"{key}: the edit changes nothing"
@@ -219,23 +224,23 @@ def test_a_kind_of_several_keeps_its_kernel_when_its_values_become_equal(tmp_pat
     from small_scene import write_cbox
     scene = pbr.load_file(str(write_cbox(tmp_path, 16, 16)))
     params = pbr.traverse(scene)
-    before = render(scene)
+    before, first = render_kernels(scene)
     params["red.reflectance.value"] = params["white.reflectance.value"]
     params.update()
     image, kernels = render_kernels(scene)
-    assert kernels and all(k["cache_hit"] for k in kernels)
+    assert kernels and not new_kernels(first, kernels)
     assert not np.array_equal(image, before)
 
 
 def test_vertex_edit_with_pbrs_bvh(folder):
     """pbr's own BVH (not Embree) is rebuilt over the moved vertices, with no kernel compiled."""
     scene, params = loaded(folder, accel="bvh")
-    render(scene)
+    _, first = render_kernels(scene)
     params["blob.vertex_positions"] = _blob_moved()
     params["glass.to_world"] = GLASS_MOVED
     params.update()
     image, kernels = render_kernels(scene)
-    assert kernels and all(k["cache_hit"] for k in kernels)
+    assert kernels and not new_kernels(first, kernels)
     fresh, _ = loaded(folder, "bvh", accel="bvh", blob=_blob_moved(), glass=GLASS_MOVED)
     np.testing.assert_array_equal(image, render(fresh))
 
@@ -252,11 +257,11 @@ def test_thinlens(folder):
     params = pbr.traverse(s)
     assert {k for k in params.keys() if k.startswith("cam.")} == {"cam.aperture_radius", "cam.focus_distance",
                                                                  "cam.x_fov", "cam.to_world"}
-    render(s)
+    _, first = render_kernels(s)
     params.update({"cam.x_fov": 30.0, "cam.aperture_radius": 0.25, "cam.focus_distance": 2.5,
                    "cam.to_world": _look([0.5, 0.25, 4.0])})
     image, kernels = render_kernels(s)
-    assert kernels and all(k["cache_hit"] for k in kernels)
+    assert kernels and not new_kernels(first, kernels)
     fresh = scene(30.0, 0.25, 2.5, (0.5, 0.25, 4.0))
     pbr.traverse(fresh)
     np.testing.assert_array_equal(image, render(fresh))
@@ -274,10 +279,10 @@ def test_spot_light(folder):
     s = scene()
     params = pbr.traverse(s)
     assert params.flags("spot.to_world") == ParamFlags.NonDifferentiable
-    render(s)
+    _, first = render_kernels(s)
     params.update({"spot.intensity.value": [1.0, 5.0, 2.5], "spot.to_world": _look([1.0, 1.5, 3.0])})
     image, kernels = render_kernels(s)
-    assert kernels and all(k["cache_hit"] for k in kernels)
+    assert kernels and not new_kernels(first, kernels)
     fresh = scene((1.0, 5.0, 2.5), (1.0, 1.5, 3.0))
     pbr.traverse(fresh)
     np.testing.assert_array_equal(image, render(fresh))
@@ -295,11 +300,11 @@ def test_anisotropic_roughness(folder):
     params = pbr.traverse(s)
     assert {"ball.bsdf.alpha_u.value", "ball.bsdf.alpha_v.value"} <= set(params.keys())
     assert "ball.bsdf.alpha.value" not in params
-    render(s)
+    _, first = render_kernels(s)
     params["ball.bsdf.alpha_v.value"] = 0.5
     params.update()
     image, kernels = render_kernels(s)
-    assert kernels and all(k["cache_hit"] for k in kernels)
+    assert kernels and not new_kernels(first, kernels)
     fresh = scene(0.5)
     pbr.traverse(fresh)
     np.testing.assert_array_equal(image, render(fresh))
@@ -378,9 +383,10 @@ def _mitsuba_view(folder):
 
 #: Mitsuba's keys that pbr does not list yet (the plugin's other parameters)
 NOT_COVERED = ("silhouette_sampling_weight", "near_clip", "far_clip", "shutter_open",
-               "shutter_open_time", "film.", "principal_point_offset", "to_uv", "allow_thread_reordering", "envmap.to_world",
+               "shutter_open_time", "film.", "principal_point_offset", "allow_thread_reordering", "envmap.to_world",
                "light.bsdf.")     # the default BSDF of a shape without one: pbr shares one
-TYPE_NAMES = {"Array3f": ("Color3f", "Point3f"), "Matrix4f": ("AffineTransform4f",), "UInt32": ("UInt",)}
+TYPE_NAMES = {"Array3f": ("Color3f", "Point3f"), "Matrix4f": ("AffineTransform4f",), "UInt32": ("UInt",),
+              "Matrix3f": ("ScalarAffineTransform3f",)}
 
 
 def test_keys_types_and_flags_match_mitsuba(folder):
@@ -412,7 +418,8 @@ def test_mapping_interface(folder):
     assert params.flags("envmap.data") == ParamFlags.Discontinuous
     assert "red.reflectance.value" in repr(params)
     params.keep([r".*\.reflectance\..*", "sensor.x_fov"])
-    assert sorted(params.keys()) == ["floor.bsdf.brdf_0.reflectance.data", "red.reflectance.value", "sensor.x_fov"]
+    assert sorted(params.keys()) == ["floor.bsdf.brdf_0.reflectance.data", "floor.bsdf.brdf_0.reflectance.to_uv",
+                                     "red.reflectance.value", "sensor.x_fov"]
     assert params.update() == []
     value = params["red.reflectance.value"]
     dr.enable_grad(value)                 # AD arrays: differentiable rendering can start here

@@ -35,6 +35,8 @@ from .normalmap import PerturbedFrame, flip_to_wi_side
 
 @register("bsdf", "bumpmap")
 class BumpMap(PerturbedFrame):
+    kind_params = ("scale",)
+
     def __init__(self, props):
         self._init_common(props, "bumpmap")
         textures = props.get_objects("texture")

@@ -91,6 +91,8 @@ class _Lanes:
 class Principled(BSDF):
     OPTIONAL = ("anisotropic", "spec_trans", "sheen", "sheen_tint", "flatness", "spec_tint",
                 "metallic", "clearcoat")
+    kind_params = ("eta", "spec_srate", "clearcoat_srate", "diffuse_srate")
+    kind_ignore = ("id", "specular")       # only the host reads it (eta is derived from it)
 
     def __init__(self, props):
         self.id = props.id
@@ -109,15 +111,21 @@ class Principled(BSDF):
             if self.has["spec_trans"] and eta == 1.0:
                 eta = 1.001                      # an index-matched interface cannot refract
             self.eta = f32(eta)
+            self.specular = None
         else:
             specular = props.get_float("specular", 0.5, min=0.0)
             if specular >= 12.5:
                 props.error(f"'specular' = {specular} must be < 12.5 (it maps to eta = 2/(1 - sqrt(0.08 s)) - 1)")
-            if self.has["spec_trans"] and specular == 0.0:
-                specular = 1e-3                  # specular 0 means eta 1: cannot refract
-            s = np.float32(specular)
-            self.eta = float(np.float32(2.0) / (np.float32(1.0) - np.sqrt(np.float32(0.08) * s)) - np.float32(1.0))
+            self.set_specular(specular)
         self.flags = self._lobe_flags()
+
+    def set_specular(self, specular: float) -> None:
+        """eta = 2 / (1 - sqrt(0.08 s)) - 1 of the specular weight s, in float32 as Mitsuba."""
+        if self.has["spec_trans"] and specular == 0.0:
+            specular = 1e-3                  # specular 0 means eta 1: cannot refract
+        s = np.float32(specular)
+        self.specular = float(s)
+        self.eta = float(np.float32(2.0) / (np.float32(1.0) - np.sqrt(np.float32(0.08) * s)) - np.float32(1.0))
 
     def _lobe_flags(self) -> int:
         F = BSDFFlags

@@ -69,6 +69,7 @@ def mirror_z(v):
 @register("bsdf", "principledthin")
 class PrincipledThin(BSDF):
     OPTIONAL = ("anisotropic", "spec_trans", "sheen", "sheen_tint", "flatness", "spec_tint", "diff_trans")
+    kind_params = ("spec_refl_srate", "spec_trans_srate", "diff_trans_srate", "diff_refl_srate")
 
     def __init__(self, props):
         self.id = props.id
@@ -84,14 +85,18 @@ class PrincipledThin(BSDF):
         self.spec_trans_srate = sampling_rate(props, "specular_transmittance_sampling_rate")
         self.diff_trans_srate = sampling_rate(props, "diffuse_transmittance_sampling_rate")
         self.diff_refl_srate = sampling_rate(props, "diffuse_reflectance_sampling_rate")
+        self.flags = self._lobe_flags()
+
+    def _lobe_flags(self) -> int:
         F = BSDFFlags
         aniso = int(F.Anisotropic) if self.has["anisotropic"] else 0
         both = int(F.FrontSide | F.BackSide)
-        self.flags = int(F.DiffuseReflection | F.DiffuseTransmission | F.GlossyReflection) | both | aniso
+        flags = int(F.DiffuseReflection | F.DiffuseTransmission | F.GlossyReflection) | both | aniso
         if self.has["spec_trans"]:
-            self.flags |= int(F.GlossyTransmission)
+            flags |= int(F.GlossyTransmission)
         if not all(t.is_constant for t in [self.base_color, self.roughness, self.eta, *self.tex.values()]):
-            self.flags |= int(F.SpatiallyVarying)
+            flags |= int(F.SpatiallyVarying)
+        return flags
 
     def _value(self, name, si, active):
         return self.tex[name].eval_1(si, active) if self.has[name] else 0.0

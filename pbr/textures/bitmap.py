@@ -71,12 +71,18 @@ def uv_matrix(transform) -> np.ndarray:
     return transform.matrix[np.ix_([0, 1, 3], [0, 1, 3])]
 
 
-def apply_uv(m: np.ndarray, uv):
-    """m · (u, v, 1) with a Python-constant 3×3 affine matrix (identity: uv unchanged)."""
-    if np.array_equal(m, np.eye(3)):
+def uv_entry(m, i: int, j: int):
+    """Entry (i, j) of a to_uv: a Python float of a numpy matrix, a jt.Float of a jt.Matrix3f
+    (the kernel input that pbr.traverse makes of it)."""
+    return m[i][j] if dr.is_array_v(m) else float(m[i, j])
+
+
+def apply_uv(m, uv):
+    """m · (u, v, 1) with a 3×3 affine matrix (a numpy identity: uv unchanged)."""
+    if not dr.is_array_v(m) and np.array_equal(m, np.eye(3)):
         return uv
-    return jt.Array2f(float(m[0, 0]) * uv.x + float(m[0, 1]) * uv.y + float(m[0, 2]),
-                      float(m[1, 0]) * uv.x + float(m[1, 1]) * uv.y + float(m[1, 2]))
+    return jt.Array2f(uv_entry(m, 0, 0) * uv.x + uv_entry(m, 0, 1) * uv.y + uv_entry(m, 0, 2),
+                      uv_entry(m, 1, 0) * uv.x + uv_entry(m, 1, 1) * uv.y + uv_entry(m, 1, 2))
 
 
 def _bits_per_channel(path: str) -> int:
@@ -212,8 +218,8 @@ class Bitmap(Texture):
         dfx = dr.fma(w0.y, c10 - c00, w1.y * (c11 - c01))
         dfy = dr.fma(w0.x, c01 - c00, w1.x * (c11 - c10))
         m = self.to_uv
-        return jt.Array2f(self.width * (float(m[0, 0]) * dfx + float(m[1, 0]) * dfy),
-                          self.height * (float(m[0, 1]) * dfx + float(m[1, 1]) * dfy))
+        return jt.Array2f(self.width * (uv_entry(m, 0, 0) * dfx + uv_entry(m, 1, 0) * dfy),
+                          self.height * (uv_entry(m, 0, 1) * dfx + uv_entry(m, 1, 1) * dfy))
 
     def mean(self) -> float:
         return self._mean

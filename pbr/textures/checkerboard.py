@@ -19,13 +19,14 @@ import drjit as dr
 
 from .. import jit as jt
 from ..core.spectrum import ALL_MODES
+from ..kinds import Batchable
 from ..registry import register
 from .base import Texture
 from .bitmap import apply_uv, uv_matrix
 
 
 @register("texture", "checkerboard")
-class Checkerboard(Texture):
+class Checkerboard(Texture, Batchable):     # (its colours gathered in a kind: pbr.kinds)
     modes = ALL_MODES
 
     def __init__(self, props):

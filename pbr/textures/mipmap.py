@@ -112,12 +112,12 @@ class MipMap:
 
     def values(self, uv, duv_dx, duv_dy, filter_type: str, active=True):
         """The filtered texel channels (list) at the bitmap's uv (before to_uv) with its derivatives."""
-        from .bitmap import apply_uv  # cycle: textures.bitmap imports this module
+        from .bitmap import apply_uv, uv_entry  # cycle: textures.bitmap imports this module
         b = self.bitmap
         m = b.to_uv
         uv = apply_uv(m, uv)
-        lin = lambda d: jt.Array2f(float(m[0, 0]) * d.x + float(m[0, 1]) * d.y,   # noqa: E731
-                                   float(m[1, 0]) * d.x + float(m[1, 1]) * d.y)
+        lin = lambda d: jt.Array2f(uv_entry(m, 0, 0) * d.x + uv_entry(m, 0, 1) * d.y,   # noqa: E731
+                                   uv_entry(m, 1, 0) * d.x + uv_entry(m, 1, 1) * d.y)
         if filter_type in ("nearest", "bilinear"):
             v = b.texture.eval(uv, active)
         elif filter_type == "ewa":

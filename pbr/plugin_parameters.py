@@ -1,0 +1,208 @@
+"""The scene parameters (pbr.traverse) of the plugins beyond pbr.parameters' own table.
+
+Each registration gives Mitsuba 3.9.1's keys (``mi.traverse``), value types and flags for
+one plugin, and where the plugin derives terms from them, the refresh that update() runs.
+
+================ ===================================== =========== =======================
+Plugin           Keys below the plugin's own           Type        Flags
+================ ===================================== =========== =======================
+blendbsdf        weight, bsdf_0, bsdf_1                texture;    --
+                                                       BSDF
+mask             opacity, nested_bsdf                  texture;    opacity: Discontinuous
+                                                       BSDF
+bumpmap          nested_texture, nested_bsdf, scale    texture;    the nested: Discont.;
+                                                       BSDF; float scale: NonDiff.
+normalmap        normalmap, nested_bsdf                texture;    normalmap: Discont.
+                                                       BSDF
+thindielectric   eta, (specular_reflectance,           Float;      eta: Discontinuous
+                 specular_transmittance)               texture
+pplastic         diffuse_reflectance, (specular_       texture     eta, alpha*: Discont.
+                 reflectance), eta, alpha (alpha_u,
+                 alpha_v)
+null, circular,  transmittance; polarizer: theta;      texture     theta: Discontinuous
+polarizer,       retarder: theta, delta                            (polarizer)
+retarder
+principled       base_color, roughness, metallic,      texture;    roughness, eta or
+                 spec_tint, anisotropic, sheen,        Float       specular: Discont.;
+                 sheen_tint, spec_trans, flatness,     (eta,       the rates: NonDiff.
+                 clearcoat, clearcoat_gloss, eta       specular);
+                 (given eta) or specular, the three    float
+                 sampling rates
+principledthin   base_color, roughness, eta,           texture;    roughness, eta: D.;
+                 diff_trans, the others of principled  float       the rates: NonDiff.
+                 but clearcoat and metallic, the four
+                 sampling rates
+checkerboard     color0, color1, to_uv                 texture;    to_uv: NonDiff.
+                                                       Matrix3f
+bitmap           to_uv (and pbr.parameters' data)      Matrix3f    NonDifferentiable
+================ ===================================== =========== =======================
+
+Differences from Mitsuba: ``to_uv`` is a jt.Matrix3f (Mitsuba: ScalarAffineTransform3f; a
+write takes a 3×3 array or anything with a ``matrix``). As Mitsuba's, a principled lobe
+that the scene left out (a weight never given, or given as 0) is switched on by writing its
+weight, which changes the BSDF's code and so compiles a kernel; writing a lobe that was on
+does not.
+"""
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+from .bsdfs.blendbsdf import BlendBSDF
+from .bsdfs.bumpmap import BumpMap
+from .bsdfs.filter import NullFilter
+from .bsdfs.mask import Mask
+from .bsdfs.normalmap import NormalMap
+from .bsdfs.polarizer import Polarizer
+from .bsdfs.plastic_coat import specular_sampling_weight
+from .bsdfs.pplastic import PolarizedPlastic
+from .bsdfs.principled import Principled
+from .bsdfs.principledthin import PrincipledThin
+from .bsdfs.retarder import Retarder
+from .bsdfs.thindielectric import ThinDielectric
+from .parameters import (FLOAT, PYFLOAT, ParamFlags, _alphas, _nonnegative, _positive, _refresh,
+                         _texture, _visit, to_uv)
+from .textures.checkerboard import Checkerboard
+
+D, ND = ParamFlags.Discontinuous, ParamFlags.NonDifferentiable
+
+def _within(lo: float, hi: float, what: str) -> Callable:
+    def check(v):
+        a = np.asarray(v)
+        return None if np.all((a >= lo) & (a <= hi)) else f"{what} must lie in [{lo:g}, {hi:g}], got {a.tolist()}"
+    return check
+
+
+# ------------------------------------------------------------------------------- BSDFs
+@_visit.register
+def _(b: BlendBSDF, at):
+    _texture(at, "weight", b.weight, check=_within(0.0, 1.0, "weight"))
+    at.child("bsdf_0", b.bsdf0)
+    at.child("bsdf_1", b.bsdf1)
+
+
+@_visit.register
+def _(b: Mask, at):
+    _texture(at, "opacity", b.opacity, D, check=_within(0.0, 1.0, "opacity"))
+    at.child("nested_bsdf", b.nested)
+
+
+@_visit.register
+def _(b: BumpMap, at):
+    at.child("nested_bsdf", b.nested, D)
+    at.child("nested_texture", b.height, D)
+    at.attribute("scale", PYFLOAT, ND)
+
+
+@_visit.register
+def _(b: NormalMap, at):
+    at.child("nested_bsdf", b.nested)
+    at.child("normalmap", b.normalmap, D)
+
+
+@_visit.register
+def _(b: ThinDielectric, at):
+    at.attribute("eta", FLOAT, D, _positive)
+    _texture(at, "specular_reflectance", b.specular_reflectance)
+    _texture(at, "specular_transmittance", b.specular_transmittance)
+
+
+@_visit.register
+def _(b: PolarizedPlastic, at):
+    _texture(at, "diffuse_reflectance", b.diffuse_reflectance, check=_within(0.0, 1.0, "diffuse_reflectance"))
+    _texture(at, "specular_reflectance", b.specular_reflectance)
+    _texture(at, "eta", b.eta, D, check=_positive_all("eta"))
+    _alphas(at, b)
+
+
+@_refresh.register
+def _(b: PolarizedPlastic, keys: set):
+    b.specular_weight = specular_sampling_weight(b.diffuse_reflectance, b.specular_reflectance)
+
+
+@_visit.register
+def _(b: NullFilter, at):
+    if isinstance(b, (Polarizer, Retarder)):
+        _texture(at, "theta", b.theta, D if isinstance(b, Polarizer) else ParamFlags.Differentiable)
+    if isinstance(b, Retarder):
+        _texture(at, "delta", b.delta)
+    _texture(at, "transmittance", b.transmittance)
+
+
+def _positive_all(what):
+    def check(v):
+        a = np.asarray(v)
+        return None if np.all(a > 0) else f"{what} must be > 0, got {a.tolist()}"
+    return check
+
+
+def _lobes(at, b, names: tuple, discontinuous: tuple = ()):
+    for name in names:
+        tex = b.base_color if name == "base_color" else b.roughness if name == "roughness" else b.tex[name]
+        hi = 2.0 if name == "diff_trans" else 1.0
+        check = _nonnegative(name) if name == "base_color" else _within(0.0, hi, name)
+        _texture(at, name, tex, D if name in discontinuous else ParamFlags.Differentiable, check=check)
+
+
+def _rates(at, b, rates: dict):
+    for key, attr in rates.items():
+        at.attribute(key, PYFLOAT, ND, _nonnegative(key), attr=attr)
+
+
+PRINCIPLED_RATES = {"main_specular_sampling_rate": "spec_srate", "clearcoat_sampling_rate": "clearcoat_srate",
+                    "diffuse_reflectance_sampling_rate": "diffuse_srate"}
+THIN_RATES = {"specular_reflectance_sampling_rate": "spec_refl_srate",
+              "diffuse_reflectance_sampling_rate": "diff_refl_srate",
+              "diffuse_transmittance_sampling_rate": "diff_trans_srate",
+              "specular_transmittance_sampling_rate": "spec_trans_srate"}
+
+
+@_visit.register
+def _(b: Principled, at):
+    _lobes(at, b, ("clearcoat", "clearcoat_gloss", "metallic"))
+    _rates(at, b, PRINCIPLED_RATES)
+    if b.specular is None:                 # given as eta: Mitsuba lists the one the scene gave
+        at.attribute("eta", FLOAT, D, _positive)
+    else:
+        at.attribute("specular", FLOAT, D, _within(0.0, 12.4999, "specular"))
+    _lobes(at, b, ("roughness", "base_color", "anisotropic", "spec_tint", "sheen", "sheen_tint",
+                   "spec_trans", "flatness"), discontinuous=("roughness",))
+
+
+@_refresh.register
+def _(b: Principled, keys: set):
+    _switch_lobes_on(b, keys)
+    if b.specular is not None and "specular" in keys:
+        b.set_specular(b.specular)
+    elif "eta" in keys and b.has["spec_trans"] and b.eta == 1.0:
+        b.eta = 1.001                      # as at loading: an index-matched interface cannot refract
+    b.flags = b._lobe_flags()
+
+
+@_visit.register
+def _(b: PrincipledThin, at):
+    _texture(at, "eta", b.eta, D, check=_positive_all("eta"))
+    _lobes(at, b, ("roughness", "diff_trans"), discontinuous=("roughness",))
+    _rates(at, b, THIN_RATES)
+    _lobes(at, b, ("base_color", "anisotropic", "spec_tint", "sheen", "sheen_tint", "spec_trans", "flatness"))
+
+
+@_refresh.register
+def _(b: PrincipledThin, keys: set):
+    _switch_lobes_on(b, keys)
+    b.flags = b._lobe_flags()
+
+
+def _switch_lobes_on(b, keys: set):
+    """Mitsuba's parameters_changed: a lobe whose weight was written is on from then on."""
+    for name in keys & set(b.has):
+        b.has[name] = True
+
+
+# ----------------------------------------------------------------------------- textures
+@_visit.register
+def _(tex: Checkerboard, at):
+    _texture(at, "color0", tex.color0)
+    _texture(at, "color1", tex.color1)
+    to_uv(at, tex)

@@ -1,0 +1,248 @@
+"""pbr.traverse for the plugins of pbr.plugin_parameters: per plugin, Mitsuba's keys, types
+and flags (mi.traverse of the same scene dict), and for each key kind an edit that renders
+as the edited scene loaded from scratch, bit for bit, without compiling a kernel.
+
+Each case is one small scene (a sphere in the plugin, or the plugin on a sphere, under a
+constant sky and a point light), rendered at 12 × 12 pixels, 4 spp.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import drjit as dr
+import numpy as np
+import pytest
+
+import pbr
+from pbr.core.transform import Transform
+from pbr.errors import ParameterError
+from pbr.image import write_exr
+from pbr.parameters import ParamFlags
+
+TEXELS = np.random.default_rng(7).uniform(0.2, 0.8, (4, 8, 3)).astype(np.float32)
+NORMALS = np.clip(np.float32([0.5, 0.5, 1.0]) + np.random.default_rng(8).uniform(-0.3, 0.3, (4, 8, 3)),
+                  0, 1).astype(np.float32)
+UV_SCALED = Transform.translate([0.25, 0.5, 0]) @ Transform.scale([2, 3, 1])
+
+
+def _uv3(t: Transform) -> np.ndarray:
+    return t.matrix[np.ix_([0, 1, 3], [0, 1, 3])]
+
+
+@dataclass
+class Case:
+    """A scene made by ``bsdf(**values)`` and, for each key, (value written, values loaded)."""
+    name: str
+    bsdf: Callable
+    edits: list = field(default_factory=list)
+
+
+def _rgb(v):
+    return {"type": "rgb", "value": list(v)}
+
+
+def _bitmap(path, **kw):
+    return {"type": "bitmap", "filename": str(path), **kw}
+
+
+CASES = [
+    Case("blendbsdf", lambda f, weight=0.25, red=(0.75, 0.25, 0.125): {
+        "type": "blendbsdf", "weight": weight, "a": {"type": "diffuse", "reflectance": _rgb(red)},
+        "b": {"type": "roughconductor", "alpha": 0.25}},
+        [("weight.value", 0.625, dict(weight=0.625)),
+         ("bsdf_0.reflectance.value", [0.25, 0.5, 0.75], dict(red=(0.25, 0.5, 0.75)))]),
+    Case("mask", lambda f, opacity=0.25: {"type": "mask", "opacity": opacity, "b": {"type": "diffuse"}},
+         [("opacity.value", 0.75, dict(opacity=0.75))]),
+    Case("bumpmap", lambda f, scale=0.5, height=TEXELS, uv=None: {
+        "type": "bumpmap", "scale": scale, "b": {"type": "diffuse"},
+        "t": _bitmap(f("height", height), raw=True, **({"to_uv": uv} if uv else {}))},
+        [("scale", 2.0, dict(scale=2.0)),
+         ("nested_texture.data", TEXELS[::-1].copy(), dict(height=TEXELS[::-1].copy())),
+         ("nested_texture.to_uv", _uv3(UV_SCALED), dict(uv=UV_SCALED))]),
+    Case("normalmap", lambda f, normals=NORMALS: {
+        "type": "normalmap", "normalmap": _bitmap(f("normals", normals), raw=True),
+        "b": {"type": "roughconductor", "alpha": 0.25}},
+        [("normalmap.data", NORMALS[:, ::-1].copy(), dict(normals=NORMALS[:, ::-1].copy()))]),
+    Case("thindielectric", lambda f, eta=1.5: {"type": "thindielectric", "int_ior": eta, "ext_ior": 1.0},
+         [("eta", 1.25, dict(eta=1.25))]),
+    Case("pplastic", lambda f, red=(0.75, 0.25, 0.125), eta=1.5, alpha=0.125: {
+        "type": "pplastic", "diffuse_reflectance": _rgb(red), "int_ior": eta, "ext_ior": 1.0, "alpha": alpha},
+        [("diffuse_reflectance.value", [0.125, 0.25, 0.875], dict(red=(0.125, 0.25, 0.875))),
+         ("eta.value", 1.75, dict(eta=1.75)), ("alpha.value", 0.375, dict(alpha=0.375))]),
+    Case("circular", lambda f, t=0.5: {"type": "circular", "transmittance": t},
+         [("transmittance.value", 0.875, dict(t=0.875))]),
+    Case("retarder", lambda f, t=0.5: {"type": "retarder", "transmittance": t}, []),
+    Case("polarizer", lambda f, t=0.5: {"type": "polarizer", "transmittance": t}, []),
+    Case("principled", lambda f, color=(0.75, 0.25, 0.125), roughness=0.25, specular=0.5, metallic=0.25,
+         clearcoat=0.5, rate=1.0: {
+             "type": "principled", "base_color": _rgb(color), "roughness": roughness, "specular": specular,
+             "metallic": metallic, "clearcoat": clearcoat, "main_specular_sampling_rate": rate},
+         [("base_color.value", [0.25, 0.5, 0.75], dict(color=(0.25, 0.5, 0.75))),
+          ("roughness.value", 0.5, dict(roughness=0.5)), ("specular", 0.875, dict(specular=0.875)),
+          ("metallic.value", 0.75, dict(metallic=0.75)), ("clearcoat.value", 0.25, dict(clearcoat=0.25)),
+          ("main_specular_sampling_rate", 0.5, dict(rate=0.5))]),
+    Case("principled_eta", lambda f, eta=1.5: {"type": "principled", "eta": eta, "spec_trans": 0.5},
+         [("eta", 1.25, dict(eta=1.25))]),
+    Case("principledthin", lambda f, eta=1.5, diff_trans=0.5, roughness=0.25: {
+        "type": "principledthin", "eta": eta, "diff_trans": diff_trans, "roughness": roughness, "spec_trans": 0.5},
+        [("eta.value", 1.25, dict(eta=1.25)), ("diff_trans.value", 1.5, dict(diff_trans=1.5)),
+         ("roughness.value", 0.625, dict(roughness=0.625))]),
+    Case("checkerboard", lambda f, c0=(0.75, 0.25, 0.125), c1=0.25, uv=None: {
+        "type": "diffuse", "reflectance": {"type": "checkerboard", "color0": _rgb(c0), "color1": c1,
+                                           **({"to_uv": uv} if uv else {})}},
+        [("reflectance.color0.value", [0.125, 0.5, 0.875], dict(c0=(0.125, 0.5, 0.875))),
+         ("reflectance.color1.value", 0.625, dict(c1=0.625)),
+         ("reflectance.to_uv", _uv3(UV_SCALED), dict(uv=UV_SCALED))]),
+    Case("bitmap", lambda f, uv=None: {
+        "type": "diffuse", "reflectance": _bitmap(f("albedo", TEXELS), **({"to_uv": uv} if uv else {}))},
+        [("reflectance.to_uv", _uv3(UV_SCALED), dict(uv=UV_SCALED))]),
+]
+BY_NAME = {c.name: c for c in CASES}
+
+
+@pytest.fixture(scope="module")
+def folder(tmp_path_factory):
+    return tmp_path_factory.mktemp("traverse_plugins")
+
+
+def _writer(folder, tag):
+    def write(name, texels):
+        path = folder / f"{name}_{tag}.exr"
+        write_exr(path, texels)
+        return path
+    return write
+
+
+def scene_dict(folder, case: Case, tag="base", **values):
+    return {
+        "type": "scene",
+        "integrator": {"type": "path", "max_depth": 4},
+        "sensor": {"type": "perspective", "fov": 40.0, "to_world": Transform.lookat([0, 0.5, 3.5], [0, 0, 0], [0, 1, 0]),
+                   "film": {"type": "hdrfilm", "width": 12, "height": 12}},
+        "s": {"type": "sphere", "bsdf": case.bsdf(_writer(folder, tag), **values)},
+        "sky": {"type": "constant", "radiance": 0.5},
+        "pt": {"type": "point", "position": [1.0, 2.0, 2.0], "intensity": 8.0},
+    }
+
+
+def loaded(folder, case, tag="base", **values):
+    scene = pbr.load_dict(scene_dict(folder, case, tag, **values))
+    return scene, pbr.traverse(scene)
+
+
+def render(scene):
+    return np.asarray(pbr.render(scene, spp=4, seed=5, progress=False))
+
+
+def render_kernels(scene):
+    with dr.scoped_set_flag(dr.JitFlag.KernelHistory, True):
+        dr.kernel_history_clear()
+        image = render(scene)
+        dr.sync_thread()
+        kernels = [k for k in dr.kernel_history() if k["type"] == dr.KernelType.JIT]
+    return image, kernels
+
+
+EDITS = [(c.name, key, value, values) for c in CASES for key, value, values in c.edits]
+
+
+@pytest.mark.parametrize("name, key, value, values", EDITS, ids=[f"{e[0]}-{e[1]}" for e in EDITS])
+def test_edit_renders_as_the_edited_scene_loaded(folder, name, key, value, values):
+    case = BY_NAME[name]
+    scene, params = loaded(folder, case)
+    before, first = render_kernels(scene)
+    params[f"s.bsdf.{key}"] = value
+    params.update()
+    image, kernels = render_kernels(scene)
+    # (by hash: a kernel found in Dr.Jit's disk cache from an earlier run is a cache hit too)
+    new = {k["hash"] for k in kernels} - {k["hash"] for k in first}
+    assert kernels and not new, f"{key}: the render after the edit ran {len(new)} new kernel(s)"
+    fresh, _ = loaded(folder, case, tag=f"{name}_{key}".replace(".", "_"), **values)
+    expected = render(fresh)
+    assert not np.array_equal(expected, before), f"{key}: the edit changes nothing"
+    np.testing.assert_array_equal(image, expected, err_msg=key)
+
+
+# ------------------------------------------------------------------- keys, types, flags
+#: Mitsuba's keys that pbr does not list (shapes' silhouette weights, the camera's clip planes)
+NOT_COVERED = ("silhouette_sampling_weight", "near_clip", "far_clip", "shutter_open", "film.",
+               "principal_point_offset", "allow_thread_reordering")
+TYPE_NAMES = {"Array3f": ("Color3f", "Point3f"), "Matrix4f": ("AffineTransform4f",), "UInt32": ("UInt",),
+              "Matrix3f": ("ScalarAffineTransform3f",)}
+
+
+def _mitsuba_view(folder, case):
+    import mitsuba as mi
+    from mitsuba_compare import for_mitsuba
+    mi.set_variant("llvm_ad_rgb")
+    params = mi.traverse(mi.load_dict(for_mitsuba(scene_dict(folder, case, "mitsuba"))))
+
+    def value(v):
+        if "Transform" in type(v).__name__:   # (a Color3f has a "matrix" too)
+            return np.asarray(v.matrix, np.float64)
+        return np.asarray(dr.ravel(v) if dr.is_array_v(v) else v, np.float64)
+    return {k: (type(params[k]).__name__, dr.shape(params[k]) if dr.is_array_v(params[k]) else None,
+                int(params.flags(k)), value(params[k])) for k in params.keys()}
+
+
+@pytest.mark.parametrize("name", [c.name for c in CASES])
+def test_keys_types_flags_and_values_match_mitsuba(folder, name):
+    case = BY_NAME[name]
+    _, params = loaded(folder, case, "mitsuba")
+    theirs = _mitsuba_view(folder, case)
+    ours = set(params.keys())
+    missing = [k for k in theirs if k not in ours and not any(n in k for n in NOT_COVERED)]
+    assert not missing, f"Mitsuba's keys that pbr lacks: {missing}"
+    assert ours <= set(theirs), f"keys Mitsuba does not have: {sorted(ours - set(theirs))}"
+    assert any(k.startswith("s.bsdf.") for k in ours) or name == "null"
+    for k in ours:
+        their_type, shape, flags, their_value = theirs[k]
+        value = params[k]
+        our_type = type(value).__name__
+        assert their_type == our_type or their_type in TYPE_NAMES.get(our_type, ()), (k, our_type, their_type)
+        if shape is not None and their_type != "AffineTransform4f":
+            assert dr.shape(value) == shape, (k, dr.shape(value), shape)
+        assert int(params.flags(k)) == flags, (k, params.flags(k), flags)
+        if k.startswith("s.bsdf."):          # (the plugin's own; the others are pbr.parameters')
+            np.testing.assert_allclose(np.asarray(value, np.float64).reshape(-1), their_value.reshape(-1),
+                                       rtol=1e-6, atol=1e-6, err_msg=k)
+
+
+# --------------------------------------------------------------------------- bad input
+BAD = [
+    ("blendbsdf", "weight.value", 1.5, "weight must lie in"),
+    ("mask", "opacity.value", -0.25, "opacity must lie in"),
+    ("principled", "roughness.value", 2.0, "roughness must lie in"),
+    ("principled", "specular", 13.0, "specular must lie in"),
+    ("pplastic", "eta.value", 0.0, "eta must be > 0"),
+    ("principledthin", "diff_trans.value", 2.5, "diff_trans must lie in"),
+]
+
+
+@pytest.mark.parametrize("name, key, value, message", BAD, ids=[f"{b[0]}-{b[1]}" for b in BAD])
+def test_refused_value_leaves_the_scene_as_it_was(folder, name, key, value, message):
+    scene, params = loaded(folder, BY_NAME[name])
+    before = render(scene)
+    params[f"s.bsdf.{key}"] = value
+    with pytest.raises(ParameterError, match=message) as info:
+        params.update()
+    assert info.value.key == f"s.bsdf.{key}"
+    np.testing.assert_array_equal(render(scene), before)
+
+
+def test_to_uv_takes_a_transform_and_refuses_a_wrong_shape(folder):
+    _, params = loaded(folder, BY_NAME["bitmap"])
+    with pytest.raises(ParameterError, match="shape"):
+        params["s.bsdf.reflectance.to_uv"] = np.eye(4)
+    assert params.flags("s.bsdf.reflectance.to_uv") == ParamFlags.NonDifferentiable
+
+
+def test_writing_a_lobe_the_scene_left_out_switches_it_on(folder):
+    """As Mitsuba's principled: spec_trans written is on, as if the scene had given it."""
+    case = Case("p", lambda f, st=None: {"type": "principled", **({"spec_trans": st} if st else {})})
+    scene, params = loaded(folder, case)
+    params["s.bsdf.spec_trans.value"] = 0.75
+    params.update()
+    fresh, _ = loaded(folder, case, "lobe", st=0.75)
+    np.testing.assert_array_equal(render(scene), render(fresh))

@@ -598,6 +598,7 @@ class SceneParameters(Mapping):
         e = self._entry(key)
         if e.flags & ParamFlags.ReadOnly:
             raise ParameterError(key, "is read-only")
+        self._refuse_gradient(key, value)
         a = _as_numpy(key, value, e.vtype, self._shapes[key])
         if e.vtype is PYFLOAT:
             self._values[key] = float(a.reshape(-1)[0])
@@ -606,6 +607,14 @@ class SceneParameters(Mapping):
         else:
             self._values[key] = e.vtype.to_jit(e.vtype.to_host(a))
         self._dirty.add(key)
+
+    def _refuse_gradient(self, key: str, value) -> None:
+        """A parameter Mitsuba marks non-differentiable takes no value that carries a gradient."""
+        if (self._entries[key].flags & ParamFlags.NonDifferentiable and dr.is_array_v(value)
+                and dr.grad_enabled(value)):
+            raise ParameterError(key, "is not differentiable (ParamFlags.NonDifferentiable, as in Mitsuba), "
+                                      "but its value has gradients enabled: dr.disable_grad() it or "
+                                      "write dr.detach(value)")
 
     def __contains__(self, key) -> bool:
         return key in self._entries
@@ -648,6 +657,9 @@ class SceneParameters(Mapping):
         for k, ids in self._read_ids.items():        # edited in place since read
             if k in self._entries and _jit_ids(self._values[k]) != ids:
                 self._dirty.add(k)
+        for k in self._read_ids:                     # dr.enable_grad(params[k]) since read
+            if k in self._entries:
+                self._refuse_gradient(k, self._values[k])
         dirty = [k for k in self._entries if k in self._dirty]
         self._dirty.clear()
         self._read_ids.clear()

@@ -479,3 +479,24 @@ def test_failed_update_leaves_the_scene_as_it_was(folder, base_image, key, value
     np.testing.assert_array_equal(np.asarray(params[key]), np.asarray(before))
     params.update()                              # nothing pending: the refused edit is gone
     np.testing.assert_array_equal(render(scene), base_image)
+
+
+def test_gradients_on_a_non_differentiable_parameter_are_refused(folder, base_image):
+    """Mitsuba marks x_fov NonDifferentiable: enabling its gradient is an error naming it, at
+    the write or (enabled in place) at update(), which then changes nothing."""
+    scene, params = loaded(folder)
+    fov = jt.Float(30.0)
+    dr.enable_grad(fov)
+    with pytest.raises(ParameterError, match="sensor.x_fov.*not differentiable") as info:
+        params["sensor.x_fov"] = fov
+    assert info.value.key == "sensor.x_fov"
+    params["red.reflectance.value"] = [0.25, 0.625, 0.375]
+    dr.enable_grad(params["sensor.x_fov"])
+    with pytest.raises(ParameterError, match="NonDifferentiable") as info:
+        params.update()
+    assert info.value.key == "sensor.x_fov"
+    np.testing.assert_array_equal(render(scene), base_image)
+    dr.enable_grad(params["red.reflectance.value"])     # a differentiable one: fine
+    dr.disable_grad(params["sensor.x_fov"])
+    params.update()
+    assert not np.array_equal(render(scene), base_image)

@@ -418,6 +418,15 @@ def _(e: SpotLight, at: _Place):
                                     check=_nonnegative("intensity"))
     at.put("to_world", MATRIX, lambda: e.to_world.matrix.copy(), lambda v: e.place(Transform.from_matrix(v)),
            ParamFlags.NonDifferentiable)
+    at.put("cutoff_angle", FLOAT, lambda: e.cutoff_angle, lambda v: setattr(e, "cutoff_angle", float(v)),
+           check=_within_open(0.0, 180.0))
+    at.attribute("beam_width", FLOAT, check=_nonnegative("beam_width"))
+
+
+def _within_open(lo, hi):
+    def check(v):
+        return None if lo < v <= hi else f"must lie in ({lo:g}, {hi:g}], got {v}"
+    return check
 
 
 @_visit.register

@@ -63,6 +63,7 @@ from .bsdfs.retarder import Retarder
 from .bsdfs.thindielectric import ThinDielectric
 from .parameters import (FLOAT, PYFLOAT, ParamFlags, _alphas, _nonnegative, _positive, _refresh,
                          _texture, _visit, to_uv)
+from .emitters.spot import SpotLight
 from .textures.checkerboard import Checkerboard
 
 D, ND = ParamFlags.Discontinuous, ParamFlags.NonDifferentiable
@@ -198,6 +199,17 @@ def _switch_lobes_on(b, keys: set):
     """Mitsuba's parameters_changed: a lobe whose weight was written is on from then on."""
     for name in keys & set(b.has):
         b.has[name] = True
+
+
+# ----------------------------------------------------------------------------- emitters
+@_refresh.register
+def _(e: SpotLight, keys: set):       # (its keys: pbr.parameters)
+    if e.beam_width > e.cutoff_angle:
+        raise ValueError(f"beam_width {e.beam_width} exceeds cutoff_angle {e.cutoff_angle}")
+    if e.texture is not None and e.cutoff_angle >= 90.0:
+        raise ValueError(f"a textured spot needs cutoff_angle < 90, got {e.cutoff_angle}")
+    e.set_cone()
+
 
 
 # ----------------------------------------------------------------------------- textures

@@ -268,17 +268,18 @@ def test_thinlens(folder):
 
 
 def test_spot_light(folder):
-    def scene(intensity=(4.0, 3.0, 2.0), origin=(0.0, 2.0, 3.0)):
+    def scene(intensity=(4.0, 3.0, 2.0), origin=(0.0, 2.0, 3.0), cutoff=30.0, beam=20.0):
         return pbr.load_dict({
             "type": "scene", "ball": {"type": "sphere", "bsdf": {"type": "diffuse"}},
             "floor": {"type": "rectangle", "to_world": Transform.translate([0, 0, -1]) @ Transform.scale([4, 4, 4])},
-            "spot": {"type": "spot", "to_world": _look(origin), "cutoff_angle": 30.0,
+            "spot": {"type": "spot", "to_world": _look(origin), "cutoff_angle": cutoff, "beam_width": beam,
                      "intensity": {"type": "rgb", "value": list(intensity)}},
             "cam": {"type": "perspective", "to_world": _look((0.0, 0.0, 4.0)),
                     "film": {"type": "hdrfilm", "width": 12, "height": 12}}})
     s = scene()
     params = pbr.traverse(s)
     assert params.flags("spot.to_world") == ParamFlags.NonDifferentiable
+    assert params.flags("spot.cutoff_angle") == ParamFlags.Differentiable
     _, first = render_kernels(s)
     params.update({"spot.intensity.value": [1.0, 5.0, 2.5], "spot.to_world": _look([1.0, 1.5, 3.0])})
     image, kernels = render_kernels(s)
@@ -286,6 +287,17 @@ def test_spot_light(folder):
     fresh = scene((1.0, 5.0, 2.5), (1.0, 1.5, 3.0))
     pbr.traverse(fresh)
     np.testing.assert_array_equal(image, render(fresh))
+    params.update({"spot.cutoff_angle": 25.0, "spot.beam_width": 10.0})     # the cone's terms follow
+    image, kernels = render_kernels(s)
+    assert kernels and not new_kernels(first, kernels)
+    fresh = scene((1.0, 5.0, 2.5), (1.0, 1.5, 3.0), 25.0, 10.0)
+    pbr.traverse(fresh)
+    np.testing.assert_array_equal(image, render(fresh))
+    params["spot.beam_width"] = 40.0
+    with pytest.raises(ParameterError, match="exceeds cutoff_angle") as info:
+        params.update()
+    assert info.value.key == "spot.beam_width"
+    np.testing.assert_array_equal(render(s), image)
 
 
 def test_anisotropic_roughness(folder):

@@ -60,8 +60,10 @@ class SpotLight(DeltaEmitter):
     # spots of one kind (one cone and beam, one texture or none) gather their placement and
     # intensity; the matrices' rows are (3,) vectors for that
     kind_params = Emitter.kind_params + ("position", "intensity",
-                                         "_l0", "_l1", "_l2", "_w0", "_w1", "_w2")
-    kind_ignore = Emitter.kind_ignore + ("to_local", "to_world_linear", "to_world")
+                                         "_l0", "_l1", "_l2", "_w0", "_w1", "_w2",
+                                         "_cutoff_rad", "_cos_cutoff", "_cos_beam", "_inv_transition",
+                                         "_uv_factor")
+    kind_ignore = Emitter.kind_ignore + ("to_local", "to_world_linear", "to_world", "cutoff_angle", "beam_width")
     modes = ALL_MODES
 
     def __init__(self, props):
@@ -89,6 +91,10 @@ class SpotLight(DeltaEmitter):
         emission = emission.resolve(power_factor, no_flux=why)
         self.spectrum, self.intensity = spectral_strength(props, emission, constant_rgb(props, emission, "intensity"))
 
+        self.set_cone()
+
+    def set_cone(self) -> None:
+        """The cone's terms from cutoff_angle and beam_width (also pbr.traverse's)."""
         # In float32, as Mitsuba: θc − θ near the cutoff is sensitive to the rounding of θc.
         f32 = np.float32
         cutoff = f32(self.cutoff_angle) * f32(math.pi / 180.0)

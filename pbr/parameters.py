@@ -196,16 +196,6 @@ def _excerpt(a: np.ndarray) -> str:
     return f"{bad.size} non-finite of {flat.size} ({bad[:3].tolist()})" if bad.size else str(flat[:6].tolist())
 
 
-def _shape_of(vtype: ValueType, host) -> tuple:
-    if vtype is TENSOR:
-        return tuple(host.shape)
-    if vtype is MATRIX:
-        return (4, 4)
-    if vtype is MATRIX3:
-        return (3, 3)
-    return (vtype.size(host),)
-
-
 # ------------------------------------------------------------------------------ parameters
 @dataclass
 class Parameter:
@@ -577,14 +567,49 @@ def _jit_ids(value) -> int:
     return hash(tuple(dr.detail.collect_indices(value)))
 
 
+class _Values(dict):
+    """The parameters' Dr.Jit values, each read from its plugin when first asked for: a
+    traversal copies no mesh or texture that is never read."""
+
+    def __init__(self, entries: dict):
+        super().__init__()
+        self.entries = entries
+
+    def __missing__(self, key: str):
+        e = self.entries[key]
+        value = self[key] = e.vtype.to_jit(e.read())
+        return value
+
+
+class _Shapes(dict):
+    """Each parameter's shape, as its value had it when first read (a write keeps it)."""
+
+    def __init__(self, values: _Values):
+        super().__init__()
+        self.values = values
+
+    def __missing__(self, key: str):
+        vtype, value = self.values.entries[key].vtype, self.values[key]
+        if vtype is TENSOR:
+            shape = tuple(value.shape)
+        elif vtype in (MATRIX, MATRIX3):
+            shape = (3, 3) if vtype is MATRIX3 else (4, 4)
+        elif vtype in (FLAT, UINTS):
+            shape = (dr.width(value),)
+        else:
+            shape = (vtype.size(None),)
+        self[key] = shape
+        return shape
+
+
 class SceneParameters(Mapping):
     """The parameters of a scene (pbr.traverse), as Mitsuba's mi.SceneParameters."""
 
     def __init__(self, scene, entries: dict):
         self._scene = scene
         self._entries = entries
-        self._values = {k: e.vtype.to_jit(e.read()) for k, e in entries.items()}
-        self._shapes = {k: _shape_of(e.vtype, e.read()) for k, e in entries.items()}
+        self._values = _Values(entries)
+        self._shapes = _Shapes(self._values)
         self._read_ids: dict = {}
         self._dirty: set = set()
 
@@ -680,7 +705,7 @@ class SceneParameters(Mapping):
         except Exception:
             saved.restore()            # the scene as it was, and the values it holds
             for k in dirty:
-                self._values[k] = self._entries[k].vtype.to_jit(self._entries[k].read())
+                self._values.pop(k, None)            # read again from the plugin
             raise
         self._reread(dirty, changed)
         # No longer the scene its file or dict describes: checkpoints and cluster renders, which
@@ -729,7 +754,7 @@ class SceneParameters(Mapping):
         touched = {id(obj) for obj, _ in changed}
         for k, e in self._entries.items():
             if k not in dirty and id(e.chain[-1]) in touched:
-                self._values[k] = e.vtype.to_jit(e.read())
+                self._values.pop(k, None)
 
     def __repr__(self) -> str:
         if not self._entries:

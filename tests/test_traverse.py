@@ -512,3 +512,11 @@ def test_gradients_on_a_non_differentiable_parameter_are_refused(folder, base_im
     dr.disable_grad(params["sensor.x_fov"])
     params.update()
     assert not np.array_equal(render(scene), base_image)
+
+
+def test_traversal_copies_no_value_until_read(folder):
+    """A mesh's or texture's arrays are read (copied) only when their key is."""
+    _, params = loaded(folder)
+    assert len(params._values) == 0
+    params["blob.vertex_positions"]
+    assert list(params._values) == ["blob.vertex_positions"]

@@ -112,6 +112,7 @@ from .bsdfs.twosided import TwoSided
 from .core.transform import Transform
 from .emitters.area import AreaEmitter
 from .emitters.constant import ConstantEmitter
+from .emitters.directional import DirectionalLight
 from .emitters.envmap import EnvironmentMap
 from .emitters.point import PointLight
 from .emitters.spot import SpotLight
@@ -556,7 +557,7 @@ def _opaque_terms(scene) -> None:
     for e in scene.emitters:
         if isinstance(e, EnvironmentMap):
             e.scale = _opaque(e.scale)
-        if isinstance(e, (EnvironmentMap, ConstantEmitter)):
+        if isinstance(e, (EnvironmentMap, ConstantEmitter, DirectionalLight)):
             center, radius = e.bsphere
             e.bsphere = (dr.opaque(jt.Array3f, [_number(c) for c in components(center)]), _opaque(radius))
 

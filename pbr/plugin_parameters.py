@@ -61,8 +61,9 @@ from .bsdfs.principled import Principled
 from .bsdfs.principledthin import PrincipledThin
 from .bsdfs.retarder import Retarder
 from .bsdfs.thindielectric import ThinDielectric
-from .parameters import (FLOAT, PYFLOAT, ParamFlags, _alphas, _nonnegative, _positive, _refresh,
-                         _texture, _visit, to_uv)
+from .parameters import (COLOR, FLOAT, MATRIX, PYFLOAT, ParamFlags, _alphas, _nonnegative, _positive,
+                         _refresh, _sampling_weight, _texture, _visit, to_uv)
+from .emitters.directional import DirectionalLight
 from .emitters.spot import SpotLight
 from .textures.checkerboard import Checkerboard
 
@@ -210,6 +211,29 @@ def _(e: SpotLight, keys: set):       # (its keys: pbr.parameters)
         raise ValueError(f"a textured spot needs cutoff_angle < 90, got {e.cutoff_angle}")
     e.set_cone()
 
+
+
+@_visit.register
+def _(e: DirectionalLight, at):
+    def to_world(m):
+        axes = [m[:3, :3] @ np.eye(3)[k] for k in range(3)]
+        lengths = [float(np.linalg.norm(a)) for a in axes]
+        if max(abs(n - 1.0) for n in lengths) > 1e-3:
+            raise ValueError(f"to_world must not scale (a directional light's axes), got lengths {lengths}")
+        e._disk_x, e._disk_y, e.direction = (a / n for a, n in zip(axes, lengths))
+    _sampling_weight(at)
+    if e.spectrum is None:
+        at.below("irradiance", None).put("value", COLOR, lambda: np.asarray(e.irradiance, np.float64),
+                                         lambda v: setattr(e, "irradiance", np.asarray(v, np.float64)),
+                                         check=_nonnegative("irradiance"))
+    at.put("to_world", MATRIX, lambda: _frame(e._disk_x, e._disk_y, e.direction), to_world, ND)
+
+
+def _frame(x, y, z) -> np.ndarray:
+    """The 4×4 rotation with columns x, y, z."""
+    m = np.eye(4)
+    m[:3, 0], m[:3, 1], m[:3, 2] = x, y, z
+    return m
 
 
 # ----------------------------------------------------------------------------- textures

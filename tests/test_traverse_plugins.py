@@ -26,16 +26,24 @@ NORMALS = np.clip(np.float32([0.5, 0.5, 1.0]) + np.random.default_rng(8).uniform
 UV_SCALED = Transform.translate([0.25, 0.5, 0]) @ Transform.scale([2, 3, 1])
 
 
+def _f32(t: Transform) -> Transform:
+    """t rounded to float32, as a to_world parameter holds it."""
+    return Transform.from_matrix(np.float32(t.matrix))
+
+
 def _uv3(t: Transform) -> np.ndarray:
     return t.matrix[np.ix_([0, 1, 3], [0, 1, 3])]
 
 
 @dataclass
 class Case:
-    """A scene made by ``bsdf(**values)`` and, for each key, (value written, values loaded)."""
+    """A plugin made by ``make(file writer, **values)`` and, for each key below ``prefix``,
+    (value written, values loaded). ``make`` gives the sphere's BSDF, or (``prefix`` not
+    "s.bsdf") the scene's entries that it adds or replaces."""
     name: str
-    bsdf: Callable
+    make: Callable
     edits: list = field(default_factory=list)
+    prefix: str = "s.bsdf"
 
 
 def _rgb(v):
@@ -98,6 +106,15 @@ CASES = [
         "type": "diffuse", "reflectance": _bitmap(f("albedo", TEXELS), **({"to_uv": uv} if uv else {}))},
         [("reflectance.to_uv", _uv3(UV_SCALED), dict(uv=UV_SCALED))]),
 ]
+SUN = Transform.lookat([0, 0, 0], [0.25, -1, -0.5], [0, 0, 1])
+SUN_MOVED = Transform.lookat([0, 0, 0], [-0.5, -1, -0.25], [0, 0, 1])
+EMITTERS = [
+    Case("directional", lambda f, e=(2.0, 1.5, 1.0), to_world=SUN: {
+        "l": {"type": "directional", "irradiance": _rgb(e), "to_world": to_world}},
+        [("irradiance.value", [1.0, 3.0, 0.5], dict(e=(1.0, 3.0, 0.5))),
+         ("to_world", _f32(SUN_MOVED).matrix, dict(to_world=_f32(SUN_MOVED)))], prefix="l"),
+]
+CASES += EMITTERS
 BY_NAME = {c.name: c for c in CASES}
 
 
@@ -115,15 +132,19 @@ def _writer(folder, tag):
 
 
 def scene_dict(folder, case: Case, tag="base", **values):
-    return {
+    plugin = case.make(_writer(folder, tag), **values)
+    scene = {
         "type": "scene",
         "integrator": {"type": "path", "max_depth": 4},
         "sensor": {"type": "perspective", "fov": 40.0, "to_world": Transform.lookat([0, 0.5, 3.5], [0, 0, 0], [0, 1, 0]),
                    "film": {"type": "hdrfilm", "width": 12, "height": 12}},
-        "s": {"type": "sphere", "bsdf": case.bsdf(_writer(folder, tag), **values)},
+        "s": {"type": "sphere", "bsdf": plugin if case.prefix == "s.bsdf" else {"type": "diffuse"}},
         "sky": {"type": "constant", "radiance": 0.5},
         "pt": {"type": "point", "position": [1.0, 2.0, 2.0], "intensity": 8.0},
     }
+    if case.prefix != "s.bsdf":
+        scene.update(plugin)
+    return scene
 
 
 def loaded(folder, case, tag="base", **values):
@@ -152,7 +173,7 @@ def test_edit_renders_as_the_edited_scene_loaded(folder, name, key, value, value
     case = BY_NAME[name]
     scene, params = loaded(folder, case)
     before, first = render_kernels(scene)
-    params[f"s.bsdf.{key}"] = value
+    params[f"{case.prefix}.{key}"] = value
     params.update()
     image, kernels = render_kernels(scene)
     # (by hash: a kernel found in Dr.Jit's disk cache from an earlier run is a cache hit too)
@@ -195,7 +216,7 @@ def test_keys_types_flags_and_values_match_mitsuba(folder, name):
     missing = [k for k in theirs if k not in ours and not any(n in k for n in NOT_COVERED)]
     assert not missing, f"Mitsuba's keys that pbr lacks: {missing}"
     assert ours <= set(theirs), f"keys Mitsuba does not have: {sorted(ours - set(theirs))}"
-    assert any(k.startswith("s.bsdf.") for k in ours) or name == "null"
+    assert any(k.startswith(case.prefix + ".") for k in ours)
     for k in ours:
         their_type, shape, flags, their_value = theirs[k]
         value = params[k]
@@ -204,7 +225,7 @@ def test_keys_types_flags_and_values_match_mitsuba(folder, name):
         if shape is not None and their_type != "AffineTransform4f":
             assert dr.shape(value) == shape, (k, dr.shape(value), shape)
         assert int(params.flags(k)) == flags, (k, params.flags(k), flags)
-        if k.startswith("s.bsdf."):          # (the plugin's own; the others are pbr.parameters')
+        if k.startswith(case.prefix + "."):   # (the plugin's own; the others are pbr.parameters')
             np.testing.assert_allclose(np.asarray(value, np.float64).reshape(-1), their_value.reshape(-1),
                                        rtol=1e-6, atol=1e-6, err_msg=k)
 
@@ -217,6 +238,8 @@ BAD = [
     ("principled", "specular", 13.0, "specular must lie in"),
     ("pplastic", "eta.value", 0.0, "eta must be > 0"),
     ("principledthin", "diff_trans.value", 2.5, "diff_trans must lie in"),
+    ("directional", "to_world", np.diag([2.0, 2.0, 2.0, 1.0]), "must not scale"),
+    ("directional", "irradiance.value", [1.0, -1.0, 1.0], "irradiance must be >= 0"),
 ]
 
 
@@ -224,10 +247,11 @@ BAD = [
 def test_refused_value_leaves_the_scene_as_it_was(folder, name, key, value, message):
     scene, params = loaded(folder, BY_NAME[name])
     before = render(scene)
-    params[f"s.bsdf.{key}"] = value
+    key = f"{BY_NAME[name].prefix}.{key}"
+    params[key] = value
     with pytest.raises(ParameterError, match=message) as info:
         params.update()
-    assert info.value.key == f"s.bsdf.{key}"
+    assert info.value.key == key
     np.testing.assert_array_equal(render(scene), before)
 
 

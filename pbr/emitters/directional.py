@@ -35,6 +35,7 @@ from .. import warp
 from ..core.spectrum import ALL_MODES
 from ..frame import coordinate_system
 from ..interaction import DirectionSample
+from ..kinds import components
 from ..ray import RAY_EPSILON, Ray
 from ..registry import register
 from .base import (DeltaEmitter, EmitterFlags, broadcast, constant_rgb,
@@ -49,6 +50,7 @@ NO_POWER = ("a directional light sends irradiance through all of space and has n
 class DirectionalLight(DeltaEmitter):
     flags = int(EmitterFlags.Infinite | EmitterFlags.DeltaDirection)
     modes = ALL_MODES
+    kind_params = DeltaEmitter.kind_params + ("direction", "irradiance", "_disk_x", "_disk_y")
 
     def __init__(self, props):
         self._read_common(props)
@@ -73,10 +75,10 @@ class DirectionalLight(DeltaEmitter):
             up = _up_vector(d)
             x = np.cross(up, d)
             x = x / np.linalg.norm(x)
-            self._disk_axes = (x, np.cross(d, x))
+            self._disk_x, self._disk_y = x, np.cross(d, x)
         else:
             m = props.get_transform("to_world")
-            self._disk_axes = (m.apply_vector([1.0, 0.0, 0.0]), m.apply_vector([0.0, 1.0, 0.0]))
+            self._disk_x, self._disk_y = m.apply_vector([1.0, 0.0, 0.0]), m.apply_vector([0.0, 1.0, 0.0])
         emission = read_emission(props, "irradiance").resolve(None, no_flux=NO_POWER)
         self.spectrum, self.irradiance = spectral_strength(props, emission, constant_rgb(props, emission, "irradiance"))
         self.bsphere = (np.zeros(3), 1.0)   # Mitsuba's default until set_scene
@@ -94,7 +96,7 @@ class DirectionalLight(DeltaEmitter):
         dist = 2.0 * dr.maximum(radius, dr.norm(it.p - broadcast(center, n)))
         ds = DirectionSample(dr.fma(d, -dist, it.p), d, -d, dist, dr.full(jt.Float, 1.0, n),
                              dr.full(jt.Bool, True, n), self.index_lanes(n))
-        weight = (jt.Spectrum(*(float(c) for c in self.irradiance)) if self.spectrum is None
+        weight = (jt.Spectrum(*components(self.irradiance)) if self.spectrum is None
                   else self.spectrum.eval(it, active))
         return ds, self.mode.Spectrum(dr.select(active, weight, 0.0))
 
@@ -103,11 +105,11 @@ class DirectionalLight(DeltaEmitter):
         (from sample2; the disk's centre is c − r d), along d; weight E·π r²."""
         offset = warp.square_to_uniform_disk_concentric(sample2)
         n = dr.width(offset)
-        (ax, ay), (center, radius) = self._disk_axes, self.bsphere
+        (ax, ay), (center, radius) = (self._disk_x, self._disk_y), self.bsphere
         d = broadcast(self.direction, n)
         perp = broadcast(ax, n) * offset.x + broadcast(ay, n) * offset.y
         origin = broadcast(center, n) + (perp - d) * radius
-        weight = jt.Spectrum(*(float(c) * dr.pi * radius * radius for c in self.irradiance))
+        weight = jt.Spectrum(*(c * dr.pi * radius * radius for c in components(self.irradiance)))
         ray = Ray(origin, d, dr.full(jt.Float, dr.largest(jt.Float), n), time)
         return ray, jt.Spectrum(dr.select(active, weight, 0.0))
 

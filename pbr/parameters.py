@@ -430,6 +430,22 @@ def _(e: EnvironmentMap, at: _Place):
            check=_nonnegative("scale"))
     at.put("data", TENSOR, lambda: np.asarray(e.texture.tensor().numpy(), np.float32), data,
            ParamFlags.Discontinuous, _nonnegative("envmap texels"))
+    at.put("to_world", MATRIX, lambda: _rotation_matrix(e.to_world), lambda v: _rotate_envmap(e, v),
+           ParamFlags.NonDifferentiable)
+
+
+def _rotation_matrix(rows) -> np.ndarray:
+    """The 4×4 matrix of 3×3 rows (numbers or the width-1 kernel inputs of _opaque_terms)."""
+    m = np.eye(4)
+    m[:3, :3] = [[_number(c) for c in row] for row in rows]
+    return m
+
+
+def _rotate_envmap(e: EnvironmentMap, m: np.ndarray) -> None:
+    r = m[:3, :3]
+    if np.abs(r @ r.T - np.eye(3)).max() > 1e-3:       # (a translation is ignored, as at loading)
+        raise ValueError(f"to_world of an envmap must be a rotation, got linear part {r.tolist()}")
+    e.to_local, e.to_world = r.T.tolist(), r.tolist()
 
 
 def _shape_children(s: Shape, at: _Place):
@@ -557,6 +573,7 @@ def _opaque_terms(scene) -> None:
     for e in scene.emitters:
         if isinstance(e, EnvironmentMap):
             e.scale = _opaque(e.scale)
+            e.to_local, e.to_world = _opaque((e.to_local, e.to_world))
         if isinstance(e, (EnvironmentMap, ConstantEmitter, DirectionalLight)):
             center, radius = e.bsphere
             e.bsphere = (dr.opaque(jt.Array3f, [_number(c) for c in components(center)]), _opaque(radius))

@@ -64,6 +64,7 @@ from .bsdfs.thindielectric import ThinDielectric
 from .parameters import (COLOR, FLOAT, MATRIX, PYFLOAT, ParamFlags, _alphas, _nonnegative, _positive,
                          _refresh, _sampling_weight, _texture, _visit, to_uv)
 from .emitters.directional import DirectionalLight
+from .emitters.directionalarea import DirectionalAreaLight
 from .emitters.spot import SpotLight
 from .textures.checkerboard import Checkerboard
 
@@ -227,6 +228,12 @@ def _(e: DirectionalLight, at):
                                          lambda v: setattr(e, "irradiance", np.asarray(v, np.float64)),
                                          check=_nonnegative("irradiance"))
     at.put("to_world", MATRIX, lambda: _frame(e._disk_x, e._disk_y, e.direction), to_world, ND)
+
+
+@_visit.register
+def _(e: DirectionalAreaLight, at):
+    _sampling_weight(at)
+    _texture(at, "radiance", e.radiance, color=True, check=_nonnegative("radiance"))
 
 
 def _frame(x, y, z) -> np.ndarray:

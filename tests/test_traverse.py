@@ -41,7 +41,7 @@ DEFAULTS = dict(fov=45.0, origin=(0.0, 0.5, 4.0), red=[0.75, 0.25, 0.125], alpha
                 rp_alpha=0.125, eta=1.5, glass_eta=1.5, radiance=[6.0, 5.0, 4.0],
                 intensity=[2.0, 2.0, 2.0], position=[-0.5, 1.0, 1.0], scale=0.5, pt_weight=1.0,
                 floor=FLOOR_TEXELS, env=ENV_TEXELS, blob=BLOB.positions, to_world=None,
-                glass=None, gold={"type": "conductor", "material": "Au"}, frosted_alpha=0.25, shiny=0.5,
+                env_to_world=Transform.rotate([0, 1, 0], 30), glass=None, gold={"type": "conductor", "material": "Au"}, frosted_alpha=0.25, shiny=0.5,
                 wall=Transform.translate([0, 0, -1.5]) @ Transform.scale([3, 3, 3]),
                 light=Transform.translate([0, 1.8, 0.5]) @ Transform.rotate([1, 0, 0], 90)
                 @ Transform.scale([0.5, 0.5, 0.5]))
@@ -91,7 +91,7 @@ def scene_dict(folder, tag="base", **edit):
                   "emitter": {"type": "area", "radiance": {"type": "rgb", "value": v["radiance"]}}},
         "pt": {"type": "point", "position": v["position"], "sampling_weight": v["pt_weight"],
                "intensity": {"type": "rgb", "value": v["intensity"]}},
-        "envmap": {"type": "envmap", "filename": str(env), "scale": v["scale"]},
+        "envmap": {"type": "envmap", "filename": str(env), "scale": v["scale"], "to_world": v["env_to_world"]},
     }
 
 
@@ -153,6 +153,9 @@ WALL_MOVED = _f32(Transform.translate([0.5, 0.25, -1.25]) @ Transform.rotate([0,
                   @ Transform.scale([2, 3, 3]))
 
 
+ENV_TURNED = _f32(Transform.rotate([0, 1, 0], 75) @ Transform.rotate([1, 0, 0], 20))
+
+
 def _blob_moved():
     return (BLOB.positions * np.float32(1.25) + np.float32([0.0, 0.125, 0.0])).reshape(-1)
 
@@ -186,6 +189,7 @@ EDITS = [
     ("pt.position", jt.Array3f(0.5, 1.25, 0.75), dict(position=[0.5, 1.25, 0.75])),
     ("pt.sampling_weight", 3.0, dict(pt_weight=3.0)),
     ("envmap.scale", jt.Float(1.5), dict(scale=1.5)),
+    ("envmap.to_world", ENV_TURNED, dict(env_to_world=ENV_TURNED)),
     ("envmap.data", jt.TensorXf(_env_data(ENV_TEXELS[::-1].copy())), dict(env=ENV_TEXELS[::-1].copy())),
     ("floor.bsdf.brdf_0.reflectance.data", jt.TensorXf(_texels_edited(FLOOR_TEXELS)),
      dict(floor=_texels_edited(FLOOR_TEXELS))),
@@ -395,7 +399,7 @@ def _mitsuba_view(folder):
 
 #: Mitsuba's keys that pbr does not list yet (the plugin's other parameters)
 NOT_COVERED = ("silhouette_sampling_weight", "near_clip", "far_clip", "shutter_open",
-               "shutter_open_time", "film.", "principal_point_offset", "allow_thread_reordering", "envmap.to_world",
+               "shutter_open_time", "film.", "principal_point_offset", "allow_thread_reordering",
                "light.bsdf.")     # the default BSDF of a shape without one: pbr shares one
 TYPE_NAMES = {"Array3f": ("Color3f", "Point3f"), "Matrix4f": ("AffineTransform4f",), "UInt32": ("UInt",),
               "Matrix3f": ("ScalarAffineTransform3f",)}

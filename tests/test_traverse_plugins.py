@@ -44,6 +44,7 @@ class Case:
     make: Callable
     edits: list = field(default_factory=list)
     prefix: str = "s.bsdf"
+    integrator: str = "path"
 
 
 def _rgb(v):
@@ -108,11 +109,22 @@ CASES = [
 ]
 SUN = Transform.lookat([0, 0, 0], [0.25, -1, -0.5], [0, 0, 1])
 SUN_MOVED = Transform.lookat([0, 0, 0], [-0.5, -1, -0.25], [0, 0, 1])
+PANEL = {"type": "rectangle", "to_world": Transform.translate([0, 1.5, 0]) @ Transform.rotate([1, 0, 0], 90),
+         "bsdf": {"type": "diffuse", "reflectance": 0.0}}
 EMITTERS = [
     Case("directional", lambda f, e=(2.0, 1.5, 1.0), to_world=SUN: {
         "l": {"type": "directional", "irradiance": _rgb(e), "to_world": to_world}},
         [("irradiance.value", [1.0, 3.0, 0.5], dict(e=(1.0, 3.0, 0.5))),
          ("to_world", _f32(SUN_MOVED).matrix, dict(to_world=_f32(SUN_MOVED)))], prefix="l"),
+    Case("directionalarea", lambda f, e=(2.0, 1.5, 1.0): {
+        "panel": PANEL | {"emitter": {"type": "directionalarea", "radiance": _rgb(e)}}},
+        [("radiance.value", [1.0, 3.0, 0.5], dict(e=(1.0, 3.0, 0.5)))], prefix="panel.emitter",
+        integrator="ptracer"),        # (a delta direction: only light tracing reaches it)
+    Case("area_bitmap", lambda f, texels=TEXELS, uv=None: {
+        "panel": PANEL | {"emitter": {"type": "area", "radiance": _bitmap(f("radiance", texels),
+                                                                          **({"to_uv": uv} if uv else {}))}}},
+        [("radiance.data", 1.25 * TEXELS, dict(texels=1.25 * TEXELS)),
+         ("radiance.to_uv", _uv3(UV_SCALED), dict(uv=UV_SCALED))], prefix="panel.emitter"),
 ]
 CASES += EMITTERS
 BY_NAME = {c.name: c for c in CASES}
@@ -135,7 +147,7 @@ def scene_dict(folder, case: Case, tag="base", **values):
     plugin = case.make(_writer(folder, tag), **values)
     scene = {
         "type": "scene",
-        "integrator": {"type": "path", "max_depth": 4},
+        "integrator": {"type": case.integrator, "max_depth": 4},
         "sensor": {"type": "perspective", "fov": 40.0, "to_world": Transform.lookat([0, 0.5, 3.5], [0, 0, 0], [0, 1, 0]),
                    "film": {"type": "hdrfilm", "width": 12, "height": 12}},
         "s": {"type": "sphere", "bsdf": plugin if case.prefix == "s.bsdf" else {"type": "diffuse"}},

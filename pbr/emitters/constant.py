@@ -85,5 +85,5 @@ class ConstantEmitter(Emitter):
         d = Frame.from_normal(-v).to_world(warp.square_to_cosine_hemisphere(sample3))
         n = dr.width(d)
         ray = Ray(dr.fma(v, scalar(r), center), d, dr.full(jt.Float, dr.largest(jt.Float), n), time)
-        area = 4.0 * math.pi * float(r) ** 2
+        area = 4.0 * math.pi * (scalar(r) * scalar(r))     # (r: a kernel input under pbr.traverse)
         return ray, jt.Spectrum(dr.select(active, self.radiance.eval(None, active) * (area * math.pi), 0.0))

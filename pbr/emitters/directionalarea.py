@@ -61,7 +61,8 @@ class DirectionalAreaLight(Emitter):
     def set_scene(self, scene) -> None:
         """The shape's area is known once the scene has built it: resolve the radiance."""
         self.area = self.shape.surface_area()
-        self.radiance = self._emission.resolve(self.area)
+        if self.radiance is None:           # (once: pbr.traverse may have set it since)
+            self.radiance = self._emission.resolve(self.area)
         if self.radiance.is_constant and (self.radiance.value < 0).any():
             raise SceneError(f"radiance {self.radiance.value.tolist()} is negative", self._location)
         if not self.radiance.is_constant:

@@ -119,6 +119,8 @@ from .emitters.spot import SpotLight
 from .errors import ParameterError, UnknownParameterError
 from .io import angle_weighted_normals
 from .kinds import components
+from .sensors.batch import BatchSensor
+from .sensors.orthographic import OrthographicCamera
 from .sensors.perspective import PerspectiveCamera
 from .sensors.projective import PerspectiveProjection, rigid_motion_problem
 from .sensors.thinlens import SMALLEST_APERTURE, ThinLensCamera
@@ -521,8 +523,30 @@ def _(cam: PerspectiveProjection, at: _Place):
                ParamFlags.NonDifferentiable, _nonnegative("aperture_radius"))
         at.put("focus_distance", FLOAT, lambda: _number(cam.focus_distance),
                lambda v: setattr(cam, "focus_distance", float(v)), ParamFlags.NonDifferentiable, _positive)
+    clip_planes(at, cam)
     at.put("x_fov", FLOAT, lambda: cam.x_fov, fov, ParamFlags.NonDifferentiable)
+    for k, axis in enumerate("xy" if isinstance(cam, PerspectiveCamera) else ""):   # (not thinlens')
+        at.put(f"principal_point_offset_{axis}", FLOAT, lambda k=k: cam.principal_point_offset[k],
+               lambda v, k=k: _set_principal_point(cam, k, v), ParamFlags.NonDifferentiable)
     at.put("to_world", MATRIX, lambda: cam.to_world_matrix.copy(), to_world, ParamFlags.NonDifferentiable)
+
+
+def _set_principal_point(cam, k: int, v: float) -> None:
+    offset = list(cam.principal_point_offset)
+    offset[k] = float(v)
+    cam.principal_point_offset = tuple(offset)
+
+
+def clip_planes(at: _Place, cam) -> None:
+    """A projective camera's near_clip and far_clip (Mitsuba: float, NonDifferentiable)."""
+    for name in ("near_clip", "far_clip"):
+        at.attribute(name, PYFLOAT, ParamFlags.NonDifferentiable, _positive)
+
+
+def refresh_clip_planes(cam) -> None:
+    if not cam.far_clip > cam.near_clip:
+        raise ValueError(f"far_clip {cam.far_clip} must be greater than near_clip {cam.near_clip}")
+    cam._clip = (cam.near_clip, cam.far_clip)
 
 
 # -------------------------------------------------------------- refreshing derived state
@@ -545,6 +569,7 @@ def _(m: Mesh, keys: set):
 
 @_refresh.register
 def _(cam: PerspectiveProjection, keys: set):
+    refresh_clip_planes(cam)
     cam._update_pose()
     cam._update_film()
 
@@ -561,13 +586,22 @@ def _opaque(v):
     return dr.opaque(jt.Float, _number(v))
 
 
+def _cameras(sensors: list) -> list:
+    """The sensors and those of batch sensors."""
+    return [c for s in sensors for c in ([s] + _cameras(s.sensors) if isinstance(s, BatchSensor) else [s])]
+
+
 def _opaque_terms(scene) -> None:
     """The terms kernels read outside the kind tables as kernel inputs: the perspective
     cameras', an environment's scale and bounding sphere (which moves with the geometry)."""
-    for cam in scene.sensors:
+    for cam in _cameras(scene.sensors):
         if isinstance(cam, (PerspectiveCamera, ThinLensCamera)):
             for name in ("_rotation", "_origin", "_tan_x", "_tan_y", "_image_rect", "_normalization"):
                 setattr(cam, name, _opaque(getattr(cam, name)))
+        if isinstance(cam, OrthographicCamera):
+            cam._matrix, cam._direction = _opaque((cam._matrix, cam._direction))
+        if isinstance(cam, (PerspectiveCamera, ThinLensCamera, OrthographicCamera)):
+            cam._clip, cam._film_scale, cam._film_offset = _opaque((cam._clip, cam._film_scale, cam._film_offset))
         if isinstance(cam, ThinLensCamera):
             cam.focus_distance, cam.aperture_radius = _opaque((cam.focus_distance, cam.aperture_radius))
     for e in scene.emitters:

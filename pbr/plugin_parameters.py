@@ -61,11 +61,14 @@ from .bsdfs.principled import Principled
 from .bsdfs.principledthin import PrincipledThin
 from .bsdfs.retarder import Retarder
 from .bsdfs.thindielectric import ThinDielectric
+from .core.transform import Transform
 from .parameters import (COLOR, FLOAT, MATRIX, PYFLOAT, ParamFlags, _alphas, _nonnegative, _positive,
-                         _refresh, _sampling_weight, _texture, _visit, to_uv)
+                         _refresh, _sampling_weight, _texture, _visit, clip_planes, refresh_clip_planes, to_uv)
 from .emitters.directional import DirectionalLight
 from .emitters.directionalarea import DirectionalAreaLight
 from .emitters.spot import SpotLight
+from .sensors.batch import BatchSensor
+from .sensors.orthographic import OrthographicCamera
 from .textures.checkerboard import Checkerboard
 
 D, ND = ParamFlags.Discontinuous, ParamFlags.NonDifferentiable
@@ -241,6 +244,28 @@ def _frame(x, y, z) -> np.ndarray:
     m = np.eye(4)
     m[:3, 0], m[:3, 1], m[:3, 2] = x, y, z
     return m
+
+
+# ------------------------------------------------------------------------------ sensors
+@_visit.register
+def _(cam: OrthographicCamera, at):
+    clip_planes(at, cam)
+    at.put("to_world", MATRIX, lambda: cam.to_world_matrix.copy(),
+           lambda v: setattr(cam, "to_world", Transform.from_matrix(v)), ND)
+
+
+@_refresh.register
+def _(cam: OrthographicCamera, keys: set):
+    refresh_clip_planes(cam)
+    problem = cam._update_pose()
+    if problem:
+        raise ValueError(problem)
+
+
+@_visit.register
+def _(cam: BatchSensor, at):
+    for k, child in enumerate(cam.sensors):
+        at.child(getattr(child, "id", None) or f"_unnamed_{k}", child)
 
 
 # ----------------------------------------------------------------------------- textures

@@ -260,7 +260,8 @@ def test_thinlens(folder):
     s = scene()
     params = pbr.traverse(s)
     assert {k for k in params.keys() if k.startswith("cam.")} == {"cam.aperture_radius", "cam.focus_distance",
-                                                                 "cam.x_fov", "cam.to_world"}
+                                                                 "cam.x_fov", "cam.to_world", "cam.near_clip",
+                                                                 "cam.far_clip"}
     _, first = render_kernels(s)
     params.update({"cam.x_fov": 30.0, "cam.aperture_radius": 0.25, "cam.focus_distance": 2.5,
                    "cam.to_world": _look([0.5, 0.25, 4.0])})
@@ -398,8 +399,7 @@ def _mitsuba_view(folder):
 
 
 #: Mitsuba's keys that pbr does not list yet (the plugin's other parameters)
-NOT_COVERED = ("silhouette_sampling_weight", "near_clip", "far_clip", "shutter_open",
-               "shutter_open_time", "film.", "principal_point_offset", "allow_thread_reordering",
+NOT_COVERED = ("silhouette_sampling_weight", "shutter_open", "film.", "allow_thread_reordering",
                "light.bsdf.")     # the default BSDF of a shape without one: pbr shares one
 TYPE_NAMES = {"Array3f": ("Color3f", "Point3f"), "Matrix4f": ("AffineTransform4f",), "UInt32": ("UInt",),
               "Matrix3f": ("ScalarAffineTransform3f",)}

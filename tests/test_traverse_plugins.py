@@ -126,7 +126,30 @@ EMITTERS = [
         [("radiance.data", 1.25 * TEXELS, dict(texels=1.25 * TEXELS)),
          ("radiance.to_uv", _uv3(UV_SCALED), dict(uv=UV_SCALED))], prefix="panel.emitter"),
 ]
-CASES += EMITTERS
+EYE = Transform.lookat([0, 0.5, 3.5], [0, 0, 0], [0, 1, 0])
+EYE_MOVED = _f32(Transform.lookat([0.5, 0.25, 3.0], [0, 0, 0], [0, 1, 0]) @ Transform.scale([1.5, 1.5, 1.0]))
+FILM = {"type": "hdrfilm", "width": 12, "height": 12}
+SENSORS = [
+    Case("orthographic", lambda f, near=0.01, far=1e4, to_world=EYE @ Transform.scale([1.25, 1.25, 1.0]): {
+        "sensor": {"type": "orthographic", "near_clip": near, "far_clip": far, "to_world": to_world, "film": FILM}},
+        [("near_clip", 3.0, dict(near=3.0)), ("far_clip", 3.25, dict(far=3.25)),
+         ("to_world", EYE_MOVED.matrix, dict(to_world=EYE_MOVED))], prefix="sensor"),
+    Case("perspective", lambda f, near=0.01, far=1e4, px=0.0, py=0.0: {
+        "sensor": {"type": "perspective", "fov": 40.0, "near_clip": near, "far_clip": far, "to_world": EYE,
+                   "principal_point_offset_x": px, "principal_point_offset_y": py, "film": FILM}},
+        [("near_clip", 3.0, dict(near=3.0)), ("far_clip", 2.75, dict(far=2.75)),
+         ("principal_point_offset_x", 0.125, dict(px=0.125)), ("principal_point_offset_y", -0.25, dict(py=-0.25))],
+        prefix="sensor"),
+    Case("thinlens", lambda f, near=0.01, far=1e4: {
+        "sensor": {"type": "thinlens", "fov": 40.0, "near_clip": near, "far_clip": far, "to_world": EYE,
+                   "aperture_radius": 0.05, "focus_distance": 3.5, "film": FILM}},
+        [("near_clip", 3.0, dict(near=3.0)), ("far_clip", 2.75, dict(far=2.75))], prefix="sensor"),
+    Case("batch", lambda f, fov=40.0: {
+        "sensor": {"type": "batch", "a": {"type": "perspective", "fov": fov, "to_world": EYE},
+                   "b": {"type": "orthographic", "to_world": EYE}, "film": FILM | {"width": 24}}},
+        [("a.x_fov", 30.0, dict(fov=30.0))], prefix="sensor"),
+]
+CASES += EMITTERS + SENSORS
 BY_NAME = {c.name: c for c in CASES}
 
 
@@ -198,9 +221,8 @@ def test_edit_renders_as_the_edited_scene_loaded(folder, name, key, value, value
 
 
 # ------------------------------------------------------------------- keys, types, flags
-#: Mitsuba's keys that pbr does not list (shapes' silhouette weights, the camera's clip planes)
-NOT_COVERED = ("silhouette_sampling_weight", "near_clip", "far_clip", "shutter_open", "film.",
-               "principal_point_offset", "allow_thread_reordering")
+#: Mitsuba's keys that pbr does not list (shapes' silhouette weights, the shutter, the film)
+NOT_COVERED = ("silhouette_sampling_weight", "shutter_open", "film.", "allow_thread_reordering")
 TYPE_NAMES = {"Array3f": ("Color3f", "Point3f"), "Matrix4f": ("AffineTransform4f",), "UInt32": ("UInt",),
               "Matrix3f": ("ScalarAffineTransform3f",)}
 
@@ -252,6 +274,8 @@ BAD = [
     ("principledthin", "diff_trans.value", 2.5, "diff_trans must lie in"),
     ("directional", "to_world", np.diag([2.0, 2.0, 2.0, 1.0]), "must not scale"),
     ("directional", "irradiance.value", [1.0, -1.0, 1.0], "irradiance must be >= 0"),
+    ("orthographic", "near_clip", 2e4, "must be greater than near_clip"),
+    ("perspective", "far_clip", 0.0, "must be > 0"),
 ]
 
 

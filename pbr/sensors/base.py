@@ -55,6 +55,7 @@ class Sensor:
         self.far_clip = props.get_float("far_clip", 1e4)
         if not self.far_clip > self.near_clip:
             props.error(f"far_clip {self.far_clip} must be greater than near_clip {self.near_clip}")
+        self._clip = (self.near_clip, self.far_clip)     # as kernels read them (kernel inputs under pbr.traverse)
         props.get_float("focus_distance", self.far_clip)
 
     @staticmethod

@@ -45,14 +45,20 @@ class OrthographicCamera(Sensor):
         self.mode = props.mode
         self._read_clip_planes(props)
         self._update_film()
+        problem = self._update_pose()
+        if problem:
+            props.error(problem)
 
+    def _update_pose(self) -> str | None:
+        """The terms sample_ray reads of to_world (also pbr.traverse's); what is wrong with it."""
         m = self.to_world_matrix
-        self._matrix = m[:3, :4].tolist()
         axis = m[:3, 2]
         length = float((axis ** 2).sum() ** 0.5)
         if length == 0:
-            props.error("to_world collapses the viewing direction (its z axis is zero)")
+            return "to_world collapses the viewing direction (its z axis is zero)"
+        self._matrix = m[:3, :4].tolist()
         self._direction = (axis / length).tolist()
+        return None
 
     def _update_film(self):
         """The terms that depend on the film's size and crop, recomputed when it is resized
@@ -69,12 +75,18 @@ class OrthographicCamera(Sensor):
         x = 1.0 - 2.0 * sx
         y = (1.0 - 2.0 * sy) * (1.0 / self.aspect)
         m = self._matrix
-        o = jt.Array3f(*(m[i][0] * x + m[i][1] * y + (m[i][2] * self.near_clip + m[i][3])
+        near, far = self._clip
+        o = jt.Array3f(*(m[i][0] * x + m[i][1] * y + (m[i][2] * near + m[i][3])
                          for i in range(3)))
         n = dr.width(o)
-        d = jt.Array3f(*(dr.full(jt.Float, c, n) for c in self._direction))
-        return Ray(o, d, dr.full(jt.Float, self.far_clip - self.near_clip, n)), self.mode.Spectrum(1.0)
+        d = jt.Array3f(*(_full(c, n) for c in self._direction))
+        return Ray(o, d, _full(far - near, n)), self.mode.Spectrum(1.0)
 
     def __repr__(self):
         return (f"OrthographicCamera(near_clip={self.near_clip}, far_clip={self.far_clip}, "
                 f"film={self.film!r}, sampler={self.sampler!r})")
+
+
+def _full(c, n: int):
+    """c in n lanes: a Python float, or a width-1 kernel input (pbr.traverse), sign of zero kept."""
+    return dr.gather(jt.Float, c, dr.zeros(jt.UInt32, n)) if dr.is_array_v(c) else dr.full(jt.Float, c, n)

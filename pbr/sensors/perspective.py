@@ -68,7 +68,7 @@ class PerspectiveCamera(PerspectiveProjection):
                          for i in range(3)))
         # Distances along d to the clip planes z = near and z = far.
         inv_z = 1.0 / local.z
-        near_t, far_t = self.near_clip * inv_z, self.far_clip * inv_z
+        near_t, far_t = self._clip[0] * inv_z, self._clip[1] * inv_z
         o = dr.fma(d, near_t, jt.Array3f(*self._origin))
         return Ray(o, d, far_t - near_t), self.mode.Spectrum(1.0)
 
@@ -79,7 +79,7 @@ class PerspectiveCamera(PerspectiveProjection):
         weight W(ω)/dist², ω the camera-space direction to it.p. Points outside the clip range
         or outside the film get pdf 0 and weight 0."""
         ref = self.to_camera(it.p)
-        active = jt.Bool(active) & (ref.z >= self.near_clip) & (ref.z <= self.far_clip)
+        active = jt.Bool(active) & (ref.z >= self._clip[0]) & (ref.z <= self._clip[1])
         # Invert sample_ray's map: ref ∝ (tan_x (1 - 2 s.x), tan_y (1 - 2 s.y), 1)
         sx = 0.5 * (1.0 - ref.x / (ref.z * self._tan_x))
         sy = 0.5 * (1.0 - ref.y / (ref.z * self._tan_y))

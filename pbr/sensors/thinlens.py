@@ -85,7 +85,7 @@ class ThinLensCamera(PerspectiveProjection):
         lens = jt.Array3f(*(dr.fma(r[i][0], a.x, dr.fma(r[i][1], a.y, c[i])) for i in range(3)))
         # Distances along d from the lens plane z = 0 to the clip planes z = near and z = far.
         inv_z = 1.0 / local.z
-        near_t, far_t = self.near_clip * inv_z, self.far_clip * inv_z
+        near_t, far_t = self._clip[0] * inv_z, self._clip[1] * inv_z
         return Ray(dr.fma(d, near_t, lens), d, far_t - near_t), self.mode.Spectrum(1.0)
 
     def sample_direction(self, it, sample=None, active=True):
@@ -97,7 +97,7 @@ class ThinLensCamera(PerspectiveProjection):
         if sample is None:
             raise ValueError("thinlens samples its aperture: it needs a sample")
         ref = self.to_camera(it.p)
-        active = jt.Bool(active) & (ref.z >= self.near_clip) & (ref.z <= self.far_clip)
+        active = jt.Bool(active) & (ref.z >= self._clip[0]) & (ref.z <= self._clip[1])
         a = warp.square_to_uniform_disk_concentric(sample) * self.aperture_radius
         local = jt.Array3f(ref.x - a.x, ref.y - a.y, ref.z)
         dist = dr.norm(local)
@@ -113,7 +113,7 @@ class ThinLensCamera(PerspectiveProjection):
         px = (sx - self._film_offset[0]) / self._film_scale[0]
         py = (sy - self._film_offset[1]) / self._film_scale[1]
         valid = active & (ct > 0) & (px >= 0) & (px <= 1) & (py >= 0) & (py <= 1)
-        valid &= (fd >= self.near_clip) & (fd <= self.far_clip)   # the projection's depth in [0, 1]
+        valid &= (fd >= self._clip[0]) & (fd <= self._clip[1])   # the projection's depth in [0, 1]
         n = dr.width(dist)
         r, c = self._rotation, self._origin
         lens = jt.Array3f(*(dr.fma(r[i][0], a.x, dr.fma(r[i][1], a.y, c[i])) for i in range(3)))

@@ -63,12 +63,14 @@ from .bsdfs.retarder import Retarder
 from .bsdfs.thindielectric import ThinDielectric
 from .core.transform import Transform
 from .parameters import (COLOR, FLOAT, MATRIX, PYFLOAT, ParamFlags, _alphas, _nonnegative, _positive,
-                         _refresh, _sampling_weight, _texture, _visit, clip_planes, refresh_clip_planes, to_uv)
+                         _refresh, _sampling_weight, _shape_children, _texture, _visit, clip_planes, refresh_clip_planes, to_uv)
 from .emitters.directional import DirectionalLight
 from .emitters.directionalarea import DirectionalAreaLight
 from .emitters.spot import SpotLight
 from .sensors.batch import BatchSensor
 from .sensors.orthographic import OrthographicCamera
+from .shapes.cylinder import Cylinder
+from .shapes.disk import Disk
 from .textures.checkerboard import Checkerboard
 
 D, ND = ParamFlags.Discontinuous, ParamFlags.NonDifferentiable
@@ -266,6 +268,29 @@ def _(cam: OrthographicCamera, keys: set):
 def _(cam: BatchSensor, at):
     for k, child in enumerate(cam.sensors):
         at.child(getattr(child, "id", None) or f"_unnamed_{k}", child)
+
+
+# ------------------------------------------------------------------------------- shapes
+@_visit.register
+def _(s: Disk, at):
+    def write(m):
+        problem = s.place(Transform.from_matrix(m))
+        if problem:
+            raise ValueError(problem)
+    at.put("to_world", MATRIX, lambda: s.to_world.matrix.copy(), write, D)
+    _shape_children(s, at)
+
+
+@_visit.register
+def _(s: Cylinder, at):
+    def write(m):
+        if np.linalg.det(m[:3, :3]) == 0:
+            raise ValueError("to_world collapses the cylinder (its linear part is singular)")
+        s.place(m, f"cylinder {s.id!r}")
+    # the unit cylinder's to_world, as Mitsuba's: the rigid frame times (radius, radius, length)
+    at.put("to_world", MATRIX, lambda: s.to_world.matrix @ np.diag([s.radius, s.radius, s.length, 1.0]),
+           write, D)
+    _shape_children(s, at)
 
 
 # ----------------------------------------------------------------------------- textures

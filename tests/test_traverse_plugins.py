@@ -149,7 +149,18 @@ SENSORS = [
                    "b": {"type": "orthographic", "to_world": EYE}, "film": FILM | {"width": 24}}},
         [("a.x_fov", 30.0, dict(fov=30.0))], prefix="sensor"),
 ]
-CASES += EMITTERS + SENSORS
+DISK = Transform.rotate([1, 0, 0], -30) @ Transform.scale([1.0, 0.75, 1.0])
+DISK_MOVED = _f32(Transform.translate([0.25, 0.125, 0]) @ Transform.rotate([0, 1, 0], 30) @ Transform.scale([0.75, 1.0, 1.0]))
+TUBE = Transform.rotate([1, 0, 0], 60) @ Transform.translate([0, 0, -0.5]) @ Transform.scale([0.5, 0.5, 1.0])
+TUBE_MOVED = _f32(Transform.rotate([0, 1, 0], 45) @ Transform.translate([0, 0.25, -0.75]) @ Transform.scale([0.25, 0.25, 1.5]))
+SHAPES = [
+    Case("disk", lambda f, to_world=DISK: {"s": {"type": "disk", "to_world": to_world, "bsdf": {"type": "diffuse"}}},
+         [("to_world", DISK_MOVED.matrix, dict(to_world=DISK_MOVED))], prefix="s"),
+    Case("cylinder", lambda f, to_world=TUBE: {"s": {"type": "cylinder", "to_world": to_world,
+                                                     "bsdf": {"type": "diffuse"}}},
+         [("to_world", TUBE_MOVED.matrix, dict(to_world=TUBE_MOVED))], prefix="s"),
+]
+CASES += EMITTERS + SENSORS + SHAPES
 BY_NAME = {c.name: c for c in CASES}
 
 
@@ -276,6 +287,8 @@ BAD = [
     ("directional", "irradiance.value", [1.0, -1.0, 1.0], "irradiance must be >= 0"),
     ("orthographic", "near_clip", 2e4, "must be greater than near_clip"),
     ("perspective", "far_clip", 0.0, "must be > 0"),
+    ("disk", "to_world", np.diag([1.0, 0.0, 1.0, 1.0]), "singular"),
+    ("cylinder", "to_world", np.diag([1.0, 0.0, 1.0, 1.0]), "collapses the cylinder"),
 ]
 
 

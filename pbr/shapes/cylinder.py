@@ -172,12 +172,17 @@ class Cylinder(Shape):
              @ Transform.scale([radius, radius, length])).matrix
         if not np.all(np.isfinite(m)) or np.linalg.det(m[:3, :3]) == 0:
             props.error(f"to_world, p0, p1 and radius {radius} give a degenerate cylinder")
+        self.place(m, props.location)
+
+    def place(self, m: np.ndarray, where) -> None:
+        """Radius, length and the rigid frame of the full to_world m (the unit cylinder's,
+        as Mitsuba's m_to_world; also pbr.traverse's)."""
         q, stretch = _polar(m[:3, :3])
         off = stretch - np.diag(np.diag(stretch))
         if np.abs(off).max() > 1e-6:
-            warnings.warn(f"{props.location}: 'to_world' transform shouldn't contain any shearing!")
+            warnings.warn(f"{where}: 'to_world' transform shouldn't contain any shearing!")
         if not abs(stretch[0, 0] - stretch[1, 1]) < 1e-6:
-            warnings.warn(f"{props.location}: 'to_world' transform shouldn't contain non-uniform "
+            warnings.warn(f"{where}: 'to_world' transform shouldn't contain non-uniform "
                           f"scaling along the X and Y axes!")
         self.radius, self.length = float(stretch[0, 0]), float(stretch[2, 2])
         rigid = np.eye(4)

@@ -154,19 +154,25 @@ class Disk(Shape):
 
     def __init__(self, props):
         self._read_common(props)
-        to_world = props.get_transform("to_world")
-        self.to_world = to_world
+        problem = self.place(props.get_transform("to_world"))
+        if problem:
+            props.error(problem)
+
+    def place(self, to_world) -> str | None:
+        """The disk's terms from to_world (also pbr.traverse's); what is wrong with it."""
         m = to_world.matrix
         du, dv = m[:3, 0], m[:3, 1]
         normal = np.cross(du, dv)
         if np.linalg.norm(normal) == 0:
-            props.error("to_world collapses the disk to a line or a point")
+            return "to_world collapses the disk to a line or a point"
+        self.to_world = to_world
         self.area = float(math.pi * np.linalg.norm(normal))   # ellipse area π|du × dv|
         self.normal = to_world.apply_normal(np.array([0.0, 0.0, 1.0]))
         self.normal /= np.linalg.norm(self.normal)
         self._du, self._dv, self._center = m[:3, 0].copy(), m[:3, 1].copy(), m[:3, 3].copy()
         self._n_out = -self.normal if self.flip_normals else self.normal
         self.inv_area = 1.0 / self.area
+        return None
 
     def surface_area(self) -> float:
         return self.area

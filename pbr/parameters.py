@@ -453,6 +453,8 @@ def _rotate_envmap(e: EnvironmentMap, m: np.ndarray) -> None:
 def _shape_children(s: Shape, at: _Place):
     at.child("bsdf", s.bsdf)
     at.child("emitter", s.emitter)
+    at.child("interior_medium", s.interior_medium)
+    at.child("exterior_medium", s.exterior_medium)
 
 
 @_visit.register

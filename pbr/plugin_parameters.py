@@ -71,7 +71,10 @@ from .sensors.batch import BatchSensor
 from .sensors.orthographic import OrthographicCamera
 from .shapes.cylinder import Cylinder
 from .shapes.disk import Disk
+from .media.homogeneous import HomogeneousMedium
+from .phase.hg import HGPhase
 from .textures.checkerboard import Checkerboard
+from .volumes.const import ConstVolume
 
 D, ND = ParamFlags.Discontinuous, ParamFlags.NonDifferentiable
 
@@ -291,6 +294,38 @@ def _(s: Cylinder, at):
     at.put("to_world", MATRIX, lambda: s.to_world.matrix @ np.diag([s.radius, s.radius, s.length, 1.0]),
            write, D)
     _shape_children(s, at)
+
+
+# -------------------------------------------------------------------------------- media
+@_visit.register
+def _(m: HomogeneousMedium, at):
+    at.attribute("scale", PYFLOAT, ND, _nonnegative("scale"))
+    at.child("albedo", m.albedo)
+    at.child("sigma_t", m.sigma_t)
+    at.child("phase_function", m.phase)
+
+
+@_visit.register
+def _(v: ConstVolume, at):
+    value = at.below("value", None)         # Mitsuba's constvolume holds a constant texture
+    if v.uniform:
+        value.put("value", FLOAT, lambda: float(v.value[0]), lambda x: v.set_value(np.full(3, x)),
+                  check=_nonnegative("value"))
+    else:
+        value.put("value", COLOR, lambda: v.value.copy(), lambda x: v.set_value(np.asarray(x, np.float64)),
+                  check=_nonnegative("value"))
+
+
+@_refresh.register
+def _(m: HomogeneousMedium, keys: set):
+    if "albedo" in keys and m.albedo.is_constant and np.any(m.albedo.value > 1):
+        raise ValueError(f"albedo must be <= 1, got {m.albedo.value.tolist()}")
+
+
+@_visit.register
+def _(p: HGPhase, at):
+    at.attribute("g", FLOAT, D, lambda g: None if -1 < g < 1 else f"g must lie in (-1, 1), got {g}",
+                 attr="g_value")
 
 
 # ----------------------------------------------------------------------------- textures

@@ -160,7 +160,17 @@ SHAPES = [
                                                      "bsdf": {"type": "diffuse"}}},
          [("to_world", TUBE_MOVED.matrix, dict(to_world=TUBE_MOVED))], prefix="s"),
 ]
-CASES += EMITTERS + SENSORS + SHAPES
+MEDIA = [
+    Case("homogeneous", lambda f, albedo=0.75, sigma_t=(0.5, 0.75, 1.0), scale=1.0, g=0.25: {
+        "s": {"type": "sphere", "bsdf": {"type": "null"},
+              "interior": {"type": "homogeneous", "albedo": albedo, "sigma_t": _rgb(sigma_t), "scale": scale,
+                           "phase": {"type": "hg", "g": g}}}},
+        [("albedo.value.value", 0.5, dict(albedo=0.5)),
+         ("sigma_t.value.value", [1.0, 0.5, 0.25], dict(sigma_t=(1.0, 0.5, 0.25))),
+         ("scale", 2.0, dict(scale=2.0)), ("phase_function.g", -0.5, dict(g=-0.5))],
+        prefix="s.interior_medium", integrator="volpath"),
+]
+CASES += EMITTERS + SENSORS + SHAPES + MEDIA
 BY_NAME = {c.name: c for c in CASES}
 
 
@@ -289,6 +299,8 @@ BAD = [
     ("perspective", "far_clip", 0.0, "must be > 0"),
     ("disk", "to_world", np.diag([1.0, 0.0, 1.0, 1.0]), "singular"),
     ("cylinder", "to_world", np.diag([1.0, 0.0, 1.0, 1.0]), "collapses the cylinder"),
+    ("homogeneous", "albedo.value.value", 1.5, "albedo must be <= 1"),
+    ("homogeneous", "phase_function.g", 1.0, r"g must lie in \(-1, 1\)"),
 ]
 
 

@@ -16,14 +16,14 @@ from ..kinds import dispatch, group_by_kind
 
 
 class MediumTable:
-    def __init__(self, media):
+    def __init__(self, media, opaque: bool = False):
         self.media = list(media)
         for i, m in enumerate(self.media):
             m.index = i
         self._homogeneous = jt.Bool([m.is_homogeneous for m in self.media] or [False])
         self._spectral = jt.Bool([m.has_spectral_extinction for m in self.media] or [False])
         self._emitter_sampling = jt.Bool([m.use_emitter_sampling() for m in self.media] or [False])
-        self.kinds, kind, local = group_by_kind(self.media)
+        self.kinds, kind, local = group_by_kind(self.media, opaque)   # (opaque: pbr.traverse)
         self._kind, self._local = jt.uints(kind or [0]), jt.uints(local or [0])
 
     def __len__(self):

@@ -29,6 +29,7 @@ def hg(g, cos_theta):
 class HGPhase(PhaseFunction):
     flags = int(PhaseFunctionFlags.Anisotropic)
     components = (int(PhaseFunctionFlags.Anisotropic),)
+    kind_params = ("g_value",)       # gathered in a kind (a kernel input under pbr.traverse)
 
     def __init__(self, props):
         g = props.get_float("g", 0.8)

@@ -130,6 +130,7 @@ class Scene:
         self._build_bsdf_table()
         if emitters or geometry:
             self._build_emitter_tables()
+        self.media = MediumTable(self.media.media, self.opaque_parameters)
 
     def _build_emitter_tables(self):
         if self.emitters:

@@ -32,7 +32,7 @@ class ConstVolume(Volume, Batchable):
     is_constant = True
     # eval and eval_1 read these: in a kind of media, gathered per lane
     kind_params = ("_rgb", "_mean")
-    kind_ignore = ("id", "value", "location")
+    kind_ignore = ("id", "value", "location", "uniform")
 
     def __init__(self, props=None, *, value=None, location: str = ""):
         if props is not None:
@@ -44,8 +44,13 @@ class ConstVolume(Volume, Batchable):
                             f"spatially varying texture {type(value).__name__}")
         else:
             super().__init__()
-        self.value = np.asarray(value.value, dtype=np.float64)   # (3,) RGB
+        self.uniform = bool(getattr(value, "uniform", False))   # given as one number (pbr.traverse)
         self.location = location
+        self.set_value(np.asarray(value.value, dtype=np.float64))
+
+    def set_value(self, value: np.ndarray) -> None:
+        """The (3,) RGB value and what eval reads of it (also pbr.traverse's)."""
+        self.value = value
         self._rgb = self.value.astype(np.float32).astype(np.float64)   # what eval gives
         self._mean = self.mean()
 

@@ -7,8 +7,10 @@
 ``params`` is a mapping with Mitsuba 3.9.1's keys, value types and flags
 (``mi.SceneParameters``): ``keys()``, ``params[key]``, ``params[key] = value``,
 ``update(values=None)``, ``flags(key)`` (ParamFlags), ``keep(regexps)``, ``set_dirty(key)``.
-Values are Dr.Jit AD arrays of pbr.jit (``dr.enable_grad`` works on them); a write is
-checked at once (type, shape, NaN) and reaches the scene at ``update()``, which also
+Values are Dr.Jit AD arrays of pbr.jit (``dr.enable_grad`` works on them; on a parameter
+Mitsuba marks NonDifferentiable it is refused, at the write or at ``update()``), read from
+the plugin when first asked for; a write is checked at once (type, shape, NaN) and reaches
+the scene at ``update()``, which also
 refreshes what depends on it (a plugin's derived terms, the kind tables, the light sampler,
 and for moved vertices the mesh's normals and areas, the shape groups and the accelerator).
 A failed update leaves the scene, and the values ``params`` shows, as they were. An edited
@@ -28,8 +30,9 @@ a constant texture          ``value``                     Color3f, or  as its pa
                                                           Float when
                                                           given as one
                                                           number
-bitmap                      ``data``                      TensorXf     as its parameter
-                                                          (H, W, C)
+bitmap                      ``data``, to_uv               TensorXf     as its parameter;
+                                                          (H, W, C);   to_uv: NonDiff.
+                                                          Matrix3f
 diffuse                     reflectance                   texture      --
 plastic                     diffuse_reflectance, (spec-   texture;     --; eta:
                             ular_reflectance), eta        float        NonDifferentiable
@@ -50,40 +53,46 @@ point                       sampling_weight, position,    float;       sampling_
 constant                    sampling_weight, radiance     float;       as area
                                                           texture
 spot                        sampling_weight, intensity,   float;       sampling_weight,
-                            to_world                      Color3f;     to_world:
-                                                          Matrix4f     NonDifferentiable
-envmap                      sampling_weight, scale, data  float;       sampling_weight:
-                                                          Float;       NonDiff.; data:
-                                                          TensorXf     Discontinuous
-                                                          (H, W + 2, 3)
+                            to_world, cutoff_angle,       Color3f;     to_world:
+                            beam_width                    Matrix4f;    NonDifferentiable
+                                                          Float
+envmap                      sampling_weight, scale, data, float;       sampling_weight,
+                            to_world                      Float;       to_world: NonDiff.;
+                                                          TensorXf     data: Discontinuous
+                                                          (H, W + 2, 3);
+                                                          Matrix4f
 mesh (obj, ply, serialized, faces, vertex_positions,      UInt, Float  faces: NonDiff.;
 cube, ...)                  vertex_normals,               (flat)       positions, normals:
                             vertex_texcoords                           Discontinuous
 rectangle, sphere           to_world                      Matrix4f     Discontinuous
 twosided                    brdf_0, (brdf_1)              BSDF         --
-perspective                 x_fov, to_world               Float;       NonDifferentiable
-                                                          Matrix4f
+perspective                 x_fov, to_world, near_clip,   Float;       NonDifferentiable
+                            far_clip, principal_point_    Matrix4f;
+                            offset_x, _y                  float (clip)
 thinlens                    aperture_radius,              Float;       NonDifferentiable
-                            focus_distance, x_fov,        Matrix4f
-                            to_world
+                            focus_distance, x_fov,        Matrix4f;
+                            to_world, near_clip, far_clip float (clip)
 ========================== ============================== ============ ==================
 
 (parenthesised: only where the scene gives them, as Mitsuba lists them). Shapes list their
-``bsdf`` and ``emitter`` below their own key. Differences from Mitsuba: ``to_world`` is a
+``bsdf``, ``emitter``, ``interior_medium`` and ``exterior_medium`` below their own key. The
+other plugins' keys (the layered and perturbing BSDFs, principled, checkerboard, directional
+lights, orthographic and batch sensors, disks, cylinders, homogeneous media, ...) are in
+pbr.plugin_parameters' table. Differences from Mitsuba: ``to_world`` is a
 jt.Matrix4f (Mitsuba: AffineTransform4f; a write takes a Matrix4f, a 4×4 array, a
 pbr Transform or anything with a ``matrix``); a point light's intensity is always a Color3f;
 the default BSDF of shapes without one is not listed (pbr shares one among them); the
 envmap's halo columns (0 and W + 1) are rewritten from the opposite edges at update, so
-that the map stays periodic; array parameters keep their size. Plugins not in the table
-(the other shapes, BSDFs, emitters, textures and sensors, media), and the plugins' other
-parameters (a shape's silhouette_sampling_weight, a camera's clip planes, a bitmap's to_uv, ...),
-are not listed yet.
+that the map stays periodic; array parameters keep their size. Not listed yet: a shape's
+silhouette_sampling_weight and a sensor's shutter (pbr's scenes are static), a film's
+parameters, and the plugins pbr.plugin_parameters names as not covered.
 
 With pbr's own BVH (accel="bvh"), a vertex edit that changes a tree's depth compiles a new
 kernel (the traversal stack's size is the depth); Embree's (the default) has no such limit.
 
 Once traversed, the scene keeps its parameters as kernel inputs (opaque Dr.Jit arrays: the
-kind tables of pbr.kinds, the camera's terms, the envmap's scale), so that an edit reuses
+kind tables of pbr.kinds, the camera's terms, the envmap's scale and frame, a texture's
+to_uv), so that an edit reuses
 the compiled render kernel instead of compiling one with new literals.
 """
 from __future__ import annotations

@@ -35,7 +35,31 @@ principledthin   base_color, roughness, eta,           texture;    roughness, et
 checkerboard     color0, color1, to_uv                 texture;    to_uv: NonDiff.
                                                        Matrix3f
 bitmap           to_uv (and pbr.parameters' data)      Matrix3f    NonDifferentiable
+directional      sampling_weight, irradiance.value,    float;      sampling_weight,
+                 to_world                              Color3f;    to_world: NonDiff.
+                                                       Matrix4f
+directionalarea  sampling_weight, radiance             float;      sampling_weight:
+                                                       texture     NonDiff.
+spot             (pbr.parameters), with its cone's     --          --
+                 refresh here
+orthographic     near_clip, far_clip, to_world         float;      NonDifferentiable
+                                                       Matrix4f
+batch            its sensors, by their ids             sensor      --
+disk             to_world                              Matrix4f    Discontinuous
+cylinder         to_world (the unit cylinder's: the    Matrix4f    Discontinuous
+                 rigid frame times (r, r, length))
+homogeneous      scale, albedo, sigma_t,               float;      scale: NonDiff.
+                 phase_function                        volume;
+                                                       phase
+constvolume      value.value                           Float or    --
+                                                       Color3f
+hg               g                                     Float       Discontinuous
 ================ ===================================== =========== =======================
+
+Not covered yet (Mitsuba lists them; pbr.traverse does not): projector, sunsky and its
+variants, hair, measured, the curves, sdfgrid, ellipsoids and the other non-mesh shapes,
+mesh_attribute and volume textures, heterogeneous media and grid volumes, the phase
+functions other than hg, and the shutter of sensors.
 
 Differences from Mitsuba: ``to_uv`` is a jt.Matrix3f (Mitsuba: ScalarAffineTransform3f; a
 write takes a 3×3 array or anything with a ``matrix``). As Mitsuba's, a principled lobe

@@ -53,13 +53,22 @@ homogeneous      scale, albedo, sigma_t,               float;      scale: NonDif
                                                        phase
 constvolume      value.value                           Float or    --
                                                        Color3f
+heterogeneous    scale, albedo, sigma_t,               float;      scale: NonDiff.
+                 phase_function                        volume;
+                                                       phase
+gridvolume       data                                  TensorXf    --
+                                                       (Z, Y, X, C)
 hg               g                                     Float       Discontinuous
+blendphase       weight, phase_0, phase_1              volume;     --
+                                                       phase
+mesh_attribute   scale                                 float       NonDifferentiable
+volume (texture) volume                                volume      --
 ================ ===================================== =========== =======================
 
 Not covered yet (Mitsuba lists them; pbr.traverse does not): projector, sunsky and its
-variants, hair, measured, the curves, sdfgrid, ellipsoids and the other non-mesh shapes,
-mesh_attribute and volume textures, heterogeneous media and grid volumes, the phase
-functions other than hg, and the shutter of sensors.
+variants, hair, the curves, sdfgrid, ellipsoids and the other non-mesh shapes, the sggx and
+tabphase phase functions, and the shutter of sensors. (mesh_attribute's scale is listed but
+not checked against Mitsuba by a test.)
 
 Differences from Mitsuba: ``to_uv`` is a jt.Matrix3f (Mitsuba: ScalarAffineTransform3f; a
 write takes a 3×3 array or anything with a ``matrix``). As Mitsuba's, a principled lobe
@@ -86,7 +95,7 @@ from .bsdfs.principledthin import PrincipledThin
 from .bsdfs.retarder import Retarder
 from .bsdfs.thindielectric import ThinDielectric
 from .core.transform import Transform
-from .parameters import (COLOR, FLOAT, MATRIX, PYFLOAT, ParamFlags, _alphas, _nonnegative, _positive,
+from .parameters import (COLOR, FLOAT, MATRIX, PYFLOAT, TENSOR, ParamFlags, _alphas, _nonnegative, _positive,
                          _refresh, _sampling_weight, _shape_children, _texture, _visit, clip_planes, refresh_clip_planes, to_uv)
 from .emitters.directional import DirectionalLight
 from .emitters.directionalarea import DirectionalAreaLight
@@ -95,10 +104,15 @@ from .sensors.batch import BatchSensor
 from .sensors.orthographic import OrthographicCamera
 from .shapes.cylinder import Cylinder
 from .shapes.disk import Disk
+from .media.heterogeneous import HeterogeneousMedium
 from .media.homogeneous import HomogeneousMedium
+from .phase.blendphase import BlendPhase
 from .phase.hg import HGPhase
 from .textures.checkerboard import Checkerboard
+from .textures.mesh_attribute import MeshAttribute
+from .textures.volume import VolumeTexture
 from .volumes.const import ConstVolume
+from .volumes.grid import GridVolume
 
 D, ND = ParamFlags.Discontinuous, ParamFlags.NonDifferentiable
 
@@ -322,6 +336,35 @@ def _(s: Cylinder, at):
 
 # -------------------------------------------------------------------------------- media
 @_visit.register
+def _(m: HeterogeneousMedium, at):
+    at.attribute("scale", PYFLOAT, ND, _nonnegative("scale"))
+    at.child("albedo", m.albedo)
+    at.child("sigma_t", m.sigma_t)
+    at.child("phase_function", m.phase)
+
+
+@_refresh.register
+def _(m: HeterogeneousMedium, keys: set):
+    m.max_density = float(np.float32(m.scale) * np.float32(m.sigma_t.max()))   # the majorant, as at loading
+
+
+@_visit.register
+def _(v: GridVolume, at):
+    def write(data):
+        if data.shape[-1] != v.channel_count:
+            raise ValueError(f"expected {v.channel_count} channels, got {data.shape[-1]}")
+        v.set_data(np.ascontiguousarray(data, np.float32))
+    at.put("data", TENSOR, lambda: v.grid.data, write, check=_nonnegative("volume data"))
+
+
+@_visit.register
+def _(p: BlendPhase, at):
+    at.child("weight", p.weight)
+    at.child("phase_0", p.nested[0])
+    at.child("phase_1", p.nested[1])
+
+
+@_visit.register
 def _(m: HomogeneousMedium, at):
     at.attribute("scale", PYFLOAT, ND, _nonnegative("scale"))
     at.child("albedo", m.albedo)
@@ -353,6 +396,16 @@ def _(p: HGPhase, at):
 
 
 # ----------------------------------------------------------------------------- textures
+@_visit.register
+def _(tex: MeshAttribute, at):
+    at.attribute("scale", PYFLOAT, ND)
+
+
+@_visit.register
+def _(tex: VolumeTexture, at):
+    at.child("volume", tex.volume)
+
+
 @_visit.register
 def _(tex: Checkerboard, at):
     _texture(at, "color0", tex.color0)

@@ -170,6 +170,39 @@ MEDIA = [
          ("scale", 2.0, dict(scale=2.0)), ("phase_function.g", -0.5, dict(g=-0.5))],
         prefix="s.interior_medium", integrator="volpath"),
 ]
+DENSITY = np.random.default_rng(9).uniform(0.25, 2.0, (4, 4, 4, 1)).astype(np.float32)
+
+
+def _vol_writer(f):
+    def write(name, data):
+        from pbr.io.vol import write_vol
+        path = f(name, np.zeros((1, 1, 3), np.float32)).with_suffix(".vol")
+        write_vol(path, data, (-1, -1, -1), (1, 1, 1))
+        return str(path)
+    return write
+
+
+MEDIA += [
+    Case("heterogeneous", lambda f, density=DENSITY, scale=1.0, albedo=0.75, weight=0.5: {
+        "s": {"type": "cube", "bsdf": {"type": "null"},
+              "interior": {"type": "heterogeneous", "scale": scale, "albedo": albedo,
+                           "sigma_t": {"type": "gridvolume", "filename": _vol_writer(f)("density", density),
+                                       "use_grid_bbox": True},
+                           "phase": {"type": "blendphase", "weight": weight, "a": {"type": "isotropic"},
+                                     "b": {"type": "hg", "g": 0.5}}}}},
+        [("sigma_t.data", DENSITY[::-1].copy(), dict(density=DENSITY[::-1].copy())),
+         ("scale", 2.0, dict(scale=2.0)), ("albedo.value.value", 0.5, dict(albedo=0.5)),
+         ("phase_function.weight.value.value", 0.25, dict(weight=0.25))],
+        prefix="s.interior_medium", integrator="volpath"),
+]
+COLOURS = np.random.default_rng(10).uniform(0.1, 0.9, (4, 4, 4, 3)).astype(np.float32)
+CASES += [
+    Case("volume_texture", lambda f, colours=COLOURS: {
+        "type": "diffuse", "reflectance": {"type": "volume", "volume": {
+            "type": "gridvolume", "filename": _vol_writer(f)("colours", colours),
+            "to_world": Transform.translate([-1, -1, -1]) @ Transform.scale([2, 2, 2])}}},
+        [("reflectance.volume.data", COLOURS[:, ::-1].copy(), dict(colours=COLOURS[:, ::-1].copy()))]),
+]
 CASES += EMITTERS + SENSORS + SHAPES + MEDIA
 BY_NAME = {c.name: c for c in CASES}
 

@@ -25,13 +25,16 @@ import drjit as dr
 import numpy as np
 
 from .. import jit as jt
+from ..kinds import Batchable
 from ..registry import register
 from .base import Medium, check_volume
 
 
 @register("medium", "heterogeneous")
-class HeterogeneousMedium(Medium):
+class HeterogeneousMedium(Medium, Batchable):
     is_homogeneous = False
+    kind_params = ("index", "scale", "max_density")     # (kernel inputs under pbr.traverse)
+    kind_ignore = ("id", "location")
 
     def __init__(self, props):
         super().__init__(props)
@@ -44,7 +47,7 @@ class HeterogeneousMedium(Medium):
         self.max_density = float(np.float32(self.scale) * np.float32(self.sigma_t.max()))
 
     def get_majorant(self, mei, active=True):
-        return dr.full(jt.Spectrum, self.max_density, dr.width(mei.p))
+        return jt.Spectrum(self.max_density) + dr.zeros(jt.Spectrum, dr.width(mei.p))   # (gathered in a kind)
 
     def get_scattering_coefficients(self, mei, active=True):
         sigmat = self.scale * self.sigma_t.eval(mei, active)

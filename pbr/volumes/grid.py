@@ -62,16 +62,21 @@ class GridVolume(Volume):
         except SceneError as e:
             props.error(f"{e.location}: {e.detail}")
         self.grid = grid
-        self.channel_count = grid.channel_count
-        self._max_per_channel = grid.max_per_channel().astype(np.float64)
-        self._min_per_channel = grid.min_per_channel().astype(np.float64)
-        self._mean = float(np.mean(self._scalar_field(grid.data)))
-        self._max = grid.max()
+        self.fixed_max = props.get_float("max_value") if props.has("max_value") else None
+        self.set_data(grid.data)
         if props.get_bool("use_grid_bbox", False):
             self._set_to_local(grid.bbox_matrix().astype(np.float32) @ self.to_local.astype(np.float32))
-        if props.has("max_value"):
-            self._max = props.get_float("max_value")
-        self.texture = _texture3f()(jt.TensorXf(grid.data), self.accel, self.accel,
+
+    def set_data(self, data: np.ndarray) -> None:
+        """The (Z, Y, X, C) values, their statistics and lookup texture (also pbr.traverse's
+        'data'; as Mitsuba's parameters_changed, a given max_value stays)."""
+        self.grid.data = data
+        self.channel_count = self.grid.channel_count
+        self._max_per_channel = self.grid.max_per_channel().astype(np.float64)
+        self._min_per_channel = self.grid.min_per_channel().astype(np.float64)
+        self._mean = float(np.mean(self._scalar_field(data)))
+        self._max = self.grid.max() if self.fixed_max is None else self.fixed_max
+        self.texture = _texture3f()(jt.TensorXf(data), self.accel, self.accel,
                                     FILTERS[self.filter_type], WRAPS[self.wrap_mode])
 
     def _scalar_field(self, data: np.ndarray) -> np.ndarray:

@@ -168,6 +168,7 @@ POINT = ValueType("Point3f", _color, lambda a: a.astype(np.float64).reshape(3), 
 FLOAT = ValueType("Float", lambda h: jt.Float(float(h)), lambda a: float(a.reshape(-1)[0]),
                   lambda h: 1)
 PYFLOAT = ValueType("float", float, lambda a: float(a.reshape(-1)[0]), lambda h: 1)
+BOOL = ValueType("bool", bool, lambda a: bool(a.reshape(-1)[0]), lambda h: 1)
 FLAT = ValueType("Float", jt.floats,
                  lambda a: a.astype(np.float32).reshape(-1), lambda h: h.size)
 UINTS = ValueType("UInt", jt.uints,
@@ -697,8 +698,8 @@ class SceneParameters(Mapping):
             raise ParameterError(key, "is read-only")
         self._refuse_gradient(key, value)
         a = _as_numpy(key, value, e.vtype, self._shapes[key])
-        if e.vtype is PYFLOAT:
-            self._values[key] = float(a.reshape(-1)[0])
+        if e.vtype is PYFLOAT or e.vtype is BOOL:
+            self._values[key] = e.vtype.to_host(a)
         elif dr.is_array_v(value) and type(value) is type(self._values[key]):
             self._values[key] = value     # the caller's array itself (its AD graph, if any)
         else:

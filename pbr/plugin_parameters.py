@@ -28,6 +28,10 @@ principled       base_color, roughness, metallic,      texture;    roughness, et
                  clearcoat, clearcoat_gloss, eta       specular);
                  (given eta) or specular, the three    float
                  sampling rates
+hair             longitudinal_roughness, azimuthal_    Float;      NonDiff.:
+                 roughness, scale_tilt, eta,           bool;       use_pigmentation,
+                 eumelanin, pheomelanin,               texture;    scale; the others
+                 use_pigmentation, (sigma_a), scale    float       Discontinuous
 principledthin   base_color, roughness, eta,           texture;    roughness, eta: D.;
                  diff_trans, the others of principled  float       the rates: NonDiff.
                  but clearcoat and metallic, the four
@@ -66,7 +70,7 @@ volume (texture) volume                                volume      --
 ================ ===================================== =========== =======================
 
 Not covered yet (Mitsuba lists them; pbr.traverse does not): projector, sunsky and its
-variants, hair, the curves, sdfgrid, ellipsoids and the other non-mesh shapes, the sggx and
+variants, the curves, sdfgrid, ellipsoids and the other non-mesh shapes, the sggx and
 tabphase phase functions, and the shutter of sensors. (mesh_attribute's scale is listed but
 not checked against Mitsuba by a test.)
 
@@ -74,7 +78,9 @@ Differences from Mitsuba: ``to_uv`` is a jt.Matrix3f (Mitsuba: ScalarAffineTrans
 write takes a 3×3 array or anything with a ``matrix``). As Mitsuba's, a principled lobe
 that the scene left out (a weight never given, or given as 0) is switched on by writing its
 weight, which changes the BSDF's code and so compiles a kernel; writing a lobe that was on
-does not.
+does not. Hair's use_pigmentation is what the scene gave (sigma_a or the pigments): a write
+of the other value is refused; hair's sigma_a is listed only where the scene gives one
+(Mitsuba lists a null texture that its own mapping cannot read).
 """
 from __future__ import annotations
 
@@ -85,6 +91,7 @@ import numpy as np
 from .bsdfs.blendbsdf import BlendBSDF
 from .bsdfs.bumpmap import BumpMap
 from .bsdfs.filter import NullFilter
+from .bsdfs.hair import Hair
 from .bsdfs.mask import Mask
 from .bsdfs.normalmap import NormalMap
 from .bsdfs.polarizer import Polarizer
@@ -95,7 +102,7 @@ from .bsdfs.principledthin import PrincipledThin
 from .bsdfs.retarder import Retarder
 from .bsdfs.thindielectric import ThinDielectric
 from .core.transform import Transform
-from .parameters import (COLOR, FLOAT, MATRIX, PYFLOAT, TENSOR, ParamFlags, _alphas, _nonnegative, _positive,
+from .parameters import (BOOL, COLOR, FLOAT, MATRIX, PYFLOAT, TENSOR, ParamFlags, _alphas, _nonnegative, _positive,
                          _refresh, _sampling_weight, _shape_children, _texture, _visit, clip_planes, refresh_clip_planes, to_uv)
 from .emitters.directional import DirectionalLight
 from .emitters.directionalarea import DirectionalAreaLight
@@ -177,6 +184,33 @@ def _(b: NullFilter, at):
     if isinstance(b, Retarder):
         _texture(at, "delta", b.delta)
     _texture(at, "transmittance", b.transmittance)
+
+
+@_visit.register
+def _(b: Hair, at):
+    roughness = _within(0.0, 1.0, "roughness")
+    at.attribute("longitudinal_roughness", FLOAT, D, roughness)
+    at.attribute("azimuthal_roughness", FLOAT, D, roughness)
+    at.attribute("scale_tilt", FLOAT, D)
+    at.attribute("eta", FLOAT, D, lambda v: None if v > 0 and v != 1.0 else f"must be > 0 and differ from 1, got {v}")
+    at.attribute("eumelanin", FLOAT, D, _nonnegative("eumelanin"))
+    at.attribute("pheomelanin", FLOAT, D, _nonnegative("pheomelanin"))
+    at.put("use_pigmentation", BOOL, lambda: b.sigma_a is None, _fixed(lambda: b.sigma_a is None), ND)
+    _texture(at, "sigma_a", b.sigma_a, color=True)
+    at.attribute("scale", PYFLOAT, ND, _nonnegative("scale"))
+
+
+@_refresh.register
+def _(b: Hair, keys: set):
+    b.set_fiber()
+
+
+def _fixed(current):
+    """A write that keeps the value (pbr decides it at loading)."""
+    def write(v):
+        if v != current():
+            raise ValueError(f"pbr keeps the value the scene gave ({current()}): load the scene with the other")
+    return write
 
 
 def _positive_all(what):

@@ -195,6 +195,17 @@ MEDIA += [
          ("phase_function.weight.value.value", 0.25, dict(weight=0.25))],
         prefix="s.interior_medium", integrator="volpath"),
 ]
+HAIR_KEYS = ("longitudinal_roughness", "azimuthal_roughness", "scale_tilt", "eumelanin", "pheomelanin")
+CASES += [
+    Case("hair", lambda f, eta=1.55, **v: {"type": "hair", "int_ior": eta, "ext_ior": 1.0, **v},
+         [("longitudinal_roughness", 0.5, dict(longitudinal_roughness=0.5)),
+          ("azimuthal_roughness", 0.125, dict(azimuthal_roughness=0.125)),
+          ("scale_tilt", 5.0, dict(scale_tilt=5.0)), ("eta", 1.25, dict(eta=1.25)),
+          ("eumelanin", 0.25, dict(eumelanin=0.25)), ("pheomelanin", 0.75, dict(pheomelanin=0.75))]),
+    Case("hair_sigma_a", lambda f, sigma_a=(0.5, 0.25, 0.125), scale=1.0: {
+        "type": "hair", "sigma_a": _rgb(sigma_a), "scale": scale},
+        [("sigma_a.value", [0.125, 0.5, 0.25], dict(sigma_a=(0.125, 0.5, 0.25))), ("scale", 2.0, dict(scale=2.0))]),
+]
 COLOURS = np.random.default_rng(10).uniform(0.1, 0.9, (4, 4, 4, 3)).astype(np.float32)
 CASES += [
     Case("volume_texture", lambda f, colours=COLOURS: {
@@ -291,8 +302,14 @@ def _mitsuba_view(folder, case):
         if "Transform" in type(v).__name__:   # (a Color3f has a "matrix" too)
             return np.asarray(v.matrix, np.float64)
         return np.asarray(dr.ravel(v) if dr.is_array_v(v) else v, np.float64)
-    return {k: (type(params[k]).__name__, dr.shape(params[k]) if dr.is_array_v(params[k]) else None,
-                int(params.flags(k)), value(params[k])) for k in params.keys()}
+    view = {}
+    for k in params.keys():
+        try:
+            v = params[k]
+        except TypeError:     # a null texture (hair's sigma_a without one): Mitsuba cannot read it
+            continue
+        view[k] = (type(v).__name__, dr.shape(v) if dr.is_array_v(v) else None, int(params.flags(k)), value(v))
+    return view
 
 
 @pytest.mark.parametrize("name", [c.name for c in CASES])

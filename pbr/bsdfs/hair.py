@@ -151,12 +151,13 @@ class Hair(BSDF):
     flags = int(BSDFFlags.Glossy | BSDFFlags.Anisotropic | BSDFFlags.NonSymmetric | BSDFFlags.FrontSide
                 | BSDFFlags.Null | BSDFFlags.BackSide)
     kind_params = ("eta", "eumelanin", "pheomelanin", "scale", "v", "s", "sin_2k_alpha", "cos_2k_alpha")
+    kind_ignore = ("id", "longitudinal_roughness", "azimuthal_roughness", "scale_tilt")   # (v, s, ... of them)
 
     def __init__(self, props):
         self.id = props.id
-        beta_m = props.get_float("longitudinal_roughness", 0.3, min=0.0, max=1.0)
-        beta_n = props.get_float("azimuthal_roughness", 0.3, min=0.0, max=1.0)
-        alpha = props.get_float("scale_tilt", 2.0)
+        self.longitudinal_roughness = props.get_float("longitudinal_roughness", 0.3, min=0.0, max=1.0)
+        self.azimuthal_roughness = props.get_float("azimuthal_roughness", 0.3, min=0.0, max=1.0)
+        self.scale_tilt = props.get_float("scale_tilt", 2.0)
         self.eta = relative_ior(props, "amber", "air")
         if self.eta == 1.0:
             props.error("'int_ior' and 'ext_ior' must differ")
@@ -166,7 +167,12 @@ class Hair(BSDF):
         self.pheomelanin = props.get_float("pheomelanin", 0.2)
         self.sigma_a = props.get_texture("sigma_a", None, unbounded=True)
         self.scale = props.get_float("scale", 1.0)
-        self.v, self.s, self.sin_2k_alpha, self.cos_2k_alpha = fiber_constants(beta_m, beta_n, alpha)
+        self.set_fiber()
+
+    def set_fiber(self) -> None:
+        """The model's constants of the roughnesses and the scale tilt (also pbr.traverse's)."""
+        self.v, self.s, self.sin_2k_alpha, self.cos_2k_alpha = fiber_constants(
+            self.longitudinal_roughness, self.azimuthal_roughness, self.scale_tilt)
 
     # -- the model's parts ---------------------------------------------------------------
 

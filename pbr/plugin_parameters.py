@@ -42,6 +42,10 @@ bitmap           to_uv (and pbr.parameters' data)      Matrix3f    NonDifferenti
 directional      sampling_weight, irradiance.value,    float;      sampling_weight,
                  to_world                              Color3f;    to_world: NonDiff.
                                                        Matrix4f
+projector        sampling_weight, scale, irradiance,   float;      sampling_weight,
+                 to_world                              Float;      to_world: NonDiff.
+                                                       texture;
+                                                       Matrix4f
 directionalarea  sampling_weight, radiance             float;      sampling_weight:
                                                        texture     NonDiff.
 spot             (pbr.parameters), with its cone's     --          --
@@ -69,8 +73,7 @@ mesh_attribute   scale                                 float       NonDifferenti
 volume (texture) volume                                volume      --
 ================ ===================================== =========== =======================
 
-Not covered yet (Mitsuba lists them; pbr.traverse does not): projector, sunsky and its
-variants, the curves, sdfgrid, ellipsoids and the other non-mesh shapes, the sggx and
+Not covered yet (Mitsuba lists them; pbr.traverse does not): sunsky and its variants, the curves, sdfgrid, ellipsoids and the other non-mesh shapes, the sggx and
 tabphase phase functions, and the shutter of sensors. (mesh_attribute's scale is listed but
 not checked against Mitsuba by a test.)
 
@@ -106,6 +109,7 @@ from .parameters import (BOOL, COLOR, FLOAT, MATRIX, PYFLOAT, TENSOR, ParamFlags
                          _refresh, _sampling_weight, _shape_children, _texture, _visit, clip_planes, refresh_clip_planes, to_uv)
 from .emitters.directional import DirectionalLight
 from .emitters.directionalarea import DirectionalAreaLight
+from .emitters.projector import Projector
 from .emitters.spot import SpotLight
 from .sensors.batch import BatchSensor
 from .sensors.orthographic import OrthographicCamera
@@ -314,6 +318,18 @@ def _(e: DirectionalLight, at):
 def _(e: DirectionalAreaLight, at):
     _sampling_weight(at)
     _texture(at, "radiance", e.radiance, color=True, check=_nonnegative("radiance"))
+
+
+@_visit.register
+def _(e: Projector, at):
+    def to_world(m):
+        problem = e.place(Transform.from_matrix(m))
+        if problem:
+            raise ValueError(problem)
+    _sampling_weight(at)
+    at.attribute("scale", FLOAT, check=_nonnegative("scale"))
+    _texture(at, "irradiance", e.irradiance, color=True, check=_nonnegative("irradiance"))
+    at.put("to_world", MATRIX, lambda: e.to_world.matrix.copy(), to_world, ND)
 
 
 def _frame(x, y, z) -> np.ndarray:

@@ -109,6 +109,8 @@ CASES = [
 ]
 SUN = Transform.lookat([0, 0, 0], [0.25, -1, -0.5], [0, 0, 1])
 SUN_MOVED = Transform.lookat([0, 0, 0], [-0.5, -1, -0.25], [0, 0, 1])
+SPOT = Transform.lookat([0.5, 1.5, 2.5], [0, 0, 0], [0, 1, 0])
+SPOT_MOVED = Transform.lookat([-0.75, 1.0, 2.5], [0, 0.25, 0], [0, 1, 0])
 PANEL = {"type": "rectangle", "to_world": Transform.translate([0, 1.5, 0]) @ Transform.rotate([1, 0, 0], 90),
          "bsdf": {"type": "diffuse", "reflectance": 0.0}}
 EMITTERS = [
@@ -116,6 +118,11 @@ EMITTERS = [
         "l": {"type": "directional", "irradiance": _rgb(e), "to_world": to_world}},
         [("irradiance.value", [1.0, 3.0, 0.5], dict(e=(1.0, 3.0, 0.5))),
          ("to_world", _f32(SUN_MOVED).matrix, dict(to_world=_f32(SUN_MOVED)))], prefix="l"),
+    Case("projector", lambda f, scale=2.0, texels=TEXELS, to_world=SPOT: {
+        "l": {"type": "projector", "scale": scale, "fov": 40.0, "to_world": to_world,
+              "irradiance": _bitmap(f("slide", texels))}},
+        [("scale", 3.0, dict(scale=3.0)), ("irradiance.data", TEXELS[::-1].copy(), dict(texels=TEXELS[::-1].copy())),
+         ("to_world", _f32(SPOT_MOVED).matrix, dict(to_world=_f32(SPOT_MOVED)))], prefix="l"),
     Case("directionalarea", lambda f, e=(2.0, 1.5, 1.0): {
         "panel": PANEL | {"emitter": {"type": "directionalarea", "radiance": _rgb(e)}}},
         [("radiance.value", [1.0, 3.0, 0.5], dict(e=(1.0, 3.0, 0.5)))], prefix="panel.emitter",

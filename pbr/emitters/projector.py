@@ -59,17 +59,15 @@ def texture_resolution(texture) -> tuple[int, int]:
 @register("emitter", "projector")
 class Projector(DeltaEmitter):
     flags = int(EmitterFlags.DeltaPosition)
+    # gathered in a kind (kernel inputs under pbr.traverse); _l0 .. _l2: the rows of to_local
+    kind_params = DeltaEmitter.kind_params + ("position", "axis", "scale", "_l0", "_l1", "_l2")
+    kind_ignore = DeltaEmitter.kind_ignore + ("to_local", "to_world")
 
     def __init__(self, props):
         self._read_common(props)
-        to_world = props.get_transform("to_world")
-        r = to_world.matrix[:3, :3]
-        if np.abs(r @ r.T - np.eye(3)).max() > 1e-3:
-            props.error("to_world of a projector must be a rotation and translation, "
-                        f"got linear part {r.tolist()}")
-        self.position = to_world.translation
-        self.axis = r[:, 2]
-        self.to_local = r.T.tolist()
+        problem = self.place(props.get_transform("to_world"))
+        if problem:
+            props.error(problem)
         self.scale = props.get_float("scale", 1.0, min=0.0)
 
         emission = read_emission(props, "irradiance")
@@ -87,10 +85,23 @@ class Projector(DeltaEmitter):
         if self.irradiance.is_constant and (self.irradiance.value < 0).any():
             props.error(f"irradiance {self.irradiance.value.tolist()} is negative")
 
+    def place(self, to_world) -> str | None:
+        """Position and frame of a rigid to_world (also pbr.traverse's); what is wrong with it."""
+        r = to_world.matrix[:3, :3]
+        if np.abs(r @ r.T - np.eye(3)).max() > 1e-3:
+            return ("to_world of a projector must be a rotation and translation, "
+                    f"got linear part {r.tolist()}")
+        self.to_world = to_world
+        self.position = to_world.translation
+        self.axis = r[:, 2]
+        self.to_local = r.T.tolist()
+        self._l0, self._l1, self._l2 = (np.array(row, dtype=np.float64) for row in self.to_local)
+        return None
+
     def sample_direction(self, it, sample, active=True):
         n = dr.width(it.p)
         p = broadcast(self.position, n)
-        local = apply(self.to_local, it.p - p)
+        local = apply((self._l0, self._l1, self._l2), it.p - p)
         uv = jt.Array2f(0.5 - 0.5 * local.x / (local.z * self._tan_x),
                         0.5 - 0.5 * local.y / (local.z * self._tan_y))
         lit = active & (uv.x >= 0) & (uv.x <= 1) & (uv.y >= 0) & (uv.y <= 1) & (local.z > 0)

@@ -7,8 +7,10 @@
 ``params`` is a mapping with Mitsuba 3.9.1's keys, value types and flags
 (``mi.SceneParameters``): ``keys()``, ``params[key]``, ``params[key] = value``,
 ``update(values=None)``, ``flags(key)`` (ParamFlags), ``keep(regexps)``, ``set_dirty(key)``.
-Values are Dr.Jit AD arrays of pbr.jit (``dr.enable_grad`` works on them); a write is
-checked at once (type, shape, NaN) and reaches the scene at ``update()``, which also
+Values are Dr.Jit AD arrays of pbr.jit (``dr.enable_grad`` works on them; on a parameter
+Mitsuba marks NonDifferentiable it is refused, at the write or at ``update()``), read from
+the plugin when first asked for; a write is checked at once (type, shape, NaN) and reaches
+the scene at ``update()``, which also
 refreshes what depends on it (a plugin's derived terms, the kind tables, the light sampler,
 and for moved vertices the mesh's normals and areas, the shape groups and the accelerator).
 A failed update leaves the scene, and the values ``params`` shows, as they were. An edited
@@ -28,8 +30,9 @@ a constant texture          ``value``                     Color3f, or  as its pa
                                                           Float when
                                                           given as one
                                                           number
-bitmap                      ``data``                      TensorXf     as its parameter
-                                                          (H, W, C)
+bitmap                      ``data``, to_uv               TensorXf     as its parameter;
+                                                          (H, W, C);   to_uv: NonDiff.
+                                                          Matrix3f
 diffuse                     reflectance                   texture      --
 plastic                     diffuse_reflectance, (spec-   texture;     --; eta:
                             ular_reflectance), eta        float        NonDifferentiable
@@ -50,40 +53,46 @@ point                       sampling_weight, position,    float;       sampling_
 constant                    sampling_weight, radiance     float;       as area
                                                           texture
 spot                        sampling_weight, intensity,   float;       sampling_weight,
-                            to_world                      Color3f;     to_world:
-                                                          Matrix4f     NonDifferentiable
-envmap                      sampling_weight, scale, data  float;       sampling_weight:
-                                                          Float;       NonDiff.; data:
-                                                          TensorXf     Discontinuous
-                                                          (H, W + 2, 3)
+                            to_world, cutoff_angle,       Color3f;     to_world:
+                            beam_width                    Matrix4f;    NonDifferentiable
+                                                          Float
+envmap                      sampling_weight, scale, data, float;       sampling_weight,
+                            to_world                      Float;       to_world: NonDiff.;
+                                                          TensorXf     data: Discontinuous
+                                                          (H, W + 2, 3);
+                                                          Matrix4f
 mesh (obj, ply, serialized, faces, vertex_positions,      UInt, Float  faces: NonDiff.;
 cube, ...)                  vertex_normals,               (flat)       positions, normals:
                             vertex_texcoords                           Discontinuous
 rectangle, sphere           to_world                      Matrix4f     Discontinuous
 twosided                    brdf_0, (brdf_1)              BSDF         --
-perspective                 x_fov, to_world               Float;       NonDifferentiable
-                                                          Matrix4f
+perspective                 x_fov, to_world, near_clip,   Float;       NonDifferentiable
+                            far_clip, principal_point_    Matrix4f;
+                            offset_x, _y                  float (clip)
 thinlens                    aperture_radius,              Float;       NonDifferentiable
-                            focus_distance, x_fov,        Matrix4f
-                            to_world
+                            focus_distance, x_fov,        Matrix4f;
+                            to_world, near_clip, far_clip float (clip)
 ========================== ============================== ============ ==================
 
 (parenthesised: only where the scene gives them, as Mitsuba lists them). Shapes list their
-``bsdf`` and ``emitter`` below their own key. Differences from Mitsuba: ``to_world`` is a
+``bsdf``, ``emitter``, ``interior_medium`` and ``exterior_medium`` below their own key. The
+other plugins' keys (the layered and perturbing BSDFs, principled, checkerboard, directional
+lights, orthographic and batch sensors, disks, cylinders, homogeneous media, ...) are in
+pbr.plugin_parameters' table. Differences from Mitsuba: ``to_world`` is a
 jt.Matrix4f (Mitsuba: AffineTransform4f; a write takes a Matrix4f, a 4×4 array, a
 pbr Transform or anything with a ``matrix``); a point light's intensity is always a Color3f;
 the default BSDF of shapes without one is not listed (pbr shares one among them); the
 envmap's halo columns (0 and W + 1) are rewritten from the opposite edges at update, so
-that the map stays periodic; array parameters keep their size. Plugins not in the table
-(the other shapes, BSDFs, emitters, textures and sensors, media), and the plugins' other
-parameters (a shape's silhouette_sampling_weight, a camera's clip planes, a bitmap's to_uv, ...),
-are not listed yet.
+that the map stays periodic; array parameters keep their size. Not listed yet: a shape's
+silhouette_sampling_weight and a sensor's shutter (pbr's scenes are static), a film's
+parameters, and the plugins pbr.plugin_parameters names as not covered.
 
 With pbr's own BVH (accel="bvh"), a vertex edit that changes a tree's depth compiles a new
 kernel (the traversal stack's size is the depth); Embree's (the default) has no such limit.
 
 Once traversed, the scene keeps its parameters as kernel inputs (opaque Dr.Jit arrays: the
-kind tables of pbr.kinds, the camera's terms, the envmap's scale), so that an edit reuses
+kind tables of pbr.kinds, the camera's terms, the envmap's scale and frame, a texture's
+to_uv), so that an edit reuses
 the compiled render kernel instead of compiling one with new literals.
 """
 from __future__ import annotations
@@ -112,12 +121,15 @@ from .bsdfs.twosided import TwoSided
 from .core.transform import Transform
 from .emitters.area import AreaEmitter
 from .emitters.constant import ConstantEmitter
+from .emitters.directional import DirectionalLight
 from .emitters.envmap import EnvironmentMap
 from .emitters.point import PointLight
 from .emitters.spot import SpotLight
 from .errors import ParameterError, UnknownParameterError
 from .io import angle_weighted_normals
 from .kinds import components
+from .sensors.batch import BatchSensor
+from .sensors.orthographic import OrthographicCamera
 from .sensors.perspective import PerspectiveCamera
 from .sensors.projective import PerspectiveProjection, rigid_motion_problem
 from .sensors.thinlens import SMALLEST_APERTURE, ThinLensCamera
@@ -156,19 +168,22 @@ POINT = ValueType("Point3f", _color, lambda a: a.astype(np.float64).reshape(3), 
 FLOAT = ValueType("Float", lambda h: jt.Float(float(h)), lambda a: float(a.reshape(-1)[0]),
                   lambda h: 1)
 PYFLOAT = ValueType("float", float, lambda a: float(a.reshape(-1)[0]), lambda h: 1)
+BOOL = ValueType("bool", bool, lambda a: bool(a.reshape(-1)[0]), lambda h: 1)
 FLAT = ValueType("Float", jt.floats,
                  lambda a: a.astype(np.float32).reshape(-1), lambda h: h.size)
 UINTS = ValueType("UInt", jt.uints,
                   lambda a: a.astype(np.uint32).reshape(-1), lambda h: h.size)
 TENSOR = ValueType("TensorXf", jt.tensor,
                    lambda a: a.astype(np.float32), lambda h: h.size)
+MATRIX3 = ValueType("Matrix3f", lambda h: jt.Matrix3f(np.asarray(h, np.float32)),
+                    lambda a: a.astype(np.float64).reshape(3, 3), lambda h: 9)
 MATRIX = ValueType("Matrix4f", lambda h: jt.Matrix4f(np.asarray(h, np.float32)),
                    lambda a: a.astype(np.float64).reshape(4, 4), lambda h: 16)
 
 
 def _as_numpy(key: str, value, vtype: ValueType, shape: tuple) -> np.ndarray:
     """value as a float64 numpy array of the parameter's size (a number broadcasts to a colour)."""
-    if vtype is MATRIX:
+    if vtype in (MATRIX, MATRIX3):
         value = getattr(value, "matrix", value)
     if isinstance(value, (str, bytes)) or value is None:
         raise ParameterError(key, f"expected a {vtype.name}, got {type(value).__name__} {value!r}")
@@ -181,7 +196,7 @@ def _as_numpy(key: str, value, vtype: ValueType, shape: tuple) -> np.ndarray:
     want = int(np.prod(shape))
     if a.size != want or (vtype is TENSOR and a.shape != shape):
         raise ParameterError(key, f"expected a {vtype.name} of shape {shape}, got shape {a.shape}")
-    if vtype is TENSOR or vtype is MATRIX:
+    if vtype in (TENSOR, MATRIX, MATRIX3):
         a = a.reshape(shape)
     if not np.all(np.isfinite(a)):
         raise ParameterError(key, f"values must be finite, got {_excerpt(a)}")
@@ -192,14 +207,6 @@ def _excerpt(a: np.ndarray) -> str:
     flat = a.reshape(-1)
     bad = flat[~np.isfinite(flat)]
     return f"{bad.size} non-finite of {flat.size} ({bad[:3].tolist()})" if bad.size else str(flat[:6].tolist())
-
-
-def _shape_of(vtype: ValueType, host) -> tuple:
-    if vtype is TENSOR:
-        return tuple(host.shape)
-    if vtype is MATRIX:
-        return (4, 4)
-    return (vtype.size(host),)
 
 
 # ------------------------------------------------------------------------------ parameters
@@ -232,9 +239,9 @@ class _Place:
         return _Place(self.walk, prefix, self.chain + (obj,), self.prefixes + (prefix,), self.flags | flags)
 
     def put(self, name: str, vtype, read, write, flags=ParamFlags.Differentiable, check=None):
-        flags = self.flags | flags
-        if flags & ParamFlags.NonDifferentiable:       # as Mitsuba: not both
+        if flags & ParamFlags.NonDifferentiable:       # as Mitsuba: not both in its own flags
             flags &= ~ParamFlags.Discontinuous
+        flags = self.flags | flags                       # (a parent's are added: bumpmap's to_uv)
         self.walk.entries[f"{self.prefix}.{name}"] = Parameter(vtype, read, write, self.chain,
                                                                self.prefixes, flags, check)
 
@@ -300,10 +307,22 @@ def _texture(at: _Place, name: str, tex, flags=ParamFlags.Differentiable, color=
     at.child(name, tex, flags)
 
 
+def to_uv(at: _Place, tex) -> None:
+    """A texture's uv transform, made a kernel input (a jt.Matrix3f, as the textures read it)."""
+    def kernel_input(m):
+        m = jt.Matrix3f(np.asarray(m, np.float32).reshape(3, 3))
+        dr.make_opaque(m)
+        return m
+    tex.to_uv = kernel_input(tex.to_uv)
+    at.put("to_uv", MATRIX3, lambda: np.asarray(tex.to_uv, np.float64).reshape(3, 3),
+           lambda v: setattr(tex, "to_uv", kernel_input(v)), ParamFlags.NonDifferentiable)
+
+
 @_visit.register
 def _(tex: Bitmap, at: _Place):
     at.put("data", TENSOR, lambda: np.asarray(tex.texture.tensor().numpy(), np.float32),
            tex.set_texels)
+    to_uv(at, tex)
 
 
 @_visit.register
@@ -402,6 +421,15 @@ def _(e: SpotLight, at: _Place):
                                     check=_nonnegative("intensity"))
     at.put("to_world", MATRIX, lambda: e.to_world.matrix.copy(), lambda v: e.place(Transform.from_matrix(v)),
            ParamFlags.NonDifferentiable)
+    at.put("cutoff_angle", FLOAT, lambda: e.cutoff_angle, lambda v: setattr(e, "cutoff_angle", float(v)),
+           check=_within_open(0.0, 180.0))
+    at.attribute("beam_width", FLOAT, check=_nonnegative("beam_width"))
+
+
+def _within_open(lo, hi):
+    def check(v):
+        return None if lo < v <= hi else f"must lie in ({lo:g}, {hi:g}], got {v}"
+    return check
 
 
 @_visit.register
@@ -414,11 +442,29 @@ def _(e: EnvironmentMap, at: _Place):
            check=_nonnegative("scale"))
     at.put("data", TENSOR, lambda: np.asarray(e.texture.tensor().numpy(), np.float32), data,
            ParamFlags.Discontinuous, _nonnegative("envmap texels"))
+    at.put("to_world", MATRIX, lambda: _rotation_matrix(e.to_world), lambda v: _rotate_envmap(e, v),
+           ParamFlags.NonDifferentiable)
+
+
+def _rotation_matrix(rows) -> np.ndarray:
+    """The 4×4 matrix of 3×3 rows (numbers or the width-1 kernel inputs of _opaque_terms)."""
+    m = np.eye(4)
+    m[:3, :3] = [[_number(c) for c in row] for row in rows]
+    return m
+
+
+def _rotate_envmap(e: EnvironmentMap, m: np.ndarray) -> None:
+    r = m[:3, :3]
+    if np.abs(r @ r.T - np.eye(3)).max() > 1e-3:       # (a translation is ignored, as at loading)
+        raise ValueError(f"to_world of an envmap must be a rotation, got linear part {r.tolist()}")
+    e.to_local, e.to_world = r.T.tolist(), r.tolist()
 
 
 def _shape_children(s: Shape, at: _Place):
     at.child("bsdf", s.bsdf)
     at.child("emitter", s.emitter)
+    at.child("interior_medium", s.interior_medium)
+    at.child("exterior_medium", s.exterior_medium)
 
 
 @_visit.register
@@ -489,8 +535,30 @@ def _(cam: PerspectiveProjection, at: _Place):
                ParamFlags.NonDifferentiable, _nonnegative("aperture_radius"))
         at.put("focus_distance", FLOAT, lambda: _number(cam.focus_distance),
                lambda v: setattr(cam, "focus_distance", float(v)), ParamFlags.NonDifferentiable, _positive)
+    clip_planes(at, cam)
     at.put("x_fov", FLOAT, lambda: cam.x_fov, fov, ParamFlags.NonDifferentiable)
+    for k, axis in enumerate("xy" if isinstance(cam, PerspectiveCamera) else ""):   # (not thinlens')
+        at.put(f"principal_point_offset_{axis}", FLOAT, lambda k=k: cam.principal_point_offset[k],
+               lambda v, k=k: _set_principal_point(cam, k, v), ParamFlags.NonDifferentiable)
     at.put("to_world", MATRIX, lambda: cam.to_world_matrix.copy(), to_world, ParamFlags.NonDifferentiable)
+
+
+def _set_principal_point(cam, k: int, v: float) -> None:
+    offset = list(cam.principal_point_offset)
+    offset[k] = float(v)
+    cam.principal_point_offset = tuple(offset)
+
+
+def clip_planes(at: _Place, cam) -> None:
+    """A projective camera's near_clip and far_clip (Mitsuba: float, NonDifferentiable)."""
+    for name in ("near_clip", "far_clip"):
+        at.attribute(name, PYFLOAT, ParamFlags.NonDifferentiable, _positive)
+
+
+def refresh_clip_planes(cam) -> None:
+    if not cam.far_clip > cam.near_clip:
+        raise ValueError(f"far_clip {cam.far_clip} must be greater than near_clip {cam.near_clip}")
+    cam._clip = (cam.near_clip, cam.far_clip)
 
 
 # -------------------------------------------------------------- refreshing derived state
@@ -513,6 +581,7 @@ def _(m: Mesh, keys: set):
 
 @_refresh.register
 def _(cam: PerspectiveProjection, keys: set):
+    refresh_clip_planes(cam)
     cam._update_pose()
     cam._update_film()
 
@@ -529,19 +598,29 @@ def _opaque(v):
     return dr.opaque(jt.Float, _number(v))
 
 
+def _cameras(sensors: list) -> list:
+    """The sensors and those of batch sensors."""
+    return [c for s in sensors for c in ([s] + _cameras(s.sensors) if isinstance(s, BatchSensor) else [s])]
+
+
 def _opaque_terms(scene) -> None:
     """The terms kernels read outside the kind tables as kernel inputs: the perspective
     cameras', an environment's scale and bounding sphere (which moves with the geometry)."""
-    for cam in scene.sensors:
+    for cam in _cameras(scene.sensors):
         if isinstance(cam, (PerspectiveCamera, ThinLensCamera)):
             for name in ("_rotation", "_origin", "_tan_x", "_tan_y", "_image_rect", "_normalization"):
                 setattr(cam, name, _opaque(getattr(cam, name)))
+        if isinstance(cam, OrthographicCamera):
+            cam._matrix, cam._direction = _opaque((cam._matrix, cam._direction))
+        if isinstance(cam, (PerspectiveCamera, ThinLensCamera, OrthographicCamera)):
+            cam._clip, cam._film_scale, cam._film_offset = _opaque((cam._clip, cam._film_scale, cam._film_offset))
         if isinstance(cam, ThinLensCamera):
             cam.focus_distance, cam.aperture_radius = _opaque((cam.focus_distance, cam.aperture_radius))
     for e in scene.emitters:
         if isinstance(e, EnvironmentMap):
             e.scale = _opaque(e.scale)
-        if isinstance(e, (EnvironmentMap, ConstantEmitter)):
+            e.to_local, e.to_world = _opaque((e.to_local, e.to_world))
+        if isinstance(e, (EnvironmentMap, ConstantEmitter, DirectionalLight)):
             center, radius = e.bsphere
             e.bsphere = (dr.opaque(jt.Array3f, [_number(c) for c in components(center)]), _opaque(radius))
 
@@ -552,14 +631,49 @@ def _jit_ids(value) -> int:
     return hash(tuple(dr.detail.collect_indices(value)))
 
 
+class _Values(dict):
+    """The parameters' Dr.Jit values, each read from its plugin when first asked for: a
+    traversal copies no mesh or texture that is never read."""
+
+    def __init__(self, entries: dict):
+        super().__init__()
+        self.entries = entries
+
+    def __missing__(self, key: str):
+        e = self.entries[key]
+        value = self[key] = e.vtype.to_jit(e.read())
+        return value
+
+
+class _Shapes(dict):
+    """Each parameter's shape, as its value had it when first read (a write keeps it)."""
+
+    def __init__(self, values: _Values):
+        super().__init__()
+        self.values = values
+
+    def __missing__(self, key: str):
+        vtype, value = self.values.entries[key].vtype, self.values[key]
+        if vtype is TENSOR:
+            shape = tuple(value.shape)
+        elif vtype in (MATRIX, MATRIX3):
+            shape = (3, 3) if vtype is MATRIX3 else (4, 4)
+        elif vtype in (FLAT, UINTS):
+            shape = (dr.width(value),)
+        else:
+            shape = (vtype.size(None),)
+        self[key] = shape
+        return shape
+
+
 class SceneParameters(Mapping):
     """The parameters of a scene (pbr.traverse), as Mitsuba's mi.SceneParameters."""
 
     def __init__(self, scene, entries: dict):
         self._scene = scene
         self._entries = entries
-        self._values = {k: e.vtype.to_jit(e.read()) for k, e in entries.items()}
-        self._shapes = {k: _shape_of(e.vtype, e.read()) for k, e in entries.items()}
+        self._values = _Values(entries)
+        self._shapes = _Shapes(self._values)
         self._read_ids: dict = {}
         self._dirty: set = set()
 
@@ -582,14 +696,23 @@ class SceneParameters(Mapping):
         e = self._entry(key)
         if e.flags & ParamFlags.ReadOnly:
             raise ParameterError(key, "is read-only")
+        self._refuse_gradient(key, value)
         a = _as_numpy(key, value, e.vtype, self._shapes[key])
-        if e.vtype is PYFLOAT:
-            self._values[key] = float(a.reshape(-1)[0])
+        if e.vtype is PYFLOAT or e.vtype is BOOL:
+            self._values[key] = e.vtype.to_host(a)
         elif dr.is_array_v(value) and type(value) is type(self._values[key]):
             self._values[key] = value     # the caller's array itself (its AD graph, if any)
         else:
             self._values[key] = e.vtype.to_jit(e.vtype.to_host(a))
         self._dirty.add(key)
+
+    def _refuse_gradient(self, key: str, value) -> None:
+        """A parameter Mitsuba marks non-differentiable takes no value that carries a gradient."""
+        if (self._entries[key].flags & ParamFlags.NonDifferentiable and dr.is_array_v(value)
+                and dr.grad_enabled(value)):
+            raise ParameterError(key, "is not differentiable (ParamFlags.NonDifferentiable, as in Mitsuba), "
+                                      "but its value has gradients enabled: dr.disable_grad() it or "
+                                      "write dr.detach(value)")
 
     def __contains__(self, key) -> bool:
         return key in self._entries
@@ -632,6 +755,9 @@ class SceneParameters(Mapping):
         for k, ids in self._read_ids.items():        # edited in place since read
             if k in self._entries and _jit_ids(self._values[k]) != ids:
                 self._dirty.add(k)
+        for k in self._read_ids:                     # dr.enable_grad(params[k]) since read
+            if k in self._entries:
+                self._refuse_gradient(k, self._values[k])
         dirty = [k for k in self._entries if k in self._dirty]
         self._dirty.clear()
         self._read_ids.clear()
@@ -643,7 +769,7 @@ class SceneParameters(Mapping):
         except Exception:
             saved.restore()            # the scene as it was, and the values it holds
             for k in dirty:
-                self._values[k] = self._entries[k].vtype.to_jit(self._entries[k].read())
+                self._values.pop(k, None)            # read again from the plugin
             raise
         self._reread(dirty, changed)
         # No longer the scene its file or dict describes: checkpoints and cluster renders, which
@@ -692,7 +818,7 @@ class SceneParameters(Mapping):
         touched = {id(obj) for obj, _ in changed}
         for k, e in self._entries.items():
             if k not in dirty and id(e.chain[-1]) in touched:
-                self._values[k] = e.vtype.to_jit(e.read())
+                self._values.pop(k, None)
 
     def __repr__(self) -> str:
         if not self._entries:
@@ -740,3 +866,6 @@ def traverse(scene) -> SceneParameters:
         _opaque_terms(scene)
         scene.parameters_changed()
     return SceneParameters(scene, walk.entries)
+
+
+from . import plugin_parameters  # noqa: E402,F401  (registers the other plugins' keys)

@@ -41,7 +41,7 @@ DEFAULTS = dict(fov=45.0, origin=(0.0, 0.5, 4.0), red=[0.75, 0.25, 0.125], alpha
                 rp_alpha=0.125, eta=1.5, glass_eta=1.5, radiance=[6.0, 5.0, 4.0],
                 intensity=[2.0, 2.0, 2.0], position=[-0.5, 1.0, 1.0], scale=0.5, pt_weight=1.0,
                 floor=FLOOR_TEXELS, env=ENV_TEXELS, blob=BLOB.positions, to_world=None,
-                glass=None, gold={"type": "conductor", "material": "Au"}, frosted_alpha=0.25, shiny=0.5,
+                env_to_world=Transform.rotate([0, 1, 0], 30), glass=None, gold={"type": "conductor", "material": "Au"}, frosted_alpha=0.25, shiny=0.5,
                 wall=Transform.translate([0, 0, -1.5]) @ Transform.scale([3, 3, 3]),
                 light=Transform.translate([0, 1.8, 0.5]) @ Transform.rotate([1, 0, 0], 90)
                 @ Transform.scale([0.5, 0.5, 0.5]))
@@ -91,7 +91,7 @@ def scene_dict(folder, tag="base", **edit):
                   "emitter": {"type": "area", "radiance": {"type": "rgb", "value": v["radiance"]}}},
         "pt": {"type": "point", "position": v["position"], "sampling_weight": v["pt_weight"],
                "intensity": {"type": "rgb", "value": v["intensity"]}},
-        "envmap": {"type": "envmap", "filename": str(env), "scale": v["scale"]},
+        "envmap": {"type": "envmap", "filename": str(env), "scale": v["scale"], "to_world": v["env_to_world"]},
     }
 
 
@@ -100,13 +100,19 @@ def render(scene):
 
 
 def render_kernels(scene):
-    """(image, the JIT kernels its render launched)."""
+    """(image, the JIT kernels its render launched). (Compare kernels by hash: one found in
+    Dr.Jit's disk cache from an earlier run is a "cache hit" too.)"""
     with dr.scoped_set_flag(dr.JitFlag.KernelHistory, True):
         dr.kernel_history_clear()
         image = render(scene)
         dr.sync_thread()
         kernels = [k for k in dr.kernel_history() if k["type"] == dr.KernelType.JIT]
     return image, kernels
+
+
+def new_kernels(first, kernels) -> set:
+    """The hashes of kernels that were not among first."""
+    return {k["hash"] for k in kernels} - {k["hash"] for k in first}
 
 
 @pytest.fixture(scope="module")
@@ -147,6 +153,9 @@ WALL_MOVED = _f32(Transform.translate([0.5, 0.25, -1.25]) @ Transform.rotate([0,
                   @ Transform.scale([2, 3, 3]))
 
 
+ENV_TURNED = _f32(Transform.rotate([0, 1, 0], 75) @ Transform.rotate([1, 0, 0], 20))
+
+
 def _blob_moved():
     return (BLOB.positions * np.float32(1.25) + np.float32([0.0, 0.125, 0.0])).reshape(-1)
 
@@ -180,6 +189,7 @@ EDITS = [
     ("pt.position", jt.Array3f(0.5, 1.25, 0.75), dict(position=[0.5, 1.25, 0.75])),
     ("pt.sampling_weight", 3.0, dict(pt_weight=3.0)),
     ("envmap.scale", jt.Float(1.5), dict(scale=1.5)),
+    ("envmap.to_world", ENV_TURNED, dict(env_to_world=ENV_TURNED)),
     ("envmap.data", jt.TensorXf(_env_data(ENV_TEXELS[::-1].copy())), dict(env=ENV_TEXELS[::-1].copy())),
     ("floor.bsdf.brdf_0.reflectance.data", jt.TensorXf(_texels_edited(FLOOR_TEXELS)),
      dict(floor=_texels_edited(FLOOR_TEXELS))),
@@ -196,12 +206,11 @@ EDITS = [
 @pytest.mark.parametrize("key, value, edit", EDITS, ids=[e[0] for e in EDITS])
 def test_edit_renders_as_the_edited_scene_loaded(folder, base_image, key, value, edit):
     scene, params = loaded(folder)
-    render(scene)                        # its kernels compiled (or found in the cache)
+    _, first = render_kernels(scene)
     params[key] = value
     params.update()
     image, kernels = render_kernels(scene)
-    compiled = [k["hash"] for k in kernels if not k["cache_hit"]]
-    assert kernels and not compiled, f"{key}: the render after the edit compiled {len(compiled)} kernel(s)"
+    assert kernels and not new_kernels(first, kernels), f"{key}: the render after the edit ran a new kernel"
     fresh, _ = loaded(folder, tag=key.replace(".", "_"), **edit)
     expected = render(fresh)
     assert not np.array_equal(expected, base_image), f"{key}: the edit changes nothing"
@@ -219,23 +228,23 @@ def test_a_kind_of_several_keeps_its_kernel_when_its_values_become_equal(tmp_pat
     from small_scene import write_cbox
     scene = pbr.load_file(str(write_cbox(tmp_path, 16, 16)))
     params = pbr.traverse(scene)
-    before = render(scene)
+    before, first = render_kernels(scene)
     params["red.reflectance.value"] = params["white.reflectance.value"]
     params.update()
     image, kernels = render_kernels(scene)
-    assert kernels and all(k["cache_hit"] for k in kernels)
+    assert kernels and not new_kernels(first, kernels)
     assert not np.array_equal(image, before)
 
 
 def test_vertex_edit_with_pbrs_bvh(folder):
     """pbr's own BVH (not Embree) is rebuilt over the moved vertices, with no kernel compiled."""
     scene, params = loaded(folder, accel="bvh")
-    render(scene)
+    _, first = render_kernels(scene)
     params["blob.vertex_positions"] = _blob_moved()
     params["glass.to_world"] = GLASS_MOVED
     params.update()
     image, kernels = render_kernels(scene)
-    assert kernels and all(k["cache_hit"] for k in kernels)
+    assert kernels and not new_kernels(first, kernels)
     fresh, _ = loaded(folder, "bvh", accel="bvh", blob=_blob_moved(), glass=GLASS_MOVED)
     np.testing.assert_array_equal(image, render(fresh))
 
@@ -251,36 +260,49 @@ def test_thinlens(folder):
     s = scene()
     params = pbr.traverse(s)
     assert {k for k in params.keys() if k.startswith("cam.")} == {"cam.aperture_radius", "cam.focus_distance",
-                                                                 "cam.x_fov", "cam.to_world"}
-    render(s)
+                                                                 "cam.x_fov", "cam.to_world", "cam.near_clip",
+                                                                 "cam.far_clip"}
+    _, first = render_kernels(s)
     params.update({"cam.x_fov": 30.0, "cam.aperture_radius": 0.25, "cam.focus_distance": 2.5,
                    "cam.to_world": _look([0.5, 0.25, 4.0])})
     image, kernels = render_kernels(s)
-    assert kernels and all(k["cache_hit"] for k in kernels)
+    assert kernels and not new_kernels(first, kernels)
     fresh = scene(30.0, 0.25, 2.5, (0.5, 0.25, 4.0))
     pbr.traverse(fresh)
     np.testing.assert_array_equal(image, render(fresh))
 
 
 def test_spot_light(folder):
-    def scene(intensity=(4.0, 3.0, 2.0), origin=(0.0, 2.0, 3.0)):
+    def scene(intensity=(4.0, 3.0, 2.0), origin=(0.0, 2.0, 3.0), cutoff=30.0, beam=20.0):
         return pbr.load_dict({
             "type": "scene", "ball": {"type": "sphere", "bsdf": {"type": "diffuse"}},
             "floor": {"type": "rectangle", "to_world": Transform.translate([0, 0, -1]) @ Transform.scale([4, 4, 4])},
-            "spot": {"type": "spot", "to_world": _look(origin), "cutoff_angle": 30.0,
+            "spot": {"type": "spot", "to_world": _look(origin), "cutoff_angle": cutoff, "beam_width": beam,
                      "intensity": {"type": "rgb", "value": list(intensity)}},
             "cam": {"type": "perspective", "to_world": _look((0.0, 0.0, 4.0)),
                     "film": {"type": "hdrfilm", "width": 12, "height": 12}}})
     s = scene()
     params = pbr.traverse(s)
     assert params.flags("spot.to_world") == ParamFlags.NonDifferentiable
-    render(s)
+    assert params.flags("spot.cutoff_angle") == ParamFlags.Differentiable
+    _, first = render_kernels(s)
     params.update({"spot.intensity.value": [1.0, 5.0, 2.5], "spot.to_world": _look([1.0, 1.5, 3.0])})
     image, kernels = render_kernels(s)
-    assert kernels and all(k["cache_hit"] for k in kernels)
+    assert kernels and not new_kernels(first, kernels)
     fresh = scene((1.0, 5.0, 2.5), (1.0, 1.5, 3.0))
     pbr.traverse(fresh)
     np.testing.assert_array_equal(image, render(fresh))
+    params.update({"spot.cutoff_angle": 25.0, "spot.beam_width": 10.0})     # the cone's terms follow
+    image, kernels = render_kernels(s)
+    assert kernels and not new_kernels(first, kernels)
+    fresh = scene((1.0, 5.0, 2.5), (1.0, 1.5, 3.0), 25.0, 10.0)
+    pbr.traverse(fresh)
+    np.testing.assert_array_equal(image, render(fresh))
+    params["spot.beam_width"] = 40.0
+    with pytest.raises(ParameterError, match="exceeds cutoff_angle") as info:
+        params.update()
+    assert info.value.key == "spot.beam_width"
+    np.testing.assert_array_equal(render(s), image)
 
 
 def test_anisotropic_roughness(folder):
@@ -295,11 +317,11 @@ def test_anisotropic_roughness(folder):
     params = pbr.traverse(s)
     assert {"ball.bsdf.alpha_u.value", "ball.bsdf.alpha_v.value"} <= set(params.keys())
     assert "ball.bsdf.alpha.value" not in params
-    render(s)
+    _, first = render_kernels(s)
     params["ball.bsdf.alpha_v.value"] = 0.5
     params.update()
     image, kernels = render_kernels(s)
-    assert kernels and all(k["cache_hit"] for k in kernels)
+    assert kernels and not new_kernels(first, kernels)
     fresh = scene(0.5)
     pbr.traverse(fresh)
     np.testing.assert_array_equal(image, render(fresh))
@@ -377,10 +399,10 @@ def _mitsuba_view(folder):
 
 
 #: Mitsuba's keys that pbr does not list yet (the plugin's other parameters)
-NOT_COVERED = ("silhouette_sampling_weight", "near_clip", "far_clip", "shutter_open",
-               "shutter_open_time", "film.", "principal_point_offset", "to_uv", "allow_thread_reordering", "envmap.to_world",
+NOT_COVERED = ("silhouette_sampling_weight", "shutter_open", "film.", "allow_thread_reordering",
                "light.bsdf.")     # the default BSDF of a shape without one: pbr shares one
-TYPE_NAMES = {"Array3f": ("Color3f", "Point3f"), "Matrix4f": ("AffineTransform4f",), "UInt32": ("UInt",)}
+TYPE_NAMES = {"Array3f": ("Color3f", "Point3f"), "Matrix4f": ("AffineTransform4f",), "UInt32": ("UInt",),
+              "Matrix3f": ("ScalarAffineTransform3f",)}
 
 
 def test_keys_types_and_flags_match_mitsuba(folder):
@@ -412,7 +434,8 @@ def test_mapping_interface(folder):
     assert params.flags("envmap.data") == ParamFlags.Discontinuous
     assert "red.reflectance.value" in repr(params)
     params.keep([r".*\.reflectance\..*", "sensor.x_fov"])
-    assert sorted(params.keys()) == ["floor.bsdf.brdf_0.reflectance.data", "red.reflectance.value", "sensor.x_fov"]
+    assert sorted(params.keys()) == ["floor.bsdf.brdf_0.reflectance.data", "floor.bsdf.brdf_0.reflectance.to_uv",
+                                     "red.reflectance.value", "sensor.x_fov"]
     assert params.update() == []
     value = params["red.reflectance.value"]
     dr.enable_grad(value)                 # AD arrays: differentiable rendering can start here
@@ -472,3 +495,32 @@ def test_failed_update_leaves_the_scene_as_it_was(folder, base_image, key, value
     np.testing.assert_array_equal(np.asarray(params[key]), np.asarray(before))
     params.update()                              # nothing pending: the refused edit is gone
     np.testing.assert_array_equal(render(scene), base_image)
+
+
+def test_gradients_on_a_non_differentiable_parameter_are_refused(folder, base_image):
+    """Mitsuba marks x_fov NonDifferentiable: enabling its gradient is an error naming it, at
+    the write or (enabled in place) at update(), which then changes nothing."""
+    scene, params = loaded(folder)
+    fov = jt.Float(30.0)
+    dr.enable_grad(fov)
+    with pytest.raises(ParameterError, match="sensor.x_fov.*not differentiable") as info:
+        params["sensor.x_fov"] = fov
+    assert info.value.key == "sensor.x_fov"
+    params["red.reflectance.value"] = [0.25, 0.625, 0.375]
+    dr.enable_grad(params["sensor.x_fov"])
+    with pytest.raises(ParameterError, match="NonDifferentiable") as info:
+        params.update()
+    assert info.value.key == "sensor.x_fov"
+    np.testing.assert_array_equal(render(scene), base_image)
+    dr.enable_grad(params["red.reflectance.value"])     # a differentiable one: fine
+    dr.disable_grad(params["sensor.x_fov"])
+    params.update()
+    assert not np.array_equal(render(scene), base_image)
+
+
+def test_traversal_copies_no_value_until_read(folder):
+    """A mesh's or texture's arrays are read (copied) only when their key is."""
+    _, params = loaded(folder)
+    assert len(params._values) == 0
+    params["blob.vertex_positions"]
+    assert list(params._values) == ["blob.vertex_positions"]

@@ -416,6 +416,10 @@ class Properties:
         if e is None and default is REQUIRED:
             self.error(f"missing required parameter '{name}' (volume, texture, rgb, spectrum or float)")
         location = e.location if e is not None else f"default of '{name}' in {self._node.element}"
+        if not self.mode.is_rgb and e is not None:
+            # Mitsuba's get_volume: get_texture_impl(emitter=false, unbounded=false), so an rgb
+            # is a bounded srgb (spectral; > 1 refused) or its luminance (mono, unchecked)
+            unbounded = self.mode.is_mono and e.kind == "rgb"
         return ConstVolume.of(self.get_texture(name, default, unbounded=unbounded), location)
 
     # -- child objects ----------------------------------------------------------------------

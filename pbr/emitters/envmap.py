@@ -30,7 +30,14 @@ Conventions of Mitsuba's ``envmap`` (src/emitters/envmap.cpp), in the emitter's 
 * Images narrower than 2 or lower than 3 texels are padded by repeating the last column/row.
 
 ``nits`` (pbr's extension, instead of ``scale``) sets the mean luminance of the map over
-the sphere of directions, (1/4π) ∫ K_m Y(L(ω)) dω, in cd/m².
+the sphere of directions, (1/4π) ∫ K_m Y(L(ω)) dω, in cd/m² (RGB mode only).
+
+Spectral mode, as Mitsuba's spectral variant: each texel c is stored as the model
+coefficients of c / f beside f = 2 max(c) (pbr.textures.modal.upsample_scaled); a lookup
+evaluates the four texels' spectra at the path's wavelengths, weights them bilinearly,
+multiplies by the weighted f's, the scale and D65 (scale 1); directions are sampled by
+f · srgb_model_mean of each texel instead of its luminance. Mono mode: each texel is its
+luminance.
 """
 from __future__ import annotations
 
@@ -48,7 +55,10 @@ from ..image import read_image
 from ..interaction import DirectionSample
 from ..kinds import components, scalar
 from ..ray import RAY_EPSILON, Ray
+from ..core.spectrum import ALL_MODES
 from ..registry import register
+from ..spectral import srgb_model
+from ..textures import modal
 from .base import Emitter, EmitterFlags
 from ..color import K_M, LUMINANCE as LUMINANCE_WEIGHTS
 
@@ -101,9 +111,15 @@ def read_texels(props, path: str) -> np.ndarray:
 @register("emitter", "envmap")
 class EnvironmentMap(Emitter):
     flags = int(EmitterFlags.Infinite | EmitterFlags.SpatiallyVarying)
+    modes = ALL_MODES
 
     def __init__(self, props):
         self._read_common(props)
+        self.mode = props.mode
+        if props.has("nits") and not self.mode.is_rgb:
+            props.error(f"'nits' is not yet supported in {self.mode.name} mode: give 'scale'")
+        #: Mitsuba's Texture::D65(1): the white point of a spectral lookup
+        self.d65 = jt.floats(modal.d65_table(1.0)) if self.mode.is_spectral else None
         if props.has("bitmap"):
             props.error("'bitmap' (an in-memory Mitsuba Bitmap) is not supported: give 'filename'")
         self.filename = props.get_path("filename")
@@ -128,8 +144,14 @@ class EnvironmentMap(Emitter):
     def set_texels(self, texels: np.ndarray, where: str) -> None:
         """The (H, W, 3) texels, their lookup texture and sampling distribution (pbr.traverse's
         'data'). The texture has a halo column on each side (the opposite edge's texels): with
-        clamped addressing, interpolation across u = 0 is then periodic."""
+        clamped addressing, interpolation across u = 0 is then periodic. Spectral mode: RGB
+        texels are upsampled (stored (H, W, 4) cells are taken as they are); mono mode: each
+        texel becomes its luminance in all three channels."""
         self.height, self.width = texels.shape[:2]
+        if self.mode.is_spectral and texels.shape[2] == 3:
+            texels, _ = modal.upsample_scaled(texels)
+        elif self.mode.is_mono:
+            texels = np.repeat(self._luminance(texels)[:, :, None], 3, axis=2)
         halo = np.concatenate([texels[:, -1:], texels, texels[:, :1]], axis=1)
         self.texture = jt.Texture2f(jt.tensor(halo), use_accel=False,
                                     filter_mode=dr.FilterMode.Linear, wrap_mode=dr.WrapMode.Clamp)
@@ -137,10 +159,14 @@ class EnvironmentMap(Emitter):
         self.half_texel = 0.5 / self.width
 
     def _sampling_grid(self, texels: np.ndarray) -> np.ndarray:
-        """(H, W + 1) grid: luminance of texel (i mod W, j), less the MIS offset, times sin θ_j."""
-        lum = (texels[:, :, 0] * np.float32(LUMINANCE_WEIGHTS[0])
-               + texels[:, :, 1] * np.float32(LUMINANCE_WEIGHTS[1])
-               + texels[:, :, 2] * np.float32(LUMINANCE_WEIGHTS[2]))
+        """(H, W + 1) grid: luminance of texel (i mod W, j), less the MIS offset, times sin θ_j
+        (spectral mode: f · srgb_model_mean of its cell; mono: the texel itself)."""
+        if self.mode.is_spectral:
+            lum = (srgb_model.srgb_model_mean(texels[:, :, :3]) * texels[:, :, 3]).astype(np.float32)
+        elif self.mode.is_mono:
+            lum = texels[:, :, 0]
+        else:
+            lum = self._luminance(texels)
         lum = np.concatenate([lum, lum[:, :1]], axis=1)
         if self.mis_compensation:
             # Karlík et al. 2019, "MIS compensation": sample max(L − mean L, 0), unless the
@@ -153,6 +179,12 @@ class EnvironmentMap(Emitter):
         # Dr.Jit's float32 sine, as Mitsuba's; float32 π exceeds π: the nadir's −9e-8 is kept at 0
         sin_theta = np.maximum(np.asarray(dr.sin(jt.Float(theta)), dtype=np.float32), np.float32(0))
         return lum * sin_theta[:, None]
+
+    @staticmethod
+    def _luminance(texels: np.ndarray) -> np.ndarray:
+        return (texels[:, :, 0] * np.float32(LUMINANCE_WEIGHTS[0])
+                + texels[:, :, 1] * np.float32(LUMINANCE_WEIGHTS[1])
+                + texels[:, :, 2] * np.float32(LUMINANCE_WEIGHTS[2]))
 
     def mean_luminance(self) -> float:
         """(1/4π) ∫ K_m Y(L(ω)) dω in cd/m², by the midpoint rule on 8× the texel grid in (u, v)."""
@@ -170,15 +202,40 @@ class EnvironmentMap(Emitter):
                         max(RAY_EPSILON, radius * (1.0 + RAY_EPSILON)))
 
     # ------------------------------------------------------------------ lookups
-    def lookup(self, uv, active=True, scale: float = 1.0):
-        """Bilinear texel value at uv: u periodic, v clamped to [0, 1]."""
+    def lookup(self, uv, active=True, scale: float = 1.0, wavelengths=None):
+        """Bilinear texel value at uv: u periodic, v clamped to [0, 1] (spectral mode: the
+        spectrum at ``wavelengths``; mono: the luminance)."""
         u = uv.x - dr.floor(uv.x)
         v = dr.clip(uv.y, 0.0, 1.0)
         w, h = float(self.width), float(self.height)
         # texel-centred u over the W real columns (after the leading halo), rows at v (H − 1)
         pos = jt.Array2f(dr.fma(u, w, 1.0) / (w + 2.0), dr.fma(v, h - 1.0, 0.5) / h)
+        if self.mode.is_spectral:
+            return self._lookup_spectrum(pos, wavelengths, active, scale)
         c = self.texture.eval(pos, active)
+        if self.mode.is_mono:
+            return jt.Array1f(c[0]) * scale
         return jt.Spectrum(c[0], c[1], c[2]) * scale
+
+    def _lookup_spectrum(self, pos, wavelengths, active, scale):
+        """The four texels' spectra f · s(λ) weighted bilinearly, times D65 (Mitsuba's
+        eval_spectrum: the model is not linear in its coefficients)."""
+        if wavelengths is None:
+            raise ValueError("a spectral envmap lookup needs the path's wavelengths")
+        c00, c10, c01, c11 = self.texture.eval_fetch(pos, active)
+        pos_f = jt.Array2f(dr.fma(pos.x, self.width + 2.0, -0.5), dr.fma(pos.y, float(self.height), -0.5))
+        w1 = pos_f - dr.floor(pos_f)
+        w0 = 1.0 - w1
+
+        def spectrum(c):
+            return srgb_model.srgb_model_eval_jit(jt.Array3f(c[0], c[1], c[2]), wavelengths)
+        s0 = dr.fma(w0.x, spectrum(c00), w1.x * spectrum(c10))
+        s1 = dr.fma(w0.x, spectrum(c01), w1.x * spectrum(c11))
+        f0 = dr.fma(w0.x, c00[3], w1.x * c10[3])
+        f1 = dr.fma(w0.x, c01[3], w1.x * c11[3])
+        s = dr.fma(w0.y, s0, w1.y * s1)
+        f = dr.fma(w0.y, f0, w1.y * f1)
+        return s * f * scale * modal.regular_eval(self.d65, wavelengths)
 
     def _local(self, m, v):
         return jt.Array3f(*(m[i][0] * v.x + m[i][1] * v.y + m[i][2] * v.z for i in range(3)))
@@ -187,7 +244,8 @@ class EnvironmentMap(Emitter):
     def eval(self, si, active=True):
         """L arriving along the ray: looked up at its direction ray.d = −si.wi."""
         uv = direction_to_uv(self._local(self.to_local, -si.wi))
-        return jt.Spectrum(dr.select(active, self.lookup(uv, active, self.scale), 0.0))
+        value = self.lookup(uv, active, self.scale, getattr(si, "wavelengths", None))
+        return dr.select(active, value, 0.0)
 
     def sample_direction(self, it, sample, active=True):
         uv, pdf_uv = self.distribution.sample(sample, active)
@@ -202,8 +260,8 @@ class EnvironmentMap(Emitter):
         n = dr.width(pdf)
         ds = DirectionSample(dr.fma(d, dist, it.p), -d, d, dist, pdf, dr.zeros(jt.Bool, n),
                              self.index_lanes(n))
-        weight = self.lookup(uv, active, self.scale) / dr.select(active, pdf, 1.0)
-        return ds, jt.Spectrum(dr.select(active, weight, 0.0))
+        weight = self.lookup(uv, active, self.scale, getattr(it, "wavelengths", None)) / dr.select(active, pdf, 1.0)
+        return ds, dr.select(active, weight, 0.0)
 
     def sample_ray(self, sample1, sample2, sample3, active=True, time=None):
         """Mitsuba's envmap sample_ray: a direction d by the map (sample3), a point on the

@@ -38,6 +38,10 @@ iterated in their own loop (``volumetric.track``) rather than one path-loop iter
 so Russian roulette is not applied at null collisions; the scattering and surface steps are
 ``dr.if_stmt`` branches (packets without such lanes skip them); and medium and surface lanes
 share one BVH query per bounce. The initial medium is that of ``scene.sensors[0]``.
+
+In spectral and mono mode β is of the mode's Spectrum and free flights are sampled in
+channel 0, the first wavelength, with no channel drawn (Mitsuba's volpath in its spectral and
+mono variants; pbr.integrators.volumetric).
 """
 from __future__ import annotations
 
@@ -46,6 +50,7 @@ from dataclasses import dataclass
 import drjit as dr
 
 from .. import jit as jt
+from ..core.spectrum import ALL_MODES
 from ..bsdfs.base import BSDFFlags, has_flag
 from ..phase.base import PhaseFunctionContext
 from ..registry import register
@@ -97,6 +102,8 @@ class VolpathState(MediumPathState):
 
 @register("integrator", "volpath")
 class VolumetricPathIntegrator(Integrator):
+    modes = ALL_MODES
+
     def __init__(self, props):
         self._read_common(props)
         self._read_depths(props)
@@ -104,9 +111,9 @@ class VolumetricPathIntegrator(Integrator):
     def sample(self, scene, rng, ray, active=True):
         n = dr.width(ray.o)
         active = jt.Bool(active) | dr.zeros(jt.Bool, n)
-        t = Tracing.start(scene, rng, self.hide_emitters)
+        t = Tracing.start(scene, rng, self.hide_emitters, ray.wavelengths)
         s = VolpathState.start(scene, rng, ray, active, self.hide_emitters,
-                               beta=dr.full(jt.Spectrum, 1.0, n), last_pdf=dr.full(jt.Float, 1.0, n))
+                               beta=dr.full(scene.mode.Spectrum, 1.0, n), last_pdf=dr.full(jt.Float, 1.0, n))
         s, = dr.while_loop((s,), lambda s: s.active, lambda s: (self._bounce(t, s),), label="volpath")
         return s.L, s.valid_ray
 
@@ -184,6 +191,6 @@ class VolumetricPathIntegrator(Integrator):
         """(Le · T / pdf, DirectionSample) of one emitter sample from ``it``, its shadow ray
         ratio-tracked (``si``: the surface at ``it``, None in a medium)."""
         ds, emitter_weight, active = vol.sample_emitter(t, s.rng, it, active)
-        tr = vol.transmit(t, s.rng, it, si, s.medium, ds, dr.full(jt.Spectrum, 1.0, dr.width(active)),
+        tr = vol.transmit(t, s.rng, it, si, s.medium, ds, dr.full(t.Spectrum, 1.0, dr.width(active)),
                           Throughput, active)
         return tr * emitter_weight, ds

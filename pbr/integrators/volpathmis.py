@@ -26,6 +26,11 @@ As in Mitsuba 3.9.1, Russian roulette multiplies p_over_f by the survival probab
 but not p_over_f_nee, so once roulette starts the two strategies' weights no longer sum
 to one and the estimate is slightly low (0.9955 Le in a white furnace with rr_depth 5,
 Mitsuba and pbr alike); raise rr_depth where that matters.
+
+In spectral and mono mode the matrix is n×n over the mode's n = 4 wavelengths (1 in mono
+mode), channel i's weight n / Σ_c p_c/f_i, and free flights are sampled in channel 0 with no
+channel drawn, as Mitsuba's volpathmis in its spectral and mono variants (the 4 wavelengths
+are exchangeable, so the first is as good as a random one).
 """
 from __future__ import annotations
 
@@ -34,6 +39,7 @@ from dataclasses import dataclass
 import drjit as dr
 
 from .. import jit as jt
+from ..core.spectrum import ALL_MODES
 from ..bsdfs.base import BSDFFlags, has_flag
 from ..phase.base import PhaseFunctionContext
 from ..registry import register
@@ -43,18 +49,21 @@ from .volumetric import MediumPathState, Tracing, channel_mean, index_spectrum
 
 
 class SpectralWeights:
-    """Mitsuba's WeightMatrix with spectral MIS: a tuple of 3 rows, row i = (p_c / f_i)_c."""
+    """Mitsuba's WeightMatrix with spectral MIS: a tuple of n rows, row i = (p_c / f_i)_c, for
+    the n channels of ``Spectrum`` (3 colours, 4 wavelengths or 1 luminance)."""
 
-    @staticmethod
-    def ones(n):
-        return tuple(dr.full(jt.Spectrum, 1.0, n) for _ in range(3))
+    def __init__(self, Spectrum):
+        self.Spectrum = Spectrum
+        self.n = dr.size_v(Spectrum)
 
-    @staticmethod
-    def update(w, p, f, channel, active):
+    def ones(self, n):
+        return tuple(dr.full(self.Spectrum, 1.0, n) for _ in range(self.n))
+
+    def update(self, w, p, f, channel, active):
         """w[i] ·= p / f_i for each row i (non-finite ratios as 0), where active."""
-        p, f = jt.Spectrum(p), jt.Spectrum(f)
+        p, f = self.Spectrum(p), self.Spectrum(f)
         out = []
-        for i in range(3):
+        for i in range(self.n):
             ratio = p / f[i]
             ratio = dr.select(dr.isfinite(ratio), ratio, 0.0) * w[i]
             out.append(dr.select(active, dr.select(dr.isnan(ratio), 0.0, ratio), w[i]))
@@ -64,28 +73,30 @@ class SpectralWeights:
     def select(m, a, b):
         return tuple(dr.select(m, x, y) for x, y in zip(a, b))
 
-    @staticmethod
-    def mis(w, w2=None):
-        """Channel i: 3 / Σ_c w[i]_c (over both strategies when w2 is given), 0 where undefined."""
+    def mis(self, w, w2=None):
+        """Channel i: n / Σ_c w[i]_c (over both strategies when w2 is given), 0 where undefined."""
         rows = w if w2 is None else tuple(x + y for x, y in zip(w, w2))
         out = []
         for row in rows:
-            s = row[0] + row[1] + row[2]
-            out.append(dr.select(s == 0, 0.0, 3.0 / s))
-        return jt.Spectrum(*out)
+            s = row[0]
+            for c in range(1, self.n):
+                s = s + row[c]
+            out.append(dr.select(s == 0, 0.0, float(self.n) / s))
+        return self.Spectrum(*out)
 
 
 class ChannelWeights:
     """Without spectral MIS: one ratio per channel, the sampled channel's pdf over f."""
 
-    @staticmethod
-    def ones(n):
-        return dr.full(jt.Spectrum, 1.0, n)
+    def __init__(self, Spectrum):
+        self.Spectrum = Spectrum
 
-    @staticmethod
-    def update(w, p, f, channel, active):
-        pdf = index_spectrum(jt.Spectrum(p), channel)
-        ratio = w * (pdf / jt.Spectrum(f))
+    def ones(self, n):
+        return dr.full(self.Spectrum, 1.0, n)
+
+    def update(self, w, p, f, channel, active):
+        pdf = index_spectrum(self.Spectrum(p), channel)
+        ratio = w * (pdf / self.Spectrum(f))
         return dr.select(active, dr.select(dr.isfinite(ratio), ratio, 0.0), w)
 
     @staticmethod
@@ -160,17 +171,19 @@ class VolpathMisState(MediumPathState):
 
 @register("integrator", "volpathmis")
 class VolumetricMisPathIntegrator(Integrator):
+    modes = ALL_MODES
+
     def __init__(self, props):
         self._read_common(props)
         self._read_depths(props)
         self.use_spectral_mis = props.get_bool("use_spectral_mis", True)
-        self.W = SpectralWeights if self.use_spectral_mis else ChannelWeights
+        self.W = (SpectralWeights if self.use_spectral_mis else ChannelWeights)(props.mode.Spectrum)
         self._policy = RatioTracking(self.W, self.use_spectral_mis)
 
     def sample(self, scene, rng, ray, active=True):
         n = dr.width(ray.o)
         active = jt.Bool(active) | dr.zeros(jt.Bool, n)
-        t = Tracing.start(scene, rng, self.hide_emitters)
+        t = Tracing.start(scene, rng, self.hide_emitters, ray.wavelengths)
         s = VolpathMisState.start(scene, rng, ray, active, self.hide_emitters,
                                   p_over_f=self.W.ones(n), p_over_f_nee=self.W.ones(n))
         s, = dr.while_loop((s,), lambda s: s.active, lambda s: (self._bounce(t, s),), label="volpathmis")

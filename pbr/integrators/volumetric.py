@@ -20,6 +20,12 @@ whose methods say how each event changes them:
 
 Each loop consumes the lane's random numbers in the same order whatever the policy, so an
 integrator's image depends on its policy alone.
+
+In spectral and mono mode (pbr.spectral.mode) the weights are of the mode's Spectrum, every
+interaction carries the path's wavelengths, and free flights are sampled in channel 0, the
+first of the 4 wavelengths (no random number drawn for it: Mitsuba's volpath and volpathmis
+draw the channel in RGB variants only); means over channels are over the 4 wavelengths (1 in
+mono mode).
 """
 from __future__ import annotations
 
@@ -37,13 +43,18 @@ from .base import hit_direction_sample, next_1d, next_2d, skip_area_emitters
 
 
 def index_spectrum(spec, channel):
-    """spec[channel] per lane (Mitsuba's index_spectrum in RGB mode)."""
+    """spec[channel] per lane in RGB; spec[0] in the other modes (Mitsuba's index_spectrum)."""
+    if len(spec) != 3:
+        return spec[0]
     return dr.select(channel == 1, spec[1], dr.select(channel == 2, spec[2], spec[0]))
 
 
 def channel_mean(spec):
-    """Mean over the colour channels, per lane."""
-    return (spec[0] + spec[1] + spec[2]) * (1.0 / 3.0)
+    """Mean over the channels (colours, wavelengths), per lane."""
+    total = spec[0]
+    for k in range(1, len(spec)):
+        total = total + spec[k]
+    return total * (1.0 / len(spec))
 
 
 def sample_channel(rng):
@@ -79,12 +90,19 @@ class Tracing:
     channel: object             # jt.UInt32, the colour channel free flights are sampled in
     has_media: bool             # the scene has media (else no tracking step is recorded)
     skip_emitters: bool         # hide_emitters, and some shape carries an area emitter
+    wavelengths: object = None  # jt.Array4f, the path's wavelengths (spectral mode; else None)
+
+    @property
+    def Spectrum(self) -> type:
+        return self.scene.mode.Spectrum
 
     @staticmethod
-    def start(scene, rng, hide_emitters) -> "Tracing":
-        """The sample's context; draws the lane's channel (the path's first random number)."""
-        return Tracing(scene, sample_channel(rng), len(scene.media) > 0,
-                       hide_emitters and any(s.emitter is not None for s in scene.shapes))
+    def start(scene, rng, hide_emitters, wavelengths=None) -> "Tracing":
+        """The sample's context; in RGB draws the lane's channel (the path's first random
+        number), in the other modes takes channel 0."""
+        channel = sample_channel(rng) if scene.mode.is_rgb else jt.UInt32(0)
+        return Tracing(scene, channel, len(scene.media) > 0,
+                       hide_emitters and any(s.emitter is not None for s in scene.shapes), wavelengths)
 
 
 @dataclass
@@ -105,17 +123,18 @@ class MediumPathState:
 
     @classmethod
     def start(cls, scene, rng, ray, active, hide_emitters, **weights):
-        """The state at the camera: vacuum or the sensor's medium, no surface found yet."""
+        """The state at the camera: vacuum or the sensor's medium, no surface found yet (the
+        ray's wavelengths are Tracing's, not the state's)."""
         n = dr.width(ray.o)
         return cls(
             active=active, depth=dr.zeros(jt.UInt32, n),
             ray=Ray(jt.Array3f(ray.o), jt.Array3f(ray.d), jt.Float(ray.maxt) + dr.zeros(jt.Float, n), ray.time),
-            L=dr.zeros(jt.Spectrum, n), si=empty_surface_interaction(scene, n, ray.time),
+            L=dr.zeros(scene.mode.Spectrum, n), si=empty_surface_interaction(scene, n, ray.time),
             medium=dr.full(jt.UInt32, scene.sensor_medium(), n),
             # opaque: a literal 1 times a literal η = 1 (null BSDFs) folds back to the literal, which
             # Dr.Jit 1.5's loop recording then takes for a constant and rejects on re-recording
             eta=dr.opaque(jt.Float, 1.0, n),
-            last_scatter=Interaction(dr.zeros(jt.Array3f, n), dr.zeros(jt.Array3f, n), ray.time),
+            last_scatter=Interaction(dr.zeros(jt.Array3f, n), dr.zeros(jt.Array3f, n), ray.time, ray.wavelengths),
             needs_intersection=dr.full(jt.Bool, True, n),
             specular_chain=active & jt.Bool(not hide_emitters),
             valid_ray=dr.full(jt.Bool, (not hide_emitters) and scene.environment is not None, n),
@@ -212,7 +231,8 @@ def track(t: Tracing, s: MediumPathState, weights, policy, active, is_spectral):
     Russian roulette is not applied at null collisions (it stays unbiased)."""
     n = dr.width(active)
     homogeneous = t.scene.media.is_homogeneous(s.medium, active)
-    ts = TrackState(active=jt.Bool(active), ray=s.ray, si=s.si, mei=MediumInteraction.zeros(n, s.ray.time),
+    ts = TrackState(active=jt.Bool(active), ray=s.ray, si=s.si,
+                    mei=MediumInteraction.zeros(n, s.ray.time, t.Spectrum, t.wavelengths),
                     weights=weights, needs_intersection=s.needs_intersection,
                     scattered=dr.zeros(jt.Bool, n), escaped=dr.zeros(jt.Bool, n), rng=s.rng)
     ts, = dr.while_loop((ts,), lambda ts: ts.active,
@@ -226,7 +246,7 @@ def track_step(t: Tracing, ts: TrackState, medium, homogeneous, is_spectral, pol
     """One tentative collision of delta tracking."""
     media, channel = t.scene.media, t.channel
     # A tentative collision; in a homogeneous medium surfaces beyond it do not matter
-    mei = media.sample_interaction(medium, ts.ray, next_1d(ts.rng), channel, ts.active)
+    mei = media.sample_interaction(medium, ts.ray, next_1d(ts.rng), channel, ts.active, t.wavelengths)
     mei.time = ts.ray.time
     shorten = ts.active & homogeneous & mei.is_valid()
     ts.ray = with_maxt(ts.ray, dr.select(shorten, mei.t, ts.ray.maxt))
@@ -296,7 +316,7 @@ def shadow_step(t: Tracing, ss: ShadowState, max_dist, ds, policy) -> ShadowStat
 
     if t.has_media:
         # A tentative collision; a homogeneous medium needs no surface beyond it
-        mei = media.sample_interaction(ss.medium, ss.ray, next_1d(ss.rng), t.channel, medium_lanes)
+        mei = media.sample_interaction(ss.medium, ss.ray, next_1d(ss.rng), t.channel, medium_lanes, t.wavelengths)
         shorten = medium_lanes & media.is_homogeneous(ss.medium, medium_lanes) & mei.is_valid()
         ss.ray = with_maxt(ss.ray, dr.select(shorten, dr.minimum(mei.t, remaining), ss.ray.maxt))
 
@@ -312,7 +332,7 @@ def shadow_step(t: Tracing, ss: ShadowState, max_dist, ds, policy) -> ShadowStat
     surface |= escaped
     ss.total_dist = dr.select(surface, ss.total_dist + ss.si.t, ss.total_dist)
     surface &= ss.si.is_valid() & ss.active & ~medium_lanes
-    t_null = scene.bsdf_eval_null_transmission(ss.si, surface)
+    t_null = scene.bsdf_eval_null_transmission(replace(ss.si, wavelengths=t.wavelengths), surface)
     ss.weights = policy.null_surface(ss.weights, t_null, t.channel, surface)
     ss.ray = dr.select(surface, ss.si.spawn_ray(ss.ray.d), ss.ray)
     ss.ray = with_maxt(ss.ray, remaining)
@@ -365,6 +385,7 @@ def surface_hit(t: Tracing, s: MediumPathState, intersected) -> SurfaceInteracti
     if t.skip_emitters:
         skip = intersected & si.is_valid() & (scene.emitter_index(si) != INVALID) & (s.depth == 0)
         si = select_surface(skip, skip_area_emitters(scene, si.spawn_ray(s.ray.d), skip), si)
+    si.wavelengths = t.wavelengths
     return si
 
 
@@ -421,5 +442,5 @@ def leave_surface(t: Tracing, s: MediumPathState, si, bs, active):
     if t.has_media:
         crossing = active & t.scene.is_medium_transition(si)
         s.medium = dr.select(crossing, t.scene.target_medium(si, s.ray.d), s.medium)
-    s.si = replace(si, attributes=None)      # the scene's mesh attributes are no loop state
+    s.si = replace(si, attributes=None, wavelengths=None)   # the scene's mesh attributes are no loop state
     return non_null

@@ -8,6 +8,11 @@ the integrator decides whether it is real or null.
 
 ``index`` is the medium's position in the scene's medium table (INVALID until the
 scene assigns it); sample_interaction writes it to ``mei.medium``.
+
+In spectral and mono mode (pbr.spectral.mode) the coefficients are of the mode's Spectrum,
+evaluated at ``mei.wavelengths``, and free flights are sampled against the majorant of the
+first wavelength (channel 0: Mitsuba's ``sample_interaction`` indexes the channel in RGB
+variants only).
 """
 from __future__ import annotations
 
@@ -16,6 +21,7 @@ import numpy as np
 
 from .. import jit as jt
 from ..core.loader import instantiate_default
+from ..core.spectrum import ALL_MODES
 from ..frame import Frame
 from ..interaction import INVALID
 from ..phase.base import PhaseFunctionFlags
@@ -26,12 +32,14 @@ class Medium:
     is_homogeneous: bool = False
     has_spectral_extinction: bool = True
     index: int = INVALID
+    modes = ALL_MODES
 
     def __init__(self, props):
+        self.mode = props.mode
         phases = props.get_objects("phase")
         if len(phases) > 1:
             props.error(f"only a single phase function can be specified per medium, got {len(phases)}")
-        self.phase = phases[0] if phases else instantiate_default("phase", "isotropic")
+        self.phase = phases[0] if phases else instantiate_default("phase", "isotropic", props.mode)
         self.sample_emitters = props.get_bool("sample_emitters", True)
         self.location = props.location
 
@@ -63,13 +71,14 @@ class Medium:
 
     # -- sampling ---------------------------------------------------------------------------------
 
-    def sample_interaction(self, ray, sample, channel, active=True) -> MediumInteraction:
+    def sample_interaction(self, ray, sample, channel, active=True, wavelengths=None) -> MediumInteraction:
         """A tentative collision along ``ray``: t = mint - log(1 - sample) / majorant[channel],
         with [mint, maxt] the ray's overlap with the medium's extent and (0, ray.maxt).
         mei.t is inf when t > maxt (no collision) or the ray misses the extent; p,
-        coefficients and combined_extinction (the majorant) are filled in either way."""
+        coefficients and combined_extinction (the majorant) are filled in either way.
+        ``wavelengths``: the path's (spectral mode), which the coefficients are evaluated at."""
         n = max(dr.width(ray.d), dr.width(ray.o), dr.width(sample))
-        mei = MediumInteraction.zeros(n)
+        mei = MediumInteraction.zeros(n, spectrum=self.mode.Spectrum, wavelengths=wavelengths)
         mei.wi = -jt.Array3f(ray.d) + dr.zeros(jt.Array3f, n)
         mei.sh_frame = Frame.from_normal(mei.wi)
 
@@ -83,7 +92,7 @@ class Medium:
 
         channel = jt.UInt32(channel)
         combined = self.get_majorant(mei, active)
-        m = dr.select(channel == 1, combined[1], dr.select(channel == 2, combined[2], combined[0]))
+        m = majorant_channel(combined, channel)
         sampled_t = mint + (-dr.log(1.0 - sample) / m)
         valid = active & (sampled_t <= maxt)
         mei.t = dr.select(valid, sampled_t, dr.inf)
@@ -91,7 +100,7 @@ class Medium:
         mei.medium = jt.UInt32(self.index) + dr.zeros(jt.UInt32, n)   # a gather in a kind's proxy
         mei.mint = mint + dr.zeros(jt.Float, n)
         mei.sigma_s, mei.sigma_n, mei.sigma_t = self.get_scattering_coefficients(mei, valid)
-        mei.combined_extinction = combined + dr.zeros(jt.Spectrum, n)
+        mei.combined_extinction = combined + dr.zeros(self.mode.Spectrum, n)
         return mei
 
     def transmittance_eval_pdf(self, mei, si, active=True):
@@ -103,6 +112,14 @@ class Medium:
         tr = dr.exp(-t * mei.combined_extinction)
         pdf = dr.select(si_t < mei.t, tr, tr * mei.combined_extinction)
         return tr, pdf
+
+
+def majorant_channel(combined, channel):
+    """combined[channel] per lane in RGB; the first wavelength's (or the luminance) otherwise,
+    whatever ``channel``, as Mitsuba's index_spectrum."""
+    if len(combined) != 3:
+        return combined[0]
+    return dr.select(channel == 1, combined[1], dr.select(channel == 2, combined[2], combined[0]))
 
 
 def check_volume(props, name: str, volume, *, at_most_one: bool = False) -> None:

@@ -18,6 +18,10 @@ The medium's extent is the bounding box of the sigma_t volume, so a constvolume
 sigma_t gives a medium that fills only to_world([0, 1]^3) (the unit cube by default).
 With a microflake phase function sigma_t is scaled by the projected area (the
 majorant is not, as in Mitsuba).
+
+In spectral and mono mode the volumes give the mode's spectra (pbr.volumes.grid,
+pbr.volumes.const), and max() is theirs: a 3-channel grid's in spectral mode is twice its
+largest value (the upsampling's scale), as Mitsuba's.
 """
 from __future__ import annotations
 
@@ -44,7 +48,7 @@ class HeterogeneousMedium(Medium):
         self.max_density = float(np.float32(self.scale) * np.float32(self.sigma_t.max()))
 
     def get_majorant(self, mei, active=True):
-        return dr.full(jt.Spectrum, self.max_density, dr.width(mei.p))
+        return dr.full(self.mode.Spectrum, self.max_density, dr.width(mei.p))
 
     def get_scattering_coefficients(self, mei, active=True):
         sigmat = self.scale * self.sigma_t.eval(mei, active)

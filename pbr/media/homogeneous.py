@@ -19,6 +19,11 @@ sigma_t is the same everywhere (pbr refuses a spatially varying one: use
 ``heterogeneous``), so the majorant is sigma_t itself and there are no null
 collisions; the extent is all of space. With a microflake phase function (sggx)
 sigma_t is scaled by its projected area seen from mei.wi, as Mitsuba does.
+
+In spectral mode sigma_t and albedo are spectra as Mitsuba's ``Properties::get_volume``
+makes them (pbr.textures.modal): an rgb is an upsampled reflectance, which must lie in
+[0, 1] (Mitsuba's ``srgb`` refuses more), a float a uniform spectrum; in mono mode an rgb is
+its luminance. sigma_a/sigma_s (not Mitsuba's) are RGB only.
 """
 from __future__ import annotations
 
@@ -43,6 +48,9 @@ class HomogeneousMedium(Medium, Batchable):
 
     def __init__(self, props):
         super().__init__(props)
+        if (props.has("sigma_a") or props.has("sigma_s")) and not props.mode.is_rgb:
+            props.error(f"'sigma_a'/'sigma_s' are not supported in {props.mode.name} mode (Mitsuba's "
+                        f"homogeneous medium takes 'sigma_t' and 'albedo')")
         if props.has("sigma_a") or props.has("sigma_s"):
             given = [k for k in ("sigma_t", "albedo") if props.has(k)]
             if given:
@@ -83,7 +91,7 @@ class HomogeneousMedium(Medium, Batchable):
         sigmat = self.eval_sigmat(mei, active)
         sigmas = sigmat * self.albedo.eval(mei, active)
         n = dr.width(mei.p)
-        return (dr.select(active, sigmas, 0.0), dr.zeros(jt.Spectrum, n),
+        return (dr.select(active, sigmas, 0.0), dr.zeros(self.mode.Spectrum, n),
                 dr.select(active, sigmat, 0.0))
 
     def intersect_aabb(self, ray):

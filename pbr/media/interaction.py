@@ -29,16 +29,21 @@ class MediumInteraction:
     combined_extinction: object  # jt.Spectrum, the majorant the distance was sampled with
     mint: object                 # jt.Float, where the sampled segment starts (the medium's entry)
     time: object = None          # jt.Float, the ray's time (None: static scene); set by the integrators
+    wavelengths: object = None   # jt.Array4f, the path's wavelengths in nm (spectral mode; else None)
 
     @staticmethod
-    def zeros(n: int = 1, time=None) -> "MediumInteraction":
+    def zeros(n: int = 1, time=None, spectrum=None, wavelengths=None) -> "MediumInteraction":
+        """No interaction (t = inf); coefficients of type ``spectrum`` (the mode's
+        Spectrum; None: jt.Spectrum, RGB)."""
+        spectrum = jt.Spectrum if spectrum is None else spectrum
         z3 = dr.zeros(jt.Array3f, n)
         return MediumInteraction(
             t=dr.full(jt.Float, dr.inf, n), p=jt.Array3f(z3), wi=jt.Array3f(z3),
             sh_frame=Frame(jt.Array3f(z3), jt.Array3f(z3), jt.Array3f(z3)),
-            medium=dr.full(jt.UInt32, INVALID, n), sigma_s=dr.zeros(jt.Spectrum, n),
-            sigma_n=dr.zeros(jt.Spectrum, n), sigma_t=dr.zeros(jt.Spectrum, n),
-            combined_extinction=dr.zeros(jt.Spectrum, n), mint=dr.zeros(jt.Float, n), time=time)
+            medium=dr.full(jt.UInt32, INVALID, n), sigma_s=dr.zeros(spectrum, n),
+            sigma_n=dr.zeros(spectrum, n), sigma_t=dr.zeros(spectrum, n),
+            combined_extinction=dr.zeros(spectrum, n), mint=dr.zeros(jt.Float, n), time=time,
+            wavelengths=wavelengths)
 
     @staticmethod
     def at(p, wi, t=None) -> "MediumInteraction":
@@ -67,7 +72,7 @@ class MediumInteraction:
         return self.sh_frame.to_local(v)
 
     def interaction(self) -> Interaction:
-        return Interaction(jt.Array3f(self.p), self.n, self.time)
+        return Interaction(jt.Array3f(self.p), self.n, self.time, self.wavelengths)
 
     def spawn_ray(self, d):
         return spawn_ray(self.p, self.n, d, self.time)

@@ -56,9 +56,14 @@ class MediumTable:
 
     # -- the media --------------------------------------------------------------------------------
 
-    def sample_interaction(self, index, ray, sample, channel, active=True):
-        mei, valid = self._call(lambda m, *a: m.sample_interaction(*a), index, ray, sample,
-                                jt.UInt32(channel), active=active)
+    def sample_interaction(self, index, ray, sample, channel, active=True, wavelengths=None):
+        """``wavelengths``: the path's (spectral mode), carried by mei."""
+        if wavelengths is None:
+            mei, valid = self._call(lambda m, *a: m.sample_interaction(*a), index, ray, sample,
+                                    jt.UInt32(channel), active=active)
+        else:
+            mei, valid = self._call(lambda m, r, u, c, w, a: m.sample_interaction(r, u, c, a, w), index, ray,
+                                    sample, jt.UInt32(channel), wavelengths, active=active)
         mei.t = dr.select(valid, mei.t, dr.inf)
         mei.medium = dr.select(valid, mei.medium, INVALID)
         return mei

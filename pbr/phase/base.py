@@ -8,6 +8,9 @@ the sphere of ``wo``.
 ``sample(ctx, mei, sample1, sample2, active) -> (wo, weight, pdf)``: weight is
 value / pdf (1 for the perfectly importance-sampled models). ``eval_pdf(ctx, mei, wo,
 active) -> (value, pdf)``: value is a jt.Spectrum, pdf a jt.Float, both per steradian.
+
+Every phase function is colour-free (its value is grey): in spectral and mono mode its
+values are the mode's Spectrum (``mode``, read from the Properties), as Mitsuba's.
 """
 from __future__ import annotations
 
@@ -18,7 +21,9 @@ import drjit as dr
 
 from .. import jit as jt
 from ..bsdfs.base import TransportMode
+from ..core.spectrum import ALL_MODES
 from ..kinds import Batchable
+from ..spectral.mode import RGB
 
 ALL_COMPONENTS = 0xFFFFFFFF
 
@@ -44,6 +49,9 @@ class PhaseFunctionContext:
 
 
 class PhaseFunction(Batchable):
+    modes = ALL_MODES
+    #: the colour mode its values are of (pbr.spectral.mode); set from props.mode
+    mode = RGB
     #: PhaseFunctionFlags of the model (a Python int).
     flags: int = 0
     #: Flags of each component (Mitsuba's m_components; rayleigh and sggx declare none).
@@ -68,11 +76,13 @@ class PhaseFunction(Batchable):
         return (self.flags & int(flag)) != 0
 
 
-def unit_weight(n: int):
-    """The weight of an exactly importance-sampled direction."""
-    return dr.full(jt.Spectrum, 1.0, n)
+def unit_weight(n: int, mode=RGB):
+    """The weight of an exactly importance-sampled direction, of ``mode``'s Spectrum."""
+    return dr.full(mode.Spectrum, 1.0, n)
 
 
-def grey(value):
-    """A jt.Float value as a grey jt.Spectrum."""
-    return jt.Spectrum(value, value, value)
+def grey(value, mode=RGB):
+    """A jt.Float value as a grey Spectrum of ``mode``."""
+    if mode.is_rgb:
+        return jt.Spectrum(value, value, value)
+    return mode.Spectrum(value)

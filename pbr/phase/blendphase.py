@@ -26,6 +26,7 @@ from .base import ALL_COMPONENTS, PhaseFunction
 @register("phase", "blendphase")
 class BlendPhase(PhaseFunction):
     def __init__(self, props):
+        self.mode = props.mode
         phases = props.get_objects("phase")
         if len(phases) != 2:
             props.error(f"blendphase needs exactly two nested phase functions, got {len(phases)}")

@@ -31,6 +31,7 @@ class HGPhase(PhaseFunction):
     components = (int(PhaseFunctionFlags.Anisotropic),)
 
     def __init__(self, props):
+        self.mode = props.mode
         g = props.get_float("g", 0.8)
         if not -1.0 < g < 1.0:
             props.error(f"'g' must lie in the open interval (-1, 1), got {g}")
@@ -49,11 +50,11 @@ class HGPhase(PhaseFunction):
         sin_theta = dr.safe_sqrt(1.0 - dr.square(cos_theta))
         sin_phi, cos_phi = dr.sincos(dr.two_pi * sample2.y)
         wo = mei.to_world(jt.Array3f(sin_theta * cos_phi, sin_theta * sin_phi, -cos_theta))
-        return wo, unit_weight(dr.width(wo)), hg(g, -cos_theta)
+        return wo, unit_weight(dr.width(wo), self.mode), hg(g, -cos_theta)
 
     def eval_pdf(self, ctx, mei, wo, active=True):
         pdf = hg(self.g, dr.dot(wo, mei.wi))
-        return grey(pdf), pdf
+        return grey(pdf, self.mode), pdf
 
     def __repr__(self):
         return f"HGPhase(g={self.g_value})"

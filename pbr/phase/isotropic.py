@@ -19,16 +19,17 @@ class IsotropicPhase(PhaseFunction):
     components = (int(PhaseFunctionFlags.Isotropic),)
 
     def __init__(self, props=None):
-        pass
+        if props is not None:
+            self.mode = props.mode
 
     def sample(self, ctx, mei, sample1, sample2, active=True):
         wo = warp.square_to_uniform_sphere(sample2)
         pdf = warp.square_to_uniform_sphere_pdf(wo)
-        return wo, unit_weight(dr.width(wo)), pdf
+        return wo, unit_weight(dr.width(wo), self.mode), pdf
 
     def eval_pdf(self, ctx, mei, wo, active=True):
         pdf = warp.square_to_uniform_sphere_pdf(wo)
-        return grey(pdf), pdf
+        return grey(pdf, self.mode), pdf
 
     def __repr__(self):
         return "IsotropicPhase()"

@@ -25,7 +25,8 @@ class RayleighPhase(PhaseFunction):
     components = ()          # Mitsuba's rayleigh declares no component
 
     def __init__(self, props=None):
-        pass
+        if props is not None:
+            self.mode = props.mode
 
     def sample(self, ctx, mei, sample1, sample2, active=True):
         z = 2.0 * (2.0 * sample2.x - 1.0)
@@ -34,11 +35,11 @@ class RayleighPhase(PhaseFunction):
         sin_theta = dr.safe_sqrt(1.0 - dr.square(cos_theta))
         sin_phi, cos_phi = dr.sincos(dr.two_pi * sample2.y)
         wo = mei.to_world(jt.Array3f(sin_theta * cos_phi, sin_theta * sin_phi, cos_theta))
-        return wo, unit_weight(dr.width(wo)), rayleigh(-cos_theta)
+        return wo, unit_weight(dr.width(wo), self.mode), rayleigh(-cos_theta)
 
     def eval_pdf(self, ctx, mei, wo, active=True):
         pdf = rayleigh(dr.dot(wo, mei.wi))
-        return grey(pdf), pdf
+        return grey(pdf, self.mode), pdf
 
     def __repr__(self):
         return "RayleighPhase()"

@@ -37,6 +37,7 @@ class SGGXPhase(PhaseFunction):
     components = ()          # Mitsuba's sggx declares no component
 
     def __init__(self, props):
+        self.mode = props.mode
         self.S = props.get_object("S", "volume")
         if getattr(self.S, "channel_count", 0) != 6:
             props.error(f"'S' must be a volume with 6 channels (S_xx, S_yy, S_zz, S_xy, S_xz, "
@@ -47,14 +48,14 @@ class SGGXPhase(PhaseFunction):
         m = sggx_sample(mei.sh_frame, sample2, s)
         pdf = 0.25 * sggx_pdf(m, s) / sggx_projected_area(mei.wi, s)
         wo = dr.normalize(2.0 * dr.dot(mei.wi, m) * m - mei.wi)
-        return wo, unit_weight(dr.width(wo)), pdf
+        return wo, unit_weight(dr.width(wo), self.mode), pdf
 
     def eval_pdf(self, ctx, mei, wo, active=True):
         s = self.S.eval_6(mei, active)
         h = wo + mei.wi
         pdf = 0.25 * sggx_pdf(dr.normalize(h), s) / sggx_projected_area(mei.wi, s)
         pdf = dr.select(dr.squared_norm(h) > 0, pdf, 0.0)     # wo = -wi: no half vector (Mitsuba: NaN)
-        return grey(pdf), pdf
+        return grey(pdf, self.mode), pdf
 
     def projected_area(self, mei, active=True):
         return sggx_projected_area(mei.wi, self.S.eval_6(mei, active))

@@ -30,6 +30,7 @@ class TabulatedPhase(PhaseFunction):
     components = (int(PhaseFunctionFlags.Anisotropic),)
 
     def __init__(self, props):
+        self.mode = props.mode
         text = props.get_string("values")
         values = []
         for token in filter(None, re.split(r"[ ,]+", text.strip())):
@@ -49,12 +50,12 @@ class TabulatedPhase(PhaseFunction):
         wo = -mei.to_world(jt.Array3f(sin_theta_prime * cos_phi, sin_theta_prime * sin_phi,
                                       cos_theta_prime))
         pdf = self.distr.eval_pdf_normalized(cos_theta_prime, active) * dr.inv_two_pi
-        return wo, unit_weight(dr.width(wo)), pdf
+        return wo, unit_weight(dr.width(wo), self.mode), pdf
 
     def eval_pdf(self, ctx, mei, wo, active=True):
         cos_theta = -dr.dot(wo, mei.wi)
         pdf = self.distr.eval_pdf_normalized(cos_theta, active) * dr.inv_two_pi
-        return grey(pdf), pdf
+        return grey(pdf, self.mode), pdf
 
     def __repr__(self):
         return f"TabulatedPhase({self.distr.pdf_host.tolist()})"

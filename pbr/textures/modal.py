@@ -309,6 +309,21 @@ def upsample_texels(texels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return coeffs.reshape(h, w, 3), means
 
 
+def upsample_scaled(texels: np.ndarray) -> tuple[np.ndarray, float]:
+    """(cells (..., 4), the largest f) of linear RGB cells (..., 3): the model coefficients of
+    c / f beside f = 2 max(c) (a largest channel of ½ gives a smooth spectrum), float32, as
+    Mitsuba's spectral envmap and gridvolume store unbounded colours; a cell's spectrum is
+    f · s(λ) of its coefficients (the envmap's times D65)."""
+    rgb = np.asarray(texels, dtype=np.float32)
+    scale = (rgb.max(axis=-1) * np.float32(2)).astype(np.float32)
+    # Dr.Jit divides an array by a scalar as a product with its reciprocal
+    inv = (np.float32(1) / np.maximum(np.float32(1e-8), scale)).astype(np.float32)
+    norm = (rgb * inv[..., None]).astype(np.float32)
+    coeffs = srgb_model.srgb_model_fetch(norm.reshape(-1, 3)).reshape(rgb.shape)
+    cells = np.concatenate([coeffs, scale[..., None]], axis=-1).astype(np.float32)
+    return cells, float(scale.max(initial=np.float32(0)))
+
+
 def eval_upsampled_bitmap(bitmap, uv, wavelengths, active=True):
     """The spectrum of a bitmap of coefficients (``bitmap.texture``) at uv: bilinear, the four
     texels' spectra weighted after evaluation (the model is not linear in its coefficients);

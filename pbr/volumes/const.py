@@ -14,6 +14,10 @@ its largest channel; the bounding box is to_world([0, 1]^3) although the value d
 not depend on the point, which is why a heterogeneous medium with constvolume
 densities ends at that box. Mitsuba wraps a plain float/rgb/spectrum parameter of a
 medium or phase function in one of these (see Properties.get_volume).
+
+In spectral and mono mode the value is the mode's spectrum (pbr.textures.modal), evaluated at
+``it.wavelengths``; ``max`` and ``eval_1`` are then its mean (Mitsuba's srgb ``max()`` is
+srgb_model_mean), as Mitsuba's.
 """
 from __future__ import annotations
 
@@ -21,6 +25,7 @@ import drjit as dr
 import numpy as np
 
 from .. import jit as jt
+from ..core.spectrum import ALL_MODES
 from ..errors import SceneError
 from ..kinds import Batchable, components
 from ..registry import register
@@ -30,7 +35,9 @@ from .base import Volume
 @register("volume", "constvolume")
 class ConstVolume(Volume, Batchable):
     is_constant = True
-    # eval and eval_1 read these: in a kind of media, gathered per lane
+    modes = ALL_MODES
+    # eval and eval_1 read these: in a kind of media, gathered per lane (and, in spectral and
+    # mono mode, ``texture``'s own parameters)
     kind_params = ("_rgb", "_mean")
     kind_ignore = ("id", "value", "location")
 
@@ -44,9 +51,12 @@ class ConstVolume(Volume, Batchable):
                             f"spatially varying texture {type(value).__name__}")
         else:
             super().__init__()
-        self.value = np.asarray(value.value, dtype=np.float64)   # (3,) RGB
+        self.value = np.asarray(value.value, dtype=np.float64)   # (3,) RGB; other modes: as given
         self.location = location
-        self._rgb = self.value.astype(np.float32).astype(np.float64)   # what eval gives
+        mode = getattr(value, "mode", None)
+        #: the mode's spectrum (pbr.textures.modal) outside RGB mode, else None
+        self.texture = value if mode is not None and not mode.is_rgb else None
+        self._rgb = None if self.texture is not None else self.value.astype(np.float32).astype(np.float64)
         self._mean = self.mean()
 
     @classmethod
@@ -59,12 +69,16 @@ class ConstVolume(Volume, Batchable):
 
     def eval(self, it, active=True):
         n = dr.width(it.p)
+        if self.texture is not None:
+            return self.texture.eval(it, active) + dr.zeros(self.texture.mode.Spectrum, n)
         return jt.Spectrum(*(c + dr.zeros(jt.Float, n) for c in components(self._rgb)))
 
     def eval_1(self, it, active=True):
         return jt.Float(self._mean) + dr.zeros(jt.Float, dr.width(it.p))
 
     def max(self) -> float:
+        if self.texture is not None:
+            return float(np.float32(self.texture.mean()))
         return float(np.float32(self.value.max()))
 
     def max_per_channel(self) -> np.ndarray:
@@ -74,6 +88,8 @@ class ConstVolume(Volume, Batchable):
         return self.value.copy()
 
     def mean(self) -> float:
+        if self.texture is not None:
+            return float(np.float32(self.texture.mean()))
         return float(np.float32(self.value.astype(np.float32).mean(dtype=np.float32)))
 
     def __repr__(self):

@@ -24,6 +24,13 @@ wrap mode applies (clamp: the value of the nearest boundary cell).
 
 ``eval`` gives one channel as grey and three as RGB; ``eval_1`` one channel, the
 luminance of three or the mean of six; ``eval_3`` three channels, ``eval_6`` six.
+
+Spectral mode, as Mitsuba's spectral variants: one channel is a uniform spectrum; three
+(unless ``raw``) are upsampled per cell at load, each cell's colour c stored as the model
+coefficients of c / f with f = 2 max(c) beside f (pbr.textures.modal.upsample_scaled); a
+trilinear lookup evaluates the eight cells' spectra at the path's wavelengths, weights them, and multiplies
+by the weighted f's; ``max()`` is then the largest f. Such a grid refuses ``eval_1`` and
+``eval_3``, and a raw one ``eval``. Mono mode: three channels are the luminance.
 """
 from __future__ import annotations
 
@@ -34,9 +41,12 @@ import numpy as np
 
 from ..color import LUMINANCE
 from .. import jit as jt
+from ..core.spectrum import ALL_MODES
 from ..errors import SceneError
 from ..io.vol import read_vol
 from ..registry import register
+from ..spectral import srgb_model
+from ..textures import modal
 from .base import Volume, luminance
 
 FILTERS = {"trilinear": dr.FilterMode.Linear, "nearest": dr.FilterMode.Nearest}
@@ -49,8 +59,11 @@ def _texture3f():
 
 @register("volume", "gridvolume")
 class GridVolume(Volume):
+    modes = ALL_MODES
+
     def __init__(self, props):
         super().__init__(props.get_transform("to_world").matrix)
+        self.mode = props.mode
         self.filter_type = props.get_string("filter_type", "trilinear", choices=tuple(FILTERS))
         self.wrap_mode = props.get_string("wrap_mode", "clamp", choices=tuple(WRAPS))
         self.raw = props.get_bool("raw", False)
@@ -71,7 +84,14 @@ class GridVolume(Volume):
             self._set_to_local(grid.bbox_matrix().astype(np.float32) @ self.to_local.astype(np.float32))
         if props.has("max_value"):
             self._max = props.get_float("max_value")
-        self.texture = _texture3f()(jt.TensorXf(grid.data), self.accel, self.accel,
+        data = grid.data
+        #: spectral mode's 3-channel grid: cells of (coefficients, scale)
+        self.upsampled = self.mode.is_spectral and self.channel_count == 3 and not self.raw
+        if self.upsampled:
+            data, self._max = modal.upsample_scaled(grid.data)
+            if props.has("max_value"):
+                self._max = props.get_float("max_value")
+        self.texture = _texture3f()(jt.TensorXf(data), self.accel, self.accel,
                                     FILTERS[self.filter_type], WRAPS[self.wrap_mode])
 
     def _scalar_field(self, data: np.ndarray) -> np.ndarray:
@@ -86,15 +106,49 @@ class GridVolume(Volume):
         return self.texture.eval(self.local_point(it.p), active)
 
     def eval(self, it, active=True):
+        spectrum = self.mode.Spectrum
         if self.channel_count == 1:
             v = self._lookup(it, active)[0]
-            return jt.Spectrum(v, v, v)
+            return spectrum(v, v, v) if self.mode.is_rgb else spectrum(v)
         if self.channel_count == 3:
-            return jt.Spectrum(*self._lookup(it, active))
+            if self.mode.is_mono:
+                return spectrum(luminance(self._lookup(it, active)))
+            if self.mode.is_spectral:
+                if not self.upsampled:
+                    raise ValueError(f"{self.location}: gridvolume queried for a spectrum, but its "
+                                     f"conversion into spectra was disabled (raw=true)")
+                return self._eval_upsampled(it, active)
+            return spectrum(*self._lookup(it, active))
         raise ValueError(f"{self.location}: gridvolume queried for a colour, but it has "
                          f"{self.channel_count} channels (1 or 3 needed)")
 
+    def _eval_upsampled(self, it, active):
+        """The spectrum of an upsampled grid at it.p and it.wavelengths: the cells' spectra
+        and scales weighted trilinearly (the nearest cell's, nearest), Mitsuba's
+        interpolate_spectral."""
+        def spectrum_of(c):
+            return srgb_model.srgb_model_eval_jit(jt.Array3f(c[0], c[1], c[2]), it.wavelengths)
+        p = self.local_point(it.p)
+        if self.texture.filter_mode() != dr.FilterMode.Linear:
+            c = self.texture.eval(p, active)
+            return c[3] * spectrum_of(c)
+        cells = self.texture.eval_fetch(p, active)
+        xres, yres, zres = self.grid.size
+        q = jt.Array3f(dr.fma(p.x, xres, -0.5), dr.fma(p.y, yres, -0.5), dr.fma(p.z, zres, -0.5))
+        w1 = q - jt.Array3f(dr.floor(q))
+        w0 = 1.0 - w1
+
+        def blend(v):          # v: the eight corners, x fastest (d000, d100, d010, ..., d111)
+            v00, v01 = dr.fma(w0.x, v[0], w1.x * v[1]), dr.fma(w0.x, v[4], w1.x * v[5])
+            v10, v11 = dr.fma(w0.x, v[2], w1.x * v[3]), dr.fma(w0.x, v[6], w1.x * v[7])
+            v0, v1 = dr.fma(w0.y, v00, w1.y * v10), dr.fma(w0.y, v01, w1.y * v11)
+            return dr.fma(w0.z, v0, w1.z * v1)
+        return blend([spectrum_of(c) for c in cells]) * blend([c[3] for c in cells])
+
     def eval_1(self, it, active=True):
+        if self.upsampled:
+            raise ValueError(f"{self.location}: gridvolume queried for a scalar, but its 3 channels "
+                             f"are converted into spectra (raw=false)")
         v = self._lookup(it, active)
         if self.channel_count == 1:
             return v[0]
@@ -106,6 +160,9 @@ class GridVolume(Volume):
         if self.channel_count != 3:
             raise ValueError(f"{self.location}: gridvolume queried for 3 channels, but it has "
                              f"{self.channel_count}")
+        if self.upsampled:
+            raise ValueError(f"{self.location}: gridvolume queried for 3 channels, but they are "
+                             f"converted into spectra (raw=false)")
         return jt.Array3f(*self._lookup(it, active))
 
     def eval_6(self, it, active=True):

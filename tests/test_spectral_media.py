@@ -1,0 +1,251 @@
+"""pbr's spectral and mono modes for participating media and environment maps: homogeneous and
+heterogeneous media, constant and grid volumes, phase functions and the envmap, value by value
+against Mitsuba 3.9.1's scalar_spectral (and llvm_ad_mono) at random wavelengths; what the
+modes refuse; and the power of the image tests on the media scenes. The scenes themselves
+(medium_spectral, medium_spectral_mis, medium_dielectric, medium_envmap, emitter_envmap in
+tests/data/modes, references of Mitsuba's llvm_ad_spectral / llvm_ad_mono at 16384 spp) are
+judged by tests/test_spectral_mode.py's test_reference_scene_matches_mitsuba_in_its_mode."""
+import types
+import warnings
+from pathlib import Path
+
+import pbr  # noqa: I001  (first: it picks Dr.Jit's LLVM library)
+import drjit as dr
+import numpy as np
+import pytest
+
+from pbr import jit as jt
+from pbr.errors import SceneError
+from pbr.io.vol import write_vol
+from pbr.media.interaction import MediumInteraction
+from pbr.phase.base import PhaseFunctionContext
+from spectral_mitsuba import array4, lanes
+from test_spectral_mode import check_mono, check_spectral, variant, wavelengths
+
+import mitsuba  # noqa: E402, F401  (after pbr, which picks the LLVM library)
+
+DATA = Path(__file__).parent / "data"
+ENVMAP = Path(__file__).parent.parent / "reference_scenes" / "emitter_envmap" / "sky.exr"
+#: float32 operations in another order than Mitsuba's, and srgb_model_eval's 2 ulps
+RTOL, ATOL = 2e-6, 5e-7
+
+
+def _mitsuba_coefficients(mi, spec, wl, points):
+    """(σs, σt) of Mitsuba's medium ``spec`` at each row of wavelengths and point."""
+    medium = mi.load_dict(spec)
+    mei = mi.MediumInteraction3f()
+    sigma_s, sigma_t = [], []
+    for w, p in zip(wl, points):
+        mei.wavelengths = mi.Spectrum(*map(float, w))
+        mei.p = mi.Point3f(*map(float, p))
+        s, _, t = medium.get_scattering_coefficients(mei)
+        sigma_s.append(list(s))
+        sigma_t.append(list(t))
+    return np.array(sigma_s, np.float32), np.array(sigma_t, np.float32)
+
+
+def _pbr_coefficients(medium, wl, points):
+    mei = MediumInteraction.at(jt.vec3(points), jt.Array3f(0, 0, 1))
+    mei.wavelengths = array4(wl)
+    sigma_s, _, sigma_t = medium.get_scattering_coefficients(mei, True)
+    return (np.broadcast_to(lanes(sigma_s), wl.shape), np.broadcast_to(lanes(sigma_t), wl.shape))
+
+
+MEDIA = [{"type": "homogeneous", "sigma_t": {"type": "rgb", "value": [1.0, 0.5, 0.25]}, "scale": 2.0,
+          "albedo": {"type": "rgb", "value": [0.8, 0.3, 0.6]}},
+         {"type": "homogeneous", "sigma_t": 1.5, "albedo": {"type": "spectrum", "value": [(400, 0.2), (700, 0.9)]}},
+         {"type": "homogeneous"},
+         {"type": "heterogeneous", "sigma_t": {"type": "rgb", "value": [0.9, 0.4, 0.1]}, "scale": 3.0,
+          "albedo": 0.7}]
+
+
+@pytest.mark.parametrize("spec", MEDIA, ids=["rgb", "pairs", "default", "heterogeneous-const"])
+def test_media_coefficients_match_mitsuba_spectral(spec):
+    """σs and σt of a medium at 4 wavelengths: an rgb σt or albedo is an upsampled reflectance
+    (Mitsuba's get_volume), a float uniform; the heterogeneous majorant is scale · max(), with
+    max() the srgb spectrum's mean, as Mitsuba's."""
+    wl = wavelengths(32)
+    points = np.random.default_rng(4).uniform(0.1, 0.9, (32, 3)).astype(np.float32)
+    with variant("scalar_spectral") as mi:
+        theirs_s, theirs_t = _mitsuba_coefficients(mi, spec, wl, points)
+        mei = mi.MediumInteraction3f()
+        mei.wavelengths = mi.Spectrum(*map(float, wl[0]))
+        majorant = list(mi.load_dict(spec).get_majorant(mei))
+    medium = pbr.load_dict(spec, mode="spectral")
+    ours_s, ours_t = _pbr_coefficients(medium, wl, points)
+    np.testing.assert_allclose(ours_s, theirs_s, rtol=RTOL, atol=ATOL)
+    np.testing.assert_allclose(ours_t, theirs_t, rtol=RTOL, atol=ATOL)
+    mei = MediumInteraction.at(jt.Array3f(0.5, 0.5, 0.5), jt.Array3f(0, 0, 1))
+    mei.wavelengths = array4(wl[:1])
+    ours = np.broadcast_to(lanes(medium.get_majorant(mei, True)), (1, 4))[0]
+    np.testing.assert_allclose(ours, majorant, rtol=RTOL, atol=ATOL)
+
+
+def test_media_coefficients_in_mono_mode_are_luminances():
+    spec = MEDIA[0]
+    with variant("llvm_ad_mono") as mi:
+        medium = mi.load_dict(spec)
+        s, _, t = medium.get_scattering_coefficients(dr.zeros(mi.MediumInteraction3f, 1))
+        theirs = float(np.array(s[0])[0]), float(np.array(t[0])[0])
+    medium = pbr.load_dict(spec, mode="mono")
+    mei = MediumInteraction.at(jt.Array3f(0, 0, 0), jt.Array3f(0, 0, 1))
+    s, _, t = medium.get_scattering_coefficients(mei, True)
+    assert type(t) is jt.Array1f
+    np.testing.assert_allclose([float(np.array(s.x)[0]), float(np.array(t.x)[0])], theirs, rtol=1e-6)
+
+
+@pytest.fixture
+def grid3(tmp_path):
+    """A 5 × 4 × 3 grid of RGB values, some above 1 (upsampled with f = 2 max(c))."""
+    data = np.random.default_rng(5).uniform(0.0, 1.6, (3, 4, 5, 3)).astype(np.float32)
+    path = tmp_path / "rgb.vol"
+    write_vol(path, data)
+    return str(path)
+
+
+@pytest.mark.parametrize("filter_type", ["trilinear", "nearest"])
+def test_rgb_grid_volume_matches_mitsuba_spectral(grid3, filter_type):
+    """A 3-channel gridvolume in spectral mode: the cells' spectra f · s(λ), weighted after
+    evaluation (trilinear) or the nearest cell's; max() the largest f, as Mitsuba's."""
+    spec = {"type": "gridvolume", "filename": grid3, "filter_type": filter_type}
+    wl = wavelengths(48)
+    points = np.random.default_rng(6).uniform(-0.1, 1.1, (48, 3)).astype(np.float32)
+    with variant("scalar_spectral") as mi:
+        volume = mi.load_dict(spec)
+        it = mi.Interaction3f()
+        theirs = []
+        for w, p in zip(wl, points):
+            it.wavelengths, it.p = mi.Spectrum(*map(float, w)), mi.Point3f(*map(float, p))
+            theirs.append(list(volume.eval(it)))
+        theirs, theirs_max = np.array(theirs, np.float32), volume.max()
+    volume = pbr.load_dict(spec, mode="spectral")
+    ours = lanes(volume.eval(types.SimpleNamespace(p=jt.vec3(points), wavelengths=array4(wl))))
+    np.testing.assert_allclose(ours, theirs, rtol=RTOL, atol=ATOL * np.abs(theirs).max())
+    np.testing.assert_allclose(volume.max(), theirs_max, rtol=1e-6)
+    with pytest.raises(ValueError, match="converted into spectra"):
+        volume.eval_1(types.SimpleNamespace(p=jt.vec3(points)))
+
+
+def test_rgb_grid_volume_in_mono_mode_is_its_luminance(grid3):
+    points = np.random.default_rng(7).uniform(0, 1, (16, 3)).astype(np.float32)
+    spec = {"type": "gridvolume", "filename": grid3}
+    with variant("llvm_ad_mono") as mi:
+        volume = mi.load_dict(spec)
+        it = dr.zeros(mi.Interaction3f, 16)
+        it.p = mi.Point3f(*[mi.Float(points[:, k]) for k in range(3)])
+        theirs = np.array(volume.eval(it)[0])
+    ours = pbr.load_dict(spec, mode="mono").eval(types.SimpleNamespace(p=jt.vec3(points)))
+    assert type(ours) is jt.Array1f
+    np.testing.assert_allclose(np.array(ours.x), theirs, rtol=2e-6)
+
+
+@pytest.mark.parametrize("spec", [{"type": "isotropic"}, {"type": "hg", "g": 0.3}, {"type": "rayleigh"}],
+                         ids=["isotropic", "hg", "rayleigh"])
+def test_phase_functions_are_grey_spectra_as_mitsubas(spec):
+    """A phase function's value is the same at every wavelength (Mitsuba's eval_pdf in
+    scalar_spectral), of the mode's Spectrum type."""
+    wo = np.array([0.6, 0.0, 0.8], np.float32)
+    with variant("scalar_spectral") as mi:
+        mei = mi.MediumInteraction3f()
+        mei.wi = mi.Vector3f(0, 0, 1)
+        mei.sh_frame = mi.Frame3f(mei.wi)
+        value, pdf = mi.load_dict(spec).eval_pdf(mi.PhaseFunctionContext(None), mei, mi.Vector3f(*map(float, wo)))
+        theirs = list(value)
+    phase = pbr.load_dict(spec, mode="spectral")
+    value, ours_pdf = phase.eval_pdf(PhaseFunctionContext(), MediumInteraction.at(jt.Array3f(0, 0, 0), jt.Array3f(0, 0, 1)),
+                                     jt.Array3f(*map(float, wo)))
+    assert type(value) is jt.Array4f
+    np.testing.assert_allclose(np.broadcast_to(lanes(value), (1, 4))[0], theirs, rtol=1e-6)
+    np.testing.assert_allclose(float(np.array(ours_pdf)[0]), pdf, rtol=1e-6)
+    _, weight, _ = pbr.load_dict(spec, mode="mono").sample(PhaseFunctionContext(), MediumInteraction.at(
+        jt.Array3f(0, 0, 0), jt.Array3f(0, 0, 1)), jt.Float(0.3), jt.Array2f(0.4, 0.7))
+    assert type(weight) is jt.Array1f
+
+
+def _directions(n, seed):
+    d = np.random.default_rng(seed).normal(size=(n, 3))
+    return (d / np.linalg.norm(d, axis=1, keepdims=True)).astype(np.float32)
+
+
+@pytest.mark.parametrize("scale", [1.0, 2.5])
+def test_envmap_matches_mitsuba_spectral(scale):
+    """The envmap's radiance (the four texels' spectra f · s(λ) weighted, times D65) along
+    random directions, and sample_direction's weight L / pdf: texels drawn by f ·
+    srgb_model_mean, against Mitsuba's scalar_spectral."""
+    spec = {"type": "envmap", "filename": str(ENVMAP), "scale": scale}
+    wl = wavelengths(32)
+    wi = _directions(32, 8)
+    samples = np.random.default_rng(9).random((32, 2)).astype(np.float32)
+    with variant("scalar_spectral") as mi:
+        emitter = mi.load_dict(spec)
+        si, it = mi.SurfaceInteraction3f(), mi.Interaction3f()
+        theirs, theirs_w, theirs_pdf = [], [], []
+        for w, d, u in zip(wl, wi, samples):
+            si.wi = mi.Vector3f(*map(float, d))
+            si.wavelengths = it.wavelengths = mi.Spectrum(*map(float, w))
+            theirs.append(list(emitter.eval(si)))
+            ds, weight = emitter.sample_direction(it, mi.Point2f(*map(float, u)))
+            theirs_w.append(list(weight))
+            theirs_pdf.append(ds.pdf)
+    theirs, theirs_w = np.array(theirs, np.float32), np.array(theirs_w, np.float32)
+    emitter = pbr.load_dict(spec, mode="spectral")
+    emitter.index = 0
+    ours = lanes(emitter.eval(types.SimpleNamespace(wi=jt.vec3(wi), wavelengths=array4(wl))))
+    np.testing.assert_allclose(ours, theirs, rtol=RTOL, atol=ATOL * theirs.max())
+    it = types.SimpleNamespace(p=jt.Array3f(0, 0, 0), wavelengths=array4(wl))
+    ds, weight = emitter.sample_direction(it, jt.vec2(samples))
+    np.testing.assert_allclose(np.array(ds.pdf), theirs_pdf, rtol=2e-5)
+    np.testing.assert_allclose(lanes(weight), theirs_w, rtol=2e-5, atol=ATOL * theirs_w.max())
+
+
+def test_envmap_in_mono_mode_is_its_luminance():
+    spec = {"type": "envmap", "filename": str(ENVMAP)}
+    wi = _directions(24, 10)
+    with variant("llvm_ad_mono") as mi:
+        emitter = mi.load_dict(spec)
+        si = dr.zeros(mi.SurfaceInteraction3f, 24)
+        si.wi = mi.Vector3f(*[mi.Float(wi[:, k]) for k in range(3)])
+        theirs = np.array(emitter.eval(si)[0])
+    ours = pbr.load_dict(spec, mode="mono").eval(types.SimpleNamespace(wi=jt.vec3(wi)))
+    assert type(ours) is jt.Array1f
+    np.testing.assert_allclose(np.array(ours.x), theirs, rtol=2e-6, atol=1e-7)
+
+
+REFUSED = [
+    ({"type": "homogeneous", "sigma_t": {"type": "rgb", "value": [2.0, 0.5, 0.25]}}, "must lie in|range"),
+    ({"type": "homogeneous", "sigma_a": 0.5, "sigma_s": 1.0}, "'sigma_a'/'sigma_s' are not supported in spectral mode"),
+    ({"type": "envmap", "filename": str(ENVMAP), "nits": 100.0}, "'nits' is not yet supported in spectral mode"),
+]
+
+
+@pytest.mark.parametrize("spec,message", REFUSED, ids=["rgb-sigma_t-above-1", "sigma_a", "nits"])
+def test_refusals(spec, message):
+    """An rgb σt above 1 (Mitsuba's srgb refuses it: get_volume takes a bounded reflectance),
+    pbr's sigma_a/sigma_s and nits, which Mitsuba has not."""
+    with pytest.raises(SceneError, match=message):
+        pbr.load_dict(spec, mode="spectral")
+    if spec.get("sigma_t"):
+        with variant("scalar_spectral") as mi, pytest.raises(RuntimeError, match="Invalid RGB reflectance"):
+            mi.load_dict(spec)
+
+
+def test_raw_rgb_grid_refuses_a_spectrum(grid3):
+    volume = pbr.load_dict({"type": "gridvolume", "filename": grid3, "raw": True}, mode="spectral")
+    with pytest.raises(ValueError, match="raw=true"):
+        volume.eval(types.SimpleNamespace(p=jt.Array3f(0.5, 0.5, 0.5), wavelengths=array4(wavelengths(1))))
+
+
+def _load(folder, mode):
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", ".*mono mode: the film writes luminance")
+        return pbr.load_file(DATA / "modes" / folder / "scene.xml", mode=mode)
+
+
+def test_media_tests_see_a_three_percent_brighter_medium():
+    """The power of the image tests on a medium: its albedo 3 % higher (0.8 -> 0.824) fails
+    both modes' checks of medium_spectral."""
+    for mode, check in (("spectral", check_spectral), ("mono", check_mono)):
+        scene = _load(f"medium_spectral-{mode}", mode)
+        brighter = pbr.load_dict({"type": "homogeneous", "albedo": {"type": "rgb", "value": [0.824] * 3}}, mode=mode)
+        scene.media.media[0].albedo = brighter.albedo
+        assert not check(scene, spp=64, reference=f"modes/medium_spectral-{mode}").passed, mode

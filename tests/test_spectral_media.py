@@ -152,13 +152,13 @@ def test_phase_functions_are_grey_spectra_as_mitsubas(spec):
         value, pdf = mi.load_dict(spec).eval_pdf(mi.PhaseFunctionContext(None), mei, mi.Vector3f(*map(float, wo)))
         theirs = list(value)
     phase = pbr.load_dict(spec, mode="spectral")
-    value, ours_pdf = phase.eval_pdf(PhaseFunctionContext(), MediumInteraction.at(jt.Array3f(0, 0, 0), jt.Array3f(0, 0, 1)),
-                                     jt.Array3f(*map(float, wo)))
+    mei = MediumInteraction.at(jt.Array3f(0, 0, 0), jt.Array3f(0, 0, 1))
+    value, ours_pdf = phase.eval_pdf(PhaseFunctionContext(), mei, jt.Array3f(*map(float, wo)))
     assert type(value) is jt.Array4f
     np.testing.assert_allclose(np.broadcast_to(lanes(value), (1, 4))[0], theirs, rtol=1e-6)
     np.testing.assert_allclose(float(np.array(ours_pdf)[0]), pdf, rtol=1e-6)
-    _, weight, _ = pbr.load_dict(spec, mode="mono").sample(PhaseFunctionContext(), MediumInteraction.at(
-        jt.Array3f(0, 0, 0), jt.Array3f(0, 0, 1)), jt.Float(0.3), jt.Array2f(0.4, 0.7))
+    _, weight, _ = pbr.load_dict(spec, mode="mono").sample(PhaseFunctionContext(), mei, jt.Float(0.3),
+                                                           jt.Array2f(0.4, 0.7))
     assert type(weight) is jt.Array1f
 
 

@@ -58,6 +58,7 @@ INDEX = {
     "timed_sunsky": "emitters.timed_sunsky",
     "hdrfilm": "film.hdrfilm",
     "box": "film.rfilter", "catmullrom": "film.rfilter", "gaussian": "film.rfilter", "lanczos": "film.rfilter", "mitchell": "film.rfilter", "tent": "film.rfilter",
+    "specfilm": "film.specfilm",
     "aov": "integrators.aov",
     "depth": "integrators.depth",
     "direct": "integrators.direct",

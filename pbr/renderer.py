@@ -286,7 +286,7 @@ def prepare(scene, spp: int | None = None, seed: int | None = 0, sensor: int = 0
     film = cam.film
     offset, window = film.sample_window()     # crop, grown by the filter border if sample_border
     _check_plan(window[0] * window[1], spp, max_lanes)
-    channels = tuple(integ.channels())
+    channels = film.channels_for(integ)
     film.prepare(len(channels), spp)
     if getattr(integ, "is_adjoint", False):   # light tracing: n_pixels·spp particles, splatted
         integ.prepare(scene, cam, spp, window[0] * window[1] * spp)
@@ -564,9 +564,9 @@ def _trace_pass(objs, n: int, coalesce: bool, seed, chunk, first_pixel, first_sa
     ray, weight = cam.sample_ray(jt.Array2f(pos.x / width, pos.y / height), aperture)
     ray.time = cam.sample_time(rng)      # after the aperture sample, as Mitsuba's render_sample
     if scene.mode.is_spectral:           # after the time sample, as Mitsuba's render_sample
-        ray.wavelengths, wavelength_weight = scene.mode.sample_wavelengths(next_1d(rng))
+        ray.wavelengths, wavelength_weight = film.sample_wavelengths(scene.mode, next_1d(rng))
         weight = weight * wavelength_weight
-    values = integ.sample_channels(scene, rng, ray, weight, True)
+    values = film.sample_values(integ, scene, rng, ray, weight)
     # a box filter only needs the pixel: integer positions avoid x + u rounding into the next pixel
     film.put(jt.Array2f(x, y) if box else pos, values, coalesce=coalesce)
     dr.eval()

@@ -20,7 +20,7 @@ from pbr.io.vol import write_vol
 from pbr.media.interaction import MediumInteraction
 from pbr.phase.base import PhaseFunctionContext
 from spectral_mitsuba import array4, lanes
-from test_spectral_mode import check_mono, check_spectral, variant, wavelengths
+from test_spectral_mode import _scaled, check_mono, check_spectral, variant, wavelengths
 
 import mitsuba  # noqa: E402, F401  (after pbr, which picks the LLVM library)
 
@@ -249,3 +249,107 @@ def test_media_tests_see_a_three_percent_brighter_medium():
         brighter = pbr.load_dict({"type": "homogeneous", "albedo": {"type": "rgb", "value": [0.824] * 3}}, mode=mode)
         scene.media.media[0].albedo = brighter.albedo
         assert not check(scene, spp=64, reference=f"modes/medium_spectral-{mode}").passed, mode
+
+
+# -- specfilm -------------------------------------------------------------------------------
+
+BANDS = {"b_red": {"type": "spectrum", "value": [(500, 0.2), (600, 1.0), (700, 0.1)]},
+         "a_blue": {"type": "spectrum", "value": [(400, 1.0), (480, 0.5), (520, 0.0)]}}
+SPECFILM = {"type": "specfilm", "width": 8, "height": 8, "rfilter": {"type": "box"}, **BANDS}
+
+
+class _Radiance:
+    """An integrator stand-in returning fixed radiance values (specfilm's sample_values)."""
+    def __init__(self, values):
+        self.values = values
+
+    def sample(self, scene, rng, ray, active):
+        return array4(self.values), None
+
+
+def test_specfilm_wavelengths_and_bands_match_mitsuba():
+    """The camera's wavelengths drawn from the bands' sum W (Sensor::sample_wavelengths with
+    the film's response), their weight ∫W, and a sample's band values (1/4) Σ w_j L / W
+    (SpecFilm::prepare_sample), against Mitsuba's scalar_spectral."""
+    u = np.random.default_rng(11).random(24).astype(np.float32)
+    values = np.random.default_rng(12).uniform(0, 2, (24, 4)).astype(np.float32)
+    with variant("scalar_spectral") as mi:
+        film = mi.load_dict(SPECFILM)
+        film.prepare([])
+        sensor = mi.load_dict({"type": "perspective", "film": film})
+        drawn = [sensor.sample_wavelengths(mi.SurfaceInteraction3f(), float(x)) for x in u]
+        theirs_wl = np.array([list(w) for w, _ in drawn], np.float32)
+        theirs_weight = np.array([list(w) for _, w in drawn], np.float32)
+        theirs = np.array([film.prepare_sample(mi.Spectrum(*map(float, v)), mi.Spectrum(*map(float, w)), 3)[:2]
+                           for v, w in zip(values, theirs_wl)], np.float32)
+    film = pbr.load_dict(SPECFILM, mode="spectral")
+    wl, weight = film.sample_wavelengths(None, jt.Float(u))
+    np.testing.assert_allclose(lanes(wl), theirs_wl, rtol=2e-7)          # float32 ulps of the CDF's inverse
+    np.testing.assert_allclose(np.broadcast_to(lanes(weight), theirs_weight.shape), theirs_weight, rtol=1e-6)
+    bands = film.sample_values(_Radiance(values), None, None, types.SimpleNamespace(wavelengths=array4(theirs_wl)), 1.0)
+    np.testing.assert_allclose(np.stack([np.array(b) for b in bands], axis=1), theirs, rtol=1e-6, atol=1e-7)
+    assert film.band_names == ("b_red", "a_blue")
+
+
+def test_specfilm_of_a_constant_environment_is_the_band_integral():
+    """An 8x8 view of a constant environment: each band's pixel mean is ∫ w_j(λ) L(λ) dλ of
+    its radiance spectrum (a fine trapezoid rule), within 3 standard errors."""
+    scene = {"type": "scene", "integrator": {"type": "path"},
+             "sensor": {"type": "perspective", "film": SPECFILM},
+             "emitter": {"type": "constant", "radiance": {"type": "rgb", "value": [0.5, 0.8, 0.3]}}}
+    image = pbr.render(pbr.load_dict(scene, mode="spectral"), spp=64, seed=1)
+    assert image.channels == ("b_red", "a_blue")
+    pixels = np.asarray(image, np.float64).reshape(-1, 2)
+    emitter = pbr.load_dict(scene["emitter"], mode="spectral")
+    grid = np.linspace(360, 830, 47001).astype(np.float32)
+    radiance = lanes(emitter.eval(types.SimpleNamespace(wavelengths=array4(np.repeat(grid[:, None], 4, 1)))))[:, 0]
+    for k, (name, band) in enumerate(BANDS.items()):
+        x, y = zip(*band["value"])
+        expected = np.trapezoid(np.interp(grid, x, y, left=0, right=0) * radiance, grid)
+        se = pixels[:, k].std(ddof=1) / np.sqrt(len(pixels))
+        assert abs(pixels[:, k].mean() - expected) < 3 * se, (name, pixels[:, k].mean(), expected, se)
+
+
+def _specfilm_z(scene, seeds=32, spp=32, block=4):
+    """Per-band z-scores of pbr's specfilm render against tests/data/specfilm_cbox: each
+    block × block block of pixels and the whole image, the variances of pbr's mean from
+    ``seeds`` independent renders, the reference's from its passes."""
+    from pbr.image import read_exr
+
+    def bands(name):                  # an EXR's channels come back sorted: the film's order
+        image = read_exr(DATA / "specfilm_cbox" / name)
+        order = [image.channels.index(c) for c in scene.sensors[0].film.band_names]
+        return np.asarray(image.array, np.float64)[..., order]
+    ref, ref_var = bands("reference.exr"), bands("reference_var.exr")
+    renders = np.stack([np.asarray(pbr.render(scene, spp=spp, seed=s), np.float64) for s in range(seeds)])
+    mean, var = renders.mean(axis=0), renders.var(axis=0, ddof=1) / seeds
+    h, w, c = mean.shape
+
+    def blocks(a):
+        return a.reshape(h // block, block, w // block, block, c).sum(axis=(1, 3))
+    z_blocks = (blocks(mean) - blocks(ref)) / np.sqrt(blocks(var) + blocks(ref_var))
+    z_image = (mean.sum(axis=(0, 1)) - ref.sum(axis=(0, 1))) / np.sqrt(var.sum(axis=(0, 1)) + ref_var.sum(axis=(0, 1)))
+    return z_blocks, z_image
+
+
+def test_specfilm_cbox_matches_mitsuba():
+    """The Cornell box through three bands (tests/data/specfilm_cbox, Mitsuba's
+    llvm_ad_spectral at 16384 spp): 36 blocks of 4x4 pixels per band within 4 standard
+    errors, each band's image sum within 3.5; the light 3 % brighter fails."""
+    scene = pbr.load_file(DATA / "specfilm_cbox" / "scene.xml", mode="spectral")
+    z_blocks, z_image = _specfilm_z(scene)
+    assert np.abs(z_blocks).max() < 4, z_blocks
+    assert np.abs(z_image).max() < 3.5, z_image
+    light = scene.emitters[0]
+    light.radiance = _scaled(light.radiance, 1.03)
+    _, z_image = _specfilm_z(scene)
+    assert np.abs(z_image).min() > 3.5, z_image
+
+
+def test_specfilm_refusals():
+    with pytest.raises(SceneError, match="specfilm can only be used in spectral mode"):
+        pbr.load_dict(SPECFILM)
+    with pytest.raises(SceneError, match="specfilm can only be used in spectral mode"):
+        pbr.load_dict(SPECFILM, mode="mono")
+    with pytest.raises(SceneError, match="at least one sensor response function"):
+        pbr.load_dict({"type": "specfilm"}, mode="spectral")

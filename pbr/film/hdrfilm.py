@@ -154,6 +154,21 @@ class HDRFilm:
         out.spp, out.stats = getattr(image, "spp", None), image.stats
         return out
 
+    # ------------------------------------------------------------------ the renderer's hooks
+
+    def sample_wavelengths(self, mode, sample):
+        """(λ, weights) of a camera ray's wavelength sample (spectral mode): the mode's
+        visible-range density; a film with response functions (specfilm) draws its own."""
+        return mode.sample_wavelengths(sample)
+
+    def channels_for(self, integrator) -> tuple:
+        """The channels the film accumulates for ``integrator``: its own."""
+        return tuple(integrator.channels())
+
+    def sample_values(self, integrator, scene, rng, ray, weight) -> list:
+        """The channel values of one camera sample (the integrator's sample_channels)."""
+        return integrator.sample_channels(scene, rng, ray, weight, True)
+
     # ------------------------------------------------------------------ sampling region
 
     def sample_window(self) -> tuple[tuple[int, int], tuple[int, int]]:

@@ -353,3 +353,51 @@ def test_specfilm_refusals():
         pbr.load_dict(SPECFILM, mode="mono")
     with pytest.raises(SceneError, match="at least one sensor response function"):
         pbr.load_dict({"type": "specfilm"}, mode="spectral")
+
+
+# -- directionalarea and projector ------------------------------------------------------------
+
+@pytest.mark.parametrize("irradiance", [{"type": "rgb", "value": [1.0, 0.8, 0.6]}, 2.0, "bitmap"],
+                         ids=["rgb", "float", "bitmap"])
+def test_projector_matches_mitsuba_spectral(tmp_path, irradiance):
+    """The projector's sampled weight π s E(uv) / (z² cos θ) at 4 wavelengths: an rgb or float
+    irradiance is an emitter's colour (D65 times the upsampled colour), a bitmap's texels are
+    upsampled, against Mitsuba's scalar_spectral."""
+    if irradiance == "bitmap":
+        from pbr.image import Image, write_exr
+        path = tmp_path / "slide.exr"
+        write_exr(path, Image(np.random.default_rng(13).random((3, 4, 3)).astype(np.float32), ("R", "G", "B")))
+        irradiance = {"type": "bitmap", "filename": str(path)}
+    spec = {"type": "projector", "fov": 30.0, "scale": 1.5, "irradiance": irradiance}
+    rng = np.random.default_rng(14)
+    points = np.column_stack([rng.uniform(-0.4, 0.4, 24), rng.uniform(-0.4, 0.4, 24), rng.uniform(1, 3, 24)])
+    wl = wavelengths(24)
+    with variant("scalar_spectral") as mi:
+        emitter = mi.load_dict(spec)
+        it = mi.Interaction3f()
+        theirs = []
+        for p, w in zip(points.astype(np.float32), wl):
+            it.p, it.wavelengths = mi.Point3f(*map(float, p)), mi.Spectrum(*map(float, w))
+            theirs.append(list(emitter.sample_direction(it, mi.Point2f(0.5, 0.5))[1]))
+    theirs = np.array(theirs, np.float32)
+    emitter = pbr.load_dict(spec, mode="spectral")
+    emitter.index = 0
+    _, weight = emitter.sample_direction(types.SimpleNamespace(p=jt.vec3(points.astype(np.float32)),
+                                                               wavelengths=array4(wl)), jt.Array2f(0.5, 0.5))
+    assert theirs.max() > 0
+    np.testing.assert_allclose(np.broadcast_to(lanes(weight), wl.shape), theirs, rtol=2e-6, atol=ATOL * theirs.max())
+
+
+def test_directionalarea_and_projector_in_mono_and_spectral_mode():
+    """The directionalarea light is never seen by rays (eval 0) in any mode; both lights
+    refuse amounts outside RGB."""
+    shape = {"type": "rectangle", "emitter": {"type": "directionalarea", "radiance": {"type": "rgb", "value": [1, 2, 3]}}}
+    for mode, spectrum in (("spectral", jt.Array4f), ("mono", jt.Array1f)):
+        emitter = pbr.load_dict(shape, mode=mode).emitter
+        si = types.SimpleNamespace(t=jt.Float(1.0, 2.0), wavelengths=array4(wavelengths(2)))
+        value = emitter.eval(si)
+        assert type(value) is spectrum and np.all(np.array(value[0]) == 0)
+    with pytest.raises(SceneError, match="'lumens' is not yet supported in spectral mode"):
+        pbr.load_dict({"type": "projector", "lumens": 10.0}, mode="spectral")
+    with pytest.raises(SceneError, match="'power' is not yet supported in mono mode"):
+        pbr.load_dict({"type": "rectangle", "emitter": {"type": "directionalarea", "power": 3.0}}, mode="mono")

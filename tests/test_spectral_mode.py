@@ -193,7 +193,7 @@ REFUSED = [
     ({"type": "scene", "shape": {"type": "sphere", "bsdf": {"type": "coateddiffuse"}}},
      r"bsdf 'coateddiffuse'.*not yet supported in spectral mode"),
     ({"type": "scene", "integrator": {"type": "ptracer"}}, "plugin 'ptracer' is not yet supported in spectral mode"),
-    ({"type": "scene", "emitter": {"type": "projector"}}, "plugin 'projector' is not yet supported in spectral mode"),
+    ({"type": "scene", "integrator": {"type": "simplevolpath"}}, "plugin 'simplevolpath' is not yet supported in spectral mode"),
     ({"type": "scene", "shape": {"type": "sphere", "bsdf": {"type": "diffuse", "reflectance": {
         "type": "mesh_attribute", "name": "vertex_color"}}}}, "plugin 'mesh_attribute' is not yet supported"),
     ({"type": "scene", "shape": {"type": "sphere", "emitter": {"type": "area", "lumens": 10.0}}},
@@ -203,7 +203,7 @@ REFUSED = [
 ]
 
 
-@pytest.mark.parametrize("scene,message", REFUSED, ids=["coateddiffuse", "ptracer", "projector", "mesh_attribute", "lumens", "principled"])
+@pytest.mark.parametrize("scene,message", REFUSED, ids=["coateddiffuse", "ptracer", "simplevolpath", "mesh_attribute", "lumens", "principled"])
 def test_unsupported_plugins_are_refused(scene, message):
     with pytest.raises(SceneError, match=message):
         pbr.load_dict(scene, mode="spectral")

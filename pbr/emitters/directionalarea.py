@@ -22,17 +22,22 @@ one direction, its normal: a delta direction, so a ray almost surely never sees 
 (``sample_direction`` fails, pdf 0). In a path tracer it therefore contributes nothing;
 Mitsuba lights the scene with it only in light tracing (sample_ray, weight E·A). Its
 power is Φ = E A, so ``radiance`` may be given as ``power``, ``lumens`` or ``lux``.
+
+In spectral and mono mode the radiance is the mode's spectrum, an emitter's colour, as
+Mitsuba's (its amounts and temperature are RGB only); the light still adds nothing to a
+path tracer's image.
 """
 from __future__ import annotations
 
 import drjit as dr
 
 from .. import jit as jt
+from ..core.spectrum import ALL_MODES
 from ..errors import SceneError
 from ..interaction import zero_direction_sample
 from ..ray import spawn_ray
 from ..registry import register
-from .base import Emitter, EmitterFlags, lookup_interaction
+from .base import Emitter, EmitterFlags, lookup_interaction, refuse_amounts
 from .light_bounds import LightBounds
 from .units import read_emission
 
@@ -41,9 +46,12 @@ from .units import read_emission
 class DirectionalAreaLight(Emitter):
     is_area = True
     flags = int(EmitterFlags.Surface | EmitterFlags.DeltaDirection)
+    modes = ALL_MODES
 
     def __init__(self, props):
         self._read_common(props)
+        self.mode = props.mode
+        refuse_amounts(props, ("power", "lumens", "lux", "temperature"), "irradiance")
         if props.has("to_world"):
             props.error("a directionalarea light takes its transform from its shape: "
                         "'to_world' is not allowed")
@@ -69,7 +77,7 @@ class DirectionalAreaLight(Emitter):
 
     def sample_direction(self, it, sample, active=True):
         n = dr.width(sample)
-        return zero_direction_sample(n), dr.zeros(jt.Spectrum, n)
+        return zero_direction_sample(n), dr.zeros(self.mode.Spectrum, n)
 
     def pdf_direction(self, it, ds, active=True):
         return dr.zeros(jt.Float, dr.width(ds.pdf))
@@ -81,7 +89,7 @@ class DirectionalAreaLight(Emitter):
         return LightBounds.of(lo, hi, (0, 0, 1), 0.0, -1.0, 0.0)
 
     def eval(self, si, active=True):
-        return dr.zeros(jt.Spectrum, dr.width(si.t))
+        return dr.zeros(self.mode.Spectrum, dr.width(si.t))
 
     def sample_position(self, sample, active=True):
         """A point by the shape's area density p_A; weight 1/p_A."""

@@ -34,6 +34,10 @@ axis n: the irradiance on the plane z = 1 is then π s E (``scale`` s), and the 
 Φ = π s ∫ E dA over the image rectangle, of area A = 4 tan(fov_x/2) tan(fov_y/2).
 ``irradiance`` may be given as ``power``, ``lumens`` or ``lux`` (the illuminance π s E on
 the plane z = 1) for a constant image. A delta position: never hit by rays.
+
+In spectral and mono mode the irradiance is the mode's spectrum, an emitter's colour (rgb:
+D65 times the upsampled colour; a bitmap: its upsampled texels), looked up at the shading
+point's wavelengths, as Mitsuba's; its amounts and temperature are RGB only.
 """
 from __future__ import annotations
 
@@ -43,10 +47,11 @@ import drjit as dr
 import numpy as np
 
 from .. import jit as jt
+from ..core.spectrum import ALL_MODES
 from ..interaction import DirectionSample
 from ..registry import register
 from ..sensors.base import horizontal_fov
-from .base import DeltaEmitter, EmitterFlags, apply, broadcast, lookup_interaction
+from .base import DeltaEmitter, EmitterFlags, apply, broadcast, lookup_interaction, refuse_amounts
 from .light_bounds import LightBounds
 from .units import read_emission
 
@@ -59,9 +64,12 @@ def texture_resolution(texture) -> tuple[int, int]:
 @register("emitter", "projector")
 class Projector(DeltaEmitter):
     flags = int(EmitterFlags.DeltaPosition)
+    modes = ALL_MODES
 
     def __init__(self, props):
         self._read_common(props)
+        self.mode = props.mode
+        refuse_amounts(props, ("power", "lumens", "lux", "temperature"), "irradiance")
         to_world = props.get_transform("to_world")
         r = to_world.matrix[:3, :3]
         if np.abs(r @ r.T - np.eye(3)).max() > 1e-3:
@@ -94,7 +102,9 @@ class Projector(DeltaEmitter):
         uv = jt.Array2f(0.5 - 0.5 * local.x / (local.z * self._tan_x),
                         0.5 - 0.5 * local.y / (local.z * self._tan_y))
         lit = active & (uv.x >= 0) & (uv.x <= 1) & (uv.y >= 0) & (uv.y <= 1) & (local.z > 0)
-        spec = self.irradiance.eval(lookup_interaction(p, uv), lit)
+        query = lookup_interaction(p, uv)
+        query.wavelengths = getattr(it, "wavelengths", None)
+        spec = self.irradiance.eval(query, lit)
 
         d = p - it.p
         dist = dr.sqrt(dr.squared_norm(d))
@@ -104,7 +114,7 @@ class Projector(DeltaEmitter):
                              self.index_lanes(n))
         # z² cos θ = dist² cos³ θ: irradiance π s E on the plane z = 1
         weight = spec * (math.pi * self.scale / (dr.square(local.z) * -dr.dot(axis, d)))
-        return ds, jt.Spectrum(dr.select(lit, weight, 0.0))
+        return ds, self.mode.Spectrum(dr.select(lit, weight, 0.0))
 
     def light_bounds(self):
         """pbrt's ProjectionLight::Bounds: the point, emitting within the frustum, θ_o = 0 and

@@ -18,6 +18,10 @@ The medium's extent is the bounding box of the sigma_t volume, so a constvolume
 sigma_t gives a medium that fills only to_world([0, 1]^3) (the unit cube by default).
 With a microflake phase function sigma_t is scaled by the projected area (the
 majorant is not, as in Mitsuba).
+
+In spectral and mono mode the volumes give the mode's spectra (pbr.volumes.grid,
+pbr.volumes.const), and max() is theirs: a 3-channel grid's in spectral mode is twice its
+largest value (the upsampling's scale), as Mitsuba's.
 """
 from __future__ import annotations
 
@@ -47,7 +51,8 @@ class HeterogeneousMedium(Medium, Batchable):
         self.max_density = float(np.float32(self.scale) * np.float32(self.sigma_t.max()))
 
     def get_majorant(self, mei, active=True):
-        return jt.Spectrum(self.max_density) + dr.zeros(jt.Spectrum, dr.width(mei.p))   # (gathered in a kind)
+        # max_density: gathered in a kind (a jt.Float), so broadcast rather than dr.full
+        return self.mode.Spectrum(self.max_density) + dr.zeros(self.mode.Spectrum, dr.width(mei.p))
 
     def get_scattering_coefficients(self, mei, active=True):
         sigmat = self.scale * self.sigma_t.eval(mei, active)

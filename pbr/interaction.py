@@ -68,6 +68,10 @@ class SurfaceInteraction:
         """jt.Spectrum: a 3-component attribute as RGB, a 1-component one as grey."""
         return self._attributes(name).eval(name, self, active, (1, 3))
 
+    def eval_attribute_spectrum(self, name: str, mode, active=True):
+        """The attribute as a Spectrum of a spectral or mono ``mode`` (MeshAttributes.eval_spectrum)."""
+        return self._attributes(name).eval_spectrum(name, self, active, mode)
+
     def eval_attribute_1(self, name: str, active=True):
         """jt.Float of a 1-component attribute."""
         return self._attributes(name).eval(name, self, active, (1,))

@@ -194,8 +194,7 @@ REFUSED = [
      r"bsdf 'coateddiffuse'.*not yet supported in spectral mode"),
     ({"type": "scene", "integrator": {"type": "volpath"}}, "plugin 'volpath' is not yet supported in spectral mode"),
     ({"type": "scene", "emitter": {"type": "projector"}}, "plugin 'projector' is not yet supported in spectral mode"),
-    ({"type": "scene", "shape": {"type": "sphere", "bsdf": {"type": "diffuse", "reflectance": {
-        "type": "mesh_attribute", "name": "vertex_color"}}}}, "plugin 'mesh_attribute' is not yet supported"),
+    ({"type": "scene", "shape": {"type": "sphere", "bsdf": {"type": "hair"}}}, "plugin 'hair' is not yet supported"),
     ({"type": "scene", "shape": {"type": "sphere", "emitter": {"type": "area", "lumens": 10.0}}},
      "'lumens' is not yet supported in spectral mode"),
     ({"type": "scene", "shape": {"type": "sphere", "bsdf": {"type": "principled"}}},
@@ -203,7 +202,7 @@ REFUSED = [
 ]
 
 
-@pytest.mark.parametrize("scene,message", REFUSED, ids=["coateddiffuse", "volpath", "projector", "mesh_attribute", "lumens", "principled"])
+@pytest.mark.parametrize("scene,message", REFUSED, ids=["coateddiffuse", "volpath", "projector", "hair", "lumens", "principled"])
 def test_unsupported_plugins_are_refused(scene, message):
     with pytest.raises(SceneError, match=message):
         pbr.load_dict(scene, mode="spectral")
@@ -389,8 +388,7 @@ def test_bitmap_refusals_in_spectral_mode(tmp_path):
     write_exr(path, Image(np.full((2, 2, 3), 0.5, np.float32), ("R", "G", "B")))
     for extra, message in (({"format": "uint8"}, "uint8.*not supported in spectral mode"),
                            ({"format": "float16"}, "not yet supported in spectral mode"),
-                           ({"filter_type": "ewa"}, "'ewa' is not yet supported in spectral mode"),
-                           ({"raw": True}, "raw=true cannot be upsampled")):
+                           ({"filter_type": "ewa"}, "'ewa' is not yet supported in spectral mode")):
         with pytest.raises(SceneError, match=message):
             pbr.load_dict({"type": "bitmap", "filename": str(path), **extra}, mode="spectral")
 

@@ -27,14 +27,18 @@ from __future__ import annotations
 import drjit as dr
 
 from .. import jit as jt
+from ..core.spectrum import ALL_MODES
 from ..registry import register
 from .base import BSDF, BSDFFlags
 
 
 @register("bsdf", "blendbsdf")
 class BlendBSDF(BSDF):
+    modes = ALL_MODES
+
     def __init__(self, props):
         self.id = props.id
+        self.mode = props.mode
         self.weight = props.get_texture("weight")
         if self.weight.is_constant and ((self.weight.value < 0) | (self.weight.value > 1)).any():
             props.error(f"weight {self.weight.value.tolist()} must lie in [0, 1]")
@@ -72,7 +76,7 @@ class BlendBSDF(BSDF):
         bs.pdf = dr.select(ok, pdf, 0.0)
         f = dr.select(first, f_first, f_second)
         weight = dr.select(ok, f / dr.select(ok, bs.pdf, 1.0), 0.0)
-        return bs, jt.Spectrum(weight)
+        return bs, self.mode.Spectrum(weight)
 
     def eval(self, ctx, si, wo, active=True):
         w = self.eval_weight(si, active)
@@ -90,7 +94,7 @@ class BlendBSDF(BSDF):
 
     def eval_null_transmission(self, si, active=True):
         if not self.flags & BSDFFlags.Null:
-            return dr.zeros(jt.Spectrum, dr.width(si.p))
+            return dr.zeros(self.mode.Spectrum, dr.width(si.p))
         w = self.eval_weight(si, active)
         return (self.bsdf0.eval_null_transmission(si, active) * (1.0 - w)
                 + self.bsdf1.eval_null_transmission(si, active) * w)

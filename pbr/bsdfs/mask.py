@@ -21,6 +21,7 @@ from __future__ import annotations
 import drjit as dr
 
 from .. import jit as jt
+from ..core.spectrum import ALL_MODES
 from ..registry import register
 from .base import BSDF, BSDFFlags, has_flag
 from .null import NULL_FLAGS, null_sample
@@ -28,8 +29,11 @@ from .null import NULL_FLAGS, null_sample
 
 @register("bsdf", "mask")
 class Mask(BSDF):
+    modes = ALL_MODES
+
     def __init__(self, props):
         self.id = props.id
+        self.mode = props.mode
         self.opacity = props.get_texture("opacity", 0.5)
         if self.opacity.is_constant and ((self.opacity.value < 0) | (self.opacity.value > 1)).any():
             props.error(f"opacity {self.opacity.value.tolist()} must lie in [0, 1]")
@@ -55,7 +59,7 @@ class Mask(BSDF):
         passing = null_sample(si, active)
         passing.pdf = dr.select(active, 1.0 - opacity, 0.0)
         bs = dr.select(nested, bs, passing)
-        return bs, dr.select(nested, weight, dr.select(active, jt.Spectrum(1.0), 0.0))
+        return bs, dr.select(nested, weight, dr.select(active, self.mode.Spectrum(1.0), 0.0))
 
     def eval(self, ctx, si, wo, active=True):
         return self.nested.eval(ctx, si, wo, active) * self.eval_opacity(si, active)

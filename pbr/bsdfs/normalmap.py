@@ -30,6 +30,7 @@ from dataclasses import replace
 import drjit as dr
 
 from .. import jit as jt
+from ..core.spectrum import ALL_MODES
 from ..frame import Frame
 from ..registry import register
 from .base import BSDF
@@ -58,9 +59,11 @@ def nested_bsdf(props, plugin: str):
 class PerturbedFrame(BSDF):
     """A nested BSDF seen through a shading frame perturbed per lane. Subclasses give
     ``frames(si, active) -> (frame relative to si's shading frame, si for the nested BSDF)``."""
+    modes = ALL_MODES
 
     def _init_common(self, props, plugin):
         self.id = props.id
+        self.mode = props.mode
         self.nested = nested_bsdf(props, plugin)
         self.flip_invalid_normals = props.get_bool("flip_invalid_normals", True)
         self.use_shadowing_function = props.get_bool("use_shadowing_function", True)
@@ -116,9 +119,13 @@ class NormalMap(PerturbedFrame):
     def __init__(self, props):
         self._init_common(props, "normalmap")
         self.normalmap = props.get_texture("normalmap")
+        if not self.mode.is_rgb and not hasattr(self.normalmap, "eval_3"):
+            props.error(f"in {self.mode.name} mode the normal map must be an RGB bitmap (raw=true), "
+                        f"which Mitsuba reads with eval_3; got {self.normalmap!r}")
 
     def frames(self, si, active):
-        n = dr.fma(self.normalmap.eval(si, active), 2.0, -1.0)
+        rgb = self.normalmap.eval(si, active) if self.mode.is_rgb else self.normalmap.eval_3(si, active)
+        n = dr.fma(rgb, 2.0, -1.0)
         if self.flip_invalid_normals:
             n = flip_to_wi_side(n, si.wi)
         n = dr.normalize(n)

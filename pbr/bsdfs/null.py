@@ -12,6 +12,7 @@ from __future__ import annotations
 import drjit as dr
 
 from .. import jit as jt
+from ..core.spectrum import ALL_MODES
 from ..registry import register
 from .base import BSDF, BSDFFlags, BSDFSample, has_flag
 
@@ -30,20 +31,22 @@ def null_sample(si, active) -> BSDFSample:
 @register("bsdf", "null")
 class Null(BSDF):
     flags = NULL_FLAGS
+    modes = ALL_MODES
 
     def __init__(self, props):
         self.id = props.id
+        self.mode = props.mode
 
     def sample(self, ctx, si, sample1, sample2, active=True):
         n = dr.width(si.wi)
         active = (jt.Bool(active) | dr.zeros(jt.Bool, n)) & has_flag(ctx.type_mask, BSDFFlags.Null)
-        return null_sample(si, active), dr.select(active, jt.Spectrum(1.0), 0.0)
+        return null_sample(si, active), dr.select(active, self.mode.Spectrum(1.0), 0.0)
 
     def eval(self, ctx, si, wo, active=True):
-        return dr.zeros(jt.Spectrum, dr.width(wo))
+        return dr.zeros(self.mode.Spectrum, dr.width(wo))
 
     def pdf(self, ctx, si, wo, active=True):
         return dr.zeros(jt.Float, dr.width(wo))
 
     def eval_null_transmission(self, si, active=True):
-        return dr.full(jt.Spectrum, 1.0, dr.width(si.p))
+        return dr.full(self.mode.Spectrum, 1.0, dr.width(si.p))

@@ -142,12 +142,14 @@ def broadcast(v, n: int):
     return jt.Array3f(*(c + dr.zeros(jt.Float, n) for c in components(v)))
 
 
-def lookup_interaction(p, uv) -> SurfaceInteraction:
-    """A surface interaction carrying only a position and uv: what a texture lookup needs."""
+def lookup_interaction(p, uv, wavelengths=None) -> SurfaceInteraction:
+    """A surface interaction carrying only a position, uv (and in spectral mode the path's
+    wavelengths): what a texture lookup needs."""
     n = dr.width(uv)
     z3 = dr.zeros(jt.Array3f, n)
     return SurfaceInteraction(dr.zeros(jt.Float, n), p, z3, Frame(z3, z3, z3), uv, z3, z3,
-                              dr.full(jt.UInt32, INVALID, n), dr.zeros(jt.UInt32, n))
+                              dr.full(jt.UInt32, INVALID, n), dr.zeros(jt.UInt32, n),
+                              wavelengths=wavelengths)
 
 
 def apply(m, v):

@@ -33,6 +33,10 @@ optionally times a ``texture`` projected along the axis at
 uv = (½ + ½ x/(z tan θc), ½ + ½ y/(z tan θc)) of the local direction. A delta position:
 sampled with pdf 1, never hit. ``intensity`` may instead be given as ``power``
 (Φ = I ∫ falloff dω), ``lumens`` or ``candela`` (pbr.emitters.units).
+
+In spectral mode the intensity is an emitter's spectrum (D65 times the upsampled colour) and
+the texture a reflectance's (its colours upsampled), both at the path's wavelengths, as
+Mitsuba's ``get_emissive_texture`` and ``get_texture``; the amounts are not yet supported there.
 """
 from __future__ import annotations
 
@@ -67,7 +71,7 @@ class SpotLight(DeltaEmitter):
     def __init__(self, props):
         self._read_common(props)
         self.mode = props.mode
-        refuse_amounts(props, ("power", "lumens", "candela", "temperature", "texture"), "intensity")
+        refuse_amounts(props, ("power", "lumens", "candela", "temperature"), "intensity")
         self.place(props.get_transform("to_world"))
 
         self.cutoff_angle = props.get_float("cutoff_angle", 20.0, min=0.0, max=180.0, min_exclusive=True)
@@ -134,7 +138,8 @@ class SpotLight(DeltaEmitter):
         radiance = (jt.Spectrum(*components(self.intensity)) if self.spectrum is None
                     else self.spectrum.eval(it, lit))
         if self.texture is not None:
-            radiance = radiance * self.texture.eval(lookup_interaction(p, self.direction_to_uv(local_d)), lit)
+            uv = self.direction_to_uv(local_d)
+            radiance = radiance * self.texture.eval(lookup_interaction(p, uv, it.wavelengths), lit)
         weight = radiance * (falloff * dr.square(inv_dist))
         return ds, self.mode.Spectrum(dr.select(lit, weight, 0.0))
 

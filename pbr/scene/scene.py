@@ -181,7 +181,7 @@ class Scene:
         for s in self.shapes:
             kinds.setdefault(s.group, []).append(s)
         self.groups = [group.of(shapes) for group, shapes in kinds.items()]
-        self.attributes = MeshAttributes.of(self.shapes, self.groups, self.location)
+        self.attributes = MeshAttributes.of(self.shapes, self.groups, self.location, self.mode)
         every = self.shapes + self.instanced
         self._shape_flip = jt.bools([s.flip_normals for s in every] or [False])
         self._any_flip = any(s.flip_normals for s in every)

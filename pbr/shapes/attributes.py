@@ -6,8 +6,10 @@ import drjit as dr
 import numpy as np
 
 from .. import jit as jt
+from ..color import luminance_jit
 from ..errors import SceneError
 from ..interaction import INVALID
+from ..spectral.srgb_model import srgb_model_eval_jit, srgb_model_fetch
 from ..textures.mesh_attribute import mesh_attribute_textures
 from .mesh import MeshGroup
 
@@ -31,15 +33,18 @@ class MeshAttributes:
     """
 
     @staticmethod
-    def of(shapes, groups, location: str = "") -> "MeshAttributes":
+    def of(shapes, groups, location: str = "", mode=None) -> "MeshAttributes":
         """The attributes of a scene's shapes, with the triangle table of its MeshGroup."""
         meshes = next((g for g in groups if isinstance(g, MeshGroup)), None)
         return MeshAttributes(shapes, meshes._tri_v if meshes is not None else None,
                               [getattr(s, "triangle_offset", 0) for s in shapes],
-                              [getattr(s, "vertex_offset", 0) for s in shapes], location)
+                              [getattr(s, "vertex_offset", 0) for s in shapes], location, mode)
 
-    def __init__(self, shapes, tri_vertices, tri_offset, vtx_offset, location: str = ""):
+    def __init__(self, shapes, tri_vertices, tri_offset, vtx_offset, location: str = "", mode=None):
         self.location = location
+        #: spectral mode: name -> Jakob–Hanika coefficients of a 3-component ``*color*``
+        #: attribute's values (Mitsuba's holds_rgb2spec_coeffs, converted at load)
+        self.coefficients = {}
         users: dict[str, list] = {}                     # name -> shapes whose BSDF reads it
         textures: dict[int, list] = {}                  # id(BSDF) -> its mesh_attribute textures
         for s in shapes:
@@ -82,6 +87,9 @@ class MeshAttributes:
             self.is_vertex[name] = name.startswith("vertex_")
             self.start[name] = jt.UInt32(start)
             self.data[name] = jt.floats(np.concatenate(blocks))
+            if mode is not None and mode.is_spectral and self.dim[name] == 3 and "color" in name:
+                rgb = np.concatenate(blocks).reshape(-1, 3).astype(np.float32)
+                self.coefficients[name] = jt.floats(srgb_model_fetch(rgb).astype(np.float32).reshape(-1))
         if users:
             self._tri_v = tri_vertices
             self._tri_offset = jt.uints(tri_offset)
@@ -89,6 +97,31 @@ class MeshAttributes:
 
     def eval(self, name: str, si, active, dims: tuple[int, ...]):
         """Attribute `name` at si: jt.Float for 1 component in dims == (1,), else jt.Array3f."""
+        dim = self._check(name, dims)
+        corners, weights, active = self._corners(name, si, active, self.data[name])
+        values = [self._blend([c[k] for c in corners], weights) for k in range(dim)]
+        values = [dr.select(active, v, 0.0) for v in values]
+        if dims == (1,):
+            return values[0]
+        return jt.Array3f(*(values * 3 if dim == 1 else values))
+
+    def eval_spectrum(self, name: str, si, active, mode):
+        """Attribute `name` at si as a Spectrum of ``mode`` (spectral or mono), as Mitsuba's
+        Mesh::eval_attribute there: 1 component, its value at every wavelength; 3 components
+        named ``*color*`` in spectral mode, the Jakob–Hanika spectra of the corners' colours
+        (coefficients made at load, ``coefficients``) blended after evaluation (the model is
+        not linear); any other 3 components, the luminance of the blended colour."""
+        dim = self._check(name, (1, 3))
+        if dim == 1:
+            return mode.Spectrum(self.eval(name, si, active, (1,)))
+        if not (mode.is_spectral and name in self.coefficients):
+            return mode.Spectrum(luminance_jit(self.eval(name, si, active, (3,))))
+        corners, weights, active = self._corners(name, si, active, self.coefficients[name])
+        spectra = [srgb_model_eval_jit(jt.Array3f(*c), si.wavelengths) for c in corners]
+        return dr.select(active, self._blend(spectra, weights), 0.0)
+
+    def _check(self, name: str, dims: tuple[int, ...]) -> int:
+        """The component count of `name`, which must be one of dims (SceneError otherwise)."""
         if name not in self.data:
             raise SceneError(f"attribute {name!r} is read at a hit, but no shape's BSDF declares a "
                              f"mesh_attribute texture for it", self.location)
@@ -103,24 +136,28 @@ class MeshAttributes:
             use = {(1, 3): "as a colour", (1,): "as a scalar", (3,): "as an RGB colour"}[dims]
             raise SceneError(f"attribute {name!r} has {dim} component(s) and cannot be evaluated {use}",
                              self.location)
-        data = self.data[name]
+        return dim
+
+    def _corners(self, name: str, si, active, data):
+        """(the values in ``data`` at the hit triangle's corners, one list of components each;
+        the barycentric weights (1 − b1 − b2, b1, b2), or None for a face attribute's one
+        "corner"; the lanes on a shape that has the attribute)."""
+        dim = self.dim[name]
         active = active & (si.shape != INVALID)
         start = dr.gather(jt.UInt32, self.start[name], si.shape, active)
         active = active & (start != INVALID)
-        if self.is_vertex[name]:
-            b1, b2 = si.bary.x, si.bary.y
-            weights = (1.0 - b1 - b2, b1, b2)
-            f = dr.gather(jt.UInt32, self._tri_offset, si.shape, active) + si.prim
-            v0 = dr.gather(jt.UInt32, self._vtx_offset, si.shape, active)
-            corners = [start + (dr.gather(jt.UInt32, self._tri_v, f * 3 + k, active) - v0) * dim
-                       for k in range(3)]
-            values = [dr.fma(dr.gather(jt.Float, data, corners[0] + c, active), weights[0],
-                             dr.fma(dr.gather(jt.Float, data, corners[1] + c, active), weights[1],
-                                    dr.gather(jt.Float, data, corners[2] + c, active) * weights[2]))
-                      for c in range(dim)]
-        else:
-            values = [dr.gather(jt.Float, data, start + si.prim * dim + c, active) for c in range(dim)]
-        values = [dr.select(active, v, 0.0) for v in values]
-        if dims == (1,):
+        if not self.is_vertex[name]:
+            return [[dr.gather(jt.Float, data, start + si.prim * dim + c, active) for c in range(dim)]], None, active
+        b1, b2 = si.bary.x, si.bary.y
+        f = dr.gather(jt.UInt32, self._tri_offset, si.shape, active) + si.prim
+        v0 = dr.gather(jt.UInt32, self._vtx_offset, si.shape, active)
+        bases = [start + (dr.gather(jt.UInt32, self._tri_v, f * 3 + k, active) - v0) * dim for k in range(3)]
+        corners = [[dr.gather(jt.Float, data, b + c, active) for c in range(dim)] for b in bases]
+        return corners, (1.0 - b1 - b2, b1, b2), active
+
+    @staticmethod
+    def _blend(values, weights):
+        """fma(v0, w0, fma(v1, w1, v2 w2)), Mitsuba's order; a face attribute's one value."""
+        if weights is None:
             return values[0]
-        return jt.Array3f(*(values * 3 if dim == 1 else values))
+        return dr.fma(values[0], weights[0], dr.fma(values[1], weights[1], values[2] * weights[2]))

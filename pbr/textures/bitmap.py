@@ -32,7 +32,8 @@ Jakob–Hanika coefficients at load, and a lookup evaluates the spectra of the f
 around p at the path's wavelengths before weighting them (nearest: the one texel); a grey
 image is its value at every wavelength; eval_1 of an RGB image is refused, and its mean is
 that of the texels' upsampled spectra (pbr.textures.modal). filter_type trilinear
-and ewa are not yet supported there. In mono mode eval is eval_1.
+and ewa are not yet supported there. An RGB image with raw=true keeps its texels: eval_3 (a
+normal map) reads them and eval is refused, as Mitsuba's. In mono mode eval is eval_1.
 
 Differences from Mitsuba:
 
@@ -148,9 +149,6 @@ class Bitmap(Texture):
         texels = _texels(props, self.path, self.raw, "float16" if storage == "fp16" else storage)
         if not self.raw and (texels.min() < 0 or texels.max() > 1):
             warnings.warn(f"{props.location}: bitmap '{self.path}' has values outside [0, 1]", stacklevel=2)
-        if self.mode.is_spectral and texels.shape[2] == 3 and self.raw:
-            props.error("a 3-channel bitmap with raw=true cannot be upsampled to spectra in "
-                        "spectral mode (Mitsuba: 'texture conversion into spectra was explicitly disabled')")
         self.location = props.location
         self.set_texels(texels)
 
@@ -159,7 +157,7 @@ class Bitmap(Texture):
         self.height, self.width, self.channels = texels.shape
         grey = texels[:, :, 0] if self.channels == 1 else texels @ np.array(LUMINANCE)
         #: spectral mode, RGB texels: they hold Jakob–Hanika coefficients (pbr.textures.modal)
-        self.upsampled = self.mode.is_spectral and self.channels == 3
+        self.upsampled = self.mode.is_spectral and self.channels == 3 and not self.raw
         if self.upsampled:
             texels, grey = modal.upsample_texels(texels)
         self._mean = float(np.mean(grey.astype(np.float64)))
@@ -180,6 +178,11 @@ class Bitmap(Texture):
             return jt.Array1f(self.eval_1(si, active))
         if self.upsampled:
             return modal.eval_upsampled_bitmap(self, apply_uv(self.to_uv, si.uv), si.wavelengths, active)
+        if self.mode.is_spectral and self.channels == 3:
+            raise SceneError(f"bitmap '{self.path}' (raw=true) was queried for a spectrum in spectral mode: "
+                             f"its RGB texels are not upsampled (as in Mitsuba: 'texture conversion into "
+                             f"spectra was explicitly disabled'); only eval_3 (a normal map) reads them",
+                             self.location)
         v = self._lookup(si, active)
         if self.mode.is_spectral:
             return jt.Array4f(v[0])
@@ -197,9 +200,21 @@ class Bitmap(Texture):
             return jt.Float(v[0])
         return _luminance(v)
 
+    def eval_3(self, si, active=True):
+        """The RGB texel values at si.uv (a 3-channel bitmap not holding spectra: Mitsuba's
+        eval_3, which normalmap reads)."""
+        if self.channels != 3 or self.upsampled:
+            why = "it is monochromatic" if self.channels != 3 else "it holds spectra in spectral mode (raw=false)"
+            raise SceneError(f"bitmap '{self.path}' was queried for an RGB value, but {why}", self.location)
+        v = self._lookup(si, active)
+        return jt.Array3f(v[0], v[1], v[2])
+
     def eval_1_grad(self, si, active=True):
         """(∂f/∂u, ∂f/∂v) of eval_1 — Mitsuba's convention: the bilinear gradient in texel
         units, pulled back through to_uv's linear part, scaled by the resolution (W, H)."""
+        if self.upsampled:
+            raise SceneError(f"bitmap '{self.path}' holds spectra in spectral mode: it has no scalar "
+                             f"gradient (as in Mitsuba's eval_1_grad)", self.location)
         n = dr.width(si.uv)
         if self.filter_type == "nearest":     # piecewise constant: zero almost everywhere
             return dr.zeros(jt.Array2f, n)

@@ -17,23 +17,36 @@ Where Mitsuba's JIT variants return 0 for a shape without the attribute, or for 
 number of components, pbr reports it: the scene checks at load time that every shape whose
 BSDF reads this texture is a mesh with the attribute (`mesh_attribute_textures` finds the
 textures), and a lookup with the wrong component count fails when the kernel is traced.
+
+In spectral mode, as Mitsuba's spectral variants: a 3-component attribute whose name contains
+``color`` holds Jakob–Hanika coefficients (made at load from the values clamped to [0, 1]),
+and eval blends the spectra of the triangle's corners at the path's wavelengths; any other
+3-component attribute is the luminance of its blended colour, a 1-component one its value at
+every wavelength (then times ``scale``). In mono mode eval is the blended colour's luminance.
+eval_1 and eval_3 read the stored values in every mode.
 """
 from __future__ import annotations
 
+from ..core.spectrum import ALL_MODES
 from ..registry import register
 from .base import Texture
 
 
 @register("texture", "mesh_attribute")
 class MeshAttribute(Texture):
+    modes = ALL_MODES
+
     def __init__(self, props):
         self.id = props.id
+        self.mode = props.mode
         self.name = props.get_string("name")
         if not self.name.startswith(("vertex_", "face_")):
             props.error(f"invalid mesh attribute name '{self.name}': it must start with 'vertex_' or 'face_'")
         self.scale = props.get_float("scale", 1.0)
 
     def eval(self, si, active=True):
+        if not self.mode.is_rgb:
+            return si.eval_attribute_spectrum(self.name, self.mode, active) * self.scale
         return si.eval_attribute(self.name, active) * self.scale
 
     def eval_1(self, si, active=True):

@@ -174,6 +174,45 @@ class IrregularSpectrum(ModalTexture):
         return f"IrregularSpectrum({self.count} nodes on {self.wavelength_range} nm)"
 
 
+class RegularSpectrum(ModalTexture):
+    """n values evenly spaced on [λ_min, λ_max], linear in between and 0 outside (Mitsuba's
+    ``regular``: ContinuousDistribution::eval_pdf, float32): with Δ = (λ_max − λ_min)/(n − 1)
+    and t = (λ − λ_min) · (1/Δ), i = clip(⌊t⌋, 0, n − 2) and v = (1 − w) vᵢ + w vᵢ₊₁,
+    w = t − i. Its mean is the trapezoidal integral over the range divided by its width."""
+    kind_params = ("table", "mean_value")
+
+    def __init__(self, mode, wavelength_range, values):
+        y = np.asarray(values, dtype=np.float32)
+        super().__init__(mode, y)
+        f32 = np.float32
+        self.count = int(y.size)
+        self.wavelength_range = (float(f32(wavelength_range[0])), float(f32(wavelength_range[1])))
+        lo, hi = (f32(w) for w in self.wavelength_range)
+        interval = f32((hi - lo) / f32(self.count - 1))
+        self.inv_interval = float(f32(1) / interval)
+        self.table = jt.floats(y)
+        yd = y.astype(np.float64)
+        self.mean_value = float(f32(interval) * (yd.sum() - 0.5 * (yd[0] + yd[-1])) / (float(hi) - float(lo)))
+
+    def eval(self, si, active=True):
+        wavelengths = si.wavelengths
+        lo, hi = self.wavelength_range
+        out = []
+        for k in range(len(wavelengths)):
+            w = wavelengths[k]
+            inside = (w >= lo) & (w <= hi)
+            t = (w - lo) * self.inv_interval
+            i0 = jt.UInt32(dr.clip(jt.Int32(t), 0, self.count - 2))
+            v0 = gather(jt.Float, self.table, i0, inside)
+            v1 = gather(jt.Float, self.table, i0 + 1, inside)
+            w1 = t - jt.Float(i0)
+            out.append(dr.select(inside, dr.fma(1.0 - w1, v0, w1 * v1), 0.0))
+        return type(wavelengths)(*out)
+
+    def __repr__(self):
+        return f"RegularSpectrum({self.count} values on {self.wavelength_range} nm)"
+
+
 def _lower_bound(nodes, count: int, x, active):
     """The first index i in [0, count) with nodes[i] ≥ x (count if none): Dr.Jit's
     binary_search, its ⌊log₂ count⌋ + 1 halvings unrolled."""

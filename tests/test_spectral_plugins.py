@@ -1,0 +1,322 @@
+"""More plugins in pbr's spectral and mono modes (docs/spectral.md), value by value against
+Mitsuba 3.9.1's scalar_spectral and llvm_ad_mono variants: the combinators (mask, blendbsdf,
+null, normalmap, bumpmap), mesh_attribute, the regular and irregular spectrum plugins and
+spectra read from .spd files, and the spot light's texture; and the refusals where Mitsuba's
+variants cannot evaluate a plugin. The reference scenes of these plugins (bsdf_combinators,
+bsdf_normalmap, bsdf_bumpmap, emitter_spot_texture, tex_mesh_attribute in tests/data/modes)
+are judged by tests/test_spectral_mode.py's image tests."""
+import types
+
+import pbr  # noqa: I001  (first: it picks Dr.Jit's LLVM library)
+import drjit as dr
+import numpy as np
+import pytest
+
+from pbr import jit as jt
+from pbr.bsdfs.base import BSDFContext
+from pbr.errors import SceneError
+from pbr.frame import Frame
+from pbr.image import Image, write_exr
+from pbr.interaction import SurfaceInteraction
+from spectral_mitsuba import array4, lanes
+from test_spectral_mode import ATOL, RTOL, check_sampled_weight, mitsuba_eval, pbr_eval, variant, wavelengths
+
+WI = (0.3, 0.2, float(np.sqrt(1 - 0.13)))
+WO = (-0.4, 0.1, float(np.sqrt(1 - 0.17)))
+
+
+# -- spectrum plugins ------------------------------------------------------------------------
+
+PLUGIN_SPECTRA = [
+    {"type": "regular", "wavelength_min": 400.0, "wavelength_max": 700.0, "values": "0.1, 0.9, 0.4, 0.7"},
+    {"type": "regular", "wavelength_min": 355.5, "wavelength_max": 842.25, "values": "2, 0.5, 1, 3, 0.25, 1.5, 0.75"},
+    {"type": "irregular", "wavelengths": "380, 455.5, 610, 700, 790", "values": "0.1, 0.8, 0.3, 0.65, 0.2"},
+    {"type": "irregular", "wavelengths": "300, 900", "values": "0.2, 0.9"},
+]
+
+
+@pytest.mark.parametrize("spec", PLUGIN_SPECTRA, ids=["regular", "regular-wide", "irregular", "irregular-wide"])
+def test_spectrum_plugins_match_mitsuba_spectral(spec):
+    """The regular and irregular plugins: linear between their samples, 0 outside, and their
+    means (integral over the range / its width), against Mitsuba's scalar_spectral."""
+    wl = wavelengths()
+    with variant("scalar_spectral") as mi:
+        theirs, theirs_mean = mitsuba_eval(mi, spec, wl), mi.load_dict(spec).mean()
+    texture = pbr.load_dict(spec, mode="spectral")
+    np.testing.assert_allclose(pbr_eval(texture, wl), theirs, rtol=RTOL, atol=1e-7)
+    np.testing.assert_allclose(texture.mean(), theirs_mean, rtol=1e-6)
+
+
+@pytest.mark.parametrize("spec", PLUGIN_SPECTRA[::2], ids=["regular", "irregular"])
+def test_spectrum_plugins_are_refused_in_mono(spec):
+    """Mitsuba's mono variants cannot evaluate them (NotImplementedError): refused at load."""
+    with variant("llvm_ad_mono") as mi, pytest.raises(RuntimeError, match="not implemented"):
+        mi.load_dict(spec).eval(dr.zeros(mi.SurfaceInteraction3f, 1))
+    with pytest.raises(SceneError, match=f"plugin '{spec['type']}' is not yet supported in mono mode"):
+        pbr.load_dict(spec, mode="mono")
+
+
+def test_spectrum_plugin_as_a_reflectance_and_a_radiance():
+    """A regular spectrum given as a BSDF's reflectance and an area light's radiance is used
+    as is (no D65 factor, no upsampling), as Mitsuba's."""
+    regular = PLUGIN_SPECTRA[0]
+    wl = wavelengths(16)
+    diffuse = pbr.load_dict({"type": "diffuse", "reflectance": regular}, mode="spectral")
+    np.testing.assert_allclose(pbr_eval(diffuse.reflectance, wl), pbr_eval(pbr.load_dict(regular, mode="spectral"), wl))
+    light = pbr.load_dict({"type": "area", "radiance": PLUGIN_SPECTRA[2]}, mode="spectral")
+    with variant("scalar_spectral") as mi:
+        theirs = mitsuba_eval(mi, PLUGIN_SPECTRA[2], wl)
+    np.testing.assert_allclose(pbr_eval(light.radiance, wl), theirs, rtol=RTOL, atol=1e-7)
+
+
+@pytest.mark.parametrize("regular", [True, False], ids=["evenly-spaced", "uneven"])
+def test_spectrum_file_matches_mitsuba(tmp_path, regular):
+    """``<spectrum name="reflectance" filename="x.spd"/>``: Mitsuba's regular (evenly spaced) or
+    irregular spectrum of the file's pairs in spectral mode, the luminance of its colour in
+    mono mode."""
+    w = np.linspace(380, 780, 9) if regular else np.array([360, 410, 480, 500, 620, 700, 830])
+    v = np.random.default_rng(4).uniform(0.05, 0.95, w.size)
+    spd = tmp_path / "r.spd"
+    spd.write_text("# wavelength value\n" + "".join(f"{a:g} {b:.6f}\n" for a, b in zip(w, v)))
+    xml = tmp_path / "bsdf.xml"
+    xml.write_text(f'<bsdf version="3.0.0" type="diffuse"><spectrum name="reflectance" filename="{spd}"/></bsdf>\n')
+    wl = wavelengths()
+    si = types.SimpleNamespace(wavelengths=array4(wl))
+    with variant("scalar_spectral") as mi:
+        bsdf = mi.load_file(str(xml))
+        msi = mi.SurfaceInteraction3f()
+        theirs = []
+        for row in wl:
+            msi.wavelengths = mi.Spectrum(*map(float, row))
+            theirs.append(list(bsdf.eval_diffuse_reflectance(msi)))
+    ours = np.broadcast_to(lanes(pbr.load_file(xml, mode="spectral").reflectance.eval(si)), wl.shape)
+    # an evenly spaced file: Mitsuba's regular spectrum rounds t otherwise (a few ulps)
+    np.testing.assert_allclose(ours, np.array(theirs, np.float32), rtol=4e-6, atol=1e-7)
+    with variant("llvm_ad_mono") as mi:
+        mono = float(np.array(mi.load_file(str(xml)).eval_diffuse_reflectance(dr.zeros(mi.SurfaceInteraction3f, 1))[0])[0])
+    np.testing.assert_allclose(float(pbr.load_file(xml, mode="mono").reflectance.eval(None).x[0]), mono, rtol=1e-6)
+
+
+# -- combinators -------------------------------------------------------------------------------
+
+RED = {"type": "rgb", "value": [0.8, 0.2, 0.1]}
+COMBINATORS = [
+    {"type": "mask", "opacity": 0.35, "bsdf": {"type": "diffuse", "reflectance": RED}},
+    {"type": "blendbsdf", "weight": 0.3,
+     "bsdf_0": {"type": "diffuse", "reflectance": RED},
+     "bsdf_1": {"type": "roughconductor", "material": "Cu", "alpha": 0.25}},
+    {"type": "blendbsdf", "weight": 0.6,
+     "bsdf_0": {"type": "conductor", "material": "Au"},
+     "bsdf_1": {"type": "plastic", "diffuse_reflectance": {"type": "rgb", "value": [0.1, 0.5, 0.7]}}},
+    {"type": "null"},
+]
+COMBINATOR_IDS = ["mask", "blend-diffuse-Cu", "blend-Au-plastic", "null"]
+
+
+@pytest.mark.parametrize("spec", COMBINATORS, ids=COMBINATOR_IDS)
+@pytest.mark.parametrize("sample1", [0.1, 0.8], ids=["first", "second"])
+def test_combinators_sample_as_mitsuba(spec, sample1):
+    """A combinator's sampled weight at 4 wavelengths (its lobe choice by sample1), against
+    Mitsuba's BSDF::sample in scalar_spectral."""
+    check_sampled_weight(spec, sample1)
+
+
+def _mitsuba_eval_bsdf(mi, spec, wl, si_setup=None):
+    bsdf = mi.load_dict(spec)
+    si = mi.SurfaceInteraction3f()
+    si.wi = mi.Vector3f(*WI)
+    si.sh_frame = mi.Frame3f(mi.Vector3f(0, 0, 1))
+    if si_setup is not None:
+        si_setup(mi, si)
+    out = []
+    for w in np.asarray(wl).reshape(-1, 4 if mi.is_spectral else 1):
+        if mi.is_spectral:
+            si.wavelengths = mi.Spectrum(*map(float, w))
+        value = bsdf.eval(mi.BSDFContext(), si, mi.Vector3f(*WO))
+        out.append(np.ravel(np.array(value, np.float32)))
+    return np.array(out, np.float32)
+
+
+@pytest.mark.parametrize("spec", COMBINATORS[:3], ids=COMBINATOR_IDS[:3])
+def test_combinators_eval_as_mitsuba(spec):
+    """BSDF::eval (f·cos θo) at 4 wavelengths (spectral) and in mono mode."""
+    wl = wavelengths(32)
+    with variant("scalar_spectral") as mi:
+        theirs = _mitsuba_eval_bsdf(mi, spec, wl)
+    si = types.SimpleNamespace(wi=jt.Array3f(*WI), wavelengths=array4(wl), uv=jt.Array2f(0, 0))
+    assert theirs.min() > 0
+    ours = pbr.load_dict(spec, mode="spectral").eval(BSDFContext(), si, jt.Array3f(*WO))
+    np.testing.assert_allclose(np.broadcast_to(lanes(ours), wl.shape), theirs, rtol=2e-6, atol=5e-7)
+    with variant("llvm_ad_mono") as mi:
+        theirs = _mitsuba_eval_bsdf(mi, spec, [[0.0]])
+    si = types.SimpleNamespace(wi=jt.Array3f(*WI), wavelengths=None, uv=jt.Array2f(0, 0))
+    ours = pbr.load_dict(spec, mode="mono").eval(BSDFContext(), si, jt.Array3f(*WO))
+    assert type(ours) is jt.Array1f
+    np.testing.assert_allclose(float(ours.x[0]), theirs.ravel()[0], rtol=2e-6, atol=1e-7)
+
+
+# -- normal and bump maps -------------------------------------------------------------------
+
+def _interaction(uv, wl):
+    """A pbr SurfaceInteraction on the z = 0 plane, shading frame = world, at uv."""
+    n = len(uv)
+    z = dr.zeros(jt.Float, n)
+    frame = Frame(jt.Array3f(1.0 + z, z, z), jt.Array3f(z, 1.0 + z, z), jt.Array3f(z, z, 1.0 + z))
+    return SurfaceInteraction(z, jt.Array3f(z, z, z), jt.Array3f(z, z, 1.0 + z), frame, jt.vec2(uv),
+                              jt.Array3f(1.0 + z, z, z), jt.Array3f(*(c + z for c in WI)),
+                              dr.zeros(jt.UInt32, n), dr.zeros(jt.UInt32, n), dp_dv=jt.Array3f(z, 1.0 + z, z),
+                              wavelengths=None if wl is None else array4(wl))
+
+
+def _perturbed_spec(path, kind):
+    nested = {"type": "roughconductor", "material": "Al", "alpha": 0.3}
+    if kind == "normalmap":
+        return {"type": "normalmap", "normalmap": {"type": "bitmap", "filename": str(path), "raw": True}, "bsdf": nested}
+    return {"type": "bumpmap", "texture": {"type": "bitmap", "filename": str(path), "raw": True}, "scale": 0.2,
+            "bsdf": nested}
+
+
+@pytest.mark.parametrize("kind", ["normalmap", "bumpmap"])
+def test_perturbed_frames_eval_as_mitsuba(tmp_path, kind):
+    """normalmap (an RGB bitmap with raw=true, read by eval_3) and bumpmap (a grey height map)
+    over a rough conductor: BSDF::eval at random uv and 4 wavelengths, and in mono mode."""
+    rng = np.random.default_rng(21)
+    channels = 3 if kind == "normalmap" else 1
+    texels = rng.uniform(0.3, 0.7, (4, 4, channels)).astype(np.float32)
+    if kind == "normalmap":
+        texels[..., 2] = rng.uniform(0.85, 1.0, (4, 4))
+    path = tmp_path / "map.exr"
+    write_exr(path, Image(texels, ("R", "G", "B") if channels == 3 else ("Y",)))
+    spec = _perturbed_spec(path, kind)
+    uv = rng.random((16, 2)).astype(np.float32)
+    wl = wavelengths(16)
+    theirs = []
+    with variant("scalar_spectral") as mi:
+        for k in range(len(uv)):
+            def setup(mi, si, k=k):
+                si.uv = mi.Point2f(*map(float, uv[k]))
+                si.dp_du, si.dp_dv, si.n = mi.Vector3f(1, 0, 0), mi.Vector3f(0, 1, 0), mi.Normal3f(0, 0, 1)
+            theirs.append(_mitsuba_eval_bsdf(mi, spec, wl[k:k + 1], setup)[0])
+    assert np.array(theirs).min() > 0
+    ours = pbr.load_dict(spec, mode="spectral").eval(BSDFContext(), _interaction(uv, wl), jt.Array3f(*WO))
+    np.testing.assert_allclose(lanes(ours), np.array(theirs), rtol=1e-5, atol=1e-6)
+    with variant("llvm_ad_mono") as mi:
+        bsdf = mi.load_dict(spec)
+        si = dr.zeros(mi.SurfaceInteraction3f, len(uv))
+        si.wi = mi.Vector3f(*WI)
+        si.sh_frame = mi.Frame3f(mi.Vector3f(0, 0, 1))
+        si.uv = mi.Point2f(uv[:, 0], uv[:, 1])
+        si.dp_du, si.dp_dv, si.n = mi.Vector3f(1, 0, 0), mi.Vector3f(0, 1, 0), mi.Normal3f(0, 0, 1)
+        mono = np.array(bsdf.eval(mi.BSDFContext(), si, mi.Vector3f(*WO)), np.float32).reshape(-1)
+    ours = pbr.load_dict(spec, mode="mono").eval(BSDFContext(), _interaction(uv, None), jt.Array3f(*WO))
+    np.testing.assert_allclose(np.array(ours.x), mono, rtol=1e-5, atol=1e-6)
+
+
+def test_raw_rgb_bitmap_is_no_spectrum(tmp_path):
+    """In spectral mode an RGB bitmap with raw=true loads (a normal map reads it with eval_3)
+    but refuses eval, as Mitsuba's ('texture conversion into spectra was explicitly
+    disabled'); an upsampled one refuses eval_3 and eval_1_grad."""
+    path = tmp_path / "t.exr"
+    write_exr(path, Image(np.full((2, 2, 3), 0.5, np.float32), ("R", "G", "B")))
+    si = types.SimpleNamespace(uv=jt.Array2f(0.3, 0.4), wavelengths=array4(wavelengths(1)))
+    raw = pbr.load_dict({"type": "bitmap", "filename": str(path), "raw": True}, mode="spectral")
+    with pytest.raises(SceneError, match="explicitly disabled"):
+        raw.eval(si)
+    np.testing.assert_allclose([float(c[0]) for c in raw.eval_3(si)], [0.5, 0.5, 0.5])
+    upsampled = pbr.load_dict({"type": "bitmap", "filename": str(path)}, mode="spectral")
+    with pytest.raises(SceneError, match="holds spectra"):
+        upsampled.eval_3(si)
+    with pytest.raises(SceneError, match="holds spectra"):
+        upsampled.eval_1_grad(si)
+
+
+# -- the spot light's texture ----------------------------------------------------------------
+
+def test_textured_spot_matches_mitsuba():
+    """A spot's texture (a checkerboard of colours: reflectance spectra, upsampled) times its
+    intensity (an emitter's D65 spectrum), sampled from points around the axis."""
+    from test_spectral_mode import _delta_light
+    spec = {"type": "spot", "cutoff_angle": 35.0, "beam_width": 20.0, "to_world": "lookat",
+            "intensity": {"type": "rgb", "value": [4.0, 3.0, 2.0]},
+            "texture": {"type": "checkerboard", "color0": {"type": "rgb", "value": [0.9, 0.3, 0.1]},
+                        "color1": {"type": "rgb", "value": [0.1, 0.4, 0.8]}}}
+    rng = np.random.default_rng(5)
+    points = np.array([0.0, -0.3, 0.2]) + rng.normal(0, 0.25, (24, 3))
+    wl = wavelengths(24)
+    with variant("scalar_spectral") as mi:
+        emitter = mi.load_dict(_delta_light(mi, spec))
+        it = mi.Interaction3f()
+        theirs = []
+        for p, w in zip(points, wl):
+            it.p = mi.Point3f(*map(float, p))
+            it.wavelengths = mi.Spectrum(*map(float, w))
+            theirs.append(list(emitter.sample_direction(it, mi.Point2f(0.5, 0.5))[1]))
+    theirs = np.array(theirs, np.float32)
+    emitter = pbr.load_dict(_delta_light(pbr, spec), mode="spectral")
+    emitter.index = 0
+    it = types.SimpleNamespace(p=jt.vec3(points.astype(np.float32)), wavelengths=array4(wl))
+    _, weight = emitter.sample_direction(it, jt.Array2f(0.5, 0.5))
+    assert (theirs.max(axis=1) > 0).sum() > 10
+    np.testing.assert_allclose(lanes(weight), theirs, rtol=2e-6, atol=ATOL * theirs.max() * 4)
+
+
+# -- mesh attributes -------------------------------------------------------------------------
+
+ATTRIBUTES = [("vertex_color", 1.0), ("vertex_w", 2.0), ("face_id", 1.0), ("face_k_color", 1 / 255)]
+
+
+def _attribute_scenes(lib, paths, mode=None):
+    """Two height fields with every attribute of test_mesh_attribute, pbr's read by its
+    shared blend of mesh_attribute BSDFs, Mitsuba's plain diffuse (the texture is evaluated
+    on its own there)."""
+    from test_mesh_attribute import OFFSETS, READER
+    from pbr.core import Transform
+
+    def translate(v):
+        return Transform.translate(v) if lib is pbr else lib.ScalarTransform4f().translate(v)
+    shapes = {f"mesh{i}": {"type": "ply", "filename": str(path), "to_world": translate(OFFSETS[i]),
+                           "bsdf": {"type": "ref", "id": "reader"} if lib is pbr else {"type": "diffuse"}}
+              for i, path in enumerate(paths)}
+    if lib is pbr:
+        return pbr.load_dict({"type": "scene", "reader": READER, **shapes}, mode=mode)
+    return lib.load_dict({"type": "scene", **shapes})
+
+
+def test_mesh_attributes_match_mitsuba(tmp_path):
+    """mesh_attribute at ray hits in spectral mode (a 3-component ``*color*`` attribute: the
+    corners' upsampled spectra blended; 1 component: its value at every wavelength) against
+    Mitsuba's scalar_spectral (whose llvm_ad_spectral aborts on colour attributes in LLVM), and
+    in mono mode (the blended colour's luminance) against llvm_ad_mono."""
+    from test_mesh_attribute import attribute_meshes, hit_rays
+    from pbr.ray import Ray
+    paths = attribute_meshes(tmp_path)
+    o, shape, _ = hit_rays(paths, n_per_mesh=40)
+    o32 = o.astype(np.float32)
+    n = len(o32)
+    on_mesh = shape >= 0
+    wl = wavelengths(n)
+    with variant("llvm_ad_mono") as mi:
+        scene = _attribute_scenes(mi, paths)             # (alive while its hits are evaluated)
+        mi_si = scene.ray_intersect(mi.Ray3f(mi.Point3f(*o32.T), mi.Vector3f(0, 0, -1)))
+        mono = {name: np.array(mi.load_dict({"type": "mesh_attribute", "name": name, "scale": scale}).eval(mi_si),
+                               np.float32).reshape(-1) for name, scale in ATTRIBUTES}
+    ray = Ray(jt.Array3f(*o32.T), jt.Array3f(0, 0, -1) + dr.zeros(jt.Array3f, n), dr.full(jt.Float, dr.largest(jt.Float), n))
+    si = _attribute_scenes(pbr, paths, "spectral").ray_intersect(ray)
+    si.wavelengths = array4(wl)
+    with variant("scalar_spectral") as mi:
+        scene = _attribute_scenes(mi, paths)
+        hits = [scene.ray_intersect(mi.Ray3f(mi.Point3f(*map(float, p)), mi.Vector3f(0, 0, -1))) for p in o32]
+        for h, w in zip(hits, wl):
+            h.wavelengths = mi.Spectrum(*map(float, w))
+        for name, scale in ATTRIBUTES:
+            texture = mi.load_dict({"type": "mesh_attribute", "name": name, "scale": scale})
+            theirs = np.array([list(texture.eval(h)) if h.is_valid() else [0.0] * 4 for h in hits], np.float32)
+            ours = pbr.load_dict({"type": "mesh_attribute", "name": name, "scale": scale}, mode="spectral").eval(si)
+            assert theirs[on_mesh].max() > 0.1 * scale, name
+            np.testing.assert_allclose(np.broadcast_to(lanes(ours), wl.shape), theirs, rtol=1e-5, atol=2e-6 * scale,
+                                       err_msg=name)
+    si = _attribute_scenes(pbr, paths, "mono").ray_intersect(ray)
+    for name, scale in ATTRIBUTES:
+        ours = pbr.load_dict({"type": "mesh_attribute", "name": name, "scale": scale}, mode="mono").eval(si)
+        assert type(ours) is jt.Array1f
+        np.testing.assert_allclose(np.array(ours.x), mono[name], rtol=1e-5, atol=2e-6 * scale, err_msg=name)

@@ -485,7 +485,7 @@ def test_conductors_match_mitsuba(spec):
     check_sampled_weight(spec, 0.3)
 
 
-def check_sampled_weight(spec, sample1):
+def check_sampled_weight(spec, sample1, rtol=2e-6):
     """spec's BSDF::sample weight at 32 × 4 wavelengths, pbr's against Mitsuba's scalar_spectral."""
     wl = wavelengths(32)
     wi = (0.3, 0.2, float(np.sqrt(1 - 0.13)))
@@ -503,7 +503,7 @@ def check_sampled_weight(spec, sample1):
     si = types.SimpleNamespace(wi=jt.Array3f(*wi), wavelengths=array4(wl), uv=jt.Array2f(0, 0))
     _, weight = pbr.load_dict(spec, mode="spectral").sample(BSDFContext(), si, jt.Float(sample1),
                                                             jt.Array2f(0.4, 0.6))
-    np.testing.assert_allclose(np.broadcast_to(lanes(weight), wl.shape), theirs, rtol=2e-6, atol=5e-7)
+    np.testing.assert_allclose(np.broadcast_to(lanes(weight), wl.shape), theirs, rtol=rtol, atol=5e-7)
 
 
 DIELECTRICS = [{"type": "dielectric", "specular_reflectance": {"type": "rgb", "value": [0.9, 0.5, 0.2]}},

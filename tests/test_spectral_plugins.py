@@ -140,19 +140,24 @@ def _mitsuba_eval_bsdf(mi, spec, wl, si_setup=None):
 @pytest.mark.parametrize("spec", COMBINATORS[:3], ids=COMBINATOR_IDS[:3])
 def test_combinators_eval_as_mitsuba(spec):
     """BSDF::eval (f·cos θo) at 4 wavelengths (spectral) and in mono mode."""
+    _check_eval(spec)
+
+
+def _check_eval(spec, rtol=2e-6):
+    """spec's BSDF::eval at 32 × 4 wavelengths (scalar_spectral) and in llvm_ad_mono."""
     wl = wavelengths(32)
     with variant("scalar_spectral") as mi:
         theirs = _mitsuba_eval_bsdf(mi, spec, wl)
     si = types.SimpleNamespace(wi=jt.Array3f(*WI), wavelengths=array4(wl), uv=jt.Array2f(0, 0))
     assert theirs.min() > 0
     ours = pbr.load_dict(spec, mode="spectral").eval(BSDFContext(), si, jt.Array3f(*WO))
-    np.testing.assert_allclose(np.broadcast_to(lanes(ours), wl.shape), theirs, rtol=2e-6, atol=5e-7)
+    np.testing.assert_allclose(np.broadcast_to(lanes(ours), wl.shape), theirs, rtol=rtol, atol=5e-7)
     with variant("llvm_ad_mono") as mi:
         theirs = _mitsuba_eval_bsdf(mi, spec, [[0.0]])
     si = types.SimpleNamespace(wi=jt.Array3f(*WI), wavelengths=None, uv=jt.Array2f(0, 0))
     ours = pbr.load_dict(spec, mode="mono").eval(BSDFContext(), si, jt.Array3f(*WO))
     assert type(ours) is jt.Array1f
-    np.testing.assert_allclose(float(ours.x[0]), theirs.ravel()[0], rtol=2e-6, atol=1e-7)
+    np.testing.assert_allclose(float(ours.x[0]), theirs.ravel()[0], rtol=rtol, atol=1e-7)
 
 
 # -- normal and bump maps -------------------------------------------------------------------
@@ -320,3 +325,67 @@ def test_mesh_attributes_match_mitsuba(tmp_path):
         ours = pbr.load_dict({"type": "mesh_attribute", "name": name, "scale": scale}, mode="mono").eval(si)
         assert type(ours) is jt.Array1f
         np.testing.assert_allclose(np.array(ours.x), mono[name], rtol=1e-5, atol=2e-6 * scale, err_msg=name)
+
+
+# -- principled ------------------------------------------------------------------------------
+
+BASE = {"type": "rgb", "value": [0.8, 0.35, 0.15]}
+PRINCIPLED = [
+    {"type": "principled", "base_color": BASE, "roughness": 0.35, "metallic": 0.3, "spec_tint": 0.4,
+     "sheen": 0.5, "sheen_tint": 0.6, "clearcoat": 0.5, "clearcoat_gloss": 0.4, "anisotropic": 0.3},
+    {"type": "principled", "base_color": BASE, "roughness": 0.3, "spec_trans": 0.6, "eta": 1.4, "spec_tint": 0.5},
+    {"type": "principledthin", "base_color": BASE, "roughness": 0.4, "spec_trans": 0.4, "diff_trans": 0.5,
+     "spec_tint": 0.5, "sheen": 0.4, "sheen_tint": 0.7, "eta": 1.45},
+]
+PRINCIPLED_IDS = ["opaque", "transmissive", "thin"]
+
+
+@pytest.mark.parametrize("spec", PRINCIPLED, ids=PRINCIPLED_IDS)
+@pytest.mark.parametrize("sample1", [0.05, 0.5, 0.95], ids=["diffuse", "middle", "specular"])
+def test_principled_samples_as_mitsuba(spec, sample1):
+    """principled and principledthin: the base colour upsampled, its luminance for the tints
+    (Mitsuba's luminance(spectrum, wavelengths)), against BSDF::sample in scalar_spectral.
+    The weight is eval/pdf of five lobes summed in float32 in another order than Mitsuba's:
+    within 1e-5 (test_bsdf_principled allows 1e-3 in RGB)."""
+    check_sampled_weight(spec, sample1, rtol=1e-5)
+
+
+@pytest.mark.parametrize("spec", PRINCIPLED, ids=PRINCIPLED_IDS)
+def test_principled_eval_as_mitsuba(spec):
+    """BSDF::eval at 4 wavelengths and in mono mode (the base colour's luminance is its value)."""
+    _check_eval(spec, rtol=1e-5)
+
+
+# -- hair ------------------------------------------------------------------------------------
+
+HAIR = [{"type": "hair"},
+        {"type": "hair", "eumelanin": 0.2, "pheomelanin": 0.6, "longitudinal_roughness": 0.1,
+         "azimuthal_roughness": 0.8, "scale_tilt": 5.0},
+        {"type": "hair", "sigma_a": {"type": "rgb", "value": [0.2, 0.25, 0.7]}, "scale": 2.0},
+        {"type": "hair", "sigma_a": 1.5, "int_ior": 1.33, "longitudinal_roughness": 0.45}]
+HAIR_IDS = ["brown", "blond", "sigma_a-rgb", "sigma_a-float"]
+
+
+@pytest.mark.parametrize("spec", HAIR, ids=HAIR_IDS)
+@pytest.mark.parametrize("sample1", [0.1, 0.45, 0.9], ids=["R", "TT", "TRT"])
+def test_hair_samples_as_mitsuba(spec, sample1):
+    """hair: the pigments' absorptions as spectra of their (clamped) colours' coefficients, the
+    segment choice by the attenuations' luminance at the path's wavelengths, against
+    BSDF::sample in scalar_spectral (a chain of exp, Fresnel and the logistic: within 1e-5,
+    test_bsdf_hair's tolerance in RGB is looser)."""
+    check_sampled_weight(spec, sample1, rtol=1e-5)
+
+
+@pytest.mark.parametrize("spec", HAIR[2:], ids=HAIR_IDS[2:])
+def test_hair_eval_as_mitsuba(spec):
+    _check_eval(spec, rtol=1e-5)
+
+
+def test_hair_pigments_are_refused_in_mono():
+    """Mitsuba's mono variants cannot evaluate the pigments' upsampled absorption."""
+    with variant("llvm_ad_mono") as mi, pytest.raises(RuntimeError, match="non-spectral color type"):
+        si = dr.zeros(mi.SurfaceInteraction3f, 1)
+        si.wi = mi.Vector3f(*WI)
+        mi.load_dict(HAIR[0]).eval(mi.BSDFContext(), si, mi.Vector3f(*WO))
+    with pytest.raises(SceneError, match="give 'sigma_a' in mono mode"):
+        pbr.load_dict(HAIR[0], mode="mono")

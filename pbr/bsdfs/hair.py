@@ -38,6 +38,11 @@ s(β_n) trimmed to [−π, π] about Φ_p = 2p γt − 2γi + pπ. Sampling pick
 luminance(A_p) / Σ luminance(A_q) from sample1, reuses the rest of it for Δφ, and draws θo
 from sample2 (Mitsuba's order, so the same samples give the same directions). As in
 Mitsuba, the last segment (p = 3) samples sin θo = 0, not M_3, while pdf() counts M_3.
+
+In spectral mode, as Mitsuba's: sigma_a is an (unbounded) spectrum, the pigments' absorptions
+the spectra of their colours' Jakob–Hanika coefficients (clamped to [0, 1] by the fetch), and
+the segment choice weighs luminance(A_p) = (1/4) Σₖ ȳ(λₖ) A_p(λₖ). Mono mode takes sigma_a's
+luminance and refuses the pigments, which Mitsuba's mono variants cannot evaluate.
 """
 from __future__ import annotations
 
@@ -48,8 +53,11 @@ import numpy as np
 
 from .. import jit as jt
 from ..color import LUMINANCE
+from ..core.spectrum import ALL_MODES
 from ..kinds import components
 from ..registry import register
+from ..spectral import cie
+from ..spectral.srgb_model import srgb_model_eval_jit, srgb_model_fetch
 from ..warp import square_to_rough_fiber_pdf
 from .base import BSDF, BSDFContext, BSDFFlags, BSDFSample, has_flag
 from .fresnel import fresnel
@@ -151,9 +159,11 @@ class Hair(BSDF):
     flags = int(BSDFFlags.Glossy | BSDFFlags.Anisotropic | BSDFFlags.NonSymmetric | BSDFFlags.FrontSide
                 | BSDFFlags.Null | BSDFFlags.BackSide)
     kind_params = ("eta", "eumelanin", "pheomelanin", "scale", "v", "s", "sin_2k_alpha", "cos_2k_alpha")
+    modes = ALL_MODES
 
     def __init__(self, props):
         self.id = props.id
+        self.mode = props.mode
         beta_m = props.get_float("longitudinal_roughness", 0.3, min=0.0, max=1.0)
         beta_n = props.get_float("azimuthal_roughness", 0.3, min=0.0, max=1.0)
         alpha = props.get_float("scale_tilt", 2.0)
@@ -165,6 +175,10 @@ class Hair(BSDF):
         self.eumelanin = props.get_float("eumelanin", 1.3)
         self.pheomelanin = props.get_float("pheomelanin", 0.2)
         self.sigma_a = props.get_texture("sigma_a", None, unbounded=True)
+        if self.sigma_a is None and self.mode.is_mono:
+            props.error("the pigments (eumelanin, pheomelanin) are RGB absorptions upsampled to spectra, "
+                        "which Mitsuba's mono variants cannot evaluate ('srgb_model_eval(): invoked for a "
+                        "non-spectral color type'): give 'sigma_a' in mono mode")
         self.scale = props.get_float("scale", 1.0)
         self.v, self.s, self.sin_2k_alpha, self.cos_2k_alpha = fiber_constants(beta_m, beta_n, alpha)
 
@@ -175,8 +189,16 @@ class Hair(BSDF):
         return [v[0], v[1], v[2], v[2]]
 
     def absorption(self, si, active):
+        """σa: scale · sigma_a, or the pigments' concentrations times their absorptions (in
+        spectral mode the spectra of the absorptions' Jakob–Hanika coefficients, the colours
+        clamped to [0, 1] by the fetch, as Mitsuba's)."""
         if self.sigma_a is not None:
-            return self.scale * jt.Spectrum(self.sigma_a.eval(si, active))
+            return self.scale * self.mode.Spectrum(self.sigma_a.eval(si, active))
+        if self.mode.is_spectral:
+            def pigment(sigma_a):
+                coeffs = srgb_model_fetch(np.array(sigma_a, np.float32)).astype(np.float32)
+                return srgb_model_eval_jit(jt.Array3f(*(float(c) for c in coeffs)), si.wavelengths)
+            return self.eumelanin * pigment(EUMELANIN_SIGMA_A) + self.pheomelanin * pigment(PHEOMELANIN_SIGMA_A)
         return (self.eumelanin * jt.Spectrum(*EUMELANIN_SIGMA_A)
                 + self.pheomelanin * jt.Spectrum(*PHEOMELANIN_SIGMA_A))
 
@@ -192,7 +214,7 @@ class Hair(BSDF):
         cos_gamma_t = dr.safe_sqrt(1.0 - dr.square(sin_gamma_t))
         T = dr.exp(-self.absorption(si, active) * (2.0 * cos_gamma_t / cos_theta_t))
         f = fresnel(cos_theta_i * dr.safe_sqrt(1.0 - dr.square(h)), self.eta)[0]
-        a = [jt.Spectrum(f), dr.square(1.0 - f) * T]
+        a = [self.mode.Spectrum(f), dr.square(1.0 - f) * T]
         for _ in range(2, P_MAX):
             a.append(a[-1] * T * f)
         a.append(a[-1] * f * T / (1.0 - T * f))
@@ -202,11 +224,18 @@ class Hair(BSDF):
         """Probabilities of the segments: luminance(A_p) / Σ luminance(A_q) (with Mitsuba's
         unsigned sin θi = sqrt(1 − cos²θi))."""
         sin_theta_i = dr.safe_sqrt(1.0 - angles.cos_theta_i * angles.cos_theta_i)
-        lum = [luminance(a) for a in self.attenuation(si, sin_theta_i, angles.cos_theta_i, angles.h, active)]
+        lum = [self.luminance(a, si) for a in self.attenuation(si, sin_theta_i, angles.cos_theta_i, angles.h, active)]
         total = lum[0]
         for x in lum[1:]:
             total = total + x
         return [x / total for x in lum]
+
+    def luminance(self, a, si):
+        """Mitsuba's luminance of A_p in the mode: RGB's Y, the value (mono), or
+        (1/4) Σₖ ȳ(λₖ) A_p(λₖ) (spectral)."""
+        if self.mode.is_spectral:
+            return cie.luminance(a, si.wavelengths)
+        return a.x if self.mode.is_mono else luminance(a)
 
     def tilted(self, angles: FiberAngles, p: int):
         """(sin θi', |cos θi'|): θi rotated by the scales' tilt, −2α, α, 4α for p = 0, 1, 2."""
@@ -254,7 +283,7 @@ class Hair(BSDF):
     def eval_pdf(self, ctx: BSDFContext, si, wo, active=True):
         n = dr.width(wo)
         if not has_flag(ctx.type_mask, BSDFFlags.Glossy):
-            return dr.zeros(jt.Spectrum, n), dr.zeros(jt.Float, n)
+            return dr.zeros(self.mode.Spectrum, n), dr.zeros(jt.Float, n)
         active = jt.Bool(active) | dr.zeros(jt.Bool, n)
         angles = fiber_angles(si.wi)
         gamma_t = self.gamma_t(angles)

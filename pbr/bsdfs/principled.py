@@ -51,6 +51,10 @@ returns the full mixture pdf and f·cos/pdf. GGX normals are sampled visible fro
 
 A lobe is switched on when its parameter is given and is not the constant 0 (Mitsuba's
 get_flag); eta/specular are mutually exclusive, specular s meaning η = 2/(1 − √(0.08 s)) − 1.
+
+In spectral and mono mode, as Mitsuba's variants: base_color is a reflectance spectrum and
+the tints divide it by its luminance (1/4) Σₖ ȳ(λₖ) base(λₖ) at the path's wavelengths
+(mono: the value itself; principledhelpers.spectrum_luminance).
 """
 from __future__ import annotations
 
@@ -61,12 +65,13 @@ import numpy as np
 
 from .. import jit as jt
 from .. import warp
+from ..core.spectrum import ALL_MODES
 from ..registry import register
 from .base import BSDF, BSDFFlags, BSDFSample, TransportMode
 from .fresnel import fresnel, reflect_about, refract_about
-from .principledhelpers import (GTR1, diffuse_terms, f32, ggx, lobe_enabled, luminance, microfacet_compatible,
+from .principledhelpers import (GTR1, diffuse_terms, f32, ggx, lobe_enabled, microfacet_compatible,
                                 sampling_rate, schlick_fresnel, schlick_r0, schlick_weight, sheen_color,
-                                smith_ggx1, tint, weight_texture)
+                                smith_ggx1, spectrum_luminance, tint, weight_texture)
 
 
 @dataclass
@@ -83,6 +88,7 @@ class _Lanes:
     sheen_tint: object
     spec_tint: object
     flatness: object
+    wavelengths: object = None     # the path's (spectral mode)
 
 
 # ------------------------------------------------------------------------ the BSDF
@@ -91,9 +97,11 @@ class _Lanes:
 class Principled(BSDF):
     OPTIONAL = ("anisotropic", "spec_trans", "sheen", "sheen_tint", "flatness", "spec_tint",
                 "metallic", "clearcoat")
+    modes = ALL_MODES
 
     def __init__(self, props):
         self.id = props.id
+        self.mode = props.mode
         self.base_color = props.get_texture("base_color", 0.5)
         self.roughness = weight_texture(props, "roughness", 0.5)
         self.has = {name: lobe_enabled(props, name) for name in self.OPTIONAL}
@@ -142,7 +150,7 @@ class Principled(BSDF):
         return _Lanes(self.base_color.eval(si, active), self.roughness.eval_1(si, active),
                       *(value(n) for n in ("anisotropic", "spec_trans", "metallic", "clearcoat",
                                            "clearcoat_gloss", "sheen", "sheen_tint", "spec_tint",
-                                           "flatness")))
+                                           "flatness")), getattr(si, "wavelengths", None))
 
     def _lobe_probabilities(self, p: _Lanes, F, front):
         """(diffuse, clearcoat, transmission) sampling probabilities; reflection takes the rest."""
@@ -159,16 +167,16 @@ class Principled(BSDF):
         """Front side: (1 − m)(1 − spec_tint) F + m·Schlick(base) + (1 − m) spec_tint·Schlick(tint·R0(η));
         back side: bsdf·F (no tint, no metal inside)."""
         eta = self.eta
-        schlick = jt.Spectrum(0.0)
+        schlick = self.mode.Spectrum(0.0)
         if self.has["metallic"]:
             schlick += p.metallic * schlick_fresnel(p.base_color, cos_theta_i, eta)
         if self.has["spec_tint"]:
             eta_it = dr.select(cos_theta_i >= 0, eta, 1.0 / eta)
-            r0 = tint(p.base_color, luminance(p.base_color)) * schlick_r0(eta_it)
+            r0 = tint(p.base_color, spectrum_luminance(self.mode, p.base_color, p.wavelengths)) * schlick_r0(eta_it)
             schlick += (1.0 - p.metallic) * p.spec_tint * schlick_fresnel(r0, cos_theta_i, eta)
         front_F = (1.0 - p.metallic) * (1.0 - p.spec_tint) * F + schlick
         bsdf = (1.0 - p.metallic) * p.spec_trans
-        return dr.select(front, front_F, jt.Spectrum(bsdf * F))
+        return dr.select(front, front_F, self.mode.Spectrum(bsdf * F))
 
     def _half_vector(self, wi, wo, eta_path, reflect):
         """h ∝ wi + wo (reflection) or wi + η_path wo (refraction), turned to +z."""
@@ -197,7 +205,7 @@ class Principled(BSDF):
         distr = ggx(p.anisotropic, p.roughness, self.has["anisotropic"])
         D = distr.eval(h)
         G = distr.G(wi, wo, h)
-        value = jt.Spectrum(0.0)
+        value = self.mode.Spectrum(0.0)
 
         spec_reflect = active & reflect & refl_ok & (F > 0)
         F_p = self._principled_fresnel(F, p, dr.dot(wi, h), front)
@@ -225,7 +233,7 @@ class Principled(BSDF):
 
         if self.has["sheen"]:
             sheen = active & (p.sheen > 0) & reflect & (1.0 - p.metallic > 0) & front
-            c = sheen_color(p.base_color, p.sheen_tint, self.has["sheen_tint"])
+            c = sheen_color(p.base_color, p.sheen_tint, self.has["sheen_tint"], self.mode, p.wavelengths)
             value += dr.select(sheen, c * (p.sheen * (1.0 - p.metallic) * schlick_weight(dr.abs(cos_d))
                                            * dr.abs(cos_o)), 0.0)
         return dr.select(active, value, 0.0)
@@ -315,4 +323,4 @@ class Principled(BSDF):
         return bs, dr.select(active, value / dr.select(active, pdf, 1.0), 0.0)
 
     def albedo(self, si, active=True):
-        return jt.Spectrum(self.base_color.eval(si, active))
+        return self.mode.Spectrum(self.base_color.eval(si, active))

@@ -9,6 +9,7 @@ import numpy as np
 
 from .. import jit as jt
 from ..color import luminance_jit
+from ..spectral import cie
 from .microfacet import GGX, MicrofacetDistribution
 
 luminance = luminance_jit
@@ -84,11 +85,22 @@ def diffuse_terms(cos_theta_i, cos_theta_o, cos_theta_d, roughness, flatness, ha
     return dr.lerp(f_diff + f_retro, f_ss, flatness)
 
 
-def sheen_color(base_color, sheen_tint, has_sheen_tint: bool):
+def spectrum_luminance(mode, value, wavelengths):
+    """Mitsuba's luminance(value, wavelengths) in ``mode``: Y of an RGB colour, the value itself
+    in mono, (1/4) Σₖ ȳ(λₖ) v(λₖ) in spectral (pbr.spectral.cie.luminance)."""
+    if mode.is_spectral:
+        return cie.luminance(value, wavelengths)
+    if mode.is_mono:
+        return value.x
+    return luminance(value)
+
+
+def sheen_color(base_color, sheen_tint, has_sheen_tint: bool, mode, wavelengths=None):
     """lerp(1, tint(base), sheen_tint): the sheen's colour."""
     if not has_sheen_tint:
-        return jt.Spectrum(1.0)
-    return dr.lerp(jt.Spectrum(1.0), tint(base_color, luminance(base_color)), sheen_tint)
+        return mode.Spectrum(1.0)
+    lum = spectrum_luminance(mode, base_color, wavelengths)
+    return dr.lerp(mode.Spectrum(1.0), tint(base_color, lum), sheen_tint)
 
 
 class GTR1:

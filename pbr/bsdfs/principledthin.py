@@ -48,6 +48,10 @@ f·|cos θo| sums (h = normalize(wi + wo_r), wo_r = wo mirrored to wi's side)
 Sampling picks specular reflection, specular transmission, diffuse reflection and diffuse
 transmission with probabilities ∝ (t r_sr/2, t r_st/2, (1 − t)(1 − d) r_dr, (1 − t) d r_dt),
 r_* the *_sampling_rate parameters. Helpers are shared with principled.py.
+
+In spectral and mono mode, as Mitsuba's variants: base_color is a reflectance spectrum and
+the tints divide it by its luminance (1/4) Σₖ ȳ(λₖ) base(λₖ) at the path's wavelengths
+(mono: the value itself; principledhelpers.spectrum_luminance).
 """
 from __future__ import annotations
 
@@ -55,11 +59,13 @@ import drjit as dr
 
 from .. import jit as jt
 from .. import warp
+from ..core.spectrum import ALL_MODES
 from ..registry import register
 from .base import BSDF, BSDFFlags, BSDFSample
 from .fresnel import fresnel, reflect_about
-from .principledhelpers import (diffuse_terms, ggx, lobe_enabled, luminance, microfacet_compatible, sampling_rate,
-                         schlick_fresnel, schlick_r0, schlick_weight, sheen_color, tint, weight_texture)
+from .principledhelpers import (diffuse_terms, ggx, lobe_enabled, microfacet_compatible, sampling_rate,
+                         schlick_fresnel, schlick_r0, schlick_weight, sheen_color, spectrum_luminance, tint,
+                         weight_texture)
 
 
 def mirror_z(v):
@@ -70,8 +76,11 @@ def mirror_z(v):
 class PrincipledThin(BSDF):
     OPTIONAL = ("anisotropic", "spec_trans", "sheen", "sheen_tint", "flatness", "spec_tint", "diff_trans")
 
+    modes = ALL_MODES
+
     def __init__(self, props):
         self.id = props.id
+        self.mode = props.mode
         self.base_color = props.get_texture("base_color", 0.5)
         self.roughness = weight_texture(props, "roughness", 0.5)
         self.has = {name: lobe_enabled(props, name) for name in self.OPTIONAL}
@@ -127,14 +136,14 @@ class PrincipledThin(BSDF):
         reflect, refract = cos_o > 0, cos_o < 0
         wo_r = jt.Array3f(wo_t.x, wo_t.y, dr.abs(wo_t.z))
         h = dr.normalize(wi + wo_r)
-        value = jt.Spectrum(0.0)
+        value = self.mode.Spectrum(0.0)
 
         if self.has["spec_trans"]:
             F, _, _, _ = fresnel(dr.dot(wi, h), eta_t)
             d_r, d_t = self._distributions(si, active, roughness, eta_t)
             spec_reflect = active & (spec_trans > 0) & reflect & microfacet_compatible(h, wi, wo_t, wi.z, True)
             spec_tint = self._value("spec_tint", si, active)
-            F_thin = self._thin_fresnel(F, spec_tint, base, dr.dot(wi, h), eta_t)
+            F_thin = self._thin_fresnel(F, spec_tint, base, dr.dot(wi, h), eta_t, si.wavelengths)
             value += dr.select(spec_reflect,
                                F_thin * (spec_trans * d_r.eval(h) * d_r.G(wi, wo_t, h) / (4.0 * cos_i)), 0.0)
             spec_trans_on = active & refract & (spec_trans > 0) & microfacet_compatible(h, wi, wo_t, wi.z, False)
@@ -148,7 +157,8 @@ class PrincipledThin(BSDF):
         value += dr.select(diffuse, base * (w_d * cos_o * dr.inv_pi * f_d), 0.0)
         if self.has["sheen"]:
             sheen = self._value("sheen", si, active)
-            c = sheen_color(base, self._value("sheen_tint", si, active), self.has["sheen_tint"])
+            c = sheen_color(base, self._value("sheen_tint", si, active), self.has["sheen_tint"], self.mode,
+                            si.wavelengths)
             value += dr.select(diffuse, c * (sheen * w_d * schlick_weight(dr.abs(cos_d)) * dr.abs(cos_o)), 0.0)
 
         if self.has["diff_trans"]:
@@ -156,12 +166,12 @@ class PrincipledThin(BSDF):
             value += dr.select(transmit, base * ((1.0 - spec_trans) * diff_trans * dr.inv_pi * dr.abs(cos_o)), 0.0)
         return dr.select(active, value, 0.0)
 
-    def _thin_fresnel(self, F, spec_tint, base, cos_theta_i, eta_t):
+    def _thin_fresnel(self, F, spec_tint, base, cos_theta_i, eta_t, wavelengths):
         """lerp(F, Schlick(tint(base)·R0(η_t)), spec_tint)."""
         if not self.has["spec_tint"]:
-            return jt.Spectrum(dr.lerp(F, 0.0, spec_tint))
-        r0 = tint(base, luminance(base)) * schlick_r0(eta_t)
-        return dr.lerp(jt.Spectrum(F), schlick_fresnel(r0, cos_theta_i, eta_t), spec_tint)
+            return self.mode.Spectrum(dr.lerp(F, 0.0, spec_tint))
+        r0 = tint(base, spectrum_luminance(self.mode, base, wavelengths)) * schlick_r0(eta_t)
+        return dr.lerp(self.mode.Spectrum(F), schlick_fresnel(r0, cos_theta_i, eta_t), spec_tint)
 
     def pdf(self, ctx, si, wo, active=True):
         cos_i = si.wi.z
@@ -238,4 +248,4 @@ class PrincipledThin(BSDF):
         return bs, dr.select(active, value / dr.select(active, pdf, 1.0), 0.0)
 
     def albedo(self, si, active=True):
-        return jt.Spectrum(self.base_color.eval(si, active))
+        return self.mode.Spectrum(self.base_color.eval(si, active))

@@ -5,6 +5,7 @@ spectra read from .spd files, and the spot light's texture; and the refusals whe
 variants cannot evaluate a plugin. The reference scenes of these plugins (bsdf_combinators,
 bsdf_normalmap, bsdf_bumpmap, emitter_spot_texture, tex_mesh_attribute in tests/data/modes)
 are judged by tests/test_spectral_mode.py's image tests."""
+import math
 import types
 
 import pbr  # noqa: I001  (first: it picks Dr.Jit's LLVM library)
@@ -389,3 +390,51 @@ def test_hair_pigments_are_refused_in_mono():
         mi.load_dict(HAIR[0]).eval(mi.BSDFContext(), si, mi.Vector3f(*WO))
     with pytest.raises(SceneError, match="give 'sigma_a' in mono mode"):
         pbr.load_dict(HAIR[0], mode="mono")
+
+
+# -- measured --------------------------------------------------------------------------------
+
+def _spectral_measurement(path, isotropic=True):
+    """A spectral RGL file from the synthetic RGB one of tools/make_measured_example.py: its
+    'spectra' at 7 wavelengths on [360, 1000] nm mix the RGB slices with smooth weights."""
+    from test_bsdf_measured import THETA_I, make_measured_example
+    from pbr.io.tensorfile import write_tensor_file
+    phi_i = np.array([0.0, math.pi], np.float32) if isotropic else np.linspace(-math.pi, math.pi, 5)
+    fields = make_measured_example.synthesize(theta_i=THETA_I, phi_i=phi_i, alpha=(0.2, 0.35))
+    rgb = fields.pop("rgb")
+    w = np.array([360, 420, 500, 560, 640, 760, 1000], np.float32)
+    mix = np.stack([np.exp(-((w - c) / 120.0) ** 2) for c in (620, 540, 450)], axis=1)   # (7, 3)
+    fields["spectra"] = np.einsum("ijcxy,kc->ijkxy", rgb, mix).astype(np.float32)
+    fields["wavelengths"] = w
+    write_tensor_file(path, fields)
+    return str(path)
+
+
+@pytest.mark.parametrize("isotropic", [True, False], ids=["isotropic", "anisotropic"])
+def test_spectral_measurement_matches_mitsuba(tmp_path, isotropic):
+    """measured in spectral mode: the file's spectra interpolated at the path's wavelengths
+    (Mitsuba's m_spectra.eval with λ as the third parameter): sample weight and eval."""
+    spec = {"type": "measured", "filename": _spectral_measurement(tmp_path / "s.bsdf", isotropic)}
+    check_sampled_weight(spec, 0.5, rtol=1e-5)
+    wl = wavelengths(32)
+    with variant("scalar_spectral") as mi:
+        theirs = _mitsuba_eval_bsdf(mi, spec, wl)
+    si = types.SimpleNamespace(wi=jt.Array3f(*WI), wavelengths=array4(wl), uv=jt.Array2f(0, 0))
+    ours = pbr.load_dict(spec, mode="spectral").eval(BSDFContext(), si, jt.Array3f(*WO))
+    assert theirs.min() > 0
+    np.testing.assert_allclose(lanes(ours), theirs, rtol=1e-5, atol=1e-7)
+
+
+def test_measurement_formats_are_refused_as_by_mitsuba(tmp_path):
+    """A spectral file in RGB mode, an RGB file in spectral mode, either in mono mode."""
+    from test_bsdf_measured import make_measured_example
+    spectral = _spectral_measurement(tmp_path / "s.bsdf")
+    rgb = str(make_measured_example.write_example(tmp_path / "r.bsdf", theta_i=[0.0, 0.5, 1.0], phi_i=[0.0, math.pi]))
+    for path, mode, message in ((spectral, "rgb", "needs spectral mode"), (rgb, "spectral", "needs RGB mode"),
+                                (spectral, "mono", "mono variants refuse"), (rgb, "mono", "mono variants refuse")):
+        with pytest.raises(SceneError, match=message):
+            pbr.load_dict({"type": "measured", "filename": path}, mode=mode)
+    with variant("scalar_spectral") as mi, pytest.raises(RuntimeError, match="RGB variant"):
+        mi.load_dict({"type": "measured", "filename": rgb})
+    with variant("llvm_ad_mono") as mi, pytest.raises(RuntimeError, match="spectral variant"):
+        mi.load_dict({"type": "measured", "filename": spectral})

@@ -1,12 +1,14 @@
 """Measured reflectance, as Mitsuba's `measured`: the RGL material format of Dupuy & Jakob
 2018, "An Adaptive Parameterization for Efficient Material Acquisition and Rendering".
-One-sided (black from the back), RGB files only (Mitsuba's RGB variants).
+One-sided (black from the back). RGB files in RGB mode, spectral files in spectral mode, as
+Mitsuba's variants (each refuses the other kind; its mono variants refuse both, and so does
+pbr's mono mode).
 
 =========== ====== ========== ==============================================================
 Parameter   Type   Default    Meaning
 =========== ====== ========== ==============================================================
 filename    string (required) the ``.bsdf`` tensor file (pbr.io.tensorfile) of an RGB
-                              measurement (spectral files need Mitsuba's spectral variants)
+                              measurement (RGB mode) or a spectral one (spectral mode)
 =========== ====== ========== ==============================================================
 
 The file tabulates, for a grid of incident directions (θi at ``theta_i``, φi at ``phi_i``),
@@ -25,6 +27,10 @@ Sampling reflects wi about m; the density of wo is
 
 the first factor of the denominator dω_m/du_m, the second dωo/dω_m. Anisotropic files
 whose ``phi_i`` covers 2π/k (k = 2, 4) are mirrored into that range first.
+
+A spectral file has ``spectra`` (one slice per wavelength of ``wavelengths``, nm) instead of
+``rgb``: f·cos θo at λ interpolates it linearly in λ, as in φi and θi (Mitsuba's
+``m_spectra.eval`` with λₖ as the third parameter), at each of the path's wavelengths.
 """
 from __future__ import annotations
 
@@ -37,6 +43,7 @@ import numpy as np
 from .. import jit as jt
 from ..distribution2d import MarginalContinuous2D
 from ..errors import SceneError
+from ..core.spectrum import ALL_MODES
 from ..io.tensorfile import read_tensor_file, typed_field
 from ..registry import register
 from .base import BSDF, BSDFContext, BSDFFlags, BSDFSample, has_flag
@@ -50,7 +57,10 @@ TWO_PI_SQUARED = float(np.float32(2) * np.square(np.float32(math.pi)))
 #: field -> (dtype, rank), as measured.cpp checks them
 FIELDS = {"theta_i": ("float32", 1), "phi_i": ("float32", 1), "ndf": ("float32", 2),
           "sigma": ("float32", 2), "vndf": ("float32", 4), "luminance": ("float32", 4),
-          "rgb": ("float32", 5), "description": ("uint8", 1), "jacobian": ("uint8", 1)}
+          "rgb": ("float32", 5), "description": ("uint8", 1), "jacobian": ("uint8", 1),
+          "spectra": ("float32", 5), "wavelengths": ("float32", 1)}
+#: the value table of a file, and its third parameter's grid, by format
+_SPECTRAL = ("spectra", "wavelengths")
 
 
 def elevation(d):
@@ -86,6 +96,9 @@ class MeasuredData:
     fields: dict
     description: str
     jacobian: bool
+    #: the reflectance table ('rgb' or 'spectra') and its third parameter's nodes (0, 1, 2 or λ)
+    values: np.ndarray = None
+    nodes: np.ndarray = None
 
 
 def _check_field(fields, name, where):
@@ -95,22 +108,22 @@ def _check_field(fields, name, where):
     return a
 
 
-def _check_shapes(f, where):
+def _check_shapes(f, where, table="rgb", channels=3):
     """The extents measured.cpp requires, and the grids at least 2 x 2."""
     n_phi, n_theta = len(f["phi_i"]), len(f["theta_i"])
-    expect = {"vndf": (n_phi, n_theta), "luminance": (n_phi, n_theta), "rgb": (n_phi, n_theta, 3),
+    expect = {"vndf": (n_phi, n_theta), "luminance": (n_phi, n_theta), table: (n_phi, n_theta, channels),
               "jacobian": (1,)}
     for name, lead in expect.items():
         if f[name].shape[:len(lead)] != lead:
             raise SceneError(f"field '{name}' has shape {list(f[name].shape)}, expected it to start "
                              f"with {list(lead)} (phi_i has {n_phi} values, theta_i {n_theta})", where)
-    if f["luminance"].shape[2:] != f["rgb"].shape[3:]:
-        raise SceneError(f"fields 'luminance' {list(f['luminance'].shape)} and 'rgb' "
-                         f"{list(f['rgb'].shape)} must share the last two extents", where)
-    if f["rgb"].shape[3] != f["rgb"].shape[4]:
-        raise SceneError(f"field 'rgb' has shape {list(f['rgb'].shape)}: its last two extents "
+    if f["luminance"].shape[2:] != f[table].shape[3:]:
+        raise SceneError(f"fields 'luminance' {list(f['luminance'].shape)} and '{table}' "
+                         f"{list(f[table].shape)} must share the last two extents", where)
+    if f[table].shape[3] != f[table].shape[4]:
+        raise SceneError(f"field '{table}' has shape {list(f[table].shape)}: its last two extents "
                          f"must be equal", where)
-    for name in ("ndf", "sigma", "vndf", "luminance", "rgb"):
+    for name in ("ndf", "sigma", "vndf", "luminance", table):
         if min(f[name].shape[-2:]) < 2:
             raise SceneError(f"field '{name}' has shape {list(f[name].shape)}: its grid must be "
                              f"at least 2 x 2", where)
@@ -119,23 +132,34 @@ def _check_shapes(f, where):
             raise SceneError(f"field '{name}' {f[name].tolist()} must be non-empty and increasing", where)
 
 
-def read_measured(path) -> MeasuredData:
-    """The tables of an RGB measured file; SceneError naming the file for anything Mitsuba's
-    measured.cpp rejects, and for what its lookups assume: finite values, increasing θi and
-    φi grids, VNDF and luminance slices of positive mass (else it normalises to NaN)."""
+def read_measured(path, spectral: bool = False) -> MeasuredData:
+    """The tables of a measured file, RGB (``spectral`` False) or spectral; SceneError naming
+    the file for anything Mitsuba's measured.cpp rejects, and for what its lookups assume:
+    finite values, increasing θi, φi and wavelength grids, VNDF and luminance slices of
+    positive mass (else it normalises to NaN)."""
     where = str(path)
     f = read_tensor_file(path)
-    if "wavelengths" in f or "spectra" in f:
-        raise SceneError("a spectral measurement ('wavelengths', 'spectra'): pbr renders in RGB "
-                         "and needs the RGB version of the file (Mitsuba: a spectral variant)", where)
+    is_spectral = "wavelengths" in f
+    if is_spectral and not spectral:
+        raise SceneError("a spectral measurement ('wavelengths', 'spectra') needs spectral mode "
+                         "(Mitsuba: 'Measurements in spectral format require the use of a spectral "
+                         "variant'); load the scene with mode='spectral', or use the RGB file", where)
+    if spectral and not is_spectral:
+        raise SceneError("an RGB measurement needs RGB mode (Mitsuba: 'Measurements in RGB format "
+                         "require the use of a RGB variant'); use the spectral version of the file", where)
+    table, grid = _SPECTRAL if is_spectral else ("rgb", None)
     for name in FIELDS:
-        _check_field(f, name, where)
-    _check_shapes(f, where)
+        if name not in (_SPECTRAL if not is_spectral else ("rgb",)):
+            _check_field(f, name, where)
+    nodes = np.arange(3, dtype=np.float32) if grid is None else f[grid]
+    if grid is not None and (len(nodes) < 2 or np.any(np.diff(nodes) <= 0)):
+        raise SceneError(f"field 'wavelengths' {nodes.tolist()} must have at least 2 increasing values", where)
+    _check_shapes(f, where, table, len(nodes))
     for name in ("vndf", "luminance"):
         if np.any(f[name] < 0) or not np.all(f[name].sum(axis=(2, 3)) > 0):
             raise SceneError(f"field '{name}' must be >= 0 with a positive sum in every slice", where)
     description = bytes(f["description"]).decode("utf-8", errors="replace")
-    return MeasuredData(f["theta_i"], f["phi_i"], f, description, bool(f["jacobian"][0]))
+    return MeasuredData(f["theta_i"], f["phi_i"], f, description, bool(f["jacobian"][0]), f[table], nodes)
 
 
 @dataclass
@@ -151,12 +175,18 @@ class _Lookup:
 @register("bsdf", "measured")
 class Measured(BSDF):
     flags = int(BSDFFlags.GlossyReflection | BSDFFlags.FrontSide)
+    modes = ALL_MODES
 
     def __init__(self, props):
         self.id = props.id
+        self.mode = props.mode
         self.filename = props.get_path("filename")
+        if self.mode.is_mono:
+            props.error("Mitsuba's mono variants refuse both RGB and spectral measurements "
+                        "('Measurements in RGB format require the use of a RGB variant'): load the "
+                        "scene with mode='rgb' (an RGB file) or mode='spectral' (a spectral file)")
         try:
-            d = read_measured(self.filename)
+            d = read_measured(self.filename, spectral=self.mode.is_spectral)
         except SceneError as e:
             props.error(f"{e.location}: {e.detail}")
         self.description = d.description
@@ -169,8 +199,8 @@ class Measured(BSDF):
         self.sigma = MarginalContinuous2D(f["sigma"], normalize=False, sampling=False, what="sigma")
         self.vndf = MarginalContinuous2D(f["vndf"], params, what="vndf")
         self.luminance = MarginalContinuous2D(f["luminance"], params, what="luminance")
-        self.spectra = MarginalContinuous2D(f["rgb"], params + [np.arange(3, dtype=np.float32)],
-                                            normalize=False, sampling=False, what="rgb")
+        self.spectra = MarginalContinuous2D(d.values, params + [d.nodes], normalize=False, sampling=False,
+                                            what="spectra" if self.mode.is_spectral else "rgb")
 
     def _mirror(self, wi, v):
         """Both directions mirrored as the file's φi range asks (identity without reduction)."""
@@ -190,9 +220,11 @@ class Measured(BSDF):
         u_m.y = u_m.y - dr.floor(u_m.y)
         return _Lookup(wi, m, [phi_i, theta_i], jt.Array2f(theta2u(theta_i), phi2u(phi_i)), u_m)
 
-    def _value(self, sample, g: _Lookup, active):
-        """f·cos θo at the warp's sample point: the RGB table, times D/(4σ) with a Jacobian."""
-        spec = jt.Spectrum(*(self.spectra.eval(sample, g.params + [float(c)], active) for c in range(3)))
+    def _value(self, sample, g: _Lookup, active, wavelengths=None):
+        """f·cos θo at the warp's sample point: the RGB table (or the spectra at the path's
+        wavelengths), times D/(4σ) with a Jacobian."""
+        third = [float(c) for c in range(3)] if wavelengths is None else [wavelengths[k] for k in range(4)]
+        spec = self.mode.Spectrum(*(self.spectra.eval(sample, g.params + [c], active) for c in third))
         if self.jacobian:
             spec = spec * (self.ndf.eval(g.u_m, (), active) / (4.0 * self.sigma.eval(g.u_wi, (), active)))
         return spec
@@ -209,10 +241,10 @@ class Measured(BSDF):
     def eval_pdf(self, ctx, si, wo, active=True):
         active = active & (si.wi.z > 0) & (wo.z > 0)
         if not self._enabled(ctx):
-            return dr.zeros(jt.Spectrum, dr.width(wo)), dr.zeros(jt.Float, dr.width(wo))
+            return dr.zeros(self.mode.Spectrum, dr.width(wo)), dr.zeros(jt.Float, dr.width(wo))
         g = self._lookup(si.wi, wo)
         sample, vndf_pdf = self.vndf.invert(g.u_m, g.params, active)
-        value = self._value(sample, g, active)
+        value = self._value(sample, g, active, getattr(si, "wavelengths", None))
         lum_pdf = self.luminance.eval(sample, g.params, active)
         sin_theta_m = dr.safe_sqrt(dr.fma(g.m.x, g.m.x, dr.square(g.m.y)))
         jacobian = wo_per_u_m(g.u_m.x, sin_theta_m, g.wi, g.m)
@@ -238,7 +270,7 @@ class Measured(BSDF):
         wo = dr.fma(m, 2.0 * dr.dot(m, wi), -wi)          # reflect wi about m
         pdf = vndf_pdf * lum_pdf / jacobian
         g = _Lookup(wi, m, params, jt.Array2f(theta2u(theta_i), phi2u(phi_i)), u_m)
-        value = self._value(s, g, active)
+        value = self._value(s, g, active, getattr(si, "wavelengths", None))
         _, wo = self._mirror(si.wi, wo)                   # back, by the signs of the true wi
         active &= wo.z > 0
         bs = BSDFSample(wo=wo, pdf=dr.select(active, pdf, 0.0), eta=dr.full(jt.Float, 1.0, n),

@@ -59,6 +59,7 @@ import drjit as dr
 import numpy as np
 
 from .. import jit as jt
+from ..core.spectrum import ALL_MODES
 from ..frame import coordinate_system
 from ..registry import register
 from .base import NativeGeometry, PrimitiveHit, Shape, ShapeGroup, SurfaceHit, outward
@@ -349,6 +350,7 @@ class BSplineCurveGroup(ShapeGroup):
 class BSplineCurve(Shape):
     kind = "bsplinecurve"
     group = BSplineCurveGroup
+    modes = ALL_MODES          # geometry only: the same in every colour mode
 
     def __init__(self, props):
         self._read_common(props)

@@ -194,15 +194,15 @@ REFUSED = [
      r"bsdf 'coateddiffuse'.*not yet supported in spectral mode"),
     ({"type": "scene", "integrator": {"type": "volpath"}}, "plugin 'volpath' is not yet supported in spectral mode"),
     ({"type": "scene", "emitter": {"type": "projector"}}, "plugin 'projector' is not yet supported in spectral mode"),
-    ({"type": "scene", "shape": {"type": "sphere", "bsdf": {"type": "hair"}}}, "plugin 'hair' is not yet supported"),
+    ({"type": "scene", "shape": {"type": "sphere", "bsdf": {"type": "phong"}}}, "plugin 'phong' is not yet supported"),
     ({"type": "scene", "shape": {"type": "sphere", "emitter": {"type": "area", "lumens": 10.0}}},
      "'lumens' is not yet supported in spectral mode"),
-    ({"type": "scene", "shape": {"type": "sphere", "bsdf": {"type": "principled"}}},
-     "plugin 'principled' is not yet supported in spectral mode"),
+    ({"type": "scene", "shape": {"type": "sphere", "bsdf": {"type": "coatedconductor"}}},
+     "plugin 'coatedconductor' is not yet supported in spectral mode"),
 ]
 
 
-@pytest.mark.parametrize("scene,message", REFUSED, ids=["coateddiffuse", "volpath", "projector", "hair", "lumens", "principled"])
+@pytest.mark.parametrize("scene,message", REFUSED, ids=["coateddiffuse", "volpath", "projector", "phong", "lumens", "coatedconductor"])
 def test_unsupported_plugins_are_refused(scene, message):
     with pytest.raises(SceneError, match=message):
         pbr.load_dict(scene, mode="spectral")

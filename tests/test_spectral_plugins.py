@@ -394,35 +394,44 @@ def test_hair_pigments_are_refused_in_mono():
 
 # -- measured --------------------------------------------------------------------------------
 
-def _spectral_measurement(path, isotropic=True):
-    """A spectral RGL file from the synthetic RGB one of tools/make_measured_example.py: its
-    'spectra' at 7 wavelengths on [360, 1000] nm mix the RGB slices with smooth weights."""
-    from test_bsdf_measured import THETA_I, make_measured_example
-    from pbr.io.tensorfile import write_tensor_file
-    phi_i = np.array([0.0, math.pi], np.float32) if isotropic else np.linspace(-math.pi, math.pi, 5)
-    fields = make_measured_example.synthesize(theta_i=THETA_I, phi_i=phi_i, alpha=(0.2, 0.35))
+def spectral_fields(fields: dict) -> dict:
+    """The fields of an RGB measured file as a spectral one: 'spectra' at 7 wavelengths on
+    [360, 1000] nm mixing the RGB slices with smooth weights (how the spectral files of
+    tests/data/modes/bsdf_measured_spectral-spectral were made from reference_scenes/bsdf_measured's)."""
+    fields = dict(fields)
     rgb = fields.pop("rgb")
     w = np.array([360, 420, 500, 560, 640, 760, 1000], np.float32)
     mix = np.stack([np.exp(-((w - c) / 120.0) ** 2) for c in (620, 540, 450)], axis=1)   # (7, 3)
     fields["spectra"] = np.einsum("ijcxy,kc->ijkxy", rgb, mix).astype(np.float32)
     fields["wavelengths"] = w
-    write_tensor_file(path, fields)
+    return fields
+
+
+def _spectral_measurement(path, isotropic=True):
+    """A spectral RGL file from the synthetic RGB one of tools/make_measured_example.py."""
+    from test_bsdf_measured import THETA_I, make_measured_example
+    from pbr.io.tensorfile import write_tensor_file
+    phi_i = np.array([0.0, math.pi], np.float32) if isotropic else np.linspace(-math.pi, math.pi, 5)
+    write_tensor_file(path, spectral_fields(make_measured_example.synthesize(theta_i=THETA_I, phi_i=phi_i,
+                                                                             alpha=(0.2, 0.35))))
     return str(path)
 
 
 @pytest.mark.parametrize("isotropic", [True, False], ids=["isotropic", "anisotropic"])
 def test_spectral_measurement_matches_mitsuba(tmp_path, isotropic):
     """measured in spectral mode: the file's spectra interpolated at the path's wavelengths
-    (Mitsuba's m_spectra.eval with λ as the third parameter): sample weight and eval."""
+    (Mitsuba's m_spectra.eval with λ as the third parameter): sample weight and eval, within
+    1e-4 as test_bsdf_measured's (Mitsuba's scalar_spectral gives the same file's weight 1.6e-5
+    apart from one load of it to the next, in one process)."""
     spec = {"type": "measured", "filename": _spectral_measurement(tmp_path / "s.bsdf", isotropic)}
-    check_sampled_weight(spec, 0.5, rtol=1e-5)
+    check_sampled_weight(spec, 0.5, rtol=1e-4)
     wl = wavelengths(32)
     with variant("scalar_spectral") as mi:
         theirs = _mitsuba_eval_bsdf(mi, spec, wl)
     si = types.SimpleNamespace(wi=jt.Array3f(*WI), wavelengths=array4(wl), uv=jt.Array2f(0, 0))
     ours = pbr.load_dict(spec, mode="spectral").eval(BSDFContext(), si, jt.Array3f(*WO))
     assert theirs.min() > 0
-    np.testing.assert_allclose(lanes(ours), theirs, rtol=1e-5, atol=1e-7)
+    np.testing.assert_allclose(lanes(ours), theirs, rtol=1e-4, atol=1e-7)
 
 
 def test_measurement_formats_are_refused_as_by_mitsuba(tmp_path):
@@ -438,3 +447,20 @@ def test_measurement_formats_are_refused_as_by_mitsuba(tmp_path):
         mi.load_dict({"type": "measured", "filename": rgb})
     with variant("llvm_ad_mono") as mi, pytest.raises(RuntimeError, match="spectral variant"):
         mi.load_dict({"type": "measured", "filename": spectral})
+
+
+def test_d65_with_a_child_texture_matches_mitsuba():
+    """d65 around a checkerboard of colours: scale · D65(λ) times the texture's (reflectance)
+    spectrum at uv in spectral mode; the texture itself in mono mode (Mitsuba's expand)."""
+    spec = {"type": "d65", "scale": 2.5,
+            "nested": {"type": "checkerboard", "color0": {"type": "rgb", "value": [0.8, 0.3, 0.1]}, "color1": 0.25}}
+    rng = np.random.default_rng(13)
+    uv = rng.random((40, 2)).astype(np.float32) * 2
+    wl = wavelengths(40)
+    with variant("scalar_spectral") as mi:
+        theirs = mitsuba_eval(mi, spec, wl, uv)
+    ours = pbr.load_dict(spec, mode="spectral").eval(types.SimpleNamespace(uv=jt.vec2(uv), wavelengths=array4(wl)))
+    # the product of two float32 factors, each within a few ulps of Mitsuba's (srgb_model_eval's
+    # rsqrt: tests/test_spectral_srgb_model.py): 1e-6 relative
+    np.testing.assert_allclose(lanes(ours), theirs, rtol=1e-6, atol=ATOL * theirs.max())
+    assert type(pbr.load_dict(spec, mode="mono")).__name__ == "Checkerboard"

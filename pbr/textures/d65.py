@@ -9,7 +9,8 @@ color      rgb      none     a colour multiplying D65 (not with a child texture)
 =========  =======  =======  ====================================================
 
 In spectral mode it is the illuminant itself, D65 · scale (times the upsampled colour:
-pbr.textures.modal.emitter_rgb, d65); in mono mode, as in RGB then luminance.
+pbr.textures.modal.emitter_rgb, d65; or times the child texture's spectrum at the
+interaction: modal.D65Texture); in mono mode, as in RGB then luminance.
 
 sRGB's white point is D65, so in RGB the illuminant is (1, 1, 1) and the plugin expands, as
 Mitsuba's ``D65Spectrum::expand()`` does in RGB variants, into
@@ -42,9 +43,7 @@ class D65Spectrum:
             props.error("'color' and a child texture object cannot be given at the same time")
         mode = props.mode
         if children:
-            if mode.is_spectral:
-                props.error("d65 with a child texture is not yet supported in spectral mode")
-            return children[0]
+            return modal.D65Texture(mode, children[0], scale) if mode.is_spectral else children[0]
         if props.has("color"):
             color = read_rgb(props, "color")
             return (SRGBSpectrum.of(color * scale) if mode.is_rgb

@@ -213,6 +213,30 @@ class RegularSpectrum(ModalTexture):
         return f"RegularSpectrum({self.count} values on {self.wavelength_range} nm)"
 
 
+class D65Texture(Texture):
+    """scale · D65(λ) times a nested texture's spectrum at the interaction (Mitsuba's ``d65``
+    with a child texture in spectral variants: ``m_d65->eval(si) * m_nested_texture->eval(si)``)."""
+
+    def __init__(self, mode, nested, scale: float):
+        self.id = None
+        self.mode = mode
+        self.nested = nested
+        self.d65 = jt.floats(d65_table(scale))
+        self._mean = float(_mean_over_visible(None, d65_table(scale))) * nested.mean()
+
+    def eval(self, si, active=True):
+        return regular_eval(self.d65, si.wavelengths) * self.nested.eval(si, active)
+
+    def eval_1(self, si, active=True):
+        raise ValueError("a d65 spectrum times a texture has no scalar value (Mitsuba: eval_1 not implemented)")
+
+    def mean(self) -> float:
+        return self._mean
+
+    def __repr__(self):
+        return f"D65Texture({self.nested!r})"
+
+
 def _lower_bound(nodes, count: int, x, active):
     """The first index i in [0, count) with nodes[i] ≥ x (count if none): Dr.Jit's
     binary_search, its ⌊log₂ count⌋ + 1 halvings unrolled."""

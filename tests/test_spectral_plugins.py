@@ -205,7 +205,7 @@ def test_perturbed_frames_eval_as_mitsuba(tmp_path, kind):
             theirs.append(_mitsuba_eval_bsdf(mi, spec, wl[k:k + 1], setup)[0])
     assert np.array(theirs).min() > 0
     ours = pbr.load_dict(spec, mode="spectral").eval(BSDFContext(), _interaction(uv, wl), jt.Array3f(*WO))
-    np.testing.assert_allclose(lanes(ours), np.array(theirs), rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(lanes(ours), np.array(theirs), rtol=3e-6, atol=1e-6)
     with variant("llvm_ad_mono") as mi:
         bsdf = mi.load_dict(spec)
         si = dr.zeros(mi.SurfaceInteraction3f, len(uv))
@@ -215,7 +215,7 @@ def test_perturbed_frames_eval_as_mitsuba(tmp_path, kind):
         si.dp_du, si.dp_dv, si.n = mi.Vector3f(1, 0, 0), mi.Vector3f(0, 1, 0), mi.Normal3f(0, 0, 1)
         mono = np.array(bsdf.eval(mi.BSDFContext(), si, mi.Vector3f(*WO)), np.float32).reshape(-1)
     ours = pbr.load_dict(spec, mode="mono").eval(BSDFContext(), _interaction(uv, None), jt.Array3f(*WO))
-    np.testing.assert_allclose(np.array(ours.x), mono, rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(np.array(ours.x), mono, rtol=3e-6, atol=1e-6)
 
 
 def test_raw_rgb_bitmap_is_no_spectrum(tmp_path):
@@ -319,13 +319,13 @@ def test_mesh_attributes_match_mitsuba(tmp_path):
             theirs = np.array([list(texture.eval(h)) if h.is_valid() else [0.0] * 4 for h in hits], np.float32)
             ours = pbr.load_dict({"type": "mesh_attribute", "name": name, "scale": scale}, mode="spectral").eval(si)
             assert theirs[on_mesh].max() > 0.1 * scale, name
-            np.testing.assert_allclose(np.broadcast_to(lanes(ours), wl.shape), theirs, rtol=1e-5, atol=2e-6 * scale,
+            np.testing.assert_allclose(np.broadcast_to(lanes(ours), wl.shape), theirs, rtol=3e-6, atol=2e-6 * scale,
                                        err_msg=name)
     si = _attribute_scenes(pbr, paths, "mono").ray_intersect(ray)
     for name, scale in ATTRIBUTES:
         ours = pbr.load_dict({"type": "mesh_attribute", "name": name, "scale": scale}, mode="mono").eval(si)
         assert type(ours) is jt.Array1f
-        np.testing.assert_allclose(np.array(ours.x), mono[name], rtol=1e-5, atol=2e-6 * scale, err_msg=name)
+        np.testing.assert_allclose(np.array(ours.x), mono[name], rtol=3e-6, atol=2e-6 * scale, err_msg=name)
 
 
 # -- principled ------------------------------------------------------------------------------
@@ -347,14 +347,14 @@ def test_principled_samples_as_mitsuba(spec, sample1):
     """principled and principledthin: the base colour upsampled, its luminance for the tints
     (Mitsuba's luminance(spectrum, wavelengths)), against BSDF::sample in scalar_spectral.
     The weight is eval/pdf of five lobes summed in float32 in another order than Mitsuba's:
-    within 1e-5 (test_bsdf_principled allows 1e-3 in RGB)."""
-    check_sampled_weight(spec, sample1, rtol=1e-5)
+    within 3e-6 (test_bsdf_principled allows 1e-3 in RGB)."""
+    check_sampled_weight(spec, sample1, rtol=3e-6)
 
 
 @pytest.mark.parametrize("spec", PRINCIPLED, ids=PRINCIPLED_IDS)
 def test_principled_eval_as_mitsuba(spec):
     """BSDF::eval at 4 wavelengths and in mono mode (the base colour's luminance is its value)."""
-    _check_eval(spec, rtol=1e-5)
+    _check_eval(spec, rtol=3e-6)
 
 
 # -- hair ------------------------------------------------------------------------------------
@@ -372,14 +372,14 @@ HAIR_IDS = ["brown", "blond", "sigma_a-rgb", "sigma_a-float"]
 def test_hair_samples_as_mitsuba(spec, sample1):
     """hair: the pigments' absorptions as spectra of their (clamped) colours' coefficients, the
     segment choice by the attenuations' luminance at the path's wavelengths, against
-    BSDF::sample in scalar_spectral (a chain of exp, Fresnel and the logistic: within 1e-5,
+    BSDF::sample in scalar_spectral (a chain of exp, Fresnel and the logistic: within 3e-6,
     test_bsdf_hair's tolerance in RGB is looser)."""
-    check_sampled_weight(spec, sample1, rtol=1e-5)
+    check_sampled_weight(spec, sample1, rtol=3e-6)
 
 
 @pytest.mark.parametrize("spec", HAIR[2:], ids=HAIR_IDS[2:])
 def test_hair_eval_as_mitsuba(spec):
-    _check_eval(spec, rtol=1e-5)
+    _check_eval(spec, rtol=3e-6)
 
 
 def test_hair_pigments_are_refused_in_mono():
@@ -464,3 +464,34 @@ def test_d65_with_a_child_texture_matches_mitsuba():
     # rsqrt: tests/test_spectral_srgb_model.py): 1e-6 relative
     np.testing.assert_allclose(lanes(ours), theirs, rtol=1e-6, atol=ATOL * theirs.max())
     assert type(pbr.load_dict(spec, mode="mono")).__name__ == "Checkerboard"
+
+
+PPLASTIC = [{"type": "pplastic", "diffuse_reflectance": {"type": "rgb", "value": [0.1, 0.5, 0.8]}, "alpha": 0.2},
+            {"type": "pplastic", "distribution": "ggx", "alpha_u": 0.1, "alpha_v": 0.35, "eta": 1.7,
+             "diffuse_reflectance": {"type": "rgb", "value": [0.7, 0.3, 0.2]},
+             "specular_reflectance": {"type": "rgb", "value": [0.9, 0.8, 0.6]}}]
+
+
+@pytest.mark.parametrize("spec", PPLASTIC, ids=["beckmann", "ggx-aniso"])
+@pytest.mark.parametrize("sample1", [0.2, 0.8], ids=["first", "second"])
+def test_pplastic_samples_as_mitsuba(spec, sample1):
+    """pplastic without polarization (Mitsuba's scalar_spectral is unpolarized): Fresnel
+    reflectances, the colours upsampled, the lobe choice by their srgb_model_mean."""
+    check_sampled_weight(spec, sample1, rtol=2e-6)
+
+
+@pytest.mark.parametrize("spec", PPLASTIC, ids=["beckmann", "ggx-aniso"])
+def test_pplastic_eval_as_mitsuba(spec):
+    _check_eval(spec, rtol=2e-6)
+
+
+FILTERS = [{"type": "polarizer", "transmittance": {"type": "rgb", "value": [0.9, 0.4, 0.6]}},
+           {"type": "retarder", "transmittance": {"type": "rgb", "value": [0.3, 0.8, 0.5]}, "delta": 45.0},
+           {"type": "circular", "transmittance": 0.7}]
+
+
+@pytest.mark.parametrize("spec", FILTERS, ids=["polarizer", "retarder", "circular"])
+def test_filters_sample_as_mitsuba(spec):
+    """The thin filters without polarization: a Null lobe of weight c · transmittance (c = ½ for
+    the polarizers), the transmittance an upsampled colour."""
+    check_sampled_weight(spec, 0.5)

@@ -15,7 +15,6 @@ The 'albedo' AOV is transmittance (Mitsuba's eval_diffuse_reflectance of this pl
 """
 from __future__ import annotations
 
-from .. import jit as jt
 from ..registry import register
 from .filter import NullFilter
 
@@ -29,4 +28,4 @@ class Circular(NullFilter):
         self.left_handed = props.get_bool("left_handed", False)
 
     def albedo(self, si, active=True):
-        return jt.Spectrum(self.transmittance.eval(si, active))
+        return self.mode.Spectrum(self.transmittance.eval(si, active))

@@ -34,6 +34,10 @@ the weight is eval/pdf of the sampled direction. In a one-lobe context pbr's pdf
 lobe's; Mitsuba 3.9.1 keeps weighing the diffuse pdf by 1 − w_s there (its weight is then
 off by 1/(1 − w_s)); in the full context the two agree.
 The 'albedo' AOV is π f(wi, n) (Mitsuba's default eval_diffuse_reflectance).
+
+In spectral and mono mode, as Mitsuba's unpolarized spectral and mono variants: the colours
+are reflectance spectra (their means, Mitsuba's srgb_model_mean, give w_s), the formula the
+same at each wavelength.
 """
 from __future__ import annotations
 
@@ -41,6 +45,7 @@ import drjit as dr
 
 from .. import jit as jt
 from .. import warp
+from ..core.spectrum import ALL_MODES
 from ..registry import register
 from .base import BSDF, BSDFContext, BSDFFlags, BSDFSample, has_flag, optional_texture, scale_by
 from .fresnel import fresnel, reflect_about
@@ -64,9 +69,11 @@ def read_eta(props):
 @register("bsdf", "pplastic")
 class PolarizedPlastic(BSDF):
     kind_params = ("specular_weight",)     # from the colours: gathered per lane in a kind
+    modes = ALL_MODES
 
     def __init__(self, props):
         self.id = props.id
+        self.mode = props.mode
         self.diffuse_reflectance = props.get_texture("diffuse_reflectance", 0.5)
         check_reflectance(props, "diffuse_reflectance", self.diffuse_reflectance)
         self.specular_reflectance = optional_texture(props, "specular_reflectance")
@@ -118,7 +125,7 @@ class PolarizedPlastic(BSDF):
         has_s, has_d, prob_s = self._lobes(ctx)
         n = dr.width(wo)
         if not (has_s or has_d):
-            return dr.zeros(jt.Spectrum, n), dr.zeros(jt.Float, n)
+            return dr.zeros(self.mode.Spectrum, n), dr.zeros(jt.Float, n)
         cos_theta_i, cos_theta_o = si.wi.z, wo.z
         active = active & (cos_theta_i > 0) & (cos_theta_o > 0)
         eta = self.eta.eval_1(si, active)
@@ -133,11 +140,11 @@ class PolarizedPlastic(BSDF):
         pdf_s = dr.select((dr.dot(si.wi, h) <= 0) | (dr.dot(wo, h) <= 0), 0.0, pdf_s)
         pdf = prob_s * pdf_s + (1.0 - prob_s) * warp.square_to_cosine_hemisphere_pdf(wo)
 
-        value = dr.zeros(jt.Spectrum, n)
+        value = dr.zeros(self.mode.Spectrum, n)
         if has_s:
             F = fresnel(dr.dot(si.wi, h), eta)[0]
             specular = F * D * g1_wi * distr.smith_g1(wo, h) / (4.0 * cos_theta_i)
-            value = scale_by(jt.Spectrum(specular), self.specular_reflectance, si, active)
+            value = scale_by(self.mode.Spectrum(specular), self.specular_reflectance, si, active)
         if has_d:
             t_i = 1.0 - fresnel(cos_theta_i, eta)[0]
             t_o = 1.0 - fresnel(cos_theta_o, eta)[0]

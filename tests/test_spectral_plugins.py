@@ -495,3 +495,23 @@ def test_filters_sample_as_mitsuba(spec):
     """The thin filters without polarization: a Null lobe of weight c · transmittance (c = ½ for
     the polarizers), the transmittance an upsampled colour."""
     check_sampled_weight(spec, 0.5)
+
+
+@pytest.mark.parametrize("wavelength", [-1.0, 520.0], ids=["all", "one"])
+def test_measured_polarized_matches_mitsuba(tmp_path, wavelength):
+    """measured_polarized without polarization: M00 at each of the path's wavelengths (its
+    default −1, spectral mode only) or at the one given, against scalar_spectral; in mono mode
+    with a wavelength against llvm_ad_mono, without one refused as Mitsuba refuses it."""
+    from test_bsdf_measured_polarized import synthesize
+    from pbr.io.tensorfile import write_tensor_file
+    path = tmp_path / "p.pbsdf"
+    write_tensor_file(path, synthesize())
+    spec = {"type": "measured_polarized", "filename": str(path), "wavelength": wavelength, "alpha_sample": 0.3}
+    check_sampled_weight(spec, 0.5, rtol=5e-6)     # a 4-D float32 interpolation in another order
+    if wavelength == -1.0:
+        with variant("llvm_ad_mono") as mi, pytest.raises(RuntimeError, match="specific wavelength"):
+            mi.load_dict(spec)
+        with pytest.raises(SceneError, match="in mono mode the measured polarized BSDF renders one wavelength"):
+            pbr.load_dict(spec, mode="mono")
+    else:
+        _check_eval(spec, rtol=5e-6)

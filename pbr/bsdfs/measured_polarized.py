@@ -7,10 +7,11 @@ element M00, the same in R, G and B). One-sided (black from the back), isotropic
 Parameter    Type   Default    Meaning
 ============ ====== ========== =============================================================
 filename     string (required) the ``.pbsdf`` tensor file (pbr.io.tensorfile) of a pBRDF
-wavelength   float  (required) the wavelength (nm) rendered, > 0; interpolated linearly
+wavelength   float  −1         the wavelength (nm) rendered, > 0; interpolated linearly
                                between the file's, clamped to their range (the data set's:
-                               450 to 650). Mitsuba's default −1 (all wavelengths) needs its
-                               spectral variants: without it, or with −1, loading fails
+                               450 to 650). −1 (all wavelengths: M00 at each of the path's)
+                               needs spectral mode, as Mitsuba's spectral variants; in RGB
+                               and mono mode loading fails without a wavelength
 alpha_sample float  0.1        GGX roughness α of the sampling proxy, >= 0 (clamped to
                                1e-4); any value renders correctly, a close one with less
                                noise
@@ -55,6 +56,7 @@ import numpy as np
 
 from .. import jit as jt
 from .. import warp
+from ..core.spectrum import ALL_MODES
 from ..distribution2d import MarginalContinuous2D
 from ..errors import SceneError
 from ..io.tensorfile import read_tensor_file, typed_field
@@ -136,16 +138,18 @@ def azimuth(v):
 @register("bsdf", "measured_polarized")
 class MeasuredPolarized(BSDF):
     flags = int(BSDFFlags.GlossyReflection | BSDFFlags.FrontSide)
+    modes = ALL_MODES
 
     def __init__(self, props):
         self.id = props.id
+        self.mode = props.mode
         self.alpha_sample = props.get_float("alpha_sample", 0.1, min=0.0)
         wavelength = props.get_float("wavelength", -1.0)
-        if wavelength == -1.0:
-            props.error("in RGB mode the measured polarized BSDF renders one wavelength, which the "
-                        "'wavelength' parameter must give (all wavelengths need Mitsuba's spectral "
-                        "variants)")
-        if wavelength <= 0:
+        if wavelength == -1.0 and not self.mode.is_spectral:
+            props.error(f"in {self.mode.name} mode the measured polarized BSDF renders one wavelength, which "
+                        "the 'wavelength' parameter must give (all wavelengths need spectral mode, as "
+                        "Mitsuba's spectral variants)")
+        if wavelength <= 0 and wavelength != -1.0:
             props.error(f"'wavelength' must be > 0 (nm), got {wavelength}")
         self.wavelength = wavelength
         self.filename = props.get_path("filename")
@@ -167,14 +171,19 @@ class MeasuredPolarized(BSDF):
     def eval(self, ctx, si, wo, active=True):
         active = active & (si.wi.z > 0) & (wo.z > 0)
         if not self._enabled(ctx):
-            return dr.zeros(jt.Spectrum, dr.width(wo))
+            return dr.zeros(self.mode.Spectrum, dr.width(wo))
         radiance = ctx.mode == TransportMode.Radiance
         wo_hat, wi_hat = (wo, si.wi) if radiance else (si.wi, wo)
         phi_std = -azimuth(wi_hat)
         phi_d, theta_h, theta_d = rusinkiewicz(rotate_z(wo_hat, phi_std), rotate_z(wi_hat, phi_std))
-        params = [phi_d, theta_d, theta_h, dr.full(jt.Float, self.wavelength, dr.width(phi_d))]
-        value = dr.maximum(0.0, self.m00.eval(jt.Array2f(0.0, 0.0), params, active))
-        return jt.Spectrum(dr.select(active, value * wo.z, 0.0))
+        if self.wavelength == -1.0:        # spectral mode: M00 at each of the path's wavelengths
+            lam = [si.wavelengths[k] for k in range(4)]
+        else:
+            lam = [dr.full(jt.Float, self.wavelength, dr.width(phi_d))]
+        value = self.mode.Spectrum(*(dr.maximum(0.0, self.m00.eval(jt.Array2f(0.0, 0.0),
+                                                                   [phi_d, theta_d, theta_h, w], active))
+                                     for w in lam))
+        return dr.select(active, value * wo.z, 0.0)
 
     def pdf(self, ctx, si, wo, active=True):
         if not self._enabled(ctx):

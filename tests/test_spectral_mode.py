@@ -387,7 +387,6 @@ def test_bitmap_refusals_in_spectral_mode(tmp_path):
     path = tmp_path / "t.exr"
     write_exr(path, Image(np.full((2, 2, 3), 0.5, np.float32), ("R", "G", "B")))
     for extra, message in (({"format": "uint8"}, "uint8.*not supported in spectral mode"),
-                           ({"format": "float16"}, "not yet supported in spectral mode"),
                            ({"filter_type": "ewa"}, "'ewa' is not yet supported in spectral mode")):
         with pytest.raises(SceneError, match=message):
             pbr.load_dict({"type": "bitmap", "filename": str(path), **extra}, mode="spectral")

@@ -515,3 +515,29 @@ def test_measured_polarized_matches_mitsuba(tmp_path, wavelength):
             pbr.load_dict(spec, mode="mono")
     else:
         _check_eval(spec, rtol=5e-6)
+
+
+@pytest.mark.parametrize("suffix", [".exr", ".png"])
+def test_float16_bitmap_matches_mitsuba(tmp_path, suffix):
+    """format float16 in spectral mode: the linear texels in half precision, their Jakob–Hanika
+    coefficients rounded to half precision as well (Mitsuba's upsample_spectral writes them
+    into the half-precision bitmap), bilinear lookups and the mean against scalar_spectral."""
+    from pbr.image import write_png
+    rng = np.random.default_rng(17)
+    pixels = rng.random((4, 5, 3)).astype(np.float32)
+    path = tmp_path / f"t{suffix}"
+    if suffix == ".png":
+        write_png(path, Image(np.round(pixels * 255) / 255, ("R", "G", "B")))
+    else:
+        write_exr(path, Image(pixels, ("R", "G", "B")))
+    spec = {"type": "bitmap", "filename": str(path), "format": "float16"}
+    uv = rng.random((48, 2)).astype(np.float32)
+    wl = wavelengths(48)
+    with variant("scalar_spectral") as mi:
+        theirs, theirs_mean = mitsuba_eval(mi, spec, wl, uv), mi.load_dict(spec).mean()
+    bitmap = pbr.load_dict(spec, mode="spectral")
+    ours = lanes(bitmap.eval(types.SimpleNamespace(uv=jt.vec2(uv), wavelengths=array4(wl))))
+    np.testing.assert_allclose(ours, theirs, rtol=0, atol=2.5e-7)
+    np.testing.assert_allclose(bitmap.mean(), theirs_mean, rtol=1e-5)
+    full = pbr.load_dict({"type": "bitmap", "filename": str(path)}, mode="spectral")
+    assert np.abs(lanes(full.eval(types.SimpleNamespace(uv=jt.vec2(uv), wavelengths=array4(wl)))) - ours).max() > 1e-5

@@ -27,7 +27,8 @@ pyramid (pbr.textures.mipmap) by the uv footprint ``si.duv_dxy`` from the camera
 differentials (pbr.textures.differentials), and are bilinear where an interaction has none.
 
 In spectral mode, as Mitsuba's spectral variants: texels are stored as float32 (``format``
-uint8 is refused, float16 not yet supported); an RGB image's texels are turned into
+uint8 is refused; float16 rounds the texels and then their coefficients to half precision,
+as Mitsuba's upsample_spectral in place); an RGB image's texels are turned into
 Jakob–Hanika coefficients at load, and a lookup evaluates the spectra of the four texels
 around p at the path's wavelengths before weighting them (nearest: the one texel); a grey
 image is its value at every wavelength; eval_1 of an RGB image is refused, and its mean is
@@ -118,15 +119,14 @@ def _texels(props, path: str, raw: bool, storage: str) -> np.ndarray:
 
 
 def _spectral_storage(props, storage: str, filter_type: str) -> str:
-    """The texel storage of a spectral mode bitmap: float32 (Mitsuba's 'auto' there)."""
+    """The texel storage of a spectral mode bitmap: float32 (Mitsuba's 'auto' there), or
+    float16 when asked (texels and coefficients then rounded to half precision)."""
     if storage == "uint8":
         props.error("format=\"uint8\" is not supported in spectral mode (as in Mitsuba: 8-bit storage "
                     "cannot hold spectral upsampling coefficients)")
-    if storage in ("float16", "fp16"):
-        props.error(f"format=\"{storage}\" is not yet supported in spectral mode (docs/spectral.md)")
     if filter_type in ("trilinear", "ewa"):
         props.error(f"filter_type '{filter_type}' is not yet supported in spectral mode (docs/spectral.md)")
-    return "variant"
+    return "float16" if storage in ("float16", "fp16") else "variant"
 
 
 @register("texture", "bitmap")
@@ -146,6 +146,8 @@ class Bitmap(Texture):
 
         if self.mode.is_spectral:
             storage = _spectral_storage(props, storage, self.filter_type)
+        #: spectral mode, format float16: the coefficients are stored in half precision too
+        self.half_coefficients = self.mode.is_spectral and storage in ("float16", "fp16")
         texels = _texels(props, self.path, self.raw, "float16" if storage == "fp16" else storage)
         if not self.raw and (texels.min() < 0 or texels.max() > 1):
             warnings.warn(f"{props.location}: bitmap '{self.path}' has values outside [0, 1]", stacklevel=2)
@@ -159,7 +161,7 @@ class Bitmap(Texture):
         #: spectral mode, RGB texels: they hold Jakob–Hanika coefficients (pbr.textures.modal)
         self.upsampled = self.mode.is_spectral and self.channels == 3 and not self.raw
         if self.upsampled:
-            texels, grey = modal.upsample_texels(texels)
+            texels, grey = modal.upsample_texels(texels, half=getattr(self, "half_coefficients", False))
         self._mean = float(np.mean(grey.astype(np.float64)))
         self._mipmap = None
         self.texture = jt.Texture2f(jt.tensor(texels), use_accel=False,

@@ -363,11 +363,14 @@ def sampled(mode, wavelengths, values, *, bounded: bool, d65: bool) -> Texture:
 
 # -- bitmaps ---------------------------------------------------------------------------------
 
-def upsample_texels(texels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def upsample_texels(texels: np.ndarray, half: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """(coefficients, mean of each texel's spectrum) of (H, W, 3) linear RGB texels, as Mitsuba's
-    spectral bitmap stores them (``upsample_spectral``) and averages them (srgb_model_mean)."""
+    spectral bitmap stores them (``upsample_spectral``; ``half``: in float16 storage, the
+    coefficients rounded to half precision) and averages them (srgb_model_mean)."""
     h, w, _ = texels.shape
     coeffs = srgb_model.srgb_model_fetch(texels.reshape(-1, 3)).astype(np.float32)
+    if half:
+        coeffs = coeffs.astype(np.float16).astype(np.float32)
     means = srgb_model.srgb_model_mean(coeffs).reshape(h, w)
     return coeffs.reshape(h, w, 3), means
 

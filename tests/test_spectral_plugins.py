@@ -541,3 +541,25 @@ def test_float16_bitmap_matches_mitsuba(tmp_path, suffix):
     np.testing.assert_allclose(bitmap.mean(), theirs_mean, rtol=1e-5)
     full = pbr.load_dict({"type": "bitmap", "filename": str(path)}, mode="spectral")
     assert np.abs(lanes(full.eval(types.SimpleNamespace(uv=jt.vec2(uv), wavelengths=array4(wl)))) - ours).max() > 1e-5
+
+
+def test_rawconstant_in_spectral_and_mono_mode():
+    """rawconstant: one value at every wavelength (a diffuse reflectance's eval, against
+    Mitsuba); a 3-vector is a normal map's (eval_3) and has no spectrum, as Mitsuba's."""
+    spec = {"type": "diffuse", "reflectance": {"type": "rawconstant", "value": 0.3}}
+    check_sampled_weight(spec, 0.5)
+    normal = {"type": "normalmap", "normalmap": {"type": "rawconstant", "value": [0.6, 0.45, 0.9]},
+              "bsdf": {"type": "roughconductor", "material": "Al", "alpha": 0.3}}
+    wl = wavelengths(8)
+    with variant("scalar_spectral") as mi:
+        theirs = _mitsuba_eval_bsdf(mi, normal, wl)
+    ours = pbr.load_dict(normal, mode="spectral").eval(BSDFContext(), _interaction(np.zeros((8, 2), np.float32), wl),
+                                                       jt.Array3f(*WO))
+    assert theirs.min() > 0
+    np.testing.assert_allclose(lanes(ours), theirs, rtol=3e-6, atol=1e-7)
+    vector = pbr.load_dict({"type": "rawconstant", "value": [0.6, 0.45, 0.9]}, mode="spectral")
+    with variant("scalar_spectral") as mi, pytest.raises(RuntimeError, match="not defined for 3 channels"):
+        mi.load_dict({"type": "rawconstant", "value": [0.6, 0.45, 0.9]}).eval(mi.SurfaceInteraction3f())
+    with pytest.raises(SceneError, match="not defined for 3 channels in spectral mode"):
+        vector.eval(None)
+    assert float(pbr.load_dict({"type": "rawconstant", "value": 0.3}, mode="mono").eval(None).x[0]) == np.float32(0.3)

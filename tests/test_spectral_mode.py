@@ -194,14 +194,13 @@ REFUSED = [
      r"bsdf 'coateddiffuse'.*not yet supported in spectral mode"),
     ({"type": "scene", "integrator": {"type": "ptracer"}}, "plugin 'ptracer' is not yet supported in spectral mode"),
     ({"type": "scene", "integrator": {"type": "simplevolpath"}}, "plugin 'simplevolpath' is not yet supported in spectral mode"),
-    ({"type": "scene", "shape": {"type": "sphere", "bsdf": {"type": "diffuse", "reflectance": {
-        "type": "mesh_attribute", "name": "vertex_color"}}}}, "plugin 'mesh_attribute' is not yet supported"),
-    ({"type": "scene", "shape": {"type": "sphere", "bsdf": {"type": "principled"}}},
-     "plugin 'principled' is not yet supported in spectral mode"),
+    ({"type": "scene", "shape": {"type": "sphere", "bsdf": {"type": "phong"}}}, "plugin 'phong' is not yet supported"),
+    ({"type": "scene", "shape": {"type": "sphere", "bsdf": {"type": "coatedconductor"}}},
+     "plugin 'coatedconductor' is not yet supported in spectral mode"),
 ]
 
 
-@pytest.mark.parametrize("scene,message", REFUSED, ids=["coateddiffuse", "ptracer", "simplevolpath", "mesh_attribute", "principled"])
+@pytest.mark.parametrize("scene,message", REFUSED, ids=["coateddiffuse", "ptracer", "simplevolpath", "phong", "coatedconductor"])
 def test_unsupported_plugins_are_refused(scene, message):
     with pytest.raises(SceneError, match=message):
         pbr.load_dict(scene, mode="spectral")
@@ -386,9 +385,7 @@ def test_bitmap_refusals_in_spectral_mode(tmp_path):
     path = tmp_path / "t.exr"
     write_exr(path, Image(np.full((2, 2, 3), 0.5, np.float32), ("R", "G", "B")))
     for extra, message in (({"format": "uint8"}, "uint8.*not supported in spectral mode"),
-                           ({"format": "float16"}, "not yet supported in spectral mode"),
-                           ({"filter_type": "ewa"}, "'ewa' is not yet supported in spectral mode"),
-                           ({"raw": True}, "raw=true cannot be upsampled")):
+                           ({"filter_type": "ewa"}, "'ewa' is not yet supported in spectral mode")):
         with pytest.raises(SceneError, match=message):
             pbr.load_dict({"type": "bitmap", "filename": str(path), **extra}, mode="spectral")
 
@@ -485,7 +482,7 @@ def test_conductors_match_mitsuba(spec):
     check_sampled_weight(spec, 0.3)
 
 
-def check_sampled_weight(spec, sample1):
+def check_sampled_weight(spec, sample1, rtol=2e-6):
     """spec's BSDF::sample weight at 32 × 4 wavelengths, pbr's against Mitsuba's scalar_spectral."""
     wl = wavelengths(32)
     wi = (0.3, 0.2, float(np.sqrt(1 - 0.13)))
@@ -503,7 +500,7 @@ def check_sampled_weight(spec, sample1):
     si = types.SimpleNamespace(wi=jt.Array3f(*wi), wavelengths=array4(wl), uv=jt.Array2f(0, 0))
     _, weight = pbr.load_dict(spec, mode="spectral").sample(BSDFContext(), si, jt.Float(sample1),
                                                             jt.Array2f(0.4, 0.6))
-    np.testing.assert_allclose(np.broadcast_to(lanes(weight), wl.shape), theirs, rtol=2e-6, atol=5e-7)
+    np.testing.assert_allclose(np.broadcast_to(lanes(weight), wl.shape), theirs, rtol=rtol, atol=5e-7)
 
 
 DIELECTRICS = [{"type": "dielectric", "specular_reflectance": {"type": "rgb", "value": [0.9, 0.5, 0.2]}},

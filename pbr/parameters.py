@@ -853,6 +853,8 @@ class _Snapshot:
 # ---------------------------------------------------------------------------- traverse
 def traverse(scene) -> SceneParameters:
     """The parameters of ``scene`` (module docstring), with its parameters made kernel inputs."""
+    # the other plugins' keys, registered at the first call (the module imports this one)
+    from . import plugin_parameters  # noqa: F401
     walk = _Walk()
     unnamed = iter(range(1 << 30))
 
@@ -867,5 +869,3 @@ def traverse(scene) -> SceneParameters:
         scene.parameters_changed()
     return SceneParameters(scene, walk.entries)
 
-
-from . import plugin_parameters  # noqa: E402,F401  (registers the other plugins' keys)

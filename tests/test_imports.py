@@ -137,6 +137,7 @@ FLOORS = [
     {"pbr.scene"},                                                    # the Scene that assembles them
     {"pbr.renderer", "pbr.freeze", "pbr.checkpoint", "pbr.distributed", "pbr.distributed_reference", "pbr.budget", "pbr.denoise",
      "pbr.measure", "pbr.reference", "pbr.compare", "pbr.figure", "pbr.raster", "pbr.cli", "pbr.parameters",
+     "pbr.plugin_parameters",
      "pbr.__main__"},                                                 # what renders and compares
 ]
 

@@ -278,3 +278,22 @@ def test_an_array_made_from_numpy_while_recording_traces_the_pass(monkeypatch):
     assert np.array_equal(got, expected)
     assert scene.frozen_pass.traced is True
     assert not dr.flag(dr.JitFlag.FreezingScope)
+
+
+@pytest.mark.parametrize("key,a,b", [("floor.bsdf.reflectance.value", [0.7], [0.4]),
+                                     ("light.emitter.radiance.value", [6.5, 5.5, 4.5], [5.5, 4.5, 3.5])])
+def test_edits_back_and_forth_render_each_edit(key, a, b):
+    """pbr.traverse edits A, B, A, B: each render equals the first of its value. Dr.Jit 1.5
+    replayed the recording of A, made before B's, with wrong inputs (the third image differed
+    from the first in about half its pixels, the fourth from the second); an edit now records
+    the pass again (Scene.forget_recordings), from the kernel cache."""
+    scene = small_scene()
+    params = pbr.traverse(scene)
+    images = []
+    for value in (a, b, a, b):
+        params[key] = value
+        params.update()
+        images.append(pbr.render(scene, spp=16, seed=5).numpy())
+    assert np.abs(images[0] - images[1]).max() > 1e-3
+    np.testing.assert_array_equal(images[2], images[0])
+    np.testing.assert_array_equal(images[3], images[1])

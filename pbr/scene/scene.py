@@ -121,6 +121,7 @@ class Scene:
         the BSDF and (``emitters``) emitter kind tables, the light sampler and, with
         ``geometry`` (vertices moved), the shape groups, the accelerator and what reads the
         scene's bounds."""
+        self.forget_recordings()
         if geometry:
             self._build_geometry()
             for e in self.emitters:
@@ -150,6 +151,16 @@ class Scene:
             raise ValueError(f"emitter_sampler {choice!r}: expected one of {', '.join(CHOICES)}")
         self.integrator.emitter_sampler = choice
         self._light_sampler = None          # made at first use (light_sampler)
+        self.forget_recordings()
+
+    def forget_recordings(self) -> None:
+        """Drop the recordings of the scene's frozen passes (pbr.renderer.FrozenPass): the next
+        pass is traced and recorded again, from Dr.Jit's kernel cache (nothing compiles).
+        Called where the arrays a recording reads are replaced (an edit, another emitter
+        sampler): Dr.Jit 1.5 replayed a recording made before another one of the same pass
+        with wrong inputs (edits A, B, A: the third image differed from the first in half
+        its pixels; tests/test_freeze.py)."""
+        self.frozen_pass = None
 
     @property
     def light_sampler(self):

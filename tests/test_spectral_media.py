@@ -401,3 +401,45 @@ def test_directionalarea_and_projector_in_mono_and_spectral_mode():
         pbr.load_dict({"type": "projector", "lumens": 10.0}, mode="spectral")
     with pytest.raises(SceneError, match="'power' is not yet supported in mono mode"):
         pbr.load_dict({"type": "rectangle", "emitter": {"type": "directionalarea", "power": 3.0}}, mode="mono")
+
+
+# -- χ² tests of the modes' own sampling densities --------------------------------------------
+
+def test_spectral_envmap_sampling_chi2():
+    """The spectral envmap draws directions by f · srgb_model_mean of each texel (not its
+    luminance): sample_direction against pdf_direction, Pearson's χ² (pbr.chi2)."""
+    from pbr.chi2 import ChiSquareTest, SphericalDomain
+    from pbr.interaction import DirectionSample
+    emitter = pbr.load_dict({"type": "envmap", "filename": str(ENVMAP)}, mode="spectral")
+    emitter.index = 0
+
+    def sample(u):
+        n = dr.width(u)
+        it = types.SimpleNamespace(p=dr.zeros(jt.Array3f, n), wavelengths=dr.full(jt.Array4f, 550.0, n))
+        return emitter.sample_direction(it, u)[0].d
+
+    def pdf(v):
+        n = dr.width(v)
+        ds = DirectionSample(dr.zeros(jt.Array3f, n), dr.zeros(jt.Array3f, n), v, dr.ones(jt.Float, n),
+                             dr.zeros(jt.Float, n), dr.zeros(jt.Bool, n), dr.zeros(jt.UInt32, n))
+        return emitter.pdf_direction(None, ds)
+
+    test = ChiSquareTest(SphericalDomain(), sample, pdf, sample_count=300_000, res=48)
+    assert test.run(), "\n".join(test.messages)
+
+
+def test_specfilm_wavelength_sampling_chi2():
+    """specfilm's first wavelength λ₀(u) against the normalised sum of its responses W(λ)/∫W,
+    on [λmin, λmax] × [0, 1] (the second coordinate uniform), Pearson's χ²."""
+    from pbr.chi2 import ChiSquareTest, PlanarDomain
+    film = pbr.load_dict(SPECFILM, mode="spectral")
+    lo, hi = film.srf.range
+
+    def sample(u):
+        return jt.Array2f(film.sample_wavelengths(None, u.x)[0][0], u.y)
+
+    def pdf(p):
+        return film.srf.eval_pdf_normalized(p.x)
+
+    test = ChiSquareTest(PlanarDomain(((lo, 0.0), (hi, 1.0))), sample, pdf, sample_count=200_000, res=1)
+    assert test.run(), "\n".join(test.messages)         # one row of 1 nm columns

@@ -412,8 +412,11 @@ def _(e: EnvironmentMap, at: _Place):
     _sampling_weight(at)
     at.put("scale", FLOAT, lambda: _number(e.scale), lambda v: setattr(e, "scale", float(v)),
            check=_nonnegative("scale"))
+    # spectral mode: cells of model coefficients (any sign) and their scale f >= 0
+    texels = _nonnegative("envmap texels")
+    check = (lambda v: texels(np.asarray(v)[..., 3:])) if e.mode.is_spectral else texels
     at.put("data", TENSOR, lambda: np.asarray(e.texture.tensor().numpy(), np.float32), data,
-           ParamFlags.Discontinuous, _nonnegative("envmap texels"))
+           ParamFlags.Discontinuous, check)
 
 
 def _shape_children(s: Shape, at: _Place):

@@ -443,3 +443,22 @@ def test_specfilm_wavelength_sampling_chi2():
 
     test = ChiSquareTest(PlanarDomain(((lo, 0.0), (hi, 1.0))), sample, pdf, sample_count=200_000, res=1)
     assert test.run(), "\n".join(test.messages)         # one row of 1 nm columns
+
+
+def test_spectral_envmap_data_is_its_cells():
+    """pbr.traverse's envmap 'data' in spectral mode is the (H, W + 2, 4) tensor of cells
+    (coefficients, f), as Mitsuba's: doubling every f doubles the radiance."""
+    scene = pbr.load_dict({"type": "scene", "emitter": {"type": "envmap", "filename": str(ENVMAP), "id": "sky"}},
+                          mode="spectral")
+    emitter = scene.emitters[0]
+    wl, wi = wavelengths(8), _directions(8, 15)
+    si = types.SimpleNamespace(wi=jt.vec3(wi), wavelengths=array4(wl))
+    before = lanes(emitter.eval(si))
+    params = pbr.traverse(scene)
+    key = next(k for k in params.keys() if k.endswith("data"))
+    cells = np.array(params[key])
+    assert cells.shape[2] == 4 and cells.shape[1] == emitter.width + 2
+    cells[..., 3] *= 2
+    params[key] = cells
+    params.update()
+    np.testing.assert_allclose(lanes(emitter.eval(si)), 2 * before, rtol=1e-6)

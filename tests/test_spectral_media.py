@@ -462,3 +462,19 @@ def test_spectral_envmap_data_is_its_cells():
     params[key] = cells
     params.update()
     np.testing.assert_allclose(lanes(emitter.eval(si)), 2 * before, rtol=1e-6)
+
+
+def test_projector_in_mono_mode_is_the_luminance():
+    """Mono mode: the projector's sampled weight is the luminance of its rgb irradiance's
+    (Mitsuba's llvm_ad_mono)."""
+    spec = {"type": "projector", "fov": 30.0, "scale": 1.5, "irradiance": {"type": "rgb", "value": [1.0, 0.8, 0.6]}}
+    points = np.array([[0.1, -0.2, 2.0], [-0.3, 0.1, 1.5], [0.0, 0.0, 3.0]], np.float32)
+    with variant("llvm_ad_mono") as mi:
+        it = dr.zeros(mi.Interaction3f, 3)
+        it.p = mi.Point3f(*[mi.Float(points[:, k]) for k in range(3)])
+        theirs = np.array(mi.load_dict(spec).sample_direction(it, mi.Point2f(0.5, 0.5))[1][0])
+    emitter = pbr.load_dict(spec, mode="mono")
+    emitter.index = 0
+    _, weight = emitter.sample_direction(types.SimpleNamespace(p=jt.vec3(points)), jt.Array2f(0.5, 0.5))
+    assert type(weight) is jt.Array1f
+    np.testing.assert_allclose(np.array(weight.x), theirs, rtol=2e-6)

@@ -401,3 +401,80 @@ def test_directionalarea_and_projector_in_mono_and_spectral_mode():
         pbr.load_dict({"type": "projector", "lumens": 10.0}, mode="spectral")
     with pytest.raises(SceneError, match="'power' is not yet supported in mono mode"):
         pbr.load_dict({"type": "rectangle", "emitter": {"type": "directionalarea", "power": 3.0}}, mode="mono")
+
+
+# -- χ² tests of the modes' own sampling densities --------------------------------------------
+
+def test_spectral_envmap_sampling_chi2():
+    """The spectral envmap draws directions by f · srgb_model_mean of each texel (not its
+    luminance): sample_direction against pdf_direction, Pearson's χ² (pbr.chi2)."""
+    from pbr.chi2 import ChiSquareTest, SphericalDomain
+    from pbr.interaction import DirectionSample
+    emitter = pbr.load_dict({"type": "envmap", "filename": str(ENVMAP)}, mode="spectral")
+    emitter.index = 0
+
+    def sample(u):
+        n = dr.width(u)
+        it = types.SimpleNamespace(p=dr.zeros(jt.Array3f, n), wavelengths=dr.full(jt.Array4f, 550.0, n))
+        return emitter.sample_direction(it, u)[0].d
+
+    def pdf(v):
+        n = dr.width(v)
+        ds = DirectionSample(dr.zeros(jt.Array3f, n), dr.zeros(jt.Array3f, n), v, dr.ones(jt.Float, n),
+                             dr.zeros(jt.Float, n), dr.zeros(jt.Bool, n), dr.zeros(jt.UInt32, n))
+        return emitter.pdf_direction(None, ds)
+
+    test = ChiSquareTest(SphericalDomain(), sample, pdf, sample_count=300_000, res=48)
+    assert test.run(), "\n".join(test.messages)
+
+
+def test_specfilm_wavelength_sampling_chi2():
+    """specfilm's first wavelength λ₀(u) against the normalised sum of its responses W(λ)/∫W,
+    on [λmin, λmax] × [0, 1] (the second coordinate uniform), Pearson's χ²."""
+    from pbr.chi2 import ChiSquareTest, PlanarDomain
+    film = pbr.load_dict(SPECFILM, mode="spectral")
+    lo, hi = film.srf.range
+
+    def sample(u):
+        return jt.Array2f(film.sample_wavelengths(None, u.x)[0][0], u.y)
+
+    def pdf(p):
+        return film.srf.eval_pdf_normalized(p.x)
+
+    test = ChiSquareTest(PlanarDomain(((lo, 0.0), (hi, 1.0))), sample, pdf, sample_count=200_000, res=1)
+    assert test.run(), "\n".join(test.messages)         # one row of 1 nm columns
+
+
+def test_spectral_envmap_data_is_its_cells():
+    """pbr.traverse's envmap 'data' in spectral mode is the (H, W + 2, 4) tensor of cells
+    (coefficients, f), as Mitsuba's: doubling every f doubles the radiance."""
+    scene = pbr.load_dict({"type": "scene", "emitter": {"type": "envmap", "filename": str(ENVMAP), "id": "sky"}},
+                          mode="spectral")
+    emitter = scene.emitters[0]
+    wl, wi = wavelengths(8), _directions(8, 15)
+    si = types.SimpleNamespace(wi=jt.vec3(wi), wavelengths=array4(wl))
+    before = lanes(emitter.eval(si))
+    params = pbr.traverse(scene)
+    key = next(k for k in params.keys() if k.endswith("data"))
+    cells = np.array(params[key])
+    assert cells.shape[2] == 4 and cells.shape[1] == emitter.width + 2
+    cells[..., 3] *= 2
+    params[key] = cells
+    params.update()
+    np.testing.assert_allclose(lanes(emitter.eval(si)), 2 * before, rtol=1e-6)
+
+
+def test_projector_in_mono_mode_is_the_luminance():
+    """Mono mode: the projector's sampled weight is the luminance of its rgb irradiance's
+    (Mitsuba's llvm_ad_mono)."""
+    spec = {"type": "projector", "fov": 30.0, "scale": 1.5, "irradiance": {"type": "rgb", "value": [1.0, 0.8, 0.6]}}
+    points = np.array([[0.1, -0.2, 2.0], [-0.3, 0.1, 1.5], [0.0, 0.0, 3.0]], np.float32)
+    with variant("llvm_ad_mono") as mi:
+        it = dr.zeros(mi.Interaction3f, 3)
+        it.p = mi.Point3f(*[mi.Float(points[:, k]) for k in range(3)])
+        theirs = np.array(mi.load_dict(spec).sample_direction(it, mi.Point2f(0.5, 0.5))[1][0])
+    emitter = pbr.load_dict(spec, mode="mono")
+    emitter.index = 0
+    _, weight = emitter.sample_direction(types.SimpleNamespace(p=jt.vec3(points)), jt.Array2f(0.5, 0.5))
+    assert type(weight) is jt.Array1f
+    np.testing.assert_allclose(np.array(weight.x), theirs, rtol=2e-6)

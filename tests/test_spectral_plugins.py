@@ -563,3 +563,15 @@ def test_rawconstant_in_spectral_and_mono_mode():
     with pytest.raises(SceneError, match="not defined for 3 channels in spectral mode"):
         vector.eval(None)
     assert float(pbr.load_dict({"type": "rawconstant", "value": 0.3}, mode="mono").eval(None).x[0]) == np.float32(0.3)
+
+
+@pytest.mark.parametrize("plugin", ["sunsky", "timed_sunsky"])
+def test_sunsky_refusals(plugin):
+    """Mono mode: Mitsuba's sun and sky model throws there, and pbr refuses it with that reason;
+    spectral mode (Mitsuba's 11-channel model) is not yet supported."""
+    with variant("llvm_ad_mono") as mi, pytest.raises(RuntimeError, match="can only render in Spectral or RGB"):
+        mi.load_dict({"type": plugin})
+    with pytest.raises(SceneError, match="can only render in Spectral or RGB modes"):
+        pbr.load_dict({"type": "scene", "sky": {"type": plugin}}, mode="mono")
+    with pytest.raises(SceneError, match=f"plugin '{plugin}' is not yet supported in spectral mode"):
+        pbr.load_dict({"type": "scene", "sky": {"type": plugin}}, mode="spectral")

@@ -112,10 +112,17 @@ def ratio_or_x(x, w):
 
 class SunskyBase(Emitter):
     flags = int(EmitterFlags.Infinite | EmitterFlags.SpatiallyVarying)
+    #: mono: declared so that the refusal gives Mitsuba's reason (_read_shared); spectral mode
+    #: (Mitsuba's 11-channel model) is not yet supported, and the loader refuses it
+    modes = ("rgb", "mono")
 
     def _read_shared(self, props):
         """The parameters both plugins take: scales, turbidity, aperture, complex_sun, albedo,
         to_world (-> its rotation part)."""
+        if props.mode.is_mono:
+            props.error("Mitsuba's sun and sky model renders in spectral or RGB modes only ('Unsupported "
+                        "spectrum type, can only render in Spectral or RGB modes!'): load the scene with "
+                        "mode='rgb'")
         self._read_common(props)
         self.sun_scale = props.get_float("sun_scale", 1.0, min=0.0)
         self.sky_scale = props.get_float("sky_scale", 1.0, min=0.0)

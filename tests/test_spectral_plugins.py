@@ -288,6 +288,7 @@ def _attribute_scenes(lib, paths, mode=None):
     return lib.load_dict({"type": "scene", **shapes})
 
 
+@pytest.mark.filterwarnings("ignore:.*mono mode. the film writes luminance")
 def test_mesh_attributes_match_mitsuba(tmp_path):
     """mesh_attribute at ray hits in spectral mode (a 3-component ``*color*`` attribute: the
     corners' upsampled spectra blended; 1 component: its value at every wavelength) against

@@ -66,7 +66,7 @@ VARIANT = "llvm_ad_rgb"
 #: variants a scene's settings may ask for instead: scalar_rgb where Mitsuba's llvm_ad_rgb plugin
 #: aborts (its sunsky, in LLVM: "Cannot select: fmaximum"); the spectral and mono variants for the
 #: references of pbr's colour modes (tests/data/cbox_spectral, cbox_mono; scalar_spectral where
-#: llvm_ad_spectral aborts, as on tex_mesh_attribute's vertex colours)
+#: llvm_ad_spectral aborts, as on tex_mesh_attribute's vertex colours and on sunsky)
 VARIANTS = (VARIANT, "scalar_rgb", "llvm_ad_spectral", "llvm_ad_mono", "scalar_spectral")
 RENDERERS = ("mitsuba", "pbr")  # settings.json "renderer"
 PBR_SEED_BASE = 1 << 20         # seed of a pbr reference's first pass

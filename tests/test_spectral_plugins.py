@@ -566,13 +566,67 @@ def test_rawconstant_in_spectral_and_mono_mode():
     assert float(pbr.load_dict({"type": "rawconstant", "value": 0.3}, mode="mono").eval(None).x[0]) == np.float32(0.3)
 
 
-@pytest.mark.parametrize("plugin", ["sunsky", "timed_sunsky"])
-def test_sunsky_refusals(plugin):
-    """Mono mode: Mitsuba's sun and sky model throws there, and pbr refuses it with that reason;
-    spectral mode (Mitsuba's 11-channel model) is not yet supported."""
-    with variant("llvm_ad_mono") as mi, pytest.raises(RuntimeError, match="can only render in Spectral or RGB"):
-        mi.load_dict({"type": plugin})
-    with pytest.raises(SceneError, match="can only render in Spectral or RGB modes"):
-        pbr.load_dict({"type": "scene", "sky": {"type": plugin}}, mode="mono")
-    with pytest.raises(SceneError, match=f"plugin '{plugin}' is not yet supported in spectral mode"):
-        pbr.load_dict({"type": "scene", "sky": {"type": plugin}}, mode="spectral")
+def test_sunsky_refusals():
+    """Mono mode: Mitsuba's sun and sky model throws there, and pbr refuses both plugins with that
+    reason; timed_sunsky in spectral mode is not yet supported."""
+    for plugin in ("sunsky", "timed_sunsky"):
+        with variant("llvm_ad_mono") as mi, pytest.raises(RuntimeError, match="can only render in Spectral or RGB"):
+            mi.load_dict({"type": plugin})
+        with pytest.raises(SceneError, match="can only render in Spectral or RGB modes"):
+            pbr.load_dict({"type": "scene", "sky": {"type": plugin}}, mode="mono")
+    with pytest.raises(SceneError, match="plugin 'timed_sunsky' is not yet supported in spectral mode"):
+        pbr.load_dict({"type": "scene", "sky": {"type": "timed_sunsky"}}, mode="spectral")
+
+
+SUNSKY = {"plain": {"sun_direction": [0.3, -0.2, 0.4]},
+          "coloured_ground": {"sun_direction": [0.55216736, -0.82734454, 0.10301517], "turbidity": 7.3,
+                              "albedo": {"type": "rgb", "value": [0.1, 0.5, 0.9]}},
+          "complex_sun": {"sun_direction": [0.3, -0.2, 0.4], "complex_sun": True, "turbidity": 4.5,
+                          "sun_aperture": 3.0},
+          "scaled": {"sun_direction": [0.05, 0.1, 1.0], "sun_scale": 0.5, "sky_scale": 2.0, "albedo": 0.8}}
+
+
+@pytest.mark.parametrize("case", SUNSKY)
+def test_sunsky_matches_mitsuba_spectral(case):
+    """sunsky in spectral mode: its 11 channels interpolated at the path's wavelengths (the sky's
+    Hosek–Wilkie fits, the sun's irradiance or complex_sun's polynomial with its limb darkening),
+    eval from random directions and near the sun, and sample_direction's weight, against
+    Mitsuba's scalar_spectral (its LLVM sunsky aborts in this environment)."""
+    from emitter_queries import miss
+    from test_sunsky import SPHERE, near_sun_directions, rim_distance, unit_directions
+    params = {"type": "sunsky", **SUNSKY[case]}
+    ours = pbr.load_dict({"type": "scene", "light": params, "ball": SPHERE}, mode="spectral").emitters[0]
+    d = np.concatenate([unit_directions(64), near_sun_directions(ours, 32, spread=0.9)])
+    # (at exactly 720 nm Mitsuba reads channel 11, past its table: NaN in scalar_spectral)
+    wl = np.concatenate([wavelengths(len(d) - 1), [[320.0, 719.99, 719.9, 340.0]]]).astype(np.float32)
+    u = np.random.default_rng(3).random((len(d), 2)).astype(np.float32)
+    p = np.random.default_rng(4).normal(size=(len(d), 3)).astype(np.float32)
+    with variant("scalar_spectral") as mi:
+        scene = mi.load_dict({"type": "scene", "light": params, "ball": SPHERE})
+        emitter = scene.emitters()[0]
+        theirs, theirs_w, theirs_d = [], [], []
+        for v, w, uu, pp in zip(d, wl, u, p):
+            si = mi.SurfaceInteraction3f()
+            si.wi = mi.Vector3f(*map(float, -v))
+            si.wavelengths = mi.Spectrum(*map(float, w))
+            theirs.append(list(emitter.eval(si)))
+            it = mi.Interaction3f()
+            it.p, it.wavelengths = mi.Point3f(*map(float, pp)), mi.Spectrum(*map(float, w))
+            ds, w = emitter.sample_direction(it, mi.Point2f(*map(float, uu)))
+            theirs_w.append(list(w))
+            theirs_d.append(list(ds.d))
+    theirs, theirs_w = np.array(theirs, np.float32), np.array(theirs_w, np.float32)
+    si = miss(d)
+    si.wavelengths = array4(wl)
+    got = lanes(ours.eval(si))
+    on_sun = theirs.max(axis=1) > 10 * np.median(theirs.max(axis=1))
+    assert theirs.max() > 0 and (SUNSKY[case].get("sun_scale", 1) == 0 or on_sun.any())
+    # test_sunsky's tolerances: 2e-5 (float32 sky fits), 1e-4 with complex_sun's limb darkening (cos ψ)
+    np.testing.assert_allclose(got, theirs, rtol=2e-5 if not params.get("complex_sun") else 1e-4, atol=1e-7)
+    it = types.SimpleNamespace(p=jt.vec3(p), wavelengths=array4(wl), time=None)
+    ours.index = 0
+    _, weight = ours.sample_direction(it, jt.vec2(u))
+    # (not on the sun's rim, where Mitsuba counts every sun sample as inside: test_sunsky's rule)
+    keep = np.abs(rim_distance(ours, np.array(theirs_d, np.float32))) > 1e-6
+    assert keep.sum() > 0.9 * len(keep)
+    np.testing.assert_allclose(lanes(weight)[keep], theirs_w[keep], rtol=1e-4, atol=1e-6 * theirs_w.max())

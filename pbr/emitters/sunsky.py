@@ -43,6 +43,12 @@ half-aperture rounds to 1 in float32): Mitsuba computes NaN, inf or wrong direct
 Near the horizon the reddened sun and sky lie outside Rec.709's gamut: their RGB radiance
 has negative channels (its luminance is positive), as in Mitsuba's RGB variants.
 
+In spectral mode, as Mitsuba's spectral variants: the model's 11 channels (320 … 720 nm) are
+interpolated at the path's wavelengths (pbr.emitters.sunsky_spectral), the albedo is a
+reflectance spectrum evaluated at the channels, and ``complex_sun`` applies the limb darkening
+per channel; the values are radiances per nm. Mono mode refuses it, as Mitsuba's mono
+variants (its model renders in spectral or RGB modes only); timed_sunsky is RGB only so far.
+
 Differences from Mitsuba:
 
 - pbr refuses a zero ``sun_direction``, dates that do not exist, a non-rotation ``to_world``
@@ -58,10 +64,10 @@ import warnings
 
 import numpy as np
 
+from ..core.spectrum import ALL_MODES
 from ..registry import register
 from . import sunsky_model as model
 from .sunsky_base import SunskyBase, SunskyModelData, dir_to_sph_np, sph_to_dir_np
-from .sunsky_data import rgb_tables
 from .sunsky_position import DateTime, Location, sun_coordinates
 
 f32 = np.float32
@@ -70,6 +76,8 @@ TIME_PARAMETERS = ("latitude", "longitude", "timezone", "year", "month", "day", 
 
 @register("emitter", "sunsky")
 class SunskyEmitter(SunskyBase):
+    modes = ALL_MODES
+
     def __init__(self, props):
         r = self._read_shared(props)
         theta, phi = self._sun_angles(props, r)
@@ -77,7 +85,7 @@ class SunskyEmitter(SunskyBase):
             warnings.warn(f"{props.location}: the sun is below the horizon at the specified "
                           f"time and location; the sunsky emitter is black", stacklevel=2)
         eta = float(f32(0.5 * math.pi) - f32(theta))
-        tables = rgb_tables()
+        tables = self.tables()
         sky_params, sky_radiance = model.sky_coefficients(tables, self.turbidity, self.albedo, eta)
         sky_irr, sun_irr = model.irradiance_spectra(tables, self.turbidity, eta)
         sky_lum = self.sky_scale * model.spectral_luminance(sky_irr)
@@ -85,7 +93,8 @@ class SunskyEmitter(SunskyBase):
         total = sky_lum + sun_lum
         self._set_sun(theta, phi, SunskyModelData(
             sky_params, sky_radiance, model.mixture_weights(tables, self.turbidity, eta),
-            sky_lum / total if total > 0 else 0.0, model.spectrum_to_rgb_unnormalised(sun_irr)))
+            sky_lum / total if total > 0 else 0.0,
+            sun_irr if self.mode.is_spectral else model.spectrum_to_rgb_unnormalised(sun_irr)))
 
     def _sun_angles(self, props, r: np.ndarray) -> tuple[float, float]:
         """(θ, φ) of the sun in the emitter's frame, from sun_direction or the place and time."""

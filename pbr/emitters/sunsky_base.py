@@ -7,6 +7,7 @@ query's time for timed_sunsky); see their docstrings.
 from __future__ import annotations
 
 import math
+import types
 from dataclasses import dataclass
 
 import drjit as dr
@@ -18,8 +19,9 @@ from ..frame import Frame
 from ..interaction import DirectionSample
 from ..ray import RAY_EPSILON, Ray
 from . import sunsky_model as model
+from . import sunsky_spectral as spectral
 from .base import Emitter, EmitterFlags
-from .sunsky_data import rgb_tables
+from .sunsky_data import rgb_tables, spectral_tables
 from .sunsky_sampling import SkyMixture, safe_sqrt
 
 f32 = np.float32
@@ -123,6 +125,7 @@ class SunskyBase(Emitter):
             props.error("Mitsuba's sun and sky model renders in spectral or RGB modes only ('Unsupported "
                         "spectrum type, can only render in Spectral or RGB modes!'): load the scene with "
                         "mode='rgb'")
+        self.mode = props.mode
         self._read_common(props)
         self.sun_scale = props.get_float("sun_scale", 1.0, min=0.0)
         self.sky_scale = props.get_float("sky_scale", 1.0, min=0.0)
@@ -145,16 +148,25 @@ class SunskyBase(Emitter):
         if np.abs(r @ r.T - np.eye(3)).max() > 1e-3:
             props.error(f"to_world of a sunsky must be a rotation, got linear part {r.tolist()}")
         self.to_world, self.to_local = r.tolist(), r.T.tolist()
-        tables = rgb_tables()
-        # complex_sun's polynomial coefficients at this turbidity, (45, 3, 4, 6) flattened
+        tables = self.tables()
+        # complex_sun's polynomial coefficients at this turbidity, (45, 3, 4, 6) flattened (in
+        # spectral mode (45, 11, 4), with the limb darkening apart: sunsky_spectral)
         self.sun_table = jt.Float(model.take_interp(tables["sun_rad"], f32(self.turbidity) - f32(1)).reshape(-1))
+        if self.mode.is_spectral:
+            self.sun_ld = jt.floats(tables["sun_ld"].reshape(-1))
         self.bsphere = (np.zeros(3), 1.0)   # Mitsuba's default until set_scene
         # The sun's RGB radiance: (irradiance / the real sun's solid angle) · area ratio, in units
         # of Mitsuba's RGB variants (SPEC_TO_RGB_SUN_CONV and the CIE Y normalisation)
         ratio = model.area_ratio(self.half_aperture)
         self.sun_solid_angle = float(f32(2 * math.pi) * (f32(1) - np.cos(f32(model.SUN_HALF_APERTURE))))
         self.sun_factor = float(self.sun_scale * ratio * model.SPEC_TO_RGB_SUN_CONV * model.CIE_Y_NORMALIZATION)
+        if self.mode.is_spectral:          # radiance per nm: the scale and the area ratio only
+            self.sun_factor = float(self.sun_scale * ratio)
         return r
+
+    def tables(self) -> dict:
+        """The model's tables of the mode: RGB, or the 11 channels of spectral mode."""
+        return spectral_tables() if self.mode.is_spectral else rgb_tables()
 
     def _set_sun(self, theta: float, phi: float, model_data: "SunskyModelData") -> None:
         """The sun at (θ, φ) in the emitter's frame, with the model's coefficients for it."""
@@ -164,6 +176,13 @@ class SunskyBase(Emitter):
         self.mixture = SkyMixture(model_data.mixture_weights)
         self.sky_weight = model_data.sky_weight
         self.sun_radiance = model_data.sun_irradiance_rgb / self.sun_solid_angle
+        if self.mode.is_spectral:          # per-channel tables, gathered at the path's wavelengths
+            self.sun_state = SunState(
+                theta, phi, jt.Array3f(*(float(c) for c in self.sun_dir)),
+                jt.floats(np.asarray(self.sky_params, np.float32).reshape(-1)),
+                jt.floats(np.asarray(self.sky_radiance, np.float32)), self.mixture, self.sky_weight,
+                jt.floats(np.asarray(model_data.sun_irradiance_rgb, np.float32) / f32(self.sun_solid_angle)))
+            return
         self.sun_state = SunState(
             theta, phi, jt.Array3f(*(float(c) for c in self.sun_dir)),
             [[float(v) for v in row] for row in self.sky_params], [float(v) for v in self.sky_radiance],
@@ -175,6 +194,8 @@ class SunskyBase(Emitter):
 
     # ------------------------------------------------------------------ parameters
     def _read_albedo(self, props) -> np.ndarray:
+        if self.mode.is_spectral:
+            return self._spectral_albedo(props)
         if props.kind("albedo") == "object":
             tex = props.get_texture("albedo")
             if not getattr(tex, "is_constant", False) or not hasattr(tex, "value"):
@@ -185,6 +206,19 @@ class SunskyBase(Emitter):
         if np.any((albedo < 0) | (albedo > 1)):
             props.error(f"albedo values must be in [0, 1], got {albedo.tolist()}")
         return albedo.astype(np.float32)
+
+    def _spectral_albedo(self, props) -> np.ndarray:
+        """The albedo (a reflectance spectrum) at the model's 11 wavelengths, as Mitsuba's
+        extract_albedo evaluates it in spectral variants."""
+        tex = props.get_texture("albedo", 0.3, emissive=False)
+        if not getattr(tex, "is_constant", False):
+            props.error("'albedo' must not vary spatially: give an rgb, spectrum or float")
+        value = tex.eval(types.SimpleNamespace(wavelengths=jt.floats(spectral.channel_wavelengths())))
+        value = value[0] if isinstance(value, jt.Array4f) else value
+        albedo = np.broadcast_to(np.array(value, dtype=np.float32).reshape(-1), (spectral.CHANNELS,)).copy()
+        if np.any((albedo < 0) | (albedo > 1)):
+            props.error(f"albedo values must be in [0, 1], got {albedo.tolist()}")
+        return albedo
 
     def set_scene(self, scene) -> None:
         center, radius = scene.bounding_sphere()
@@ -198,12 +232,15 @@ class SunskyBase(Emitter):
     def _hit_sun(self, sun: SunState, local):
         return dr.dot(sun.dir, local) >= self.cos_cutoff
 
-    def _radiance(self, sun: SunState, local, hit_sun, active=True):
-        """Sky + sun radiance arriving from the local (Z-up) direction ``local``."""
+    def _radiance(self, sun: SunState, local, hit_sun, active=True, wavelengths=None):
+        """Sky + sun radiance arriving from the local (Z-up) direction ``local`` (at the path's
+        wavelengths in spectral mode: sunsky_spectral)."""
         cos_theta = local.z
         gamma = dr.unit_angle(sun.dir, local)
         active = active & (cos_theta >= 0.0) & (sun.dir.z >= 0.0)
         hit_sun = hit_sun & active
+        if self.mode.is_spectral:
+            return spectral.radiance(self, sun, cos_theta, gamma, hit_sun, wavelengths, active)
         out = dr.zeros(jt.Spectrum, dr.width(cos_theta))
         if self.sky_scale > 0:
             out = model.eval_sky(cos_theta, gamma, sun.sky_params, sun.sky_radiance) \
@@ -219,7 +256,7 @@ class SunskyBase(Emitter):
     def eval(self, si, active=True):
         sun = self._sun(getattr(si, "time", None))
         local = dr.normalize(self._apply(self.to_local, -si.wi))
-        return self._radiance(sun, local, self._hit_sun(sun, local), active)
+        return self._radiance(sun, local, self._hit_sun(sun, local), active, getattr(si, "wavelengths", None))
 
     # ------------------------------------------------------------------ sampling
     def _pdfs(self, sun: SunState, local, hit_sun, active):
@@ -271,9 +308,9 @@ class SunskyBase(Emitter):
         n = dr.width(pdf)
         ds = DirectionSample(dr.fma(d, dist, it.p), -d, d, dist, pdf, dr.zeros(jt.Bool, n),
                              self.index_lanes(n))
-        weight = self._radiance(sun, local, hit_sun, active) / pdf
+        weight = self._radiance(sun, local, hit_sun, active, getattr(it, "wavelengths", None)) / pdf
         weight = dr.select(dr.isfinite(weight), weight, 0.0)
-        return ds, jt.Spectrum(weight)
+        return ds, self.mode.Spectrum(weight)
 
     def sample_ray(self, sample1, sample2, sample3, active=True, time=None):
         """A ray into the scene (Mitsuba's sunsky sample_ray): its direction −d, d sampled as in

@@ -75,3 +75,17 @@ def rgb_tables() -> dict[str, np.ndarray]:
     tables.update(mpdf_weights=sampling["weights"], sky_irradiance=sampling["sky_irradiance"],
                   sun_irradiance=sampling["sun_irradiance"])
     return {k: np.ascontiguousarray(v, dtype=np.float32) for k, v in tables.items()}
+
+
+@functools.lru_cache(maxsize=1)
+def spectral_tables() -> dict[str, np.ndarray]:
+    """The spectral model's tables (11 channels at 320, 360, …, 720 nm), float32 as Mitsuba's
+    spectral variants hold them: ``sky_params`` (10, 2, 6, 11, 9), ``sky_rad`` (10, 2, 6, 11),
+    ``sun_rad`` (10, 45, 11, 4: no limb darkening) and ``sun_ld`` (11, 6), with the sampling
+    tables of rgb_tables."""
+    folder = data_folder()
+    datasets = read_tensor_file(os.path.join(folder, "sunsky_datasets.bin"))
+    tables = {name: datasets[f"{name}_spec"] for name in ("sky_params", "sky_rad", "sun_rad", "sun_ld")}
+    rgb = rgb_tables()
+    tables.update({k: rgb[k] for k in ("mpdf_weights", "sky_irradiance", "sun_irradiance")})
+    return {k: np.ascontiguousarray(v, dtype=np.float32) for k, v in tables.items()}

@@ -84,11 +84,11 @@ def bezier(table: np.ndarray, eta: float) -> np.ndarray:
 
 
 def sky_control_points(tables, turbidity: float, albedo: np.ndarray):
-    """-> (coefficients (6, 3, 9), mean radiance (6, 3)): the sky's Bézier control points in η
-    at the turbidity and the per-channel albedo."""
+    """-> (coefficients (6, C, 9), mean radiance (6, C)): the sky's Bézier control points in η
+    at the turbidity and the per-channel albedo (C = 3 channels, or 11 wavelengths)."""
     def collapse(table):
         t = take_interp(table, f32(turbidity) - f32(1))                  # (2, 6, 3, ...)
-        channel_albedo = albedo.astype(np.float32).reshape((1, 3) + (1,) * (t.ndim - 3))
+        channel_albedo = albedo.astype(np.float32).reshape((1, albedo.size) + (1,) * (t.ndim - 3))
         a = np.broadcast_to(channel_albedo, t.shape[1:])
         return take_interp(t, a)
     return collapse(tables["sky_params"]), collapse(tables["sky_rad"])

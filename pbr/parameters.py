@@ -509,6 +509,9 @@ def _mesh(m: Mesh, at: _Place):
     at.put("vertex_texcoords", FLAT,
            lambda: np.zeros(0, np.float32) if m.uvs is None else m.uvs.reshape(-1).copy(),
            lambda v: setattr(m, "uvs", v.reshape(-1, 2) if v.size else None))
+    for name, values in m.attributes.items():       # vertex_color, face_weight, ... (Mitsuba's names)
+        at.put(name, FLAT, lambda name=name: m.attributes[name].reshape(-1),
+               lambda v, name=name, k=values.shape[1]: m.attributes.__setitem__(name, v.reshape(-1, k)))
 
 
 @_visit.register

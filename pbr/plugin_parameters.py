@@ -70,12 +70,14 @@ hg               g                                     Float       Discontinuous
 blendphase       weight, phase_0, phase_1              volume;     --
                                                        phase
 mesh_attribute   scale                                 float       NonDifferentiable
+a mesh           its attributes by name (vertex_color, Float       --
+                 face_weight, ...), beside pbr.        (flat)
+                 parameters' keys
 volume (texture) volume                                volume      --
 ================ ===================================== =========== =======================
 
 Not covered yet (Mitsuba lists them; pbr.traverse does not): sunsky and its variants, the curves, sdfgrid, ellipsoids and the other non-mesh shapes, the sggx and
-tabphase phase functions, and the shutter of sensors. (mesh_attribute's scale is listed but
-not checked against Mitsuba by a test.)
+tabphase phase functions, and the shutter of sensors.
 
 Differences from Mitsuba: ``to_uv`` is a jt.Matrix3f (Mitsuba: ScalarAffineTransform3f; a
 write takes a 3×3 array or anything with a ``matrix``). As Mitsuba's, a principled lobe

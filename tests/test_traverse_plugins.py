@@ -160,7 +160,27 @@ DISK = Transform.rotate([1, 0, 0], -30) @ Transform.scale([1.0, 0.75, 1.0])
 DISK_MOVED = _f32(Transform.translate([0.25, 0.125, 0]) @ Transform.rotate([0, 1, 0], 30) @ Transform.scale([0.75, 1.0, 1.0]))
 TUBE = Transform.rotate([1, 0, 0], 60) @ Transform.translate([0, 0, -0.5]) @ Transform.scale([0.5, 0.5, 1.0])
 TUBE_MOVED = _f32(Transform.rotate([0, 1, 0], 45) @ Transform.translate([0, 0.25, -0.75]) @ Transform.scale([0.25, 0.25, 1.5]))
+def _ply_writer(f):
+    def write(name, colours):
+        from pbr.io import MeshData
+        from pbr.io.generate import icosphere
+        from pbr.io.ply import write_ply
+        ball = icosphere(1, radius=1.0)
+        path = f(name, np.zeros((1, 1, 3), np.float32)).with_suffix(".ply")
+        write_ply(path, MeshData(ball.positions, ball.faces, None, None, "ball",
+                                 attributes={"vertex_color": colours.reshape(-1, 3)}))
+        return str(path)
+    return write
+
+
+BALL_COLOURS = np.random.default_rng(11).uniform(0.1, 0.9, (42, 3)).astype(np.float32)
 SHAPES = [
+    Case("mesh_attribute", lambda f, colours=BALL_COLOURS, scale=1.0: {
+        "s": {"type": "ply", "filename": _ply_writer(f)("ball", colours),
+              "bsdf": {"type": "diffuse", "reflectance": {"type": "mesh_attribute", "name": "vertex_color",
+                                                          "scale": scale}}}},
+        [("vertex_color", BALL_COLOURS[::-1].reshape(-1).copy(), dict(colours=BALL_COLOURS[::-1].copy())),
+         ("bsdf.reflectance.scale", 0.5, dict(scale=0.5))], prefix="s"),
     Case("disk", lambda f, to_world=DISK: {"s": {"type": "disk", "to_world": to_world, "bsdf": {"type": "diffuse"}}},
          [("to_world", DISK_MOVED.matrix, dict(to_world=DISK_MOVED))], prefix="s"),
     Case("cylinder", lambda f, to_world=TUBE: {"s": {"type": "cylinder", "to_world": to_world,
@@ -285,7 +305,8 @@ def test_edit_renders_as_the_edited_scene_loaded(folder, name, key, value, value
     image, kernels = render_kernels(scene)
     # (by hash: a kernel found in Dr.Jit's disk cache from an earlier run is a cache hit too)
     new = {k["hash"] for k in kernels} - {k["hash"] for k in first}
-    assert kernels and not new, f"{key}: the render after the edit ran {len(new)} new kernel(s)"
+    assert kernels and not new, (f"{key}: the render after the edit ran {len(new)} new kernel(s)",
+                                 [(k["hash"], k["size"], k["input_count"]) for k in first + kernels])
     fresh, _ = loaded(folder, case, tag=f"{name}_{key}".replace(".", "_"), **values)
     expected = render(fresh)
     assert not np.array_equal(expected, before), f"{key}: the edit changes nothing"

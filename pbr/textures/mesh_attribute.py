@@ -21,11 +21,14 @@ textures), and a lookup with the wrong component count fails when the kernel is 
 from __future__ import annotations
 
 from ..registry import register
+from ..kinds import Batchable
 from .base import Texture
 
 
 @register("texture", "mesh_attribute")
-class MeshAttribute(Texture):
+class MeshAttribute(Texture, Batchable):
+    kind_params = ("scale",)        # gathered in a kind (a kernel input under pbr.traverse)
+
     def __init__(self, props):
         self.id = props.id
         self.name = props.get_string("name")

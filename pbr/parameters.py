@@ -274,7 +274,13 @@ class _Walk:
 
 def _nonnegative(what):
     def check(v):
-        return None if np.all(np.asarray(v) >= 0) else f"{what} must be >= 0, got {np.asarray(v).tolist()}"
+        a = np.asarray(v)
+        if np.all(a >= 0):
+            return None
+        if a.size <= 6:
+            return f"{what} must be >= 0, got {a.tolist()}"
+        bad = a[a < 0]
+        return f"{what} must be >= 0, got {bad.size} negative of {a.size} ({bad[:3].tolist()}, ...)"
     return check
 
 

@@ -69,6 +69,7 @@ gridvolume       data                                  TensorXf    --
 hg               g                                     Float       Discontinuous
 blendphase       weight, phase_0, phase_1              volume;     --
                                                        phase
+sggx             S                                     volume      --
 mesh_attribute   scale                                 float       NonDifferentiable
 a mesh           its attributes by name (vertex_color, Float       --
                  face_weight, ...), beside pbr.        (flat)
@@ -76,8 +77,8 @@ a mesh           its attributes by name (vertex_color, Float       --
 volume (texture) volume                                volume      --
 ================ ===================================== =========== =======================
 
-Not covered yet (Mitsuba lists them; pbr.traverse does not): sunsky and its variants, the curves, sdfgrid, ellipsoids and the other non-mesh shapes, the sggx and
-tabphase phase functions, and the shutter of sensors.
+Not covered yet (Mitsuba lists them; pbr.traverse does not): sunsky and its variants, the curves, sdfgrid, instances, ellipsoids and the other non-mesh shapes, tabphase's
+values, and the shutter of sensors.
 
 Differences from Mitsuba: ``to_uv`` is a jt.Matrix3f (Mitsuba: ScalarAffineTransform3f; a
 write takes a 3×3 array or anything with a ``matrix``). As Mitsuba's, a principled lobe
@@ -121,6 +122,7 @@ from .media.heterogeneous import HeterogeneousMedium
 from .media.homogeneous import HomogeneousMedium
 from .phase.blendphase import BlendPhase
 from .phase.hg import HGPhase
+from .phase.sggx import SGGXPhase
 from .textures.checkerboard import Checkerboard
 from .textures.mesh_attribute import MeshAttribute
 from .textures.volume import VolumeTexture
@@ -406,7 +408,14 @@ def _(v: GridVolume, at):
         if data.shape[-1] != v.channel_count:
             raise ValueError(f"expected {v.channel_count} channels, got {data.shape[-1]}")
         v.set_data(np.ascontiguousarray(data, np.float32))
-    at.put("data", TENSOR, lambda: v.grid.data, write, check=_nonnegative("volume data"))
+    # (a 6-channel grid is an SGGX matrix, whose off-diagonal entries may be negative)
+    at.put("data", TENSOR, lambda: v.grid.data, write,
+           check=None if v.channel_count == 6 else _nonnegative("volume data"))
+
+
+@_visit.register
+def _(p: SGGXPhase, at):
+    at.child("S", p.S)
 
 
 @_visit.register

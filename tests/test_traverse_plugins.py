@@ -241,6 +241,19 @@ CASES += [
             "to_world": Transform.translate([-1, -1, -1]) @ Transform.scale([2, 2, 2])}}},
         [("reflectance.volume.data", COLOURS[:, ::-1].copy(), dict(colours=COLOURS[:, ::-1].copy()))]),
 ]
+S_GRID = np.concatenate([np.random.default_rng(12).uniform(0.5, 1.0, (4, 4, 4, 3)),
+                         np.random.default_rng(13).uniform(-0.2, 0.2, (4, 4, 4, 3))], axis=-1).astype(np.float32)
+MEDIA += [
+    Case("sggx", lambda f, s_grid=S_GRID: {
+        "s": {"type": "cube", "bsdf": {"type": "null"},
+              "interior": {"type": "heterogeneous", "albedo": 0.75,
+                           "sigma_t": {"type": "gridvolume", "filename": _vol_writer(f)("density", DENSITY),
+                                       "use_grid_bbox": True},
+                           "phase": {"type": "sggx", "S": {"type": "gridvolume", "use_grid_bbox": True,
+                                                           "filename": _vol_writer(f)("S", s_grid)}}}}},
+        [("phase_function.S.data", S_GRID[::-1].copy(), dict(s_grid=S_GRID[::-1].copy()))],
+        prefix="s.interior_medium", integrator="volpath"),
+]
 CASES += EMITTERS + SENSORS + SHAPES + MEDIA
 BY_NAME = {c.name: c for c in CASES}
 
@@ -379,6 +392,7 @@ BAD = [
     ("cylinder", "to_world", np.diag([1.0, 0.0, 1.0, 1.0]), "collapses the cylinder"),
     ("homogeneous", "albedo.value.value", 1.5, "albedo must be <= 1"),
     ("homogeneous", "phase_function.g", 1.0, r"g must lie in \(-1, 1\)"),
+    ("heterogeneous", "sigma_t.data", -DENSITY, r"volume data must be >= 0, got 64 negative of 64 \("),
 ]
 
 

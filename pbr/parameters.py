@@ -868,7 +868,8 @@ def traverse(scene) -> SceneParameters:
     def name(obj):
         return getattr(obj, "id", None) or f"_unnamed_{next(unnamed)}"
     top_emitters = [e for e in scene.emitters if not getattr(e, "is_area", False)]
-    for obj in list(scene.sensors) + list(scene.declared) + list(scene.shapes) + top_emitters:
+    groups = list({id(s.shapegroup): s.shapegroup for s in scene.shapes if hasattr(s, "shapegroup")}.values())
+    for obj in list(scene.sensors) + list(scene.declared) + list(scene.shapes) + groups + top_emitters:
         walk.visit(obj, name(obj))
     if not scene.opaque_parameters:
         scene.opaque_parameters = True

@@ -54,6 +54,9 @@ orthographic     near_clip, far_clip, to_world         float;      NonDifferenti
                                                        Matrix4f
 batch            its sensors, by their ids             sensor      --
 disk             to_world                              Matrix4f    Discontinuous
+instance         to_world                              Matrix4f    NonDifferentiable
+shapegroup       its shapes, by their ids (at the top, shape       --
+                 as Mitsuba)
 cylinder         to_world (the unit cylinder's: the    Matrix4f    Discontinuous
                  rigid frame times (r, r, length))
 homogeneous      scale, albedo, sigma_t,               float;      scale: NonDiff.
@@ -77,7 +80,7 @@ a mesh           its attributes by name (vertex_color, Float       --
 volume (texture) volume                                volume      --
 ================ ===================================== =========== =======================
 
-Not covered yet (Mitsuba lists them; pbr.traverse does not): sunsky and its variants, the curves, sdfgrid, instances, ellipsoids and the other non-mesh shapes, tabphase's
+Not covered yet (Mitsuba lists them; pbr.traverse does not): sunsky and its variants, the curves, sdfgrid, ellipsoids and the other non-mesh shapes, tabphase's
 values, and the shutter of sensors.
 
 Differences from Mitsuba: ``to_uv`` is a jt.Matrix3f (Mitsuba: ScalarAffineTransform3f; a
@@ -118,6 +121,8 @@ from .sensors.batch import BatchSensor
 from .sensors.orthographic import OrthographicCamera
 from .shapes.cylinder import Cylinder
 from .shapes.disk import Disk
+from .shapes.instance import Instance
+from .shapes.shapegroup import ShapeGroupPlugin
 from .media.heterogeneous import HeterogeneousMedium
 from .media.homogeneous import HomogeneousMedium
 from .phase.blendphase import BlendPhase
@@ -454,6 +459,28 @@ def _(m: HomogeneousMedium, keys: set):
 def _(p: HGPhase, at):
     at.attribute("g", FLOAT, D, lambda g: None if -1 < g < 1 else f"g must lie in (-1, 1), got {g}",
                  attr="g_value")
+
+
+@_visit.register
+def _(s: Instance, at):
+    def write(m):
+        if not np.array_equal(m[3], [0.0, 0.0, 0.0, 1.0]):
+            raise ValueError(f"to_world must be affine (last row 0 0 0 1), got {m.tolist()}")
+        s.to_world, s._bbox = Transform.from_matrix(m), None
+    at.put("to_world", MATRIX, lambda: s.to_world.matrix.copy(), write, ND)
+
+
+@_visit.register
+def _(g: ShapeGroupPlugin, at):
+    for k, shape in enumerate(g.shapes):
+        at.child(shape.id or f"_unnamed_{k}", shape)
+
+
+@_refresh.register
+def _(g: ShapeGroupPlugin, keys: set):
+    g._accel = g._bbox = None       # built again over the edited shapes
+    for inst in getattr(g, "instances", ()):
+        inst._bbox = None
 
 
 # ----------------------------------------------------------------------------- textures

@@ -174,7 +174,25 @@ def _ply_writer(f):
 
 
 BALL_COLOURS = np.random.default_rng(11).uniform(0.1, 0.9, (42, 3)).astype(np.float32)
+WALL = {"type": "rectangle", "to_world": Transform.translate([0, 0, -1.5]) @ Transform.scale([3, 3, 3]),
+        "bsdf": {"type": "diffuse", "reflectance": 0.25}}    # (not Mitsuba's default: its parser merges equal BSDFs)
+INST = Transform.translate([0.25, 0, 0]) @ Transform.scale([0.75, 0.75, 0.75])
+INST_MOVED = _f32(Transform.translate([-0.25, 0.125, 0.25]) @ Transform.rotate([0, 0, 1], 30)
+                  @ Transform.scale([0.5, 1.0, 0.75]))
+BALL_MOVED = _f32(Transform.translate([0.5, 0.25, 0]) @ Transform.scale([0.625, 0.625, 0.625]))
 SHAPES = [
+    Case("instance", lambda f, to_world=INST: {
+        "s": WALL,
+        "group": {"type": "shapegroup", "ball": {"type": "sphere", "bsdf": {"type": "diffuse"}}},
+        "inst": {"type": "instance", "to_world": to_world, "group": {"type": "ref", "id": "group"}}},
+        [("to_world", INST_MOVED.matrix, dict(to_world=INST_MOVED))], prefix="inst"),
+    Case("shapegroup", lambda f, to_world=None, red=(0.75, 0.25, 0.125): {
+        "s": WALL,
+        "group": {"type": "shapegroup", "ball": {"type": "sphere", "bsdf": {"type": "diffuse", "reflectance": _rgb(red)},
+                                                 **({"to_world": to_world} if to_world else {})}},
+        "inst": {"type": "instance", "to_world": INST, "group": {"type": "ref", "id": "group"}}},
+        [("ball.to_world", BALL_MOVED.matrix, dict(to_world=BALL_MOVED)),
+         ("ball.bsdf.reflectance.value", [0.25, 0.5, 0.75], dict(red=(0.25, 0.5, 0.75)))], prefix="group"),
     Case("mesh_attribute", lambda f, colours=BALL_COLOURS, scale=1.0: {
         "s": {"type": "ply", "filename": _ply_writer(f)("ball", colours),
               "bsdf": {"type": "diffuse", "reflectance": {"type": "mesh_attribute", "name": "vertex_color",

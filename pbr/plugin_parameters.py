@@ -55,6 +55,8 @@ orthographic     near_clip, far_clip, to_world         float;      NonDifferenti
 batch            its sensors, by their ids             sensor      --
 disk             to_world                              Matrix4f    Discontinuous
 instance         to_world                              Matrix4f    NonDifferentiable
+sdfgrid          to_world, grid                        Matrix4f;   NonDifferentiable
+                                                       TensorXf
 shapegroup       its shapes, by their ids (at the top, shape       --
                  as Mitsuba)
 cylinder         to_world (the unit cylinder's: the    Matrix4f    Discontinuous
@@ -80,7 +82,7 @@ a mesh           its attributes by name (vertex_color, Float       --
 volume (texture) volume                                volume      --
 ================ ===================================== =========== =======================
 
-Not covered yet (Mitsuba lists them; pbr.traverse does not): sunsky and its variants, the curves, sdfgrid, ellipsoids and the other non-mesh shapes, tabphase's
+Not covered yet (Mitsuba lists them; pbr.traverse does not): sunsky and its variants, the curves, ellipsoids and the other non-mesh shapes, tabphase's
 values, and the shutter of sensors.
 
 Differences from Mitsuba: ``to_uv`` is a jt.Matrix3f (Mitsuba: ScalarAffineTransform3f; a
@@ -88,7 +90,9 @@ write takes a 3×3 array or anything with a ``matrix``). As Mitsuba's, a princip
 that the scene left out (a weight never given, or given as 0) is switched on by writing its
 weight, which changes the BSDF's code and so compiles a kernel; writing a lobe that was on
 does not. Hair's use_pigmentation is what the scene gave (sigma_a or the pigments): a write
-of the other value is refused; hair's sigma_a is listed only where the scene gives one
+of the other value is refused. An sdfgrid's grid edit that changes which voxels hold the
+surface can change the depth of pbr's BVH over them, and so compile a kernel (its traversal
+stack), as a vertex edit can with accel="bvh". Hair's sigma_a is listed only where the scene gives one
 (Mitsuba lists a null texture that its own mapping cannot read).
 """
 from __future__ import annotations
@@ -122,6 +126,7 @@ from .sensors.orthographic import OrthographicCamera
 from .shapes.cylinder import Cylinder
 from .shapes.disk import Disk
 from .shapes.instance import Instance
+from .shapes.sdfgrid import SDFGrid
 from .shapes.shapegroup import ShapeGroupPlugin
 from .media.heterogeneous import HeterogeneousMedium
 from .media.homogeneous import HomogeneousMedium
@@ -468,6 +473,22 @@ def _(s: Instance, at):
             raise ValueError(f"to_world must be affine (last row 0 0 0 1), got {m.tolist()}")
         s.to_world, s._bbox = Transform.from_matrix(m), None
     at.put("to_world", MATRIX, lambda: s.to_world.matrix.copy(), write, ND)
+
+
+@_visit.register
+def _(s: SDFGrid, at):
+    def to_world(m):
+        if np.linalg.det(m[:3, :3]) == 0:
+            raise ValueError(f"to_world must be invertible, got {m.tolist()}")
+        s.to_world = Transform.from_matrix(m)
+
+    def grid(v):
+        problem = s.set_grid(np.ascontiguousarray(v[..., 0], np.float32))
+        if problem:
+            raise ValueError(f"the grid {problem}")
+    at.put("to_world", MATRIX, lambda: s.to_world.matrix.copy(), to_world, ND)
+    at.put("grid", TENSOR, lambda: s.grid[..., None], grid, ND)
+    _shape_children(s, at)
 
 
 @_visit.register

@@ -180,7 +180,17 @@ INST = Transform.translate([0.25, 0, 0]) @ Transform.scale([0.75, 0.75, 0.75])
 INST_MOVED = _f32(Transform.translate([-0.25, 0.125, 0.25]) @ Transform.rotate([0, 0, 1], 30)
                   @ Transform.scale([0.5, 1.0, 0.75]))
 BALL_MOVED = _f32(Transform.translate([0.5, 0.25, 0]) @ Transform.scale([0.625, 0.625, 0.625]))
+_AXIS = np.linspace(-1, 1, 6)
+_Z, _Y, _X = np.meshgrid(_AXIS, _AXIS, _AXIS, indexing="ij")
+SDF = (np.sqrt(_X ** 2 + _Y ** 2 + _Z ** 2) - 0.7).astype(np.float32)[..., None]
+# (the same occupied voxels: pbr's BVH over them keeps its depth, so the kernel its stack size)
+SDF_MOVED = (np.sqrt(_X ** 2 + _Y ** 2 + _Z ** 2) - 0.75).astype(np.float32)[..., None]
 SHAPES = [
+    Case("sdfgrid", lambda f, grid=SDF, to_world=Transform.translate([-0.5, -0.5, -0.5]): {
+        "s": {"type": "sdfgrid", "filename": _vol_writer(f)("sdf", grid), "to_world": to_world,
+              "bsdf": {"type": "diffuse", "reflectance": 0.25}}},
+        [("grid", SDF_MOVED, dict(grid=SDF_MOVED)),
+         ("to_world", INST_MOVED.matrix, dict(to_world=INST_MOVED))], prefix="s"),
     Case("instance", lambda f, to_world=INST: {
         "s": WALL,
         "group": {"type": "shapegroup", "ball": {"type": "sphere", "bsdf": {"type": "diffuse"}}},

@@ -93,7 +93,7 @@ class EmbreeInstances:
             self.placements.append(_Placement(k, base, len(m), held, group_of + offset, transform))
             base += len(m)
         #: First primitive (in its shapegroup's Accel) of each prototype geometry, by id.
-        self._first = jt.UInt32(np.array(first or [0], np.uint32))
+        self._first = jt.uints(first or [0])     # (an aligned buffer: the kernel's IR does not vary)
 
     def attach(self, libs, scene: int, made: list) -> None:
         """One committed Embree scene per prototype over ``made`` (the committed Embree

@@ -80,7 +80,7 @@ class MeshAttributes:
                 offset += a.size
             self.dim[name] = dims.pop()
             self.is_vertex[name] = name.startswith("vertex_")
-            self.start[name] = jt.UInt32(start)
+            self.start[name] = jt.uints(start)      # (an aligned buffer: the kernel's IR does not vary)
             self.data[name] = jt.floats(np.concatenate(blocks))
         if users:
             self._tri_v = tri_vertices

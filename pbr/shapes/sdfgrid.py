@@ -168,12 +168,15 @@ class SDFGridGroup(ShapeGroup):
         self.size = len(self._rows)
         self._to_grid = jt.floats(np.array(to_grid, np.float32).ravel())     # 3 Array4f per shape
         self._grid = jt.floats(np.concatenate(grids))
-        self._res = jt.Array3u(*[jt.UInt32(np.array(res, np.uint32)[:, a].copy()) for a in range(3)])
+        self._res = jt.Array3u(*[jt.uints(np.array(res, np.uint32)[:, a]) for a in range(3)])
         self._grid_offset = jt.uints(offs)
         self._normal_t = [jt.vec3([s.to_world.inverse[:3, a] for s in shapes]) for a in range(3)]
         self._smooth = jt.bools([s.smooth_normals for s in shapes])
         self._shape = jt.uints([s.index for s in shapes])
         self._first = jt.uints(self.first_voxel)
+        # kernel inputs, not literals (a group of one grid has width-1 arrays): an edit of a
+        # grid or its to_world (pbr.traverse) reuses the kernel
+        dr.make_opaque(self._res, self._grid_offset, *self._normal_t, self._smooth, self._shape, self._first)
 
     @staticmethod
     def of(shapes):
@@ -337,22 +340,27 @@ class SDFGrid(Shape):
         vol = read_vol(path)
         if vol.channel_count != 1:
             props.error(f"SDF grid data source '{path}' has {vol.channel_count} channels, expected 1")
-        grid = np.ascontiguousarray(vol.data[..., 0], np.float32)            # (nz, ny, nx)
+        problem = self.set_grid(np.ascontiguousarray(vol.data[..., 0], np.float32))   # (nz, ny, nx)
+        if problem:
+            props.error(f"SDF grid '{path}' {problem}")
+
+    def set_grid(self, grid: np.ndarray) -> str | None:
+        """The (nz, ny, nx) distances and their occupied voxels (also pbr.traverse's 'grid');
+        what is wrong with them."""
         if min(grid.shape) < 2:
-            props.error(f"SDF grid '{path}' has resolution {list(grid.shape[::-1])}; it needs at "
-                        f"least 2 values along each axis")
-        self.grid = grid
+            return f"has resolution {list(grid.shape[::-1])}; it needs at least 2 values along each axis"
         corners = _voxel_corners(grid).reshape(-1, 8)
         occupied, lo, hi = tight_boxes(corners)
         if not occupied.any():
-            props.error(f"SDF grid '{path}' should at least have one non-empty voxel "
-                        f"(its values never change sign)")
+            return "should at least have one non-empty voxel (its values never change sign)"
+        self.grid = grid
         nz, ny, nx = grid.shape
         idx = np.flatnonzero(occupied)
         self.voxels = np.stack([idx % (nx - 1), (idx // (nx - 1)) % (ny - 1),
                                 idx // ((nx - 1) * (ny - 1))], axis=1).astype(np.float32)
         self.voxel_values = corners[idx].astype(np.float32)
         self.box_lo, self.box_hi = lo[idx], hi[idx]
+        return None
 
     def surface_area(self) -> float:
         return 0.0

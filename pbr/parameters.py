@@ -169,6 +169,7 @@ FLOAT = ValueType("Float", lambda h: jt.Float(float(h)), lambda a: float(a.resha
                   lambda h: 1)
 PYFLOAT = ValueType("float", float, lambda a: float(a.reshape(-1)[0]), lambda h: 1)
 BOOL = ValueType("bool", bool, lambda a: bool(a.reshape(-1)[0]), lambda h: 1)
+INT = ValueType("int", int, lambda a: int(a.reshape(-1)[0]), lambda h: 1)
 FLAT = ValueType("Float", jt.floats,
                  lambda a: a.astype(np.float32).reshape(-1), lambda h: h.size)
 UINTS = ValueType("UInt", jt.uints,
@@ -707,7 +708,7 @@ class SceneParameters(Mapping):
             raise ParameterError(key, "is read-only")
         self._refuse_gradient(key, value)
         a = _as_numpy(key, value, e.vtype, self._shapes[key])
-        if e.vtype is PYFLOAT or e.vtype is BOOL:
+        if e.vtype in (PYFLOAT, BOOL, INT):
             self._values[key] = e.vtype.to_host(a)
         elif dr.is_array_v(value) and type(value) is type(self._values[key]):
             self._values[key] = value     # the caller's array itself (its AD graph, if any)

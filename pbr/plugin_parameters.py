@@ -55,6 +55,10 @@ orthographic     near_clip, far_clip, to_world         float;      NonDifferenti
 batch            its sensors, by their ids             sensor      --
 disk             to_world                              Matrix4f    Discontinuous
 instance         to_world                              Matrix4f    NonDifferentiable
+bsplinecurve,    control_point_count, segment_indices, int; UInt;  NonDiff.; control_
+linearcurve      control_points (x, y, z, r per point) Float       points: Discontinuous
+                                                                   (bspline), NonDiff.
+                                                                   (linear)
 sdfgrid          to_world, grid                        Matrix4f;   NonDifferentiable
                                                        TensorXf
 shapegroup       its shapes, by their ids (at the top, shape       --
@@ -82,7 +86,7 @@ a mesh           its attributes by name (vertex_color, Float       --
 volume (texture) volume                                volume      --
 ================ ===================================== =========== =======================
 
-Not covered yet (Mitsuba lists them; pbr.traverse does not): sunsky and its variants, the curves, ellipsoids and the other non-mesh shapes, tabphase's
+Not covered yet (Mitsuba lists them; pbr.traverse does not): sunsky and its variants, ellipsoids, tabphase's
 values, and the shutter of sensors.
 
 Differences from Mitsuba: ``to_uv`` is a jt.Matrix3f (Mitsuba: ScalarAffineTransform3f; a
@@ -115,7 +119,7 @@ from .bsdfs.principledthin import PrincipledThin
 from .bsdfs.retarder import Retarder
 from .bsdfs.thindielectric import ThinDielectric
 from .core.transform import Transform
-from .parameters import (BOOL, COLOR, FLOAT, MATRIX, PYFLOAT, TENSOR, ParamFlags, _alphas, _nonnegative, _positive,
+from .parameters import (BOOL, COLOR, FLAT, INT, UINTS, FLOAT, MATRIX, PYFLOAT, TENSOR, ParamFlags, _alphas, _nonnegative, _positive,
                          _refresh, _sampling_weight, _shape_children, _texture, _visit, clip_planes, refresh_clip_planes, to_uv)
 from .emitters.directional import DirectionalLight
 from .emitters.directionalarea import DirectionalAreaLight
@@ -123,7 +127,9 @@ from .emitters.projector import Projector
 from .emitters.spot import SpotLight
 from .sensors.batch import BatchSensor
 from .sensors.orthographic import OrthographicCamera
+from .shapes.bsplinecurve import BSplineCurve
 from .shapes.cylinder import Cylinder
+from .shapes.linearcurve import LinearCurve
 from .shapes.disk import Disk
 from .shapes.instance import Instance
 from .shapes.sdfgrid import SDFGrid
@@ -473,6 +479,36 @@ def _(s: Instance, at):
             raise ValueError(f"to_world must be affine (last row 0 0 0 1), got {m.tolist()}")
         s.to_world, s._bbox = Transform.from_matrix(m), None
     at.put("to_world", MATRIX, lambda: s.to_world.matrix.copy(), write, ND)
+
+
+def _curve(s, at, flags, tail: int):
+    """Mitsuba's curve keys: control points as x, y, z, radius per point; segment_indices the
+    first point of each segment (``tail`` more points follow it in its curve)."""
+    def points(v):
+        v = v.reshape(-1, 4)
+        if np.any(v[:, 3] < 0):
+            raise ValueError(f"a control point's radius must be >= 0, got {v[v[:, 3] < 0][0, 3]}")
+        s.points, s.radius = np.ascontiguousarray(v[:, :3]), np.ascontiguousarray(v[:, 3])
+
+    def segments(v):
+        if v.size and int(v.max()) + tail >= len(s.points):
+            raise ValueError(f"segment index {int(v.max())} leaves fewer than {tail} points after it")
+        s.segments = v.astype(np.int64)
+    at.put("control_point_count", INT, lambda: len(s.points), _fixed(lambda: len(s.points)), ND)
+    at.put("segment_indices", UINTS, lambda: s.segments.astype(np.uint32), segments, ND)
+    at.put("control_points", FLAT, lambda: np.concatenate([s.points, s.radius[:, None]], 1).reshape(-1),
+           points, flags)
+    _shape_children(s, at)
+
+
+@_visit.register
+def _(s: BSplineCurve, at):
+    _curve(s, at, D, 3)
+
+
+@_visit.register
+def _(s: LinearCurve, at):
+    _curve(s, at, ND, 1)
 
 
 @_visit.register

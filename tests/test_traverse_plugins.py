@@ -185,7 +185,31 @@ _Z, _Y, _X = np.meshgrid(_AXIS, _AXIS, _AXIS, indexing="ij")
 SDF = (np.sqrt(_X ** 2 + _Y ** 2 + _Z ** 2) - 0.7).astype(np.float32)[..., None]
 # (the same occupied voxels: pbr's BVH over them keeps its depth, so the kernel its stack size)
 SDF_MOVED = (np.sqrt(_X ** 2 + _Y ** 2 + _Z ** 2) - 0.75).astype(np.float32)[..., None]
+CURVES = np.float32([[0, 0, 0, 0.1], [0.5, 0.5, 0, 0.1], [1, 0, 0, 0.1], [1.5, 0.5, 0, 0.1], [2, 0, 0, 0.1],
+                     [0, 1, 0, 0.05], [0.5, 1.5, 0, 0.05], [1, 1, 0, 0.05], [1.5, 1.2, 0, 0.05]]) - [1, 0.5, 0, 0]
+
+
+def _curve_writer(f):
+    def write(name, points):
+        path = f(name, np.zeros((1, 1, 3), np.float32)).with_suffix(".txt")
+        rows = [" ".join(map(str, p)) for p in points[:5]] + [""] + [" ".join(map(str, p)) for p in points[5:]]
+        path.write_text("\n".join(rows) + "\n")
+        return str(path)
+    return write
+
+
+def _thicker(points):
+    out = points.copy()
+    out[:, 3] *= 1.5
+    out[:, 1] += 0.125
+    return out
+
+
 SHAPES = [
+    *[Case(kind, lambda f, points=CURVES, kind=kind: {
+        "s": {"type": kind, "filename": _curve_writer(f)("curves", points), "bsdf": {"type": "diffuse", "reflectance": 0.25}}},
+        [("control_points", _thicker(CURVES).reshape(-1), dict(points=_thicker(CURVES)))], prefix="s")
+      for kind in ("bsplinecurve", "linearcurve")],
     Case("sdfgrid", lambda f, grid=SDF, to_world=Transform.translate([-0.5, -0.5, -0.5]): {
         "s": {"type": "sdfgrid", "filename": _vol_writer(f)("sdf", grid), "to_world": to_world,
               "bsdf": {"type": "diffuse", "reflectance": 0.25}}},

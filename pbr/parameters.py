@@ -518,7 +518,7 @@ def _mesh(m: Mesh, at: _Place):
            lambda v: setattr(m, "uvs", v.reshape(-1, 2) if v.size else None))
     for name, values in m.attributes.items():       # vertex_color, face_weight, ... (Mitsuba's names)
         at.put(name, FLAT, lambda name=name: m.attributes[name].reshape(-1),
-               lambda v, name=name, k=values.shape[1]: m.attributes.__setitem__(name, v.reshape(-1, k)))
+               lambda v, name=name, k=values.shape[1]: setattr(m, "attributes", {**m.attributes, name: v.reshape(-1, k)}))
 
 
 @_visit.register
@@ -818,6 +818,10 @@ class SceneParameters(Mapping):
             except ValueError as err:
                 raise ParameterError(", ".join(sorted(set(keys))), str(err)) from None
         geometry = any(isinstance(self._entries[k].chain[-1], Shape) for k in hosts)   # a shape's own
+        if geometry:
+            for s in self._scene.shapes:
+                if hasattr(s, "shapegroup"):      # an instance's bounds follow its group's shapes
+                    s._bbox = None
         emitters = any(obj in self._scene.emitters for obj, *_ in order)
         self._scene.parameters_changed(geometry=geometry, emitters=emitters)
         _opaque_terms(self._scene)

@@ -303,8 +303,7 @@ def _(b: PrincipledThin, keys: set):
 
 def _switch_lobes_on(b, keys: set):
     """Mitsuba's parameters_changed: a lobe whose weight was written is on from then on."""
-    for name in keys & set(b.has):
-        b.has[name] = True
+    b.has = {name: on or name in keys for name, on in b.has.items()}   # (a new dict: a failed update restores)
 
 
 # ----------------------------------------------------------------------------- emitters
@@ -535,9 +534,7 @@ def _(g: ShapeGroupPlugin, at):
 
 @_refresh.register
 def _(g: ShapeGroupPlugin, keys: set):
-    g._accel = g._bbox = None       # built again over the edited shapes
-    for inst in getattr(g, "instances", ()):
-        inst._bbox = None
+    g._accel = g._bbox = None       # built again over the edited shapes (their instances': _apply)
 
 
 # ----------------------------------------------------------------------------- textures

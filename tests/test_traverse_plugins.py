@@ -475,3 +475,33 @@ def test_writing_a_lobe_the_scene_left_out_switches_it_on(folder):
     params.update()
     fresh, _ = loaded(folder, case, "lobe", st=0.75)
     np.testing.assert_array_equal(render(scene), render(fresh))
+
+
+def test_a_failed_update_restores_what_refreshes_changed(folder):
+    """A lobe switched on and a grid rewritten are put back when a later refresh (a spot's
+    cone) refuses its value in the same update."""
+    case = Case("p", lambda f, st=None: {
+        "s": {"type": "sphere", "bsdf": {"type": "principled", **({"spec_trans": st} if st else {})}},
+        "l": {"type": "spot", "cutoff_angle": 30.0, "beam_width": 20.0, "intensity": 4.0,
+              "to_world": Transform.lookat([0, 2, 2], [0, 0, 0], [0, 1, 0])},
+        "box": BY_NAME["heterogeneous"].make(f)["s"]}, prefix="s")
+    scene, params = loaded(folder, case)
+    before = render(scene)
+    bsdf = next(b for b in scene.bsdfs if type(b).__name__ == "Principled")
+    grid = scene.media.media[0].sigma_t
+    data = grid.grid.data
+    params.update({"s.bsdf.spec_trans.value": 0.75, "box.interior_medium.sigma_t.data": DENSITY * 2})
+    assert bsdf.has["spec_trans"] and grid.grid.data is not data
+    params["s.bsdf.sheen.value"] = 0.5                  # a lobe still off
+    params["box.interior_medium.sigma_t.data"] = DENSITY[::-1].copy()
+    params["l.beam_width"] = 40.0
+    edited = bsdf.has, grid.grid.data
+    with pytest.raises(ParameterError, match="exceeds cutoff_angle"):
+        params.update()
+    assert not bsdf.has["sheen"] and bsdf.has is edited[0] and grid.grid.data is edited[1]
+    fresh, _ = loaded(folder, case, "restored", st=0.75)
+    fresh_params = pbr.traverse(fresh)
+    fresh_params["box.interior_medium.sigma_t.data"] = DENSITY * 2
+    fresh_params.update()
+    np.testing.assert_array_equal(render(scene), render(fresh))
+    assert not np.array_equal(render(scene), before)

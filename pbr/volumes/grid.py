@@ -27,6 +27,7 @@ luminance of three or the mean of six; ``eval_3`` three channels, ``eval_6`` six
 """
 from __future__ import annotations
 
+import dataclasses
 import importlib
 
 import drjit as dr
@@ -70,7 +71,7 @@ class GridVolume(Volume):
     def set_data(self, data: np.ndarray) -> None:
         """The (Z, Y, X, C) values, their statistics and lookup texture (also pbr.traverse's
         'data'; as Mitsuba's parameters_changed, a given max_value stays)."""
-        self.grid.data = data
+        self.grid = dataclasses.replace(self.grid, data=data)    # (a new grid: a failed update restores)
         self.channel_count = self.grid.channel_count
         self._max_per_channel = self.grid.max_per_channel().astype(np.float64)
         self._min_per_channel = self.grid.min_per_channel().astype(np.float64)

@@ -86,18 +86,22 @@ a mesh           its attributes by name (vertex_color, Float       --
 volume (texture) volume                                volume      --
 ================ ===================================== =========== =======================
 
-Not covered yet (Mitsuba lists them; pbr.traverse does not): sunsky and its variants, ellipsoids, tabphase's
-values, and the shutter of sensors.
+Mitsuba lists no keys of its own for measured, isotropic, rayleigh, ellipsoids,
+radiancemeter and irradiancemeter (but their shutter), and has no coateddiffuse,
+coatedconductor or phong.
+
+Not covered yet (Mitsuba lists them; pbr.traverse does not): sunsky and its variants,
+tabphase's values, and the shutter of sensors.
 
 Differences from Mitsuba: ``to_uv`` is a jt.Matrix3f (Mitsuba: ScalarAffineTransform3f; a
 write takes a 3×3 array or anything with a ``matrix``). As Mitsuba's, a principled lobe
 that the scene left out (a weight never given, or given as 0) is switched on by writing its
 weight, which changes the BSDF's code and so compiles a kernel; writing a lobe that was on
 does not. Hair's use_pigmentation is what the scene gave (sigma_a or the pigments): a write
-of the other value is refused. An sdfgrid's grid edit that changes which voxels hold the
-surface can change the depth of pbr's BVH over them, and so compile a kernel (its traversal
-stack), as a vertex edit can with accel="bvh". Hair's sigma_a is listed only where the scene gives one
-(Mitsuba lists a null texture that its own mapping cannot read).
+of the other value is refused; hair's sigma_a is listed only where the scene gives one
+(Mitsuba lists a null texture that its own mapping cannot read). An sdfgrid's grid edit
+that changes which voxels hold the surface can change the depth of pbr's BVH over them,
+and so compile a kernel (its traversal stack), as a vertex edit can with accel="bvh".
 """
 from __future__ import annotations
 

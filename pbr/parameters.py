@@ -169,6 +169,7 @@ FLOAT = ValueType("Float", lambda h: jt.Float(float(h)), lambda a: float(a.resha
                   lambda h: 1)
 PYFLOAT = ValueType("float", float, lambda a: float(a.reshape(-1)[0]), lambda h: 1)
 BOOL = ValueType("bool", bool, lambda a: bool(a.reshape(-1)[0]), lambda h: 1)
+INT = ValueType("int", int, lambda a: int(a.reshape(-1)[0]), lambda h: 1)
 FLAT = ValueType("Float", jt.floats,
                  lambda a: a.astype(np.float32).reshape(-1), lambda h: h.size)
 UINTS = ValueType("UInt", jt.uints,
@@ -274,7 +275,13 @@ class _Walk:
 
 def _nonnegative(what):
     def check(v):
-        return None if np.all(np.asarray(v) >= 0) else f"{what} must be >= 0, got {np.asarray(v).tolist()}"
+        a = np.asarray(v)
+        if np.all(a >= 0):
+            return None
+        if a.size <= 6:
+            return f"{what} must be >= 0, got {a.tolist()}"
+        bad = a[a < 0]
+        return f"{what} must be >= 0, got {bad.size} negative of {a.size} ({bad[:3].tolist()}, ...)"
     return check
 
 
@@ -512,6 +519,9 @@ def _mesh(m: Mesh, at: _Place):
     at.put("vertex_texcoords", FLAT,
            lambda: np.zeros(0, np.float32) if m.uvs is None else m.uvs.reshape(-1).copy(),
            lambda v: setattr(m, "uvs", v.reshape(-1, 2) if v.size else None))
+    for name, values in m.attributes.items():       # vertex_color, face_weight, ... (Mitsuba's names)
+        at.put(name, FLAT, lambda name=name: m.attributes[name].reshape(-1),
+               lambda v, name=name, k=values.shape[1]: setattr(m, "attributes", {**m.attributes, name: v.reshape(-1, k)}))
 
 
 @_visit.register
@@ -701,7 +711,7 @@ class SceneParameters(Mapping):
             raise ParameterError(key, "is read-only")
         self._refuse_gradient(key, value)
         a = _as_numpy(key, value, e.vtype, self._shapes[key])
-        if e.vtype is PYFLOAT or e.vtype is BOOL:
+        if e.vtype in (PYFLOAT, BOOL, INT):
             self._values[key] = e.vtype.to_host(a)
         elif dr.is_array_v(value) and type(value) is type(self._values[key]):
             self._values[key] = value     # the caller's array itself (its AD graph, if any)
@@ -811,6 +821,10 @@ class SceneParameters(Mapping):
             except ValueError as err:
                 raise ParameterError(", ".join(sorted(set(keys))), str(err)) from None
         geometry = any(isinstance(self._entries[k].chain[-1], Shape) for k in hosts)   # a shape's own
+        if geometry:
+            for s in self._scene.shapes:
+                if hasattr(s, "shapegroup"):      # an instance's bounds follow its group's shapes
+                    s._bbox = None
         emitters = any(obj in self._scene.emitters for obj, *_ in order)
         self._scene.parameters_changed(geometry=geometry, emitters=emitters)
         _opaque_terms(self._scene)
@@ -864,7 +878,8 @@ def traverse(scene) -> SceneParameters:
     def name(obj):
         return getattr(obj, "id", None) or f"_unnamed_{next(unnamed)}"
     top_emitters = [e for e in scene.emitters if not getattr(e, "is_area", False)]
-    for obj in list(scene.sensors) + list(scene.declared) + list(scene.shapes) + top_emitters:
+    groups = list({id(s.shapegroup): s.shapegroup for s in scene.shapes if hasattr(s, "shapegroup")}.values())
+    for obj in list(scene.sensors) + list(scene.declared) + list(scene.shapes) + groups + top_emitters:
         walk.visit(obj, name(obj))
     if not scene.opaque_parameters:
         scene.opaque_parameters = True

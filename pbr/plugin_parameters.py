@@ -54,6 +54,15 @@ orthographic     near_clip, far_clip, to_world         float;      NonDifferenti
                                                        Matrix4f
 batch            its sensors, by their ids             sensor      --
 disk             to_world                              Matrix4f    Discontinuous
+instance         to_world                              Matrix4f    NonDifferentiable
+bsplinecurve,    control_point_count, segment_indices, int; UInt;  NonDiff.; control_
+linearcurve      control_points (x, y, z, r per point) Float       points: Discontinuous
+                                                                   (bspline), NonDiff.
+                                                                   (linear)
+sdfgrid          to_world, grid                        Matrix4f;   NonDifferentiable
+                                                       TensorXf
+shapegroup       its shapes, by their ids (at the top, shape       --
+                 as Mitsuba)
 cylinder         to_world (the unit cylinder's: the    Matrix4f    Discontinuous
                  rigid frame times (r, r, length))
 homogeneous      scale, albedo, sigma_t,               float;      scale: NonDiff.
@@ -69,13 +78,20 @@ gridvolume       data                                  TensorXf    --
 hg               g                                     Float       Discontinuous
 blendphase       weight, phase_0, phase_1              volume;     --
                                                        phase
+sggx             S                                     volume      --
 mesh_attribute   scale                                 float       NonDifferentiable
+a mesh           its attributes by name (vertex_color, Float       --
+                 face_weight, ...), beside pbr.        (flat)
+                 parameters' keys
 volume (texture) volume                                volume      --
 ================ ===================================== =========== =======================
 
-Not covered yet (Mitsuba lists them; pbr.traverse does not): sunsky and its variants, the curves, sdfgrid, ellipsoids and the other non-mesh shapes, the sggx and
-tabphase phase functions, and the shutter of sensors. (mesh_attribute's scale is listed but
-not checked against Mitsuba by a test.)
+Mitsuba lists no keys of its own for measured, isotropic, rayleigh, ellipsoids,
+radiancemeter and irradiancemeter (but their shutter), and has no coateddiffuse,
+coatedconductor or phong.
+
+Not covered yet (Mitsuba lists them; pbr.traverse does not): sunsky and its variants,
+tabphase's values, and the shutter of sensors.
 
 Differences from Mitsuba: ``to_uv`` is a jt.Matrix3f (Mitsuba: ScalarAffineTransform3f; a
 write takes a 3×3 array or anything with a ``matrix``). As Mitsuba's, a principled lobe
@@ -83,7 +99,9 @@ that the scene left out (a weight never given, or given as 0) is switched on by 
 weight, which changes the BSDF's code and so compiles a kernel; writing a lobe that was on
 does not. Hair's use_pigmentation is what the scene gave (sigma_a or the pigments): a write
 of the other value is refused; hair's sigma_a is listed only where the scene gives one
-(Mitsuba lists a null texture that its own mapping cannot read).
+(Mitsuba lists a null texture that its own mapping cannot read). An sdfgrid's grid edit
+that changes which voxels hold the surface can change the depth of pbr's BVH over them,
+and so compile a kernel (its traversal stack), as a vertex edit can with accel="bvh".
 """
 from __future__ import annotations
 
@@ -105,7 +123,7 @@ from .bsdfs.principledthin import PrincipledThin
 from .bsdfs.retarder import Retarder
 from .bsdfs.thindielectric import ThinDielectric
 from .core.transform import Transform
-from .parameters import (BOOL, COLOR, FLOAT, MATRIX, PYFLOAT, TENSOR, ParamFlags, _alphas, _nonnegative, _positive,
+from .parameters import (BOOL, COLOR, FLAT, INT, UINTS, FLOAT, MATRIX, PYFLOAT, TENSOR, ParamFlags, _alphas, _nonnegative, _positive,
                          _refresh, _sampling_weight, _shape_children, _texture, _visit, clip_planes, refresh_clip_planes, to_uv)
 from .emitters.directional import DirectionalLight
 from .emitters.directionalarea import DirectionalAreaLight
@@ -113,12 +131,18 @@ from .emitters.projector import Projector
 from .emitters.spot import SpotLight
 from .sensors.batch import BatchSensor
 from .sensors.orthographic import OrthographicCamera
+from .shapes.bsplinecurve import BSplineCurve
 from .shapes.cylinder import Cylinder
+from .shapes.linearcurve import LinearCurve
 from .shapes.disk import Disk
+from .shapes.instance import Instance
+from .shapes.sdfgrid import SDFGrid
+from .shapes.shapegroup import ShapeGroupPlugin
 from .media.heterogeneous import HeterogeneousMedium
 from .media.homogeneous import HomogeneousMedium
 from .phase.blendphase import BlendPhase
 from .phase.hg import HGPhase
+from .phase.sggx import SGGXPhase
 from .textures.checkerboard import Checkerboard
 from .textures.mesh_attribute import MeshAttribute
 from .textures.volume import VolumeTexture
@@ -283,8 +307,7 @@ def _(b: PrincipledThin, keys: set):
 
 def _switch_lobes_on(b, keys: set):
     """Mitsuba's parameters_changed: a lobe whose weight was written is on from then on."""
-    for name in keys & set(b.has):
-        b.has[name] = True
+    b.has = {name: on or name in keys for name, on in b.has.items()}   # (a new dict: a failed update restores)
 
 
 # ----------------------------------------------------------------------------- emitters
@@ -404,7 +427,14 @@ def _(v: GridVolume, at):
         if data.shape[-1] != v.channel_count:
             raise ValueError(f"expected {v.channel_count} channels, got {data.shape[-1]}")
         v.set_data(np.ascontiguousarray(data, np.float32))
-    at.put("data", TENSOR, lambda: v.grid.data, write, check=_nonnegative("volume data"))
+    # (a 6-channel grid is an SGGX matrix, whose off-diagonal entries may be negative)
+    at.put("data", TENSOR, lambda: v.grid.data, write,
+           check=None if v.channel_count == 6 else _nonnegative("volume data"))
+
+
+@_visit.register
+def _(p: SGGXPhase, at):
+    at.child("S", p.S)
 
 
 @_visit.register
@@ -443,6 +473,72 @@ def _(m: HomogeneousMedium, keys: set):
 def _(p: HGPhase, at):
     at.attribute("g", FLOAT, D, lambda g: None if -1 < g < 1 else f"g must lie in (-1, 1), got {g}",
                  attr="g_value")
+
+
+@_visit.register
+def _(s: Instance, at):
+    def write(m):
+        if not np.array_equal(m[3], [0.0, 0.0, 0.0, 1.0]):
+            raise ValueError(f"to_world must be affine (last row 0 0 0 1), got {m.tolist()}")
+        s.to_world, s._bbox = Transform.from_matrix(m), None
+    at.put("to_world", MATRIX, lambda: s.to_world.matrix.copy(), write, ND)
+
+
+def _curve(s, at, flags, tail: int):
+    """Mitsuba's curve keys: control points as x, y, z, radius per point; segment_indices the
+    first point of each segment (``tail`` more points follow it in its curve)."""
+    def points(v):
+        v = v.reshape(-1, 4)
+        if np.any(v[:, 3] < 0):
+            raise ValueError(f"a control point's radius must be >= 0, got {v[v[:, 3] < 0][0, 3]}")
+        s.points, s.radius = np.ascontiguousarray(v[:, :3]), np.ascontiguousarray(v[:, 3])
+
+    def segments(v):
+        if v.size and int(v.max()) + tail >= len(s.points):
+            raise ValueError(f"segment index {int(v.max())} leaves fewer than {tail} points after it")
+        s.segments = v.astype(np.int64)
+    at.put("control_point_count", INT, lambda: len(s.points), _fixed(lambda: len(s.points)), ND)
+    at.put("segment_indices", UINTS, lambda: s.segments.astype(np.uint32), segments, ND)
+    at.put("control_points", FLAT, lambda: np.concatenate([s.points, s.radius[:, None]], 1).reshape(-1),
+           points, flags)
+    _shape_children(s, at)
+
+
+@_visit.register
+def _(s: BSplineCurve, at):
+    _curve(s, at, D, 3)
+
+
+@_visit.register
+def _(s: LinearCurve, at):
+    _curve(s, at, ND, 1)
+
+
+@_visit.register
+def _(s: SDFGrid, at):
+    def to_world(m):
+        if np.linalg.det(m[:3, :3]) == 0:
+            raise ValueError(f"to_world must be invertible, got {m.tolist()}")
+        s.to_world = Transform.from_matrix(m)
+
+    def grid(v):
+        problem = s.set_grid(np.ascontiguousarray(v[..., 0], np.float32))
+        if problem:
+            raise ValueError(f"the grid {problem}")
+    at.put("to_world", MATRIX, lambda: s.to_world.matrix.copy(), to_world, ND)
+    at.put("grid", TENSOR, lambda: s.grid[..., None], grid, ND)
+    _shape_children(s, at)
+
+
+@_visit.register
+def _(g: ShapeGroupPlugin, at):
+    for k, shape in enumerate(g.shapes):
+        at.child(shape.id or f"_unnamed_{k}", shape)
+
+
+@_refresh.register
+def _(g: ShapeGroupPlugin, keys: set):
+    g._accel = g._bbox = None       # built again over the edited shapes (their instances': _apply)
 
 
 # ----------------------------------------------------------------------------- textures

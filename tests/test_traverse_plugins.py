@@ -160,7 +160,79 @@ DISK = Transform.rotate([1, 0, 0], -30) @ Transform.scale([1.0, 0.75, 1.0])
 DISK_MOVED = _f32(Transform.translate([0.25, 0.125, 0]) @ Transform.rotate([0, 1, 0], 30) @ Transform.scale([0.75, 1.0, 1.0]))
 TUBE = Transform.rotate([1, 0, 0], 60) @ Transform.translate([0, 0, -0.5]) @ Transform.scale([0.5, 0.5, 1.0])
 TUBE_MOVED = _f32(Transform.rotate([0, 1, 0], 45) @ Transform.translate([0, 0.25, -0.75]) @ Transform.scale([0.25, 0.25, 1.5]))
+def _ply_writer(f):
+    def write(name, colours):
+        from pbr.io import MeshData
+        from pbr.io.generate import icosphere
+        from pbr.io.ply import write_ply
+        ball = icosphere(1, radius=1.0)
+        path = f(name, np.zeros((1, 1, 3), np.float32)).with_suffix(".ply")
+        write_ply(path, MeshData(ball.positions, ball.faces, None, None, "ball",
+                                 attributes={"vertex_color": colours.reshape(-1, 3)}))
+        return str(path)
+    return write
+
+
+BALL_COLOURS = np.random.default_rng(11).uniform(0.1, 0.9, (42, 3)).astype(np.float32)
+WALL = {"type": "rectangle", "to_world": Transform.translate([0, 0, -1.5]) @ Transform.scale([3, 3, 3]),
+        "bsdf": {"type": "diffuse", "reflectance": 0.25}}    # (not Mitsuba's default: its parser merges equal BSDFs)
+INST = Transform.translate([0.25, 0, 0]) @ Transform.scale([0.75, 0.75, 0.75])
+INST_MOVED = _f32(Transform.translate([-0.25, 0.125, 0.25]) @ Transform.rotate([0, 0, 1], 30)
+                  @ Transform.scale([0.5, 1.0, 0.75]))
+BALL_MOVED = _f32(Transform.translate([0.5, 0.25, 0]) @ Transform.scale([0.625, 0.625, 0.625]))
+_AXIS = np.linspace(-1, 1, 6)
+_Z, _Y, _X = np.meshgrid(_AXIS, _AXIS, _AXIS, indexing="ij")
+SDF = (np.sqrt(_X ** 2 + _Y ** 2 + _Z ** 2) - 0.7).astype(np.float32)[..., None]
+# (the same occupied voxels: pbr's BVH over them keeps its depth, so the kernel its stack size)
+SDF_MOVED = (np.sqrt(_X ** 2 + _Y ** 2 + _Z ** 2) - 0.75).astype(np.float32)[..., None]
+CURVES = np.float32([[0, 0, 0, 0.1], [0.5, 0.5, 0, 0.1], [1, 0, 0, 0.1], [1.5, 0.5, 0, 0.1], [2, 0, 0, 0.1],
+                     [0, 1, 0, 0.05], [0.5, 1.5, 0, 0.05], [1, 1, 0, 0.05], [1.5, 1.2, 0, 0.05]]) - [1, 0.5, 0, 0]
+
+
+def _curve_writer(f):
+    def write(name, points):
+        path = f(name, np.zeros((1, 1, 3), np.float32)).with_suffix(".txt")
+        rows = [" ".join(map(str, p)) for p in points[:5]] + [""] + [" ".join(map(str, p)) for p in points[5:]]
+        path.write_text("\n".join(rows) + "\n")
+        return str(path)
+    return write
+
+
+def _thicker(points):
+    out = points.copy()
+    out[:, 3] *= 1.5
+    out[:, 1] += 0.125
+    return out
+
+
 SHAPES = [
+    *[Case(kind, lambda f, points=CURVES, kind=kind: {
+        "s": {"type": kind, "filename": _curve_writer(f)("curves", points), "bsdf": {"type": "diffuse", "reflectance": 0.25}}},
+        [("control_points", _thicker(CURVES).reshape(-1), dict(points=_thicker(CURVES)))], prefix="s")
+      for kind in ("bsplinecurve", "linearcurve")],
+    Case("sdfgrid", lambda f, grid=SDF, to_world=Transform.translate([-0.5, -0.5, -0.5]): {
+        "s": {"type": "sdfgrid", "filename": _vol_writer(f)("sdf", grid), "to_world": to_world,
+              "bsdf": {"type": "diffuse", "reflectance": 0.25}}},
+        [("grid", SDF_MOVED, dict(grid=SDF_MOVED)),
+         ("to_world", INST_MOVED.matrix, dict(to_world=INST_MOVED))], prefix="s"),
+    Case("instance", lambda f, to_world=INST: {
+        "s": WALL,
+        "group": {"type": "shapegroup", "ball": {"type": "sphere", "bsdf": {"type": "diffuse"}}},
+        "inst": {"type": "instance", "to_world": to_world, "group": {"type": "ref", "id": "group"}}},
+        [("to_world", INST_MOVED.matrix, dict(to_world=INST_MOVED))], prefix="inst"),
+    Case("shapegroup", lambda f, to_world=None, red=(0.75, 0.25, 0.125): {
+        "s": WALL,
+        "group": {"type": "shapegroup", "ball": {"type": "sphere", "bsdf": {"type": "diffuse", "reflectance": _rgb(red)},
+                                                 **({"to_world": to_world} if to_world else {})}},
+        "inst": {"type": "instance", "to_world": INST, "group": {"type": "ref", "id": "group"}}},
+        [("ball.to_world", BALL_MOVED.matrix, dict(to_world=BALL_MOVED)),
+         ("ball.bsdf.reflectance.value", [0.25, 0.5, 0.75], dict(red=(0.25, 0.5, 0.75)))], prefix="group"),
+    Case("mesh_attribute", lambda f, colours=BALL_COLOURS, scale=1.0: {
+        "s": {"type": "ply", "filename": _ply_writer(f)("ball", colours),
+              "bsdf": {"type": "diffuse", "reflectance": {"type": "mesh_attribute", "name": "vertex_color",
+                                                          "scale": scale}}}},
+        [("vertex_color", BALL_COLOURS[::-1].reshape(-1).copy(), dict(colours=BALL_COLOURS[::-1].copy())),
+         ("bsdf.reflectance.scale", 0.5, dict(scale=0.5))], prefix="s"),
     Case("disk", lambda f, to_world=DISK: {"s": {"type": "disk", "to_world": to_world, "bsdf": {"type": "diffuse"}}},
          [("to_world", DISK_MOVED.matrix, dict(to_world=DISK_MOVED))], prefix="s"),
     Case("cylinder", lambda f, to_world=TUBE: {"s": {"type": "cylinder", "to_world": to_world,
@@ -220,6 +292,19 @@ CASES += [
             "type": "gridvolume", "filename": _vol_writer(f)("colours", colours),
             "to_world": Transform.translate([-1, -1, -1]) @ Transform.scale([2, 2, 2])}}},
         [("reflectance.volume.data", COLOURS[:, ::-1].copy(), dict(colours=COLOURS[:, ::-1].copy()))]),
+]
+S_GRID = np.concatenate([np.random.default_rng(12).uniform(0.5, 1.0, (4, 4, 4, 3)),
+                         np.random.default_rng(13).uniform(-0.2, 0.2, (4, 4, 4, 3))], axis=-1).astype(np.float32)
+MEDIA += [
+    Case("sggx", lambda f, s_grid=S_GRID: {
+        "s": {"type": "cube", "bsdf": {"type": "null"},
+              "interior": {"type": "heterogeneous", "albedo": 0.75,
+                           "sigma_t": {"type": "gridvolume", "filename": _vol_writer(f)("density", DENSITY),
+                                       "use_grid_bbox": True},
+                           "phase": {"type": "sggx", "S": {"type": "gridvolume", "use_grid_bbox": True,
+                                                           "filename": _vol_writer(f)("S", s_grid)}}}}},
+        [("phase_function.S.data", S_GRID[::-1].copy(), dict(s_grid=S_GRID[::-1].copy()))],
+        prefix="s.interior_medium", integrator="volpath"),
 ]
 CASES += EMITTERS + SENSORS + SHAPES + MEDIA
 BY_NAME = {c.name: c for c in CASES}
@@ -285,7 +370,8 @@ def test_edit_renders_as_the_edited_scene_loaded(folder, name, key, value, value
     image, kernels = render_kernels(scene)
     # (by hash: a kernel found in Dr.Jit's disk cache from an earlier run is a cache hit too)
     new = {k["hash"] for k in kernels} - {k["hash"] for k in first}
-    assert kernels and not new, f"{key}: the render after the edit ran {len(new)} new kernel(s)"
+    assert kernels and not new, (f"{key}: the render after the edit ran {len(new)} new kernel(s)",
+                                 [(k["hash"], k["size"], k["input_count"]) for k in first + kernels])
     fresh, _ = loaded(folder, case, tag=f"{name}_{key}".replace(".", "_"), **values)
     expected = render(fresh)
     assert not np.array_equal(expected, before), f"{key}: the edit changes nothing"
@@ -358,6 +444,7 @@ BAD = [
     ("cylinder", "to_world", np.diag([1.0, 0.0, 1.0, 1.0]), "collapses the cylinder"),
     ("homogeneous", "albedo.value.value", 1.5, "albedo must be <= 1"),
     ("homogeneous", "phase_function.g", 1.0, r"g must lie in \(-1, 1\)"),
+    ("heterogeneous", "sigma_t.data", -DENSITY, r"volume data must be >= 0, got 64 negative of 64 \("),
 ]
 
 
@@ -388,3 +475,33 @@ def test_writing_a_lobe_the_scene_left_out_switches_it_on(folder):
     params.update()
     fresh, _ = loaded(folder, case, "lobe", st=0.75)
     np.testing.assert_array_equal(render(scene), render(fresh))
+
+
+def test_a_failed_update_restores_what_refreshes_changed(folder):
+    """A lobe switched on and a grid rewritten are put back when a later refresh (a spot's
+    cone) refuses its value in the same update."""
+    case = Case("p", lambda f, st=None: {
+        "s": {"type": "sphere", "bsdf": {"type": "principled", **({"spec_trans": st} if st else {})}},
+        "l": {"type": "spot", "cutoff_angle": 30.0, "beam_width": 20.0, "intensity": 4.0,
+              "to_world": Transform.lookat([0, 2, 2], [0, 0, 0], [0, 1, 0])},
+        "box": BY_NAME["heterogeneous"].make(f)["s"]}, prefix="s")
+    scene, params = loaded(folder, case)
+    before = render(scene)
+    bsdf = next(b for b in scene.bsdfs if type(b).__name__ == "Principled")
+    grid = scene.media.media[0].sigma_t
+    data = grid.grid.data
+    params.update({"s.bsdf.spec_trans.value": 0.75, "box.interior_medium.sigma_t.data": DENSITY * 2})
+    assert bsdf.has["spec_trans"] and grid.grid.data is not data
+    params["s.bsdf.sheen.value"] = 0.5                  # a lobe still off
+    params["box.interior_medium.sigma_t.data"] = DENSITY[::-1].copy()
+    params["l.beam_width"] = 40.0
+    edited = bsdf.has, grid.grid.data
+    with pytest.raises(ParameterError, match="exceeds cutoff_angle"):
+        params.update()
+    assert not bsdf.has["sheen"] and bsdf.has is edited[0] and grid.grid.data is edited[1]
+    fresh, _ = loaded(folder, case, "restored", st=0.75)
+    fresh_params = pbr.traverse(fresh)
+    fresh_params["box.interior_medium.sigma_t.data"] = DENSITY * 2
+    fresh_params.update()
+    np.testing.assert_array_equal(render(scene), render(fresh))
+    assert not np.array_equal(render(scene), before)

@@ -85,7 +85,7 @@ class MeshAttributes:
                 offset += a.size
             self.dim[name] = dims.pop()
             self.is_vertex[name] = name.startswith("vertex_")
-            self.start[name] = jt.UInt32(start)
+            self.start[name] = jt.uints(start)      # (an aligned buffer: the kernel's IR does not vary)
             self.data[name] = jt.floats(np.concatenate(blocks))
             if mode is not None and mode.is_spectral and self.dim[name] == 3 and "color" in name:
                 rgb = np.concatenate(blocks).reshape(-1, 3).astype(np.float32)

@@ -29,11 +29,13 @@ from __future__ import annotations
 
 from ..core.spectrum import ALL_MODES
 from ..registry import register
+from ..kinds import Batchable
 from .base import Texture
 
 
 @register("texture", "mesh_attribute")
-class MeshAttribute(Texture):
+class MeshAttribute(Texture, Batchable):
+    kind_params = ("scale",)        # gathered in a kind (a kernel input under pbr.traverse)
     modes = ALL_MODES
 
     def __init__(self, props):

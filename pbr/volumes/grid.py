@@ -34,6 +34,7 @@ by the weighted f's; ``max()`` is then the largest f. Such a grid refuses ``eval
 """
 from __future__ import annotations
 
+import dataclasses
 import importlib
 
 import drjit as dr
@@ -83,7 +84,7 @@ class GridVolume(Volume):
     def set_data(self, data: np.ndarray) -> None:
         """The (Z, Y, X, C) values, their statistics and lookup texture (also pbr.traverse's
         'data'; as Mitsuba's parameters_changed, a given max_value stays)."""
-        self.grid.data = data
+        self.grid = dataclasses.replace(self.grid, data=data)    # (a new grid: a failed update restores)
         self.channel_count = self.grid.channel_count
         self._max_per_channel = self.grid.max_per_channel().astype(np.float64)
         self._min_per_channel = self.grid.min_per_channel().astype(np.float64)

@@ -160,10 +160,11 @@ def _param_key(v) -> object:
 class KindTable:
     """The instances of one kind, their parameters stacked into Dr.Jit arrays."""
 
-    def __init__(self, instances: list, opaque: bool = False):
+    def __init__(self, instances: list, opaque: bool = False, ad: dict | None = None):
         self.instances = instances
         self.prototype = instances[0]
-        self._binder = _binder(instances, opaque) if len(instances) > 1 or opaque else None
+        ad = ad or {}
+        self._binder = _binder(instances, opaque, ad) if len(instances) > 1 or opaque or ad else None
 
     def bind(self, local):
         """The instance seen by the lanes whose index within the kind is ``local``."""
@@ -184,41 +185,53 @@ class KindTable:
         return call
 
 
-def _binder(objs: list, opaque: bool = False):
+def _binder(objs: list, opaque: bool = False, ad: dict | None = None):
     """local -> the value of objs as the lanes of index local see it; None where all are one
-    (and not ``opaque``: see the module docstring)."""
+    (and not ``opaque``: see the module docstring). ``ad``: the places (id(obj), attribute)
+    a differentiable render differentiates, whose columns it makes AD leaves (``ad.attach``,
+    pbr.differentiable.AttachedValues)."""
+    ad = ad if ad is not None else {}
     first = objs[0]
     if _is_plain_constant(first):
-        if not opaque and all(np.array_equal(o.value, first.value) for o in objs):
+        attached = _attached(objs, "value", ad)
+        if not opaque and not attached and all(np.array_equal(o.value, first.value) for o in objs):
             return None          # the same in every instance: stays a literal
         value = jt.vec3(np.stack([o.value for o in objs]))
         mean = jt.floats([np.float32(o.value.mean()) for o in objs])
         dr.make_opaque(value, mean)
-        if len(objs) == 1:       # opaque: a kernel input of its own, nothing to gather
+        if attached:
+            value, mean = ad.attach(value, attached, "value"), ad.attach(mean, attached, "mean")
+        # opaque: a kernel input of its own, nothing to gather; an AD leaf is gathered even
+        # so: an operation on the width-1 leaf alone would run outside the traced loop
+        if len(objs) == 1 and not attached:
             return lambda local: GatheredTexture(value, mean)
         return lambda local: GatheredTexture(dr.gather(jt.Array3f, value, local),
                                              dr.gather(jt.Float, mean, local))
     if isinstance(first, Batchable):
-        return _plugin_binder(objs, opaque)
+        return _plugin_binder(objs, opaque, ad)
     if isinstance(first, (list, tuple)):
-        parts = [_binder([o[i] for o in objs], opaque) for i in range(len(first))]
+        parts = [_binder([o[i] for o in objs], opaque, ad) for i in range(len(first))]
         if all(p is None for p in parts):
             return None
         return lambda local: type(first)(v if p is None else p(local) for v, p in zip(first, parts))
     if isinstance(first, dict):
-        parts = {k: _binder([o[k] for o in objs], opaque) for k in first}
+        parts = {k: _binder([o[k] for o in objs], opaque, ad) for k in first}
         if all(p is None for p in parts.values()):
             return None
         return lambda local: {k: v if parts[k] is None else parts[k](local) for k, v in first.items()}
     return None
 
 
-def _plugin_binder(objs: list, opaque: bool = False):
+def _plugin_binder(objs: list, opaque: bool = False, ad: dict | None = None):
     first = objs[0]
     parts = {}
     for name in _attributes(first):
         values = [getattr(o, name) for o in objs]
-        part = _param_binder(values, opaque) if name in first.kind_params else _binder(values, opaque)
+        if name in first.kind_params:
+            attached = _attached(objs, name, ad)
+            part = _attached_binder(values, attached, ad) if attached else _param_binder(values, opaque)
+        else:
+            part = _binder(values, opaque, ad)
         if part is not None:
             parts[name] = part
     if not parts:
@@ -254,6 +267,21 @@ def _param_binder(values: list, opaque: bool = False):
         dr.make_opaque(column)
         return lambda local: dr.gather(jt.Array3f, column, local)
     return _atlas_binder(values)
+
+
+def _attached(objs: list, name: str, ad) -> dict:
+    """{index in objs: place} of the objs whose attribute ``name`` ``ad`` differentiates."""
+    return {i: (id(o), name) for i, o in enumerate(objs) if (id(o), name) in ad} if ad else {}
+
+
+def _attached_binder(values: list, attached: dict, ad):
+    """A float or (3,) parameter some of whose instances are differentiated: the column of
+    _opaque_binder as an AD leaf of ``ad`` (pbr.differentiable.AttachedValues.attach)."""
+    first = values[0]
+    column = jt.vec3(np.stack(values)) if isinstance(first, np.ndarray) else jt.floats(values)
+    column = ad.attach(column, attached, "param")
+    dtype = type(column)
+    return lambda local: dr.gather(dtype, column, local)
 
 
 def _opaque_binder(values: list):
@@ -292,9 +320,11 @@ def dispatch(index, targets, *args):
     return dr.switch(index, targets, *args)
 
 
-def group_by_kind(objs: list, opaque: bool = False) -> tuple[list[KindTable], list[int], list[int]]:
+def group_by_kind(objs: list, opaque: bool = False,
+                  ad: dict | None = None) -> tuple[list[KindTable], list[int], list[int]]:
     """(one table per kind in order of first appearance, kind of each obj, index within it);
-    ``opaque``: parameters as kernel inputs (module docstring)."""
+    ``opaque``: parameters as kernel inputs (module docstring); ``ad``: AD-attached values
+    (_binder)."""
     number: dict = {}             # kind key -> kind number
     members: list[list] = []
     kind_of, local_of = [], []
@@ -305,4 +335,4 @@ def group_by_kind(objs: list, opaque: bool = False) -> tuple[list[KindTable], li
         kind_of.append(k)
         local_of.append(len(members[k]))
         members[k].append(o)
-    return [KindTable(m, opaque) for m in members], kind_of, local_of
+    return [KindTable(m, opaque, ad) for m in members], kind_of, local_of

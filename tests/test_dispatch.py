@@ -74,9 +74,9 @@ def largest_kernel(scene) -> tuple[int, np.ndarray]:
     return ops, image
 
 
-def per_instance(objs, opaque=False):
+def per_instance(objs, opaque=False, ad=None):
     """The grouping before kinds: every instance a dispatch target of its own."""
-    return [KindTable([o], opaque) for o in objs], list(range(len(objs))), [0] * len(objs)
+    return [KindTable([o], opaque, ad) for o in objs], list(range(len(objs))), [0] * len(objs)
 
 
 @pytest.mark.slow

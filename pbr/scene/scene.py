@@ -82,6 +82,9 @@ class Scene:
         self.pass_lanes = {}
         #: Parameters as kernel inputs in the kind tables (pbr.traverse sets it: pbr.kinds).
         self.opaque_parameters = False
+        #: AD-attached parameter values a differentiable render puts in the kind tables
+        #: ({(id(plugin), attribute): value}, pbr.kinds; pbr.differentiable sets it).
+        self.ad_values = {}
         self._accel_options = {"width": props.bvh_width, "kind": props.accel_kind}
         #: pbr.renderer's dr.freeze of a pass, made at the first render.
         self.frozen_pass = None
@@ -135,7 +138,7 @@ class Scene:
         if self.emitters:
             self.emitter_distr = DiscreteDistribution([e.sampling_weight for e in self.emitters],
                                                       f"{self.location}: emitter sampling weights")
-        self.emitter_kinds, kind, local = group_by_kind(self.emitters, self.opaque_parameters)
+        self.emitter_kinds, kind, local = group_by_kind(self.emitters, self.opaque_parameters, self.ad_values)
         self._emitter_kind, self._emitter_local = jt.uints(kind or [0]), jt.uints(local or [0])
         if self.emitters:     # after set_scene: powers need the resolved radiances
             self.set_emitter_sampler(self.integrator.emitter_sampler)
@@ -164,7 +167,7 @@ class Scene:
         self._bsdf_flags = jt.uints([b.flags for b in self.bsdfs])
         flags = {b.flags for b in self.bsdfs}
         self._common_bsdf_flags = flags.pop() if len(flags) == 1 else None   # one word for all
-        self.bsdf_kinds, kind, local = group_by_kind(self.bsdfs, self.opaque_parameters)
+        self.bsdf_kinds, kind, local = group_by_kind(self.bsdfs, self.opaque_parameters, self.ad_values)
         self._bsdf_kind, self._bsdf_local = jt.uints(kind), jt.uints(local)
 
     def _default_diffuse(self, black: bool):

@@ -484,8 +484,9 @@ def _freezable(scene, integ) -> bool:
     """Whether a pass may be replayed from a recording (FrozenPass); PBR_FREEZE=0: never."""
     if os.environ.get("PBR_FREEZE", "1") == "0":
         return False
-    # light tracing: not recorded yet (its per-render state from integ.prepare is untested frozen)
-    return not getattr(integ, "is_adjoint", False)
+    # light tracing: not recorded yet (its per-render state from integ.prepare is untested frozen);
+    # AD-attached parameters (pbr.differentiable): kernel inputs with AD edges, not frozen
+    return not getattr(integ, "is_adjoint", False) and not scene.ad_values
 
 
 def _frozen_passes(scene):
@@ -543,8 +544,34 @@ class FrozenPass:
 def _trace_pass(objs, n: int, coalesce: bool, seed, chunk, first_pixel, first_sample):
     """Pass of n samples: ``chunk`` samples per pixel from sample ``first_sample`` of pixels from
     ``first_pixel``; returns the film's accumulators (HDRFilm.adopt)."""
-    scene, cam, sampler, integ, film, (ox, oy), (sw, sh), box = objs
-    width, height = film.size
+    scene, cam, sampler, integ, film, _, _, box = objs
+    if getattr(integ, "is_adjoint", False):
+        rng, _ = pass_samples(objs, n, seed, chunk, first_pixel, first_sample)
+        integ.trace(scene, cam, rng, film, n)
+        dr.eval()
+        return film.accumulators()
+    cs = camera_samples(objs, n, seed, chunk, first_pixel, first_sample)
+    values = integ.sample_channels(scene, cs.rng, cs.ray, cs.weight, True)
+    # a box filter only needs the pixel: integer positions avoid x + u rounding into the next pixel
+    film.put(cs.pixel if box else cs.pos, values, coalesce=coalesce)
+    dr.eval()
+    return film.accumulators()
+
+
+@dataclass
+class CameraSamples:
+    """A pass's lanes up to the integrator: their streams, film positions and camera rays."""
+    rng: object
+    pixel: object       # jt.Array2f: the lane's pixel corner (crop units)
+    pos: object         # jt.Array2f: its film position, pixel + the first 2D sample
+    ray: object
+    weight: object      # the ray's importance (× the wavelengths' weights in spectral mode)
+
+
+def pass_samples(objs, n: int, seed, chunk, first_pixel, first_sample):
+    """(rng, pos) of a pass's lanes: lane idx is sample first_sample + idx % chunk of pixel
+    first_pixel + idx // chunk; pos its film position (the stream's first 2D sample)."""
+    _, _, sampler, _, _, (ox, oy), (sw, sh), _ = objs
     idx = dr.arange(jt.UInt32, n)
     pixel = first_pixel + idx // chunk
     row = pixel // sw
@@ -555,19 +582,19 @@ def _trace_pass(objs, n: int, coalesce: bool, seed, chunk, first_pixel, first_sa
     # pixel, sample: for the stratifying and pixel samplers; resolution: the pixel samplers'
     rng = sampler.rng(n, seed, 0, lanes=jt.UInt64(sample) * (sw * sh) + jt.UInt64(pixel),
                       pixel=pixel, sample=sample, resolution=(sw, sh))
-    pos = jt.Array2f(x, y) + next_2d(rng)
-    if getattr(integ, "is_adjoint", False):
-        integ.trace(scene, cam, rng, film, n)
-        dr.eval()
-        return film.accumulators()
+    corner = jt.Array2f(x, y)
+    return rng, (corner, corner + next_2d(rng))
+
+
+def camera_samples(objs, n: int, seed, chunk, first_pixel, first_sample) -> CameraSamples:
+    """The camera rays of a pass's lanes (pass_samples), drawn as Mitsuba's render_sample."""
+    scene, cam, _, _, film, _, _, _ = objs
+    width, height = film.size
+    rng, (corner, pos) = pass_samples(objs, n, seed, chunk, first_pixel, first_sample)
     aperture = next_2d(rng)
     ray, weight = cam.sample_ray(jt.Array2f(pos.x / width, pos.y / height), aperture)
     ray.time = cam.sample_time(rng)      # after the aperture sample, as Mitsuba's render_sample
     if scene.mode.is_spectral:           # after the time sample, as Mitsuba's render_sample
         ray.wavelengths, wavelength_weight = scene.mode.sample_wavelengths(next_1d(rng))
         weight = weight * wavelength_weight
-    values = integ.sample_channels(scene, rng, ray, weight, True)
-    # a box filter only needs the pixel: integer positions avoid x + u rounding into the next pixel
-    film.put(jt.Array2f(x, y) if box else pos, values, coalesce=coalesce)
-    dr.eval()
-    return film.accumulators()
+    return CameraSamples(rng, corner, pos, ray, weight)

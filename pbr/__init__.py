@@ -74,7 +74,7 @@ def load_dict(d, *, accel="auto", bvh_width=2, mode="rgb"):
 
 
 def render(scene, spp=None, seed=0, *, checkpoint=None, checkpoint_every=0.0, resume=None, stop=None,
-           client=None, time=None, target_error=None, max_spp=None, **kwargs):
+           client=None, time=None, target_error=None, max_spp=None, params=None, seed_grad=0, **kwargs):
     """Render a scene (loaded, or a scene file's path); returns a pbr.Image (channels R, G, B
     for radiance integrators).
 
@@ -91,7 +91,20 @@ def render(scene, spp=None, seed=0, *, checkpoint=None, checkpoint_every=0.0, re
     sweeps until the time is spent or the image's estimated error is below the target, up
     to ``max_spp``, instead of ``spp`` samples (pbr.budget.render: the image is the fixed-spp
     render of the spp reached, ``image.spp``, bit for bit; the independent sampler only).
+
+    ``params`` (pbr.traverse of the scene): a differentiable render, as Mitsuba's mi.render:
+    the image as a jt.TensorXf attached to the AD graph of the parameters whose gradients are
+    enabled, for dr.forward / dr.backward; ``seed_grad`` seeds the gradient passes (0:
+    Mitsuba's default). Keywords: sensor, integrator, max_lanes (pbr.differentiable).
     """
+    if params is not None:
+        if time is not None or target_error is not None or client is not None or checkpoint is not None or resume is not None or stop is not None:
+            raise ValueError("a differentiable render (params=) takes spp, seed, seed_grad, sensor, "
+                             "integrator and max_lanes only")
+        from .differentiable import render as _ad_render  # lean start-up
+        if isinstance(scene, (str, _os.PathLike)):
+            raise ValueError("a differentiable render needs the loaded scene that params traverse")
+        return _ad_render(scene, params, spp=spp, seed=seed, seed_grad=seed_grad, **kwargs)
     budgeted = time is not None or target_error is not None
     if budgeted and (spp is not None or client is not None):
         raise ValueError("time/target_error choose the spp: give max_spp, not spp, and no client")

@@ -63,6 +63,8 @@ INDEX = {
     "direct": "integrators.direct",
     "moment": "integrators.moment",
     "path": "integrators.path",
+    "prb": "integrators.prb",
+    "prb_basic": "integrators.prb_basic",
     "ptracer": "integrators.ptracer",
     "simplevolpath": "integrators.simplevolpath",
     "volpath": "integrators.volpath",

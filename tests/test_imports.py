@@ -136,7 +136,7 @@ FLOORS = [
      "pbr.phase", "pbr.media"},                                        # the plugins
     {"pbr.scene"},                                                    # the Scene that assembles them
     {"pbr.renderer", "pbr.freeze", "pbr.checkpoint", "pbr.distributed", "pbr.distributed_reference", "pbr.budget", "pbr.denoise",
-     "pbr.measure", "pbr.reference", "pbr.compare", "pbr.figure", "pbr.raster", "pbr.cli", "pbr.parameters",
+     "pbr.measure", "pbr.reference", "pbr.compare", "pbr.figure", "pbr.raster", "pbr.cli", "pbr.parameters", "pbr.differentiable",
      "pbr.__main__"},                                                 # what renders and compares
 ]
 

@@ -1,0 +1,159 @@
+"""Path replay backpropagation with next-event estimation and MIS, as Mitsuba's `prb`.
+
+============= ======= ======= ==============================================================
+Parameter     Type    Default Meaning
+============= ======= ======= ==============================================================
+max_depth     integer 6       longest path, in vertices (1: emitters seen directly); -1:
+                              unbounded
+rr_depth      integer 5       depth from which Russian roulette may end paths, >= 1
+hide_emitters boolean false   emitters seen directly by the camera are black
+emitter_      string  auto    how next-event estimation chooses an emitter (as `path`'s)
+sampler
+============= ======= ======= ==============================================================
+
+Its primal pass is `path`'s estimator, vertex by vertex and random number by random number
+(the same image for the same max_depth); its forward and backward passes replay the path
+(pbr.integrators.ad, Vicini et al. 2021) for pbr.render(scene, params=...). Detached
+sampling, no projective terms: derivatives with respect to geometry (vertex positions,
+transforms) miss the boundary terms of silhouettes and shadows; RGB mode only.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import drjit as dr
+
+from .. import jit as jt
+from ..bsdfs.base import BSDFFlags, has_flag
+from ..interaction import Interaction
+from ..registry import register
+from ..textures import differentials
+from .ad import DifferentiableIntegrator, propagate, read_depths, relative_grad
+from .base import hit_direction_sample, mis_weight, next_1d, next_2d, ray_past_area_emitters
+
+
+@dataclass
+class ReplayState:
+    """What the replayed path loop carries from one vertex to the next."""
+    ray: object              # pbr.ray.Ray to the current vertex
+    rng: object
+    beta: object             # β: path throughput (detached)
+    L: object                # primal: radiance so far; replay: radiance beyond this vertex
+    dL: object               # replay: the derivative (forward) or adjoint (backward) radiance
+    eta: object              # η: product of relative IORs (for Russian roulette)
+    depth: object            # vertices so far (jt.UInt32)
+    prev: Interaction        # the previous vertex
+    prev_pdf: object         # pdf of the BSDF sample that led here
+    prev_delta: object       # ...and whether it was a delta lobe
+    active: object
+
+
+def initial_state(scene, rng, ray, dL, state_in, active) -> ReplayState:
+    """The loop's state at the camera: the first ray (past area emitters if hidden: the
+    caller), β = 1, L = 0 (primal) or the primal L (replay)."""
+    n = dr.width(ray.o)
+    spectrum = scene.mode.Spectrum
+    return ReplayState(ray=ray, rng=rng, beta=dr.full(spectrum, 1.0, n),
+                       L=dr.zeros(spectrum, n) if state_in is None else spectrum(state_in),
+                       dL=dr.zeros(spectrum, n) if dL is None else spectrum(dL),
+                       eta=dr.full(jt.Float, 1.0, n), depth=dr.zeros(jt.UInt32, n),
+                       prev=Interaction(dr.zeros(jt.Array3f, n), dr.zeros(jt.Array3f, n), ray.time, None),
+                       prev_pdf=dr.full(jt.Float, 1.0, n), prev_delta=dr.full(jt.Bool, True, n),
+                       active=jt.Bool(active) | dr.zeros(jt.Bool, n))
+
+
+def replay_loop(integ, scene, rng, ray, dL, state_in, active, mode, bounce, label) -> ReplayState:
+    """The path loop of a differentiable integrator: ``bounce(scene, state, mode, footprint)``
+    a vertex (footprint: the camera's, for mip-filtered bitmaps, as `path`'s)."""
+    ray = replace(ray, wavelengths=None)
+    if integ.hide_emitters:
+        ray = ray_past_area_emitters(scene, ray, jt.Bool(active) | dr.zeros(jt.Bool, dr.width(ray.o)))
+    state = initial_state(scene, rng, ray, dL, state_in, active)
+    footprint = differentials.camera_footprint(scene)
+    state, = dr.while_loop((state,), lambda s: s.active, lambda s: (bounce(scene, s, mode, footprint),),
+                           label=f"{label} ({mode.name})")
+    return state
+
+
+def intersect(scene, s: ReplayState, footprint):
+    """The surface interaction at the state's ray (with the uv footprint where bitmaps need it)."""
+    si = scene.ray_intersect(s.ray, s.active, coherent=s.depth == 0)   # camera rays: a coherent packet
+    if footprint is not None:
+        differentials.attach(si, *footprint)
+    return si
+
+
+@register("integrator", "prb")
+class PRBIntegrator(DifferentiableIntegrator):
+
+    def __init__(self, props):
+        self._read_common(props)
+        read_depths(self, props)
+
+    def sample_ad(self, mode, scene, rng, ray, dL, state_in, active=True):
+        n = dr.width(ray.o)
+        if self.max_depth == 0:
+            return dr.zeros(scene.mode.Spectrum, n) if mode == dr.ADMode.Primal else scene.mode.Spectrum(dL)
+        s = replay_loop(self, scene, rng, ray, dL, state_in, active, mode, self._bounce, "prb")
+        return s.L if mode == dr.ADMode.Primal else s.dL
+
+    def _bounce(self, scene, s: ReplayState, mode, footprint) -> ReplayState:
+        """One vertex: its emission, an emitter sample, the next direction (as `path`'s), and
+        in the replay the vertex's part of the derivative."""
+        primal = mode == dr.ADMode.Primal
+        rng, beta, L, depth = s.rng, s.beta, s.L, s.depth
+        si = intersect(scene, s, footprint)
+
+        # Emission at the vertex, MIS-weighted against emitter sampling from the previous vertex
+        em_idx = scene.emitter_index(si)
+        if self.hide_emitters:
+            em_idx = dr.select(depth == 0, 0xFFFFFFFF, em_idx)
+        ds = hit_direction_sample(scene, si, s.prev, em_idx)
+        em_pdf = dr.select(s.prev_delta, 0.0, scene.pdf_emitter_direction(s.prev, ds, ~s.prev_delta))
+        with dr.resume_grad(when=not primal):
+            Le = scene.eval_emitter(em_idx, si, s.prev_pdf > 0) * mis_weight(s.prev_pdf, em_pdf)
+
+        active_next = (depth + 1 < self.max_depth) & si.is_valid()
+        active_em = active_next & has_flag(scene.bsdf_flags(si), BSDFFlags.Smooth)
+
+        # Next-event estimation: one emitter sample, weighted against BSDF sampling
+        u_em = next_2d(rng)
+        with dr.resume_grad(when=not primal):     # radiance/pdf attached to the emitters' parameters
+            ds_em, em_w = scene.sample_emitter_direction(si.interaction(), u_em, active_em)
+            ok = active_em & (ds_em.pdf != 0)
+            f_em, pdf_bsdf = scene.bsdf_eval_pdf(si, si.to_local(ds_em.d), ok)
+            # detached, as the BSDF-sampled hit's weight: their sum stays 1 under ∂
+            mis_em = dr.select(ds_em.delta, 1.0, mis_weight(ds_em.pdf, dr.detach(pdf_bsdf)))
+            Ld = f_em * em_w * mis_em
+
+        # BSDF sampling picks the continuation (detached)
+        bs, bsdf_w = scene.bsdf_sample(si, next_1d(rng), next_2d(rng), active_next)
+        dL = s.dL
+        if primal:              # `path`'s operations, in its order
+            L = dr.fma(beta, Le, L)
+            L = dr.select(ok, dr.fma(beta, Ld, L), L)
+        else:
+            with dr.resume_grad():
+                Le_c, Ld_c = beta * Le, dr.select(ok, beta * Ld, 0.0)
+                dL = propagate(mode, dL, Le_c)
+                dL = propagate(mode, dL, Ld_c)
+            L = L - dr.detach(Le_c) - dr.detach(Ld_c)
+        beta_next = beta * bsdf_w
+        eta = s.eta * bs.eta
+        depth = dr.select(si.is_valid(), depth + 1, depth)
+
+        # Russian roulette: survive with q = min(max β · η², 0.95), reweight by 1/q
+        beta_max = dr.max(beta_next)
+        q = dr.minimum(beta_max * dr.square(eta), 0.95)
+        rr_active = depth >= self.rr_depth
+        rr_continue = next_1d(rng) < q
+        beta_next = dr.select(rr_active, beta_next / q, beta_next)
+        active = active_next & (~rr_active | rr_continue) & (beta_max != 0)
+
+        if not primal:          # the light beyond the vertex, L·∂f/f, as the third term
+            with dr.resume_grad():
+                f, _ = scene.bsdf_eval_pdf(si, bs.wo, active_next & (bs.pdf > 0))
+                dL = propagate(mode, dL, L * relative_grad(f))
+        return ReplayState(ray=si.spawn_ray(si.to_world(bs.wo)), rng=rng, beta=beta_next, L=L, dL=dL,
+                           eta=eta, depth=depth, prev=si.interaction(), prev_pdf=bs.pdf,
+                           prev_delta=has_flag(bs.sampled_type, BSDFFlags.Delta), active=active)

@@ -1,0 +1,176 @@
+"""Gradients of differentiable renders (pbr.render(scene, params=...)) against Mitsuba's, against
+finite differences and against themselves (forward vs reverse mode), after Mitsuba's
+test_ad_integrators.py.
+
+Scene: tests/ad_scenes.py (12 × 12 pixels, a diffuse floor, a rough metal sphere, an area
+light). Parameters: the floor's albedo, the sphere's roughness, the light's radiance. The
+statistical tests compare block sums (4 × 4 pixels) of independent renders by Welch z scores
+and a χ² test of their squares (ad_scenes.consistent); each test also shows that it can fail
+(a gradient scaled by 1.05, or of the wrong sign where the noise hides 5 %).
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import drjit as dr
+import numpy as np
+import pytest
+
+import pbr
+from pbr import jit as jt
+from pbr.core.transform import Transform
+from pbr.errors import ParameterError, SceneError
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from ad_scenes import KEYS, PLACES, consistent, edited, scene_dict, z_scores  # noqa: E402
+
+import mitsuba as mi  # noqa: E402  (after pbr, which picks the LLVM library)
+
+SEEDS = 16
+SPP = {"prb": 32, "prb_basic": 128}
+#: The parameters whose gradients a 5 % error shows in at SEEDS × SPP (else a sign error must).
+SEES_5_PERCENT = {"albedo", "radiance"}
+
+
+def _pbr_scene(integrator="prb"):
+    scene = pbr.load_dict(scene_dict(Transform, integrator))
+    return scene, pbr.traverse(scene)
+
+
+def _forward_images(render, params, key, seeds, spp):
+    """(seeds, H, W, C) forward-mode gradient images along a tangent of ones."""
+    dr.enable_grad(params[key])
+    params.update()
+    images = []
+    for s in seeds:
+        image = render(params, spp=spp, seed=2 * s + 1, seed_grad=2 * s + 2)
+        dr.forward(params[key])
+        images.append(dr.grad(image).numpy())
+    dr.disable_grad(params[key])
+    params.update()
+    return np.array(images)
+
+
+def _pbr_gradients(integrator, name, seeds=range(SEEDS)):
+    scene, params = _pbr_scene(integrator)
+    return _forward_images(lambda p, **kw: pbr.render(scene, params=p, **kw), params, KEYS[name], seeds,
+                           SPP[integrator])
+
+
+@pytest.fixture(scope="module", params=["prb", "prb_basic"])
+def integrator(request):
+    return request.param
+
+
+@pytest.mark.parametrize("name", list(KEYS))
+def test_forward_gradient_matches_mitsubas(integrator, name):
+    mi.set_variant("llvm_ad_rgb")
+    scene = mi.load_dict(scene_dict(mi.ScalarTransform4f, integrator))
+    params = mi.traverse(scene)
+    theirs = _forward_images(lambda p, **kw: mi.render(scene, p, **kw), params, KEYS[name],
+                             range(100, 100 + SEEDS), SPP[integrator])
+    ours = _pbr_gradients(integrator, name)
+    assert np.abs(ours).sum() > 0
+    assert consistent(z_scores(ours, theirs)), name
+    wrong = 1.05 * ours if name in SEES_5_PERCENT else -ours
+    assert not consistent(z_scores(wrong, theirs)), name
+
+
+def _primal(name, value, spp, seed):
+    """The image of the scene loaded with parameter ``name`` = value (a scene of its own: see
+    the report of pbr.freeze replaying a stale recording after edits back and forth)."""
+    scene = pbr.load_dict(edited(scene_dict(Transform, "prb"), name, value))
+    return pbr.render(scene, spp=spp, seed=seed).array
+
+
+@pytest.mark.parametrize("name, h", [("albedo", 0.05), ("radiance", 0.5), ("roughness", 0.05)])
+def test_forward_gradient_matches_central_differences(name, h):
+    """(I(θ + h) - I(θ - h)) / 2h, both with one seed, over the colour's components at once
+    (the tangent of ones). The image is linear in the radiance and, below rr_depth, a
+    polynomial in the albedo whose samples do not move: there the difference is exact up to
+    float32 (and its noise is the primal image's); the roughness moves the samples, so its
+    difference is noisier and its test weaker."""
+    node = scene_dict(Transform)
+    for k in PLACES[name]:
+        node = node[k]
+    theta = np.asarray(node, np.float64)
+    fd = []
+    for s in range(SEEDS):
+        up, down = ((theta + d).tolist() for d in (h, -h))
+        fd.append((_primal(name, up, 64, 1000 + s) - _primal(name, down, 64, 1000 + s)) / (2 * h))
+    ad = _pbr_gradients("prb", name)
+    assert consistent(z_scores(ad, np.array(fd))), name
+    wrong = 1.05 * ad if name in SEES_5_PERCENT else -ad
+    assert not consistent(z_scores(wrong, np.array(fd))), name
+
+
+@pytest.mark.parametrize("name", list(KEYS))
+def test_reverse_mode_is_the_adjoint_of_forward_mode(integrator, name):
+    """⟨∂I/∂θ·t, w⟩ = ⟨t, ∂⟨I, w⟩/∂θ⟩ for a random tangent t and random pixel weights w, with
+    the same seed_grad (the same paths): equal up to float32 summation order."""
+    scene, params = _pbr_scene(integrator)
+    key = KEYS[name]
+    rng = np.random.default_rng(7)
+    x = params[key]
+    colour = dr.size_v(type(x)) == 3
+    t_host = rng.uniform(0.5, 1.5, 3 if colour else 1)
+    t = jt.Color3f(*t_host.tolist()) if colour else jt.Float(float(t_host[0]))
+    dr.enable_grad(x)
+    params.update()
+    image = pbr.render(scene, params=params, spp=16, seed=3, seed_grad=9)
+    w = rng.uniform(-1.0, 1.0, image.shape).astype(np.float32)
+    dr.set_grad(x, t)
+    forward = float(np.sum(dr.forward_to(image).numpy() * w))
+    image = pbr.render(scene, params=params, spp=16, seed=3, seed_grad=9)
+    dr.backward(dr.sum(image * jt.TensorXf(w), axis=None))
+    reverse = float(np.dot(np.asarray(dr.grad(x).numpy(), np.float64).ravel(), t_host))
+    assert forward != 0.0
+    assert reverse == pytest.approx(forward, rel=1e-4)
+
+
+def test_primal_image_unchanged_bit_for_bit():
+    scene, params = _pbr_scene()
+    plain = pbr.render(scene, spp=8, seed=5).array
+    assert np.array_equal(pbr.render(scene, params=params, spp=8, seed=5).numpy(), plain)   # none enabled
+    dr.enable_grad(params[KEYS["albedo"]])
+    params.update()
+    assert np.array_equal(pbr.render(scene, params=params, spp=8, seed=5).numpy(), plain)
+    assert np.array_equal(pbr.render(scene, spp=8, seed=5).array, plain)
+
+
+# ------------------------------------------------------------------ bad input (issue item 6)
+def _render_with(key, integrator="prb"):
+    scene, params = _pbr_scene(integrator)
+    dr.enable_grad(params[key])
+    params.update()
+    return scene, params, pbr.render(scene, params=params, spp=4, seed=1)
+
+
+def test_a_non_differentiable_parameter_is_refused_by_key():
+    with pytest.raises(ParameterError, match=r"'sensor\.x_fov'.*non-differentiable"):
+        _render_with("sensor.x_fov")
+
+
+def test_a_parameter_pbr_cannot_differentiate_is_refused_by_key():
+    with pytest.raises(ParameterError, match=r"'floor\.to_world'.*cannot differentiate"):
+        _render_with("floor.to_world")
+
+
+def test_a_nan_gradient_is_refused_by_key():
+    _, params, image = _render_with(KEYS["albedo"])
+    w = np.ones(image.shape, np.float32)
+    w[10, 4, 0] = np.nan           # a pixel of the floor
+    with pytest.raises(ParameterError, match=r"'floor\.bsdf\.reflectance\.value'.*NaN"):
+        dr.backward(dr.sum(image * jt.TensorXf(w), axis=None))
+
+
+def test_a_non_differentiable_integrator_is_refused():
+    with pytest.raises(SceneError, match="integrator PathIntegrator is not differentiable"):
+        _render_with(KEYS["albedo"], "path")
+
+
+def test_seed_grad_must_differ_from_seed():
+    scene, params = _pbr_scene()
+    with pytest.raises(ValueError, match="seed and seed_grad must differ"):
+        pbr.render(scene, params=params, spp=4, seed=3, seed_grad=3)

@@ -15,11 +15,13 @@ the image's gradient back through them into the parameters (pbr.integrators.ad).
 passes draw from ``seed_grad`` (default: Mitsuba's choice, sample_tea_32(seed, 1)), so that
 the gradient's noise is independent of the primal image's.
 
-While a parameter has its gradient enabled, the render puts its AD value into the scene's
-kind tables (Scene.ad_values, pbr.kinds) in place of the plain one: a later render or
-update() re-reads it. Refused, naming the key (pbr.errors.ParameterError): a parameter
-Mitsuba marks non-differentiable, one that pbr cannot differentiate yet (it does not reach
-the kind tables: bitmaps, envmaps, geometry, cameras), and a derivative that comes out NaN.
+The render makes the scene's copies of each enabled parameter AD leaves: its entries in the
+kind tables (Scene.ad_values, pbr.kinds), or for a bitmap's or envmap's ``data`` the tensor
+of the texture the plugin reads; it maps the parameters' tangents onto the leaves and the
+leaves' adjoints back onto the parameters (AttachedValues). The next differentiable render
+makes them anew. Refused, naming the key (pbr.errors.ParameterError): a parameter Mitsuba
+marks non-differentiable, one that pbr cannot differentiate yet (geometry, cameras,
+mip-mapped bitmaps), and a gradient that comes out NaN.
 """
 from __future__ import annotations
 
@@ -27,11 +29,15 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import drjit as dr
+import numpy as np
 
 from . import jit as jt
+from .emitters.envmap import EnvironmentMap
 from .errors import ParameterError, SceneError
 from .film import splats
 from .parameters import ParamFlags
+from .textures.bitmap import Bitmap
+from .textures.gathered import GatheredTexture2D
 from .renderer import DEFAULT_MAX_LANES, camera_samples, pass_samples, plan_passes, prepare, render as primal_render
 
 
@@ -66,6 +72,7 @@ class AttachedValues(Mapping):
     def __init__(self, params, where: dict):
         self._params, self._where = params, where
         self.leaves: list[Leaf] = []
+        self._swapped: list = []        # (plugin, its texture before attach_texels)
 
     def __getitem__(self, place):
         return self._where[place]
@@ -75,6 +82,9 @@ class AttachedValues(Mapping):
 
     def __len__(self):
         return len(self._where)
+
+    def __bool__(self) -> bool:       # differentiating something, if only texels
+        return bool(self.leaves) or bool(self._where)
 
     @property
     def used(self) -> set:
@@ -88,6 +98,23 @@ class AttachedValues(Mapping):
         self.leaves += [Leaf(leaf, i, self._where[place], how) for i, place in entries.items()]
         return leaf
 
+    def attach_texels(self, plugin, key: str) -> None:
+        """The texels of a bitmap or an envmap (key ``data``) as an AD leaf: the plugin reads
+        them through a GatheredTexture2D of the leaf until ``restore``."""
+        old = plugin.texture
+        leaf = jt.TensorXf(dr.detach(old.tensor()))
+        dr.make_opaque(leaf)
+        dr.enable_grad(leaf)
+        plugin.texture = GatheredTexture2D(leaf, old.filter_mode(), old.wrap_mode())
+        self._swapped.append((plugin, old))
+        self.leaves.append(Leaf(leaf, -1, key, "halo" if isinstance(plugin, EnvironmentMap) else "texels"))
+
+    def restore(self) -> None:
+        """The plugins' own textures again (attach_texels)."""
+        for plugin, texture in reversed(self._swapped):
+            plugin.texture = texture
+        self._swapped.clear()
+
     def _is_colour(self, key: str) -> bool:
         return dr.size_v(type(self._params[key])) == 3
 
@@ -96,6 +123,9 @@ class AttachedValues(Mapping):
         for leaf in self.leaves:
             g = grads.get(leaf.key)
             if g is None:
+                continue
+            if leaf.how in ("texels", "halo"):
+                dr.set_grad(leaf.array, jt.TensorXf(_with_halo(g.numpy()) if leaf.how == "halo" else g))
                 continue
             if leaf.how == "mean" and self._is_colour(leaf.key):
                 g = (g[0] + g[1] + g[2]) * (1.0 / 3.0)
@@ -107,6 +137,10 @@ class AttachedValues(Mapping):
         """{key: ∂loss/∂parameter} from the leaves' gradients (after a backward pass)."""
         out: dict = {}
         for leaf in self.leaves:
+            if leaf.how in ("texels", "halo"):
+                g = dr.grad(leaf.array)
+                out[leaf.key] = jt.TensorXf(_halo_adjoint(g.numpy())) if leaf.how == "halo" else g
+                continue
             g = dr.gather(type(leaf.array), dr.grad(leaf.array), jt.UInt32(leaf.index))
             colour = self._is_colour(leaf.key)
             if dr.size_v(type(g)) == 3 and not colour:          # a number broadcast to a colour
@@ -121,31 +155,59 @@ class AttachedValues(Mapping):
             dr.clear_grad(leaf.array)
 
 
+def _with_halo(t: np.ndarray) -> np.ndarray:
+    """An envmap's texels (H, W + 2, C) with the halo columns copied from the opposite
+    edges, as pbr.traverse's update rewrites them: the texture's tangent of a data tangent."""
+    inner = t[:, 1:-1]
+    return np.ascontiguousarray(np.concatenate([inner[:, -1:], inner, inner[:, :1]], axis=1), np.float32)
+
+
+def _halo_adjoint(g: np.ndarray) -> np.ndarray:
+    """The adjoint of _with_halo: a halo column's gradient goes to the edge it copies."""
+    out = np.zeros_like(g)
+    out[:, 1:-1] = g[:, 1:-1]
+    out[:, -2] += g[:, 0]
+    out[:, 1] += g[:, -1]
+    return out
+
+
 def enabled_keys(params) -> list:
     """The keys of ``params`` whose values have their gradient enabled."""
     return [k for k in params.keys() if dr.is_array_v(params[k]) and dr.grad_enabled(params[k])]
 
 
 def attach(scene, params, keys: list) -> None:
-    """Put the AD values of ``keys`` into the scene's kind tables (module docstring)."""
-    where = {}
+    """Make the scene's copies of the parameters ``keys`` AD leaves (module docstring)."""
+    where, texels = {}, []
     for key in keys:
         if params.flags(key) & (ParamFlags.NonDifferentiable | ParamFlags.ReadOnly):
             raise ParameterError(key, "Mitsuba marks it non-differentiable: disable its gradient "
                                       "(dr.disable_grad) before a differentiable render")
         plugin = params._entry(key).chain[-1]
-        where[(id(plugin), key.rsplit(".", 1)[1])] = key
-    attached = AttachedValues(params, where) if where else {}
-    if attached or scene.ad_values:
-        scene.ad_values = attached
+        if isinstance(plugin, (Bitmap, EnvironmentMap)) and key.endswith(".data"):
+            if getattr(plugin, "filter_type", "bilinear") in ("trilinear", "ewa"):
+                raise ParameterError(key, f"pbr cannot differentiate a {plugin.filter_type}-filtered "
+                                          "bitmap yet (its mip map): use filter_type bilinear")
+            texels.append((plugin, key))
+        else:
+            where[(id(plugin), key.rsplit(".", 1)[1])] = key
+    previous = scene.ad_values
+    if isinstance(previous, AttachedValues):
+        previous.restore()
+    attached = AttachedValues(params, where)
+    for plugin, key in texels:
+        attached.attach_texels(plugin, key)
+    scene.ad_values = attached if keys else {}
+    if keys or isinstance(previous, AttachedValues):
         scene.parameters_changed(emitters=True)
-    missing = [k for k in keys if k not in attached.used] if where else []
-    scene.ad_values = attached
+    missing = [k for k in keys if k not in attached.used]
     if missing:
+        attached.restore()
         scene.ad_values = {}
         scene.parameters_changed(emitters=True)
         raise ParameterError(missing[0], "pbr cannot differentiate this parameter yet (only the "
-                                         "constant textures and numbers of BSDFs and emitters)")
+                                         "constant textures and numbers of BSDFs and emitters, and "
+                                         "bitmap and envmap texels)")
 
 
 def render(scene, params, spp=None, seed=0, seed_grad=0, sensor=0, integrator=None,

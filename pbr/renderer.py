@@ -311,9 +311,11 @@ def render_block(setup: RenderSetup, block: Pass, max_lanes: int = DEFAULT_MAX_L
 
 
 def _run_pass(setup: RenderSetup, p: Pass) -> None:
-    """Render pass ``p`` and wait for it: its samples are done."""
-    _render_pass(setup.scene, setup.cam, setup.sampler, setup.integ, setup.film, p, setup.seed,
-                 setup.offset, setup.window, setup.film.rfilter.is_box)
+    """Render pass ``p`` and wait for it: its samples are done. No AD graph: a scene's
+    differentiated parameters (pbr.differentiable) are AD leaves, which a render only reads."""
+    with dr.suspend_grad():
+        _render_pass(setup.scene, setup.cam, setup.sampler, setup.integ, setup.film, p, setup.seed,
+                     setup.offset, setup.window, setup.film.rfilter.is_box)
     dr.sync_thread()
 
 

@@ -5,7 +5,27 @@ mi.ScalarTransform4f): one dict, loaded by pbr.load_dict and mi.load_dict alike.
 """
 from __future__ import annotations
 
+from pathlib import Path
+
+import numpy as np
+
 SIZE = 12
+
+
+#: The textured variant's texels: the floor's bitmap and the environment map.
+FLOOR_TEXELS = (0.2 + 0.6 * np.abs(np.sin(np.arange(4 * 4 * 3, dtype=np.float32)))).reshape(4, 4, 3)
+ENV_TEXELS = (0.3 + 0.5 * np.abs(np.cos(np.arange(4 * 8 * 3, dtype=np.float32)))).reshape(4, 8, 3)
+
+
+def textured(d: dict, folder) -> dict:
+    """d with the floor's albedo a bitmap and an environment map (EXR files in ``folder``)."""
+    from pbr.image import write_exr
+    tex, env = Path(folder) / "floor.exr", Path(folder) / "env.exr"
+    write_exr(tex, FLOOR_TEXELS)
+    write_exr(env, ENV_TEXELS)
+    d["floor"]["bsdf"]["reflectance"] = {"type": "bitmap", "filename": str(tex)}
+    d["env"] = {"type": "envmap", "filename": str(env), "scale": 0.5}
+    return d
 
 
 def scene_dict(T, integrator="prb", max_depth=3, size=SIZE, rfilter="box", spp=16, **integ):
@@ -53,11 +73,12 @@ def edited(d: dict, name: str, value) -> dict:
 KEYS = {"albedo": "floor.bsdf.reflectance.value",
         "roughness": "ball.bsdf.alpha.value",
         "radiance": "light.emitter.radiance.value"}
+#: ... and of the textured variant.
+TEXEL_KEYS = {"bitmap": "floor.bsdf.reflectance.data", "envmap": "env.data"}
 
 
 def block_sums(images, block=4):
     """(n, H/block, W/block, C) sums over block × block pixels of (n, H, W, C) images."""
-    import numpy as np
     a = np.asarray(images, np.float64)
     n, h, w, c = a.shape
     return a.reshape(n, h // block, block, w // block, block, c).sum(axis=(2, 4))
@@ -66,7 +87,6 @@ def block_sums(images, block=4):
 def z_scores(a, b, block=4):
     """Welch z of the block sums' means of two sets of independent images (seeds × H × W × C),
     flattened; blocks where neither set varies are left out."""
-    import numpy as np
     sa, sb = block_sums(a, block), block_sums(b, block)
     var = sa.var(axis=0, ddof=1) / len(sa) + sb.var(axis=0, ddof=1) / len(sb)
     keep = var > 0
@@ -77,5 +97,4 @@ def consistent(z, p_min=1e-3) -> bool:
     """Whether z scores are standard normal draws: Σ z² against χ² with len(z) degrees of
     freedom (its upper tail above p_min)."""
     from scipy import stats
-    import numpy as np
     return bool(stats.chi2.sf(float(np.sum(np.square(z))), len(z)) > p_min)

@@ -3,10 +3,12 @@ finite differences and against themselves (forward vs reverse mode), after Mitsu
 test_ad_integrators.py.
 
 Scene: tests/ad_scenes.py (12 × 12 pixels, a diffuse floor, a rough metal sphere, an area
-light). Parameters: the floor's albedo, the sphere's roughness, the light's radiance. The
+light; textured: the floor's albedo a bitmap, and an envmap). Parameters: the floor's albedo,
+the sphere's roughness, the light's radiance, the bitmap's and the envmap's texels. The
 statistical tests compare block sums (4 × 4 pixels) of independent renders by Welch z scores
 and a χ² test of their squares (ad_scenes.consistent); each test also shows that it can fail
-(a gradient scaled by 1.05, or of the wrong sign where the noise hides 5 %).
+(a gradient scaled by 1.05, of the wrong sign where the noise hides 5 %, or along a
+mirrored tangent of the texels).
 """
 from __future__ import annotations
 
@@ -23,7 +25,8 @@ from pbr.core.transform import Transform
 from pbr.errors import ParameterError, SceneError
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from ad_scenes import KEYS, PLACES, consistent, edited, scene_dict, z_scores  # noqa: E402
+from ad_scenes import (ENV_TEXELS, FLOOR_TEXELS, KEYS, PLACES, TEXEL_KEYS, consistent, edited,  # noqa: E402
+                       scene_dict, textured, z_scores)
 
 import mitsuba as mi  # noqa: E402  (after pbr, which picks the LLVM library)
 
@@ -174,3 +177,88 @@ def test_seed_grad_must_differ_from_seed():
     scene, params = _pbr_scene()
     with pytest.raises(ValueError, match="seed and seed_grad must differ"):
         pbr.render(scene, params=params, spp=4, seed=3, seed_grad=3)
+
+
+# ------------------------------------------------------------ bitmap and envmap texels
+def _texel_tangent(name, shape):
+    """A random tangent of the texels (H, W(+2), 3): periodic halo columns for the envmap (its
+    halo repeats the opposite edges, in pbr's parameters as in Mitsuba's)."""
+    t = np.random.default_rng(11).uniform(0.0, 2.0, shape).astype(np.float32)
+    if name == "envmap":
+        t[:, 0], t[:, -1] = t[:, -2], t[:, 1]
+    return t
+
+
+def _texel_gradients(load, render, traverse, name, tangent, seeds):
+    """(seeds, H, W, C) derivative images along ``tangent`` of a textured scene's texels."""
+    scene = load()
+    params = traverse(scene)
+    key = TEXEL_KEYS[name]
+    dr.enable_grad(params[key])
+    params.update()
+    images = []
+    for s in seeds:
+        image = render(scene, params, spp=32, seed=2 * s + 1, seed_grad=2 * s + 2)
+        # a forward traversal from the parameter (as dr.forward), with the tangent as its gradient:
+        # Mitsuba's texture holds a copy of the parameter, which dr.forward_to(image) cannot reach
+        dr.set_grad(params[key], type(params[key])(tangent))
+        dr.enqueue(dr.ADMode.Forward, params[key])
+        dr.traverse(dr.ADMode.Forward)
+        images.append(dr.grad(image).numpy())
+    return np.array(images)
+
+
+@pytest.mark.parametrize("name", list(TEXEL_KEYS))
+def test_texel_gradients_match_mitsubas(tmp_path, integrator, name):
+    """A random tangent of every texel: its derivative image against Mitsuba's; the same
+    tangent mirrored left to right (a wrong texel mapping) must fail."""
+    mi.set_variant("llvm_ad_rgb")
+    shape = FLOOR_TEXELS.shape if name == "bitmap" else (ENV_TEXELS.shape[0], ENV_TEXELS.shape[1] + 2, 3)
+    t = _texel_tangent(name, shape)
+
+    def ours(tangent):
+        return _texel_gradients(lambda: pbr.load_dict(textured(scene_dict(Transform, integrator), tmp_path)),
+                                lambda s, p, **kw: pbr.render(s, params=p, **kw), pbr.traverse,
+                                name, tangent, range(SEEDS))
+    theirs = _texel_gradients(
+        lambda: mi.load_dict(textured(scene_dict(mi.ScalarTransform4f, integrator), tmp_path)),
+        lambda s, p, **kw: mi.render(s, p, **kw), mi.traverse, name, t, range(100, 100 + SEEDS))
+    good = ours(t)
+    assert np.abs(good).sum() > 0
+    assert consistent(z_scores(good, theirs)), name
+    assert not consistent(z_scores(ours(np.ascontiguousarray(t[:, ::-1])), theirs)), name
+
+
+@pytest.mark.parametrize("name", list(TEXEL_KEYS))
+def test_texel_reverse_mode_is_the_adjoint_of_forward_mode(tmp_path, name):
+    """As for the other parameters, per texel: also the envmap's halo columns, whose
+    gradients go to the edges they copy."""
+    scene = pbr.load_dict(textured(scene_dict(Transform, "prb"), tmp_path))
+    params = pbr.traverse(scene)
+    key = TEXEL_KEYS[name]
+    x = params[key]
+    dr.enable_grad(x)
+    params.update()
+    t = _texel_tangent(name, x.shape)
+    image = pbr.render(scene, params=params, spp=16, seed=3, seed_grad=9)
+    w = np.random.default_rng(5).uniform(-1.0, 1.0, image.shape).astype(np.float32)
+    dr.set_grad(x, jt.TensorXf(t))
+    forward = float(np.sum(dr.forward_to(image).numpy() * w))
+    image = pbr.render(scene, params=params, spp=16, seed=3, seed_grad=9)
+    dr.backward(dr.sum(image * jt.TensorXf(w), axis=None))
+    g = dr.grad(x).numpy()
+    assert forward != 0.0
+    assert float(np.sum(g * t)) == pytest.approx(forward, rel=1e-4)
+    if name == "envmap":
+        assert not g[:, 0].any() and not g[:, -1].any()      # the halo's own: none
+
+
+def test_a_mip_mapped_bitmap_is_refused_by_key(tmp_path):
+    d = textured(scene_dict(Transform, "prb"), tmp_path)
+    d["floor"]["bsdf"]["reflectance"]["filter_type"] = "trilinear"
+    scene = pbr.load_dict(d)
+    params = pbr.traverse(scene)
+    dr.enable_grad(params[TEXEL_KEYS["bitmap"]])
+    params.update()
+    with pytest.raises(ParameterError, match=r"'floor\.bsdf\.reflectance\.data'.*trilinear"):
+        pbr.render(scene, params=params, spp=4, seed=1)

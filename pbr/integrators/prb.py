@@ -110,8 +110,12 @@ class PRBIntegrator(DifferentiableIntegrator):
             em_idx = dr.select(depth == 0, 0xFFFFFFFF, em_idx)
         ds = hit_direction_sample(scene, si, s.prev, em_idx)
         em_pdf = dr.select(s.prev_delta, 0.0, scene.pdf_emitter_direction(s.prev, ds, ~s.prev_delta))
+        dL = s.dL
         with dr.resume_grad(when=not primal):
             Le = scene.eval_emitter(em_idx, si, s.prev_pdf > 0) * mis_weight(s.prev_pdf, em_pdf)
+            if not primal:      # each term's derivative right after its dispatch (ad.propagate)
+                Le_c = beta * Le
+                dL = propagate(mode, dL, Le_c)
 
         active_next = (depth + 1 < self.max_depth) & si.is_valid()
         active_em = active_next & has_flag(scene.bsdf_flags(si), BSDFFlags.Smooth)
@@ -125,18 +129,16 @@ class PRBIntegrator(DifferentiableIntegrator):
             # detached, as the BSDF-sampled hit's weight: their sum stays 1 under ∂
             mis_em = dr.select(ds_em.delta, 1.0, mis_weight(ds_em.pdf, dr.detach(pdf_bsdf)))
             Ld = f_em * em_w * mis_em
+            if not primal:
+                Ld_c = dr.select(ok, beta * Ld, 0.0)
+                dL = propagate(mode, dL, Ld_c)
 
         # BSDF sampling picks the continuation (detached)
         bs, bsdf_w = scene.bsdf_sample(si, next_1d(rng), next_2d(rng), active_next)
-        dL = s.dL
         if primal:              # `path`'s operations, in its order
             L = dr.fma(beta, Le, L)
             L = dr.select(ok, dr.fma(beta, Ld, L), L)
         else:
-            with dr.resume_grad():
-                Le_c, Ld_c = beta * Le, dr.select(ok, beta * Ld, 0.0)
-                dL = propagate(mode, dL, Le_c)
-                dL = propagate(mode, dL, Ld_c)
             L = L - dr.detach(Le_c) - dr.detach(Ld_c)
         beta_next = beta * bsdf_w
         eta = s.eta * bs.eta

@@ -17,12 +17,12 @@ FLOOR_TEXELS = (0.2 + 0.6 * np.abs(np.sin(np.arange(4 * 4 * 3, dtype=np.float32)
 ENV_TEXELS = (0.3 + 0.5 * np.abs(np.cos(np.arange(4 * 8 * 3, dtype=np.float32)))).reshape(4, 8, 3)
 
 
-def textured(d: dict, folder) -> dict:
+def textured(d: dict, folder, floor=FLOOR_TEXELS, env_texels=ENV_TEXELS, tag="") -> dict:
     """d with the floor's albedo a bitmap and an environment map (EXR files in ``folder``)."""
     from pbr.image import write_exr
-    tex, env = Path(folder) / "floor.exr", Path(folder) / "env.exr"
-    write_exr(tex, FLOOR_TEXELS)
-    write_exr(env, ENV_TEXELS)
+    tex, env = Path(folder) / f"floor{tag}.exr", Path(folder) / f"env{tag}.exr"
+    write_exr(tex, np.asarray(floor, np.float32))
+    write_exr(env, np.asarray(env_texels, np.float32))
     d["floor"]["bsdf"]["reflectance"] = {"type": "bitmap", "filename": str(tex)}
     d["env"] = {"type": "envmap", "filename": str(env), "scale": 0.5}
     return d

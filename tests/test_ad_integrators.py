@@ -229,6 +229,28 @@ def test_texel_gradients_match_mitsubas(tmp_path, integrator, name):
     assert not consistent(z_scores(ours(np.ascontiguousarray(t[:, ::-1])), theirs)), name
 
 
+@pytest.mark.parametrize("name, h", [("bitmap", 0.05), ("envmap", 0.1)])
+def test_texel_gradients_match_central_differences(tmp_path, name, h):
+    """Along the random tangent t: (I(T + h·t) - I(T - h·t)) / 2h of scenes loaded with those
+    texels, one seed each side. The bitmap's samples do not move (the difference is exact up
+    to float32); the envmap's sampling follows its texels, so its difference is noisier."""
+    texels = FLOOR_TEXELS if name == "bitmap" else ENV_TEXELS
+    shape = texels.shape if name == "bitmap" else (texels.shape[0], texels.shape[1] + 2, 3)
+    t = _texel_tangent(name, shape)
+    inner = t if name == "bitmap" else t[:, 1:-1]
+
+    def image(sign, seed):
+        edit = {"floor" if name == "bitmap" else "env_texels": texels + sign * h * inner}
+        d = textured(scene_dict(Transform, "prb"), tmp_path, tag=f"{sign}", **edit)
+        return pbr.render(pbr.load_dict(d), spp=64, seed=seed).array
+    fd = np.array([(image(1, 1000 + s) - image(-1, 1000 + s)) / (2 * h) for s in range(SEEDS)])
+    ad = _texel_gradients(lambda: pbr.load_dict(textured(scene_dict(Transform, "prb"), tmp_path)),
+                          lambda s, p, **kw: pbr.render(s, params=p, **kw), pbr.traverse, name, t,
+                          range(SEEDS))
+    assert consistent(z_scores(ad, fd)), name
+    assert not consistent(z_scores(1.05 * ad if name == "bitmap" else -ad, fd)), name
+
+
 @pytest.mark.parametrize("name", list(TEXEL_KEYS))
 def test_texel_reverse_mode_is_the_adjoint_of_forward_mode(tmp_path, name):
     """As for the other parameters, per texel: also the envmap's halo columns, whose

@@ -132,6 +132,34 @@ def test_reverse_mode_is_the_adjoint_of_forward_mode(integrator, name):
     assert reverse == pytest.approx(forward, rel=1e-4)
 
 
+def test_gaussian_filter_splats_and_their_adjoint():
+    """The film's Gaussian filter (samples reach 2 × 2 pixels): the float splats of the
+    derivative image (pbr/film/splats.py) against Mitsuba's ImageBlock, and their adjoint
+    against them."""
+    mi.set_variant("llvm_ad_rgb")
+    key = KEYS["albedo"]
+    theirs_scene = mi.load_dict(scene_dict(mi.ScalarTransform4f, "prb", rfilter="gaussian"))
+    theirs = _forward_images(lambda p, **kw: mi.render(theirs_scene, p, **kw), mi.traverse(theirs_scene), key,
+                             range(100, 100 + SEEDS), SPP["prb"])
+    scene = pbr.load_dict(scene_dict(Transform, "prb", rfilter="gaussian"))
+    params = pbr.traverse(scene)
+    ours = _forward_images(lambda p, **kw: pbr.render(scene, params=p, **kw), params, key, range(SEEDS),
+                           SPP["prb"])
+    assert consistent(z_scores(ours, theirs))
+    assert not consistent(z_scores(1.05 * ours, theirs))
+    x = params[key]
+    dr.enable_grad(x)
+    params.update()
+    t = (0.7, 1.1, 1.3)
+    image = pbr.render(scene, params=params, spp=16, seed=3, seed_grad=9)
+    w = np.random.default_rng(0).uniform(-1.0, 1.0, image.shape).astype(np.float32)
+    dr.set_grad(x, jt.Color3f(*t))
+    forward = float(np.sum(dr.forward_to(image).numpy() * w))
+    image = pbr.render(scene, params=params, spp=16, seed=3, seed_grad=9)
+    dr.backward(dr.sum(image * jt.TensorXf(w), axis=None))
+    assert float(np.dot(dr.grad(x).numpy().ravel(), t)) == pytest.approx(forward, rel=1e-4)
+
+
 def test_primal_image_unchanged_bit_for_bit():
     scene, params = _pbr_scene()
     plain = pbr.render(scene, spp=8, seed=5).array

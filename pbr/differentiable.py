@@ -297,17 +297,21 @@ class ReplayPasses:
         attached.set_leaf_grads(tangents)
         setup, objs = self._setup()
         sums = splats.zero_sums(setup.film, len(setup.channels))
+        nonfinite = dr.zeros(jt.UInt32, 1)     # (Dr.Jit's scatter-adds drop NaN values: counted first)
         with dr.suspend_grad():
             for args in self._passes(setup, objs):
                 cs, dL = self._replay(args, dr.ADMode.Forward)
                 values = self.scene.mode.film_rgb(dL * cs.weight)
+                bad = ~(dr.isfinite(values[0]) & dr.isfinite(values[1]) & dr.isfinite(values[2]))
+                dr.scatter_reduce(dr.ReduceOp.Add, nonfinite, jt.UInt32(1), jt.UInt32(0), bad)
                 splats.put(setup.film, sums, cs.pixel if objs[-1] else cs.pos, values)
-                dr.eval(sums)
+                dr.eval(sums, nonfinite)
             image = splats.develop(setup.film, sums)
         dr.eval(image)
         attached.clear()
-        if not dr.all(dr.isfinite(image.array)):
-            raise ParameterError(", ".join(self.keys), "the derivative image has NaN or infinite values")
+        if nonfinite[0] > 0:
+            raise ParameterError(", ".join(self.keys), f"the derivative of {nonfinite[0]} samples is NaN "
+                                                       "or infinite")
         return image
 
     def backward(self, grad_image) -> dict:

@@ -194,6 +194,10 @@ def test_a_nan_gradient_is_refused_by_key():
     w[10, 4, 0] = np.nan           # a pixel of the floor
     with pytest.raises(ParameterError, match=r"'floor\.bsdf\.reflectance\.value'.*NaN"):
         dr.backward(dr.sum(image * jt.TensorXf(w), axis=None))
+    _, params, image = _render_with(KEYS["radiance"])
+    dr.set_grad(params[KEYS["radiance"]], jt.Color3f(np.nan, 0.0, 0.0))
+    with pytest.raises(ParameterError, match=r"'light\.emitter\.radiance\.value'.*NaN"):
+        dr.forward_to(image)
 
 
 def test_a_non_differentiable_integrator_is_refused():

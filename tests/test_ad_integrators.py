@@ -132,6 +132,27 @@ def test_reverse_mode_is_the_adjoint_of_forward_mode(integrator, name):
     assert reverse == pytest.approx(forward, rel=1e-4)
 
 
+def test_one_instance_of_a_shared_kind():
+    """A diffuse sphere too: the floor's, the sphere's (and the light's black) BSDFs are one
+    kind, whose albedo column has an entry per instance; the sphere's gradient alone."""
+    mi.set_variant("llvm_ad_rgb")
+
+    def diffuse_ball(T):
+        d = scene_dict(T, "prb")
+        d["ball"]["bsdf"] = {"type": "diffuse", "reflectance": {"type": "rgb", "value": [0.2, 0.5, 0.7]}}
+        return d
+    key = "ball.bsdf.reflectance.value"
+    theirs_scene = mi.load_dict(diffuse_ball(mi.ScalarTransform4f))
+    theirs = _forward_images(lambda p, **kw: mi.render(theirs_scene, p, **kw), mi.traverse(theirs_scene), key,
+                             range(100, 100 + SEEDS), SPP["prb"])
+    scene = pbr.load_dict(diffuse_ball(Transform))
+    assert [len(k.instances) for k in scene.bsdf_kinds] == [3]
+    ours = _forward_images(lambda p, **kw: pbr.render(scene, params=p, **kw), pbr.traverse(scene), key,
+                           range(SEEDS), SPP["prb"])
+    assert consistent(z_scores(ours, theirs))
+    assert not consistent(z_scores(1.05 * ours, theirs))
+
+
 def test_gaussian_filter_splats_and_their_adjoint():
     """The film's Gaussian filter (samples reach 2 × 2 pixels): the float splats of the
     derivative image (pbr/film/splats.py) against Mitsuba's ImageBlock, and their adjoint

@@ -337,3 +337,26 @@ def test_a_mip_mapped_bitmap_is_refused_by_key(tmp_path):
     params.update()
     with pytest.raises(ParameterError, match=r"'floor\.bsdf\.reflectance\.data'.*trilinear"):
         pbr.render(scene, params=params, spp=4, seed=1)
+
+
+def test_adam_recovers_the_albedo():
+    """dr.opt.Adam on the parameters themselves (opt[key] = params[key], params.update(opt)),
+    as in Mitsuba's tutorials: the floor's albedo from (0.3, 0.6, 0.6) back to (0.7, 0.25, 0.15)
+    against a 256-spp target."""
+    import drjit.opt
+    scene, params = _pbr_scene()
+    key = KEYS["albedo"]
+    truth = params[key].numpy().ravel()
+    target = jt.TensorXf(pbr.render(scene, spp=256, seed=0).array)
+    params[key] = jt.Color3f(0.3, 0.6, 0.6)
+    params.update()
+    opt = drjit.opt.Adam(lr=0.05)
+    opt[key] = params[key]
+    params.update(opt)
+    for it in range(60):
+        image = pbr.render(scene, params=params, spp=16, seed=it + 1)
+        dr.backward(dr.mean(dr.square(image - target), axis=None))
+        opt.step()
+        opt[key] = dr.clip(opt[key], 0.0, 1.0)
+        params.update(opt)
+    assert np.abs(params[key].numpy().ravel() - truth).max() < 0.03      # reached: 0.015

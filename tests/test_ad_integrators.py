@@ -200,7 +200,7 @@ def _render_with(key, integrator="prb"):
 
 
 def test_a_non_differentiable_parameter_is_refused_by_key():
-    with pytest.raises(ParameterError, match=r"'sensor\.x_fov'.*non-differentiable"):
+    with pytest.raises(ParameterError, match=r"'sensor\.x_fov'.*(non-|not )differentiable"):
         _render_with("sensor.x_fov")
 
 

@@ -44,14 +44,32 @@ def same_category(a: str, b: str) -> bool:
     return a == b or (a in _TEXTURE_LIKE and b in _TEXTURE_LIKE)
 
 
-@dataclass(eq=False)
 class Entry:
-    """One parameter of a node, as written in the scene."""
-    kind: str                  # a key of KIND_NAMES
-    value: Any                 # float | int | bool | str | (3,) array | Spectrum | Transform | SceneNode | ref id | tensor (float32 ndarray)
-    location: str              # where it is written: "f.xml:13: <float name=...>" or "dict['a']['x']"
-    named: bool = True         # False for an XML child object or <ref> given without name=
-    queried: bool = False
+    """One parameter of a node, as written in the scene.
+
+    ``location`` says where it is written: "f.xml:13: <float name=...>" or "dict['a']['x']".
+    A reader may give instead an object whose own ``location`` is that text (the XML
+    element): it is formatted when a message first needs it, not for every parameter of
+    every object of a large scene.
+    """
+    __slots__ = ("kind", "value", "_location", "named", "queried")
+
+    def __init__(self, kind: str, value: Any, location, named: bool = True, queried: bool = False):
+        self.kind = kind            # a key of KIND_NAMES
+        self.value = value          # float | int | bool | str | (3,) array | Spectrum | Transform | SceneNode | ref id | tensor (float32 ndarray)
+        self._location = location
+        self.named = named          # False for an XML child object or <ref> given without name=
+        self.queried = queried
+
+    @property
+    def location(self) -> str:
+        if not isinstance(self._location, str):
+            self._location = self._location.location
+        return self._location
+
+    def __repr__(self) -> str:
+        return (f"Entry(kind={self.kind!r}, value={self.value!r}, location={self.location!r}, "
+                f"named={self.named!r}, queried={self.queried!r})")
 
 
 @dataclass(eq=False)

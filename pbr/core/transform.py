@@ -24,6 +24,11 @@ def _vec3(v, what: str) -> np.ndarray:
     return a
 
 
+def _diagonal(x: float, y: float, z: float) -> np.ndarray:
+    """diag(x, y, z, 1) as a new float64 4×4 array."""
+    return np.array([[x, 0.0, 0.0, 0.0], [0.0, y, 0.0, 0.0], [0.0, 0.0, z, 0.0], [0.0, 0.0, 0.0, 1.0]])
+
+
 def coordinate_system(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Two unit vectors completing unit ``n`` to an orthonormal basis (Duff et al. 2017,
     the branch-free construction Mitsuba's ``coordinate_system`` uses)."""
@@ -67,10 +72,10 @@ class Transform:
     def scale(cls, v) -> "Transform":
         """Per-axis scale; a scalar scales all three axes."""
         a = np.asarray(v, dtype=np.float64).reshape(-1)
-        s = _vec3(np.repeat(a, 3) if a.size == 1 else a, "scale")
-        if 0.0 in s.tolist():
-            raise ValueError(f"scale {s.tolist()} is singular (a zero factor)")
-        return cls._owning(np.diag([*s, 1.0]), np.diag([*(1.0 / s), 1.0]))
+        x, y, z = _vec3(np.repeat(a, 3) if a.size == 1 else a, "scale").tolist()
+        if 0.0 in (x, y, z):
+            raise ValueError(f"scale {[x, y, z]} is singular (a zero factor)")
+        return cls._owning(_diagonal(x, y, z), _diagonal(1.0 / x, 1.0 / y, 1.0 / z))
 
     @classmethod
     def rotate(cls, axis, angle_deg: float) -> "Transform":
@@ -80,18 +85,20 @@ class Transform:
         Like Mitsuba (dr::rotate), the axis is used as given, not normalised: a
         non-unit axis gives the same (non-orthogonal) matrix Mitsuba builds.
         """
-        a = _vec3(axis, "rotation axis")
-        if not any(a.tolist()):
+        a = _vec3(axis, "rotation axis").tolist()
+        if not any(a):
             raise ValueError("rotation axis cannot be zero")
         theta = np.deg2rad(float(angle_deg))
         if not math.isfinite(theta):
             raise ValueError(f"rotation angle {angle_deg} is not finite")
-        c, s = np.cos(theta), np.sin(theta)
-        cross = np.array([[0.0, -a[2], a[1]],
-                          [a[2], 0.0, -a[0]],
-                          [-a[1], a[0], 0.0]])
-        m = _EYE.copy()
-        m[:3, :3] = c * np.eye(3) + s * cross + (1.0 - c) * np.outer(a, a)
+        c, s = float(np.cos(theta)), float(np.sin(theta))
+        # Term by term in numpy's order, c I + s [a]× + (1 − c)(a aᵀ): the same float64 values
+        # (signed zeros included) without a dozen small-array operations.
+        eye = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+        cross = ((0.0, -a[2], a[1]), (a[2], 0.0, -a[0]), (-a[1], a[0], 0.0))
+        rows = [[c * eye[i][j] + s * cross[i][j] + (1.0 - c) * (a[i] * a[j]) for j in range(3)] + [0.0]
+                for i in range(3)]
+        m = np.array(rows + [[0.0, 0.0, 0.0, 1.0]])
         return cls._owning(m, np.linalg.inv(m))
 
     @classmethod

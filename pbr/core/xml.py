@@ -13,7 +13,6 @@ from __future__ import annotations
 import difflib
 import os
 import re
-from dataclasses import dataclass, field
 from xml.parsers import expat
 
 import numpy as np
@@ -35,17 +34,20 @@ _TRANSFORM_OPS = ("translate", "rotate", "scale", "matrix", "lookat")
 _PARAM = re.compile(r"\\\$|\$([A-Za-z0-9_]*)")
 
 
-@dataclass(eq=False)
 class Element:
     """An XML element with where it starts: line, column (of the tag name, 1-based, as
-    Mitsuba counts), and the chain of <include>s that brought its file in."""
-    tag: str
-    attrs: dict[str, str]
-    line: int
-    file: str
-    children: list["Element"] = field(default_factory=list)
-    col: int = 0
-    chain: str = ""            # 'main.xml:2:3' of the <include>, itself with its own chain
+    Mitsuba counts), and the chain of <include>s that brought its file in ('main.xml:2:3'
+    of the <include>, itself with its own chain)."""
+    __slots__ = ("tag", "attrs", "line", "file", "children", "col", "chain")
+
+    def __init__(self, tag: str, attrs: dict[str, str], line: int, file: str,
+                 children: list["Element"] | None = None, col: int = 0, chain: str = ""):
+        self.tag, self.attrs, self.line, self.file = tag, attrs, line, file
+        self.children = [] if children is None else children
+        self.col, self.chain = col, chain
+
+    def __repr__(self) -> str:
+        return f"Element({self.describe()} at {self.where})"
 
     @property
     def where(self) -> str:
@@ -126,7 +128,7 @@ def _expat_parse(data: bytes, name: str, chain: str) -> Element:
         if len(stack) >= MAX_NESTING:
             raise SceneError(f"elements nested more than {MAX_NESTING} levels deep", here())
         # expat's column is the 0-based one of '<'; Mitsuba gives the tag name's, 1-based
-        el = Element(tag, dict(attrs), p.CurrentLineNumber, name, col=p.CurrentColumnNumber + 2,
+        el = Element(tag, attrs, p.CurrentLineNumber, name, col=p.CurrentColumnNumber + 2,
                      chain=chain)
         (stack[-1].children if stack else root).append(el)
         stack.append(el)
@@ -201,6 +203,7 @@ class _Reader:
         self.depths: dict[str, int] = {}       # include depth of each file read
         self.versions: dict[str, Version] = {}  # scene-format version of each file read
         self.node_versions: list[tuple[SceneNode, Version]] = []
+        self.folders: dict[str, str] = {}       # file -> its absolute folder
         self.doc = Document(source=path, root_dir=os.path.dirname(os.path.abspath(path)))
 
     # -- files -----------------------------------------------------------------------------
@@ -223,6 +226,14 @@ class _Reader:
         self.versions[el.file] = _file_version(el)    # read before $name substitution, as Mitsuba
         self._substitute(el)
         return el
+
+    def _folder_of(self, file: str) -> str:
+        """The absolute folder of a file read (once per file: os.path.abspath asks the
+        system for the working folder)."""
+        folder = self.folders.get(file)
+        if folder is None:
+            folder = self.folders[file] = os.path.dirname(os.path.abspath(file))
+        return folder
 
     # -- parameters --------------------------------------------------------------------------
 
@@ -258,7 +269,7 @@ class _Reader:
         elif tag == "ref":
             _check_attrs(el, required=("id",), optional=("name",))
             name = el.attrs.get("name") or _arg_name(counter)
-            parent.add(name, Entry("ref", el.attrs["id"], el.location, named="name" in el.attrs))
+            parent.add(name, Entry("ref", el.attrs["id"], el, named="name" in el.attrs))
             _no_children(el)
         elif tag == "include":
             self._include(el, parent, counter)
@@ -301,10 +312,10 @@ class _Reader:
             _check_attrs(el, required=("type",), optional=optional)
         plugin_type = el.attrs.get("type", "scene")
         category, cls = _lookup_plugin(plugin_type, tag, el.location)
+        short = _short(el)
         node = SceneNode(category=category, plugin_type=plugin_type, cls=cls,
-                         element=_short(el), location=f"{el.where}: {_short(el)}",
-                         document=self.doc, id=el.attrs.get("id"),
-                         scene_dir=os.path.dirname(os.path.abspath(el.file)))
+                         element=short, location=f"{el.where}: {short}",
+                         document=self.doc, id=el.attrs.get("id"), scene_dir=self._folder_of(el.file))
         if node.id is not None:
             if node.id in self.doc.ids:
                 raise SceneError(f"duplicate id '{node.id}' (first at {self.doc.ids[node.id].location})",
@@ -388,7 +399,7 @@ class _Reader:
             else:  # spectrum
                 _check_attrs(el, required=("name",), optional=("value", "filename"))
                 kind, value = "spectrum", self._spectrum(el)
-        parent.add(a["name"], Entry(kind, value, el.location))
+        parent.add(a["name"], Entry(kind, value, el))
 
     def _spectrum(self, el: Element) -> Spectrum:
         a = el.attrs

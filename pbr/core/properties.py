@@ -8,6 +8,7 @@ is the child's node; objects are instantiated lazily, on the first query, once p
 from __future__ import annotations
 
 import difflib
+import functools
 import importlib.util
 import math
 import os
@@ -42,6 +43,15 @@ _TEXTURE_LIKE = ("texture", "spectrum")
 
 def same_category(a: str, b: str) -> bool:
     return a == b or (a in _TEXTURE_LIKE and b in _TEXTURE_LIKE)
+
+
+@functools.lru_cache(maxsize=None)
+def _category_set(categories: tuple[str, ...]) -> frozenset[str]:
+    """The categories c for which same_category(c, one of ``categories``) holds."""
+    for c in categories:
+        if c not in registry.CATEGORIES:
+            raise ValueError(f"unknown plugin category {c!r}")
+    return frozenset(c for c in registry.CATEGORIES if any(same_category(c, w) for w in categories))
 
 
 class Entry:
@@ -450,13 +460,10 @@ class Properties:
         document order (XML: nested objects and <ref>s; dict: values that are plugin dicts
         or refs). An object with ``expand()`` (a ``merge``) is replaced by what that
         returns, as Mitsuba's parser replaces it."""
-        categories = (category, *more)
-        for c in categories:
-            if c not in registry.CATEGORIES:
-                raise ValueError(f"unknown plugin category {c!r}")
+        wanted = _category_set((category, *more))
         out = []
         for e in self._node.entries.values():
-            if e.kind == "object" and any(same_category(e.value.category, c) for c in categories):
+            if e.kind == "object" and e.value.category in wanted:
                 obj = self._use(e, self._instance(e, None))
                 out.extend(obj.expand() if hasattr(obj, "expand") else [obj])
         return out
@@ -477,12 +484,12 @@ class Properties:
 
     def _entry(self, name: str, kinds: tuple[str, ...], default) -> Entry | None:
         e = self._node.entries.get(name)
-        wanted = "rgb, spectrum or float" if "rgb" in kinds else " or ".join(KIND_NAMES[k] for k in kinds)
         if e is None:
             if default is REQUIRED:
-                self.error(f"missing required parameter '{name}' ({wanted})")
+                self.error(f"missing required parameter '{name}' ({_wanted(kinds)})")
             return None
         if e.kind not in kinds:
+            wanted = _wanted(kinds)
             got = KIND_NAMES[e.kind]
             if e.kind == "object":
                 got = f"{e.value.category} '{e.value.plugin_type}'"
@@ -523,6 +530,11 @@ class Properties:
 
     def __repr__(self) -> str:
         return f"Properties({self.location}, {sorted(self._node.entries)})"
+
+
+def _wanted(kinds: tuple[str, ...]) -> str:
+    """The kinds a getter takes, as its messages name them."""
+    return "rgb, spectrum or float" if "rgb" in kinds else " or ".join(KIND_NAMES[k] for k in kinds)
 
 
 def instantiate(node: SceneNode):

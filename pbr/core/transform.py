@@ -159,6 +159,8 @@ class Transform:
         """M p with the homogeneous divide (a no-op for affine matrices)."""
         p = np.asarray(p, dtype=np.float64)
         q = p @ self.matrix[:3, :3].T + self.matrix[:3, 3]
+        if self.matrix[3].tolist() == [0.0, 0.0, 0.0, 1.0] and np.isfinite(q).all():
+            return q                 # w = p·0 + 1 is exactly 1 where p is finite (q is)
         w = p @ self.matrix[3, :3] + self.matrix[3, 3]
         return q / w[..., None] if np.ndim(w) else q / w
 

@@ -119,6 +119,9 @@ def _zeroed(shape) -> np.ndarray:
 
 def _triangle_areas(positions, faces) -> np.ndarray:
     """float64 |e1 × e2| / 2 of each face, in blocks of FACE_BLOCK faces."""
+    if len(faces) <= FACE_BLOCK:            # one block: one gather of the corners
+        v = positions[faces].astype(np.float64)
+        return 0.5 * row_norms(row_cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]))
     areas = np.empty(len(faces))
     for start in range(0, len(faces), FACE_BLOCK):
         p0, p1, p2 = (positions[faces[start:start + FACE_BLOCK, k]].astype(np.float64) for k in range(3))
@@ -333,7 +336,7 @@ class Mesh(Shape):
         if not face_normals:
             if data.normals is not None:
                 normals = to_world.apply_normal(np.asarray(data.normals, np.float64))
-                length = np.linalg.norm(normals, axis=1, keepdims=True)
+                length = row_norms(normals)[:, None]         # np.linalg.norm's sum, in its order
                 normals = (normals / np.where(length > 0, length, 1.0)).astype(np.float32)
             elif len(faces):
                 normals = angle_weighted_normals(self.positions, faces)   # as Mitsuba does

@@ -12,6 +12,7 @@ spectral, Array1f mono), which the plugins that support that mode use instead.
 from __future__ import annotations
 
 import importlib
+import math
 
 import drjit as dr
 import numpy as np
@@ -66,17 +67,40 @@ def aligned(a: np.ndarray) -> np.ndarray:
     where it does not). Refused while dr.freeze records (pbr.renderer's frozen passes): the
     Dr.Jit array would map this buffer, and Dr.Jit 1.5 aborts the process where such an array
     is freed inside a recording; the RuntimeError makes the renderer trace the pass instead."""
-    if dr.flag(dr.JitFlag.FreezingScope):
-        raise RuntimeError("pbr.jit: an array made from numpy while dr.freeze records a pass; "
-                           "make it once, outside the traced code")
+    _refuse_in_recording()
     a = np.ascontiguousarray(a)
     if a.ctypes.data % ALIGNMENT == 0:
         return a
-    raw = np.empty(a.nbytes + ALIGNMENT, dtype=np.uint8)
-    start = -raw.ctypes.data % ALIGNMENT
-    out = raw[start:start + a.nbytes].view(a.dtype).reshape(a.shape)
+    out = _aligned_empty(a.shape, a.dtype)
     out[...] = a
     return out
+
+
+def _refuse_in_recording() -> None:
+    if dr.flag(dr.JitFlag.FreezingScope):
+        raise RuntimeError("pbr.jit: an array made from numpy while dr.freeze records a pass; "
+                           "make it once, outside the traced code")
+
+
+def _aligned_empty(shape, dtype) -> np.ndarray:
+    """An uninitialised C-contiguous array starting at a multiple of ALIGNMENT bytes."""
+    dtype = np.dtype(dtype)
+    nbytes = math.prod(shape) * dtype.itemsize
+    raw = np.empty(nbytes + ALIGNMENT, dtype=np.uint8)
+    start = -raw.ctypes.data % ALIGNMENT
+    return raw[start:start + nbytes].view(dtype).reshape(shape)
+
+
+def _aligned_columns(a: np.ndarray, width: int) -> list[np.ndarray]:
+    """The ``width`` columns of a (n, width) float32 array, each a contiguous row of one new
+    buffer whose rows start at multiples of ALIGNMENT bytes: one copy for all of them, where
+    aligned() of each column would copy each."""
+    _refuse_in_recording()
+    n = len(a)
+    per_row = -(-n * 4 // ALIGNMENT) * ALIGNMENT // 4          # float32s a row, padded
+    rows = _aligned_empty((width, per_row), np.float32)
+    rows[:, :n] = a.T
+    return [rows[k, :n] for k in range(width)]
 
 
 # numpy -> Dr.Jit arrays of the active backend (one copy, contiguous, of the stated dtype)
@@ -92,14 +116,12 @@ def tensor(a):
 
 def vec3(a):
     """jt.Array3f of an (n, 3) array."""
-    a = np.asarray(a, dtype=np.float32).reshape(-1, 3)
-    return Array3f(floats(a[:, 0]), floats(a[:, 1]), floats(a[:, 2]))
+    return Array3f(*(Float(c) for c in _aligned_columns(np.asarray(a, dtype=np.float32).reshape(-1, 3), 3)))
 
 
 def vec2(a):
     """jt.Array2f of an (n, 2) array."""
-    a = np.asarray(a, dtype=np.float32).reshape(-1, 2)
-    return Array2f(floats(a[:, 0]), floats(a[:, 1]))
+    return Array2f(*(Float(c) for c in _aligned_columns(np.asarray(a, dtype=np.float32).reshape(-1, 2), 2)))
 
 
 def uints(a):

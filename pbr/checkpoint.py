@@ -19,8 +19,6 @@ and the parameters given to the loader, not with comments or formatting.
 """
 from __future__ import annotations
 
-import hashlib
-import json
 import os
 from dataclasses import dataclass, field
 from typing import NamedTuple
@@ -90,6 +88,7 @@ def dict_hash(d: dict) -> str:
 
 
 def _tree_hash(root) -> str:
+    import hashlib  # lazy, as json below: a load only records its source
     h = hashlib.sha256()
     nodes = root.document.nodes
     index = {id(n): i for i, n in enumerate(nodes)}
@@ -140,6 +139,7 @@ def _value(h, value, index: dict, seen: set) -> None:
 
 
 def _file_digest(path: str) -> str:
+    import hashlib  # lazy, as json below: a load only records its source
     h = hashlib.sha256()
     with open(path, "rb") as f:
         for block in iter(lambda: f.read(1 << 20), b""):
@@ -174,6 +174,7 @@ class Checkpoint:
 def save(path, checkpoint: Checkpoint) -> None:
     """Write ``checkpoint`` to ``path`` atomically (temporary file, fsync, os.replace)."""
     path = os.fspath(path)
+    import json
     meta = json.dumps({"format": FORMAT, "identity": checkpoint.identity,
                        "progress": checkpoint.progress}).encode()
     tmp = os.path.join(os.path.dirname(os.path.abspath(path)),
@@ -193,6 +194,7 @@ def load(path) -> Checkpoint:
     """Read a checkpoint written by :func:`save`; CheckpointError if it is not one."""
     path = os.fspath(path)
     try:
+        import json
         with np.load(path, allow_pickle=False) as z:
             meta = json.loads(z["meta"].tobytes().decode())
             film = {k: z[k] for k in ("hi", "lo", "counts")}

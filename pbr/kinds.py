@@ -35,7 +35,6 @@ from __future__ import annotations
 
 import copy
 import functools
-import hashlib
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -143,6 +142,7 @@ def kind_key(obj) -> object:
     if obj is None or isinstance(obj, (bool, int, float, str, bytes)):
         return (type(obj), obj)
     if isinstance(obj, np.ndarray):
+        import hashlib  # lazy: OpenSSL's start-up is ~3 ms of a first load that has no array
         return (np.ndarray, obj.shape, obj.dtype.str, hashlib.blake2b(obj.tobytes()).digest())
     if isinstance(obj, np.generic):
         return (type(obj), obj.item())

@@ -8,7 +8,6 @@ reachable by its key path ('box.bsdf') for ``{'type': 'ref', 'id': ...}``.
 """
 from __future__ import annotations
 
-import difflib
 import numbers
 import os
 import re
@@ -90,6 +89,7 @@ def _node(d: dict, doc: Document, key_path: str, id_path: str, parent: SceneNode
         raise SceneError(f"a plugin dict needs a 'type' string, got {plugin_type!r}", key_path)
     found = registry.lookup(plugin_type)
     if found is None:
+        import difflib  # lazy: only messages use it
         close = difflib.get_close_matches(plugin_type, registry.names(), n=3, cutoff=0.5)
         hint = f"; did you mean {', '.join(repr(c) for c in close)}?" if close else ""
         raise SceneError(f"unknown plugin type '{plugin_type}'{hint}", key_path)

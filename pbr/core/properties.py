@@ -7,7 +7,6 @@ is the child's node; objects are instantiated lazily, on the first query, once p
 """
 from __future__ import annotations
 
-import difflib
 import functools
 import importlib.util
 import math
@@ -171,6 +170,7 @@ def resolve_references(document: Document) -> None:
                 continue
             target = document.ids.get(entry.value)
             if target is None:
+                import difflib  # lazy: only messages use it
                 close = difflib.get_close_matches(entry.value, list(document.ids), n=3)
                 hint = f"; did you mean {', '.join(repr(c) for c in close)}?" if close else ""
                 raise SceneError(f"reference to unknown id '{entry.value}'{hint}", entry.location)
@@ -331,6 +331,7 @@ class Properties:
         if e is None:
             return default
         if choices is not None and e.value not in choices:
+            import difflib  # lazy: only messages use it
             close = difflib.get_close_matches(e.value, list(choices), n=1)
             hint = f" (did you mean '{close[0]}'?)" if close else ""
             self._fail(e, f"'{name}' must be one of {', '.join(map(repr, choices))}, "

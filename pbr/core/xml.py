@@ -10,7 +10,6 @@ get Mitsuba's upgrade of their parameter names (version.py).
 """
 from __future__ import annotations
 
-import difflib
 import os
 import re
 from xml.parsers import expat
@@ -297,6 +296,7 @@ class _Reader:
             raise SceneError(f"<{tag}> can only appear inside a <transform>", el.location)
         else:
             known = [*registry.CATEGORIES, *_PROPERTY_TAGS, *_OTHER_TAGS]
+            import difflib  # lazy: only messages use it
             close = difflib.get_close_matches(tag, known, n=3)
             hint = f"; did you mean {', '.join(f'<{c}>' for c in close)}?" if close else ""
             raise SceneError(f"unknown element <{tag}>{hint}", el.location)
@@ -478,6 +478,7 @@ def _lookup_plugin(plugin_type: str, tag: str, location: str) -> tuple[str, type
     found = registry.lookup(plugin_type)
     if found is None:
         pool = registry.names(tag) + (registry.names("texture") if tag == "spectrum" else [])
+        import difflib  # lazy: only messages use it
         close = difflib.get_close_matches(plugin_type, pool or registry.names(), n=3, cutoff=0.5)
         hint = (f"; did you mean {', '.join(repr(c) for c in close)}?" if close else
                 f"; known {tag} plugins: {', '.join(pool) or 'none'}")

@@ -136,6 +136,17 @@ def sphere_uv(loc):
     return jt.Array2f(phi * (0.5 / math.pi), theta / math.pi)
 
 
+def _close(a, b, rtol: float = 1e-5, atol: float = 1e-8) -> bool:
+    """np.allclose(a, b, rtol, atol) of an array and an array of its shape or a number:
+    |a − b| <= atol + rtol |b| everywhere (its test for finite values, in float64), without
+    its general handling (~30 us a call, which a scene of many spheres pays twice a sphere)."""
+    x = np.asarray(a, dtype=np.float64).ravel().tolist()
+    y = [float(b)] * len(x) if np.ndim(b) == 0 else np.asarray(b, dtype=np.float64).ravel().tolist()
+    if not all(map(math.isfinite, x + y)):
+        return bool(np.allclose(a, b, rtol=rtol, atol=atol))
+    return all(abs(p - q) <= atol + rtol * abs(q) for p, q in zip(x, y))
+
+
 def _rotation(m: np.ndarray) -> np.ndarray:
     """The rotation (or rotation-reflection) part Q of m = Q S (polar decomposition, S
     symmetric positive definite): m / scale for a similarity transform."""
@@ -185,8 +196,8 @@ class Sphere(Shape):
         m = to_world.matrix[:3, :3]
         scales = np.linalg.norm(m, axis=0)
         problem = None
-        if not np.allclose(scales, scales[0], rtol=1e-4) or not np.allclose(m.T @ m, np.diag(scales ** 2),
-                                                                            atol=1e-4 * scales[0] ** 2):
+        if not _close(scales, scales[0], rtol=1e-4) or not _close(m.T @ m, np.diag(scales ** 2),
+                                                                   atol=1e-4 * scales[0] ** 2):
             problem = (f"'to_world' shouldn't contain non-uniform scaling or shearing (columns "
                        f"scale by {scales.tolist()}); the sphere keeps the radius of its first "
                        f"axis, as Mitsuba's does")

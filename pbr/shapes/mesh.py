@@ -347,18 +347,35 @@ class Mesh(Shape):
         self._build_sampling()
 
     def _build_sampling(self):
+        """The area A and 1/A. A mesh that a light or a sensor samples gets them now, and keeps
+        its triangles' areas; any other at first use (__getattr__): nothing may ever ask, and a
+        scene of a thousand such meshes would sum a thousand meshes' areas at load."""
         f = self.faces
         self._tri_area = None
+        self.__dict__.pop("area", None)          # vertices moved (pbr.traverse): A is stale
+        self.__dict__.pop("inv_area", None)
         if len(f) == 0:
             self.area = self.inv_area = 0.0
             return
-        tri_area = _triangle_areas(self.positions, f)
-        self.area = float(tri_area.sum())
-        self.inv_area = 1.0 / self.area if self.area > 0 else 0.0
         self._area_distr = None
         # kept where a light or a sensor will sample the mesh; else computed again if asked for
         if self.emitter is not None or self.sensor is not None:
-            self._tri_area = tri_area
+            self._tri_area = _triangle_areas(self.positions, f)
+            self._set_area(self._tri_area)
+
+    def _set_area(self, tri_area: np.ndarray) -> None:
+        self.area = float(tri_area.sum())
+        self.inv_area = 1.0 / self.area if self.area > 0 else 0.0
+
+    def __getattr__(self, name: str):
+        """area and inv_area of a mesh that _build_sampling left them to (only attributes not
+        found otherwise come here)."""
+        d = self.__dict__
+        if name in ("area", "inv_area") and "faces" in d and "positions" in d:
+            self._set_area(self._areas() if d.get("_tri_area") is not None
+                           else _triangle_areas(d["positions"], d["faces"]))
+            return d[name]
+        raise AttributeError(f"'{type(self).__name__}' object has no attribute '{name}'")
 
     def _areas(self) -> np.ndarray:
         """float64 area of each triangle."""
@@ -381,6 +398,8 @@ class Mesh(Shape):
 
     def prepare_kind(self) -> None:
         if len(self.faces):
+            if "inv_area" not in self.__dict__:   # a kind parameter: in the instance, as when eager
+                self._set_area(self._areas())
             self._device_arrays()
 
     def tessellation(self) -> Tessellation:

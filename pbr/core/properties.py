@@ -7,7 +7,7 @@ is the child's node; objects are instantiated lazily, on the first query, once p
 """
 from __future__ import annotations
 
-import difflib
+import functools
 import importlib.util
 import math
 import os
@@ -44,14 +44,41 @@ def same_category(a: str, b: str) -> bool:
     return a == b or (a in _TEXTURE_LIKE and b in _TEXTURE_LIKE)
 
 
-@dataclass(eq=False)
+@functools.lru_cache(maxsize=None)
+def _category_set(categories: tuple[str, ...]) -> frozenset[str]:
+    """The categories c for which same_category(c, one of ``categories``) holds."""
+    for c in categories:
+        if c not in registry.CATEGORIES:
+            raise ValueError(f"unknown plugin category {c!r}")
+    return frozenset(c for c in registry.CATEGORIES if any(same_category(c, w) for w in categories))
+
+
 class Entry:
-    """One parameter of a node, as written in the scene."""
-    kind: str                  # a key of KIND_NAMES
-    value: Any                 # float | int | bool | str | (3,) array | Spectrum | Transform | SceneNode | ref id | tensor (float32 ndarray)
-    location: str              # where it is written: "f.xml:13: <float name=...>" or "dict['a']['x']"
-    named: bool = True         # False for an XML child object or <ref> given without name=
-    queried: bool = False
+    """One parameter of a node, as written in the scene.
+
+    ``location`` says where it is written: "f.xml:13: <float name=...>" or "dict['a']['x']".
+    A reader may give instead an object whose own ``location`` is that text (the XML
+    element): it is formatted when a message first needs it, not for every parameter of
+    every object of a large scene.
+    """
+    __slots__ = ("kind", "value", "_location", "named", "queried")
+
+    def __init__(self, kind: str, value: Any, location, named: bool = True, queried: bool = False):
+        self.kind = kind            # a key of KIND_NAMES
+        self.value = value          # float | int | bool | str | (3,) array | Spectrum | Transform | SceneNode | ref id | tensor (float32 ndarray)
+        self._location = location
+        self.named = named          # False for an XML child object or <ref> given without name=
+        self.queried = queried
+
+    @property
+    def location(self) -> str:
+        if not isinstance(self._location, str):
+            self._location = self._location.location
+        return self._location
+
+    def __repr__(self) -> str:
+        return (f"Entry(kind={self.kind!r}, value={self.value!r}, location={self.location!r}, "
+                f"named={self.named!r}, queried={self.queried!r})")
 
 
 @dataclass(eq=False)
@@ -143,6 +170,7 @@ def resolve_references(document: Document) -> None:
                 continue
             target = document.ids.get(entry.value)
             if target is None:
+                import difflib  # lazy: only messages use it
                 close = difflib.get_close_matches(entry.value, list(document.ids), n=3)
                 hint = f"; did you mean {', '.join(repr(c) for c in close)}?" if close else ""
                 raise SceneError(f"reference to unknown id '{entry.value}'{hint}", entry.location)
@@ -303,6 +331,7 @@ class Properties:
         if e is None:
             return default
         if choices is not None and e.value not in choices:
+            import difflib  # lazy: only messages use it
             close = difflib.get_close_matches(e.value, list(choices), n=1)
             hint = f" (did you mean '{close[0]}'?)" if close else ""
             self._fail(e, f"'{name}' must be one of {', '.join(map(repr, choices))}, "
@@ -436,13 +465,10 @@ class Properties:
         document order (XML: nested objects and <ref>s; dict: values that are plugin dicts
         or refs). An object with ``expand()`` (a ``merge``) is replaced by what that
         returns, as Mitsuba's parser replaces it."""
-        categories = (category, *more)
-        for c in categories:
-            if c not in registry.CATEGORIES:
-                raise ValueError(f"unknown plugin category {c!r}")
+        wanted = _category_set((category, *more))
         out = []
         for e in self._node.entries.values():
-            if e.kind == "object" and any(same_category(e.value.category, c) for c in categories):
+            if e.kind == "object" and e.value.category in wanted:
                 obj = self._use(e, self._instance(e, None))
                 out.extend(obj.expand() if hasattr(obj, "expand") else [obj])
         return out
@@ -463,12 +489,12 @@ class Properties:
 
     def _entry(self, name: str, kinds: tuple[str, ...], default) -> Entry | None:
         e = self._node.entries.get(name)
-        wanted = "rgb, spectrum or float" if "rgb" in kinds else " or ".join(KIND_NAMES[k] for k in kinds)
         if e is None:
             if default is REQUIRED:
-                self.error(f"missing required parameter '{name}' ({wanted})")
+                self.error(f"missing required parameter '{name}' ({_wanted(kinds)})")
             return None
         if e.kind not in kinds:
+            wanted = _wanted(kinds)
             got = KIND_NAMES[e.kind]
             if e.kind == "object":
                 got = f"{e.value.category} '{e.value.plugin_type}'"
@@ -509,6 +535,11 @@ class Properties:
 
     def __repr__(self) -> str:
         return f"Properties({self.location}, {sorted(self._node.entries)})"
+
+
+def _wanted(kinds: tuple[str, ...]) -> str:
+    """The kinds a getter takes, as its messages name them."""
+    return "rgb, spectrum or float" if "rgb" in kinds else " or ".join(KIND_NAMES[k] for k in kinds)
 
 
 def instantiate(node: SceneNode):

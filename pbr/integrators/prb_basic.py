@@ -22,24 +22,14 @@ import drjit as dr
 
 from ..bsdfs.base import BSDFFlags, has_flag
 from ..registry import register
-from .ad import DifferentiableIntegrator, propagate, read_depths, relative_grad
+from .ad import propagate, relative_grad
 from .base import next_1d, next_2d
-from .prb import ReplayState, intersect, replay_loop
+from .replay import ReplayIntegrator, ReplayState, intersect
 
 
 @register("integrator", "prb_basic")
-class BasicPRBIntegrator(DifferentiableIntegrator):
-
-    def __init__(self, props):
-        self._read_common(props)
-        read_depths(self, props)
-
-    def sample_ad(self, mode, scene, rng, ray, dL, state_in, active=True):
-        n = dr.width(ray.o)
-        if self.max_depth == 0:
-            return dr.zeros(scene.mode.Spectrum, n) if mode == dr.ADMode.Primal else scene.mode.Spectrum(dL)
-        s = replay_loop(self, scene, rng, ray, dL, state_in, active, mode, self._bounce, "prb_basic")
-        return s.L if mode == dr.ADMode.Primal else s.dL
+class BasicPRBIntegrator(ReplayIntegrator):
+    label = "prb_basic"
 
     def _bounce(self, scene, s: ReplayState, mode, footprint) -> ReplayState:
         """One vertex: its emission, then the BSDF-sampled direction; in the replay the

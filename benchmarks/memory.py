@@ -20,6 +20,17 @@ def peak_rss() -> int:
     raise RuntimeError("no VmHWM in /proc/self/status")
 
 
+def reset_peak() -> bool:
+    """Restart the high-water mark at the present resident memory (writing 5 to
+    /proc/self/clear_refs, Linux 4.0+); False where the kernel refuses."""
+    try:
+        with open("/proc/self/clear_refs", "w") as f:
+            f.write("5")
+    except OSError:
+        return False
+    return True
+
+
 def peak_rss_mib() -> float:
     """peak_rss in MiB."""
     return peak_rss() / 2.0 ** 20

@@ -22,6 +22,16 @@ mode:
   ``max_lanes`` samples.
 - ``mode='profile'``: one render with Dr.Jit's kernel history on; the kernels of the scene load,
   of the first render (compiles) and of a second render (execution only).
+- ``mode='ad'``: gradient iterations of a differentiable render (the scene's integrator: prb),
+  as an optimisation loop runs them. ``key``: the parameter (Mitsuba's name, e.g.
+  ``red.reflectance.value``) whose gradients are enabled; ``ad``: 'forward' | 'backward'. One
+  iteration of seed i: the image of seed i (``seed_grad`` 1000 + i), the loss
+  L = mean((image - target)^2) against a target (a primal render of seed 999), then
+  ``dr.forward(params[key])`` and dL/dθ (tangent of ones) or ``dr.backward(L)`` and
+  ``dr.grad(params[key])``, evaluated and synchronised. ``warmup`` iterations first (the first
+  traces and compiles or loads from the kernel cache; its time is ``first_iteration_s``), then
+  ``iterations`` timed ones; ``iteration_peak_rss_mib`` is the peak while those run (VmHWM
+  reset before them), ``peak_rss_mib`` the whole process'.
 
 Nothing heavy is imported at module level: the engine's import time is part of the result.
 """
@@ -36,7 +46,7 @@ import math  # noqa: E402
 import os  # noqa: E402
 import sys  # noqa: E402
 
-from benchmarks.memory import peak_rss_mib  # noqa: E402
+from benchmarks.memory import peak_rss_mib, reset_peak  # noqa: E402
 
 RESULT_TAG = "@@RESULT "
 
@@ -85,6 +95,21 @@ class Engine:
         self.dr.eval(img)
         self.dr.sync_thread()
         return img
+
+    def integrator_name(self, scene) -> str:
+        """The class of the scene's integrator (both engines call prb's PRBIntegrator)."""
+        integrator = scene.integrator if self.name == "pbr" else scene.integrator()
+        return type(integrator).__name__
+
+    def traverse(self, scene):
+        """The scene's parameters (pbr.traverse / mi.traverse)."""
+        return self.mod.traverse(scene)
+
+    def ad_render(self, scene, params, spp: int, seed: int, seed_grad: int):
+        """A differentiable render: the image attached to the AD graph of the enabled parameters."""
+        if self.name == "pbr":
+            return self.mod.render(scene, params=params, spp=spp, seed=seed, seed_grad=seed_grad)
+        return self.mod.render(scene, params, spp=spp, seed=seed, seed_grad=seed_grad)
 
     @staticmethod
     def to_numpy(img):
@@ -153,6 +178,69 @@ def reference(spec: dict) -> dict:
     return {"ref_spp": 2 * half, "seconds": time.perf_counter() - start}
 
 
+AD_MODES = ("forward", "backward")
+
+
+def _gradient_step(eng: Engine, scene, params, key: str, target, spp: int, seed: int, ad: str) -> tuple:
+    """(loss, gradient as a list) of one iteration (see mode 'ad'), evaluated and synchronised."""
+    dr = eng.dr
+    image = eng.ad_render(scene, params, spp, seed, 1000 + seed)
+    loss = dr.mean(dr.square(image - target), axis=None)
+    if ad == "forward":
+        dr.forward(params[key])
+        grad = dr.grad(loss)
+    else:
+        dr.backward(loss)
+        grad = dr.grad(params[key])
+    dr.eval(loss, grad)
+    dr.sync_thread()
+    if ad == "backward":
+        dr.set_grad(params[key], 0)          # as an optimiser's step leaves it
+    import numpy as np
+    return float(np.ravel(loss.numpy())[0]), np.ravel(np.asarray(grad, np.float64)).tolist()
+
+
+def ad(spec: dict) -> dict:
+    """Time and memory of gradient iterations of a differentiable render (module docstring)."""
+    mode, key = spec["ad"], spec["key"]
+    if mode not in AD_MODES:
+        raise ValueError(f"unknown AD mode {mode!r}: expected one of {', '.join(AD_MODES)}")
+    eng = Engine(spec["engine"], spec.get("backend", "llvm"), spec.get("colour", "rgb"))
+    dr = eng.dr
+    t_import = time.perf_counter()
+    scene = eng.load(spec["scene"], spec.get("params", {}), spec.get("emitter_sampler"))
+    params = eng.traverse(scene)
+    t_load = time.perf_counter()
+    if key not in params:
+        raise KeyError(f"{eng.name}: the scene has no parameter {key!r}")
+    spp = int(spec["spp"])
+    target = dr.detach(eng.ad_render(scene, params, spp, 999, 1999))
+    dr.eval(target)
+    dr.enable_grad(params[key])
+    params.update()
+    out = {"import_s": t_import - T_START, "load_s": t_load - t_import, "height": target.shape[0],
+           "width": target.shape[1], "spp": spp, "ad": mode, "key": key, "iteration_s": [],
+           "integrator": eng.integrator_name(scene)}
+    seed = 0
+    for i in range(max(1, int(spec.get("warmup", 1)))):
+        t = time.perf_counter()
+        _gradient_step(eng, scene, params, key, target, spp, seed, mode)
+        if i == 0:
+            out["first_iteration_s"] = time.perf_counter() - t
+        seed += 1
+    before = peak_rss_mib()                  # the peak so far: load, target, warm-up (compiles)
+    reset = reset_peak()
+    for _ in range(max(1, int(spec.get("iterations", 1)))):
+        t = time.perf_counter()
+        out["loss"], out["gradient"] = _gradient_step(eng, scene, params, key, target, spp, seed, mode)
+        out["iteration_s"].append(time.perf_counter() - t)
+        seed += 1
+    during = peak_rss_mib()
+    out["iteration_peak_rss_mib"] = during if reset else None
+    out["peak_rss_mib"] = max(before, during)
+    return out
+
+
 def _kernels(dr, history) -> list[dict]:
     rows = []
     for k in history:
@@ -190,7 +278,7 @@ def profile(spec: dict) -> dict:
 def main(argv: list[str]) -> int:
     spec = json.loads(argv[0])
     mode = spec.get("mode", "run")
-    result = {"run": run, "reference": reference, "profile": profile}[mode](spec)
+    result = {"run": run, "reference": reference, "profile": profile, "ad": ad}[mode](spec)
     sys.stdout.flush()
     print(RESULT_TAG + json.dumps(result), flush=True)
     return 0

@@ -45,6 +45,33 @@ def table(header: list[str], rows: list[list[str]]) -> list[str]:
             *("| " + " | ".join(r) + " |" for r in rows)]
 
 
+def _ad_tables(rows: list[dict], iterations) -> list[str]:
+    """The differentiable-rendering rows (prb): time per gradient iteration and peak memory."""
+    if not rows:
+        return []
+    out = ["", "## Differentiable rendering: prb gradient iterations", "",
+           "One iteration: a render with the gradients of one parameter enabled, the loss mean((image − "
+           "target)²), and `dr.forward` of the parameter (forward mode: dL/dθ) or `dr.backward` of the loss "
+           "(reverse mode: the parameter's gradient), evaluated; each of a new seed, as an optimisation loop "
+           f"runs them. {iterations} timed iterations per process after an untimed one (it traces, and "
+           "compiles or loads the kernels). Peak: the whole process' (VmHWM); iterating: the peak while the "
+           "timed iterations run (VmHWM reset before them).", ""]
+    out += table(["row", "image", "spp", "mode", "parameter", "pbr (s/iteration)", "Mitsuba (s/iteration)",
+                  "pbr/Mitsuba", "pbr peak (MiB)", "Mitsuba peak (MiB)", "pbr/Mitsuba"],
+                 [[sc["name"], f"{sc['width']}×{sc['height']}", str(sc["spp"]), sc["ad"], f"`{sc['key']}`",
+                   cell(x["iteration_s"]["pbr"]), cell(x["iteration_s"]["mitsuba"]), _ratio(x["iteration_s"]["ratio"]),
+                   cell(x["peak_rss_mib"]["pbr"]), cell(x["peak_rss_mib"]["mitsuba"]),
+                   _ratio(x["peak_rss_mib"]["ratio"])] for sc in rows for x in [sc["metrics"]]])
+    out += ["", "First iteration (tracing, kernel cache) and the peak while iterating:", ""]
+    out += table(["row", "first pbr (s)", "first Mitsuba (s)", "pbr/Mitsuba", "iterating pbr (MiB)",
+                  "iterating Mitsuba (MiB)", "pbr/Mitsuba"],
+                 [[sc["name"], cell(x["first_iteration_s"]["pbr"]), cell(x["first_iteration_s"]["mitsuba"]),
+                   _ratio(x["first_iteration_s"]["ratio"]), cell(x["iteration_peak_rss_mib"]["pbr"]),
+                   cell(x["iteration_peak_rss_mib"]["mitsuba"]), _ratio(x["iteration_peak_rss_mib"]["ratio"])]
+                  for sc in rows for x in [sc["metrics"]]])
+    return out
+
+
 def markdown(rep: dict) -> str:
     m, s = rep["machine"], rep["settings"]
     gpu = m["gpu"] or "none available: no GPU on this machine, so no CUDA numbers (run with `--backend cuda` " \
@@ -121,6 +148,7 @@ def markdown(rep: dict) -> str:
                                      cell(x["equal_time_relmse"]["pbr"]), cell(x["equal_time_relmse"]["mitsuba"]),
                                      _ratio(x["equal_time_relmse"]["ratio"]),
                                      _ratio(x["equal_time_relmse_x_s"]["ratio"])]))
+    out += _ad_tables(rep.get("ad") or [], rep["settings"].get("ad_iterations"))
     if rep["skipped"]:
         out += ["", "## Skipped", ""] + [f"- {k['name']}: {k['reason']}" for k in rep["skipped"]]
     prof = rep.get("kernel_profile")

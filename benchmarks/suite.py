@@ -15,6 +15,12 @@ shared machine:
    reads it when it starts; without it the cache is ``$HOME/.drjit``): time to the first image
    when every kernel must be compiled.
 
+The differentiable-rendering rows (``Bench.ad``: 'forward' | 'backward') run the worker's mode
+'ad' instead: after the same discarded warm-up process, ``reps`` processes of each engine
+(alternating) time ``ad_iterations`` gradient iterations of ``prb`` (a render with the
+gradients of ``Bench.ad_key`` enabled, a loss, and dr.forward or dr.backward) after one
+untimed iteration, and read the peak memory of the whole process and of those iterations.
+
 Medians over runs are reported with their range, and every ratio is pbr / Mitsuba.
 
 The equal-time error is relMSE = mean over pixels and channels of (x - r)^2 / (r^2 + 0.01)
@@ -73,6 +79,8 @@ class Bench:
     description: str = ""
     committed_reference: Path | None = None   # used instead of a cached one when present
     colour: str = "rgb"          # pbr's mode= and Mitsuba's variant: llvm_ad_<colour>
+    ad: str | None = None        # 'forward' | 'backward': a gradient-iteration row (worker mode 'ad')
+    ad_key: str = ""             # the parameter differentiated (a key both engines' traverse give)
 
 
 SCENES_XML = BENCH_DIR / "scenes"
@@ -114,6 +122,12 @@ SCENES = [
           description="Veach's MIS scene, spectral (llvm_ad_spectral)"),
     Bench("curves", SCENES_XML / "curves.xml", {"res": 256}, spp=4, ref_spp=256, prepare=_gen("curves"),
           description="1000 B-spline hairs (hair BSDF) and 2000 linear curves, one area light, 4 spp"),
+    Bench("cbox_256_d8_prb_forward", SCENES_XML / "cbox_prb.xml", {"res": 256, "max_depth": 8}, spp=16,
+          ad="forward", ad_key="red.reflectance.value",
+          description="Cornell box 256², prb max_depth 8: forward-mode gradient of red.reflectance.value"),
+    Bench("cbox_256_d8_prb_backward", SCENES_XML / "cbox_prb.xml", {"res": 256, "max_depth": 8}, spp=16,
+          ad="backward", ad_key="red.reflectance.value",
+          description="Cornell box 256², prb max_depth 8: reverse-mode gradient of red.reflectance.value"),
 ]
 
 
@@ -145,6 +159,7 @@ class Settings:
     #: is Mitsuba's, so that samples/s compare one estimator; "auto", pbr's default, takes the
     #: light BVH above 8 emitters (fewer samples/s, less noise each).
     pbr_emitters: str = "uniform"
+    ad_iterations: int = 4       # timed gradient iterations per process of an AD row
 
 
 class WorkerError(RuntimeError):
@@ -336,6 +351,43 @@ def measure(b: Bench, settings: Settings, log) -> dict:
             "reference_noise_relmse": ref_noise, "metrics": metrics, "runs": runs, "cold_runs": cold}
 
 
+# ---------------------------------------------------------------------------- gradient iterations
+def measure_ad(b: Bench, settings: Settings, log) -> dict:
+    """Time per gradient iteration and peak memory of ``b``'s differentiable render, both engines."""
+    runs = {e: [] for e in ENGINES}
+
+    def spec(engine, iterations):
+        return {"mode": "ad", "engine": engine, "backend": settings.backend, "scene": str(b.xml),
+                "colour": b.colour, "params": {k: str(v) for k, v in b.params.items()}, "spp": b.spp,
+                "ad": b.ad, "key": b.ad_key, "warmup": 1, "iterations": iterations,
+                "emitter_sampler": settings.pbr_emitters if engine == "pbr" else None}
+
+    for e in ENGINES:                                       # warm-up (fills the kernel cache), discarded
+        run_worker(spec(e, 1), settings.timeout)
+    for i in range(settings.reps):
+        for e in (ENGINES if i % 2 == 0 else ENGINES[::-1]):
+            res = run_worker(spec(e, settings.ad_iterations), settings.timeout)
+            runs[e].append(res)
+            log(f"  rep {i + 1}/{settings.reps} {e:8s} {b.ad} iteration {min(res['iteration_s']):6.3f} s, "
+                f"first {res['first_iteration_s']:6.2f} s, peak {res['peak_rss_mib']:.0f} MiB "
+                f"(iterating {res['iteration_peak_rss_mib'] or float('nan'):.0f} MiB)")
+    metrics = {}
+
+    def add(name, unit, values):
+        m = {e: summary(values(e)) for e in ENGINES}
+        m["ratio"], m["unit"], m["better"] = ratio(m["pbr"], m["mitsuba"]), unit, "lower"
+        metrics[name] = m
+
+    add("iteration_s", "s", lambda e: [t for r in runs[e] for t in r["iteration_s"]])
+    add("first_iteration_s", "s", lambda e: [r["first_iteration_s"] for r in runs[e]])
+    add("peak_rss_mib", "MiB", lambda e: [r["peak_rss_mib"] for r in runs[e]])
+    add("iteration_peak_rss_mib", "MiB", lambda e: [r["iteration_peak_rss_mib"] for r in runs[e]])
+    first = runs["pbr"][0]
+    return {"name": b.name, "description": b.description, "scene": str(b.xml.relative_to(REPO)),
+            "params": b.params, "spp": b.spp, "width": first["width"], "height": first["height"],
+            "ad": b.ad, "key": b.ad_key, "iterations": settings.ad_iterations, "metrics": metrics, "runs": runs}
+
+
 # ---------------------------------------------------------------------------- kernel profile
 def kernel_profile(b: Bench, settings: Settings, log) -> dict:
     """Dr.Jit kernel history of a load and render of ``b`` with an empty kernel cache, both engines."""
@@ -447,9 +499,11 @@ def parse_args(argv):
                     help="pbr's emitter choice for next-event estimation: uniform (Mitsuba's, the "
                          "default: one estimator, so samples/s compare engines) or auto (pbr's "
                          "default: the light BVH above 8 emitters), power, bvh")
+    ap.add_argument("--ad-iterations", type=int,
+                    help="timed gradient iterations per process of the prb rows (default 4, quick 2)")
     ap.add_argument("--list", action="store_true", help="list the scenes and exit")
     args = ap.parse_args(argv)
-    for name in ("reps", "cold_reps", "renders"):
+    for name in ("reps", "cold_reps", "renders", "ad_iterations"):
         v = getattr(args, name)
         if v is not None and v < (0 if name == "cold_reps" else 1):
             ap.error(f"--{name.replace('_', '-')} must be positive, got {v}")
@@ -460,15 +514,16 @@ def main(argv=None) -> int:
     args = parse_args(sys.argv[1:] if argv is None else list(argv))
     if args.list:
         for b in SCENES:
-            print(f"{b.name:18s} {b.description}")
+            print(f"{b.name:24s} {b.description}")
         return 0
     names = [n.strip() for item in (args.scene or []) for n in item.split(",") if n.strip()] or None
     benches = select(names, args.quick)
-    d = Settings(reps=1, renders=1, cold_reps=1) if args.quick else Settings()
+    d = Settings(reps=1, renders=1, cold_reps=1, ad_iterations=2) if args.quick else Settings()
     settings = Settings(reps=args.reps or d.reps, renders=args.renders or d.renders,
                         cold_reps=d.cold_reps if args.cold_reps is None else args.cold_reps,
                         backend=args.backend, quick=args.quick, timeout=args.timeout, profile=not args.no_profile,
-                        pbr_sampler=args.pbr_sampler, pbr_emitters=args.pbr_emitters)
+                        pbr_sampler=args.pbr_sampler, pbr_emitters=args.pbr_emitters,
+                        ad_iterations=args.ad_iterations or d.ad_iterations)
     if settings.backend == "cuda" and not shutil.which("nvidia-smi"):
         print("pbr bench: warning: --backend cuda without nvidia-smi on PATH; the runs will likely fail",
               file=sys.stderr)
@@ -480,7 +535,7 @@ def main(argv=None) -> int:
     info = machine(settings)
     log(f"pbr bench on {info['cpu']} ({info['usable_cores']} usable cores), backend {settings.backend}, "
         f"{settings.reps} reps")
-    results, skipped = [], []
+    results, ad_results, skipped = [], [], []
     for b in benches:
         if not b.xml.is_file() and b.prepare is None:
             note = f"{b.xml.relative_to(REPO)} does not exist" + (" (yet)" if b.optional else "")
@@ -489,7 +544,10 @@ def main(argv=None) -> int:
             continue
         log(f"{b.name}: {b.description}")
         try:
-            results.append(measure(b, settings, log))
+            if b.ad:
+                ad_results.append(measure_ad(b, settings, log))
+            else:
+                results.append(measure(b, settings, log))
         except WorkerError as e:
             skipped.append({"name": b.name, "reason": str(e)})
             log(f"{b.name}: FAILED, {e}")
@@ -507,10 +565,11 @@ def main(argv=None) -> int:
                                             "cold_reps": settings.cold_reps, "quick": settings.quick,
                                             "backend": settings.backend, "relmse_eps": RELMSE_EPS,
                                             "pbr_sampler": settings.pbr_sampler,
-                                            "pbr_emitters": settings.pbr_emitters},
-              "scenes": results, "skipped": skipped, "kernel_profile": profile,
+                                            "pbr_emitters": settings.pbr_emitters,
+                                            "ad_iterations": settings.ad_iterations},
+              "scenes": results, "ad": ad_results, "skipped": skipped, "kernel_profile": profile,
               "total_seconds": time.perf_counter() - start}
     from .report import write
     json_path, md_path = write(report, args.output_dir)
     log(f"wrote {json_path} and {md_path} in {report['total_seconds']:.0f} s")
-    return 0 if results else 1
+    return 0 if results or ad_results else 1

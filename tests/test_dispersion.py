@@ -3,7 +3,8 @@ catalogue values; the parameters and their refusals; RGB and mono at n_d, existi
 unchanged; a prism's deviation through the BSDF's sampled directions against Snell's law;
 a rendered prism whose transmitted spectrum lands where the closed form puts it; a constant
 Cauchy IOR (B = 0), which takes the termination path, rendering the expectation of the plain
-IOR; and a χ² test of the rough interface sampled at a dispersed η."""
+IOR (path, direct; volpath and volpathmis around a medium); volpath and volpathmis rendering
+dispersive glass as path does; and a χ² test of the rough interface sampled at a dispersed η."""
 import math
 
 import pbr  # noqa: I001  (first: it picks Dr.Jit's LLVM library)
@@ -205,8 +206,10 @@ def write_prism(path):
     path.write_text("".join(f"v {x} {y} {z}\n" for x, y, z in v) + "".join(f"f {a} {b} {c}\n" for a, b, c in faces))
 
 
-def test_rendered_prism_spectrum_lands_where_snell_puts_it(tmp_path):
-    """A collimated ray through a 60° SF11 prism, followed by the path integrator at one
+@pytest.mark.parametrize("integrator", ["path", "volpath", "volpathmis"])
+def test_rendered_prism_spectrum_lands_where_snell_puts_it(tmp_path, integrator):
+    """A collimated ray through a 60° SF11 prism, followed by the integrator (path, and volpath
+    and volpathmis, which are path where there is no medium) at one
     wavelength per lane (lane 0; the rest terminate), reaches a distant strip of light (1 at
     every wavelength, 200 units away, 1° wide) exactly for the wavelengths whose closed-form
     exit ray hits the strip, with mean radiance 4 (1 − F1)(1 − F2) there (the 4 of the
@@ -217,7 +220,7 @@ def test_rendered_prism_spectrum_lands_where_snell_puts_it(tmp_path):
     half = R * math.tan(math.radians(0.5))
     light_at = exit_c + R * dir_c
     scene = pbr.load_dict({
-        "type": "scene", "integrator": {"type": "path", "max_depth": 3},     # the two refractions only
+        "type": "scene", "integrator": {"type": integrator, "max_depth": 3},     # the two refractions only
         "sensor": {"type": "orthographic", "film": {"type": "hdrfilm", "width": 2, "height": 2}},
         "prism": {"type": "obj", "filename": str(tmp_path / "prism.obj"), "face_normals": True,
                   "bsdf": {"type": "dielectric", "int_ior": "glass-sf11", "ext_ior": 1.0}},
@@ -307,9 +310,51 @@ def test_constant_cauchy_renders_the_plain_expectation(plugin, extra, integrator
     assert np.all(np.abs(plain - cauchy) < 3 * se), (plain, cauchy, se)
 
 
+def medium_scene(glass: dict, integrator: str, **options):
+    """glass_scene's sphere filled with a chromatic fog (σt and albedo different per channel)."""
+    d = glass_scene(glass)
+    d["integrator"] = {"type": integrator, "max_depth": 8, **options}
+    d["fog"] = {"type": "homogeneous", "sigma_t": {"type": "rgb", "value": [0.2, 0.5, 1.0]}, "scale": 2.0,
+                "albedo": {"type": "rgb", "value": [0.9, 0.6, 0.3]}}
+    d["glass"]["interior"] = {"type": "ref", "id": "fog"}
+    return d
+
+
+@pytest.mark.parametrize("integrator, options", [
+    ("volpath", {}), ("volpathmis", {}), ("volpathmis", {"use_spectral_mis": False})])
+def test_constant_cauchy_around_a_medium_renders_the_plain_expectation(integrator, options):
+    """volpath and volpathmis terminate at the glass and then track the fog inside on λ₀ alone:
+    a constant Cauchy IOR renders the plain IOR's expectation within 3 standard errors per
+    channel (8 renders each). (Weighting volpathmis's terminated paths by the 4 channels'
+    spectral MIS instead of channel 0's own ratio is off by 50 standard errors here.)"""
+    seeds = range(8)
+    plain, se_p = mean_and_se(medium_scene({"type": "dielectric", "int_ior": 1.5}, integrator, **options), seeds, 128)
+    cauchy, se_c = mean_and_se(medium_scene({"type": "dielectric", "cauchy_a": 1.5, "cauchy_b": 0.0}, integrator,
+                                            **options), seeds, 128)
+    se = np.sqrt(se_p ** 2 + se_c ** 2)
+    assert np.all(se < 0.03 * plain), (se, plain)
+    assert np.all(np.abs(plain - cauchy) < 3 * se), (plain, cauchy, se)
+
+
+@pytest.mark.parametrize("integrator", ["volpath", "volpathmis"])
+def test_volumetric_integrators_render_dispersive_glass_as_path(integrator):
+    """Without media, an SF11 sphere (truly dispersive) renders path's expectation within 3
+    standard errors per channel."""
+    glass = {"type": "dielectric", "int_ior": "glass-sf11"}
+    seeds = range(8)
+    want, se_w = mean_and_se(glass_scene(glass), seeds, 128)
+    d = glass_scene(glass)
+    d["integrator"] = {"type": integrator, "max_depth": 6}
+    got, se_g = mean_and_se(d, seeds, 128)
+    se = np.sqrt(se_w ** 2 + se_g ** 2)
+    assert pbr.load_dict(d, mode="spectral").integrator.follows_dispersion
+    assert np.all(se < 0.03 * want), (se, want)
+    assert np.all(np.abs(want - got) < 3 * se), (want, got, se)
+
+
 def test_integrators_that_do_not_terminate_refuse_dispersion():
     """Only integrators that terminate the secondary wavelengths (follows_dispersion) render a
-    dispersive scene; another (none is supported in spectral mode yet) is refused."""
+    dispersive scene; another is refused."""
     from pbr.integrators.base import Integrator
 
     class Plain(Integrator):

@@ -76,7 +76,8 @@ class Integrator:
     def sample_channels(self, scene, rng, ray, weight, active=True) -> list:
         if not self.follows_dispersion and disperses(scene):
             raise SceneError(f"integrator '{type(self).__name__}' does not terminate the secondary "
-                             f"wavelengths of dispersive BSDFs: use 'path' or 'direct' (docs/spectral.md)",
+                             f"wavelengths of dispersive BSDFs: use 'path', 'direct', 'volpath' or 'volpathmis' "
+                             f"(docs/spectral.md)",
                              scene.location)
         L, _ = self.sample(scene, rng, ray, active)
         return scene.mode.film_rgb(L * weight, ray.wavelengths)

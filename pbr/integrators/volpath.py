@@ -42,6 +42,13 @@ share one BVH query per bounce. The initial medium is that of ``scene.sensors[0]
 In spectral and mono mode β is of the mode's Spectrum and free flights are sampled in
 channel 0, the first wavelength, with no channel drawn (Mitsuba's volpath in its spectral and
 mono variants; pbr.integrators.volumetric).
+
+Dispersion (pbr.spectral.dispersion): at the first surface vertex whose BSDF is Dispersive,
+before its emitter sample, β ·= (4, 0, 0, 0) (pbr.spectral.wavelengths.terminate_secondary),
+as ``path`` does. From there on λ₀ alone counts; it is the channel free flights are sampled
+in, and every weight of β₀ (T₀ / p₀ per free flight, σs,₀ / mean(σt / m̄) at a real collision,
+σn,₀ / P_n at a null one) is channel 0's own over the density that was actually sampled, so
+β₀ stays an unbiased estimate of λ₀'s throughput.
 """
 from __future__ import annotations
 
@@ -51,11 +58,12 @@ import drjit as dr
 
 from .. import jit as jt
 from ..core.spectrum import ALL_MODES
+from ..spectral.wavelengths import terminate_secondary
 from ..bsdfs.base import BSDFFlags, has_flag
 from ..phase.base import PhaseFunctionContext
 from ..registry import register
 from . import volumetric as vol
-from .base import Integrator, mis_weight, next_1d, next_2d
+from .base import Integrator, disperses, mis_weight, next_1d, next_2d
 from .volumetric import MediumPathState, Tracing, channel_mean, index_spectrum
 
 
@@ -98,11 +106,13 @@ class VolpathState(MediumPathState):
     """volpath's loop state: the common one (volumetric.MediumPathState) and β."""
     beta: object                # jt.Spectrum, β: path throughput
     last_pdf: object            # jt.Float, pdf of the direction sampled at last_scatter
+    terminated: object = None   # jt.Bool: secondary wavelengths terminated (dispersive scenes)
 
 
 @register("integrator", "volpath")
 class VolumetricPathIntegrator(Integrator):
     modes = ALL_MODES
+    follows_dispersion = True
 
     def __init__(self, props):
         self._read_common(props)
@@ -113,7 +123,8 @@ class VolumetricPathIntegrator(Integrator):
         active = jt.Bool(active) | dr.zeros(jt.Bool, n)
         t = Tracing.start(scene, rng, self.hide_emitters, ray.wavelengths)
         s = VolpathState.start(scene, rng, ray, active, self.hide_emitters,
-                               beta=dr.full(scene.mode.Spectrum, 1.0, n), last_pdf=dr.full(jt.Float, 1.0, n))
+                               beta=dr.full(scene.mode.Spectrum, 1.0, n), last_pdf=dr.full(jt.Float, 1.0, n),
+                               terminated=dr.zeros(jt.Bool, n) if disperses(scene) else None)
         s, = dr.while_loop((s,), lambda s: s.active, lambda s: (self._bounce(t, s),), label="volpath")
         return s.L, s.valid_ray
 
@@ -172,6 +183,9 @@ class VolumetricPathIntegrator(Integrator):
 
         active &= si.is_valid()
         flags = t.scene.bsdf_flags(si)
+        if s.terminated is not None:      # a dispersive BSDF here: λ₀ alone from its emitter sample on
+            s.beta, s.terminated = terminate_secondary(s.beta, active & has_flag(flags, BSDFFlags.Dispersive),
+                                                       s.terminated)
 
         # Emitter sampling at the surface, weighted against BSDF sampling
         active_e = active & has_flag(flags, BSDFFlags.Smooth) & (s.depth + 1 < self.max_depth)

@@ -31,6 +31,15 @@ In spectral and mono mode the matrix is n×n over the mode's n = 4 wavelengths (
 mode), channel i's weight n / Σ_c p_c/f_i, and free flights are sampled in channel 0 with no
 channel drawn, as Mitsuba's volpathmis in its spectral and mono variants (the 4 wavelengths
 are exchangeable, so the first is as good as a random one).
+
+Dispersion (pbr.spectral.dispersion): at the first surface vertex whose BSDF is Dispersive,
+before its emitter sample, the path's secondary wavelengths terminate, as in ``path``. The
+exchangeability argument for the channel MIS then no longer holds: the one wavelength that
+goes on is the one whose majorant sampled the free flights. So from there on a contribution
+is weighted by channel 0's own ratios alone, row 0 column 0 of the matrix (the density that
+was actually sampled, over f₀): 4 / (p₀/f₀) for the unidirectional path, 4 / (p₀/f₀ +
+p_nee,0/f₀) for the two strategies combined, 0 for λ₁…λ₃ (the 4 of
+pbr.spectral.wavelengths.terminate_secondary). The ratios themselves are updated as before.
 """
 from __future__ import annotations
 
@@ -40,11 +49,12 @@ import drjit as dr
 
 from .. import jit as jt
 from ..core.spectrum import ALL_MODES
+from ..spectral.wavelengths import terminate_secondary
 from ..bsdfs.base import BSDFFlags, has_flag
 from ..phase.base import PhaseFunctionContext
 from ..registry import register
 from . import volumetric as vol
-from .base import Integrator, next_1d, next_2d
+from .base import Integrator, disperses, next_1d, next_2d
 from .volumetric import MediumPathState, Tracing, channel_mean, index_spectrum
 
 
@@ -84,6 +94,11 @@ class SpectralWeights:
             out.append(dr.select(s == 0, 0.0, float(self.n) / s))
         return self.Spectrum(*out)
 
+    @staticmethod
+    def primary(w):
+        """Channel 0's own ratio p₀ / f₀ (row 0, column 0)."""
+        return w[0][0]
+
 
 class ChannelWeights:
     """Without spectral MIS: one ratio per channel, the sampled channel's pdf over f."""
@@ -108,6 +123,11 @@ class ChannelWeights:
         s = w if w2 is None else w + w2
         invalid = dr.min(dr.abs(s)) == 0
         return dr.select(invalid, 0.0, 1.0 / s)
+
+    @staticmethod
+    def primary(w):
+        """Channel 0's ratio p₀ / f₀."""
+        return w[0]
 
 
 @dataclass
@@ -167,11 +187,13 @@ class VolpathMisState(MediumPathState):
     """volpathmis's loop state: the common one (volumetric.MediumPathState) and its ratios."""
     p_over_f: object            # weights of the path (SpectralWeights or ChannelWeights)
     p_over_f_nee: object        # ...of the path ending with an emitter sample at its last real vertex
+    terminated: object = None   # jt.Bool: secondary wavelengths terminated (dispersive scenes)
 
 
 @register("integrator", "volpathmis")
 class VolumetricMisPathIntegrator(Integrator):
     modes = ALL_MODES
+    follows_dispersion = True
 
     def __init__(self, props):
         self._read_common(props)
@@ -185,7 +207,8 @@ class VolumetricMisPathIntegrator(Integrator):
         active = jt.Bool(active) | dr.zeros(jt.Bool, n)
         t = Tracing.start(scene, rng, self.hide_emitters, ray.wavelengths)
         s = VolpathMisState.start(scene, rng, ray, active, self.hide_emitters,
-                                  p_over_f=self.W.ones(n), p_over_f_nee=self.W.ones(n))
+                                  p_over_f=self.W.ones(n), p_over_f_nee=self.W.ones(n),
+                                  terminated=dr.zeros(jt.Bool, n) if disperses(scene) else None)
         s, = dr.while_loop((s,), lambda s: s.active, lambda s: (self._bounce(t, s),), label="volpathmis")
         return s.L, s.valid_ray
 
@@ -195,12 +218,12 @@ class VolumetricMisPathIntegrator(Integrator):
         # Russian roulette past rr_depth: q = min(max w · η², 0.95), survivors' ratios ·= q.
         # (Mitsuba skips it right after a null collision; here null collisions stay inside
         # ``track``, so every iteration starts after a real event, a surface or the camera.)
-        q = dr.minimum(dr.max(W.mis(s.p_over_f)) * dr.square(s.eta), 0.95)
+        q = dr.minimum(dr.max(self._mis(s, s.p_over_f)) * dr.square(s.eta), 0.95)
         rr_active = s.active & (s.depth > self.rr_depth)
         s.active &= ~((next_1d(s.rng) >= q) & rr_active)
         s.p_over_f = W.update(s.p_over_f, q, 1.0, t.channel, rr_active)
         s.active &= s.depth < self.max_depth
-        s.active &= dr.any(W.mis(s.p_over_f) != 0)
+        s.active &= dr.any(self._mis(s, s.p_over_f) != 0)
 
         # Free flight to a real collision in a medium, or to the next surface; the vertex there
         s, r, flight = vol.advance(t, s, Ratios(s.p_over_f, s.p_over_f_nee), self._policy, self.max_depth)
@@ -225,7 +248,7 @@ class VolumetricMisPathIntegrator(Integrator):
         phase_val, phase_pdf = media.phase_eval_pdf(ctx, mei, ds.d, active_e)
         nee_end = W.update(end.nee, 1.0, phase_val, channel, active_e)
         uni_end = W.update(end.uni, dr.select(ds.delta, 0.0, phase_pdf), phase_val, channel, active_e)
-        s.L = dr.select(active_e, dr.fma(W.mis(nee_end, uni_end), emitted, s.L), s.L)
+        s.L = dr.select(active_e, dr.fma(self._mis(s, nee_end, uni_end), emitted, s.L), s.L)
 
         # A real vertex: the NEE path restarts from here
         s.p_over_f_nee = W.select(active, s.p_over_f, s.p_over_f_nee)
@@ -247,11 +270,13 @@ class VolumetricMisPathIntegrator(Integrator):
         em_pdf = scene.pdf_emitter_direction(s.last_scatter, hit.ds, hit.active)
         s.p_over_f_nee = W.update(s.p_over_f_nee, em_pdf, 1.0, channel, hit.active)
         Le = scene.eval_emitter(hit.index, si, hit.active)
-        w = dr.select(hit.direct, W.mis(s.p_over_f), W.mis(s.p_over_f, s.p_over_f_nee))
+        w = dr.select(hit.direct, self._mis(s, s.p_over_f), self._mis(s, s.p_over_f, s.p_over_f_nee))
         s.L = dr.select(hit.active, dr.fma(w, Le, s.L), s.L)
 
         active &= si.is_valid()
         flags = scene.bsdf_flags(si)
+        if s.terminated is not None:      # a dispersive BSDF here: λ₀ alone from its emitter sample on
+            s.terminated |= active & has_flag(flags, BSDFFlags.Dispersive)
 
         # Emitter sampling at the surface
         active_e = active & has_flag(flags, BSDFFlags.Smooth) & (s.depth + 1 < self.max_depth)
@@ -259,7 +284,7 @@ class VolumetricMisPathIntegrator(Integrator):
         f, bsdf_pdf = scene.bsdf_eval_pdf(si, si.to_local(ds.d), active_e)
         nee_end = W.update(end.nee, 1.0, f, channel, active_e)
         uni_end = W.update(end.uni, dr.select(ds.delta, 0.0, bsdf_pdf), f, channel, active_e)
-        s.L = dr.select(active_e, dr.fma(W.mis(nee_end, uni_end), emitted, s.L), s.L)
+        s.L = dr.select(active_e, dr.fma(self._mis(s, nee_end, uni_end), emitted, s.L), s.L)
 
         # BSDF sampling picks the continuation; a real surface restarts the NEE path
         bs, bsdf_weight = scene.bsdf_sample(si, next_1d(s.rng), next_2d(s.rng), active)
@@ -272,6 +297,16 @@ class VolumetricMisPathIntegrator(Integrator):
         s.p_over_f = W.update(s.p_over_f, bs.pdf, f_sampled, channel, active)
         s.p_over_f_nee = W.update(s.p_over_f_nee, 1.0, f_sampled, channel, non_null)
         return s, active
+
+    def _mis(self, s: VolpathMisState, w, w2=None):
+        """The channels' weights W.mis(w, w2); on paths whose secondary wavelengths terminated,
+        channel 0's alone: (4 / (p₀/f₀ of w, plus w2's), 0, 0, 0), 0 where undefined."""
+        out = self.W.mis(w, w2)
+        if s.terminated is None:
+            return out
+        ratio = self.W.primary(w) if w2 is None else self.W.primary(w) + self.W.primary(w2)
+        lone = dr.full(self.W.Spectrum, 1.0, dr.width(ratio)) * dr.select(ratio == 0, 0.0, dr.rcp(ratio))
+        return dr.select(s.terminated, terminate_secondary(lone, s.terminated)[0], out)
 
     def _next_event(self, t: Tracing, s: VolpathMisState, it, si, active):
         """(Ratios of the path ending with one emitter sample from ``it``: as emitter sample

@@ -12,7 +12,8 @@ all instances stays a literal):
 
 * every constant texture (a plain float, ``<rgb>``, ``<spectrum>``): its value and its mean;
 * the attributes a class names in ``kind_params``: Python numbers, (3,) numpy vectors, None
-  (the same in all instances), and 1-D Dr.Jit arrays of any length, which are concatenated
+  (the same in all instances), tuples of these (element by element: a tuple of gathered
+  and literal values), and 1-D Dr.Jit arrays of any length, which are concatenated
   into one atlas array and read through an ``AtlasView`` (``gather`` adds the offset).
 
 A gathered parameter gives the same float32 operands as the literal, and so the same result,
@@ -159,6 +160,8 @@ def _param_key(v) -> object:
         return (bool, v)        # a flag decides code: never gathered
     if isinstance(v, (int, float)):
         return type(v)
+    if isinstance(v, tuple):
+        return (tuple,) + tuple(_param_key(x) for x in v)
     if dr.is_array_v(v):
         return ("atlas", type(v))
     raise TypeError(f"kind parameter of unsupported type {type(v).__name__}")
@@ -261,6 +264,11 @@ def _param_binder(values: list, opaque: bool = False):
     first = values[0]
     if first is None or isinstance(first, bool):
         return None
+    if isinstance(first, tuple):
+        parts = [_param_binder([v[i] for v in values], opaque) for i in range(len(first))]
+        if all(p is None for p in parts):
+            return None
+        return lambda local: tuple(x if p is None else p(local) for x, p in zip(first, parts))
     if opaque and isinstance(first, (float, np.ndarray)):
         return _opaque_binder(values)
     if dr.is_array_v(first) and len(values) == 1:

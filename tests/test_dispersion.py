@@ -413,6 +413,52 @@ def test_rough_dispersive_sampling_chi2(cos_i):
     assert test.run(test_count=2), "\n".join(test.messages)
 
 
+# -- one kind per formula -----------------------------------------------------------------------
+
+def spheres(bsdf_of) -> dict:
+    """10 spheres in front of a wall, sphere i of BSDF bsdf_of(i)."""
+    d = {"type": "scene", "integrator": {"type": "path", "max_depth": 5},
+         "sensor": {"type": "perspective", "fov": 40, "to_world": Transform.lookat([0, 0, 5], [0, 0, 0], [0, 1, 0]),
+                    "film": {"type": "hdrfilm", "width": 16, "height": 16}},
+         "env": {"type": "constant", "radiance": {"type": "rgb", "value": [0.2, 0.4, 0.9]}},
+         "wall": {"type": "rectangle", "to_world": Transform.translate([0, 0, -1.5]) @ Transform.scale([4, 4, 4]),
+                  "bsdf": {"type": "diffuse", "reflectance": {"type": "rgb", "value": [0.8, 0.25, 0.1]}}}}
+    for i in range(10):
+        d[f"ball{i}"] = {"type": "sphere", "center": [-1.8 + 0.9 * (i % 5), -0.5 + 1.0 * (i // 5), 0],
+                         "radius": 0.4, "bsdf": bsdf_of(i)}
+    return d
+
+
+@pytest.mark.parametrize("bsdf_of", [
+    lambda i: {"type": "dielectric", "int_ior": "glass-bk7"},
+    lambda i: {"type": "roughdielectric", "int_ior": "glass-sf11", "alpha": 0.1},
+    # one formula, other coefficients (and exteriors): gathered
+    lambda i: {"type": "dielectric", "cauchy_a": 1.4 + 0.03 * i, "cauchy_b": 0.004 + 0.001 * i, "cauchy_c": 1e-4 * i},
+    lambda i: {"type": "dielectric", "int_ior": ["glass-bk7", "glass-sf11"][i % 2], "ext_ior": 1.0 + 0.1 * i},
+], ids=["bk7", "rough-sf11", "cauchy", "sellmeier"])
+def test_dispersive_bsdfs_of_one_formula_are_one_kind(monkeypatch, bsdf_of):
+    """10 dispersive spheres are one BSDF kind (with the wall's diffuse: 2), the coefficients
+    and 1/exterior gathered; the image equals per-instance dispatch's (11 kinds) bit for bit."""
+    import pbr.scene.scene as scene_module
+    from pbr.kinds import KindTable
+    by_kind = pbr.load_dict(spheres(bsdf_of), mode="spectral")
+    assert len(by_kind.bsdf_kinds) == 2
+    image = np.asarray(pbr.render(by_kind, spp=4, seed=3))
+    monkeypatch.setattr(scene_module, "group_by_kind", lambda objs, opaque=False, ad=None: (
+        [KindTable([o], opaque, ad) for o in objs], list(range(len(objs))), [0] * len(objs)))
+    by_instance = pbr.load_dict(spheres(bsdf_of), mode="spectral")
+    assert len(by_instance.bsdf_kinds) == 11
+    assert image.mean() > 0
+    np.testing.assert_array_equal(image, np.asarray(pbr.render(by_instance, spp=4, seed=3)))
+
+
+def test_formulas_are_kinds_of_their_own():
+    """A Cauchy and a Sellmeier interior run other code: two kinds."""
+    scene = pbr.load_dict(spheres(lambda i: {"type": "dielectric", "cauchy_a": 1.5} if i % 2 else
+                                  {"type": "dielectric", "int_ior": "glass-bk7"}), mode="spectral")
+    assert len(scene.bsdf_kinds) == 3
+
+
 @pytest.mark.parametrize("mode", ["rgb", "mono", "spectral"])
 def test_xml_scene_with_dispersive_glass_renders(tmp_path, mode):
     """The parameters as XML: a named glass, a Cauchy and a Sellmeier interior load and render

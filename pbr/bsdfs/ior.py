@@ -17,6 +17,7 @@ import numpy as np
 
 from ..errors import SceneError
 from ..core import spectrum as spectra
+from ..kinds import Batchable
 from ..spectral import dispersion
 from ..textures import modal
 from ..textures.constant import ConstantTexture
@@ -104,7 +105,15 @@ def dielectric_ior(props, default_int: str = "bk7", default_ext: str = "air"):
     if not props.mode.is_spectral:
         return eta, None
     exterior = float(np.float32(lookup_ior(props, "ext_ior", default_ext)))
-    return eta, dispersion.DispersiveIOR(ior.formula, ior.coefficients, exterior)
+    return eta, InteriorIOR(ior.formula, ior.coefficients, exterior)
+
+
+class InteriorIOR(dispersion.DispersiveIOR, Batchable):
+    """A dielectric BSDF's dispersive interior as part of its kind (pbr.kinds): the formula
+    decides the code; the coefficients and 1/exterior, all the kernel reads, are gathered per
+    instance, so BSDFs of one glass, or of one formula with other coefficients, are one kind."""
+    kind_params = ("coefficients", "rcp_exterior")
+    kind_ignore = ("exterior",)
 
 
 def eta_at(bsdf, si):

@@ -33,7 +33,7 @@ integrator then terminates the secondary wavelengths (pbr.spectral.wavelengths
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import drjit as dr
 import numpy as np
@@ -59,11 +59,17 @@ CHECK_RANGE_NM = (360.0, 830.0)
 @dataclass
 class DispersiveIOR:
     """n(λ) by one of the formulas: ``formula`` 'cauchy' (coefficients A, B, C) or
-    'sellmeier' (B1, B2, B3, C1, C2, C3); ``exterior`` the (constant) exterior IOR. (Not a
-    pbr.kinds.Batchable: each dispersive BSDF is a kind of its own.)"""
+    'sellmeier' (B1, B2, B3, C1, C2, C3); ``exterior`` the (constant) exterior IOR, and
+    ``rcp_exterior`` its float32 reciprocal, which η(λ) multiplies by (a product, so that a
+    kind's gathered value gives the literal's result: pbr.bsdfs.ior.InteriorIOR)."""
     formula: str
     coefficients: tuple
     exterior: float = 1.0
+    rcp_exterior: float = field(init=False)
+
+    def __post_init__(self):
+        self.coefficients = tuple(float(c) for c in self.coefficients)
+        self.rcp_exterior = float(np.float32(1.0) / np.float32(self.exterior))
 
     def n(self, nm):
         """n at wavelengths in nm: float64 for numbers and numpy arrays, float32 for jt.Float."""
@@ -78,7 +84,7 @@ class DispersiveIOR:
 
     def eta(self, nm):
         """Relative IOR n(λ)/exterior (a jt.Float for a jt.Float λ)."""
-        return self.n(nm) * (1.0 / self.exterior)
+        return self.n(nm) * self.rcp_exterior
 
     @property
     def n_d(self) -> float:

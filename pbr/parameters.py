@@ -289,6 +289,20 @@ def _positive(v):
     return None if v > 0 else f"must be > 0, got {v}"
 
 
+def _interface_eta(b):
+    """The check of a dielectric interface's ``eta``: > 0, and unchanged where the interior is
+    dispersive (spectral mode, pbr.spectral.dispersion), whose n(λ) rendering reads instead:
+    an edit of its n_d would have no effect. (Mitsuba has no dispersive IOR to mirror.)"""
+    def check(v):
+        if b.dispersion is not None and not np.all(np.asarray(v, np.float32) == np.float32(b.eta)):
+            return (f"the interior IOR is dispersive ({b.dispersion.formula}, "
+                    f"coefficients {list(b.dispersion.coefficients)}): in spectral mode n(λ) is "
+                    f"rendered and eta ({b.eta:g}, n_d / ext_ior) is not read; edit the scene's "
+                    f"int_ior or cauchy_*/sellmeier_* and load it again")
+        return _positive(v)
+    return check
+
+
 # ------------------------------------------------------------------------- the plugins
 @singledispatch
 def _visit(obj, at: _Place) -> None:
@@ -379,14 +393,14 @@ def _(b: RoughConductor, at: _Place):
 
 @_visit.register
 def _(b: Dielectric, at: _Place):
-    at.attribute("eta", PYFLOAT, ParamFlags.NonDifferentiable, _positive)
+    at.attribute("eta", PYFLOAT, ParamFlags.NonDifferentiable, _interface_eta(b))
     _texture(at, "specular_reflectance", b.specular_reflectance)
     _texture(at, "specular_transmittance", b.specular_transmittance)
 
 
 @_visit.register
 def _(b: RoughDielectric, at: _Place):
-    at.attribute("eta", FLOAT, ParamFlags.Discontinuous, _positive)
+    at.attribute("eta", FLOAT, ParamFlags.Discontinuous, _interface_eta(b))
     _alphas(at, b)
     _texture(at, "specular_reflectance", b.specular_reflectance)
     _texture(at, "specular_transmittance", b.specular_transmittance)

@@ -124,7 +124,7 @@ from .bsdfs.retarder import Retarder
 from .bsdfs.thindielectric import ThinDielectric
 from .core.transform import Transform
 from .parameters import (BOOL, COLOR, FLAT, INT, UINTS, FLOAT, MATRIX, PYFLOAT, TENSOR, ParamFlags, _alphas, _nonnegative, _positive,
-                         _refresh, _sampling_weight, _shape_children, _texture, _visit, clip_planes, refresh_clip_planes, to_uv)
+                         _interface_eta, _refresh, _sampling_weight, _shape_children, _texture, _visit, clip_planes, refresh_clip_planes, to_uv)
 from .emitters.directional import DirectionalLight
 from .emitters.directionalarea import DirectionalAreaLight
 from .emitters.projector import Projector
@@ -187,7 +187,7 @@ def _(b: NormalMap, at):
 
 @_visit.register
 def _(b: ThinDielectric, at):
-    at.attribute("eta", FLOAT, D, _positive)
+    at.attribute("eta", FLOAT, D, _interface_eta(b))
     _texture(at, "specular_reflectance", b.specular_reflectance)
     _texture(at, "specular_transmittance", b.specular_transmittance)
 

@@ -459,6 +459,37 @@ def test_formulas_are_kinds_of_their_own():
     assert len(scene.bsdf_kinds) == 3
 
 
+# -- pbr.traverse --------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("plugin", ["dielectric", "roughdielectric", "thindielectric"])
+def test_traverse_refuses_editing_a_dispersive_eta(plugin):
+    """In spectral mode n(λ) is rendered, not eta: an edit of eta would be silently ignored, so
+    update() refuses it, naming the key (writing the value back is no edit). In RGB eta is n_d,
+    which is rendered: the edit goes through. Rendering through the traversed (opaque) kind,
+    its coefficients kernel inputs, gives the image of the loaded scene."""
+    from pbr.errors import ParameterError
+    glass = {"type": plugin, "int_ior": "glass-sf11", **({"alpha": 0.2} if plugin == "roughdielectric" else {})}
+    scene = pbr.load_dict(glass_scene(glass), mode="spectral")
+    before = np.asarray(pbr.render(scene, spp=2, seed=1))
+    params = pbr.traverse(scene)
+    params["glass.bsdf.eta"] = params["glass.bsdf.eta"]
+    params.update()
+    after = np.asarray(pbr.render(scene, spp=2, seed=1))
+    if plugin == "roughdielectric":     # its opaque 1/η: the last bit, as with a plain IOR
+        np.testing.assert_allclose(after, before, rtol=1e-6, atol=1e-7)
+    else:
+        np.testing.assert_array_equal(after, before)
+    params["glass.bsdf.eta"] = 1.7
+    with pytest.raises(ParameterError, match=r"'glass\.bsdf\.eta': the interior IOR is dispersive"):
+        params.update()
+    assert scene.bsdfs[0].eta == pytest.approx(1.78423, abs=1e-5)
+    rgb = pbr.load_dict(glass_scene(glass), mode="rgb")
+    params = pbr.traverse(rgb)
+    params["glass.bsdf.eta"] = 1.7
+    params.update()
+    assert rgb.bsdfs[0].eta == pytest.approx(1.7)
+
+
 @pytest.mark.parametrize("mode", ["rgb", "mono", "spectral"])
 def test_xml_scene_with_dispersive_glass_renders(tmp_path, mode):
     """The parameters as XML: a named glass, a Cauchy and a Sellmeier interior load and render

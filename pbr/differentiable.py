@@ -72,7 +72,7 @@ class AttachedValues(Mapping):
     def __init__(self, params, where: dict):
         self._params, self._where = params, where
         self.leaves: list[Leaf] = []
-        self._swapped: list = []        # (plugin, its texture before attach_texels)
+        self._swapped: list = []        # (plugin, its texture before attach_texels, the one after)
 
     def __getitem__(self, place):
         return self._where[place]
@@ -106,13 +106,15 @@ class AttachedValues(Mapping):
         dr.make_opaque(leaf)
         dr.enable_grad(leaf)
         plugin.texture = GatheredTexture2D(leaf, old.filter_mode(), old.wrap_mode())
-        self._swapped.append((plugin, old))
+        self._swapped.append((plugin, old, plugin.texture))
         self.leaves.append(Leaf(leaf, -1, key, "halo" if isinstance(plugin, EnvironmentMap) else "texels"))
 
     def restore(self) -> None:
-        """The plugins' own textures again (attach_texels)."""
-        for plugin, texture in reversed(self._swapped):
-            plugin.texture = texture
+        """The plugins' own textures again (attach_texels), except where params.update() has
+        since given a plugin new texels: its new texture stays."""
+        for plugin, texture, gathered in reversed(self._swapped):
+            if plugin.texture is gathered:
+                plugin.texture = texture
         self._swapped.clear()
 
     def _is_colour(self, key: str) -> bool:

@@ -360,3 +360,31 @@ def test_adam_recovers_the_albedo():
         opt[key] = dr.clip(opt[key], 0.0, 1.0)
         params.update(opt)
     assert np.abs(params[key].numpy().ravel() - truth).max() < 0.03      # reached: 0.015
+
+
+@pytest.mark.parametrize("name", list(TEXEL_KEYS))
+def test_texels_edited_after_a_differentiable_render_are_rendered(tmp_path, name):
+    """An update of the texels between two differentiable renders (an optimiser's step) is
+    what the second renders, and a plain render after it: the image of the edited scene
+    loaded from scratch (the first render's leaf texture must not come back)."""
+    scene = pbr.load_dict(textured(scene_dict(Transform, "prb"), tmp_path))
+    params = pbr.traverse(scene)
+    key = TEXEL_KEYS[name]
+    dr.enable_grad(params[key])
+    params.update()
+    pbr.render(scene, params=params, spp=4, seed=1)
+    inner = (FLOOR_TEXELS if name == "bitmap" else ENV_TEXELS)[::-1] * np.float32(0.5)
+    params[key] = jt.TensorXf(inner if name == "bitmap" else np.concatenate(
+        [inner[:, -1:], inner, inner[:, :1]], axis=1))
+    dr.enable_grad(params[key])
+    params.update()
+    image = pbr.render(scene, params=params, spp=4, seed=1).numpy()
+    edit = {"floor" if name == "bitmap" else "env_texels": inner}
+    loaded = pbr.load_dict(textured(scene_dict(Transform, "prb"), tmp_path, tag="b", **edit))
+    pbr.traverse(loaded)           # its parameters kernel inputs too, as the edited scene's
+    fresh = pbr.render(loaded, spp=4, seed=1).array
+    # within an ulp, not bit for bit: the leaf texture's gathered lookup (pbr.textures.gathered)
+    # and the scene left attached after a differentiable render round apart from a fresh one
+    # (the stale texture this guards against is off by up to 0.5)
+    np.testing.assert_allclose(image, fresh, rtol=1e-6, atol=1e-7)
+    np.testing.assert_allclose(pbr.render(scene, spp=4, seed=1).array, fresh, rtol=1e-6, atol=1e-7)

@@ -10,7 +10,7 @@ import drjit as dr
 import numpy as np
 
 from . import jit as jt
-from .kinds import Batchable, atlas_offset, gather
+from .kinds import Batchable, HostArray, atlas_offset, gather, realize
 
 
 class DiscreteDistribution(Batchable):
@@ -19,7 +19,9 @@ class DiscreteDistribution(Batchable):
     kind_ignore = ("size", "sum", "normalization", "pmf_host", "cdf_host")
     kind_max = ("_steps",)          # more halvings than a member needs leave its index as it is
 
-    def __init__(self, weights, what: str = "distribution"):
+    def __init__(self, weights, what: str = "distribution", device: bool = True):
+        """``device=False``: pmf and CDF stay host values (kinds.HostArray) until the first
+        sample here; a kind of several owners concatenates them into its atlases."""
         w = np.asarray(weights, dtype=np.float64).reshape(-1)
         if w.size == 0:
             raise ValueError(f"{what}: no entries")
@@ -35,13 +37,16 @@ class DiscreteDistribution(Batchable):
         cdf = np.cumsum(w) / total
         cdf[-1] = 1.0
         self.cdf_host = cdf
-        self._pmf = jt.floats(self.pmf_host)
-        self._cdf = jt.floats(cdf)
+        self._pmf = HostArray(jt.floats, jt.Float, self.pmf_host)
+        self._cdf = HostArray(jt.floats, jt.Float, cdf)
+        if device:
+            realize(self)
         self._last = self.size - 1
         self._steps = self._last.bit_length()     # dr.binary_search's floor(log2(last)) + 1
 
     def sample_reuse(self, x, active=True):
         """-> (index, x re-scaled to [0,1) within the chosen cell, pmf of the index)."""
+        realize(self)
         if self._steps == 0:
             n = dr.width(x)
             return dr.zeros(jt.UInt32, n), jt.Float(x), dr.full(jt.Float, 1.0, n)
@@ -63,6 +68,7 @@ class DiscreteDistribution(Batchable):
         return (idx if isinstance(offset, int) else idx - offset), x_re, pmf
 
     def pmf(self, idx, active=True):
+        realize(self)
         if self._steps == 0:
             return dr.full(jt.Float, 1.0, dr.width(idx))
         return gather(jt.Float, self._pmf, idx, active)

@@ -60,6 +60,45 @@ class Batchable:
 
 
 @dataclass
+class HostArray:
+    """A Dr.Jit array parameter not yet made: its values on the host, as ``make`` (a pbr.jit
+    constructor: jt.floats, jt.vec3...) takes them, and the type it gives. A kind of several
+    instances concatenates the host values into its atlas (no per-instance array); an
+    instance that runs outside kind dispatch makes its own arrays first (``realize``)."""
+    make: object
+    dtype: type
+    host: np.ndarray
+
+    def device(self):
+        return self.make(self.host)
+
+    def components(self) -> list[np.ndarray]:
+        """The host values of each component (one for a flat array), as numpy() would give."""
+        n = dr.size_v(self.dtype)
+        if n > 0:
+            rows = np.asarray(self.host).reshape(-1, n)
+            return [rows[:, k] for k in range(n)]
+        return [np.asarray(self.host).reshape(-1)]
+
+
+def realize(obj) -> None:
+    """Replace the HostArray parameters in obj's plugin tree by the Dr.Jit arrays they stand
+    for (before obj's own methods run outside a kind's proxy, which reads atlases instead)."""
+    if isinstance(obj, Batchable):            # the attributes kind_key reads
+        for name, v in _attributes(obj).items():
+            if isinstance(v, HostArray):
+                setattr(obj, name, v.device())
+            elif isinstance(v, (Batchable, list, tuple, dict)):
+                realize(v)
+    elif isinstance(obj, (list, tuple)):
+        for v in obj:
+            realize(v)
+    elif isinstance(obj, dict):
+        for v in obj.values():
+            realize(v)
+
+
+@dataclass
 class AtlasView:
     """One instance's part of a kind's atlas array: entries offset .. offset + n - 1."""
     array: object
@@ -161,6 +200,8 @@ def _param_key(v) -> object:
         return type(v)
     if dr.is_array_v(v):
         return ("atlas", type(v))
+    if isinstance(v, HostArray):
+        return ("atlas", v.dtype)
     raise TypeError(f"kind parameter of unsupported type {type(v).__name__}")
 
 
@@ -171,6 +212,8 @@ class KindTable:
         self.instances = instances
         self.prototype = instances[0]
         ad = ad or {}
+        if len(instances) == 1:
+            realize(self.prototype)      # its own arrays: the kernel calls it as it is
         self._binder = _binder(instances, opaque, ad) if len(instances) > 1 or opaque or ad else None
 
     def bind(self, local):
@@ -263,9 +306,10 @@ def _param_binder(values: list, opaque: bool = False):
         return None
     if opaque and isinstance(first, (float, np.ndarray)):
         return _opaque_binder(values)
-    if dr.is_array_v(first) and len(values) == 1:
-        return None              # (opaque) the instance's own array: already a kernel input
-    if not dr.is_array_v(first) and all(np.array_equal(v, first) for v in values):
+    if isinstance(first, HostArray) or dr.is_array_v(first):
+        # (opaque, one instance) the instance's own array (KindTable realized it): an input
+        return None if len(values) == 1 else _atlas_binder(values)
+    if all(np.array_equal(v, first) for v in values):
         return None              # the same in every instance: stays a literal
     if isinstance(first, (int, float)):
         column = (jt.floats if isinstance(first, float) else jt.uints)(values)
@@ -278,7 +322,7 @@ def _param_binder(values: list, opaque: bool = False):
         column = jt.vec3(np.stack(values))
         dr.make_opaque(column)
         return lambda local: dr.gather(jt.Array3f, column, local)
-    return _atlas_binder(values)
+    raise TypeError(f"kind parameter of unsupported type {type(first).__name__}")
 
 
 def _attached(objs: list, name: str, ad) -> dict:
@@ -311,18 +355,33 @@ def _opaque_binder(values: list):
 
 
 def _atlas_binder(arrays: list):
-    """Dr.Jit arrays of any lengths, concatenated; each instance's part found by its offset."""
-    dtype = type(arrays[0])
-    sizes = [dr.width(a) for a in arrays]
+    """Dr.Jit arrays (or HostArrays) of any lengths, concatenated; each instance's part found
+    by its offset. HostArrays give their host values; Dr.Jit arrays are read back."""
+    first = arrays[0]
+    dtype = first.dtype if isinstance(first, HostArray) else type(first)
+    parts = [_host_components(a) for a in arrays]
+    sizes = [len(p[0]) for p in parts]
     offsets = jt.uints(np.concatenate([[0], np.cumsum(sizes[:-1])]).astype(np.uint32))
-    if dr.size_v(dtype) > 0:
-        # component by component: a nested array's numpy() interleaves them in a kernel
-        atlas = dtype(*[type(arrays[0][0])(np.concatenate([np.asarray(a[k].numpy()) for a in arrays]))
+    if isinstance(first, HostArray) and all(isinstance(a, HostArray) for a in arrays):
+        atlas = first.make(np.concatenate([a.host for a in arrays]))
+    elif dr.size_v(dtype) > 0:
+        component = dr.value_t(dtype)
+        atlas = dtype(*[component(np.concatenate([p[k] for p in parts]))
                         for k in range(dr.size_v(dtype))])
     else:
-        atlas = dtype(np.concatenate([np.asarray(a.numpy()).reshape(-1) for a in arrays]))
+        atlas = dtype(np.concatenate([p[0] for p in parts]))
     dr.make_opaque(atlas, offsets)
     return lambda local: AtlasView(atlas, dr.gather(jt.UInt32, offsets, local))
+
+
+def _host_components(a) -> list[np.ndarray]:
+    """The values of each component of a Dr.Jit array or a HostArray, on the host."""
+    if isinstance(a, HostArray):
+        return a.components()
+    if dr.size_v(type(a)) > 0:
+        # component by component: a nested array's numpy() interleaves them in a kernel
+        return [np.asarray(a[k].numpy()) for k in range(dr.size_v(type(a)))]
+    return [np.asarray(a.numpy()).reshape(-1)]
 
 
 def dispatch(index, targets, *args):

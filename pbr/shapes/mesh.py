@@ -383,24 +383,32 @@ class Mesh(Shape):
             self._tri_area = _triangle_areas(self.positions, self.faces)
         return self._tri_area
 
-    def _device_arrays(self):
-        """Per-mesh jt arrays used by area sampling (built on first use)."""
+    def _host_arrays(self):
+        """The area-sampling parameters as kinds.HostArrays (a kind of several meshes puts
+        them in its atlases); built on first use."""
         if getattr(self, "_jt_pos", None) is None:
-            self._jt_pos = jt.vec3(self.positions)
-            self._jt_faces = jt.uints(self.faces)
+            self._jt_pos = kinds.HostArray(jt.vec3, jt.Array3f, self.positions)
+            self._jt_faces = kinds.HostArray(jt.uints, jt.UInt32, self.faces)
             self._jt_n = self._jt_uv = None
             if self.normals is not None:
-                self._jt_n = jt.vec3(self.normals)
+                self._jt_n = kinds.HostArray(jt.vec3, jt.Array3f, self.normals)
             if self.uvs is not None:
-                self._jt_uv = jt.vec2(self.uvs)
-            self._area_distr = DiscreteDistribution(self._areas(), f"triangle areas of {self.name}")
-            self._jt_tri_area = jt.floats(self._areas())
+                self._jt_uv = kinds.HostArray(jt.vec2, jt.Array2f, self.uvs)
+            self._area_distr = DiscreteDistribution(self._areas(), f"triangle areas of {self.name}",
+                                                    device=False)
+            self._jt_tri_area = kinds.HostArray(jt.floats, jt.Float, self._areas())
+
+    def _device_arrays(self):
+        """The area-sampling parameters as Dr.Jit arrays, where this mesh samples itself (in a
+        kind's proxy they are already atlas views)."""
+        self._host_arrays()
+        kinds.realize(self)
 
     def prepare_kind(self) -> None:
         if len(self.faces):
             if "inv_area" not in self.__dict__:   # a kind parameter: in the instance, as when eager
                 self._set_area(self._areas())
-            self._device_arrays()
+            self._host_arrays()
 
     def tessellation(self) -> Tessellation:
         """The mesh itself."""

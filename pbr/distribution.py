@@ -6,6 +6,8 @@ last index is gathered per lane; the number of search steps is the kind's.
 """
 from __future__ import annotations
 
+import math
+
 import drjit as dr
 import numpy as np
 
@@ -25,9 +27,9 @@ class DiscreteDistribution(Batchable):
         w = np.asarray(weights, dtype=np.float64).reshape(-1)
         if w.size == 0:
             raise ValueError(f"{what}: no entries")
-        if not np.all(np.isfinite(w)) or (w < 0).any():
+        total = w.sum()             # finite only where every weight is (or ±inf overflowed)
+        if (not math.isfinite(total) and not np.isfinite(w).all()) or w.min() < 0:
             raise ValueError(f"{what}: weights must be finite and >= 0")
-        total = w.sum()
         if total <= 0:
             raise ValueError(f"{what}: all weights are zero")
         self.size = w.size

@@ -359,17 +359,24 @@ def _atlas_binder(arrays: list):
     by its offset. HostArrays give their host values; Dr.Jit arrays are read back."""
     first = arrays[0]
     dtype = first.dtype if isinstance(first, HostArray) else type(first)
-    parts = [_host_components(a) for a in arrays]
-    sizes = [len(p[0]) for p in parts]
-    offsets = jt.uints(np.concatenate([[0], np.cumsum(sizes[:-1])]).astype(np.uint32))
-    if isinstance(first, HostArray) and all(isinstance(a, HostArray) for a in arrays):
+    if all(isinstance(a, HostArray) for a in arrays):
+        sizes = [a.host.size for a in arrays]
         atlas = first.make(np.concatenate([a.host for a in arrays]))
-    elif dr.size_v(dtype) > 0:
+        return _atlas_view(atlas, np.array(sizes) // max(dr.size_v(dtype), 1))
+    parts = [_host_components(a) for a in arrays]
+    if dr.size_v(dtype) > 0:
         component = dr.value_t(dtype)
         atlas = dtype(*[component(np.concatenate([p[k] for p in parts]))
                         for k in range(dr.size_v(dtype))])
     else:
         atlas = dtype(np.concatenate([p[0] for p in parts]))
+    return _atlas_view(atlas, [len(p[0]) for p in parts])
+
+
+def _atlas_view(atlas, sizes):
+    """local -> the AtlasView of instance local, whose part of ``atlas`` has sizes[local]
+    entries."""
+    offsets = jt.uints(np.concatenate([[0], np.cumsum(sizes[:-1])]).astype(np.uint32))
     dr.make_opaque(atlas, offsets)
     return lambda local: AtlasView(atlas, dr.gather(jt.UInt32, offsets, local))
 

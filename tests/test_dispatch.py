@@ -9,7 +9,7 @@ import pytest
 import pbr
 import pbr.scene.scene as scene_module
 from pbr import jit as jt
-from pbr.kinds import KindTable, kind_key
+from pbr.kinds import HostArray, KindTable, kind_key
 from pbr.core import Transform, load_dict
 
 
@@ -264,6 +264,28 @@ def test_sampling_through_a_kind_equals_each_emitter(shape):
                 np.testing.assert_array_equal(np.asarray(getattr(s_got, field)),
                                               np.asarray(getattr(s_want, field)), err_msg=field)
             np.testing.assert_array_equal(np.asarray(w_got), np.asarray(w_want))
+
+
+def test_mesh_lights_of_one_kind_make_arrays_only_to_sample_themselves():
+    """A kind of mesh lights builds its atlases from the meshes' host values: no light holds
+    Dr.Jit arrays of its own (kinds.HostArray) until it samples itself outside the kind's
+    proxy, which then makes its own, and samples as the proxy does."""
+    scene = {"type": "scene"}
+    for i in range(3):
+        scene[f"light{i}"] = {**light_geometry("cube", i), "emitter": {"type": "area", "radiance": 1.0 + i}}
+    scene = load_dict(scene)
+    (table,) = scene.emitter_kinds
+    meshes = [e.shape for e in scene.emitters]
+    assert all(isinstance(m._jt_pos, HostArray) and isinstance(m._area_distr._cdf, HostArray)
+               for m in meshes)
+    n = 64
+    u = jt.Array2f(*np.random.default_rng(2).random((2, n)).astype(np.float32))
+    got, _ = table.bind(dr.full(jt.UInt32, 1, n)).sample_position(u)
+    assert isinstance(meshes[1]._jt_pos, HostArray)
+    want, _ = scene.emitters[1].sample_position(u)
+    assert dr.is_array_v(meshes[1]._jt_pos) and dr.is_array_v(meshes[1]._area_distr._cdf)
+    assert isinstance(meshes[0]._jt_pos, HostArray)
+    np.testing.assert_array_equal(np.asarray(got.p), np.asarray(want.p))
 
 
 @pytest.mark.slow

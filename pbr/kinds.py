@@ -153,15 +153,16 @@ def _is_plain_constant(v) -> bool:
 
 
 def _attributes(obj: Batchable):
-    ignore = _as_set(obj.kind_ignore)
     attrs = vars(obj)
-    return {k: attrs[k] for k in sorted(attrs) if k not in ignore}
+    return {k: attrs[k] for k in _compared_names(obj.kind_ignore, tuple(attrs))}
 
 
 @functools.lru_cache(maxsize=None)
-def _as_set(names: tuple) -> frozenset:
-    """A kind_ignore tuple as a set: a name test against ~25 names costs that many compares."""
-    return frozenset(names)
+def _compared_names(ignore: tuple, names: tuple) -> tuple:
+    """The names not in ``ignore``, sorted: instances of a class share their attribute names,
+    and sorting and filtering ~30 names for each of a thousand instances was a load's cost."""
+    ignored = frozenset(ignore)
+    return tuple(k for k in sorted(names) if k not in ignored)
 
 
 def kind_key(obj) -> object:

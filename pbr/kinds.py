@@ -13,7 +13,9 @@ all instances stays a literal):
 * every constant texture (a plain float, ``<rgb>``, ``<spectrum>``): its value and its mean;
 * the attributes a class names in ``kind_params``: Python numbers, (3,) numpy vectors, None
   (the same in all instances), and 1-D Dr.Jit arrays of any length, which are concatenated
-  into one atlas array and read through an ``AtlasView`` (``gather`` adds the offset).
+  into one atlas array and read through an ``AtlasView`` (``gather`` adds the offset). An
+  instance may hold such an array as a ``HostArray`` (its host values): the atlas is made from
+  them, and the instance makes its own Dr.Jit arrays only to run outside a kind (``realize``).
 
 A gathered parameter gives the same float32 operands as the literal, and so the same result,
 except where the JIT compiles an operation on a literal differently: x / a becomes x·(1/a)
@@ -59,7 +61,7 @@ class Batchable:
         """Called before the instance's parameters are read into a kind's table."""
 
 
-@dataclass
+@dataclass(eq=False)
 class HostArray:
     """A Dr.Jit array parameter not yet made: its values on the host, as ``make`` (a pbr.jit
     constructor: jt.floats, jt.vec3...) takes them, and the type it gives. A kind of several
@@ -71,14 +73,6 @@ class HostArray:
 
     def device(self):
         return self.make(self.host)
-
-    def components(self) -> list[np.ndarray]:
-        """The host values of each component (one for a flat array), as numpy() would give."""
-        n = dr.size_v(self.dtype)
-        if n > 0:
-            rows = np.asarray(self.host).reshape(-1, n)
-            return [rows[:, k] for k in range(n)]
-        return [np.asarray(self.host).reshape(-1)]
 
 
 def realize(obj) -> None:
@@ -364,7 +358,8 @@ def _atlas_binder(arrays: list):
         sizes = [a.host.size for a in arrays]
         atlas = first.make(np.concatenate([a.host for a in arrays]))
         return _atlas_view(atlas, np.array(sizes) // max(dr.size_v(dtype), 1))
-    parts = [_host_components(a) for a in arrays]
+    # some made already (sampled outside the kind): all read back, as Dr.Jit arrays
+    parts = [_host_components(a.device() if isinstance(a, HostArray) else a) for a in arrays]
     if dr.size_v(dtype) > 0:
         component = dr.value_t(dtype)
         atlas = dtype(*[component(np.concatenate([p[k] for p in parts]))
@@ -383,9 +378,7 @@ def _atlas_view(atlas, sizes):
 
 
 def _host_components(a) -> list[np.ndarray]:
-    """The values of each component of a Dr.Jit array or a HostArray, on the host."""
-    if isinstance(a, HostArray):
-        return a.components()
+    """The values of each component of a Dr.Jit array, on the host."""
     if dr.size_v(type(a)) > 0:
         # component by component: a nested array's numpy() interleaves them in a kernel
         return [np.asarray(a[k].numpy()) for k in range(dr.size_v(type(a)))]

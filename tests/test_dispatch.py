@@ -9,7 +9,7 @@ import pytest
 import pbr
 import pbr.scene.scene as scene_module
 from pbr import jit as jt
-from pbr.kinds import HostArray, KindTable, kind_key
+from pbr.kinds import HostArray, KindTable, group_by_kind, kind_key
 from pbr.core import Transform, load_dict
 
 
@@ -269,7 +269,8 @@ def test_sampling_through_a_kind_equals_each_emitter(shape):
 def test_mesh_lights_of_one_kind_make_arrays_only_to_sample_themselves():
     """A kind of mesh lights builds its atlases from the meshes' host values: no light holds
     Dr.Jit arrays of its own (kinds.HostArray) until it samples itself outside the kind's
-    proxy, which then makes its own, and samples as the proxy does."""
+    proxy, which then makes its own, and samples as the proxy does, also in a kind regrouped
+    with some lights' arrays made."""
     scene = {"type": "scene"}
     for i in range(3):
         scene[f"light{i}"] = {**light_geometry("cube", i), "emitter": {"type": "area", "radiance": 1.0 + i}}
@@ -286,6 +287,12 @@ def test_mesh_lights_of_one_kind_make_arrays_only_to_sample_themselves():
     assert dr.is_array_v(meshes[1]._jt_pos) and dr.is_array_v(meshes[1]._area_distr._cdf)
     assert isinstance(meshes[0]._jt_pos, HostArray)
     np.testing.assert_array_equal(np.asarray(got.p), np.asarray(want.p))
+    # a kind of lights some of which made their arrays (pbr.traverse regroups a scene)
+    (table,), _, _ = group_by_kind(scene.emitters)
+    for i, emitter in enumerate(scene.emitters):
+        got, _ = table.bind(dr.full(jt.UInt32, i, n)).sample_position(u)
+        want, _ = emitter.sample_position(u)
+        np.testing.assert_array_equal(np.asarray(got.p), np.asarray(want.p))
 
 
 @pytest.mark.slow

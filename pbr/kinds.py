@@ -14,7 +14,9 @@ all instances stays a literal):
 * the attributes a class names in ``kind_params``: Python numbers, (3,) numpy vectors, None
   (the same in all instances), tuples of these (element by element: a tuple of gathered
   and literal values), and 1-D Dr.Jit arrays of any length, which are concatenated
-  into one atlas array and read through an ``AtlasView`` (``gather`` adds the offset).
+  into one atlas array and read through an ``AtlasView`` (``gather`` adds the offset). An
+  instance may hold such an array as a ``HostArray`` (its host values): the atlas is made from
+  them, and the instance makes its own Dr.Jit arrays only to run outside a kind (``realize``).
 
 A gathered parameter gives the same float32 operands as the literal, and so the same result,
 except where the JIT compiles an operation on a literal differently: x / a becomes x·(1/a)
@@ -58,6 +60,37 @@ class Batchable:
 
     def prepare_kind(self) -> None:
         """Called before the instance's parameters are read into a kind's table."""
+
+
+@dataclass(eq=False)
+class HostArray:
+    """A Dr.Jit array parameter not yet made: its values on the host, as ``make`` (a pbr.jit
+    constructor: jt.floats, jt.vec3...) takes them, and the type it gives. A kind of several
+    instances concatenates the host values into its atlas (no per-instance array); an
+    instance that runs outside kind dispatch makes its own arrays first (``realize``)."""
+    make: object
+    dtype: type
+    host: np.ndarray
+
+    def device(self):
+        return self.make(self.host)
+
+
+def realize(obj) -> None:
+    """Replace the HostArray parameters in obj's plugin tree by the Dr.Jit arrays they stand
+    for (before obj's own methods run outside a kind's proxy, which reads atlases instead)."""
+    if isinstance(obj, Batchable):            # the attributes kind_key reads
+        for name, v in _attributes(obj).items():
+            if isinstance(v, HostArray):
+                setattr(obj, name, v.device())
+            elif isinstance(v, (Batchable, list, tuple, dict)):
+                realize(v)
+    elif isinstance(obj, (list, tuple)):
+        for v in obj:
+            realize(v)
+    elif isinstance(obj, dict):
+        for v in obj.values():
+            realize(v)
 
 
 @dataclass
@@ -115,15 +148,16 @@ def _is_plain_constant(v) -> bool:
 
 
 def _attributes(obj: Batchable):
-    ignore = _as_set(obj.kind_ignore)
     attrs = vars(obj)
-    return {k: attrs[k] for k in sorted(attrs) if k not in ignore}
+    return {k: attrs[k] for k in _compared_names(obj.kind_ignore, tuple(attrs))}
 
 
 @functools.lru_cache(maxsize=None)
-def _as_set(names: tuple) -> frozenset:
-    """A kind_ignore tuple as a set: a name test against ~25 names costs that many compares."""
-    return frozenset(names)
+def _compared_names(ignore: tuple, names: tuple) -> tuple:
+    """The names not in ``ignore``, sorted: instances of a class share their attribute names,
+    and sorting and filtering ~30 names for each of a thousand instances was a load's cost."""
+    ignored = frozenset(ignore)
+    return tuple(k for k in sorted(names) if k not in ignored)
 
 
 def kind_key(obj) -> object:
@@ -164,6 +198,8 @@ def _param_key(v) -> object:
         return (tuple,) + tuple(_param_key(x) for x in v)
     if dr.is_array_v(v):
         return ("atlas", type(v))
+    if isinstance(v, HostArray):
+        return ("atlas", v.dtype)
     raise TypeError(f"kind parameter of unsupported type {type(v).__name__}")
 
 
@@ -174,6 +210,8 @@ class KindTable:
         self.instances = instances
         self.prototype = instances[0]
         ad = ad or {}
+        if len(instances) == 1:
+            realize(self.prototype)      # its own arrays: the kernel calls it as it is
         self._binder = _binder(instances, opaque, ad) if len(instances) > 1 or opaque or ad else None
 
     def bind(self, local):
@@ -271,9 +309,10 @@ def _param_binder(values: list, opaque: bool = False):
         return lambda local: tuple(x if p is None else p(local) for x, p in zip(first, parts))
     if opaque and isinstance(first, (float, np.ndarray)):
         return _opaque_binder(values)
-    if dr.is_array_v(first) and len(values) == 1:
-        return None              # (opaque) the instance's own array: already a kernel input
-    if not dr.is_array_v(first) and all(np.array_equal(v, first) for v in values):
+    if isinstance(first, HostArray) or dr.is_array_v(first):
+        # (opaque, one instance) the instance's own array (KindTable realized it): an input
+        return None if len(values) == 1 else _atlas_binder(values)
+    if all(np.array_equal(v, first) for v in values):
         return None              # the same in every instance: stays a literal
     if isinstance(first, (int, float)):
         column = (jt.floats if isinstance(first, float) else jt.uints)(values)
@@ -286,7 +325,7 @@ def _param_binder(values: list, opaque: bool = False):
         column = jt.vec3(np.stack(values))
         dr.make_opaque(column)
         return lambda local: dr.gather(jt.Array3f, column, local)
-    return _atlas_binder(values)
+    raise TypeError(f"kind parameter of unsupported type {type(first).__name__}")
 
 
 def _attached(objs: list, name: str, ad) -> dict:
@@ -319,18 +358,39 @@ def _opaque_binder(values: list):
 
 
 def _atlas_binder(arrays: list):
-    """Dr.Jit arrays of any lengths, concatenated; each instance's part found by its offset."""
-    dtype = type(arrays[0])
-    sizes = [dr.width(a) for a in arrays]
-    offsets = jt.uints(np.concatenate([[0], np.cumsum(sizes[:-1])]).astype(np.uint32))
+    """Dr.Jit arrays (or HostArrays) of any lengths, concatenated; each instance's part found
+    by its offset. HostArrays give their host values; Dr.Jit arrays are read back."""
+    first = arrays[0]
+    dtype = first.dtype if isinstance(first, HostArray) else type(first)
+    if all(isinstance(a, HostArray) for a in arrays):
+        sizes = [a.host.size for a in arrays]
+        atlas = first.make(np.concatenate([a.host for a in arrays]))
+        return _atlas_view(atlas, np.array(sizes) // max(dr.size_v(dtype), 1))
+    # some made already (sampled outside the kind): all read back, as Dr.Jit arrays
+    parts = [_host_components(a.device() if isinstance(a, HostArray) else a) for a in arrays]
     if dr.size_v(dtype) > 0:
-        # component by component: a nested array's numpy() interleaves them in a kernel
-        atlas = dtype(*[type(arrays[0][0])(np.concatenate([np.asarray(a[k].numpy()) for a in arrays]))
+        component = dr.value_t(dtype)
+        atlas = dtype(*[component(np.concatenate([p[k] for p in parts]))
                         for k in range(dr.size_v(dtype))])
     else:
-        atlas = dtype(np.concatenate([np.asarray(a.numpy()).reshape(-1) for a in arrays]))
+        atlas = dtype(np.concatenate([p[0] for p in parts]))
+    return _atlas_view(atlas, [len(p[0]) for p in parts])
+
+
+def _atlas_view(atlas, sizes):
+    """local -> the AtlasView of instance local, whose part of ``atlas`` has sizes[local]
+    entries."""
+    offsets = jt.uints(np.concatenate([[0], np.cumsum(sizes[:-1])]).astype(np.uint32))
     dr.make_opaque(atlas, offsets)
     return lambda local: AtlasView(atlas, dr.gather(jt.UInt32, offsets, local))
+
+
+def _host_components(a) -> list[np.ndarray]:
+    """The values of each component of a Dr.Jit array, on the host."""
+    if dr.size_v(type(a)) > 0:
+        # component by component: a nested array's numpy() interleaves them in a kernel
+        return [np.asarray(a[k].numpy()) for k in range(dr.size_v(type(a)))]
+    return [np.asarray(a.numpy()).reshape(-1)]
 
 
 def dispatch(index, targets, *args):

@@ -183,7 +183,7 @@ class MarginalContinuous2D:
             self.strides[d] = slices if res[d] > 1 else 0
             slices *= res[d]
         self.param_sizes = list(res)
-        self.param_values = [jt.Float(np.asarray(v, np.float32)) for v in param_values]
+        self.param_values = [jt.floats(v) for v in param_values]
         data = data.reshape(slices, h, w)
         norm = np.ones((slices, 1, 1), np.float32)
         if sampling:

@@ -75,9 +75,9 @@ def _scattered_fraction(distr_type: str, alpha: float, eta: float, mu: np.ndarra
     ∫ D_wi(m) · (1 − F or F) · G1(wo, m) dm over visible normals m."""
     ux, uy, weight = _visible_normal_quadrature(eta)
     k = ux.size
-    mu_l = jt.Float(np.repeat(mu.astype(np.float32), k))
+    mu_l = jt.floats(np.repeat(mu.astype(np.float32), k))
     wi = jt.Array3f(dr.sqrt(1.0 - mu_l * mu_l), 0.0, mu_l)
-    u = jt.Array2f(jt.Float(np.tile(ux, mu.size)), jt.Float(np.tile(uy, mu.size)))
+    u = jt.Array2f(jt.floats(np.tile(ux, mu.size)), jt.floats(np.tile(uy, mu.size)))
     distr = MicrofacetDistribution(distr_type, jt.Float(alpha), jt.Float(alpha), True, True)
     m, _ = distr.sample(wi, u)
     F, cos_theta_t, _, eta_ti = fresnel(dr.dot(wi, m), eta)

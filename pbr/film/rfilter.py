@@ -128,7 +128,7 @@ class GaussianFilter(ReconstructionFilter):
 
 def _negative_somewhere(f, samples: int = 4097) -> bool:
     """Whether w(x) < 0 for some x in [0, r] (a dense float32 evaluation)."""
-    x = jt.Float(np.linspace(0.0, f.radius, samples, dtype=np.float32))
+    x = jt.floats(np.linspace(0.0, f.radius, samples, dtype=np.float32))
     return bool(np.min(f.eval(x).numpy()) < -1e-6)     # below float32 noise (~2e-7)
 
 

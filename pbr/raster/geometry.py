@@ -74,15 +74,15 @@ def collect(scene) -> Geometry:
     f = np.concatenate(Fc).astype(np.uint32)
 
     def f32(a):
-        return jt.Float(np.ascontiguousarray(a, np.float32))
+        return jt.floats(a)
 
     g = Geometry(
         positions=jt.Array3f(f32(p[:, 0]), f32(p[:, 1]), f32(p[:, 2])),
         normals=jt.Array3f(f32(n[:, 0]), f32(n[:, 1]), f32(n[:, 2])),
         uvs=jt.Array2f(f32(uv[:, 0]), f32(uv[:, 1])),
-        faces=jt.UInt32(np.ascontiguousarray(f.reshape(-1))),
-        tri_shape=jt.UInt32(np.concatenate(shape).astype(np.uint32)),
-        tri_prim=jt.UInt32(np.concatenate(prim).astype(np.uint32)),
+        faces=jt.uints(f.reshape(-1)),
+        tri_shape=jt.uints(np.concatenate(shape)),
+        tri_prim=jt.uints(np.concatenate(prim)),
         tri_smooth=jt.Bool(np.concatenate(smooth).astype(bool)),
         tri_has_uv=jt.Bool(np.concatenate(has_uv).astype(bool)),
         tri_flip=jt.Bool(np.concatenate(flip).astype(bool)),

@@ -83,10 +83,10 @@ class MipMap:
         self.channels = texels.shape[2]
         self.level_offset = np.cumsum([0] + [lv.shape[0] * lv.shape[1] for lv in self.levels])
         flat = np.concatenate([lv.reshape(-1, self.channels) for lv in self.levels])
-        self._flat = [jt.Float(np.ascontiguousarray(flat[:, c])) for c in range(self.channels)]
+        self._flat = [jt.floats(flat[:, c]) for c in range(self.channels)]
         self._lw = jt.UInt32([lv.shape[1] for lv in self.levels])
         self._lh = jt.UInt32([lv.shape[0] for lv in self.levels])
-        self._lo = jt.UInt32(self.level_offset[:-1].astype(np.uint32))
+        self._lo = jt.uints(self.level_offset[:-1])
         self.wrap = wrap
         self.textures = [jt.Texture2f(jt.TensorXf(np.pad(lv, ((0, max(0, 2 - lv.shape[0])),
                                                                (0, max(0, 2 - lv.shape[1])), (0, 0)), mode="edge")),

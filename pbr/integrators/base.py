@@ -22,6 +22,18 @@ def next_1d(rng, active=True):
     return rng.next_float32(active) if active is not True else rng.next_float32()
 
 
+def russian_roulette(beta, eta, depth, rr_depth: int, rng, active):
+    """Mitsuba's path roulette: from ``rr_depth`` vertices on a path survives with
+    q = min(max β · η², 0.95) and is reweighted by 1/q; one that carries nothing (max β = 0)
+    ends. -> (β, whether the path goes on)."""
+    beta_max = dr.max(beta)
+    q = dr.minimum(beta_max * dr.square(eta), 0.95)
+    rr_active = depth >= rr_depth
+    rr_continue = next_1d(rng) < q
+    beta = dr.select(rr_active, beta / q, beta)
+    return beta, active & (~rr_active | rr_continue) & (beta_max != 0)
+
+
 def next_2d(rng, active=True):
     """Two uniform numbers: the sampler's 2D point where it has one (stratified in 2D), else
     two 1D draws (jt.PCG32)."""

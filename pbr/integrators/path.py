@@ -25,7 +25,8 @@ from ..interaction import Interaction
 from ..registry import register
 from ..textures import differentials
 from ..spectral.wavelengths import terminate_secondary
-from .base import Integrator, disperses, hit_direction_sample, mis_weight, next_1d, next_2d, ray_past_area_emitters
+from .base import (Integrator, disperses, hit_direction_sample, mis_weight, next_1d, next_2d,
+                   ray_past_area_emitters, russian_roulette)
 
 @dataclass
 class PathState:
@@ -151,12 +152,7 @@ class PathIntegrator(Integrator):
         depth = dr.select(si.is_valid(), depth + 1, depth)
 
         # Russian roulette: survive with q = min(max β · η², 0.95), reweight by 1/q
-        beta_max = dr.max(beta)
-        q = dr.minimum(beta_max * dr.square(eta), 0.95)
-        rr_active = depth >= self.rr_depth
-        rr_continue = next_1d(rng) < q
-        beta = dr.select(rr_active, beta / q, beta)
-        active = active_next & (~rr_active | rr_continue) & (beta_max != 0)
+        beta, active = russian_roulette(beta, eta, depth, self.rr_depth, rng, active_next)
 
         return PathState(ray=ray, rng=rng, beta=beta, L=L, eta=eta, depth=depth,
                          prev=si.interaction(), prev_pdf=bs.pdf,

@@ -24,7 +24,7 @@ import drjit as dr
 from ..bsdfs.base import BSDFFlags, has_flag
 from ..registry import register
 from .ad import propagate, relative_grad
-from .base import hit_direction_sample, mis_weight, next_1d, next_2d
+from .base import hit_direction_sample, mis_weight, next_1d, next_2d, russian_roulette
 from .replay import ReplayIntegrator, ReplayState, intersect
 
 
@@ -80,12 +80,7 @@ class PRBIntegrator(ReplayIntegrator):
         depth = dr.select(si.is_valid(), depth + 1, depth)
 
         # Russian roulette: survive with q = min(max β · η², 0.95), reweight by 1/q
-        beta_max = dr.max(beta_next)
-        q = dr.minimum(beta_max * dr.square(eta), 0.95)
-        rr_active = depth >= self.rr_depth
-        rr_continue = next_1d(rng) < q
-        beta_next = dr.select(rr_active, beta_next / q, beta_next)
-        active = active_next & (~rr_active | rr_continue) & (beta_max != 0)
+        beta_next, active = russian_roulette(beta_next, eta, depth, self.rr_depth, rng, active_next)
 
         if not primal:          # the light beyond the vertex, L·∂f/f, as the third term
             with dr.resume_grad():

@@ -262,14 +262,10 @@ class HDRFilm:
             n = math.ceil(r - 0.5)
             first, last, count = jt.Array2i(dr.floor(pos)) - n, None, 2 * n + 1
         else:
-            # Exactly the pixels whose centres lie within r: ceil(p - 1/2 - r) .. floor(p - 1/2 + r),
-            # at most ceil(2r) per axis.
-            first = jt.Array2i(dr.ceil(pos - (0.5 + r)))
-            last = jt.Array2i(dr.floor(pos + (r - 0.5)))
-            count = math.ceil(2.0 * r)
+            first, last, count = self.filter_support(pos)
         # w = f(i + 1/2 - p.x)·f(j + 1/2 - p.y), times SCALE on the y factor
-        weights_x = [self.rfilter.eval(jt.Float(first.x + k) + (0.5 - pos.x)) for k in range(count)]
-        weights_y = [self.rfilter.eval(jt.Float(first.y + k) + (0.5 - pos.y)) * SCALE for k in range(count)]
+        weights_x, weights_y = self.filter_weights(pos, first, count)
+        weights_y = [w * SCALE for w in weights_y]
         index, inside = self._footprint(first, last, count, active)
         for ky in range(count):
             for kx in range(count):
@@ -304,13 +300,8 @@ class HDRFilm:
             index, inside = self._footprint(jt.Array2i(dr.floor(pos)), None, 1, active)
             self._add(index[0][0], [v * SCALE for v in values] + [no_weight], inside[0][0], bounded=True)
             return
-        # The pixels whose centres lie within r: ceil(p - 1/2 - r) .. floor(p - 1/2 + r)
-        r = self.rfilter.radius
-        first = jt.Array2i(dr.ceil(pos - (0.5 + r)))
-        last = jt.Array2i(dr.floor(pos + (r - 0.5)))
-        count = math.ceil(2.0 * r)
-        weights_x = [self.rfilter.eval(jt.Float(first.x + k) + (0.5 - pos.x)) for k in range(count)]
-        weights_y = [self.rfilter.eval(jt.Float(first.y + k) + (0.5 - pos.y)) for k in range(count)]
+        first, last, count = self.filter_support(pos)
+        weights_x, weights_y = self.filter_weights(pos, first, count)
         # 1/Σw = 1/(Σ_x w_x · Σ_y w_y), over all ceil(2r) terms as Mitsuba's ImageBlock::put
         total = sum(weights_x[1:], weights_x[0]) * sum(weights_y[1:], weights_y[0])
         inv_total = dr.select(total != 0, dr.rcp(total), 0.0)
@@ -319,6 +310,21 @@ class HDRFilm:
             for kx in range(count):
                 w = weights_x[kx] * weights_y[ky] * inv_total * SCALE
                 self._add(index[ky][kx], [v * w for v in values] + [no_weight], inside[ky][kx])
+
+    def filter_support(self, pos) -> tuple:
+        """(first, last, count): exactly the pixels whose centres lie within the filter's radius
+        r of ``pos``, ceil(p - 1/2 - r) .. floor(p - 1/2 + r), at most count = ceil(2r) per axis."""
+        r = self.rfilter.radius
+        first = jt.Array2i(dr.ceil(pos - (0.5 + r)))
+        last = jt.Array2i(dr.floor(pos + (r - 0.5)))
+        return first, last, math.ceil(2.0 * r)
+
+    def filter_weights(self, pos, first, count: int) -> tuple:
+        """([f(i + 1/2 - p.x)], [f(j + 1/2 - p.y)]) for the ``count`` columns and rows from
+        ``first``: the separable factors of a sample's weight w = f_x·f_y."""
+        f = self.rfilter.eval
+        return ([f(jt.Float(first.x + k) + (0.5 - pos.x)) for k in range(count)],
+                [f(jt.Float(first.y + k) + (0.5 - pos.y)) for k in range(count)])
 
     def _footprint(self, first, last, count: int, active):
         """Pixels first + (kx, ky), kx, ky < count: [ky][kx] lists of their UInt32 indices and of

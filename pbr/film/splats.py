@@ -9,8 +9,6 @@ W_k = Σ w_k over all samples (Mitsuba differentiates its ImageBlock::put the sa
 """
 from __future__ import annotations
 
-import math
-
 import drjit as dr
 
 from .. import jit as jt
@@ -23,12 +21,8 @@ def footprint(film, pos, active=True) -> list:
     if film.rfilter.is_box:
         index, inside = film._footprint(jt.Array2i(dr.floor(pos)), None, 1, active)
         return [(index[0][0], inside[0][0], jt.Float(1.0))]
-    r = film.rfilter.radius
-    first = jt.Array2i(dr.ceil(pos - (0.5 + r)))
-    last = jt.Array2i(dr.floor(pos + (r - 0.5)))
-    count = math.ceil(2.0 * r)
-    weights_x = [film.rfilter.eval(jt.Float(first.x + k) + (0.5 - pos.x)) for k in range(count)]
-    weights_y = [film.rfilter.eval(jt.Float(first.y + k) + (0.5 - pos.y)) for k in range(count)]
+    first, last, count = film.filter_support(pos)
+    weights_x, weights_y = film.filter_weights(pos, first, count)
     index, inside = film._footprint(first, last, count, active)
     return [(index[ky][kx], inside[ky][kx], weights_y[ky] * weights_x[kx])
             for ky in range(count) for kx in range(count)]

@@ -408,8 +408,10 @@ def _(s: Cylinder, at):
 
 
 # -------------------------------------------------------------------------------- media
-@_visit.register
-def _(m: HeterogeneousMedium, at):
+@_visit.register(HomogeneousMedium)
+@_visit.register(HeterogeneousMedium)
+def _(m, at):
+    """Mitsuba's keys of a homogeneous or heterogeneous medium: the same four."""
     at.attribute("scale", PYFLOAT, ND, _nonnegative("scale"))
     at.child("albedo", m.albedo)
     at.child("sigma_t", m.sigma_t)
@@ -442,14 +444,6 @@ def _(p: BlendPhase, at):
     at.child("weight", p.weight)
     at.child("phase_0", p.nested[0])
     at.child("phase_1", p.nested[1])
-
-
-@_visit.register
-def _(m: HomogeneousMedium, at):
-    at.attribute("scale", PYFLOAT, ND, _nonnegative("scale"))
-    at.child("albedo", m.albedo)
-    at.child("sigma_t", m.sigma_t)
-    at.child("phase_function", m.phase)
 
 
 @_visit.register
